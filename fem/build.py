@@ -339,7 +339,7 @@ def build_model(case: Case, settings: FemSettings | None = None, *, base_motion:
         raise CaseError(f"{case.path}: excitation.along: base motion along {along_name!r} at "
                         f"{case.beam(along_name).direction_deg:g} deg; expected a beam parallel to x or y "
                         "for fem.base_motion = 'prescribed' (use 'inertial')")
-    c = case.damping.c if case.damping.model == "distributed_viscous" else 0.0
+    c = case.damping.c
 
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()

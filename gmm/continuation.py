@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .dynamics import DynamicsSettings, integrate, shoot, steps_per_period
+from .dynamics import RomSettings, integrate, shoot, steps_per_period
 from .rom import PolyRom
 
 
@@ -37,7 +37,7 @@ class Branch:
         from .dynamics import fine_extrema
 
         amp, mean = [], []
-        settings = DynamicsSettings()
+        settings = RomSettings()
         for lam, x in zip(self.lam, self.x):
             om, w0 = (lam, self.fixed) if self.parameter == "omega" else (self.fixed, lam)
             _, Y, _, _ = integrate(rom, om, w0, x, 0.0, 1, steps_per_period(rom, om, settings))
@@ -67,7 +67,7 @@ def _dP_dlam(rom, parameter, fixed, x, lam, settings):
 
 def trace(rom: PolyRom, parameter: str, fixed: float, lam0: float, x0, *, lam_min: float, lam_max: float,
           direction: int = 1, ds: float = 0.02, ds_min: float = 1e-5, ds_max: float = 0.2,
-          max_points: int = 2000, settings: DynamicsSettings | None = None, x_scale: float | None = None,
+          max_points: int = 2000, settings: RomSettings | None = None, x_scale: float | None = None,
           lam_scale: float | None = None, stop_at: float | None = None, stop_on_fold: bool = False,
           stop_on_unstable: bool = False) -> Branch:
     """Trace the response curve from the orbit near x0 at lam0 until lam leaves
@@ -77,7 +77,7 @@ def trace(rom: PolyRom, parameter: str, fixed: float, lam0: float, x0, *, lam_mi
     The metric scales x by ``x_scale`` (default the scaled norm of the first orbit) and lam by
     ``lam_scale`` (default lam_max - lam_min); ``ds`` is in that metric.
     """
-    settings = settings or DynamicsSettings()
+    settings = settings or RomSettings()
     om0, w00 = _om_w0(parameter, lam0, fixed)
     orbit = shoot(rom, om0, w00, x0, settings)
     br = Branch(parameter, fixed)

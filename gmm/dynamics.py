@@ -16,48 +16,22 @@ uniformly over whole periods, as :func:`validate.signals.harmonics` needs.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
 
+from validate.case import RomSettings
 from validate.results import Provenance, ResponseResult
-from validate.signals import BaseMotion, harmonics, steady_state
+from validate.signals import harmonics, steady_state
 
 from .odekernel import CompiledRom, compile_rom, integrate_rk4
-from .rom import CREDIBLE_SLOPE, PolyRom
+from .rom import PolyRom
 
 
-@dataclass(frozen=True)
-class DynamicsSettings:
-    """Numerical settings of the ROM dynamics (the case's ``[rom]`` table supplies them).
-
-    steps_per_period : RK4 steps per excitation period (raised to keep h * omega_max <= 0.5).
-    shooting_tol : convergence of Newton on the period map: |P(x) - x| <= tol |x| in the
-        norm (q, q' / Omega).
-    max_newton : Newton iterations per orbit.
-    settle_periods : periods of time integration per attempt when no orbit is found from the
-        start (and when a sweep loses its branch).
-    max_settle_periods : total periods of time integration before giving up.
-    output_periods : whole periods in the returned time history.
-    credible_slope : slope (rad) beyond which a response is flagged as outside the range where
-        the cubic truncation is credible.
-    """
-
-    steps_per_period: int = 256
-    shooting_tol: float = 1e-10
-    max_newton: int = 20
-    settle_periods: int = 200
-    max_settle_periods: int = 4000
-    output_periods: int = 4
-    credible_slope: float = CREDIBLE_SLOPE
-
-    @classmethod
-    def from_case(cls, case) -> "DynamicsSettings":
-        r = getattr(case, "rom", None)
-        if r is None:
-            return cls()
-        return cls(**{k: getattr(r, k) for k in cls.__dataclass_fields__ if hasattr(r, k)})
+def settings_of(case) -> RomSettings:
+    """The ROM dynamics settings of a case (its ``[rom]`` table), defaults without a case."""
+    return getattr(case, "rom", None) or RomSettings()
 
 
 _COMPILED: dict[int, tuple[PolyRom, CompiledRom]] = {}
@@ -75,7 +49,7 @@ def compiled(rom: PolyRom) -> CompiledRom:
     return crom
 
 
-def steps_per_period(rom: PolyRom, omega: float, settings: DynamicsSettings) -> int:
+def steps_per_period(rom: PolyRom, omega: float, settings: RomSettings) -> int:
     """RK4 steps per period: the setting, or more so that h * omega_max <= 0.5.
 
     RK4 damps a mode numerically by ~(h omega)^6 / 144 per step: for mode 4 of chen2022 at 256
@@ -175,13 +149,13 @@ def _scaled_norm(v: np.ndarray, omega: float) -> float:
     return float(np.sqrt(np.sum(v[:n] ** 2) + np.sum((v[n:] / omega) ** 2)))
 
 
-def shoot(rom: PolyRom, omega: float, w0: float, x0, settings: DynamicsSettings | None = None,
+def shoot(rom: PolyRom, omega: float, w0: float, x0, settings: RomSettings | None = None,
           *, max_step: float = 0.5) -> Orbit:
     """Newton's method on P(x) - x = 0 from x0, with the monodromy matrix from the variational
     equations. A Newton step longer than ``max_step`` times |x| (scaled norm) is shortened, so
     the iteration stays near the branch it starts on.
     """
-    settings = settings or DynamicsSettings()
+    settings = settings or RomSettings()
     steps = steps_per_period(rom, omega, settings)
     x = np.array(x0, dtype=float)
     res = np.inf
@@ -211,14 +185,14 @@ def shoot(rom: PolyRom, omega: float, w0: float, x0, settings: DynamicsSettings 
     return Orbit(omega, w0, x, False, float(res), it, mult, t, Y, steps)
 
 
-def settle_and_shoot(rom: PolyRom, omega: float, w0: float, x0, settings: DynamicsSettings | None = None,
+def settle_and_shoot(rom: PolyRom, omega: float, w0: float, x0, settings: RomSettings | None = None,
                      *, first_shot: bool = True):
     """The attractor reached from x0: integrate in time in chunks of ``settle_periods`` and try
     shooting after each, until a stable orbit is found (or ``max_settle_periods`` run out).
 
     Returns (orbit, periods integrated); the orbit is the last one tried if none was stable.
     """
-    settings = settings or DynamicsSettings()
+    settings = settings or RomSettings()
     steps = steps_per_period(rom, omega, settings)
     x = np.array(x0, dtype=float)
     orbit = shoot(rom, omega, w0, x, settings) if first_shot else None
@@ -276,7 +250,7 @@ def _channels(rom: PolyRom, Y: np.ndarray) -> dict[str, np.ndarray]:
     return ch
 
 
-def _credibility(rom: PolyRom, q: np.ndarray, settings: DynamicsSettings) -> tuple[float, tuple[str, ...]]:
+def _credibility(rom: PolyRom, q: np.ndarray, settings: RomSettings) -> tuple[float, tuple[str, ...]]:
     slope = rom.max_slope(q)
     if slope > settings.credible_slope:
         return slope, (f"{rom.name}: slopes reach {slope:.2f} rad (> {settings.credible_slope:g} rad): outside "
@@ -284,7 +258,7 @@ def _credibility(rom: PolyRom, q: np.ndarray, settings: DynamicsSettings) -> tup
     return slope, ()
 
 
-def _provenance(rom: PolyRom, provenance: Provenance | None, method: str, settings: DynamicsSettings,
+def _provenance(rom: PolyRom, provenance: Provenance | None, method: str, settings: RomSettings,
                 steps: int) -> Provenance:
     extra = {"method": method, "steps_per_period": steps, "shooting_tol": settings.shooting_tol,
              "modes": rom.n, "rom": rom.name}
@@ -295,13 +269,13 @@ def _provenance(rom: PolyRom, provenance: Provenance | None, method: str, settin
                       settings={**provenance.settings, **extra})
 
 
-def orbit_response(rom: PolyRom, orbit: Orbit, settings: DynamicsSettings | None = None, *,
+def orbit_response(rom: PolyRom, orbit: Orbit, settings: RomSettings | None = None, *,
                    provenance: Provenance | None = None, wall_time: float = float("nan"),
                    sim_time: float = float("nan"), extra_info: Mapping[str, Any] | None = None,
                    warnings: tuple[str, ...] = ()) -> ResponseResult:
     """The :class:`validate.results.ResponseResult` of a periodic orbit (tiled over
     ``output_periods`` whole periods)."""
-    settings = settings or DynamicsSettings()
+    settings = settings or RomSettings()
     P = settings.output_periods
     steps = orbit.steps
     one = orbit.Y[:-1]
@@ -341,7 +315,7 @@ def orbit_response(rom: PolyRom, orbit: Orbit, settings: DynamicsSettings | None
 
 
 def rom_response(rom: PolyRom, omega: float, w0: float, *, q0=None, qd0=None, method: str = "shooting",
-                 settings: DynamicsSettings | None = None, provenance: Provenance | None = None,
+                 settings: RomSettings | None = None, provenance: Provenance | None = None,
                  max_time: float | None = None, steady_tol: float = 1e-6) -> ResponseResult:
     """Steady response of a ROM to ws = w0 cos(Omega t) at the response point v2(l2, t).
 
@@ -372,7 +346,7 @@ def rom_response(rom: PolyRom, omega: float, w0: float, *, q0=None, qd0=None, me
         points), "spectrum". A response whose slopes exceed ``credible_slope`` says so in
         ``warnings`` too.
     """
-    settings = settings or DynamicsSettings()
+    settings = settings or RomSettings()
     n = rom.n
     start = time.perf_counter()
     if method == "shooting":

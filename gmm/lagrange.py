@@ -224,7 +224,7 @@ def lagrange_rom(modes: GlobalModes, case=None, *, c: float | None = None, point
     from .linear import damping_matrix, slope_samples
 
     if c is None:
-        c = 0.0 if case is None or case.damping.model == "none" else case.damping.c
+        c = 0.0 if case is None else case.damping.c
     points = points or (case.gmm.quadrature_points if case is not None else 24)
     panels = panels or (case.gmm.panels if case is not None else 4)
     s = modes.structure

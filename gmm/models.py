@@ -25,11 +25,6 @@ TERMS = ("both", "quadratic", "cubic")
 _CACHE: dict[tuple, PolyRom] = {}
 
 
-def damping_c(case: Case) -> float:
-    """The distributed viscous coefficient c of (13) the case prescribes (0 for model "none")."""
-    return 0.0 if case.damping.model == "none" else case.damping.c
-
-
 def _paper_rom(modes, case: Case, variant: str) -> PolyRom:
     try:
         paperform = importlib.import_module("gmm.paperform")
@@ -62,7 +57,7 @@ def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "
     if key in _CACHE:
         return _CACHE[key]
     modes = modes_from_case(case, n)
-    c = damping_c(case)
+    c = case.damping.c
     if model == "LINEAR":
         from .linear import linear_rom
 

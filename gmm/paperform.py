@@ -105,7 +105,7 @@ def _nested_end(b: _Beam) -> np.ndarray:
 
 def _settings(case, c, points, panels):
     if c is None:
-        c = 0.0 if case is None or case.damping.model == "none" else case.damping.c
+        c = 0.0 if case is None else case.damping.c
     points = points or (case.gmm.quadrature_points if case is not None else 24)
     panels = panels or (case.gmm.panels if case is not None else 4)
     return float(c), int(points), int(panels)

@@ -29,8 +29,6 @@ from typing import Any, Mapping
 
 import numpy as np
 
-#: slope (rad) beyond which a cubic-truncated ROM is reported as out of its credible range
-CREDIBLE_SLOPE = 0.5
 
 
 @dataclass(frozen=True)

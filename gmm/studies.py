@@ -114,7 +114,7 @@ def study_rom(case, name: str, n_modes: int, terms: str = "both", output_shift: 
     from .paperform import paper_rom
 
     modes = modes_from_case(case, n_modes)
-    c = 0.0 if case.damping.model == "none" else case.damping.c
+    c = case.damping.c
     if name == "LINEAR":
         rom = linear_rom(modes, c)
     elif name == "LAGRANGE":
@@ -202,12 +202,12 @@ def jump_study(case, models=STUDY_MODELS, w0_values=(0.0002, 0.0004, 0.0006, 0.0
     """
     from tqdm.auto import tqdm
 
-    from .dynamics import DynamicsSettings
+    from .dynamics import settings_of
     from .modes import modes_from_case
     from .sweep import linear_peak
 
-    settings = DynamicsSettings.from_case(case)
-    c = 0.0 if case.damping.model == "none" else case.damping.c
+    settings = settings_of(case)
+    c = case.damping.c
     modes = modes_from_case(case, n_modes)
     out = {"n_modes": n_modes, "range": (lo, hi, points),
            "linear_peak": {w0: linear_peak(modes, c, w0, lo, hi) for w0 in w0_values}}
@@ -225,9 +225,9 @@ def spectrum_study(case, models=("CNDM", "INDM", "LAGRANGE"), omega: float = 32.
     amplitude, with the response point as the paper plots it (phi2(l2).q, ``paper_output``) and
     with the junction shift u1(l1) (``physical_output``). Also the stroboscopic (Poincare) points
     of the orbit over its output periods: one distinct point = a period-1 orbit."""
-    from .dynamics import DynamicsSettings, poincare_section, rom_response
+    from .dynamics import settings_of, poincare_section, rom_response
 
-    settings = DynamicsSettings.from_case(case)
+    settings = settings_of(case)
     out = {"omega": omega, "w0": w0, "n_modes": n_modes}
     for m in models:
         for terms in ("both", "quadratic", "cubic"):
@@ -275,9 +275,9 @@ def amplitude_scaling(case, models=("CNDM", "CNDM+shift", "INDM"), reference: st
       small-amplitude nonlinear correction of each model (A_linear from the LINEAR ROM with the
       same integrator, so the discretization cancels).
     """
-    from .dynamics import DynamicsSettings
+    from .dynamics import settings_of
 
-    settings = DynamicsSettings.from_case(case)
+    settings = settings_of(case)
     names = ("LINEAR", reference) + tuple(models)
     roms = {m: study_rom(case, m, n_modes) for m in names}
     runs = {m: [_steady(r, omega, w0, settings) for w0 in w0_values] for m, r in roms.items()}
@@ -303,10 +303,10 @@ def steady_amplitude_by_modes(case, models=("LINEAR", "LAGRANGE", "CNDM", "INDM"
                               omega: float = 32.0, w0: float = 0.0008) -> dict:
     """Steady amplitude of v2(l2) at one (Omega, w0) for n = 1..6 modes (the 3 -> 4 mode question of
     section 6: the paper reports a sudden increase). LINEAR also from the exact frequency response."""
-    from .dynamics import DynamicsSettings
+    from .dynamics import settings_of
     from .linear import linear_amplitude
 
-    settings = DynamicsSettings.from_case(case)
+    settings = settings_of(case)
     out = {"omega": omega, "w0": w0, "exact_linear": {}}
     for n in n_values:
         out["exact_linear"][n] = float(np.abs(linear_amplitude(case, omega, w0, n)).ravel()[0])
@@ -325,12 +325,12 @@ def mode_count_study(case, models=("LINEAR", "CNDM", "INDM", "LAGRANGE"), n_valu
     for LINEAR the exact peak of the linear frequency response."""
     from tqdm.auto import tqdm
 
-    from .dynamics import DynamicsSettings
+    from .dynamics import settings_of
     from .modes import modes_from_case
     from .sweep import linear_peak
 
-    settings = DynamicsSettings.from_case(case)
-    c = 0.0 if case.damping.model == "none" else case.damping.c
+    settings = settings_of(case)
+    c = case.damping.c
     out = {"w0": w0, "range": (lo, hi, points)}
     jobs = [(m, n) for m in models for n in n_values]
     for m, n in tqdm(jobs, desc="mode-count study", disable=not progress):
@@ -359,10 +359,10 @@ def force_response_study(case, cases=(("INDM", 32.15), ("CNDM", 32.66), ("LAGRAN
     reaches the upper branch as w0 grows."""
     from tqdm.auto import tqdm
 
-    from .dynamics import DynamicsSettings
+    from .dynamics import settings_of
     from .sweep import force_sweep
 
-    settings = DynamicsSettings.from_case(case)
+    settings = settings_of(case)
     out = {"range": (lo, hi, points)}
     jobs = [(m, om, n) for m, om in cases for n in n_values]
     for m, om, n in tqdm(jobs, desc="force-response study", disable=not progress):
@@ -383,9 +383,9 @@ def fixed_point_differences(case, models=("CNDM", "INDM", "CNDM+shift"), referen
                             n_modes: int = 4) -> dict:
     """Steady amplitude of every model at fixed (Omega, w0) (orbit reached from the linear orbit)
     and its relative difference to the reference model."""
-    from .dynamics import DynamicsSettings, rom_response
+    from .dynamics import settings_of, rom_response
 
-    settings = DynamicsSettings.from_case(case)
+    settings = settings_of(case)
     roms = {m: study_rom(case, m, n_modes) for m in (reference,) + tuple(models)}
     out = {"reference": reference, "n_modes": n_modes, "points": []}
     for om, w0 in points:

@@ -29,7 +29,7 @@ import numpy as np
 
 from validate.results import Provenance, SweepResult
 
-from .dynamics import DynamicsSettings, Orbit, _scaled_norm, fine_extrema, linear_guess, settle_and_shoot, shoot
+from .dynamics import RomSettings, settings_of, Orbit, _scaled_norm, fine_extrema, linear_guess, settle_and_shoot, shoot
 from .rom import PolyRom
 
 
@@ -135,7 +135,7 @@ def _pass_or_fold(rom, parameter, fixed, prev: list[_Point], value, settings, la
     return None, (stable_lams[-1] if stable_lams else last.value), reason
 
 
-def sweep(rom: PolyRom, parameter: str, values, fixed: float, *, settings: DynamicsSettings | None = None,
+def sweep(rom: PolyRom, parameter: str, values, fixed: float, *, settings: RomSettings | None = None,
           x0=None, progress: bool = True, provenance: Provenance | None = None,
           direction: str | None = None, desc: str | None = None) -> SweepResult:
     """Steady states along ``values`` of ``parameter`` ("omega" with w0 = ``fixed``, or "w0" with
@@ -159,7 +159,7 @@ def sweep(rom: PolyRom, parameter: str, values, fixed: float, *, settings: Dynam
     """
     from tqdm.auto import tqdm
 
-    settings = settings or DynamicsSettings()
+    settings = settings or RomSettings()
     values = np.asarray(values, dtype=float)
     if direction is None:
         direction = "up" if len(values) < 2 or values[-1] >= values[0] else "down"
@@ -307,7 +307,7 @@ def linear_peak(modes, c: float, w0: float, lo: float, hi: float) -> tuple[float
 
 def mode_count_study(case, model: str, n_values=(1, 2, 3, 4, 5, 6), *, w0: float, lo: float, hi: float,
                      points: int, direction: str = "both", terms: str = "both", progress: bool = True,
-                     settings: DynamicsSettings | None = None) -> dict[int, dict]:
+                     settings: RomSettings | None = None) -> dict[int, dict]:
     """Figs. 4, 5 (frequency sweeps) for n = 1..6 modes of one model.
 
     Returns {n: {"up": SweepResult, "down": SweepResult (per ``direction``), "hysteresis": dict,
@@ -316,8 +316,8 @@ def mode_count_study(case, model: str, n_values=(1, 2, 3, 4, 5, 6), *, w0: float
     from .models import build_rom
     from .modes import modes_from_case
 
-    settings = settings or DynamicsSettings.from_case(case)
-    c = 0.0 if case.damping.model == "none" else case.damping.c
+    settings = settings or settings_of(case)
+    c = case.damping.c
     out = {}
     for n in n_values:
         rom = build_rom(case, model, n, terms)

@@ -113,9 +113,9 @@ def test_bad_profile_exits_2(capsys):
 
 
 def test_evaluate_limits():
-    ms = [Metric("freq_re_pct_max", 0.01, "%", "", ""), Metric("mac_min", 0.999, "", "", ""),
-          Metric("steady_amp_rel_err_pct_max_CNDM", 5.0, "%", "", ""),
-          Metric("orbit_err_pct_max_INDM", None, "%", "", "", "no FE")]
+    ms = [Metric("freq_re_pct_max", 0.01), Metric("mac_min", 0.999),
+          Metric("steady_amp_rel_err_pct_max_CNDM", 5.0),
+          Metric("orbit_err_pct_max_INDM", None, "no FE")]
     thr = {"freq_re_pct_max": 0.01, "mac_min": 0.9995, "orbit_err_pct_max_INDM": 10.0,
            "steady_vel_rel_err_pct_max_LAGRANGE": 1.0}
     v = {x.key: x for x in evaluate(ms, thr)}

@@ -3,7 +3,7 @@
 Nothing here runs a solver: every function takes results (:mod:`validate.results`) and returns
 numbers. :func:`compare` turns a :class:`validate.pipeline.CaseResults` into a
 :class:`Comparison`: pandas tables for the report and a flat list of :class:`Metric` whose keys
-are the threshold keys of the case file (:data:`validate.case.THRESHOLD_KEYS`).
+are the threshold keys of the case file (:data:`validate.case.METRICS`).
 
 Definitions (section numbers of chen2022):
 
@@ -26,7 +26,8 @@ from typing import Any, Iterable
 import numpy as np
 import pandas as pd
 
-from .profiles import ROM_VARIANTS
+from .case import METRICS, MODELS
+from .case.metrics import STEADY_PREFIXES
 from .results import ModalResult, ResponseResult, mac
 from .signals import harmonics as _harmonics
 from .signals import last_periods, steady_state
@@ -37,16 +38,30 @@ ORDERS = (0, 1, 2, 3, 4, 5)
 
 @dataclass(frozen=True)
 class Metric:
-    """One number of the comparison. ``value`` is ``None`` when its data are missing
-    (``reason`` says why). A metric whose ``key`` ends in ``_max`` passes at or below its
+    """One number of the comparison, a metric of the registry (:data:`validate.case.METRICS`,
+    which gives its description, unit and group). ``value`` is ``None`` when its data are
+    missing (``reason`` says why). A metric whose ``key`` ends in ``_max`` passes at or below its
     threshold, one ending in ``_min`` at or above it."""
 
     key: str
     value: float | None
-    unit: str
-    description: str
-    section: str
     reason: str = ""
+
+    @property
+    def spec(self):
+        return METRICS[self.key]
+
+    @property
+    def unit(self) -> str:
+        return self.spec.unit
+
+    @property
+    def description(self) -> str:
+        return self.spec.description
+
+    @property
+    def section(self) -> str:
+        return self.spec.group
 
     def as_dict(self) -> dict:
         return {"key": self.key, "value": self.value, "unit": self.unit, "description": self.description,
@@ -200,7 +215,7 @@ def steady_table(points, reference) -> pd.DataFrame:
     rows = []
     for p in points:
         paper = _paper_steady(reference, p.omega, p.w0)
-        models = [(m, p.rom[m]) for m in ROM_VARIANTS if m in p.rom] + ([("FE", p.fe)] if p.fe else [])
+        models = [(m, p.rom[m]) for m in MODELS if m in p.rom] + ([("FE", p.fe)] if p.fe else [])
         for name, r in models:
             row = {"point": p.label or p.name, "omega": p.omega, "w0": p.w0, "model": name,
                    "amp": r.amplitude, "vel_amp": velocity_amplitude(r), "h1": r.harmonics.get(1, np.nan),
@@ -250,7 +265,7 @@ def harmonics_table(points) -> pd.DataFrame:
     """Amplitudes of 0..5 x Omega in the beam-2 tip displacement, per point and model."""
     rows = []
     for p in points:
-        for name, r in [(m, p.rom[m]) for m in ROM_VARIANTS if m in p.rom] + ([("FE", p.fe)] if p.fe else []):
+        for name, r in [(m, p.rom[m]) for m in MODELS if m in p.rom] + ([("FE", p.fe)] if p.fe else []):
             h = _harmonics(r.t, r.channels["tip"], r.omega, max(1, min(r.periods, _whole_periods(r))), ORDERS)
             rows.append({"point": p.label or p.name, "model": name, **{f"h{k}": h[k] for k in ORDERS}})
     return pd.DataFrame(rows)
@@ -275,7 +290,7 @@ def poincare(r: ResponseResult) -> tuple[np.ndarray, np.ndarray]:
 def jumps_table(sweeps: dict) -> pd.DataFrame:
     """Jump frequencies of every ROM sweep (rad/s)."""
     rows = []
-    for model in ROM_VARIANTS:
+    for model in MODELS:
         for s in sweeps.get(model, []):
             rows.append({"model": model, "direction": s.direction, "w0": s.fixed,
                          "jumps": " ".join(f"{j:.4f}" for j in s.jumps) or "-",
@@ -308,16 +323,15 @@ def compare(results) -> Comparison:
     if gm is not None or fe is not None:
         ft = frequency_table(gm, fe, ref)
         cmp.tables["frequencies"] = ft
-        M = (lambda k, v, u, d, why="": cmp.metrics.append(Metric(k, v, u, d, "frequencies", why)))
-        M("paper_freq_re_pct_max", _max_abs(ft.re_gmm_paper_gmm_pct) if gm is not None else None, "%",
-          "max Re of GMM vs the paper's GMM column (Table 1)", "" if gm is not None else missing_gmm)
-        M("paper_fem_freq_re_pct_max", _max_abs(ft.re_gmm_paper_fem_pct) if gm is not None else None, "%",
-          "max Re of GMM vs the paper's ANSYS column (the paper: 0.1192 %)", "" if gm is not None else missing_gmm)
+        M = (lambda k, v, why="": cmp.metrics.append(Metric(k, v, why)))
+        M("paper_freq_re_pct_max", _max_abs(ft.re_gmm_paper_gmm_pct) if gm is not None else None,
+          "" if gm is not None else missing_gmm)
+        M("paper_fem_freq_re_pct_max", _max_abs(ft.re_gmm_paper_fem_pct) if gm is not None else None,
+          "" if gm is not None else missing_gmm)
         ok = gm is not None and fe is not None
-        M("freq_re_pct_max", _max_abs(ft.re_gmm_fe_pct) if ok else None, "%",
-          "max Re of GMM vs this project's FE model", "" if ok else missing_fe)
-        M("fe_paper_fem_freq_re_pct_max", _max_abs(ft.re_fe_paper_fem_pct) if fe is not None else None, "%",
-          "max Re of this project's FE model vs the paper's ANSYS column", "" if fe is not None else missing_fe)
+        M("freq_re_pct_max", _max_abs(ft.re_gmm_fe_pct) if ok else None, "" if ok else missing_fe)
+        M("fe_paper_fem_freq_re_pct_max", _max_abs(ft.re_fe_paper_fem_pct) if fe is not None else None,
+          "" if fe is not None else missing_fe)
         if ok:
             m = mac_matrix(gm, fe)
             cmp.extra["mac"] = m
@@ -325,10 +339,8 @@ def compare(results) -> Comparison:
             off = m[:k, :k] - np.diag(np.diag(m[:k, :k]))
             cmp.tables["mac"] = pd.DataFrame(m, index=[f"GMM {i + 1}" for i in range(m.shape[0])],
                                              columns=[f"FE {j + 1}" for j in range(m.shape[1])])
-        M("mac_min", float(np.min(np.diag(m[:k, :k]))) if ok else None, "",
-          "min diagonal MAC of GMM vs FE mode shapes", "" if ok else missing_fe)
-        M("mac_offdiag_max", float(np.max(off)) if ok else None, "",
-          "max off-diagonal MAC of GMM vs FE mode shapes", "" if ok else missing_fe)
+        M("mac_min", float(np.min(np.diag(m[:k, :k]))) if ok else None, "" if ok else missing_fe)
+        M("mac_offdiag_max", float(np.max(off)) if ok else None, "" if ok else missing_fe)
 
     if results.steady:
         st = steady_table(results.steady, ref)
@@ -345,19 +357,14 @@ def compare(results) -> Comparison:
     return cmp
 
 
-#: per-variant steady-state metrics: (key prefix, column of the steady table, unit, description)
-STEADY_METRICS = (
-    ("steady_amp_rel_err_pct_max", "amp_rel_err_pct", "%",
-     "max |A - A_FE| / A_FE, beam-2 tip displacement amplitude (the paper's Fig. 6 measure)"),
-    ("steady_vel_rel_err_pct_max", "vel_rel_err_pct", "%",
-     "max |A' - A'_FE| / A'_FE, beam-2 tip velocity amplitude (the paper's Fig. 6 measure)"),
-    ("steady_h1_rel_err_pct_max", "h1_rel_err_pct", "%",
-     "max |H1 - H1_FE*| / H1_FE*, first harmonic against the FE run's extrapolated steady limit"),
-    ("steady_mean_err_pct_max", "mean_err_pct", "%",
-     "max |mean - mean_FE| / A_FE, beam-2 tip mean offset"),
-    ("orbit_err_pct_max", "orbit_err_pct", "%",
-     "max over the period of |u - u_FE| / A_FE at equal excitation phase (phase-aware)"),
-)
+#: the steady table column behind each per-model steady metric (:data:`validate.case.metrics.STEADY_PREFIXES`)
+STEADY_COLUMNS = {
+    "steady_amp_rel_err_pct_max": "amp_rel_err_pct",
+    "steady_vel_rel_err_pct_max": "vel_rel_err_pct",
+    "steady_h1_rel_err_pct_max": "h1_rel_err_pct",
+    "steady_mean_err_pct_max": "mean_err_pct",
+    "orbit_err_pct_max": "orbit_err_pct",
+}
 
 
 def _why(results, fragment: str, default: str) -> str:
@@ -370,61 +377,52 @@ def _steady_metrics(results, st: pd.DataFrame, fc: pd.DataFrame, cmp: Comparison
     points = results.steady
     no_fe = next((_why(results, f"FE steady state at {p.name}", "no FE steady state") for p in points
                   if p.fe is None), None)
-    for model in ROM_VARIANTS:
+    for model in MODELS:
         rows = st[st.model == model] if "model" in st else st.iloc[0:0]
         why_rom = _why(results, f"ROM {model} steady state", f"no {model} steady state")
-        for prefix, col, unit, desc in STEADY_METRICS:
+        for prefix, col in STEADY_COLUMNS.items():
             key = f"{prefix}_{model}"
             if rows.empty or len(rows) < len(points):
-                cmp.metrics.append(Metric(key, None, unit, f"{desc} ({model})", "steady state", why_rom))
+                cmp.metrics.append(Metric(key, None, why_rom))
             elif no_fe is not None or col not in rows:
-                cmp.metrics.append(Metric(key, None, unit, f"{desc} ({model})", "steady state",
-                                          no_fe or "no FE steady state"))
+                cmp.metrics.append(Metric(key, None, no_fe or "no FE steady state"))
             else:
-                cmp.metrics.append(Metric(key, _max_abs(rows[col]), unit, f"{desc} ({model})", "steady state"))
+                cmp.metrics.append(Metric(key, _max_abs(rows[col])))
     why = no_fe or "no FE steady state"
     main = fc[fc.run == "main"] if not fc.empty else fc
     cmp.metrics.append(Metric(
         "fe_settling_remaining_pct_max", _max_abs(main.remaining * 100.0) if no_fe is None and not main.empty else None,
-        "%", "FE settling: predicted distance of the last window from the steady state (extrapolated)",
-        "FE model", "" if no_fe is None else why))
-    for run, key, desc in (("second start", "fe_start_spread_pct_max",
-                            "FE start independence: |H1* from another ROM's orbit - H1*| / H1*"),
-                           ("refined", "fe_refinement_change_pct_max",
-                            "FE discretization: |H1* with 2x elements, h/2 - H1*| / H1*")):
+        "" if no_fe is None else why))
+    for run, key in (("second start", "fe_start_spread_pct_max"), ("refined", "fe_refinement_change_pct_max")):
         rows = fc[fc.run == run] if not fc.empty else fc
         if no_fe is None and len(rows) == len(points) and len(points):
-            cmp.metrics.append(Metric(key, _max_abs(rows.h1_limit_diff_pct), "%", desc, "FE model"))
+            cmp.metrics.append(Metric(key, _max_abs(rows.h1_limit_diff_pct)))
         else:
             enabled = (results.profile.fe_check_start if run == "second start" else results.profile.fe_refine)
             reason = (why if no_fe else _why(results, f"FE {'start-independence' if run == 'second start' else 'refinement'} check",
                                               "check failed")) if enabled else f"not run by profile {results.profile.name}"
-            cmp.metrics.append(Metric(key, None, "%", desc, "FE model", reason))
+            cmp.metrics.append(Metric(key, None, reason))
 
 
 def _compare_slewing(results, cmp: Comparison) -> None:
     """Slewing cases (issue 6): every measure of ``validate.slewing.slewing_metrics`` as a metric
     (the aggregates, ``validate.slewing.AGGREGATES``, are the ones the case's [thresholds] limit),
     the per-run table and the ROM (a) / ROM (b) coefficient table."""
-    try:
-        from .slewing import AGGREGATES
-    except ImportError:
-        AGGREGATES = {}
+    from .slewing import AGGREGATES, slewing_metrics
+
     why = "; ".join(sorted({m.reason for m in results.missing})) or "its runs are missing"
     if results.slewing is None:
-        for key, desc in AGGREGATES.items():
-            cmp.metrics.append(Metric(key, None, "", desc, "slewing", why))
+        for key in AGGREGATES:
+            cmp.metrics.append(Metric(key, None, why))
         return
-    from .pipeline import require
-
-    values = require("slewing_metrics")(results.slewing)
+    values = slewing_metrics(results.slewing)
     limited = results.case.thresholds.values
-    for key, desc in AGGREGATES.items():
+    for key in AGGREGATES:
         v = values.get(key)
         if v is None and key not in limited:
             continue            # does not apply to this case (e.g. the null measure of a coupled case)
-        cmp.metrics.append(Metric(key, None if v is None or not np.isfinite(v) else float(v), "", desc,
-                                  "slewing", "" if v is not None else why))
+        cmp.metrics.append(Metric(key, None if v is None or not np.isfinite(v) else float(v),
+                                  "" if v is not None else why))
     rows = []
     for key, v in values.items():
         if key in AGGREGATES:
@@ -450,9 +448,9 @@ def _compare_slewing(results, cmp: Comparison) -> None:
 def side_by_side_variants(cmp: Comparison, a: str, b: str) -> pd.DataFrame:
     """The per-variant metrics of two ROM variants of one comparison, one row per measure."""
     rows = []
-    for prefix, _, unit, desc in STEADY_METRICS:
+    for prefix, desc in STEADY_PREFIXES.items():
         ma, mb = cmp.metric(f"{prefix}_{a}"), cmp.metric(f"{prefix}_{b}")
-        rows.append({"metric": prefix, "unit": unit, a: None if ma is None else ma.value,
+        rows.append({"metric": prefix, "unit": METRICS[f"{prefix}_{a}"].unit, a: None if ma is None else ma.value,
                      b: None if mb is None else mb.value, "what": desc})
     st = cmp.tables.get("steady_state")
     if st is not None and not st.empty:

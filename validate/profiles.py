@@ -128,7 +128,7 @@ def get_profile(name: str, tweaks: Iterable[str] = ()) -> Profile:
     name and lists the tweaks (:attr:`Profile.label`); every tweak lands in the cache keys of
     what it changes.
     """
-    from .case import _parse_value
+    from .case import parse_value
     from .cli import UserError
 
     try:
@@ -146,7 +146,7 @@ def get_profile(name: str, tweaks: Iterable[str] = ()) -> Profile:
         key = key.strip()
         if not eq or not key:
             raise UserError(f"--profile-set {item!r}: expected KEY=VALUE, e.g. sweep_points=9")
-        value = _parse_value(text.strip())
+        value = parse_value(text.strip())
         head, dot, sub = key.partition(".")
         if head in ("fe_modal", "fe_response") and dot and sub:
             changes[head] = {**changes.get(head, dict(getattr(prof, head))), sub: value}

@@ -1,0 +1,66 @@
+"""Case files: one TOML description of a structure for every model (the shared layer).
+
+A case file is read with :mod:`tomllib`, optionally modified by ``--set KEY=VALUE`` overrides,
+validated, and returned as a frozen :class:`Case` in SI units. Every problem raises
+:class:`CaseError` whose one-line message names the file, the key path, the value found and
+what was expected.
+
+This package is part of the shared layer (with :mod:`validate.results`, :mod:`validate.signals`
+and :mod:`validate.motor`): it imports neither :mod:`gmm` nor :mod:`fem` nor the rest of
+:mod:`validate`, so both sides build their models from the same :class:`Case`
+(``tests/test_architecture.py`` enforces it).
+
+Modules: :mod:`.reader` (TOML tables, errors, overrides), :mod:`.structure` (materials,
+sections, beams, topology, damping, excitation, response, reference), :mod:`.settings`
+(``[gmm]``, ``[rom]``, ``[fem]``), :mod:`.slewing` (the slewing-beam tables), :mod:`.metrics`
+(the metric registry and ``[thresholds]``), :mod:`.load` (:class:`Case`, :func:`load_case`).
+
+Schema (keys in brackets are optional, defaults in parentheses)::
+
+    [case]        name, [title], [description], [source]
+    [materials.<name>]  E (Pa), density (kg/m^3), [nu] (0.3)
+    [sections.<name>]   shape = "rectangle", b (m, out of plane), h (m, in the bending plane)
+    [[beams]]     name, length (m), material, section, start ("base" | "<beam>.end"),
+                  direction_deg (angle of the beam axis from +x, counter-clockwise)
+    [damping]     model = "distributed_viscous" (eq. 13) | "none", c (N s/m^2)
+    [excitation]  kind = "base_displacement", along (beam name), w0 (m, list), omega (rad/s, list),
+                  [[excitation.points]] omega, w0, [label]
+    [response]    beam, point = "end", component = "transverse"
+    [reference]   source, [frequencies_gmm], [frequencies_fem] (rad/s), [notes],
+                  [steady_state] table of named paper figures
+    [gmm]         modes (8), scan_points_per_root (64), quadrature_points (24), panels (4)
+    [rom]         see :class:`RomSettings` (ROM dynamics, sweeps)
+    [fem]         see :class:`FemSettings`
+    [thresholds]  keys of :data:`METRICS`
+
+Slewing cases (all four tables or none, one beam with start = "hub")::
+
+    [hub]         inertia (I_shaft, kg m^2), [radius] (0 m), [gear_ratios] ([1])
+    [motor]       resistance, inductance, torque_constant, back_emf_constant, rotor_inertia,
+                  [viscous_friction] (0), see :class:`Motor`
+    [voltage]     kind = "trapezoid": u_max, [delay] (0), ramp_up, [hold] (0), ramp_down (s);
+                  kind = "piecewise_linear": times, values (0 V at both ends)
+    [slewing]     [beam], [rom_rtol], [fem_spectral_radius], [fem_newton_tolerance], [null_check];
+                  [slewing.full] t_end, [output_step], [rom_modes], [fem_elements], [fem_step];
+                  [slewing.fast] the same keys (defaults: those of full); [slewing.paper] see
+                  :class:`PaperReading`
+    [assumptions] one labeled string per value the source leaves open (any case)
+
+Every table any part of the project reads is declared here, so that an unknown key anywhere is
+an error; a new section gets a frozen dataclass and a reader in the module of its concern.
+"""
+from .load import Case, build_case, load_case
+from .metrics import METRICS, MODELS, THRESHOLD_KEYS, Metric, Thresholds
+from .reader import CaseError, Table, apply_overrides, content_hash, describe, parse_value
+from .settings import FemSettings, GmmSettings, RomSettings
+from .slewing import Hub, Motor, PaperReading, Slewing, SlewingRun, Voltage
+from .structure import (Beam, Damping, Excitation, Material, Reference, Response, Section, SteadyPoint,
+                        TeeRoles, tee_roles)
+
+__all__ = [
+    "Beam", "Case", "CaseError", "Damping", "Excitation", "FemSettings", "GmmSettings", "Hub", "METRICS",
+    "MODELS", "Material", "Metric", "Motor", "PaperReading", "Reference", "Response", "RomSettings",
+    "Section", "Slewing", "SlewingRun", "SteadyPoint", "THRESHOLD_KEYS", "Table", "TeeRoles", "Thresholds",
+    "Voltage", "apply_overrides", "build_case", "content_hash", "describe", "load_case", "parse_value",
+    "tee_roles",
+]

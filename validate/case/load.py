@@ -1,0 +1,126 @@
+"""The validated :class:`Case` and the two ways to get one: :func:`load_case` (a file plus
+``--set`` overrides) and :func:`build_case` (a raw dict).
+"""
+from __future__ import annotations
+
+import copy
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+from .metrics import Thresholds, read_thresholds
+from .reader import CaseError, Table, apply_overrides, content_hash
+from .settings import FemSettings, GmmSettings, RomSettings, read_fem, read_gmm, read_rom
+from .slewing import Hub, Motor, Slewing, Voltage, read_slewing
+from .structure import (Beam, Damping, Excitation, Material, Reference, Response, Section,
+                        read_beams, read_damping, read_excitation, read_materials, read_reference,
+                        read_response, read_sections)
+
+
+@dataclass(frozen=True)
+class Case:
+    """A validated case. Lengths in m, forces in N, times in s, angles in rad unless
+    a name says otherwise."""
+
+    name: str
+    path: str
+    title: str
+    description: str
+    source: str
+    materials: Mapping[str, Material]
+    sections: Mapping[str, Section]
+    beams: tuple[Beam, ...]
+    damping: Damping
+    excitation: Excitation | None
+    response: Response | None
+    reference: Reference
+    gmm: GmmSettings
+    fem: FemSettings
+    thresholds: Thresholds
+    raw: Mapping[str, Any] = field(repr=False, compare=False, default_factory=dict)
+    rom: RomSettings = field(default_factory=RomSettings)
+    # slewing cases; None for the T-beam
+    hub: Hub | None = None
+    motor: Motor | None = None
+    voltage: Voltage | None = None
+    slewing: Slewing | None = None
+    assumptions: Mapping[str, str] = field(default_factory=dict)
+
+    def beam(self, name: str) -> Beam:
+        for b in self.beams:
+            if b.name == name:
+                return b
+        raise KeyError(name)
+
+    def beam_index(self, name: str) -> int:
+        return [b.name for b in self.beams].index(name)
+
+    def children(self, name: str) -> tuple[Beam, ...]:
+        return tuple(b for b in self.beams if b.parent == name)
+
+    def hash(self) -> str:
+        """SHA-256 of the validated case content (after overrides), independent of
+        key order and of the file path: the cache key of every result."""
+        return content_hash(self.raw)
+
+
+def build_case(data: Mapping[str, Any], file: str) -> Case:
+    """Validate a raw case dict (already overridden) and return the :class:`Case`."""
+    top = Table(data, "", file)
+    head = top.table("case")
+    name = head.str("name")
+    title = head.str("title", "")
+    description = head.str("description", "")
+    source = head.str("source", "")
+    head.finish()
+
+    materials = read_materials(top)
+    sections = read_sections(top)
+    beams = read_beams(top, materials, sections)
+    damping = read_damping(top)
+    excitation = read_excitation(top, beams)
+    response = read_response(top, beams)
+    reference = read_reference(top)
+    gmm = read_gmm(top)
+    rom = read_rom(top)
+    fem = read_fem(top, len(beams))
+    thresholds = read_thresholds(top)
+    slewing = read_slewing(top, beams, damping)
+
+    top.finish()
+
+    return Case(name=name, path=file, title=title, description=description, source=source,
+                materials=materials, sections=sections, beams=beams, damping=damping,
+                excitation=excitation, response=response, reference=reference, gmm=gmm, fem=fem,
+                thresholds=thresholds, rom=rom, raw=copy.deepcopy(dict(data)), **slewing)
+
+
+def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
+    """Read, override and validate a case file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML case file.
+    overrides : iterable of str
+        ``KEY=VALUE`` strings as given to ``--set``.
+
+    Raises
+    ------
+    CaseError
+        On an unreadable file, a TOML syntax error, or any invalid value.
+    """
+    file = str(path)
+    try:
+        text = Path(path).read_bytes()
+    except OSError as exc:
+        raise CaseError(f"{file}: cannot read the case file ({exc.strerror}); expected a readable TOML file") from None
+    try:
+        data = tomllib.loads(text.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise CaseError(f"{file}: not UTF-8 text; expected a TOML file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise CaseError(f"{file}: TOML syntax error ({exc}); expected valid TOML") from None
+    data = apply_overrides(data, overrides, file)
+    return build_case(data, file)

@@ -1,0 +1,217 @@
+"""Reading TOML tables key by key, with one-line errors; ``--set`` overrides.
+
+Every problem raises :class:`CaseError`, whose one-line message names the file, the key path,
+the value found and what was expected. :class:`Table` remembers which keys were read, so a
+misspelled key is an error, never silently ignored.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+import tomllib
+from typing import Any, Iterable, Mapping
+
+
+class CaseError(ValueError):
+    """A case file (or an override of it) is not valid.
+
+    The message is one line: ``<file>: <key path>: <what was found>; expected <what>``.
+    """
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+#: a default meaning "this key must be given"
+REQUIRED = object()
+
+
+def describe(value: Any) -> str:
+    if isinstance(value, str):
+        return repr(value)
+    if isinstance(value, Mapping):
+        return "a table"
+    if isinstance(value, list):
+        return f"a list of {len(value)}"
+    return repr(value)
+
+
+class Table:
+    """Read keys of one TOML table, remembering which were used.
+
+    ``finish()`` raises on every key that no reader asked for, so misspelled keys
+    never pass silently.
+    """
+
+    def __init__(self, data: Any, path: str, file: str):
+        self.file = file
+        self.path = path
+        if not isinstance(data, Mapping):
+            raise self.error_at(path, f"found {describe(data)}", "a table")
+        self.data = data
+        self.used: set[str] = set()
+
+    def key(self, name: str) -> str:
+        return f"{self.path}.{name}" if self.path else name
+
+    def error_at(self, keypath: str, found: str, expected: str) -> CaseError:
+        return CaseError(f"{self.file}: {keypath}: {found}; expected {expected}")
+
+    def error(self, name: str, value: Any, expected: str) -> CaseError:
+        return self.error_at(self.key(name), f"found {describe(value)}", expected)
+
+    def has(self, name: str) -> bool:
+        return name in self.data
+
+    def raw(self, name: str, default: Any = REQUIRED) -> Any:
+        self.used.add(name)
+        if name not in self.data:
+            if default is REQUIRED:
+                raise self.error_at(self.key(name), "missing", "this key to be given")
+            return default
+        return self.data[name]
+
+    def str(self, name: str, default: Any = REQUIRED, choices: Iterable[str] | None = None) -> str:
+        value = self.raw(name, default)
+        if value is default and default is not REQUIRED:
+            return value
+        if not isinstance(value, str):
+            raise self.error(name, value, "a string")
+        if choices is not None and value not in choices:
+            raise self.error(name, value, "one of " + ", ".join(repr(c) for c in choices))
+        return value
+
+    def float(self, name: str, default: Any = REQUIRED, positive: bool = False,
+              nonnegative: bool = False, below: float | None = None) -> float:
+        value = self.raw(name, default)
+        if value is default and default is not REQUIRED:
+            return value
+        return self._check_number(self.key(name), value, positive, nonnegative, below)
+
+    def int(self, name: str, default: Any = REQUIRED, minimum: int | None = None) -> int:
+        value = self.raw(name, default)
+        if value is default and default is not REQUIRED:
+            return value
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(name, value, "an integer")
+        if minimum is not None and value < minimum:
+            raise self.error(name, value, f"an integer >= {minimum}")
+        return value
+
+    def bool(self, name: str, default: Any = REQUIRED) -> bool:
+        value = self.raw(name, default)
+        if value is default and default is not REQUIRED:
+            return value
+        if not isinstance(value, bool):
+            raise self.error(name, value, "true or false")
+        return value
+
+    def floats(self, name: str, default: Any = REQUIRED, positive: bool = False,
+               nonnegative: bool = False, length: int | None = None) -> tuple[float, ...]:
+        value = self.raw(name, default)
+        if value is default and default is not REQUIRED:
+            return value
+        if not isinstance(value, list):
+            raise self.error(name, value, "a list of numbers")
+        if length is not None and len(value) != length:
+            raise self.error(name, value, f"a list of {length} numbers")
+        return tuple(self._check_number(f"{self.key(name)}.{i}", v, positive, nonnegative, None)
+                     for i, v in enumerate(value))
+
+    def table(self, name: str, default: Any = REQUIRED) -> "Table":
+        value = self.raw(name, default)
+        if value is default and default is not REQUIRED:
+            value = {}
+        return Table(value, self.key(name), self.file)
+
+    def tables(self, name: str, default: Any = REQUIRED) -> list["Table"]:
+        value = self.raw(name, default)
+        if value is default and default is not REQUIRED:
+            value = []
+        if not isinstance(value, list):
+            raise self.error(name, value, "an array of tables ([[...]])")
+        return [Table(v, f"{self.key(name)}.{i}", self.file) for i, v in enumerate(value)]
+
+    def _check_number(self, keypath, value, positive, nonnegative, below) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error_at(keypath, f"found {describe(value)}", "a number")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.error_at(keypath, f"found {value!r}", "a finite number")
+        if positive and value <= 0:
+            raise self.error_at(keypath, f"found {value!r}", "a positive number")
+        if nonnegative and value < 0:
+            raise self.error_at(keypath, f"found {value!r}", "a number >= 0")
+        if below is not None and value >= below:
+            raise self.error_at(keypath, f"found {value!r}", f"a number < {below}")
+        return value
+
+    def finish(self) -> None:
+        unknown = [k for k in self.data if k not in self.used]
+        if unknown:
+            k = unknown[0]
+            raise self.error_at(self.key(k), f"unknown key (value {describe(self.data[k])})",
+                                "one of " + ", ".join(sorted(self.used)) if self.used else
+                                "no keys in this table")
+
+
+# --------------------------------------------------------------------------- overrides
+
+
+def parse_value(text: str) -> Any:
+    """A TOML value (number, bool, string, array); bare words are strings."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_overrides(data: dict, overrides: Iterable[str], file: str) -> dict:
+    """Apply ``KEY=VALUE`` overrides to a raw case dict (a deep copy is returned).
+
+    KEY is a dotted path; integers index arrays of tables counting from 0
+    (``beams.1.length=0.35``). A new key may be created in an existing table;
+    whether it is valid is decided by the schema afterwards.
+    """
+    data = copy.deepcopy(data)
+    for item in overrides:
+        if "=" not in item:
+            raise CaseError(f"{file}: --set {item!r}: no '='; expected KEY=VALUE, e.g. damping.c=0.01")
+        key, text = item.split("=", 1)
+        key = key.strip()
+        parts = key.split(".")
+        if not key or any(p == "" for p in parts):
+            raise CaseError(f"{file}: --set {item!r}: empty key part; expected a dotted key like beams.1.length")
+        node: Any = data
+        for depth, part in enumerate(parts[:-1]):
+            here = ".".join(parts[: depth + 1])
+            if isinstance(node, list):
+                if not part.isdigit() or int(part) >= len(node):
+                    raise CaseError(f"{file}: {here}: index {part!r} (from --set); expected an index "
+                                    f"0..{len(node) - 1}")
+                node = node[int(part)]
+            elif isinstance(node, dict):
+                if part not in node:
+                    node[part] = {}
+                node = node[part]
+            else:
+                raise CaseError(f"{file}: {here}: found {describe(node)} (from --set); expected a table")
+        last = parts[-1]
+        value = parse_value(text.strip())
+        if isinstance(node, list):
+            if not last.isdigit() or int(last) >= len(node):
+                raise CaseError(f"{file}: {key}: index {last!r} (from --set); expected an index 0..{len(node) - 1}")
+            node[int(last)] = value
+        elif isinstance(node, dict):
+            node[last] = value
+        else:
+            raise CaseError(f"{file}: {key}: parent is {describe(node)} (from --set); expected a table")
+    return data
+
+
+
+def content_hash(obj: Any) -> str:
+    blob = json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()

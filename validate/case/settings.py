@@ -1,0 +1,211 @@
+"""Solver settings of a case, one definition each: ``[gmm]``, ``[rom]`` and ``[fem]``.
+
+:class:`RomSettings` is also what :mod:`gmm.dynamics` integrates with (``case.rom``);
+:class:`FemSettings` what :mod:`fem` builds and integrates with.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from .reader import Table
+
+
+@dataclass(frozen=True)
+class GmmSettings:
+    """Settings of the global mode method.
+
+    ``scan_points_per_root``: grid points per expected root spacing in the bracketing
+    scan of |H(omega)|; ``quadrature_points``: Gauss points per panel; ``panels``:
+    panels per beam for the modal integrals.
+    """
+
+    modes: int = 8
+    scan_points_per_root: int = 64
+    quadrature_points: int = 24
+    panels: int = 4
+
+
+@dataclass(frozen=True)
+class RomSettings:
+    """Settings of the reduced-order-model dynamics (the ``[rom]`` table, read by
+    :mod:`gmm.dynamics` and :mod:`gmm.sweep`; defaults in parentheses).
+
+    ``modes`` (4)
+        Global modes of a ROM when a command is not told (the paper: "at least 4").
+    ``steps_per_period`` (256)
+        Fixed RK4 steps per excitation period (raised automatically to keep h omega_max <= 0.5).
+    ``shooting_tol`` (1e-10)
+        Newton on the period map stops at |P(x) - x| <= tol |x| (norm of (q, q'/Omega)).
+    ``max_newton`` (20)
+        Newton iterations per periodic orbit.
+    ``settle_periods`` (200), ``max_settle_periods`` (4000)
+        Time integration per attempt, and in all, when no stable orbit is found from the start
+        or a sweep jumps to another attractor.
+    ``output_periods`` (4)
+        Whole excitation periods in a returned time history.
+    ``credible_slope`` (0.5 rad)
+        A response whose beam slopes exceed it is flagged as outside the range where the cubic
+        truncation of the ROM is credible.
+    """
+
+    modes: int = 4
+    steps_per_period: int = 256
+    shooting_tol: float = 1e-10
+    max_newton: int = 20
+    settle_periods: int = 200
+    max_settle_periods: int = 4000
+    output_periods: int = 4
+    credible_slope: float = 0.5
+
+
+@dataclass(frozen=True)
+class FemSettings:
+    """Finite-element settings (read by :mod:`fem`; the ``[fem]`` table, defaults in parentheses).
+
+    Model (:mod:`fem.build`):
+
+    ``element`` ("ancf")
+        "ancf": ``ObjectANCFCable2D`` (Euler-Bernoulli, extensible, geometrically exact, C1 cubic
+        elements; converges at 4th order in the element size); "beam2d":
+        ``ObjectBeamGeometricallyExact2D`` (Simo-Reissner: shear deformable with rotary inertia,
+        shear stiffness kappa G A with kappa = 5/6 for the rectangle and G from nu; 2nd order).
+    ``elements_per_beam`` (derived from ``element_length``)
+        One count for every beam, or a list with one count per ``[[beams]]`` entry.
+    ``element_length`` (0.3/16 m for "ancf", 0.3/320 m for "beam2d")
+        Target element length when ``elements_per_beam`` is not given: n_i = ceil(l_i / length).
+    ``axial_stiffness_factor`` (1)
+        EA is multiplied by it; 100 approaches the GMM's inextensible beams (7).
+    ``shear_stiffness_factor``, ``rotary_inertia_factor`` (1, 1; "beam2d" only)
+        kappa G A and rho I are multiplied by them; 100 and 0.01 approach Euler-Bernoulli.
+    ``damping_matrix`` ("consistent")
+        Discretization of the damping (13): "consistent" (the element's interpolation,
+        converges with the element) or "lumped" (nodal dampers, trapezoid rule, 2nd order).
+
+    Transient (:mod:`fem.transient`):
+
+    ``base_motion`` ("prescribed")
+        "prescribed": the clamped end moves by ws(t) = w0 cos(Omega t) in the inertial frame;
+        "inertial": the base is fixed and every element carries the load -rho A ws''(t).
+    ``time_step`` (2.5e-4 s), ``spectral_radius`` (0.9)
+        Fixed step and rho_infinity of exudyn's generalized-alpha integrator.
+    ``newton_residual`` ("increment"), ``newton_tolerance`` (1e-9), ``newton_max_iterations`` (12)
+        Newton convergence test on the increment of the coordinates (exudyn residualMode 1) or on
+        the residual (0), with this relative tolerance (the absolute one is 1e-3 of it).
+    ``steady_periods`` (10), ``steady_tol`` (1e-3), ``t_max`` (60 s)
+        The steady state is measured over the last ``steady_periods`` excitation periods; the
+        run stops when it has converged to ``steady_tol`` or at ``t_max`` of simulated time.
+
+    Modal (:mod:`fem.modal`):
+
+    ``mesh_tolerance`` (1e-5)
+        Mesh-convergence table: element counts are doubled until no omega changes by more
+        than this relative amount.
+    """
+
+    element: str = "ancf"
+    elements_per_beam: tuple[int, ...] = ()
+    element_length: float | None = None
+    axial_stiffness_factor: float = 1.0
+    shear_stiffness_factor: float = 1.0
+    rotary_inertia_factor: float = 1.0
+    damping_matrix: str = "consistent"
+    base_motion: str = "prescribed"
+    time_step: float = 2.5e-4
+    spectral_radius: float = 0.9
+    newton_residual: str = "increment"
+    newton_tolerance: float = 1e-9
+    newton_max_iterations: int = 12
+    steady_periods: int = 10
+    steady_tol: float = 1e-3
+    t_max: float = 60.0
+    mesh_tolerance: float = 1e-5
+
+    def replace(self, file: str = "<fem overrides>", nbeams: int | None = None, **changes) -> "FemSettings":
+        """A copy with ``changes`` (the ``[fem]`` key names), validated like the case file.
+
+        Raises
+        ------
+        CaseError
+            On an unknown key or an invalid value (one line, naming ``file`` and the key).
+        """
+        raw = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
+        if not raw["elements_per_beam"]:
+            del raw["elements_per_beam"]
+        if raw["element_length"] is None:
+            del raw["element_length"]
+        raw.update({k: (list(v) if isinstance(v, tuple) else v) for k, v in changes.items()})
+        if nbeams is None:
+            nbeams = len(raw.get("elements_per_beam") or []) or 0
+        return read_fem(Table({"fem": raw}, "", file), nbeams)
+
+
+def read_fem(top: Table, nbeams: int) -> FemSettings:
+    """The ``[fem]`` table (see :class:`FemSettings` for keys and defaults); ``nbeams`` 0 skips
+    the length check of a list of element counts."""
+    t = top.table("fem", {})
+    d = FemSettings()
+    element = t.str("element", d.element, choices=("ancf", "beam2d"))
+    if t.has("elements_per_beam") and isinstance(t.data["elements_per_beam"], int) \
+            and not isinstance(t.data["elements_per_beam"], bool):
+        n = t.int("elements_per_beam", minimum=1)
+        per_beam = (n,) * nbeams if nbeams else (n,)
+    else:
+        raw = t.raw("elements_per_beam", [])
+        if not isinstance(raw, list) or any(isinstance(v, bool) or not isinstance(v, int) or v < 1 for v in raw):
+            raise t.error("elements_per_beam", raw, "a positive integer or a list of positive integers, one per beam")
+        if raw and nbeams and len(raw) != nbeams:
+            raise t.error("elements_per_beam", raw, f"a list of {nbeams} integers (one per beam)")
+        per_beam = tuple(raw)
+    element_length = t.float("element_length", None, positive=True)
+    factors = {k: t.float(k, 1.0, positive=True)
+               for k in ("axial_stiffness_factor", "shear_stiffness_factor", "rotary_inertia_factor")}
+    damping_matrix = t.str("damping_matrix", d.damping_matrix, choices=("consistent", "lumped"))
+    base_motion = t.str("base_motion", d.base_motion, choices=("prescribed", "inertial"))
+    time_step = t.float("time_step", d.time_step, positive=True)
+    if time_step > 0.01:
+        raise t.error("time_step", time_step, "a step <= 0.01 s (the first period is ~0.2 s)")
+    rho_inf = t.float("spectral_radius", d.spectral_radius, nonnegative=True)
+    if rho_inf >= 1.0:
+        # exudyn's generalized-alpha needs rho_inf < 1 with position-level (index 3) constraints
+        raise t.error("spectral_radius", rho_inf, "a number in [0, 1) (1 is not allowed with the clamp constraints)")
+    residual = t.str("newton_residual", d.newton_residual, choices=("increment", "residual"))
+    tol = t.float("newton_tolerance", d.newton_tolerance, positive=True, below=0.1)
+    iters = t.int("newton_max_iterations", d.newton_max_iterations, minimum=2)
+    periods = t.int("steady_periods", d.steady_periods, minimum=1)
+    steady_tol = t.float("steady_tol", d.steady_tol, positive=True, below=1.0)
+    t_max = t.float("t_max", d.t_max, positive=True)
+    mesh_tol = t.float("mesh_tolerance", d.mesh_tolerance, positive=True, below=0.1)
+    t.finish()
+    return FemSettings(element=element, elements_per_beam=per_beam, element_length=element_length,
+                       base_motion=base_motion, time_step=time_step, spectral_radius=rho_inf,
+                       newton_residual=residual, newton_tolerance=tol, newton_max_iterations=iters,
+                       steady_periods=periods, steady_tol=steady_tol, t_max=t_max,
+                       mesh_tolerance=mesh_tol, damping_matrix=damping_matrix, **factors)
+
+
+#: Threshold keys ``gmmval check`` knows; any other key in [thresholds] is an error
+
+def read_rom(top: Table) -> RomSettings:
+    t = top.table("rom", {})
+    d = RomSettings()
+    rom = RomSettings(modes=t.int("modes", d.modes, minimum=1),
+                      steps_per_period=t.int("steps_per_period", d.steps_per_period, minimum=16),
+                      shooting_tol=t.float("shooting_tol", d.shooting_tol, positive=True, below=1.0),
+                      max_newton=t.int("max_newton", d.max_newton, minimum=1),
+                      settle_periods=t.int("settle_periods", d.settle_periods, minimum=1),
+                      max_settle_periods=t.int("max_settle_periods", d.max_settle_periods, minimum=1),
+                      output_periods=t.int("output_periods", d.output_periods, minimum=1),
+                      credible_slope=t.float("credible_slope", d.credible_slope, positive=True))
+    t.finish()
+    return rom
+
+
+def read_gmm(top: Table) -> GmmSettings:
+    g = top.table("gmm", {})
+    d = GmmSettings()
+    gmm = GmmSettings(modes=g.int("modes", d.modes, minimum=1),
+                      scan_points_per_root=g.int("scan_points_per_root", d.scan_points_per_root, minimum=4),
+                      quadrature_points=g.int("quadrature_points", d.quadrature_points, minimum=4),
+                      panels=g.int("panels", d.panels, minimum=1))
+    g.finish()
+    return gmm

@@ -1,0 +1,327 @@
+"""The structure of a case: materials, sections, beams and their topology, damping,
+excitation, the response point and the paper's reference numbers.
+
+Beams form a planar tree; a beam's ``start`` is ``"base"`` (clamped to the moving base) or
+``"<beam>.end"``. The T topology of chen2022 is recognised by :func:`tee_roles`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Mapping
+
+from .reader import CaseError, Table
+
+if TYPE_CHECKING:
+    from .load import Case
+
+
+# --------------------------------------------------------------------------- dataclasses
+
+
+@dataclass(frozen=True)
+class Material:
+    """Isotropic elastic material. ``E`` in Pa, ``density`` in kg/m^3."""
+
+    name: str
+    E: float
+    density: float
+    nu: float = 0.3
+
+    @property
+    def G(self) -> float:
+        """Shear modulus E / (2 (1 + nu))."""
+        return self.E / (2.0 * (1.0 + self.nu))
+
+
+@dataclass(frozen=True)
+class Section:
+    """Rectangular cross-section; ``h`` lies in the plane of bending, ``b`` out of it."""
+
+    name: str
+    shape: str
+    b: float
+    h: float
+
+    @property
+    def A(self) -> float:
+        return self.b * self.h
+
+    @property
+    def I(self) -> float:
+        """Second moment of area about the out-of-plane axis, b h^3 / 12."""
+        return self.b * self.h**3 / 12.0
+
+    @property
+    def shear_factor(self) -> float:
+        """Timoshenko shear correction factor of a rectangle (5/6)."""
+        return 5.0 / 6.0
+
+
+@dataclass(frozen=True)
+class Beam:
+    """One straight beam of the structure, in its undeformed position.
+
+    ``start`` is ``"base"`` (clamped to the moving base) or ``"<beam>.end"``;
+    ``direction_deg`` is the angle of the beam axis from +x, counter-clockwise.
+    """
+
+    name: str
+    length: float
+    material: Material
+    section: Section
+    start: str
+    direction_deg: float
+
+    @property
+    def rhoA(self) -> float:
+        """Mass per unit length rho*A (the paper's rho_i), kg/m."""
+        return self.material.density * self.section.A
+
+    @property
+    def EI(self) -> float:
+        return self.material.E * self.section.I
+
+    @property
+    def EA(self) -> float:
+        return self.material.E * self.section.A
+
+    @property
+    def GA(self) -> float:
+        """Shear stiffness kappa G A with the section's correction factor."""
+        return self.section.shear_factor * self.material.G * self.section.A
+
+    @property
+    def parent(self) -> str | None:
+        return None if self.start in ("base", "hub") else self.start[: -len(".end")]
+
+
+@dataclass(frozen=True)
+class Damping:
+    """Damping model. ``distributed_viscous`` is the paper's (13): a force -c v_dot per
+    unit length on the transverse velocity of every beam relative to the base; ``none``: no
+    damping. ``c`` is the coefficient every model uses: it is 0 for ``none`` (the reader
+    rejects a non-zero c there, so there is one rule for every case kind)."""
+
+    model: str
+    c: float
+
+
+@dataclass(frozen=True)
+class SteadyPoint:
+    omega: float
+    w0: float
+    label: str = ""
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """Harmonic base motion ws(t) = w0 cos(Omega t) along the axis of beam ``along``."""
+
+    kind: str
+    along: str
+    w0: tuple[float, ...]
+    omega: tuple[float, ...]
+    points: tuple[SteadyPoint, ...] = ()
+    sweep: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class Response:
+    beam: str
+    point: str = "end"
+    component: str = "transverse"
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Numbers the paper reports, kept with their source so every comparison can cite it."""
+
+    source: str = ""
+    frequencies_gmm: tuple[float, ...] = ()
+    frequencies_fem: tuple[float, ...] = ()
+    notes: str = ""
+    steady_state: Mapping[str, float] = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------- topology
+
+
+@dataclass(frozen=True)
+class TeeRoles:
+    """The T topology of chen2022: ``trunk`` (beam 1, clamped to the base), ``down``
+    (beam 2, at trunk direction - 90 deg) and ``up`` (beam 3, at + 90 deg), both
+    leaving the far end of the trunk. Indices into ``case.beams``."""
+
+    trunk: int
+    down: int
+    up: int
+
+    @property
+    def order(self) -> tuple[int, int, int]:
+        """Beam indices in the paper's numbering (beam 1, beam 2, beam 3)."""
+        return (self.trunk, self.down, self.up)
+
+
+def _angle_diff(a: float, b: float) -> float:
+    """a - b wrapped into (-180, 180]."""
+    d = (a - b) % 360.0
+    return d - 360.0 if d > 180.0 else d
+
+
+def tee_roles(case: Case) -> TeeRoles:
+    """Identify the T topology, or raise :class:`CaseError` ("not supported yet")."""
+    where = f"{case.path}: beams"
+    roots = [i for i, b in enumerate(case.beams) if b.start == "base"]
+    shape = "; ".join(f"{b.name} from {b.start} at {b.direction_deg:g} deg" for b in case.beams)
+    unsupported = CaseError(
+        f"{where}: topology not supported yet ({shape}); expected a T: one beam from 'base' "
+        "and two beams leaving its end at -90 and +90 deg to it")
+    if len(case.beams) != 3 or len(roots) != 1:
+        raise unsupported
+    trunk = roots[0]
+    kids = [i for i, b in enumerate(case.beams) if b.parent == case.beams[trunk].name]
+    if len(kids) != 2:
+        raise unsupported
+    rel = {i: _angle_diff(case.beams[i].direction_deg, case.beams[trunk].direction_deg) for i in kids}
+    down = [i for i in kids if abs(rel[i] + 90.0) < 1e-9]
+    up = [i for i in kids if abs(rel[i] - 90.0) < 1e-9]
+    if len(down) != 1 or len(up) != 1:
+        raise unsupported
+    return TeeRoles(trunk=trunk, down=down[0], up=up[0])
+
+
+def read_material(t: Table, name: str) -> Material:
+    m = Material(name=name, E=t.float("E", positive=True), density=t.float("density", positive=True),
+                 nu=t.float("nu", 0.3, nonnegative=True, below=0.5))
+    t.finish()
+    return m
+
+
+def read_section(t: Table, name: str) -> Section:
+    s = Section(name=name, shape=t.str("shape", "rectangle", choices=("rectangle",)),
+                b=t.float("b", positive=True), h=t.float("h", positive=True))
+    t.finish()
+    return s
+
+
+def read_beams(top: Table, materials, sections) -> tuple[Beam, ...]:
+    beams: list[Beam] = []
+    for t in top.tables("beams"):
+        name = t.str("name")
+        if not name or not name.replace("_", "").replace("-", "").isalnum():
+            raise t.error("name", name, "a non-empty name of letters, digits, '_' or '-'")
+        if name in [b.name for b in beams]:
+            raise t.error("name", name, "a name not used by another beam")
+        length = t.float("length", positive=True)
+        mat = t.str("material")
+        if mat not in materials:
+            raise t.error("material", mat, "one of the [materials] tables: " + ", ".join(materials))
+        sec = t.str("section")
+        if sec not in sections:
+            raise t.error("section", sec, "one of the [sections] tables: " + ", ".join(sections))
+        start = t.str("start")
+        direction = t.float("direction_deg")
+        t.finish()
+        beams.append(Beam(name=name, length=length, material=materials[mat], section=sections[sec],
+                          start=start, direction_deg=direction))
+    if not beams:
+        raise top.error_at("beams", "no [[beams]] entries", "at least one beam")
+    names = [b.name for b in beams]
+    for i, b in enumerate(beams):
+        key = f"beams.{i}.start"
+        if b.start == "base" or b.start == "hub":
+            continue
+        if not b.start.endswith(".end"):
+            raise top.error_at(key, f"found {b.start!r}", "'base' or '<beam>.end'")
+        parent = b.start[: -len(".end")]
+        if parent not in names:
+            raise top.error_at(key, f"found {b.start!r}",
+                               "'base' or '<beam>.end' naming an existing beam (" + ", ".join(names) + ")")
+        if parent == b.name:
+            raise top.error_at(key, f"found {b.start!r}", "a beam other than itself")
+    # cycles: follow parents
+    for i, b in enumerate(beams):
+        seen, cur = set(), b
+        while cur.parent is not None:
+            if cur.name in seen:
+                raise top.error_at(f"beams.{i}.start", f"found {b.start!r} (a cycle)", "a tree of beams")
+            seen.add(cur.name)
+            cur = beams[names.index(cur.parent)]
+    return tuple(beams)
+
+
+def read_excitation(top: Table, beams) -> Excitation | None:
+    if not top.has("excitation"):
+        top.raw("excitation", None)
+        return None
+    t = top.table("excitation")
+    kind = t.str("kind", "base_displacement", choices=("base_displacement",))
+    along = t.str("along", beams[0].name)
+    if along not in [b.name for b in beams]:
+        raise t.error("along", along, "the name of a beam")
+    w0 = t.floats("w0", (), positive=True)
+    omega = t.floats("omega", (), positive=True)
+    points = []
+    for p in t.tables("points", []):
+        points.append(SteadyPoint(omega=p.float("omega", positive=True), w0=p.float("w0", positive=True),
+                                  label=p.str("label", "")))
+        p.finish()
+    sweep = t.floats("sweep", None, positive=True, length=2)
+    if sweep is not None and not sweep[0] < sweep[1]:
+        raise t.error("sweep", list(sweep), "[low, high] with low < high (rad/s)")
+    t.finish()
+    return Excitation(kind=kind, along=along, w0=w0, omega=omega, points=tuple(points), sweep=sweep)
+
+
+def read_reference(top: Table) -> Reference:
+    t = top.table("reference", {})
+    ss_t = t.table("steady_state", {})
+    steady = {k: ss_t.float(k) for k in list(ss_t.data)}
+    ss_t.finish()
+    ref = Reference(source=t.str("source", ""), frequencies_gmm=t.floats("frequencies_gmm", (), positive=True),
+                    frequencies_fem=t.floats("frequencies_fem", (), positive=True), notes=t.str("notes", ""),
+                    steady_state=steady)
+    t.finish()
+    return ref
+
+
+def read_materials(top: Table) -> dict[str, Material]:
+    t = top.table("materials")
+    materials = {k: read_material(t.table(k), k) for k in list(t.data)}
+    t.finish()
+    if not materials:
+        raise top.error_at("materials", "no material tables", "at least one [materials.<name>] table")
+    return materials
+
+
+def read_sections(top: Table) -> dict[str, Section]:
+    t = top.table("sections")
+    sections = {k: read_section(t.table(k), k) for k in list(t.data)}
+    t.finish()
+    if not sections:
+        raise top.error_at("sections", "no section tables", "at least one [sections.<name>] table")
+    return sections
+
+
+def read_damping(top: Table) -> Damping:
+    d = top.table("damping", {})
+    model = d.str("model", "distributed_viscous", choices=("distributed_viscous", "none"))
+    c = d.float("c", 0.0, nonnegative=True)
+    if model == "none" and c != 0.0:
+        raise d.error("c", c, "0 (or no c) with model = 'none', or model = 'distributed_viscous' for c > 0")
+    damping = Damping(model=model, c=c)
+    d.finish()
+    return damping
+
+
+def read_response(top: Table, beams) -> Response | None:
+    if not top.has("response"):
+        top.raw("response", None)
+        return None
+    r = top.table("response")
+    response = Response(beam=r.str("beam"), point=r.str("point", "end", choices=("end",)),
+                        component=r.str("component", "transverse", choices=("transverse",)))
+    if response.beam not in [b.name for b in beams]:
+        raise r.error("beam", response.beam, "the name of a beam (" + ", ".join(b.name for b in beams) + ")")
+    r.finish()
+    return response
