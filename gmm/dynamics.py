@@ -26,7 +26,7 @@ from validate.results import Provenance, ResponseResult
 from validate.signals import harmonics, steady_state
 
 from .odekernel import CompiledRom, compile_rom, integrate_rk4
-from .rom import PolyRom
+from .rom import PolyRom, linear_steady
 
 
 def settings_of(case) -> RomSettings:
@@ -94,8 +94,7 @@ def integrate(rom: PolyRom, omega: float, w0: float, y0, t0: float, periods: int
 def linear_guess(rom: PolyRom, omega: float, w0: float) -> np.ndarray:
     """(q, q') at t = 0 of the steady orbit of the linearized ROM
     M0 q'' + C q' + K q = -ws'' g, ws = w0 cos(Omega t)."""
-    Z = rom.K - omega**2 * rom.M0 + 1j * omega * rom.C
-    Q = np.linalg.solve(Z, w0 * omega**2 * rom.g)
+    Q = linear_steady(rom.K, rom.M0, rom.C, rom.g, omega, w0)
     return np.concatenate([Q.real, -omega * Q.imag])
 
 

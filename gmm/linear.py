@@ -18,7 +18,7 @@ import numpy as np
 from validate.case import Case
 
 from .modes import GlobalModes, modes_from_case
-from .rom import PolyRom
+from .rom import PolyRom, linear_steady
 
 
 def damping_matrix(modes: GlobalModes, c: float, n: int = 24, panels: int = 4) -> np.ndarray:
@@ -63,8 +63,7 @@ def frequency_response(modes: GlobalModes, c: float, Omega, w0: float) -> np.nda
     mu = damping_matrix(modes, c)
     G = participation(modes)
     K = np.diag(modes.omega**2)
-    Z = K[None] - Omega[:, None, None] ** 2 * np.eye(modes.n)[None] + 1j * Omega[:, None, None] * mu[None]
-    Q = np.linalg.solve(Z, (w0 * Omega[:, None] ** 2 * G[None, :])[..., None])[..., 0]
+    Q = linear_steady(K, np.eye(modes.n), mu, G, Omega, w0)
     tip = modes.phi(1, np.array([modes.structure.l[1]]))[:, 0]
     return Q @ tip
 

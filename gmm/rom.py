@@ -113,3 +113,19 @@ class PolyRom:
     def max_slope(self, q) -> float:
         """Largest |v_i'| over the sampled points for q of shape (n,) or (m, n)."""
         return float(np.abs(np.asarray(q) @ self.slope.T).max())
+
+
+def linear_steady(K: np.ndarray, M: np.ndarray, C: np.ndarray, g: np.ndarray, Omega, w0: float) -> np.ndarray:
+    """Complex amplitudes Q of the steady orbit q = Re(Q exp(i Omega t)) of the linear part
+    M q'' + C q' + K q = -ws''(t) g under ws = w0 cos(Omega t):
+    (K - Omega^2 M + i Omega C) Q = w0 Omega^2 g.
+
+    The one implementation of the linear steady orbit (the linear frequency response, the
+    shooting's first guess, the FE start on the linear orbit and the studies' residuals).
+    ``Omega`` scalar gives Q of shape (n,), an array of shape (m,) gives (m, n).
+    """
+    Om = np.asarray(Omega, dtype=float)
+    W = np.atleast_1d(Om)[:, None, None]
+    Z = K[None] - W**2 * M[None] + 1j * W * C[None]
+    Q = np.linalg.solve(Z, (w0 * W[..., 0] ** 2 * g[None, :])[..., None])[..., 0]
+    return Q[0] if Om.ndim == 0 else Q

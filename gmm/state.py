@@ -27,6 +27,7 @@ import numpy as np
 from validate.results import BeamState, InitialState
 
 from .modes import GlobalModes
+from .rom import linear_steady
 
 
 KINEMATICS = ("exact", "second_order")
@@ -102,8 +103,7 @@ def linear_orbit_state(modes: GlobalModes, c: float, Omega: float, w0: float, t0
 
     mu = damping_matrix(modes, c)
     G = participation(modes)
-    Z = np.diag(modes.omega**2) - Omega**2 * np.eye(modes.n) + 1j * Omega * mu
-    Q = np.linalg.solve(Z, w0 * Omega**2 * G)
+    Q = linear_steady(np.diag(modes.omega**2), np.eye(modes.n), mu, G, Omega, w0)
     e = np.exp(1j * Omega * t0)
     q = (Q * e).real
     qd = (1j * Omega * Q * e).real

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .modes import GlobalModes
-from .rom import PolyRom
+from .rom import PolyRom, linear_steady
 
 
 # --------------------------------------------------------------------------- equations on the linear orbit
@@ -38,8 +38,7 @@ class LinearOrbit:
 def linear_orbit(rom: PolyRom, Omega: float, w0: float, samples: int = 64) -> LinearOrbit:
     """One period of the linear orbit of ``rom``'s linear part: (K - Omega^2 M0 + i Omega C) Q =
     w0 Omega^2 g, q = Re(Q exp(i Omega t))."""
-    Z = rom.K - Omega**2 * rom.M0 + 1j * Omega * rom.C
-    Q = np.linalg.solve(Z, w0 * Omega**2 * rom.g)
+    Q = linear_steady(rom.K, rom.M0, rom.C, rom.g, Omega, w0)
     t = np.arange(samples) * (2 * np.pi / Omega / samples)
     e = np.exp(1j * Omega * t)[:, None]
     return LinearOrbit(t=t, q=(Q * e).real, qd=(1j * Omega * Q * e).real, qdd=(-Omega**2 * Q * e).real,

@@ -7,7 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from gmm.dynamics import (DynamicsSettings, compiled, integrate, linear_guess, orbit_state, poincare_section,
+from validate.case import RomSettings
+from gmm.dynamics import (compiled, integrate, linear_guess, orbit_state, poincare_section,
                           rom_response, shoot)
 from gmm.linear import frequency_response
 from gmm.models import MODELS, build_rom
@@ -61,7 +62,7 @@ def test_liouville_for_the_linear_model(tbeam_case):
     rom = build_rom(tbeam_case, "LINEAR", 4)
     om = 32.0
     T = 2 * np.pi / om
-    orbit = shoot(rom, om, 1e-4, linear_guess(rom, om, 1e-4), DynamicsSettings(steps_per_period=4096))
+    orbit = shoot(rom, om, 1e-4, linear_guess(rom, om, 1e-4), RomSettings(steps_per_period=4096))
     det = np.prod(orbit.multipliers).real
     assert det == pytest.approx(np.exp(-np.trace(rom.C) * T), rel=1e-6)
 
@@ -86,7 +87,7 @@ def test_linear_limit_every_model(tbeam_case, omega):
 def test_step_refinement_of_a_large_orbit(lag4):
     """Near the peak at w0 = 0.0008 m (tip ~ 0.12 m): 256 vs 1024 RK4 steps per period agree to
     1e-5 in amplitude (RK4: the error falls ~16x per doubling)."""
-    a = [rom_response(lag4, 32.05, 0.0008, settings=DynamicsSettings(steps_per_period=s)).amplitude
+    a = [rom_response(lag4, 32.05, 0.0008, settings=RomSettings(steps_per_period=s)).amplitude
          for s in (256, 1024)]
     assert a[0] > 0.1
     assert abs(a[0] / a[1] - 1) < 1e-5
@@ -207,7 +208,7 @@ def test_steady_state_outputs(tbeam_case):
     assert len(pts) == res.periods + 1 and np.ptp(pts, axis=0).max() < 1e-9 * np.abs(pts).max()
     assert res.info["poincare"][0] == pytest.approx(list(pts[0]), rel=1e-12)
     integ = rom_response(rom, om, w0, q0=0.9 * x[:rom.n], qd0=0.9 * x[rom.n:], method="integrate",
-                         settings=DynamicsSettings(output_periods=8), max_time=300 * T)
+                         settings=RomSettings(output_periods=8), max_time=300 * T)
     p_int = np.array(integ.info["poincare"])
     d = np.hypot(p_int[:, 0] - pts[0, 0], (p_int[:, 1] - pts[0, 1]) / om)
     # the stroboscopic points close in at the rate of the Floquet multipliers: |mu|^8 over 8 periods
