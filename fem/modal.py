@@ -31,6 +31,8 @@ def linear_matrices(model: FeModel, damping: bool = False):
 
     solver = exu.MainSolverStatic()
     sim = exu.SimulationSettings()
+    # the static solver's initialization opens solution/ in the working directory otherwise
+    sim.solution.file.write = False
     with exudyn_console(model.messages):
         solver.InitializeSolver(model.mbs, sim)
         n = solver.GetODE2size()

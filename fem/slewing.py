@@ -22,7 +22,7 @@ Model
   prescribed by a coordinate constraint with offset user functions theta(t), theta'(t); the
   constraint's Lagrange multiplier is the moment between hub and beam.
 
-Outputs (:class:`validate.slewing_results.SlewingResponse`): theta and rates, the current, the
+Outputs (:class:`validate.results.SlewingResponse`): theta and rates, the current, the
 tip deflection in the hub frame v(L) = -sin(theta) X + cos(theta) Y, the root moment (nonideal:
 J theta'' - (Ng Kt i - Ng^2 Cm theta'); ideal: the constraint moment), the deflection projected on
 the unit-mean-square cantilever modes (cubic Hermite interpolation of v with v' = sin(phi - theta)
@@ -30,20 +30,27 @@ between nodes, Gauss quadrature), and the energies: beam kinetic and potential e
 exudyn's per-element outputs, electrical and friction integrals by the trapezoidal rule on the
 step grid.
 
-This module must not import :mod:`gmm`: the cantilever mode shapes used for the projection are
-built here from the same frequency equation (checked against gmm in the tests).
+This module does not import :mod:`gmm`: the cantilever mode shapes used for the projection are
+handed in by the caller (``shapes``; :func:`validate.runs.simulate_slewing` passes those of
+:mod:`gmm.slewing_modes`, the shapes ROM (b) is built on).
 """
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
 from validate.case import Case, CaseError, SlewingRun
 from validate.motor import MotorAlone, VoltageProfile, drive_from_case
-from validate.results import Provenance
-from validate.slewing_results import SlewingResponse
+from validate.results import Provenance, SlewingResponse
+
+from .fields import _hermite
+from .transient import FemSolveError, integrator_settings
+
+#: exudyn's default Newton iteration limit, kept for the slewing runs
+NEWTON_MAX_ITERATIONS = 25
 
 
 @dataclass(frozen=True)
@@ -67,40 +74,16 @@ def settings_from_case(case: Case, run: SlewingRun, elements: int | None = None,
                              newton_tolerance=case.slewing.fem_newton_tolerance)
 
 
-# --------------------------------------------------------------------------- mode shapes (projection)
-
-
-def _cantilever_form(beta: float, xi: np.ndarray) -> np.ndarray:
-    """cosh - cos - sigma (sinh - sin) at beta xi, cosh/sinh as exponentials: with
-    1 - sigma ~ 2 e^{-2 beta} nothing overflows or cancels for the few modes used here."""
-    sigma = (np.sinh(beta) - np.sin(beta)) / (np.cosh(beta) + np.cos(beta))
-    z = beta * np.asarray(xi, float)
-    return 0.5 * ((1.0 - sigma) * np.exp(z) + (1.0 + sigma) * np.exp(-z)) - np.cos(z) + sigma * np.sin(z)
-
-
-def cantilever_shapes(n: int, xi: np.ndarray) -> np.ndarray:
-    """Unit-mean-square clamped-free modes phi_k(xi), phi_k''(0) > 0, shape (n, len(xi)).
-
-    The roots of 1 + cos(beta) cosh(beta) = 0 and the classical form (normalized numerically by
-    64-point Gauss quadrature; analytically int_0^1 phi^2 = 1 already).
-    """
-    from scipy.optimize import brentq
-
-    f = lambda b: np.cos(b) + 1.0 / np.cosh(b)
-    betas = [brentq(f, 0.1 if k == 1 else (k - 1) * np.pi, k * np.pi, xtol=1e-15) for k in range(1, n + 1)]
-    xq, wq = np.polynomial.legendre.leggauss(64)
-    xq, wq = 0.5 * (xq + 1.0), 0.5 * wq
-    return np.array([_cantilever_form(b, xi) / np.sqrt(wq @ _cantilever_form(b, xq) ** 2) for b in betas])
+# --------------------------------------------------------------------------- projection
 
 
 def _hermite_on(nodes_s, v, dv, s):
-    """Cubic Hermite interpolation of (v, v') given at ascending nodes, evaluated at s."""
+    """Cubic Hermite interpolation of (v, v') given at equally spaced ascending nodes, evaluated
+    at s (the ANCF element's shape functions, :func:`fem.fields._hermite`)."""
+    h = nodes_s[1] - nodes_s[0]
     k = np.clip(np.searchsorted(nodes_s, s, side="right") - 1, 0, len(nodes_s) - 2)
-    h = nodes_s[k + 1] - nodes_s[k]
-    t = (s - nodes_s[k]) / h
-    h00, h10 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t
-    h01, h11 = -2 * t**3 + 3 * t**2, t**3 - t**2
-    return h00 * v[..., k] + h10 * h * dv[..., k] + h01 * v[..., k + 1] + h11 * h * dv[..., k + 1]
+    S = _hermite((s - nodes_s[k]) / h, h)                    # (m, 4): v_a, v'_a, v_b, v'_b
+    return S[:, 0] * v[..., k] + S[:, 1] * dv[..., k] + S[:, 2] * v[..., k + 1] + S[:, 3] * dv[..., k + 1]
 
 
 # --------------------------------------------------------------------------- the model
@@ -173,7 +156,8 @@ def hub_beam_frequencies(case: Case, gear_ratio: float, elements: int | None = N
     return w[1:n + 1]
 
 
-def run_fem(case: Case, gear_ratio: float, drive: str, run: SlewingRun, elements: int | None = None,
+def run_fem(case: Case, gear_ratio: float, drive: str, run: SlewingRun, *,
+            shapes: Callable[[int, np.ndarray], np.ndarray], elements: int | None = None,
             step: float | None = None, modes: int | None = None) -> SlewingResponse:
     """One FE slewing run.
 
@@ -181,6 +165,8 @@ def run_fem(case: Case, gear_ratio: float, drive: str, run: SlewingRun, elements
     ----------
     case : a slewing case; gear_ratio : Ng; drive : "ideal" or "nonideal";
     run : the profile (t_end, output_step, fem_elements, fem_step, rom_modes);
+    shapes : ``shapes(n, xi)``, the first n unit-mean-square clamped-free modes at xi = s / L,
+        shape (n, len(xi)): the basis the deflection is projected on (ROM (b)'s modes);
     elements, step : override the profile's mesh and time step;
     modes : number of cantilever modes to project the deflection on (default: rom_modes, >= 2).
     """
@@ -243,28 +229,21 @@ def run_fem(case: Case, gear_ratio: float, drive: str, run: SlewingRun, elements
                       for e in elems]
     mbs.Assemble()
 
-    ss = exu.SimulationSettings()
     steps = int(round(run.t_end / st.step))
-    ti = ss.timeIntegration
-    ti.numberOfSteps, ti.endTime, ti.verboseMode = steps, steps * st.step, 0
-    ti.adaptiveStep = False
-    ti.generalizedAlpha.spectralRadius = st.spectral_radius
-    ti.newton.useModifiedNewton = False
-    # convergence on the increment: the residual test stalls at round-off against the stiff EA
-    # (exudyn compares the increment with relative and absolute tolerance alike: keep them equal)
-    ti.newton.residualMode = 1
-    ti.newton.relativeTolerance = ti.newton.absoluteTolerance = st.newton_tolerance
-    ss.solution.file.write = False
-    ss.solution.sensors.writePeriod = st.step
-    ss.show.statistics = False
+    # full Newton on the increment (the residual test stalls at round-off against the stiff EA),
+    # dense linear solves: the beam on the hub has ~50 coordinates
+    ss = integrator_settings(st.spectral_radius, "increment", st.newton_tolerance, NEWTON_MAX_ITERATIONS,
+                             0.0, steps * st.step, steps, sparse=False, modified_newton=False)
     t0 = time.perf_counter()
     try:
         ok = mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
-    except Exception as exc:  # exudyn raises SolverError on a Newton failure
-        raise RuntimeError(f"FE slewing run {drive} Ng={gear_ratio:g} failed: {exc}") from None
+    except exu.ExudynError as exc:   # SolverError on a Newton failure
+        raise FemSolveError(f"FE slewing run {drive} Ng={gear_ratio:g} failed: {exc}; try a smaller "
+                            "[slewing.<profile>] fem_step") from None
     wall = time.perf_counter() - t0
     if ok is False:
-        raise RuntimeError(f"FE slewing run {drive} Ng={gear_ratio:g} did not finish")
+        raise FemSolveError(f"FE slewing run {drive} Ng={gear_ratio:g} did not finish; try a smaller "
+                            "[slewing.<profile>] fem_step")
 
     get = mbs.GetSensorStoredData
     hv, ha = get(sensors["hub_v"]), get(sensors["hub_a"])
@@ -289,8 +268,8 @@ def run_fem(case: Case, gear_ratio: float, drive: str, run: SlewingRun, elements
     sq = ((s_nodes[:-1, None] + 0.5 * Le * (xg[None, :] + 1)).ravel())
     wq = np.tile(0.5 * Le * wg, nel)
     vq = _hermite_on(s_nodes, v, dv, sq)                                         # (m, nq)
-    shapes = cantilever_shapes(n_modes, sq / L)
-    q = (vq * wq) @ shapes.T / L                                                 # (m, n)
+    phi = shapes(n_modes, sq / L)
+    q = (vq * wq) @ phi.T / L                                                 # (m, n)
 
     def cumtrapz(y):
         return np.r_[0.0, np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))]

@@ -30,7 +30,7 @@ import time
 
 import numpy as np
 
-from validate.case import Case, tee_roles
+from validate.case import Case, CaseError, tee_roles
 from validate.results import InitialState, Provenance, ResponseResult
 from validate.signals import BaseMotion, harmonics, settled, steady_state
 
@@ -42,31 +42,43 @@ class FemSolveError(RuntimeError):
     """The FE time integration failed (Newton did not converge, or the state became non-finite)."""
 
 
-def _simulation_settings(settings, t0: float, t_end: float, steps: int):
+def integrator_settings(spectral_radius: float, newton_residual: str, newton_tolerance: float,
+                        newton_max_iterations: int, t0: float, t_end: float, steps: int, *,
+                        sparse: bool = True, modified_newton: bool = True):
+    """exudyn's generalized-alpha settings of every FE transient: a fixed step (the step size is
+    part of the result), sensors stored internally at every step, no solution file."""
     import exudyn as exu
 
     sim = exu.SimulationSettings()
     sim.solution.file.write = False
     sim.solution.sensors.writePeriod = 0.5 * (t_end - t0) / steps   # every step
+    sim.show.statistics = False
     ti = sim.timeIntegration
     ti.startTime, ti.endTime, ti.numberOfSteps = t0, t_end, steps
     ti.verboseMode = 0
-    ti.adaptiveStep = False               # a fixed step: the step size is part of the result
-    ti.generalizedAlpha.spectralRadius = settings.spectral_radius
+    ti.adaptiveStep = False
+    ti.generalizedAlpha.spectralRadius = spectral_radius
     ti.generalizedAlpha.computeInitialAccelerations = True
     nw = ti.newton
-    nw.maxIterations = settings.newton_max_iterations
-    if settings.newton_residual == "increment":
+    nw.maxIterations = newton_max_iterations
+    nw.useModifiedNewton = modified_newton
+    if newton_residual == "increment":
         # the residual test stalls at round-off against the stiff EA terms at small amplitudes;
         # the increment test converges in 1-2 iterations (exudyn wants equal rel/abs here)
         nw.residualMode = 1
-        nw.relativeTolerance = nw.absoluteTolerance = settings.newton_tolerance
+        nw.relativeTolerance = nw.absoluteTolerance = newton_tolerance
     else:
         nw.residualMode = 0
-        nw.relativeTolerance = settings.newton_tolerance
-        nw.absoluteTolerance = 1e-3 * settings.newton_tolerance
-    sim.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+        nw.relativeTolerance = newton_tolerance
+        nw.absoluteTolerance = 1e-3 * newton_tolerance
+    if sparse:
+        sim.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     return sim
+
+
+def _simulation_settings(settings, t0: float, t_end: float, steps: int):
+    return integrator_settings(settings.spectral_radius, settings.newton_residual, settings.newton_tolerance,
+                               settings.newton_max_iterations, t0, t_end, steps)
 
 
 def _initial_coordinates(model: FeModel, motion: BaseMotion, state: InitialState | None, t0: float):
@@ -105,7 +117,7 @@ def _channels(model: FeModel, motion: BaseMotion) -> tuple[np.ndarray, dict[str,
     ch = {"tip": rel[(rb.nodes[-1], "disp")] @ rb.normal, "tip_vel": rel[(rb.nodes[-1], "vel")] @ rb.normal}
     try:
         roles = tee_roles(case)
-    except Exception:                   # other trees: only the response point
+    except CaseError:                   # other trees: only the response point
         roles = None
     if roles is not None:
         trunk = model.beams[roles.trunk]
@@ -224,7 +236,7 @@ def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialS
     try:
         with exudyn_console(messages):       # exudyn prints to stdout: keep it out of --json output
             ok = mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha)
-    except Exception as exc:   # exudyn raises on some solver failures
+    except exu.ExudynError as exc:   # SolverError (Newton failed), or an error raised in a user function
         ok = False
         text = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
         reason = f"Newton did not converge (exudyn: {text})"

@@ -7,53 +7,48 @@ CNDM      the paper's (39) with the terms of the nonlinear boundary and matching
 INDM      the paper's (39) without them (both from :func:`gmm.paperform.paper_rom`)
 ========  ===================================================================================
 
+and one variant the studies compare (:data:`STUDY_MODELS`): ``CNDM+shift``, the CNDM with the
+junction shift (22) of the Lagrangian model added (this project's addition).
+
 ``terms`` keeps the quadratic and/or cubic nonlinear terms (Figs. 10-12,
 :meth:`gmm.rom.PolyRom.restrict`). Damping is the case's: (13) with its c, or none.
 """
 from __future__ import annotations
 
-import importlib
+from dataclasses import replace
 
-from validate.case import Case
+from validate.case import MODELS, Case
 
 from .modes import modes_from_case
 from .rom import PolyRom
 
-MODELS = ("LINEAR", "LAGRANGE", "CNDM", "INDM")
+#: every ROM :func:`build_rom` builds: the compared models and the studies' variant
+STUDY_MODELS = MODELS + ("CNDM+shift",)
 TERMS = ("both", "quadratic", "cubic")
 
 _CACHE: dict[tuple, PolyRom] = {}
 
 
-def _paper_rom(modes, case: Case, variant: str) -> PolyRom:
-    try:
-        paperform = importlib.import_module("gmm.paperform")
-    except ModuleNotFoundError as exc:
-        if exc.name != "gmm.paperform":
-            raise
-        raise NotImplementedError(f"model {variant}: the paper-form ROM (gmm/paperform.py) is not "
-                                  "available yet; use --model LAGRANGE or LINEAR") from None
-    return paperform.paper_rom(modes, case, variant=variant)
-
-
-def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "both") -> PolyRom:
-    """The ROM ``model`` of ``case`` with ``n_modes`` global modes (default ``[rom] modes``).
+def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "both",
+              output_shift: bool = True) -> PolyRom:
+    """The ROM ``model`` (one of :data:`STUDY_MODELS`) of ``case`` with ``n_modes`` global modes
+    (default ``[rom] modes``); ``output_shift`` (CNDM, INDM): the response point carries the
+    junction shift u1(l1) (:func:`gmm.paperform.paper_rom`).
 
     Raises
     ------
     ValueError
         Unknown model or terms.
-    NotImplementedError
-        CNDM / INDM while :mod:`gmm.paperform` does not exist.
     """
-    model = model.upper()
-    if model not in MODELS:
-        raise ValueError(f"model {model!r}; expected one of {', '.join(MODELS)}")
+    canonical = {m.upper(): m for m in STUDY_MODELS}
+    if model.upper() not in canonical:
+        raise ValueError(f"model {model!r}; expected one of {', '.join(STUDY_MODELS)}")
+    model = canonical[model.upper()]
     if terms not in TERMS:
         raise ValueError(f"terms {terms!r}; expected one of {', '.join(TERMS)}")
     rom_settings = getattr(case, "rom", None)
     n = n_modes or (rom_settings.modes if rom_settings is not None else 4)
-    key = (case.hash(), model, n, terms)
+    key = (case.hash(), model, n, terms, output_shift)
     if key in _CACHE:
         return _CACHE[key]
     modes = modes_from_case(case, n)
@@ -67,13 +62,16 @@ def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "
 
         rom = lagrange_rom(modes, case, c=c)
     else:
-        rom = _paper_rom(modes, case, model)
+        from .paperform import paper_rom
+
+        if model == "CNDM+shift":
+            rom = paper_rom(modes, case, "CNDM", junction_shift=True, c=c)
+        else:
+            rom = paper_rom(modes, case, model, output_shift=output_shift, c=c)
     if terms != "both":
         rom = rom.restrict(terms)
     info = dict(rom.info)
     info.update(case=case.name, case_hash=case.hash(), model=model, terms=terms, c=c)
-    from dataclasses import replace
-
     rom = replace(rom, info=info)
     if len(_CACHE) > 32:
         _CACHE.clear()

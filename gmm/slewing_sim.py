@@ -19,14 +19,17 @@ from scipy.integrate import solve_ivp
 
 from validate.case import Case, SlewingRun
 from validate.motor import Drive, VoltageProfile, drive_from_case
-from validate.results import Provenance
-from validate.slewing_results import SlewingResponse
+from validate.results import Provenance, SlewingResponse
 
 from .slewing_paper import PaperRom
 from .slewing_modes import CantileverModes
 from .slewing_rom import HubBeamRom
 
 _KERNELS: dict = {}
+
+
+class RomSolveError(RuntimeError):
+    """The integration of a slewing ROM failed (the step size collapsed)."""
 
 
 def rom_b_from_case(case: Case, n: int) -> HubBeamRom:
@@ -64,7 +67,8 @@ def _integrate(f, y0, run: SlewingRun, voltage: VoltageProfile, rtol: float, ato
         t_eval = np.unique(np.r_[t_out[sel], b])
         sol = solve_ivp(f, (a, b), y, method="DOP853", rtol=rtol, atol=atol, t_eval=t_eval)
         if not sol.success:
-            raise RuntimeError(f"ROM integration failed on [{a:g}, {b:g}] s: {sol.message}")
+            raise RomSolveError(f"ROM integration failed on [{a:g}, {b:g}] s: {sol.message}; try a larger "
+                                "[slewing] rom_rtol or a smaller output_step")
         keep = np.isin(sol.t, t_out[sel])
         Y[:, sel] = sol.y[:, keep]
         y, nfev = sol.y[:, -1], nfev + sol.nfev

@@ -75,20 +75,17 @@ def test_every_shipped_kind_of_limit_can_fail(capsys, cache, shipped, key):
 
 def test_limit_that_cannot_be_checked_fails(capsys, cache, monkeypatch):
     """A thresholded metric whose data source is missing is MISSING, and the check fails."""
-    import validate.pipeline as pipeline
+    from fem.transient import FemSolveError
+    from validate.runs import Runs
 
-    real = pipeline.require
+    def no_fe(self, *args, **kwargs):
+        raise FemSolveError("the FE modal solve gave up (test)")
 
-    def no_fe(piece):
-        if piece == "fe_modal":
-            raise pipeline.Unavailable("fem.modal is not in the tree yet (issue 3)")
-        return real(piece)
-
-    monkeypatch.setattr(pipeline, "require", no_fe)
+    monkeypatch.setattr(Runs, "fe_modal", no_fe)
     rc, cap = check(capsys, cache, "--set", "thresholds.mac_min=0.99")
     assert rc == 1
     line = next(ln for ln in cap.out.splitlines() if ln.startswith("mac_min "))
-    assert "MISSING" in line and "issue 3" in line
+    assert "MISSING" in line and "gave up (test)" in line
 
 
 @pytest.mark.parametrize("args, words", [

@@ -12,6 +12,8 @@ Slow: the measured finding at w0 = 0.0008 m near the first resonance (see /work/
 import json
 
 import numpy as np
+
+from validate.runs import Runs
 import pandas as pd
 import pytest
 
@@ -31,7 +33,7 @@ def far_sweep(tbeam_case, tmp_path_factory):
 
     root = tmp_path_factory.mktemp("fe-sweep-cache")
     cache = Cache(root)
-    runs, roms = fe_sweep(tbeam_case, W0, FAR, ("LAGRANGE",), t_max=2.0, fem_overrides=COARSE, cache=cache,
+    runs, roms = fe_sweep(tbeam_case, W0, FAR, ("LAGRANGE",), t_max=2.0, fem_overrides=COARSE, runs=Runs(tbeam_case, cache),
                           progress=False, rom_step=0.05)
     return runs, roms, root, cache
 
@@ -218,7 +220,7 @@ def test_fe_has_one_orbit_inside_the_cndm_hysteresis_zone(tbeam_case, tmp_path):
     from validate.cache import Cache
     from validate.fe_sweep import bistability, fe_sweep
 
-    runs, roms = fe_sweep(tbeam_case, W0, [32.15], ("LAGRANGE", "CNDM"), t_max=20.0, cache=Cache(tmp_path),
+    runs, roms = fe_sweep(tbeam_case, W0, [32.15], ("LAGRANGE", "CNDM"), t_max=20.0, runs=Runs(tbeam_case, Cache(tmp_path)),
                           progress=False)
     assert len(runs) == 3 and not any(str(e).startswith("failed") for e in runs["ended"])
     lag = runs[runs["start_model"] == "LAGRANGE"].iloc[0]

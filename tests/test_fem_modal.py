@@ -239,3 +239,12 @@ def test_converged_timoshenko_fe_reproduces_paper_table1_differences(tbeam_case,
     assert np.all(np.abs(ours - paper) <= tol), (ours, paper)
     # and the physics moves every frequency down, most on mode 7 (as in the paper)
     assert np.all(ours < 0) and int(np.argmin(ours)) == int(np.argmin(paper)) == 6
+
+
+def test_fem_modal_writes_nothing_into_the_working_directory(tmp_path, monkeypatch, capsys):
+    """exudyn's solvers open solution/ files in the working directory unless told not to."""
+    from validate.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["fem-modal", str(TBEAM), "--modes", "2"]) == 0
+    assert list(tmp_path.iterdir()) == []

@@ -115,25 +115,23 @@ def test_steady_state_rows_for_every_rom_variant(report):
 
 def test_missing_piece_is_said_not_faked(tmp_path, cache, monkeypatch):
     """With the FE model unavailable the report says so and carries no FE number."""
-    import validate.pipeline as pipeline
+    from fem.transient import FemSolveError
     from validate.report import write_report
+    from validate.runs import Runs
 
-    real = pipeline.require
+    def no_fem(self, *args, **kwargs):
+        raise FemSolveError("the FE solver gave up (test)")
 
-    def no_fem(piece):
-        if piece.startswith("fe_"):
-            raise pipeline.Unavailable(f"{piece}: not in the tree yet (issue 3)")
-        return real(piece)
-
-    monkeypatch.setattr(pipeline, "require", no_fem)
+    monkeypatch.setattr(Runs, "fe_modal", no_fem)
+    monkeypatch.setattr(Runs, "fe_response", no_fem)
     path, s = write_report(load_case(TBEAM), get_profile("fast", CHEAP), tmp_path, Cache(cache), progress=False)
     assert all(r["fe"] is None and r["mac"] is None for r in s["frequencies"])
     assert not any(r["model"] == "FE" for r in s["steady_state"])
     by_key = {m["key"]: m for m in s["metrics"]}
-    assert by_key["freq_re_pct_max"]["value"] is None and "issue 3" in by_key["freq_re_pct_max"]["reason"]
+    assert by_key["freq_re_pct_max"]["value"] is None and "gave up (test)" in by_key["freq_re_pct_max"]["reason"]
     assert any("FE modal" in m["section"] for m in s["missing"])
     html = (path / "index.html").read_text()
-    assert "Not computed" in html and "issue 3" in html
+    assert "Not computed" in html and "gave up (test)" in html
     assert not (path / "figures" / "mac.png").exists()
 
 
@@ -220,20 +218,16 @@ def test_slewing_case_report_and_check(tmp_path, monkeypatch, capsys):
     """A slewing case goes through the same report and check (issue 6 pieces): its aggregates
     against the case's [thresholds], its run figures; a measure whose runs are absent (here the
     FE runs, left out to keep the test short) is MISSING with the reason, and the check fails."""
-    import validate.pipeline as pipeline
+    import validate.slewing as slewing
     from validate.cli import main
     from validate.report import write_report
-    from validate.slewing import run_slewing
 
-    real = pipeline.require
+    real = slewing.run_slewing
 
-    def roms_only(piece):
-        if piece == "slewing":
-            return lambda case, profile, cache, progress: run_slewing(case, profile, cache, models=("rom_a", "rom_b"),
-                                                                      gear_ratios=(1,))
-        return real(piece)
+    def roms_only(case, profile, runs=None, progress=False):
+        return real(case, profile, runs=runs, models=("rom_a", "rom_b"), gear_ratios=(1,))
 
-    monkeypatch.setattr(pipeline, "require", roms_only)
+    monkeypatch.setattr(slewing, "run_slewing", roms_only)
     coupled = TBEAM.parent / "slewing_balthazar_coupled.toml"
     case = load_case(coupled)
     cache = Cache(tmp_path / "cache")

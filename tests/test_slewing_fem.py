@@ -31,6 +31,7 @@ def runs(cases, tmp_path_factory):
     import os
 
     from fem.slewing import run_fem
+    from validate.runs import cantilever_shapes
     from gmm.slewing_sim import simulate_rom_b
 
     cwd = os.getcwd()
@@ -40,7 +41,7 @@ def runs(cases, tmp_path_factory):
         for name, case in cases.items():
             run = case.slewing.fast
             for d in ("ideal", "nonideal"):
-                out[name, "fem", d] = run_fem(case, 1.0, d, run)
+                out[name, "fem", d] = run_fem(case, 1.0, d, run, shapes=cantilever_shapes)
                 out[name, "rom_b", d] = simulate_rom_b(case, 1.0, d, run)
         return out
     finally:
@@ -89,11 +90,11 @@ def test_fe_matches_rom_b_on_the_coupled_case_at_ng1(runs, drive):
 def test_fe_projection_reproduces_the_tip_deflection(runs):
     """sum_k phi_k(1) q_k from the projected amplitudes ~ the FE tip deflection (mode truncation
     only): a check of the projection itself."""
-    from fem.slewing import cantilever_shapes
+    from gmm.slewing_modes import CantileverModes
 
     fe = runs["coupled", "fem", "nonideal"]
     q = fe.modal()
-    tip = q @ cantilever_shapes(q.shape[1], np.array([1.0]))[:, 0]
+    tip = q @ CantileverModes(q.shape[1]).phi(np.array([1.0]))[:, 0]
     assert relative_difference(tip, fe["tip"]) < 0.02
 
 
@@ -119,10 +120,11 @@ def test_fe_interaction_damps_the_beam(runs):
 @pytest.mark.slow
 def test_full_profile_every_gear_ratio(cases, tmp_path):
     from validate.cache import Cache
+    from validate.runs import Runs
     from validate.slewing import run_slewing, slewing_checks, slewing_metrics
 
     for name, case in cases.items():
-        res = run_slewing(case, "full", cache=Cache(tmp_path / "c"), models=("rom_b", "fem"))
+        res = run_slewing(case, "full", runs=Runs(case, Cache(tmp_path / "c")), models=("rom_b", "fem"))
         assert not res.missing
         rows = slewing_checks(res)
         assert rows and all(r["ok"] for r in rows), [r for r in rows if not r["ok"]]
@@ -139,12 +141,13 @@ def test_fe_mesh_and_step_convergence(cases, tmp_path, monkeypatch):
     (8/1 ms, 16/0.5 ms, 32/0.25 ms) the changes shrink, and the finest FE is within 0.3 % of
     ROM (b) with 5 modes."""
     from fem.slewing import run_fem
+    from validate.runs import cantilever_shapes
     from gmm.slewing_sim import simulate_rom_b
 
     case = cases["coupled"]
     run = replace(case.slewing.full, t_end=1.5)
     monkeypatch.chdir(tmp_path)
-    peaks = [np.abs(run_fem(case, 1.0, "nonideal", run, elements=ne, step=h)["tip"]).max()
+    peaks = [np.abs(run_fem(case, 1.0, "nonideal", run, shapes=cantilever_shapes, elements=ne, step=h)["tip"]).max()
              for ne, h in ((8, 1e-3), (16, 5e-4), (32, 2.5e-4))]
     d = np.abs(np.diff(peaks))
     assert d[1] < d[0]

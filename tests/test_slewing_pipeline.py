@@ -55,13 +55,14 @@ def test_bad_values_are_one_line_errors_naming_the_key(override, key):
 
 def test_run_slewing_caches_and_measures(tmp_path):
     from validate.cache import Cache
+    from validate.runs import Runs
     from validate.slewing import SlewingResults, run_slewing, slewing_checks, slewing_metrics
 
     case = load_case(COUPLED, ["slewing.fast.t_end=0.6"])
     cache = Cache(tmp_path / "cache")
-    res = run_slewing(case, "fast", cache=cache, models=("rom_a", "rom_b"), gear_ratios=(1.0, 3.0))
+    res = run_slewing(case, "fast", runs=Runs(case, cache), models=("rom_a", "rom_b"), gear_ratios=(1.0, 3.0))
     assert cache.stats.computed == 8 and not res.missing
-    again = run_slewing(case, "fast", cache=cache, models=("rom_a", "rom_b"), gear_ratios=(1.0, 3.0))
+    again = run_slewing(case, "fast", runs=Runs(case, cache), models=("rom_a", "rom_b"), gear_ratios=(1.0, 3.0))
     assert cache.stats.hits == 8 and cache.stats.computed == 8
     assert np.array_equal(res.get("rom_b", "nonideal", 3.0)["tip"], again.get("rom_b", "nonideal", 3.0)["tip"])
     mt = slewing_metrics(res)
@@ -78,7 +79,7 @@ def test_run_slewing_caches_and_measures(tmp_path):
     ra = res.get("rom_a", "nonideal", 1.0)
     assert "AS PRINTED" in ra.warnings[0] and ra.provenance.settings["voltage_gain"] == "T/Kb"
     # a different profile is a different cache entry
-    run_slewing(case, "full", cache=cache, models=("rom_b",), gear_ratios=(1.0,))
+    run_slewing(case, "full", runs=Runs(case, cache), models=("rom_b",), gear_ratios=(1.0,))
     assert cache.stats.computed == 10
 
 

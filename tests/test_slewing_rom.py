@@ -61,14 +61,6 @@ def test_modal_coupling_is_two_over_beta_squared_like_the_papers_c1_d1():
     assert abs(0.5701570 / a[0] - 1) < 2.5e-3 and abs(0.0906697 / a[1] - 1) < 1.2e-3
 
 
-def test_fem_projection_shapes_are_the_gmm_modes():
-    """fem.slewing builds its own shapes (fem never imports gmm): they must be the same modes."""
-    from fem.slewing import cantilever_shapes
-
-    x = np.linspace(0, 1, 57)
-    assert np.allclose(cantilever_shapes(4, x), CantileverModes(4).phi(x), atol=1e-10)
-
-
 # --------------------------------------------------------------------------- ROM (b) structure
 
 

@@ -1,14 +1,14 @@
-"""The ROM studies of issue 4 (gmm.studies): small-amplitude agreement of CNDM, CNDM+shift, INDM and
+"""The ROM studies (validate.studies): small-amplitude agreement of CNDM, CNDM+shift, INDM and
 the Lagrangian model with the scaling of their differences in w0, and the paper's section 6 findings
 reproduced or refuted (spectra, jumps, mode count). The numbers are printed by ``gmmval study``;
-/work/notes/paperform.md quotes them."""
+gmm/paper_form.md quotes them."""
 import numpy as np
 import pytest
 
 from gmm.dynamics import rom_response
-from validate.case import RomSettings
-from gmm.studies import (amplitude_scaling, fit_exponent, frequency_response, spectrum_study,
-                         steady_amplitude_by_modes, study_rom, sweep_jumps)
+from gmm.models import build_rom
+from validate.studies import (amplitude_scaling, fit_exponent, frequency_response, spectrum_study,
+                              steady_amplitude_by_modes, sweep_jumps)
 
 W0 = 0.0008          # the paper's base amplitude (Figs. 5, 9a, 10-12), m
 
@@ -105,7 +105,7 @@ def jumps(tbeam_case, settings):
     frequencies are those of the fold of the followed branch (gmm.sweep), independent of the step
     (the 241-point sweep of `gmmval study --only jumps` gives the same folds to 1e-4 rad/s)."""
     windows = {"CNDM": (32.0, 32.3, 16), "INDM": (31.5, 32.05, 23), "LAGRANGE": (31.9, 32.2, 16)}
-    return {m: frequency_response(study_rom(tbeam_case, m, 4), W0, *w, settings) for m, w in windows.items()}
+    return {m: frequency_response(build_rom(tbeam_case, m, 4), W0, *w, settings) for m, w in windows.items()}
 
 
 def test_cndm_hardening_indm_softening(jumps):
@@ -191,7 +191,7 @@ def test_fig7_pairings_do_not_jump_up_to_w0_0016(tbeam_case, settings):
     from gmm.sweep import force_sweep
 
     for model, om in (("INDM", 32.15), ("CNDM", 32.66)):
-        rom = study_rom(tbeam_case, model, 4)
+        rom = build_rom(tbeam_case, model, 4)
         up = force_sweep(rom, om, 0.0001, 0.0016, 16, "up", settings=settings, progress=False)
         down = force_sweep(rom, om, 0.0001, 0.0016, 16, "down", settings=settings, progress=False)
         assert sweep_jumps(up, down)["character"] == "no jump" and not up.jumps and not down.jumps, model
@@ -236,7 +236,7 @@ def test_study_command_rejects_a_slewing_case(capsys):
 def test_mode_count_sweeps_and_convergence(tbeam_case):
     """Figs. 4, 5 (n = 1..6, w0 = 0.0008): the linear resonance stays at 32.06 rad/s for every n;
     from n = 3 on the character of each nonlinear model's response curve no longer changes."""
-    from gmm.studies import mode_count_study
+    from validate.studies import mode_count_study
 
     r = mode_count_study(tbeam_case, progress=False)
     om = [r["LINEAR"][n]["peak_omega"] for n in range(1, 7)]

@@ -5,7 +5,7 @@ A cache entry is one computed result (a :class:`validate.results.ModalResult`,
 the SHA-256 of its key: the model hash of the case (:func:`model_hash`: the case content after
 overrides, without the tables no model reads -- ``[thresholds]`` and ``[reference]``), the kind
 of result, the model, the solver settings and the package version with a digest of the
-source (:func:`code_version`). Change any of them and the
+source that determines the numbers (:func:`code_version`, :data:`MODEL_SOURCES`). Change any of them and the
 entry is simply not found; a second report of an unchanged case recomputes nothing, and
 tightening a threshold (``gmmval check --set thresholds.KEY=...``) recomputes nothing either.
 
@@ -58,8 +58,16 @@ def _jsonable(obj: Any):
 NON_MODEL_TABLES = ("thresholds", "reference")
 
 
+#: the shared layer: what gmm and fem may import of validate (``tests/test_architecture.py``)
+SHARED_LAYER = ("validate/case", "validate/results.py", "validate/signals.py", "validate/motor.py")
+#: the source that determines the numbers of a cached result: the model packages, the shared layer
+#: and the run layer (which start, which retry). Reports, figures, the comparison and the commands
+#: are not in it, so editing them keeps every cached result.
+MODEL_SOURCES = ("gmm", "fem") + SHARED_LAYER + ("validate/runs.py",)
+
+
 def code_version() -> str:
-    """The package version plus a digest of the source of gmm, fem and validate.
+    """The package version plus a digest of :data:`MODEL_SOURCES`.
 
     An editable install keeps its version number while the models change under it; keying on
     the source as well means a changed model is recomputed, never served from a stale entry.
@@ -70,11 +78,13 @@ def code_version() -> str:
 
 
 @functools.lru_cache(maxsize=8)
-def source_digest(root: Path, packages: tuple[str, ...] = ("gmm", "fem", "validate")) -> str:
-    """12 hex digits of the SHA-256 of the ``*.py`` files (paths and contents) under ``root``."""
+def source_digest(root: Path, sources: tuple[str, ...] = MODEL_SOURCES) -> str:
+    """12 hex digits of the SHA-256 of the ``*.py`` files (paths and contents) of ``sources``
+    (folders, searched recursively, or files) under ``root``."""
     h = hashlib.sha256()
-    for pkg in packages:
-        for f in sorted((Path(root) / pkg).rglob("*.py")):
+    for src in sources:
+        p = Path(root) / src
+        for f in sorted(p.rglob("*.py")) if p.is_dir() else [p]:
             h.update(str(f.relative_to(root)).encode())
             h.update(f.read_bytes())
     return h.hexdigest()[:12]

@@ -18,9 +18,9 @@ fit's extrapolated limit (:func:`validate.signals.settled`); the verdict (:func:
 uses settled runs, and for unsettled ones whether two starts close the gap between them at the
 rate of the fitted free decay (one attractor) or not.
 
-Every FE run is cached on disk (:class:`validate.cache.Cache`, kind ``"fe-sweep"``), keyed by the
-case's model hash, Omega, w0, the start (model, branch, orbit amplitude), t_max and the FE
-overrides.
+Every FE run goes through the run layer (:meth:`validate.runs.Runs.fe_response`, cached on disk
+with the report's FE runs), keyed by the case's model hash, Omega, w0, the start orbit, the
+simulated time and the FE overrides.
 """
 from __future__ import annotations
 
@@ -30,8 +30,10 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from .case import MODELS
+
 #: ROMs an FE run may start from
-START_MODELS = ("LAGRANGE", "CNDM", "INDM", "LINEAR")
+START_MODELS = MODELS
 #: two ROM sweep orbits at one Omega are distinct branches if their amplitudes differ by more
 #: than this (relative): the shooting tolerance is ~1e-9, coexisting branches differ by > 10 %
 BRANCH_REL = 1e-3
@@ -51,7 +53,7 @@ HEADING_GAP = 0.3
 #: an unsettled FE run tracks a ROM's transient from the same start if their amplitudes at the
 #: end of the run agree to this (relative) while the run has moved away from its start by more
 #: than twice that. Measured: 0.1-1.4 % after 20 s for starts on CNDM / INDM orbits 10-80 %
-#: away from the FE orbit (notes/arbiter.md)
+#: away from the FE orbit (``gmmval fe-sweep ... --starts CNDM,INDM``, column LAGRANGE_transient)
 TRANSIENT_TOL = 0.03
 
 
@@ -151,27 +153,9 @@ def rom_orbits(case, model: str, w0: float, omegas: Sequence[float], *, n_modes:
 # --------------------------------------------------------------------------- FE runs
 
 
-def fe_point(case, omega: float, w0: float, start_model: str, branch: str, start, *, t_max: float,
-             fem_overrides: dict | None = None) -> FePoint:
-    """One FE run from the ROM orbit ``start`` (a ResponseResult), ``t_max`` simulated seconds."""
-    from fem.build import resolve_settings
-    from fem.transient import FemSolveError, fem_response
-    from gmm.dynamics import orbit_state
-    from gmm.modes import modes_from_case
-
-    # orbit_state builds the exactly inextensible start (no axial shock at the FE's first steps)
-    init = orbit_state(modes_from_case(case, len(start.info["q0"])), start)
-    overrides = dict(fem_overrides or {})
-    retry = None
-    try:
-        res = fem_response(case, omega, w0, initial_state=init, t_max=init.t0 + t_max, **overrides)
-    except FemSolveError:
-        # a start on a large ROM orbit (~100 mm, slopes ~0.4 rad) can need more Newton
-        # iterations in its first steps than [fem]'s limit; the converged steps are the same
-        # (same tolerance), so only the limit changes
-        retry = max(30, 2 * resolve_settings(case, overrides).newton_max_iterations)
-        res = fem_response(case, omega, w0, initial_state=init, t_max=init.t0 + t_max,
-                           **{**overrides, "newton_max_iterations": retry})
+def fe_point(res, omega: float, w0: float, start_model: str, branch: str, start) -> FePoint:
+    """The sweep row of one FE run ``res`` (a ResponseResult of :meth:`validate.runs.Runs.fe_response`)
+    started from the ROM orbit ``start``."""
     st = res.info["steady"]
     h1, h1_lim = st["harmonic1"], st["harmonic1_limit"]
     scale = h1_lim / h1 if np.isfinite(h1_lim) and h1 > 0 else float("nan")
@@ -180,13 +164,13 @@ def fe_point(case, omega: float, w0: float, start_model: str, branch: str, start
                    fe_amplitude=float(res.amplitude), fe_mean=float(res.mean),
                    fe_limit=float(res.amplitude * scale), remaining=float(st["remaining"]),
                    multiplier=float(st["multiplier"]), fit_residual=float(st["fit_residual"]), ended=res.ended,
-                   sim_time=float(res.sim_time), newton_max_iterations=retry,
+                   sim_time=float(res.sim_time), newton_max_iterations=res.info.get("newton_max_iterations_retry"),
                    wall_time=float(res.wall_time), cpu_time=float(res.info["cpu_time"]))
 
 
 def fe_sweep(case, w0: float, omegas: Iterable[float], starts: Sequence[str] = ("LAGRANGE", "CNDM"), *,
              n_modes: int | None = None, t_max: float = 20.0, fem_overrides: dict | None = None,
-             cache=None, progress: bool = True, rom_step: float = 0.01, compare: Sequence[str] = (),
+             runs=None, progress: bool = True, rom_step: float = 0.01, compare: Sequence[str] = (),
              transient_rom: str | None = "LAGRANGE"):
     """FE steady-state points at ``omegas`` (rad/s) and base amplitude ``w0`` (m), each started
     from every stable orbit of every ROM in ``starts``.
@@ -201,9 +185,8 @@ def fe_sweep(case, w0: float, omegas: Iterable[float], starts: Sequence[str] = (
         Simulated seconds per FE run (it stops earlier when settled to ``[fem] steady_tol``).
     fem_overrides : dict, optional
         ``[fem]`` keys for :func:`fem.transient.fem_response` (mesh, step...).
-    cache : validate.cache.Cache, optional
-        Default ``Cache()`` (``$GMMVAL_CACHE`` or ``.gmmval-cache``); ``Cache(enabled=False)``
-        recomputes.
+    runs : validate.runs.Runs, optional
+        The run layer every FE run goes through (default ``Runs(case)``: the default cache).
     compare : sequence of str
         Further ROM models whose orbits are listed in the ROM table (no FE runs from them).
     transient_rom : str or None
@@ -222,9 +205,9 @@ def fe_sweep(case, w0: float, omegas: Iterable[float], starts: Sequence[str] = (
 
     from fem.transient import FemSolveError
 
-    from .cache import Cache
+    from .runs import Runs
 
-    cache = cache if cache is not None else Cache()
+    runs = runs if runs is not None else Runs(case)
     omegas = [float(o) for o in omegas]
     starts = [s.upper() for s in starts]
     for s in [*starts, *(c.upper() for c in compare)]:
@@ -241,19 +224,13 @@ def fe_sweep(case, w0: float, omegas: Iterable[float], starts: Sequence[str] = (
 
         transient_rom = transient_rom.upper()
         judge = build_rom(case, transient_rom, n_modes)
-    settings_base = {"w0": float(w0), "t_max": float(t_max), "fem": dict(fem_overrides or {}),
-                     "n_modes": n_modes}
     rows = []
     bar = tqdm(jobs, desc=f"FE sweep w0={w0:g}", unit="run", disable=not progress)
     for om, m, b, r in bar:
         bar.set_postfix_str(f"Omega={om:g} from {m} {b}")
-        settings = {**settings_base, "omega": om, "start_model": m, "start_branch": b,
-                    # the start orbit itself, to 8 digits: a changed ROM gives a new entry
-                    "start_amplitude": float(f"{r.amplitude:.8e}"), "start_mean": float(f"{r.mean:.8e}")}
-        key = cache.key(case, "fe-sweep", "fem", settings)
         try:
-            p = cache.get_or_compute(key, lambda: fe_point(case, om, w0, m, b, r, t_max=t_max,
-                                                           fem_overrides=fem_overrides), FePoint.from_dict)
+            res = runs.fe_response(om, w0, r, float(t_max), overrides=fem_overrides)
+            p = fe_point(res, om, w0, m, b, r)
         except FemSolveError as exc:
             # one failed point must not lose the others: a row that says so (not cached)
             nan = float("nan")

@@ -1,62 +1,34 @@
-"""Run every model a report needs on one case, through the cache.
+"""Run every model a report needs on one case, through the run layer (:mod:`validate.runs`).
 
 Both sides start from the same :class:`validate.case.Case`: the GMM modal analysis and the FE
 modal analysis; for each of the case's steady points (``[[excitation.points]]``) the periodic
 orbit of every ROM variant and an FE steady state started on one ROM's orbit; ROM frequency
 sweeps over ``[excitation] sweep`` with FE steady points on them (profile ``full``).
 
-A piece of the project that is not there yet (a module or function of another issue) makes its
-part :class:`Missing` with the reason; the report says so instead of showing a number. Any other
-error is a real failure and propagates.
+A solver that gives up (:class:`fem.transient.FemSolveError`, a slewing ROM's
+:class:`gmm.slewing_sim.RomSolveError`) or a result that the run layer may not compute
+(:class:`validate.runs.Unavailable`) makes its part :class:`Missing` with the reason; the
+report says so instead of showing a number. Any other error is a real failure and propagates.
 """
 from __future__ import annotations
 
-import importlib
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
 
+from fem.transient import FemSolveError
+from gmm.slewing_sim import RomSolveError
+
 from .cache import Cache
-from .case import Case, CaseError
-from .profiles import ROM_VARIANTS, Profile
+from .case import MODELS, Case, CaseError
+from .profiles import Profile
 from .results import ModalResult, ResponseResult, SweepResult
+from .runs import Runs, Unavailable
 
-#: where each piece comes from (module, function, issue that builds it)
-SOURCES = {
-    "gmm_modal": ("gmm.modes", "modal_result", "issue 1"),
-    "fe_modal": ("fem.modal", "fem_modal", "issue 3"),
-    "fe_response": ("fem.transient", "fem_response", "issue 3"),
-    "build_rom": ("gmm.models", "build_rom", "issue 4"),
-    "rom_response": ("gmm.dynamics", "rom_response", "issue 4"),
-    "rom_sweep": ("gmm.sweep", "frequency_sweep", "issue 4"),
-    "orbit_state": ("gmm.dynamics", "orbit_state", "issue 4"),
-    "slewing": ("validate.slewing", "run_slewing", "issue 6"),
-    "slewing_metrics": ("validate.slewing", "slewing_metrics", "issue 6"),
-}
-
-
-class Unavailable(Exception):
-    """A piece another issue builds is not in the tree yet."""
-
-
-def require(piece: str) -> Callable:
-    """The function of ``piece`` in :data:`SOURCES`, or :class:`Unavailable`.
-
-    Only a missing module or attribute counts as unavailable: an import error *inside* an
-    existing module is a bug and propagates.
-    """
-    module, attr, issue = SOURCES[piece]
-    try:
-        mod = importlib.import_module(module)
-    except ModuleNotFoundError as exc:
-        if exc.name and (module == exc.name or module.startswith(exc.name + ".")):
-            raise Unavailable(f"{module} is not in the tree yet ({issue})") from None
-        raise
-    fn = getattr(mod, attr, None)
-    if fn is None:
-        raise Unavailable(f"{module}.{attr} is not in the tree yet ({issue})")
-    return fn
+#: exceptions that mean "this run did not succeed" (a solver gave up), not "the code is wrong":
+#: they are reported as a failed run; anything else propagates
+SOLVER_ERRORS = (FemSolveError, RomSolveError)
 
 
 @dataclass(frozen=True)
@@ -138,121 +110,38 @@ def steady_points(case: Case) -> list[tuple[float, float, str]]:
     return [(p.omega, p.w0, p.label) for p in case.excitation.points]
 
 
-class ReadOnlyCache(Cache):
-    """A view of a cache that reads but never computes: a miss is :class:`Unavailable` (the
-    notebook's ``COMPUTE = False`` for pieces that run their own cached loops, e.g. slewing)."""
-
-    def __init__(self, cache: Cache):
-        super().__init__(cache.root, cache.enabled)
-        self.stats = cache.stats
-
-    def get_or_compute(self, key, compute, decode):
-        hit = self.get(key, decode)
-        if hit is None:
-            raise Unavailable(f"{key.kind} {key.model} {dict(key.settings)} is not in the cache {self.root}")
-        self.stats.hits += 1
-        return hit
-
-
 class Runner:
-    """Computes (or reads from the cache) each result of a case under a profile.
-
-    Each method returns a result or raises :class:`Unavailable`.
-    """
+    """The runs of a case under a profile: :class:`validate.runs.Runs` with the profile's
+    modes, points, durations and FE overrides."""
 
     def __init__(self, case: Case, profile: Profile, cache: Cache, compute: bool = True, progress: bool = False):
-        self.case, self.profile, self.cache, self.compute = case, profile, cache, compute
-        self.progress = progress
-        self._roms: dict[str, Any] = {}
-        self._modes = None
+        self.case, self.profile = case, profile
+        self.runs = Runs(case, cache, compute=compute, progress=progress)
 
-    def _cached(self, kind: str, model: str, settings: dict, compute: Callable, decode: Callable,
-                cheap: bool = False):
-        """Through the cache; with ``compute=False`` only ``cheap`` results (under a second)
-        are computed when absent, the others are :class:`Unavailable`."""
-        key = self.cache.key(self.case, kind, model, settings)
-        if not (self.compute or cheap):
-            hit = self.cache.get(key, decode)
-            if hit is None:
-                raise Unavailable(f"{kind} {model} {settings} is not in the cache {self.cache.root}")
-            return hit
-        return self.cache.get_or_compute(key, compute, decode)
-
-    # -------------------------------------------------------------- modal
+    @property
+    def progress(self) -> bool:
+        return self.runs.progress
 
     def gmm_modal(self) -> ModalResult:
-        fn = require("gmm_modal")
-        n, pts = self.case.gmm.modes, self.profile.shape_points
-        return self._cached("modal", "gmm", {"modes": n, "points": pts},
-                            lambda: fn(self.case, n, points=pts), ModalResult.from_dict, cheap=True)
+        return self.runs.gmm_modal(self.case.gmm.modes, self.profile.shape_points)
 
     def fe_modal(self) -> ModalResult:
-        fn = require("fe_modal")
-        n, pts = self.case.gmm.modes, self.profile.shape_points
-        over = dict(self.profile.fe_modal)
-        return self._cached("modal", "fe", {"modes": n, "points": pts, **over},
-                            lambda: fn(self.case, n_modes=n, points=pts, **over), ModalResult.from_dict)
-
-    # -------------------------------------------------------------- ROM
-
-    def rom(self, model: str):
-        if model not in self._roms:
-            build = require("build_rom")
-            self._roms[model] = build(self.case, model, n_modes=self.profile.rom_modes, terms="both")
-        return self._roms[model]
+        return self.runs.fe_modal(self.case.gmm.modes, self.profile.shape_points, dict(self.profile.fe_modal))
 
     def rom_response(self, model: str, omega: float, w0: float) -> ResponseResult:
-        fn = require("rom_response")
-        settings = {"n_modes": self.profile.rom_modes, "terms": "both", "omega": omega, "w0": w0}
-        return self._cached("response", model, settings,
-                            lambda: fn(self.rom(model), omega, w0), ResponseResult.from_dict)
+        return self.runs.rom_response(model, omega, w0, self.profile.rom_modes)
 
     def rom_sweep(self, model: str, direction: str, w0: float) -> SweepResult:
-        fn = require("rom_sweep")
         lo, hi = self.case.excitation.sweep
-        n = self.profile.sweep_points
-        settings = {"n_modes": self.profile.rom_modes, "terms": "both", "w0": w0, "sweep": [lo, hi],
-                    "points": n, "direction": direction}
-        return self._cached("sweep", model, settings,
-                            lambda: fn(self.rom(model), w0, lo, hi, n, direction, progress=self.progress),
-                            SweepResult.from_dict)
-
-    # -------------------------------------------------------------- FE steady state
-
-    def modes(self):
-        if self._modes is None:
-            from gmm.modes import modes_from_case
-
-            self._modes = modes_from_case(self.case, self.profile.rom_modes)
-        return self._modes
+        return self.runs.rom_sweep(model, w0, lo, hi, self.profile.sweep_points, direction, self.profile.rom_modes)
 
     def fe_response(self, omega: float, w0: float, start: ResponseResult | None,
                     extra: dict[str, Any] | None = None) -> ResponseResult:
-        """FE steady state at (omega, w0), started on the orbit of ``start`` (a ROM response
-        whose ``info`` holds the orbit's q, q' at t0) or, without one, on the linear orbit."""
-        fn = require("fe_response")
-        from gmm import state
-
-        if start is not None:
-            # the exactly inextensible state of the orbit's (q, q') at t0 (gmm.state: the
-            # second-order foreshortening would be an axial shock at the FE's first steps)
-            from gmm.dynamics import orbit_state
-
-            init = orbit_state(self.modes(), start)
-            origin = {"model": start.provenance.model, "case_hash": start.provenance.case_hash,
-                      "settings": dict(start.provenance.settings), "state": "inextensible"}
-        else:
-            init = state.linear_orbit_state(self.modes(), self.case.damping.c, omega, w0)
-            origin = {"model": "LINEAR", "analytic": True}
-        t0 = init.t0
-        t_max = t0 + self.profile.fe_periods * 2 * np.pi / omega
-        over = {**self.profile.fe_response, **(extra or {})}
-        settings = {"omega": omega, "w0": w0, "periods": self.profile.fe_periods, "start": origin, **over}
-        def run():
-            r = fn(self.case, omega, w0, initial_state=init, t_max=t_max, progress=self.progress, **over)
-            return replace(r, info={**r.info, "start_model": origin["model"]})
-
-        return self._cached("response", "fe", settings, run, ResponseResult.from_dict)
+        """FE steady state at (omega, w0) over the profile's periods, started on the orbit of
+        ``start`` (a ROM response) or, without one, on the linear orbit."""
+        duration = self.profile.fe_periods * 2 * np.pi / omega
+        return self.runs.fe_response(omega, w0, start, duration, n_modes=self.profile.rom_modes,
+                                     overrides={**self.profile.fe_response, **(extra or {})})
 
 
 def linear_frc(case: Case, profile: Profile, points: int = 801) -> dict[str, np.ndarray] | None:
@@ -271,20 +160,6 @@ def linear_frc(case: Case, profile: Profile, points: int = 801) -> dict[str, np.
 
 
 # --------------------------------------------------------------------------- collecting
-
-
-def solver_errors() -> tuple[type[BaseException], ...]:
-    """Exceptions that mean "this run did not succeed" (a solver gave up), not "the code is
-    wrong": they are reported as a failed run; anything else propagates."""
-    out: list[type[BaseException]] = []
-    for module, name in (("fem.transient", "FemSolveError"), ("gmm.dynamics", "RomSolveError")):
-        try:
-            cls = getattr(importlib.import_module(module), name, None)
-        except ImportError:
-            cls = None
-        if isinstance(cls, type) and issubclass(cls, BaseException):
-            out.append(cls)
-    return tuple(out)
 
 
 def fe_refined(fe: ResponseResult, case: Case) -> dict[str, Any]:
@@ -326,7 +201,6 @@ def tasks(runner: Runner, res: CaseResults) -> list[tuple[str, Callable[[], None
     ``res`` or records a :class:`Missing`."""
     case, prof = runner.case, runner.profile
     out: list[tuple[str, Callable[[], None]]] = []
-    failures = solver_errors()
 
     def guarded(section: str, fn: Callable[[], None], on_fail: Callable[[str], None] | None = None):
         def run():
@@ -334,10 +208,7 @@ def tasks(runner: Runner, res: CaseResults) -> list[tuple[str, Callable[[], None
                 fn()
             except Unavailable as exc:
                 res.missing.append(Missing(section, str(exc)))
-            except NotImplementedError as exc:
-                # a piece that exists but says it is not available yet (e.g. a model variant)
-                res.missing.append(Missing(section, f"not available yet: {exc}"))
-            except failures as exc:
+            except SOLVER_ERRORS as exc:
                 msg = f"run failed: {type(exc).__name__}: {exc}"
                 res.missing.append(Missing(section, msg))
                 if on_fail is not None:
@@ -349,9 +220,9 @@ def tasks(runner: Runner, res: CaseResults) -> list[tuple[str, Callable[[], None
             if case.slewing is None:
                 raise Unavailable(f"{case.path}: neither a T-beam case nor a slewing case ([hub], [motor], "
                                   "[voltage], [slewing]); no comparison is defined for it yet")
-            run = require("slewing")
-            cache = runner.cache if runner.compute else ReadOnlyCache(runner.cache)
-            res.slewing = run(case, prof.name, cache=cache, progress=runner.progress)
+            from . import slewing
+
+            res.slewing = slewing.run_slewing(case, prof.name, runs=runner.runs, progress=runner.progress)
             for label, reason in res.slewing.missing.items():
                 res.missing.append(Missing(f"slewing run {label}", reason))
         out.append(("slewing runs", guarded("slewing", slew)))
@@ -377,7 +248,7 @@ def tasks(runner: Runner, res: CaseResults) -> list[tuple[str, Callable[[], None
 
     if case.excitation is not None and case.excitation.sweep is not None:
         for w0 in sweep_w0s(case, prof):
-            for model in ROM_VARIANTS:
+            for model in MODELS:
                 for direction in ("up", "down"):
                     def sw(model=model, direction=direction, w0=w0):
                         res.sweeps.setdefault(model, []).append(runner.rom_sweep(model, direction, w0))
@@ -396,7 +267,7 @@ def _point_tasks(runner: Runner, point: SteadyPoint, guarded, checks: bool):
     case's steady points) the FE checks of the profile."""
     prof, case = runner.profile, runner.case
     out = []
-    order = [prof.fe_start] + [m for m in ROM_VARIANTS if m != prof.fe_start]
+    order = [prof.fe_start] + [m for m in MODELS if m != prof.fe_start]
     for model in order:
         def rom(model=model):
             point.rom[model] = runner.rom_response(model, point.omega, point.w0)

@@ -9,7 +9,7 @@ slewing case and a run profile (``"fast"`` / ``"full"``, the case's ``[slewing.<
 
 each with the ideal and the nonideal source at every Ng of ``[hub] gear_ratios``, each run cached on
 disk (:class:`validate.cache.Cache`, keyed by the case hash, model, drive, Ng and profile). The
-result, :class:`SlewingResults`, holds plain :class:`validate.slewing_results.SlewingResponse`
+result, :class:`SlewingResults`, holds plain :class:`validate.results.SlewingResponse`
 objects (``.frame()`` gives a pandas DataFrame of one run) and the ROM (a) / ROM (b) coefficient
 table.
 
@@ -33,7 +33,11 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from .case import Case, CaseError
-from .slewing_results import DRIVES, MODELS, SlewingResponse
+from fem.transient import FemSolveError
+from gmm.slewing_sim import RomSolveError
+
+from .results import DRIVES, SLEWING_MODELS as MODELS, SlewingResponse
+from .runs import Runs, Unavailable
 
 #: limits of :func:`slewing_checks` (the issue's "What it must show")
 NULL_LIMIT = 1e-4          # null case: ideal and nonideal agree to 1e-4 relative
@@ -111,45 +115,25 @@ def _require_slewing(case: Case) -> None:
                         "[slewing] tables), e.g. cases/slewing_balthazar_null.toml")
 
 
-def simulate(case: Case, model: str, drive: str, gear_ratio: float, profile: str = "fast",
-             **overrides) -> SlewingResponse:
-    """One run, uncached. ``overrides``: ``modes``, ``variant`` (rom_b), ``elements`` / ``step`` (fem)."""
+def _runs(case: Case, runs: Runs | None) -> Runs:
     _require_slewing(case)
-    run = case.slewing.run(profile)
-    if model == "rom_b":
-        from gmm.slewing_sim import simulate_rom_b
-
-        return simulate_rom_b(case, gear_ratio, drive, run, n=overrides.get("modes"),
-                              variant=overrides.get("variant", "full"))
-    if model == "rom_a":
-        from gmm.slewing_sim import simulate_rom_a
-
-        return simulate_rom_a(case, gear_ratio, drive, run)
-    if model == "fem":
-        from fem.slewing import run_fem
-
-        return run_fem(case, gear_ratio, drive, run, elements=overrides.get("elements"), step=overrides.get("step"))
-    raise ValueError(f"model {model!r}; expected one of {', '.join(MODELS)}")
+    return runs if runs is not None else Runs(case)
 
 
-def run_slewing(case: Case, profile: str = "fast", cache=None, models: Iterable[str] = MODELS,
+def run_slewing(case: Case, profile: str = "fast", runs: Runs | None = None, models: Iterable[str] = MODELS,
                 gear_ratios: Iterable[float] | None = None, progress: bool = False) -> SlewingResults:
     """Every model x drive x gear ratio of a slewing case (see the module docstring).
 
     Parameters
     ----------
     case : a slewing case; profile : "fast" or "full" (``[slewing.<profile>]``);
-    cache : :class:`validate.cache.Cache` (default: a new one, ``$GMMVAL_CACHE`` or ``.gmmval-cache``);
+    runs : the run layer of the case (default ``Runs(case)``: the default cache);
     models : subset of ("rom_a", "rom_b", "fem"); gear_ratios : default ``[hub] gear_ratios``;
     progress : show a tqdm bar on stderr.
     """
     from tqdm.auto import tqdm
 
-    from .cache import Cache
-
-    _require_slewing(case)
-    run = case.slewing.run(profile)
-    cache = cache if cache is not None else Cache()
+    runs = _runs(case, runs)
     models = tuple(models)
     for m in models:
         if m not in MODELS:
@@ -159,13 +143,12 @@ def run_slewing(case: Case, profile: str = "fast", cache=None, models: Iterable[
                          gear_ratios=ratios, t_off=float(case.voltage.t_off))
     work = [(m, d, g) for g in ratios for m in models for d in DRIVES]
     for m, d, g in tqdm(work, desc=f"{case.name} slewing [{profile}]", unit="run", disable=not progress):
-        settings = {"profile": profile, "run": run.__dict__, "drive": d, "gear_ratio": g}
-        key = cache.key(case, "slewing", m, settings)
         try:
-            res.responses[_key(m, d, g)] = cache.get_or_compute(
-                key, lambda: simulate(case, m, d, g, profile), SlewingResponse.from_dict)
-        except RuntimeError as exc:      # a solver failure is a result to report, not a crash
+            res.responses[_key(m, d, g)] = runs.slewing(m, d, g, profile)
+        except (FemSolveError, RomSolveError) as exc:   # a solver failure is a result to report
             res.missing[_key(m, d, g)] = f"run failed: {exc}"
+        except Unavailable as exc:
+            res.missing[_key(m, d, g)] = str(exc)
     if "rom_a" in models or "rom_b" in models:
         from gmm.slewing_paper import coefficient_table
 
@@ -358,7 +341,7 @@ def convergence_study(case: Case, profile: str = "fast", gear_ratio: float | Non
                       rom_modes: Iterable[int] = (1, 2, 3, 4, 5),
                       fem_meshes: Iterable[tuple[int, float]] = ((8, 1e-3), (16, 1e-3), (32, 1e-3), (32, 5e-4),
                                                                  (64, 5e-4)),
-                      cache=None, progress: bool = False) -> list[dict]:
+                      runs: Runs | None = None, progress: bool = False) -> list[dict]:
     """ROM (b) in the number of modes and the FE in mesh and step, at one gear ratio and drive.
 
     Each row: model, modes / elements, step, and the compared quantities (peak |tip|, peak |q1|,
@@ -368,19 +351,13 @@ def convergence_study(case: Case, profile: str = "fast", gear_ratio: float | Non
     """
     from tqdm.auto import tqdm
 
-    from .cache import Cache
-
-    _require_slewing(case)
-    run = case.slewing.run(profile)
+    runs = _runs(case, runs)
     g = float(gear_ratio if gear_ratio is not None else case.hub.gear_ratios[0])
-    cache = cache if cache is not None else Cache()
     work = [("rom_b", {"modes": int(n)}) for n in rom_modes] + \
            [("fem", {"elements": int(ne), "step": float(h)}) for ne, h in fem_meshes]
     rows = []
     for model, ov in tqdm(work, desc=f"{case.name} convergence", unit="run", disable=not progress):
-        settings = {"profile": profile, "run": run.__dict__, "drive": drive, "gear_ratio": g, "overrides": ov}
-        key = cache.key(case, "slewing-convergence", model, settings)
-        r = cache.get_or_compute(key, lambda: simulate(case, model, drive, g, profile, **ov), SlewingResponse.from_dict)
+        r = runs.slewing(model, drive, g, profile, **ov)
         rows.append({"model": model, **ov, "peak_tip": float(np.abs(r["tip"]).max()),
                      "peak_q1": float(np.abs(r["q1"]).max()),
                      "peak_q2": float(np.abs(r["q2"]).max()) if "q2" in r.channels else float("nan"),
@@ -397,14 +374,7 @@ def convergence_study(case: Case, profile: str = "fast", gear_ratio: float | Non
     return rows
 
 
-def _cached_run(case: Case, cache, model: str, drive: str, g: float, profile: str) -> SlewingResponse:
-    """One run through the same cache entry :func:`run_slewing` uses."""
-    run = case.slewing.run(profile)
-    key = cache.key(case, "slewing", model, {"profile": profile, "run": run.__dict__, "drive": drive, "gear_ratio": g})
-    return cache.get_or_compute(key, lambda: simulate(case, model, drive, g, profile), SlewingResponse.from_dict)
-
-
-def nonlinearity_study(case: Case, profile: str = "fast", cache=None, progress: bool = False,
+def nonlinearity_study(case: Case, profile: str = "fast", runs: Runs | None = None, progress: bool = False,
                        fem: bool = True) -> list[dict]:
     """What the nonlinear terms contribute: ROM (b) full vs linear curvature (W = 0) vs linear
     (degree-2 Lagrangian, centrifugal stiffening kept), every Ng and drive.
@@ -416,27 +386,20 @@ def nonlinearity_study(case: Case, profile: str = "fast", cache=None, progress: 
     """
     from tqdm.auto import tqdm
 
-    from .cache import Cache
-
-    _require_slewing(case)
-    run = case.slewing.run(profile)
-    cache = cache if cache is not None else Cache()
+    runs = _runs(case, runs)
     rows = []
     work = [(float(g), d) for g in case.hub.gear_ratios for d in DRIVES]
     for g, d in tqdm(work, desc=f"{case.name} nonlinearity", unit="Ng/drive", disable=not progress):
         out = {}
         for v in ("full", "linear_curvature", "linear"):
-            settings = {"profile": profile, "run": run.__dict__, "drive": d, "gear_ratio": g,
-                        "overrides": {"variant": v}}
-            key = cache.key(case, "slewing-variant", "rom_b", settings)
-            out[v] = cache.get_or_compute(key, lambda: simulate(case, "rom_b", d, g, profile, variant=v),
-                                          SlewingResponse.from_dict)
+            # the full variant is the run of run_slewing: one cache entry
+            out[v] = runs.slewing("rom_b", d, g, profile, **({} if v == "full" else {"variant": v}))
         row = {"gear_ratio": g, "drive": d, **{f"peak_tip_{v}": float(np.abs(r["tip"]).max()) for v, r in out.items()}}
         for v in ("linear_curvature", "linear"):
             row[f"{v}_peak_rel"] = peak_difference(out[v]["tip"], out["full"]["tip"])
             row[f"{v}_tip_rel"] = relative_difference(out[v]["tip"], out["full"]["tip"])
         if fem:
-            fe = _cached_run(case, cache, "fem", d, g, profile)
+            fe = runs.slewing("fem", d, g, profile)
             for v, r in out.items():
                 ia, ib = _common(r, fe)
                 row[f"{v}_vs_fem_peak_rel"] = peak_difference(r["tip"][ia], fe["tip"][ib])

@@ -98,7 +98,7 @@ def _run_fe(case, args) -> int:
     from fem.transient import fem_response
 
     from ..cli import UserError
-    from .fem_response import _rom_orbit_state
+    from ..runs import rom_start
 
     if not args.fe_sim > 0:
         raise UserError(f"bench: --fe-sim {args.fe_sim}: expected a positive simulated time in s")
@@ -106,7 +106,7 @@ def _run_fe(case, args) -> int:
     t0, c0 = time.perf_counter(), time.process_time()
     modal = fem_modal(case)
     modal_wall, modal_cpu = time.perf_counter() - t0, time.process_time() - c0
-    state, _ = _rom_orbit_state(case, FE_BENCH["start"], om, w0)
+    state, _ = rom_start(case, FE_BENCH["start"], om, w0)
     load = _loadavg()
     t0, c0 = time.perf_counter(), time.process_time()
     # steady_periods beyond the run: the steady-state check cannot stop it early

@@ -17,7 +17,7 @@ def register(sub) -> None:
                                    "found by an up and a down sweep), print the FE amplitude each run ends on "
                                    "(and the settling fit's extrapolated limit), the ROM amplitudes at the same "
                                    "Omega with FE/ROM ratios, and whether distinct starts end on distinct FE "
-                                   "orbits (bistability). FE runs are cached in the result cache (kind fe-sweep).")
+                                   "orbits (bistability). FE runs are cached in the result cache with the report's.")
     add_case_arguments(p)
     p.add_argument("--w0", type=float, required=True, metavar="A", help="base displacement amplitude w0, m")
     p.add_argument("--omega-range", type=float, nargs=2, metavar=("LO", "HI"),
@@ -118,6 +118,7 @@ def run(args) -> int:
     from fem.transient import FemSolveError
 
     from ..cache import Cache
+    from ..runs import Runs
     from ..case import load_case
     from ..cli import UserError
     from ..fe_sweep import START_MODELS, bistability, fe_sweep, rom_comparison
@@ -143,7 +144,7 @@ def run(args) -> int:
     cache = Cache(args.cache, enabled=not args.no_cache)
     try:
         runs, roms = fe_sweep(case, args.w0, omegas, starts, n_modes=args.modes, t_max=args.t_max,
-                              cache=cache, progress=not args.no_progress, compare=compare)
+                              runs=Runs(case, cache), progress=not args.no_progress, compare=compare)
     except FemSolveError as exc:
         raise UserError(str(exc)) from None
     except NotImplementedError as exc:

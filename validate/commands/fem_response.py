@@ -47,32 +47,14 @@ def _write_csv(frame, path: str) -> None:
         raise
 
 
-def _rom_orbit_state(case, model: str, omega: float, w0: float):
-    """Initial state on the periodic orbit of a ROM (shooting), mapped onto the beams."""
-    from gmm.dynamics import orbit_state, rom_response
-    from gmm.models import MODELS, build_rom
-    from gmm.modes import modes_from_case
-
-    from ..cli import UserError
-
-    if model.upper() not in MODELS:
-        raise UserError(f"--rom {model}: expected one of {', '.join(MODELS)}")
-    try:
-        rom = build_rom(case, model)
-    except NotImplementedError as exc:
-        raise UserError(f"--rom {model}: {exc}") from None
-    res = rom_response(rom, omega, w0, method="shooting")
-    return orbit_state(modes_from_case(case, len(res.info["q0"])), res), {"amplitude": res.amplitude,
-                                                                           "mean": res.mean, "ended": res.ended}
-
-
 def run(args) -> int:
     import numpy as np
 
     from fem.transient import FemSolveError, fem_response
 
-    from ..case import load_case
+    from ..case import MODELS, CaseError, load_case
     from ..cli import UserError
+    from ..runs import fe_start_state, rom_start
 
     case = load_case(args.case, args.overrides)
     if not (args.omega > 0 and np.isfinite(args.omega)):
@@ -90,15 +72,15 @@ def run(args) -> int:
 
     try:
         linear_amp = float(linear_amplitude(case, args.omega, args.w0)[0])
-    except Exception:        # a topology the GMM does not support: the FE run does not need it
+    except CaseError:        # a topology the GMM does not support: the FE run does not need it
         linear_amp = None
     if args.start == "linear":
-        from gmm.modes import modes_from_case
-        from gmm.state import linear_orbit_state
-
-        init = linear_orbit_state(modes_from_case(case), case.damping.c, args.omega, args.w0, 0.0)
+        init, _ = fe_start_state(case, args.omega, args.w0, None, case.gmm.modes)
     elif args.start == "rom":
-        init, rom_orbit = _rom_orbit_state(case, args.rom, args.omega, args.w0)
+        if args.rom.upper() not in MODELS:
+            raise UserError(f"--rom {args.rom}: expected one of {', '.join(MODELS)}")
+        init, orbit = rom_start(case, args.rom, args.omega, args.w0)
+        rom_orbit = {"amplitude": orbit.amplitude, "mean": orbit.mean, "ended": orbit.ended}
     t0 = init.t0 if init is not None else 0.0
     t_max = None if args.t_max is None else t0 + args.t_max
     try:

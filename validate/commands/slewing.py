@@ -42,7 +42,8 @@ def run(args) -> int:
     from ..case import load_case
     from ..cli import UserError
     from ..slewing import run_slewing, slewing_checks, slewing_metrics
-    from ..slewing_results import MODELS
+    from ..results import SLEWING_MODELS as MODELS
+    from ..runs import Runs
 
     case = load_case(args.case, args.overrides)
     if case.slewing is None:
@@ -53,18 +54,19 @@ def run(args) -> int:
     if bad or not models:
         raise UserError(f"--models {args.models!r}: expected a comma-separated subset of {', '.join(MODELS)}")
     cache = Cache(args.cache, enabled=not args.no_cache)
-    res = run_slewing(case, args.profile, cache=cache, models=models, progress=not args.no_progress)
+    runs = Runs(case, cache)
+    res = run_slewing(case, args.profile, runs=runs, models=models, progress=not args.no_progress)
     metrics, checks = slewing_metrics(res), slewing_checks(res)
     study = None
     if args.convergence:
         from ..slewing import convergence_study
 
-        study = convergence_study(case, args.profile, cache=cache, progress=not args.no_progress)
+        study = convergence_study(case, args.profile, runs=runs, progress=not args.no_progress)
     nonlin = None
     if args.nonlinearity:
         from ..slewing import nonlinearity_study
 
-        nonlin = nonlinearity_study(case, args.profile, cache=cache, progress=not args.no_progress,
+        nonlin = nonlinearity_study(case, args.profile, runs=runs, progress=not args.no_progress,
                                     fem="fem" in models)
     if args.json:
         print(json.dumps({"case": case.name, "profile": args.profile, "metrics": metrics, "checks": checks,

@@ -1,25 +1,24 @@
-"""``gmmval study``: the ROM studies of issue 4 (gmm.studies), printed as tables, cached on disk.
+"""``gmmval study``: the ROM studies of :mod:`validate.studies`, printed as tables, cached on disk.
 
 The numbers quoted for the paper-form ROMs (model agreement at small amplitude and its scaling with
 w0, spectra, jumps, the mode-count study, force-response curves, convergence in n) are printed by
-this command; ``python -m gmm.studies`` is the same entry point without the case-override options.
+this command.
 """
 from __future__ import annotations
 
 
 def register(sub) -> None:
-    from gmm.studies import STUDIES
-
     from ..cli import add_case_arguments
+    from ..studies import STUDIES
 
-    p = sub.add_parser("study", help="ROM studies: model agreement, spectra, jumps, mode count (gmm.studies)",
-                       description="Run the reduced-order-model studies of gmm.studies on a case and print their "
+    p = sub.add_parser("study", help="ROM studies: model agreement, spectra, jumps, mode count (validate.studies)",
+                       description="Run the reduced-order-model studies of validate.studies on a case and print their "
                                    "tables: residuals (equations of CNDM, CNDM+shift, INDM against the Lagrangian "
                                    "model on the linear orbit), scaling (steady-amplitude differences vs w0 with "
                                    "fitted exponents), spectra (Figs. 10-12), fixed (amplitudes at fixed points), "
                                    "jumps (Figs. 8-9), modes (Figs. 4-5 and the 3 -> 4 mode question), forces "
                                    "(Fig. 7), convergence (n = 4, 6, 8). Results are cached per case, study and "
-                                   "gmm source version.")
+                                   "model source version.")
     add_case_arguments(p)
     p.add_argument("--only", nargs="+", choices=STUDIES, default=None, metavar="STUDY",
                    help=f"studies to run (default: all): {', '.join(STUDIES)}")
@@ -32,11 +31,11 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from gmm.studies import STUDIES, run_and_print
-
     from ..cache import Cache
     from ..case import load_case
     from ..cli import UserError
+    from ..runs import Runs
+    from ..studies import STUDIES, run_and_print
 
     case = load_case(args.case, args.overrides)
     if len(case.beams) != 3 or case.excitation is None or case.slewing is not None:
@@ -44,5 +43,5 @@ def run(args) -> int:
                         "base excitation), not this one")
     if args.json and not args.json.endswith(".json"):
         raise UserError(f"--json {args.json}: expected a file name ending in .json")
-    cache = Cache(args.cache, enabled=not args.no_cache)
-    return run_and_print(case, args.only or list(STUDIES), args.json, cache, progress=not args.no_progress)
+    runs = Runs(case, Cache(args.cache)) if not args.no_cache else None
+    return run_and_print(case, args.only or list(STUDIES), args.json, runs, progress=not args.no_progress)

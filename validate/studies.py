@@ -1,130 +1,29 @@
-"""Studies on the T-beam ROMs: model agreement on the linear orbit, and the paper's section 6 findings.
+"""The paper's section 6 studies on the T-beam ROMs, as ``gmmval study`` prints them.
 
-``residual_comparison`` evaluates every model's equations on the same states of the steady orbit of
-the linear model (the states any two consistent models must agree on to leading order) and reports
-how their differences scale with the base amplitude w0 (paper_form.md, section 6).
-``amplitude_scaling`` does the same with the steady responses (orbits by shooting) and fits the
-exponent of each model difference in w0. The findings functions (:func:`jump_study`,
-:func:`spectrum_study`, :func:`mode_count_study`, :func:`steady_amplitude_by_modes`,
-:func:`force_response_study`, :func:`fixed_point_differences`, :func:`convergence_study`) run the
-paper's section 6 analyses on the ROM dynamics of :mod:`gmm.dynamics` and :mod:`gmm.sweep`;
-``gmmval study`` (or ``python -m gmm.studies``) prints them, cached on disk per case and code version.
+Each study composes the ROM numerics of :mod:`gmm` (sweeps and jumps of :mod:`gmm.sweep`, orbits
+of :mod:`gmm.dynamics`, equation residuals of :mod:`gmm.residuals`) into one of the paper's
+analyses: :func:`jump_study` (Figs. 8, 9), :func:`spectrum_study` (Figs. 10-12),
+:func:`mode_count_study` and :func:`steady_amplitude_by_modes` (Figs. 4, 5),
+:func:`force_response_study` (Fig. 7), :func:`amplitude_scaling` and
+:func:`fixed_point_differences` (how CNDM / INDM depart from the Lagrangian model),
+:func:`convergence_study` (in the number of modes). :func:`run_study` caches each one through the
+run layer (:meth:`validate.runs.Runs.study`), keyed on this module's source as well, since the
+studies' parameters live here.
 """
 from __future__ import annotations
 
+import hashlib
 import json
-from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from .modes import GlobalModes
-from .rom import PolyRom, linear_steady
-
-
-# --------------------------------------------------------------------------- equations on the linear orbit
-
-
-@dataclass(frozen=True)
-class LinearOrbit:
-    """Samples of the steady orbit of the linear modal model, ws = w0 cos(Omega t)."""
-
-    t: np.ndarray          # (m,)
-    q: np.ndarray          # (m, n)
-    qd: np.ndarray
-    qdd: np.ndarray
-    ws_ddot: np.ndarray    # (m,)
-
-
-def linear_orbit(rom: PolyRom, Omega: float, w0: float, samples: int = 64) -> LinearOrbit:
-    """One period of the linear orbit of ``rom``'s linear part: (K - Omega^2 M0 + i Omega C) Q =
-    w0 Omega^2 g, q = Re(Q exp(i Omega t))."""
-    Q = linear_steady(rom.K, rom.M0, rom.C, rom.g, Omega, w0)
-    t = np.arange(samples) * (2 * np.pi / Omega / samples)
-    e = np.exp(1j * Omega * t)[:, None]
-    return LinearOrbit(t=t, q=(Q * e).real, qd=(1j * Omega * Q * e).real, qdd=(-Omega**2 * Q * e).real,
-                       ws_ddot=-w0 * Omega**2 * np.cos(Omega * t))
-
-
-def residual(rom: PolyRom, q, qd, qdd, ws_ddot) -> np.ndarray:
-    """M(q) q'' + (all other terms) of a ROM for states of shape (m, n): its equations' residual."""
-    q, qd, qdd = (np.atleast_2d(a) for a in (q, qd, qdd))
-    ws_ddot = np.broadcast_to(np.asarray(ws_ddot, float), (len(q),))
-    return np.array([rom.mass(a) @ c + rom.forces(a, b, w) for a, b, c, w in zip(q, qd, qdd, ws_ddot)])
-
-
-def residual_comparison(roms: dict[str, PolyRom], reference: str, Omega: float, w0_values,
-                        modes: GlobalModes | None = None, samples: int = 64) -> dict:
-    """Equations of several ROMs evaluated on the same linear-orbit states.
-
-    For each w0: the nonlinear residual of the reference (its linear part vanishes on the orbit)
-    and, per model, the relative difference max|r_model - r_ref| / max|r_ref|. A model that agrees
-    with the reference through quadratic order has a relative difference falling like w0; one that
-    differs in its quadratic terms keeps a constant ratio as w0 -> 0.
-
-    With ``modes``, the CNDM entries are also compared with the exact difference predicted by
-    :func:`gmm.paperform.lagrange_difference` (``"<name> - predicted"``), which must vanish to
-    round-off.
-    """
-    from .paperform import lagrange_difference, paper_coefficients
-
-    ref = roms[reference]
-    co = paper_coefficients(modes) if modes is not None else None
-    out = {"w0": list(map(float, w0_values)), "Omega": Omega, "reference": reference, "relative": {}}
-    for w0 in w0_values:
-        orb = linear_orbit(ref, Omega, w0, samples)
-        r_ref = residual(ref, orb.q, orb.qd, orb.qdd, orb.ws_ddot)
-        scale = np.abs(r_ref).max()
-        for name, rom in roms.items():
-            if name == reference:
-                continue
-            diff = r_ref - residual(rom, orb.q, orb.qd, orb.qdd, orb.ws_ddot)
-            out["relative"].setdefault(name, []).append(float(np.abs(diff).max() / scale))
-            if co is not None and name.startswith("CNDM"):
-                shift = rom.info.get("junction_shift", False)
-                pred = lagrange_difference(co, modes, orb.q, orb.qd, orb.qdd, orb.ws_ddot, junction_shift=shift)
-                out["relative"].setdefault(f"{name} - predicted", []).append(
-                    float(np.abs(diff - pred).max() / scale))
-    return out
-
-
-def parseval_table(case, n_max: int = 8) -> dict:
-    """|g|^2 / m23 for n = 1..n_max (paper_form.md, section 6): the share of the horizontal
-    base-acceleration inertia of beams 2, 3 that n modes carry in their root shear. The CNDM+shift
-    and LAGRANGE differ by eps_s (m23 - |g|^2) ws'' on the linear orbit."""
-    from .linear import participation
-    from .modes import modes_from_case
-
-    modes = modes_from_case(case, n_max)
-    g = participation(modes)
-    return {"m23": float(modes.structure.m23), "share": (np.cumsum(g**2) / modes.structure.m23).tolist()}
-
+from gmm.models import STUDY_MODELS, build_rom
+from gmm.residuals import parseval_table, residual_comparison
+from gmm.rom import PolyRom
 
 # --------------------------------------------------------------------------- the paper's section 6 findings
 
-#: the models compared: name -> (model, paper_rom options); CNDM+shift is this project's addition
-STUDY_MODELS = ("LINEAR", "LAGRANGE", "CNDM", "INDM", "CNDM+shift")
-
-
-def study_rom(case, name: str, n_modes: int, terms: str = "both", output_shift: bool = True) -> PolyRom:
-    """A ROM of the studies by name (``STUDY_MODELS``); ``output_shift`` only for CNDM/INDM."""
-    from .lagrange import lagrange_rom
-    from .linear import linear_rom
-    from .modes import modes_from_case
-    from .paperform import paper_rom
-
-    modes = modes_from_case(case, n_modes)
-    c = case.damping.c
-    if name == "LINEAR":
-        rom = linear_rom(modes, c)
-    elif name == "LAGRANGE":
-        rom = lagrange_rom(modes, case, c=c)
-    elif name in ("CNDM", "INDM"):
-        rom = paper_rom(modes, case, name, output_shift=output_shift, c=c)
-    elif name == "CNDM+shift":
-        rom = paper_rom(modes, case, "CNDM", junction_shift=True, c=c)
-    else:
-        raise ValueError(f"model {name!r}; expected one of {STUDY_MODELS}")
-    return rom.restrict(terms)
 
 
 def sweep_jumps(up, down) -> dict:
@@ -141,7 +40,7 @@ def sweep_jumps(up, down) -> dict:
         high, low : the higher and the lower jump frequency of the hysteresis loop (None without one);
         width : high - low (None without a loop).
     """
-    from .sweep import hysteresis
+    from gmm.sweep import hysteresis
 
     def rec(s):
         return [(float(d["at"]), d["kind"]) for d in s.info.get("jump_details", [])]
@@ -168,7 +67,7 @@ def frequency_response(rom: PolyRom, w0: float, lo: float, hi: float, points: in
             sweeps did not flag as a jump (a check that the grid resolves the curve);
         max_slope : largest slope on the sweeps (rad); up, down : the SweepResults.
     """
-    from .sweep import frequency_sweep
+    from gmm.sweep import frequency_sweep
 
     up = frequency_sweep(rom, w0, lo, hi, points, "up", settings=settings, progress=False)
     down = frequency_sweep(rom, w0, lo, hi, points, "down", settings=settings, progress=False)
@@ -201,9 +100,9 @@ def jump_study(case, models=STUDY_MODELS, w0_values=(0.0002, 0.0004, 0.0006, 0.0
     """
     from tqdm.auto import tqdm
 
-    from .dynamics import settings_of
-    from .modes import modes_from_case
-    from .sweep import linear_peak
+    from gmm.dynamics import settings_of
+    from gmm.modes import modes_from_case
+    from gmm.sweep import linear_peak
 
     settings = settings_of(case)
     c = case.damping.c
@@ -212,7 +111,7 @@ def jump_study(case, models=STUDY_MODELS, w0_values=(0.0002, 0.0004, 0.0006, 0.0
            "linear_peak": {w0: linear_peak(modes, c, w0, lo, hi) for w0 in w0_values}}
     jobs = [(m, w0) for m in models for w0 in w0_values]
     for m, w0 in tqdm(jobs, desc="jump study", disable=not progress):
-        fr = frequency_response(study_rom(case, m, n_modes), w0, lo, hi, points, settings)
+        fr = frequency_response(build_rom(case, m, n_modes), w0, lo, hi, points, settings)
         out.setdefault(m, {})[w0] = _strip(fr)
     return out
 
@@ -224,7 +123,7 @@ def spectrum_study(case, models=("CNDM", "INDM", "LAGRANGE"), omega: float = 32.
     amplitude, with the response point as the paper plots it (phi2(l2).q, ``paper_output``) and
     with the junction shift u1(l1) (``physical_output``). Also the stroboscopic (Poincare) points
     of the orbit over its output periods: one distinct point = a period-1 orbit."""
-    from .dynamics import settings_of, poincare_section, rom_response
+    from gmm.dynamics import settings_of, poincare_section, rom_response
 
     settings = settings_of(case)
     out = {"omega": omega, "w0": w0, "n_modes": n_modes}
@@ -233,7 +132,7 @@ def spectrum_study(case, models=("CNDM", "INDM", "LAGRANGE"), omega: float = 32.
             for label, shift in (("paper_output", False), ("physical_output", True)):
                 if m not in ("CNDM", "INDM") and not shift:
                     continue
-                rom = study_rom(case, m, n_modes, terms, output_shift=shift)
+                rom = build_rom(case, m, n_modes, terms, output_shift=shift)
                 res = rom_response(rom, omega, w0, settings=settings)
                 h = res.harmonics
                 pc = poincare_section(res)
@@ -245,7 +144,7 @@ def spectrum_study(case, models=("CNDM", "INDM", "LAGRANGE"), omega: float = 32.
 
 
 def _steady(rom: PolyRom, omega: float, w0: float, settings) -> dict:
-    from .dynamics import rom_response
+    from gmm.dynamics import rom_response
 
     r = rom_response(rom, omega, w0, settings=settings)
     return {"amplitude": r.amplitude, "h0": r.harmonics[0], "h1": r.harmonics[1], "h2": r.harmonics[2],
@@ -274,11 +173,11 @@ def amplitude_scaling(case, models=("CNDM", "CNDM+shift", "INDM"), reference: st
       small-amplitude nonlinear correction of each model (A_linear from the LINEAR ROM with the
       same integrator, so the discretization cancels).
     """
-    from .dynamics import settings_of
+    from gmm.dynamics import settings_of
 
     settings = settings_of(case)
     names = ("LINEAR", reference) + tuple(models)
-    roms = {m: study_rom(case, m, n_modes) for m in names}
+    roms = {m: build_rom(case, m, n_modes) for m in names}
     runs = {m: [_steady(r, omega, w0, settings) for w0 in w0_values] for m, r in roms.items()}
     ref = runs[reference]
     lin = runs["LINEAR"]
@@ -302,15 +201,15 @@ def steady_amplitude_by_modes(case, models=("LINEAR", "LAGRANGE", "CNDM", "INDM"
                               omega: float = 32.0, w0: float = 0.0008) -> dict:
     """Steady amplitude of v2(l2) at one (Omega, w0) for n = 1..6 modes (the 3 -> 4 mode question of
     section 6: the paper reports a sudden increase). LINEAR also from the exact frequency response."""
-    from .dynamics import settings_of
-    from .linear import linear_amplitude
+    from gmm.dynamics import settings_of
+    from gmm.linear import linear_amplitude
 
     settings = settings_of(case)
     out = {"omega": omega, "w0": w0, "exact_linear": {}}
     for n in n_values:
         out["exact_linear"][n] = float(np.abs(linear_amplitude(case, omega, w0, n)).ravel()[0])
         for m in models:
-            r = _steady(study_rom(case, m, n), omega, w0, settings)
+            r = _steady(build_rom(case, m, n), omega, w0, settings)
             out.setdefault(m, {})[n] = r
     return out
 
@@ -324,9 +223,9 @@ def mode_count_study(case, models=("LINEAR", "CNDM", "INDM", "LAGRANGE"), n_valu
     for LINEAR the exact peak of the linear frequency response."""
     from tqdm.auto import tqdm
 
-    from .dynamics import settings_of
-    from .modes import modes_from_case
-    from .sweep import linear_peak
+    from gmm.dynamics import settings_of
+    from gmm.modes import modes_from_case
+    from gmm.sweep import linear_peak
 
     settings = settings_of(case)
     c = case.damping.c
@@ -338,7 +237,7 @@ def mode_count_study(case, models=("LINEAR", "CNDM", "INDM", "LAGRANGE"), n_valu
             entry = {"peak_omega": om, "peak_amplitude": amp, "character": "linear", "high": None, "low": None,
                      "width": None}
         else:
-            fr = frequency_response(study_rom(case, m, n), w0, lo, hi, points, settings)
+            fr = frequency_response(build_rom(case, m, n), w0, lo, hi, points, settings)
             entry = {k: fr[k] for k in ("peak_omega", "peak_amplitude", "character", "high", "low", "width",
                                         "max_step_change", "max_slope")}
         out.setdefault(m, {})[n] = entry
@@ -358,14 +257,14 @@ def force_response_study(case, cases=(("INDM", 32.15), ("CNDM", 32.66), ("LAGRAN
     reaches the upper branch as w0 grows."""
     from tqdm.auto import tqdm
 
-    from .dynamics import settings_of
-    from .sweep import force_sweep
+    from gmm.dynamics import settings_of
+    from gmm.sweep import force_sweep
 
     settings = settings_of(case)
     out = {"range": (lo, hi, points)}
     jobs = [(m, om, n) for m, om in cases for n in n_values]
     for m, om, n in tqdm(jobs, desc="force-response study", disable=not progress):
-        rom = study_rom(case, m, n)
+        rom = build_rom(case, m, n)
         up = force_sweep(rom, om, lo, hi, points, "up", settings=settings, progress=False)
         down = force_sweep(rom, om, lo, hi, points, "down", settings=settings, progress=False)
         j = sweep_jumps(up, down)
@@ -382,10 +281,10 @@ def fixed_point_differences(case, models=("CNDM", "INDM", "CNDM+shift"), referen
                             n_modes: int = 4) -> dict:
     """Steady amplitude of every model at fixed (Omega, w0) (orbit reached from the linear orbit)
     and its relative difference to the reference model."""
-    from .dynamics import settings_of, rom_response
+    from gmm.dynamics import settings_of, rom_response
 
     settings = settings_of(case)
-    roms = {m: study_rom(case, m, n_modes) for m in (reference,) + tuple(models)}
+    roms = {m: build_rom(case, m, n_modes) for m in (reference,) + tuple(models)}
     out = {"reference": reference, "n_modes": n_modes, "points": []}
     for om, w0 in points:
         amps = {m: rom_response(r, om, w0, settings=settings).amplitude for m, r in roms.items()}
@@ -405,38 +304,10 @@ def convergence_study(case, models=("LAGRANGE", "CNDM", "CNDM+shift", "INDM"), n
 # --------------------------------------------------------------------------- running and printing
 
 
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, np.integer, np.bool_)):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    return x
-
-
-class _Payload:
-    """A study's result dict as a cache entry (validate.cache wants to_dict)."""
-
-    def __init__(self, d):
-        self.d = d
-
-    def to_dict(self):
-        return _jsonable(self.d)
-
-
-def _code_fingerprint() -> str:
-    """Hash of the gmm sources the studies depend on: a cached study is recomputed when they change."""
-    import hashlib
-    from pathlib import Path
-
-    here = Path(__file__).resolve().parent
-    h = hashlib.sha256()
-    for p in sorted(here.glob("*.py")):
-        h.update(p.name.encode() + p.read_bytes())
-    return h.hexdigest()[:16]
+def code_digest() -> str:
+    """12 hex digits of this module's source: the studies' parameters and compositions live here,
+    so a changed study is recomputed (the run layer's key covers gmm/ itself)."""
+    return hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:12]
 
 
 STUDIES = ("residuals", "scaling", "spectra", "fixed", "jumps", "modes", "forces", "convergence")
@@ -444,10 +315,10 @@ STUDIES = ("residuals", "scaling", "spectra", "fixed", "jumps", "modes", "forces
 
 def _compute(case, name: str, progress: bool):
     if name == "residuals":
-        from .modes import modes_from_case
+        from gmm.modes import modes_from_case
 
         modes = modes_from_case(case, 4)
-        roms = {m: study_rom(case, m, 4) for m in ("LAGRANGE", "CNDM", "CNDM+shift", "INDM")}
+        roms = {m: build_rom(case, m, 4) for m in ("LAGRANGE", "CNDM", "CNDM+shift", "INDM")}
         res = residual_comparison(roms, "LAGRANGE", 32.34, [1e-6, 1e-5, 1e-4, 8e-4], modes=modes)
         res["parseval"] = parseval_table(case)
         return res
@@ -468,13 +339,15 @@ def _compute(case, name: str, progress: bool):
     raise ValueError(f"study {name!r}; expected one of {STUDIES}")
 
 
-def run_study(case, name: str, *, cache=None, progress: bool = True) -> dict:
-    """One study's results, from the cache (``validate.cache.Cache``) when the case, the study and
-    the gmm sources are unchanged."""
-    if cache is None:
+def run_study(case, name: str, *, runs=None, progress: bool = True) -> dict:
+    """One study's results (JSON-like), through the run layer (``runs``: a
+    :class:`validate.runs.Runs`; without one, computed and not stored)."""
+    from .runs import Runs, _jsonable
+
+    if runs is None:
         return json.loads(json.dumps(_jsonable(_compute(case, name, progress))))
-    key = cache.key(case, "study", name, {"code": _code_fingerprint()})
-    return cache.get_or_compute(key, lambda: _Payload(_compute(case, name, progress)), lambda d: d)
+    assert isinstance(runs, Runs)
+    return runs.study(name, {}, lambda: _compute(case, name, progress), code_digest())
 
 
 def _fmt(x, spec=".4f"):
@@ -556,35 +429,14 @@ def print_study(name: str, r: dict, out=print) -> None:
                     f"{e['character']} high {_fmt(e['high'])} low {_fmt(e['low'])}")
 
 
-def main(argv=None) -> int:
-    """``python -m gmm.studies [CASE] [--only NAME ...] [--json FILE] [--no-cache]`` (the same as
-    ``gmmval study``): run the studies, print their tables, optionally write everything as JSON."""
-    import argparse
-    from pathlib import Path
-
-    from validate.cache import Cache
-    from validate.case import CaseError, load_case
-
-    p = argparse.ArgumentParser(prog="python -m gmm.studies", description=main.__doc__)
-    p.add_argument("case", nargs="?", default=str(Path(__file__).resolve().parents[1] / "cases" / "tbeam_chen2022.toml"))
-    p.add_argument("--only", nargs="+", choices=STUDIES, default=list(STUDIES))
-    p.add_argument("--json", default=None, help="write all results to this file")
-    p.add_argument("--no-cache", action="store_true")
-    a = p.parse_args(argv)
-    try:
-        case = load_case(a.case)
-    except CaseError as exc:
-        print(f"gmm.studies: error: {exc}")
-        return 2
-    return run_and_print(case, a.only, a.json, None if a.no_cache else Cache())
-
-
-def run_and_print(case, names, json_path=None, cache=None, progress: bool = True) -> int:
+def run_and_print(case, names, json_path=None, runs=None, progress: bool = True) -> int:
     import os
+
+    from .runs import _jsonable
 
     res = {}
     for name in names:
-        res[name] = run_study(case, name, cache=cache, progress=progress)
+        res[name] = run_study(case, name, runs=runs, progress=progress)
         print_study(name, res[name])
     if json_path:
         tmp = json_path + ".tmp"
@@ -592,7 +444,3 @@ def run_and_print(case, names, json_path=None, cache=None, progress: bool = True
             json.dump(_jsonable(res), f, indent=1)
         os.replace(tmp, json_path)
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

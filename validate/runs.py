@@ -1,0 +1,256 @@
+"""The run layer: every cached computation of a case, through one cache scheme.
+
+Each method of :class:`Runs` computes one result of its case, or reads it from the cache
+(:class:`validate.cache.Cache`): the GMM and FE modal analyses, a ROM periodic orbit, a ROM
+frequency sweep, an FE steady run started from a ROM orbit, a ROM study of the paper's section 6
+and a slewing run. The key of an entry is the case's model hash, the kind of result, the model
+and every setting the method passes to the solver; the cache adds the package version and a
+digest of the source that determines the numbers (:func:`validate.cache.code_version`: gmm/,
+fem/, the shared layer and this module), so editing a report, a figure, the comparison or a
+command keeps every cached result.
+
+The FE start from a ROM orbit exists once (:func:`fe_start_state`), and so does the FE steady
+run from it with its retry policy (:func:`fe_from_orbit`); the report pipeline, ``gmmval
+fe-sweep``, ``gmmval fem-response --start rom`` and ``gmmval bench --fe`` all call them.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any, Callable
+
+import numpy as np
+
+from .cache import Cache
+from .case import Case
+from .results import InitialState, ModalResult, ResponseResult, SlewingResponse, SweepResult
+
+
+class Unavailable(Exception):
+    """A result that is not in the cache while the run layer may not compute it."""
+
+
+# --------------------------------------------------------------------------- the one FE start
+
+
+def fe_start_state(case: Case, omega: float, w0: float, start: ResponseResult | None = None,
+                   n_modes: int | None = None) -> tuple[InitialState, dict]:
+    """The state an FE steady run starts from, and where it came from.
+
+    ``start`` is a ROM periodic orbit (its ``info`` holds q, q' at t0): its exactly inextensible
+    beam fields (:func:`gmm.dynamics.orbit_state`; the second-order foreshortening would be an
+    axial shock at the FE's first steps). Without one, the steady orbit of the linear modal
+    model with ``n_modes`` modes (:func:`gmm.state.linear_orbit_state`).
+    """
+    from gmm.modes import modes_from_case
+
+    if start is not None:
+        from gmm.dynamics import orbit_state
+
+        init = orbit_state(modes_from_case(case, len(start.info["q0"])), start)
+        # the orbit's own state identifies the start (two branches of one ROM at one Omega differ)
+        origin = {"model": start.provenance.model, "case_hash": start.provenance.case_hash,
+                  "settings": dict(start.provenance.settings), "state": "inextensible",
+                  "orbit": {k: np.asarray(start.info[k], float).tolist() for k in ("q0", "qd0")}
+                  | {"t0": float(start.info.get("t0", 0.0))}}
+        return init, origin
+    from gmm.state import linear_orbit_state
+
+    init = linear_orbit_state(modes_from_case(case, n_modes), case.damping.c, omega, w0)
+    return init, {"model": "LINEAR", "analytic": True}
+
+
+def rom_start(case: Case, model: str, omega: float, w0: float,
+              n_modes: int | None = None) -> tuple[InitialState, ResponseResult]:
+    """The FE start on a ROM's periodic orbit at (omega, w0), found by shooting (uncached: under a
+    second), and the orbit itself. Raises ``ValueError`` for an unknown model."""
+    from gmm.dynamics import rom_response
+    from gmm.models import build_rom
+
+    orbit = rom_response(build_rom(case, model, n_modes), omega, w0, method="shooting")
+    return fe_start_state(case, omega, w0, orbit)[0], orbit
+
+
+def fe_from_orbit(case: Case, omega: float, w0: float, init: InitialState, duration: float, *,
+                  overrides: dict | None = None, progress: bool = False) -> ResponseResult:
+    """An FE steady run of ``duration`` simulated seconds from ``init`` (uncached).
+
+    A start on a large ROM orbit (~100 mm, slopes ~0.4 rad) can need more Newton iterations in
+    its first steps than ``[fem] newton_max_iterations``; a run that fails is repeated once with
+    the larger limit (the converged steps are the same: same tolerance) and says so in
+    ``info["newton_max_iterations_retry"]``. A second failure raises
+    :class:`fem.transient.FemSolveError`.
+    """
+    from fem.build import resolve_settings
+    from fem.transient import FemSolveError, fem_response
+
+    over = dict(overrides or {})
+    t_max = init.t0 + duration
+    try:
+        return fem_response(case, omega, w0, initial_state=init, t_max=t_max, progress=progress, **over)
+    except FemSolveError:
+        retry = max(30, 2 * resolve_settings(case, over).newton_max_iterations)
+        r = fem_response(case, omega, w0, initial_state=init, t_max=t_max, progress=progress,
+                         **{**over, "newton_max_iterations": retry})
+        return replace(r, info={**r.info, "newton_max_iterations_retry": retry})
+
+
+# --------------------------------------------------------------------------- cached runs
+
+
+class Runs:
+    """The cached computations of one case.
+
+    Parameters
+    ----------
+    case : Case
+    cache : Cache, optional
+        Default ``Cache()`` (``$GMMVAL_CACHE`` or ``.gmmval-cache/``).
+    compute : bool
+        With ``False`` only results that take under a second are computed when absent; every
+        other miss raises :class:`Unavailable` (a notebook loading a report's results).
+    progress : bool
+        Long runs show their own progress bars.
+    """
+
+    def __init__(self, case: Case, cache: Cache | None = None, *, compute: bool = True, progress: bool = False):
+        self.case = case
+        self.cache = cache if cache is not None else Cache()
+        self.compute, self.progress = compute, progress
+
+    def cached(self, kind: str, model: str, settings: dict, compute: Callable, decode: Callable,
+               cheap: bool = False):
+        """The one cache scheme: ``compute()`` once per (case, kind, model, settings, code)."""
+        key = self.cache.key(self.case, kind, model, settings)
+        if not (self.compute or cheap):
+            hit = self.cache.get(key, decode)
+            if hit is None:
+                raise Unavailable(f"{kind} {model} {settings} is not in the cache {self.cache.root}")
+            self.cache.stats.hits += 1
+            return hit
+        return self.cache.get_or_compute(key, compute, decode)
+
+    # -------------------------------------------------------------- modal analyses
+
+    def gmm_modal(self, n: int, points: int) -> ModalResult:
+        from gmm.modes import modal_result
+
+        return self.cached("modal", "gmm", {"modes": n, "points": points},
+                           lambda: modal_result(self.case, n, points=points), ModalResult.from_dict, cheap=True)
+
+    def fe_modal(self, n: int, points: int, overrides: dict | None = None) -> ModalResult:
+        from fem.modal import fem_modal
+
+        over = dict(overrides or {})
+        return self.cached("modal", "fe", {"modes": n, "points": points, **over},
+                           lambda: fem_modal(self.case, n_modes=n, points=points, **over), ModalResult.from_dict)
+
+    # -------------------------------------------------------------- reduced models
+
+    def rom(self, model: str, n_modes: int, terms: str = "both"):
+        from gmm.models import build_rom
+
+        return build_rom(self.case, model, n_modes=n_modes, terms=terms)
+
+    def rom_response(self, model: str, omega: float, w0: float, n_modes: int, terms: str = "both") -> ResponseResult:
+        from gmm.dynamics import rom_response
+
+        settings = {"n_modes": n_modes, "terms": terms, "omega": omega, "w0": w0}
+        return self.cached("response", model, settings,
+                           lambda: rom_response(self.rom(model, n_modes, terms), omega, w0), ResponseResult.from_dict)
+
+    def rom_sweep(self, model: str, w0: float, lo: float, hi: float, points: int, direction: str,
+                  n_modes: int, terms: str = "both") -> SweepResult:
+        from gmm.sweep import frequency_sweep
+
+        settings = {"n_modes": n_modes, "terms": terms, "w0": w0, "sweep": [lo, hi], "points": points,
+                    "direction": direction}
+        return self.cached("sweep", model, settings,
+                           lambda: frequency_sweep(self.rom(model, n_modes, terms), w0, lo, hi, points, direction,
+                                                   progress=self.progress),
+                           SweepResult.from_dict)
+
+    # -------------------------------------------------------------- FE steady runs
+
+    def fe_response(self, omega: float, w0: float, start: ResponseResult | None, duration: float, *,
+                    n_modes: int | None = None, overrides: dict | None = None) -> ResponseResult:
+        """FE steady state at (omega, w0) over ``duration`` simulated seconds, started on the orbit
+        of ``start`` (a ROM response) or, without one, on the linear orbit of ``n_modes`` modes."""
+        init, origin = fe_start_state(self.case, omega, w0, start, n_modes)
+        over = dict(overrides or {})
+        settings = {"omega": omega, "w0": w0, "duration": duration, "start": origin, **over}
+
+        def run():
+            r = fe_from_orbit(self.case, omega, w0, init, duration, overrides=over, progress=self.progress)
+            return replace(r, info={**r.info, "start_model": origin["model"]})
+
+        return self.cached("response", "fe", settings, run, ResponseResult.from_dict)
+
+    # -------------------------------------------------------------- studies and slewing runs
+
+    def study(self, name: str, params: dict, compute: Callable[[], dict], code: str) -> dict:
+        """A ROM study (:mod:`validate.studies`): ``params`` are every argument it runs with,
+        ``code`` a digest of the study's own source (it composes gmm's numerics)."""
+        return self.cached("study", name, {"params": params, "code": code}, lambda: _Payload(compute()),
+                           lambda d: d)
+
+    def slewing(self, model: str, drive: str, gear_ratio: float, profile: str, **overrides) -> SlewingResponse:
+        """One slewing run (``overrides``: ``modes``, ``variant`` of ROM (b); ``elements``,
+        ``step`` of the FE)."""
+        run = self.case.slewing.run(profile)
+        settings = {"profile": profile, "run": run.__dict__, "drive": drive, "gear_ratio": gear_ratio, **overrides}
+        return self.cached("slewing", model, settings,
+                           lambda: simulate_slewing(self.case, model, drive, gear_ratio, profile, **overrides),
+                           SlewingResponse.from_dict)
+
+
+class _Payload:
+    """A plain dict as a cache entry (the cache stores ``to_dict()``)."""
+
+    def __init__(self, d: dict):
+        self.d = d
+
+    def to_dict(self) -> dict:
+        return _jsonable(self.d)
+
+
+def _jsonable(x: Any):
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    return x
+
+
+def simulate_slewing(case: Case, model: str, drive: str, gear_ratio: float, profile: str = "fast",
+                     **overrides) -> SlewingResponse:
+    """One slewing run, uncached: ROM (a) as printed, ROM (b) derived (:mod:`gmm.slewing_sim`) or
+    the FE model (:mod:`fem.slewing`, which projects its deflection on the cantilever modes of
+    :mod:`gmm.slewing_modes`, handed over here: fem does not import gmm)."""
+    run = case.slewing.run(profile)
+    if model == "rom_b":
+        from gmm.slewing_sim import simulate_rom_b
+
+        return simulate_rom_b(case, gear_ratio, drive, run, n=overrides.get("modes"),
+                              variant=overrides.get("variant", "full"))
+    if model == "rom_a":
+        from gmm.slewing_sim import simulate_rom_a
+
+        return simulate_rom_a(case, gear_ratio, drive, run)
+    if model == "fem":
+        from fem.slewing import run_fem
+
+        return run_fem(case, gear_ratio, drive, run, shapes=cantilever_shapes,
+                       elements=overrides.get("elements"), step=overrides.get("step"))
+    raise ValueError(f"model {model!r}; expected one of rom_a, rom_b, fem")
+
+
+def cantilever_shapes(n: int, xi) -> np.ndarray:
+    """The first n unit-mean-square clamped-free modes at xi (:class:`gmm.slewing_modes.CantileverModes`),
+    the basis the FE slewing run projects its deflection on."""
+    from gmm.slewing_modes import CantileverModes
+
+    return CantileverModes(n).phi(xi)
