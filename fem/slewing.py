@@ -1,4 +1,4 @@
-"""Geometrically exact FE model of the slewing beam on a DC-motor-driven hub (exudyn; issue 6).
+"""Geometrically exact FE model of the slewing beam on a DC-motor-driven hub (exudyn).
 
 Model
 -----

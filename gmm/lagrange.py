@@ -1,6 +1,6 @@
 """The energy-consistent (Lagrangian, assumed-modes) ROM of the T-beam on the moving base.
 
-Kinematics (chen2022 section 2, physics notes section 1). With the global modes phi_ij,
+Kinematics (chen2022 section 2; the sign convention of README, "Case files"). With the global modes phi_ij,
 
     v1 = phi1 . q,   v2 = phi2 . q + u1(l1),   v3 = phi3 . q - u1(l1)          (35) + (22)
     u_i(x) = -1/2 int_0^x v_i'^2 dy = -1/2 q . S_i(x) . q,

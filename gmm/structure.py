@@ -2,7 +2,7 @@
 
 Beam 1 is clamped at x1 = 0 and carries beams 2 and 3 at x1 = l1; x2 and x3 run from the
 junction to the free ends. v1 is transverse to beam 1; v2 is positive along beam 1's axis and
-v3 opposite to it, so that phi1'(l1) = phi2'(0) = phi3'(0) (physics notes, section 1).
+v3 opposite to it, so that phi1'(l1) = phi2'(0) = phi3'(0) (the sign convention of README, "Case files").
 """
 from __future__ import annotations
 

@@ -52,7 +52,7 @@ def test_tightened_threshold_fails(capsys, cache, shipped):
     """A limit set just below the value the check measures makes it exit 1, naming the metric;
     just above, it passes again (the limit is really compared, not merely present)."""
     v = _value(shipped[1], "paper_freq_re_pct_max")
-    assert 0.05 < v < 0.15          # GMM vs Table 1: the paper's rounding (physics notes, section 1)
+    assert 0.05 < v < 0.15          # GMM vs Table 1: the paper's rounding of Table 1 (README, gmmval modal)
     rc, cap = check(capsys, cache, "--set", f"thresholds.paper_freq_re_pct_max={v * 0.99}")
     assert rc == 1
     assert "FAILED: paper_freq_re_pct_max" in cap.out and "FAIL" in cap.out

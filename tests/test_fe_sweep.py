@@ -7,7 +7,7 @@ the FE agree closely and a start on the ROM orbit leaves almost no transient; 2 
 run. Also: the exactly inextensible start state, the ROM's two stable orbits inside its
 hysteresis zone, and the bistability verdict on constructed tables.
 
-Slow: the measured finding at w0 = 0.0008 m near the first resonance (see /work/notes/arbiter.md).
+Slow: the measured finding at w0 = 0.0008 m near the first resonance (printed by `gmmval fe-sweep cases/tbeam_chen2022.toml --w0 0.0008 --omegas 32.15 --starts LAGRANGE,CNDM`).
 """
 import json
 
@@ -57,7 +57,7 @@ def test_table_structure(far_sweep):
 
 
 def test_fe_agrees_with_lagrange_start_far_from_resonance(far_sweep):
-    """FE / LAGRANGE = 0.99965 at 32.34 rad/s (fem.md, default mesh, converged run); 24-37
+    """FE / LAGRANGE = 0.99965 at 32.34 rad/s (`gmmval fem-response cases/tbeam_chen2022.toml --omega 32.34 --w0 0.0008 --start rom`, default mesh, converged run); 24-37
     half-bandwidths from resonance the step's O(h^2) shift of omega_1 (~5e-6 relative) moves the
     amplitude by < 1e-4, and the coarse mesh's omega_1 error is 1e-7. What remains is the ROM's
     own truncation, of relative order (A/L)^2 below its 0.04 % at 32.34: 0.2 % is a bound with a
@@ -149,7 +149,7 @@ def test_inextensible_start_state_has_no_axial_strain(tbeam_case):
 
 
 def test_rom_orbits_both_branches_in_hysteresis_zone(tbeam_case):
-    """CNDM, 4 modes, w0 = 0.0008: hysteresis zone 32.1435..32.1770 (traced folds, rom.md).
+    """CNDM, 4 modes, w0 = 0.0008: hysteresis zone 32.1435..32.1770 (traced folds: `gmmval rom-sweep cases/tbeam_chen2022.toml --model CNDM --w0 0.0008 --omega-range 32.0 32.3 --points 61`).
     Inside it the up- and down-sweep orbits coexist, both stable, the upper > 1.3x the lower;
     outside (32.3) one orbit."""
     from validate.fe_sweep import rom_orbits
@@ -211,7 +211,7 @@ def test_bistability_verdict():
 
 @pytest.mark.slow
 def test_fe_has_one_orbit_inside_the_cndm_hysteresis_zone(tbeam_case, tmp_path):
-    """The measured finding (notes/arbiter.md), at Omega = 32.15 rad/s, w0 = 0.0008 m, default
+    """The measured finding, at Omega = 32.15 rad/s, w0 = 0.0008 m, default
     mesh and step, 20 s per run (~5-15 min wall): inside the 4-mode CNDM's hysteresis zone
     (32.1435..32.1770) the CNDM has two stable orbits (51.9 and 122.6 mm); the FE started on
     either heads for the orbit the FE reaches from the LAGRANGE start, 39.5 mm, which is

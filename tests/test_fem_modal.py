@@ -1,11 +1,11 @@
-"""FE modal analysis (issue 3): FE vs GMM frequencies and shapes, mesh convergence, ANCF vs
+"""FE modal analysis : FE vs GMM frequencies and shapes, mesh convergence, ANCF vs
 geometrically exact beam, the frequency budget, and ``gmmval fem-modal``.
 
 Tolerances and why:
 
-- FE vs GMM at the default mesh, physical EA: 0.1 % (issue 3). The GMM beams are inextensible
+- FE vs GMM at the default mesh, physical EA: 0.1 %. The GMM beams are inextensible
   (7); axial compliance alone lowers modes 6-8 by 0.02-0.065 %, the ANCF mesh error is < 5e-5.
-- EA x 100 (inextensible limit): 0.01 % (issue 3); what is left is 1 % of the axial effect
+- EA x 100 (inextensible limit): 0.01 %; what is left is 1 % of the axial effect
   and the mesh error.
 - Orders of convergence: cubic Hermite ANCF 4, linear Simo-Reissner 2 (the element's
   interpolation orders). Measured on meshes coarse enough that the changes stand well above

@@ -1,4 +1,4 @@
-"""FE transient under base motion (issue 3): damping (13), linear limit against the GMM's
+"""FE transient under base motion : damping (13), linear limit against the GMM's
 linear frequency response, prescribed vs inertial base motion, steady-state stopping, initial
 states from a GMM orbit, solver failures, and ``gmmval fem-response``.
 

@@ -215,7 +215,7 @@ def test_replace_dir_swaps_atomically(tmp_path):
 
 
 def test_slewing_case_report_and_check(tmp_path, monkeypatch, capsys):
-    """A slewing case goes through the same report and check (issue 6 pieces): its aggregates
+    """A slewing case goes through the same report and check: its aggregates
     against the case's [thresholds], its run figures; a measure whose runs are absent (here the
     FE runs, left out to keep the test short) is MISSING with the reason, and the check fails."""
     import validate.slewing as slewing
@@ -246,3 +246,23 @@ def test_slewing_case_report_and_check(tmp_path, monkeypatch, capsys):
     out = capsys.readouterr().out
     assert next(ln for ln in out.splitlines() if ln.startswith("slewing_rom_fe_tip_peak_rel_max ")).count("MISSING")
     assert "FAILED: " in out.splitlines()[-1]
+
+
+def test_summary_diff_finds_changed_numbers_and_skips_timing(tmp_path, capsys):
+    """validate.summary_diff (the refactoring check of the committed reports): equal numbers pass,
+    a relative change above rtol and an absent key are reported, timing is not a result."""
+    import json
+
+    from validate.summary_diff import main as diff
+
+    a = {"metrics": [{"key": "m", "value": 1.0}], "wall_time_s": 3.0, "x": {"y": [1, 2.0]}}
+    b = {"metrics": [{"key": "m", "value": 1.0 + 1e-12}], "wall_time_s": 9.0, "x": {"y": [1, 2.0]}}
+    c = {"metrics": [{"key": "m", "value": 1.0 + 1e-6}], "x": {"y": [1, 2.0], "z": 0}}
+    for name, d in (("a", a), ("b", b), ("c", c)):
+        (tmp_path / name / "case").mkdir(parents=True)
+        (tmp_path / name / "case" / "summary.json").write_text(json.dumps(d))
+    assert diff([str(tmp_path / "a"), str(tmp_path / "b")]) == 0
+    assert diff([str(tmp_path / "a"), str(tmp_path / "c")]) == 1
+    out = capsys.readouterr().out
+    assert "metrics[0].value: 1.0 -> 1.000001" in out and "x.z: only in B" in out
+    assert "wall_time_s" not in out

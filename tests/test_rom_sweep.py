@@ -314,7 +314,7 @@ def test_cli_rom_sweep_bad_input(capsys, argv, needle):
 
 def test_cli_bench_reports_wall_time(monkeypatch, capsys):
     """gmmval bench times the reference sweep (here shortened to 4 points off resonance so the
-    default run stays quick; the full 100-point figure is in notes/rom.md) and reports the jumps."""
+    default run stays quick; the full 100-point figure is printed by `gmmval bench`) and reports the jumps."""
     import json
 
     from validate.cli import main

@@ -1,4 +1,4 @@
-"""The exudyn slewing model (fem.slewing) against ROM (b) and against itself (issue 6).
+"""The exudyn slewing model (fem.slewing) against ROM (b) and against itself.
 
 Fast subset (default run, a few seconds each): Ng = 1 of both cases with the ``fast`` profile (8
 Beam2D elements, h = 1 ms). Behind ``slow``: every gear ratio with the ``full`` profile, and the
@@ -68,7 +68,7 @@ def test_fe_ideal_drive_imposes_the_motor_alone(runs):
 
 @pytest.mark.parametrize("drive", ["ideal", "nonideal"])
 def test_fe_matches_rom_b_on_the_coupled_case_at_ng1(runs, drive):
-    """The issue's criterion is "a few percent" (3 %); the fast FE mesh (16 elements, h = 1 ms) is
+    """The stated criterion is "a few percent" (3 %); the fast FE mesh (16 elements, h = 1 ms) is
     within 0.5 % on the peak tip deflection and 1e-3 on theta and theta'."""
     fe, rb = runs["coupled", "fem", drive], runs["coupled", "rom_b", drive]
     m = compare_runs(rb, fe)

@@ -1,4 +1,4 @@
-"""Physics of the slewing-beam reduced models (issue 6): cantilever modes, ROM (b), ROM (a), motor.
+"""Physics of the slewing-beam reduced models: cantilever modes, ROM (b), ROM (a), motor.
 
 Every test measures a physical property: orthogonality and the paper's c1, d1 of the modes;
 energy and angular-momentum conservation of ROM (b); its linear limit against published rotating-

@@ -405,7 +405,7 @@ def _steady_metrics(results, st: pd.DataFrame, fc: pd.DataFrame, cmp: Comparison
 
 
 def _compare_slewing(results, cmp: Comparison) -> None:
-    """Slewing cases (issue 6): every measure of ``validate.slewing.slewing_metrics`` as a metric
+    """Slewing cases: every measure of ``validate.slewing.slewing_metrics`` as a metric
     (the aggregates, ``validate.slewing.AGGREGATES``, are the ones the case's [thresholds] limit),
     the per-run table and the ROM (a) / ROM (b) coefficient table."""
     from .slewing import AGGREGATES, slewing_metrics

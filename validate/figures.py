@@ -276,7 +276,7 @@ DRIVE_LS = {"ideal": "-", "nonideal": "--"}
 
 def slewing_histories(slewing, gear_ratio: float, path=None):
     """Hub angle theta(t) and tip deflection v(L, t) of every slewing model and drive at one gear
-    ratio (issue 6): ROM (a) orange, ROM (b) blue, FE wide grey underneath; ideal drive solid,
+    ratio: ROM (a) orange, ROM (b) blue, FE wide grey underneath; ideal drive solid,
     nonideal dashed."""
     fig, (ax1, ax2) = _fig(h=3.4, ncols=2)
     for label, r in slewing.responses.items():

@@ -1,4 +1,4 @@
-"""Slewing cases (issue 6): run every model and drive at every gear ratio, and measure them.
+"""Slewing cases: run every model and drive at every gear ratio, and measure them.
 
 :func:`run_slewing` is the pipeline's entry point (``validate.pipeline.SOURCES["slewing"]``): for a
 slewing case and a run profile (``"fast"`` / ``"full"``, the case's ``[slewing.<profile>]``) it runs
@@ -14,7 +14,7 @@ objects (``.frame()`` gives a pandas DataFrame of one run) and the ROM (a) / ROM
 table.
 
 :func:`slewing_metrics` reduces the results to a flat ``{name: float}`` dict, and
-:func:`slewing_checks` to the issue's pass/fail criteria with their limits:
+:func:`slewing_checks` to the slewing validation's pass/fail criteria with their limits:
 
 - ideal vs nonideal: max_t |x_ideal - x_nonideal| / max_t |x_ideal| for x = theta, tip (per model, Ng);
   the null case must stay below 1e-4;
@@ -39,7 +39,7 @@ from gmm.slewing_sim import RomSolveError
 from .results import DRIVES, SLEWING_MODELS as MODELS, SlewingResponse
 from .runs import Runs, Unavailable
 
-#: limits of :func:`slewing_checks` (the issue's "What it must show")
+#: limits of :func:`slewing_checks` (the acceptance limits of the slewing validation)
 NULL_LIMIT = 1e-4          # null case: ideal and nonideal agree to 1e-4 relative
 ROM_FE_LIMIT = 0.03        # coupled case: ROM (b) and FE within a few percent at Ng = 1 (stated: 3 %)
 ENERGY_LIMIT = 0.01        # energy balance closes within 1 %
@@ -302,7 +302,7 @@ def _aggregates(results: SlewingResults, mt: Mapping[str, float]) -> dict[str, f
 
 
 def slewing_checks(results: SlewingResults) -> list[dict]:
-    """The issue's criteria as rows {name, value, limit, ok, what}; value None when not measured.
+    """The acceptance criteria as rows {name, value, limit, ok, what}; value None when not measured.
 
     - null case: every ideal_vs_nonideal theta/tip measure of rom_b and fem <= 1e-4;
     - coupled case: ROM (b) vs FE, nonideal, Ng = first gear ratio: |tip peak| and theta(t) <= 3 %;

@@ -1,10 +1,10 @@
-"""``gmmval bench``: wall time of the reference ROM sweep (issue 4's speed target)."""
+"""``gmmval bench``: wall time of the reference ROM sweep (target: under 60 s)."""
 from __future__ import annotations
 
 import json
 import time
 
-#: the benchmark of issue 4: a 4-mode CNDM up-and-down sweep of 100 points over 31.5..33.5 rad/s
+#: the reference benchmark: a 4-mode CNDM up-and-down sweep of 100 points over 31.5..33.5 rad/s
 BENCH = {"modes": 4, "lo": 31.5, "hi": 33.5, "points": 100, "w0": 0.0008, "target_s": 60.0}
 #: the FE benchmark: one nonlinear steady point of the paper (Fig. 6) for a fixed simulated time
 FE_BENCH = {"omega": 32.34, "w0": 0.0008, "sim_s": 2.0, "start": "LAGRANGE"}

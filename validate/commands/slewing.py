@@ -1,4 +1,4 @@
-"""``gmmval slewing``: the slewing beam on a DC-motor-driven hub, ideal vs nonideal (issue 6)."""
+"""``gmmval slewing``: the slewing beam on a DC-motor-driven hub, ideal vs nonideal."""
 from __future__ import annotations
 
 import json
@@ -12,7 +12,7 @@ def register(sub) -> None:
                        description="Run the paper's printed ROM (a), the derived ROM (b) and the exudyn FE model "
                                    "of a slewing case with the ideal and the nonideal source at every gear ratio "
                                    "([hub] gear_ratios), cached, and print the measures: ideal vs nonideal, ROM (b) "
-                                   "vs FE, energy balance, and the issue's checks with their limits.")
+                                   "vs FE, energy balance, and the acceptance checks with their limits.")
     add_case_arguments(p)
     p.add_argument("--profile", default="fast", choices=("fast", "full"),
                    help="run profile: the case's [slewing.fast] (default) or [slewing.full]")

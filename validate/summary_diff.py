@@ -1,0 +1,110 @@
+"""Compare the numbers of two report summaries (``summary.json``): what a refactoring must keep.
+
+``python3 -m validate.summary_diff A B [--rtol 1e-9]`` walks both JSON documents in parallel and
+prints every number that differs by more than ``rtol`` relative (with an absolute floor of
+``rtol`` times the largest magnitude of the same key across both files), every key that one side
+has and the other does not, and a one-line verdict; exit 0 when all compared numbers agree. ``A``
+and ``B`` may be two ``summary.json`` files or two report folders (every ``*/summary.json`` under
+each, matched by case).
+
+Wall and CPU times, dates, cache statistics, the package and source version and the provenance's
+settings are not results and are skipped (:data:`SKIP`).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any, Iterator
+
+#: keys whose values are not results of the models (timing, dates, versions, cache statistics)
+SKIP = {"created", "wall_time_s", "wall_time", "cpu_time", "cache", "version", "provenance", "profile_tweaks",
+        "wall_per_sim_second", "cpu_per_sim_second", "case_file"}
+
+
+def _walk(a: Any, b: Any, path: str) -> Iterator[tuple[str, Any, Any]]:
+    """(path, a, b) for every leaf pair, ("path", a, MISSING) where one side lacks it."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in sorted(set(a) | set(b)):
+            if k in SKIP:
+                continue
+            p = f"{path}.{k}" if path else k
+            if k not in a or k not in b:
+                yield p, a.get(k, _MISSING), b.get(k, _MISSING)
+            else:
+                yield from _walk(a[k], b[k], p)
+    elif isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            yield f"{path} (length)", len(a), len(b)
+        for i, (x, y) in enumerate(zip(a, b)):
+            yield from _walk(x, y, f"{path}[{i}]")
+    else:
+        yield path, a, b
+
+
+class _Missing:
+    def __repr__(self) -> str:
+        return "<absent>"
+
+
+_MISSING = _Missing()
+
+
+def _number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def differences(a: dict, b: dict, rtol: float = 1e-9) -> tuple[list[str], int]:
+    """Lines describing every difference, and how many numbers were compared."""
+    out, compared = [], 0
+    for path, x, y in _walk(a, b, ""):
+        if x is _MISSING or y is _MISSING:
+            out.append(f"{path}: only in {'B' if x is _MISSING else 'A'}")
+        elif _number(x) and _number(y):
+            compared += 1
+            fx, fy = float(x), float(y)
+            if math.isnan(fx) and math.isnan(fy):
+                continue
+            scale = max(abs(fx), abs(fy))
+            if not (abs(fx - fy) <= rtol * scale or (scale == 0.0)):
+                rel = abs(fx - fy) / scale if scale else float("inf")
+                out.append(f"{path}: {fx!r} -> {fy!r} (relative {rel:.2e})")
+        elif x != y and not (isinstance(x, str) and isinstance(y, str)):
+            out.append(f"{path}: {x!r} -> {y!r}")
+    return out, compared
+
+
+def _summaries(p: Path) -> dict[str, Path]:
+    if p.is_file():
+        return {p.parent.name: p}
+    return {s.parent.name: s for s in sorted(p.glob("*/summary.json"))}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python3 -m validate.summary_diff", description=__doc__.split("\n\n")[0])
+    ap.add_argument("a")
+    ap.add_argument("b")
+    ap.add_argument("--rtol", type=float, default=1e-9)
+    args = ap.parse_args(argv)
+    sa, sb = _summaries(Path(args.a)), _summaries(Path(args.b))
+    if not sa or not sb:
+        print(f"summary_diff: no summary.json under {args.a if not sa else args.b}", file=sys.stderr)
+        return 2
+    status = 0
+    for name in sorted(set(sa) | set(sb)):
+        if name not in sa or name not in sb:
+            print(f"{name}: only in {'A' if name in sa else 'B'}")
+            status = 1
+            continue
+        lines, n = differences(json.loads(sa[name].read_text()), json.loads(sb[name].read_text()), args.rtol)
+        for ln in lines:
+            print(f"{name}: {ln}")
+        print(f"{name}: {n} numbers compared, {len(lines)} differences (rtol {args.rtol:g})")
+        status = status or bool(lines)
+    return int(status)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
