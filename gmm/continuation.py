@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from validate.signals import extrema
+
 from .dynamics import RomSettings, integrate, shoot, steps_per_period
 from .rom import PolyRom
 
@@ -34,14 +36,12 @@ class Branch:
 
     def amplitudes(self, rom: PolyRom) -> tuple[np.ndarray, np.ndarray]:
         """(amplitude, mean) of the response point along the branch."""
-        from .dynamics import fine_extrema
-
         amp, mean = [], []
         settings = RomSettings()
         for lam, x in zip(self.lam, self.x):
             om, w0 = (lam, self.fixed) if self.parameter == "omega" else (self.fixed, lam)
             _, Y, _, _ = integrate(rom, om, w0, x, 0.0, 1, steps_per_period(rom, om, settings))
-            lo, hi = fine_extrema(rom.tip(Y[:-1, :rom.n]))
+            lo, hi = extrema(rom.tip(Y[:-1, :rom.n]), periodic=True)
             amp.append(0.5 * (hi - lo))
             mean.append(0.5 * (hi + lo))
         return np.array(amp), np.array(mean)

@@ -23,7 +23,7 @@ import numpy as np
 
 from validate.case import RomSettings
 from validate.results import Provenance, ResponseResult
-from validate.signals import harmonics, steady_state
+from validate.signals import extrema, harmonics, poincare, steady_state
 
 from .odekernel import CompiledRom, compile_rom, integrate_rk4
 from .rom import PolyRom, linear_steady
@@ -209,15 +209,6 @@ def settle_and_shoot(rom: PolyRom, omega: float, w0: float, x0, settings: RomSet
 # --------------------------------------------------------------------------- measures
 
 
-def fine_extrema(y_period: np.ndarray, refine: int = 16) -> tuple[float, float]:
-    """(min, max) of a periodic signal given by uniform samples over one period (end point
-    excluded), by trigonometric interpolation onto a ``refine`` times finer grid."""
-    m = len(y_period)
-    Y = np.fft.rfft(y_period)
-    fine = np.fft.irfft(Y, n=refine * m) * refine
-    return float(fine.min()), float(fine.max())
-
-
 def spectrum(t, y, omega: float, periods: int | None = None, orders: int = 10) -> dict[str, list]:
     """Amplitudes of y at k Omega, k = 0..orders, from uniform samples over whole periods
     (the last ``periods``, default all): {"order", "frequency" (rad/s), "amplitude"}."""
@@ -230,12 +221,8 @@ def spectrum(t, y, omega: float, periods: int | None = None, orders: int = 10) -
 
 
 def poincare_section(response: ResponseResult, channels=("tip", "tip_vel")) -> np.ndarray:
-    """Stroboscopic samples (at t = t0 + k T) of the given channels, shape (points, len(channels))."""
-    T = 2 * np.pi / response.omega
-    t = response.t
-    k = np.round((t - t[0]) / T)
-    sel = np.abs((t - t[0]) - k * T) < 1e-9 * T
-    return np.column_stack([np.asarray(response.channels[c])[sel] for c in channels])
+    """Stroboscopic samples of the given channels once per period (:func:`validate.signals.poincare`)."""
+    return poincare(response.t, [response.channels[c] for c in channels], response.omega)
 
 
 def _channels(rom: PolyRom, Y: np.ndarray) -> dict[str, np.ndarray]:
@@ -282,7 +269,7 @@ def orbit_response(rom: PolyRom, orbit: Orbit, settings: RomSettings | None = No
     T = 2 * np.pi / orbit.omega
     t = np.arange(P * steps + 1) * (T / steps)
     ch = _channels(rom, Y)
-    lo, hi = fine_extrema(ch["tip"][:steps])
+    lo, hi = extrema(ch["tip"][:steps], periodic=True)
     slope, warn = _credibility(rom, orbit.q, settings)
     warns = tuple(warnings) + warn
     if not orbit.converged:
@@ -387,7 +374,8 @@ def _integrate_response(rom, omega, w0, q0, qd0, settings, provenance, max_time,
         done += P
         t0 = done * T
         tip = rom.tip(Y[:, :n])
-        amp = 0.5 * (tip.max() - tip.min())
+        lo, hi = extrema(tip)
+        amp = 0.5 * (hi - lo)
         if prev_amp is not None:
             change = abs(amp - prev_amp) / max(amp, 1e-300)
             if change < steady_tol:
@@ -398,7 +386,7 @@ def _integrate_response(rom, omega, w0, q0, qd0, settings, provenance, max_time,
             ended = "diverged"
             break
     ch = _channels(rom, Y)
-    lo, hi = fine_extrema(ch["tip"][-steps - 1:-1])
+    lo, hi = extrema(ch["tip"][-steps - 1:-1], periodic=True)
     ss = steady_state(t, ch["tip"], omega, P)
     slope, warns = _credibility(rom, Y[:, :n], settings)
     if ended != "converged":

@@ -253,19 +253,26 @@ class HubBeamRom:
 
 
 @numba.njit(cache=True)
+def _cubic(T, q, i):
+    """sum_jkl T[i, j, k, l] q_j q_k q_l."""
+    n = q.shape[0]
+    acc = 0.0
+    for j in range(n):
+        for k in range(n):
+            qjk = q[j] * q[k]
+            for l in range(n):
+                acc += T[i, j, k, l] * qjk * q[l]
+    return acc
+
+
+@numba.njit(cache=True)
 def _evaluate(a, I_b, Mq0, S2, S4, B, N, K, W, q, qd, thd, torque, J, ideal):
     """Compiled :meth:`HubBeamRom.h` + solve (the same formulas, loops over n <= 8)."""
     n = a.shape[0]
     S2q = S2 @ q
     S4q3 = np.zeros(n)
     for i in range(n):
-        acc = 0.0
-        for j in range(n):
-            for k in range(n):
-                qjk = q[j] * q[k]
-                for l in range(n):
-                    acc += S4[i, j, k, l] * qjk * q[l]
-        S4q3[i] = acc
+        S4q3[i] = _cubic(S4, q, i)
     dMtt = 2.0 * S2q + 4.0 * S4q3
     Mtt = J + I_b + q @ S2q + q @ S4q3
     DB = np.zeros((n, n))
@@ -297,12 +304,7 @@ def _evaluate(a, I_b, Mq0, S2, S4, B, N, K, W, q, qd, thd, torque, J, ideal):
             cor += (DB[aa, k] - DB[k, aa]) * qd[k]
             for b in range(n):
                 gam += (2.0 * Nq[aa, b, k] - Nq[b, k, aa]) * qd[b] * qd[k]
-        cub = 0.0
-        for b in range(n):
-            for c in range(n):
-                qbc = q[b] * q[c]
-                for d in range(n):
-                    cub += W[aa, b, c, d] * qbc * q[d]
+        cub = _cubic(W, q, aa)
         h[aa + 1] = thd * cor + gam - 0.5 * thd * thd * dMtt[aa] + Kq[aa] + 2.0 * cub
     if ideal:
         thdd = torque / J

@@ -27,9 +27,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from validate.signals import extrema
+
 from validate.results import Provenance, SweepResult
 
-from .dynamics import RomSettings, settings_of, Orbit, _scaled_norm, fine_extrema, linear_guess, settle_and_shoot, shoot
+from .dynamics import RomSettings, settings_of, Orbit, _scaled_norm, linear_guess, settle_and_shoot, shoot
 from .rom import PolyRom
 
 
@@ -56,7 +58,7 @@ class _Point:
 def _measure(rom: PolyRom, orbit: Orbit, value: float, how: str) -> _Point:
     q = orbit.q
     tip = rom.tip(q[:-1])
-    lo, hi = fine_extrema(tip)
+    lo, hi = extrema(tip, periodic=True)
     return _Point(value, orbit, 0.5 * (hi - lo), 0.5 * (hi + lo), rom.max_slope(q), how)
 
 

@@ -178,7 +178,7 @@ def test_steady_state_outputs(tbeam_case):
     derivative of the displacement, the Poincare section (stroboscopic: one point for a period-1
     orbit, and time integration's stroboscopic points closing in on it), the spectrum against an
     FFT of the record."""
-    from gmm.dynamics import fine_extrema
+    from validate.signals import extrema
 
     rom = _available(tbeam_case, "CNDM")
     om, w0 = 32.34, 0.0008
@@ -224,7 +224,7 @@ def test_steady_state_outputs(tbeam_case):
     assert spec["amplitude"][:4] == pytest.approx(list(fft_amp), rel=1e-9, abs=1e-15)
     # quadratic terms: 0 and 2 x Omega present beside 1 and 3 x Omega (Figs. 10, 11)
     assert min(res.harmonics[j] for j in range(4)) > 1e-5 * res.harmonics[1]
-    assert fine_extrema(one)[1] == pytest.approx(fine.max(), rel=1e-6)
+    assert extrema(one, periodic=True)[1] == pytest.approx(fine.max(), rel=1e-6)
 
 
 # --------------------------------------------------------------------------- gmmval rom-response

@@ -31,6 +31,7 @@ from .case.metrics import STEADY_PREFIXES
 from .results import ModalResult, ResponseResult, mac
 from .signals import harmonics as _harmonics
 from .signals import last_periods, steady_state
+from .signals import poincare as _poincare
 
 #: harmonic orders shown in the spectra (Figs. 10-12 of chen2022 show 0..3)
 ORDERS = (0, 1, 2, 3, 4, 5)
@@ -276,12 +277,9 @@ def _whole_periods(r: ResponseResult) -> int:
 
 
 def poincare(r: ResponseResult) -> tuple[np.ndarray, np.ndarray]:
-    """Stroboscopic samples (tip, tip_vel) once per excitation period, at the phase of the last
-    sample (a periodic orbit of period T collapses to one point; drift shows an unsettled run)."""
-    T = 2 * np.pi / r.omega
-    k = _whole_periods(r)
-    ts = r.t[-1] - T * np.arange(k + 1)[::-1]
-    return (np.interp(ts, r.t, r.channels["tip"]), np.interp(ts, r.t, r.channels["tip_vel"]))
+    """Stroboscopic samples (tip, tip_vel) once per excitation period (:func:`validate.signals.poincare`)."""
+    pts = _poincare(r.t, [r.channels["tip"], r.channels["tip_vel"]], r.omega)
+    return pts[:, 0], pts[:, 1]
 
 
 # --------------------------------------------------------------------------- sweeps

@@ -31,6 +31,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from .case import MODELS
+from .signals import extrema
 
 #: ROMs an FE run may start from
 START_MODELS = MODELS
@@ -266,16 +267,8 @@ def rom_transient(rom, start, omega: float, w0: float, sim_time: float, periods:
     _, _, y, _ = integrate(rom, omega, w0, y, t0, total - periods, steps, store=False)
     _, Y, _, _ = integrate(rom, omega, w0, y, t0 + (total - periods) * T, periods, steps)
     tip = rom.tip(Y[:, :rom.n])
-    return float(0.5 * (_peak(tip) + _peak(-tip)))
-
-
-def _peak(y: np.ndarray) -> float:
-    """Largest value of a sampled smooth signal, refined by the parabola through the largest
-    sample and its neighbours (the samples alone are low by ~(pi / steps)^2 / 2)."""
-    k = int(np.clip(np.argmax(y), 1, len(y) - 2))
-    a, b, c = y[k - 1], y[k], y[k + 1]
-    den = a - 2 * b + c
-    return float(b - 0.125 * (c - a) ** 2 / den) if den < 0 else float(b)
+    lo, hi = extrema(tip)
+    return float(0.5 * (hi - lo))
 
 
 # --------------------------------------------------------------------------- verdict

@@ -54,19 +54,58 @@ def last_periods(t: np.ndarray, y: np.ndarray, omega: float, periods: int, offse
     return t[sel], y[sel]
 
 
+def extrema(y, periodic: bool = False) -> tuple[float, float]:
+    """(min, max) of a smooth signal given by uniform samples, each refined by the parabola
+    through the extreme sample and its two neighbours.
+
+    The samples alone miss a peak by up to ~(pi / N)^2 / 2 of the amplitude (N samples per
+    period: 1.3e-4 at N = 196); the parabola leaves ~(2 pi / N)^4 / 96. ``periodic``: the samples
+    are one whole period without its end point (an extremum at the ends uses the wrapped
+    neighbour); otherwise an extremum at an end of the record is taken as sampled. The one
+    amplitude estimator of the project: ROM orbits and FE records alike.
+    """
+    y = np.asarray(y, float)
+    return -_peak(-y, periodic), _peak(y, periodic)
+
+
+def _peak(y: np.ndarray, periodic: bool) -> float:
+    k = int(np.argmax(y))
+    n = len(y)
+    if periodic:
+        a, b, c = y[(k - 1) % n], y[k], y[(k + 1) % n]
+    elif 0 < k < n - 1:
+        a, b, c = y[k - 1], y[k], y[k + 1]
+    else:
+        return float(y[k])
+    den = a - 2 * b + c
+    return float(b - 0.125 * (c - a) ** 2 / den) if den < 0 else float(b)
+
+
 def steady_state(t, y, omega: float, periods: int = 4) -> SteadyState:
-    """Amplitude (half peak-to-peak), mean and convergence of y over the last periods."""
+    """Amplitude (half peak-to-peak), mean (mid-range) and convergence of y over the last periods
+    (extremes by :func:`extrema`)."""
     t, y = np.asarray(t, float), np.asarray(y, float)
     _, w = last_periods(t, y, omega, periods)
-    amp = 0.5 * (w.max() - w.min())
-    mean = 0.5 * (w.max() + w.min())
+    lo, hi = extrema(w)
+    amp, mean = 0.5 * (hi - lo), 0.5 * (hi + lo)
     T = 2 * np.pi / omega
     change = np.nan
     if t[-1] - t[0] >= 2 * periods * T * (1 - 1e-9):
         _, w_prev = last_periods(t, y, omega, periods, offset=periods)
-        amp_prev = 0.5 * (w_prev.max() - w_prev.min())
-        change = abs(amp - amp_prev) / max(abs(amp), 1e-300)
+        lo_p, hi_p = extrema(w_prev)
+        change = abs(amp - 0.5 * (hi_p - lo_p)) / max(abs(amp), 1e-300)
     return SteadyState(amplitude=float(amp), mean=float(mean), change=float(change), periods=periods)
+
+
+def poincare(t, channels, omega: float) -> np.ndarray:
+    """Stroboscopic samples of each of ``channels`` (arrays over ``t``) once per excitation period,
+    at the phase of the last sample (oldest first), shape (periods + 1, len(channels)): a periodic
+    orbit of period T collapses to one point, drift shows an unsettled run."""
+    t = np.asarray(t, float)
+    T = 2 * np.pi / omega
+    k = int(np.floor((t[-1] - t[0]) / T + 1e-9))
+    ts = t[-1] - T * np.arange(k + 1)[::-1]
+    return np.column_stack([np.interp(ts, t, np.asarray(y, float)) for y in channels])
 
 
 def harmonics(t, y, omega: float, periods: int = 4, orders=(0, 1, 2, 3)) -> dict[int, float]:

@@ -32,7 +32,8 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-from .case import Case, CaseError
+from .case import METRICS, Case, CaseError
+from .case.metrics import group_keys
 from fem.transient import FemSolveError
 from gmm.slewing_sim import RomSolveError
 
@@ -258,14 +259,7 @@ def slewing_metrics(results: SlewingResults) -> dict[str, float]:
 
 
 #: the aggregate measures ``gmmval check`` thresholds (``[thresholds]`` keys of the slewing cases)
-AGGREGATES = {
-    "slewing_null_rel_max": "null case: max over ROM (b), FE, Ng and (theta, tip) of ideal vs nonideal",
-    "slewing_rom_fe_tip_peak_rel_max": "|peak tip ROM (b) - FE| / FE, nonideal, first gear ratio",
-    "slewing_rom_fe_theta_rel_max": "max |theta ROM (b) - FE| / max |theta FE|, nonideal, first gear ratio",
-    "slewing_energy_closure_max": "max energy-balance residual (whole system and beam alone), ROM (b) and FE",
-    "slewing_interaction_trend_max": "ideal-vs-nonideal tip difference at the last Ng over that at the first "
-                                     "(FE, or ROM (b) without FE): < 1 when the interaction shrinks with Ng",
-}
+AGGREGATES = {k: METRICS[k].description for k in group_keys("slewing")}
 
 
 def _aggregates(results: SlewingResults, mt: Mapping[str, float]) -> dict[str, float]:

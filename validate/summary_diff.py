@@ -79,6 +79,8 @@ def differences(a: dict, b: dict, rtol: float = 1e-9) -> tuple[list[str], int]:
 def _summaries(p: Path) -> dict[str, Path]:
     if p.is_file():
         return {p.parent.name: p}
+    if (p / "summary.json").is_file():
+        return {p.name: p / "summary.json"}
     return {s.parent.name: s for s in sorted(p.glob("*/summary.json"))}
 
 
