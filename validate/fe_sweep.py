@@ -276,13 +276,13 @@ def rom_transient(rom, start, omega: float, w0: float, sim_time: float, periods:
     of ``sim_time``, measured over the last ``periods`` periods as the FE run's window is: where
     that ROM's transient is when the FE run from the same state ended. Agreement of the two
     transients (not only of the orbits) says the FE follows that ROM's dynamics."""
-    from gmm.dynamics import DynamicsSettings, integrate, steps_per_period
+    from gmm.dynamics import integrate, settings_of, steps_per_period
 
     T = 2 * np.pi / omega
     total = int(np.floor(sim_time / T + 1e-9))
     if total < periods:
         return float("nan")
-    steps = steps_per_period(rom, omega, DynamicsSettings())
+    steps = steps_per_period(rom, omega, settings_of(None))
     y = np.concatenate([np.asarray(start.info["q0"], float), np.asarray(start.info["qd0"], float)])
     t0 = float(start.info.get("t0", 0.0))
     _, _, y, _ = integrate(rom, omega, w0, y, t0, total - periods, steps, store=False)

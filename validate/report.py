@@ -32,6 +32,7 @@ from .cache import Cache
 from .case import Case
 from .check import Verdict, evaluate
 from .compare import Comparison, compare
+from .paths import case_dir
 from .pipeline import CaseResults, collect
 from .profiles import ROM_VARIANTS, Profile
 
@@ -316,7 +317,7 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
     from .notebook import build_notebook, write_notebook
 
     cache = cache or Cache()
-    final = Path(out) / case.name
+    final = case_dir(out, case.name)       # never <out> itself, never outside it
     final.parent.mkdir(parents=True, exist_ok=True)
     recover(final)
     t0 = time.perf_counter()

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import copy
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +17,10 @@ from .slewing import Hub, Motor, Slewing, Voltage, read_slewing
 from .structure import (Beam, Damping, Excitation, Material, Reference, Response, Section,
                         read_beams, read_damping, read_excitation, read_materials, read_reference,
                         read_response, read_sections)
+
+#: a case name: it becomes the directory ``<out>/<name>/`` of reports and notebooks, so it is one
+#: plain path component (no separator, no "..", not empty)
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_-]+")
 
 
 @dataclass(frozen=True)
@@ -70,6 +75,9 @@ def build_case(data: Mapping[str, Any], file: str) -> Case:
     top = Table(data, "", file)
     head = top.table("case")
     name = head.str("name")
+    if not NAME_PATTERN.fullmatch(name):
+        raise head.error("name", name, "a plain name of letters, digits, '_' or '-' (it names the output "
+                                       "directory <out>/<name>/)")
     title = head.str("title", "")
     description = head.str("description", "")
     source = head.str("source", "")

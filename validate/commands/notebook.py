@@ -26,11 +26,12 @@ def run(args) -> int:
     from ..cache import Cache
     from ..case import load_case
     from ..notebook import build_notebook, write_notebook
+    from ..paths import case_dir
     from ..profiles import get_profile
 
     case = load_case(args.case, args.overrides)
     profile = get_profile(args.profile, args.profile_tweaks)
-    nb_dir = Path(args.out) / case.name
+    nb_dir = case_dir(args.out, case.name)
     nb = build_notebook(case, profile, notebook_dir=nb_dir, cache=Cache(args.cache), overrides=args.overrides)
     path = write_notebook(nb, nb_dir / "compare.ipynb")
     print(f"{case.name}: notebook written to {path}")

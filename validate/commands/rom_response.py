@@ -20,7 +20,7 @@ def add_rom_arguments(p) -> None:
 
 def load_rom(args):
     """(case, rom, settings) from the parsed ROM arguments; user errors as UserError."""
-    from gmm.dynamics import DynamicsSettings
+    from gmm.dynamics import settings_of
     from gmm.models import build_rom
 
     from ..case import load_case
@@ -33,7 +33,7 @@ def load_rom(args):
         rom = build_rom(case, args.model, args.modes, args.terms)
     except NotImplementedError as exc:
         raise UserError(str(exc)) from None
-    return case, rom, DynamicsSettings.from_case(case)
+    return case, rom, settings_of(case)
 
 
 def positive(name: str, value: float) -> float:
