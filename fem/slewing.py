@@ -45,6 +45,8 @@ from validate.motor import MotorAlone, VoltageProfile, drive_from_case
 from validate.results import Provenance
 from validate.slewing_results import SlewingResponse
 
+from .build import exudyn_console
+
 
 @dataclass(frozen=True)
 class FeSlewingSettings:
@@ -167,7 +169,8 @@ def hub_beam_frequencies(case: Case, gear_ratio: float, elements: int | None = N
         mbs.AddObject(ObjectGenericODE2(nodeNumbers=[nodes[0]], massMatrix=np.diag([0.0, 0.0, J]),
                                         stiffnessMatrix=np.zeros((3, 3)), dampingMatrix=np.zeros((3, 3))))
     mbs.Assemble()
-    w2, _ = mbs.ComputeODE2Eigenvalues(numberOfEigenvalues=0, useSparseSolver=False)
+    with exudyn_console():
+        w2, _ = mbs.ComputeODE2Eigenvalues(numberOfEigenvalues=0, useSparseSolver=False)
     w = np.sqrt(np.clip(np.sort(np.real(w2)), 0.0, None))
     # the lowest is the rigid rotation of hub and beam (omega = 0, free hub)
     return w[1:n + 1]
@@ -259,7 +262,8 @@ def run_fem(case: Case, gear_ratio: float, drive: str, run: SlewingRun, elements
     ss.show.statistics = False
     t0 = time.perf_counter()
     try:
-        ok = mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+        with exudyn_console():       # exudyn's own warnings (memory allocation) stay off the console
+            ok = mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
     except Exception as exc:  # exudyn raises SolverError on a Newton failure
         raise RuntimeError(f"FE slewing run {drive} Ng={gear_ratio:g} failed: {exc}") from None
     wall = time.perf_counter() - t0

@@ -7,16 +7,15 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
+import warnings
 
-from .case import CaseError
+from .case import CaseError, CaseWarning
+from .errors import UserError
 
 #: subcommand modules in validate/commands, in the order ``--help`` lists them
 COMMANDS = ["modal", "fem-modal", "fem-response", "report", "check", "notebook", "rom-response", "rom-sweep", "bench", "study", "slewing", "fe-sweep"]
-
-
-class UserError(Exception):
-    """A mistake in how a command was called (not a bug): printed as one line, exit 2."""
 
 
 def add_case_arguments(p: argparse.ArgumentParser) -> None:
@@ -49,22 +48,60 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return int(args.func(args) or 0)
-    except (CaseError, UserError) as exc:
-        print(f"gmmval: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("gmmval: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:                      # output piped into e.g. `head`: not an error
-        import os
+#: an option value that argparse would take for an option: a negative number (-1e-4, -.5, -inf)
+_NEGATIVE = re.compile(r"-(\d|\.\d|inf\b|nan\b)", re.IGNORECASE)
 
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
+
+def join_negative_values(argv: list[str]) -> list[str]:
+    """``--w0 -1e-4`` -> ``--w0=-1e-4``: argparse only takes ``-<digits>`` for a value, so
+    ``-1e-4`` would be "expected one argument" instead of reaching the range check."""
+    out: list[str] = []
+    for tok in argv:
+        prev = out[-1] if out else ""
+        if _NEGATIVE.match(tok) and prev.startswith("--") and "=" not in prev and prev != "--":
+            out[-1] = f"{prev}={tok}"
+        else:
+            out.append(tok)
+    return out
+
+
+def _one_line(text: str) -> str:
+    """A message on one line (a solver's multi-line text joined), for ``gmmval: error:``."""
+    return " ".join(part.strip() for part in str(text).splitlines() if part.strip())
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one command. Exit 0 on success, 2 with one ``gmmval: error:`` line on bad input.
+
+    Warnings: the project's own (:class:`validate.case.CaseWarning`, e.g. a beam that is not
+    slender) are printed as one ``gmmval: warning:`` line each after a successful run (a failed
+    run prints its error line only); foreign warnings (numpy overflow, library deprecations)
+    never reach the user on a run that succeeds or fails cleanly.
+    """
+    parser = build_parser()
+    args = parser.parse_args(join_negative_values(list(sys.argv[1:] if argv is None else argv)))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            code = int(args.func(args) or 0)
+        except (CaseError, UserError) as exc:
+            print(f"gmmval: error: {_one_line(exc)}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print("gmmval: interrupted", file=sys.stderr)
+            return 130
+        except BrokenPipeError:                      # output piped into e.g. `head`: not an error
+            import os
+
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 0
+    shown = []
+    for w in caught:
+        text = _one_line(w.message)
+        if issubclass(w.category, CaseWarning) and text not in shown:
+            shown.append(text)
+            print(f"gmmval: warning: {text}", file=sys.stderr)
+    return code
 
 
 if __name__ == "__main__":

@@ -51,14 +51,14 @@ an error; a new section gets a frozen dataclass and a reader in the module of it
 """
 from .load import Case, build_case, load_case
 from .metrics import METRICS, MODELS, THRESHOLD_KEYS, Metric, Thresholds
-from .reader import CaseError, Table, apply_overrides, content_hash, describe, parse_value
+from .reader import CaseError, CaseWarning, Table, apply_overrides, content_hash, describe, parse_value
 from .settings import FemSettings, GmmSettings, RomSettings
 from .slewing import Hub, Motor, PaperReading, Slewing, SlewingRun, Voltage
 from .structure import (Beam, Damping, Excitation, Material, Reference, Response, Section, SteadyPoint,
                         TeeRoles, tee_roles)
 
 __all__ = [
-    "Beam", "Case", "CaseError", "Damping", "Excitation", "FemSettings", "GmmSettings", "Hub", "METRICS",
+    "Beam", "Case", "CaseError", "CaseWarning", "Damping", "Excitation", "FemSettings", "GmmSettings", "Hub", "METRICS",
     "MODELS", "Material", "Metric", "Motor", "PaperReading", "Reference", "Response", "RomSettings",
     "Section", "Slewing", "SlewingRun", "SteadyPoint", "THRESHOLD_KEYS", "Table", "TeeRoles", "Thresholds",
     "Voltage", "apply_overrides", "build_case", "content_hash", "describe", "load_case", "parse_value",

@@ -125,10 +125,41 @@ def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
     except OSError as exc:
         raise CaseError(f"{file}: cannot read the case file ({exc.strerror}); expected a readable TOML file") from None
     try:
-        data = tomllib.loads(text.decode("utf-8"))
+        source = text.decode("utf-8-sig")       # a byte-order mark (Windows editors) is not an error
     except UnicodeDecodeError:
         raise CaseError(f"{file}: not UTF-8 text; expected a TOML file") from None
+    if not source.strip():
+        raise CaseError(f"{file}: the file is empty; expected a TOML case file with at least [case] name, "
+                        "[materials], [sections] and [[beams]] (see cases/tbeam_chen2022.toml)")
+    try:
+        data = tomllib.loads(source)
     except tomllib.TOMLDecodeError as exc:
         raise CaseError(f"{file}: TOML syntax error ({exc}); expected valid TOML") from None
+    if not data:
+        raise CaseError(f"{file}: the file has no keys (only comments or blank lines); expected a TOML case "
+                        "file with at least [case] name, [materials], [sections] and [[beams]] "
+                        "(see cases/tbeam_chen2022.toml)")
+    overrides = list(overrides)
     data = apply_overrides(data, overrides, file)
-    return build_case(data, file)
+    try:
+        return build_case(data, file)
+    except CaseError as exc:
+        raise _from_set(exc, file, overrides) from None
+
+
+def _from_set(exc: CaseError, file: str, overrides: list[str]) -> CaseError:
+    """``exc`` with "(from --set KEY=VALUE)" after its key when that key (or a table it
+    created) came from an override, so the user looks at the command line, not the file."""
+    key = getattr(exc, "key", None)
+    if not key:
+        return exc
+    for item in reversed(overrides):                  # the last override of a key wins
+        okey = item.split("=", 1)[0].strip()
+        if okey == key or okey.startswith(key + ".") or key.startswith(okey + "."):
+            head = f"{file}: {key}: "
+            text = str(exc)
+            if text.startswith(head):
+                new = CaseError(f"{file}: {key} (from --set {item}): {text[len(head):]}")
+                new.key = key
+                return new
+    return exc

@@ -21,6 +21,11 @@ class CaseError(ValueError):
     """
 
 
+class CaseWarning(UserWarning):
+    """A valid but questionable case value (e.g. a beam that is not slender): one line on
+    stderr, prefixed ``gmmval: warning:``, the run goes on."""
+
+
 # --------------------------------------------------------------------------- helpers
 
 
@@ -34,6 +39,8 @@ def describe(value: Any) -> str:
     if isinstance(value, Mapping):
         return "a table"
     if isinstance(value, list):
+        if len(value) <= 8 and not any(isinstance(v, (Mapping, list)) for v in value):
+            return "[" + ", ".join(describe(v) for v in value) + "]"
         return f"a list of {len(value)}"
     return repr(value)
 
@@ -57,7 +64,9 @@ class Table:
         return f"{self.path}.{name}" if self.path else name
 
     def error_at(self, keypath: str, found: str, expected: str) -> CaseError:
-        return CaseError(f"{self.file}: {keypath}: {found}; expected {expected}")
+        exc = CaseError(f"{self.file}: {keypath}: {found}; expected {expected}")
+        exc.key = keypath            # lets load_case say when the key came from --set
+        return exc
 
     def error(self, name: str, value: Any, expected: str) -> CaseError:
         return self.error_at(self.key(name), f"found {describe(value)}", expected)
@@ -84,20 +93,26 @@ class Table:
         return value
 
     def float(self, name: str, default: Any = REQUIRED, positive: bool = False,
-              nonnegative: bool = False, below: float | None = None) -> float:
+              nonnegative: bool = False, below: float | None = None,
+              within: tuple[float, float, str] | None = None) -> float:
+        """A finite number; ``within = (low, high, unit)`` is a plausibility range (inclusive)."""
         value = self.raw(name, default)
         if value is default and default is not REQUIRED:
             return value
-        return self._check_number(self.key(name), value, positive, nonnegative, below)
+        return self._check_number(self.key(name), value, positive, nonnegative, below, within)
 
-    def int(self, name: str, default: Any = REQUIRED, minimum: int | None = None) -> int:
+    def int(self, name: str, default: Any = REQUIRED, minimum: int | None = None,
+            maximum: int | None = None) -> int:
         value = self.raw(name, default)
         if value is default and default is not REQUIRED:
             return value
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(name, value, "an integer")
         if minimum is not None and value < minimum:
-            raise self.error(name, value, f"an integer >= {minimum}")
+            raise self.error(name, value, f"an integer >= {minimum}" if maximum is None
+                             else f"an integer in {minimum}..{maximum}")
+        if maximum is not None and value > maximum:
+            raise self.error(name, value, f"an integer in {minimum if minimum is not None else ''}..{maximum}")
         return value
 
     def bool(self, name: str, default: Any = REQUIRED) -> bool:
@@ -109,7 +124,8 @@ class Table:
         return value
 
     def floats(self, name: str, default: Any = REQUIRED, positive: bool = False,
-               nonnegative: bool = False, length: int | None = None) -> tuple[float, ...]:
+               nonnegative: bool = False, length: int | None = None,
+               within: tuple[float, float, str] | None = None) -> tuple[float, ...]:
         value = self.raw(name, default)
         if value is default and default is not REQUIRED:
             return value
@@ -117,7 +133,7 @@ class Table:
             raise self.error(name, value, "a list of numbers")
         if length is not None and len(value) != length:
             raise self.error(name, value, f"a list of {length} numbers")
-        return tuple(self._check_number(f"{self.key(name)}.{i}", v, positive, nonnegative, None)
+        return tuple(self._check_number(f"{self.key(name)}.{i}", v, positive, nonnegative, None, within)
                      for i, v in enumerate(value))
 
     def table(self, name: str, default: Any = REQUIRED) -> "Table":
@@ -134,7 +150,7 @@ class Table:
             raise self.error(name, value, "an array of tables ([[...]])")
         return [Table(v, f"{self.key(name)}.{i}", self.file) for i, v in enumerate(value)]
 
-    def _check_number(self, keypath, value, positive, nonnegative, below) -> float:
+    def _check_number(self, keypath, value, positive, nonnegative, below, within=None) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.error_at(keypath, f"found {describe(value)}", "a number")
         value = float(value)
@@ -146,6 +162,10 @@ class Table:
             raise self.error_at(keypath, f"found {value!r}", "a number >= 0")
         if below is not None and value >= below:
             raise self.error_at(keypath, f"found {value!r}", f"a number < {below}")
+        if within is not None and not within[0] <= value <= within[1]:
+            low, high, unit = within
+            raise self.error_at(keypath, f"found {value!r}",
+                                f"a value in [{low:g}, {high:g}] {unit} (the plausible range)".replace("  ", " "))
         return value
 
     def finish(self) -> None:

@@ -9,6 +9,21 @@ from dataclasses import asdict, dataclass
 
 from .reader import Table
 
+#: most global modes the GMM root finder is asked for. The scan brackets every root between
+#: Wittrick-Williams counts, whose clamped-clamped term evaluates cosh(beta l): that overflows at
+#: beta l ~ 710, i.e. beyond ~ 700 / pi ~ 222 modes for the least favourable structure (one beam
+#: carrying the whole length); 100 keeps a margin and takes ~2 s (`gmmval modal CASE --modes 100`).
+GMM_MAX_MODES = 100
+#: most global modes of a ROM: its cubic tensors grow as n^4 and the shooting Newton iterates on
+#: 2n states with a 2n x 2n monodromy matrix; 8 is the paper's largest model
+ROM_MAX_MODES = 8
+#: fewest time steps per excitation period an FE run accepts: fewer do not resolve the
+#: excitation (the generalized-alpha scheme's period error grows as (h Omega)^2)
+MIN_STEPS_PER_PERIOD = 20
+#: most FE elements per beam (beyond, a transient run takes hours and the modal mesh-doubling
+#: table runs out of memory)
+MAX_ELEMENTS_PER_BEAM = 10000
+
 
 @dataclass(frozen=True)
 class GmmSettings:
@@ -147,12 +162,12 @@ def read_fem(top: Table, nbeams: int) -> FemSettings:
     element = t.str("element", d.element, choices=("ancf", "beam2d"))
     if t.has("elements_per_beam") and isinstance(t.data["elements_per_beam"], int) \
             and not isinstance(t.data["elements_per_beam"], bool):
-        n = t.int("elements_per_beam", minimum=1)
+        n = t.int("elements_per_beam", minimum=1, maximum=MAX_ELEMENTS_PER_BEAM)
         per_beam = (n,) * nbeams if nbeams else (n,)
     else:
         raw = t.raw("elements_per_beam", [])
-        if not isinstance(raw, list) or any(isinstance(v, bool) or not isinstance(v, int) or v < 1 for v in raw):
-            raise t.error("elements_per_beam", raw, "a positive integer or a list of positive integers, one per beam")
+        if not isinstance(raw, list) or any(isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= MAX_ELEMENTS_PER_BEAM for v in raw):
+            raise t.error("elements_per_beam", raw, f"an integer in 1..{MAX_ELEMENTS_PER_BEAM} or a list of them, one per beam")
         if raw and nbeams and len(raw) != nbeams:
             raise t.error("elements_per_beam", raw, f"a list of {nbeams} integers (one per beam)")
         per_beam = tuple(raw)
@@ -161,7 +176,7 @@ def read_fem(top: Table, nbeams: int) -> FemSettings:
                for k in ("axial_stiffness_factor", "shear_stiffness_factor", "rotary_inertia_factor")}
     damping_matrix = t.str("damping_matrix", d.damping_matrix, choices=("consistent", "lumped"))
     base_motion = t.str("base_motion", d.base_motion, choices=("prescribed", "inertial"))
-    time_step = t.float("time_step", d.time_step, positive=True)
+    time_step = t.float("time_step", d.time_step, positive=True, within=(1e-7, 1.0, "s"))
     if time_step > 0.01:
         raise t.error("time_step", time_step, "a step <= 0.01 s (the first period is ~0.2 s)")
     rho_inf = t.float("spectral_radius", d.spectral_radius, nonnegative=True)
@@ -170,10 +185,10 @@ def read_fem(top: Table, nbeams: int) -> FemSettings:
         raise t.error("spectral_radius", rho_inf, "a number in [0, 1) (1 is not allowed with the clamp constraints)")
     residual = t.str("newton_residual", d.newton_residual, choices=("increment", "residual"))
     tol = t.float("newton_tolerance", d.newton_tolerance, positive=True, below=0.1)
-    iters = t.int("newton_max_iterations", d.newton_max_iterations, minimum=2)
-    periods = t.int("steady_periods", d.steady_periods, minimum=1)
+    iters = t.int("newton_max_iterations", d.newton_max_iterations, minimum=2, maximum=1000)
+    periods = t.int("steady_periods", d.steady_periods, minimum=1, maximum=10000)
     steady_tol = t.float("steady_tol", d.steady_tol, positive=True, below=1.0)
-    t_max = t.float("t_max", d.t_max, positive=True)
+    t_max = t.float("t_max", d.t_max, positive=True, within=(1e-3, 1e5, "s"))
     mesh_tol = t.float("mesh_tolerance", d.mesh_tolerance, positive=True, below=0.1)
     t.finish()
     return FemSettings(element=element, elements_per_beam=per_beam, element_length=element_length,
@@ -188,13 +203,13 @@ def read_fem(top: Table, nbeams: int) -> FemSettings:
 def read_rom(top: Table) -> RomSettings:
     t = top.table("rom", {})
     d = RomSettings()
-    rom = RomSettings(modes=t.int("modes", d.modes, minimum=1),
-                      steps_per_period=t.int("steps_per_period", d.steps_per_period, minimum=16),
+    rom = RomSettings(modes=t.int("modes", d.modes, minimum=1, maximum=ROM_MAX_MODES),
+                      steps_per_period=t.int("steps_per_period", d.steps_per_period, minimum=16, maximum=65536),
                       shooting_tol=t.float("shooting_tol", d.shooting_tol, positive=True, below=1.0),
-                      max_newton=t.int("max_newton", d.max_newton, minimum=1),
-                      settle_periods=t.int("settle_periods", d.settle_periods, minimum=1),
-                      max_settle_periods=t.int("max_settle_periods", d.max_settle_periods, minimum=1),
-                      output_periods=t.int("output_periods", d.output_periods, minimum=1),
+                      max_newton=t.int("max_newton", d.max_newton, minimum=1, maximum=1000),
+                      settle_periods=t.int("settle_periods", d.settle_periods, minimum=1, maximum=100000),
+                      max_settle_periods=t.int("max_settle_periods", d.max_settle_periods, minimum=1, maximum=100000),
+                      output_periods=t.int("output_periods", d.output_periods, minimum=1, maximum=1000),
                       credible_slope=t.float("credible_slope", d.credible_slope, positive=True))
     t.finish()
     return rom
@@ -203,9 +218,9 @@ def read_rom(top: Table) -> RomSettings:
 def read_gmm(top: Table) -> GmmSettings:
     g = top.table("gmm", {})
     d = GmmSettings()
-    gmm = GmmSettings(modes=g.int("modes", d.modes, minimum=1),
-                      scan_points_per_root=g.int("scan_points_per_root", d.scan_points_per_root, minimum=4),
-                      quadrature_points=g.int("quadrature_points", d.quadrature_points, minimum=4),
-                      panels=g.int("panels", d.panels, minimum=1))
+    gmm = GmmSettings(modes=g.int("modes", d.modes, minimum=1, maximum=GMM_MAX_MODES),
+                      scan_points_per_root=g.int("scan_points_per_root", d.scan_points_per_root, minimum=4, maximum=4096),
+                      quadrature_points=g.int("quadrature_points", d.quadrature_points, minimum=4, maximum=128),
+                      panels=g.int("panels", d.panels, minimum=1, maximum=256))
     g.finish()
     return gmm

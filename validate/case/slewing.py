@@ -133,13 +133,13 @@ def _read_assumptions(top: Table) -> dict[str, str]:
 
 def _read_run(t: Table, base: SlewingRun | None) -> SlewingRun:
     d = base or SlewingRun(t_end=float("nan"))
-    t_end = t.float("t_end", d.t_end if base else REQUIRED, positive=True)
-    out = t.float("output_step", d.output_step, positive=True)
+    t_end = t.float("t_end", d.t_end if base else REQUIRED, positive=True, within=(1e-3, 1e4, "s"))
+    out = t.float("output_step", d.output_step, positive=True, within=(1e-7, 1e3, "s"))
     modes = t.int("rom_modes", d.rom_modes, minimum=1)
     if modes > 8:
         raise t.error("rom_modes", modes, "an integer from 1 to 8")
-    nel = t.int("fem_elements", d.fem_elements, minimum=2)
-    step = t.float("fem_step", d.fem_step, positive=True)
+    nel = t.int("fem_elements", d.fem_elements, minimum=2, maximum=10000)
+    step = t.float("fem_step", d.fem_step, positive=True, within=(1e-7, 1.0, "s"))
     if out > t_end:
         raise t.error("output_step", out, f"a step <= t_end = {t_end:g} s")
     ratio = out / step

@@ -6,13 +6,38 @@ Beams form a planar tree; a beam's ``start`` is ``"base"`` (clamped to the movin
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Mapping
 
-from .reader import CaseError, Table
+from .reader import CaseError, CaseWarning, Table
 
 if TYPE_CHECKING:
     from .load import Case
+
+
+# --------------------------------------------------------------------------- plausibility ranges
+# Wide but sane: a value outside is a typo or a unit slip, and the models' arithmetic (cosh of
+# beta l, det H, exudyn's Newton) breaks down long before the edges of the double range.
+
+#: Young's modulus: soft elastomers (~1e6 Pa) to beyond diamond (1.2e12 Pa)
+E_RANGE = (1e5, 1e13, "Pa")
+#: density: foams (~10 kg/m^3) to beyond osmium (22590 kg/m^3)
+DENSITY_RANGE = (1.0, 1e5, "kg/m^3")
+#: section dimensions b, h
+SECTION_RANGE = (1e-6, 10.0, "m")
+#: beam length
+LENGTH_RANGE = (1e-4, 100.0, "m")
+#: distributed viscous damping coefficient c of (13)
+DAMPING_RANGE = (0.0, 1e6, "N s/m^2")
+#: excitation frequency Omega (also --omega)
+OMEGA_RANGE = (1e-3, 1e6, "rad/s")
+#: base displacement amplitude w0 (also --w0)
+W0_RANGE = (1e-9, 1.0, "m")
+#: below this length-to-height ratio Euler-Bernoulli theory (no shear, no rotary inertia) loses
+#: its footing: the shear correction of the first bending frequency is of order (h / l)^2 x 10,
+#: i.e. ~10 % at l / h = 10
+SLENDERNESS_MIN = 10.0
 
 
 # --------------------------------------------------------------------------- dataclasses
@@ -191,7 +216,8 @@ def tee_roles(case: Case) -> TeeRoles:
 
 
 def read_material(t: Table, name: str) -> Material:
-    m = Material(name=name, E=t.float("E", positive=True), density=t.float("density", positive=True),
+    m = Material(name=name, E=t.float("E", positive=True, within=E_RANGE),
+                 density=t.float("density", positive=True, within=DENSITY_RANGE),
                  nu=t.float("nu", 0.3, nonnegative=True, below=0.5))
     t.finish()
     return m
@@ -199,7 +225,8 @@ def read_material(t: Table, name: str) -> Material:
 
 def read_section(t: Table, name: str) -> Section:
     s = Section(name=name, shape=t.str("shape", "rectangle", choices=("rectangle",)),
-                b=t.float("b", positive=True), h=t.float("h", positive=True))
+                b=t.float("b", positive=True, within=SECTION_RANGE),
+                h=t.float("h", positive=True, within=SECTION_RANGE))
     t.finish()
     return s
 
@@ -212,7 +239,7 @@ def read_beams(top: Table, materials, sections) -> tuple[Beam, ...]:
             raise t.error("name", name, "a non-empty name of letters, digits, '_' or '-'")
         if name in [b.name for b in beams]:
             raise t.error("name", name, "a name not used by another beam")
-        length = t.float("length", positive=True)
+        length = t.float("length", positive=True, within=LENGTH_RANGE)
         mat = t.str("material")
         if mat not in materials:
             raise t.error("material", mat, "one of the [materials] tables: " + ", ".join(materials))
@@ -220,8 +247,14 @@ def read_beams(top: Table, materials, sections) -> tuple[Beam, ...]:
         if sec not in sections:
             raise t.error("section", sec, "one of the [sections] tables: " + ", ".join(sections))
         start = t.str("start")
-        direction = t.float("direction_deg")
+        direction = t.float("direction_deg", within=(-360.0, 360.0, "deg"))
         t.finish()
+        h = sections[sec].h
+        if length / h < SLENDERNESS_MIN:
+            warnings.warn(CaseWarning(
+                f"{t.file}: {t.key('length')}: length / h = {length / h:.3g} < {SLENDERNESS_MIN:g}: beam "
+                f"{name!r} is not slender; Euler-Bernoulli theory (the GMM, fem element 'ancf') neglects shear "
+                "and rotary inertia, which matter here (fem element 'beam2d' includes them)"), stacklevel=2)
         beams.append(Beam(name=name, length=length, material=materials[mat], section=sections[sec],
                           start=start, direction_deg=direction))
     if not beams:
@@ -259,14 +292,15 @@ def read_excitation(top: Table, beams) -> Excitation | None:
     along = t.str("along", beams[0].name)
     if along not in [b.name for b in beams]:
         raise t.error("along", along, "the name of a beam")
-    w0 = t.floats("w0", (), positive=True)
-    omega = t.floats("omega", (), positive=True)
+    w0 = t.floats("w0", (), positive=True, within=W0_RANGE)
+    omega = t.floats("omega", (), positive=True, within=OMEGA_RANGE)
     points = []
     for p in t.tables("points", []):
-        points.append(SteadyPoint(omega=p.float("omega", positive=True), w0=p.float("w0", positive=True),
+        points.append(SteadyPoint(omega=p.float("omega", positive=True, within=OMEGA_RANGE),
+                                  w0=p.float("w0", positive=True, within=W0_RANGE),
                                   label=p.str("label", "")))
         p.finish()
-    sweep = t.floats("sweep", None, positive=True, length=2)
+    sweep = t.floats("sweep", None, positive=True, length=2, within=OMEGA_RANGE)
     if sweep is not None and not sweep[0] < sweep[1]:
         raise t.error("sweep", list(sweep), "[low, high] with low < high (rad/s)")
     t.finish()
@@ -306,7 +340,7 @@ def read_sections(top: Table) -> dict[str, Section]:
 def read_damping(top: Table) -> Damping:
     d = top.table("damping", {})
     model = d.str("model", "distributed_viscous", choices=("distributed_viscous", "none"))
-    c = d.float("c", 0.0, nonnegative=True)
+    c = d.float("c", 0.0, nonnegative=True, within=DAMPING_RANGE)
     if model == "none" and c != 0.0:
         raise d.error("c", c, "0 (or no c) with model = 'none', or model = 'distributed_viscous' for c > 0")
     damping = Damping(model=model, c=c)
