@@ -26,6 +26,40 @@ def add_case_arguments(p: argparse.ArgumentParser) -> None:
                         "(array indices count from 0) or --set damping.c=0.01; repeatable")
 
 
+def check_range(name: str, value: float, bounds: tuple[float, float, str]) -> float:
+    """A command-line number within ``bounds = (low, high, unit)`` (the case schema's plausible
+    ranges), else :class:`UserError` naming the option."""
+    low, high, unit = bounds
+    if not low <= value <= high:          # also False for nan
+        raise UserError(f"{name} {value!r}: expected a value in [{low:g}, {high:g}] {unit}")
+    return value
+
+
+def check_modes(name: str, n: int | None, maximum: int, why: str) -> int | None:
+    """A mode count option in 1..maximum (None: the case's default)."""
+    if n is not None and not 1 <= n <= maximum:
+        raise UserError(f"{name} {n}: expected 1..{maximum} modes ({why})")
+    return n
+
+
+def gmm_solve(compute, case):
+    """Run a GMM computation; a numerical failure of its root finder or linear algebra (a
+    structure at the edge of the plausible ranges) becomes one :class:`UserError` line naming
+    the settings to change, not a traceback."""
+    import numpy as np
+
+    from gmm.frequency import RootFindingError
+
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            return compute()
+    except (RootFindingError, np.linalg.LinAlgError, FloatingPointError, OverflowError, ZeroDivisionError) as exc:
+        raise UserError(f"{case.path}: the GMM natural frequencies could not be resolved "
+                        f"({type(exc).__name__}: {exc}); expected a structure the root finder resolves: "
+                        "check [materials] E and density, [sections] b and h and [[beams]] length, or change "
+                        "[gmm] modes / scan_points_per_root") from None
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with a one-line error (no usage block): bad input is one line, exit 2."""
 

@@ -1,7 +1,8 @@
 """``gmmval bench``: wall time of the reference ROM sweep (issue 4's speed target)."""
 from __future__ import annotations
 
-import json
+from .. import jsonout
+
 import time
 
 #: the benchmark of issue 4: a 4-mode CNDM up-and-down sweep of 100 points over 31.5..33.5 rad/s
@@ -77,7 +78,7 @@ def run(args) -> int:
            "jumps": {d: list(s.jumps) for d, s in sweeps.items()}, "note": note,
            "steps_per_period": settings.steps_per_period}
     if args.json:
-        print(json.dumps(out))
+        print(jsonout.dumps(out))
         return 0
     if note:
         print(f"note: {note}")
@@ -120,7 +121,7 @@ def _run_fe(case, args) -> int:
            "wall_per_sim_s": wall / sim, "cpu_per_sim_s": cpu / sim, "time_step": fe.info.get("time_step"),
            "elements_per_beam": fe.info.get("elements_per_beam"), "load_average_1min": load}
     if args.json:
-        print(json.dumps(out, default=str))
+        print(jsonout.dumps(out))
         return 0
     print(f"bench --fe: {case.name}, mesh {out['elements_per_beam']}, h = {out['time_step']} s")
     print(f"  modal analysis: {modal_wall:.2f} s wall, {modal_cpu:.2f} s CPU")

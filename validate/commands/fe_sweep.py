@@ -1,7 +1,8 @@
 """``gmmval fe-sweep``: FE steady states along Omega, each started from ROM orbits; FE bistability."""
 from __future__ import annotations
 
-import json
+from .. import jsonout
+
 import math
 import os
 import tempfile
@@ -156,7 +157,7 @@ def run(args) -> int:
         out = {"case": case.name, "w0": args.w0, "omegas": omegas, "starts": starts, "t_max": args.t_max,
                "runs": runs.to_dict(orient="records"), "rom": comp.to_dict(orient="records"),
                "verdict": verdict, "cache": cache.stats.as_dict()}
-        print(json.dumps(out, indent=2, default=float))
+        print(jsonout.dumps(out, indent=2))
         return 0
     pd.set_option("display.width", 200)
     pd.set_option("display.max_columns", 30)

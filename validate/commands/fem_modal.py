@@ -1,7 +1,8 @@
 """``gmmval fem-modal``: natural frequencies and mode shapes of the exudyn FE model beside the GMM."""
 from __future__ import annotations
 
-import json
+from .. import jsonout
+
 import time
 
 import numpy as np
@@ -66,8 +67,10 @@ def run(args) -> int:
 
     case = load_case(args.case, args.overrides)
     n = args.modes if args.modes is not None else case.gmm.modes
-    if n < 1:
-        raise UserError(f"--modes {n}: expected a positive number of modes")
+    from ..case import GMM_MAX_MODES
+    from ..cli import check_modes
+
+    check_modes("--modes", n, GMM_MAX_MODES, "the GMM root finder's verified range, see [gmm] modes")
     t0 = time.perf_counter()
     fe = fem_modal(case, n_modes=n)
     gm = modal_result(case, n)
@@ -90,7 +93,7 @@ def run(args) -> int:
         out["damping"] = _damping_table(case, n, gm, names)
     out["seconds"] = time.perf_counter() - t0
     if args.json:
-        print(json.dumps(out, indent=2, default=float))
+        print(jsonout.dumps(out, indent=2))
         return 0
     info = fe.info
     mesh = ", ".join(f"{k} {v}" for k, v in info["elements_per_beam"].items())

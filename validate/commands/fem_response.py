@@ -1,7 +1,8 @@
 """``gmmval fem-response``: geometrically nonlinear FE response to harmonic base motion."""
 from __future__ import annotations
 
-import json
+from .. import jsonout
+
 import os
 import tempfile
 from pathlib import Path
@@ -74,13 +75,19 @@ def run(args) -> int:
     from ..case import load_case
     from ..cli import UserError
 
+    from ..case import OMEGA_RANGE, W0_RANGE, fe_run_problem
+    from ..cli import check_range
+
+    check_range("--omega", args.omega, OMEGA_RANGE)
+    check_range("--w0", args.w0, W0_RANGE)
+    if args.t_max is not None:
+        check_range("--t-max", args.t_max, (1e-3, 1e5, "s"))
     case = load_case(args.case, args.overrides)
-    if not (args.omega > 0 and np.isfinite(args.omega)):
-        raise UserError(f"--omega {args.omega}: expected a positive excitation frequency in rad/s")
-    if not (args.w0 > 0 and np.isfinite(args.w0)):
-        raise UserError(f"--w0 {args.w0}: expected a positive base amplitude in m")
-    if args.t_max is not None and not args.t_max > 0:
-        raise UserError(f"--t-max {args.t_max}: expected a positive simulated time in s")
+    duration = case.fem.t_max if args.t_max is None else args.t_max
+    problem = fe_run_problem(case.fem, args.omega, duration,
+                             "[fem] t_max" if args.t_max is None else "--t-max", "--omega")
+    if problem:
+        raise UserError(problem)
     if args.csv:
         parent = Path(args.csv).parent
         if not parent.is_dir():
@@ -119,8 +126,16 @@ def run(args) -> int:
            "mesh": {k: res.info[k] for k in ("element", "elements_per_beam", "coordinates", "axial_stiffness_factor")},
            "time_step": res.info["time_step"], "spectral_radius": res.info["spectral_radius"],
            "base_motion": res.info["base_motion"], "steady_tol": st["tol"], "csv": args.csv}
+    # a run too short for a second window or for the settling fit: "not settled", never NaN
+    finite = {k: bool(np.isfinite(v)) for k, v in (("change", res.change), ("harmonic1", st["harmonic1"]),
+                                                     ("remaining", st["remaining"]))}
+    why = {"change": f"not settled: fewer than two windows of {res.periods} periods simulated",
+           "remaining": "not settled: the per-period first harmonics show no convergent trend yet",
+           "harmonic1": f"not settled: {st.get('fit_periods', 'too few')} whole periods simulated, "
+                        "the settling fit needs at least 4",
+           "harmonic1_limit": "not settled: no extrapolated steady value (see remaining)"}
     if args.json:
-        print(json.dumps(out, indent=2, default=float))
+        print(jsonout.dumps(out, reasons=why, indent=2))
         return 0
     mesh = ", ".join(f"{k} {v}" for k, v in res.info["elements_per_beam"].items())
     print(f"{case.name}: FE response to ws = {res.w0:g} cos({res.omega:g} t), start {start}")
@@ -129,11 +144,17 @@ def run(args) -> int:
           f"base motion {res.info['base_motion']}")
     print(f"ended: {res.ended} after {res.sim_time:.2f} s simulated in {res.wall_time:.1f} s wall "
           f"({res.info['wall_per_sim_second']:.2f} s per simulated second; CPU {res.info['cpu_per_sim_second']:.2f} s)")
+    change = f"{res.change:.2e}" if finite["change"] else f"n/a ({why['change']})"
     print(f"tip (over the last {res.periods} periods): amplitude {res.amplitude:.6e} m, mean {res.mean:+.6e} m, "
-          f"window change {res.change:.2e}")
+          f"window change {change}")
     print("harmonics of tip (m): " + ", ".join(f"{k} Omega: {v:.3e}" for k, v in res.harmonics.items()))
-    print(f"settling: first harmonic {st['harmonic1']:.6e} m, extrapolated limit {st['harmonic1_limit']:.6e} m, "
-          f"remaining {st['remaining']:.2e} (tol {st['tol']:g}), per-period multiplier {st['multiplier']:.5f}")
+    if not finite["harmonic1"]:
+        print(f"settling: {why['harmonic1']} (tol {st['tol']:g})")
+    elif not finite["remaining"] or not np.isfinite(st["harmonic1_limit"]):
+        print(f"settling: first harmonic {st['harmonic1']:.6e} m; {why['remaining']} (tol {st['tol']:g})")
+    else:
+        print(f"settling: first harmonic {st['harmonic1']:.6e} m, extrapolated limit {st['harmonic1_limit']:.6e} m, "
+              f"remaining {st['remaining']:.2e} (tol {st['tol']:g}), per-period multiplier {st['multiplier']:.5f}")
     if linear_amp is not None:
         print(f"linear GMM amplitude at this point: {linear_amp:.6e} m (FE/linear = {res.amplitude / linear_amp:.4f})")
     if rom_orbit is not None:

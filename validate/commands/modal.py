@@ -1,7 +1,8 @@
 """``gmmval modal``: natural frequencies of a case by the global mode method."""
 from __future__ import annotations
 
-import json
+from .. import jsonout
+
 import time
 
 import numpy as np
@@ -29,14 +30,13 @@ def _re_pct(value: float, ref: float | None) -> float | None:
 def run(args) -> int:
     from gmm.modes import modal_result
 
-    from ..case import load_case
-    from ..cli import UserError
+    from ..case import GMM_MAX_MODES, load_case
+    from ..cli import check_modes, gmm_solve
 
     case = load_case(args.case, args.overrides)
-    if args.modes is not None and args.modes < 1:
-        raise UserError(f"--modes {args.modes}: expected a positive number of modes")
+    check_modes("--modes", args.modes, GMM_MAX_MODES, "the root finder's verified range, see [gmm] modes")
     t0 = time.perf_counter()
-    res = modal_result(case, args.modes)
+    res = gmm_solve(lambda: modal_result(case, args.modes), case)
     elapsed = time.perf_counter() - t0
     ref_g, ref_f = case.reference.frequencies_gmm, case.reference.frequencies_fem
     rows = []
@@ -47,7 +47,7 @@ def run(args) -> int:
                      "paper_gmm": pg, "paper_fem": pf,
                      "re_pct_paper_gmm": _re_pct(om, pg), "re_pct_paper_fem": _re_pct(om, pf)})
     if args.json:
-        print(json.dumps({"case": case.name, "modes": rows, "seconds": elapsed,
+        print(jsonout.dumps({"case": case.name, "modes": rows, "seconds": elapsed,
                           "reference": case.reference.source or None}, indent=2))
         return 0
     print(f"{case.name}: {res.n} natural frequencies by the global mode method ({elapsed * 1e3:.0f} ms)")

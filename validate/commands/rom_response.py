@@ -1,7 +1,8 @@
 """``gmmval rom-response``: the steady response of a reduced-order model at one excitation."""
 from __future__ import annotations
 
-import json
+from .. import jsonout
+
 
 MODEL_CHOICES = ("CNDM", "INDM", "LAGRANGE", "LINEAR")
 TERM_CHOICES = ("both", "quadratic", "cubic")
@@ -26,9 +27,11 @@ def load_rom(args):
     from ..case import load_case
     from ..cli import UserError
 
+    from ..case import ROM_MAX_MODES
+    from ..cli import check_modes
+
     case = load_case(args.case, args.overrides)
-    if args.modes is not None and not 1 <= args.modes <= 8:
-        raise UserError(f"--modes {args.modes}: expected 1..8 global modes")
+    check_modes("--modes", args.modes, ROM_MAX_MODES, "the ROMs' cubic tensors grow as n^4; 8 is the paper's largest")
     try:
         rom = build_rom(case, args.model, args.modes, args.terms)
     except NotImplementedError as exc:
@@ -37,10 +40,18 @@ def load_rom(args):
 
 
 def positive(name: str, value: float) -> float:
-    from ..cli import UserError
+    """--omega / --w0 (and their ranges) within the case schema's plausible range; any other
+    option positive and finite."""
+    import math
 
-    if not value > 0:
-        raise UserError(f"{name} {value!r}: expected a positive number")
+    from ..case import OMEGA_RANGE, W0_RANGE
+    from ..cli import UserError, check_range
+
+    bounds = {"--omega": OMEGA_RANGE, "--w0": W0_RANGE, "--omega-range": OMEGA_RANGE, "--w0-range": W0_RANGE}
+    if name in bounds:
+        return check_range(name, value, bounds[name])
+    if not (value > 0 and math.isfinite(value)):
+        raise UserError(f"{name} {value!r}: expected a positive finite number")
     return value
 
 
@@ -70,16 +81,16 @@ def run(args) -> int:
 
     from ..results import Provenance
 
-    case, rom, settings = load_rom(args)
     positive("--omega", args.omega)
     positive("--w0", args.w0)
+    case, rom, settings = load_rom(args)
     prov = Provenance(case_name=case.name, case_hash=case.hash(), model=rom.name,
                       settings={"terms": args.terms})
     res = rom_response(rom, args.omega, args.w0, method=args.method, settings=settings, provenance=prov)
     for w in res.warnings:
         print(f"gmmval: warning: {w}", file=sys.stderr)
     if args.json:
-        print(json.dumps(res.to_dict()))
+        print(jsonout.dumps(res.to_dict()))
         return 0
     info = res.info
     print(f"{case.name}: {rom.name} with {rom.n} modes, Omega = {res.omega:g} rad/s, w0 = {res.w0:g} m "

@@ -1,7 +1,8 @@
 """``gmmval rom-sweep``: frequency sweep of a reduced-order model, up and/or down, with jumps."""
 from __future__ import annotations
 
-import json
+from .. import jsonout
+
 import os
 import tempfile
 
@@ -116,7 +117,7 @@ def run(args) -> int:
         print(f"gmmval: warning: {w}", file=sys.stderr)
     if args.json:
         credible = all(all(s.info["credible"]) for s in sweeps.values())
-        print(json.dumps({"case": case.name, "model": rom.name, "modes": rom.n, "terms": args.terms,
+        print(jsonout.dumps({"case": case.name, "model": rom.name, "modes": rom.n, "terms": args.terms,
                           "parameter": parameter, "w0": args.w0, "omega": args.omega,
                           "jumps": {d: list(s.jumps) for d, s in sweeps.items()}, "hysteresis": hyst,
                           "credible": credible, "credible_slope": settings.credible_slope, "warnings": warnings,

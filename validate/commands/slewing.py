@@ -1,7 +1,8 @@
 """``gmmval slewing``: the slewing beam on a DC-motor-driven hub, ideal vs nonideal (issue 6)."""
 from __future__ import annotations
 
-import json
+from .. import jsonout
+
 import math
 
 
@@ -67,9 +68,9 @@ def run(args) -> int:
         nonlin = nonlinearity_study(case, args.profile, cache=cache, progress=not args.no_progress,
                                     fem="fem" in models)
     if args.json:
-        print(json.dumps({"case": case.name, "profile": args.profile, "metrics": metrics, "checks": checks,
+        print(jsonout.dumps({"case": case.name, "profile": args.profile, "metrics": metrics, "checks": checks,
                           "missing": res.missing, "coefficients": res.coefficients if args.coefficients else None, "convergence": study, "nonlinearity": nonlin,
-                          "cache": cache.stats.as_dict()}, indent=2, default=float))
+                          "cache": cache.stats.as_dict()}, indent=2))
         return 0 if all(c["ok"] is not False for c in checks) else 1
     print(f"{case.name} [{args.profile}]: {len(res.responses)} runs "
           f"({cache.stats.hits} from cache, {cache.stats.computed} computed)")
