@@ -231,6 +231,11 @@ def frc_family(sweeps, path=None):
 def spectra(ht, path=None):
     """Harmonic amplitudes of the beam-2 tip (0..5 x Ω) per model, log scale (cf. Figs. 10-12)."""
     fig, ax = _fig(h=3.4)
+    if ht is None or len(ht) == 0 or "model" not in ht.columns:
+        # nothing computed yet (an empty cache): an empty, labelled figure instead of an error
+        ax.text(0.5, 0.5, "no harmonics computed", ha="center", va="center", transform=ax.transAxes)
+        ax.set_axis_off()
+        return _save(fig, path)
     cols = [c for c in ht.columns if c.startswith("h")]
     orders = np.array([int(c[1:]) for c in cols])
     models = list(ht.model)

@@ -68,6 +68,8 @@ COMPUTE = False   # True: compute whatever is not cached (FE runs take minutes)"
 
 LOAD = """\
 %matplotlib inline
+import warnings
+warnings.filterwarnings("ignore", message="IProgress not found")   # tqdm without ipywidgets
 from pathlib import Path
 from IPython.display import Markdown, display
 import pandas as pd
@@ -82,6 +84,16 @@ root = Path(ROOT) if Path(ROOT).is_absolute() else (Path.cwd() / ROOT).resolve()
 def load(case_file, overrides=(), profile=PROFILE, compute=COMPUTE, profile_set=PROFILE_SET):
     return load_comparison(case_file, overrides, profile, CACHE_DIR, compute, root, profile_set)
 
+def missing(what, tbeam=False):
+    \"\"\"Say what the cache lacks and how to compute it (nothing long runs here unless COMPUTE).\"\"\"
+    if tbeam and case.slewing is not None:
+        print(f"{what}: not part of a slewing case's comparison (its runs are in the slewing cell)")
+        return
+    tweaks = "".join(f" --profile-set {t}" for t in PROFILE_SET)
+    print(f"{what}: not in the cache {CACHE_DIR!r}. Compute it with "
+          f"`gmmval report {CASE} --profile {PROFILE}{tweaks} --cache {CACHE_DIR}` (run in ROOT), "
+          "or set COMPUTE = True above and run again.")
+
 case, results, cmp = load(CASE, OVERRIDES)
 print(format_table(evaluate(cmp.metrics, case.thresholds.values)))
 for m in cmp.missing:
@@ -89,42 +101,57 @@ for m in cmp.missing:
 
 FREQ = """\
 ft = cmp.tables.get("frequencies")
-if ft is not None:
+if ft is not None and len(ft):
     display(ft)
     display(figures.frequency_errors(ft))
+else:
+    missing("natural frequencies", tbeam=True)
 if "mac" in cmp.extra:
     display(figures.mac_matrix(cmp.extra["mac"]))
+else:
+    missing("FE mode shapes (MAC against the GMM)", tbeam=True)
 if results.gmm_modal is not None:
     display(figures.mode_shapes(case, results.gmm_modal, results.fe_modal))"""
 
 STEADY = """\
-if "steady_state" in cmp.tables:
-    display(cmp.tables["steady_state"])
-    display(cmp.tables["harmonics"])
+st, ht = cmp.tables.get("steady_state"), cmp.tables.get("harmonics")
+if st is not None and len(st):
+    display(st)
     for point in results.steady:
         if point.rom or point.fe is not None:
             display(figures.time_overlay(point))
             display(figures.poincare(point))
-    display(figures.spectra(cmp.tables["harmonics"]))
 else:
-    print("no steady-state results")"""
+    missing("steady states (ROM orbits and FE runs)", tbeam=True)
+if ht is not None and len(ht):
+    display(ht)
+    display(figures.spectra(ht))
+elif st is not None and len(st):
+    missing("harmonics of the steady states")"""
 
 FRC = """\
-for w0 in sorted({p.w0 for p in results.steady}):
-    display(figures.frc(results.sweeps, results.linear_frc, results.steady + results.frc_points, w0))
+if results.sweeps:
+    for w0 in sorted({p.w0 for p in results.steady}):
+        display(figures.frc(results.sweeps, results.linear_frc, results.steady + results.frc_points, w0))
+else:
+    missing("ROM frequency sweeps", tbeam=True)
 if "jumps" in cmp.tables:
     display(cmp.tables["jumps"])"""
 
 VARIANTS = """\
 # Two ROM variants side by side: their metrics against FE and their orbits
 A, B = "CNDM", "INDM"
+if not any(A in point.rom or B in point.rom for point in results.steady):
+    missing(f"steady states of {A} and {B}", tbeam=True)
 display(side_by_side_variants(cmp, A, B))
 for point in results.steady:
     if A in point.rom or B in point.rom:
         display(figures.time_overlay(point, models=(A, B, "FE")))"""
 
 SLEWING = """\
-if results.slewing is not None:
+if results.slewing is None and case.slewing is not None:
+    missing("slewing runs")
+elif results.slewing is not None:
     for g in results.slewing.gear_ratios:
         display(figures.slewing_histories(results.slewing, g))
     for name in ("slewing_runs", "slewing_metrics", "slewing_coefficients"):

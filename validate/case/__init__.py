@@ -17,7 +17,7 @@ sections, beams, topology, damping, excitation, response, reference), :mod:`.set
 
 Schema (keys in brackets are optional, defaults in parentheses)::
 
-    [case]        name, [title], [description], [source]
+    [case]        name ([A-Za-z0-9_-]+), [title], [description], [source]
     [materials.<name>]  E (Pa), density (kg/m^3), [nu] (0.3)
     [sections.<name>]   shape = "rectangle", b (m, out of plane), h (m, in the bending plane)
     [[beams]]     name, length (m), material, section, start ("base" | "<beam>.end"),
@@ -45,6 +45,21 @@ Slewing cases (all four tables or none, one beam with start = "hub")::
                   [slewing.fast] the same keys (defaults: those of full); [slewing.paper] see
                   :class:`PaperReading`
     [assumptions] one labeled string per value the source leaves open (any case)
+
+Plausible ranges (inclusive; a value outside is a one-line error naming the range, see
+:mod:`.structure` and :mod:`.settings`): every number is finite; E 1e5..1e13 Pa (soft elastomers
+to beyond diamond), density 1..1e5 kg/m^3 (foams to beyond osmium), section b and h 1e-6..10 m,
+beam length 1e-4..100 m, direction_deg -360..360, damping c 0..1e6 N s/m^2, excitation omega
+(and ``--omega``) 1e-3..1e6 rad/s, w0 (and ``--w0``) 1e-9..1 m, ``[fem]`` time_step 1e-7..0.01 s
+and t_max (and ``--t-max``) 1e-3..1e5 s; ``[gmm] modes`` 1..100 (the root finder's verified range:
+cosh(beta l) overflows beyond ~222 modes for the least favourable structure), ``[rom] modes``
+1..8; integer resolutions have ceilings (``[rom] steps_per_period`` <= 65536, settle periods
+<= 1e5, ``[gmm] scan_points_per_root`` <= 4096, ``quadrature_points`` <= 128, ``panels`` <= 256,
+``[fem] elements_per_beam`` <= 10000, ``steady_periods`` <= 10000). A beam with length / h < 10
+is accepted with a one-line warning (Euler-Bernoulli theory neglects shear and rotary inertia).
+An FE transient needs an excitation period of at least 20 time steps and a simulated time of at
+least one steady window (``steady_periods`` periods), else it is refused before it starts
+(:func:`fe_run_problem`). ``[case] name`` is ``[A-Za-z0-9_-]+``: it names ``<out>/<name>/``.
 
 Every table any part of the project reads is declared here, so that an unknown key anywhere is
 an error; a new section gets a frozen dataclass and a reader in the module of its concern.

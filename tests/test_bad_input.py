@@ -1,0 +1,269 @@
+"""Bad input is safe and clear: it never loses data, never hangs, never prints a traceback or NaN.
+
+Every run goes through the CLI in-process (:func:`validate.cli.main`) and must either exit 0
+or exit 2 with exactly one ``gmmval: error:`` line on stderr naming the key or option, the value
+and what was expected.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+import warnings
+from pathlib import Path
+
+import pytest
+
+from validate.case import CaseError, load_case
+from validate.cli import main
+
+from .conftest import TBEAM
+
+CASE = str(TBEAM)
+#: a short, coarse FE run: 2 ANCF elements per beam, 2 ms steps, 1-period steady window
+FE_SHORT = ["--set", "fem.elements_per_beam=2", "--set", "fem.time_step=0.002", "--set", "fem.steady_periods=1"]
+
+
+def run(capsys, *argv: str) -> tuple[int, str, list[str]]:
+    """(exit code, stdout, stderr lines) of one in-process ``gmmval`` run."""
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:                      # argparse errors
+        code = exc.code
+    cap = capsys.readouterr()
+    return code, cap.out, [ln for ln in cap.err.splitlines() if ln.strip()]
+
+
+def assert_one_line_error(code: int, err: list[str], *expect: str) -> str:
+    assert code == 2, (code, err)
+    assert len(err) == 1, err
+    line = err[0]
+    assert "Traceback" not in line and line.startswith("gmmval"), line
+    for text in expect:
+        assert text in line, (text, line)
+    return line
+
+
+def strict_json(text: str):
+    """json.loads that rejects NaN / Infinity, as jq and JavaScript do."""
+    def reject(token):
+        raise ValueError(f"non-strict JSON token {token}")
+    return json.loads(text, parse_constant=reject)
+
+
+def case_copy(tmp_path: Path, name_line: str | None = None, prefix: bytes = b"", text: str | None = None) -> Path:
+    src = TBEAM.read_text()
+    if name_line is not None:
+        src = src.replace('name = "tbeam_chen2022"', name_line, 1)
+    path = tmp_path / "case.toml"
+    path.write_bytes(prefix + (src if text is None else text).encode())
+    return path
+
+
+def tree(root: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(root)): (p.read_bytes() if p.is_file() else b"<dir>") for p in sorted(root.rglob("*"))}
+
+
+# --------------------------------------------------------------------------- data loss
+
+BAD_NAMES = ['""', '"../../escaped"', '"ABS"', '"a/b"', '"."', '".."', '"name with space"', '"x\\u0000y"']
+
+
+@pytest.mark.parametrize("name", BAD_NAMES)
+@pytest.mark.parametrize("command", ["report", "notebook"])
+def test_case_name_that_becomes_a_path_is_refused_and_siblings_stay(tmp_path, capsys, monkeypatch, name, command):
+    """``gmmval report/notebook --out A/B`` with a bad [case] name: one-line error, exit 2, and
+    nothing in A/B (the sibling case's report), above it or at an absolute path changes."""
+    work = tmp_path / "work"
+    (work / "A" / "B" / "sibling_case").mkdir(parents=True)
+    (work / "A" / "B" / "sibling_case" / "index.html").write_text("the sibling's report")
+    (work / "A" / "keep.txt").write_text("above the output directory")
+    absolute = tmp_path / "abs_target"
+    name = name.replace("ABS", str(absolute))
+    case = case_copy(tmp_path, f"name = {name}")
+    monkeypatch.chdir(work)
+    before = tree(tmp_path)
+    code, _, err = run(capsys, command, case, "--out", "A/B", "--cache", tmp_path / "cache", *(
+        ["--no-progress"] if command == "report" else []))
+    assert_one_line_error(code, err, "case.name", "[A-Za-z0-9_-]" if False else "letters, digits")
+    assert tree(tmp_path) == before
+    assert not absolute.exists() and not (tmp_path / "escaped").exists()
+
+
+def test_report_writer_never_swaps_the_output_directory(tmp_path):
+    """A Case built around the reader (dataclasses.replace) with an empty or escaping name is
+    still refused where <out>/<case>/ is made, before anything is computed or written."""
+    from validate.profiles import get_profile
+    from validate.report import write_report
+
+    out = tmp_path / "out"
+    (out / "sibling").mkdir(parents=True)
+    (out / "sibling" / "summary.json").write_text("{}")
+    before = tree(tmp_path)
+    for name in ("", "..", "../x", str(tmp_path / "abs")):
+        case = dataclasses.replace(load_case(TBEAM), name=name)
+        with pytest.raises(CaseError, match="case.name"):
+            write_report(case, get_profile("fast"), out, progress=False)
+    assert tree(tmp_path) == before
+
+
+def test_valid_name_writes_only_its_own_directory(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "A" / "B" / "sibling_case").mkdir(parents=True)
+    (tmp_path / "A" / "B" / "sibling_case" / "index.html").write_text("kept")
+    code, out, err = run(capsys, "notebook", CASE, "--out", "A/B", "--cache", "c")
+    assert code == 0 and not err, err
+    assert sorted(p.name for p in (tmp_path / "A" / "B").iterdir()) == ["sibling_case", "tbeam_chen2022"]
+    assert (tmp_path / "A" / "B" / "sibling_case" / "index.html").read_text() == "kept"
+    assert [p.name for p in (tmp_path / "A" / "B" / "tbeam_chen2022").iterdir()] == ["compare.ipynb"]
+
+
+# --------------------------------------------------------------------------- tracebacks, hangs, nonsense
+
+MODAL = ["modal", CASE]
+ROM = ["rom-response", CASE, "--model", "LINEAR", "--modes", "1"]
+FEM = ["fem-response", CASE, *FE_SHORT]
+
+#: (label, argv, texts the one error line must contain)
+REFUSED = [
+    ("length 1e300", [*MODAL, "--set", "beams.0.length=1e300"], ["beams.0.length", "1e+300", "[0.0001, 100] m"]),
+    ("h 1e-120", [*MODAL, "--set", "sections.strip.h=1e-120"], ["sections.strip.h", "1e-120", "m"]),
+    ("density 1e-300", [*MODAL, "--set", "materials.steel.density=1e-300"], ["materials.steel.density", "kg/m^3"]),
+    ("E 1e-300", [*MODAL, "--set", "materials.steel.E=1e-300"], ["materials.steel.E", "Pa"]),
+    ("E 1e300", [*MODAL, "--set", "materials.steel.E=1e300"], ["materials.steel.E", "1e+13"]),
+    ("E nan", [*MODAL, "--set", "materials.steel.E=nan"], ["materials.steel.E", "finite"]),
+    ("rom --omega inf", [*ROM, "--omega", "inf", "--w0", "1e-4"], ["--omega inf", "rad/s"]),
+    ("rom --w0 inf", [*ROM, "--omega", "32", "--w0", "inf"], ["--w0 inf", "m"]),
+    ("rom --w0 nan", [*ROM, "--omega", "32", "--w0", "nan"], ["--w0 nan"]),
+    ("fem --t-max inf", [*FEM, "--omega", "32", "--w0", "1e-4", "--t-max", "inf"], ["--t-max inf", "s"]),
+    ("fem --t-max 1e-9", [*FEM, "--omega", "32", "--w0", "1e-4", "--t-max", "1e-9"], ["--t-max 1e-09"]),
+    ("[gmm] modes 10000", [*MODAL, "--set", "gmm.modes=10000"], ["gmm.modes", "10000", "1..100"]),
+    ("modal --modes 10000", [*MODAL, "--modes", "10000"], ["--modes 10000", "1..100", "root finder"]),
+    ("modal --modes 800", [*MODAL, "--modes", "800"], ["--modes 800", "1..100"]),
+    ("[rom] modes 99", [*ROM, "--omega", "32", "--w0", "1e-4", "--set", "rom.modes=99"], ["rom.modes", "1..8"]),
+    ("rom --modes 99", ["rom-response", CASE, "--model", "LINEAR", "--modes", "99", "--omega", "32", "--w0", "1e-4"],
+     ["--modes 99", "1..8"]),
+    ("damping none with c", [*MODAL, "--set", "damping.model=none"], ["damping.c", "0.02", "'none'"]),
+    ("mac_min 2.0", [*MODAL, "--set", "thresholds.mac_min=2.0"], ["thresholds.mac_min", "2.0"]),
+    ("fem run shorter than its window", [*FEM, "--omega", "32", "--w0", "1e-4", "--t-max", "0.05"],
+     ["--t-max 0.05", "steady window", "steady_periods"]),
+    ("[fem] t_max shorter than the window", [*FEM, "--omega", "32", "--w0", "1e-4", "--set", "fem.t_max=0.05"],
+     ["[fem] t_max 0.05", "steady window"]),
+    ("fem --omega 1e6", [*FEM, "--omega", "1e6", "--w0", "1e-4", "--t-max", "1"],
+     ["--omega 1e+06", "20 time steps", "[fem] time_step"]),
+    ("sweep list shown", [*MODAL, "--set", "excitation.sweep=[33.5, 31.5]"], ["[33.5, 31.5]", "low < high"]),
+    ("--w0 -1e-4", [*ROM, "--omega", "32", "--w0", "-1e-4"], ["--w0 -0.0001", "[1e-09, 1] m"]),
+    ("--w0=-1e-4", [*ROM, "--omega", "32", "--w0=-1e-4"], ["--w0 -0.0001", "[1e-09, 1] m"]),
+    ("--omega -inf", [*ROM, "--omega", "-inf", "--w0", "1e-4"], ["--omega -inf"]),
+    ("unknown key from --set", [*MODAL, "--set", "nonexistent.key=1"], ["nonexistent (from --set nonexistent.key=1)",
+                                                                         "unknown key"]),
+    ("bad value from --set", [*MODAL, "--set", "materials.steel.E=-1"], ["(from --set materials.steel.E=-1)",
+                                                                          "positive"]),
+    ("[fem] elements huge", [*FEM, "--omega", "32", "--w0", "1e-4", "--set", "fem.elements_per_beam=10000000"],
+     ["fem.elements_per_beam", "10000"]),
+    ("[rom] steps huge", [*ROM, "--omega", "32", "--w0", "1e-4", "--set", "rom.steps_per_period=100000000"],
+     ["rom.steps_per_period", "65536"]),
+]
+
+
+@pytest.mark.parametrize("label,argv,expect", REFUSED, ids=[r[0] for r in REFUSED])
+def test_bad_input_is_one_line_error(capsys, label, argv, expect):
+    code, out, err = run(capsys, *argv)
+    assert_one_line_error(code, err, *expect)
+
+
+def test_bom_is_accepted(tmp_path, capsys):
+    code, out, err = run(capsys, "modal", case_copy(tmp_path, prefix=b"\xef\xbb\xbf"), "--json")
+    assert code == 0 and not err, err
+    assert strict_json(out)["modes"][0]["omega"] == pytest.approx(32.03, rel=2e-3)   # Table 1, GMM column
+
+
+@pytest.mark.parametrize("text,expect", [("", "the file is empty"), ("\n  \n", "the file is empty"),
+                                          ("# only a comment\n", "no keys")])
+def test_empty_file_says_so(tmp_path, capsys, text, expect):
+    code, _, err = run(capsys, "modal", case_copy(tmp_path, text=text))
+    assert_one_line_error(code, err, expect, "case.toml")
+
+
+def test_not_slender_beam_is_one_warning_line(capsys):
+    """l / h = 5 (beam1 of 10 mm, h = 2 mm): the run goes on, one warning line says why."""
+    code, out, err = run(capsys, *MODAL, "--set", "beams.0.length=0.01")
+    assert code == 0
+    assert len(err) == 1 and err[0].startswith("gmmval: warning:") and "not slender" in err[0], err
+    assert "length / h = 5" in err[0] and "beams.0.length" in err[0]
+
+
+def test_clean_run_prints_nothing_on_stderr_even_with_foreign_warnings(capsys, monkeypatch):
+    """A numpy overflow warning inside the computation never reaches the user."""
+    import numpy as np
+
+    import gmm.modes
+
+    real = gmm.modes.modal_result
+
+    def noisy(*a, **k):
+        np.cosh(np.array([1e4]))                     # RuntimeWarning: overflow encountered in cosh
+        warnings.warn("a library deprecation", DeprecationWarning)
+        return real(*a, **k)
+
+    monkeypatch.setattr(gmm.modes, "modal_result", noisy)
+    code, out, err = run(capsys, *MODAL)
+    assert code == 0 and err == [], err
+    assert "roots confirmed" in out
+
+
+def test_root_finder_failure_is_one_line_naming_the_settings(capsys, monkeypatch):
+    import numpy as np
+
+    import gmm.modes
+
+    def fails(*a, **k):
+        raise np.linalg.LinAlgError("Eigenvalues did not converge")
+
+    monkeypatch.setattr(gmm.modes, "modal_result", fails)
+    code, _, err = run(capsys, *MODAL)
+    assert_one_line_error(code, err, "Eigenvalues did not converge", "[gmm] modes", "[materials]")
+
+
+def test_fe_solver_message_is_one_line(capsys, monkeypatch):
+    import fem.transient
+
+    def fails(*a, **k):
+        raise fem.transient.FemSolveError("Newton failed at t = 0.1 s\ncheck your Python code!\n"
+                                          "lower [fem] time_step")
+
+    monkeypatch.setattr(fem.transient, "fem_response", fails)
+    code, _, err = run(capsys, *FEM, "--omega", "32", "--w0", "1e-4", "--t-max", "0.5")
+    assert_one_line_error(code, err, "Newton failed", "[fem] time_step")
+
+
+def test_short_fe_run_is_not_settled_never_nan(capsys):
+    """A run of 1.9 steady windows (1 period each): no second window for the change, too few
+    periods for the settling fit -- text says "not settled", JSON has null with a reason."""
+    argv = [*FEM, "--omega", "60", "--w0", "1e-4", "--t-max", "0.2"]
+    code, out, err = run(capsys, *argv)
+    assert code == 0 and not err, err
+    assert "not settled" in out
+    assert not re.search(r"\bnan\b|\binf\b", out, re.IGNORECASE), out
+    code, out, err = run(capsys, *argv, "--json")
+    assert code == 0
+    data = strict_json(out)
+    assert data["change"] is None and data["remaining"] is None
+    assert "not settled" in data["null_reasons"]["change"]
+    assert data["amplitude"] > 0
+
+
+def test_rom_response_json_is_strict(capsys):
+    code, out, err = run(capsys, *ROM, "--omega", "20", "--w0", "1e-4", "--json")
+    assert code == 0 and not err, err
+    data = strict_json(out)
+    assert data["amplitude"] > 0
+
+
+def test_json_writer_replaces_non_finite_with_null_and_reason():
+    from validate.jsonout import dumps
+
+    text = dumps({"a": float("nan"), "b": [1.0, float("inf")], "c": 2}, reasons={"a": "not measured"})
+    data = strict_json(text)
+    assert data["a"] is None and data["b"] == [1.0, None] and data["c"] == 2
+    assert data["null_reasons"] == {"a": "not measured", "b.1": "not a finite number (inf)"}
