@@ -267,3 +267,13 @@ def test_json_writer_replaces_non_finite_with_null_and_reason():
     data = strict_json(text)
     assert data["a"] is None and data["b"] == [1.0, None] and data["c"] == 2
     assert data["null_reasons"] == {"a": "not measured", "b.1": "not a finite number (inf)"}
+
+
+def test_spectra_of_an_empty_table_is_an_empty_figure():
+    """An empty harmonics table (nothing cached) draws a labelled empty figure, no error."""
+    import pandas as pd
+
+    from validate import figures
+
+    fig = figures.spectra(pd.DataFrame())
+    assert fig is not None
