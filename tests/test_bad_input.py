@@ -161,6 +161,19 @@ REFUSED = [
                                                                           "positive"]),
     ("[fem] elements huge", [*FEM, "--omega", "32", "--w0", "1e-4", "--set", "fem.elements_per_beam=10000000"],
      ["fem.elements_per_beam", "10000"]),
+    ("rom-sweep --omega-range -1 33", ["rom-sweep", CASE, "--model", "LINEAR", "--modes", "1", "--w0", "1e-4",
+                                       "--omega-range", "-1", "33", "--points", "3"], ["--omega-range -1.0"]),
+    ("rom-sweep --omega-range 30 inf", ["rom-sweep", CASE, "--model", "LINEAR", "--modes", "1", "--w0", "1e-4",
+                                        "--omega-range", "30", "inf", "--points", "3"], ["--omega-range inf"]),
+    ("rom-sweep --points 1e8", ["rom-sweep", CASE, "--model", "LINEAR", "--modes", "1", "--w0", "1e-4",
+                                "--omega-range", "30", "33", "--points", "100000000"], ["--points 100000000", "10000"]),
+    ("fe-sweep --omegas 1e6", ["fe-sweep", CASE, "--w0", "1e-4", "--omegas", "1e6"], ["Omega 1e+06", "20 time steps"]),
+    ("fe-sweep --t-max 0.1", ["fe-sweep", CASE, "--w0", "1e-4", "--omegas", "32", "--t-max", "0.1"],
+     ["--t-max 0.1", "steady window"]),
+    ("report --profile-set sweep_points=1e8", ["report", CASE, "--no-cache", "--profile-set", "sweep_points=100000000"],
+     ["sweep_points", "2..10000"]),
+    ("slewing hub.inertia 1e300", ["slewing", str(TBEAM.parent / "slewing_balthazar_null.toml"), "--set",
+                                   "hub.inertia=1e300"], ["hub.inertia", "kg m^2"]),
     ("[rom] steps huge", [*ROM, "--omega", "32", "--w0", "1e-4", "--set", "rom.steps_per_period=100000000"],
      ["rom.steps_per_period", "65536"]),
 ]
@@ -190,7 +203,7 @@ def test_not_slender_beam_is_one_warning_line(capsys):
     code, out, err = run(capsys, *MODAL, "--set", "beams.0.length=0.01")
     assert code == 0
     assert len(err) == 1 and err[0].startswith("gmmval: warning:") and "not slender" in err[0], err
-    assert "length / h = 5" in err[0] and "beams.0.length" in err[0]
+    assert "beams.0.length ('beam1'): length / h = 5 < 10" in err[0]
 
 
 def test_clean_run_prints_nothing_on_stderr_even_with_foreign_warnings(capsys, monkeypatch):

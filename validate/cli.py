@@ -61,7 +61,12 @@ def gmm_solve(compute, case):
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error (no usage block): bad input is one line, exit 2."""
+    """argparse with a one-line error (no usage block): bad input is one line, exit 2; negative
+    numbers in any notation (-1e-4, -inf) are option values, so the range checks answer them."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
@@ -82,21 +87,9 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-#: an option value that argparse would take for an option: a negative number (-1e-4, -.5, -inf)
-_NEGATIVE = re.compile(r"-(\d|\.\d|inf\b|nan\b)", re.IGNORECASE)
-
-
-def join_negative_values(argv: list[str]) -> list[str]:
-    """``--w0 -1e-4`` -> ``--w0=-1e-4``: argparse only takes ``-<digits>`` for a value, so
-    ``-1e-4`` would be "expected one argument" instead of reaching the range check."""
-    out: list[str] = []
-    for tok in argv:
-        prev = out[-1] if out else ""
-        if _NEGATIVE.match(tok) and prev.startswith("--") and "=" not in prev and prev != "--":
-            out[-1] = f"{prev}={tok}"
-        else:
-            out.append(tok)
-    return out
+#: what argparse takes for a number, not an option: its own pattern only knows -1 and -.5, so
+#: ``--w0 -1e-4`` was "expected one argument" instead of reaching the range check
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
 
 
 def _one_line(text: str) -> str:
@@ -113,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     never reach the user on a run that succeeds or fails cleanly.
     """
     parser = build_parser()
-    args = parser.parse_args(join_negative_values(list(sys.argv[1:] if argv is None else argv)))
+    args = parser.parse_args(argv)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:

@@ -101,8 +101,11 @@ def _check_tweak(item: str, key: str, value: Any) -> Any:
 
     if key in ("rom_modes", "shape_points", "sweep_points", "fe_periods", "fe_frc_points"):
         low = 0 if key == "fe_frc_points" else (2 if key == "sweep_points" else 1)
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            raise UserError(f"--profile-set {item!r}: {key} must be an integer >= {low}")
+        # ceilings: beyond them a report runs for hours (ROM modes: the ROMs' own 1..8)
+        high = {"rom_modes": 8, "shape_points": 10001, "sweep_points": 10000, "fe_periods": 10000,
+                "fe_frc_points": 1000}[key]
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            raise UserError(f"--profile-set {item!r}: {key} must be an integer in {low}..{high}")
     elif key in ("fe_start", "fe_check_start"):
         if key == "fe_check_start" and value in ("", "none"):
             return None

@@ -55,7 +55,10 @@ and t_max (and ``--t-max``) 1e-3..1e5 s; ``[gmm] modes`` 1..100 (the root finder
 cosh(beta l) overflows beyond ~222 modes for the least favourable structure), ``[rom] modes``
 1..8; integer resolutions have ceilings (``[rom] steps_per_period`` <= 65536, settle periods
 <= 1e5, ``[gmm] scan_points_per_root`` <= 4096, ``quadrature_points`` <= 128, ``panels`` <= 256,
-``[fem] elements_per_beam`` <= 10000, ``steady_periods`` <= 10000). A beam with length / h < 10
+``[fem] elements_per_beam`` <= 10000, ``steady_periods`` <= 10000); slewing drives: hub inertia
+1e-9..1e6 kg m^2, radius 0..100 m, gear ratios 1e-3..1e4, motor resistance 1e-6..1e6 ohm,
+inductance 1e-9..10 H, torque and back-emf constants 1e-6..1e3, voltages -1e4..1e4 V, voltage
+times 0..1e4 s, run t_end 1e-3..1e4 s. A beam with length / h < 10
 is accepted with a one-line warning (Euler-Bernoulli theory neglects shear and rotary inertia).
 An FE transient needs an excitation period of at least 20 time steps and a simulated time of at
 least one steady window (``steady_periods`` periods), else it is refused before it starts

@@ -11,6 +11,12 @@ from .reader import REQUIRED, Table
 from .structure import Beam, Damping
 
 
+# plausible ranges of the drive (see the schema in validate/case/__init__.py): laboratory motors to
+# industrial drives; a value outside is a typo or a unit slip
+VOLTAGE_RANGE = (-1e4, 1e4, "V")
+TIME_RANGE = (0.0, 1e4, "s")
+INERTIA_RANGE = (1e-9, 1e6, "kg m^2")
+
 @dataclass(frozen=True)
 class Hub:
     """``[hub]`` of a slewing case: the rigid slewing axis the beam is clamped to.
@@ -152,17 +158,18 @@ def _read_run(t: Table, base: SlewingRun | None) -> SlewingRun:
 def _read_voltage(t: Table) -> Voltage:
     kind = t.str("kind", "trapezoid", choices=("trapezoid", "piecewise_linear"))
     if kind == "trapezoid":
-        u = t.float("u_max")
+        u = t.float("u_max", within=VOLTAGE_RANGE)
         if u == 0.0:
             raise t.error("u_max", u, "a non-zero voltage (V)")
-        delay = t.float("delay", 0.0, nonnegative=True)
-        up, hold = t.float("ramp_up", positive=True), t.float("hold", 0.0, nonnegative=True)
-        down = t.float("ramp_down", positive=True)
+        delay = t.float("delay", 0.0, nonnegative=True, within=TIME_RANGE)
+        up, hold = (t.float("ramp_up", positive=True, within=TIME_RANGE),
+                    t.float("hold", 0.0, nonnegative=True, within=TIME_RANGE))
+        down = t.float("ramp_down", positive=True, within=TIME_RANGE)
         times = [delay, delay + up] + ([delay + up + hold] if hold > 0 else []) + [delay + up + hold + down]
         values = [0.0, u] + ([u] if hold > 0 else []) + [0.0]
     else:
-        times = list(t.floats("times", nonnegative=True))
-        values = list(t.floats("values"))
+        times = list(t.floats("times", nonnegative=True, within=TIME_RANGE))
+        values = list(t.floats("values", within=VOLTAGE_RANGE))
         if len(times) < 2 or len(values) != len(times):
             raise t.error("values", values, f"as many values as times ({len(times)} >= 2)")
         if any(b <= a for a, b in zip(times, times[1:])):
@@ -210,19 +217,21 @@ def read_slewing(top: Table, beams: tuple[Beam, ...], damping: Damping) -> dict[
                            "0 in a slewing case (Table 1: mu = 0; structural damping is not modelled there)")
 
     h = top.table("hub")
-    ratios = h.floats("gear_ratios", (1.0,), positive=True)
+    ratios = h.floats("gear_ratios", (1.0,), positive=True, within=(1e-3, 1e4, ""))
     if not ratios:
         raise h.error("gear_ratios", [], "at least one gear ratio")
-    hub = Hub(inertia=h.float("inertia", positive=True), radius=h.float("radius", 0.0, nonnegative=True),
+    hub = Hub(inertia=h.float("inertia", positive=True, within=INERTIA_RANGE),
+              radius=h.float("radius", 0.0, nonnegative=True, within=(0.0, 100.0, "m")),
               gear_ratios=ratios)
     h.finish()
 
     m = top.table("motor")
-    motor = Motor(resistance=m.float("resistance", positive=True), inductance=m.float("inductance", positive=True),
-                  torque_constant=m.float("torque_constant", positive=True),
-                  back_emf_constant=m.float("back_emf_constant", positive=True),
-                  rotor_inertia=m.float("rotor_inertia", nonnegative=True),
-                  viscous_friction=m.float("viscous_friction", 0.0, nonnegative=True))
+    motor = Motor(resistance=m.float("resistance", positive=True, within=(1e-6, 1e6, "ohm")),
+                  inductance=m.float("inductance", positive=True, within=(1e-9, 10.0, "H")),
+                  torque_constant=m.float("torque_constant", positive=True, within=(1e-6, 1e3, "N m/A")),
+                  back_emf_constant=m.float("back_emf_constant", positive=True, within=(1e-6, 1e3, "V s/rad")),
+                  rotor_inertia=m.float("rotor_inertia", nonnegative=True, within=(0.0, 1e6, "kg m^2")),
+                  viscous_friction=m.float("viscous_friction", 0.0, nonnegative=True, within=(0.0, 1e6, "N m s/rad")))
     m.finish()
 
     voltage = _read_voltage(top.table("voltage"))

@@ -233,6 +233,7 @@ def read_section(t: Table, name: str) -> Section:
 
 def read_beams(top: Table, materials, sections) -> tuple[Beam, ...]:
     beams: list[Beam] = []
+    stubby: list[tuple[str, str, float]] = []        # (key, beam, l / h) of beams that are not slender
     for t in top.tables("beams"):
         name = t.str("name")
         if not name or not name.replace("_", "").replace("-", "").isalnum():
@@ -249,16 +250,18 @@ def read_beams(top: Table, materials, sections) -> tuple[Beam, ...]:
         start = t.str("start")
         direction = t.float("direction_deg", within=(-360.0, 360.0, "deg"))
         t.finish()
-        h = sections[sec].h
-        if length / h < SLENDERNESS_MIN:
-            warnings.warn(CaseWarning(
-                f"{t.file}: {t.key('length')}: length / h = {length / h:.3g} < {SLENDERNESS_MIN:g}: beam "
-                f"{name!r} is not slender; Euler-Bernoulli theory (the GMM, fem element 'ancf') neglects shear "
-                "and rotary inertia, which matter here (fem element 'beam2d' includes them)"), stacklevel=2)
+        if length / sections[sec].h < SLENDERNESS_MIN:
+            stubby.append((t.key("length"), name, length / sections[sec].h))
         beams.append(Beam(name=name, length=length, material=materials[mat], section=sections[sec],
                           start=start, direction_deg=direction))
     if not beams:
         raise top.error_at("beams", "no [[beams]] entries", "at least one beam")
+    if stubby:
+        which = ", ".join(f"{key} ({name!r}): length / h = {ratio:.3g}" for key, name, ratio in stubby)
+        warnings.warn(CaseWarning(
+            f"{top.file}: {which} < {SLENDERNESS_MIN:g}: not slender; Euler-Bernoulli theory (the GMM, fem "
+            "element 'ancf') neglects shear and rotary inertia, which matter here (fem element 'beam2d' "
+            "includes them)"), stacklevel=2)
     names = [b.name for b in beams]
     for i, b in enumerate(beams):
         key = f"beams.{i}.start"

@@ -54,8 +54,8 @@ def omega_values(args) -> list[float]:
         lo, hi = args.omega_range
         if not (lo > 0 and hi >= lo and math.isfinite(hi)):
             raise UserError(f"--omega-range {lo:g} {hi:g}: expected 0 < LO <= HI (rad/s)")
-        if args.points < 1:
-            raise UserError(f"--points {args.points}: expected at least 1")
+        if not 1 <= args.points <= 1000:
+            raise UserError(f"--points {args.points}: expected 1..1000 (each point is an FE run)")
         vals += np.linspace(lo, hi, args.points).tolist() if args.points > 1 else [lo]
     if args.omegas:
         for tok in args.omegas.split(","):
@@ -65,6 +65,10 @@ def omega_values(args) -> list[float]:
                 raise UserError(f"--omegas {args.omegas}: {tok!r} is not a number (rad/s)") from None
             if not (v > 0 and math.isfinite(v)):
                 raise UserError(f"--omegas {args.omegas}: {tok!r} is not a positive frequency (rad/s)")
+            from ..case import OMEGA_RANGE
+            from ..cli import check_range
+
+            check_range("--omegas", v, OMEGA_RANGE)
             vals.append(v)
     if not vals:
         raise UserError("no Omega given: use --omega-range LO HI --points K and/or --omegas W1,W2,...")
@@ -128,8 +132,15 @@ def run(args) -> int:
         raise UserError(f"--w0 {args.w0}: expected a positive base amplitude in m")
     if not (args.t_max > 0 and math.isfinite(args.t_max)):
         raise UserError(f"--t-max {args.t_max}: expected a positive simulated time in s")
-    if args.modes is not None and args.modes < 1:
-        raise UserError(f"--modes {args.modes}: expected at least 1")
+    from ..case import ROM_MAX_MODES, W0_RANGE, fe_run_problem
+    from ..cli import check_modes, check_range
+
+    check_range("--w0", args.w0, W0_RANGE)
+    check_modes("--modes", args.modes, ROM_MAX_MODES, "see [rom] modes")
+    for om in omega_values(args):
+        problem = fe_run_problem(case.fem, om, args.t_max, "--t-max", "Omega")
+        if problem:
+            raise UserError(problem)
     starts = [s.strip().upper() for s in args.starts.split(",") if s.strip()]
     bad = [s for s in starts if s not in START_MODELS]
     if bad or not starts:

@@ -39,10 +39,14 @@ def register(sub) -> None:
 def check_range(lo: float, hi: float, points: int, option: str = "--omega-range", unit: str = "rad/s") -> None:
     from ..cli import UserError
 
-    if not (lo > 0 and hi > lo):
+    from .rom_response import positive
+
+    positive(option, lo)
+    positive(option, hi)
+    if not hi > lo:
         raise UserError(f"{option} {lo:g} {hi:g}: expected 0 < LO < HI ({unit})")
-    if points < 2:
-        raise UserError(f"--points {points}: expected at least 2 points")
+    if not 2 <= points <= 10000:
+        raise UserError(f"--points {points}: expected 2..10000 points")
 
 
 def run_sweeps(rom, settings, w0, lo, hi, points, direction, progress, provenance, parameter="omega"):
