@@ -46,6 +46,7 @@ from validate.case import Case, CaseError, SlewingRun
 from validate.motor import MotorAlone, VoltageProfile, drive_from_case
 from validate.results import Provenance, SlewingResponse
 
+from .build import exudyn_console
 from .fields import _hermite
 from .transient import FemSolveError, integrator_settings
 
@@ -150,7 +151,8 @@ def hub_beam_frequencies(case: Case, gear_ratio: float, elements: int | None = N
         mbs.AddObject(ObjectGenericODE2(nodeNumbers=[nodes[0]], massMatrix=np.diag([0.0, 0.0, J]),
                                         stiffnessMatrix=np.zeros((3, 3)), dampingMatrix=np.zeros((3, 3))))
     mbs.Assemble()
-    w2, _ = mbs.ComputeODE2Eigenvalues(numberOfEigenvalues=0, useSparseSolver=False)
+    with exudyn_console():
+        w2, _ = mbs.ComputeODE2Eigenvalues(numberOfEigenvalues=0, useSparseSolver=False)
     w = np.sqrt(np.clip(np.sort(np.real(w2)), 0.0, None))
     # the lowest is the rigid rotation of hub and beam (omega = 0, free hub)
     return w[1:n + 1]
@@ -236,7 +238,8 @@ def run_fem(case: Case, gear_ratio: float, drive: str, run: SlewingRun, *,
                              0.0, steps * st.step, steps, sparse=False, modified_newton=False)
     t0 = time.perf_counter()
     try:
-        ok = mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+        with exudyn_console():       # exudyn's own warnings (memory allocation) stay off the console
+            ok = mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
     except exu.ExudynError as exc:   # SolverError on a Newton failure
         raise FemSolveError(f"FE slewing run {drive} Ng={gear_ratio:g} failed: {exc}; try a smaller "
                             "[slewing.<profile>] fem_step") from None

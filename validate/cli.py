@@ -7,16 +7,15 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
+import warnings
 
-from .case import CaseError
+from .case import CaseError, CaseWarning
+from .errors import UserError
 
 #: subcommand modules in validate/commands, in the order ``--help`` lists them
 COMMANDS = ["modal", "fem-modal", "fem-response", "report", "check", "notebook", "rom-response", "rom-sweep", "bench", "study", "slewing", "fe-sweep"]
-
-
-class UserError(Exception):
-    """A mistake in how a command was called (not a bug): printed as one line, exit 2."""
 
 
 def add_case_arguments(p: argparse.ArgumentParser) -> None:
@@ -27,8 +26,47 @@ def add_case_arguments(p: argparse.ArgumentParser) -> None:
                         "(array indices count from 0) or --set damping.c=0.01; repeatable")
 
 
+def check_range(name: str, value: float, bounds: tuple[float, float, str]) -> float:
+    """A command-line number within ``bounds = (low, high, unit)`` (the case schema's plausible
+    ranges), else :class:`UserError` naming the option."""
+    low, high, unit = bounds
+    if not low <= value <= high:          # also False for nan
+        raise UserError(f"{name} {value!r}: expected a value in [{low:g}, {high:g}] {unit}")
+    return value
+
+
+def check_modes(name: str, n: int | None, maximum: int, why: str) -> int | None:
+    """A mode count option in 1..maximum (None: the case's default)."""
+    if n is not None and not 1 <= n <= maximum:
+        raise UserError(f"{name} {n}: expected 1..{maximum} modes ({why})")
+    return n
+
+
+def gmm_solve(compute, case):
+    """Run a GMM computation; a numerical failure of its root finder or linear algebra (a
+    structure at the edge of the plausible ranges) becomes one :class:`UserError` line naming
+    the settings to change, not a traceback."""
+    import numpy as np
+
+    from gmm.frequency import RootFindingError
+
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            return compute()
+    except (RootFindingError, np.linalg.LinAlgError, FloatingPointError, OverflowError, ZeroDivisionError) as exc:
+        raise UserError(f"{case.path}: the GMM natural frequencies could not be resolved "
+                        f"({type(exc).__name__}: {exc}); expected a structure the root finder resolves: "
+                        "check [materials] E and density, [sections] b and h and [[beams]] length, or change "
+                        "[gmm] modes / scan_points_per_root") from None
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error (no usage block): bad input is one line, exit 2."""
+    """argparse with a one-line error (no usage block): bad input is one line, exit 2; negative
+    numbers in any notation (-1e-4, -inf) are option values, so the range checks answer them."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
@@ -49,22 +87,48 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: what argparse takes for a number, not an option: its own pattern only knows -1 and -.5, so
+#: ``--w0 -1e-4`` was "expected one argument" instead of reaching the range check
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+
+
+def _one_line(text: str) -> str:
+    """A message on one line (a solver's multi-line text joined), for ``gmmval: error:``."""
+    return " ".join(part.strip() for part in str(text).splitlines() if part.strip())
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one command. Exit 0 on success, 2 with one ``gmmval: error:`` line on bad input.
+
+    Warnings: the project's own (:class:`validate.case.CaseWarning`, e.g. a beam that is not
+    slender) are printed as one ``gmmval: warning:`` line each after a successful run (a failed
+    run prints its error line only); foreign warnings (numpy overflow, library deprecations)
+    never reach the user on a run that succeeds or fails cleanly.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
-    try:
-        return int(args.func(args) or 0)
-    except (CaseError, UserError) as exc:
-        print(f"gmmval: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("gmmval: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:                      # output piped into e.g. `head`: not an error
-        import os
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            code = int(args.func(args) or 0)
+        except (CaseError, UserError) as exc:
+            print(f"gmmval: error: {_one_line(exc)}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print("gmmval: interrupted", file=sys.stderr)
+            return 130
+        except BrokenPipeError:                      # output piped into e.g. `head`: not an error
+            import os
 
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 0
+    shown = []
+    for w in caught:
+        text = _one_line(w.message)
+        if issubclass(w.category, CaseWarning) and text not in shown:
+            shown.append(text)
+            print(f"gmmval: warning: {text}", file=sys.stderr)
+    return code
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@ sections, beams, topology, damping, excitation, response, reference), :mod:`.set
 
 Schema (keys in brackets are optional, defaults in parentheses)::
 
-    [case]        name, [title], [description], [source]
+    [case]        name ([A-Za-z0-9_-]+), [title], [description], [source]
     [materials.<name>]  E (Pa), density (kg/m^3), [nu] (0.3)
     [sections.<name>]   shape = "rectangle", b (m, out of plane), h (m, in the bending plane)
     [[beams]]     name, length (m), material, section, start ("base" | "<beam>.end"),
@@ -46,21 +46,40 @@ Slewing cases (all four tables or none, one beam with start = "hub")::
                   :class:`PaperReading`
     [assumptions] one labeled string per value the source leaves open (any case)
 
+Plausible ranges (inclusive; a value outside is a one-line error naming the range, see
+:mod:`.structure` and :mod:`.settings`): every number is finite; E 1e5..1e13 Pa (soft elastomers
+to beyond diamond), density 1..1e5 kg/m^3 (foams to beyond osmium), section b and h 1e-6..10 m,
+beam length 1e-4..100 m, direction_deg -360..360, damping c 0..1e6 N s/m^2, excitation omega
+(and ``--omega``) 1e-3..1e6 rad/s, w0 (and ``--w0``) 1e-9..1 m, ``[fem]`` time_step 1e-7..0.01 s
+and t_max (and ``--t-max``) 1e-3..1e5 s; ``[gmm] modes`` 1..100 (the root finder's verified range:
+cosh(beta l) overflows beyond ~222 modes for the least favourable structure), ``[rom] modes``
+1..8; integer resolutions have ceilings (``[rom] steps_per_period`` <= 65536, settle periods
+<= 1e5, ``[gmm] scan_points_per_root`` <= 4096, ``quadrature_points`` <= 128, ``panels`` <= 256,
+``[fem] elements_per_beam`` <= 10000, ``steady_periods`` <= 10000); slewing drives: hub inertia
+1e-9..1e6 kg m^2, radius 0..100 m, gear ratios 1e-3..1e4, motor resistance 1e-6..1e6 ohm,
+inductance 1e-9..10 H, torque and back-emf constants 1e-6..1e3, voltages -1e4..1e4 V, voltage
+times 0..1e4 s, run t_end 1e-3..1e4 s. A beam with length / h < 10
+is accepted with a one-line warning (Euler-Bernoulli theory neglects shear and rotary inertia).
+An FE transient needs an excitation period of at least 20 time steps and a simulated time of at
+least one steady window (``steady_periods`` periods), else it is refused before it starts
+(:func:`fe_run_problem`). ``[case] name`` is ``[A-Za-z0-9_-]+``: it names ``<out>/<name>/``.
+
 Every table any part of the project reads is declared here, so that an unknown key anywhere is
 an error; a new section gets a frozen dataclass and a reader in the module of its concern.
 """
 from .load import Case, build_case, load_case
 from .metrics import METRICS, MODELS, THRESHOLD_KEYS, Metric, Thresholds
-from .reader import CaseError, Table, apply_overrides, content_hash, describe, parse_value
-from .settings import FemSettings, GmmSettings, RomSettings
+from .reader import CaseError, CaseWarning, Table, apply_overrides, content_hash, describe, parse_value
+from .settings import (GMM_MAX_MODES, MIN_STEPS_PER_PERIOD, ROM_MAX_MODES, FemSettings, GmmSettings, RomSettings,
+                       fe_run_problem)
 from .slewing import Hub, Motor, PaperReading, Slewing, SlewingRun, Voltage
-from .structure import (Beam, Damping, Excitation, Material, Reference, Response, Section, SteadyPoint,
+from .structure import (OMEGA_RANGE, W0_RANGE, Beam, Damping, Excitation, Material, Reference, Response, Section, SteadyPoint,
                         TeeRoles, tee_roles)
 
 __all__ = [
-    "Beam", "Case", "CaseError", "Damping", "Excitation", "FemSettings", "GmmSettings", "Hub", "METRICS",
+    "Beam", "Case", "CaseError", "CaseWarning", "Damping", "Excitation", "FemSettings", "GmmSettings", "Hub", "METRICS",
     "MODELS", "Material", "Metric", "Motor", "PaperReading", "Reference", "Response", "RomSettings",
     "Section", "Slewing", "SlewingRun", "SteadyPoint", "THRESHOLD_KEYS", "Table", "TeeRoles", "Thresholds",
     "Voltage", "apply_overrides", "build_case", "content_hash", "describe", "load_case", "parse_value",
-    "tee_roles",
+    "tee_roles", "GMM_MAX_MODES", "ROM_MAX_MODES", "MIN_STEPS_PER_PERIOD", "OMEGA_RANGE", "W0_RANGE", "fe_run_problem",
 ]

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import copy
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +17,10 @@ from .slewing import Hub, Motor, Slewing, Voltage, read_slewing
 from .structure import (Beam, Damping, Excitation, Material, Reference, Response, Section,
                         read_beams, read_damping, read_excitation, read_materials, read_reference,
                         read_response, read_sections)
+
+#: a case name: it becomes the directory ``<out>/<name>/`` of reports and notebooks, so it is one
+#: plain path component (no separator, no "..", not empty)
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_-]+")
 
 
 @dataclass(frozen=True)
@@ -70,6 +75,9 @@ def build_case(data: Mapping[str, Any], file: str) -> Case:
     top = Table(data, "", file)
     head = top.table("case")
     name = head.str("name")
+    if not NAME_PATTERN.fullmatch(name):
+        raise head.error("name", name, "a plain name of letters, digits, '_' or '-' (it names the output "
+                                       "directory <out>/<name>/)")
     title = head.str("title", "")
     description = head.str("description", "")
     source = head.str("source", "")
@@ -117,10 +125,41 @@ def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
     except OSError as exc:
         raise CaseError(f"{file}: cannot read the case file ({exc.strerror}); expected a readable TOML file") from None
     try:
-        data = tomllib.loads(text.decode("utf-8"))
+        source = text.decode("utf-8-sig")       # a byte-order mark (Windows editors) is not an error
     except UnicodeDecodeError:
         raise CaseError(f"{file}: not UTF-8 text; expected a TOML file") from None
+    if not source.strip():
+        raise CaseError(f"{file}: the file is empty; expected a TOML case file with at least [case] name, "
+                        "[materials], [sections] and [[beams]] (see cases/tbeam_chen2022.toml)")
+    try:
+        data = tomllib.loads(source)
     except tomllib.TOMLDecodeError as exc:
         raise CaseError(f"{file}: TOML syntax error ({exc}); expected valid TOML") from None
+    if not data:
+        raise CaseError(f"{file}: the file has no keys (only comments or blank lines); expected a TOML case "
+                        "file with at least [case] name, [materials], [sections] and [[beams]] "
+                        "(see cases/tbeam_chen2022.toml)")
+    overrides = list(overrides)
     data = apply_overrides(data, overrides, file)
-    return build_case(data, file)
+    try:
+        return build_case(data, file)
+    except CaseError as exc:
+        raise _from_set(exc, file, overrides) from None
+
+
+def _from_set(exc: CaseError, file: str, overrides: list[str]) -> CaseError:
+    """``exc`` with "(from --set KEY=VALUE)" after its key when that key (or a table it
+    created) came from an override, so the user looks at the command line, not the file."""
+    key = getattr(exc, "key", None)
+    if not key:
+        return exc
+    for item in reversed(overrides):                  # the last override of a key wins
+        okey = item.split("=", 1)[0].strip()
+        if okey == key or okey.startswith(key + ".") or key.startswith(okey + "."):
+            head = f"{file}: {key}: "
+            text = str(exc)
+            if text.startswith(head):
+                new = CaseError(f"{file}: {key} (from --set {item}): {text[len(head):]}")
+                new.key = key
+                return new
+    return exc

@@ -1,7 +1,8 @@
 """``gmmval rom-sweep``: frequency sweep of a reduced-order model, up and/or down, with jumps."""
 from __future__ import annotations
 
-import json
+from .. import jsonout
+
 import os
 import tempfile
 
@@ -38,10 +39,14 @@ def register(sub) -> None:
 def check_range(lo: float, hi: float, points: int, option: str = "--omega-range", unit: str = "rad/s") -> None:
     from ..cli import UserError
 
-    if not (lo > 0 and hi > lo):
+    from .rom_response import positive
+
+    positive(option, lo)
+    positive(option, hi)
+    if not hi > lo:
         raise UserError(f"{option} {lo:g} {hi:g}: expected 0 < LO < HI ({unit})")
-    if points < 2:
-        raise UserError(f"--points {points}: expected at least 2 points")
+    if not 2 <= points <= 10000:
+        raise UserError(f"--points {points}: expected 2..10000 points")
 
 
 def run_sweeps(rom, settings, w0, lo, hi, points, direction, progress, provenance, parameter="omega"):
@@ -116,7 +121,7 @@ def run(args) -> int:
         print(f"gmmval: warning: {w}", file=sys.stderr)
     if args.json:
         credible = all(all(s.info["credible"]) for s in sweeps.values())
-        print(json.dumps({"case": case.name, "model": rom.name, "modes": rom.n, "terms": args.terms,
+        print(jsonout.dumps({"case": case.name, "model": rom.name, "modes": rom.n, "terms": args.terms,
                           "parameter": parameter, "w0": args.w0, "omega": args.omega,
                           "jumps": {d: list(s.jumps) for d, s in sweeps.items()}, "hysteresis": hyst,
                           "credible": credible, "credible_slope": settings.credible_slope, "warnings": warnings,
