@@ -33,8 +33,6 @@ import numpy as np
 from .case import MODELS
 from .signals import extrema
 
-#: ROMs an FE run may start from
-START_MODELS = MODELS
 #: two ROM sweep orbits at one Omega are distinct branches if their amplitudes differ by more
 #: than this (relative): the shooting tolerance is ~1e-9, coexisting branches differ by > 10 %
 BRANCH_REL = 1e-3
@@ -212,8 +210,8 @@ def fe_sweep(case, w0: float, omegas: Iterable[float], starts: Sequence[str] = (
     omegas = [float(o) for o in omegas]
     starts = [s.upper() for s in starts]
     for s in [*starts, *(c.upper() for c in compare)]:
-        if s not in START_MODELS:
-            raise ValueError(f"start model {s!r}; expected one of {', '.join(START_MODELS)}")
+        if s not in MODELS:
+            raise ValueError(f"start model {s!r}; expected one of {', '.join(MODELS)}")
     shown = list(dict.fromkeys([*starts, *(c.upper() for c in compare)]))
     orbits = {m: rom_orbits(case, m, w0, omegas, n_modes=n_modes, step=rom_step, progress=progress)
               for m in shown}

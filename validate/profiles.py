@@ -15,9 +15,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any, Iterable, Mapping
 
-#: ROM variants the comparisons run, in the order tables list them
-ROM_VARIANTS = ("LINEAR", "LAGRANGE", "CNDM", "INDM")
-
+from .case import MODELS
 
 @dataclass(frozen=True)
 class Profile:
@@ -109,8 +107,8 @@ def _check_tweak(item: str, key: str, value: Any) -> Any:
     elif key in ("fe_start", "fe_check_start"):
         if key == "fe_check_start" and value in ("", "none"):
             return None
-        if value not in ROM_VARIANTS:
-            raise UserError(f"--profile-set {item!r}: {key} must be one of {', '.join(ROM_VARIANTS)}"
+        if value not in MODELS:
+            raise UserError(f"--profile-set {item!r}: {key} must be one of {', '.join(MODELS)}"
                             + (" or none" if key == "fe_check_start" else ""))
     elif key == "sweep_w0":
         if value not in ("points", "all"):

@@ -34,7 +34,8 @@ from .check import Verdict, evaluate
 from .compare import Comparison, compare
 from .paths import case_dir
 from .pipeline import CaseResults, collect
-from .profiles import ROM_VARIANTS, Profile
+from .case import MODELS
+from .profiles import Profile
 
 TEMPLATE = "report.html.j2"
 
@@ -216,7 +217,7 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ) -
         fe_runs=None if "fe_runs" not in cmp.tables else cmp.tables["fe_runs"].to_dict(orient="records"),
         frc_points=None if "frc_points" not in cmp.tables else cmp.tables["frc_points"].to_dict(orient="records"),
         jumps=None if "jumps" not in cmp.tables else cmp.tables["jumps"].to_dict(orient="records"),
-        missing=cmp.missing, paper_ss=summ.get("paper_steady_state"), variants=ROM_VARIANTS,
+        missing=cmp.missing, paper_ss=summ.get("paper_steady_state"), variants=MODELS,
         slewing_figures=[f for f in figs if f["name"].startswith("slewing")],
         slewing_runs=_table_records(cmp, "slewing_runs"),
         slewing_coefficients=_table_records(cmp, "slewing_coefficients"))

@@ -126,7 +126,8 @@ def run(args) -> int:
     from ..runs import Runs
     from ..case import load_case
     from ..cli import UserError
-    from ..fe_sweep import START_MODELS, bistability, fe_sweep, rom_comparison
+    from ..case import MODELS
+    from ..fe_sweep import bistability, fe_sweep, rom_comparison
 
     case = load_case(args.case, args.overrides)
     if not (args.w0 > 0 and math.isfinite(args.w0)):
@@ -143,15 +144,15 @@ def run(args) -> int:
         if problem:
             raise UserError(problem)
     starts = [s.strip().upper() for s in args.starts.split(",") if s.strip()]
-    bad = [s for s in starts if s not in START_MODELS]
+    bad = [s for s in starts if s not in MODELS]
     if bad or not starts:
-        raise UserError(f"--starts {args.starts}: expected a comma list of {', '.join(START_MODELS)}")
+        raise UserError(f"--starts {args.starts}: expected a comma list of {', '.join(MODELS)}")
     if args.csv and not os.path.isdir(os.path.dirname(os.path.abspath(args.csv))):
         raise UserError(f"--csv {args.csv}: directory {os.path.dirname(os.path.abspath(args.csv))!r} does not exist")
     compare = [s.strip().upper() for s in args.compare.split(",") if s.strip()]
-    bad = [s for s in compare if s not in START_MODELS]
+    bad = [s for s in compare if s not in MODELS]
     if bad:
-        raise UserError(f"--compare {args.compare}: expected a comma list of {', '.join(START_MODELS)}")
+        raise UserError(f"--compare {args.compare}: expected a comma list of {', '.join(MODELS)}")
     omegas = omega_values(args)
     cache = Cache(args.cache, enabled=not args.no_cache)
     try:
