@@ -124,8 +124,11 @@ def test_cli_user_error_is_one_line_exit_2():
 
 
 def test_cli_topology_error_is_one_line():
-    r = _cli("modal", str(TBEAM), "--set", "beams.2.direction_deg=30")
-    assert r.returncode == 2 and "not supported yet" in r.stderr and "Traceback" not in r.stderr
+    """Any tree is accepted now; a geometrically impossible one (beams 2 and 3 on top of each
+    other) is the one-line error."""
+    r = _cli("modal", str(TBEAM), "--set", "beams.2.direction_deg=-90")
+    assert r.returncode == 2 and "same direction" in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
 
 
 def test_cli_missing_file():

@@ -25,6 +25,7 @@ Schema (keys in brackets are optional, defaults in parentheses)::
     [rom]         see :class:`RomSettings` (ROM dynamics, sweeps)
     [fem]         see :class:`FemSettings`
     [thresholds]  see :class:`Thresholds`
+    [[masses]]    at ("<beam>.end"), mass (kg), [rotary_inertia] (0 kg m^2): :mod:`validate.topology`
 
 Slewing cases (issue 6; all four tables or none, one beam with start = "hub")::
 
@@ -52,6 +53,8 @@ import tomllib
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, Iterable, Mapping
+
+from .topology import PointMass, check_directions, read_masses
 
 
 class CaseError(ValueError):
@@ -600,6 +603,8 @@ class Case:
     voltage: Voltage | None = None
     slewing: Slewing | None = None
     assumptions: Mapping[str, str] = field(default_factory=dict)
+    #: point masses at beam ends ([[masses]], :mod:`validate.topology`)
+    masses: tuple[PointMass, ...] = ()
 
     def beam(self, name: str) -> Beam:
         for b in self.beams:
@@ -1079,6 +1084,8 @@ def build_case(data: Mapping[str, Any], file: str) -> Case:
     if not sections:
         raise top.error_at("sections", "no section tables", "at least one [sections.<name>] table")
     beams = _read_beams(top, materials, sections)
+    check_directions(top, beams)
+    masses = read_masses(top, beams)
 
     d = top.table("damping", {})
     damping = Damping(model=d.str("model", "distributed_viscous", choices=("distributed_viscous", "none")),
@@ -1117,7 +1124,7 @@ def build_case(data: Mapping[str, Any], file: str) -> Case:
     return Case(name=name, path=file, title=title, description=description, source=source,
                 materials=materials, sections=sections, beams=beams, damping=damping,
                 excitation=excitation, response=response, reference=reference, gmm=gmm, fem=fem,
-                thresholds=thresholds, rom=rom, raw=copy.deepcopy(dict(data)), **slewing)
+                thresholds=thresholds, rom=rom, raw=copy.deepcopy(dict(data)), masses=masses, **slewing)
 
 
 def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:

@@ -1,0 +1,254 @@
+"""The frequency equation |H(omega)| = 0 of a planar tree of beams with point masses, its
+Wittrick-Williams mode count and its roots.
+
+Unknowns (6 per beam i, columns 6i..6i+5): the four coefficients of phi_i (31) in the beam's
+well-conditioned basis (:mod:`gmm.beamfunc`), its rigid axial translation u_i and the axial
+force N_i(0) at its start, written N_i(0) = E_i I_i beta_i^3 n_i so that every unknown is a
+length. With the shear force Q = -EI v''' and the bending moment M = EI v'' that the outer part
+of a beam exerts on the inner one, N_i(x) = N_i(0) + omega^2 rho_i u_i x (axial inertia of an
+inextensible beam) and, at the end of beam i carrying the point mass m_i, J_i and the children
+c (junction angles alpha_c), the rows are (all divided by E_i I_i beta_i^k, so they reduce to
+Appendix A's scaling for the T):
+
+    start of a beam from the base    v_i(0) = 0, v_i'(0) = 0, u_i = 0
+    start of a child c of p          u_c = cos a u_p + sin a v_p(l_p),
+                                     v_c(0) = -sin a u_p + cos a v_p(l_p),  v_c'(0) = v_p'(l_p)   (22)
+    end of i, along a_i              N_i(0) - omega^2 (rho_i l_i + m_i) u_i
+                                         - sum_c [N_c(0) cos a_c + E_c I_c v_c'''(0) sin a_c] = 0
+    end of i, along n_i              E_i I_i v_i'''(l_i) + omega^2 m_i v_i(l_i)
+                                         + sum_c [N_c(0) sin a_c - E_c I_c v_c'''(0) cos a_c] = 0
+    end of i, moment                 E_i I_i v_i''(l_i) - omega^2 J_i v_i'(l_i) - sum_c E_c I_c v_c''(0) = 0
+
+(a free tip has no children: N_i(0) = omega^2 (rho_i l_i + m_i) u_i, E I v''' = -omega^2 m v, E I v'' =
+omega^2 J v', the tip-mass conditions). For the T this is (28) with the junction mass
+rho2 l2 + rho3 l3 of Appendix A carried by u2 = -v1(l1), u3 = v1(l1): the same roots.
+
+The mode count J(omega) = sum_i J0_i + s{K(omega)} (Wittrick & Williams 1971) uses the exact
+dynamic stiffness on the node coordinates (x, y, rotation of every beam end), with the
+inextensibility a_i . (d_end - d_start) = 0 eliminated by a constant null-space basis; the rigid
+axial translation of each beam and the point masses enter as -omega^2 mass terms.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import null_space as _null_space
+
+from .beamfunc import DET_SIGN, KRYLOV_BELOW
+from .frequency import RootFindingError, _beam_basis, _roots_in, clamped_clamped_count, member_stiffness
+from .tree import TreeStructure
+
+#: unknowns per beam: 4 coefficients, the axial translation u, the scaled axial force n
+PER_BEAM = 6
+
+
+def bases_for(s: TreeStructure, omega) -> np.ndarray:
+    """The well-conditioned basis of each beam, shape omega.shape + (B,)."""
+    return np.where(s.beta(omega) * s.l < KRYLOV_BELOW, "krylov", "exp")
+
+
+def H_matrix(s: TreeStructure, omega, kinds=None) -> np.ndarray:
+    """H(omega), (6B, 6B), columns (phi_i coefficients, u_i, n_i) per beam; vectorized over omega.
+
+    ``kinds`` (omega.shape + (B,)) selects each beam's basis; default the well-conditioned one.
+    """
+    scalar = np.ndim(omega) == 0
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    nb = s.nb
+    if kinds is None:
+        kinds = bases_for(s, omega)
+    kinds = np.broadcast_to(np.asarray(kinds), omega.shape + (nb,))
+    b = s.beta(omega)                                       # (m, B)
+    w2 = omega**2
+    H = np.zeros(omega.shape + (PER_BEAM * nb, PER_BEAM * nb))
+    cache: dict = {}
+
+    def phi(i, at_end, k):
+        key = (i, at_end, k)
+        if key not in cache:
+            x = s.l[i] if at_end else 0.0
+            cache[key] = _beam_basis(b[:, i], x, k, kinds[:, i], s.l[i])     # (m, 4)
+        return cache[key]
+
+    def add_phi(row, i, at_end, k, factor):
+        H[:, row, PER_BEAM * i: PER_BEAM * i + 4] += np.asarray(factor)[..., None] * phi(i, at_end, k)
+
+    def add(row, col, factor):
+        H[:, row, col] += factor
+
+    def u(i):
+        return PER_BEAM * i + 4
+
+    def n(i):
+        return PER_BEAM * i + 5
+
+    for i in range(nb):
+        r = PER_BEAM * i
+        bi, EIi = b[:, i], s.EI[i]
+        p = s.parent[i]
+        # ---- start of beam i
+        if p < 0:
+            add_phi(r, i, False, 0, 1.0)
+            add_phi(r + 1, i, False, 1, 1.0 / bi)
+            add(r + 2, u(i), 1.0)
+        else:
+            ca, sa = s.junction(i)
+            add(r, u(i), 1.0)
+            add(r, u(p), -ca)
+            add_phi(r, p, True, 0, -sa)
+            add_phi(r + 1, i, False, 0, 1.0)
+            add(r + 1, u(p), sa)
+            add_phi(r + 1, p, True, 0, -ca)
+            add_phi(r + 2, i, False, 1, 1.0 / b[:, p])
+            add_phi(r + 2, p, True, 1, -1.0 / b[:, p])
+        # ---- end of beam i
+        f3 = 1.0 / (EIi * bi**3)
+        m, J = s.m_end[i], s.J_end[i]
+        add(r + 3, n(i), 1.0)
+        add(r + 3, u(i), -w2 * (s.rho[i] * s.l[i] + m) * f3)
+        add_phi(r + 4, i, True, 3, 1.0 / bi**3)
+        if m:
+            add_phi(r + 4, i, True, 0, w2 * m * f3)
+        add_phi(r + 5, i, True, 2, 1.0 / bi**2)
+        if J:
+            add_phi(r + 5, i, True, 1, -w2 * J / (EIi * bi**2))
+        for c in s.children(i):
+            ca, sa = s.junction(c)
+            Nc = s.EI[c] * b[:, c] ** 3 * f3                 # N_c(0) / (E_i I_i beta_i^3) per unit n_c
+            add(r + 3, n(c), -ca * Nc)
+            add_phi(r + 3, c, False, 3, -sa * s.EI[c] * f3)
+            add(r + 4, n(c), sa * Nc)
+            add_phi(r + 4, c, False, 3, -ca * s.EI[c] * f3)
+            add_phi(r + 5, c, False, 2, -s.EI[c] / (EIi * bi**2))
+    return H[0] if scalar else H
+
+
+def signed_det(s: TreeStructure, omega):
+    """det H(omega) with rows scaled to unit max norm and the sign of the paper-basis
+    determinant: continuous in omega, zero exactly at the natural frequencies (vectorized)."""
+    scalar = np.ndim(omega) == 0
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    kinds = bases_for(s, omega)
+    H = H_matrix(s, omega, kinds)
+    H = H / np.abs(H).max(axis=-1, keepdims=True)
+    sign = np.where(kinds == "krylov", DET_SIGN["krylov"], DET_SIGN["exp"]).prod(axis=-1)
+    d = sign * np.linalg.det(H)
+    return float(d[0]) if scalar else d
+
+
+# --------------------------------------------------------------------------- Wittrick-Williams
+
+
+def _node_maps(s: TreeStructure):
+    """Node coordinates (x, y, rotation) of every beam end, the inextensibility null-space basis
+    T (3B, 3B - B) and, per beam, its start and end coordinate indices (None: the base)."""
+    nb = s.nb
+
+    def coords(node):                  # node 0 is the clamped base, node i + 1 the end of beam i
+        return None if node == 0 else np.arange(3 * (node - 1), 3 * node)
+
+    ends = []
+    C = np.zeros((nb, 3 * nb))
+    for i in range(nb):
+        start, end = coords(s.parent[i] + 1), coords(i + 1)
+        a = s.axis(i)
+        C[i, end[:2]] += a
+        if start is not None:
+            C[i, start[:2]] -= a
+        ends.append((start, end))
+    return _null_space(C), ends
+
+
+def mode_count(s: TreeStructure, omega):
+    """Number of natural frequencies strictly below omega (vectorized): Wittrick-Williams."""
+    scalar = np.ndim(omega) == 0
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    T, ends = _node_maps(s)
+    nb = s.nb
+    b = s.beta(omega)
+    w2 = omega**2
+    K = np.zeros(omega.shape + (3 * nb, 3 * nb))
+    for i, (start, end) in enumerate(ends):
+        nrm, a = s.normal(i), s.axis(i)
+        G = np.zeros((4, 3 * nb))                   # (v(0), v'(0), v(l), v'(l)) of the member
+        if start is not None:
+            G[0, start[:2]] = nrm
+            G[1, start[2]] = 1.0
+        G[2, end[:2]] = nrm
+        G[3, end[2]] = 1.0
+        k = member_stiffness(b[:, i], s.l[i], s.EI[i])
+        K += np.einsum("ai,mab,bj->mij", G, k, G)
+        g = np.zeros(3 * nb)
+        g[end[:2]] = a
+        K -= w2[:, None, None] * (s.rho[i] * s.l[i]) * np.outer(g, g)[None]     # rigid axial motion
+        K[:, end[0], end[0]] -= w2 * s.m_end[i]
+        K[:, end[1], end[1]] -= w2 * s.m_end[i]
+        K[:, end[2], end[2]] -= w2 * s.J_end[i]
+    Kr = np.einsum("ia,mij,jb->mab", T, K, T)
+    negative = np.sum(np.linalg.eigvalsh(Kr) < 0.0, axis=-1)
+    j0 = sum(clamped_clamped_count(b[:, i] * s.l[i]) for i in range(nb))
+    out = j0 + negative
+    return int(out[0]) if scalar else out
+
+
+# --------------------------------------------------------------------------- roots
+
+
+def find_roots(s: TreeStructure, n_modes: int, points_per_root: int = 64) -> list[tuple[float, int]]:
+    """The first ``n_modes`` natural frequencies as (omega, multiplicity), ascending, a root of
+    multiplicity m repeated m times: a scan of the sign of det H in beta_1 with
+    ``points_per_root`` points per expected root spacing pi / sum(l_i beta_i / beta_1), every
+    interval checked against the mode count (as :func:`gmm.frequency.find_roots`)."""
+    L_eff = float(np.sum(s.l * s.beta_ratio()))
+    step = np.pi / L_eff / points_per_root
+
+    def f(beta1):
+        return signed_det(s, s.omega_of_beta1(beta1))
+
+    def count(beta1):
+        return mode_count(s, s.omega_of_beta1(beta1))
+
+    lo = 0.05 * step
+    if count(lo) != 0:
+        raise RootFindingError(f"modes below the scan start beta1 = {lo:g} 1/m")
+    found: list[tuple[float, int]] = []
+    total = 0
+    block = points_per_root * (n_modes + 1)
+    while total < n_modes:
+        grid = lo + step * np.arange(block + 1)
+        fv, nv = f(grid), count(grid)
+        for k in range(block):
+            if total >= n_modes:
+                break
+            if nv[k + 1] == nv[k] and np.sign(fv[k + 1]) == np.sign(fv[k]):
+                continue
+            for r, mult in _roots_in(f, count, grid[k], grid[k + 1], fv[k], fv[k + 1], nv[k], nv[k + 1]):
+                found.append((r, mult))
+                total += mult
+        lo = grid[-1]
+        if lo > 1e3 * (n_modes + 2) * np.pi / L_eff:
+            raise RootFindingError("scan ran far beyond the expected root range")
+    flat = []
+    for beta1, mult in found:
+        flat.extend([(float(s.omega_of_beta1(beta1)), mult)] * mult)
+    return flat[:n_modes]
+
+
+def null_space(s: TreeStructure, omega: float, multiplicity: int = 1, kinds=None):
+    """Right singular vectors of H(omega) for its ``multiplicity`` smallest singular values, rows
+    and columns scaled to unit max norm first.
+
+    Returns
+    -------
+    vectors : ndarray (6B, multiplicity)
+    sigma : ndarray (6B,)
+        Singular values relative to the largest, ascending.
+    """
+    if kinds is None:
+        kinds = tuple(str(k) for k in bases_for(s, omega))
+    H = H_matrix(s, omega, kinds)
+    Hs = H / np.abs(H).max(axis=1, keepdims=True)
+    cols = np.abs(Hs).max(axis=0)
+    Hs = Hs / cols
+    _, sv, vt = np.linalg.svd(Hs)
+    vec = vt[-multiplicity:].T / cols[:, None]
+    return vec, (sv / sv[0])[::-1]
