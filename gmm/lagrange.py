@@ -1,4 +1,8 @@
-"""The energy-consistent (Lagrangian, assumed-modes) ROM of the T-beam on the moving base.
+"""The energy-consistent (Lagrangian, assumed-modes) ROM of a tree of beams on the moving base.
+
+Written out below for the paper's T; :func:`tree_fields` is the same construction for any
+planar tree with point masses (each beam's base moves with its parent's end, both components
+turned by the junction angle), and is what :func:`lagrange_rom` uses.
 
 Kinematics (chen2022 section 2, physics notes section 1). With the global modes phi_ij,
 
@@ -79,12 +83,22 @@ class VelocityField:
         R[i, s, k]: coefficient of q'_s q_k at point i.
     horizontal : bool
         A component along the base motion (enters the ws' cross term of T).
+    along : float, optional
+        Cosine of the angle between this component and the base motion (overrides
+        ``horizontal``: 1 if horizontal else 0), for beams at any angle.
     """
 
     weight: np.ndarray
     P: np.ndarray
     R: np.ndarray
     horizontal: bool = False
+    along: float | None = None
+
+    @property
+    def base_factor(self) -> float:
+        if self.along is not None:
+            return float(self.along)
+        return 1.0 if self.horizontal else 0.0
 
 
 def sym_pairs(T: np.ndarray, axes: tuple[int, int]) -> np.ndarray:
@@ -122,9 +136,10 @@ def base_tensors(fields: list[VelocityField]) -> tuple[np.ndarray, np.ndarray]:
     n = fields[0].P.shape[1]
     g, A = np.zeros(n), np.zeros((n, n))
     for f in fields:
-        if f.horizontal:
-            g += f.weight @ f.P
-            A += np.einsum("i,isk->sk", f.weight, f.R)
+        e = f.base_factor
+        if e:
+            g += e * (f.weight @ f.P)
+            A += e * np.einsum("i,isk->sk", f.weight, f.R)
     return g, A
 
 
@@ -206,9 +221,90 @@ def tbeam_fields(modes: GlobalModes, points: int = 24, panels: int = 4):
     return fields, (b1, b2, b3)
 
 
+def junction_shifts(modes: GlobalModes, rules: list[_BeamRule]) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Quadratic parts of each beam's start displacement in its own frame, parents first.
+
+    With U_i(x) = u_i . q + q . (Qu_i - 1/2 S_i(x)) . q and V_i(x) = phi_i(x) . q + q . Qv_i . q,
+    a beam from the base has Qu = Qv = 0 and a child c of p at the junction angle alpha_c
+    inherits the parent's end displacement turned into its frame (22):
+
+        Qu_c =  cos(alpha_c) (Qu_p - 1/2 S_p(l_p)) + sin(alpha_c) Qv_p,
+        Qv_c = -sin(alpha_c) (Qu_p - 1/2 S_p(l_p)) + cos(alpha_c) Qv_p.
+
+    For the T: Qu_2 = Qu_3 = 0, Qv_2 = -Qv_3 = -1/2 S_1(l1) (v2(0) = -v3(0) = u1(l1)).
+
+    Returns
+    -------
+    Qu, Qv : lists of ndarray (n, n), one per beam
+    """
+    s = modes.structure
+    n = modes.n
+    Qu: list = [None] * s.nb
+    Qv: list = [None] * s.nb
+    for i in range(s.nb):                    # parents come first in a TreeStructure
+        p = s.parent[i]
+        if p < 0:
+            Qu[i], Qv[i] = np.zeros((n, n)), np.zeros((n, n))
+            continue
+        ca, sa = s.junction(i)
+        u_end = Qu[p] - 0.5 * rules[p].S_end
+        Qu[i] = ca * u_end + sa * Qv[p]
+        Qv[i] = -sa * u_end + ca * Qv[p]
+    return Qu, Qv
+
+
+def tree_fields(modes: GlobalModes, points: int = 24, panels: int = 4):
+    """Velocity components of every beam and point mass of a tree, in each beam's own frame:
+
+    ==============================  ===============  ========================  ==========
+    component                       P                R                         base factor
+    ==============================  ===============  ========================  ==========
+    beam i axial      U_i'          u_i              2 Qu_i - S_i(x)           e . a_i
+    beam i transverse V_i'          phi_i(x)         2 Qv_i                    e . n_i
+    mass at end i, axial            u_i              2 Qu_i - S_i(l_i)         e . a_i
+    mass at end i, transverse       phi_i(l_i)       2 Qv_i                    e . n_i
+    rotary inertia at end i         phi_i'(l_i)      0                         0
+    ==============================  ===============  ========================  ==========
+
+    (:func:`junction_shifts` for Qu, Qv; primes here are time rates). The kinetic energy of the
+    speed |ws' e + U' a_i + V' n_i|^2 is frame-invariant, so the components of all beams add up
+    in T. The rotation rate of a rotary inertia is kept to first order (phi_i'(l_i) . q'), which
+    drops its q q q' q' terms (the beams' own rotary inertia is neglected altogether, as in
+    Euler-Bernoulli theory). For the T the table is the module docstring's, sign for sign up to
+    the sign of each component (which T does not see).
+
+    Returns
+    -------
+    fields : list of VelocityField
+    rules : list of _BeamRule, one per beam
+    """
+    s = modes.structure
+    n = modes.n
+    rules = [_beam_rule(modes, i, points, panels) for i in range(s.nb)]
+    Qu, Qv = junction_shifts(modes, rules)
+    pa, pn = s.base_projection()
+    fields = []
+    for i, r in enumerate(rules):
+        m = len(r.x)
+        u = modes.axial[:, i]
+        fields.append(VelocityField(s.rho[i] * r.w, np.broadcast_to(u, (m, n)), 2.0 * Qu[i][None] - r.S,
+                                    along=pa[i]))
+        fields.append(VelocityField(s.rho[i] * r.w, r.phi, np.broadcast_to(2.0 * Qv[i], (m, n, n)), along=pn[i]))
+        if s.m_end[i]:
+            end = np.array([s.l[i]])
+            tip = modes.phi(i, end)[:, 0]
+            fields.append(VelocityField(np.array([s.m_end[i]]), u[None], (2.0 * Qu[i] - r.S_end)[None], along=pa[i]))
+            fields.append(VelocityField(np.array([s.m_end[i]]), tip[None], (2.0 * Qv[i])[None], along=pn[i]))
+        if s.J_end[i]:
+            slope = modes.phi(i, np.array([s.l[i]]), 1)[:, 0]
+            fields.append(VelocityField(np.array([s.J_end[i]]), slope[None], np.zeros((1, n, n)), along=0.0))
+    return fields, rules
+
+
 def lagrange_rom(modes: GlobalModes, case=None, *, c: float | None = None, points: int | None = None,
                  panels: int | None = None) -> PolyRom:
-    """The Lagrangian ROM ("LAGRANGE") of the T-beam with the junction shift (22).
+    """The Lagrangian ROM ("LAGRANGE") of a tree of beams with the junction shifts (22)
+    (:func:`tree_fields`); for the T the paper's structure with the shift of (22).
 
     Parameters
     ----------
@@ -220,22 +316,25 @@ def lagrange_rom(modes: GlobalModes, case=None, *, c: float | None = None, point
         Distributed viscous damping coefficient, N s/m^2.
     points, panels : int, optional
         Gauss points per panel and panels per beam.
+
+    The response point is the transverse displacement of the response beam's free end,
+    V_r(l_r) = phi_r(l_r) . q + q . Qv_r . q (the T's v2(l2) = phi2(l2) . q + u1(l1)).
     """
-    from .linear import damping_matrix, slope_samples
+    from .linear import damping_matrix, response_tip, slope_samples
 
     if c is None:
         c = 0.0 if case is None or case.damping.model == "none" else case.damping.c
     points = points or (case.gmm.quadrature_points if case is not None else 24)
     panels = panels or (case.gmm.panels if case is not None else 4)
     s = modes.structure
-    fields, rules = tbeam_fields(modes, points, panels)
+    fields, rules = tree_fields(modes, points, panels)
     M0, M1, M2 = mass_tensors(fields)
     g, A = base_tensors(fields)
     EIw = np.concatenate([s.EI[i] * r.w for i, r in enumerate(rules)])
     K, E4 = bending_tensors(EIw, np.concatenate([r.d1 for r in rules]), np.concatenate([r.d2 for r in rules]))
-    tip_lin = modes.phi(1, np.array([s.l[1]]))[:, 0]
+    _, Qv = junction_shifts(modes, rules)
     return lagrange_equations("LAGRANGE", M0, M1, M2, K, E4, g, A, damping_matrix(modes, c, points, panels),
-                              tip_lin=tip_lin, tip_quad=-0.5 * rules[0].S_end, slope=slope_samples(modes),
+                              tip_lin=response_tip(modes), tip_quad=Qv[s.response], slope=slope_samples(modes),
                               omega=modes.omega, junction_shift=True, c=c, quadrature=(points, panels))
 
 

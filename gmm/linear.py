@@ -1,15 +1,19 @@
-"""The linear modal model of the T-beam on the moving base, and its frequency response.
+"""The linear modal model of a tree of beams on the moving base, and its frequency response.
 
 Linearizing (39) (or Lagrange's equations from T (11) and V (10)) about rest gives, with the
 mass-normalized global modes,
 
     q_s'' + sum_j mu_sj q_j' + omega_s^2 q_s = -ws''(t) Gamma_s,
     mu_sj = c sum_i int_0^li phi_is phi_ij dx_i                      (Appendix B),
-    Gamma_s = rho2 int_0^l2 phi_2s dx2 - rho3 int_0^l3 phi_3s dx3     (right side of (39)),
+    Gamma_s = sum_i rho_i [(e.a_i) l_i u_is + (e.n_i) int_0^li phi_is dx_i]
+              + sum_ends m_i [(e.a_i) u_is + (e.n_i) phi_is(l_i)]      (right side of (39)),
 
-mu from the distributed damping (13), which acts on the transverse velocities only (so mu is
-not diagonal, and not c times the modal mass: the junction mass term of (33) is absent).
-The response is v2(l2, t) = sum_s phi_2s(l2) q_s(t), relative to the moving base.
+e the direction of the base motion, a_i and n_i the axis and normal of beam i, u_is its rigid
+axial translation (for the T, e = a_1 and Gamma_s = rho2 int phi_2s - rho3 int phi_3s).
+mu is from the distributed damping (13), which acts on the transverse velocities only (so mu
+is not diagonal, and not c times the modal mass: the axial terms of (33) are absent).
+The response is the transverse displacement of the free end of the structure's response beam
+(the case's ``[response]``; the T's v2(l2, t)), sum_s phi_rs(l_r) q_s(t), relative to the base.
 """
 from __future__ import annotations
 
@@ -24,7 +28,7 @@ from .rom import PolyRom
 def damping_matrix(modes: GlobalModes, c: float, n: int = 24, panels: int = 4) -> np.ndarray:
     """mu_sj = c sum_i int phi_is phi_ij (13), shape (N, N)."""
     mu = np.zeros((modes.n, modes.n))
-    for i in range(3):
+    for i in range(modes.structure.nb):
         x, w = modes.quadrature(i, n, panels)
         P = modes.phi(i, x)
         mu += (P * w) @ P.T
@@ -32,30 +36,46 @@ def damping_matrix(modes: GlobalModes, c: float, n: int = 24, panels: int = 4) -
 
 
 def participation(modes: GlobalModes, n: int = 24, panels: int = 4) -> np.ndarray:
-    """Gamma_s = rho2 int phi_2s - rho3 int phi_3s: how ws'' drives mode s."""
+    """Gamma_s (module docstring): how ws'' drives mode s, for base motion along any direction."""
     s = modes.structure
+    pa, pn = s.base_projection()
     out = np.zeros(modes.n)
-    for i, sign in ((1, 1.0), (2, -1.0)):
-        x, w = modes.quadrature(i, n, panels)
-        out += sign * s.rho[i] * (modes.phi(i, x) @ w)
+    for i in range(s.nb):
+        u = modes.axial[:, i]
+        if pn[i]:
+            x, w = modes.quadrature(i, n, panels)
+            out += pn[i] * s.rho[i] * (modes.phi(i, x) @ w)
+        if pa[i]:
+            out += pa[i] * s.rho[i] * s.l[i] * u
+        if s.m_end[i]:
+            out += s.m_end[i] * (pa[i] * u + pn[i] * modes.phi(i, np.array([s.l[i]]))[:, 0])
     return out
 
 
+def response_tip(modes: GlobalModes, beam: int | None = None) -> np.ndarray:
+    """phi_rs(l_r): transverse displacement of the response beam's free end per unit q_s
+    (``beam`` defaults to the structure's response beam)."""
+    r = modes.structure.response if beam is None else beam
+    return modes.phi(r, np.array([modes.structure.l[r]]))[:, 0]
+
+
 def slope_samples(modes: GlobalModes, points: int = 21) -> np.ndarray:
-    """v_i' per unit q_j at ``points`` positions on each beam, shape (3 * points, N)."""
-    return np.concatenate([modes.phi(i, np.linspace(0, modes.structure.l[i], points), 1).T for i in range(3)])
+    """v_i' per unit q_j at ``points`` positions on each beam, shape (B * points, N)."""
+    return np.concatenate([modes.phi(i, np.linspace(0, modes.structure.l[i], points), 1).T
+                           for i in range(modes.structure.nb)])
 
 
 def linear_rom(modes: GlobalModes, c: float) -> PolyRom:
     """The linear model as a :class:`gmm.rom.PolyRom` (response without the junction shift)."""
     n = modes.n
-    tip = modes.phi(1, np.array([modes.structure.l[1]]))[:, 0]
+    tip = response_tip(modes)
     return PolyRom.linear("LINEAR", M0=np.eye(n), C=damping_matrix(modes, c), K=np.diag(modes.omega**2),
                           g=participation(modes), tip_lin=tip, slope=slope_samples(modes), omega=modes.omega)
 
 
 def frequency_response(modes: GlobalModes, c: float, Omega, w0: float) -> np.ndarray:
-    """Complex amplitude V of v2(l2, t) = Re(V exp(i Omega t)) for ws = w0 cos(Omega t).
+    """Complex amplitude V of the response point (the T's v2(l2, t)) = Re(V exp(i Omega t)) for
+    ws = w0 cos(Omega t).
 
     Solves (K - Omega^2 I + i Omega mu) Q = w0 Omega^2 Gamma for each Omega (vectorized).
     """
@@ -65,11 +85,10 @@ def frequency_response(modes: GlobalModes, c: float, Omega, w0: float) -> np.nda
     K = np.diag(modes.omega**2)
     Z = K[None] - Omega[:, None, None] ** 2 * np.eye(modes.n)[None] + 1j * Omega[:, None, None] * mu[None]
     Q = np.linalg.solve(Z, (w0 * Omega[:, None] ** 2 * G[None, :])[..., None])[..., 0]
-    tip = modes.phi(1, np.array([modes.structure.l[1]]))[:, 0]
-    return Q @ tip
+    return Q @ response_tip(modes)
 
 
 def linear_amplitude(case: Case, Omega, w0: float, n_modes: int | None = None) -> np.ndarray:
-    """|V|: steady amplitude of the beam-2 tip of the linear model with the case's damping."""
+    """|V|: steady amplitude of the response point of the linear model with the case's damping."""
     modes = modes_from_case(case, n_modes)
     return np.abs(frequency_response(modes, case.damping.c, Omega, w0))

@@ -4,7 +4,7 @@
 LINEAR    the linear modal model (:func:`gmm.linear.linear_rom`)
 LAGRANGE  the energy-consistent Lagrangian model with the junction shift (:mod:`gmm.lagrange`)
 CNDM      the paper's (39) with the terms of the nonlinear boundary and matching conditions
-INDM      the paper's (39) without them (both from :func:`gmm.paperform.paper_rom`)
+INDM      the paper's (39) without them (both from :func:`gmm.paperform.paper_rom`; the T only)
 ========  ===================================================================================
 
 ``terms`` keeps the quadratic and/or cubic nonlinear terms (Figs. 10-12,
@@ -23,6 +23,10 @@ MODELS = ("LINEAR", "LAGRANGE", "CNDM", "INDM")
 TERMS = ("both", "quadratic", "cubic")
 
 _CACHE: dict[tuple, PolyRom] = {}
+
+
+class NotApplicable(NotImplementedError):
+    """A model that does not apply to the case's structure (CNDM / INDM beyond the T)."""
 
 
 def damping_c(case: Case) -> float:
@@ -50,6 +54,8 @@ def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "
         Unknown model or terms.
     NotImplementedError
         CNDM / INDM while :mod:`gmm.paperform` does not exist.
+    NotApplicable
+        CNDM / INDM for a structure other than the paper's T.
     """
     model = model.upper()
     if model not in MODELS:
@@ -72,6 +78,10 @@ def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "
 
         rom = lagrange_rom(modes, case, c=c)
     else:
+        if not modes.structure.tee:
+            raise NotApplicable(f"model {model}: the paper form (39) is written for the T of chen2022 (one "
+                                "clamped beam carrying two beams at -90 and +90 deg, no point masses) and "
+                                "does not apply to this structure; use --model LAGRANGE or LINEAR")
         rom = _paper_rom(modes, case, model)
     if terms != "both":
         rom = rom.restrict(terms)

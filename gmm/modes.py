@@ -171,6 +171,7 @@ def compute_modes(structure: TreeStructure | TeeStructure, n_modes: int,
             coef[r + j], axial[r + j] = per_beam[:, :4], per_beam[:, 4]
             sig[r + j], sig_next[r + j] = sv[m - 1], sv[m]
         r += m
+    axial[:, [i for i in range(nb) if structure.parent[i] < 0]] = 0.0    # clamped: exactly no axial motion
     raw = GlobalModes(structure, omega, mult, beta, tuple(kinds), coef, sig, sig_next, axial)
     return _normalize(raw, settings)
 

@@ -1,4 +1,4 @@
-"""Deformation fields of the T-beam from modal coordinates, for starting an FE run on a ROM orbit.
+"""Deformation fields of a tree of beams from modal coordinates, for starting an FE run on a ROM orbit.
 
 With v_i = sum_j phi_ij q_j (35) and inextensible beams (7), the axial displacement along each
 beam is u_i(x) = u_i(0) - 1/2 int_0^x v_i'^2. The junction moves by (u1(l1), v1(l1)) in the
@@ -59,28 +59,36 @@ def _foreshortening(modes: GlobalModes, beam: int, q, qd, x_out, kinematics: str
 
 def beam_fields(modes: GlobalModes, q, qd, points: int = 41, shift: bool = True,
                 kinematics: str = "second_order"):
-    """(x, v, v_dot, u, u_dot) for each beam in the paper's order, at ``points`` equally spaced
-    positions (``kinematics`` of the foreshortening: see the module docstring)."""
+    """(x, v, v_dot, u, u_dot) for each beam in the structure's order (the paper's for the T),
+    at ``points`` equally spaced positions (``kinematics`` of the foreshortening: see the module
+    docstring).
+
+    Each beam's start moves with its parent's end, whose displacement (U_p(l_p), V_p(l_p)) in
+    the parent's frame is turned by the junction angle alpha (22):
+    U_c(0) = cos(alpha) U_p + sin(alpha) V_p, V_c(0) = -sin(alpha) U_p + cos(alpha) V_p. The
+    global modes carry the linear part of V_c(0) already (phi_c(0)); ``shift=True`` adds the rest.
+    """
     s = modes.structure
     q, qd = np.asarray(q, float), np.asarray(qd, float)
-    xs = [np.linspace(0.0, s.l[i], points) for i in range(3)]
-    v = [q @ modes.phi(i, xs[i]) for i in range(3)]
-    vd = [qd @ modes.phi(i, xs[i]) for i in range(3)]
-    fs = [_foreshortening(modes, i, q, qd, xs[i], kinematics) for i in range(3)]
-    u1_end, u1d_end = fs[0][0][-1], fs[0][1][-1]
-    v1_end, v1d_end = v[0][-1], vd[0][-1]
-    root_axial = {0: (0.0, 0.0), 1: (-v1_end, -v1d_end), 2: (v1_end, v1d_end)}
-    root_trans = {0: (0.0, 0.0), 1: (u1_end, u1d_end), 2: (-u1_end, -u1d_end)}
-    out = []
-    for i in range(3):
-        ua, uad = root_axial[i]
-        u = ua + fs[i][0]
-        ud = uad + fs[i][1]
-        vi, vdi = v[i], vd[i]
-        if shift:
-            vi = vi + root_trans[i][0]
-            vdi = vdi + root_trans[i][1]
-        out.append((xs[i], vi, vdi, u, ud))
+    out: list = [None] * s.nb
+    ends: dict[int, tuple[float, float, float, float]] = {}
+    for i in range(s.nb):                           # parents first
+        x = np.linspace(0.0, s.l[i], points)
+        v, vd = q @ modes.phi(i, x), qd @ modes.phi(i, x)
+        fs, fsd = _foreshortening(modes, i, q, qd, x, kinematics)
+        p = s.parent[i]
+        if p < 0:
+            u0 = u0d = 0.0
+        else:
+            ca, sa = s.junction(i)
+            Up, Upd, Vp, Vpd = ends[p]
+            u0, u0d = ca * Up + sa * Vp, ca * Upd + sa * Vpd
+            if shift:
+                v0, v0d = -sa * Up + ca * Vp, -sa * Upd + ca * Vpd
+                v, vd = v + (v0 - v[0]), vd + (v0d - vd[0])
+        u, ud = u0 + fs, u0d + fsd
+        out[i] = (x, v, vd, u, ud)
+        ends[i] = (u[-1], ud[-1], v[-1], vd[-1])
     return out
 
 

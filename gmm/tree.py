@@ -43,6 +43,9 @@ class TreeStructure:
         Point mass (kg) and rotary inertia (kg m^2) at each beam's end.
     along_deg : float
         Direction of the base motion, deg (the axis of the case's ``[excitation] along``).
+    response : int
+        Beam whose free end is the response point (the case's ``[response] beam``; without one,
+        the T's beam 2 or the last beam).
     tee : bool
         The structure is the paper's T (beam 1 from the base, beams 2 and 3 leaving its end at
         -90 and +90 deg, no point masses): the only one the paper-form ROMs apply to.
@@ -57,6 +60,7 @@ class TreeStructure:
     m_end: np.ndarray
     J_end: np.ndarray
     along_deg: float = 0.0
+    response: int = 1
     tee: bool = False
 
     # ------------------------------------------------------------------ construction
@@ -77,11 +81,15 @@ class TreeStructure:
         names = tuple(b.name for b in beams)
         m, J = end_masses(beams, case.masses)
         along = case.excitation.along if case.excitation is not None else beams[0].name
+        if case.response is not None:
+            response = names.index(case.response.beam)
+        else:
+            response = 1 if tee else len(beams) - 1
         return cls(l=np.array([b.length for b in beams]), rho=np.array([b.rhoA for b in beams]),
                    EI=np.array([b.EI for b in beams]), names=names,
                    parent=tuple(-1 if b.parent is None else names.index(b.parent) for b in beams),
                    theta_deg=np.array([b.direction_deg for b in beams]), m_end=np.array(m), J_end=np.array(J),
-                   along_deg=case.beam(along).direction_deg, tee=tee)
+                   along_deg=case.beam(along).direction_deg, response=response, tee=tee)
 
     @classmethod
     def from_tee(cls, s) -> "TreeStructure":
@@ -89,7 +97,7 @@ class TreeStructure:
         -90 and +90 deg, base motion along beam 1)."""
         return cls(l=np.asarray(s.l, float), rho=np.asarray(s.rho, float), EI=np.asarray(s.EI, float),
                    names=tuple(s.names), parent=(-1, 0, 0), theta_deg=np.array([0.0, -90.0, 90.0]),
-                   m_end=np.zeros(3), J_end=np.zeros(3), along_deg=0.0, tee=True)
+                   m_end=np.zeros(3), J_end=np.zeros(3), along_deg=0.0, response=1, tee=True)
 
     # ------------------------------------------------------------------ topology
 
