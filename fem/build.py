@@ -144,6 +144,8 @@ class FeModel:
     timed_force: tuple[int, np.ndarray] | None = None
     motion: Any = None
     messages: list[str] = field(default_factory=list)
+    #: (end node, mass, rotary inertia) of the case's [[masses]], summed per beam end
+    point_masses: list[tuple[int, float, float]] = field(default_factory=list)
 
     @property
     def ncoord(self) -> int:
@@ -443,6 +445,7 @@ def build_model(case: Case, settings: FemSettings | None = None, *, base_motion:
             model.damping_objects.extend(objects)
         if base_motion == "prescribed":
             _relative_damping_force(model, ii, f_units)
+    _add_point_masses(model, ii)
     if base_motion == "inertial":
         vec = np.array([-model.along[0], -model.along[1], 0.0])        # -ws'' along the base motion
         for bm in model.beams:
@@ -451,6 +454,12 @@ def build_model(case: Case, settings: FemSettings | None = None, *, base_motion:
                 load = int(mbs.AddLoad(ii.LoadMassProportional(markerNumber=mk, loadVector=[0.0, 0.0, 0.0])))
                 model.loads.append(load)
                 model.timed_loads.append((load, vec, "ws_ddot"))
+        for node, m, _ in model.point_masses:
+            if m > 0:
+                mk = mbs.AddMarker(ii.MarkerNodePosition(nodeNumber=node))
+                load = int(mbs.AddLoad(ii.LoadForceVector(markerNumber=mk, loadVector=[0.0, 0.0, 0.0])))
+                model.loads.append(load)
+                model.timed_loads.append((load, m * vec, "ws_ddot"))
     if sensors:
         watch = [base] + [bm.nodes[-1] for bm in model.beams]
         for node in dict.fromkeys(watch):
@@ -527,6 +536,33 @@ def _relative_damping_force(model: FeModel, ii, f_units: dict[int, np.ndarray]) 
     f_unit = np.concatenate([total[node] for node in nodes])
     obj = model.mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=nodes, forceVector=[0.0] * len(f_unit)))
     model.timed_force = (int(obj), f_unit)
+
+
+def _add_point_masses(model: FeModel, ii) -> None:
+    """The case's ``[[masses]]`` at the end nodes of their beams.
+
+    Beam2D: an ``ObjectRigidBody2D`` (mass m, inertia J) on the end node, exact for any motion.
+    ANCF: an ``ObjectGenericODE2`` with the constant mass matrix diag(m, m) on the node's
+    position and J n n^T on its slope coordinates: the rotation of a slope node is
+    theta = atan2(r'_y, r'_x), whose rate is n . r_dot' to first order, so the rotary inertia
+    is exact for the modal analysis and linearized in a transient (the point mass is exact).
+    """
+    from validate.topology import end_masses
+
+    m_end, J_end = end_masses(model.case.beams, model.case.masses)
+    for bm, m, J in zip(model.beams, m_end, J_end):
+        if m == 0.0 and J == 0.0:
+            continue
+        node = bm.nodes[-1]
+        if model.element == "beam2d":
+            model.mbs.AddObject(ii.ObjectRigidBody2D(nodeNumber=node, physicsMass=m, physicsInertia=J))
+        else:
+            M = np.zeros((4, 4))
+            M[0, 0] = M[1, 1] = m
+            M[2:, 2:] = J * np.outer(bm.normal, bm.normal)
+            model.mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=[node], massMatrix=M, stiffnessMatrix=np.zeros((4, 4)),
+                                                     dampingMatrix=np.zeros((4, 4))))
+        model.point_masses.append((node, m, J))
 
 
 def _slope_tie(mbs, ii, m_parent: int, m_child: int, a_p: np.ndarray, R: np.ndarray) -> int:
