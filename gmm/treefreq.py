@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import null_space as _null_space
 
-from .beamfunc import DET_SIGN, KRYLOV_BELOW
+from .beamfunc import DET_SIGN, KRYLOV_BELOW, _krylov_funcs
 from .frequency import RootFindingError, _beam_basis, _roots_in, clamped_clamped_count, member_stiffness
 from .tree import TreeStructure
 
@@ -44,6 +44,31 @@ PER_BEAM = 6
 def bases_for(s: TreeStructure, omega) -> np.ndarray:
     """The well-conditioned basis of each beam, shape omega.shape + (B,)."""
     return np.where(s.beta(omega) * s.l < KRYLOV_BELOW, "krylov", "exp")
+
+
+def _exp_orders(beta: np.ndarray, x: float, length: float) -> list[np.ndarray]:
+    """The "exp" basis of :func:`gmm.beamfunc.basis` and its derivatives of order 0..3 at one x,
+    from one evaluation of cos, sin and the two exponentials; each (m, 4)."""
+    c, sn = np.cos(beta * x), np.sin(beta * x)
+    em, ep = np.exp(-beta * x), np.exp(beta * (x - length))
+    trig = ((c, sn), (-sn, c), (-c, -sn), (sn, -c))          # d^k/d(beta x)^k of (cos, sin)
+    out = []
+    for k in range(4):
+        bk = beta**k
+        out.append(np.stack([bk * trig[k][0], bk * trig[k][1], (-beta) ** k * em, bk * ep], axis=-1))
+    return out
+
+
+def _krylov_orders(beta: np.ndarray, x: float) -> list[np.ndarray]:
+    """The Krylov-Duncan basis and its derivatives of order 0..3 at one x (derivative shift
+    (S, T, U, V)' = (beta^4 V, S, T, U)); each (m, 4)."""
+    f = _krylov_funcs(beta, x)
+    b4 = beta**4
+    out = [f]
+    for _ in range(3):
+        f = np.stack([b4 * f[..., 3], f[..., 0], f[..., 1], f[..., 2]], axis=-1)
+        out.append(f)
+    return out
 
 
 def H_matrix(s: TreeStructure, omega, kinds=None) -> np.ndarray:
@@ -62,11 +87,20 @@ def H_matrix(s: TreeStructure, omega, kinds=None) -> np.ndarray:
     H = np.zeros(omega.shape + (PER_BEAM * nb, PER_BEAM * nb))
     cache: dict = {}
 
+    uniform = [bool(np.all(kinds[:, i] == kinds[0, i])) for i in range(nb)]
+
     def phi(i, at_end, k):
         key = (i, at_end, k)
         if key not in cache:
             x = s.l[i] if at_end else 0.0
-            cache[key] = _beam_basis(b[:, i], x, k, kinds[:, i], s.l[i])     # (m, 4)
+            if uniform[i] and str(kinds[0, i]) == "exp":     # all orders at once (the hot path)
+                for kk, val in enumerate(_exp_orders(b[:, i], x, s.l[i])):
+                    cache[(i, at_end, kk)] = val
+            elif uniform[i]:                                 # krylov: one series, then shifts
+                for kk, val in enumerate(_krylov_orders(b[:, i], x)):
+                    cache[(i, at_end, kk)] = val
+            else:
+                cache[key] = _beam_basis(b[:, i], x, k, kinds[:, i], s.l[i])     # (m, 4)
         return cache[key]
 
     def add_phi(row, i, at_end, k, factor):
