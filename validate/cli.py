@@ -68,4 +68,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # run the imported module's main: under `python -m validate.cli` this file is __main__, and
+    # the commands raise validate.cli.UserError, a class distinct from __main__.UserError
+    from validate.cli import main as _main
+
+    sys.exit(_main())
