@@ -555,7 +555,7 @@ def _add_point_masses(model: FeModel, ii) -> None:
             continue
         node = bm.nodes[-1]
         if model.element == "beam2d":
-            model.mbs.AddObject(ii.ObjectRigidBody2D(nodeNumber=node, physicsMass=m, physicsInertia=J))
+            model.mbs.AddObject(ii.ObjectRigidBody2D(nodeNumber=node, mass=m, inertia=J))
         else:
             M = np.zeros((4, 4))
             M[0, 0] = M[1, 1] = m
