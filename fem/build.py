@@ -557,11 +557,14 @@ def _add_point_masses(model: FeModel, ii) -> None:
         if model.element == "beam2d":
             model.mbs.AddObject(ii.ObjectRigidBody2D(nodeNumber=node, mass=m, inertia=J))
         else:
-            M = np.zeros((4, 4))
-            M[0, 0] = M[1, 1] = m
-            M[2:, 2:] = J * np.outer(bm.normal, bm.normal)
-            model.mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=[node], massMatrix=M, stiffnessMatrix=np.zeros((4, 4)),
-                                                     dampingMatrix=np.zeros((4, 4))))
+            if m > 0:
+                model.mbs.AddObject(ii.ObjectMassPoint2D(nodeNumber=node, mass=m))
+            if J > 0:
+                M = np.zeros((4, 4))
+                M[2:, 2:] = J * np.outer(bm.normal, bm.normal)
+                model.mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=[node], massMatrix=M,
+                                                         stiffnessMatrix=np.zeros((4, 4)),
+                                                         dampingMatrix=np.zeros((4, 4))))
         model.point_masses.append((node, m, J))
 
 
