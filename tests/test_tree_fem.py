@@ -73,3 +73,32 @@ def test_point_mass_and_rotary_inertia_matter():
     light = fem_modal(load_case(YTREE), n_modes=6, **STIFF)
     assert np.max(np.abs(fe_j.omega / light.omega - 1)) > 0.01
     assert np.max(np.abs(re)) < 0.01 and diag.min() >= 0.999
+
+
+def test_prescribed_and_inertial_base_motion_agree_with_a_tip_mass(monkeypatch):
+    """A translating base by a moving clamp or by inertial loads on a held structure: the same
+    motion relative to the base, to the time step's error, only if the point mass gets its
+    share -m ws'' of the inertial load (without it the runs differ by far more)."""
+    import fem.build as build
+    from fem.transient import fem_response
+
+    case = load_case(LFRAME)
+    coarse = {"elements_per_beam": [8, 8], "time_step": 5e-4}
+
+    def tips(**kw):
+        return {bm: fem_response(case, 29.0, 2e-4, t_max=0.4, base_motion=bm, **coarse, **kw).channels["tip"]
+                for bm in ("prescribed", "inertial")}
+
+    runs = tips()
+    scale = np.abs(runs["prescribed"]).max()
+    diff = np.abs(runs["prescribed"] - runs["inertial"]).max()
+    original = build._add_point_masses
+
+    def without_load(model, ii):
+        original(model, ii)
+        model.point_masses.clear()          # the mass stays in the model, its inertial load goes
+
+    monkeypatch.setattr(build, "_add_point_masses", without_load)
+    broken = tips()
+    broken_diff = np.abs(broken["prescribed"] - broken["inertial"]).max()
+    assert diff < 0.01 * scale and broken_diff > 10 * diff
