@@ -84,7 +84,8 @@ def run(args) -> int:
     info = res.info
     print(f"{case.name}: {rom.name} with {rom.n} modes, Omega = {res.omega:g} rad/s, w0 = {res.w0:g} m "
           f"({info['method']}, {info['steps_per_period']} RK4 steps/period, {res.wall_time:.2f} s)")
-    print(f"  response v2(l2, t): amplitude {res.amplitude:.6g} m (half peak-to-peak), mean offset {res.mean:.6g} m "
+    point = f"{case.response.beam} tip" if case.response is not None else "v2(l2, t)"
+    print(f"  response ({point}, transverse): amplitude {res.amplitude:.6g} m (half peak-to-peak), mean offset {res.mean:.6g} m "
           "(centre of the swing)")
     pc = info["poincare"]
     print(f"  Poincare section:  {len(pc)} point(s) at t = k T, last (v2, v2') = ({pc[-1][0]:.6g} m, "
