@@ -4,7 +4,7 @@
 LINEAR    the linear modal model (:func:`gmm.linear.linear_rom`)
 LAGRANGE  the energy-consistent Lagrangian model with the junction shift (:mod:`gmm.lagrange`)
 CNDM      the paper's (39) with the terms of the nonlinear boundary and matching conditions
-INDM      the paper's (39) without them (both from :func:`gmm.paperform.paper_rom`)
+INDM      the paper's (39) without them (both from :func:`gmm.paperform.paper_rom`; the T only)
 ========  ===================================================================================
 
 and one variant the studies compare (:data:`STUDY_MODELS`): ``CNDM+shift``, the CNDM with the
@@ -29,6 +29,10 @@ TERMS = ("both", "quadratic", "cubic")
 _CACHE: dict[tuple, PolyRom] = {}
 
 
+class NotApplicable(ValueError):
+    """A model that does not apply to the case's structure (CNDM / INDM beyond the T)."""
+
+
 def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "both",
               output_shift: bool = True) -> PolyRom:
     """The ROM ``model`` (one of :data:`STUDY_MODELS`) of ``case`` with ``n_modes`` global modes
@@ -39,6 +43,8 @@ def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "
     ------
     ValueError
         Unknown model or terms.
+    NotApplicable
+        CNDM, INDM or CNDM+shift for a structure other than the paper's T.
     """
     canonical = {m.upper(): m for m in STUDY_MODELS}
     if model.upper() not in canonical:
@@ -64,6 +70,10 @@ def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "
     else:
         from .paperform import paper_rom
 
+        if not modes.structure.tee:
+            raise NotApplicable(f"model {model}: the paper form (39) is written for the T of chen2022 (one "
+                                "clamped beam carrying two beams at -90 and +90 deg, no point masses) and "
+                                "does not apply to this structure; use --model LAGRANGE or LINEAR")
         if model == "CNDM+shift":
             rom = paper_rom(modes, case, "CNDM", junction_shift=True, c=c)
         else:

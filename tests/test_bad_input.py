@@ -126,7 +126,7 @@ FEM = ["fem-response", CASE, *FE_SHORT]
 
 #: (label, argv, texts the one error line must contain)
 REFUSED = [
-    ("length 1e300", [*MODAL, "--set", "beams.0.length=1e300"], ["beams.0.length", "1e+300", "[0.0001, 100] m"]),
+    ("length 1e300", [*MODAL, "--set", "beams.0.length=1e300"], ["beams.0.length", "1e+300", "[1e-06, 100] m"]),
     ("h 1e-120", [*MODAL, "--set", "sections.strip.h=1e-120"], ["sections.strip.h", "1e-120", "m"]),
     ("density 1e-300", [*MODAL, "--set", "materials.steel.density=1e-300"], ["materials.steel.density", "kg/m^3"]),
     ("E 1e-300", [*MODAL, "--set", "materials.steel.E=1e-300"], ["materials.steel.E", "Pa"]),

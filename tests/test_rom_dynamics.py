@@ -21,10 +21,7 @@ def lag4(tbeam_case):
 
 
 def _available(case, model, n=4, terms="both"):
-    try:
-        return build_rom(case, model, n, terms)
-    except NotImplementedError:
-        pytest.skip(f"{model} not available (gmm.paperform missing)")
+    return build_rom(case, model, n, terms)
 
 
 def test_jacobian_matches_finite_differences(tbeam_case):

@@ -193,12 +193,7 @@ def test_hardening_tbeam_sweep_has_jumps(tbeam_case):
     from gmm.dynamics import rom_response
     from gmm.models import build_rom
 
-    cases = [("LAGRANGE", 0.0012, (32.0796, 32.1366))]
-    try:
-        build_rom(tbeam_case, "CNDM", 4)
-        cases.append(("CNDM", 0.0008, (32.1435, 32.1770)))
-    except NotImplementedError:
-        pass
+    cases = [("LAGRANGE", 0.0012, (32.0796, 32.1366)), ("CNDM", 0.0008, (32.1435, 32.1770))]
     for model, w0, (fold_lo, fold_hi) in cases:
         rom = build_rom(tbeam_case, model, 4)
         up = frequency_sweep(rom, w0, 31.96, 32.3, 18, "up", progress=False)

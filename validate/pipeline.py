@@ -18,10 +18,11 @@ from typing import Any, Callable
 import numpy as np
 
 from fem.transient import FemSolveError
+from gmm.models import NotApplicable
 from gmm.slewing_sim import RomSolveError
 
 from .cache import Cache
-from .case import MODELS, Case, CaseError
+from .case import MODELS, Case
 from .profiles import Profile
 from .results import ModalResult, ResponseResult, SweepResult
 from .runs import Runs, Unavailable
@@ -91,16 +92,6 @@ class CaseResults:
 
 
 # --------------------------------------------------------------------------- the study of a case
-
-
-def is_tee(case: Case) -> bool:
-    from .case import tee_roles
-
-    try:
-        tee_roles(case)
-        return True
-    except CaseError:
-        return False
 
 
 def steady_points(case: Case) -> list[tuple[float, float, str]]:
@@ -208,6 +199,8 @@ def tasks(runner: Runner, res: CaseResults) -> list[tuple[str, Callable[[], None
                 fn()
             except Unavailable as exc:
                 res.missing.append(Missing(section, str(exc)))
+            except NotApplicable as exc:      # CNDM / INDM beyond the paper's T
+                res.missing.append(Missing(section, f"does not apply: {exc}"))
             except SOLVER_ERRORS as exc:
                 msg = f"run failed: {type(exc).__name__}: {exc}"
                 res.missing.append(Missing(section, msg))
@@ -215,11 +208,8 @@ def tasks(runner: Runner, res: CaseResults) -> list[tuple[str, Callable[[], None
                     on_fail(msg)
         return run
 
-    if not is_tee(case):
+    if case.slewing is not None:
         def slew():
-            if case.slewing is None:
-                raise Unavailable(f"{case.path}: neither a T-beam case nor a slewing case ([hub], [motor], "
-                                  "[voltage], [slewing]); no comparison is defined for it yet")
             from . import slewing
 
             res.slewing = slewing.run_slewing(case, prof.name, runs=runner.runs, progress=runner.progress)

@@ -17,6 +17,7 @@ from .slewing import Hub, Motor, Slewing, Voltage, read_slewing
 from .structure import (Beam, Damping, Excitation, Material, Reference, Response, Section,
                         read_beams, read_damping, read_excitation, read_materials, read_reference,
                         read_response, read_sections)
+from .topology import PointMass, check_directions, read_masses
 
 #: a case name: it becomes the directory ``<out>/<name>/`` of reports and notebooks, so it is one
 #: plain path component (no separator, no "..", not empty)
@@ -51,6 +52,8 @@ class Case:
     voltage: Voltage | None = None
     slewing: Slewing | None = None
     assumptions: Mapping[str, str] = field(default_factory=dict)
+    #: point masses at beam ends ([[masses]], :mod:`validate.case.topology`)
+    masses: tuple[PointMass, ...] = ()
 
     def beam(self, name: str) -> Beam:
         for b in self.beams:
@@ -86,6 +89,8 @@ def build_case(data: Mapping[str, Any], file: str) -> Case:
     materials = read_materials(top)
     sections = read_sections(top)
     beams = read_beams(top, materials, sections)
+    check_directions(top, beams)
+    masses = read_masses(top, beams)
     damping = read_damping(top)
     excitation = read_excitation(top, beams)
     response = read_response(top, beams)
@@ -101,7 +106,7 @@ def build_case(data: Mapping[str, Any], file: str) -> Case:
     return Case(name=name, path=file, title=title, description=description, source=source,
                 materials=materials, sections=sections, beams=beams, damping=damping,
                 excitation=excitation, response=response, reference=reference, gmm=gmm, fem=fem,
-                thresholds=thresholds, rom=rom, raw=copy.deepcopy(dict(data)), **slewing)
+                thresholds=thresholds, rom=rom, raw=copy.deepcopy(dict(data)), masses=masses, **slewing)
 
 
 def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:

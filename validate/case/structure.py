@@ -26,8 +26,9 @@ E_RANGE = (1e5, 1e13, "Pa")
 DENSITY_RANGE = (1.0, 1e5, "kg/m^3")
 #: section dimensions b, h
 SECTION_RANGE = (1e-6, 10.0, "m")
-#: beam length
-LENGTH_RANGE = (1e-4, 100.0, "m")
+#: beam length: micro-machined cantilevers (microns) to long booms (the limit tests of a vanishing
+#: beam, e.g. the L-frame's cantilever limit, go down to 3e-6 m)
+LENGTH_RANGE = (1e-6, 100.0, "m")
 #: distributed viscous damping coefficient c of (13)
 DAMPING_RANGE = (0.0, 1e6, "N s/m^2")
 #: excitation frequency Omega (also --omega)

@@ -121,6 +121,7 @@ def run(args) -> int:
     import pandas as pd
 
     from fem.transient import FemSolveError
+    from gmm.models import NotApplicable
 
     from ..cache import Cache
     from ..runs import Runs
@@ -160,7 +161,7 @@ def run(args) -> int:
                               runs=Runs(case, cache), progress=not args.no_progress, compare=compare)
     except FemSolveError as exc:
         raise UserError(str(exc)) from None
-    except NotImplementedError as exc:
+    except NotApplicable as exc:
         raise UserError(f"--starts {args.starts}: {exc}") from None
     verdict = bistability(runs, roms=roms)
     comp = rom_comparison(runs, roms)

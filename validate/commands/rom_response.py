@@ -22,7 +22,7 @@ def add_rom_arguments(p) -> None:
 def load_rom(args):
     """(case, rom, settings) from the parsed ROM arguments; user errors as UserError."""
     from gmm.dynamics import settings_of
-    from gmm.models import build_rom
+    from gmm.models import NotApplicable, build_rom
 
     from ..case import load_case
     from ..cli import UserError
@@ -34,7 +34,7 @@ def load_rom(args):
     check_modes("--modes", args.modes, ROM_MAX_MODES, "the ROMs' cubic tensors grow as n^4; 8 is the paper's largest")
     try:
         rom = build_rom(case, args.model, args.modes, args.terms)
-    except NotImplementedError as exc:
+    except NotApplicable as exc:
         raise UserError(str(exc)) from None
     return case, rom, settings_of(case)
 
@@ -95,7 +95,8 @@ def run(args) -> int:
     info = res.info
     print(f"{case.name}: {rom.name} with {rom.n} modes, Omega = {res.omega:g} rad/s, w0 = {res.w0:g} m "
           f"({info['method']}, {info['steps_per_period']} RK4 steps/period, {res.wall_time:.2f} s)")
-    print(f"  response v2(l2, t): amplitude {res.amplitude:.6g} m (half peak-to-peak), mean offset {res.mean:.6g} m "
+    point = f"{case.response.beam} tip" if case.response is not None else "v2(l2, t)"
+    print(f"  response ({point}, transverse): amplitude {res.amplitude:.6g} m (half peak-to-peak), mean offset {res.mean:.6g} m "
           "(centre of the swing)")
     pc = info["poincare"]
     print(f"  Poincare section:  {len(pc)} point(s) at t = k T, last (v2, v2') = ({pc[-1][0]:.6g} m, "
