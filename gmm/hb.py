@@ -1,0 +1,633 @@
+"""Harmonic balance (HB) for the polynomial ROMs of :mod:`gmm.rom`: periodic orbits as truncated
+Fourier series, their Jacobian and their stability by Hill's method.
+
+The ROM equations (every model: LINEAR, LAGRANGE, CNDM, INDM; see :mod:`gmm.rom`)
+
+    r(q, q', q'', t) = M(q) q'' + C q' + K q + Q2:qq + Q3:qqq + D2:q'q' + H3:q'q'q
+                       + ws''(t) (g + A q) = 0,      ws = w0 cos(Omega t),
+
+are balanced in the time scale tau = Omega t with
+
+    q(tau) = a_0 + sum_{m=1..H} a_m cos(m tau) + b_m sin(m tau)      (a_m, b_m in R^n).
+
+The coefficients are stored as an array c of shape (2H+1, n), rows (a_0, a_1, b_1, ..., a_H, b_H).
+The residual is evaluated by alternating frequency-time (AFT): q, q', q'' at N = 4H + 2 equally
+spaced times, r there, and its Fourier coefficients by the discrete transform. Every term of r is
+at most cubic in (q, q', q'') (M2:qq q'' and Q3:qqq are the cubic ones), so the product has
+harmonics up to 3H; with N >= 4H + 1 samples none of them aliases onto the harmonics 0..H
+retained, and the AFT is *exactly* the Galerkin projection (the same numbers as the harmonic
+convolution of the coefficients, :func:`residual_convolution`, to round-off). The transforms are
+products with precomputed real DFT matrices (E, its derivatives and the projector P), which for
+the N ~ 30 samples needed is faster than numpy's FFT calls (``tests/test_hb.py`` times both).
+
+The Jacobian is analytic: with the time-domain tangents Kt = dr/dq, Ct = dr/dq', Mt = dr/dq'' =
+M(q) at the samples,
+
+    dR/dc = P [Kt E + Omega Ct E' + Omega^2 Mt E''],
+
+and dR/dOmega, dR/dw0 likewise (:meth:`HbSystem.evaluate`).
+
+Stability (Hill's method): a perturbation y = exp(lambda t) p(tau), p periodic, of the orbit obeys
+(J + lambda D1 + lambda^2 D2) p = 0 with J = dR/dc, D1 = P[Ct E + 2 Omega Mt E'], D2 = P[Mt E].
+Its 2 n (2H+1) eigenvalues are the Floquet exponents, each repeated as lambda + i k Omega; the 2n
+physical ones are those whose eigenvectors are centred on the harmonic 0 (the weight-centroid of
+|p_k|^2 over k = -H..H closest to zero: Lazarus & Thomas, C. R. Mecanique 338 (2010) 510), which
+stays reliable where sorting by |Im lambda| <= Omega/2 fails (the stiff modes of the T-beam have
+omega_4 ~ 18 Omega, far outside any truncated family). Floquet multipliers mu = exp(lambda T).
+
+The number of harmonics is chosen by a convergence test (:func:`solve`, ``harmonics=0``): H is
+raised until the energy in the highest retained harmonic, e_H / sum_k e_k with
+e_k = a_k^T (K + (k Omega)^2 M0) a_k + b_k^T (K + (k Omega)^2 M0) b_k, is below ``energy_tol``.
+"""
+from __future__ import annotations
+
+import contextlib
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from .rom import PolyRom
+
+
+@dataclass(frozen=True)
+class HbSettings:
+    """Numerical settings of the harmonic balance.
+
+    harmonics : fixed number of harmonics H, or 0 to choose it by the energy test.
+    h_min, h_max : range of H the energy test may choose from.
+    energy_tol : largest admissible energy fraction in the highest retained harmonic.
+    tol : Newton convergence, |dc| <= tol (|c| + atol) with atol tiny.
+    max_newton : Newton iterations per solve.
+    stability_margin : a Floquet exponent with Re lambda > margin / T counts as unstable (the
+        same 1e-9 on |mu| as :attr:`gmm.dynamics.Orbit.stable`).
+    """
+
+    harmonics: int = 0
+    h_min: int = 3
+    h_max: int = 40
+    energy_tol: float = 1e-10
+    tol: float = 1e-11
+    max_newton: int = 20
+    stability_margin: float = 1e-9
+
+
+def single_threaded():
+    """BLAS and LAPACK on one thread for the block: the HB matrices (tens to a few hundred rows)
+    are solved and decomposed 3 to 5 times faster so than with OpenBLAS threads contending for
+    the cores (measured by ``gmmval bench``)."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:                                  # optional: only the speed depends on it
+        return contextlib.nullcontext()
+    return threadpool_limits(1, user_api="blas")
+
+
+# --------------------------------------------------------------------------- the Fourier basis
+
+
+def n_samples(H: int) -> int:
+    """Time samples per period that make the AFT of cubic terms exact: N >= 4H + 1."""
+    return 4 * H + 2
+
+
+@lru_cache(maxsize=64)
+def basis(H: int, N: int | None = None):
+    """Real Fourier basis for H harmonics at N samples tau_j = 2 pi j / N.
+
+    Returns
+    -------
+    E, E1, E2 : ndarray (N, 2H+1)
+        q(tau_j) = E c, dq/dtau = E1 c, d^2q/dtau^2 = E2 c.
+    P : ndarray (2H+1, N)
+        Fourier coefficients of samples (P E = I): the Galerkin projection.
+    Dm : ndarray (2H+1, 2H+1)
+        d/dtau on coefficient vectors: the coefficients of dq/dtau are Dm c (E1 = E Dm).
+    """
+    N = N or n_samples(H)
+    tau = 2 * np.pi * np.arange(N) / N
+    m = np.arange(1, H + 1)
+    E = np.empty((N, 2 * H + 1))
+    E[:, 0] = 1.0
+    E[:, 1::2] = np.cos(np.outer(tau, m))
+    E[:, 2::2] = np.sin(np.outer(tau, m))
+    Dm = np.zeros((2 * H + 1, 2 * H + 1))
+    # d/dtau (a cos m tau + b sin m tau) = m b cos m tau - m a sin m tau
+    Dm[2 * m - 1, 2 * m] = m
+    Dm[2 * m, 2 * m - 1] = -m
+    E1 = E @ Dm
+    E2 = E1 @ Dm
+    w = np.full(2 * H + 1, 2.0 / N)
+    w[0] = 1.0 / N
+    P = (E * w).T
+    for a in (E, E1, E2, P, Dm):
+        a.setflags(write=False)
+    return E, E1, E2, P, Dm
+
+
+def resize(c: np.ndarray, H: int) -> np.ndarray:
+    """Coefficients c (2H'+1, n) truncated or zero-padded to H harmonics."""
+    out = np.zeros((2 * H + 1, c.shape[1]))
+    k = min(len(c), 2 * H + 1)
+    out[:k] = c[:k]
+    return out
+
+
+def state_at(c: np.ndarray, omega: float, tau: float = 0.0) -> np.ndarray:
+    """(q, q') at time t = tau / Omega of the orbit c: the shooting state x of
+    :mod:`gmm.dynamics` at t = 0 for tau = 0."""
+    H = (len(c) - 1) // 2
+    m = np.arange(1, H + 1)
+    e = np.concatenate([[1.0], np.ravel(np.column_stack([np.cos(m * tau), np.sin(m * tau)]))])
+    de = np.concatenate([[0.0], np.ravel(np.column_stack([-m * np.sin(m * tau), m * np.cos(m * tau)]))])
+    return np.concatenate([e @ c, omega * (de @ c)])
+
+
+def from_samples(q: np.ndarray, H: int) -> np.ndarray:
+    """Coefficients (2H+1, n) of q sampled uniformly over one period (end point excluded)."""
+    m_samples = len(q)
+    F = np.fft.rfft(q, axis=0) / m_samples
+    c = np.zeros((2 * H + 1, q.shape[1]))
+    c[0] = F[0].real
+    k = min(H, len(F) - 1)
+    c[1:2 * k + 1:2] = 2 * F[1:k + 1].real
+    c[2:2 * k + 2:2] = -2 * F[1:k + 1].imag
+    return c
+
+
+def linear_coefficients(rom: PolyRom, omega: float, w0: float, H: int) -> np.ndarray:
+    """The steady orbit of the linearized ROM M0 q'' + C q' + K q = w0 Omega^2 g cos(Omega t)
+    as HB coefficients (the start of a continuation)."""
+    Z = rom.K - omega**2 * rom.M0 + 1j * omega * rom.C
+    Q = np.linalg.solve(Z, w0 * omega**2 * rom.g)
+    c = np.zeros((2 * H + 1, rom.n))
+    c[1], c[2] = Q.real, -Q.imag
+    return c
+
+
+# --------------------------------------------------------------------------- the system
+
+
+def _sym(T: np.ndarray, axes: tuple[int, ...]) -> np.ndarray:
+    """T averaged over all permutations of the given axes (the symmetric part that a
+    contraction with equal vectors sees; its derivative is then a plain multiple)."""
+    from itertools import permutations
+
+    perms = list(permutations(axes))
+    out = np.zeros_like(T, dtype=float)
+    for p in perms:
+        order = list(range(T.ndim))
+        for a, b in zip(axes, p):
+            order[a] = b
+        out += np.transpose(T, order)
+    return out / len(perms)
+
+
+@dataclass(frozen=True)
+class Tensors:
+    """The ROM's tensors, symmetrized where a contraction with equal vectors makes only the
+    symmetric part matter, and reshaped for matrix products."""
+
+    n: int
+    M0: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    g: np.ndarray
+    A: np.ndarray
+    M1: np.ndarray           # (n*n, n): (M1:q)_{sr} = M1[s, r, k] q_k
+    M2: np.ndarray           # (n*n*n, n) of M2 symmetric in (j, k)
+    Q2: np.ndarray           # (n*n, n) of Q2 symmetric in (j, k)
+    Q3: np.ndarray           # (n*n*n, n) of Q3 symmetric in (j, k, r)
+    D2: np.ndarray           # (n*n, n) of D2 symmetric in (j, k)
+    H3: np.ndarray           # (n*n*n, n) of H3 symmetric in the velocity slots (j, k): H3[s, j, k, r]
+    H3r: np.ndarray          # (n*n*n, n): H3 with the displacement slot r moved first: [s, r, j, k]
+    has: dict = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, rom: PolyRom) -> "Tensors":
+        n = rom.n
+        M2 = _sym(rom.M2, (2, 3))
+        Q2 = _sym(rom.Q2, (1, 2))
+        Q3 = _sym(rom.Q3, (1, 2, 3))
+        D2 = _sym(rom.D2, (1, 2))
+        H3 = _sym(rom.H3, (1, 2))
+        has = {k: bool(np.any(getattr(rom, k))) for k in ("A", "M1", "M2", "Q2", "Q3", "D2", "H3")}
+        return cls(n=n, M0=rom.M0, C=rom.C, K=rom.K, g=rom.g, A=rom.A,
+                   M1=rom.M1.reshape(n * n, n), M2=M2.reshape(n**3, n), Q2=Q2.reshape(n * n, n),
+                   Q3=Q3.reshape(n**3, n), D2=D2.reshape(n * n, n), H3=H3.reshape(n**3, n),
+                   H3r=np.ascontiguousarray(H3.transpose(0, 3, 1, 2)).reshape(n**3, n), has=has)
+
+
+_TENSORS: dict[int, tuple[PolyRom, Tensors]] = {}
+
+
+def tensors(rom: PolyRom) -> Tensors:
+    """The rom's HB tensors (cached per ROM object)."""
+    hit = _TENSORS.get(id(rom))
+    if hit is not None and hit[0] is rom:
+        return hit[1]
+    t = Tensors.of(rom)
+    if len(_TENSORS) > 64:
+        _TENSORS.clear()
+    _TENSORS[id(rom)] = (rom, t)
+    return t
+
+
+def _contract(T2d: np.ndarray, v: np.ndarray, n: int, rank: int) -> np.ndarray:
+    """Contract the last index of a reshaped tensor with v at every sample: (N, n, ..., n)."""
+    return (v @ T2d.T).reshape((len(v),) + (n,) * (rank - 1))
+
+
+def time_terms(tz: Tensors, q, qd, qdd, wsdd, *, tangents: bool = True):
+    """r and its tangents at the samples.
+
+    Parameters
+    ----------
+    q, qd, qdd : ndarray (N, n)
+        Displacement, velocity and acceleration of the modal coordinates at the samples.
+    wsdd : ndarray (N,)
+        Base acceleration ws''.
+
+    Returns
+    -------
+    r : ndarray (N, n)
+    Kt, Ct, Mt : ndarray (N, n, n) or None
+        dr/dq, dr/dq', dr/dq'' (= M(q)).
+    """
+    n = tz.n
+    N = len(q)
+    Mq = np.broadcast_to(tz.M0, (N, n, n)).copy()
+    r = q @ tz.K.T + qd @ tz.C.T + wsdd[:, None] * (tz.g + q @ tz.A.T)
+    Kt = np.broadcast_to(tz.K, (N, n, n)) + wsdd[:, None, None] * tz.A if tangents else None
+    Ct = np.broadcast_to(tz.C, (N, n, n)).copy() if tangents else None
+    h = tz.has
+    if h["M1"]:
+        M1q = _contract(tz.M1, q, n, 3)                            # [t, s, r]
+        Mq += M1q
+        if tangents:
+            # d/dq_k of M1[s, r, k] q_k q''_r
+            Kt = Kt + np.einsum("srk,tr->tsk", tz.M1.reshape(n, n, n), qdd)
+    if h["M2"]:
+        M2q = _contract(tz.M2, q, n, 4)                            # [t, s, r, j] = M2[s, r, j, k] q_k
+        Mq += np.einsum("tsrj,tj->tsr", M2q, q)
+        if tangents:
+            Kt = Kt + 2 * np.einsum("tsrj,tr->tsj", M2q, qdd)
+    r = r + np.einsum("tsr,tr->ts", Mq, qdd)
+    if h["Q2"]:
+        Q2q = _contract(tz.Q2, q, n, 3)                            # [t, s, j]
+        r = r + np.einsum("tsj,tj->ts", Q2q, q)
+        if tangents:
+            Kt = Kt + 2 * Q2q
+    if h["Q3"]:
+        Q3qq = np.einsum("tsjk,tj->tsk", _contract(tz.Q3, q, n, 4), q)  # [t, s, k]
+        r = r + np.einsum("tsk,tk->ts", Q3qq, q)
+        if tangents:
+            Kt = Kt + 3 * Q3qq
+    if h["D2"]:
+        D2v = _contract(tz.D2, qd, n, 3)
+        r = r + np.einsum("tsj,tj->ts", D2v, qd)
+        if tangents:
+            Ct = Ct + 2 * D2v
+    if h["H3"]:
+        H3q = _contract(tz.H3, q, n, 4)                            # [t, s, j, k] = H3[s, j, k, r] q_r
+        H3qv = np.einsum("tsjk,tk->tsj", H3q, qd)
+        r = r + np.einsum("tsj,tj->ts", H3qv, qd)
+        if tangents:
+            Ct = Ct + 2 * H3qv
+            H3v = _contract(tz.H3r, qd, n, 4)                      # [t, s, r, j] = H3[s, j, k, r] q'_k
+            Kt = Kt + np.einsum("tsrj,tj->tsr", H3v, qd)
+    return r, Kt, Ct, Mq
+
+
+def _assemble(P, blocks) -> np.ndarray:
+    """P [sum_b T_b(t) E_b(t)] as the (Nh n, Nh n) matrix on coefficient vectors flattened
+    harmonic-major (index k n + i): blocks are pairs (T (N, n, n), E (N, Nh))."""
+    N, Nh = blocks[0][1].shape
+    n = blocks[0][0].shape[1]
+    B = np.zeros((N, n, Nh, n))
+    for T, Eb in blocks:
+        B += T[:, :, None, :] * Eb[:, None, :, None]
+    return (P @ B.reshape(N, -1)).reshape(Nh * n, Nh * n)
+
+
+@dataclass
+class Evaluation:
+    """Residual R (Nh, n) and, if asked, J = dR/dc (Nh n, Nh n), dR/dOmega, dR/dw0 (Nh, n) and
+    the time-domain tangents (for Hill's method)."""
+
+    R: np.ndarray
+    J: np.ndarray | None = None
+    R_omega: np.ndarray | None = None
+    R_w0: np.ndarray | None = None
+    tangents: tuple | None = None
+
+
+class HbSystem:
+    """The harmonic balance equations of one ROM with H harmonics."""
+
+    def __init__(self, rom: PolyRom, H: int):
+        self.rom, self.H, self.n = rom, int(H), rom.n
+        self.Nh = 2 * self.H + 1
+        self.tz = tensors(rom)
+        self.E, self.E1, self.E2, self.P, self.Dm = basis(self.H)
+        N = len(self.E)
+        self.cos_tau = np.cos(2 * np.pi * np.arange(N) / N)
+
+    @property
+    def size(self) -> int:
+        return self.Nh * self.n
+
+    def evaluate(self, c: np.ndarray, omega: float, w0: float, *, jacobian: bool = True) -> Evaluation:
+        """Residual and (analytic) derivatives of the balance at coefficients c (Nh, n)."""
+        c = np.asarray(c, float).reshape(self.Nh, self.n)
+        q, qt, qtt = self.E @ c, self.E1 @ c, self.E2 @ c
+        wsdd = -w0 * omega**2 * self.cos_tau
+        r, Kt, Ct, Mt = time_terms(self.tz, q, omega * qt, omega**2 * qtt, wsdd, tangents=jacobian)
+        R = self.P @ r
+        if not jacobian:
+            return Evaluation(R)
+        J = _assemble(self.P, [(Kt, self.E), (omega * Ct, self.E1), (omega**2 * Mt, self.E2)])
+        forcing = self.tz.g + q @ self.tz.A.T                       # (N, n): multiplies ws''
+        r_om = (np.einsum("tsr,tr->ts", Ct, qt) + 2 * omega * np.einsum("tsr,tr->ts", Mt, qtt)
+                - 2 * w0 * omega * self.cos_tau[:, None] * forcing)
+        r_w0 = -omega**2 * self.cos_tau[:, None] * forcing
+        return Evaluation(R, J, self.P @ r_om, self.P @ r_w0, (Kt, Ct, Mt))
+
+    def hill_matrices(self, ev: Evaluation, omega: float) -> tuple[np.ndarray, np.ndarray]:
+        """D1, D2 of Hill's quadratic eigenproblem (J + lambda D1 + lambda^2 D2) p = 0."""
+        _, Ct, Mt = ev.tangents
+        D1 = _assemble(self.P, [(Ct, self.E), (2 * omega * Mt, self.E1)])
+        D2 = _assemble(self.P, [(Mt, self.E)])
+        return D1, D2
+
+
+_SYSTEMS: dict[tuple[int, int], tuple[PolyRom, HbSystem]] = {}
+
+
+def system(rom: PolyRom, H: int) -> HbSystem:
+    """HbSystem of a ROM and H (cached)."""
+    key = (id(rom), int(H))
+    hit = _SYSTEMS.get(key)
+    if hit is not None and hit[0] is rom:
+        return hit[1]
+    s = HbSystem(rom, H)
+    if len(_SYSTEMS) > 128:
+        _SYSTEMS.clear()
+    _SYSTEMS[key] = (rom, s)
+    return s
+
+
+# --------------------------------------------------------------------------- exact convolution
+
+
+def residual_convolution(rom: PolyRom, c: np.ndarray, omega: float, w0: float) -> np.ndarray:
+    """The HB residual by exact harmonic convolution of the complex Fourier coefficients (no
+    time samples): an independent evaluation of what the AFT computes, for tests and timing.
+
+    Products of signals are convolutions of their two-sided spectra q_hat_k, k = -H..H; the cubic
+    products reach |k| = 3H and are truncated to |k| <= H only at the end.
+    """
+    H = (len(c) - 1) // 2
+    n = rom.n
+    k = np.arange(-H, H + 1)
+    z = np.zeros((2 * H + 1, n), complex)                         # q = sum_k z_k exp(i k tau)
+    z[H] = c[0]
+    z[H + 1:] = 0.5 * (c[1::2] - 1j * c[2::2])
+    z[:H] = np.conj(z[H + 1:][::-1])
+    zd = 1j * omega * k[:, None] * z
+    zdd = -(omega * k[:, None]) ** 2 * z
+
+    def conv(*sig):
+        """Full two-sided convolution over the first axis of each (outer product over modes)."""
+        out = sig[0]
+        for s in sig[1:]:
+            L = len(out) + len(s) - 1
+            res = np.zeros((L,) + out.shape[1:] + s.shape[1:], complex)
+            for i in range(len(s)):
+                res[i:i + len(out)] += out[..., None] * s[i]
+            out = res
+        return out
+
+    ws = np.zeros(3, complex)                                    # ws'' = -w0 Omega^2 cos tau
+    ws[0] = ws[2] = -0.5 * w0 * omega**2
+    terms = []                                                   # (spectrum (L, n), index of k = 0)
+    terms.append((zdd @ rom.M0.T + zd @ rom.C.T + z @ rom.K.T, H))
+    terms.append((ws[:, None] * rom.g, 1))
+    terms.append((conv(ws[:, None], z @ rom.A.T)[:, 0, :], H + 1))
+    qq = conv(z, z)                                              # [l, j, k], centre 2H
+    terms.append((np.einsum("sjk,ljk->ls", rom.Q2, qq), 2 * H))
+    terms.append((np.einsum("srk,lkr->ls", rom.M1, conv(z, zdd)), 2 * H))
+    terms.append((np.einsum("sjk,ljk->ls", rom.D2, conv(zd, zd)), 2 * H))
+    qqq = conv(z, z, z)                                          # [l, j, k, r], centre 3H
+    terms.append((np.einsum("sjkr,ljkr->ls", rom.Q3, qqq), 3 * H))
+    terms.append((np.einsum("srjk,ljkr->ls", rom.M2, conv(z, z, zdd)), 3 * H))
+    terms.append((np.einsum("sjkr,ljkr->ls", rom.H3, conv(zd, zd, z)), 3 * H))
+    R = np.zeros((2 * H + 1, n), complex)                        # harmonics -H..H
+    for spec, centre in terms:
+        ks = np.arange(len(spec)) - centre
+        keep = np.abs(ks) <= H
+        R[ks[keep] + H] += spec[keep]
+    out = np.zeros((2 * H + 1, n))
+    out[0] = R[H].real
+    out[1::2] = 2 * R[H + 1:].real
+    out[2::2] = -2 * R[H + 1:].imag
+    return out
+
+
+# --------------------------------------------------------------------------- solving
+
+
+@dataclass
+class HbPoint:
+    """A periodic orbit by harmonic balance.
+
+    ``c`` (2H+1, n) coefficients; ``energy_ratio`` the energy fraction in the highest harmonic;
+    ``exponents`` the 2n Floquet exponents (Hill), ``multipliers`` exp(lambda T); ``stable``
+    all exponents in the left half plane (margin :attr:`HbSettings.stability_margin`).
+    """
+
+    omega: float
+    w0: float
+    c: np.ndarray
+    converged: bool
+    residual: float
+    iterations: int
+    energy_ratio: float = float("nan")
+    exponents: np.ndarray | None = None
+    multipliers: np.ndarray | None = None
+    stable: bool | None = None
+
+    @property
+    def H(self) -> int:
+        return (len(self.c) - 1) // 2
+
+    @property
+    def x0(self) -> np.ndarray:
+        """(q, q') at t = 0, the shooting state."""
+        return state_at(self.c, self.omega)
+
+    @property
+    def max_multiplier(self) -> float:
+        return float(np.max(np.abs(self.multipliers))) if self.multipliers is not None else float("nan")
+
+
+def harmonic_energy(rom: PolyRom, c: np.ndarray, omega: float) -> np.ndarray:
+    """e_k, k = 0..H: a_k^T (K + (k Omega)^2 M0) a_k + b_k^T (...) b_k (the modal energy scale of
+    each harmonic; only ratios are used)."""
+    H = (len(c) - 1) // 2
+    e = np.empty(H + 1)
+    e[0] = abs(c[0] @ rom.K @ c[0])
+    for m in range(1, H + 1):
+        S = rom.K + (m * omega) ** 2 * rom.M0
+        e[m] = abs(c[2 * m - 1] @ S @ c[2 * m - 1]) + abs(c[2 * m] @ S @ c[2 * m])
+    return e
+
+
+def energy_ratio(rom: PolyRom, c: np.ndarray, omega: float) -> float:
+    """Energy fraction in the highest retained harmonic."""
+    e = harmonic_energy(rom, c, omega)
+    return float(e[-1] / max(e.sum(), 1e-300))
+
+
+def newton(rom: PolyRom, c0: np.ndarray, omega: float, w0: float, settings: HbSettings | None = None):
+    """Newton's method on R(c) = 0 at fixed (Omega, w0) from c0 (its H is kept).
+
+    Returns (c, converged, residual norm, iterations)."""
+    settings = settings or HbSettings()
+    H = (len(c0) - 1) // 2
+    sysm = system(rom, H)
+    c = np.array(c0, float)
+    scale = np.abs(rom.K).max()
+    res = np.inf
+    for it in range(1, settings.max_newton + 1):
+        ev = sysm.evaluate(c, omega, w0)
+        res = float(np.linalg.norm(ev.R)) / scale
+        try:
+            dc = np.linalg.solve(ev.J, -ev.R.ravel())
+        except np.linalg.LinAlgError:
+            return c, False, res, it
+        if not np.all(np.isfinite(dc)):
+            return c, False, res, it
+        c = c + dc.reshape(c.shape)
+        if np.linalg.norm(dc) <= settings.tol * (np.linalg.norm(c) + 1e-300):
+            res = float(np.linalg.norm(sysm.evaluate(c, omega, w0, jacobian=False).R)) / scale
+            return c, True, res, it
+    return c, False, res, settings.max_newton
+
+
+def hill(rom: PolyRom, c: np.ndarray, omega: float, w0: float, ev: Evaluation | None = None):
+    """Floquet exponents (2n,) of the orbit c by Hill's method with eigenvector sorting.
+
+    Returns
+    -------
+    exponents : ndarray complex (2n,)
+    spread : float
+        Largest |centroid| of the chosen eigenvectors' harmonic weight (near 0 when the
+        truncation resolves the perturbations; a value near 1/2 flags an ambiguous choice).
+    """
+    H = (len(c) - 1) // 2
+    n = rom.n
+    sysm = system(rom, H)
+    if ev is None or ev.tangents is None:
+        ev = sysm.evaluate(c, omega, w0)
+    D1, D2 = sysm.hill_matrices(ev, omega)
+    m = sysm.size
+    A = np.zeros((2 * m, 2 * m))
+    A[:m, m:] = np.eye(m)
+    A[m:] = -np.linalg.solve(D2, np.hstack([ev.J, D1]))
+    lam, V = np.linalg.eig(A)
+    p = V[:m].reshape(2 * H + 1, n, -1)                         # real-basis components per eigenvector
+    # two-sided harmonic weights |z_k|^2, z_{+m} = (a_m - i b_m)/2, z_{-m} = (a_m + i b_m)/2
+    a, b = p[1::2], p[2::2]
+    w_pos = np.sum(np.abs(a - 1j * b) ** 2, axis=1)              # (H, 2m)
+    w_neg = np.sum(np.abs(a + 1j * b) ** 2, axis=1)
+    w0_ = 4 * np.sum(np.abs(p[0]) ** 2, axis=0)
+    ks = np.arange(1, H + 1)[:, None]
+    centroid = (np.sum(ks * (w_pos - w_neg), axis=0)) / (w0_ + np.sum(w_pos + w_neg, axis=0))
+    pick = np.argsort(np.abs(centroid), kind="stable")[:2 * n]
+    return lam[pick], float(np.max(np.abs(centroid[pick])))
+
+
+def stability(rom: PolyRom, point: HbPoint, settings: HbSettings | None = None,
+              ev: Evaluation | None = None) -> HbPoint:
+    """Fill in the point's Floquet exponents, multipliers and verdict (Hill's method)."""
+    settings = settings or HbSettings()
+    lam, _ = hill(rom, point.c, point.omega, point.w0, ev)
+    T = 2 * np.pi / point.omega
+    point.exponents = lam
+    point.multipliers = np.exp(lam * T)
+    point.stable = bool(np.max(lam.real) * T < settings.stability_margin)
+    return point
+
+
+def floquet_by_shooting(rom: PolyRom, point: HbPoint, steps: int | None = None) -> np.ndarray:
+    """Floquet multipliers from one period of the variational equations (:mod:`gmm.dynamics`,
+    RK4) started on the HB orbit: the independent check of Hill's method."""
+    from .dynamics import DynamicsSettings, integrate, steps_per_period
+
+    steps = steps or steps_per_period(rom, point.omega, DynamicsSettings())
+    _, _, _, Phi = integrate(rom, point.omega, point.w0, point.x0, 0.0, 1, steps, store=False, variational=True)
+    return np.linalg.eigvals(Phi)
+
+
+def solve(rom: PolyRom, omega: float, w0: float, c0: np.ndarray | None = None,
+          settings: HbSettings | None = None, *, with_stability: bool = True) -> HbPoint:
+    """The periodic orbit at (Omega, w0) by harmonic balance from c0 (default the linear orbit).
+
+    With ``settings.harmonics == 0`` the number of harmonics starts at ``h_min`` (or c0's) and
+    is raised until :func:`energy_ratio` < ``energy_tol`` (or ``h_max``).
+    """
+    settings = settings or HbSettings()
+    H = settings.harmonics or max(settings.h_min, (len(c0) - 1) // 2 if c0 is not None else 0)
+    c = linear_coefficients(rom, omega, w0, H) if c0 is None else resize(np.asarray(c0, float), H)
+    while True:
+        c, ok, res, it = newton(rom, c, omega, w0, settings)
+        er = energy_ratio(rom, c, omega)
+        if settings.harmonics or not ok or er < settings.energy_tol or H >= settings.h_max:
+            break
+        H = min(H + max(1, H // 4), settings.h_max)
+        c = resize(c, H)
+    pt = HbPoint(omega, w0, c, ok, res, it, er)
+    if with_stability and ok:
+        stability(rom, pt, settings)
+    return pt
+
+
+# --------------------------------------------------------------------------- measures
+
+
+@lru_cache(maxsize=64)
+def _fine_basis(H: int, m: int = 512):
+    E, _, _, _, _ = basis(H, m)
+    return E
+
+
+def tip_signal(rom: PolyRom, c: np.ndarray, m: int = 512) -> np.ndarray:
+    """The response point tip(q(tau)) at m equally spaced times over one period."""
+    H = (len(c) - 1) // 2
+    return rom.tip(_fine_basis(H, m) @ c)
+
+
+def _refined_extreme(y: np.ndarray, sign: float) -> float:
+    """sign * max(sign * y) of a periodic sampled signal, refined by a parabola through the
+    largest sample and its neighbours (the signal is a smooth trigonometric polynomial)."""
+    s = sign * y
+    i = int(np.argmax(s))
+    a, b, d = s[i - 1], s[i], s[(i + 1) % len(s)]
+    den = a - 2 * b + d
+    peak = b - 0.125 * (d - a) ** 2 / den if den < 0 else b
+    return float(sign * peak)
+
+
+def tip_amplitude(rom: PolyRom, c: np.ndarray) -> tuple[float, float]:
+    """(amplitude, mean) of the response point: half peak-to-peak and mid-range of tip(q(t)),
+    the measures of :func:`gmm.dynamics.fine_extrema`."""
+    y = tip_signal(rom, c)
+    hi, lo = _refined_extreme(y, 1.0), _refined_extreme(y, -1.0)
+    return 0.5 * (hi - lo), 0.5 * (hi + lo)
+
+
+def max_slope(rom: PolyRom, c: np.ndarray) -> float:
+    """Largest beam slope over the orbit (sampled at the AFT times and a fine grid)."""
+    H = (len(c) - 1) // 2
+    return rom.max_slope(_fine_basis(H, 128) @ c)

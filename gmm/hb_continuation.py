@@ -1,0 +1,598 @@
+"""Response curves by harmonic balance: pseudo-arclength continuation in Omega or w0 through folds,
+Hill stability of every point, exact folds by a bordered solve, Neimark-Sacker / period-doubling
+detection, and the up and down sweeps of :mod:`gmm.sweep` read off the traced curve.
+
+The unknowns z = (c, lam) are the HB coefficients (:mod:`gmm.hb`) and the parameter lam (Omega or
+w0). A step predicts z + ds tau along the unit tangent tau and corrects by Newton on
+R(c; lam) = 0, tau . W^2 (z - z_pred) = 0 (metric W: c relative to |c|, lam relative to the
+curve's range). The step grows after quick corrections and shrinks after slow ones or when the
+tangent turns by more than ``max_turn``; a fold is where the lam-component of tau changes sign.
+
+Fold (jump) points are then located exactly by Newton on the minimally extended system
+(Govaerts, *Numerical methods for bifurcations of dynamical equilibria*, SIAM 2000, ch. 4):
+R(c; lam) = 0 and g(c; lam) = 0, where g comes from the bordered system
+
+    [ J   b ] [v]   [0]
+    [ d^T 0 ] [g] = [1]
+
+and vanishes exactly where J = dR/dc is singular; dg/dz = -w^T (dJ/dz) v with the left vector w
+of the transposed system, evaluated as a central difference of the analytic Jacobian along v.
+
+Stability changes that are not folds (an exponent pair crossing the imaginary axis: a
+Neimark-Sacker bifurcation; an exponent with Im lambda = Omega/2, i.e. a multiplier through -1:
+period doubling) are located by regula falsi on the largest real part of the Floquet exponents
+along the branch between the two points that bracket them.
+
+A sweep (what a slow experiment sees) follows one stable stretch of the curve until it ends at a
+fold or a loss of stability, then jumps to the stable orbit at the next value (if several coexist,
+the one the ROM settles on in time, by :func:`gmm.dynamics.settle_and_shoot`) -- the rules of
+:mod:`gmm.sweep`, whose shooting results these reproduce (``tests/test_hb.py``).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from validate.results import Provenance, SweepResult
+
+from . import hb
+from .hb import HbPoint, HbSettings
+from .rom import PolyRom
+
+
+@dataclass(frozen=True)
+class ContinuationSettings:
+    """Step control of the pseudo-arclength continuation (metric units: c relative to |c|, the
+    parameter relative to the traced range).
+
+    ds, ds_min, ds_max : first, smallest and largest step.
+    max_turn : largest angle (rad) between consecutive tangents; a larger turn halves the step
+        (keeps the polyline fine at folds so every crossing of a sweep value is seen).
+    max_corrector : Newton iterations per corrector.
+    max_points : points per curve.
+    """
+
+    ds: float = 0.02
+    ds_min: float = 1e-6
+    ds_max: float = 0.12
+    max_turn: float = 0.25
+    max_corrector: int = 8
+    max_points: int = 3000
+
+
+@dataclass
+class Curve:
+    """A traced response curve: points in the order traced (``points``), the lam-component of
+    the unit tangent at each, folds and other bifurcations (each a dict with "at", "kind" and
+    the index of the curve point inserted there), and why the trace ``ended``."""
+
+    parameter: str
+    fixed: float
+    points: list = field(default_factory=list)
+    tangent_lam: list = field(default_factory=list)
+    folds: list = field(default_factory=list)
+    bifurcations: list = field(default_factory=list)
+    ended: str = ""
+    wall_time: float = 0.0
+
+    @property
+    def lam(self) -> np.ndarray:
+        return np.array([_lam(self.parameter, p) for p in self.points])
+
+    @property
+    def stable(self) -> np.ndarray:
+        return np.array([bool(p.stable) for p in self.points])
+
+    @property
+    def H(self) -> int:
+        return max(p.H for p in self.points)
+
+
+def _lam(parameter: str, p: HbPoint) -> float:
+    return p.omega if parameter == "omega" else p.w0
+
+
+def _ow(parameter: str, lam: float, fixed: float) -> tuple[float, float]:
+    return (lam, fixed) if parameter == "omega" else (fixed, lam)
+
+
+_DEBUG = False
+
+
+class _Problem:
+    """R(z), its Jacobian and the metric for one parameter at a given H."""
+
+    def __init__(self, rom: PolyRom, parameter: str, fixed: float, lam_scale: float):
+        self.rom, self.parameter, self.fixed, self.lam_scale = rom, parameter, fixed, lam_scale
+
+    def eval(self, c, lam, H, jacobian=True):
+        om, w0 = _ow(self.parameter, lam, self.fixed)
+        ev = hb.system(self.rom, H).evaluate(c.reshape(2 * H + 1, self.rom.n), om, w0, jacobian=jacobian)
+        if jacobian:
+            ev.R_lam = ev.R_omega if self.parameter == "omega" else ev.R_w0
+        return ev
+
+    def weights(self, c) -> np.ndarray:
+        wc = 1.0 / max(float(np.linalg.norm(c)), 1e-300)
+        return np.concatenate([np.full(c.size, wc), [1.0 / self.lam_scale]])
+
+    def point(self, c, lam, H, ok=True, it=0, res=0.0) -> HbPoint:
+        om, w0 = _ow(self.parameter, lam, self.fixed)
+        c = np.asarray(c, float).reshape(2 * H + 1, self.rom.n)
+        return HbPoint(om, w0, c, ok, res, it, hb.energy_ratio(self.rom, c, om))
+
+
+def _tangent(ev, tau_prev, W) -> np.ndarray:
+    m = ev.J.shape[0]
+    A = np.zeros((m + 1, m + 1))
+    A[:m, :m] = ev.J
+    A[:m, m] = ev.R_lam.ravel()
+    A[m] = tau_prev * W * W
+    t = np.linalg.solve(A, np.concatenate([np.zeros(m), [1.0]]))
+    return t / np.linalg.norm(t * W)
+
+
+def _correct(prob: _Problem, z_pred, tau, W, H, max_it, tol=1e-9):
+    """Newton on R = 0 with the arclength condition through z_pred; (z, ev, iterations) or None."""
+    z = z_pred.copy()
+    m = z.size - 1
+    A = np.zeros((m + 1, m + 1))
+    for it in range(1, max_it + 1):
+        ev = prob.eval(z[:-1], z[-1], H)
+        A[:m, :m] = ev.J
+        A[:m, m] = ev.R_lam.ravel()
+        A[m] = tau * W * W
+        G = np.concatenate([ev.R.ravel(), [np.dot(tau * W * W, z - z_pred)]])
+        try:
+            dz = np.linalg.solve(A, -G)
+        except np.linalg.LinAlgError:
+            return None
+        if not np.all(np.isfinite(dz)):
+            return None
+        z = z + dz
+        if np.linalg.norm(dz * W) < tol:
+            ev = prob.eval(z[:-1], z[-1], H)
+            return z, ev, it
+    return None
+
+
+# --------------------------------------------------------------------------- folds (bordered solve)
+
+
+def locate_fold(rom: PolyRom, parameter: str, fixed: float, c, lam: float, *, tol: float = 1e-12,
+                max_it: int = 30):
+    """The fold (turning point of lam) near (c, lam) by Newton on the minimally extended system
+    R(c; lam) = 0, g(c; lam) = 0 (see the module docstring).
+
+    Returns (c, lam, converged, iterations)."""
+    H = (len(c) - 1) // 2
+    prob = _Problem(rom, parameter, fixed, 1.0)
+    c = np.asarray(c, float).ravel().copy()
+    m = c.size
+    ev = prob.eval(c, lam, H)
+    U, _, Vt = np.linalg.svd(ev.J)
+    b, d = U[:, -1], Vt[-1]
+    Bm = np.zeros((m + 1, m + 1))
+    Bm[:m, m], Bm[m, :m] = b, d
+    Nm = np.zeros((m + 1, m + 1))
+    rhs = np.concatenate([np.zeros(m), [1.0]])
+    for it in range(1, max_it + 1):
+        Bm[:m, :m] = ev.J
+        vg = np.linalg.solve(Bm, rhs)
+        wg = np.linalg.solve(Bm.T, rhs)
+        v, g, w = vg[:m], vg[m], wg[:m]
+        eps = 1e-6 * max(np.linalg.norm(c), 1e-300) / np.linalg.norm(v)
+        ep, em = prob.eval(c + eps * v, lam, H), prob.eval(c - eps * v, lam, H)
+        g_c = -((ep.J - em.J).T @ w) / (2 * eps)
+        g_l = -float(w @ (ep.R_lam - em.R_lam).ravel()) / (2 * eps)
+        Nm[:m, :m] = ev.J
+        Nm[:m, m] = ev.R_lam.ravel()
+        Nm[m, :m], Nm[m, m] = g_c, g_l
+        dz = np.linalg.solve(Nm, -np.concatenate([ev.R.ravel(), [g]]))
+        c, lam = c + dz[:m], lam + dz[m]
+        ev = prob.eval(c, lam, H)
+        if abs(dz[m]) <= tol * max(abs(lam), 1e-300) and np.linalg.norm(dz[:m]) <= 1e3 * tol * np.linalg.norm(c):
+            return c.reshape(2 * H + 1, rom.n), float(lam), True, it
+    return c.reshape(2 * H + 1, rom.n), float(lam), False, max_it
+
+
+# --------------------------------------------------------------------------- other bifurcations
+
+
+def _critical_exponent(p: HbPoint) -> complex:
+    return complex(p.exponents[int(np.argmax(p.exponents.real))])
+
+
+def classify(p_stable: HbPoint, p_unstable: HbPoint) -> str:
+    """Kind of the stability change between two points, from the exponent that crossed:
+    "period-doubling" (Im lambda = Omega/2: a multiplier through -1), "neimark-sacker" (a complex
+    pair), or "branch point" (a real exponent, i.e. a multiplier through +1, without a fold)."""
+    lam = _critical_exponent(p_unstable)
+    half = 0.5 * p_unstable.omega
+    if abs(abs(lam.imag) - half) < 1e-6 * half:
+        return "period-doubling"
+    if abs(lam.imag) > 1e-8 * p_unstable.omega:
+        return "neimark-sacker"
+    return "branch point"
+
+
+def _locate_crossing(rom, prob: _Problem, pa: HbPoint, pb: HbPoint, settings: HbSettings, it_max: int = 12):
+    """Where max Re(lambda) crosses 0 between curve points pa and pb (regula falsi along the chord,
+    each trial point corrected onto the curve). Returns the HbPoint there, or None."""
+    H = max(pa.H, pb.H)
+    za = np.concatenate([hb.resize(pa.c, H).ravel(), [_lam(prob.parameter, pa)]])
+    zb = np.concatenate([hb.resize(pb.c, H).ravel(), [_lam(prob.parameter, pb)]])
+    chord = zb - za
+    W = prob.weights(za[:-1])
+    fa, fb = float(np.max(pa.exponents.real)), float(np.max(pb.exponents.real))
+    sa, sb, side = 0.0, 1.0, 0
+    best = None
+    for _ in range(it_max):
+        s = (sa * fb - sb * fa) / (fb - fa)
+        out = _correct(prob, za + s * chord, chord / np.linalg.norm(chord * W), W, H, 8)
+        if out is None:
+            return best
+        z, ev, it = out
+        p = prob.point(z[:-1], z[-1], H, True, it)
+        hb.stability(rom, p, settings, ev)
+        f = float(np.max(p.exponents.real))
+        best = p
+        if abs(f) * 2 * np.pi / p.omega < 1e-10:
+            return p
+        if (f > 0) == (fb > 0):
+            sb, fb = s, f
+            if side == 1:
+                fa *= 0.5
+            side = 1
+        else:
+            sa, fa = s, f
+            if side == -1:
+                fb *= 0.5
+            side = -1
+    return best
+
+
+# --------------------------------------------------------------------------- tracing
+
+
+def trace(rom: PolyRom, parameter: str, fixed: float, lam_start: float, lam_end: float, *,
+          c0=None, settings: HbSettings | None = None, cont: ContinuationSettings | None = None,
+          lam_scale: float | None = None) -> Curve:
+    """Trace the HB response curve from lam_start towards lam_end (either order) until lam
+    leaves the interval between them, through folds; Hill stability at every point, folds
+    located exactly and inserted into the curve, and other stability changes located and
+    classified.
+
+    Parameters
+    ----------
+    parameter : "omega" (w0 = ``fixed``) or "w0" (Omega = ``fixed``).
+    c0 : ndarray (2H+1, n), optional
+        Start coefficients at lam_start (default the linear orbit, H by the energy test).
+    """
+    settings = settings or HbSettings()
+    cont = cont or ContinuationSettings()
+    t_start = time.perf_counter()
+    lo, hi = min(lam_start, lam_end), max(lam_start, lam_end)
+    direction = 1.0 if lam_end >= lam_start else -1.0
+    prob = _Problem(rom, parameter, fixed, lam_scale or (hi - lo))
+    curve = Curve(parameter, fixed)
+    om, w0 = _ow(parameter, lam_start, fixed)
+    p = hb.solve(rom, om, w0, c0, settings)
+    if not p.converged:
+        curve.ended = "no orbit at the start"
+        return curve
+    H = p.H
+    z = np.concatenate([p.c.ravel(), [lam_start]])
+    W = prob.weights(z[:-1])
+    ev = prob.eval(z[:-1], z[-1], H)
+    dcdl = np.linalg.solve(ev.J, -ev.R_lam.ravel())
+    tau = np.concatenate([dcdl, [1.0]]) * direction
+    tau /= np.linalg.norm(tau * W)
+    hb.stability(rom, p, settings, ev)
+    curve.points.append(p)
+    curve.tangent_lam.append(float(tau[-1]))
+    ds = cont.ds
+    while len(curve.points) < cont.max_points:
+        W = prob.weights(z[:-1])
+        tau = tau / np.linalg.norm(tau * W)          # unit length in the metric of this point
+        out = None
+        while ds >= cont.ds_min:
+            out = _correct(prob, z + ds * tau, tau, W, H, cont.max_corrector)
+            if out is not None:
+                t_new = _tangent(out[1], tau, W)
+                turn = np.arccos(np.clip(np.dot(t_new * W, tau * W) / np.linalg.norm(t_new * W), -1.0, 1.0))
+                if turn <= cont.max_turn or ds <= 4 * cont.ds_min:
+                    break
+            out = None
+            ds *= 0.5
+        if out is None:
+            curve.ended = "step too small"
+            break
+        z_new, ev, it = out
+        pn = prob.point(z_new[:-1], z_new[-1], H, True, it)
+        if not settings.harmonics and pn.energy_ratio > settings.energy_tol and H < settings.h_max:
+            # more harmonics needed here: refine H and redo the step from the last point
+            H = min(H + max(1, H // 4), settings.h_max)
+            z = np.concatenate([hb.resize(curve.points[-1].c, H).ravel(), [z[-1]]])
+            tau = np.concatenate([hb.resize(tau[:-1].reshape(-1, rom.n), H).ravel(), [tau[-1]]])
+            W = prob.weights(z[:-1])
+            tau /= np.linalg.norm(tau * W)
+            continue
+        hb.stability(rom, pn, settings, ev)
+        prev, tau_prev = curve.points[-1], tau
+        tau = t_new
+        if tau[-1] * tau_prev[-1] < 0:
+            _add_fold(rom, prob, curve, prev, pn, settings)
+        elif bool(prev.stable) != bool(pn.stable):
+            _add_bifurcation(rom, prob, curve, prev, pn, settings)
+        curve.points.append(pn)
+        curve.tangent_lam.append(float(tau[-1]))
+        z = z_new
+        ds = min(ds * (2.0 if it <= 2 else 1.3 if it <= 3 else 0.6), cont.ds_max)
+        if _DEBUG: print('step', len(curve.points), round(z[-1], 5), 'it', it, 'ds', ds, 'H', H)
+        if not lo <= z[-1] <= hi:
+            curve.ended = "left the range"
+            break
+    else:
+        curve.ended = "max_points"
+    curve.wall_time = time.perf_counter() - t_start
+    return curve
+
+
+def _add_fold(rom, prob, curve: Curve, pa: HbPoint, pb: HbPoint, settings):
+    """Locate the fold between pa and pb exactly and insert it into the curve."""
+    H = max(pa.H, pb.H)
+    lam_a, lam_b = _lam(prob.parameter, pa), _lam(prob.parameter, pb)
+    c_mid = 0.5 * (hb.resize(pa.c, H) + hb.resize(pb.c, H))
+    c, lam, ok, it = locate_fold(rom, prob.parameter, prob.fixed, c_mid, 0.5 * (lam_a + lam_b))
+    if not ok:
+        # fall back on the chord's midpoint; the fold is still bracketed by pa, pb
+        c, lam = c_mid, 0.5 * (lam_a + lam_b)
+    pf = prob.point(c, lam, H, True, it)
+    hb.stability(rom, pf, settings)
+    amp, _ = hb.tip_amplitude(rom, pf.c)
+    curve.points.append(pf)
+    curve.tangent_lam.append(0.0)
+    curve.folds.append({"at": float(lam), "kind": "fold", "index": len(curve.points) - 1, "amplitude": amp,
+                        "exact": bool(ok), "iterations": it})
+
+
+def _add_bifurcation(rom, prob, curve: Curve, pa: HbPoint, pb: HbPoint, settings):
+    st, un = (pa, pb) if pa.stable else (pb, pa)
+    kind = classify(st, un)
+    pc = _locate_crossing(rom, prob, pa, pb, settings)
+    if pc is None:
+        pc = pb
+    amp, _ = hb.tip_amplitude(rom, pc.c)
+    curve.points.append(pc)
+    curve.tangent_lam.append(curve.tangent_lam[-1])
+    curve.bifurcations.append({"at": float(_lam(prob.parameter, pc)), "kind": kind, "index": len(curve.points) - 1,
+                               "amplitude": amp, "exponent": [float(_critical_exponent(un).real),
+                                                              float(_critical_exponent(un).imag)]})
+
+
+# --------------------------------------------------------------------------- sweeps from the curve
+
+
+@dataclass
+class _Solution:
+    value: float
+    point: HbPoint
+    position: float          # position along the curve: segment index + fraction
+    amplitude: float
+    mean: float
+    slope: float
+
+
+def solutions_at(rom: PolyRom, curve: Curve, value: float, settings: HbSettings | None = None) -> list:
+    """Every orbit of the curve at parameter ``value``: the crossings of the traced polyline,
+    corrected by Newton at fixed parameter, with Hill stability."""
+    settings = settings or HbSettings()
+    lam = curve.lam
+    out = []
+    for i in range(len(lam) - 1):
+        a, b = lam[i] - value, lam[i + 1] - value
+        if a == 0 or a * b < 0 or (b == 0 and i == len(lam) - 2):
+            f = 0.0 if a == 0 else (1.0 if b == 0 else a / (a - b))
+            pa, pb = curve.points[i], curve.points[i + 1]
+            H = max(pa.H, pb.H)
+            c = (1 - f) * hb.resize(pa.c, H) + f * hb.resize(pb.c, H)
+            om, w0 = _ow(curve.parameter, value, curve.fixed)
+            c, ok, res, it = hb.newton(rom, c, om, w0, settings)
+            if not ok:
+                continue
+            p = HbPoint(om, w0, c, ok, res, it, hb.energy_ratio(rom, c, om))
+            hb.stability(rom, p, settings)
+            if any(np.linalg.norm(hb.resize(s.point.c, H) - c) < 1e-7 * np.linalg.norm(c) for s in out):
+                continue
+            amp, mean = hb.tip_amplitude(rom, c)
+            out.append(_Solution(value, p, i + f, amp, mean, hb.max_slope(rom, c)))
+    return out
+
+
+def _events(curve: Curve) -> list[tuple[float, float, str]]:
+    """(position, parameter value, reason) where a stable stretch of the curve ends: the folds and
+    the located bifurcations (points inserted into the curve), and any other change of stability
+    between consecutive points (position i + 1/2)."""
+    ev = [(float(f["index"]), f["at"], "fold") for f in curve.folds]
+    ev += [(float(b["index"]), b["at"], "loss of stability") for b in curve.bifurcations]
+    marked = {int(e[0]) for e in ev}
+    st, lam = curve.stable, curve.lam
+    for i in range(len(st) - 1):
+        if st[i] != st[i + 1] and i not in marked and i + 1 not in marked:
+            ev.append((i + 0.5, float(0.5 * (lam[i] + lam[i + 1])), "loss of stability"))
+    return sorted(ev)
+
+
+def _connected(curve: Curve, events, s0: float, s1: float) -> bool:
+    """No event and no unstable point of the curve between positions s0 and s1."""
+    a, b = min(s0, s1), max(s0, s1)
+    if any(a < e[0] < b for e in events):
+        return False
+    st = curve.stable
+    return all(st[k] for k in range(int(np.ceil(a)), int(np.floor(b)) + 1))
+
+
+def _pick_start(rom, sols, value, parameter, fixed):
+    """The stable orbit a sweep starts on: nearest the linear orbit (as shooting from the linear
+    orbit picks it)."""
+    stable = [s for s in sols if s.point.stable]
+    if not stable:
+        return None
+    om, w0 = _ow(parameter, value, fixed)
+    lin = hb.linear_coefficients(rom, om, w0, 1)
+    return min(stable, key=lambda s: np.linalg.norm(hb.resize(s.point.c, 1) - lin))
+
+
+def _settled_choice(rom, last: _Solution, stable: list, value, parameter, fixed):
+    """Of several stable orbits at ``value``, the one the ROM settles on in time from the last
+    orbit of the sweep (time integration with shooting, :func:`gmm.dynamics.settle_and_shoot`)."""
+    from .dynamics import _scaled_norm, settle_and_shoot
+
+    om, w0 = _ow(parameter, value, fixed)
+    orbit, periods = settle_and_shoot(rom, om, w0, last.point.x0, first_shot=False)
+    return min(stable, key=lambda s: _scaled_norm(s.point.x0 - orbit.x, om)), periods
+
+
+def sweep_from_curve(rom: PolyRom, curve: Curve, values, direction: str, grid: dict | None = None,
+                     settings: HbSettings | None = None):
+    """The sweep along ``values`` (in the order given) that follows a stable stretch of the curve
+    and jumps where it ends.
+
+    Returns (points, jump details, warnings); ``grid`` caches :func:`solutions_at` per value
+    (the up and the down sweep share it)."""
+    grid = {} if grid is None else grid
+    events = _events(curve)
+    tl = np.array(curve.tangent_lam)
+    pts, details, warnings = [], [], []
+    cur = None
+    for k, v in enumerate(values):
+        if v not in grid:
+            grid[v] = solutions_at(rom, curve, v, settings)
+        sols = grid[v]
+        stable = [s for s in sols if s.point.stable]
+        if cur is None:
+            cur = _pick_start(rom, sols, v, curve.parameter, curve.fixed)
+            if cur is None:
+                warnings.append(f"{rom.name}: no stable HB orbit at {curve.parameter} = {v:g} to start from")
+                return pts, details, warnings
+            pts.append((cur, "start"))
+            continue
+        conn = [s for s in stable if _connected(curve, events, cur.position, s.position)]
+        if conn:
+            cur = min(conn, key=lambda s: abs(s.position - cur.position))
+            pts.append((cur, "continuation"))
+            continue
+        # the stretch ends between the last value and v: the first event from cur towards v
+        i = int(np.clip(round(cur.position), 0, len(tl) - 1))
+        sign = np.sign(tl[i]) if tl[i] != 0 else 1.0
+        forward = sign * np.sign(v - cur.value) >= 0
+        ahead = [e for e in events if (e[0] > cur.position if forward else e[0] < cur.position)]
+        ev = (min(ahead, key=lambda e: abs(e[0] - cur.position)) if ahead else (cur.position, cur.value,
+                                                                                 "end of the traced curve"))
+        if not stable:
+            warnings.append(f"{rom.name}: no stable HB orbit at {curve.parameter} = {v:g} after the "
+                            f"{ev[2]} at {ev[1]:.6g}")
+            return pts, details, warnings
+        settled = 0
+        if len(stable) == 1:
+            new = stable[0]
+        else:
+            new, settled = _settled_choice(rom, cur, stable, v, curve.parameter, curve.fixed)
+        details.append({"at": float(ev[1]), "next": float(v), "reason": ev[2], "amplitude_before": cur.amplitude,
+                        "amplitude_after": new.amplitude, "kind": "down" if new.amplitude < cur.amplitude else "up",
+                        "settle_periods": settled})
+        cur = new
+        pts.append((cur, "jump"))
+    return pts, details, warnings
+
+
+def _result(rom, curve: Curve, values, direction, pts, details, warnings, wall, provenance, settings,
+            credible_slope) -> SweepResult:
+    sols = [p for p, _ in pts]
+    slopes = np.array([s.slope for s in sols])
+    n = rom.n
+    lam = curve.lam
+    amp_curve = [hb.tip_amplitude(rom, p.c) for p in curve.points]
+    info = {"method": "hb", "stable": [bool(s.point.stable) for s in sols], "max_slope": slopes.tolist(),
+            "credible": (slopes <= credible_slope).tolist(), "credible_slope": credible_slope,
+            "max_floquet_modulus": [s.point.max_multiplier for s in sols], "how": [h for _, h in pts],
+            "x0": [s.point.x0.tolist() for s in sols], "jump_details": details, "modes": n, "wall_time": wall,
+            "harmonics": curve.H, "harmonics_per_point": [s.point.H for s in sols],
+            "energy_ratio": [s.point.energy_ratio for s in sols], "energy_tol": settings.energy_tol,
+            "folds": [{k: f[k] for k in ("at", "kind", "amplitude", "exact")} for f in curve.folds],
+            "bifurcations": [{k: b[k] for k in ("at", "kind", "amplitude", "exponent")} for b in curve.bifurcations],
+            "curve": {"values": lam.tolist(), "amplitude": [a for a, _ in amp_curve],
+                      "mean": [m for _, m in amp_curve], "stable": curve.stable.tolist(),
+                      "harmonics": [p.H for p in curve.points], "ended": curve.ended}}
+    if np.any(slopes > credible_slope):
+        bad = np.asarray(values)[: len(slopes)][slopes > credible_slope]
+        warnings = list(warnings) + [
+            f"{rom.name}: slopes reach {slopes.max():.2f} rad (> {credible_slope:g} rad) at {curve.parameter} = "
+            f"{bad.min():g}..{bad.max():g}: outside the range where the cubic truncation of the ROM is credible"]
+    prov = provenance or Provenance(case_name=str(rom.info.get("case", "")),
+                                    case_hash=str(rom.info.get("case_hash", "")), model=rom.name)
+    prov = Provenance(case_name=prov.case_name, case_hash=prov.case_hash, model=prov.model,
+                      settings={**prov.settings, "parameter": curve.parameter, "modes": n, "method": "hb",
+                                "harmonics": curve.H, "energy_tol": settings.energy_tol})
+    vals = np.asarray(values, float)[: len(sols)]
+    return SweepResult(parameter=curve.parameter, direction=direction, values=vals,
+                       amplitude=np.array([s.amplitude for s in sols]), mean=np.array([s.mean for s in sols]),
+                       fixed=float(curve.fixed), provenance=prov, jumps=tuple(d["at"] for d in details),
+                       warnings=tuple(warnings), info=info)
+
+
+def hb_sweeps(rom: PolyRom, parameter: str, fixed: float, lo: float, hi: float, points: int,
+              directions=("up", "down"), *, settings: HbSettings | None = None,
+              cont: ContinuationSettings | None = None, provenance: Provenance | None = None,
+              credible_slope: float | None = None) -> tuple[dict, Curve]:
+    """Up and/or down sweeps over ``points`` equally spaced values of ``parameter`` in [lo, hi]
+    from one traced HB curve (padded by half a step on each side).
+
+    Returns ({direction: SweepResult}, Curve). Each SweepResult has the fields and ``info`` keys of
+    :func:`gmm.sweep.sweep` (``jump_details`` with "reason" "fold" / "loss of stability") plus
+    "method" = "hb", "harmonics", "energy_ratio", "folds", "bifurcations" and "curve" (the whole
+    traced curve: values, amplitude, mean, stable), so either method can draw a response curve.
+    """
+    from .rom import CREDIBLE_SLOPE
+
+    settings = settings or HbSettings()
+    credible_slope = CREDIBLE_SLOPE if credible_slope is None else credible_slope
+    values = np.linspace(lo, hi, points)
+    pad = 0.5 * (hi - lo) / max(points - 1, 1)
+    with hb.single_threaded():
+        t0 = time.perf_counter()
+        lo_pad = lo - pad if parameter == "omega" or lo - pad > 0 else 0.5 * lo
+        curve = trace(rom, parameter, fixed, lo_pad, hi + pad, settings=settings, cont=cont)
+        t_curve = time.perf_counter() - t0
+        grid: dict = {}
+        out = {}
+        for d in directions:
+            t1 = time.perf_counter()
+            vals = values if d == "up" else values[::-1]
+            pts, details, warns = sweep_from_curve(rom, curve, vals, d, grid, settings)
+            if curve.ended not in ("left the range",):
+                warns = list(warns) + [f"{rom.name}: HB continuation ended early ({curve.ended}) at "
+                                       f"{parameter} = {curve.lam[-1]:g}" if curve.points else
+                                       f"{rom.name}: HB continuation found no orbit at the start"]
+            share = t_curve / len(directions)
+            out[d] = _result(rom, curve, vals, d, pts, details, warns, share + time.perf_counter() - t1,
+                             provenance, settings, credible_slope)
+    return out, curve
+
+
+def frequency_response(case, model: str, w0: float, omega_range: tuple[float, float], points: int = 100, *,
+                       direction: str = "up", modes: int | None = None, terms: str = "both",
+                       settings: HbSettings | None = None) -> SweepResult:
+    """The frequency sweep of a case's ROM by harmonic balance: case, model, w0 and Omega range in,
+    :class:`validate.results.SweepResult` out (``info["curve"]`` the whole curve with its unstable
+    branches, ``info["folds"]`` the exact folds). ``direction`` "up" or "down"."""
+    from .models import build_rom
+
+    rom = build_rom(case, model, modes, terms)
+    lo, hi = omega_range
+    res, _ = hb_sweeps(rom, "omega", w0, lo, hi, points, (direction,), settings=settings,
+                       credible_slope=getattr(getattr(case, "rom", None), "credible_slope", None))
+    return res[direction]
