@@ -45,6 +45,7 @@ import contextlib
 from dataclasses import dataclass, field
 from functools import lru_cache
 
+import numba
 import numpy as np
 
 from .rom import PolyRom
@@ -59,17 +60,21 @@ class HbSettings:
     energy_tol : largest admissible energy fraction in the highest retained harmonic.
     tol : Newton convergence, |dc| <= tol (|c| + atol) with atol tiny.
     max_newton : Newton iterations per solve.
-    stability_margin : a Floquet exponent with Re lambda > margin / T counts as unstable (the
-        same 1e-9 on |mu| as :attr:`gmm.dynamics.Orbit.stable`).
+    stability_margin : a multiplier with |mu| > 1 + margin counts as unstable (the 1e-9 of
+        :attr:`gmm.dynamics.Orbit.stable`).
+    stability : "floquet" (monodromy of the variational equations along the HB orbit, RK4 as in
+        shooting: the default, 3 to 5 times faster than Hill's eigenproblem for 4 to 8 modes),
+        "hill" (Hill's method with eigenvector sorting), or "both".
     """
 
     harmonics: int = 0
     h_min: int = 3
     h_max: int = 40
-    energy_tol: float = 1e-10
+    energy_tol: float = 1e-7
     tol: float = 1e-11
     max_newton: int = 20
     stability_margin: float = 1e-9
+    stability: str = "floquet"
 
 
 def single_threaded():
@@ -353,12 +358,18 @@ class HbSystem:
         r_w0 = -omega**2 * self.cos_tau[:, None] * forcing
         return Evaluation(R, J, self.P @ r_om, self.P @ r_w0, (Kt, Ct, Mt))
 
-    def hill_matrices(self, ev: Evaluation, omega: float) -> tuple[np.ndarray, np.ndarray]:
-        """D1, D2 of Hill's quadratic eigenproblem (J + lambda D1 + lambda^2 D2) p = 0."""
-        _, Ct, Mt = ev.tangents
-        D1 = _assemble(self.P, [(Ct, self.E), (2 * omega * Mt, self.E1)])
-        D2 = _assemble(self.P, [(Mt, self.E)])
-        return D1, D2
+    def hill_matrices(self, ev: Evaluation, omega: float, Hs: int | None = None):
+        """J, D1, D2 of Hill's quadratic eigenproblem (J + lambda D1 + lambda^2 D2) p = 0 for
+        perturbations p with Hs <= H harmonics (default H: then J = dR/dc). The coefficients
+        Kt, Ct, Mt come from the full orbit; the projection stays exact (products have at most
+        2H + Hs <= 3H harmonics)."""
+        Kt, Ct, Mt = ev.tangents
+        k = 2 * (self.H if Hs is None else min(Hs, self.H)) + 1
+        E, E1, E2, P = self.E[:, :k], self.E1[:, :k], self.E2[:, :k], self.P[:k]
+        J = ev.J if k == self.Nh else _assemble(P, [(Kt, E), (omega * Ct, E1), (omega**2 * Mt, E2)])
+        D1 = _assemble(P, [(Ct, E), (2 * omega * Mt, E1)])
+        D2 = _assemble(P, [(Mt, E)])
+        return J, D1, D2
 
 
 _SYSTEMS: dict[tuple[int, int], tuple[PolyRom, HbSystem]] = {}
@@ -456,6 +467,7 @@ class HbPoint:
     exponents: np.ndarray | None = None
     multipliers: np.ndarray | None = None
     stable: bool | None = None
+    hill_exponents: np.ndarray | None = None
 
     @property
     def H(self) -> int:
@@ -515,7 +527,8 @@ def newton(rom: PolyRom, c0: np.ndarray, omega: float, w0: float, settings: HbSe
     return c, False, res, settings.max_newton
 
 
-def hill(rom: PolyRom, c: np.ndarray, omega: float, w0: float, ev: Evaluation | None = None):
+def hill(rom: PolyRom, c: np.ndarray, omega: float, w0: float, ev: Evaluation | None = None,
+         Hs: int | None = None):
     """Floquet exponents (2n,) of the orbit c by Hill's method with eigenvector sorting.
 
     Returns
@@ -530,19 +543,20 @@ def hill(rom: PolyRom, c: np.ndarray, omega: float, w0: float, ev: Evaluation | 
     sysm = system(rom, H)
     if ev is None or ev.tangents is None:
         ev = sysm.evaluate(c, omega, w0)
-    D1, D2 = sysm.hill_matrices(ev, omega)
-    m = sysm.size
+    J, D1, D2 = sysm.hill_matrices(ev, omega, Hs)
+    m = len(J)
+    Hs = (m // n - 1) // 2
     A = np.zeros((2 * m, 2 * m))
     A[:m, m:] = np.eye(m)
-    A[m:] = -np.linalg.solve(D2, np.hstack([ev.J, D1]))
+    A[m:] = -np.linalg.solve(D2, np.hstack([J, D1]))
     lam, V = np.linalg.eig(A)
-    p = V[:m].reshape(2 * H + 1, n, -1)                         # real-basis components per eigenvector
+    p = V[:m].reshape(2 * Hs + 1, n, -1)                        # real-basis components per eigenvector
     # two-sided harmonic weights |z_k|^2, z_{+m} = (a_m - i b_m)/2, z_{-m} = (a_m + i b_m)/2
     a, b = p[1::2], p[2::2]
     w_pos = np.sum(np.abs(a - 1j * b) ** 2, axis=1)              # (H, 2m)
     w_neg = np.sum(np.abs(a + 1j * b) ** 2, axis=1)
     w0_ = 4 * np.sum(np.abs(p[0]) ** 2, axis=0)
-    ks = np.arange(1, H + 1)[:, None]
+    ks = np.arange(1, Hs + 1)[:, None]
     centroid = (np.sum(ks * (w_pos - w_neg), axis=0)) / (w0_ + np.sum(w_pos + w_neg, axis=0))
     pick = np.argsort(np.abs(centroid), kind="stable")[:2 * n]
     return lam[pick], float(np.max(np.abs(centroid[pick])))
@@ -550,14 +564,85 @@ def hill(rom: PolyRom, c: np.ndarray, omega: float, w0: float, ev: Evaluation | 
 
 def stability(rom: PolyRom, point: HbPoint, settings: HbSettings | None = None,
               ev: Evaluation | None = None) -> HbPoint:
-    """Fill in the point's Floquet exponents, multipliers and verdict (Hill's method)."""
+    """Fill in the point's Floquet exponents, multipliers and verdict by ``settings.stability``:
+    "floquet" (the monodromy matrix of :func:`monodromy`), "hill" (:func:`hill`) or "both"
+    (Hill's exponents kept in ``hill_exponents``, the verdict from the monodromy; the two are
+    compared in ``tests/test_hb.py``)."""
     settings = settings or HbSettings()
-    lam, _ = hill(rom, point.c, point.omega, point.w0, ev)
     T = 2 * np.pi / point.omega
-    point.exponents = lam
-    point.multipliers = np.exp(lam * T)
-    point.stable = bool(np.max(lam.real) * T < settings.stability_margin)
+    if settings.stability in ("hill", "both"):
+        lam, _ = hill(rom, point.c, point.omega, point.w0, ev)
+        point.hill_exponents = lam
+    if settings.stability in ("floquet", "both"):
+        mu = np.linalg.eigvals(monodromy(rom, point, ev))
+        point.multipliers = mu
+        point.exponents = np.log(mu.astype(complex)) / T
+    elif settings.stability == "hill":
+        point.exponents = lam
+        point.multipliers = np.exp(lam * T)
+    else:
+        raise ValueError(f"stability {settings.stability!r}; expected 'floquet', 'hill' or 'both'")
+    point.stable = bool(np.max(np.abs(point.multipliers)) < 1.0 + settings.stability_margin)
     return point
+
+
+@numba.njit(cache=True)
+def _rk4_monodromy(A, h):
+    """Phi(T) of Y' = A(t) Y, Y(0) = I, by RK4 with A given at the stage times t = k h / 2,
+    k = 0 .. 2 steps (A.shape[0] = 2 steps + 1)."""
+    m = A.shape[1]
+    steps = (A.shape[0] - 1) // 2
+    Phi = np.eye(m)
+    for k in range(steps):
+        A0, Am, A1 = A[2 * k], A[2 * k + 1], A[2 * k + 2]
+        K1 = A0 @ Phi
+        K2 = Am @ (Phi + 0.5 * h * K1)
+        K3 = Am @ (Phi + 0.5 * h * K2)
+        K4 = A1 @ (Phi + h * K3)
+        Phi = Phi + (h / 6.0) * (K1 + 2.0 * K2 + 2.0 * K3 + K4)
+    return Phi
+
+
+@lru_cache(maxsize=64)
+def _stage_interpolation(H: int, steps: int) -> np.ndarray:
+    """(2 steps + 1, N) matrix taking samples at the N = 4H + 2 AFT times of a trigonometric
+    polynomial of degree <= 2H (the tangents Kt, Ct, Mt) to the RK4 stage times."""
+    N = n_samples(H)
+    P2 = basis(2 * H, N)[3]
+    tau = np.pi * np.arange(2 * steps + 1) / steps
+    m = np.arange(1, 2 * H + 1)
+    Es = np.empty((len(tau), 4 * H + 1))
+    Es[:, 0] = 1.0
+    Es[:, 1::2] = np.cos(np.outer(tau, m))
+    Es[:, 2::2] = np.sin(np.outer(tau, m))
+    out = Es @ P2
+    out.setflags(write=False)
+    return out
+
+
+def monodromy(rom: PolyRom, point: "HbPoint", ev: Evaluation | None = None, steps: int | None = None) -> np.ndarray:
+    """Monodromy matrix of the variational equations along the HB orbit over one period, by the
+    RK4 of the shooting path (:func:`gmm.dynamics.steps_per_period` steps).
+
+    The tangents Kt, Ct, Mt are trigonometric polynomials of degree <= 2H in tau, given exactly
+    by their values at the 4H + 2 AFT samples; they are interpolated to the RK4 stage times and
+    M(q)^-1 is applied there, so the orbit itself is not integrated (no drift off it)."""
+    from .dynamics import DynamicsSettings, steps_per_period
+
+    H, n = point.H, rom.n
+    if ev is None or ev.tangents is None:
+        ev = system(rom, H).evaluate(point.c, point.omega, point.w0)
+    steps = steps or steps_per_period(rom, point.omega, DynamicsSettings())
+    Kt, Ct, Mt = ev.tangents
+    N = len(Kt)
+    G = _stage_interpolation(H, steps)
+    S = len(G)
+    KC = (G @ np.concatenate([Kt, Ct], axis=2).reshape(N, -1)).reshape(S, n, 2 * n)
+    Ms = (G @ np.ascontiguousarray(Mt).reshape(N, -1)).reshape(S, n, n)
+    A = np.zeros((S, 2 * n, 2 * n))
+    A[:, :n, n:] = np.eye(n)
+    A[:, n:, :] = -np.linalg.solve(Ms, KC)
+    return _rk4_monodromy(A, 2 * np.pi / point.omega / steps)
 
 
 def floquet_by_shooting(rom: PolyRom, point: HbPoint, steps: int | None = None) -> np.ndarray:

@@ -51,6 +51,9 @@ class ContinuationSettings:
     max_turn : largest angle (rad) between consecutive tangents; a larger turn halves the step
         (keeps the polyline fine at folds so every crossing of a sweep value is seen).
     max_corrector : Newton iterations per corrector.
+    natural_error : largest distance (metric) of a fixed-parameter Newton step's result from its
+        tangent predictor; farther, the step is redone by arclength (Newton may have converged to
+        a coexisting branch near a fold).
     max_points : points per curve.
     """
 
@@ -59,6 +62,7 @@ class ContinuationSettings:
     ds_max: float = 0.12
     max_turn: float = 0.25
     max_corrector: int = 8
+    natural_error: float = 0.02
     max_points: int = 3000
 
 
@@ -72,6 +76,7 @@ class Curve:
     fixed: float
     points: list = field(default_factory=list)
     tangent_lam: list = field(default_factory=list)
+    on_grid: list = field(default_factory=list)
     folds: list = field(default_factory=list)
     bifurcations: list = field(default_factory=list)
     ended: str = ""
@@ -257,8 +262,47 @@ def _locate_crossing(rom, prob: _Problem, pa: HbPoint, pb: HbPoint, settings: Hb
 # --------------------------------------------------------------------------- tracing
 
 
+def _natural(prob: _Problem, z, tau, W, H, v, cont: ContinuationSettings):
+    """Step to the parameter value v along the tangent and correct at fixed parameter (the cheap
+    step between sweep values); (z, ev, iterations) or None when the predicted step is longer
+    than ``ds_max`` in the metric (near a fold) or Newton lands far from the predictor."""
+    if tau[-1] == 0:
+        return None
+    dv = v - z[-1]
+    if abs(dv * W[-1]) / max(abs(tau[-1] * W[-1]), 1e-300) > cont.ds_max:
+        return None
+    zp = z + tau * (dv / tau[-1])
+    om, w0 = _ow(prob.parameter, v, prob.fixed)
+    H_ = H
+    c, ok, _, it = hb.newton(prob.rom, zp[:-1].reshape(2 * H_ + 1, -1), om, w0,
+                             HbSettings(max_newton=cont.max_corrector, tol=1e-10))
+    if not ok or np.linalg.norm((c.ravel() - zp[:-1]) * W[:-1]) > cont.natural_error:
+        return None
+    z_new = np.concatenate([c.ravel(), [v]])
+    return z_new, prob.eval(z_new[:-1], v, H), it
+
+
+def _grid_between(grid, a: float, b: float) -> np.ndarray:
+    """Grid values strictly between a and b, ordered from a to b."""
+    if grid is None:
+        return np.empty(0)
+    tol = 1e-12 * max(abs(a), abs(b), 1.0)
+    sel = grid[(grid > min(a, b) + tol) & (grid < max(a, b) - tol)]
+    return sel if a < b else sel[::-1]
+
+
+def _next_grid(grid, lam: float, sign: float):
+    if grid is None:
+        return None
+    tol = 1e-12 * max(abs(lam), 1.0)
+    ahead = grid[grid > lam + tol] if sign > 0 else grid[grid < lam - tol]
+    if len(ahead) == 0:
+        return None
+    return float(ahead.min() if sign > 0 else ahead.max())
+
+
 def trace(rom: PolyRom, parameter: str, fixed: float, lam_start: float, lam_end: float, *,
-          c0=None, settings: HbSettings | None = None, cont: ContinuationSettings | None = None,
+          grid=None, c0=None, settings: HbSettings | None = None, cont: ContinuationSettings | None = None,
           lam_scale: float | None = None) -> Curve:
     """Trace the HB response curve from lam_start towards lam_end (either order) until lam
     leaves the interval between them, through folds; Hill stability at every point, folds
@@ -268,12 +312,19 @@ def trace(rom: PolyRom, parameter: str, fixed: float, lam_start: float, lam_end:
     Parameters
     ----------
     parameter : "omega" (w0 = ``fixed``) or "w0" (Omega = ``fixed``).
+    grid : array_like, optional
+        Parameter values (a sweep's) where the curve gets a point every time it passes them: the
+        curve steps from one to the next at fixed parameter while the branch is gently sloped,
+        by pseudo-arclength elsewhere, and a grid value passed by an arclength step gets its
+        point by Newton from the interpolated coefficients. Those points are flagged in
+        ``Curve.on_grid``.
     c0 : ndarray (2H+1, n), optional
         Start coefficients at lam_start (default the linear orbit, H by the energy test).
     """
     settings = settings or HbSettings()
     cont = cont or ContinuationSettings()
     t_start = time.perf_counter()
+    grid = None if grid is None else np.sort(np.asarray(grid, float))
     lo, hi = min(lam_start, lam_end), max(lam_start, lam_end)
     direction = 1.0 if lam_end >= lam_start else -1.0
     prob = _Problem(rom, parameter, fixed, lam_scale or (hi - lo))
@@ -291,47 +342,60 @@ def trace(rom: PolyRom, parameter: str, fixed: float, lam_start: float, lam_end:
     tau = np.concatenate([dcdl, [1.0]]) * direction
     tau /= np.linalg.norm(tau * W)
     hb.stability(rom, p, settings, ev)
-    curve.points.append(p)
-    curve.tangent_lam.append(float(tau[-1]))
+    _append(curve, p, tau, grid is not None and np.any(np.abs(grid - lam_start) <= 1e-12 * abs(lam_start)))
     ds = cont.ds
     while len(curve.points) < cont.max_points:
         W = prob.weights(z[:-1])
         tau = tau / np.linalg.norm(tau * W)          # unit length in the metric of this point
-        out = None
-        while ds >= cont.ds_min:
-            out = _correct(prob, z + ds * tau, tau, W, H, cont.max_corrector)
-            if out is not None:
-                t_new = _tangent(out[1], tau, W)
-                turn = np.arccos(np.clip(np.dot(t_new * W, tau * W) / np.linalg.norm(t_new * W), -1.0, 1.0))
-                if turn <= cont.max_turn or ds <= 4 * cont.ds_min:
-                    break
-            out = None
-            ds *= 0.5
-        if out is None:
-            curve.ended = "step too small"
-            break
+        v = _next_grid(grid, z[-1], np.sign(tau[-1]))
+        out = None if v is None else _natural(prob, z, tau, W, H, v, cont)
+        natural = False
+        if out is not None:
+            t_new = _tangent(out[1], tau, W)
+            natural = _turn(t_new, tau, W) <= cont.max_turn
+        if not natural:
+            out, t_new = _arclength(prob, z, tau, W, H, ds, cont)
+            if out is None:
+                curve.ended = "step too small"
+                break
         z_new, ev, it = out
+        step = float(np.linalg.norm((z_new - z) * W))
         pn = prob.point(z_new[:-1], z_new[-1], H, True, it)
         if not settings.harmonics and pn.energy_ratio > settings.energy_tol and H < settings.h_max:
             # more harmonics needed here: refine H and redo the step from the last point
             H = min(H + max(1, H // 4), settings.h_max)
             z = np.concatenate([hb.resize(curve.points[-1].c, H).ravel(), [z[-1]]])
             tau = np.concatenate([hb.resize(tau[:-1].reshape(-1, rom.n), H).ravel(), [tau[-1]]])
-            W = prob.weights(z[:-1])
-            tau /= np.linalg.norm(tau * W)
             continue
+        if not settings.harmonics and H > settings.h_min and _energy_fraction(rom, pn, H - 1) < 1e-3 * settings.energy_tol:
+            # the top harmonic carries nothing here (the curve left the resonance): drop it
+            H -= 1
+            pn = prob.point(hb.resize(pn.c, H).ravel(), z_new[-1], H, True, it)
+            z_new = np.concatenate([pn.c.ravel(), [z_new[-1]]])
+            ev = prob.eval(z_new[:-1], z_new[-1], H)
+            t_new = np.concatenate([hb.resize(t_new[:-1].reshape(-1, rom.n), H).ravel(), [t_new[-1]]])
+        if not natural:
+            # the grid values this arclength step passed: a point at each, from the chord
+            for v in _grid_between(grid, z[-1], z_new[-1]):
+                f = (v - z[-1]) / (z_new[-1] - z[-1])
+                zg = z + f * (z_new - z)
+                om, w0 = _ow(parameter, v, fixed)
+                c, ok, res, itg = hb.newton(rom, zg[:-1].reshape(2 * H + 1, -1), om, w0, settings)
+                if not ok:
+                    continue
+                pg = HbPoint(om, w0, c, ok, res, itg, hb.energy_ratio(rom, c, om))
+                zg = np.concatenate([c.ravel(), [v]])
+                evg = prob.eval(zg[:-1], v, H)
+                tg = _tangent(evg, tau, W)
+                hb.stability(rom, pg, settings, evg)
+                _accept(rom, prob, curve, pg, tg, settings, True)
         hb.stability(rom, pn, settings, ev)
-        prev, tau_prev = curve.points[-1], tau
+        _accept(rom, prob, curve, pn, t_new, settings, natural)
         tau = t_new
-        if tau[-1] * tau_prev[-1] < 0:
-            _add_fold(rom, prob, curve, prev, pn, settings)
-        elif bool(prev.stable) != bool(pn.stable):
-            _add_bifurcation(rom, prob, curve, prev, pn, settings)
-        curve.points.append(pn)
-        curve.tangent_lam.append(float(tau[-1]))
         z = z_new
-        ds = min(ds * (2.0 if it <= 2 else 1.3 if it <= 3 else 0.6), cont.ds_max)
-        if _DEBUG: print('step', len(curve.points), round(z[-1], 5), 'it', it, 'ds', ds, 'H', H)
+        ds = min((step if natural else ds) * (2.0 if it <= 2 else 1.3 if it <= 3 else 0.6), cont.ds_max)
+        if _DEBUG:
+            print('step', len(curve.points), round(z[-1], 5), 'it', it, 'ds', ds, 'H', H, 'natural', natural)
         if not lo <= z[-1] <= hi:
             curve.ended = "left the range"
             break
@@ -339,6 +403,46 @@ def trace(rom: PolyRom, parameter: str, fixed: float, lam_start: float, lam_end:
         curve.ended = "max_points"
     curve.wall_time = time.perf_counter() - t_start
     return curve
+
+
+def _energy_fraction(rom, p: HbPoint, H: int) -> float:
+    """Energy fraction in harmonic H of the point's orbit (the highest if truncated to H)."""
+    e = hb.harmonic_energy(rom, p.c, p.omega)
+    return float(e[H] / max(e.sum(), 1e-300))
+
+
+def _turn(t_new, tau, W) -> float:
+    return float(np.arccos(np.clip(np.dot(t_new * W, tau * W) / np.linalg.norm(t_new * W)
+                                   / np.linalg.norm(tau * W), -1.0, 1.0)))
+
+
+def _arclength(prob, z, tau, W, H, ds, cont):
+    """One pseudo-arclength step, halved until the corrector converges and the tangent turns by
+    at most ``max_turn``: ((z, ev, iterations), new tangent) or (None, None)."""
+    while ds >= cont.ds_min:
+        out = _correct(prob, z + ds * tau, tau, W, H, cont.max_corrector)
+        if out is not None:
+            t_new = _tangent(out[1], tau, W)
+            if _turn(t_new, tau, W) <= cont.max_turn or ds <= 4 * cont.ds_min:
+                return out, t_new
+        ds *= 0.5
+    return None, None
+
+
+def _append(curve: Curve, p: HbPoint, tau, on_grid: bool):
+    curve.points.append(p)
+    curve.tangent_lam.append(float(tau[-1]))
+    curve.on_grid.append(bool(on_grid))
+
+
+def _accept(rom, prob, curve: Curve, pn: HbPoint, t_new, settings, on_grid: bool):
+    """Append a point, after locating the fold or stability change between it and the last."""
+    prev = curve.points[-1]
+    if t_new[-1] * curve.tangent_lam[-1] < 0:
+        _add_fold(rom, prob, curve, prev, pn, settings)
+    elif bool(prev.stable) != bool(pn.stable):
+        _add_bifurcation(rom, prob, curve, prev, pn, settings)
+    _append(curve, pn, t_new, on_grid)
 
 
 def _add_fold(rom, prob, curve: Curve, pa: HbPoint, pb: HbPoint, settings):
@@ -353,8 +457,7 @@ def _add_fold(rom, prob, curve: Curve, pa: HbPoint, pb: HbPoint, settings):
     pf = prob.point(c, lam, H, True, it)
     hb.stability(rom, pf, settings)
     amp, _ = hb.tip_amplitude(rom, pf.c)
-    curve.points.append(pf)
-    curve.tangent_lam.append(0.0)
+    _append(curve, pf, np.zeros(1), False)
     curve.folds.append({"at": float(lam), "kind": "fold", "index": len(curve.points) - 1, "amplitude": amp,
                         "exact": bool(ok), "iterations": it})
 
@@ -366,8 +469,7 @@ def _add_bifurcation(rom, prob, curve: Curve, pa: HbPoint, pb: HbPoint, settings
     if pc is None:
         pc = pb
     amp, _ = hb.tip_amplitude(rom, pc.c)
-    curve.points.append(pc)
-    curve.tangent_lam.append(curve.tangent_lam[-1])
+    _append(curve, pc, np.array([curve.tangent_lam[-1]]), False)
     curve.bifurcations.append({"at": float(_lam(prob.parameter, pc)), "kind": kind, "index": len(curve.points) - 1,
                                "amplitude": amp, "exponent": [float(_critical_exponent(un).real),
                                                               float(_critical_exponent(un).imag)]})
@@ -410,6 +512,18 @@ def solutions_at(rom: PolyRom, curve: Curve, value: float, settings: HbSettings 
             amp, mean = hb.tip_amplitude(rom, c)
             out.append(_Solution(value, p, i + f, amp, mean, hb.max_slope(rom, c)))
     return out
+
+
+def grid_solutions(rom: PolyRom, curve: Curve, value: float, settings: HbSettings | None = None) -> list:
+    """The curve's points at a grid value (``trace(..., grid=...)``), or, for a value the trace
+    was not given, :func:`solutions_at`."""
+    tol = 1e-12 * max(abs(value), 1.0)
+    out = []
+    for i, (p, g) in enumerate(zip(curve.points, curve.on_grid)):
+        if g and abs(_lam(curve.parameter, p) - value) <= tol:
+            amp, mean = hb.tip_amplitude(rom, p.c)
+            out.append(_Solution(value, p, float(i), amp, mean, hb.max_slope(rom, p.c)))
+    return out or solutions_at(rom, curve, value, settings)
 
 
 def _events(curve: Curve) -> list[tuple[float, float, str]]:
@@ -470,7 +584,7 @@ def sweep_from_curve(rom: PolyRom, curve: Curve, values, direction: str, grid: d
     cur = None
     for k, v in enumerate(values):
         if v not in grid:
-            grid[v] = solutions_at(rom, curve, v, settings)
+            grid[v] = grid_solutions(rom, curve, v, settings)
         sols = grid[v]
         stable = [s for s in sols if s.point.stable]
         if cur is None:
@@ -565,7 +679,7 @@ def hb_sweeps(rom: PolyRom, parameter: str, fixed: float, lo: float, hi: float, 
     with hb.single_threaded():
         t0 = time.perf_counter()
         lo_pad = lo - pad if parameter == "omega" or lo - pad > 0 else 0.5 * lo
-        curve = trace(rom, parameter, fixed, lo_pad, hi + pad, settings=settings, cont=cont)
+        curve = trace(rom, parameter, fixed, lo_pad, hi + pad, grid=values, settings=settings, cont=cont)
         t_curve = time.perf_counter() - t0
         grid: dict = {}
         out = {}
