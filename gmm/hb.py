@@ -36,7 +36,7 @@ stays reliable where sorting by |Im lambda| <= Omega/2 fails (the stiff modes of
 omega_4 ~ 18 Omega, far outside any truncated family). Floquet multipliers mu = exp(lambda T).
 
 The number of harmonics is chosen by a convergence test (:func:`solve`, ``harmonics=0``): H is
-raised until the energy in the highest retained harmonic, e_H / sum_k e_k with
+raised until the energy in the highest retained harmonics, (e_H + e_{H-1}) / sum_k e_k with
 e_k = a_k^T (K + (k Omega)^2 M0) a_k + b_k^T (K + (k Omega)^2 M0) b_k, is below ``energy_tol``.
 """
 from __future__ import annotations
@@ -57,7 +57,8 @@ class HbSettings:
 
     harmonics : fixed number of harmonics H, or 0 to choose it by the energy test.
     h_min, h_max : range of H the energy test may choose from.
-    energy_tol : largest admissible energy fraction in the highest retained harmonic.
+    energy_tol : largest admissible energy fraction in the two highest retained harmonics
+        (1e-7: the T-beam's peak amplitude then changes by ~1e-6 relative when H is raised).
     tol : Newton convergence, |dc| <= tol (|c| + atol) with atol tiny.
     max_newton : Newton iterations per solve.
     stability_margin : a multiplier with |mu| > 1 + margin counts as unstable (the 1e-9 of
@@ -496,9 +497,11 @@ def harmonic_energy(rom: PolyRom, c: np.ndarray, omega: float) -> np.ndarray:
 
 
 def energy_ratio(rom: PolyRom, c: np.ndarray, omega: float) -> float:
-    """Energy fraction in the highest retained harmonic."""
+    """Energy fraction in the two highest retained harmonics (H and H - 1: a system odd in q,
+    like the Duffing oscillator, has no even harmonics, and the top one alone would pass the
+    test at every even H)."""
     e = harmonic_energy(rom, c, omega)
-    return float(e[-1] / max(e.sum(), 1e-300))
+    return float(e[-2:].sum() / max(e.sum(), 1e-300)) if len(e) > 2 else 1.0
 
 
 def newton(rom: PolyRom, c0: np.ndarray, omega: float, w0: float, settings: HbSettings | None = None):
@@ -587,18 +590,63 @@ def stability(rom: PolyRom, point: HbPoint, settings: HbSettings | None = None,
 
 
 @numba.njit(cache=True)
-def _rk4_monodromy(A, h):
-    """Phi(T) of Y' = A(t) Y, Y(0) = I, by RK4 with A given at the stage times t = k h / 2,
-    k = 0 .. 2 steps (A.shape[0] = 2 steps + 1)."""
-    m = A.shape[1]
-    steps = (A.shape[0] - 1) // 2
+def _stage_matrices(Ms, KC):
+    """B = -M^-1 [Kt Ct] at every stage time (Gaussian elimination with partial pivoting; n <= 8,
+    so a loop here beats a batched LAPACK call): the lower block row of A(t)."""
+    S, n, m2 = KC.shape
+    B = np.empty((S, n, m2))
+    for s in range(S):
+        M = Ms[s].copy()
+        X = KC[s].copy()
+        for k in range(n):
+            p = k
+            for i in range(k + 1, n):
+                if abs(M[i, k]) > abs(M[p, k]):
+                    p = i
+            if p != k:
+                for j in range(n):
+                    M[k, j], M[p, j] = M[p, j], M[k, j]
+                for j in range(m2):
+                    X[k, j], X[p, j] = X[p, j], X[k, j]
+            for i in range(k + 1, n):
+                f = M[i, k] / M[k, k]
+                for j in range(k, n):
+                    M[i, j] -= f * M[k, j]
+                for j in range(m2):
+                    X[i, j] -= f * X[k, j]
+        for k in range(n - 1, -1, -1):
+            for j in range(m2):
+                acc = X[k, j]
+                for i in range(k + 1, n):
+                    acc -= M[k, i] * X[i, j]
+                X[k, j] = acc / M[k, k]
+                B[s, k, j] = -X[k, j]
+    return B
+
+
+@numba.njit(cache=True)
+def _apply(B, Y):
+    """A Y for A = [[0, I], [B]] (B the lower block row), Y (2n, 2n)."""
+    n = B.shape[0]
+    out = np.empty_like(Y)
+    out[:n] = Y[n:]
+    out[n:] = B @ Y
+    return out
+
+
+@numba.njit(cache=True)
+def _rk4_monodromy(B, h):
+    """Phi(T) of Y' = A(t) Y, Y(0) = I, A = [[0, I], [B(t)]], by RK4 with B given at the stage
+    times t = k h / 2, k = 0 .. 2 steps (B.shape[0] = 2 steps + 1)."""
+    m = B.shape[2]
+    steps = (B.shape[0] - 1) // 2
     Phi = np.eye(m)
     for k in range(steps):
-        A0, Am, A1 = A[2 * k], A[2 * k + 1], A[2 * k + 2]
-        K1 = A0 @ Phi
-        K2 = Am @ (Phi + 0.5 * h * K1)
-        K3 = Am @ (Phi + 0.5 * h * K2)
-        K4 = A1 @ (Phi + h * K3)
+        B0, Bm, B1 = B[2 * k], B[2 * k + 1], B[2 * k + 2]
+        K1 = _apply(B0, Phi)
+        K2 = _apply(Bm, Phi + 0.5 * h * K1)
+        K3 = _apply(Bm, Phi + 0.5 * h * K2)
+        K4 = _apply(B1, Phi + h * K3)
         Phi = Phi + (h / 6.0) * (K1 + 2.0 * K2 + 2.0 * K3 + K4)
     return Phi
 
@@ -639,10 +687,7 @@ def monodromy(rom: PolyRom, point: "HbPoint", ev: Evaluation | None = None, step
     S = len(G)
     KC = (G @ np.concatenate([Kt, Ct], axis=2).reshape(N, -1)).reshape(S, n, 2 * n)
     Ms = (G @ np.ascontiguousarray(Mt).reshape(N, -1)).reshape(S, n, n)
-    A = np.zeros((S, 2 * n, 2 * n))
-    A[:, :n, n:] = np.eye(n)
-    A[:, n:, :] = -np.linalg.solve(Ms, KC)
-    return _rk4_monodromy(A, 2 * np.pi / point.omega / steps)
+    return _rk4_monodromy(_stage_matrices(Ms, KC), 2 * np.pi / point.omega / steps)
 
 
 def floquet_by_shooting(rom: PolyRom, point: HbPoint, steps: int | None = None) -> np.ndarray:

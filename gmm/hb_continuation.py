@@ -31,7 +31,7 @@ the one the ROM settles on in time, by :func:`gmm.dynamics.settle_and_shoot`) --
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -262,6 +262,25 @@ def _locate_crossing(rom, prob: _Problem, pa: HbPoint, pb: HbPoint, settings: Hb
 # --------------------------------------------------------------------------- tracing
 
 
+def start_by_homotopy(rom: PolyRom, omega: float, w0: float, settings: HbSettings | None = None,
+                      cont: ContinuationSettings | None = None) -> HbPoint:
+    """The orbit at (Omega, w0) reached by continuation in the base amplitude from w0 / 1000
+    (where the linear orbit is a good start): for a start inside a resonance, where Newton from
+    the linear orbit diverges. On a force-response curve with folds this is the orbit reached
+    first from small amplitudes."""
+    settings = settings or HbSettings()
+    curve = trace(rom, "w0", omega, 1e-3 * w0, w0 * (1 + 1e-9), settings=settings, cont=cont,
+                  lam_scale=w0)
+    lam = curve.lam
+    for i in range(len(lam) - 1):
+        if (lam[i] - w0) * (lam[i + 1] - w0) <= 0:
+            f = (w0 - lam[i]) / (lam[i + 1] - lam[i]) if lam[i + 1] != lam[i] else 0.0
+            H = max(curve.points[i].H, curve.points[i + 1].H)
+            c = (1 - f) * hb.resize(curve.points[i].c, H) + f * hb.resize(curve.points[i + 1].c, H)
+            return hb.solve(rom, omega, w0, c, replace(settings, harmonics=settings.harmonics or 0))
+    return HbPoint(omega, w0, hb.linear_coefficients(rom, omega, w0, settings.h_min), False, np.inf, 0)
+
+
 def _natural(prob: _Problem, z, tau, W, H, v, cont: ContinuationSettings):
     """Step to the parameter value v along the tangent and correct at fixed parameter (the cheap
     step between sweep values); (z, ev, iterations) or None when the predicted step is longer
@@ -331,6 +350,8 @@ def trace(rom: PolyRom, parameter: str, fixed: float, lam_start: float, lam_end:
     curve = Curve(parameter, fixed)
     om, w0 = _ow(parameter, lam_start, fixed)
     p = hb.solve(rom, om, w0, c0, settings)
+    if not p.converged and c0 is None:
+        p = start_by_homotopy(rom, om, w0, settings, cont)
     if not p.converged:
         curve.ended = "no orbit at the start"
         return curve
@@ -406,9 +427,8 @@ def trace(rom: PolyRom, parameter: str, fixed: float, lam_start: float, lam_end:
 
 
 def _energy_fraction(rom, p: HbPoint, H: int) -> float:
-    """Energy fraction in harmonic H of the point's orbit (the highest if truncated to H)."""
-    e = hb.harmonic_energy(rom, p.c, p.omega)
-    return float(e[H] / max(e.sum(), 1e-300))
+    """:func:`gmm.hb.energy_ratio` of the point's orbit truncated to H harmonics."""
+    return hb.energy_ratio(rom, hb.resize(p.c, H), p.omega)
 
 
 def _turn(t_new, tau, W) -> float:
