@@ -340,8 +340,12 @@ def trace(rom: PolyRom, parameter: str, fixed: float, lam_start: float, lam_end:
     c0 : ndarray (2H+1, n), optional
         Start coefficients at lam_start (default the linear orbit, H by the energy test).
     """
-    settings = settings or HbSettings()
-    cont = cont or ContinuationSettings()
+    with hb.single_threaded():
+        return _trace(rom, parameter, fixed, lam_start, lam_end, grid, c0, settings or HbSettings(),
+                      cont or ContinuationSettings(), lam_scale)
+
+
+def _trace(rom, parameter, fixed, lam_start, lam_end, grid, c0, settings, cont, lam_scale) -> Curve:
     t_start = time.perf_counter()
     grid = None if grid is None else np.sort(np.asarray(grid, float))
     lo, hi = min(lam_start, lam_end), max(lam_start, lam_end)
