@@ -446,6 +446,33 @@ def residual_convolution(rom: PolyRom, c: np.ndarray, omega: float, w0: float) -
     return out
 
 
+def residual_fft(rom: PolyRom, c: np.ndarray, omega: float, w0: float) -> np.ndarray:
+    """The AFT residual with numpy's real FFTs instead of the DFT matrices of :class:`HbSystem`
+    (the same samples and numbers; kept to time the two, see ``gmmval bench``)."""
+    H = (len(c) - 1) // 2
+    N = n_samples(H)
+    n = rom.n
+    k = np.arange(H + 1)[:, None]
+    Z = np.zeros((N // 2 + 1, n), complex)                       # rfft convention: q = irfft(Z) N
+    Z[0] = c[0]
+    Z[1:H + 1] = 0.5 * (c[1::2] - 1j * c[2::2])
+    spec = [Z[:H + 1], 1j * k * Z[:H + 1], -(k**2) * Z[:H + 1]]
+    sig = []
+    for s_ in spec:
+        full = np.zeros_like(Z)
+        full[:H + 1] = s_
+        sig.append(np.fft.irfft(full, n=N, axis=0) * N)
+    q, qt, qtt = sig
+    tau = 2 * np.pi * np.arange(N) / N
+    r, *_ = time_terms(tensors(rom), q, omega * qt, omega**2 * qtt, -w0 * omega**2 * np.cos(tau), tangents=False)
+    F = np.fft.rfft(r, axis=0) / N
+    out = np.empty((2 * H + 1, n))
+    out[0] = F[0].real
+    out[1::2] = 2 * F[1:H + 1].real
+    out[2::2] = -2 * F[1:H + 1].imag
+    return out
+
+
 # --------------------------------------------------------------------------- solving
 
 

@@ -322,7 +322,7 @@ def _next_grid(grid, lam: float, sign: float):
 
 def trace(rom: PolyRom, parameter: str, fixed: float, lam_start: float, lam_end: float, *,
           grid=None, c0=None, settings: HbSettings | None = None, cont: ContinuationSettings | None = None,
-          lam_scale: float | None = None) -> Curve:
+          lam_scale: float | None = None, progress=None) -> Curve:
     """Trace the HB response curve from lam_start towards lam_end (either order) until lam
     leaves the interval between them, through folds; Hill stability at every point, folds
     located exactly and inserted into the curve, and other stability changes located and
@@ -339,13 +339,15 @@ def trace(rom: PolyRom, parameter: str, fixed: float, lam_start: float, lam_end:
         ``Curve.on_grid``.
     c0 : ndarray (2H+1, n), optional
         Start coefficients at lam_start (default the linear orbit, H by the energy test).
+    progress : object with ``update(k)`` (a tqdm bar), optional
+        Told of every grid point reached.
     """
     with hb.single_threaded():
         return _trace(rom, parameter, fixed, lam_start, lam_end, grid, c0, settings or HbSettings(),
-                      cont or ContinuationSettings(), lam_scale)
+                      cont or ContinuationSettings(), lam_scale, progress)
 
 
-def _trace(rom, parameter, fixed, lam_start, lam_end, grid, c0, settings, cont, lam_scale) -> Curve:
+def _trace(rom, parameter, fixed, lam_start, lam_end, grid, c0, settings, cont, lam_scale, progress) -> Curve:
     t_start = time.perf_counter()
     grid = None if grid is None else np.sort(np.asarray(grid, float))
     lo, hi = min(lam_start, lam_end), max(lam_start, lam_end)
@@ -414,8 +416,12 @@ def _trace(rom, parameter, fixed, lam_start, lam_end, grid, c0, settings, cont, 
                 tg = _tangent(evg, tau, W)
                 hb.stability(rom, pg, settings, evg)
                 _accept(rom, prob, curve, pg, tg, settings, True)
+                if progress is not None:
+                    progress.update(1)
         hb.stability(rom, pn, settings, ev)
         _accept(rom, prob, curve, pn, t_new, settings, natural)
+        if natural and progress is not None:
+            progress.update(1)
         tau = t_new
         z = z_new
         ds = min((step if natural else ds) * (2.0 if it <= 2 else 1.3 if it <= 3 else 0.6), cont.ds_max)
@@ -685,7 +691,8 @@ def _result(rom, curve: Curve, values, direction, pts, details, warnings, wall, 
 def hb_sweeps(rom: PolyRom, parameter: str, fixed: float, lo: float, hi: float, points: int,
               directions=("up", "down"), *, settings: HbSettings | None = None,
               cont: ContinuationSettings | None = None, provenance: Provenance | None = None,
-              credible_slope: float | None = None) -> tuple[dict, Curve]:
+              credible_slope: float | None = None, progress: bool = False,
+              desc: str | None = None) -> tuple[dict, Curve]:
     """Up and/or down sweeps over ``points`` equally spaced values of ``parameter`` in [lo, hi]
     from one traced HB curve (padded by half a step on each side).
 
@@ -703,7 +710,13 @@ def hb_sweeps(rom: PolyRom, parameter: str, fixed: float, lo: float, hi: float, 
     with hb.single_threaded():
         t0 = time.perf_counter()
         lo_pad = lo - pad if parameter == "omega" or lo - pad > 0 else 0.5 * lo
-        curve = trace(rom, parameter, fixed, lo_pad, hi + pad, grid=values, settings=settings, cont=cont)
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=points, desc=desc or f"{rom.name} {parameter} sweep {'/'.join(directions)} (HB)",
+                   disable=not progress, leave=False, unit="pt")
+        curve = trace(rom, parameter, fixed, lo_pad, hi + pad, grid=values, settings=settings, cont=cont,
+                      progress=bar)
+        bar.close()
         t_curve = time.perf_counter() - t0
         grid: dict = {}
         out = {}

@@ -37,6 +37,7 @@ def test_aft_is_the_exact_harmonic_convolution(tbeam_case, model):
         R = hb.system(rom, H).evaluate(c, 32.1, 0.0008, jacobian=False).R
         Rc = hb.residual_convolution(rom, c, 32.1, 0.0008)
         assert np.max(np.abs(R - Rc)) < 1e-12 * np.max(np.abs(Rc))
+        assert np.max(np.abs(R - hb.residual_fft(rom, c, 32.1, 0.0008))) < 1e-12 * np.max(np.abs(Rc))
     # with too few samples the cubic terms alias and the two differ: the comparison can fail
     E, E1, E2, P, _ = hb.basis(7, 2 * 7 + 2)
     c = _random_coefficients(rom, 7, 0.02)

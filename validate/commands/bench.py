@@ -1,20 +1,28 @@
-"""``gmmval bench``: wall time of the reference ROM sweep (issue 4's speed target)."""
+"""``gmmval bench``: wall time of the reference ROM sweep by harmonic balance and by shooting,
+side by side, with their agreement; the HB sweep with 8 modes; the cost of one HB residual by
+the three equivalent transforms."""
 from __future__ import annotations
 
 import json
 import time
 
-#: the benchmark of issue 4: a 4-mode CNDM up-and-down sweep of 100 points over 31.5..33.5 rad/s
-BENCH = {"modes": 4, "lo": 31.5, "hi": 33.5, "points": 100, "w0": 0.0008, "target_s": 60.0}
+#: the reference sweep: a 4-mode CNDM up-and-down sweep of 100 points over 31.5..33.5 rad/s;
+#: wall-time targets for shooting, for harmonic balance and for harmonic balance with 8 modes
+BENCH = {"modes": 4, "lo": 31.5, "hi": 33.5, "points": 100, "w0": 0.0008, "target_s": 60.0,
+         "hb_target_s": 1.0, "hb_modes_large": 8, "hb_large_target_s": 3.0}
 #: the FE benchmark: one nonlinear steady point of the paper (Fig. 6) for a fixed simulated time
 FE_BENCH = {"omega": 32.34, "w0": 0.0008, "sim_s": 2.0, "start": "LAGRANGE"}
 
 
 def register(sub) -> None:
-    p = sub.add_parser("bench", help="wall time of the reference ROM sweep (4-mode CNDM, 100 points up and down)",
+    p = sub.add_parser("bench", help="wall time of the reference ROM sweep (4-mode CNDM, 100 points up and down) by "
+                                     "harmonic balance and by shooting",
                        description="Time a 4-mode up-and-down frequency sweep of 100 points over 31.5..33.5 rad/s "
-                                   "at w0 = 0.0008 m on the shipped chen2022 case (target: under 60 s; CNDM unless "
-                                   "--model). With --fe, time the FE side instead: the modal analysis at the "
+                                   "at w0 = 0.0008 m on the shipped chen2022 case by harmonic balance (target: 1 s) "
+                                   "and by shooting (target: under 60 s) side by side, with their ratio and "
+                                   "agreement (amplitudes, jumps, stability verdicts at every point); the same sweep "
+                                   "by harmonic balance with 8 modes (target: 3 s); the time of one HB residual by "
+                                   "DFT matrices, numpy FFTs and exact convolution (CNDM unless --model). With --fe, time the FE side instead: the modal analysis at the "
                                    "case's mesh and FE_SIM_S simulated seconds of the nonlinear transient at "
                                    "Omega = 32.34 rad/s, w0 = 0.0008 m started on the LAGRANGE orbit (wall and "
                                    "CPU seconds per simulated second).")
@@ -61,35 +69,138 @@ def run(args) -> int:
     rom = build_rom(case, model, BENCH["modes"])
     t_build = time.perf_counter() - t0
     settings = DynamicsSettings.from_case(case)
-    # warm-up (JIT compilation or cache load) outside the timed sweep
+    # warm-up (JIT compilation or cache load) outside the timed sweeps
+    from gmm import hb
     from gmm.dynamics import rom_response
 
     rom_response(rom, BENCH["lo"], BENCH["w0"], settings=settings)
-    t0, c0 = time.perf_counter(), time.process_time()
+    hb.monodromy(rom, hb.solve(rom, BENCH["lo"], BENCH["w0"], with_stability=False))
     load = _loadavg()
-    sweeps, hyst = run_sweeps(rom, settings, BENCH["w0"], BENCH["lo"], BENCH["hi"], BENCH["points"], "both",
-                              False, None)
-    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    runs = {}
+    for method in ("hb", "shooting"):
+        t0, c0 = time.perf_counter(), time.process_time()
+        sweeps, hyst = run_sweeps(rom, settings, BENCH["w0"], BENCH["lo"], BENCH["hi"], BENCH["points"], "both",
+                                  False, None, method=method)
+        runs[method] = (sweeps, hyst, time.perf_counter() - t0, time.process_time() - c0)
+    sweeps, hyst, wall, cpu = runs["shooting"]
+    hb_sweeps_, hb_hyst, hb_wall, hb_cpu = runs["hb"]
     out = {"case": case.name, "model": model, "modes": rom.n, "points": BENCH["points"], "w0": BENCH["w0"],
            "omega_range": [BENCH["lo"], BENCH["hi"]], "directions": ["up", "down"], "wall_time_s": wall,
            "cpu_time_s": cpu, "load_average_1min": load, "hysteresis": hyst,
            "build_time_s": t_build, "target_s": BENCH["target_s"], "within_target": wall < BENCH["target_s"],
            "jumps": {d: list(s.jumps) for d, s in sweeps.items()}, "note": note,
-           "steps_per_period": settings.steps_per_period}
+           "steps_per_period": settings.steps_per_period,
+           "hb": {"wall_time_s": hb_wall, "cpu_time_s": hb_cpu, "target_s": BENCH["hb_target_s"],
+                  "within_target": hb_wall <= BENCH["hb_target_s"], "hysteresis": hb_hyst,
+                  "jumps": {d: list(s.jumps) for d, s in hb_sweeps_.items()},
+                  "harmonics": hb_sweeps_["up"].info["harmonics"],
+                  "folds": [f["at"] for f in hb_sweeps_["up"].info["folds"]]},
+           "speedup": wall / hb_wall, "agreement": _agreement(hb_sweeps_, sweeps)}
+    out["hb_large"] = _large_hb(case, model, settings)
+    out["residual_us"] = _residual_timing(rom, hb_sweeps_["up"].info["harmonics"])
     if args.json:
         print(json.dumps(out))
         return 0
-    if note:
-        print(f"note: {note}")
-    print(f"bench: {model} {rom.n} modes, {BENCH['points']}-point sweep up and down over "
-          f"{BENCH['lo']}..{BENCH['hi']} rad/s at w0 = {BENCH['w0']} m: {wall:.2f} s wall time "
-          f"(target < {BENCH['target_s']:.0f} s: {'met' if out['within_target'] else 'NOT met'}); "
-          f"CPU {cpu:.2f} s; ROM build {t_build:.2f} s; load average {load} at the start")
-    print(f"  jumps: up-sweep {out['jumps']['up'] or 'none'}, down-sweep {out['jumps']['down'] or 'none'}")
-    width = "-" if hyst["width"] is None else f"{hyst['width']:.5f} rad/s"
-    print(f"  hysteresis ({hyst['character']}): jump down at {hyst['jump_down']}, jump up at {hyst['jump_up']}, "
-          f"width {width}")
+    _print(out, hyst, hb_hyst)
     return 0
+
+
+def _agreement(hb_sweeps, sh_sweeps) -> dict:
+    """HB vs shooting at every point of both sweeps: largest relative amplitude difference on the
+    points both call stable, how many stability verdicts agree, jump differences."""
+    import numpy as np
+
+    amp, same, total, dj = 0.0, 0, 0, []
+    for d, s in sh_sweeps.items():
+        h = hb_sweeps[d]
+        k = min(len(h.values), len(s.values))
+        st_h, st_s = np.array(h.info["stable"][:k]), np.array(s.info["stable"][:k])
+        both = st_h & st_s
+        if both.any():
+            amp = max(amp, float(np.max(np.abs(h.amplitude[:k][both] / s.amplitude[:k][both] - 1))))
+        same += int(np.sum(st_h == st_s)) + (len(s.values) - k == 0 and len(h.values) - k == 0) * 0
+        total += max(len(h.values), len(s.values))
+        if len(h.jumps) == len(s.jumps):
+            dj += [abs(a - b) for a, b in zip(h.jumps, s.jumps)]
+        else:
+            dj.append(float("inf"))
+    return {"max_amplitude_rel_diff_stable": amp, "verdicts_identical": same, "points": total,
+            "max_jump_diff": max(dj) if dj else 0.0}
+
+
+def _large_hb(case, model, settings) -> dict:
+    """The reference sweep by HB with more modes (the ROM build and warm-up untimed)."""
+    from gmm import hb
+    from gmm.models import build_rom
+
+    from .rom_sweep import run_sweeps
+
+    n = BENCH["hb_modes_large"]
+    rom = build_rom(case, model, n)
+    hb.monodromy(rom, hb.solve(rom, BENCH["lo"], BENCH["w0"], with_stability=False))
+    t0, c0 = time.perf_counter(), time.process_time()
+    sweeps, hyst = run_sweeps(rom, settings, BENCH["w0"], BENCH["lo"], BENCH["hi"], BENCH["points"], "both", False,
+                              None, method="hb")
+    wall = time.perf_counter() - t0
+    return {"modes": n, "wall_time_s": wall, "cpu_time_s": time.process_time() - c0,
+            "target_s": BENCH["hb_large_target_s"], "within_target": wall <= BENCH["hb_large_target_s"],
+            "jumps": {d: list(s.jumps) for d, s in sweeps.items()}, "hysteresis": hyst,
+            "harmonics": sweeps["up"].info["harmonics"]}
+
+
+def _residual_timing(rom, H: int, repeat: int = 200) -> dict:
+    """Microseconds per HB residual at H harmonics: AFT by the DFT matrices (what gmm.hb uses), AFT
+    by numpy's FFTs, and the exact harmonic convolution (all three equal to round-off)."""
+    import numpy as np
+
+    from gmm import hb
+
+    c = hb.linear_coefficients(rom, BENCH["lo"], BENCH["w0"], H)
+    c[3:] = 1e-4 * np.random.default_rng(0).normal(size=c[3:].shape)
+    sysm = hb.system(rom, H)
+    fns = {"aft_dft_matrices": lambda: sysm.evaluate(c, 32.1, BENCH["w0"], jacobian=False),
+           "aft_numpy_fft": lambda: hb.residual_fft(rom, c, 32.1, BENCH["w0"]),
+           "exact_convolution": lambda: hb.residual_convolution(rom, c, 32.1, BENCH["w0"])}
+    out = {"harmonics": H, "modes": rom.n}
+    for name, f in fns.items():
+        k = repeat if name != "exact_convolution" else max(repeat // 10, 1)
+        f()
+        t0 = time.perf_counter()
+        for _ in range(k):
+            f()
+        out[name] = 1e6 * (time.perf_counter() - t0) / k
+    return out
+
+
+def _print(out, hyst, hb_hyst) -> None:
+    h, ag, big, res = out["hb"], out["agreement"], out["hb_large"], out["residual_us"]
+    if out["note"]:
+        print(f"note: {out['note']}")
+    print(f"bench: {out['model']} {out['modes']} modes, {out['points']}-point sweep up and down over "
+          f"{out['omega_range'][0]}..{out['omega_range'][1]} rad/s at w0 = {out['w0']} m; ROM build "
+          f"{out['build_time_s']:.2f} s; load average {out['load_average_1min']} at the start")
+    print(f"  {'':28}{'harmonic balance':>18}{'shooting':>14}")
+    print(f"  {'wall time (s)':28}{h['wall_time_s']:>18.2f}{out['wall_time_s']:>14.2f}   "
+          f"ratio {out['speedup']:.1f}")
+    print(f"  {'CPU time (s)':28}{h['cpu_time_s']:>18.2f}{out['cpu_time_s']:>14.2f}")
+    print(f"  {'target (s)':28}{'<= ' + format(h['target_s'], 'g') + (' met' if h['within_target'] else ' NOT met'):>18}"
+          f"{'< ' + format(out['target_s'], 'g') + (' met' if out['within_target'] else ' NOT met'):>14}")
+    for d in ("up", "down"):
+        a = ", ".join(f"{x:.6f}" for x in h["jumps"][d]) or "none"
+        b = ", ".join(f"{x:.6f}" for x in out["jumps"][d]) or "none"
+        print(f"  {d + '-sweep jumps (rad/s)':28}{a:>18}{b:>14}")
+    for name, hy in (("harmonic balance", hb_hyst), ("shooting", hyst)):
+        width = "-" if hy["width"] is None else f"{hy['width']:.5f} rad/s"
+        print(f"  hysteresis by {name} ({hy['character']}): width {width}")
+    print(f"  agreement: |amplitude HB / shooting - 1| <= {ag['max_amplitude_rel_diff_stable']:.1e} on stable points; "
+          f"stability verdicts identical at {ag['verdicts_identical']}/{ag['points']} points; jumps within "
+          f"{ag['max_jump_diff']:.1e} rad/s; HB with up to {h['harmonics']} harmonics")
+    print(f"  {big['modes']} modes by harmonic balance: {big['wall_time_s']:.2f} s wall, {big['cpu_time_s']:.2f} s CPU "
+          f"(target <= {big['target_s']:g} s: {'met' if big['within_target'] else 'NOT met'}); jumps up "
+          f"{big['jumps']['up'] or 'none'}, down {big['jumps']['down'] or 'none'}; up to {big['harmonics']} harmonics")
+    print(f"  one HB residual ({res['modes']} modes, H = {res['harmonics']}): AFT by DFT matrices "
+          f"{res['aft_dft_matrices']:.0f} us, AFT by numpy FFT {res['aft_numpy_fft']:.0f} us, exact convolution "
+          f"{res['exact_convolution']:.0f} us")
 
 
 def _run_fe(case, args) -> int:

@@ -28,6 +28,10 @@ def register(sub) -> None:
                    help="base amplitude range, m (force-response curve, with --omega)")
     p.add_argument("--points", type=int, required=True, metavar="K", help="equally spaced values (>= 2)")
     p.add_argument("--direction", default="both", choices=("up", "down", "both"))
+    p.add_argument("--method", default="hb", choices=("hb", "shooting"),
+                   help="hb (default): one harmonic-balance curve through the folds, stability of every point, "
+                        "exact folds (gmm.hb_continuation); shooting: the RK4 periodic orbit carried from point to "
+                        "point (gmm.sweep)")
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="print the sweeps and the jumps as JSON")
     out.add_argument("--csv", metavar="FILE", help="write one row per point to FILE (CSV)")
@@ -44,15 +48,23 @@ def check_range(lo: float, hi: float, points: int, option: str = "--omega-range"
         raise UserError(f"--points {points}: expected at least 2 points")
 
 
-def run_sweeps(rom, settings, w0, lo, hi, points, direction, progress, provenance, parameter="omega"):
+def run_sweeps(rom, settings, w0, lo, hi, points, direction, progress, provenance, parameter="omega",
+               method="shooting"):
     """Up and/or down sweeps of Omega at fixed ``w0`` (or, ``parameter="w0"``, of w0 at the fixed
-    Omega passed as ``w0``) and their hysteresis loop."""
+    Omega passed as ``w0``) and their hysteresis loop, by shooting (:mod:`gmm.sweep`) or harmonic
+    balance (:mod:`gmm.hb_continuation`, ``method="hb"``: both directions from one curve)."""
     from gmm.sweep import force_sweep, frequency_sweep, hysteresis
 
-    f = frequency_sweep if parameter == "omega" else force_sweep
     dirs = ("up", "down") if direction == "both" else (direction,)
-    res = {d: f(rom, w0, lo, hi, points, d, settings=settings, progress=progress, provenance=provenance)
-           for d in dirs}
+    if method == "hb":
+        from gmm.hb_continuation import hb_sweeps
+
+        res, _ = hb_sweeps(rom, parameter, w0, lo, hi, points, dirs, provenance=provenance,
+                           credible_slope=settings.credible_slope, progress=progress)
+    else:
+        f = frequency_sweep if parameter == "omega" else force_sweep
+        res = {d: f(rom, w0, lo, hi, points, d, settings=settings, progress=progress, provenance=provenance)
+               for d in dirs}
     hyst = hysteresis(res["up"], res["down"]) if direction == "both" else None
     if hyst is not None and parameter == "w0":
         # a force-response loop jumps up as w0 rises and down, at a smaller w0, as it falls: the
@@ -108,15 +120,17 @@ def run(args) -> int:
         check_range(lo, hi, args.points)
     if args.csv and not os.path.isdir(os.path.dirname(os.path.abspath(args.csv))):
         raise UserError(f"--csv {args.csv}: the directory does not exist")
-    prov = Provenance(case_name=case.name, case_hash=case.hash(), model=rom.name, settings={"terms": args.terms})
+    prov = Provenance(case_name=case.name, case_hash=case.hash(), model=rom.name,
+                      settings={"terms": args.terms, "method": args.method})
     sweeps, hyst = run_sweeps(rom, settings, fixed, lo, hi, args.points, args.direction,
-                              not args.no_progress, prov, parameter)
+                              not args.no_progress, prov, parameter, args.method)
     warnings = sorted({w for s in sweeps.values() for w in s.warnings})
     for w in warnings:
         print(f"gmmval: warning: {w}", file=sys.stderr)
     if args.json:
         credible = all(all(s.info["credible"]) for s in sweeps.values())
         print(json.dumps({"case": case.name, "model": rom.name, "modes": rom.n, "terms": args.terms,
+                          "method": args.method,
                           "parameter": parameter, "w0": args.w0, "omega": args.omega,
                           "jumps": {d: list(s.jumps) for d, s in sweeps.items()}, "hysteresis": hyst,
                           "credible": credible, "credible_slope": settings.credible_slope, "warnings": warnings,
@@ -131,6 +145,14 @@ def run(args) -> int:
     else:
         print(f"{case.name}: {rom.name} with {rom.n} modes, force-response curve at Omega = {fixed:g} rad/s, "
               f"w0 {lo:g}..{hi:g} m, {args.points} points")
+    if args.method == "hb":
+        info = next(iter(sweeps.values())).info
+        folds = ", ".join(f"{f['at']:.6g}" for f in info["folds"]) or "none"
+        others = ", ".join(f"{b['kind']} at {b['at']:.6g}" for b in info["bifurcations"]) or "none"
+        print(f"  harmonic balance, up to {info['harmonics']} harmonics (energy in the top two < "
+              f"{info['energy_tol']:g}); folds of the curve at {folds} {unit}; other bifurcations: {others}")
+    else:
+        print("  shooting (RK4 periodic orbits carried from point to point)")
     head = "Omega (rad/s)" if parameter == "omega" else "w0 (m)"
     if not args.csv:
         for d, s in sweeps.items():
