@@ -652,13 +652,23 @@ def _stage_matrices(Ms, KC):
 
 
 @numba.njit(cache=True)
-def _apply(B, Y):
-    """A Y for A = [[0, I], [B]] (B the lower block row), Y (2n, 2n)."""
-    n = B.shape[0]
-    out = np.empty_like(Y)
-    out[:n] = Y[n:]
-    out[n:] = B @ Y
-    return out
+def _stage(B, Y, K, X, a, Z):
+    """K = A (Y + a X) for A = [[0, I], [B]] (B the lower block row (n, 2n)); Y, X, K, Z (2n, 2n),
+    Z scratch. Loops without temporaries: for 2n <= 16 the BLAS call overhead would dominate."""
+    n, m = B.shape
+    for k in range(m):
+        for j in range(m):
+            Z[k, j] = Y[k, j] + a * X[k, j]
+    for i in range(n):
+        for j in range(m):
+            K[i, j] = Z[n + i, j]
+    for i in range(n):
+        for j in range(m):
+            K[n + i, j] = 0.0
+        for k in range(m):
+            b = B[i, k]
+            for j in range(m):
+                K[n + i, j] += b * Z[k, j]
 
 
 @numba.njit(cache=True)
@@ -668,13 +678,16 @@ def _rk4_monodromy(B, h):
     m = B.shape[2]
     steps = (B.shape[0] - 1) // 2
     Phi = np.eye(m)
+    K1, K2, K3, K4, Z = (np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m)),
+                         np.zeros((m, m)))
     for k in range(steps):
-        B0, Bm, B1 = B[2 * k], B[2 * k + 1], B[2 * k + 2]
-        K1 = _apply(B0, Phi)
-        K2 = _apply(Bm, Phi + 0.5 * h * K1)
-        K3 = _apply(Bm, Phi + 0.5 * h * K2)
-        K4 = _apply(B1, Phi + h * K3)
-        Phi = Phi + (h / 6.0) * (K1 + 2.0 * K2 + 2.0 * K3 + K4)
+        _stage(B[2 * k], Phi, K1, K4, 0.0, Z)
+        _stage(B[2 * k + 1], Phi, K2, K1, 0.5 * h, Z)
+        _stage(B[2 * k + 1], Phi, K3, K2, 0.5 * h, Z)
+        _stage(B[2 * k + 2], Phi, K4, K3, h, Z)
+        for i in range(m):
+            for j in range(m):
+                Phi[i, j] += (h / 6.0) * (K1[i, j] + 2.0 * K2[i, j] + 2.0 * K3[i, j] + K4[i, j])
     return Phi
 
 
