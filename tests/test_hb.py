@@ -366,3 +366,42 @@ def test_frequency_response_api(tbeam_case):
     assert r.direction == "down" and r.values[0] == pytest.approx(32.3) and len(r.amplitude) == 9
     assert r.info["method"] == "hb" and len(r.info["curve"]["values"]) >= 9
     assert set(r.info["curve"]) >= {"values", "amplitude", "stable"}
+
+
+@pytest.mark.parametrize("terms", ["quadratic", "cubic"])
+def test_terms_toggles_match_shooting(tbeam_case, terms):
+    """The ROM with only its quadratic (M1, Q2, D2, A) or only its cubic (M2, Q3, H3) terms
+    (Figs. 10-12): the HB orbit at one point near resonance is shooting's to 1e-5 in amplitude
+    and mean, with the same stability verdict."""
+    from gmm.dynamics import rom_response
+    from gmm.models import build_rom
+
+    rom = build_rom(tbeam_case, "CNDM", 3, terms)
+    p = hc.start_by_homotopy(rom, 32.05, 0.0008)
+    assert p.converged
+    amp, mean = hb.tip_amplitude(rom, p.c)
+    r = rom_response(rom, 32.05, 0.0008, q0=p.x0[:3], qd0=p.x0[3:])
+    assert amp == pytest.approx(r.amplitude, rel=1e-5)
+    assert mean == pytest.approx(r.mean, rel=1e-4, abs=1e-9 * amp)
+    assert p.stable == r.info["stable"]
+
+
+def test_cli_rom_sweep_methods(capsys):
+    """--method hb (the default) and --method shooting give the same jumps on the CNDM loop."""
+    import json
+
+    from validate.cli import main
+
+    from .conftest import TBEAM
+
+    out = {}
+    for method in ("hb", "shooting"):
+        assert main(["rom-sweep", str(TBEAM), "--model", "CNDM", "--modes", "4", "--w0", "0.0008",
+                     "--omega-range", "32.12", "32.20", "--points", "5", "--json", "--no-progress",
+                     "--method", method]) == 0
+        out[method] = json.loads(capsys.readouterr().out)
+        assert out[method]["method"] == method
+    for d in ("up", "down"):
+        assert out["hb"]["jumps"][d] == pytest.approx(out["shooting"]["jumps"][d], abs=5e-3)
+    assert out["hb"]["sweeps"]["up"]["info"]["method"] == "hb"
+    assert len(out["hb"]["sweeps"]["up"]["info"]["curve"]["values"]) > 5
