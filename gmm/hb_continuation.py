@@ -69,8 +69,9 @@ class ContinuationSettings:
 @dataclass
 class Curve:
     """A traced response curve: points in the order traced (``points``), the lam-component of
-    the unit tangent at each, folds and other bifurcations (each a dict with "at", "kind" and
-    the index of the curve point inserted there), and why the trace ``ended``."""
+    the unit tangent at each, whether each sits on a grid value (``on_grid``), folds and other
+    bifurcations (each a dict with "at", "kind" and the index of the curve point inserted
+    there), and why the trace ``ended``."""
 
     parameter: str
     fixed: float
@@ -101,9 +102,6 @@ def _lam(parameter: str, p: HbPoint) -> float:
 
 def _ow(parameter: str, lam: float, fixed: float) -> tuple[float, float]:
     return (lam, fixed) if parameter == "omega" else (fixed, lam)
-
-
-_DEBUG = False
 
 
 class _Problem:
@@ -394,7 +392,8 @@ def _trace(rom, parameter, fixed, lam_start, lam_end, grid, c0, settings, cont, 
             z = np.concatenate([hb.resize(curve.points[-1].c, H).ravel(), [z[-1]]])
             tau = np.concatenate([hb.resize(tau[:-1].reshape(-1, rom.n), H).ravel(), [tau[-1]]])
             continue
-        if not settings.harmonics and H > settings.h_min and _energy_fraction(rom, pn, H - 1) < 1e-3 * settings.energy_tol:
+        if (not settings.harmonics and H > settings.h_min
+                and _energy_fraction(rom, pn, H - 1) < 1e-3 * settings.energy_tol):
             # the top harmonic carries nothing here (the curve left the resonance): drop it
             H -= 1
             pn = prob.point(hb.resize(pn.c, H).ravel(), z_new[-1], H, True, it)
@@ -425,8 +424,6 @@ def _trace(rom, parameter, fixed, lam_start, lam_end, grid, c0, settings, cont, 
         tau = t_new
         z = z_new
         ds = min((step if natural else ds) * (2.0 if it <= 2 else 1.3 if it <= 3 else 0.6), cont.ds_max)
-        if _DEBUG:
-            print('step', len(curve.points), round(z[-1], 5), 'it', it, 'ds', ds, 'H', H, 'natural', natural)
         if not lo <= z[-1] <= hi:
             curve.ended = "left the range"
             break

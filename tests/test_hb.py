@@ -11,7 +11,6 @@ import pytest
 
 from gmm import hb
 from gmm import hb_continuation as hc
-from gmm.rom import PolyRom
 
 from .test_rom_sweep import G, GAMMA, W, ZETA, duffing, force_folds, frequency_folds
 
@@ -165,7 +164,7 @@ def test_duffing_one_harmonic_folds_match_the_fold_formula():
     # Hill's method at the same H: a real exponent crosses 0 exactly where J is singular, so the
     # branch between the folds is unstable and outside stable (the monodromy along a one-harmonic
     # orbit, which is not an exact orbit of the ROM, would put the change elsewhere)
-    lam, st = curve.lam, curve.stable
+    st = curve.stable
     idx = [f["index"] for f in sorted(curve.folds, key=lambda f: f["index"])]
     assert st[:idx[0]].all() and st[idx[1] + 1:].all() and not st[idx[0] + 1:idx[1]].any()
 

@@ -22,7 +22,8 @@ def register(sub) -> None:
                                    "and by shooting (target: under 60 s) side by side, with their ratio and "
                                    "agreement (amplitudes, jumps, stability verdicts at every point); the same sweep "
                                    "by harmonic balance with 8 modes (target: 3 s); the time of one HB residual by "
-                                   "DFT matrices, numpy FFTs and exact convolution (CNDM unless --model). With --fe, time the FE side instead: the modal analysis at the "
+                                   "DFT matrices, numpy FFTs and exact convolution (CNDM unless --model). With --fe, "
+                                   "time the FE side instead: the modal analysis at the "
                                    "case's mesh and FE_SIM_S simulated seconds of the nonlinear transient at "
                                    "Omega = 32.34 rad/s, w0 = 0.0008 m started on the LAGRANGE orbit (wall and "
                                    "CPU seconds per simulated second).")
@@ -118,7 +119,7 @@ def _agreement(hb_sweeps, sh_sweeps) -> dict:
         both = st_h & st_s
         if both.any():
             amp = max(amp, float(np.max(np.abs(h.amplitude[:k][both] / s.amplitude[:k][both] - 1))))
-        same += int(np.sum(st_h == st_s)) + (len(s.values) - k == 0 and len(h.values) - k == 0) * 0
+        same += int(np.sum(st_h == st_s))
         total += max(len(h.values), len(s.values))
         if len(h.jumps) == len(s.jumps):
             dj += [abs(a - b) for a, b in zip(h.jumps, s.jumps)]
@@ -183,8 +184,9 @@ def _print(out, hyst, hb_hyst) -> None:
     print(f"  {'wall time (s)':28}{h['wall_time_s']:>18.2f}{out['wall_time_s']:>14.2f}   "
           f"ratio {out['speedup']:.1f}")
     print(f"  {'CPU time (s)':28}{h['cpu_time_s']:>18.2f}{out['cpu_time_s']:>14.2f}")
-    print(f"  {'target (s)':28}{'<= ' + format(h['target_s'], 'g') + (' met' if h['within_target'] else ' NOT met'):>18}"
-          f"{'< ' + format(out['target_s'], 'g') + (' met' if out['within_target'] else ' NOT met'):>14}")
+    t_hb = f"<= {h['target_s']:g} " + ("met" if h["within_target"] else "NOT met")
+    t_sh = f"< {out['target_s']:g} " + ("met" if out["within_target"] else "NOT met")
+    print(f"  {'target (s)':28}{t_hb:>18}{t_sh:>14}")
     for d in ("up", "down"):
         a = ", ".join(f"{x:.6f}" for x in h["jumps"][d]) or "none"
         b = ", ".join(f"{x:.6f}" for x in out["jumps"][d]) or "none"
