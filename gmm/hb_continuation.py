@@ -638,6 +638,11 @@ def sweep_from_curve(rom: PolyRom, curve: Curve, values, direction: str, grid: d
                             f"{ev[2]} at {ev[1]:.6g}")
             return pts, details, warnings
         settled = 0
+        if ev[2] != "fold":
+            warnings.append(f"{rom.name}: the followed branch loses stability at {curve.parameter} = {ev[1]:.6g} "
+                            "without a fold (branch point, period doubling or Neimark-Sacker): the attractor "
+                            "beyond may lie off the traced curve; the sweep jumps to a stable orbit of the curve "
+                            "(check with --method shooting)")
         if len(stable) == 1:
             new = stable[0]
         else:

@@ -11,6 +11,7 @@ import pytest
 
 from gmm import hb
 from gmm import hb_continuation as hc
+from gmm.rom import PolyRom
 
 from .test_rom_sweep import G, GAMMA, W, ZETA, duffing, force_folds, frequency_folds
 
@@ -404,3 +405,31 @@ def test_cli_rom_sweep_methods(capsys):
         assert out["hb"]["jumps"][d] == pytest.approx(out["shooting"]["jumps"][d], abs=5e-3)
     assert out["hb"]["sweeps"]["up"]["info"]["method"] == "hb"
     assert len(out["hb"]["sweeps"]["up"]["info"]["curve"]["values"]) > 5
+
+
+def test_symmetry_breaking_is_a_branch_point():
+    """Two oscillators with 1:1 internal resonance and symmetric cubic coupling (x1 x2^2, x1^2 x2),
+    only the first forced: on its single-mode branch (x2 = 0) the second is parametrically
+    excited by x1^2 and the branch loses stability through a multiplier +1 without a fold (a
+    pitchfork). HB calls it a branch point, the independent shooting monodromy there has a
+    multiplier 1 to 1e-6, x2 vanishes on the branch, and a sweep crossing it warns that the
+    attractor beyond may be off the traced curve."""
+    from gmm.dynamics import integrate
+
+    W2 = 32.3
+    rom = PolyRom.linear("1:1", M0=np.eye(2), C=np.diag([2 * ZETA * W, 2 * ZETA * W2]), K=np.diag([W**2, W2**2]),
+                         g=np.array([G, 0.0]), tip_lin=np.array([1.0, 0.0]), slope=np.eye(2), omega=np.array([W, W2]))
+    Q3 = np.zeros((2, 2, 2, 2))
+    Q3[0, 0, 0, 0] = Q3[0, 0, 1, 1] = Q3[1, 1, 1, 1] = Q3[1, 0, 0, 1] = GAMMA
+    rom = replace(rom, Q3=Q3)
+    curve = hc.trace(rom, "omega", 0.002, 31.0, 35.0)
+    bp = [b for b in curve.bifurcations if b["kind"] == "branch point"]
+    assert len(bp) >= 1
+    p = curve.points[bp[0]["index"]]
+    assert bp[0]["at"] < max(f["at"] for f in curve.folds)             # on the upper branch, before its fold
+    assert np.max(np.abs(p.c[:, 1])) < 1e-12 * np.max(np.abs(p.c[:, 0]))
+    _, _, _, Phi = integrate(rom, p.omega, p.w0, p.x0, 0.0, 1, 4096, store=False, variational=True)
+    assert np.min(np.abs(np.linalg.eigvals(Phi) - 1.0)) < 1e-6
+    res, _ = hc.hb_sweeps(rom, "omega", 0.002, 31.0, 35.0, 41, ("up",))
+    assert [d["reason"] for d in res["up"].info["jump_details"]][0] == "loss of stability"
+    assert any("off the traced curve" in w for w in res["up"].warnings)
