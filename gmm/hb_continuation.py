@@ -749,3 +749,17 @@ def frequency_response(case, model: str, w0: float, omega_range: tuple[float, fl
     res, _ = hb_sweeps(rom, "omega", w0, lo, hi, points, (direction,), settings=settings,
                        credible_slope=getattr(getattr(case, "rom", None), "credible_slope", None))
     return res[direction]
+
+
+def force_response(case, model: str, omega: float, w0_range: tuple[float, float], points: int = 50, *,
+                   direction: str = "up", modes: int | None = None, terms: str = "both",
+                   settings: HbSettings | None = None) -> SweepResult:
+    """The force-response sweep (w0 at fixed Omega, Fig. 7) of a case's ROM by harmonic balance;
+    see :func:`frequency_response`."""
+    from .models import build_rom
+
+    rom = build_rom(case, model, modes, terms)
+    lo, hi = w0_range
+    res, _ = hb_sweeps(rom, "w0", omega, lo, hi, points, (direction,), settings=settings,
+                       credible_slope=getattr(getattr(case, "rom", None), "credible_slope", None))
+    return res[direction]

@@ -366,6 +366,8 @@ def test_frequency_response_api(tbeam_case):
     assert r.direction == "down" and r.values[0] == pytest.approx(32.3) and len(r.amplitude) == 9
     assert r.info["method"] == "hb" and len(r.info["curve"]["values"]) >= 9
     assert set(r.info["curve"]) >= {"values", "amplitude", "stable"}
+    f = hc.force_response(tbeam_case, "LINEAR", 32.2, (0.0002, 0.001), 5, modes=2)
+    assert f.parameter == "w0" and np.allclose(f.amplitude / f.values, f.amplitude[0] / f.values[0], rtol=1e-9)
 
 
 @pytest.mark.parametrize("terms", ["quadratic", "cubic"])
