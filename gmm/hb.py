@@ -540,7 +540,7 @@ def newton(rom: PolyRom, c0: np.ndarray, omega: float, w0: float, settings: HbSe
     sysm = system(rom, H)
     c = np.array(c0, float)
     scale = np.abs(rom.K).max()
-    res = np.inf
+    res, prev = np.inf, np.inf
     for it in range(1, settings.max_newton + 1):
         ev = sysm.evaluate(c, omega, w0)
         res = float(np.linalg.norm(ev.R)) / scale
@@ -551,10 +551,22 @@ def newton(rom: PolyRom, c0: np.ndarray, omega: float, w0: float, settings: HbSe
         if not np.all(np.isfinite(dc)):
             return c, False, res, it
         c = c + dc.reshape(c.shape)
-        if np.linalg.norm(dc) <= settings.tol * (np.linalg.norm(c) + 1e-300):
+        step = float(np.linalg.norm(dc))
+        if min(step, newton_error(step, prev)) <= settings.tol * (np.linalg.norm(c) + 1e-300):
             res = float(np.linalg.norm(sysm.evaluate(c, omega, w0, jacobian=False).R)) / scale
             return c, True, res, it
+        prev = step
     return c, False, res, settings.max_newton
+
+
+def newton_error(step: float, prev: float) -> float:
+    """Error left after a Newton update of size ``step`` that followed one of size ``prev``,
+    assuming quadratic convergence (e_k+1 = C e_k^2 with C estimated from the two steps):
+    step^3 / prev^2. Stopping on it saves the last, confirming iteration; only where the
+    contraction is quadratic already (step << prev) does it fall below the step itself."""
+    if not np.isfinite(prev) or prev <= 0 or step >= 0.5 * prev:
+        return np.inf
+    return step**3 / prev**2
 
 
 def hill(rom: PolyRom, c: np.ndarray, omega: float, w0: float, ev: Evaluation | None = None,

@@ -142,6 +142,7 @@ def _correct(prob: _Problem, z_pred, tau, W, H, max_it, tol=1e-9):
     z = z_pred.copy()
     m = z.size - 1
     A = np.zeros((m + 1, m + 1))
+    prev = np.inf
     for it in range(1, max_it + 1):
         ev = prob.eval(z[:-1], z[-1], H)
         A[:m, :m] = ev.J
@@ -155,9 +156,11 @@ def _correct(prob: _Problem, z_pred, tau, W, H, max_it, tol=1e-9):
         if not np.all(np.isfinite(dz)):
             return None
         z = z + dz
-        if np.linalg.norm(dz * W) < tol:
+        step = float(np.linalg.norm(dz * W))
+        if min(step, hb.newton_error(step, prev)) < tol:
             ev = prob.eval(z[:-1], z[-1], H)
             return z, ev, it
+        prev = step
     return None
 
 
