@@ -409,6 +409,16 @@ def test_cli_rom_sweep_methods(capsys):
     assert len(out["hb"]["sweeps"]["up"]["info"]["curve"]["values"]) > 5
 
 
+def _one_to_one(W2):
+    """x1'' + 2 zeta W x1' + W^2 x1 + gamma (x1^3 + x1 x2^2) = w0 Omega^2 G cos(Omega t),
+    x2'' + 2 zeta W2 x2' + W2^2 x2 + gamma (x2^3 + x1^2 x2) = 0."""
+    rom = PolyRom.linear("1:1", M0=np.eye(2), C=np.diag([2 * ZETA * W, 2 * ZETA * W2]), K=np.diag([W**2, W2**2]),
+                         g=np.array([G, 0.0]), tip_lin=np.array([1.0, 0.0]), slope=np.eye(2), omega=np.array([W, W2]))
+    Q3 = np.zeros((2, 2, 2, 2))
+    Q3[0, 0, 0, 0] = Q3[0, 0, 1, 1] = Q3[1, 1, 1, 1] = Q3[1, 0, 0, 1] = GAMMA
+    return replace(rom, Q3=Q3)
+
+
 def test_symmetry_breaking_is_a_branch_point():
     """Two oscillators with 1:1 internal resonance and symmetric cubic coupling (x1 x2^2, x1^2 x2),
     only the first forced: on its single-mode branch (x2 = 0) the second is parametrically
@@ -418,12 +428,7 @@ def test_symmetry_breaking_is_a_branch_point():
     attractor beyond may be off the traced curve."""
     from gmm.dynamics import integrate
 
-    W2 = 32.3
-    rom = PolyRom.linear("1:1", M0=np.eye(2), C=np.diag([2 * ZETA * W, 2 * ZETA * W2]), K=np.diag([W**2, W2**2]),
-                         g=np.array([G, 0.0]), tip_lin=np.array([1.0, 0.0]), slope=np.eye(2), omega=np.array([W, W2]))
-    Q3 = np.zeros((2, 2, 2, 2))
-    Q3[0, 0, 0, 0] = Q3[0, 0, 1, 1] = Q3[1, 1, 1, 1] = Q3[1, 0, 0, 1] = GAMMA
-    rom = replace(rom, Q3=Q3)
+    rom = _one_to_one(32.3)
     curve = hc.trace(rom, "omega", 0.002, 31.0, 35.0)
     bp = [b for b in curve.bifurcations if b["kind"] == "branch point"]
     assert len(bp) >= 1
@@ -435,3 +440,30 @@ def test_symmetry_breaking_is_a_branch_point():
     res, _ = hc.hb_sweeps(rom, "omega", 0.002, 31.0, 35.0, 41, ("up",))
     assert [d["reason"] for d in res["up"].info["jump_details"]][0] == "loss of stability"
     assert any("off the traced curve" in w for w in res["up"].warnings)
+
+
+def test_neimark_sacker_on_the_coupled_branch():
+    """The same two oscillators tuned exactly 1:1 (w0 = 0.002 m): from the branch point the
+    coupled-mode branch (x2 != 0) is reached by :func:`switch_branch`, and along it stability
+    changes through a complex pair of multipliers: HB calls these Neimark-Sacker points, and the
+    independent shooting monodromy at each has a complex pair on the unit circle (|mu| = 1 to 1e-6,
+    away from +-1)."""
+    from gmm.dynamics import integrate
+
+    rom = _one_to_one(W)
+    curve = hc.trace(rom, "omega", 0.002, 30.0, 37.0)
+    bp = [b for b in curve.bifurcations if b["kind"] == "branch point"]
+    assert bp
+    start = hc.switch_branch(rom, curve, bp[0])
+    assert start is not None and np.max(np.abs(start.c[:, 1])) > 1e-3 * np.max(np.abs(start.c[:, 0]))
+    ns = []
+    for end in (30.0, 37.0):
+        coupled = hc.trace(rom, "omega", 0.002, start.omega, end, c0=start.c)
+        ns += [(coupled, b) for b in coupled.bifurcations if b["kind"] == "neimark-sacker"]
+    assert ns
+    for coupled, b in ns:
+        p = coupled.points[b["index"]]
+        _, _, _, Phi = integrate(rom, p.omega, p.w0, p.x0, 0.0, 1, 4096, store=False, variational=True)
+        mu = np.linalg.eigvals(Phi)
+        crit = mu[np.argmin(np.abs(np.abs(mu) - 1.0))]
+        assert abs(abs(crit) - 1.0) < 1e-6 and abs(crit.imag) > 1e-3
