@@ -496,13 +496,16 @@ def _add_bifurcation(rom, prob, curve: Curve, pa: HbPoint, pb: HbPoint, settings
     st, un = (pa, pb) if pa.stable else (pb, pa)
     kind = classify(st, un)
     pc = _locate_crossing(rom, prob, pa, pb, settings)
-    if pc is None:
+    located = pc is not None
+    if located:
+        _append(curve, pc, np.array([curve.tangent_lam[-1]]), False)
+    else:                                    # not located: marked at pb, the first point past it
         pc = pb
     amp, _ = hb.tip_amplitude(rom, pc.c)
-    _append(curve, pc, np.array([curve.tangent_lam[-1]]), False)
-    curve.bifurcations.append({"at": float(_lam(prob.parameter, pc)), "kind": kind, "index": len(curve.points) - 1,
-                               "amplitude": amp, "exponent": [float(_critical_exponent(un).real),
-                                                              float(_critical_exponent(un).imag)]})
+    curve.bifurcations.append({"at": float(_lam(prob.parameter, pc)), "kind": kind,
+                               "index": len(curve.points) - (1 if located else 0), "amplitude": amp,
+                               "located": located, "exponent": [float(_critical_exponent(un).real),
+                                                                float(_critical_exponent(un).imag)]})
 
 
 def switch_branch(rom: PolyRom, curve: Curve, bifurcation: dict, settings: HbSettings | None = None,
@@ -701,7 +704,8 @@ def _result(rom, curve: Curve, values, direction, pts, details, warnings, wall, 
             "harmonics": curve.H, "harmonics_per_point": [s.point.H for s in sols],
             "energy_ratio": [s.point.energy_ratio for s in sols], "energy_tol": settings.energy_tol,
             "folds": [{k: f[k] for k in ("at", "kind", "amplitude", "exact")} for f in curve.folds],
-            "bifurcations": [{k: b[k] for k in ("at", "kind", "amplitude", "exponent")} for b in curve.bifurcations],
+            "bifurcations": [{k: b[k] for k in ("at", "kind", "amplitude", "located", "exponent")}
+                             for b in curve.bifurcations],
             "curve": {"values": lam.tolist(), "amplitude": [a for a, _ in amp_curve],
                       "mean": [m for _, m in amp_curve], "stable": curve.stable.tolist(),
                       "harmonics": [p.H for p in curve.points], "ended": curve.ended}}
