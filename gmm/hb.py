@@ -1,5 +1,6 @@
 """Harmonic balance (HB) for the polynomial ROMs of :mod:`gmm.rom`: periodic orbits as truncated
-Fourier series, their Jacobian and their stability by Hill's method.
+Fourier series, their Jacobian, and their stability by Hill's method or by the monodromy matrix
+along the HB orbit.
 
 The ROM equations (every model: LINEAR, LAGRANGE, CNDM, INDM; see :mod:`gmm.rom`)
 
@@ -18,7 +19,8 @@ harmonics up to 3H; with N >= 4H + 1 samples none of them aliases onto the harmo
 retained, and the AFT is *exactly* the Galerkin projection (the same numbers as the harmonic
 convolution of the coefficients, :func:`residual_convolution`, to round-off). The transforms are
 products with precomputed real DFT matrices (E, its derivatives and the projector P), which for
-the N ~ 30 samples needed is faster than numpy's FFT calls (``tests/test_hb.py`` times both).
+the N ~ 30 samples needed is faster than numpy's FFT calls (:func:`residual_fft`) and than the
+exact convolution; ``gmmval bench`` times all three.
 
 The Jacobian is analytic: with the time-domain tangents Kt = dr/dq, Ct = dr/dq', Mt = dr/dq'' =
 M(q) at the samples,
@@ -34,6 +36,12 @@ physical ones are those whose eigenvectors are centred on the harmonic 0 (the we
 |p_k|^2 over k = -H..H closest to zero: Lazarus & Thomas, C. R. Mecanique 338 (2010) 510), which
 stays reliable where sorting by |Im lambda| <= Omega/2 fails (the stiff modes of the T-beam have
 omega_4 ~ 18 Omega, far outside any truncated family). Floquet multipliers mu = exp(lambda T).
+
+Stability (monodromy, the default of :class:`HbSettings`): the variational equations
+M(q) y'' + Ct y' + Kt y = 0 along the HB orbit integrated over one period by the RK4 of the
+shooting path (:func:`monodromy`); the tangents are trigonometric polynomials of degree 2H, exact
+from the AFT samples. It gives Hill's multipliers (``tests/test_hb.py``) at a fraction of the cost
+of the 2n(2H+1)-square eigenproblem.
 
 The number of harmonics is chosen by a convergence test (:func:`solve`, ``harmonics=0``): H is
 raised until the energy in the highest retained harmonics, (e_H + e_{H-1}) / sum_k e_k with

@@ -9,7 +9,7 @@ curve's range). The step grows after quick corrections and shrinks after slow on
 tangent turns by more than ``max_turn``; a fold is where the lam-component of tau changes sign.
 
 Fold (jump) points are then located exactly by Newton on the minimally extended system
-(Govaerts, *Numerical methods for bifurcations of dynamical equilibria*, SIAM 2000, ch. 4):
+(Govaerts, *Numerical methods for bifurcations of dynamical equilibria*, SIAM 2000):
 R(c; lam) = 0 and g(c; lam) = 0, where g comes from the bordered system
 
     [ J   b ] [v]   [0]
