@@ -467,3 +467,20 @@ def test_neimark_sacker_on_the_coupled_branch():
         mu = np.linalg.eigvals(Phi)
         crit = mu[np.argmin(np.abs(np.abs(mu) - 1.0))]
         assert abs(abs(crit) - 1.0) < 1e-6 and abs(crit.imag) > 1e-3
+
+
+def test_tbeam_force_response_matches_shooting(tbeam_case):
+    """Continuation in w0 on a T-beam ROM (LAGRANGE, 3 modes, Omega = 32.3 rad/s, w0 up to
+    1.4 mm: the force-response curve of Fig. 7's kind): HB amplitudes and means are shooting's to
+    1e-5, same verdicts."""
+    from gmm.dynamics import DynamicsSettings
+    from gmm.models import build_rom
+    from gmm.sweep import force_sweep
+
+    rom = build_rom(tbeam_case, "LAGRANGE", 3)
+    res, _ = hc.hb_sweeps(rom, "w0", 32.3, 0.0002, 0.0014, 7, ("up",))
+    sh = force_sweep(rom, 32.3, 0.0002, 0.0014, 7, "up", settings=DynamicsSettings(), progress=False)
+    h = res["up"]
+    assert np.allclose(h.amplitude, sh.amplitude, rtol=1e-5)
+    assert np.allclose(h.mean, sh.mean, rtol=1e-4, atol=1e-9)
+    assert h.info["stable"] == sh.info["stable"] and h.jumps == sh.jumps == ()
