@@ -71,7 +71,8 @@ def solve_modes(model: FeModel, n_modes: int) -> tuple[np.ndarray, np.ndarray]:
     Ks, Ms = (Dg @ Kr @ Dg).tocsc(), (Dg @ Mr @ Dg).tocsc()
     k = min(n_modes, Ks.shape[0] - 2)
     try:
-        lam, V = spl.eigsh(Ks, k=k, M=Ms, sigma=0.0, which="LM", tol=1e-14)
+        # a fixed start vector: ARPACK's default is random, which moves omega in the 14th digit run to run
+        lam, V = spl.eigsh(Ks, k=k, M=Ms, sigma=0.0, which="LM", tol=1e-14, v0=np.ones(Ks.shape[0]))
     except RuntimeError as exc:       # singular factorization inside ARPACK's shift-invert
         raise RuntimeError(f"FE modal analysis: the stiffness matrix is singular ({exc}); the structure "
                            "is not held against rigid motion") from None
