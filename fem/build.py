@@ -54,7 +54,7 @@ from validate.case import Case, CaseError, FemSettings
 #: default element length per element type (m), used when ``[fem] elements_per_beam`` is not set:
 #: 16 cubic ANCF elements per 0.3 m put all 8 frequencies of the T-beam within 4e-5 of the
 #: converged ones; the linear Simo-Reissner element needs 320 for 1e-4 (see fem.modal)
-DEFAULT_ELEMENT_LENGTH = {"ancf": 0.3 / 16, "beam2d": 0.3 / 320}
+DEFAULT_ELEMENT_LENGTH = {"ancf": 0.3 / 16, "beam2d": 0.3 / 320, "corotational": 0.3 / 16}
 
 #: coordinates per node
 NODE_COORDINATES = {"ancf": 4, "beam2d": 3}

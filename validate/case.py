@@ -828,7 +828,7 @@ def _read_fem(top: _Table, nbeams: int) -> FemSettings:
     the length check of a list of element counts."""
     t = top.table("fem", {})
     d = FemSettings()
-    element = t.str("element", d.element, choices=("ancf", "beam2d"))
+    element = t.str("element", d.element, choices=("ancf", "beam2d", "corotational"))
     if t.has("elements_per_beam") and isinstance(t.data["elements_per_beam"], int) \
             and not isinstance(t.data["elements_per_beam"], bool):
         n = t.int("elements_per_beam", minimum=1)

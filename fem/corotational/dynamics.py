@@ -1,0 +1,171 @@
+"""Compiled generalized-alpha time integration (Chung & Hulbert 1993) with Newton.
+
+Equations of motion in the frame translating with the base (the clamp at rest in it):
+
+    M q_ddot + D q_dot + f_int(q) = -ws_ddot(t) M T                                   (1)
+
+q the displacements relative to the base, T every translation moved along the base motion,
+ws(t) = w0 cos(Omega t). With the constant mass matrix of :mod:`.element` this is the inertial
+frame's equation with the clamp moving by ws(t) T, exactly: f_int is invariant under
+translations and (13) damps the velocity relative to the base.
+
+Generalized-alpha (Chung & Hulbert 1993, eqs. (3)-(5), (25)): with x_{n+1-a} = (1 - a) x_{n+1}
++ a x_n,
+
+    M a_{n+1-am} + D v_{n+1-af} + f_int(q_{n+1-af}) = F(t_{n+1-af})
+    q_{n+1} = q_n + h v_n + h^2 ((1/2 - beta) a_n + beta a_{n+1})
+    v_{n+1} = v_n + h ((1 - gamma) a_n + gamma a_{n+1})
+
+am = (2 rho - 1) / (rho + 1), af = rho / (rho + 1), gamma = 1/2 - am + af,
+beta = (1 - am + af)^2 / 4 for the spectral radius rho = rho_inf. Second order for every rho;
+rho = 1 is the implicit midpoint rule (M (v1 - v0) / h = -f_int((q0 + q1) / 2), symplectic:
+no energy drift). Newton on q_{n+1} with the exact Jacobian
+
+    S = (1 - am) / (beta h^2) M + (1 - af) gamma / (beta h) D + (1 - af) K_t(q_{n+1-af})
+
+factored by banded L D L^T every iteration; converged when every increment is below
+``tol`` x ``scale`` (a length for translations, 1 rad for rotations), or when the increments
+have stopped decreasing within 1e3 x ``tol`` (round-off floor of a very tight tolerance). The whole loop over steps
+and iterations is one compiled call.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .assembly import assemble_internal, band_ldl, band_matvec, band_solve
+
+
+def alpha_parameters(rho_inf: float) -> tuple[float, float, float, float]:
+    """(alpha_m, alpha_f, gamma, beta) of Chung & Hulbert (1993) eq. (25) for rho_inf in [0, 1]."""
+    am = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0)
+    af = rho_inf / (rho_inf + 1.0)
+    gamma = 0.5 - am + af
+    beta = 0.25 * (1.0 - am + af) ** 2
+    return am, af, gamma, beta
+
+
+@njit(cache=True)
+def initial_acceleration(q, v, t, Mb, Db, F_unit, w0, Om, ref, prop, edof, a):
+    """a0 = M^-1 (F(t0) - D v0 - f_int(q0)) (consistent start of the scheme)."""
+    n = q.shape[0]
+    f = np.empty(n)
+    dv = np.empty(n)
+    Kb = np.zeros(Mb.shape)
+    assemble_internal(q, ref, prop, edof, f, Kb, 0.0, False)
+    band_matvec(Db, v, dv)
+    load = Om * Om * w0 * math.cos(Om * t)         # -ws_ddot
+    for i in range(n):
+        a[i] = load * F_unit[i] - dv[i] - f[i]
+    L = np.zeros(Mb.shape)
+    band_ldl(Mb, L)
+    band_solve(L, a)
+
+
+@njit(cache=True)
+def integrate(q, v, a, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop, edof, params, scale, tol, max_iter,
+              probes, out_t, out_q, out_v, out_offset, stats):
+    """Advance (q, v, a) by ``nsteps`` steps of size h from t0, in place.
+
+    Parameters
+    ----------
+    params : ndarray (4,)
+        alpha_m, alpha_f, gamma, beta.
+    probes : ndarray (k,) of int
+        Free coordinates recorded after every step into out_q / out_v (rows out_offset + step),
+        time into out_t.
+    stats : ndarray (2,) of int
+        Incremented by the number of steps and of Newton iterations done.
+
+    Returns
+    -------
+    int
+        Steps completed: ``nsteps`` on success; fewer if Newton failed (the failed step is not
+        applied) or the state became non-finite.
+    """
+    am, af, gamma, beta = params[0], params[1], params[2], params[3]
+    n = q.shape[0]
+    b1 = Mb.shape[0]
+    cm = (1.0 - am) / (beta * h * h)
+    cd = (1.0 - af) * gamma / (beta * h)
+    ck = 1.0 - af
+    q1 = np.empty(n)
+    v1 = np.empty(n)
+    a1 = np.empty(n)
+    qm = np.empty(n)
+    work = np.empty(n)
+    r = np.empty(n)
+    f = np.empty(n)
+    S = np.empty((b1, n))
+    L = np.empty((b1, n))
+    # the constant part of S
+    S0 = cm * Mb + cd * Db
+    for step in range(nsteps):
+        t = t0 + step * h
+        tm = t + (1.0 - af) * h
+        load = Om * Om * w0 * math.cos(Om * tm)     # -ws_ddot at t_{n+1-af}
+        # predictor: a_{n+1} = a_n
+        for i in range(n):
+            a1[i] = a[i]
+            q1[i] = q[i] + h * v[i] + h * h * 0.5 * a[i]
+            v1[i] = v[i] + h * a[i]
+        ok = False
+        prev = np.inf
+        for it in range(max_iter):
+            for i in range(n):
+                qm[i] = (1.0 - af) * q1[i] + af * q[i]
+            S[:, :] = S0
+            assemble_internal(qm, ref, prop, edof, f, S, ck, True)
+            # residual r = F - M a_m - D v_m - f_int
+            for i in range(n):
+                work[i] = (1.0 - am) * a1[i] + am * a[i]
+            band_matvec(Mb, work, r)
+            for i in range(n):
+                r[i] = load * F_unit[i] - r[i] - f[i]
+                work[i] = (1.0 - af) * v1[i] + af * v[i]
+            band_matvec(Db, work, qm)
+            for i in range(n):
+                r[i] -= qm[i]
+            if not band_ldl(S, L):
+                break
+            band_solve(L, r)
+            stats[1] += 1
+            big = 0.0
+            for i in range(n):
+                dq = r[i]
+                q1[i] += dq
+                a1[i] += dq / (beta * h * h)
+                v1[i] += gamma * dq / (beta * h)
+                e = abs(dq) / scale[i]
+                if not e <= big:            # also catches NaN
+                    big = e
+            if not math.isfinite(big):
+                break
+            # converged; or stalled at round-off just above a very tight tolerance
+            if big <= tol or (big <= 1e3 * tol and big >= prev):
+                ok = True
+                break
+            prev = big
+        if not ok:
+            return step
+        for i in range(n):
+            q[i] = q1[i]
+            v[i] = v1[i]
+            a[i] = a1[i]
+        row = out_offset + step
+        out_t[row] = t + h
+        for k in range(probes.shape[0]):
+            out_q[row, k] = q[probes[k]]
+            out_v[row, k] = v[probes[k]]
+        stats[0] += 1
+    return nsteps
+
+
+@njit(cache=True)
+def kinetic_energy(Mb, v):
+    """1/2 v^T M v."""
+    w = np.empty(v.shape[0])
+    band_matvec(Mb, v, w)
+    return 0.5 * np.dot(v, w)

@@ -1,0 +1,161 @@
+"""The planar corotational Euler-Bernoulli beam element (Crisfield 1991, ch. 7; Battini 2002, ch. 2).
+
+Each element has two nodes with global displacements and rotations p = (u1, w1, theta1, u2, w2,
+theta2); theta is the change of the node's rotation from the reference state, so beams meeting
+at any angle share a node and its rotation (a rigid junction without a constraint). The
+element's rigid motion is split off by the corotated frame through the current chord:
+
+    l = |x2 - x1|,  (c, s) = (x2 - x1) / l,  alpha = beta - beta0   (rigid rotation of the chord)
+
+and the local (deformational) coordinates are the stretch and the two end rotations relative to
+the chord,
+
+    u_l = l - l0,  theta_1l = theta1 - alpha,  theta_2l = theta2 - alpha   (Battini (2.4)-(2.6))
+
+(wrapped to (-pi, pi]: the local rotations are small, the rigid ones may turn several times).
+In the corotated frame the element is the linear Euler-Bernoulli beam (linear axial field,
+cubic Hermite transverse field): N = EA u_l / l0, M1 = EI/l0 (4 theta_1l + 2 theta_2l),
+M2 = EI/l0 (2 theta_1l + 4 theta_2l). The global internal force and its consistent tangent are
+(Battini (2.12)-(2.18))
+
+    f = B^T f_l,   K = B^T K_l B + z z^T N / l + (r z^T + z r^T)(M1 + M2) / l^2
+
+with r = (-c, -s, 0, c, s, 0), z = (s, -c, 0, -s, c, 0) and B the rows r, e3 - z/l, e6 - z/l.
+The element is exact for rigid motions of any size and converges to the geometrically exact
+Euler-Bernoulli beam under refinement (the local strains of an element are O(h) of its
+curvature).
+
+Inertia (the dynamic formulation). The kinetic energy is taken as T = 1/2 p_dot^T M p_dot with
+the constant consistent mass matrix of the element in its reference orientation (linear axial,
+cubic Hermite transverse interpolation of the *global* velocities, theta_dot as the slope rate):
+the "constant Timoshenko/Hermite mass" variant of Le, Battini & Hjiaj (2011), section 3. It is
+exact for translations, for the linear (small-rotation) dynamics (so the modal analysis is the
+standard consistent one) and for rigid rotations to the terms of the cubic bubble, and it gives
+inertia forces M p_ddot with the exact tangent M: no centrifugal or Coriolis vectors. What it
+neglects is the dependence of the interpolated velocity field on the element's rigid rotation
+alpha: the velocity of the cubic local deflection w_l(x) e2(alpha), i.e. w_l alpha_dot e1 and the
+turning of e2, and the difference theta_dot - alpha_dot cos(alpha) of the Hermite bubbles. Both
+are of the order of the element's local deflection (O(h^2) of the curvature) times its rotation;
+:func:`fem.corotational.fields.kinetic_energy_gap` measures the gap against the kinetic energy of
+the full corotational field on a state, and tests/test_corotational.py bounds it on the T-beam's
+steady orbit.
+
+Damping (13) acts on the transverse velocity of each beam relative to the base, v_dot =
+n . (d_dot - d_base_dot) along the beam's normal, discretized with the same Hermite
+interpolation (c int N^T N dx on (v1, theta1, v2, theta2)): a constant matrix, exactly the ANCF
+model's consistent damping in :mod:`fem.build`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _wrap(a):
+    """a wrapped to (-pi, pi]."""
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+@njit(cache=True)
+def local_state(ref, p):
+    """Chord and local coordinates of one element.
+
+    Parameters
+    ----------
+    ref : ndarray (3,)
+        l0, cos(beta0), sin(beta0): reference length and direction of the chord.
+    p : ndarray (6,)
+        Element displacements (u1, w1, theta1, u2, w2, theta2).
+
+    Returns
+    -------
+    l, c, s, u_l, th1, th2 : float
+    """
+    l0, c0, s0 = ref[0], ref[1], ref[2]
+    du, dw = p[3] - p[0], p[4] - p[1]
+    dx, dz = l0 * c0 + du, l0 * s0 + dw
+    l = math.sqrt(dx * dx + dz * dz)
+    # l - l0 without cancellation: (l^2 - l0^2) / (l + l0)
+    u_l = (2.0 * l0 * (c0 * du + s0 * dw) + du * du + dw * dw) / (l + l0)
+    c, s = dx / l, dz / l
+    alpha = math.atan2(c0 * s - s0 * c, c0 * c + s0 * s)
+    return l, c, s, u_l, _wrap(p[2] - alpha), _wrap(p[5] - alpha)
+
+
+@njit(cache=True)
+def element_energy(ref, prop, p):
+    """Strain energy 1/2 EA u_l^2 / l0 + EI / l0 (2 th1^2 + 2 th1 th2 + 2 th2^2)."""
+    l0, EA, EI = ref[0], prop[0], prop[1]
+    l, c, s, u_l, t1, t2 = local_state(ref, p)
+    return 0.5 * EA * u_l * u_l / l0 + EI / l0 * (2.0 * t1 * t1 + 2.0 * t1 * t2 + 2.0 * t2 * t2)
+
+
+@njit(cache=True)
+def element_force_tangent(ref, prop, p, f, K, tangent):
+    """Internal force f (6,) and, if ``tangent``, the consistent tangent K (6, 6) (overwritten);
+    prop = (EA, EI)."""
+    l0, EA, EI = ref[0], prop[0], prop[1]
+    l, c, s, u_l, t1, t2 = local_state(ref, p)
+    N = EA * u_l / l0
+    k = EI / l0
+    M1 = k * (4.0 * t1 + 2.0 * t2)
+    M2 = k * (2.0 * t1 + 4.0 * t2)
+    r = (-c, -s, 0.0, c, s, 0.0)
+    z = (s, -c, 0.0, -s, c, 0.0)
+    b1 = np.empty(6)
+    b2 = np.empty(6)
+    for i in range(6):
+        b1[i] = -z[i] / l
+        b2[i] = -z[i] / l
+    b1[2] += 1.0
+    b2[5] += 1.0
+    for i in range(6):
+        f[i] = r[i] * N + b1[i] * M1 + b2[i] * M2
+    if not tangent:
+        return
+    ka = EA / l0
+    gz = N / l
+    gm = (M1 + M2) / (l * l)
+    for i in range(6):
+        for j in range(6):
+            K[i, j] = (ka * r[i] * r[j] + 4.0 * k * (b1[i] * b1[j] + b2[i] * b2[j])
+                       + 2.0 * k * (b1[i] * b2[j] + b2[i] * b1[j])
+                       + gz * z[i] * z[j] + gm * (r[i] * z[j] + z[i] * r[j]))
+
+
+def _hermite_matrix(le: float) -> np.ndarray:
+    """int_0^le N^T N dx of the cubic Hermite functions on (w1, theta1, w2, theta2)."""
+    return le / 420.0 * np.array([[156.0, 22 * le, 54.0, -13 * le],
+                                  [22 * le, 4 * le * le, 13 * le, -3 * le * le],
+                                  [54.0, 13 * le, 156.0, -22 * le],
+                                  [-13 * le, -3 * le * le, -22 * le, 4 * le * le]])
+
+
+def _rotation(c0: float, s0: float) -> np.ndarray:
+    """Local (axial, transverse, rotation) per node from global (x, y, theta): p_l = R p."""
+    r = np.array([[c0, s0, 0.0], [-s0, c0, 0.0], [0.0, 0.0, 1.0]])
+    R = np.zeros((6, 6))
+    R[:3, :3] = R[3:, 3:] = r
+    return R
+
+
+def element_mass(l0: float, c0: float, s0: float, rhoA: float) -> np.ndarray:
+    """Constant consistent mass matrix (6, 6) in global coordinates: rho A int N^T N with
+    linear axial and cubic Hermite transverse functions in the reference orientation."""
+    Ml = np.zeros((6, 6))
+    Ml[np.ix_([0, 3], [0, 3])] = rhoA * l0 / 6.0 * np.array([[2.0, 1.0], [1.0, 2.0]])
+    Ml[np.ix_([1, 2, 4, 5], [1, 2, 4, 5])] = rhoA * _hermite_matrix(l0)
+    R = _rotation(c0, s0)
+    return R.T @ Ml @ R
+
+
+def element_damping(l0: float, c0: float, s0: float, c: float) -> np.ndarray:
+    """Damping (13) on the element: c int N^T N dx of the transverse Hermite field along the
+    reference normal (6, 6), global coordinates; no axial damping."""
+    Dl = np.zeros((6, 6))
+    Dl[np.ix_([1, 2, 4, 5], [1, 2, 4, 5])] = c * _hermite_matrix(l0)
+    R = _rotation(c0, s0)
+    return R.T @ Dl @ R

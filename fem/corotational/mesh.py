@@ -1,0 +1,202 @@
+"""Nodes, elements, supports and point masses of a planar frame of corotational beams.
+
+Three coordinates per node, (x, y, theta) displacements from the reference state. Beams that
+meet share the node at the junction (rigid at any angle: one rotation for all of them). Held
+coordinates (clamps, pins) are removed from the unknowns; the remaining ones are numbered node
+by node in reverse Cuthill-McKee order of the node graph, so that every matrix is banded with a
+half bandwidth of a few nodes (a T of three beams: 2 nodes) whatever the order the beams were
+given in.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .element import element_damping, element_mass
+
+NCOORD = 3
+
+
+@dataclass(frozen=True)
+class BeamPart:
+    """One beam of the mesh: its nodes from start to end and its reference geometry."""
+
+    name: str
+    origin: np.ndarray
+    axis: np.ndarray
+    normal: np.ndarray
+    length: float
+    s: np.ndarray
+    nodes: tuple[int, ...]
+    elements: tuple[int, ...]
+
+    @property
+    def n_elements(self) -> int:
+        return len(self.elements)
+
+
+@dataclass
+class Mesh:
+    """A frame of corotational elements, numbered for banded solves.
+
+    Attributes
+    ----------
+    xy : ndarray (nn, 2)
+        Reference node positions.
+    conn : ndarray (ne, 2) of int
+        Element nodes.
+    ref : ndarray (ne, 3)
+        l0, cos(beta0), sin(beta0) of every element.
+    prop : ndarray (ne, 2)
+        EA, EI.
+    rhoA, c : ndarray (ne,)
+        Mass per length and the damping (13) coefficient per length.
+    held : set of (node, k)
+        Coordinates held at zero (k = 0 x, 1 y, 2 theta).
+    point_masses : dict node -> kg
+    beams : list of BeamPart
+    """
+
+    xy: np.ndarray
+    conn: np.ndarray
+    ref: np.ndarray
+    prop: np.ndarray
+    rhoA: np.ndarray
+    c: np.ndarray
+    held: set = field(default_factory=set)
+    point_masses: dict = field(default_factory=dict)
+    beams: list = field(default_factory=list)
+
+    # ----------------------------------------------------------------- numbering
+    def number(self) -> None:
+        """Number the free coordinates (reverse Cuthill-McKee over nodes) and derive the
+        element dof map ``edof`` (ne, 6; -1 for a held coordinate), ``n`` and the half
+        bandwidth ``band``."""
+        import scipy.sparse as sp
+        from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+        nn = len(self.xy)
+        a, b = self.conn[:, 0], self.conn[:, 1]
+        G = sp.coo_matrix((np.ones(2 * len(a)), (np.r_[a, b], np.r_[b, a])), shape=(nn, nn)).tocsr()
+        order = reverse_cuthill_mckee(G, symmetric_mode=True) if nn > 1 else np.arange(nn)
+        dof = -np.ones((nn, NCOORD), dtype=np.int64)
+        k = 0
+        for node in order:
+            for j in range(NCOORD):
+                if (int(node), j) not in self.held:
+                    dof[node, j] = k
+                    k += 1
+        self.dof = dof
+        self.n = k
+        self.edof = np.concatenate([dof[a], dof[b]], axis=1).astype(np.int64)
+        band = 0
+        for row in self.edof:
+            live = row[row >= 0]
+            if len(live):
+                band = max(band, int(live.max() - live.min()))
+        self.band = band
+
+    @property
+    def ne(self) -> int:
+        return len(self.conn)
+
+    def element_matrices(self, which: str) -> np.ndarray:
+        """(ne, 6, 6) constant mass ("mass") or damping ("damping") matrices."""
+        out = np.empty((self.ne, 6, 6))
+        for e in range(self.ne):
+            l0, c0, s0 = self.ref[e]
+            out[e] = element_mass(l0, c0, s0, self.rhoA[e]) if which == "mass" else element_damping(l0, c0, s0, self.c[e])
+        return out
+
+    def point_mass_vector(self) -> np.ndarray:
+        """(n,) diagonal mass of the point masses on the free translations."""
+        m = np.zeros(self.n)
+        for node, mass in self.point_masses.items():
+            for j in (0, 1):
+                if self.dof[node, j] >= 0:
+                    m[self.dof[node, j]] += mass
+        return m
+
+    def translation(self, direction) -> np.ndarray:
+        """(n,) every free translation moved by the unit vector ``direction`` (rotations 0)."""
+        T = np.zeros(self.n)
+        for j in (0, 1):
+            live = self.dof[:, j] >= 0
+            T[self.dof[live, j]] = direction[j]
+        return T
+
+    def beam(self, name: str) -> BeamPart:
+        for b in self.beams:
+            if b.name == name:
+                return b
+        raise KeyError(name)
+
+    def full(self, q: np.ndarray) -> np.ndarray:
+        """(nn, 3) nodal displacements from the free coordinates q (n, ...); held ones 0."""
+        out = np.zeros((len(self.xy), NCOORD) + q.shape[1:])
+        live = self.dof >= 0
+        out[live] = q[self.dof[live]]
+        return out
+
+
+class MeshBuilder:
+    """Builds a :class:`Mesh` beam by beam.
+
+    Examples
+    --------
+    >>> mb = MeshBuilder()
+    >>> b = mb.add_beam("cantilever", (0, 0), 0.0, 1.0, 10, EA=1e6, EI=1.0, rhoA=1.0)
+    >>> mb.clamp(b.nodes[0]); mesh = mb.finish()
+    """
+
+    def __init__(self):
+        self.xy: list = []
+        self.conn: list = []
+        self.rows: list = []
+        self.held: set = set()
+        self.point_masses: dict = {}
+        self.beams: list = []
+
+    def node(self, xy) -> int:
+        self.xy.append(np.asarray(xy, float))
+        return len(self.xy) - 1
+
+    def add_beam(self, name: str, origin, direction_deg: float, length: float, n: int, *, EA: float, EI: float,
+                 rhoA: float = 0.0, c: float = 0.0, start_node: int | None = None) -> BeamPart:
+        """A straight beam of ``n`` equal elements from ``origin`` at ``direction_deg`` (from +x,
+        counter-clockwise); ``start_node`` shares an existing node (a rigid junction)."""
+        a = math.radians(direction_deg)
+        axis = np.array([math.cos(a), math.sin(a)])
+        normal = np.array([-axis[1], axis[0]])
+        origin = np.asarray(origin, float) if start_node is None else self.xy[start_node]
+        s = np.linspace(0.0, length, n + 1)
+        nodes = [self.node(origin) if start_node is None else start_node]
+        nodes += [self.node(origin + sk * axis) for sk in s[1:]]
+        le = length / n
+        first = len(self.conn)
+        for k in range(n):
+            self.conn.append((nodes[k], nodes[k + 1]))
+            self.rows.append((le, axis[0], axis[1], EA, EI, rhoA, c))
+        part = BeamPart(name=name, origin=origin.copy(), axis=axis, normal=normal, length=float(length), s=s,
+                        nodes=tuple(nodes), elements=tuple(range(first, first + n)))
+        self.beams.append(part)
+        return part
+
+    def clamp(self, node: int) -> None:
+        self.held |= {(node, 0), (node, 1), (node, 2)}
+
+    def pin(self, node: int) -> None:
+        self.held |= {(node, 0), (node, 1)}
+
+    def point_mass(self, node: int, mass: float) -> None:
+        self.point_masses[node] = self.point_masses.get(node, 0.0) + float(mass)
+
+    def finish(self) -> Mesh:
+        rows = np.array(self.rows, float)
+        mesh = Mesh(xy=np.array(self.xy), conn=np.array(self.conn, dtype=np.int64), ref=rows[:, 0:3].copy(),
+                    prop=rows[:, 3:5].copy(), rhoA=rows[:, 5].copy(), c=rows[:, 6].copy(), held=set(self.held),
+                    point_masses=dict(self.point_masses), beams=list(self.beams))
+        mesh.number()
+        return mesh
