@@ -1,9 +1,10 @@
 """Compiled assembly into banded symmetric storage, and the banded L D L^T solve.
 
-Storage: the lower band of a symmetric (n, n) matrix A with half bandwidth b as an array
-``Ab`` (b + 1, n) with Ab[i - j, j] = A[i, j] for j <= i <= j + b (LAPACK's "lower" band
-layout). The element loops, the factorization (n b^2 / 2 flops) and the solves are numba
-kernels: nothing in Python per element, per Newton iteration or per step.
+Storage: the lower band of a symmetric (n, n) matrix A with half bandwidth b, row by row, as an
+array ``Ab`` (n, b + 1) with Ab[i, b - d] = A[i, i - d] for d = 0..b (the diagonal in the last
+column). Rows are contiguous, so the factorization's inner products and the triangular solves
+run over contiguous memory. The element loops, the factorization (n b^2 / 2 multiply-adds) and
+the solves are numba kernels: nothing in Python per element, per Newton iteration or per step.
 """
 from __future__ import annotations
 
@@ -30,6 +31,7 @@ def assemble_internal(q, ref, prop, edof, f, Kb, scale, tangent):
     f is overwritten; Kb is added to (the caller zeroes or pre-fills it with M and D terms).
     """
     ne = edof.shape[0]
+    b = Kb.shape[1] - 1
     p = np.empty(6)
     fe = np.empty(6)
     Ke = np.empty((6, 6))
@@ -47,7 +49,7 @@ def assemble_internal(q, ref, prop, edof, f, Kb, scale, tangent):
                 for j in range(6):
                     dj = dofs[j]
                     if dj >= 0 and dj <= di:
-                        Kb[di - dj, dj] += scale * Ke[i, j]
+                        Kb[di, b + dj - di] += scale * Ke[i, j]
 
 
 @njit(cache=True)
@@ -64,6 +66,7 @@ def strain_energy(q, ref, prop, edof):
 @njit(cache=True)
 def assemble_constant(Me, edof, Mb):
     """Banded sum of constant element matrices Me (ne, 6, 6) (mass or damping), added to Mb."""
+    b = Mb.shape[1] - 1
     for e in range(edof.shape[0]):
         dofs = edof[e]
         for i in range(6):
@@ -73,79 +76,102 @@ def assemble_constant(Me, edof, Mb):
             for j in range(6):
                 dj = dofs[j]
                 if dj >= 0 and dj <= di:
-                    Mb[di - dj, dj] += Me[e, i, j]
+                    Mb[di, b + dj - di] += Me[e, i, j]
 
 
 @njit(cache=True)
 def band_matvec(Ab, x, y):
     """y = A x for the symmetric band matrix Ab (overwrites y)."""
-    b1, n = Ab.shape
+    n, b1 = Ab.shape
+    b = b1 - 1
     for i in range(n):
-        y[i] = Ab[0, i] * x[i]
-    for k in range(1, b1):
-        for j in range(n - k):
-            a = Ab[k, j]
-            if a != 0.0:
-                y[j + k] += a * x[j]
-                y[j] += a * x[j + k]
+        y[i] = Ab[i, b] * x[i]
+    for i in range(n):
+        xi = x[i]
+        acc = 0.0
+        for j in range(max(0, i - b), i):
+            a = Ab[i, b + j - i]
+            acc += a * x[j]
+            y[j] += a * xi
+        y[i] += acc
 
 
 @njit(cache=True)
-def band_ldl(Ab, Lb):
-    """Factor the symmetric band matrix Ab = L D L^T (L unit lower, same band layout): Lb[0]
-    holds D, Lb[k, j] = L[j + k, j]. No pivoting: the Newton matrices here are dominated by
-    M / (beta h^2) and need none; they can be indefinite (compressive geometric stiffness,
+def band_matvec2(Ab, x, Bb, z, y):
+    """y = A x + B z for two symmetric band matrices of the same layout (one pass)."""
+    n, b1 = Ab.shape
+    b = b1 - 1
+    for i in range(n):
+        y[i] = Ab[i, b] * x[i] + Bb[i, b] * z[i]
+    for i in range(n):
+        xi, zi = x[i], z[i]
+        acc = 0.0
+        for j in range(max(0, i - b), i):
+            a = Ab[i, b + j - i]
+            c = Bb[i, b + j - i]
+            acc += a * x[j] + c * z[j]
+            y[j] += a * xi + c * zi
+        y[i] += acc
+
+
+@njit(cache=True)
+def band_ldl(Ab, F):
+    """Factor the symmetric band matrix Ab = L D L^T (L unit lower) into F, same layout:
+    F[i, b] = D_i, F[i, b + k - i] = L_ik. No pivoting: the Newton matrices here are dominated
+    by M / (beta h^2) and need none; they can be indefinite (compressive geometric stiffness,
     static paths past a limit point), which Cholesky would not accept.
 
     Returns False if a pivot is zero or not finite.
     """
-    b1, n = Ab.shape
+    n, b1 = Ab.shape
     b = b1 - 1
-    w = np.empty(b1)
-    for j in range(n):
-        s = Ab[0, j]
-        k0 = max(0, j - b)
-        for k in range(k0, j):
-            ljk = Lb[j - k, k]
-            w[j - k] = ljk * Lb[0, k]            # L_jk d_k
-            s -= ljk * w[j - k]
-        if s == 0.0 or not math.isfinite(s):
+    c = np.empty(b1)
+    for i in range(n):
+        j0 = max(0, i - b)
+        # c_j = L_ij d_j = A_ij - sum_k c_k L_jk  (Crout, row i)
+        for j in range(j0, i):
+            s = Ab[i, b + j - i]
+            for k in range(j0, j):
+                s -= c[k - j0] * F[j, b + k - j]
+            c[j - j0] = s
+        d = Ab[i, b]
+        for j in range(j0, i):
+            lij = c[j - j0] / F[j, b]
+            F[i, b + j - i] = lij
+            d -= lij * c[j - j0]
+        if d == 0.0 or not math.isfinite(d):
             return False
-        Lb[0, j] = s
-        for i in range(j + 1, min(n, j + b1)):
-            s = Ab[i - j, j]
-            for k in range(max(0, i - b), j):
-                s -= Lb[i - k, k] * w[j - k]
-            Lb[i - j, j] = s / Lb[0, j]
+        F[i, b] = d
     return True
 
 
 @njit(cache=True)
-def band_solve(Lb, x):
+def band_solve(F, x):
     """Solve L D L^T y = x in place (x becomes y) with the factor of :func:`band_ldl`."""
-    b1, n = Lb.shape
+    n, b1 = F.shape
+    b = b1 - 1
     for i in range(n):
         s = x[i]
-        for k in range(max(0, i - b1 + 1), i):
-            s -= Lb[i - k, k] * x[k]
+        for k in range(max(0, i - b), i):
+            s -= F[i, b + k - i] * x[k]
         x[i] = s
     for i in range(n):
-        x[i] /= Lb[0, i]
+        x[i] /= F[i, b]
     for i in range(n - 1, -1, -1):
-        s = x[i]
-        for k in range(i + 1, min(n, i + b1)):
-            s -= Lb[k - i, i] * x[k]
-        x[i] = s
+        xi = x[i]
+        for k in range(max(0, i - b), i):
+            x[k] -= F[i, b + k - i] * xi
 
 
 def band_to_dense(Ab: np.ndarray) -> np.ndarray:
-    """The full symmetric matrix of a lower band (for the modal analysis and tests)."""
-    b1, n = Ab.shape
+    """The full symmetric matrix of a band (for the modal analysis and tests)."""
+    n, b1 = Ab.shape
+    b = b1 - 1
     A = np.zeros((n, n))
-    for k in range(b1):
-        idx = np.arange(n - k)
-        A[idx + k, idx] = Ab[k, : n - k]
-        A[idx, idx + k] = Ab[k, : n - k]
+    for d in range(b1):
+        idx = np.arange(d, n)
+        A[idx, idx - d] = Ab[d:, b - d]
+        A[idx - d, idx] = Ab[d:, b - d]
     return A
 
 
@@ -154,17 +180,17 @@ class Assembler:
 
     Attributes
     ----------
-    Mb, Db : ndarray (band + 1, n)
+    Mb, Db : ndarray (n, band + 1)
         Mass (elements and point masses) and damping (13).
     """
 
     def __init__(self, mesh):
         self.mesh = mesh
         n, b = mesh.n, mesh.band
-        self.Mb = np.zeros((b + 1, n))
+        self.Mb = np.zeros((n, b + 1))
         assemble_constant(mesh.element_matrices("mass"), mesh.edof, self.Mb)
-        self.Mb[0] += mesh.point_mass_vector()
-        self.Db = np.zeros((b + 1, n))
+        self.Mb[:, b] += mesh.point_mass_vector()
+        self.Db = np.zeros((n, b + 1))
         if np.any(mesh.c != 0.0):
             assemble_constant(mesh.element_matrices("damping"), mesh.edof, self.Db)
 
@@ -172,7 +198,7 @@ class Assembler:
         """(f, Kb): internal force and banded tangent at q."""
         m = self.mesh
         f = np.zeros(m.n)
-        Kb = np.zeros((m.band + 1, m.n))
+        Kb = np.zeros((m.n, m.band + 1))
         assemble_internal(np.ascontiguousarray(q, float), m.ref, m.prop, m.edof, f, Kb, 1.0, tangent)
         return f, Kb
 

@@ -23,9 +23,12 @@ no energy drift). Newton on q_{n+1} with the exact Jacobian
 
     S = (1 - am) / (beta h^2) M + (1 - af) gamma / (beta h) D + (1 - af) K_t(q_{n+1-af})
 
-factored by banded L D L^T every iteration; converged when every increment is below
-``tol`` x ``scale`` (a length for translations, 1 rad for rotations), or when the increments
-have stopped decreasing within 1e3 x ``tol`` (round-off floor of a very tight tolerance). The whole loop over steps
+factored by banded L D L^T every iteration. Converged when the next Newton increment -- the
+residual at the updated state back-substituted through this iteration's factorization -- is
+below ``tol`` x ``scale`` in every coordinate (a length for translations, 1 rad for rotations),
+or has stopped decreasing within 1e3 x ``tol`` (round-off floor of a very tight tolerance).
+That test is stricter than a small last increment and costs a force-only assembly instead of a
+second factorization: near the T-beam's steady state one factorization per step. The whole loop over steps
 and iterations is one compiled call.
 """
 from __future__ import annotations
@@ -35,7 +38,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .assembly import assemble_internal, band_ldl, band_matvec, band_solve
+from .assembly import assemble_internal, band_ldl, band_matvec, band_matvec2, band_solve  # noqa: F401
 
 
 def alpha_parameters(rho_inf: float) -> tuple[float, float, float, float]:
@@ -65,6 +68,25 @@ def initial_acceleration(q, v, t, Mb, Db, F_unit, w0, Om, ref, prop, edof, a):
 
 
 @njit(cache=True)
+def _midpoint(q, q1, af, qm):
+    """q_{n+1-af}."""
+    for i in range(q.shape[0]):
+        qm[i] = (1.0 - af) * q1[i] + af * q[i]
+
+
+@njit(cache=True)
+def _residual(a, v, a1, v1, am, af, Mb, Db, F_unit, load, f, work, tmp, r):
+    """r = F(t_{n+1-af}) - M a_{n+1-am} - D v_{n+1-af} - f_int(q_{n+1-af}) (f given)."""
+    n = a.shape[0]
+    for i in range(n):
+        work[i] = (1.0 - am) * a1[i] + am * a[i]
+        tmp[i] = (1.0 - af) * v1[i] + af * v[i]
+    band_matvec2(Mb, work, Db, tmp, r)
+    for i in range(n):
+        r[i] = load * F_unit[i] - r[i] - f[i]
+
+
+@njit(cache=True)
 def integrate(q, v, a, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop, edof, params, scale, tol, max_iter,
               probes, out_t, out_q, out_v, out_offset, stats):
     """Advance (q, v, a) by ``nsteps`` steps of size h from t0, in place.
@@ -87,7 +109,7 @@ def integrate(q, v, a, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop, edof, p
     """
     am, af, gamma, beta = params[0], params[1], params[2], params[3]
     n = q.shape[0]
-    b1 = Mb.shape[0]
+    b1 = Mb.shape[1]
     cm = (1.0 - am) / (beta * h * h)
     cd = (1.0 - af) * gamma / (beta * h)
     ck = 1.0 - af
@@ -98,8 +120,9 @@ def integrate(q, v, a, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop, edof, p
     work = np.empty(n)
     r = np.empty(n)
     f = np.empty(n)
-    S = np.empty((b1, n))
-    L = np.empty((b1, n))
+    tmp = np.empty(n)
+    S = np.empty((n, b1))
+    L = np.empty((n, b1))
     # the constant part of S
     S0 = cm * Mb + cd * Db
     for step in range(nsteps):
@@ -114,40 +137,38 @@ def integrate(q, v, a, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop, edof, p
         ok = False
         prev = np.inf
         for it in range(max_iter):
-            for i in range(n):
-                qm[i] = (1.0 - af) * q1[i] + af * q[i]
+            _midpoint(q, q1, af, qm)
             S[:, :] = S0
             assemble_internal(qm, ref, prop, edof, f, S, ck, True)
-            # residual r = F - M a_m - D v_m - f_int
-            for i in range(n):
-                work[i] = (1.0 - am) * a1[i] + am * a[i]
-            band_matvec(Mb, work, r)
-            for i in range(n):
-                r[i] = load * F_unit[i] - r[i] - f[i]
-                work[i] = (1.0 - af) * v1[i] + af * v[i]
-            band_matvec(Db, work, qm)
-            for i in range(n):
-                r[i] -= qm[i]
+            _residual(a, v, a1, v1, am, af, Mb, Db, F_unit, load, f, work, tmp, r)
             if not band_ldl(S, L):
                 break
             band_solve(L, r)
             stats[1] += 1
-            big = 0.0
             for i in range(n):
                 dq = r[i]
                 q1[i] += dq
                 a1[i] += dq / (beta * h * h)
                 v1[i] += gamma * dq / (beta * h)
-                e = abs(dq) / scale[i]
-                if not e <= big:            # also catches NaN
-                    big = e
-            if not math.isfinite(big):
+            # convergence: the next Newton increment, estimated with this (exact) Jacobian from
+            # the residual at the updated state, is below tol (a force-only assembly and a
+            # back-substitution instead of a second factorization)
+            _midpoint(q, q1, af, qm)
+            assemble_internal(qm, ref, prop, edof, f, S, 0.0, False)
+            _residual(a, v, a1, v1, am, af, Mb, Db, F_unit, load, f, work, tmp, r)
+            band_solve(L, r)
+            nxt = 0.0
+            for i in range(n):
+                e = abs(r[i]) / scale[i]
+                if not e <= nxt:            # also catches NaN
+                    nxt = e
+            if not math.isfinite(nxt):
                 break
             # converged; or stalled at round-off just above a very tight tolerance
-            if big <= tol or (big <= 1e3 * tol and big >= prev):
+            if nxt <= tol or (nxt <= 1e3 * tol and nxt >= prev):
                 ok = True
                 break
-            prev = big
+            prev = nxt
         if not ok:
             return step
         for i in range(n):

@@ -53,10 +53,13 @@ import numpy as np
 from numba import njit
 
 
+_TWO_PI = 2.0 * math.pi
+
+
 @njit(cache=True)
 def _wrap(a):
-    """a wrapped to (-pi, pi]."""
-    return math.atan2(math.sin(a), math.cos(a))
+    """a shifted by a multiple of 2 pi into [-pi, pi] (no trigonometric calls in the hot loop)."""
+    return a - _TWO_PI * math.floor(a / _TWO_PI + 0.5)
 
 
 @njit(cache=True)
@@ -96,34 +99,43 @@ def element_energy(ref, prop, p):
 @njit(cache=True)
 def element_force_tangent(ref, prop, p, f, K, tangent):
     """Internal force f (6,) and, if ``tangent``, the consistent tangent K (6, 6) (overwritten);
-    prop = (EA, EI)."""
+    prop = (EA, EI).
+
+    With b1 = e3 - z/l, b2 = e6 - z/l (rows 2, 3 of B) and m1 = k (4 b1 + 2 b2), m2 = k (2 b1 +
+    4 b2), k = EI / l0, the tangent is K = r (EA/l0 r + g z)^T + z (N/l z + g r)^T + b1 m1^T +
+    b2 m2^T with g = (M1 + M2) / l^2: the formula of the module docstring, 4 products per entry.
+    """
     l0, EA, EI = ref[0], prop[0], prop[1]
     l, c, s, u_l, t1, t2 = local_state(ref, p)
     N = EA * u_l / l0
     k = EI / l0
     M1 = k * (4.0 * t1 + 2.0 * t2)
     M2 = k * (2.0 * t1 + 4.0 * t2)
-    r = (-c, -s, 0.0, c, s, 0.0)
-    z = (s, -c, 0.0, -s, c, 0.0)
-    b1 = np.empty(6)
-    b2 = np.empty(6)
-    for i in range(6):
-        b1[i] = -z[i] / l
-        b2[i] = -z[i] / l
-    b1[2] += 1.0
-    b2[5] += 1.0
-    for i in range(6):
-        f[i] = r[i] * N + b1[i] * M1 + b2[i] * M2
+    zl0, zl1 = s / l, -c / l                 # z / l (entries 0, 1; 3, 4 are their negatives)
+    # f = r N + b1 M1 + b2 M2
+    Mz = M1 + M2
+    f[0] = -c * N - zl0 * Mz
+    f[1] = -s * N - zl1 * Mz
+    f[2] = M1
+    f[3] = c * N + zl0 * Mz
+    f[4] = s * N + zl1 * Mz
+    f[5] = M2
     if not tangent:
         return
+    r = (-c, -s, 0.0, c, s, 0.0)
+    z = (s, -c, 0.0, -s, c, 0.0)
+    b1 = (-zl0, -zl1, 1.0, zl0, zl1, 0.0)
+    b2 = (-zl0, -zl1, 0.0, zl0, zl1, 1.0)
     ka = EA / l0
     gz = N / l
-    gm = (M1 + M2) / (l * l)
-    for i in range(6):
-        for j in range(6):
-            K[i, j] = (ka * r[i] * r[j] + 4.0 * k * (b1[i] * b1[j] + b2[i] * b2[j])
-                       + 2.0 * k * (b1[i] * b2[j] + b2[i] * b1[j])
-                       + gz * z[i] * z[j] + gm * (r[i] * z[j] + z[i] * r[j]))
+    gm = Mz / (l * l)
+    for j in range(6):
+        uj = ka * r[j] + gm * z[j]
+        wj = gz * z[j] + gm * r[j]
+        m1j = k * (4.0 * b1[j] + 2.0 * b2[j])
+        m2j = k * (2.0 * b1[j] + 4.0 * b2[j])
+        for i in range(6):
+            K[i, j] = r[i] * uj + z[i] * wj + b1[i] * m1j + b2[i] * m2j
 
 
 def _hermite_matrix(le: float) -> np.ndarray:
