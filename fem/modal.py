@@ -112,6 +112,10 @@ def fem_modal(case: Case, *, n_modes: int = 8, points: int = 41, **overrides) ->
         mesh (element, elements per beam, coordinates, stiffness and inertia factors).
     """
     settings = resolve_settings(case, overrides)
+    if settings.element == "corotational":           # its own compiled model (fem.corotational)
+        from .corotational.modal import corotational_modal
+
+        return corotational_modal(case, settings, n_modes=n_modes, points=points)
     t0 = time.perf_counter()
     model = build_model(case, settings)
     omega, Phi = solve_modes(model, n_modes)
@@ -216,7 +220,7 @@ def richardson(omega_h: np.ndarray, omega_h2: np.ndarray, order: float) -> np.nd
 
 #: observed order of convergence of the frequencies under mesh refinement (mesh_convergence
 #: measures it: cubic Hermite ANCF ~4, linear Simo-Reissner ~2)
-ORDER = {"ancf": 4.0, "beam2d": 2.0}
+ORDER = {"ancf": 4.0, "beam2d": 2.0, "corotational": 4.0}
 
 
 def converged_frequencies(case: Case, *, n_modes: int = 8, **overrides) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -150,9 +150,16 @@ def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialS
     FemSolveError
         If Newton fails to converge or the state becomes non-finite.
     """
+    settings = resolve_settings(case, overrides)
+    if settings.element == "corotational":           # its own compiled model (fem.corotational)
+        from .corotational.response import CorotationalSolveError, corotational_response
+
+        try:
+            return corotational_response(case, settings, omega, w0, initial_state=initial_state, t_max=t_max)
+        except CorotationalSolveError as exc:
+            raise FemSolveError(str(exc)) from None
     import exudyn as exu
 
-    settings = resolve_settings(case, overrides)
     motion = BaseMotion(w0=float(w0), omega=float(omega))
     T = motion.period
     t0 = float(initial_state.t0) if initial_state is not None else 0.0

@@ -190,3 +190,71 @@ def kinetic_energy(Mb, v):
     w = np.empty(v.shape[0])
     band_matvec(Mb, v, w)
     return 0.5 * np.dot(v, w)
+
+
+class Integrator:
+    """One run of :func:`integrate` on a mesh: the state (q, v, a), the workspace and the
+    recorded probes.
+
+    Parameters
+    ----------
+    mesh, asm : Mesh, Assembler
+    h, rho_inf, tol, max_iter : float, float, float, int
+        Step, spectral radius, Newton tolerance and iteration limit.
+    capacity : int
+        Steps to make room for in the probe records.
+    probes : ndarray of int
+        Free coordinates to record after every step.
+    motion : validate.signals.BaseMotion, optional
+        Base motion ws(t) (None: a held base, free vibration).
+    along : ndarray (2,), optional
+        Direction of the base motion.
+    """
+
+    def __init__(self, mesh, asm, h: float, rho_inf: float, tol: float, max_iter: int, capacity: int,
+                 probes, *, motion=None, along=None):
+        self.mesh, self.asm, self.h = mesh, asm, float(h)
+        self.w0 = 0.0 if motion is None else float(motion.w0)
+        self.Om = 0.0 if motion is None else float(motion.omega)
+        direction = np.zeros(2) if along is None else np.asarray(along, float)
+        self.F_unit = asm.mass_times(mesh.translation(direction))
+        self.params = np.array(alpha_parameters(rho_inf))
+        # Newton scale: translations by the longest beam, rotations by 1 rad
+        L = max(b.length for b in mesh.beams)
+        rot = np.zeros(mesh.n, dtype=bool)
+        rot[mesh.dof[:, 2][mesh.dof[:, 2] >= 0]] = True
+        self.scale = np.where(rot, 1.0, L)
+        self.tol, self.max_iter = float(tol), int(max_iter)
+        self.probes = np.asarray(probes, dtype=np.int64)
+        self.t = np.zeros(capacity + 1)
+        self.pq = np.zeros((capacity + 1, len(self.probes)))
+        self.pv = np.zeros((capacity + 1, len(self.probes)))
+        self.stats = np.zeros(2, dtype=np.int64)
+        self.rows = 0
+
+    def start(self, q0, v0, t0: float) -> None:
+        """Set the state at t0 and its consistent acceleration."""
+        m = self.mesh
+        self.t0 = float(t0)
+        self.q, self.v, self.a = np.array(q0, float), np.array(v0, float), np.zeros(m.n)
+        initial_acceleration(self.q, self.v, self.t0, self.asm.Mb, self.asm.Db, self.F_unit, self.w0, self.Om,
+                             m.ref, m.prop, m.edof, self.a)
+        self.t[0] = self.t0
+        self.pq[0] = self.q[self.probes]
+        self.pv[0] = self.v[self.probes]
+        self.rows = 1
+
+    def advance(self, steps: int) -> int:
+        """Run ``steps`` steps from the current state. Returns the steps completed (fewer on a
+        Newton failure)."""
+        m = self.mesh
+        done_before = self.rows - 1
+        done = integrate(self.q, self.v, self.a, self.t0 + done_before * self.h, self.h, steps, self.asm.Mb,
+                         self.asm.Db, self.F_unit, self.w0, self.Om, m.ref, m.prop, m.edof, self.params, self.scale,
+                         self.tol, self.max_iter, self.probes, self.t, self.pq, self.pv, self.rows, self.stats)
+        self.rows += done
+        return done
+
+    def energy(self) -> float:
+        """Kinetic plus strain energy of the current state (relative motion)."""
+        return float(kinetic_energy(self.asm.Mb, self.v)) + self.asm.energy(self.q)

@@ -22,7 +22,7 @@ from validate.case import Case, tee_roles
 from validate.results import InitialState, Provenance, ResponseResult
 from validate.signals import BaseMotion, harmonics, settled, steady_state
 
-from .dynamics import alpha_parameters, initial_acceleration, integrate
+from .dynamics import Integrator
 from .fields import coordinates_from_state
 from .model import CorotationalModel, build_corotational
 
@@ -57,54 +57,6 @@ def _probes(model: CorotationalModel) -> tuple[np.ndarray, dict]:
     return np.array(dofs, dtype=np.int64), channels
 
 
-class Integrator:
-    """State and workspace of one run: q, v, a (free coordinates, base frame) and the recorded
-    probes. :meth:`advance` runs the compiled kernel."""
-
-    def __init__(self, model: CorotationalModel, motion: BaseMotion, h: float, rho_inf: float, tol: float,
-                 max_iter: int, capacity: int, probes: np.ndarray):
-        self.model, self.motion, self.h = model, motion, float(h)
-        mesh = model.mesh
-        self.F_unit = model.asm.mass_times(mesh.translation(model.along))
-        self.params = np.array(alpha_parameters(rho_inf))
-        # Newton scale: translations by the longest beam, rotations by 1 rad
-        L = max(b.length for b in mesh.beams)
-        self.scale = np.where(np.isin(np.arange(mesh.n), mesh.dof[:, 2][mesh.dof[:, 2] >= 0]), 1.0, L)
-        self.tol, self.max_iter = float(tol), int(max_iter)
-        self.probes = probes
-        self.t = np.zeros(capacity + 1)
-        self.pq = np.zeros((capacity + 1, len(probes)))
-        self.pv = np.zeros((capacity + 1, len(probes)))
-        self.stats = np.zeros(2, dtype=np.int64)
-        self.rows = 0
-
-    def start(self, q0: np.ndarray, v0: np.ndarray, t0: float) -> None:
-        m = self.model
-        self.q, self.v, self.a = np.array(q0, float), np.array(v0, float), np.zeros(m.mesh.n)
-        initial_acceleration(self.q, self.v, t0, m.asm.Mb, m.asm.Db, self.F_unit, self.motion.w0,
-                             self.motion.omega, m.mesh.ref, m.mesh.prop, m.mesh.edof, self.a)
-        self.time = float(t0)
-        self._record(0, t0)
-        self.rows = 1
-
-    def _record(self, row, t):
-        self.t[row] = t
-        self.pq[row] = self.q[self.probes]
-        self.pv[row] = self.v[self.probes]
-
-    def advance(self, steps: int, step0: int) -> int:
-        """Run ``steps`` steps; ``step0`` counts the steps already done (the time of step k is
-        t0 + k h exactly, no accumulated sum). Returns the steps completed."""
-        m, mo = self.model, self.motion
-        t_start = self.t0 + step0 * self.h
-        done = integrate(self.q, self.v, self.a, t_start, self.h, steps, m.asm.Mb, m.asm.Db, self.F_unit, mo.w0,
-                         mo.omega, m.mesh.ref, m.mesh.prop, m.mesh.edof, self.params, self.scale, self.tol,
-                         self.max_iter, self.probes, self.t, self.pq, self.pv, self.rows, self.stats)
-        # integrate writes rows out_offset + step for step = 0..done-1, time t + h
-        self.rows += done
-        return done
-
-
 def corotational_response(case: Case, settings, omega: float, w0: float, *,
                           initial_state: InitialState | None = None, t_max: float | None = None) -> ResponseResult:
     """Transient of the case's corotational model under ws(t) = w0 cos(Omega t).
@@ -129,9 +81,8 @@ def corotational_response(case: Case, settings, omega: float, w0: float, *,
     wall0, cpu0 = time.perf_counter(), time.process_time()
     model = build_corotational(case, settings)
     probes, chan = _probes(model)
-    run = Integrator(model, motion, h, settings.spectral_radius, settings.newton_tolerance,
-                     settings.newton_max_iterations, steps, probes)
-    run.t0 = t0
+    run = Integrator(model.mesh, model.asm, h, settings.spectral_radius, settings.newton_tolerance,
+                     settings.newton_max_iterations, steps, probes, motion=motion, along=model.along)
     if initial_state is not None:
         q0, v0 = coordinates_from_state(model, initial_state)
     else:
@@ -147,7 +98,7 @@ def corotational_response(case: Case, settings, omega: float, w0: float, *,
 
     while done < steps:
         todo = min(chunk, steps - done)
-        k = run.advance(todo, done)
+        k = run.advance(todo)
         done += k
         if k < todo or not np.all(np.isfinite(run.q)):
             t_fail = t0 + done * h

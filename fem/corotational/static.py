@@ -53,9 +53,11 @@ def load_control(mesh, P: np.ndarray, lambdas, *, tol: float = 1e-12, max_iter: 
     return np.array(out)
 
 
-def displacement_control(mesh, P: np.ndarray, dof: int, targets, *, tol: float = 1e-11, max_iter: int = 50):
+def displacement_control(mesh, P: np.ndarray, dof: int, targets, *, tol: float = 1e-11, max_iter: int = 30,
+                         max_halvings: int = 12):
     """Equilibria with the free coordinate ``dof`` prescribed to each value of ``targets``
-    and the load factor lambda unknown.
+    and the load factor lambda unknown. A step whose Newton iteration fails is cut in halves
+    (up to ``max_halvings`` times) from the last equilibrium.
 
     Returns
     -------
@@ -66,11 +68,15 @@ def displacement_control(mesh, P: np.ndarray, dof: int, targets, *, tol: float =
     q, lam = np.zeros(n), 0.0
     qs, lams = [], []
     scale = max(np.abs(P).max(), 1e-300)
-    for d in targets:
+
+    def solve(q, lam, d):
+        q = q.copy()
         q[dof] = d
-        for it in range(max_iter):
+        for _ in range(max_iter):
             f, Kb = asm.internal(q)
             r = lam * P - f
+            if np.max(np.abs(r)) <= tol * scale * max(abs(lam), 1.0):
+                return q, lam
             A = np.zeros((n + 1, n + 1))
             A[:n, :n] = band_to_dense(Kb)
             A[:n, n] = -P
@@ -78,10 +84,87 @@ def displacement_control(mesh, P: np.ndarray, dof: int, targets, *, tol: float =
             sol = np.linalg.solve(A, np.r_[r, 0.0])
             q += sol[:n]
             lam += sol[n]
-            if np.max(np.abs(r)) <= tol * scale * max(abs(lam), 1.0):
+            if not np.all(np.isfinite(q)):
                 break
-        else:
-            raise StaticSolveError(f"displacement control: Newton did not converge at q[{dof}] = {d:g}")
+        return None
+
+    done = 0.0
+    for d in targets:
+        step, halvings, start = d - done, 0, done
+        while start != d:
+            nxt = d if abs(d - start) <= abs(step) else start + step
+            out = solve(q, lam, nxt)
+            if out is None:
+                halvings += 1
+                if halvings > max_halvings:
+                    raise StaticSolveError(f"displacement control: Newton did not converge at q[{dof}] = {nxt:g}")
+                step *= 0.5
+                continue
+            q, lam = out
+            start = nxt
+        done = d
         qs.append(q.copy())
         lams.append(lam)
+    return np.array(qs), np.array(lams)
+
+
+def arc_length(mesh, P: np.ndarray, ds: float, steps: int, *, lam_scale: float = 1.0, tol: float = 1e-11,
+               max_iter: int = 30, max_halvings: int = 10, stop_past_limit: bool = False):
+    """Equilibrium path (q, lambda) by arc length with a normal-plane constraint (Riks 1979):
+    the path is parametrized by s with |dq|^2 + (lam_scale dlambda)^2 = ds^2 per step; each
+    step predicts along the secant of the last two points and corrects in the plane normal to
+    it, solving [K -P; t_q^T lam_scale^2 t_lam] for (dq, dlambda). Passes limit points in
+    load and turning points in any displacement. The first step starts along the linear
+    solution K^-1 P. ``stop_past_limit`` ends the path two steps after the first maximum of
+    lambda (a limit load).
+
+    Returns
+    -------
+    (q, lam) : ndarray (steps + 1, n), ndarray (steps + 1,), the reference state first.
+    """
+    asm = Assembler(mesh)
+    n = mesh.n
+    w2 = lam_scale * lam_scale
+    scale = max(np.abs(P).max(), 1e-300)
+    _, Kb = asm.internal(np.zeros(n))
+    t = np.r_[np.linalg.solve(band_to_dense(Kb), P), 1.0]
+    qs, lams = [np.zeros(n)], [0.0]
+    x = np.zeros(n + 1)
+    h = ds
+    k = 0
+    halvings = 0
+    while k < steps:
+        tn = t / np.sqrt(t[:n] @ t[:n] + w2 * t[n] ** 2)
+        y = x + h * tn
+        ok = False
+        for _ in range(max_iter):
+            f, Kb = asm.internal(y[:n])
+            r = y[n] * P - f
+            g = tn[:n] @ (y[:n] - x[:n] - h * tn[:n]) + w2 * tn[n] * (y[n] - x[n] - h * tn[n])
+            if np.max(np.abs(r)) <= tol * scale * max(abs(y[n]), 1.0) and abs(g) <= tol * h:
+                ok = True
+                break
+            A = np.zeros((n + 1, n + 1))
+            A[:n, :n] = band_to_dense(Kb)
+            A[:n, n] = -P
+            A[n, :n] = tn[:n]
+            A[n, n] = w2 * tn[n]
+            y = y + np.linalg.solve(A, np.r_[r, -g])
+            if not np.all(np.isfinite(y)):
+                break
+        if not ok:
+            halvings += 1
+            if halvings > max_halvings:
+                raise StaticSolveError(f"arc length: Newton did not converge after step {k} (lambda = {x[n]:g})")
+            h *= 0.5
+            continue
+        t = y - x
+        x = y
+        qs.append(x[:n].copy())
+        lams.append(x[n])
+        k += 1
+        h = ds
+        halvings = 0
+        if stop_past_limit and len(lams) >= 3 and lams[-1] < lams[-2] < lams[-3]:
+            break
     return np.array(qs), np.array(lams)
