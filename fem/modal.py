@@ -138,6 +138,10 @@ def modal_damping(case: Case, *, n_modes: int = 8, points: int = 41, **overrides
     (ModalResult, mu) : mu of shape (n_modes, n_modes), 1/s
     """
     settings = resolve_settings(case, overrides)
+    if settings.element == "corotational":
+        from .corotational.modal import corotational_modal
+
+        return corotational_modal(case, settings, n_modes=n_modes, points=points, damping=True)
     model = build_model(case, settings)
     omega, Phi = solve_modes(model, n_modes)
     _, _, D = linear_matrices(model, damping=True)

@@ -155,11 +155,13 @@ def limit_load(n, ds):
 
 def test_lee_frame_limit_load():
     """The limit load of Lee's frame, P_lim L^2 / EI = 18.5 (Schweizerhof & Ramm 1984; the
-    reference value of Battini 2002), passed by arc length: within 1 % (the published value has
-    3 digits), and converged in the mesh (10 vs 20 elements per member: < 0.5 %)."""
-    coarse, fine = limit_load(10, 1.5), limit_load(20, 1.5 * math.sqrt(2.0))
-    assert abs(fine / coarse - 1) < 5e-3
-    assert abs(fine / 18.5 - 1) < 0.01
+    reference value of Battini 2002), passed by arc length. Measured 18.659 / 18.582 / 18.563 at
+    10 / 20 / 40 elements per member: observed order 2, the 40-element value within 0.4 % of the
+    published one (which has 3 digits; tolerance 1 %)."""
+    p10, p20, p40 = limit_load(10, 3.0), limit_load(20, 3.0 * math.sqrt(2.0)), limit_load(40, 6.0)
+    order = math.log2((p10 - p20) / (p20 - p40))
+    assert 1.5 < order < 2.5
+    assert abs(p40 / 18.5 - 1) < 0.01
 
 
 # --------------------------------------------------------------------------- dynamics
@@ -227,6 +229,21 @@ def test_tbeam_frequencies_and_shapes_vs_gmm(tbeam_case, gmm_modal, factor, limi
     assert re.max() < limit_pct
     assert np.diag(mac(fe.shape_vector(), gmm_modal.shape_vector())).min() > 0.999
     assert fe.provenance.model == "fem-corotational" and fe.info["element"] == "corotational"
+
+
+def test_modal_damping_is_eq13(tbeam_case, tbeam_modes):
+    """The damping matrix of (13) in the modes: mu_11 equals the GMM's c sum_i int phi_i1^2 to
+    1e-6 (measured 3e-7 at the default mesh)."""
+    from fem.modal import modal_damping
+
+    _, mu = modal_damping(tbeam_case, n_modes=3, element="corotational")
+    c = tbeam_case.damping.c
+    x, w = np.polynomial.legendre.leggauss(40)
+    gmm = 0.0
+    for i, beam in enumerate(tbeam_case.beams):
+        s = 0.5 * beam.length * (x + 1)
+        gmm += c * 0.5 * beam.length * np.sum(w * tbeam_modes.phi(i, s, 0)[0] ** 2)
+    assert abs(mu[0, 0] / gmm - 1) < 1e-6
 
 
 def test_tbeam_frequencies_converge_at_fourth_order(tbeam_case):

@@ -46,9 +46,12 @@ def solve_modes(model: CorotationalModel, n_modes: int) -> tuple[np.ndarray, np.
     return 1.0 / np.sqrt(mu), Phi * sign[None, :]
 
 
-def corotational_modal(case: Case, settings, *, n_modes: int = 8, points: int = 41) -> ModalResult:
+def corotational_modal(case: Case, settings, *, n_modes: int = 8, points: int = 41,
+                       damping: bool = False):
     """Natural frequencies and mode shapes (v along each beam's left normal) of the case's
-    corotational model; the same :class:`ModalResult` as :func:`fem.modal.fem_modal`."""
+    corotational model; the same :class:`ModalResult` as :func:`fem.modal.fem_modal`. With
+    ``damping``, also the modal damping matrix mu = Phi^T D Phi of (13) (mass-normalized
+    modes), as :func:`fem.modal.modal_damping` returns it: (ModalResult, mu)."""
     t0 = time.perf_counter()
     model = build_corotational(case, settings)
     omega, Phi = solve_modes(model, n_modes)
@@ -62,4 +65,8 @@ def corotational_modal(case: Case, settings, *, n_modes: int = 8, points: int = 
                       settings={"element": "corotational", "element_length": settings.element_length,
                                 "axial_stiffness_factor": settings.axial_stiffness_factor, "n_modes": n_modes,
                                 "points": points, "elements_per_beam": list(model.counts)})
-    return ModalResult(omega=omega, shapes=tuple(shapes), provenance=prov, info=info)
+    res = ModalResult(omega=omega, shapes=tuple(shapes), provenance=prov, info=info)
+    if damping:
+        D = band_to_dense(model.asm.Db)
+        return res, Phi.T @ D @ Phi
+    return res

@@ -1,4 +1,4 @@
-"""``gmmval bench``: wall time of the reference ROM sweep (issue 4's speed target)."""
+"""``gmmval bench``: wall time of the reference ROM sweep; with ``--fe`` the cost of the FE formulations."""
 from __future__ import annotations
 
 import json
@@ -8,6 +8,14 @@ import time
 BENCH = {"modes": 4, "lo": 31.5, "hi": 33.5, "points": 100, "w0": 0.0008, "target_s": 60.0}
 #: the FE benchmark: one nonlinear steady point of the paper (Fig. 6) for a fixed simulated time
 FE_BENCH = {"omega": 32.34, "w0": 0.0008, "sim_s": 2.0, "start": "LAGRANGE"}
+#: the FE formulations timed by ``bench --fe``, each at its matched accuracy on the T-beam: the
+#: mesh and step whose steady amplitude at the FE_BENCH point is within 0.1 % of the formulation's
+#: own solution with twice the elements and half the step. ANCF: the default 16 elements per
+#: 0.3 m and h = 2.5e-4 s (0.05 %, reports/tbeam_chen2022/summary.json, fe_runs "refined");
+#: corotational: 8 elements per 0.3 m at h = 2.5e-4 s (0.03 %; its amplitude moves by 0.006 %
+#: from 8 to 32 elements, the step is what matters: tests/test_corotational.py); Beam2D: its
+#: default 320 linear elements per 0.3 m (2nd order in the mesh, see fem.build).
+FE_FORMULATIONS = {"ancf": {}, "beam2d": {}, "corotational": {"element_length": 0.3 / 8}}
 
 
 def register(sub) -> None:
@@ -15,15 +23,19 @@ def register(sub) -> None:
                        description="Time a 4-mode up-and-down frequency sweep of 100 points over 31.5..33.5 rad/s "
                                    "at w0 = 0.0008 m on the shipped chen2022 case (target: under 60 s; CNDM unless "
                                    "--model). With --fe, time the FE side instead: the modal analysis at the "
-                                   "case's mesh and FE_SIM_S simulated seconds of the nonlinear transient at "
-                                   "Omega = 32.34 rad/s, w0 = 0.0008 m started on the LAGRANGE orbit (wall and "
-                                   "CPU seconds per simulated second).")
+                                   "matched-accuracy mesh and FE_SIM_S simulated seconds of the nonlinear transient "
+                                   "at Omega = 32.34 rad/s, w0 = 0.0008 m started on the LAGRANGE orbit, for each "
+                                   "of the ANCF, Beam2D and corotational formulations (wall and CPU seconds per "
+                                   "simulated second and the CPU ratios to the corotational model).")
     p.add_argument("case", metavar="CASE", nargs="?", default=None,
                    help="case file (default: the shipped cases/tbeam_chen2022.toml)")
     p.add_argument("--model", type=str.upper, default="CNDM", choices=("CNDM", "INDM", "LAGRANGE", "LINEAR"))
     p.add_argument("--fe", action="store_true", help="time the FE modal analysis and transient instead")
     p.add_argument("--fe-sim", type=float, default=FE_BENCH["sim_s"], metavar="FE_SIM_S",
                    help=f"simulated seconds of the FE transient (default {FE_BENCH['sim_s']})")
+    p.add_argument("--fe-elements", default=",".join(FE_FORMULATIONS), metavar="LIST",
+                   help="FE formulations to time, comma separated (default: all of "
+                        f"{', '.join(FE_FORMULATIONS)}), each at its matched-accuracy mesh")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run, overrides=[])
 
@@ -92,39 +104,70 @@ def run(args) -> int:
     return 0
 
 
-def _run_fe(case, args) -> int:
-    """Time the FE side: modal analysis, then ``--fe-sim`` simulated seconds of the transient."""
+def _time_formulation(case, element: str, state, sim_s: float) -> dict:
+    """Modal analysis and ``sim_s`` simulated seconds of the transient of one formulation."""
     from fem.modal import fem_modal
     from fem.transient import fem_response
 
+    om, w0 = FE_BENCH["omega"], FE_BENCH["w0"]
+    kw = {"element": element, **FE_FORMULATIONS.get(element, {})}
+    t0, c0 = time.perf_counter(), time.process_time()
+    modal = fem_modal(case, **kw)
+    modal_wall, modal_cpu = time.perf_counter() - t0, time.process_time() - c0
+    t0, c0 = time.perf_counter(), time.process_time()
+    # steady_periods beyond the run: the steady-state check cannot stop it early
+    fe = fem_response(case, om, w0, initial_state=state, t_max=state.t0 + sim_s,
+                      steady_periods=int(sim_s * om / (2 * 3.141592653589793)) + 2, **kw)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    sim = float(fe.t[-1] - fe.t[0])
+    return {"element": element, "modal_wall_s": modal_wall, "modal_cpu_s": modal_cpu,
+            "modal_coordinates": modal.info.get("coordinates"), "omega_1": float(modal.omega[0]),
+            "transient_sim_s": sim, "transient_wall_s": wall, "transient_cpu_s": cpu,
+            "wall_per_sim_s": wall / sim, "cpu_per_sim_s": cpu / sim, "time_step": fe.info.get("time_step"),
+            "elements_per_beam": fe.info.get("elements_per_beam"), "coordinates": fe.info.get("coordinates"),
+            "tip_first_harmonic": float(fe.info["steady"]["harmonic1"]) if fe.info.get("steady") else None}
+
+
+def _run_fe(case, args) -> int:
+    """Time the FE side: for every formulation of ``--fe-elements`` the modal analysis, then
+    ``--fe-sim`` simulated seconds of the transient from the same ROM orbit; the CPU cost per
+    simulated second and its ratios between the formulations."""
     from ..cli import UserError
     from .fem_response import _rom_orbit_state
 
     if not args.fe_sim > 0:
         raise UserError(f"bench: --fe-sim {args.fe_sim}: expected a positive simulated time in s")
+    elements = [e.strip() for e in args.fe_elements.split(",") if e.strip()]
+    bad = [e for e in elements if e not in FE_FORMULATIONS]
+    if bad or not elements:
+        raise UserError(f"bench: --fe-elements {args.fe_elements}: expected a comma-separated list of "
+                        f"{', '.join(FE_FORMULATIONS)}")
     om, w0 = FE_BENCH["omega"], FE_BENCH["w0"]
-    t0, c0 = time.perf_counter(), time.process_time()
-    modal = fem_modal(case)
-    modal_wall, modal_cpu = time.perf_counter() - t0, time.process_time() - c0
     state, _ = _rom_orbit_state(case, FE_BENCH["start"], om, w0)
+    if "corotational" in elements:          # compile (or load the numba cache) outside the timing
+        _time_formulation(case, "corotational", state, 0.01)
     load = _loadavg()
-    t0, c0 = time.perf_counter(), time.process_time()
-    # steady_periods beyond the run: the steady-state check cannot stop it early
-    fe = fem_response(case, om, w0, initial_state=state, t_max=state.t0 + args.fe_sim,
-                      steady_periods=int(args.fe_sim * om / (2 * 3.141592653589793)) + 2)
-    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    sim = float(fe.t[-1] - fe.t[0])
+    runs = {e: _time_formulation(case, e, state, args.fe_sim) for e in elements}
+    # the case's own element first (the historical top-level keys describe it)
+    main = case.fem.element if case.fem.element in runs else elements[0]
+    ratios = {f"{a}/{b}": runs[a]["cpu_per_sim_s"] / runs[b]["cpu_per_sim_s"]
+              for a in runs for b in runs if a != b and b == "corotational"}
     out = {"case": case.name, "fe": True, "omega": om, "w0": w0, "start": FE_BENCH["start"],
-           "modal_wall_s": modal_wall, "modal_cpu_s": modal_cpu, "modal_coordinates": modal.info.get("coordinates"),
-           "transient_sim_s": sim, "transient_wall_s": wall, "transient_cpu_s": cpu,
-           "wall_per_sim_s": wall / sim, "cpu_per_sim_s": cpu / sim, "time_step": fe.info.get("time_step"),
-           "elements_per_beam": fe.info.get("elements_per_beam"), "load_average_1min": load}
+           **{k: runs[main][k] for k in ("modal_wall_s", "modal_cpu_s", "modal_coordinates", "transient_sim_s",
+                                         "transient_wall_s", "transient_cpu_s", "wall_per_sim_s", "cpu_per_sim_s",
+                                         "time_step", "elements_per_beam")},
+           "element": main, "formulations": runs, "cpu_ratios": ratios, "load_average_1min": load}
     if args.json:
         print(json.dumps(out, default=str))
         return 0
-    print(f"bench --fe: {case.name}, mesh {out['elements_per_beam']}, h = {out['time_step']} s")
-    print(f"  modal analysis: {modal_wall:.2f} s wall, {modal_cpu:.2f} s CPU")
-    print(f"  transient at Omega = {om} rad/s, w0 = {w0} m from the {FE_BENCH['start']} orbit: {sim:.2f} s "
-          f"simulated in {wall:.2f} s wall ({wall / sim:.2f} wall s and {cpu / sim:.2f} CPU s per simulated "
-          f"second); load average {load} at the start")
+    print(f"bench --fe: {case.name}, transient at Omega = {om} rad/s, w0 = {w0} m from the {FE_BENCH['start']} "
+          f"orbit, {args.fe_sim:g} s simulated; load average {load} at the start")
+    print(f"  {'element':<13} {'mesh':<26} {'coords':>6} {'h (s)':>9} {'modal CPU s':>11} "
+          f"{'CPU s / sim s':>13} {'wall s / sim s':>14}")
+    for e, r in runs.items():
+        mesh = " ".join(str(v) for v in (r["elements_per_beam"] or {}).values())
+        print(f"  {e:<13} {mesh:<26} {r['coordinates'] or '':>6} {r['time_step']:>9.3g} {r['modal_cpu_s']:>11.2f} "
+              f"{r['cpu_per_sim_s']:>13.3f} {r['wall_per_sim_s']:>14.3f}")
+    for k, v in ratios.items():
+        print(f"  CPU cost ratio {k}: {v:.1f}")
     return 0
