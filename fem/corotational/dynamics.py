@@ -23,12 +23,14 @@ no energy drift). Newton on q_{n+1} with the exact Jacobian
 
     S = (1 - am) / (beta h^2) M + (1 - af) gamma / (beta h) D + (1 - af) K_t(q_{n+1-af})
 
-factored by banded L D L^T every iteration. Converged when the next Newton increment -- the
-residual at the updated state back-substituted through this iteration's factorization -- is
-below ``tol`` x ``scale`` in every coordinate (a length for translations, 1 rad for rotations),
-or has stopped decreasing within 1e3 x ``tol`` (round-off floor of a very tight tolerance).
-That test is stricter than a small last increment and costs a force-only assembly instead of a
-second factorization: near the T-beam's steady state one factorization per step. The whole loop over steps
+factored by banded L D L^T every iteration. Converged when an increment is below ``tol`` x
+``scale`` in every coordinate (a length for translations, 1 rad for rotations; the remaining
+error is then of the order of its square), or when the next increment -- the residual at the
+updated state back-substituted through this iteration's factorization, a force-only assembly
+instead of a second factorization -- is below it, or has stopped decreasing within 1e3 x
+``tol`` (round-off floor of a very tight tolerance). The predictor extrapolates the
+acceleration linearly, so near a steady state the first increment is already below ``tol``:
+one factorization per step. The whole loop over steps
 and iterations is one compiled call.
 """
 from __future__ import annotations
@@ -87,12 +89,15 @@ def _residual(a, v, a1, v1, am, af, Mb, Db, F_unit, load, f, work, tmp, r):
 
 
 @njit(cache=True)
-def integrate(q, v, a, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop, edof, params, scale, tol, max_iter,
+def integrate(q, v, a, a_prev, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop, edof, params, scale, tol, max_iter,
               probes, out_t, out_q, out_v, out_offset, stats):
     """Advance (q, v, a) by ``nsteps`` steps of size h from t0, in place.
 
     Parameters
     ----------
+    a_prev : ndarray (n,)
+        The acceleration of the step before (for the predictor; equal to ``a`` at the start),
+        updated in place.
     params : ndarray (4,)
         alpha_m, alpha_f, gamma, beta.
     probes : ndarray (k,) of int
@@ -129,11 +134,12 @@ def integrate(q, v, a, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop, edof, p
         t = t0 + step * h
         tm = t + (1.0 - af) * h
         load = Om * Om * w0 * math.cos(Om * tm)     # -ws_ddot at t_{n+1-af}
-        # predictor: a_{n+1} = a_n
+        # predictor: the acceleration extrapolated linearly from the last two steps (O(h^4) in
+        # q: near a steady state the first Newton increment is then already below tol)
         for i in range(n):
-            a1[i] = a[i]
-            q1[i] = q[i] + h * v[i] + h * h * 0.5 * a[i]
-            v1[i] = v[i] + h * a[i]
+            a1[i] = 2.0 * a[i] - a_prev[i]
+            q1[i] = q[i] + h * v[i] + h * h * ((0.5 - beta) * a[i] + beta * a1[i])
+            v1[i] = v[i] + h * ((1.0 - gamma) * a[i] + gamma * a1[i])
         ok = False
         prev = np.inf
         for it in range(max_iter):
@@ -145,11 +151,20 @@ def integrate(q, v, a, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop, edof, p
                 break
             band_solve(L, r)
             stats[1] += 1
+            first = 0.0
             for i in range(n):
                 dq = r[i]
                 q1[i] += dq
                 a1[i] += dq / (beta * h * h)
                 v1[i] += gamma * dq / (beta * h)
+                e = abs(dq) / scale[i]
+                if not e <= first:
+                    first = e
+            if not math.isfinite(first):
+                break
+            if first <= tol:                # this increment was already below tol
+                ok = True
+                break
             # convergence: the next Newton increment, estimated with this (exact) Jacobian from
             # the residual at the updated state, is below tol (a force-only assembly and a
             # back-substitution instead of a second factorization)
@@ -172,6 +187,7 @@ def integrate(q, v, a, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop, edof, p
         if not ok:
             return step
         for i in range(n):
+            a_prev[i] = a[i]
             q[i] = q1[i]
             v[i] = v1[i]
             a[i] = a1[i]
@@ -239,6 +255,7 @@ class Integrator:
         self.q, self.v, self.a = np.array(q0, float), np.array(v0, float), np.zeros(m.n)
         initial_acceleration(self.q, self.v, self.t0, self.asm.Mb, self.asm.Db, self.F_unit, self.w0, self.Om,
                              m.ref, m.prop, m.edof, self.a)
+        self.a_prev = self.a.copy()
         self.t[0] = self.t0
         self.pq[0] = self.q[self.probes]
         self.pv[0] = self.v[self.probes]
@@ -249,7 +266,7 @@ class Integrator:
         Newton failure)."""
         m = self.mesh
         done_before = self.rows - 1
-        done = integrate(self.q, self.v, self.a, self.t0 + done_before * self.h, self.h, steps, self.asm.Mb,
+        done = integrate(self.q, self.v, self.a, self.a_prev, self.t0 + done_before * self.h, self.h, steps, self.asm.Mb,
                          self.asm.Db, self.F_unit, self.w0, self.Om, m.ref, m.prop, m.edof, self.params, self.scale,
                          self.tol, self.max_iter, self.probes, self.t, self.pq, self.pv, self.rows, self.stats)
         self.rows += done
