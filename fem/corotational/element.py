@@ -27,18 +27,21 @@ curvature).
 
 Inertia (the dynamic formulation). The kinetic energy is taken as T = 1/2 p_dot^T M p_dot with
 the constant consistent mass matrix of the element in its reference orientation (linear axial,
-cubic Hermite transverse interpolation of the *global* velocities, theta_dot as the slope rate):
-the "constant Timoshenko/Hermite mass" variant of Le, Battini & Hjiaj (2011), section 3. It is
-exact for translations, for the linear (small-rotation) dynamics (so the modal analysis is the
-standard consistent one) and for rigid rotations to the terms of the cubic bubble, and it gives
-inertia forces M p_ddot with the exact tangent M: no centrifugal or Coriolis vectors. What it
+cubic Hermite transverse interpolation of the *global* velocities, theta_dot as the slope rate).
+Le, Battini & Hjiaj (2011) derive the full inertia of the corotational cubic field; this model
+keeps its rotation-independent part only. It is exact for translations and for the linear
+(small-rotation) dynamics -- the modal analysis is the standard consistent one -- and gives the
+inertia force M p_ddot with the exact tangent M: no centrifugal or Coriolis vectors. What it
 neglects is the dependence of the interpolated velocity field on the element's rigid rotation
-alpha: the velocity of the cubic local deflection w_l(x) e2(alpha), i.e. w_l alpha_dot e1 and the
-turning of e2, and the difference theta_dot - alpha_dot cos(alpha) of the Hermite bubbles. Both
-are of the order of the element's local deflection (O(h^2) of the curvature) times its rotation;
-:func:`fem.corotational.fields.kinetic_energy_gap` measures the gap against the kinetic energy of
-the full corotational field on a state, and tests/test_corotational.py bounds it on the T-beam's
-steady orbit.
+alpha: the velocity of the local cubic deflection w_l(x) e2(alpha) as e2 turns, and the
+difference theta_dot - alpha_dot cos(alpha) in the Hermite bubbles. Both are of the order of the
+element's local deflection (O(h^2) of the curvature) times its rotation, so they vanish under
+refinement. Measured bounds (tests/test_corotational.py): the kinetic energy of the full
+corotational field differs from 1/2 p_dot^T M p_dot by 1.4e-5 (8 elements per 0.3 m) and
+3.4e-6 (16) on the T-beam's orbit at Omega = 32.34 rad/s, w0 = 0.0008 m
+(:func:`fem.corotational.fields.kinetic_energy_gap`), and at large rotation (junction turning
+by ~0.35 rad) the histories follow exudyn's ANCF model, whose inertia is exact for its
+interpolation, to the meshes' accuracy.
 
 Damping (13) acts on the transverse velocity of each beam relative to the base, v_dot =
 n . (d_dot - d_base_dot) along the beam's normal, discretized with the same Hermite

@@ -11,7 +11,6 @@ import numpy as np
 
 from validate.results import InitialState
 
-from .element import _hermite_matrix  # noqa: F401  (the interpolation below is the same Hermite basis)
 
 
 def _hermite(xi: np.ndarray, le: float) -> np.ndarray:
@@ -126,7 +125,6 @@ def kinetic_energy_gap(model, q: np.ndarray, v: np.ndarray, gauss: int = 6) -> t
             a, b = mesh.conn[e]
             p = np.r_[full[a], full[b]]
             l, c, s, u_l, t1, t2 = local_state(mesh.ref[e], p)
-            l0 = mesh.ref[e, 0]
             x1 = mesh.xy[a] + full[a, :2]
             x2 = mesh.xy[b] + full[b, :2]
             H = _hermite(xi, l)                              # deflection over the current chord
