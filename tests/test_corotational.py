@@ -85,6 +85,61 @@ def test_full_circle_roll_up():
         assert tip[2] == pytest.approx(2 * math.pi, abs=1e-9)
 
 
+def test_rigid_junction_at_any_angle_carries_the_moment():
+    """A cantilever bent at 50 deg (two beams sharing the junction node) under an end moment M:
+    the curvature is M / EI on both beams whatever the kink, so the tip turns by M (L1 + L2) / EI
+    and stores M^2 (L1 + L2) / (2 EI), for a small and for a large moment (1.5 rad of turn)."""
+    from fem.corotational.assembly import Assembler
+
+    EI, L1, L2 = 2.0, 0.6, 0.4
+    mb = MeshBuilder()
+    a = mb.add_beam("a", (0.0, 0.0), 20.0, L1, 6, EA=1e6, EI=EI)
+    b = mb.add_beam("b", None, 70.0, L2, 4, EA=1e6, EI=EI, start_node=a.nodes[-1])
+    mb.clamp(a.nodes[0])
+    mesh = mb.finish()
+    for turn in (1e-3, 1.5):
+        M = turn * EI / (L1 + L2)
+        P = load_vector(mesh, {(b.nodes[-1], 2): M})
+        q = load_control(mesh, P, np.linspace(0.2, 1.0, 5))[-1]
+        assert mesh.full(q)[b.nodes[-1], 2] == pytest.approx(turn, rel=1e-9)
+        assert Assembler(mesh).energy(q) == pytest.approx(M * M * (L1 + L2) / (2 * EI), rel=1e-6)
+
+
+def test_tbeam_frequencies_do_not_depend_on_its_orientation(tbeam_case):
+    """The whole T turned by 33 deg (beams at 33, -57 and 123 deg; junctions at right angles to
+    an oblique beam): the same frequencies to 1e-8 (measured 1.2e-9, mode 1: oblique beams mix
+    EA / l ~ 1e7 EI / l^3 into both x and y stiffness entries, round-off 1e-16 x 1e7)."""
+    from validate.case import load_case
+
+    turned = load_case(TBEAM, ["beams.0.direction_deg=33", "beams.1.direction_deg=-57",
+                               "beams.2.direction_deg=123", "excitation.along=beam1"])
+    a = corotational_modal(tbeam_case).omega
+    b = corotational_modal(turned).omega
+    assert np.abs(b / a - 1).max() < 1e-8
+
+
+def test_tip_point_mass_frequency():
+    """Cantilever with a tip mass m = rho A L: the first root of the frequency equation
+    1 + cos bL cosh bL + (m / rho A L) bL (cos bL sinh bL - sin bL cosh bL) = 0 (Euler-Bernoulli
+    with a point mass), omega = (bL)^2 sqrt(EI / rho A L^4); 16 elements within 1e-6."""
+    mb = MeshBuilder()
+    b = mb.add_beam("c", (0.0, 0.0), 0.0, 1.0, 16, EA=1e6, EI=1.0, rhoA=1.0)
+    mb.clamp(b.nodes[0])
+    mb.point_mass(b.nodes[-1], 1.0)
+    mesh = mb.finish()
+    asm = Assembler(mesh)
+    import scipy.linalg as sl
+
+    _, Kb = asm.internal(np.zeros(mesh.n))
+    lam = sl.eigh(band_to_dense(Kb), band_to_dense(asm.Mb), eigvals_only=True, subset_by_index=[0, 0])
+
+    def freq_eq(x):
+        return 1 + math.cos(x) * math.cosh(x) + x * (math.cos(x) * math.sinh(x) - math.sin(x) * math.cosh(x))
+
+    bl = brentq(freq_eq, 0.5, 2.0)
+    assert math.sqrt(lam[0]) == pytest.approx(bl**2, rel=1e-6)
+
+
 def mattiasson(load):
     """Tip displacements (vertical, horizontal shortening, rotation) / L of the inextensible
     cantilever under a transverse tip dead load, P L^2 / EI = ``load``, by elliptic integrals
