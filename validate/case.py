@@ -380,10 +380,12 @@ class FemSettings:
         "ancf": ``ObjectANCFCable2D`` (Euler-Bernoulli, extensible, geometrically exact, C1 cubic
         elements; converges at 4th order in the element size); "beam2d":
         ``ObjectBeamGeometricallyExact2D`` (Simo-Reissner: shear deformable with rotary inertia,
-        shear stiffness kappa G A with kappa = 5/6 for the rectangle and G from nu; 2nd order).
+        shear stiffness kappa G A with kappa = 5/6 for the rectangle and G from nu; 2nd order);
+        "corotational": planar corotational Euler-Bernoulli beam (:mod:`fem.corotational`, its own
+        compiled solver; 4th order in the frequencies).
     ``elements_per_beam`` (derived from ``element_length``)
         One count for every beam, or a list with one count per ``[[beams]]`` entry.
-    ``element_length`` (0.3/16 m for "ancf", 0.3/320 m for "beam2d")
+    ``element_length`` (0.3/16 m for "ancf" and "corotational", 0.3/320 m for "beam2d")
         Target element length when ``elements_per_beam`` is not given: n_i = ceil(l_i / length).
     ``axial_stiffness_factor`` (1)
         EA is multiplied by it; 100 approaches the GMM's inextensible beams (7).
