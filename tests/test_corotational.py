@@ -20,9 +20,10 @@ from fem.corotational.static import arc_length, load_control, load_vector
 from .conftest import TBEAM
 
 
-def cantilever(n, *, L=1.0, EI=1.0, EA=1e8, rhoA=0.0, direction_deg=0.0):
+def cantilever(n, *, L=1.0, EI=1.0, EA=1e8, rhoA=0.0, direction_deg=0.0, local_strain="shallow_arch"):
     mb = MeshBuilder()
-    b = mb.add_beam("cantilever", (0.0, 0.0), direction_deg, L, n, EA=EA, EI=EI, rhoA=rhoA)
+    b = mb.add_beam("cantilever", (0.0, 0.0), direction_deg, L, n, EA=EA, EI=EI, rhoA=rhoA,
+                    local_strain=local_strain)
     mb.clamp(b.nodes[0])
     return mb.finish(), b
 
@@ -158,8 +159,8 @@ def mattiasson(load):
     return np.array([v, u, math.asin(2 * m - 1)])
 
 
-def tip_under_dead_load(n, load):
-    mesh, b = cantilever(n)
+def tip_under_dead_load(n, load, local_strain="shallow_arch"):
+    mesh, b = cantilever(n, local_strain=local_strain)
     P = load_vector(mesh, {(b.nodes[-1], 1): -load})
     tip = mesh.full(load_control(mesh, P, np.linspace(0.1, 1.0, 10))[-1])[b.nodes[-1]]
     return np.array([-tip[1], -tip[0], -tip[2]])
@@ -168,21 +169,28 @@ def tip_under_dead_load(n, load):
 @pytest.mark.parametrize("load", [1.0, 2.0, 5.0, 10.0])
 def test_mattiasson_tip_displacements(load):
     """Tip deflection, shortening and rotation at P L^2 / EI = 1, 2, 5, 10 (EA x 1e8: the
-    inextensible elastica). Observed order 2 under mesh doubling (8, 16, 32 elements: the local
-    strains of an element are linear) for the deflection and the rotation (the much smaller
-    error of the shortening changes sign between 4 and 8 elements at P L^2 / EI = 10 and is
-    checked for accuracy only); the Richardson extrapolation of 16 and 32 elements matches the
-    elliptic-integral solution to 2e-5 L (5 digits, the precision of Mattiasson's table), while
-    the 32-element mesh alone is off by up to 1.1e-4 L."""
+    inextensible elastica) with the default shallow-arch local strain: within 3e-6 L (rad) of
+    the elliptic-integral solution at 16 elements (measured 1.8e-6 at P L^2 / EI = 10; Mattiasson's
+    table has 5 digits), and observed order 4 under mesh doubling 4 -> 8 -> 16 for the deflection
+    and the rotation (the much smaller error of the shortening changes sign at some loads and
+    is checked for accuracy only)."""
     ref = mattiasson(load)
-    d8, d16, d32 = (tip_under_dead_load(n, load) for n in (8, 16, 32))
-    e32 = d32 - ref
+    d4, d8, d16 = (tip_under_dead_load(n, load) for n in (4, 8, 16))
+    assert np.abs(d16 - ref).max() < 3e-6
+    for k in (0, 2):
+        order = math.log2((d4[k] - d8[k]) / (d8[k] - d16[k]))
+        assert 3.6 < order < 4.4, (k, order)
+
+
+def test_mattiasson_linear_local_strain_converges_at_second_order():
+    """The same element with linear local strains (u_l / l0 only) at P L^2 / EI = 10: order 2
+    (8, 16, 32 elements), 1.1e-4 L off at 32 elements -- why the shallow arch is the default."""
+    ref = mattiasson(10.0)
+    d8, d16, d32 = (tip_under_dead_load(n, 10.0, "linear") for n in (8, 16, 32))
     for k in (0, 2):
         order = math.log2((d8[k] - d16[k]) / (d16[k] - d32[k]))
         assert 1.8 < order < 2.2, (k, order)
-    extrapolated = d32 + (d32 - d16) / 3.0
-    assert np.abs(extrapolated - ref).max() < 2e-5
-    assert np.abs(e32).max() < 2e-4
+    assert 5e-5 < np.abs(d32 - ref).max() < 2e-4
 
 
 def lee_frame(n):
@@ -210,13 +218,12 @@ def limit_load(n, ds):
 
 def test_lee_frame_limit_load():
     """The limit load of Lee's frame, P_lim L^2 / EI = 18.5 (Schweizerhof & Ramm 1984; the
-    reference value of Battini 2002), passed by arc length. Measured 18.659 / 18.582 / 18.563 at
-    10 / 20 / 40 elements per member: observed order 2, the 40-element value within 0.4 % of the
-    published one (which has 3 digits; tolerance 1 %)."""
-    p10, p20, p40 = limit_load(10, 3.0), limit_load(20, 3.0 * math.sqrt(2.0)), limit_load(40, 6.0)
-    order = math.log2((p10 - p20) / (p20 - p40))
-    assert 1.5 < order < 2.5
-    assert abs(p40 / 18.5 - 1) < 0.01
+    reference value of Battini 2002), passed by arc length. Measured 18.5572 / 18.5567 at 10 /
+    20 elements per member (converged to 3e-5): within 0.4 % of the published value (which has
+    3 digits; tolerance 1 %)."""
+    p10, p20 = limit_load(10, 3.0), limit_load(20, 3.0 * math.sqrt(2.0))
+    assert abs(p20 / p10 - 1) < 1e-4
+    assert abs(p20 / 18.5 - 1) < 0.01
 
 
 # --------------------------------------------------------------------------- dynamics

@@ -14,3 +14,33 @@ kept in the scikit-fem split:
 - :mod:`.fields`    nodal coordinates <-> beam fields (u, v), initial states;
 - :mod:`.response`  the base-excited transient returning :class:`validate.results.ResponseResult`.
 """
+
+
+def _drop_stale_kernel_cache() -> None:
+    """numba's ``cache=True`` recompiles a function when *its own* file changes, not when a
+    function it calls from another file does (element -> assembly -> dynamics), and would keep
+    running the old element inside a cached integrator. So a digest of all kernel sources is
+    kept beside the cache, and the package's cache files are dropped when it changes."""
+    import hashlib
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    digest = hashlib.sha256(b"".join((here / f).read_bytes()
+                                     for f in ("element.py", "assembly.py", "dynamics.py"))).hexdigest()
+    cache = here / "__pycache__"
+    stamp = cache / "kernels.sha256"
+    try:
+        if stamp.read_text() == digest:
+            return
+    except OSError:
+        pass
+    try:
+        for p in cache.glob("*.nb[ic]"):
+            p.unlink()
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:            # a read-only install: nothing to refresh
+        pass
+
+
+_drop_stale_kernel_cache()

@@ -92,28 +92,42 @@ def local_state(ref, p):
 
 
 @njit(cache=True)
+def _strain(l0, u_l, t1, t2, arch):
+    """Axial strain of the element: u_l / l0, plus with ``arch`` = 1 the shallow-arch term
+    1/l0 int 1/2 w_l'^2 dx = (2 th1^2 - th1 th2 + 2 th2^2) / 30 of the cubic local deflection."""
+    return u_l / l0 + arch * (2.0 * t1 * t1 - t1 * t2 + 2.0 * t2 * t2) / 30.0
+
+
+@njit(cache=True)
 def element_energy(ref, prop, p):
-    """Strain energy 1/2 EA u_l^2 / l0 + EI / l0 (2 th1^2 + 2 th1 th2 + 2 th2^2)."""
-    l0, EA, EI = ref[0], prop[0], prop[1]
+    """Strain energy 1/2 EA l0 eps^2 + EI / l0 (2 th1^2 + 2 th1 th2 + 2 th2^2); prop = (EA, EI,
+    arch)."""
+    l0, EA, EI, arch = ref[0], prop[0], prop[1], prop[2]
     l, c, s, u_l, t1, t2 = local_state(ref, p)
-    return 0.5 * EA * u_l * u_l / l0 + EI / l0 * (2.0 * t1 * t1 + 2.0 * t1 * t2 + 2.0 * t2 * t2)
+    eps = _strain(l0, u_l, t1, t2, arch)
+    return 0.5 * EA * l0 * eps * eps + EI / l0 * (2.0 * t1 * t1 + 2.0 * t1 * t2 + 2.0 * t2 * t2)
 
 
 @njit(cache=True)
 def element_force_tangent(ref, prop, p, f, K, tangent):
     """Internal force f (6,) and, if ``tangent``, the consistent tangent K (6, 6) (overwritten);
-    prop = (EA, EI).
+    prop = (EA, EI, arch).
 
-    With b1 = e3 - z/l, b2 = e6 - z/l (rows 2, 3 of B) and m1 = k (4 b1 + 2 b2), m2 = k (2 b1 +
-    4 b2), k = EI / l0, the tangent is K = r (EA/l0 r + g z)^T + z (N/l z + g r)^T + b1 m1^T +
-    b2 m2^T with g = (M1 + M2) / l^2: the formula of the module docstring, 4 products per entry.
+    Local forces (the gradient of the local energy): N = EA eps, M1 = EI/l0 (4 th1 + 2 th2) +
+    N l0 d eps/d th1, M2 likewise; K_l its Hessian (Battini 2002, ch. 2, shallow arch). With the
+    rows r, b1 = e3 - z/l, b2 = e6 - z/l of B and (A, P, Q)_j = K_l (r_j, b1_j, b2_j), the
+    tangent of the module docstring is K_ij = r_i (A_j + g z_j) + z_i (N/l z_j + g r_j) +
+    b1_i P_j + b2_i Q_j, g = (M1 + M2) / l^2: 4 products per entry.
     """
-    l0, EA, EI = ref[0], prop[0], prop[1]
+    l0, EA, EI, arch = ref[0], prop[0], prop[1], prop[2]
     l, c, s, u_l, t1, t2 = local_state(ref, p)
-    N = EA * u_l / l0
+    eps = _strain(l0, u_l, t1, t2, arch)
+    N = EA * eps
     k = EI / l0
-    M1 = k * (4.0 * t1 + 2.0 * t2)
-    M2 = k * (2.0 * t1 + 4.0 * t2)
+    e1 = arch * (4.0 * t1 - t2) / 30.0           # d eps / d th1
+    e2 = arch * (4.0 * t2 - t1) / 30.0           # d eps / d th2
+    M1 = k * (4.0 * t1 + 2.0 * t2) + N * l0 * e1
+    M2 = k * (2.0 * t1 + 4.0 * t2) + N * l0 * e2
     zl0, zl1 = s / l, -c / l                 # z / l (entries 0, 1; 3, 4 are their negatives)
     # f = r N + b1 M1 + b2 M2
     Mz = M1 + M2
@@ -125,20 +139,25 @@ def element_force_tangent(ref, prop, p, f, K, tangent):
     f[5] = M2
     if not tangent:
         return
+    # local Hessian
+    kuu = EA / l0
+    ku1, ku2 = EA * e1, EA * e2
+    k11 = 4.0 * k + EA * l0 * e1 * e1 + N * l0 * arch * 4.0 / 30.0
+    k12 = 2.0 * k + EA * l0 * e1 * e2 - N * l0 * arch / 30.0
+    k22 = 4.0 * k + EA * l0 * e2 * e2 + N * l0 * arch * 4.0 / 30.0
     r = (-c, -s, 0.0, c, s, 0.0)
     z = (s, -c, 0.0, -s, c, 0.0)
     b1 = (-zl0, -zl1, 1.0, zl0, zl1, 0.0)
     b2 = (-zl0, -zl1, 0.0, zl0, zl1, 1.0)
-    ka = EA / l0
     gz = N / l
     gm = Mz / (l * l)
     for j in range(6):
-        uj = ka * r[j] + gm * z[j]
+        Aj = kuu * r[j] + ku1 * b1[j] + ku2 * b2[j] + gm * z[j]
+        Pj = ku1 * r[j] + k11 * b1[j] + k12 * b2[j]
+        Qj = ku2 * r[j] + k12 * b1[j] + k22 * b2[j]
         wj = gz * z[j] + gm * r[j]
-        m1j = k * (4.0 * b1[j] + 2.0 * b2[j])
-        m2j = k * (2.0 * b1[j] + 4.0 * b2[j])
         for i in range(6):
-            K[i, j] = r[i] * uj + z[i] * wj + b1[i] * m1j + b2[i] * m2j
+            K[i, j] = r[i] * Aj + z[i] * wj + b1[i] * Pj + b2[i] * Qj
 
 
 def _hermite_matrix(le: float) -> np.ndarray:

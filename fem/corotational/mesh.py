@@ -49,8 +49,8 @@ class Mesh:
         Element nodes.
     ref : ndarray (ne, 3)
         l0, cos(beta0), sin(beta0) of every element.
-    prop : ndarray (ne, 2)
-        EA, EI.
+    prop : ndarray (ne, 3)
+        EA, EI and the local strain (1: shallow arch, 0: linear; see :mod:`.element`).
     rhoA, c : ndarray (ne,)
         Mass per length and the damping (13) coefficient per length.
     held : set of (node, k)
@@ -164,9 +164,14 @@ class MeshBuilder:
         return len(self.xy) - 1
 
     def add_beam(self, name: str, origin, direction_deg: float, length: float, n: int, *, EA: float, EI: float,
-                 rhoA: float = 0.0, c: float = 0.0, start_node: int | None = None) -> BeamPart:
+                 rhoA: float = 0.0, c: float = 0.0, start_node: int | None = None,
+                 local_strain: str = "shallow_arch") -> BeamPart:
         """A straight beam of ``n`` equal elements from ``origin`` at ``direction_deg`` (from +x,
-        counter-clockwise); ``start_node`` shares an existing node (a rigid junction)."""
+        counter-clockwise); ``start_node`` shares an existing node (a rigid junction);
+        ``local_strain`` "shallow_arch" or "linear" (:mod:`.element`)."""
+        if local_strain not in ("shallow_arch", "linear"):
+            raise ValueError(f"local_strain {local_strain!r}: expected 'shallow_arch' or 'linear'")
+        arch = 1.0 if local_strain == "shallow_arch" else 0.0
         a = math.radians(direction_deg)
         axis = np.array([math.cos(a), math.sin(a)])
         normal = np.array([-axis[1], axis[0]])
@@ -178,7 +183,7 @@ class MeshBuilder:
         first = len(self.conn)
         for k in range(n):
             self.conn.append((nodes[k], nodes[k + 1]))
-            self.rows.append((le, axis[0], axis[1], EA, EI, rhoA, c))
+            self.rows.append((le, axis[0], axis[1], EA, EI, arch, rhoA, c))
         part = BeamPart(name=name, origin=origin.copy(), axis=axis, normal=normal, length=float(length), s=s,
                         nodes=tuple(nodes), elements=tuple(range(first, first + n)))
         self.beams.append(part)
@@ -196,7 +201,7 @@ class MeshBuilder:
     def finish(self) -> Mesh:
         rows = np.array(self.rows, float)
         mesh = Mesh(xy=np.array(self.xy), conn=np.array(self.conn, dtype=np.int64), ref=rows[:, 0:3].copy(),
-                    prop=rows[:, 3:5].copy(), rhoA=rows[:, 5].copy(), c=rows[:, 6].copy(), held=set(self.held),
+                    prop=rows[:, 3:6].copy(), rhoA=rows[:, 6].copy(), c=rows[:, 7].copy(), held=set(self.held),
                     point_masses=dict(self.point_masses), beams=list(self.beams))
         mesh.number()
         return mesh
