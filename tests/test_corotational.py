@@ -415,13 +415,17 @@ def rom_start(case, omega, w0):
 @pytest.mark.parametrize("omega, w0", [(32.34, 8e-4), (32.2, 5e-4), (32.0, 8e-4)])
 def test_steady_amplitude_matches_ancf(tbeam_case, omega, w0):
     """The steady amplitude of the beam-2 tip at the three points, both models started on the
-    Lagrangian ROM's orbit at their default meshes and step (matched accuracy: each within
-    0.1 % of its own refined solution): within 0.2 %."""
+    Lagrangian ROM's orbit, at their default meshes (16 elements per 0.3 m) and step
+    (2.5e-4 s), over the same simulated time ([fem] t_max, or until settled): within 0.2 %.
+    Measured corotational / ANCF - 1: +0.0005 % (32.34), +0.003 % (32.2), -0.095 % (32.0, where
+    both runs are still settling at 60 s on the large branch, amplitude 0.061 m; the
+    corotational value moves by +0.035 % from 16 to 32 elements there)."""
     from fem.transient import fem_response
 
     init = rom_start(tbeam_case, omega, w0)
     ancf = fem_response(tbeam_case, omega, w0, initial_state=init)
-    coro = fem_response(tbeam_case, omega, w0, initial_state=init, element="corotational", t_max=init.t0 + 120.0)
+    coro = fem_response(tbeam_case, omega, w0, initial_state=init, element="corotational")
+    assert coro.sim_time == pytest.approx(ancf.sim_time, abs=1e-6) or "converged" in (ancf.ended, coro.ended)
     assert abs(coro.amplitude / ancf.amplitude - 1) < 2e-3
 
 
@@ -430,7 +434,9 @@ def test_large_rotation_history_matches_ancf(tbeam_case):
     """w0 = 0.02 m near resonance from rest (the tip swings by 0.13 m, the junction turns by
     ~0.35 rad within 1.5 s): the corotational history (constant mass) follows the ANCF one (exact
     inertia of its interpolation) to the meshes' accuracy -- the measured bound of what the
-    constant mass neglects at large rotation."""
+    constant mass neglects at large rotation. Measured max difference / peak: tip 1.3e-4,
+    junction 9.8e-5, beam-3 tip 1.8e-4 (32 corotational elements per 0.3 m: 8.6e-5 .. 9.8e-5;
+    ANCF 16 vs 32 elements differ by 1e-4, tests/test_fem_transient.py)."""
     from fem.transient import fem_response
 
     a = fem_response(tbeam_case, 32.06, 0.02, t_max=1.5)
