@@ -31,7 +31,8 @@ def check_range(name: str, value: float, bounds: tuple[float, float, str]) -> fl
     ranges), else :class:`UserError` naming the option."""
     low, high, unit = bounds
     if not low <= value <= high:          # also False for nan
-        raise UserError(f"{name} {value!r}: expected a value in [{low:g}, {high:g}] {unit}")
+        kind = "a positive number" if low > 0 else "a value"
+        raise UserError(f"{name} {value!r}: expected {kind} in [{low:g}, {high:g}] {unit}".rstrip())
     return value
 
 

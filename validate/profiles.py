@@ -105,7 +105,7 @@ def _check_tweak(item: str, key: str, value: Any) -> Any:
         high = {"rom_modes": 8, "shape_points": 10001, "sweep_points": 10000, "fe_periods": 10000,
                 "fe_frc_points": 1000}[key]
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-            raise UserError(f"--profile-set {item!r}: {key} must be an integer in {low}..{high}")
+            raise UserError(f"--profile-set {item!r}: {key} must be an integer >= {low} and <= {high}")
     elif key in ("fe_start", "fe_check_start"):
         if key == "fe_check_start" and value in ("", "none"):
             return None

@@ -46,7 +46,7 @@ def check_range(lo: float, hi: float, points: int, option: str = "--omega-range"
     if not hi > lo:
         raise UserError(f"{option} {lo:g} {hi:g}: expected 0 < LO < HI ({unit})")
     if not 2 <= points <= 10000:
-        raise UserError(f"--points {points}: expected 2..10000 points")
+        raise UserError(f"--points {points}: expected at least 2 points (and at most 10000)")
 
 
 def run_sweeps(rom, settings, w0, lo, hi, points, direction, progress, provenance, parameter="omega"):
