@@ -145,12 +145,8 @@ REFUSED = [
      ["--modes 99", "1..8"]),
     ("damping none with c", [*MODAL, "--set", "damping.model=none"], ["damping.c", "0.02", "'none'"]),
     ("mac_min 2.0", [*MODAL, "--set", "thresholds.mac_min=2.0"], ["thresholds.mac_min", "2.0"]),
-    ("fem run shorter than its window", [*FEM, "--omega", "32", "--w0", "1e-4", "--t-max", "0.05"],
-     ["--t-max 0.05", "steady window", "steady_periods"]),
-    ("[fem] t_max shorter than the window", [*FEM, "--omega", "32", "--w0", "1e-4", "--set", "fem.t_max=0.05"],
-     ["[fem] t_max 0.05", "steady window"]),
     ("fem --omega 1e6", [*FEM, "--omega", "1e6", "--w0", "1e-4", "--t-max", "1"],
-     ["--omega 1e+06", "20 time steps", "[fem] time_step"]),
+     ["--omega 1e+06", "20 time steps", "fem.time_step"]),
     ("sweep list shown", [*MODAL, "--set", "excitation.sweep=[33.5, 31.5]"], ["[33.5, 31.5]", "low < high"]),
     ("--w0 -1e-4", [*ROM, "--omega", "32", "--w0", "-1e-4"], ["--w0 -0.0001", "[1e-09, 1] m"]),
     ("--w0=-1e-4", [*ROM, "--omega", "32", "--w0=-1e-4"], ["--w0 -0.0001", "[1e-09, 1] m"]),
@@ -248,6 +244,22 @@ def test_fe_solver_message_is_one_line(capsys, monkeypatch):
     monkeypatch.setattr(fem.transient, "fem_response", fails)
     code, _, err = run(capsys, *FEM, "--omega", "32", "--w0", "1e-4", "--t-max", "0.5")
     assert_one_line_error(code, err, "Newton failed", "[fem] time_step")
+
+
+@pytest.mark.parametrize("argv", [["--t-max", "0.05"], ["--set", "fem.t_max=0.05"]], ids=["--t-max", "[fem] t_max"])
+def test_fe_run_shorter_than_its_window_is_not_settled(capsys, argv):
+    """0.05 s at Omega = 32 rad/s is 0.25 of the 10-period steady window (the default
+    steady_periods): said so, never "over the last 10 periods", never NaN or inf."""
+    code, out, err = run(capsys, "fem-response", CASE, "--set", "fem.elements_per_beam=2", "--omega", "32",
+                         "--w0", "1e-4", *argv)
+    assert code == 0 and not err, err
+    assert "NOT SETTLED" in out and "steady window" in out and "0.25 of the 10 periods" in out
+    assert "over the last 10 periods" not in out
+    assert not re.search(r"\bnan\b|\binf\b", out, re.IGNORECASE), out
+    code, out, err = run(capsys, "fem-response", CASE, "--set", "fem.elements_per_beam=2", "--omega", "32",
+                         "--w0", "1e-4", *argv, "--json")
+    data = strict_json(out)
+    assert "steady window" in data["not_settled"] and data["change"] is None and "change" in data["null_reasons"]
 
 
 def test_short_fe_run_is_not_settled_never_nan(capsys):

@@ -155,23 +155,34 @@ class FemSettings:
         return read_fem(Table({"fem": raw}, "", file), nbeams)
 
 
-def fe_run_problem(fem: FemSettings, omega: float, duration: float, duration_name: str = "[fem] t_max",
-                   omega_name: str = "Omega") -> str | None:
-    """Why an FE transient at ``omega`` (rad/s) over ``duration`` (s) cannot give a steady
-    state, or None. The rules: an excitation period of at least :data:`MIN_STEPS_PER_PERIOD`
-    time steps, and a run at least as long as its steady window (``steady_periods`` periods),
-    so the window is never measured on a fraction of a period (NaN change, infinite remaining)."""
+def fe_run_problem(fem: FemSettings, omega: float, duration: float, duration_name: str = "fem.t_max",
+                   omega_name: str = "Omega", require_window: bool = False) -> str | None:
+    """Why an FE transient at ``omega`` (rad/s) over ``duration`` (s) is refused, or None.
+
+    The rule: an excitation period of at least :data:`MIN_STEPS_PER_PERIOD` time steps (fewer do
+    not resolve the excitation; far fewer make exudyn's Newton fail with a message of its own).
+    With ``require_window`` also a run at least as long as its steady window (``steady_periods``
+    periods); without it a shorter run is allowed (a look at the transient) and reported as not
+    settled (:func:`window_shortfall`)."""
     T = 2.0 * math.pi / omega
     h = fem.time_step
     if T < MIN_STEPS_PER_PERIOD * h:
         return (f"{omega_name} {omega:g}: the excitation period {T:.3g} s is shorter than {MIN_STEPS_PER_PERIOD} "
-                f"time steps ([fem] time_step {h:g} s); expected Omega <= "
-                f"{2.0 * math.pi / (MIN_STEPS_PER_PERIOD * h):.4g} rad/s, or a smaller [fem] time_step")
+                f"time steps (fem.time_step = {h:g} s); expected Omega <= "
+                f"{2.0 * math.pi / (MIN_STEPS_PER_PERIOD * h):.4g} rad/s, or a smaller fem.time_step")
+    if require_window:
+        return window_shortfall(fem, omega, duration, duration_name)
+    return None
+
+
+def window_shortfall(fem: FemSettings, omega: float, duration: float, duration_name: str = "fem.t_max") -> str | None:
+    """Why a run of ``duration`` s at ``omega`` cannot fill its steady window, or None."""
+    T = 2.0 * math.pi / omega
     window = fem.steady_periods * T
     if not duration >= window:
-        return (f"{duration_name} {duration:g}: shorter than the steady window ([fem] steady_periods = "
+        return (f"{duration_name} {duration:g}: shorter than the steady window (fem.steady_periods = "
                 f"{fem.steady_periods} periods = {window:.4g} s at Omega = {omega:g} rad/s); expected a "
-                f"simulated time >= {window:.4g} s, or a smaller [fem] steady_periods")
+                f"simulated time >= {window:.4g} s, or a smaller fem.steady_periods")
     return None
 
 

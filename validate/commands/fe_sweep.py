@@ -138,7 +138,7 @@ def run(args) -> int:
     check_range("--w0", args.w0, W0_RANGE)
     check_modes("--modes", args.modes, ROM_MAX_MODES, "see [rom] modes")
     for om in omega_values(args):
-        problem = fe_run_problem(case.fem, om, args.t_max, "--t-max", "Omega")
+        problem = fe_run_problem(case.fem, om, args.t_max, "--t-max", "Omega", require_window=True)
         if problem:
             raise UserError(problem)
     starts = [s.strip().upper() for s in args.starts.split(",") if s.strip()]

@@ -75,7 +75,7 @@ def run(args) -> int:
     from ..case import load_case
     from ..cli import UserError
 
-    from ..case import OMEGA_RANGE, W0_RANGE, fe_run_problem
+    from ..case import OMEGA_RANGE, W0_RANGE, fe_run_problem, window_shortfall
     from ..cli import check_range
 
     check_range("--omega", args.omega, OMEGA_RANGE)
@@ -84,10 +84,10 @@ def run(args) -> int:
         check_range("--t-max", args.t_max, (1e-3, 1e5, "s"))
     case = load_case(args.case, args.overrides)
     duration = case.fem.t_max if args.t_max is None else args.t_max
-    problem = fe_run_problem(case.fem, args.omega, duration,
-                             "[fem] t_max" if args.t_max is None else "--t-max", "--omega")
+    problem = fe_run_problem(case.fem, args.omega, duration, omega_name="--omega")
     if problem:
         raise UserError(problem)
+    short = window_shortfall(case.fem, args.omega, duration, "fem.t_max" if args.t_max is None else "--t-max")
     if args.csv:
         parent = Path(args.csv).parent
         if not parent.is_dir():
@@ -129,6 +129,8 @@ def run(args) -> int:
     # a run too short for a second window or for the settling fit: "not settled", never NaN
     finite = {k: bool(np.isfinite(v)) for k, v in (("change", res.change), ("harmonic1", st["harmonic1"]),
                                                      ("remaining", st["remaining"]))}
+    if short:
+        out["not_settled"] = short
     why = {"change": f"not settled: fewer than two windows of {res.periods} periods simulated",
            "remaining": "not settled: the per-period first harmonics show no convergent trend yet",
            "harmonic1": f"not settled: {st.get('fit_periods', 'too few')} whole periods simulated, "
@@ -145,7 +147,11 @@ def run(args) -> int:
     print(f"ended: {res.ended} after {res.sim_time:.2f} s simulated in {res.wall_time:.1f} s wall "
           f"({res.info['wall_per_sim_second']:.2f} s per simulated second; CPU {res.info['cpu_per_sim_second']:.2f} s)")
     change = f"{res.change:.2e}" if finite["change"] else f"n/a ({why['change']})"
-    print(f"tip (over the last {res.periods} periods): amplitude {res.amplitude:.6e} m, mean {res.mean:+.6e} m, "
+    if short:
+        print(f"NOT SETTLED: {short}")
+    span = (f"the whole run, {res.sim_time * res.omega / (2 * np.pi):.2g} of the {res.periods} periods of the "
+            "steady window" if short else f"the last {res.periods} periods")
+    print(f"tip (over {span}): amplitude {res.amplitude:.6e} m, mean {res.mean:+.6e} m, "
           f"window change {change}")
     print("harmonics of tip (m): " + ", ".join(f"{k} Omega: {v:.3e}" for k, v in res.harmonics.items()))
     if not finite["harmonic1"]:
