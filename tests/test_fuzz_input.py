@@ -182,7 +182,7 @@ def inputs(draw, good_omega=(20.0, 45.0, 60.0), good_w0=(1e-4, 5e-5)):
 
 
 @given(inp=inputs(), modes=st.integers(-5, 10**5))
-@settings(FUZZ, max_examples=int(60 * SCALE))
+@settings(FUZZ, max_examples=int(100 * SCALE))
 def test_fuzz_modal(tmp_path, capsys, inp, modes):
     fault, case, overrides, _, _ = inp
     argv = ["modal", _write(tmp_path, *case), *_sets(overrides), "--json"]
@@ -193,7 +193,7 @@ def test_fuzz_modal(tmp_path, capsys, inp, modes):
 
 @given(inp=inputs(), model=st.sampled_from(["LINEAR", "LAGRANGE", "CNDM", "INDM"]),
        modes=st.integers(1, 2), bad_modes=st.integers(-3, 100), dash=st.booleans())
-@settings(FUZZ, max_examples=int(30 * SCALE))
+@settings(FUZZ, max_examples=int(60 * SCALE))
 def test_fuzz_rom_response(tmp_path, capsys, inp, model, modes, bad_modes, dash):
     fault, case, overrides, omega, w0 = inp
     opts = [f"--omega={omega!r}", f"--w0={w0!r}"] if dash else ["--omega", repr(omega), "--w0", repr(w0)]
@@ -203,8 +203,10 @@ def test_fuzz_rom_response(tmp_path, capsys, inp, model, modes, bad_modes, dash)
 
 
 @given(inp=inputs(good_omega=(60.0, 100.0)),
-       t_max=st.one_of(st.sampled_from([0.05, 1e-9]), st.floats(allow_nan=True, allow_infinity=True)))
-@settings(FUZZ, max_examples=int(12 * SCALE))
+       # invalid or short simulated times (a valid long one is a long run by request, not a hang)
+       t_max=st.one_of(st.sampled_from([0.05, 1e-9, 0.0, -1.0, float("inf"), float("nan"), 1e300]),
+                       st.floats(max_value=0.6, allow_nan=False)))
+@settings(FUZZ, max_examples=int(25 * SCALE))
 def test_fuzz_fem_response(tmp_path, capsys, inp, t_max):
     fault, case, overrides, omega, w0 = inp
     argv = ["fem-response", _write(tmp_path, *case), *FE_SHORT, *_sets(overrides), "--omega", repr(omega),
