@@ -302,3 +302,20 @@ def test_spectra_of_an_empty_table_is_an_empty_figure():
 
     fig = figures.spectra(pd.DataFrame())
     assert fig is not None
+
+
+def test_slewing_fe_run_keeps_exudyn_warnings_off_the_console(capfd, monkeypatch):
+    """exudyn warns about memory allocations in every step of the nonideal slewing run (its
+    user functions); the run captures its console, so nothing reaches stdout or stderr. The
+    control run with the capture switched off shows the warning is really there to hide."""
+    import contextlib
+
+    import fem.slewing as fs
+
+    case = load_case(TBEAM.parent / "slewing_balthazar_null.toml")
+    fs.run_fem(case, 1.0, "nonideal", case.slewing.fast)
+    cap = capfd.readouterr()
+    assert cap.out == "" and cap.err == "", (cap.out[:200], cap.err[:200])
+    monkeypatch.setattr(fs, "exudyn_console", lambda *a, **k: contextlib.nullcontext())
+    fs.run_fem(case, 1.0, "nonideal", case.slewing.fast)
+    assert "memory allocations" in capfd.readouterr().out
