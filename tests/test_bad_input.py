@@ -319,3 +319,17 @@ def test_slewing_fe_run_keeps_exudyn_warnings_off_the_console(capfd, monkeypatch
     monkeypatch.setattr(fs, "exudyn_console", lambda *a, **k: contextlib.nullcontext())
     fs.run_fem(case, 1.0, "nonideal", case.slewing.fast)
     assert "memory allocations" in capfd.readouterr().out
+
+
+def test_root_finder_failure_anywhere_is_one_line(capsys, monkeypatch):
+    """A RootFindingError raised deep inside any command (here fem-modal, which needs the GMM
+    modes for its MAC) is one line naming the settings, not a traceback."""
+    import gmm.modes
+    from gmm.frequency import RootFindingError
+
+    def fails(*a, **k):
+        raise RootFindingError("det H changes sign without a root near beta1 = 0.0187 1/m")
+
+    monkeypatch.setattr(gmm.modes, "modal_result", fails)
+    code, _, err = run(capsys, "fem-modal", CASE, "--modes", "2", "--set", "fem.elements_per_beam=2")
+    assert_one_line_error(code, err, "det H changes sign", "[gmm] modes")

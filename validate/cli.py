@@ -43,22 +43,19 @@ def check_modes(name: str, n: int | None, maximum: int, why: str) -> int | None:
     return n
 
 
-def gmm_solve(compute, case):
-    """Run a GMM computation; a numerical failure of its root finder or linear algebra (a
-    structure at the edge of the plausible ranges) becomes one :class:`UserError` line naming
-    the settings to change, not a traceback."""
-    import numpy as np
-
-    from gmm.frequency import RootFindingError
-
-    try:
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            return compute()
-    except (RootFindingError, np.linalg.LinAlgError, FloatingPointError, OverflowError, ZeroDivisionError) as exc:
-        raise UserError(f"{case.path}: the GMM natural frequencies could not be resolved "
-                        f"({type(exc).__name__}: {exc}); expected a structure the root finder resolves: "
-                        "check [materials] E and density, [sections] b and h and [[beams]] length, or change "
-                        "[gmm] modes / scan_points_per_root") from None
+def solver_failure(exc: BaseException, case_file: str | None) -> str | None:
+    """One line for a numerical solver's own failure that reached the command (the GMM root
+    finder, a linear-algebra routine, the FE Newton), naming the settings to change; None for
+    anything else (a bug, whose traceback is kept)."""
+    kind = type(exc).__name__
+    where = f"{case_file}: " if case_file else ""
+    if kind in ("RootFindingError", "LinAlgError"):
+        return (f"{where}the GMM natural frequencies could not be resolved ({kind}: {_one_line(exc)}); "
+                "expected a structure the root finder resolves: check [materials] E and density, [sections] "
+                "b and h and [[beams]] length, or change [gmm] modes / scan_points_per_root")
+    if kind == "FemSolveError":
+        return f"{where}{_one_line(exc)}"
+    return None
 
 
 class _Parser(argparse.ArgumentParser):
@@ -118,6 +115,12 @@ def main(argv: list[str] | None = None) -> int:
         except KeyboardInterrupt:
             print("gmmval: interrupted", file=sys.stderr)
             return 130
+        except Exception as exc:
+            text = solver_failure(exc, getattr(args, "case", None))
+            if text is None:
+                raise                                  # a bug: keep its traceback
+            print(f"gmmval: error: {text}", file=sys.stderr)
+            return 2
         except BrokenPipeError:                      # output piped into e.g. `head`: not an error
             import os
 

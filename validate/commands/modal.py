@@ -31,12 +31,12 @@ def run(args) -> int:
     from gmm.modes import modal_result
 
     from ..case import GMM_MAX_MODES, load_case
-    from ..cli import check_modes, gmm_solve
+    from ..cli import check_modes
 
     case = load_case(args.case, args.overrides)
     check_modes("--modes", args.modes, GMM_MAX_MODES, "the root finder's verified range, see [gmm] modes")
     t0 = time.perf_counter()
-    res = gmm_solve(lambda: modal_result(case, args.modes), case)
+    res = modal_result(case, args.modes)
     elapsed = time.perf_counter() - t0
     ref_g, ref_f = case.reference.frequencies_gmm, case.reference.frequencies_fem
     rows = []
