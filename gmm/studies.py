@@ -590,7 +590,9 @@ def run_and_print(case, names, json_path=None, cache=None, progress: bool = True
     if json_path:
         tmp = json_path + ".tmp"
         with open(tmp, "w") as f:
-            json.dump(_jsonable(res), f, indent=1)
+            from validate.jsonout import dumps       # strict JSON: NaN -> null with its reason
+
+            f.write(dumps(_jsonable(res), indent=1))
         os.replace(tmp, json_path)
     return 0
 
