@@ -7,11 +7,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from gmm.dynamics import (DynamicsSettings, compiled, integrate, linear_guess, orbit_state, poincare_section,
+from gmm.dynamics import (compiled, integrate, linear_guess, orbit_state, poincare_section,
                           rom_response, shoot)
 from gmm.linear import frequency_response
 from gmm.models import MODELS, build_rom
 from gmm.odekernel import rhs
+from validate.case import RomSettings as DynamicsSettings   # the [rom] settings gmm.dynamics integrates with
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,7 @@ reproduced or refuted (spectra, jumps, mode count). The numbers are printed by `
 import numpy as np
 import pytest
 
-from gmm.dynamics import DynamicsSettings, rom_response
+from gmm.dynamics import rom_response, settings_of
 from gmm.studies import (amplitude_scaling, fit_exponent, frequency_response, spectrum_study,
                          steady_amplitude_by_modes, study_rom, sweep_jumps)
 
@@ -14,7 +14,7 @@ W0 = 0.0008          # the paper's base amplitude (Figs. 5, 9a, 10-12), m
 
 @pytest.fixture(scope="module")
 def settings(tbeam_case):
-    return DynamicsSettings.from_case(tbeam_case)
+    return settings_of(tbeam_case)
 
 
 def test_fit_exponent_recovers_a_power_law():

@@ -47,7 +47,7 @@ def _default_case() -> str:
 
 
 def run(args) -> int:
-    from gmm.dynamics import DynamicsSettings
+    from gmm.dynamics import settings_of
     from gmm.models import build_rom
     from gmm.odekernel import compile_rom, integrate_rk4  # noqa: F401  (import = JIT from cache)
 
@@ -61,7 +61,7 @@ def run(args) -> int:
     t0 = time.perf_counter()
     rom = build_rom(case, model, BENCH["modes"])
     t_build = time.perf_counter() - t0
-    settings = DynamicsSettings.from_case(case)
+    settings = settings_of(case)
     # warm-up (JIT compilation or cache load) outside the timed sweep
     from gmm.dynamics import rom_response
 
