@@ -333,3 +333,25 @@ def test_root_finder_failure_anywhere_is_one_line(capsys, monkeypatch):
     monkeypatch.setattr(gmm.modes, "modal_result", fails)
     code, _, err = run(capsys, "fem-modal", CASE, "--modes", "2", "--set", "fem.elements_per_beam=2")
     assert_one_line_error(code, err, "det H changes sign", "[gmm] modes")
+
+
+def test_mode_bound_resolves_on_the_least_favourable_structure():
+    """``[gmm] modes`` <= 100 is safe where cosh(beta l) grows fastest: one beam carrying the
+    whole length (beam 1 of 100 m, beams 2 and 3 of 0.1 mm). 100 modes resolve without an
+    overflow warning, and mode 100 is the clamped-free cantilever's, beta l = (2n - 1) pi / 2
+    (exact to e^-(beta l) at n = 100; the 0.2 mm of tip beams add 2e-6 of the mass)."""
+    import numpy as np
+
+    from gmm.modes import modal_result
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", category=UserWarning)          # the slenderness warning
+        case = load_case(TBEAM, ["beams.0.length=100", "beams.1.length=1e-4", "beams.2.length=1e-4"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", category=RuntimeWarning)        # an overflow would fail here
+        res = modal_result(case, 100)
+    b = case.beams[0]
+    n = 100
+    omega_cantilever = ((2 * n - 1) * np.pi / 2) ** 2 / b.length**2 * np.sqrt(b.EI / b.rhoA)
+    assert res.omega[-1] == pytest.approx(omega_cantilever, rel=1e-5)
+    assert max(res.info["sigma_min"]) < 1e-12

@@ -102,7 +102,8 @@ class Table:
         return self._check_number(self.key(name), value, positive, nonnegative, below, within)
 
     def int(self, name: str, default: Any = REQUIRED, minimum: int | None = None,
-            maximum: int | None = None) -> int:
+            maximum: int | None = None, why: str = "") -> int:
+        """An integer in ``minimum..maximum``; ``why`` (the reason for the bounds) ends the message."""
         value = self.raw(name, default)
         if value is default and default is not REQUIRED:
             return value
@@ -112,7 +113,8 @@ class Table:
             raise self.error(name, value, f"an integer >= {minimum}" if maximum is None
                              else f"an integer in {minimum}..{maximum}")
         if maximum is not None and value > maximum:
-            raise self.error(name, value, f"an integer in {minimum if minimum is not None else ''}..{maximum}")
+            raise self.error(name, value, f"an integer in {minimum if minimum is not None else ''}..{maximum}"
+                             + (f" ({why})" if why else ""))
         return value
 
     def bool(self, name: str, default: Any = REQUIRED) -> bool:

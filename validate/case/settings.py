@@ -235,7 +235,8 @@ def read_fem(top: Table, nbeams: int) -> FemSettings:
 def read_rom(top: Table) -> RomSettings:
     t = top.table("rom", {})
     d = RomSettings()
-    rom = RomSettings(modes=t.int("modes", d.modes, minimum=1, maximum=ROM_MAX_MODES),
+    rom = RomSettings(modes=t.int("modes", d.modes, minimum=1, maximum=ROM_MAX_MODES,
+                                  why="the ROMs' cubic tensors grow as n^4; 8 is the paper's largest"),
                       steps_per_period=t.int("steps_per_period", d.steps_per_period, minimum=16, maximum=65536),
                       shooting_tol=t.float("shooting_tol", d.shooting_tol, positive=True, below=1.0),
                       max_newton=t.int("max_newton", d.max_newton, minimum=1, maximum=1000),
@@ -250,7 +251,8 @@ def read_rom(top: Table) -> RomSettings:
 def read_gmm(top: Table) -> GmmSettings:
     g = top.table("gmm", {})
     d = GmmSettings()
-    gmm = GmmSettings(modes=g.int("modes", d.modes, minimum=1, maximum=GMM_MAX_MODES),
+    gmm = GmmSettings(modes=g.int("modes", d.modes, minimum=1, maximum=GMM_MAX_MODES,
+                                  why="the root finder's verified range; cosh(beta l) overflows beyond ~222 modes"),
                       scan_points_per_root=g.int("scan_points_per_root", d.scan_points_per_root, minimum=4, maximum=4096),
                       quadrature_points=g.int("quadrature_points", d.quadrature_points, minimum=4, maximum=128),
                       panels=g.int("panels", d.panels, minimum=1, maximum=256))
