@@ -85,7 +85,7 @@ def test_case_name_that_becomes_a_path_is_refused_and_siblings_stay(tmp_path, ca
     before = tree(tmp_path)
     code, _, err = run(capsys, command, case, "--out", "A/B", "--cache", tmp_path / "cache", *(
         ["--no-progress"] if command == "report" else []))
-    assert_one_line_error(code, err, "case.name", "[A-Za-z0-9_-]" if False else "letters, digits")
+    assert_one_line_error(code, err, "case.name", "letters, digits")
     assert tree(tmp_path) == before
     assert not absolute.exists() and not (tmp_path / "escaped").exists()
 
