@@ -85,7 +85,7 @@ def test_case_name_that_becomes_a_path_is_refused_and_siblings_stay(tmp_path, ca
     before = tree(tmp_path)
     code, _, err = run(capsys, command, case, "--out", "A/B", "--cache", tmp_path / "cache", *(
         ["--no-progress"] if command == "report" else []))
-    assert_one_line_error(code, err, "case.name", "[A-Za-z0-9_-]" if False else "letters, digits")
+    assert_one_line_error(code, err, "case.name", "letters, digits")
     assert tree(tmp_path) == before
     assert not absolute.exists() and not (tmp_path / "escaped").exists()
 
@@ -145,12 +145,8 @@ REFUSED = [
      ["--modes 99", "1..8"]),
     ("damping none with c", [*MODAL, "--set", "damping.model=none"], ["damping.c", "0.02", "'none'"]),
     ("mac_min 2.0", [*MODAL, "--set", "thresholds.mac_min=2.0"], ["thresholds.mac_min", "2.0"]),
-    ("fem run shorter than its window", [*FEM, "--omega", "32", "--w0", "1e-4", "--t-max", "0.05"],
-     ["--t-max 0.05", "steady window", "steady_periods"]),
-    ("[fem] t_max shorter than the window", [*FEM, "--omega", "32", "--w0", "1e-4", "--set", "fem.t_max=0.05"],
-     ["[fem] t_max 0.05", "steady window"]),
     ("fem --omega 1e6", [*FEM, "--omega", "1e6", "--w0", "1e-4", "--t-max", "1"],
-     ["--omega 1e+06", "20 time steps", "[fem] time_step"]),
+     ["--omega 1e+06", "20 time steps", "fem.time_step"]),
     ("sweep list shown", [*MODAL, "--set", "excitation.sweep=[33.5, 31.5]"], ["[33.5, 31.5]", "low < high"]),
     ("--w0 -1e-4", [*ROM, "--omega", "32", "--w0", "-1e-4"], ["--w0 -0.0001", "[1e-09, 1] m"]),
     ("--w0=-1e-4", [*ROM, "--omega", "32", "--w0=-1e-4"], ["--w0 -0.0001", "[1e-09, 1] m"]),
@@ -166,12 +162,12 @@ REFUSED = [
     ("rom-sweep --omega-range 30 inf", ["rom-sweep", CASE, "--model", "LINEAR", "--modes", "1", "--w0", "1e-4",
                                         "--omega-range", "30", "inf", "--points", "3"], ["--omega-range inf"]),
     ("rom-sweep --points 1e8", ["rom-sweep", CASE, "--model", "LINEAR", "--modes", "1", "--w0", "1e-4",
-                                "--omega-range", "30", "33", "--points", "100000000"], ["--points 100000000", "10000"]),
+                                "--omega-range", "30", "33", "--points", "100000000"], ["--points 100000000", "at most 10000"]),
     ("fe-sweep --omegas 1e6", ["fe-sweep", CASE, "--w0", "1e-4", "--omegas", "1e6"], ["Omega 1e+06", "20 time steps"]),
     ("fe-sweep --t-max 0.1", ["fe-sweep", CASE, "--w0", "1e-4", "--omegas", "32", "--t-max", "0.1"],
      ["--t-max 0.1", "steady window"]),
     ("report --profile-set sweep_points=1e8", ["report", CASE, "--no-cache", "--profile-set", "sweep_points=100000000"],
-     ["sweep_points", "2..10000"]),
+     ["sweep_points", "<= 10000"]),
     ("slewing hub.inertia 1e300", ["slewing", str(TBEAM.parent / "slewing_balthazar_null.toml"), "--set",
                                    "hub.inertia=1e300"], ["hub.inertia", "kg m^2"]),
     ("[rom] steps huge", [*ROM, "--omega", "32", "--w0", "1e-4", "--set", "rom.steps_per_period=100000000"],
@@ -250,6 +246,22 @@ def test_fe_solver_message_is_one_line(capsys, monkeypatch):
     assert_one_line_error(code, err, "Newton failed", "[fem] time_step")
 
 
+@pytest.mark.parametrize("argv", [["--t-max", "0.05"], ["--set", "fem.t_max=0.05"]], ids=["--t-max", "[fem] t_max"])
+def test_fe_run_shorter_than_its_window_is_not_settled(capsys, argv):
+    """0.05 s at Omega = 32 rad/s is 0.25 of the 10-period steady window (the default
+    steady_periods): said so, never "over the last 10 periods", never NaN or inf."""
+    code, out, err = run(capsys, "fem-response", CASE, "--set", "fem.elements_per_beam=2", "--omega", "32",
+                         "--w0", "1e-4", *argv)
+    assert code == 0 and not err, err
+    assert "NOT SETTLED" in out and "steady window" in out and "0.25 of the 10 periods" in out
+    assert "over the last 10 periods" not in out
+    assert not re.search(r"\bnan\b|\binf\b", out, re.IGNORECASE), out
+    code, out, err = run(capsys, "fem-response", CASE, "--set", "fem.elements_per_beam=2", "--omega", "32",
+                         "--w0", "1e-4", *argv, "--json")
+    data = strict_json(out)
+    assert "steady window" in data["not_settled"] and data["change"] is None and "change" in data["null_reasons"]
+
+
 def test_short_fe_run_is_not_settled_never_nan(capsys):
     """A run of 1.9 steady windows (1 period each): no second window for the change, too few
     periods for the settling fit -- text says "not settled", JSON has null with a reason."""
@@ -290,3 +302,56 @@ def test_spectra_of_an_empty_table_is_an_empty_figure():
 
     fig = figures.spectra(pd.DataFrame())
     assert fig is not None
+
+
+def test_slewing_fe_run_keeps_exudyn_warnings_off_the_console(capfd, monkeypatch):
+    """exudyn warns about memory allocations in every step of the nonideal slewing run (its
+    user functions); the run captures its console, so nothing reaches stdout or stderr. The
+    control run with the capture switched off shows the warning is really there to hide."""
+    import contextlib
+
+    import fem.slewing as fs
+
+    case = load_case(TBEAM.parent / "slewing_balthazar_null.toml")
+    fs.run_fem(case, 1.0, "nonideal", case.slewing.fast)
+    cap = capfd.readouterr()
+    assert cap.out == "" and cap.err == "", (cap.out[:200], cap.err[:200])
+    monkeypatch.setattr(fs, "exudyn_console", lambda *a, **k: contextlib.nullcontext())
+    fs.run_fem(case, 1.0, "nonideal", case.slewing.fast)
+    assert "memory allocations" in capfd.readouterr().out
+
+
+def test_root_finder_failure_anywhere_is_one_line(capsys, monkeypatch):
+    """A RootFindingError raised deep inside any command (here fem-modal, which needs the GMM
+    modes for its MAC) is one line naming the settings, not a traceback."""
+    import gmm.modes
+    from gmm.frequency import RootFindingError
+
+    def fails(*a, **k):
+        raise RootFindingError("det H changes sign without a root near beta1 = 0.0187 1/m")
+
+    monkeypatch.setattr(gmm.modes, "modal_result", fails)
+    code, _, err = run(capsys, "fem-modal", CASE, "--modes", "2", "--set", "fem.elements_per_beam=2")
+    assert_one_line_error(code, err, "det H changes sign", "[gmm] modes")
+
+
+def test_mode_bound_resolves_on_the_least_favourable_structure():
+    """``[gmm] modes`` <= 100 is safe where cosh(beta l) grows fastest: one beam carrying the
+    whole length (beam 1 of 100 m, beams 2 and 3 of 0.1 mm). 100 modes resolve without an
+    overflow warning, and mode 100 is the clamped-free cantilever's, beta l = (2n - 1) pi / 2
+    (exact to e^-(beta l) at n = 100; the 0.2 mm of tip beams add 2e-6 of the mass)."""
+    import numpy as np
+
+    from gmm.modes import modal_result
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", category=UserWarning)          # the slenderness warning
+        case = load_case(TBEAM, ["beams.0.length=100", "beams.1.length=1e-4", "beams.2.length=1e-4"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", category=RuntimeWarning)        # an overflow would fail here
+        res = modal_result(case, 100)
+    b = case.beams[0]
+    n = 100
+    omega_cantilever = ((2 * n - 1) * np.pi / 2) ** 2 / b.length**2 * np.sqrt(b.EI / b.rhoA)
+    assert res.omega[-1] == pytest.approx(omega_cantilever, rel=1e-5)
+    assert max(res.info["sigma_min"]) < 1e-12

@@ -13,7 +13,8 @@ from .reader import Table
 #: most global modes the GMM root finder is asked for. The scan brackets every root between
 #: Wittrick-Williams counts, whose clamped-clamped term evaluates cosh(beta l): that overflows at
 #: beta l ~ 710, i.e. beyond ~ 700 / pi ~ 222 modes for the least favourable structure (one beam
-#: carrying the whole length); 100 keeps a margin and takes ~2 s (`gmmval modal CASE --modes 100`).
+#: carrying the whole length); 100 keeps a margin and takes ~2 s (`gmmval modal CASE --modes 100`);
+#: tests/test_bad_input.py resolves mode 100 of that least favourable structure.
 GMM_MAX_MODES = 100
 #: most global modes of a ROM: its cubic tensors grow as n^4 and the shooting Newton iterates on
 #: 2n states with a 2n x 2n monodromy matrix; 8 is the paper's largest model
@@ -157,23 +158,34 @@ class FemSettings:
         return read_fem(Table({"fem": raw}, "", file), nbeams)
 
 
-def fe_run_problem(fem: FemSettings, omega: float, duration: float, duration_name: str = "[fem] t_max",
-                   omega_name: str = "Omega") -> str | None:
-    """Why an FE transient at ``omega`` (rad/s) over ``duration`` (s) cannot give a steady
-    state, or None. The rules: an excitation period of at least :data:`MIN_STEPS_PER_PERIOD`
-    time steps, and a run at least as long as its steady window (``steady_periods`` periods),
-    so the window is never measured on a fraction of a period (NaN change, infinite remaining)."""
+def fe_run_problem(fem: FemSettings, omega: float, duration: float, duration_name: str = "fem.t_max",
+                   omega_name: str = "Omega", require_window: bool = False) -> str | None:
+    """Why an FE transient at ``omega`` (rad/s) over ``duration`` (s) is refused, or None.
+
+    The rule: an excitation period of at least :data:`MIN_STEPS_PER_PERIOD` time steps (fewer do
+    not resolve the excitation; far fewer make exudyn's Newton fail with a message of its own).
+    With ``require_window`` also a run at least as long as its steady window (``steady_periods``
+    periods); without it a shorter run is allowed (a look at the transient) and reported as not
+    settled (:func:`window_shortfall`)."""
     T = 2.0 * math.pi / omega
     h = fem.time_step
     if T < MIN_STEPS_PER_PERIOD * h:
         return (f"{omega_name} {omega:g}: the excitation period {T:.3g} s is shorter than {MIN_STEPS_PER_PERIOD} "
-                f"time steps ([fem] time_step {h:g} s); expected Omega <= "
-                f"{2.0 * math.pi / (MIN_STEPS_PER_PERIOD * h):.4g} rad/s, or a smaller [fem] time_step")
+                f"time steps (fem.time_step = {h:g} s); expected Omega <= "
+                f"{2.0 * math.pi / (MIN_STEPS_PER_PERIOD * h):.4g} rad/s, or a smaller fem.time_step")
+    if require_window:
+        return window_shortfall(fem, omega, duration, duration_name)
+    return None
+
+
+def window_shortfall(fem: FemSettings, omega: float, duration: float, duration_name: str = "fem.t_max") -> str | None:
+    """Why a run of ``duration`` s at ``omega`` cannot fill its steady window, or None."""
+    T = 2.0 * math.pi / omega
     window = fem.steady_periods * T
     if not duration >= window:
-        return (f"{duration_name} {duration:g}: shorter than the steady window ([fem] steady_periods = "
+        return (f"{duration_name} {duration:g}: shorter than the steady window (fem.steady_periods = "
                 f"{fem.steady_periods} periods = {window:.4g} s at Omega = {omega:g} rad/s); expected a "
-                f"simulated time >= {window:.4g} s, or a smaller [fem] steady_periods")
+                f"simulated time >= {window:.4g} s, or a smaller fem.steady_periods")
     return None
 
 
@@ -226,7 +238,8 @@ def read_fem(top: Table, nbeams: int) -> FemSettings:
 def read_rom(top: Table) -> RomSettings:
     t = top.table("rom", {})
     d = RomSettings()
-    rom = RomSettings(modes=t.int("modes", d.modes, minimum=1, maximum=ROM_MAX_MODES),
+    rom = RomSettings(modes=t.int("modes", d.modes, minimum=1, maximum=ROM_MAX_MODES,
+                                  why="the ROMs' cubic tensors grow as n^4; 8 is the paper's largest"),
                       steps_per_period=t.int("steps_per_period", d.steps_per_period, minimum=16, maximum=65536),
                       shooting_tol=t.float("shooting_tol", d.shooting_tol, positive=True, below=1.0),
                       max_newton=t.int("max_newton", d.max_newton, minimum=1, maximum=1000),
@@ -241,7 +254,8 @@ def read_rom(top: Table) -> RomSettings:
 def read_gmm(top: Table) -> GmmSettings:
     g = top.table("gmm", {})
     d = GmmSettings()
-    gmm = GmmSettings(modes=g.int("modes", d.modes, minimum=1, maximum=GMM_MAX_MODES),
+    gmm = GmmSettings(modes=g.int("modes", d.modes, minimum=1, maximum=GMM_MAX_MODES,
+                                  why="the root finder's verified range; cosh(beta l) overflows beyond ~222 modes"),
                       scan_points_per_root=g.int("scan_points_per_root", d.scan_points_per_root, minimum=4, maximum=4096),
                       quadrature_points=g.int("quadrature_points", d.quadrature_points, minimum=4, maximum=128),
                       panels=g.int("panels", d.panels, minimum=1, maximum=256))
