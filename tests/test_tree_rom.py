@@ -136,3 +136,33 @@ def test_linear_rom_follows_the_response_beam_tbeam_beam3():
 def test_linear_limit_shipped_trees(path):
     rom, fe = _linear_limit(load_case(path))
     assert abs(fe.amplitude / rom.amplitude - 1) < 0.005
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path, frac, w0, fem", [
+    # 3 % above the first resonance; rho_inf 0.9 here: with 0.99 Newton fails in the first
+    # 0.06 s at this amplitude, and the frequency error rho_inf 0.9 brings (8e-5) moves the
+    # amplitude by ~0.3 % this far from resonance
+    (LFRAME, 1.03, 3e-3, {"newton_max_iterations": 40, "spectral_radius": 0.9}),
+    (YTREE, 1.03, 7e-3, {"newton_max_iterations": 40}),
+])
+def test_nonlinear_point_shipped_trees(path, frac, w0, fem):
+    """Tip slope >= 0.1 rad: the FE run started on the Lagrangian ROM's orbit settles within
+    1 % of it, closer to it than to the LINEAR model (the FE sees the nonlinearity the ROM
+    predicts), with the ROM's mean offset."""
+    from fem.transient import fem_response
+    from gmm.dynamics import DynamicsSettings, orbit_state, rom_response
+
+    case = load_case(path)
+    modes = modes_from_case(case, 4)
+    omega = frac * modes.omega[0]
+    settings = DynamicsSettings.from_case(case)
+    lag = rom_response(build_rom(case, "LAGRANGE"), omega, w0, settings=settings)
+    lin = rom_response(build_rom(case, "LINEAR"), omega, w0, settings=settings)
+    assert lag.info["max_slope"] >= 0.1
+    init = orbit_state(modes, lag)
+    fe = fem_response(case, omega, w0, initial_state=init, t_max=init.t0 + 30.0, **fem)
+    assert fe.ended == "converged"
+    err = abs(fe.amplitude / lag.amplitude - 1)
+    assert err < 0.01 and abs(fe.amplitude / lin.amplitude - 1) > 2 * err
+    assert fe.mean == pytest.approx(lag.mean, rel=0.05)
