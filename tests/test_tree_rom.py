@@ -104,7 +104,7 @@ def test_tree_energy_conserved_undamped_unforced(ytree_modes):
 # --------------------------------------------------------------------------- against FE
 
 
-def _linear_limit(case, frac=0.98, w0=1e-6):
+def _linear_limit(case, frac=0.98, w0=1e-6, **fem):
     """LINEAR ROM (periodic orbit by shooting) and FE (started on the linear orbit, 20 periods,
     EA x 100 as the GMM's inextensible beams) at Omega = frac omega_1: 2 % below the first
     resonance, where a model difference shows within the run (the free part of a start off the
@@ -119,7 +119,7 @@ def _linear_limit(case, frac=0.98, w0=1e-6):
     rom = rom_response(build_rom(case, "LINEAR"), omega, w0, settings=DynamicsSettings.from_case(case))
     init = linear_orbit_state(modes, case.damping.c, omega, w0)
     fe = fem_response(case, omega, w0, initial_state=init, t_max=20 * 2 * np.pi / omega, steady_periods=4,
-                      axial_stiffness_factor=100.0)
+                      axial_stiffness_factor=100.0, **fem)
     return rom, fe
 
 
@@ -166,3 +166,11 @@ def test_nonlinear_point_shipped_trees(path, frac, w0, fem):
     err = abs(fe.amplitude / lag.amplitude - 1)
     assert err < 0.01 and abs(fe.amplitude / lin.amplitude - 1) > 2 * err
     assert fe.mean == pytest.approx(lag.mean, rel=0.05)
+
+
+def test_linear_limit_base_motion_along_an_oblique_beam():
+    """Base motion along the Y-tree's upper branch (60 deg from x): the participation along any
+    direction against the FE's inertial loads -ws'' along it (the prescribed clamp motion needs
+    x or y)."""
+    rom, fe = _linear_limit(load_case(YTREE, ["excitation.along=upper"]), base_motion="inertial")
+    assert abs(fe.amplitude / rom.amplitude - 1) < 0.005
