@@ -85,7 +85,7 @@ def test_lframe_matches_its_closed_form_determinant():
     for om in omega:
         root = brentq(_lframe_det, om * (1 - 1e-6), om * (1 + 1e-6), args=args, xtol=1e-14 * om)
         assert abs(root / om - 1) < 1e-11
-    grid = np.linspace(1.0, omega[-1] * (1 + 1e-6), 40001)
+    grid = np.linspace(1.0, omega[-1] * (1 + 1e-6), 8001)          # step 0.5 rad/s; roots >= 29 apart
     d = np.array([_lframe_det(w, *args) for w in grid])
     assert np.count_nonzero(np.sign(d[1:]) != np.sign(d[:-1])) == 8
 
