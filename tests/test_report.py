@@ -114,7 +114,7 @@ def test_steady_state_rows_for_every_rom_variant(report):
 
 
 def test_missing_piece_is_said_not_faked(tmp_path, cache, monkeypatch):
-    """With the FE model unavailable the report says so and carries no FE number."""
+    """With the FE solver failing the report says so and carries no FE number."""
     from fem.transient import FemSolveError
     from validate.report import write_report
     from validate.runs import Runs
@@ -126,7 +126,9 @@ def test_missing_piece_is_said_not_faked(tmp_path, cache, monkeypatch):
     monkeypatch.setattr(Runs, "fe_response", no_fem)
     path, s = write_report(load_case(TBEAM), get_profile("fast", CHEAP), tmp_path, Cache(cache), progress=False)
     assert all(r["fe"] is None and r["mac"] is None for r in s["frequencies"])
-    assert not any(r["model"] == "FE" for r in s["steady_state"])
+    # a failed FE run is a row that says so and carries no number
+    fe_rows = [r for r in s["steady_state"] if r["model"] == "FE"]
+    assert fe_rows and all(r["ended"] == "failed" and r.get("amp") is None for r in fe_rows)
     by_key = {m["key"]: m for m in s["metrics"]}
     assert by_key["freq_re_pct_max"]["value"] is None and "gave up (test)" in by_key["freq_re_pct_max"]["reason"]
     assert any("FE modal" in m["section"] for m in s["missing"])

@@ -298,6 +298,7 @@ def slewing_histories(slewing, gear_ratio: float, path=None):
     for ax in (ax1, ax2):
         ax.set_xlabel("t (s)")
         ax.grid(alpha=0.3)
-    ax1.legend(fontsize=7)
+    if ax1.get_legend_handles_labels()[0]:           # no runs in the cache: no legend to draw
+        ax1.legend(fontsize=7)
     fig.suptitle(f"Slewing runs at Ng = {gear_ratio:g}", fontsize=10)
     return _save(fig, path)

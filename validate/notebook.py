@@ -149,7 +149,7 @@ for point in results.steady:
         display(figures.time_overlay(point, models=(A, B, "FE")))"""
 
 SLEWING = """\
-if results.slewing is None and case.slewing is not None:
+if (results.slewing is None or not results.slewing.responses) and case.slewing is not None:
     missing("slewing runs")
 elif results.slewing is not None:
     for g in results.slewing.gear_ratios:
