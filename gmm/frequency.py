@@ -205,19 +205,24 @@ def _roots_in(f, count, lo, hi, f_lo, f_hi, n_lo, n_hi, depth=0):
 
 def find_roots(s: TeeStructure, n_modes: int, points_per_root: int = 64) -> list[tuple[float, int]]:
     """The first ``n_modes`` natural frequencies as (omega, multiplicity), ascending; a root
-    of multiplicity m appears m times.
+    of multiplicity m appears m times (:func:`scan_roots` of this H(omega) and mode count)."""
+    return scan_roots(s, lambda w: signed_det(s, w), lambda w: mode_count(s, w), n_modes, points_per_root)
 
-    The scan runs in beta_1 with ``points_per_root`` points per expected root spacing
-    pi / sum(l_i beta_i / beta_1), in blocks, until the mode count reaches ``n_modes``.
+
+def scan_roots(s, det, count_modes, n_modes: int, points_per_root: int = 64) -> list[tuple[float, int]]:
+    """The roots of ``det(omega)`` (a signed determinant of H) as (omega, multiplicity), each
+    bracket confirmed by ``count_modes(omega)`` (the Wittrick-Williams count): the scan runs in
+    beta_1 with ``points_per_root`` points per expected root spacing pi / sum(l_i beta_i / beta_1)
+    of the structure ``s``, in blocks, until the mode count reaches ``n_modes``.
     """
     L_eff = float(np.sum(s.l * s.beta_ratio()))
     step = np.pi / L_eff / points_per_root
 
     def f(beta1):
-        return signed_det(s, s.omega_of_beta1(beta1))
+        return det(s.omega_of_beta1(beta1))
 
     def count(beta1):
-        return mode_count(s, s.omega_of_beta1(beta1))
+        return count_modes(s.omega_of_beta1(beta1))
 
     lo = 0.05 * step
     if count(lo) != 0:

@@ -13,8 +13,28 @@ import numpy as np
 from validate.case import Case, tee_roles
 
 
+class Wavenumbers:
+    """The wavenumbers of a structure's beams (fields ``rho`` = rho A and ``EI``, one per beam,
+    beam 1 first): what the frequency equation is scanned in."""
+
+    def beta(self, omega) -> np.ndarray:
+        """beta_i = (rho_i omega^2 / E_i I_i)^(1/4) for every beam; shape omega.shape + (beams,)."""
+        omega = np.asarray(omega, dtype=float)
+        return (self.rho * omega[..., None] ** 2 / self.EI) ** 0.25
+
+    def beta_ratio(self) -> np.ndarray:
+        """beta_i / beta_1, independent of omega."""
+        return (self.rho * self.EI[0] / (self.rho[0] * self.EI)) ** 0.25
+
+    def omega_of_beta1(self, beta1):
+        return np.asarray(beta1) ** 2 * np.sqrt(self.EI[0] / self.rho[0])
+
+    def beta1_of_omega(self, omega):
+        return np.sqrt(np.asarray(omega) / np.sqrt(self.EI[0] / self.rho[0]))
+
+
 @dataclass(frozen=True)
-class TeeStructure:
+class TeeStructure(Wavenumbers):
     """Lengths, mass per length and bending stiffness of the three beams, paper order.
 
     Attributes
@@ -47,17 +67,3 @@ class TeeStructure:
         (they move rigidly with v1(l1), being inextensible), kg."""
         return float(self.rho[1] * self.l[1] + self.rho[2] * self.l[2])
 
-    def beta(self, omega) -> np.ndarray:
-        """beta_i = (rho_i omega^2 / E_i I_i)^(1/4) for every beam; shape omega.shape + (3,)."""
-        omega = np.asarray(omega, dtype=float)
-        return (self.rho * omega[..., None] ** 2 / self.EI) ** 0.25
-
-    def beta_ratio(self) -> np.ndarray:
-        """beta_i / beta_1, independent of omega."""
-        return (self.rho * self.EI[0] / (self.rho[0] * self.EI)) ** 0.25
-
-    def omega_of_beta1(self, beta1):
-        return np.asarray(beta1) ** 2 * np.sqrt(self.EI[0] / self.rho[0])
-
-    def beta1_of_omega(self, omega):
-        return np.sqrt(np.asarray(omega) / np.sqrt(self.EI[0] / self.rho[0]))

@@ -24,9 +24,11 @@ import numpy as np
 from validate.case import Case, CaseError, tee_roles
 from validate.case.topology import cos_sin_deg, end_masses, tree_order
 
+from .structure import Wavenumbers
+
 
 @dataclass(frozen=True)
-class TreeStructure:
+class TreeStructure(Wavenumbers):
     """Geometry, section properties and point masses of a tree of beams, parents first.
 
     Attributes
@@ -131,22 +133,7 @@ class TreeStructure:
         pn = np.array([cos_sin_deg(self.along_deg - t)[1] for t in self.theta_deg])
         return pa, pn
 
-    # ------------------------------------------------------------------ wavenumbers
-
-    def beta(self, omega) -> np.ndarray:
-        """beta_i = (rho_i omega^2 / E_i I_i)^(1/4) for every beam; shape omega.shape + (B,)."""
-        omega = np.asarray(omega, dtype=float)
-        return (self.rho * omega[..., None] ** 2 / self.EI) ** 0.25
-
-    def beta_ratio(self) -> np.ndarray:
-        """beta_i / beta_1, independent of omega."""
-        return (self.rho * self.EI[0] / (self.rho[0] * self.EI)) ** 0.25
-
-    def omega_of_beta1(self, beta1):
-        return np.asarray(beta1) ** 2 * np.sqrt(self.EI[0] / self.rho[0])
-
-    def beta1_of_omega(self, omega):
-        return np.sqrt(np.asarray(omega) / np.sqrt(self.EI[0] / self.rho[0]))
+    # ------------------------------------------------------------------ the T's junction mass
 
     @property
     def m23(self) -> float:

@@ -34,7 +34,7 @@ import numpy as np
 from scipy.linalg import null_space as _null_space
 
 from .beamfunc import DET_SIGN, KRYLOV_BELOW, _krylov_funcs
-from .frequency import RootFindingError, _beam_basis, _roots_in, clamped_clamped_count, member_stiffness
+from .frequency import _beam_basis, clamped_clamped_count, member_stiffness, scan_roots
 from .tree import TreeStructure
 
 #: unknowns per beam: 4 coefficients, the axial translation u, the scaled axial force n
@@ -229,42 +229,9 @@ def mode_count(s: TreeStructure, omega):
 
 def find_roots(s: TreeStructure, n_modes: int, points_per_root: int = 64) -> list[tuple[float, int]]:
     """The first ``n_modes`` natural frequencies as (omega, multiplicity), ascending, a root of
-    multiplicity m repeated m times: a scan of the sign of det H in beta_1 with
-    ``points_per_root`` points per expected root spacing pi / sum(l_i beta_i / beta_1), every
-    interval checked against the mode count (as :func:`gmm.frequency.find_roots`)."""
-    L_eff = float(np.sum(s.l * s.beta_ratio()))
-    step = np.pi / L_eff / points_per_root
-
-    def f(beta1):
-        return signed_det(s, s.omega_of_beta1(beta1))
-
-    def count(beta1):
-        return mode_count(s, s.omega_of_beta1(beta1))
-
-    lo = 0.05 * step
-    if count(lo) != 0:
-        raise RootFindingError(f"modes below the scan start beta1 = {lo:g} 1/m")
-    found: list[tuple[float, int]] = []
-    total = 0
-    block = points_per_root * (n_modes + 1)
-    while total < n_modes:
-        grid = lo + step * np.arange(block + 1)
-        fv, nv = f(grid), count(grid)
-        for k in range(block):
-            if total >= n_modes:
-                break
-            if nv[k + 1] == nv[k] and np.sign(fv[k + 1]) == np.sign(fv[k]):
-                continue
-            for r, mult in _roots_in(f, count, grid[k], grid[k + 1], fv[k], fv[k + 1], nv[k], nv[k + 1]):
-                found.append((r, mult))
-                total += mult
-        lo = grid[-1]
-        if lo > 1e3 * (n_modes + 2) * np.pi / L_eff:
-            raise RootFindingError("scan ran far beyond the expected root range")
-    flat = []
-    for beta1, mult in found:
-        flat.extend([(float(s.omega_of_beta1(beta1)), mult)] * mult)
-    return flat[:n_modes]
+    multiplicity m repeated m times: the sign scan of det H in beta_1 with every interval checked
+    against the mode count (:func:`gmm.frequency.scan_roots`)."""
+    return scan_roots(s, lambda w: signed_det(s, w), lambda w: mode_count(s, w), n_modes, points_per_root)
 
 
 def null_space(s: TreeStructure, omega: float, multiplicity: int = 1, kinds=None):
