@@ -446,3 +446,23 @@ def test_large_rotation_history_matches_ancf(tbeam_case):
         ya = a.channels[k]
         yb = np.interp(a.t, b.t, b.channels[k])
         assert np.abs(ya - yb).max() < 2e-3 * np.abs(ya).max(), k
+
+
+def test_bench_fe_times_the_formulations_and_their_ratio(capsys):
+    """``gmmval bench --fe`` times each formulation on the same point and prints the CPU ratio
+    to the corotational model (the speed itself is the benchmark's output, not a test: it
+    depends on the machine's load)."""
+    import json
+
+    from validate.cli import main
+
+    assert main(["bench", "--fe", "--fe-sim", "0.2", "--fe-elements", "ancf,corotational", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    runs = out["formulations"]
+    assert set(runs) == {"ancf", "corotational"}
+    for r in runs.values():
+        assert abs(r["transient_sim_s"] - 0.2) < 2 * r["time_step"] and r["cpu_per_sim_s"] > 0
+    assert out["cpu_ratios"]["ancf/corotational"] == pytest.approx(
+        runs["ancf"]["cpu_per_sim_s"] / runs["corotational"]["cpu_per_sim_s"])
+    assert runs["corotational"]["elements_per_beam"] == {"beam1": 8, "beam2": 8, "beam3": 6}
+    assert main(["bench", "--fe", "--fe-elements", "ancf,shell"]) == 2

@@ -115,11 +115,14 @@ def band_matvec2(Ab, x, Bb, z, y):
 
 
 @njit(cache=True)
-def band_ldl(Ab, F):
+def band_ldl(Ab, F, first):
     """Factor the symmetric band matrix Ab = L D L^T (L unit lower) into F, same layout:
-    F[i, b] = D_i, F[i, b + k - i] = L_ik. No pivoting: the Newton matrices here are dominated
-    by M / (beta h^2) and need none; they can be indefinite (compressive geometric stiffness,
-    static paths past a limit point), which Cholesky would not accept.
+    F[i, b] = D_i, F[i, b + k - i] = L_ik; ``first[i]`` (output) is the column of the first
+    nonzero of row i. The factor stays inside that envelope (profile), so rows are factored from
+    there: within a beam a row spans 2 nodes (5 columns), only junction rows the whole band.
+    No pivoting: the Newton matrices here are dominated by M / (beta h^2) and need none; they
+    can be indefinite (compressive geometric stiffness, static paths past a limit point), which
+    Cholesky would not accept.
 
     Returns False if a pivot is zero or not finite.
     """
@@ -128,10 +131,13 @@ def band_ldl(Ab, F):
     c = np.empty(b1)
     for i in range(n):
         j0 = max(0, i - b)
+        while j0 < i and Ab[i, b + j0 - i] == 0.0:
+            j0 += 1
+        first[i] = j0
         # c_j = L_ij d_j = A_ij - sum_k c_k L_jk  (Crout, row i)
         for j in range(j0, i):
             s = Ab[i, b + j - i]
-            for k in range(j0, j):
+            for k in range(max(j0, first[j]), j):
                 s -= c[k - j0] * F[j, b + k - j]
             c[j - j0] = s
         d = Ab[i, b]
@@ -146,20 +152,20 @@ def band_ldl(Ab, F):
 
 
 @njit(cache=True)
-def band_solve(F, x):
+def band_solve(F, x, first):
     """Solve L D L^T y = x in place (x becomes y) with the factor of :func:`band_ldl`."""
     n, b1 = F.shape
     b = b1 - 1
     for i in range(n):
         s = x[i]
-        for k in range(max(0, i - b), i):
+        for k in range(first[i], i):
             s -= F[i, b + k - i] * x[k]
         x[i] = s
     for i in range(n):
         x[i] /= F[i, b]
     for i in range(n - 1, -1, -1):
         xi = x[i]
-        for k in range(max(0, i - b), i):
+        for k in range(first[i], i):
             x[k] -= F[i, b + k - i] * xi
 
 

@@ -65,8 +65,9 @@ def initial_acceleration(q, v, t, Mb, Db, F_unit, w0, Om, ref, prop, edof, a):
     for i in range(n):
         a[i] = load * F_unit[i] - dv[i] - f[i]
     L = np.zeros(Mb.shape)
-    band_ldl(Mb, L)
-    band_solve(L, a)
+    first = np.empty(n, dtype=np.int64)
+    band_ldl(Mb, L, first)
+    band_solve(L, a, first)
 
 
 @njit(cache=True)
@@ -128,6 +129,7 @@ def integrate(q, v, a, a_prev, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop,
     tmp = np.empty(n)
     S = np.empty((n, b1))
     L = np.empty((n, b1))
+    prof = np.empty(n, dtype=np.int64)          # first column of every row of the factor
     # the constant part of S
     S0 = cm * Mb + cd * Db
     for step in range(nsteps):
@@ -147,9 +149,9 @@ def integrate(q, v, a, a_prev, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop,
             S[:, :] = S0
             assemble_internal(qm, ref, prop, edof, f, S, ck, True)
             _residual(a, v, a1, v1, am, af, Mb, Db, F_unit, load, f, work, tmp, r)
-            if not band_ldl(S, L):
+            if not band_ldl(S, L, prof):
                 break
-            band_solve(L, r)
+            band_solve(L, r, prof)
             stats[1] += 1
             first = 0.0
             for i in range(n):
@@ -171,7 +173,7 @@ def integrate(q, v, a, a_prev, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop,
             _midpoint(q, q1, af, qm)
             assemble_internal(qm, ref, prop, edof, f, S, 0.0, False)
             _residual(a, v, a1, v1, am, af, Mb, Db, F_unit, load, f, work, tmp, r)
-            band_solve(L, r)
+            band_solve(L, r, prof)
             nxt = 0.0
             for i in range(n):
                 e = abs(r[i]) / scale[i]
