@@ -75,7 +75,7 @@ def test_rigid_motion_is_stress_free(turn):
 
 def test_full_circle_roll_up():
     """Cantilever under the end moment M = 2 pi EI / L: the exact solution is a circle, the tip
-    back at the clamp with rotation 2 pi (Crisfield 1991, sec. 7.5). The corotational element
+    back at the clamp with rotation 2 pi. The corotational element
     with constant curvature reproduces it on any mesh (a closed regular polygon)."""
     for n in (4, 10):
         mesh, b = cantilever(n, EA=1e4)
@@ -217,10 +217,11 @@ def limit_load(n, ds):
 
 
 def test_lee_frame_limit_load():
-    """The limit load of Lee's frame, P_lim L^2 / EI = 18.5 (Schweizerhof & Ramm 1984; the
-    reference value of Battini 2002), passed by arc length. Measured 18.5572 / 18.5567 at 10 /
-    20 elements per member (converged to 3e-5): within 0.4 % of the published value (which has
-    3 digits; tolerance 1 %)."""
+    """The limit load of Lee's frame passed by arc length, against the published value
+    P_lim = 1.85 for E = 720, A = 6, I = 2, L = 120 (Schweizerhof & Ramm 1984, the reference
+    value Battini 2002 uses), i.e. P_lim L^2 / EI = 18.5. Measured 18.5572 / 18.5567 at 10 / 20
+    elements per member (converged to 3e-5): within 0.4 % of the published value, which is
+    given to 3 digits (tolerance 1 %)."""
     p10, p20 = limit_load(10, 3.0), limit_load(20, 3.0 * math.sqrt(2.0))
     assert abs(p20 / p10 - 1) < 1e-4
     assert abs(p20 / 18.5 - 1) < 0.01

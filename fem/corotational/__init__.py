@@ -8,7 +8,8 @@ kept in the scikit-fem split:
 - :mod:`.mesh`      nodes, elements, supports and point masses of a structure (from a case or
                     given directly), the node numbering that keeps the matrices banded;
 - :mod:`.assembly`  compiled assembly into banded symmetric storage and the banded Cholesky solve;
-- :mod:`.static`    Newton under load or displacement control (static benchmarks);
+- :mod:`.model`     the mesh and constant matrices of a case's planar tree of beams;
+- :mod:`.static`    Newton under load, displacement or arc-length control (static benchmarks);
 - :mod:`.dynamics`  compiled generalized-alpha (Chung-Hulbert) time integration with Newton;
 - :mod:`.modal`     modal analysis from the tangent at the reference state;
 - :mod:`.fields`    nodal coordinates <-> beam fields (u, v), initial states;

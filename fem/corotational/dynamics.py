@@ -9,7 +9,7 @@ ws(t) = w0 cos(Omega t). With the constant mass matrix of :mod:`.element` this i
 frame's equation with the clamp moving by ws(t) T, exactly: f_int is invariant under
 translations and (13) damps the velocity relative to the base.
 
-Generalized-alpha (Chung & Hulbert 1993, eqs. (3)-(5), (25)): with x_{n+1-a} = (1 - a) x_{n+1}
+Generalized-alpha (Chung & Hulbert 1993): with x_{n+1-a} = (1 - a) x_{n+1}
 + a x_n,
 
     M a_{n+1-am} + D v_{n+1-af} + f_int(q_{n+1-af}) = F(t_{n+1-af})
@@ -44,7 +44,7 @@ from .assembly import assemble_internal, band_ldl, band_matvec, band_matvec2, ba
 
 
 def alpha_parameters(rho_inf: float) -> tuple[float, float, float, float]:
-    """(alpha_m, alpha_f, gamma, beta) of Chung & Hulbert (1993) eq. (25) for rho_inf in [0, 1]."""
+    """(alpha_m, alpha_f, gamma, beta) of Chung & Hulbert (1993) for the spectral radius rho_inf in [0, 1]."""
     am = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0)
     af = rho_inf / (rho_inf + 1.0)
     gamma = 0.5 - am + af

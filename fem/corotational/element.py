@@ -10,20 +10,23 @@ element's rigid motion is split off by the corotated frame through the current c
 and the local (deformational) coordinates are the stretch and the two end rotations relative to
 the chord,
 
-    u_l = l - l0,  theta_1l = theta1 - alpha,  theta_2l = theta2 - alpha   (Battini (2.4)-(2.6))
+    u_l = l - l0,  theta_1l = theta1 - alpha,  theta_2l = theta2 - alpha
 
 (wrapped to (-pi, pi]: the local rotations are small, the rigid ones may turn several times).
-In the corotated frame the element is the linear Euler-Bernoulli beam (linear axial field,
-cubic Hermite transverse field): N = EA u_l / l0, M1 = EI/l0 (4 theta_1l + 2 theta_2l),
-M2 = EI/l0 (2 theta_1l + 4 theta_2l). The global internal force and its consistent tangent are
-(Battini (2.12)-(2.18))
+In the corotated frame the element is a shallow arch (Battini 2002, ch. 2; Crisfield 1991,
+ch. 7): linear axial and cubic Hermite transverse fields with the axial strain
+eps = u_l / l0 + (2 th1l^2 - th1l th2l + 2 th2l^2) / 30 (the mean of u' + 1/2 w'^2), local
+energy U = 1/2 EA l0 eps^2 + EI / l0 (2 th1l^2 + 2 th1l th2l + 2 th2l^2), local forces
+N = EA eps, M1 = EI/l0 (4 th1l + 2 th2l) + N l0 d eps / d th1l, M2 likewise. (``arch = 0``
+gives the linear local strain eps = u_l / l0: 2nd instead of 4th order in the static
+benchmarks, tests/test_corotational.py.) The global internal force and its consistent tangent
+are (Battini 2002, ch. 2)
 
     f = B^T f_l,   K = B^T K_l B + z z^T N / l + (r z^T + z r^T)(M1 + M2) / l^2
 
-with r = (-c, -s, 0, c, s, 0), z = (s, -c, 0, -s, c, 0) and B the rows r, e3 - z/l, e6 - z/l.
-The element is exact for rigid motions of any size and converges to the geometrically exact
-Euler-Bernoulli beam under refinement (the local strains of an element are O(h) of its
-curvature).
+with f_l = (N, M1, M2), K_l the Hessian of U, r = (-c, -s, 0, c, s, 0), z = (s, -c, 0, -s, c, 0)
+and B the rows r, e3 - z/l, e6 - z/l. The element is exact for rigid motions of any size and
+converges to the geometrically exact Euler-Bernoulli beam under refinement.
 
 Inertia (the dynamic formulation). The kinetic energy is taken as T = 1/2 p_dot^T M p_dot with
 the constant consistent mass matrix of the element in its reference orientation (linear axial,

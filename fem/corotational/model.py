@@ -55,6 +55,7 @@ class CorotationalModel:
         return {"element": "corotational", "elements_per_beam": {b.name: b.n_elements for b in self.mesh.beams},
                 "coordinates": int(self.mesh.n), "half_bandwidth": int(self.mesh.band),
                 "axial_stiffness_factor": s.axial_stiffness_factor, "damping_matrix": "consistent",
+                "local_strain": "shallow_arch",
                 "mass": "constant consistent (linear axial, cubic Hermite transverse)",
                 "frame": "translating with the base"}
 
