@@ -5,7 +5,7 @@ from validate.cli import main
 
 
 def test_bench_fe_times_the_transient_it_ran(capsys):
-    assert main(["bench", "--fe", "--fe-sim", "0.2", "--json"]) == 0
+    assert main(["bench", "--fe", "--fe-sim", "0.2", "--fe-elements", "ancf", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     # the run covers the requested simulated time (the steady-state check must not stop it early)
     assert abs(out["transient_sim_s"] - 0.2) < 2 * out["time_step"]
