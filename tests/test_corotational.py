@@ -294,6 +294,21 @@ def test_tbeam_frequencies_and_shapes_vs_gmm(tbeam_case, gmm_modal, factor, limi
     assert fe.provenance.model == "fem-corotational" and fe.info["element"] == "corotational"
 
 
+def test_dense_and_sparse_modal_solvers_agree(tbeam_case, monkeypatch):
+    """Large meshes use shift-invert Lanczos instead of the dense pencil: both give the same
+    frequencies (to 1e-8; measured 1.5e-9 at 64 elements per beam) and shapes."""
+    import fem.corotational.modal as cm
+    from fem.corotational.model import build_corotational
+
+    model = build_corotational(tbeam_case, tbeam_case.fem.replace(element="corotational",
+                                                                  elements_per_beam=[64, 64, 64]))
+    dense, Pd = cm.solve_modes(model, 8)
+    monkeypatch.setattr(cm, "DENSE_LIMIT", 10)
+    sparse, Ps = cm.solve_modes(model, 8)
+    assert np.abs(sparse / dense - 1).max() < 1e-8
+    assert np.abs(np.abs(Ps) - np.abs(Pd)).max() < 1e-6 * np.abs(Pd).max()
+
+
 def test_modal_damping_is_eq13(tbeam_case, tbeam_modes):
     """The damping matrix of (13) in the modes: mu_11 equals the GMM's c sum_i int phi_i1^2 to
     1e-6 (measured 3e-7 at the default mesh)."""
