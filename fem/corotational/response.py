@@ -78,7 +78,9 @@ def corotational_response(case: Case, settings, omega: float, w0: float, *,
         raise ValueError(f"t_max = {t_end} is not after the start time t0 = {t0}")
     steps = max(1, int(round((t_end - t0) / settings.time_step)))
     h = (t_end - t0) / steps
-    wall0, cpu0 = time.perf_counter(), time.process_time()
+    # CPU time of this thread: the model is single-threaded, while idle BLAS worker threads left
+    # spinning by an earlier scipy call (e.g. a modal analysis) would inflate the process's clock
+    wall0, cpu0 = time.perf_counter(), time.thread_time()
     model = build_corotational(case, settings)
     probes, chan = _probes(model)
     run = Integrator(model.mesh, model.asm, h, settings.spectral_radius, settings.newton_tolerance,
@@ -119,7 +121,7 @@ def corotational_response(case: Case, settings, omega: float, w0: float, *,
         if name == "tip":
             ch["tip_vel"] = run.pv[:rows, cx] * n[0] + run.pv[:rows, cy] * n[1]
     ch["ws"] = motion.ws(t)
-    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    wall, cpu = time.perf_counter() - wall0, time.thread_time() - cpu0
     ss = steady_state(t, ch["tip"], motion.omega, K)
     hm = harmonics(t, ch["tip"], motion.omega, K)
     sim_time = float(t[-1] - t[0])
@@ -129,7 +131,8 @@ def corotational_response(case: Case, settings, omega: float, w0: float, *,
                        "iterations": int(run.stats[1]), "iterations_per_step": float(run.stats[1] / max(run.stats[0], 1))},
             "t0": t0, "start": "initial_state" if initial_state is not None else "rest",
             "wall_per_sim_second": wall / sim_time if sim_time > 0 else float("nan"),
-            "cpu_time": cpu, "cpu_per_sim_second": cpu / sim_time if sim_time > 0 else float("nan"),
+            "cpu_time": cpu, "cpu_clock": "thread",
+            "cpu_per_sim_second": cpu / sim_time if sim_time > 0 else float("nan"),
             "steady": measure.to_dict(), "solver_messages": []}
     prov = Provenance(case_name=case.name, case_hash=case.hash(), model="fem-corotational",
                       settings={"omega": float(omega), "w0": float(w0), "element": "corotational",

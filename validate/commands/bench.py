@@ -112,14 +112,16 @@ def _time_formulation(case, element: str, state, sim_s: float) -> dict:
 
     om, w0 = FE_BENCH["omega"], FE_BENCH["w0"]
     kw = {"element": element, **FE_FORMULATIONS.get(element, {})}
-    t0, c0 = time.perf_counter(), time.process_time()
-    modal = fem_modal(case, **kw)
-    modal_wall, modal_cpu = time.perf_counter() - t0, time.process_time() - c0
+    # the transient first: BLAS worker threads left spinning by the modal analysis's LAPACK
+    # calls would count in the process's CPU time of the run after it
     t0, c0 = time.perf_counter(), time.process_time()
     # steady_periods beyond the run: the steady-state check cannot stop it early
     fe = fem_response(case, om, w0, initial_state=state, t_max=state.t0 + sim_s,
                       steady_periods=int(sim_s * om / (2 * 3.141592653589793)) + 2, **kw)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    t0, c0 = time.perf_counter(), time.process_time()
+    modal = fem_modal(case, **kw)
+    modal_wall, modal_cpu = time.perf_counter() - t0, time.process_time() - c0
     sim = float(fe.t[-1] - fe.t[0])
     return {"element": element, "modal_wall_s": modal_wall, "modal_cpu_s": modal_cpu,
             "modal_coordinates": modal.info.get("coordinates"), "omega_1": float(modal.omega[0]),
@@ -148,7 +150,10 @@ def _run_fe(case, args) -> int:
     if "corotational" in elements:          # compile (or load the numba cache) outside the timing
         _time_formulation(case, "corotational", state, 0.01)
     load = _loadavg()
-    runs = {e: _time_formulation(case, e, state, args.fe_sim) for e in elements}
+    # CPU time is the process's: exudyn's worker threads can keep running after its solve, so
+    # the single-threaded corotational model is timed first, then the exudyn models
+    order = sorted(elements, key=lambda e: (e != "corotational", elements.index(e)))
+    runs = {e: _time_formulation(case, e, state, args.fe_sim) for e in order}
     # the case's own element first (the historical top-level keys describe it)
     main = case.fem.element if case.fem.element in runs else elements[0]
     ratios = {f"{a}/{b}": runs[a]["cpu_per_sim_s"] / runs[b]["cpu_per_sim_s"]
