@@ -112,21 +112,23 @@ def _time_formulation(case, element: str, state, sim_s: float) -> dict:
 
     om, w0 = FE_BENCH["omega"], FE_BENCH["w0"]
     kw = {"element": element, **FE_FORMULATIONS.get(element, {})}
-    # the transient first: BLAS worker threads left spinning by the modal analysis's LAPACK
-    # calls would count in the process's CPU time of the run after it
-    t0, c0 = time.perf_counter(), time.process_time()
+    # CPU time of the solving thread: every formulation here solves on one thread (process and
+    # thread clocks agree for exudyn), while BLAS worker threads left spinning by an earlier
+    # LAPACK call (the ROM's shooting, a modal analysis) would count in the process's clock
+    t0, c0, p0 = time.perf_counter(), time.thread_time(), time.process_time()
     # steady_periods beyond the run: the steady-state check cannot stop it early
     fe = fem_response(case, om, w0, initial_state=state, t_max=state.t0 + sim_s,
                       steady_periods=int(sim_s * om / (2 * 3.141592653589793)) + 2, **kw)
-    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    wall, cpu, pcpu = time.perf_counter() - t0, time.thread_time() - c0, time.process_time() - p0
     t0, c0 = time.perf_counter(), time.process_time()
     modal = fem_modal(case, **kw)
-    modal_wall, modal_cpu = time.perf_counter() - t0, time.process_time() - c0
+    modal_wall, modal_cpu = time.perf_counter() - t0, time.process_time() - c0     # LAPACK may use threads
     sim = float(fe.t[-1] - fe.t[0])
     return {"element": element, "modal_wall_s": modal_wall, "modal_cpu_s": modal_cpu,
             "modal_coordinates": modal.info.get("coordinates"), "omega_1": float(modal.omega[0]),
             "transient_sim_s": sim, "transient_wall_s": wall, "transient_cpu_s": cpu,
-            "wall_per_sim_s": wall / sim, "cpu_per_sim_s": cpu / sim, "time_step": fe.info.get("time_step"),
+            "wall_per_sim_s": wall / sim, "cpu_per_sim_s": cpu / sim, "process_cpu_per_sim_s": pcpu / sim,
+            "time_step": fe.info.get("time_step"),
             "elements_per_beam": fe.info.get("elements_per_beam"), "coordinates": fe.info.get("coordinates"),
             "tip_first_harmonic": float(fe.info["steady"]["harmonic1"]) if fe.info.get("steady") else None}
 
@@ -150,10 +152,7 @@ def _run_fe(case, args) -> int:
     if "corotational" in elements:          # compile (or load the numba cache) outside the timing
         _time_formulation(case, "corotational", state, 0.01)
     load = _loadavg()
-    # CPU time is the process's: exudyn's worker threads can keep running after its solve, so
-    # the single-threaded corotational model is timed first, then the exudyn models
-    order = sorted(elements, key=lambda e: (e != "corotational", elements.index(e)))
-    runs = {e: _time_formulation(case, e, state, args.fe_sim) for e in order}
+    runs = {e: _time_formulation(case, e, state, args.fe_sim) for e in elements}
     # the case's own element first (the historical top-level keys describe it)
     main = case.fem.element if case.fem.element in runs else elements[0]
     ratios = {f"{a}/{b}": runs[a]["cpu_per_sim_s"] / runs[b]["cpu_per_sim_s"]
@@ -169,7 +168,7 @@ def _run_fe(case, args) -> int:
     print(f"bench --fe: {case.name}, transient at Omega = {om} rad/s, w0 = {w0} m from the {FE_BENCH['start']} "
           f"orbit, {args.fe_sim:g} s simulated; load average {load} at the start")
     print(f"  {'element':<13} {'mesh':<26} {'coords':>6} {'h (s)':>9} {'modal CPU s':>11} "
-          f"{'CPU s / sim s':>13} {'wall s / sim s':>14}")
+          f"{'CPU s / sim s':>13} {'wall s / sim s':>14}   (CPU: the solving thread)")
     for e, r in runs.items():
         mesh = " ".join(str(v) for v in (r["elements_per_beam"] or {}).values())
         print(f"  {e:<13} {mesh:<26} {r['coordinates'] or '':>6} {r['time_step']:>9.3g} {r['modal_cpu_s']:>11.2f} "
