@@ -75,7 +75,7 @@ def test_rigid_motion_is_stress_free(turn):
 
 def test_full_circle_roll_up():
     """Cantilever under the end moment M = 2 pi EI / L: the exact solution is a circle, the tip
-    back at the clamp with rotation 2 pi (Crisfield 1991, sec. 7.5). The corotational element
+    back at the clamp with rotation 2 pi. The corotational element
     with constant curvature reproduces it on any mesh (a closed regular polygon)."""
     for n in (4, 10):
         mesh, b = cantilever(n, EA=1e4)
@@ -217,10 +217,11 @@ def limit_load(n, ds):
 
 
 def test_lee_frame_limit_load():
-    """The limit load of Lee's frame, P_lim L^2 / EI = 18.5 (Schweizerhof & Ramm 1984; the
-    reference value of Battini 2002), passed by arc length. Measured 18.5572 / 18.5567 at 10 /
-    20 elements per member (converged to 3e-5): within 0.4 % of the published value (which has
-    3 digits; tolerance 1 %)."""
+    """The limit load of Lee's frame passed by arc length, against the published value
+    P_lim = 1.85 for E = 720, A = 6, I = 2, L = 120 (Schweizerhof & Ramm 1984, the reference
+    value Battini 2002 uses), i.e. P_lim L^2 / EI = 18.5. Measured 18.5572 / 18.5567 at 10 / 20
+    elements per member (converged to 3e-5): within 0.4 % of the published value, which is
+    given to 3 digits (tolerance 1 %)."""
     p10, p20 = limit_load(10, 3.0), limit_load(20, 3.0 * math.sqrt(2.0))
     assert abs(p20 / p10 - 1) < 1e-4
     assert abs(p20 / 18.5 - 1) < 0.01
@@ -257,10 +258,10 @@ def test_energy_conserved_over_100_periods():
     100 periods) and falls as h^2; at 2000 steps per period it is below 1e-6 (measured 4.8e-7,
     1000 steps: 2.0e-6)."""
     fine, swing = free_vibration_energy(2000)
-    coarse, _ = free_vibration_energy(1000)
+    coarse, _ = free_vibration_energy(1000, periods=20)     # the bound is reached in the first periods
     assert swing > 0.25
     assert np.abs(fine).max() < 1e-6
-    order = math.log2(np.abs(coarse).max() / np.abs(fine).max())
+    order = math.log2(np.abs(coarse).max() / np.abs(fine[:200]).max())
     assert 1.7 < order < 2.3
     # no drift: the last ten periods are no worse than the first ten
     assert np.abs(fine[-100:]).max() < 1.1 * np.abs(fine[:100]).max()
@@ -291,6 +292,21 @@ def test_tbeam_frequencies_and_shapes_vs_gmm(tbeam_case, gmm_modal, factor, limi
     assert re.max() < limit_pct
     assert np.diag(mac(fe.shape_vector(), gmm_modal.shape_vector())).min() > 0.999
     assert fe.provenance.model == "fem-corotational" and fe.info["element"] == "corotational"
+
+
+def test_dense_and_sparse_modal_solvers_agree(tbeam_case, monkeypatch):
+    """Large meshes use shift-invert Lanczos instead of the dense pencil: both give the same
+    frequencies (to 1e-8; measured 1.5e-9 at 64 elements per beam) and shapes."""
+    import fem.corotational.modal as cm
+    from fem.corotational.model import build_corotational
+
+    model = build_corotational(tbeam_case, tbeam_case.fem.replace(element="corotational",
+                                                                  elements_per_beam=[64, 64, 64]))
+    dense, Pd = cm.solve_modes(model, 8)
+    monkeypatch.setattr(cm, "DENSE_LIMIT", 10)
+    sparse, Ps = cm.solve_modes(model, 8)
+    assert np.abs(sparse / dense - 1).max() < 1e-8
+    assert np.abs(np.abs(Ps) - np.abs(Pd)).max() < 1e-6 * np.abs(Pd).max()
 
 
 def test_modal_damping_is_eq13(tbeam_case, tbeam_modes):
@@ -446,3 +462,23 @@ def test_large_rotation_history_matches_ancf(tbeam_case):
         ya = a.channels[k]
         yb = np.interp(a.t, b.t, b.channels[k])
         assert np.abs(ya - yb).max() < 2e-3 * np.abs(ya).max(), k
+
+
+def test_bench_fe_times_the_formulations_and_their_ratio(capsys):
+    """``gmmval bench --fe`` times each formulation on the same point and prints the CPU ratio
+    to the corotational model (the speed itself is the benchmark's output, not a test: it
+    depends on the machine's load)."""
+    import json
+
+    from validate.cli import main
+
+    assert main(["bench", "--fe", "--fe-sim", "0.2", "--fe-elements", "ancf,corotational", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    runs = out["formulations"]
+    assert set(runs) == {"ancf", "corotational"}
+    for r in runs.values():
+        assert abs(r["transient_sim_s"] - 0.2) < 2 * r["time_step"] and r["cpu_per_sim_s"] > 0
+    assert out["cpu_ratios"]["ancf/corotational"] == pytest.approx(
+        runs["ancf"]["cpu_per_sim_s"] / runs["corotational"]["cpu_per_sim_s"])
+    assert runs["corotational"]["elements_per_beam"] == {"beam1": 8, "beam2": 8, "beam3": 6}
+    assert main(["bench", "--fe", "--fe-elements", "ancf,shell"]) == 2
