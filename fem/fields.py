@@ -63,6 +63,27 @@ def _spline(x, y):
     return CubicSpline(np.asarray(x, float), np.asarray(y, float), bc_type="not-a-knot")
 
 
+def states_by_beam(state: InitialState, names) -> dict:
+    """The state's fields per beam name; ``ValueError`` if a beam of ``names`` has none."""
+    by_name = {b.beam: b for b in state.beams}
+    missing = [n for n in names if n not in by_name]
+    if missing:
+        raise ValueError(f"initial state has no field for beam(s) {', '.join(missing)}; it describes "
+                         + ", ".join(by_name))
+    return by_name
+
+
+def fields_at(st, s: np.ndarray) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    """(u, v, u', v') and their rates' (u_dot, v_dot, u_dot', v_dot') of one beam's sampled state
+    ``st`` at arc lengths ``s``, by not-a-knot cubic splines in x (absent rates are zero):
+    ((u, v, ud, vd), (u', v', ud', vd'))."""
+    zeros = np.zeros_like(np.asarray(st.x, float))
+    sp = {k: _spline(st.x, getattr(st, k) if getattr(st, k) is not None else zeros)
+          for k in ("u", "v", "u_dot", "v_dot")}
+    keys = ("u", "v", "u_dot", "v_dot")
+    return tuple(sp[k](s) for k in keys), tuple(sp[k](s, 1) for k in keys)
+
+
 def coordinates_from_state(model: FeModel, state: InitialState, base_shift: np.ndarray | None = None,
                            base_velocity: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Nodal coordinates and velocities (ndof,) of an :class:`InitialState`.
@@ -83,20 +104,11 @@ def coordinates_from_state(model: FeModel, state: InitialState, base_shift: np.n
     q, qd = np.zeros(nd), np.zeros(nd)
     shift = np.zeros(2) if base_shift is None else np.asarray(base_shift, float)
     vel = np.zeros(2) if base_velocity is None else np.asarray(base_velocity, float)
-    by_name = {b.beam: b for b in state.beams}
-    missing = [bm.name for bm in model.beams if bm.name not in by_name]
-    if missing:
-        raise ValueError(f"initial state has no field for beam(s) {', '.join(missing)}; it describes "
-                         + ", ".join(by_name))
+    by_name = states_by_beam(state, [bm.name for bm in model.beams])
     done: set[int] = set()
     for bm in model.beams:
-        st = by_name[bm.name]
-        zeros = np.zeros_like(np.asarray(st.x, float))
-        sp = {k: _spline(st.x, getattr(st, k) if getattr(st, k) is not None else zeros)
-              for k in ("u", "v", "u_dot", "v_dot")}
         s = bm.s
-        u, v, ud, vd = (sp[k](s) for k in ("u", "v", "u_dot", "v_dot"))
-        up, vp, udp, vdp = (sp[k](s, 1) for k in ("u", "v", "u_dot", "v_dot"))
+        (u, v, ud, vd), (up, vp, udp, vdp) = fields_at(by_name[bm.name], s)
         a, n = bm.axis, bm.normal
         disp = u[:, None] * a + v[:, None] * n + shift
         velo = ud[:, None] * a + vd[:, None] * n + vel

@@ -11,6 +11,8 @@ import numpy as np
 
 from validate.results import InitialState
 
+from ..fields import fields_at, states_by_beam
+
 
 
 def _hermite(xi: np.ndarray, le: float) -> np.ndarray:
@@ -42,12 +44,6 @@ def node_displacements(model, beam: str, q: np.ndarray) -> np.ndarray:
     return model.mesh.full(q)[np.array(model.beam(beam).nodes)]
 
 
-def _spline(x, y):
-    from scipy.interpolate import CubicSpline
-
-    return CubicSpline(np.asarray(x, float), np.asarray(y, float), bc_type="not-a-knot")
-
-
 def coordinates_from_state(model, state: InitialState) -> tuple[np.ndarray, np.ndarray]:
     """Free coordinates q and velocities v (n,) relative to the base of an
     :class:`InitialState`: u, v and their rates splined in x, d = u a + v n, theta =
@@ -60,24 +56,15 @@ def coordinates_from_state(model, state: InitialState) -> tuple[np.ndarray, np.n
         If the state does not describe every beam of the model.
     """
     mesh = model.mesh
-    by_name = {b.beam: b for b in state.beams}
-    missing = [bm.name for bm in mesh.beams if bm.name not in by_name]
-    if missing:
-        raise ValueError(f"initial state has no field for beam(s) {', '.join(missing)}; it describes "
-                         + ", ".join(by_name))
+    by_name = states_by_beam(state, [bm.name for bm in mesh.beams])
     nn = len(mesh.xy)
     qn, vn = np.zeros((nn, 3)), np.zeros((nn, 3))
     done = set()
     order = sorted(range(len(mesh.beams)), key=lambda i: mesh.beams[i].elements[0])   # meshing order
     for i in order:
         bm = mesh.beams[i]
-        st = by_name[bm.name]
-        zeros = np.zeros_like(np.asarray(st.x, float))
-        sp = {k: _spline(st.x, getattr(st, k) if getattr(st, k) is not None else zeros)
-              for k in ("u", "v", "u_dot", "v_dot")}
         s = bm.s
-        u, v, ud, vd = (sp[k](s) for k in ("u", "v", "u_dot", "v_dot"))
-        up, vp, udp, vdp = (sp[k](s, 1) for k in ("u", "v", "u_dot", "v_dot"))
+        (u, v, ud, vd), (up, vp, udp, vdp) = fields_at(by_name[bm.name], s)
         a, n = bm.axis, bm.normal
         c1, c2 = 1.0 + up, vp
         for k, node in enumerate(bm.nodes):
