@@ -128,6 +128,17 @@ def _channels(model: FeModel, motion: BaseMotion) -> tuple[np.ndarray, dict[str,
     return t, ch
 
 
+def time_grid(settings, initial_state: InitialState | None, t_max: float | None) -> tuple[float, float, int, float]:
+    """(t0, t_end, steps, h) of a transient: from the start state's t0 (0 without one) to ``t_max``
+    (default t0 + ``[fem] t_max``) in whole steps of about ``[fem] time_step``."""
+    t0 = float(initial_state.t0) if initial_state is not None else 0.0
+    t_end = t0 + settings.t_max if t_max is None else float(t_max)
+    if not t_end > t0:
+        raise ValueError(f"t_max = {t_end} is not after the start time t0 = {t0}")
+    steps = max(1, int(round((t_end - t0) / settings.time_step)))
+    return t0, t_end, steps, (t_end - t0) / steps
+
+
 def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialState | None = None,
                  t_max: float | None = None, progress: bool = False, **overrides) -> ResponseResult:
     """Transient response of the case's FE model to ws(t) = w0 cos(Omega t).
@@ -174,13 +185,7 @@ def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialS
 
     motion = BaseMotion(w0=float(w0), omega=float(omega))
     T = motion.period
-    t0 = float(initial_state.t0) if initial_state is not None else 0.0
-    t_end = t0 + settings.t_max if t_max is None else float(t_max)
-    if not t_end > t0:
-        raise ValueError(f"t_max = {t_end} is not after the start time t0 = {t0}")
-    h = settings.time_step
-    steps = max(1, int(round((t_end - t0) / h)))
-    h = (t_end - t0) / steps
+    t0, t_end, steps, h = time_grid(settings, initial_state, t_max)
     wall0, cpu0 = time.perf_counter(), time.process_time()
     model = build_model(case, settings, base_motion=settings.base_motion, motion=motion, sensors=True)
     mbs = model.mbs

@@ -266,7 +266,13 @@ def null_space(s: TeeStructure, omega: float, multiplicity: int = 1,
     """
     if kinds is None:
         kinds = tuple(str(k) for k in bases_for(s, omega))
-    H = H_matrix(s, omega, kinds)
+    return scaled_null_space(H_matrix(s, omega, kinds), multiplicity)
+
+
+def scaled_null_space(H: np.ndarray, multiplicity: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Right singular vectors of H for its ``multiplicity`` smallest singular values, rows and
+    columns scaled to unit max norm first (the singular values then measure how nearly singular
+    H is, not the scale of the basis functions), and the relative singular values, ascending."""
     Hs = H / np.abs(H).max(axis=1, keepdims=True)
     cols = np.abs(Hs).max(axis=0)
     Hs = Hs / cols

@@ -34,7 +34,7 @@ import numpy as np
 from scipy.linalg import null_space as _null_space
 
 from .beamfunc import DET_SIGN, KRYLOV_BELOW, _krylov_funcs
-from .frequency import _beam_basis, clamped_clamped_count, member_stiffness, scan_roots
+from .frequency import _beam_basis, clamped_clamped_count, member_stiffness, scaled_null_space, scan_roots
 from .tree import TreeStructure
 
 #: unknowns per beam: 4 coefficients, the axial translation u, the scaled axial force n
@@ -246,10 +246,4 @@ def null_space(s: TreeStructure, omega: float, multiplicity: int = 1, kinds=None
     """
     if kinds is None:
         kinds = tuple(str(k) for k in bases_for(s, omega))
-    H = H_matrix(s, omega, kinds)
-    Hs = H / np.abs(H).max(axis=1, keepdims=True)
-    cols = np.abs(Hs).max(axis=0)
-    Hs = Hs / cols
-    _, sv, vt = np.linalg.svd(Hs)
-    vec = vt[-multiplicity:].T / cols[:, None]
-    return vec, (sv / sv[0])[::-1]
+    return scaled_null_space(H_matrix(s, omega, kinds), multiplicity)

@@ -22,6 +22,7 @@ from validate.case import Case, tee_roles
 from validate.results import InitialState, Provenance, ResponseResult
 from validate.signals import BaseMotion, harmonics, settled, steady_state
 
+from ..transient import time_grid
 from .dynamics import Integrator
 from .fields import coordinates_from_state
 from .model import CorotationalModel, build_corotational
@@ -72,12 +73,7 @@ def corotational_response(case: Case, settings, omega: float, w0: float, *,
     """
     motion = BaseMotion(w0=float(w0), omega=float(omega))
     T = motion.period
-    t0 = float(initial_state.t0) if initial_state is not None else 0.0
-    t_end = t0 + settings.t_max if t_max is None else float(t_max)
-    if not t_end > t0:
-        raise ValueError(f"t_max = {t_end} is not after the start time t0 = {t0}")
-    steps = max(1, int(round((t_end - t0) / settings.time_step)))
-    h = (t_end - t0) / steps
+    t0, t_end, steps, h = time_grid(settings, initial_state, t_max)
     # CPU time of this thread: the model is single-threaded, while idle BLAS worker threads left
     # spinning by an earlier scipy call (e.g. a modal analysis) would inflate the process's clock
     wall0, cpu0 = time.perf_counter(), time.thread_time()
