@@ -352,6 +352,10 @@ def compare(results) -> Comparison:
         cmp.tables["frc_points"] = steady_table(results.frc_points, ref)
     if results.sweeps:
         cmp.tables["jumps"] = jumps_table(results.sweeps)
+    if results.steady or results.frc_points:
+        # agreement over every FE point and FE settling over every FE run (validate.findings)
+        from .findings import agreement_metrics, fe_health_metrics
+        cmp.metrics += agreement_metrics(cmp.tables, Metric) + fe_health_metrics(cmp.tables, Metric)
     return cmp
 
 

@@ -16,8 +16,9 @@ from matplotlib.figure import Figure
 
 from .compare import one_period, poincare as stroboscopic
 
-#: resolution of every PNG (a 7 x 3.6 in figure is 700 x 360 px: sharp in a page, ~30-60 kB)
-DPI = 100
+#: resolution of every PNG (a 7 x 3.6 in figure is 1050 x 540 px: sharp on a 1400 px screen and
+#: in print, ~60-120 kB)
+DPI = 150
 WIDTH = 7.0
 
 STYLE = {

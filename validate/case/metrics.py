@@ -64,6 +64,8 @@ STEADY_PREFIXES = {
                                  "extrapolated steady limit",
     "steady_mean_err_pct_max": "max |mean - mean_FE| / A_FE, response point mean offset",
     "orbit_err_pct_max": "max over the period of |u - u_FE| / A_FE at equal excitation phase (phase-aware)",
+    "fe_points_amp_rel_err_pct_max": "agreement with FE: max |A - A_FE| / A_FE over every settled FE point of "
+                                     "the report (steady points and FRC points; validate.findings)",
 }
 
 #: every metric a limit may name; any other key in [thresholds] is an error (a misspelled limit
@@ -84,7 +86,13 @@ METRICS: dict[str, Metric] = {
                                          "state (extrapolated)",
         "fe_start_spread_pct_max": "FE start independence: |H1* from another ROM's orbit - H1*| / H1*",
         "fe_refinement_change_pct_max": "FE discretization: |H1* with 2x elements, h/2 - H1*| / H1*",
+        "fe_settling_remaining_all_pct_max": "FE settling of every FE run (main, second start, refined, FRC "
+                                             "points): largest predicted remaining distance (inf: no estimate)",
     }, unit="%"),
+    **_metrics("FE health", {
+        "fe_unsettled_runs_max": "FE runs (main, second start, refined, FRC points) stopped at their time limit "
+                                 "without passing the settling test",
+    }),
     **{f"{k}_{m}": Metric(f"{k}_{m}", f"{d} ({m})", f"steady states {m}", unit="%")
        for m in MODELS for k, d in STEADY_PREFIXES.items()},
     **_metrics("slewing", {
