@@ -229,3 +229,37 @@ def fe_health_metrics(tables: dict[str, pd.DataFrame], metric_cls) -> list:
     rem = np.where(np.isnan(rem), np.inf, rem)
     return [metric_cls("fe_unsettled_runs_max", float(len(bad)), why),
             metric_cls("fe_settling_remaining_all_pct_max", float(np.max(rem)), why)]
+
+
+def fe_uncertainty(tables: dict[str, pd.DataFrame]) -> dict[str, dict]:
+    """Per FE point (steady and FRC points): whether its FE run settled, the settling fit's
+    predicted remaining distance (%), and, where the profile ran them, the change of the steady
+    first harmonic H1* with another start and with the refined mesh and step (%); ``text`` says
+    all of it in one line for a table header."""
+    out: dict[str, dict] = {}
+    for name in POINT_TABLES:
+        df = tables.get(name)
+        if df is None or df.empty or "model" not in df:
+            continue
+        for r in df[df.model == "FE"].itertuples():
+            rem = float(getattr(r, "remaining", np.nan)) * 100.0
+            out[str(r.point)] = {"settled": r.ended == "converged", "ended": str(r.ended),
+                                 "remaining_pct": rem if np.isfinite(rem) else float("inf")}
+    fc = tables.get("fe_runs")
+    if fc is not None and not fc.empty:
+        for r in fc.itertuples():
+            d = out.setdefault(str(r.point), {"settled": False, "ended": "missing", "remaining_pct": float("inf")})
+            if r.run != "main":
+                d[r.run] = {"change_pct": float(r.h1_limit_diff_pct), "ended": str(r.ended),
+                            "remaining_pct": float(r.remaining) * 100.0}
+    for d in out.values():
+        rem = d["remaining_pct"]
+        parts = [("settled" if d["settled"] else f"NOT settled ({d['ended']})") + ", "
+                 + ("no settling estimate" if not np.isfinite(rem) else f"remaining {rem:.2g} %")]
+        for run, what in (("refined", "refinement change"), ("second start", "other-start change")):
+            if run in d:
+                c = d[run]
+                flag = "" if c["ended"] == "converged" else f" (that run: {c['ended']}, remaining {c['remaining_pct']:.2g} %)"
+                parts.append(f"{what} {c['change_pct']:+.2g} %{flag}")
+        d["text"] = "FE: " + "; ".join(parts)
+    return out

@@ -34,7 +34,8 @@ from .check import Verdict, evaluate
 from .compare import Comparison, compare
 from .paths import case_dir
 from .pipeline import CaseResults, collect
-from .case import MODELS
+from .case import METRICS, MODELS
+from .findings import AGREEMENT_PCT, fe_uncertainty, findings, headline
 from .profiles import Profile
 
 TEMPLATE = "report.html.j2"
@@ -95,6 +96,7 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
         "frc_points": _records(cmp.tables.get("frc_points")),
         "jumps": _records(cmp.tables.get("jumps")),
         "missing": [{"section": m.section, "reason": m.reason} for m in cmp.missing],
+        "findings": [f.as_dict() for f in findings_of(cmp)],
         "provenance": _clean(results.provenance()),
     }
     if cache is not None:
@@ -195,6 +197,8 @@ def _fmt(v, spec: str = ".4g") -> str:
     if v is None:
         return "–"
     if isinstance(v, (float, np.floating)):
+        if math.isinf(v):
+            return "∞" if v > 0 else "−∞"
         return "–" if not math.isfinite(v) else format(float(v), spec)
     return str(v)
 
@@ -208,8 +212,11 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ) -
     env.filters["fmt"] = _fmt
     ft = cmp.tables.get("frequencies")
     st = cmp.tables.get("steady_state")
+    found = findings_of(cmp)
     return env.get_template(TEMPLATE).render(
         case=results.case, profile=results.profile, summary=summ, verdicts=verdicts,
+        findings=found, headline=headline(found) if found else "", agreement_pct=AGREEMENT_PCT,
+        check_groups=check_groups(verdicts), fe_unc=fe_uncertainty(cmp.tables),
         figures={f["name"]: f for f in figs}, figure_list=figs, tables=tables,
         frc_figures=[f for f in figs if f["name"].startswith("frc")],
         freq=None if ft is None else ft.to_dict(orient="records"),
@@ -221,6 +228,23 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ) -
         slewing_figures=[f for f in figs if f["name"].startswith("slewing")],
         slewing_runs=_table_records(cmp, "slewing_runs"),
         slewing_coefficients=_table_records(cmp, "slewing_coefficients"))
+
+
+def findings_of(cmp: Comparison):
+    """The findings of :mod:`validate.findings` from the comparison's tables (T-beam cases)."""
+    return findings(cmp.tables)
+
+
+def check_groups(verdicts) -> list[dict]:
+    """The checks table by what it checks (the registry's groups, in registry order): per group
+    the verdicts with a limit and, folded away, those without."""
+    order = list(dict.fromkeys(m.group for m in METRICS.values()))
+    groups: dict[str, dict] = {}
+    for v in verdicts:
+        g = METRICS[v.key].group if v.key in METRICS else "other"
+        d = groups.setdefault(g, {"group": g, "checked": [], "unchecked": []})
+        d["unchecked" if v.status == "unchecked" else "checked"].append(v)
+    return sorted(groups.values(), key=lambda d: order.index(d["group"]) if d["group"] in order else len(order))
 
 
 def _table_records(cmp: Comparison, name: str):

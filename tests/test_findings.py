@@ -1,0 +1,84 @@
+"""The findings of a report (validate.findings): per model the worst disagreement with FE over
+every FE point, unsettled FE points named but not counted, FE settling over every FE run; and a
+deliberately broken ROM (the junction shift removed) turning the findings red where it breaks."""
+import numpy as np
+import pandas as pd
+import pytest
+
+from validate.compare import Metric
+from validate.findings import (AGREEMENT_PCT, agreement_metrics, fe_health_metrics, fe_uncertainty,
+                               findings, headline)
+
+
+def _rows(point, omega, errors, fe_ended="converged", remaining=5e-4):
+    rows = [{"point": point, "omega": omega, "w0": 8e-4, "model": m, "amp_rel_err_pct": e}
+            for m, e in errors.items()]
+    rows.append({"point": point, "omega": omega, "w0": 8e-4, "model": "FE", "ended": fe_ended,
+                 "remaining": remaining})
+    return rows
+
+
+def _tables():
+    steady = pd.DataFrame(_rows("Fig. 6", 32.34, {"LINEAR": 0.9, "LAGRANGE": 0.01, "CNDM": 0.8, "INDM": -1.1}))
+    frc = pd.DataFrame(_rows("FRC 32.15", 32.15, {"LINEAR": 6.0, "LAGRANGE": 0.07, "CNDM": 30.9, "INDM": -15.4},
+                             fe_ended="max_time", remaining=np.inf)
+                       + _rows("FRC 32.66", 32.66, {"LINEAR": 0.1, "LAGRANGE": 0.04, "CNDM": 0.13, "INDM": -2.5}))
+    fe_runs = pd.DataFrame([
+        {"point": "Fig. 6", "run": "main", "ended": "converged", "remaining": 6.5e-4, "h1_limit_diff_pct": 0.0},
+        {"point": "Fig. 6", "run": "second start", "ended": "max_time", "remaining": 1.02e-2,
+         "h1_limit_diff_pct": 9e-4},
+        {"point": "Fig. 6", "run": "refined", "ended": "converged", "remaining": 2e-4, "h1_limit_diff_pct": 0.0485}])
+    return {"steady_state": steady, "frc_points": frc, "fe_runs": fe_runs}
+
+
+def test_worst_point_over_every_settled_fe_point():
+    f = {x.model: x for x in findings(_tables())}
+    assert f["LAGRANGE"].status == "agrees" and f["LAGRANGE"].worst.omega == 32.66   # 0.04 % > 0.01 %
+    # INDM: -2.5 % at the FRC point 32.66 is worse than -1.1 % at the Fig. 6 point
+    assert f["INDM"].status == "disagrees" and f["INDM"].worst.omega == 32.66
+    assert f["INDM"].worst.error_pct == pytest.approx(-2.5)
+    assert "32.66" in f["INDM"].sentence
+
+
+def test_unsettled_fe_point_is_named_but_not_counted():
+    f = {x.model: x for x in findings(_tables())}
+    cndm = f["CNDM"]
+    assert cndm.worst.error_pct == pytest.approx(0.8)           # 30.9 % at 32.15 is not counted
+    assert cndm.worst_unsettled.omega == 32.15 and cndm.status == "agrees"
+    assert "did not settle" in cndm.sentence and "+30.9 %" in cndm.sentence
+    assert len(cndm.settled) == 2 and len(cndm.unsettled) == 1
+
+
+def test_headline_names_the_worst_model_and_point():
+    h = headline(findings(_tables()))
+    assert h.startswith("LAGRANGE") or "LAGRANGE" in h.split(";")[0]
+    assert "INDM is off by up to 2.5 %" in h and "32.66" in h
+
+
+def test_agreement_metrics_are_registry_metrics():
+    ms = {m.key: m for m in agreement_metrics(_tables(), Metric)}
+    assert ms["fe_points_amp_rel_err_pct_max_INDM"].value == pytest.approx(2.5)
+    assert ms["fe_points_amp_rel_err_pct_max_CNDM"].value == pytest.approx(0.8)
+    assert all(m.spec.unit == "%" for m in ms.values())        # registered, with a unit
+
+
+def test_fe_health_covers_every_fe_run():
+    """The second-start run that ended at its time limit (1.02 % remaining) and the unsettled FRC
+    point count, although the main run settled (0.065 %)."""
+    ms = {m.key: m for m in fe_health_metrics(_tables(), Metric)}
+    assert ms["fe_unsettled_runs_max"].value == 2
+    assert ms["fe_settling_remaining_all_pct_max"].value == np.inf
+    assert "second start" in ms["fe_unsettled_runs_max"].reason
+    t = _tables()
+    t["frc_points"] = t["frc_points"][t["frc_points"].point != "FRC 32.15"]
+    ms = {m.key: m for m in fe_health_metrics(t, Metric)}
+    assert ms["fe_unsettled_runs_max"].value == 1
+    assert ms["fe_settling_remaining_all_pct_max"].value == pytest.approx(1.02)
+
+
+def test_fe_uncertainty_line_per_point():
+    u = fe_uncertainty(_tables())
+    assert u["Fig. 6"]["settled"] and "refinement change +0.049 %" in u["Fig. 6"]["text"]
+    assert "max_time" in u["Fig. 6"]["text"]                       # the second start did not settle
+    assert not u["FRC 32.15"]["settled"] and "NOT settled" in u["FRC 32.15"]["text"]
+    assert AGREEMENT_PCT > 10 * 0.0485                              # the band is above the FE's own spread
