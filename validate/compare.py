@@ -417,6 +417,7 @@ def _compare_slewing(results, cmp: Comparison) -> None:
         for key in AGGREGATES:
             cmp.metrics.append(Metric(key, None, why))
         return
+    cmp.extra["slewing_results"] = results.slewing      # the findings compare every model's runs
     values = slewing_metrics(results.slewing)
     limited = results.case.thresholds.values
     for key in AGGREGATES:

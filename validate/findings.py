@@ -44,10 +44,11 @@ class PointError:
     settled: bool             # did the FE run at this point pass its settling test
     fe_ended: str
     fe_remaining_pct: float   # the FE settling fit's predicted remaining distance (%), inf if none
+    label: str = ""           # where, when not a (Omega, w0) point (the slewing runs)
 
     @property
     def where(self) -> str:
-        return f"Ω = {self.omega:g} rad/s, w0 = {self.w0:g} m"
+        return self.label or f"Ω = {self.omega:g} rad/s, w0 = {self.w0:g} m"
 
 
 @dataclass(frozen=True)
@@ -56,6 +57,8 @@ class Finding:
 
     model: str
     errors: tuple[PointError, ...] = field(default_factory=tuple)
+    band: float = AGREEMENT_PCT       # agreement band, %
+    measure: str = "A error"          # what error_pct is
 
     @property
     def settled(self) -> tuple[PointError, ...]:
@@ -80,13 +83,14 @@ class Finding:
         w = self.worst
         if w is None:
             return "unknown"
-        return "agrees" if abs(w.error_pct) <= AGREEMENT_PCT else "disagrees"
+        return "agrees" if abs(w.error_pct) <= self.band else "disagrees"
 
     @property
     def sentence(self) -> str:
         """The one-line verdict of this model."""
         w, n = self.worst, len(self.settled)
-        pts = f"{n} settled FE point{'s' if n != 1 else ''}"
+        pts = f"{n} settled FE point{'s' if n != 1 else ''}" if self.measure == "A error" else \
+            f"{n} FE run{'s' if n != 1 else ''}"
         if w is None:
             head = f"{self.model}: no settled FE point to compare with"
         elif self.status == "agrees":
@@ -94,7 +98,7 @@ class Finding:
                     f"(worst at {w.where})")
         else:
             head = (f"{self.model} is off FE by {w.error_pct:+.3g} % at {w.where} "
-                    f"(worst of {pts}; agreement band ±{AGREEMENT_PCT:g} %)")
+                    f"(worst of {pts}; agreement band ±{self.band:g} %)")
         u = self.worst_unsettled
         if u is not None:
             rem = "no settling estimate" if not np.isfinite(u.fe_remaining_pct) else \
@@ -166,7 +170,7 @@ def headline(found: list[Finding]) -> str:
     if agree:
         worst_agree = max(abs(f.worst.error_pct) for f in found if f.status == "agrees")
         parts.append(f"{', '.join(agree)} agree{'s' if len(agree) == 1 else ''} with FE within "
-                     f"{worst_agree:.2g} % at every settled FE point")
+                     f"{worst_agree:.2g} % at every {'settled FE point' if found[0].measure == 'A error' else 'FE run'}")
     if off:
         w = off[0].worst
         parts.append(f"{', '.join(f.model for f in off)} {'is' if len(off) == 1 else 'are'} off by up to "
@@ -262,4 +266,34 @@ def fe_uncertainty(tables: dict[str, pd.DataFrame]) -> dict[str, dict]:
                 flag = "" if c["ended"] == "converged" else f" (that run: {c['ended']}, remaining {c['remaining_pct']:.2g} %)"
                 parts.append(f"{what} {c['change_pct']:+.2g} %{flag}")
         d["text"] = "FE: " + "; ".join(parts)
+    return out
+
+
+#: slewing agreement band (%): the project's ROM (b) vs FE acceptance criterion
+#: (:data:`validate.slewing.ROM_FE_LIMIT`, 3 %)
+SLEWING_BAND_PCT = 3.0
+
+#: the slewing models compared with FE, in report order, with their page names
+SLEWING_MODELS = {"rom_a": "ROM (a) as printed", "rom_b": "ROM (b)"}
+
+
+def slewing_findings(slewing) -> list[Finding]:
+    """Per slewing ROM (ROM (a) as printed too) its worst peak-tip difference from FE,
+    (peak |tip| - peak |tip_FE|) / peak |tip_FE| x 100, over every drive and gear ratio
+    (:func:`validate.slewing.compare_runs`, ``tip_peak_rel``)."""
+    from .slewing import DRIVES, compare_runs
+
+    out = []
+    for m, name in SLEWING_MODELS.items():
+        errs = []
+        for g in slewing.gear_ratios:
+            for d in DRIVES:
+                r, fe = slewing.get(m, d, g), slewing.get("fem", d, g)
+                if r is None or fe is None:
+                    continue
+                v = compare_runs(r, fe).get("tip_peak_rel", float("nan")) * 100.0
+                errs.append(PointError(f"Ng={g:g}/{d}", float("nan"), float("nan"), float(v), True, "done", 0.0,
+                                       label=f"Ng = {g:g}, {d} drive"))
+        if errs:
+            out.append(Finding(name, tuple(errs), band=SLEWING_BAND_PCT, measure="peak tip error"))
     return out

@@ -35,7 +35,7 @@ from .compare import Comparison, compare
 from .paths import case_dir
 from .pipeline import CaseResults, collect
 from .case import METRICS, MODELS
-from .findings import AGREEMENT_PCT, fe_uncertainty, findings, headline
+from .findings import AGREEMENT_PCT, fe_uncertainty, findings, headline, slewing_findings
 from .profiles import Profile
 
 TEMPLATE = "report.html.j2"
@@ -215,7 +215,8 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ) -
     found = findings_of(cmp)
     return env.get_template(TEMPLATE).render(
         case=results.case, profile=results.profile, summary=summ, verdicts=verdicts,
-        findings=found, headline=headline(found) if found else "", agreement_pct=AGREEMENT_PCT,
+        findings=found, headline=headline(found) if found else "",
+        agreement_pct=found[0].band if found else AGREEMENT_PCT, measure=found[0].measure if found else "",
         check_groups=check_groups(verdicts), fe_unc=fe_uncertainty(cmp.tables),
         figures={f["name"]: f for f in figs}, figure_list=figs, tables=tables,
         frc_figures=[f for f in figs if f["name"].startswith("frc")],
@@ -230,9 +231,11 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ) -
         slewing_coefficients=_table_records(cmp, "slewing_coefficients"))
 
 
-def findings_of(cmp: Comparison):
-    """The findings of :mod:`validate.findings` from the comparison's tables (T-beam cases)."""
-    return findings(cmp.tables)
+def findings_of(cmp: Comparison, results: CaseResults | None = None):
+    """The findings of :mod:`validate.findings`: from the comparison's tables (T-beam cases) or
+    from the slewing runs."""
+    slewing = cmp.extra.get("slewing_results")
+    return slewing_findings(slewing) if slewing is not None else findings(cmp.tables)
 
 
 def check_groups(verdicts) -> list[dict]:
