@@ -19,7 +19,10 @@ def shared_cache(tmp_path_factory) -> Path:
     """One cache directory for the whole session: each result is computed once by whichever
     test needs it first."""
     if "cache" not in _SHARED:
-        _SHARED["cache"] = tmp_path_factory.mktemp("gmmval-cache")
+        # GMMVAL_TEST_CACHE: reuse a warm cache directory across sessions (a developer's choice;
+        # CI leaves it unset and starts cold)
+        env = os.environ.get("GMMVAL_TEST_CACHE")
+        _SHARED["cache"] = Path(env) if env else tmp_path_factory.mktemp("gmmval-cache")
     return _SHARED["cache"]
 
 

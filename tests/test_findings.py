@@ -82,3 +82,74 @@ def test_fe_uncertainty_line_per_point():
     assert "max_time" in u["Fig. 6"]["text"]                       # the second start did not settle
     assert not u["FRC 32.15"]["settled"] and "NOT settled" in u["FRC 32.15"]["text"]
     assert AGREEMENT_PCT > 10 * 0.0485                              # the band is above the FE's own spread
+
+
+# --------------------------------------------------------------------------- a broken ROM
+
+
+def _no_junction_shift(orig):
+    """``gmm.lagrange.tbeam_fields`` without the junction shift (22): the horizontal velocity of
+    beams 2 and 3 loses its -S1(l1) q term (the rigid shift u1(l1) of the junction)."""
+    from gmm.lagrange import VelocityField
+
+    def fields(modes, points=24, panels=4):
+        f, rules = orig(modes, points, panels)
+        for i in (3, 5):
+            f[i] = VelocityField(f[i].weight, f[i].P, np.zeros_like(f[i].R), horizontal=True)
+        return f, rules
+    return fields
+
+
+def test_broken_rom_turns_findings_red_where_it_breaks(tmp_path_factory, monkeypatch):
+    """The fast report's runs (shared session cache), then LAGRANGE rebuilt without the junction
+    shift and re-run at every FE point: the findings turn red for LAGRANGE, at the settled FE point
+    where the broken orbit moved most from the intact one (measured independently of the findings),
+    while the intact report's LAGRANGE agrees. The regression badge is evaluated on the same
+    comparison and reported beside it (it covers only the limited point)."""
+    import gmm.lagrange
+    import gmm.models
+    from gmm.dynamics import rom_response
+    from validate.cache import Cache
+    from validate.case import load_case
+    from validate.check import evaluate
+    from validate.compare import compare
+    from validate.pipeline import collect
+    from validate.profiles import get_profile
+    from validate.report import write_report
+
+    from .report_support import CHEAP, TBEAM, shared_cache
+
+    case = load_case(TBEAM)
+    prof = get_profile("fast", CHEAP)
+    cache = Cache(shared_cache(tmp_path_factory))
+    res = collect(case, prof, cache, progress=False)
+    intact = {f.model: f for f in findings(compare(res).tables)}
+    assert intact["LAGRANGE"].status == "agrees"
+
+    points = [p for p in res.steady + res.frc_points if p.fe is not None and "LAGRANGE" in p.rom]
+    before = {p.omega: p.rom["LAGRANGE"].amplitude for p in points}
+    monkeypatch.setattr(gmm.lagrange, "tbeam_fields", _no_junction_shift(gmm.lagrange.tbeam_fields))
+    monkeypatch.setattr(gmm.models, "_CACHE", {})
+    broken = gmm.models.build_rom(case, "LAGRANGE")
+    for p in points:
+        p.rom["LAGRANGE"] = rom_response(broken, p.omega, p.w0)
+    moved = {p.omega: abs(p.rom["LAGRANGE"].amplitude - before[p.omega]) / p.fe.amplitude * 100 for p in points
+             if p.fe.ended == "converged"}
+    where = max(moved, key=moved.get)
+    assert moved[where] > AGREEMENT_PCT            # the break is visible at a settled FE point
+
+    cmp = compare(res)
+    bad = {f.model: f for f in findings(cmp.tables)}["LAGRANGE"]
+    assert bad.status == "disagrees" and bad.worst.omega == pytest.approx(where)
+    verdicts = {v.key: v for v in evaluate(cmp.metrics, case.thresholds.values)}
+    badge_green = not any(v.failed for v in verdicts.values())
+    print(f"broken LAGRANGE: worst {bad.worst.error_pct:+.3f} % at {bad.worst.where}; moved "
+          + ", ".join(f"{o:g}: {v:.3f} %" for o, v in sorted(moved.items()))
+          + f"; regression badge {'green' if badge_green else 'red'}")
+    print(bad.sentence)
+    path, summ = write_report(case, prof, tmp_path_factory.mktemp("broken"), cache, progress=False, results=res)
+    html = (path / "index.html").read_text()
+    top = html[html.index('id="findings"'):html.index("Regression limits")]
+    assert 'class="findings red"' in html and '<tr class="disagrees"><td class="l"><b>LAGRANGE' in top
+    assert f"Ω = {where:g} rad/s" in top
+    assert next(f for f in summ["findings"] if f["model"] == "LAGRANGE")["status"] == "disagrees"
