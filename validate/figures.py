@@ -99,14 +99,20 @@ def _beam_frames(case):
     return frames
 
 
-def mode_shapes(case, gmm, fe, path=None, n_show: int = 4):
-    """The first modes drawn on the structure: GMM lines, FE markers (FE sign matched to GMM)."""
+def mode_shapes(case, gmm, fe, path=None, n_show: int | None = None):
+    """Every computed mode (or the first ``n_show``) drawn on the structure's geometry: undeformed
+    beams grey and labelled with their names, GMM lines, FE markers (FE sign matched to GMM); the
+    axes are the structure's coordinates in m, one grid of equal panels sharing both axes. The
+    deflection is scaled to a quarter of the longest beam (shapes are mass-normalized, their size
+    is arbitrary)."""
     frames = _beam_frames(case)
     span = max(b.length for b in case.beams)
-    n_show = min(n_show, gmm.n)
-    fig, axes = _fig(h=2.6, ncols=n_show, sharey=True)
-    axes = np.atleast_1d(axes)
-    for r, ax in enumerate(axes):
+    n_show = gmm.n if n_show is None else min(n_show, gmm.n)
+    ncol = min(4, n_show)
+    nrow = int(np.ceil(n_show / ncol))
+    fig = Figure(figsize=(WIDTH, 2.1 * nrow + 0.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(nrow, ncol, sharex=True, sharey=True, squeeze=False)).ravel()
+    for r, ax in enumerate(axes[:n_show]):
         peak = max(np.abs(s.v[r]).max() for s in gmm.shapes)
         scale = 0.25 * span / peak
         sign = 1.0
@@ -117,18 +123,28 @@ def mode_shapes(case, gmm, fe, path=None, n_show: int = 4):
         for s in gmm.shapes:
             p0, e, n = frames[s.beam]
             line = p0[:, None] + np.outer(e, s.x)
-            ax.plot(*line, color="0.8", lw=1)
+            ax.plot(*line, color="0.75", lw=2.5, solid_capstyle="butt")
+            if r == 0:
+                mid = p0 + 0.5 * s.x[-1] * e - 0.12 * span * n
+                ax.text(*mid, s.beam, fontsize=7, color="0.35", ha="center", va="center")
             ax.plot(*(line + scale * np.outer(n, s.v[r])), color=STYLE["GMM"]["color"], lw=1.5,
-                    label="GMM" if s is gmm.shapes[0] else None)
+                    label="GMM" if s is gmm.shapes[0] and r == 0 else None)
             if fe is not None and r < fe.n:
                 sf = next(f for f in fe.shapes if f.beam == s.beam)
                 lf = p0[:, None] + np.outer(e, sf.x) + scale * sign * np.outer(n, sf.v[r])
-                ax.plot(*lf[:, ::4], "o", ms=2.5, color="black", label="FE" if s is gmm.shapes[0] else None)
-        ax.set_aspect("equal")
-        ax.set_title(f"mode {r + 1}: {gmm.omega[r]:.2f} rad/s", fontsize=9)
-        ax.set_xticks([])
-        ax.set_yticks([])
-    axes[0].legend(fontsize=7, loc="lower left")
+                ax.plot(*lf[:, ::4], "o", ms=2.5, color="black",
+                        label="FE" if s is gmm.shapes[0] and r == 0 else None)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_title(f"mode {r + 1}: {gmm.omega[r]:.2f} rad/s", fontsize=8.5)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.25)
+    for ax in axes[n_show:]:
+        ax.set_visible(False)
+    for ax in axes[(nrow - 1) * ncol:]:
+        ax.set_xlabel("x (m)", fontsize=8)
+    for ax in axes[::ncol]:
+        ax.set_ylabel("y (m)", fontsize=8)
+    fig.legend(fontsize=8, ncol=2, loc="outside lower center")
     return _save(fig, path)
 
 
@@ -139,25 +155,43 @@ def _models(point, models=None):
 
 
 def time_overlay(point, path=None, models=None):
-    """Two excitation periods of the beam-2 tip displacement and velocity of every model,
-    on the same excitation phase (t measured from a crest of the base motion)."""
-    fig, (ax1, ax2) = _fig(h=3.4, ncols=2)
+    """Two excitation periods of the beam-2 tip displacement (mm) and velocity (m/s) of every
+    model on the same excitation phase (t measured from a crest of the base motion), and under
+    each overlay the difference model - FE (the curves coincide to the eye where the models agree;
+    the difference panel shows by how much). An unsettled FE run is labelled so."""
+    fig = Figure(figsize=(WIDTH, 5.2), layout="constrained")
+    (ax1, ax2), (dx1, dx2) = fig.subplots(2, 2, sharex=True, height_ratios=(3, 2))
     models = _models(point, models)
     T = 2 * np.pi / point.omega
+    ref = next((r for m, r in models if m == "FE"), None)
+    fe_u = fe_ud = None
+    if ref is not None:
+        _, fe_u = one_period(ref, "tip")
+        _, fe_ud = one_period(ref, "tip_vel")
     for name, r in models:
         th, u = one_period(r, "tip")
         _, ud = one_period(r, "tip_vel")
         t = np.concatenate([th, th + 2 * np.pi]) / point.omega
         st = STYLE.get(name, {})
         lw = 1.8 if name == "FE" else 1.2
-        ax1.plot(t, 1e3 * np.tile(u, 2), label=name, lw=lw, **st)
-        ax2.plot(t, np.tile(ud, 2), label=name, lw=lw, **st)
-    for ax, lab in ((ax1, "tip displacement v2(l2) (mm)"), (ax2, "tip velocity (m/s)")):
-        ax.set_xlabel("t − kT (s)")
-        ax.set_ylabel(lab)
+        label = name if name != "FE" or r.ended == "converged" else f"FE (NOT settled: {r.ended})"
+        ax1.plot(t, 1e3 * np.tile(u, 2), label=label, lw=lw, **st)
+        ax2.plot(t, np.tile(ud, 2), lw=lw, **st)
+        if ref is not None and name != "FE":
+            dx1.plot(t, 1e3 * np.tile(u - fe_u, 2), lw=1.2, **st)
+            dx2.plot(t, np.tile(ud - fe_ud, 2), lw=1.2, **st)
+    for ax, lab in ((ax1, "tip displacement v2(l2) (mm)"), (ax2, "tip velocity (m/s)"),
+                    (dx1, "model − FE (mm)"), (dx2, "model − FE (m/s)")):
+        ax.set_ylabel(lab, fontsize=8)
         ax.set_xlim(0, 2 * T)
         ax.grid(alpha=0.3)
-    ax1.legend(fontsize=7)
+        ax.tick_params(labelsize=7)
+    for ax in (dx1, dx2):
+        ax.set_xlabel("t − kT (s)")
+        ax.axhline(0, color="black", lw=0.6)
+        if ref is None:
+            ax.text(0.5, 0.5, "no FE run at this point", ha="center", va="center", transform=ax.transAxes)
+    fig.legend(fontsize=8, ncol=len(models), loc="outside lower center")     # outside: no crest hidden
     fig.suptitle(f"Steady state at Ω = {point.omega:g} rad/s, w0 = {point.w0:g} m", fontsize=10)
     return _save(fig, path)
 
@@ -195,7 +229,7 @@ def frc(sweeps, linear, points, w0: float, path=None):
     ax.set_ylabel("tip amplitude (mm)")
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
-    fig.legend(fontsize=7, ncol=4, loc="outside lower center")     # below the axes: the peaks stay visible
+    fig.legend(fontsize=8, ncol=4, loc="outside lower center")     # below the axes: the peaks stay visible
     ax.set_title(f"Frequency response, w0 = {w0:g} m", fontsize=10)
     return _save(fig, path)
 
@@ -250,7 +284,7 @@ def spectra(ht, path=None):
     ax.set_xticks(orders, [f"{k}Ω" for k in orders])
     ax.set_ylabel("amplitude (mm)")
     ax.grid(axis="y", alpha=0.3)
-    ax.legend(fontsize=7, ncol=5)
+    fig.legend(fontsize=8, ncol=min(5, len(models)), loc="outside lower center")
     ax.set_title("Spectrum of the beam-2 tip displacement (steady window)", fontsize=10)
     return _save(fig, path)
 
@@ -271,7 +305,7 @@ def poincare(point, path=None, models=None):
     ax.set_xlabel("tip displacement (mm)")
     ax.set_ylabel("tip velocity (m/s)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    fig.legend(fontsize=8, ncol=min(5, len(models)), loc="outside lower center")
     ax.set_title(f"Poincaré section at Ω = {point.omega:g} rad/s (phase of the last sample)", fontsize=10)
     return _save(fig, path)
 
@@ -299,6 +333,6 @@ def slewing_histories(slewing, gear_ratio: float, path=None):
     for ax in (ax1, ax2):
         ax.set_xlabel("t (s)")
         ax.grid(alpha=0.3)
-    ax1.legend(fontsize=7)
+    fig.legend(fontsize=8, ncol=3, loc="outside lower center")
     fig.suptitle(f"Slewing runs at Ng = {gear_ratio:g}", fontsize=10)
     return _save(fig, path)

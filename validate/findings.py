@@ -175,6 +175,12 @@ def headline(found: list[Finding]) -> str:
         w = off[0].worst
         parts.append(f"{', '.join(f.model for f in off)} {'is' if len(off) == 1 else 'are'} off by up to "
                      f"{abs(w.error_pct):.3g} % (worst: {off[0].model}, {w.error_pct:+.3g} % at {w.where})")
+    un = [(f, f.worst_unsettled) for f in found if f.worst_unsettled is not None]
+    if un:
+        f, u = max(un, key=lambda x: abs(x[1].error_pct))
+        if f.worst is None or abs(u.error_pct) > abs(f.worst.error_pct):
+            parts.append(f"where the FE did not settle the models spread up to {abs(u.error_pct):.3g} % "
+                         f"({f.model}, {u.error_pct:+.3g} % at {u.where}), not counted until the FE settles there")
     unknown = [f.model for f in found if f.status == "unknown"]
     if unknown:
         parts.append(f"{', '.join(unknown)}: no settled FE point")

@@ -138,15 +138,16 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
             lambda p: figures.mac_matrix(cmp.extra["mac"], p))
     if results.gmm_modal is not None:
         add("mode_shapes", "Mode shapes",
-            "First global modes on the structure (GMM lines; FE markers where available).",
+            "Every computed global mode on the structure's geometry (x, y in m; beams grey and named; GMM lines, "
+            "FE markers where available; the deflection is drawn at a quarter of the longest beam).",
             lambda p: figures.mode_shapes(results.case, results.gmm_modal, results.fe_modal, p))
     for i, pt in enumerate(results.steady):
         if not pt.rom and pt.fe is None:
             continue
         sfx = f"_{i + 1}" if len(results.steady) > 1 else ""
         add(f"time_overlay{sfx}", f"Time histories at {pt.name}",
-            "Beam-2 tip displacement and velocity over two excitation periods, all models on the same "
-            "excitation phase.", lambda p, pt=pt: figures.time_overlay(pt, p))
+            "Beam-2 tip displacement (mm) and velocity (m/s) over two excitation periods, all models on the same "
+            "excitation phase; below each, the difference model − FE.", lambda p, pt=pt: figures.time_overlay(pt, p))
         add(f"poincare{sfx}", f"Poincaré section at {pt.name}",
             "Stroboscopic samples once per excitation period.",
             lambda p, pt=pt: figures.poincare(pt, p))
