@@ -100,6 +100,7 @@ def _no_junction_shift(orig):
     return fields
 
 
+@pytest.mark.slow
 def test_broken_rom_turns_findings_red_where_it_breaks(tmp_path_factory, monkeypatch):
     """The fast report's runs (shared session cache), then LAGRANGE rebuilt without the junction
     shift and re-run at every FE point: the findings turn red for LAGRANGE, at the settled FE point

@@ -168,9 +168,11 @@ def headline(found: list[Finding]) -> str:
     off = sorted((f for f in found if f.status == "disagrees"), key=lambda f: -abs(f.worst.error_pct))
     parts = []
     if agree:
-        worst_agree = max(abs(f.worst.error_pct) for f in found if f.status == "agrees")
+        wa = max((f for f in found if f.status == "agrees"), key=lambda f: abs(f.worst.error_pct))
         parts.append(f"{', '.join(agree)} agree{'s' if len(agree) == 1 else ''} with FE within "
-                     f"{worst_agree:.2g} % at every {'settled FE point' if found[0].measure == 'A error' else 'FE run'}")
+                     f"{abs(wa.worst.error_pct):.2g} % at every "
+                     f"{'settled FE point' if found[0].measure == 'A error' else 'FE run'}"
+                     + ("" if off else f" (worst: {wa.model}, {wa.worst.error_pct:+.2g} % at {wa.worst.where})"))
     if off:
         w = off[0].worst
         parts.append(f"{', '.join(f.model for f in off)} {'is' if len(off) == 1 else 'are'} off by up to "
