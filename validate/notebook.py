@@ -164,7 +164,11 @@ CASES = """\
 # Two cases side by side: another case file, or the same one with --set overrides
 OTHER_CASE, OTHER_OVERRIDES = {other_case!r}, {other_overrides!r}
 case_b, results_b, cmp_b = load(OTHER_CASE, OTHER_OVERRIDES)
-display(side_by_side_cases(cmp, cmp_b, ("this case", "other case")))"""
+display(side_by_side_cases(cmp, cmp_b, ("this case", "other case")))
+if cmp_b.missing:
+    # an empty (NaN) column is a result the cache does not hold for the other case, never a zero
+    print("other case, not in the cache (NaN above):", "; ".join(sorted({{m.section for m in cmp_b.missing}})))
+    missing("the other case's runs")"""
 
 
 def other_case(case: Case, case_rel: str, overrides: list[str]) -> tuple[str, list[str]]:

@@ -21,13 +21,14 @@ import json
 import math
 import os
 import shutil
+import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from . import figures
+from . import figures, notebook_exec
 from .cache import Cache
 from .case import Case
 from .check import Verdict, evaluate
@@ -331,8 +332,9 @@ def recover(final: Path) -> None:
 
 def write_report(case: Case, profile: Profile, out: str | Path = "reports", cache: Cache | None = None,
                  progress: bool = True, results: CaseResults | None = None,
-                 overrides: tuple[str, ...] = ()) -> tuple[Path, dict]:
-    """Compute (through the cache), compare and write ``<out>/<case.name>/``.
+                 overrides: tuple[str, ...] = (), execute_notebook: bool = True) -> tuple[Path, dict]:
+    """Compute (through the cache), compare and write ``<out>/<case.name>/``; the notebook is
+    executed (:mod:`validate.notebook_exec`) unless ``execute_notebook`` is false.
 
     Returns
     -------
@@ -367,8 +369,13 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
             summ = summary(results, cmp, verdicts, wall, cache)
             (tmp / "summary.json").write_text(json.dumps(summ, indent=1, allow_nan=False) + "\n")
             bar.update()
-            write_notebook(build_notebook(case, profile, notebook_dir=final, cache=cache, overrides=overrides),
-                           tmp / "compare.ipynb")
+            nb = build_notebook(case, profile, notebook_dir=final, cache=cache, overrides=overrides)
+            if execute_notebook:
+                # executed beside the final place (same depth): its relative paths resolve alike
+                why = notebook_exec.execute(nb, tmp)
+                if why:
+                    print(f"warning: {case.name}: {why}", file=sys.stderr)
+            write_notebook(nb, tmp / "compare.ipynb")
             bar.update()
             (tmp / "index.html").write_text(_html(results, cmp, verdicts, figs, tables, summ))
             bar.update()
