@@ -337,6 +337,11 @@ def compare(results) -> Comparison:
             off = m[:k, :k] - np.diag(np.diag(m[:k, :k]))
             cmp.tables["mac"] = pd.DataFrame(m, index=[f"GMM {i + 1}" for i in range(m.shape[0])],
                                              columns=[f"FE {j + 1}" for j in range(m.shape[1])])
+            from .mass_mac import mass_mac      # the structure's mass on both sides (validate.mass_mac)
+            mm = mass_mac(case, gm, fe)
+            cmp.extra["mac_mass"] = mm
+            cmp.tables["mac_mass"] = pd.DataFrame(mm, index=[f"GMM {i + 1}" for i in range(mm.shape[0])],
+                                                  columns=[f"FE {j + 1}" for j in range(mm.shape[1])])
         M("mac_min", float(np.min(np.diag(m[:k, :k]))) if ok else None, "" if ok else missing_fe)
         M("mac_offdiag_max", float(np.max(off)) if ok else None, "" if ok else missing_fe)
 

@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 from .compare import one_period, poincare as stroboscopic
 
 #: resolution of every PNG (a 7 x 3.6 in figure is 1050 x 540 px: sharp on a 1400 px screen and
-#: in print, ~60-120 kB)
+#: in print; 256-colour palette PNGs of ~30-70 kB)
 DPI = 150
 WIDTH = 7.0
 
@@ -36,9 +36,16 @@ def _save(fig: Figure, path):
     return the figure itself."""
     if path is None:
         return fig
+    import io
+
+    from PIL import Image
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI, metadata={"Software": None})
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=DPI, metadata={"Software": None})
+    # a 256-colour palette: line plots and their anti-aliasing look the same, the file is ~3x smaller
+    Image.open(buf).convert("RGB").quantize(256).save(path, optimize=True)
     return path
 
 

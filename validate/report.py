@@ -137,6 +137,17 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
         add("mac", "MAC of GMM vs FE mode shapes",
             "Modal assurance criterion of the transverse shapes of all three beams (41 points per beam).",
             lambda p: figures.mac_matrix(cmp.extra["mac"], p))
+    if "mac_mass" in cmp.extra:
+        mm, m = cmp.extra["mac_mass"], cmp.extra["mac"]
+        k = min(m.shape)
+        off = lambda a: float(np.max(a[:k, :k] - np.diag(np.diag(a[:k, :k]))))   # noqa: E731
+        add("mac_mass", "Mass-weighted MAC of GMM vs FE mode shapes",
+            f"The same shapes in the structure's kinetic-energy inner product (validate.mass_mac: the beams' "
+            f"rho A on the transverse samples plus the rigid axial motion of beams 2 and 3 with the junction, "
+            f"mass rho2 l2 + rho3 l3). Largest off-diagonal term {off(mm):.2g} here against {off(m):.3g} in the "
+            f"plain MAC above: the plain MAC's off-diagonal terms come from leaving the junction motion out of "
+            f"the inner product (the first two modes both move the junction), not from a mode mix-up.",
+            lambda p: figures.mac_matrix(mm, p))
     if results.gmm_modal is not None:
         add("mode_shapes", "Mode shapes",
             "Every computed global mode on the structure's geometry (x, y in m; beams grey and named; GMM lines, "
@@ -184,7 +195,7 @@ def _write_tables(cmp: Comparison, verdicts: list[Verdict], table_dir: Path) -> 
     for name, df in cmp.tables.items():
         if df.empty:
             continue
-        df.to_csv(table_dir / f"{name}.csv", index=(name == "mac"), float_format="%.8g")
+        df.to_csv(table_dir / f"{name}.csv", index=(name in ("mac", "mac_mass")), float_format="%.8g")
         names.append(f"tables/{name}.csv")
     pd.DataFrame([v.as_dict() for v in verdicts]).to_csv(table_dir / "metrics.csv", index=False,
                                                         float_format="%.8g")

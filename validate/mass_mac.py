@@ -1,0 +1,79 @@
+"""The mass-weighted MAC: mode shapes compared in the structure's kinetic-energy inner product.
+
+The plain MAC (:func:`validate.results.mac`) treats every transverse sample alike. Modes of a
+tree of beams are orthogonal only in the mass inner product of the whole structure,
+
+    <a, b>_M = sum_beams int rho_i A_i v_a v_b dx + sum_children m_c (d_a . e_c)(d_b . e_c),
+
+where the second sum is the rigid motion of each child beam along its own axis e_c, carried by
+the end displacement d = v_p(l_p) n_p of its parent (mass m_c = rho_c A_c l_c; chen2022's
+junction term (rho2 l2 + rho3 l3) v1(l1) of the T-beam). The transverse samples alone leave that
+term out, so two orthogonal global modes with a large junction motion (the T-beam's first two)
+can have a plain MAC far from 0 although they are distinct modes. With the mass on both sides the
+off-diagonal terms measure a real mix-up. Euler-Bernoulli kinematics (no rotary inertia), linear
+(the axial shortening is second order); the integral is the trapezoid rule on the sample points.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .results import ModalResult
+
+
+def _frames(case):
+    """Axis e and left normal n of every beam (radians from +x, counter-clockwise)."""
+    out = {}
+    for b in case.beams:
+        a = np.radians(b.direction_deg)
+        out[b.name] = (np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)]))
+    return out
+
+
+def _trapezoid_weights(x: np.ndarray) -> np.ndarray:
+    w = np.zeros_like(x, dtype=float)
+    dx = np.diff(x)
+    w[:-1] += dx / 2
+    w[1:] += dx / 2
+    return w
+
+
+def energy_coordinates(case, modal: ModalResult, beams=None) -> tuple[np.ndarray, np.ndarray]:
+    """Coordinates and weights of the mass inner product: (Y, w) with Y (n_modes, m) and the
+    diagonal weights w (m,) such that <a, b>_M = sum_k w_k Y_ak Y_bk. ``beams`` orders the
+    beams (default: the case's)."""
+    names = [b.name for b in case.beams] if beams is None else list(beams)
+    by_name = {b.name: b for b in case.beams}
+    shapes = {s.beam: s for s in modal.shapes}
+    frames = _frames(case)
+    cols, weights = [], []
+    for name in names:
+        s = shapes[name]
+        cols.append(s.v)
+        weights.append(by_name[name].rhoA * _trapezoid_weights(s.x))
+    for name in names:
+        b = by_name[name]
+        parent = b.parent
+        if parent is None:
+            continue
+        e_c = frames[name][0]
+        n_p = frames[parent][1]
+        tip = shapes[parent].v[:, -1]                       # v_p(l_p) of every mode
+        cols.append((tip * float(np.dot(n_p, e_c)))[:, None])
+        weights.append(np.array([b.rhoA * b.length]))
+    return np.concatenate(cols, axis=1), np.concatenate(weights)
+
+
+def mass_mac(case, a: ModalResult, b: ModalResult) -> np.ndarray:
+    """MAC_M,ij = <a_i, b_j>_M^2 / (<a_i, a_i>_M <b_j, b_j>_M) of mode i of ``a`` and mode j of
+    ``b`` (``b`` interpolated onto ``a``'s sample points where they differ)."""
+    from .compare import aligned_shapes                      # the one beam matching of the MAC
+
+    ya, wa = energy_coordinates(case, a)
+    va, vb = aligned_shapes(a, b)
+    n_samples = va.shape[1]
+    yb = np.concatenate([vb, energy_coordinates(case, b)[0][:, n_samples:]], axis=1) \
+        if ya.shape[1] > n_samples else vb
+    g = (ya * wa) @ yb.T
+    na = np.einsum("ik,k,ik->i", ya, wa, ya)
+    nb = np.einsum("ik,k,ik->i", yb, wa, yb)
+    return g ** 2 / np.outer(na, nb)
