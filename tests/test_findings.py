@@ -154,3 +154,23 @@ def test_broken_rom_turns_findings_red_where_it_breaks(tmp_path_factory, monkeyp
     assert 'class="findings red"' in html and '<tr class="disagrees"><td class="l"><b>LAGRANGE' in top
     assert f"Ω = {where:g} rad/s" in top
     assert next(f for f in summ["findings"] if f["model"] == "LAGRANGE")["status"] == "disagrees"
+
+
+def test_whole_period_harmonics_remove_the_window_leak():
+    """A first harmonic of 13.7 mm and a 4 Omega of 3e-5 mm (the T-beam's sizes at Omega = 32.34),
+    sampled like the FE output (step 0.25 ms, which does not divide T = 0.1943 s): projected on the
+    raw samples the window is a fraction of a step short of whole periods and the first harmonic
+    leaks into 4 Omega at ~50x the true content (the FE's "4 Omega" of ~2e-3 mm); over exactly whole
+    periods the 4 Omega comes out within 1 % (cubic-spline resampling error)."""
+    from validate.compare import whole_period_harmonics
+    from validate.signals import harmonics
+
+    omega, a1, a4 = 32.34, 13.7e-3, 3e-8                  # m
+    t = np.arange(0.0, 3.886, 2.5e-4)
+    y = a1 * np.cos(omega * t + 0.3) + a4 * np.cos(4 * omega * t + 1.1)
+    raw = harmonics(t, y, omega, 10, (1, 4))
+    exact = whole_period_harmonics(t, y, omega, 10, (1, 4))
+    assert raw[4] > 10 * a4                                 # the leak swamps the content
+    assert exact[4] == pytest.approx(a4, rel=0.01)
+    assert exact[1] == pytest.approx(a1, rel=1e-6)
+    print(f"4 Omega of {a4 * 1e3:.1e} mm: raw samples {raw[4] * 1e3:.2e} mm, whole periods {exact[4] * 1e3:.3e} mm")

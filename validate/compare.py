@@ -29,7 +29,6 @@ import pandas as pd
 from .case import METRICS, MODELS
 from .case.metrics import STEADY_PREFIXES
 from .results import ModalResult, ResponseResult, mac
-from .signals import harmonics as _harmonics
 from .signals import last_periods, steady_state
 from .signals import poincare as _poincare
 
@@ -262,12 +261,38 @@ def _start_model(r: ResponseResult) -> str:
     return str(r.info.get("start_model", "")) or str(r.provenance.settings.get("start", ""))
 
 
+def whole_period_harmonics(t, y, omega: float, periods: int, orders=ORDERS, per_period: int = 256) -> dict[int, float]:
+    """Amplitudes of k Omega over exactly the last ``periods`` excitation periods.
+
+    The record is resampled (cubic spline) onto a uniform grid of ``per_period`` points per
+    period that spans exactly ``periods`` periods, then projected with the rectangle rule (exact
+    for trigonometric polynomials on such a grid). Projecting the raw samples instead
+    (:func:`validate.signals.harmonics`) covers a window a fraction of a step short of whole
+    periods whenever the output step does not divide the period (the FE runs: 9.9994 periods), and
+    the first harmonic then leaks into every order at ~1e-4 of its size, which is the size of the
+    physical 4 Omega and 5 Omega content itself.
+    """
+    from scipy.interpolate import CubicSpline
+
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    T = 2 * np.pi / omega
+    t0 = t[-1] - periods * T
+    keep = t >= t0 - 4 * (t[1] - t[0] if len(t) > 1 else T)       # the window and a margin for the spline
+    tg = t0 + np.arange(per_period * periods) * (T / per_period)
+    yg = CubicSpline(t[keep], y[keep])(np.clip(tg, t[keep][0], t[-1]))
+    out = {}
+    for k in orders:
+        out[k] = float(abs(yg.mean())) if k == 0 else float(2 * abs(np.mean(yg * np.exp(-1j * k * omega * tg))))
+    return out
+
+
 def harmonics_table(points) -> pd.DataFrame:
-    """Amplitudes of 0..5 x Omega in the beam-2 tip displacement, per point and model."""
+    """Amplitudes of 0..5 x Omega in the beam-2 tip displacement, per point and model, over whole
+    periods of the steady window (:func:`whole_period_harmonics`)."""
     rows = []
     for p in points:
         for name, r in [(m, p.rom[m]) for m in MODELS if m in p.rom] + ([("FE", p.fe)] if p.fe else []):
-            h = _harmonics(r.t, r.channels["tip"], r.omega, max(1, min(r.periods, _whole_periods(r))), ORDERS)
+            h = whole_period_harmonics(r.t, r.channels["tip"], r.omega, max(1, min(r.periods, _whole_periods(r))))
             rows.append({"point": p.label or p.name, "model": name, **{f"h{k}": h[k] for k in ORDERS}})
     return pd.DataFrame(rows)
 

@@ -165,8 +165,14 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
             lambda p, pt=pt: figures.poincare(pt, p))
     ht = cmp.tables.get("harmonics")
     if ht is not None and len(ht):
-        add("spectra", "Spectra", "Harmonic amplitudes of the beam-2 tip displacement over the steady window "
-            "(cf. the paper's Figs. 10-12).", lambda p: figures.spectra(ht, p))
+        add("spectra", "Spectra", "Harmonic amplitudes (mm) of the beam-2 tip displacement over exactly whole "
+            "excitation periods of the steady window (cf. the paper's Figs. 10-12). The FE's higher harmonics were "
+            "investigated: projected on its raw output samples (a step that does not divide the period, so the "
+            "window falls a fraction of a step short of whole periods) the 13 mm first harmonic leaks into every "
+            "order and shows as 4Ω and 5Ω content 100-1000× the ROMs'; that is sampling, not physics and not the "
+            "integrator. Resampled onto a whole-period grid (validate.compare.whole_period_harmonics, used here) "
+            "the FE's 4Ω and 5Ω are of the ROMs' order and shrink further with the refined mesh and step.",
+            lambda p: figures.spectra(ht, p))
     case = results.case
     if results.linear_frc is not None or results.sweeps:
         w0s = sorted({p.w0 for p in results.steady}) or (list(results.linear_frc["w0"][-1:])
