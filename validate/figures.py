@@ -323,23 +323,32 @@ DRIVE_LS = {"ideal": "-", "nonideal": "--"}
 
 def slewing_histories(slewing, gear_ratio: float, path=None):
     """Hub angle theta(t) and tip deflection v(L, t) of every slewing model and drive at one gear
-    ratio: ROM (a) orange, ROM (b) blue, FE wide grey underneath; ideal drive solid,
-    nonideal dashed."""
-    fig, (ax1, ax2) = _fig(h=3.4, ncols=2)
-    for label, r in slewing.responses.items():
-        if not np.isclose(r.gear_ratio, gear_ratio):
-            continue
+    ratio: ROM (a) orange, ROM (b) blue, FE wide grey underneath; ideal drive solid, nonideal
+    dashed. Under each, the difference ROM - FE of the same drive (FE interpolated onto the ROM's
+    times): where ROM (b) covers the FE curve, the difference panel shows by how much."""
+    fig = Figure(figsize=(WIDTH, 5.2), layout="constrained")
+    (ax1, ax2), (dx1, dx2) = fig.subplots(2, 2, sharex=True, height_ratios=(3, 2))
+    runs = [r for r in slewing.responses.values() if np.isclose(r.gear_ratio, gear_ratio)]
+    fes = {r.drive: r for r in runs if r.model == "fem"}
+    for r in runs:
         st = dict(SLEWING_STYLE.get(r.model, {}), ls=DRIVE_LS.get(r.drive, "-"))
         # FE underneath, wide and light, so ROM curves that coincide with it stay visible
         fe = r.model == "fem"
         kw = dict(lw=3.0 if fe else 1.1, alpha=0.35 if fe else 1.0, zorder=1 if fe else 2, **st)
         ax1.plot(r.t, r["theta"], label=f"{r.model} {r.drive}", **kw)
         ax2.plot(r.t, 1e3 * r["tip"], **kw)
-    ax1.set_ylabel("hub angle θ (rad)")
-    ax2.set_ylabel("tip deflection v(L) (mm)")
-    for ax in (ax1, ax2):
-        ax.set_xlabel("t (s)")
+        ref = fes.get(r.drive)
+        if not fe and ref is not None:
+            dx1.plot(r.t, r["theta"] - np.interp(r.t, ref.t, ref["theta"]), lw=1.1, **st)
+            dx2.plot(r.t, 1e3 * (r["tip"] - np.interp(r.t, ref.t, ref["tip"])), lw=1.1, **st)
+    for ax, lab in ((ax1, "hub angle θ (rad)"), (ax2, "tip deflection v(L) (mm)"),
+                    (dx1, "ROM − FE (rad)"), (dx2, "ROM − FE (mm)")):
+        ax.set_ylabel(lab, fontsize=8)
         ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+    for ax in (dx1, dx2):
+        ax.set_xlabel("t (s)")
+        ax.axhline(0, color="black", lw=0.6)
     fig.legend(fontsize=8, ncol=3, loc="outside lower center")
     fig.suptitle(f"Slewing runs at Ng = {gear_ratio:g}", fontsize=10)
     return _save(fig, path)

@@ -126,7 +126,8 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
             if any(np.isclose(r.gear_ratio, g) for r in results.slewing.responses.values()):
                 add(f"slewing_Ng_{g:g}", f"Slewing runs at Ng = {g:g}",
                     "Hub angle and tip deflection in the hub frame of every model (ROM (a) as printed, "
-                    "ROM (b), FE) with the ideal (solid) and the nonideal (dashed) source.",
+                    "ROM (b), FE wide and light underneath) with the ideal (solid) and the nonideal (dashed) "
+                    "source; below each, the difference ROM − FE of the same source.",
                     lambda p, g=g: figures.slewing_histories(results.slewing, g, p))
     ft = cmp.tables.get("frequencies")
     if ft is not None:
@@ -193,6 +194,24 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
     return out
 
 
+#: the unit of every dimensional column of the report's CSV tables, appended to its name on disk
+#: (SI throughout, percentages as ``_pct``): the pages state theirs in every header
+CSV_UNITS = {
+    **{c: "rad_per_s" for c in ("omega", "gmm", "fe", "paper_gmm", "paper_fem", "omega_at_max", "jumps")},
+    **{c: "m" for c in ("w0", "amp", "h1", "mean", "fe_amp", "fe_mean", "h1_limit", "max_amp", "peak_tip",
+                        "h0", "h1", "h2", "h3", "h4", "h5")},
+    **{c: "m_per_s" for c in ("vel_amp", "fe_vel_amp")},
+    **{c: "s" for c in ("time_step", "sim_time", "wall_time", "t_end")},
+    **{c: "rad" for c in ("max_slope", "theta_end")},
+    "phase_diff_deg": "", "remaining": "frac",
+}
+
+
+def csv_columns(df):
+    """``df`` with each dimensional column named with its unit (:data:`CSV_UNITS`)."""
+    return df.rename(columns={c: f"{c}_{CSV_UNITS[c]}" for c in df.columns if CSV_UNITS.get(c)})
+
+
 def _write_tables(cmp: Comparison, verdicts: list[Verdict], table_dir: Path) -> list[str]:
     import pandas as pd
 
@@ -201,7 +220,7 @@ def _write_tables(cmp: Comparison, verdicts: list[Verdict], table_dir: Path) -> 
     for name, df in cmp.tables.items():
         if df.empty:
             continue
-        df.to_csv(table_dir / f"{name}.csv", index=(name in ("mac", "mac_mass")), float_format="%.8g")
+        csv_columns(df).to_csv(table_dir / f"{name}.csv", index=(name in ("mac", "mac_mass")), float_format="%.8g")
         names.append(f"tables/{name}.csv")
     pd.DataFrame([v.as_dict() for v in verdicts]).to_csv(table_dir / "metrics.csv", index=False,
                                                         float_format="%.8g")
