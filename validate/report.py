@@ -160,7 +160,9 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
         sfx = f"_{i + 1}" if len(results.steady) > 1 else ""
         add(f"time_overlay{sfx}", f"Time histories at {pt.name}",
             "Beam-2 tip displacement (mm) and velocity (m/s) over two excitation periods, all models on the same "
-            "excitation phase; below each, the difference model − FE.", lambda p, pt=pt: figures.time_overlay(pt, p))
+            "excitation phase; below each, the difference model − FE. The fine ripple of the FE velocity is a free "
+            "oscillation of a higher FE mode left from the start on the ROM orbit (its frequency falls between the "
+            "harmonic orders of Ω), decaying over the run.", lambda p, pt=pt: figures.time_overlay(pt, p))
         add(f"poincare{sfx}", f"Poincaré section at {pt.name}",
             "Stroboscopic samples once per excitation period.",
             lambda p, pt=pt: figures.poincare(pt, p))
