@@ -370,9 +370,10 @@ def recover(final: Path) -> None:
 
 def write_report(case: Case, profile: Profile, out: str | Path = "reports", cache: Cache | None = None,
                  progress: bool = True, results: CaseResults | None = None,
-                 overrides: tuple[str, ...] = (), execute_notebook: bool = True) -> tuple[Path, dict]:
-    """Compute (through the cache), compare and write ``<out>/<case.name>/``; the notebook is
-    executed (:mod:`validate.notebook_exec`) unless ``execute_notebook`` is false.
+                 overrides: tuple[str, ...] = (), execute_notebook: bool = False) -> tuple[Path, dict]:
+    """Compute (through the cache), compare and write ``<out>/<case.name>/``; with
+    ``execute_notebook`` (what ``gmmval report`` does unless ``--no-execute``) the notebook's cells
+    run on the cached results (:mod:`validate.notebook_exec`), so the written notebook shows them.
 
     Returns
     -------

@@ -35,6 +35,8 @@ def register(sub) -> None:
                                    "temporary name and swapped in at the end: an interrupted run leaves the "
                                    "previous report intact.")
     add_case_arguments(p)
+    p.add_argument("--no-execute", action="store_true",
+                   help="write the notebook without executing it (by default its cells run on the cached results)")
     p.add_argument("--out", metavar="DIR", default="reports",
                    help="directory that receives <case>/ (default reports)")
     add_run_arguments(p)
@@ -50,7 +52,7 @@ def run(args) -> int:
     profile = get_profile(args.profile, args.profile_tweaks)
     cache = make_cache(args)
     path, summ = write_report(case, profile, args.out, cache, progress=not args.no_progress,
-                              overrides=tuple(args.overrides))
+                              overrides=tuple(args.overrides), execute_notebook=not args.no_execute)
     failed = [m for m in summ["metrics"] if m["status"] in ("fail", "missing")]
     checked = [m for m in summ["metrics"] if m["threshold"] is not None]
     print(f"{case.name}: report written to {path / 'index.html'} ({summ['wall_time_s']:.1f} s; cache "
