@@ -49,6 +49,18 @@ def _save(fig: Figure, path):
     return path
 
 
+def _legend(fig: Figure, ncol: int, **kw) -> None:
+    """One legend below the axes (outside the data), only when something is labelled (an empty
+    cache draws empty figures)."""
+    handles, labels = [], []
+    for ax in fig.axes:
+        h, lab = ax.get_legend_handles_labels()
+        handles += h
+        labels += lab
+    if handles:
+        fig.legend(handles, labels, fontsize=8, ncol=max(1, min(ncol, len(handles))), loc="outside lower center", **kw)
+
+
 def _fig(h: float = 3.6, ncols: int = 1, w: float = WIDTH, **kw):
     fig = Figure(figsize=(w, h), layout="constrained")
     return fig, fig.subplots(1, ncols, **kw)
@@ -72,7 +84,7 @@ def frequency_errors(ft, path=None):
     ax.set_ylabel("Re (%)")
     ax.set_xticks(modes)
     ax.grid(axis="y", which="both", alpha=0.3)
-    fig.legend(fontsize=8, ncol=4, loc="outside lower center")     # below the axes: no bar hidden
+    _legend(fig, 4)     # below the axes: no bar hidden
     ax.set_title("Natural frequencies: relative error Re = |ω − ω_ref| / ω_ref", fontsize=10)
     return _save(fig, path)
 
@@ -151,7 +163,7 @@ def mode_shapes(case, gmm, fe, path=None, n_show: int | None = None):
         ax.set_xlabel("x (m)", fontsize=8)
     for ax in axes[::ncol]:
         ax.set_ylabel("y (m)", fontsize=8)
-    fig.legend(fontsize=8, ncol=2, loc="outside lower center")
+    _legend(fig, 2)
     return _save(fig, path)
 
 
@@ -198,7 +210,7 @@ def time_overlay(point, path=None, models=None):
         ax.axhline(0, color="black", lw=0.6)
         if ref is None:
             ax.text(0.5, 0.5, "no FE run at this point", ha="center", va="center", transform=ax.transAxes)
-    fig.legend(fontsize=8, ncol=len(models), loc="outside lower center")     # outside: no crest hidden
+    _legend(fig, len(models))     # outside: no crest hidden
     fig.suptitle(f"Steady state at Ω = {point.omega:g} rad/s, w0 = {point.w0:g} m", fontsize=10)
     return _save(fig, path)
 
@@ -236,7 +248,7 @@ def frc(sweeps, linear, points, w0: float, path=None):
     ax.set_ylabel("tip amplitude (mm)")
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
-    fig.legend(fontsize=8, ncol=4, loc="outside lower center")     # below the axes: the peaks stay visible
+    _legend(fig, 4)     # below the axes: the peaks stay visible
     ax.set_title(f"Frequency response, w0 = {w0:g} m", fontsize=10)
     return _save(fig, path)
 
@@ -291,7 +303,7 @@ def spectra(ht, path=None):
     ax.set_xticks(orders, [f"{k}Ω" for k in orders])
     ax.set_ylabel("amplitude (mm)")
     ax.grid(axis="y", alpha=0.3)
-    fig.legend(fontsize=8, ncol=min(5, len(models)), loc="outside lower center")
+    _legend(fig, 5)
     ax.set_title("Spectrum of the beam-2 tip displacement (steady window)", fontsize=10)
     return _save(fig, path)
 
@@ -312,7 +324,7 @@ def poincare(point, path=None, models=None):
     ax.set_xlabel("tip displacement (mm)")
     ax.set_ylabel("tip velocity (m/s)")
     ax.grid(alpha=0.3)
-    fig.legend(fontsize=8, ncol=min(5, len(models)), loc="outside lower center")
+    _legend(fig, 5)
     ax.set_title(f"Poincaré section at Ω = {point.omega:g} rad/s (phase of the last sample)", fontsize=10)
     return _save(fig, path)
 
@@ -349,6 +361,6 @@ def slewing_histories(slewing, gear_ratio: float, path=None):
     for ax in (dx1, dx2):
         ax.set_xlabel("t (s)")
         ax.axhline(0, color="black", lw=0.6)
-    fig.legend(fontsize=8, ncol=3, loc="outside lower center")
+    _legend(fig, 3)
     fig.suptitle(f"Slewing runs at Ng = {gear_ratio:g}", fontsize=10)
     return _save(fig, path)
