@@ -152,6 +152,8 @@ SLEWING = """\
 if results.slewing is None and case.slewing is not None:
     missing("slewing runs")
 elif results.slewing is not None:
+    if cmp.missing:
+        missing("some slewing runs (listed above as not computed; the figures show the others)")
     for g in results.slewing.gear_ratios:
         display(figures.slewing_histories(results.slewing, g))
     for name in ("slewing_runs", "slewing_metrics", "slewing_coefficients"):
