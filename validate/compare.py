@@ -29,7 +29,6 @@ import pandas as pd
 from .case import METRICS, MODELS
 from .case.metrics import STEADY_PREFIXES
 from .results import ModalResult, ResponseResult, mac
-from .signals import harmonics as _harmonics
 from .signals import last_periods, steady_state
 from .signals import poincare as _poincare
 
@@ -262,12 +261,38 @@ def _start_model(r: ResponseResult) -> str:
     return str(r.info.get("start_model", "")) or str(r.provenance.settings.get("start", ""))
 
 
+def whole_period_harmonics(t, y, omega: float, periods: int, orders=ORDERS, per_period: int = 256) -> dict[int, float]:
+    """Amplitudes of k Omega over exactly the last ``periods`` excitation periods.
+
+    The record is resampled (cubic spline) onto a uniform grid of ``per_period`` points per
+    period that spans exactly ``periods`` periods, then projected with the rectangle rule (exact
+    for trigonometric polynomials on such a grid). Projecting the raw samples instead
+    (:func:`validate.signals.harmonics`) covers a window a fraction of a step short of whole
+    periods whenever the output step does not divide the period (the FE runs: 9.9994 periods), and
+    the first harmonic then leaks into every order at ~1e-4 of its size, which is the size of the
+    physical 4 Omega and 5 Omega content itself.
+    """
+    from scipy.interpolate import CubicSpline
+
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    T = 2 * np.pi / omega
+    t0 = t[-1] - periods * T
+    keep = t >= t0 - 4 * (t[1] - t[0] if len(t) > 1 else T)       # the window and a margin for the spline
+    tg = t0 + np.arange(per_period * periods) * (T / per_period)
+    yg = CubicSpline(t[keep], y[keep])(np.clip(tg, t[keep][0], t[-1]))
+    out = {}
+    for k in orders:
+        out[k] = float(abs(yg.mean())) if k == 0 else float(2 * abs(np.mean(yg * np.exp(-1j * k * omega * tg))))
+    return out
+
+
 def harmonics_table(points) -> pd.DataFrame:
-    """Amplitudes of 0..5 x Omega in the beam-2 tip displacement, per point and model."""
+    """Amplitudes of 0..5 x Omega in the beam-2 tip displacement, per point and model, over whole
+    periods of the steady window (:func:`whole_period_harmonics`)."""
     rows = []
     for p in points:
         for name, r in [(m, p.rom[m]) for m in MODELS if m in p.rom] + ([("FE", p.fe)] if p.fe else []):
-            h = _harmonics(r.t, r.channels["tip"], r.omega, max(1, min(r.periods, _whole_periods(r))), ORDERS)
+            h = whole_period_harmonics(r.t, r.channels["tip"], r.omega, max(1, min(r.periods, _whole_periods(r))))
             rows.append({"point": p.label or p.name, "model": name, **{f"h{k}": h[k] for k in ORDERS}})
     return pd.DataFrame(rows)
 
@@ -337,6 +362,11 @@ def compare(results) -> Comparison:
             off = m[:k, :k] - np.diag(np.diag(m[:k, :k]))
             cmp.tables["mac"] = pd.DataFrame(m, index=[f"GMM {i + 1}" for i in range(m.shape[0])],
                                              columns=[f"FE {j + 1}" for j in range(m.shape[1])])
+            from .mass_mac import mass_mac      # the structure's mass on both sides (validate.mass_mac)
+            mm = mass_mac(case, gm, fe)
+            cmp.extra["mac_mass"] = mm
+            cmp.tables["mac_mass"] = pd.DataFrame(mm, index=[f"GMM {i + 1}" for i in range(mm.shape[0])],
+                                                  columns=[f"FE {j + 1}" for j in range(mm.shape[1])])
         M("mac_min", float(np.min(np.diag(m[:k, :k]))) if ok else None, "" if ok else missing_fe)
         M("mac_offdiag_max", float(np.max(off)) if ok else None, "" if ok else missing_fe)
 
@@ -352,6 +382,10 @@ def compare(results) -> Comparison:
         cmp.tables["frc_points"] = steady_table(results.frc_points, ref)
     if results.sweeps:
         cmp.tables["jumps"] = jumps_table(results.sweeps)
+    if results.steady or results.frc_points:
+        # agreement over every FE point and FE settling over every FE run (validate.findings)
+        from .findings import agreement_metrics, fe_health_metrics
+        cmp.metrics += agreement_metrics(cmp.tables, Metric) + fe_health_metrics(cmp.tables, Metric)
     return cmp
 
 
@@ -413,6 +447,7 @@ def _compare_slewing(results, cmp: Comparison) -> None:
         for key in AGGREGATES:
             cmp.metrics.append(Metric(key, None, why))
         return
+    cmp.extra["slewing_results"] = results.slewing      # the findings compare every model's runs
     values = slewing_metrics(results.slewing)
     limited = results.case.thresholds.values
     for key in AGGREGATES:

@@ -21,20 +21,22 @@ import json
 import math
 import os
 import shutil
+import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from . import figures
+from . import figures, notebook_exec
 from .cache import Cache
 from .case import Case
 from .check import Verdict, evaluate
 from .compare import Comparison, compare
 from .paths import case_dir
 from .pipeline import CaseResults, collect
-from .case import MODELS
+from .case import METRICS, MODELS
+from .findings import AGREEMENT_PCT, fe_uncertainty, findings, headline, slewing_findings
 from .profiles import Profile
 
 TEMPLATE = "report.html.j2"
@@ -95,6 +97,7 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
         "frc_points": _records(cmp.tables.get("frc_points")),
         "jumps": _records(cmp.tables.get("jumps")),
         "missing": [{"section": m.section, "reason": m.reason} for m in cmp.missing],
+        "findings": [f.as_dict() for f in findings_of(cmp)],
         "provenance": _clean(results.provenance()),
     }
     if cache is not None:
@@ -123,7 +126,8 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
             if any(np.isclose(r.gear_ratio, g) for r in results.slewing.responses.values()):
                 add(f"slewing_Ng_{g:g}", f"Slewing runs at Ng = {g:g}",
                     "Hub angle and tip deflection in the hub frame of every model (ROM (a) as printed, "
-                    "ROM (b), FE) with the ideal (solid) and the nonideal (dashed) source.",
+                    "ROM (b), FE wide and light underneath) with the ideal (solid) and the nonideal (dashed) "
+                    "source; below each, the difference ROM − FE of the same source.",
                     lambda p, g=g: figures.slewing_histories(results.slewing, g, p))
     ft = cmp.tables.get("frequencies")
     if ft is not None:
@@ -134,24 +138,44 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
         add("mac", "MAC of GMM vs FE mode shapes",
             "Modal assurance criterion of the transverse shapes of all three beams (41 points per beam).",
             lambda p: figures.mac_matrix(cmp.extra["mac"], p))
+    if "mac_mass" in cmp.extra:
+        mm, m = cmp.extra["mac_mass"], cmp.extra["mac"]
+        k = min(m.shape)
+        off = lambda a: float(np.max(a[:k, :k] - np.diag(np.diag(a[:k, :k]))))   # noqa: E731
+        add("mac_mass", "Mass-weighted MAC of GMM vs FE mode shapes",
+            f"The same shapes in the structure's kinetic-energy inner product (validate.mass_mac: the beams' "
+            f"rho A on the transverse samples plus the rigid axial motion of beams 2 and 3 with the junction, "
+            f"mass rho2 l2 + rho3 l3). Largest off-diagonal term {off(mm):.2g} here against {off(m):.3g} in the "
+            f"plain MAC above: the plain MAC's off-diagonal terms come from leaving the junction motion out of "
+            f"the inner product (the first two modes both move the junction), not from a mode mix-up.",
+            lambda p: figures.mac_matrix(mm, p))
     if results.gmm_modal is not None:
         add("mode_shapes", "Mode shapes",
-            "First global modes on the structure (GMM lines; FE markers where available).",
+            "Every computed global mode on the structure's geometry (x, y in m; beams grey and named; GMM lines, "
+            "FE markers where available; the deflection is drawn at a quarter of the longest beam).",
             lambda p: figures.mode_shapes(results.case, results.gmm_modal, results.fe_modal, p))
     for i, pt in enumerate(results.steady):
         if not pt.rom and pt.fe is None:
             continue
         sfx = f"_{i + 1}" if len(results.steady) > 1 else ""
         add(f"time_overlay{sfx}", f"Time histories at {pt.name}",
-            "Beam-2 tip displacement and velocity over two excitation periods, all models on the same "
-            "excitation phase.", lambda p, pt=pt: figures.time_overlay(pt, p))
+            "Beam-2 tip displacement (mm) and velocity (m/s) over two excitation periods, all models on the same "
+            "excitation phase; below each, the difference model − FE. The fine ripple of the FE velocity is a free "
+            "oscillation of a higher FE mode left from the start on the ROM orbit (its frequency falls between the "
+            "harmonic orders of Ω), decaying over the run.", lambda p, pt=pt: figures.time_overlay(pt, p))
         add(f"poincare{sfx}", f"Poincaré section at {pt.name}",
             "Stroboscopic samples once per excitation period.",
             lambda p, pt=pt: figures.poincare(pt, p))
     ht = cmp.tables.get("harmonics")
     if ht is not None and len(ht):
-        add("spectra", "Spectra", "Harmonic amplitudes of the beam-2 tip displacement over the steady window "
-            "(cf. the paper's Figs. 10-12).", lambda p: figures.spectra(ht, p))
+        add("spectra", "Spectra", "Harmonic amplitudes (mm) of the beam-2 tip displacement over exactly whole "
+            "excitation periods of the steady window (cf. the paper's Figs. 10-12). The FE's higher harmonics were "
+            "investigated: projected on its raw output samples (a step that does not divide the period, so the "
+            "window falls a fraction of a step short of whole periods) the 13 mm first harmonic leaks into every "
+            "order and shows as 4Ω and 5Ω content 100-1000× the ROMs'; that is sampling, not physics and not the "
+            "integrator. Resampled onto a whole-period grid (validate.compare.whole_period_harmonics, used here) "
+            "the FE's 4Ω and 5Ω are of the ROMs' order and shrink further with the refined mesh and step.",
+            lambda p: figures.spectra(ht, p))
     case = results.case
     if results.linear_frc is not None or results.sweeps:
         w0s = sorted({p.w0 for p in results.steady}) or (list(results.linear_frc["w0"][-1:])
@@ -172,6 +196,24 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
     return out
 
 
+#: the unit of every dimensional column of the report's CSV tables, appended to its name on disk
+#: (SI throughout, percentages as ``_pct``): the pages state theirs in every header
+CSV_UNITS = {
+    **{c: "rad_per_s" for c in ("omega", "gmm", "fe", "paper_gmm", "paper_fem", "omega_at_max", "jumps")},
+    **{c: "m" for c in ("w0", "amp", "h1", "mean", "fe_amp", "fe_mean", "h1_limit", "max_amp", "peak_tip",
+                        "h0", "h1", "h2", "h3", "h4", "h5")},
+    **{c: "m_per_s" for c in ("vel_amp", "fe_vel_amp")},
+    **{c: "s" for c in ("time_step", "sim_time", "wall_time", "t_end")},
+    **{c: "rad" for c in ("max_slope", "theta_end")},
+    "phase_diff_deg": "", "remaining": "frac",
+}
+
+
+def csv_columns(df):
+    """``df`` with each dimensional column named with its unit (:data:`CSV_UNITS`)."""
+    return df.rename(columns={c: f"{c}_{CSV_UNITS[c]}" for c in df.columns if CSV_UNITS.get(c)})
+
+
 def _write_tables(cmp: Comparison, verdicts: list[Verdict], table_dir: Path) -> list[str]:
     import pandas as pd
 
@@ -180,7 +222,7 @@ def _write_tables(cmp: Comparison, verdicts: list[Verdict], table_dir: Path) -> 
     for name, df in cmp.tables.items():
         if df.empty:
             continue
-        df.to_csv(table_dir / f"{name}.csv", index=(name == "mac"), float_format="%.8g")
+        csv_columns(df).to_csv(table_dir / f"{name}.csv", index=(name in ("mac", "mac_mass")), float_format="%.8g")
         names.append(f"tables/{name}.csv")
     pd.DataFrame([v.as_dict() for v in verdicts]).to_csv(table_dir / "metrics.csv", index=False,
                                                         float_format="%.8g")
@@ -195,6 +237,8 @@ def _fmt(v, spec: str = ".4g") -> str:
     if v is None:
         return "–"
     if isinstance(v, (float, np.floating)):
+        if math.isinf(v):
+            return "∞" if v > 0 else "−∞"
         return "–" if not math.isfinite(v) else format(float(v), spec)
     return str(v)
 
@@ -208,8 +252,12 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ) -
     env.filters["fmt"] = _fmt
     ft = cmp.tables.get("frequencies")
     st = cmp.tables.get("steady_state")
+    found = findings_of(cmp)
     return env.get_template(TEMPLATE).render(
         case=results.case, profile=results.profile, summary=summ, verdicts=verdicts,
+        findings=found, headline=headline(found) if found else "",
+        agreement_pct=found[0].band if found else AGREEMENT_PCT, measure=found[0].measure if found else "",
+        check_groups=check_groups(verdicts), fe_unc=fe_uncertainty(cmp.tables),
         figures={f["name"]: f for f in figs}, figure_list=figs, tables=tables,
         frc_figures=[f for f in figs if f["name"].startswith("frc")],
         freq=None if ft is None else ft.to_dict(orient="records"),
@@ -221,6 +269,25 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ) -
         slewing_figures=[f for f in figs if f["name"].startswith("slewing")],
         slewing_runs=_table_records(cmp, "slewing_runs"),
         slewing_coefficients=_table_records(cmp, "slewing_coefficients"))
+
+
+def findings_of(cmp: Comparison, results: CaseResults | None = None):
+    """The findings of :mod:`validate.findings`: from the comparison's tables (T-beam cases) or
+    from the slewing runs."""
+    slewing = cmp.extra.get("slewing_results")
+    return slewing_findings(slewing) if slewing is not None else findings(cmp.tables)
+
+
+def check_groups(verdicts) -> list[dict]:
+    """The checks table by what it checks (the registry's groups, in registry order): per group
+    the verdicts with a limit and, folded away, those without."""
+    order = list(dict.fromkeys(m.group for m in METRICS.values()))
+    groups: dict[str, dict] = {}
+    for v in verdicts:
+        g = METRICS[v.key].group if v.key in METRICS else "other"
+        d = groups.setdefault(g, {"group": g, "checked": [], "unchecked": []})
+        d["unchecked" if v.status == "unchecked" else "checked"].append(v)
+    return sorted(groups.values(), key=lambda d: order.index(d["group"]) if d["group"] in order else len(order))
 
 
 def _table_records(cmp: Comparison, name: str):
@@ -303,8 +370,10 @@ def recover(final: Path) -> None:
 
 def write_report(case: Case, profile: Profile, out: str | Path = "reports", cache: Cache | None = None,
                  progress: bool = True, results: CaseResults | None = None,
-                 overrides: tuple[str, ...] = ()) -> tuple[Path, dict]:
-    """Compute (through the cache), compare and write ``<out>/<case.name>/``.
+                 overrides: tuple[str, ...] = (), execute_notebook: bool = False) -> tuple[Path, dict]:
+    """Compute (through the cache), compare and write ``<out>/<case.name>/``; with
+    ``execute_notebook`` (what ``gmmval report`` does unless ``--no-execute``) the notebook's cells
+    run on the cached results (:mod:`validate.notebook_exec`), so the written notebook shows them.
 
     Returns
     -------
@@ -339,8 +408,13 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
             summ = summary(results, cmp, verdicts, wall, cache)
             (tmp / "summary.json").write_text(json.dumps(summ, indent=1, allow_nan=False) + "\n")
             bar.update()
-            write_notebook(build_notebook(case, profile, notebook_dir=final, cache=cache, overrides=overrides),
-                           tmp / "compare.ipynb")
+            nb = build_notebook(case, profile, notebook_dir=final, cache=cache, overrides=overrides)
+            if execute_notebook:
+                # executed beside the final place (same depth): its relative paths resolve alike
+                why = notebook_exec.execute(nb, tmp)
+                if why:
+                    print(f"warning: {case.name}: {why}", file=sys.stderr)
+            write_notebook(nb, tmp / "compare.ipynb")
             bar.update()
             (tmp / "index.html").write_text(_html(results, cmp, verdicts, figs, tables, summ))
             bar.update()
