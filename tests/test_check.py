@@ -93,7 +93,7 @@ def test_limit_that_cannot_be_checked_fails(capsys, cache, monkeypatch):
     (["check", str(TBEAM), "--set", "thresholds.mac_minimum=0.9"], ["thresholds.mac_minimum", "unknown threshold"]),
     (["check", str(TBEAM), "--set", "thresholds.mac_min=high"], ["thresholds.mac_min", "'high'", "a number"]),
     (["check", str(TBEAM), "--set", "beams.0.length=-1"], ["beams.0.length", "positive"]),
-    (["check", str(TBEAM), "--profile-set", "sweep_points=0"], ["sweep_points", "integer in 2..10000"]),
+    (["check", str(TBEAM), "--profile-set", "sweep_points=0"], ["sweep_points", "integer >= 2"]),
 ])
 def test_bad_case_exits_2_with_one_line(capsys, args, words):
     assert main(args) == 2
