@@ -110,10 +110,17 @@ def signed_det(s: TeeStructure, omega):
     """det H(omega) with rows scaled to unit max norm and the sign of the paper-basis
     determinant: continuous in omega, no poles, zero exactly at the natural frequencies.
     Vectorized over omega."""
+    return scaled_signed_det(s, omega, bases_for, H_matrix)
+
+
+def scaled_signed_det(s, omega, bases, H_of):
+    """sign x det of the row-scaled ``H_of(s, omega, kinds)`` in the bases ``bases(s, omega)``,
+    the sign turning each basis' determinant into the paper basis's (vectorized over omega):
+    the one determinant the T's and the tree's root scans follow."""
     scalar = np.ndim(omega) == 0
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
-    kinds = bases_for(s, omega)
-    H = H_matrix(s, omega, kinds)
+    kinds = bases(s, omega)
+    H = H_of(s, omega, kinds)
     H = H / np.abs(H).max(axis=-1, keepdims=True)
     sign = np.where(kinds == "krylov", DET_SIGN["krylov"], DET_SIGN["exp"]).prod(axis=-1)
     d = sign * np.linalg.det(H)

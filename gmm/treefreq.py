@@ -33,8 +33,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import null_space as _null_space
 
-from .beamfunc import DET_SIGN, KRYLOV_BELOW, _krylov_funcs
-from .frequency import _beam_basis, clamped_clamped_count, member_stiffness, scaled_null_space, scan_roots
+from .beamfunc import KRYLOV_BELOW, _krylov_funcs
+from .frequency import _beam_basis, clamped_clamped_count, member_stiffness, scaled_null_space, scaled_signed_det, scan_roots
 from .tree import TreeStructure
 
 #: unknowns per beam: 4 coefficients, the axial translation u, the scaled axial force n
@@ -159,14 +159,7 @@ def H_matrix(s: TreeStructure, omega, kinds=None) -> np.ndarray:
 def signed_det(s: TreeStructure, omega):
     """det H(omega) with rows scaled to unit max norm and the sign of the paper-basis
     determinant: continuous in omega, zero exactly at the natural frequencies (vectorized)."""
-    scalar = np.ndim(omega) == 0
-    omega = np.atleast_1d(np.asarray(omega, dtype=float))
-    kinds = bases_for(s, omega)
-    H = H_matrix(s, omega, kinds)
-    H = H / np.abs(H).max(axis=-1, keepdims=True)
-    sign = np.where(kinds == "krylov", DET_SIGN["krylov"], DET_SIGN["exp"]).prod(axis=-1)
-    d = sign * np.linalg.det(H)
-    return float(d[0]) if scalar else d
+    return scaled_signed_det(s, omega, bases_for, H_matrix)
 
 
 # --------------------------------------------------------------------------- Wittrick-Williams
