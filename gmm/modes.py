@@ -21,6 +21,7 @@ from validate.case import Case, GmmSettings
 
 from .beamfunc import basis, to_paper
 from .quadrature import gauss_legendre
+from .frequency import find_roots as tee_roots
 from .structure import TeeStructure
 from .tree import TreeStructure
 from .treefreq import PER_BEAM, find_roots, null_space
@@ -140,7 +141,7 @@ class GlobalModes:
 
 
 def compute_modes(structure: TreeStructure | TeeStructure, n_modes: int,
-                  settings: GmmSettings | None = None) -> GlobalModes:
+                  settings: GmmSettings | None = None, roots: list | None = None) -> GlobalModes:
     """Natural frequencies and mass-normalized global modes (sections 3 of the paper).
 
     Parameters
@@ -149,12 +150,15 @@ def compute_modes(structure: TreeStructure | TeeStructure, n_modes: int,
     n_modes : int
     settings : GmmSettings, optional
         Scan density and quadrature; defaults of :class:`validate.case.GmmSettings`.
+    roots : list of (omega, multiplicity), optional
+        The natural frequencies, when another frequency equation found them (the paper's T).
     """
     settings = settings or GmmSettings()
     if isinstance(structure, TeeStructure):
+        roots = roots or tee_roots(structure, n_modes, settings.scan_points_per_root)
         structure = TreeStructure.from_tee(structure)
     nb = structure.nb
-    roots = find_roots(structure, n_modes, settings.scan_points_per_root)
+    roots = roots or find_roots(structure, n_modes, settings.scan_points_per_root)
     omega = np.array([om for om, _ in roots])
     mult = np.array([m for _, m in roots])
     beta = structure.beta(omega)
@@ -201,7 +205,12 @@ def _normalize(modes: GlobalModes, settings: GmmSettings) -> GlobalModes:
 
 def modes_from_case(case: Case, n_modes: int | None = None) -> GlobalModes:
     """Global modes of a case's tree of beams (``n_modes`` defaults to ``[gmm] modes``)."""
-    return compute_modes(TreeStructure.from_case(case), n_modes or case.gmm.modes, case.gmm)
+    tree = TreeStructure.from_case(case)
+    n = n_modes or case.gmm.modes
+    # the paper's T: its roots from the paper's 12 x 12 H (Appendix A), which stays well
+    # conditioned for beam-length ratios down to 1e-6 where the tree's 18 x 18 H does not
+    roots = tee_roots(TeeStructure.from_case(case), n, case.gmm.scan_points_per_root) if tree.tee else None
+    return compute_modes(tree, n, case.gmm, roots)
 
 
 def modal_result(case: Case, n_modes: int | None = None, points: int = 41):

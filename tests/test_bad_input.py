@@ -311,13 +311,14 @@ def test_slewing_fe_run_keeps_exudyn_warnings_off_the_console(capfd, monkeypatch
     import contextlib
 
     import fem.slewing as fs
+    from validate.runs import cantilever_shapes
 
     case = load_case(TBEAM.parent / "slewing_balthazar_null.toml")
-    fs.run_fem(case, 1.0, "nonideal", case.slewing.fast)
+    fs.run_fem(case, 1.0, "nonideal", case.slewing.fast, shapes=cantilever_shapes)
     cap = capfd.readouterr()
     assert cap.out == "" and cap.err == "", (cap.out[:200], cap.err[:200])
     monkeypatch.setattr(fs, "exudyn_console", lambda *a, **k: contextlib.nullcontext())
-    fs.run_fem(case, 1.0, "nonideal", case.slewing.fast)
+    fs.run_fem(case, 1.0, "nonideal", case.slewing.fast, shapes=cantilever_shapes)
     assert "memory allocations" in capfd.readouterr().out
 
 
