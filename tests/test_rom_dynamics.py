@@ -13,7 +13,6 @@ from gmm.dynamics import (compiled, integrate, linear_guess, orbit_state, poinca
 from gmm.linear import frequency_response
 from gmm.models import MODELS, build_rom
 from gmm.odekernel import rhs
-from validate.case import RomSettings as DynamicsSettings   # the [rom] settings gmm.dynamics integrates with
 
 
 @pytest.fixture(scope="module")

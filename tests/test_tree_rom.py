@@ -151,12 +151,12 @@ def test_nonlinear_point_shipped_trees(path, frac, w0, fem):
     1 % of it, closer to it than to the LINEAR model (the FE sees the nonlinearity the ROM
     predicts), with the ROM's mean offset."""
     from fem.transient import fem_response
-    from gmm.dynamics import DynamicsSettings, orbit_state, rom_response
+    from gmm.dynamics import orbit_state, rom_response
 
     case = load_case(path)
     modes = modes_from_case(case, 4)
     omega = frac * modes.omega[0]
-    settings = DynamicsSettings.from_case(case)
+    settings = case.rom
     lag = rom_response(build_rom(case, "LAGRANGE"), omega, w0, settings=settings)
     lin = rom_response(build_rom(case, "LINEAR"), omega, w0, settings=settings)
     assert lag.info["max_slope"] >= 0.1
