@@ -180,3 +180,57 @@ def test_location_from_environment(tmp_path, monkeypatch):
     monkeypatch.delenv("GMMVAL_CACHE")
     monkeypatch.chdir(tmp_path)
     assert Cache().root == tmp_path / ".gmmval-cache"
+
+
+# ---------------------------------------------------------------- the payload without the JSON text
+
+
+def _same(a, b) -> bool:
+    """Equal values of equal types, dict keys in the same order, NaN equal to NaN."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, dict):
+        return list(a) == list(b) and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, list):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, float):
+        return (a != a and b != b) or (a == b and np.signbit(a) == np.signbit(b))
+    return a == b
+
+
+def _json_roundtrip(obj):
+    from validate.cache import _canonical
+
+    return json.loads(_canonical(obj))
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+_leaf = st.one_of(st.none(), st.booleans(), st.integers(), st.floats(allow_nan=True, allow_infinity=True),
+                  st.text(max_size=4), st.floats(width=64).map(np.float64), st.integers(-5, 5).map(np.int64),
+                  st.lists(st.floats(), max_size=3).map(np.asarray), st.booleans().map(np.bool_))
+_tree = st.recursive(_leaf, lambda kids: st.one_of(
+    st.lists(kids, max_size=4), st.lists(kids, max_size=3).map(tuple),
+    st.dictionaries(st.text(max_size=3), kids, max_size=4),
+    st.dictionaries(st.integers(-3, 3), kids, max_size=3)), max_leaves=25)
+
+
+@settings(max_examples=300, deadline=None)
+@given(_tree)
+def test_plain_is_what_json_reads_back(obj):
+    """cache.plain, which the executor's payloads go through, equals the canonical-JSON round trip
+    it replaces: types, key order, NaN, -0.0, numpy scalars and arrays."""
+    from validate.cache import plain
+
+    assert _same(plain(obj), _json_roundtrip(obj))
+
+
+def test_payload_of_an_fe_run_is_the_json_round_trip(tbeam_case, modal):
+    """The real payloads: a modal result and a short corotational FE response (time series, the
+    harmonics' int keys, provenance) encode as canonical JSON reads them back, bit for bit."""
+    from fem.transient import fem_response
+    from validate.cache import encode
+
+    fe = fem_response(tbeam_case, 32.0, 0.0002, t_max=0.05, element="corotational", element_length=0.3 / 4)
+    for result in (modal, fe):
+        assert _same(encode(result), _json_roundtrip(result.to_dict()))

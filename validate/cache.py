@@ -54,10 +54,36 @@ def _jsonable(obj: Any):
 
 
 def encode(result) -> dict:
-    """The payload of a result as the cache stores it: ``result.to_dict()`` through canonical
-    JSON. A computed result is handed back decoded from this, so a fresh and a cached run are
-    identical (and a result computed on another machine arrives as plain data)."""
-    return json.loads(_canonical(result.to_dict()))
+    """The payload of a result as the cache stores it: ``result.to_dict()`` as canonical JSON
+    reads back (:func:`plain`). A computed result is handed back decoded from this, so a fresh and
+    a cached run are identical (and a result computed on another machine arrives as plain data)."""
+    return plain(result.to_dict())
+
+
+#: the types JSON reads back as themselves (a float through its repr is the same float, bit for
+#: bit, NaN and infinities included: ``json`` writes them as NaN/Infinity)
+_SELF = frozenset({float, int, str, bool, type(None)})
+
+
+def plain(obj: Any):
+    """``json.loads(_canonical(obj))`` without the text: keys sorted, tuples made lists, numpy
+    values and other objects through :func:`_jsonable`.
+
+    The JSON round trip of the time series of one FE run was a third of its cost (a 60 s
+    corotational run: 4.2 s of solve, 1.7 s of JSON); here a list of plain numbers is copied
+    whole, and only what JSON would change goes through it (``tests/test_cache.py`` checks the
+    two agree, types and key order included).
+    """
+    t = type(obj)
+    if t in _SELF:
+        return obj
+    if t is list or t is tuple:
+        if _SELF.issuperset(map(type, obj)):
+            return list(obj)
+        return [plain(v) for v in obj]
+    if t is dict and all(type(k) is str for k in obj):
+        return {k: plain(obj[k]) for k in sorted(obj)}
+    return json.loads(_canonical(obj))
 
 
 def pack(payload: Mapping[str, Any]) -> bytes:

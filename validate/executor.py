@@ -33,7 +33,7 @@ import uuid
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator, Sequence
 
-from .cache import Cache, CacheKey
+from .cache import Cache, CacheKey, encode
 from .errors import UserError
 
 #: environment variable naming a dask scheduler to submit to when no --workers/--scheduler is given
@@ -43,7 +43,7 @@ CONNECT_TIMEOUT = 10
 #: the LocalCluster's scheduler settings: a task whose worker died is rerun once before it is
 #: lost (a worker killed from outside or out of memory gets a second chance; a crash that
 #: repeats does not take down a third process)
-SCHEDULER_CONFIG = {"distributed.scheduler.allowed-failures": 1}
+SCHEDULER_CONFIG = {"distributed.scheduler.allowed-failures": 1, "distributed.worker.profile.enabled": False}
 #: the environment of LocalCluster workers: one thread for BLAS, OpenMP and numba in every
 #: process (N processes on N cores; :func:`execute` also limits the BLAS pools of a remote worker)
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
@@ -103,10 +103,13 @@ def describe(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
-def execute(task: Callable[[], Any], version: str, packed: bool = False) -> tuple[dict, bytes | None]:
-    """Run one task as every worker does: its cache payload (:func:`validate.cache.encode`) and,
-    with ``packed``, the entry's body (:func:`validate.cache.pack`, the expensive part of a
-    cache write, made where the run was made rather than on the client).
+def execute(task: Callable[[], Any], version: str, packed: bool = False) -> tuple[Any, bytes | None]:
+    """Run one task as every worker does: its result and, with ``packed``, the cache entry's body
+    (:func:`validate.cache.pack`, the expensive part of a cache write, made where the run was made
+    rather than on the client). The result travels as itself: its numpy arrays pickle as buffers,
+    where its payload (lists of floats) cost the worker and the client a CPU second per 20 MB;
+    the client encodes it (:func:`validate.cache.encode`, cheap) and decodes that, as it would a
+    cached entry.
 
     ``version`` is the :func:`validate.cache.code_version` of the client that made the key: a
     worker with other model code raises :class:`CodeMismatch` instead of computing a result that
@@ -123,8 +126,8 @@ def execute(task: Callable[[], Any], version: str, packed: bool = False) -> tupl
         raise CodeMismatch(f"this worker runs gmmval {here}, the client {version}: install the client's code on "
                            "every worker (same commit, same working tree)")
     with threadpool_limits(1):
-        payload = encode(task())
-    return payload, (pack(payload) if packed else None)
+        result = task()
+    return result, (pack(encode(result)) if packed else None)
 
 
 class Executor:
@@ -274,8 +277,8 @@ class Executor:
                 if isinstance(outcome, Failed):
                     value = outcome
                 else:
-                    payload, body = outcome
-                    value = cache.put(job.key, payload, job.decode, body=body)
+                    result, body = outcome
+                    value = cache.put(job.key, encode(result), job.decode, body=body)
                 for i in todo[job.key.digest]:
                     out[i] = value
                 bar.set_postfix_str(job.label + (" FAILED" if isinstance(outcome, Failed) else ""), refresh=False)
