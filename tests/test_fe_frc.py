@@ -72,3 +72,11 @@ def test_bad_input_is_one_line(args, expected, capsys, tmp_path):
     code = main(["fe-frc", str(TBEAM), "--out", str(tmp_path), "--no-progress", *args])
     err = capsys.readouterr().err
     assert code == 2 and expected in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("args, expected", [
+    (["--order-modes", "20"], "--order-modes 20: expected an integer in 0..12"),
+    (["--force-omega", "-1"], "--force-omega -1.0: expected a positive frequency"),
+])
+def test_bad_order_study_input_is_one_line(args, expected, capsys, tmp_path):
+    test_bad_input_is_one_line(args, expected, capsys, tmp_path)

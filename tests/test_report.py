@@ -291,3 +291,29 @@ def test_summary_diff_finds_changed_numbers_and_skips_timing(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "metrics[0].value: 1.0 -> 1.000001" in out and "x.z: only in B" in out
     assert "wall_time_s" not in out
+
+
+def test_fe_frc_page_is_summarized_beside_the_response_curves(tmp_path, cache, report):
+    """A page of `gmmval fe-frc` beside the report: linked, its FE peak, jump verdict and ROM-order
+    errors in the report's frequency-response section, and a stale page (another case content) said."""
+    from validate.report import write_report
+
+    case = load_case(TBEAM)
+    page = tmp_path / "tbeam_chen2022_fe_frc"
+    page.mkdir()
+    (page / "index.html").write_text("<html></html>")
+    curve = {"fe": {"zone": None, "single_branch_tested_at": [31.9, 32.0], "undecided_at": [],
+                    "peak": {"omega": 32.0583, "amplitude": 0.1214567, "refinement_change": 0.00031}},
+             "rom": {"LAGRANGE": {"peak_amplitude": 0.12619}}}
+    orders = {"points": 40, "credible_points": 38, "credible_slope": 0.5,
+              "models": {"order 3": {"max_abs_err_credible": 0.0463}, "order 5": {"max_abs_err_credible": 0.00321},
+                         "exact": {"max_abs_err_credible": 0.00123}}}
+    for h, stale in ((case.hash(), False), ("another", True)):
+        (page / "summary.json").write_text(json.dumps({"case_hash": h, "curves": {"0.0008": curve},
+                                                       "rom_orders": orders}))
+        path, _ = write_report(case, get_profile("fast", CHEAP), tmp_path, Cache(cache), progress=False)
+        html = (path / "index.html").read_text()
+        assert 'href="../tbeam_chen2022_fe_frc/index.html"' in html
+        assert "121.457" in html and "32.0583" in html and "+0.031" in html and "126.190" in html
+        assert "order 5 0.321 %" in html and "exact 0.123 %" in html
+        assert ("written for other content of the case file" in html) == stale

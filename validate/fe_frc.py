@@ -44,7 +44,9 @@ class FrcSettings:
     (relative) are one run; element, t_max : FE element and simulated seconds per run at most
     (a run stops once settled to ``[fem] steady_tol``); peak_halfwidth, peak_points : the fine
     grid around the coarse top point; rom_points : HB sweep points of the ROM curves; modes : ROM
-    modes (None: ``[rom] modes``)."""
+    modes (None: ``[rom] modes``); force_omega, force_w0s : the FE force-response curve of the
+    ROM-order study (:mod:`validate.order_study`; None: no such curve), order_modes : the modes of its
+    ROMs (0: no study)."""
 
     w0s: tuple[float, ...] = (0.0008, 0.0012)
     omega_range: tuple[float, float] = (31.6, 32.6)
@@ -57,6 +59,9 @@ class FrcSettings:
     peak_points: int = 13
     rom_points: int = 201
     modes: int | None = None
+    force_omega: float | None = 32.05
+    force_w0s: tuple[float, ...] = (0.0001, 0.0002, 0.0003, 0.0004, 0.0005, 0.0006, 0.0008, 0.001, 0.0012)
+    order_modes: int = 8
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -212,6 +217,33 @@ def fe_frc(case: Case, settings: FrcSettings | None = None, *, runs=None, execut
     return out
 
 
+def rom_orders(case: Case, curves: list[FrcCurve], settings: FrcSettings, *, runs=None, executor=None,
+               progress: bool = True) -> dict | None:
+    """The ROM-order study (:func:`validate.order_study.order_study`) at every distinct settled FE
+    orbit of ``curves`` and along the FE force-response curve at ``settings.force_omega``; None
+    when ``settings.order_modes`` is 0. The force-response runs' outcomes are in
+    ``study["force_runs"]`` (unsettled and failed ones named)."""
+    from . import order_study as osd
+    from .executor import Failed
+    from .runs import Runs
+
+    if not settings.order_modes:
+        return None
+    runs = runs if runs is not None else Runs(case)
+    points, force = osd.frc_points(curves), []
+    if settings.force_omega is not None and settings.force_w0s:
+        pts, outcomes = osd.force_points(runs, settings.force_omega, settings.force_w0s, settings.t_max,
+                                         settings.element, executor)
+        points += pts
+        force = [{"w0": float(w), "ended": (f"failed: {o.error}" if isinstance(o, Failed) else o.ended),
+                  "amplitude": (None if isinstance(o, Failed) else float(o.amplitude)),
+                  "remaining": (None if isinstance(o, Failed) else float(o.info["steady"]["remaining"]))}
+                 for w, o in zip(settings.force_w0s, outcomes)]
+    study = dict(osd.order_study(runs, points, settings.order_modes, progress))
+    study["force_runs"] = force
+    return study
+
+
 def refined_mesh(case: Case, element: str) -> dict:
     """[fem] overrides of the refinement check: twice the elements per beam, half the step."""
     from fem.build import element_counts
@@ -266,7 +298,7 @@ def figure(curve: FrcCurve, path=None):
     return _save(fig, path)
 
 
-def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out) -> "Path":
+def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, orders: dict | None = None) -> "Path":
     """Write ``<out>/<case>_fe_frc/`` (index.html, figures/, tables/, summary.json) under a
     temporary name and swap it in, as the report does."""
     import json
@@ -297,13 +329,22 @@ def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out) -
             runs.to_csv(tmp / "tables" / f"fe_frc_runs_w0_{c.w0:g}.csv", index=False, float_format="%.8g")
         summ = {"case": case.name, "case_hash": case.hash(), "settings": settings.to_dict(),
                 "curves": summary(curves)}
+        if orders is not None:
+            from . import order_study as osd
+
+            osd.figure(orders, tmp / "figures" / "rom_orders.png")
+            import pandas as pd
+
+            pd.DataFrame(orders["rows"]).to_csv(tmp / "tables" / "rom_orders.csv", index=False, float_format="%.8g")
+            summ["rom_orders"] = {**orders["summary"], "force_runs": orders["force_runs"]}
         (tmp / "summary.json").write_text(json.dumps(summ, indent=1, default=_plain) + "\n")
         env = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"),
                                  autoescape=jinja2.select_autoescape(["html", "j2"]))
         env.filters["fmt"] = _fmt
         html = env.get_template("fe_frc.html.j2").render(case=case, settings=settings, curves=curves,
                                                          case_file=f"cases/{Path(case.path).name}",
-                                                         models=list(curves[0].rom) if curves else [])
+                                                         models=list(curves[0].rom) if curves else [],
+                                                         orders=orders)
         (tmp / "index.html").write_text(html)
         os.chmod(tmp, 0o755)
         replace_dir(tmp, final)

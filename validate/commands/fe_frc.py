@@ -12,7 +12,10 @@ def register(sub) -> None:
                        description="At each w0, FE steady states (corotational elements by default) at --points "
                                    "Omegas over --omega-range, each started from every stable orbit of LAGRANGE, "
                                    "CNDM and INDM there and run until settled (at most --t-max simulated s), a "
-                                   "fine grid around the peak and a mesh/step refinement there; writes "
+                                   "fine grid around the peak and a mesh/step refinement there; then the ROM-order "
+                                   "study: the order-3, order-5 and exact-kinematics Lagrangian ROMs (--order-modes "
+                                   "modes) against every settled FE orbit and an FE force-response curve at "
+                                   "--force-omega, their errors against the largest beam slope; writes "
                                    "OUT/<case>_fe_frc/ (index.html, figures, tables, summary.json).")
     add_case_arguments(p)
     p.add_argument("--w0", default="0.0008,0.0012", metavar="A1,A2,...",
@@ -24,6 +27,10 @@ def register(sub) -> None:
                    help="simulated seconds per FE run at most (default 400; a run stops once settled)")
     p.add_argument("--element", default="corotational", choices=("corotational", "ancf", "beam2d"),
                    help="FE element (default corotational, the fast formulation)")
+    p.add_argument("--order-modes", type=int, default=8, metavar="N",
+                   help="modes of the ROM-order study's ROMs (default 8; 0: no ROM-order study)")
+    p.add_argument("--force-omega", type=float, default=32.05, metavar="OMEGA",
+                   help="Omega of the study's FE force-response curve, rad/s (default 32.05, the peak at 0.8 mm)")
     p.add_argument("--out", default="reports", metavar="DIR", help="directory that receives <case>_fe_frc/")
     p.add_argument("--cache", metavar="DIR", help="cache directory (default $GMMVAL_CACHE or .gmmval-cache)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -35,7 +42,7 @@ def run(args) -> int:
     from ..cache import Cache
     from ..case import W0_RANGE, fe_run_problem, load_case
     from ..cli import UserError, check_range, make_executor
-    from ..fe_frc import FrcSettings, fe_frc, write_page
+    from ..fe_frc import FrcSettings, fe_frc, rom_orders, write_page
     from ..runs import Runs
 
     case = load_case(args.case, args.overrides)
@@ -60,12 +67,21 @@ def run(args) -> int:
         problem = fe_run_problem(case.fem, om, args.t_max, "--t-max", "Omega", require_window=True)
         if problem:
             raise UserError(problem)
+    if not 0 <= args.order_modes <= 12:
+        raise UserError(f"--order-modes {args.order_modes}: expected an integer in 0..12 (0: no ROM-order study)")
+    if not (math.isfinite(args.force_omega) and args.force_omega > 0):
+        raise UserError(f"--force-omega {args.force_omega}: expected a positive frequency in rad/s")
+    problem = fe_run_problem(case.fem, args.force_omega, args.t_max, "--t-max", "Omega", require_window=True)
+    if problem:
+        raise UserError(problem)
     settings = FrcSettings(w0s=w0s, omega_range=(lo, hi), points=args.points, t_max=args.t_max,
-                           element=args.element)
+                           element=args.element, force_omega=args.force_omega, order_modes=args.order_modes)
     cache = Cache(args.cache)
     with make_executor(args) as executor:
-        curves = fe_frc(case, settings, runs=Runs(case, cache), executor=executor, progress=not args.no_progress)
-    path = write_page(case, settings, curves, args.out)
+        runs = Runs(case, cache)
+        curves = fe_frc(case, settings, runs=runs, executor=executor, progress=not args.no_progress)
+        orders = rom_orders(case, curves, settings, runs=runs, executor=executor, progress=not args.no_progress)
+    path = write_page(case, settings, curves, args.out, orders)
     print(f"{case.name}: FE frequency response written to {path / 'index.html'}")
     for c in curves:
         z, pk = c.fe.get("zone"), c.fe["peak"]
@@ -75,4 +91,24 @@ def run(args) -> int:
         peak = (f"FE peak {1e3 * pk['amplitude']:.3f} mm at {pk['omega']:g} rad/s" if pk["omega"] is not None
                 else "no settled FE point")
         print(f"  w0 = {c.w0:g} m: {zone}; {peak}")
+    if orders is not None:
+        _print_orders(orders["summary"])
     return 0
+
+
+def _print_orders(sm: dict) -> None:
+    """The ROM-order study's summary, a line per ROM."""
+    def pct(x):
+        return f"{100 * x:.3f} %" if x is not None else "none"
+
+    if not sm["points"]:
+        print("  ROM order against the FE: no settled FE orbit")
+        return
+    print(f"  ROM order against the FE at {sm['points']} settled FE orbits (largest slope {sm['max_slope']:.3f} rad; "
+          f"{sm['credible_points']} up to {sm['credible_slope']:g} rad):")
+    for o, r in sm["models"].items():
+        k = r["exponent_force"]
+        print(f"    {o:<8} max |A/A_FE - 1| {pct(r['max_abs_err'])} (slopes <= {sm['credible_slope']:g} rad: "
+              f"{pct(r['max_abs_err_credible'])}), within {100 * sm['target']:g} % at {r['within_target']}/"
+              f"{sm['credible_points']}; error exponent along the force response "
+              + (f"{k:.2f}" if k is not None else "not fitted"))

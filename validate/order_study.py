@@ -1,0 +1,230 @@
+"""The ROM's kinematic order against the FE along the response curves: where the cubic model stops
+being right, and whether order 5 or the exact kinematics stay right (issue 16, item 4).
+
+The judge is the FE: every distinct settled orbit of the FE frequency-response curves
+(:mod:`validate.fe_frc`, each w0) and a force-response curve at the resonance peak (FE runs at one
+Omega over a list of w0, started on the LAGRANGE orbit, each until settled). Beside each FE
+orbit, three Lagrangian ROMs of the same modes (``modes``, 8 by default: the peak amplitude moves by
+0.06 % from 6 to 8 modes) are solved by harmonic balance at the same (Omega, w0):
+
+- ``order 3``: the cubic model (:func:`gmm.lagrange.lagrange_rom`, ``order=3``, the paper's regime);
+- ``order 5``: the energies one order further, quintic forces (``order=5``);
+- ``exact``: the exact inextensible kinematics (:func:`gmm.kinematic.kinematic_rom`), the energies by
+  quadrature of the reconstructed fields at every AFT time, no truncation in the slopes.
+
+The order-3 and order-5 curves are traced through the FE Omegas by continuation
+(:func:`gmm.hb_continuation.trace`), so inside a hysteresis zone every orbit is there; at each FE
+orbit the stable ROM orbit of nearest amplitude is taken (the FE's own branch). The exact model,
+whose Hill stability gmm does not evaluate, is solved by Newton from that order-5 orbit. The error
+of each is e = A_ROM / A_FE - 1, plotted against the largest beam slope of the exact orbit (the
+expansion variable of the truncation: the dropped terms of order 3 are slope^4 relative to the
+linear ones, those of order 5 slope^6, ``tests/test_rom_order5.py``).
+
+What is left when the kinematics are exact is the FE's own difference from the ROM: its finite
+axial stiffness (the ROM is inextensible), its mesh and step, the ROM's mode truncation, and the FE
+run's settling (each point's ``remaining``).
+"""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+#: the three ROMs, in the order of the tables, and their colours in the figure
+ORDERS = ("order 3", "order 5", "exact")
+COLORS = {"order 3": "tab:red", "order 5": "tab:blue", "exact": "black"}
+#: the issue's bar for "right at the peak": |e| within this, up to slopes of CREDIBLE_SLOPE
+TARGET = 0.003
+CREDIBLE_SLOPE = 0.5
+#: slopes over which the error's exponent is fitted along the force-response curve: below, the
+#: FE's own floor (~1e-4) hides the truncation error of order 3; above, the next terms bend it
+FIT_SLOPES = (0.1, 0.5)
+
+
+@dataclass(frozen=True)
+class FeOrbit:
+    """One settled FE orbit: its curve ("FRC w0=..." or "force Omega=..."), (omega, w0), amplitude
+    and settling estimate (the FE run's ``remaining``)."""
+
+    curve: str
+    omega: float
+    w0: float
+    amplitude: float
+    remaining: float
+
+
+def frc_points(curves) -> list[FeOrbit]:
+    """The distinct settled FE orbits of :func:`validate.fe_frc.fe_frc` curves (per Omega the
+    orbits of :func:`validate.fe_frc.distinct_orbits`, each with the largest ``remaining`` of the
+    runs that ended on it)."""
+    out = []
+    for c in curves:
+        ok = c.runs[c.runs["ended"] == "converged"]
+        for o in c.orbits:
+            g = ok[np.isclose(ok["omega"].to_numpy(float), o["omega"])]
+            for a in o["orbits"]:
+                near = g[np.abs(g["fe_amplitude"].to_numpy(float) / a - 1) <= 0.01]
+                rem = float(near["remaining"].max()) if len(near) else float("nan")
+                out.append(FeOrbit(f"FRC w0={c.w0:g}", float(o["omega"]), float(c.w0), float(a), rem))
+    return out
+
+
+def force_points(runs, omega: float, w0s, t_max: float, element: str, executor=None) -> tuple[list[FeOrbit], list]:
+    """The FE force-response curve at ``omega``: one run per w0 from the LAGRANGE orbit there,
+    through the run layer's cache and the executor, each until settled (at most ``t_max`` s).
+    Returns the settled points and the runs' outcomes (a :class:`validate.executor.Failed` or an
+    unsettled run is left out of the points, and listed by :func:`unsettled`)."""
+    from .executor import Executor, Failed
+    from .runs import rom_start
+
+    jobs = []
+    for w0 in w0s:
+        _, orbit = rom_start(runs.case, "LAGRANGE", omega, w0)
+        jobs.append(runs.fe_job(omega, w0, orbit, t_max, overrides={"element": element}))
+    outcomes = (executor or Executor(progress=False)).run(runs.cache, jobs, desc=f"FE force response at Omega={omega:g}")
+    pts = []
+    for w0, r in zip(w0s, outcomes):
+        if isinstance(r, Failed) or r.ended != "converged":
+            continue
+        rem = float(r.info["steady"]["remaining"])
+        pts.append(FeOrbit(f"force Omega={omega:g}", float(omega), float(w0), float(r.amplitude), rem))
+    return pts, outcomes
+
+
+def _nearest(sols, amplitude: float):
+    """The stable solution of nearest amplitude (any, if none is stable)."""
+    stable = [s for s in sols if s.point.stable] or list(sols)
+    return min(stable, key=lambda s: abs(s.amplitude - amplitude)) if stable else None
+
+
+def rom_errors(case, points: list[FeOrbit], modes: int = 8, progress: bool = True) -> list[dict]:
+    """Each ROM's orbit beside each FE point (see the module docstring): one row per point with
+    the three amplitudes, errors and the exact orbit's largest slope."""
+    from tqdm.auto import tqdm
+
+    from gmm import hb
+    from gmm import hb_continuation as hc
+    from gmm.kinematic import kinematic_rom
+    from gmm.lagrange import lagrange_rom
+    from gmm.modes import modes_from_case
+
+    m = modes_from_case(case, modes)
+    poly = {"order 3": lagrange_rom(m, case, order=3), "order 5": lagrange_rom(m, case, order=5)}
+    exact = kinematic_rom(m, case)
+    rows = []
+    groups: dict[tuple[str, str, float], list[FeOrbit]] = {}
+    for p in points:
+        # a frequency response is traced in Omega at its w0, a force response in w0 at its Omega
+        key = ("omega", p.curve, p.w0) if p.curve.startswith("FRC") else ("w0", p.curve, p.omega)
+        groups.setdefault(key, []).append(p)
+    bar = tqdm(total=len(points), desc="ROM orders at the FE points", unit="point", disable=not progress,
+               leave=False)
+    for (parameter, _, fixed), pts in groups.items():
+        values = sorted({p.omega if parameter == "omega" else p.w0 for p in pts})
+        span = values[-1] - values[0] if len(values) > 1 else 0.1 * values[0]
+        lo = values[0] - 0.05 * span if parameter == "omega" else 0.5 * values[0]
+        hi = values[-1] + 0.05 * span
+        curves = {o: hc.trace(r, parameter, fixed, lo, hi, grid=np.asarray(values)) for o, r in poly.items()}
+        for p in pts:
+            v = p.omega if parameter == "omega" else p.w0
+            row = {"curve": p.curve, "omega": p.omega, "w0": p.w0, "fe_amplitude": p.amplitude,
+                   "fe_remaining": p.remaining}
+            c5 = None
+            for o, r in poly.items():
+                s = _nearest(hc.solutions_at(r, curves[o], v), p.amplitude)
+                row[f"{o}_amplitude"] = s.amplitude if s else float("nan")
+                row[f"{o}_stable"] = bool(s.point.stable) if s else False
+                if o == "order 5" and s is not None:
+                    c5 = s.point.c
+            x = hb.solve(exact, p.omega, p.w0, c0=c5, settings=hb.HbSettings(harmonics=(len(c5) - 1) // 2),
+                         with_stability=False) if c5 is not None else None
+            ok = x is not None and x.converged
+            row["exact_amplitude"] = hb.tip_amplitude(exact, x.c)[0] if ok else float("nan")
+            row["slope"] = hb.max_slope(exact, x.c) if ok else float("nan")
+            for o in ORDERS:
+                row[f"{o}_err"] = row[f"{o}_amplitude"] / p.amplitude - 1
+            rows.append(row)
+            bar.update()
+    bar.close()
+    return rows
+
+
+def fit_exponent(slopes, errs, window=FIT_SLOPES) -> float | None:
+    """The exponent k of |e| ~ slope^k by least squares in log-log over the points with slopes
+    in ``window`` (None with fewer than 3)."""
+    s, e = np.asarray(slopes, float), np.abs(np.asarray(errs, float))
+    use = (s >= window[0]) & (s <= window[1]) & (e > 0) & np.isfinite(e)
+    if use.sum() < 3:
+        return None
+    return float(np.polyfit(np.log(s[use]), np.log(e[use]), 1)[0])
+
+
+def summarize(rows: list[dict]) -> dict:
+    """Per ROM: the largest |e| over all points and over those with slope <= CREDIBLE_SLOPE, how
+    many of those lie within TARGET, and the fitted exponents along the force-response curve."""
+    out = {"points": len(rows), "target": TARGET, "credible_slope": CREDIBLE_SLOPE, "fit_slopes": list(FIT_SLOPES),
+           "models": {}}
+    slope = np.array([r["slope"] for r in rows], float)
+    credible = slope <= CREDIBLE_SLOPE
+    force = np.array([r["curve"].startswith("force") for r in rows])
+    out["max_slope"] = float(np.nanmax(slope)) if len(rows) else None
+    out["credible_points"] = int(credible.sum())
+    for o in ORDERS:
+        e = np.array([r[f"{o}_err"] for r in rows], float)
+        within = np.abs(e[credible]) <= TARGET
+        k = int(np.nanargmax(np.abs(e))) if len(rows) else None
+        out["models"][o] = {
+            "max_abs_err": float(np.nanmax(np.abs(e))) if len(rows) else None,
+            "max_abs_err_credible": float(np.nanmax(np.abs(e[credible]))) if credible.any() else None,
+            "worst": ({"curve": rows[k]["curve"], "omega": rows[k]["omega"], "w0": rows[k]["w0"],
+                       "err": float(e[k]), "slope": float(slope[k])} if k is not None else None),
+            "within_target": int(within.sum()),
+            "exponent_force": fit_exponent(slope[force], e[force])}
+    return out
+
+
+def code_digest() -> str:
+    """Digest of this module's source: the study's cache key (it composes gmm's numerics)."""
+    return hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:12]
+
+
+def order_study(runs, points: list[FeOrbit], modes: int = 8, progress: bool = True) -> dict:
+    """:func:`rom_errors` and :func:`summarize` for ``points``, cached as a study of the run layer
+    (keyed by the points themselves: new FE numbers, new study)."""
+    params = {"modes": modes, "points": [p.__dict__ for p in points]}
+
+    def compute():
+        rows = rom_errors(runs.case, points, modes, progress)
+        return {"rows": rows, "summary": summarize(rows)}
+
+    return runs.study("rom_orders", params, compute, code_digest())
+
+
+def figure(study: dict, path=None):
+    """|e| of each ROM against the largest slope, log-log, markers by curve; the TARGET band."""
+    from .figures import _fig, _legend, _save
+
+    fig, ax = _fig(h=4.4)
+    rows = study["rows"]
+    marks = {}
+    for r in rows:
+        marks.setdefault(r["curve"], "osD^v"[len(marks) % 5])
+    for o in ORDERS:
+        for curve, mk in marks.items():
+            g = [r for r in rows if r["curve"] == curve and np.isfinite(r[f"{o}_err"]) and r[f"{o}_err"] != 0]
+            if not g:
+                continue
+            s = np.array([r["slope"] for r in g])
+            e = np.abs(np.array([r[f"{o}_err"] for r in g]))
+            ax.loglog(s, 100 * e, mk, color=COLORS[o], mfc=COLORS[o] if curve.startswith("force") else "none",
+                      ms=5, label=f"{o}, {curve}")
+    ax.axhline(100 * TARGET, color="0.4", ls=":", lw=1, label=f"{100 * TARGET:g} %")
+    ax.axvline(CREDIBLE_SLOPE, color="0.7", ls="--", lw=0.8)
+    ax.set_xlabel("largest beam slope of the orbit (rad)")
+    ax.set_ylabel("|A_ROM / A_FE − 1| (%)")
+    ax.grid(alpha=0.3, which="both")
+    _legend(fig, 3)
+    ax.set_title("ROM kinematic order against the FE: error vs slope", fontsize=10)
+    return _save(fig, path)
