@@ -320,3 +320,24 @@ def test_scheduler_from_environment(monkeypatch):
     assert Executor.from_options(workers=2).scheduler is None          # --workers wins over the environment
     monkeypatch.delenv("GMMVAL_SCHEDULER")
     assert not Executor.from_options().distributed
+
+
+def test_studies_on_the_cluster_are_the_serial_studies(cluster, tmp_path, capsys):
+    """`gmmval study --workers N`: the studies are computed together on the cluster and filed under the
+    keys a serial run uses -- the same numbers, read back without computing anything."""
+    import json
+
+    from validate.case import load_case
+    from validate.runs import Runs
+    from validate.studies import run_and_print, run_study
+
+    case = load_case(TBEAM)
+    names = ("residuals", "scaling")
+    serial = {n: run_study(case, n, runs=Runs(case, Cache(tmp_path / "serial"))) for n in names}
+    ex = _workers(cluster, 2)
+    assert run_and_print(case, names, runs=Runs(case, Cache(tmp_path / "cluster")), progress=False, executor=ex) == 0
+    again = Cache(tmp_path / "cluster")
+    read = {n: run_study(case, n, runs=Runs(case, again)) for n in names}
+    assert again.stats.computed == 0 and again.stats.hits == len(names)
+    assert json.dumps(read, sort_keys=True) == json.dumps(serial, sort_keys=True)
+    assert "A/A_linear" in capsys.readouterr().out        # the scaling study printed

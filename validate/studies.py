@@ -13,6 +13,7 @@ studies' parameters live here.
 from __future__ import annotations
 
 import hashlib
+from dataclasses import dataclass
 import json
 from pathlib import Path
 
@@ -366,6 +367,28 @@ def _compute(case, name: str, progress: bool):
     raise ValueError(f"study {name!r}; expected one of {STUDIES}")
 
 
+@dataclass(frozen=True)
+class StudyTask:
+    """One study as an executor task (:class:`validate.executor.Job`): plain data, so any worker can
+    run it; returns the run layer's payload of :meth:`validate.runs.Runs.study`."""
+
+    case: object
+    name: str
+
+    def __call__(self):
+        from .runs import _Payload       # the payload Runs.study stores: the same entry either way
+
+        return _Payload(_compute(self.case, self.name, False))
+
+
+def study_job(runs, name: str):
+    """The study ``name`` as a job under the key :meth:`validate.runs.Runs.study` files it under."""
+    if name not in STUDIES:
+        raise ValueError(f"study {name!r}; expected one of {STUDIES}")
+    return runs.job("study", name, {"params": {}, "code": code_digest()}, StudyTask(runs.case, name),
+                    lambda d: d, f"study {name}")
+
+
 def run_study(case, name: str, *, runs=None, progress: bool = True) -> dict:
     """One study's results (JSON-like), through the run layer (``runs``: a
     :class:`validate.runs.Runs`; without one, computed and not stored)."""
@@ -456,11 +479,15 @@ def print_study(name: str, r: dict, out=print) -> None:
                     f"{e['character']} high {_fmt(e['high'])} low {_fmt(e['low'])}")
 
 
-def run_and_print(case, names, json_path=None, runs=None, progress: bool = True) -> int:
+def run_and_print(case, names, json_path=None, runs=None, progress: bool = True, executor=None) -> int:
+    """Run and print the studies ``names``; with a distributed ``executor`` they are computed
+    together on it first (each study is independent of the others), then read back in order."""
     import os
 
     from .runs import _jsonable
 
+    if runs is not None and executor is not None and executor.distributed:
+        runs.prefetch([study_job(runs, n) for n in names], executor, desc="studies")
     res = {}
     for name in names:
         res[name] = run_study(case, name, runs=runs, progress=progress)

@@ -27,6 +27,9 @@ def register(sub) -> None:
                    help="cache directory (default $GMMVAL_CACHE or .gmmval-cache/ in the working directory)")
     p.add_argument("--no-cache", action="store_true", help="compute everything; read and write no cache")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    from ..cli import add_executor_arguments
+
+    add_executor_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -43,5 +46,13 @@ def run(args) -> int:
                         "base excitation), not this one")
     if args.json and not args.json.endswith(".json"):
         raise UserError(f"--json {args.json}: expected a file name ending in .json")
+    from ..cli import make_executor
+
+    executor = make_executor(args)
+    if executor.distributed and args.no_cache:
+        raise UserError("--no-cache with --workers/--scheduler: expected one of them (the workers' results reach "
+                        "the studies through the cache)")
     runs = Runs(case, Cache(args.cache)) if not args.no_cache else None
-    return run_and_print(case, args.only or list(STUDIES), args.json, runs, progress=not args.no_progress)
+    with executor:
+        return run_and_print(case, args.only or list(STUDIES), args.json, runs, progress=not args.no_progress,
+                             executor=executor)
