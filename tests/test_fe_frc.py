@@ -80,3 +80,15 @@ def test_bad_input_is_one_line(args, expected, capsys, tmp_path):
 ])
 def test_bad_order_study_input_is_one_line(args, expected, capsys, tmp_path):
     test_bad_input_is_one_line(args, expected, capsys, tmp_path)
+
+
+def test_a_bent_top_names_its_steep_side():
+    from validate.fe_frc import steep_side
+
+    bent = peak_estimate(frame([(32.0, "L", 0.1, 0.100, True), (32.01, "L", 0.1, 0.101, True),
+                                (32.02, "L", 0.1, 0.08, True)]))
+    assert steep_side(bent) == 32.02
+    smooth = peak_estimate(frame([(o, "L", 0.1, 0.1 - 0.4 * (o - 32.03) ** 2, True) for o in np.linspace(31.9, 32.2, 7)]))
+    assert steep_side(smooth) is None
+    edge = peak_estimate(frame([(32.0, "L", 0.1, 0.09, True), (32.01, "L", 0.1, 0.101, True)]))
+    assert steep_side(edge) is None                          # the top at the grid's end: no neighbours

@@ -14,7 +14,9 @@ what the FE says:
   frequencies bracketed by the grid; or the demonstration that there is none (every Omega where
   the starts lie apart ends on one orbit);
 - its peak: the largest settled amplitude, located on a fine grid around the coarse grid's top
-  point, with a parabola through the three highest points, and the same run with twice the
+  point (and, where that top is bent -- one neighbour far below it, the response nearly folding --
+  a finer grid between the top and that steep neighbour), with a parabola through the three
+  highest points where the top is smooth, and the same run with twice the
   elements and half the step (the FE's own discretization error there);
 - beside it each ROM's response curve by harmonic balance: folds, hysteresis width, peak.
 
@@ -43,7 +45,9 @@ class FrcSettings:
     starts : ROMs whose stable orbits start FE runs; same_start : starts closer than this
     (relative) are one run; element, t_max : FE element and simulated seconds per run at most
     (a run stops once settled to ``[fem] steady_tol``); peak_halfwidth, peak_points : the fine
-    grid around the coarse top point; rom_points : HB sweep points of the ROM curves; modes : ROM
+    grid around the coarse top point; steep_points : where the fine grid's top is bent (a neighbour
+    more than :data:`SMOOTH_TOP` below it), this many more Omegas between the top and that steep
+    neighbour; rom_points : HB sweep points of the ROM curves; modes : ROM
     modes (None: ``[rom] modes``); force_omega, force_w0s : the FE force-response curve of the
     ROM-order study (:mod:`validate.order_study`; None: no such curve), order_modes : the modes of its
     ROMs (0: no study)."""
@@ -57,6 +61,7 @@ class FrcSettings:
     t_max: float = 400.0
     peak_halfwidth: float = 0.03
     peak_points: int = 13
+    steep_points: int = 6
     rom_points: int = 201
     modes: int | None = None
     force_omega: float | None = 32.05
@@ -153,6 +158,15 @@ def peak_estimate(runs) -> dict:
     return out
 
 
+def steep_side(peak: dict) -> float | None:
+    """The grid neighbour of a bent top on its steep side (the one more than :data:`SMOOTH_TOP`
+    below the top; the steeper if both are), or None for a smooth top or a top at the grid's end."""
+    drops = peak.get("neighbour_drops")
+    if not drops or max(drops) <= SMOOTH_TOP:
+        return None
+    return float(peak["neighbours"][int(np.argmax(drops))])
+
+
 def rom_curves(runs_layer, case: Case, w0: float, settings: FrcSettings) -> tuple[dict, dict]:
     """Each ROM's HB response curve over the range: folds, hysteresis zone and width, peak on its
     stable branches; and the SweepResults (for the overlay)."""
@@ -202,6 +216,18 @@ def fe_frc(case: Case, settings: FrcSettings | None = None, *, runs=None, execut
         all_runs = pd.concat(frames, ignore_index=True)
         all_roms = pd.concat(rom_frames, ignore_index=True)
         peak = peak_estimate(all_runs)
+        steep = steep_side(peak)
+        if steep is not None and settings.steep_points:
+            # a bent top: the peak lies between the top sample and its steep neighbour, where the
+            # fine grid has no point; fill that interval
+            taken = all_runs["omega"].to_numpy(float)
+            more = np.round(np.linspace(peak["omega"], steep, settings.steep_points + 2)[1:-1], 6)
+            more = [om for om in more if not np.any(np.isclose(om, taken))]
+            if more:
+                s_runs, s_roms = fe_sweep(case, w0, more, (peak["start"],), **kw)
+                all_runs = pd.concat([all_runs, s_runs], ignore_index=True)
+                all_roms = pd.concat([all_roms, s_roms], ignore_index=True)
+                peak = peak_estimate(all_runs)
         if peak["omega"] is not None:
             fine_mesh = {**over, **refined_mesh(case, settings.element)}
             r_runs, _ = fe_sweep(case, w0, [peak["omega"]], (peak["start"],), **{**kw, "fem_overrides": fine_mesh})
