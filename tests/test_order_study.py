@@ -60,3 +60,16 @@ def test_rom_side_linear_limit_and_the_peak(tbeam_case):
     assert 0.35 < top["slope"] < 0.45
     assert top["order 3_err"] > 0.03 and abs(top["order 5_err"]) < 0.1 * top["order 3_err"]
     assert top["order 3_stable"] and top["order 5_stable"]
+
+
+def test_frequency_error_uses_the_fe_curves_local_slope():
+    """On a straight FE curve A = 10 (Omega - 32) (m per rad/s) a ROM 1 mm high at Omega = 32.01 passes
+    the FE amplitude 1e-4 rad/s earlier: -(1e-3) / 10 / 32.01."""
+    rows = [{"curve": "FRC w0=0.0008", "omega": om, "w0": 0.0008, "fe_amplitude": 10 * (om - 32.0),
+             **{f"{o}_amplitude": 10 * (om - 32.0) + (1e-3 if om == 32.01 else 0.0) for o in osd.ORDERS}}
+            for om in (32.005, 32.01, 32.015)]
+    osd.frequency_errors(rows)
+    mid = rows[1]
+    assert mid["fe_slope"] == pytest.approx(10.0)
+    assert mid["exact_freq_err"] == pytest.approx(-1e-3 / 10 / 32.01)
+    assert rows[0]["order 3_freq_err"] == 0.0

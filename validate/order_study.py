@@ -41,6 +41,10 @@ CREDIBLE_SLOPE = 0.5
 #: slopes over which the error's exponent is fitted along the force-response curve: below, the
 #: FE's own floor (~1e-4) hides the truncation error of order 3; above, the next terms bend it
 FIT_SLOPES = (0.1, 0.5)
+#: harmonics of every HB orbit of the study, fixed: the energy test chooses 10 at the T-beam's peak
+#: (8 modes, slope 0.41 rad: the two highest carry < 1e-7 of the energy), so 12 resolves every
+#: point alike, and a fixed count keeps the traces on one basis
+H_FIXED = 12
 
 
 @dataclass(frozen=True)
@@ -110,6 +114,7 @@ def rom_errors(case, points: list[FeOrbit], modes: int = 8, progress: bool = Tru
     from gmm.lagrange import lagrange_rom
     from gmm.modes import modes_from_case
 
+    hbs = hb.HbSettings(harmonics=H_FIXED)
     m = modes_from_case(case, modes)
     poly = {"order 3": lagrange_rom(m, case, order=3), "order 5": lagrange_rom(m, case, order=5)}
     exact = kinematic_rom(m, case)
@@ -126,20 +131,19 @@ def rom_errors(case, points: list[FeOrbit], modes: int = 8, progress: bool = Tru
         span = values[-1] - values[0] if len(values) > 1 else 0.1 * values[0]
         lo = values[0] - 0.05 * span if parameter == "omega" else 0.5 * values[0]
         hi = values[-1] + 0.05 * span
-        curves = {o: hc.trace(r, parameter, fixed, lo, hi, grid=np.asarray(values)) for o, r in poly.items()}
+        curves = {o: hc.trace(r, parameter, fixed, lo, hi, grid=np.asarray(values), settings=hbs) for o, r in poly.items()}
         for p in pts:
             v = p.omega if parameter == "omega" else p.w0
             row = {"curve": p.curve, "omega": p.omega, "w0": p.w0, "fe_amplitude": p.amplitude,
                    "fe_remaining": p.remaining}
             c5 = None
             for o, r in poly.items():
-                s = _nearest(hc.solutions_at(r, curves[o], v), p.amplitude)
+                s = _nearest(hc.solutions_at(r, curves[o], v, hbs), p.amplitude)
                 row[f"{o}_amplitude"] = s.amplitude if s else float("nan")
                 row[f"{o}_stable"] = bool(s.point.stable) if s else False
                 if o == "order 5" and s is not None:
                     c5 = s.point.c
-            x = hb.solve(exact, p.omega, p.w0, c0=c5, settings=hb.HbSettings(harmonics=(len(c5) - 1) // 2),
-                         with_stability=False) if c5 is not None else None
+            x = hb.solve(exact, p.omega, p.w0, c0=c5, settings=hbs, with_stability=False) if c5 is not None else None
             ok = x is not None and x.converged
             row["exact_amplitude"] = hb.tip_amplitude(exact, x.c)[0] if ok else float("nan")
             row["slope"] = hb.max_slope(exact, x.c) if ok else float("nan")
@@ -159,6 +163,34 @@ def fit_exponent(slopes, errs, window=FIT_SLOPES) -> float | None:
     if use.sum() < 3:
         return None
     return float(np.polyfit(np.log(s[use]), np.log(e[use]), 1)[0])
+
+
+def frequency_errors(rows: list[dict]) -> None:
+    """Add to each frequency-response row the FE curve's local slope dA/dOmega (central difference
+    through the neighbouring Omegas' FE orbits nearest in amplitude: the same branch) and, per ROM,
+    the equivalent frequency error -(A_ROM - A_FE) / (dA/dOmega) / Omega: how far along Omega the
+    ROM's curve passes the FE amplitude. On the steep side of a bent peak a shift of the curve by
+    1e-5 in frequency is several per cent in amplitude; there the frequency error is the measure."""
+    by_curve: dict[str, list[dict]] = {}
+    for r in rows:
+        if r["curve"].startswith("FRC"):
+            by_curve.setdefault(r["curve"], []).append(r)
+    for rs in by_curve.values():
+        oms = sorted({r["omega"] for r in rs})
+        for r in rs:
+            k = oms.index(r["omega"])
+            nb = []
+            for j in (k - 1, k + 1):
+                if 0 <= j < len(oms):
+                    cand = [x for x in rs if x["omega"] == oms[j]]
+                    nb.append(min(cand, key=lambda x: abs(x["fe_amplitude"] - r["fe_amplitude"])))
+            pts = sorted(nb + [r], key=lambda x: x["omega"])
+            a, b = pts[0], pts[-1]
+            slope = (b["fe_amplitude"] - a["fe_amplitude"]) / (b["omega"] - a["omega"]) if b is not a else float("nan")
+            r["fe_slope"] = slope
+            for o in ORDERS:
+                d = r[f"{o}_amplitude"] - r["fe_amplitude"]
+                r[f"{o}_freq_err"] = -d / slope / r["omega"] if slope else float("nan")
 
 
 def summarize(rows: list[dict]) -> dict:
@@ -182,6 +214,12 @@ def summarize(rows: list[dict]) -> dict:
                        "err": float(e[k]), "slope": float(slope[k])} if k is not None else None),
             "within_target": int(within.sum()),
             "exponent_force": fit_exponent(slope[force], e[force])}
+        # the credible points outside the amplitude target: how far in frequency (steep sides)
+        fe = np.array([r.get(f"{o}_freq_err", np.nan) for r in rows], float)
+        out_ = credible & (np.abs(e) > TARGET)
+        out["models"][o]["outside_target"] = int(out_.sum())
+        out["models"][o]["outside_max_abs_freq_err"] = (float(np.nanmax(np.abs(fe[out_])))
+                                                        if out_.any() and np.isfinite(fe[out_]).any() else None)
     return out
 
 
@@ -197,6 +235,7 @@ def order_study(runs, points: list[FeOrbit], modes: int = 8, progress: bool = Tr
 
     def compute():
         rows = rom_errors(runs.case, points, modes, progress)
+        frequency_errors(rows)
         return {"rows": rows, "summary": summarize(rows)}
 
     return runs.study("rom_orders", params, compute, code_digest())
