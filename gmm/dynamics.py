@@ -79,13 +79,19 @@ def integrate(rom: PolyRom, omega: float, w0: float, y0, t0: float, periods: int
     Phi : ndarray (2n, 2n)
         d y_end / d y0 (``variational=True``; identity otherwise).
     """
-    crom = compiled(rom)
     T = 2 * np.pi / omega
     h = T / steps
     N = periods * steps
     out = np.empty((N + 1 if store else 1, 2 * rom.n))
-    y_end, Phi = integrate_rk4(np.ascontiguousarray(y0, float), float(t0), h, N, float(w0), float(omega),
-                               bool(variational), out, *crom.args())
+    from .kinematic import KinematicRom, integrate_rk4 as kinematic_rk4
+
+    if isinstance(rom, KinematicRom):
+        # a non-polynomial model: the same RK4 in numpy, no compiled kernel
+        y_end, Phi = kinematic_rk4(rom, y0, float(t0), h, N, float(w0), float(omega), bool(variational), out)
+    else:
+        crom = compiled(rom)
+        y_end, Phi = integrate_rk4(np.ascontiguousarray(y0, float), float(t0), h, N, float(w0), float(omega),
+                                   bool(variational), out, *crom.args())
     if not store:
         return None, None, y_end, Phi
     return t0 + h * np.arange(N + 1), out, y_end, Phi

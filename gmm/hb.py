@@ -883,7 +883,9 @@ def monodromy(rom: PolyRom, point: "HbPoint", ev: Evaluation | None = None, step
         E, E1, E2, _, _ = basis(H, N)
         om = point.omega
         tau = 2 * np.pi * np.arange(N) / N
-        _, Kt, Ct, Mt = time_terms(tensors(rom), E @ point.c, om * (E1 @ point.c), om**2 * (E2 @ point.c),
+        # a model with its own time_terms (gmm.kinematic) evaluates them; the polynomial ROMs by tensors
+        tz = rom if hasattr(rom, "time_terms") else tensors(rom)
+        _, Kt, Ct, Mt = time_terms(tz, E @ point.c, om * (E1 @ point.c), om**2 * (E2 @ point.c),
                                    -point.w0 * om**2 * np.cos(tau))
     G = _stage_interpolation(H, steps, rom.order)
     S = len(G)

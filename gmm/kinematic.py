@@ -33,11 +33,18 @@ For harmonic balance (:mod:`gmm.hb`) the model supplies ``time_terms`` with the 
 dr/dq, dr/dq' by the complex step (exact to round-off: f, h are analytic) and dr/dq'' = M(q);
 the AFT is not exact for this non-polynomial residual, so it samples as a seventh-order
 polynomial would (8H + 2 samples for the residual; the aliasing left is checked by raising
-the sample count in the tests). It has no compiled kernel: shooting and the monodromy are for
-the polynomial ROMs; its orbits are solved by HB without stability.
+the sample count in the tests). Hill stability (:func:`gmm.hb.monodromy`) uses the same
+tangents.
+
+It has no compiled kernel: time integration and shooting (:func:`gmm.dynamics.integrate`
+dispatches here) run the same fixed-step RK4 in numpy (:func:`integrate_rk4`), the monodromy
+matrix by the complex step through the whole integration: the flow is analytic in the initial
+state, so Im y(T; y0 + i h e_k) / h = dy(T)/dy0_k to round-off, the 2n columns integrated as one
+batch beside the real trajectory.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
@@ -98,17 +105,32 @@ class KinematicRom:
     def tip(self, q) -> np.ndarray:
         return np.asarray(self.displacement(np.asarray(q)))[..., self.tip_row]
 
+    def tip_velocity(self, q, qd) -> np.ndarray:
+        """d/dt of :meth:`tip`: the response point's row of X' = L q' + Z [f'(s) s']."""
+        q, qd = np.asarray(q), np.asarray(qd)
+        s, sd = q @ self.S.T, qd @ self.S.T
+        return qd @ self.L[self.tip_row] + (self._f(1)(s) * sd) @ self.Z[self.tip_row]
+
     def max_slope(self, q) -> float:
         return float(np.abs(np.asarray(q) @ self.slope.T).max())
 
     def mass(self, q) -> np.ndarray:
-        """M(q) = sum rho w J^T J, (..., n, n)."""
-        J = self._jacobian(q)
-        return np.einsum("...ci,c,...cj->...ij", J, self.rw, J)
+        """M(q) = sum rho w J^T J, (..., n, n), with J = L + Z G, G = diag(f'(s)) S:
+        L^T R L + L^T R Z G + (.)^T + G^T (Z^T R Z) G from the products precomputed in
+        ``_mass_parts`` (the components never formed: c x m is the large dimension)."""
+        A, B, C = self._mass_parts
+        G = self._f(1)(np.asarray(q) @ self.S.T)[..., :, None] * self.S    # (..., m, n)
+        BG = B @ G
+        return A + BG + np.swapaxes(BG, -1, -2) + np.swapaxes(G, -1, -2) @ (C @ G)
+
+    @functools.cached_property
+    def _mass_parts(self):
+        RL, RZ = self.rw[:, None] * self.L, self.rw[:, None] * self.Z
+        return self.L.T @ RL, self.L.T @ RZ, self.Z.T @ RZ
 
     def _jacobian(self, q):
         s = q @ self.S.T
-        return self.L + np.einsum("cm,...m,mn->...cn", self.Z, self._f(1)(s), self.S)
+        return self.L + self.Z @ (self._f(1)(s)[..., :, None] * self.S)
 
     def residual(self, q, qd, qdd, wsdd):
         """r at states (..., n) with ws'' (...)."""
@@ -127,6 +149,12 @@ class KinematicRom:
         """b(q) = sum rho w e J^T (what ws'' multiplies), (N, n)."""
         s = q @ self.S.T
         return self.ew @ self.L + (self._f(1)(s) * (self.ew @ self.Z)) @ self.S
+
+    def acceleration(self, q, qd, wsdd):
+        """q'' = -M(q)^-1 r(q, q', 0, ws'') at states (..., n) (real or complex): r is linear in q''
+        with the coefficient M(q)."""
+        rest = self.residual(q, qd, np.zeros_like(qd), wsdd)
+        return -np.linalg.solve(self.mass(q), rest[..., None])[..., 0]
 
     def time_terms(self, q, qd, qdd, wsdd, *, tangents: bool = True):
         """(r, Kt, Ct, Mt) at the samples, as :func:`gmm.hb.time_terms` returns them; Kt and Ct
@@ -219,4 +247,55 @@ def kinematic_rom(modes: GlobalModes, case=None, *, c: float | None = None, kine
     return KinematicRom(name=name, kinematics=kinematics, L=L, Z=Z, S=S, D2=D2, rw=rw, cw=cw, ew=ew, EIw=EIw,
                         tip_row=len(L) - 1, M0=M0, C=damping_matrix(modes, c, points, panels), K=K,
                         g=ew @ L, slope=slope_samples(modes), omega=modes.omega,
-                        info={"c": c, "kinematics": kinematics, "quadrature": (points, panels)})
+                        info={"c": c, "kinematics": kinematics, "order": kinematics, "quadrature": (points, panels)})
+
+
+def integrate_rk4(rom: KinematicRom, y0, t0: float, h: float, steps: int, w0: float, omega: float,
+                  variational: bool, out: np.ndarray | None = None):
+    """Classical RK4 of (q, q')' = (q', :meth:`KinematicRom.acceleration`) under the base motion
+    ws = w0 cos(Omega t), as :func:`gmm.odekernel.integrate_rk4` integrates the polynomial ROMs:
+    ``steps`` steps of ``h`` from (t0, y0); the states at every step into ``out`` ((steps + 1, 2n)
+    or (1, 2n): only the end); returns (y_end, Phi), Phi = dy_end/dy0 with ``variational`` (the
+    complex step, module docstring), else the identity."""
+    n = rom.n
+    y0 = np.asarray(y0, float)
+    cs = 1e-30
+    if variational:
+        Y = np.empty((2 * n + 1, 2 * n), complex)
+        Y[:] = y0
+        Y[1:] += 1j * cs * np.eye(2 * n)
+    else:
+        Y = y0[None, :].astype(float)
+
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):           # small products: BLAS threads only contend
+        return _rk4(rom, Y, t0, h, steps, w0, omega, variational, out, cs)
+
+
+def _rk4(rom, Y, t0, h, steps, w0, omega, variational, out, cs):
+    n = rom.n
+
+    def rate(t, Y):
+        q, qd = Y[:, :n], Y[:, n:]
+        wsdd = np.full(len(Y), -w0 * omega**2 * np.cos(omega * t))
+        return np.concatenate([qd, rom.acceleration(q, qd, wsdd)], axis=1)
+
+    store = out is not None and len(out) == steps + 1
+    if store:
+        out[0] = Y[0].real
+    t = t0
+    for k in range(steps):
+        k1 = rate(t, Y)
+        k2 = rate(t + 0.5 * h, Y + 0.5 * h * k1)
+        k3 = rate(t + 0.5 * h, Y + 0.5 * h * k2)
+        k4 = rate(t + h, Y + h * k3)
+        Y = Y + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+        t = t0 + (k + 1) * h
+        if store:
+            out[k + 1] = Y[0].real
+    y_end = Y[0].real.copy()
+    if out is not None and not store:
+        out[0] = y_end
+    Phi = (Y[1:].imag / cs).T if variational else np.eye(2 * n)
+    return y_end, Phi

@@ -59,8 +59,8 @@ def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "
     n = n_modes or (rom_settings.modes if rom_settings is not None else 4)
     if order is None:
         order = rom_settings.order if rom_settings is not None else 3
-    if order not in (3, 5):
-        raise ValueError(f"order {order!r}; expected 3 or 5")
+    if order not in (3, 5, "exact"):
+        raise ValueError(f"order {order!r}; expected 3, 5 or 'exact'")
     if model != "LAGRANGE":
         order = 3 if model != "LINEAR" else 1
     key = (case.hash(), model, n, terms, output_shift, order)
@@ -75,7 +75,12 @@ def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "
     elif model == "LAGRANGE":
         from .lagrange import lagrange_rom
 
-        rom = lagrange_rom(modes, case, c=c, order=order)
+        if order == "exact":
+            from .kinematic import kinematic_rom
+
+            rom = kinematic_rom(modes, case, c=c)
+        else:
+            rom = lagrange_rom(modes, case, c=c, order=order)
     else:
         from .paperform import paper_rom
 

@@ -213,8 +213,8 @@ def test_hb_and_shooting_agree_at_order5(roms):
 
 
 def test_rom_order_key(tmp_path):
-    """[rom] order reaches the model (and its hash); a value other than 3 or 5 is a one-line
-    error naming the key; --order is --set rom.order=N."""
+    """[rom] order reaches the model (and its hash); a value other than 3, 5 or "exact" is a
+    one-line error naming the key; --order is --set rom.order=N."""
     import subprocess
     import sys
 
@@ -226,8 +226,14 @@ def test_rom_order_key(tmp_path):
     c5 = load_case(TBEAM, ["rom.order=5"])
     assert c5.rom.order == 5 and load_case(TBEAM).rom.order == 3
     assert build_rom(c5, "LAGRANGE", 2).order == 5 and build_rom(c5, "CNDM", 2).order == 3
-    with pytest.raises(CaseError, match=r"rom\.order.*3 or 5"):
-        load_case(TBEAM, ["rom.order=4"])
+    for bad in ("rom.order=4", "rom.order=seven", "rom.order=true"):
+        with pytest.raises(CaseError, match=r"rom\.order.*3, 5 or \"exact\""):
+            load_case(TBEAM, [bad])
+    from gmm.kinematic import KinematicRom
+
+    ce = load_case(TBEAM, ["rom.order=exact"])
+    assert ce.rom.order == "exact" and ce.hash() not in (c5.hash(), load_case(TBEAM).hash())
+    assert isinstance(build_rom(ce, "LAGRANGE", 2), KinematicRom) and build_rom(ce, "CNDM", 2).order == 3
     out = subprocess.run([sys.executable, "-m", "validate.cli", "rom-response", str(TBEAM), "--model", "LAGRANGE",
                           "--modes", "2", "--order", "5", "--omega", "30", "--w0", "0.0002"],
                          capture_output=True, text=True, cwd=ROOT)
@@ -324,3 +330,49 @@ def test_peak_against_settled_fe():
     for om in (31.9, 32.0, 32.03, 32.05):
         c3 = hb.solve(three, om, 0.0008, c0=c3, with_stability=False).c
     assert hb.tip_amplitude(three, c3)[0] / fe.amplitude - 1 > 0.03
+
+
+def test_kinematic_time_integration_truncated_at_order3_is_the_cubic_rom(modes4, tbeam_case):
+    """The numpy RK4 of the non-polynomial model (gmm.kinematic.integrate_rk4, which
+    gmm.dynamics.integrate dispatches to) against the compiled kernel of the cubic ROM: with the
+    kinematics truncated at order 3 and no damping the two are one model, so one period's end state
+    and its monodromy (the complex step through the integration) agree to round-off."""
+    from gmm import dynamics
+    from gmm.kinematic import kinematic_rom
+
+    quad = dict(points=12, panels=2)
+    p = lagrange_rom(modes4, tbeam_case, order=3, c=0.0, **quad)
+    k = kinematic_rom(modes4, tbeam_case, kinematics=3, c=0.0, **quad)
+    y0 = np.r_[0.012, -0.0003, 0.0001, 0.0, 0.05, 0.02, -0.01, 0.0]
+    runs = [dynamics.integrate(r, 32.0, 0.0008, y0, 0.1, 1, 256, variational=True) for r in (p, k)]
+    (tp, Yp, yp, Pp), (tk, Yk, yk, Pk) = runs
+    np.testing.assert_array_equal(tp, tk)
+    assert _rel(Yk, Yp) < 1e-10 and _rel(yk, yp) < 1e-10
+    assert _rel(Pk, Pp) < 1e-8
+
+
+def test_exact_model_by_shooting_and_by_harmonic_balance_agree_at_the_peak(modes4, tbeam_case):
+    """The exact-kinematics model at the T-beam's peak (32.05 rad/s, 0.8 mm, slope ~0.41 rad): its
+    HB orbit (started from the order-5 curve) with Hill-free Floquet stability from the HB
+    tangents, and its orbit by shooting (numpy RK4, monodromy by the complex step) from that orbit's
+    start: the amplitudes within 2e-5 (the RK4 sampling of 256 steps per period), the largest
+    Floquet multipliers within 1e-6, both stable."""
+    from gmm import dynamics, hb
+    from gmm import hb_continuation as hc
+    from gmm.kinematic import kinematic_rom
+    from validate.signals import extrema
+
+    quad = dict(points=12, panels=2)
+    p5 = lagrange_rom(modes4, tbeam_case, order=5, **quad)
+    curve = hc.trace(p5, "omega", 0.0008, 31.9, 32.1, grid=np.linspace(31.9, 32.1, 9))
+    c5 = hc.solutions_at(p5, curve, 32.05)[0].point.c
+    k = kinematic_rom(modes4, tbeam_case, **quad)
+    h = hb.solve(k, 32.05, 0.0008, c0=c5, settings=hb.HbSettings(harmonics=(len(c5) - 1) // 2))
+    assert h.converged and h.stable
+    o = dynamics.shoot(k, 32.05, 0.0008, h.x0)
+    assert o.converged and o.stable
+    lo, hi = extrema(k.tip(o.q), periodic=True)
+    a_hb, a_sh = hb.tip_amplitude(k, h.c)[0], 0.5 * (hi - lo)
+    assert 0.35 < hb.max_slope(k, h.c) < 0.45
+    assert abs(a_sh / a_hb - 1) < 2e-5
+    assert abs(np.abs(o.multipliers).max() - np.abs(h.multipliers).max()) < 1e-6

@@ -44,7 +44,7 @@ class GmmSettings:
 
 
 #: truncation orders of the Lagrangian ROM ([rom] order)
-ROM_ORDERS = (3, 5)
+ROM_ORDERS = (3, 5, "exact")
 
 
 @dataclass(frozen=True)
@@ -71,8 +71,10 @@ class RomSettings:
     ``order`` (3)
         Truncation order of the Lagrangian ROM (LAGRANGE) in the amplitude: 3, the cubic forces
         of the energies expanded to fourth order, or 5, the exact inextensible kinematics
-        expanded one order further (quintic forces, :mod:`gmm.lagrange`). The paper's CNDM and
-        INDM are cubic by construction and LINEAR is linear, whatever the order.
+        expanded one order further (quintic forces, :mod:`gmm.lagrange`), or "exact": the exact
+        inextensible kinematics without truncation (:mod:`gmm.kinematic`, energies by quadrature
+        at every evaluation: the reference, slower). The paper's CNDM and INDM are cubic by
+        construction and LINEAR is linear, whatever the order.
     """
 
     modes: int = 4
@@ -83,7 +85,7 @@ class RomSettings:
     max_settle_periods: int = 4000
     output_periods: int = 4
     credible_slope: float = 0.5
-    order: int = 3
+    order: int | str = 3
 
 
 @dataclass(frozen=True)
@@ -258,9 +260,10 @@ def read_rom(top: Table) -> RomSettings:
                       max_settle_periods=t.int("max_settle_periods", d.max_settle_periods, minimum=1, maximum=100000),
                       output_periods=t.int("output_periods", d.output_periods, minimum=1, maximum=1000),
                       credible_slope=t.float("credible_slope", d.credible_slope, positive=True),
-                      order=t.int("order", d.order, minimum=3, maximum=5))
-    if rom.order not in ROM_ORDERS:
-        raise t.error("order", rom.order, "3 or 5 (the truncation order of the Lagrangian ROM)")
+                      order=t.raw("order", d.order))
+    if isinstance(rom.order, bool) or rom.order not in ROM_ORDERS:
+        raise t.error("order", rom.order, "3, 5 or \"exact\" (the truncation order of the Lagrangian ROM, or its "
+                      "exact inextensible kinematics)")
     t.finish()
     return rom
 

@@ -17,10 +17,21 @@ def add_rom_arguments(p) -> None:
                    help="number of global modes (default: [rom] modes of the case, 4)")
     p.add_argument("--terms", default="both", choices=TERM_CHOICES,
                    help="nonlinear terms kept: both (default), quadratic only or cubic only (Figs. 10-12)")
-    p.add_argument("--order", type=int, default=None, choices=(3, 5),
-                   help="truncation order of the LAGRANGE model: 3 (cubic forces) or 5 (the inextensible "
-                        "kinematics one order further, quintic forces); the same as --set rom.order=N "
+    p.add_argument("--order", type=_order, default=None, metavar="{3,5,exact}",
+                   help="truncation order of the LAGRANGE model: 3 (cubic forces), 5 (the inextensible "
+                        "kinematics one order further, quintic forces) or exact (the exact inextensible kinematics, "
+                        "energies by quadrature: the reference, slower); the same as --set rom.order=N "
                         "(default: [rom] order of the case, 3)")
+
+
+def _order(text: str):
+    import argparse
+
+    if text == "exact":
+        return text
+    if text in ("3", "5"):
+        return int(text)
+    raise argparse.ArgumentTypeError(f"invalid choice: {text!r} (choose from 3, 5, exact)")
 
 
 def load_rom(args):
