@@ -31,10 +31,10 @@ def add_executor_arguments(p: argparse.ArgumentParser) -> None:
     (:class:`validate.executor.Executor`)."""
     g = p.add_mutually_exclusive_group()
     g.add_argument("--workers", type=int, metavar="N",
-                   help="compute the independent FE runs on a dask LocalCluster of N worker processes (one thread "
+                   help="compute the independent runs (FE runs, ROM sweeps, studies) on a dask LocalCluster of N worker processes (one thread "
                         "each); results go into the cache as serial runs do")
     g.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                   help="submit the independent FE runs to a running dask scheduler (default $GMMVAL_SCHEDULER; "
+                   help="submit the independent runs to a running dask scheduler (default $GMMVAL_SCHEDULER; "
                         "start one with `dask scheduler` and workers with `dask worker tcp://HOST:PORT`)")
 
 

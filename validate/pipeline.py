@@ -158,13 +158,19 @@ class Runner:
         return self.runs.rom_response(model, omega, w0, self.profile.rom_modes)
 
     def rom_orbits(self, model: str, omega: float, w0: float) -> dict:
-        lo, hi = self.case.excitation.sweep
-        return self.runs.rom_orbits(model, omega, w0, lo, hi, self.profile.sweep_points, self.profile.rom_modes)
+        return self.runs.resolve(self.rom_orbits_job(model, omega, w0))
 
     def rom_sweep(self, model: str, direction: str, w0: float) -> SweepResult:
+        return self.runs.resolve(self.rom_sweep_job(model, direction, w0))
+
+    def rom_sweep_job(self, model: str, direction: str, w0: float) -> Job:
         lo, hi = self.case.excitation.sweep
-        return self.runs.rom_sweep(model, w0, lo, hi, self.profile.sweep_points, direction, self.profile.rom_modes,
-                                   method=self.profile.sweep_method)
+        return self.runs.rom_sweep_job(model, w0, lo, hi, self.profile.sweep_points, direction,
+                                       self.profile.rom_modes, method=self.profile.sweep_method)
+
+    def rom_orbits_job(self, model: str, omega: float, w0: float) -> Job:
+        lo, hi = self.case.excitation.sweep
+        return self.runs.rom_orbits_job(model, omega, w0, lo, hi, self.profile.sweep_points, self.profile.rom_modes)
 
     def fe_response(self, omega: float, w0: float, start: ResponseResult | None,
                     extra: dict[str, Any] | None = None) -> ResponseResult:
@@ -291,10 +297,12 @@ def tasks(runner: Runner, res: CaseResults) -> list[Task]:
         for w0 in sweep_w0s(case, prof):
             for model in MODELS:
                 for direction in ("up", "down"):
-                    def sw(model=model, direction=direction, w0=w0):
-                        res.sweeps.setdefault(model, []).append(runner.rom_sweep(model, direction, w0))
-                    out.append(Task(f"{model} sweep {direction} w0={w0:g}",
-                                    guarded(f"ROM {model} frequency sweep", sw)))
+                    # a job of its own: the sweeps of a report run side by side on a cluster
+                    def store(result, model=model):
+                        res.sweeps.setdefault(model, []).append(result)
+                    out.append(_run_task(runner, f"{model} sweep {direction} w0={w0:g}", f"ROM {model} frequency sweep",
+                                         lambda model=model, direction=direction, w0=w0:
+                                         runner.rom_sweep_job(model, direction, w0), store, guarded, PREPARE))
         for w0 in sorted({w for _, w, _ in steady_points(case)}):
             for om in fe_frc_omegas(case, prof, w0):
                 point = SteadyPoint(om, w0, f"FRC Omega={om:g}")
@@ -381,10 +389,12 @@ def _point_tasks(runner: Runner, point: SteadyPoint, guarded, checks: bool) -> l
             point.rom[model] = runner.rom_response(model, point.omega, point.w0)
         out.append(Task(f"{model} orbit at {point.name}", guarded(f"ROM {model} steady state at {point.name}", rom)))
         if not checks and case.excitation.sweep is not None:
-            def orbits(model=model):
-                point.orbits[model] = runner.rom_orbits(model, point.omega, point.w0)
-            out.append(Task(f"{model} HB orbits at {point.name}",
-                            guarded(f"ROM {model} harmonic-balance orbits at {point.name}", orbits)))
+            def orbits(result, model=model):
+                point.orbits[model] = result
+            out.append(_run_task(runner, f"{model} HB orbits at {point.name}",
+                                 f"ROM {model} harmonic-balance orbits at {point.name}",
+                                 lambda model=model: runner.rom_orbits_job(model, point.omega, point.w0), orbits,
+                                 guarded, PREPARE))
 
     def fe(result):
         point.fe = result

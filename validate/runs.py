@@ -121,6 +121,59 @@ class FeRun:
         return replace(r, info={**r.info, "start_model": self.start_model})
 
 
+@dataclass(frozen=True)
+class RomSweep:
+    """One ROM frequency sweep (:meth:`Runs.rom_sweep`) as plain data: any worker can run it."""
+
+    case: Case
+    model: str
+    w0: float
+    lo: float
+    hi: float
+    points: int
+    direction: str
+    n_modes: int
+    terms: str
+    method: str
+    progress: bool = False
+
+    def __call__(self) -> SweepResult:
+        from gmm.models import build_rom
+
+        rom = build_rom(self.case, self.model, n_modes=self.n_modes, terms=self.terms)
+        if self.method == "hb":
+            from gmm.hb_continuation import hb_sweeps
+
+            res, _ = hb_sweeps(rom, "omega", self.w0, self.lo, self.hi, self.points, (self.direction,),
+                               credible_slope=self.case.rom.credible_slope, progress=self.progress)
+            return res[self.direction]
+        from gmm.sweep import frequency_sweep
+
+        return frequency_sweep(rom, self.w0, self.lo, self.hi, self.points, self.direction, progress=self.progress)
+
+
+@dataclass(frozen=True)
+class RomOrbits:
+    """Every HB orbit of a ROM at one point (:meth:`Runs.rom_orbits`) as plain data."""
+
+    case: Case
+    model: str
+    omega: float
+    w0: float
+    lo: float
+    hi: float
+    points: int
+    n_modes: int
+    terms: str
+
+    def __call__(self) -> "_Payload":
+        from gmm.hb_continuation import orbits_at
+        from gmm.models import build_rom
+
+        rom = build_rom(self.case, self.model, n_modes=self.n_modes, terms=self.terms)
+        return _Payload(orbits_at(rom, "omega", self.w0, self.lo, self.hi, self.points, self.omega))
+
+
 # --------------------------------------------------------------------------- cached runs
 
 
@@ -220,42 +273,35 @@ class Runs:
         continuation (``method="hb"``, :func:`gmm.hb_continuation.hb_sweeps`: the sweep's points plus
         the whole traced curve with its unstable branches and exact folds in ``info``) or by
         shooting (``"shooting"``, :func:`gmm.sweep.frequency_sweep`, the cross-check)."""
+        return self.resolve(self.rom_sweep_job(model, w0, lo, hi, points, direction, n_modes, terms, method))
+
+    def rom_sweep_job(self, model: str, w0: float, lo: float, hi: float, points: int, direction: str,
+                      n_modes: int, terms: str = "both", method: str = "hb") -> Job:
+        """The run of :meth:`rom_sweep` as a job, not run (:class:`RomSweep`)."""
+        if method not in ("hb", "shooting"):
+            raise ValueError(f"method {method!r}; expected 'hb' or 'shooting'")
         settings = {"n_modes": n_modes, "terms": terms, "w0": w0, "sweep": [lo, hi], "points": points,
                     "direction": direction}
         if method == "hb":
             settings["method"] = "hb"      # shooting keeps its old key: its cached sweeps stay valid
-
-            def compute():
-                from gmm.hb_continuation import hb_sweeps
-
-                rom = self.rom(model, n_modes, terms)
-                res, _ = hb_sweeps(rom, "omega", w0, lo, hi, points, (direction,),
-                                   credible_slope=self.case.rom.credible_slope, progress=self.progress)
-                return res[direction]
-        elif method == "shooting":
-            def compute():
-                from gmm.sweep import frequency_sweep
-
-                return frequency_sweep(self.rom(model, n_modes, terms), w0, lo, hi, points, direction,
-                                       progress=self.progress)
-        else:
-            raise ValueError(f"method {method!r}; expected 'hb' or 'shooting'")
-        return self.cached("sweep", model, settings, compute, SweepResult.from_dict)
+        task = RomSweep(self.case, model, w0, lo, hi, points, direction, n_modes, terms, method, self.progress)
+        return self.job("sweep", model, settings, task, SweepResult.from_dict,
+                        f"{model} sweep {direction} w0={w0:g}")
 
     def rom_orbits(self, model: str, omega: float, w0: float, lo: float, hi: float, points: int,
                    n_modes: int, terms: str = "both") -> dict:
         """Every periodic orbit of a ROM at (omega, w0) on its harmonic-balance response curve over
         [lo, hi] (:func:`gmm.hb_continuation.orbits_at`): {"amplitude", "mean", "max_slope",
         "stable"} lists, two stable orbits inside a hysteresis zone."""
+        return self.resolve(self.rom_orbits_job(model, omega, w0, lo, hi, points, n_modes, terms))
+
+    def rom_orbits_job(self, model: str, omega: float, w0: float, lo: float, hi: float, points: int,
+                       n_modes: int, terms: str = "both") -> Job:
+        """The run of :meth:`rom_orbits` as a job, not run (:class:`RomOrbits`)."""
         settings = {"n_modes": n_modes, "terms": terms, "omega": omega, "w0": w0, "sweep": [lo, hi],
                     "points": points}
-
-        def compute():
-            from gmm.hb_continuation import orbits_at
-
-            return _Payload(orbits_at(self.rom(model, n_modes, terms), "omega", w0, lo, hi, points, omega))
-
-        return self.cached("orbits", model, settings, compute, lambda d: d)
+        task = RomOrbits(self.case, model, omega, w0, lo, hi, points, n_modes, terms)
+        return self.job("orbits", model, settings, task, lambda d: d, f"{model} HB orbits at Omega={omega:g}")
 
     # -------------------------------------------------------------- FE steady runs
 
