@@ -87,6 +87,46 @@ def _hermite_on(nodes_s, v, dv, s):
     return S[:, 0] * v[..., k] + S[:, 1] * dv[..., k] + S[:, 2] * v[..., k + 1] + S[:, 3] * dv[..., k + 1]
 
 
+def slewing_channels(t, theta, thd, thdd, current, mroot, nodal, s_nodes, e_kin, e_pot, dr, U, shapes,
+                     n_modes: int, L: float) -> tuple[dict, float]:
+    """The channels of a :class:`validate.results.SlewingResponse` from an FE run on the step
+    grid t (both FE formulations: Beam2D here, corotational in :mod:`fem.corotational.hub`).
+
+    ``nodal`` (m, nodes, 3) are the nodal displacements (x, y, rotation) from the reference
+    line along +x at ``s_nodes``; the tip deflection in the hub frame is v(L) = -sin(theta) X +
+    cos(theta) Y, and the deflection (cubic Hermite in v with v' = sin(phi - theta), 8-point
+    Gauss per element) is projected on ``shapes(n_modes, s / L)``. Electrical and friction
+    energies are trapezoidal integrals on t, e_drive = int -M_root theta' dt the work of the hub
+    on the beam. Returns (channels, the largest |v'|).
+    """
+    mo, J = dr.motor, dr.J
+    nel = len(s_nodes) - 1
+    Le = s_nodes[1] - s_nodes[0]
+    X = s_nodes[None, :] + nodal[:, :, 0]
+    Y = nodal[:, :, 1]
+    c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
+    v = -s * X + c * Y
+    dv = np.sin(nodal[:, :, 2] - theta[:, None])
+    xg, wg = np.polynomial.legendre.leggauss(8)
+    sq = ((s_nodes[:-1, None] + 0.5 * Le * (xg[None, :] + 1)).ravel())
+    wq = np.tile(0.5 * Le * wg, nel)
+    vq = _hermite_on(s_nodes, v, dv, sq)                                         # (m, nq)
+    phi = shapes(n_modes, sq / L)
+    q = (vq * wq) @ phi.T / L                                                 # (m, n)
+
+    def cumtrapz(y):
+        return np.r_[0.0, np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))]
+
+    u = U(t)
+    ch = {"theta": theta, "theta_dot": thd, "theta_ddot": thdd, "current": current, "voltage": u,
+          "tip": v[:, -1], "root_moment": mroot, **{f"q{k + 1}": q[:, k] for k in range(n_modes)},
+          "e_input": cumtrapz(u * current), "e_resistive": cumtrapz(mo.resistance * current**2),
+          "e_friction": cumtrapz(dr.friction * thd**2), "e_magnetic": 0.5 * mo.inductance * current**2,
+          "e_hub": 0.5 * J * thd**2, "e_beam_kinetic": e_kin, "e_strain": e_pot,
+          "e_drive": cumtrapz(-mroot * thd)}
+    return ch, float(np.abs(dv).max())
+
+
 # --------------------------------------------------------------------------- the model
 
 
@@ -172,6 +212,11 @@ def run_fem(case: Case, gear_ratio: float, drive: str, run: SlewingRun, *,
     elements, step : override the profile's mesh and time step;
     modes : number of cantilever modes to project the deflection on (default: rom_modes, >= 2).
     """
+    if case.fem.element == "corotational":       # the corotational formulation ([fem] element)
+        from .corotational.hub import run_corotational
+
+        return run_corotational(case, gear_ratio, drive, run, shapes=shapes, elements=elements, step=step,
+                                modes=modes)
     import exudyn as exu
     from exudyn.itemInterface import (CoordinateConstraint, LoadCoordinate, MarkerNodeCoordinate,
                                       NodeGenericODE2, NodePointGround, NodeRigidBody2D,
@@ -261,37 +306,15 @@ def run_fem(case: Case, gear_ratio: float, drive: str, run: SlewingRun, *,
     else:
         current = get(sensors["charge"])[:, 1]
         mroot = J * thdd - dr.torque(current, thd)
-    s_nodes = np.arange(nel + 1) * Le
-    X = s_nodes[None, :] + nodal[:, :, 0]
-    Y = nodal[:, :, 1]
-    c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
-    v = -s * X + c * Y
-    dv = np.sin(nodal[:, :, 2] - theta[:, None])
-    xg, wg = np.polynomial.legendre.leggauss(8)
-    sq = ((s_nodes[:-1, None] + 0.5 * Le * (xg[None, :] + 1)).ravel())
-    wq = np.tile(0.5 * Le * wg, nel)
-    vq = _hermite_on(s_nodes, v, dv, sq)                                         # (m, nq)
-    phi = shapes(n_modes, sq / L)
-    q = (vq * wq) @ phi.T / L                                                 # (m, n)
-
-    def cumtrapz(y):
-        return np.r_[0.0, np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))]
-
-    u = U(t)
     e_kin = np.sum([get(s_)[:, 1] for s_ in sensors["kin"]], axis=0)
     e_pot = np.sum([get(s_)[:, 1] for s_ in sensors["pot"]], axis=0)
-    ch = {"theta": theta, "theta_dot": thd, "theta_ddot": thdd, "current": current, "voltage": u,
-          "tip": v[:, -1], "root_moment": mroot, **{f"q{k + 1}": q[:, k] for k in range(n_modes)},
-          "e_input": cumtrapz(u * current), "e_resistive": cumtrapz(mo.resistance * current**2),
-          "e_friction": cumtrapz(dr.friction * thd**2), "e_magnetic": 0.5 * mo.inductance * current**2,
-          "e_hub": 0.5 * J * thd**2, "e_beam_kinetic": e_kin, "e_strain": e_pot,
-          "e_drive": cumtrapz(-mroot * thd)}
+    ch, slope = slewing_channels(t, theta, thd, thdd, current, mroot, nodal, np.arange(nel + 1) * Le, e_kin, e_pot,
+                                 dr, U, shapes, n_modes, L)
     every = int(round(run.output_step / st.step))
     ch = {k: np.asarray(val)[::every] for k, val in ch.items()}
     prov = Provenance(case_name=case.name, case_hash=case.hash(), model="fem",
                       settings={"drive": drive, "gear_ratio": gear_ratio, "t_end": run.t_end,
                                 "output_step": run.output_step, **st.as_dict(), "element": "Beam2D"})
-    slope = float(np.abs(dv).max())
     return SlewingResponse(model="fem", drive=drive, gear_ratio=float(gear_ratio), t=t[::every], channels=ch,
                            provenance=prov, wall_time=wall,
                            info={"elements": nel, "step": st.step, "J": J, "max_slope": slope,
