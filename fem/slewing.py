@@ -133,12 +133,12 @@ def slewing_channels(t, theta, thd, thdd, current, mroot, nodal, s_nodes, e_kin,
 def _prescribed_motion(motor: MotorAlone, step: float, t_end: float):
     """theta(t), theta'(t) of the motor alone for the constraint's user functions.
 
-    The integrator asks at the step times: those values are tabulated once (exact, vectorized);
+    The integrator asks at the step times: those values are tabulated once (exact: :meth:`validate.motor.MotorAlone.on_grid`);
     any other time falls back to the exact solution. Same numbers as calling the motor every
     time, at a fraction of the cost (one 5x5 matrix exponential per call otherwise).
     """
     n = int(round(t_end / step)) + 2
-    ms = motor(np.arange(n) * step)
+    ms = motor.on_grid(step, n)
     th, thd = ms.theta, ms.theta_dot
 
     def lookup(t, table, exact):

@@ -152,6 +152,26 @@ class MotorAlone:
         return MotorState(t=t, theta=z[:, 0], theta_dot=z[:, 1], theta_ddot=th_dd, current=z[:, 2],
                           voltage=np.asarray(self.voltage(t), float))
 
+    def on_grid(self, h: float, n: int) -> MotorState:
+        """The solution at t_k = k h, k = 0..n-1, by the exact one-step map z_{k+1} = expm(A5 h) z_k
+        inside each piece where U is linear, restarted from the piece's start state at a
+        breakpoint: the values of ``self(t)`` (to round-off) for one 5 x 5 exponential per piece
+        instead of one per time (a batched expm of thousands of times takes seconds)."""
+        from scipy.linalg import expm as _expm
+
+        t = np.arange(int(n)) * float(h)
+        piece = np.searchsorted(self._t0, t, side="right") - 1
+        E = _expm(self._A5 * float(h))
+        z = np.empty((len(t), 5))
+        for k in range(len(t)):
+            if k and piece[k] == piece[k - 1]:
+                z[k] = E @ z[k - 1]
+            else:
+                z[k] = self._z(t[k])[0]
+        d = self.drive
+        return MotorState(t=t, theta=z[:, 0], theta_dot=z[:, 1], theta_ddot=d.torque(z[:, 2], z[:, 1]) / d.J,
+                          current=z[:, 2], voltage=np.asarray(self.voltage(t), float))
+
     def theta(self, t: float) -> float:
         """theta at one time (for prescribed-motion user functions)."""
         return float(self._z(t)[0, 0])

@@ -396,7 +396,7 @@ def run_corotational(case: Case, gear_ratio: float, drive: str, run: SlewingRun,
     presc = u1 = None
     if ideal:
         motor = MotorAlone(dr, U)
-        ms = motor(tk)
+        ms = motor.on_grid(st.step, steps + 1)
         presc = np.stack([ms.theta, ms.theta_dot, ms.theta_ddot], axis=1)
     else:
         u1 = np.asarray(U(tk), float)
