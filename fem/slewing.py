@@ -30,6 +30,10 @@ between nodes, Gauss quadrature), and the energies: beam kinetic and potential e
 exudyn's per-element outputs, electrical and friction integrals by the trapezoidal rule on the
 step grid.
 
+With ``[fem] element = "corotational"`` :func:`run_fem` runs the corotational hub-beam of
+:mod:`fem.corotational.hub` instead (same channels, :func:`slewing_channels`); any other element
+keeps this Beam2D model.
+
 This module does not import :mod:`gmm`: the cantilever mode shapes used for the projection are
 handed in by the caller (``shapes``; :func:`validate.runs.simulate_slewing` passes those of
 :mod:`gmm.slewing_modes`, the shapes ROM (b) is built on).

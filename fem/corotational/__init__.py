@@ -14,6 +14,8 @@ kept in the scikit-fem split:
 - :mod:`.modal`     modal analysis from the tangent at the reference state;
 - :mod:`.fields`    nodal coordinates <-> beam fields (u, v), initial states;
 - :mod:`.response`  the base-excited transient returning :class:`validate.results.ResponseResult`.
+- :mod:`.hub`       the slewing beam on a DC-motor-driven hub (its own mass, hub, motor and
+                    compiled integrator) returning :class:`validate.results.SlewingResponse`.
 """
 
 
