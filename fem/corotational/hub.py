@@ -35,7 +35,9 @@ Model
         L i' + R i + Kb Ng theta' = U(t),   J theta'' + Ng^2 Cm theta' - Ng Kt i = M_root,
 
   M_root = -(M_beam a + f_int)_theta the moment of the beam on the hub. Q is integrated with the
-  same generalized-alpha scheme as the beam (i at the alpha_f point, i' at alpha_m). The coupling
+  same generalized-alpha scheme as the beam (:func:`integrate_hub`: Arnold & Bruls 2007, the
+  equations held at t_{n+1}, so that the rotating beam's chords are not shortened by blending
+  two configurations). The coupling
   touches only the theta row and column, so the Newton matrix is the banded symmetric beam block
   A (with cm J + cd Ng^2 Cm on theta) bordered by one row and column; each iteration solves it
   exactly by the Schur complement: with y = A^-1 e_theta and z = A^-1 r,
