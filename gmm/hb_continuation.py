@@ -403,6 +403,11 @@ def _trace(rom, parameter, fixed, lam_start, lam_end, grid, c0, settings, cont, 
             z_new = np.concatenate([pn.c.ravel(), [z_new[-1]]])
             ev = prob.eval(z_new[:-1], z_new[-1], H)
             t_new = np.concatenate([hb.resize(t_new[:-1].reshape(-1, rom.n), H).ravel(), [t_new[-1]]])
+            # the last point and its tangent on the new basis too: the grid points between them
+            # are interpolated along the chord z -> z_new
+            z = np.concatenate([hb.resize(z[:-1].reshape(-1, rom.n), H).ravel(), [z[-1]]])
+            tau = np.concatenate([hb.resize(tau[:-1].reshape(-1, rom.n), H).ravel(), [tau[-1]]])
+            W = prob.weights(z[:-1])
         if not natural:
             # the grid values this arclength step passed: a point at each, from the chord
             for v in _grid_between(grid, z[-1], z_new[-1]):

@@ -484,3 +484,24 @@ def test_tbeam_force_response_matches_shooting(tbeam_case):
     assert np.allclose(h.amplitude, sh.amplitude, rtol=1e-5)
     assert np.allclose(h.mean, sh.mean, rtol=1e-4, atol=1e-9)
     assert h.info["stable"] == sh.info["stable"] and h.jumps == sh.jumps == ()
+
+
+def test_a_harmonic_dropped_between_two_grid_values_keeps_the_grid_points(tbeam_case):
+    """Regression: where the traced curve leaves the resonance the top harmonic is dropped after an
+    arclength step; the grid values that step passed are then interpolated between the last point
+    and the new one on the smaller basis (they were on two sizes: a broadcast error). The T-beam's
+    cubic ROM with 8 modes at w0 = 0.8 mm on the grid of the FE response curve (42 values, dense
+    at the peak) does both; every grid value gets its point."""
+    from gmm.lagrange import lagrange_rom
+    from gmm.modes import modes_from_case
+
+    grid = np.r_[np.linspace(31.6, 32.6, 25), np.linspace(32.028333, 32.088333, 13), 32.059762, 32.060476,
+                 32.06119, 32.061904, 32.062619]
+    grid = np.unique(np.round(grid, 6))
+    rom = lagrange_rom(modes_from_case(tbeam_case, 8), tbeam_case, order=3)
+    curve = hc.trace(rom, "omega", 0.0008, 31.55, 32.65, grid=grid)
+    assert curve.ended == "left the range"
+    Hs = [p.H for p in curve.points]
+    assert max(Hs) > Hs[-1]                               # a harmonic was dropped on the way out
+    reached = {round(p.omega, 6) for p, g in zip(curve.points, curve.on_grid) if g}
+    assert set(np.round(grid, 6)) <= reached
