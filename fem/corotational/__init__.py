@@ -14,6 +14,8 @@ kept in the scikit-fem split:
 - :mod:`.modal`     modal analysis from the tangent at the reference state;
 - :mod:`.fields`    nodal coordinates <-> beam fields (u, v), initial states;
 - :mod:`.response`  the base-excited transient returning :class:`validate.results.ResponseResult`.
+- :mod:`.hub`       the slewing beam on a DC-motor-driven hub (its own mass, hub, motor and
+                    compiled integrator) returning :class:`validate.results.SlewingResponse`.
 """
 
 
@@ -27,7 +29,7 @@ def _drop_stale_kernel_cache() -> None:
 
     here = Path(__file__).resolve().parent
     digest = hashlib.sha256(b"".join((here / f).read_bytes()
-                                     for f in ("element.py", "assembly.py", "dynamics.py"))).hexdigest()
+                                     for f in ("element.py", "assembly.py", "dynamics.py", "hub.py"))).hexdigest()
     cache = here / "__pycache__"
     stamp = cache / "kernels.sha256"
     try:
