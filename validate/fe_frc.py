@@ -235,6 +235,9 @@ def fe_frc(case: Case, settings: FrcSettings | None = None, *, runs=None, execut
             peak["refined_amplitude"] = float(r["fe_amplitude"])
             peak["refined_ended"] = str(r["ended"])
             peak["refinement_change"] = float(r["fe_amplitude"] / peak["amplitude"] - 1)
+            # at the edge of a hysteresis zone the refined model may already have jumped: then its
+            # run ends on the other orbit, and the difference is a fold's shift, not the peak's error
+            peak["refined_same_orbit"] = bool(abs(peak["refinement_change"]) <= DISTINCT_REL)
         orbits = distinct_orbits(all_runs)
         rom, sweeps = rom_curves(runs, case, w0, settings)
         out.append(FrcCurve(w0=float(w0), runs=all_runs, roms=rom_comparison(all_runs, all_roms),
