@@ -63,13 +63,15 @@ def frc_points(curves) -> list[FeOrbit]:
     """The distinct settled FE orbits of :func:`validate.fe_frc.fe_frc` curves (per Omega the
     orbits of :func:`validate.fe_frc.distinct_orbits`, each with the largest ``remaining`` of the
     runs that ended on it)."""
+    from .fe_sweep import DISTINCT_REL
+
     out = []
     for c in curves:
         ok = c.runs[c.runs["ended"] == "converged"]
         for o in c.orbits:
             g = ok[np.isclose(ok["omega"].to_numpy(float), o["omega"])]
             for a in o["orbits"]:
-                near = g[np.abs(g["fe_amplitude"].to_numpy(float) / a - 1) <= 0.01]
+                near = g[np.abs(g["fe_amplitude"].to_numpy(float) / a - 1) <= DISTINCT_REL]
                 rem = float(near["remaining"].max()) if len(near) else float("nan")
                 out.append(FeOrbit(f"FRC w0={c.w0:g}", float(o["omega"]), float(c.w0), float(a), rem))
     return out

@@ -71,6 +71,18 @@ def initial_acceleration(q, v, t, Mb, Db, F_unit, w0, Om, ref, prop, edof, a):
 
 
 @njit(cache=True)
+def scaled_max(r, scale, start):
+    """max(start, max_i |r_i| / scale_i), NaN if any term is NaN: the convergence measure of an
+    increment in the units of each coordinate (a length for translations, 1 rad for rotations)."""
+    out = start
+    for i in range(r.shape[0]):
+        e = abs(r[i]) / scale[i]
+        if not e <= out:            # also catches NaN
+            out = e
+    return out
+
+
+@njit(cache=True)
 def _midpoint(q, q1, af, qm):
     """q_{n+1-af}."""
     for i in range(q.shape[0]):
@@ -174,11 +186,7 @@ def integrate(q, v, a, a_prev, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop,
             assemble_internal(qm, ref, prop, edof, f, S, 0.0, False)
             _residual(a, v, a1, v1, am, af, Mb, Db, F_unit, load, f, work, tmp, r)
             band_solve(L, r, prof)
-            nxt = 0.0
-            for i in range(n):
-                e = abs(r[i]) / scale[i]
-                if not e <= nxt:            # also catches NaN
-                    nxt = e
+            nxt = scaled_max(r, scale, 0.0)
             if not math.isfinite(nxt):
                 break
             # converged; or stalled at round-off just above a very tight tolerance

@@ -67,7 +67,7 @@ from validate.results import Provenance, SlewingResponse
 
 from .assembly import (assemble_constant, assemble_internal, band_ldl, band_matvec, band_solve, band_to_dense,
                        strain_energy)
-from .dynamics import alpha_parameters
+from .dynamics import alpha_parameters, scaled_max
 from .mesh import Mesh, MeshBuilder
 
 #: Newton iteration limit (exudyn's default, as :data:`fem.slewing.NEWTON_MAX_ITERATIONS`)
@@ -260,11 +260,7 @@ def integrate_hub(q, v, x, a, m, h, nsteps, Mb, ref, prop, edof, kth, ideal, hub
             # the next increment from this factorization (as fem.corotational.dynamics.integrate)
             rQ = _residual(q1, v1, x1, m1, Mb, ref, prop, edof, kth, ideal, hub, u, f, r)
             dQ = _bordered_solve(Lf, prof, r, rQ, y, kth, ideal, sTQ, sQT, sQQ)
-            nxt = abs(dQ) / scale_q
-            for i in range(n):
-                e = abs(r[i]) / scale[i]
-                if not e <= nxt:
-                    nxt = e
+            nxt = scaled_max(r, scale, abs(dQ) / scale_q)
             if not math.isfinite(nxt):
                 break
             if nxt <= tol or (nxt <= 1e3 * tol and nxt >= prev):
