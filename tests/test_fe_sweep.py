@@ -240,3 +240,30 @@ def test_fe_has_one_orbit_inside_the_cndm_hysteresis_zone(tbeam_case, tmp_path):
         assert abs(r["fe_amplitude"] / r["LAGRANGE_transient"] - 1) < 0.02
     v = bistability(runs, roms=roms)
     assert v["bistable"] is False and v["per_omega"][0]["state"] in ("converging", "tracks LAGRANGE")
+
+
+def test_unsettled_runs_run_again_longer_from_the_same_start(far_sweep):
+    """``settle_t_max``: a run that ends unsettled at t_max runs again from its start for longer,
+    as its own cache entry -- the row is the longer run's, the same numbers as a sweep asked for
+    that duration outright; a settled run is not run again."""
+    from validate.fe_sweep import fe_sweep
+
+    runs0, _, _, cache = far_sweep
+    assert set(runs0["ended"]) == {"max_time"}, "2 s is too short to settle: the premise of this test"
+    before = cache.stats.computed
+    kw = dict(fem_overrides=COARSE, progress=False, rom_step=0.05)
+    from validate.case import load_case
+
+    tb = load_case(TBEAM)
+    longer, _ = fe_sweep(tb, W0, FAR, ("LAGRANGE",), t_max=2.0, settle_t_max=3.0, runs=Runs(tb, cache), **kw)
+    assert cache.stats.computed - before == 2          # the 2 s runs were hits, the 3 s runs new
+    assert list(longer["extended_from"]) == [2.0, 2.0]
+    assert np.all(longer["sim_time"] > 2.5)
+    direct, _ = fe_sweep(tb, W0, FAR, ("LAGRANGE",), t_max=3.0, runs=Runs(tb, cache), **kw)
+    assert cache.stats.computed - before == 2          # the same entries
+    np.testing.assert_array_equal(longer["fe_amplitude"], direct["fe_amplitude"])
+    np.testing.assert_array_equal(longer["remaining"], direct["remaining"])
+    # nothing to extend: a settle time not above t_max leaves every row as it was
+    same, _ = fe_sweep(tb, W0, FAR, ("LAGRANGE",), t_max=2.0, settle_t_max=2.0, runs=Runs(tb, cache), **kw)
+    assert np.all(np.isnan(same["extended_from"]))
+    np.testing.assert_array_equal(same["fe_amplitude"], runs0["fe_amplitude"])

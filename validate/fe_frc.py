@@ -44,7 +44,9 @@ class FrcSettings:
     w0s : base amplitudes (m); omega_range, points : the coarse grid (rad/s);
     starts : ROMs whose stable orbits start FE runs; same_start : starts closer than this
     (relative) are one run; element, t_max : FE element and simulated seconds per run at most
-    (a run stops once settled to ``[fem] steady_tol``); peak_halfwidth, peak_points : the fine
+    (a run stops once settled to ``[fem] steady_tol``); settle_t_max : a run still unsettled at
+    t_max runs again from its start for at most this long (None: not;
+    :func:`validate.fe_sweep.run_until_settled`); peak_halfwidth, peak_points : the fine
     grid around the coarse top point; steep_points : where the fine grid's top is bent (a neighbour
     more than :data:`SMOOTH_TOP` below it), this many more Omegas between the top and that steep
     neighbour; rom_points : HB sweep points of the ROM curves; modes : ROM
@@ -59,6 +61,7 @@ class FrcSettings:
     same_start: float = 0.01
     element: str = "corotational"
     t_max: float = 400.0
+    settle_t_max: float | None = 2400.0
     peak_halfwidth: float = 0.03
     peak_points: int = 13
     steep_points: int = 6
@@ -200,7 +203,8 @@ def fe_frc(case: Case, settings: FrcSettings | None = None, *, runs=None, execut
     for w0 in settings.w0s:
         grid = np.round(np.linspace(*settings.omega_range, settings.points), 6)
         kw = dict(n_modes=settings.modes, t_max=settings.t_max, fem_overrides=over, runs=runs,
-                  progress=progress, transient_rom=None, executor=executor, same_start=settings.same_start)
+                  progress=progress, transient_rom=None, executor=executor, same_start=settings.same_start,
+                  settle_t_max=settings.settle_t_max)
         coarse, roms = fe_sweep(case, w0, grid, settings.starts, **kw)
         top = peak_estimate(coarse)
         frames, rom_frames = [coarse], [roms]
@@ -262,7 +266,7 @@ def rom_orders(case: Case, curves: list[FrcCurve], settings: FrcSettings, *, run
     points, force = osd.frc_points(curves), []
     if settings.force_omega is not None and settings.force_w0s:
         pts, outcomes = osd.force_points(runs, settings.force_omega, settings.force_w0s, settings.t_max,
-                                         settings.element, executor)
+                                         settings.element, executor, settings.settle_t_max)
         points += pts
         force = [{"w0": float(w), "ended": (f"failed: {o.error}" if isinstance(o, Failed) else o.ended),
                   "amplitude": (None if isinstance(o, Failed) else float(o.amplitude)),

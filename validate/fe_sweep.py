@@ -172,7 +172,8 @@ def fe_point(res, omega: float, w0: float, start_model: str, branch: str, start)
 def fe_sweep(case, w0: float, omegas: Iterable[float], starts: Sequence[str] = ("LAGRANGE", "CNDM"), *,
              n_modes: int | None = None, t_max: float = 20.0, fem_overrides: dict | None = None,
              runs=None, progress: bool = True, rom_step: float = 0.01, compare: Sequence[str] = (),
-             transient_rom: str | None = "LAGRANGE", executor=None, same_start: float = 0.0):
+             transient_rom: str | None = "LAGRANGE", executor=None, same_start: float = 0.0,
+             settle_t_max: float | None = None):
     """FE steady-state points at ``omegas`` (rad/s) and base amplitude ``w0`` (m), each started
     from every stable orbit of every ROM in ``starts``.
 
@@ -199,6 +200,9 @@ def fe_sweep(case, w0: float, omegas: Iterable[float], starts: Sequence[str] = (
         Starts at one Omega whose amplitudes and means lie within this fraction of the amplitude
         of an earlier start (in ``starts`` order) are that start: one FE run, the row lists the
         others in ``same_as`` (0: every orbit starts its own run).
+    settle_t_max : float, optional
+        A run that ends unsettled after ``t_max`` is run again from its start for at most this
+        long (:func:`run_until_settled`; its row says ``extended_from`` = t_max); None: no second run.
 
     Returns
     -------
@@ -241,7 +245,10 @@ def fe_sweep(case, w0: float, omegas: Iterable[float], starts: Sequence[str] = (
         judge = build_rom(case, transient_rom, n_modes)
     fe_jobs = [dataclasses.replace(runs.fe_job(om, w0, r, float(t_max), overrides=fem_overrides),
                                    label=f"Omega={om:g} from {m} {b}") for om, m, b, r in jobs]
-    outcomes = (executor or Executor(progress=progress)).run(runs.cache, fe_jobs, desc=f"FE sweep w0={w0:g}")
+    executor = executor or Executor(progress=progress)
+    specs = [(om, w0, r, fem_overrides) for om, _, _, r in jobs]
+    outcomes, extended = run_until_settled(runs, executor, fe_jobs, specs, t_max, settle_t_max,
+                                           desc=f"FE sweep w0={w0:g}")
     rows = []
     for k, ((om, m, b, r), res) in enumerate(zip(jobs, outcomes)):
         if isinstance(res, Failed):
@@ -254,6 +261,8 @@ def fe_sweep(case, w0: float, omegas: Iterable[float], starts: Sequence[str] = (
         else:
             p = fe_point(res, om, w0, m, b, r)
         row = p.to_dict()
+        if settle_t_max is not None:
+            row["extended_from"] = float(t_max) if extended[k] else float("nan")
         if same_start:
             row["same_as"] = ", ".join(same.get(k, []))
         if transient_rom:
@@ -261,6 +270,39 @@ def fe_sweep(case, w0: float, omegas: Iterable[float], starts: Sequence[str] = (
                                                  if np.isfinite(p.sim_time) else float("nan"))
         rows.append(row)
     return pd.DataFrame(rows), pd.DataFrame(rom_rows, columns=["omega", "model", "branch", "amplitude", "mean"])
+
+
+def run_until_settled(runs, executor, jobs, specs, t_max: float, settle_t_max: float | None,
+                      desc: str) -> tuple[list, list[bool]]:
+    """The FE ``jobs`` (of :meth:`validate.runs.Runs.fe_job` for ``t_max``), and those that end
+    unsettled ("max_time") again from the same start for at most ``settle_t_max`` simulated s.
+
+    Next to a fold the slowest free motion decays by barely 0.1 % per period, so a start far from
+    the FE orbit can need a thousand seconds where the others settle in a few hundred; running
+    every point that long would multiply the whole grid's cost. The second run is its own cache
+    entry (the key holds its duration), so the first stays valid for a caller that asks only for
+    ``t_max``. ``specs`` are the jobs' (omega, w0, start orbit, fem overrides).
+
+    Returns
+    -------
+    (list, list of bool)
+        Per job the outcome (the longer run's where one was made: a ResponseResult or a
+        :class:`validate.executor.Failed`) and whether it was extended.
+    """
+    from .executor import Failed
+
+    outcomes = executor.run(runs.cache, jobs, desc=desc)
+    extended = [False] * len(jobs)
+    if settle_t_max is None or settle_t_max <= t_max:
+        return outcomes, extended
+    again = [k for k, o in enumerate(outcomes) if not isinstance(o, Failed) and o.ended != "converged"]
+    if not again:
+        return outcomes, extended
+    more = [dataclasses.replace(runs.fe_job(*specs[k][:3], float(settle_t_max), overrides=specs[k][3]),
+                                label=f"{jobs[k].label} (to {settle_t_max:g} s)") for k in again]
+    for k, o in zip(again, executor.run(runs.cache, more, desc=f"{desc}, unsettled runs to {settle_t_max:g} s")):
+        outcomes[k], extended[k] = o, True
+    return outcomes, extended
 
 
 def _same_orbit(a, b, rel: float) -> bool:

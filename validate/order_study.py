@@ -77,19 +77,24 @@ def frc_points(curves) -> list[FeOrbit]:
     return out
 
 
-def force_points(runs, omega: float, w0s, t_max: float, element: str, executor=None) -> tuple[list[FeOrbit], list]:
+def force_points(runs, omega: float, w0s, t_max: float, element: str, executor=None,
+                 settle_t_max: float | None = None) -> tuple[list[FeOrbit], list]:
     """The FE force-response curve at ``omega``: one run per w0 from the LAGRANGE orbit there,
-    through the run layer's cache and the executor, each until settled (at most ``t_max`` s).
+    through the run layer's cache and the executor, each until settled (at most ``t_max`` s, and
+    one still unsettled then at most ``settle_t_max``: :func:`validate.fe_sweep.run_until_settled`).
     Returns the settled points and the runs' outcomes (a :class:`validate.executor.Failed` or an
     unsettled run is left out of the points, and listed by :func:`unsettled`)."""
     from .executor import Executor, Failed
+    from .fe_sweep import run_until_settled
     from .runs import rom_start
 
-    jobs = []
+    jobs, specs, over = [], [], {"element": element}
     for w0 in w0s:
         _, orbit = rom_start(runs.case, "LAGRANGE", omega, w0)
-        jobs.append(runs.fe_job(omega, w0, orbit, t_max, overrides={"element": element}))
-    outcomes = (executor or Executor(progress=False)).run(runs.cache, jobs, desc=f"FE force response at Omega={omega:g}")
+        jobs.append(runs.fe_job(omega, w0, orbit, t_max, overrides=over))
+        specs.append((omega, w0, orbit, over))
+    outcomes, _ = run_until_settled(runs, executor or Executor(progress=False), jobs, specs, t_max, settle_t_max,
+                                    desc=f"FE force response at Omega={omega:g}")
     pts = []
     for w0, r in zip(w0s, outcomes):
         if isinstance(r, Failed) or r.ended != "converged":

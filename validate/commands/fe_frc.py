@@ -25,6 +25,9 @@ def register(sub) -> None:
     p.add_argument("--points", type=int, default=25, metavar="K", help="Omegas of the coarse grid (default 25)")
     p.add_argument("--t-max", type=float, default=400.0, metavar="T",
                    help="simulated seconds per FE run at most (default 400; a run stops once settled)")
+    p.add_argument("--settle-t-max", type=float, default=2400.0, metavar="T",
+                   help="a run still unsettled at --t-max runs again from its start for at most T simulated s "
+                        "(default 2400; 0: not)")
     p.add_argument("--element", default="corotational", choices=("corotational", "ancf", "beam2d"),
                    help="FE element (default corotational, the fast formulation)")
     p.add_argument("--order-modes", type=int, default=8, metavar="N",
@@ -63,6 +66,8 @@ def run(args) -> int:
         raise UserError(f"--points {args.points}: expected an integer in 2..1000")
     if not (args.t_max > 0 and math.isfinite(args.t_max)):
         raise UserError(f"--t-max {args.t_max}: expected a positive simulated time in s")
+    if not (math.isfinite(args.settle_t_max) and args.settle_t_max >= 0):
+        raise UserError(f"--settle-t-max {args.settle_t_max}: expected a simulated time >= 0 in s (0: no second run)")
     for om in (lo, hi):
         problem = fe_run_problem(case.fem, om, args.t_max, "--t-max", "Omega", require_window=True)
         if problem:
@@ -75,7 +80,7 @@ def run(args) -> int:
     if problem:
         raise UserError(problem)
     settings = FrcSettings(w0s=w0s, omega_range=(lo, hi), points=args.points, t_max=args.t_max,
-                           element=args.element, force_omega=args.force_omega, order_modes=args.order_modes)
+                           settle_t_max=args.settle_t_max or None, element=args.element, force_omega=args.force_omega, order_modes=args.order_modes)
     cache = Cache(args.cache)
     with make_executor(args) as executor:
         runs = Runs(case, cache)
