@@ -92,3 +92,103 @@ def test_a_bent_top_names_its_steep_side():
     assert steep_side(smooth) is None
     edge = peak_estimate(frame([(32.0, "L", 0.1, 0.09, True), (32.01, "L", 0.1, 0.101, True)]))
     assert steep_side(edge) is None                          # the top at the grid's end: no neighbours
+
+
+def test_period_error_of_the_generalized_alpha_step():
+    """The period elongation from the amplification matrix: for rho_inf = 1 (the trapezoidal rule)
+    exactly omega h / (2 arctan(omega h / 2)) - 1; second order for every rho_inf; and what a direct
+    time-stepping of the scheme on x'' + omega^2 x = 0 measures (zero crossings over 400 periods)."""
+    from fem.corotational.dynamics import alpha_parameters
+    from validate.fe_frc import period_error
+
+    for wh in (0.008, 0.05, 0.3):
+        assert period_error(wh, 1.0) == pytest.approx(wh / (2 * np.arctan(wh / 2)) - 1, rel=1e-8)
+    for rho in (0.5, 0.9):
+        assert period_error(0.008, rho) / period_error(0.004, rho) == pytest.approx(4.0, rel=1e-3)
+    # the step of the FE runs, exaggerated 10x so the shift is measurable in a short loop
+    rho, w, h = 0.9, 32.06, 2.5e-3
+    am, af, g, b = alpha_parameters(rho)
+    d, v = 1.0, 0.0
+    a = -w * w * d
+    n = int(400 * 2 * np.pi / w / h)
+    xs = np.empty(n + 1)
+    xs[0] = d
+    for k in range(n):
+        # solve (1 - am) a1 + am a + w^2 ((1 - af) d1 + af d) = 0 with d1 = d + h v + h^2 ((1/2 - b) a + b a1)
+        pred = d + h * v + h * h * (0.5 - b) * a
+        a1 = -(am * a + w * w * ((1 - af) * pred + af * d)) / ((1 - am) + w * w * (1 - af) * b * h * h)
+        d, v, a = pred + b * h * h * a1, v + h * ((1 - g) * a + g * a1), a1
+        xs[k + 1] = d
+    s = np.sign(xs)
+    k = np.nonzero(s[:-1] != s[1:])[0]
+    t = (k + xs[k] / (xs[k] - xs[k + 1])) * h          # zero crossings, linearly interpolated
+    T_num = 2 * np.mean(np.diff(t))
+    assert T_num / (2 * np.pi / w) - 1 == pytest.approx(period_error(w * h, rho), rel=1e-3)
+
+
+def test_steep_side_points_are_run_at_half_the_step_and_extrapolated(monkeypatch, tbeam_case):
+    """step_refinement picks the orbits whose estimated step effect exceeds STEP_CHECK (not the
+    force-response ones, which have no slope), starts each from the ROM orbit of the run that ended
+    on it, and extrapolates A_h/2 + (A_h/2 - A_h)/3; the most sensitive one is run at h/4 for the
+    order. The FE runs are stand-ins here: an amplitude with an O(h^2) step error."""
+    from types import SimpleNamespace
+
+    import validate.fe_sweep as fs
+    from validate.fe_frc import FrcCurve, FrcSettings, against_step_converged, period_error, step_refinement
+
+    h = tbeam_case.fem.time_step
+    exact = {32.06: 0.110, 32.2: 0.030}
+
+    def fe_amp(om, step):                  # the FE's amplitude at a step: exact + c step^2
+        return exact[om] * (1 + 4e-3 * (step / h) ** 2)
+
+    runs_table = pd.DataFrame([
+        {"omega": 32.06, "start_model": "LAGRANGE", "start_branch": "single", "fe_amplitude": fe_amp(32.06, h),
+         "remaining": 1e-4, "ended": "converged"},
+        {"omega": 32.06, "start_model": "INDM", "start_branch": "upper", "fe_amplitude": fe_amp(32.06, h),
+         "remaining": 5e-4, "ended": "converged"},
+        {"omega": 32.2, "start_model": "CNDM", "start_branch": "single", "fe_amplitude": fe_amp(32.2, h),
+         "remaining": 1e-4, "ended": "converged"}])
+    curve = FrcCurve(w0=0.0008, runs=runs_table, roms=None, verdict={})
+    pe = period_error(32.06 * h, tbeam_case.fem.spectral_radius)
+    rows = [  # a steep point (sensitivity 1000: 0.54 %), a flat one (10: 0.005 %), a force point
+        {"curve": "FRC w0=0.0008", "omega": 32.06, "w0": 0.0008, "fe_amplitude": fe_amp(32.06, h),
+         "fe_slope": -1000 * fe_amp(32.06, h) / 32.06, "slope": 0.4},
+        {"curve": "FRC w0=0.0008", "omega": 32.2, "w0": 0.0008, "fe_amplitude": fe_amp(32.2, h),
+         "fe_slope": 10 * fe_amp(32.2, h) / 32.2, "slope": 0.2},
+        {"curve": "force Omega=32.05", "omega": 32.05, "w0": 0.0008, "fe_amplitude": 0.12, "slope": 0.4}]
+    for r in rows:
+        for o in ("order 3", "order 5", "exact"):
+            r[f"{o}_amplitude"] = exact.get(r["omega"], 0.12)
+            r[f"{o}_err"] = r[f"{o}_amplitude"] / r["fe_amplitude"] - 1
+    asked = []
+    monkeypatch.setattr(fs, "rom_orbits", lambda case, model, w0, oms, **kw:
+                        {om: [("single", SimpleNamespace(model=model))] for om in oms})
+
+    def fe_job(self, om, w0, res, t_max, overrides):
+        asked.append((om, res.model, overrides["time_step"] / h))
+        return SimpleNamespace(om=om, step=overrides["time_step"], label="")
+
+    def until_settled(runs, executor, jobs, specs, t_max, settle, desc):
+        return [SimpleNamespace(amplitude=fe_amp(j.om, j.step), ended="converged",
+                                info={"steady": {"remaining": 1e-4}}) for j in jobs], [False] * len(jobs)
+
+    monkeypatch.setattr(fs, "run_until_settled", until_settled)
+    from validate.runs import Runs
+
+    monkeypatch.setattr(Runs, "fe_job", fe_job)
+    step = step_refinement(tbeam_case, [curve], rows, FrcSettings(), runs=Runs(tbeam_case), executor=object())
+    assert [p["omega"] for p in step["points"]] == [32.06]
+    assert step["points"][0]["estimate"] == pytest.approx(1000 * pe)
+    assert asked == [(32.06, "LAGRANGE", 0.5), (32.06, "LAGRANGE", 0.25)]   # the settled-most run's start
+    p = step["points"][0]
+    assert p["same_orbit"] and p["amplitude_converged"] == pytest.approx(exact[32.06], rel=1e-12)
+    assert step["order"]["observed_order"] == pytest.approx(2.0, abs=1e-9)
+    summary = {"models": {o: {} for o in ("order 3", "order 5", "exact")}}
+    out, sm = against_step_converged(rows, summary, step)
+    assert [r["step_refined"] for r in out] == [True, False, False]
+    assert out[0]["exact_err_converged"] == pytest.approx(0.0, abs=1e-12)
+    assert out[0]["exact_err"] == pytest.approx(1 / 1.004 - 1)      # the FE at h was 0.4 % high
+    # the flat point is judged as run (its estimate is small; its stand-in FE is 0.4 % off all the same)
+    assert sm["refined_points"] == 1 and sm["models"]["exact"]["within_target_converged"] == 2
+    assert "exact_err_converged" not in rows[0]                      # the cached rows are untouched

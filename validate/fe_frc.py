@@ -274,6 +274,9 @@ def rom_orders(case: Case, curves: list[FrcCurve], settings: FrcSettings, *, run
                  for w, o in zip(settings.force_w0s, outcomes)]
     study = dict(osd.order_study(runs, points, settings.order_modes, progress))
     study["force_runs"] = force
+    study["step"] = step_refinement(case, curves, study["rows"], settings, runs=runs, executor=executor,
+                                    progress=progress)
+    study["rows"], study["summary"] = against_step_converged(study["rows"], study["summary"], study["step"])
     return study
 
 
@@ -370,6 +373,10 @@ def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, o
 
             pd.DataFrame(orders["rows"]).to_csv(tmp / "tables" / "rom_orders.csv", index=False, float_format="%.8g")
             summ["rom_orders"] = {**orders["summary"], "force_runs": orders["force_runs"]}
+            if orders.get("step") is not None:
+                summ["rom_orders"]["step"] = orders["step"]
+                pd.DataFrame(orders["step"]["points"]).to_csv(tmp / "tables" / "fe_step_refinement.csv", index=False,
+                                                              float_format="%.8g")
         (tmp / "summary.json").write_text(json.dumps(summ, indent=1, default=_plain) + "\n")
         env = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"),
                                  autoescape=jinja2.select_autoescape(["html", "j2"]))
@@ -393,3 +400,174 @@ def _plain(x):
     if isinstance(x, np.ndarray):
         return x.tolist()
     return str(x)
+
+
+# --------------------------------------------------------------------------- the FE's time step
+
+#: an FE orbit whose amplitude the time step could move by more than this is run again at half
+#: the step: a third of the ROM-order study's target (:data:`validate.order_study.TARGET`), so that
+#: what the step leaves unmeasured stays well inside it
+STEP_CHECK = 1e-3
+#: the order of the FE's time integration (generalized-alpha: second order for every rho_inf)
+STEP_ORDER = 2
+
+
+def period_error(omega_h: float, rho_inf: float) -> float:
+    """The relative period elongation T_num / T - 1 of the generalized-alpha scheme (Chung & Hulbert
+    1993, the FE's integrator) on an undamped linear oscillator at omega*h: the phase of the
+    principal eigenvalues of its amplification matrix. Second order, (omega h)^2 / 12 for the
+    trapezoidal rule (rho_inf = 1)."""
+    from fem.corotational.dynamics import alpha_parameters
+
+    am, af, g, b = alpha_parameters(rho_inf)
+    w2 = omega_h ** 2        # time in units of h, so h = 1 and omega = omega_h
+    # (d, v, a)_{n+1}: equilibrium at the generalized midpoint and the Newmark updates
+    lhs = np.array([[(1 - af) * w2, 0.0, 1 - am], [1.0, 0.0, -b], [0.0, 1.0, -g]])
+    rhs = np.array([[-af * w2, 0.0, -am], [1.0, 1.0, 0.5 - b], [0.0, 1.0, 1 - g]])
+    lam = np.linalg.eigvals(np.linalg.solve(lhs, rhs))
+    # the principal roots are the complex pair; the third (spurious) root is real, in (-rho_inf, 0]
+    phase = float(np.max(np.abs(np.angle(lam[np.abs(lam.imag) > 0]))))
+    return omega_h / phase - 1.0
+
+
+def step_sensitivity(row: dict, h: float, rho_inf: float) -> float:
+    """The amplitude change the time step can make at an FE orbit of the ROM-order study: the FE
+    curve's local sensitivity |d ln A / d ln Omega| (its ``fe_slope``,
+    :func:`validate.order_study.frequency_errors`) times the step's period error at Omega -- the
+    step shifts the whole curve in frequency by that much. ``nan`` without a slope (the
+    force-response points)."""
+    s = row.get("fe_slope", float("nan"))
+    if not np.isfinite(s):
+        return float("nan")
+    return float(abs(s) * row["omega"] / row["fe_amplitude"] * period_error(row["omega"] * h, rho_inf))
+
+
+def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settings: FrcSettings, *, runs=None,
+                    executor=None, progress: bool = True) -> dict:
+    """The FE orbits of the ROM-order study whose amplitude the time step could move by more than
+    :data:`STEP_CHECK` (:func:`step_sensitivity`: the steep sides of the response curves), each run
+    again at half the step from the same start (the ROM orbit that started the run it came from),
+    and their step-converged amplitude by Richardson extrapolation in the step (order
+    :data:`STEP_ORDER`): A = A_h/2 + (A_h/2 - A_h) / (2^p - 1). At the most sensitive point a run at
+    a quarter of the step shows the order. The mesh is kept: its error in omega_1 is below 1e-8
+    relative (the report's FE formulations table), the step's is ~5e-6.
+
+    Returns
+    -------
+    dict
+        ``threshold``, ``time_step``, ``points`` (one dict per refined orbit: curve, omega, w0,
+        fe_amplitude, estimate, start, amplitude_h2, ended_h2, remaining_h2, same_orbit,
+        amplitude_converged) and ``order`` (the quarter-step check, or None).
+    """
+    from .fe_sweep import rom_orbits, run_until_settled
+    from .executor import Executor, Failed
+    from .runs import Runs
+
+    runs = runs if runs is not None else Runs(case)
+    fem = case.fem
+    h, rho = fem.time_step, fem.spectral_radius
+    by_w0 = {c.w0: c for c in curves}
+    picked = []
+    for r in rows:
+        est = step_sensitivity(r, h, rho)
+        if not (r["curve"].startswith("FRC") and np.isfinite(est) and est > STEP_CHECK and r["w0"] in by_w0):
+            continue
+        g = by_w0[r["w0"]].runs
+        g = g[(g["ended"] == "converged") & np.isclose(g["omega"].to_numpy(float), r["omega"])]
+        g = g[np.abs(g["fe_amplitude"].to_numpy(float) / r["fe_amplitude"] - 1) <= DISTINCT_REL]
+        if g.empty:
+            continue
+        src = g.loc[g["remaining"].idxmin()]
+        picked.append({"curve": r["curve"], "omega": float(r["omega"]), "w0": float(r["w0"]),
+                       "fe_amplitude": float(r["fe_amplitude"]), "estimate": est,
+                       "start": f"{src['start_model']} {src['start_branch']}"})
+    out = {"threshold": STEP_CHECK, "time_step": h, "spectral_radius": rho, "order_assumed": STEP_ORDER,
+           "period_error": period_error(settings.omega_range[1] * h, rho), "points": picked, "order": None}
+    if not picked:
+        return out
+    executor = executor or Executor(progress=progress)
+    orbit = {}
+    for p in picked:
+        model = p["start"].split()[0]
+        # one Omega per sweep: the start orbit (and so the run's cache key) of a point does not
+        # depend on which other points were picked
+        for b, res in rom_orbits(case, model, p["w0"], [p["omega"]], n_modes=settings.modes)[p["omega"]]:
+            orbit[(p["w0"], model, p["omega"], b)] = res
+
+    def job(p, factor):
+        model, branch = p["start"].split()
+        res = orbit.get((p["w0"], model, p["omega"], branch))
+        if res is None:
+            return None
+        over = {"element": settings.element, "time_step": h * factor}
+        return (runs.fe_job(p["omega"], p["w0"], res, settings.t_max, overrides=over),
+                (p["omega"], p["w0"], res, over))
+
+    made = [(p, job(p, 0.5)) for p in picked]
+    made = [(p, j) for p, j in made if j is not None]
+    outcomes, _ = run_until_settled(runs, executor, [j[0] for _, j in made], [j[1] for _, j in made],
+                                    settings.t_max, settings.settle_t_max, desc="FE at half the step")
+    for (p, _), o in zip(made, outcomes):
+        _refined(p, o, "h2")
+    best = max((p for p in picked if p.get("same_orbit")), key=lambda p: p["estimate"], default=None)
+    if best is not None:
+        j = job(best, 0.25)
+        o, _ = run_until_settled(runs, executor, [j[0]], [j[1]], settings.t_max, settings.settle_t_max,
+                                 desc="FE at a quarter of the step")
+        q = dict(best)
+        _refined(q, o[0], "h4")
+        if q.get("ended_h4") == "converged":
+            d1, d2 = best["fe_amplitude"] - best["amplitude_h2"], best["amplitude_h2"] - q["amplitude_h4"]
+            out["order"] = {"omega": best["omega"], "w0": best["w0"], "amplitude_h": best["fe_amplitude"],
+                            "amplitude_h2": best["amplitude_h2"], "amplitude_h4": q["amplitude_h4"],
+                            "observed_order": float(np.log2(abs(d1 / d2))) if d2 else float("nan")}
+    return out
+
+
+def _refined(p: dict, outcome, tag: str) -> None:
+    """The refined run's outcome into ``p`` (amplitude_<tag>, ended_<tag>, remaining_<tag>); for the
+    half step also whether it stayed on the orbit and the extrapolated amplitude."""
+    from .executor import Failed
+
+    if isinstance(outcome, Failed):
+        p.update({f"amplitude_{tag}": float("nan"), f"ended_{tag}": f"failed: {outcome.error}",
+                  f"remaining_{tag}": float("nan")})
+        return
+    a = float(outcome.amplitude)
+    p.update({f"amplitude_{tag}": a, f"ended_{tag}": outcome.ended,
+              f"remaining_{tag}": float(outcome.info["steady"]["remaining"])})
+    if tag == "h2":
+        p["same_orbit"] = bool(outcome.ended == "converged" and abs(a / p["fe_amplitude"] - 1) <= DISTINCT_REL)
+        p["amplitude_converged"] = (a + (a - p["fe_amplitude"]) / (2 ** STEP_ORDER - 1)) if p["same_orbit"] \
+            else float("nan")
+
+
+def against_step_converged(rows: list[dict], summary: dict, step: dict) -> tuple[list[dict], dict]:
+    """The ROM-order study's rows and summary with the step-converged FE beside the FE at its step:
+    per row ``fe_amplitude_converged`` (the Richardson value of :func:`step_refinement` where the
+    point was refined and stayed on its orbit, else the FE amplitude as run) and per ROM
+    ``<order>_err_converged``; per ROM in the summary ``max_abs_err_credible_converged``,
+    ``within_target_converged`` and ``refined_points``. New lists and dicts: the cached study is
+    not changed."""
+    from .order_study import CREDIBLE_SLOPE, ORDERS, TARGET
+
+    conv = {(p["curve"], p["omega"], p["fe_amplitude"]): p["amplitude_converged"] for p in step["points"]
+            if p.get("same_orbit")}
+    out = []
+    for r in rows:
+        r = dict(r)
+        a = conv.get((r["curve"], r["omega"], r["fe_amplitude"]))
+        r["step_refined"] = a is not None
+        r["fe_amplitude_converged"] = a if a is not None else r["fe_amplitude"]
+        for o in ORDERS:
+            r[f"{o}_err_converged"] = r[f"{o}_amplitude"] / r["fe_amplitude_converged"] - 1
+        out.append(r)
+    sm = {**summary, "models": {o: dict(v) for o, v in summary["models"].items()},
+          "refined_points": len(conv), "step_check": step["threshold"]}
+    credible = np.array([r["slope"] <= CREDIBLE_SLOPE for r in out], bool)
+    for o in ORDERS:
+        e = np.array([r[f"{o}_err_converged"] for r in out], float)
+        m = sm["models"][o]
+        m["max_abs_err_credible_converged"] = float(np.nanmax(np.abs(e[credible]))) if credible.any() else None
+        m["within_target_converged"] = int((np.abs(e[credible]) <= TARGET).sum())
+    return out, sm

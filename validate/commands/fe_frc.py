@@ -98,6 +98,16 @@ def run(args) -> int:
         print(f"  w0 = {c.w0:g} m: {zone}; {peak}")
     if orders is not None:
         _print_orders(orders["summary"])
+        st = orders.get("step")
+        if st is not None:
+            print(f"  FE time step: {len(st['points'])} steep-side orbits run again at half the step "
+                  f"(estimated effect > {100 * st['threshold']:g} %)"
+                  + (f"; observed order {st['order']['observed_order']:.2f} at Omega = {st['order']['omega']:g}"
+                     if st["order"] else ""))
+            sm = orders["summary"]
+            for o, r in sm["models"].items():
+                print(f"    {o:<8} against the step-converged FE: max |e| {100 * r['max_abs_err_credible_converged']:.3f} %"
+                      f", within {100 * sm['target']:g} % at {r['within_target_converged']}/{sm['credible_points']}")
     return 0
 
 
