@@ -137,7 +137,7 @@ def test_steep_side_points_are_run_at_half_the_step_and_extrapolated(monkeypatch
     from validate.fe_frc import FrcCurve, FrcSettings, against_step_converged, period_error, step_refinement
 
     h = tbeam_case.fem.time_step
-    exact = {32.06: 0.110, 32.2: 0.030}
+    exact = {32.06: 0.110, 32.2: 0.030, 32.05: 0.120}
 
     def fe_amp(om, step):                  # the FE's amplitude at a step: exact + c step^2
         return exact[om] * (1 + 4e-3 * (step / h) ** 2)
@@ -156,17 +156,17 @@ def test_steep_side_points_are_run_at_half_the_step_and_extrapolated(monkeypatch
          "fe_slope": -1000 * fe_amp(32.06, h) / 32.06, "slope": 0.4},
         {"curve": "FRC w0=0.0008", "omega": 32.2, "w0": 0.0008, "fe_amplitude": fe_amp(32.2, h),
          "fe_slope": 10 * fe_amp(32.2, h) / 32.2, "slope": 0.2},
-        {"curve": "force Omega=32.05", "omega": 32.05, "w0": 0.0008, "fe_amplitude": 0.12, "slope": 0.4}]
+        {"curve": "force Omega=32.05", "omega": 32.05, "w0": 0.0008, "fe_amplitude": fe_amp(32.05, h), "slope": 0.4}]
     for r in rows:
         for o in ("order 3", "order 5", "exact"):
-            r[f"{o}_amplitude"] = exact.get(r["omega"], 0.12)
+            r[f"{o}_amplitude"] = exact[r["omega"]]
             r[f"{o}_err"] = r[f"{o}_amplitude"] / r["fe_amplitude"] - 1
     asked = []
     monkeypatch.setattr(fs, "rom_orbits", lambda case, model, w0, oms, **kw:
                         {om: [("single", SimpleNamespace(model=model))] for om in oms})
 
     def fe_job(self, om, w0, res, t_max, overrides):
-        asked.append((om, res.model, overrides["time_step"] / h))
+        asked.append((om, getattr(res, "model", "shooting"), overrides["time_step"] / h))
         return SimpleNamespace(om=om, step=overrides["time_step"], label="")
 
     def until_settled(runs, executor, jobs, specs, t_max, settle, desc):
@@ -178,17 +178,20 @@ def test_steep_side_points_are_run_at_half_the_step_and_extrapolated(monkeypatch
 
     monkeypatch.setattr(Runs, "fe_job", fe_job)
     step = step_refinement(tbeam_case, [curve], rows, FrcSettings(), runs=Runs(tbeam_case), executor=object())
-    assert [p["omega"] for p in step["points"]] == [32.06]
-    assert step["points"][0]["estimate"] == pytest.approx(1000 * pe)
-    assert asked == [(32.06, "LAGRANGE", 0.5), (32.06, "LAGRANGE", 0.25)]   # the settled-most run's start
+    # the steep point, not the flat one; every force-response point (no slope to estimate with)
+    assert [p["omega"] for p in step["points"]] == [32.06, 32.05]
+    assert step["points"][0]["estimate"] == pytest.approx(1000 * pe) and np.isnan(step["points"][1]["estimate"])
+    # the settled-most run's start (a sweep orbit); the force point's own start (LAGRANGE by shooting);
+    # the quarter step at the most sensitive point with an estimate
+    assert asked == [(32.06, "LAGRANGE", 0.5), (32.05, "shooting", 0.5), (32.06, "LAGRANGE", 0.25)]
     p = step["points"][0]
     assert p["same_orbit"] and p["amplitude_converged"] == pytest.approx(exact[32.06], rel=1e-12)
     assert step["order"]["observed_order"] == pytest.approx(2.0, abs=1e-9)
     summary = {"models": {o: {} for o in ("order 3", "order 5", "exact")}}
     out, sm = against_step_converged(rows, summary, step)
-    assert [r["step_refined"] for r in out] == [True, False, False]
+    assert [r["step_refined"] for r in out] == [True, False, True]
     assert out[0]["exact_err_converged"] == pytest.approx(0.0, abs=1e-12)
     assert out[0]["exact_err"] == pytest.approx(1 / 1.004 - 1)      # the FE at h was 0.4 % high
     # the flat point is judged as run (its estimate is small; its stand-in FE is 0.4 % off all the same)
-    assert sm["refined_points"] == 1 and sm["models"]["exact"]["within_target_converged"] == 2
+    assert sm["refined_points"] == 2 and sm["models"]["exact"]["within_target_converged"] == 2
     assert "exact_err_converged" not in rows[0]                      # the cached rows are untouched

@@ -445,7 +445,8 @@ def step_sensitivity(row: dict, h: float, rho_inf: float) -> float:
 def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settings: FrcSettings, *, runs=None,
                     executor=None, progress: bool = True) -> dict:
     """The FE orbits of the ROM-order study whose amplitude the time step could move by more than
-    :data:`STEP_CHECK` (:func:`step_sensitivity`: the steep sides of the response curves), each run
+    :data:`STEP_CHECK` (:func:`step_sensitivity`: the steep sides of the response curves; and every
+    point of the force-response curve, which has no slope in Omega to estimate it with), each run
     again at half the step from the same start (the ROM orbit that started the run it came from),
     and their step-converged amplitude by Richardson extrapolation in the step (order
     :data:`STEP_ORDER`): A = A_h/2 + (A_h/2 - A_h) / (2^p - 1). At the most sensitive point a run at
@@ -459,9 +460,9 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
         fe_amplitude, estimate, start, amplitude_h2, ended_h2, remaining_h2, same_orbit,
         amplitude_converged) and ``order`` (the quarter-step check, or None).
     """
+    from .executor import Executor
     from .fe_sweep import rom_orbits, run_until_settled
-    from .executor import Executor, Failed
-    from .runs import Runs
+    from .runs import Runs, rom_start
 
     runs = runs if runs is not None else Runs(case)
     fem = case.fem
@@ -470,7 +471,14 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
     picked = []
     for r in rows:
         est = step_sensitivity(r, h, rho)
-        if not (r["curve"].startswith("FRC") and np.isfinite(est) and est > STEP_CHECK and r["w0"] in by_w0):
+        if r["curve"].startswith("force"):
+            # a force response has no FE slope in Omega to estimate the step's effect with (and at
+            # the peak's Omega it is large on the linear curve's flank): every point is refined
+            picked.append({"curve": r["curve"], "omega": float(r["omega"]), "w0": float(r["w0"]),
+                           "fe_amplitude": float(r["fe_amplitude"]), "estimate": float("nan"),
+                           "start": "LAGRANGE force"})
+            continue
+        if not (np.isfinite(est) and est > STEP_CHECK and r["w0"] in by_w0):
             continue
         g = by_w0[r["w0"]].runs
         g = g[(g["ended"] == "converged") & np.isclose(g["omega"].to_numpy(float), r["omega"])]
@@ -488,7 +496,11 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
     executor = executor or Executor(progress=progress)
     orbit = {}
     for p in picked:
-        model = p["start"].split()[0]
+        model, branch = p["start"].split()
+        if branch == "force":
+            # the force-response run's own start (validate.order_study.force_points)
+            orbit[(p["w0"], model, p["omega"], branch)] = rom_start(case, model, p["omega"], p["w0"])[1]
+            continue
         # one Omega per sweep: the start orbit (and so the run's cache key) of a point does not
         # depend on which other points were picked
         for b, res in rom_orbits(case, model, p["w0"], [p["omega"]], n_modes=settings.modes)[p["omega"]]:
@@ -509,7 +521,8 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
                                     settings.t_max, settings.settle_t_max, desc="FE at half the step")
     for (p, _), o in zip(made, outcomes):
         _refined(p, o, "h2")
-    best = max((p for p in picked if p.get("same_orbit")), key=lambda p: p["estimate"], default=None)
+    best = max((p for p in picked if p.get("same_orbit") and np.isfinite(p["estimate"])), key=lambda p: p["estimate"],
+               default=None)
     if best is not None:
         j = job(best, 0.25)
         o, _ = run_until_settled(runs, executor, [j[0]], [j[1]], settings.t_max, settings.settle_t_max,
@@ -549,7 +562,7 @@ def against_step_converged(rows: list[dict], summary: dict, step: dict) -> tuple
     ``<order>_err_converged``; per ROM in the summary ``max_abs_err_credible_converged``,
     ``within_target_converged`` and ``refined_points``. New lists and dicts: the cached study is
     not changed."""
-    from .order_study import CREDIBLE_SLOPE, ORDERS, TARGET
+    from .order_study import CREDIBLE_SLOPE, ORDERS, TARGET, fit_exponent
 
     conv = {(p["curve"], p["omega"], p["fe_amplitude"]): p["amplitude_converged"] for p in step["points"]
             if p.get("same_orbit")}
@@ -564,10 +577,13 @@ def against_step_converged(rows: list[dict], summary: dict, step: dict) -> tuple
         out.append(r)
     sm = {**summary, "models": {o: dict(v) for o, v in summary["models"].items()},
           "refined_points": len(conv), "step_check": step["threshold"]}
-    credible = np.array([r["slope"] <= CREDIBLE_SLOPE for r in out], bool)
+    slope = np.array([r["slope"] for r in out], float)
+    credible = slope <= CREDIBLE_SLOPE
+    force = np.array([r["curve"].startswith("force") for r in out], bool)
     for o in ORDERS:
         e = np.array([r[f"{o}_err_converged"] for r in out], float)
         m = sm["models"][o]
         m["max_abs_err_credible_converged"] = float(np.nanmax(np.abs(e[credible]))) if credible.any() else None
         m["within_target_converged"] = int((np.abs(e[credible]) <= TARGET).sum())
+        m["exponent_force_converged"] = fit_exponent(slope[force], e[force])
     return out, sm
