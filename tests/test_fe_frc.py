@@ -143,12 +143,12 @@ def test_steep_side_points_are_run_at_half_the_step_and_extrapolated(monkeypatch
         return exact[om] * (1 + 4e-3 * (step / h) ** 2)
 
     runs_table = pd.DataFrame([
-        {"omega": 32.06, "start_model": "LAGRANGE", "start_branch": "single", "fe_amplitude": fe_amp(32.06, h),
-         "remaining": 1e-4, "ended": "converged"},
         {"omega": 32.06, "start_model": "INDM", "start_branch": "upper", "fe_amplitude": fe_amp(32.06, h),
-         "remaining": 5e-4, "ended": "converged"},
+         "start_amplitude": 0.06, "remaining": 1e-4, "ended": "converged"},
+        {"omega": 32.06, "start_model": "LAGRANGE", "start_branch": "single", "fe_amplitude": fe_amp(32.06, h),
+         "start_amplitude": 0.113, "remaining": 5e-4, "ended": "converged"},
         {"omega": 32.2, "start_model": "CNDM", "start_branch": "single", "fe_amplitude": fe_amp(32.2, h),
-         "remaining": 1e-4, "ended": "converged"}])
+         "start_amplitude": 0.03, "remaining": 1e-4, "ended": "converged"}])
     curve = FrcCurve(w0=0.0008, runs=runs_table, roms=None, verdict={})
     pe = period_error(32.06 * h, tbeam_case.fem.spectral_radius)
     rows = [  # a steep point (sensitivity 1000: 0.54 %), a flat one (10: 0.005 %), a force point
@@ -181,7 +181,7 @@ def test_steep_side_points_are_run_at_half_the_step_and_extrapolated(monkeypatch
     # the steep point, not the flat one; every force-response point (no slope to estimate with)
     assert [p["omega"] for p in step["points"]] == [32.06, 32.05]
     assert step["points"][0]["estimate"] == pytest.approx(1000 * pe) and np.isnan(step["points"][1]["estimate"])
-    # the settled-most run's start (a sweep orbit); the force point's own start (LAGRANGE by shooting);
+    # the start nearest the orbit (not the settled-most run's); the force point's own start (LAGRANGE by shooting);
     # the quarter step at the most sensitive point with an estimate
     assert asked == [(32.06, "LAGRANGE", 0.5), (32.05, "shooting", 0.5), (32.06, "LAGRANGE", 0.25)]
     p = step["points"][0]

@@ -447,7 +447,7 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
     """The FE orbits of the ROM-order study whose amplitude the time step could move by more than
     :data:`STEP_CHECK` (:func:`step_sensitivity`: the steep sides of the response curves; and every
     point of the force-response curve, which has no slope in Omega to estimate it with), each run
-    again at half the step from the same start (the ROM orbit that started the run it came from),
+    again at half the step from the start of the run that ended on it nearest in amplitude (a ROM orbit),
     and their step-converged amplitude by Richardson extrapolation in the step (order
     :data:`STEP_ORDER`): A = A_h/2 + (A_h/2 - A_h) / (2^p - 1). At the most sensitive point a run at
     a quarter of the step shows the order. The mesh is kept: its error in omega_1 is below 1e-8
@@ -485,7 +485,8 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
         g = g[np.abs(g["fe_amplitude"].to_numpy(float) / r["fe_amplitude"] - 1) <= DISTINCT_REL]
         if g.empty:
             continue
-        src = g.loc[g["remaining"].idxmin()]
+        # the start nearest the orbit: it settles soonest (a far start needs hundreds of seconds more)
+        src = g.loc[(g["start_amplitude"] - g["fe_amplitude"]).abs().idxmin()]
         picked.append({"curve": r["curve"], "omega": float(r["omega"]), "w0": float(r["w0"]),
                        "fe_amplitude": float(r["fe_amplitude"]), "estimate": est,
                        "start": f"{src['start_model']} {src['start_branch']}"})
