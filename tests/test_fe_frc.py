@@ -126,11 +126,11 @@ def test_period_error_of_the_generalized_alpha_step():
     assert T_num / (2 * np.pi / w) - 1 == pytest.approx(period_error(w * h, rho), rel=1e-3)
 
 
-def test_steep_side_points_are_run_at_half_the_step_and_extrapolated(monkeypatch, tbeam_case):
-    """step_refinement picks the orbits whose estimated step effect exceeds STEP_CHECK (not the
-    force-response ones, which have no slope), starts each from the ROM orbit of the run that ended
-    on it, and extrapolates A_h/2 + (A_h/2 - A_h)/3; the most sensitive one is run at h/4 for the
-    order. The FE runs are stand-ins here: an amplitude with an O(h^2) step error."""
+def test_steep_side_points_are_run_at_half_and_a_quarter_of_the_step_and_extrapolated(monkeypatch, tbeam_case):
+    """step_refinement picks the orbits whose estimated step effect exceeds STEP_CHECK (and every
+    force-response one, which has no slope), starts each from the ROM orbit of the run that ended
+    on it, runs it at h/2 and h/4 and extrapolates A_h/4 + (A_h/4 - A_h/2)/3; the three levels give
+    the observed order. The FE runs are stand-ins here: an amplitude with an O(h^2) step error."""
     from types import SimpleNamespace
 
     import validate.fe_sweep as fs
@@ -182,11 +182,18 @@ def test_steep_side_points_are_run_at_half_the_step_and_extrapolated(monkeypatch
     assert [p["omega"] for p in step["points"]] == [32.06, 32.05]
     assert step["points"][0]["estimate"] == pytest.approx(1000 * pe) and np.isnan(step["points"][1]["estimate"])
     # the start nearest the orbit (not the settled-most run's); the force point's own start (LAGRANGE by shooting);
-    # the quarter step at the most sensitive point with an estimate
-    assert asked == [(32.06, "LAGRANGE", 0.5), (32.05, "shooting", 0.5), (32.06, "LAGRANGE", 0.25)]
-    p = step["points"][0]
-    assert p["same_orbit"] and p["amplitude_converged"] == pytest.approx(exact[32.06], rel=1e-12)
-    assert step["order"]["observed_order"] == pytest.approx(2.0, abs=1e-9)
+    # both at h/2 and h/4, handed to the executor together
+    assert asked == [(32.06, "LAGRANGE", 0.5), (32.05, "shooting", 0.5), (32.06, "LAGRANGE", 0.25),
+                     (32.05, "shooting", 0.25)]
+    for p in step["points"]:
+        assert p["step_converged"] and p["amplitude_converged"] == pytest.approx(exact[p["omega"]], rel=1e-12)
+        # an exact O(h^2) error: both extrapolations agree, the order is resolved (0.3 % and 0.075 % changes
+        # against 0.11 % and 0.02 % of settling noise) and is 2
+        assert p["step_uncertainty"] == pytest.approx(0.0, abs=1e-12) and p["asymptotic_at_h"]
+        assert p["observed_order"] == pytest.approx(2.0, abs=1e-9)
+    assert step["order"]["observed_order"] == pytest.approx(2.0, abs=1e-9) and step["order"]["omega"] == 32.06
+    assert step["ladder"] == {"points": 2, "converged": 2, "asymptotic_at_h": 2, "orders_resolved": 2,
+                              "observed_order_median": pytest.approx(2.0), "max_step_uncertainty": pytest.approx(0.0)}
     summary = {"models": {o: {} for o in ("order 3", "order 5", "exact")}}
     out, sm = against_step_converged(rows, summary, step)
     assert [r["step_refined"] for r in out] == [True, False, True]
@@ -195,3 +202,54 @@ def test_steep_side_points_are_run_at_half_the_step_and_extrapolated(monkeypatch
     # the flat point is judged as run (its estimate is small; its stand-in FE is 0.4 % off all the same)
     assert sm["refined_points"] == 2 and sm["models"]["exact"]["within_target_converged"] == 2
     assert "exact_err_converged" not in rows[0]                      # the cached rows are untouched
+
+
+def _ladder_point(amp, **remaining):
+    """A refined orbit as step_refinement hands it to step_ladder: amplitudes at h, h/2, h/4 (amp(s),
+    s the step over h), settled, with the given remaining drifts (default 1e-4)."""
+    p = {"fe_amplitude": amp(1.0), "remaining_h": remaining.get("h", 1e-4)}
+    for tag, s in (("h2", 0.5), ("h4", 0.25)):
+        p.update({f"amplitude_{tag}": amp(s), f"ended_{tag}": "converged", f"remaining_{tag}": remaining.get(tag, 1e-4)})
+    return p
+
+
+def test_step_ladder_takes_the_finest_pair_where_the_coarse_step_is_outside_its_asymptotic_range():
+    """On a near-vertical side the step's effect at h is beyond Richardson's range: here a 4th-order
+    term makes h -> h/2 a 3.9 % change (more than the same-orbit test's 1 %) while h/2 -> h/4 is
+    0.23 %. The two finest levels give the step-converged value (within 0.07 %, the h^4 term's
+    remainder); a two-level extrapolation from h would have taken none."""
+    from validate.fe_frc import step_ladder
+
+    a = 0.12
+    lad = step_ladder(_ladder_point(lambda s: a * (1 - 0.04 * s ** 4)))
+    assert not lad["same_orbit"] and lad["same_orbit_h4"] and lad["step_converged"]
+    assert lad["amplitude_converged"] == pytest.approx(a, rel=7e-4)
+    assert np.isnan(lad["step_uncertainty"]) and np.isnan(lad["observed_order"]) and not lad["asymptotic_at_h"]
+    # the same 4th-order step error, but small enough to pass the same-orbit test at h: both pairs
+    # extrapolate, the observed order (4) shows that h is outside the assumed order's range
+    lad = step_ladder(_ladder_point(lambda s: a * (1 - 0.008 * s ** 4)))
+    assert lad["same_orbit"] and lad["observed_order"] == pytest.approx(4.0, abs=1e-9) and not lad["asymptotic_at_h"]
+    assert lad["step_uncertainty"] > 1e-3
+
+
+def test_step_ladder_gives_no_converged_value_when_the_finest_pair_lies_apart_or_a_run_did_not_settle():
+    from validate.fe_frc import step_ladder
+
+    jump = _ladder_point(lambda s: 0.12 if s > 0.3 else 0.10)           # h/4 on another orbit
+    assert not step_ladder(jump)["step_converged"] and np.isnan(step_ladder(jump)["amplitude_converged"])
+    unsettled = _ladder_point(lambda s: 0.12 * (1 + 1e-3 * s ** 2))
+    unsettled["ended_h4"] = "t_max"
+    lad = step_ladder(unsettled)
+    assert lad["same_orbit"] and not lad["step_converged"] and np.isnan(lad["amplitude_converged"])
+    assert lad["amplitude_converged_h2"] == pytest.approx(0.12, rel=1e-12)
+
+
+def test_step_ladder_reports_no_order_where_the_changes_are_within_the_settling_noise():
+    """Changes of 0.03 % and 0.008 % against runs settled to 0.1 %: the ratio is noise, so no order
+    is claimed; the finest pair still extrapolates, and h counts as asymptotic when the two
+    extrapolations agree within the settling noise."""
+    from validate.fe_frc import step_ladder
+
+    lad = step_ladder(_ladder_point(lambda s: 0.1 * (1 + 4e-4 * s ** 2), h=1e-3, h2=1e-3, h4=1e-3))
+    assert np.isnan(lad["observed_order"]) and lad["observed_order_raw"] == pytest.approx(2.0)
+    assert lad["step_converged"] and lad["asymptotic_at_h"]

@@ -384,7 +384,7 @@ def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, o
         html = env.get_template("fe_frc.html.j2").render(case=case, settings=settings, curves=curves,
                                                          case_file=f"cases/{Path(case.path).name}",
                                                          models=list(curves[0].rom) if curves else [],
-                                                         orders=orders)
+                                                         orders=orders, distinct_rel=DISTINCT_REL)
         (tmp / "index.html").write_text(html)
         os.chmod(tmp, 0o755)
         replace_dir(tmp, final)
@@ -447,18 +447,22 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
     """The FE orbits of the ROM-order study whose amplitude the time step could move by more than
     :data:`STEP_CHECK` (:func:`step_sensitivity`: the steep sides of the response curves; and every
     point of the force-response curve, which has no slope in Omega to estimate it with), each run
-    again at half the step from the start of the run that ended on it nearest in amplitude (a ROM orbit),
-    and their step-converged amplitude by Richardson extrapolation in the step (order
-    :data:`STEP_ORDER`): A = A_h/2 + (A_h/2 - A_h) / (2^p - 1). At the most sensitive point a run at
-    a quarter of the step shows the order. The mesh is kept: its error in omega_1 is below 1e-8
-    relative (the report's FE formulations table), the step's is ~5e-6.
+    again at half and at a quarter of the step from the start of the run that ended on it nearest
+    in amplitude (a ROM orbit): a three-level study of the step at every refined orbit
+    (:func:`step_ladder`). The step-converged amplitude is the Richardson extrapolation (order
+    :data:`STEP_ORDER`) of the two finest levels, A = A_h/4 + (A_h/4 - A_h/2) / (2^p - 1); the
+    coarser pair's extrapolation beside it measures what the extrapolation leaves (the judge's own
+    step uncertainty), and where the changes exceed the settling noise the observed order shows
+    whether the half step was in the asymptotic range. The mesh is kept: its error in omega_1 is
+    below 1e-8 relative (the report's FE formulations table), the step's is ~5e-6.
 
     Returns
     -------
     dict
         ``threshold``, ``time_step``, ``points`` (one dict per refined orbit: curve, omega, w0,
-        fe_amplitude, estimate, start, amplitude_h2, ended_h2, remaining_h2, same_orbit,
-        amplitude_converged) and ``order`` (the quarter-step check, or None).
+        fe_amplitude, estimate, start, and per level ``amplitude_<h2|h4>``, ``ended_<..>``,
+        ``remaining_<..>``, then :func:`step_ladder`'s keys), ``order`` (the observed order at the
+        most sensitive point, or None) and ``ladder`` (counts and the largest step uncertainty).
     """
     from .executor import Executor
     from .fe_sweep import rom_orbits, run_until_settled
@@ -475,8 +479,8 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
             # a force response has no FE slope in Omega to estimate the step's effect with (and at
             # the peak's Omega it is large on the linear curve's flank): every point is refined
             picked.append({"curve": r["curve"], "omega": float(r["omega"]), "w0": float(r["w0"]),
-                           "fe_amplitude": float(r["fe_amplitude"]), "estimate": float("nan"),
-                           "start": "LAGRANGE force"})
+                           "fe_amplitude": float(r["fe_amplitude"]), "remaining_h": _remaining(r),
+                           "estimate": float("nan"), "start": "LAGRANGE force"})
             continue
         if not (np.isfinite(est) and est > STEP_CHECK and r["w0"] in by_w0):
             continue
@@ -488,10 +492,11 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
         # the start nearest the orbit: it settles soonest (a far start needs hundreds of seconds more)
         src = g.loc[(g["start_amplitude"] - g["fe_amplitude"]).abs().idxmin()]
         picked.append({"curve": r["curve"], "omega": float(r["omega"]), "w0": float(r["w0"]),
-                       "fe_amplitude": float(r["fe_amplitude"]), "estimate": est,
-                       "start": f"{src['start_model']} {src['start_branch']}"})
+                       "fe_amplitude": float(r["fe_amplitude"]), "remaining_h": _remaining(r),
+                       "estimate": est, "start": f"{src['start_model']} {src['start_branch']}"})
     out = {"threshold": STEP_CHECK, "time_step": h, "spectral_radius": rho, "order_assumed": STEP_ORDER,
-           "period_error": period_error(settings.omega_range[1] * h, rho), "points": picked, "order": None}
+           "period_error": period_error(settings.omega_range[1] * h, rho), "points": picked, "order": None,
+           "ladder": None}
     if not picked:
         return out
     executor = executor or Executor(progress=progress)
@@ -516,57 +521,100 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
         return (runs.fe_job(p["omega"], p["w0"], res, settings.t_max, overrides=over),
                 (p["omega"], p["w0"], res, over))
 
-    made = [(p, job(p, 0.5)) for p in picked]
-    made = [(p, j) for p, j in made if j is not None]
-    outcomes, _ = run_until_settled(runs, executor, [j[0] for _, j in made], [j[1] for _, j in made],
-                                    settings.t_max, settings.settle_t_max, desc="FE at half the step")
-    for (p, _), o in zip(made, outcomes):
-        _refined(p, o, "h2")
-    best = max((p for p in picked if p.get("same_orbit") and np.isfinite(p["estimate"])), key=lambda p: p["estimate"],
+    # both levels from the same start, independent of each other: handed to the executor together
+    made = [(p, tag, job(p, f)) for tag, f in (("h2", 0.5), ("h4", 0.25)) for p in picked]
+    made = [(p, tag, j) for p, tag, j in made if j is not None]
+    outcomes, _ = run_until_settled(runs, executor, [j[0] for *_, j in made], [j[1] for *_, j in made],
+                                    settings.t_max, settings.settle_t_max, desc="FE at h/2 and h/4")
+    for (p, tag, _), o in zip(made, outcomes):
+        _refined(p, o, tag)
+    for p in picked:
+        p.update(step_ladder(p))
+    best = max((p for p in picked if p["step_converged"] and np.isfinite(p["estimate"])), key=lambda p: p["estimate"],
                default=None)
     if best is not None:
-        j = job(best, 0.25)
-        o, _ = run_until_settled(runs, executor, [j[0]], [j[1]], settings.t_max, settings.settle_t_max,
-                                 desc="FE at a quarter of the step")
-        q = dict(best)
-        _refined(q, o[0], "h4")
-        if q.get("ended_h4") == "converged":
-            d1, d2 = best["fe_amplitude"] - best["amplitude_h2"], best["amplitude_h2"] - q["amplitude_h4"]
-            out["order"] = {"omega": best["omega"], "w0": best["w0"], "amplitude_h": best["fe_amplitude"],
-                            "amplitude_h2": best["amplitude_h2"], "amplitude_h4": q["amplitude_h4"],
-                            "observed_order": float(np.log2(abs(d1 / d2))) if d2 else float("nan")}
+        out["order"] = {"omega": best["omega"], "w0": best["w0"], "amplitude_h": best["fe_amplitude"],
+                        "amplitude_h2": best["amplitude_h2"], "amplitude_h4": best["amplitude_h4"],
+                        "observed_order": best["observed_order_raw"]}
+    conv = [p for p in picked if p["step_converged"]]
+    resolved = [p["observed_order"] for p in picked if np.isfinite(p["observed_order"])]
+    unc = [p["step_uncertainty"] for p in conv if np.isfinite(p["step_uncertainty"])]
+    out["ladder"] = {"points": len(picked), "converged": len(conv),
+                     "asymptotic_at_h": sum(bool(p["asymptotic_at_h"]) for p in conv),
+                     "orders_resolved": len(resolved),
+                     "observed_order_median": float(np.median(resolved)) if resolved else None,
+                     "max_step_uncertainty": float(max(unc)) if unc else None}
     return out
 
 
+def _remaining(row: dict) -> float:
+    """The settling fit's remaining drift of an order-study row's FE orbit (the settling tolerance,
+    :func:`validate.signals.settled`'s default tolerance 1e-3, where a row does not carry it)."""
+    r = row.get("fe_remaining", np.nan)
+    return float(r) if r is not None and np.isfinite(r) else 1e-3
+
+
 def _refined(p: dict, outcome, tag: str) -> None:
-    """The refined run's outcome into ``p`` (amplitude_<tag>, ended_<tag>, remaining_<tag>); for the
-    half step also whether it stayed on the orbit and the extrapolated amplitude."""
+    """The refined run's outcome into ``p``: amplitude_<tag>, ended_<tag>, remaining_<tag>."""
     from .executor import Failed
 
     if isinstance(outcome, Failed):
         p.update({f"amplitude_{tag}": float("nan"), f"ended_{tag}": f"failed: {outcome.error}",
                   f"remaining_{tag}": float("nan")})
         return
-    a = float(outcome.amplitude)
-    p.update({f"amplitude_{tag}": a, f"ended_{tag}": outcome.ended,
+    p.update({f"amplitude_{tag}": float(outcome.amplitude), f"ended_{tag}": outcome.ended,
               f"remaining_{tag}": float(outcome.info["steady"]["remaining"])})
-    if tag == "h2":
-        p["same_orbit"] = bool(outcome.ended == "converged" and abs(a / p["fe_amplitude"] - 1) <= DISTINCT_REL)
-        p["amplitude_converged"] = (a + (a - p["fe_amplitude"]) / (2 ** STEP_ORDER - 1)) if p["same_orbit"] \
-            else float("nan")
+
+
+def step_ladder(p: dict) -> dict:
+    """The step study of one orbit from its amplitudes at h, h/2 and h/4 (settled runs from one
+    start; ``remaining_*`` their settling fits' remaining drift).
+
+    Two levels are on one orbit when both settled and differ by at most
+    :data:`validate.fe_sweep.DISTINCT_REL`. The step-converged amplitude is the Richardson value of
+    the two finest levels on one orbit with each other (h/2, h/4), A_h/4 + (A_h/4 - A_h/2)/(2^p - 1);
+    on a near-vertical side the h to h/2 change can exceed the same-orbit test while h/2 to h/4 is
+    a quarter of it, the step's own effect outside its asymptotic range at h. Where all three agree
+    the coarser pair's extrapolation gives ``step_uncertainty`` = |R(h/2, h/4) - R(h, h/2)| / A,
+    and ``observed_order`` = log2(|A_h - A_h/2| / |A_h/2 - A_h/4|) where both changes exceed the
+    settling noise (the sum of the runs' remaining drifts; else nan, ``observed_order_raw`` keeps
+    the ratio). ``asymptotic_at_h``: the observed order within 0.5 of :data:`STEP_ORDER` where
+    resolved, else the h/2-pair's extrapolation within the uncertainty of the finest pair."""
+    a1 = p["fe_amplitude"]
+    a2, a4 = p.get("amplitude_h2", np.nan), p.get("amplitude_h4", np.nan)
+    ok2, ok4 = p.get("ended_h2") == "converged", p.get("ended_h4") == "converged"
+    same12 = bool(ok2 and abs(a2 / a1 - 1) <= DISTINCT_REL)
+    same24 = bool(ok2 and ok4 and abs(a4 / a2 - 1) <= DISTINCT_REL)
+    k = 2 ** STEP_ORDER - 1
+    r12 = a2 + (a2 - a1) / k if same12 else np.nan
+    r24 = a4 + (a4 - a2) / k if same24 else np.nan
+    d1, d2 = a1 - a2, a2 - a4
+    raw = float(np.log2(abs(d1 / d2))) if same12 and same24 and d2 else np.nan
+    noise1 = p.get("remaining_h", 1e-3) + p.get("remaining_h2", np.nan)
+    noise2 = p.get("remaining_h2", np.nan) + p.get("remaining_h4", np.nan)
+    resolved = bool(np.isfinite(raw) and abs(d1) > noise1 * a2 and abs(d2) > noise2 * a4)
+    unc = abs(r24 - r12) / r24 if same12 and same24 else np.nan
+    if resolved:
+        asym = abs(raw - STEP_ORDER) <= 0.5
+    else:
+        asym = bool(same12 and same24 and abs(r24 - r12) <= max(abs(a4 - a2) / k, noise2 * a4))
+    return {"same_orbit": same12, "same_orbit_h4": same24, "step_converged": same24,
+            "amplitude_converged_h2": float(r12), "amplitude_converged": float(r24),
+            "step_uncertainty": float(unc), "observed_order_raw": raw,
+            "observed_order": raw if resolved else float("nan"), "asymptotic_at_h": bool(asym)}
 
 
 def against_step_converged(rows: list[dict], summary: dict, step: dict) -> tuple[list[dict], dict]:
     """The ROM-order study's rows and summary with the step-converged FE beside the FE at its step:
     per row ``fe_amplitude_converged`` (the Richardson value of :func:`step_refinement` where the
-    point was refined and stayed on its orbit, else the FE amplitude as run) and per ROM
+    point was refined and its finest two steps stayed on one orbit, else the FE amplitude as run) and per ROM
     ``<order>_err_converged``; per ROM in the summary ``max_abs_err_credible_converged``,
     ``within_target_converged`` and ``refined_points``. New lists and dicts: the cached study is
     not changed."""
     from .order_study import CREDIBLE_SLOPE, ORDERS, TARGET, fit_exponent
 
     conv = {(p["curve"], p["omega"], p["fe_amplitude"]): p["amplitude_converged"] for p in step["points"]
-            if p.get("same_orbit")}
+            if p.get("step_converged")}
     out = []
     for r in rows:
         r = dict(r)

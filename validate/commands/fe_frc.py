@@ -100,8 +100,13 @@ def run(args) -> int:
         _print_orders(orders["summary"])
         st = orders.get("step")
         if st is not None:
-            print(f"  FE time step: {len(st['points'])} steep-side orbits run again at half the step "
-                  f"(estimated effect > {100 * st['threshold']:g} %)"
+            lad = st.get("ladder") or {}
+            print(f"  FE time step: {len(st['points'])} steep-side and force-response orbits run again at h/2 and h/4 "
+                  f"(estimated effect > {100 * st['threshold']:g} %); step-converged at {lad.get('converged', 0)}"
+                  + (f", extrapolations of (h, h/2) and (h/2, h/4) within {100 * lad['max_step_uncertainty']:.3f} %"
+                     if lad.get("max_step_uncertainty") is not None else "")
+                  + (f"; order resolved at {lad['orders_resolved']} (median {lad['observed_order_median']:.2f})"
+                     if lad.get("observed_order_median") is not None else "")
                   + (f"; observed order {st['order']['observed_order']:.2f} at Omega = {st['order']['omega']:g}"
                      if st["order"] else ""))
             sm = orders["summary"]
