@@ -10,7 +10,6 @@ run is a failed outcome, not a lost batch.
 """
 from __future__ import annotations
 
-import _thread
 import os
 import time
 from dataclasses import dataclass
@@ -163,16 +162,18 @@ def test_serial_failure_is_an_outcome_and_interrupt_keeps_cache(case, tmp_path):
 
 def test_interrupt_cancels_outstanding_on_cluster(case, cluster, tmp_path, monkeypatch):
     """Ctrl-C (here: raised in the main thread once the first result is stored) cancels every
-    outstanding future on the cluster; the cache holds exactly the completed run."""
+    outstanding future on the cluster; the cache holds exactly the completed run. The
+    KeyboardInterrupt is raised where a Ctrl-C during the write would surface, not by
+    ``_thread.interrupt_main``: a simulated signal is handled at whatever bytecode runs next, which
+    on a loaded machine can be a finalizer, where Python prints and drops the exception."""
     cache = Cache(tmp_path)
     jobs = [_job(case, cache, Square(7.0)), _job(case, cache, Square(8.0, sleep=3.0)),
             _job(case, cache, Square(9.0, sleep=3.0))]
     put = cache.put
 
     def put_then_interrupt(*args, **kwargs):
-        out = put(*args, **kwargs)
-        _thread.interrupt_main()
-        return out
+        put(*args, **kwargs)
+        raise KeyboardInterrupt
 
     monkeypatch.setattr(cache, "put", put_then_interrupt)
     with pytest.raises(KeyboardInterrupt):
