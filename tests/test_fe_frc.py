@@ -162,8 +162,9 @@ def test_steep_side_points_are_run_at_half_and_a_quarter_of_the_step_and_extrapo
             r[f"{o}_amplitude"] = exact[r["omega"]]
             r[f"{o}_err"] = r[f"{o}_amplitude"] / r["fe_amplitude"] - 1
     asked = []
-    monkeypatch.setattr(fs, "rom_orbits", lambda case, model, w0, oms, **kw:
-                        {om: [("single", SimpleNamespace(model=model))] for om in oms})
+    import validate.fe_frc as ff
+
+    monkeypatch.setattr(ff, "start_orbits", lambda runs, model, w0, om, n_modes: [("single", SimpleNamespace(model=model))])
 
     def fe_job(self, om, w0, res, t_max, overrides):
         asked.append((om, getattr(res, "model", "shooting"), overrides["time_step"] / h))
@@ -253,3 +254,25 @@ def test_step_ladder_reports_no_order_where_the_changes_are_within_the_settling_
     lad = step_ladder(_ladder_point(lambda s: 0.1 * (1 + 4e-4 * s ** 2), h=1e-3, h2=1e-3, h4=1e-3))
     assert np.isnan(lad["observed_order"]) and lad["observed_order_raw"] == pytest.approx(2.0)
     assert lad["step_converged"] and lad["asymptotic_at_h"]
+
+
+def test_start_orbits_are_cached_and_start_the_same_fe_runs(tbeam_case, tmp_path):
+    """The ROM orbits the step refinement starts its FE runs from come from the cache the second
+    time (no sweep), and an FE run started from a decoded orbit has the cache key of one started
+    from a fresh orbit: its numbers, model and provenance survive the round trip."""
+    from validate.cache import Cache
+    from validate.fe_frc import start_orbits
+    from validate.fe_sweep import rom_orbits
+    from validate.runs import Runs
+
+    runs = Runs(tbeam_case, Cache(tmp_path))
+    om, w0 = 31.9, 0.0002
+    fresh = rom_orbits(tbeam_case, "LAGRANGE", w0, [om], n_modes=4)[om]
+    first = start_orbits(runs, "LAGRANGE", w0, om, 4)
+    hits = runs.cache.stats.hits
+    second = start_orbits(runs, "LAGRANGE", w0, om, 4)
+    assert runs.cache.stats.hits == hits + 1 and runs.cache.stats.computed == 1
+    over = {"element": "corotational", "time_step": 1.25e-4}
+    keys = [[runs.fe_job(om, w0, r, 100.0, overrides=over).key.digest for _, r in got] for got in (fresh, first, second)]
+    assert [b for b, _ in fresh] == [b for b, _ in second] == ["single"]
+    assert keys[0] == keys[1] == keys[2]

@@ -29,6 +29,7 @@ cache and the executor (serially, or on a dask cluster with ``--workers`` / ``--
 """
 from __future__ import annotations
 
+import hashlib
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
@@ -465,7 +466,7 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
         most sensitive point, or None) and ``ladder`` (counts and the largest step uncertainty).
     """
     from .executor import Executor
-    from .fe_sweep import rom_orbits, run_until_settled
+    from .fe_sweep import run_until_settled
     from .runs import Runs, rom_start
 
     runs = runs if runs is not None else Runs(case)
@@ -509,7 +510,7 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
             continue
         # one Omega per sweep: the start orbit (and so the run's cache key) of a point does not
         # depend on which other points were picked
-        for b, res in rom_orbits(case, model, p["w0"], [p["omega"]], n_modes=settings.modes)[p["omega"]]:
+        for b, res in start_orbits(runs, model, p["w0"], p["omega"], settings.modes):
             orbit[(p["w0"], model, p["omega"], b)] = res
 
     def job(p, factor):
@@ -545,6 +546,33 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
                      "observed_order_median": float(np.median(resolved)) if resolved else None,
                      "max_step_uncertainty": float(max(unc)) if unc else None}
     return out
+
+
+def start_orbits(runs, model: str, w0: float, omega: float, n_modes: int | None) -> list:
+    """The stable orbits of a ROM at one Omega that FE runs there start from
+    (:func:`validate.fe_sweep.rom_orbits` of that one Omega: an up and a down sweep by shooting,
+    tens of seconds), cached as a study of the run layer keyed by the source of that function, so
+    that a second page recomputes none of them. A decoded orbit carries the same numbers, so the FE
+    runs started from it have the same cache keys as from a fresh one.
+
+    Returns
+    -------
+    list of (branch, :class:`validate.results.ResponseResult`)
+    """
+    import inspect
+
+    from . import fe_sweep
+    from .results import ResponseResult
+
+    code = hashlib.sha256("".join(inspect.getsource(f) for f in (fe_sweep.rom_orbits, fe_sweep._grid)).encode()
+                          + repr(fe_sweep.BRANCH_REL).encode()).hexdigest()[:12]
+
+    def compute():
+        got = fe_sweep.rom_orbits(runs.case, model, w0, [omega], n_modes=n_modes)[float(omega)]
+        return {"orbits": [[b, r.to_dict()] for b, r in got]}
+
+    d = runs.study("fe_start_orbits", {"model": model, "w0": w0, "omega": omega, "modes": n_modes}, compute, code)
+    return [(b, ResponseResult.from_dict(r)) for b, r in d["orbits"]]
 
 
 def _remaining(row: dict) -> float:
