@@ -243,6 +243,18 @@ def test_step_ladder_gives_no_converged_value_when_the_finest_pair_lies_apart_or
     lad = step_ladder(unsettled)
     assert lad["same_orbit"] and not lad["step_converged"] and np.isnan(lad["amplitude_converged"])
     assert lad["amplitude_converged_h2"] == pytest.approx(0.12, rel=1e-12)
+    # the ROMs are then judged against the (h, h/2) extrapolation; where h/4 settled on another orbit,
+    # against the FE as run
+    from validate.fe_frc import against_step_converged
+
+    rows = [{"curve": "c", "omega": om, "fe_amplitude": 0.12 * (1 + 1e-3), "slope": 0.3,
+             **{f"{o}_amplitude": 0.12 for o in ("order 3", "order 5", "exact")}} for om in (1.0, 2.0)]
+    pts = [{**unsettled, **lad, "curve": "c", "omega": 1.0, "fe_amplitude": rows[0]["fe_amplitude"]},
+           {**jump, **step_ladder(jump), "curve": "c", "omega": 2.0, "fe_amplitude": rows[1]["fe_amplitude"]}]
+    out, sm = against_step_converged(rows, {"models": {o: {} for o in ("order 3", "order 5", "exact")}},
+                                     {"points": pts, "threshold": 1e-3})
+    assert out[0]["fe_amplitude_converged"] == pytest.approx(0.12, rel=1e-12) and out[0]["step_refined"]
+    assert out[1]["fe_amplitude_converged"] == rows[1]["fe_amplitude"] and not out[1]["step_refined"]
 
 
 def test_step_ladder_reports_no_order_where_the_changes_are_within_the_settling_noise():

@@ -632,17 +632,27 @@ def step_ladder(p: dict) -> dict:
             "observed_order": raw if resolved else float("nan"), "asymptotic_at_h": bool(asym)}
 
 
+def _two_level(p: dict) -> bool:
+    """A refined orbit judged by its (h, h/2) extrapolation: h/2 on the orbit of h, h/4 unsettled
+    or failed."""
+    return bool(not p.get("step_converged") and p.get("same_orbit") and p.get("ended_h4") != "converged")
+
+
 def against_step_converged(rows: list[dict], summary: dict, step: dict) -> tuple[list[dict], dict]:
     """The ROM-order study's rows and summary with the step-converged FE beside the FE at its step:
     per row ``fe_amplitude_converged`` (the Richardson value of :func:`step_refinement` where the
-    point was refined and its finest two steps stayed on one orbit, else the FE amplitude as run) and per ROM
+    point was refined: from h/2 and h/4 where those stayed on one orbit, from h and h/2 where those
+    did and h/4 did not settle, else the FE amplitude as run) and per ROM
     ``<order>_err_converged``; per ROM in the summary ``max_abs_err_credible_converged``,
     ``within_target_converged`` and ``refined_points``. New lists and dicts: the cached study is
     not changed."""
     from .order_study import CREDIBLE_SLOPE, ORDERS, TARGET, fit_exponent
 
-    conv = {(p["curve"], p["omega"], p["fe_amplitude"]): p["amplitude_converged"] for p in step["points"]
-            if p.get("step_converged")}
+    # the finest pair where h/4 settled on the orbit of h/2; the (h, h/2) pair where h/4 did not
+    # settle (an h/4 run settled on another orbit leaves the point as run)
+    conv = {(p["curve"], p["omega"], p["fe_amplitude"]):
+            p["amplitude_converged"] if p.get("step_converged") else p["amplitude_converged_h2"]
+            for p in step["points"] if p.get("step_converged") or _two_level(p)}
     out = []
     for r in rows:
         r = dict(r)
