@@ -382,6 +382,7 @@ def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, o
         env = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"),
                                  autoescape=jinja2.select_autoescape(["html", "j2"]))
         env.filters["fmt"] = _fmt
+        env.globals["two_level"] = _two_level
         html = env.get_template("fe_frc.html.j2").render(case=case, settings=settings, curves=curves,
                                                          case_file=f"cases/{Path(case.path).name}",
                                                          models=list(curves[0].rom) if curves else [],
@@ -551,7 +552,7 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
 def start_orbits(runs, model: str, w0: float, omega: float, n_modes: int | None) -> list:
     """The stable orbits of a ROM at one Omega that FE runs there start from
     (:func:`validate.fe_sweep.rom_orbits` of that one Omega: an up and a down sweep by shooting,
-    tens of seconds), cached as a study of the run layer keyed by the source of that function, so
+    tens of seconds), cached as a study of the run layer keyed by the source of its module, so
     that a second page recomputes none of them. A decoded orbit carries the same numbers, so the FE
     runs started from it have the same cache keys as from a fresh one.
 
@@ -559,13 +560,13 @@ def start_orbits(runs, model: str, w0: float, omega: float, n_modes: int | None)
     -------
     list of (branch, :class:`validate.results.ResponseResult`)
     """
-    import inspect
+    from pathlib import Path
 
     from . import fe_sweep
     from .results import ResponseResult
 
-    code = hashlib.sha256("".join(inspect.getsource(f) for f in (fe_sweep.rom_orbits, fe_sweep._grid)).encode()
-                          + repr(fe_sweep.BRANCH_REL).encode()).hexdigest()[:12]
+    # the module's source, as the studies key theirs (validate.order_study.code_digest)
+    code = hashlib.sha256(Path(fe_sweep.__file__).read_bytes()).hexdigest()[:12]
 
     def compute():
         got = fe_sweep.rom_orbits(runs.case, model, w0, [omega], n_modes=n_modes)[float(omega)]
