@@ -288,3 +288,146 @@ def test_start_orbits_are_cached_and_start_the_same_fe_runs(tbeam_case, tmp_path
     keys = [[runs.fe_job(om, w0, r, 100.0, overrides=over).key.digest for _, r in got] for got in (fresh, first, second)]
     assert [b for b, _ in fresh] == [b for b, _ in second] == ["single"]
     assert keys[0] == keys[1] == keys[2]
+
+
+def _first_settled(tol, om=32.05, lam_fast=0.988, lam_slow=0.9993, a_fast=0.03, a_slow=0.005, periods=10,
+                   per=32, n_max=7000):
+    """Where an FE run's loop (validate.signals.settled every ``periods`` periods) stops on a
+    response whose amplitude relaxes at two rates, A_n = A*(1 + a_fast lam_fast^n + a_slow lam_slow^n):
+    (periods run, the true remaining |A_n / A* - 1|, the fit's remaining)."""
+    from validate.signals import settled
+
+    T = 2 * np.pi / om
+    t = np.arange(n_max * per + 1) * T / per
+    n = t / T
+    amp = 1 + a_fast * lam_fast ** n + a_slow * lam_slow ** n
+    y = 0.1 * amp * np.cos(om * t)
+    for k in range(periods, n_max, periods):
+        m = k * per + 1
+        s = settled(t[:m], y[:m], om, periods, tol)
+        if s.converged:
+            return k, abs(amp[m - 1] - 1), s.remaining
+    raise AssertionError(f"not settled to {tol} in {n_max} periods")
+
+
+def test_the_case_tolerance_stops_short_near_a_slow_mode_the_judge_tolerance_does_not():
+    """Why the judge runs settle to JUDGE_TOL: a 3 % fast transient over a 0.5 % slow one
+    (multipliers 0.988 and 0.9993 per period, as near the T-beam's bent peak) passes the settling
+    test at 1e-3 while 0.45 % from its steady state -- more than the ROM-order target -- because
+    the fit sees the fast decay; at JUDGE_TOL the run goes on until the slow mode shows, and stops
+    within 1.5 JUDGE_TOL."""
+    from validate.fe_frc import JUDGE_TOL
+    from validate.order_study import TARGET
+
+    k_loose, true_loose, fit_loose = _first_settled(1e-3)
+    assert fit_loose < 1e-3 and true_loose > TARGET
+    k_tight, true_tight, fit_tight = _first_settled(JUDGE_TOL)
+    assert k_tight > 5 * k_loose and true_tight < 1.5 * JUDGE_TOL
+
+
+def test_points_in_doubt_and_the_force_curve_are_judged_again_settled_to_the_judge_tolerance(monkeypatch, tbeam_case):
+    """settling_judge runs again every credible point (a refined one at h/4 from its step study's
+    start, any other at h from the start nearest its orbit) and every force-response point, each
+    with [fem] steady_tol = JUDGE_TOL, and marks those where order 5 or exact is farther than
+    JUDGE_DOUBT from the step-converged FE; against_judged puts the settled ones in place of the
+    step-converged FE, an unsettled one leaves it. The FE runs are stand-ins."""
+    from types import SimpleNamespace
+
+    import validate.fe_frc as ff
+    from validate.fe_frc import (JUDGE_DOUBT, JUDGE_TOL, FrcCurve, FrcSettings, against_judged, settling_judge)
+    from validate.runs import Runs
+
+    h = tbeam_case.fem.time_step
+    truth = {32.06: 0.1100, 32.1: 0.0700, 32.2: 0.0300, 32.3: 0.0200, 32.05: 0.0990}
+
+    def row(curve, om, fe, e5, ex, slope=0.4):
+        r = {"curve": curve, "omega": om, "w0": 0.0008, "fe_amplitude": fe, "fe_amplitude_converged": fe,
+             "slope": slope, "order 5_err_converged": e5, "exact_err_converged": ex}
+        for o, e in (("order 3", 0.01), ("order 5", e5), ("exact", ex)):
+            r[f"{o}_amplitude"] = fe * (1 + e)
+        return r
+
+    rows = [row("FRC w0=0.0008", 32.06, 0.1115, 0.0, -0.005),                 # refined, in doubt (exact)
+            row("FRC w0=0.0008", 32.1, 0.0702, 2 * JUDGE_DOUBT, 0.0),          # not refined, in doubt (order 5)
+            row("FRC w0=0.0008", 32.2, 0.0303, 0.0, 0.5 * JUDGE_DOUBT),        # not in doubt, 1 % off
+            row("FRC w0=0.0008", 32.3, 0.0210, 0.05, 0.05, slope=0.6),         # in doubt but not credible
+            row("force Omega=32.05", 32.05, 0.0994, 0.0, 0.0)]                # the audit curve
+    step = {"points": [{"curve": "FRC w0=0.0008", "omega": 32.06, "fe_amplitude": 0.1115, "start": "LAGRANGE single"}]}
+    runs_table = pd.DataFrame([
+        {"omega": 32.1, "start_model": "CNDM", "start_branch": "single", "fe_amplitude": 0.0702,
+         "start_amplitude": 0.075, "ended": "converged"},
+        {"omega": 32.1, "start_model": "INDM", "start_branch": "lower", "fe_amplitude": 0.0702,
+         "start_amplitude": 0.030, "ended": "converged"},
+        {"omega": 32.2, "start_model": "LAGRANGE", "start_branch": "single", "fe_amplitude": 0.0303,
+         "start_amplitude": 0.031, "ended": "converged"}])
+    curve = FrcCurve(w0=0.0008, runs=runs_table, roms=None, verdict={})
+    monkeypatch.setattr(ff, "start_orbits", lambda runs, model, w0, om, n_modes: [("single", SimpleNamespace(model=model))])
+    monkeypatch.setattr(ff, "_start_orbits", lambda case, runs, pts, settings: {
+        (p["w0"], p["omega"], p["start"]): SimpleNamespace(model=p["start"].split()[0]) for p in pts})
+    asked = []
+
+    def fe_job(self, om, w0, res, duration, overrides):
+        asked.append((om, res.model, overrides["time_step"] / h, overrides["steady_tol"], duration))
+        return SimpleNamespace(key=SimpleNamespace(settings={"omega": om, **overrides}), task=SimpleNamespace(om=om),
+                               decode=None, label="FE")
+
+    monkeypatch.setattr(Runs, "fe_job", fe_job)
+
+    class Stand:                                   # the 32.1 run does not settle in its time
+        def run(self, cache, jobs, desc):
+            assert all(j.task.periods == ff.JUDGE_KEPT_PERIODS for j in jobs)
+            assert all(j.key.settings["kept_periods"] == ff.JUDGE_KEPT_PERIODS for j in jobs)
+            om = [j.task.run.om for j in jobs]
+            return [SimpleNamespace(amplitude=truth[w], ended="max_time" if w == 32.1 else "converged",
+                                    sim_time=900.0, info={"steady": {"remaining": 5e-5}}) for w in om]
+
+    settings = FrcSettings()
+    judge = settling_judge(tbeam_case, [curve], rows, step, settings, runs=Runs(tbeam_case), executor=Stand())
+    # every credible point and the force point (not the one beyond the credible slope)
+    assert asked == [(32.06, "LAGRANGE", 0.25, JUDGE_TOL, settings.settle_t_max),
+                     (32.1, "CNDM", 1.0, JUDGE_TOL, settings.settle_t_max),
+                     (32.2, "LAGRANGE", 1.0, JUDGE_TOL, settings.settle_t_max),
+                     (32.05, "LAGRANGE", 1.0, JUDGE_TOL, settings.settle_t_max)]
+    assert [p["in_doubt"] for p in judge["points"]] == [True, True, False, False]
+    au = judge["audit"]
+    assert (au["points"], au["in_doubt"], au["settled"], au["not_in_doubt_settled"]) == (4, 2, 3, 2)
+    assert au["max_abs_shift"] == pytest.approx(1 - 0.1100 / 0.1115, rel=1e-9)
+    # a point not in doubt whose FE was 1 % off: the audit shows it
+    assert au["max_abs_shift_not_in_doubt"] == pytest.approx(1 - 0.0300 / 0.0303, rel=1e-9)
+    summary = {"models": {o: {} for o in ("order 3", "order 5", "exact")}}
+    out, sm = against_judged(rows, summary, judge)
+    assert [r["judged"] for r in out] == [True, False, True, False, True]
+    assert out[0]["fe_amplitude_judged"] == 0.1100 and out[1]["fe_amplitude_judged"] == 0.0702
+    assert out[0]["exact_err_judged"] == pytest.approx(0.1115 * 0.995 / 0.1100 - 1)
+    # credible: 4 points; against the judged FE order 5 is off by 1.4 % at 32.06, 1 % at 32.2 and 0.4 % at the
+    # force point, by 0.2 % at 32.1 (kept as step-converged)
+    assert sm["judged_points"] == 3 and sm["models"]["order 5"]["within_target_judged"] == 1
+    assert sm["models"]["exact"]["worst_judged"]["omega"] == 32.2       # +1.05 % (32.06: +0.86 %)
+    assert "judged" not in rows[0]
+
+
+def test_a_judge_run_keeps_the_last_periods_of_its_history_and_its_whole_run_amplitude():
+    """RunTail: the result of the run it wraps with t and every channel cut to the last periods
+    (the judge needs the settled amplitude, not 38 M steps of history), amplitude and info kept."""
+    from dataclasses import dataclass
+
+    from validate.fe_frc import RunTail
+
+    @dataclass(frozen=True)
+    class Result:
+        omega: float
+        t: np.ndarray
+        channels: dict
+        amplitude: float
+        info: dict
+
+    om = 2 * np.pi                     # period 1 s
+    t = np.linspace(0.0, 100.0, 100 * 50 + 1)
+
+    def run():
+        return Result(om, t, {"tip": np.sin(om * t), "ws": np.cos(om * t)}, 0.123, {"steady": {"remaining": 1e-5}})
+
+    r = RunTail(run, 20)()
+    assert r.t[0] == pytest.approx(80.0) and r.t[-1] == 100.0 and len(r.t) == 20 * 50 + 1
+    assert np.array_equal(r.channels["tip"], np.sin(om * t[-len(r.t):])) and len(r.channels["ws"]) == len(r.t)
+    assert r.amplitude == 0.123 and r.info["steady"] == {"remaining": 1e-5} and r.info["kept_periods"] == 20

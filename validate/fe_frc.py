@@ -278,6 +278,9 @@ def rom_orders(case: Case, curves: list[FrcCurve], settings: FrcSettings, *, run
     study["step"] = step_refinement(case, curves, study["rows"], settings, runs=runs, executor=executor,
                                     progress=progress)
     study["rows"], study["summary"] = against_step_converged(study["rows"], study["summary"], study["step"])
+    study["judge"] = settling_judge(case, curves, study["rows"], study["step"], settings, runs=runs,
+                                    executor=executor, progress=progress)
+    study["rows"], study["summary"] = against_judged(study["rows"], study["summary"], study["judge"])
     return study
 
 
@@ -378,6 +381,10 @@ def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, o
                 summ["rom_orders"]["step"] = orders["step"]
                 pd.DataFrame(orders["step"]["points"]).to_csv(tmp / "tables" / "fe_step_refinement.csv", index=False,
                                                               float_format="%.8g")
+            if orders.get("judge") is not None:
+                summ["rom_orders"]["judge"] = orders["judge"]
+                pd.DataFrame(orders["judge"]["points"]).to_csv(tmp / "tables" / "fe_judge.csv", index=False,
+                                                               float_format="%.8g")
         (tmp / "summary.json").write_text(json.dumps(summ, indent=1, default=_plain) + "\n")
         env = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"),
                                  autoescape=jinja2.select_autoescape(["html", "j2"]))
@@ -468,7 +475,7 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
     """
     from .executor import Executor
     from .fe_sweep import run_until_settled
-    from .runs import Runs, rom_start
+    from .runs import Runs
 
     runs = runs if runs is not None else Runs(case)
     fem = case.fem
@@ -486,37 +493,22 @@ def step_refinement(case: Case, curves: list[FrcCurve], rows: list[dict], settin
             continue
         if not (np.isfinite(est) and est > STEP_CHECK and r["w0"] in by_w0):
             continue
-        g = by_w0[r["w0"]].runs
-        g = g[(g["ended"] == "converged") & np.isclose(g["omega"].to_numpy(float), r["omega"])]
-        g = g[np.abs(g["fe_amplitude"].to_numpy(float) / r["fe_amplitude"] - 1) <= DISTINCT_REL]
-        if g.empty:
+        start = _nearest_start(by_w0[r["w0"]], r)
+        if start is None:
             continue
-        # the start nearest the orbit: it settles soonest (a far start needs hundreds of seconds more)
-        src = g.loc[(g["start_amplitude"] - g["fe_amplitude"]).abs().idxmin()]
         picked.append({"curve": r["curve"], "omega": float(r["omega"]), "w0": float(r["w0"]),
                        "fe_amplitude": float(r["fe_amplitude"]), "remaining_h": _remaining(r),
-                       "estimate": est, "start": f"{src['start_model']} {src['start_branch']}"})
+                       "estimate": est, "start": start})
     out = {"threshold": STEP_CHECK, "time_step": h, "spectral_radius": rho, "order_assumed": STEP_ORDER,
            "period_error": period_error(settings.omega_range[1] * h, rho), "points": picked, "order": None,
            "ladder": None}
     if not picked:
         return out
     executor = executor or Executor(progress=progress)
-    orbit = {}
-    for p in picked:
-        model, branch = p["start"].split()
-        if branch == "force":
-            # the force-response run's own start (validate.order_study.force_points)
-            orbit[(p["w0"], model, p["omega"], branch)] = rom_start(case, model, p["omega"], p["w0"])[1]
-            continue
-        # one Omega per sweep: the start orbit (and so the run's cache key) of a point does not
-        # depend on which other points were picked
-        for b, res in start_orbits(runs, model, p["w0"], p["omega"], settings.modes):
-            orbit[(p["w0"], model, p["omega"], b)] = res
+    orbit = _start_orbits(case, runs, picked, settings)
 
     def job(p, factor):
-        model, branch = p["start"].split()
-        res = orbit.get((p["w0"], model, p["omega"], branch))
+        res = orbit.get((p["w0"], p["omega"], p["start"]))
         if res is None:
             return None
         over = {"element": settings.element, "time_step": h * factor}
@@ -574,6 +566,36 @@ def start_orbits(runs, model: str, w0: float, omega: float, n_modes: int | None)
 
     d = runs.study("fe_start_orbits", {"model": model, "w0": w0, "omega": omega, "modes": n_modes}, compute, code)
     return [(b, ResponseResult.from_dict(r)) for b, r in d["orbits"]]
+
+
+def _nearest_start(curve: "FrcCurve", row: dict) -> str | None:
+    """The start ("<model> <branch>") of the settled run of ``curve`` that ended on the orbit of
+    an order-study row and began nearest to it: it settles soonest (a far start needs hundreds of
+    seconds more). None where no settled run there is on that orbit."""
+    g = curve.runs
+    g = g[(g["ended"] == "converged") & np.isclose(g["omega"].to_numpy(float), row["omega"])]
+    g = g[np.abs(g["fe_amplitude"].to_numpy(float) / row["fe_amplitude"] - 1) <= DISTINCT_REL]
+    if g.empty:
+        return None
+    src = g.loc[(g["start_amplitude"] - g["fe_amplitude"]).abs().idxmin()]
+    return f"{src['start_model']} {src['start_branch']}"
+
+
+def _start_orbits(case: Case, runs, points: list[dict], settings: FrcSettings) -> dict:
+    """The ROM start orbit of each point (keys (w0, omega, start)): a force-response point's own
+    (:func:`validate.order_study.force_points`), else :func:`start_orbits` at the point's one
+    Omega, so that a run's cache key does not depend on which other points were picked."""
+    from .runs import rom_start
+
+    orbit = {}
+    for p in points:
+        model, branch = p["start"].split()
+        if branch == "force":
+            orbit[(p["w0"], p["omega"], p["start"])] = rom_start(case, model, p["omega"], p["w0"])[1]
+            continue
+        for b, res in start_orbits(runs, model, p["w0"], p["omega"], settings.modes):
+            orbit[(p["w0"], p["omega"], f"{model} {b}")] = res
+    return orbit
 
 
 def _remaining(row: dict) -> float:
@@ -674,4 +696,170 @@ def against_step_converged(rows: list[dict], summary: dict, step: dict) -> tuple
         m["max_abs_err_credible_converged"] = float(np.nanmax(np.abs(e[credible]))) if credible.any() else None
         m["within_target_converged"] = int((np.abs(e[credible]) <= TARGET).sum())
         m["exponent_force_converged"] = fit_exponent(slope[force], e[force])
+    return out, sm
+
+
+# --------------------------------------------------------------------------- the judge's settling
+
+#: the settling tolerance of the judge runs: a thirtieth of the ROM-order target
+#: (:data:`validate.order_study.TARGET`). At the case's ``[fem] steady_tol`` (1e-3) a run started
+#: on a ROM orbit a few per cent off can stop while a slower mode still moves it by several times
+#: that tolerance (the settling fit sees the faster decay; ``tests/test_fe_frc.py`` shows it on a
+#: two-rate signal): the force-response point at w0 = 0.6 mm stopped 0.38 % above the orbit it
+#: settles on at 1e-4.
+JUDGE_TOL = 1e-4
+#: a judged point is in doubt where order 5 or exact lies farther than this from the step-converged
+#: FE: a third of the target (the change the judge makes at the others is the audit of the rest)
+JUDGE_DOUBT = 1e-3
+
+
+#: the time history a judge run keeps: its last periods (it is judged by its settled amplitude and
+#: settling fit; a run of 2400 s at h/4 records 38 M steps, whose JSON in the cache does not fit in
+#: memory: the worker of such a run was lost at the last page)
+JUDGE_KEPT_PERIODS = 20
+
+
+@dataclass(frozen=True)
+class RunTail:
+    """An FE run (a :class:`validate.runs.FeRun`) whose result keeps only the last ``periods``
+    periods of its time history; amplitude, harmonics and settling are those of the whole run."""
+
+    run: object
+    periods: int
+
+    def __call__(self):
+        r = self.run()
+        T = 2 * np.pi / r.omega
+        n = int(np.searchsorted(r.t, r.t[-1] - self.periods * T * (1 + 1e-9)))
+        return replace(r, t=np.array(r.t[n:]), channels={k: np.array(v[n:]) for k, v in r.channels.items()},
+                       info={**r.info, "kept_periods": self.periods})
+
+
+def judge_job(runs, omega: float, w0: float, start, duration: float, overrides: dict):
+    """The run layer's FE job (:meth:`validate.runs.Runs.fe_job`) as a judge run: the same start,
+    settings and decoder, its result kept to the last :data:`JUDGE_KEPT_PERIODS` periods
+    (:class:`RunTail`), cached under its own key."""
+    j = runs.fe_job(omega, w0, start, duration, overrides=overrides)
+    settings = {**dict(j.key.settings), "kept_periods": JUDGE_KEPT_PERIODS}
+    return runs.job("response", "fe", settings, RunTail(j.task, JUDGE_KEPT_PERIODS), j.decode,
+                    f"{j.label} (settled to {overrides.get('steady_tol')})")
+
+
+def judge_points(rows: list[dict], step: dict, curves: list[FrcCurve]) -> list[dict]:
+    """The order-study points run again settled to :data:`JUDGE_TOL`: every credible point (slope
+    <= :data:`validate.order_study.CREDIBLE_SLOPE`, where the claim is made) and every point of
+    the force-response curve. A point is ``in_doubt`` where order 5 or exact is farther than
+    :data:`JUDGE_DOUBT` from the step-converged FE: the change at the others measures what the
+    case's tolerance leaves in verdicts that looked safe. A step-refined point runs at the finest
+    level of its step study (h/4) from that study's start, any other at h from the start nearest
+    its orbit (:func:`_nearest_start`).
+
+    ``rows`` are :func:`against_step_converged`'s. Returns one dict per point: curve, omega, w0,
+    fe_amplitude (as run), fe_amplitude_converged, in_doubt, start, factor (of the step)."""
+    from .order_study import CREDIBLE_SLOPE
+
+    refined = {(p["curve"], p["omega"], p["fe_amplitude"]): p for p in step.get("points", [])}
+    by_w0 = {c.w0: c for c in curves}
+    out = []
+    for r in rows:
+        force = r["curve"].startswith("force")
+        if not (r["slope"] <= CREDIBLE_SLOPE or force):
+            continue
+        doubt = max(abs(r["order 5_err_converged"]), abs(r["exact_err_converged"])) > JUDGE_DOUBT
+        p = refined.get((r["curve"], r["omega"], r["fe_amplitude"]))
+        if p is not None:
+            start, factor = p["start"], 0.25
+        elif force:
+            start, factor = "LAGRANGE force", 1.0
+        else:
+            start = _nearest_start(by_w0[r["w0"]], r) if r["w0"] in by_w0 else None
+            factor = 1.0
+        if start is None:
+            continue
+        out.append({"curve": r["curve"], "omega": float(r["omega"]), "w0": float(r["w0"]),
+                    "fe_amplitude": float(r["fe_amplitude"]), "fe_amplitude_converged": float(r["fe_amplitude_converged"]),
+                    "in_doubt": bool(doubt), "start": start, "factor": factor})
+    return out
+
+
+def settling_judge(case: Case, curves: list[FrcCurve], rows: list[dict], step: dict, settings: FrcSettings, *,
+                   runs=None, executor=None, progress: bool = True) -> dict:
+    """The points of :func:`judge_points` run again with ``[fem] steady_tol`` = :data:`JUDGE_TOL`
+    for at most ``settle_t_max`` (else ``t_max``) simulated seconds, through the run layer's cache
+    and the executor.
+
+    Returns
+    -------
+    dict
+        ``tol``, ``doubt``, ``points`` (judge_points' dicts with amplitude_judge, ended_judge,
+        remaining_judge, sim_time_judge and ``shift`` = amplitude_judge / fe_amplitude_converged - 1
+        where settled) and ``audit``: counts, the largest |shift| over every settled point and over
+        those not in doubt (what the case's tolerance leaves in the verdicts not run again).
+    """
+    from .executor import Executor, Failed
+    from .runs import Runs
+
+    runs = runs if runs is not None else Runs(case)
+    pts = judge_points(rows, step, curves)
+    out = {"tol": JUDGE_TOL, "doubt": JUDGE_DOUBT, "points": pts, "audit": None}
+    if not pts:
+        return out
+    h = case.fem.time_step
+    duration = float(settings.settle_t_max or settings.t_max)
+    orbit = _start_orbits(case, runs, pts, settings)
+    made = []
+    for p in pts:
+        res = orbit.get((p["w0"], p["omega"], p["start"]))
+        over = {"element": settings.element, "time_step": h * p["factor"], "steady_tol": JUDGE_TOL}
+        made.append(judge_job(runs, p["omega"], p["w0"], res, duration, over) if res is not None else None)
+    jobs = [j for j in made if j is not None]
+    got = iter((executor or Executor(progress=progress)).run(runs.cache, jobs, desc=f"FE settled to {JUDGE_TOL:g}"))
+    for p, j in zip(pts, made):
+        o = next(got) if j is not None else None
+        if o is None or isinstance(o, Failed):
+            p.update(amplitude_judge=float("nan"), ended_judge=f"failed: {o.error if o else 'no start orbit'}",
+                     remaining_judge=float("nan"), sim_time_judge=float("nan"), shift=float("nan"))
+            continue
+        a = float(o.amplitude)
+        ok = o.ended == "converged"
+        p.update(amplitude_judge=a, ended_judge=o.ended, remaining_judge=float(o.info["steady"]["remaining"]),
+                 sim_time_judge=float(o.sim_time), shift=(a / p["fe_amplitude_converged"] - 1) if ok else float("nan"))
+    settled = [p for p in pts if p["ended_judge"] == "converged"]
+    quiet = [abs(p["shift"]) for p in settled if not p["in_doubt"]]
+    out["audit"] = {"points": len(pts), "in_doubt": sum(p["in_doubt"] for p in pts), "settled": len(settled),
+                    "max_abs_shift": max((abs(p["shift"]) for p in settled), default=None),
+                    "max_abs_shift_not_in_doubt": max(quiet, default=None),
+                    "not_in_doubt_settled": len(quiet)}
+    return out
+
+
+def against_judged(rows: list[dict], summary: dict, judge: dict) -> tuple[list[dict], dict]:
+    """The rows and summary of :func:`against_step_converged` with the judge beside them: per row
+    ``fe_amplitude_judged`` (the run settled to :data:`JUDGE_TOL` where one was made and settled,
+    else the step-converged FE), ``judged`` and per ROM ``<order>_err_judged``; per ROM in the
+    summary ``max_abs_err_credible_judged`` and ``within_target_judged``. New lists and dicts."""
+    from .order_study import CREDIBLE_SLOPE, ORDERS, TARGET
+
+    tight = {(p["curve"], p["omega"], p["fe_amplitude"]): p["amplitude_judge"]
+             for p in judge.get("points", []) if p.get("ended_judge") == "converged"}
+    out = []
+    for r in rows:
+        r = dict(r)
+        a = tight.get((r["curve"], r["omega"], r["fe_amplitude"]))
+        r["judged"] = a is not None
+        r["fe_amplitude_judged"] = a if a is not None else r["fe_amplitude_converged"]
+        for o in ORDERS:
+            r[f"{o}_err_judged"] = r[f"{o}_amplitude"] / r["fe_amplitude_judged"] - 1
+        out.append(r)
+    sm = {**summary, "models": {o: dict(v) for o, v in summary["models"].items()}, "judged_points": len(tight),
+          "judge_tol": judge.get("tol")}
+    credible = np.array([r["slope"] for r in out], float) <= CREDIBLE_SLOPE
+    for o in ORDERS:
+        e = np.array([r[f"{o}_err_judged"] for r in out], float)
+        m = sm["models"][o]
+        m["max_abs_err_credible_judged"] = float(np.nanmax(np.abs(e[credible]))) if credible.any() else None
+        m["within_target_judged"] = int((np.abs(e[credible]) <= TARGET).sum())
+        k = int(np.nanargmax(np.where(credible, np.abs(e), -np.inf))) if credible.any() else None
+        m["worst_judged"] = ({"curve": out[k]["curve"], "omega": out[k]["omega"], "w0": out[k]["w0"],
+                              "err": float(e[k]), "slope": float(out[k]["slope"])} if k is not None else None)
     return out, sm

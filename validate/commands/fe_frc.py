@@ -113,6 +113,22 @@ def run(args) -> int:
             for o, r in sm["models"].items():
                 print(f"    {o:<8} against the step-converged FE: max |e| {100 * r['max_abs_err_credible_converged']:.3f} %"
                       f", within {100 * sm['target']:g} % at {r['within_target_converged']}/{sm['credible_points']}")
+        jd = orders.get("judge")
+        au = (jd or {}).get("audit")
+        if au is not None:
+            def pct(x):
+                return "-" if x is None else f"{100 * x:.3f} %"
+            print(f"  FE judge settled to {jd['tol']:g}: {au['points']} credible and force-response orbits run again, "
+                  f"settled at {au['settled']}; largest change {pct(au['max_abs_shift'])}, at the "
+                  f"{au['not_in_doubt_settled']} not in doubt (order 5 and exact within {100 * jd['doubt']:g} %) "
+                  f"{pct(au['max_abs_shift_not_in_doubt'])}")
+            sm = orders["summary"]
+            for o, r in sm["models"].items():
+                w = r.get("worst_judged") or {}
+                print(f"    {o:<8} against the judged FE: max |e| {pct(r['max_abs_err_credible_judged'])}, within "
+                      f"{100 * sm['target']:g} % at {r['within_target_judged']}/{sm['credible_points']}"
+                      + (f" (worst {100 * w['err']:+.3f} % at {w['curve']}, Omega = {w['omega']:g}, w0 = {w['w0']:g})"
+                         if w else ""))
     return 0
 
 
