@@ -431,3 +431,59 @@ def test_a_judge_run_keeps_the_last_periods_of_its_history_and_its_whole_run_amp
     assert r.t[0] == pytest.approx(80.0) and r.t[-1] == 100.0 and len(r.t) == 20 * 50 + 1
     assert np.array_equal(r.channels["tip"], np.sin(om * t[-len(r.t):])) and len(r.channels["ws"]) == len(r.t)
     assert r.amplitude == 0.123 and r.info["steady"] == {"remaining": 1e-5} and r.info["kept_periods"] == 20
+
+
+def test_the_page_renders_the_step_study_and_the_judge_with_their_numbers(tbeam_case, tmp_path):
+    """write_page with an order study, its step study and its judge (stand-in numbers through the
+    real composition: summarize, step_ladder, against_step_converged, against_judged): the step
+    section and the judge section are on the page with the judged values, and the judge's table
+    is written."""
+    import json
+
+    from validate import order_study as osd
+    from validate.fe_frc import (FrcSettings, against_judged, against_step_converged, step_ladder, write_page)
+
+    rows = []
+    for curve, om, fe, slope in (("FRC w0=0.0008", 32.06, 0.1150, 0.40), ("FRC w0=0.0008", 32.3, 0.0200, 0.10),
+                                 ("force Omega=32.05", 32.05, 0.0990, 0.34)):
+        r = {"curve": curve, "omega": om, "w0": 0.0008, "fe_amplitude": fe, "fe_remaining": 5e-4, "slope": slope,
+             "fe_slope": -5.0 if om == 32.06 else float("nan")}
+        for o, e in (("order 3", 0.02), ("order 5", -0.004), ("exact", -0.006)):
+            r[f"{o}_amplitude"], r[f"{o}_err"], r[f"{o}_stable"] = fe * (1 + e), e, True
+            r[f"{o}_freq_err"] = 1e-5 if om == 32.06 else float("nan")
+        rows.append(r)
+    summary = osd.summarize(rows)
+    p = _ladder_point(lambda s: 0.1150 * (1 + 4e-3 * s ** 2) / 1.004)
+    p.update(curve="FRC w0=0.0008", omega=32.06, w0=0.0008, estimate=0.006, start="LAGRANGE single")
+    p["fe_amplitude"] = 0.1150
+    p.update(step_ladder(p))
+    step = {"threshold": 1e-3, "time_step": tbeam_case.fem.time_step, "spectral_radius": 0.9, "order_assumed": 2,
+            "period_error": 5.6e-6, "points": [p], "order": None,
+            "ladder": {"points": 1, "converged": 1, "asymptotic_at_h": 1, "orders_resolved": 0,
+                       "observed_order_median": None, "max_step_uncertainty": 1e-4}}
+    rows, summary = against_step_converged(rows, summary, step)
+    judge = {"tol": 1e-4, "doubt": 1e-3, "points": [
+        {"curve": "FRC w0=0.0008", "omega": 32.06, "w0": 0.0008, "fe_amplitude": 0.1150,
+         "fe_amplitude_converged": rows[0]["fe_amplitude_converged"], "in_doubt": True, "start": "LAGRANGE single",
+         "factor": 0.25, "amplitude_judge": 0.11432, "ended_judge": "converged", "remaining_judge": 9e-5,
+         "sim_time_judge": 1800.0, "shift": 0.11432 / rows[0]["fe_amplitude_converged"] - 1},
+        {"curve": "force Omega=32.05", "omega": 32.05, "w0": 0.0008, "fe_amplitude": 0.0990,
+         "fe_amplitude_converged": 0.0990, "in_doubt": True, "start": "LAGRANGE force", "factor": 1.0,
+         "amplitude_judge": 0.09851, "ended_judge": "max_time", "remaining_judge": 3e-4, "sim_time_judge": 2400.0,
+         "shift": float("nan")}],
+        "audit": {"points": 2, "in_doubt": 2, "settled": 1, "max_abs_shift": 0.0059, "max_abs_shift_not_in_doubt": None,
+                  "not_in_doubt_settled": 0}}
+    rows, summary = against_judged(rows, summary, judge)
+    orders = {"rows": rows, "summary": summary, "force_runs": [{"w0": 0.0008, "ended": "converged",
+                                                                "amplitude": 0.099, "remaining": 5e-4}],
+              "step": step, "judge": judge}
+    out = write_page(tbeam_case, FrcSettings(), [], tmp_path, orders)
+    html = (out / "index.html").read_text()
+    assert "The FE's time step on the steep sides" in html and "The judge's settling" in html
+    assert "114.320" in html                                   # the judged amplitude, mm
+    assert "max_time" in html                                  # the unsettled judge run, marked
+    e5 = rows[0]["order 5_err_judged"]
+    assert f"{100 * e5:+.3f}" in html and summary["models"]["order 5"]["within_target_judged"] == 1
+    table = pd.read_csv(out / "tables" / "fe_judge.csv")
+    assert list(table["ended_judge"]) == ["converged", "max_time"]
+    assert json.loads((out / "summary.json").read_text())["rom_orders"]["judge"]["audit"]["settled"] == 1
