@@ -487,3 +487,19 @@ def test_the_page_renders_the_step_study_and_the_judge_with_their_numbers(tbeam_
     table = pd.read_csv(out / "tables" / "fe_judge.csv")
     assert list(table["ended_judge"]) == ["converged", "max_time"]
     assert json.loads((out / "summary.json").read_text())["rom_orders"]["judge"]["audit"]["settled"] == 1
+
+
+def test_judge_status_without_a_page_is_one_line(capsys, tmp_path):
+    """--judge-status reads the page in --out: none there is a user error, one line."""
+    test_bad_input_is_one_line(["--judge-status"], "no fe-frc page with a ROM-order study there", capsys, tmp_path)
+
+
+def test_judge_status_reads_the_committed_page_and_finds_nothing_in_an_empty_cache(capsys, tmp_path):
+    """--judge-status on the committed T-beam page with an empty cache: the selection is made from
+    the page's tables, nothing is computed (no start orbit is cached), none is found."""
+    from tests.conftest import TBEAM
+
+    code = main(["fe-frc", str(TBEAM), "--judge-status", "--cache", str(tmp_path / "cache")])
+    out = capsys.readouterr().out
+    assert code == 0 and "0 in the cache, 0 settled" in out
+    assert not list((tmp_path / "cache").rglob("*.entry"))

@@ -863,3 +863,57 @@ def against_judged(rows: list[dict], summary: dict, judge: dict) -> tuple[list[d
         m["worst_judged"] = ({"curve": out[k]["curve"], "omega": out[k]["omega"], "w0": out[k]["w0"],
                               "err": float(e[k]), "slope": float(out[k]["slope"])} if k is not None else None)
     return out, sm
+
+
+def judge_status(case: Case, page, settings: FrcSettings, runs) -> list[dict]:
+    """The judge runs (:func:`settling_judge`) of the points of a written page that the run
+    layer's cache holds: what a page run in progress (or interrupted) has settled so far. The
+    points come from the page's tables (rom_orders.csv, fe_step_refinement.csv and the FE runs
+    per w0), so the judge's selection is the one the page's own numbers give; ``runs`` should
+    not compute (``Runs(case, compute=False)``): a point whose start orbit is not cached is
+    left out.
+
+    Returns
+    -------
+    list of dict
+        judge_points' dicts with amplitude_judge, ended_judge, sim_time_judge, shift and, per
+        ROM, ``<order>_err_judged`` against the judged amplitude and the page's
+        ``<order>_err_converged``, plus the orbit's largest slope.
+    """
+    import pandas as pd
+    from pathlib import Path
+
+    from .order_study import ORDERS
+    from .runs import Unavailable
+
+    tables = Path(page) / "tables"
+    rows = pd.read_csv(tables / "rom_orders.csv").to_dict("records")
+    refined = tables / "fe_step_refinement.csv"
+    step = {"points": pd.read_csv(refined).to_dict("records") if refined.exists() else []}
+    curves = []
+    for w0 in settings.w0s:
+        g = pd.read_csv(tables / f"fe_frc_runs_w0_{w0:g}.csv").rename(columns={
+            "omega_rad_per_s": "omega", "fe_amplitude_m": "fe_amplitude", "start_amplitude_m": "start_amplitude"})
+        curves.append(FrcCurve(w0=w0, runs=g, roms=None, verdict={}))
+    by_row = {(r["curve"], r["omega"], r["fe_amplitude"]): r for r in rows}
+    h = case.fem.time_step
+    out = []
+    for p in judge_points(rows, step, curves):
+        try:
+            res = _start_orbits(case, runs, [p], settings)[(p["w0"], p["omega"], p["start"])]
+        except (Unavailable, KeyError):
+            continue
+        over = {"element": settings.element, "time_step": h * p["factor"], "steady_tol": JUDGE_TOL}
+        j = judge_job(runs, p["omega"], p["w0"], res, float(settings.settle_t_max or settings.t_max), over)
+        hit = runs.cache.get(j.key, j.decode)
+        if hit is None:
+            continue
+        r = by_row[(p["curve"], p["omega"], p["fe_amplitude"])]
+        a = float(hit.amplitude)
+        p.update(amplitude_judge=a, ended_judge=hit.ended, sim_time_judge=float(hit.sim_time),
+                 shift=a / p["fe_amplitude_converged"] - 1, slope=float(r["slope"]))
+        for o in ORDERS:
+            p[f"{o}_err_judged"] = r[f"{o}_amplitude"] / a - 1
+            p[f"{o}_err_converged"] = float(r[f"{o}_err_converged"])
+        out.append(p)
+    return out

@@ -37,6 +37,9 @@ def register(sub) -> None:
     p.add_argument("--out", default="reports", metavar="DIR", help="directory that receives <case>_fe_frc/")
     p.add_argument("--cache", metavar="DIR", help="cache directory (default $GMMVAL_CACHE or .gmmval-cache)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--judge-status", action="store_true",
+                   help="compute nothing: print the judge runs (settled to 1e-4) of the points of the page in --out "
+                        "that the cache holds -- what a page run in progress or interrupted has settled so far")
     add_executor_arguments(p)
     p.set_defaults(func=run)
 
@@ -82,6 +85,8 @@ def run(args) -> int:
     settings = FrcSettings(w0s=w0s, omega_range=(lo, hi), points=args.points, t_max=args.t_max,
                            settle_t_max=args.settle_t_max or None, element=args.element, force_omega=args.force_omega, order_modes=args.order_modes)
     cache = Cache(args.cache)
+    if args.judge_status:
+        return _judge_status(case, settings, args.out, cache)
     with make_executor(args) as executor:
         runs = Runs(case, cache)
         curves = fe_frc(case, settings, runs=runs, executor=executor, progress=not args.no_progress)
@@ -148,3 +153,30 @@ def _print_orders(sm: dict) -> None:
               f"{pct(r['max_abs_err_credible'])}), within {100 * sm['target']:g} % at {r['within_target']}/"
               f"{sm['credible_points']}; error exponent along the force response "
               + (f"{k:.2f}" if k is not None else "not fitted"))
+
+
+def _judge_status(case, settings, out, cache) -> int:
+    """``--judge-status``: a line per judge run found in the cache, then the count."""
+    from ..cli import UserError
+    from ..fe_frc import judge_status
+    from ..paths import case_dir
+    from ..runs import Runs
+
+    page = case_dir(out, f"{case.name}_fe_frc")
+    if not (page / "tables" / "rom_orders.csv").exists():
+        raise UserError(f"{page}: no fe-frc page with a ROM-order study there (tables/rom_orders.csv); "
+                        f"expected the directory gmmval fe-frc writes")
+    got = judge_status(case, page, settings, Runs(case, cache, compute=False))
+    print(f"{case.name}: judge runs (settled to 1e-4) of the points of {page} found in the cache:")
+    for p in got:
+        print(f"  {p['curve']:<18} Omega {p['omega']:.6f} w0 {1e3 * p['w0']:.1f} mm  step h*{p['factor']:g}  "
+              f"step-converged {1e3 * p['fe_amplitude_converged']:.3f} mm  judged {1e3 * p['amplitude_judge']:.3f} mm "
+              f"({p['ended_judge']}, {p['sim_time_judge']:.0f} s, change {100 * p['shift']:+.3f} %)  "
+              f"order 5 {100 * p['order 5_err_judged']:+.3f} % (was {100 * p['order 5_err_converged']:+.3f})  "
+              f"exact {100 * p['exact_err_judged']:+.3f} % (was {100 * p['exact_err_converged']:+.3f})  "
+              f"slope {p['slope']:.3f} rad")
+    settled = [p for p in got if p["ended_judge"] == "converged"]
+    print(f"  {len(got)} in the cache, {len(settled)} settled"
+          + (f"; exact against the settled ones: max |e| {100 * max(abs(p['exact_err_judged']) for p in settled):.3f} %"
+             if settled else ""))
+    return 0
