@@ -876,7 +876,7 @@ def judge_status(case: Case, page, settings: FrcSettings, runs) -> list[dict]:
     Returns
     -------
     list of dict
-        judge_points' dicts with amplitude_judge, ended_judge, sim_time_judge, shift and, per
+        judge_points' dicts with amplitude_judge, ended_judge, sim_time_judge, remaining_judge, shift and, per
         ROM, ``<order>_err_judged`` against the judged amplitude and the page's
         ``<order>_err_converged``, plus the orbit's largest slope.
     """
@@ -911,7 +911,8 @@ def judge_status(case: Case, page, settings: FrcSettings, runs) -> list[dict]:
         r = by_row[(p["curve"], p["omega"], p["fe_amplitude"])]
         a = float(hit.amplitude)
         p.update(amplitude_judge=a, ended_judge=hit.ended, sim_time_judge=float(hit.sim_time),
-                 shift=a / p["fe_amplitude_converged"] - 1, slope=float(r["slope"]))
+                 remaining_judge=float(hit.info["steady"]["remaining"]), shift=a / p["fe_amplitude_converged"] - 1,
+                 slope=float(r["slope"]))
         for o in ORDERS:
             p[f"{o}_err_judged"] = r[f"{o}_amplitude"] / a - 1
             p[f"{o}_err_converged"] = float(r[f"{o}_err_converged"])

@@ -171,7 +171,8 @@ def _judge_status(case, settings, out, cache) -> int:
     for p in got:
         print(f"  {p['curve']:<18} Omega {p['omega']:.6f} w0 {1e3 * p['w0']:.1f} mm  step h*{p['factor']:g}  "
               f"step-converged {1e3 * p['fe_amplitude_converged']:.3f} mm  judged {1e3 * p['amplitude_judge']:.3f} mm "
-              f"({p['ended_judge']}, {p['sim_time_judge']:.0f} s, change {100 * p['shift']:+.3f} %)  "
+              f"({p['ended_judge']}, {p['sim_time_judge']:.0f} s, remaining {p['remaining_judge']:.1e}, "
+              f"change {100 * p['shift']:+.3f} %)  "
               f"order 5 {100 * p['order 5_err_judged']:+.3f} % (was {100 * p['order 5_err_converged']:+.3f})  "
               f"exact {100 * p['exact_err_judged']:+.3f} % (was {100 * p['exact_err_converged']:+.3f})  "
               f"slope {p['slope']:.3f} rad")
