@@ -669,34 +669,48 @@ def against_step_converged(rows: list[dict], summary: dict, step: dict) -> tuple
     ``<order>_err_converged``; per ROM in the summary ``max_abs_err_credible_converged``,
     ``within_target_converged`` and ``refined_points``. New lists and dicts: the cached study is
     not changed."""
-    from .order_study import CREDIBLE_SLOPE, ORDERS, TARGET, fit_exponent
+    from .order_study import fit_exponent
 
     # the finest pair where h/4 settled on the orbit of h/2; the (h, h/2) pair where h/4 did not
     # settle (an h/4 run settled on another orbit leaves the point as run)
     conv = {(p["curve"], p["omega"], p["fe_amplitude"]):
             p["amplitude_converged"] if p.get("step_converged") else p["amplitude_converged_h2"]
             for p in step["points"] if p.get("step_converged") or _two_level(p)}
+    out, sm, errs = _against(rows, summary, conv, "fe_amplitude", "converged", "step_refined")
+    sm.update(refined_points=len(conv), step_check=step["threshold"])
+    slope = np.array([r["slope"] for r in out], float)
+    force = np.array([r["curve"].startswith("force") for r in out], bool)
+    for o, e in errs.items():
+        sm["models"][o]["exponent_force_converged"] = fit_exponent(slope[force], e[force])
+    return out, sm
+
+
+def _against(rows: list[dict], summary: dict, better: dict, base: str, tag: str, flag: str):
+    """The rows and summary with a better FE amplitude in place of the ``base`` column where
+    ``better`` (keys (curve, omega, fe_amplitude)) has one: per row ``flag``,
+    ``fe_amplitude_<tag>`` and per ROM ``<order>_err_<tag>``; per ROM in the summary
+    ``max_abs_err_credible_<tag>`` and ``within_target_<tag>``. New lists and dicts (the cached
+    study is not changed), and per ROM the errors as an array."""
+    from .order_study import CREDIBLE_SLOPE, ORDERS, TARGET
+
     out = []
     for r in rows:
         r = dict(r)
-        a = conv.get((r["curve"], r["omega"], r["fe_amplitude"]))
-        r["step_refined"] = a is not None
-        r["fe_amplitude_converged"] = a if a is not None else r["fe_amplitude"]
+        a = better.get((r["curve"], r["omega"], r["fe_amplitude"]))
+        r[flag] = a is not None
+        r[f"fe_amplitude_{tag}"] = a if a is not None else r[base]
         for o in ORDERS:
-            r[f"{o}_err_converged"] = r[f"{o}_amplitude"] / r["fe_amplitude_converged"] - 1
+            r[f"{o}_err_{tag}"] = r[f"{o}_amplitude"] / r[f"fe_amplitude_{tag}"] - 1
         out.append(r)
-    sm = {**summary, "models": {o: dict(v) for o, v in summary["models"].items()},
-          "refined_points": len(conv), "step_check": step["threshold"]}
-    slope = np.array([r["slope"] for r in out], float)
-    credible = slope <= CREDIBLE_SLOPE
-    force = np.array([r["curve"].startswith("force") for r in out], bool)
+    sm = {**summary, "models": {o: dict(v) for o, v in summary["models"].items()}}
+    credible = np.array([r["slope"] for r in out], float) <= CREDIBLE_SLOPE
+    errs = {}
     for o in ORDERS:
-        e = np.array([r[f"{o}_err_converged"] for r in out], float)
+        e = errs[o] = np.array([r[f"{o}_err_{tag}"] for r in out], float)
         m = sm["models"][o]
-        m["max_abs_err_credible_converged"] = float(np.nanmax(np.abs(e[credible]))) if credible.any() else None
-        m["within_target_converged"] = int((np.abs(e[credible]) <= TARGET).sum())
-        m["exponent_force_converged"] = fit_exponent(slope[force], e[force])
-    return out, sm
+        m[f"max_abs_err_credible_{tag}"] = float(np.nanmax(np.abs(e[credible]))) if credible.any() else None
+        m[f"within_target_{tag}"] = int((np.abs(e[credible]) <= TARGET).sum())
+    return out, sm, errs
 
 
 # --------------------------------------------------------------------------- the judge's settling
@@ -735,14 +749,16 @@ class RunTail:
                        info={**r.info, "kept_periods": self.periods})
 
 
-def judge_job(runs, omega: float, w0: float, start, duration: float, overrides: dict):
-    """The run layer's FE job (:meth:`validate.runs.Runs.fe_job`) as a judge run: the same start,
-    settings and decoder, its result kept to the last :data:`JUDGE_KEPT_PERIODS` periods
-    (:class:`RunTail`), cached under its own key."""
-    j = runs.fe_job(omega, w0, start, duration, overrides=overrides)
-    settings = {**dict(j.key.settings), "kept_periods": JUDGE_KEPT_PERIODS}
-    return runs.job("response", "fe", settings, RunTail(j.task, JUDGE_KEPT_PERIODS), j.decode,
-                    f"{j.label} (settled to {overrides.get('steady_tol')})")
+def judge_job(runs, p: dict, start, settings: FrcSettings):
+    """The judge run of a point of :func:`judge_points` from the ROM orbit ``start``: the run
+    layer's FE job (:meth:`validate.runs.Runs.fe_job`) at the point's step with ``steady_tol`` =
+    :data:`JUDGE_TOL` for at most ``settle_t_max`` (else ``t_max``) s, its result kept to the last
+    :data:`JUDGE_KEPT_PERIODS` periods (:class:`RunTail`), cached under its own key."""
+    over = {"element": settings.element, "time_step": runs.case.fem.time_step * p["factor"], "steady_tol": JUDGE_TOL}
+    j = runs.fe_job(p["omega"], p["w0"], start, float(settings.settle_t_max or settings.t_max), overrides=over)
+    key = {**dict(j.key.settings), "kept_periods": JUDGE_KEPT_PERIODS}
+    return runs.job("response", "fe", key, RunTail(j.task, JUDGE_KEPT_PERIODS), j.decode,
+                    f"{j.label} (settled to {JUDGE_TOL:g})")
 
 
 def judge_points(rows: list[dict], step: dict, curves: list[FrcCurve]) -> list[dict]:
@@ -804,14 +820,11 @@ def settling_judge(case: Case, curves: list[FrcCurve], rows: list[dict], step: d
     out = {"tol": JUDGE_TOL, "doubt": JUDGE_DOUBT, "points": pts, "audit": None}
     if not pts:
         return out
-    h = case.fem.time_step
-    duration = float(settings.settle_t_max or settings.t_max)
     orbit = _start_orbits(case, runs, pts, settings)
     made = []
     for p in pts:
         res = orbit.get((p["w0"], p["omega"], p["start"]))
-        over = {"element": settings.element, "time_step": h * p["factor"], "steady_tol": JUDGE_TOL}
-        made.append(judge_job(runs, p["omega"], p["w0"], res, duration, over) if res is not None else None)
+        made.append(judge_job(runs, p, res, settings) if res is not None else None)
     jobs = [j for j in made if j is not None]
     got = iter((executor or Executor(progress=progress)).run(runs.cache, jobs, desc=f"FE settled to {JUDGE_TOL:g}"))
     for p, j in zip(pts, made):
@@ -838,30 +851,18 @@ def against_judged(rows: list[dict], summary: dict, judge: dict) -> tuple[list[d
     ``fe_amplitude_judged`` (the run settled to :data:`JUDGE_TOL` where one was made and settled,
     else the step-converged FE), ``judged`` and per ROM ``<order>_err_judged``; per ROM in the
     summary ``max_abs_err_credible_judged`` and ``within_target_judged``. New lists and dicts."""
-    from .order_study import CREDIBLE_SLOPE, ORDERS, TARGET
+    from .order_study import CREDIBLE_SLOPE
 
     tight = {(p["curve"], p["omega"], p["fe_amplitude"]): p["amplitude_judge"]
              for p in judge.get("points", []) if p.get("ended_judge") == "converged"}
-    out = []
-    for r in rows:
-        r = dict(r)
-        a = tight.get((r["curve"], r["omega"], r["fe_amplitude"]))
-        r["judged"] = a is not None
-        r["fe_amplitude_judged"] = a if a is not None else r["fe_amplitude_converged"]
-        for o in ORDERS:
-            r[f"{o}_err_judged"] = r[f"{o}_amplitude"] / r["fe_amplitude_judged"] - 1
-        out.append(r)
-    sm = {**summary, "models": {o: dict(v) for o, v in summary["models"].items()}, "judged_points": len(tight),
-          "judge_tol": judge.get("tol")}
+    out, sm, errs = _against(rows, summary, tight, "fe_amplitude_converged", "judged", "judged")
+    sm.update(judged_points=len(tight), judge_tol=judge.get("tol"))
     credible = np.array([r["slope"] for r in out], float) <= CREDIBLE_SLOPE
-    for o in ORDERS:
-        e = np.array([r[f"{o}_err_judged"] for r in out], float)
-        m = sm["models"][o]
-        m["max_abs_err_credible_judged"] = float(np.nanmax(np.abs(e[credible]))) if credible.any() else None
-        m["within_target_judged"] = int((np.abs(e[credible]) <= TARGET).sum())
+    for o, e in errs.items():
         k = int(np.nanargmax(np.where(credible, np.abs(e), -np.inf))) if credible.any() else None
-        m["worst_judged"] = ({"curve": out[k]["curve"], "omega": out[k]["omega"], "w0": out[k]["w0"],
-                              "err": float(e[k]), "slope": float(out[k]["slope"])} if k is not None else None)
+        sm["models"][o]["worst_judged"] = ({"curve": out[k]["curve"], "omega": out[k]["omega"], "w0": out[k]["w0"],
+                                            "err": float(e[k]), "slope": float(out[k]["slope"])}
+                                           if k is not None else None)
     return out, sm
 
 
@@ -896,15 +897,13 @@ def judge_status(case: Case, page, settings: FrcSettings, runs) -> list[dict]:
             "omega_rad_per_s": "omega", "fe_amplitude_m": "fe_amplitude", "start_amplitude_m": "start_amplitude"})
         curves.append(FrcCurve(w0=w0, runs=g, roms=None, verdict={}))
     by_row = {(r["curve"], r["omega"], r["fe_amplitude"]): r for r in rows}
-    h = case.fem.time_step
     out = []
     for p in judge_points(rows, step, curves):
         try:
             res = _start_orbits(case, runs, [p], settings)[(p["w0"], p["omega"], p["start"])]
         except (Unavailable, KeyError):
             continue
-        over = {"element": settings.element, "time_step": h * p["factor"], "steady_tol": JUDGE_TOL}
-        j = judge_job(runs, p["omega"], p["w0"], res, float(settings.settle_t_max or settings.t_max), over)
+        j = judge_job(runs, p, res, settings)
         hit = runs.cache.get(j.key, j.decode)
         if hit is None:
             continue
