@@ -406,6 +406,62 @@ def test_points_in_doubt_and_the_force_curve_are_judged_again_settled_to_the_jud
     assert "judged" not in rows[0]
 
 
+def test_every_judged_point_gets_its_fe_orbit_by_shooting_from_the_judge_start_and_step(monkeypatch, tbeam_case):
+    """shooting_judge solves the FE orbit at each judge point from the judge run's start at its
+    step (a cached job of its own), compares it with the settled judge runs, and against_orbits
+    puts the stable ones in place of the judged FE; an unstable orbit or a failure leaves the
+    judged FE. The solver is a stand-in."""
+    from types import SimpleNamespace
+
+    import validate.fe_frc as ff
+    from validate.executor import Failed
+    from validate.fe_frc import FrcSettings, against_orbits, shooting_judge
+
+    h = tbeam_case.fem.time_step
+    pts = [{"curve": "FRC w0=0.0008", "omega": 32.06, "w0": 0.0008, "fe_amplitude": 0.1150, "start": "LAGRANGE single",
+            "factor": 0.25, "amplitude_judge": 0.1140, "ended_judge": "converged"},
+           {"curve": "FRC w0=0.0008", "omega": 32.07, "w0": 0.0008, "fe_amplitude": 0.1000, "start": "LAGRANGE single",
+            "factor": 0.25, "amplitude_judge": 0.1010, "ended_judge": "max_time"},
+           {"curve": "FRC w0=0.0012", "omega": 32.08, "w0": 0.0012, "fe_amplitude": 0.1390, "start": "LAGRANGE upper",
+            "factor": 1.0, "amplitude_judge": 0.1391, "ended_judge": "max_time"},
+           {"curve": "force Omega=32.05", "omega": 32.05, "w0": 0.0008, "fe_amplitude": 0.1201, "start": "LAGRANGE force",
+            "factor": 1.0, "amplitude_judge": 0.1201, "ended_judge": "converged"}]
+    monkeypatch.setattr(ff, "_start_orbits", lambda case, runs, p, settings: {
+        (q["w0"], q["omega"], q["start"]): SimpleNamespace(start=q["start"]) for q in p})
+    asked = []
+
+    def job(runs, p, start):
+        asked.append((p["omega"], start.start, runs.case.fem.time_step * p["factor"] / h))
+        return SimpleNamespace(omega=p["omega"])
+
+    monkeypatch.setattr(ff, "orbit_job", job)
+    found = {32.06: (0.1135, True), 32.07: (0.1005, True), 32.08: (0.1395, False)}
+
+    class Stand:
+        def run(self, cache, jobs, desc):
+            return [SimpleNamespace(amplitude=found[j.omega][0], stable=found[j.omega][1], slowest=0.9994,
+                                    slow_modes=19, iterations=5) if j.omega in found else Failed("FE orbit", "ShootingError: no", RuntimeError("no"))
+                    for j in jobs]
+
+    from validate.runs import Runs
+
+    got = shooting_judge(tbeam_case, [], {"points": pts}, FrcSettings(), runs=Runs(tbeam_case), executor=Stand())
+    assert asked == [(32.06, "LAGRANGE single", 0.25), (32.07, "LAGRANGE single", 0.25),
+                     (32.08, "LAGRANGE upper", 1.0), (32.05, "LAGRANGE force", 1.0)]
+    p = got["points"]
+    assert p[0]["shift_orbit"] == pytest.approx(0.1135 / 0.1140 - 1) and np.isnan(p[1]["shift_orbit"])
+    assert p[3]["ended_orbit"].startswith("failed") and not p[3]["stable"]
+    au = got["audit"]
+    assert (au["points"], au["converged"], au["stable"], au["judge_settled"]) == (4, 3, 2, 1)
+    rows = [{"curve": q["curve"], "omega": q["omega"], "w0": q["w0"], "fe_amplitude": q["fe_amplitude"],
+             "fe_amplitude_judged": q["amplitude_judge"], "slope": 0.4,
+             **{f"{o}_amplitude": 0.1138 for o in ("order 3", "order 5", "exact")}} for q in pts]
+    out, sm = against_orbits(rows, {"models": {o: {} for o in ("order 3", "order 5", "exact")}}, got)
+    assert [r["orbit"] for r in out] == [True, True, False, False]
+    assert [r["fe_amplitude_orbit"] for r in out] == [0.1135, 0.1005, 0.1391, 0.1201]
+    assert out[0]["exact_err_orbit"] == pytest.approx(0.1138 / 0.1135 - 1) and sm["orbit_points"] == 2
+
+
 def test_a_judge_run_keeps_the_last_periods_of_its_history_and_its_whole_run_amplitude():
     """RunTail: the result of the run it wraps with t and every channel cut to the last periods
     (the judge needs the settled amplitude, not 38 M steps of history), amplitude and info kept."""
@@ -441,7 +497,8 @@ def test_the_page_renders_the_step_study_and_the_judge_with_their_numbers(tbeam_
     import json
 
     from validate import order_study as osd
-    from validate.fe_frc import (FrcSettings, against_judged, against_step_converged, step_ladder, write_page)
+    from validate.fe_frc import (FrcSettings, against_judged, against_orbits, against_step_converged, step_ladder,
+                                 write_page)
 
     rows = []
     for curve, om, fe, slope in (("FRC w0=0.0008", 32.06, 0.1150, 0.40), ("FRC w0=0.0008", 32.3, 0.0200, 0.10),
@@ -474,11 +531,23 @@ def test_the_page_renders_the_step_study_and_the_judge_with_their_numbers(tbeam_
         "audit": {"points": 2, "in_doubt": 2, "settled": 1, "max_abs_shift": 0.0059, "max_abs_shift_not_in_doubt": None,
                   "not_in_doubt_settled": 0}}
     rows, summary = against_judged(rows, summary, judge)
+    orbits = {"points": [dict(judge["points"][0], amplitude_orbit=0.11411, stable=True, slowest=0.99942, slow_modes=19,
+                              iterations=5, ended_orbit="converged", shift_orbit=0.11411 / 0.11432 - 1),
+                         dict(judge["points"][1], amplitude_orbit=0.09861, stable=True, slowest=0.99470, slow_modes=10,
+                              iterations=4, ended_orbit="converged", shift_orbit=float("nan"))],
+              "audit": {"points": 2, "converged": 2, "stable": 2, "max_abs_shift_judge": 1 - 0.11411 / 0.11432,
+                        "judge_settled": 1}}
+    rows, summary = against_orbits(rows, summary, orbits)
     orders = {"rows": rows, "summary": summary, "force_runs": [{"w0": 0.0008, "ended": "converged",
                                                                 "amplitude": 0.099, "remaining": 5e-4}],
-              "step": step, "judge": judge}
+              "step": step, "judge": judge, "orbits": orbits}
     out = write_page(tbeam_case, FrcSettings(), [], tmp_path, orders)
     html = (out / "index.html").read_text()
+    assert "The FE's periodic orbits by shooting" in html and "114.110" in html and "0.99942" in html
+    assert f"{100 * rows[0]['exact_err_orbit']:+.3f}" in html
+    assert rows[2]["fe_amplitude_orbit"] == 0.09861 and rows[1]["orbit"] is False
+    assert summary["orbit_points"] == 2
+    assert list(pd.read_csv(out / "tables" / "fe_orbits.csv")["amplitude_orbit"]) == [0.11411, 0.09861]
     assert "The FE's time step on the steep sides" in html and "The judge's settling" in html
     assert "114.320" in html                                   # the judged amplitude, mm
     assert "max_time" in html                                  # the unsettled judge run, marked

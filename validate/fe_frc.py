@@ -281,6 +281,9 @@ def rom_orders(case: Case, curves: list[FrcCurve], settings: FrcSettings, *, run
     study["judge"] = settling_judge(case, curves, study["rows"], study["step"], settings, runs=runs,
                                     executor=executor, progress=progress)
     study["rows"], study["summary"] = against_judged(study["rows"], study["summary"], study["judge"])
+    study["orbits"] = shooting_judge(case, curves, study["judge"], settings, runs=runs, executor=executor,
+                                     progress=progress)
+    study["rows"], study["summary"] = against_orbits(study["rows"], study["summary"], study["orbits"])
     return study
 
 
@@ -385,6 +388,10 @@ def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, o
                 summ["rom_orders"]["judge"] = orders["judge"]
                 pd.DataFrame(orders["judge"]["points"]).to_csv(tmp / "tables" / "fe_judge.csv", index=False,
                                                                float_format="%.8g")
+            if orders.get("orbits") is not None:
+                summ["rom_orders"]["orbits"] = orders["orbits"]
+                pd.DataFrame(orders["orbits"]["points"]).to_csv(tmp / "tables" / "fe_orbits.csv", index=False,
+                                                                float_format="%.8g")
         (tmp / "summary.json").write_text(json.dumps(summ, indent=1, default=_plain) + "\n")
         env = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"),
                                  autoescape=jinja2.select_autoescape(["html", "j2"]))
@@ -863,6 +870,111 @@ def against_judged(rows: list[dict], summary: dict, judge: dict) -> tuple[list[d
         sm["models"][o]["worst_judged"] = ({"curve": out[k]["curve"], "omega": out[k]["omega"], "w0": out[k]["w0"],
                                             "err": float(e[k]), "slope": float(out[k]["slope"])}
                                            if k is not None else None)
+    return out, sm
+
+
+# --------------------------------------------------------------------------- the FE's orbits by shooting
+
+@dataclass(frozen=True)
+class FeShooting:
+    """One FE periodic orbit by shooting (:func:`validate.fe_periodic.fe_periodic_orbit`) as plain
+    data: any worker can run it."""
+
+    case: Case
+    omega: float
+    w0: float
+    init: object
+    overrides: dict
+
+    def __call__(self):
+        from .fe_periodic import fe_periodic_orbit
+
+        return fe_periodic_orbit(self.case, self.omega, self.w0, self.init, overrides=self.overrides)
+
+
+def orbit_job(runs, p: dict, start):
+    """The shooting job of a judge point (:func:`judge_points`: its start orbit and its step),
+    cached under the source of :mod:`validate.fe_periodic` (not among the model sources)."""
+    from pathlib import Path
+
+    from . import fe_periodic
+    from .runs import fe_start_state
+
+    init, origin = fe_start_state(runs.case, p["omega"], p["w0"], start)
+    over = {"time_step": runs.case.fem.time_step * p["factor"]}
+    code = hashlib.sha256(Path(fe_periodic.__file__).read_bytes()).hexdigest()[:12]
+    key = {"omega": p["omega"], "w0": p["w0"], "start": origin, **over, "code": code}
+    return runs.job("fe_orbit", "fem-corotational", key, FeShooting(runs.case, p["omega"], p["w0"], init, over),
+                    fe_periodic.FePeriodicOrbit.from_dict, f"FE orbit by shooting at Omega={p['omega']:g}")
+
+
+def shooting_judge(case: Case, curves: list[FrcCurve], judge: dict, settings: FrcSettings, *, runs=None,
+                   executor=None, progress: bool = True) -> dict:
+    """The FE's periodic orbit at every point of the settling judge (:func:`settling_judge`: same
+    start, same step) by shooting: the steady state itself, where a transient needs the slowest
+    Floquet multiplier's time to reach it. Near the T-beam's bent peak that multiplier is a complex
+    pair of modulus 0.995 whose slow beat a settling fit can take for a steady state (at 32.05 rad/s,
+    0.8 mm: ``gmmval fem-response cases/tbeam_chen2022.toml --set fem.element=corotational --start rom
+    --omega 32.05 --w0 0.0008`` with ``--shoot``, and with ``--set fem.steady_tol=1e-4 --csv FILE``
+    for the transient beside it), or on the steep side a real one within 1e-3 of 1 (a time
+    constant of hundreds of seconds).
+
+    Returns
+    -------
+    dict
+        ``points``: the judge's points with amplitude_orbit, stable, slowest (|mu| of the slowest
+        multiplier), slow_modes, iterations, ended_orbit and ``shift_orbit`` = amplitude_orbit /
+        amplitude_judge - 1 where the judge settled; ``audit``: counts and the largest |shift_orbit|.
+    """
+    from .executor import Executor, Failed
+    from .runs import Runs
+
+    runs = runs if runs is not None else Runs(case)
+    pts = [dict(p) for p in judge.get("points", [])]
+    out = {"points": pts, "audit": None}
+    if not pts:
+        return out
+    orbit = _start_orbits(case, runs, pts, settings)
+    made = []
+    for p in pts:
+        res = orbit.get((p["w0"], p["omega"], p["start"]))
+        made.append(orbit_job(runs, p, res) if res is not None else None)
+    got = iter((executor or Executor(progress=progress)).run(runs.cache, [j for j in made if j is not None],
+                                                              desc="FE orbits by shooting"))
+    for p, j in zip(pts, made):
+        o = next(got) if j is not None else None
+        if o is None or isinstance(o, Failed):
+            p.update(amplitude_orbit=float("nan"), stable=False, slowest=float("nan"), slow_modes=0, iterations=0,
+                     ended_orbit=f"failed: {o.error if o else 'no start orbit'}", shift_orbit=float("nan"))
+            continue
+        settled = p.get("ended_judge") == "converged"
+        p.update(amplitude_orbit=float(o.amplitude), stable=bool(o.stable), slowest=float(o.slowest),
+                 slow_modes=int(o.slow_modes), iterations=int(o.iterations), ended_orbit="converged",
+                 shift_orbit=(o.amplitude / p["amplitude_judge"] - 1) if settled else float("nan"))
+    ok = [p for p in pts if p["ended_orbit"] == "converged"]
+    shifts = [abs(p["shift_orbit"]) for p in ok if np.isfinite(p["shift_orbit"])]
+    out["audit"] = {"points": len(pts), "converged": len(ok), "stable": sum(p["stable"] for p in ok),
+                    "max_abs_shift_judge": max(shifts, default=None), "judge_settled": len(shifts)}
+    return out
+
+
+def against_orbits(rows: list[dict], summary: dict, orbits: dict) -> tuple[list[dict], dict]:
+    """The rows and summary of :func:`against_judged` with the FE's stable periodic orbit (by
+    shooting, :func:`shooting_judge`) in place of the judged FE where one was found: per row
+    ``fe_amplitude_orbit``, ``orbit`` and per ROM ``<order>_err_orbit``; per ROM in the summary
+    ``max_abs_err_credible_orbit``, ``within_target_orbit`` and ``worst_orbit``."""
+    from .order_study import CREDIBLE_SLOPE
+
+    best = {(p["curve"], p["omega"], p["fe_amplitude"]): p["amplitude_orbit"]
+            for p in orbits.get("points", []) if p.get("ended_orbit") == "converged" and p.get("stable")}
+    out, sm, errs = _against(rows, summary, best, "fe_amplitude_judged", "orbit", "orbit")
+    sm.update(orbit_points=len(best))
+    credible = np.array([r["slope"] for r in out], float) <= CREDIBLE_SLOPE
+    for o, e in errs.items():
+        k = int(np.nanargmax(np.where(credible, np.abs(e), -np.inf))) if credible.any() else None
+        sm["models"][o]["worst_orbit"] = ({"curve": out[k]["curve"], "omega": out[k]["omega"], "w0": out[k]["w0"],
+                                           "err": float(e[k]), "slope": float(out[k]["slope"])}
+                                          if k is not None else None)
     return out, sm
 
 

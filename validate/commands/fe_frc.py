@@ -118,11 +118,12 @@ def run(args) -> int:
             for o, r in sm["models"].items():
                 print(f"    {o:<8} against the step-converged FE: max |e| {100 * r['max_abs_err_credible_converged']:.3f} %"
                       f", within {100 * sm['target']:g} % at {r['within_target_converged']}/{sm['credible_points']}")
+        def pct(x):
+            return "-" if x is None else f"{100 * x:.3f} %"
+
         jd = orders.get("judge")
         au = (jd or {}).get("audit")
         if au is not None:
-            def pct(x):
-                return "-" if x is None else f"{100 * x:.3f} %"
             print(f"  FE judge settled to {jd['tol']:g}: {au['points']} credible and force-response orbits run again, "
                   f"settled at {au['settled']}; largest change {pct(au['max_abs_shift'])}, at the "
                   f"{au['not_in_doubt_settled']} not in doubt (order 5 and exact within {100 * jd['doubt']:g} %) "
@@ -132,6 +133,18 @@ def run(args) -> int:
                 w = r.get("worst_judged") or {}
                 print(f"    {o:<8} against the judged FE: max |e| {pct(r['max_abs_err_credible_judged'])}, within "
                       f"{100 * sm['target']:g} % at {r['within_target_judged']}/{sm['credible_points']}"
+                      + (f" (worst {100 * w['err']:+.3f} % at {w['curve']}, Omega = {w['omega']:g}, w0 = {w['w0']:g})"
+                         if w else ""))
+        ob = (orders.get("orbits") or {}).get("audit")
+        if ob is not None:
+            print(f"  FE orbits by shooting at the {ob['points']} judged points: solved at {ob['converged']}, stable at "
+                  f"{ob['stable']}; against the {ob['judge_settled']} settled judge runs max |change| "
+                  f"{pct(ob['max_abs_shift_judge'])}")
+            sm = orders["summary"]
+            for o, r in sm["models"].items():
+                w = r.get("worst_orbit") or {}
+                print(f"    {o:<8} against the FE orbits: max |e| {pct(r['max_abs_err_credible_orbit'])}, within "
+                      f"{100 * sm['target']:g} % at {r['within_target_orbit']}/{sm['credible_points']}"
                       + (f" (worst {100 * w['err']:+.3f} % at {w['curve']}, Omega = {w['omega']:g}, w0 = {w['w0']:g})"
                          if w else ""))
     return 0

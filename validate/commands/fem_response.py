@@ -32,6 +32,10 @@ def register(sub) -> None:
     p.add_argument("--csv", metavar="FILE", help="write the time history (t and every channel) to FILE")
     p.add_argument("--progress", action="store_true", help="show a progress bar of simulated time")
     p.add_argument("--json", action="store_true", help="print JSON (metrics, no time history) instead of text")
+    p.add_argument("--shoot", action="store_true",
+                   help="instead of a transient, solve for the FE's periodic orbit by shooting from the --start state "
+                        "(validate.fe_periodic; the corotational model, --start linear or rom) and print it with its "
+                        "slowest Floquet multipliers")
     p.set_defaults(func=run)
 
 
@@ -88,6 +92,8 @@ def run(args) -> int:
             raise UserError(f"--rom {args.rom}: expected one of {', '.join(MODELS)}")
         init, orbit = rom_start(case, args.rom, args.omega, args.w0)
         rom_orbit = {"amplitude": orbit.amplitude, "mean": orbit.mean, "ended": orbit.ended}
+    if args.shoot:
+        return _shoot(args, case, init, rom_orbit)
     t0 = init.t0 if init is not None else 0.0
     t_max = None if args.t_max is None else t0 + args.t_max
     try:
@@ -150,4 +156,46 @@ def run(args) -> int:
               f"mean {rom_orbit['mean']:+.6e} m (FE/ROM = {res.amplitude / rom_orbit['amplitude']:.4f})")
     if args.csv:
         print(f"time history written to {args.csv}")
+    return 0
+
+
+def _shoot(args, case, init, rom_orbit) -> int:
+    """``--shoot``: the FE orbit by shooting from the start state, printed."""
+    import json
+
+    import numpy as np
+
+    from ..cli import UserError
+    from ..fe_periodic import ShootingError, fe_periodic_orbit
+
+    if case.fem.element != "corotational":
+        raise UserError(f"--shoot: the shooting solver runs the corotational model; fem.element is "
+                        f"{case.fem.element!r} (add --set fem.element=corotational)")
+    if init is None:
+        raise UserError("--shoot: expected --start linear or --start rom (a start on an orbit), got --start rest")
+    try:
+        o = fe_periodic_orbit(case, args.omega, args.w0, init)
+    except ShootingError as exc:
+        raise UserError(str(exc)) from None
+    mu = o.multipliers[:6]
+    if args.json:
+        print(json.dumps({"case": case.name, "omega": o.omega, "w0": o.w0, "amplitude": o.amplitude, "mean": o.mean,
+                          "stable": o.stable, "slowest": o.slowest, "multipliers": [[m.real, m.imag] for m in mu],
+                          "iterations": o.iterations, "slow_modes": o.slow_modes, "residual": o.residual,
+                          "amplitude_change": o.amplitude_change, "h": o.h, "wall_time": o.wall_time,
+                          "start_amplitude": o.start_amplitude, "rom_orbit": rom_orbit}, indent=1))
+        return 0
+    mesh = ", ".join(f"{k} {v}" for k, v in o.info["elements_per_beam"].items())
+    print(f"{case.name}: FE periodic orbit by shooting, ws = {o.w0:g} cos({o.omega:g} t), start {args.start}")
+    print(f"model: corotational ({mesh} elements, {o.info['coordinates']} coordinates), h = {o.h:.6g} s "
+          f"({o.steps_per_period} steps per period), rho_inf = {o.info['spectral_radius']:g}")
+    print(f"orbit: amplitude {o.amplitude:.7e} m, mean {o.mean:.6e} m ({'stable' if o.stable else 'UNSTABLE'}); "
+          f"the start {o.start_amplitude:.6e} m")
+    print(f"Newton: {o.iterations} iterations on {o.slow_modes} slow modes, slow residual {o.residual:.1e}, last "
+          f"amplitude change {o.amplitude_change:.1e}, {o.wall_time:.1f} s wall")
+    print("slowest Floquet multipliers: " + ", ".join(
+        f"{abs(m):.6f}" + (f" (arg {np.angle(m):+.5f})" if abs(m.imag) > 1e-12 else "") for m in mu))
+    if rom_orbit is not None:
+        print(f"{args.rom.upper()} ROM orbit it started from: amplitude {rom_orbit['amplitude']:.6e} m "
+              f"(orbit/ROM = {o.amplitude / rom_orbit['amplitude']:.4f})")
     return 0
