@@ -65,6 +65,8 @@ def test_coinciding_starts_merge_distinct_ones_do_not():
     (["--omega-range", "32.6", "31.6"], "--omega-range 32.6 31.6: expected 0 < LO < HI"),
     (["--points", "1"], "--points 1: expected an integer in 2..1000"),
     (["--t-max", "-5"], "--t-max -5.0: expected a positive simulated time"),
+    (["--mesh-points", "-1"], "--mesh-points -1: expected an integer in 0..200"),
+    (["--mesh-points", "3", "--element", "ancf"], "--mesh-points 3: the mesh study solves corotational orbits"),
 ])
 def test_bad_input_is_one_line(args, expected, capsys, tmp_path):
     from tests.conftest import TBEAM
@@ -497,8 +499,8 @@ def test_the_page_renders_the_step_study_and_the_judge_with_their_numbers(tbeam_
     import json
 
     from validate import order_study as osd
-    from validate.fe_frc import (FrcSettings, against_judged, against_orbits, against_step_converged, step_ladder,
-                                 write_page)
+    from validate.fe_frc import (FrcSettings, against_judged, against_mesh, against_orbits, against_step_converged,
+                                 step_ladder, write_page)
 
     rows = []
     for curve, om, fe, slope in (("FRC w0=0.0008", 32.06, 0.1150, 0.40), ("FRC w0=0.0008", 32.3, 0.0200, 0.10),
@@ -538,9 +540,13 @@ def test_the_page_renders_the_step_study_and_the_judge_with_their_numbers(tbeam_
               "audit": {"points": 2, "converged": 2, "stable": 2, "max_abs_shift_judge": 1 - 0.11411 / 0.11432,
                         "judge_settled": 1}}
     rows, summary = against_orbits(rows, summary, orbits)
+    mesh = {"factors": [2, 4], "order_assumed": 2, "points": [
+        dict(orbits["points"][0], sensitivity=1492.0, amplitude_m2=0.11354, amplitude_m4=0.11338, observed_order=2.15,
+             amplitude_mesh=0.113327, mesh_uncertainty=4e-4, mesh_change=0.113327 / 0.11411 - 1)]}
+    rows, summary = against_mesh(rows, summary, mesh)
     orders = {"rows": rows, "summary": summary, "force_runs": [{"w0": 0.0008, "ended": "converged",
                                                                 "amplitude": 0.099, "remaining": 5e-4}],
-              "step": step, "judge": judge, "orbits": orbits}
+              "step": step, "judge": judge, "orbits": orbits, "mesh": mesh}
     out = write_page(tbeam_case, FrcSettings(), [], tmp_path, orders)
     html = (out / "index.html").read_text()
     assert "The FE's periodic orbits by shooting" in html and "114.110" in html and "0.99942" in html
@@ -548,6 +554,8 @@ def test_the_page_renders_the_step_study_and_the_judge_with_their_numbers(tbeam_
     assert rows[2]["fe_amplitude_orbit"] == 0.09861 and rows[1]["orbit"] is False
     assert summary["orbit_points"] == 2
     assert list(pd.read_csv(out / "tables" / "fe_orbits.csv")["amplitude_orbit"]) == [0.11411, 0.09861]
+    assert "The FE's mesh at the most sensitive orbits" in html and "113.327" in html and "1492" in html
+    assert summary["mesh_points"] == 1 and list(pd.read_csv(out / "tables" / "fe_mesh.csv")["amplitude_m4"]) == [0.11338]
     assert "The FE's time step on the steep sides" in html and "The judge's settling" in html
     assert "114.320" in html                                   # the judged amplitude, mm
     assert "max_time" in html                                  # the unsettled judge run, marked
@@ -572,3 +580,62 @@ def test_judge_status_reads_the_committed_page_and_finds_nothing_in_an_empty_cac
     out = capsys.readouterr().out
     assert code == 0 and "0 in the cache, 0 settled" in out
     assert not list((tmp_path / "cache").rglob("*.entry"))
+
+
+def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monkeypatch, tbeam_case):
+    """mesh_study solves the orbits of the N stable judged points of largest |d ln A/d ln Omega| again
+    on 2x and 4x the case's elements (from the same start, at the same step) and extrapolates the two
+    finest at order 2: a stand-in amplitude A(k) = A_inf (1 + c / k^2) gives back A_inf and the
+    observed order 2; against_mesh puts it in place. The solver is a stand-in."""
+    from types import SimpleNamespace
+
+    import validate.fe_frc as ff
+    from validate.fe_frc import FrcSettings, against_mesh, case_elements, mesh_study
+    from validate.runs import Runs
+
+    counts = case_elements(tbeam_case, "corotational")
+    a_inf = {32.06: 0.1140, 32.07: 0.1000, 32.10: 0.0700}
+    c = 0.0054
+
+    def amp(om, k):
+        return a_inf[om] * (1 + c / k ** 2)
+
+    pts = [{"curve": "FRC w0=0.0008", "omega": om, "w0": 0.0008, "fe_amplitude": amp(om, 1), "start": "LAGRANGE single",
+            "factor": 0.25, "amplitude_orbit": amp(om, 1), "ended_orbit": "converged", "stable": True}
+           for om in (32.06, 32.07, 32.10)]
+    rows = [{"curve": p["curve"], "omega": p["omega"], "w0": p["w0"], "fe_amplitude": p["fe_amplitude"],
+             "fe_amplitude_orbit": p["amplitude_orbit"], "slope": 0.4, "fe_slope": s,
+             **{f"{o}_amplitude": a_inf[p["omega"]] * 1.001 for o in ("order 3", "order 5", "exact")}}
+            for p, s in zip(pts, (-3.4, -0.5, -2.0))]
+    monkeypatch.setattr(ff, "_start_orbits", lambda case, runs, p, settings: {
+        (q["w0"], q["omega"], q["start"]): SimpleNamespace() for q in p})
+    asked = []
+
+    def job(runs, p, start, extra=None):
+        k = extra["elements_per_beam"][0] // counts[0]
+        assert extra["elements_per_beam"] == [k * n for n in counts]
+        asked.append((p["omega"], k))
+        return SimpleNamespace(omega=p["omega"], k=k)
+
+    monkeypatch.setattr(ff, "orbit_job", job)
+
+    class Stand:
+        def run(self, cache, jobs, desc):
+            return [SimpleNamespace(amplitude=amp(j.omega, j.k), stable=True) for j in jobs]
+
+    got = mesh_study(tbeam_case, rows, {"points": pts}, FrcSettings(mesh_points=2), runs=Runs(tbeam_case),
+                     executor=Stand())
+    # the two most sensitive: 32.06 (|d ln A/d ln Omega| = 3.4 * 32.06 / 0.1146) and 32.10
+    assert sorted(set(asked)) == [(32.06, 2), (32.06, 4), (32.1, 2), (32.1, 4)]
+    p = {q["omega"]: q for q in got["points"]}
+    assert p[32.06]["amplitude_mesh"] == pytest.approx(a_inf[32.06], rel=1e-12)
+    assert p[32.06]["observed_order"] == pytest.approx(2.0, abs=1e-9)
+    assert p[32.06]["mesh_uncertainty"] == pytest.approx(0.0, abs=1e-12)
+    assert p[32.06]["mesh_change"] == pytest.approx(1 / (1 + c) - 1)
+    out, sm = against_mesh(rows, {"models": {o: {} for o in ("order 3", "order 5", "exact")}}, got)
+    assert [r["mesh_refined"] for r in out] == [True, False, True]
+    assert out[0]["exact_err_mesh"] == pytest.approx(0.001) and out[1]["exact_err_mesh"] == pytest.approx(
+        a_inf[32.07] * 1.001 / amp(32.07, 1) - 1)
+    assert sm["mesh_points"] == 2
+    assert mesh_study(tbeam_case, rows, {"points": pts}, FrcSettings(), runs=Runs(tbeam_case), executor=Stand())[
+        "points"] == []

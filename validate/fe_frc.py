@@ -53,7 +53,8 @@ class FrcSettings:
     neighbour; rom_points : HB sweep points of the ROM curves; modes : ROM
     modes (None: ``[rom] modes``); force_omega, force_w0s : the FE force-response curve of the
     ROM-order study (:mod:`validate.order_study`; None: no such curve), order_modes : the modes of its
-    ROMs (0: no study)."""
+    ROMs (0: no study); mesh_points : the judged points of largest FE sensitivity whose orbit is
+    solved again on :data:`MESH_FACTORS` times the elements (:func:`mesh_study`; 0: none)."""
 
     w0s: tuple[float, ...] = (0.0008, 0.0012)
     omega_range: tuple[float, float] = (31.6, 32.6)
@@ -71,6 +72,7 @@ class FrcSettings:
     force_omega: float | None = 32.05
     force_w0s: tuple[float, ...] = (0.0001, 0.0002, 0.0003, 0.0004, 0.0005, 0.0006, 0.0008, 0.001, 0.0012)
     order_modes: int = 8
+    mesh_points: int = 0
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -284,15 +286,24 @@ def rom_orders(case: Case, curves: list[FrcCurve], settings: FrcSettings, *, run
     study["orbits"] = shooting_judge(case, curves, study["judge"], settings, runs=runs, executor=executor,
                                      progress=progress)
     study["rows"], study["summary"] = against_orbits(study["rows"], study["summary"], study["orbits"])
+    if settings.mesh_points:
+        study["mesh"] = mesh_study(case, study["rows"], study["orbits"], settings, runs=runs, executor=executor,
+                                   progress=progress)
+        study["rows"], study["summary"] = against_mesh(study["rows"], study["summary"], study["mesh"])
     return study
+
+
+def case_elements(case: Case, element: str) -> list[int]:
+    """The case's elements per beam for ``element`` (its ``[fem]`` settings, that element)."""
+    from fem.build import element_counts
+
+    fem = case.fem.replace(file=f"{case.path} (fem overrides)", nbeams=len(case.beams), element=element)
+    return list(element_counts(case, fem))
 
 
 def refined_mesh(case: Case, element: str) -> dict:
     """[fem] overrides of the refinement check: twice the elements per beam, half the step."""
-    from fem.build import element_counts
-
-    fem = case.fem.replace(file=f"{case.path} (fem overrides)", nbeams=len(case.beams), element=element)
-    return {"elements_per_beam": [2 * n for n in element_counts(case, fem)], "time_step": 0.5 * fem.time_step}
+    return {"elements_per_beam": [2 * n for n in case_elements(case, element)], "time_step": 0.5 * case.fem.time_step}
 
 
 def summary(curves: list[FrcCurve]) -> dict:
@@ -388,6 +399,10 @@ def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, o
                 summ["rom_orders"]["judge"] = orders["judge"]
                 pd.DataFrame(orders["judge"]["points"]).to_csv(tmp / "tables" / "fe_judge.csv", index=False,
                                                                float_format="%.8g")
+            if orders.get("mesh") is not None:
+                summ["rom_orders"]["mesh"] = orders["mesh"]
+                pd.DataFrame(orders["mesh"]["points"]).to_csv(tmp / "tables" / "fe_mesh.csv", index=False,
+                                                              float_format="%.8g")
             if orders.get("orbits") is not None:
                 summ["rom_orders"]["orbits"] = orders["orbits"]
                 pd.DataFrame(orders["orbits"]["points"]).to_csv(tmp / "tables" / "fe_orbits.csv", index=False,
@@ -892,16 +907,17 @@ class FeShooting:
         return fe_periodic_orbit(self.case, self.omega, self.w0, self.init, overrides=self.overrides)
 
 
-def orbit_job(runs, p: dict, start):
-    """The shooting job of a judge point (:func:`judge_points`: its start orbit and its step),
-    cached under the source of :mod:`validate.fe_periodic` (not among the model sources)."""
+def orbit_job(runs, p: dict, start, extra: dict | None = None):
+    """The shooting job of a judge point (:func:`judge_points`: its start orbit and its step;
+    ``extra`` more ``[fem]`` overrides, e.g. a finer mesh), cached under the source of
+    :mod:`validate.fe_periodic` (not among the model sources)."""
     from pathlib import Path
 
     from . import fe_periodic
     from .runs import fe_start_state
 
     init, origin = fe_start_state(runs.case, p["omega"], p["w0"], start)
-    over = {"time_step": runs.case.fem.time_step * p["factor"]}
+    over = {"time_step": runs.case.fem.time_step * p["factor"], **(extra or {})}
     code = hashlib.sha256(Path(fe_periodic.__file__).read_bytes()).hexdigest()[:12]
     key = {"omega": p["omega"], "w0": p["w0"], "start": origin, **over, "code": code}
     return runs.job("fe_orbit", "fem-corotational", key, FeShooting(runs.case, p["omega"], p["w0"], init, over),
@@ -932,8 +948,8 @@ def shooting_judge(case: Case, curves: list[FrcCurve], judge: dict, settings: Fr
     runs = runs if runs is not None else Runs(case)
     pts = [dict(p) for p in judge.get("points", [])]
     out = {"points": pts, "audit": None}
-    if not pts:
-        return out
+    if not pts or settings.element != "corotational":    # the solver runs the corotational model
+        return {"points": [], "audit": None}
     orbit = _start_orbits(case, runs, pts, settings)
     made = []
     for p in pts:
@@ -975,6 +991,90 @@ def against_orbits(rows: list[dict], summary: dict, orbits: dict) -> tuple[list[
         sm["models"][o]["worst_orbit"] = ({"curve": out[k]["curve"], "omega": out[k]["omega"], "w0": out[k]["w0"],
                                            "err": float(e[k]), "slope": float(out[k]["slope"])}
                                           if k is not None else None)
+    return out, sm
+
+
+#: the meshes of the mesh study: multiples of the case's elements per beam, beside the case's own
+MESH_FACTORS = (2, 4)
+#: the convergence order in the element length assumed by the mesh study's extrapolation (the
+#: corotational element's constant-inertia and shallow-arch approximations are O(l_e^2); observed
+#: 2.15 at the T-beam's steepest judged point, 32.060476 rad/s, 0.8 mm:
+#: ``gmmval fem-response cases/tbeam_chen2022.toml --set fem.element=corotational --set
+#: fem.time_step=6.25e-5 --set fem.elements_per_beam=[64,64,44] --start rom --omega 32.060476 --w0
+#: 0.0008 --shoot`` and the same with [32,32,22] and the case's mesh)
+MESH_ORDER = 2
+
+
+def sensitivity(row: dict) -> float:
+    """|d ln A / d ln Omega| of the FE curve at an order-study row (its ``fe_slope``, dA/dOmega):
+    what turns a shift of the model's frequency into an amplitude error; nan off the frequency
+    curves."""
+    s = row.get("fe_slope", float("nan"))
+    return abs(s * row["omega"] / row["fe_amplitude"]) if s is not None and np.isfinite(s) else float("nan")
+
+
+def mesh_study(case: Case, rows: list[dict], orbits: dict, settings: FrcSettings, *, runs=None, executor=None,
+               progress: bool = True) -> dict:
+    """The FE's mesh at the judged points where it matters most: the ``settings.mesh_points``
+    solved orbits (:func:`shooting_judge`) of largest :func:`sensitivity` solved again by
+    shooting, from the same start at the same step, on :data:`MESH_FACTORS` times the case's
+    elements per beam; a three-level study per point: the observed order and the Richardson value
+    of the two finest meshes (order :data:`MESH_ORDER`), the coarser pair's extrapolation beside
+    it as its uncertainty.
+
+    Returns
+    -------
+    dict
+        ``factors``, ``order_assumed``, ``points``: per point curve, omega, w0, fe_amplitude,
+        sensitivity, amplitude_orbit (the case's mesh), ``amplitude_m<k>`` per factor k (nan where
+        the solve failed), observed_order, amplitude_mesh (the extrapolation; nan unless every level
+        solved on a stable orbit) and mesh_uncertainty.
+    """
+    from .executor import Executor, Failed
+    from .runs import Runs
+
+    runs = runs if runs is not None else Runs(case)
+    out = {"factors": list(MESH_FACTORS), "order_assumed": MESH_ORDER, "points": []}
+    if not settings.mesh_points:
+        return out
+    sens = {(r["curve"], r["omega"], r["fe_amplitude"]): sensitivity(r) for r in rows}
+    cand = [dict(p, sensitivity=sens.get((p["curve"], p["omega"], p["fe_amplitude"]), float("nan")))
+            for p in orbits.get("points", []) if p.get("ended_orbit") == "converged" and p.get("stable")]
+    cand = sorted((p for p in cand if np.isfinite(p["sensitivity"])), key=lambda p: -p["sensitivity"])
+    pts = cand[:settings.mesh_points]
+    if not pts:
+        return out
+    counts = case_elements(case, settings.element)
+    orbit = _start_orbits(case, runs, pts, settings)
+    made = [(p, k, orbit_job(runs, p, orbit[(p["w0"], p["omega"], p["start"])],
+                             {"elements_per_beam": [k * n for n in counts]}))
+            for k in MESH_FACTORS for p in pts if (p["w0"], p["omega"], p["start"]) in orbit]
+    got = (executor or Executor(progress=progress)).run(runs.cache, [j for *_, j in made], desc="FE orbits on finer meshes")
+    for (p, k, _), o in zip(made, got):
+        ok = not isinstance(o, Failed) and o.stable
+        p[f"amplitude_m{k}"] = float(o.amplitude) if ok else float("nan")
+    c = 2 ** MESH_ORDER - 1
+    for p in pts:
+        a = [p["amplitude_orbit"]] + [p.get(f"amplitude_m{k}", float("nan")) for k in MESH_FACTORS]
+        d1, d2 = a[0] - a[1], a[1] - a[2]
+        p["observed_order"] = float(np.log2(abs(d1 / d2))) if np.all(np.isfinite(a)) and d2 else float("nan")
+        r_fine, r_coarse = a[2] + (a[2] - a[1]) / c, a[1] + (a[1] - a[0]) / c
+        p["amplitude_mesh"] = float(r_fine) if np.all(np.isfinite(a)) else float("nan")
+        p["mesh_uncertainty"] = float(abs(r_fine - r_coarse) / r_fine) if np.all(np.isfinite(a)) else float("nan")
+        p["mesh_change"] = float(r_fine / a[0] - 1) if np.all(np.isfinite(a)) else float("nan")
+    out["points"] = pts
+    return out
+
+
+def against_mesh(rows: list[dict], summary: dict, mesh: dict) -> tuple[list[dict], dict]:
+    """The rows and summary of :func:`against_orbits` with the mesh-converged FE orbit
+    (:func:`mesh_study`) in place where one was found: per row ``fe_amplitude_mesh``,
+    ``mesh_refined`` and per ROM ``<order>_err_mesh``; per ROM ``max_abs_err_credible_mesh``,
+    ``within_target_mesh``."""
+    best = {(p["curve"], p["omega"], p["fe_amplitude"]): p["amplitude_mesh"]
+            for p in mesh.get("points", []) if np.isfinite(p.get("amplitude_mesh", np.nan))}
+    out, sm, _ = _against(rows, summary, best, "fe_amplitude_orbit", "mesh", "mesh_refined")
+    sm.update(mesh_points=len(best))
     return out, sm
 
 

@@ -34,6 +34,9 @@ def register(sub) -> None:
                    help="modes of the ROM-order study's ROMs (default 8; 0: no ROM-order study)")
     p.add_argument("--force-omega", type=float, default=32.05, metavar="OMEGA",
                    help="Omega of the study's FE force-response curve, rad/s (default 32.05, the peak at 0.8 mm)")
+    p.add_argument("--mesh-points", type=int, default=0, metavar="N",
+                   help="solve the FE orbits of the N judged points of largest sensitivity |d ln A/d ln Omega| again "
+                        "on 2x and 4x the elements and extrapolate (default 0: none)")
     p.add_argument("--out", default="reports", metavar="DIR", help="directory that receives <case>_fe_frc/")
     p.add_argument("--cache", metavar="DIR", help="cache directory (default $GMMVAL_CACHE or .gmmval-cache)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -45,6 +48,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    import numpy as np
+
     from ..cache import Cache
     from ..case import W0_RANGE, fe_run_problem, load_case
     from ..cli import UserError, check_range, make_executor
@@ -82,8 +87,14 @@ def run(args) -> int:
     problem = fe_run_problem(case.fem, args.force_omega, args.t_max, "--t-max", "Omega", require_window=True)
     if problem:
         raise UserError(problem)
+    if not 0 <= args.mesh_points <= 200:
+        raise UserError(f"--mesh-points {args.mesh_points}: expected an integer in 0..200 (0: no mesh study)")
+    if args.mesh_points and args.element != "corotational":
+        raise UserError(f"--mesh-points {args.mesh_points}: the mesh study solves corotational orbits by shooting; "
+                        f"--element is {args.element!r} (expected corotational)")
     settings = FrcSettings(w0s=w0s, omega_range=(lo, hi), points=args.points, t_max=args.t_max,
-                           settle_t_max=args.settle_t_max or None, element=args.element, force_omega=args.force_omega, order_modes=args.order_modes)
+                           settle_t_max=args.settle_t_max or None, element=args.element, force_omega=args.force_omega,
+                           order_modes=args.order_modes, mesh_points=args.mesh_points)
     cache = Cache(args.cache)
     if args.judge_status:
         return _judge_status(case, settings, args.out, cache)
@@ -135,6 +146,18 @@ def run(args) -> int:
                       f"{100 * sm['target']:g} % at {r['within_target_judged']}/{sm['credible_points']}"
                       + (f" (worst {100 * w['err']:+.3f} % at {w['curve']}, Omega = {w['omega']:g}, w0 = {w['w0']:g})"
                          if w else ""))
+        mesh = (orders.get("mesh") or {}).get("points")
+        if mesh:
+            done = [p for p in mesh if np.isfinite(p["amplitude_mesh"])]
+            print(f"  FE mesh study (x{', x'.join(str(k) for k in orders['mesh']['factors'])} elements) at the "
+                  f"{len(mesh)} most sensitive orbits: extrapolated at {len(done)}"
+                  + (f", largest change {100 * max(abs(p['mesh_change']) for p in done):.3f} %, uncertainty within "
+                     f"{100 * max(p['mesh_uncertainty'] for p in done):.3f} %" if done else ""))
+            sm = orders["summary"]
+            for o, r in sm["models"].items():
+                print(f"    {o:<8} against the mesh-converged FE where refined: max |e| "
+                      f"{pct(r['max_abs_err_credible_mesh'])}, within {100 * sm['target']:g} % at "
+                      f"{r['within_target_mesh']}/{sm['credible_points']}")
         ob = (orders.get("orbits") or {}).get("audit")
         if ob is not None:
             print(f"  FE orbits by shooting at the {ob['points']} judged points: solved at {ob['converged']}, stable at "
