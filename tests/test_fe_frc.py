@@ -542,7 +542,9 @@ def test_the_page_renders_the_step_study_and_the_judge_with_their_numbers(tbeam_
     rows, summary = against_orbits(rows, summary, orbits)
     mesh = {"factors": [2, 4], "order_assumed": 2, "points": [
         dict(orbits["points"][0], sensitivity=1492.0, amplitude_m2=0.11354, amplitude_m4=0.11338, observed_order=2.15,
-             amplitude_mesh=0.113327, mesh_uncertainty=4e-4, mesh_change=0.113327 / 0.11411 - 1)]}
+             amplitude_mesh=0.113327, mesh_uncertainty=4e-4, mesh_change=0.113327 / 0.11411 - 1)],
+        "rom_modes": {"modes": [8, 12], "points": [{"curve": "FRC w0=0.0008", "omega": 32.06, "w0": 0.0008,
+                                                    "fe_amplitude": 0.1150, "exact_n8": 0.11438, "exact_n12": 0.11426}]}}
     rows, summary = against_mesh(rows, summary, mesh)
     orders = {"rows": rows, "summary": summary, "force_runs": [{"w0": 0.0008, "ended": "converged",
                                                                 "amplitude": 0.099, "remaining": 5e-4}],
@@ -555,6 +557,7 @@ def test_the_page_renders_the_step_study_and_the_judge_with_their_numbers(tbeam_
     assert summary["orbit_points"] == 2
     assert list(pd.read_csv(out / "tables" / "fe_orbits.csv")["amplitude_orbit"]) == [0.11411, 0.09861]
     assert "The FE's mesh at the most sensitive orbits" in html and "113.327" in html and "1492" in html
+    assert "exact, 12 modes" in html and "114.260" in html and f"{100 * (0.11426 / 0.113327 - 1):+.3f}" in html
     assert summary["mesh_points"] == 1 and list(pd.read_csv(out / "tables" / "fe_mesh.csv")["amplitude_m4"]) == [0.11338]
     assert "The FE's time step on the steep sides" in html and "The judge's settling" in html
     assert "114.320" in html                                   # the judged amplitude, mm

@@ -289,6 +289,7 @@ def rom_orders(case: Case, curves: list[FrcCurve], settings: FrcSettings, *, run
     if settings.mesh_points:
         study["mesh"] = mesh_study(case, study["rows"], study["orbits"], settings, runs=runs, executor=executor,
                                    progress=progress)
+        study["mesh"]["rom_modes"] = mode_study(case, study["mesh"]["points"], runs=runs, progress=progress)
         study["rows"], study["summary"] = against_mesh(study["rows"], study["summary"], study["mesh"])
     return study
 
@@ -1064,6 +1065,60 @@ def mesh_study(case: Case, rows: list[dict], orbits: dict, settings: FrcSettings
         p["mesh_change"] = float(r_fine / a[0] - 1) if np.all(np.isfinite(a)) else float("nan")
     out["points"] = pts
     return out
+
+
+#: the ROM mode counts of the mode study beside the mesh study (the order study's 8, and more)
+MODE_LEVELS = (8, 10, 12)
+
+
+def mode_study(case: Case, points: list[dict], *, runs=None, modes=MODE_LEVELS, progress: bool = True) -> dict:
+    """The exact-kinematics ROM (:func:`gmm.kinematic.kinematic_rom`) with each of ``modes`` global
+    modes at the mesh study's points: the ROM side of the convergence, by the order study's own
+    harmonic balance (:data:`validate.order_study.H_FIXED` harmonics; per mode count the order-5
+    curve traced through the points' Omegas, the exact orbit by Newton from its orbit nearest the FE
+    amplitude). Cached as a study of the run layer.
+
+    Returns
+    -------
+    dict
+        ``modes`` and ``points``: per point curve, omega, w0, fe_amplitude and ``exact_n<N>`` per
+        mode count N (nan where HB did not converge).
+    """
+    from . import order_study as osd
+    from .runs import Runs
+
+    runs = runs if runs is not None else Runs(case)
+    frc = [p for p in points if p["curve"].startswith("FRC")]
+    # the ROM orbit nearest the best FE amplitude of the point (its orbit by shooting where solved)
+    target = {(p["curve"], p["omega"]): float(p.get("amplitude_orbit", p["fe_amplitude"])) for p in frc}
+    params = {"modes": list(modes), "points": [[p["curve"], p["omega"], p["w0"], p["fe_amplitude"],
+                                                target[(p["curve"], p["omega"])]] for p in frc]}
+
+    def compute():
+        from gmm import hb
+        from gmm import hb_continuation as hc
+        from gmm.kinematic import kinematic_rom
+        from gmm.lagrange import lagrange_rom
+        from gmm.modes import modes_from_case
+
+        hbs = hb.HbSettings(harmonics=osd.H_FIXED)
+        out = [{k: p[k] for k in ("curve", "omega", "w0", "fe_amplitude")} for p in frc]
+        for n in modes:
+            m = modes_from_case(case, n)
+            r5, ex = lagrange_rom(m, case, order=5), kinematic_rom(m, case)
+            for w0 in sorted({p["w0"] for p in out}):
+                grp = [p for p in out if p["w0"] == w0]
+                om = np.array(sorted({p["omega"] for p in grp}))
+                span = om[-1] - om[0] if len(om) > 1 else 0.1
+                cur = hc.trace(r5, "omega", w0, om[0] - 0.05 * span - 1e-3, om[-1] + 0.05 * span + 1e-3, grid=om,
+                               settings=hbs)
+                for p in grp:
+                    s = osd._nearest(hc.solutions_at(r5, cur, p["omega"], hbs), target[(p["curve"], p["omega"])])
+                    x = hb.solve(ex, p["omega"], w0, c0=s.point.c, settings=hbs, with_stability=False) if s else None
+                    p[f"exact_n{n}"] = float(hb.tip_amplitude(ex, x.c)[0]) if x is not None and x.converged else float("nan")
+        return {"modes": list(modes), "points": out}
+
+    return runs.study("rom_modes_at_fe_points", params, compute, osd.code_digest())
 
 
 def against_mesh(rows: list[dict], summary: dict, mesh: dict) -> tuple[list[dict], dict]:
