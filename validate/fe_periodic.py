@@ -44,6 +44,17 @@ STEP_NEWTON_TOL = 1e-10
 #: 1e-5 from the third on, and 1e-5 from a full-space Newton's orbit)
 SLOW_TOL = 1e-4
 AMP_TOL = 1e-5
+#: next to a fold (|mu| within ~1e-4 of 1) that noise, divided by 1 - |mu|, keeps the amplitude of
+#: the iterates from settling within AMP_TOL: there an orbit is taken once the slow residual is
+#: below SLOW_TOL and the last FOLD_ITERATES amplitudes lie within AMP_TOL_FOLD of each other (a
+#: tenth of the ROM-order study's 0.3 % target); the spread is reported as ``amplitude_change``
+AMP_TOL_FOLD = 3e-4
+FOLD_ITERATES = 4
+#: "next to a fold": the slowest multiplier within this of the unit circle
+FOLD_GAP = 1e-3
+#: the largest Newton step on the slow modes (scaled as the residual): next to a fold J - I is
+#: nearly singular, and a longer step lands where the steps' Newton fails
+STEP_CAP = 3e-2
 #: relative size of a difference step of the monodromy matrix (of the coordinate's scale: the
 #: longest beam for translations, 1 rad for rotations, Omega times those for rates)
 FD_STEP = 1e-7
@@ -66,7 +77,8 @@ class FePeriodicOrbit:
     residual : float
         Scaled max of the slow modes' part of P(x) - x at the orbit.
     amplitude_change : float
-        Relative change of the amplitude in the last Newton iteration (its noise floor, ~1e-5).
+        Relative change of the amplitude in the last Newton iteration (its noise floor, ~1e-5), or
+        next to a fold the spread of the last iterates' amplitudes.
     """
 
     omega: float
@@ -205,7 +217,7 @@ def reduced_monodromy(P: _PeriodMap, x: np.ndarray, Px: np.ndarray, lift, proj, 
 
 def fe_periodic_orbit(case, omega: float, w0: float, init, *, overrides: dict | None = None,
                       warmup_periods: int = 200, tol: float = SLOW_TOL, amp_tol: float = AMP_TOL,
-                      max_iter: int = 12) -> FePeriodicOrbit:
+                      max_iter: int = 20) -> FePeriodicOrbit:
     """The corotational FE model's periodic orbit at (omega, w0) by shooting from ``init``.
 
     Parameters
@@ -223,7 +235,8 @@ def fe_periodic_orbit(case, omega: float, w0: float, init, *, overrides: dict | 
     tol, amp_tol : float
         Newton stops when the slow modes' part of P(x) - x (scaled as the integrator scales its
         increments) is below ``tol`` and the amplitude changed by less than ``amp_tol`` (relative)
-        in the last iteration.
+        in the last iteration -- or, next to a fold, when the last :data:`FOLD_ITERATES` amplitudes
+        lie within :data:`AMP_TOL_FOLD`.
     max_iter : int
 
     Raises
@@ -248,7 +261,7 @@ def fe_periodic_orbit(case, omega: float, w0: float, init, *, overrides: dict | 
         x = np.concatenate([r.q, r.v, r.a, r.a_prev])
     M, D = band_to_dense(model.asm.Mb), band_to_dense(model.asm.Db)
     n = P.n
-    it, amp_prev, change = 0, None, np.inf
+    it, amp_prev, change, amps = 0, None, np.inf, []
     while True:
         lam, Phi = slow_modes(model, x[:n], P.h)
         m = Phi.shape[1]
@@ -270,10 +283,16 @@ def fe_periodic_orbit(case, omega: float, w0: float, init, *, overrides: dict | 
         r = Px - x
         slow = float(np.max(np.abs(lift(proj(r))[:2 * n]) / P.scale[:2 * n]))
         amp, mean = P.amplitude(x, settings.steady_periods)
+        amps.append(amp)
         if amp_prev is not None:
             change = abs(amp / amp_prev - 1)
         J = reduced_monodromy(P, x, Px, lift, proj, scales)
         if slow < tol and change < amp_tol:
+            break
+        last = np.array(amps[-FOLD_ITERATES:])
+        if (slow < tol and last.size == FOLD_ITERATES and np.max(np.abs(np.linalg.eigvals(J))) > 1 - FOLD_GAP
+                and (last.max() - last.min()) / last.mean() < AMP_TOL_FOLD):
+            change = float((last.max() - last.min()) / last.mean())
             break
         if it >= max_iter:
             raise ShootingError(f"shooting at Omega={omega:g}, w0={w0:g}: slow residual {slow:.2e} (tol {tol:g}), "
@@ -282,6 +301,9 @@ def fe_periodic_orbit(case, omega: float, w0: float, init, *, overrides: dict | 
         # modes, and the axial stretch slaved to the new slow state) onto the orbit, while the slow
         # part keeps its (Newton-reduced) error times |mu| < 1
         d = np.linalg.solve(J - np.eye(J.shape[0]), -proj(r))
+        size = float(np.max(np.abs(lift(d)[:2 * n]) / P.scale[:2 * n]))
+        if size > STEP_CAP:
+            d = d * (STEP_CAP / size)
         for _ in range(6):
             try:
                 x = P(x + lift(d))
