@@ -447,7 +447,7 @@ def test_every_judged_point_gets_its_fe_orbit_by_shooting_from_the_judge_start_a
 
     from validate.runs import Runs
 
-    got = shooting_judge(tbeam_case, [], {"points": pts}, FrcSettings(), runs=Runs(tbeam_case), executor=Stand())
+    got = shooting_judge(tbeam_case, {"points": pts}, FrcSettings(), runs=Runs(tbeam_case), executor=Stand())
     assert asked == [(32.06, "LAGRANGE single", 0.25), (32.07, "LAGRANGE single", 0.25),
                      (32.08, "LAGRANGE upper", 1.0), (32.05, "LAGRANGE force", 1.0)]
     p = got["points"]

@@ -283,7 +283,7 @@ def rom_orders(case: Case, curves: list[FrcCurve], settings: FrcSettings, *, run
     study["judge"] = settling_judge(case, curves, study["rows"], study["step"], settings, runs=runs,
                                     executor=executor, progress=progress)
     study["rows"], study["summary"] = against_judged(study["rows"], study["summary"], study["judge"])
-    study["orbits"] = shooting_judge(case, curves, study["judge"], settings, runs=runs, executor=executor,
+    study["orbits"] = shooting_judge(case, study["judge"], settings, runs=runs, executor=executor,
                                      progress=progress)
     study["rows"], study["summary"] = against_orbits(study["rows"], study["summary"], study["orbits"])
     if settings.mesh_points:
@@ -392,22 +392,12 @@ def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, o
 
             pd.DataFrame(orders["rows"]).to_csv(tmp / "tables" / "rom_orders.csv", index=False, float_format="%.8g")
             summ["rom_orders"] = {**orders["summary"], "force_runs": orders["force_runs"]}
-            if orders.get("step") is not None:
-                summ["rom_orders"]["step"] = orders["step"]
-                pd.DataFrame(orders["step"]["points"]).to_csv(tmp / "tables" / "fe_step_refinement.csv", index=False,
-                                                              float_format="%.8g")
-            if orders.get("judge") is not None:
-                summ["rom_orders"]["judge"] = orders["judge"]
-                pd.DataFrame(orders["judge"]["points"]).to_csv(tmp / "tables" / "fe_judge.csv", index=False,
-                                                               float_format="%.8g")
-            if orders.get("mesh") is not None:
-                summ["rom_orders"]["mesh"] = orders["mesh"]
-                pd.DataFrame(orders["mesh"]["points"]).to_csv(tmp / "tables" / "fe_mesh.csv", index=False,
-                                                              float_format="%.8g")
-            if orders.get("orbits") is not None:
-                summ["rom_orders"]["orbits"] = orders["orbits"]
-                pd.DataFrame(orders["orbits"]["points"]).to_csv(tmp / "tables" / "fe_orbits.csv", index=False,
-                                                                float_format="%.8g")
+            for stage, table in (("step", "fe_step_refinement"), ("judge", "fe_judge"), ("mesh", "fe_mesh"),
+                                 ("orbits", "fe_orbits")):
+                if orders.get(stage) is not None:
+                    summ["rom_orders"][stage] = orders[stage]
+                    pd.DataFrame(orders[stage]["points"]).to_csv(tmp / "tables" / f"{table}.csv", index=False,
+                                                                 float_format="%.8g")
         (tmp / "summary.json").write_text(json.dumps(summ, indent=1, default=_plain) + "\n")
         env = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"),
                                  autoescape=jinja2.select_autoescape(["html", "j2"]))
@@ -736,6 +726,19 @@ def _against(rows: list[dict], summary: dict, better: dict, base: str, tag: str,
     return out, sm, errs
 
 
+def _worst(rows: list[dict], summary: dict, errs: dict, tag: str) -> None:
+    """Per ROM in ``summary`` ``worst_<tag>``: the credible row of largest |error| (curve, omega,
+    w0, err, slope), None without credible rows. ``errs`` as :func:`_against` returns them."""
+    from .order_study import CREDIBLE_SLOPE
+
+    credible = np.array([r["slope"] for r in rows], float) <= CREDIBLE_SLOPE
+    for o, e in errs.items():
+        k = int(np.nanargmax(np.where(credible, np.abs(e), -np.inf))) if credible.any() else None
+        summary["models"][o][f"worst_{tag}"] = ({"curve": rows[k]["curve"], "omega": rows[k]["omega"],
+                                                 "w0": rows[k]["w0"], "err": float(e[k]),
+                                                 "slope": float(rows[k]["slope"])} if k is not None else None)
+
+
 # --------------------------------------------------------------------------- the judge's settling
 
 #: the settling tolerance of the judge runs: a thirtieth of the ROM-order target
@@ -874,18 +877,11 @@ def against_judged(rows: list[dict], summary: dict, judge: dict) -> tuple[list[d
     ``fe_amplitude_judged`` (the run settled to :data:`JUDGE_TOL` where one was made and settled,
     else the step-converged FE), ``judged`` and per ROM ``<order>_err_judged``; per ROM in the
     summary ``max_abs_err_credible_judged`` and ``within_target_judged``. New lists and dicts."""
-    from .order_study import CREDIBLE_SLOPE
-
     tight = {(p["curve"], p["omega"], p["fe_amplitude"]): p["amplitude_judge"]
              for p in judge.get("points", []) if p.get("ended_judge") == "converged"}
     out, sm, errs = _against(rows, summary, tight, "fe_amplitude_converged", "judged", "judged")
     sm.update(judged_points=len(tight), judge_tol=judge.get("tol"))
-    credible = np.array([r["slope"] for r in out], float) <= CREDIBLE_SLOPE
-    for o, e in errs.items():
-        k = int(np.nanargmax(np.where(credible, np.abs(e), -np.inf))) if credible.any() else None
-        sm["models"][o]["worst_judged"] = ({"curve": out[k]["curve"], "omega": out[k]["omega"], "w0": out[k]["w0"],
-                                            "err": float(e[k]), "slope": float(out[k]["slope"])}
-                                           if k is not None else None)
+    _worst(out, sm, errs, "judged")
     return out, sm
 
 
@@ -925,7 +921,7 @@ def orbit_job(runs, p: dict, start, extra: dict | None = None):
                     fe_periodic.FePeriodicOrbit.from_dict, f"FE orbit by shooting at Omega={p['omega']:g}")
 
 
-def shooting_judge(case: Case, curves: list[FrcCurve], judge: dict, settings: FrcSettings, *, runs=None,
+def shooting_judge(case: Case, judge: dict, settings: FrcSettings, *, runs=None,
                    executor=None, progress: bool = True) -> dict:
     """The FE's periodic orbit at every point of the settling judge (:func:`settling_judge`: same
     start, same step) by shooting: the steady state itself, where a transient needs the slowest
@@ -980,18 +976,11 @@ def against_orbits(rows: list[dict], summary: dict, orbits: dict) -> tuple[list[
     shooting, :func:`shooting_judge`) in place of the judged FE where one was found: per row
     ``fe_amplitude_orbit``, ``orbit`` and per ROM ``<order>_err_orbit``; per ROM in the summary
     ``max_abs_err_credible_orbit``, ``within_target_orbit`` and ``worst_orbit``."""
-    from .order_study import CREDIBLE_SLOPE
-
     best = {(p["curve"], p["omega"], p["fe_amplitude"]): p["amplitude_orbit"]
             for p in orbits.get("points", []) if p.get("ended_orbit") == "converged" and p.get("stable")}
     out, sm, errs = _against(rows, summary, best, "fe_amplitude_judged", "orbit", "orbit")
     sm.update(orbit_points=len(best))
-    credible = np.array([r["slope"] for r in out], float) <= CREDIBLE_SLOPE
-    for o, e in errs.items():
-        k = int(np.nanargmax(np.where(credible, np.abs(e), -np.inf))) if credible.any() else None
-        sm["models"][o]["worst_orbit"] = ({"curve": out[k]["curve"], "omega": out[k]["omega"], "w0": out[k]["w0"],
-                                           "err": float(e[k]), "slope": float(out[k]["slope"])}
-                                          if k is not None else None)
+    _worst(out, sm, errs, "orbit")
     return out, sm
 
 
@@ -1074,9 +1063,8 @@ MODE_LEVELS = (8, 10, 12)
 def mode_study(case: Case, points: list[dict], *, runs=None, modes=MODE_LEVELS, progress: bool = True) -> dict:
     """The exact-kinematics ROM (:func:`gmm.kinematic.kinematic_rom`) with each of ``modes`` global
     modes at the mesh study's points: the ROM side of the convergence, by the order study's own
-    harmonic balance (:data:`validate.order_study.H_FIXED` harmonics; per mode count the order-5
-    curve traced through the points' Omegas, the exact orbit by Newton from its orbit nearest the FE
-    amplitude). Cached as a study of the run layer.
+    :func:`validate.order_study.rom_errors` (its orbit nearest the point's best FE amplitude).
+    Cached as a study of the run layer.
 
     Returns
     -------
@@ -1095,27 +1083,12 @@ def mode_study(case: Case, points: list[dict], *, runs=None, modes=MODE_LEVELS, 
                                                 target[(p["curve"], p["omega"])]] for p in frc]}
 
     def compute():
-        from gmm import hb
-        from gmm import hb_continuation as hc
-        from gmm.kinematic import kinematic_rom
-        from gmm.lagrange import lagrange_rom
-        from gmm.modes import modes_from_case
-
-        hbs = hb.HbSettings(harmonics=osd.H_FIXED)
         out = [{k: p[k] for k in ("curve", "omega", "w0", "fe_amplitude")} for p in frc]
+        orbits = [osd.FeOrbit(p["curve"], p["omega"], p["w0"], target[(p["curve"], p["omega"])], float("nan"))
+                  for p in frc]
         for n in modes:
-            m = modes_from_case(case, n)
-            r5, ex = lagrange_rom(m, case, order=5), kinematic_rom(m, case)
-            for w0 in sorted({p["w0"] for p in out}):
-                grp = [p for p in out if p["w0"] == w0]
-                om = np.array(sorted({p["omega"] for p in grp}))
-                span = om[-1] - om[0] if len(om) > 1 else 0.1
-                cur = hc.trace(r5, "omega", w0, om[0] - 0.05 * span - 1e-3, om[-1] + 0.05 * span + 1e-3, grid=om,
-                               settings=hbs)
-                for p in grp:
-                    s = osd._nearest(hc.solutions_at(r5, cur, p["omega"], hbs), target[(p["curve"], p["omega"])])
-                    x = hb.solve(ex, p["omega"], w0, c0=s.point.c, settings=hbs, with_stability=False) if s else None
-                    p[f"exact_n{n}"] = float(hb.tip_amplitude(ex, x.c)[0]) if x is not None and x.converged else float("nan")
+            for p, r in zip(out, osd.rom_errors(case, orbits, n, progress)):
+                p[f"exact_n{n}"] = float(r["exact_amplitude"])
         return {"modes": list(modes), "points": out}
 
     return runs.study("rom_modes_at_fe_points", params, compute, osd.code_digest())

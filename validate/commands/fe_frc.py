@@ -139,13 +139,7 @@ def run(args) -> int:
                   f"settled at {au['settled']}; largest change {pct(au['max_abs_shift'])}, at the "
                   f"{au['not_in_doubt_settled']} not in doubt (order 5 and exact within {100 * jd['doubt']:g} %) "
                   f"{pct(au['max_abs_shift_not_in_doubt'])}")
-            sm = orders["summary"]
-            for o, r in sm["models"].items():
-                w = r.get("worst_judged") or {}
-                print(f"    {o:<8} against the judged FE: max |e| {pct(r['max_abs_err_credible_judged'])}, within "
-                      f"{100 * sm['target']:g} % at {r['within_target_judged']}/{sm['credible_points']}"
-                      + (f" (worst {100 * w['err']:+.3f} % at {w['curve']}, Omega = {w['omega']:g}, w0 = {w['w0']:g})"
-                         if w else ""))
+            _print_against(orders["summary"], "judged", "the judged FE")
         mesh = (orders.get("mesh") or {}).get("points")
         if mesh:
             done = [p for p in mesh if np.isfinite(p["amplitude_mesh"])]
@@ -153,24 +147,25 @@ def run(args) -> int:
                   f"{len(mesh)} most sensitive orbits: extrapolated at {len(done)}"
                   + (f", largest change {100 * max(abs(p['mesh_change']) for p in done):.3f} %, uncertainty within "
                      f"{100 * max(p['mesh_uncertainty'] for p in done):.3f} %" if done else ""))
-            sm = orders["summary"]
-            for o, r in sm["models"].items():
-                print(f"    {o:<8} against the mesh-converged FE where refined: max |e| "
-                      f"{pct(r['max_abs_err_credible_mesh'])}, within {100 * sm['target']:g} % at "
-                      f"{r['within_target_mesh']}/{sm['credible_points']}")
+            _print_against(orders["summary"], "mesh", "the mesh-converged FE where refined")
         ob = (orders.get("orbits") or {}).get("audit")
         if ob is not None:
             print(f"  FE orbits by shooting at the {ob['points']} judged points: solved at {ob['converged']}, stable at "
                   f"{ob['stable']}; against the {ob['judge_settled']} settled judge runs max |change| "
                   f"{pct(ob['max_abs_shift_judge'])}")
-            sm = orders["summary"]
-            for o, r in sm["models"].items():
-                w = r.get("worst_orbit") or {}
-                print(f"    {o:<8} against the FE orbits: max |e| {pct(r['max_abs_err_credible_orbit'])}, within "
-                      f"{100 * sm['target']:g} % at {r['within_target_orbit']}/{sm['credible_points']}"
-                      + (f" (worst {100 * w['err']:+.3f} % at {w['curve']}, Omega = {w['omega']:g}, w0 = {w['w0']:g})"
-                         if w else ""))
+            _print_against(orders["summary"], "orbit", "the FE orbits")
     return 0
+
+
+def _print_against(sm: dict, tag: str, judge: str) -> None:
+    """A line per ROM: its largest credible error against ``judge`` (the summary's
+    ``max_abs_err_credible_<tag>``), the count within the target and, where known, the worst point."""
+    for o, r in sm["models"].items():
+        e, w = r[f"max_abs_err_credible_{tag}"], r.get(f"worst_{tag}") or {}
+        print(f"    {o:<8} against {judge}: max |e| {'-' if e is None else f'{100 * e:.3f} %'}, within "
+              f"{100 * sm['target']:g} % at {r[f'within_target_{tag}']}/{sm['credible_points']}"
+              + (f" (worst {100 * w['err']:+.3f} % at {w['curve']}, Omega = {w['omega']:g}, w0 = {w['w0']:g})"
+                 if w else ""))
 
 
 def _print_orders(sm: dict) -> None:
