@@ -615,8 +615,9 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
     asked = []
 
     def job(runs, p, start, extra=None):
-        k = extra["elements_per_beam"][0] // counts[0]
-        assert extra["elements_per_beam"] == [k * n for n in counts]
+        # the case's mesh as the orbit stage's own job (no override), the finer ones by their counts
+        k = 1 if extra is None else extra["elements_per_beam"][0] // counts[0]
+        assert k == 1 or extra["elements_per_beam"] == [k * n for n in counts]
         asked.append((p["omega"], k))
         return SimpleNamespace(omega=p["omega"], k=k)
 
@@ -629,7 +630,7 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
     got = mesh_study(tbeam_case, rows, {"points": pts}, FrcSettings(mesh_points=2), runs=Runs(tbeam_case),
                      executor=Stand())
     # the two most sensitive: 32.06 (|d ln A/d ln Omega| = 3.4 * 32.06 / 0.1146) and 32.10
-    assert sorted(set(asked)) == [(32.06, 2), (32.06, 4), (32.1, 2), (32.1, 4)]
+    assert sorted(set(asked)) == [(32.06, 1), (32.06, 2), (32.06, 4), (32.1, 1), (32.1, 2), (32.1, 4)]
     p = {q["omega"]: q for q in got["points"]}
     assert p[32.06]["amplitude_mesh"] == pytest.approx(a_inf[32.06], rel=1e-12)
     assert p[32.06]["observed_order"] == pytest.approx(2.0, abs=1e-9)
@@ -642,3 +643,82 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
     assert sm["mesh_points"] == 2
     assert mesh_study(tbeam_case, rows, {"points": pts}, FrcSettings(), runs=Runs(tbeam_case), executor=Stand())[
         "points"] == []
+
+
+def test_a_written_page_reads_back_into_the_same_page(tbeam_case, tmp_path):
+    """load_page on the committed T-beam page, then write_page with its figures kept: the same
+    summary.json, the same tables and the same index.html (the page's numbers survive the round
+    trip through its own files), the figures copied byte for byte."""
+    import json
+
+    from tests.conftest import ROOT
+    from validate.fe_frc import load_page, write_page
+
+    page = ROOT / "reports" / "tbeam_chen2022_fe_frc"
+    settings, curves, orders = load_page(tbeam_case, page)
+    assert [c.w0 for c in curves] == [0.0008, 0.0012] and settings.order_modes == 8
+    out = write_page(tbeam_case, settings, curves, tmp_path, orders, keep_figures=page)
+    old = json.loads((page / "summary.json").read_text())
+    # a page written before the mesh study's setting existed reads back with its default
+    old["settings"].setdefault("mesh_points", 0)
+    assert json.loads((out / "summary.json").read_text()) == old
+    for f in sorted((page / "tables").glob("*.csv")):
+        assert pd.read_csv(out / "tables" / f.name).equals(pd.read_csv(f)), f.name
+    for f in sorted((page / "figures").glob("fe_frc_w0_*.png")):
+        assert (out / "figures" / f.name).read_bytes() == f.read_bytes()
+    assert (out / "index.html").read_text() == (page / "index.html").read_text()
+
+
+def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_case, tmp_path):
+    """refine_page on the committed T-beam page with a stand-in solver (A(k) = A (1 - 0.005 / k^2)
+    at k times the elements, A the page's orbit): the N most sensitive solved orbits of the page are the ones refined, each point's row
+    judged against its extrapolation (order 5's error against it as its amplitude says), the rest
+    of the page as written; the page written again carries the mesh section."""
+    import shutil
+    from types import SimpleNamespace
+
+    import validate.fe_frc as ff
+    from tests.conftest import ROOT
+    from validate.fe_frc import load_page, refine_page, sensitivity, write_page
+
+    page = tmp_path / "reports" / "tbeam_chen2022_fe_frc"
+    shutil.copytree(ROOT / "reports" / "tbeam_chen2022_fe_frc", page)
+    _, _, before = load_page(tbeam_case, page)
+    monkeypatch.setattr(ff, "_start_orbits", lambda case, runs, p, settings: {
+        (q["w0"], q["omega"], q["start"]): SimpleNamespace() for q in p})
+    monkeypatch.setattr(ff, "orbit_job", lambda runs, p, start, extra=None: SimpleNamespace(
+        p=p, k=1 if extra is None else extra["elements_per_beam"][0] // ff.case_elements(tbeam_case, "corotational")[0]))
+    monkeypatch.setattr(ff, "mode_study", lambda case, points, runs=None, progress=True: {"modes": [8], "points": []})
+
+    class Stand:
+        def run(self, cache, jobs, desc):
+            return [SimpleNamespace(amplitude=j.p["amplitude_orbit"] * (1 - 0.005 / j.k ** 2), stable=True)
+                    for j in jobs]
+
+    settings, curves, orders = refine_page(tbeam_case, page, 3, executor=Stand())
+    assert settings.mesh_points == 3
+    pts = orders["mesh"]["points"]
+    solved = [p for p in before["orbits"]["points"] if p["ended_orbit"] == "converged" and p["stable"]]
+    sens = sorted((s for s in (sensitivity(r) for r in before["rows"] if r.get("orbit")) if np.isfinite(s)),
+                  reverse=True)
+    assert len(pts) == 3 and len(solved) > 3
+    assert sorted(p["sensitivity"] for p in pts) == pytest.approx(sorted(sens[:3]))
+    refined = [r for r in orders["rows"] if r["mesh_refined"]]
+    assert len(refined) == 3 and orders["summary"]["mesh_points"] == 3
+    for r in refined:
+        p = next(q for q in pts if q["curve"] == r["curve"] and q["omega"] == r["omega"])
+        assert p["amplitude_mesh"] == pytest.approx(p["amplitude_orbit"], rel=1e-9)
+        assert p["mesh_change"] == pytest.approx(1 / (1 - 0.005) - 1, rel=1e-9)
+        assert r["order 5_err_mesh"] == pytest.approx(r["order 5_amplitude"] / p["amplitude_mesh"] - 1, rel=1e-9)
+    assert [r["fe_amplitude_orbit"] for r in orders["rows"]] == [r["fe_amplitude_orbit"] for r in before["rows"]]
+    out = write_page(tbeam_case, settings, curves, tmp_path / "reports", orders, keep_figures=page)
+    html = (out / "index.html").read_text()
+    assert "The FE's mesh at the most sensitive orbits" in html and "The FE's periodic orbits by shooting" in html
+    assert len(pd.read_csv(out / "tables" / "fe_mesh.csv")) == 3
+
+
+def test_refine_page_without_a_page_or_with_mesh_points_zero_is_one_line(capsys, tmp_path):
+    """--refine-page needs a page in --out and --mesh-points N: either missing is one line."""
+    test_bad_input_is_one_line(["--refine-page", "--mesh-points", "2"], "no fe-frc page with a ROM-order study there",
+                               capsys, tmp_path)
+    test_bad_input_is_one_line(["--refine-page"], "--refine-page: expected --mesh-points N", capsys, tmp_path)

@@ -353,9 +353,16 @@ def figure(curve: FrcCurve, path=None):
     return _save(fig, path)
 
 
-def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, orders: dict | None = None) -> "Path":
+#: the ROM-order study's stages as write_page files them in summary.json and tables/
+PAGE_STAGES = (("step", "fe_step_refinement"), ("judge", "fe_judge"), ("mesh", "fe_mesh"), ("orbits", "fe_orbits"))
+
+
+def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, orders: dict | None = None,
+               keep_figures=None) -> "Path":
     """Write ``<out>/<case>_fe_frc/`` (index.html, figures/, tables/, summary.json) under a
-    temporary name and swap it in, as the report does."""
+    temporary name and swap it in, as the report does; ``keep_figures``: a page directory whose
+    response-curve figures are copied in place of drawing them (curves read back by
+    :func:`load_page` have no ROM sweeps to draw)."""
     import json
     import os
     import shutil
@@ -374,7 +381,11 @@ def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, o
         (tmp / "figures").mkdir()
         (tmp / "tables").mkdir()
         for c in curves:
-            figure(c, tmp / "figures" / f"fe_frc_w0_{c.w0:g}.png")
+            name = f"fe_frc_w0_{c.w0:g}.png"
+            if keep_figures is not None:
+                shutil.copy2(Path(keep_figures) / "figures" / name, tmp / "figures" / name)
+            else:
+                figure(c, tmp / "figures" / name)
             runs = c.runs.rename(columns={"omega": "omega_rad_per_s", "w0": "w0_m",
                                           "start_amplitude": "start_amplitude_m", "start_mean": "start_mean_m",
                                           "fe_amplitude": "fe_amplitude_m", "fe_mean": "fe_mean_m",
@@ -392,8 +403,7 @@ def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, o
 
             pd.DataFrame(orders["rows"]).to_csv(tmp / "tables" / "rom_orders.csv", index=False, float_format="%.8g")
             summ["rom_orders"] = {**orders["summary"], "force_runs": orders["force_runs"]}
-            for stage, table in (("step", "fe_step_refinement"), ("judge", "fe_judge"), ("mesh", "fe_mesh"),
-                                 ("orbits", "fe_orbits")):
+            for stage, table in PAGE_STAGES:
                 if orders.get(stage) is not None:
                     summ["rom_orders"][stage] = orders[stage]
                     pd.DataFrame(orders[stage]["points"]).to_csv(tmp / "tables" / f"{table}.csv", index=False,
@@ -403,6 +413,7 @@ def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, o
                                  autoescape=jinja2.select_autoescape(["html", "j2"]))
         env.filters["fmt"] = _fmt
         env.globals["two_level"] = _two_level
+        env.globals["row_for"] = lambda rows, p: PointMap((r, r) for r in rows).get(p, {})
         html = env.get_template("fe_frc.html.j2").render(case=case, settings=settings, curves=curves,
                                                          case_file=f"cases/{Path(case.path).name}",
                                                          models=list(curves[0].rom) if curves else [],
@@ -674,6 +685,30 @@ def _two_level(p: dict) -> bool:
     return bool(not p.get("step_converged") and p.get("same_orbit") and p.get("ended_h4") != "converged")
 
 
+#: two points of one curve at one Omega are the same orbit when their FE amplitudes agree to this
+#: (the page's tables hold 8 digits; distinct orbits lie DISTINCT_REL apart)
+SAME_POINT = 1e-6
+
+
+class PointMap:
+    """Values by point (curve, Omega, FE amplitude), the amplitude matched to :data:`SAME_POINT`:
+    a page run's points and the same points read back from its tables find each other."""
+
+    def __init__(self, items=()):
+        self._by = {}
+        for p, v in items:
+            self._by.setdefault((p["curve"], round(float(p["omega"]), 6)), []).append((float(p["fe_amplitude"]), v))
+
+    def get(self, p: dict, default=None):
+        for a, v in self._by.get((p["curve"], round(float(p["omega"]), 6)), ()):
+            if abs(a - float(p["fe_amplitude"])) <= SAME_POINT * abs(a):
+                return v
+        return default
+
+    def __len__(self) -> int:
+        return sum(len(v) for v in self._by.values())
+
+
 def against_step_converged(rows: list[dict], summary: dict, step: dict) -> tuple[list[dict], dict]:
     """The ROM-order study's rows and summary with the step-converged FE beside the FE at its step:
     per row ``fe_amplitude_converged`` (the Richardson value of :func:`step_refinement` where the
@@ -686,9 +721,8 @@ def against_step_converged(rows: list[dict], summary: dict, step: dict) -> tuple
 
     # the finest pair where h/4 settled on the orbit of h/2; the (h, h/2) pair where h/4 did not
     # settle (an h/4 run settled on another orbit leaves the point as run)
-    conv = {(p["curve"], p["omega"], p["fe_amplitude"]):
-            p["amplitude_converged"] if p.get("step_converged") else p["amplitude_converged_h2"]
-            for p in step["points"] if p.get("step_converged") or _two_level(p)}
+    conv = PointMap((p, p["amplitude_converged"] if p.get("step_converged") else p["amplitude_converged_h2"])
+                    for p in step["points"] if p.get("step_converged") or _two_level(p))
     out, sm, errs = _against(rows, summary, conv, "fe_amplitude", "converged", "step_refined")
     sm.update(refined_points=len(conv), step_check=step["threshold"])
     slope = np.array([r["slope"] for r in out], float)
@@ -700,7 +734,7 @@ def against_step_converged(rows: list[dict], summary: dict, step: dict) -> tuple
 
 def _against(rows: list[dict], summary: dict, better: dict, base: str, tag: str, flag: str):
     """The rows and summary with a better FE amplitude in place of the ``base`` column where
-    ``better`` (keys (curve, omega, fe_amplitude)) has one: per row ``flag``,
+    ``better`` (a :class:`PointMap`) has one: per row ``flag``,
     ``fe_amplitude_<tag>`` and per ROM ``<order>_err_<tag>``; per ROM in the summary
     ``max_abs_err_credible_<tag>`` and ``within_target_<tag>``. New lists and dicts (the cached
     study is not changed), and per ROM the errors as an array."""
@@ -709,7 +743,7 @@ def _against(rows: list[dict], summary: dict, better: dict, base: str, tag: str,
     out = []
     for r in rows:
         r = dict(r)
-        a = better.get((r["curve"], r["omega"], r["fe_amplitude"]))
+        a = better.get(r)
         r[flag] = a is not None
         r[f"fe_amplitude_{tag}"] = a if a is not None else r[base]
         for o in ORDERS:
@@ -800,7 +834,7 @@ def judge_points(rows: list[dict], step: dict, curves: list[FrcCurve]) -> list[d
     fe_amplitude (as run), fe_amplitude_converged, in_doubt, start, factor (of the step)."""
     from .order_study import CREDIBLE_SLOPE
 
-    refined = {(p["curve"], p["omega"], p["fe_amplitude"]): p for p in step.get("points", [])}
+    refined = PointMap((p, p) for p in step.get("points", []))
     by_w0 = {c.w0: c for c in curves}
     out = []
     for r in rows:
@@ -808,7 +842,7 @@ def judge_points(rows: list[dict], step: dict, curves: list[FrcCurve]) -> list[d
         if not (r["slope"] <= CREDIBLE_SLOPE or force):
             continue
         doubt = max(abs(r["order 5_err_converged"]), abs(r["exact_err_converged"])) > JUDGE_DOUBT
-        p = refined.get((r["curve"], r["omega"], r["fe_amplitude"]))
+        p = refined.get(r)
         if p is not None:
             start, factor = p["start"], 0.25
         elif force:
@@ -877,8 +911,8 @@ def against_judged(rows: list[dict], summary: dict, judge: dict) -> tuple[list[d
     ``fe_amplitude_judged`` (the run settled to :data:`JUDGE_TOL` where one was made and settled,
     else the step-converged FE), ``judged`` and per ROM ``<order>_err_judged``; per ROM in the
     summary ``max_abs_err_credible_judged`` and ``within_target_judged``. New lists and dicts."""
-    tight = {(p["curve"], p["omega"], p["fe_amplitude"]): p["amplitude_judge"]
-             for p in judge.get("points", []) if p.get("ended_judge") == "converged"}
+    tight = PointMap((p, p["amplitude_judge"])
+                     for p in judge.get("points", []) if p.get("ended_judge") == "converged")
     out, sm, errs = _against(rows, summary, tight, "fe_amplitude_converged", "judged", "judged")
     sm.update(judged_points=len(tight), judge_tol=judge.get("tol"))
     _worst(out, sm, errs, "judged")
@@ -976,8 +1010,8 @@ def against_orbits(rows: list[dict], summary: dict, orbits: dict) -> tuple[list[
     shooting, :func:`shooting_judge`) in place of the judged FE where one was found: per row
     ``fe_amplitude_orbit``, ``orbit`` and per ROM ``<order>_err_orbit``; per ROM in the summary
     ``max_abs_err_credible_orbit``, ``within_target_orbit`` and ``worst_orbit``."""
-    best = {(p["curve"], p["omega"], p["fe_amplitude"]): p["amplitude_orbit"]
-            for p in orbits.get("points", []) if p.get("ended_orbit") == "converged" and p.get("stable")}
+    best = PointMap((p, p["amplitude_orbit"])
+                    for p in orbits.get("points", []) if p.get("ended_orbit") == "converged" and p.get("stable"))
     out, sm, errs = _against(rows, summary, best, "fe_amplitude_judged", "orbit", "orbit")
     sm.update(orbit_points=len(best))
     _worst(out, sm, errs, "orbit")
@@ -1016,8 +1050,8 @@ def mesh_study(case: Case, rows: list[dict], orbits: dict, settings: FrcSettings
     -------
     dict
         ``factors``, ``order_assumed``, ``points``: per point curve, omega, w0, fe_amplitude,
-        sensitivity, amplitude_orbit (the case's mesh), ``amplitude_m<k>`` per factor k (nan where
-        the solve failed), observed_order, amplitude_mesh (the extrapolation; nan unless every level
+        sensitivity, amplitude_orbit (the orbit stage's), ``amplitude_m<k>`` per factor k, 1 the
+        case's mesh (nan where the solve failed), observed_order, amplitude_mesh (the extrapolation; nan unless every level
         solved on a stable orbit) and mesh_uncertainty.
     """
     from .executor import Executor, Failed
@@ -1027,8 +1061,8 @@ def mesh_study(case: Case, rows: list[dict], orbits: dict, settings: FrcSettings
     out = {"factors": list(MESH_FACTORS), "order_assumed": MESH_ORDER, "points": []}
     if not settings.mesh_points:
         return out
-    sens = {(r["curve"], r["omega"], r["fe_amplitude"]): sensitivity(r) for r in rows}
-    cand = [dict(p, sensitivity=sens.get((p["curve"], p["omega"], p["fe_amplitude"]), float("nan")))
+    sens = PointMap((r, sensitivity(r)) for r in rows)
+    cand = [dict(p, sensitivity=sens.get(p, float("nan")))
             for p in orbits.get("points", []) if p.get("ended_orbit") == "converged" and p.get("stable")]
     cand = sorted((p for p in cand if np.isfinite(p["sensitivity"])), key=lambda p: -p["sensitivity"])
     pts = cand[:settings.mesh_points]
@@ -1036,16 +1070,18 @@ def mesh_study(case: Case, rows: list[dict], orbits: dict, settings: FrcSettings
         return out
     counts = case_elements(case, settings.element)
     orbit = _start_orbits(case, runs, pts, settings)
+    # the case's mesh solved here too, by this code: in a page run the orbit stage's own job (a
+    # cache hit); from a written page (refine_page) its orbits may come from an older solver
     made = [(p, k, orbit_job(runs, p, orbit[(p["w0"], p["omega"], p["start"])],
-                             {"elements_per_beam": [k * n for n in counts]}))
-            for k in MESH_FACTORS for p in pts if (p["w0"], p["omega"], p["start"]) in orbit]
+                             {"elements_per_beam": [k * n for n in counts]} if k > 1 else None))
+            for k in (1, *MESH_FACTORS) for p in pts if (p["w0"], p["omega"], p["start"]) in orbit]
     got = (executor or Executor(progress=progress)).run(runs.cache, [j for *_, j in made], desc="FE orbits on finer meshes")
     for (p, k, _), o in zip(made, got):
         ok = not isinstance(o, Failed) and o.stable
         p[f"amplitude_m{k}"] = float(o.amplitude) if ok else float("nan")
     c = 2 ** MESH_ORDER - 1
     for p in pts:
-        a = [p["amplitude_orbit"]] + [p.get(f"amplitude_m{k}", float("nan")) for k in MESH_FACTORS]
+        a = [p.get(f"amplitude_m{k}", float("nan")) for k in (1, *MESH_FACTORS)]
         d1, d2 = a[0] - a[1], a[1] - a[2]
         p["observed_order"] = float(np.log2(abs(d1 / d2))) if np.all(np.isfinite(a)) and d2 else float("nan")
         r_fine, r_coarse = a[2] + (a[2] - a[1]) / c, a[1] + (a[1] - a[0]) / c
@@ -1099,8 +1135,8 @@ def against_mesh(rows: list[dict], summary: dict, mesh: dict) -> tuple[list[dict
     (:func:`mesh_study`) in place where one was found: per row ``fe_amplitude_mesh``,
     ``mesh_refined`` and per ROM ``<order>_err_mesh``; per ROM ``max_abs_err_credible_mesh``,
     ``within_target_mesh``."""
-    best = {(p["curve"], p["omega"], p["fe_amplitude"]): p["amplitude_mesh"]
-            for p in mesh.get("points", []) if np.isfinite(p.get("amplitude_mesh", np.nan))}
+    best = PointMap((p, p["amplitude_mesh"])
+                    for p in mesh.get("points", []) if np.isfinite(p.get("amplitude_mesh", np.nan)))
     out, sm, _ = _against(rows, summary, best, "fe_amplitude_orbit", "mesh", "mesh_refined")
     sm.update(mesh_points=len(best))
     return out, sm
@@ -1136,7 +1172,7 @@ def judge_status(case: Case, page, settings: FrcSettings, runs) -> list[dict]:
         g = pd.read_csv(tables / f"fe_frc_runs_w0_{w0:g}.csv").rename(columns={
             "omega_rad_per_s": "omega", "fe_amplitude_m": "fe_amplitude", "start_amplitude_m": "start_amplitude"})
         curves.append(FrcCurve(w0=w0, runs=g, roms=None, verdict={}))
-    by_row = {(r["curve"], r["omega"], r["fe_amplitude"]): r for r in rows}
+    by_row = PointMap((r, r) for r in rows)
     out = []
     for p in judge_points(rows, step, curves):
         try:
@@ -1147,7 +1183,7 @@ def judge_status(case: Case, page, settings: FrcSettings, runs) -> list[dict]:
         hit = runs.cache.get(j.key, j.decode)
         if hit is None:
             continue
-        r = by_row[(p["curve"], p["omega"], p["fe_amplitude"])]
+        r = by_row.get(p)
         a = float(hit.amplitude)
         p.update(amplitude_judge=a, ended_judge=hit.ended, sim_time_judge=float(hit.sim_time),
                  remaining_judge=float(hit.info["steady"]["remaining"]), shift=a / p["fe_amplitude_converged"] - 1,
@@ -1157,3 +1193,72 @@ def judge_status(case: Case, page, settings: FrcSettings, runs) -> list[dict]:
             p[f"{o}_err_converged"] = float(r[f"{o}_err_converged"])
         out.append(p)
     return out
+
+
+def load_page(case: Case, page) -> tuple[FrcSettings, list[FrcCurve], dict]:
+    """A page written by :func:`write_page` read back: its settings, its curves (the FE runs of
+    tables/, the verdicts, peaks and ROM folds of summary.json; no ROM sweeps, so the page's own
+    figures of them are the ones to keep) and its ROM-order study (rows from tables/rom_orders.csv,
+    the stages from summary.json).
+
+    Raises
+    ------
+    UserError
+        Where ``page`` holds no such page, one without a ROM-order study, or one of another case
+        (its ``case_hash``).
+    """
+    import json
+    from pathlib import Path
+
+    import pandas as pd
+
+    from .errors import UserError
+
+    page = Path(page)
+    sj, rows_csv = page / "summary.json", page / "tables" / "rom_orders.csv"
+    if not sj.exists() or not rows_csv.exists():
+        raise UserError(f"{page}: no fe-frc page with a ROM-order study there (summary.json, tables/rom_orders.csv); "
+                        f"expected the directory gmmval fe-frc writes")
+    s = json.loads(sj.read_text())
+    if s.get("case_hash") != case.hash():
+        raise UserError(f"{sj}: case_hash {s.get('case_hash')!r} is not the one of {case.path} ({case.hash()!r}); "
+                        f"expected the page of this case as it is now")
+    st = {k: (tuple(v) if isinstance(v, list) else v) for k, v in s["settings"].items()}
+    settings = FrcSettings(**{k: v for k, v in st.items() if k in FrcSettings.__dataclass_fields__})
+    curves = []
+    for w0 in settings.w0s:
+        c = s["curves"][f"{w0:g}"]
+        runs = pd.read_csv(page / "tables" / f"fe_frc_runs_w0_{w0:g}.csv").rename(columns={
+            "omega_rad_per_s": "omega", "w0_m": "w0", "start_amplitude_m": "start_amplitude", "start_mean_m": "start_mean",
+            "fe_amplitude_m": "fe_amplitude", "fe_mean_m": "fe_mean", "fe_limit_m": "fe_limit",
+            "remaining_frac": "remaining", "sim_time_s": "sim_time", "wall_time_s": "wall_time",
+            "cpu_time_s": "cpu_time"})
+        curves.append(FrcCurve(w0=float(w0), runs=runs, roms=None, verdict={"bistable": c["bistable"]},
+                               orbits=c["orbits"], fe=c["fe"], rom=c["rom"]))
+    ro = dict(s["rom_orders"])
+    orders = {"rows": pd.read_csv(rows_csv).to_dict("records"), "force_runs": ro.pop("force_runs", [])}
+    for stage, _ in PAGE_STAGES:
+        orders[stage] = ro.pop(stage, None)
+    orders["summary"] = ro
+    return settings, curves, orders
+
+
+def refine_page(case: Case, page, mesh_points: int, *, runs=None, executor=None,
+                progress: bool = True) -> tuple[FrcSettings, list[FrcCurve], dict]:
+    """The mesh study (:func:`mesh_study`, :func:`mode_study`) of a written page (:func:`load_page`)
+    at its ``mesh_points`` most sensitive solved orbits, without the page run before it: its
+    judged points, their orbits and the ROM rows as the page has them. Returns what
+    :func:`write_page` takes to write the page again, the mesh section added (a mesh study of the
+    page replaced)."""
+    settings, curves, orders = load_page(case, page)
+    settings = FrcSettings(**{**settings.to_dict(), "mesh_points": int(mesh_points)})
+    if orders.get("orbits") is None:
+        from .errors import UserError
+
+        raise UserError(f"{page}: the page has no FE orbits by shooting (summary.json rom_orders.orbits); "
+                        f"expected a page of gmmval fe-frc with its orbit stage")
+    orders["mesh"] = mesh_study(case, orders["rows"], orders["orbits"], settings, runs=runs, executor=executor,
+                                progress=progress)
+    orders["mesh"]["rom_modes"] = mode_study(case, orders["mesh"]["points"], runs=runs, progress=progress)
+    orders["rows"], orders["summary"] = against_mesh(orders["rows"], orders["summary"], orders["mesh"])
+    return settings, curves, orders

@@ -43,6 +43,9 @@ def register(sub) -> None:
     p.add_argument("--judge-status", action="store_true",
                    help="compute nothing: print the judge runs (settled to 1e-4) of the points of the page in --out "
                         "that the cache holds -- what a page run in progress or interrupted has settled so far")
+    p.add_argument("--refine-page", action="store_true",
+                   help="compute only the mesh study (--mesh-points N) of the page in --out, at its judged points and "
+                        "FE orbits as written, and write that page again with it (its settings are the page's)")
     add_executor_arguments(p)
     p.set_defaults(func=run)
 
@@ -53,7 +56,7 @@ def run(args) -> int:
     from ..cache import Cache
     from ..case import W0_RANGE, fe_run_problem, load_case
     from ..cli import UserError, check_range, make_executor
-    from ..fe_frc import FrcSettings, fe_frc, rom_orders, write_page
+    from ..fe_frc import FrcSettings, fe_frc, refine_page, rom_orders, write_page
     from ..runs import Runs
 
     case = load_case(args.case, args.overrides)
@@ -98,11 +101,22 @@ def run(args) -> int:
     cache = Cache(args.cache)
     if args.judge_status:
         return _judge_status(case, settings, args.out, cache)
-    with make_executor(args) as executor:
-        runs = Runs(case, cache)
-        curves = fe_frc(case, settings, runs=runs, executor=executor, progress=not args.no_progress)
-        orders = rom_orders(case, curves, settings, runs=runs, executor=executor, progress=not args.no_progress)
-    path = write_page(case, settings, curves, args.out, orders)
+    if args.refine_page:
+        from ..paths import case_dir
+
+        if not args.mesh_points:
+            raise UserError("--refine-page: expected --mesh-points N with N >= 1 (the mesh study is what it adds)")
+        page = case_dir(args.out, f"{case.name}_fe_frc")
+        with make_executor(args) as executor:
+            settings, curves, orders = refine_page(case, page, args.mesh_points, runs=Runs(case, cache),
+                                                   executor=executor, progress=not args.no_progress)
+        path = write_page(case, settings, curves, args.out, orders, keep_figures=page)
+    else:
+        with make_executor(args) as executor:
+            runs = Runs(case, cache)
+            curves = fe_frc(case, settings, runs=runs, executor=executor, progress=not args.no_progress)
+            orders = rom_orders(case, curves, settings, runs=runs, executor=executor, progress=not args.no_progress)
+        path = write_page(case, settings, curves, args.out, orders)
     print(f"{case.name}: FE frequency response written to {path / 'index.html'}")
     for c in curves:
         z, pk = c.fe.get("zone"), c.fe["peak"]
