@@ -375,10 +375,12 @@ def test_points_in_doubt_and_the_force_curve_are_judged_again_settled_to_the_jud
 
     monkeypatch.setattr(Runs, "fe_job", fe_job)
 
+    from validate.fe_sweep import KEPT_PERIODS
+
     class Stand:                                   # the 32.1 run does not settle in its time
         def run(self, cache, jobs, desc):
-            assert all(j.task.periods == ff.JUDGE_KEPT_PERIODS for j in jobs)
-            assert all(j.key.settings["kept_periods"] == ff.JUDGE_KEPT_PERIODS for j in jobs)
+            assert all(j.task.periods == KEPT_PERIODS for j in jobs)
+            assert all(j.key.settings["kept_periods"] == KEPT_PERIODS for j in jobs)
             om = [j.task.run.om for j in jobs]
             return [SimpleNamespace(amplitude=truth[w], ended="max_time" if w == 32.1 else "converged",
                                     sim_time=900.0, info={"steady": {"remaining": 5e-5}}) for w in om]
@@ -469,7 +471,7 @@ def test_a_judge_run_keeps_the_last_periods_of_its_history_and_its_whole_run_amp
     (the judge needs the settled amplitude, not 38 M steps of history), amplitude and info kept."""
     from dataclasses import dataclass
 
-    from validate.fe_frc import RunTail
+    from validate.fe_sweep import RunTail
 
     @dataclass(frozen=True)
     class Result:
@@ -670,8 +672,9 @@ def test_a_written_page_reads_back_into_the_same_page(tbeam_case, tmp_path):
 
 
 def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_case, tmp_path):
-    """refine_page on the committed T-beam page with a stand-in solver (A(k) = A (1 - 0.005 / k^2)
-    at k times the elements, A the page's orbit): the N most sensitive solved orbits of the page are the ones refined, each point's row
+    """refine_page on the committed T-beam page with stand-in solvers (the page's orbits for the
+    shooting at its judged points; A(k) = A (1 - 0.005 / k^2) at k times the elements, A the page's
+    orbit): the N most sensitive solved orbits of the page are the ones refined, each point's row
     judged against its extrapolation (order 5's error against it as its amplitude says), the rest
     of the page as written; the page written again carries the mesh section."""
     import shutil
@@ -689,6 +692,14 @@ def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_ca
     monkeypatch.setattr(ff, "orbit_job", lambda runs, p, start, extra=None: SimpleNamespace(
         p=p, k=1 if extra is None else extra["elements_per_beam"][0] // ff.case_elements(tbeam_case, "corotational")[0]))
     monkeypatch.setattr(ff, "mode_study", lambda case, points, runs=None, progress=True: {"modes": [8], "points": []})
+    shot = []
+
+    def shooting(case, judge, settings, **kw):
+        # the page's own orbits stand in for the shooting, asked at the page's judged points
+        shot.append([(p["curve"], p["omega"]) for p in judge["points"]])
+        return before["orbits"]
+
+    monkeypatch.setattr(ff, "shooting_judge", shooting)
 
     class Stand:
         def run(self, cache, jobs, desc):
@@ -697,6 +708,7 @@ def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_ca
 
     settings, curves, orders = refine_page(tbeam_case, page, 3, executor=Stand())
     assert settings.mesh_points == 3
+    assert shot == [[(p["curve"], p["omega"]) for p in before["judge"]["points"]]]
     pts = orders["mesh"]["points"]
     solved = [p for p in before["orbits"]["points"] if p["ended_orbit"] == "converged" and p["stable"]]
     sens = sorted((s for s in (sensitivity(r) for r in before["rows"] if r.get("orbit")) if np.isfinite(s)),
@@ -710,7 +722,8 @@ def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_ca
         assert p["amplitude_mesh"] == pytest.approx(p["amplitude_orbit"], rel=1e-9)
         assert p["mesh_change"] == pytest.approx(1 / (1 - 0.005) - 1, rel=1e-9)
         assert r["order 5_err_mesh"] == pytest.approx(r["order 5_amplitude"] / p["amplitude_mesh"] - 1, rel=1e-9)
-    assert [r["fe_amplitude_orbit"] for r in orders["rows"]] == [r["fe_amplitude_orbit"] for r in before["rows"]]
+    assert [r["fe_amplitude_orbit"] for r in orders["rows"]] == pytest.approx(
+        [r["fe_amplitude_orbit"] for r in before["rows"]], rel=1e-7)        # the table's 8 digits
     out = write_page(tbeam_case, settings, curves, tmp_path / "reports", orders, keep_figures=page)
     html = (out / "index.html").read_text()
     assert "The FE's mesh at the most sensitive orbits" in html and "The FE's periodic orbits by shooting" in html

@@ -260,7 +260,8 @@ def test_unsettled_runs_run_again_longer_from_the_same_start(far_sweep):
     assert list(longer["extended_from"]) == [2.0, 2.0]
     assert np.all(longer["sim_time"] > 2.5)
     direct, _ = fe_sweep(tb, W0, FAR, ("LAGRANGE",), t_max=3.0, runs=Runs(tb, cache), **kw)
-    assert cache.stats.computed - before == 2          # the same entries
+    # entries of their own: the extended runs keep only their last periods (fe_sweep.tail_job)
+    assert cache.stats.computed - before == 4
     np.testing.assert_array_equal(longer["fe_amplitude"], direct["fe_amplitude"])
     np.testing.assert_array_equal(longer["remaining"], direct["remaining"])
     # nothing to extend: a settle time not above t_max leaves every row as it was

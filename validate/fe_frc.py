@@ -30,12 +30,12 @@ cache and the executor (serially, or on a dask cluster with ``--workers`` / ``--
 from __future__ import annotations
 
 import hashlib
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 from .case import Case
-from .fe_sweep import DISTINCT_REL, bistability, fe_sweep, rom_comparison
+from .fe_sweep import DISTINCT_REL, bistability, fe_sweep, rom_comparison, tail_job
 
 
 @dataclass(frozen=True)
@@ -787,38 +787,14 @@ JUDGE_TOL = 1e-4
 JUDGE_DOUBT = 1e-3
 
 
-#: the time history a judge run keeps: its last periods (it is judged by its settled amplitude and
-#: settling fit; a run of 2400 s at h/4 records 38 M steps, whose JSON in the cache does not fit in
-#: memory: the worker of such a run was lost at the last page)
-JUDGE_KEPT_PERIODS = 20
-
-
-@dataclass(frozen=True)
-class RunTail:
-    """An FE run (a :class:`validate.runs.FeRun`) whose result keeps only the last ``periods``
-    periods of its time history; amplitude, harmonics and settling are those of the whole run."""
-
-    run: object
-    periods: int
-
-    def __call__(self):
-        r = self.run()
-        T = 2 * np.pi / r.omega
-        n = int(np.searchsorted(r.t, r.t[-1] - self.periods * T * (1 + 1e-9)))
-        return replace(r, t=np.array(r.t[n:]), channels={k: np.array(v[n:]) for k, v in r.channels.items()},
-                       info={**r.info, "kept_periods": self.periods})
-
-
 def judge_job(runs, p: dict, start, settings: FrcSettings):
     """The judge run of a point of :func:`judge_points` from the ROM orbit ``start``: the run
     layer's FE job (:meth:`validate.runs.Runs.fe_job`) at the point's step with ``steady_tol`` =
     :data:`JUDGE_TOL` for at most ``settle_t_max`` (else ``t_max``) s, its result kept to the last
-    :data:`JUDGE_KEPT_PERIODS` periods (:class:`RunTail`), cached under its own key."""
+    :data:`validate.fe_sweep.KEPT_PERIODS` periods (:func:`validate.fe_sweep.tail_job`), cached under its own key."""
     over = {"element": settings.element, "time_step": runs.case.fem.time_step * p["factor"], "steady_tol": JUDGE_TOL}
     j = runs.fe_job(p["omega"], p["w0"], start, float(settings.settle_t_max or settings.t_max), overrides=over)
-    key = {**dict(j.key.settings), "kept_periods": JUDGE_KEPT_PERIODS}
-    return runs.job("response", "fe", key, RunTail(j.task, JUDGE_KEPT_PERIODS), j.decode,
-                    f"{j.label} (settled to {JUDGE_TOL:g})")
+    return tail_job(runs, j, f"{j.label} (settled to {JUDGE_TOL:g})")
 
 
 def judge_points(rows: list[dict], step: dict, curves: list[FrcCurve]) -> list[dict]:
@@ -1245,18 +1221,22 @@ def load_page(case: Case, page) -> tuple[FrcSettings, list[FrcCurve], dict]:
 
 def refine_page(case: Case, page, mesh_points: int, *, runs=None, executor=None,
                 progress: bool = True) -> tuple[FrcSettings, list[FrcCurve], dict]:
-    """The mesh study (:func:`mesh_study`, :func:`mode_study`) of a written page (:func:`load_page`)
-    at its ``mesh_points`` most sensitive solved orbits, without the page run before it: its
-    judged points, their orbits and the ROM rows as the page has them. Returns what
-    :func:`write_page` takes to write the page again, the mesh section added (a mesh study of the
-    page replaced)."""
+    """The last two stages of the ROM-order study of a written page (:func:`load_page`) by the
+    current solver, without the page run before them: the FE orbits by shooting at the page's
+    judged points (:func:`shooting_judge`, :func:`against_orbits`) and the mesh study at the
+    ``mesh_points`` most sensitive of them (:func:`mesh_study`, :func:`mode_study`,
+    :func:`against_mesh`); the FE curves, the ROM rows, the step study and the judge as the page
+    has them. Returns what :func:`write_page` takes to write the page again."""
     settings, curves, orders = load_page(case, page)
     settings = FrcSettings(**{**settings.to_dict(), "mesh_points": int(mesh_points)})
-    if orders.get("orbits") is None:
+    if orders.get("judge") is None:
         from .errors import UserError
 
-        raise UserError(f"{page}: the page has no FE orbits by shooting (summary.json rom_orders.orbits); "
-                        f"expected a page of gmmval fe-frc with its orbit stage")
+        raise UserError(f"{page}: the page has no settling judge (summary.json rom_orders.judge); "
+                        f"expected a page of gmmval fe-frc with its judge stage")
+    orders["orbits"] = shooting_judge(case, orders["judge"], settings, runs=runs, executor=executor,
+                                      progress=progress)
+    orders["rows"], orders["summary"] = against_orbits(orders["rows"], orders["summary"], orders["orbits"])
     orders["mesh"] = mesh_study(case, orders["rows"], orders["orbits"], settings, runs=runs, executor=executor,
                                 progress=progress)
     orders["mesh"]["rom_modes"] = mode_study(case, orders["mesh"]["points"], runs=runs, progress=progress)

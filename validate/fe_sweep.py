@@ -272,6 +272,36 @@ def fe_sweep(case, w0: float, omegas: Iterable[float], starts: Sequence[str] = (
     return pd.DataFrame(rows), pd.DataFrame(rom_rows, columns=["omega", "model", "branch", "amplitude", "mean"])
 
 
+#: the time history a long FE run keeps: its last periods. A run is judged by its settled
+#: amplitude and settling fit (the run's ``info``, computed over the whole run); a run of 2400 s at
+#: h/4 records 38 M steps, whose JSON in the cache does not fit in memory (at the T-beam's fe-frc
+#: page, the step study's h/4 run at 32.0598 rad/s lost its worker at every page run)
+KEPT_PERIODS = 20
+
+
+@dataclasses.dataclass(frozen=True)
+class RunTail:
+    """An FE run (a :class:`validate.runs.FeRun`) whose result keeps only the last ``periods``
+    periods of its time history; amplitude, harmonics and settling are those of the whole run."""
+
+    run: object
+    periods: int
+
+    def __call__(self):
+        r = self.run()
+        T = 2 * np.pi / r.omega
+        n = int(np.searchsorted(r.t, r.t[-1] - self.periods * T * (1 + 1e-9)))
+        return dataclasses.replace(r, t=np.array(r.t[n:]), channels={k: np.array(v[n:]) for k, v in r.channels.items()},
+                                   info={**r.info, "kept_periods": self.periods})
+
+
+def tail_job(runs, job, label: str, periods: int = KEPT_PERIODS):
+    """The FE job ``job`` (of :meth:`validate.runs.Runs.fe_job`) with its result kept to the last
+    ``periods`` periods (:class:`RunTail`), cached under its own key (``kept_periods`` added)."""
+    key = {**dict(job.key.settings), "kept_periods": periods}
+    return runs.job("response", "fe", key, RunTail(job.task, periods), job.decode, label)
+
+
 def run_until_settled(runs, executor, jobs, specs, t_max: float, settle_t_max: float | None,
                       desc: str) -> tuple[list, list[bool]]:
     """The FE ``jobs`` (of :meth:`validate.runs.Runs.fe_job` for ``t_max``), and those that end
@@ -281,7 +311,8 @@ def run_until_settled(runs, executor, jobs, specs, t_max: float, settle_t_max: f
     the FE orbit can need a thousand seconds where the others settle in a few hundred; running
     every point that long would multiply the whole grid's cost. The second run is its own cache
     entry (the key holds its duration), so the first stays valid for a caller that asks only for
-    ``t_max``. ``specs`` are the jobs' (omega, w0, start orbit, fem overrides).
+    ``t_max``; it keeps the last :data:`KEPT_PERIODS` periods of its history (:func:`tail_job`).
+    ``specs`` are the jobs' (omega, w0, start orbit, fem overrides).
 
     Returns
     -------
@@ -298,8 +329,9 @@ def run_until_settled(runs, executor, jobs, specs, t_max: float, settle_t_max: f
     again = [k for k, o in enumerate(outcomes) if not isinstance(o, Failed) and o.ended != "converged"]
     if not again:
         return outcomes, extended
-    more = [dataclasses.replace(runs.fe_job(*specs[k][:3], float(settle_t_max), overrides=specs[k][3]),
-                                label=f"{jobs[k].label} (to {settle_t_max:g} s)") for k in again]
+    # kept to the last periods: the whole history of a long run at a fine step does not fit in memory
+    more = [tail_job(runs, runs.fe_job(*specs[k][:3], float(settle_t_max), overrides=specs[k][3]),
+                     f"{jobs[k].label} (to {settle_t_max:g} s)") for k in again]
     for k, o in zip(again, executor.run(runs.cache, more, desc=f"{desc}, unsettled runs to {settle_t_max:g} s")):
         outcomes[k], extended[k] = o, True
     return outcomes, extended

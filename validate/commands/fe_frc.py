@@ -44,8 +44,9 @@ def register(sub) -> None:
                    help="compute nothing: print the judge runs (settled to 1e-4) of the points of the page in --out "
                         "that the cache holds -- what a page run in progress or interrupted has settled so far")
     p.add_argument("--refine-page", action="store_true",
-                   help="compute only the mesh study (--mesh-points N) of the page in --out, at its judged points and "
-                        "FE orbits as written, and write that page again with it (its settings are the page's)")
+                   help="compute only the FE orbits by shooting at the judged points of the page in --out and the mesh "
+                        "study (--mesh-points N) at the most sensitive of them, the rest as the page has it, and write "
+                        "that page again (its settings are the page's)")
     add_executor_arguments(p)
     p.set_defaults(func=run)
 
