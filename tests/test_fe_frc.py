@@ -444,7 +444,7 @@ def test_every_judged_point_gets_its_fe_orbit_by_shooting_from_the_judge_start_a
     class Stand:
         def run(self, cache, jobs, desc):
             return [SimpleNamespace(amplitude=found[j.omega][0], stable=found[j.omega][1], slowest=0.9994,
-                                    slow_modes=19, iterations=5) if j.omega in found else Failed("FE orbit", "ShootingError: no", RuntimeError("no"))
+                                    slow_modes=19, iterations=5, info={}) if j.omega in found else Failed("FE orbit", "ShootingError: no", RuntimeError("no"))
                     for j in jobs]
 
     from validate.runs import Runs
@@ -464,6 +464,54 @@ def test_every_judged_point_gets_its_fe_orbit_by_shooting_from_the_judge_start_a
     assert [r["orbit"] for r in out] == [True, True, False, False]
     assert [r["fe_amplitude_orbit"] for r in out] == [0.1135, 0.1005, 0.1391, 0.1201]
     assert out[0]["exact_err_orbit"] == pytest.approx(0.1138 / 0.1135 - 1) and sm["orbit_points"] == 2
+
+
+def test_a_failed_shooting_is_continued_from_the_nearest_solved_orbit_of_its_curve(monkeypatch, tbeam_case):
+    """Where Newton fails from the ROM start, shooting_judge solves the point again from the orbit
+    of the nearest solved point of the same curve at the same step, pass after pass: 32.062 from
+    32.06; 32.064 fails from 32.06 too and is solved from 32.062 once that is; a point of another
+    step or curve is no neighbour (32.063 at h, the force point stays failed with none). The
+    solver is a stand-in."""
+    from types import SimpleNamespace
+
+    import validate.fe_frc as ff
+    from validate.executor import Failed
+    from validate.fe_frc import FrcSettings, continuation_neighbour, shooting_judge
+    from validate.runs import Runs
+
+    def pt(om, factor=0.25, curve="FRC w0=0.0008"):
+        return {"curve": curve, "omega": om, "w0": 0.0008, "fe_amplitude": 0.11, "start": "LAGRANGE single",
+                "factor": factor, "amplitude_judge": 0.11, "ended_judge": "converged"}
+
+    pts = [pt(32.06), pt(32.062), pt(32.064), pt(32.063, factor=1.0), pt(32.05, curve="force Omega=32.05")]
+    monkeypatch.setattr(ff, "_start_orbits", lambda case, runs, p, settings: {
+        (q["w0"], q["omega"], q["start"]): SimpleNamespace() for q in p})
+    monkeypatch.setattr(ff, "orbit_job", lambda runs, p, start, extra=None, from_orbit=None: SimpleNamespace(
+        omega=p["omega"], source=None if from_orbit is None else from_orbit.omega))
+    solves = {(32.06, None), (32.062, 32.06), (32.064, 32.062)}
+    asked = []
+
+    class Stand:
+        def run(self, cache, jobs, desc):
+            asked.extend((j.omega, j.source) for j in jobs)
+            return [SimpleNamespace(omega=j.omega, w0=0.0008, amplitude=j.omega / 300, stable=True, slowest=0.999,
+                                    slow_modes=19, iterations=5,
+                                    info={"continued_from": j.source and {"omega": j.source, "w0": 0.0008}})
+                    if (j.omega, j.source) in solves else Failed("FE orbit", f"ShootingError: at {j.omega}",
+                                                                  RuntimeError("no"))
+                    for j in jobs]
+
+    got = shooting_judge(tbeam_case, {"points": pts}, FrcSettings(), runs=Runs(tbeam_case), executor=Stand())
+    assert asked == [(32.06, None), (32.062, None), (32.064, None), (32.063, None), (32.05, None),
+                     (32.062, 32.06), (32.064, 32.06), (32.064, 32.062)]
+    p = got["points"]
+    assert [q["ended_orbit"] == "converged" for q in p] == [True, True, True, False, False]
+    assert [q["continued_from"] for q in p[:3]] == ["", "Omega=32.06, w0=0.0008", "Omega=32.062, w0=0.0008"]
+    assert "ShootingError: at 32.063" in p[3]["ended_orbit"] and "continued" not in p[3]["ended_orbit"]
+    assert got["audit"]["continued"] == 2 and got["audit"]["converged"] == 3
+    # a force-response point's neighbours are in w0
+    force = [({**pt(32.05, curve="force Omega=32.05"), "w0": w}, w) for w in (0.0006, 0.001, 0.0012)]
+    assert continuation_neighbour({**pt(32.05, curve="force Omega=32.05"), "w0": 0.0008}, force) == 0.001
 
 
 def test_a_judge_run_keeps_the_last_periods_of_its_history_and_its_whole_run_amplitude():

@@ -94,6 +94,32 @@ def test_a_long_transient_of_the_same_steps_stays_on_the_orbit_at_the_peak(tbeam
     assert abs(amplitude_after(x_rom, 200) / o.amplitude - 1) > 1e-3
 
 
+def test_an_orbit_continued_from_its_neighbour_is_the_orbit_solved_from_the_rom(tbeam_case):
+    """Continuation (start_orbit): from the solved orbit at 32.00 rad/s, 0.8 mm, the orbit at the
+    same point again needs at most one Newton iteration and lands within the noise floor (AMP_TOL);
+    the orbit at 32.005 rad/s continued from it (10 % higher: the curve is steep there) is the one
+    solved there from the ROM orbit, within SLOW_TOL: a solve stops at a slow residual below it, and
+    with the slowest |mu| at 0.995 a residual of 2e-5 of the scale leaves ~4e-5 in the amplitude
+    (measured on this mesh continuing from 32.00 to 32.02 rad/s, 53 % higher: 11 iterations, 4.4e-5
+    from the direct solve; 9e-6 at 32.005); a state of another mesh is a ValueError."""
+    import validate.fe_periodic as fp
+    from validate.runs import rom_start
+
+    w0 = 0.0008
+    init, _ = rom_start(tbeam_case, "LAGRANGE", 32.0, w0)
+    o = fp.fe_periodic_orbit(tbeam_case, 32.0, w0, init, overrides=COARSE)
+    again = fp.fe_periodic_orbit(tbeam_case, 32.0, w0, init, overrides=COARSE, start_orbit=o)
+    assert again.iterations <= 1 and again.amplitude == pytest.approx(o.amplitude, rel=fp.AMP_TOL)
+    assert again.info["continued_from"] == {"omega": 32.0, "w0": w0, "amplitude": o.amplitude}
+    init2, _ = rom_start(tbeam_case, "LAGRANGE", 32.005, w0)
+    direct = fp.fe_periodic_orbit(tbeam_case, 32.005, w0, init2, overrides=COARSE)
+    cont = fp.fe_periodic_orbit(tbeam_case, 32.005, w0, init2, overrides=COARSE, start_orbit=o)
+    assert abs(direct.amplitude / o.amplitude - 1) > 100 * fp.SLOW_TOL          # a step the test can see
+    assert cont.amplitude == pytest.approx(direct.amplitude, rel=fp.SLOW_TOL) and cont.stable
+    with pytest.raises(ValueError, match="an orbit of the same mesh"):
+        fp.fe_periodic_orbit(tbeam_case, 32.005, w0, init2, overrides={"elements_per_beam": [5, 4, 3]}, start_orbit=o)
+
+
 def _with_tol(integrator, tol):
     integrator.tol = tol
     return integrator

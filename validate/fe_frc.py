@@ -907,17 +907,20 @@ class FeShooting:
     w0: float
     init: object
     overrides: dict
+    start_orbit: object = None          # a neighbour's FePeriodicOrbit: a continuation step
 
     def __call__(self):
         from .fe_periodic import fe_periodic_orbit
 
-        return fe_periodic_orbit(self.case, self.omega, self.w0, self.init, overrides=self.overrides)
+        return fe_periodic_orbit(self.case, self.omega, self.w0, self.init, overrides=self.overrides,
+                                 start_orbit=self.start_orbit)
 
 
-def orbit_job(runs, p: dict, start, extra: dict | None = None):
+def orbit_job(runs, p: dict, start, extra: dict | None = None, from_orbit=None):
     """The shooting job of a judge point (:func:`judge_points`: its start orbit and its step;
-    ``extra`` more ``[fem]`` overrides, e.g. a finer mesh), cached under the source of
-    :mod:`validate.fe_periodic` (not among the model sources)."""
+    ``extra`` more ``[fem]`` overrides, e.g. a finer mesh; ``from_orbit`` a solved neighbour's
+    FePeriodicOrbit to start from instead, :func:`continuation_neighbour`), cached under the source
+    of :mod:`validate.fe_periodic` (not among the model sources)."""
     from pathlib import Path
 
     from . import fe_periodic
@@ -927,8 +930,25 @@ def orbit_job(runs, p: dict, start, extra: dict | None = None):
     over = {"time_step": runs.case.fem.time_step * p["factor"], **(extra or {})}
     code = hashlib.sha256(Path(fe_periodic.__file__).read_bytes()).hexdigest()[:12]
     key = {"omega": p["omega"], "w0": p["w0"], "start": origin, **over, "code": code}
-    return runs.job("fe_orbit", "fem-corotational", key, FeShooting(runs.case, p["omega"], p["w0"], init, over),
-                    fe_periodic.FePeriodicOrbit.from_dict, f"FE orbit by shooting at Omega={p['omega']:g}")
+    label = f"FE orbit by shooting at Omega={p['omega']:g}"
+    if from_orbit is not None:
+        # the neighbour's orbit is itself a cached result: its point and amplitude identify it
+        key["continued_from"] = {"omega": from_orbit.omega, "w0": from_orbit.w0, "amplitude": from_orbit.amplitude,
+                                 "h": from_orbit.h}
+        label += f" from the orbit at Omega={from_orbit.omega:g}, w0={from_orbit.w0:g}"
+    return runs.job("fe_orbit", "fem-corotational", key,
+                    FeShooting(runs.case, p["omega"], p["w0"], init, over, from_orbit),
+                    fe_periodic.FePeriodicOrbit.from_dict, label)
+
+
+def continuation_neighbour(p: dict, solved: list[tuple[dict, object]]):
+    """The solved orbit (of ``solved``: (point, FePeriodicOrbit) pairs, stable) a failed point's
+    shooting continues from: on the same curve at the same step, nearest in ln Omega + ln w0 (a
+    frequency-response point's neighbours in Omega, a force-response point's in w0); None where
+    there is none."""
+    cand = [(abs(np.log(q["omega"] / p["omega"])) + abs(np.log(q["w0"] / p["w0"])), k)
+            for k, (q, o) in enumerate(solved) if q["curve"] == p["curve"] and q["factor"] == p["factor"]]
+    return solved[min(cand)[1]][1] if cand else None
 
 
 def shooting_judge(case: Case, judge: dict, settings: FrcSettings, *, runs=None,
@@ -940,14 +960,18 @@ def shooting_judge(case: Case, judge: dict, settings: FrcSettings, *, runs=None,
     0.8 mm: ``gmmval fem-response cases/tbeam_chen2022.toml --set fem.element=corotational --start rom
     --omega 32.05 --w0 0.0008`` with ``--shoot``, and with ``--set fem.steady_tol=1e-4 --csv FILE``
     for the transient beside it), or on the steep side a real one within 1e-3 of 1 (a time
-    constant of hundreds of seconds).
+    constant of hundreds of seconds). A point whose Newton fails from its start (next to a fold,
+    where J - I is nearly singular) is solved again from the orbit of its nearest solved neighbour
+    (:func:`continuation_neighbour`).
 
     Returns
     -------
     dict
         ``points``: the judge's points with amplitude_orbit, stable, slowest (|mu| of the slowest
-        multiplier), slow_modes, iterations, ended_orbit and ``shift_orbit`` = amplitude_orbit /
-        amplitude_judge - 1 where the judge settled; ``audit``: counts and the largest |shift_orbit|.
+        multiplier), slow_modes, iterations, ended_orbit, continued_from (the neighbour a failed
+        point's shooting continued from, :func:`continuation_neighbour`; "" for none) and
+        ``shift_orbit`` = amplitude_orbit / amplitude_judge - 1 where the judge settled; ``audit``:
+        counts and the largest |shift_orbit|.
     """
     from .executor import Executor, Failed
     from .runs import Runs
@@ -962,21 +986,43 @@ def shooting_judge(case: Case, judge: dict, settings: FrcSettings, *, runs=None,
     for p in pts:
         res = orbit.get((p["w0"], p["omega"], p["start"]))
         made.append(orbit_job(runs, p, res) if res is not None else None)
-    got = iter((executor or Executor(progress=progress)).run(runs.cache, [j for j in made if j is not None],
-                                                              desc="FE orbits by shooting"))
-    for p, j in zip(pts, made):
-        o = next(got) if j is not None else None
+    executor = executor or Executor(progress=progress)
+    got = iter(executor.run(runs.cache, [j for j in made if j is not None], desc="FE orbits by shooting"))
+    outcome = [next(got) if j is not None else None for j in made]
+    # next to a fold Newton from the ROM start can fail where it succeeds from a solved neighbour;
+    # passes until no failed point has a neighbour it was not yet continued from (a point solved in
+    # one pass can be the neighbour of the next)
+    tried = {}
+    while True:
+        solved = [(p, o) for p, o in zip(pts, outcome) if o is not None and not isinstance(o, Failed) and o.stable]
+        again = []
+        for k, (p, o) in enumerate(zip(pts, outcome)):
+            nb = continuation_neighbour(p, solved) if isinstance(o, Failed) else None
+            if nb is not None and tried.get(k) is not nb:
+                tried[k] = nb
+                again.append((k, orbit_job(runs, p, orbit.get((p["w0"], p["omega"], p["start"])), from_orbit=nb)))
+        if not again:
+            break
+        for (k, _), o in zip(again, executor.run(runs.cache, [j for _, j in again],
+                                                  desc="FE orbits by shooting, continued from a neighbour")):
+            outcome[k] = o if not isinstance(o, Failed) else Failed(
+                o.label, f"{outcome[k].error.split('; continued')[0]}; continued from a neighbour: {o.error}",
+                o.exception)
+    for p, o in zip(pts, outcome):
         if o is None or isinstance(o, Failed):
             p.update(amplitude_orbit=float("nan"), stable=False, slowest=float("nan"), slow_modes=0, iterations=0,
-                     ended_orbit=f"failed: {o.error if o else 'no start orbit'}", shift_orbit=float("nan"))
+                     continued_from="", ended_orbit=f"failed: {o.error if o else 'no start orbit'}", shift_orbit=float("nan"))
             continue
         settled = p.get("ended_judge") == "converged"
+        nb = o.info.get("continued_from")
         p.update(amplitude_orbit=float(o.amplitude), stable=bool(o.stable), slowest=float(o.slowest),
                  slow_modes=int(o.slow_modes), iterations=int(o.iterations), ended_orbit="converged",
+                 continued_from=(f"Omega={nb['omega']:g}, w0={nb['w0']:g}" if nb else ""),
                  shift_orbit=(o.amplitude / p["amplitude_judge"] - 1) if settled else float("nan"))
     ok = [p for p in pts if p["ended_orbit"] == "converged"]
     shifts = [abs(p["shift_orbit"]) for p in ok if np.isfinite(p["shift_orbit"])]
     out["audit"] = {"points": len(pts), "converged": len(ok), "stable": sum(p["stable"] for p in ok),
+                    "continued": sum(bool(p["continued_from"]) for p in ok),
                     "max_abs_shift_judge": max(shifts, default=None), "judge_settled": len(shifts)}
     return out
 

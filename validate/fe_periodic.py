@@ -217,7 +217,7 @@ def reduced_monodromy(P: _PeriodMap, x: np.ndarray, Px: np.ndarray, lift, proj, 
 
 def fe_periodic_orbit(case, omega: float, w0: float, init, *, overrides: dict | None = None,
                       warmup_periods: int = 200, tol: float = SLOW_TOL, amp_tol: float = AMP_TOL,
-                      max_iter: int = 20) -> FePeriodicOrbit:
+                      max_iter: int = 20, start_orbit: "FePeriodicOrbit | None" = None) -> FePeriodicOrbit:
     """The corotational FE model's periodic orbit at (omega, w0) by shooting from ``init``.
 
     Parameters
@@ -238,6 +238,12 @@ def fe_periodic_orbit(case, omega: float, w0: float, init, *, overrides: dict | 
         in the last iteration -- or, next to a fold, when the last :data:`FOLD_ITERATES` amplitudes
         lie within :data:`AMP_TOL_FOLD`.
     max_iter : int
+    start_orbit : FePeriodicOrbit, optional
+        A solved orbit of the same model (same mesh) at a neighbouring (omega, w0): its state, at
+        the same phase of the base motion, is the start instead of ``init``'s fields -- a
+        continuation step. Next to a fold, where J - I is nearly singular, Newton from a ROM orbit
+        a few per cent off can wander or step where the steps fail; from the neighbour's orbit it
+        starts within the basin.
 
     Raises
     ------
@@ -252,9 +258,19 @@ def fe_periodic_orbit(case, omega: float, w0: float, init, *, overrides: dict | 
     t_wall = time.perf_counter()
     settings = resolve_settings(case, {**(overrides or {}), "element": "corotational"})
     model = build_corotational(case, settings)
-    P = _PeriodMap(model, settings, omega, w0, init.t0, settings.time_step)
-    q0, v0 = coordinates_from_state(model, init)
-    x = P.state(q0, v0)
+    if start_orbit is None:
+        t0 = float(init.t0)
+    else:
+        # the neighbour's state belongs to its phase Omega_n t0_n of the base motion
+        t0 = float(start_orbit.info.get("t0", init.t0)) * start_orbit.omega / omega
+    P = _PeriodMap(model, settings, omega, w0, t0, settings.time_step)
+    if start_orbit is None:
+        x = P.state(*coordinates_from_state(model, init))
+    else:
+        x = np.asarray(start_orbit.x, float)
+        if x.shape != (4 * P.n,):
+            raise ValueError(f"start_orbit: a state of {x.size} values, expected {4 * P.n} (4 x the model's "
+                             f"{P.n} coordinates: an orbit of the same mesh)")
     a_start, _ = P.amplitude(x, settings.steady_periods)
     if warmup_periods:
         r = P.run(x, warmup_periods)
@@ -324,4 +340,7 @@ def fe_periodic_orbit(case, omega: float, w0: float, init, *, overrides: dict | 
                            warmup_periods=int(warmup_periods), wall_time=time.perf_counter() - t_wall, x=x,
                            info={**model.info(), "spectral_radius": settings.spectral_radius,
                                  "step_newton_tol": STEP_NEWTON_TOL, "fd_step": FD_STEP, "tol": tol,
-                                 "amp_tol": amp_tol})
+                                 "amp_tol": amp_tol, "t0": P.t0,
+                                 "continued_from": None if start_orbit is None else {
+                                     "omega": start_orbit.omega, "w0": start_orbit.w0,
+                                     "amplitude": start_orbit.amplitude}})
