@@ -550,7 +550,7 @@ def test_the_page_renders_the_step_study_and_the_judge_with_their_numbers(tbeam_
 
     from validate import order_study as osd
     from validate.fe_frc import (FrcSettings, against_judged, against_mesh, against_orbits, against_step_converged,
-                                 step_ladder, write_page)
+                                 mode_verdict, step_ladder, write_page)
 
     rows = []
     for curve, om, fe, slope in (("FRC w0=0.0008", 32.06, 0.1150, 0.40), ("FRC w0=0.0008", 32.3, 0.0200, 0.10),
@@ -596,6 +596,10 @@ def test_the_page_renders_the_step_study_and_the_judge_with_their_numbers(tbeam_
         "rom_modes": {"modes": [8, 12], "points": [{"curve": "FRC w0=0.0008", "omega": 32.06, "w0": 0.0008,
                                                     "fe_amplitude": 0.1150, "exact_n8": 0.11438, "exact_n12": 0.11426}]}}
     rows, summary = against_mesh(rows, summary, mesh)
+    mesh["rom_modes"]["verdict"] = mode_verdict(mesh)
+    v8, v12 = mesh["rom_modes"]["verdict"]
+    assert (v8["modes"], v8["points"], v8["within_target"]) == (8, 1, 0)
+    assert v12["max_abs_err"] == pytest.approx(0.11426 / 0.113327 - 1) and v12["worst"]["omega"] == 32.06
     orders = {"rows": rows, "summary": summary, "force_runs": [{"w0": 0.0008, "ended": "converged",
                                                                 "amplitude": 0.099, "remaining": 5e-4}],
               "step": step, "judge": judge, "orbits": orbits, "mesh": mesh}
@@ -608,6 +612,7 @@ def test_the_page_renders_the_step_study_and_the_judge_with_their_numbers(tbeam_
     assert list(pd.read_csv(out / "tables" / "fe_orbits.csv")["amplitude_orbit"]) == [0.11411, 0.09861]
     assert "The FE's mesh at the most sensitive orbits" in html and "113.327" in html and "1492" in html
     assert "exact, 12 modes" in html and "114.260" in html and f"{100 * (0.11426 / 0.113327 - 1):+.3f}" in html
+    assert "exact with <b>12 modes</b> largest |e| " + f"{100 * (0.11426 / 0.113327 - 1):.3f}" in html
     assert summary["mesh_points"] == 1 and list(pd.read_csv(out / "tables" / "fe_mesh.csv")["amplitude_m4"]) == [0.11338]
     assert "The FE's time step on the steep sides" in html and "The judge's settling" in html
     assert "114.320" in html                                   # the judged amplitude, mm

@@ -287,11 +287,20 @@ def rom_orders(case: Case, curves: list[FrcCurve], settings: FrcSettings, *, run
                                      progress=progress)
     study["rows"], study["summary"] = against_orbits(study["rows"], study["summary"], study["orbits"])
     if settings.mesh_points:
-        study["mesh"] = mesh_study(case, study["rows"], study["orbits"], settings, runs=runs, executor=executor,
-                                   progress=progress)
-        study["mesh"]["rom_modes"] = mode_study(case, study["mesh"]["points"], runs=runs, progress=progress)
-        study["rows"], study["summary"] = against_mesh(study["rows"], study["summary"], study["mesh"])
+        mesh_stage(case, study, settings, runs=runs, executor=executor, progress=progress)
     return study
+
+
+def mesh_stage(case: Case, study: dict, settings: FrcSettings, *, runs=None, executor=None,
+               progress: bool = True) -> None:
+    """The mesh stage of the ROM-order study ``study`` (its rows, summary and orbits; changed in
+    place): :func:`mesh_study` at its most sensitive orbits, :func:`mode_study` there with its
+    :func:`mode_verdict`, and :func:`against_mesh`."""
+    study["mesh"] = mesh_study(case, study["rows"], study["orbits"], settings, runs=runs, executor=executor,
+                               progress=progress)
+    study["mesh"]["rom_modes"] = mode_study(case, study["mesh"]["points"], runs=runs, progress=progress)
+    study["mesh"]["rom_modes"]["verdict"] = mode_verdict(study["mesh"])
+    study["rows"], study["summary"] = against_mesh(study["rows"], study["summary"], study["mesh"])
 
 
 def case_elements(case: Case, element: str) -> list[int]:
@@ -1152,6 +1161,33 @@ def mode_study(case: Case, points: list[dict], *, runs=None, modes=MODE_LEVELS, 
     return runs.study("rom_modes_at_fe_points", params, compute, osd.code_digest())
 
 
+def mode_verdict(mesh: dict) -> list[dict]:
+    """Per mode count of the mode study (:func:`mode_study`, in ``mesh["rom_modes"]``) the exact
+    ROM against the mesh-converged FE (:func:`mesh_study`) at the points where both are known: both
+    models refined, the comparison a reviewer asks for at the steepest points.
+
+    Returns
+    -------
+    list of dict
+        modes, points, max_abs_err (None without points), within_target (|e| <= the order
+        study's target), worst (curve, omega, err; None without points).
+    """
+    from .order_study import TARGET
+
+    fe = PointMap((p, p["amplitude_mesh"]) for p in mesh.get("points", [])
+                  if np.isfinite(p.get("amplitude_mesh", np.nan)))
+    rm = mesh.get("rom_modes") or {}
+    out = []
+    for n in rm.get("modes", []):
+        e = [(q["exact_n" + str(n)] / fe.get(q) - 1, q) for q in rm.get("points", [])
+             if fe.get(q) is not None and np.isfinite(q.get(f"exact_n{n}", np.nan))]
+        w = max(e, key=lambda t: abs(t[0]), default=None)
+        out.append({"modes": int(n), "points": len(e), "max_abs_err": float(abs(w[0])) if w else None,
+                    "within_target": sum(abs(x) <= TARGET for x, _ in e),
+                    "worst": {"curve": w[1]["curve"], "omega": w[1]["omega"], "err": float(w[0])} if w else None})
+    return out
+
+
 def against_mesh(rows: list[dict], summary: dict, mesh: dict) -> tuple[list[dict], dict]:
     """The rows and summary of :func:`against_orbits` with the mesh-converged FE orbit
     (:func:`mesh_study`) in place where one was found: per row ``fe_amplitude_mesh``,
@@ -1283,8 +1319,5 @@ def refine_page(case: Case, page, mesh_points: int, *, runs=None, executor=None,
     orders["orbits"] = shooting_judge(case, orders["judge"], settings, runs=runs, executor=executor,
                                       progress=progress)
     orders["rows"], orders["summary"] = against_orbits(orders["rows"], orders["summary"], orders["orbits"])
-    orders["mesh"] = mesh_study(case, orders["rows"], orders["orbits"], settings, runs=runs, executor=executor,
-                                progress=progress)
-    orders["mesh"]["rom_modes"] = mode_study(case, orders["mesh"]["points"], runs=runs, progress=progress)
-    orders["rows"], orders["summary"] = against_mesh(orders["rows"], orders["summary"], orders["mesh"])
+    mesh_stage(case, orders, settings, runs=runs, executor=executor, progress=progress)
     return settings, curves, orders

@@ -163,6 +163,12 @@ def run(args) -> int:
                   + (f", largest change {100 * max(abs(p['mesh_change']) for p in done):.3f} %, uncertainty within "
                      f"{100 * max(p['mesh_uncertainty'] for p in done):.3f} %" if done else ""))
             _print_against(orders["summary"], "mesh", "the mesh-converged FE where refined")
+            for v in (orders["mesh"].get("rom_modes") or {}).get("verdict") or []:
+                w = v["worst"]
+                print(f"    exact, {v['modes']:>2} modes, against the mesh-converged FE at {v['points']} points: max |e| "
+                      + (f"{100 * v['max_abs_err']:.3f} %, within {100 * orders['summary']['target']:g} % at "
+                         f"{v['within_target']}/{v['points']} (worst {100 * w['err']:+.3f} % at {w['curve']}, "
+                         f"Omega = {w['omega']:g})" if w else "-"))
         ob = (orders.get("orbits") or {}).get("audit")
         if ob is not None:
             print(f"  FE orbits by shooting at the {ob['points']} judged points: solved at {ob['converged']}, stable at "
