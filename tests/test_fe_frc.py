@@ -670,9 +670,8 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
     asked = []
 
     def job(runs, p, start, extra=None):
-        # the case's mesh as the orbit stage's own job (no override), the finer ones by their counts
-        k = 1 if extra is None else extra["elements_per_beam"][0] // counts[0]
-        assert k == 1 or extra["elements_per_beam"] == [k * n for n in counts]
+        k = extra["elements_per_beam"][0] // counts[0]
+        assert extra["elements_per_beam"] == [k * n for n in counts]
         asked.append((p["omega"], k))
         return SimpleNamespace(omega=p["omega"], k=k)
 
@@ -685,7 +684,7 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
     got = mesh_study(tbeam_case, rows, {"points": pts}, FrcSettings(mesh_points=2), runs=Runs(tbeam_case),
                      executor=Stand())
     # the two most sensitive: 32.06 (|d ln A/d ln Omega| = 3.4 * 32.06 / 0.1146) and 32.10
-    assert sorted(set(asked)) == [(32.06, 1), (32.06, 2), (32.06, 4), (32.1, 1), (32.1, 2), (32.1, 4)]
+    assert sorted(set(asked)) == [(32.06, 2), (32.06, 4), (32.1, 2), (32.1, 4)]
     p = {q["omega"]: q for q in got["points"]}
     assert p[32.06]["amplitude_mesh"] == pytest.approx(a_inf[32.06], rel=1e-12)
     assert p[32.06]["observed_order"] == pytest.approx(2.0, abs=1e-9)
@@ -726,8 +725,8 @@ def test_a_written_page_reads_back_into_the_same_page(tbeam_case, tmp_path):
 
 def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_case, tmp_path):
     """refine_page on the committed T-beam page with stand-in solvers (the page's orbits for the
-    shooting at its judged points; A(k) = A (1 - 0.005 / k^2) at k times the elements, A the page's
-    orbit): the N most sensitive solved orbits of the page are the ones refined, each point's row
+    shooting at its judged points; A(k) = A (1 - 0.005 (1 - 1 / k^2)) at k times the elements, A
+    the page's orbit): the N most sensitive solved orbits of the page are the ones refined, each point's row
     judged against its extrapolation (order 5's error against it as its amplitude says), the rest
     of the page as written; the page written again carries the mesh section."""
     import shutil
@@ -743,7 +742,7 @@ def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_ca
     monkeypatch.setattr(ff, "_start_orbits", lambda case, runs, p, settings: {
         (q["w0"], q["omega"], q["start"]): SimpleNamespace() for q in p})
     monkeypatch.setattr(ff, "orbit_job", lambda runs, p, start, extra=None: SimpleNamespace(
-        p=p, k=1 if extra is None else extra["elements_per_beam"][0] // ff.case_elements(tbeam_case, "corotational")[0]))
+        p=p, k=extra["elements_per_beam"][0] // ff.case_elements(tbeam_case, "corotational")[0]))
     monkeypatch.setattr(ff, "mode_study", lambda case, points, runs=None, progress=True: {"modes": [8], "points": []})
     shot = []
 
@@ -756,7 +755,7 @@ def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_ca
 
     class Stand:
         def run(self, cache, jobs, desc):
-            return [SimpleNamespace(amplitude=j.p["amplitude_orbit"] * (1 - 0.005 / j.k ** 2), stable=True)
+            return [SimpleNamespace(amplitude=j.p["amplitude_orbit"] * (1 - 0.005 + 0.005 / j.k ** 2), stable=True)
                     for j in jobs]
 
     settings, curves, orders = refine_page(tbeam_case, page, 3, executor=Stand())
@@ -772,8 +771,8 @@ def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_ca
     assert len(refined) == 3 and orders["summary"]["mesh_points"] == 3
     for r in refined:
         p = next(q for q in pts if q["curve"] == r["curve"] and q["omega"] == r["omega"])
-        assert p["amplitude_mesh"] == pytest.approx(p["amplitude_orbit"], rel=1e-9)
-        assert p["mesh_change"] == pytest.approx(1 / (1 - 0.005) - 1, rel=1e-9)
+        assert p["amplitude_mesh"] == pytest.approx(p["amplitude_orbit"] * (1 - 0.005), rel=1e-9)
+        assert p["mesh_change"] == pytest.approx(-0.005, rel=1e-9)
         assert r["order 5_err_mesh"] == pytest.approx(r["order 5_amplitude"] / p["amplitude_mesh"] - 1, rel=1e-9)
     assert [r["fe_amplitude_orbit"] for r in orders["rows"]] == pytest.approx(
         [r["fe_amplitude_orbit"] for r in before["rows"]], rel=1e-7)        # the table's 8 digits

@@ -1081,8 +1081,8 @@ def mesh_study(case: Case, rows: list[dict], orbits: dict, settings: FrcSettings
     -------
     dict
         ``factors``, ``order_assumed``, ``points``: per point curve, omega, w0, fe_amplitude,
-        sensitivity, amplitude_orbit (the orbit stage's), ``amplitude_m<k>`` per factor k, 1 the
-        case's mesh (nan where the solve failed), observed_order, amplitude_mesh (the extrapolation; nan unless every level
+        sensitivity, amplitude_orbit (the case's mesh), ``amplitude_m<k>`` per factor k (1: the
+        case's mesh again; nan where the solve failed), observed_order, amplitude_mesh (the extrapolation; nan unless every level
         solved on a stable orbit) and mesh_uncertainty.
     """
     from .executor import Executor, Failed
@@ -1101,17 +1101,18 @@ def mesh_study(case: Case, rows: list[dict], orbits: dict, settings: FrcSettings
         return out
     counts = case_elements(case, settings.element)
     orbit = _start_orbits(case, runs, pts, settings)
-    # the case's mesh solved here too, by this code: in a page run the orbit stage's own job (a
-    # cache hit); from a written page (refine_page) its orbits may come from an older solver
+    # the case's mesh is the orbit stage's solve (continued from a neighbour where it had to be); a
+    # finer mesh has other coordinates, so its solve starts from the ROM orbit
     made = [(p, k, orbit_job(runs, p, orbit[(p["w0"], p["omega"], p["start"])],
-                             {"elements_per_beam": [k * n for n in counts]} if k > 1 else None))
-            for k in (1, *MESH_FACTORS) for p in pts if (p["w0"], p["omega"], p["start"]) in orbit]
+                             {"elements_per_beam": [k * n for n in counts]}))
+            for k in MESH_FACTORS for p in pts if (p["w0"], p["omega"], p["start"]) in orbit]
     got = (executor or Executor(progress=progress)).run(runs.cache, [j for *_, j in made], desc="FE orbits on finer meshes")
     for (p, k, _), o in zip(made, got):
         ok = not isinstance(o, Failed) and o.stable
         p[f"amplitude_m{k}"] = float(o.amplitude) if ok else float("nan")
     c = 2 ** MESH_ORDER - 1
     for p in pts:
+        p["amplitude_m1"] = p["amplitude_orbit"]
         a = [p.get(f"amplitude_m{k}", float("nan")) for k in (1, *MESH_FACTORS)]
         d1, d2 = a[0] - a[1], a[1] - a[2]
         p["observed_order"] = float(np.log2(abs(d1 / d2))) if np.all(np.isfinite(a)) and d2 else float("nan")
