@@ -62,6 +62,20 @@ def test_rom_side_linear_limit_and_the_peak(tbeam_case):
     assert top["order 3_stable"] and top["order 5_stable"]
 
 
+def test_rom_errors_rows_come_in_the_order_of_the_points_across_interleaved_curves(tbeam_case):
+    """Points of two curves interleaved: each row is its point's (curve and Omega), with the
+    amplitude the same point gives alone -- the curves are traced group by group, the rows paired
+    back with the points (fe_frc.mode_study zips them)."""
+    a = osd.FeOrbit("FRC w0=0.0008", 31.8, 0.0008, 0.02, 0.0)
+    b = osd.FeOrbit("FRC w0=1e-06", 31.8, 1e-6, 2e-5, 0.0)
+    c = osd.FeOrbit("FRC w0=0.0008", 31.85, 0.0008, 0.025, 0.0)
+    rows = osd.rom_errors(tbeam_case, [a, b, c], modes=4, progress=False)
+    assert [(r["curve"], r["omega"]) for r in rows] == [(p.curve, p.omega) for p in (a, b, c)]
+    alone = osd.rom_errors(tbeam_case, [b], modes=4, progress=False)[0]
+    assert rows[1]["exact_amplitude"] == pytest.approx(alone["exact_amplitude"], rel=1e-9)
+    assert rows[1]["exact_amplitude"] < 1e-3 < rows[0]["exact_amplitude"]
+
+
 def test_frequency_error_uses_the_fe_curves_local_slope():
     """On a straight FE curve A = 10 (Omega - 32) (m per rad/s) a ROM 1 mm high at Omega = 32.01 passes
     the FE amplitude 1e-4 rad/s earlier: -(1e-3) / 10 / 32.01."""

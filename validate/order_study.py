@@ -111,8 +111,8 @@ def _nearest(sols, amplitude: float):
 
 
 def rom_errors(case, points: list[FeOrbit], modes: int = 8, progress: bool = True) -> list[dict]:
-    """Each ROM's orbit beside each FE point (see the module docstring): one row per point with
-    the three amplitudes, errors and the exact orbit's largest slope."""
+    """Each ROM's orbit beside each FE point (see the module docstring): one row per point, in the
+    order of ``points``, with the three amplitudes, errors and the exact orbit's largest slope."""
     from tqdm.auto import tqdm
 
     from gmm import hb
@@ -125,21 +125,21 @@ def rom_errors(case, points: list[FeOrbit], modes: int = 8, progress: bool = Tru
     m = modes_from_case(case, modes)
     poly = {"order 3": lagrange_rom(m, case, order=3), "order 5": lagrange_rom(m, case, order=5)}
     exact = kinematic_rom(m, case)
-    rows = []
-    groups: dict[tuple[str, str, float], list[FeOrbit]] = {}
-    for p in points:
+    rows: dict[int, dict] = {}
+    groups: dict[tuple[str, str, float], list[tuple[int, FeOrbit]]] = {}
+    for k, p in enumerate(points):
         # a frequency response is traced in Omega at its w0, a force response in w0 at its Omega
         key = ("omega", p.curve, p.w0) if p.curve.startswith("FRC") else ("w0", p.curve, p.omega)
-        groups.setdefault(key, []).append(p)
+        groups.setdefault(key, []).append((k, p))
     bar = tqdm(total=len(points), desc="ROM orders at the FE points", unit="point", disable=not progress,
                leave=False)
     for (parameter, _, fixed), pts in groups.items():
-        values = sorted({p.omega if parameter == "omega" else p.w0 for p in pts})
+        values = sorted({p.omega if parameter == "omega" else p.w0 for _, p in pts})
         span = values[-1] - values[0] if len(values) > 1 else 0.1 * values[0]
         lo = values[0] - 0.05 * span if parameter == "omega" else 0.5 * values[0]
         hi = values[-1] + 0.05 * span
         curves = {o: hc.trace(r, parameter, fixed, lo, hi, grid=np.asarray(values), settings=hbs) for o, r in poly.items()}
-        for p in pts:
+        for k, p in pts:
             v = p.omega if parameter == "omega" else p.w0
             row = {"curve": p.curve, "omega": p.omega, "w0": p.w0, "fe_amplitude": p.amplitude,
                    "fe_remaining": p.remaining}
@@ -156,10 +156,11 @@ def rom_errors(case, points: list[FeOrbit], modes: int = 8, progress: bool = Tru
             row["slope"] = hb.max_slope(exact, x.c) if ok else float("nan")
             for o in ORDERS:
                 row[f"{o}_err"] = row[f"{o}_amplitude"] / p.amplitude - 1
-            rows.append(row)
+            rows[k] = row
             bar.update()
     bar.close()
-    return rows
+    # the groups' order is not the points' (interleaved curves): callers pair rows with points
+    return [rows[k] for k in range(len(points))]
 
 
 def fit_exponent(slopes, errs, window=FIT_SLOPES) -> float | None:
