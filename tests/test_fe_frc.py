@@ -787,3 +787,28 @@ def test_refine_page_without_a_page_or_with_mesh_points_zero_is_one_line(capsys,
     test_bad_input_is_one_line(["--refine-page", "--mesh-points", "2"], "no fe-frc page with a ROM-order study there",
                                capsys, tmp_path)
     test_bad_input_is_one_line(["--refine-page"], "--refine-page: expected --mesh-points N", capsys, tmp_path)
+
+
+def test_the_mode_study_traces_each_point_to_its_own_fe_orbit(monkeypatch, tbeam_case, tmp_path):
+    """mode_study asks the order study's rom_errors for each point with that point's FE orbit as
+    the target -- two orbits at one Omega of a hysteresis zone keep their own -- and files each
+    returned row under its point, at every mode count. rom_errors is a stand-in."""
+    import validate.order_study as osd
+    from validate.cache import Cache
+    from validate.fe_frc import mode_study
+    from validate.runs import Runs
+
+    asked = []
+
+    def errors(case, orbits, n, progress):
+        asked.append((n, [(o.omega, o.amplitude) for o in orbits]))
+        return [{"exact_amplitude": o.amplitude * (1 + 1e-3 * n)} for o in orbits]
+
+    monkeypatch.setattr(osd, "rom_errors", errors)
+    pts = [{"curve": "FRC w0=0.0012", "omega": 32.11, "w0": 0.0012, "fe_amplitude": 0.14, "amplitude_orbit": 0.141},
+           {"curve": "FRC w0=0.0012", "omega": 32.11, "w0": 0.0012, "fe_amplitude": 0.03, "amplitude_orbit": 0.031},
+           {"curve": "force Omega=32.05", "omega": 32.05, "w0": 0.0008, "fe_amplitude": 0.12}]
+    got = mode_study(tbeam_case, pts, runs=Runs(tbeam_case, Cache(tmp_path)), modes=(8, 12), progress=False)
+    assert asked == [(8, [(32.11, 0.141), (32.11, 0.031)]), (12, [(32.11, 0.141), (32.11, 0.031)])]
+    assert [q["fe_amplitude"] for q in got["points"]] == [0.14, 0.03]          # the force point is not traced
+    assert got["points"][1]["exact_n12"] == pytest.approx(0.031 * 1.012)

@@ -1145,15 +1145,15 @@ def mode_study(case: Case, points: list[dict], *, runs=None, modes=MODE_LEVELS, 
 
     runs = runs if runs is not None else Runs(case)
     frc = [p for p in points if p["curve"].startswith("FRC")]
-    # the ROM orbit nearest the best FE amplitude of the point (its orbit by shooting where solved)
-    target = {(p["curve"], p["omega"]): float(p.get("amplitude_orbit", p["fe_amplitude"])) for p in frc}
-    params = {"modes": list(modes), "points": [[p["curve"], p["omega"], p["w0"], p["fe_amplitude"],
-                                                target[(p["curve"], p["omega"])]] for p in frc]}
+    # the ROM orbit nearest the best FE amplitude of the point (its orbit by shooting where solved);
+    # per point, not per Omega: in a hysteresis zone two FE orbits share one
+    target = [float(p.get("amplitude_orbit", p["fe_amplitude"])) for p in frc]
+    params = {"modes": list(modes), "points": [[p["curve"], p["omega"], p["w0"], p["fe_amplitude"], a]
+                                               for p, a in zip(frc, target)]}
 
     def compute():
         out = [{k: p[k] for k in ("curve", "omega", "w0", "fe_amplitude")} for p in frc]
-        orbits = [osd.FeOrbit(p["curve"], p["omega"], p["w0"], target[(p["curve"], p["omega"])], float("nan"))
-                  for p in frc]
+        orbits = [osd.FeOrbit(p["curve"], p["omega"], p["w0"], a, float("nan")) for p, a in zip(frc, target)]
         for n in modes:
             for p, r in zip(out, osd.rom_errors(case, orbits, n, progress)):
                 p[f"exact_n{n}"] = float(r["exact_amplitude"])
