@@ -362,6 +362,11 @@ def figure(curve: FrcCurve, path=None):
     return _save(fig, path)
 
 
+#: the FE runs' columns and their names (with units) in the page's tables/fe_frc_runs_w0_*.csv
+RUN_COLUMNS = {"omega": "omega_rad_per_s", "w0": "w0_m", "start_amplitude": "start_amplitude_m",
+               "start_mean": "start_mean_m", "fe_amplitude": "fe_amplitude_m", "fe_mean": "fe_mean_m",
+               "fe_limit": "fe_limit_m", "remaining": "remaining_frac", "sim_time": "sim_time_s",
+               "wall_time": "wall_time_s", "cpu_time": "cpu_time_s"}
 #: the ROM-order study's stages as write_page files them in summary.json and tables/
 PAGE_STAGES = (("step", "fe_step_refinement"), ("judge", "fe_judge"), ("mesh", "fe_mesh"), ("orbits", "fe_orbits"))
 
@@ -395,12 +400,7 @@ def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, o
                 shutil.copy2(Path(keep_figures) / "figures" / name, tmp / "figures" / name)
             else:
                 figure(c, tmp / "figures" / name)
-            runs = c.runs.rename(columns={"omega": "omega_rad_per_s", "w0": "w0_m",
-                                          "start_amplitude": "start_amplitude_m", "start_mean": "start_mean_m",
-                                          "fe_amplitude": "fe_amplitude_m", "fe_mean": "fe_mean_m",
-                                          "fe_limit": "fe_limit_m", "remaining": "remaining_frac",
-                                          "sim_time": "sim_time_s", "wall_time": "wall_time_s",
-                                          "cpu_time": "cpu_time_s"})
+            runs = c.runs.rename(columns=RUN_COLUMNS)
             runs.to_csv(tmp / "tables" / f"fe_frc_runs_w0_{c.w0:g}.csv", index=False, float_format="%.8g")
         summ = {"case": case.name, "case_hash": case.hash(), "settings": settings.to_dict(),
                 "curves": summary(curves)}
@@ -422,7 +422,8 @@ def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, o
                                  autoescape=jinja2.select_autoescape(["html", "j2"]))
         env.filters["fmt"] = _fmt
         env.globals["two_level"] = _two_level
-        env.globals["row_for"] = lambda rows, p: PointMap((r, r) for r in rows).get(p, {})
+        by_row = PointMap((r, r) for r in (orders or {}).get("rows", []))
+        env.globals["row_for"] = lambda p: by_row.get(p, {})
         html = env.get_template("fe_frc.html.j2").render(case=case, settings=settings, curves=curves,
                                                          case_file=f"cases/{Path(case.path).name}",
                                                          models=list(curves[0].rom) if curves else [],
@@ -1020,7 +1021,8 @@ def shooting_judge(case: Case, judge: dict, settings: FrcSettings, *, runs=None,
     for p, o in zip(pts, outcome):
         if o is None or isinstance(o, Failed):
             p.update(amplitude_orbit=float("nan"), stable=False, slowest=float("nan"), slow_modes=0, iterations=0,
-                     continued_from="", ended_orbit=f"failed: {o.error if o else 'no start orbit'}", shift_orbit=float("nan"))
+                     continued_from="", ended_orbit=f"failed: {o.error if o else 'no start orbit'}",
+                     shift_orbit=float("nan"))
             continue
         settled = p.get("ended_judge") == "converged"
         nb = o.info.get("continued_from")
@@ -1082,8 +1084,8 @@ def mesh_study(case: Case, rows: list[dict], orbits: dict, settings: FrcSettings
     dict
         ``factors``, ``order_assumed``, ``points``: per point curve, omega, w0, fe_amplitude,
         sensitivity, amplitude_orbit (the case's mesh), ``amplitude_m<k>`` per factor k (1: the
-        case's mesh again; nan where the solve failed), observed_order, amplitude_mesh (the extrapolation; nan unless every level
-        solved on a stable orbit) and mesh_uncertainty.
+        case's mesh again; nan where the solve failed), observed_order, amplitude_mesh (the
+        extrapolation; nan unless every level solved on a stable orbit) and mesh_uncertainty.
     """
     from .executor import Executor, Failed
     from .runs import Runs
@@ -1180,8 +1182,9 @@ def mode_verdict(mesh: dict) -> list[dict]:
     rm = mesh.get("rom_modes") or {}
     out = []
     for n in rm.get("modes", []):
-        e = [(q["exact_n" + str(n)] / fe.get(q) - 1, q) for q in rm.get("points", [])
-             if fe.get(q) is not None and np.isfinite(q.get(f"exact_n{n}", np.nan))]
+        pairs = [(q, fe.get(q)) for q in rm.get("points", [])]
+        e = [(q[f"exact_n{n}"] / a - 1, q) for q, a in pairs
+             if a is not None and np.isfinite(q.get(f"exact_n{n}", np.nan))]
         w = max(e, key=lambda t: abs(t[0]), default=None)
         out.append({"modes": int(n), "points": len(e), "max_abs_err": float(abs(w[0])) if w else None,
                     "within_target": sum(abs(x) <= TARGET for x, _ in e),
@@ -1287,11 +1290,8 @@ def load_page(case: Case, page) -> tuple[FrcSettings, list[FrcCurve], dict]:
     curves = []
     for w0 in settings.w0s:
         c = s["curves"][f"{w0:g}"]
-        runs = pd.read_csv(page / "tables" / f"fe_frc_runs_w0_{w0:g}.csv").rename(columns={
-            "omega_rad_per_s": "omega", "w0_m": "w0", "start_amplitude_m": "start_amplitude", "start_mean_m": "start_mean",
-            "fe_amplitude_m": "fe_amplitude", "fe_mean_m": "fe_mean", "fe_limit_m": "fe_limit",
-            "remaining_frac": "remaining", "sim_time_s": "sim_time", "wall_time_s": "wall_time",
-            "cpu_time_s": "cpu_time"})
+        runs = pd.read_csv(page / "tables" / f"fe_frc_runs_w0_{w0:g}.csv").rename(
+            columns={v: k for k, v in RUN_COLUMNS.items()})
         curves.append(FrcCurve(w0=float(w0), runs=runs, roms=None, verdict={"bistable": c["bistable"]},
                                orbits=c["orbits"], fe=c["fe"], rom=c["rom"]))
     ro = dict(s["rom_orders"])
