@@ -160,6 +160,37 @@ def test_serial_failure_is_an_outcome_and_interrupt_keeps_cache(case, tmp_path):
     assert not list(tmp_path.rglob("*.tmp"))
 
 
+@dataclass(frozen=True)
+class NoOrbit:
+    """A task whose failure is its outcome (validate.executor.Deterministic), counting its calls
+    in a file."""
+
+    calls: str
+
+    def __call__(self):
+        from pathlib import Path
+
+        from validate.executor import Deterministic
+
+        p = Path(self.calls)
+        p.write_text(str(int(p.read_text() or 0) + 1) if p.exists() else "1")
+        raise Deterministic("ShootingError: slow residual 3e-04 (tol 1e-08)")
+
+
+def test_a_deterministic_failure_is_cached_as_a_failure(case, tmp_path):
+    """A task raising Deterministic (the shooting's Newton failing from its start) is a Failed
+    outcome whose one-line error is cached: the next run reads it back as the same Failed without
+    calling the task; any other failure is not cached (test above)."""
+    cache = Cache(tmp_path / "cache")
+    calls = tmp_path / "calls"
+    job = _job(case, cache, NoOrbit(str(calls)), "no-orbit")
+    for _ in range(2):
+        out = Executor(progress=False).run(cache, [job, _job(case, cache, Square(2.0))])
+        assert isinstance(out[0], Failed) and out[0].error == "ShootingError: slow residual 3e-04 (tol 1e-08)"
+        assert out[1] == Value(4.0)
+    assert calls.read_text() == "1" and cache.stats.hits == 2 and cache.stats.computed == 1
+
+
 def test_interrupt_cancels_outstanding_on_cluster(case, cluster, tmp_path, monkeypatch):
     """Ctrl-C (here: raised in the main thread once the first result is stored) cancels every
     outstanding future on the cluster; the cache holds exactly the completed run. The

@@ -644,10 +644,12 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
     """mesh_study solves the orbits of the N stable judged points of largest |d ln A/d ln Omega| again
     on 2x and 4x the case's elements (from the same start, at the same step) and extrapolates the two
     finest at order 2: a stand-in amplitude A(k) = A_inf (1 + c / k^2) gives back A_inf and the
-    observed order 2; against_mesh puts it in place. The solver is a stand-in."""
+    observed order 2; against_mesh puts it in place. A finer mesh's solve that fails from the ROM
+    start is continued from a neighbour's orbit on the same mesh. The solver is a stand-in."""
     from types import SimpleNamespace
 
     import validate.fe_frc as ff
+    from validate.executor import Failed
     from validate.fe_frc import FrcSettings, against_mesh, case_elements, mesh_study
     from validate.runs import Runs
 
@@ -669,23 +671,31 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
         (q["w0"], q["omega"], q["start"]): SimpleNamespace() for q in p})
     asked = []
 
-    def job(runs, p, start, extra=None):
+    def job(runs, p, start, extra=None, from_orbit=None):
         k = extra["elements_per_beam"][0] // counts[0]
         assert extra["elements_per_beam"] == [k * n for n in counts]
-        asked.append((p["omega"], k))
-        return SimpleNamespace(omega=p["omega"], k=k)
+        # a continuation starts from an orbit of the same mesh (its coordinates)
+        assert from_orbit is None or from_orbit.k == k
+        asked.append((p["omega"], k, from_orbit and from_orbit.omega))
+        return SimpleNamespace(omega=p["omega"], k=k, source=from_orbit and from_orbit.omega)
 
     monkeypatch.setattr(ff, "orbit_job", job)
 
     class Stand:
+        # 32.06 on 2x the elements fails from its ROM start and solves from 32.10's 2x orbit
         def run(self, cache, jobs, desc):
-            return [SimpleNamespace(amplitude=amp(j.omega, j.k), stable=True) for j in jobs]
+            return [Failed("FE orbit", "ShootingError: slow residual", RuntimeError("no"))
+                    if (j.omega, j.k, j.source) == (32.06, 2, None) else
+                    SimpleNamespace(omega=j.omega, w0=0.0008, k=j.k, amplitude=amp(j.omega, j.k), stable=True,
+                                    info={"continued_from": j.source and {"omega": j.source, "w0": 0.0008}})
+                    for j in jobs]
 
     got = mesh_study(tbeam_case, rows, {"points": pts}, FrcSettings(mesh_points=2), runs=Runs(tbeam_case),
                      executor=Stand())
     # the two most sensitive: 32.06 (|d ln A/d ln Omega| = 3.4 * 32.06 / 0.1146) and 32.10
-    assert sorted(set(asked)) == [(32.06, 2), (32.06, 4), (32.1, 2), (32.1, 4)]
+    assert asked == [(32.06, 2, None), (32.1, 2, None), (32.06, 4, None), (32.1, 4, None), (32.06, 2, 32.1)]
     p = {q["omega"]: q for q in got["points"]}
+    assert p[32.06]["continued_m2"] == "Omega=32.1, w0=0.0008" and p[32.06]["continued_m4"] == ""
     assert p[32.06]["amplitude_mesh"] == pytest.approx(a_inf[32.06], rel=1e-12)
     assert p[32.06]["observed_order"] == pytest.approx(2.0, abs=1e-9)
     assert p[32.06]["mesh_uncertainty"] == pytest.approx(0.0, abs=1e-12)
@@ -741,7 +751,7 @@ def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_ca
     _, _, before = load_page(tbeam_case, page)
     monkeypatch.setattr(ff, "_start_orbits", lambda case, runs, p, settings: {
         (q["w0"], q["omega"], q["start"]): SimpleNamespace() for q in p})
-    monkeypatch.setattr(ff, "orbit_job", lambda runs, p, start, extra=None: SimpleNamespace(
+    monkeypatch.setattr(ff, "orbit_job", lambda runs, p, start, extra=None, from_orbit=None: SimpleNamespace(
         p=p, k=extra["elements_per_beam"][0] // ff.case_elements(tbeam_case, "corotational")[0]))
     monkeypatch.setattr(ff, "mode_study", lambda case, points, runs=None, progress=True: {"modes": [8], "points": []})
     shot = []
@@ -755,8 +765,8 @@ def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_ca
 
     class Stand:
         def run(self, cache, jobs, desc):
-            return [SimpleNamespace(amplitude=j.p["amplitude_orbit"] * (1 - 0.005 + 0.005 / j.k ** 2), stable=True)
-                    for j in jobs]
+            return [SimpleNamespace(amplitude=j.p["amplitude_orbit"] * (1 - 0.005 + 0.005 / j.k ** 2), stable=True,
+                                    info={}) for j in jobs]
 
     settings, curves, orders = refine_page(tbeam_case, page, 3, executor=Stand())
     assert settings.mesh_points == 3
@@ -780,6 +790,59 @@ def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_ca
     html = (out / "index.html").read_text()
     assert "The FE's mesh at the most sensitive orbits" in html and "The FE's periodic orbits by shooting" in html
     assert len(pd.read_csv(out / "tables" / "fe_mesh.csv")) == 3
+
+
+def test_refine_page_with_other_modes_solves_the_rom_side_again_at_the_pages_fe_points(monkeypatch, tbeam_case,
+                                                                                        tmp_path):
+    """refine_page(order_modes=12) on the committed page: the order study is asked at the FE orbits
+    of the page's rows with 12 modes, and its new rows are judged against the page's step study and
+    judge as they stand (the step-converged and judged FE amplitudes unchanged, the errors those
+    of the new amplitudes); the page says 12 modes. The ROM solver and the FE stages after the
+    judge are stand-ins."""
+    import shutil
+
+    import validate.fe_frc as ff
+    import validate.order_study as osd
+    from tests.conftest import ROOT
+    from validate.fe_frc import load_page, refine_page
+
+    page = tmp_path / "tbeam_chen2022_fe_frc"
+    shutil.copytree(ROOT / "reports" / "tbeam_chen2022_fe_frc", page)
+    _, _, before = load_page(tbeam_case, page)
+    asked = []
+
+    def study(runs, points, modes=8, progress=True):
+        asked.append((modes, [(p.curve, p.omega, p.w0, p.amplitude) for p in points]))
+        rows = [{"curve": p.curve, "omega": p.omega, "w0": p.w0, "fe_amplitude": p.amplitude,
+                 "fe_remaining": p.remaining, "slope": r["slope"],
+                 **{f"{o}_amplitude": p.amplitude * 1.002 for o in osd.ORDERS}}
+                for p, r in zip(points, before["rows"])]
+        for r in rows:
+            for o in osd.ORDERS:
+                r[f"{o}_err"] = r[f"{o}_amplitude"] / r["fe_amplitude"] - 1
+        osd.frequency_errors(rows)
+        return {"rows": rows, "summary": osd.summarize(rows)}
+
+    monkeypatch.setattr(osd, "order_study", study)
+    monkeypatch.setattr(ff, "shooting_judge", lambda case, judge, settings, **kw: before["orbits"])
+    monkeypatch.setattr(ff, "mesh_stage", lambda case, study, settings, **kw: None)
+    settings, _, orders = refine_page(tbeam_case, page, 1, order_modes=12)
+    assert settings.order_modes == 12
+    assert asked == [(12, [(r["curve"], r["omega"], r["w0"], r["fe_amplitude"]) for r in before["rows"]])]
+    step = [(r, b) for r, b in zip(orders["rows"], before["rows"]) if b["step_refined"]]
+    judged = [(r, b) for r, b in zip(orders["rows"], before["rows"]) if b["judged"]]
+    assert step and judged
+    for r, b in step:
+        assert r["fe_amplitude_converged"] == pytest.approx(b["fe_amplitude_converged"], rel=1e-7)
+        assert r["exact_err_converged"] == pytest.approx(r["exact_amplitude"] / r["fe_amplitude_converged"] - 1)
+    for r, b in judged:
+        assert r["fe_amplitude_judged"] == pytest.approx(b["fe_amplitude_judged"], rel=1e-7)
+        assert r["order 5_err_judged"] == pytest.approx(r["order 5_amplitude"] / r["fe_amplitude_judged"] - 1)
+    assert orders["summary"]["models"]["exact"]["within_target_judged"] >= 0
+    # the page's own mode count asks for no ROM solve
+    asked.clear()
+    refine_page(tbeam_case, page, 1)
+    assert asked == []
 
 
 def test_refine_page_without_a_page_or_with_mesh_points_zero_is_one_line(capsys, tmp_path):

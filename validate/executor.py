@@ -19,7 +19,7 @@ of independent jobs and
 Serial and distributed runs share steps 1 and 3 and the function of step 2 (one BLAS / OpenMP
 thread in both), so they give the same numbers (``tests/test_executor.py``). A task that
 raises, or whose worker process dies, becomes a :class:`Failed` outcome with its error while
-the other jobs complete; Ctrl-C cancels the outstanding futures and leaves in the cache exactly
+the other jobs complete (one that raises :class:`Deterministic` is cached as that failure); Ctrl-C cancels the outstanding futures and leaves in the cache exactly
 the runs that had completed (an entry is written whole or not at all,
 :meth:`validate.cache.Cache.write`).
 """
@@ -77,6 +77,26 @@ class CodeMismatch(ExecutorFailure):
     """A worker runs other model code than the client (its results would be filed under the wrong key)."""
 
 
+class Deterministic(RuntimeError):
+    """A task's failure that is its outcome: the same code on the same input fails alike (a
+    shooting Newton that does not converge from its start), so :meth:`Executor.run` files it in
+    the cache as a :class:`Failed` and does not run it again. Its message is the one-line error
+    (:func:`describe` of the original exception)."""
+
+
+#: the payload key of a cached :class:`Deterministic` failure
+FAILED_ENTRY = "failed"
+
+
+def _decoder(job: "Job") -> Callable[[dict], Any]:
+    """The job's decoder, with a cached deterministic failure read back as a :class:`Failed`."""
+    def decode(payload: dict):
+        if set(payload) == {FAILED_ENTRY}:
+            return Failed(job.label, payload[FAILED_ENTRY], Deterministic(payload[FAILED_ENTRY]))
+        return job.decode(payload)
+    return decode
+
+
 @dataclass(frozen=True)
 class Failed:
     """The outcome of a job that did not produce a result: ``error`` is one line, ``exception``
@@ -100,6 +120,8 @@ def unwrap(outcome):
 def describe(exc: BaseException) -> str:
     """``Type: message`` on one line."""
     text = " ".join(part.strip() for part in str(exc).splitlines() if part.strip())
+    if isinstance(exc, Deterministic):
+        return text
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
@@ -259,7 +281,7 @@ class Executor:
             if d in todo:
                 todo[d].append(i)
                 continue
-            hit = cache.get(job.key, job.decode)
+            hit = cache.get(job.key, _decoder(job))
             if hit is not None:
                 cache.stats.hits += 1
                 out[i] = hit
@@ -276,6 +298,8 @@ class Executor:
                 job = first[k]
                 if isinstance(outcome, Failed):
                     value = outcome
+                    if isinstance(outcome.exception, Deterministic) and cache.enabled:
+                        cache.write(job.key, {FAILED_ENTRY: outcome.error})
                 else:
                     result, body = outcome
                     value = cache.put(job.key, encode(result), job.decode, body=body)

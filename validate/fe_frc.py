@@ -920,10 +920,15 @@ class FeShooting:
     start_orbit: object = None          # a neighbour's FePeriodicOrbit: a continuation step
 
     def __call__(self):
-        from .fe_periodic import fe_periodic_orbit
+        from .executor import Deterministic, describe
+        from .fe_periodic import ShootingError, fe_periodic_orbit
 
-        return fe_periodic_orbit(self.case, self.omega, self.w0, self.init, overrides=self.overrides,
-                                 start_orbit=self.start_orbit)
+        try:
+            return fe_periodic_orbit(self.case, self.omega, self.w0, self.init, overrides=self.overrides,
+                                     start_orbit=self.start_orbit)
+        except ShootingError as exc:
+            # Newton's failure from this start is this start's outcome: cached, not solved again
+            raise Deterministic(describe(exc)) from exc
 
 
 def orbit_job(runs, p: dict, start, extra: dict | None = None, from_orbit=None):
@@ -959,6 +964,37 @@ def continuation_neighbour(p: dict, solved: list[tuple[dict, object]]):
     cand = [(abs(np.log(q["omega"] / p["omega"])) + abs(np.log(q["w0"] / p["w0"])), k)
             for k, (q, o) in enumerate(solved) if q["curve"] == p["curve"] and q["factor"] == p["factor"]]
     return solved[min(cand)[1]][1] if cand else None
+
+
+def continue_failed(runs, executor, pts: list[dict], outcome: list, job, desc: str, level=None) -> list:
+    """``outcome`` (per point of ``pts``: an FePeriodicOrbit, a Failed or None) with every failed
+    point solved again from the orbit of its nearest solved neighbour (:func:`continuation_neighbour`,
+    among the points of the same ``level(k)``: a mesh, whose orbits share coordinates), pass after
+    pass until no failed point has a neighbour it was not yet continued from (a point solved in one
+    pass can be the neighbour of the next). ``job(k, orbit)`` is point k's shooting job from that
+    orbit. Next to a fold Newton from the ROM start can fail where it succeeds from a solved
+    neighbour."""
+    from .executor import Failed
+
+    level = level or (lambda k: None)
+    outcome, tried = list(outcome), {}
+    while True:
+        again = []
+        for k, (p, o) in enumerate(zip(pts, outcome)):
+            if not isinstance(o, Failed):
+                continue
+            solved = [(q, r) for j, (q, r) in enumerate(zip(pts, outcome))
+                      if level(j) == level(k) and r is not None and not isinstance(r, Failed) and r.stable]
+            nb = continuation_neighbour(p, solved)
+            if nb is not None and tried.get(k) is not nb:
+                tried[k] = nb
+                again.append((k, job(k, nb)))
+        if not again:
+            return outcome
+        for (k, _), o in zip(again, executor.run(runs.cache, [j for _, j in again], desc=desc)):
+            outcome[k] = o if not isinstance(o, Failed) else Failed(
+                o.label, f"{outcome[k].error.split('; continued')[0]}; continued from a neighbour: {o.error}",
+                o.exception)
 
 
 def shooting_judge(case: Case, judge: dict, settings: FrcSettings, *, runs=None,
@@ -999,25 +1035,10 @@ def shooting_judge(case: Case, judge: dict, settings: FrcSettings, *, runs=None,
     executor = executor or Executor(progress=progress)
     got = iter(executor.run(runs.cache, [j for j in made if j is not None], desc="FE orbits by shooting"))
     outcome = [next(got) if j is not None else None for j in made]
-    # next to a fold Newton from the ROM start can fail where it succeeds from a solved neighbour;
-    # passes until no failed point has a neighbour it was not yet continued from (a point solved in
-    # one pass can be the neighbour of the next)
-    tried = {}
-    while True:
-        solved = [(p, o) for p, o in zip(pts, outcome) if o is not None and not isinstance(o, Failed) and o.stable]
-        again = []
-        for k, (p, o) in enumerate(zip(pts, outcome)):
-            nb = continuation_neighbour(p, solved) if isinstance(o, Failed) else None
-            if nb is not None and tried.get(k) is not nb:
-                tried[k] = nb
-                again.append((k, orbit_job(runs, p, orbit.get((p["w0"], p["omega"], p["start"])), from_orbit=nb)))
-        if not again:
-            break
-        for (k, _), o in zip(again, executor.run(runs.cache, [j for _, j in again],
-                                                  desc="FE orbits by shooting, continued from a neighbour")):
-            outcome[k] = o if not isinstance(o, Failed) else Failed(
-                o.label, f"{outcome[k].error.split('; continued')[0]}; continued from a neighbour: {o.error}",
-                o.exception)
+    outcome = continue_failed(runs, executor, pts, outcome,
+                              lambda k, nb: orbit_job(runs, pts[k], orbit.get((pts[k]["w0"], pts[k]["omega"],
+                                                                               pts[k]["start"])), from_orbit=nb),
+                              desc="FE orbits by shooting, continued from a neighbour")
     for p, o in zip(pts, outcome):
         if o is None or isinstance(o, Failed):
             p.update(amplitude_orbit=float("nan"), stable=False, slowest=float("nan"), slow_modes=0, iterations=0,
@@ -1084,7 +1105,8 @@ def mesh_study(case: Case, rows: list[dict], orbits: dict, settings: FrcSettings
     dict
         ``factors``, ``order_assumed``, ``points``: per point curve, omega, w0, fe_amplitude,
         sensitivity, amplitude_orbit (the case's mesh), ``amplitude_m<k>`` per factor k (1: the
-        case's mesh again; nan where the solve failed), observed_order, amplitude_mesh (the
+        case's mesh again; nan where the solve failed), ``continued_m<k>`` (the neighbour a finer
+        mesh's solve continued from, "" for none), observed_order, amplitude_mesh (the
         extrapolation; nan unless every level solved on a stable orbit) and mesh_uncertainty.
     """
     from .executor import Executor, Failed
@@ -1104,14 +1126,24 @@ def mesh_study(case: Case, rows: list[dict], orbits: dict, settings: FrcSettings
     counts = case_elements(case, settings.element)
     orbit = _start_orbits(case, runs, pts, settings)
     # the case's mesh is the orbit stage's solve (continued from a neighbour where it had to be); a
-    # finer mesh has other coordinates, so its solve starts from the ROM orbit
-    made = [(p, k, orbit_job(runs, p, orbit[(p["w0"], p["omega"], p["start"])],
-                             {"elements_per_beam": [k * n for n in counts]}))
-            for k in MESH_FACTORS for p in pts if (p["w0"], p["omega"], p["start"]) in orbit]
-    got = (executor or Executor(progress=progress)).run(runs.cache, [j for *_, j in made], desc="FE orbits on finer meshes")
-    for (p, k, _), o in zip(made, got):
+    # finer mesh has other coordinates, so its solve starts from the ROM orbit, and where that
+    # fails from the same mesh's orbit of a neighbour
+    made = [(p, k) for k in MESH_FACTORS for p in pts if (p["w0"], p["omega"], p["start"]) in orbit]
+
+    def job(i, nb=None):
+        p, k = made[i]
+        return orbit_job(runs, p, orbit[(p["w0"], p["omega"], p["start"])],
+                         {"elements_per_beam": [k * n for n in counts]}, from_orbit=nb)
+
+    executor = executor or Executor(progress=progress)
+    got = executor.run(runs.cache, [job(i) for i in range(len(made))], desc="FE orbits on finer meshes")
+    got = continue_failed(runs, executor, [p for p, _ in made], got, job,
+                          desc="FE orbits on finer meshes, continued from a neighbour", level=lambda i: made[i][1])
+    for (p, k), o in zip(made, got):
         ok = not isinstance(o, Failed) and o.stable
         p[f"amplitude_m{k}"] = float(o.amplitude) if ok else float("nan")
+        nb = o.info.get("continued_from") if ok else None
+        p[f"continued_m{k}"] = f"Omega={nb['omega']:g}, w0={nb['w0']:g}" if nb else ""
     c = 2 ** MESH_ORDER - 1
     for p in pts:
         p["amplitude_m1"] = p["amplitude_orbit"]
@@ -1302,23 +1334,47 @@ def load_page(case: Case, page) -> tuple[FrcSettings, list[FrcCurve], dict]:
     return settings, curves, orders
 
 
-def refine_page(case: Case, page, mesh_points: int, *, runs=None, executor=None,
+def refine_page(case: Case, page, mesh_points: int, *, order_modes: int | None = None, runs=None, executor=None,
                 progress: bool = True) -> tuple[FrcSettings, list[FrcCurve], dict]:
     """The last two stages of the ROM-order study of a written page (:func:`load_page`) by the
     current solver, without the page run before them: the FE orbits by shooting at the page's
     judged points (:func:`shooting_judge`, :func:`against_orbits`) and the mesh study at the
     ``mesh_points`` most sensitive of them (:func:`mesh_study`, :func:`mode_study`,
-    :func:`against_mesh`); the FE curves, the ROM rows, the step study and the judge as the page
-    has them. Returns what :func:`write_page` takes to write the page again."""
-    settings, curves, orders = load_page(case, page)
-    settings = FrcSettings(**{**settings.to_dict(), "mesh_points": int(mesh_points)})
-    if orders.get("judge") is None:
-        from .errors import UserError
+    :func:`against_mesh`); the FE curves, the step study and the judge as the page has them. With
+    ``order_modes`` other than the page's, the ROM side too: the order study's ROMs with that many
+    modes at the page's FE points (:func:`validate.order_study.order_study` on the FE orbits of its
+    rows), judged again against the page's step study and judge. Returns what :func:`write_page`
+    takes to write the page again."""
+    from .errors import UserError
 
+    settings, curves, orders = load_page(case, page)
+    if orders.get("judge") is None:
         raise UserError(f"{page}: the page has no settling judge (summary.json rom_orders.judge); "
                         f"expected a page of gmmval fe-frc with its judge stage")
+    order_modes = settings.order_modes if order_modes is None else int(order_modes)
+    if order_modes != settings.order_modes:
+        orders = rom_side(case, orders, order_modes, runs=runs, progress=progress)
+    settings = FrcSettings(**{**settings.to_dict(), "mesh_points": int(mesh_points), "order_modes": order_modes})
     orders["orbits"] = shooting_judge(case, orders["judge"], settings, runs=runs, executor=executor,
                                       progress=progress)
     orders["rows"], orders["summary"] = against_orbits(orders["rows"], orders["summary"], orders["orbits"])
     mesh_stage(case, orders, settings, runs=runs, executor=executor, progress=progress)
     return settings, curves, orders
+
+
+def rom_side(case: Case, orders: dict, modes: int, *, runs=None, progress: bool = True) -> dict:
+    """The ROM-order study ``orders`` of a page (:func:`load_page`) with its ROMs at ``modes``
+    modes: :func:`validate.order_study.order_study` at the FE orbits of its rows (curve, Omega, w0,
+    amplitude and settling as the page's table has them), then against the page's step study
+    (:func:`against_step_converged`) and judge (:func:`against_judged`); its FE stages kept. A new
+    dict."""
+    from . import order_study as osd
+    from .runs import Runs
+
+    runs = runs if runs is not None else Runs(case)
+    points = [osd.FeOrbit(r["curve"], float(r["omega"]), float(r["w0"]), float(r["fe_amplitude"]),
+                          float(r["fe_remaining"])) for r in orders["rows"]]
+    out = {**orders, **osd.order_study(runs, points, modes, progress)}
+    out["rows"], out["summary"] = against_step_converged(out["rows"], out["summary"], out["step"])
+    out["rows"], out["summary"] = against_judged(out["rows"], out["summary"], out["judge"])
+    return out

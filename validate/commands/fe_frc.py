@@ -30,8 +30,9 @@ def register(sub) -> None:
                         "(default 2400; 0: not)")
     p.add_argument("--element", default="corotational", choices=("corotational", "ancf", "beam2d"),
                    help="FE element (default corotational, the fast formulation)")
-    p.add_argument("--order-modes", type=int, default=8, metavar="N",
-                   help="modes of the ROM-order study's ROMs (default 8; 0: no ROM-order study)")
+    p.add_argument("--order-modes", type=int, default=None, metavar="N",
+                   help="modes of the ROM-order study's ROMs (default 8; 0: no ROM-order study; with --refine-page "
+                        "default the page's, and another N solves the ROM side again at the page's FE points)")
     p.add_argument("--force-omega", type=float, default=32.05, metavar="OMEGA",
                    help="Omega of the study's FE force-response curve, rad/s (default 32.05, the peak at 0.8 mm)")
     p.add_argument("--mesh-points", type=int, default=0, metavar="N",
@@ -45,8 +46,9 @@ def register(sub) -> None:
                         "that the cache holds -- what a page run in progress or interrupted has settled so far")
     p.add_argument("--refine-page", action="store_true",
                    help="compute only the FE orbits by shooting at the judged points of the page in --out and the mesh "
-                        "study (--mesh-points N) at the most sensitive of them, the rest as the page has it, and write "
-                        "that page again (its settings are the page's)")
+                        "study (--mesh-points N) at the most sensitive of them (and, with --order-modes N other than "
+                        "the page's, its ROMs again at the page's FE points), the rest as the page has it, and write "
+                        "that page again (its other settings are the page's)")
     add_executor_arguments(p)
     p.set_defaults(func=run)
 
@@ -84,7 +86,11 @@ def run(args) -> int:
         problem = fe_run_problem(case.fem, om, args.t_max, "--t-max", "Omega", require_window=True)
         if problem:
             raise UserError(problem)
-    if not 0 <= args.order_modes <= 12:
+    order_modes = 8 if args.order_modes is None else args.order_modes
+    if args.refine_page and args.order_modes is not None and not 1 <= args.order_modes <= 12:
+        raise UserError(f"--order-modes {args.order_modes}: expected an integer in 1..12 with --refine-page "
+                        f"(the ROM side of the page's study)")
+    if not 0 <= order_modes <= 12:
         raise UserError(f"--order-modes {args.order_modes}: expected an integer in 0..12 (0: no ROM-order study)")
     if not (math.isfinite(args.force_omega) and args.force_omega > 0):
         raise UserError(f"--force-omega {args.force_omega}: expected a positive frequency in rad/s")
@@ -98,7 +104,7 @@ def run(args) -> int:
                         f"--element is {args.element!r} (expected corotational)")
     settings = FrcSettings(w0s=w0s, omega_range=(lo, hi), points=args.points, t_max=args.t_max,
                            settle_t_max=args.settle_t_max or None, element=args.element, force_omega=args.force_omega,
-                           order_modes=args.order_modes, mesh_points=args.mesh_points)
+                           order_modes=order_modes, mesh_points=args.mesh_points)
     cache = Cache(args.cache)
     if args.judge_status:
         return _judge_status(case, settings, args.out, cache)
@@ -109,7 +115,8 @@ def run(args) -> int:
             raise UserError("--refine-page: expected --mesh-points N with N >= 1 (the mesh study is what it adds)")
         page = case_dir(args.out, f"{case.name}_fe_frc")
         with make_executor(args) as executor:
-            settings, curves, orders = refine_page(case, page, args.mesh_points, runs=Runs(case, cache),
+            settings, curves, orders = refine_page(case, page, args.mesh_points, order_modes=args.order_modes,
+                                                   runs=Runs(case, cache),
                                                    executor=executor, progress=not args.no_progress)
         path = write_page(case, settings, curves, args.out, orders, keep_figures=page)
     else:
