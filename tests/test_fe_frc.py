@@ -682,10 +682,11 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
     monkeypatch.setattr(ff, "orbit_job", job)
 
     class Stand:
-        # 32.06 on 2x the elements fails from its ROM start and solves from 32.10's 2x orbit
+        # 32.06 on 2x the elements fails from its ROM start and solves from 32.10's 2x orbit; 32.07
+        # on 2x fails from every start
         def run(self, cache, jobs, desc):
             return [Failed("FE orbit", "ShootingError: slow residual", RuntimeError("no"))
-                    if (j.omega, j.k, j.source) == (32.06, 2, None) else
+                    if (j.omega, j.k, j.source) == (32.06, 2, None) or (j.omega, j.k) == (32.07, 2) else
                     SimpleNamespace(omega=j.omega, w0=0.0008, k=j.k, amplitude=amp(j.omega, j.k), stable=True,
                                     info={"continued_from": j.source and {"omega": j.source, "w0": 0.0008}})
                     for j in jobs]
@@ -696,6 +697,20 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
     assert asked == [(32.06, 2, None), (32.1, 2, None), (32.06, 4, None), (32.1, 4, None), (32.06, 2, 32.1)]
     p = {q["omega"]: q for q in got["points"]}
     assert p[32.06]["continued_m2"] == "Omega=32.1, w0=0.0008" and p[32.06]["continued_m4"] == ""
+    assert p[32.06]["mesh_levels"] == "1,2,4"
+    # all three: 32.07's 2x fails from its start and from both neighbours' 2x orbits; its
+    # extrapolation is the case's and the 4x mesh's at order 2 (exact for this A(k)), its
+    # uncertainty the spread over the observed orders (all 2 here)
+    asked.clear()
+    every = mesh_study(tbeam_case, rows, {"points": pts}, FrcSettings(mesh_points=3), runs=Runs(tbeam_case),
+                       executor=Stand())
+    # (32.06's 2x is solved in the first pass of the continuation, then 32.07 is tried from it)
+    assert [a for a in asked if a[0] == 32.07 and a[1] == 2] == [(32.07, 2, None), (32.07, 2, 32.1),
+                                                                  (32.07, 2, 32.06)]
+    q = {x["omega"]: x for x in every["points"]}[32.07]
+    assert q["mesh_levels"] == "1,4" and np.isnan(q["observed_order"])
+    assert q["amplitude_mesh"] == pytest.approx(a_inf[32.07], rel=1e-12)
+    assert q["mesh_uncertainty"] == pytest.approx(0.0, abs=1e-12)
     assert p[32.06]["amplitude_mesh"] == pytest.approx(a_inf[32.06], rel=1e-12)
     assert p[32.06]["observed_order"] == pytest.approx(2.0, abs=1e-9)
     assert p[32.06]["mesh_uncertainty"] == pytest.approx(0.0, abs=1e-12)
@@ -753,7 +768,8 @@ def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_ca
         (q["w0"], q["omega"], q["start"]): SimpleNamespace() for q in p})
     monkeypatch.setattr(ff, "orbit_job", lambda runs, p, start, extra=None, from_orbit=None: SimpleNamespace(
         p=p, k=extra["elements_per_beam"][0] // ff.case_elements(tbeam_case, "corotational")[0]))
-    monkeypatch.setattr(ff, "mode_study", lambda case, points, runs=None, progress=True: {"modes": [8], "points": []})
+    monkeypatch.setattr(ff, "mode_study", lambda case, points, runs=None, omega_range=None, progress=True: {
+        "modes": [8], "points": []})
     shot = []
 
     def shooting(case, judge, settings, **kw):
@@ -863,7 +879,8 @@ def test_the_mode_study_traces_each_point_to_its_own_fe_orbit(monkeypatch, tbeam
 
     asked = []
 
-    def errors(case, orbits, n, progress):
+    def errors(case, orbits, n, progress, omega_range=None):
+        assert omega_range == (31.6, 32.6)
         asked.append((n, [(o.omega, o.amplitude) for o in orbits]))
         return [{"exact_amplitude": o.amplitude * (1 + 1e-3 * n)} for o in orbits]
 
@@ -871,7 +888,8 @@ def test_the_mode_study_traces_each_point_to_its_own_fe_orbit(monkeypatch, tbeam
     pts = [{"curve": "FRC w0=0.0012", "omega": 32.11, "w0": 0.0012, "fe_amplitude": 0.14, "amplitude_orbit": 0.141},
            {"curve": "FRC w0=0.0012", "omega": 32.11, "w0": 0.0012, "fe_amplitude": 0.03, "amplitude_orbit": 0.031},
            {"curve": "force Omega=32.05", "omega": 32.05, "w0": 0.0008, "fe_amplitude": 0.12}]
-    got = mode_study(tbeam_case, pts, runs=Runs(tbeam_case, Cache(tmp_path)), modes=(8, 12), progress=False)
+    got = mode_study(tbeam_case, pts, runs=Runs(tbeam_case, Cache(tmp_path)), modes=(8, 12), omega_range=(31.6, 32.6),
+                     progress=False)
     assert asked == [(8, [(32.11, 0.141), (32.11, 0.031)]), (12, [(32.11, 0.141), (32.11, 0.031)])]
     assert [q["fe_amplitude"] for q in got["points"]] == [0.14, 0.03]          # the force point is not traced
     assert got["points"][1]["exact_n12"] == pytest.approx(0.031 * 1.012)

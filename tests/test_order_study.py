@@ -76,6 +76,20 @@ def test_rom_errors_rows_come_in_the_order_of_the_points_across_interleaved_curv
     assert rows[1]["exact_amplitude"] < 1e-3 < rows[0]["exact_amplitude"]
 
 
+def test_a_lower_branch_point_of_a_few_is_found_with_the_curves_range(tbeam_case):
+    """The 1.2 mm curve's lower orbit at 32.11 rad/s (FE 79.6 mm, inside the hysteresis zone) with
+    one point of the left flank: traced only over those points' Omegas the hardening curve climbs
+    the upper branch and never reaches the lower one (past the upper fold, ~32.14), so the ROM row
+    is the upper orbit (~145 mm); with the page's range (31.6, 32.6) the lower orbit, within 1 %
+    of the FE (4 modes here)."""
+    pts = [osd.FeOrbit("FRC w0=0.0012", 31.975, 0.0012, 0.066, 0.0),
+           osd.FeOrbit("FRC w0=0.0012", 32.11, 0.0012, 0.0796, 0.0)]
+    alone = osd.rom_errors(tbeam_case, pts, modes=4, progress=False)[1]
+    ranged = osd.rom_errors(tbeam_case, pts, modes=4, progress=False, omega_range=(31.6, 32.6))[1]
+    assert alone["exact_amplitude"] > 0.13
+    assert abs(ranged["exact_err"]) < 0.01 and abs(ranged["order 5_err"]) < 0.01
+
+
 def test_frequency_error_uses_the_fe_curves_local_slope():
     """On a straight FE curve A = 10 (Omega - 32) (m per rad/s) a ROM 1 mm high at Omega = 32.01 passes
     the FE amplitude 1e-4 rad/s earlier: -(1e-3) / 10 / 32.01."""

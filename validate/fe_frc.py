@@ -298,7 +298,8 @@ def mesh_stage(case: Case, study: dict, settings: FrcSettings, *, runs=None, exe
     :func:`mode_verdict`, and :func:`against_mesh`."""
     study["mesh"] = mesh_study(case, study["rows"], study["orbits"], settings, runs=runs, executor=executor,
                                progress=progress)
-    study["mesh"]["rom_modes"] = mode_study(case, study["mesh"]["points"], runs=runs, progress=progress)
+    study["mesh"]["rom_modes"] = mode_study(case, study["mesh"]["points"], runs=runs,
+                                            omega_range=settings.omega_range, progress=progress)
     study["mesh"]["rom_modes"]["verdict"] = mode_verdict(study["mesh"])
     study["rows"], study["summary"] = against_mesh(study["rows"], study["summary"], study["mesh"])
 
@@ -1083,6 +1084,12 @@ MESH_FACTORS = (2, 4)
 MESH_ORDER = 2
 
 
+def richardson(coarse: float, fine: float, ratio: float, order: float) -> float:
+    """The Richardson extrapolation of two meshes whose element lengths differ by ``ratio``, the
+    error O(l_e^order)."""
+    return fine + (fine - coarse) / (ratio ** order - 1)
+
+
 def sensitivity(row: dict) -> float:
     """|d ln A / d ln Omega| of the FE curve at an order-study row (its ``fe_slope``, dA/dOmega):
     what turns a shift of the model's frequency into an amplitude error; nan off the frequency
@@ -1106,8 +1113,11 @@ def mesh_study(case: Case, rows: list[dict], orbits: dict, settings: FrcSettings
         ``factors``, ``order_assumed``, ``points``: per point curve, omega, w0, fe_amplitude,
         sensitivity, amplitude_orbit (the case's mesh), ``amplitude_m<k>`` per factor k (1: the
         case's mesh again; nan where the solve failed), ``continued_m<k>`` (the neighbour a finer
-        mesh's solve continued from, "" for none), observed_order, amplitude_mesh (the
-        extrapolation; nan unless every level solved on a stable orbit) and mesh_uncertainty.
+        mesh's solve continued from, "" for none), observed_order, mesh_levels (the levels solved,
+        e.g. "1,2,4"), amplitude_mesh (the extrapolation of the two finest; where only the middle
+        level failed, of the case's and the finest mesh, :func:`richardson`; nan otherwise) and
+        mesh_uncertainty (the coarser pair's extrapolation against it; for a two-level point its
+        spread over the orders observed at the three-level points).
     """
     from .executor import Executor, Failed
     from .runs import Runs
@@ -1144,16 +1154,32 @@ def mesh_study(case: Case, rows: list[dict], orbits: dict, settings: FrcSettings
         p[f"amplitude_m{k}"] = float(o.amplitude) if ok else float("nan")
         nb = o.info.get("continued_from") if ok else None
         p[f"continued_m{k}"] = f"Omega={nb['omega']:g}, w0={nb['w0']:g}" if nb else ""
-    c = 2 ** MESH_ORDER - 1
+    levels = (1, *MESH_FACTORS)
     for p in pts:
         p["amplitude_m1"] = p["amplitude_orbit"]
-        a = [p.get(f"amplitude_m{k}", float("nan")) for k in (1, *MESH_FACTORS)]
+        a = np.array([p.get(f"amplitude_m{k}", float("nan")) for k in levels])
         d1, d2 = a[0] - a[1], a[1] - a[2]
-        p["observed_order"] = float(np.log2(abs(d1 / d2))) if np.all(np.isfinite(a)) and d2 else float("nan")
-        r_fine, r_coarse = a[2] + (a[2] - a[1]) / c, a[1] + (a[1] - a[0]) / c
-        p["amplitude_mesh"] = float(r_fine) if np.all(np.isfinite(a)) else float("nan")
-        p["mesh_uncertainty"] = float(abs(r_fine - r_coarse) / r_fine) if np.all(np.isfinite(a)) else float("nan")
-        p["mesh_change"] = float(r_fine / a[0] - 1) if np.all(np.isfinite(a)) else float("nan")
+        whole = bool(np.all(np.isfinite(a)))
+        # the levels' ratio of element lengths, alike for both pairs (MESH_FACTORS 2, 4: 2)
+        ratio = levels[1] / levels[0]
+        p["observed_order"] = float(np.log(abs(d1 / d2)) / np.log(ratio)) if whole and d2 else float("nan")
+        p["mesh_levels"] = ",".join(str(k) for k, x in zip(levels, a) if np.isfinite(x))
+        r_fine, r_coarse = richardson(a[1], a[2], ratio, MESH_ORDER), richardson(a[0], a[1], ratio, MESH_ORDER)
+        p["amplitude_mesh"] = float(r_fine) if whole else float("nan")
+        p["mesh_uncertainty"] = float(abs(r_fine - r_coarse) / r_fine) if whole else float("nan")
+        p["mesh_change"] = float(r_fine / a[0] - 1) if whole else float("nan")
+    # a point whose middle mesh failed (next to a fold its Newton can fail on one mesh and not on
+    # the next): the case's and the finest mesh at the assumed order, and as its uncertainty that
+    # extrapolation's spread over the orders observed at the three-level points
+    seen = [p["observed_order"] for p in pts if np.isfinite(p["observed_order"])]
+    for p in pts:
+        a1, af = p["amplitude_m1"], p.get(f"amplitude_m{levels[-1]}", float("nan"))
+        if np.isfinite(p["amplitude_mesh"]) or not (seen and np.isfinite(a1) and np.isfinite(af)):
+            continue
+        r = richardson(a1, af, levels[-1], MESH_ORDER)
+        spread = [richardson(a1, af, levels[-1], q) for q in (min(seen), max(seen))]
+        p.update(amplitude_mesh=float(r), mesh_change=float(r / a1 - 1),
+                 mesh_uncertainty=float(max(abs(s - r) for s in spread) / r))
     out["points"] = pts
     return out
 
@@ -1162,11 +1188,14 @@ def mesh_study(case: Case, rows: list[dict], orbits: dict, settings: FrcSettings
 MODE_LEVELS = (8, 10, 12)
 
 
-def mode_study(case: Case, points: list[dict], *, runs=None, modes=MODE_LEVELS, progress: bool = True) -> dict:
+def mode_study(case: Case, points: list[dict], *, runs=None, modes=MODE_LEVELS, omega_range=None,
+               progress: bool = True) -> dict:
     """The exact-kinematics ROM (:func:`gmm.kinematic.kinematic_rom`) with each of ``modes`` global
     modes at the mesh study's points: the ROM side of the convergence, by the order study's own
     :func:`validate.order_study.rom_errors` (its orbit nearest the point's best FE amplitude).
-    Cached as a study of the run layer.
+    Cached as a study of the run layer. ``omega_range``: the page's, which the ROM traces cover
+    (a few points of a curve in its hysteresis zone need the branch past the fold,
+    :func:`validate.order_study.rom_errors`).
 
     Returns
     -------
@@ -1183,13 +1212,14 @@ def mode_study(case: Case, points: list[dict], *, runs=None, modes=MODE_LEVELS, 
     # per point, not per Omega: in a hysteresis zone two FE orbits share one
     target = [float(p.get("amplitude_orbit", p["fe_amplitude"])) for p in frc]
     params = {"modes": list(modes), "points": [[p["curve"], p["omega"], p["w0"], p["fe_amplitude"], a]
-                                               for p, a in zip(frc, target)]}
+                                               for p, a in zip(frc, target)],
+              "omega_range": list(omega_range) if omega_range is not None else None}
 
     def compute():
         out = [{k: p[k] for k in ("curve", "omega", "w0", "fe_amplitude")} for p in frc]
         orbits = [osd.FeOrbit(p["curve"], p["omega"], p["w0"], a, float("nan")) for p, a in zip(frc, target)]
         for n in modes:
-            for p, r in zip(out, osd.rom_errors(case, orbits, n, progress)):
+            for p, r in zip(out, osd.rom_errors(case, orbits, n, progress, omega_range)):
                 p[f"exact_n{n}"] = float(r["exact_amplitude"])
         return {"modes": list(modes), "points": out}
 

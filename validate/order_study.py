@@ -110,9 +110,13 @@ def _nearest(sols, amplitude: float):
     return min(stable, key=lambda s: abs(s.amplitude - amplitude)) if stable else None
 
 
-def rom_errors(case, points: list[FeOrbit], modes: int = 8, progress: bool = True) -> list[dict]:
+def rom_errors(case, points: list[FeOrbit], modes: int = 8, progress: bool = True,
+               omega_range: tuple[float, float] | None = None) -> list[dict]:
     """Each ROM's orbit beside each FE point (see the module docstring): one row per point, in the
-    order of ``points``, with the three amplitudes, errors and the exact orbit's largest slope."""
+    order of ``points``, with the three amplitudes, errors and the exact orbit's largest slope.
+    ``omega_range``: the frequency-response traces cover at least it (default: the points' own
+    Omegas, 5 % of their span wider) -- a hardening curve's lower branch in its hysteresis zone is
+    reached only past the upper fold, so a few points of a curve need the curve's whole range."""
     from tqdm.auto import tqdm
 
     from gmm import hb
@@ -138,6 +142,8 @@ def rom_errors(case, points: list[FeOrbit], modes: int = 8, progress: bool = Tru
         span = values[-1] - values[0] if len(values) > 1 else 0.1 * values[0]
         lo = values[0] - 0.05 * span if parameter == "omega" else 0.5 * values[0]
         hi = values[-1] + 0.05 * span
+        if parameter == "omega" and omega_range is not None:
+            lo, hi = min(lo, omega_range[0]), max(hi, omega_range[1])
         curves = {o: hc.trace(r, parameter, fixed, lo, hi, grid=np.asarray(values), settings=hbs) for o, r in poly.items()}
         for k, p in pts:
             v = p.omega if parameter == "omega" else p.w0
