@@ -735,7 +735,7 @@ def test_a_written_page_reads_back_into_the_same_page(tbeam_case, tmp_path):
 
     page = ROOT / "reports" / "tbeam_chen2022_fe_frc"
     settings, curves, orders = load_page(tbeam_case, page)
-    assert [c.w0 for c in curves] == [0.0008, 0.0012] and settings.order_modes == 8
+    assert [c.w0 for c in curves] == [0.0008, 0.0012] and settings.order_modes == 12
     out = write_page(tbeam_case, settings, curves, tmp_path, orders, keep_figures=page)
     old = json.loads((page / "summary.json").read_text())
     # a page written before the mesh study's setting existed reads back with its default
@@ -810,10 +810,10 @@ def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_ca
 
 def test_refine_page_with_other_modes_solves_the_rom_side_again_at_the_pages_fe_points(monkeypatch, tbeam_case,
                                                                                         tmp_path):
-    """refine_page(order_modes=12) on the committed page: the order study is asked at the FE orbits
-    of the page's rows with 12 modes, and its new rows are judged against the page's step study and
+    """refine_page(order_modes=10) on the committed page (12 modes): the order study is asked at the
+    FE orbits of the page's rows with 10 modes, and its new rows are judged against the page's step study and
     judge as they stand (the step-converged and judged FE amplitudes unchanged, the errors those
-    of the new amplitudes); the page says 12 modes. The ROM solver and the FE stages after the
+    of the new amplitudes); the page says 10 modes. The ROM solver and the FE stages after the
     judge are stand-ins."""
     import shutil
 
@@ -842,9 +842,9 @@ def test_refine_page_with_other_modes_solves_the_rom_side_again_at_the_pages_fe_
     monkeypatch.setattr(osd, "order_study", study)
     monkeypatch.setattr(ff, "shooting_judge", lambda case, judge, settings, **kw: before["orbits"])
     monkeypatch.setattr(ff, "mesh_stage", lambda case, study, settings, **kw: None)
-    settings, _, orders = refine_page(tbeam_case, page, 1, order_modes=12)
-    assert settings.order_modes == 12
-    assert asked == [(12, [(r["curve"], r["omega"], r["w0"], r["fe_amplitude"]) for r in before["rows"]])]
+    settings, _, orders = refine_page(tbeam_case, page, 1, order_modes=10)
+    assert settings.order_modes == 10
+    assert asked == [(10, [(r["curve"], r["omega"], r["w0"], r["fe_amplitude"]) for r in before["rows"]])]
     step = [(r, b) for r, b in zip(orders["rows"], before["rows"]) if b["step_refined"]]
     judged = [(r, b) for r, b in zip(orders["rows"], before["rows"]) if b["judged"]]
     assert step and judged
@@ -866,6 +866,8 @@ def test_refine_page_without_a_page_or_with_mesh_points_zero_is_one_line(capsys,
     test_bad_input_is_one_line(["--refine-page", "--mesh-points", "2"], "no fe-frc page with a ROM-order study there",
                                capsys, tmp_path)
     test_bad_input_is_one_line(["--refine-page"], "--refine-page: expected --mesh-points N", capsys, tmp_path)
+    test_bad_input_is_one_line(["--refine-page", "--mesh-points", "2", "--order-modes", "0"],
+                               "--order-modes 0: expected an integer in 1..12 with --refine-page", capsys, tmp_path)
 
 
 def test_the_mode_study_traces_each_point_to_its_own_fe_orbit(monkeypatch, tbeam_case, tmp_path):
