@@ -724,6 +724,29 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
         "points"] == []
 
 
+def test_the_committed_page_meets_the_bar_at_the_peak_and_on_the_response_curves(tbeam_case):
+    """Issue 16's bar on the committed T-beam page (reports/tbeam_chen2022_fe_frc, its FE orbits,
+    mesh study and 12-mode ROMs of ``gmmval fe-frc cases/tbeam_chen2022.toml --refine-page
+    --mesh-points 16 --order-modes 12``): the exact-kinematics ROM within 0.3 % of the best FE
+    the page has (mesh-converged where refined, the orbit by shooting elsewhere) at every point
+    up to 0.5 rad, the peak (32.05 rad/s, 0.8 mm) among them; every mesh point extrapolated, its
+    uncertainty a small part of the target. A regenerated page that loses this fails here."""
+    from tests.conftest import ROOT
+    from validate.fe_frc import load_page
+    from validate.order_study import CREDIBLE_SLOPE, TARGET
+
+    settings, _, o = load_page(tbeam_case, ROOT / "reports" / "tbeam_chen2022_fe_frc")
+    assert settings.order_modes == 12 and settings.mesh_points == 16
+    credible = [r for r in o["rows"] if r["slope"] <= CREDIBLE_SLOPE]
+    assert len(credible) == o["summary"]["credible_points"] > 100
+    assert all(abs(r["exact_err_mesh"]) <= TARGET for r in credible)
+    peak = [r for r in credible if r["omega"] == 32.05 and r["w0"] == 0.0008]
+    assert peak and all(abs(r["exact_err_mesh"]) <= TARGET for r in peak)
+    mesh = o["mesh"]["points"]
+    assert len(mesh) == 16 and all(np.isfinite(p["amplitude_mesh"]) for p in mesh)
+    assert max(p["mesh_uncertainty"] for p in mesh) < 0.1 * TARGET
+
+
 def test_a_written_page_reads_back_into_the_same_page(tbeam_case, tmp_path):
     """load_page on the committed T-beam page, then write_page with its figures kept: the same
     summary.json, the same tables and the same index.html (the page's numbers survive the round

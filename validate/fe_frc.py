@@ -652,6 +652,12 @@ def _refined(p: dict, outcome, tag: str) -> None:
               f"remaining_{tag}": float(outcome.info["steady"]["remaining"])})
 
 
+def richardson(coarse: float, fine: float, ratio: float, order: float) -> float:
+    """The Richardson extrapolation of two levels of a discretization (meshes, time steps) whose
+    lengths differ by ``ratio``, the error O(length^order)."""
+    return fine + (fine - coarse) / (ratio ** order - 1)
+
+
 def step_ladder(p: dict) -> dict:
     """The step study of one orbit from its amplitudes at h, h/2 and h/4 (settled runs from one
     start; ``remaining_*`` their settling fits' remaining drift).
@@ -672,8 +678,8 @@ def step_ladder(p: dict) -> dict:
     same12 = bool(ok2 and abs(a2 / a1 - 1) <= DISTINCT_REL)
     same24 = bool(ok2 and ok4 and abs(a4 / a2 - 1) <= DISTINCT_REL)
     k = 2 ** STEP_ORDER - 1
-    r12 = a2 + (a2 - a1) / k if same12 else np.nan
-    r24 = a4 + (a4 - a2) / k if same24 else np.nan
+    r12 = richardson(a1, a2, 2, STEP_ORDER) if same12 else np.nan
+    r24 = richardson(a2, a4, 2, STEP_ORDER) if same24 else np.nan
     d1, d2 = a1 - a2, a2 - a4
     raw = float(np.log2(abs(d1 / d2))) if same12 and same24 and d2 else np.nan
     noise1 = p.get("remaining_h", 1e-3) + p.get("remaining_h2", np.nan)
@@ -1082,12 +1088,6 @@ MESH_FACTORS = (2, 4)
 #: fem.time_step=6.25e-5 --set fem.elements_per_beam=[64,64,44] --start rom --omega 32.060476 --w0
 #: 0.0008 --shoot`` and the same with [32,32,22] and the case's mesh)
 MESH_ORDER = 2
-
-
-def richardson(coarse: float, fine: float, ratio: float, order: float) -> float:
-    """The Richardson extrapolation of two meshes whose element lengths differ by ``ratio``, the
-    error O(l_e^order)."""
-    return fine + (fine - coarse) / (ratio ** order - 1)
 
 
 def sensitivity(row: dict) -> float:
