@@ -101,7 +101,7 @@ def test_period_error_of_the_generalized_alpha_step():
     exactly omega h / (2 arctan(omega h / 2)) - 1; second order for every rho_inf; and what a direct
     time-stepping of the scheme on x'' + omega^2 x = 0 measures (zero crossings over 400 periods)."""
     from fem.corotational.dynamics import alpha_parameters
-    from validate.fe_frc import period_error
+    from validate.fe_judge import period_error
 
     for wh in (0.008, 0.05, 0.3):
         assert period_error(wh, 1.0) == pytest.approx(wh / (2 * np.arctan(wh / 2)) - 1, rel=1e-8)
@@ -136,7 +136,8 @@ def test_steep_side_points_are_run_at_half_and_a_quarter_of_the_step_and_extrapo
     from types import SimpleNamespace
 
     import validate.fe_sweep as fs
-    from validate.fe_frc import FrcCurve, FrcSettings, against_step_converged, period_error, step_refinement
+    from validate.fe_frc import FrcCurve, FrcSettings
+    from validate.fe_judge import against_step_converged, period_error, step_refinement
 
     h = tbeam_case.fem.time_step
     exact = {32.06: 0.110, 32.2: 0.030, 32.05: 0.120}
@@ -164,9 +165,9 @@ def test_steep_side_points_are_run_at_half_and_a_quarter_of_the_step_and_extrapo
             r[f"{o}_amplitude"] = exact[r["omega"]]
             r[f"{o}_err"] = r[f"{o}_amplitude"] / r["fe_amplitude"] - 1
     asked = []
-    import validate.fe_frc as ff
+    import validate.fe_judge as fj
 
-    monkeypatch.setattr(ff, "start_orbits", lambda runs, model, w0, om, n_modes: [("single", SimpleNamespace(model=model))])
+    monkeypatch.setattr(fj, "start_orbits", lambda runs, model, w0, om, n_modes: [("single", SimpleNamespace(model=model))])
 
     def fe_job(self, om, w0, res, t_max, overrides):
         asked.append((om, getattr(res, "model", "shooting"), overrides["time_step"] / h))
@@ -221,7 +222,7 @@ def test_step_ladder_takes_the_finest_pair_where_the_coarse_step_is_outside_its_
     term makes h -> h/2 a 3.9 % change (more than the same-orbit test's 1 %) while h/2 -> h/4 is
     0.23 %. The two finest levels give the step-converged value (within 0.07 %, the h^4 term's
     remainder); a two-level extrapolation from h would have taken none."""
-    from validate.fe_frc import step_ladder
+    from validate.fe_judge import step_ladder
 
     a = 0.12
     lad = step_ladder(_ladder_point(lambda s: a * (1 - 0.04 * s ** 4)))
@@ -236,7 +237,7 @@ def test_step_ladder_takes_the_finest_pair_where_the_coarse_step_is_outside_its_
 
 
 def test_step_ladder_gives_no_converged_value_when_the_finest_pair_lies_apart_or_a_run_did_not_settle():
-    from validate.fe_frc import step_ladder
+    from validate.fe_judge import step_ladder
 
     jump = _ladder_point(lambda s: 0.12 if s > 0.3 else 0.10)           # h/4 on another orbit
     assert not step_ladder(jump)["step_converged"] and np.isnan(step_ladder(jump)["amplitude_converged"])
@@ -247,7 +248,7 @@ def test_step_ladder_gives_no_converged_value_when_the_finest_pair_lies_apart_or
     assert lad["amplitude_converged_h2"] == pytest.approx(0.12, rel=1e-12)
     # the ROMs are then judged against the (h, h/2) extrapolation; where h/4 settled on another orbit,
     # against the FE as run
-    from validate.fe_frc import against_step_converged
+    from validate.fe_judge import against_step_converged
 
     rows = [{"curve": "c", "omega": om, "fe_amplitude": 0.12 * (1 + 1e-3), "slope": 0.3,
              **{f"{o}_amplitude": 0.12 for o in ("order 3", "order 5", "exact")}} for om in (1.0, 2.0)]
@@ -263,7 +264,7 @@ def test_step_ladder_reports_no_order_where_the_changes_are_within_the_settling_
     """Changes of 0.03 % and 0.008 % against runs settled to 0.1 %: the ratio is noise, so no order
     is claimed; the finest pair still extrapolates, and h counts as asymptotic when the two
     extrapolations agree within the settling noise."""
-    from validate.fe_frc import step_ladder
+    from validate.fe_judge import step_ladder
 
     lad = step_ladder(_ladder_point(lambda s: 0.1 * (1 + 4e-4 * s ** 2), h=1e-3, h2=1e-3, h4=1e-3))
     assert np.isnan(lad["observed_order"]) and lad["observed_order_raw"] == pytest.approx(2.0)
@@ -275,7 +276,7 @@ def test_start_orbits_are_cached_and_start_the_same_fe_runs(tbeam_case, tmp_path
     time (no sweep), and an FE run started from a decoded orbit has the cache key of one started
     from a fresh orbit: its numbers, model and provenance survive the round trip."""
     from validate.cache import Cache
-    from validate.fe_frc import start_orbits
+    from validate.fe_judge import start_orbits
     from validate.fe_sweep import rom_orbits
     from validate.runs import Runs
 
@@ -318,7 +319,7 @@ def test_the_case_tolerance_stops_short_near_a_slow_mode_the_judge_tolerance_doe
     test at 1e-3 while 0.45 % from its steady state -- more than the ROM-order target -- because
     the fit sees the fast decay; at JUDGE_TOL the run goes on until the slow mode shows, and stops
     within 1.5 JUDGE_TOL."""
-    from validate.fe_frc import JUDGE_TOL
+    from validate.fe_judge import JUDGE_TOL
     from validate.order_study import TARGET
 
     k_loose, true_loose, fit_loose = _first_settled(1e-3)
@@ -335,8 +336,9 @@ def test_points_in_doubt_and_the_force_curve_are_judged_again_settled_to_the_jud
     step-converged FE, an unsettled one leaves it. The FE runs are stand-ins."""
     from types import SimpleNamespace
 
-    import validate.fe_frc as ff
-    from validate.fe_frc import (JUDGE_DOUBT, JUDGE_TOL, FrcCurve, FrcSettings, against_judged, settling_judge)
+    import validate.fe_judge as fj
+    from validate.fe_frc import FrcCurve, FrcSettings
+    from validate.fe_judge import JUDGE_DOUBT, JUDGE_TOL, against_judged, settling_judge
     from validate.runs import Runs
 
     h = tbeam_case.fem.time_step
@@ -363,8 +365,8 @@ def test_points_in_doubt_and_the_force_curve_are_judged_again_settled_to_the_jud
         {"omega": 32.2, "start_model": "LAGRANGE", "start_branch": "single", "fe_amplitude": 0.0303,
          "start_amplitude": 0.031, "ended": "converged"}])
     curve = FrcCurve(w0=0.0008, runs=runs_table, roms=None, verdict={})
-    monkeypatch.setattr(ff, "start_orbits", lambda runs, model, w0, om, n_modes: [("single", SimpleNamespace(model=model))])
-    monkeypatch.setattr(ff, "_start_orbits", lambda case, runs, pts, settings: {
+    monkeypatch.setattr(fj, "start_orbits", lambda runs, model, w0, om, n_modes: [("single", SimpleNamespace(model=model))])
+    monkeypatch.setattr(fj, "_start_orbits", lambda case, runs, pts, settings: {
         (p["w0"], p["omega"], p["start"]): SimpleNamespace(model=p["start"].split()[0]) for p in pts})
     asked = []
 
@@ -417,9 +419,10 @@ def test_every_judged_point_gets_its_fe_orbit_by_shooting_from_the_judge_start_a
     judged FE. The solver is a stand-in."""
     from types import SimpleNamespace
 
-    import validate.fe_frc as ff
+    import validate.fe_judge as fj
     from validate.executor import Failed
-    from validate.fe_frc import FrcSettings, against_orbits, shooting_judge
+    from validate.fe_frc import FrcSettings
+    from validate.fe_judge import against_orbits, shooting_judge
 
     h = tbeam_case.fem.time_step
     pts = [{"curve": "FRC w0=0.0008", "omega": 32.06, "w0": 0.0008, "fe_amplitude": 0.1150, "start": "LAGRANGE single",
@@ -430,7 +433,7 @@ def test_every_judged_point_gets_its_fe_orbit_by_shooting_from_the_judge_start_a
             "factor": 1.0, "amplitude_judge": 0.1391, "ended_judge": "max_time"},
            {"curve": "force Omega=32.05", "omega": 32.05, "w0": 0.0008, "fe_amplitude": 0.1201, "start": "LAGRANGE force",
             "factor": 1.0, "amplitude_judge": 0.1201, "ended_judge": "converged"}]
-    monkeypatch.setattr(ff, "_start_orbits", lambda case, runs, p, settings: {
+    monkeypatch.setattr(fj, "_start_orbits", lambda case, runs, p, settings: {
         (q["w0"], q["omega"], q["start"]): SimpleNamespace(start=q["start"]) for q in p})
     asked = []
 
@@ -438,7 +441,7 @@ def test_every_judged_point_gets_its_fe_orbit_by_shooting_from_the_judge_start_a
         asked.append((p["omega"], start.start, runs.case.fem.time_step * p["factor"] / h))
         return SimpleNamespace(omega=p["omega"])
 
-    monkeypatch.setattr(ff, "orbit_job", job)
+    monkeypatch.setattr(fj, "orbit_job", job)
     found = {32.06: (0.1135, True), 32.07: (0.1005, True), 32.08: (0.1395, False)}
 
     class Stand:
@@ -474,9 +477,10 @@ def test_a_failed_shooting_is_continued_from_the_nearest_solved_orbit_of_its_cur
     solver is a stand-in."""
     from types import SimpleNamespace
 
-    import validate.fe_frc as ff
+    import validate.fe_judge as fj
     from validate.executor import Failed
-    from validate.fe_frc import FrcSettings, continuation_neighbour, shooting_judge
+    from validate.fe_frc import FrcSettings
+    from validate.fe_judge import continuation_neighbour, shooting_judge
     from validate.runs import Runs
 
     def pt(om, factor=0.25, curve="FRC w0=0.0008"):
@@ -484,9 +488,9 @@ def test_a_failed_shooting_is_continued_from_the_nearest_solved_orbit_of_its_cur
                 "factor": factor, "amplitude_judge": 0.11, "ended_judge": "converged"}
 
     pts = [pt(32.06), pt(32.062), pt(32.064), pt(32.063, factor=1.0), pt(32.05, curve="force Omega=32.05")]
-    monkeypatch.setattr(ff, "_start_orbits", lambda case, runs, p, settings: {
+    monkeypatch.setattr(fj, "_start_orbits", lambda case, runs, p, settings: {
         (q["w0"], q["omega"], q["start"]): SimpleNamespace() for q in p})
-    monkeypatch.setattr(ff, "orbit_job", lambda runs, p, start, extra=None, from_orbit=None: SimpleNamespace(
+    monkeypatch.setattr(fj, "orbit_job", lambda runs, p, start, extra=None, from_orbit=None: SimpleNamespace(
         omega=p["omega"], source=None if from_orbit is None else from_orbit.omega))
     solves = {(32.06, None), (32.062, 32.06), (32.064, 32.062)}
     asked = []
@@ -549,8 +553,10 @@ def test_the_page_renders_the_step_study_and_the_judge_with_their_numbers(tbeam_
     import json
 
     from validate import order_study as osd
-    from validate.fe_frc import (FrcSettings, against_judged, against_mesh, against_orbits, against_step_converged,
-                                 mode_verdict, step_ladder, write_page)
+    from validate.fe_frc import FrcSettings
+    from validate.fe_frc_page import write_page
+    from validate.fe_judge import (against_judged, against_mesh, against_orbits, against_step_converged, mode_verdict,
+                                   step_ladder)
 
     rows = []
     for curve, om, fe, slope in (("FRC w0=0.0008", 32.06, 0.1150, 0.40), ("FRC w0=0.0008", 32.3, 0.0200, 0.10),
@@ -648,9 +654,10 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
     start is continued from a neighbour's orbit on the same mesh. The solver is a stand-in."""
     from types import SimpleNamespace
 
-    import validate.fe_frc as ff
+    import validate.fe_judge as fj
     from validate.executor import Failed
-    from validate.fe_frc import FrcSettings, against_mesh, case_elements, mesh_study
+    from validate.fe_frc import FrcSettings, case_elements
+    from validate.fe_judge import against_mesh, mesh_study
     from validate.runs import Runs
 
     counts = case_elements(tbeam_case, "corotational")
@@ -667,7 +674,7 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
              "fe_amplitude_orbit": p["amplitude_orbit"], "slope": 0.4, "fe_slope": s,
              **{f"{o}_amplitude": a_inf[p["omega"]] * 1.001 for o in ("order 3", "order 5", "exact")}}
             for p, s in zip(pts, (-3.4, -0.5, -2.0))]
-    monkeypatch.setattr(ff, "_start_orbits", lambda case, runs, p, settings: {
+    monkeypatch.setattr(fj, "_start_orbits", lambda case, runs, p, settings: {
         (q["w0"], q["omega"], q["start"]): SimpleNamespace() for q in p})
     asked = []
 
@@ -679,7 +686,7 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
         asked.append((p["omega"], k, from_orbit and from_orbit.omega))
         return SimpleNamespace(omega=p["omega"], k=k, source=from_orbit and from_orbit.omega)
 
-    monkeypatch.setattr(ff, "orbit_job", job)
+    monkeypatch.setattr(fj, "orbit_job", job)
 
     class Stand:
         # 32.06 on 2x the elements fails from its ROM start and solves from 32.10's 2x orbit; 32.07
@@ -732,7 +739,7 @@ def test_the_committed_page_meets_the_bar_at_the_peak_and_on_the_response_curves
     up to 0.5 rad, the peak (32.05 rad/s, 0.8 mm) among them; every mesh point extrapolated, its
     uncertainty a small part of the target. A regenerated page that loses this fails here."""
     from tests.conftest import ROOT
-    from validate.fe_frc import load_page
+    from validate.fe_frc_page import load_page
     from validate.order_study import CREDIBLE_SLOPE, TARGET
 
     settings, _, o = load_page(tbeam_case, ROOT / "reports" / "tbeam_chen2022_fe_frc")
@@ -754,7 +761,7 @@ def test_a_written_page_reads_back_into_the_same_page(tbeam_case, tmp_path):
     import json
 
     from tests.conftest import ROOT
-    from validate.fe_frc import load_page, write_page
+    from validate.fe_frc_page import load_page, write_page
 
     page = ROOT / "reports" / "tbeam_chen2022_fe_frc"
     settings, curves, orders = load_page(tbeam_case, page)
@@ -780,18 +787,19 @@ def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_ca
     import shutil
     from types import SimpleNamespace
 
-    import validate.fe_frc as ff
+    import validate.fe_judge as fj
     from tests.conftest import ROOT
-    from validate.fe_frc import load_page, refine_page, sensitivity, write_page
+    from validate.fe_frc_page import load_page, refine_page, write_page
+    from validate.fe_judge import sensitivity
 
     page = tmp_path / "reports" / "tbeam_chen2022_fe_frc"
     shutil.copytree(ROOT / "reports" / "tbeam_chen2022_fe_frc", page)
     _, _, before = load_page(tbeam_case, page)
-    monkeypatch.setattr(ff, "_start_orbits", lambda case, runs, p, settings: {
+    monkeypatch.setattr(fj, "_start_orbits", lambda case, runs, p, settings: {
         (q["w0"], q["omega"], q["start"]): SimpleNamespace() for q in p})
-    monkeypatch.setattr(ff, "orbit_job", lambda runs, p, start, extra=None, from_orbit=None: SimpleNamespace(
-        p=p, k=extra["elements_per_beam"][0] // ff.case_elements(tbeam_case, "corotational")[0]))
-    monkeypatch.setattr(ff, "mode_study", lambda case, points, runs=None, omega_range=None, progress=True: {
+    monkeypatch.setattr(fj, "orbit_job", lambda runs, p, start, extra=None, from_orbit=None: SimpleNamespace(
+        p=p, k=extra["elements_per_beam"][0] // fj.case_elements(tbeam_case, "corotational")[0]))
+    monkeypatch.setattr(fj, "mode_study", lambda case, points, runs=None, omega_range=None, progress=True: {
         "modes": [8], "points": []})
     shot = []
 
@@ -800,7 +808,7 @@ def test_refine_page_adds_the_mesh_study_to_a_written_page(monkeypatch, tbeam_ca
         shot.append([(p["curve"], p["omega"]) for p in judge["points"]])
         return before["orbits"]
 
-    monkeypatch.setattr(ff, "shooting_judge", shooting)
+    monkeypatch.setattr(fj, "shooting_judge", shooting)
 
     class Stand:
         def run(self, cache, jobs, desc):
@@ -840,10 +848,10 @@ def test_refine_page_with_other_modes_solves_the_rom_side_again_at_the_pages_fe_
     judge are stand-ins."""
     import shutil
 
-    import validate.fe_frc as ff
+    import validate.fe_judge as fj
     import validate.order_study as osd
     from tests.conftest import ROOT
-    from validate.fe_frc import load_page, refine_page
+    from validate.fe_frc_page import load_page, refine_page
 
     page = tmp_path / "tbeam_chen2022_fe_frc"
     shutil.copytree(ROOT / "reports" / "tbeam_chen2022_fe_frc", page)
@@ -863,8 +871,8 @@ def test_refine_page_with_other_modes_solves_the_rom_side_again_at_the_pages_fe_
         return {"rows": rows, "summary": osd.summarize(rows)}
 
     monkeypatch.setattr(osd, "order_study", study)
-    monkeypatch.setattr(ff, "shooting_judge", lambda case, judge, settings, **kw: before["orbits"])
-    monkeypatch.setattr(ff, "mesh_stage", lambda case, study, settings, **kw: None)
+    monkeypatch.setattr(fj, "shooting_judge", lambda case, judge, settings, **kw: before["orbits"])
+    monkeypatch.setattr(fj, "mesh_stage", lambda case, study, settings, **kw: None)
     settings, _, orders = refine_page(tbeam_case, page, 1, order_modes=10)
     assert settings.order_modes == 10
     assert asked == [(10, [(r["curve"], r["omega"], r["w0"], r["fe_amplitude"]) for r in before["rows"]])]
@@ -899,7 +907,7 @@ def test_the_mode_study_traces_each_point_to_its_own_fe_orbit(monkeypatch, tbeam
     returned row under its point, at every mode count. rom_errors is a stand-in."""
     import validate.order_study as osd
     from validate.cache import Cache
-    from validate.fe_frc import mode_study
+    from validate.fe_judge import mode_study
     from validate.runs import Runs
 
     asked = []

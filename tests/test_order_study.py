@@ -65,7 +65,7 @@ def test_rom_side_linear_limit_and_the_peak(tbeam_case):
 def test_rom_errors_rows_come_in_the_order_of_the_points_across_interleaved_curves(tbeam_case):
     """Points of two curves interleaved: each row is its point's (curve and Omega), with the
     amplitude the same point gives alone -- the curves are traced group by group, the rows paired
-    back with the points (fe_frc.mode_study zips them)."""
+    back with the points (fe_judge.mode_study zips them)."""
     a = osd.FeOrbit("FRC w0=0.0008", 31.8, 0.0008, 0.02, 0.0)
     b = osd.FeOrbit("FRC w0=1e-06", 31.8, 1e-6, 2e-5, 0.0)
     c = osd.FeOrbit("FRC w0=0.0008", 31.85, 0.0008, 0.025, 0.0)

@@ -59,7 +59,8 @@ def run(args) -> int:
     from ..cache import Cache
     from ..case import W0_RANGE, fe_run_problem, load_case
     from ..cli import UserError, check_range, make_executor
-    from ..fe_frc import FrcSettings, fe_frc, refine_page, rom_orders, write_page
+    from ..fe_frc import FrcSettings, fe_frc, rom_orders
+    from ..fe_frc_page import refine_page, write_page
     from ..runs import Runs
 
     case = load_case(args.case, args.overrides)
@@ -217,7 +218,7 @@ def _print_orders(sm: dict) -> None:
 def _judge_status(case, settings, out, cache) -> int:
     """``--judge-status``: a line per judge run found in the cache, then the count."""
     from ..cli import UserError
-    from ..fe_frc import judge_status
+    from ..fe_frc_page import judge_status
     from ..paths import case_dir
     from ..runs import Runs
 
