@@ -657,7 +657,7 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
     import validate.fe_judge as fj
     from validate.executor import Failed
     from validate.fe_frc import FrcSettings, case_elements
-    from validate.fe_judge import against_mesh, mesh_study
+    from validate.fe_judge import against_mesh, mesh_study, sensitivity
     from validate.runs import Runs
 
     counts = case_elements(tbeam_case, "corotational")
@@ -727,6 +727,13 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
     assert out[0]["exact_err_mesh"] == pytest.approx(0.001) and out[1]["exact_err_mesh"] == pytest.approx(
         a_inf[32.07] * 1.001 / amp(32.07, 1) - 1)
     assert sm["mesh_points"] == 2
+    # what the mesh left out: 32.07, judged by its orbit, beside the mesh's effect at the refined
+    # points of least sensitivity (both here: -c / (1 + c))
+    assert sm["unrefined_points"] == 1 and sm["unrefined_max_sensitivity"] == pytest.approx(sensitivity(rows[1]))
+    assert sm["models"]["exact"]["max_abs_err_credible_unrefined"] == pytest.approx(
+        abs(a_inf[32.07] * 1.001 / amp(32.07, 1) - 1))
+    ls = sm["least_sensitive_refined"]
+    assert ls["points"] == 2 and ls["max_abs_change"] == pytest.approx(c / (1 + c))
     assert mesh_study(tbeam_case, rows, {"points": pts}, FrcSettings(), runs=Runs(tbeam_case), executor=Stand())[
         "points"] == []
 
@@ -734,24 +741,29 @@ def test_the_mesh_study_refines_the_most_sensitive_orbits_and_extrapolates(monke
 def test_the_committed_page_meets_the_bar_at_the_peak_and_on_the_response_curves(tbeam_case):
     """Issue 16's bar on the committed T-beam page (reports/tbeam_chen2022_fe_frc, its FE orbits,
     mesh study and 12-mode ROMs of ``gmmval fe-frc cases/tbeam_chen2022.toml --refine-page
-    --mesh-points 16 --order-modes 12``): the exact-kinematics ROM within 0.3 % of the best FE
+    --mesh-points 24 --order-modes 12``): the exact-kinematics ROM within 0.3 % of the best FE
     the page has (mesh-converged where refined, the orbit by shooting elsewhere) at every point
     up to 0.5 rad, the peak (32.05 rad/s, 0.8 mm) among them; every mesh point extrapolated, its
-    uncertainty a small part of the target. A regenerated page that loses this fails here."""
+    uncertainty a small part of the target; at the points it left out exact is further inside the
+    target than the mesh moved the FE at the least sensitive refined points. A regenerated page
+    that loses this fails here."""
     from tests.conftest import ROOT
     from validate.fe_frc_page import load_page
     from validate.order_study import CREDIBLE_SLOPE, TARGET
 
     settings, _, o = load_page(tbeam_case, ROOT / "reports" / "tbeam_chen2022_fe_frc")
-    assert settings.order_modes == 12 and settings.mesh_points == 16
+    assert settings.order_modes == 12 and settings.mesh_points == 24
     credible = [r for r in o["rows"] if r["slope"] <= CREDIBLE_SLOPE]
     assert len(credible) == o["summary"]["credible_points"] > 100
     assert all(abs(r["exact_err_mesh"]) <= TARGET for r in credible)
     peak = [r for r in credible if r["omega"] == 32.05 and r["w0"] == 0.0008]
     assert peak and all(abs(r["exact_err_mesh"]) <= TARGET for r in peak)
     mesh = o["mesh"]["points"]
-    assert len(mesh) == 16 and all(np.isfinite(p["amplitude_mesh"]) for p in mesh)
+    assert len(mesh) == 24 and all(np.isfinite(p["amplitude_mesh"]) for p in mesh)
     assert max(p["mesh_uncertainty"] for p in mesh) < 0.1 * TARGET
+    sm = o["summary"]
+    margin = TARGET - sm["models"]["exact"]["max_abs_err_credible_unrefined"]
+    assert sm["unrefined_points"] > 0 and margin > sm["least_sensitive_refined"]["max_abs_change"]
 
 
 def test_a_written_page_reads_back_into_the_same_page(tbeam_case, tmp_path):

@@ -835,15 +835,37 @@ def mode_verdict(mesh: dict) -> list[dict]:
     return out
 
 
+#: the refined points of least sensitivity whose mesh effect the page sets beside the points left out
+LEAST_SENSITIVE = 4
+
+
 def against_mesh(rows: list[dict], summary: dict, mesh: dict) -> tuple[list[dict], dict]:
     """The rows and summary of :func:`against_orbits` with the mesh-converged FE orbit
     (:func:`mesh_study`) in place where one was found: per row ``fe_amplitude_mesh``,
     ``mesh_refined`` and per ROM ``<order>_err_mesh``; per ROM ``max_abs_err_credible_mesh``,
-    ``within_target_mesh``."""
+    ``within_target_mesh`` and ``max_abs_err_credible_unrefined`` (over the credible points the
+    mesh study left out, judged by their orbit: what the mesh has not checked), with
+    ``unrefined_points`` and their largest :func:`sensitivity`, ``unrefined_max_sensitivity``; and
+    ``least_sensitive_refined``: the mesh's largest |change| at the :data:`LEAST_SENSITIVE`
+    extrapolated points of least sensitivity (points, sensitivity range, max_abs_change), the
+    refined points nearest those left out."""
+    from .order_study import CREDIBLE_SLOPE
+
     best = PointMap((p, p["amplitude_mesh"])
                     for p in mesh.get("points", []) if np.isfinite(p.get("amplitude_mesh", np.nan)))
-    out, sm, _ = _against(rows, summary, best, "fe_amplitude_orbit", "mesh", "mesh_refined")
-    sm.update(mesh_points=len(best))
+    out, sm, errs = _against(rows, summary, best, "fe_amplitude_orbit", "mesh", "mesh_refined")
+    left = np.array([r["slope"] <= CREDIBLE_SLOPE and not r["mesh_refined"] for r in out])
+    sens = [sensitivity(r) for r, x in zip(out, left) if x]
+    sm.update(mesh_points=len(best), unrefined_points=int(left.sum()),
+              unrefined_max_sensitivity=float(np.nanmax(sens)) if np.isfinite(sens).any() else None)
+    for o, e in errs.items():
+        sm["models"][o]["max_abs_err_credible_unrefined"] = float(np.nanmax(np.abs(e[left]))) if left.any() else None
+    # the mesh's effect nearest the points left out: at the refined points of least sensitivity
+    done = sorted((p for p in mesh.get("points", []) if np.isfinite(p.get("mesh_change", np.nan))),
+                  key=lambda p: p["sensitivity"])[:LEAST_SENSITIVE]
+    sm["least_sensitive_refined"] = ({"points": len(done), "sensitivity": [done[0]["sensitivity"],
+                                                                           done[-1]["sensitivity"]],
+                                      "max_abs_change": max(abs(p["mesh_change"]) for p in done)} if done else None)
     return out, sm
 
 

@@ -171,6 +171,15 @@ def run(args) -> int:
                   + (f", largest change {100 * max(abs(p['mesh_change']) for p in done):.3f} %, uncertainty within "
                      f"{100 * max(p['mesh_uncertainty'] for p in done):.3f} %" if done else ""))
             _print_against(orders["summary"], "mesh", "the mesh-converged FE where refined")
+            sm, ls = orders["summary"], orders["summary"].get("least_sensitive_refined")
+            if sm.get("unrefined_points"):
+                top = sm.get("unrefined_max_sensitivity")
+                print(f"    at the {sm['unrefined_points']} points the mesh study left out"
+                      + (f" (sensitivity at most {top:.0f})" if top is not None else "") + ": "
+                      + ", ".join(f"{o} max |e| {pct(r['max_abs_err_credible_unrefined'])}" for o, r in sm["models"].items())
+                      + (f"; at the {ls['points']} refined points of least sensitivity ({ls['sensitivity'][0]:.0f}-"
+                         f"{ls['sensitivity'][1]:.0f}) the mesh moved the FE by at most {pct(ls['max_abs_change'])}"
+                         if ls else ""))
             for v in (orders["mesh"].get("rom_modes") or {}).get("verdict") or []:
                 w = v["worst"]
                 print(f"    exact, {v['modes']:>2} modes, against the mesh-converged FE at {v['points']} points: max |e| "
