@@ -19,8 +19,9 @@ of independent jobs and
 Serial and distributed runs share steps 1 and 3 and the function of step 2 (one BLAS / OpenMP
 thread in both), so they give the same numbers (``tests/test_executor.py``). A task that
 raises, or whose worker process dies, becomes a :class:`Failed` outcome with its error while
-the other jobs complete (one that raises :class:`Deterministic` is cached as that failure); Ctrl-C cancels the outstanding futures and leaves in the cache exactly
-the runs that had completed (an entry is written whole or not at all,
+the other jobs complete (one that raises :class:`Deterministic` is cached as that failure);
+Ctrl-C cancels the outstanding futures and leaves in the cache exactly the runs that had
+completed (an entry is written whole or not at all,
 :meth:`validate.cache.Cache.write`).
 """
 from __future__ import annotations
@@ -81,7 +82,9 @@ class Deterministic(RuntimeError):
     """A task's failure that is its outcome: the same code on the same input fails alike (a
     shooting Newton that does not converge from its start), so :meth:`Executor.run` files it in
     the cache as a :class:`Failed` and does not run it again. Its message is the one-line error
-    (:func:`describe` of the original exception)."""
+    (:func:`describe` of the original exception). Only :meth:`Executor.run` reads such an entry
+    back, so a task that raises it runs through the executor (the FE shooting jobs of
+    :func:`validate.fe_judge.orbit_job` do)."""
 
 
 #: the payload key of a cached :class:`Deterministic` failure

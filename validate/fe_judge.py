@@ -736,13 +736,13 @@ def mesh_study(case: Case, rows: list[dict], orbits: dict, settings: FrcSettings
         nb = o.info.get("continued_from") if ok else None
         p[f"continued_m{k}"] = f"Omega={nb['omega']:g}, w0={nb['w0']:g}" if nb else ""
     levels = (1, *MESH_FACTORS)
+    # the levels' ratio of element lengths, alike for both pairs (MESH_FACTORS 2, 4: 2)
+    ratio = levels[1] / levels[0]
     for p in pts:
         p["amplitude_m1"] = p["amplitude_orbit"]
         a = np.array([p.get(f"amplitude_m{k}", float("nan")) for k in levels])
         d1, d2 = a[0] - a[1], a[1] - a[2]
         whole = bool(np.all(np.isfinite(a)))
-        # the levels' ratio of element lengths, alike for both pairs (MESH_FACTORS 2, 4: 2)
-        ratio = levels[1] / levels[0]
         p["observed_order"] = float(np.log(abs(d1 / d2)) / np.log(ratio)) if whole and d2 else float("nan")
         p["mesh_levels"] = ",".join(str(k) for k, x in zip(levels, a) if np.isfinite(x))
         r_fine, r_coarse = richardson(a[1], a[2], ratio, MESH_ORDER), richardson(a[0], a[1], ratio, MESH_ORDER)

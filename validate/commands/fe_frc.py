@@ -176,7 +176,8 @@ def run(args) -> int:
                 top = sm.get("unrefined_max_sensitivity")
                 print(f"    at the {sm['unrefined_points']} points the mesh study left out"
                       + (f" (sensitivity at most {top:.0f})" if top is not None else "") + ": "
-                      + ", ".join(f"{o} max |e| {pct(r['max_abs_err_credible_unrefined'])}" for o, r in sm["models"].items())
+                      + ", ".join(f"{o} max |e| {pct(r['max_abs_err_credible_unrefined'])}"
+                                  for o, r in sm["models"].items())
                       + (f"; at the {ls['points']} refined points of least sensitivity ({ls['sensitivity'][0]:.0f}-"
                          f"{ls['sensitivity'][1]:.0f}) the mesh moved the FE by at most {pct(ls['max_abs_change'])}"
                          if ls else ""))
