@@ -1,27 +1,11 @@
-"""Response curves by harmonic balance: pseudo-arclength continuation in Omega or w0 through folds,
-Hill stability of every point, exact folds by a bordered solve, Neimark-Sacker / period-doubling
-detection, and the up and down sweeps of :mod:`gmm.sweep` read off the traced curve.
+"""Response curves of the polynomial ROMs by harmonic balance: the ROM's balance equations
+(:mod:`gmm.hb`) traced by the shared pseudo-arclength continuation of :mod:`validate.continuation`
+(steps through folds, exact folds by a bordered solve, Neimark-Sacker / period-doubling detection,
+the peak located on the curve), with the number of harmonics adapted along the curve by the energy
+test, and the up and down sweeps of :mod:`gmm.sweep` read off the traced curve.
 
-The unknowns z = (c, lam) are the HB coefficients (:mod:`gmm.hb`) and the parameter lam (Omega or
-w0). A step predicts z + ds tau along the unit tangent tau and corrects by Newton on
-R(c; lam) = 0, tau . W^2 (z - z_pred) = 0 (metric W: c relative to |c|, lam relative to the
-curve's range). The step grows after quick corrections and shrinks after slow ones or when the
-tangent turns by more than ``max_turn``; a fold is where the lam-component of tau changes sign.
-
-Fold (jump) points are then located exactly by Newton on the minimally extended system
-(Govaerts, *Numerical methods for bifurcations of dynamical equilibria*, SIAM 2000):
-R(c; lam) = 0 and g(c; lam) = 0, where g comes from the bordered system
-
-    [ J   b ] [v]   [0]
-    [ d^T 0 ] [g] = [1]
-
-and vanishes exactly where J = dR/dc is singular; dg/dz = -w^T (dJ/dz) v with the left vector w
-of the transposed system, evaluated as a central difference of the analytic Jacobian along v.
-
-Stability changes that are not folds (an exponent pair crossing the imaginary axis: a
-Neimark-Sacker bifurcation; an exponent with Im lambda = Omega/2, i.e. a multiplier through -1:
-period doubling) are located by regula falsi on the largest real part of the Floquet exponents
-along the branch between the two points that bracket them.
+The unknowns x are the HB coefficients c (2H+1, n) flattened harmonic-major and the parameter lam
+(Omega or w0); :class:`RomProblem` is the ROM's side of the continuation's problem protocol.
 
 A sweep (what a slow experiment sees) follows one stable stretch of the curve until it ends at a
 fold or a loss of stability, then jumps to the stable orbit at the next value (if several coexist,
@@ -31,236 +15,92 @@ the one the ROM settles on in time, by :func:`gmm.dynamics.settle_and_shoot`) --
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from validate import continuation as cn
+from validate.continuation import ContinuationSettings, Curve, lam_of as _lam, omega_w0 as _ow
 from validate.results import Provenance, SweepResult
 
 from . import hb
 from .hb import HbPoint, HbSettings
 from .rom import PolyRom
 
-
-@dataclass(frozen=True)
-class ContinuationSettings:
-    """Step control of the pseudo-arclength continuation (metric units: c relative to |c|, the
-    parameter relative to the traced range).
-
-    ds, ds_min, ds_max : first, smallest and largest step.
-    max_turn : largest angle (rad) between consecutive tangents; a larger turn halves the step
-        (keeps the polyline fine at folds so every crossing of a sweep value is seen).
-    max_corrector : Newton iterations per corrector.
-    natural_error : largest distance (metric) of a fixed-parameter Newton step's result from its
-        tangent predictor; farther, the step is redone by arclength (Newton may have converged to
-        a coexisting branch near a fold).
-    max_points : points per curve.
-    """
-
-    ds: float = 0.02
-    ds_min: float = 1e-6
-    ds_max: float = 0.12
-    max_turn: float = 0.25
-    max_corrector: int = 8
-    natural_error: float = 0.02
-    max_points: int = 3000
+__all__ = ["ContinuationSettings", "Curve", "RomProblem", "trace", "hb_sweeps", "orbits_at", "solutions_at",
+           "start_by_homotopy", "switch_branch", "frequency_response", "force_response"]
 
 
 @dataclass
-class Curve:
-    """A traced response curve: points in the order traced (``points``), the lam-component of
-    the unit tangent at each, whether each sits on a grid value (``on_grid``), folds and other
-    bifurcations (each a dict with "at", "kind" and the index of the curve point inserted
-    there), and why the trace ``ended``."""
-
-    parameter: str
-    fixed: float
-    points: list = field(default_factory=list)
-    tangent_lam: list = field(default_factory=list)
-    on_grid: list = field(default_factory=list)
-    folds: list = field(default_factory=list)
-    bifurcations: list = field(default_factory=list)
-    ended: str = ""
-    wall_time: float = 0.0
-
-    @property
-    def lam(self) -> np.ndarray:
-        return np.array([_lam(self.parameter, p) for p in self.points])
-
-    @property
-    def stable(self) -> np.ndarray:
-        return np.array([bool(p.stable) for p in self.points])
-
-    @property
-    def H(self) -> int:
-        return max(p.H for p in self.points)
+class _Evaluation:
+    R: np.ndarray
+    J: np.ndarray | None
+    R_lam: np.ndarray | None
+    hb: hb.Evaluation
 
 
-def _lam(parameter: str, p: HbPoint) -> float:
-    return p.omega if parameter == "omega" else p.w0
+class RomProblem:
+    """A ROM's harmonic balance as a continuation problem in one parameter (the protocol of
+    :class:`validate.continuation.Problem`); H is read off the length of x."""
 
+    def __init__(self, rom: PolyRom, parameter: str, fixed: float, lam_scale: float,
+                 settings: HbSettings | None = None):
+        self.rom, self.parameter, self.fixed, self.lam_scale = rom, parameter, float(fixed), float(lam_scale)
+        self.settings = settings or HbSettings()
 
-def _ow(parameter: str, lam: float, fixed: float) -> tuple[float, float]:
-    return (lam, fixed) if parameter == "omega" else (fixed, lam)
+    def _H(self, x) -> int:
+        return (len(x) // self.rom.n - 1) // 2
 
+    def _c(self, x) -> np.ndarray:
+        return np.asarray(x, float).reshape(-1, self.rom.n)
 
-class _Problem:
-    """R(z), its Jacobian and the metric for one parameter at a given H."""
-
-    def __init__(self, rom: PolyRom, parameter: str, fixed: float, lam_scale: float):
-        self.rom, self.parameter, self.fixed, self.lam_scale = rom, parameter, fixed, lam_scale
-
-    def eval(self, c, lam, H, jacobian=True):
+    def evaluate(self, x, lam, jacobian: bool = True) -> _Evaluation:
         om, w0 = _ow(self.parameter, lam, self.fixed)
-        ev = hb.system(self.rom, H).evaluate(c.reshape(2 * H + 1, self.rom.n), om, w0, jacobian=jacobian)
-        if jacobian:
-            ev.R_lam = ev.R_omega if self.parameter == "omega" else ev.R_w0
-        return ev
+        ev = hb.system(self.rom, self._H(x)).evaluate(self._c(x), om, w0, jacobian=jacobian)
+        if not jacobian:
+            return _Evaluation(ev.R.ravel(), None, None, ev)
+        R_lam = ev.R_omega if self.parameter == "omega" else ev.R_w0
+        return _Evaluation(ev.R.ravel(), ev.J, R_lam.ravel(), ev)
 
-    def weights(self, c) -> np.ndarray:
-        wc = 1.0 / max(float(np.linalg.norm(c)), 1e-300)
-        return np.concatenate([np.full(c.size, wc), [1.0 / self.lam_scale]])
-
-    def point(self, c, lam, H, ok=True, it=0, res=0.0) -> HbPoint:
+    def newton(self, x, lam, max_it: int | None = None, tol: float | None = None):
         om, w0 = _ow(self.parameter, lam, self.fixed)
-        c = np.asarray(c, float).reshape(2 * H + 1, self.rom.n)
-        return HbPoint(om, w0, c, ok, res, it, hb.energy_ratio(self.rom, c, om))
+        s = self.settings if max_it is None else HbSettings(max_newton=max_it, tol=tol)
+        c, ok, res, it = hb.newton(self.rom, self._c(x), om, w0, s)
+        return c.ravel(), ok, res, it
 
+    def make_point(self, x, lam, iterations: int = 0, residual: float = 0.0) -> HbPoint:
+        om, w0 = _ow(self.parameter, lam, self.fixed)
+        c = self._c(x).copy()
+        return HbPoint(om, w0, c, True, residual, iterations, hb.energy_ratio(self.rom, c, om))
 
-def _tangent(ev, tau_prev, W) -> np.ndarray:
-    m = ev.J.shape[0]
-    A = np.zeros((m + 1, m + 1))
-    A[:m, :m] = ev.J
-    A[:m, m] = ev.R_lam.ravel()
-    A[m] = tau_prev * W * W
-    t = np.linalg.solve(A, np.concatenate([np.zeros(m), [1.0]]))
-    return t / np.linalg.norm(t * W)
+    def vector(self, p: HbPoint) -> np.ndarray:
+        return p.c.ravel()
 
+    def assess(self, p: HbPoint, ev: _Evaluation | None = None) -> HbPoint:
+        return hb.stability(self.rom, p, self.settings, None if ev is None else ev.hb)
 
-def _correct(prob: _Problem, z_pred, tau, W, H, max_it, tol=1e-9):
-    """Newton on R = 0 with the arclength condition through z_pred; (z, ev, iterations) or None."""
-    z = z_pred.copy()
-    m = z.size - 1
-    A = np.zeros((m + 1, m + 1))
-    prev = np.inf
-    for it in range(1, max_it + 1):
-        ev = prob.eval(z[:-1], z[-1], H)
-        A[:m, :m] = ev.J
-        A[:m, m] = ev.R_lam.ravel()
-        A[m] = tau * W * W
-        G = np.concatenate([ev.R.ravel(), [np.dot(tau * W * W, z - z_pred)]])
-        try:
-            dz = np.linalg.solve(A, -G)
-        except np.linalg.LinAlgError:
+    def amplitude(self, x) -> float:
+        return hb.tip_amplitude(self.rom, self._c(x))[0]
+
+    def adapt(self, p: HbPoint) -> int | None:
+        """More harmonics where the energy test fails, one fewer where the top one carries nothing
+        (the curve left the resonance); the fixed H of ``settings.harmonics`` is kept."""
+        s, H = self.settings, p.H
+        if s.harmonics:
             return None
-        if not np.all(np.isfinite(dz)):
-            return None
-        z = z + dz
-        step = float(np.linalg.norm(dz * W))
-        if min(step, hb.newton_error(step, prev)) < tol:
-            ev = prob.eval(z[:-1], z[-1], H)
-            return z, ev, it
-        prev = step
-    return None
+        if p.energy_ratio > s.energy_tol and H < s.h_max:
+            return self.rom.n * (2 * min(H + max(1, H // 4), s.h_max) + 1)
+        if H > s.h_min and _energy_fraction(self.rom, p, H - 1) < 1e-3 * s.energy_tol:
+            return self.rom.n * (2 * (H - 1) + 1)
+        return None
+
+    def resize(self, x, size: int) -> np.ndarray:
+        return hb.resize(self._c(x), (size // self.rom.n - 1) // 2).ravel()
 
 
-# --------------------------------------------------------------------------- folds (bordered solve)
-
-
-def locate_fold(rom: PolyRom, parameter: str, fixed: float, c, lam: float, *, tol: float = 1e-12,
-                max_it: int = 30):
-    """The fold (turning point of lam) near (c, lam) by Newton on the minimally extended system
-    R(c; lam) = 0, g(c; lam) = 0 (see the module docstring).
-
-    Returns (c, lam, converged, iterations)."""
-    H = (len(c) - 1) // 2
-    prob = _Problem(rom, parameter, fixed, 1.0)
-    c = np.asarray(c, float).ravel().copy()
-    m = c.size
-    ev = prob.eval(c, lam, H)
-    U, _, Vt = np.linalg.svd(ev.J)
-    b, d = U[:, -1], Vt[-1]
-    Bm = np.zeros((m + 1, m + 1))
-    Bm[:m, m], Bm[m, :m] = b, d
-    Nm = np.zeros((m + 1, m + 1))
-    rhs = np.concatenate([np.zeros(m), [1.0]])
-    for it in range(1, max_it + 1):
-        Bm[:m, :m] = ev.J
-        vg = np.linalg.solve(Bm, rhs)
-        wg = np.linalg.solve(Bm.T, rhs)
-        v, g, w = vg[:m], vg[m], wg[:m]
-        eps = 1e-6 * max(np.linalg.norm(c), 1e-300) / np.linalg.norm(v)
-        ep, em = prob.eval(c + eps * v, lam, H), prob.eval(c - eps * v, lam, H)
-        g_c = -((ep.J - em.J).T @ w) / (2 * eps)
-        g_l = -float(w @ (ep.R_lam - em.R_lam).ravel()) / (2 * eps)
-        Nm[:m, :m] = ev.J
-        Nm[:m, m] = ev.R_lam.ravel()
-        Nm[m, :m], Nm[m, m] = g_c, g_l
-        dz = np.linalg.solve(Nm, -np.concatenate([ev.R.ravel(), [g]]))
-        c, lam = c + dz[:m], lam + dz[m]
-        ev = prob.eval(c, lam, H)
-        if abs(dz[m]) <= tol * max(abs(lam), 1e-300) and np.linalg.norm(dz[:m]) <= 1e3 * tol * np.linalg.norm(c):
-            return c.reshape(2 * H + 1, rom.n), float(lam), True, it
-    return c.reshape(2 * H + 1, rom.n), float(lam), False, max_it
-
-
-# --------------------------------------------------------------------------- other bifurcations
-
-
-def _critical_exponent(p: HbPoint) -> complex:
-    return complex(p.exponents[int(np.argmax(p.exponents.real))])
-
-
-def classify(p_stable: HbPoint, p_unstable: HbPoint) -> str:
-    """Kind of the stability change between two points, from the exponent that crossed:
-    "period-doubling" (Im lambda = Omega/2: a multiplier through -1), "neimark-sacker" (a complex
-    pair), or "branch point" (a real exponent, i.e. a multiplier through +1, without a fold)."""
-    lam = _critical_exponent(p_unstable)
-    half = 0.5 * p_unstable.omega
-    if abs(abs(lam.imag) - half) < 1e-6 * half:
-        return "period-doubling"
-    if abs(lam.imag) > 1e-8 * p_unstable.omega:
-        return "neimark-sacker"
-    return "branch point"
-
-
-def _locate_crossing(rom, prob: _Problem, pa: HbPoint, pb: HbPoint, settings: HbSettings, it_max: int = 12):
-    """Where max Re(lambda) crosses 0 between curve points pa and pb (regula falsi along the chord,
-    each trial point corrected onto the curve). Returns the HbPoint there, or None."""
-    H = max(pa.H, pb.H)
-    za = np.concatenate([hb.resize(pa.c, H).ravel(), [_lam(prob.parameter, pa)]])
-    zb = np.concatenate([hb.resize(pb.c, H).ravel(), [_lam(prob.parameter, pb)]])
-    chord = zb - za
-    W = prob.weights(za[:-1])
-    fa, fb = float(np.max(pa.exponents.real)), float(np.max(pb.exponents.real))
-    sa, sb, side = 0.0, 1.0, 0
-    best = None
-    for _ in range(it_max):
-        s = (sa * fb - sb * fa) / (fb - fa)
-        out = _correct(prob, za + s * chord, chord / np.linalg.norm(chord * W), W, H, 8)
-        if out is None:
-            return best
-        z, ev, it = out
-        p = prob.point(z[:-1], z[-1], H, True, it)
-        hb.stability(rom, p, settings, ev)
-        f = float(np.max(p.exponents.real))
-        best = p
-        if abs(f) * 2 * np.pi / p.omega < 1e-10:
-            return p
-        if (f > 0) == (fb > 0):
-            sb, fb = s, f
-            if side == 1:
-                fa *= 0.5
-            side = 1
-        else:
-            sa, fa = s, f
-            if side == -1:
-                fb *= 0.5
-            side = -1
-    return best
-
-
-# --------------------------------------------------------------------------- tracing
+def _energy_fraction(rom, p: HbPoint, H: int) -> float:
+    """:func:`gmm.hb.energy_ratio` of the point's orbit truncated to H harmonics."""
+    return hb.energy_ratio(rom, hb.resize(p.c, H), p.omega)
 
 
 def start_by_homotopy(rom: PolyRom, omega: float, w0: float, settings: HbSettings | None = None,
@@ -271,7 +111,7 @@ def start_by_homotopy(rom: PolyRom, omega: float, w0: float, settings: HbSetting
     first from small amplitudes."""
     settings = settings or HbSettings()
     curve = trace(rom, "w0", omega, 1e-3 * w0, w0 * (1 + 1e-9), settings=settings, cont=cont,
-                  lam_scale=w0)
+                  lam_scale=w0, peaks=False)
     lam = curve.lam
     for i in range(len(lam) - 1):
         if (lam[i] - w0) * (lam[i + 1] - w0) <= 0:
@@ -282,235 +122,40 @@ def start_by_homotopy(rom: PolyRom, omega: float, w0: float, settings: HbSetting
     return HbPoint(omega, w0, hb.linear_coefficients(rom, omega, w0, settings.h_min), False, np.inf, 0)
 
 
-def _natural(prob: _Problem, z, tau, W, H, v, cont: ContinuationSettings):
-    """Step to the parameter value v along the tangent and correct at fixed parameter (the cheap
-    step between sweep values); (z, ev, iterations) or None when the predicted step is longer
-    than ``ds_max`` in the metric (near a fold) or Newton lands far from the predictor."""
-    if tau[-1] == 0:
-        return None
-    dv = v - z[-1]
-    if abs(dv * W[-1]) / max(abs(tau[-1] * W[-1]), 1e-300) > cont.ds_max:
-        return None
-    zp = z + tau * (dv / tau[-1])
-    om, w0 = _ow(prob.parameter, v, prob.fixed)
-    H_ = H
-    c, ok, _, it = hb.newton(prob.rom, zp[:-1].reshape(2 * H_ + 1, -1), om, w0,
-                             HbSettings(max_newton=cont.max_corrector, tol=1e-10))
-    if not ok or np.linalg.norm((c.ravel() - zp[:-1]) * W[:-1]) > cont.natural_error:
-        return None
-    z_new = np.concatenate([c.ravel(), [v]])
-    return z_new, prob.eval(z_new[:-1], v, H), it
-
-
-def _grid_between(grid, a: float, b: float) -> np.ndarray:
-    """Grid values strictly between a and b, ordered from a to b."""
-    if grid is None:
-        return np.empty(0)
-    tol = 1e-12 * max(abs(a), abs(b), 1.0)
-    sel = grid[(grid > min(a, b) + tol) & (grid < max(a, b) - tol)]
-    return sel if a < b else sel[::-1]
-
-
-def _next_grid(grid, lam: float, sign: float):
-    if grid is None:
-        return None
-    tol = 1e-12 * max(abs(lam), 1.0)
-    ahead = grid[grid > lam + tol] if sign > 0 else grid[grid < lam - tol]
-    if len(ahead) == 0:
-        return None
-    return float(ahead.min() if sign > 0 else ahead.max())
-
-
 def trace(rom: PolyRom, parameter: str, fixed: float, lam_start: float, lam_end: float, *,
           grid=None, c0=None, settings: HbSettings | None = None, cont: ContinuationSettings | None = None,
-          lam_scale: float | None = None, progress=None) -> Curve:
+          lam_scale: float | None = None, progress=None, peaks: bool = True) -> Curve:
     """Trace the HB response curve from lam_start towards lam_end (either order) until lam
-    leaves the interval between them, through folds; Hill stability at every point, folds
-    located exactly and inserted into the curve, and other stability changes located and
-    classified.
+    leaves the interval between them, through folds (:func:`validate.continuation.trace`): the
+    stability of every point, folds located exactly and inserted into the curve, other stability
+    changes located and classified, and (``peaks``) the peaks located on the curve.
 
     Parameters
     ----------
     parameter : "omega" (w0 = ``fixed``) or "w0" (Omega = ``fixed``).
     grid : array_like, optional
-        Parameter values (a sweep's) where the curve gets a point every time it passes them: the
-        curve steps from one to the next at fixed parameter while the branch is gently sloped,
-        by pseudo-arclength elsewhere, and a grid value passed by an arclength step gets its
-        point by Newton from the interpolated coefficients. Those points are flagged in
-        ``Curve.on_grid``.
+        Parameter values (a sweep's) where the curve gets a point every time it passes them
+        (``Curve.on_grid``).
     c0 : ndarray (2H+1, n), optional
         Start coefficients at lam_start (default the linear orbit, H by the energy test).
     progress : object with ``update(k)`` (a tqdm bar), optional
         Told of every grid point reached.
     """
-    with hb.single_threaded():
-        return _trace(rom, parameter, fixed, lam_start, lam_end, grid, c0, settings or HbSettings(),
-                      cont or ContinuationSettings(), lam_scale, progress)
-
-
-def _trace(rom, parameter, fixed, lam_start, lam_end, grid, c0, settings, cont, lam_scale, progress) -> Curve:
-    t_start = time.perf_counter()
-    grid = None if grid is None else np.sort(np.asarray(grid, float))
+    settings = settings or HbSettings()
     lo, hi = min(lam_start, lam_end), max(lam_start, lam_end)
-    direction = 1.0 if lam_end >= lam_start else -1.0
-    prob = _Problem(rom, parameter, fixed, lam_scale or (hi - lo))
-    curve = Curve(parameter, fixed)
-    om, w0 = _ow(parameter, lam_start, fixed)
-    p = hb.solve(rom, om, w0, c0, settings)
-    if not p.converged and c0 is None:
-        p = start_by_homotopy(rom, om, w0, settings, cont)
-    if not p.converged:
-        curve.ended = "no orbit at the start"
-        return curve
-    H = p.H
-    z = np.concatenate([p.c.ravel(), [lam_start]])
-    W = prob.weights(z[:-1])
-    ev = prob.eval(z[:-1], z[-1], H)
-    dcdl = np.linalg.solve(ev.J, -ev.R_lam.ravel())
-    tau = np.concatenate([dcdl, [1.0]]) * direction
-    tau /= np.linalg.norm(tau * W)
-    hb.stability(rom, p, settings, ev)
-    _append(curve, p, tau, grid is not None and np.any(np.abs(grid - lam_start) <= 1e-12 * abs(lam_start)))
-    ds = cont.ds
-    while len(curve.points) < cont.max_points:
-        W = prob.weights(z[:-1])
-        tau = tau / np.linalg.norm(tau * W)          # unit length in the metric of this point
-        v = _next_grid(grid, z[-1], np.sign(tau[-1]))
-        out = None if v is None else _natural(prob, z, tau, W, H, v, cont)
-        natural = False
-        if out is not None:
-            t_new = _tangent(out[1], tau, W)
-            natural = _turn(t_new, tau, W) <= cont.max_turn
-        if not natural:
-            out, t_new = _arclength(prob, z, tau, W, H, ds, cont)
-            if out is None:
-                curve.ended = "step too small"
-                break
-        z_new, ev, it = out
-        step = float(np.linalg.norm((z_new - z) * W))
-        pn = prob.point(z_new[:-1], z_new[-1], H, True, it)
-        if not settings.harmonics and pn.energy_ratio > settings.energy_tol and H < settings.h_max:
-            # more harmonics needed here: refine H and redo the step from the last point
-            H = min(H + max(1, H // 4), settings.h_max)
-            z = np.concatenate([hb.resize(curve.points[-1].c, H).ravel(), [z[-1]]])
-            tau = np.concatenate([hb.resize(tau[:-1].reshape(-1, rom.n), H).ravel(), [tau[-1]]])
-            continue
-        if (not settings.harmonics and H > settings.h_min
-                and _energy_fraction(rom, pn, H - 1) < 1e-3 * settings.energy_tol):
-            # the top harmonic carries nothing here (the curve left the resonance): drop it
-            H -= 1
-            pn = prob.point(hb.resize(pn.c, H).ravel(), z_new[-1], H, True, it)
-            z_new = np.concatenate([pn.c.ravel(), [z_new[-1]]])
-            ev = prob.eval(z_new[:-1], z_new[-1], H)
-            t_new = np.concatenate([hb.resize(t_new[:-1].reshape(-1, rom.n), H).ravel(), [t_new[-1]]])
-            # the last point and its tangent on the new basis too: the grid points between them
-            # are interpolated along the chord z -> z_new
-            z = np.concatenate([hb.resize(z[:-1].reshape(-1, rom.n), H).ravel(), [z[-1]]])
-            tau = np.concatenate([hb.resize(tau[:-1].reshape(-1, rom.n), H).ravel(), [tau[-1]]])
-            W = prob.weights(z[:-1])
-        if not natural:
-            # the grid values this arclength step passed: a point at each, from the chord
-            for v in _grid_between(grid, z[-1], z_new[-1]):
-                f = (v - z[-1]) / (z_new[-1] - z[-1])
-                zg = z + f * (z_new - z)
-                om, w0 = _ow(parameter, v, fixed)
-                c, ok, res, itg = hb.newton(rom, zg[:-1].reshape(2 * H + 1, -1), om, w0, settings)
-                if not ok:
-                    continue
-                pg = HbPoint(om, w0, c, ok, res, itg, hb.energy_ratio(rom, c, om))
-                zg = np.concatenate([c.ravel(), [v]])
-                evg = prob.eval(zg[:-1], v, H)
-                tg = _tangent(evg, tau, W)
-                hb.stability(rom, pg, settings, evg)
-                _accept(rom, prob, curve, pg, tg, settings, True)
-                if progress is not None:
-                    progress.update(1)
-        hb.stability(rom, pn, settings, ev)
-        _accept(rom, prob, curve, pn, t_new, settings, natural)
-        if natural and progress is not None:
-            progress.update(1)
-        tau = t_new
-        z = z_new
-        ds = min((step if natural else ds) * (2.0 if it <= 2 else 1.3 if it <= 3 else 0.6), cont.ds_max)
-        if not lo <= z[-1] <= hi:
-            curve.ended = "left the range"
-            break
-    else:
-        curve.ended = "max_points"
-    curve.wall_time = time.perf_counter() - t_start
-    return curve
-
-
-def _energy_fraction(rom, p: HbPoint, H: int) -> float:
-    """:func:`gmm.hb.energy_ratio` of the point's orbit truncated to H harmonics."""
-    return hb.energy_ratio(rom, hb.resize(p.c, H), p.omega)
-
-
-def _turn(t_new, tau, W) -> float:
-    return float(np.arccos(np.clip(np.dot(t_new * W, tau * W) / np.linalg.norm(t_new * W)
-                                   / np.linalg.norm(tau * W), -1.0, 1.0)))
-
-
-def _arclength(prob, z, tau, W, H, ds, cont):
-    """One pseudo-arclength step, halved until the corrector converges and the tangent turns by
-    at most ``max_turn``: ((z, ev, iterations), new tangent) or (None, None)."""
-    while ds >= cont.ds_min:
-        out = _correct(prob, z + ds * tau, tau, W, H, cont.max_corrector)
-        if out is not None:
-            t_new = _tangent(out[1], tau, W)
-            if _turn(t_new, tau, W) <= cont.max_turn or ds <= 4 * cont.ds_min:
-                return out, t_new
-        ds *= 0.5
-    return None, None
-
-
-def _append(curve: Curve, p: HbPoint, tau, on_grid: bool):
-    curve.points.append(p)
-    curve.tangent_lam.append(float(tau[-1]))
-    curve.on_grid.append(bool(on_grid))
-
-
-def _accept(rom, prob, curve: Curve, pn: HbPoint, t_new, settings, on_grid: bool):
-    """Append a point, after locating the fold or stability change between it and the last."""
-    prev = curve.points[-1]
-    if t_new[-1] * curve.tangent_lam[-1] < 0:
-        _add_fold(rom, prob, curve, prev, pn, settings)
-    elif bool(prev.stable) != bool(pn.stable):
-        _add_bifurcation(rom, prob, curve, prev, pn, settings)
-    _append(curve, pn, t_new, on_grid)
-
-
-def _add_fold(rom, prob, curve: Curve, pa: HbPoint, pb: HbPoint, settings):
-    """Locate the fold between pa and pb exactly and insert it into the curve."""
-    H = max(pa.H, pb.H)
-    lam_a, lam_b = _lam(prob.parameter, pa), _lam(prob.parameter, pb)
-    c_mid = 0.5 * (hb.resize(pa.c, H) + hb.resize(pb.c, H))
-    c, lam, ok, it = locate_fold(rom, prob.parameter, prob.fixed, c_mid, 0.5 * (lam_a + lam_b))
-    if not ok:
-        # fall back on the chord's midpoint; the fold is still bracketed by pa, pb
-        c, lam = c_mid, 0.5 * (lam_a + lam_b)
-    pf = prob.point(c, lam, H, True, it)
-    hb.stability(rom, pf, settings)
-    amp, _ = hb.tip_amplitude(rom, pf.c)
-    _append(curve, pf, np.zeros(1), False)
-    curve.folds.append({"at": float(lam), "kind": "fold", "index": len(curve.points) - 1, "amplitude": amp,
-                        "exact": bool(ok), "iterations": it})
-
-
-def _add_bifurcation(rom, prob, curve: Curve, pa: HbPoint, pb: HbPoint, settings):
-    st, un = (pa, pb) if pa.stable else (pb, pa)
-    kind = classify(st, un)
-    pc = _locate_crossing(rom, prob, pa, pb, settings)
-    located = pc is not None
-    if located:
-        _append(curve, pc, np.array([curve.tangent_lam[-1]]), False)
-    else:                                    # not located: marked at pb, the first point past it
-        pc = pb
-    amp, _ = hb.tip_amplitude(rom, pc.c)
-    curve.bifurcations.append({"at": float(_lam(prob.parameter, pc)), "kind": kind,
-                               "index": len(curve.points) - (1 if located else 0), "amplitude": amp,
-                               "located": located, "exponent": [float(_critical_exponent(un).real),
-                                                                float(_critical_exponent(un).imag)]})
+    problem = RomProblem(rom, parameter, fixed, lam_scale or (hi - lo), settings)
+    with hb.single_threaded():
+        t0 = time.perf_counter()
+        om, w0 = _ow(parameter, lam_start, fixed)
+        p = hb.solve(rom, om, w0, c0, settings)
+        if not p.converged and c0 is None:
+            p = start_by_homotopy(rom, om, w0, settings, cont)
+        if not p.converged:
+            curve = Curve(parameter, fixed, ended="no orbit at the start")
+            curve.wall_time = time.perf_counter() - t0
+            return curve
+        return cn.trace(problem, p.c.ravel(), lam_start, lam_end, grid=grid, cont=cont, progress=progress,
+                        peaks=peaks, start_point=p)
 
 
 def switch_branch(rom: PolyRom, curve: Curve, bifurcation: dict, settings: HbSettings | None = None,
@@ -711,6 +356,7 @@ def _result(rom, curve: Curve, values, direction, pts, details, warnings, wall, 
             "folds": [{k: f[k] for k in ("at", "kind", "amplitude", "exact")} for f in curve.folds],
             "bifurcations": [{k: b[k] for k in ("at", "kind", "amplitude", "located", "exponent")}
                              for b in curve.bifurcations],
+            "peaks": [{k: pk[k] for k in ("at", "amplitude", "exact")} for pk in curve.peaks],
             "curve": {"values": lam.tolist(), "amplitude": [a for a, _ in amp_curve],
                       "mean": [m for _, m in amp_curve], "stable": curve.stable.tolist(),
                       "harmonics": [p.H for p in curve.points], "ended": curve.ended}}

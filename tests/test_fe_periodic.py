@@ -135,14 +135,14 @@ def test_a_shooting_result_round_trips_through_its_dict(tbeam_case):
 
 
 @pytest.mark.parametrize("args, expected", [
-    (["--start", "rom"], "--shoot: the shooting solver runs the corotational model; fem.element is 'ancf'"),
-    (["--set", "fem.element=corotational"], "--shoot: expected --start linear or --start rom"),
+    (["--start", "rom"], "--method shooting: the shooting solver runs the corotational model; fem.element is 'ancf'"),
+    (["--set", "fem.element=corotational"], "--method shooting: expected --start linear or --start rom"),
 ])
 def test_shoot_without_its_model_or_start_is_one_line(args, expected, capsys):
     from tests.conftest import TBEAM
     from validate.cli import main
 
-    rc = main(["fem-response", str(TBEAM), "--omega", "32.05", "--w0", "0.0008", "--shoot", *args])
+    rc = main(["fem-response", str(TBEAM), "--omega", "32.05", "--w0", "0.0008", "--method", "shooting", *args])
     err = capsys.readouterr().err.strip()
     assert rc != 0 and expected in err and len(err.splitlines()) == 1 and "Traceback" not in err
 
@@ -152,6 +152,6 @@ def test_shoot_prints_the_orbit_and_its_multipliers(capsys):
     from validate.cli import main
 
     rc = main(["fem-response", str(TBEAM), "--set", "fem.element=corotational",
-               "--set", "fem.elements_per_beam=[4,4,3]", "--start", "linear", "--omega", "31", "--w0", "1e-6", "--shoot"])
+               "--set", "fem.elements_per_beam=[4,4,3]", "--start", "linear", "--omega", "31", "--w0", "1e-6", "--method", "shooting"])
     out = capsys.readouterr().out
     assert rc == 0 and "orbit: amplitude" in out and "(stable)" in out and "slowest Floquet multipliers" in out

@@ -98,7 +98,8 @@ NON_MODEL_TABLES = ("thresholds", "reference")
 
 
 #: the shared layer: what gmm and fem may import of validate (``tests/test_architecture.py``)
-SHARED_LAYER = ("validate/case", "validate/results.py", "validate/signals.py", "validate/motor.py")
+SHARED_LAYER = ("validate/case", "validate/results.py", "validate/signals.py", "validate/motor.py",
+                "validate/fourier.py", "validate/continuation.py")
 #: the source that determines the numbers of a cached result: the model packages, the shared layer
 #: and the run layer (which start, which retry). Reports, figures, the comparison and the commands
 #: are not in it, so editing them keeps every cached result.

@@ -213,6 +213,87 @@ class SweepResult:
 
 
 @dataclass(frozen=True)
+class ResponseCurve:
+    """A response curve of periodic orbits traced by continuation (ROM or FE alike): every branch
+    with its stability, its folds and bifurcations, and its peak located on the curve.
+
+    ``parameter`` "omega" (frequency response at w0 = ``fixed``) or "w0" (force response at
+    Omega = ``fixed``); ``values``, ``amplitude`` (half peak-to-peak of the response point, the
+    estimator of :func:`validate.signals.extrema`), ``mean``, ``stable``, ``max_multiplier`` (the
+    largest |Floquet multiplier|), ``max_slope`` (largest beam slope, rad) and ``harmonics`` per
+    point in the order traced; ``folds`` and ``bifurcations`` lists of {"at", "amplitude", "kind"};
+    ``peak`` {"at", "amplitude"} (None without a local maximum inside the range); ``ended`` why
+    the trace stopped ("left the range" when it covered it); ``messages`` what went wrong, if
+    anything.
+    """
+
+    parameter: str
+    fixed: float
+    values: np.ndarray
+    amplitude: np.ndarray
+    mean: np.ndarray
+    stable: np.ndarray
+    provenance: Provenance
+    max_multiplier: np.ndarray | None = None
+    max_slope: np.ndarray | None = None
+    harmonics: np.ndarray | None = None
+    folds: tuple = ()
+    bifurcations: tuple = ()
+    peak: Mapping[str, Any] | None = None
+    ended: str = ""
+    wall_time: float = 0.0
+    messages: tuple[str, ...] = ()
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def hysteresis(self) -> tuple[float, float] | None:
+        """The parameter interval between the outermost folds (None with fewer than two)."""
+        at = sorted(f["at"] for f in self.folds)
+        return (at[0], at[-1]) if len(at) >= 2 else None
+
+    @property
+    def complete(self) -> bool:
+        return self.ended == "left the range"
+
+    def at(self, value: float) -> list[dict]:
+        """Every orbit of the curve at parameter ``value``, linearly interpolated between the
+        traced points that bracket it: [{"amplitude", "stable", "index"}], by amplitude."""
+        v = self.values
+        out = []
+        for i in range(len(v) - 1):
+            a, b = v[i] - value, v[i + 1] - value
+            if a == 0 or a * b < 0:
+                f = 0.0 if a == 0 else a / (a - b)
+                out.append({"amplitude": float((1 - f) * self.amplitude[i] + f * self.amplitude[i + 1]),
+                            "stable": bool(self.stable[i] and self.stable[i + 1]), "index": i + f})
+        if len(v) and v[-1] == value:
+            out.append({"amplitude": float(self.amplitude[-1]), "stable": bool(self.stable[-1]),
+                        "index": float(len(v) - 1)})
+        return sorted(out, key=lambda d: d["amplitude"])
+
+    def to_dict(self) -> dict:
+        arr = lambda a: None if a is None else np.asarray(a).tolist()     # noqa: E731
+        return {"parameter": self.parameter, "fixed": self.fixed, "values": arr(self.values),
+                "amplitude": arr(self.amplitude), "mean": arr(self.mean), "stable": arr(self.stable),
+                "provenance": self.provenance.to_dict(), "max_multiplier": arr(self.max_multiplier),
+                "max_slope": arr(self.max_slope), "harmonics": arr(self.harmonics), "folds": list(self.folds),
+                "bifurcations": list(self.bifurcations), "peak": None if self.peak is None else dict(self.peak),
+                "ended": self.ended, "wall_time": self.wall_time, "messages": list(self.messages),
+                "info": dict(self.info)}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "ResponseCurve":
+        opt = lambda k, dt=float: None if d.get(k) is None else np.asarray(d[k], dt)     # noqa: E731
+        return cls(parameter=d["parameter"], fixed=d["fixed"], values=np.asarray(d["values"], float),
+                   amplitude=np.asarray(d["amplitude"], float), mean=np.asarray(d["mean"], float),
+                   stable=np.asarray(d["stable"], bool), provenance=Provenance.from_dict(d["provenance"]),
+                   max_multiplier=opt("max_multiplier"), max_slope=opt("max_slope"), harmonics=opt("harmonics", int),
+                   folds=tuple(d.get("folds", ())), bifurcations=tuple(d.get("bifurcations", ())),
+                   peak=d.get("peak"), ended=d.get("ended", ""), wall_time=d.get("wall_time", 0.0),
+                   messages=tuple(d.get("messages", ())), info=d.get("info", {}))
+
+
+@dataclass(frozen=True)
 class BeamState:
     """Deformation state of one beam, sampled along it, in the base frame: transverse
     displacement v (along the left normal) and its velocity v_dot at positions x; optional

@@ -28,7 +28,7 @@ import numpy as np
 from .cache import Cache
 from .case import Case
 from .executor import Executor, Job, unwrap
-from .results import InitialState, ModalResult, ResponseResult, SlewingResponse, SweepResult
+from .results import InitialState, ModalResult, ResponseCurve, ResponseResult, SlewingResponse, SweepResult
 
 
 class Unavailable(Exception):
@@ -172,6 +172,28 @@ class RomOrbits:
 
         rom = build_rom(self.case, self.model, n_modes=self.n_modes, terms=self.terms)
         return _Payload(orbits_at(rom, "omega", self.w0, self.lo, self.hi, self.points, self.omega))
+
+
+@dataclass(frozen=True)
+class FeCurveRun:
+    """One FE response curve by harmonic balance with continuation (:meth:`Runs.fe_curve`) as
+    plain data: any worker can run it."""
+
+    case: Case
+    parameter: str
+    fixed: float
+    lo: float
+    hi: float
+    overrides: dict
+    harmonics: int
+    energy_tol: float
+
+    def __call__(self):
+        from fem.corotational.frc import FeHbSettings, case_model, response_curve
+
+        settings = FeHbSettings(harmonics=self.harmonics, energy_tol=self.energy_tol)
+        return response_curve(case_model(self.case, self.overrides), self.parameter, self.fixed, (self.lo, self.hi),
+                              settings=settings)
 
 
 # --------------------------------------------------------------------------- cached runs
@@ -321,6 +343,29 @@ class Runs:
         task = FeRun(self.case, omega, w0, init, duration, over, origin["model"], progress)
         return self.job("response", "fe", settings, task, ResponseResult.from_dict,
                         f"FE at Omega={omega:g} from {origin['model']}")
+
+    # -------------------------------------------------------------- FE response curves
+
+    def fe_curve(self, parameter: str, fixed: float, lo: float, hi: float, *, overrides: dict | None = None,
+                 harmonics: int = 0, energy_tol: float | None = None) -> ResponseCurve:
+        """The FE response curve over [lo, hi] of ``parameter`` ("omega" at w0 = ``fixed``, or "w0" at
+        Omega = ``fixed``) by harmonic balance with continuation on the corotational model
+        (:func:`fem.corotational.frc.response_curve`): every branch, its stability, folds and peak."""
+        return self.resolve(self.fe_curve_job(parameter, fixed, lo, hi, overrides=overrides, harmonics=harmonics,
+                                              energy_tol=energy_tol))
+
+    def fe_curve_job(self, parameter: str, fixed: float, lo: float, hi: float, *, overrides: dict | None = None,
+                     harmonics: int = 0, energy_tol: float | None = None) -> Job:
+        """The run of :meth:`fe_curve` as a job, not run (:class:`FeCurveRun`)."""
+        from fem.corotational.frc import FeHbSettings
+
+        tol = FeHbSettings().energy_tol if energy_tol is None else float(energy_tol)
+        over = dict(overrides or {})
+        settings = {"parameter": parameter, "fixed": float(fixed), "range": [float(lo), float(hi)],
+                    "harmonics": int(harmonics), "energy_tol": tol, **over}
+        task = FeCurveRun(self.case, parameter, float(fixed), float(lo), float(hi), over, int(harmonics), tol)
+        return self.job("curve", "fe-hb", settings, task, ResponseCurve.from_dict,
+                        f"FE curve {parameter} at {'w0' if parameter == 'omega' else 'Omega'}={fixed:g}")
 
     # -------------------------------------------------------------- studies and slewing runs
 

@@ -32,10 +32,15 @@ def register(sub) -> None:
     p.add_argument("--csv", metavar="FILE", help="write the time history (t and every channel) to FILE")
     p.add_argument("--progress", action="store_true", help="show a progress bar of simulated time")
     p.add_argument("--json", action="store_true", help="print JSON (metrics, no time history) instead of text")
-    p.add_argument("--shoot", action="store_true",
-                   help="instead of a transient, solve for the FE's periodic orbit by shooting from the --start state "
-                        "(validate.fe_periodic; the corotational model, --start linear or rom) and print it with its "
-                        "slowest Floquet multipliers")
+    p.add_argument("--method", choices=("transient", "shooting", "hb"), default="transient",
+                   help="transient: time integration until settled (default); shooting: the periodic orbit by "
+                        "Newton-Picard shooting from the --start state (validate.fe_periodic; the corotational "
+                        "model, --start linear or rom); hb: the periodic orbit by harmonic balance (the corotational "
+                        "model, fem/corotational/hb.py: exact in time, H by the energy test) with its Floquet "
+                        "multipliers by Hill's method")
+    p.add_argument("--harmonics", default="0", metavar="H[,H2,...]",
+                   help="--method hb: the number of harmonics (default 0: chosen by the energy test); a list prints "
+                        "the orbit at each H, the harmonic-convergence table")
     p.set_defaults(func=run)
 
 
@@ -66,6 +71,8 @@ def run(args) -> int:
 
     check_range("--omega", args.omega, OMEGA_RANGE)
     check_range("--w0", args.w0, W0_RANGE)
+    if args.method == "hb":
+        return _harmonic_balance(args)
     if args.t_max is not None:
         check_range("--t-max", args.t_max, (1e-3, 1e5, "s"))
     case = load_case(args.case, args.overrides)
@@ -92,7 +99,7 @@ def run(args) -> int:
             raise UserError(f"--rom {args.rom}: expected one of {', '.join(MODELS)}")
         init, orbit = rom_start(case, args.rom, args.omega, args.w0)
         rom_orbit = {"amplitude": orbit.amplitude, "mean": orbit.mean, "ended": orbit.ended}
-    if args.shoot:
+    if args.method == "shooting":
         return _shoot(args, case, init, rom_orbit)
     t0 = init.t0 if init is not None else 0.0
     t_max = None if args.t_max is None else t0 + args.t_max
@@ -160,7 +167,7 @@ def run(args) -> int:
 
 
 def _shoot(args, case, init, rom_orbit) -> int:
-    """``--shoot``: the FE orbit by shooting from the start state, printed."""
+    """``--method shooting``: the FE orbit by shooting from the start state, printed."""
     import json
 
     import numpy as np
@@ -169,10 +176,11 @@ def _shoot(args, case, init, rom_orbit) -> int:
     from ..fe_periodic import ShootingError, fe_periodic_orbit
 
     if case.fem.element != "corotational":
-        raise UserError(f"--shoot: the shooting solver runs the corotational model; fem.element is "
+        raise UserError(f"--method shooting: the shooting solver runs the corotational model; fem.element is "
                         f"{case.fem.element!r} (add --set fem.element=corotational)")
     if init is None:
-        raise UserError("--shoot: expected --start linear or --start rom (a start on an orbit), got --start rest")
+        raise UserError("--method shooting: expected --start linear or --start rom (a start on an orbit), got --start "
+                        "rest")
     try:
         o = fe_periodic_orbit(case, args.omega, args.w0, init)
     except ShootingError as exc:
@@ -198,4 +206,69 @@ def _shoot(args, case, init, rom_orbit) -> int:
     if rom_orbit is not None:
         print(f"{args.rom.upper()} ROM orbit it started from: amplitude {rom_orbit['amplitude']:.6e} m "
               f"(orbit/ROM = {o.amplitude / rom_orbit['amplitude']:.4f})")
+    return 0
+
+
+def parse_harmonics(text: str) -> list[int]:
+    """``--harmonics`` as a list of H (0: by the energy test), one line on a bad value."""
+    from ..cli import UserError
+
+    try:
+        hs = [int(x) for x in str(text).split(",") if x.strip()]
+    except ValueError:
+        raise UserError(f"--harmonics {text}: expected an integer number of harmonics (0: by the energy test) or "
+                        "a comma list of them") from None
+    if not hs or any(not 0 <= h <= 40 for h in hs) or (len(hs) > 1 and 0 in hs):
+        raise UserError(f"--harmonics {text}: expected integers in 1..40 (or a single 0: by the energy test)")
+    return hs
+
+
+def _harmonic_balance(args) -> int:
+    """``--method hb``: the FE orbit by harmonic balance, or with a list of H the table of them."""
+    import numpy as np
+
+    from fem.corotational.frc import FeHbSettings, case_model, orbit
+
+    from ..case import load_case
+
+    hs = parse_harmonics(args.harmonics)
+    case = load_case(args.case, args.overrides)
+    model = case_model(case)
+    rows = [orbit(model, args.omega, args.w0, FeHbSettings(harmonics=h)) for h in hs]
+    last = rows[-1]
+    mesh = ", ".join(f"{b.name} {b.n_elements}" for b in model.beams)
+    if args.json:
+        def one(o):
+            mu = o.multipliers[np.argsort(-np.abs(o.multipliers))] if len(o.multipliers) else o.multipliers
+            return {"omega": o.omega, "w0": o.w0, "converged": o.converged, "harmonics_used": o.H,
+                    "amplitude": o.amplitude, "mean": o.mean, "harmonics": o.harmonics.tolist(),
+                    "stable": o.stable, "multipliers": [[float(m.real), float(m.imag)] for m in mu],
+                    "max_multiplier": float(np.max(np.abs(mu))) if len(mu) else None,
+                    "residual": o.residual, "wall_time": o.wall_time}
+        out = {"case": case.name, "method": "hb", "mesh": {b.name: b.n_elements for b in model.beams},
+               "coordinates": int(model.mesh.n), **one(last)}
+        if len(rows) > 1:
+            out["table"] = [one(o) for o in rows]
+        print(jsonout.dumps(out, indent=1))
+        return 0 if last.converged else 1
+    print(f"{case.name}: FE periodic orbit by harmonic balance, ws = {args.w0:g} cos({args.omega:g} t)")
+    print(f"model: corotational ({mesh} elements, {model.mesh.n} coordinates)")
+    if len(rows) > 1:
+        ref = rows[-1].amplitude
+        print(f"{'H':>3} {'amplitude (m)':>15} {'mean (m)':>15} {'vs last H':>10} {'residual':>9} {'wall (s)':>8}")
+        for o in rows:
+            rel = f"{o.amplitude / ref - 1:+.1e}" if o.converged and last.converged else "n/a"
+            state = "" if o.converged else "  not converged"
+            print(f"{o.H:>3} {o.amplitude:>15.9f} {o.mean:>15.9f} {rel:>10} {o.residual:>9.1e} {o.wall_time:>8.2f}{state}")
+        return 0 if last.converged else 1
+    o = last
+    if not o.converged:
+        print(f"not converged: Newton did not reach the orbit (H = {o.H}, residual {o.residual:.1e} of the base load)")
+        return 1
+    mu = o.multipliers[np.argsort(-np.abs(o.multipliers))]
+    print(f"orbit: amplitude {o.amplitude:.9e} m, mean {o.mean:+.6e} m ({'stable' if o.stable else 'UNSTABLE'}), "
+          f"H = {o.H}, residual {o.residual:.1e} of the base load, {o.wall_time:.2f} s wall")
+    print("harmonics of the response point (m): " + ", ".join(f"{k} Omega: {a:.3e}" for k, a in enumerate(o.harmonics[:6])))
+    print("Floquet multipliers (Hill), largest first: " + ", ".join(
+        f"{abs(m):.6f}" + (f" (arg {np.angle(m):+.5f})" if abs(m.imag) > 1e-12 else "") for m in mu[:6]))
     return 0

@@ -1,0 +1,280 @@
+"""FE response curves: the corotational model's harmonic balance (:mod:`.hb`) traced by the shared
+pseudo-arclength continuation (:mod:`validate.continuation`), the ROMs' continuation too.
+
+Every branch, its stability (Hill's exponents at every point), its folds located exactly and its
+peak located on the curve -- in seconds, where a time-domain FE response curve takes hours of
+transients and still needs a settling judge at every point.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from validate import continuation as cn
+from validate.continuation import ContinuationSettings, Curve, omega_w0
+from validate.fourier import harmonic_amplitudes, resize
+from validate.results import Provenance, ResponseCurve
+
+from ..build import resolve_settings
+from .hb import (FeHbPoint, FeHbSystem, energy_ratio, factor, hill_exponents, max_slope, newton, tip_amplitude,
+                 tip_coefficients)
+from .model import CorotationalModel, build_corotational
+
+#: a point counts as unstable when an exponent's growth over one period exceeds this (the
+#: ROMs' margin on |mu| - 1, :attr:`gmm.hb.HbSettings.stability_margin`)
+STABILITY_MARGIN = 1e-9
+#: a converged orbit's largest residual force relative to the base load's (converged points sit
+#: near 1e-6: the round-off of the stiff axial terms)
+RESIDUAL_TOL = 1e-4
+#: the FE's continuation: where the energy test raises H the last point is solved again on it; a
+#: factorization costs ~5 residuals, so the corrector's last one serves the tangent and the Hill
+#: exponents, and its tolerance is 1e-7 (the amplitude to ~1e-7)
+CONTINUATION = ContinuationSettings(resolve_on_resize=True, tol=1e-7, reuse_factor=True)
+
+
+@dataclass(frozen=True)
+class FeHbSettings:
+    """Harmonics of the FE balance: a fixed H (``harmonics``), or 0 to adapt H along the curve by
+    the ROMs' energy test (:class:`gmm.hb.HbSettings`): raised where the two highest harmonics
+    carry more than ``energy_tol`` of the orbit's energy, lowered where the top one carries less
+    than 1e-3 of that. ``samples`` the AFT samples per period (0: :func:`.hb.n_samples`).
+
+    ``energy_tol`` 1e-9: at the T-beam's peak (0.8 mm, 32.057 rad/s) the test then takes H = 12,
+    whose amplitude is within 1e-5 of H = 18's, where H = 11 (energy fraction 4e-8) is 5e-4 off
+    (``gmmval fem-response ... --method hb --harmonic-table``). Above resonance the 3rd harmonic
+    is near mode 2 (omega_2 = 94.2 rad/s ~ 3 Omega) and the 6th near mode 3 (199.5 ~ 6 Omega): a
+    truncation below them bends the curve into a spurious fold before the energy of the top
+    harmonics reaches the ROMs' 1e-7."""
+
+    harmonics: int = 0
+    h_min: int = 3
+    h_max: int = 30
+    energy_tol: float = 1e-9
+    samples: int = 0
+
+
+class FeProblem:
+    """The corotational model's harmonic balance as a continuation problem (the protocol of
+    :class:`validate.continuation.Problem`); H is read off the length of x."""
+
+    def __init__(self, model: CorotationalModel, parameter: str, fixed: float, lam_scale: float,
+                 settings: FeHbSettings | None = None):
+        self.model, self.parameter, self.fixed, self.lam_scale = model, parameter, float(fixed), float(lam_scale)
+        self.settings = settings or FeHbSettings()
+        self._systems: dict[int, FeHbSystem] = {}
+
+    def system(self, H: int) -> FeHbSystem:
+        s = self._systems.get(H)
+        if s is None:
+            s = self._systems[H] = FeHbSystem(self.model, H, self.settings.samples or None)
+        return s
+
+    def _system_of(self, x) -> FeHbSystem:
+        return self.system((len(x) // self.model.mesh.n - 1) // 2)
+
+    def evaluate(self, x, lam, jacobian: bool = True):
+        om, w0 = omega_w0(self.parameter, lam, self.fixed)
+        ev = self._system_of(x).evaluate(x, om, w0, jacobian=jacobian)
+        if jacobian:
+            ev.R_lam = ev.R_omega if self.parameter == "omega" else ev.R_w0
+        return ev
+
+    def newton(self, x, lam, max_it: int | None = None, tol: float | None = None):
+        om, w0 = omega_w0(self.parameter, lam, self.fixed)
+        x, ok, res, it, _ = newton(self._system_of(x), x, om, w0, tol=tol or 1e-10, max_iter=max_it or 25)
+        return x, ok, res, it
+
+    def make_point(self, x, lam, iterations: int = 0, residual: float = 0.0) -> FeHbPoint:
+        om, w0 = omega_w0(self.parameter, lam, self.fixed)
+        return FeHbPoint(om, w0, self._system_of(x).coefficients(x).copy(), True, residual, iterations)
+
+    def vector(self, p: FeHbPoint) -> np.ndarray:
+        return self.system(p.H).unknowns(p.c)
+
+    def assess(self, p: FeHbPoint, ev=None) -> FeHbPoint:
+        system = self.system(p.H)
+        solver = getattr(ev, "solve_J", None)
+        if solver is None:
+            J = ev.J if ev is not None and ev.J is not None else system.evaluate(self.vector(p), p.omega, p.w0).J
+            solver = factor(J)
+        lam = hill_exponents(system, p.omega, solver)
+        p.exponents = lam
+        T = 2 * np.pi / p.omega
+        p.stable = bool(np.max(lam.real) * T < STABILITY_MARGIN) if len(lam) else True
+        return p
+
+    def amplitude(self, x) -> float:
+        return tip_amplitude(self.model, self._system_of(x).coefficients(x))[0]
+
+    def accepts(self, ev) -> bool:
+        """The residual within :data:`RESIDUAL_TOL` of the base load, w0 Omega^2 max|M T| (a step
+        small in the metric can leave a force in the stiff axial directions)."""
+        return bool(np.max(np.abs(ev.R)) <= RESIDUAL_TOL * ev.load_scale)
+
+    def adapt(self, p: FeHbPoint) -> int | None:
+        s, H = self.settings, p.H
+        if s.harmonics:
+            return None
+        system = self.system(H)
+        n = self.model.mesh.n
+        if energy_ratio(system, p.c, p.omega) > s.energy_tol and H < s.h_max:
+            return n * (2 * min(H + 1, s.h_max) + 1)
+        if H > s.h_min and energy_ratio(system, resize(p.c, H - 1), p.omega) < 1e-3 * s.energy_tol:
+            return n * (2 * (H - 1) + 1)
+        return None
+
+    def resize(self, x, size: int) -> np.ndarray:
+        n = self.model.mesh.n
+        c = self._system_of(x).coefficients(x)
+        return self.system((size // n - 1) // 2).unknowns(c)
+
+
+def solve_orbit(problem: FeProblem, omega: float, w0: float, cont: ContinuationSettings | None = None):
+    """The orbit at (Omega, w0): Newton from the linear orbit, or, where that fails (inside a
+    resonance), the end of a continuation in w0 from w0 / 1000 (the orbit reached first from small
+    amplitudes); its H raised until the energy test passes (as :func:`gmm.hb.solve` does).
+    Returns (x, converged)."""
+    s = problem.settings
+    H = s.harmonics or s.h_min
+    system = problem.system(H)
+    x, ok, _, _, _ = newton(system, system.linear(omega, w0), omega, w0)
+    if not ok:
+        x, ok = _by_homotopy(problem, omega, w0, H, cont)
+    while ok and not s.harmonics:
+        system = problem._system_of(x)
+        c = system.coefficients(x)
+        if system.H >= s.h_max or energy_ratio(system, c, omega) <= s.energy_tol:
+            break
+        H = min(system.H + max(1, system.H // 4), s.h_max)
+        system = problem.system(H)
+        x, ok, _, _, _ = newton(system, system.unknowns(c), omega, w0)
+        if not ok:
+            x, ok = _by_homotopy(problem, omega, w0, H, cont)
+    return x, ok
+
+
+def _by_homotopy(problem: FeProblem, omega: float, w0: float, H: int, cont):
+    system = problem.system(H)
+    prob = FeProblem(problem.model, "w0", omega, w0, problem.settings)
+    lo = 1e-3 * w0
+    x0, ok, _, _, _ = newton(system, system.linear(omega, lo), omega, lo)
+    if not ok:
+        return x0, False
+    curve = cn.trace(prob, x0, lo, w0 * (1 + 1e-9), cont=cont or CONTINUATION, peaks=False)
+    lam = curve.lam
+    for i in range(len(lam) - 1):
+        if (lam[i] - w0) * (lam[i + 1] - w0) <= 0:
+            f = (w0 - lam[i]) / (lam[i + 1] - lam[i]) if lam[i + 1] != lam[i] else 0.0
+            Hs = max(curve.points[i].H, curve.points[i + 1].H)
+            c = (1 - f) * resize(curve.points[i].c, Hs) + f * resize(curve.points[i + 1].c, Hs)
+            system = problem.system(Hs)
+            x, ok, _, _, _ = newton(system, system.unknowns(c), omega, w0)
+            return x, ok
+    return x0, False
+
+
+def _kind(kind: str) -> str:
+    return kind.replace("-", "_").replace(" ", "_")
+
+
+def response_curve(model: CorotationalModel, parameter: str, fixed: float, lam_range: tuple[float, float], *,
+                   settings: FeHbSettings | None = None, cont: ContinuationSettings | None = None,
+                   progress=None) -> ResponseCurve:
+    """The FE response curve by continuation over ``lam_range`` (traced from its first end).
+
+    ``parameter`` "omega" (a frequency-response curve at w0 = ``fixed``) or "w0" (a force-response
+    curve at Omega = ``fixed``). A point where the continuation cannot go on ends the curve with a
+    message naming Omega, w0 and the residual there; the points traced are kept.
+    """
+    t0 = time.perf_counter()
+    settings = settings or FeHbSettings()
+    cont = cont or CONTINUATION
+    lo, hi = lam_range
+    problem = FeProblem(model, parameter, fixed, abs(hi - lo), settings)
+    om, w0 = omega_w0(parameter, lo, fixed)
+    x0, ok = solve_orbit(problem, om, w0, cont)
+    messages = []
+    if not ok:
+        curve = Curve(parameter, fixed, ended="no orbit at the start")
+        messages.append(f"no FE harmonic-balance orbit at Omega = {om:.6g} rad/s, w0 = {w0:.6g} m: Newton from the "
+                        "linear orbit and the continuation in w0 from w0/1000 failed")
+    else:
+        curve = cn.trace(problem, x0, lo, hi, cont=cont, progress=progress)
+        if curve.ended != "left the range" and curve.points:
+            p = curve.points[-1]
+            res = float(np.max(np.abs(problem.evaluate(problem.vector(p), cn.lam_of(parameter, p), False).R)))
+            messages.append(f"the FE curve ends at Omega = {p.omega:.6g} rad/s, w0 = {p.w0:.6g} m ({curve.ended}; "
+                            f"largest residual force {res:.2e} N there); the points traced up to it are kept")
+    pts = curve.points
+    amps = [tip_amplitude(model, p.c) for p in pts]
+    mu = [float(np.max(np.abs(p.multipliers))) if p.multipliers is not None and len(p.multipliers) else np.nan
+          for p in pts]
+    pk = curve.peak
+    case = model.case
+    prov = Provenance(case_name=case.name, case_hash=case.hash(), model="fem-corotational-hb",
+                      settings={"parameter": parameter, "fixed": float(fixed), "range": [float(lo), float(hi)],
+                                "element": "corotational", "elements_per_beam": list(model.counts),
+                                "axial_stiffness_factor": model.settings.axial_stiffness_factor,
+                                "harmonics": settings.harmonics, "energy_tol": settings.energy_tol,
+                                "samples": settings.samples})
+    return ResponseCurve(
+        parameter=parameter, fixed=float(fixed), values=curve.lam, amplitude=np.array([a for a, _ in amps]),
+        mean=np.array([m for _, m in amps]), stable=curve.stable if pts else np.zeros(0, bool), provenance=prov,
+        max_multiplier=np.array(mu), max_slope=np.array([max_slope(model, p.c) for p in pts]),
+        harmonics=np.array([p.H for p in pts], int),
+        folds=tuple({"at": float(f["at"]), "amplitude": float(f["amplitude"]), "kind": "fold", "exact": bool(f["exact"])}
+                    for f in curve.folds),
+        bifurcations=tuple({"at": float(b["at"]), "amplitude": float(b["amplitude"]), "kind": _kind(b["kind"]),
+                            "located": bool(b["located"])} for b in curve.bifurcations),
+        peak=None if pk is None else {"at": float(pk["at"]), "amplitude": float(pk["amplitude"]),
+                                      "exact": bool(pk["exact"])},
+        ended=curve.ended, wall_time=time.perf_counter() - t0, messages=tuple(messages),
+        info={"coordinates": int(model.mesh.n), "model": model.info()})
+
+
+def case_model(case, overrides: dict | None = None) -> CorotationalModel:
+    """The case's corotational model (``[fem]`` with ``overrides``; the element is corotational
+    whatever the case's ``[fem] element``: the balance is this model's)."""
+    return build_corotational(case, resolve_settings(case, {**(overrides or {}), "element": "corotational"}))
+
+
+@dataclass
+class FeOrbit:
+    """One FE orbit by harmonic balance: the response point's amplitude and mean, its harmonics
+    (amplitude per harmonic, m), the Floquet multipliers, the residual (relative to the base
+    load), H and the wall time."""
+
+    omega: float
+    w0: float
+    converged: bool
+    amplitude: float
+    mean: float
+    harmonics: np.ndarray
+    multipliers: np.ndarray
+    stable: bool | None
+    residual: float
+    H: int
+    wall_time: float
+    c: np.ndarray = field(repr=False)
+
+
+def orbit(model: CorotationalModel, omega: float, w0: float, settings: FeHbSettings | None = None) -> FeOrbit:
+    """The FE orbit at (Omega, w0) (:func:`solve_orbit`) with its stability."""
+    t0 = time.perf_counter()
+    settings = settings or FeHbSettings()
+    problem = FeProblem(model, "omega", w0, 1.0, settings)
+    x, ok = solve_orbit(problem, omega, w0)
+    system = problem._system_of(x)
+    c = system.coefficients(x)
+    ev = system.evaluate(x, omega, w0, jacobian=False)
+    res = float(np.max(np.abs(ev.R)) / ev.load_scale)
+    p = problem.make_point(x, omega)
+    if ok:
+        problem.assess(p)
+    amp, mean = tip_amplitude(model, c)
+    return FeOrbit(omega=float(omega), w0=float(w0), converged=bool(ok), amplitude=amp, mean=mean,
+                   harmonics=harmonic_amplitudes(tip_coefficients(model, c)), stable=p.stable if ok else None,
+                   multipliers=p.multipliers if ok else np.zeros(0, complex), residual=res, H=system.H,
+                   wall_time=time.perf_counter() - t0, c=c)

@@ -1,0 +1,418 @@
+"""Harmonic balance of the corotational FE model: its periodic orbits as truncated Fourier series.
+
+The equations of motion in the frame translating with the base (:mod:`.dynamics`),
+
+    M q'' + D q' + f_int(q) = -ws''(t) M T = w0 Omega^2 cos(Omega t) M T,            (1)
+
+have a constant mass M and damping D (:mod:`.element`): only the internal force is nonlinear.
+In tau = Omega t every coordinate gets H harmonics, q_i(tau) = sum_k c_ki e_k(tau) with the real
+basis of :mod:`validate.fourier` (e_0 = 1, e_2m-1 = cos m tau, e_2m = sin m tau), and the Galerkin
+projection of (1) onto the same harmonics is
+
+    R(c) = Omega^2 (Dm^2 c) M + Omega (Dm c) D + P f_int(E c) - w0 Omega^2 e_1 (M T)^T = 0,     (2)
+
+Dm the derivative on coefficients, E the samples of the basis at N times per period and P its
+projector. f_int and its tangent K_t are evaluated at the N samples by the compiled element loop
+(alternating frequency-time, AFT); the Jacobian is analytic,
+
+    dR/dc: the block (i, j) of coordinates is  Omega^2 M_ij Dm^2 + Omega D_ij Dm + P diag(K_t,ij(tau)) E,
+
+a (2H+1)-square block wherever K_t, M or D couple i and j (one element). Ordered coordinate-major
+(unknown i (2H+1) + k), it is a sparse band of (2H+1) x the stiffness band, factored by SuperLU
+(its column order keeps the fill inside that band); no dense factorization of the whole system.
+dR/dOmega = 2 Omega (Dm^2 c) M + (Dm c) D - 2 w0 Omega e_1 (M T)^T, dR/dw0 = -Omega^2 e_1 (M T)^T.
+
+Aliasing. The corotational f_int is analytic but not polynomial; in the stretch and the rotations
+of an element it is cubic to leading order (the shallow-arch strain is quadratic in the local
+rotations), with higher powers of the rotation in the chord's turning. N = :func:`n_samples`
+(8H + 2, a seventh-degree polynomial's exact rule, at least 64) leaves the balance of the
+retained harmonics unchanged by doubling N to round-off on the T-beam at its peak
+(``tests/test_fe_hb.py``).
+
+Stability (Hill's method). A perturbation exp(lambda t) p(tau) of the orbit obeys the quadratic
+eigenproblem (dR/dc + lambda D1 + lambda^2 D2) p = 0 with D1 = D x I + 2 Omega M x Dm and
+D2 = M x I (constant, as M and D are). Its eigenvalues are the Floquet exponents, each repeated
+as lambda + i k Omega. Those nearest zero are the physical copies of the modes the orbit can
+destabilize: a fold crosses at lambda = 0, a Neimark-Sacker pair at +-i omega mod Omega, period
+doubling at i Omega / 2. They are found by shift-invert Arnoldi at sigma = 0 (ARPACK), whose
+operator needs only solves with dR/dc -- the Newton factorization already made -- so stability
+costs a few dozen back-substitutions. Of the eigenvalues returned, the copy of each exponent
+centred on the harmonic 0 (the harmonic-weight centroid of its eigenvector nearest zero,
+Lazarus & Thomas, C. R. Mecanique 338 (2010) 510) is kept. Modes far above H Omega (the axial and
+high bending modes) have no copy near zero: their exponents are the linearization's (damped, or
+for the axial modes undamped by (13)), which an orbit cannot move across the imaginary axis
+without a parametric resonance omega_k ~ m Omega / 2 that the truncation would resolve.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spl
+from numba import njit
+
+from validate.continuation import border_layout
+from validate.fourier import basis, fine_basis, resize
+from validate.signals import extrema
+
+from .assembly import assemble_internal, band_to_dense
+from .model import CorotationalModel
+
+#: the fewest AFT samples per period (a low H still samples the chord's rotation finely)
+MIN_SAMPLES = 64
+
+
+def n_samples(H: int) -> int:
+    """AFT samples per period: the exact rule of a seventh-degree force, 8H + 2 (module docstring),
+    and at least :data:`MIN_SAMPLES`."""
+    return max(MIN_SAMPLES, 8 * H + 2)
+
+
+@njit(cache=True)
+def sample_forces(Q, ref, prop, edof, F, Kb, tangent):
+    """f_int and (if ``tangent``) its banded tangent at every sample: Q (N, n) -> F (N, n),
+    Kb (N, n, b + 1) (lower band, :mod:`.assembly` storage; overwritten)."""
+    for t in range(Q.shape[0]):
+        Kb[t, :, :] = 0.0
+        assemble_internal(Q[t], ref, prop, edof, F[t], Kb[t], 1.0, tangent)
+
+
+class FeHbSystem:
+    """The balance (2) of one corotational model with H harmonics.
+
+    Unknowns x are coordinate-major: x[i (2H+1) + k] = c[k, i], c (2H+1, n) the coefficients of
+    the free coordinates (:mod:`validate.fourier`).
+    """
+
+    def __init__(self, model: CorotationalModel, H: int, N: int | None = None):
+        if H < 1:
+            raise ValueError(f"harmonics H = {H}: expected at least 1")
+        self.model, self.H = model, int(H)
+        mesh = model.mesh
+        self.n, self.Nh = mesh.n, 2 * self.H + 1
+        self.N = int(N or n_samples(self.H))
+        if self.N < 2 * self.H + 2:
+            raise ValueError(f"AFT samples N = {self.N} for H = {self.H}: expected at least 2H + 2 = {2 * self.H + 2}")
+        self.E, self.E1, self.E2, self.P, self.Dm = basis(self.H, self.N)
+        self.Dm2 = self.Dm @ self.Dm
+        self.M = band_to_dense(model.asm.Mb)
+        self.D = band_to_dense(model.asm.Db)
+        self.MT = model.asm.mass_times(mesh.translation(model.along))
+        self._MT_max = float(np.max(np.abs(self.MT)))
+        self.K0 = band_to_dense(model.asm.internal(np.zeros(self.n))[1])
+        self._pattern(mesh)
+
+    # ------------------------------------------------------------------ sparsity
+    def _pattern(self, mesh) -> None:
+        """The coupled coordinate pairs (i >= j) in band storage and the CSC layout of dR/dc."""
+        n, b, Nh = self.n, mesh.band, self.Nh
+        pairs = set()
+        for row in mesh.edof:
+            live = row[row >= 0]
+            for i in live:
+                for j in live:
+                    if i >= j:
+                        pairs.add((int(i), int(j)))
+        for i in range(n):                       # the diagonal: point masses on otherwise free nodes
+            pairs.add((i, i))
+        low = np.array(sorted(pairs), dtype=np.int64)
+        self.low = low
+        self.band_index = low[:, 0] * (b + 1) + (b - (low[:, 0] - low[:, 1]))   # into Kb (n, b+1) flattened
+        self.M_low = self.M[low[:, 0], low[:, 1]]
+        self.D_low = self.D[low[:, 0], low[:, 1]]
+        # every block of the full symmetric pattern is its lower partner's (K_t, M, D symmetric)
+        off = low[:, 0] != low[:, 1]
+        bi = np.concatenate([low[:, 0], low[off, 1]])
+        bj = np.concatenate([low[:, 1], low[off, 0]])
+        src = np.concatenate([np.arange(len(low)), np.nonzero(off)[0]])
+        k, l = np.meshgrid(np.arange(Nh), np.arange(Nh), indexing="ij")
+        rows = (bi[:, None, None] * Nh + k[None]).ravel()
+        cols = (bj[:, None, None] * Nh + l[None]).ravel()
+        order = np.lexsort((rows, cols))                    # CSC: by column, then row
+        # each CSC entry's place in the lower blocks (pair, k, l), flattened
+        self._gather = (src[:, None, None] * Nh * Nh + k[None] * Nh + l[None]).ravel()[order]
+        self._indices = rows[order].astype(np.int32)
+        counts = np.bincount(cols, minlength=n * Nh)
+        self._indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+        self._layout = border_layout(self._indices, self._indptr)
+        # W[t, (k, l)] = P[k, t] E[t, l]: the block of a sampled tangent entry is its row times W;
+        # the last two rows carry Dm^2 and Dm for the mass and damping entries
+        W = (self.P.T[:, :, None] * self.E[:, None, :]).reshape(self.N, Nh * Nh)
+        self._W = np.vstack([W, self.Dm2.ravel(), self.Dm.ravel()])
+
+    @property
+    def size(self) -> int:
+        return self.n * self.Nh
+
+    # ------------------------------------------------------------------ layout
+    def coefficients(self, x: np.ndarray) -> np.ndarray:
+        """c (2H+1, n) of the unknowns x."""
+        return np.asarray(x, float).reshape(self.n, self.Nh).T
+
+    def unknowns(self, c: np.ndarray) -> np.ndarray:
+        """x of coefficients c (2H'+1, n), truncated or padded to this system's H."""
+        return np.ascontiguousarray(resize(c, self.H).T).ravel()
+
+    # ------------------------------------------------------------------ evaluation
+    def samples(self, c: np.ndarray, tangent: bool):
+        """(q, f_int, Kb) at the N samples."""
+        mesh = self.model.mesh
+        Q = np.ascontiguousarray(self.E @ c)
+        F = np.empty_like(Q)
+        Kb = np.empty((self.N, self.n, mesh.band + 1)) if tangent else np.empty((1, self.n, mesh.band + 1))
+        if tangent:
+            sample_forces(Q, mesh.ref, mesh.prop, mesh.edof, F, Kb, True)
+        else:
+            for t in range(self.N):
+                assemble_internal(Q[t], mesh.ref, mesh.prop, mesh.edof, F[t], Kb[0], 0.0, False)
+        return Q, F, Kb
+
+    def evaluate(self, x: np.ndarray, omega: float, w0: float, *, jacobian: bool = True) -> "FeHbEvaluation":
+        """R (2), and with ``jacobian`` dR/dx (scipy CSC), dR/dOmega and dR/dw0, all coordinate-major."""
+        c = self.coefficients(x)
+        _, F, Kb = self.samples(c, jacobian)
+        R = omega**2 * (self.Dm2 @ c) @ self.M + omega * (self.Dm @ c) @ self.D + self.P @ F
+        R[1] -= w0 * omega**2 * self.MT
+        load = float(abs(w0) * omega**2 * self._MT_max)
+        if not jacobian:
+            return FeHbEvaluation(self._flat(R), load_scale=load)
+        coef = np.empty((len(self.low), self.N + 2))                          # (pairs, samples + 2)
+        coef[:, :self.N] = Kb.reshape(self.N, -1)[:, self.band_index].T
+        coef[:, self.N] = omega**2 * self.M_low
+        coef[:, self.N + 1] = omega * self.D_low
+        blocks = coef @ self._W                                               # (pairs, Nh Nh)
+        J = sp.csc_matrix((blocks.ravel()[self._gather], self._indices, self._indptr), shape=(self.size, self.size))
+        J.border_layout = self._layout
+        R_om = 2 * omega * (self.Dm2 @ c) @ self.M + (self.Dm @ c) @ self.D
+        R_om[1] -= 2 * w0 * omega * self.MT
+        R_w0 = np.zeros_like(R)
+        R_w0[1] = -omega**2 * self.MT
+        return FeHbEvaluation(self._flat(R), J, self._flat(R_om), self._flat(R_w0), load_scale=load)
+
+    def _flat(self, R: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(R.T).ravel()
+
+    # ------------------------------------------------------------------ linear limit
+    def linear(self, omega: float, w0: float) -> np.ndarray:
+        """x of the linear steady orbit (K0 - Omega^2 M + i Omega D) Q = w0 Omega^2 M T."""
+        Z = self.K0 - omega**2 * self.M + 1j * omega * self.D
+        Q = np.linalg.solve(Z, w0 * omega**2 * self.MT)
+        c = np.zeros((self.Nh, self.n))
+        c[1], c[2] = Q.real, -Q.imag
+        return self.unknowns(c)
+
+    # ------------------------------------------------------------------ stability
+    def hill_operators(self, omega: float):
+        """D1 = D x I + 2 Omega M x Dm and D2 = M x I of Hill's problem, coordinate-major (CSC)."""
+        if not hasattr(self, "_hill"):
+            I = sp.identity(self.Nh, format="csr")
+            M, D = sp.csr_matrix(self.M), sp.csr_matrix(self.D)
+            self._hill = (sp.kron(D, I).tocsc(), sp.kron(M, sp.csr_matrix(self.Dm)).tocsc(), sp.kron(M, I).tocsc())
+        DI, MDm, MI = self._hill
+        return DI + 2 * omega * MDm, MI
+
+
+@dataclass
+class FeHbEvaluation:
+    """Residual R and, if asked, dR/dx (sparse), dR/dOmega and dR/dw0 (coordinate-major);
+    ``load_scale`` the base load's largest nodal force, w0 Omega^2 max|M T|."""
+
+    R: np.ndarray
+    J: sp.csc_matrix | None = None
+    R_omega: np.ndarray | None = None
+    R_w0: np.ndarray | None = None
+    load_scale: float = 1.0
+
+
+def hill_exponents(system: FeHbSystem, omega: float, solver, k: int | None = None):
+    """The Floquet exponents of an orbit by Hill's method (module docstring): one copy of each, the
+    one in the strip |Im lambda| <= Omega / 2.
+
+    Parameters
+    ----------
+    solver : an object whose ``solve(r)`` solves dR/dx x = r at the orbit (:func:`factor` of it);
+    k : eigenvalues nearest zero to compute (default: the strip's, two per linear mode below
+        (H + 1/2) Omega, and 6 more).
+
+    Returns
+    -------
+    ndarray complex
+        The exponents in the strip, by decreasing real part.
+    """
+    n, Nh = system.n, system.Nh
+    m = n * Nh
+    D1, D2 = system.hill_operators(omega)
+
+    # companion form of the quadratic problem: [0 I; -J -D1] y = lambda [I 0; 0 D2] y; with
+    # sigma = 0 its shift-invert operator is y = (u, w) -> (x, u), J x = -(D1 u + D2 w)
+    def op(y):
+        u, w = y[:m], y[m:]
+        return np.concatenate([-solver.solve(D1 @ u + D2 @ w), u])
+
+    A = spl.LinearOperator((2 * m, 2 * m), matvec=op, dtype=float)
+    k = min(k or 2 * _modes_in_strip(system, omega) + 6, 2 * m - 2)
+    mu = spl.eigs(A, k=k, which="LM", v0=np.ones(2 * m), tol=1e-10, maxiter=100 * k, return_eigenvectors=False)
+    lam = 1.0 / mu
+    lam = lam[np.abs(lam.imag) <= 0.5 * omega * (1 + 1e-9)]
+    return lam[np.argsort(-lam.real)]
+
+
+def factor(J):
+    """SuperLU of dR/dx: the coordinate-major order is already banded (no column permutation),
+    threshold pivoting (0.1) inside the band."""
+    return spl.splu(J, permc_spec="NATURAL", diag_pivot_thresh=0.1)
+
+
+def _modes_in_strip(system: FeHbSystem, omega: float) -> int:
+    """Linear modes below (H + 1/2) Omega: those with a Hill copy in the strip."""
+    from .modal import solve_modes
+
+    om = _LOW_MODES.get(id(system.model))
+    if om is None or om[0] is not system.model:
+        om = (system.model, solve_modes(system.model, min(40, system.n))[0])
+        _LOW_MODES[id(system.model)] = om
+    return int(np.sum(om[1] < (system.H + 0.5) * omega))
+
+
+_LOW_MODES: dict = {}
+
+
+# ---------------------------------------------------------------------- measures
+
+
+def harmonic_energy(system: FeHbSystem, c: np.ndarray, omega: float) -> np.ndarray:
+    """e_k, k = 0..H: a_k^T (K0 + (k Omega)^2 M) a_k + b_k^T (...) b_k, the energy scale of each
+    harmonic of the orbit c (as :func:`gmm.hb.harmonic_energy` measures a ROM's; only ratios
+    are used)."""
+    H = (len(c) - 1) // 2
+    K0c = c @ system.K0
+    Mc = c @ system.M
+    kin = np.einsum("ki,ki->k", c, Mc)
+    pot = np.einsum("ki,ki->k", c, K0c)
+    m = np.arange(1, H + 1)
+    e = np.empty(H + 1)
+    e[0] = abs(pot[0])
+    e[1:] = np.abs(pot[1::2] + pot[2::2] + (m * omega) ** 2 * (kin[1::2] + kin[2::2]))
+    return e
+
+
+def energy_ratio(system: FeHbSystem, c: np.ndarray, omega: float) -> float:
+    """Energy fraction in the two highest retained harmonics (the ROMs' test,
+    :func:`gmm.hb.energy_ratio`)."""
+    e = harmonic_energy(system, c, omega)
+    return float(e[-2:].sum() / max(e.sum(), 1e-300)) if len(e) > 2 else 1.0
+
+
+
+def response_dofs(model: CorotationalModel) -> tuple[np.ndarray, np.ndarray]:
+    """Free coordinates (x, y) of the response point (the case's ``[response]`` beam end) and the
+    unit direction of the channel (the beam's normal): tip = n . (q_x, q_y)."""
+    case = model.case
+    bm = model.beam(case.response.beam if case.response is not None else model.beams[-1].name)
+    node = bm.nodes[-1]
+    return np.array([model.mesh.dof[node, 0], model.mesh.dof[node, 1]], dtype=np.int64), np.asarray(bm.normal, float)
+
+
+def tip_coefficients(model: CorotationalModel, c: np.ndarray) -> np.ndarray:
+    """(2H+1,) coefficients of the response channel."""
+    dofs, nrm = response_dofs(model)
+    return c[:, dofs] @ nrm
+
+
+def tip_amplitude(model: CorotationalModel, c: np.ndarray) -> tuple[float, float]:
+    """(amplitude, mean) of the response channel over the orbit: half peak-to-peak and mid-range of
+    its values at 512 times per period (:func:`validate.signals.extrema`, the estimator of the
+    transient runs)."""
+    H = (len(c) - 1) // 2
+    lo, hi = extrema(fine_basis(H) @ tip_coefficients(model, c), periodic=True)
+    return 0.5 * (hi - lo), 0.5 * (hi + lo)
+
+
+def max_slope(model: CorotationalModel, c: np.ndarray, samples: int = 128) -> float:
+    """Largest rotation |theta| of any node over the orbit (rad): the beam slope of the ROMs'
+    credibility limit, measured on the FE."""
+    mesh = model.mesh
+    rot = mesh.dof[:, 2][mesh.dof[:, 2] >= 0]
+    H = (len(c) - 1) // 2
+    return float(np.max(np.abs(fine_basis(H, samples) @ c[:, rot])))
+
+
+@dataclass
+class FeHbPoint:
+    """A periodic orbit of the corotational model by harmonic balance."""
+
+    omega: float
+    w0: float
+    c: np.ndarray = field(repr=False)
+    converged: bool
+    residual: float
+    iterations: int
+    exponents: np.ndarray | None = None
+    stable: bool | None = None
+    wall_time: float = 0.0
+
+    @property
+    def H(self) -> int:
+        return (len(self.c) - 1) // 2
+
+    @property
+    def multipliers(self) -> np.ndarray | None:
+        return None if self.exponents is None else np.exp(self.exponents * 2 * np.pi / self.omega)
+
+
+#: the largest Newton update relative to |x| (longer ones are shortened to it)
+MAX_STEP = 0.5
+
+
+def newton(system: FeHbSystem, x0: np.ndarray, omega: float, w0: float, *, tol: float = 1e-10,
+           max_iter: int = 25):
+    """Newton on R(x) = 0 at fixed (Omega, w0) from x0.
+
+    Converged when the update is below ``tol`` relative to |x| (a length scale for the
+    displacements, 1 rad-equivalent for rotations, as every coordinate's coefficient norm).
+
+    Returns (x, converged, residual (max |R| / max |M T Omega^2 w0| or 1), iterations, lu)."""
+    x = np.array(x0, float)
+    scale = max(np.max(np.abs(system.MT)) * omega**2 * max(abs(w0), 1e-300), 1e-300)
+    lu = None
+    prev = np.inf
+    for it in range(1, max_iter + 1):
+        ev = system.evaluate(x, omega, w0)
+        try:
+            lu = factor(ev.J)
+            dx = lu.solve(-ev.R)
+        except RuntimeError:
+            return x, False, float(np.max(np.abs(ev.R))) / scale, it, None
+        if not np.all(np.isfinite(dx)):
+            return x, False, float("inf"), it, None
+        size, cap = np.linalg.norm(dx), MAX_STEP * max(np.linalg.norm(x), 1e-300)
+        if size > cap:                       # far from the orbit: a damped step, not a jump away
+            dx *= cap / size
+        x = x + dx
+        step = np.linalg.norm(dx)
+        # converged; or stalled at the round-off floor of a near-singular J just above tol
+        if step <= tol * max(np.linalg.norm(x), 1e-300) or (
+                step <= 1e3 * tol * np.linalg.norm(x) and step >= 0.5 * prev):
+            R = system.evaluate(x, omega, w0, jacobian=False).R
+            return x, True, float(np.max(np.abs(R))) / scale, it, lu
+        prev = step
+    R = system.evaluate(x, omega, w0, jacobian=False).R
+    return x, False, float(np.max(np.abs(R))) / scale, max_iter, lu
+
+
+def solve_point(model: CorotationalModel, omega: float, w0: float, H: int, x0=None, *, stability: bool = True,
+                N: int | None = None) -> FeHbPoint:
+    """One orbit by Newton from x0 (default the linear orbit), with its Hill exponents."""
+    t0 = time.perf_counter()
+    system = FeHbSystem(model, H, N)
+    x0 = system.linear(omega, w0) if x0 is None else x0
+    x, ok, res, it, _ = newton(system, x0, omega, w0)
+    pt = FeHbPoint(omega, w0, system.coefficients(x).copy(), ok, res, it)
+    if stability and ok:
+        lam = hill_exponents(system, omega, factor(system.evaluate(x, omega, w0).J))
+        pt.exponents = lam
+        pt.stable = bool(np.max(lam.real) < 0) if len(lam) else None
+    pt.wall_time = time.perf_counter() - t0
+    return pt

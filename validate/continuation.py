@@ -1,0 +1,711 @@
+"""Pseudo-arclength continuation of periodic orbits R(x; lam) = 0, shared by the ROM's
+(:mod:`gmm.hb_continuation`) and the FE's (:mod:`fem.corotational.frc`) harmonic balance.
+
+A :class:`Problem` supplies the residual, its Jacobian dR/dx (a dense array or a scipy sparse
+matrix) and dR/dlam, and turns solutions into the model's points (with their Floquet stability).
+This module traces the solution curve through folds and reads it:
+
+- a step predicts z + ds tau along the unit tangent tau of z = (x, lam) and corrects by Newton on
+  R = 0, tau . W^2 (z - z_pred) = 0 (metric W: x relative to |x|, lam relative to ``lam_scale``);
+  the step grows after quick corrections and shrinks after slow ones or when the tangent turns
+  by more than ``max_turn``;
+- folds (turning points of lam, where the lam-component of tau changes sign) are located exactly
+  by Newton on the minimally extended system (Govaerts, *Numerical methods for bifurcations of
+  dynamical equilibria*, SIAM 2000): R(x; lam) = 0 and g(x; lam) = 0, g from the bordered system
+
+      [ J   b ] [v]   [0]
+      [ d^T 0 ] [g] = [1],
+
+  which vanishes exactly where J is singular; dg/dz = -w^T (dJ/dz) v with the left vector w of
+  the transposed system, by a central difference of the analytic Jacobian along v;
+- other stability changes (a Floquet exponent crossing the imaginary axis without a fold:
+  Neimark-Sacker, period doubling, branch point) by regula falsi on the largest real part of the
+  exponents along the chord between the two points that bracket them;
+- the peak of the response (the largest value of ``Problem.amplitude`` along the curve) as the
+  curve's vertex: at each local maximum of the traced points the amplitude is maximized along
+  the curve itself (Brent's method in the arclength, each trial point corrected onto the
+  curve), so the peak is a solution of R = 0, not a grid maximum.
+
+Optionally the curve also passes a grid of parameter values (a sweep's), stepping from one to
+the next at fixed parameter where the branch is gently sloped, and a problem may change the
+size of its unknowns along the way (the ROM's number of harmonics, :meth:`Problem.adapt`).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spl
+from scipy.optimize import minimize_scalar
+
+
+@dataclass(frozen=True)
+class ContinuationSettings:
+    """Step control of the pseudo-arclength continuation (metric units: x relative to |x|, the
+    parameter relative to the problem's ``lam_scale``).
+
+    ds, ds_min, ds_max : first, smallest and largest step.
+    max_turn : largest angle (rad) between consecutive tangents; a larger turn halves the step
+        (keeps the polyline fine at folds so every crossing of a sweep value is seen).
+    max_corrector : Newton iterations per corrector.
+    natural_error : largest distance (metric) of a fixed-parameter Newton step's result from its
+        tangent predictor; farther, the step is redone by arclength (Newton may have converged to
+        a coexisting branch near a fold).
+    max_points : points per curve.
+    peak_tol : the peak's arclength bracket is closed to this fraction of the neighbours' distance.
+    resolve_on_resize : where a problem asks for a bigger basis, solve the last point again on it
+        before the step is redone (where the basis was too small the last point is off the curve).
+    tol : the corrector's tolerance (metric).
+    reuse_factor : the corrector's last factorization serves the point's tangent and stability
+        (:func:`correct`; J at the last iterate, one converged update away: for large systems,
+        where a factorization costs tens of residuals).
+    """
+
+    ds: float = 0.02
+    ds_min: float = 1e-6
+    ds_max: float = 0.12
+    max_turn: float = 0.25
+    max_corrector: int = 8
+    natural_error: float = 0.02
+    max_points: int = 3000
+    peak_tol: float = 1e-5
+    resolve_on_resize: bool = False
+    tol: float = 1e-9
+    reuse_factor: bool = False
+
+
+class Problem(Protocol):
+    """What the continuation needs of a model's balance equations.
+
+    Attributes
+    ----------
+    parameter : "omega" or "w0"; fixed : the other one; lam_scale : the parameter's metric unit.
+
+    Points are the model's own objects; they must have ``omega``, ``w0``, ``stable`` and
+    ``exponents`` (Floquet exponents, complex; None before :meth:`assess`).
+    """
+
+    parameter: str
+    fixed: float
+    lam_scale: float
+
+    def evaluate(self, x, lam, jacobian: bool = True) -> Any:
+        """An object with R (m,) and, with ``jacobian``, J (m, m), R_lam (m,)."""
+
+    def newton(self, x, lam, max_it: int | None = None, tol: float | None = None):
+        """(x, converged, residual, iterations) of Newton at fixed lam."""
+
+    def make_point(self, x, lam, iterations: int = 0, residual: float = 0.0):
+        """The model's point at (x, lam), without its stability."""
+
+    def vector(self, point) -> np.ndarray:
+        """x of a point."""
+
+    def assess(self, point, ev=None):
+        """Fill in the point's stability (``ev`` the evaluation at it, if at hand); returns it."""
+
+    def amplitude(self, x) -> float:
+        """The response measure whose largest value is the curve's peak."""
+
+    def adapt(self, point) -> int | None:
+        """A new size (harmonics) for the unknowns at this point, or None to keep them."""
+
+    def resize(self, x, size: int) -> np.ndarray:
+        """x brought to ``size`` (the problem's sizes are those :meth:`adapt` returns)."""
+
+    # optional: def accepts(self, ev) -> bool -- is the residual of a converged step small enough?
+
+
+@dataclass
+class Curve:
+    """A traced response curve: points in the order traced, the lam-component of the unit tangent
+    at each, whether each sits on a grid value (``on_grid``), folds and other bifurcations (each a
+    dict with "at", "kind" and the index of the curve point inserted there), the peaks (local
+    maxima of the amplitude located on the curve, each {"at", "amplitude", "index"}), and why the
+    trace ``ended``."""
+
+    parameter: str
+    fixed: float
+    points: list = field(default_factory=list)
+    tangent_lam: list = field(default_factory=list)
+    on_grid: list = field(default_factory=list)
+    folds: list = field(default_factory=list)
+    bifurcations: list = field(default_factory=list)
+    peaks: list = field(default_factory=list)
+    ended: str = ""
+    wall_time: float = 0.0
+
+    @property
+    def lam(self) -> np.ndarray:
+        return np.array([lam_of(self.parameter, p) for p in self.points])
+
+    @property
+    def stable(self) -> np.ndarray:
+        return np.array([bool(p.stable) for p in self.points])
+
+    @property
+    def H(self) -> int:
+        return max(p.H for p in self.points)
+
+    @property
+    def peak(self) -> dict | None:
+        """The highest of :attr:`peaks`."""
+        return max(self.peaks, key=lambda p: p["amplitude"]) if self.peaks else None
+
+
+def lam_of(parameter: str, p) -> float:
+    return p.omega if parameter == "omega" else p.w0
+
+
+def omega_w0(parameter: str, lam: float, fixed: float) -> tuple[float, float]:
+    """(Omega, w0) of the parameter value lam."""
+    return (lam, fixed) if parameter == "omega" else (fixed, lam)
+
+
+# --------------------------------------------------------------------------- linear algebra
+
+
+#: sparse Jacobians come numbered so that they are banded (the FE's coordinate-major order): they
+#: are factored in their own order, with threshold pivoting inside the band
+SPARSE_LU = {"permc_spec": "NATURAL", "diag_pivot_thresh": 0.1}
+
+
+class Factor:
+    """LU factors of a dense or sparse square matrix: ``solve(b)``, ``solve(b, trans=True)``."""
+
+    def __init__(self, A):
+        self.sparse = sp.issparse(A)
+        self._lu = spl.splu(sp.csc_matrix(A), **SPARSE_LU) if self.sparse else sla.lu_factor(A, check_finite=False)
+
+    def solve(self, b, trans: bool = False) -> np.ndarray:
+        if self.sparse:
+            return self._lu.solve(np.asarray(b, float), trans="T" if trans else "N")
+        return sla.lu_solve(self._lu, b, trans=1 if trans else 0, check_finite=False)
+
+
+def border_layout(indices: np.ndarray, indptr: np.ndarray):
+    """Where the entries of a CSC pattern (indices, indptr) go in its bordered matrix: (place of
+    J's entries, place of the border row's, indices, indptr) of :func:`bordered`'s layout. A
+    problem whose Jacobian keeps one pattern attaches this as ``J.border_layout`` once."""
+    m = len(indptr) - 1
+    nnz = int(indptr[-1])
+    counts = np.diff(indptr) + 1
+    new_ptr = np.concatenate([[0], np.cumsum(counts)])
+    row_at = new_ptr[1:] - 1                                    # each column's last entry
+    keep = np.ones(nnz + m, dtype=bool)
+    keep[row_at] = False
+    idx = np.empty(nnz + m, dtype=np.int32)
+    idx[keep] = indices
+    idx[row_at] = m
+    indices_b = np.concatenate([idx, np.arange(m + 1, dtype=np.int32)])
+    indptr_b = np.append(new_ptr, nnz + m + m + 1).astype(np.int32)
+    return np.nonzero(keep)[0], row_at, indices_b, indptr_b
+
+
+def bordered(J, col, row, corner: float = 0.0):
+    """[[J, col], [row^T, corner]] (dense, or sparse CSC as J: row as each column's last entry,
+    col as a dense last column)."""
+    m = J.shape[0]
+    if sp.issparse(J):
+        layout = getattr(J, "border_layout", None)
+        if layout is None:
+            J = sp.csc_matrix(J)
+            J.sort_indices()
+            layout = border_layout(J.indices, J.indptr)
+        at_J, at_row, indices, indptr = layout
+        data = np.empty(len(indices))
+        data[at_J] = J.data
+        data[at_row] = row
+        data[len(at_J) + m:-1] = col
+        data[-1] = corner
+        return sp.csc_matrix((data, indices, indptr), shape=(m + 1, m + 1))
+    A = np.empty((m + 1, m + 1))
+    A[:m, :m] = J
+    A[:m, m] = col
+    A[m, :m] = row
+    A[m, m] = corner
+    return A
+
+
+def solve_bordered(J, col, row, corner, rhs) -> np.ndarray | None:
+    """The solution of the bordered system, or None if it is singular or not finite."""
+    try:
+        A = bordered(J, col, row, corner)
+        x = Factor(A).solve(np.asarray(rhs, float)) if sp.issparse(A) else np.linalg.solve(A, rhs)
+    except (np.linalg.LinAlgError, RuntimeError, ValueError):
+        return None
+    return x if np.all(np.isfinite(x)) else None
+
+
+def newton_error(step: float, prev: float) -> float:
+    """Error left after a Newton update of size ``step`` that followed one of size ``prev``,
+    assuming quadratic convergence (e_k+1 = C e_k^2 with C estimated from the two steps):
+    step^3 / prev^2. Stopping on it saves the last, confirming iteration; only where the
+    contraction is quadratic already (step << prev) does it fall below the step itself."""
+    if not np.isfinite(prev) or prev <= 0 or step >= 0.5 * prev:
+        return np.inf
+    return step**3 / prev**2
+
+
+# --------------------------------------------------------------------------- steps
+
+
+def weights(problem: Problem, x) -> np.ndarray:
+    """The metric: x relative to |x|, lam relative to the problem's scale."""
+    wx = 1.0 / max(float(np.linalg.norm(x)), 1e-300)
+    return np.concatenate([np.full(len(x), wx), [1.0 / problem.lam_scale]])
+
+
+class BorderedInverse:
+    """Solves J x = r with the factors of a bordered matrix B = [[J, b], [c^T, d]]: with
+    B [x1; y1] = [r; 0] and B [x2; y2] = [0; 1], J (x1 - (y1 / y2) x2) = r (y2 = 0 only where J
+    is singular). The tangent's factorization at a point thus serves the point's stability."""
+
+    def __init__(self, F: Factor, m: int):
+        self.F, self.m = F, m
+        e = np.zeros(m + 1)
+        e[m] = 1.0
+        self._xy2 = F.solve(e)
+
+    def solve(self, r) -> np.ndarray:
+        xy1 = self.F.solve(np.append(np.asarray(r, float), 0.0))
+        return xy1[:self.m] - (xy1[self.m] / self._xy2[self.m]) * self._xy2[:self.m]
+
+
+def tangent(ev, tau_prev, W) -> np.ndarray:
+    """Unit tangent (metric W) of the curve at the evaluated point, oriented along tau_prev. The
+    bordered matrix's factorization (``ev.factor`` if the corrector kept one with this border) is
+    kept on ``ev.solve_J`` (:class:`BorderedInverse`) for the point's stability."""
+    m = len(ev.R)
+    try:
+        F = getattr(ev, "factor", None) or Factor(bordered(ev.J, ev.R_lam, tau_prev[:m] * W[:m] ** 2,
+                                                           tau_prev[m] * W[m] ** 2))
+        t = F.solve(np.concatenate([np.zeros(m), [1.0]]))
+    except (RuntimeError, ValueError, np.linalg.LinAlgError):
+        t = None
+    if t is None or not np.all(np.isfinite(t)):
+        raise np.linalg.LinAlgError("singular bordered Jacobian")
+    ev.solve_J = BorderedInverse(F, m)
+    return t / np.linalg.norm(t * W)
+
+
+def turn(t_new, tau, W) -> float:
+    """Angle between two tangents in the metric."""
+    return float(np.arccos(np.clip(np.dot(t_new * W, tau * W) / np.linalg.norm(t_new * W)
+                                   / np.linalg.norm(tau * W), -1.0, 1.0)))
+
+
+def correct(problem: Problem, z_pred, tau, W, max_it: int, tol: float = 1e-9, keep: bool = False):
+    """Newton on R = 0 with the arclength condition through z_pred; (z, ev, iterations) or None.
+
+    Converged when the update (metric W) is below ``tol`` and the problem accepts the residual
+    there (:meth:`Problem.accepts`, if it has one: a step small in the metric can leave a large
+    force in a stiff direction). ``keep``: the last iteration's factorization of the bordered
+    matrix -- the tangent system at the converged point up to the last, converged update -- is
+    kept on the returned evaluation as ``ev.factor`` for :func:`tangent`."""
+    z = z_pred.copy()
+    m = z.size - 1
+    tw = tau * W * W
+    prev = np.inf
+    accepts = getattr(problem, "accepts", None)
+    for it in range(1, max_it + 1):
+        ev = problem.evaluate(z[:-1], z[-1])
+        G = np.concatenate([ev.R, [np.dot(tw, z - z_pred)]])
+        try:
+            F = Factor(bordered(ev.J, ev.R_lam, tw[:m], tw[m]))
+            dz = F.solve(-G)
+        except (np.linalg.LinAlgError, RuntimeError, ValueError):
+            return None
+        if not np.all(np.isfinite(dz)):
+            return None
+        z = z + dz
+        step = float(np.linalg.norm(dz * W))
+        if min(step, newton_error(step, prev)) < tol:
+            out = problem.evaluate(z[:-1], z[-1])
+            if accepts is None or accepts(out):
+                if keep:
+                    out.factor = F
+                return z, out, it
+        prev = step
+    return None
+
+
+def arclength_step(problem: Problem, z, tau, W, ds: float, cont: ContinuationSettings):
+    """One pseudo-arclength step, halved until the corrector converges and the tangent turns by
+    at most ``max_turn``: ((z, ev, iterations), new tangent) or (None, None)."""
+    while ds >= cont.ds_min:
+        out = correct(problem, z + ds * tau, tau, W, cont.max_corrector, cont.tol, keep=cont.reuse_factor)
+        if out is not None:
+            try:
+                t_new = tangent(out[1], tau, W)
+            except np.linalg.LinAlgError:
+                t_new = None
+            if t_new is not None and (turn(t_new, tau, W) <= cont.max_turn or ds <= 4 * cont.ds_min):
+                return out, t_new
+        ds *= 0.5
+    return None, None
+
+
+def natural_step(problem: Problem, z, tau, W, v: float, cont: ContinuationSettings):
+    """Step to the parameter value v along the tangent and correct at fixed parameter (the cheap
+    step between grid values); (z, ev, iterations) or None when the predicted step is longer than
+    ``ds_max`` in the metric (near a fold) or Newton lands far from the predictor."""
+    if tau[-1] == 0:
+        return None
+    dv = v - z[-1]
+    if abs(dv * W[-1]) / max(abs(tau[-1] * W[-1]), 1e-300) > cont.ds_max:
+        return None
+    zp = z + tau * (dv / tau[-1])
+    x, ok, _, it = problem.newton(zp[:-1], v, max_it=cont.max_corrector, tol=1e-10)
+    if not ok or np.linalg.norm((x - zp[:-1]) * W[:-1]) > cont.natural_error:
+        return None
+    z_new = np.concatenate([x, [v]])
+    return z_new, problem.evaluate(x, v), it
+
+
+def _grid_between(grid, a: float, b: float) -> np.ndarray:
+    """Grid values strictly between a and b, ordered from a to b."""
+    if grid is None:
+        return np.empty(0)
+    tol = 1e-12 * max(abs(a), abs(b), 1.0)
+    sel = grid[(grid > min(a, b) + tol) & (grid < max(a, b) - tol)]
+    return sel if a < b else sel[::-1]
+
+
+def _next_grid(grid, lam: float, sign: float):
+    if grid is None:
+        return None
+    tol = 1e-12 * max(abs(lam), 1.0)
+    ahead = grid[grid > lam + tol] if sign > 0 else grid[grid < lam - tol]
+    if len(ahead) == 0:
+        return None
+    return float(ahead.min() if sign > 0 else ahead.max())
+
+
+# --------------------------------------------------------------------------- folds
+
+
+def locate_fold(problem: Problem, x, lam: float, *, tol: float = 1e-12, max_it: int = 30):
+    """The fold (turning point of lam) near (x, lam) by Newton on the minimally extended system
+    R(x; lam) = 0, g(x; lam) = 0 (module docstring). The borders b, d are the left and right null
+    vectors of J estimated by two steps of inverse iteration.
+
+    Returns (x, lam, converged, iterations)."""
+    x = np.asarray(x, float).copy()
+    m = x.size
+    ev = problem.evaluate(x, lam)
+    try:
+        F = Factor(ev.J)
+    except (RuntimeError, ValueError, np.linalg.LinAlgError):
+        return x, float(lam), False, 0
+    d = np.ones(m) / np.sqrt(m)
+    b = d.copy()
+    for _ in range(2):
+        d, b = F.solve(d), F.solve(b, trans=True)
+        d, b = d / np.linalg.norm(d), b / np.linalg.norm(b)
+    rhs = np.concatenate([np.zeros(m), [1.0]])
+    for it in range(1, max_it + 1):
+        vg = solve_bordered(ev.J, b, d, 0.0, rhs)
+        wg = solve_bordered(ev.J.T, d, b, 0.0, rhs)
+        if vg is None or wg is None:
+            return x, float(lam), False, it
+        v, g, w = vg[:m], vg[m], wg[:m]
+        eps = 1e-6 * max(np.linalg.norm(x), 1e-300) / np.linalg.norm(v)
+        ep, em = problem.evaluate(x + eps * v, lam), problem.evaluate(x - eps * v, lam)
+        g_x = -((ep.J - em.J).T @ w) / (2 * eps)
+        g_l = -float(w @ (ep.R_lam - em.R_lam)) / (2 * eps)
+        dz = solve_bordered(ev.J, ev.R_lam, g_x, g_l, -np.concatenate([ev.R, [g]]))
+        if dz is None:
+            return x, float(lam), False, it
+        x, lam = x + dz[:m], lam + dz[m]
+        ev = problem.evaluate(x, lam)
+        if abs(dz[m]) <= tol * max(abs(lam), 1e-300) and np.linalg.norm(dz[:m]) <= 1e3 * tol * np.linalg.norm(x):
+            return x, float(lam), True, it
+    return x, float(lam), False, max_it
+
+
+# --------------------------------------------------------------------------- other bifurcations
+
+
+def critical_exponent(p) -> complex:
+    return complex(p.exponents[int(np.argmax(np.real(p.exponents)))])
+
+
+def classify(p_stable, p_unstable) -> str:
+    """Kind of the stability change between two points, from the exponent that crossed:
+    "period-doubling" (Im lambda = Omega/2: a multiplier through -1), "neimark-sacker" (a complex
+    pair), or "branch point" (a real exponent, i.e. a multiplier through +1, without a fold)."""
+    lam = critical_exponent(p_unstable)
+    half = 0.5 * p_unstable.omega
+    if abs(abs(lam.imag) - half) < 1e-6 * half:
+        return "period-doubling"
+    if abs(lam.imag) > 1e-8 * p_unstable.omega:
+        return "neimark-sacker"
+    return "branch point"
+
+
+def locate_crossing(problem: Problem, pa, pb, it_max: int = 12):
+    """Where max Re(lambda) crosses 0 between curve points pa and pb (regula falsi along the chord,
+    each trial point corrected onto the curve). Returns the point there, or None."""
+    xa, xb = problem.vector(pa), problem.vector(pb)
+    size = max(len(xa), len(xb))
+    za = np.concatenate([problem.resize(xa, size), [lam_of(problem.parameter, pa)]])
+    zb = np.concatenate([problem.resize(xb, size), [lam_of(problem.parameter, pb)]])
+    chord = zb - za
+    W = weights(problem, za[:-1])
+    fa, fb = float(np.max(np.real(pa.exponents))), float(np.max(np.real(pb.exponents)))
+    sa, sb, side = 0.0, 1.0, 0
+    best = None
+    for _ in range(it_max):
+        s = (sa * fb - sb * fa) / (fb - fa)
+        out = correct(problem, za + s * chord, chord / np.linalg.norm(chord * W), W, 8)
+        if out is None:
+            return best
+        z, ev, it = out
+        p = problem.assess(problem.make_point(z[:-1], z[-1], it), ev)
+        f = float(np.max(np.real(p.exponents)))
+        best = p
+        if abs(f) * 2 * np.pi / p.omega < 1e-10:
+            return p
+        if (f > 0) == (fb > 0):
+            sb, fb = s, f
+            if side == 1:
+                fa *= 0.5
+            side = 1
+        else:
+            sa, fa = s, f
+            if side == -1:
+                fb *= 0.5
+            side = -1
+    return best
+
+
+# --------------------------------------------------------------------------- peaks
+
+
+def locate_peaks(problem: Problem, curve: Curve, cont: ContinuationSettings | None = None) -> list[dict]:
+    """The local maxima of the amplitude along the traced curve, each located on the curve itself
+    (module docstring); fills ``curve.peaks`` (the located points are not inserted into
+    ``curve.points``: {"at", "amplitude", "point", "index" of the nearest curve point, "exact"})."""
+    cont = cont or ContinuationSettings()
+    pts = curve.points
+    if not pts:
+        return []
+    A = np.array([problem.amplitude(problem.vector(p)) for p in pts])
+    out = []
+    for i in range(len(pts)):
+        left = A[i - 1] if i > 0 else -np.inf
+        right = A[i + 1] if i + 1 < len(pts) else -np.inf
+        if not (A[i] > left and A[i] >= right):
+            continue
+        if i == 0 or i + 1 == len(pts):          # at an end of the traced range: not a vertex
+            continue
+        out.append(_peak_near(problem, pts, A, i, cont))
+    curve.peaks = out
+    return out
+
+
+def _peak_near(problem: Problem, pts, A, i: int, cont: ContinuationSettings) -> dict:
+    x_i = problem.vector(pts[i])
+    size = len(x_i)
+    z = [np.concatenate([problem.resize(problem.vector(pts[k]), size), [lam_of(problem.parameter, pts[k])]])
+         for k in (i - 1, i, i + 1)]
+    W = weights(problem, z[1][:-1])
+    tau = (z[2] - z[0]) / np.linalg.norm((z[2] - z[0]) * W)
+    s_lo = float(np.dot((z[0] - z[1]) * W, tau * W))
+    s_hi = float(np.dot((z[2] - z[1]) * W, tau * W))
+    cache: dict[float, tuple] = {}
+
+    def neg_amplitude(s):
+        out = correct(problem, z[1] + s * tau, tau, W, cont.max_corrector, tol=1e-11)
+        if out is None:
+            cache[s] = None
+            return -A[i] + 1.0                   # a failed trial is never the maximum
+        cache[s] = out
+        return -problem.amplitude(out[0][:-1])
+
+    res = minimize_scalar(neg_amplitude, bounds=(s_lo, s_hi), method="bounded",
+                          options={"xatol": cont.peak_tol * (s_hi - s_lo)})
+    hit = cache.get(float(res.x))
+    if hit is None or -res.fun < A[i]:
+        return {"at": lam_of(problem.parameter, pts[i]), "amplitude": float(A[i]), "point": pts[i], "index": i,
+                "exact": False}
+    zp, ev, it = hit
+    p = problem.assess(problem.make_point(zp[:-1], zp[-1], it), ev)
+    return {"at": float(zp[-1]), "amplitude": float(-res.fun), "point": p, "index": i, "exact": True}
+
+
+# --------------------------------------------------------------------------- tracing
+
+
+def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, cont: ContinuationSettings | None = None,
+          progress=None, peaks: bool = True, start_point=None) -> Curve:
+    """Trace the curve from the solution x0 at lam_start towards lam_end (either order) until lam
+    leaves the interval between them, through folds; the stability of every point, folds located
+    exactly and inserted into the curve, other stability changes located and classified, and the
+    peaks located on the curve (``peaks``).
+
+    Parameters
+    ----------
+    x0 : the solution at lam_start (converged; its point ``start_point`` if at hand).
+    grid : array_like, optional
+        Parameter values (a sweep's) where the curve gets a point every time it passes them: the
+        curve steps from one to the next at fixed parameter while the branch is gently sloped,
+        by pseudo-arclength elsewhere, and a grid value passed by an arclength step gets its
+        point by Newton from the chord. Those points are flagged in ``Curve.on_grid``.
+    progress : object with ``update(k)`` (a tqdm bar), optional
+        Told of every grid point reached (of every point without a grid).
+    """
+    cont = cont or ContinuationSettings()
+    t_start = time.perf_counter()
+    grid = None if grid is None else np.sort(np.asarray(grid, float))
+    lo, hi = min(lam_start, lam_end), max(lam_start, lam_end)
+    direction = 1.0 if lam_end >= lam_start else -1.0
+    curve = Curve(problem.parameter, problem.fixed)
+    x0 = np.asarray(x0, float)
+    z = np.concatenate([x0, [lam_start]])
+    W = weights(problem, x0)
+    ev = problem.evaluate(x0, lam_start)
+    try:
+        dxdl = Factor(ev.J).solve(-ev.R_lam)
+    except (RuntimeError, ValueError, np.linalg.LinAlgError):
+        curve.ended = "singular Jacobian at the start"
+        return curve
+    tau = np.concatenate([dxdl, [1.0]]) * direction
+    tau /= np.linalg.norm(tau * W)
+    p = start_point if start_point is not None else problem.make_point(x0, lam_start)
+    problem.assess(p, ev)
+    _append(curve, p, tau, grid is not None and np.any(np.abs(grid - lam_start) <= 1e-12 * abs(lam_start)))
+    ds = cont.ds
+    while len(curve.points) < cont.max_points:
+        W = weights(problem, z[:-1])
+        tau = tau / np.linalg.norm(tau * W)          # unit length in the metric of this point
+        v = _next_grid(grid, z[-1], np.sign(tau[-1]))
+        out = None if v is None else natural_step(problem, z, tau, W, v, cont)
+        natural = False
+        if out is not None:
+            try:
+                t_new = tangent(out[1], tau, W)
+                natural = turn(t_new, tau, W) <= cont.max_turn
+            except np.linalg.LinAlgError:
+                natural = False
+        if not natural:
+            out, t_new = arclength_step(problem, z, tau, W, ds, cont)
+            if out is None:
+                curve.ended = "step too small"
+                break
+        z_new, ev, it = out
+        step = float(np.linalg.norm((z_new - z) * W))
+        pn = problem.make_point(z_new[:-1], z_new[-1], it)
+        size = problem.adapt(pn)
+        if size is not None and size > len(z) - 1:
+            # a bigger basis needed here: redo the step from the last point, solved on it (where
+            # the basis was too small the last point is off the better curve already)
+            x_last = problem.resize(problem.vector(curve.points[-1]), size)
+            tau = np.concatenate([problem.resize(tau[:-1], size), [tau[-1]]])
+            if cont.resolve_on_resize:
+                x_new, ok, _, _ = problem.newton(x_last, z[-1])
+                if ok:
+                    x_last = x_new
+                    ev_last = problem.evaluate(x_last, z[-1])
+                    try:
+                        tau = tangent(ev_last, tau, weights(problem, x_last))
+                    except np.linalg.LinAlgError:
+                        pass
+            z = np.concatenate([x_last, [z[-1]]])
+            continue
+        if size is not None and size < len(z) - 1:
+            # the basis can shrink here; the last point and its tangent too: the grid points
+            # between them are interpolated along the chord z -> z_new
+            pn = problem.make_point(problem.resize(z_new[:-1], size), z_new[-1], it)
+            z_new = np.concatenate([problem.vector(pn), [z_new[-1]]])
+            ev = problem.evaluate(z_new[:-1], z_new[-1])
+            t_new = np.concatenate([problem.resize(t_new[:-1], size), [t_new[-1]]])
+            z = np.concatenate([problem.resize(z[:-1], size), [z[-1]]])
+            tau = np.concatenate([problem.resize(tau[:-1], size), [tau[-1]]])
+            W = weights(problem, z[:-1])
+        if not natural:
+            for v in _grid_between(grid, z[-1], z_new[-1]):
+                f = (v - z[-1]) / (z_new[-1] - z[-1])
+                zg = z + f * (z_new - z)
+                x, ok, res, itg = problem.newton(zg[:-1], v)
+                if not ok:
+                    continue
+                pg = problem.make_point(x, v, itg, res)
+                evg = problem.evaluate(x, v)
+                try:
+                    tg = tangent(evg, tau, W)
+                except np.linalg.LinAlgError:
+                    continue
+                problem.assess(pg, evg)
+                _accept(problem, curve, pg, tg, True)
+                if progress is not None:
+                    progress.update(1)
+        problem.assess(pn, ev)
+        _accept(problem, curve, pn, t_new, natural)
+        if progress is not None and (natural or grid is None):
+            progress.update(1)
+        tau = t_new
+        z = z_new
+        ds = min((step if natural else ds) * (2.0 if it <= 2 else 1.3 if it <= 3 else 0.6), cont.ds_max)
+        if not lo <= z[-1] <= hi:
+            curve.ended = "left the range"
+            break
+    else:
+        curve.ended = "max_points"
+    if peaks:
+        locate_peaks(problem, curve, cont)
+    curve.wall_time = time.perf_counter() - t_start
+    return curve
+
+
+def _append(curve: Curve, p, tau, on_grid: bool):
+    curve.points.append(p)
+    curve.tangent_lam.append(float(tau[-1]))
+    curve.on_grid.append(bool(on_grid))
+
+
+def _accept(problem: Problem, curve: Curve, pn, t_new, on_grid: bool):
+    """Append a point, after locating the fold or stability change between it and the last."""
+    prev = curve.points[-1]
+    if t_new[-1] * curve.tangent_lam[-1] < 0:
+        _add_fold(problem, curve, prev, pn)
+    elif bool(prev.stable) != bool(pn.stable) and prev.exponents is not None and pn.exponents is not None:
+        _add_bifurcation(problem, curve, prev, pn)
+    _append(curve, pn, t_new, on_grid)
+
+
+def _add_fold(problem: Problem, curve: Curve, pa, pb):
+    """Locate the fold between pa and pb exactly and insert it into the curve."""
+    xa, xb = problem.vector(pa), problem.vector(pb)
+    size = max(len(xa), len(xb))
+    x_mid = 0.5 * (problem.resize(xa, size) + problem.resize(xb, size))
+    lam_mid = 0.5 * (lam_of(problem.parameter, pa) + lam_of(problem.parameter, pb))
+    x, lam, ok, it = locate_fold(problem, x_mid, lam_mid)
+    if not ok:
+        # fall back on the chord's midpoint; the fold is still bracketed by pa, pb
+        x, lam = x_mid, lam_mid
+    pf = problem.assess(problem.make_point(x, lam, it))
+    _append(curve, pf, np.zeros(1), False)
+    curve.folds.append({"at": float(lam), "kind": "fold", "index": len(curve.points) - 1,
+                        "amplitude": problem.amplitude(problem.vector(pf)), "exact": bool(ok), "iterations": it})
+
+
+def _add_bifurcation(problem: Problem, curve: Curve, pa, pb):
+    st, un = (pa, pb) if pa.stable else (pb, pa)
+    kind = classify(st, un)
+    pc = locate_crossing(problem, pa, pb)
+    located = pc is not None
+    if located:
+        _append(curve, pc, np.array([curve.tangent_lam[-1]]), False)
+    else:                                    # not located: marked at pb, the first point past it
+        pc = pb
+    crit = critical_exponent(un)
+    curve.bifurcations.append({"at": float(lam_of(problem.parameter, pc)), "kind": kind,
+                               "index": len(curve.points) - (1 if located else 0),
+                               "amplitude": problem.amplitude(problem.vector(pc)), "located": located,
+                               "exponent": [float(crit.real), float(crit.imag)]})
