@@ -60,9 +60,6 @@ class ContinuationSettings:
     resolve_on_resize : where a problem asks for a bigger basis, solve the last point again on it
         before the step is redone (where the basis was too small the last point is off the curve).
     tol : the corrector's tolerance (metric).
-    reuse_factor : the corrector's last factorization serves the point's tangent and stability
-        (:func:`correct`; J at the last iterate, one converged update away: for large systems,
-        where a factorization costs tens of residuals).
     """
 
     ds: float = 0.02
@@ -75,7 +72,6 @@ class ContinuationSettings:
     peak_tol: float = 1e-5
     resolve_on_resize: bool = False
     tol: float = 1e-9
-    reuse_factor: bool = False
 
 
 class Problem(Protocol):
@@ -278,12 +274,11 @@ class BorderedInverse:
 
 def tangent(ev, tau_prev, W) -> np.ndarray:
     """Unit tangent (metric W) of the curve at the evaluated point, oriented along tau_prev. The
-    bordered matrix's factorization (``ev.factor`` if the corrector kept one with this border) is
-    kept on ``ev.solve_J`` (:class:`BorderedInverse`) for the point's stability."""
+    bordered matrix's factorization is kept on ``ev.solve_J`` (:class:`BorderedInverse`) for the
+    point's stability."""
     m = len(ev.R)
     try:
-        F = getattr(ev, "factor", None) or Factor(bordered(ev.J, ev.R_lam, tau_prev[:m] * W[:m] ** 2,
-                                                           tau_prev[m] * W[m] ** 2))
+        F = Factor(bordered(ev.J, ev.R_lam, tau_prev[:m] * W[:m] ** 2, tau_prev[m] * W[m] ** 2))
         t = F.solve(np.concatenate([np.zeros(m), [1.0]]))
     except (RuntimeError, ValueError, np.linalg.LinAlgError):
         t = None
@@ -299,14 +294,12 @@ def turn(t_new, tau, W) -> float:
                                    / np.linalg.norm(tau * W), -1.0, 1.0)))
 
 
-def correct(problem: Problem, z_pred, tau, W, max_it: int, tol: float = 1e-9, keep: bool = False):
+def correct(problem: Problem, z_pred, tau, W, max_it: int, tol: float = 1e-9):
     """Newton on R = 0 with the arclength condition through z_pred; (z, ev, iterations) or None.
 
     Converged when the update (metric W) is below ``tol`` and the problem accepts the residual
     there (:meth:`Problem.accepts`, if it has one: a step small in the metric can leave a large
-    force in a stiff direction). ``keep``: the last iteration's factorization of the bordered
-    matrix -- the tangent system at the converged point up to the last, converged update -- is
-    kept on the returned evaluation as ``ev.factor`` for :func:`tangent`."""
+    force in a stiff direction)."""
     z = z_pred.copy()
     m = z.size - 1
     tw = tau * W * W
@@ -315,20 +308,14 @@ def correct(problem: Problem, z_pred, tau, W, max_it: int, tol: float = 1e-9, ke
     for it in range(1, max_it + 1):
         ev = problem.evaluate(z[:-1], z[-1])
         G = np.concatenate([ev.R, [np.dot(tw, z - z_pred)]])
-        try:
-            F = Factor(bordered(ev.J, ev.R_lam, tw[:m], tw[m]))
-            dz = F.solve(-G)
-        except (np.linalg.LinAlgError, RuntimeError, ValueError):
-            return None
-        if not np.all(np.isfinite(dz)):
+        dz = solve_bordered(ev.J, ev.R_lam, tw[:m], tw[m], -G)
+        if dz is None:
             return None
         z = z + dz
         step = float(np.linalg.norm(dz * W))
         if min(step, newton_error(step, prev)) < tol:
             out = problem.evaluate(z[:-1], z[-1])
             if accepts is None or accepts(out):
-                if keep:
-                    out.factor = F
                 return z, out, it
         prev = step
     return None
@@ -338,7 +325,7 @@ def arclength_step(problem: Problem, z, tau, W, ds: float, cont: ContinuationSet
     """One pseudo-arclength step, halved until the corrector converges and the tangent turns by
     at most ``max_turn``: ((z, ev, iterations), new tangent) or (None, None)."""
     while ds >= cont.ds_min:
-        out = correct(problem, z + ds * tau, tau, W, cont.max_corrector, cont.tol, keep=cont.reuse_factor)
+        out = correct(problem, z + ds * tau, tau, W, cont.max_corrector, cont.tol)
         if out is not None:
             try:
                 t_new = tangent(out[1], tau, W)

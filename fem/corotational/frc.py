@@ -28,10 +28,9 @@ STABILITY_MARGIN = 1e-9
 #: a converged orbit's largest residual force relative to the base load's (converged points sit
 #: near 1e-6: the round-off of the stiff axial terms)
 RESIDUAL_TOL = 1e-4
-#: the FE's continuation: where the energy test raises H the last point is solved again on it; a
-#: factorization costs ~5 residuals, so the corrector's last one serves the tangent and the Hill
-#: exponents, and its tolerance is 1e-7 (the amplitude to ~1e-7)
-CONTINUATION = ContinuationSettings(resolve_on_resize=True, tol=1e-7, reuse_factor=True)
+#: the FE's continuation: where the energy test raises H the last point is solved again on it; the
+#: corrector's tolerance 1e-8 (the amplitude to ~1e-8; one Newton iteration fewer than 1e-9 often)
+CONTINUATION = ContinuationSettings(resolve_on_resize=True, tol=1e-8)
 
 
 @dataclass(frozen=True)
