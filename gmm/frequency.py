@@ -106,25 +106,28 @@ def H_matrix(s: TeeStructure, omega, kinds=None) -> np.ndarray:
     return H[0] if scalar else H
 
 
-def signed_det(s: TeeStructure, omega):
-    """det H(omega) with rows scaled to unit max norm and the sign of the paper-basis
-    determinant: continuous in omega, no poles, zero exactly at the natural frequencies.
-    Vectorized over omega."""
-    return scaled_signed_det(s, omega, bases_for, H_matrix)
+def signed_logdet(s: TeeStructure, omega):
+    """(sign, ln |det|) of H(omega) with rows scaled to unit max norm, the sign that of the
+    paper-basis determinant: continuous in omega, no poles, zero exactly at the natural
+    frequencies (:func:`scaled_signed_logdet`). Vectorized over omega."""
+    return scaled_signed_logdet(s, omega, bases_for, H_matrix)
 
 
-def scaled_signed_det(s, omega, bases, H_of):
-    """sign x det of the row-scaled ``H_of(s, omega, kinds)`` in the bases ``bases(s, omega)``,
-    the sign turning each basis' determinant into the paper basis's (vectorized over omega):
-    the one determinant the T's and the tree's root scans follow."""
+def scaled_signed_logdet(s, omega, bases, H_of):
+    """(sign, ln |det|) of the row-scaled ``H_of(s, omega, kinds)`` in the bases ``bases(s,
+    omega)``, the sign turning each basis' determinant into the paper basis's (vectorized over
+    omega): the one determinant the T's and the tree's root scans follow. As a logarithm it
+    neither underflows nor overflows: the determinant itself of a tree of 40 beams (240 x 240)
+    is below 1e-308 at the scan start, read as 0, a sign change without a root."""
     scalar = np.ndim(omega) == 0
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
     kinds = bases(s, omega)
     H = H_of(s, omega, kinds)
     H = H / np.abs(H).max(axis=-1, keepdims=True)
     sign = np.where(kinds == "krylov", DET_SIGN["krylov"], DET_SIGN["exp"]).prod(axis=-1)
-    d = sign * np.linalg.det(H)
-    return float(d[0]) if scalar else d
+    det_sign, log_abs = np.linalg.slogdet(H)
+    sign = sign * det_sign
+    return (float(sign[0]), float(log_abs[0])) if scalar else (sign, log_abs)
 
 
 # --------------------------------------------------------------------------- Wittrick-Williams
@@ -191,14 +194,23 @@ class RootFindingError(RuntimeError):
 
 
 def _roots_in(f, count, lo, hi, f_lo, f_hi, n_lo, n_hi, depth=0):
-    """Roots (beta1, multiplicity) in (lo, hi), given det values and mode counts at the ends."""
+    """Roots (beta1, multiplicity) in (lo, hi), given (sign, ln |det|) and mode counts at the ends."""
     n = n_hi - n_lo
-    changes = np.sign(f_lo) != np.sign(f_hi)
+    changes = f_lo[0] != f_hi[0]
     if n == 0 and not changes:
         return []
     if n == 1 and changes:
-        r = brentq(lambda b: float(f(b)), lo, hi, xtol=1e-15 * hi, rtol=4 * np.finfo(float).eps,
-                   maxiter=200)
+        if f_lo[0] == 0 or f_hi[0] == 0:                 # exactly singular at an end
+            return [(lo if f_lo[0] == 0 else hi, 1)]
+        # det scaled by a constant (the same root, analytic, for Brent's superlinear steps); the
+        # power only where the ends differ by more than 1000 e-folds, which would under/overflow
+        ref, power = 0.5 * (f_lo[1] + f_hi[1]), max(1.0, abs(f_hi[1] - f_lo[1]) / 1000.0)
+
+        def g(b):
+            sign, log = f(b)
+            return sign * np.exp((log - ref) / power)
+
+        r = brentq(g, lo, hi, xtol=1e-15 * hi, rtol=4 * np.finfo(float).eps, maxiter=200)
         return [(r, 1)]
     if hi - lo <= 1e-12 * hi or depth > 60:
         if n == 0:
@@ -213,11 +225,11 @@ def _roots_in(f, count, lo, hi, f_lo, f_hi, n_lo, n_hi, depth=0):
 def find_roots(s: TeeStructure, n_modes: int, points_per_root: int = 64) -> list[tuple[float, int]]:
     """The first ``n_modes`` natural frequencies as (omega, multiplicity), ascending; a root
     of multiplicity m appears m times (:func:`scan_roots` of this H(omega) and mode count)."""
-    return scan_roots(s, lambda w: signed_det(s, w), lambda w: mode_count(s, w), n_modes, points_per_root)
+    return scan_roots(s, lambda w: signed_logdet(s, w), lambda w: mode_count(s, w), n_modes, points_per_root)
 
 
 def scan_roots(s, det, count_modes, n_modes: int, points_per_root: int = 64) -> list[tuple[float, int]]:
-    """The roots of ``det(omega)`` (a signed determinant of H) as (omega, multiplicity), each
+    """The roots of ``det(omega)`` (the (sign, ln |det|) of H) as (omega, multiplicity), each
     bracket confirmed by ``count_modes(omega)`` (the Wittrick-Williams count): the scan runs in
     beta_1 with ``points_per_root`` points per expected root spacing pi / sum(l_i beta_i / beta_1)
     of the structure ``s``, in blocks, until the mode count reaches ``n_modes``.
@@ -239,13 +251,14 @@ def scan_roots(s, det, count_modes, n_modes: int, points_per_root: int = 64) -> 
     block = points_per_root * (n_modes + 1)
     while total < n_modes:
         grid = lo + step * np.arange(block + 1)
-        fv, nv = f(grid), count(grid)
+        (sv, lv), nv = f(grid), count(grid)
         for k in range(block):
             if total >= n_modes:
                 break
-            if nv[k + 1] == nv[k] and np.sign(fv[k + 1]) == np.sign(fv[k]):
+            if nv[k + 1] == nv[k] and sv[k + 1] == sv[k]:
                 continue
-            for r, mult in _roots_in(f, count, grid[k], grid[k + 1], fv[k], fv[k + 1], nv[k], nv[k + 1]):
+            for r, mult in _roots_in(f, count, grid[k], grid[k + 1], (sv[k], lv[k]), (sv[k + 1], lv[k + 1]),
+                                     nv[k], nv[k + 1]):
                 found.append((r, mult))
                 total += mult
         lo = grid[-1]

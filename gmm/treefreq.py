@@ -31,10 +31,12 @@ axial translation of each beam and the point masses enter as -omega^2 mass terms
 from __future__ import annotations
 
 import numpy as np
+from scipy import sparse
 from scipy.linalg import null_space as _null_space
+from scipy.sparse.linalg import splu, svds
 
-from .beamfunc import KRYLOV_BELOW, _krylov_funcs
-from .frequency import _beam_basis, clamped_clamped_count, member_stiffness, scaled_null_space, scaled_signed_det, scan_roots
+from .beamfunc import DET_SIGN, KRYLOV_BELOW, _krylov_funcs
+from .frequency import _beam_basis, clamped_clamped_count, member_stiffness, scaled_null_space, scaled_signed_logdet, scan_roots
 from .tree import TreeStructure
 
 #: unknowns per beam: 4 coefficients, the axial translation u, the scaled axial force n
@@ -46,9 +48,10 @@ def bases_for(s: TreeStructure, omega) -> np.ndarray:
     return np.where(s.beta(omega) * s.l < KRYLOV_BELOW, "krylov", "exp")
 
 
-def _exp_orders(beta: np.ndarray, x: float, length: float) -> list[np.ndarray]:
-    """The "exp" basis of :func:`gmm.beamfunc.basis` and its derivatives of order 0..3 at one x,
-    from one evaluation of cos, sin and the two exponentials; each (m, 4)."""
+def _exp_orders(beta: np.ndarray, x, length) -> list[np.ndarray]:
+    """The "exp" basis of :func:`gmm.beamfunc.basis` and its derivatives of order 0..3 at x,
+    from one evaluation of cos, sin and the two exponentials; each beta.shape + (4,) (beta
+    (m, beams) with x and length per beam, or (m,) with one x)."""
     c, sn = np.cos(beta * x), np.sin(beta * x)
     em, ep = np.exp(-beta * x), np.exp(beta * (x - length))
     trig = ((c, sn), (-sn, c), (-c, -sn), (sn, -c))          # d^k/d(beta x)^k of (cos, sin)
@@ -59,9 +62,9 @@ def _exp_orders(beta: np.ndarray, x: float, length: float) -> list[np.ndarray]:
     return out
 
 
-def _krylov_orders(beta: np.ndarray, x: float) -> list[np.ndarray]:
-    """The Krylov-Duncan basis and its derivatives of order 0..3 at one x (derivative shift
-    (S, T, U, V)' = (beta^4 V, S, T, U)); each (m, 4)."""
+def _krylov_orders(beta: np.ndarray, x) -> list[np.ndarray]:
+    """The Krylov-Duncan basis and its derivatives of order 0..3 at x (derivative shift
+    (S, T, U, V)' = (beta^4 V, S, T, U)); each beta.shape + (4,), as :func:`_exp_orders`."""
     f = _krylov_funcs(beta, x)
     b4 = beta**4
     out = [f]
@@ -78,36 +81,66 @@ def H_matrix(s: TreeStructure, omega, kinds=None) -> np.ndarray:
     """
     scalar = np.ndim(omega) == 0
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    N = PER_BEAM * s.nb
+    rows, cols, vals = H_entries(s, omega, kinds)
+    H = np.zeros((len(omega), N * N))
+    H[:, rows * N + cols] = vals
+    H = H.reshape(omega.shape + (N, N))
+    return H[0] if scalar else H
+
+
+def H_entries(s: TreeStructure, omega: np.ndarray, kinds=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The nonzero entries of H at each omega (1-d): rows (t,), columns (t,), each position once,
+    and values (m, t). A beam's rows hold its own, its parent's and its children's unknowns only:
+    about 40 entries per beam, where H has 36 B^2."""
+    rows, cols, vals = _H_terms(s, omega, kinds)
+    N = PER_BEAM * s.nb
+    at, where = np.unique(rows * N + cols, return_inverse=True)
+    add = sparse.csr_matrix((np.ones(len(where)), (where, np.arange(len(where)))), shape=(len(at), len(where)))
+    return at // N, at % N, (add @ vals.T).T             # terms at one position summed
+
+
+def _H_terms(s: TreeStructure, omega: np.ndarray, kinds=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The terms of the conditions that make H, as :func:`H_entries` but a position repeated where
+    terms add."""
     nb = s.nb
     if kinds is None:
         kinds = bases_for(s, omega)
     kinds = np.broadcast_to(np.asarray(kinds), omega.shape + (nb,))
     b = s.beta(omega)                                       # (m, B)
     w2 = omega**2
-    H = np.zeros(omega.shape + (PER_BEAM * nb, PER_BEAM * nb))
+    rows: list[np.ndarray] = []
+    cols: list[np.ndarray] = []
+    vals: list[np.ndarray] = []
     cache: dict = {}
 
-    uniform = [bool(np.all(kinds[:, i] == kinds[0, i])) for i in range(nb)]
+    # the basis of every beam whose kind is the same at every omega, and its derivatives of order
+    # 0..3, at both ends: all those beams at once (the hot path; the others one by one below)
+    uniform = np.all(kinds == kinds[:1], axis=0)
+    for kind, orders in (("exp", _exp_orders), ("krylov", lambda beta, x, length: _krylov_orders(beta, x))):
+        sel = np.flatnonzero(uniform & (kinds[0] == kind))
+        for at_end in (False, True):
+            x = s.l[sel] if at_end else np.zeros(len(sel))
+            for k, val in enumerate(orders(b[:, sel], x, s.l[sel])):       # (m, len(sel), 4)
+                for j, i in enumerate(sel):
+                    cache[(i, at_end, k)] = val[:, j]
 
     def phi(i, at_end, k):
         key = (i, at_end, k)
         if key not in cache:
             x = s.l[i] if at_end else 0.0
-            if uniform[i] and str(kinds[0, i]) == "exp":     # all orders at once (the hot path)
-                for kk, val in enumerate(_exp_orders(b[:, i], x, s.l[i])):
-                    cache[(i, at_end, kk)] = val
-            elif uniform[i]:                                 # krylov: one series, then shifts
-                for kk, val in enumerate(_krylov_orders(b[:, i], x)):
-                    cache[(i, at_end, kk)] = val
-            else:
-                cache[key] = _beam_basis(b[:, i], x, k, kinds[:, i], s.l[i])     # (m, 4)
+            cache[key] = _beam_basis(b[:, i], x, k, kinds[:, i], s.l[i])     # (m, 4)
         return cache[key]
 
     def add_phi(row, i, at_end, k, factor):
-        H[:, row, PER_BEAM * i: PER_BEAM * i + 4] += np.asarray(factor)[..., None] * phi(i, at_end, k)
+        rows.append(np.full(4, row))
+        cols.append(np.arange(PER_BEAM * i, PER_BEAM * i + 4))
+        vals.append(np.asarray(factor)[..., None] * phi(i, at_end, k))
 
     def add(row, col, factor):
-        H[:, row, col] += factor
+        rows.append(np.array([row]))
+        cols.append(np.array([col]))
+        vals.append(np.broadcast_to(np.asarray(factor, dtype=float), omega.shape)[:, None])
 
     def u(i):
         return PER_BEAM * i + 4
@@ -153,13 +186,81 @@ def H_matrix(s: TreeStructure, omega, kinds=None) -> np.ndarray:
             add(r + 4, n(c), sa * Nc)
             add_phi(r + 4, c, False, 3, -ca * s.EI[c] * f3)
             add_phi(r + 5, c, False, 2, -s.EI[c] / (EIi * bi**2))
-    return H[0] if scalar else H
+    return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals, axis=1)
 
 
-def signed_det(s: TreeStructure, omega):
-    """det H(omega) with rows scaled to unit max norm and the sign of the paper-basis
-    determinant: continuous in omega, zero exactly at the natural frequencies (vectorized)."""
-    return scaled_signed_det(s, omega, bases_for, H_matrix)
+def signed_logdet(s: TreeStructure, omega):
+    """(sign, ln |det|) of H(omega) with rows scaled to unit max norm, the sign that of the
+    paper-basis determinant (:func:`gmm.frequency.scaled_signed_logdet`): continuous in omega,
+    zero exactly at the natural frequencies (vectorized). From :data:`SPARSE_FROM` beams on, by
+    the sparse LU of H at one omega at a time (:func:`sparse_signed_logdet`)."""
+    if s.nb >= SPARSE_FROM:
+        return sparse_signed_logdet(s, omega)
+    return scaled_signed_logdet(s, omega, bases_for, H_matrix)
+
+
+#: from this many beams on, H is factorized as a sparse matrix: it has about 40 entries per beam,
+#: where the dense (6B)^2 matrix of a 300-beam chain is 26 MB per omega, its LU 0.3 s and its SVD
+#: (the null space of a mode) 30 s
+SPARSE_FROM = 16
+
+
+def sparse_H(s: TreeStructure, omega: np.ndarray, kinds=None) -> list:
+    """H at each omega (1-d) as a ``scipy.sparse`` CSR matrix, rows scaled to unit max norm."""
+    N = PER_BEAM * s.nb
+    rows, cols, vals = H_entries(s, omega, kinds)
+    out = []
+    for v in vals:
+        H = sparse.csr_matrix((v, (rows, cols)), shape=(N, N))
+        out.append(sparse.diags(1.0 / abs(H).max(axis=1).toarray().ravel()) @ H)
+    return out
+
+
+def sparse_signed_logdet(s: TreeStructure, omega):
+    """:func:`gmm.frequency.scaled_signed_logdet` of the tree's H by its sparse LU
+    (``scipy.sparse.linalg.splu``, one omega at a time): the same numbers to round-off, in memory
+    and time proportional to the number of beams."""
+    scalar = np.ndim(omega) == 0
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    kinds = bases_for(s, omega)
+    basis_sign = np.where(kinds == "krylov", DET_SIGN["krylov"], DET_SIGN["exp"]).prod(axis=-1)
+    sign, log = np.zeros(len(omega)), np.full(len(omega), -np.inf)
+    for part in _parts(omega, 64 * PER_BEAM * s.nb):
+        for k, H in zip(range(part.start, part.stop), sparse_H(s, omega[part], kinds[part])):
+            try:
+                lu = splu(H.tocsc())
+            except RuntimeError:                                         # exactly singular
+                continue
+            u = lu.U.diagonal()
+            sign[k] = basis_sign[k] * np.prod(np.sign(u)) * _parity(lu.perm_r) * _parity(lu.perm_c)
+            log[k] = np.sum(np.log(np.abs(u)))
+    return (float(sign[0]), float(log[0])) if scalar else (sign, log)
+
+
+def _parity(perm: np.ndarray) -> int:
+    """The sign of a permutation (+1 even, -1 odd), by its cycles."""
+    seen = np.zeros(len(perm), bool)
+    swaps = 0
+    for i in range(len(perm)):
+        j, length = i, 0
+        while not seen[j]:
+            seen[j] = True
+            j = perm[j]
+            length += 1
+        swaps += max(length - 1, 0)
+    return -1 if swaps % 2 else 1
+
+
+#: bytes of the arrays of one evaluation at most: a scan block of a large tree (577 omegas) is
+#: evaluated a part at a time (all at once, a 300-beam chain's dense H were 577 x 1800 x 1800
+#: doubles, 15 GB)
+PART_BYTES = 2**25
+
+
+def _parts(omega: np.ndarray, bytes_per_omega: int) -> list[slice]:
+    """Slices of ``omega`` whose arrays of ``bytes_per_omega`` each fit in :data:`PART_BYTES`."""
+    per = max(1, PART_BYTES // max(1, bytes_per_omega))
+    return [slice(k, min(k + per, len(omega))) for k in range(0, len(omega), per)]
 
 
 # --------------------------------------------------------------------------- Wittrick-Williams
@@ -186,35 +287,129 @@ def _node_maps(s: TreeStructure):
 
 
 def mode_count(s: TreeStructure, omega):
-    """Number of natural frequencies strictly below omega (vectorized): Wittrick-Williams."""
+    """Number of natural frequencies strictly below omega (vectorized): Wittrick-Williams, the
+    inertia of the dynamic stiffness by elimination along the tree (:func:`_count_by_elimination`;
+    where a pivot block is nearly singular, by the dense reduced matrix, :func:`dense_mode_count`)."""
     scalar = np.ndim(omega) == 0
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    out = np.empty(len(omega), dtype=int)
+    for part in _parts(omega, 512 * s.nb):
+        count, doubtful = _count_by_elimination(s, omega[part])
+        if doubtful.any():
+            count[doubtful] = dense_mode_count(s, omega[part][doubtful])
+        out[part] = count
+    return int(out[0]) if scalar else out
+
+
+def _member_blocks(s: TreeStructure, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The dynamic stiffness K on the node coordinates (x, y, rotation of the end of every beam) in
+    3 x 3 blocks: the diagonal blocks (m, B, 3, 3) and each beam's end node's block with its
+    parent's end node (rows the beam's, columns the parent's; zero for a beam from the base)."""
+    nb = s.nb
+    b = s.beta(omega)
+    w2 = omega**2
+    D = np.zeros((len(omega), nb, 3, 3))
+    P = np.zeros((len(omega), nb, 3, 3))
+    for i in range(nb):
+        nrm, a = s.normal(i), s.axis(i)
+        g0, g1 = np.zeros((4, 3)), np.zeros((4, 3))   # (v(0), v'(0), v(l), v'(l)) on the start / end node
+        g0[0, :2], g0[1, 2] = nrm, 1.0
+        g1[2, :2], g1[3, 2] = nrm, 1.0
+        k = member_stiffness(b[:, i], s.l[i], s.EI[i])
+        D[:, i] += np.einsum("ai,mab,bj->mij", g1, k, g1)
+        D[:, i, :2, :2] -= w2[:, None, None] * (s.rho[i] * s.l[i]) * np.outer(a, a)   # rigid axial motion
+        D[:, i, 0, 0] -= w2 * s.m_end[i]
+        D[:, i, 1, 1] -= w2 * s.m_end[i]
+        D[:, i, 2, 2] -= w2 * s.J_end[i]
+        p = s.parent[i]
+        if p >= 0:
+            D[:, p] += np.einsum("ai,mab,bj->mij", g0, k, g0)
+            P[:, i] = np.einsum("ai,mab,bj->mij", g1, k, g0)
+    return D, P
+
+
+def _count_by_elimination(s: TreeStructure, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(mode count, doubtful) at each omega: the inertia of K on the inextensible motions, node
+    by node from the tips to the base.
+
+    A beam's end node moves as d = a (a . d_parent) + n w (its axial motion is its start's), with
+    the rotation: 2 free coordinates (w, rotation) once its parent's end is given. When its
+    children are eliminated it couples only with its parent's end node, so substituting that
+    motion and completing the square in its 2 coordinates is a congruence of the constrained
+    form without fill: the negative eigenvalues of T^T K T are the sum of those of the 2 x 2 pivot
+    blocks (Sylvester). Memory and time grow as B. ``doubtful``: an omega where a pivot block
+    was nearly singular (|det| < 1e-12 of the product of its diagonal), whose count is left to
+    :func:`dense_mode_count`."""
+    D, P = _member_blocks(s, omega)
+    depth = np.zeros(s.nb, dtype=int)
+    for i in range(s.nb):
+        p = s.parent[i]
+        depth[i] = 0 if p < 0 else depth[p] + 1       # parents first (TreeStructure's order)
+    negative = np.zeros(len(omega), dtype=int)
+    doubtful = np.zeros(len(omega), dtype=bool)
+    for i in np.argsort(-depth, kind="stable"):          # every child before its parent
+        nrm, a = s.normal(i), s.axis(i)
+        A = np.zeros((3, 2))                             # (x, y, rotation) of the end from (w, rotation)
+        A[:2, 0], A[2, 1] = nrm, 1.0
+        S = A.T @ D[:, i] @ A                            # (m, 2, 2)
+        det = S[:, 0, 0] * S[:, 1, 1] - S[:, 0, 1] ** 2
+        tr = S[:, 0, 0] + S[:, 1, 1]
+        negative += np.where(det < 0, 1, np.where(tr < 0, 2, 0))
+        weak = ~(np.abs(det) > 1e-12 * np.abs(S[:, 0, 0] * S[:, 1, 1]))
+        doubtful |= weak
+        p = s.parent[i]
+        if p < 0:
+            continue
+        B = np.zeros((3, 3))                             # the end's axial motion, from the parent's end
+        B[:2, :2] = np.outer(a, a)
+        C = A.T @ (D[:, i] @ B + P[:, i])                # (m, 2, 3): coupling with the parent's end
+        Si = np.stack([S[:, 1, 1], -S[:, 0, 1], -S[:, 0, 1], S[:, 0, 0]], axis=-1).reshape(-1, 2, 2)
+        Si /= np.where(weak, 1.0, det)[:, None, None]
+        PB = np.swapaxes(P[:, i], 1, 2) @ B
+        D[:, p] += B.T @ D[:, i] @ B + PB + np.swapaxes(PB, 1, 2) - np.swapaxes(C, 1, 2) @ Si @ C
+    j0 = sum(clamped_clamped_count(b * l) for b, l in zip(s.beta(omega).T, s.l))
+    return j0 + negative, doubtful
+
+
+def dense_mode_count(s: TreeStructure, omega) -> np.ndarray:
+    """:func:`mode_count` by the eigenvalues of the dense reduced dynamic stiffness T^T K T
+    (T: the null space of the inextensibility constraints): the reference of the elimination,
+    O(B^3) per omega."""
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
     T, ends = _node_maps(s)
+    out = np.empty(len(omega), dtype=int)
+    for part in _parts(omega, 8 * (3 * s.nb) ** 2):
+        out[part] = _dense_count(s, omega[part], T, ends)
+    return out
+
+
+def _dense_count(s: TreeStructure, omega: np.ndarray, T: np.ndarray, ends) -> np.ndarray:
+    """:func:`dense_mode_count` at a few omegas: each member's 4 x 4 dynamic stiffness added on its
+    own (at most 6) node coordinates, then reduced by the inextensibility basis T."""
     nb = s.nb
     b = s.beta(omega)
     w2 = omega**2
     K = np.zeros(omega.shape + (3 * nb, 3 * nb))
     for i, (start, end) in enumerate(ends):
         nrm, a = s.normal(i), s.axis(i)
-        G = np.zeros((4, 3 * nb))                   # (v(0), v'(0), v(l), v'(l)) of the member
+        idx = end if start is None else np.concatenate([start, end])
+        G = np.zeros((4, len(idx)))                 # (v(0), v'(0), v(l), v'(l)) of the member
         if start is not None:
-            G[0, start[:2]] = nrm
-            G[1, start[2]] = 1.0
-        G[2, end[:2]] = nrm
-        G[3, end[2]] = 1.0
+            G[0, :2] = nrm
+            G[1, 2] = 1.0
+        G[2, -3:-1] = nrm
+        G[3, -1] = 1.0
         k = member_stiffness(b[:, i], s.l[i], s.EI[i])
-        K += np.einsum("ai,mab,bj->mij", G, k, G)
-        g = np.zeros(3 * nb)
-        g[end[:2]] = a
-        K -= w2[:, None, None] * (s.rho[i] * s.l[i]) * np.outer(g, g)[None]     # rigid axial motion
+        K[:, idx[:, None], idx[None, :]] += np.einsum("ai,mab,bj->mij", G, k, G)
+        e = end[:2][:, None], end[:2][None, :]
+        K[:, e[0], e[1]] -= w2[:, None, None] * (s.rho[i] * s.l[i]) * np.outer(a, a)[None]   # rigid axial motion
         K[:, end[0], end[0]] -= w2 * s.m_end[i]
         K[:, end[1], end[1]] -= w2 * s.m_end[i]
         K[:, end[2], end[2]] -= w2 * s.J_end[i]
-    Kr = np.einsum("ia,mij,jb->mab", T, K, T)
+    Kr = T.T @ K @ T
     negative = np.sum(np.linalg.eigvalsh(Kr) < 0.0, axis=-1)
     j0 = sum(clamped_clamped_count(b[:, i] * s.l[i]) for i in range(nb))
-    out = j0 + negative
-    return int(out[0]) if scalar else out
+    return j0 + negative
 
 
 # --------------------------------------------------------------------------- roots
@@ -224,19 +419,61 @@ def find_roots(s: TreeStructure, n_modes: int, points_per_root: int = 64) -> lis
     """The first ``n_modes`` natural frequencies as (omega, multiplicity), ascending, a root of
     multiplicity m repeated m times: the sign scan of det H in beta_1 with every interval checked
     against the mode count (:func:`gmm.frequency.scan_roots`)."""
-    return scan_roots(s, lambda w: signed_det(s, w), lambda w: mode_count(s, w), n_modes, points_per_root)
+    return scan_roots(s, lambda w: signed_logdet(s, w), lambda w: mode_count(s, w), n_modes, points_per_root)
 
 
 def null_space(s: TreeStructure, omega: float, multiplicity: int = 1, kinds=None):
     """Right singular vectors of H(omega) for its ``multiplicity`` smallest singular values, rows
-    and columns scaled to unit max norm first.
+    and columns scaled to unit max norm first (from :data:`SPARSE_FROM` beams on by
+    :func:`sparse_null_space`).
 
     Returns
     -------
     vectors : ndarray (6B, multiplicity)
-    sigma : ndarray (6B,)
-        Singular values relative to the largest, ascending.
+    sigma : ndarray
+        Singular values relative to the largest, ascending (all 6B of them; from
+        :data:`SPARSE_FROM` beams on the ``multiplicity + 1`` smallest).
     """
     if kinds is None:
         kinds = tuple(str(k) for k in bases_for(s, omega))
+    if s.nb >= SPARSE_FROM:
+        kinds = np.asarray(kinds)[None]
+        return sparse_null_space(sparse_H(s, np.atleast_1d(float(omega)), kinds)[0], multiplicity)
     return scaled_null_space(H_matrix(s, omega, kinds), multiplicity)
+
+
+def sparse_null_space(H, multiplicity: int = 1, tol: float = 1e-8, max_iterations: int = 100):
+    """:func:`gmm.frequency.scaled_null_space` of a sparse, row-scaled H, with the sparse LU of H:
+    a dense SVD of a 300-beam chain's 1800 x 1800 H takes 30 s per mode.
+
+    The right and left null vectors V, U (``multiplicity`` each) by inverse iteration, the
+    smallest singular values as those of H V; the next one as the smallest singular value of
+    the bordered matrix [[H, U], [V^T, 0]], which is well conditioned (its singular values are
+    H's others and ~1 for each border), by subspace iteration on its LU (stopping when the
+    value changes by less than ``tol`` of itself); the largest by ARPACK. Returns the
+    ``multiplicity + 1`` smallest, relative to the largest, ascending."""
+    cols = abs(H).max(axis=0).toarray().ravel()
+    Hs = (H @ sparse.diags(1.0 / cols)).tocsc()
+    n = Hs.shape[0]
+    rng = np.random.default_rng(0)
+    try:
+        lu = splu(Hs)
+    except RuntimeError:                          # exactly singular: a shift of round-off size
+        lu = splu((Hs + 1e-15 * sparse.eye(n, format="csc")).tocsc())
+    V, U = rng.standard_normal((n, multiplicity)), rng.standard_normal((n, multiplicity))
+    for _ in range(2):
+        V = np.linalg.qr(lu.solve(V))[0]
+        U = np.linalg.qr(lu.solve(U, trans="T"))[0]
+    smallest = np.sort(np.linalg.svd(Hs @ V, compute_uv=False))
+    bordered = sparse.bmat([[Hs, sparse.csc_matrix(U)], [sparse.csc_matrix(V.T), None]], format="csc")
+    lub = splu(bordered)
+    Q = np.linalg.qr(rng.standard_normal((n + multiplicity, 3)))[0]
+    last = np.inf
+    for _ in range(max_iterations):
+        Q = np.linalg.qr(lub.solve(lub.solve(Q, trans="T")))[0]
+        nxt = np.linalg.svd(bordered @ Q, compute_uv=False).min()
+        if abs(nxt - last) <= tol * nxt:
+            break
+        last = nxt
+    top = svds(Hs, k=1, return_singular_vectors=False)[0]
+    return V / cols[:, None], np.append(smallest, nxt) / top

@@ -1,8 +1,10 @@
 """The global mode method on general trees: the T unchanged, closed forms and limits of the
 L-frame, the Wittrick-Williams count, orthogonality with point masses, frame invariance."""
 import json
+import tempfile
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,7 +18,7 @@ from gmm.treefreq import find_roots, mode_count
 from validate.case import load_case
 
 from .conftest import ROOT, TBEAM
-from .tree_support import six_beam_case
+from .tree_support import chain_case, six_beam_case
 
 LFRAME = ROOT / "cases" / "lframe.toml"
 YTREE = ROOT / "cases" / "ytree.toml"
@@ -185,3 +187,96 @@ def test_paper_form_roms_do_not_apply_beyond_the_tee():
     r = subprocess.run([sys.executable, "-m", "validate.cli", "rom-response", str(LFRAME), "--model", "CNDM",
                         "--omega", "29", "--w0", "1e-4"], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 2 and "does not apply" in r.stderr and "Traceback" not in r.stderr
+
+
+# --------------------------------------------------------------------------- large trees
+
+
+def _scan_grid(s, points=640):
+    """The root scan's first blocks of beta1 (64 points per expected root spacing), as omegas."""
+    step = np.pi / float(np.sum(s.l * s.beta_ratio())) / 64
+    return s.omega_of_beta1(0.05 * step + step * np.arange(points))
+
+
+def _large_trees(tmp_path):
+    """A kinked 20-beam chain and a 25-beam tree with a 16-way junction and a second level."""
+    star = ['[case]\nname = "star"\n[materials.steel]\nE = 200e9\ndensity = 7850.0\n'
+            '[sections.strip]\nb = 0.012\nh = 0.002\n',
+            '[[beams]]\nname = "b0"\nlength = 0.3\nmaterial = "steel"\nsection = "strip"\nstart = "base"\n'
+            'direction_deg = 0.0\n']
+    for i in range(1, 25):
+        parent = (i - 1) // 3 if i > 3 and i % 2 else 0
+        star.append(f'[[beams]]\nname = "b{i}"\nlength = {0.05 + 0.001 * i}\nmaterial = "steel"\n'
+                    f'section = "strip"\nstart = "b{parent}.end"\ndirection_deg = {-80 + 160 * (i - 1) / 23:.3f}\n')
+    (tmp_path / "star.toml").write_text("\n".join(star))
+    return [chain_case(tmp_path / "chain.toml", 20, length=0.05, kink_deg=30.0, h=0.002), tmp_path / "star.toml"]
+
+
+def test_mode_count_by_elimination_is_the_dense_count(six, tmp_path):
+    """The Wittrick-Williams count by elimination along the tree (memory and time as the number
+    of beams) equals the count by the eigenvalues of the dense reduced stiffness at every point
+    of the first 15 root spacings of the scan, on every shipped tree, the six-beam tree, a
+    kinked chain and a 25-beam tree."""
+    from gmm.treefreq import _count_by_elimination, dense_mode_count
+
+    cases = [TBEAM, LFRAME, YTREE, *_large_trees(tmp_path)]
+    for case in [load_case(c) for c in cases] + [six]:
+        s = TreeStructure.from_case(case)
+        om = _scan_grid(s, 960)
+        count, doubtful = _count_by_elimination(s, om)
+        assert np.array_equal(count, dense_mode_count(s, om)), case.name
+        assert not doubtful.any() and count[-1] >= 8
+
+
+def test_sparse_determinant_and_null_space_are_the_dense_ones(tmp_path):
+    """From SPARSE_FROM beams on, H is factorized sparse: the same sign and ln |det| along the
+    scan, the same null vectors and singular values at the roots, as the dense H."""
+    from gmm.frequency import scaled_null_space, scaled_signed_logdet
+    from gmm.treefreq import H_matrix, SPARSE_FROM, bases_for, sparse_H, sparse_null_space, sparse_signed_logdet
+
+    for file in _large_trees(tmp_path):
+        s = TreeStructure.from_case(load_case(file))
+        assert s.nb >= SPARSE_FROM
+        om = _scan_grid(s, 200)
+        sign, log = sparse_signed_logdet(s, om)
+        dense_sign, dense_log = scaled_signed_logdet(s, om, bases_for, H_matrix)
+        assert np.array_equal(sign, dense_sign) and np.max(np.abs(log - dense_log)) < 1e-9
+        for omega, mult in find_roots(s, 8):
+            kinds = bases_for(s, omega)
+            vec, sv = sparse_null_space(sparse_H(s, np.array([omega]), kinds[None])[0], mult)
+            dvec, dsv = scaled_null_space(H_matrix(s, omega, kinds), mult)
+            cos = abs(vec[:, 0] @ dvec[:, 0]) / np.linalg.norm(vec[:, 0]) / np.linalg.norm(dvec[:, 0])
+            assert cos > 1 - 1e-12
+            assert sv[0] < 1e-14 and dsv[0] < 1e-14 and sv[1] == pytest.approx(dsv[1], rel=1e-6)
+
+
+def test_300_beam_chain_is_a_cantilever_in_bounded_memory(tmp_path):
+    """``gmmval modal`` of 300 collinear beams of 10 mm: the clamped-free cantilever of 3 m (beta_n l
+    the roots of cos cosh = -1: 1.8751, 4.6941, 7.8548, ...), in a process whose peak
+    memory stays under 0.6 GB and under an address-space cap of 4 GB (the frequency scan once
+    held 577 dense 1800 x 1800 matrices at a time: 23.6 GB)."""
+    file = chain_case(tmp_path / "chain.toml", 300)
+    code = ("import json, resource, sys; from validate.cli import main; "
+            "resource.setrlimit(resource.RLIMIT_AS, (4 << 30, 4 << 30)); "
+            f"c = main(['modal', {str(file)!r}, '--json']); "
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr); sys.exit(c)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stderr[-2000:]
+    peak_kb = int(r.stderr.strip().splitlines()[-1])
+    assert peak_kb < 600_000, peak_kb
+    omega = np.array([m["omega"] for m in json.loads(r.stdout)["modes"]])
+    case = load_case(file)
+    b = case.beams[0]
+    lam = np.array([brentq(lambda x: np.cos(x) * np.cosh(x) + 1, (n - 0.5) * np.pi - 0.6, (n - 0.5) * np.pi + 0.6)
+                    for n in range(1, 9)])
+    expected = lam**2 / 3.0**2 * np.sqrt(b.EI / b.rhoA)
+    assert np.max(np.abs(omega / expected - 1)) < 1e-9
+
+
+def test_more_beams_than_the_limit_is_one_line():
+    from validate.case import CaseError
+
+    from validate.case.structure import MAX_BEAMS
+
+    with pytest.raises(CaseError, match=rf"beams: {MAX_BEAMS + 1} \[\[beams\]\] entries; expected at most {MAX_BEAMS}"):
+        load_case(chain_case(Path(tempfile.mkdtemp()) / "c.toml", MAX_BEAMS + 1))

@@ -50,7 +50,7 @@ Slewing cases (all four tables or none, one beam with start = "hub")::
 Plausible ranges (inclusive; a value outside is a one-line error naming the range, see
 :mod:`.structure` and :mod:`.settings`): every number is finite; E 1e5..1e13 Pa (soft elastomers
 to beyond diamond), density 1..1e5 kg/m^3 (foams to beyond osmium), section b and h 1e-6..10 m,
-beam length 1e-6..100 m, direction_deg -360..360, damping c 0..1e6 N s/m^2, excitation omega
+beam length 1e-6..100 m, at most 1000 ``[[beams]]``, direction_deg -360..360, damping c 0..1e6 N s/m^2, excitation omega
 (and ``--omega``) 1e-3..1e6 rad/s, w0 (and ``--w0``) 1e-9..1 m, ``[fem]`` time_step 1e-7..0.01 s
 and t_max (and ``--t-max``) 1e-3..1e5 s; ``[gmm] modes`` 1..100 (the root finder's verified range:
 cosh(beta l) overflows beyond ~222 modes for the least favourable structure), ``[rom] modes``

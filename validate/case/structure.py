@@ -35,6 +35,10 @@ DAMPING_RANGE = (0.0, 1e6, "N s/m^2")
 OMEGA_RANGE = (1e-3, 1e6, "rad/s")
 #: base displacement amplitude w0 (also --w0)
 W0_RANGE = (1e-9, 1.0, "m")
+#: beams of a case at most: the GMM's frequency scan, mode count and null space grow as the
+#: number of beams (`gmmval modal` of a 1000-beam chain, ``python -m tests.tree_support chain 1000
+#: chain.toml``: 94 s and 0.4 GB on the 2-core development machine)
+MAX_BEAMS = 1000
 #: below this length-to-height ratio Euler-Bernoulli theory (no shear, no rotary inertia) loses
 #: its footing: the shear correction of the first bending frequency is of order (h / l)^2 x 10,
 #: i.e. ~10 % at l / h = 10
@@ -235,7 +239,12 @@ def read_section(t: Table, name: str) -> Section:
 def read_beams(top: Table, materials, sections) -> tuple[Beam, ...]:
     beams: list[Beam] = []
     stubby: list[tuple[str, str, float]] = []        # (key, beam, l / h) of beams that are not slender
-    for t in top.tables("beams"):
+    tables = top.tables("beams")
+    if len(tables) > MAX_BEAMS:
+        raise top.error_at("beams", f"{len(tables)} [[beams]] entries",
+                           f"at most {MAX_BEAMS} beams (the global mode method's scan and null spaces grow "
+                           "with the number of beams; a 1000-beam chain takes 94 s and 0.4 GB)")
+    for t in tables:
         name = t.str("name")
         if not name or not name.replace("_", "").replace("-", "").isalnum():
             raise t.error("name", name, "a non-empty name of letters, digits, '_' or '-'")

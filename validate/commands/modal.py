@@ -63,7 +63,7 @@ def run(args) -> int:
     sig = max(res.info["sigma_min"])
     gap = min(res.info["sigma_next"])
     print(f"roots confirmed: Wittrick-Williams count matches; smallest singular value of H <= {sig:.1e} "
-          f"(next >= {gap:.2f})")
+          f"(next >= {gap:.2g})")
     if case.reference.source:
         print(f"reference: {case.reference.source}")
     print("Re = |omega - omega_ref| / omega_ref x 100 (the paper's section 5 definition)")
