@@ -115,7 +115,9 @@ def test_valid_name_writes_only_its_own_directory(tmp_path, capsys, monkeypatch)
     assert code == 0 and not err, err
     assert sorted(p.name for p in (tmp_path / "A" / "B").iterdir()) == ["sibling_case", "tbeam_chen2022"]
     assert (tmp_path / "A" / "B" / "sibling_case" / "index.html").read_text() == "kept"
-    assert [p.name for p in (tmp_path / "A" / "B" / "tbeam_chen2022").iterdir()] == ["compare.ipynb"]
+    # the notebook and the mark that gmmval wrote the folder (validate.paths.MANIFEST)
+    assert sorted(p.name for p in (tmp_path / "A" / "B" / "tbeam_chen2022").iterdir()) == [
+        "compare.ipynb", "gmmval-output.json"]
 
 
 # --------------------------------------------------------------------------- tracebacks, hangs, nonsense
@@ -356,3 +358,231 @@ def test_mode_bound_resolves_on_the_least_favourable_structure():
     omega_cantilever = ((2 * n - 1) * np.pi / 2) ** 2 / b.length**2 * np.sqrt(b.EI / b.rhoA)
     assert res.omega[-1] == pytest.approx(omega_cantilever, rel=1e-5)
     assert max(res.info["sigma_min"]) < 1e-12
+
+
+# --------------------------------------------------------------------------- output folders and files
+
+
+@pytest.fixture
+def no_computing(monkeypatch):
+    """Any computation of a report, check, fe-frc page or ROM sweep fails the test: the path
+    checks come before it."""
+    import validate.commands.rom_sweep
+    import validate.fe_frc
+    import validate.pipeline
+    import validate.report
+
+    def computed(*a, **k):
+        raise AssertionError("computed before the output paths were checked")
+
+    for mod, name in ((validate.report, "collect"), (validate.pipeline, "collect"), (validate.fe_frc, "fe_frc"),
+                      (validate.commands.rom_sweep, "run_sweeps")):
+        monkeypatch.setattr(mod, name, computed)
+
+
+@pytest.mark.parametrize("command", ["report", "notebook", "fe-frc"])
+def test_a_users_folder_of_the_case_name_survives(tmp_path, capsys, monkeypatch, no_computing, command):
+    """The data-loss case: ``gmmval report CASE --out DIR`` where DIR/<case name>/ is the user's
+    folder (here a thesis, a file in it and a subfolder) -- and the same with --out . for a folder
+    of the working directory: one line naming the folder, exit 2, nothing touched, nothing
+    computed. The fe-frc page's folder is <case>_fe_frc."""
+    name = "tbeam_chen2022_fe_frc" if command == "fe-frc" else "tbeam_chen2022"
+    for out in (tmp_path / "out", tmp_path / "cwd"):
+        (out / name / "figures").mkdir(parents=True)
+        (out / name / "thesis.tex").write_text("\\chapter{Results} years of work")
+        (out / name / "figures" / "fig1.png").write_bytes(b"\x89PNG user's figure")
+    monkeypatch.chdir(tmp_path / "cwd")
+    before = tree(tmp_path)
+    for out in (str(tmp_path / "out"), "."):
+        code, _, err = run(capsys, command, CASE, "--out", out, "--cache", tmp_path / "cache",
+                           *(["--no-progress"] if command != "notebook" else []))
+        line = assert_one_line_error(code, err, f"{name}: is a folder gmmval did not write", "gmmval-output.json",
+                                     "refusing to replace it")
+        assert str(Path(out) / name) in line
+        assert tree(tmp_path) == before
+
+
+def test_a_report_replaces_its_own_folder_and_never_an_fe_frc_page(tmp_path):
+    """What the mark allows: a folder gmmval report wrote is replaced by the next report; an fe-frc
+    page (hours of FE runs) is never replaced by a report, nor a report by a page."""
+    from validate.paths import output_dir, write_manifest
+    from validate.errors import UserError
+
+    (tmp_path / "a").mkdir()
+    write_manifest(tmp_path / "a", "report", "a")
+    assert output_dir(tmp_path, "a", "report") == tmp_path / "a"
+    assert output_dir(tmp_path, "a", "notebook") == tmp_path / "a"
+    with pytest.raises(UserError, match="is the output of gmmval report, not of gmmval fe-frc"):
+        output_dir(tmp_path, "a", "fe-frc")
+    (tmp_path / "a_fe_frc").mkdir()
+    write_manifest(tmp_path / "a_fe_frc", "fe-frc", "a")
+    with pytest.raises(UserError, match="is the output of gmmval fe-frc, not of gmmval report"):
+        output_dir(tmp_path, "a_fe_frc", "report")
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "gmmval-output.json").write_text('{"written_by": "someone else"}')
+    with pytest.raises(UserError, match="gmmval did not write"):
+        output_dir(tmp_path, "b", "report")
+    (tmp_path / "c").symlink_to(tmp_path / "a")
+    with pytest.raises(UserError, match="symbolic link"):
+        output_dir(tmp_path, "c", "report")
+
+
+def _out_paths(tmp_path):
+    (tmp_path / "afile").write_text("x")
+    (tmp_path / "adir").mkdir()
+    return {"empty": ("", ["''", "expected a directory name"]),
+            "a file": (tmp_path / "afile", ["afile: is a file", "expected a directory"]),
+            "under a file": (tmp_path / "afile" / "sub", ["is under a file", "afile"]),
+            "/proc": ("/proc/gmmval-out", ["/proc/gmmval-out: cannot be made or written"]),
+            "too long": (tmp_path / ("x" * 300), ["File name too long"])}
+
+
+@pytest.mark.parametrize("command", ["report", "notebook", "fe-frc"])
+@pytest.mark.parametrize("which", ["empty", "a file", "under a file", "/proc", "too long"])
+def test_bad_out_is_one_line_before_computing(tmp_path, capsys, no_computing, command, which):
+    out, expect = _out_paths(tmp_path)[which]
+    before = tree(tmp_path)
+    code, _, err = run(capsys, command, CASE, "--out", out, "--cache", tmp_path / "cache",
+                       *(["--no-progress"] if command != "notebook" else []))
+    assert_one_line_error(code, err, "--out", *expect)
+    assert tree(tmp_path) == before
+
+
+CSV_FILES = {"a directory": ("adir", ["adir: is a directory", "expected a file name"]),
+             "under a file": ("afile/x.csv", ["is under a file", "afile"]),
+             "missing folder": ("missing/x.csv", ["'missing' does not exist"]),
+             "/proc": ("/proc/x.csv", ["cannot be written"]),
+             "too long": ("y" * 250 + ".csv", ["File name too long"]),
+             "empty": ("", ["''", "expected a file name"])}
+
+
+@pytest.mark.parametrize("command,which", [(c, w) for c in ("rom-sweep", "fem-response", "fe-sweep", "study")
+                                           for w in CSV_FILES
+                                           # study's --json FILE must end in .json, which a folder or '' does not
+                                           if not (c == "study" and w in ("a directory", "empty"))])
+def test_bad_output_file_is_one_line_before_computing(tmp_path, capsys, monkeypatch, no_computing, command, which):
+    """--csv FILE (rom-sweep, fem-response, fe-sweep) and --json FILE (study): a folder, a path under a
+    file or in a missing folder, an unwritable place, a name too long: one line before any run."""
+    import fem.transient
+    import validate.fe_sweep
+    import validate.studies
+
+    def computed(*a, **k):
+        raise AssertionError("computed before the output file was checked")
+
+    monkeypatch.setattr(fem.transient, "fem_response", computed)
+    monkeypatch.setattr(validate.fe_sweep, "fe_sweep", computed)
+    monkeypatch.setattr(validate.studies, "run_and_print", computed)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "afile").write_text("x")
+    (tmp_path / "adir").mkdir()
+    name, expect = CSV_FILES[which]
+    option = "--json" if command == "study" else "--csv"
+    if command == "study":
+        name = name.replace(".csv", ".json")
+    argv = {"rom-sweep": ["--model", "LINEAR", "--modes", "1", "--w0", "1e-4", "--omega-range", "30", "33",
+                          "--points", "3"],
+            "fem-response": [*FE_SHORT, "--omega", "32", "--w0", "1e-4", "--t-max", "1"],
+            "fe-sweep": ["--w0", "1e-4", "--omegas", "32", "--t-max", "2", "--no-cache"],
+            "study": ["--no-cache"]}[command]
+    before = tree(tmp_path)
+    code, _, err = run(capsys, command, CASE, *argv, option, name)
+    assert_one_line_error(code, err, option, *expect)
+    assert tree(tmp_path) == before
+
+
+# --------------------------------------------------------------------------- the cache
+
+
+def _cache_paths(tmp_path):
+    (tmp_path / "afile").write_text("x")
+    entry = tmp_path / "entry_cache" / "modal" / ("0" * 64 + ".entry")
+    entry.mkdir(parents=True)
+    (tmp_path / "kind_cache").mkdir()
+    (tmp_path / "kind_cache" / "response").write_text("not a folder")
+    return {"a file": (tmp_path / "afile", ["afile: is a file"]),
+            "under a file": (tmp_path / "afile" / "cache", ["is under a file"]),
+            "unmakeable": ("/proc/gmmval-cache", ["cannot be made or written"]),
+            "entry is a folder": (tmp_path / "entry_cache", [".entry is a folder where the cache keeps an entry"]),
+            "kind is a file": (tmp_path / "kind_cache", ["response is a file where the cache keeps a folder"])}
+
+
+@pytest.mark.parametrize("how", ["--cache", "GMMVAL_CACHE"])
+@pytest.mark.parametrize("which", ["a file", "under a file", "unmakeable", "entry is a folder", "kind is a file"])
+def test_bad_cache_is_one_line_before_computing(tmp_path, capsys, monkeypatch, no_computing, how, which):
+    """--cache or $GMMVAL_CACHE pointing at a file, under a file or at a path that cannot be made,
+    and a cache whose entry is a folder or whose kind folder is a file: one line naming the cache
+    and where the path came from, before anything is computed; nothing in the cache is removed
+    (it holds results the user may want)."""
+    path, expect = _cache_paths(tmp_path)[which]
+    before = tree(tmp_path)
+    opts = ["--cache", path] if how == "--cache" else []
+    if how == "GMMVAL_CACHE":
+        monkeypatch.setenv("GMMVAL_CACHE", str(path))
+    for command in (["check", CASE, "--no-progress"], ["report", CASE, "--out", tmp_path / "out", "--no-progress"]):
+        code, _, err = run(capsys, *command, *opts)
+        assert_one_line_error(code, err, "$GMMVAL_CACHE" if how == "GMMVAL_CACHE" else "--cache", str(path), *expect)
+    assert tree(tmp_path) == {**before, **({"out": b"<dir>"} if (tmp_path / "out").exists() else {})}
+
+
+def test_no_cache_needs_no_cache_directory(tmp_path, capsys, monkeypatch):
+    """--no-cache reads and writes no cache: a cache path that is a file is then no error."""
+    from validate.cache import Cache
+
+    (tmp_path / "afile").write_text("x")
+    Cache(tmp_path / "afile", enabled=False).check("--cache")
+
+
+# --------------------------------------------------------------------------- pipes, limits
+
+
+@pytest.mark.parametrize("argv", [["modal", CASE, "--json"], ["modal", CASE]], ids=["--json | true", "| head"])
+def test_closed_pipe_ends_quietly_with_the_sigpipe_status(argv):
+    """stdout's reader gone before the output is written (``| true``; ``| head -1`` once head has
+    its line): no BrokenPipeError traceback, nothing on stderr, exit status 141 (128 + SIGPIPE) as a
+    Unix tool ended by the signal reports."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "validate.cli", *argv], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, cwd=TBEAM.parents[1])
+    proc.stdout.close()                         # the reader is gone before the first write
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141, err
+    assert err == "", err
+
+
+def test_workers_beyond_the_cores_is_refused_before_any_process(capsys, monkeypatch):
+    import validate.executor
+
+    monkeypatch.setattr(validate.executor, "available_cores", lambda: 2)
+    code, _, err = run(capsys, "fe-sweep", CASE, "--w0", "1e-4", "--omegas", "32", "--t-max", "2", "--workers", "1000")
+    assert_one_line_error(code, err, "--workers 1000", "1..2", "cores")
+
+
+def test_scheduler_that_does_not_speak_dask_fails_within_the_timeout(capsys, monkeypatch):
+    """A server that accepts the TCP connection and says nothing (as an HTTP server does before a
+    request): one line within CONNECT_TIMEOUT (here 1 s), where the dask client waited for ever."""
+    import socket
+    import threading
+    import time
+
+    import validate.executor
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen()
+    held = []
+    threading.Thread(target=lambda: held.append(server.accept()), daemon=True).start()
+    monkeypatch.setattr(validate.executor, "CONNECT_TIMEOUT", 1)
+    t0 = time.perf_counter()
+    address = f"tcp://127.0.0.1:{server.getsockname()[1]}"
+    code, _, err = run(capsys, "fe-sweep", CASE, "--w0", "1e-4", "--omegas", "32", "--t-max", "2", "--scheduler", address)
+    assert time.perf_counter() - t0 < 10
+    assert_one_line_error(code, err, f"--scheduler {address}", "no dask handshake within 1 s")
+    server.close()
+
+
+def test_case_name_too_long_for_a_file_name_is_refused_when_read(capsys):
+    code, _, err = run(capsys, *MODAL, "--set", f"case.name={'a' * 300}")
+    assert_one_line_error(code, err, "case.name", "300 characters", "at most 100")

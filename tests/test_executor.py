@@ -324,7 +324,7 @@ def test_killed_worker_is_a_failed_row_rest_completes(case, cluster, tmp_path, m
 
 
 @pytest.mark.parametrize("args, words", [
-    (["--workers", "0"], ["--workers 0", "1..1024"]),
+    (["--workers", "0"], ["--workers 0", "worker processes in 1..", "the cores"]),
     (["--workers", "2", "--scheduler", "tcp://127.0.0.1:8786"], ["not allowed with argument"]),
     (["--scheduler", "nowhere"], ["--scheduler nowhere", "tcp://HOST:PORT"]),
     (["--scheduler", "tcp://127.0.0.1:9"], ["--scheduler tcp://127.0.0.1:9", "cannot connect",

@@ -289,7 +289,7 @@ def test_cli_rom_sweep_csv_and_text(tmp_path, capsys):
 @pytest.mark.parametrize("argv, needle", [
     (["--omega-range", "33", "32", "--points", "5"], "--omega-range 33 32: expected 0 < LO < HI"),
     (["--omega-range", "32", "33", "--points", "1"], "--points 1: expected at least 2 points"),
-    (["--omega-range", "32", "33", "--points", "5", "--csv", "/nonexistent/dir/x.csv"], "the directory does not exist"),
+    (["--omega-range", "32", "33", "--points", "5", "--csv", "/nonexistent/dir/x.csv"], "does not exist"),
     (["--omega-range", "32", "33", "--points", "5", "--direction", "sideways"], "argument --direction: invalid choice"),
     (["--omega-range", "32", "33", "--points", "5", "--json", "--csv", "x.csv"], "not allowed with argument"),
 ])

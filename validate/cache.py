@@ -27,10 +27,13 @@ import gzip
 import hashlib
 import json
 import os
+import stat
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping, TypeVar
+
+from .errors import UserError
 
 FORMAT = 1
 #: environment variable naming the cache directory (overridden by an explicit ``root``)
@@ -186,6 +189,48 @@ class Cache:
         self.root = Path(root or os.environ.get(ENV) or Path.cwd() / DEFAULT_DIR)
         self.enabled = enabled
         self.stats = CacheStats()
+
+    def check(self, source: str = "the cache directory", write: bool = True) -> None:
+        """Raise :class:`validate.errors.UserError` (one line naming the path and ``source``, e.g.
+        "--cache" or "$GMMVAL_CACHE") if this cache cannot serve a run, before anything is computed:
+        the root a file, under a file, not makeable or (``write``) not writable; a kind folder that is
+        a file, or an entry that is a folder. A run that only reads (``write=False``) needs the root
+        to be a folder or absent. Nothing is deleted: the cache holds results a user may want."""
+        if not self.enabled:
+            return
+        where = f"{source} {self.root}"
+        advice = "; expected a writable directory (or --no-cache where the command has it)"
+        try:
+            mode = os.stat(self.root).st_mode
+        except FileNotFoundError:
+            mode = None
+        except NotADirectoryError:
+            raise UserError(f"{where}: is under a file{advice}") from None
+        except OSError as exc:
+            raise UserError(f"{where}: {exc.strerror}{advice}") from None
+        if mode is not None and not stat.S_ISDIR(mode):
+            raise UserError(f"{where}: is a file{advice}")
+        if write:
+            try:
+                self.root.mkdir(parents=True, exist_ok=True)
+                os.close((probe := tempfile.mkstemp(prefix=".probe-", suffix=".tmp", dir=self.root))[0])
+                os.unlink(probe[1])
+            except (FileExistsError, NotADirectoryError):
+                raise UserError(f"{where}: is under a file{advice}") from None
+            except OSError as exc:
+                raise UserError(f"{where}: cannot be made or written ({exc.strerror}){advice}") from None
+        elif mode is None:
+            return
+        for kind in os.scandir(self.root):
+            if kind.name.startswith("."):
+                continue
+            if not kind.is_dir():
+                raise UserError(f"{where}: {kind.path} is a file where the cache keeps a folder of entries; "
+                                "expected a folder (remove the file)")
+            for entry in os.scandir(kind.path):
+                if entry.name.endswith(".entry") and entry.is_dir():
+                    raise UserError(f"{where}: {entry.path} is a folder where the cache keeps an entry file; "
+                                    "expected a file (remove the folder)")
 
     def key(self, case, kind: str, model: str, settings: Mapping[str, Any] | None = None) -> CacheKey:
         """The key of a result of ``kind`` (e.g. "modal", "response") by ``model`` on ``case``."""

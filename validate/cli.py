@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import re
 import sys
 import warnings
@@ -45,6 +46,20 @@ def make_executor(args):
     return Executor.from_options(args.workers, args.scheduler, progress=not getattr(args, "no_progress", False))
 
 
+def make_cache(args, write: bool = True):
+    """The cache of ``--cache`` / ``--no-cache`` ($GMMVAL_CACHE, else .gmmval-cache/), checked
+    before anything is computed (:meth:`validate.cache.Cache.check`; ``write=False`` for a
+    command that only reads it)."""
+    import os
+
+    from .cache import ENV, Cache
+
+    cache = Cache(getattr(args, "cache", None), enabled=not getattr(args, "no_cache", False))
+    source = "--cache" if getattr(args, "cache", None) else f"${ENV}" if os.environ.get(ENV) else "the cache directory"
+    cache.check(source, write=write)
+    return cache
+
+
 def check_range(name: str, value: float, bounds: tuple[float, float, str]) -> float:
     """A command-line number within ``bounds = (low, high, unit)`` (the case schema's plausible
     ranges), else :class:`UserError` naming the option."""
@@ -74,6 +89,10 @@ def solver_failure(exc: BaseException, case_file: str | None) -> str | None:
                 "b and h and [[beams]] length, or change [gmm] modes / scan_points_per_root")
     if kind == "FemSolveError":
         return f"{where}{_one_line(exc)}"
+    if isinstance(exc, OSError) and exc.filename is not None:
+        # the file system refused a read or write the checks before the run could not foresee
+        # (the disk full, a folder removed or made read-only while the run went on)
+        return f"{exc.filename}: {exc.strerror or _one_line(exc)}; expected a path this run can read and write"
     return None
 
 
@@ -114,6 +133,22 @@ def _one_line(text: str) -> str:
     return " ".join(part.strip() for part in str(text).splitlines() if part.strip())
 
 
+#: the exit status of a command whose reader closed the pipe (``gmmval modal CASE | head -1``): that of
+#: a Unix tool ended by SIGPIPE, 128 + 13
+SIGPIPE_STATUS = 141
+
+
+def _closed_pipe() -> int:
+    """The reader of stdout has gone: no message, no traceback, and no second BrokenPipeError when
+    the interpreter flushes stdout at exit (stdout is pointed at /dev/null); the status of a Unix
+    tool ended by SIGPIPE."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):        # stdout is not a file (captured in-process)
+        pass
+    return SIGPIPE_STATUS
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one command. Exit 0 on success, 2 with one ``gmmval: error:`` line on bad input.
 
@@ -128,23 +163,21 @@ def main(argv: list[str] | None = None) -> int:
         warnings.simplefilter("always")
         try:
             code = int(args.func(args) or 0)
+            sys.stdout.flush()                         # a closed pipe shows here, not at exit
         except (CaseError, UserError) as exc:
             print(f"gmmval: error: {_one_line(exc)}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:
             print("gmmval: interrupted", file=sys.stderr)
             return 130
+        except BrokenPipeError:
+            return _closed_pipe()
         except Exception as exc:
             text = solver_failure(exc, getattr(args, "case", None))
             if text is None:
                 raise                                  # a bug: keep its traceback
             print(f"gmmval: error: {text}", file=sys.stderr)
             return 2
-        except BrokenPipeError:                      # output piped into e.g. `head`: not an error
-            import os
-
-            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-            return 0
     shown = []
     for w in caught:
         text = _one_line(w.message)

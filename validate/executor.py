@@ -29,6 +29,7 @@ from __future__ import annotations
 import importlib.util
 import logging
 import os
+import socket
 import sys
 import uuid
 from dataclasses import dataclass
@@ -49,6 +50,46 @@ SCHEDULER_CONFIG = {"distributed.scheduler.allowed-failures": 1, "distributed.wo
 #: process (N processes on N cores; :func:`execute` also limits the BLAS pools of a remote worker)
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
               "NUMBA_NUM_THREADS": "1"}
+
+
+def available_cores() -> int:
+    """The cores this process may run on (its CPU affinity; the machine's count where unknown)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def probe_scheduler(address: str, timeout: float | None = None) -> None:
+    """Raise :class:`validate.errors.UserError` unless ``address`` (``tcp://HOST:PORT`` or
+    ``HOST:PORT``) answers a TCP connection with the dask handshake within ``timeout`` seconds
+    (default :data:`CONNECT_TIMEOUT`). A dask scheduler sends its handshake as soon as a connection
+    is accepted; a server of another protocol (an HTTP server) accepts and waits, and
+    ``distributed.Client`` then waits with it past its own timeout. Other schemes (tls://, ucx://)
+    are left to the client."""
+    timeout = CONNECT_TIMEOUT if timeout is None else timeout
+    scheme, _, rest = address.rpartition("://")
+    if scheme not in ("", "tcp"):
+        return
+    host, _, port = rest.rpartition(":")
+    try:
+        port_number = int(port)
+    except ValueError:
+        raise UserError(f"--scheduler {address}: expected a dask scheduler address tcp://HOST:PORT") from None
+    try:
+        with socket.create_connection((host.strip("[]") or "127.0.0.1", port_number), timeout=timeout) as s:
+            s.settimeout(timeout)
+            first = s.recv(8)
+    except socket.timeout:
+        raise UserError(f"--scheduler {address}: accepts connections but sent no dask handshake within {timeout:g} s "
+                        "(another kind of server?); expected the address of a running dask scheduler "
+                        "(`dask scheduler` prints it)") from None
+    except OSError as exc:
+        raise UserError(f"--scheduler {address}: cannot connect ({describe(exc)}); expected the address of a "
+                        "running dask scheduler (`dask scheduler` prints it)") from None
+    if not first:
+        raise UserError(f"--scheduler {address}: closed the connection without a dask handshake; expected the "
+                        "address of a running dask scheduler (`dask scheduler` prints it)")
 
 
 @dataclass(frozen=True)
@@ -187,8 +228,11 @@ class Executor:
         """``--workers`` / ``--scheduler`` of a command, the scheduler defaulting to ``$GMMVAL_SCHEDULER``."""
         if workers is not None and scheduler:
             raise UserError(f"--workers {workers} and --scheduler {scheduler}: expected one of them, not both")
-        if workers is not None and not 1 <= workers <= 1024:
-            raise UserError(f"--workers {workers}: expected a number of worker processes in 1..1024")
+        cores = available_cores()
+        if workers is not None and not 1 <= workers <= cores:
+            raise UserError(f"--workers {workers}: expected a number of worker processes in 1..{cores}, the cores "
+                            "this process may use (each worker is one single-threaded process; more than the cores "
+                            "only share them, with a worker's memory each)")
         if workers is None and not scheduler:
             scheduler = os.environ.get(ENV_SCHEDULER) or None
         if scheduler is not None and "://" not in scheduler and ":" not in scheduler:
@@ -243,6 +287,7 @@ class Executor:
                                              silence_logs=logging.CRITICAL)
             self._client = Client(self._cluster)
         else:
+            probe_scheduler(self.scheduler)
             try:
                 self._client = Client(self.scheduler, timeout=CONNECT_TIMEOUT)
             except (OSError, TimeoutError, ValueError) as exc:

@@ -75,11 +75,10 @@ def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, o
 
     import jinja2
 
-    from .paths import case_dir
+    from .paths import output_dir, page_name, write_manifest
     from .report import _fmt, replace_dir
 
-    final = case_dir(out, f"{case.name}_fe_frc")
-    final.parent.mkdir(parents=True, exist_ok=True)
+    final = output_dir(out, page_name(case.name), "fe-frc")
     tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.tmp-{os.getpid()}-", dir=final.parent))
     try:
         (tmp / "figures").mkdir()
@@ -119,6 +118,7 @@ def write_page(case: Case, settings: FrcSettings, curves: list[FrcCurve], out, o
                                                          models=list(curves[0].rom) if curves else [],
                                                          orders=orders, distinct_rel=DISTINCT_REL)
         (tmp / "index.html").write_text(html)
+        write_manifest(tmp, "fe-frc", case.name)
         os.chmod(tmp, 0o755)
         replace_dir(tmp, final)
     except BaseException:

@@ -11,7 +11,6 @@ relative to the notebook), so the committed notebook works from a fresh clone.
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 from typing import Iterable
 
@@ -20,6 +19,7 @@ from nbformat import v4
 
 from .cache import Cache
 from .case import Case
+from .paths import write_file
 
 
 def load_comparison(case_file: str | Path, overrides: Iterable[str] = (), profile: str = "fast",
@@ -228,16 +228,5 @@ def build_notebook(case: Case, profile, *, notebook_dir: str | Path, cache: Cach
 
 def write_notebook(nb: nbformat.NotebookNode, path: str | Path) -> Path:
     """Validate and write a notebook atomically (temporary file, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     nbformat.validate(nb)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            nbformat.write(nb, f)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_file(path, lambda f: nbformat.write(nb, f))

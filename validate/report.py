@@ -33,7 +33,7 @@ from .cache import Cache
 from .case import Case
 from .check import Verdict, evaluate
 from .compare import Comparison, compare
-from .paths import case_dir
+from .paths import output_dir, page_name, write_manifest
 from .pipeline import CaseResults, collect
 from .case import METRICS, MODELS
 from .findings import AGREEMENT_PCT, fe_uncertainty, findings, formulation_finding, headline, slewing_findings
@@ -274,7 +274,7 @@ def fe_frc_page(reports: Path, case) -> tuple[str | None, dict | None]:
     summary.json (with ``"stale": True`` when it was written for other content of the case file)."""
     import json
 
-    page = Path(reports) / f"{case.name}_fe_frc"
+    page = Path(reports) / page_name(case.name)
     if not (page / "index.html").is_file():
         return None, None
     try:
@@ -283,7 +283,7 @@ def fe_frc_page(reports: Path, case) -> tuple[str | None, dict | None]:
         summ = None
     if summ is not None:
         summ["stale"] = summ.get("case_hash") != case.hash()
-    return f"../{case.name}_fe_frc/index.html", summ
+    return f"../{page.name}/index.html", summ
 
 
 def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, fe_frc_page: str | None = None,
@@ -465,8 +465,7 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
     from .notebook import build_notebook, write_notebook
 
     cache = cache or Cache()
-    final = case_dir(out, case.name)       # never <out> itself, never outside it
-    final.parent.mkdir(parents=True, exist_ok=True)
+    final = output_dir(out, case.name, "report")   # never <out> itself, never outside it, never a user's folder
     recover(final)
     t0 = time.perf_counter()
     if results is None:
@@ -497,6 +496,7 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
             # the FE frequency-response page of `gmmval fe-frc`, when one was written beside this report
             link, frc = fe_frc_page(final.parent, case)
             (tmp / "index.html").write_text(_html(results, cmp, verdicts, figs, tables, summ, link, frc))
+            write_manifest(tmp, "report", case.name)
             bar.update()
         os.chmod(tmp, 0o755)
         replace_dir(tmp, final)

@@ -22,6 +22,9 @@ from .topology import PointMass, check_directions, read_masses
 #: a case name: it becomes the directory ``<out>/<name>/`` of reports and notebooks, so it is one
 #: plain path component (no separator, no "..", not empty)
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_-]+")
+#: the longest case name: with the fe-frc page's suffix and the temporary name a folder is written
+#: under (``.<name>_fe_frc.tmp-<pid>-<random>``) it stays well inside the 255 bytes of a file name
+NAME_MAX = 100
 
 
 @dataclass(frozen=True)
@@ -81,6 +84,9 @@ def build_case(data: Mapping[str, Any], file: str) -> Case:
     if not NAME_PATTERN.fullmatch(name):
         raise head.error("name", name, "a plain name of letters, digits, '_' or '-' (it names the output "
                                        "directory <out>/<name>/)")
+    if len(name) > NAME_MAX:
+        raise head.error_at(head.key("name"), f"found a name of {len(name)} characters ({name[:20]}...)",
+                            f"at most {NAME_MAX} characters (it names the output directory <out>/<name>/)")
     title = head.str("title", "")
     description = head.str("description", "")
     source = head.str("source", "")

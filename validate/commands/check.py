@@ -21,16 +21,16 @@ def register(sub) -> None:
 def run(args) -> int:
     from ..case import load_case
     from ..check import evaluate, format_table
-    from ..cli import make_executor
+    from ..cli import make_cache, make_executor
     from ..compare import compare
     from ..pipeline import collect
     from ..profiles import get_profile
-    from .report import make_cache
 
     case = load_case(args.case, args.overrides)
     profile = get_profile(args.profile, args.profile_tweaks)
+    cache = make_cache(args)
     with make_executor(args) as executor:
-        results = collect(case, profile, make_cache(args), progress=not args.no_progress, executor=executor)
+        results = collect(case, profile, cache, progress=not args.no_progress, executor=executor)
     verdicts = evaluate(compare(results).metrics, case.thresholds.values)
     print(f"{case.name} [{profile.label}]")
     print(format_table(verdicts))

@@ -56,11 +56,11 @@ def register(sub) -> None:
 def run(args) -> int:
     import numpy as np
 
-    from ..cache import Cache
     from ..case import W0_RANGE, fe_run_problem, load_case
-    from ..cli import UserError, check_range, make_executor
+    from ..cli import UserError, check_range, make_cache, make_executor
     from ..fe_frc import FrcSettings, fe_frc, rom_orders
     from ..fe_frc_page import refine_page, write_page
+    from ..paths import output_dir, page_name
     from ..runs import Runs
 
     case = load_case(args.case, args.overrides)
@@ -106,15 +106,13 @@ def run(args) -> int:
     settings = FrcSettings(w0s=w0s, omega_range=(lo, hi), points=args.points, t_max=args.t_max,
                            settle_t_max=args.settle_t_max or None, element=args.element, force_omega=args.force_omega,
                            order_modes=order_modes, mesh_points=args.mesh_points)
-    cache = Cache(args.cache)
     if args.judge_status:
-        return _judge_status(case, settings, args.out, cache)
+        return _judge_status(case, settings, args.out, make_cache(args, write=False))
+    page = output_dir(args.out, page_name(case.name), "fe-frc")      # before any computing
+    cache = make_cache(args)
     if args.refine_page:
-        from ..paths import case_dir
-
         if not args.mesh_points:
             raise UserError("--refine-page: expected --mesh-points N with N >= 1 (the mesh study is what it adds)")
-        page = case_dir(args.out, f"{case.name}_fe_frc")
         with make_executor(args) as executor:
             settings, curves, orders = refine_page(case, page, args.mesh_points, order_modes=args.order_modes,
                                                    runs=Runs(case, cache),
@@ -229,10 +227,10 @@ def _judge_status(case, settings, out, cache) -> int:
     """``--judge-status``: a line per judge run found in the cache, then the count."""
     from ..cli import UserError
     from ..fe_frc_page import judge_status
-    from ..paths import case_dir
+    from ..paths import case_dir, page_name
     from ..runs import Runs
 
-    page = case_dir(out, f"{case.name}_fe_frc")
+    page = case_dir(out, page_name(case.name))
     if not (page / "tables" / "rom_orders.csv").exists():
         raise UserError(f"{page}: no fe-frc page with a ROM-order study there (tables/rom_orders.csv); "
                         f"expected the directory gmmval fe-frc writes")

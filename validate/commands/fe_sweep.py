@@ -4,8 +4,6 @@ from __future__ import annotations
 from .. import jsonout
 
 import math
-import os
-import tempfile
 
 
 def register(sub) -> None:
@@ -76,20 +74,6 @@ def omega_values(args) -> list[float]:
     return sorted(set(round(v, 10) for v in vals))
 
 
-def _write_csv(frame, path: str) -> None:
-    """Atomic write: a temporary file in the target directory, then rename."""
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".fe-sweep-", suffix=".csv")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            frame.to_csv(fh, index=False, float_format="%.10g")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def verdict_text(v: dict) -> list[str]:
     """The bistability verdict in words."""
     lines = []
@@ -123,10 +107,10 @@ def run(args) -> int:
 
     from gmm.models import NotApplicable
 
-    from ..cache import Cache
     from ..runs import Runs
     from ..case import load_case
-    from ..cli import UserError, make_executor
+    from ..cli import UserError, make_cache, make_executor
+    from ..paths import check_file, write_file
     from ..case import MODELS
     from ..fe_sweep import bistability, fe_sweep, rom_comparison
 
@@ -148,14 +132,13 @@ def run(args) -> int:
     bad = [s for s in starts if s not in MODELS]
     if bad or not starts:
         raise UserError(f"--starts {args.starts}: expected a comma list of {', '.join(MODELS)}")
-    if args.csv and not os.path.isdir(os.path.dirname(os.path.abspath(args.csv))):
-        raise UserError(f"--csv {args.csv}: directory {os.path.dirname(os.path.abspath(args.csv))!r} does not exist")
+    check_file(args.csv, "--csv")
     compare = [s.strip().upper() for s in args.compare.split(",") if s.strip()]
     bad = [s for s in compare if s not in MODELS]
     if bad:
         raise UserError(f"--compare {args.compare}: expected a comma list of {', '.join(MODELS)}")
     omegas = omega_values(args)
-    cache = Cache(args.cache, enabled=not args.no_cache)
+    cache = make_cache(args)
     try:
         with make_executor(args) as executor:
             runs, roms = fe_sweep(case, args.w0, omegas, starts, n_modes=args.modes, t_max=args.t_max,
@@ -166,7 +149,7 @@ def run(args) -> int:
     verdict = bistability(runs, roms=roms)
     comp = rom_comparison(runs, roms)
     if args.csv:
-        _write_csv(runs, args.csv)
+        write_file(args.csv, lambda fh: runs.to_csv(fh, index=False, float_format="%.10g"), newline="")
     if args.json:
         out = {"case": case.name, "w0": args.w0, "omegas": omegas, "starts": starts, "t_max": args.t_max,
                "runs": runs.to_dict(orient="records"), "rom": comp.to_dict(orient="records"),

@@ -3,10 +3,6 @@ from __future__ import annotations
 
 from .. import jsonout
 
-import os
-import tempfile
-from pathlib import Path
-
 
 def register(sub) -> None:
     from ..cli import add_case_arguments
@@ -39,19 +35,6 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def _write_csv(frame, path: str) -> None:
-    """Write to a temporary file beside ``path``, then rename: an interrupted run leaves no half file."""
-    target = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent or Path("."))
-    try:
-        with os.fdopen(fd, "w") as fh:
-            frame.to_csv(fh, index=False, float_format="%.10g")
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def run(args) -> int:
     import numpy as np
 
@@ -63,6 +46,7 @@ def run(args) -> int:
 
     from ..case import OMEGA_RANGE, W0_RANGE, fe_run_problem, window_shortfall
     from ..cli import check_range
+    from ..paths import check_file, write_file
 
     check_range("--omega", args.omega, OMEGA_RANGE)
     check_range("--w0", args.w0, W0_RANGE)
@@ -74,10 +58,7 @@ def run(args) -> int:
     if problem:
         raise UserError(problem)
     short = window_shortfall(case.fem, args.omega, duration, "fem.t_max" if args.t_max is None else "--t-max")
-    if args.csv:
-        parent = Path(args.csv).parent
-        if not parent.is_dir():
-            raise UserError(f"--csv {args.csv}: directory {str(parent)!r} does not exist")
+    check_file(args.csv, "--csv")
     init, linear_amp, rom_orbit = None, None, None
     from gmm.linear import linear_amplitude
 
@@ -101,7 +82,7 @@ def run(args) -> int:
     except FemSolveError as exc:
         raise UserError(str(exc)) from None
     if args.csv:
-        _write_csv(res.frame(), args.csv)
+        write_file(args.csv, lambda fh: res.frame().to_csv(fh, index=False, float_format="%.10g"))
     st = res.info["steady"]
     start = f"rom {args.rom.upper()}" if args.start == "rom" else args.start
     out = {"case": case.name, "omega": res.omega, "w0": res.w0, "start": start, "ended": res.ended,

@@ -21,18 +21,20 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from pathlib import Path
-
-    from ..cache import Cache
     from ..case import load_case
+    from ..cli import make_cache
     from ..notebook import build_notebook, write_notebook
-    from ..paths import case_dir
+    from ..paths import output_dir, write_manifest
     from ..profiles import get_profile
 
     case = load_case(args.case, args.overrides)
     profile = get_profile(args.profile, args.profile_tweaks)
-    nb_dir = case_dir(args.out, case.name)
-    nb = build_notebook(case, profile, notebook_dir=nb_dir, cache=Cache(args.cache), overrides=args.overrides)
+    nb_dir = output_dir(args.out, case.name, "notebook")     # absent, or a report's or notebook's folder
+    nb = build_notebook(case, profile, notebook_dir=nb_dir, cache=make_cache(args, write=False),
+                        overrides=args.overrides)
+    if not nb_dir.exists():
+        nb_dir.mkdir()
+        write_manifest(nb_dir, "notebook", case.name)
     path = write_notebook(nb, nb_dir / "compare.ipynb")
     print(f"{case.name}: notebook written to {path}")
     return 0

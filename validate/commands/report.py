@@ -18,12 +18,6 @@ def add_run_arguments(p) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
 
 
-def make_cache(args):
-    from ..cache import Cache
-
-    return Cache(args.cache, enabled=not args.no_cache)
-
-
 def register(sub) -> None:
     from ..cli import add_case_arguments, add_executor_arguments
 
@@ -46,12 +40,14 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from ..case import load_case
-    from ..cli import make_executor
+    from ..cli import make_cache, make_executor
+    from ..paths import output_dir
     from ..profiles import get_profile
     from ..report import write_report
 
     case = load_case(args.case, args.overrides)
     profile = get_profile(args.profile, args.profile_tweaks)
+    output_dir(args.out, case.name, "report")          # before the cluster starts or anything is computed
     cache = make_cache(args)
     with make_executor(args) as executor:
         path, summ = write_report(case, profile, args.out, cache, progress=not args.no_progress,

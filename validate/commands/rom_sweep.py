@@ -3,9 +3,6 @@ from __future__ import annotations
 
 from .. import jsonout
 
-import os
-import tempfile
-
 
 def register(sub) -> None:
     from ..cli import add_case_arguments
@@ -74,8 +71,10 @@ def run_sweeps(rom, settings, w0, lo, hi, points, direction, progress, provenanc
 
 
 def _write_csv(path: str, sweeps) -> None:
-    """Atomic write: a temporary file in the target directory, then rename."""
+    """One row per point, written whole or not at all (:func:`validate.paths.write_file`)."""
     import pandas as pd
+
+    from ..paths import write_file
 
     frames = []
     for d, s in sweeps.items():
@@ -83,22 +82,14 @@ def _write_csv(path: str, sweeps) -> None:
                                     "stable": s.info["stable"], "max_slope": s.info["max_slope"],
                                     "max_floquet_modulus": s.info["max_floquet_modulus"], "how": s.info["how"]}))
     df = pd.concat(frames, ignore_index=True)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".rom-sweep-", suffix=".csv")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            df.to_csv(fh, index=False)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_file(path, lambda fh: df.to_csv(fh, index=False), newline="")
 
 
 def run(args) -> int:
     import sys
 
     from ..cli import UserError
+    from ..paths import check_file
     from ..results import Provenance
     from .rom_response import load_rom, positive
 
@@ -117,8 +108,7 @@ def run(args) -> int:
         parameter, fixed, unit = "omega", positive("--w0", args.w0), "rad/s"
         lo, hi = args.omega_range
         check_range(lo, hi, args.points)
-    if args.csv and not os.path.isdir(os.path.dirname(os.path.abspath(args.csv))):
-        raise UserError(f"--csv {args.csv}: the directory does not exist")
+    check_file(args.csv, "--csv")
     prov = Provenance(case_name=case.name, case_hash=case.hash(), model=rom.name,
                       settings={"terms": args.terms, "method": args.method})
     sweeps, hyst = run_sweeps(rom, settings, fixed, lo, hi, args.points, args.direction,

@@ -39,9 +39,8 @@ def _fmt(v) -> str:
 
 
 def run(args) -> int:
-    from ..cache import Cache
     from ..case import load_case
-    from ..cli import UserError
+    from ..cli import UserError, make_cache
     from ..slewing import run_slewing, slewing_checks, slewing_metrics
     from ..results import SLEWING_MODELS as MODELS
     from ..runs import Runs
@@ -54,7 +53,7 @@ def run(args) -> int:
     bad = [m for m in models if m not in MODELS]
     if bad or not models:
         raise UserError(f"--models {args.models!r}: expected a comma-separated subset of {', '.join(MODELS)}")
-    cache = Cache(args.cache, enabled=not args.no_cache)
+    cache = make_cache(args)
     runs = Runs(case, cache)
     res = run_slewing(case, args.profile, runs=runs, models=models, progress=not args.no_progress)
     metrics, checks = slewing_metrics(res), slewing_checks(res)

@@ -34,9 +34,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..cache import Cache
     from ..case import load_case
-    from ..cli import UserError
+    from ..cli import UserError, make_cache
+    from ..paths import check_file
     from ..runs import Runs
     from ..studies import STUDIES, run_and_print
 
@@ -44,15 +44,16 @@ def run(args) -> int:
     if len(case.beams) != 3 or case.excitation is None or case.slewing is not None:
         raise UserError(f"{args.case}: [[beams]], [excitation]: the studies need a T-beam case (three beams, "
                         "base excitation), not this one")
-    if args.json and not args.json.endswith(".json"):
+    if args.json is not None and not args.json.endswith(".json"):
         raise UserError(f"--json {args.json}: expected a file name ending in .json")
+    check_file(args.json, "--json")
     from ..cli import make_executor
 
     executor = make_executor(args)
     if executor.distributed and args.no_cache:
         raise UserError("--no-cache with --workers/--scheduler: expected one of them (the workers' results reach "
                         "the studies through the cache)")
-    runs = Runs(case, Cache(args.cache)) if not args.no_cache else None
+    runs = Runs(case, make_cache(args)) if not args.no_cache else None
     with executor:
         return run_and_print(case, args.only or list(STUDIES), args.json, runs, progress=not args.no_progress,
                              executor=executor)
