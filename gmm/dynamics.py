@@ -242,12 +242,37 @@ def _channels(rom: PolyRom, Y: np.ndarray) -> dict[str, np.ndarray]:
     return ch
 
 
-def _credibility(rom: PolyRom, q: np.ndarray, settings: RomSettings) -> tuple[float, tuple[str, ...]]:
+#: above this multiple of the ROM's highest retained natural frequency the excitation is outside
+#: what its modes describe: at sqrt(2) omega_n every retained mode's dynamic amplification
+#: |1 / (1 - (Omega / omega_r)^2)| has fallen to 1 or below, so the response belongs to the modes
+#: the ROM leaves out (at Omega = 1e5 rad/s with 2 modes the mean offset changed sign and size
+#: with the mode count)
+FREQUENCY_CREDIBLE = np.sqrt(2.0)
+
+
+def frequency_credibility(rom: PolyRom, omega: float) -> str | None:
+    """Why the ROM is not credible at excitation frequency ``omega`` (above
+    :data:`FREQUENCY_CREDIBLE` times its highest retained mode), or None."""
+    top = float(np.max(rom.omega))
+    if omega > FREQUENCY_CREDIBLE * top:
+        return (f"{rom.name}: Omega = {omega:g} rad/s is {omega / top:.3g} x the highest of its {rom.n} mode{'s' if rom.n > 1 else ''} "
+                f"({top:.6g} rad/s; credible up to {FREQUENCY_CREDIBLE:.3g} x): the response there belongs to "
+                "modes the ROM leaves out (add modes)")
+    return None
+
+
+def _credibility(rom: PolyRom, q: np.ndarray, settings: RomSettings, omega: float) -> tuple[float, bool, tuple[str, ...]]:
+    """(largest slope, credible, warnings): the slopes within ``credible_slope`` (the truncation of
+    the kinematics) and ``omega`` within the retained modes (:func:`frequency_credibility`)."""
     slope = rom.max_slope(q)
+    warns = ()
     if slope > settings.credible_slope:
-        return slope, (f"{rom.name}: slopes reach {slope:.2f} rad (> {settings.credible_slope:g} rad): outside "
-                       "the range where the cubic truncation of the ROM is credible",)
-    return slope, ()
+        warns += (f"{rom.name}: slopes reach {slope:.2f} rad (> {settings.credible_slope:g} rad): outside "
+                  "the range where the cubic truncation of the ROM is credible",)
+    beyond = frequency_credibility(rom, omega)
+    if beyond:
+        warns += (beyond,)
+    return slope, not warns, warns
 
 
 def _provenance(rom: PolyRom, provenance: Provenance | None, method: str, settings: RomSettings,
@@ -276,7 +301,7 @@ def orbit_response(rom: PolyRom, orbit: Orbit, settings: RomSettings | None = No
     t = np.arange(P * steps + 1) * (T / steps)
     ch = _channels(rom, Y)
     lo, hi = extrema(ch["tip"][:steps], periodic=True)
-    slope, warn = _credibility(rom, orbit.q, settings)
+    slope, credible, warn = _credibility(rom, orbit.q, settings, orbit.omega)
     warns = tuple(warnings) + warn
     if not orbit.converged:
         warns += (f"{rom.name}: shooting did not converge at Omega = {orbit.omega:g} rad/s "
@@ -288,7 +313,8 @@ def orbit_response(rom: PolyRom, orbit: Orbit, settings: RomSettings | None = No
     info = {"method": "shooting", "t0": 0.0, "q0": orbit.x[:n].tolist(), "qd0": orbit.x[n:].tolist(),
             "floquet_multipliers": [[float(z.real), float(z.imag)] for z in orbit.multipliers],
             "max_floquet_modulus": orbit.max_multiplier, "stable": orbit.stable, "max_slope": slope,
-            "credible": slope <= settings.credible_slope, "credible_slope": settings.credible_slope,
+            "credible": credible, "credible_slope": settings.credible_slope,
+            "highest_mode": float(np.max(rom.omega)),
             "newton_iterations": orbit.iterations, "residual": orbit.residual, "steps_per_period": steps,
             "poincare": [[float(ch["tip"][0]), float(ch["tip_vel"][0])]],
             "spectrum": spectrum(t[:steps + 1], ch["tip"][:steps + 1], orbit.omega, 1),
@@ -394,14 +420,14 @@ def _integrate_response(rom, omega, w0, q0, qd0, settings, provenance, max_time,
     ch = _channels(rom, Y)
     lo, hi = extrema(ch["tip"][-steps - 1:-1], periodic=True)
     ss = steady_state(t, ch["tip"], omega, P)
-    slope, warns = _credibility(rom, Y[:, :n], settings)
+    slope, credible, warns = _credibility(rom, Y[:, :n], settings, omega)
     if ended != "converged":
         warns += (f"{rom.name}: time integration {ended} after {done} periods (amplitude change {change:.1e} "
                   f"per {P} periods; light damping needs ~ hundreds of periods: prefer shooting)",)
     pc = np.column_stack([ch["tip"][::steps], ch["tip_vel"][::steps]])
     info = {"method": "integrate", "t0": float(t[0]), "q0": Y[0, :n].tolist(), "qd0": Y[0, n:].tolist(),
             "t_end": float(t[-1]), "q_end": Y[-1, :n].tolist(), "qd_end": Y[-1, n:].tolist(),
-            "max_slope": slope, "credible": slope <= settings.credible_slope,
+            "max_slope": slope, "credible": credible, "highest_mode": float(np.max(rom.omega)),
             "credible_slope": settings.credible_slope, "steps_per_period": steps, "poincare": pc.tolist(),
             "spectrum": spectrum(t, ch["tip"], omega, P), "periods_integrated": done,
             "junction_shift": bool(rom.info.get("junction_shift", False))}

@@ -47,7 +47,8 @@ def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "
     ValueError
         Unknown model or terms.
     NotApplicable
-        CNDM, INDM or CNDM+shift for a structure other than the paper's T.
+        CNDM, INDM or CNDM+shift for a structure other than the paper's T; ``terms`` other than
+        "both" with the exact kinematics (``order="exact"``), which has no polynomial terms.
     """
     canonical = {m.upper(): m for m in STUDY_MODELS}
     if model.upper() not in canonical:
@@ -63,6 +64,10 @@ def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "
         raise ValueError(f"order {order!r}; expected 3, 5 or 'exact'")
     if model != "LAGRANGE":
         order = 3 if model != "LINEAR" else 1
+    if order == "exact" and terms != "both":
+        raise NotApplicable(f"terms {terms!r} with order 'exact': the exact-kinematics ROM has no quadratic and "
+                            "cubic terms to keep apart; the polynomial ROMs take terms (CNDM, INDM, LAGRANGE of "
+                            "order 3 or 5)")
     key = (case.hash(), model, n, terms, output_shift, order)
     if key in _CACHE:
         return _CACHE[key]

@@ -251,15 +251,17 @@ def test_fe_solver_message_is_one_line(capsys, monkeypatch):
 @pytest.mark.parametrize("argv", [["--t-max", "0.05"], ["--set", "fem.t_max=0.05"]], ids=["--t-max", "[fem] t_max"])
 def test_fe_run_shorter_than_its_window_is_not_settled(capsys, argv):
     """0.05 s at Omega = 32 rad/s is 0.25 of the 10-period steady window (the default
-    steady_periods): said so, never "over the last 10 periods", never NaN or inf."""
+    steady_periods): said so, never "over the last 10 periods", never NaN or inf; not a success
+    (exit 1, one line saying why) with everything it has printed."""
     code, out, err = run(capsys, "fem-response", CASE, "--set", "fem.elements_per_beam=2", "--omega", "32",
                          "--w0", "1e-4", *argv)
-    assert code == 0 and not err, err
+    assert code == 1 and len(err) == 1 and err[0].startswith("gmmval: not a success: the FE run ended max_time"), err
     assert "NOT SETTLED" in out and "steady window" in out and "0.25 of the 10 periods" in out
     assert "over the last 10 periods" not in out
     assert not re.search(r"\bnan\b|\binf\b", out, re.IGNORECASE), out
     code, out, err = run(capsys, "fem-response", CASE, "--set", "fem.elements_per_beam=2", "--omega", "32",
                          "--w0", "1e-4", *argv, "--json")
+    assert code == 1
     data = strict_json(out)
     assert "steady window" in data["not_settled"] and data["change"] is None and "change" in data["null_reasons"]
 
@@ -269,11 +271,13 @@ def test_short_fe_run_is_not_settled_never_nan(capsys):
     periods for the settling fit -- text says "not settled", JSON has null with a reason."""
     argv = [*FEM, "--omega", "60", "--w0", "1e-4", "--t-max", "0.2"]
     code, out, err = run(capsys, *argv)
-    assert code == 0 and not err, err
+    # not a success, and the coarse step of FE_SHORT (52 steps per period) said so as a warning
+    assert code == 1 and sorted(ln.split(":")[1] for ln in err) == [" not a success", " warning"], err
+    assert "52.4 time steps per excitation period" in err[1]
     assert "not settled" in out
     assert not re.search(r"\bnan\b|\binf\b", out, re.IGNORECASE), out
     code, out, err = run(capsys, *argv, "--json")
-    assert code == 0
+    assert code == 1
     data = strict_json(out)
     assert data["change"] is None and data["remaining"] is None
     assert "not settled" in data["null_reasons"]["change"]
@@ -586,3 +590,111 @@ def test_scheduler_that_does_not_speak_dask_fails_within_the_timeout(capsys, mon
 def test_case_name_too_long_for_a_file_name_is_refused_when_read(capsys):
     code, _, err = run(capsys, *MODAL, "--set", f"case.name={'a' * 300}")
     assert_one_line_error(code, err, "case.name", "300 characters", "at most 100")
+
+
+# --------------------------------------------------------------------------- options that were ignored
+
+ROM_ARGS = ["--omega", "20", "--w0", "1e-4", "--modes", "1"]
+
+
+@pytest.mark.parametrize("model", ["CNDM", "INDM", "LINEAR"])
+@pytest.mark.parametrize("order", ["3", "5", "exact"])
+def test_order_with_a_model_that_has_none_to_choose_is_one_line(capsys, model, order):
+    """--order is LAGRANGE's (3, 5 or exact); CNDM, INDM and LINEAR have one order each and ran at it
+    whatever --order said."""
+    for command in ("rom-response", "rom-sweep"):
+        extra = ROM_ARGS if command == "rom-response" else ["--w0", "1e-4", "--omega-range", "30", "33", "--points", "2"]
+        code, _, err = run(capsys, command, CASE, "--model", model, "--order", order, *extra)
+        assert_one_line_error(code, err, f"--order {order} with --model {model}", "only LAGRANGE")
+
+
+@pytest.mark.parametrize("terms", ["quadratic", "cubic"])
+def test_terms_where_there_are_none_to_keep_apart_is_one_line(capsys, terms):
+    """--order exact --terms quadratic raised AttributeError ('KinematicRom' has no 'restrict'); the
+    exact kinematics and the linear model have no quadratic and cubic terms to keep apart."""
+    code, _, err = run(capsys, "rom-response", CASE, "--model", "LAGRANGE", "--order", "exact", "--terms", terms,
+                       *ROM_ARGS)
+    assert_one_line_error(code, err, f"terms {terms!r} with order 'exact'", "CNDM, INDM, LAGRANGE of order 3 or 5")
+    code, _, err = run(capsys, "rom-response", CASE, "--model", "LINEAR", "--terms", terms, *ROM_ARGS)
+    assert_one_line_error(code, err, f"--terms {terms} with --model LINEAR", "no nonlinear terms")
+
+
+# --------------------------------------------------------------------------- plausibility of the answer
+
+
+def test_excitation_far_above_the_retained_modes_is_not_credible(capsys):
+    """Omega = 1e5 rad/s with 2 modes (the highest 94.2 rad/s): said converged and credible before;
+    now a warning line and credible false. The bound is sqrt(2) x the highest mode, where every
+    retained mode's dynamic amplification has fallen to 1: just below it no warning."""
+    from gmm.dynamics import FREQUENCY_CREDIBLE
+
+    code, out, err = run(capsys, "rom-response", CASE, "--model", "LAGRANGE", "--modes", "2", "--omega", "1e5",
+                         "--w0", "1e-4", "--json")
+    data = strict_json(out)
+    assert code == 0 and data["info"]["credible"] is False
+    assert len(err) == 1 and "Omega = 100000 rad/s is 1.06e+03 x the highest of its 2 modes" in err[0], err
+    top = data["info"]["highest_mode"]
+    assert top == pytest.approx(94.228071, rel=1e-7)         # mode 2 of the T (tests/test_tree_gmm.py)
+    for factor, warned in ((0.99, False), (1.01, True)):
+        code, out, err = run(capsys, "rom-response", CASE, "--model", "LINEAR", "--modes", "2", "--omega",
+                             repr(float(factor * FREQUENCY_CREDIBLE * top)), "--w0", "1e-4", "--json")
+        assert code == 0 and bool(err) == warned and strict_json(out)["info"]["credible"] is not warned, err
+
+
+def test_fe_settings_that_cannot_resolve_the_excitation_are_warned(capsys):
+    """At Omega = 1000 rad/s: 2 ms steps are 3.1 per period (refused, fewer than 20), 0.1 ms steps
+    62.8 (a warning: fewer than 100), and 2 elements on a 0.3 m beam whose bending wavelength there
+    is 2 pi (EI / (rho A Omega^2))^(1/4) = 0.34 m are 2.3 per wavelength (a warning: fewer than 6)."""
+    from validate.case import fe_resolution
+
+    case = load_case(TBEAM)
+    b = case.beams[0]
+    wavelength = 2 * 3.141592653589793 * (b.EI / (b.rhoA * 1000.0**2)) ** 0.25
+    assert wavelength == pytest.approx(0.3393, rel=1e-3)
+    found = fe_resolution(case, 1000.0, (2, 2, 2), 1e-4)
+    assert len(found) == 2 and "62.8 time steps per excitation period" in found[0]
+    assert f"resolved by {wavelength / 0.15:.2g} elements" in found[1] and "at least 6 elements" in found[1]
+    assert fe_resolution(case, 32.0, (16, 16, 16), 2.5e-4) == []          # the case's own settings
+    code, out, err = run(capsys, "fem-response", CASE, "--set", "fem.elements_per_beam=2", "--set", "fem.time_step=1e-4",
+                         "--set", "fem.steady_periods=1", "--omega", "1000", "--w0", "1e-6", "--t-max", "0.05")
+    warned = [ln for ln in err if ln.startswith("gmmval: warning:")]
+    assert len(warned) == 2 and "time steps per excitation period" in warned[0] and "bending wavelength" in warned[1]
+
+
+@pytest.mark.parametrize("key,value,slip", [("E", "200e3", "E in MPa? (200000 MPa = 2e+11 Pa)"),
+                                            ("E", "200", None),          # below E's own range: an error
+                                            ("density", "7.85", "density in g/cm^3? (7.85 g/cm^3 = 7850 kg/m^3)"),
+                                            ("E", "200e9", "")])
+def test_unit_slips_are_caught_by_the_wave_speed(capsys, key, value, slip):
+    """E = 200e3 (MPa meant) and density = 7.85 (g/cm^3 meant) each sit inside their own wide range;
+    their bar wave speed sqrt(E / density) -- 5 m/s, 160000 m/s -- is outside what solids have
+    (10..20000 m/s), and the warning names the likely slip. Steel as given: no warning."""
+    code, out, err = run(capsys, *MODAL, "--set", f"materials.steel.{key}={value}")
+    if slip is None:
+        assert_one_line_error(code, err, f"materials.steel.{key}", "plausible range")
+    elif slip:
+        assert code == 0 and len(err) == 1 and err[0].startswith("gmmval: warning:") and slip in err[0], err
+        assert "bar wave speed sqrt(E/density)" in err[0]
+    else:
+        assert code == 0 and err == []
+
+
+def test_wave_speeds_of_real_materials_pass():
+    """Steel, aluminium, titanium, PMMA, rubber and diamond: no unit slip."""
+    from validate.case.structure import Material, unit_slip
+
+    for E, rho in ((200e9, 7850), (70e9, 2700), (110e9, 4500), (3e9, 1180), (1e6, 1100), (1.2e12, 3500)):
+        assert unit_slip(Material("m", E, rho)) is None, (E, rho)
+
+
+def test_a_result_that_did_not_converge_or_is_unstable_is_not_a_success(capsys):
+    """rom-response --w0 0.5 (mm meant): 'not_converged ... UNSTABLE' with exit 0 before; now what it
+    has is printed, then one 'not a success' line, exit 1 (2 stays a user error)."""
+    code, out, err = run(capsys, "rom-response", CASE, "--model", "LAGRANGE", "--omega", "32.2", "--w0", "0.5")
+    assert code == 1
+    assert "periodic orbit:    not_converged" in out and "(UNSTABLE)" in out
+    failed = [ln for ln in err if ln.startswith("gmmval: not a success:")]
+    assert len(failed) == 1 and "not_converged" in failed[0] and "UNSTABLE" in failed[0]
+    assert all(ln.startswith("gmmval: warning:") for ln in err if ln not in failed)
+    code, out, err = run(capsys, "rom-response", CASE, "--model", "LAGRANGE", "--omega", "32.2", "--w0", "0.5", "--json")
+    assert code == 1 and strict_json(out)["ended"] == "not_converged"

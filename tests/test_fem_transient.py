@@ -288,9 +288,10 @@ def test_cli_fem_response_json_and_csv(tmp_path, capsys):
     csv = tmp_path / "run.csv"
     argv = ["fem-response", str(TBEAM), "--omega", "32.0", "--w0", "1e-6", "--start", "linear", "--t-max", "1.0",
             "--set", "fem.elements_per_beam=[8, 8, 6]", "--set", "fem.time_step=5e-4", "--json", "--csv", str(csv)]
-    assert main(argv) == 0
+    rc = main(argv)
     out = json.loads(capsys.readouterr().out)
     assert out["ended"] in ("converged", "max_time") and out["start"] == "linear"
+    assert rc == (0 if out["ended"] == "converged" else 1)            # not settled: not a success
     assert out["sim_time"] == pytest.approx(1.0) and out["wall_time"] > 0
     assert out["mesh"]["elements_per_beam"] == {"beam1": 8, "beam2": 8, "beam3": 6}
     assert abs(out["amplitude"] / out["linear_gmm_amplitude"] - 1) < 0.02
@@ -303,9 +304,9 @@ def test_cli_fem_response_json_and_csv(tmp_path, capsys):
 def test_cli_fem_response_table(capsys):
     argv = ["fem-response", str(TBEAM), "--omega", "32.0", "--w0", "1e-6", "--t-max", "0.2",
             "--set", "fem.elements_per_beam=4"]
-    assert main(argv) == 0
+    assert main(argv) == 1                              # 0.2 s do not settle: not a success, printed all the same
     out = capsys.readouterr().out
-    assert "ended:" in out and "amplitude" in out and "per simulated second" in out
+    assert "ended: max_time" in out and "amplitude" in out and "per simulated second" in out
 
 
 @pytest.mark.parametrize("argv, needle", [

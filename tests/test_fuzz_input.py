@@ -80,14 +80,19 @@ def _finite(obj) -> bool:
 
 
 def check_outcome(code, out, err, argv):
+    """Exit 2 with one ``gmmval`` line (bad input); or exit 0 (a success) or 1 (a result that is
+    not one: not converged, not settled, unstable -- with one ``gmmval: not a success:`` line),
+    both with strict, finite JSON and at most warning lines besides."""
     what = f"gmmval {' '.join(map(str, argv))}"
     event(f"exit {code}")                  # pytest --hypothesis-show-statistics shows the mix
-    assert code in (0, 2), (what, code, err)
+    assert code in (0, 1, 2), (what, code, err)
     if code == 2:
         assert len(err) == 1 and err[0].startswith("gmmval"), (what, err)
         assert "Traceback" not in err[0]
         return
-    assert all(ln.startswith("gmmval: warning:") for ln in err), (what, err)
+    failures = [ln for ln in err if ln.startswith("gmmval: not a success:")]
+    assert len(failures) == (code == 1), (what, code, err)
+    assert all(ln.startswith("gmmval: warning:") for ln in err if ln not in failures), (what, err)
     data = json.loads(out, parse_constant=_reject)
     assert _finite(data), what
 
@@ -105,7 +110,8 @@ VALUES = st.one_of(
     st.integers(min_value=-10**15, max_value=10**15).map(str),
     st.sampled_from(["0", "-0.0", "1e308", "1e-320", "1e300", "1e-300", "10000", "99", "-1", "2.0", '""',
                      '"../../escaped"', '"/tmp/x"', '"a/b"', '"none"', '"base"', "true", "[]", "[1, 2]",
-                     "[33.5, 31.5]", "{}", '"LAGRANGE"']),
+                     "[33.5, 31.5]", "{}", '"LAGRANGE"',
+                     "200e3", "7.85", "1e5"]),        # unit slips: E in MPa, density in g/cm^3, Omega far above the modes
     st.text(max_size=6).map(json.dumps),
 )
 
@@ -212,3 +218,91 @@ def test_fuzz_fem_response(tmp_path, capsys, inp, t_max):
     argv = ["fem-response", _write(tmp_path, *case), *FE_SHORT, *_sets(overrides), "--omega", repr(omega),
             "--w0", repr(w0), "--t-max", repr(t_max) if fault == "option" else "0.3", "--json"]
     check_outcome(*run_cli(capsys, argv), argv)
+
+
+# --------------------------------------------------------------------------- paths, options, units
+#: where a user may point --out, --cache / $GMMVAL_CACHE and --csv: fresh, nested, the working
+#: directory, empty, a file, under a file, unmakeable, too long for a file name, a user's folder
+#: that bears the case's name, a cache whose entry is a folder or whose kind folder is a file
+OUT = st.sampled_from(["fresh", "nested/deeper", ".", "", "afile", "afile/sub", "/proc/gmmval-fuzz", "x" * 300,
+                       "users"])
+CACHE = st.sampled_from([None, "fresh", "afile", "afile/sub", "/proc/gmmval-fuzz", "entry_dir", "kind_file"])
+CSV = st.sampled_from(["run.csv", "users", "afile/x.csv", "missing/x.csv", "/proc/x.csv", "y" * 260 + ".csv", ""])
+
+
+def _workdir(root: Path, case_name: str) -> dict[str, bytes]:
+    """A working directory with a file, a user's folder of the case's name (in it and under
+    users/), and two broken caches; returns the user's files, which no run may change."""
+    (root / "afile").write_text("a file where a folder is expected")
+    mine = {}
+    for d in (root / case_name, root / "users" / case_name):
+        d.mkdir(parents=True)
+        (d / "thesis.tex").write_text("\\chapter{Results}")
+        mine[str(d / "thesis.tex")] = (d / "thesis.tex").read_bytes()
+    (root / "entry_dir" / "modal" / ("0" * 64 + ".entry")).mkdir(parents=True)
+    (root / "kind_file").mkdir()
+    (root / "kind_file" / "modal").write_text("not a folder")
+    return mine
+
+
+def _paths_outcome(code, err, what):
+    assert code in (0, 2), (what, code, err)
+    if code == 2:
+        assert len(err) == 1 and err[0].startswith("gmmval") and "Traceback" not in err[0], (what, err)
+    else:
+        assert all(ln.startswith("gmmval: warning:") for ln in err), (what, err)
+
+
+@given(case=st.sampled_from(CASES), out=OUT, cache=CACHE, env=st.booleans())
+@settings(FUZZ, max_examples=int(40 * SCALE))
+def test_fuzz_output_and_cache_paths(capsys, monkeypatch, case, out, cache, env):
+    """``gmmval notebook CASE --out OUT --cache CACHE`` (or $GMMVAL_CACHE) for every kind of path:
+    exit 0, or 2 with one line; the user's folders of the case's name are never touched (the
+    notebook computes nothing: its runs are instant)."""
+    import tempfile
+
+    from validate.case import load_case
+
+    name = load_case(case).name
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        mine = _workdir(root, name)
+        monkeypatch.chdir(root)
+        monkeypatch.delenv("GMMVAL_CACHE", raising=False)
+        argv = ["notebook", case, "--out", out]
+        if cache is not None and env:
+            monkeypatch.setenv("GMMVAL_CACHE", cache)
+        elif cache is not None:
+            argv += ["--cache", cache]
+        code, _, err = run_cli(capsys, argv)
+        _paths_outcome(code, err, f"gmmval {' '.join(map(str, argv))} (env {env})")
+        if out in (".", "users"):
+            assert code == 2 and "gmmval did not write" in err[0], err
+        assert {p: Path(p).read_bytes() for p in mine} == mine
+
+
+@given(csv=CSV, model=st.sampled_from(["LINEAR", "LAGRANGE", "CNDM", "INDM"]),
+       order=st.sampled_from([None, None, "3", "5", "exact"]), terms=st.sampled_from(["both", "both", "quadratic", "cubic"]))
+@settings(FUZZ, max_examples=int(30 * SCALE))
+def test_fuzz_rom_sweep_csv_and_options(capsys, monkeypatch, csv, model, order, terms):
+    """``gmmval rom-sweep`` with every kind of --csv path and every --model / --order / --terms
+    combination: a valid one runs (exit 0), an invalid one is one line (exit 2) -- never an
+    AttributeError, never an option silently ignored, never a file left half-written."""
+    import tempfile
+
+    if order == "exact" and model == "LAGRANGE" and terms == "both":
+        order = "5"                     # a valid exact-kinematics sweep takes minutes, not a fuzz example
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        _workdir(root, "tbeam_chen2022")
+        monkeypatch.chdir(root)
+        argv = ["rom-sweep", CASES[[p.name for p in CASES].index("tbeam_chen2022.toml")], *ROM_SHORT, "--model", model,
+                "--modes", "1", "--w0", "1e-4", "--omega-range", "20", "25", "--points", "2", "--no-progress",
+                "--terms", terms, "--csv", csv, *(["--order", order] if order else [])]
+        code, _, err = run_cli(capsys, argv)
+        what = f"gmmval {' '.join(map(str, argv))}"
+        _paths_outcome(code, err, what)
+        wrong = (order is not None and model != "LAGRANGE") or (terms != "both" and model == "LINEAR") or \
+            csv not in ("run.csv",)
+        assert (code == 2) == wrong, (what, code, err)
+        assert not list(root.rglob("*.tmp")), what

@@ -60,6 +60,35 @@ def make_cache(args, write: bool = True):
     return cache
 
 
+def warn_fe_resolution(case, omega: float, overrides: dict | None = None, omega_name: str = "Omega") -> None:
+    """A ``gmmval: warning:`` line (:class:`validate.case.CaseWarning`) for each way the FE mesh and
+    step the run builds (``[fem]`` with ``overrides``) resolve the excitation at ``omega`` poorly
+    (:func:`validate.case.fe_resolution`); ``omega`` the highest of the run (both measures only
+    worsen with it)."""
+    from fem.build import element_counts, resolve_settings
+
+    from .case import fe_resolution
+
+    settings = resolve_settings(case, overrides)
+    for text in fe_resolution(case, omega, element_counts(case, settings), settings.time_step, omega_name):
+        warnings.warn(CaseWarning(f"{case.path}: {text}"))
+
+
+#: the exit status of a run that computed a result which is not a success (an orbit that did not
+#: converge or is unstable, an FE run that did not settle, a threshold not met): its output is
+#: printed all the same; 2 stays a user error, 0 a success
+NOT_A_SUCCESS = 1
+
+
+def not_a_success(why: list[str]) -> int:
+    """``0`` if ``why`` is empty, else one ``gmmval: not a success:`` line on stderr and
+    :data:`NOT_A_SUCCESS`."""
+    if not why:
+        return 0
+    print(f"gmmval: not a success: {'; '.join(why)} (exit {NOT_A_SUCCESS})", file=sys.stderr)
+    return NOT_A_SUCCESS
+
+
 def check_range(name: str, value: float, bounds: tuple[float, float, str]) -> float:
     """A command-line number within ``bounds = (low, high, unit)`` (the case schema's plausible
     ranges), else :class:`UserError` naming the option."""

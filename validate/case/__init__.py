@@ -60,10 +60,14 @@ cosh(beta l) overflows beyond ~222 modes for the least favourable structure), ``
 1e-9..1e6 kg m^2, radius 0..100 m, gear ratios 1e-3..1e4, motor resistance 1e-6..1e6 ohm,
 inductance 1e-9..10 H, torque and back-emf constants 1e-6..1e3, voltages -1e4..1e4 V, voltage
 times 0..1e4 s, run t_end 1e-3..1e4 s. A beam with length / h < 10
-is accepted with a one-line warning (Euler-Bernoulli theory neglects shear and rotary inertia).
+is accepted with a one-line warning (Euler-Bernoulli theory neglects shear and rotary inertia), and
+so is a material whose bar wave speed sqrt(E / density) is outside the 10..20000 m/s of solids,
+the warning naming the likely unit slip (E in MPa, density in g/cm^3: :func:`.structure.unit_slip`).
 An FE transient needs an excitation period of at least 20 time steps, else it is refused before
 it starts (:func:`fe_run_problem`); a run shorter than its steady window (``steady_periods``
-periods) is reported as not settled, never with a number beside NaN. ``[case] name`` is ``[A-Za-z0-9_-]+``: it names ``<out>/<name>/``.
+periods) is reported as not settled, never with a number beside NaN; fewer than 100 steps per
+period or 6 elements per bending wavelength is a warning (:func:`fe_resolution`). ``[case] name``
+is ``[A-Za-z0-9_-]+``, at most 100 characters: it names ``<out>/<name>/``.
 
 Every table any part of the project reads is declared here, so that an unknown key anywhere is
 an error; a new section gets a frozen dataclass and a reader in the module of its concern.
@@ -72,7 +76,7 @@ from .load import Case, build_case, load_case
 from .metrics import ELEMENTS, METRICS, MODELS, THRESHOLD_KEYS, Metric, Thresholds
 from .reader import CaseError, CaseWarning, Table, apply_overrides, content_hash, describe, parse_value
 from .settings import (GMM_MAX_MODES, MIN_STEPS_PER_PERIOD, ROM_MAX_MODES, ROM_ORDERS, FemSettings, GmmSettings, RomSettings,
-                       fe_run_problem, window_shortfall)
+                       fe_resolution, fe_run_problem, window_shortfall)
 from .slewing import Hub, Motor, PaperReading, Slewing, SlewingRun, Voltage
 from .structure import (OMEGA_RANGE, W0_RANGE, Beam, Damping, Excitation, Material, Reference, Response, Section, SteadyPoint,
                         TeeRoles, tee_roles)
@@ -83,5 +87,5 @@ __all__ = [
     "MODELS", "Material", "Metric", "Motor", "PaperReading", "Reference", "Response", "RomSettings",
     "Section", "Slewing", "SlewingRun", "SteadyPoint", "THRESHOLD_KEYS", "Table", "TeeRoles", "Thresholds",
     "Voltage", "apply_overrides", "build_case", "content_hash", "describe", "load_case", "parse_value",
-    "tee_roles", "GMM_MAX_MODES", "ROM_MAX_MODES", "ROM_ORDERS", "MIN_STEPS_PER_PERIOD", "OMEGA_RANGE", "W0_RANGE", "fe_run_problem", "window_shortfall",
+    "tee_roles", "GMM_MAX_MODES", "ROM_MAX_MODES", "ROM_ORDERS", "MIN_STEPS_PER_PERIOD", "OMEGA_RANGE", "W0_RANGE", "fe_resolution", "fe_run_problem", "window_shortfall",
 ]

@@ -23,6 +23,14 @@ ROM_MAX_MODES = 8
 #: fewest time steps per excitation period an FE run accepts: fewer do not resolve the
 #: excitation (the generalized-alpha scheme's period error grows as (h Omega)^2)
 MIN_STEPS_PER_PERIOD = 20
+#: fewest time steps per excitation period without a warning: the period error of the trapezoidal
+#: rule, (2 pi / N)^2 / 12, is 0.033 % at N = 100 (near a resonance the amplitude moves by that
+#: times its sensitivity d ln A / d ln Omega, often ~100)
+WARN_STEPS_PER_PERIOD = 100
+#: fewest FE elements per bending wavelength 2 pi / beta(Omega) without a warning: the dispersion
+#: error of cubic beam elements, (k h)^4 / 1440 with k h = 2 pi / N, is 0.08 % at N = 6 (the
+#: linear elements of beam2d need more)
+WARN_ELEMENTS_PER_WAVELENGTH = 6
 #: most FE elements per beam (beyond, a transient run takes hours and the modal mesh-doubling
 #: table runs out of memory)
 MAX_ELEMENTS_PER_BEAM = 10000
@@ -189,6 +197,32 @@ def fe_run_problem(fem: FemSettings, omega: float, duration: float, duration_nam
     if require_window:
         return window_shortfall(fem, omega, duration, duration_name)
     return None
+
+
+def fe_resolution(case, omega: float, counts, time_step: float, omega_name: str = "Omega") -> list[str]:
+    """Why an FE run at ``omega`` resolves the excitation poorly (warnings, not refusals): fewer than
+    :data:`WARN_STEPS_PER_PERIOD` steps of ``time_step`` per period, or a beam of ``counts`` elements
+    with fewer than :data:`WARN_ELEMENTS_PER_WAVELENGTH` per bending wavelength at ``omega``."""
+    out = []
+    steps = 2.0 * math.pi / (omega * time_step)
+    if steps < WARN_STEPS_PER_PERIOD:
+        out.append(f"{omega_name} {omega:g}: {steps:.3g} time steps per excitation period (fem.time_step = "
+                   f"{time_step:g} s), fewer than {WARN_STEPS_PER_PERIOD}: a period error of about "
+                   f"{100 * (2 * math.pi / steps) ** 2 / 12:.2g} %; expected fem.time_step <= "
+                   f"{2.0 * math.pi / (WARN_STEPS_PER_PERIOD * omega):.3g} s")
+    coarse = []
+    for beam, n in zip(case.beams, counts):
+        wavelength = 2.0 * math.pi * (beam.EI / (beam.rhoA * omega**2)) ** 0.25
+        per = wavelength / (beam.length / n)
+        if per < WARN_ELEMENTS_PER_WAVELENGTH:
+            coarse.append((beam.name, n, per, math.ceil(WARN_ELEMENTS_PER_WAVELENGTH * beam.length / wavelength)))
+    if coarse:
+        worst = min(coarse, key=lambda c: c[2])
+        out.append(f"{omega_name} {omega:g}: the bending wavelength is resolved by {worst[2]:.2g} elements on beam "
+                   f"{worst[0]!r} ({worst[1]} elements; {len(coarse)} beam(s) below "
+                   f"{WARN_ELEMENTS_PER_WAVELENGTH} per wavelength); expected at least {worst[3]} elements on it "
+                   "(fem.elements_per_beam or fem.element_length)")
+    return out
 
 
 def window_shortfall(fem: FemSettings, omega: float, duration: float, duration_name: str = "fem.t_max") -> str | None:

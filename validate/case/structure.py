@@ -6,6 +6,7 @@ Beams form a planar tree; a beam's ``start`` is ``"base"`` (clamped to the movin
 """
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Mapping
@@ -29,15 +30,24 @@ SECTION_RANGE = (1e-6, 10.0, "m")
 #: beam length: micro-machined cantilevers (microns) to long booms (the limit tests of a vanishing
 #: beam, e.g. the L-frame's cantilever limit, go down to 3e-6 m)
 LENGTH_RANGE = (1e-6, 100.0, "m")
+#: the bar wave speed sqrt(E / density) of solid materials, m/s: soft elastomers (E ~ 1e6 Pa, 1100
+#: kg/m^3: 30 m/s) to diamond (1.2e12 Pa, 3500 kg/m^3: 18500 m/s). Each of E and density has its
+#: own wide range above; outside this one their pair is a unit slip, e.g. E = 200e3 (MPa meant:
+#: 5 m/s with steel's density, omega_1 of the T-beam 0.03 rad/s) or density = 7.85 (g/cm^3 meant:
+#: 160000 m/s)
+WAVE_SPEED_RANGE = (10.0, 2.0e4, "m/s")
+#: the usual wave speed of structural metals, the target of a suggested unit correction
+TYPICAL_WAVE_SPEED = 4000.0
 #: distributed viscous damping coefficient c of (13)
 DAMPING_RANGE = (0.0, 1e6, "N s/m^2")
 #: excitation frequency Omega (also --omega)
 OMEGA_RANGE = (1e-3, 1e6, "rad/s")
 #: base displacement amplitude w0 (also --w0)
 W0_RANGE = (1e-9, 1.0, "m")
-#: beams of a case at most: the GMM's frequency scan, mode count and null space grow as the
-#: number of beams (`gmmval modal` of a 1000-beam chain, ``python -m tests.tree_support chain 1000
-#: chain.toml``: 94 s and 0.4 GB on the 2-core development machine)
+#: beams of a case at most: the GMM's frequency scan, mode count and null spaces grow as the number
+#: of beams (``/usr/bin/time -v gmmval modal`` of the chain ``python -m tests.tree_support chain
+#: 1000 chain.toml 30``: 100 s and 0.40 GB peak on the 2-core development machine; 300 beams 16 s
+#: and 0.27 GB)
 MAX_BEAMS = 1000
 #: below this length-to-height ratio Euler-Bernoulli theory (no shear, no rotary inertia) loses
 #: its footing: the shear correction of the first bending frequency is of order (h / l)^2 x 10,
@@ -225,7 +235,28 @@ def read_material(t: Table, name: str) -> Material:
                  density=t.float("density", positive=True, within=DENSITY_RANGE),
                  nu=t.float("nu", 0.3, nonnegative=True, below=0.5))
     t.finish()
+    slip = unit_slip(m)
+    if slip:
+        warnings.warn(CaseWarning(f"{t.file}: {t.key('E')}, {t.key('density')}: {slip}"), stacklevel=3)
     return m
+
+
+def unit_slip(m: Material) -> str | None:
+    """The likely unit slip of a material whose bar wave speed sqrt(E / density) is outside
+    :data:`WAVE_SPEED_RANGE`, or None: E in kPa, MPa or GPa, or density in g/cm^3, whichever
+    correction brings the wave speed nearest :data:`TYPICAL_WAVE_SPEED`."""
+    c = math.sqrt(m.E / m.density)
+    low, high, unit = WAVE_SPEED_RANGE
+    if low <= c <= high:
+        return None
+    fixes = [(f"E in {u}? ({m.E:g} {u} = {m.E * f:g} Pa)", c * math.sqrt(f)) for u, f in
+             (("kPa", 1e3), ("MPa", 1e6), ("GPa", 1e9))]
+    fixes.append((f"density in g/cm^3? ({m.density:g} g/cm^3 = {m.density * 1e3:g} kg/m^3)", c / math.sqrt(1e3)))
+    plausible = [(text, v) for text, v in fixes if low <= v <= high]
+    guess = min(plausible, key=lambda p: abs(math.log(p[1] / TYPICAL_WAVE_SPEED)))[0] if plausible else \
+        "check the units of both (Pa, kg/m^3)"
+    return (f"E = {m.E:g} Pa and density = {m.density:g} kg/m^3 give a bar wave speed sqrt(E/density) = "
+            f"{c:.3g} m/s, outside the {low:g}..{high:g} {unit} of solid materials: {guess}")
 
 
 def read_section(t: Table, name: str) -> Section:
@@ -243,7 +274,7 @@ def read_beams(top: Table, materials, sections) -> tuple[Beam, ...]:
     if len(tables) > MAX_BEAMS:
         raise top.error_at("beams", f"{len(tables)} [[beams]] entries",
                            f"at most {MAX_BEAMS} beams (the global mode method's scan and null spaces grow "
-                           "with the number of beams; a 1000-beam chain takes 94 s and 0.4 GB)")
+                           "with the number of beams: the modal analysis of a 1000-beam chain takes 100 s)")
     for t in tables:
         name = t.str("name")
         if not name or not name.replace("_", "").replace("-", "").isalnum():

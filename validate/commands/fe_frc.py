@@ -57,7 +57,7 @@ def run(args) -> int:
     import numpy as np
 
     from ..case import W0_RANGE, fe_run_problem, load_case
-    from ..cli import UserError, check_range, make_cache, make_executor
+    from ..cli import UserError, check_range, make_cache, make_executor, warn_fe_resolution
     from ..fe_frc import FrcSettings, fe_frc, rom_orders
     from ..fe_frc_page import refine_page, write_page
     from ..paths import output_dir, page_name
@@ -98,6 +98,7 @@ def run(args) -> int:
     problem = fe_run_problem(case.fem, args.force_omega, args.t_max, "--t-max", "Omega", require_window=True)
     if problem:
         raise UserError(problem)
+    warn_fe_resolution(case, max(hi, args.force_omega), {"element": args.element})
     if not 0 <= args.mesh_points <= 200:
         raise UserError(f"--mesh-points {args.mesh_points}: expected an integer in 0..200 (0: no mesh study)")
     if args.mesh_points and args.element != "corotational":

@@ -120,7 +120,7 @@ def run(args) -> int:
     if not (args.t_max > 0 and math.isfinite(args.t_max)):
         raise UserError(f"--t-max {args.t_max}: expected a positive simulated time in s")
     from ..case import ROM_MAX_MODES, W0_RANGE, fe_run_problem
-    from ..cli import check_modes, check_range
+    from ..cli import check_modes, check_range, warn_fe_resolution
 
     check_range("--w0", args.w0, W0_RANGE)
     check_modes("--modes", args.modes, ROM_MAX_MODES, "see [rom] modes")
@@ -128,6 +128,7 @@ def run(args) -> int:
         problem = fe_run_problem(case.fem, om, args.t_max, "--t-max", "Omega", require_window=True)
         if problem:
             raise UserError(problem)
+    warn_fe_resolution(case, max(omega_values(args)))
     starts = [s.strip().upper() for s in args.starts.split(",") if s.strip()]
     bad = [s for s in starts if s not in MODELS]
     if bad or not starts:

@@ -45,7 +45,7 @@ def run(args) -> int:
     from ..runs import fe_start_state, rom_start
 
     from ..case import OMEGA_RANGE, W0_RANGE, fe_run_problem, window_shortfall
-    from ..cli import check_range
+    from ..cli import check_range, not_a_success, warn_fe_resolution
     from ..paths import check_file, write_file
 
     check_range("--omega", args.omega, OMEGA_RANGE)
@@ -58,6 +58,7 @@ def run(args) -> int:
     if problem:
         raise UserError(problem)
     short = window_shortfall(case.fem, args.omega, duration, "fem.t_max" if args.t_max is None else "--t-max")
+    warn_fe_resolution(case, args.omega, omega_name="--omega")
     check_file(args.csv, "--csv")
     init, linear_amp, rom_orbit = None, None, None
     from gmm.linear import linear_amplitude
@@ -105,9 +106,12 @@ def run(args) -> int:
            "harmonic1": f"not settled: {st.get('fit_periods', 'too few')} whole periods simulated, "
                         "the settling fit needs at least 4",
            "harmonic1_limit": "not settled: no extrapolated steady value (see remaining)"}
+    unsettled = [] if res.ended == "converged" else [
+        f"the FE run ended {res.ended} after {res.sim_time:.3g} s simulated, not settled to fem.steady_tol "
+        f"{st['tol']:g}" + (f" ({short})" if short else "")]
     if args.json:
         print(jsonout.dumps(out, reasons=why, indent=2))
-        return 0
+        return not_a_success(unsettled)
     mesh = ", ".join(f"{k} {v}" for k, v in res.info["elements_per_beam"].items())
     print(f"{case.name}: FE response to ws = {res.w0:g} cos({res.omega:g} t), start {start}")
     print(f"model: {res.info['element']} ({mesh} elements, {res.info['coordinates']} coordinates), "
@@ -137,7 +141,7 @@ def run(args) -> int:
               f"mean {rom_orbit['mean']:+.6e} m (FE/ROM = {res.amplitude / rom_orbit['amplitude']:.4f})")
     if args.csv:
         print(f"time history written to {args.csv}")
-    return 0
+    return not_a_success(unsettled)
 
 
 def _shoot(args, case, init, rom_orbit) -> int:
@@ -146,7 +150,7 @@ def _shoot(args, case, init, rom_orbit) -> int:
 
     import numpy as np
 
-    from ..cli import UserError
+    from ..cli import UserError, not_a_success
     from ..fe_periodic import ShootingError, fe_periodic_orbit
 
     if case.fem.element != "corotational":
@@ -159,13 +163,14 @@ def _shoot(args, case, init, rom_orbit) -> int:
     except ShootingError as exc:
         raise UserError(str(exc)) from None
     mu = o.multipliers[:6]
+    unstable = [] if o.stable else [f"the FE periodic orbit is UNSTABLE (largest |multiplier| {max(abs(o.multipliers)):.6f})"]
     if args.json:
         print(json.dumps({"case": case.name, "omega": o.omega, "w0": o.w0, "amplitude": o.amplitude, "mean": o.mean,
                           "stable": o.stable, "slowest": o.slowest, "multipliers": [[m.real, m.imag] for m in mu],
                           "iterations": o.iterations, "slow_modes": o.slow_modes, "residual": o.residual,
                           "amplitude_change": o.amplitude_change, "h": o.h, "wall_time": o.wall_time,
                           "start_amplitude": o.start_amplitude, "rom_orbit": rom_orbit}, indent=1))
-        return 0
+        return not_a_success(unstable)
     mesh = ", ".join(f"{k} {v}" for k, v in o.info["elements_per_beam"].items())
     print(f"{case.name}: FE periodic orbit by shooting, ws = {o.w0:g} cos({o.omega:g} t), start {args.start}")
     print(f"model: corotational ({mesh} elements, {o.info['coordinates']} coordinates), h = {o.h:.6g} s "
@@ -179,4 +184,4 @@ def _shoot(args, case, init, rom_orbit) -> int:
     if rom_orbit is not None:
         print(f"{args.rom.upper()} ROM orbit it started from: amplitude {rom_orbit['amplitude']:.6e} m "
               f"(orbit/ROM = {o.amplitude / rom_orbit['amplitude']:.4f})")
-    return 0
+    return not_a_success(unstable)

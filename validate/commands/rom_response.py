@@ -46,6 +46,12 @@ def load_rom(args):
     from ..cli import check_modes
 
     overrides = list(args.overrides or [])
+    if getattr(args, "order", None) is not None and args.model != "LAGRANGE":
+        raise UserError(f"--order {args.order} with --model {args.model}: only LAGRANGE has a truncation order to "
+                        f"choose (3, 5 or exact); {args.model} has one (expected --model LAGRANGE, or no --order)")
+    if args.terms != "both" and args.model == "LINEAR":
+        raise UserError(f"--terms {args.terms} with --model LINEAR: the linear model has no nonlinear terms; "
+                        "--terms applies to CNDM, INDM and LAGRANGE (of order 3 or 5)")
     if getattr(args, "order", None) is not None:        # --order is --set rom.order=N: one path, one hash
         overrides.append(f"rom.order={args.order}")
     case = load_case(args.case, overrides)
@@ -97,6 +103,7 @@ def run(args) -> int:
 
     from gmm.dynamics import rom_response
 
+    from ..cli import not_a_success
     from ..results import Provenance
 
     positive("--omega", args.omega)
@@ -105,12 +112,15 @@ def run(args) -> int:
     prov = Provenance(case_name=case.name, case_hash=case.hash(), model=rom.name,
                       settings={"terms": args.terms})
     res = rom_response(rom, args.omega, args.w0, method=args.method, settings=settings, provenance=prov)
+    info = res.info
+    why = [] if res.ended == "converged" else [f"the {info['method']} ended {res.ended}"]
+    if info["method"] == "shooting" and not info["stable"]:
+        why.append(f"the periodic orbit is UNSTABLE (max |Floquet multiplier| {info['max_floquet_modulus']:.6f})")
     for w in res.warnings:
         print(f"gmmval: warning: {w}", file=sys.stderr)
     if args.json:
         print(jsonout.dumps(res.to_dict()))
-        return 0
-    info = res.info
+        return not_a_success(why)
     print(f"{case.name}: {rom.name} with {rom.n} modes (order {rom.info.get('order', 3)}), Omega = {res.omega:g} rad/s, w0 = {res.w0:g} m "
           f"({info['method']}, {info['steps_per_period']} RK4 steps/period, {res.wall_time:.2f} s)")
     point = f"{case.response.beam} tip" if case.response is not None else "v2(l2, t)"
@@ -128,9 +138,9 @@ def run(args) -> int:
     else:
         print(f"  time integration:  {res.ended} after {info['periods_integrated']} periods "
               f"(amplitude change {res.change:.1e})")
-    verdict = "within" if info["credible"] else "BEYOND"
+    verdict = "within" if info["max_slope"] <= info["credible_slope"] else "BEYOND"
     print(f"  largest slope:     {info['max_slope']:.3f} rad ({verdict} the credible {info['credible_slope']:g} rad "
           "of the truncation)")
     for w in res.warnings:
         print(f"  WARNING: {w}")
-    return 0
+    return not_a_success(why)

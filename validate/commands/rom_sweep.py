@@ -88,6 +88,8 @@ def _write_csv(path: str, sweeps) -> None:
 def run(args) -> int:
     import sys
 
+    from gmm.dynamics import frequency_credibility
+
     from ..cli import UserError
     from ..paths import check_file
     from ..results import Provenance
@@ -113,11 +115,12 @@ def run(args) -> int:
                       settings={"terms": args.terms, "method": args.method})
     sweeps, hyst = run_sweeps(rom, settings, fixed, lo, hi, args.points, args.direction,
                               not args.no_progress, prov, parameter, args.method)
-    warnings = sorted({w for s in sweeps.values() for w in s.warnings})
+    beyond = frequency_credibility(rom, hi if parameter == "omega" else fixed)     # the sweep's highest Omega
+    warnings = sorted({w for s in sweeps.values() for w in s.warnings} | ({beyond} if beyond else set()))
     for w in warnings:
         print(f"gmmval: warning: {w}", file=sys.stderr)
     if args.json:
-        credible = all(all(s.info["credible"]) for s in sweeps.values())
+        credible = all(all(s.info["credible"]) for s in sweeps.values()) and not beyond
         print(jsonout.dumps({"case": case.name, "model": rom.name, "modes": rom.n, "terms": args.terms,
                              "method": args.method,
                           "parameter": parameter, "w0": args.w0, "omega": args.omega,
