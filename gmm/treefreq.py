@@ -252,8 +252,8 @@ def _parity(perm: np.ndarray) -> int:
 
 
 #: bytes of the arrays of one evaluation at most: a scan block of a large tree (577 omegas) is
-#: evaluated a part at a time (all at once, a 300-beam chain's dense H were 577 x 1800 x 1800
-#: doubles, 15 GB)
+#: evaluated a part at a time (all at once, the dense H of a 300-beam chain are 577 x 1800 x 1800
+#: doubles, 13.9 GiB)
 PART_BYTES = 2**25
 
 

@@ -1,10 +1,8 @@
 """The global mode method on general trees: the T unchanged, closed forms and limits of the
 L-frame, the Wittrick-Williams count, orthogonality with point masses, frame invariance."""
 import json
-import tempfile
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -252,9 +250,10 @@ def test_sparse_determinant_and_null_space_are_the_dense_ones(tmp_path):
 
 def test_300_beam_chain_is_a_cantilever_in_bounded_memory(tmp_path):
     """``gmmval modal`` of 300 collinear beams of 10 mm: the clamped-free cantilever of 3 m (beta_n l
-    the roots of cos cosh = -1: 1.8751, 4.6941, 7.8548, ...), in a process whose peak
-    memory stays under 0.6 GB and under an address-space cap of 4 GB (the frequency scan once
-    held 577 dense 1800 x 1800 matrices at a time: 23.6 GB)."""
+    the roots of cos cosh = -1, 1.8751, 4.6941, 7.8548, ...), in a process whose peak resident
+    memory stays under 1.5 GB and under an address-space cap of 4 GB: 0.27 GB alone, up to 0.7 GB
+    measured inside the parallel test run; a scan that holds its block of 577 omegas as dense
+    1800 x 1800 matrices asks for 13.9 GiB at once."""
     file = chain_case(tmp_path / "chain.toml", 300)
     code = ("import json, resource, sys; from validate.cli import main; "
             "resource.setrlimit(resource.RLIMIT_AS, (4 << 30, 4 << 30)); "
@@ -263,7 +262,7 @@ def test_300_beam_chain_is_a_cantilever_in_bounded_memory(tmp_path):
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stderr[-2000:]
     peak_kb = int(r.stderr.strip().splitlines()[-1])
-    assert peak_kb < 600_000, peak_kb
+    assert peak_kb < 1_500_000, peak_kb
     omega = np.array([m["omega"] for m in json.loads(r.stdout)["modes"]])
     case = load_case(file)
     b = case.beams[0]
@@ -273,10 +272,10 @@ def test_300_beam_chain_is_a_cantilever_in_bounded_memory(tmp_path):
     assert np.max(np.abs(omega / expected - 1)) < 1e-9
 
 
-def test_more_beams_than_the_limit_is_one_line():
-    from validate.case import CaseError
-
+def test_more_beams_than_the_limit_is_one_line(tmp_path, capsys):
     from validate.case.structure import MAX_BEAMS
+    from validate.cli import main
 
-    with pytest.raises(CaseError, match=rf"beams: {MAX_BEAMS + 1} \[\[beams\]\] entries; expected at most {MAX_BEAMS}"):
-        load_case(chain_case(Path(tempfile.mkdtemp()) / "c.toml", MAX_BEAMS + 1))
+    assert main(["modal", str(chain_case(tmp_path / "c.toml", MAX_BEAMS + 1))]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"beams: {MAX_BEAMS + 1} [[beams]] entries; expected at most {MAX_BEAMS}" in err[0], err

@@ -27,6 +27,7 @@ import gzip
 import hashlib
 import json
 import os
+import re
 import stat
 import tempfile
 from dataclasses import dataclass, field
@@ -36,6 +37,10 @@ from typing import Any, Callable, Mapping, TypeVar
 from .errors import UserError
 
 FORMAT = 1
+#: the name of a kind of result, its folder under the root (modal, response, sweep, orbits, study,
+#: ...): a plain lower-case name, so that other files a user keeps beside the kinds (r.json) are
+#: told apart from a kind folder replaced by a file
+KIND_PATTERN = re.compile(r"[a-z][a-z0-9_]*")
 #: environment variable naming the cache directory (overridden by an explicit ``root``)
 ENV = "GMMVAL_CACHE"
 DEFAULT_DIR = ".gmmval-cache"
@@ -193,8 +198,8 @@ class Cache:
     def check(self, source: str = "the cache directory", write: bool = True) -> None:
         """Raise :class:`validate.errors.UserError` (one line naming the path and ``source``, e.g.
         "--cache" or "$GMMVAL_CACHE") if this cache cannot serve a run, before anything is computed:
-        the root a file, under a file, not makeable or (``write``) not writable; a kind folder that is
-        a file, or an entry that is a folder. A run that only reads (``write=False``) needs the root
+        the root a file, under a file, not makeable or (``write``) not writable; a kind folder
+        (:data:`KIND_PATTERN`) that is a file, or an entry that is a folder. A run that only reads (``write=False``) needs the root
         to be a folder or absent. Nothing is deleted: the cache holds results a user may want."""
         if not self.enabled:
             return
@@ -222,7 +227,7 @@ class Cache:
         elif mode is None:
             return
         for kind in os.scandir(self.root):
-            if kind.name.startswith("."):
+            if not KIND_PATTERN.fullmatch(kind.name):
                 continue
             if not kind.is_dir():
                 raise UserError(f"{where}: {kind.path} is a file where the cache keeps a folder of entries; "
@@ -233,7 +238,10 @@ class Cache:
                                     "expected a file (remove the folder)")
 
     def key(self, case, kind: str, model: str, settings: Mapping[str, Any] | None = None) -> CacheKey:
-        """The key of a result of ``kind`` (e.g. "modal", "response") by ``model`` on ``case``."""
+        """The key of a result of ``kind`` (e.g. "modal", "response"; :data:`KIND_PATTERN`) by
+        ``model`` on ``case``."""
+        if not KIND_PATTERN.fullmatch(kind):
+            raise ValueError(f"kind {kind!r}: expected a plain lower-case name ({KIND_PATTERN.pattern})")
         return CacheKey(case_hash=model_hash(case), kind=kind, model=model, settings=dict(settings or {}),
                         version=code_version())
 
