@@ -3,10 +3,6 @@ from __future__ import annotations
 
 from .. import jsonout
 
-import os
-import tempfile
-from pathlib import Path
-
 
 def register(sub) -> None:
     from ..cli import add_case_arguments
@@ -44,19 +40,6 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def _write_csv(frame, path: str) -> None:
-    """Write to a temporary file beside ``path``, then rename: an interrupted run leaves no half file."""
-    target = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent or Path("."))
-    try:
-        with os.fdopen(fd, "w") as fh:
-            frame.to_csv(fh, index=False, float_format="%.10g")
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def run(args) -> int:
     import numpy as np
 
@@ -67,7 +50,8 @@ def run(args) -> int:
     from ..runs import fe_start_state, rom_start
 
     from ..case import OMEGA_RANGE, W0_RANGE, fe_run_problem, window_shortfall
-    from ..cli import check_range
+    from ..cli import check_range, not_a_success, warn_fe_resolution
+    from ..paths import check_file, write_file
 
     check_range("--omega", args.omega, OMEGA_RANGE)
     check_range("--w0", args.w0, W0_RANGE)
@@ -81,10 +65,8 @@ def run(args) -> int:
     if problem:
         raise UserError(problem)
     short = window_shortfall(case.fem, args.omega, duration, "fem.t_max" if args.t_max is None else "--t-max")
-    if args.csv:
-        parent = Path(args.csv).parent
-        if not parent.is_dir():
-            raise UserError(f"--csv {args.csv}: directory {str(parent)!r} does not exist")
+    warn_fe_resolution(case, args.omega, omega_name="--omega")
+    check_file(args.csv, "--csv")
     init, linear_amp, rom_orbit = None, None, None
     from gmm.linear import linear_amplitude
 
@@ -108,7 +90,7 @@ def run(args) -> int:
     except FemSolveError as exc:
         raise UserError(str(exc)) from None
     if args.csv:
-        _write_csv(res.frame(), args.csv)
+        write_file(args.csv, lambda fh: res.frame().to_csv(fh, index=False, float_format="%.10g"))
     st = res.info["steady"]
     start = f"rom {args.rom.upper()}" if args.start == "rom" else args.start
     out = {"case": case.name, "omega": res.omega, "w0": res.w0, "start": start, "ended": res.ended,
@@ -131,9 +113,12 @@ def run(args) -> int:
            "harmonic1": f"not settled: {st.get('fit_periods', 'too few')} whole periods simulated, "
                         "the settling fit needs at least 4",
            "harmonic1_limit": "not settled: no extrapolated steady value (see remaining)"}
+    unsettled = [] if res.ended == "converged" else [
+        f"the FE run ended {res.ended} after {res.sim_time:.3g} s simulated, not settled to fem.steady_tol "
+        f"{st['tol']:g}" + (f" ({short})" if short else "")]
     if args.json:
         print(jsonout.dumps(out, reasons=why, indent=2))
-        return 0
+        return not_a_success(unsettled)
     mesh = ", ".join(f"{k} {v}" for k, v in res.info["elements_per_beam"].items())
     print(f"{case.name}: FE response to ws = {res.w0:g} cos({res.omega:g} t), start {start}")
     print(f"model: {res.info['element']} ({mesh} elements, {res.info['coordinates']} coordinates), "
@@ -163,7 +148,7 @@ def run(args) -> int:
               f"mean {rom_orbit['mean']:+.6e} m (FE/ROM = {res.amplitude / rom_orbit['amplitude']:.4f})")
     if args.csv:
         print(f"time history written to {args.csv}")
-    return 0
+    return not_a_success(unsettled)
 
 
 def _shoot(args, case, init, rom_orbit) -> int:
@@ -172,7 +157,7 @@ def _shoot(args, case, init, rom_orbit) -> int:
 
     import numpy as np
 
-    from ..cli import UserError
+    from ..cli import UserError, not_a_success
     from ..fe_periodic import ShootingError, fe_periodic_orbit
 
     if case.fem.element != "corotational":
@@ -186,13 +171,14 @@ def _shoot(args, case, init, rom_orbit) -> int:
     except ShootingError as exc:
         raise UserError(str(exc)) from None
     mu = o.multipliers[:6]
+    unstable = [] if o.stable else [f"the FE periodic orbit is UNSTABLE (largest |multiplier| {max(abs(o.multipliers)):.6f})"]
     if args.json:
         print(json.dumps({"case": case.name, "omega": o.omega, "w0": o.w0, "amplitude": o.amplitude, "mean": o.mean,
                           "stable": o.stable, "slowest": o.slowest, "multipliers": [[m.real, m.imag] for m in mu],
                           "iterations": o.iterations, "slow_modes": o.slow_modes, "residual": o.residual,
                           "amplitude_change": o.amplitude_change, "h": o.h, "wall_time": o.wall_time,
                           "start_amplitude": o.start_amplitude, "rom_orbit": rom_orbit}, indent=1))
-        return 0
+        return not_a_success(unstable)
     mesh = ", ".join(f"{k} {v}" for k, v in o.info["elements_per_beam"].items())
     print(f"{case.name}: FE periodic orbit by shooting, ws = {o.w0:g} cos({o.omega:g} t), start {args.start}")
     print(f"model: corotational ({mesh} elements, {o.info['coordinates']} coordinates), h = {o.h:.6g} s "
@@ -206,7 +192,7 @@ def _shoot(args, case, init, rom_orbit) -> int:
     if rom_orbit is not None:
         print(f"{args.rom.upper()} ROM orbit it started from: amplitude {rom_orbit['amplitude']:.6e} m "
               f"(orbit/ROM = {o.amplitude / rom_orbit['amplitude']:.4f})")
-    return 0
+    return not_a_success(unstable)
 
 
 def parse_harmonics(text: str) -> list[int]:
@@ -230,6 +216,7 @@ def _harmonic_balance(args) -> int:
     from fem.corotational.frc import FeHbSettings, case_model, orbit
 
     from ..case import load_case
+    from ..cli import not_a_success
 
     hs = parse_harmonics(args.harmonics)
     case = load_case(args.case, args.overrides)
@@ -250,7 +237,7 @@ def _harmonic_balance(args) -> int:
         if len(rows) > 1:
             out["table"] = [one(o) for o in rows]
         print(jsonout.dumps(out, indent=1))
-        return 0 if last.converged else 1
+        return not_a_success(_failures(last))
     print(f"{case.name}: FE periodic orbit by harmonic balance, ws = {args.w0:g} cos({args.omega:g} t)")
     print(f"model: corotational ({mesh} elements, {model.mesh.n} coordinates)")
     if len(rows) > 1:
@@ -260,15 +247,24 @@ def _harmonic_balance(args) -> int:
             rel = f"{o.amplitude / ref - 1:+.1e}" if o.converged and last.converged else "n/a"
             state = "" if o.converged else "  not converged"
             print(f"{o.H:>3} {o.amplitude:>15.9f} {o.mean:>15.9f} {rel:>10} {o.residual:>9.1e} {o.wall_time:>8.2f}{state}")
-        return 0 if last.converged else 1
+        return not_a_success(_failures(last))
     o = last
     if not o.converged:
-        print(f"not converged: Newton did not reach the orbit (H = {o.H}, residual {o.residual:.1e} of the base load)")
-        return 1
+        return not_a_success(_failures(o))
     mu = o.multipliers[np.argsort(-np.abs(o.multipliers))]
     print(f"orbit: amplitude {o.amplitude:.9e} m, mean {o.mean:+.6e} m ({'stable' if o.stable else 'UNSTABLE'}), "
           f"H = {o.H}, residual {o.residual:.1e} of the base load, {o.wall_time:.2f} s wall")
     print("harmonics of the response point (m): " + ", ".join(f"{k} Omega: {a:.3e}" for k, a in enumerate(o.harmonics[:6])))
     print("Floquet multipliers (Hill), largest first: " + ", ".join(
         f"{abs(m):.6f}" + (f" (arg {np.angle(m):+.5f})" if abs(m.imag) > 1e-12 else "") for m in mu[:6]))
-    return 0
+    return not_a_success(_failures(o))
+
+
+def _failures(o) -> list[str]:
+    """Why an HB orbit is not a success: not converged, or unstable."""
+    if not o.converged:
+        return [f"the FE harmonic balance did not converge at Omega = {o.omega:g} rad/s, w0 = {o.w0:g} m (H = {o.H}, "
+                f"residual {o.residual:.1e} of the base load)"]
+    if o.stable is False:
+        return [f"the FE periodic orbit is UNSTABLE (largest |multiplier| {max(abs(o.multipliers)):.6f})"]
+    return []
