@@ -217,7 +217,8 @@ def reduced_monodromy(P: _PeriodMap, x: np.ndarray, Px: np.ndarray, lift, proj, 
 
 def fe_periodic_orbit(case, omega: float, w0: float, init, *, overrides: dict | None = None,
                       warmup_periods: int = 200, tol: float = SLOW_TOL, amp_tol: float = AMP_TOL,
-                      max_iter: int = 20, start_orbit: "FePeriodicOrbit | None" = None) -> FePeriodicOrbit:
+                      max_iter: int = 20, start_orbit: "FePeriodicOrbit | None" = None,
+                      state: tuple | None = None) -> FePeriodicOrbit:
     """The corotational FE model's periodic orbit at (omega, w0) by shooting from ``init``.
 
     Parameters
@@ -244,6 +245,9 @@ def fe_periodic_orbit(case, omega: float, w0: float, init, *, overrides: dict | 
         continuation step. Next to a fold, where J - I is nearly singular, Newton from a ROM orbit
         a few per cent off can wander or step where the steps fail; from the neighbour's orbit it
         starts within the basin.
+    state : (q, v), optional
+        The free coordinates and their rates at t = 0 (e.g. of the FE's harmonic-balance orbit, at
+        the phase 0 of the base motion) as the start instead of ``init``.
 
     Raises
     ------
@@ -258,13 +262,17 @@ def fe_periodic_orbit(case, omega: float, w0: float, init, *, overrides: dict | 
     t_wall = time.perf_counter()
     settings = resolve_settings(case, {**(overrides or {}), "element": "corotational"})
     model = build_corotational(case, settings)
-    if start_orbit is None:
+    if state is not None:
+        t0 = 0.0
+    elif start_orbit is None:
         t0 = float(init.t0)
     else:
         # the neighbour's state belongs to its phase Omega_n t0_n of the base motion
         t0 = float(start_orbit.info.get("t0", init.t0)) * start_orbit.omega / omega
     P = _PeriodMap(model, settings, omega, w0, t0, settings.time_step)
-    if start_orbit is None:
+    if state is not None:
+        x = P.state(*state)
+    elif start_orbit is None:
         x = P.state(*coordinates_from_state(model, init))
     else:
         x = np.asarray(start_orbit.x, float)

@@ -14,7 +14,7 @@ import numpy as np
 
 from validate import continuation as cn
 from validate.continuation import ContinuationSettings, Curve, omega_w0
-from validate.fourier import harmonic_amplitudes, resize
+from validate.fourier import at_phase, harmonic_amplitudes, resize
 from validate.results import Provenance, ResponseCurve
 
 from ..build import resolve_settings
@@ -230,7 +230,25 @@ def response_curve(model: CorotationalModel, parameter: str, fixed: float, lam_r
         peak=None if pk is None else {"at": float(pk["at"]), "amplitude": float(pk["amplitude"]),
                                       "exact": bool(pk["exact"])},
         ended=curve.ended, wall_time=time.perf_counter() - t0, messages=tuple(messages),
-        info={"coordinates": int(model.mesh.n), "model": model.info()})
+        info={"coordinates": int(model.mesh.n), "model": model.info(),
+              # each orbit's state at the phase 0 of the base motion (a start for the time domain)
+              # and its largest Floquet multipliers
+              "states": [np.concatenate(_state(p)).tolist() for p in pts],
+              "multipliers": [_largest(p.multipliers) for p in pts]})
+
+
+def _state(p: FeHbPoint) -> tuple[np.ndarray, np.ndarray]:
+    """(q, dq/dt) of the orbit at t = 0 (tau = 0, ws = w0)."""
+    q, dq = at_phase(p.c, 0.0)
+    return q, p.omega * dq
+
+
+def _largest(mu, k: int = 6) -> list:
+    """The k largest multipliers by modulus as [re, im] pairs."""
+    if mu is None or not len(mu):
+        return []
+    mu = np.asarray(mu)[np.argsort(-np.abs(mu))][:k]
+    return [[float(m.real), float(m.imag)] for m in mu]
 
 
 def case_model(case, overrides: dict | None = None) -> CorotationalModel:

@@ -3,52 +3,72 @@ from __future__ import annotations
 
 import math
 
+from .. import jsonout
+
+
+#: the options of the time-domain page (``--method transient``) and their defaults there
+TRANSIENT_DEFAULTS = {"points": 25, "t_max": 400.0, "settle_t_max": 2400.0, "element": "corotational",
+                      "order_modes": None, "force_omega": 32.05, "mesh_points": 0, "judge_status": False,
+                      "refine_page": False, "out": "reports"}
+
 
 def register(sub) -> None:
     from ..cli import add_case_arguments, add_executor_arguments
 
-    p = sub.add_parser("fe-frc", help="the FE frequency-response curve started from every stable ROM orbit: "
-                                      "FE jumps, hysteresis and peak beside every ROM's",
-                       description="At each w0, FE steady states (corotational elements by default) at --points "
-                                   "Omegas over --omega-range, each started from every stable orbit of LAGRANGE, "
-                                   "CNDM and INDM there and run until settled (at most --t-max simulated s), a "
-                                   "fine grid around the peak and a mesh/step refinement there; then the ROM-order "
-                                   "study: the order-3, order-5 and exact-kinematics Lagrangian ROMs (--order-modes "
-                                   "modes) against every settled FE orbit and an FE force-response curve at "
-                                   "--force-omega, their errors against the largest beam slope; writes "
-                                   "OUT/<case>_fe_frc/ (index.html, figures, tables, summary.json).")
+    p = sub.add_parser("fe-frc", help="the FE frequency-response curve on every branch: harmonic balance with "
+                                      "continuation (folds, stability, peak), or the time-domain page",
+                       description="--method hb (default): the FE response curve at each --w0 over --omega-range "
+                                   "(default the case's [excitation] w0 and sweep, or 3 %% either side of the first "
+                                   "resonance) by harmonic balance of the corotational model traced by continuation: "
+                                   "every branch with its Floquet stability, the folds located exactly, the hysteresis "
+                                   "zone and the peak located on the curve; --mesh repeats the curves on 2x and 4x the "
+                                   "elements and extrapolates along the curve, --verify solves the FE orbit by "
+                                   "shooting at h, h/2, h/4 at a few points of each curve and extrapolates in h. "
+                                   "--method transient: FE steady states started from every stable orbit of "
+                                   "LAGRANGE, CNDM and INDM at --points Omegas, the ROM-order study and its judges, "
+                                   "written as the page OUT/<case>_fe_frc/.",
+                       epilog="examples:\n  gmmval fe-frc cases/tbeam_chen2022.toml --w0 0.0008,0.0012 --omega-range "
+                              "31.6 32.6 --workers 2\n  gmmval fe-frc cases/lframe.toml --json",
+                       formatter_class=__import__("argparse").RawDescriptionHelpFormatter)
     add_case_arguments(p)
-    p.add_argument("--w0", default="0.0008,0.0012", metavar="A1,A2,...",
-                   help="base amplitudes, m (default 0.0008,0.0012)")
-    p.add_argument("--omega-range", type=float, nargs=2, default=(31.6, 32.6), metavar=("LO", "HI"),
-                   help="frequency range, rad/s (default 31.6 32.6)")
-    p.add_argument("--points", type=int, default=25, metavar="K", help="Omegas of the coarse grid (default 25)")
-    p.add_argument("--t-max", type=float, default=400.0, metavar="T",
-                   help="simulated seconds per FE run at most (default 400; a run stops once settled)")
-    p.add_argument("--settle-t-max", type=float, default=2400.0, metavar="T",
-                   help="a run still unsettled at --t-max runs again from its start for at most T simulated s "
-                        "(default 2400; 0: not)")
-    p.add_argument("--element", default="corotational", choices=("corotational", "ancf", "beam2d"),
-                   help="FE element (default corotational, the fast formulation)")
+    p.add_argument("--method", choices=("hb", "transient"), default="hb",
+                   help="hb: harmonic balance with continuation (default); transient: the time-domain page")
+    p.add_argument("--w0", default=None, metavar="A1,A2,...",
+                   help="base amplitudes, m (default the case's [excitation] w0)")
+    p.add_argument("--omega-range", type=float, nargs=2, default=None, metavar=("LO", "HI"),
+                   help="frequency range, rad/s (default the case's [excitation] sweep, or 3 %% either side of the "
+                        "first resonance)")
+    p.add_argument("--harmonics", type=int, default=0, metavar="H",
+                   help="--method hb: harmonics of every orbit (default 0: chosen along the curve by the energy test)")
+    p.add_argument("--mesh", action="store_true",
+                   help="--method hb: also trace the curves on 2x and 4x the elements and extrapolate along the curve")
+    p.add_argument("--verify", action="store_true",
+                   help="--method hb: at the peak, beside the folds, on the steepest side and at the first point, the "
+                        "FE orbit by shooting at h, h/2 and h/4 from the HB orbit, extrapolated in h")
+    p.add_argument("--json", action="store_true", help="--method hb: print JSON instead of text")
+    p.add_argument("--csv", metavar="FILE", help="--method hb: write every point of every curve to FILE")
+    p.add_argument("--points", type=int, default=None, metavar="K",
+                   help="--method transient: Omegas of the coarse grid (default 25)")
+    p.add_argument("--t-max", type=float, default=None, metavar="T",
+                   help="--method transient: simulated seconds per FE run at most (default 400)")
+    p.add_argument("--settle-t-max", type=float, default=None, metavar="T",
+                   help="--method transient: an unsettled run runs again for at most T simulated s (default 2400)")
+    p.add_argument("--element", default=None, choices=("corotational", "ancf", "beam2d"),
+                   help="--method transient: FE element (default corotational)")
     p.add_argument("--order-modes", type=int, default=None, metavar="N",
-                   help="modes of the ROM-order study's ROMs (default 8; 0: no ROM-order study; with --refine-page "
-                        "default the page's, and another N solves the ROM side again at the page's FE points)")
-    p.add_argument("--force-omega", type=float, default=32.05, metavar="OMEGA",
-                   help="Omega of the study's FE force-response curve, rad/s (default 32.05, the peak at 0.8 mm)")
-    p.add_argument("--mesh-points", type=int, default=0, metavar="N",
-                   help="solve the FE orbits of the N judged points of largest sensitivity |d ln A/d ln Omega| again "
-                        "on 2x and 4x the elements and extrapolate (default 0: none)")
-    p.add_argument("--out", default="reports", metavar="DIR", help="directory that receives <case>_fe_frc/")
+                   help="--method transient: modes of the ROM-order study's ROMs (default 8; 0: none)")
+    p.add_argument("--force-omega", type=float, default=None, metavar="OMEGA",
+                   help="--method transient: Omega of the study's FE force-response curve (default 32.05)")
+    p.add_argument("--mesh-points", type=int, default=None, metavar="N",
+                   help="--method transient: mesh study at the N most sensitive judged points (default 0)")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="--method transient: directory that receives <case>_fe_frc/ (default reports)")
     p.add_argument("--cache", metavar="DIR", help="cache directory (default $GMMVAL_CACHE or .gmmval-cache)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--judge-status", action="store_true",
-                   help="compute nothing: print the judge runs (settled to 1e-4) of the points of the page in --out "
-                        "that the cache holds -- what a page run in progress or interrupted has settled so far")
-    p.add_argument("--refine-page", action="store_true",
-                   help="compute only the FE orbits by shooting at the judged points of the page in --out and the mesh "
-                        "study (--mesh-points N) at the most sensitive of them (and, with --order-modes N other than "
-                        "the page's, its ROMs again at the page's FE points), the rest as the page has it, and write "
-                        "that page again (its other settings are the page's)")
+    p.add_argument("--judge-status", action="store_true", default=None,
+                   help="--method transient: print the judge runs of the page in --out that the cache holds")
+    p.add_argument("--refine-page", action="store_true", default=None,
+                   help="--method transient: redo the page's orbits by shooting and its mesh study (--mesh-points)")
     add_executor_arguments(p)
     p.set_defaults(func=run)
 
@@ -66,6 +86,16 @@ def run(args) -> int:
     case = load_case(args.case, args.overrides)
     if case.excitation is None or case.slewing is not None:
         raise UserError(f"{args.case}: fe-frc needs a base-excited tree case ([excitation]); this case has none")
+    if args.method == "hb":
+        return _harmonic_balance(args, case)
+    for hb_only in ("mesh", "verify", "json", "csv"):
+        if getattr(args, hb_only):
+            raise UserError(f"--{hb_only}: an option of --method hb (the time-domain page has its own studies)")
+    for k, v in TRANSIENT_DEFAULTS.items():
+        if getattr(args, k) is None:
+            setattr(args, k, v)
+    args.w0 = args.w0 or "0.0008,0.0012"
+    args.omega_range = args.omega_range or (31.6, 32.6)
     try:
         w0s = tuple(float(x) for x in args.w0.split(",") if x.strip())
     except ValueError:
@@ -250,3 +280,100 @@ def _judge_status(case, settings, out, cache) -> int:
           + (f"; exact against the settled ones: max |e| {100 * max(abs(p['exact_err_judged']) for p in settled):.3f} %"
              if settled else ""))
     return 0
+
+
+def _parse_w0s(text: str) -> tuple[float, ...]:
+    from ..case import W0_RANGE
+    from ..cli import UserError, check_range
+
+    try:
+        w0s = tuple(float(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise UserError(f"--w0 {text}: expected a comma list of base amplitudes in m") from None
+    if not w0s:
+        raise UserError(f"--w0 {text}: expected at least one base amplitude in m")
+    for w in w0s:
+        check_range("--w0", w, W0_RANGE)
+    return w0s
+
+
+def _harmonic_balance(args, case) -> int:
+    """``--method hb``: the FE curves by continuation, printed, as JSON or CSV; with --mesh and
+    --verify their checks."""
+    import time
+
+    import pandas as pd
+
+    from ..cli import UserError, make_cache, make_executor, not_a_success
+    from ..executor import Failed
+    from ..fe_hb import curve_dict, curve_rows, curves, default_range, default_w0s, describe, mesh_study, time_domain
+    from ..paths import check_file, write_file
+    from ..runs import Runs
+
+    given = [k for k in TRANSIENT_DEFAULTS if getattr(args, k) is not None]
+    if given:
+        raise UserError(f"--{given[0].replace('_', '-')}: an option of --method transient (the time-domain page); "
+                        "--method hb takes --w0, --omega-range, --harmonics, --mesh, --verify, --json, --csv")
+    if not 0 <= args.harmonics <= 40:
+        raise UserError(f"--harmonics {args.harmonics}: expected an integer in 1..40 (0: by the energy test)")
+    w0s = _parse_w0s(args.w0) if args.w0 else default_w0s(case)
+    if not w0s:
+        raise UserError(f"{args.case}: excitation: no base amplitude to trace (give --w0)")
+    lo, hi = args.omega_range or default_range(case)
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+        raise UserError(f"--omega-range {lo} {hi}: expected 0 < LO < HI, rad/s")
+    if args.csv:
+        check_file(args.csv, "--csv")
+    cache = make_cache(args)
+    runs = Runs(case, cache, progress=not args.no_progress)
+    t0 = time.perf_counter()
+    with make_executor(args) as executor:
+        got = curves(runs, w0s, (lo, hi), harmonics=args.harmonics, executor=executor)
+        ok = [c for c in got if not isinstance(c, Failed)]
+        mesh = mesh_study(runs, w0s, (lo, hi), executor=executor, harmonics=args.harmonics) if args.mesh else None
+        verify = ([time_domain(runs, c, executor=executor) for c in ok] if args.verify else None)
+    wall = time.perf_counter() - t0
+    failures = [f"the FE curve at w0 = {w:g} m failed: {c.error}" for w, c in zip(w0s, got) if isinstance(c, Failed)]
+    failures += [f"the FE curve at w0 = {c.fixed:g} m is incomplete ({c.ended})" for c in ok if not c.complete]
+    if args.csv:
+        write_file(args.csv, lambda fh: pd.DataFrame([r for c in ok for r in curve_rows(c)]).to_csv(
+            fh, index=False, float_format="%.10g"))
+    if args.json:
+        out = {"case": case.name, "method": "hb", "omega_range": [lo, hi],
+               "curves": {f"{c.fixed:g}": curve_dict(c) for c in ok}, "wall_time": wall}
+        if mesh is not None:
+            out["mesh"] = mesh
+        if verify is not None:
+            out["verify"] = {f"{c.fixed:g}": v for c, v in zip(ok, verify)}
+        print(jsonout.dumps(out, indent=1))
+        return not_a_success(failures)
+    print(f"{case.name}: FE response curves by harmonic balance with continuation (corotational, "
+          f"Omega = {lo:g}..{hi:g} rad/s), {wall:.1f} s wall")
+    for c in ok:
+        print("  " + describe(c))
+    for m in mesh or []:
+        if "error" in m:
+            print(f"  mesh study at w0 = {m['fixed']:g} m: {m['error']}")
+            continue
+        pk = m["peak"]
+        print(f"  mesh study at w0 = {m['fixed']:g} m (x{', x'.join(str(k) for k in m['factors'][1:])} elements): "
+              f"matched at {m['matched']}/{m['of']} points, largest change case -> finest "
+              f"{100 * m['max_change']:.3f} %, between the two finest {100 * m['max_change_last']:.4f} %"
+              + (f"; peak extrapolated {1e3 * pk['amplitude']:.4f} mm at {pk['at']:.6g} rad/s" if pk else "")
+              + (f"; folds extrapolated at {', '.join(f'{f:.6g}' for f in m['folds'])} rad/s" if m["folds"] else ""))
+    for c, rows in zip(ok, verify or []):
+        print(f"  time domain at w0 = {c.fixed:g} m (shooting at h, h/2, h/4 from the HB orbit, extrapolated in h):")
+        for r in rows:
+            if "error" in r:
+                print(f"    Omega {r['omega']:.6f}: {r['error']}")
+                continue
+            order = "not resolved" if r["order"] is None else f"{r['order']:.2f}"
+            print(f"    Omega {r['omega']:.6f}: HB {1e3 * r['amplitude_hb']:.5f} mm, shooting "
+                  + " / ".join(f"{1e3 * a:.5f}" for a in r["amplitude_shooting"])
+                  + f" mm -> {1e3 * r['extrapolated']:.5f} mm (order {order}), "
+                  f"HB - extrapolated {100 * r['difference']:+.4f} %; multipliers within "
+                  + ("-" if r["multiplier_difference"] is None else f"{r['multiplier_difference']:.1e}")
+                  + f" ({'stable' if r['stable_hb'] else 'unstable'} / {'stable' if r['stable_shooting'] else 'unstable'})")
+    if args.csv:
+        print(f"  points written to {args.csv}")
+    return not_a_success(failures)

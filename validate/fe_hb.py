@@ -1,0 +1,324 @@
+"""The FE response curves of a case by harmonic balance with continuation, and their checks.
+
+The curves themselves are the run layer's (:meth:`validate.runs.Runs.fe_curve`, traced by
+:func:`fem.corotational.frc.response_curve`); this module says which curves a case asks for, runs
+them together (the executor), and checks them:
+
+- :func:`mesh_study`: the same curves on 2x and 4x the elements, compared at equal Omega along the
+  whole curve (each point against the orbit of the finer curve nearest in amplitude) and
+  Richardson-extrapolated in the element length, with the peak and the folds of every level;
+- :func:`time_domain`: at chosen points, the FE periodic orbit by shooting (:mod:`validate.fe_periodic`:
+  the generalized-alpha steps of the transient runs) at the time steps h, h/2 and h/4, each started
+  on the HB orbit's state, extrapolated to h -> 0 and set against the HB amplitude (exact in time),
+  with the Floquet multipliers of both.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .case import Case
+from .executor import Failed
+from .fe_periodic import FePeriodicOrbit
+from .results import ResponseCurve
+
+
+def richardson(coarse: float, fine: float, ratio: float, order: float) -> float:
+    """The Richardson extrapolation of two levels of a discretization (meshes, time steps) whose
+    lengths differ by ``ratio``, the error O(length^order)."""
+    return fine + (fine - coarse) / (ratio ** order - 1)
+
+
+def observed_order(a1: float, a2: float, a3: float, ratio: float = 2.0) -> float | None:
+    """The order p of three levels a1, a2, a3 (lengths shrinking by ``ratio``): (a2 - a1) /
+    (a3 - a2) = ratio^p; None where the changes do not shrink monotonically."""
+    d1, d2 = a2 - a1, a3 - a2
+    if d1 == 0 or d2 == 0 or d1 * d2 < 0 or abs(d2) >= abs(d1):
+        return None
+    return math.log(abs(d1 / d2)) / math.log(ratio)
+
+
+# --------------------------------------------------------------------------- which curves
+
+
+def default_range(case: Case) -> tuple[float, float]:
+    """The case's Omega range: ``[excitation] sweep``, else 3 % either side of the first
+    natural frequency of its corotational model."""
+    if case.excitation is not None and case.excitation.sweep is not None:
+        return tuple(case.excitation.sweep)
+    from fem.corotational.frc import case_model
+    from fem.corotational.modal import solve_modes
+
+    om1 = float(solve_modes(case_model(case), 1)[0][0])
+    return 0.97 * om1, 1.03 * om1
+
+
+def default_w0s(case: Case) -> tuple[float, ...]:
+    """The case's base amplitudes: ``[excitation] w0``, else those of its ``[[excitation.points]]``."""
+    exc = case.excitation
+    if exc is None:
+        return ()
+    return tuple(exc.w0) or tuple(sorted({p.w0 for p in exc.points}))
+
+
+def curves(runs, w0s, lam_range: tuple[float, float], *, parameter: str = "omega", harmonics: int = 0,
+           overrides: dict | None = None, executor=None) -> list:
+    """The FE curve at each fixed value (w0 for ``parameter`` "omega", Omega for "w0") over
+    ``lam_range``, computed together on ``executor``; a curve that failed is a
+    :class:`validate.executor.Failed` in its place."""
+    jobs = [runs.fe_curve_job(parameter, v, *lam_range, overrides=overrides, harmonics=harmonics) for v in w0s]
+    return runs.prefetch(jobs, executor, desc="FE curves by harmonic balance")
+
+
+# --------------------------------------------------------------------------- outputs
+
+
+def curve_dict(c: ResponseCurve) -> dict:
+    """The curve as the command line's JSON: points, folds, bifurcations, peak, hysteresis."""
+    key = "omega" if c.parameter == "omega" else "w0"
+    fixed = "w0" if c.parameter == "omega" else "omega"
+    pts = [{key: float(v), "amplitude": float(a), "mean": float(m), "stable": bool(s),
+            "max_multiplier": None if not np.isfinite(mu) else float(mu), "max_slope": float(sl), "harmonics": int(h)}
+           for v, a, m, s, mu, sl, h in zip(c.values, c.amplitude, c.mean, c.stable, c.max_multiplier, c.max_slope,
+                                            c.harmonics)]
+    zone = c.hysteresis
+    return {fixed: c.fixed, "points": pts,
+            "folds": [{key: f["at"], "amplitude": f["amplitude"], "exact": f["exact"]} for f in c.folds],
+            "bifurcations": [{"type": b["kind"], key: b["at"], "amplitude": b["amplitude"]} for b in c.bifurcations],
+            "peak": None if c.peak is None else {key: c.peak["at"], "amplitude": c.peak["amplitude"]},
+            "hysteresis": None if zone is None else {"from": zone[0], "to": zone[1]},
+            "ended": c.ended, "complete": c.complete, "messages": list(c.messages), "wall_time": c.wall_time}
+
+
+def curve_rows(c: ResponseCurve) -> list[dict]:
+    """One row per point, for ``--csv``."""
+    fixed = "w0" if c.parameter == "omega" else "omega"
+    return [{fixed: c.fixed, c.parameter: float(v), "amplitude": float(a), "mean": float(m), "stable": bool(s),
+             "max_multiplier": float(mu), "max_slope": float(sl), "harmonics": int(h)}
+            for v, a, m, s, mu, sl, h in zip(c.values, c.amplitude, c.mean, c.stable, c.max_multiplier, c.max_slope,
+                                             c.harmonics)]
+
+
+def describe(c: ResponseCurve) -> str:
+    """One line: the curve's extent, branches, folds, hysteresis zone and peak."""
+    unit = "rad/s" if c.parameter == "omega" else "m"
+    name = "Omega" if c.parameter == "omega" else "w0"
+    fixed = f"w0 = {c.fixed:g} m" if c.parameter == "omega" else f"Omega = {c.fixed:g} rad/s"
+    if not len(c.values):
+        return f"{fixed}: no curve ({'; '.join(c.messages) or c.ended})"
+    parts = [f"{fixed}: {len(c.values)} points over {name} = {c.values.min():.5g}..{c.values.max():.5g} {unit}, "
+             f"H = {int(c.harmonics.min())}..{int(c.harmonics.max())}, {int((~c.stable).sum())} unstable"]
+    zone = c.hysteresis
+    if c.folds:
+        parts.append("folds at " + ", ".join(f"{f['at']:.6g} {unit} ({1e3 * f['amplitude']:.3f} mm)"
+                                             for f in sorted(c.folds, key=lambda f: f["at"])))
+    else:
+        parts.append("no fold: a single branch")
+    if zone is not None:
+        parts.append(f"hysteresis zone {zone[0]:.6g}..{zone[1]:.6g} {unit}")
+    for b in c.bifurcations:
+        parts.append(f"{b['kind'].replace('_', ' ')} at {b['at']:.6g} {unit}")
+    if c.peak is not None:
+        parts.append(f"peak {1e3 * c.peak['amplitude']:.4f} mm at {c.peak['at']:.6g} {unit}")
+    else:
+        parts.append("no peak inside the range")
+    line = "; ".join(parts) + f" ({c.wall_time:.1f} s)"
+    if not c.complete:
+        line += "; INCOMPLETE: " + "; ".join(c.messages)
+    return line
+
+
+# --------------------------------------------------------------------------- the mesh along the curve
+
+
+MESH_FACTORS = (2, 4)
+
+
+def refined_overrides(case: Case, factor: int, overrides: dict | None = None) -> dict:
+    """``[fem]`` overrides with ``factor`` times the corotational elements of every beam."""
+    from fem.corotational.frc import case_model
+
+    counts = case_model(case, overrides).counts
+    return {**(overrides or {}), "elements_per_beam": [factor * int(n) for n in counts]}
+
+
+def _matched(fine: ResponseCurve, value: float, amplitude: float) -> float:
+    """The amplitude of the orbit of ``fine`` at ``value`` nearest to ``amplitude`` (nan if none)."""
+    orbits = fine.at(value)
+    if not orbits:
+        return float("nan")
+    return min((o["amplitude"] for o in orbits), key=lambda a: abs(a - amplitude))
+
+
+def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_FACTORS, executor=None,
+               harmonics: int = 0) -> list[dict]:
+    """Per curve: the case's mesh and ``factors`` times its elements, compared along the curve.
+
+    Returns per fixed value {"fixed", "levels": [{"factor", "peak", "folds"}], "points": [{value,
+    amplitude per level, change between successive levels, observed order, extrapolated}],
+    "max_change" (the largest |A_finest / A_case - 1| over the points matched on every level),
+    "max_change_last" (between the two finest), "peak", "folds" extrapolated}."""
+    levels = [None] + [refined_overrides(runs.case, k) for k in factors]
+    jobs = [runs.fe_curve_job(parameter, v, *lam_range, overrides=o, harmonics=harmonics) for o in levels for v in w0s]
+    outcomes = runs.prefetch(jobs, executor, desc="FE curves on refined meshes")
+    by = {(i, j): outcomes[i * len(w0s) + j] for i in range(len(levels)) for j in range(len(w0s))}
+    ratio = float(factors[0])
+    out = []
+    for j, v in enumerate(w0s):
+        cs = [by[(i, j)] for i in range(len(levels))]
+        if not all(isinstance(c, ResponseCurve) for c in cs):
+            out.append({"fixed": v, "error": "a refined curve failed"})
+            continue
+        base = cs[0]
+        rows = []
+        for val, a in zip(base.values, base.amplitude):
+            amps = [float(a)] + [_matched(c, val, a) for c in cs[1:]]
+            if not np.all(np.isfinite(amps)):
+                continue
+            p = observed_order(*amps[:3], ratio) if len(amps) >= 3 else None
+            ext = richardson(amps[-2], amps[-1], ratio, p if p is not None else 2.0)
+            rows.append({"value": float(val), "amplitudes": amps,
+                         "changes": [amps[k + 1] / amps[k] - 1 for k in range(len(amps) - 1)],
+                         "order": p, "extrapolated": ext})
+        peaks = [c.peak for c in cs]
+        peak = None
+        if all(pk is not None for pk in peaks):
+            pa = [pk["amplitude"] for pk in peaks]
+            pw = [pk["at"] for pk in peaks]
+            peak = {"amplitude": richardson(pa[-2], pa[-1], ratio, observed_order(*pa[:3], ratio) or 2.0),
+                    "at": richardson(pw[-2], pw[-1], ratio, observed_order(*pw[:3], ratio) or 2.0)}
+        folds = None
+        nf = {len(c.folds) for c in cs}
+        if len(nf) == 1 and nf != {0}:
+            fa = [sorted(f["at"] for f in c.folds) for c in cs]
+            folds = [richardson(fa[-2][k], fa[-1][k], ratio, observed_order(*[f[k] for f in fa[:3]], ratio) or 2.0)
+                     for k in range(len(fa[0]))]
+        ch = [abs(r["amplitudes"][-1] / r["amplitudes"][0] - 1) for r in rows]
+        last = [abs(r["changes"][-1]) for r in rows]
+        out.append({"fixed": v, "parameter": parameter, "factors": [1, *factors],
+                    "levels": [{"factor": k, "elements": c.provenance.settings.get("elements_per_beam"),
+                                "peak": c.peak, "folds": [f["at"] for f in c.folds], "points": len(c.values),
+                                "complete": c.complete} for k, c in zip([1, *factors], cs)],
+                    "points": rows, "matched": len(rows), "of": len(base.values),
+                    "max_change": max(ch) if ch else None, "max_change_last": max(last) if last else None,
+                    "peak": peak, "folds": folds})
+    return out
+
+
+# --------------------------------------------------------------------------- the time domain
+
+
+STEP_FACTORS = (1, 2, 4)
+
+
+def verification_points(c: ResponseCurve, count: int = 5) -> list[int]:
+    """Indices of the curve's points to check in the time domain: the stable point nearest the
+    peak, the stable points on either side of each fold (on both branches), the steepest stable
+    point (largest |d ln A / d ln lam|) and the first point; at most ``count`` (in that order of
+    preference), distinct."""
+    v, a, st = c.values, c.amplitude, c.stable
+    picks: list[int] = []
+
+    def add(i):
+        if i is not None and 0 <= i < len(v) and st[i] and i not in picks:
+            picks.append(int(i))
+
+    stable = np.nonzero(st)[0]
+    if c.peak is not None and len(stable):
+        add(int(stable[np.argmin(np.abs(v[stable] - c.peak["at"]) / np.ptp(v) + np.abs(a[stable] - c.peak["amplitude"])
+                                  / max(a.max(), 1e-300))]))
+    for f in c.folds:
+        near = stable[np.argsort(np.abs(v[stable] - f["at"]))]
+        # the nearest stable point on the fold's own branch, and on the other branch at about the same lam
+        if len(near):
+            add(int(near[0]))
+            other = [i for i in near[1:6] if abs(a[i] - a[near[0]]) > 0.1 * a[near[0]]]
+            add(other[0] if other else None)
+    if len(stable) > 2:
+        slope = np.abs(np.gradient(np.log(a), np.log(v)))
+        add(int(stable[np.argmax(slope[stable])]))
+    add(0)
+    return picks[:count]
+
+
+@dataclass(frozen=True)
+class HbShooting:
+    """The FE orbit by shooting from an HB orbit's state (plain data: any worker can run it)."""
+
+    case: Case
+    omega: float
+    w0: float
+    state: tuple
+    overrides: dict
+
+    def __call__(self):
+        from .executor import Deterministic, describe
+        from .fe_periodic import ShootingError, fe_periodic_orbit
+
+        try:
+            # from the HB state the fast transients are small: a short warm-up
+            return fe_periodic_orbit(self.case, self.omega, self.w0, None, overrides=self.overrides,
+                                     warmup_periods=20, state=self.state)
+        except ShootingError as exc:
+            raise Deterministic(describe(exc)) from exc
+
+
+def shooting_job(runs, c: ResponseCurve, index: int, factor: int, overrides: dict | None = None):
+    """The FE orbit by shooting at the curve's point ``index`` with the time step h / ``factor``,
+    started on that point's HB state; cached under the source of :mod:`validate.fe_periodic` (a
+    Newton that fails is cached as that failure)."""
+    from . import fe_periodic
+
+    om, w0 = (float(c.values[index]), c.fixed) if c.parameter == "omega" else (c.fixed, float(c.values[index]))
+    x = np.asarray(c.info["states"][index], float)
+    n = len(x) // 2
+    over = {**(overrides or {}), "time_step": runs.case.fem.time_step / factor}
+    code = hashlib.sha256(Path(fe_periodic.__file__).read_bytes()).hexdigest()[:12]
+    key = {"omega": om, "w0": w0, "start": {"hb_amplitude": float(c.amplitude[index]),
+                                            "state": hashlib.sha256(x.tobytes()).hexdigest()[:16]}, **over,
+           "code": code}
+    return runs.job("fe_orbit", "fem-corotational", key, HbShooting(runs.case, om, w0, (x[:n], x[n:]), over),
+                    fe_periodic.FePeriodicOrbit.from_dict, f"FE shooting at {c.parameter}={c.values[index]:g}, h/{factor}")
+
+
+def time_domain(runs, c: ResponseCurve, indices=None, *, factors=STEP_FACTORS, executor=None) -> list[dict]:
+    """At the curve's points ``indices`` (default :func:`verification_points`): the shooting orbit at
+    each step factor, their Richardson extrapolation to h -> 0 (at the observed order where the three
+    levels show one, else 2), and its difference from the HB amplitude; the multipliers of both."""
+    indices = verification_points(c) if indices is None else list(indices)
+    jobs = [shooting_job(runs, c, i, k) for i in indices for k in factors]
+    outs = runs.prefetch(jobs, executor, desc="FE orbits by shooting at h, h/2, h/4")
+    rows = []
+    for n, i in enumerate(indices):
+        got = outs[n * len(factors):(n + 1) * len(factors)]
+        row = {"index": i, c.parameter: float(c.values[i]), "amplitude_hb": float(c.amplitude[i]),
+               "stable_hb": bool(c.stable[i]), "multipliers_hb": c.info["multipliers"][i]}
+        if not all(isinstance(g, FePeriodicOrbit) for g in got):
+            row["error"] = "; ".join(g.error for g in got if isinstance(g, Failed))
+            rows.append(row)
+            continue
+        amps = [g.amplitude for g in got]
+        p = observed_order(*amps, float(factors[1] / factors[0])) if len(amps) == 3 else None
+        ext = richardson(amps[-2], amps[-1], float(factors[-1] / factors[-2]), p if p is not None else 2.0)
+        mu = [[float(m.real), float(m.imag)] for m in got[-1].multipliers[:6]]
+        row.update({"h": [g.h for g in got], "amplitude_shooting": amps, "order": p, "extrapolated": ext,
+                    "difference": float(c.amplitude[i] / ext - 1), "stable_shooting": got[-1].stable,
+                    "multipliers_shooting": mu,
+                    "multiplier_difference": _multiplier_difference(c.info["multipliers"][i], mu)})
+        rows.append(row)
+    return rows
+
+
+def _multiplier_difference(hb_mu, shooting_mu) -> float | None:
+    """The largest |mu_HB - mu_shooting| over the HB multipliers of the largest moduli, each against
+    the nearest of the shooting's."""
+    if not hb_mu or not shooting_mu:
+        return None
+    a = np.array([complex(*m) for m in hb_mu])
+    b = np.array([complex(*m) for m in shooting_mu])
+    k = min(len(a), len(b), 4)
+    return float(max(np.min(np.abs(b - x)) for x in a[:k]))
