@@ -10,14 +10,12 @@ This module traces the solution curve through folds and reads it:
   the step grows after quick corrections and shrinks after slow ones or when the tangent turns
   by more than ``max_turn``;
 - folds (turning points of lam, where the lam-component of tau changes sign) are located exactly
-  by Newton on the minimally extended system (Govaerts, *Numerical methods for bifurcations of
-  dynamical equilibria*, SIAM 2000): R(x; lam) = 0 and g(x; lam) = 0, g from the bordered system
-
-      [ J   b ] [v]   [0]
-      [ d^T 0 ] [g] = [1],
-
-  which vanishes exactly where J is singular; dg/dz = -w^T (dJ/dz) v with the left vector w of
-  the transposed system, by a central difference of the analytic Jacobian along v;
+  as the root of that component along the curve: regula falsi (Illinois) on the chord between
+  the two points that bracket the fold, each trial point corrected onto the curve and its tangent
+  computed there. It needs R and J only: the minimally extended system of the bordered-matrix
+  methods (Govaerts, SIAM 2000) needs the second derivative of R along the null vector, which a
+  finite difference of an FE Jacobian (axial stiffness ~1e8 N/m beside bending ~1e2) cannot
+  resolve;
 - other stability changes (a Floquet exponent crossing the imaginary axis without a fold:
   Neimark-Sacker, period doubling, branch point) by regula falsi on the largest real part of the
   exponents along the chord between the two points that bracket them;
@@ -273,12 +271,14 @@ class BorderedInverse:
 
 
 def tangent(ev, tau_prev, W) -> np.ndarray:
-    """Unit tangent (metric W) of the curve at the evaluated point, oriented along tau_prev. The
-    bordered matrix's factorization is kept on ``ev.solve_J`` (:class:`BorderedInverse`) for the
+    """Unit tangent (metric W) of the curve at the evaluated point, oriented along tau_prev (with
+    the corrector's last factorization where it kept one, ``ev.factor``: the same bordered
+    matrix). The factorization is kept on ``ev.solve_J`` (:class:`BorderedInverse`) for the
     point's stability."""
     m = len(ev.R)
     try:
-        F = Factor(bordered(ev.J, ev.R_lam, tau_prev[:m] * W[:m] ** 2, tau_prev[m] * W[m] ** 2))
+        F = getattr(ev, "factor", None) or Factor(bordered(ev.J, ev.R_lam, tau_prev[:m] * W[:m] ** 2,
+                                                           tau_prev[m] * W[m] ** 2))
         t = F.solve(np.concatenate([np.zeros(m), [1.0]]))
     except (RuntimeError, ValueError, np.linalg.LinAlgError):
         t = None
@@ -297,27 +297,47 @@ def turn(t_new, tau, W) -> float:
 def correct(problem: Problem, z_pred, tau, W, max_it: int, tol: float = 1e-9):
     """Newton on R = 0 with the arclength condition through z_pred; (z, ev, iterations) or None.
 
-    Converged when the update (metric W) is below ``tol`` and the problem accepts the residual
-    there (:meth:`Problem.accepts`, if it has one: a step small in the metric can leave a large
-    force in a stiff direction)."""
+    Converged when the update (metric W) is below ``tol``; then one more update with the bordered
+    matrix at that point -- the tangent system of :func:`tangent`, whose factorization is kept on
+    the returned evaluation as ``ev.factor`` -- and the problem must accept the residual there
+    (:meth:`Problem.accepts`, if it has one: a step small in the metric can leave a large force in
+    a stiff direction)."""
     z = z_pred.copy()
     m = z.size - 1
     tw = tau * W * W
     prev = np.inf
     accepts = getattr(problem, "accepts", None)
+    ev = problem.evaluate(z[:-1], z[-1])
     for it in range(1, max_it + 1):
-        ev = problem.evaluate(z[:-1], z[-1])
-        G = np.concatenate([ev.R, [np.dot(tw, z - z_pred)]])
-        dz = solve_bordered(ev.J, ev.R_lam, tw[:m], tw[m], -G)
-        if dz is None:
+        try:
+            F = Factor(bordered(ev.J, ev.R_lam, tw[:m], tw[m]))
+            dz = F.solve(-np.concatenate([ev.R, [np.dot(tw, z - z_pred)]]))
+        except (np.linalg.LinAlgError, RuntimeError, ValueError):
+            return None
+        if not np.all(np.isfinite(dz)):
             return None
         z = z + dz
         step = float(np.linalg.norm(dz * W))
-        if min(step, newton_error(step, prev)) < tol:
-            out = problem.evaluate(z[:-1], z[-1])
-            if accepts is None or accepts(out):
-                return z, out, it
+        converged = min(step, newton_error(step, prev)) < tol
         prev = step
+        ev = problem.evaluate(z[:-1], z[-1])
+        if converged and step < 1e-3 * tol:
+            if accepts is None or accepts(ev):
+                ev.factor = F
+                return z, ev, it
+        elif converged:
+            # the confirming update with this point's own bordered matrix (the tangent's)
+            try:
+                F = Factor(bordered(ev.J, ev.R_lam, tw[:m], tw[m]))
+                dz = F.solve(-np.concatenate([ev.R, [np.dot(tw, z - z_pred)]]))
+            except (np.linalg.LinAlgError, RuntimeError, ValueError):
+                return None
+            z = z + dz
+            fin = problem.evaluate(z[:-1], z[-1], jacobian=False)
+            if accepts is None or accepts(fin):
+                ev.factor = F                 # J one update of ~tol^2 away from z
+                return z, ev, it
+            ev = problem.evaluate(z[:-1], z[-1])
     return None
 
 
@@ -376,43 +396,51 @@ def _next_grid(grid, lam: float, sign: float):
 # --------------------------------------------------------------------------- folds
 
 
-def locate_fold(problem: Problem, x, lam: float, *, tol: float = 1e-12, max_it: int = 30):
-    """The fold (turning point of lam) near (x, lam) by Newton on the minimally extended system
-    R(x; lam) = 0, g(x; lam) = 0 (module docstring). The borders b, d are the left and right null
-    vectors of J estimated by two steps of inverse iteration.
+def locate_fold(problem: Problem, za, zb, *, tol: float = 1e-11, max_it: int = 40):
+    """The fold (turning point of lam) between the curve points za and zb, whose tangents' lam
+    components have opposite signs: the root of that component along the chord (module
+    docstring). Returns (z, ev, converged, evaluations); z is a point of the curve (the last trial)
+    even when not converged."""
+    chord = zb - za
+    W = weights(problem, za[:-1])
+    tau = chord / np.linalg.norm(chord * W)
 
-    Returns (x, lam, converged, iterations)."""
-    x = np.asarray(x, float).copy()
-    m = x.size
-    ev = problem.evaluate(x, lam)
-    try:
-        F = Factor(ev.J)
-    except (RuntimeError, ValueError, np.linalg.LinAlgError):
-        return x, float(lam), False, 0
-    d = np.ones(m) / np.sqrt(m)
-    b = d.copy()
-    for _ in range(2):
-        d, b = F.solve(d), F.solve(b, trans=True)
-        d, b = d / np.linalg.norm(d), b / np.linalg.norm(b)
-    rhs = np.concatenate([np.zeros(m), [1.0]])
+    def at(s):
+        out = correct(problem, za + s * chord, tau, W, 12, tol=1e-12)
+        if out is None:
+            return None
+        try:
+            t = tangent(out[1], tau, W)
+        except np.linalg.LinAlgError:
+            return None
+        return out[0], out[1], float(t[-1])
+
+    a, b = at(0.0), at(1.0)
+    if a is None or b is None or a[2] * b[2] > 0:
+        hit = a or b
+        return (hit[0], hit[1], False, 2) if hit else (za, None, False, 2)
+    sa, sb, fa, fb, side = 0.0, 1.0, a[2], b[2], 0
+    best = a if abs(fa) < abs(fb) else b
     for it in range(1, max_it + 1):
-        vg = solve_bordered(ev.J, b, d, 0.0, rhs)
-        wg = solve_bordered(ev.J.T, d, b, 0.0, rhs)
-        if vg is None or wg is None:
-            return x, float(lam), False, it
-        v, g, w = vg[:m], vg[m], wg[:m]
-        eps = 1e-6 * max(np.linalg.norm(x), 1e-300) / np.linalg.norm(v)
-        ep, em = problem.evaluate(x + eps * v, lam), problem.evaluate(x - eps * v, lam)
-        g_x = -((ep.J - em.J).T @ w) / (2 * eps)
-        g_l = -float(w @ (ep.R_lam - em.R_lam)) / (2 * eps)
-        dz = solve_bordered(ev.J, ev.R_lam, g_x, g_l, -np.concatenate([ev.R, [g]]))
-        if dz is None:
-            return x, float(lam), False, it
-        x, lam = x + dz[:m], lam + dz[m]
-        ev = problem.evaluate(x, lam)
-        if abs(dz[m]) <= tol * max(abs(lam), 1e-300) and np.linalg.norm(dz[:m]) <= 1e3 * tol * np.linalg.norm(x):
-            return x, float(lam), True, it
-    return x, float(lam), False, max_it
+        s = (sa * fb - sb * fa) / (fb - fa)
+        hit = at(s)
+        if hit is None:
+            return best[0], best[1], False, it
+        best = hit
+        f = hit[2]
+        if abs(f) < tol or abs(sb - sa) < tol:
+            return hit[0], hit[1], True, it
+        if (f > 0) == (fb > 0):
+            sb, fb = s, f
+            if side == 1:
+                fa *= 0.5
+            side = 1
+        else:
+            sa, fa = s, f
+            if side == -1:
+                fb *= 0.5
+            side = -1
+    return best[0], best[1], False, max_it
 
 
 # --------------------------------------------------------------------------- other bifurcations
@@ -667,18 +695,17 @@ def _accept(problem: Problem, curve: Curve, pn, t_new, on_grid: bool):
 
 
 def _add_fold(problem: Problem, curve: Curve, pa, pb):
-    """Locate the fold between pa and pb exactly and insert it into the curve."""
+    """Locate the fold between pa and pb (:func:`locate_fold`) and insert it into the curve; where
+    it does not converge, the last trial point (a point of the curve between them) stands in for
+    it, flagged not exact."""
     xa, xb = problem.vector(pa), problem.vector(pb)
     size = max(len(xa), len(xb))
-    x_mid = 0.5 * (problem.resize(xa, size) + problem.resize(xb, size))
-    lam_mid = 0.5 * (lam_of(problem.parameter, pa) + lam_of(problem.parameter, pb))
-    x, lam, ok, it = locate_fold(problem, x_mid, lam_mid)
-    if not ok:
-        # fall back on the chord's midpoint; the fold is still bracketed by pa, pb
-        x, lam = x_mid, lam_mid
-    pf = problem.assess(problem.make_point(x, lam, it))
+    za = np.concatenate([problem.resize(xa, size), [lam_of(problem.parameter, pa)]])
+    zb = np.concatenate([problem.resize(xb, size), [lam_of(problem.parameter, pb)]])
+    z, ev, ok, it = locate_fold(problem, za, zb)
+    pf = problem.assess(problem.make_point(z[:-1], z[-1], it), ev)
     _append(curve, pf, np.zeros(1), False)
-    curve.folds.append({"at": float(lam), "kind": "fold", "index": len(curve.points) - 1,
+    curve.folds.append({"at": float(z[-1]), "kind": "fold", "index": len(curve.points) - 1,
                         "amplitude": problem.amplitude(problem.vector(pf)), "exact": bool(ok), "iterations": it})
 
 

@@ -29,7 +29,7 @@ def _drop_stale_kernel_cache() -> None:
 
     here = Path(__file__).resolve().parent
     digest = hashlib.sha256(b"".join((here / f).read_bytes()
-                                     for f in ("element.py", "assembly.py", "dynamics.py", "hub.py"))).hexdigest()
+                                     for f in ("element.py", "assembly.py", "dynamics.py", "hub.py", "hb.py"))).hexdigest()
     cache = here / "__pycache__"
     stamp = cache / "kernels.sha256"
     try:

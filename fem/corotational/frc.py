@@ -95,6 +95,8 @@ class FeProblem:
     def assess(self, p: FeHbPoint, ev=None) -> FeHbPoint:
         system = self.system(p.H)
         solver = getattr(ev, "solve_J", None)
+        if solver is None and getattr(ev, "factor", None) is not None:
+            solver = cn.BorderedInverse(ev.factor, len(ev.R))
         if solver is None:
             J = ev.J if ev is not None and ev.J is not None else system.evaluate(self.vector(p), p.omega, p.w0).J
             solver = factor(J)
@@ -234,13 +236,20 @@ def response_curve(model: CorotationalModel, parameter: str, fixed: float, lam_r
               # each orbit's state at the phase 0 of the base motion (a start for the time domain)
               # and its largest Floquet multipliers
               "states": [np.concatenate(_state(p)).tolist() for p in pts],
-              "multipliers": [_largest(p.multipliers) for p in pts]})
+              "multipliers": [_largest(p.multipliers) for p in pts],
+              # the whole orbits at the peak and at the folds (for their harmonic-convergence tables)
+              "orbits": {"peak": None if pk is None else _orbit(pk["point"]),
+                         "folds": [_orbit(pts[f["index"]]) for f in curve.folds]}})
 
 
 def _state(p: FeHbPoint) -> tuple[np.ndarray, np.ndarray]:
     """(q, dq/dt) of the orbit at t = 0 (tau = 0, ws = w0)."""
     q, dq = at_phase(p.c, 0.0)
     return q, p.omega * dq
+
+
+def _orbit(p: FeHbPoint) -> dict:
+    return {"omega": p.omega, "w0": p.w0, "c": p.c.tolist()}
 
 
 def _largest(mu, k: int = 6) -> list:

@@ -79,6 +79,70 @@ def sample_forces(Q, ref, prop, edof, F, Kb, tangent):
         assemble_internal(Q[t], ref, prop, edof, F[t], Kb[t], 1.0, tangent)
 
 
+def block_recipe(H: int):
+    """How the block P diag(f) E of a sampled coefficient f(tau) is made of f's Fourier sums
+    C_p = 1/N sum_t f cos(p tau_t), S_p = 1/N sum_t f sin(p tau_t), p = 0..2H: with the products of
+    the real basis (cos m cos n = [cos(m-n) + cos(m+n)] / 2, ...) every entry is a signed sum of at
+    most two C's and two S's (the projector's weight 2/N times the 1/2). Returns the (Nh, Nh)
+    arrays (iC1, sC1, iC2, sC2, iS1, sS1, iS2, sS2) of indices p and signs."""
+    Nh = 2 * H + 1
+    out = np.zeros((8, Nh, Nh))
+    out[1::2] = 0.0
+
+    def freq(k):
+        return (0, "1") if k == 0 else ((k + 1) // 2, "c" if k % 2 else "s")
+
+    for k in range(Nh):
+        m, a = freq(k)
+        for l in range(Nh):
+            n, b = freq(l)
+            terms = []                                    # (kind, p, sign) with p possibly negative
+            if a == "1" and b == "1":
+                terms = [("C", 0, 1.0)]
+            elif a == "1":
+                terms = [("C" if b == "c" else "S", n, 1.0)]
+            elif b == "1":
+                terms = [("C" if a == "c" else "S", m, 2.0)]
+            elif a == "c" and b == "c":
+                terms = [("C", m - n, 1.0), ("C", m + n, 1.0)]
+            elif a == "s" and b == "s":
+                terms = [("C", m - n, 1.0), ("C", m + n, -1.0)]
+            elif a == "c" and b == "s":
+                terms = [("S", m + n, 1.0), ("S", m - n, -1.0)]
+            else:
+                terms = [("S", m + n, 1.0), ("S", m - n, 1.0)]
+            c_i = s_i = 0
+            for kind, p, sign in terms:
+                if kind == "S" and p < 0:                 # S_-p = -S_p
+                    p, sign = -p, -sign
+                p = abs(p)                                # C_-p = C_p
+                if kind == "C":
+                    out[0 + 2 * c_i, k, l], out[1 + 2 * c_i, k, l] = p, sign
+                    c_i += 1
+                else:
+                    out[4 + 2 * s_i, k, l], out[5 + 2 * s_i, k, l] = p, sign
+                    s_i += 1
+    idx = np.ascontiguousarray(out[0::2].astype(np.int64))
+    sgn = np.ascontiguousarray(out[1::2])
+    return idx, sgn
+
+
+@njit(cache=True)
+def fill_jacobian(C, S, idx, sgn, M_low, D_low, om2, om, Dm2, Dm, src, pos, data):
+    """dR/dx in CSC storage: for every block q of the full pattern (its lower pair src[q]) and every
+    harmonic pair (k, l), the entry of P diag(K_t) E from the Fourier sums C, S (pairs, 2H + 1) by the
+    recipe of :func:`block_recipe`, plus Omega^2 M Dm^2 + Omega D Dm, written to data[pos[q, k, l]]."""
+    Nh = idx.shape[1]
+    for q in range(src.shape[0]):
+        p = src[q]
+        mq, dq = om2 * M_low[p], om * D_low[p]
+        for k in range(Nh):
+            for l in range(Nh):
+                v = (sgn[0, k, l] * C[p, idx[0, k, l]] + sgn[1, k, l] * C[p, idx[1, k, l]]
+                     + sgn[2, k, l] * S[p, idx[2, k, l]] + sgn[3, k, l] * S[p, idx[3, k, l]])
+                data[pos[q, k, l]] = v + mq * Dm2[k, l] + dq * Dm[k, l]
+
+
 class FeHbSystem:
     """The balance (2) of one corotational model with H harmonics.
 
@@ -131,16 +195,15 @@ class FeHbSystem:
         rows = (bi[:, None, None] * Nh + k[None]).ravel()
         cols = (bj[:, None, None] * Nh + l[None]).ravel()
         order = np.lexsort((rows, cols))                    # CSC: by column, then row
-        # each CSC entry's place in the lower blocks (pair, k, l), flattened
-        self._gather = (src[:, None, None] * Nh * Nh + k[None] * Nh + l[None]).ravel()[order]
+        self._src = src
+        self._pos = np.empty(order.size, dtype=np.int64)     # each (block, k, l)'s place in CSC data
+        self._pos[order] = np.arange(order.size)
+        self._pos = self._pos.reshape(len(src), Nh, Nh)
         self._indices = rows[order].astype(np.int32)
         counts = np.bincount(cols, minlength=n * Nh)
         self._indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
         self._layout = border_layout(self._indices, self._indptr)
-        # W[t, (k, l)] = P[k, t] E[t, l]: the block of a sampled tangent entry is its row times W;
-        # the last two rows carry Dm^2 and Dm for the mass and damping entries
-        W = (self.P.T[:, :, None] * self.E[:, None, :]).reshape(self.N, Nh * Nh)
-        self._W = np.vstack([W, self.Dm2.ravel(), self.Dm.ravel()])
+        self._recipe = block_recipe(self.H)
 
     @property
     def size(self) -> int:
@@ -178,12 +241,14 @@ class FeHbSystem:
         load = float(abs(w0) * omega**2 * self._MT_max)
         if not jacobian:
             return FeHbEvaluation(self._flat(R), load_scale=load)
-        coef = np.empty((len(self.low), self.N + 2))                          # (pairs, samples + 2)
-        coef[:, :self.N] = Kb.reshape(self.N, -1)[:, self.band_index].T
-        coef[:, self.N] = omega**2 * self.M_low
-        coef[:, self.N + 1] = omega * self.D_low
-        blocks = coef @ self._W                                               # (pairs, Nh Nh)
-        J = sp.csc_matrix((blocks.ravel()[self._gather], self._indices, self._indptr), shape=(self.size, self.size))
+        # the Fourier sums of every sampled tangent entry, then the blocks straight into CSC order
+        Z = np.fft.rfft(Kb.reshape(self.N, -1)[:, self.band_index], axis=0) / self.N
+        C, S = np.ascontiguousarray(Z.real.T), np.ascontiguousarray(-Z.imag.T)
+        data = np.empty(self._pos.size)
+        idx, sgn = self._recipe
+        fill_jacobian(C, S, idx, sgn, self.M_low, self.D_low, omega**2, omega, self.Dm2, self.Dm, self._src,
+                      self._pos, data)
+        J = sp.csc_matrix((data, self._indices, self._indptr), shape=(self.size, self.size))
         J.border_layout = self._layout
         R_om = 2 * omega * (self.Dm2 @ c) @ self.M + (self.Dm @ c) @ self.D
         R_om[1] -= 2 * w0 * omega * self.MT
@@ -239,7 +304,8 @@ def hill_exponents(system: FeHbSystem, omega: float, solver, k: int | None = Non
     Returns
     -------
     ndarray complex
-        The exponents in the strip, by decreasing real part.
+        The exponents in the strip, by decreasing real part; where one is near the axis, only those
+        the truncation resolves (:data:`EDGE_WEIGHT`).
     """
     n, Nh = system.n, system.Nh
     m = n * Nh
@@ -253,10 +319,25 @@ def hill_exponents(system: FeHbSystem, omega: float, solver, k: int | None = Non
 
     A = spl.LinearOperator((2 * m, 2 * m), matvec=op, dtype=float)
     k = min(k or 2 * _modes_in_strip(system, omega) + 6, 2 * m - 2)
-    mu = spl.eigs(A, k=k, which="LM", v0=np.ones(2 * m), tol=1e-10, maxiter=100 * k, return_eigenvectors=False)
-    lam = 1.0 / mu
+    kw = {"k": k, "which": "LM", "v0": np.ones(2 * m), "tol": 1e-10, "maxiter": 100 * k}
+    lam = 1.0 / spl.eigs(A, return_eigenvectors=False, **kw)
+    if np.max(lam.real) * 2 * np.pi / omega > -CRITICAL_GROWTH:
+        # an exponent near or across the axis: keep only those the truncation resolves (a spurious
+        # one of Hill's truncated problem puts ~10 % of its eigenvector in the highest harmonics,
+        # a physical one < 1e-6)
+        mu, V = spl.eigs(A, **kw)
+        lam = 1.0 / mu
+        w = np.sum(np.abs(V[:m].reshape(n, Nh, -1)) ** 2, axis=0)
+        lam = lam[w[-4:].sum(axis=0) <= EDGE_WEIGHT * w.sum(axis=0)]
     lam = lam[np.abs(lam.imag) <= 0.5 * omega * (1 + 1e-9)]
     return lam[np.argsort(-lam.real)]
+
+
+#: an exponent whose growth per period exceeds -this is checked for its resolution
+CRITICAL_GROWTH = 1e-3
+#: the largest share of an exponent's eigenvector in the two highest harmonics (cos and sin) for
+#: it to count as resolved by the truncation
+EDGE_WEIGHT = 1e-2
 
 
 def factor(J):

@@ -1,0 +1,185 @@
+"""The FE harmonic balance of the corotational model (fem/corotational/hb.py) and its response
+curves by the shared continuation (fem/corotational/frc.py, validate/continuation.py).
+
+Checked on a coarse T-beam mesh (4, 4, 3 elements: 33 coordinates, seconds per curve): the
+analytic Jacobian against finite differences, the AFT against twice the samples, the linear
+limit against the FE's own linear frequency response, the orbit against the time-domain FE
+(shooting with the transient's generalized-alpha steps at h, h/2, h/4, extrapolated in h) with
+its Floquet multipliers, the folds of the 1.2 mm curve located exactly with a zero exponent
+there, and the command line. The T-beam's own mesh is in the slow tests.
+"""
+import json
+
+import numpy as np
+import pytest
+
+from fem.corotational import frc, hb
+from fem.corotational.modal import solve_modes
+from validate.case import load_case
+
+from .conftest import TBEAM
+
+COARSE = ["fem.elements_per_beam=[4,4,3]"]
+
+
+@pytest.fixture(scope="module")
+def coarse():
+    return frc.case_model(load_case(TBEAM, COARSE))
+
+
+@pytest.fixture(scope="module")
+def omega1(coarse):
+    return float(solve_modes(coarse, 1)[0][0])
+
+
+def test_jacobian_is_the_derivative_of_the_residual(coarse):
+    """dR/dx against central differences at a perturbed large orbit (H = 3, 0.8 mm x 10): to 1e-7
+    of its largest entry; dR/dOmega and dR/dw0 at a converged orbit, where R ~ 0 leaves the
+    differences free of cancellation, to 1e-6."""
+    system = hb.FeHbSystem(coarse, 3)
+    om, w0 = 32.0, 8e-3
+    rng = np.random.default_rng(0)
+    lin = system.linear(om, w0)
+    x = lin + 1e-3 * np.abs(lin).max() * rng.standard_normal(system.size)
+    J = system.evaluate(x, om, w0).J.toarray()
+    h = 1e-7 * np.abs(x).max()
+    fd = np.empty_like(J)
+    for j in range(system.size):
+        e = np.zeros(system.size)
+        e[j] = h
+        fd[:, j] = (system.evaluate(x + e, om, w0, jacobian=False).R - system.evaluate(x - e, om, w0, jacobian=False).R) / (2 * h)
+    assert np.abs(J - fd).max() < 1e-7 * np.abs(J).max()
+    x, ok, *_ = hb.newton(system, system.linear(31.9, 8e-4), 31.9, 8e-4)
+    assert ok
+    ev = system.evaluate(x, 31.9, 8e-4)
+    d = 1e-5
+    fd_om = (system.evaluate(x, 31.9 + d, 8e-4, jacobian=False).R - system.evaluate(x, 31.9 - d, 8e-4, jacobian=False).R) / (2 * d)
+    fd_w0 = (system.evaluate(x, 31.9, 8e-4 * (1 + d), jacobian=False).R
+             - system.evaluate(x, 31.9, 8e-4 * (1 - d), jacobian=False).R) / (2 * d * 8e-4)
+    assert np.abs(ev.R_omega - fd_om).max() < 1e-6 * np.abs(ev.R_omega).max()
+    assert np.abs(ev.R_w0 - fd_w0).max() < 1e-6 * np.abs(ev.R_w0).max()
+
+
+def test_twice_the_samples_change_nothing(coarse, omega1):
+    """Aliasing: at a large orbit near the resonance (0.8 mm, slopes ~0.3 rad) the balance with 2N
+    samples per period differs from the N-sample one by the round-off of the internal forces only
+    (< 1e-7 of the base load: the axial forces are 1e3 times it), and its solution has the same
+    amplitude to 1e-10."""
+    o = frc.orbit(coarse, omega1 * 0.9995, 8e-4)
+    assert o.converged and o.amplitude > 0.08
+    base = hb.FeHbSystem(coarse, o.H)
+    fine = hb.FeHbSystem(coarse, o.H, 2 * base.N)
+    x = base.unknowns(o.c)
+    r1 = base.evaluate(x, o.omega, o.w0, jacobian=False)
+    r2 = fine.evaluate(x, o.omega, o.w0, jacobian=False)
+    assert np.abs(r2.R - r1.R).max() < 1e-7 * r1.load_scale
+    x2, ok, *_ = hb.newton(fine, x, o.omega, o.w0)
+    assert ok and hb.tip_amplitude(coarse, fine.coefficients(x2))[0] == pytest.approx(o.amplitude, rel=1e-10)
+
+
+@pytest.mark.parametrize("ratio", [0.98, 1.0, 1.01])
+def test_linear_limit_is_the_linear_frequency_response(coarse, omega1, ratio):
+    """w0 = 1e-6 m: the HB amplitude is |n . Q_tip| of (K0 - Omega^2 M + i Omega D) Q = w0 Omega^2 M T
+    to 1e-6 (at the resonance the nonlinearity left is 2e-7)."""
+    om = ratio * omega1
+    o = frc.orbit(coarse, om, 1e-6)
+    system = hb.FeHbSystem(coarse, 1)
+    Q = np.linalg.solve(system.K0 - om**2 * system.M + 1j * om * system.D, 1e-6 * om**2 * system.MT)
+    dofs, nrm = hb.response_dofs(coarse)
+    assert o.amplitude == pytest.approx(abs(Q[dofs] @ nrm), rel=1e-6)
+
+
+@pytest.fixture(scope="module")
+def coarse_curve(coarse):
+    """The 1.2 mm curve of the coarse mesh through its hysteresis zone."""
+    return frc.response_curve(coarse, "omega", 0.0012, (31.95, 32.25))
+
+
+def test_folds_are_located_exactly_with_a_zero_exponent(coarse, coarse_curve):
+    """The 1.2 mm curve turns twice: both folds located exactly (the root of the tangent's Omega
+    component), a Floquet exponent there within 1e-6 / T of zero, the branch between them
+    unstable and the outer ones stable; the peak is located on the curve above every traced point."""
+    c = coarse_curve
+    assert c.complete and len(c.folds) == 2 and all(f["exact"] for f in c.folds)
+    lo, hi = c.hysteresis
+    assert 32.0 < lo < hi < 32.25
+    for f in c.folds:
+        i = int(np.argmin(np.abs(c.values - f["at"]) + np.abs(c.amplitude - f["amplitude"])))
+        mu = np.array([complex(*m) for m in c.info["multipliers"][i]])
+        assert np.min(np.abs(np.abs(mu) - 1)) < 1e-6
+    inner = (c.values > lo + 1e-4) & (c.values < hi - 1e-4)
+    between = np.zeros(len(c.values), bool)
+    idx = sorted(int(np.argmin(np.abs(c.values - f["at"]) + np.abs(c.amplitude - f["amplitude"]))) for f in c.folds)
+    between[idx[0] + 1:idx[1]] = True
+    assert not c.stable[between].any()
+    assert c.stable[~between & ~inner].all()
+    assert c.peak["exact"] and c.peak["amplitude"] >= c.amplitude.max() * (1 - 1e-12)
+
+
+def test_orbit_agrees_with_the_time_domain_fe(coarse, coarse_curve, tmp_path):
+    """At a point of the upper branch inside the zone: the corotational FE orbit by shooting
+    (generalized-alpha, the transient runs' steps) at h, h/2 and h/4 from the HB orbit,
+    Richardson-extrapolated in h (observed order ~2), equals the HB amplitude to 0.02 %; the
+    largest Floquet multipliers agree to 1e-4 and so does the verdict."""
+    from validate.cache import Cache
+    from validate.fe_hb import time_domain
+    from validate.runs import Runs
+
+    c = coarse_curve
+    lo, hi = c.hysteresis
+    upper = [i for i in range(len(c.values)) if c.stable[i] and lo < c.values[i] < hi and c.amplitude[i] > 0.13]
+    runs = Runs(load_case(TBEAM, COARSE), Cache(tmp_path))
+    rows = time_domain(runs, c, [upper[len(upper) // 2]])
+    r = rows[0]
+    assert "error" not in r, r
+    assert abs(r["difference"]) < 2e-4, r
+    assert r["order"] is not None and 1.7 < r["order"] < 2.3, r
+    assert r["stable_shooting"] == r["stable_hb"]
+    assert r["multiplier_difference"] < 1e-4, r
+
+
+def test_fem_response_hb_prints_the_orbit_and_a_harmonic_table(capsys):
+    from validate.cli import main
+
+    rc = main(["fem-response", str(TBEAM), *sum((["--set", s] for s in COARSE), []), "--omega", "31.9", "--w0",
+               "0.0008", "--method", "hb", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out["method"] == "hb" and out["converged"] and out["stable"]
+    assert out["amplitude"] > 0 and out["harmonics_used"] >= 3 and len(out["multipliers"]) >= 2
+    rc = main(["fem-response", str(TBEAM), *sum((["--set", s] for s in COARSE), []), "--omega", "31.9", "--w0",
+               "0.0008", "--method", "hb", "--harmonics", "3,5,7"])
+    text = capsys.readouterr().out
+    assert rc == 0 and "vs last H" in text and len([ln for ln in text.splitlines() if ln[:3].strip() in "357"]) >= 3
+
+
+@pytest.mark.parametrize("argv,expected", [
+    (["--method", "hb", "--harmonics", "x"], "--harmonics x: expected an integer"),
+    (["--method", "hb", "--harmonics", "0,3"], "--harmonics 0,3: expected integers in 1..40"),
+    (["--method", "hb", "--harmonics", "99"], "--harmonics 99: expected integers in 1..40"),
+])
+def test_fem_response_hb_bad_harmonics_is_one_line(argv, expected, capsys):
+    from validate.cli import main
+
+    rc = main(["fem-response", str(TBEAM), "--omega", "31.9", "--w0", "0.0008", *argv])
+    err = capsys.readouterr().err
+    assert rc == 2 and expected in err and len(err.strip().splitlines()) == 1
+
+
+def test_fe_frc_hb_json_has_the_curves(capsys, tmp_path, monkeypatch):
+    """``fe-frc --json``: per w0 the points with stability, the folds, the peak; the time-domain
+    page's options are refused with --method hb."""
+    from validate.cli import main
+
+    monkeypatch.setenv("GMMVAL_CACHE", str(tmp_path / "cache"))
+    base = ["fe-frc", str(TBEAM), *sum((["--set", s] for s in COARSE), []), "--w0", "0.0008",
+            "--omega-range", "31.95", "32.05", "--no-progress"]
+    rc = main(base + ["--json", "--csv", str(tmp_path / "pts.csv")])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and set(out) >= {"curves", "wall_time"}
+    c = out["curves"]["0.0008"]
+    assert set(c) >= {"points", "folds", "peak"} and len(c["points"]) > 5
+    assert set(c["points"][0]) >= {"omega", "amplitude", "stable"}
+    assert (tmp_path / "pts.csv").read_text().count("\n") == len(c["points"]) + 1
+    rc = main(base + ["--t-max", "10"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--t-max: an option of --method transient" in err
