@@ -399,7 +399,8 @@ def test_a_users_folder_of_the_case_name_survives(tmp_path, capsys, monkeypatch,
     before = tree(tmp_path)
     for out in (str(tmp_path / "out"), "."):
         code, _, err = run(capsys, command, CASE, "--out", out, "--cache", tmp_path / "cache",
-                           *(["--no-progress"] if command != "notebook" else []))
+                           *(["--no-progress"] if command != "notebook" else []),
+                           *(["--method", "transient"] if command == "fe-frc" else []))
         line = assert_one_line_error(code, err, f"{name}: is a folder gmmval did not write", "gmmval-output.json",
                                      "refusing to replace it")
         assert str(Path(out) / name) in line
@@ -447,7 +448,8 @@ def test_bad_out_is_one_line_before_computing(tmp_path, capsys, no_computing, co
     out, expect = _out_paths(tmp_path)[which]
     before = tree(tmp_path)
     code, _, err = run(capsys, command, CASE, "--out", out, "--cache", tmp_path / "cache",
-                       *(["--no-progress"] if command != "notebook" else []))
+                       *(["--no-progress"] if command != "notebook" else []),
+                       *(["--method", "transient"] if command == "fe-frc" else []))
     assert_one_line_error(code, err, "--out", *expect)
     assert tree(tmp_path) == before
 

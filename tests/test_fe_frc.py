@@ -71,7 +71,7 @@ def test_coinciding_starts_merge_distinct_ones_do_not():
 def test_bad_input_is_one_line(args, expected, capsys, tmp_path):
     from tests.conftest import TBEAM
 
-    code = main(["fe-frc", str(TBEAM), "--out", str(tmp_path), "--no-progress", *args])
+    code = main(["fe-frc", str(TBEAM), "--method", "transient", "--out", str(tmp_path), "--no-progress", *args])
     err = capsys.readouterr().err
     assert code == 2 and expected in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
 
@@ -640,7 +640,7 @@ def test_judge_status_reads_the_committed_page_and_finds_nothing_in_an_empty_cac
     the page's tables, nothing is computed (no start orbit is cached), none is found."""
     from tests.conftest import TBEAM
 
-    code = main(["fe-frc", str(TBEAM), "--judge-status", "--cache", str(tmp_path / "cache")])
+    code = main(["fe-frc", str(TBEAM), "--method", "transient", "--judge-status", "--cache", str(tmp_path / "cache")])
     out = capsys.readouterr().out
     assert code == 0 and "0 in the cache, 0 settled" in out
     assert not list((tmp_path / "cache").rglob("*.entry"))

@@ -132,6 +132,28 @@ def describe(c: ResponseCurve) -> str:
     return line
 
 
+# --------------------------------------------------------------------------- harmonics
+
+
+def harmonic_tables(case: Case, c: ResponseCurve, harmonics=None) -> list[dict]:
+    """The harmonic-convergence tables of a curve: at its peak and next to each fold (the point
+    traced just before it), the orbit solved again at H = 1, 3, 5, ... up to four beyond the
+    energy test's (``harmonics`` to choose others)."""
+    from fem.corotational.frc import case_model, harmonic_table
+
+    model = case_model(case, {"elements_per_beam": list(c.provenance.settings["elements_per_beam"])})
+    orbits = c.info.get("orbits") or {}
+    where = ([("the peak", orbits["peak"])] if orbits.get("peak") else []) + [
+        (f"next to the fold at {f['at']:.6g}", o) for f, o in zip(c.folds, orbits.get("next_to_folds", []))]
+    out = []
+    for label, o in where:
+        H = (len(o["c"]) - 1) // 2
+        hs = sorted(set(harmonics or range(1, H + 5, 2)) | {H, H + 4})
+        out.append({"where": label, "omega": o["omega"], "w0": o["w0"], "H": H,
+                    "rows": harmonic_table(model, o, hs)})
+    return out
+
+
 # --------------------------------------------------------------------------- the mesh along the curve
 
 

@@ -38,20 +38,20 @@ class FeHbSettings:
     """Harmonics of the FE balance: a fixed H (``harmonics``), or 0 to adapt H along the curve by
     the ROMs' energy test (:class:`gmm.hb.HbSettings`): raised where the two highest harmonics
     carry more than ``energy_tol`` of the orbit's energy, lowered where the top one carries less
-    than 1e-3 of that. ``samples`` the AFT samples per period (0: :func:`.hb.n_samples`).
+    than 1e-3 of that. ``samples`` the AFT samples per period (0: :func:`.hb.n_samples`);
+    ``audit`` measures the truncation's uncertainty along the curve (:func:`harmonic_audit`).
 
-    ``energy_tol`` 1e-9: at the T-beam's peak (0.8 mm, 32.057 rad/s) the test then takes H = 12,
-    whose amplitude is within 1e-5 of H = 18's, where H = 11 (energy fraction 4e-8) is 5e-4 off
-    (``gmmval fem-response ... --method hb --harmonic-table``). Above resonance the 3rd harmonic
-    is near mode 2 (omega_2 = 94.2 rad/s ~ 3 Omega) and the 6th near mode 3 (199.5 ~ 6 Omega): a
-    truncation below them bends the curve into a spurious fold before the energy of the top
-    harmonics reaches the ROMs' 1e-7."""
+    ``energy_tol`` 1e-10 keeps the harmonic audit of the T-beam's curves below 1e-5 (above its
+    resonance the 3rd and 6th harmonics are near modes 2 and 3, and a truncation below them bends
+    the curve into a spurious fold before the top harmonics hold the ROMs' 1e-7; tests/test_fe_hb.py).
+    """
 
     harmonics: int = 0
     h_min: int = 3
     h_max: int = 30
-    energy_tol: float = 1e-9
+    energy_tol: float = 1e-10
     samples: int = 0
+    audit: bool = True
 
 
 class FeProblem:
@@ -210,6 +210,7 @@ def response_curve(model: CorotationalModel, parameter: str, fixed: float, lam_r
                             f"largest residual force {res:.2e} N there); the points traced up to it are kept")
     pts = curve.points
     amps = [tip_amplitude(model, p.c) for p in pts]
+    audit = harmonic_audit(problem, pts, [a for a, _ in amps]) if settings.audit else None
     mu = [float(np.max(np.abs(p.multipliers))) if p.multipliers is not None and len(p.multipliers) else np.nan
           for p in pts]
     pk = curve.peak
@@ -237,9 +238,34 @@ def response_curve(model: CorotationalModel, parameter: str, fixed: float, lam_r
               # and its largest Floquet multipliers
               "states": [np.concatenate(_state(p)).tolist() for p in pts],
               "multipliers": [_largest(p.multipliers) for p in pts],
-              # the whole orbits at the peak and at the folds (for their harmonic-convergence tables)
+              # the whole orbits at the peak, at the folds and at the points traced just before them
+              # (for their harmonic-convergence tables)
               "orbits": {"peak": None if pk is None else _orbit(pk["point"]),
-                         "folds": [_orbit(pts[f["index"]]) for f in curve.folds]}})
+                         "folds": [_orbit(pts[f["index"]]) for f in curve.folds],
+                         "next_to_folds": [_orbit(pts[f["index"] - 1]) for f in curve.folds]},
+              "harmonic_audit": audit})
+
+
+#: the harmonic audit: every AUDIT_EVERY-th point solved again with AUDIT_EXTRA more harmonics
+AUDIT_EVERY, AUDIT_EXTRA = 4, 3
+
+
+def harmonic_audit(problem: FeProblem, pts, amplitudes) -> dict:
+    """The truncation's own uncertainty along the curve: every :data:`AUDIT_EVERY`-th point (and the
+    last) solved again by Newton at the same parameter with :data:`AUDIT_EXTRA` harmonics more, the
+    largest relative change of the amplitude, and where."""
+    worst, at, n = 0.0, None, 0
+    for i in sorted(set(range(0, len(pts), AUDIT_EVERY)) | {len(pts) - 1} if pts else set()):
+        p = pts[i]
+        system = problem.system(p.H + AUDIT_EXTRA)
+        x, ok, *_ = newton(system, system.unknowns(p.c), p.omega, p.w0)
+        if not ok:
+            continue
+        n += 1
+        change = abs(tip_amplitude(problem.model, system.coefficients(x))[0] / amplitudes[i] - 1)
+        if change >= worst:
+            worst, at = change, {"omega": p.omega, "w0": p.w0, "H": p.H}
+    return {"points": n, "extra_harmonics": AUDIT_EXTRA, "max_change": worst, "at": at}
 
 
 def _state(p: FeHbPoint) -> tuple[np.ndarray, np.ndarray]:
@@ -304,3 +330,20 @@ def orbit(model: CorotationalModel, omega: float, w0: float, settings: FeHbSetti
                    harmonics=harmonic_amplitudes(tip_coefficients(model, c)), stable=p.stable if ok else None,
                    multipliers=p.multipliers if ok else np.zeros(0, complex), residual=res, H=system.H,
                    wall_time=time.perf_counter() - t0, c=c)
+
+
+def harmonic_table(model: CorotationalModel, orbit_dict: dict, harmonics) -> list[dict]:
+    """The orbit ``{"omega", "w0", "c"}`` (one of a curve's ``info["orbits"]``) solved again by Newton
+    at each H of ``harmonics`` from its own coefficients: [{"H", "converged", "amplitude", "mean",
+    "energy_ratio", "residual"}]."""
+    c0 = np.asarray(orbit_dict["c"], float)
+    om, w0 = orbit_dict["omega"], orbit_dict["w0"]
+    rows = []
+    for H in harmonics:
+        system = FeHbSystem(model, int(H))
+        x, ok, res, it, _ = newton(system, system.unknowns(c0), om, w0)
+        c = system.coefficients(x)
+        a, m = tip_amplitude(model, c)
+        rows.append({"H": int(H), "converged": bool(ok), "amplitude": a, "mean": m,
+                     "energy_ratio": energy_ratio(system, c, om), "residual": res, "iterations": it})
+    return rows

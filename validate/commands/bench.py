@@ -24,6 +24,12 @@ FE_BENCH = {"omega": 32.34, "w0": 0.0008, "sim_s": 2.0, "start": "LAGRANGE"}
 #: Omega = 32.0 rad/s need, tests/test_corotational.py); Beam2D: its default 320 linear
 #: elements per 0.3 m (2nd order in the mesh, see fem.build).
 FE_FORMULATIONS = {"ancf": {}, "beam2d": {}, "corotational": {"element_length": 0.3 / 8}}
+#: the FE harmonic balance of ``bench --fe``: the T-beam's FE response curves at two amplitudes over
+#: one range (through every fold of the 1.2 mm curve), traced side by side on two processes, and one
+#: point at the 0.8 mm peak by HB, by shooting and by the transient, each from the LAGRANGE orbit
+#: (HB from scratch); targets: both curves within 60 s wall, a point >= 100 x cheaper than shooting
+FE_HB_BENCH = {"w0s": (0.0008, 0.0012), "range": (31.6, 32.6), "omega": 32.05, "w0": 0.0008, "start": "LAGRANGE",
+               "frc_target_s": 60.0, "point_ratio_target": 100.0}
 #: the FE sweep of ``bench --workers N``: the corotational model at its matched-accuracy mesh
 #: (FE_FORMULATIONS) from the LAGRANGE orbit at six Omegas through the first resonance, every
 #: run exactly ``sim_s`` simulated seconds (steady_tol below round-off: no run stops early, so
@@ -326,7 +332,8 @@ def _run_fe(case, args) -> int:
            **{k: runs[main][k] for k in ("modal_wall_s", "modal_cpu_s", "modal_coordinates", "transient_sim_s",
                                          "transient_wall_s", "transient_cpu_s", "wall_per_sim_s", "cpu_per_sim_s",
                                          "time_step", "elements_per_beam")},
-           "element": main, "formulations": runs, "cpu_ratios": ratios, "load_average_1min": load}
+           "element": main, "formulations": runs, "cpu_ratios": ratios, "load_average_1min": load,
+           "fe_hb": _fe_hb(case)}
     if args.json:
         print(jsonout.dumps(out))
         return 0
@@ -340,7 +347,66 @@ def _run_fe(case, args) -> int:
               f"{r['cpu_per_sim_s']:>13.3f} {r['wall_per_sim_s']:>14.3f}")
     for k, v in ratios.items():
         print(f"  CPU cost ratio {k}: {v:.1f}")
+    h = out["fe_hb"]
+    b = FE_HB_BENCH
+    print(f"  FE harmonic balance (corotational, case mesh): the curves at w0 = "
+          f"{', '.join(f'{w:g}' for w in b['w0s'])} m over {b['range'][0]:g}..{b['range'][1]:g} rad/s on two "
+          f"processes in {h['frc_wall_s']:.1f} s wall (target {b['frc_target_s']:g} s; "
+          + ", ".join(f"{c['w0']:g} m: {c['points']} points, {c['folds']} folds, {c['wall_s']:.1f} s" for c in h["curves"])
+          + ")")
+    print(f"  one point at Omega = {b['omega']:g} rad/s, w0 = {b['w0']:g} m: HB {h['point_hb_cpu_s']:.2f} CPU s on the "
+          f"curve ({h['point_hb_solve_cpu_s']:.2f} s solved alone from the linear orbit), shooting "
+          f"{h['point_shooting_cpu_s']:.1f} s, transient {h['point_transient_cpu_s']:.1f} s (both from the "
+          f"{b['start']} orbit; the transient {h['transient_ended']}); shooting / HB {h['ratio_shooting']:.0f} x "
+          f"(target {b['point_ratio_target']:g} x), transient / HB {h['ratio_transient']:.0f} x")
     return 0
+
+
+def _hb_curve(args):
+    """One FE curve, timed in this process (CPU of this process)."""
+    from fem.corotational.frc import case_model, response_curve
+
+    from ..case import load_case
+
+    path, w0, lo, hi = args
+    t, cpu = time.perf_counter(), time.process_time()
+    c = response_curve(case_model(load_case(path)), "omega", w0, (lo, hi))
+    return {"w0": w0, "points": int(len(c.values)), "folds": len(c.folds), "complete": c.complete,
+            "wall_s": time.perf_counter() - t, "cpu_s": time.process_time() - cpu,
+            "peak": c.peak, "fold_at": [f["at"] for f in c.folds]}
+
+
+def _fe_hb(case) -> dict:
+    """The FE harmonic-balance block of ``bench --fe`` (:data:`FE_HB_BENCH`)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from fem.corotational.frc import case_model, orbit
+    from fem.transient import fem_response
+
+    from ..fe_periodic import fe_periodic_orbit
+    from ..runs import rom_start
+
+    b = FE_HB_BENCH
+    _hb_curve((str(case.path), b["w0s"][0], b["range"][0], b["range"][0] + 0.01))     # compile outside the timing
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        curves = list(pool.map(_hb_curve, [(str(case.path), w, *b["range"]) for w in b["w0s"]]))
+    frc_wall = time.perf_counter() - t0
+    per_point = curves[0]["cpu_s"] / max(curves[0]["points"], 1)
+    model = case_model(case)
+    cpu = time.process_time()
+    o = orbit(model, b["omega"], b["w0"])
+    solve_cpu = time.process_time() - cpu
+    init, _ = rom_start(case, b["start"], b["omega"], b["w0"])
+    cpu = time.thread_time()
+    sh = fe_periodic_orbit(case, b["omega"], b["w0"], init)
+    shoot_cpu = time.thread_time() - cpu
+    tr = fem_response(case, b["omega"], b["w0"], initial_state=init, element="corotational")
+    return {"curves": curves, "frc_wall_s": frc_wall, "point_hb_cpu_s": per_point, "point_hb_solve_cpu_s": solve_cpu,
+            "point_hb_amplitude": o.amplitude, "point_shooting_cpu_s": shoot_cpu,
+            "point_shooting_amplitude": sh.amplitude, "point_transient_cpu_s": tr.info["cpu_time"],
+            "point_transient_amplitude": tr.amplitude, "transient_ended": tr.ended,
+            "ratio_shooting": shoot_cpu / per_point, "ratio_transient": tr.info["cpu_time"] / per_point}
 
 
 # --------------------------------------------------------------------------- the FE sweep on a cluster

@@ -45,6 +45,9 @@ def register(sub) -> None:
     p.add_argument("--verify", action="store_true",
                    help="--method hb: at the peak, beside the folds, on the steepest side and at the first point, the "
                         "FE orbit by shooting at h, h/2 and h/4 from the HB orbit, extrapolated in h")
+    p.add_argument("--harmonic-table", action="store_true",
+                   help="--method hb: the amplitude at the peak and next to each fold solved again at H = 1, 3, 5, ... "
+                        "(the harmonic-convergence table; the energy test's H marked)")
     p.add_argument("--json", action="store_true", help="--method hb: print JSON instead of text")
     p.add_argument("--csv", metavar="FILE", help="--method hb: write every point of every curve to FILE")
     p.add_argument("--points", type=int, default=None, metavar="K",
@@ -88,9 +91,10 @@ def run(args) -> int:
         raise UserError(f"{args.case}: fe-frc needs a base-excited tree case ([excitation]); this case has none")
     if args.method == "hb":
         return _harmonic_balance(args, case)
-    for hb_only in ("mesh", "verify", "json", "csv"):
+    for hb_only in ("mesh", "verify", "harmonic_table", "json", "csv"):
         if getattr(args, hb_only):
-            raise UserError(f"--{hb_only}: an option of --method hb (the time-domain page has its own studies)")
+            raise UserError(f"--{hb_only.replace('_', '-')}: an option of --method hb (the time-domain page has its "
+                            "own studies)")
     for k, v in TRANSIENT_DEFAULTS.items():
         if getattr(args, k) is None:
             setattr(args, k, v)
@@ -306,7 +310,8 @@ def _harmonic_balance(args, case) -> int:
 
     from ..cli import UserError, make_cache, make_executor, not_a_success
     from ..executor import Failed
-    from ..fe_hb import curve_dict, curve_rows, curves, default_range, default_w0s, describe, mesh_study, time_domain
+    from ..fe_hb import (curve_dict, curve_rows, curves, default_range, default_w0s, describe, harmonic_tables,
+                         mesh_study, time_domain)
     from ..paths import check_file, write_file
     from ..runs import Runs
 
@@ -332,6 +337,7 @@ def _harmonic_balance(args, case) -> int:
         ok = [c for c in got if not isinstance(c, Failed)]
         mesh = mesh_study(runs, w0s, (lo, hi), executor=executor, harmonics=args.harmonics) if args.mesh else None
         verify = ([time_domain(runs, c, executor=executor) for c in ok] if args.verify else None)
+    tables = [harmonic_tables(case, c) for c in ok] if args.harmonic_table else None
     wall = time.perf_counter() - t0
     failures = [f"the FE curve at w0 = {w:g} m failed: {c.error}" for w, c in zip(w0s, got) if isinstance(c, Failed)]
     failures += [f"the FE curve at w0 = {c.fixed:g} m is incomplete ({c.ended})" for c in ok if not c.complete]
@@ -345,12 +351,32 @@ def _harmonic_balance(args, case) -> int:
             out["mesh"] = mesh
         if verify is not None:
             out["verify"] = {f"{c.fixed:g}": v for c, v in zip(ok, verify)}
+        if tables is not None:
+            out["harmonic_tables"] = {f"{c.fixed:g}": t for c, t in zip(ok, tables)}
         print(jsonout.dumps(out, indent=1))
         return not_a_success(failures)
     print(f"{case.name}: FE response curves by harmonic balance with continuation (corotational, "
           f"Omega = {lo:g}..{hi:g} rad/s), {wall:.1f} s wall")
     for c in ok:
         print("  " + describe(c))
+        au = c.info.get("harmonic_audit")
+        if au and au["at"] is not None:
+            print(f"    harmonics: every 4th point again with {au['extra_harmonics']} more changes the amplitude by at "
+                  f"most {au['max_change']:.1e} (at Omega = {au['at']['omega']:.6g} rad/s, H = {au['at']['H']})")
+    for c, tabs in zip(ok, tables or []):
+        for t in tabs:
+            ref = t["rows"][-1]["amplitude"]
+            print(f"  harmonic convergence at w0 = {c.fixed:g} m, {t['where']} (Omega = {t['omega']:.6f} rad/s; the "
+                  f"energy test's H = {t['H']}):")
+            print(f"    {'H':>3} {'amplitude (mm)':>15} {'vs the last H':>14} {'energy ratio':>13}")
+            for r in t["rows"]:
+                mark = " <- energy test" if r["H"] == t["H"] else ""
+                if r["converged"]:
+                    print(f"    {r['H']:>3} {1e3 * r['amplitude']:>15.7f} {r['amplitude'] / ref - 1:>+14.1e} "
+                          f"{r['energy_ratio']:>13.1e}{mark}")
+                else:
+                    print(f"    {r['H']:>3} {'no orbit':>15} {'':>14} {'':>13}  (Newton from the orbit did not "
+                          f"converge){mark}")
     for m in mesh or []:
         if "error" in m:
             print(f"  mesh study at w0 = {m['fixed']:g} m: {m['error']}")
