@@ -21,13 +21,13 @@ import numpy as np
 
 from validate import continuation as cn
 from validate.continuation import ContinuationSettings, Curve, lam_of as _lam, omega_w0 as _ow
-from validate.results import Provenance, SweepResult
+from validate.results import Provenance, ResponseCurve, SweepResult
 
 from . import hb
 from .hb import HbPoint, HbSettings
 from .rom import PolyRom
 
-__all__ = ["ContinuationSettings", "Curve", "RomProblem", "trace", "hb_sweeps", "orbits_at", "solutions_at",
+__all__ = ["ContinuationSettings", "Curve", "RomProblem", "trace", "response_curve", "hb_sweeps", "orbits_at", "solutions_at",
            "start_by_homotopy", "switch_branch", "frequency_response", "force_response"]
 
 
@@ -375,6 +375,37 @@ def _result(rom, curve: Curve, values, direction, pts, details, warnings, wall, 
                        amplitude=np.array([s.amplitude for s in sols]), mean=np.array([s.mean for s in sols]),
                        fixed=float(curve.fixed), provenance=prov, jumps=tuple(d["at"] for d in details),
                        warnings=tuple(warnings), info=info)
+
+
+def response_curve(rom: PolyRom, parameter: str, fixed: float, lam_range: tuple[float, float], *,
+                   settings: HbSettings | None = None, cont: ContinuationSettings | None = None,
+                   provenance: Provenance | None = None) -> ResponseCurve:
+    """The ROM's response curve over ``lam_range`` by continuation (:func:`trace`) as the shared
+    :class:`validate.results.ResponseCurve` (the FE's curves are the same type: one comparison)."""
+    t0 = time.perf_counter()
+    lo, hi = lam_range
+    curve = trace(rom, parameter, fixed, lo, hi, settings=settings, cont=cont)
+    pts = curve.points
+    amps = [hb.tip_amplitude(rom, p.c) for p in pts]
+    prov = provenance or Provenance(case_name=str(rom.info.get("case", "")),
+                                    case_hash=str(rom.info.get("case_hash", "")), model=rom.name)
+    prov = Provenance(case_name=prov.case_name, case_hash=prov.case_hash, model=prov.model,
+                      settings={**prov.settings, "parameter": parameter, "fixed": float(fixed),
+                                "range": [float(lo), float(hi)], "modes": rom.n, "method": "hb"})
+    pk = curve.peak
+    return ResponseCurve(
+        parameter=parameter, fixed=float(fixed), values=curve.lam, amplitude=np.array([a for a, _ in amps]),
+        mean=np.array([m for _, m in amps]), stable=curve.stable if pts else np.zeros(0, bool), provenance=prov,
+        max_multiplier=np.array([p.max_multiplier for p in pts]),
+        max_slope=np.array([hb.max_slope(rom, p.c) for p in pts]), harmonics=np.array([p.H for p in pts], int),
+        folds=tuple({"at": float(f["at"]), "amplitude": float(f["amplitude"]), "kind": "fold", "exact": bool(f["exact"])}
+                    for f in curve.folds),
+        bifurcations=tuple({"at": float(b["at"]), "amplitude": float(b["amplitude"]),
+                            "kind": b["kind"].replace("-", "_").replace(" ", "_"), "located": bool(b["located"])}
+                           for b in curve.bifurcations),
+        peak=None if pk is None else {"at": float(pk["at"]), "amplitude": float(pk["amplitude"]), "exact": bool(pk["exact"])},
+        ended=curve.ended, wall_time=time.perf_counter() - t0,
+        messages=() if curve.ended == "left the range" else (f"{rom.name}: the HB curve ended early ({curve.ended})",))
 
 
 def hb_sweeps(rom: PolyRom, parameter: str, fixed: float, lo: float, hi: float, points: int,

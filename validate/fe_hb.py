@@ -237,34 +237,53 @@ def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_F
 STEP_FACTORS = (1, 2, 4)
 
 
+#: the largest |d ln A / d ln lam| of a time-domain check: the scheme's period error (~5e-6 at
+#: h = 2.5e-4 s) moves the amplitude by that much times it, which Richardson in h resolves only
+#: where it is small (on the bent sides of the T-beam's peak it is thousands: h/8 and finer)
+MAX_SENSITIVITY = 100.0
+
+
+def sensitivity(c: ResponseCurve) -> np.ndarray:
+    """|d ln A / d ln lam| along the curve (inf where lam turns)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = np.abs(np.gradient(np.log(c.amplitude), np.log(c.values)))
+    return np.where(np.isfinite(g), g, np.inf)
+
+
 def verification_points(c: ResponseCurve, count: int = 5) -> list[int]:
-    """Indices of the curve's points to check in the time domain: the stable point nearest the
-    peak, the stable points on either side of each fold (on both branches), the steepest stable
-    point (largest |d ln A / d ln lam|) and the first point; at most ``count`` (in that order of
-    preference), distinct."""
+    """Indices of stable points of the curve to check in the time domain, where the check is
+    well posed (:data:`MAX_SENSITIVITY`): the first point; the one nearest the peak; inside a
+    hysteresis zone the point nearest its middle on each stable branch (the two sides of the
+    unstable branch between the folds); then the most sensitive ones left; at most ``count``."""
     v, a, st = c.values, c.amplitude, c.stable
+    ok = st & (sensitivity(c) <= MAX_SENSITIVITY)
+    cand = np.nonzero(ok)[0]
     picks: list[int] = []
 
     def add(i):
-        if i is not None and 0 <= i < len(v) and st[i] and i not in picks:
+        if i is not None and ok[i] and int(i) not in picks and len(picks) < count:
             picks.append(int(i))
 
-    stable = np.nonzero(st)[0]
-    if c.peak is not None and len(stable):
-        add(int(stable[np.argmin(np.abs(v[stable] - c.peak["at"]) / np.ptp(v) + np.abs(a[stable] - c.peak["amplitude"])
-                                  / max(a.max(), 1e-300))]))
-    for f in c.folds:
-        near = stable[np.argsort(np.abs(v[stable] - f["at"]))]
-        # the nearest stable point on the fold's own branch, and on the other branch at about the same lam
-        if len(near):
-            add(int(near[0]))
-            other = [i for i in near[1:6] if abs(a[i] - a[near[0]]) > 0.1 * a[near[0]]]
-            add(other[0] if other else None)
-    if len(stable) > 2:
-        slope = np.abs(np.gradient(np.log(a), np.log(v)))
-        add(int(stable[np.argmax(slope[stable])]))
-    add(0)
-    return picks[:count]
+    if not len(cand):
+        return picks
+    add(cand[0])
+    if c.peak is not None:
+        scale = np.ptp(v) or 1.0
+        add(cand[np.argmin(np.abs(v[cand] - c.peak["at"]) / scale
+                           + np.abs(a[cand] - c.peak["amplitude"]) / max(a.max(), 1e-300))])
+    zone = c.hysteresis
+    if zone is not None:
+        mid = 0.5 * (zone[0] + zone[1])
+        inside = cand[(v[cand] > zone[0]) & (v[cand] < zone[1])]
+        if len(inside):
+            hi_amp = inside[a[inside] > np.median(a[inside])]
+            lo_amp = inside[a[inside] <= np.median(a[inside])]
+            for branch in (hi_amp, lo_amp):
+                if len(branch):
+                    add(branch[np.argmin(np.abs(v[branch] - mid))])
+    for i in cand[np.argsort(-sensitivity(c)[cand])]:
+        add(i)
+    return picks
 
 
 @dataclass(frozen=True)
