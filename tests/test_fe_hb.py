@@ -98,7 +98,7 @@ def coarse_curve(coarse):
 def test_folds_are_located_exactly_with_a_zero_exponent(coarse, coarse_curve):
     """The 1.2 mm curve turns twice: both folds located exactly (the root of the tangent's Omega
     component), a Floquet exponent there within 1e-6 / T of zero, the branch between them
-    unstable and the outer ones stable; the peak is located on the curve above every traced point."""
+    unstable and the outer ones stable (the fold points themselves marginal); the peak is located on the curve above every traced point."""
     c = coarse_curve
     assert c.complete and len(c.folds) == 2 and all(f["exact"] for f in c.folds)
     lo, hi = c.hysteresis
@@ -112,7 +112,10 @@ def test_folds_are_located_exactly_with_a_zero_exponent(coarse, coarse_curve):
     idx = sorted(int(np.argmin(np.abs(c.values - f["at"]) + np.abs(c.amplitude - f["amplitude"]))) for f in c.folds)
     between[idx[0] + 1:idx[1]] = True
     assert not c.stable[between].any()
-    assert c.stable[~between & ~inner].all()
+    # the fold points themselves are marginal (a multiplier 1 to ~1e-8, checked above): either label
+    outer = ~between & ~inner
+    outer[idx] = False
+    assert c.stable[outer].all()
     assert c.peak["exact"] and c.peak["amplitude"] >= c.amplitude.max() * (1 - 1e-12)
 
 
@@ -183,3 +186,19 @@ def test_fe_frc_hb_json_has_the_curves(capsys, tmp_path, monkeypatch):
     rc = main(base + ["--t-max", "10"])
     err = capsys.readouterr().err
     assert rc == 2 and "--t-max: an option of --method transient" in err
+
+
+@pytest.mark.slow
+def test_bench_fe_hb_times_the_curves_and_one_point_three_ways(capsys):
+    """``bench --fe --fe-elements hb``: both T-beam curves traced (the 1.2 mm one through its two
+    folds), and one point near the 0.8 mm peak by HB, shooting and the transient (the speed is the
+    benchmark's output, not a test; their agreement is tested above, with the step error of the
+    time domain extrapolated away). Slow: ~5 min."""
+    from validate.cli import main
+
+    assert main(["bench", "--fe", "--fe-elements", "hb", "--json"]) == 0
+    h = json.loads(capsys.readouterr().out)["fe_hb"]
+    assert [c["complete"] for c in h["curves"]] == [True, True]
+    assert [c["folds"] for c in h["curves"]] == [0, 2]
+    assert h["point_hb_amplitude"] > 0.1 and h["point_shooting_amplitude"] > 0.1
+    assert h["ratio_shooting"] == pytest.approx(h["point_shooting_cpu_s"] / h["point_hb_cpu_s"])

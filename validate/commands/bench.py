@@ -30,6 +30,8 @@ FE_FORMULATIONS = {"ancf": {}, "beam2d": {}, "corotational": {"element_length": 
 #: (HB from scratch); targets: both curves within 60 s wall, a point >= 100 x cheaper than shooting
 FE_HB_BENCH = {"w0s": (0.0008, 0.0012), "range": (31.6, 32.6), "omega": 32.05, "w0": 0.0008, "start": "LAGRANGE",
                "frc_target_s": 60.0, "point_ratio_target": 100.0}
+#: the name of the FE harmonic-balance block in ``--fe-elements``
+FE_HB = "hb"
 #: the FE sweep of ``bench --workers N``: the corotational model at its matched-accuracy mesh
 #: (FE_FORMULATIONS) from the LAGRANGE orbit at six Omegas through the first resonance, every
 #: run exactly ``sim_s`` simulated seconds (steady_tol below round-off: no run stops early, so
@@ -48,20 +50,25 @@ def register(sub) -> None:
                                    "agreement (amplitudes, jumps, stability verdicts at every point); the same sweep "
                                    "by harmonic balance with 8 modes (target: 3 s); the time of one HB residual by "
                                    "DFT matrices, numpy FFTs and exact convolution (CNDM unless --model). With --fe, "
-                                   "time the FE side instead: the modal analysis at the "
+                                   "time the FE side instead (--fe-elements): the modal analysis at the "
                                    "matched-accuracy mesh and FE_SIM_S simulated seconds of the nonlinear transient "
                                    "at Omega = 32.34 rad/s, w0 = 0.0008 m started on the LAGRANGE orbit, for each "
                                    "of the ANCF, Beam2D and corotational formulations (wall and CPU seconds per "
-                                   "simulated second and the CPU ratios to the corotational model).")
+                                   "simulated second and the CPU ratios to the corotational model), and the "
+                                   "corotational model's harmonic balance: the T-beam's FE response curves at "
+                                   "0.8 and 1.2 mm on two processes (target 60 s wall) and one point at the peak "
+                                   "by HB, shooting and the transient (target: HB 100 x cheaper than shooting).")
     p.add_argument("case", metavar="CASE", nargs="?", default=None,
                    help="case file (default: the shipped cases/tbeam_chen2022.toml)")
     p.add_argument("--model", type=str.upper, default="CNDM", choices=("CNDM", "INDM", "LAGRANGE", "LINEAR"))
     p.add_argument("--fe", action="store_true", help="time the FE modal analysis and transient instead")
     p.add_argument("--fe-sim", type=float, default=FE_BENCH["sim_s"], metavar="FE_SIM_S",
                    help=f"simulated seconds of the FE transient (default {FE_BENCH['sim_s']})")
-    p.add_argument("--fe-elements", default=",".join(FE_FORMULATIONS), metavar="LIST",
+    p.add_argument("--fe-elements", default=",".join((*FE_FORMULATIONS, FE_HB)), metavar="LIST",
                    help="FE formulations to time, comma separated (default: all of "
-                        f"{', '.join(FE_FORMULATIONS)}), each at its matched-accuracy mesh")
+                        f"{', '.join(FE_FORMULATIONS)}, each at its matched-accuracy mesh, and {FE_HB}: the "
+                        "corotational model's harmonic balance, its response curves and one point against "
+                        "shooting and the transient)")
     from ..cli import add_executor_arguments
 
     add_executor_arguments(p)
@@ -314,10 +321,12 @@ def _run_fe(case, args) -> int:
     if not args.fe_sim > 0:
         raise UserError(f"bench: --fe-sim {args.fe_sim}: expected a positive simulated time in s")
     elements = [e.strip() for e in args.fe_elements.split(",") if e.strip()]
-    bad = [e for e in elements if e not in FE_FORMULATIONS]
+    bad = [e for e in elements if e not in (*FE_FORMULATIONS, FE_HB)]
     if bad or not elements:
         raise UserError(f"bench: --fe-elements {args.fe_elements}: expected a comma-separated list of "
-                        f"{', '.join(FE_FORMULATIONS)}")
+                        f"{', '.join((*FE_FORMULATIONS, FE_HB))}")
+    with_hb = FE_HB in elements
+    elements = [e for e in elements if e != FE_HB]
     om, w0 = FE_BENCH["omega"], FE_BENCH["w0"]
     state, _ = rom_start(case, FE_BENCH["start"], om, w0)
     if "corotational" in elements:          # compile (or load the numba cache) outside the timing
@@ -325,22 +334,24 @@ def _run_fe(case, args) -> int:
     load = _loadavg()
     runs = {e: _time_formulation(case, e, state, args.fe_sim) for e in elements}
     # the case's own element first (the historical top-level keys describe it)
-    main = case.fem.element if case.fem.element in runs else elements[0]
+    main = case.fem.element if case.fem.element in runs else (elements[0] if elements else None)
     ratios = {f"{a}/{b}": runs[a]["cpu_per_sim_s"] / runs[b]["cpu_per_sim_s"]
               for a in runs for b in runs if a != b and b == "corotational"}
     out = {"case": case.name, "fe": True, "omega": om, "w0": w0, "start": FE_BENCH["start"],
-           **{k: runs[main][k] for k in ("modal_wall_s", "modal_cpu_s", "modal_coordinates", "transient_sim_s",
-                                         "transient_wall_s", "transient_cpu_s", "wall_per_sim_s", "cpu_per_sim_s",
-                                         "time_step", "elements_per_beam")},
+           **({k: runs[main][k] for k in ("modal_wall_s", "modal_cpu_s", "modal_coordinates", "transient_sim_s",
+                                          "transient_wall_s", "transient_cpu_s", "wall_per_sim_s", "cpu_per_sim_s",
+                                          "time_step", "elements_per_beam")} if main else {}),
            "element": main, "formulations": runs, "cpu_ratios": ratios, "load_average_1min": load,
-           "fe_hb": _fe_hb(case)}
+           "fe_hb": _fe_hb(case) if with_hb else None}
     if args.json:
         print(jsonout.dumps(out))
         return 0
-    print(f"bench --fe: {case.name}, transient at Omega = {om} rad/s, w0 = {w0} m from the {FE_BENCH['start']} "
-          f"orbit, {args.fe_sim:g} s simulated; load average {load} at the start")
-    print(f"  {'element':<13} {'mesh':<26} {'coords':>6} {'h (s)':>9} {'modal CPU s':>11} "
-          f"{'CPU s / sim s':>13} {'wall s / sim s':>14}   (CPU: the solving thread)")
+    print(f"bench --fe: {case.name}; load average {load} at the start")
+    if runs:
+        print(f"  transient at Omega = {om} rad/s, w0 = {w0} m from the {FE_BENCH['start']} orbit, "
+              f"{args.fe_sim:g} s simulated")
+        print(f"  {'element':<13} {'mesh':<26} {'coords':>6} {'h (s)':>9} {'modal CPU s':>11} "
+              f"{'CPU s / sim s':>13} {'wall s / sim s':>14}   (CPU: the solving thread)")
     for e, r in runs.items():
         mesh = " ".join(str(v) for v in (r["elements_per_beam"] or {}).values())
         print(f"  {e:<13} {mesh:<26} {r['coordinates'] or '':>6} {r['time_step']:>9.3g} {r['modal_cpu_s']:>11.2f} "
@@ -348,6 +359,8 @@ def _run_fe(case, args) -> int:
     for k, v in ratios.items():
         print(f"  CPU cost ratio {k}: {v:.1f}")
     h = out["fe_hb"]
+    if h is None:
+        return 0
     b = FE_HB_BENCH
     print(f"  FE harmonic balance (corotational, case mesh): the curves at w0 = "
           f"{', '.join(f'{w:g}' for w in b['w0s'])} m over {b['range'][0]:g}..{b['range'][1]:g} rad/s on two "
@@ -363,14 +376,17 @@ def _run_fe(case, args) -> int:
 
 
 def _hb_curve(args):
-    """One FE curve, timed in this process (CPU of this process)."""
+    """One FE curve, timed in this process (CPU of this process, one BLAS thread)."""
     from fem.corotational.frc import case_model, response_curve
 
     from ..case import load_case
 
+    from threadpoolctl import threadpool_limits
+
     path, w0, lo, hi = args
     t, cpu = time.perf_counter(), time.process_time()
-    c = response_curve(case_model(load_case(path)), "omega", w0, (lo, hi))
+    with threadpool_limits(1):              # as the executor's workers run it (two share the cores)
+        c = response_curve(case_model(load_case(path)), "omega", w0, (lo, hi))
     return {"w0": w0, "points": int(len(c.values)), "folds": len(c.folds), "complete": c.complete,
             "wall_s": time.perf_counter() - t, "cpu_s": time.process_time() - cpu,
             "peak": c.peak, "fold_at": [f["at"] for f in c.folds]}
