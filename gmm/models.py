@@ -20,6 +20,8 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numpy as np
+
 from validate.case import MODELS, Case
 
 from .modes import modes_from_case
@@ -83,6 +85,10 @@ def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "
         if order == "exact":
             from .kinematic import kinematic_rom
 
+            st = modes.structure
+            if np.any(np.asarray(st.m_end)) or np.any(np.asarray(st.J_end)):
+                raise NotApplicable("order 'exact': the exact-kinematics ROM has no point masses; the "
+                                    "polynomial orders 3 and 5 take them")
             rom = kinematic_rom(modes, case, c=c)
         else:
             rom = lagrange_rom(modes, case, c=c, order=order)

@@ -26,6 +26,7 @@ from typing import Any, Iterable
 import numpy as np
 import pandas as pd
 
+from . import curves
 from .case import METRICS, MODELS
 from .case.metrics import STEADY_PREFIXES
 from .results import ModalResult, ResponseResult, mac
@@ -423,6 +424,8 @@ def compare(results) -> Comparison:
         cmp.tables["frc_points"] = steady_table(results.frc_points, ref)
     if results.sweeps:
         cmp.tables["jumps"] = jumps_table(results.sweeps)
+    if getattr(results, "fe_curves", None):
+        _compare_curves(results, cmp)
     if getattr(results, "formulations", None) is not None:
         # the FE formulations side by side (validate.formulations: its table, metrics and finding)
         from . import formulations
@@ -436,6 +439,32 @@ def compare(results) -> Comparison:
         from .findings import agreement_metrics, fe_health_metrics
         cmp.metrics += agreement_metrics(cmp.tables, Metric) + fe_health_metrics(cmp.tables, Metric)
     return cmp
+
+
+def rom_curves(results) -> dict:
+    """Every ROM's response curve at each w0 of an FE curve, {(label, w0): ResponseCurve}: the
+    traced curves of the paper's models' harmonic-balance sweeps, then the Lagrangian ROM's
+    higher orders (``results.rom_curves``)."""
+    out = {}
+    for model in MODELS:
+        for s in results.sweeps.get(model, []):
+            key = (model, float(s.fixed))
+            if key not in out:
+                c = curves.from_sweep(s)
+                if c is not None:
+                    out[key] = c
+    out.update(results.rom_curves)
+    return out
+
+
+def _compare_curves(results, cmp: Comparison) -> None:
+    """Each ROM's curve against the FE's (:mod:`validate.curves`): the table ``curves``, the
+    comparisons in ``extra["curves"]``."""
+    found = curves.compare_curves(rom_curves(results), results.fe_curves, results.case.rom.credible_slope)
+    cmp.extra["curves"] = found
+    if found:
+        cmp.tables["curves"] = pd.DataFrame([{k: v for k, v in c.as_dict().items() if k != "sentence"}
+                                             for c in found])
 
 
 #: the steady table column behind each per-model steady metric (:data:`validate.case.metrics.STEADY_PREFIXES`)

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from . import curves
 from .compare import one_period, poincare as stroboscopic
 
 #: resolution of every PNG (a 7 x 3.6 in figure is 1050 x 540 px: sharp on a 1400 px screen and
@@ -26,6 +27,8 @@ STYLE = {
     "LAGRANGE": dict(color="tab:green", ls="-"),
     "CNDM": dict(color="tab:blue", ls="-"),
     "INDM": dict(color="tab:orange", ls="-"),
+    "LAGRANGE order 5": dict(color="tab:purple", ls="-"),
+    "LAGRANGE exact": dict(color="tab:brown", ls="-"),
     "FE": dict(color="black", ls="--"),
     "GMM": dict(color="tab:blue", ls="-"),
 }
@@ -216,11 +219,15 @@ def time_overlay(point, path=None, models=None):
 
 
 def _branches(ax, s, label: str | None, lw: float = 1.2, **style) -> None:
-    """Draw the traced harmonic-balance curve of a sweep (``info["curve"]``): stable stretches
-    solid, unstable ones dashed, each fold a diamond."""
-    c = s.info["curve"]
-    om, amp = np.asarray(c["values"], float), 1e3 * np.asarray(c["amplitude"], float)
-    stable = np.asarray(c["stable"], bool)
+    """Draw the traced harmonic-balance curve of a sweep (``info["curve"]``, :func:`_curve`)."""
+    _curve(ax, curves.from_sweep(s), label, lw, **style)
+
+
+def _curve(ax, c, label: str | None, lw: float = 1.2, fold_labels: bool = False, **style) -> None:
+    """Draw a :class:`validate.results.ResponseCurve`: stable stretches solid, unstable ones
+    dashed, each fold a diamond (with its Omega written beside it: ``fold_labels``)."""
+    om, amp = np.asarray(c.values, float), 1e3 * np.asarray(c.amplitude, float)
+    stable = np.asarray(c.stable, bool)
     color = style.get("color")
     # split where stability changes; consecutive stretches share their end point so the line is unbroken
     cuts = np.flatnonzero(np.diff(stable.astype(int))) + 1
@@ -233,10 +240,41 @@ def _branches(ax, s, label: str | None, lw: float = 1.2, **style) -> None:
         if ok:
             label = None                # one legend entry per curve
         start = stop
-    folds = s.info.get("folds", [])
+    folds = c.folds
     if folds:
         ax.plot([f["at"] for f in folds], [1e3 * f["amplitude"] for f in folds], "D", color=color, ms=4.5,
                 mfc="white", mew=1.2, zorder=4)
+    if fold_labels:
+        for f in folds:
+            ax.annotate(f"fold {f['at']:.3f}", (f["at"], 1e3 * f["amplitude"]), xytext=(6, -3),
+                        textcoords="offset points", fontsize=7, color=color)
+
+
+def response_curves(rom_curves: dict, fe_curves: dict, path=None):
+    """The FE's response curve (harmonic balance on the corotational model, black) beside every
+    ROM's at each w0: one panel per w0, stable branches solid, unstable dashed, folds as diamonds
+    (the FE's with their Omega), the legend below the axes."""
+    w0s = sorted(fe_curves)
+    n = max(len(w0s), 1)
+    fig = Figure(figsize=(WIDTH * (1 if n == 1 else 1.45), 4.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, n))
+    for ax, w0 in zip(axes, w0s):
+        first = ax is axes[0]
+        for (model, w), c in rom_curves.items():
+            if np.isclose(w, w0) and len(c.values):
+                _curve(ax, c, model if first else None, color=STYLE.get(model, {}).get("color"))
+        _curve(ax, fe_curves[w0], "FE (corotational, HB)" if first else None, lw=2.2, fold_labels=True,
+               color="black")
+        ax.set_xlabel("Ω (rad/s)")
+        ax.set_ylabel("response amplitude (mm)")
+        ax.set_ylim(bottom=0)
+        ax.grid(alpha=0.3)
+        ax.set_title(f"w0 = {1e3 * w0:g} mm", fontsize=10)
+    if w0s:
+        axes[0].plot([], [], color="0.3", ls=(0, (3, 2)), lw=1.0, label="unstable branch")
+        axes[0].plot([], [], "D", color="0.3", mfc="white", ms=4.5, label="fold (jump)")
+    _legend(fig, 4)
+    return _save(fig, path)
 
 
 def _hb(ss, w0: float):

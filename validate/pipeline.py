@@ -33,7 +33,7 @@ from .cache import Cache
 from .case import MODELS, Case
 from .executor import Executor, ExecutorFailure, Job
 from .profiles import Profile
-from .results import ModalResult, ResponseResult, SweepResult
+from .results import ModalResult, ResponseCurve, ResponseResult, SweepResult
 from .runs import Runs, Unavailable
 
 #: exceptions that mean "this run did not succeed" (a solver gave up), not "the code is wrong":
@@ -103,6 +103,10 @@ class CaseResults:
     slewing: Any = None
     #: the FE formulations side by side (:class:`validate.formulations.Formulations`)
     formulations: Any = None
+    #: the FE's response curve by harmonic balance at each w0 of the ROM sweeps, {w0: curve}
+    fe_curves: dict[float, ResponseCurve] = field(default_factory=dict)
+    #: the Lagrangian ROM's curves of higher order ({(label, w0): curve}, :data:`ROM_ORDERS`)
+    rom_curves: dict[tuple[str, float], ResponseCurve] = field(default_factory=dict)
     missing: list[Missing] = field(default_factory=list)
 
     def provenance(self) -> list[dict]:
@@ -163,13 +167,29 @@ class Runner:
     def rom_sweep(self, model: str, direction: str, w0: float) -> SweepResult:
         return self.runs.resolve(self.rom_sweep_job(model, direction, w0))
 
+    @property
+    def curve_range(self) -> tuple[float, float]:
+        """The Omega range of the response curves: ``[excitation] sweep``, else 3 % either side of
+        the first natural frequency (:func:`validate.fe_hb.default_range`)."""
+        if not hasattr(self, "_range"):
+            from .fe_hb import default_range
+
+            self._range = default_range(self.case)
+        return self._range
+
+    def fe_curve_job(self, w0: float) -> Job:
+        return self.runs.fe_curve_job("omega", w0, *self.curve_range)
+
+    def rom_curve_job(self, model: str, order, w0: float) -> Job:
+        return self.runs.rom_curve_job(model, w0, *self.curve_range, self.profile.rom_modes, order)
+
     def rom_sweep_job(self, model: str, direction: str, w0: float) -> Job:
-        lo, hi = self.case.excitation.sweep
+        lo, hi = self.curve_range
         return self.runs.rom_sweep_job(model, w0, lo, hi, self.profile.sweep_points, direction,
                                        self.profile.rom_modes, method=self.profile.sweep_method)
 
     def rom_orbits_job(self, model: str, omega: float, w0: float) -> Job:
-        lo, hi = self.case.excitation.sweep
+        lo, hi = self.curve_range
         return self.runs.rom_orbits_job(model, omega, w0, lo, hi, self.profile.sweep_points, self.profile.rom_modes)
 
     def fe_response(self, omega: float, w0: float, start: ResponseResult | None,
@@ -238,7 +258,7 @@ def sweep_w0s(case: Case, profile: Profile) -> list[float]:
     return sorted(points)
 
 
-def tasks(runner: Runner, res: CaseResults) -> list[Task]:
+def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
     """The work of a case as :class:`Task` in dependency order (and in waves: :data:`PREPARE`,
     :data:`FE_RUNS`, :data:`FE_CHECKS`); each task stores its result in ``res`` or records a
     :class:`Missing`."""
@@ -293,7 +313,9 @@ def tasks(runner: Runner, res: CaseResults) -> list[Task]:
     # they read the steady points' FE runs: the wave after those (their own runs serially, there)
     out += [Task(label, fn, FE_CHECKS) for label, fn in formulations.tasks(runner, res, guarded)]
 
-    if case.excitation is not None and case.excitation.sweep is not None:
+    if case.excitation is not None and curves:
+        out += _curve_tasks(runner, res, guarded)
+    if case.excitation is not None:
         for w0 in sweep_w0s(case, prof):
             for model in MODELS:
                 for direction in ("up", "down"):
@@ -303,6 +325,7 @@ def tasks(runner: Runner, res: CaseResults) -> list[Task]:
                     out.append(_run_task(runner, f"{model} sweep {direction} w0={w0:g}", f"ROM {model} frequency sweep",
                                          lambda model=model, direction=direction, w0=w0:
                                          runner.rom_sweep_job(model, direction, w0), store, guarded, PREPARE))
+    if case.excitation is not None and case.excitation.sweep is not None:
         for w0 in sorted({w for _, w, _ in steady_points(case)}):
             for om in fe_frc_omegas(case, prof, w0):
                 point = SteadyPoint(om, w0, f"FRC Omega={om:g}")
@@ -322,6 +345,28 @@ def tasks(runner: Runner, res: CaseResults) -> list[Task]:
                             else:
                                 out.append(t)
                 out.append(Task(f"ROM orbits inside the ROMs' hysteresis zones w0={w0:g}", zones))
+    return out
+
+
+#: the Lagrangian ROM's higher orders drawn and judged beside the paper's models: (label, order)
+ROM_ORDERS = (("LAGRANGE order 5", 5), ("LAGRANGE exact", "exact"))
+
+
+def _curve_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
+    """The FE's response curve at each w0 of the sweeps (a job each, run beside the FE steady
+    runs) and the Lagrangian ROM's curves of :data:`ROM_ORDERS`."""
+    out = []
+    for w0 in sweep_w0s(runner.case, runner.profile):
+        def fe(result, w0=w0):
+            res.fe_curves[w0] = result
+        out.append(_run_task(runner, f"FE curve w0={w0:g}", f"FE response curve at w0 = {w0:g} m",
+                             lambda w0=w0: runner.fe_curve_job(w0), fe, guarded, FE_RUNS))
+        for label, order in ROM_ORDERS:
+            def rom(result, label=label, w0=w0):
+                res.rom_curves[(label, w0)] = result
+            out.append(_run_task(runner, f"{label} curve w0={w0:g}", f"ROM {label} response curve at w0 = {w0:g} m",
+                                 lambda order=order, w0=w0: runner.rom_curve_job("LAGRANGE", order, w0), rom,
+                                 guarded, PREPARE))
     return out
 
 
@@ -431,7 +476,7 @@ def _point_tasks(runner: Runner, point: SteadyPoint, guarded, checks: bool) -> l
 
 
 def collect(case: Case, profile: Profile, cache: Cache | None = None, *, compute: bool = True,
-            progress: bool = True, executor: Executor | None = None) -> CaseResults:
+            progress: bool = True, executor: Executor | None = None, curves: bool = True) -> CaseResults:
     """Compute (or read from the cache) every result of a case under a profile.
 
     Parameters
@@ -443,6 +488,9 @@ def collect(case: Case, profile: Profile, cache: Cache | None = None, *, compute
         Show a tqdm progress bar on stderr.
     executor : validate.executor.Executor, optional
         Where the independent runs of each wave are computed (default: serially here).
+    curves : bool
+        The response curves of the FE and the higher-order ROMs (what the findings read; a
+        regression check without a limit on them goes without).
     """
     from tqdm.auto import tqdm
 
@@ -450,7 +498,7 @@ def collect(case: Case, profile: Profile, cache: Cache | None = None, *, compute
     runner = Runner(case, profile, cache, compute=compute, progress=progress)
     executor = executor or Executor(progress=progress)
     res = CaseResults(case=case, profile=profile)
-    work = tasks(runner, res)
+    work = tasks(runner, res, curves)
     with tqdm(total=len(work), desc=f"{case.name} [{profile.name}]", unit="task", disable=not progress,
               dynamic_ncols=True, leave=False) as bar:
         for wave in (PREPARE, FE_RUNS, FE_CHECKS):

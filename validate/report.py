@@ -28,11 +28,11 @@ from typing import Any
 
 import numpy as np
 
-from . import figures, notebook_exec
+from . import curves, figures, notebook_exec
 from .cache import Cache
 from .case import Case
 from .check import Verdict, evaluate
-from .compare import Comparison, compare
+from .compare import Comparison, compare, rom_curves
 from .paths import output_dir, page_name, write_manifest
 from .pipeline import CaseResults, collect
 from .case import METRICS, MODELS
@@ -131,6 +131,13 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
                     "ROM (b), FE wide and light underneath) with the ideal (solid) and the nonideal (dashed) "
                     "source; below each, the difference ROM − FE of the same source.",
                     lambda p, g=g: figures.slewing_histories(results.slewing, g, p))
+    if results.fe_curves:
+        point = results.case.response.label if results.case.response is not None else "the response point"
+        add("response_curves", f"Response curves of {point}: FE against every ROM",
+            f"Amplitude of {point} (half peak-to-peak) by harmonic balance with pseudo-arclength continuation: "
+            "the FE (the corotational model, black) and each ROM, every branch traced, stable solid, unstable "
+            "dashed, folds as diamonds (the FE's labelled with their Ω). The findings above are read off these "
+            "curves.", lambda p: figures.response_curves(rom_curves(results), results.fe_curves, p))
     ft = cmp.tables.get("frequencies")
     if ft is not None:
         add("frequency_errors", "Natural frequencies",
@@ -297,7 +304,10 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
     ft = cmp.tables.get("frequencies")
     st = cmp.tables.get("steady_state")
     found = findings_of(cmp)
+    over_curve = cmp.extra.get("curves") or []
     return env.get_template(TEMPLATE).render(
+        curve_findings=over_curve, curve_headline=curves.headline(over_curve) if over_curve else "",
+        fe_curves=[fe_curve_row(w0, c) for w0, c in sorted(results.fe_curves.items())],
         case=results.case, profile=results.profile, summary=summ, verdicts=verdicts,
         findings=found, headline=headline(found) if found else "",
         agreement_pct=found[0].band if found else AGREEMENT_PCT, measure=found[0].measure if found else "",
@@ -318,6 +328,16 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
         formulations=formulation_rows(cmp.tables.get("formulations")),
         formulation_finding=formulation_finding(cmp.tables.get("formulations")),
         formulation_own=(cmp.extra["formulations"].own if "formulations" in cmp.extra else None))
+
+
+def fe_curve_row(w0: float, c) -> dict:
+    """What the report says of one FE curve: its size, harmonics, folds and its truncation's
+    measured uncertainty (the harmonic audit: the amplitude's change with 3 harmonics more)."""
+    audit = c.info.get("harmonic_audit") or {}
+    return {"w0": w0, "points": len(c.values), "unstable": int(np.sum(~c.stable)), "folds": [f["at"] for f in c.folds],
+            "h_max": int(np.max(c.harmonics)) if c.harmonics is not None and len(c.harmonics) else None,
+            "audit": audit.get("max_change"), "wall_time": c.wall_time, "complete": c.complete, "ended": c.ended,
+            "peak": c.peak}
 
 
 def _frc_records(df) -> list[dict]:

@@ -196,6 +196,27 @@ class FeCurveRun:
                               settings=settings)
 
 
+@dataclass(frozen=True)
+class RomCurve:
+    """One ROM response curve by harmonic balance with continuation (:meth:`Runs.rom_curve`) as
+    plain data: any worker can run it."""
+
+    case: Case
+    model: str
+    order: Any
+    w0: float
+    lo: float
+    hi: float
+    n_modes: int
+
+    def __call__(self):
+        from gmm.hb_continuation import response_curve
+        from gmm.models import build_rom
+
+        rom = build_rom(self.case, self.model, n_modes=self.n_modes, order=self.order)
+        return response_curve(rom, "omega", self.w0, (self.lo, self.hi))
+
+
 # --------------------------------------------------------------------------- cached runs
 
 
@@ -366,6 +387,16 @@ class Runs:
         task = FeCurveRun(self.case, parameter, float(fixed), float(lo), float(hi), over, int(harmonics), tol)
         return self.job("curve", "fe-hb", settings, task, ResponseCurve.from_dict,
                         f"FE curve {parameter} at {'w0' if parameter == 'omega' else 'Omega'}={fixed:g}")
+
+    def rom_curve_job(self, model: str, w0: float, lo: float, hi: float, n_modes: int, order=None) -> Job:
+        """A ROM's response curve over [lo, hi] at w0 by harmonic balance with continuation
+        (:func:`gmm.hb_continuation.response_curve`, ``order`` 3, 5 or "exact" for LAGRANGE) as a
+        job, not run (:class:`RomCurve`)."""
+        settings = {"parameter": "omega", "fixed": float(w0), "range": [float(lo), float(hi)], "n_modes": n_modes,
+                    "order": order}
+        task = RomCurve(self.case, model, order, float(w0), float(lo), float(hi), n_modes)
+        return self.job("curve", model, settings, task, ResponseCurve.from_dict,
+                        f"{model} order {order} curve at w0={w0:g}")
 
     # -------------------------------------------------------------- studies and slewing runs
 

@@ -171,6 +171,11 @@ class Response:
     point: str = "end"
     component: str = "transverse"
 
+    @property
+    def label(self) -> str:
+        """The response point as the report names it, e.g. "the beam2 tip (transverse)"."""
+        return f"the {self.beam} {'tip' if self.point == 'end' else self.point} ({self.component})"
+
 
 @dataclass(frozen=True)
 class Reference:

@@ -30,7 +30,7 @@ def run(args) -> int:
     profile = get_profile(args.profile, args.profile_tweaks)
     cache = make_cache(args)
     with make_executor(args) as executor:
-        results = collect(case, profile, cache, progress=not args.no_progress, executor=executor)
+        results = collect(case, profile, cache, progress=not args.no_progress, executor=executor, curves=False)
     verdicts = evaluate(compare(results).metrics, case.thresholds.values)
     print(f"{case.name} [{profile.label}]")
     print(format_table(verdicts))

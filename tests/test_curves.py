@@ -1,0 +1,100 @@
+"""Response curves compared over their length (validate/curves.py), on curves whose answer is
+known: the backbone of a Duffing oscillator's harmonic balance, A(Omega) from the exact
+one-harmonic amplitude equation, traced as a closed-form parametric curve (Omega as a function of
+A: both branches and the folds between them)."""
+import numpy as np
+import pytest
+
+from validate.curves import compare_curve, headline, pair_folds
+from validate.results import Provenance, ResponseCurve
+
+
+def duffing(gamma: float, f: float = 0.02, zeta: float = 0.01, n: int = 400) -> ResponseCurve:
+    """x'' + 2 zeta x' + x + gamma x^3 = f cos(Omega t), one harmonic: for each amplitude A,
+    (1 + 3/4 gamma A^2 - Omega^2)^2 + (2 zeta Omega)^2 = (f / A)^2, solved for Omega^2 on both
+    roots; stability: the stable orbits are those on which dA/dOmega has the sign of the
+    backbone's side (the branch between the folds, where Omega runs backwards, is unstable)."""
+    A = np.linspace(0.2 * f, 0.999 * f / (2 * zeta), n)
+    w = []
+    for sign in (-1, 1):
+        # Omega^4 - 2 b Omega^2 + b^2 + 4 zeta^2 Omega^2 - (f/A)^2 = 0 with b = 1 + 3/4 gamma A^2
+        b = 1 + 0.75 * gamma * A**2
+        p = 2 * b - 4 * zeta**2
+        disc = p**2 / 4 - (b**2 - (f / A) ** 2)
+        w.append(np.sqrt(p / 2 + sign * np.sqrt(np.maximum(disc, 0))))
+    om = np.concatenate([w[0], w[1][::-1]])
+    amp = np.concatenate([A, A[::-1]])
+    keep = np.isfinite(om)            # the lower root exists only above the amplitude of Omega = 0
+    om, amp = om[keep], amp[keep]
+    d = np.gradient(om)
+    turn = np.nonzero(np.diff(np.sign(d)))[0]
+    folds = tuple({"at": float(om[i]), "amplitude": float(amp[i]), "kind": "fold", "exact": True}
+                  for i in turn if 0 < i < len(om) - 2 and abs(d[i]) > 0)
+    stable = d > 0
+    if len(folds) >= 2 or gamma <= 0:
+        stable = np.ones(len(om), bool)
+        if len(folds) >= 2:
+            i0, i1 = sorted(int(np.argmin(np.abs(om - f_["at"]) + np.abs(amp - f_["amplitude"]))) for f_ in folds[:2])
+            stable[i0 + 1:i1] = False
+    k = int(np.argmax(amp))
+    return ResponseCurve(parameter="omega", fixed=f, values=om, amplitude=amp, mean=np.zeros_like(om),
+                         stable=stable, provenance=Provenance("test", "", "duffing"),
+                         max_slope=np.full(len(om), 0.1), folds=folds,
+                         peak={"at": float(om[k]), "amplitude": float(amp[k]), "exact": True}, ended="left the range")
+
+
+def test_a_curve_against_itself_agrees_exactly():
+    c = duffing(0.0)
+    r = compare_curve("M", c, c, 0.5)
+    assert r.peak_error == 0 and r.peak_shift == 0 and abs(r.max_error) < 1e-12
+    assert not r.folds and not r.false_folds and not r.missed_folds
+    assert "no jump, as the FE" in r.sentence
+
+
+def test_a_scaled_curve_is_off_by_its_scale_everywhere():
+    """A model whose amplitude is 1.03 x the FE's at every Omega: the peak +3 %, and |A/A_FE - 1|
+    = 3 % at every compared orbit."""
+    fe = duffing(0.0)
+    m = ResponseCurve(**{**fe.__dict__, "amplitude": 1.03 * fe.amplitude,
+                         "peak": {**fe.peak, "amplitude": 1.03 * fe.peak["amplitude"]}})
+    r = compare_curve("M", m, fe, 0.5)
+    assert r.peak_error == pytest.approx(0.03, rel=1e-12)
+    assert r.max_error == pytest.approx(0.03, abs=1e-9) or r.max_error == pytest.approx(1 / 1.03 - 1, abs=1e-9)
+    assert r.compared > 100
+
+
+def test_a_false_hysteresis_zone_is_named_and_counted():
+    """The FE linear (gamma = 0, no fold), the model hardening (gamma > 0, two folds): both folds
+    are false jumps, and the model's upper branch inside its zone, compared with the FE's single
+    branch there, makes the largest error, far above the peak's."""
+    fe, m = duffing(0.0), duffing(0.02)
+    r = compare_curve("M", m, fe, 0.5)
+    assert len(r.folds) == 2 and sorted(r.false_folds) == sorted(r.folds) and not r.missed_folds and not r.fold_shifts
+    assert abs(r.max_error) > 0.3
+    assert r.max_error_at > fe.peak["at"]
+    assert "false jumps at" in r.sentence
+    # seen from the other side: the FE's zone the model misses
+    r2 = compare_curve("M", fe, m, 0.5)
+    assert sorted(r2.missed_folds) == sorted(f["at"] for f in m.folds) and not r2.false_folds
+
+
+def test_shifted_zone_is_a_shift():
+    fe, m = duffing(0.02), duffing(0.021)
+    r = compare_curve("M", m, fe, 0.5)
+    assert len(r.fold_shifts) == 2 and not r.false_folds and not r.missed_folds
+    assert all(d > 0 for _, d in r.fold_shifts)            # a stiffer model bends further
+
+
+def test_pair_folds():
+    assert pair_folds([1.0, 2.0], [1.1]) == (((1.1, pytest.approx(-0.1)),), (2.0,), ())
+    assert pair_folds([], [1.0, 2.0]) == ((), (), (1.0, 2.0))
+
+
+def test_headline_names_the_worst_model_at_its_worst_w0():
+    fe0, fe1 = duffing(0.0), duffing(0.0, f=0.03)
+    a0 = compare_curve("A", fe0, fe0, 0.5)
+    a1 = compare_curve("A", duffing(0.02, f=0.03), fe1, 0.5)
+    b0 = compare_curve("B", ResponseCurve(**{**fe0.__dict__, "amplitude": 1.01 * fe0.amplitude}), fe0, 0.5)
+    h = headline([a0, a1, b0])
+    assert h.startswith("Over the FE's response curve the worst model is A") and "the closest is B" in h
+    assert "A get the jumps wrong" in h

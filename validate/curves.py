@@ -1,0 +1,218 @@
+"""Response curves compared over their whole length: each ROM's against the FE's.
+
+A ROM fails where the response is large and bent -- at the peak and at the folds -- so one
+steady point says little. Here each model's harmonic-balance curve (every branch, with its
+stability and exact folds, :class:`validate.results.ResponseCurve`) is read against the FE's at
+the same w0:
+
+- the peak (the curve's vertex, located on the curve) in height and frequency;
+- the folds: each ROM fold paired with the FE's nearest; a ROM fold where the FE has none is a
+  false jump, an FE fold the ROM lacks a missed one;
+- |A / A_FE - 1| at equal Omega over the curve: every stable orbit of either curve against the
+  other's stable orbit of nearest amplitude at that Omega (so a false branch, or a missed one, is
+  counted against the single branch the other model has there), overall and where the FE's
+  largest beam slope stays below the case's credible slope.
+
+Nothing here runs a solver.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .results import ResponseCurve, SweepResult
+
+
+def from_sweep(s: SweepResult) -> ResponseCurve | None:
+    """The traced curve of a ROM's harmonic-balance sweep (``info["curve"]``, its folds and peak)
+    as a :class:`ResponseCurve`; None for a shooting sweep (no curve)."""
+    c = s.info.get("curve")
+    if not c:
+        return None
+    peaks = s.info.get("peaks") or []
+    peak = max(peaks, key=lambda p: p["amplitude"]) if peaks else None
+    return ResponseCurve(parameter=s.parameter, fixed=float(s.fixed), values=np.asarray(c["values"], float),
+                         amplitude=np.asarray(c["amplitude"], float), mean=np.asarray(c["mean"], float),
+                         stable=np.asarray(c["stable"], bool), provenance=s.provenance,
+                         harmonics=np.asarray(c.get("harmonics", []), int),
+                         folds=tuple(s.info.get("folds", ())), peak=peak, ended=c.get("ended", ""))
+
+
+@dataclass(frozen=True)
+class CurveComparison:
+    """One model's curve against the FE's at one w0 (module docstring)."""
+
+    model: str
+    w0: float
+    peak: tuple[float, float] | None           # (Omega, amplitude) of the model
+    fe_peak: tuple[float, float] | None
+    folds: tuple[float, ...]
+    fe_folds: tuple[float, ...]
+    false_folds: tuple[float, ...]
+    missed_folds: tuple[float, ...]
+    fold_shifts: tuple[tuple[float, float], ...]  # (FE fold, model - FE) of the paired folds
+    max_error: float | None                      # largest |A / A_FE - 1| (signed)
+    max_error_at: float | None
+    max_error_credible: float | None             # the same where the FE's slope <= credible_slope
+    credible_slope: float
+    compared: int                                # orbits compared
+    fe_ended: str = "left the range"             # how the FE's curve ended
+    fe_last: float | None = None                 # its last Omega
+
+    @property
+    def peak_error(self) -> float | None:
+        if self.peak is None or self.fe_peak is None:
+            return None
+        return self.peak[1] / self.fe_peak[1] - 1.0
+
+    @property
+    def peak_shift(self) -> float | None:
+        if self.peak is None or self.fe_peak is None:
+            return None
+        return self.peak[0] - self.fe_peak[0]
+
+    @property
+    def sentence(self) -> str:
+        """The model's verdict over the curve in one sentence."""
+        parts = []
+        if self.peak_error is not None:
+            parts.append(f"peak {1e3 * self.peak[1]:.2f} mm at {self.peak[0]:.3f} rad/s against the FE's "
+                         f"{1e3 * self.fe_peak[1]:.2f} mm at {self.fe_peak[0]:.3f} ({100 * self.peak_error:+.2f} %, "
+                         f"{self.peak_shift:+.3f} rad/s)")
+        elif self.fe_peak is not None:
+            parts.append("no peak in the range, where the FE peaks at "
+                         f"{self.fe_peak[0]:.3f} rad/s ({1e3 * self.fe_peak[1]:.2f} mm)")
+        if self.fold_shifts:
+            parts.append("folds " + ", ".join(f"{f + d:.3f} ({d:+.3f})" for f, d in self.fold_shifts)
+                         + " rad/s against the FE's")
+        if self.false_folds:
+            parts.append("false jump" + ("s" if len(self.false_folds) > 1 else "") + " at "
+                         + ", ".join(f"{f:.3f}" for f in self.false_folds) + " rad/s")
+        if self.missed_folds:
+            parts.append("misses the FE's jump" + ("s" if len(self.missed_folds) > 1 else "") + " at "
+                         + ", ".join(f"{f:.3f}" for f in self.missed_folds) + " rad/s")
+        if not self.folds and not self.fe_folds:
+            parts.append("no jump, as the FE")
+        if self.max_error is not None:
+            s = f"|A/A_FE - 1| up to {100 * abs(self.max_error):.2f} % (at {self.max_error_at:.3f} rad/s)"
+            if self.max_error_credible is not None and abs(self.max_error_credible) < abs(self.max_error):
+                s += (f", {100 * abs(self.max_error_credible):.2f} % where the FE's slopes stay below "
+                      f"{self.credible_slope:g} rad")
+            parts.append(s)
+        if self.fe_ended != "left the range":
+            parts.append(f"the FE's curve ends at {self.fe_last:.3f} rad/s ({self.fe_ended}): beyond, nothing is "
+                         "judged")
+        return f"{self.model} at w0 = {1e3 * self.w0:g} mm: " + "; ".join(parts) + "."
+
+    def as_dict(self) -> dict:
+        return {"model": self.model, "w0": self.w0, "peak": self.peak, "fe_peak": self.fe_peak,
+                "peak_error": self.peak_error, "peak_shift": self.peak_shift, "folds": list(self.folds),
+                "fe_folds": list(self.fe_folds), "false_folds": list(self.false_folds),
+                "missed_folds": list(self.missed_folds), "fold_shifts": [list(p) for p in self.fold_shifts],
+                "max_error": self.max_error, "max_error_at": self.max_error_at,
+                "max_error_credible": self.max_error_credible, "credible_slope": self.credible_slope,
+                "compared": self.compared, "sentence": self.sentence}
+
+
+def _peak(c: ResponseCurve) -> tuple[float, float] | None:
+    """The curve's located peak if it lies inside the traced range, not at its ends."""
+    if c.peak is None:
+        return None
+    return float(c.peak["at"]), float(c.peak["amplitude"])
+
+
+def pair_folds(folds, fe_folds):
+    """(pairs (FE fold, model - FE), false, missed): each FE fold, in order, paired with the
+    model's nearest fold not paired yet (a shifted zone is a shift, not a false jump and a missed
+    one); the model's folds left over are false jumps, the FE's left over missed ones."""
+    left, pairs, missed = sorted(folds), [], []
+    for f in sorted(fe_folds):
+        if not left:
+            missed.append(f)
+            continue
+        j = int(np.argmin([abs(g - f) for g in left]))
+        pairs.append((f, left.pop(j) - f))
+    return tuple(pairs), tuple(left), tuple(missed)
+
+
+def _errors(a: ResponseCurve, b: ResponseCurve, slope_a=None, slope_b=None):
+    """Signed a/b - 1 at each stable orbit of ``a`` against ``b``'s stable orbit of nearest
+    amplitude at the same Omega (``b`` linear between its traced points), with the beam slope
+    there (``slope_b`` interpolated at the match, else ``slope_a`` of the orbit; nan without):
+    (omega, error, slope) arrays."""
+    idx = np.nonzero(a.stable)[0]
+    q, Aq = a.values[idx], a.amplitude[idx]
+    va, vb = b.values[:-1], b.values[1:]
+    d0, d1 = va[None, :] - q[:, None], vb[None, :] - q[:, None]
+    cross = ((d0 == 0) | (d0 * d1 < 0)) & (b.stable[:-1] & b.stable[1:])[None, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = np.where(d0 == 0, 0.0, d0 / (d0 - d1))
+    amp = (1 - f) * b.amplitude[:-1][None, :] + f * b.amplitude[1:][None, :]
+    dist = np.where(cross, np.abs(amp - Aq[:, None]), np.inf)
+    k = np.argmin(dist, axis=1) if dist.size else np.zeros(len(q), int)
+    rows = np.nonzero(np.isfinite(dist[np.arange(len(q)), k]))[0] if dist.size else np.zeros(0, int)
+    kk, ff = k[rows], f[rows, k[rows]]
+    err = Aq[rows] / amp[rows, kk] - 1.0
+    if slope_b is not None:
+        slope = (1 - ff) * slope_b[kk] + ff * slope_b[kk + 1]
+    elif slope_a is not None:
+        slope = np.asarray(slope_a)[idx[rows]]
+    else:
+        slope = np.full(len(rows), np.nan)
+    return q[rows], err, slope
+
+
+def compare_curve(model: str, rom: ResponseCurve, fe: ResponseCurve, credible_slope: float) -> CurveComparison:
+    """The comparison of ``rom``'s curve with ``fe``'s (module docstring)."""
+    om1, e1, s1 = _errors(rom, fe, slope_b=fe.max_slope)
+    # the FE's orbits against the model's: a branch the model misses counts too (as A/A_FE - 1)
+    om2, e2, s2 = _errors(fe, rom, slope_a=fe.max_slope)
+    e2 = 1.0 / (1.0 + e2) - 1.0
+    om, err, slope = np.concatenate([om1, om2]), np.concatenate([e1, e2]), np.concatenate([s1, s2])
+    worst = int(np.argmax(np.abs(err))) if len(err) else None
+    cred = np.isfinite(slope) & (slope <= credible_slope)
+    worst_c = np.nonzero(cred)[0][np.argmax(np.abs(err[cred]))] if cred.any() else None
+    folds = tuple(float(f["at"]) for f in rom.folds)
+    fe_folds = tuple(float(f["at"]) for f in fe.folds)
+    pairs, false, missed = pair_folds(folds, fe_folds)
+    return CurveComparison(model=model, w0=float(fe.fixed), peak=_peak(rom), fe_peak=_peak(fe), folds=folds,
+                           fe_folds=fe_folds, false_folds=false, missed_folds=missed, fold_shifts=pairs,
+                           max_error=None if worst is None else float(err[worst]),
+                           max_error_at=None if worst is None else float(om[worst]),
+                           max_error_credible=None if worst_c is None else float(err[worst_c]),
+                           credible_slope=float(credible_slope), compared=int(len(err)), fe_ended=fe.ended,
+                           fe_last=float(fe.values[-1]) if len(fe.values) else None)
+
+
+def compare_curves(rom_curves: dict, fe_curves: dict, credible_slope: float) -> list[CurveComparison]:
+    """Every model's comparison at every w0 with an FE curve: ``rom_curves`` {(model, w0):
+    ResponseCurve}, ``fe_curves`` {w0: ResponseCurve}; in the order of ``rom_curves``."""
+    out = []
+    for (model, w0), c in rom_curves.items():
+        fe = next((f for w, f in fe_curves.items() if np.isclose(w, w0)), None)
+        if fe is not None and c is not None and len(c.values) and len(fe.values):
+            out.append(compare_curve(model, c, fe, credible_slope))
+    return out
+
+
+def headline(found: list[CurveComparison]) -> str:
+    """The sentence above the per-model ones: the worst model over the curve and the best."""
+    rated = [c for c in found if c.max_error is not None]
+    if not rated:
+        return "No ROM curve could be compared with the FE's."
+    # each model by its worst w0
+    by_model: dict[str, CurveComparison] = {}
+    for c in rated:
+        if c.model not in by_model or abs(c.max_error) > abs(by_model[c.model].max_error):
+            by_model[c.model] = c
+    worst = max(by_model.values(), key=lambda c: abs(c.max_error))
+    best = min(by_model.values(), key=lambda c: abs(c.max_error))
+    s = (f"Over the FE's response curve the worst model is {worst.model}: off by up to "
+         f"{100 * abs(worst.max_error):.1f} % at {worst.max_error_at:.3f} rad/s (w0 = {1e3 * worst.w0:g} mm)")
+    jumps = [c for c in rated if c.false_folds or c.missed_folds]
+    if jumps:
+        s += "; " + ", ".join(sorted({c.model for c in jumps})) + " get the jumps wrong"
+    if best is not worst:
+        s += f"; the closest is {best.model}, within {100 * abs(best.max_error):.2f} % at every w0"
+    return s + "."
