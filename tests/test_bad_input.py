@@ -165,9 +165,6 @@ REFUSED = [
                                         "--omega-range", "30", "inf", "--points", "3"], ["--omega-range inf"]),
     ("rom-sweep --points 1e8", ["rom-sweep", CASE, "--model", "LINEAR", "--modes", "1", "--w0", "1e-4",
                                 "--omega-range", "30", "33", "--points", "100000000"], ["--points 100000000", "at most 10000"]),
-    ("fe-sweep --omegas 1e6", ["fe-sweep", CASE, "--w0", "1e-4", "--omegas", "1e6"], ["Omega 1e+06", "20 time steps"]),
-    ("fe-sweep --t-max 0.1", ["fe-sweep", CASE, "--w0", "1e-4", "--omegas", "32", "--t-max", "0.1"],
-     ["--t-max 0.1", "steady window"]),
     ("report --profile-set sweep_points=1e8", ["report", CASE, "--no-cache", "--profile-set", "sweep_points=100000000"],
      ["sweep_points", "<= 10000"]),
     ("slewing hub.inertia 1e300", ["slewing", str(TBEAM.parent / "slewing_balthazar_null.toml"), "--set",
@@ -372,14 +369,14 @@ def no_computing(monkeypatch):
     """Any computation of a report, check, fe-frc page or ROM sweep fails the test: the path
     checks come before it."""
     import validate.commands.rom_sweep
-    import validate.fe_frc
+    import validate.fe_hb
     import validate.pipeline
     import validate.report
 
     def computed(*a, **k):
         raise AssertionError("computed before the output paths were checked")
 
-    for mod, name in ((validate.report, "collect"), (validate.pipeline, "collect"), (validate.fe_frc, "fe_frc"),
+    for mod, name in ((validate.report, "collect"), (validate.pipeline, "collect"), (validate.fe_hb, "curves"),
                       (validate.commands.rom_sweep, "run_sweeps")):
         monkeypatch.setattr(mod, name, computed)
 
@@ -399,8 +396,7 @@ def test_a_users_folder_of_the_case_name_survives(tmp_path, capsys, monkeypatch,
     before = tree(tmp_path)
     for out in (str(tmp_path / "out"), "."):
         code, _, err = run(capsys, command, CASE, "--out", out, "--cache", tmp_path / "cache",
-                           *(["--no-progress"] if command != "notebook" else []),
-                           *(["--method", "transient"] if command == "fe-frc" else []))
+                           *(["--no-progress"] if command != "notebook" else []))
         line = assert_one_line_error(code, err, f"{name}: is a folder gmmval did not write", "gmmval-output.json",
                                      "refusing to replace it")
         assert str(Path(out) / name) in line
@@ -448,8 +444,7 @@ def test_bad_out_is_one_line_before_computing(tmp_path, capsys, no_computing, co
     out, expect = _out_paths(tmp_path)[which]
     before = tree(tmp_path)
     code, _, err = run(capsys, command, CASE, "--out", out, "--cache", tmp_path / "cache",
-                       *(["--no-progress"] if command != "notebook" else []),
-                       *(["--method", "transient"] if command == "fe-frc" else []))
+                       *(["--no-progress"] if command != "notebook" else []))
     assert_one_line_error(code, err, "--out", *expect)
     assert tree(tmp_path) == before
 
@@ -462,22 +457,22 @@ CSV_FILES = {"a directory": ("adir", ["adir: is a directory", "expected a file n
              "empty": ("", ["''", "expected a file name"])}
 
 
-@pytest.mark.parametrize("command,which", [(c, w) for c in ("rom-sweep", "fem-response", "fe-sweep", "study")
+@pytest.mark.parametrize("command,which", [(c, w) for c in ("rom-sweep", "fem-response", "fe-frc", "study")
                                            for w in CSV_FILES
                                            # study's --json FILE must end in .json, which a folder or '' does not
                                            if not (c == "study" and w in ("a directory", "empty"))])
 def test_bad_output_file_is_one_line_before_computing(tmp_path, capsys, monkeypatch, no_computing, command, which):
-    """--csv FILE (rom-sweep, fem-response, fe-sweep) and --json FILE (study): a folder, a path under a
+    """--csv FILE (rom-sweep, fem-response, fe-frc) and --json FILE (study): a folder, a path under a
     file or in a missing folder, an unwritable place, a name too long: one line before any run."""
     import fem.transient
-    import validate.fe_sweep
+    import validate.fe_hb
     import validate.studies
 
     def computed(*a, **k):
         raise AssertionError("computed before the output file was checked")
 
     monkeypatch.setattr(fem.transient, "fem_response", computed)
-    monkeypatch.setattr(validate.fe_sweep, "fe_sweep", computed)
+    monkeypatch.setattr(validate.fe_hb, "curves", computed)
     monkeypatch.setattr(validate.studies, "run_and_print", computed)
     monkeypatch.chdir(tmp_path)
     (tmp_path / "afile").write_text("x")
@@ -489,7 +484,7 @@ def test_bad_output_file_is_one_line_before_computing(tmp_path, capsys, monkeypa
     argv = {"rom-sweep": ["--model", "LINEAR", "--modes", "1", "--w0", "1e-4", "--omega-range", "30", "33",
                           "--points", "3"],
             "fem-response": [*FE_SHORT, "--omega", "32", "--w0", "1e-4", "--t-max", "1"],
-            "fe-sweep": ["--w0", "1e-4", "--omegas", "32", "--t-max", "2", "--no-cache"],
+            "fe-frc": ["--w0", "1e-4", "--cache", str(tmp_path / "cache")],
             "study": ["--no-cache"]}[command]
     before = tree(tmp_path)
     code, _, err = run(capsys, command, CASE, *argv, option, name)
@@ -562,7 +557,7 @@ def test_workers_beyond_the_cores_is_refused_before_any_process(capsys, monkeypa
     import validate.executor
 
     monkeypatch.setattr(validate.executor, "available_cores", lambda: 2)
-    code, _, err = run(capsys, "fe-sweep", CASE, "--w0", "1e-4", "--omegas", "32", "--t-max", "2", "--workers", "1000")
+    code, _, err = run(capsys, "check", CASE, "--no-progress", "--workers", "1000")
     assert_one_line_error(code, err, "--workers 1000", "1..2", "cores")
 
 
@@ -583,7 +578,7 @@ def test_scheduler_that_does_not_speak_dask_fails_within_the_timeout(capsys, mon
     monkeypatch.setattr(validate.executor, "CONNECT_TIMEOUT", 1)
     t0 = time.perf_counter()
     address = f"tcp://127.0.0.1:{server.getsockname()[1]}"
-    code, _, err = run(capsys, "fe-sweep", CASE, "--w0", "1e-4", "--omegas", "32", "--t-max", "2", "--scheduler", address)
+    code, _, err = run(capsys, "check", CASE, "--no-progress", "--scheduler", address)
     assert time.perf_counter() - t0 < 10
     assert_one_line_error(code, err, f"--scheduler {address}", "no dask handshake within 1 s")
     server.close()

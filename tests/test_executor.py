@@ -21,7 +21,7 @@ import pytest
 from validate.cache import Cache
 from validate.executor import Executor, Failed, Job, WorkerLost
 from validate.results import ResponseResult
-from validate.runs import Runs
+from validate.runs import Runs, rom_start
 
 from .conftest import TBEAM
 
@@ -68,40 +68,39 @@ def _workers(ex, n: int) -> Executor:
     return ex
 
 
-@pytest.fixture(scope="module", autouse=True)
-def rom_orbits_once():
-    """The ROM starts of the sweep are computed on the client, identically for every executor:
-    computed once for the module (each sweep would repeat the same up and down ROM sweeps)."""
-    import validate.fe_sweep
-
-    mp = pytest.MonkeyPatch()
-    compute, memo = validate.fe_sweep.rom_orbits, {}
-
-    def once(case, model, w0, omegas, **kw):
-        key = (id(case), model, w0, tuple(omegas), tuple(sorted(kw.items())))
-        if key not in memo:
-            memo[key] = compute(case, model, w0, omegas, **kw)
-        return memo[key]
-    mp.setattr(validate.fe_sweep, "rom_orbits", once)
-    yield
-    mp.undo()
+_STARTS: dict = {}
 
 
-def _sweep(case, cache, executor):
-    from validate.fe_sweep import fe_sweep
+def _start(case, omega: float) -> ResponseResult:
+    """The LAGRANGE orbit that starts the FE run at omega, found once for the module (on the
+    client, identically for every executor)."""
+    key = (case.hash(), omega)
+    if key not in _STARTS:
+        _STARTS[key] = rom_start(case, "LAGRANGE", omega, W0)[1]
+    return _STARTS[key]
 
-    runs, _ = fe_sweep(case, W0, OMEGAS, ("LAGRANGE",), t_max=T_MAX, runs=Runs(case, cache), progress=False,
-                       rom_step=0.1, transient_rom=None, executor=executor)
-    return runs
+
+def _sweep(case, cache, executor) -> pd.DataFrame:
+    """Steady FE runs at OMEGAS from the LAGRANGE orbits, computed together on ``executor`` (the
+    report's way, :meth:`Runs.prefetch`): a row per Omega with ended ("failed: <error>" for a run
+    that gave no result), fe_amplitude and the run's times."""
+    runs = Runs(case, cache)
+    jobs = [runs.fe_job(om, W0, _start(case, om), T_MAX) for om in OMEGAS]
+    rows = []
+    for om, o in zip(OMEGAS, runs.prefetch(jobs, executor)):
+        if isinstance(o, Failed):
+            rows.append({"omega": om, "ended": f"failed: {type(o.exception).__name__}: {o.error}",
+                         "fe_amplitude": np.nan, "wall_time": np.nan, "cpu_time": np.nan})
+        else:
+            rows.append({"omega": om, "ended": o.ended, "fe_amplitude": o.amplitude, "wall_time": o.wall_time,
+                         "cpu_time": o.info.get("cpu_time", np.nan)})
+    return pd.DataFrame(rows)
 
 
 def _stored(case, cache, runs) -> list[ResponseResult]:
     """The cached FE results of a sweep's rows (the keys the sweep used)."""
-    from validate.fe_sweep import rom_orbits
-
-    orbits = rom_orbits(case, "LAGRANGE", W0, OMEGAS, step=0.1)
     r = Runs(case, cache, compute=False)
-    return [r.resolve(r.fe_job(om, W0, orbits[om][0][1], T_MAX)) for om in runs["omega"]]
+    return [r.resolve(r.fe_job(om, W0, _start(case, om), T_MAX)) for om in runs["omega"]]
 
 
 # --------------------------------------------------------------------------- cheap tasks
@@ -339,7 +338,7 @@ def test_bad_executor_options_are_one_line(capsys, monkeypatch, args, words):
     monkeypatch.setattr(validate.executor, "CONNECT_TIMEOUT", 1)
     monkeypatch.delenv("GMMVAL_SCHEDULER", raising=False)
     try:
-        rc = main(["fe-sweep", str(TBEAM), "--w0", "0.0008", "--omegas", "33", "--t-max", "2", "--no-progress", *args])
+        rc = main(["check", str(TBEAM), "--no-progress", *args])
     except SystemExit as exc:          # argparse's own one-line error (validate.cli._Parser)
         rc = exc.code
     err = capsys.readouterr().err.strip().splitlines()

@@ -169,8 +169,8 @@ def test_fem_response_hb_bad_harmonics_is_one_line(argv, expected, capsys):
 
 
 def test_fe_frc_hb_json_has_the_curves(capsys, tmp_path, monkeypatch):
-    """``fe-frc --json``: per w0 the points with stability, the folds, the peak; the time-domain
-    page's options are refused with --method hb."""
+    """``fe-frc --json``: per w0 the points with stability, the folds, the peak; a bad --modes is
+    one line."""
     from validate.cli import main
 
     monkeypatch.setenv("GMMVAL_CACHE", str(tmp_path / "cache"))
@@ -183,9 +183,9 @@ def test_fe_frc_hb_json_has_the_curves(capsys, tmp_path, monkeypatch):
     assert set(c) >= {"points", "folds", "peak"} and len(c["points"]) > 5
     assert set(c["points"][0]) >= {"omega", "amplitude", "stable"}
     assert (tmp_path / "pts.csv").read_text().count("\n") == len(c["points"]) + 1
-    rc = main(base + ["--t-max", "10"])
+    rc = main(base + ["--modes", "0"])
     err = capsys.readouterr().err
-    assert rc == 2 and "--t-max: an option of --method transient" in err
+    assert rc == 2 and "--modes 0: expected an integer in 1..12" in err
 
 
 @pytest.mark.slow
@@ -202,3 +202,26 @@ def test_bench_fe_hb_times_the_curves_and_one_point_three_ways(capsys):
     assert [c["folds"] for c in h["curves"]] == [0, 2]
     assert h["point_hb_amplitude"] > 0.1 and h["point_shooting_amplitude"] > 0.1
     assert h["ratio_shooting"] == pytest.approx(h["point_shooting_cpu_s"] / h["point_hb_cpu_s"])
+
+
+def test_fe_frc_page_judges_every_order_over_the_curves(tmp_path, monkeypatch, capsys):
+    """``fe-frc --out DIR``: the page DIR/<case>_fe_frc/ with the FE curve beside the Lagrangian ROM
+    of order 3, 5 and exact and the force-response curve at the FE's peak, a findings line per
+    order and curve, its figures, and a summary line per order."""
+    from validate.cli import main
+
+    monkeypatch.setenv("GMMVAL_CACHE", str(tmp_path / "cache"))
+    rc = main(["fe-frc", str(TBEAM), *sum((["--set", s] for s in COARSE), []), "--w0", "0.0008",
+               "--omega-range", "31.9", "32.2", "--modes", "2", "--out", str(tmp_path), "--no-progress"])
+    out = capsys.readouterr().out
+    assert rc == 0, out
+    page = tmp_path / "tbeam_chen2022_fe_frc"
+    html = (page / "index.html").read_text()
+    for f in ("response_curves", "force_response", "error_vs_slope"):
+        assert (page / "figures" / f"{f}.png").stat().st_size > 10_000
+        assert f"figures/{f}.png" in html
+    assert (page / "gmmval-output.json").exists()
+    assert html.count("<li>w0 = 0.8 mm: ") == 3 and html.count("<li>force response: ") == 3
+    assert "force response: exact at Ω = " in html and " mm)" in html
+    lines = [ln for ln in out.splitlines() if ln.strip().startswith("LAGRANGE ")]
+    assert len(lines) == 3 and "page written to" in out

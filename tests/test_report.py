@@ -293,39 +293,3 @@ def test_summary_diff_finds_changed_numbers_and_skips_timing(tmp_path, capsys):
     assert "wall_time_s" not in out
 
 
-def test_fe_frc_page_is_summarized_beside_the_response_curves(tmp_path, cache, report):
-    """A page of `gmmval fe-frc` beside the report: linked, its FE peak, jump verdict and ROM-order
-    errors in the report's frequency-response section, and a stale page (another case content) said."""
-    from validate.report import write_report
-
-    case = load_case(TBEAM)
-    page = tmp_path / "tbeam_chen2022_fe_frc"
-    page.mkdir()
-    (page / "index.html").write_text("<html></html>")
-    curve = {"fe": {"zone": None, "single_branch_tested_at": [31.9, 32.0], "undecided_at": [],
-                    "peak": {"omega": 32.0583, "amplitude": 0.1214567, "refinement_change": 0.00031}},
-             "rom": {"LAGRANGE": {"peak_amplitude": 0.12619}}}
-    orders = {"points": 40, "credible_points": 38, "credible_slope": 0.5, "target": 0.003,
-              "models": {"order 3": {"max_abs_err_credible": 0.0463, "within_target": 20},
-                         "order 5": {"max_abs_err_credible": 0.00321, "within_target": 35},
-                         "exact": {"max_abs_err_credible": 0.00123, "within_target": 38}}}
-    for h, stale in ((case.hash(), False), ("another", True)):
-        (page / "summary.json").write_text(json.dumps({"case_hash": h, "curves": {"0.0008": curve},
-                                                       "rom_orders": orders}))
-        path, _ = write_report(case, get_profile("fast", CHEAP), tmp_path, Cache(cache), progress=False)
-        html = (path / "index.html").read_text()
-        assert 'href="../tbeam_chen2022_fe_frc/index.html"' in html
-        assert "121.457" in html and "32.0583" in html and "+0.031" in html and "126.190" in html
-        assert "order 5 0.321 %" in html and "exact 0.123 %" in html
-        assert "within 0.3 % at 35" in html
-        assert "step-converged" not in html
-        assert ("written for other content of the case file" in html) == stale
-    # a page with the FE time-step refinement: the errors against the step-converged FE beside the others
-    for o, e in (("order 3", 0.0455), ("order 5", 0.00298), ("exact", 0.00101)):
-        orders["models"][o].update(max_abs_err_credible_converged=e, within_target_converged=38)
-    orders.update(step={"points": [], "threshold": 0.001, "order": None}, refined_points=12)
-    (page / "summary.json").write_text(json.dumps({"case_hash": case.hash(), "curves": {"0.0008": curve},
-                                                   "rom_orders": orders}))
-    path, _ = write_report(case, get_profile("fast", CHEAP), tmp_path, Cache(cache), progress=False)
-    html = (path / "index.html").read_text()
-    assert "step-converged FE (12 steep-side" in html and "exact 0.101 % (within 0.3 % at 38 of 38)" in html

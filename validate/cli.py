@@ -16,7 +16,7 @@ from .case import CaseError, CaseWarning
 from .errors import UserError
 
 #: subcommand modules in validate/commands, in the order ``--help`` lists them
-COMMANDS = ["modal", "fem-modal", "fem-response", "report", "check", "notebook", "rom-response", "rom-sweep", "bench", "study", "slewing", "fe-sweep", "fe-frc"]
+COMMANDS = ["modal", "fem-modal", "fem-response", "report", "check", "notebook", "rom-response", "rom-sweep", "bench", "study", "slewing", "fe-frc"]
 
 
 def add_case_arguments(p: argparse.ArgumentParser) -> None:

@@ -44,8 +44,8 @@ class CurveComparison:
     """One model's curve against the FE's at one w0 (module docstring)."""
 
     model: str
-    w0: float
-    peak: tuple[float, float] | None           # (Omega, amplitude) of the model
+    w0: float                                    # the fixed value: w0 (parameter "omega"), else Omega
+    peak: tuple[float, float] | None           # (parameter, amplitude) of the model
     fe_peak: tuple[float, float] | None
     folds: tuple[float, ...]
     fe_folds: tuple[float, ...]
@@ -58,7 +58,12 @@ class CurveComparison:
     credible_slope: float
     compared: int                                # orbits compared
     fe_ended: str = "left the range"             # how the FE's curve ended
-    fe_last: float | None = None                 # its last Omega
+    fe_last: float | None = None                 # its last parameter value
+    parameter: str = "omega"                     # "omega" (w0 fixed) or "w0" (Omega fixed)
+
+    def _at(self, v: float, digits: int = 3) -> str:
+        """A parameter value with its unit (w0 in mm)."""
+        return f"{v:.{digits}f} rad/s" if self.parameter == "omega" else f"{1e3 * v:.{digits}g} mm"
 
     @property
     def peak_error(self) -> float | None:
@@ -75,35 +80,36 @@ class CurveComparison:
     @property
     def sentence(self) -> str:
         """The model's verdict over the curve in one sentence."""
-        parts = []
+        at, parts = self._at, []
         if self.peak_error is not None:
-            parts.append(f"peak {1e3 * self.peak[1]:.2f} mm at {self.peak[0]:.3f} rad/s against the FE's "
-                         f"{1e3 * self.fe_peak[1]:.2f} mm at {self.fe_peak[0]:.3f} ({100 * self.peak_error:+.2f} %, "
-                         f"{self.peak_shift:+.3f} rad/s)")
+            shift = (f"{self.peak_shift:+.3f} rad/s" if self.parameter == "omega" else f"{1e3 * self.peak_shift:+.3g} mm")
+            parts.append(f"peak {1e3 * self.peak[1]:.2f} mm at {at(self.peak[0])} against the FE's "
+                         f"{1e3 * self.fe_peak[1]:.2f} mm at {at(self.fe_peak[0])} ({100 * self.peak_error:+.2f} %, "
+                         f"{shift})")
         elif self.fe_peak is not None:
-            parts.append("no peak in the range, where the FE peaks at "
-                         f"{self.fe_peak[0]:.3f} rad/s ({1e3 * self.fe_peak[1]:.2f} mm)")
+            parts.append(f"no peak in the range, where the FE peaks at {at(self.fe_peak[0])} "
+                         f"({1e3 * self.fe_peak[1]:.2f} mm)")
         if self.fold_shifts:
-            parts.append("folds " + ", ".join(f"{f + d:.3f} ({d:+.3f})" for f, d in self.fold_shifts)
-                         + " rad/s against the FE's")
+            parts.append("folds " + ", ".join(f"{at(f + d)} ({d:+.3g})" for f, d in self.fold_shifts)
+                         + " against the FE's")
         if self.false_folds:
             parts.append("false jump" + ("s" if len(self.false_folds) > 1 else "") + " at "
-                         + ", ".join(f"{f:.3f}" for f in self.false_folds) + " rad/s")
+                         + ", ".join(at(f) for f in self.false_folds))
         if self.missed_folds:
             parts.append("misses the FE's jump" + ("s" if len(self.missed_folds) > 1 else "") + " at "
-                         + ", ".join(f"{f:.3f}" for f in self.missed_folds) + " rad/s")
+                         + ", ".join(at(f) for f in self.missed_folds))
         if not self.folds and not self.fe_folds:
             parts.append("no jump, as the FE")
         if self.max_error is not None:
-            s = f"|A/A_FE - 1| up to {100 * abs(self.max_error):.2f} % (at {self.max_error_at:.3f} rad/s)"
+            s = f"|A/A_FE - 1| up to {100 * abs(self.max_error):.2f} % (at {at(self.max_error_at)})"
             if self.max_error_credible is not None and abs(self.max_error_credible) < abs(self.max_error):
                 s += (f", {100 * abs(self.max_error_credible):.2f} % where the FE's slopes stay below "
                       f"{self.credible_slope:g} rad")
             parts.append(s)
         if self.fe_ended != "left the range":
-            parts.append(f"the FE's curve ends at {self.fe_last:.3f} rad/s ({self.fe_ended}): beyond, nothing is "
-                         "judged")
-        return f"{self.model} at w0 = {1e3 * self.w0:g} mm: " + "; ".join(parts) + "."
+            parts.append(f"the FE's curve ends at {at(self.fe_last)} ({self.fe_ended}): beyond, nothing is judged")
+        fixed = f"w0 = {1e3 * self.w0:g} mm" if self.parameter == "omega" else f"Ω = {self.w0:g} rad/s"
+        return f"{self.model} at {fixed}: " + "; ".join(parts) + "."
 
     def as_dict(self) -> dict:
         return {"model": self.model, "w0": self.w0, "peak": self.peak, "fe_peak": self.fe_peak,
@@ -136,7 +142,7 @@ def pair_folds(folds, fe_folds):
     return tuple(pairs), tuple(left), tuple(missed)
 
 
-def _errors(a: ResponseCurve, b: ResponseCurve, slope_a=None, slope_b=None):
+def errors(a: ResponseCurve, b: ResponseCurve, slope_a=None, slope_b=None):
     """Signed a/b - 1 at each stable orbit of ``a`` against ``b``'s stable orbit of nearest
     amplitude at the same Omega (``b`` linear between its traced points), with the beam slope
     there (``slope_b`` interpolated at the match, else ``slope_a`` of the orbit; nan without):
@@ -146,9 +152,9 @@ def _errors(a: ResponseCurve, b: ResponseCurve, slope_a=None, slope_b=None):
     va, vb = b.values[:-1], b.values[1:]
     d0, d1 = va[None, :] - q[:, None], vb[None, :] - q[:, None]
     cross = ((d0 == 0) | (d0 * d1 < 0)) & (b.stable[:-1] & b.stable[1:])[None, :]
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):         # segments not crossing: masked below
         f = np.where(d0 == 0, 0.0, d0 / (d0 - d1))
-    amp = (1 - f) * b.amplitude[:-1][None, :] + f * b.amplitude[1:][None, :]
+        amp = (1 - f) * b.amplitude[:-1][None, :] + f * b.amplitude[1:][None, :]
     dist = np.where(cross, np.abs(amp - Aq[:, None]), np.inf)
     k = np.argmin(dist, axis=1) if dist.size else np.zeros(len(q), int)
     rows = np.nonzero(np.isfinite(dist[np.arange(len(q)), k]))[0] if dist.size else np.zeros(0, int)
@@ -165,9 +171,9 @@ def _errors(a: ResponseCurve, b: ResponseCurve, slope_a=None, slope_b=None):
 
 def compare_curve(model: str, rom: ResponseCurve, fe: ResponseCurve, credible_slope: float) -> CurveComparison:
     """The comparison of ``rom``'s curve with ``fe``'s (module docstring)."""
-    om1, e1, s1 = _errors(rom, fe, slope_b=fe.max_slope)
+    om1, e1, s1 = errors(rom, fe, slope_b=fe.max_slope)
     # the FE's orbits against the model's: a branch the model misses counts too (as A/A_FE - 1)
-    om2, e2, s2 = _errors(fe, rom, slope_a=fe.max_slope)
+    om2, e2, s2 = errors(fe, rom, slope_a=fe.max_slope)
     e2 = 1.0 / (1.0 + e2) - 1.0
     om, err, slope = np.concatenate([om1, om2]), np.concatenate([e1, e2]), np.concatenate([s1, s2])
     worst = int(np.argmax(np.abs(err))) if len(err) else None
@@ -182,7 +188,7 @@ def compare_curve(model: str, rom: ResponseCurve, fe: ResponseCurve, credible_sl
                            max_error_at=None if worst is None else float(om[worst]),
                            max_error_credible=None if worst_c is None else float(err[worst_c]),
                            credible_slope=float(credible_slope), compared=int(len(err)), fe_ended=fe.ended,
-                           fe_last=float(fe.values[-1]) if len(fe.values) else None)
+                           fe_last=float(fe.values[-1]) if len(fe.values) else None, parameter=fe.parameter)
 
 
 def compare_curves(rom_curves: dict, fe_curves: dict, credible_slope: float) -> list[CurveComparison]:

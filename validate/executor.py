@@ -124,8 +124,7 @@ class Deterministic(RuntimeError):
     shooting Newton that does not converge from its start), so :meth:`Executor.run` files it in
     the cache as a :class:`Failed` and does not run it again. Its message is the one-line error
     (:func:`describe` of the original exception). Only :meth:`Executor.run` reads such an entry
-    back, so a task that raises it runs through the executor (the FE shooting jobs of
-    :func:`validate.fe_judge.orbit_job` do)."""
+    back, so a task that raises it runs through the executor."""
 
 
 #: the payload key of a cached :class:`Deterministic` failure

@@ -276,8 +276,9 @@ def verification_points(c: ResponseCurve, count: int = 5) -> list[int]:
         mid = 0.5 * (zone[0] + zone[1])
         inside = cand[(v[cand] > zone[0]) & (v[cand] < zone[1])]
         if len(inside):
-            hi_amp = inside[a[inside] > np.median(a[inside])]
-            lo_amp = inside[a[inside] <= np.median(a[inside])]
+            # the two stable branches by amplitude (the upper one has the more points: not the median)
+            cut = 0.5 * (a[inside].min() + a[inside].max())
+            hi_amp, lo_amp = inside[a[inside] > cut], inside[a[inside] <= cut]
             for branch in (hi_amp, lo_amp):
                 if len(branch):
                     add(branch[np.argmin(np.abs(v[branch] - mid))])

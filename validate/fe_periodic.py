@@ -3,8 +3,8 @@
 A transient FE run reaches its steady orbit at the rate of its slowest Floquet multiplier. Near the
 bent peak of the T-beam's 0.8 mm response curve that multiplier is a complex pair of modulus 0.995
 (a slow beat that a settling fit over the last windows can take for a steady state) or, on the
-steep side, a real one within 1e-3 of 1 (a time constant of hundreds of seconds): the settling
-judge of :mod:`validate.fe_frc` cannot settle to 1e-4 there in 2400 s. Shooting solves for the
+steep side, a real one within 1e-3 of 1 (a time constant of hundreds of seconds): a transient
+cannot settle to 1e-4 there in 2400 s. Shooting solves for the
 orbit instead: the state x = (q, v, a, a_prev) of the scheme at t0 that the steps of one excitation
 period T = 2 pi / Omega return, P(x) = x.
 

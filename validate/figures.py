@@ -250,10 +250,11 @@ def _curve(ax, c, label: str | None, lw: float = 1.2, fold_labels: bool = False,
                         textcoords="offset points", fontsize=7, color=color)
 
 
-def response_curves(rom_curves: dict, fe_curves: dict, path=None):
+def response_curves(rom_curves: dict, fe_curves: dict, path=None, parameter: str = "omega"):
     """The FE's response curve (harmonic balance on the corotational model, black) beside every
-    ROM's at each w0: one panel per w0, stable branches solid, unstable dashed, folds as diamonds
-    (the FE's with their Omega), the legend below the axes."""
+    ROM's at each fixed value (w0 for ``parameter`` "omega", Omega for "w0"): one panel each,
+    stable branches solid, unstable dashed, folds as diamonds (the FE's with their parameter), the
+    legend below the axes."""
     w0s = sorted(fe_curves)
     n = max(len(w0s), 1)
     fig = Figure(figsize=(WIDTH * (1 if n == 1 else 1.45), 4.6), layout="constrained")
@@ -265,11 +266,11 @@ def response_curves(rom_curves: dict, fe_curves: dict, path=None):
                 _curve(ax, c, model if first else None, color=STYLE.get(model, {}).get("color"))
         _curve(ax, fe_curves[w0], "FE (corotational, HB)" if first else None, lw=2.2, fold_labels=True,
                color="black")
-        ax.set_xlabel("Ω (rad/s)")
+        ax.set_xlabel("Ω (rad/s)" if parameter == "omega" else "w0 (m)")
         ax.set_ylabel("response amplitude (mm)")
         ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3)
-        ax.set_title(f"w0 = {1e3 * w0:g} mm", fontsize=10)
+        ax.set_title(f"w0 = {1e3 * w0:g} mm" if parameter == "omega" else f"Ω = {w0:g} rad/s", fontsize=10)
     if w0s:
         axes[0].plot([], [], color="0.3", ls=(0, (3, 2)), lw=1.0, label="unstable branch")
         axes[0].plot([], [], "D", color="0.3", mfc="white", ms=4.5, label="fold (jump)")
@@ -328,6 +329,24 @@ def frc(sweeps, linear, points, w0: float, path=None):
     ax.grid(alpha=0.3)
     _legend(fig, 4)     # below the axes: the peaks stay visible
     ax.set_title(f"Frequency response, w0 = {w0:g} m", fontsize=10)
+    return _save(fig, path)
+
+
+def error_vs_slope(points, credible_slope: float, path=None):
+    """|A / A_FE - 1| of every compared orbit against the FE's largest beam slope there, one
+    colour per ROM order (log-log), the credible slope marked."""
+    fig, ax = _fig(h=4.2)
+    colors = {"order 3": "tab:green", "order 5": "tab:purple", "exact": "tab:brown"}
+    for order in dict.fromkeys(p["order"] for p in points):
+        sel = [p for p in points if p["order"] == order and np.isfinite(p["slope"]) and p["error"] != 0]
+        if sel:
+            ax.loglog([p["slope"] for p in sel], [abs(p["error"]) for p in sel], ".", ms=3, alpha=0.6,
+                      color=colors.get(order), label=f"LAGRANGE {order}")
+    ax.axvline(credible_slope, color="0.4", ls=":", lw=1, label=f"credible slope {credible_slope:g} rad")
+    ax.set_xlabel("the FE's largest beam slope (rad)")
+    ax.set_ylabel("|A/A_FE − 1|")
+    ax.grid(alpha=0.3, which="both")
+    _legend(fig, 4)
     return _save(fig, path)
 
 

@@ -279,25 +279,13 @@ def _fmt(v, spec: str = ".4g") -> str:
     return str(v)
 
 
-def fe_frc_page(reports: Path, case) -> tuple[str | None, dict | None]:
-    """The page of ``gmmval fe-frc`` beside a report, if one was written: its relative link and its
-    summary.json (with ``"stale": True`` when it was written for other content of the case file)."""
-    import json
-
+def fe_frc_page(reports: Path, case) -> str | None:
+    """The relative link to the page of ``gmmval fe-frc --out`` beside a report, if one was written."""
     page = Path(reports) / page_name(case.name)
-    if not (page / "index.html").is_file():
-        return None, None
-    try:
-        summ = json.loads((page / "summary.json").read_text())
-    except (OSError, ValueError):
-        summ = None
-    if summ is not None:
-        summ["stale"] = summ.get("case_hash") != case.hash()
-    return f"../{page.name}/index.html", summ
+    return f"../{page.name}/index.html" if (page / "index.html").is_file() else None
 
 
-def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, fe_frc_page: str | None = None,
-          fe_frc: dict | None = None) -> str:
+def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, fe_frc_page: str | None = None) -> str:
     import jinja2
 
     env = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"),
@@ -323,7 +311,6 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
         frc_points=None if "frc_points" not in cmp.tables else _frc_records(cmp.tables["frc_points"]),
         jumps=None if "jumps" not in cmp.tables else cmp.tables["jumps"].to_dict(orient="records"),
         missing=cmp.missing, paper_ss=summ.get("paper_steady_state"), variants=MODELS, fe_frc_page=fe_frc_page,
-        fe_frc=fe_frc,
         slewing_figures=[f for f in figs if f["name"].startswith("slewing")],
         slewing_runs=_table_records(cmp, "slewing_runs"),
         slewing_coefficients=_table_records(cmp, "slewing_coefficients"),
@@ -517,8 +504,8 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
             write_notebook(nb, tmp / "compare.ipynb")
             bar.update()
             # the FE frequency-response page of `gmmval fe-frc`, when one was written beside this report
-            link, frc = fe_frc_page(final.parent, case)
-            (tmp / "index.html").write_text(_html(results, cmp, verdicts, figs, tables, summ, link, frc))
+            link = fe_frc_page(final.parent, case)
+            (tmp / "index.html").write_text(_html(results, cmp, verdicts, figs, tables, summ, link))
             write_manifest(tmp, "report", case.name)
             bar.update()
         os.chmod(tmp, 0o755)

@@ -11,7 +11,7 @@ command keeps every cached result.
 
 The FE start from a ROM orbit exists once (:func:`fe_start_state`), and so does the FE steady
 run from it with its retry policy (:func:`fe_from_orbit`); the report pipeline, ``gmmval
-fe-sweep``, ``gmmval fem-response --start rom`` and ``gmmval bench --fe`` all call them.
+fem-response --start rom`` and ``gmmval bench --fe`` call them.
 
 A run can also be asked for as a :class:`validate.executor.Job` without running it (e.g.
 :meth:`Runs.fe_job`: its key and a picklable task, :class:`FeRun`), so that independent runs
@@ -204,17 +204,18 @@ class RomCurve:
     case: Case
     model: str
     order: Any
-    w0: float
+    fixed: float
     lo: float
     hi: float
     n_modes: int
+    parameter: str = "omega"
 
     def __call__(self):
         from gmm.hb_continuation import response_curve
         from gmm.models import build_rom
 
         rom = build_rom(self.case, self.model, n_modes=self.n_modes, order=self.order)
-        return response_curve(rom, "omega", self.w0, (self.lo, self.hi))
+        return response_curve(rom, self.parameter, self.fixed, (self.lo, self.hi))
 
 
 # --------------------------------------------------------------------------- cached runs
@@ -388,15 +389,17 @@ class Runs:
         return self.job("curve", "fe-hb", settings, task, ResponseCurve.from_dict,
                         f"FE curve {parameter} at {'w0' if parameter == 'omega' else 'Omega'}={fixed:g}")
 
-    def rom_curve_job(self, model: str, w0: float, lo: float, hi: float, n_modes: int, order=None) -> Job:
-        """A ROM's response curve over [lo, hi] at w0 by harmonic balance with continuation
+    def rom_curve_job(self, model: str, fixed: float, lo: float, hi: float, n_modes: int, order=None,
+                      parameter: str = "omega") -> Job:
+        """A ROM's response curve over [lo, hi] of ``parameter`` ("omega" at w0 = ``fixed``, or "w0"
+        at Omega = ``fixed``) by harmonic balance with continuation
         (:func:`gmm.hb_continuation.response_curve`, ``order`` 3, 5 or "exact" for LAGRANGE) as a
         job, not run (:class:`RomCurve`)."""
-        settings = {"parameter": "omega", "fixed": float(w0), "range": [float(lo), float(hi)], "n_modes": n_modes,
-                    "order": order}
-        task = RomCurve(self.case, model, order, float(w0), float(lo), float(hi), n_modes)
+        settings = {"parameter": parameter, "fixed": float(fixed), "range": [float(lo), float(hi)],
+                    "n_modes": n_modes, "order": order}
+        task = RomCurve(self.case, model, order, float(fixed), float(lo), float(hi), n_modes, parameter)
         return self.job("curve", model, settings, task, ResponseCurve.from_dict,
-                        f"{model} order {order} curve at w0={w0:g}")
+                        f"{model} order {order} curve {parameter} at {fixed:g}")
 
     # -------------------------------------------------------------- studies and slewing runs
 
