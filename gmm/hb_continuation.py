@@ -27,7 +27,7 @@ from . import hb
 from .hb import HbPoint, HbSettings
 from .rom import PolyRom
 
-__all__ = ["ContinuationSettings", "Curve", "RomProblem", "trace", "response_curve", "hb_sweeps", "orbits_at", "solutions_at",
+__all__ = ["ContinuationSettings", "Curve", "RomProblem", "trace", "response_curve", "hb_sweeps", "solutions_at",
            "start_by_homotopy", "switch_branch", "frequency_response", "force_response"]
 
 
@@ -452,25 +452,6 @@ def hb_sweeps(rom: PolyRom, parameter: str, fixed: float, lo: float, hi: float, 
             out[d] = _result(rom, curve, vals, d, pts, details, warns, share + time.perf_counter() - t1,
                              provenance, settings, credible_slope)
     return out, curve
-
-
-def orbits_at(rom: PolyRom, parameter: str, fixed: float, lo: float, hi: float, points: int, value: float, *,
-              settings: HbSettings | None = None, cont: ContinuationSettings | None = None) -> dict:
-    """Every periodic orbit at ``parameter = value`` on the response curve traced over [lo, hi] as
-    :func:`hb_sweeps` traces it (``points`` grid values, padded by half a step), each corrected by
-    Newton at exactly ``value`` with its Hill stability: inside a hysteresis zone two stable orbits
-    and the unstable one between them.
-
-    Returns {"amplitude", "mean", "max_slope", "stable"}: lists over the orbits, by amplitude."""
-    settings = settings or HbSettings()
-    values = np.linspace(lo, hi, points)
-    pad = 0.5 * (hi - lo) / max(points - 1, 1)
-    lo_pad = lo - pad if parameter == "omega" or lo - pad > 0 else 0.5 * lo
-    with hb.single_threaded():
-        curve = trace(rom, parameter, fixed, lo_pad, hi + pad, grid=values, settings=settings, cont=cont)
-        sols = sorted(solutions_at(rom, curve, value, settings), key=lambda s: s.amplitude)
-    return {"amplitude": [float(s.amplitude) for s in sols], "mean": [float(s.mean) for s in sols],
-            "max_slope": [float(s.slope) for s in sols], "stable": [bool(s.point.stable) for s in sols]}
 
 
 def frequency_response(case, model: str, w0: float, omega_range: tuple[float, float], points: int = 100, *,

@@ -79,10 +79,15 @@ def test_a_false_hysteresis_zone_is_named_and_counted():
 
 
 def test_shifted_zone_is_a_shift():
+    """A slightly stiffer model: its folds paired with the FE's, shifted up in Omega; between each
+    pair one curve has jumped and the other not, and that is measured by the shift, so the
+    amplitude error left is the small one of the branches both have."""
     fe, m = duffing(0.02), duffing(0.021)
     r = compare_curve("M", m, fe, 0.5)
     assert len(r.fold_shifts) == 2 and not r.false_folds and not r.missed_folds
     assert all(d > 0 for _, d in r.fold_shifts)            # a stiffer model bends further
+    assert abs(r.max_error) < 0.1
+    assert not any(min(f, f + d) <= r.max_error_at <= max(f, f + d) for f, d in r.fold_shifts)
 
 
 def test_pair_folds():

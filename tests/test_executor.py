@@ -374,8 +374,8 @@ def test_studies_on_the_cluster_are_the_serial_studies(cluster, tmp_path, capsys
     assert "A/A_linear" in capsys.readouterr().out        # the scaling study printed
 
 
-def test_rom_sweeps_and_orbits_on_the_cluster_are_the_serial_ones(cluster, tmp_path):
-    """The report's ROM runs as jobs (Runs.rom_sweep_job, rom_orbits_job: what the pipeline hands the
+def test_rom_sweeps_and_curves_on_the_cluster_are_the_serial_ones(cluster, tmp_path):
+    """The report's ROM runs as jobs (Runs.rom_sweep_job: what the pipeline hands the
     executor): computed on 2 workers they are the serial results bit for bit, and the serial
     methods then read them from the cache."""
     from validate.case import load_case
@@ -386,15 +386,16 @@ def test_rom_sweeps_and_orbits_on_the_cluster_are_the_serial_ones(cluster, tmp_p
 
     def jobs(runs):
         return ([runs.rom_sweep_job(m, 0.0008, 31.8, 32.4, 13, d, 2) for m in ("LAGRANGE", "CNDM") for d in ("up", "down")]
-                + [runs.rom_orbits_job("INDM", 32.0, 0.0008, 31.8, 32.4, 13, 2)])
+                + [runs.rom_curve_job("LAGRANGE", 0.0008, 31.8, 32.4, 2, 5)])
     a = Executor(progress=False).run(ser.cache, jobs(ser))
     b = _workers(cluster, 2).run(par.cache, jobs(par))
     assert not any(isinstance(o, Failed) for o in a + b)
-    for x, y in zip(a[:-1], b[:-1]):
+    for x, y in zip(a, b):
         np.testing.assert_array_equal(x.amplitude, y.amplitude)
         np.testing.assert_array_equal(x.values, y.values)
+    for x, y in zip(a[:-1], b[:-1]):
         assert x.info["folds"] == y.info["folds"]
-    assert a[-1] == b[-1]
+    assert a[-1].folds == b[-1].folds
     again = Cache(tmp_path / "p")
     s = Runs(case, again).rom_sweep("CNDM", 0.0008, 31.8, 32.4, 13, "down", 2)
     np.testing.assert_array_equal(s.amplitude, a[3].amplitude)

@@ -28,7 +28,7 @@ def _tables():
         {"point": "Fig. 6", "run": "second start", "ended": "max_time", "remaining": 1.02e-2,
          "h1_limit_diff_pct": 9e-4},
         {"point": "Fig. 6", "run": "refined", "ended": "converged", "remaining": 2e-4, "h1_limit_diff_pct": 0.0485}])
-    return {"steady_state": steady, "frc_points": frc, "fe_runs": fe_runs}
+    return {"steady_state": pd.concat([steady, frc], ignore_index=True), "fe_runs": fe_runs}
 
 
 def test_worst_point_over_every_settled_fe_point():
@@ -63,17 +63,12 @@ def test_agreement_metrics_are_registry_metrics():
 
 
 def test_fe_health_covers_every_fe_run():
-    """The second-start run that ended at its time limit (1.02 % remaining) and the unsettled FRC
-    point count, although the main run settled (0.065 %)."""
+    """The second-start run that ended at its time limit (1.02 % remaining) counts, although the
+    main run settled (0.065 %)."""
     ms = {m.key: m for m in fe_health_metrics(_tables(), Metric)}
-    assert ms["fe_unsettled_runs_max"].value == 2
-    assert ms["fe_settling_remaining_all_pct_max"].value == np.inf
-    assert "second start" in ms["fe_unsettled_runs_max"].reason
-    t = _tables()
-    t["frc_points"] = t["frc_points"][t["frc_points"].point != "FRC 32.15"]
-    ms = {m.key: m for m in fe_health_metrics(t, Metric)}
     assert ms["fe_unsettled_runs_max"].value == 1
     assert ms["fe_settling_remaining_all_pct_max"].value == pytest.approx(1.02)
+    assert "second start" in ms["fe_unsettled_runs_max"].reason
 
 
 def test_fe_uncertainty_line_per_point():
@@ -127,7 +122,7 @@ def test_broken_rom_turns_findings_red_where_it_breaks(tmp_path_factory, monkeyp
     intact = {f.model: f for f in findings(compare(res).tables)}
     assert intact["LAGRANGE"].status == "agrees"
 
-    points = [p for p in res.steady + res.frc_points if p.fe is not None and "LAGRANGE" in p.rom]
+    points = [p for p in res.steady if p.fe is not None and "LAGRANGE" in p.rom]
     before = {p.omega: p.rom["LAGRANGE"].amplitude for p in points}
     monkeypatch.setattr(gmm.lagrange, "tbeam_fields", _no_junction_shift(gmm.lagrange.tbeam_fields))
     monkeypatch.setattr(gmm.models, "_CACHE", {})

@@ -1,5 +1,5 @@
 """The report's frequency responses by harmonic balance: the run layer's HB sweeps, the hysteresis
-zones they give, the FE points placed inside them, and the stable orbits a ROM has at a point.
+zones of their traced curves, and the stable orbits a ROM has at a point.
 
 Everything here is ROM-only (no FE run): the T-beam's 4-mode sweeps at w0 = 0.0008 m over the
 case's sweep range by HB take about a second each.
@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from validate.cache import Cache
-from validate.pipeline import CaseResults, SteadyPoint, hysteresis_omegas, hysteresis_zones
-from validate.profiles import get_profile
+from validate.curves import from_sweep
 from validate.runs import Runs
 
 W0 = 0.0008
@@ -27,10 +26,27 @@ def sweeps(tbeam_case, runs):
             for m in ("LAGRANGE", "CNDM", "INDM")}
 
 
+def hysteresis_zones(sweeps, w0):
+    """Per model, the interval between the outermost folds of its traced curve at w0."""
+    out = {}
+    for m, ss in sweeps.items():
+        zone = from_sweep(next(s for s in ss if np.isclose(s.fixed, w0))).hysteresis
+        if zone is not None:
+            out[m] = zone
+    return out
+
+
 def stable(runs, case, model, omega):
+    """The amplitudes of the stable orbits of the 4-mode ROM at omega, each corrected by Newton at
+    fixed omega from the traced curve (:func:`gmm.hb_continuation.solutions_at`), and the
+    stability of every orbit there, by amplitude."""
+    from gmm import hb_continuation as hc
+    from gmm.models import build_rom
+
     lo, hi = case.excitation.sweep
-    o = runs.rom_orbits(model, omega, W0, lo, hi, 41, 4)
-    return [a for a, st in zip(o["amplitude"], o["stable"]) if st], o
+    rom = build_rom(case, model, 4)
+    sols = sorted(hc.solutions_at(rom, hc.trace(rom, "omega", W0, lo, hi), omega), key=lambda s: s.amplitude)
+    return [s.amplitude for s in sols if s.point.stable], {"stable": [bool(s.point.stable) for s in sols]}
 
 
 def test_report_sweeps_are_hb_with_the_traced_curve(sweeps):
@@ -52,20 +68,6 @@ def test_hysteresis_zones_bend_as_the_models_do(sweeps):
     for m, (a, b) in zones.items():
         up, down = sweeps[m]
         assert sorted([*up.jumps, *down.jumps]) == pytest.approx([a, b], abs=1e-9)
-
-
-def test_fe_points_go_into_zones_no_fe_point_covers(sweeps, tbeam_case):
-    """With FE points at the case's frequencies (32.15 lies in CNDM's zone), one extra FE point
-    goes to the middle of INDM's zone, none to CNDM's."""
-    res = CaseResults(case=tbeam_case, profile=get_profile("fast"), sweeps=sweeps)
-    res.frc_points = [SteadyPoint(om, W0, "") for om in (32.15, 32.34, 32.66)]
-    zones = hysteresis_zones(sweeps, W0)
-    assert zones["CNDM"][0] < 32.15 < zones["CNDM"][1]
-    picked = hysteresis_omegas(res, W0)
-    assert [m for _, m in picked] == [["INDM"]]
-    assert picked[0][0] == pytest.approx(0.5 * sum(zones["INDM"]), abs=1e-4)
-    res.frc_points.append(SteadyPoint(picked[0][0], W0, ""))
-    assert hysteresis_omegas(res, W0) == []            # the point now covers the zone
 
 
 def test_two_stable_orbits_inside_a_zone_one_outside(sweeps, runs, tbeam_case):

@@ -209,25 +209,10 @@ def _paper_steady(reference, omega: float, w0: float) -> dict[str, float]:
     return {}
 
 
-def stable_orbits(point, model: str) -> list[float]:
-    """Amplitudes (m) of every stable orbit of ``model`` at the point on its harmonic-balance
-    response curve (``point.orbits``; empty when not computed): two inside a hysteresis zone,
-    where a single ROM orbit does not say which one the FE should meet."""
-    o = getattr(point, "orbits", {}).get(model)
-    if not o:
-        return []
-    return [a for a, st in zip(o["amplitude"], o["stable"]) if st]
-
-
 def steady_table(points, reference) -> pd.DataFrame:
     """One row per (point, model): amplitude, velocity amplitude, first harmonic and mean of the
     beam-2 tip, the FE values, the errors of :func:`steady_errors`, and the paper's figures
-    where the case gives them for that point. The FE row carries its settling estimate.
-
-    Where the point has the ROMs' harmonic-balance orbits (:func:`stable_orbits`), a ROM row also
-    lists the amplitudes of its stable orbits ("branches"); where it has two (a hysteresis zone),
-    the orbit compared is one of them, and ``branch_rel_err_pct`` is the error of the one
-    nearest FE."""
+    where the case gives them for that point. The FE row carries its settling estimate."""
     rows = []
     for p in points:
         paper = _paper_steady(reference, p.omega, p.w0)
@@ -243,12 +228,6 @@ def steady_table(points, reference) -> pd.DataFrame:
             elif p.fe is not None:
                 row.update(fe_amp=p.fe.amplitude, fe_vel_amp=velocity_amplitude(p.fe), fe_mean=p.fe.mean,
                            **steady_errors(r, p.fe))
-            if name != "FE" and getattr(p, "orbits", None):
-                br = stable_orbits(p, name)
-                row["branches"] = " ".join(f"{a:.6g}" for a in br)
-                if len(br) > 1 and p.fe is not None:
-                    near = min(br, key=lambda a: abs(a - p.fe.amplitude))
-                    row["branch_rel_err_pct"] = float(re_pct(near, p.fe.amplitude, signed=True))
             if name != "FE":
                 row.update({f"paper_{k}": v for k, v in paper.items()})
             rows.append(row)
@@ -420,8 +399,6 @@ def compare(results) -> Comparison:
         if not fc.empty:
             cmp.tables["fe_runs"] = fc
         _steady_metrics(results, st, fc, cmp)
-    if results.frc_points:
-        cmp.tables["frc_points"] = steady_table(results.frc_points, ref)
     if results.sweeps:
         cmp.tables["jumps"] = jumps_table(results.sweeps)
     if getattr(results, "fe_curves", None):
@@ -434,7 +411,7 @@ def compare(results) -> Comparison:
         cmp.tables["formulations"] = ftab
         cmp.extra["formulations"] = results.formulations
         cmp.metrics += formulations.metrics(results.formulations, ftab, Metric)
-    if results.steady or results.frc_points:
+    if results.steady:
         # agreement over every FE point and FE settling over every FE run (validate.findings)
         from .findings import agreement_metrics, fe_health_metrics
         cmp.metrics += agreement_metrics(cmp.tables, Metric) + fe_health_metrics(cmp.tables, Metric)

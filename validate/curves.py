@@ -11,7 +11,8 @@ the same w0:
 - |A / A_FE - 1| at equal Omega over the curve: every stable orbit of either curve against the
   other's stable orbit of nearest amplitude at that Omega (so a false branch, or a missed one, is
   counted against the single branch the other model has there), overall and where the FE's
-  largest beam slope stays below the case's credible slope.
+  largest beam slope stays below the case's credible slope; between a fold and its paired fold
+  of the other curve (where one has jumped and the other not yet) the fold shift is the measure.
 
 Nothing here runs a solver.
 """
@@ -101,7 +102,8 @@ class CurveComparison:
         if not self.folds and not self.fe_folds:
             parts.append("no jump, as the FE")
         if self.max_error is not None:
-            s = f"|A/A_FE - 1| up to {100 * abs(self.max_error):.2f} % (at {at(self.max_error_at)})"
+            s = (f"|A/A_FE - 1| up to {100 * abs(self.max_error):.2f} % (at {at(self.max_error_at)}"
+                 + ("; between paired folds the shift is the measure" if self.fold_shifts else "") + ")")
             if self.max_error_credible is not None and abs(self.max_error_credible) < abs(self.max_error):
                 s += (f", {100 * abs(self.max_error_credible):.2f} % where the FE's slopes stay below "
                       f"{self.credible_slope:g} rad")
@@ -176,12 +178,18 @@ def compare_curve(model: str, rom: ResponseCurve, fe: ResponseCurve, credible_sl
     om2, e2, s2 = errors(fe, rom, slope_a=fe.max_slope)
     e2 = 1.0 / (1.0 + e2) - 1.0
     om, err, slope = np.concatenate([om1, om2]), np.concatenate([e1, e2]), np.concatenate([s1, s2])
-    worst = int(np.argmax(np.abs(err))) if len(err) else None
-    cred = np.isfinite(slope) & (slope <= credible_slope)
-    worst_c = np.nonzero(cred)[0][np.argmax(np.abs(err[cred]))] if cred.any() else None
     folds = tuple(float(f["at"]) for f in rom.folds)
     fe_folds = tuple(float(f["at"]) for f in fe.folds)
     pairs, false, missed = pair_folds(folds, fe_folds)
+    # between a fold and its shifted partner one curve has jumped and the other not: that
+    # difference is the fold shift, reported as such, not an amplitude error
+    keep = np.ones(len(om), bool)
+    for f, d in pairs:
+        keep &= ~((om >= min(f, f + d)) & (om <= max(f, f + d)))
+    om, err, slope = om[keep], err[keep], slope[keep]
+    worst = int(np.argmax(np.abs(err))) if len(err) else None
+    cred = np.isfinite(slope) & (slope <= credible_slope)
+    worst_c = np.nonzero(cred)[0][np.argmax(np.abs(err[cred]))] if cred.any() else None
     return CurveComparison(model=model, w0=float(fe.fixed), peak=_peak(rom), fe_peak=_peak(fe), folds=folds,
                            fe_folds=fe_folds, false_folds=false, missed_folds=missed, fold_shifts=pairs,
                            max_error=None if worst is None else float(err[worst]),

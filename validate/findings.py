@@ -30,7 +30,7 @@ from .case import MODELS
 AGREEMENT_PCT = 1.0
 
 #: the comparison tables that hold per-point model rows against FE
-POINT_TABLES = ("steady_state", "frc_points")
+POINT_TABLES = ("steady_state",)
 
 
 @dataclass(frozen=True)
@@ -208,17 +208,12 @@ def agreement_metrics(tables: dict[str, pd.DataFrame], metric_cls) -> list:
 
 def fe_runs_all(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
     """Every FE run of a report, one row each: the steady points' main, second-start and refined
-    runs and the FE points on the frequency response (columns point, run, ended, remaining_pct)."""
+    runs (columns point, run, ended, remaining_pct)."""
     frames = []
     fc = tables.get("fe_runs")
     if fc is not None and not fc.empty:
         frames.append(pd.DataFrame({"point": fc.point, "run": fc.run, "ended": fc.ended,
                                     "remaining_pct": fc.remaining.astype(float) * 100.0}))
-    fp = tables.get("frc_points")
-    if fp is not None and not fp.empty and "remaining" in fp:
-        fe = fp[fp.model == "FE"]
-        frames.append(pd.DataFrame({"point": fe.point, "run": "FRC point", "ended": fe.ended,
-                                    "remaining_pct": fe.remaining.astype(float) * 100.0}))
     if not frames:
         return pd.DataFrame(columns=["point", "run", "ended", "remaining_pct"])
     return pd.concat(frames, ignore_index=True)

@@ -132,7 +132,7 @@ elif st is not None and len(st):
 FRC = """\
 if results.sweeps:
     for w0 in sorted({p.w0 for p in results.steady}):
-        display(figures.frc(results.sweeps, results.linear_frc, results.steady + results.frc_points, w0))
+        display(figures.frc(results.sweeps, results.linear_frc, results.steady, w0))
 else:
     missing("ROM frequency sweeps", tbeam=True)
 if "jumps" in cmp.tables:

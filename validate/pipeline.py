@@ -78,9 +78,6 @@ class SteadyPoint:
     fe_checks: dict[str, ResponseResult] = field(default_factory=dict)
     #: why the FE run failed, if it did (a solver error, reported instead of a number)
     fe_failed: str | None = None
-    #: per ROM variant, every orbit at this point on its harmonic-balance response curve
-    #: (:meth:`validate.runs.Runs.rom_orbits`; FE points on the frequency response only)
-    orbits: dict[str, dict] = field(default_factory=dict)
 
     @property
     def name(self) -> str:
@@ -97,8 +94,6 @@ class CaseResults:
     fe_modal: ModalResult | None = None
     steady: list[SteadyPoint] = field(default_factory=list)
     sweeps: dict[str, list[SweepResult]] = field(default_factory=dict)
-    #: FE steady states (and every ROM variant's orbit) along the frequency response curve
-    frc_points: list[SteadyPoint] = field(default_factory=list)
     linear_frc: dict[str, np.ndarray] | None = None
     slewing: Any = None
     #: the FE formulations side by side (:class:`validate.formulations.Formulations`)
@@ -115,7 +110,7 @@ class CaseResults:
         for r in (self.gmm_modal, self.fe_modal):
             if r is not None:
                 out.append(r.provenance.to_dict())
-        for p in self.steady + self.frc_points:
+        for p in self.steady:
             for r in list(p.rom.values()) + ([p.fe] if p.fe is not None else []) + list(p.fe_checks.values()):
                 out.append({**r.provenance.to_dict(), "omega": r.omega, "w0": r.w0})
         for ss in self.sweeps.values():
@@ -161,9 +156,6 @@ class Runner:
     def rom_response(self, model: str, omega: float, w0: float) -> ResponseResult:
         return self.runs.rom_response(model, omega, w0, self.profile.rom_modes)
 
-    def rom_orbits(self, model: str, omega: float, w0: float) -> dict:
-        return self.runs.resolve(self.rom_orbits_job(model, omega, w0))
-
     def rom_sweep(self, model: str, direction: str, w0: float) -> SweepResult:
         return self.runs.resolve(self.rom_sweep_job(model, direction, w0))
 
@@ -187,10 +179,6 @@ class Runner:
         lo, hi = self.curve_range
         return self.runs.rom_sweep_job(model, w0, lo, hi, self.profile.sweep_points, direction,
                                        self.profile.rom_modes, method=self.profile.sweep_method)
-
-    def rom_orbits_job(self, model: str, omega: float, w0: float) -> Job:
-        lo, hi = self.curve_range
-        return self.runs.rom_orbits_job(model, omega, w0, lo, hi, self.profile.sweep_points, self.profile.rom_modes)
 
     def fe_response(self, omega: float, w0: float, start: ResponseResult | None,
                     extra: dict[str, Any] | None = None) -> ResponseResult:
@@ -231,22 +219,6 @@ def fe_refined(fe: ResponseResult, case: Case) -> dict[str, Any]:
     out: dict[str, Any] = {"time_step": 0.5 * float(fe.info["time_step"])}
     if counts:
         out["elements_per_beam"] = counts
-    return out
-
-
-def fe_frc_omegas(case: Case, profile: Profile, w0: float) -> list[float]:
-    """Excitation frequencies of the FE points on the FRC at w0: the case's ``[excitation] omega``
-    list (the paper's frequencies) and ``fe_frc_points`` equally spaced ones in the sweep range,
-    except where a steady point already puts FE."""
-    taken = [om for om, w, _ in steady_points(case) if np.isclose(w, w0)]
-    cand = list(case.excitation.omega)
-    if profile.fe_frc_points and case.excitation.sweep is not None:
-        lo, hi = case.excitation.sweep
-        cand += [float(x) for x in np.linspace(lo, hi, profile.fe_frc_points + 2)[1:-1]]
-    out: list[float] = []
-    for om in sorted(cand):
-        if not any(np.isclose(om, t) for t in taken + out):
-            out.append(float(om))
     return out
 
 
@@ -307,7 +279,7 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
     for omega, w0, label in steady_points(case):
         point = SteadyPoint(omega, w0, label)
         res.steady.append(point)
-        out += _point_tasks(runner, point, guarded, checks=True)
+        out += _point_tasks(runner, point, guarded)
     from . import formulations              # after the steady points: it reuses their own FE runs
 
     # they read the steady points' FE runs: the wave after those (their own runs serially, there)
@@ -325,26 +297,6 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
                     out.append(_run_task(runner, f"{model} sweep {direction} w0={w0:g}", f"ROM {model} frequency sweep",
                                          lambda model=model, direction=direction, w0=w0:
                                          runner.rom_sweep_job(model, direction, w0), store, guarded, PREPARE))
-    if case.excitation is not None and case.excitation.sweep is not None:
-        for w0 in sorted({w for _, w, _ in steady_points(case)}):
-            for om in fe_frc_omegas(case, prof, w0):
-                point = SteadyPoint(om, w0, f"FRC Omega={om:g}")
-                res.frc_points.append(point)
-                out += _point_tasks(runner, point, guarded, checks=False)
-            if prof.fe_hysteresis_points:
-                def zones(w0=w0):
-                    # the zones are known only once the sweeps are: the points' ROM tasks run
-                    # here, their FE runs join the later waves of the work (``out``)
-                    for om, models in hysteresis_omegas(res, w0):
-                        point = SteadyPoint(om, w0, f"FRC Omega={om:g} (inside the {'/'.join(models)} "
-                                                    "hysteresis zone)")
-                        res.frc_points.append(point)
-                        for t in _point_tasks(runner, point, guarded, checks=False):
-                            if t.wave == PREPARE:
-                                t.run()
-                            else:
-                                out.append(t)
-                out.append(Task(f"ROM orbits inside the ROMs' hysteresis zones w0={w0:g}", zones))
     return out
 
 
@@ -370,40 +322,6 @@ def _curve_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
     return out
 
 
-def hysteresis_zones(sweeps: dict[str, list[SweepResult]], w0: float) -> dict[str, tuple[float, float]]:
-    """Per ROM variant, the Omega interval between its outermost folds at ``w0`` (from the
-    harmonic-balance sweeps' exact folds; shooting sweeps: between their up and down jumps), where
-    it has two stable orbits. Models without a fold in the sweep range have no entry."""
-    out = {}
-    for model, ss in sweeps.items():
-        mine = [s for s in ss if np.isclose(s.fixed, w0)]
-        folds = sorted({float(f["at"]) for s in mine for f in s.info.get("folds", [])})
-        if not folds:
-            folds = sorted({float(j) for s in mine for j in s.jumps})
-        if len(folds) >= 2:
-            out[model] = (folds[0], folds[-1])
-    return out
-
-
-def hysteresis_omegas(res: CaseResults, w0: float) -> list[tuple[float, list[str]]]:
-    """Excitation frequencies of extra FE points at ``w0``: the middle of each ROM's hysteresis zone
-    (:func:`hysteresis_zones`) that no FE point lies in yet -- the ROMs disagree most there, and a
-    single FE run tells which of a ROM's two orbits (if either) the structure has. Overlapping zones
-    share one point, in the middle of their overlap. Returns [(Omega, [models])]."""
-    taken = [p.omega for p in res.steady + res.frc_points if np.isclose(p.w0, w0)]
-    groups: list[tuple[float, float, list[str]]] = []
-    for model, (a, b) in sorted(hysteresis_zones(res.sweeps, w0).items(), key=lambda kv: kv[1]):
-        if any(a <= om <= b for om in taken):
-            continue
-        for k, (lo, hi, models) in enumerate(groups):
-            if max(lo, a) < min(hi, b):
-                groups[k] = (max(lo, a), min(hi, b), models + [model])
-                break
-        else:
-            groups.append((a, b, [model]))
-    return [(round(0.5 * (lo + hi), 4), models) for lo, hi, models in groups]
-
-
 def _run_task(runner: Runner, label: str, section: str, make_job: Callable[[], Job | None],
               store: Callable[[Any], None], guarded, wave: int, on_fail=None) -> Task:
     """A task whose work is one independent run: ``make_job()`` is its job (None: nothing to
@@ -423,9 +341,9 @@ def _run_task(runner: Runner, label: str, section: str, make_job: Callable[[], J
     return Task(label, guarded(section, run, on_fail), wave, plan)
 
 
-def _point_tasks(runner: Runner, point: SteadyPoint, guarded, checks: bool) -> list[Task]:
-    """ROM orbits of every variant at a point, the FE run started on one of them, and (for the
-    case's steady points) the FE checks of the profile."""
+def _point_tasks(runner: Runner, point: SteadyPoint, guarded) -> list[Task]:
+    """ROM orbits of every variant at a steady point, the FE run started on one of them, and the
+    FE checks of the profile."""
     prof, case = runner.profile, runner.case
     out = []
     order = [prof.fe_start] + [m for m in MODELS if m != prof.fe_start]
@@ -433,13 +351,6 @@ def _point_tasks(runner: Runner, point: SteadyPoint, guarded, checks: bool) -> l
         def rom(model=model):
             point.rom[model] = runner.rom_response(model, point.omega, point.w0)
         out.append(Task(f"{model} orbit at {point.name}", guarded(f"ROM {model} steady state at {point.name}", rom)))
-        if not checks and case.excitation.sweep is not None:
-            def orbits(result, model=model):
-                point.orbits[model] = result
-            out.append(_run_task(runner, f"{model} HB orbits at {point.name}",
-                                 f"ROM {model} harmonic-balance orbits at {point.name}",
-                                 lambda model=model: runner.rom_orbits_job(model, point.omega, point.w0), orbits,
-                                 guarded, PREPARE))
 
     def fe(result):
         point.fe = result
@@ -449,8 +360,6 @@ def _point_tasks(runner: Runner, point: SteadyPoint, guarded, checks: bool) -> l
     out.append(_run_task(runner, f"FE steady state at {point.name}", f"FE steady state at {point.name}",
                          lambda: runner.fe_job(point.omega, point.w0, point.rom.get(prof.fe_start)), fe, guarded,
                          FE_RUNS, failed))
-    if not checks:
-        return out
     if prof.fe_check_start:
         def second_start():
             if point.fe is None or prof.fe_check_start not in point.rom:

@@ -58,12 +58,6 @@ class Profile:
         Base amplitudes the ROM frequency sweeps run at: "points", the w0 of the case's steady
         points only (one frequency response per FE comparison); "all", also every
         ``[excitation] w0`` of the case (the family of the paper's Figs. 8 and 9).
-    fe_frc_points : int
-        FE steady points along the frequency response curve besides the case's points and its
-        ``[excitation] omega`` list (those are always run, at the steady points' w0).
-    fe_hysteresis_points : bool
-        Add an FE steady point in the middle of each ROM's hysteresis zone at the steady points'
-        w0 that no FE point lies in yet (:func:`validate.pipeline.hysteresis_omegas`).
     fe_check_start : str or None
         ROM variant whose orbit starts a second FE run at each steady point: the FE steady state
         must not depend on where it started (compared on the extrapolated first harmonic).
@@ -92,8 +86,6 @@ class Profile:
     sweep_points: int = 41
     sweep_method: str = "hb"
     sweep_w0: str = "points"
-    fe_frc_points: int = 0
-    fe_hysteresis_points: bool = True
     fe_check_start: str | None = "INDM"
     fe_refine: bool = False
     fe_formulations: tuple[str, ...] = ELEMENTS
@@ -119,14 +111,14 @@ PROFILES = {
                     "FE steady points at the case's points and frequencies, ROM sweeps at the points' w0, "
                     "the FE mesh and step refinement check at the steady points, the FE formulations side by side "
                     "(Beam2D over the overlay's two-period window only)",
-        fe_periods=40, sweep_points=41, sweep_w0="points", fe_frc_points=0, fe_refine=True,
+        fe_periods=40, sweep_points=41, sweep_w0="points", fe_refine=True,
         fe_formulation_window=2, fe_formulation_window_only=("beam2d",)),
     "full": Profile(
         name="full",
         description="converged everything: longer FE settling runs, FE steady points along the "
                     "frequency response curves, ROM sweeps at every w0 of the case, every FE formulation run to "
                     "its steady state with the refinement check",
-        fe_periods=120, sweep_points=81, sweep_w0="all", fe_frc_points=6, fe_refine=True,
+        fe_periods=120, sweep_points=81, sweep_w0="all", fe_refine=True,
         fe_formulation_window=4, fe_formulation_window_only=()),
 }
 
@@ -134,11 +126,11 @@ PROFILES = {
 def _check_tweak(item: str, key: str, value: Any) -> Any:
     from .cli import UserError
 
-    if key in ("rom_modes", "shape_points", "sweep_points", "fe_periods", "fe_frc_points", "fe_formulation_window"):
-        low = 0 if key == "fe_frc_points" else (2 if key == "sweep_points" else 1)
+    if key in ("rom_modes", "shape_points", "sweep_points", "fe_periods", "fe_formulation_window"):
+        low = 2 if key == "sweep_points" else 1
         # ceilings: beyond them a report runs for hours (ROM modes: the ROMs' own 1..8)
         high = {"rom_modes": 8, "shape_points": 10001, "sweep_points": 10000, "fe_periods": 10000,
-                "fe_frc_points": 1000, "fe_formulation_window": 1000}[key]
+                "fe_formulation_window": 1000}[key]
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
             raise UserError(f"--profile-set {item!r}: {key} must be an integer >= {low} and <= {high}")
     elif key in ("fe_start", "fe_check_start"):
@@ -160,7 +152,7 @@ def _check_tweak(item: str, key: str, value: Any) -> Any:
             raise UserError(f"--profile-set {item!r}: {key} must be a list of {', '.join(ELEMENTS)}, "
                             f"e.g. {key}=['corotational']")
         return tuple(dict.fromkeys(value))
-    elif key in ("fe_refine", "fe_hysteresis_points"):
+    elif key == "fe_refine":
         if not isinstance(value, bool):
             raise UserError(f"--profile-set {item!r}: {key} must be true or false")
     elif key in ("fe_modal", "fe_response"):

@@ -94,7 +94,6 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
                     "vel_rel_err_pct of each ROM variant in steady_state"} if ss_ref else None,
         "harmonics": _records(cmp.tables.get("harmonics")),
         "fe_runs": _records(cmp.tables.get("fe_runs")),
-        "frc_points": _records(cmp.tables.get("frc_points")),
         "jumps": _records(cmp.tables.get("jumps")),
         "missing": [{"section": m.section, "reason": m.reason} for m in cmp.missing],
         "curve_findings": [c.as_dict() for c in cmp.extra.get("curves") or []],
@@ -221,7 +220,7 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
                 "the analytic linear modal model (dotted), FE steady states (filled circles: settled; open: "
                 "stopped at the time limit; red crosses: FE run failed, see the table below).",
                 lambda p, w0=w0: figures.frc(results.sweeps, results.linear_frc,
-                                             results.steady + results.frc_points, w0, p))
+                                             results.steady, w0, p))
     if results.sweeps:
         swept = sorted({s.fixed for ss in results.sweeps.values() for s in ss})
         add("frc_family", "Frequency responses of every ROM variant",
@@ -308,7 +307,6 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
         freq=None if ft is None else ft.to_dict(orient="records"),
         steady=None if st is None else st.to_dict(orient="records"),
         fe_runs=None if "fe_runs" not in cmp.tables else cmp.tables["fe_runs"].to_dict(orient="records"),
-        frc_points=None if "frc_points" not in cmp.tables else _frc_records(cmp.tables["frc_points"]),
         jumps=None if "jumps" not in cmp.tables else cmp.tables["jumps"].to_dict(orient="records"),
         missing=cmp.missing, paper_ss=summ.get("paper_steady_state"), variants=MODELS, fe_frc_page=fe_frc_page,
         slewing_figures=[f for f in figs if f["name"].startswith("slewing")],
@@ -328,16 +326,6 @@ def fe_curve_row(w0: float, c) -> dict:
             "h_max": int(np.max(c.harmonics)) if c.harmonics is not None and len(c.harmonics) else None,
             "audit": audit.get("max_change"), "wall_time": c.wall_time, "complete": c.complete, "ended": c.ended,
             "peak": c.peak}
-
-
-def _frc_records(df) -> list[dict]:
-    """The FE-point rows for the page, each ROM's stable-orbit amplitudes in mm."""
-    rows = df.to_dict(orient="records")
-    for r in rows:
-        br = r.get("branches")
-        if isinstance(br, str) and br:
-            r["branches_mm"] = " / ".join(f"{1e3 * float(a):.3f}" for a in br.split())
-    return rows
 
 
 def findings_of(cmp: Comparison, results: CaseResults | None = None):

@@ -153,28 +153,6 @@ class RomSweep:
 
 
 @dataclass(frozen=True)
-class RomOrbits:
-    """Every HB orbit of a ROM at one point (:meth:`Runs.rom_orbits`) as plain data."""
-
-    case: Case
-    model: str
-    omega: float
-    w0: float
-    lo: float
-    hi: float
-    points: int
-    n_modes: int
-    terms: str
-
-    def __call__(self) -> "_Payload":
-        from gmm.hb_continuation import orbits_at
-        from gmm.models import build_rom
-
-        rom = build_rom(self.case, self.model, n_modes=self.n_modes, terms=self.terms)
-        return _Payload(orbits_at(rom, "omega", self.w0, self.lo, self.hi, self.points, self.omega))
-
-
-@dataclass(frozen=True)
 class FeCurveRun:
     """One FE response curve by harmonic balance with continuation (:meth:`Runs.fe_curve`) as
     plain data: any worker can run it."""
@@ -331,21 +309,6 @@ class Runs:
         task = RomSweep(self.case, model, w0, lo, hi, points, direction, n_modes, terms, method, self.progress)
         return self.job("sweep", model, settings, task, SweepResult.from_dict,
                         f"{model} sweep {direction} w0={w0:g}")
-
-    def rom_orbits(self, model: str, omega: float, w0: float, lo: float, hi: float, points: int,
-                   n_modes: int, terms: str = "both") -> dict:
-        """Every periodic orbit of a ROM at (omega, w0) on its harmonic-balance response curve over
-        [lo, hi] (:func:`gmm.hb_continuation.orbits_at`): {"amplitude", "mean", "max_slope",
-        "stable"} lists, two stable orbits inside a hysteresis zone."""
-        return self.resolve(self.rom_orbits_job(model, omega, w0, lo, hi, points, n_modes, terms))
-
-    def rom_orbits_job(self, model: str, omega: float, w0: float, lo: float, hi: float, points: int,
-                       n_modes: int, terms: str = "both") -> Job:
-        """The run of :meth:`rom_orbits` as a job, not run (:class:`RomOrbits`)."""
-        settings = {"n_modes": n_modes, "terms": terms, "omega": omega, "w0": w0, "sweep": [lo, hi],
-                    "points": points}
-        task = RomOrbits(self.case, model, omega, w0, lo, hi, points, n_modes, terms)
-        return self.job("orbits", model, settings, task, lambda d: d, f"{model} HB orbits at Omega={omega:g}")
 
     # -------------------------------------------------------------- FE steady runs
 
