@@ -221,7 +221,8 @@ def test_fe_frc_page_judges_every_order_over_the_curves(tmp_path, monkeypatch, c
         assert (page / "figures" / f"{f}.png").stat().st_size > 10_000
         assert f"figures/{f}.png" in html
     assert (page / "gmmval-output.json").exists()
-    assert html.count("<li>w0 = 0.8 mm: ") == 3 and html.count("<li>force response: ") == 3
-    assert "force response: exact at Ω = " in html and " mm)" in html
+    box = html[html.index('id="findings"'):html.index("</section>")]
+    assert box.count("<li>w0 = 0.8 mm: ") == 3 and box.count("<li>force response: ") == 3
+    assert "force response: exact at Ω = " in box and " mm)" in box
     lines = [ln for ln in out.splitlines() if ln.strip().startswith("LAGRANGE ")]
     assert len(lines) == 3 and "page written to" in out

@@ -27,6 +27,7 @@ STYLE = {
     "LAGRANGE": dict(color="tab:green", ls="-"),
     "CNDM": dict(color="tab:blue", ls="-"),
     "INDM": dict(color="tab:orange", ls="-"),
+    "LAGRANGE order 3": dict(color="tab:green", ls="-"),
     "LAGRANGE order 5": dict(color="tab:purple", ls="-"),
     "LAGRANGE exact": dict(color="tab:brown", ls="-"),
     "FE": dict(color="black", ls="--"),
@@ -235,8 +236,9 @@ def _curve(ax, c, label: str | None, lw: float = 1.2, fold_labels: bool = False,
     for stop in list(cuts) + [len(om)]:
         seg = slice(max(start - 1, 0), stop)
         ok = bool(stable[start])
-        ax.plot(om[seg], amp[seg], color=color, lw=lw if ok else 0.9 * lw, ls="-" if ok else (0, (3, 2)),
-                label=label if ok else None)
+        line, = ax.plot(om[seg], amp[seg], color=color, lw=lw if ok else 0.9 * lw, ls="-" if ok else (0, (3, 2)),
+                        label=label if ok else None)
+        color = line.get_color()        # one colour for the whole curve and its folds
         if ok:
             label = None                # one legend entry per curve
         start = stop
