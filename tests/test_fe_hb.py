@@ -211,8 +211,8 @@ def test_fe_frc_page_judges_every_order_over_the_curves(tmp_path, monkeypatch, c
     from validate.cli import main
 
     monkeypatch.setenv("GMMVAL_CACHE", str(tmp_path / "cache"))
-    rc = main(["fe-frc", str(TBEAM), *sum((["--set", s] for s in COARSE), []), "--w0", "0.0008",
-               "--omega-range", "31.9", "32.2", "--modes", "2", "--out", str(tmp_path), "--no-progress"])
+    rc = main(["fe-frc", str(TBEAM), *sum((["--set", s] for s in COARSE), []), "--w0", "0.0004",
+               "--omega-range", "31.95", "32.15", "--modes", "2", "--out", str(tmp_path), "--no-progress"])
     out = capsys.readouterr().out
     assert rc == 0, out
     page = tmp_path / "tbeam_chen2022_fe_frc"
@@ -222,7 +222,7 @@ def test_fe_frc_page_judges_every_order_over_the_curves(tmp_path, monkeypatch, c
         assert f"figures/{f}.png" in html
     assert (page / "gmmval-output.json").exists()
     box = html[html.index('id="findings"'):html.index("</section>")]
-    assert box.count("<li>w0 = 0.8 mm: ") == 3 and box.count("<li>force response: ") == 3
+    assert box.count("<li>w0 = 0.4 mm: ") == 3 and box.count("<li>force response: ") == 3
     assert "force response: exact at Ω = " in box and " mm)" in box
     lines = [ln for ln in out.splitlines() if ln.strip().startswith("LAGRANGE ")]
     assert len(lines) == 3 and "page written to" in out
