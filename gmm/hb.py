@@ -61,6 +61,7 @@ from functools import lru_cache
 import numba
 import numpy as np
 
+from validate import fourier
 from validate.signals import extrema
 
 from .rom import PolyRom
@@ -121,56 +122,20 @@ def tangent_samples(H: int, order: int = 3) -> int:
     return 2 * (order - 1) * H + 2
 
 
-@lru_cache(maxsize=64)
 def basis(H: int, N: int | None = None):
-    """Real Fourier basis for H harmonics at N samples tau_j = 2 pi j / N.
-
-    Returns
-    -------
-    E, E1, E2 : ndarray (N, 2H+1)
-        q(tau_j) = E c, dq/dtau = E1 c, d^2q/dtau^2 = E2 c.
-    P : ndarray (2H+1, N)
-        Fourier coefficients of samples (P E = I): the Galerkin projection.
-    Dm : ndarray (2H+1, 2H+1)
-        d/dtau on coefficient vectors: the coefficients of dq/dtau are Dm c (E1 = E Dm).
-    """
-    N = N or n_samples(H)
-    tau = 2 * np.pi * np.arange(N) / N
-    m = np.arange(1, H + 1)
-    E = np.empty((N, 2 * H + 1))
-    E[:, 0] = 1.0
-    E[:, 1::2] = np.cos(np.outer(tau, m))
-    E[:, 2::2] = np.sin(np.outer(tau, m))
-    Dm = np.zeros((2 * H + 1, 2 * H + 1))
-    # d/dtau (a cos m tau + b sin m tau) = m b cos m tau - m a sin m tau
-    Dm[2 * m - 1, 2 * m] = m
-    Dm[2 * m, 2 * m - 1] = -m
-    E1 = E @ Dm
-    E2 = E1 @ Dm
-    w = np.full(2 * H + 1, 2.0 / N)
-    w[0] = 1.0 / N
-    P = (E * w).T
-    for a in (E, E1, E2, P, Dm):
-        a.setflags(write=False)
-    return E, E1, E2, P, Dm
+    """The real Fourier basis of :func:`validate.fourier.basis` at N samples (default
+    :func:`n_samples`): E, E1, E2, P, Dm."""
+    return fourier.basis(H, N or n_samples(H))
 
 
-def resize(c: np.ndarray, H: int) -> np.ndarray:
-    """Coefficients c (2H'+1, n) truncated or zero-padded to H harmonics."""
-    out = np.zeros((2 * H + 1, c.shape[1]))
-    k = min(len(c), 2 * H + 1)
-    out[:k] = c[:k]
-    return out
+resize = fourier.resize
 
 
 def state_at(c: np.ndarray, omega: float, tau: float = 0.0) -> np.ndarray:
     """(q, q') at time t = tau / Omega of the orbit c: the shooting state x of
     :mod:`gmm.dynamics` at t = 0 for tau = 0."""
-    H = (len(c) - 1) // 2
-    m = np.arange(1, H + 1)
-    e = np.concatenate([[1.0], np.ravel(np.column_stack([np.cos(m * tau), np.sin(m * tau)]))])
-    de = np.concatenate([[0.0], np.ravel(np.column_stack([-m * np.sin(m * tau), m * np.cos(m * tau)]))])
-    return np.concatenate([e @ c, omega * (de @ c)])
+    q, dq = fourier.at_phase(c, tau)
+    return np.concatenate([q, omega * dq])
 
 
 def from_samples(q: np.ndarray, H: int) -> np.ndarray:
