@@ -119,6 +119,30 @@ def test_folds_are_located_exactly_with_a_zero_exponent(coarse, coarse_curve):
     assert c.peak["exact"] and c.peak["amplitude"] >= c.amplitude.max() * (1 - 1e-12)
 
 
+def test_verification_takes_both_sides_of_every_fold(coarse_curve):
+    """The time-domain points of the 1.2 mm curve: on either side of each fold the nearest point
+    whose largest multiplier is 5e-3 from 1, one stable (|mu| < 1) and one unstable (|mu| > 1),
+    each on its own side of the fold along the curve; the points a transient checks are stable
+    ones, the first point and the peak's neighbour among them."""
+    from validate import fe_hb
+
+    c = coarse_curve
+    sides = fe_hb.fold_sides(c)
+    assert len(sides) == 2 * len(c.folds) == 4
+    mu = c.max_multiplier
+    for f, (a, b) in zip(c.folds, zip(sides[::2], sides[1::2])):
+        k = int(np.argmin(np.abs(c.values - f["at"]) + np.abs(c.amplitude - f["amplitude"])))
+        assert a < k < b
+        assert {bool(c.stable[a]), bool(c.stable[b])} == {True, False}
+        for i in (a, b):
+            assert abs(mu[i] - 1) >= fe_hb.FOLD_SIDE_GAP and (mu[i] < 1) == bool(c.stable[i])
+    picks = fe_hb.verification_points(c)
+    assert set(sides) <= set(picks)
+    attract = fe_hb.attracting_points(c)
+    assert len(attract) == 5 and all(c.stable[i] for i in attract)
+    assert {i for i in sides if c.stable[i]} <= set(attract) and picks[0] in attract
+
+
 def test_orbit_agrees_with_the_time_domain_fe(coarse, coarse_curve, tmp_path):
     """At a point of the upper branch inside the zone: the corotational FE orbit by shooting
     (generalized-alpha, the transient runs' steps) at h, h/2 and h/4 from the HB orbit,
@@ -139,6 +163,28 @@ def test_orbit_agrees_with_the_time_domain_fe(coarse, coarse_curve, tmp_path):
     assert r["order"] is not None and 1.7 < r["order"] < 2.3, r
     assert r["stable_shooting"] == r["stable_hb"]
     assert r["multiplier_difference"] < 1e-4, r
+
+
+@pytest.mark.slow
+def test_multipliers_on_both_sides_of_a_fold_agree_with_shooting(coarse, coarse_curve, tmp_path):
+    """Either side of the lower fold of the 1.2 mm curve (32.083 rad/s): the stable point and the
+    unstable one (a real multiplier 1.005 > 1: the shooting's Newton converges on an unstable orbit
+    too), each by shooting at h, h/2, h/4 from its HB orbit. The largest multiplier agrees with
+    Hill's to 1e-4, and so does the verdict."""
+    from validate.cache import Cache
+    from validate.fe_hb import fold_sides, time_domain
+    from validate.runs import Runs
+
+    c = coarse_curve
+    lower = min(c.folds, key=lambda f: f["at"])
+    sides = [i for i in fold_sides(c) if abs(c.values[i] - lower["at"]) < 0.01]
+    assert len(sides) == 2
+    rows = time_domain(Runs(load_case(TBEAM, COARSE), Cache(tmp_path)), c, sides)
+    assert {r["stable_hb"] for r in rows} == {True, False}
+    for r in rows:
+        assert "error" not in r, r
+        assert r["stable_shooting"] == r["stable_hb"], r
+        assert r["multiplier_difference"] < 1e-4, r
 
 
 def test_fem_response_hb_prints_the_orbit_and_a_harmonic_table(capsys):

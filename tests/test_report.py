@@ -137,6 +137,29 @@ def test_fe_formulations_section(report):
     assert b2["value"] is None and b2["status"] == "unchecked" and "window only" in b2["reason"]
 
 
+def test_time_domain_verifies_the_fe_curve(report):
+    """The fast report's time-domain table: at 5 stable points of the FE curve (the first, the
+    peak, a steep side) the corotational and the ANCF transients from the LAGRANGE orbit. Where
+    |mu|^40 leaves the start's distance negligible they settle on the HB orbit to 0.2 % (their
+    settling tolerance); next to the peak they cannot settle in 40 periods (|mu| ~0.9947) and
+    must approach it: their distance from the HB orbit has the start's sign and is below the
+    start's, within 30 % of what |mu|^N predicts (the start's other components decay at their
+    own rates). Both formulations agree with each other to 0.1 %."""
+    path, s = report
+    rows = s["fe_verification"]
+    assert len(rows) == 5 and all(len(r["hb_stable"]) >= 1 for r in rows)
+    for r in rows:
+        start = 100 * (r["start_amp"] / r["hb_amp"] - 1)
+        for e in ("corotational", "ancf"):
+            d, pred = r[f"{e}_diff_pct"], r[f"{e}_predicted_pct"]
+            if abs(pred) < 0.05:
+                assert abs(d) < 0.2, (e, r)
+            else:
+                assert 0 < d / start < 1 and abs(d / pred - 1) < 0.3, (e, r)
+        assert abs(r["corotational_amp"] / r["ancf_amp"] - 1) < 1e-3, r
+    assert 'id="time-domain"' in (path / "index.html").read_text()
+
+
 def test_missing_piece_is_said_not_faked(tmp_path, cache, monkeypatch):
     """With the FE solver failing the report says so and carries no FE number."""
     from fem.transient import FemSolveError

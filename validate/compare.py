@@ -401,6 +401,10 @@ def compare(results) -> Comparison:
         _steady_metrics(results, st, fc, cmp)
     if results.sweeps:
         cmp.tables["jumps"] = jumps_table(results.sweeps)
+    if getattr(results, "fe_verify", None):
+        vt = verification_table(results)
+        if vt is not None:
+            cmp.tables["fe_verification"] = vt
     if getattr(results, "fe_curves", None):
         _compare_curves(results, cmp)
     if getattr(results, "formulations", None) is not None:
@@ -442,6 +446,38 @@ def _compare_curves(results, cmp: Comparison) -> None:
     if found:
         cmp.tables["curves"] = pd.DataFrame([{k: v for k, v in c.as_dict().items() if k != "sentence"}
                                              for c in found])
+
+
+def verification_table(results) -> pd.DataFrame | None:
+    """The time-domain verification of the FE curve: at each of the results' ``verify_points`` the
+    HB curve's stable orbits at that Omega and, per FE formulation, the transient's amplitude from
+    the ROM orbit, the stable orbit it settled nearest to (its branch), their difference, whether
+    the transient settled, and the difference the HB orbit's largest Floquet multiplier predicts
+    for it: the start's distance from the orbit times |mu| per period (where a transient cannot
+    settle within the run, that it approaches the orbit at that rate is the check)."""
+    rows = []
+    for k, (w0, omega, i) in enumerate(results.verify_points or []):
+        c = results.fe_curves[w0]
+        stable = sorted(o["amplitude"] for o in c.at(omega) if o["stable"])
+        mu, a_hb = float(c.max_multiplier[i]), float(c.amplitude[i])
+        a_start = (getattr(results, "verify_starts", None) or {}).get(k)
+        row = {"point": k + 1, "w0": w0, "omega": omega, "hb_amp": a_hb, "hb_stable": stable, "max_multiplier": mu,
+               "start_amp": a_start}
+        for (j, element), r in sorted(results.fe_verify.items()):
+            if j != k or r is None:
+                continue
+            if a_start is not None:
+                # the start's distance shrunk by |mu| per period to the middle of the amplitude window
+                n = r.sim_time * omega / (2 * np.pi) - 0.5 * r.periods
+                row[f"{element}_predicted_pct"] = 100.0 * (a_start / a_hb - 1.0) * mu ** max(n, 0.0)
+            near = min(stable, key=lambda a: abs(a - r.amplitude)) if stable else float("nan")
+            branch = ("the only" if len(stable) == 1 else "upper" if near == stable[-1] else
+                      "lower" if near == stable[0] else "middle")
+            row.update({f"{element}_amp": r.amplitude, f"{element}_diff_pct": 100.0 * (r.amplitude / near - 1.0),
+                        f"{element}_branch": branch, f"{element}_settled": r.ended == "converged",
+                        f"{element}_remaining_pct": 100.0 * fe_remaining(r)})
+        rows.append(row)
+    return pd.DataFrame(rows) if rows else None
 
 
 #: the steady table column behind each per-model steady metric (:data:`validate.case.metrics.STEADY_PREFIXES`)

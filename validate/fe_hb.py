@@ -250,41 +250,78 @@ def sensitivity(c: ResponseCurve) -> np.ndarray:
     return np.where(np.isfinite(g), g, np.inf)
 
 
+#: a fold's neighbourhood in the time domain: the nearest point on each side whose largest
+#: multiplier is this far from 1 (closer, the shooting's Newton meets J - I nearly singular: at
+#: the T-beam's 1.2 mm peak, 3e-3 from 1 and 4.5e-4 rad/s from the fold, it does not converge)
+FOLD_SIDE_GAP = 5e-3
+#: the other checked points: at least this far from 1
+SHOOTING_GAP = 4e-3
+
+
+def fold_sides(c: ResponseCurve) -> list[int]:
+    """Indices of the points on either side of each fold, nearest to it along the curve, whose
+    largest multiplier is at least :data:`FOLD_SIDE_GAP` from 1: one on the stable branch, one on
+    the unstable (where the multipliers, not the amplitude, are what the time domain checks: the
+    amplitude's sensitivity to Omega is unbounded at the fold)."""
+    mu = np.abs(np.nan_to_num(c.max_multiplier, nan=1.0) - 1.0)
+    out: list[int] = []
+    for f in c.folds:
+        k = int(np.argmin(np.abs(c.values - f["at"]) / (np.ptp(c.values) or 1.0)
+                          + np.abs(c.amplitude - f["amplitude"]) / max(c.amplitude.max(), 1e-300)))
+        for side in (range(k - 1, -1, -1), range(k + 1, len(c.values))):
+            i = next((i for i in side if mu[i] >= FOLD_SIDE_GAP and c.stable[i] == c.stable[side[0]]), None)
+            if i is not None and i not in out:
+                out.append(i)
+    return out
+
+
 def verification_points(c: ResponseCurve, count: int = 5) -> list[int]:
-    """Indices of stable points of the curve to check in the time domain, where the check is
-    well posed (:data:`MAX_SENSITIVITY`): the first point; the one nearest the peak; inside a
-    hysteresis zone the point nearest its middle on each stable branch (the two sides of the
-    unstable branch between the folds); then the most sensitive ones left; at most ``count``."""
+    """Indices of the points of the curve to check in the time domain: the first point (far from
+    the resonance); the stable one nearest the peak; both sides of every fold (:func:`fold_sides`,
+    stable and unstable); inside a hysteresis zone the point nearest its middle on each stable
+    branch; then the most sensitive stable ones left (a steep side), while the check of the
+    amplitude is well posed there (:data:`MAX_SENSITIVITY`). ``count`` points besides the folds'."""
     v, a, st = c.values, c.amplitude, c.stable
-    ok = st & (sensitivity(c) <= MAX_SENSITIVITY)
+    gap = np.abs(np.nan_to_num(c.max_multiplier, nan=1.0) - 1.0)
+    ok = st & (sensitivity(c) <= MAX_SENSITIVITY) & (gap >= SHOOTING_GAP)
     cand = np.nonzero(ok)[0]
+    sides = fold_sides(c)
     picks: list[int] = []
 
     def add(i):
         if i is not None and ok[i] and int(i) not in picks and len(picks) < count:
             picks.append(int(i))
 
-    if not len(cand):
-        return picks
-    add(cand[0])
-    if c.peak is not None:
-        scale = np.ptp(v) or 1.0
-        add(cand[np.argmin(np.abs(v[cand] - c.peak["at"]) / scale
-                           + np.abs(a[cand] - c.peak["amplitude"]) / max(a.max(), 1e-300))])
-    zone = c.hysteresis
-    if zone is not None:
-        mid = 0.5 * (zone[0] + zone[1])
-        inside = cand[(v[cand] > zone[0]) & (v[cand] < zone[1])]
-        if len(inside):
-            # the two stable branches by amplitude (the upper one has the more points: not the median)
-            cut = 0.5 * (a[inside].min() + a[inside].max())
-            hi_amp, lo_amp = inside[a[inside] > cut], inside[a[inside] <= cut]
-            for branch in (hi_amp, lo_amp):
-                if len(branch):
-                    add(branch[np.argmin(np.abs(v[branch] - mid))])
-    for i in cand[np.argsort(-sensitivity(c)[cand])]:
-        add(i)
-    return picks
+    if len(cand):
+        add(cand[0])
+        if c.peak is not None:
+            scale = np.ptp(v) or 1.0
+            add(cand[np.argmin(np.abs(v[cand] - c.peak["at"]) / scale
+                               + np.abs(a[cand] - c.peak["amplitude"]) / max(a.max(), 1e-300))])
+        zone = c.hysteresis
+        if zone is not None:
+            mid = 0.5 * (zone[0] + zone[1])
+            inside = cand[(v[cand] > zone[0]) & (v[cand] < zone[1])]
+            if len(inside):
+                # the two stable branches by amplitude (the upper one has the more points: not the median)
+                cut = 0.5 * (a[inside].min() + a[inside].max())
+                hi_amp, lo_amp = inside[a[inside] > cut], inside[a[inside] <= cut]
+                for branch in (hi_amp, lo_amp):
+                    if len(branch):
+                        add(branch[np.argmin(np.abs(v[branch] - mid))])
+        for i in cand[np.argsort(-sensitivity(c)[cand])]:
+            add(i)
+    return picks + [i for i in sides if i not in picks]
+
+
+def attracting_points(c: ResponseCurve, count: int = 5) -> list[int]:
+    """Indices of ``count`` stable points of the curve where a transient checks which orbit
+    attracts: those of :func:`verification_points` a transient can settle on (the first, the peak,
+    the stable side of each fold, a hysteresis zone's branches, a steep side), in that order."""
+    picks = verification_points(c, count)
+    head, sides = picks[:2], [i for i in fold_sides(c) if c.stable[i]]
+    out = head + [i for i in sides if i not in head] + [i for i in picks[2:] if c.stable[i]]
+    return list(dict.fromkeys(out))[:count]
 
 
 @dataclass(frozen=True)
@@ -332,13 +369,15 @@ def time_domain(runs, c: ResponseCurve, indices=None, *, factors=STEP_FACTORS, e
     each step factor, their Richardson extrapolation to h -> 0 (at the observed order where the three
     levels show one, else 2), and its difference from the HB amplitude; the multipliers of both."""
     indices = verification_points(c) if indices is None else list(indices)
+    sens = sensitivity(c)
     jobs = [shooting_job(runs, c, i, k) for i in indices for k in factors]
     outs = runs.prefetch(jobs, executor, desc="FE orbits by shooting at h, h/2, h/4")
     rows = []
     for n, i in enumerate(indices):
         got = outs[n * len(factors):(n + 1) * len(factors)]
         row = {"index": i, c.parameter: float(c.values[i]), "amplitude_hb": float(c.amplitude[i]),
-               "stable_hb": bool(c.stable[i]), "multipliers_hb": c.info["multipliers"][i]}
+               "stable_hb": bool(c.stable[i]), "multipliers_hb": c.info["multipliers"][i],
+               "sensitivity": float(sens[i]), "amplitude_judged": bool(sens[i] <= MAX_SENSITIVITY)}
         if not all(isinstance(g, FePeriodicOrbit) for g in got):
             row["error"] = "; ".join(g.error for g in got if isinstance(g, Failed))
             rows.append(row)
@@ -349,18 +388,26 @@ def time_domain(runs, c: ResponseCurve, indices=None, *, factors=STEP_FACTORS, e
         mu = [[float(m.real), float(m.imag)] for m in got[-1].multipliers[:6]]
         row.update({"h": [g.h for g in got], "amplitude_shooting": amps, "order": p, "extrapolated": ext,
                     "difference": float(c.amplitude[i] / ext - 1), "stable_shooting": got[-1].stable,
-                    "multipliers_shooting": mu,
+                    "multipliers_shooting": mu, "largest_multiplier_hb": _largest(c.info["multipliers"][i]),
+                    "largest_multiplier_shooting": _largest(mu),
                     "multiplier_difference": _multiplier_difference(c.info["multipliers"][i], mu)})
         rows.append(row)
     return rows
 
 
 def _multiplier_difference(hb_mu, shooting_mu) -> float | None:
-    """The largest |mu_HB - mu_shooting| over the HB multipliers of the largest moduli, each against
-    the nearest of the shooting's."""
+    """|max |mu_HB| - max |mu_shooting||: the largest modulus, which decides stability.
+
+    Not multiplier by multiplier: the T-beam's damping (viscous, proportional to the mass) gives
+    every mode nearly the same modulus, exp(-c T / (2 rho A)), so the largest ones are a set of
+    modes in either order; their phases omega_k T mod 2 pi are the time step's period error of
+    each mode in the shooting, and for modes above (H + 1/2) Omega the truncated Hill problem's
+    (:func:`fem.corotational.hb.hill_exponents`), neither a statement about stability."""
     if not hb_mu or not shooting_mu:
         return None
-    a = np.array([complex(*m) for m in hb_mu])
-    b = np.array([complex(*m) for m in shooting_mu])
-    k = min(len(a), len(b), 4)
-    return float(max(np.min(np.abs(b - x)) for x in a[:k]))
+    return abs(_largest(hb_mu) - _largest(shooting_mu))
+
+
+def _largest(mu) -> float | None:
+    """The largest modulus of multipliers given as [re, im] pairs."""
+    return float(max(abs(complex(*m)) for m in mu)) if mu else None

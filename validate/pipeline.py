@@ -31,6 +31,7 @@ from gmm.slewing_sim import RomSolveError
 
 from .cache import Cache
 from .case import MODELS, Case
+from . import fe_hb
 from .executor import Executor, ExecutorFailure, Job
 from .profiles import Profile
 from .results import ModalResult, ResponseCurve, ResponseResult, SweepResult
@@ -102,6 +103,12 @@ class CaseResults:
     fe_curves: dict[float, ResponseCurve] = field(default_factory=dict)
     #: the Lagrangian ROM's curves of higher order ({(label, w0): curve}, :data:`ROM_ORDERS`)
     rom_curves: dict[tuple[str, float], ResponseCurve] = field(default_factory=dict)
+    #: the time-domain verification of the FE curve: the points (w0, Omega, index on the curve of
+    #: w0) and the transient of each of :data:`VERIFY_ELEMENTS` there, {(k, element): result}
+    verify_points: list[tuple[float, float, int]] | None = None
+    fe_verify: dict[tuple[int, str], ResponseResult] = field(default_factory=dict)
+    #: the amplitude of the ROM orbit each verification transient started on, {k: amplitude}
+    verify_starts: dict[int, float] = field(default_factory=dict)
     missing: list[Missing] = field(default_factory=list)
 
     def provenance(self) -> list[dict]:
@@ -115,6 +122,8 @@ class CaseResults:
                 out.append({**r.provenance.to_dict(), "omega": r.omega, "w0": r.w0})
         for ss in self.sweeps.values():
             out.extend(s.provenance.to_dict() for s in ss)
+        for r in self.fe_verify.values():
+            out.append({**r.provenance.to_dict(), "omega": r.omega, "w0": r.w0})
         if self.slewing is not None:
             out.extend({**r.provenance.to_dict(), "run": label} for label, r in self.slewing.responses.items())
         if self.formulations is not None:
@@ -287,6 +296,7 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
 
     if case.excitation is not None and curves:
         out += _curve_tasks(runner, res, guarded)
+        out += _verify_tasks(runner, res, guarded)
     if case.excitation is not None:
         for w0 in sweep_w0s(case, prof):
             for model in MODELS:
@@ -319,6 +329,49 @@ def _curve_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
             out.append(_run_task(runner, f"{label} curve w0={w0:g}", f"ROM {label} response curve at w0 = {w0:g} m",
                                  lambda order=order, w0=w0: runner.rom_curve_job("LAGRANGE", order, w0), rom,
                                  guarded, PREPARE))
+    return out
+
+
+#: the transients that verify the FE curve: the project's corotational element (the curve's own
+#: model, integrated in time) and exudyn's ANCF cable (an independent formulation)
+VERIFY_ELEMENTS = ("corotational", "ancf")
+
+
+def verify_points(res: CaseResults, count: int) -> list[tuple[float, float, int]]:
+    """The points of the time-domain verification (:func:`validate.fe_hb.attracting_points`) on the
+    FE curve of the largest w0 (the most nonlinear): [(w0, Omega, index)], chosen once."""
+    if res.verify_points is None:
+        res.verify_points = []
+        if res.fe_curves:
+            w0 = max(res.fe_curves)
+            c = res.fe_curves[w0]
+            if c.parameter == "omega" and len(c.values):
+                res.verify_points = [(w0, float(c.values[i]), i) for i in fe_hb.attracting_points(c, count)]
+    return res.verify_points
+
+
+def _verify_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
+    """At each point of :func:`verify_points` the transient of every one of :data:`VERIFY_ELEMENTS`
+    from the ROM orbit of the profile's ``fe_start`` (the FE steady runs' start): which stable
+    orbit of the curve attracts it, and at which amplitude."""
+    prof = runner.profile
+    out = []
+    for k in range(prof.fe_verify_points):
+        for element in VERIFY_ELEMENTS:
+            def job(k=k, element=element):
+                pts = verify_points(res, prof.fe_verify_points)
+                if k >= len(pts):
+                    return None
+                w0, omega, _ = pts[k]
+                start = runner.rom_response(prof.fe_start, omega, w0)
+                res.verify_starts[k] = start.amplitude
+                return runner.fe_job(omega, w0, start, extra={"element": element})
+
+            def store(result, k=k, element=element):
+                res.fe_verify[(k, element)] = result
+            out.append(_run_task(runner, f"FE {element} transient at verification point {k + 1}",
+                                 f"time-domain verification of the FE curve, point {k + 1} ({element})", job, store,
+                                 guarded, FE_CHECKS))
     return out
 
 

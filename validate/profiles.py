@@ -73,6 +73,9 @@ class Profile:
     fe_formulation_window_only : tuple of str
         Formulations that get only their frequencies and the window run (no steady run, no
         refinement runs): the expensive ones in a quick profile.
+    fe_verify_points : int
+        Points of the FE response curve where transients from the ROM orbit verify which stable
+        orbit attracts, and at which amplitude (:func:`validate.pipeline.verify_points`); 0: none.
     """
 
     name: str
@@ -91,6 +94,7 @@ class Profile:
     fe_formulations: tuple[str, ...] = ELEMENTS
     fe_formulation_window: int = 2
     fe_formulation_window_only: tuple[str, ...] = ()
+    fe_verify_points: int = 5
     tweaks: tuple[str, ...] = ()
 
     @property
@@ -126,11 +130,12 @@ PROFILES = {
 def _check_tweak(item: str, key: str, value: Any) -> Any:
     from .cli import UserError
 
-    if key in ("rom_modes", "shape_points", "sweep_points", "fe_periods", "fe_formulation_window"):
-        low = 2 if key == "sweep_points" else 1
+    if key in ("rom_modes", "shape_points", "sweep_points", "fe_periods", "fe_formulation_window",
+               "fe_verify_points"):
+        low = 2 if key == "sweep_points" else 0 if key == "fe_verify_points" else 1
         # ceilings: beyond them a report runs for hours (ROM modes: the ROMs' own 1..8)
         high = {"rom_modes": 8, "shape_points": 10001, "sweep_points": 10000, "fe_periods": 10000,
-                "fe_formulation_window": 1000}[key]
+                "fe_formulation_window": 1000, "fe_verify_points": 50}[key]
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
             raise UserError(f"--profile-set {item!r}: {key} must be an integer >= {low} and <= {high}")
     elif key in ("fe_start", "fe_check_start"):

@@ -99,6 +99,7 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
         "curve_findings": [c.as_dict() for c in cmp.extra.get("curves") or []],
         "curve_headline": curves.headline(cmp.extra["curves"]) if cmp.extra.get("curves") else None,
         "fe_curves": [fe_curve_row(w0, c) for w0, c in sorted(results.fe_curves.items())],
+        "fe_verification": _records(cmp.tables.get("fe_verification")),
         "findings": [f.as_dict() for f in findings_of(cmp)],
         "formulations": _records(cmp.tables.get("formulations")),
         "formulation_finding": _clean(formulation_finding(cmp.tables.get("formulations"))),
@@ -298,6 +299,7 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
     return env.get_template(TEMPLATE).render(
         curve_findings=over_curve, curve_headline=curves.headline(over_curve) if over_curve else "",
         fe_curves=[fe_curve_row(w0, c) for w0, c in sorted(results.fe_curves.items())],
+        verification=_records(cmp.tables.get("fe_verification")) or [],
         case=results.case, profile=results.profile, summary=summ, verdicts=verdicts,
         findings=found, headline=headline(found) if found else "",
         agreement_pct=found[0].band if found else AGREEMENT_PCT, measure=found[0].measure if found else "",

@@ -184,8 +184,9 @@ def _harmonic_balance(args, case) -> int:
             print(f"    Omega {r['omega']:.6f}: HB {1e3 * r['amplitude_hb']:.5f} mm, shooting "
                   + " / ".join(f"{1e3 * a:.5f}" for a in r["amplitude_shooting"])
                   + f" mm -> {1e3 * r['extrapolated']:.5f} mm (order {order}), "
-                  f"HB - extrapolated {100 * r['difference']:+.4f} %; multipliers within "
-                  + ("-" if r["multiplier_difference"] is None else f"{r['multiplier_difference']:.1e}")
+                  f"HB - extrapolated {100 * r['difference']:+.4f} %"
+                  + ("" if r["amplitude_judged"] else " (next to a fold: not judged)")
+                  + f"; largest |mu| HB {r['largest_multiplier_hb']:.6f}, shooting {r['largest_multiplier_shooting']:.6f}"
                   + f" ({'stable' if r['stable_hb'] else 'unstable'} / {'stable' if r['stable_shooting'] else 'unstable'})")
     if args.csv:
         print(f"  points written to {args.csv}")
