@@ -178,7 +178,7 @@ def _models(point, models=None):
 
 
 def time_overlay(point, path=None, models=None):
-    """Two excitation periods of the beam-2 tip displacement (mm) and velocity (m/s) of every
+    """Two excitation periods of the response point's displacement (mm) and velocity (m/s) of every
     model on the same excitation phase (t measured from a crest of the base motion), and under
     each overlay the difference model - FE (the curves coincide to the eye where the models agree;
     the difference panel shows by how much). An unsettled FE run is labelled so."""
@@ -203,7 +203,7 @@ def time_overlay(point, path=None, models=None):
         if ref is not None and name != "FE":
             dx1.plot(t, 1e3 * np.tile(u - fe_u, 2), lw=1.2, **st)
             dx2.plot(t, np.tile(ud - fe_ud, 2), lw=1.2, **st)
-    for ax, lab in ((ax1, "tip displacement v2(l2) (mm)"), (ax2, "tip velocity (m/s)"),
+    for ax, lab in ((ax1, "response displacement (mm)"), (ax2, "response velocity (m/s)"),
                     (dx1, "model − FE (mm)"), (dx2, "model − FE (m/s)")):
         ax.set_ylabel(lab, fontsize=8)
         ax.set_xlim(0, 2 * T)
@@ -287,7 +287,7 @@ def _hb(ss, w0: float):
 
 
 def frc(sweeps, linear, points, w0: float, path=None):
-    """Frequency response of the beam-2 tip amplitude at one w0: every ROM's response curve (by
+    """Frequency response of the response point's amplitude at one w0: every ROM's response curve (by
     harmonic balance: stable branches solid, unstable dashed, folds as diamonds; by shooting: up
     sweeps solid, down dashed), the analytic linear model (dotted), FE steady states (circles:
     filled when the run settled, open when it stopped at its time limit) and FE runs that failed
@@ -326,7 +326,7 @@ def frc(sweeps, linear, points, w0: float, path=None):
         ax.plot([p.omega for p in failed], [0.0] * len(failed), "x", color="tab:red", ms=8, mew=2,
                 label="FE run failed", zorder=6, clip_on=False)
     ax.set_xlabel("Ω (rad/s)")
-    ax.set_ylabel("tip amplitude (mm)")
+    ax.set_ylabel("response amplitude (mm)")
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
     _legend(fig, 4)     # below the axes: the peaks stay visible
@@ -379,7 +379,7 @@ def frc_family(sweeps, path=None):
                             label=f"w0 = {w0:g} m" if s.direction == "up" else None)
         ax.set_title(model, fontsize=9)
         ax.grid(alpha=0.3)
-        ax.set_ylabel("tip amplitude (mm)", fontsize=8)
+        ax.set_ylabel("response amplitude (mm)", fontsize=8)
         ax.legend(fontsize=6.5)
     for ax in axes[len(models):]:
         ax.set_visible(False)
@@ -389,7 +389,7 @@ def frc_family(sweeps, path=None):
 
 
 def spectra(ht, path=None):
-    """Harmonic amplitudes of the beam-2 tip (0..5 x Ω) per model, log scale (cf. Figs. 10-12)."""
+    """Harmonic amplitudes of the response point (0..5 x Ω) per model, log scale (cf. Figs. 10-12)."""
     fig, ax = _fig(h=3.4)
     if ht is None or len(ht) == 0 or "model" not in ht.columns:
         # nothing computed yet (an empty cache): an empty, labelled figure instead of an error
@@ -410,7 +410,7 @@ def spectra(ht, path=None):
     ax.set_ylabel("amplitude (mm)")
     ax.grid(axis="y", alpha=0.3)
     _legend(fig, 5)
-    ax.set_title("Spectrum of the beam-2 tip displacement (steady window)", fontsize=10)
+    ax.set_title("Spectrum of the response displacement (steady window)", fontsize=10)
     return _save(fig, path)
 
 
@@ -427,8 +427,8 @@ def poincare(point, path=None, models=None):
             ax.plot(1e3 * x[-1:], y[-1:], "s", color="black", ms=7, mfc="none")
         else:
             ax.plot(1e3 * x, y, "o", color=st.get("color"), ms=6, label=name)
-    ax.set_xlabel("tip displacement (mm)")
-    ax.set_ylabel("tip velocity (m/s)")
+    ax.set_xlabel("response displacement (mm)")
+    ax.set_ylabel("response velocity (m/s)")
     ax.grid(alpha=0.3)
     _legend(fig, 5)
     ax.set_title(f"Poincaré section at Ω = {point.omega:g} rad/s (phase of the last sample)", fontsize=10)
@@ -500,7 +500,7 @@ def formulation_overlay(fp, own: str, start: str = "", path=None):
             td, dv = window_difference(r, ref, "tip_vel")
             dx2.plot(td, dv, lw=1.1, **st)
     base = LABELS.get(own, own)
-    for ax, lab in ((ax1, "tip displacement v2(l2) (mm)"), (ax2, "tip velocity (m/s)"),
+    for ax, lab in ((ax1, "response displacement (mm)"), (ax2, "response velocity (m/s)"),
                     (dx1, f"formulation − {base} (mm)"), (dx2, f"formulation − {base} (m/s)")):
         ax.set_ylabel(lab, fontsize=8)
         ax.grid(alpha=0.3)

@@ -120,6 +120,7 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
 def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[dict]:
     """Write every figure the data allow; return [{file, title, caption}]."""
     out = []
+    point = results.case.response.label if results.case.response is not None else "the response point"
 
     def add(name, title, caption, draw):
         bar.set_postfix_str(name, refresh=True)
@@ -135,7 +136,6 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
                     "source; below each, the difference ROM − FE of the same source.",
                     lambda p, g=g: figures.slewing_histories(results.slewing, g, p))
     if results.fe_curves:
-        point = results.case.response.label if results.case.response is not None else "the response point"
         add("response_curves", f"Response curves of {point}: FE against every ROM",
             f"Amplitude of {point} (half peak-to-peak) by harmonic balance with pseudo-arclength continuation: "
             "the FE (the corotational model, black) and each ROM, every branch traced, stable solid, unstable "
@@ -180,7 +180,7 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
             lambda p, pt=pt: figures.poincare(pt, p))
     ht = cmp.tables.get("harmonics")
     if ht is not None and len(ht):
-        add("spectra", "Spectra", "Harmonic amplitudes (mm) of the beam-2 tip displacement over exactly whole "
+        add("spectra", "Spectra", f"Harmonic amplitudes (mm) of the displacement of {point} over exactly whole "
             "excitation periods of the steady window (cf. the paper's Figs. 10-12). The FE's higher harmonics were "
             "investigated: projected on its raw output samples (a step that does not divide the period, so the "
             "window falls a fraction of a step short of whole periods) the 13 mm first harmonic leaks into every "
@@ -215,7 +215,7 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
                                                             if results.linear_frc is not None else [])
         for w0 in w0s:
             add(f"frc_w0_{w0:g}", f"Frequency response, w0 = {w0:g} m",
-                "Steady amplitude of the beam-2 tip: each ROM's response curve by harmonic balance with "
+                f"Steady amplitude of {point}: each ROM's response curve by harmonic balance with "
                 "pseudo-arclength continuation (stable branches solid, unstable dashed, folds — where a sweep "
                 "jumps — as diamonds; shooting sweeps, when the profile asks for them, up solid and down dashed), "
                 "the analytic linear modal model (dotted), FE steady states (filled circles: settled; open: "
@@ -300,6 +300,7 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
         curve_findings=over_curve, curve_headline=curves.headline(over_curve) if over_curve else "",
         fe_curves=[fe_curve_row(w0, c) for w0, c in sorted(results.fe_curves.items())],
         verification=_records(cmp.tables.get("fe_verification")) or [],
+        point=results.case.response.label if results.case.response is not None else "the response point",
         case=results.case, profile=results.profile, summary=summ, verdicts=verdicts,
         findings=found, headline=headline(found) if found else "",
         agreement_pct=found[0].band if found else AGREEMENT_PCT, measure=found[0].measure if found else "",
