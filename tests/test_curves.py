@@ -102,4 +102,4 @@ def test_headline_names_the_worst_model_at_its_worst_w0():
     b0 = compare_curve("B", ResponseCurve(**{**fe0.__dict__, "amplitude": 1.01 * fe0.amplitude}), fe0, 0.5)
     h = headline([a0, a1, b0])
     assert h.startswith("Over the FE's response curve the worst model is A") and "the closest is B" in h
-    assert "A get the jumps wrong" in h
+    assert "A gets the jumps wrong" in h

@@ -121,7 +121,8 @@ def test_folds_are_located_exactly_with_a_zero_exponent(coarse, coarse_curve):
 
 def test_verification_takes_both_sides_of_every_fold(coarse_curve):
     """The time-domain points of the 1.2 mm curve: on either side of each fold the nearest point
-    whose largest multiplier is 5e-3 from 1, one stable (|mu| < 1) and one unstable (|mu| > 1),
+    whose largest multiplier is 0.9 of the damping's distance from 1 (the median over the stable
+    points), one stable (|mu| < 1) and one unstable (|mu| > 1),
     each on its own side of the fold along the curve; the points a transient checks are stable
     ones, the first point and the peak's neighbour among them."""
     from validate import fe_hb
@@ -130,12 +131,14 @@ def test_verification_takes_both_sides_of_every_fold(coarse_curve):
     sides = fe_hb.fold_sides(c)
     assert len(sides) == 2 * len(c.folds) == 4
     mu = c.max_multiplier
+    _, ref = fe_hb.multiplier_gaps(c)
+    assert 4e-3 < ref < 6e-3             # the damping's: exp(-c T / (2 rho A)) of the T-beam, 0.9948
     for f, (a, b) in zip(c.folds, zip(sides[::2], sides[1::2])):
         k = int(np.argmin(np.abs(c.values - f["at"]) + np.abs(c.amplitude - f["amplitude"])))
         assert a < k < b
         assert {bool(c.stable[a]), bool(c.stable[b])} == {True, False}
         for i in (a, b):
-            assert abs(mu[i] - 1) >= fe_hb.FOLD_SIDE_GAP and (mu[i] < 1) == bool(c.stable[i])
+            assert abs(mu[i] - 1) >= fe_hb.FOLD_SIDE_GAP * ref and (mu[i] < 1) == bool(c.stable[i])
     picks = fe_hb.verification_points(c)
     assert set(sides) <= set(picks)
     attract = fe_hb.attracting_points(c)

@@ -149,7 +149,8 @@ def test_time_domain_verifies_the_fe_curve(report):
     rows = s["fe_verification"]
     assert len(rows) == 5 and all(len(r["hb_stable"]) >= 1 for r in rows)
     for r in rows:
-        start = 100 * (r["start_amp"] / r["hb_amp"] - 1)
+        home = min(r["hb_stable"], key=lambda a: abs(a - r["start_amp"]))
+        start = 100 * (r["start_amp"] / home - 1)
         for e in ("corotational", "ancf"):
             d, pred = r[f"{e}_diff_pct"], r[f"{e}_predicted_pct"]
             if abs(pred) < 0.05:

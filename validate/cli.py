@@ -18,6 +18,44 @@ from .errors import UserError
 #: subcommand modules in validate/commands, in the order ``--help`` lists them
 COMMANDS = ["modal", "fem-modal", "fem-response", "report", "check", "notebook", "rom-response", "rom-sweep", "bench", "study", "slewing", "fe-frc"]
 
+#: the examples at the end of each command's --help (``tests/test_cli_modal.py`` parses every one)
+EXAMPLES = {
+    "modal": ["gmmval modal cases/tbeam_chen2022.toml", "gmmval modal cases/ftree.toml --modes 4 --json"],
+    "fem-modal": ["gmmval fem-modal cases/tbeam_chen2022.toml --convergence",
+                  "gmmval fem-modal cases/ftree.toml --set fem.element=corotational"],
+    "fem-response": ["gmmval fem-response cases/tbeam_chen2022.toml --omega 32.34 --w0 0.0008 --start rom",
+                     "gmmval fem-response cases/tbeam_chen2022.toml --omega 32.05 --w0 0.0008 --method hb "
+                     "--harmonics 3,5,7"],
+    "report": ["gmmval report cases/tbeam_chen2022.toml --profile fast",
+               "gmmval report cases/ftree.toml --out /tmp/reports --workers 2"],
+    "check": ["gmmval check cases/tbeam_chen2022.toml --profile fast",
+              "gmmval check cases/tbeam_chen2022.toml --set thresholds.mac_min=0.99999999"],
+    "notebook": ["gmmval notebook cases/tbeam_chen2022.toml"],
+    "rom-response": ["gmmval rom-response cases/tbeam_chen2022.toml --model LAGRANGE --omega 32.34 --w0 0.0008",
+                     "gmmval rom-response cases/tbeam_chen2022.toml --model LAGRANGE --order 5 --omega 32.05 "
+                     "--w0 0.0008 --json"],
+    "rom-sweep": ["gmmval rom-sweep cases/tbeam_chen2022.toml --model CNDM --w0 0.0008 --omega-range 31.5 33.5 "
+                  "--points 41",
+                  "gmmval rom-sweep cases/ftree.toml --model LAGRANGE --omega 27.3 --w0-range 0.0001 0.002 "
+                  "--points 21"],
+    "bench": ["gmmval bench", "gmmval bench --fe --fe-elements hb --json"],
+    "study": ["gmmval study cases/tbeam_chen2022.toml --only scaling jumps"],
+    "slewing": ["gmmval slewing cases/slewing_balthazar_coupled.toml --profile fast"],
+    "fe-frc": ["gmmval fe-frc cases/tbeam_chen2022.toml --w0 0.0008,0.0012 --omega-range 31.6 32.6 --workers 2 "
+               "--out reports",
+               "gmmval fe-frc cases/ftree.toml --json"],
+}
+
+
+def numbers(values, spec: str = ".6g", empty: str = "none") -> str:
+    """A number or a list of them as a person reads them: significant digits, comma-separated, and
+    ``empty`` for None or an empty list."""
+    if values is None:
+        return empty
+    if not isinstance(values, (list, tuple)):
+        values = [values]
+    return ", ".join(format(float(v), spec) for v in values) or empty
+
 
 def add_case_arguments(p: argparse.ArgumentParser) -> None:
     """CASE and the repeatable ``--set KEY=VALUE`` every command takes."""
@@ -137,6 +175,15 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+class _HelpFormatter(argparse.HelpFormatter):
+    """The description wrapped; the examples of the epilog one per line, as written."""
+
+    def _fill_text(self, text, width, indent):
+        if text.startswith("examples:"):
+            return "\n".join(indent + line for line in text.splitlines())
+        return super()._fill_text(text, width, indent)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="gmmval",
@@ -149,6 +196,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     for name in COMMANDS:
         importlib.import_module(f".commands.{name.replace('-', '_')}", __package__).register(sub)
+        cmd = sub.choices[name]
+        cmd.formatter_class = _HelpFormatter
+        cmd.epilog = "examples:\n" + "\n".join(f"  {e}" for e in EXAMPLES[name])
     return parser
 
 

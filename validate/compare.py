@@ -453,8 +453,9 @@ def verification_table(results) -> pd.DataFrame | None:
     HB curve's stable orbits at that Omega and, per FE formulation, the transient's amplitude from
     the ROM orbit, the stable orbit it settled nearest to (its branch), their difference, whether
     the transient settled, and the difference the HB orbit's largest Floquet multiplier predicts
-    for it: the start's distance from the orbit times |mu| per period (where a transient cannot
-    settle within the run, that it approaches the orbit at that rate is the check)."""
+    for it: the start's distance from the stable orbit nearest it times |mu| per period (where a
+    transient cannot settle within the run, that it approaches the orbit at that rate is the
+    check)."""
     rows = []
     for k, (w0, omega, i) in enumerate(results.verify_points or []):
         c = results.fe_curves[w0]
@@ -466,10 +467,12 @@ def verification_table(results) -> pd.DataFrame | None:
         for (j, element), r in sorted(results.fe_verify.items()):
             if j != k or r is None:
                 continue
-            if a_start is not None:
-                # the start's distance shrunk by |mu| per period to the middle of the amplitude window
+            if a_start is not None and stable:
+                # the start's distance from the stable orbit nearest it, shrunk by |mu| per period to
+                # the middle of the amplitude window
+                home = min(stable, key=lambda a: abs(a - a_start))
                 n = r.sim_time * omega / (2 * np.pi) - 0.5 * r.periods
-                row[f"{element}_predicted_pct"] = 100.0 * (a_start / a_hb - 1.0) * mu ** max(n, 0.0)
+                row[f"{element}_predicted_pct"] = 100.0 * (a_start / home - 1.0) * mu ** max(n, 0.0)
             near = min(stable, key=lambda a: abs(a - r.amplitude)) if stable else float("nan")
             branch = ("the only" if len(stable) == 1 else "upper" if near == stable[-1] else
                       "lower" if near == stable[0] else "middle")

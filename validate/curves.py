@@ -226,7 +226,8 @@ def headline(found: list[CurveComparison]) -> str:
          f"{100 * abs(worst.max_error):.1f} % at {worst.max_error_at:.3f} rad/s (w0 = {1e3 * worst.w0:g} mm)")
     jumps = [c for c in rated if c.false_folds or c.missed_folds]
     if jumps:
-        s += "; " + ", ".join(sorted({c.model for c in jumps})) + " get the jumps wrong"
+        names = sorted({c.model for c in jumps})
+        s += "; " + ", ".join(names) + (" gets" if len(names) == 1 else " get") + " the jumps wrong"
     if best is not worst:
         s += f"; the closest is {best.model}, within {100 * abs(best.max_error):.2f} % at every w0"
     return s + "."

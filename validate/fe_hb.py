@@ -182,7 +182,8 @@ def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_F
 
     Returns per fixed value {"fixed", "levels": [{"factor", "peak", "folds"}], "points": [{value,
     amplitude per level, change between successive levels, observed order, extrapolated}],
-    "max_change" (the largest |A_finest / A_case - 1| over the points matched on every level),
+    "max_change" (the largest |A_finest / A_case - 1| over the points matched on every level, but
+    those between the levels' positions of a fold, where the fold's shift is the measure),
     "max_change_last" (between the two finest), "peak", "folds" extrapolated}."""
     levels = [None] + [refined_overrides(runs.case, k) for k in factors]
     jobs = [runs.fe_curve_job(parameter, v, *lam_range, overrides=o, harmonics=harmonics) for o in levels for v in w0s]
@@ -219,13 +220,22 @@ def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_F
             fa = [sorted(f["at"] for f in c.folds) for c in cs]
             folds = [richardson(fa[-2][k], fa[-1][k], ratio, observed_order(*[f[k] for f in fa[:3]], ratio) or 2.0)
                      for k in range(len(fa[0]))]
-        ch = [abs(r["amplitudes"][-1] / r["amplitudes"][0] - 1) for r in rows]
-        last = [abs(r["changes"][-1]) for r in rows]
+        # between the levels' positions of one fold the branches differ in number: there the fold's
+        # shift is the measure (``levels[*]["folds"]``), not an amplitude at equal parameter
+        windows = [(min(fs), max(fs)) for fs in zip(*[sorted(f["at"] for f in c.folds) for c in cs])] \
+            if len(nf) == 1 else []
+        pad = 1e-6 * max(abs(lam_range[1] - lam_range[0]), 1e-300)
+        for r in rows:
+            r["fold_window"] = any(lo - pad <= r["value"] <= hi + pad for lo, hi in windows)
+        judged = [r for r in rows if not r["fold_window"]]
+        ch = [abs(r["amplitudes"][-1] / r["amplitudes"][0] - 1) for r in judged]
+        last = [abs(r["changes"][-1]) for r in judged]
         out.append({"fixed": v, "parameter": parameter, "factors": [1, *factors],
                     "levels": [{"factor": k, "elements": c.provenance.settings.get("elements_per_beam"),
                                 "peak": c.peak, "folds": [f["at"] for f in c.folds], "points": len(c.values),
                                 "complete": c.complete} for k, c in zip([1, *factors], cs)],
                     "points": rows, "matched": len(rows), "of": len(base.values),
+                    "in_fold_windows": len(rows) - len(judged),
                     "max_change": max(ch) if ch else None, "max_change_last": max(last) if last else None,
                     "peak": peak, "folds": folds})
     return out
@@ -251,25 +261,33 @@ def sensitivity(c: ResponseCurve) -> np.ndarray:
 
 
 #: a fold's neighbourhood in the time domain: the nearest point on each side whose largest
-#: multiplier is this far from 1 (closer, the shooting's Newton meets J - I nearly singular: at
-#: the T-beam's 1.2 mm peak, 3e-3 from 1 and 4.5e-4 rad/s from the fold, it does not converge)
-FOLD_SIDE_GAP = 5e-3
-#: the other checked points: at least this far from 1
-SHOOTING_GAP = 4e-3
+#: multiplier is this fraction of the damping's distance from 1 (the curve's median over its
+#: stable points) from 1; closer, the shooting's Newton meets J - I nearly singular (at the
+#: T-beam's 1.2 mm peak, 0.6 of it and 4.5e-4 rad/s from the fold, it does not converge)
+FOLD_SIDE_GAP = 0.9
+#: the other checked points: at least this fraction
+SHOOTING_GAP = 0.75
+
+
+def multiplier_gaps(c: ResponseCurve) -> tuple[np.ndarray, float]:
+    """| |mu|max - 1 | at every point and the damping's (its median over the stable points)."""
+    gap = np.abs(np.nan_to_num(c.max_multiplier, nan=1.0) - 1.0)
+    ref = float(np.median(gap[c.stable])) if np.any(c.stable) else float(np.median(gap))
+    return gap, ref
 
 
 def fold_sides(c: ResponseCurve) -> list[int]:
     """Indices of the points on either side of each fold, nearest to it along the curve, whose
-    largest multiplier is at least :data:`FOLD_SIDE_GAP` from 1: one on the stable branch, one on
-    the unstable (where the multipliers, not the amplitude, are what the time domain checks: the
-    amplitude's sensitivity to Omega is unbounded at the fold)."""
-    mu = np.abs(np.nan_to_num(c.max_multiplier, nan=1.0) - 1.0)
+    largest multiplier is at least :data:`FOLD_SIDE_GAP` of the damping's distance from 1: one on
+    the stable branch, one on the unstable (where the multipliers, not the amplitude, are what the
+    time domain checks: the amplitude's sensitivity to Omega is unbounded at the fold)."""
+    gap, ref = multiplier_gaps(c)
     out: list[int] = []
     for f in c.folds:
         k = int(np.argmin(np.abs(c.values - f["at"]) / (np.ptp(c.values) or 1.0)
                           + np.abs(c.amplitude - f["amplitude"]) / max(c.amplitude.max(), 1e-300)))
         for side in (range(k - 1, -1, -1), range(k + 1, len(c.values))):
-            i = next((i for i in side if mu[i] >= FOLD_SIDE_GAP and c.stable[i] == c.stable[side[0]]), None)
+            i = next((i for i in side if gap[i] >= FOLD_SIDE_GAP * ref and c.stable[i] == c.stable[side[0]]), None)
             if i is not None and i not in out:
                 out.append(i)
     return out
@@ -282,8 +300,8 @@ def verification_points(c: ResponseCurve, count: int = 5) -> list[int]:
     branch; then the most sensitive stable ones left (a steep side), while the check of the
     amplitude is well posed there (:data:`MAX_SENSITIVITY`). ``count`` points besides the folds'."""
     v, a, st = c.values, c.amplitude, c.stable
-    gap = np.abs(np.nan_to_num(c.max_multiplier, nan=1.0) - 1.0)
-    ok = st & (sensitivity(c) <= MAX_SENSITIVITY) & (gap >= SHOOTING_GAP)
+    gap, ref = multiplier_gaps(c)
+    ok = st & (sensitivity(c) <= MAX_SENSITIVITY) & (gap >= SHOOTING_GAP * ref)
     cand = np.nonzero(ok)[0]
     sides = fold_sides(c)
     picks: list[int] = []

@@ -8,6 +8,7 @@ from __future__ import annotations
 import time
 
 from .. import jsonout
+from ..cli import numbers
 
 #: the reference sweep: a 4-mode CNDM up-and-down sweep of 100 points over 31.5..33.5 rad/s;
 #: wall-time targets for shooting, for harmonic balance and for harmonic balance with 8 modes
@@ -272,12 +273,12 @@ def _print(out, hyst, hb_hyst) -> None:
           f"{ag['max_jump_diff']:.1e} rad/s; HB with up to {h['harmonics']} harmonics")
     print(f"  {big['modes']} modes by harmonic balance: {big['wall_time_s']:.2f} s wall, {big['cpu_time_s']:.2f} s CPU "
           f"(target <= {big['target_s']:g} s: {'met' if big['within_target'] else 'NOT met'}); jumps up "
-          f"{big['jumps']['up'] or 'none'}, down {big['jumps']['down'] or 'none'}; up to {big['harmonics']} harmonics")
+          f"{numbers(big['jumps']['up'])}, down {numbers(big['jumps']['down'])}; up to {big['harmonics']} harmonics")
     o = out["hb_order"]
     print(f"  LAGRANGE order 3 / order 5 by harmonic balance ({out['modes']} modes): {o['3']['cpu_time_s']:.2f} / "
           f"{o['5']['cpu_time_s']:.2f} s CPU ({o['3']['wall_time_s']:.2f} / {o['5']['wall_time_s']:.2f} s wall), "
           f"ratio {o['ratio']:.2f} (target <= {o['ratio_max']:g}: {'met' if o['within_target'] else 'NOT met'}); "
-          f"jumps up {o['3']['jumps']['up'] or 'none'} / {o['5']['jumps']['up'] or 'none'}")
+          f"jumps up {numbers(o['3']['jumps']['up'])} / {numbers(o['5']['jumps']['up'])}")
     print(f"  one HB residual ({res['modes']} modes, H = {res['harmonics']}): AFT by DFT matrices "
           f"{res['aft_dft_matrices']:.0f} us, AFT by numpy FFT {res['aft_numpy_fft']:.0f} us, exact convolution "
           f"{res['exact_convolution']:.0f} us")

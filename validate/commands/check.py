@@ -39,7 +39,8 @@ def run(args) -> int:
     checked = [v for v in verdicts if v.threshold is not None]
     failed = [v for v in checked if v.failed]
     if not checked:
-        print("no thresholds in the case file: nothing checked")
-    print(f"{len(checked) - len(failed)} of {len(checked)} thresholds met"
-          + (f"; FAILED: {', '.join(v.key for v in failed)}" if failed else ""))
+        print("no thresholds in the case file ([thresholds]): nothing checked")
+    else:
+        print(f"{len(checked) - len(failed)} of {len(checked)} thresholds met"
+              + (f"; FAILED: {', '.join(v.key for v in failed)}" if failed else ""))
     return 1 if failed else 0

@@ -13,7 +13,7 @@ def register(sub) -> None:
     p = sub.add_parser("fe-frc", help="the FE response curves by harmonic balance with continuation (every branch, "
                                       "folds, stability, peak); --out writes their page with the ROM-order study",
                        description="The FE response curve at each --w0 over --omega-range (default the case's "
-                                   "[excitation] w0 and sweep, or 3 %% either side of the first resonance) by harmonic "
+                                   "[excitation] w0 and sweep, or 3 % either side of the first resonance) by harmonic "
                                    "balance of the corotational model traced by continuation: every branch with its "
                                    "Floquet stability, the folds located exactly, the hysteresis zone and the peak "
                                    "located on the curve. --mesh repeats the curves on 2x and 4x the elements and "
@@ -21,10 +21,7 @@ def register(sub) -> None:
                                    "h/4 at a few points of each curve and extrapolates in h. --out DIR writes the page "
                                    "DIR/<case>_fe_frc/: the curves beside the Lagrangian ROM of order 3, 5 and exact "
                                    "(--modes), the force-response curve at the FE's peak, each order's error over "
-                                   "every curve and against the beam slope.",
-                       epilog="examples:\n  gmmval fe-frc cases/tbeam_chen2022.toml --w0 0.0008,0.0012 --omega-range "
-                              "31.6 32.6 --workers 2 --out reports\n  gmmval fe-frc cases/lframe.toml --json",
-                       formatter_class=__import__("argparse").RawDescriptionHelpFormatter)
+                                   "every curve and against the beam slope.")
     add_case_arguments(p)
     p.add_argument("--w0", default=None, metavar="A1,A2,...",
                    help="base amplitudes, m (default the case's [excitation] w0)")
@@ -170,8 +167,9 @@ def _harmonic_balance(args, case) -> int:
             continue
         pk = m["peak"]
         print(f"  mesh study at w0 = {m['fixed']:g} m (x{', x'.join(str(k) for k in m['factors'][1:])} elements): "
-              f"matched at {m['matched']}/{m['of']} points, largest change case -> finest "
-              f"{100 * m['max_change']:.3f} %, between the two finest {100 * m['max_change_last']:.4f} %"
+              f"matched at {m['matched']}/{m['of']} points ({m['in_fold_windows']} between the levels' positions "
+              f"of a fold left out), largest change case -> finest {100 * m['max_change']:.3f} %, between the two "
+              f"finest {100 * m['max_change_last']:.4f} %"
               + (f"; peak extrapolated {1e3 * pk['amplitude']:.4f} mm at {pk['at']:.6g} rad/s" if pk else "")
               + (f"; folds extrapolated at {', '.join(f'{f:.6g}' for f in m['folds'])} rad/s" if m["folds"] else ""))
     for c, rows in zip(ok, verify or []):

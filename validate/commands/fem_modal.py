@@ -13,7 +13,7 @@ def register(sub) -> None:
 
     p = sub.add_parser("fem-modal", help="FE natural frequencies and MAC against the global modes",
                        description="Linearized modal analysis of the case's exudyn FE model (mesh and options "
-                                   "from [fem] and --set): per mode omega_fem, omega_gmm, Re %% FE vs GMM and the "
+                                   "from [fem] and --set): per mode omega_fem, omega_gmm, Re % FE vs GMM and the "
                                    "MAC of the mode shapes (transverse displacement along every beam).")
     add_case_arguments(p)
     p.add_argument("--modes", type=int, default=None, metavar="N",

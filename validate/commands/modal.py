@@ -51,20 +51,23 @@ def run(args) -> int:
                           "reference": case.reference.source or None}, indent=2))
         return 0
     print(f"{case.name}: {res.n} natural frequencies by the global mode method ({elapsed * 1e3:.0f} ms)")
-    print(f"{'n':>3} {'omega (rad/s)':>15} {'f (Hz)':>12} {'paper GMM':>11} {'Re %':>8} {'paper FEM':>11} {'Re %':>8}")
+    paper = bool(ref_g or ref_f)          # the paper's columns only where the case gives them
+    print(f"{'n':>3} {'omega (rad/s)':>15} {'f (Hz)':>12}"
+          + (f" {'paper GMM':>11} {'Re %':>8} {'paper FEM':>11} {'Re %':>8}" if paper else ""))
 
     def fmt(v, spec):
         return format(v, spec) if v is not None else format("-", spec.split(".")[0].rstrip("f") + "s")
 
     for row in rows:
-        print(f"{row['n']:>3} {row['omega']:>15.6f} {row['f_hz']:>12.5f} {fmt(row['paper_gmm'], '11.2f')} "
-              f"{fmt(row['re_pct_paper_gmm'], '8.4f')} {fmt(row['paper_fem'], '11.2f')} "
-              f"{fmt(row['re_pct_paper_fem'], '8.4f')}")
+        print(f"{row['n']:>3} {row['omega']:>15.6f} {row['f_hz']:>12.5f}"
+              + (f" {fmt(row['paper_gmm'], '11.2f')} {fmt(row['re_pct_paper_gmm'], '8.4f')} "
+                 f"{fmt(row['paper_fem'], '11.2f')} {fmt(row['re_pct_paper_fem'], '8.4f')}" if paper else ""))
     sig = max(res.info["sigma_min"])
     gap = min(res.info["sigma_next"])
     print(f"roots confirmed: Wittrick-Williams count matches; smallest singular value of H <= {sig:.1e} "
           f"(next >= {gap:.2g})")
     if case.reference.source:
         print(f"reference: {case.reference.source}")
-    print("Re = |omega - omega_ref| / omega_ref x 100 (the paper's section 5 definition)")
+    if paper:
+        print("Re = |omega - omega_ref| / omega_ref x 100 (the paper's section 5 definition)")
     return 0

@@ -57,8 +57,11 @@ def run(args) -> int:
     checked = [m for m in summ["metrics"] if m["threshold"] is not None]
     print(f"{case.name}: report written to {path / 'index.html'} ({summ['wall_time_s']:.1f} s; cache "
           f"{summ['cache']['hits']} read, {summ['cache']['computed']} computed)")
-    print(f"thresholds: {len(checked) - len(failed)} of {len(checked)} met"
-          + (f"; not met: {', '.join(m['key'] for m in failed)}" if failed else ""))
+    if checked:
+        print(f"thresholds: {len(checked) - len(failed)} of {len(checked)} met"
+              + (f"; not met: {', '.join(m['key'] for m in failed)}" if failed else ""))
+    else:
+        print("thresholds: none in the case file ([thresholds]; gmmval check has nothing to check)")
     for m in summ["missing"]:
         print(f"not computed: {m['section']}: {m['reason']}")
     return 0

@@ -127,7 +127,7 @@ def run(args) -> int:
     print(f"  response ({point}, transverse): amplitude {res.amplitude:.6g} m (half peak-to-peak), mean offset {res.mean:.6g} m "
           "(centre of the swing)")
     pc = info["poincare"]
-    print(f"  Poincare section:  {len(pc)} point(s) at t = k T, last (v2, v2') = ({pc[-1][0]:.6g} m, "
+    print(f"  Poincare section:  {len(pc)} point(s) at t = k T, last (displacement, velocity) = ({pc[-1][0]:.6g} m, "
           f"{pc[-1][1]:.6g} m/s); phase portrait = channels tip, tip_vel in --json")
     print("  harmonics (m):     " + ", ".join(f"{k} x Omega: {v:.4g}" for k, v in res.harmonics.items()))
     if info["method"] == "shooting":

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from .. import jsonout
+from ..cli import numbers
 
 
 def register(sub) -> None:
@@ -164,12 +165,15 @@ def run(args) -> int:
     if hyst is not None:
         width = "-" if hyst["width"] is None else f"{hyst['width']:.5f} rad/s"
         if parameter == "omega":
-            print(f"  hysteresis ({hyst['character']}): jump down at {hyst['jump_down']}, jump up at "
-                  f"{hyst['jump_up']} rad/s, width {width}")
+            if hyst["jump_down"] is None and hyst["jump_up"] is None:
+                print("  hysteresis: none (no jump either way)")
+            else:
+                print(f"  hysteresis ({hyst['character']}): jump down at {numbers(hyst['jump_down'])} rad/s, jump up "
+                      f"at {numbers(hyst['jump_up'])} rad/s, width {width}")
         else:
             ups = [j["at"] for s in sweeps.values() for j in s.info["jump_details"] if j["kind"] == "up"]
             downs = [j["at"] for s in sweeps.values() for j in s.info["jump_details"] if j["kind"] == "down"]
-            print(f"  force-response loop: jump up at w0 = {ups or '-'} m, jump down at w0 = {downs or '-'} m")
+            print(f"  force-response loop: jump up at w0 = {numbers(ups)} m, jump down at w0 = {numbers(downs)} m")
     print(f"  wall time: {sum(s.info['wall_time'] for s in sweeps.values()):.1f} s")
     if not all(all(s.info["credible"]) for s in sweeps.values()):
         print(f"  NOT CREDIBLE where slopes exceed {settings.credible_slope:g} rad (the cubic truncation of the ROM)")

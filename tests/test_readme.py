@@ -1,0 +1,93 @@
+"""README.md as a reader meets it: short, one row per command, and a tutorial whose case file is
+the shipped one and whose commands print what it shows (run here; times masked)."""
+import re
+import shlex
+
+import pytest
+
+from validate.cli import COMMANDS, EXAMPLES, build_parser, main
+
+from .conftest import ROOT
+
+README = (ROOT / "README.md").read_text()
+
+
+def table_cells(text: str) -> list[str]:
+    return [c.strip() for line in text.splitlines() if line.startswith("|") and not line.startswith("| ---")
+            for c in line.strip().strip("|").split("|")]
+
+
+def tutorial_blocks() -> list[tuple[str, list[str]]]:
+    """(command, printed lines) of every ``$ gmmval ...`` block of the tutorial."""
+    lines = README.split("## Tutorial", 1)[1].split("\n## ", 1)[0].splitlines()
+    out = []
+    for i, line in enumerate(lines):
+        if line.startswith("    $ gmmval "):
+            body = []
+            for nxt in lines[i + 1:]:
+                if not nxt.startswith("    ") or nxt.startswith("    $ "):
+                    break
+                body.append(nxt[4:])
+            out.append((line[6:], body))
+    return out
+
+
+def masked(line: str) -> str:
+    """A printed line without its wall times and cache counts."""
+    line = re.sub(r"\d+(\.\d+)? m?s\b", "<t>", line)
+    line = re.sub(r"\d+/\d+ in \S+", "<t>", line)
+    return re.sub(r"cache \d+ read, \d+ computed", "cache <n>", line).rstrip()
+
+
+def test_readme_is_short_with_a_row_per_command():
+    assert len(README.encode()) <= 12_000
+    table = README.split("## Commands", 1)[1].split("\n## ", 1)[0]
+    rows = [line for line in table.splitlines() if line.startswith("| `gmmval ")]
+    assert sorted(re.match(r"\| `gmmval ([a-z-]+)", r).group(1) for r in rows) == sorted(COMMANDS)
+    assert max(len(c.split()) for c in table_cells(table)) <= 25
+    arch = (ROOT / "ARCHITECTURE.md").read_text()
+    assert max(len(c.split()) for c in table_cells(arch)) <= 40
+
+
+def test_tutorial_case_file_is_the_shipped_one():
+    block = README.split("```toml\n", 1)[1].split("```", 1)[0]
+    assert block == (ROOT / "cases" / "ftree.toml").read_text()
+
+
+def test_every_help_ends_with_examples_that_parse():
+    parser = build_parser()
+    for name in COMMANDS:
+        assert EXAMPLES[name]
+        for example in EXAMPLES[name]:
+            assert parser.parse_args(shlex.split(example)[1:]).command == name, example
+
+
+FAST = ("modal", "fem-modal", "rom-response")
+
+
+@pytest.mark.parametrize("command, printed", [b for b in tutorial_blocks() if b[0].split()[1] in FAST],
+                         ids=lambda v: v.split()[1] if isinstance(v, str) else "")
+def test_tutorial_command_prints_what_the_readme_shows(command, printed, capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    status = main(shlex.split(command)[1:])
+    out = capsys.readouterr().out.splitlines()
+    assert status == 0 and [masked(x) for x in out] == [masked(x) for x in printed]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command, printed", [b for b in tutorial_blocks() if b[0].split()[1] not in FAST],
+                         ids=lambda v: v.split()[1] if isinstance(v, str) else "")
+def test_slow_tutorial_command_prints_what_the_readme_shows(command, printed, capsys, monkeypatch, tmp_path):
+    """fe-frc and report from an empty cache, the report written to a temporary folder."""
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setenv("GMMVAL_CACHE", str(tmp_path / "cache"))
+    argv = shlex.split(command)[1:] + (["--out", str(tmp_path)] if argv_is_report(command) else [])
+    status = main(argv + ["--no-progress"])
+    out = [masked(x) for x in capsys.readouterr().out.splitlines()]
+    assert status == 0
+    shown = [masked(x).replace("reports/", f"{tmp_path}/") for x in printed]
+    assert out == shown
+
+
+def argv_is_report(command: str) -> bool:
+    return command.split()[1] == "report"
