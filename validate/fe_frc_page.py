@@ -67,7 +67,7 @@ def study(case, fe_curves: dict, roms: dict, force_fe, force_roms: dict) -> dict
 
 
 def write_page(case, page: Path, fe_curves: dict, roms: dict, force: tuple, numbers: dict, *, modes: int,
-               lam_range, mesh=None, verify=None, wall_time: float = 0.0) -> Path:
+               lam_range, mesh=None, verify=None) -> Path:
     """Write the page into ``page`` (``<out>/<case>_fe_frc/``, checked by the caller before
     computing): written whole in a temporary folder beside it, then swapped in."""
     import jinja2
@@ -92,7 +92,7 @@ def write_page(case, page: Path, fe_curves: dict, roms: dict, force: tuple, numb
         env.filters["fmt"] = _fmt
         html = env.get_template("fe_frc.html.j2").render(
             case=case, point=point, fe=[(w0, fe_curves[w0]) for w0 in sorted(fe_curves)], rows=numbers["rows"],
-            force=force_fe, modes=modes, lam_range=lam_range, mesh=mesh, verify=verify, wall_time=wall_time,
+            force=force_fe, modes=modes, lam_range=lam_range, mesh=mesh, verify=verify,
             credible_slope=numbers["credible_slope"], describe=_describe)
         write_file(tmp / "index.html", lambda f: f.write(html))
         write_manifest(tmp, "fe-frc", case.name)
@@ -108,7 +108,7 @@ def write_page(case, page: Path, fe_curves: dict, roms: dict, force: tuple, numb
 def _describe(c) -> str:
     from .fe_hb import describe
 
-    return describe(c)
+    return describe(c, timing=False)            # a committed page holds nothing that changes run to run
 
 
 def max_abs(rows, order: str, key: str = "max_error"):

@@ -103,8 +103,9 @@ def curve_rows(c: ResponseCurve) -> list[dict]:
                                              c.harmonics)]
 
 
-def describe(c: ResponseCurve) -> str:
-    """One line: the curve's extent, branches, folds, hysteresis zone and peak."""
+def describe(c: ResponseCurve, timing: bool = True) -> str:
+    """One line: the curve's extent, branches, folds, hysteresis zone and peak (and, with
+    ``timing``, its wall time)."""
     unit = "rad/s" if c.parameter == "omega" else "m"
     name = "Omega" if c.parameter == "omega" else "w0"
     fixed = f"w0 = {c.fixed:g} m" if c.parameter == "omega" else f"Omega = {c.fixed:g} rad/s"
@@ -126,7 +127,7 @@ def describe(c: ResponseCurve) -> str:
         parts.append(f"peak {1e3 * c.peak['amplitude']:.4f} mm at {c.peak['at']:.6g} {unit}")
     else:
         parts.append("no peak inside the range")
-    line = "; ".join(parts) + f" ({c.wall_time:.1f} s)"
+    line = "; ".join(parts) + (f" ({c.wall_time:.1f} s)" if timing else "")
     if not c.complete:
         line += "; INCOMPLETE: " + "; ".join(c.messages)
     return line

@@ -37,7 +37,7 @@ def execute(nb: nbformat.NotebookNode, cwd: str | Path) -> str:
     env = {**os.environ, "PYDEVD_DISABLE_FILE_VALIDATION": "1",
            "PYTHONPATH": os.pathsep.join([here] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])}
     client = NotebookClient(nb, timeout=CELL_TIMEOUT, kernel_name=NATIVE_KERNEL_NAME, allow_errors=False,
-                            resources={"metadata": {"path": str(cwd)}})
+                            record_timing=False, resources={"metadata": {"path": str(cwd)}})
     try:
         # the kernel's own stderr (its transport notice) is not the report's
         client.execute(env=env, stderr=subprocess.DEVNULL)

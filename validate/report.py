@@ -258,6 +258,7 @@ def _write_tables(cmp: Comparison, verdicts: list[Verdict], table_dir: Path) -> 
     for name, df in cmp.tables.items():
         if df.empty:
             continue
+        df = df.drop(columns=[c for c in VOLATILE_FIELDS if c in df.columns])
         csv_columns(df).to_csv(table_dir / f"{name}.csv", index=(name in ("mac", "mac_mass")), float_format="%.8g")
         names.append(f"tables/{name}.csv")
     pd.DataFrame([v.as_dict() for v in verdicts]).to_csv(table_dir / "metrics.csv", index=False,
@@ -444,6 +445,29 @@ def recover(final: Path) -> None:
 # --------------------------------------------------------------------------- the report
 
 
+#: what changes from one run of the same report to the next (when it ran, how long, what the
+#: cache held): kept out of summary.json, the tables and the page, so that regenerating a
+#: committed report changes no file unless a number changed; it goes to :data:`RUN_FILE`
+VOLATILE = ("created", "wall_time_s", "cache")
+VOLATILE_FIELDS = ("wall_time", "created", "cpu_time")
+RUN_FILE = "run.json"
+
+
+def split_volatile(summ: dict) -> tuple[dict, dict]:
+    """(the summary without what changes from run to run, that part: the report's time and cache
+    counts and the provenance with every result's time of computation)."""
+    def strip(v):
+        if isinstance(v, dict):
+            return {k: strip(x) for k, x in v.items() if k not in VOLATILE_FIELDS}
+        if isinstance(v, list):
+            return [strip(x) for x in v]
+        return v
+
+    run = {k: summ[k] for k in VOLATILE if k in summ}
+    run["provenance"] = summ.get("provenance")
+    return strip({k: v for k, v in summ.items() if k not in VOLATILE}), run
+
+
 def write_report(case: Case, profile: Profile, out: str | Path = "reports", cache: Cache | None = None,
                  progress: bool = True, results: CaseResults | None = None,
                  overrides: tuple[str, ...] = (), execute_notebook: bool = False,
@@ -484,7 +508,9 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
             tables = _write_tables(cmp, verdicts, tmp / "tables")
             bar.update()
             summ = summary(results, cmp, verdicts, wall, cache)
-            (tmp / "summary.json").write_text(json.dumps(summ, indent=1, allow_nan=False) + "\n")
+            kept, run = split_volatile(summ)
+            (tmp / "summary.json").write_text(json.dumps(kept, indent=1, allow_nan=False) + "\n")
+            (tmp / RUN_FILE).write_text(json.dumps(run, indent=1, allow_nan=False) + "\n")
             bar.update()
             nb = build_notebook(case, profile, notebook_dir=final, cache=cache, overrides=overrides)
             if execute_notebook:
@@ -496,7 +522,7 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
             bar.update()
             # the FE frequency-response page of `gmmval fe-frc`, when one was written beside this report
             link = fe_frc_page(final.parent, case)
-            (tmp / "index.html").write_text(_html(results, cmp, verdicts, figs, tables, summ, link))
+            (tmp / "index.html").write_text(_html(results, cmp, verdicts, figs, tables, kept, link))
             write_manifest(tmp, "report", case.name)
             bar.update()
         os.chmod(tmp, 0o755)

@@ -121,8 +121,7 @@ def _harmonic_balance(args, case) -> int:
         fe = {c.fixed: c for c in ok}
         numbers = fe_frc_page.study(case, fe, roms, *force)
         fe_frc_page.write_page(case, page, fe, roms, force, numbers, modes=args.modes, lam_range=(lo, hi), mesh=mesh,
-                               verify=None if verify is None else [(c.fixed, v) for c, v in zip(ok, verify)],
-                               wall_time=wall)
+                               verify=None if verify is None else [(c.fixed, v) for c, v in zip(ok, verify)])
     failures = [f"the FE curve at w0 = {w:g} m failed: {c.error}" for w, c in zip(w0s, got) if isinstance(c, Failed)]
     failures += [f"the FE curve at w0 = {c.fixed:g} m is incomplete ({c.ended})" for c in ok if not c.complete]
     if args.csv:
