@@ -365,7 +365,11 @@ def _verify_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
                 w0, omega, _ = pts[k]
                 start = runner.rom_response(prof.fe_start, omega, w0)
                 res.verify_starts[k] = start.amplitude
-                return runner.fe_job(omega, w0, start, extra={"element": element})
+                try:
+                    return runner.fe_job(omega, w0, start, extra={"element": element})
+                except ValueError as exc:       # the ROM orbit has no inextensible state to start from
+                    raise NotApplicable(f"no FE start at Omega = {omega:.6g} rad/s from the {prof.fe_start} orbit "
+                                        f"(amplitude {1e3 * start.amplitude:.4g} mm): {exc}") from exc
 
             def store(result, k=k, element=element):
                 res.fe_verify[(k, element)] = result
