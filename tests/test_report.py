@@ -60,9 +60,13 @@ def test_html_references_only_files_beside_it(report):
 
 
 def test_summary_holds_frequencies_against_paper(report):
+    from validate.report import RUN_FILE, split_volatile
+
     _, summ = report
     s = json.loads((report[0] / "summary.json").read_text())
-    assert s == json.loads(json.dumps(summ))
+    kept, run = split_volatile(summ)
+    assert s == json.loads(json.dumps(kept)) and "created" not in s and "wall_time_s" not in s
+    assert json.loads((report[0] / RUN_FILE).read_text()) == json.loads(json.dumps(run))
     freqs = s["frequencies"]
     assert len(freqs) == 8
     case = load_case(TBEAM)
@@ -138,26 +142,28 @@ def test_fe_formulations_section(report):
 
 
 def test_time_domain_verifies_the_fe_curve(report):
-    """The fast report's time-domain table: at 5 stable points of the FE curve (the first, the
-    peak, a steep side) the corotational and the ANCF transients from the LAGRANGE orbit. Where
-    |mu|^40 leaves the start's distance negligible they settle on the HB orbit to 0.2 % (their
-    settling tolerance); next to the peak they cannot settle in 40 periods (|mu| ~0.9947) and
-    must approach it: their distance from the HB orbit has the start's sign and is below the
-    start's, within 30 % of what |mu|^N predicts (the start's other components decay at their
-    own rates). Both formulations agree with each other to 0.1 %."""
+    """The fast report's time-domain table: at 5 stable points of the FE curve (the peak, the
+    first, a steep side) the corotational transient from the LAGRANGE orbit, and at the peak the
+    ANCF one. Where |mu|^40 leaves the start's distance negligible they settle on the HB orbit to
+    0.2 % (their settling tolerance); next to the peak they cannot settle in 40 periods (|mu| ~0.9947)
+    and must approach it: their distance from the HB orbit has the start's sign and is below the
+    start's, within 30 % of what |mu|^N predicts (the start's other components decay at their own
+    rates). At the peak both formulations agree with each other to 0.1 %."""
     path, s = report
     rows = s["fe_verification"]
     assert len(rows) == 5 and all(len(r["hb_stable"]) >= 1 for r in rows)
+    assert abs(rows[0]["omega"] - s["fe_curves"][0]["peak"]["at"]) < 0.01
     for r in rows:
         home = min(r["hb_stable"], key=lambda a: abs(a - r["start_amp"]))
         start = 100 * (r["start_amp"] / home - 1)
-        for e in ("corotational", "ancf"):
+        for e in ("corotational", "ancf") if r is rows[0] else ("corotational",):
             d, pred = r[f"{e}_diff_pct"], r[f"{e}_predicted_pct"]
             if abs(pred) < 0.05:
                 assert abs(d) < 0.2, (e, r)
             else:
                 assert 0 < d / start < 1 and abs(d / pred - 1) < 0.3, (e, r)
-        assert abs(r["corotational_amp"] / r["ancf_amp"] - 1) < 1e-3, r
+    assert "ancf_amp" not in rows[1] or rows[1]["ancf_amp"] is None
+    assert abs(rows[0]["corotational_amp"] / rows[0]["ancf_amp"] - 1) < 1e-3
     assert 'id="time-domain"' in (path / "index.html").read_text()
 
 
@@ -247,7 +253,7 @@ def test_interrupted_report_leaves_previous_intact(tmp_path, cache, report):
     assert snapshot(final) != before
     summ = json.loads((final / "summary.json").read_text())
     assert next(m for m in summ["metrics"] if m["key"] == "mac_min")["threshold"] == 0.5
-    assert summ["cache"]["computed"] == 0
+    assert json.loads((final / "run.json").read_text())["cache"]["computed"] == 0
     assert [p.name for p in out.iterdir()] == ["tbeam_chen2022"]
 
 

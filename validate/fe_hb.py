@@ -335,10 +335,10 @@ def verification_points(c: ResponseCurve, count: int = 5) -> list[int]:
 
 def attracting_points(c: ResponseCurve, count: int = 5) -> list[int]:
     """Indices of ``count`` stable points of the curve where a transient checks which orbit
-    attracts: those of :func:`verification_points` a transient can settle on (the first, the peak,
+    attracts: those of :func:`verification_points` a transient can settle on (the peak, the first,
     the stable side of each fold, a hysteresis zone's branches, a steep side), in that order."""
     picks = verification_points(c, count)
-    head, sides = picks[:2], [i for i in fold_sides(c) if c.stable[i]]
+    head, sides = picks[:2][::-1], [i for i in fold_sides(c) if c.stable[i]]
     out = head + [i for i in sides if i not in head] + [i for i in picks[2:] if c.stable[i]]
     return list(dict.fromkeys(out))[:count]
 

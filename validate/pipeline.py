@@ -351,13 +351,13 @@ def verify_points(res: CaseResults, count: int) -> list[tuple[float, float, int]
 
 
 def _verify_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
-    """At each point of :func:`verify_points` the transient of every one of :data:`VERIFY_ELEMENTS`
-    from the ROM orbit of the profile's ``fe_start`` (the FE steady runs' start): which stable
-    orbit of the curve attracts it, and at which amplitude."""
+    """At each point of :func:`verify_points` the corotational transient from the ROM orbit of the
+    profile's ``fe_start`` (the FE steady runs' start), and the ANCF one at the first
+    ``fe_verify_ancf``: which stable orbit of the curve attracts it, and at which amplitude."""
     prof = runner.profile
     out = []
     for k in range(prof.fe_verify_points):
-        for element in VERIFY_ELEMENTS:
+        for element in VERIFY_ELEMENTS if k < prof.fe_verify_ancf else VERIFY_ELEMENTS[:1]:
             def job(k=k, element=element):
                 pts = verify_points(res, prof.fe_verify_points)
                 if k >= len(pts):

@@ -76,6 +76,9 @@ class Profile:
     fe_verify_points : int
         Points of the FE response curve where transients from the ROM orbit verify which stable
         orbit attracts, and at which amplitude (:func:`validate.pipeline.verify_points`); 0: none.
+    fe_verify_ancf : int
+        Of those, the first ones (the peak first) where exudyn's ANCF transient runs beside the
+        corotational one (~20x its cost per simulated second at the peak, ``gmmval bench --fe``).
     """
 
     name: str
@@ -95,6 +98,7 @@ class Profile:
     fe_formulation_window: int = 2
     fe_formulation_window_only: tuple[str, ...] = ()
     fe_verify_points: int = 5
+    fe_verify_ancf: int = 5
     tweaks: tuple[str, ...] = ()
 
     @property
@@ -114,9 +118,10 @@ PROFILES = {
         description="CI profile: converged-for-purpose FE mesh, FE runs started on the ROM orbit, "
                     "FE steady points at the case's points and frequencies, ROM sweeps at the points' w0, "
                     "the FE mesh and step refinement check at the steady points, the FE formulations side by side "
-                    "(Beam2D over the overlay's two-period window only)",
+                    "(Beam2D over the overlay's two-period window only), the FE curve verified by transients at 5 points "
+                    "(ANCF at the peak only)",
         fe_periods=40, sweep_points=41, sweep_w0="points", fe_refine=True,
-        fe_formulation_window=2, fe_formulation_window_only=("beam2d",)),
+        fe_formulation_window=2, fe_formulation_window_only=("beam2d",), fe_verify_ancf=1),
     "full": Profile(
         name="full",
         description="converged everything: longer FE settling runs, FE steady points along the "
@@ -131,11 +136,11 @@ def _check_tweak(item: str, key: str, value: Any) -> Any:
     from .cli import UserError
 
     if key in ("rom_modes", "shape_points", "sweep_points", "fe_periods", "fe_formulation_window",
-               "fe_verify_points"):
-        low = 2 if key == "sweep_points" else 0 if key == "fe_verify_points" else 1
+               "fe_verify_points", "fe_verify_ancf"):
+        low = 2 if key == "sweep_points" else 0 if key.startswith("fe_verify") else 1
         # ceilings: beyond them a report runs for hours (ROM modes: the ROMs' own 1..8)
         high = {"rom_modes": 8, "shape_points": 10001, "sweep_points": 10000, "fe_periods": 10000,
-                "fe_formulation_window": 1000, "fe_verify_points": 50}[key]
+                "fe_formulation_window": 1000, "fe_verify_points": 50, "fe_verify_ancf": 50}[key]
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
             raise UserError(f"--profile-set {item!r}: {key} must be an integer >= {low} and <= {high}")
     elif key in ("fe_start", "fe_check_start"):
