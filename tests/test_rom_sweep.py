@@ -283,7 +283,7 @@ def test_cli_rom_sweep_csv_and_text(tmp_path, capsys):
     assert {"omega", "amplitude", "mean", "stable", "max_slope", "how"} <= set(df.columns)
     assert [p.name for p in tmp_path.iterdir()] == ["sweep.csv"]           # no temporary left behind
     text = capsys.readouterr().out
-    assert "up-sweep: no jump" in text and "hysteresis (no jump)" in text
+    assert "up-sweep: no jump" in text and "hysteresis: none (no jump either way)" in text
 
 
 @pytest.mark.parametrize("argv, needle", [
