@@ -47,53 +47,18 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+import exudyn as exu
 import numpy as np
+import scipy.sparse as sp
+from exudyn import itemInterface as ii
 
 from validate.case import Case, CaseError, FemSettings
+from validate.case.topology import end_masses
 
-#: default element length per element type (m), used when ``[fem] elements_per_beam`` is not set:
-#: 16 cubic ANCF elements per 0.3 m put all 8 frequencies of the T-beam within 4e-5 of the
-#: converged ones; the linear Simo-Reissner element needs 320 for 1e-4 (see fem.modal)
-DEFAULT_ELEMENT_LENGTH = {"ancf": 0.3 / 16, "beam2d": 0.3 / 320, "corotational": 0.3 / 16}
+from .mesh import BeamMesh, element_counts
 
 #: coordinates per node
 NODE_COORDINATES = {"ancf": 4, "beam2d": 3}
-
-
-@dataclass(frozen=True)
-class BeamMesh:
-    """Nodes and elements of one beam.
-
-    Attributes
-    ----------
-    name : str
-    origin, axis, normal : ndarray (2,)
-        Reference start point, unit axis and left normal (axis turned by +90 deg).
-    length : float
-    s : ndarray (n+1,)
-        Arc length of the nodes from the start, m.
-    nodes, elements : tuple of int
-        Exudyn node and object numbers, start to end.
-    parent : str or None
-        Beam whose end this beam starts from (None: the base).
-    tied : bool
-        The start node is the beam's own and tied to the parent's end node (ANCF).
-    """
-
-    name: str
-    origin: np.ndarray
-    axis: np.ndarray
-    normal: np.ndarray
-    length: float
-    s: np.ndarray
-    nodes: tuple[int, ...]
-    elements: tuple[int, ...]
-    parent: str | None
-    tied: bool
-
-    @property
-    def n_elements(self) -> int:
-        return len(self.elements)
 
 
 @dataclass
@@ -180,8 +145,6 @@ class FeModel:
         parent's slope along n_p (equal small rotations); the child's axial slope stays free.
         Exact for the linear modal analysis.
         """
-        import scipy.sparse as sp
-
         nd = self.ndof
         held = {int(i) for n in self.base_nodes for i in self.node_indices([n])[0][self.clamped_coordinates(n)]}
         dependent: dict[int, dict[int, float]] = {}       # coordinate -> {free coordinate: factor}
@@ -250,23 +213,6 @@ def exudyn_console(lines: list | None = None):
                          if ln.strip() and set(ln.strip()) - set("*+"))
 
 
-def resolve_settings(case: Case, overrides: dict | None = None) -> FemSettings:
-    """The case's ``[fem]`` settings with keyword ``overrides`` (same key names), validated."""
-    if not overrides:
-        return case.fem
-    return case.fem.replace(file=f"{case.path} (fem overrides)", nbeams=len(case.beams), **overrides)
-
-
-def element_counts(case: Case, settings: FemSettings) -> tuple[int, ...]:
-    """Elements of every beam: ``elements_per_beam``, or ceil(l_i / element_length)."""
-    if settings.elements_per_beam:
-        n = settings.elements_per_beam
-        return n * len(case.beams) if len(n) == 1 else tuple(n)
-    h = settings.element_length or DEFAULT_ELEMENT_LENGTH[settings.element]
-    # the small tolerance keeps 0.3 / (0.3 / 16) at 16, not 17
-    return tuple(max(1, math.ceil(b.length / h * (1 - 1e-9))) for b in case.beams)
-
-
 def _unit(deg: float) -> np.ndarray:
     a = math.radians(deg)
     return np.array([math.cos(a), math.sin(a)])
@@ -300,6 +246,46 @@ def _rotation(angle: float) -> np.ndarray:
 # --------------------------------------------------------------------------- builder
 
 
+def ancf_beam(mbs, b, pos: np.ndarray, axis: np.ndarray, settings: FemSettings,
+              parent_end: int | None) -> tuple[list[int], list[int]]:
+    """Add one beam of ANCF cable elements (``ObjectANCFCable2D`` on ``NodePoint2DSlope1``) at the
+    node positions ``pos`` along ``axis``; returns its (nodes, elements). Its start node is its
+    own also at a junction (``parent_end`` unused): a slope node cannot be shared by beams that
+    meet at an angle, the caller ties it to the parent's end (:func:`_slope_tie`)."""
+    nodes = [int(mbs.AddNode(ii.NodePoint2DSlope1(referenceCoordinates=[x, y, axis[0], axis[1]],
+                                                  initialCoordinates=[0.0] * 4))) for x, y in pos]
+    le = b.length / (len(pos) - 1)
+    EA = b.EA * settings.axial_stiffness_factor
+    elements = [int(mbs.AddObject(ii.ObjectANCFCable2D(nodeNumbers=[n0, n1], length=le, massPerLength=b.rhoA,
+                                                       bendingStiffness=b.EI, axialStiffness=EA)))
+                for n0, n1 in zip(nodes[:-1], nodes[1:])]
+    return nodes, elements
+
+
+def beam2d_beam(mbs, b, pos: np.ndarray, axis: np.ndarray, settings: FemSettings,
+                parent_end: int | None) -> tuple[list[int], list[int]]:
+    """Add one beam of geometrically exact Simo-Reissner elements (``ObjectBeamGeometricallyExact2D``
+    on ``NodeRigidBody2D``) at the node positions ``pos``; returns its (nodes, elements). At a
+    junction it starts on the parent's end node ``parent_end``: one displacement and rotation for
+    every beam there."""
+    first = [parent_end] if parent_end is not None else []
+    nodes = first + [int(mbs.AddNode(ii.NodeRigidBody2D(referenceCoordinates=[x, y, 0.0],
+                                                        initialCoordinates=[0.0] * 3)))
+                     for x, y in pos[len(first):]]
+    le = b.length / (len(pos) - 1)
+    rhoI = b.material.density * b.section.I * settings.rotary_inertia_factor
+    elements = [int(mbs.AddObject(ii.ObjectBeamGeometricallyExact2D(
+        nodeNumbers=[n0, n1], length=le, massPerLength=b.rhoA, crossSectionInertia=rhoI, bendingStiffness=b.EI,
+        axialStiffness=b.EA * settings.axial_stiffness_factor, shearStiffness=b.GA * settings.shear_stiffness_factor)))
+        for n0, n1 in zip(nodes[:-1], nodes[1:])]
+    return nodes, elements
+
+
+#: the exudyn builder of one beam per element type (the corotational element is built by
+#: :mod:`fem.corotational.mesh`, not by exudyn)
+BEAM_BUILDERS = {"ancf": ancf_beam, "beam2d": beam2d_beam}
+
+
 def build_model(case: Case, settings: FemSettings | None = None, *, base_motion: str | None = None,
                 motion=None, sensors: bool = False) -> FeModel:
     """Build and assemble the exudyn model of a case.
@@ -325,9 +311,6 @@ def build_model(case: Case, settings: FemSettings | None = None, *, base_motion:
         For a structure the builder does not support (a beam from "hub", damping on a beam not
         parallel to x or y, prescribed motion not along x or y).
     """
-    import exudyn as exu
-    from exudyn import itemInterface as ii
-
     settings = settings or case.fem
     element = settings.element
     counts = element_counts(case, settings)
@@ -362,59 +345,23 @@ def build_model(case: Case, settings: FemSettings | None = None, *, base_motion:
             origin = pm.origin + pm.length * pm.axis
         s = np.linspace(0.0, b.length, ne + 1)
         pos = origin[None, :] + s[:, None] * axis[None, :]
-        nodes = []
-        tied = False
-        for k in range(ne + 1):
-            if k == 0 and b.parent is not None and element == "beam2d":
-                nodes.append(ends[b.parent])           # shared junction node
-                continue
-            if element == "ancf":
-                ref = [pos[k, 0], pos[k, 1], axis[0], axis[1]]
-                nodes.append(int(mbs.AddNode(ii.NodePoint2DSlope1(referenceCoordinates=ref,
-                                                              initialCoordinates=[0.0] * 4))))
-            else:
-                nodes.append(int(mbs.AddNode(ii.NodeRigidBody2D(referenceCoordinates=[pos[k, 0], pos[k, 1], 0.0],
-                                                            initialCoordinates=[0.0] * 3))))
+        parent_end = ends[b.parent] if b.parent is not None else None
+        nodes, elements = BEAM_BUILDERS[element](mbs, b, pos, axis, settings, parent_end)
+        tied = element == "ancf" and b.parent is not None
         if b.parent is None:
             if element == "ancf" and _axis_index(normal) is None:
                 raise CaseError(f"{case.path}: beams: beam {b.name!r} from the base at {b.direction_deg:g} deg; the "
                                 "ANCF clamp holds one slope coordinate, expected a beam parallel to x or y "
                                 "(or fem.element = 'beam2d')")
             base_nodes.append(nodes[0])
-        elif element == "ancf":
-            tied = True
+        elif tied:
             pm = meshes[case.beam_index(b.parent)]
             R = _rotation(math.atan2(axis[1], axis[0]) - math.atan2(pm.axis[1], pm.axis[0]))
             A = np.eye(4)
             A[2:, 2:] = R
             ties.append((nodes[0], ends[b.parent], A))
-        le = b.length / ne
-        EA = b.EA * settings.axial_stiffness_factor
-        elements = []
-        for k in range(ne):
-            if element == "ancf":
-                obj = ii.ObjectANCFCable2D(nodeNumbers=[nodes[k], nodes[k + 1]], length=le,
-                                           massPerLength=b.rhoA, bendingStiffness=b.EI, axialStiffness=EA)
-            else:
-                rhoI = b.material.density * b.section.I * settings.rotary_inertia_factor
-                obj = ii.ObjectBeamGeometricallyExact2D(
-                    nodeNumbers=[nodes[k], nodes[k + 1]], length=le, massPerLength=b.rhoA,
-                    crossSectionInertia=rhoI, bendingStiffness=b.EI, axialStiffness=EA,
-                    shearStiffness=b.GA * settings.shear_stiffness_factor)
-            elements.append(int(mbs.AddObject(obj)))
         if c > 0 and settings.damping_matrix == "lumped":
-            k_dir = _axis_index(normal)
-            if k_dir is None:
-                raise CaseError(f"{case.path}: damping.c: beam {b.name!r} at {b.direction_deg:g} deg; the FE "
-                                "model lumps the transverse damping (13) on x or y coordinates, expected beams "
-                                "parallel to x or y (or damping.c = 0)")
-            share = np.full(ne + 1, le)
-            share[0] = share[-1] = 0.5 * le
-            for k in range(ne + 1):
-                if b.parent is None and k == 0:
-                    continue                            # the clamped node does not move relative to the base
-                key = (nodes[k], k_dir)
-                lumped[key] = lumped.get(key, 0.0) + c * share[k]
+            _lump_damping(case, b, nodes, normal, c, lumped)
         meshes[i] = BeamMesh(name=b.name, origin=origin, axis=axis, normal=normal, length=b.length, s=s,
                              nodes=tuple(nodes), elements=tuple(elements), parent=b.parent, tied=tied)
         ends[b.name] = nodes[-1]
@@ -423,7 +370,23 @@ def build_model(case: Case, settings: FemSettings | None = None, *, base_motion:
                     beams=tuple(meshes[i] for i in range(len(case.beams))), base_nodes=tuple(base_nodes),
                     ties=tuple(ties), along=along, base_motion=base_motion, motion=motion)
     _add_supports(model, ii, motion)
-    for child, parent, A in ties:
+    _add_ties(model)
+    _add_damping(model, lumped)
+    _add_point_masses(model, ii)
+    if base_motion == "inertial":
+        _add_inertial_loads(model)
+    if sensors:
+        _add_sensors(model)
+    with exudyn_console(model.messages):
+        mbs.Assemble()
+    return model
+
+
+def _add_ties(model: FeModel) -> None:
+    """The ANCF junction ties: each child beam's own start node at its parent's end node (equal
+    positions, and the bilinear slope tie of :func:`_slope_tie`)."""
+    mbs = model.mbs
+    for child, parent, A in model.ties:
         m_parent = mbs.AddMarker(ii.MarkerNodeCoordinates(nodeNumber=parent))
         m_child = mbs.AddMarker(ii.MarkerNodeCoordinates(nodeNumber=child))
         # equal positions; exudyn's form: scalingMarker1 @ q_child = scalingMarker0 @ q_parent
@@ -431,45 +394,73 @@ def build_model(case: Case, settings: FemSettings | None = None, *, base_motion:
                                                          scalingMarker1=np.eye(4)[:2], offset=[0.0] * 2))
         a_p = model._slope_normal(parent) @ np.array([[0.0, -1.0], [1.0, 0.0]])   # reference slope of the parent
         _slope_tie(mbs, ii, m_parent, m_child, a_p, A[2:, 2:])
-    base = base_nodes[0]
-    base_marker = {k: mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=base, coordinate=k)) for k in (0, 1)}
+
+
+def _add_damping(model: FeModel, lumped: dict) -> None:
+    """The damping (13): the lumped coordinate dampers to the base node, or the consistent
+    element matrices (with the base's share under prescribed base motion)."""
+    mbs, c = model.mbs, model.case.damping.c
+    base_marker = {k: mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=model.base_nodes[0], coordinate=k))
+                   for k in (0, 1)}
     for (node, k), d in sorted(lumped.items()):
         m = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node, coordinate=k))
         mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(markerNumbers=[base_marker[k], m],
                                                                stiffness=0.0, damping=d))
         model.dampers.append((node, k, d))
-    if c > 0 and settings.damping_matrix == "consistent":
+    if c > 0 and model.settings.damping_matrix == "consistent":
         f_units = {}
         for i, bm in enumerate(model.beams):
             objects, f_units[i] = _consistent_damping(model, ii, bm, c)
             model.damping_objects.extend(objects)
-        if base_motion == "prescribed":
+        if model.base_motion == "prescribed":
             _relative_damping_force(model, ii, f_units)
-    _add_point_masses(model, ii)
-    if base_motion == "inertial":
-        vec = np.array([-model.along[0], -model.along[1], 0.0])        # -ws'' along the base motion
-        for bm in model.beams:
-            for e in bm.elements:
-                mk = mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=e))
-                load = int(mbs.AddLoad(ii.LoadMassProportional(markerNumber=mk, loadVector=[0.0, 0.0, 0.0])))
-                model.loads.append(load)
-                model.timed_loads.append((load, vec, "ws_ddot"))
-        for node, m, _ in model.point_masses:
-            if m > 0:
-                mk = mbs.AddMarker(ii.MarkerNodePosition(nodeNumber=node))
-                load = int(mbs.AddLoad(ii.LoadForceVector(markerNumber=mk, loadVector=[0.0, 0.0, 0.0])))
-                model.loads.append(load)
-                model.timed_loads.append((load, m * vec, "ws_ddot"))
-    if sensors:
-        watch = [base] + [bm.nodes[-1] for bm in model.beams]
-        for node in dict.fromkeys(watch):
-            for kind, var in (("disp", exu.OutputVariableType.Displacement),
-                              ("vel", exu.OutputVariableType.Velocity)):
-                model.sensors[(node, kind)] = mbs.AddSensor(ii.SensorNode(
-                    nodeNumber=node, storeInternal=True, writeToFile=False, outputVariableType=var))
-    with exudyn_console(model.messages):
-        mbs.Assemble()
-    return model
+
+
+def _add_inertial_loads(model: FeModel) -> None:
+    """One mass-proportional load per element and one force per point mass, all -ws''(t) along
+    the base motion, set at every step by :mod:`fem.transient` (the base held: the inertial frame
+    of the base)."""
+    mbs = model.mbs
+    vec = np.array([-model.along[0], -model.along[1], 0.0])        # -ws'' along the base motion
+    for bm in model.beams:
+        for e in bm.elements:
+            mk = mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=e))
+            load = int(mbs.AddLoad(ii.LoadMassProportional(markerNumber=mk, loadVector=[0.0, 0.0, 0.0])))
+            model.loads.append(load)
+            model.timed_loads.append((load, vec, "ws_ddot"))
+    for node, m, _ in model.point_masses:
+        if m > 0:
+            mk = mbs.AddMarker(ii.MarkerNodePosition(nodeNumber=node))
+            load = int(mbs.AddLoad(ii.LoadForceVector(markerNumber=mk, loadVector=[0.0, 0.0, 0.0])))
+            model.loads.append(load)
+            model.timed_loads.append((load, m * vec, "ws_ddot"))
+
+
+def _add_sensors(model: FeModel) -> None:
+    """Internally stored displacement and velocity sensors at the base node and every beam's end."""
+    watch = [model.base_nodes[0]] + [bm.nodes[-1] for bm in model.beams]
+    for node in dict.fromkeys(watch):
+        for kind, var in (("disp", exu.OutputVariableType.Displacement), ("vel", exu.OutputVariableType.Velocity)):
+            model.sensors[(node, kind)] = model.mbs.AddSensor(ii.SensorNode(
+                nodeNumber=node, storeInternal=True, writeToFile=False, outputVariableType=var))
+
+
+def _lump_damping(case: Case, b, nodes: list[int], normal: np.ndarray, c: float, lumped: dict) -> None:
+    """Add beam ``b``'s lumped transverse damping (13) to ``lumped`` ((node, coordinate) -> damper
+    coefficient): c times each node's share of the beam length (a trapezoid rule) on the node's
+    coordinate along the beam's normal, which must be x or y."""
+    k_dir = _axis_index(normal)
+    if k_dir is None:
+        raise CaseError(f"{case.path}: damping.c: beam {b.name!r} at {b.direction_deg:g} deg; the FE "
+                        "model lumps the transverse damping (13) on x or y coordinates, expected beams "
+                        "parallel to x or y (or damping.c = 0)")
+    le = b.length / (len(nodes) - 1)
+    share = np.full(len(nodes), le)
+    share[0] = share[-1] = 0.5 * le
+    for k, node in enumerate(nodes):
+        if b.parent is None and k == 0:
+            continue                            # the clamped node does not move relative to the base
+        lumped[(node, k_dir)] = lumped.get((node, k_dir), 0.0) + c * share[k]
 
 
 def _element_damping(element: str, c: float, le: float) -> np.ndarray:
@@ -547,8 +538,6 @@ def _add_point_masses(model: FeModel, ii) -> None:
     theta = atan2(r'_y, r'_x), whose rate is n . r_dot' to first order, so the rotary inertia
     is exact for the modal analysis and linearized in a transient (the point mass is exact).
     """
-    from validate.case.topology import end_masses
-
     m_end, J_end = end_masses(model.case.beams, model.case.masses)
     for bm, m, J in zip(model.beams, m_end, J_end):
         if m == 0.0 and J == 0.0:

@@ -13,13 +13,14 @@ reference arc length x. The FE nodes carry
 from __future__ import annotations
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
 from validate.results import InitialState
 
 from .build import FeModel
 
 
-def _hermite(xi: np.ndarray, le: float) -> np.ndarray:
+def hermite(xi: np.ndarray, le: float) -> np.ndarray:
     """Cubic Hermite shape functions (m, 4) on an element of length le: r(xi) = S1 r_a + S2 r'_a
     + S3 r_b + S4 r'_b."""
     xi2, xi3 = xi * xi, xi * xi * xi
@@ -40,7 +41,7 @@ def beam_displacements(model: FeModel, beam: str, q: np.ndarray, x: np.ndarray) 
     qn = q[idx]                                             # (n+1, ncoord, ...)
     ext = (slice(None), None) + (None,) * (q.ndim - 1)      # broadcast (m,) over (m, 2, ...)
     if model.element == "ancf":
-        S = _hermite(xi, le)                                # (m, 4)
+        S = hermite(xi, le)                                # (m, 4)
         a, b = qn[e], qn[e + 1]
         return (S[:, 0][ext] * a[:, 0:2] + S[:, 1][ext] * a[:, 2:4]
                 + S[:, 2][ext] * b[:, 0:2] + S[:, 3][ext] * b[:, 2:4])
@@ -58,8 +59,6 @@ def beam_fields(model: FeModel, beam: str, q: np.ndarray, x: np.ndarray) -> tupl
 
 
 def _spline(x, y):
-    from scipy.interpolate import CubicSpline
-
     return CubicSpline(np.asarray(x, float), np.asarray(y, float), bc_type="not-a-knot")
 
 
@@ -100,7 +99,7 @@ def coordinates_from_state(model: FeModel, state: InitialState, base_shift: np.n
     ValueError
         If the state does not describe every beam of the model.
     """
-    nd, nc = model.ndof, model.ncoord
+    nd = model.ndof
     q, qd = np.zeros(nd), np.zeros(nd)
     shift = np.zeros(2) if base_shift is None else np.asarray(base_shift, float)
     vel = np.zeros(2) if base_velocity is None else np.asarray(base_velocity, float)

@@ -15,20 +15,24 @@ from __future__ import annotations
 
 import time
 
+import exudyn as exu
 import numpy as np
+import pandas as pd
+import scipy.sparse as sp
+import scipy.sparse.linalg as spl
 
 from validate.case import Case
 from validate.results import BeamShape, ModalResult, Provenance
 
-from .build import FeModel, build_model, element_counts, exudyn_console, resolve_settings
+from .build import FeModel, build_model, exudyn_console
+from .corotational.modal import corotational_modal
 from .fields import beam_fields
+from .mesh import element_counts, resolve_settings
 
 
 def linear_matrices(model: FeModel, damping: bool = False):
     """Dense M, K (and D) of the model linearized about its initial state (all ODE2
     coordinates, constraints not applied)."""
-    import exudyn as exu
-
     solver = exu.MainSolverStatic()
     sim = exu.SimulationSettings()
     # the static solver's initialization opens solution/ in the working directory otherwise
@@ -58,9 +62,6 @@ def solve_modes(model: FeModel, n_modes: int) -> tuple[np.ndarray, np.ndarray]:
     RuntimeError
         If the reduced stiffness matrix is singular (a mechanism: the structure is not held).
     """
-    import scipy.sparse as sp
-    import scipy.sparse.linalg as spl
-
     M, K = linear_matrices(model)
     T = model.reduction()
     Kr = T.T @ sp.csr_matrix(0.5 * (K + K.T)) @ T
@@ -116,8 +117,6 @@ def fem_modal(case: Case, *, n_modes: int = 8, points: int = 41, **overrides) ->
     """
     settings = resolve_settings(case, overrides)
     if settings.element == "corotational":           # its own compiled model (fem.corotational)
-        from .corotational.modal import corotational_modal
-
         return corotational_modal(case, settings, n_modes=n_modes, points=points)
     t0 = time.perf_counter()
     model = build_model(case, settings)
@@ -142,8 +141,6 @@ def modal_damping(case: Case, *, n_modes: int = 8, points: int = 41, **overrides
     """
     settings = resolve_settings(case, overrides)
     if settings.element == "corotational":
-        from .corotational.modal import corotational_modal
-
         return corotational_modal(case, settings, n_modes=n_modes, points=points, damping=True)
     model = build_model(case, settings)
     omega, Phi = solve_modes(model, n_modes)
@@ -184,8 +181,6 @@ def mesh_convergence(case: Case, *, n_modes: int = 8, start=None, tol: float | N
         of every mode, log2 of the ratio of its last two changes; NaN where they differ in sign,
         i.e. at round-off).
     """
-    import pandas as pd
-
     settings = resolve_settings(case, overrides)
     tol = settings.mesh_tolerance if tol is None else tol
     if start is None:
@@ -269,8 +264,6 @@ def frequency_budget(case: Case, *, n_modes: int = 8, stiff: float = 100.0, **ov
         ``omega_limit`` (converged, all effects out) with
         omega_mesh = omega_limit + mesh + axial [+ shear + rotary].
     """
-    import pandas as pd
-
     settings = resolve_settings(case, overrides)
     base = {k: v for k, v in overrides.items()
             if k not in ("axial_stiffness_factor", "shear_stiffness_factor", "rotary_inertia_factor")}

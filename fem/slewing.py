@@ -41,94 +41,25 @@ handed in by the caller (``shapes``; :func:`validate.runs.simulate_slewing` pass
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from typing import Callable
 
+import exudyn as exu
 import numpy as np
+from exudyn.itemInterface import (CoordinateConstraint, LoadCoordinate, MarkerNodeCoordinate, NodeGenericODE2,
+                                  NodePointGround, NodeRigidBody2D, ObjectBeamGeometricallyExact2D, ObjectGenericODE2,
+                                  SensorBody, SensorNode, SensorObject)
 
 from validate.case import Case, CaseError, SlewingRun
 from validate.motor import MotorAlone, VoltageProfile, drive_from_case
 from validate.results import Provenance, SlewingResponse
 
+from . import FemSolveError
 from .build import exudyn_console
-from .fields import _hermite
-from .transient import FemSolveError, integrator_settings
-
-#: exudyn's default Newton iteration limit, kept for the slewing runs
-NEWTON_MAX_ITERATIONS = 25
-
-
-@dataclass(frozen=True)
-class FeSlewingSettings:
-    """Mesh and integrator of one FE slewing run."""
-
-    elements: int
-    step: float
-    spectral_radius: float = 0.9
-    newton_tolerance: float = 1e-12
-
-    def as_dict(self) -> dict:
-        return {"elements": self.elements, "step": self.step, "spectral_radius": self.spectral_radius,
-                "newton_tolerance": self.newton_tolerance}
-
-
-def settings_from_case(case: Case, run: SlewingRun, elements: int | None = None,
-                       step: float | None = None) -> FeSlewingSettings:
-    return FeSlewingSettings(elements=elements or run.fem_elements, step=step or run.fem_step,
-                             spectral_radius=case.slewing.fem_spectral_radius,
-                             newton_tolerance=case.slewing.fem_newton_tolerance)
-
+from .corotational.hub import run_corotational
+from .slewing_channels import NEWTON_MAX_ITERATIONS, settings_from_case, slewing_channels
+from .transient import integrator_settings
 
 # --------------------------------------------------------------------------- projection
-
-
-def _hermite_on(nodes_s, v, dv, s):
-    """Cubic Hermite interpolation of (v, v') given at equally spaced ascending nodes, evaluated
-    at s (the ANCF element's shape functions, :func:`fem.fields._hermite`)."""
-    h = nodes_s[1] - nodes_s[0]
-    k = np.clip(np.searchsorted(nodes_s, s, side="right") - 1, 0, len(nodes_s) - 2)
-    S = _hermite((s - nodes_s[k]) / h, h)                    # (m, 4): v_a, v'_a, v_b, v'_b
-    return S[:, 0] * v[..., k] + S[:, 1] * dv[..., k] + S[:, 2] * v[..., k + 1] + S[:, 3] * dv[..., k + 1]
-
-
-def slewing_channels(t, theta, thd, thdd, current, mroot, nodal, s_nodes, e_kin, e_pot, dr, U, shapes,
-                     n_modes: int, L: float) -> tuple[dict, float]:
-    """The channels of a :class:`validate.results.SlewingResponse` from an FE run on the step
-    grid t (both FE formulations: Beam2D here, corotational in :mod:`fem.corotational.hub`).
-
-    ``nodal`` (m, nodes, 3) are the nodal displacements (x, y, rotation) from the reference
-    line along +x at ``s_nodes``; the tip deflection in the hub frame is v(L) = -sin(theta) X +
-    cos(theta) Y, and the deflection (cubic Hermite in v with v' = sin(phi - theta), 8-point
-    Gauss per element) is projected on ``shapes(n_modes, s / L)``. Electrical and friction
-    energies are trapezoidal integrals on t, e_drive = int -M_root theta' dt the work of the hub
-    on the beam. Returns (channels, the largest |v'|).
-    """
-    mo, J = dr.motor, dr.J
-    nel = len(s_nodes) - 1
-    Le = s_nodes[1] - s_nodes[0]
-    X = s_nodes[None, :] + nodal[:, :, 0]
-    Y = nodal[:, :, 1]
-    c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
-    v = -s * X + c * Y
-    dv = np.sin(nodal[:, :, 2] - theta[:, None])
-    xg, wg = np.polynomial.legendre.leggauss(8)
-    sq = ((s_nodes[:-1, None] + 0.5 * Le * (xg[None, :] + 1)).ravel())
-    wq = np.tile(0.5 * Le * wg, nel)
-    vq = _hermite_on(s_nodes, v, dv, sq)                                         # (m, nq)
-    phi = shapes(n_modes, sq / L)
-    q = (vq * wq) @ phi.T / L                                                 # (m, n)
-
-    def cumtrapz(y):
-        return np.r_[0.0, np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))]
-
-    u = U(t)
-    ch = {"theta": theta, "theta_dot": thd, "theta_ddot": thdd, "current": current, "voltage": u,
-          "tip": v[:, -1], "root_moment": mroot, **{f"q{k + 1}": q[:, k] for k in range(n_modes)},
-          "e_input": cumtrapz(u * current), "e_resistive": cumtrapz(mo.resistance * current**2),
-          "e_friction": cumtrapz(dr.friction * thd**2), "e_magnetic": 0.5 * mo.inductance * current**2,
-          "e_hub": 0.5 * J * thd**2, "e_beam_kinetic": e_kin, "e_strain": e_pot,
-          "e_drive": cumtrapz(-mroot * thd)}
-    return ch, float(np.abs(dv).max())
 
 
 # --------------------------------------------------------------------------- the model
@@ -154,15 +85,10 @@ def _prescribed_motion(motor: MotorAlone, step: float, t_end: float):
     return (lambda t: lookup(t, th, motor.theta)), (lambda t: lookup(t, thd, motor.theta_dot))
 
 
-
-
 def _beam_on_hub(mbs, beam, nel: int):
     """Beam2D elements along +x from the hub node (node 0), whose x and y are held: the node's
     rotation coordinate is the hub angle theta and the root cross-section turns with it (exact
     clamp). Returns (nodes, elements, ground marker, the hub node's three coordinate markers)."""
-    from exudyn.itemInterface import (CoordinateConstraint, MarkerNodeCoordinate, NodePointGround,
-                                      NodeRigidBody2D, ObjectBeamGeometricallyExact2D)
-
     Le = beam.length / nel
     nodes = [mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[k * Le, 0.0, 0.0])) for k in range(nel + 1)]
     rhoI = beam.material.density * beam.section.I
@@ -183,9 +109,6 @@ def hub_beam_frequencies(case: Case, gear_ratio: float, elements: int | None = N
     circuit open, no friction), the rigid rotation dropped; ``hub_inertia`` overrides
     J = I_shaft + Ng^2 I_motor. J -> infinity gives the clamped-free beam, J = 0 the hinged-free
     one: the linear limit of the hub-beam coupling that ROM (b) must share."""
-    import exudyn as exu
-    from exudyn.itemInterface import ObjectGenericODE2
-
     J = drive_from_case(case, gear_ratio).J if hub_inertia is None else float(hub_inertia)
     nel = elements or case.slewing.full.fem_elements
     SC = exu.SystemContainer()
@@ -217,15 +140,8 @@ def run_fem(case: Case, gear_ratio: float, drive: str, run: SlewingRun, *,
     modes : number of cantilever modes to project the deflection on (default: rom_modes, >= 2).
     """
     if case.fem.element == "corotational":       # the corotational formulation ([fem] element)
-        from .corotational.hub import run_corotational
-
         return run_corotational(case, gear_ratio, drive, run, shapes=shapes, elements=elements, step=step,
                                 modes=modes)
-    import exudyn as exu
-    from exudyn.itemInterface import (CoordinateConstraint, LoadCoordinate, MarkerNodeCoordinate,
-                                      NodeGenericODE2, NodePointGround, NodeRigidBody2D,
-                                      ObjectBeamGeometricallyExact2D, ObjectGenericODE2, SensorBody,
-                                      SensorNode, SensorObject)
 
     if drive not in ("ideal", "nonideal"):
         raise ValueError(f"drive {drive!r}; expected 'ideal' or 'nonideal'")

@@ -28,18 +28,19 @@ from __future__ import annotations
 
 import time
 
+import exudyn as exu
 import numpy as np
+from tqdm import tqdm
 
 from validate.case import Case, CaseError, tee_roles
 from validate.results import InitialState, Provenance, ResponseResult
 from validate.signals import BaseMotion, harmonics, settled, steady_state
 
-from .build import FeModel, build_model, element_counts, exudyn_console, resolve_settings
+from . import FemSolveError
+from .build import FeModel, build_model, exudyn_console
+from .corotational.response import CorotationalSolveError, corotational_response
 from .fields import coordinates_from_state
-
-
-class FemSolveError(RuntimeError):
-    """The FE time integration failed (Newton did not converge, or the state became non-finite)."""
+from .mesh import element_counts, resolve_settings, time_grid
 
 
 def integrator_settings(spectral_radius: float, newton_residual: str, newton_tolerance: float,
@@ -47,8 +48,6 @@ def integrator_settings(spectral_radius: float, newton_residual: str, newton_tol
                         sparse: bool = True, modified_newton: bool = True):
     """exudyn's generalized-alpha settings of every FE transient: a fixed step (the step size is
     part of the result), sensors stored internally at every step, no solution file."""
-    import exudyn as exu
-
     sim = exu.SimulationSettings()
     sim.solution.file.write = False
     sim.solution.sensors.writePeriod = 0.5 * (t_end - t0) / steps   # every step
@@ -128,17 +127,6 @@ def _channels(model: FeModel, motion: BaseMotion) -> tuple[np.ndarray, dict[str,
     return t, ch
 
 
-def time_grid(settings, initial_state: InitialState | None, t_max: float | None) -> tuple[float, float, int, float]:
-    """(t0, t_end, steps, h) of a transient: from the start state's t0 (0 without one) to ``t_max``
-    (default t0 + ``[fem] t_max``) in whole steps of about ``[fem] time_step``."""
-    t0 = float(initial_state.t0) if initial_state is not None else 0.0
-    t_end = t0 + settings.t_max if t_max is None else float(t_max)
-    if not t_end > t0:
-        raise ValueError(f"t_max = {t_end} is not after the start time t0 = {t0}")
-    steps = max(1, int(round((t_end - t0) / settings.time_step)))
-    return t0, t_end, steps, (t_end - t0) / steps
-
-
 def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialState | None = None,
                  t_max: float | None = None, progress: bool = False, **overrides) -> ResponseResult:
     """Transient response of the case's FE model to ws(t) = w0 cos(Omega t).
@@ -175,13 +163,10 @@ def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialS
     """
     settings = resolve_settings(case, overrides)
     if settings.element == "corotational":           # its own compiled model (fem.corotational)
-        from .corotational.response import CorotationalSolveError, corotational_response
-
         try:
             return corotational_response(case, settings, omega, w0, initial_state=initial_state, t_max=t_max)
         except CorotationalSolveError as exc:
             raise FemSolveError(str(exc)) from None
-    import exudyn as exu
 
     motion = BaseMotion(w0=float(w0), omega=float(omega))
     T = motion.period
@@ -203,8 +188,6 @@ def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialS
     state = {"step": 0, "ended": "max_time", "measure": None, "bad": None}
     bar = None
     if progress:
-        from tqdm import tqdm
-
         bar = tqdm(total=round(t_end - t0, 6), unit="s", desc=f"FE Omega={omega:g} w0={w0:g}", leave=False)
     timed = [(ld, [float(v) for v in vec], motion.ws_dot if kind == "ws_dot" else motion.ws_ddot)
              for ld, vec, kind in model.timed_loads]

@@ -91,7 +91,7 @@ def basis(beta: float, x, k: int = 0, kind: str = "exp", length: float | None = 
 _FACT = np.cumprod(np.r_[1.0, np.arange(1, 40, dtype=float)])
 
 
-def _krylov_funcs(beta, x):
+def krylov_funcs(beta, x):
     """S, T, U, V: power series for |beta x| < 1 (exact to round-off with 8 terms, no
     cancellation), closed forms beyond."""
     beta, x = np.broadcast_arrays(np.asarray(beta, dtype=float), np.asarray(x, dtype=float))
@@ -119,7 +119,7 @@ def _krylov_funcs(beta, x):
 
 
 def _krylov(beta, x, k):
-    f = _krylov_funcs(beta, x)
+    f = krylov_funcs(beta, x)
     # derivative shift: (S, T, U, V)' = (b^4 V, S, T, U)
     b4 = np.broadcast_to(np.asarray(beta, dtype=float) ** 4, f.shape[:-1])
     for _ in range(k):

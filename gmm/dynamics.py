@@ -7,7 +7,7 @@ integrating until transients die: shooting solves P(x) = x for the period map P 
 x = (q, q') at t = 0 mod T, T = 2 pi / Omega, ws = w0 cos(Omega t)) by Newton's method with the
 monodromy matrix Phi = dP/dx from the variational equations; the eigenvalues of Phi are the
 Floquet multipliers (stable when all lie inside the unit circle). Time integration
-(``method="integrate"``) is kept for transients, jumps between attractors and as a cross-check.
+(``method="transient"``) is kept for transients, jumps between attractors and as a cross-check.
 
 Both use the fixed-step RK4 of :mod:`gmm.odekernel` with a whole number of steps per period
 (default 256, more if the highest mode needs h omega_max <= 0.5), so the orbit is sampled
@@ -25,8 +25,11 @@ from validate.case import RomSettings
 from validate.results import Provenance, ResponseResult
 from validate.signals import extrema, harmonics, poincare, steady_state
 
+from .kinematic import KinematicRom
+from .kinematic import integrate_rk4 as kinematic_rk4
 from .odekernel import CompiledRom, compile_rom, integrate_rk4
 from .rom import PolyRom, linear_steady
+from .state import initial_state
 
 
 def settings_of(case) -> RomSettings:
@@ -83,7 +86,6 @@ def integrate(rom: PolyRom, omega: float, w0: float, y0, t0: float, periods: int
     h = T / steps
     N = periods * steps
     out = np.empty((N + 1 if store else 1, 2 * rom.n))
-    from .kinematic import KinematicRom, integrate_rk4 as kinematic_rk4
 
     if isinstance(rom, KinematicRom):
         # a non-polynomial model: the same RK4 in numpy, no compiled kernel
@@ -149,7 +151,7 @@ class Orbit:
         return self.Y[:, self.n:]
 
 
-def _scaled_norm(v: np.ndarray, omega: float) -> float:
+def scaled_norm(v: np.ndarray, omega: float) -> float:
     n = len(v) // 2
     return float(np.sqrt(np.sum(v[:n] ** 2) + np.sum((v[n:] / omega) ** 2)))
 
@@ -169,17 +171,17 @@ def shoot(rom: PolyRom, omega: float, w0: float, x0, settings: RomSettings | Non
     for it in range(1, settings.max_newton + 1):
         t, Y, y_end, Phi = integrate(rom, omega, w0, x, 0.0, 1, steps, variational=True)
         R = y_end - x
-        scale = max(_scaled_norm(x, omega), 1e-300)
-        res = _scaled_norm(R, omega) / scale
+        scale = max(scaled_norm(x, omega), 1e-300)
+        res = scaled_norm(R, omega) / scale
         if not np.all(np.isfinite(R)):
             break
-        if res <= settings.shooting_tol or _scaled_norm(R, omega) < 1e-15:
+        if res <= settings.shooting_tol or scaled_norm(R, omega) < 1e-15:
             return Orbit(omega, w0, x, True, res, it, np.linalg.eigvals(Phi), t, Y, steps)
         try:
             dx = np.linalg.solve(Phi - I, -R)
         except np.linalg.LinAlgError:
             break
-        step = _scaled_norm(dx, omega)
+        step = scaled_norm(dx, omega)
         limit = max_step * max(scale, 1e-6)
         if step > limit:
             dx *= limit / step
@@ -346,11 +348,11 @@ def rom_response(rom: PolyRom, omega: float, w0: float, *, q0=None, qd0=None, me
         Initial state at t = 0. Shooting starts from it (default: the steady orbit of the
         linearized ROM); in a hysteresis zone this picks the branch. Time integration starts
         from it (default: rest).
-    method : {"shooting", "integrate"}
+    method : {"shooting", "transient"}
         ``"shooting"``: the periodic orbit by Newton on the period map with Floquet multipliers;
         if Newton does not reach a stable orbit from the start, the ROM is integrated in time
         from the start in chunks and shooting retried (the attractor reached from there).
-        ``"integrate"``: time integration only, until the amplitude changes by less than
+        ``"transient"``: time integration only, until the amplitude changes by less than
         ``steady_tol`` between consecutive windows of ``output_periods`` periods, or
         ``max_time`` (default ``max_settle_periods`` periods).
 
@@ -386,9 +388,9 @@ def rom_response(rom: PolyRom, omega: float, w0: float, *, q0=None, qd0=None, me
         T = 2 * np.pi / omega
         return orbit_response(rom, orbit, settings, provenance=provenance, wall_time=time.perf_counter() - start,
                               sim_time=(orbit.iterations + settled) * T, extra_info={"start": how})
-    if method == "integrate":
+    if method == "transient":
         return _integrate_response(rom, omega, w0, q0, qd0, settings, provenance, max_time, steady_tol, start)
-    raise ValueError(f"method {method!r}; expected 'shooting' or 'integrate'")
+    raise ValueError(f"method {method!r}; expected 'shooting' or 'transient'")
 
 
 def _integrate_response(rom, omega, w0, q0, qd0, settings, provenance, max_time, steady_tol, start):
@@ -425,7 +427,7 @@ def _integrate_response(rom, omega, w0, q0, qd0, settings, provenance, max_time,
         warns += (f"{rom.name}: time integration {ended} after {done} periods (amplitude change {change:.1e} "
                   f"per {P} periods; light damping needs ~ hundreds of periods: prefer shooting)",)
     pc = np.column_stack([ch["tip"][::steps], ch["tip_vel"][::steps]])
-    info = {"method": "integrate", "t0": float(t[0]), "q0": Y[0, :n].tolist(), "qd0": Y[0, n:].tolist(),
+    info = {"method": "transient", "t0": float(t[0]), "q0": Y[0, :n].tolist(), "qd0": Y[0, n:].tolist(),
             "t_end": float(t[-1]), "q_end": Y[-1, :n].tolist(), "qd_end": Y[-1, n:].tolist(),
             "max_slope": slope, "credible": credible, "highest_mode": float(np.max(rom.omega)),
             "credible_slope": settings.credible_slope, "steps_per_period": steps, "poincare": pc.tolist(),
@@ -433,7 +435,7 @@ def _integrate_response(rom, omega, w0, q0, qd0, settings, provenance, max_time,
             "junction_shift": bool(rom.info.get("junction_shift", False))}
     return ResponseResult(omega=omega, w0=w0, t=t, channels=ch, amplitude=0.5 * (hi - lo), mean=0.5 * (hi + lo),
                           change=float(change if np.isfinite(change) else ss.change), periods=P, ended=ended,
-                          provenance=_provenance(rom, provenance, "integrate", settings, steps),
+                          provenance=_provenance(rom, provenance, "transient", settings, steps),
                           harmonics=harmonics(t, ch["tip"], omega, P), wall_time=time.perf_counter() - start,
                           sim_time=done * T, warnings=warns, info=info)
 
@@ -446,8 +448,6 @@ def orbit_state(modes, response: ResponseResult, points: int = 201, shift: bool 
     what inextensible kinematics demand, whichever ROM produced q; the foreshortening is exact
     by default (no axial shock at the FE's start; see :mod:`gmm.state`), sampled at ``points``
     positions per beam, fine enough that the FE nodes' interpolated slopes keep |r'| = 1 to ~1e-9."""
-    from .state import initial_state
-
     info = response.info
     return initial_state(modes, np.asarray(info["q0"], float), np.asarray(info["qd0"], float),
                          float(info.get("t0", 0.0)), points, shift=shift, kinematics=kinematics)

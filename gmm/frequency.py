@@ -73,7 +73,7 @@ def bases_for(s: TeeStructure, omega) -> np.ndarray:
     return np.where(bl < KRYLOV_BELOW, "krylov", "exp")
 
 
-def _beam_basis(beta, x, k, kinds, length):
+def beam_basis(beta, x, k, kinds, length):
     """basis() for an array of beta with a basis kind per entry; shape beta.shape + (4,)."""
     beta = np.atleast_1d(np.asarray(beta, dtype=float))
     kinds = np.broadcast_to(np.asarray(kinds), beta.shape)
@@ -101,7 +101,7 @@ def H_matrix(s: TeeStructure, omega, kinds=None) -> np.ndarray:
     for row, (_, terms) in enumerate(conditions(s, omega)):
         for t in terms:
             x = 0.0 if t.at == "start" else s.l[t.beam]
-            val = _beam_basis(b[:, t.beam], x, t.k, kinds[:, t.beam], s.l[t.beam])
+            val = beam_basis(b[:, t.beam], x, t.k, kinds[:, t.beam], s.l[t.beam])
             H[:, row, 4 * t.beam: 4 * t.beam + 4] += np.asarray(t.factor)[..., None] * val
     return H[0] if scalar else H
 
@@ -145,7 +145,7 @@ def member_stiffness(beta, length: float, EI: float) -> np.ndarray:
     kinds = np.where(beta * length < KRYLOV_BELOW, "krylov", "exp")
 
     def at(x, k):
-        return _beam_basis(beta, x, k, kinds, length)
+        return beam_basis(beta, x, k, kinds, length)
 
     A = np.stack([at(0.0, 0), at(0.0, 1), at(length, 0), at(length, 1)], axis=-2)
     F = EI * np.stack([at(0.0, 3), -at(0.0, 2), -at(length, 3), at(length, 2)], axis=-2)

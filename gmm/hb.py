@@ -57,6 +57,8 @@ from __future__ import annotations
 import contextlib
 from dataclasses import dataclass, field
 from functools import lru_cache
+from itertools import combinations_with_replacement, permutations
+from math import factorial
 
 import numba
 import numpy as np
@@ -64,6 +66,8 @@ import numpy as np
 from validate import fourier
 from validate.signals import extrema
 
+from .dynamics import RomSettings, integrate, steps_per_period
+from .odekernel import higher_symmetric
 from .rom import PolyRom
 
 
@@ -99,8 +103,8 @@ def single_threaded():
     are solved and decomposed 3 to 5 times faster so than with OpenBLAS threads contending for
     the cores (measured by ``gmmval bench``)."""
     try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:                                  # optional: only the speed depends on it
+        from threadpoolctl import threadpool_limits      # optional: only the speed depends on it
+    except ImportError:
         return contextlib.nullcontext()
     return threadpool_limits(1, user_api="blas")
 
@@ -166,8 +170,6 @@ def linear_coefficients(rom: PolyRom, omega: float, w0: float, H: int) -> np.nda
 def _sym(T: np.ndarray, axes: tuple[int, ...]) -> np.ndarray:
     """T averaged over all permutations of the given axes (the symmetric part that a
     contraction with equal vectors sees; its derivative is then a plain multiple)."""
-    from itertools import permutations
-
     perms = list(permutations(axes))
     out = np.zeros_like(T, dtype=float)
     for p in perms:
@@ -184,9 +186,6 @@ class Monomial:
     of 256 for k = 4): T[..., a1..ak] q_a1 .. q_ak = sum_m T_red[..., m] prod_j q_idx[m, j]."""
 
     def __init__(self, T: np.ndarray, k: int):
-        from itertools import combinations_with_replacement
-        from math import factorial
-
         n = T.shape[-1]
         idx = np.array(list(combinations_with_replacement(range(n), k)))
         counts = np.stack([(idx == a).sum(axis=1) for a in range(n)], axis=1)
@@ -260,8 +259,6 @@ class Tensors:
         has = {k: bool(np.any(getattr(rom, k))) for k in ("A", "M1", "M2", "Q2", "Q3", "D2", "H3")}
         high = ()
         if rom.order == 5:
-            from .odekernel import higher_symmetric
-
             M3, M4, A3, Q5, H4, H5, C1, C2, C3, C4 = higher_symmetric(rom)
             # each tensor with the slots that meet q alone folded onto the distinct monomials of
             # q, grouped by degree: (H4, C2) once in q, (M3, A3, H5, C3) twice, (M4, C4) three
@@ -836,8 +833,6 @@ def monodromy(rom: PolyRom, point: "HbPoint", ev: Evaluation | None = None, step
     The tangents Kt, Ct, Mt are trigonometric polynomials of degree <= (order - 1) H in tau,
     given exactly by their values at :func:`tangent_samples` times; they are interpolated to the RK4 stage times and
     M(q)^-1 is applied there, so the orbit itself is not integrated (no drift off it)."""
-    from .dynamics import RomSettings, steps_per_period
-
     H, n = point.H, rom.n
     if ev is None or ev.tangents is None:
         ev = system(rom, H).evaluate(point.c, point.omega, point.w0)
@@ -862,8 +857,6 @@ def monodromy(rom: PolyRom, point: "HbPoint", ev: Evaluation | None = None, step
 def floquet_by_shooting(rom: PolyRom, point: HbPoint, steps: int | None = None) -> np.ndarray:
     """Floquet multipliers from one period of the variational equations (:mod:`gmm.dynamics`,
     RK4) started on the HB orbit: the independent check of Hill's method."""
-    from .dynamics import RomSettings, integrate, steps_per_period
-
     steps = steps or steps_per_period(rom, point.omega, RomSettings())
     _, _, _, Phi = integrate(rom, point.omega, point.w0, point.x0, 0.0, 1, steps, store=False, variational=True)
     return np.linalg.eigvals(Phi)

@@ -18,13 +18,19 @@ import time
 from dataclasses import dataclass, replace
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from validate import continuation as cn
-from validate.continuation import ContinuationSettings, Curve, lam_of as _lam, omega_w0 as _ow
+from validate.case import RomSettings
+from validate.continuation import ContinuationSettings, Curve
+from validate.continuation import lam_of as _lam
+from validate.continuation import omega_w0 as _ow
 from validate.results import Provenance, ResponseCurve, SweepResult
 
 from . import hb
+from .dynamics import scaled_norm, settle_and_shoot
 from .hb import HbPoint, HbSettings
+from .models import build_rom
 from .rom import PolyRom
 
 __all__ = ["ContinuationSettings", "Curve", "RomProblem", "trace", "response_curve", "hb_sweeps", "solutions_at",
@@ -275,11 +281,9 @@ def _pick_start(rom, sols, value, parameter, fixed):
 def _settled_choice(rom, last: _Solution, stable: list, value, parameter, fixed):
     """Of several stable orbits at ``value``, the one the ROM settles on in time from the last
     orbit of the sweep (time integration with shooting, :func:`gmm.dynamics.settle_and_shoot`)."""
-    from .dynamics import _scaled_norm, settle_and_shoot
-
     om, w0 = _ow(parameter, value, fixed)
     orbit, periods = settle_and_shoot(rom, om, w0, last.point.x0, first_shot=False)
-    return min(stable, key=lambda s: _scaled_norm(s.point.x0 - orbit.x, om)), periods
+    return min(stable, key=lambda s: scaled_norm(s.point.x0 - orbit.x, om)), periods
 
 
 def sweep_from_curve(rom: PolyRom, curve: Curve, values, direction: str, grid: dict | None = None,
@@ -421,8 +425,6 @@ def hb_sweeps(rom: PolyRom, parameter: str, fixed: float, lo: float, hi: float, 
     "method" = "hb", "harmonics", "energy_ratio", "folds", "bifurcations" and "curve" (the whole
     traced curve: values, amplitude, mean, stable), so either method can draw a response curve.
     """
-    from validate.case import RomSettings
-
     settings = settings or HbSettings()
     credible_slope = RomSettings().credible_slope if credible_slope is None else credible_slope
     values = np.linspace(lo, hi, points)
@@ -430,7 +432,6 @@ def hb_sweeps(rom: PolyRom, parameter: str, fixed: float, lo: float, hi: float, 
     with hb.single_threaded():
         t0 = time.perf_counter()
         lo_pad = lo - pad if parameter == "omega" or lo - pad > 0 else 0.5 * lo
-        from tqdm.auto import tqdm
 
         bar = tqdm(total=points, desc=desc or f"{rom.name} {parameter} sweep {'/'.join(directions)} (HB)",
                    disable=not progress, leave=False, unit="pt")
@@ -460,8 +461,6 @@ def frequency_response(case, model: str, w0: float, omega_range: tuple[float, fl
     """The frequency sweep of a case's ROM by harmonic balance: case, model, w0 and Omega range in,
     :class:`validate.results.SweepResult` out (``info["curve"]`` the whole curve with its unstable
     branches, ``info["folds"]`` the exact folds). ``direction`` "up" or "down"."""
-    from .models import build_rom
-
     rom = build_rom(case, model, modes, terms)
     lo, hi = omega_range
     res, _ = hb_sweeps(rom, "omega", w0, lo, hi, points, (direction,), settings=settings,
@@ -474,8 +473,6 @@ def force_response(case, model: str, omega: float, w0_range: tuple[float, float]
                    settings: HbSettings | None = None) -> SweepResult:
     """The force-response sweep (w0 at fixed Omega, Fig. 7) of a case's ROM by harmonic balance;
     see :func:`frequency_response`."""
-    from .models import build_rom
-
     rom = build_rom(case, model, modes, terms)
     lo, hi = w0_range
     res, _ = hb_sweeps(rom, "w0", omega, lo, hi, points, (direction,), settings=settings,

@@ -49,7 +49,9 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
+from .linear import damping_matrix, response_tip, slope_samples
 from .modes import GlobalModes
 from .quadrature import cumulative_matrix, gauss_legendre
 
@@ -185,8 +187,6 @@ def kinematic_rom(modes: GlobalModes, case=None, *, c: float | None = None, kine
     kinematics : "exact", 3 or 5
         The foreshortening and curvature whole, or truncated as the order-3 / order-5 models.
     """
-    from .linear import damping_matrix, response_tip, slope_samples
-
     if kinematics not in KINEMATICS:
         raise ValueError(f"kinematics {kinematics!r}; expected 'exact', 3 or 5")
     if c is None:
@@ -266,8 +266,6 @@ def integrate_rk4(rom: KinematicRom, y0, t0: float, h: float, steps: int, w0: fl
         Y[1:] += 1j * cs * np.eye(2 * n)
     else:
         Y = y0[None, :].astype(float)
-
-    from threadpoolctl import threadpool_limits
 
     with threadpool_limits(1):           # small products: BLAS threads only contend
         return _rk4(rom, Y, t0, h, steps, w0, omega, variational, out, cs)

@@ -13,7 +13,6 @@ Kinematics (chen2022 section 2; the sign convention of README, "Case files"). Wi
 so the junction shift v2(0) = -v3(0) = u1(l1) of the nonlinear matching condition (22) is kept
 (the global modes have phi2(0) = phi3(0) = 0). Every velocity component of the kinetic energy
 (11) relative to the base is linear in q' with q-dependent coefficients, w = (P(x) + R(x) q) . q':
-
     ==========================  ==========  ==========
     component                   P           R
     ==========================  ==========  ==========
@@ -41,7 +40,6 @@ term). The curvature to cubic order (8), kappa = v'' (1 + v'^2 / 2), makes V (10
 with E4 fully symmetric; the shift is rigid and adds no strain. Lagrange's equations
 d/dt dL/dq' - dL/dq = Q (damping (13) linearized: Q = -mu q', see below) are generated from the
 tensors, never typed in:
-
     M(q) q'' + [dM/dq q'] q' - 1/2 q' dM/dq q' + mu q' + K q + E4:qqq + ws'' (g + A q) = 0,
     D2[s,j,k]   = M1[s,j,k] - 1/2 M1[j,k,s]                       (q'q' terms, from M1)
     H3[s,j,k,r] = 2 M2[s,j,k,r] - M2[j,k,s,r]                     (q'q'q terms, from M2)
@@ -74,14 +72,14 @@ quadrature points. The response point is v2(l2) = phi2(l2) . q + u1(l1): ``tip_q
 from __future__ import annotations
 
 from dataclasses import dataclass
-from itertools import permutations
+from itertools import combinations, permutations
 
 import numpy as np
 
+from .linear import damping_matrix, response_tip, slope_samples
 from .modes import GlobalModes
 from .quadrature import cumulative_matrix, gauss_legendre
 from .rom import PolyRom
-
 
 # --------------------------------------------------------------------------- generic pieces
 
@@ -128,7 +126,6 @@ def sym_pairs(T: np.ndarray, axes: tuple[int, int]) -> np.ndarray:
 
 def sym_all(T: np.ndarray, first: int = 0) -> np.ndarray:
     """Symmetrize T over all its axes from ``first`` on (mean over the permutations)."""
-    k = T.ndim - first
     head = tuple(range(first))
     perms = list(permutations(range(first, T.ndim)))
     return sum(np.transpose(T, head + p) for p in perms) / len(perms)
@@ -154,7 +151,6 @@ def mass_tensors(fields: list[VelocityField]) -> tuple[np.ndarray, np.ndarray, n
 def mass_tensors5(fields: list[VelocityField]) -> tuple[np.ndarray, np.ndarray]:
     """M3, M4 of M(q) = ... + M3:qqq + M4:qqqq, the fifth-order part of
     sum_fields int rho (P + R q + R3 qqq)(P + R q + R3 qqq)^T:
-
         M3[s, r, a, b, c]    = int rho (P_s R3_rabc + R3_sabc P_r),
         M4[s, r, a, b, c, d] = int rho (R_sa R3_rbcd + R3_sabc R_rd), symmetrized in (a, b, c, d).
 
@@ -228,8 +224,6 @@ def bending_tensor6(EIw: np.ndarray, d1: np.ndarray, d2: np.ndarray) -> np.ndarr
 def _sym_placements(T6: np.ndarray) -> np.ndarray:
     """Full symmetrization of a 6-index tensor that is symmetric in its axes (0..3) and (4, 5):
     the mean over the 15 ways to place the last two axes among six."""
-    from itertools import combinations
-
     out = np.zeros_like(T6)
     pairs = list(combinations(range(6), 2))
     for p in pairs:
@@ -333,7 +327,6 @@ def junction_shifts(modes: GlobalModes, rules: list[_BeamRule]) -> tuple[list[np
     With U_i(x) = u_i . q + q . (Qu_i - 1/2 S_i(x)) . q and V_i(x) = phi_i(x) . q + q . Qv_i . q,
     a beam from the base has Qu = Qv = 0 and a child c of p at the junction angle alpha_c
     inherits the parent's end displacement turned into its frame (22):
-
         Qu_c =  cos(alpha_c) (Qu_p - 1/2 S_p(l_p)) + sin(alpha_c) Qv_p,
         Qv_c = -sin(alpha_c) (Qu_p - 1/2 S_p(l_p)) + cos(alpha_c) Qv_p.
 
@@ -480,8 +473,6 @@ def lagrange_rom(modes: GlobalModes, case=None, *, c: float | None = None, point
     The response point is the transverse displacement of the response beam's free end,
     V_r(l_r) = phi_r(l_r) . q + q . Qv_r . q (the T's v2(l2) = phi2(l2) . q + u1(l1)).
     """
-    from .linear import damping_matrix, response_tip, slope_samples
-
     if c is None:
         c = 0.0 if case is None else case.damping.c
     points = points or (case.gmm.quadrature_points if case is not None else 24)

@@ -24,7 +24,11 @@ import numpy as np
 
 from validate.case import MODELS, Case
 
+from .kinematic import kinematic_rom
+from .lagrange import lagrange_rom
+from .linear import linear_rom
 from .modes import modes_from_case
+from .paperform import paper_rom
 from .rom import PolyRom
 
 #: every ROM :func:`build_rom` builds: the compared models and the studies' variant
@@ -76,15 +80,9 @@ def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "
     modes = modes_from_case(case, n)
     c = case.damping.c
     if model == "LINEAR":
-        from .linear import linear_rom
-
         rom = linear_rom(modes, c)
     elif model == "LAGRANGE":
-        from .lagrange import lagrange_rom
-
         if order == "exact":
-            from .kinematic import kinematic_rom
-
             st = modes.structure
             if np.any(np.asarray(st.m_end)) or np.any(np.asarray(st.J_end)):
                 raise NotApplicable("order 'exact': the exact-kinematics ROM has no point masses; the "
@@ -93,8 +91,6 @@ def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "
         else:
             rom = lagrange_rom(modes, case, c=c, order=order)
     else:
-        from .paperform import paper_rom
-
         if not modes.structure.tee:
             raise NotApplicable(f"model {model}: the paper form (39) is written for the T of chen2022 (one "
                                 "clamped beam carrying two beams at -90 and +90 deg, no point masses) and "

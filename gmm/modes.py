@@ -18,10 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from validate.case import Case, GmmSettings
+from validate.results import BeamShape, ModalResult, Provenance
 
 from .beamfunc import basis, to_paper
-from .quadrature import gauss_legendre
 from .frequency import find_roots as tee_roots
+from .quadrature import gauss_legendre
 from .structure import TeeStructure
 from .tree import TreeStructure
 from .treefreq import PER_BEAM, find_roots, null_space
@@ -216,8 +217,6 @@ def modes_from_case(case: Case, n_modes: int | None = None) -> GlobalModes:
 def modal_result(case: Case, n_modes: int | None = None, points: int = 41):
     """The GMM's natural frequencies and mode shapes as the shared
     :class:`validate.results.ModalResult`, beams named as in the case."""
-    from validate.results import BeamShape, ModalResult, Provenance
-
     modes = modes_from_case(case, n_modes)
     shapes = tuple(BeamShape(name, x, v) for name, (x, v) in zip(modes.structure.names, modes.sample(points)))
     prov = Provenance(case_name=case.name, case_hash=case.hash(), model="gmm",

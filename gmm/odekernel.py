@@ -1,14 +1,12 @@
 """Compiled hot path of the ROM dynamics: M(q) q'' = -f(q, q', t) and its Jacobian, fixed-step RK4.
 
 The equations are those of :class:`gmm.rom.PolyRom` with ws(t) = w0 cos(Omega t):
-
     f = C q' + K q + Q2:qq + Q3:qqq + D2:q'q' + H3:q'q'q + ws''(t) (g + A q),
     M(q) = M0 + M1:q + M2:qq.
 
 :func:`compile_rom` symmetrizes the tensors once (Q2, D2 in their last two axes, Q3 in its last
 three, H3 in its velocity pair, M2 in its coordinate pair; the equations are unchanged), which
 makes the Jacobian a few contractions:
-
     df/dq   = K + ws'' A + 2 Q2:q + 3 Q3:qq + H3:q'q'(.) + [M1 + 2 M2:q](.) q''
     df/dq'  = C + 2 D2:q' + 2 H3:q'q
     dq''/dy = -M(q)^-1 [df/dq, df/dq'].
@@ -21,7 +19,6 @@ At order 5 (:attr:`gmm.rom.PolyRom.order`) the forces gain Q5:q^5 + H4:q'q'qq + 
 ws'' A3:qqq and the mass M3:qqq + M4:qqqq; each tensor is symmetrized in its coordinate slots
 and contracted with q one slot at a time (T q, then (T q) q, ...), so the Jacobian takes the
 intermediate contractions:
-
     df/dq  += 5 Q5:q^4 + 3 ws'' A3:qq + 2 H4:q'q'q(.) + 3 H5:q'q'qq(.) + [3 M3:qq + 4 M4:qqq](.) q''
     df/dq' += 2 H4:q'qq + 2 H5:q'qqq + C(q) - C,
 
@@ -36,6 +33,7 @@ order 3, ~n^6 at order 5).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import permutations
 
 import numba
 import numpy as np
@@ -74,8 +72,6 @@ class CompiledRom:
 
 def _sym_slots(T: np.ndarray, first: int, last: int) -> np.ndarray:
     """T symmetrized over its axes first..last-1 (the coordinate or velocity slots)."""
-    from itertools import permutations
-
     axes = list(range(first, last))
     perms = list(permutations(axes))
     out = np.zeros_like(T)

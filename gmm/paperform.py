@@ -8,7 +8,6 @@ satisfies the linear conditions (28) exactly, what remains of a boundary conditi
 part, weighted with phi_1s(l1) (vertical force (25)), phi_1s'(l1) (moment (24)) or the free-end
 values (18)-(21): these are the paper's underlined terms. ``variant="CNDM"`` keeps them,
 ``variant="INDM"`` drops them. The result, in the notation of :mod:`gmm.rom`, is (39):
-
     q_s'' + omega_s^2 q_s + mu_sj q_j' + a_sj ws'' q_j + b_sjk q_j q_k'' + c_sjk q_j q_k
         + d_sjk q_j' q_k' + e_sjkr q_j q_k q_r + h_sjkr q_j' q_k' q_r + p_sjkr q_j q_k q_r''
         = -ws'' g_s,      g_s = rho2 int phi2s - rho3 int phi3s.
@@ -38,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .linear import slope_samples
 from .modes import GlobalModes
 from .quadrature import cumulative_matrix, gauss_legendre
 from .rom import PolyRom
@@ -306,8 +306,6 @@ def rom_from_coefficients(co: dict, modes: GlobalModes, name: str, *, output_shi
     """A :class:`gmm.rom.PolyRom` from the families of (39) (a dict as :func:`paper_coefficients`
     returns): M0 = M, C = mu, A = a, M1[s, k, j] = b_sjk, M2[s, r, j, k] = p_sjkr, Q2 = c, D2 = d,
     Q3 = e, H3 = h; response v2(l2) = phi2(l2).q (+ u1(l1) = -1/2 q.A1.q with ``output_shift``)."""
-    from .linear import slope_samples
-
     tip_lin = modes.phi(1, np.array([modes.structure.l[1]]))[:, 0]
     tip_quad = -0.5 * co["A1"] if output_shift else np.zeros_like(co["A1"])
     return PolyRom(name=name, M0=co["M"], C=co["mu"], K=co["K"], g=co["g"], A=co["a"],

@@ -11,7 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .modes import GlobalModes
+from .linear import participation
+from .modes import GlobalModes, modes_from_case
+from .paperform import lagrange_difference, paper_coefficients
 from .rom import PolyRom, linear_steady
 
 # --------------------------------------------------------------------------- equations on the linear orbit
@@ -58,8 +60,6 @@ def residual_comparison(roms: dict[str, PolyRom], reference: str, Omega: float, 
     :func:`gmm.paperform.lagrange_difference` (``"<name> - predicted"``), which must vanish to
     round-off.
     """
-    from .paperform import lagrange_difference, paper_coefficients
-
     ref = roms[reference]
     co = paper_coefficients(modes) if modes is not None else None
     out = {"w0": list(map(float, w0_values)), "Omega": Omega, "reference": reference, "relative": {}}
@@ -84,9 +84,6 @@ def parseval_table(case, n_max: int = 8) -> dict:
     """|g|^2 / m23 for n = 1..n_max (paper_form.md, section 6): the share of the horizontal
     base-acceleration inertia of beams 2, 3 that n modes carry in their root shear. The CNDM+shift
     and LAGRANGE differ by eps_s (m23 - |g|^2) ws'' on the linear orbit."""
-    from .linear import participation
-    from .modes import modes_from_case
-
     modes = modes_from_case(case, n_max)
     g = participation(modes)
     return {"m23": float(modes.structure.m23), "share": (np.cumsum(g**2) / modes.structure.m23).tolist()}

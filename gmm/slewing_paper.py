@@ -29,6 +29,7 @@ import numpy as np
 from validate.case import PaperReading
 
 from .slewing_modes import CantileverModes
+from .slewing_rom import HubBeamRom
 
 #: As printed (section 2). Entries (a, b) mean a * w^2 + b with w = w1 for c20..c27 and w = w2
 #: for d20..d27. Combinations (c28..c34, d28..d34) are evaluated from these by :func:`printed`.
@@ -170,7 +171,6 @@ def derived_coefficients(n_quadrature: int = 24) -> dict[str, float]:
     w^2 (the print's "a w^2 + b": the derived b is 0), and their printed counterparts by
     :func:`coefficient_table`.
     """
-    from .slewing_rom import HubBeamRom
 
     # unit beam: L = m = EI = 1 (the nondimensional coefficients do not depend on them)
     rom = HubBeamRom.build(2, 1.0, 1.0, 1.0, 0.0, points=n_quadrature)

@@ -27,7 +27,6 @@ the Lagrangian truncated at degree 4 in (q, q') (exact in theta') is
     P_ij(s) = int_0^s psi_i' psi_j',  R_ijkl(s) = int_0^s psi_i' psi_j' psi_k' psi_l'.
 
 Lagrange's equations with the hub torque Q_t = Ng Kt i - Ng^2 Cm theta' (validate.motor):
-
     M(q) z'' + h(q, q', theta') = (Q_t, 0),
     h_t = (dM_tt/dq . q') theta' + q'^T DB q',                        DB_ik = dM_tq_i/dq_k
     h_a = theta' (DB - DB^T)_ak q'_k + (2 N_abkl - N_bkal) q'_b q'_k q_l
@@ -39,11 +38,12 @@ M_root = -dH_b/dt with H_b = (M_tt - J) theta' + M_tq . q', i.e. J theta'' - Q_t
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import permutations
 
 import numba
 import numpy as np
+from scipy.linalg import eigh
 
 from .quadrature import cumulative_matrix, gauss_legendre
 from .slewing_modes import CantileverModes
@@ -145,8 +145,6 @@ class HubBeamRom:
         term of degree > 2 in (q, q') dropped (W = N = B = S4 = 0), keeping the centrifugal
         stiffening S2 theta'^2 (linear in q), the standard linear slewing-beam model.
         """
-        from dataclasses import replace
-
         if variant == "full":
             return self
         if variant == "linear_curvature":
@@ -236,8 +234,6 @@ class HubBeamRom:
         M_qq q'' + (K - spin^2 S2) q = 0. ``J`` given: free hub of inertia J at rest (the rigid
         mode omega = 0 is dropped).
         """
-        from scipy.linalg import eigh
-
         if J is None:
             w2 = eigh(self.K - spin**2 * self.S2, self.Mq0, eigvals_only=True)
             return np.sqrt(np.clip(w2, 0.0, None))

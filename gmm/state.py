@@ -26,9 +26,9 @@ import numpy as np
 
 from validate.results import BeamState, InitialState
 
+from .linear import damping_matrix, participation
 from .modes import GlobalModes
 from .rom import linear_steady
-
 
 KINEMATICS = ("exact", "second_order")
 
@@ -107,8 +107,6 @@ def linear_orbit_state(modes: GlobalModes, c: float, Omega: float, w0: float, t0
                        points: int = 41) -> InitialState:
     """State at t0 on the steady orbit of the linear modal model (gmm.linear) for
     ws = w0 cos(Omega t): a start that spares an FE run most of its transient."""
-    from .linear import damping_matrix, participation
-
     mu = damping_matrix(modes, c)
     G = participation(modes)
     Q = linear_steady(np.diag(modes.omega**2), np.eye(modes.n), mu, G, Omega, w0)

@@ -26,14 +26,18 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-
-from validate.signals import extrema
+from scipy.optimize import minimize_scalar
+from tqdm.auto import tqdm
 
 from validate.results import Provenance, SweepResult
+from validate.signals import extrema
 
-from .dynamics import RomSettings, settings_of, Orbit, _scaled_norm, linear_guess, settle_and_shoot, shoot
+from .continuation import trace
+from .dynamics import Orbit, RomSettings, linear_guess, scaled_norm, settings_of, settle_and_shoot, shoot
+from .linear import frequency_response
+from .models import build_rom
+from .modes import modes_from_case
 from .rom import PolyRom
-
 
 #: natural continuation is trusted only when the corrected orbit lies within this fraction of |x|
 #: (norm of (q, q'/Omega)) of the secant predictor; farther, pseudo-arclength continuation from the
@@ -100,8 +104,8 @@ def _continue(rom, parameter, fixed, prev: list[_Point], value, settings):
     # Newton may converge to a stable orbit of ANOTHER branch (near a fold the one being followed
     # ends between two sweep values while the other coexists): accept only an orbit close to the
     # predictor, else let arclength continuation decide whether the branch passes ``value``.
-    err = _scaled_norm(orbit.x - x_pred, om)
-    if err > BRANCH_TOL * max(_scaled_norm(p1.orbit.x, om), _scaled_norm(orbit.x, om)):
+    err = scaled_norm(orbit.x - x_pred, om)
+    if err > BRANCH_TOL * max(scaled_norm(p1.orbit.x, om), scaled_norm(orbit.x, om)):
         return None
     return orbit
 
@@ -115,8 +119,6 @@ def _pass_or_fold(rom, parameter, fixed, prev: list[_Point], value, settings, la
     stable value before a loss of stability ("loss of stability"), where the followed branch ends;
     or the last value reached when the continuation itself gave up ("continuation failed: ...").
     """
-    from .continuation import trace
-
     last = prev[-1]
     direction = 1 if value > last.value else -1
     br = trace(rom, parameter, fixed, last.value, last.orbit.x, lam_min=lam_range[0], lam_max=lam_range[1],
@@ -159,8 +161,6 @@ def sweep(rom: PolyRom, parameter: str, values, fixed: float, *, settings: RomSe
         "jump_details" (location, next value, "reason": "fold" / "loss of stability" /
         "continuation failed: ...", amplitudes before/after, "down" or "up").
     """
-    from tqdm.auto import tqdm
-
     settings = settings or RomSettings()
     values = np.asarray(values, dtype=float)
     if direction is None:
@@ -294,10 +294,6 @@ def hysteresis(up: SweepResult, down: SweepResult) -> dict:
 
 def linear_peak(modes, c: float, w0: float, lo: float, hi: float) -> tuple[float, float]:
     """(Omega, |v2(l2)|) at the resonance peak of the linear frequency response in [lo, hi]."""
-    from scipy.optimize import minimize_scalar
-
-    from .linear import frequency_response
-
     grid = np.linspace(lo, hi, 2001)
     a = np.abs(frequency_response(modes, c, grid, w0))
     k = int(np.argmax(a))
@@ -315,9 +311,6 @@ def mode_count_study(case, model: str, n_values=(1, 2, 3, 4, 5, 6), *, w0: float
     Returns {n: {"up": SweepResult, "down": SweepResult (per ``direction``), "hysteresis": dict,
     "linear_peak": (Omega, amplitude)}}.
     """
-    from .models import build_rom
-    from .modes import modes_from_case
-
     settings = settings or settings_of(case)
     c = case.damping.c
     out = {}

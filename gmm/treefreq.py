@@ -9,7 +9,6 @@ of a beam exerts on the inner one, N_i(x) = N_i(0) + omega^2 rho_i u_i x (axial 
 inextensible beam) and, at the end of beam i carrying the point mass m_i, J_i and the children
 c (junction angles alpha_c), the rows are (all divided by E_i I_i beta_i^k, so they reduce to
 Appendix A's scaling for the T):
-
     start of a beam from the base    v_i(0) = 0, v_i'(0) = 0, u_i = 0
     start of a child c of p          u_c = cos a u_p + sin a v_p(l_p),
                                      v_c(0) = -sin a u_p + cos a v_p(l_p),  v_c'(0) = v_p'(l_p)   (22)
@@ -35,8 +34,9 @@ from scipy import sparse
 from scipy.linalg import null_space as _null_space
 from scipy.sparse.linalg import splu, svds
 
-from .beamfunc import DET_SIGN, KRYLOV_BELOW, _krylov_funcs
-from .frequency import _beam_basis, clamped_clamped_count, member_stiffness, scaled_null_space, scaled_signed_logdet, scan_roots
+from .beamfunc import DET_SIGN, KRYLOV_BELOW, krylov_funcs
+from .frequency import (beam_basis, clamped_clamped_count, member_stiffness, scaled_null_space, scaled_signed_logdet,
+                        scan_roots)
 from .tree import TreeStructure
 
 #: unknowns per beam: 4 coefficients, the axial translation u, the scaled axial force n
@@ -65,7 +65,7 @@ def _exp_orders(beta: np.ndarray, x, length) -> list[np.ndarray]:
 def _krylov_orders(beta: np.ndarray, x) -> list[np.ndarray]:
     """The Krylov-Duncan basis and its derivatives of order 0..3 at x (derivative shift
     (S, T, U, V)' = (beta^4 V, S, T, U)); each beta.shape + (4,), as :func:`_exp_orders`."""
-    f = _krylov_funcs(beta, x)
+    f = krylov_funcs(beta, x)
     b4 = beta**4
     out = [f]
     for _ in range(3):
@@ -129,7 +129,7 @@ def _H_terms(s: TreeStructure, omega: np.ndarray, kinds=None) -> tuple[np.ndarra
         key = (i, at_end, k)
         if key not in cache:
             x = s.l[i] if at_end else 0.0
-            cache[key] = _beam_basis(b[:, i], x, k, kinds[:, i], s.l[i])     # (m, 4)
+            cache[key] = beam_basis(b[:, i], x, k, kinds[:, i], s.l[i])     # (m, 4)
         return cache[key]
 
     def add_phi(row, i, at_end, k, factor):

@@ -19,7 +19,7 @@ def shared_cache(tmp_path_factory) -> Path:
     """One cache directory for the whole session: each result is computed once by whichever
     test needs it first."""
     if "cache" not in _SHARED:
-        # GMMVAL_TEST_CACHE: reuse a warm cache directory across sessions (a developer's choice;
+        # GMMVAL_TEST_CACHE: a cache directory of the caller's (a developer's warm cache; .ci/run's,
         # CI leaves it unset and starts cold)
         env = os.environ.get("GMMVAL_TEST_CACHE")
         _SHARED["cache"] = Path(env) if env else tmp_path_factory.mktemp("gmmval-cache")

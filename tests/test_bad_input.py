@@ -205,16 +205,16 @@ def test_clean_run_prints_nothing_on_stderr_even_with_foreign_warnings(capsys, m
     """A numpy overflow warning inside the computation never reaches the user."""
     import numpy as np
 
-    import gmm.modes
+    import validate.commands.modal as modal_command
 
-    real = gmm.modes.modal_result
+    real = modal_command.modal_result
 
     def noisy(*a, **k):
         np.cosh(np.array([1e4]))                     # RuntimeWarning: overflow encountered in cosh
         warnings.warn("a library deprecation", DeprecationWarning)
         return real(*a, **k)
 
-    monkeypatch.setattr(gmm.modes, "modal_result", noisy)
+    monkeypatch.setattr(modal_command, "modal_result", noisy)      # where the command looks it up
     code, out, err = run(capsys, *MODAL)
     assert code == 0 and err == [], err
     assert "roots confirmed" in out
@@ -223,24 +223,25 @@ def test_clean_run_prints_nothing_on_stderr_even_with_foreign_warnings(capsys, m
 def test_root_finder_failure_is_one_line_naming_the_settings(capsys, monkeypatch):
     import numpy as np
 
-    import gmm.modes
+    import validate.commands.modal as modal_command
 
     def fails(*a, **k):
         raise np.linalg.LinAlgError("Eigenvalues did not converge")
 
-    monkeypatch.setattr(gmm.modes, "modal_result", fails)
+    monkeypatch.setattr(modal_command, "modal_result", fails)
     code, _, err = run(capsys, *MODAL)
     assert_one_line_error(code, err, "Eigenvalues did not converge", "[gmm] modes", "[materials]")
 
 
 def test_fe_solver_message_is_one_line(capsys, monkeypatch):
-    import fem.transient
+    import fem
+    import validate.commands.fem_response as fem_response_command
 
     def fails(*a, **k):
-        raise fem.transient.FemSolveError("Newton failed at t = 0.1 s\ncheck your Python code!\n"
+        raise fem.FemSolveError("Newton failed at t = 0.1 s\ncheck your Python code!\n"
                                           "lower [fem] time_step")
 
-    monkeypatch.setattr(fem.transient, "fem_response", fails)
+    monkeypatch.setattr(fem_response_command, "fem_response", fails)
     code, _, err = run(capsys, *FEM, "--omega", "32", "--w0", "1e-4", "--t-max", "0.5")
     assert_one_line_error(code, err, "Newton failed", "[fem] time_step")
 
@@ -328,13 +329,13 @@ def test_slewing_fe_run_keeps_exudyn_warnings_off_the_console(capfd, monkeypatch
 def test_root_finder_failure_anywhere_is_one_line(capsys, monkeypatch):
     """A RootFindingError raised deep inside any command (here fem-modal, which needs the GMM
     modes for its MAC) is one line naming the settings, not a traceback."""
-    import gmm.modes
+    import validate.commands.fem_modal as fem_modal_command
     from gmm.frequency import RootFindingError
 
     def fails(*a, **k):
         raise RootFindingError("det H changes sign without a root near beta1 = 0.0187 1/m")
 
-    monkeypatch.setattr(gmm.modes, "modal_result", fails)
+    monkeypatch.setattr(fem_modal_command, "modal_result", fails)
     code, _, err = run(capsys, "fem-modal", CASE, "--modes", "2", "--set", "fem.elements_per_beam=2")
     assert_one_line_error(code, err, "det H changes sign", "[gmm] modes")
 
@@ -368,15 +369,15 @@ def test_mode_bound_resolves_on_the_least_favourable_structure():
 def no_computing(monkeypatch):
     """Any computation of a report, check, fe-frc page or ROM sweep fails the test: the path
     checks come before it."""
+    import validate.commands.fe_frc
     import validate.commands.rom_sweep
-    import validate.fe_hb
     import validate.pipeline
     import validate.report
 
     def computed(*a, **k):
         raise AssertionError("computed before the output paths were checked")
 
-    for mod, name in ((validate.report, "collect"), (validate.pipeline, "collect"), (validate.fe_hb, "curves"),
+    for mod, name in ((validate.report, "collect"), (validate.pipeline, "collect"), (validate.commands.fe_frc, "curves"),
                       (validate.commands.rom_sweep, "run_sweeps")):
         monkeypatch.setattr(mod, name, computed)
 
@@ -406,8 +407,8 @@ def test_a_users_folder_of_the_case_name_survives(tmp_path, capsys, monkeypatch,
 def test_a_report_replaces_its_own_folder_and_never_an_fe_frc_page(tmp_path):
     """What the mark allows: a folder gmmval report wrote is replaced by the next report; an fe-frc
     page (hours of FE runs) is never replaced by a report, nor a report by a page."""
-    from validate.paths import output_dir, write_manifest
     from validate.errors import UserError
+    from validate.paths import output_dir, write_manifest
 
     (tmp_path / "a").mkdir()
     write_manifest(tmp_path / "a", "report", "a")
@@ -457,35 +458,28 @@ CSV_FILES = {"a directory": ("adir", ["adir: is a directory", "expected a file n
              "empty": ("", ["''", "expected a file name"])}
 
 
-@pytest.mark.parametrize("command,which", [(c, w) for c in ("rom-sweep", "fem-response", "fe-frc", "study")
-                                           for w in CSV_FILES
-                                           # study's --json FILE must end in .json, which a folder or '' does not
-                                           if not (c == "study" and w in ("a directory", "empty"))])
+@pytest.mark.parametrize("command,which", [(c, w) for c in ("rom-sweep", "fem-response", "fe-frc") for w in CSV_FILES])
 def test_bad_output_file_is_one_line_before_computing(tmp_path, capsys, monkeypatch, no_computing, command, which):
-    """--csv FILE (rom-sweep, fem-response, fe-frc) and --json FILE (study): a folder, a path under a
-    file or in a missing folder, an unwritable place, a name too long: one line before any run."""
-    import fem.transient
-    import validate.fe_hb
-    import validate.studies
+    """--csv FILE (rom-sweep, fem-response, fe-frc): a folder, a path under a file or in a missing
+    folder, an unwritable place, a name too long: one line before any run."""
+    import validate.commands.fe_frc
+    import validate.commands.fem_response
 
     def computed(*a, **k):
         raise AssertionError("computed before the output file was checked")
 
-    monkeypatch.setattr(fem.transient, "fem_response", computed)
-    monkeypatch.setattr(validate.fe_hb, "curves", computed)
-    monkeypatch.setattr(validate.studies, "run_and_print", computed)
+    # where the commands look them up
+    monkeypatch.setattr(validate.commands.fem_response, "fem_response", computed)
+    monkeypatch.setattr(validate.commands.fe_frc, "curves", computed)
     monkeypatch.chdir(tmp_path)
     (tmp_path / "afile").write_text("x")
     (tmp_path / "adir").mkdir()
     name, expect = CSV_FILES[which]
-    option = "--json" if command == "study" else "--csv"
-    if command == "study":
-        name = name.replace(".csv", ".json")
+    option = "--csv"
     argv = {"rom-sweep": ["--model", "LINEAR", "--modes", "1", "--w0", "1e-4", "--omega-range", "30", "33",
                           "--points", "3"],
             "fem-response": [*FE_SHORT, "--omega", "32", "--w0", "1e-4", "--t-max", "1"],
-            "fe-frc": ["--w0", "1e-4", "--cache", str(tmp_path / "cache")],
-            "study": ["--no-cache"]}[command]
+            "fe-frc": ["--w0", "1e-4", "--cache", str(tmp_path / "cache")]}[command]
     before = tree(tmp_path)
     code, _, err = run(capsys, command, CASE, *argv, option, name)
     assert_one_line_error(code, err, option, *expect)

@@ -7,7 +7,7 @@ from validate.cli import main
 
 
 def test_bench_fe_times_the_transient_it_ran(capsys):
-    assert main(["bench", "--fe", "--fe-sim", "0.2", "--fe-elements", "ancf", "--json"]) == 0
+    assert main(["bench", "--fe", "--t-max", "0.2", "--fe-elements", "ancf", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     # the run covers the requested simulated time (the steady-state check must not stop it early)
     assert abs(out["transient_sim_s"] - 0.2) < 2 * out["time_step"]
@@ -16,9 +16,9 @@ def test_bench_fe_times_the_transient_it_ran(capsys):
 
 
 def test_bench_fe_bad_sim_time_is_one_line(capsys):
-    assert main(["bench", "--fe", "--fe-sim", "0"]) == 2
+    assert main(["bench", "--fe", "--t-max", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--fe-sim" in err[0]
+    assert len(err) == 1 and "--t-max" in err[0]
 
 
 @pytest.mark.slow
@@ -27,7 +27,7 @@ def test_bench_workers_times_the_sweep_serially_and_on_the_cluster(capsys):
     process, each exactly the requested time (steady_tol below round-off: none stops early), with
     bit-identical results (the ratio itself is the machine's, not checked here). Slow (~10 s): the
     executor's identical-results and failure tests are in the default run (tests/test_executor.py)."""
-    assert main(["bench", "--workers", "1", "--sweep-sim", "2", "--json"]) == 0
+    assert main(["bench", "--workers", "1", "--t-max", "2", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["runs"] == 6 and out["workers"] == 1 and out["identical_results"] is True
     assert out["serial_wall_s"] > 0 and out["parallel_wall_s"] > 0
@@ -37,7 +37,7 @@ def test_bench_workers_times_the_sweep_serially_and_on_the_cluster(capsys):
 
 def test_bench_workers_bad_input_is_one_line(capsys):
     for args, word in ((["--workers", "0"], "--workers 0"), (["--workers", "2", "--fe"], "--fe and --workers"),
-                       (["--workers", "1", "--sweep-sim", "1"], "--sweep-sim 1")):
+                       (["--workers", "1", "--t-max", "1"], "--t-max 1")):
         assert main(["bench", *args]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and word in err[0], err

@@ -75,7 +75,7 @@ def test_every_shipped_kind_of_limit_can_fail(capsys, cache, shipped, key):
 
 def test_limit_that_cannot_be_checked_fails(capsys, cache, monkeypatch):
     """A thresholded metric whose data source is missing is MISSING, and the check fails."""
-    from fem.transient import FemSolveError
+    from fem import FemSolveError
 
     from .report_support import failing_runs
 
@@ -102,9 +102,9 @@ def test_bad_case_exits_2_with_one_line(capsys, args, words):
 
 
 def test_bad_profile_exits_2(capsys):
-    with pytest.raises(SystemExit) as e:
-        main(["check", str(TBEAM), "--profile", "medium"])
-    assert e.value.code == 2
+    assert main(["check", str(TBEAM), "--profile", "medium"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--profile" in err[0] and "medium" in err[0]
 
 
 def test_evaluate_limits():

@@ -401,7 +401,8 @@ def test_reproducible_to_the_last_digit(tbeam_case, tbeam_modes):
 
 
 def test_newton_failure_is_a_fem_solve_error(tbeam_case):
-    from fem.transient import FemSolveError, fem_response
+    from fem import FemSolveError
+    from fem.transient import fem_response
 
     with pytest.raises(FemSolveError, match="newton_max_iterations"):
         fem_response(tbeam_case, 32.0, 0.05, t_max=0.05, element="corotational", time_step=0.01,
@@ -472,7 +473,7 @@ def test_bench_fe_times_the_formulations_and_their_ratio(capsys):
 
     from validate.cli import main
 
-    assert main(["bench", "--fe", "--fe-sim", "0.2", "--fe-elements", "ancf,corotational", "--json"]) == 0
+    assert main(["bench", "--fe", "--t-max", "0.2", "--fe-elements", "ancf,corotational", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     runs = out["formulations"]
     assert set(runs) == {"ancf", "corotational"}

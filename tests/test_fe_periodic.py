@@ -10,8 +10,8 @@ COARSE = {"elements_per_beam": [4, 4, 3]}
 
 
 def _model(case, over=COARSE):
-    from fem.build import resolve_settings
     from fem.corotational.model import build_corotational
+    from fem.mesh import resolve_settings
 
     st = resolve_settings(case, {**over, "element": "corotational"})
     return st, build_corotational(case, st)
@@ -32,7 +32,7 @@ def test_small_amplitude_orbit_is_the_linear_frequency_response_and_its_multipli
     1.5e-4, the scheme's dissipation over one period of the two lowest modes below 1e-4."""
     from fem.corotational.assembly import band_to_dense
     from fem.corotational.modal import reference_matrices
-    from fem.corotational.response import _probes
+    from fem.corotational.response import probes
     from validate.fe_periodic import fe_periodic_orbit
 
     omega, w0 = 31.0, 1e-7
@@ -42,7 +42,7 @@ def test_small_amplitude_orbit_is_the_linear_frequency_response_and_its_multipli
     D = band_to_dense(m.asm.Db)
     F = m.asm.mass_times(m.mesh.translation(m.along))
     X = solve(K - omega ** 2 * M + 1j * omega * D, omega ** 2 * w0 * F)
-    probes, ch = _probes(m)
+    probes, ch = probes(m)
     cx, cy, nrm = ch["tip"]
     a_lin = abs(X[probes[cx]] * nrm[0] + X[probes[cy]] * nrm[1])
     assert o.amplitude == pytest.approx(a_lin, rel=3e-4)

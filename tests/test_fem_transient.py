@@ -38,7 +38,8 @@ def gmm_mu(tbeam_case, tbeam_modes):
 
 def _fe_mu(case, n, gm, damping_matrix="consistent"):
     """Phi^T D Phi of the FE model with n elements per 0.3 m (signs aligned with the GMM's)."""
-    from fem.build import build_model, resolve_settings
+    from fem.build import build_model
+    from fem.mesh import resolve_settings
     from fem.modal import linear_matrices, sample_shapes, solve_modes
 
     model = build_model(case, resolve_settings(case, {"elements_per_beam": [n, n, 2 * n // 3],
@@ -255,7 +256,8 @@ def test_prescribed_and_inertial_base_motion_agree(tbeam_case):
 
 
 def test_diverging_solve_names_step_and_setting(tbeam_case):
-    from fem.transient import FemSolveError, fem_response
+    from fem import FemSolveError
+    from fem.transient import fem_response
 
     with pytest.raises(FemSolveError) as err:
         fem_response(tbeam_case, 32.34, 0.05, t_max=1.0, time_step=0.01, **COARSE)
@@ -264,7 +266,8 @@ def test_diverging_solve_names_step_and_setting(tbeam_case):
 
 
 def test_newton_failure_names_the_newton_settings(tbeam_case):
-    from fem.transient import FemSolveError, fem_response
+    from fem import FemSolveError
+    from fem.transient import fem_response
 
     with pytest.raises(FemSolveError, match=r"step 2 of 1000.*fem.newton_max_iterations \(2\)"):
         fem_response(tbeam_case, 32.34, 8e-4, t_max=1.0, time_step=1e-3, newton_max_iterations=2,
@@ -315,7 +318,7 @@ def test_cli_fem_response_table(capsys):
     (["--omega", "32", "--w0", "1e-6", "--t-max", "-2"], "--t-max"),
     (["--omega", "32", "--w0", "1e-6", "--csv", "/nonexistent/dir/x.csv"], "--csv"),
     (["--omega", "32", "--w0", "1e-6", "--set", "fem.time_step=1"], "fem.time_step"),
-    (["--omega", "32", "--w0", "1e-6", "--start", "rom", "--rom", "FOO"], "--rom"),
+    (["--omega", "32", "--w0", "1e-6", "--start", "rom", "--model", "FOO"], "--model"),
     (["--omega", "32.34", "--w0", "0.05", "--t-max", "1", "--set", "fem.time_step=0.01",
       "--set", "fem.elements_per_beam=8"], "fem.time_step"),
 ])
@@ -353,10 +356,10 @@ def test_linear_limit_default_mesh_and_step_converged(tbeam_case, tbeam_modes):
 def test_nonlinear_point_from_rom_orbit(tbeam_case):
     """Omega = 32.34, w0 = 0.0008 from the Lagrangian ROM's orbit: the FE run settles, shows the
     nonlinear mean offset and 2 Omega harmonic, and stays within 1 % of the ROM."""
+    from fem.transient import fem_response
     from gmm.dynamics import orbit_state, rom_response
     from gmm.models import build_rom
     from gmm.modes import modes_from_case
-    from fem.transient import fem_response
 
     rom = build_rom(tbeam_case, "LAGRANGE")
     orbit = rom_response(rom, 32.34, 8e-4, method="shooting")

@@ -9,7 +9,8 @@ import pytest
 from validate.cache import Cache
 from validate.case import METRICS, load_case
 from validate.compare import Metric, compare
-from validate.pipeline import CaseResults, Runner, SteadyPoint, steady_points
+from validate.pipeline import CaseResults, Runner, SteadyPoint
+from validate.plan import steady_points
 from validate.profiles import get_profile
 
 from .conftest import ROOT, TBEAM
@@ -122,7 +123,7 @@ def test_window_only_formulation_says_what_it_lacks(section, section_cache):
 def test_section_table_and_metrics(section):
     """Frequencies of both formulations, the steady and the window amplitude at the point, every
     metric of the corotational element in the registry with a value; the two independent models
-    agree: frequencies within 1e-5 %, amplitudes within 0.01 % (issue 13 claims 0.1 % and 0.2 %)."""
+    agree: frequencies within 1e-5 %, amplitudes within 0.01 %."""
     from validate import formulations as F
 
     case, prof, res = section

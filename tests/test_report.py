@@ -169,7 +169,7 @@ def test_time_domain_verifies_the_fe_curve(report):
 
 def test_missing_piece_is_said_not_faked(tmp_path, cache, monkeypatch):
     """With the FE solver failing the report says so and carries no FE number."""
-    from fem.transient import FemSolveError
+    from fem import FemSolveError
     from validate.report import write_report
 
     from .report_support import failing_runs

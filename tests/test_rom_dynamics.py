@@ -99,7 +99,7 @@ def test_shooting_orbit_is_an_orbit_of_the_time_integration(lag4):
     assert len(pts) == res.periods + 1 and np.ptp(pts[:, 0]) < 1e-12
     # plain time integration from the linear orbit settles on the same orbit
     x_lin = linear_guess(lag4, 32.4, 0.0008)
-    integ = rom_response(lag4, 32.4, 0.0008, q0=x_lin[:4], qd0=x_lin[4:], method="integrate", steady_tol=1e-9)
+    integ = rom_response(lag4, 32.4, 0.0008, q0=x_lin[:4], qd0=x_lin[4:], method="transient", steady_tol=1e-9)
     assert integ.amplitude == pytest.approx(res.amplitude, rel=1e-5)
 
 
@@ -204,7 +204,7 @@ def test_steady_state_outputs(tbeam_case):
     pts = poincare_section(res)
     assert len(pts) == res.periods + 1 and np.ptp(pts, axis=0).max() < 1e-9 * np.abs(pts).max()
     assert res.info["poincare"][0] == pytest.approx(list(pts[0]), rel=1e-12)
-    integ = rom_response(rom, om, w0, q0=0.9 * x[:rom.n], qd0=0.9 * x[rom.n:], method="integrate",
+    integ = rom_response(rom, om, w0, q0=0.9 * x[:rom.n], qd0=0.9 * x[rom.n:], method="transient",
                          settings=RomSettings(output_periods=8), max_time=300 * T)
     p_int = np.array(integ.info["poincare"])
     d = np.hypot(p_int[:, 0] - pts[0, 0], (p_int[:, 1] - pts[0, 1]) / om)

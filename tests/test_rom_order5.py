@@ -43,6 +43,7 @@ def _exact(modes, c, q, qd, points=24, panels=4):
     h = 1e-30
     z = q + 1j * h * qd
     U0, V0 = [0j] * s.nb, [0j] * s.nb
+    Ue, Ve = [None] * s.nb, [None] * s.nb
     T = V = D = 0.0
     for i in range(s.nb):
         L = s.l[i]
@@ -57,8 +58,6 @@ def _exact(modes, c, q, qd, points=24, panels=4):
         F = Cm @ (1.0 - np.sqrt(1.0 - sl**2))
         U = modes.axial[:, i] @ z + U0[i] - F
         Vt = phi @ z + V0[i]
-        if i == 0:
-            Ue, Ve = [None] * s.nb, [None] * s.nb
         # the nonlinear part of the end displacement, for the children
         xe, we = gauss_legendre(0.0, L, points, panels)
         Ue[i] = U0[i] - (we @ (1.0 - np.sqrt(1.0 - sl**2)))
@@ -299,7 +298,7 @@ def test_response_errors_scale_with_the_truncation_order(tbeam_case):
 
 @pytest.mark.slow
 def test_peak_against_settled_fe():
-    """The judge (issue 16): at the T-beam's response peak, Omega = 32.05 rad/s, w0 = 0.8 mm,
+    """At the T-beam's response peak, Omega = 32.05 rad/s, w0 = 0.8 mm,
     the corotational FE started on the order-5 orbit and run until settled (remaining <= 0.01 %),
     against the 8-mode ROMs by harmonic balance: the exact-kinematics model within 0.3 %; the
     cubic model is ~4 % high (what the issue reported), order 5 lands at the 0.3 % boundary."""

@@ -217,7 +217,7 @@ def test_hardening_tbeam_sweep_has_jumps(tbeam_case):
     x = np.array(up.info["x0"][k])
     n = rom.n
     T = 2 * np.pi / up.values[k]
-    r = rom_response(rom, up.values[k], w0, q0=0.99 * x[:n], qd0=0.99 * x[n:], method="integrate",
+    r = rom_response(rom, up.values[k], w0, q0=0.99 * x[:n], qd0=0.99 * x[n:], method="transient",
                      max_time=600 * T, steady_tol=1e-12)
     # the 1 % perturbation decays like |Floquet multiplier|^600 ~ 0.995^600 ~ 0.05
     assert r.amplitude == pytest.approx(up.amplitude[k], rel=1e-3)
@@ -247,17 +247,23 @@ def test_mode_count_study_cndm(tbeam_case):
 # --------------------------------------------------------------------------- gmmval rom-sweep
 
 
-def test_cli_rom_sweep_json_reports_jumps(capsys):
+def test_cli_rom_sweep_json_reports_jumps(capsys, monkeypatch):
     """--json: both sweeps, the jump frequencies and the hysteresis loop (CNDM, 4 modes, w0 =
-    0.0008 m, a window around its loop 32.1435..32.1770 rad/s); the progress bar goes to stderr."""
+    0.0008 m, a window around its loop 32.1435..32.1770 rad/s); on a terminal the progress bar
+    goes to stderr (in a pipe or a log there is none)."""
     import json
+    import sys
 
     from validate.cli import main
 
     from .conftest import TBEAM
 
-    assert main(["rom-sweep", str(TBEAM), "--model", "CNDM", "--modes", "4", "--w0", "0.0008",
-                 "--omega-range", "32.12", "32.20", "--points", "5", "--json"]) == 0
+    argv = ["rom-sweep", str(TBEAM), "--model", "CNDM", "--modes", "4", "--w0", "0.0008",
+            "--omega-range", "32.12", "32.20", "--points", "5", "--json"]
+    assert main(argv) == 0
+    assert capsys.readouterr().err == ""                                  # not a terminal: no bar
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    assert main(argv) == 0
     cap = capsys.readouterr()
     out = json.loads(cap.out)
     h = out["hysteresis"]

@@ -87,7 +87,7 @@ def test_cli_slewing(tmp_path, capsys, monkeypatch):
     from validate.cli import main
 
     monkeypatch.chdir(tmp_path)
-    rc = main(["slewing", str(COUPLED), "--set", "slewing.fast.t_end=0.3", "--models", "rom_b",
+    rc = main(["slewing", str(COUPLED), "--set", "slewing.fast.t_end=0.3", "--model", "rom_b",
                "--cache", str(tmp_path / "c"), "--no-progress", "--coefficients"])
     out = capsys.readouterr().out
     assert rc == 0
@@ -95,9 +95,9 @@ def test_cli_slewing(tmp_path, capsys, monkeypatch):
     rc = main(["slewing", str(ROOT / "cases" / "tbeam_chen2022.toml")])
     err = capsys.readouterr().err
     assert rc == 2 and err.count("\n") == 1 and "not a slewing case" in err
-    rc = main(["slewing", str(COUPLED), "--models", "rom_c"])
+    rc = main(["slewing", str(COUPLED), "--model", "ROM_C"])
     err = capsys.readouterr().err
-    assert rc == 2 and "--models" in err and err.count("\n") == 1
+    assert rc == 2 and "--model" in err and err.count("\n") == 1
 
 
 def test_aggregate_metrics_are_known_threshold_keys():

@@ -2,6 +2,8 @@
 the Lagrangian model with the scaling of their differences in w0, and the paper's section 6 findings
 reproduced or refuted (spectra, jumps, mode count). The numbers are printed by ``gmmval study``;
 gmm/paper_form.md quotes them."""
+import json
+
 import numpy as np
 import pytest
 
@@ -208,14 +210,16 @@ def test_study_command_prints_and_caches(tmp_path, capsys):
     from .conftest import TBEAM
 
     args = ["study", str(TBEAM), "--only", "residuals", "--cache", str(tmp_path), "--no-progress",
-            "--json", str(tmp_path / "r.json")]
+            ]
     assert main(args) == 0
     first = capsys.readouterr().out
     assert "CNDM+shift - predicted" in first and "|g|^2/m23" in first
     assert list((tmp_path / "study").glob("*.entry"))
     assert main(args) == 0                      # from the cache: the same table
     assert capsys.readouterr().out == first
-    assert (tmp_path / "r.json").exists() and not (tmp_path / "r.json.tmp").exists()
+    assert main([*args, "--json"]) == 0         # the same results as one JSON document
+    doc = json.loads(capsys.readouterr().out)
+    assert list(doc) == ["residuals"]
 
 
 def test_study_command_rejects_a_slewing_case(capsys):

@@ -10,7 +10,6 @@ entry is simply not found; a second report of an unchanged case recomputes nothi
 tightening a threshold (``gmmval check --set thresholds.KEY=...``) recomputes nothing either.
 
 File format (``<root>/<kind>/<digest>.entry``)::
-
     {"format": 1, "key": {...}, "sha256": "<hex of the body>", "bytes": n}\\n
     <body: gzip-compressed JSON of result.to_dict()>
 
@@ -34,6 +33,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping, TypeVar
 
+import validate                 # validate.__version__ read when a key is made, not at import
+
+from .case import content_hash
 from .errors import UserError
 
 FORMAT = 1
@@ -49,10 +51,10 @@ T = TypeVar("T")
 
 
 def _canonical(obj: Any) -> str:
-    return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=_jsonable)
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=_json_default)
 
 
-def _jsonable(obj: Any):
+def _json_default(obj: Any):
     """numpy scalars/arrays and tuples in keys and settings, written as plain JSON."""
     if hasattr(obj, "tolist"):
         return obj.tolist()
@@ -75,7 +77,7 @@ _SELF = frozenset({float, int, str, bool, type(None)})
 
 def plain(obj: Any):
     """``json.loads(_canonical(obj))`` without the text: keys sorted, tuples made lists, numpy
-    values and other objects through :func:`_jsonable`.
+    values and other objects through :func:`_json_default`.
 
     The JSON round trip of the time series of one FE run was a third of its cost (a 60 s
     corotational run: 4.2 s of solve, 1.7 s of JSON); here a list of plain numbers is copied
@@ -106,7 +108,7 @@ NON_MODEL_TABLES = ("thresholds", "reference")
 
 
 #: the shared layer: what gmm and fem may import of validate (``tests/test_architecture.py``)
-SHARED_LAYER = ("validate/case", "validate/results.py", "validate/signals.py", "validate/motor.py",
+SHARED_LAYER = ("validate/case", "validate/errors.py", "validate/results.py", "validate/signals.py", "validate/motor.py",
                 "validate/fourier.py", "validate/continuation.py")
 #: the source that determines the numbers of a cached result: the model packages, the shared layer
 #: and the run layer (which start, which retry). Reports, figures, the comparison and the commands
@@ -120,9 +122,7 @@ def code_version() -> str:
     An editable install keeps its version number while the models change under it; keying on
     the source as well means a changed model is recomputed, never served from a stale entry.
     """
-    from . import __version__
-
-    return f"{__version__}+src.{source_digest(Path(__file__).resolve().parents[1])}"
+    return f"{validate.__version__}+src.{source_digest(Path(__file__).resolve().parents[1])}"
 
 
 @functools.lru_cache(maxsize=8)
@@ -141,8 +141,6 @@ def source_digest(root: Path, sources: tuple[str, ...] = MODEL_SOURCES) -> str:
 def model_hash(case) -> str:
     """SHA-256 of what the models see of a case: :attr:`validate.case.Case.raw` without
     :data:`NON_MODEL_TABLES`."""
-    from .case import content_hash
-
     return content_hash({k: v for k, v in case.raw.items() if k not in NON_MODEL_TABLES})
 
 

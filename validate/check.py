@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from typing import Iterable, Mapping
 
 from .compare import Metric
+from .text import fmt
 
 PASS, FAIL, MISSING, UNCHECKED = "pass", "fail", "missing", "unchecked"
 
@@ -78,7 +79,7 @@ def format_table(verdicts: list[Verdict], only_thresholded: bool = False) -> str
     for v in rows:
         # "%" sticks to its number; a word unit ("ratio") takes a space
         unit = v.unit if v.unit in ("", "%") else f" {v.unit}"
-        val = "-" if v.value is None else f"{v.value:.5g}{unit}"
+        val = "-" if v.value is None else fmt(v.value, ".5g", "-") + unit     # inf: ∞, NaN: -
         lim = "-" if v.threshold is None else f"{'<=' if v.limit == 'max' else '>='} {v.threshold:g}{unit}"
         line = f"{v.key:<{w}} {val:>12} {lim:>14}  {v.status.upper() if v.failed else v.status}"
         if v.value is None and v.reason:

@@ -12,11 +12,32 @@ import re
 import sys
 import warnings
 
-from .case import CaseError, CaseWarning
-from .errors import UserError
+from fem.mesh import element_counts, resolve_settings
 
-#: subcommand modules in validate/commands, in the order ``--help`` lists them
-COMMANDS = ["modal", "fem-modal", "fem-response", "report", "check", "notebook", "rom-response", "rom-sweep", "bench", "study", "slewing", "fe-frc"]
+from . import __version__
+from .cache import ENV, Cache
+from .case import CaseError, CaseWarning, fe_resolution
+from .errors import UserError
+from .executor import Executor
+
+#: the subcommands, in the order ``--help`` lists them, with the line it shows for each (each
+#: is a module of validate/commands, imported only when it runs or its --help is asked for)
+COMMANDS = {
+    'modal': "natural frequencies by the global mode method, beside the paper's",
+    'fem-modal': 'FE natural frequencies and MAC against the global modes',
+    'fem-response': 'FE transient under base motion ws = w0 cos(Omega t): steady-state metrics',
+    'report': 'validation report: HTML page, figures, tables, summary.json',
+    'check': "metrics against the case's thresholds; exit 1 if any is exceeded",
+    'notebook': 'write the comparison notebook reports/<case>/compare.ipynb',
+    'rom-response': 'steady response of a ROM at one excitation (periodic orbit)',
+    'rom-sweep': 'frequency sweep of a ROM (orbit carried over), jumps and hysteresis',
+    'bench': 'wall time of the reference ROM sweep (4-mode CNDM, 100 points up and down) by harmonic balance '
+             'and by shooting',
+    'study': 'ROM studies: model agreement, spectra, jumps, mode count (validate.studies)',
+    'slewing': 'slewing beam on a DC motor: ROM (a), ROM (b), FE, ideal vs nonideal',
+    'fe-frc': 'the FE response curves by harmonic balance with continuation (every branch, folds, stability, '
+              'peak); --out writes their page with the ROM-order study',
+}
 
 #: the examples at the end of each command's --help (``tests/test_cli_modal.py`` parses every one)
 EXAMPLES = {
@@ -47,22 +68,68 @@ EXAMPLES = {
 }
 
 
-def numbers(values, spec: str = ".6g", empty: str = "none") -> str:
-    """A number or a list of them as a person reads them: significant digits, comma-separated, and
-    ``empty`` for None or an empty list."""
-    if values is None:
-        return empty
-    if not isinstance(values, (list, tuple)):
-        values = [values]
-    return ", ".join(format(float(v), spec) for v in values) or empty
-
-
 def add_case_arguments(p: argparse.ArgumentParser) -> None:
     """CASE and the repeatable ``--set KEY=VALUE`` every command takes."""
     p.add_argument("case", metavar="CASE", help="case file (TOML), e.g. cases/tbeam_chen2022.toml")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a case value without editing the file, e.g. --set beams.1.length=0.35 "
                         "(array indices count from 0) or --set damping.c=0.01; repeatable")
+
+
+def add_output_arguments(p: argparse.ArgumentParser, *, json: str | None = None, csv: str | None = None,
+                         out: str | None = None, out_default: str | None = None) -> None:
+    """The output options, each with its one meaning: ``--json`` prints JSON on stdout instead of
+    text, ``--csv FILE`` writes a table to FILE, ``--out DIR`` writes pages under DIR. Each
+    argument is the help text of one (None: the command has no such output)."""
+    if json is not None:
+        p.add_argument("--json", action="store_true", help=json)
+    if csv is not None:
+        p.add_argument("--csv", metavar="FILE", help=csv)
+    if out is not None:
+        p.add_argument("--out", metavar="DIR", default=out_default, help=out)
+
+
+def add_cache_arguments(p: argparse.ArgumentParser, *, no_cache: bool = True) -> None:
+    """``--cache DIR`` and (unless the command only reads the cache) ``--no-cache``."""
+    p.add_argument("--cache", metavar="DIR", default=None,
+                   help=f"cache directory (default ${ENV} or .gmmval-cache/ in the working directory)")
+    if no_cache:
+        p.add_argument("--no-cache", action="store_true", help="compute everything; read and write no cache")
+
+
+def add_progress_argument(p: argparse.ArgumentParser) -> None:
+    """``--no-progress``: no progress bars (read by :func:`show_progress`)."""
+    p.add_argument("--no-progress", action="store_true", help="no progress bars (shown on a terminal otherwise)")
+
+
+def show_progress(args) -> bool:
+    """Progress bars (tqdm) on stderr: on a terminal, unless ``--no-progress``; never in a log,
+    a pipe or a test's captured output, where they would be noise."""
+    return not getattr(args, "no_progress", False) and sys.stderr.isatty()
+
+
+def add_model_argument(p: argparse.ArgumentParser, choices, *, default=None, many: bool = False,
+                       required: bool = False, help: str = "") -> None:
+    """``--model``: the ROM a command runs or, with ``many``, a comma-separated list of models
+    (read by :func:`models_of`), spelled as in the results and tables, in any case."""
+    names = ", ".join(choices)
+    if many:
+        p.add_argument("--model", default=",".join(default or choices), metavar="LIST", required=required,
+                       help=f"{help} (comma-separated subset of {names}; default: {','.join(default or choices)})")
+    else:
+        canon = {c.upper(): c for c in choices}
+        p.add_argument("--model", type=lambda s: canon.get(s.upper(), s), choices=tuple(choices), default=default,
+                       required=required, help=help)
+
+
+def models_of(args, choices) -> tuple[str, ...]:
+    """The models of ``--model LIST`` in the spelling of ``choices``, else :class:`UserError`."""
+    canon = {c.upper(): c for c in choices}
+    picked = [m.strip() for m in args.model.split(",") if m.strip()]
+    bad = [m for m in picked if m.upper() not in canon]
+    if bad or not picked:
+        raise UserError(f"--model {args.model!r}: expected a comma-separated subset of {', '.join(choices)}")
+    return tuple(canon[m.upper()] for m in picked)
 
 
 def add_executor_arguments(p: argparse.ArgumentParser) -> None:
@@ -79,19 +146,13 @@ def add_executor_arguments(p: argparse.ArgumentParser) -> None:
 
 def make_executor(args):
     """The executor of ``--workers`` / ``--scheduler`` (serial without either, or ``$GMMVAL_SCHEDULER``)."""
-    from .executor import Executor
-
-    return Executor.from_options(args.workers, args.scheduler, progress=not getattr(args, "no_progress", False))
+    return Executor.from_options(args.workers, args.scheduler, progress=show_progress(args))
 
 
 def make_cache(args, write: bool = True):
     """The cache of ``--cache`` / ``--no-cache`` ($GMMVAL_CACHE, else .gmmval-cache/), checked
     before anything is computed (:meth:`validate.cache.Cache.check`; ``write=False`` for a
     command that only reads it)."""
-    import os
-
-    from .cache import ENV, Cache
-
     cache = Cache(getattr(args, "cache", None), enabled=not getattr(args, "no_cache", False))
     source = "--cache" if getattr(args, "cache", None) else f"${ENV}" if os.environ.get(ENV) else "the cache directory"
     cache.check(source, write=write)
@@ -103,10 +164,6 @@ def warn_fe_resolution(case, omega: float, overrides: dict | None = None, omega_
     step the run builds (``[fem]`` with ``overrides``) resolve the excitation at ``omega`` poorly
     (:func:`validate.case.fe_resolution`); ``omega`` the highest of the run (both measures only
     worsen with it)."""
-    from fem.build import element_counts, resolve_settings
-
-    from .case import fe_resolution
-
     settings = resolve_settings(case, overrides)
     for text in fe_resolution(case, omega, element_counts(case, settings), settings.time_step, omega_name):
         warnings.warn(CaseWarning(f"{case.path}: {text}"))
@@ -184,22 +241,33 @@ class _HelpFormatter(argparse.HelpFormatter):
         return super()._fill_text(text, width, indent)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The ``gmmval`` parser with every subcommand's options, or with ``only`` that one's (the others
+    listed by name and help line): a command then imports its own modules only, not those of
+    the others (matplotlib, exudyn, dask)."""
     parser = _Parser(
         prog="gmmval",
         description="Cross-validate global-mode reduced-order models of beam structures against "
                     "geometrically nonlinear finite elements, from one TOML case file.")
-    from . import __version__
 
     parser.add_argument("--version", action="version", version=f"gmmval {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMANDS:
+        if only is not None and name != only:
+            sub.add_parser(name, help=COMMANDS[name])
+            continue
         importlib.import_module(f".commands.{name.replace('-', '_')}", __package__).register(sub)
         cmd = sub.choices[name]
         cmd.formatter_class = _HelpFormatter
         cmd.epilog = "examples:\n" + "\n".join(f"  {e}" for e in EXAMPLES[name])
     return parser
+
+
+def _command_of(argv: list[str]) -> str:
+    """The subcommand ``argv`` names (its first word that is one), else "" (``gmmval --help``,
+    a misspelt command: the top-level parser answers, with no command module loaded)."""
+    return next((a for a in argv if a in COMMANDS), "")
 
 
 #: what argparse takes for a number, not an option: its own pattern only knows -1 and -.5, so
@@ -236,8 +304,12 @@ def main(argv: list[str] | None = None) -> int:
     run prints its error line only); foreign warnings (numpy overflow, library deprecations)
     never reach the user on a run that succeeds or fails cleanly.
     """
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(only=_command_of(argv))
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:                  # --help, --version, or argparse's one-line error
+        return int(exc.code or 0)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:

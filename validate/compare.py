@@ -25,13 +25,18 @@ from typing import Any, Iterable
 
 import numpy as np
 import pandas as pd
+from scipy.interpolate import CubicSpline
 
-from . import curves
+from . import curves, formulations
 from .case import METRICS, MODELS
 from .case.metrics import STEADY_PREFIXES
+from .findings import agreement_metrics, fe_health_metrics
+from .mass_mac import aligned_shapes, mass_mac
 from .results import ModalResult, ResponseResult, mac
-from .signals import last_periods, steady_state
+from .signals import last_periods
 from .signals import poincare as _poincare
+from .signals import steady_state
+from .slewing import AGGREGATES, measure_in_report_units, slewing_metrics
 
 #: harmonic orders shown in the spectra (Figs. 10-12 of chen2022 show 0..3)
 ORDERS = (0, 1, 2, 3, 4, 5)
@@ -100,22 +105,6 @@ def _ref(values: tuple, n: int) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- modal
-
-
-def aligned_shapes(a: ModalResult, b: ModalResult) -> tuple[np.ndarray, np.ndarray]:
-    """Shape vectors of ``a`` and ``b`` on ``a``'s sample points, beams matched by name
-    (``b`` linearly interpolated where its points differ)."""
-    va, vb = [], []
-    for sa in a.shapes:
-        sb = next((s for s in b.shapes if s.beam == sa.beam), None)
-        if sb is None:
-            raise ValueError(f"beam {sa.beam!r} has no shape in {b.provenance.model}")
-        va.append(sa.v)
-        if sb.x.shape == sa.x.shape and np.allclose(sb.x, sa.x):
-            vb.append(sb.v)
-        else:
-            vb.append(np.array([np.interp(sa.x, sb.x, row) for row in sb.v]))
-    return np.concatenate(va, axis=1), np.concatenate(vb, axis=1)
 
 
 def mac_matrix(a: ModalResult, b: ModalResult) -> np.ndarray:
@@ -273,8 +262,6 @@ def whole_period_harmonics(t, y, omega: float, periods: int, orders=ORDERS, per_
     the first harmonic then leaks into every order at ~1e-4 of its size, which is the size of the
     physical 4 Omega and 5 Omega content itself.
     """
-    from scipy.interpolate import CubicSpline
-
     t, y = np.asarray(t, float), np.asarray(y, float)
     T = 2 * np.pi / omega
     t0 = t[-1] - periods * T
@@ -383,7 +370,6 @@ def compare(results) -> Comparison:
             off = m[:k, :k] - np.diag(np.diag(m[:k, :k]))
             cmp.tables["mac"] = pd.DataFrame(m, index=[f"GMM {i + 1}" for i in range(m.shape[0])],
                                              columns=[f"FE {j + 1}" for j in range(m.shape[1])])
-            from .mass_mac import mass_mac      # the structure's mass on both sides (validate.mass_mac)
             mm = mass_mac(case, gm, fe)
             cmp.extra["mac_mass"] = mm
             cmp.tables["mac_mass"] = pd.DataFrame(mm, index=[f"GMM {i + 1}" for i in range(mm.shape[0])],
@@ -409,7 +395,6 @@ def compare(results) -> Comparison:
         _compare_curves(results, cmp)
     if getattr(results, "formulations", None) is not None:
         # the FE formulations side by side (validate.formulations: its table, metrics and finding)
-        from . import formulations
 
         ftab = formulations.table(results.formulations)
         cmp.tables["formulations"] = ftab
@@ -417,7 +402,6 @@ def compare(results) -> Comparison:
         cmp.metrics += formulations.metrics(results.formulations, ftab, Metric)
     if results.steady:
         # agreement over every FE point and FE settling over every FE run (validate.findings)
-        from .findings import agreement_metrics, fe_health_metrics
         cmp.metrics += agreement_metrics(cmp.tables, Metric) + fe_health_metrics(cmp.tables, Metric)
     return cmp
 
@@ -534,8 +518,6 @@ def _compare_slewing(results, cmp: Comparison) -> None:
     """Slewing cases: every measure of ``validate.slewing.slewing_metrics`` as a metric
     (the aggregates, ``validate.slewing.AGGREGATES``, are the ones the case's [thresholds] limit),
     the per-run table and the ROM (a) / ROM (b) coefficient table."""
-    from .slewing import AGGREGATES, measure_in_report_units, slewing_metrics
-
     why = "; ".join(sorted({m.reason for m in results.missing})) or "its runs are missing"
     if results.slewing is None:
         for key in AGGREGATES:

@@ -35,7 +35,10 @@ import uuid
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator, Sequence
 
-from .cache import Cache, CacheKey, encode
+from threadpoolctl import threadpool_limits
+from tqdm.auto import tqdm
+
+from .cache import Cache, CacheKey, code_version, encode, pack
 from .errors import UserError
 
 #: environment variable naming a dask scheduler to submit to when no --workers/--scheduler is given
@@ -182,10 +185,6 @@ def execute(task: Callable[[], Any], version: str, packed: bool = False) -> tupl
     one thread, here and on the workers alike (N processes share N cores; the solvers themselves
     are single-threaded).
     """
-    from threadpoolctl import threadpool_limits
-
-    from .cache import code_version, encode, pack
-
     here = code_version()
     if here != version:
         raise CodeMismatch(f"this worker runs gmmval {here}, the client {version}: install the client's code on "
@@ -272,6 +271,7 @@ class Executor:
         runs go and the dashboard address when there is one."""
         if self._client is not None:
             return self._client
+        # dask and distributed (~1 s to import) are loaded only when runs go to a cluster
         import dask
         from distributed import Client, LocalCluster
 
@@ -319,8 +319,6 @@ class Executor:
         and their payloads written into ``cache`` by this process as they arrive. Jobs with the
         same key are computed once.
         """
-        from tqdm.auto import tqdm
-
         out: list = [None] * len(jobs)
         todo: dict[str, list[int]] = {}
         for i, job in enumerate(jobs):
@@ -373,7 +371,7 @@ class Executor:
         otherwise hand a worker several runs at once, and a worker that dies takes every run it
         holds down with it (each counts as a failure of its own), and a worker stuck on a long run
         holds runs that another worker could have started."""
-        from distributed import as_completed
+        from distributed import as_completed        # loaded with the cluster (see client)
 
         client = self.client()
         index: dict[str, int] = {}
@@ -423,7 +421,7 @@ class Executor:
 
 def _failure(job: Job, fut) -> Failed:
     """A dask future that did not finish, as a Failed outcome."""
-    from distributed import KilledWorker
+    from distributed import KilledWorker       # loaded with the cluster (see Executor.client)
 
     exc = fut.exception() if fut.status == "error" else None
     if isinstance(exc, KilledWorker) or exc is None:

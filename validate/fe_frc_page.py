@@ -11,13 +11,19 @@ it costs seconds.
 """
 from __future__ import annotations
 
+import shutil
 import tempfile
 from pathlib import Path
+
+import jinja2
 
 from . import curves as cv
 from . import figures
 from .executor import Failed
+from .fe_hb import describe
 from .paths import write_file, write_manifest
+from .report import recover, replace_dir
+from .text import fmt
 
 #: the Lagrangian ROM's truncation orders of the study: (label, order)
 ORDERS = (("order 3", 3), ("order 5", 5), ("exact", "exact"))
@@ -70,10 +76,6 @@ def write_page(case, page: Path, fe_curves: dict, roms: dict, force: tuple, numb
                lam_range, mesh=None, verify=None) -> Path:
     """Write the page into ``page`` (``<out>/<case>_fe_frc/``, checked by the caller before
     computing): written whole in a temporary folder beside it, then swapped in."""
-    import jinja2
-
-    from .report import _fmt, recover, replace_dir
-
     recover(page)
     page.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{page.name}.tmp-", dir=page.parent))
@@ -89,7 +91,7 @@ def write_page(case, page: Path, fe_curves: dict, roms: dict, force: tuple, numb
         figures.error_vs_slope(numbers["points"], numbers["credible_slope"], figs / "error_vs_slope.png")
         env = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"),
                                  autoescape=jinja2.select_autoescape(["html", "j2"]), undefined=jinja2.StrictUndefined)
-        env.filters["fmt"] = _fmt
+        env.filters["fmt"] = fmt
         html = env.get_template("fe_frc.html.j2").render(
             case=case, point=point, fe=[(w0, fe_curves[w0]) for w0 in sorted(fe_curves)], rows=numbers["rows"],
             force=force_fe, modes=modes, lam_range=lam_range, mesh=mesh, verify=verify,
@@ -98,16 +100,12 @@ def write_page(case, page: Path, fe_curves: dict, roms: dict, force: tuple, numb
         write_manifest(tmp, "fe-frc", case.name)
         replace_dir(tmp, page)
     except BaseException:
-        import shutil
-
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return page
 
 
 def _describe(c) -> str:
-    from .fe_hb import describe
-
     return describe(c, timing=False)            # a committed page holds nothing that changes run to run
 
 

@@ -21,9 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
+from fem.corotational.frc import case_model, harmonic_table
+from fem.corotational.modal import solve_modes
+
+from . import executor, fe_periodic
 from .case import Case
-from .executor import Failed
-from .fe_periodic import FePeriodicOrbit
+from .executor import Deterministic, Failed
+from .fe_periodic import FePeriodicOrbit, ShootingError, fe_periodic_orbit
 from .results import ResponseCurve
 
 
@@ -50,8 +54,6 @@ def default_range(case: Case) -> tuple[float, float]:
     natural frequency of its corotational model."""
     if case.excitation is not None and case.excitation.sweep is not None:
         return tuple(case.excitation.sweep)
-    from fem.corotational.frc import case_model
-    from fem.corotational.modal import solve_modes
 
     om1 = float(solve_modes(case_model(case), 1)[0][0])
     return 0.97 * om1, 1.03 * om1
@@ -140,8 +142,6 @@ def harmonic_tables(case: Case, c: ResponseCurve, harmonics=None) -> list[dict]:
     """The harmonic-convergence tables of a curve: at its peak and next to each fold (the point
     traced just before it), the orbit solved again at H = 1, 3, 5, ... up to four beyond the
     energy test's (``harmonics`` to choose others)."""
-    from fem.corotational.frc import case_model, harmonic_table
-
     model = case_model(case, {"elements_per_beam": list(c.provenance.settings["elements_per_beam"])})
     orbits = c.info.get("orbits") or {}
     where = ([("the peak", orbits["peak"])] if orbits.get("peak") else []) + [
@@ -163,8 +163,6 @@ MESH_FACTORS = (2, 4)
 
 def refined_overrides(case: Case, factor: int, overrides: dict | None = None) -> dict:
     """``[fem]`` overrides with ``factor`` times the corotational elements of every beam."""
-    from fem.corotational.frc import case_model
-
     counts = case_model(case, overrides).counts
     return {**(overrides or {}), "elements_per_beam": [factor * int(n) for n in counts]}
 
@@ -354,23 +352,18 @@ class HbShooting:
     overrides: dict
 
     def __call__(self):
-        from .executor import Deterministic, describe
-        from .fe_periodic import ShootingError, fe_periodic_orbit
-
         try:
             # from the HB state the fast transients are small: a short warm-up
             return fe_periodic_orbit(self.case, self.omega, self.w0, None, overrides=self.overrides,
                                      warmup_periods=20, state=self.state)
         except ShootingError as exc:
-            raise Deterministic(describe(exc)) from exc
+            raise Deterministic(executor.describe(exc)) from exc
 
 
 def shooting_job(runs, c: ResponseCurve, index: int, factor: int, overrides: dict | None = None):
     """The FE orbit by shooting at the curve's point ``index`` with the time step h / ``factor``,
     started on that point's HB state; cached under the source of :mod:`validate.fe_periodic` (a
     Newton that fails is cached as that failure)."""
-    from . import fe_periodic
-
     om, w0 = (float(c.values[index]), c.fixed) if c.parameter == "omega" else (c.fixed, float(c.values[index]))
     x = np.asarray(c.info["states"][index], float)
     n = len(x) // 2

@@ -31,6 +31,15 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import eigh
+
+from fem.corotational.assembly import band_to_dense
+from fem.corotational.dynamics import Integrator
+from fem.corotational.fields import coordinates_from_state
+from fem.corotational.model import build_corotational
+from fem.corotational.response import probes
+from fem.mesh import resolve_settings
+from validate.signals import BaseMotion, steady_state
 
 #: Newton tolerance of each step inside the shooting: the period map's noise must stay far below
 #: the difference steps of the monodromy matrix (at the transient runs' 1e-9 one period differs by
@@ -131,16 +140,12 @@ class _PeriodMap:
     state is the call's)."""
 
     def __init__(self, model, settings, omega: float, w0: float, t0: float, h_target: float):
-        from fem.corotational.dynamics import Integrator
-        from fem.corotational.response import _probes
-        from validate.signals import BaseMotion
-
         self.model, self.motion = model, BaseMotion(w0=float(w0), omega=float(omega))
         self.N = max(8, int(round(self.motion.period / h_target)))
         self.h = self.motion.period / self.N             # whole steps per period: P maps phase to phase
         self.t0 = float(t0)
         self.n = model.mesh.n
-        self.probes, self.channels = _probes(model)
+        self.probes, self.channels = probes(model)
         self._make = lambda capacity: Integrator(model.mesh, model.asm, self.h, settings.spectral_radius, STEP_NEWTON_TOL,
                                                  max(30, settings.newton_max_iterations), capacity, self.probes,
                                                  motion=self.motion, along=model.along)
@@ -174,8 +179,6 @@ class _PeriodMap:
 
     def amplitude(self, x: np.ndarray, periods: int) -> tuple[float, float]:
         """Steady amplitude and mean of the response channel over ``periods`` periods from x."""
-        from validate.signals import steady_state
-
         r = self.run(x, periods)
         cx, cy, nrm = self.channels["tip"]
         y = r.pq[:r.rows, cx] * nrm[0] + r.pq[:r.rows, cy] * nrm[1]
@@ -190,10 +193,6 @@ def slow_modes(model, q: np.ndarray, h: float, n_min: int = 8) -> tuple[np.ndarr
     magnitude within the hundreds of steps of one period). They are taken at q, not at the
     reference state: at slopes of 0.4 rad a reference bending shape stretches the turned elements,
     an axial shock in a difference step."""
-    from scipy.linalg import eigh
-
-    from fem.corotational.assembly import band_to_dense
-
     _, Kb = model.asm.internal(q)
     lam, Phi = eigh(band_to_dense(Kb), band_to_dense(model.asm.Mb))
     order = np.argsort(np.abs(lam))
@@ -254,11 +253,6 @@ def fe_periodic_orbit(case, omega: float, w0: float, init, *, overrides: dict | 
     ShootingError
         If a period's steps fail or Newton does not reach ``tol`` in ``max_iter`` iterations.
     """
-    from fem.build import resolve_settings
-    from fem.corotational.fields import coordinates_from_state
-    from fem.corotational.assembly import band_to_dense
-    from fem.corotational.model import build_corotational
-
     t_wall = time.perf_counter()
     settings = resolve_settings(case, {**(overrides or {}), "element": "corotational"})
     model = build_corotational(case, settings)

@@ -9,13 +9,18 @@ figure reads the same way.
 """
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
+import matplotlib.colors as mcolors
 import numpy as np
 from matplotlib.figure import Figure
+from PIL import Image
 
 from . import curves
-from .compare import one_period, poincare as stroboscopic
+from .compare import one_period
+from .compare import poincare as stroboscopic
+from .formulations import LABELS, window_difference
 
 #: resolution of every PNG (a 7 x 3.6 in figure is 1050 x 540 px: sharp on a 1400 px screen and
 #: in print; 256-colour palette PNGs of ~30-70 kB)
@@ -40,9 +45,6 @@ def _save(fig: Figure, path):
     return the figure itself."""
     if path is None:
         return fig
-    import io
-
-    from PIL import Image
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -363,7 +365,6 @@ def frc_family(sweeps, path=None):
     axes = np.atleast_1d(fig.subplots(nrow, ncol, sharex=True, squeeze=False)).ravel()
     w0s = sorted({s.fixed for ss in sweeps.values() for s in ss})
     shades = {w: 0.35 + 0.65 * (i + 1) / len(w0s) for i, w in enumerate(w0s)}
-    import matplotlib.colors as mcolors
 
     for ax, model in zip(axes, models):
         base = np.array(mcolors.to_rgb(STYLE[model]["color"]))
@@ -482,8 +483,6 @@ def formulation_overlay(fp, own: str, start: str = "", path=None):
     """The response point of every FE formulation over the same window from the same ROM orbit
     (:class:`validate.formulations.FormulationPoint`): displacement (mm) and velocity (m/s), and
     under each the difference formulation − the case's own element."""
-    from .formulations import LABELS, window_difference
-
     fig = Figure(figsize=(WIDTH, 5.2), layout="constrained")
     (ax1, ax2), (dx1, dx2) = fig.subplots(2, 2, sharex=True, height_ratios=(3, 2))
     ref = fp.window.get(own)
@@ -520,8 +519,6 @@ def formulation_frequencies(tab, path=None):
     """|ω_E − ω_own| / ω_own per mode of every other FE formulation (bars, log scale), the sum of
     both formulations' mesh uncertainties (black ticks) and, for Beam2D, the same difference in
     its Euler–Bernoulli limit (open circles)."""
-    from .formulations import LABELS
-
     fig, ax = _fig(h=3.4)
     f = tab[(tab.kind == "frequency")] if tab is not None and len(tab) else None
     if f is None or f.empty or not f.diff_pct.notna().any():

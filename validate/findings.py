@@ -22,6 +22,8 @@ import numpy as np
 import pandas as pd
 
 from .case import MODELS
+from .formulations import finding
+from .slewing import DRIVES, compare_runs
 
 #: agreement band (%): a model agrees with FE at a point if its amplitude error is within this
 #: band. The FE model's own uncertainty at a settled point is an order smaller (the fast profile's
@@ -284,8 +286,6 @@ def slewing_findings(slewing) -> list[Finding]:
     """Per slewing ROM (ROM (a) as printed too) its worst peak-tip difference from FE,
     (peak |tip| - peak |tip_FE|) / peak |tip_FE| x 100, over every drive and gear ratio
     (:func:`validate.slewing.compare_runs`, ``tip_peak_rel``)."""
-    from .slewing import DRIVES, compare_runs
-
     out = []
     for m, name in SLEWING_MODELS.items():
         errs = []
@@ -305,6 +305,4 @@ def slewing_findings(slewing) -> list[Finding]:
 def formulation_finding(tab: pd.DataFrame | None) -> dict | None:
     """Do the FE formulations agree within their own uncertainties (:func:`validate.formulations.finding`,
     from the comparison's ``formulations`` table)? ``None`` without that table."""
-    from .formulations import finding
-
     return None if tab is None else finding(tab)

@@ -1,6 +1,6 @@
 """The FE formulations side by side: ANCF, Beam2D and corotational against the case's own element.
 
-Issue 13 (item 4): where the three independent FE formulations of :mod:`fem` agree, the FE number
+Where the three independent FE formulations of :mod:`fem` agree, the FE number
 is trusted; where they do not, the report says so. Every formulation E of the profile's
 ``fe_formulations`` is run through the one cached run layer (:class:`validate.runs.Runs`) with the
 ``[fem]`` overrides of :func:`formulation_overrides` (its element at the mesh matched to the case's
@@ -13,7 +13,7 @@ own), and compared with the case's own ``[fem] element`` ("own"):
 - at each of the case's steady points the steady amplitude A of the response point, started on
   the same ROM orbit as the own element's FE run (:func:`validate.runs.fe_start_state`), with its
   uncertainty: the change with twice the elements and half the step
-  (:func:`validate.pipeline.fe_refined`) plus the settling fit's predicted remaining distance;
+  (:func:`validate.plan.fe_refined`) plus the settling fit's predicted remaining distance;
 - over the same window from the same orbit (``fe_formulation_window`` periods) the time
   histories of every formulation (the overlay and its difference panel) and the amplitude of the
   window's last period, with the same refinement where the profile runs it. The start transient is
@@ -34,8 +34,12 @@ from typing import Any, Callable, Mapping
 import numpy as np
 import pandas as pd
 
+from fem.mesh import DEFAULT_ELEMENT_LENGTH, element_counts, resolve_settings
+from fem.modal import ORDER, richardson
+
 from .case import ELEMENTS, Case, CaseError
 from .case.metrics import FORMULATION_PREFIXES
+from .plan import Missing, fe_refined, steady_points
 from .results import ModalResult, ResponseResult
 from .signals import steady_state
 
@@ -110,14 +114,12 @@ def formulation_overrides(case: Case, element: str, base: Mapping[str, Any] | No
 
     The own element (``[fem] element`` after the profile's ``base`` overrides) needs none. Any
     other gets, beam by beam, the own element count scaled by the ratio of the two formulations'
-    default element lengths (:data:`fem.build.DEFAULT_ELEMENT_LENGTH`: the meshes at which each
+    default element lengths (:data:`fem.mesh.DEFAULT_ELEMENT_LENGTH`: the meshes at which each
     is converged for the T-beam), rounded up: the cubic ANCF and corotational elements share a
     mesh, the linear Beam2D takes 20 times the elements. A case that refines its own mesh (the
     L-frame's 24 ANCF elements per 0.3 m) refines every formulation alike. Every other ``[fem]``
     setting (step, spectral radius, Newton, damping discretization) is the case's.
     """
-    from fem.build import DEFAULT_ELEMENT_LENGTH, element_counts, resolve_settings
-
     own = resolve_settings(case, dict(base or {}))
     if element == own.element:
         return {}
@@ -128,8 +130,6 @@ def formulation_overrides(case: Case, element: str, base: Mapping[str, Any] | No
 
 def _doubled(case: Case, over: dict, base: Mapping[str, Any]) -> dict:
     """``over`` with twice the elements of every beam (the modal mesh doubling)."""
-    from fem.build import element_counts, resolve_settings
-
     counts = element_counts(case, resolve_settings(case, {**base, **over}))
     return {**over, "elements_per_beam": [2 * n for n in counts]}
 
@@ -141,15 +141,12 @@ def tasks(runner, res, guarded: Callable) -> list[tuple[str, Callable[[], None]]
     """The runs of the side-by-side comparison as (label, thunk), after the steady points' own
     FE runs (:func:`validate.pipeline.tasks`); they store into ``res.formulations``.
 
-    ``guarded(section, fn, on_fail)`` records a :class:`validate.pipeline.Missing` for a solver
+    ``guarded(section, fn, on_fail)`` records a :class:`validate.plan.Missing` for a solver
     error or a result the run layer may not compute.
     """
-    from .pipeline import Missing, fe_refined, steady_points
-
     case, prof = runner.case, runner.profile
     if not prof.fe_formulations:
         return []
-    from fem.build import resolve_settings
 
     own = resolve_settings(case, dict(prof.fe_response)).element
     elements = tuple(dict.fromkeys((own,) + tuple(e for e in ELEMENTS if e in prof.fe_formulations)))
@@ -268,8 +265,6 @@ def _rel_pct(a: float, b: float) -> float:
 
 def _richardson_pct(a: np.ndarray, b: np.ndarray, element: str) -> np.ndarray:
     """|omega_h - omega_0| / omega_0 x 100 from meshes h and h/2 (module docstring)."""
-    from fem.modal import ORDER, richardson
-
     w0 = richardson(a, b, ORDER[element])
     return np.abs(a - w0) / w0 * 100.0
 

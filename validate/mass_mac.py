@@ -66,8 +66,6 @@ def energy_coordinates(case, modal: ModalResult, beams=None) -> tuple[np.ndarray
 def mass_mac(case, a: ModalResult, b: ModalResult) -> np.ndarray:
     """MAC_M,ij = <a_i, b_j>_M^2 / (<a_i, a_i>_M <b_j, b_j>_M) of mode i of ``a`` and mode j of
     ``b`` (``b`` interpolated onto ``a``'s sample points where they differ)."""
-    from .compare import aligned_shapes                      # the one beam matching of the MAC
-
     ya, wa = energy_coordinates(case, a)
     va, vb = aligned_shapes(a, b)
     n_samples = va.shape[1]
@@ -77,3 +75,19 @@ def mass_mac(case, a: ModalResult, b: ModalResult) -> np.ndarray:
     na = np.einsum("ik,k,ik->i", ya, wa, ya)
     nb = np.einsum("ik,k,ik->i", yb, wa, yb)
     return g ** 2 / np.outer(na, nb)
+
+
+def aligned_shapes(a: ModalResult, b: ModalResult) -> tuple[np.ndarray, np.ndarray]:
+    """Shape vectors of ``a`` and ``b`` on ``a``'s sample points, beams matched by name
+    (``b`` linearly interpolated where its points differ)."""
+    va, vb = [], []
+    for sa in a.shapes:
+        sb = next((s for s in b.shapes if s.beam == sa.beam), None)
+        if sb is None:
+            raise ValueError(f"beam {sa.beam!r} has no shape in {b.provenance.model}")
+        va.append(sa.v)
+        if sb.x.shape == sa.x.shape and np.allclose(sb.x, sa.x):
+            vb.append(sb.v)
+        else:
+            vb.append(np.array([np.interp(sa.x, sb.x, row) for row in sb.v]))
+    return np.concatenate(va, axis=1), np.concatenate(vb, axis=1)

@@ -2,7 +2,6 @@
 
 A leaf module (numpy, scipy and :mod:`validate.case` only), so that the reduced models and the
 exudyn model drive the hub with the same equations and the same voltage:
-
     armature   L di/dt + R i + Kb Ng theta' = U(t)
     hub        J theta'' + Ng^2 Cm theta' = Ng Kt i + M_root,      J = I_shaft + Ng^2 I_motor
 
@@ -24,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import expm
+from scipy.linalg import expm as _expm
 
 from .case import Case, CaseError, Motor, Voltage
 
@@ -157,8 +157,6 @@ class MotorAlone:
         inside each piece where U is linear, restarted from the piece's start state at a
         breakpoint: the values of ``self(t)`` (to round-off) for one 5 x 5 exponential per piece
         instead of one per time (a batched expm of thousands of times takes seconds)."""
-        from scipy.linalg import expm as _expm
-
         t = np.arange(int(n)) * float(h)
         piece = np.searchsorted(self._t0, t, side="right") - 1
         E = _expm(self._A5 * float(h))

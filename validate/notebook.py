@@ -18,8 +18,11 @@ import nbformat
 from nbformat import v4
 
 from .cache import Cache
-from .case import Case
+from .case import Case, load_case
+from .compare import compare
 from .paths import write_file
+from .pipeline import collect
+from .profiles import get_profile
 
 
 def load_comparison(case_file: str | Path, overrides: Iterable[str] = (), profile: str = "fast",
@@ -35,11 +38,6 @@ def load_comparison(case_file: str | Path, overrides: Iterable[str] = (), profil
         Compute what is not cached (FE runs take minutes); by default such parts are reported
         as missing.
     """
-    from .compare import compare
-    from .case import load_case
-    from .pipeline import collect
-    from .profiles import get_profile
-
     root = Path(root)
     case = load_case(root / case_file, list(overrides))
     cache = Cache(root / cache_dir if cache_dir is not None else None)

@@ -29,6 +29,7 @@ def execute(nb: nbformat.NotebookNode, cwd: str | Path) -> str:
         ``""`` when every cell ran, else one line saying which cell failed and why (the notebook
         keeps the error output, so a reader sees it too).
     """
+    # the Jupyter stack (~0.5 s) is loaded only when a notebook is executed
     from jupyter_client.kernelspec import NATIVE_KERNEL_NAME
     from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionError

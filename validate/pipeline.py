@@ -12,7 +12,7 @@ step), which read those runs. The independent FE runs of a wave go to the execut
 (:class:`validate.executor.Executor`: serially by default, or on a dask cluster), then the
 wave's tasks read their results.
 
-A solver that gives up (:class:`fem.transient.FemSolveError`, a slewing ROM's
+A solver that gives up (:class:`fem.FemSolveError`, a slewing ROM's
 :class:`gmm.slewing_sim.RomSolveError`), a run whose worker was lost
 (:class:`validate.executor.ExecutorFailure`) or a result that the run layer may not compute
 (:class:`validate.runs.Unavailable`) makes its part :class:`Missing` with the reason; the
@@ -24,15 +24,20 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
+from tqdm.auto import tqdm
 
-from fem.transient import FemSolveError
+from fem import FemSolveError
+from gmm.linear import frequency_response
 from gmm.models import NotApplicable
+from gmm.modes import modes_from_case
 from gmm.slewing_sim import RomSolveError
 
+from . import fe_hb, formulations, slewing
 from .cache import Cache
 from .case import MODELS, Case
-from . import fe_hb
 from .executor import Executor, ExecutorFailure, Job
+from .fe_hb import default_range
+from .plan import Missing, fe_refined, steady_points
 from .profiles import Profile
 from .results import ModalResult, ResponseCurve, ResponseResult, SweepResult
 from .runs import Runs, Unavailable
@@ -56,14 +61,6 @@ class Task:
     run: Callable[[], None]
     wave: int = PREPARE
     plan: Callable[[], Job | None] | None = None
-
-
-@dataclass(frozen=True)
-class Missing:
-    """A part of the comparison that could not be computed, and why."""
-
-    section: str
-    reason: str
 
 
 @dataclass
@@ -134,13 +131,6 @@ class CaseResults:
 # --------------------------------------------------------------------------- the study of a case
 
 
-def steady_points(case: Case) -> list[tuple[float, float, str]]:
-    """The case's (Omega, w0, label) steady points: ``[[excitation.points]]``."""
-    if case.excitation is None:
-        return []
-    return [(p.omega, p.w0, p.label) for p in case.excitation.points]
-
-
 class Runner:
     """The runs of a case under a profile: :class:`validate.runs.Runs` with the profile's
     modes, points, durations and FE overrides."""
@@ -173,8 +163,6 @@ class Runner:
         """The Omega range of the response curves: ``[excitation] sweep``, else 3 % either side of
         the first natural frequency (:func:`validate.fe_hb.default_range`)."""
         if not hasattr(self, "_range"):
-            from .fe_hb import default_range
-
             self._range = default_range(self.case)
         return self._range
 
@@ -208,8 +196,6 @@ def linear_frc(case: Case, profile: Profile, points: int = 801) -> dict[str, np.
     for every w0 of the case: the analytic reference curve under the ROM FRCs."""
     if case.excitation is None or case.excitation.sweep is None:
         return None
-    from gmm.linear import frequency_response
-    from gmm.modes import modes_from_case
 
     modes = modes_from_case(case, profile.rom_modes)
     omega = np.linspace(*case.excitation.sweep, points)
@@ -219,16 +205,6 @@ def linear_frc(case: Case, profile: Profile, points: int = 801) -> dict[str, np.
 
 
 # --------------------------------------------------------------------------- collecting
-
-
-def fe_refined(fe: ResponseResult, case: Case) -> dict[str, Any]:
-    """[fem] overrides of the refinement check: twice the elements per beam, half the step."""
-    per_beam = fe.info.get("elements_per_beam", {})
-    counts = [2 * int(per_beam[b.name]) for b in case.beams] if per_beam else None
-    out: dict[str, Any] = {"time_step": 0.5 * float(fe.info["time_step"])}
-    if counts:
-        out["elements_per_beam"] = counts
-    return out
 
 
 def sweep_w0s(case: Case, profile: Profile) -> list[float]:
@@ -263,8 +239,6 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
 
     if case.slewing is not None:
         def slew():
-            from . import slewing
-
             res.slewing = slewing.run_slewing(case, prof.name, runs=runner.runs, progress=runner.progress)
             for label, reason in res.slewing.missing.items():
                 res.missing.append(Missing(f"slewing run {label}", reason))
@@ -289,7 +263,6 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
         point = SteadyPoint(omega, w0, label)
         res.steady.append(point)
         out += _point_tasks(runner, point, guarded)
-    from . import formulations              # after the steady points: it reuses their own FE runs
 
     # they read the steady points' FE runs: the wave after those (their own runs serially, there)
     out += [Task(label, fn, FE_CHECKS) for label, fn in formulations.tasks(runner, res, guarded)]
@@ -458,8 +431,6 @@ def collect(case: Case, profile: Profile, cache: Cache | None = None, *, compute
         The response curves of the FE and the higher-order ROMs (what the findings read; a
         regression check without a limit on them goes without).
     """
-    from tqdm.auto import tqdm
-
     cache = cache or Cache()
     runner = Runner(case, profile, cache, compute=compute, progress=progress)
     executor = executor or Executor(progress=progress)

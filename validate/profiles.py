@@ -26,7 +26,9 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any, Iterable, Mapping
 
-from .case import ELEMENTS, MODELS
+from .case import ELEMENTS, MODELS, parse_value
+from .errors import UserError
+
 
 @dataclass(frozen=True)
 class Profile:
@@ -133,8 +135,6 @@ PROFILES = {
 
 
 def _check_tweak(item: str, key: str, value: Any) -> Any:
-    from .cli import UserError
-
     if key in ("rom_modes", "shape_points", "sweep_points", "fe_periods", "fe_formulation_window",
                "fe_verify_points", "fe_verify_ancf"):
         low = 2 if key == "sweep_points" else 0 if key.startswith("fe_verify") else 1
@@ -178,9 +178,6 @@ def get_profile(name: str, tweaks: Iterable[str] = ()) -> Profile:
     name and lists the tweaks (:attr:`Profile.label`); every tweak lands in the cache keys of
     what it changes.
     """
-    from .case import parse_value
-    from .cli import UserError
-
     try:
         prof = PROFILES[name]
     except KeyError:

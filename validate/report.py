@@ -1,7 +1,6 @@
 """The validation report of one case: ``reports/<case>/``.
 
 Layout of a report directory::
-
     index.html          static page (no server needed), figures referenced beside it
     figures/*.png       matplotlib figures (:mod:`validate.figures`)
     tables/*.csv        every table of the comparison
@@ -22,22 +21,28 @@ import math
 import os
 import shutil
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
+import jinja2
 import numpy as np
+import pandas as pd
+from tqdm import tqdm
 
-from . import curves, figures, notebook_exec
+from . import __version__, curves, figures, notebook_exec
 from .cache import Cache
-from .case import Case
+from .case import METRICS, MODELS, Case
 from .check import Verdict, evaluate
 from .compare import Comparison, compare, rom_curves
+from .findings import AGREEMENT_PCT, fe_uncertainty, findings, formulation_finding, headline, slewing_findings
+from .formulations import LABELS
+from .notebook import build_notebook, write_notebook
 from .paths import output_dir, page_name, write_manifest
 from .pipeline import CaseResults, collect
-from .case import METRICS, MODELS
-from .findings import AGREEMENT_PCT, fe_uncertainty, findings, formulation_finding, headline, slewing_findings
 from .profiles import Profile
+from .text import fmt
 
 TEMPLATE = "report.html.j2"
 
@@ -70,8 +75,6 @@ def _records(df) -> list[dict]:
 def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall_time: float,
             cache: Cache | None = None) -> dict:
     """Everything ``summary.json`` holds (see the module docstring)."""
-    from . import __version__
-
     case = results.case
     ft = cmp.tables.get("frequencies")
     st = cmp.tables.get("steady_state")
@@ -190,8 +193,6 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
             lambda p: figures.spectra(ht, p))
     form, ftab = cmp.extra.get("formulations"), cmp.tables.get("formulations")
     if form is not None and ftab is not None and len(ftab):
-        from .formulations import LABELS
-
         own = LABELS.get(form.own, form.own)
         add("formulation_frequencies", "Natural frequencies of the FE formulations",
             f"Relative difference of every other FE formulation from the case's own element ({own}) per mode (bars), "
@@ -209,7 +210,6 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
                 "ripple of a difference is the free oscillation of higher FE modes left from the start on the ROM orbit, "
                 "which differ between the formulations.",
                 lambda p, fp=fp, own=form.own: figures.formulation_overlay(fp, own, results.profile.fe_start, p))
-    case = results.case
     if results.linear_frc is not None or results.sweeps:
         w0s = sorted({p.w0 for p in results.steady}) or (list(results.linear_frc["w0"][-1:])
                                                             if results.linear_frc is not None else [])
@@ -251,8 +251,6 @@ def csv_columns(df):
 
 
 def _write_tables(cmp: Comparison, verdicts: list[Verdict], table_dir: Path) -> list[str]:
-    import pandas as pd
-
     table_dir.mkdir(parents=True, exist_ok=True)
     names = []
     for name, df in cmp.tables.items():
@@ -270,16 +268,6 @@ def _write_tables(cmp: Comparison, verdicts: list[Verdict], table_dir: Path) -> 
 # --------------------------------------------------------------------------- HTML
 
 
-def _fmt(v, spec: str = ".4g") -> str:
-    if v is None:
-        return "–"
-    if isinstance(v, (float, np.floating)):
-        if math.isinf(v):
-            return "∞" if v > 0 else "−∞"
-        return "–" if not math.isfinite(v) else format(float(v), spec)
-    return str(v)
-
-
 def fe_frc_page(reports: Path, case) -> str | None:
     """The relative link to the page of ``gmmval fe-frc --out`` beside a report, if one was written."""
     page = Path(reports) / page_name(case.name)
@@ -287,12 +275,10 @@ def fe_frc_page(reports: Path, case) -> str | None:
 
 
 def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, fe_frc_page: str | None = None) -> str:
-    import jinja2
-
     env = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"),
                              autoescape=jinja2.select_autoescape(["html", "j2"]),
                              undefined=jinja2.StrictUndefined)
-    env.filters["fmt"] = _fmt
+    env.filters["fmt"] = fmt
     ft = cmp.tables.get("frequencies")
     st = cmp.tables.get("steady_state")
     found = findings_of(cmp)
@@ -344,7 +330,6 @@ def formulation_rows(tab) -> dict | None:
     unit, scale, cells: {element: row}}]}`` (:func:`validate.formulations.table`)."""
     if tab is None or tab.empty:
         return None
-    from .formulations import LABELS
 
     elements = list(dict.fromkeys(tab.element))
     rows = []
@@ -483,12 +468,6 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
     (Path, dict)
         The report directory and its summary.
     """
-    import tempfile
-
-    from tqdm import tqdm
-
-    from .notebook import build_notebook, write_notebook
-
     cache = cache or Cache()
     final = output_dir(out, case.name, "report")   # never <out> itself, never outside it, never a user's folder
     recover(final)

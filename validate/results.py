@@ -14,11 +14,12 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, Mapping
 
 import numpy as np
+import pandas as pd
+
+from . import __version__
 
 
 def package_version() -> str:
-    from . import __version__
-
     return __version__
 
 
@@ -154,8 +155,6 @@ class ResponseResult:
 
     def frame(self):
         """The time history as a pandas DataFrame with column "t" and one per channel."""
-        import pandas as pd
-
         return pd.DataFrame({"t": self.t, **{k: np.asarray(v) for k, v in self.channels.items()}})
 
     def to_dict(self) -> dict:
@@ -409,8 +408,6 @@ class SlewingResponse:
 
     def frame(self):
         """The time history as a pandas DataFrame (column "t" and one per channel)."""
-        import pandas as pd
-
         return pd.DataFrame({"t": self.t, **{k: np.asarray(v) for k, v in self.channels.items()}})
 
     def to_dict(self) -> dict:

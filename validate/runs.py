@@ -21,9 +21,27 @@ the results written into this cache by this process either way (:meth:`Runs.pref
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import partial
 from typing import Any, Callable, Sequence
 
 import numpy as np
+
+from fem import FemSolveError
+from fem.corotational.frc import FeHbSettings, case_model
+from fem.corotational.frc import response_curve as fe_response_curve
+from fem.mesh import resolve_settings
+from fem.modal import fem_modal
+from fem.slewing import run_fem
+from fem.transient import fem_response
+from gmm.dynamics import orbit_state, rom_response
+from gmm.hb_continuation import hb_sweeps
+from gmm.hb_continuation import response_curve as rom_response_curve
+from gmm.models import build_rom
+from gmm.modes import modal_result, modes_from_case
+from gmm.slewing_modes import CantileverModes
+from gmm.slewing_sim import simulate_rom_a, simulate_rom_b
+from gmm.state import linear_orbit_state
+from gmm.sweep import frequency_sweep
 
 from .cache import Cache
 from .case import Case
@@ -47,11 +65,7 @@ def fe_start_state(case: Case, omega: float, w0: float, start: ResponseResult | 
     axial shock at the FE's first steps). Without one, the steady orbit of the linear modal
     model with ``n_modes`` modes (:func:`gmm.state.linear_orbit_state`).
     """
-    from gmm.modes import modes_from_case
-
     if start is not None:
-        from gmm.dynamics import orbit_state
-
         init = orbit_state(modes_from_case(case, len(start.info["q0"])), start)
         # the orbit's own state identifies the start (two branches of one ROM at one Omega differ)
         origin = {"model": start.provenance.model, "case_hash": start.provenance.case_hash,
@@ -59,7 +73,6 @@ def fe_start_state(case: Case, omega: float, w0: float, start: ResponseResult | 
                   "orbit": {k: np.asarray(start.info[k], float).tolist() for k in ("q0", "qd0")}
                   | {"t0": float(start.info.get("t0", 0.0))}}
         return init, origin
-    from gmm.state import linear_orbit_state
 
     init = linear_orbit_state(modes_from_case(case, n_modes), case.damping.c, omega, w0)
     return init, {"model": "LINEAR", "analytic": True}
@@ -69,9 +82,6 @@ def rom_start(case: Case, model: str, omega: float, w0: float,
               n_modes: int | None = None) -> tuple[InitialState, ResponseResult]:
     """The FE start on a ROM's periodic orbit at (omega, w0), found by shooting (uncached: under a
     second), and the orbit itself. Raises ``ValueError`` for an unknown model."""
-    from gmm.dynamics import rom_response
-    from gmm.models import build_rom
-
     orbit = rom_response(build_rom(case, model, n_modes), omega, w0, method="shooting")
     return fe_start_state(case, omega, w0, orbit)[0], orbit
 
@@ -84,11 +94,8 @@ def fe_from_orbit(case: Case, omega: float, w0: float, init: InitialState, durat
     its first steps than ``[fem] newton_max_iterations``; a run that fails is repeated once with
     the larger limit (the converged steps are the same: same tolerance) and says so in
     ``info["newton_max_iterations_retry"]``. A second failure raises
-    :class:`fem.transient.FemSolveError`.
+    :class:`fem.FemSolveError`.
     """
-    from fem.build import resolve_settings
-    from fem.transient import FemSolveError, fem_response
-
     over = dict(overrides or {})
     t_max = init.t0 + duration
     try:
@@ -138,16 +145,11 @@ class RomSweep:
     progress: bool = False
 
     def __call__(self) -> SweepResult:
-        from gmm.models import build_rom
-
         rom = build_rom(self.case, self.model, n_modes=self.n_modes, terms=self.terms)
         if self.method == "hb":
-            from gmm.hb_continuation import hb_sweeps
-
             res, _ = hb_sweeps(rom, "omega", self.w0, self.lo, self.hi, self.points, (self.direction,),
                                credible_slope=self.case.rom.credible_slope, progress=self.progress)
             return res[self.direction]
-        from gmm.sweep import frequency_sweep
 
         return frequency_sweep(rom, self.w0, self.lo, self.hi, self.points, self.direction, progress=self.progress)
 
@@ -167,10 +169,8 @@ class FeCurveRun:
     energy_tol: float
 
     def __call__(self):
-        from fem.corotational.frc import FeHbSettings, case_model, response_curve
-
         settings = FeHbSettings(harmonics=self.harmonics, energy_tol=self.energy_tol)
-        return response_curve(case_model(self.case, self.overrides), self.parameter, self.fixed, (self.lo, self.hi),
+        return fe_response_curve(case_model(self.case, self.overrides), self.parameter, self.fixed, (self.lo, self.hi),
                               settings=settings)
 
 
@@ -189,11 +189,8 @@ class RomCurve:
     parameter: str = "omega"
 
     def __call__(self):
-        from gmm.hb_continuation import response_curve
-        from gmm.models import build_rom
-
         rom = build_rom(self.case, self.model, n_modes=self.n_modes, order=self.order)
-        return response_curve(rom, self.parameter, self.fixed, (self.lo, self.hi))
+        return rom_response_curve(rom, self.parameter, self.fixed, (self.lo, self.hi))
 
 
 # --------------------------------------------------------------------------- cached runs
@@ -256,8 +253,6 @@ class Runs:
     # -------------------------------------------------------------- modal analyses
 
     def gmm_modal(self, n: int, points: int) -> ModalResult:
-        from gmm.modes import modal_result
-
         return self.cached("modal", "gmm", {"modes": n, "points": points},
                            lambda: modal_result(self.case, n, points=points), ModalResult.from_dict, cheap=True)
 
@@ -266,10 +261,6 @@ class Runs:
 
     def fe_modal_job(self, n: int, points: int, overrides: dict | None = None) -> Job:
         """The run of :meth:`fe_modal` as a job, not run."""
-        from functools import partial
-
-        from fem.modal import fem_modal
-
         over = dict(overrides or {})
         return self.job("modal", "fe", {"modes": n, "points": points, **over},
                         partial(fem_modal, self.case, n_modes=n, points=points, **over), ModalResult.from_dict,
@@ -278,13 +269,9 @@ class Runs:
     # -------------------------------------------------------------- reduced models
 
     def rom(self, model: str, n_modes: int, terms: str = "both"):
-        from gmm.models import build_rom
-
         return build_rom(self.case, model, n_modes=n_modes, terms=terms)
 
     def rom_response(self, model: str, omega: float, w0: float, n_modes: int, terms: str = "both") -> ResponseResult:
-        from gmm.dynamics import rom_response
-
         settings = {"n_modes": n_modes, "terms": terms, "omega": omega, "w0": w0}
         return self.cached("response", model, settings,
                            lambda: rom_response(self.rom(model, n_modes, terms), omega, w0), ResponseResult.from_dict)
@@ -342,8 +329,6 @@ class Runs:
     def fe_curve_job(self, parameter: str, fixed: float, lo: float, hi: float, *, overrides: dict | None = None,
                      harmonics: int = 0, energy_tol: float | None = None) -> Job:
         """The run of :meth:`fe_curve` as a job, not run (:class:`FeCurveRun`)."""
-        from fem.corotational.frc import FeHbSettings
-
         tol = FeHbSettings().energy_tol if energy_tol is None else float(energy_tol)
         over = dict(overrides or {})
         settings = {"parameter": parameter, "fixed": float(fixed), "range": [float(lo), float(hi)],
@@ -369,7 +354,7 @@ class Runs:
     def study(self, name: str, params: dict, compute: Callable[[], dict], code: str) -> dict:
         """A ROM study (:mod:`validate.studies`): ``params`` are every argument it runs with,
         ``code`` a digest of the study's own source (it composes gmm's numerics)."""
-        return self.cached("study", name, {"params": params, "code": code}, lambda: _Payload(compute()),
+        return self.cached("study", name, {"params": params, "code": code}, lambda: Payload(compute()),
                            lambda d: d)
 
     def slewing(self, model: str, drive: str, gear_ratio: float, profile: str, **overrides) -> SlewingResponse:
@@ -382,23 +367,25 @@ class Runs:
                            SlewingResponse.from_dict)
 
 
-class _Payload:
+class Payload:
     """A plain dict as a cache entry (the cache stores ``to_dict()``)."""
 
     def __init__(self, d: dict):
         self.d = d
 
     def to_dict(self) -> dict:
-        return _jsonable(self.d)
+        return jsonable(self.d)
 
 
-def _jsonable(x: Any):
+def jsonable(x: Any):
+    """``x`` with numpy arrays and scalars turned into lists and Python numbers, tuples into lists
+    and keys into strings: what a JSON file and a cache entry hold."""
     if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
+        return {str(k): jsonable(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
+        return [jsonable(v) for v in x]
     if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
+        return jsonable(x.tolist())
     if isinstance(x, (np.floating, np.integer)):
         return x.item()
     return x
@@ -411,17 +398,11 @@ def simulate_slewing(case: Case, model: str, drive: str, gear_ratio: float, prof
     :mod:`gmm.slewing_modes`, handed over here: fem does not import gmm)."""
     run = case.slewing.run(profile)
     if model == "rom_b":
-        from gmm.slewing_sim import simulate_rom_b
-
         return simulate_rom_b(case, gear_ratio, drive, run, n=overrides.get("modes"),
                               variant=overrides.get("variant", "full"))
     if model == "rom_a":
-        from gmm.slewing_sim import simulate_rom_a
-
         return simulate_rom_a(case, gear_ratio, drive, run)
     if model == "fem":
-        from fem.slewing import run_fem
-
         return run_fem(case, gear_ratio, drive, run, shapes=cantilever_shapes,
                        elements=overrides.get("elements"), step=overrides.get("step"))
     raise ValueError(f"model {model!r}; expected one of rom_a, rom_b, fem")
@@ -430,6 +411,4 @@ def simulate_slewing(case: Case, model: str, drive: str, gear_ratio: float, prof
 def cantilever_shapes(n: int, xi) -> np.ndarray:
     """The first n unit-mean-square clamped-free modes at xi (:class:`gmm.slewing_modes.CantileverModes`),
     the basis the FE slewing run projects its deflection on."""
-    from gmm.slewing_modes import CantileverModes
-
     return CantileverModes(n).phi(xi)

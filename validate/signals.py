@@ -4,7 +4,7 @@ A leaf module (numpy only) so that gmm and fem compute them the same way.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -191,8 +191,6 @@ class Settling:
     tol: float
 
     def to_dict(self) -> dict:
-        from dataclasses import asdict
-
         return asdict(self)
 
 

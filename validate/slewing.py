@@ -31,13 +31,18 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
 
 import numpy as np
+import pandas as pd
+from tqdm.auto import tqdm
+
+from fem import FemSolveError
+from gmm.slewing_paper import coefficient_table
+from gmm.slewing_sim import RomSolveError
 
 from .case import METRICS, Case, CaseError
 from .case.metrics import group_keys
-from fem.transient import FemSolveError
-from gmm.slewing_sim import RomSolveError
-
-from .results import DRIVES, SLEWING_MODELS as MODELS, SlewingResponse
+from .results import DRIVES
+from .results import SLEWING_MODELS as MODELS
+from .results import SlewingResponse
 from .runs import Runs, Unavailable
 
 #: limits of :func:`slewing_checks` (the acceptance limits of the slewing validation)
@@ -89,8 +94,6 @@ class SlewingResults:
         return r.frame()
 
     def coefficient_frame(self):
-        import pandas as pd
-
         return pd.DataFrame(self.coefficients)
 
     def to_dict(self) -> dict:
@@ -132,8 +135,6 @@ def run_slewing(case: Case, profile: str = "fast", runs: Runs | None = None, mod
     models : subset of ("rom_a", "rom_b", "fem"); gear_ratios : default ``[hub] gear_ratios``;
     progress : show a tqdm bar on stderr.
     """
-    from tqdm.auto import tqdm
-
     runs = _runs(case, runs)
     models = tuple(models)
     for m in models:
@@ -151,8 +152,6 @@ def run_slewing(case: Case, profile: str = "fast", runs: Runs | None = None, mod
         except Unavailable as exc:
             res.missing[_key(m, d, g)] = str(exc)
     if "rom_a" in models or "rom_b" in models:
-        from gmm.slewing_paper import coefficient_table
-
         res.coefficients = coefficient_table(case)
     return res
 
@@ -358,8 +357,6 @@ def convergence_study(case: Case, profile: str = "fast", gear_ratio: float | Non
     change against the finest run of the same model (``*_vs_finest``). Runs are cached like
     :func:`run_slewing`'s.
     """
-    from tqdm.auto import tqdm
-
     runs = _runs(case, runs)
     g = float(gear_ratio if gear_ratio is not None else case.hub.gear_ratios[0])
     work = [("rom_b", {"modes": int(n)}) for n in rom_modes] + \
@@ -393,8 +390,6 @@ def nonlinearity_study(case: Case, profile: str = "fast", runs: Runs | None = No
     and, with ``fem``, of every variant from the FE (``<variant>_vs_fem_peak_rel``, ``..._tip_rel``):
     which ROM the geometrically exact model supports.
     """
-    from tqdm.auto import tqdm
-
     runs = _runs(case, runs)
     rows = []
     work = [(float(g), d) for g in case.hub.gear_ratios for d in DRIVES]

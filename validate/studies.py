@@ -13,18 +13,28 @@ studies' parameters live here.
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from tqdm.auto import tqdm
 
+from gmm.dynamics import poincare_section, rom_response, settings_of
+from gmm.hb_continuation import hb_sweeps
+from gmm.linear import linear_amplitude
 from gmm.models import STUDY_MODELS, build_rom
+from gmm.modes import modes_from_case
 from gmm.residuals import parseval_table, residual_comparison
 from gmm.rom import PolyRom
+from gmm.sweep import force_sweep, frequency_sweep, hysteresis, linear_peak
+
+from .compare import sweep_peak
+from .jsonout import dumps
+from .runs import Payload, Runs, jsonable
+from .text import fmt
 
 # --------------------------------------------------------------------------- the paper's section 6 findings
-
 
 
 def sweep_jumps(up, down) -> dict:
@@ -41,8 +51,6 @@ def sweep_jumps(up, down) -> dict:
         high, low : the higher and the lower jump frequency of the hysteresis loop (None without one);
         width : high - low (None without a loop).
     """
-    from gmm.sweep import hysteresis
-
     def rec(s):
         return [(float(d["at"]), d["kind"]) for d in s.info.get("jump_details", [])]
 
@@ -63,14 +71,11 @@ def rom_sweeps(rom: PolyRom, parameter: str, fixed: float, lo: float, hi: float,
     (:func:`gmm.hb_continuation.hb_sweeps`; exact folds, the whole curve in ``info["curve"]``), or by
     shooting (:mod:`gmm.sweep`, ``settings`` its RomSettings), the cross-check."""
     if method == "hb":
-        from gmm.hb_continuation import hb_sweeps
-
         res, _ = hb_sweeps(rom, parameter, fixed, lo, hi, points, tuple(directions), provenance=provenance,
                            credible_slope=getattr(settings, "credible_slope", None), progress=progress)
         return res
     if method != "shooting":
         raise ValueError(f"method {method!r}; expected 'hb' or 'shooting'")
-    from gmm.sweep import force_sweep, frequency_sweep
 
     f = frequency_sweep if parameter == "omega" else force_sweep
     return {d: f(rom, fixed, lo, hi, points, d, settings=settings, progress=progress, provenance=provenance)
@@ -100,8 +105,6 @@ def frequency_response(rom: PolyRom, w0: float, lo: float, hi: float, points: in
             sweeps did not flag as a jump (a check that the grid resolves the curve);
         max_slope : largest slope on the sweeps (rad); up, down : the SweepResults.
     """
-    from .compare import sweep_peak
-
     up, down = both_sweeps(rom, "omega", w0, lo, hi, points, settings, method)
     # by HB both sweeps share one traced curve; by shooting each has its own grid points
     (peak_omega, peak_amplitude) = max((sweep_peak(s) for s in (up, down)), key=lambda p: p[1])
@@ -129,12 +132,6 @@ def jump_study(case, models=STUDY_MODELS, w0_values=(0.0002, 0.0004, 0.0006, 0.0
     the linear model's resonance (Omega, amplitude) at each w0 (the reference for the bend of the
     response curve: a peak above it is hardening, below softening).
     """
-    from tqdm.auto import tqdm
-
-    from gmm.dynamics import settings_of
-    from gmm.modes import modes_from_case
-    from gmm.sweep import linear_peak
-
     settings = settings_of(case)
     c = case.damping.c
     modes = modes_from_case(case, n_modes)
@@ -154,8 +151,6 @@ def spectrum_study(case, models=("CNDM", "INDM", "LAGRANGE"), omega: float = 32.
     amplitude, with the response point as the paper plots it (phi2(l2).q, ``paper_output``) and
     with the junction shift u1(l1) (``physical_output``). Also the stroboscopic (Poincare) points
     of the orbit over its output periods: one distinct point = a period-1 orbit."""
-    from gmm.dynamics import settings_of, poincare_section, rom_response
-
     settings = settings_of(case)
     out = {"omega": omega, "w0": w0, "n_modes": n_modes}
     for m in models:
@@ -175,8 +170,6 @@ def spectrum_study(case, models=("CNDM", "INDM", "LAGRANGE"), omega: float = 32.
 
 
 def _steady(rom: PolyRom, omega: float, w0: float, settings) -> dict:
-    from gmm.dynamics import rom_response
-
     r = rom_response(rom, omega, w0, settings=settings)
     return {"amplitude": r.amplitude, "h0": r.harmonics[0], "h1": r.harmonics[1], "h2": r.harmonics[2],
             "stable": r.info["stable"], "converged": r.ended == "converged"}
@@ -204,8 +197,6 @@ def amplitude_scaling(case, models=("CNDM", "CNDM+shift", "INDM"), reference: st
       small-amplitude nonlinear correction of each model (A_linear from the LINEAR ROM with the
       same integrator, so the discretization cancels).
     """
-    from gmm.dynamics import settings_of
-
     settings = settings_of(case)
     names = ("LINEAR", reference) + tuple(models)
     roms = {m: build_rom(case, m, n_modes) for m in names}
@@ -232,9 +223,6 @@ def steady_amplitude_by_modes(case, models=("LINEAR", "LAGRANGE", "CNDM", "INDM"
                               omega: float = 32.0, w0: float = 0.0008) -> dict:
     """Steady amplitude of v2(l2) at one (Omega, w0) for n = 1..6 modes (the 3 -> 4 mode question of
     section 6: the paper reports a sudden increase). LINEAR also from the exact frequency response."""
-    from gmm.dynamics import settings_of
-    from gmm.linear import linear_amplitude
-
     settings = settings_of(case)
     out = {"omega": omega, "w0": w0, "exact_linear": {}}
     for n in n_values:
@@ -252,12 +240,6 @@ def mode_count_study(case, models=("LINEAR", "CNDM", "INDM", "LAGRANGE"), n_valu
 
     Returns {model: {n: {peak_omega, peak_amplitude, character, high, low, width, max_step_change}}};
     for LINEAR the exact peak of the linear frequency response."""
-    from tqdm.auto import tqdm
-
-    from gmm.dynamics import settings_of
-    from gmm.modes import modes_from_case
-    from gmm.sweep import linear_peak
-
     settings = settings_of(case)
     c = case.damping.c
     out = {"w0": w0, "range": (lo, hi, points)}
@@ -286,10 +268,6 @@ def force_response_study(case, cases=(("INDM", 32.15), ("CNDM", 32.66), ("LAGRAN
     ``hi`` (up sweep), max_slope}}}; here "hardening"/"softening" only name the direction of the
     loop: the up sweep jumps up ("softening" pattern in :func:`sweep_jumps`) when the response
     reaches the upper branch as w0 grows."""
-    from tqdm.auto import tqdm
-
-    from gmm.dynamics import settings_of
-
     settings = settings_of(case)
     out = {"range": (lo, hi, points)}
     jobs = [(m, om, n) for m, om in cases for n in n_values]
@@ -309,8 +287,6 @@ def fixed_point_differences(case, models=("CNDM", "INDM", "CNDM+shift"), referen
                             n_modes: int = 4) -> dict:
     """Steady amplitude of every model at fixed (Omega, w0) (orbit reached from the linear orbit)
     and its relative difference to the reference model."""
-    from gmm.dynamics import settings_of, rom_response
-
     settings = settings_of(case)
     roms = {m: build_rom(case, m, n_modes) for m in (reference,) + tuple(models)}
     out = {"reference": reference, "n_modes": n_modes, "points": []}
@@ -343,8 +319,6 @@ STUDIES = ("residuals", "scaling", "spectra", "fixed", "jumps", "modes", "forces
 
 def _compute(case, name: str, progress: bool):
     if name == "residuals":
-        from gmm.modes import modes_from_case
-
         modes = modes_from_case(case, 4)
         roms = {m: build_rom(case, m, 4) for m in ("LAGRANGE", "CNDM", "CNDM+shift", "INDM")}
         res = residual_comparison(roms, "LAGRANGE", 32.34, [1e-6, 1e-5, 1e-4, 8e-4], modes=modes)
@@ -376,9 +350,7 @@ class StudyTask:
     name: str
 
     def __call__(self):
-        from .runs import _Payload       # the payload Runs.study stores: the same entry either way
-
-        return _Payload(_compute(self.case, self.name, False))
+        return Payload(_compute(self.case, self.name, False))
 
 
 def study_job(runs, name: str):
@@ -392,16 +364,10 @@ def study_job(runs, name: str):
 def run_study(case, name: str, *, runs=None, progress: bool = True) -> dict:
     """One study's results (JSON-like), through the run layer (``runs``: a
     :class:`validate.runs.Runs`; without one, computed and not stored)."""
-    from .runs import Runs, _jsonable
-
     if runs is None:
-        return json.loads(json.dumps(_jsonable(_compute(case, name, progress))))
+        return json.loads(json.dumps(jsonable(_compute(case, name, progress))))
     assert isinstance(runs, Runs)
     return runs.study(name, {}, lambda: _compute(case, name, progress), code_digest())
-
-
-def _fmt(x, spec=".4f"):
-    return "-" if x is None else format(x, spec)
 
 
 def print_study(name: str, r: dict, out=print) -> None:
@@ -443,8 +409,8 @@ def print_study(name: str, r: dict, out=print) -> None:
             for w0, fr in r[m].items():
                 om_lin = r["linear_peak"][w0][0]
                 out(f"  {m:10s} w0 {float(w0):.4f}: peak {fr['peak_omega']:.3f} rad/s {fr['peak_amplitude'] * 1e3:7.2f} mm"
-                    f" (linear peak {om_lin:.4f}); {fr['character']}: high {_fmt(fr['high'])} low {_fmt(fr['low'])}"
-                    f" width {_fmt(fr['width'])}; max slope {fr['max_slope']:.2f}; max unflagged step "
+                    f" (linear peak {om_lin:.4f}); {fr['character']}: high {fmt(fr['high'], '.4f', '-')} low {fmt(fr['low'], '.4f', '-')}"
+                    f" width {fmt(fr['width'], '.4f', '-')}; max slope {fr['max_slope']:.2f}; max unflagged step "
                     f"{fr['max_step_change']:.2f}")
     elif name == "modes":
         s = r["sweeps"]
@@ -452,7 +418,7 @@ def print_study(name: str, r: dict, out=print) -> None:
         for m in ("LINEAR", "CNDM", "INDM", "LAGRANGE"):
             for n, e in s[m].items():
                 out(f"  {m:9s} n={n}: peak {e['peak_omega']:.4f} rad/s {e['peak_amplitude'] * 1e3:8.3f} mm; "
-                    f"{e['character']} high {_fmt(e['high'])} low {_fmt(e['low'])}")
+                    f"{e['character']} high {fmt(e['high'], '.4f', '-')} low {fmt(e['low'], '.4f', '-')}")
         a = r["at_32"]
         out(f"steady amplitude at Omega = {a['omega']}, w0 = {a['w0']} (m):")
         for n, v in a["exact_linear"].items():
@@ -476,27 +442,20 @@ def print_study(name: str, r: dict, out=print) -> None:
                 continue
             for n, e in d.items():
                 out(f"  {m:10s} n={n}: peak {e['peak_omega']:.4f} rad/s {e['peak_amplitude'] * 1e3:8.3f} mm; "
-                    f"{e['character']} high {_fmt(e['high'])} low {_fmt(e['low'])}")
+                    f"{e['character']} high {fmt(e['high'], '.4f', '-')} low {fmt(e['low'], '.4f', '-')}")
 
 
-def run_and_print(case, names, json_path=None, runs=None, progress: bool = True, executor=None) -> int:
-    """Run and print the studies ``names``; with a distributed ``executor`` they are computed
-    together on it first (each study is independent of the others), then read back in order."""
-    import os
-
-    from .runs import _jsonable
-
+def run_and_print(case, names, as_json: bool = False, runs=None, progress: bool = True, executor=None) -> int:
+    """Run the studies ``names`` and print their tables (``as_json``: all results as one JSON
+    document instead); with a distributed ``executor`` they are computed together on it first
+    (each study is independent of the others), then read back in order."""
     if runs is not None and executor is not None and executor.distributed:
         runs.prefetch([study_job(runs, n) for n in names], executor, desc="studies")
     res = {}
     for name in names:
         res[name] = run_study(case, name, runs=runs, progress=progress)
-        print_study(name, res[name])
-    if json_path:
-        tmp = json_path + ".tmp"
-        with open(tmp, "w") as f:
-            from validate.jsonout import dumps       # strict JSON: NaN -> null with its reason
-
-            f.write(dumps(_jsonable(res), indent=1))
-        os.replace(tmp, json_path)
+        if not as_json:
+            print_study(name, res[name])
+    if as_json:
+        print(dumps(jsonable(res), indent=1))
     return 0

@@ -18,15 +18,15 @@ kept in the scikit-fem split:
                     compiled integrator) returning :class:`validate.results.SlewingResponse`.
 """
 
+import hashlib
+from pathlib import Path
+
 
 def _drop_stale_kernel_cache() -> None:
     """numba's ``cache=True`` recompiles a function when *its own* file changes, not when a
     function it calls from another file does (element -> assembly -> dynamics), and would keep
     running the old element inside a cached integrator. So a digest of all kernel sources is
     kept beside the cache, and the package's cache files are dropped when it changes."""
-    import hashlib
-    from pathlib import Path
-
     here = Path(__file__).resolve().parent
     digest = hashlib.sha256(b"".join((here / f).read_bytes()
                                      for f in ("element.py", "assembly.py", "dynamics.py", "hub.py", "hb.py"))).hexdigest()

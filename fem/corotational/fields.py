@@ -12,7 +12,7 @@ import numpy as np
 from validate.results import InitialState
 
 from ..fields import fields_at, states_by_beam
-
+from .element import local_state
 
 
 def _hermite(xi: np.ndarray, le: float) -> np.ndarray:
@@ -96,8 +96,6 @@ def kinetic_energy_gap(model, q: np.ndarray, v: np.ndarray, gauss: int = 6) -> t
     -------
     (T_constant, T_field) : float
     """
-    from .element import local_state
-
     mesh = model.mesh
     T_const = 0.5 * float(v @ model.asm.mass_times(v))
     xg, wg = np.polynomial.legendre.leggauss(gauss)

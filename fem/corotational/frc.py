@@ -17,7 +17,7 @@ from validate.continuation import ContinuationSettings, Curve, omega_w0
 from validate.fourier import at_phase, harmonic_amplitudes, resize
 from validate.results import Provenance, ResponseCurve
 
-from ..build import resolve_settings
+from ..mesh import resolve_settings
 from .hb import (FeHbPoint, FeHbSystem, energy_ratio, factor, hill_exponents, max_slope, newton, tip_amplitude,
                  tip_coefficients)
 from .model import CorotationalModel, build_corotational

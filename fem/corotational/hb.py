@@ -58,6 +58,7 @@ from validate.fourier import basis, fine_basis, resize
 from validate.signals import extrema
 
 from .assembly import assemble_internal, band_to_dense
+from .modal import solve_modes
 from .model import CorotationalModel
 
 #: the fewest AFT samples per period (a low H still samples the chord's rotation finely)
@@ -348,8 +349,6 @@ def factor(J):
 
 def _modes_in_strip(system: FeHbSystem, omega: float) -> int:
     """Linear modes below (H + 1/2) Omega: those with a Hill copy in the strip."""
-    from .modal import solve_modes
-
     om = _LOW_MODES.get(id(system.model))
     if om is None or om[0] is not system.model:
         om = (system.model, solve_modes(system.model, min(40, system.n))[0])

@@ -48,7 +48,7 @@ Model
 - Damping: none in the beam, as in :mod:`fem.slewing` (the slewing cases have mu = 0, enforced
   by the case reader); the dissipation is the armature resistance and the motor friction.
 
-Outputs are the channels of :func:`fem.slewing.slewing_channels` (the same projection and
+Outputs are the channels of :func:`fem.slewing_channels.slewing_channels` (the same projection and
 energies as the Beam2D run); the beam's kinetic energy is 1/2 v^T M_beam v and its strain energy
 the elements' (exact for the discrete model, no quadrature).
 """
@@ -59,19 +59,19 @@ import time
 from typing import Callable
 
 import numpy as np
+import scipy.linalg as sl
 from numba import njit
 
 from validate.case import Case, CaseError, SlewingRun
 from validate.motor import MotorAlone, VoltageProfile, drive_from_case
 from validate.results import Provenance, SlewingResponse
 
+from .. import FemSolveError
+from ..slewing_channels import NEWTON_MAX_ITERATIONS, settings_from_case, slewing_channels
 from .assembly import (assemble_constant, assemble_internal, band_ldl, band_matvec, band_solve, band_to_dense,
                        strain_energy)
 from .dynamics import alpha_parameters, scaled_max
 from .mesh import Mesh, MeshBuilder
-
-#: Newton iteration limit (exudyn's default, as :data:`fem.slewing.NEWTON_MAX_ITERATIONS`)
-NEWTON_MAX_ITERATIONS = 25
 
 MASS = "linear centreline and rotation, rho l/6 [[2,1],[1,2]] x diag(A, A, I) (rotation invariant)"
 
@@ -378,9 +378,6 @@ def run_corotational(case: Case, gear_ratio: float, drive: str, run: SlewingRun,
                      shapes: Callable[[int, np.ndarray], np.ndarray], elements: int | None = None,
                      step: float | None = None, modes: int | None = None) -> SlewingResponse:
     """One corotational FE slewing run; the arguments and the result as :func:`fem.slewing.run_fem`."""
-    from ..slewing import settings_from_case, slewing_channels
-    from ..transient import FemSolveError
-
     if drive not in ("ideal", "nonideal"):
         raise ValueError(f"drive {drive!r}; expected 'ideal' or 'nonideal'")
     st = settings_from_case(case, run, elements, step)
@@ -431,8 +428,6 @@ def hub_beam_frequencies_corotational(case: Case, gear_ratio: float, elements: i
     (motor circuit open, no friction), the rigid rotation dropped: the tangent K_t(0) and the
     mass of :func:`hub_element_mass` plus J on theta, as :func:`fem.slewing.hub_beam_frequencies`.
     ``hub_inertia`` overrides J (0: hinged-free, large: clamped-free)."""
-    import scipy.linalg as sl
-
     J = drive_from_case(case, gear_ratio).J if hub_inertia is None else float(hub_inertia)
     mesh, kth, Mbeam = hub_beam_mesh(case, elements or case.slewing.full.fem_elements)
     f = np.zeros(mesh.n)

@@ -13,28 +13,13 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+from ..mesh import BeamMesh
 from .element import element_damping, element_mass
 
 NCOORD = 3
-
-
-@dataclass(frozen=True)
-class BeamPart:
-    """One beam of the mesh: its nodes from start to end and its reference geometry."""
-
-    name: str
-    origin: np.ndarray
-    axis: np.ndarray
-    normal: np.ndarray
-    length: float
-    s: np.ndarray
-    nodes: tuple[int, ...]
-    elements: tuple[int, ...]
-
-    @property
-    def n_elements(self) -> int:
-        return len(self.elements)
 
 
 @dataclass
@@ -59,7 +44,7 @@ class Mesh:
     point_inertias : dict node -> kg m^2
         Rotary inertia of the point masses about the plane's normal (on the node's rotation: a
         planar rigid body's kinetic energy 1/2 J theta_dot^2, exact at any rotation).
-    beams : list of BeamPart
+    beams : list of BeamMesh
     """
 
     xy: np.ndarray
@@ -78,9 +63,6 @@ class Mesh:
         """Number the free coordinates (reverse Cuthill-McKee over nodes) and derive the
         element dof map ``edof`` (ne, 6; -1 for a held coordinate), ``n`` and the half
         bandwidth ``band``."""
-        import scipy.sparse as sp
-        from scipy.sparse.csgraph import reverse_cuthill_mckee
-
         nn = len(self.xy)
         a, b = self.conn[:, 0], self.conn[:, 1]
         G = sp.coo_matrix((np.ones(2 * len(a)), (np.r_[a, b], np.r_[b, a])), shape=(nn, nn)).tocsr()
@@ -135,7 +117,7 @@ class Mesh:
             T[self.dof[live, j]] = direction[j]
         return T
 
-    def beam(self, name: str) -> BeamPart:
+    def beam(self, name: str) -> BeamMesh:
         for b in self.beams:
             if b.name == name:
                 return b
@@ -174,7 +156,7 @@ class MeshBuilder:
 
     def add_beam(self, name: str, origin, direction_deg: float, length: float, n: int, *, EA: float, EI: float,
                  rhoA: float = 0.0, c: float = 0.0, start_node: int | None = None,
-                 local_strain: str = "shallow_arch") -> BeamPart:
+                 local_strain: str = "shallow_arch") -> BeamMesh:
         """A straight beam of ``n`` equal elements from ``origin`` at ``direction_deg`` (from +x,
         counter-clockwise); ``start_node`` shares an existing node (a rigid junction);
         ``local_strain`` "shallow_arch" or "linear" (:mod:`.element`)."""
@@ -193,7 +175,7 @@ class MeshBuilder:
         for k in range(n):
             self.conn.append((nodes[k], nodes[k + 1]))
             self.rows.append((le, axis[0], axis[1], EA, EI, arch, rhoA, c))
-        part = BeamPart(name=name, origin=origin.copy(), axis=axis, normal=normal, length=float(length), s=s,
+        part = BeamMesh(name=name, origin=origin.copy(), axis=axis, normal=normal, length=float(length), s=s,
                         nodes=tuple(nodes), elements=tuple(range(first, first + n)))
         self.beams.append(part)
         return part

@@ -13,6 +13,9 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import scipy.linalg as sl
+import scipy.sparse as sp
+import scipy.sparse.linalg as spl
 
 from validate.case import Case
 from validate.results import BeamShape, ModalResult, Provenance
@@ -33,8 +36,6 @@ DENSE_LIMIT = 1500
 
 
 def _band_to_sparse(Ab: np.ndarray):
-    import scipy.sparse as sp
-
     n, b1 = Ab.shape
     b = b1 - 1
     diags = [Ab[:, b]] + [Ab[d:, b - d] for d in range(1, b1)]
@@ -49,14 +50,9 @@ def solve_modes(model: CorotationalModel, n_modes: int) -> tuple[np.ndarray, np.
     about sigma = 0 on the diagonally scaled pencil (as :func:`fem.modal.solve_modes`), with a
     fixed start vector (deterministic).
     """
-    import scipy.linalg as sl
-
     n = model.mesh.n
     k = min(n_modes, n)
     if n > DENSE_LIMIT:
-        import scipy.sparse as sp
-        import scipy.sparse.linalg as spl
-
         _, Kb = model.asm.internal(np.zeros(n))
         K, M = _band_to_sparse(Kb), _band_to_sparse(model.asm.Mb)
         d = 1.0 / np.sqrt(np.abs(K.diagonal()))

@@ -14,7 +14,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from validate.case import Case, CaseError, FemSettings
+from validate.case.topology import end_masses
 
+from ..mesh import element_counts
 from .assembly import Assembler
 from .mesh import Mesh, MeshBuilder
 
@@ -82,8 +84,6 @@ def build_corotational(case: Case, settings: FemSettings | None = None) -> Corot
     CaseError
         For a beam from "hub" (not supported by this FE model yet).
     """
-    from ..build import element_counts
-
     settings = settings or case.fem
     counts = element_counts(case, settings)
     for b in case.beams:
@@ -106,7 +106,6 @@ def build_corotational(case: Case, settings: FemSettings | None = None) -> Corot
         ends[b.name] = part.nodes[-1]
         parts[i] = part
     # the case's [[masses]] at the end nodes of their beams (summed per end, as fem.build does)
-    from validate.case.topology import end_masses
 
     for i, (m, J) in enumerate(zip(*end_masses(case.beams, case.masses))):
         if m or J:

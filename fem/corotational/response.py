@@ -22,7 +22,7 @@ from validate.case import Case, tee_roles
 from validate.results import InitialState, Provenance, ResponseResult
 from validate.signals import BaseMotion, harmonics, settled, steady_state
 
-from ..transient import time_grid
+from ..mesh import time_grid
 from .dynamics import Integrator
 from .fields import coordinates_from_state
 from .model import CorotationalModel, build_corotational
@@ -32,7 +32,7 @@ class CorotationalSolveError(RuntimeError):
     """Newton did not converge or the state became non-finite."""
 
 
-def _probes(model: CorotationalModel) -> tuple[np.ndarray, dict]:
+def probes(model: CorotationalModel) -> tuple[np.ndarray, dict]:
     """Free coordinates to record (x, y of the response tip, the junction, beam 3's tip) and
     how each channel reads them: name -> (column of x, column of y, unit vector)."""
     case = model.case
@@ -78,9 +78,9 @@ def corotational_response(case: Case, settings, omega: float, w0: float, *,
     # spinning by an earlier scipy call (e.g. a modal analysis) would inflate the process's clock
     wall0, cpu0 = time.perf_counter(), time.thread_time()
     model = build_corotational(case, settings)
-    probes, chan = _probes(model)
+    probe_dofs, chan = probes(model)
     run = Integrator(model.mesh, model.asm, h, settings.spectral_radius, settings.newton_tolerance,
-                     settings.newton_max_iterations, steps, probes, motion=motion, along=model.along)
+                     settings.newton_max_iterations, steps, probe_dofs, motion=motion, along=model.along)
     if initial_state is not None:
         q0, v0 = coordinates_from_state(model, initial_state)
     else:

@@ -5,10 +5,31 @@ the three equivalent transforms; with ``--fe`` the cost of the FE formulations; 
 cluster, and their ratio."""
 from __future__ import annotations
 
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from fem.corotational.frc import case_model, orbit, response_curve
+from fem.modal import fem_modal
+from fem.transient import fem_response
+from gmm import hb
+from gmm.dynamics import rom_response, settings_of
+from gmm.models import build_rom
 
 from .. import jsonout
-from ..cli import numbers
+from ..cache import Cache
+from ..case import fe_run_problem, load_case
+from ..cli import COMMANDS, UserError, add_executor_arguments, add_model_argument, add_output_arguments, make_executor
+from ..executor import Executor, Failed
+from ..fe_periodic import fe_periodic_orbit
+from ..runs import Runs, rom_start
+from ..text import numbers
+from .rom_sweep import run_sweeps
 
 #: the reference sweep: a 4-mode CNDM up-and-down sweep of 100 points over 31.5..33.5 rad/s;
 #: wall-time targets for shooting, for harmonic balance and for harmonic balance with 8 modes
@@ -43,8 +64,7 @@ SWEEP_BENCH = {"w0": 0.0008, "omegas": (31.9, 32.0, 32.1, 32.2, 32.3, 32.4), "st
 
 
 def register(sub) -> None:
-    p = sub.add_parser("bench", help="wall time of the reference ROM sweep (4-mode CNDM, 100 points up and down) by "
-                                     "harmonic balance and by shooting",
+    p = sub.add_parser("bench", help=COMMANDS["bench"],
                        description="Time a 4-mode up-and-down frequency sweep of 100 points over 31.5..33.5 rad/s "
                                    "at w0 = 0.0008 m on the shipped chen2022 case by harmonic balance (target: 1 s) "
                                    "and by shooting (target: under 60 s) side by side, with their ratio and "
@@ -61,29 +81,26 @@ def register(sub) -> None:
                                    "by HB, shooting and the transient (target: HB 100 x cheaper than shooting).")
     p.add_argument("case", metavar="CASE", nargs="?", default=None,
                    help="case file (default: the shipped cases/tbeam_chen2022.toml)")
-    p.add_argument("--model", type=str.upper, default="CNDM", choices=("CNDM", "INDM", "LAGRANGE", "LINEAR"))
+    add_model_argument(p, ("CNDM", "INDM", "LAGRANGE", "LINEAR"), default="CNDM",
+                       help="the ROM whose sweep is timed (default CNDM)")
     p.add_argument("--fe", action="store_true", help="time the FE modal analysis and transient instead")
-    p.add_argument("--fe-sim", type=float, default=FE_BENCH["sim_s"], metavar="FE_SIM_S",
-                   help=f"simulated seconds of the FE transient (default {FE_BENCH['sim_s']})")
+    p.add_argument("--t-max", type=float, default=None, metavar="T",
+                   help=f"simulated seconds of each timed FE transient (default {FE_BENCH['sim_s']:g} with --fe, "
+                        f"{SWEEP_BENCH['sim_s']:g} for each of the {len(SWEEP_BENCH['omegas'])} runs of the sweep timed "
+                        "with --workers / --scheduler)")
     p.add_argument("--fe-elements", default=",".join((*FE_FORMULATIONS, FE_HB)), metavar="LIST",
                    help="FE formulations to time, comma separated (default: all of "
                         f"{', '.join(FE_FORMULATIONS)}, each at its matched-accuracy mesh, and {FE_HB}: the "
                         "corotational model's harmonic balance, its response curves and one point against "
                         "shooting and the transient)")
-    from ..cli import add_executor_arguments
 
     add_executor_arguments(p)
-    p.add_argument("--sweep-sim", type=float, default=SWEEP_BENCH["sim_s"], metavar="S",
-                   help=f"with --workers / --scheduler: simulated seconds of each of the "
-                        f"{len(SWEEP_BENCH['omegas'])} FE runs of the timed sweep (default {SWEEP_BENCH['sim_s']:g})")
-    p.add_argument("--json", action="store_true")
+    add_output_arguments(p, json="print the timings as JSON instead of text")
     p.set_defaults(func=run, overrides=[])
 
 
 def _loadavg():
     """1-minute load average (other work on the machine slows the wall time), None if unknown."""
-    import os
-
     try:
         return round(os.getloadavg()[0], 2)
     except (AttributeError, OSError):
@@ -91,25 +108,14 @@ def _loadavg():
 
 
 def _default_case() -> str:
-    from pathlib import Path
-
     here = Path(__file__).resolve().parents[2] / "cases" / "tbeam_chen2022.toml"
     return str(here)
 
 
 def run(args) -> int:
-    from gmm.dynamics import settings_of
-    from gmm.models import build_rom
-    from gmm.odekernel import compile_rom, integrate_rk4  # noqa: F401  (import = JIT from cache)
-
-    from ..case import load_case
-    from .rom_sweep import run_sweeps
-
     case = load_case(args.case or _default_case(), args.overrides)
     if args.workers is not None or args.scheduler:
         if args.fe:
-            from ..cli import UserError
-
             raise UserError("bench: --fe and --workers/--scheduler: expected one of them (the FE cost per "
                             "formulation, or the FE sweep serially and on a cluster)")
         return _run_sweep(case, args)
@@ -121,8 +127,6 @@ def run(args) -> int:
     t_build = time.perf_counter() - t0
     settings = settings_of(case)
     # warm-up (JIT compilation or cache load) outside the timed sweeps
-    from gmm import hb
-    from gmm.dynamics import rom_response
 
     rom_response(rom, BENCH["lo"], BENCH["w0"], settings=settings)
     hb.monodromy(rom, hb.solve(rom, BENCH["lo"], BENCH["w0"], with_stability=False))
@@ -160,8 +164,6 @@ def run(args) -> int:
 def _agreement(hb_sweeps, sh_sweeps) -> dict:
     """HB vs shooting at every point of both sweeps: largest relative amplitude difference on the
     points both call stable, how many stability verdicts agree, jump differences."""
-    import numpy as np
-
     amp, same, total, dj = 0.0, 0, 0, []
     for d, s in sh_sweeps.items():
         h = hb_sweeps[d]
@@ -182,11 +184,6 @@ def _agreement(hb_sweeps, sh_sweeps) -> dict:
 
 def _large_hb(case, model, settings) -> dict:
     """The reference sweep by HB with more modes (the ROM build and warm-up untimed)."""
-    from gmm import hb
-    from gmm.models import build_rom
-
-    from .rom_sweep import run_sweeps
-
     n = BENCH["hb_modes_large"]
     rom = build_rom(case, model, n)
     hb.monodromy(rom, hb.solve(rom, BENCH["lo"], BENCH["w0"], with_stability=False))
@@ -203,11 +200,6 @@ def _large_hb(case, model, settings) -> dict:
 def _order_hb(case, settings) -> dict:
     """The reference sweep by HB with the LAGRANGE model at order 3 and at order 5 (4 modes; the
     ROM builds and warm-ups untimed): the cost of the fifth-order terms (target: <= 3 x)."""
-    from gmm import hb
-    from gmm.models import build_rom
-
-    from .rom_sweep import run_sweeps
-
     out = {}
     for order in (3, 5):
         rom = build_rom(case, "LAGRANGE", BENCH["modes"], order=order)
@@ -226,10 +218,6 @@ def _order_hb(case, settings) -> dict:
 def _residual_timing(rom, H: int, repeat: int = 200) -> dict:
     """Microseconds per HB residual at H harmonics: AFT by the DFT matrices (what gmm.hb uses), AFT
     by numpy's FFTs, and the exact harmonic convolution (all three equal to round-off)."""
-    import numpy as np
-
-    from gmm import hb
-
     c = hb.linear_coefficients(rom, BENCH["lo"], BENCH["w0"], H)
     c[3:] = 1e-4 * np.random.default_rng(0).normal(size=c[3:].shape)
     sysm = hb.system(rom, H)
@@ -286,9 +274,6 @@ def _print(out, hyst, hb_hyst) -> None:
 
 def _time_formulation(case, element: str, state, sim_s: float) -> dict:
     """Modal analysis and ``sim_s`` simulated seconds of the transient of one formulation."""
-    from fem.modal import fem_modal
-    from fem.transient import fem_response
-
     om, w0 = FE_BENCH["omega"], FE_BENCH["w0"]
     kw = {"element": element, **FE_FORMULATIONS.get(element, {})}
     # CPU time of the solving thread: every formulation here solves on one thread (process and
@@ -314,13 +299,11 @@ def _time_formulation(case, element: str, state, sim_s: float) -> dict:
 
 def _run_fe(case, args) -> int:
     """Time the FE side: for every formulation of ``--fe-elements`` the modal analysis, then
-    ``--fe-sim`` simulated seconds of the transient from the same ROM orbit; the CPU cost per
+    ``--t-max`` simulated seconds of the transient from the same ROM orbit; the CPU cost per
     simulated second and its ratios between the formulations."""
-    from ..cli import UserError
-    from ..runs import rom_start
-
-    if not args.fe_sim > 0:
-        raise UserError(f"bench: --fe-sim {args.fe_sim}: expected a positive simulated time in s")
+    sim = FE_BENCH["sim_s"] if args.t_max is None else args.t_max
+    if not (sim > 0 and np.isfinite(sim)):
+        raise UserError(f"bench: --t-max {sim}: expected a positive simulated time in s")
     elements = [e.strip() for e in args.fe_elements.split(",") if e.strip()]
     bad = [e for e in elements if e not in (*FE_FORMULATIONS, FE_HB)]
     if bad or not elements:
@@ -333,7 +316,7 @@ def _run_fe(case, args) -> int:
     if "corotational" in elements:          # compile (or load the numba cache) outside the timing
         _time_formulation(case, "corotational", state, 0.01)
     load = _loadavg()
-    runs = {e: _time_formulation(case, e, state, args.fe_sim) for e in elements}
+    runs = {e: _time_formulation(case, e, state, sim) for e in elements}
     # the case's own element first (the historical top-level keys describe it)
     main = case.fem.element if case.fem.element in runs else (elements[0] if elements else None)
     ratios = {f"{a}/{b}": runs[a]["cpu_per_sim_s"] / runs[b]["cpu_per_sim_s"]
@@ -350,7 +333,7 @@ def _run_fe(case, args) -> int:
     print(f"bench --fe: {case.name}; load average {load} at the start")
     if runs:
         print(f"  transient at Omega = {om} rad/s, w0 = {w0} m from the {FE_BENCH['start']} orbit, "
-              f"{args.fe_sim:g} s simulated")
+              f"{sim:g} s simulated")
         print(f"  {'element':<13} {'mesh':<26} {'coords':>6} {'h (s)':>9} {'modal CPU s':>11} "
               f"{'CPU s / sim s':>13} {'wall s / sim s':>14}   (CPU: the solving thread)")
     for e, r in runs.items():
@@ -378,11 +361,6 @@ def _run_fe(case, args) -> int:
 
 def _hb_curve(args):
     """One FE curve, timed in this process (CPU of this process, one BLAS thread)."""
-    from fem.corotational.frc import case_model, response_curve
-
-    from ..case import load_case
-
-    from threadpoolctl import threadpool_limits
 
     path, w0, lo, hi = args
     t, cpu = time.perf_counter(), time.process_time()
@@ -395,13 +373,6 @@ def _hb_curve(args):
 
 def _fe_hb(case) -> dict:
     """The FE harmonic-balance block of ``bench --fe`` (:data:`FE_HB_BENCH`)."""
-    from concurrent.futures import ProcessPoolExecutor
-
-    from fem.corotational.frc import case_model, orbit
-    from fem.transient import fem_response
-
-    from ..fe_periodic import fe_periodic_orbit
-    from ..runs import rom_start
 
     b = FE_HB_BENCH
     _hb_curve((str(case.path), b["w0s"][0], b["range"][0], b["range"][0] + 0.01))     # compile outside the timing
@@ -432,8 +403,6 @@ def _fe_hb(case) -> dict:
 def _warm(case, state) -> None:
     """A few steps of the sweep's FE model: imports and the compiled corotational kernels loaded
     (numba's cache) in the process that runs it, before the timing."""
-    from fem.transient import fem_response
-
     fem_response(case, SWEEP_BENCH["omegas"][0], SWEEP_BENCH["w0"], initial_state=state, t_max=state.t0 + 0.01,
                  **{k: v for k, v in SWEEP_BENCH["fem"].items() if k != "steady_tol"})
 
@@ -443,25 +412,16 @@ def _run_sweep(case, args) -> int:
     ``--workers`` / ``--scheduler`` (started and warmed outside the timing), through the one
     executor layer with the cache off; the wall times, their ratio and whether the results agree
     bit for bit."""
-    from functools import partial
-
-    import numpy as np
-
-    from ..cache import Cache
-    from ..cli import UserError, make_executor
-    from ..executor import Executor, Failed
-    from ..runs import Runs, rom_start
 
     executor = make_executor(args)           # bad --workers / --scheduler: said before any run
     if not executor.distributed:
         raise UserError("bench: expected --workers N or --scheduler ADDRESS")
-    sim = args.sweep_sim
+    sim = SWEEP_BENCH["sim_s"] if args.t_max is None else args.t_max
     if not (sim > 0 and np.isfinite(sim)):
-        raise UserError(f"bench: --sweep-sim {sim}: expected a positive simulated time in s")
-    from ..case import fe_run_problem
+        raise UserError(f"bench: --t-max {sim}: expected a positive simulated time in s")
 
     for om in SWEEP_BENCH["omegas"]:
-        problem = fe_run_problem(case.fem, om, sim, "--sweep-sim", "Omega", require_window=True)
+        problem = fe_run_problem(case.fem, om, sim, "--t-max", "Omega", require_window=True)
         if problem:
             raise UserError(f"bench: {problem}")
     w0, progress = SWEEP_BENCH["w0"], not args.json
@@ -529,8 +489,6 @@ def _run_sweep(case, args) -> int:
 
 
 def _cpus():
-    import os
-
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
 
 

@@ -1,12 +1,17 @@
 """``gmmval check``: every metric of a case against the limits in its [thresholds]."""
 from __future__ import annotations
 
+from ..case import load_case
+from ..check import evaluate, format_table
+from ..cli import COMMANDS, add_case_arguments, add_executor_arguments, make_cache, make_executor, show_progress
+from ..compare import compare
+from ..pipeline import collect
+from ..profiles import get_profile
+from .report import add_run_arguments
+
 
 def register(sub) -> None:
-    from ..cli import add_case_arguments, add_executor_arguments
-    from .report import add_run_arguments
-
-    p = sub.add_parser("check", help="metrics against the case's thresholds; exit 1 if any is exceeded",
+    p = sub.add_parser("check", help=COMMANDS["check"],
                        description="Compute (through the cache) and compare the models of the case, print "
                                    "every metric against its limit from the case file's [thresholds], and "
                                    "exit 1 if any limit is exceeded or cannot be checked (its data source is "
@@ -19,18 +24,11 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..case import load_case
-    from ..check import evaluate, format_table
-    from ..cli import make_cache, make_executor
-    from ..compare import compare
-    from ..pipeline import collect
-    from ..profiles import get_profile
-
     case = load_case(args.case, args.overrides)
     profile = get_profile(args.profile, args.profile_tweaks)
     cache = make_cache(args)
     with make_executor(args) as executor:
-        results = collect(case, profile, cache, progress=not args.no_progress, executor=executor, curves=False)
+        results = collect(case, profile, cache, progress=show_progress(args), executor=executor, curves=False)
     verdicts = evaluate(compare(results).metrics, case.thresholds.values)
     print(f"{case.name} [{profile.label}]")
     print(format_table(verdicts))

@@ -3,15 +3,24 @@
 from __future__ import annotations
 
 import math
+import time
 
-from .. import jsonout
+import pandas as pd
+
+from .. import fe_frc_page, jsonout
+from ..case import W0_RANGE, load_case
+from ..cli import (COMMANDS, UserError, add_cache_arguments, add_case_arguments, add_executor_arguments,
+                   add_output_arguments, add_progress_argument, check_range, make_cache, make_executor, not_a_success,
+                   show_progress)
+from ..executor import Failed
+from ..fe_hb import (curve_dict, curve_rows, curves, default_range, default_w0s, describe, harmonic_tables, mesh_study,
+                     time_domain)
+from ..paths import check_file, output_dir, page_name, write_file
+from ..runs import Runs
 
 
 def register(sub) -> None:
-    from ..cli import add_case_arguments, add_executor_arguments
-
-    p = sub.add_parser("fe-frc", help="the FE response curves by harmonic balance with continuation (every branch, "
-                                      "folds, stability, peak); --out writes their page with the ROM-order study",
+    p = sub.add_parser("fe-frc", help=COMMANDS["fe-frc"],
                        description="The FE response curve at each --w0 over --omega-range (default the case's "
                                    "[excitation] w0 and sweep, or 3 % either side of the first resonance) by harmonic "
                                    "balance of the corotational model traced by continuation: every branch with its "
@@ -38,21 +47,17 @@ def register(sub) -> None:
     p.add_argument("--harmonic-table", action="store_true",
                    help="the amplitude at the peak and next to each fold solved again at H = 1, 3, 5, ... "
                         "(the harmonic-convergence table; the energy test's H marked)")
-    p.add_argument("--json", action="store_true", help="print JSON instead of text")
-    p.add_argument("--csv", metavar="FILE", help="write every point of every curve to FILE")
-    p.add_argument("--out", default=None, metavar="DIR", help="write the page DIR/<case>_fe_frc/")
+    add_output_arguments(p, json="print JSON instead of text", csv="write every point of every curve to FILE",
+                         out="write the page DIR/<case>_fe_frc/")
     p.add_argument("--modes", type=int, default=8, metavar="N",
                    help="with --out: global modes of the Lagrangian ROMs of the page (default 8)")
-    p.add_argument("--cache", metavar="DIR", help="cache directory (default $GMMVAL_CACHE or .gmmval-cache)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_cache_arguments(p, no_cache=False)
+    add_progress_argument(p)
     add_executor_arguments(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from ..case import load_case
-    from ..cli import UserError
-
     case = load_case(args.case, args.overrides)
     if case.excitation is None or case.slewing is not None:
         raise UserError(f"{args.case}: fe-frc needs a base-excited tree case ([excitation]); this case has none")
@@ -60,9 +65,6 @@ def run(args) -> int:
 
 
 def _parse_w0s(text: str) -> tuple[float, ...]:
-    from ..case import W0_RANGE
-    from ..cli import UserError, check_range
-
     try:
         w0s = tuple(float(x) for x in text.split(",") if x.strip())
     except ValueError:
@@ -77,17 +79,6 @@ def _parse_w0s(text: str) -> tuple[float, ...]:
 def _harmonic_balance(args, case) -> int:
     """The FE curves by continuation, printed, as JSON or CSV; with --mesh and --verify their
     checks; with --out their page."""
-    import time
-
-    import pandas as pd
-
-    from ..cli import UserError, make_cache, make_executor, not_a_success
-    from ..executor import Failed
-    from ..fe_hb import (curve_dict, curve_rows, curves, default_range, default_w0s, describe, harmonic_tables,
-                         mesh_study, time_domain)
-    from .. import fe_frc_page
-    from ..paths import check_file, output_dir, page_name, write_file
-    from ..runs import Runs
 
     if not 0 <= args.harmonics <= 40:
         raise UserError(f"--harmonics {args.harmonics}: expected an integer in 1..40 (0: by the energy test)")
@@ -103,7 +94,7 @@ def _harmonic_balance(args, case) -> int:
         raise UserError(f"--modes {args.modes}: expected an integer in 1..12")
     page = output_dir(args.out, page_name(case.name), "fe-frc") if args.out is not None else None
     cache = make_cache(args)
-    runs = Runs(case, cache, progress=not args.no_progress)
+    runs = Runs(case, cache, progress=show_progress(args))
     t0 = time.perf_counter()
     with make_executor(args) as executor:
         got = curves(runs, w0s, (lo, hi), harmonics=args.harmonics, executor=executor)

@@ -1,17 +1,23 @@
 """``gmmval fem-modal``: natural frequencies and mode shapes of the exudyn FE model beside the GMM."""
 from __future__ import annotations
 
-from .. import jsonout
-
 import time
 
 import numpy as np
 
+from fem.modal import fem_modal, frequency_budget, mesh_convergence, modal_damping
+from gmm.linear import damping_matrix
+from gmm.modes import modal_result, modes_from_case
+
+from .. import jsonout
+from ..case import GMM_MAX_MODES, load_case
+from ..cli import COMMANDS, add_case_arguments, add_output_arguments, check_modes
+from ..compare import re_pct as _re
+from ..results import mac
+
 
 def register(sub) -> None:
-    from ..cli import add_case_arguments
-
-    p = sub.add_parser("fem-modal", help="FE natural frequencies and MAC against the global modes",
+    p = sub.add_parser("fem-modal", help=COMMANDS["fem-modal"],
                        description="Linearized modal analysis of the case's exudyn FE model (mesh and options "
                                    "from [fem] and --set): per mode omega_fem, omega_gmm, Re % FE vs GMM and the "
                                    "MAC of the mode shapes (transverse displacement along every beam).")
@@ -27,25 +33,19 @@ def register(sub) -> None:
     p.add_argument("--damping", action="store_true",
                    help="also compare the FE modal damping Phi^T D Phi with the GMM's mu_sj = c sum int "
                         "phi_is phi_ij (13) ([fem] damping_matrix: consistent or lumped)")
-    p.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    add_output_arguments(p, json="print JSON instead of tables")
     p.set_defaults(func=run)
 
 
 def re_pct(value, ref):
     """Re of the paper's section 5 with the GMM as reference, signed:
     (omega_fem - omega_gmm) / omega_gmm x 100."""
-    from ..compare import re_pct as _re
-
     return _re(value, ref, signed=True)
 
 
 def _damping_table(case, n: int, gm, names) -> dict:
     """FE vs GMM modal damping (13): diagonal, and the largest difference of the whole matrix
     relative to its largest entry (FE mode signs aligned with the GMM's)."""
-    from fem.modal import modal_damping
-    from gmm.linear import damping_matrix
-    from gmm.modes import modes_from_case
-
     fe, mu_fe = modal_damping(case, n_modes=n)
     mu = damping_matrix(modes_from_case(case, n), case.damping.c)
     sign = np.sign(np.sum(fe.shape_vector(names) * gm.shape_vector(names), axis=1))
@@ -58,17 +58,8 @@ def _damping_table(case, n: int, gm, names) -> dict:
 
 
 def run(args) -> int:
-    from fem.modal import fem_modal, frequency_budget, mesh_convergence
-    from gmm.modes import modal_result
-
-    from ..case import load_case
-    from ..cli import UserError
-    from ..results import mac
-
     case = load_case(args.case, args.overrides)
     n = args.modes if args.modes is not None else case.gmm.modes
-    from ..case import GMM_MAX_MODES
-    from ..cli import check_modes
 
     check_modes("--modes", n, GMM_MAX_MODES, "the GMM root finder's verified range, see [gmm] modes")
     t0 = time.perf_counter()

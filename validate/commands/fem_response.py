@@ -1,13 +1,26 @@
 """``gmmval fem-response``: geometrically nonlinear FE response to harmonic base motion."""
 from __future__ import annotations
 
+import json
+
+import numpy as np
+
+from fem import FemSolveError
+from fem.corotational.frc import FeHbSettings, case_model, orbit
+from fem.transient import fem_response
+from gmm.linear import linear_amplitude
+
 from .. import jsonout
+from ..case import MODELS, OMEGA_RANGE, W0_RANGE, CaseError, fe_run_problem, load_case, window_shortfall
+from ..cli import (COMMANDS, UserError, add_case_arguments, add_model_argument, add_output_arguments,
+                   add_progress_argument, check_range, not_a_success, show_progress, warn_fe_resolution)
+from ..fe_periodic import ShootingError, fe_periodic_orbit
+from ..paths import check_file, write_file
+from ..runs import fe_start_state, rom_start
 
 
 def register(sub) -> None:
-    from ..cli import add_case_arguments
-
-    p = sub.add_parser("fem-response", help="FE transient under base motion ws = w0 cos(Omega t): steady-state metrics",
+    p = sub.add_parser("fem-response", help=COMMANDS["fem-response"],
                        description="Run the case's exudyn FE model (geometrically nonlinear, the paper's damping "
                                    "(13)) under ws(t) = w0 cos(Omega t) until the response of the case's point has "
                                    "settled to [fem] steady_tol or [fem] t_max is reached, and print the steady-state "
@@ -19,15 +32,14 @@ def register(sub) -> None:
     p.add_argument("--start", choices=("rest", "linear", "rom"), default="rest",
                    help="start at rest relative to the base (default), on the steady orbit of the linear "
                         "GMM model (gmm.state.linear_orbit_state, [gmm] modes modes), or on the periodic "
-                        "orbit of the ROM --rom found by shooting (gmm.dynamics.orbit_state)")
-    p.add_argument("--rom", default="LAGRANGE", metavar="MODEL",
-                   help="ROM whose orbit --start rom uses: LAGRANGE (default), CNDM, INDM or LINEAR "
-                        "([rom] modes modes)")
+                        "orbit of the ROM --model found by shooting (gmm.dynamics.orbit_state)")
+    add_model_argument(p, MODELS, default="LAGRANGE",
+                       help="the ROM whose orbit --start rom uses ([rom] modes modes; default LAGRANGE)")
     p.add_argument("--t-max", type=float, default=None, metavar="T",
                    help="simulated time (s) after the start (default: [fem] t_max)")
-    p.add_argument("--csv", metavar="FILE", help="write the time history (t and every channel) to FILE")
-    p.add_argument("--progress", action="store_true", help="show a progress bar of simulated time")
-    p.add_argument("--json", action="store_true", help="print JSON (metrics, no time history) instead of text")
+    add_output_arguments(p, json="print JSON (metrics, no time history) instead of text",
+                         csv="write the time history (t and every channel) to FILE")
+    add_progress_argument(p)
     p.add_argument("--method", choices=("transient", "shooting", "hb"), default="transient",
                    help="transient: time integration until settled (default); shooting: the periodic orbit by "
                         "Newton-Picard shooting from the --start state (validate.fe_periodic; the corotational "
@@ -41,18 +53,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    import numpy as np
-
-    from fem.transient import FemSolveError, fem_response
-
-    from ..case import MODELS, CaseError, load_case
-    from ..cli import UserError
-    from ..runs import fe_start_state, rom_start
-
-    from ..case import OMEGA_RANGE, W0_RANGE, fe_run_problem, window_shortfall
-    from ..cli import check_range, not_a_success, warn_fe_resolution
-    from ..paths import check_file, write_file
-
     check_range("--omega", args.omega, OMEGA_RANGE)
     check_range("--w0", args.w0, W0_RANGE)
     if args.method == "hb":
@@ -68,7 +68,6 @@ def run(args) -> int:
     warn_fe_resolution(case, args.omega, omega_name="--omega")
     check_file(args.csv, "--csv")
     init, linear_amp, rom_orbit = None, None, None
-    from gmm.linear import linear_amplitude
 
     try:
         linear_amp = float(linear_amplitude(case, args.omega, args.w0)[0])
@@ -77,22 +76,20 @@ def run(args) -> int:
     if args.start == "linear":
         init, _ = fe_start_state(case, args.omega, args.w0, None, case.gmm.modes)
     elif args.start == "rom":
-        if args.rom.upper() not in MODELS:
-            raise UserError(f"--rom {args.rom}: expected one of {', '.join(MODELS)}")
-        init, orbit = rom_start(case, args.rom, args.omega, args.w0)
+        init, orbit = rom_start(case, args.model, args.omega, args.w0)
         rom_orbit = {"amplitude": orbit.amplitude, "mean": orbit.mean, "ended": orbit.ended}
     if args.method == "shooting":
         return _shoot(args, case, init, rom_orbit)
     t0 = init.t0 if init is not None else 0.0
     t_max = None if args.t_max is None else t0 + args.t_max
     try:
-        res = fem_response(case, args.omega, args.w0, initial_state=init, t_max=t_max, progress=args.progress)
+        res = fem_response(case, args.omega, args.w0, initial_state=init, t_max=t_max, progress=show_progress(args))
     except FemSolveError as exc:
         raise UserError(str(exc)) from None
     if args.csv:
         write_file(args.csv, lambda fh: res.frame().to_csv(fh, index=False, float_format="%.10g"))
     st = res.info["steady"]
-    start = f"rom {args.rom.upper()}" if args.start == "rom" else args.start
+    start = f"rom {args.model}" if args.start == "rom" else args.start
     out = {"case": case.name, "omega": res.omega, "w0": res.w0, "start": start, "ended": res.ended,
            "amplitude": res.amplitude, "mean": res.mean, "change": res.change, "periods": res.periods,
            "remaining": st["remaining"], "harmonic1": st["harmonic1"], "harmonic1_limit": st["harmonic1_limit"],
@@ -144,7 +141,7 @@ def run(args) -> int:
     if linear_amp is not None:
         print(f"linear GMM amplitude at this point: {linear_amp:.6e} m (FE/linear = {res.amplitude / linear_amp:.4f})")
     if rom_orbit is not None:
-        print(f"{args.rom.upper()} ROM orbit it started from: amplitude {rom_orbit['amplitude']:.6e} m, "
+        print(f"{args.model} ROM orbit it started from: amplitude {rom_orbit['amplitude']:.6e} m, "
               f"mean {rom_orbit['mean']:+.6e} m (FE/ROM = {res.amplitude / rom_orbit['amplitude']:.4f})")
     if args.csv:
         print(f"time history written to {args.csv}")
@@ -153,12 +150,6 @@ def run(args) -> int:
 
 def _shoot(args, case, init, rom_orbit) -> int:
     """``--method shooting``: the FE orbit by shooting from the start state, printed."""
-    import json
-
-    import numpy as np
-
-    from ..cli import UserError, not_a_success
-    from ..fe_periodic import ShootingError, fe_periodic_orbit
 
     if case.fem.element != "corotational":
         raise UserError(f"--method shooting: the shooting solver runs the corotational model; fem.element is "
@@ -190,15 +181,13 @@ def _shoot(args, case, init, rom_orbit) -> int:
     print("slowest Floquet multipliers: " + ", ".join(
         f"{abs(m):.6f}" + (f" (arg {np.angle(m):+.5f})" if abs(m.imag) > 1e-12 else "") for m in mu))
     if rom_orbit is not None:
-        print(f"{args.rom.upper()} ROM orbit it started from: amplitude {rom_orbit['amplitude']:.6e} m "
+        print(f"{args.model} ROM orbit it started from: amplitude {rom_orbit['amplitude']:.6e} m "
               f"(orbit/ROM = {o.amplitude / rom_orbit['amplitude']:.4f})")
     return not_a_success(unstable)
 
 
 def parse_harmonics(text: str) -> list[int]:
     """``--harmonics`` as a list of H (0: by the energy test), one line on a bad value."""
-    from ..cli import UserError
-
     try:
         hs = [int(x) for x in str(text).split(",") if x.strip()]
     except ValueError:
@@ -211,12 +200,6 @@ def parse_harmonics(text: str) -> list[int]:
 
 def _harmonic_balance(args) -> int:
     """``--method hb``: the FE orbit by harmonic balance, or with a list of H the table of them."""
-    import numpy as np
-
-    from fem.corotational.frc import FeHbSettings, case_model, orbit
-
-    from ..case import load_case
-    from ..cli import not_a_success
 
     hs = parse_harmonics(args.harmonics)
     case = load_case(args.case, args.overrides)

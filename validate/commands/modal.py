@@ -1,24 +1,26 @@
 """``gmmval modal``: natural frequencies of a case by the global mode method."""
 from __future__ import annotations
 
-from .. import jsonout
-
 import time
 
 import numpy as np
 
+from gmm.modes import modal_result
+
+from .. import jsonout
+from ..case import GMM_MAX_MODES, load_case
+from ..cli import COMMANDS, add_case_arguments, add_output_arguments, check_modes
+
 
 def register(sub) -> None:
-    from ..cli import add_case_arguments
-
-    p = sub.add_parser("modal", help="natural frequencies by the global mode method, beside the paper's",
+    p = sub.add_parser("modal", help=COMMANDS["modal"],
                        description="Solve |H(omega)| = 0 for the first N natural frequencies of the case's "
                                    "structure (global mode method) and print them with the reference "
                                    "values of the case file and the relative error Re % against each.")
     add_case_arguments(p)
     p.add_argument("--modes", type=int, default=None, metavar="N",
                    help="number of modes (default: [gmm] modes of the case)")
-    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    add_output_arguments(p, json="print JSON instead of a table")
     p.set_defaults(func=run)
 
 
@@ -28,11 +30,6 @@ def _re_pct(value: float, ref: float | None) -> float | None:
 
 
 def run(args) -> int:
-    from gmm.modes import modal_result
-
-    from ..case import GMM_MAX_MODES, load_case
-    from ..cli import check_modes
-
     case = load_case(args.case, args.overrides)
     check_modes("--modes", args.modes, GMM_MAX_MODES, "the root finder's verified range, see [gmm] modes")
     t0 = time.perf_counter()

@@ -1,32 +1,29 @@
 """``gmmval notebook``: the case-comparison notebook reports/<case>/compare.ipynb."""
 from __future__ import annotations
 
+from ..case import load_case
+from ..cli import COMMANDS, add_cache_arguments, add_case_arguments, add_output_arguments, make_cache
+from ..notebook import build_notebook, write_notebook
+from ..paths import output_dir, write_manifest
+from ..profiles import get_profile
+
 
 def register(sub) -> None:
-    from ..cli import add_case_arguments
-
-    p = sub.add_parser("notebook", help="write the comparison notebook reports/<case>/compare.ipynb",
+    p = sub.add_parser("notebook", help=COMMANDS["notebook"],
                        description="Write OUT/<case>/compare.ipynb (nbformat): it loads the cached results of "
                                    "the case (run gmmval report first, or set COMPUTE = True in it), draws "
                                    "the comparisons, and has cells that compare two ROM variants or two "
                                    "cases side by side. Nothing is computed by this command.")
     add_case_arguments(p)
-    p.add_argument("--out", metavar="DIR", default="reports", help="directory that receives <case>/ (default reports)")
+    add_output_arguments(p, out="directory that receives <case>/ (default reports)", out_default="reports")
     p.add_argument("--profile", default="fast", help="profile whose cached results the notebook loads (default fast)")
     p.add_argument("--profile-set", dest="profile_tweaks", action="append", default=[], metavar="KEY=VALUE",
                    help="the --profile-set tweaks of the report run whose results to load (repeatable)")
-    p.add_argument("--cache", metavar="DIR", default=None,
-                   help="cache directory the notebook reads (default $GMMVAL_CACHE or .gmmval-cache/)")
+    add_cache_arguments(p, no_cache=False)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from ..case import load_case
-    from ..cli import make_cache
-    from ..notebook import build_notebook, write_notebook
-    from ..paths import output_dir, write_manifest
-    from ..profiles import get_profile
-
     case = load_case(args.case, args.overrides)
     profile = get_profile(args.profile, args.profile_tweaks)
     nb_dir = output_dir(args.out, case.name, "notebook")     # absent, or a report's or notebook's folder

@@ -1,27 +1,28 @@
 """``gmmval report``: the validation report of a case (reports/<case>/index.html and friends)."""
 from __future__ import annotations
 
+from ..case import load_case
+from ..cli import (COMMANDS, add_cache_arguments, add_case_arguments, add_executor_arguments, add_output_arguments,
+                   add_progress_argument, make_cache, make_executor, show_progress)
+from ..paths import output_dir
+from ..profiles import PROFILES, get_profile
+from ..report import write_report
+
 
 def add_run_arguments(p) -> None:
     """--profile, --cache, --no-cache, --no-progress (shared by report, check and notebook)."""
-    from ..profiles import PROFILES
-
     p.add_argument("--profile", default="fast", choices=list(PROFILES),
                    help="how much to compute: fast (CI, < 10 min on a clean clone) or full "
                         "(converged everything); default fast")
     p.add_argument("--profile-set", dest="profile_tweaks", action="append", default=[], metavar="KEY=VALUE",
                    help="change one setting of the profile for this run, e.g. sweep_points=9 or "
                         "fe_response.elements_per_beam=16 (repeatable; recorded in the report)")
-    p.add_argument("--cache", metavar="DIR", default=None,
-                   help="cache directory (default $GMMVAL_CACHE or .gmmval-cache/ in the working directory)")
-    p.add_argument("--no-cache", action="store_true", help="compute everything; read and write no cache")
-    p.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
+    add_cache_arguments(p)
+    add_progress_argument(p)
 
 
 def register(sub) -> None:
-    from ..cli import add_case_arguments, add_executor_arguments
-
-    p = sub.add_parser("report", help="validation report: HTML page, figures, tables, summary.json",
+    p = sub.add_parser("report", help=COMMANDS["report"],
                        description="Run the GMM, the ROM variants and the FE model on the case (through the "
                                    "cache), compare them and write OUT/<case>/: index.html (static), "
                                    "figures/*.png, tables/*.csv, summary.json (every metric with its threshold "
@@ -31,26 +32,19 @@ def register(sub) -> None:
     add_case_arguments(p)
     p.add_argument("--no-execute", action="store_true",
                    help="write the notebook without executing it (by default its cells run on the cached results)")
-    p.add_argument("--out", metavar="DIR", default="reports",
-                   help="directory that receives <case>/ (default reports)")
+    add_output_arguments(p, out="directory that receives <case>/ (default reports)", out_default="reports")
     add_run_arguments(p)
     add_executor_arguments(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from ..case import load_case
-    from ..cli import make_cache, make_executor
-    from ..paths import output_dir
-    from ..profiles import get_profile
-    from ..report import write_report
-
     case = load_case(args.case, args.overrides)
     profile = get_profile(args.profile, args.profile_tweaks)
     output_dir(args.out, case.name, "report")          # before the cluster starts or anything is computed
     cache = make_cache(args)
     with make_executor(args) as executor:
-        path, summ = write_report(case, profile, args.out, cache, progress=not args.no_progress,
+        path, summ = write_report(case, profile, args.out, cache, progress=show_progress(args),
                                   overrides=tuple(args.overrides), execute_notebook=not args.no_execute,
                                   executor=executor)
     failed = [m for m in summ["metrics"] if m["status"] in ("fail", "missing")]

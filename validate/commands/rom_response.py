@@ -1,8 +1,18 @@
 """``gmmval rom-response``: the steady response of a reduced-order model at one excitation."""
 from __future__ import annotations
 
-from .. import jsonout
+import argparse
+import math
+import sys
 
+from gmm.dynamics import rom_response, settings_of
+from gmm.models import NotApplicable, build_rom
+
+from .. import jsonout
+from ..case import OMEGA_RANGE, ROM_MAX_MODES, W0_RANGE, load_case
+from ..cli import (COMMANDS, UserError, add_case_arguments, add_model_argument, add_output_arguments, check_modes,
+                   check_range, not_a_success)
+from ..results import Provenance
 
 MODEL_CHOICES = ("CNDM", "INDM", "LAGRANGE", "LINEAR")
 TERM_CHOICES = ("both", "quadratic", "cubic")
@@ -10,9 +20,9 @@ TERM_CHOICES = ("both", "quadratic", "cubic")
 
 def add_rom_arguments(p) -> None:
     """--model, --modes, --terms shared by the ROM commands."""
-    p.add_argument("--model", required=True, type=str.upper, choices=MODEL_CHOICES,
-                   help="CNDM / INDM: the paper's (39) with / without the nonlinear boundary and matching "
-                        "terms; LAGRANGE: the energy-consistent Lagrangian model; LINEAR: the linear modal model")
+    add_model_argument(p, MODEL_CHOICES, required=True,
+                       help="CNDM / INDM: the paper's (39) with / without the nonlinear boundary and matching "
+                            "terms; LAGRANGE: the energy-consistent Lagrangian model; LINEAR: the linear modal model")
     p.add_argument("--modes", type=int, default=None, metavar="N",
                    help="number of global modes (default: [rom] modes of the case, 4)")
     p.add_argument("--terms", default="both", choices=TERM_CHOICES,
@@ -25,8 +35,6 @@ def add_rom_arguments(p) -> None:
 
 
 def _order(text: str):
-    import argparse
-
     if text == "exact":
         return text
     if text in ("3", "5"):
@@ -36,14 +44,6 @@ def _order(text: str):
 
 def load_rom(args):
     """(case, rom, settings) from the parsed ROM arguments; user errors as UserError."""
-    from gmm.dynamics import settings_of
-    from gmm.models import NotApplicable, build_rom
-
-    from ..case import load_case
-    from ..cli import UserError
-
-    from ..case import ROM_MAX_MODES
-    from ..cli import check_modes
 
     overrides = list(args.overrides or [])
     if getattr(args, "order", None) is not None and args.model != "LAGRANGE":
@@ -66,11 +66,6 @@ def load_rom(args):
 def positive(name: str, value: float) -> float:
     """--omega / --w0 (and their ranges) within the case schema's plausible range; any other
     option positive and finite."""
-    import math
-
-    from ..case import OMEGA_RANGE, W0_RANGE
-    from ..cli import UserError, check_range
-
     bounds = {"--omega": OMEGA_RANGE, "--w0": W0_RANGE, "--omega-range": OMEGA_RANGE, "--w0-range": W0_RANGE}
     if name in bounds:
         return check_range(name, value, bounds[name])
@@ -80,9 +75,7 @@ def positive(name: str, value: float) -> float:
 
 
 def register(sub) -> None:
-    from ..cli import add_case_arguments
-
-    p = sub.add_parser("rom-response", help="steady response of a ROM at one excitation (periodic orbit)",
+    p = sub.add_parser("rom-response", help=COMMANDS["rom-response"],
                        description="Periodic orbit of a reduced-order model under the base motion "
                                    "ws = w0 cos(Omega t) by shooting (Newton on the period map), with its "
                                    "Floquet multipliers; prints the amplitude (half peak-to-peak) and mean of "
@@ -92,26 +85,21 @@ def register(sub) -> None:
     add_rom_arguments(p)
     p.add_argument("--omega", type=float, required=True, metavar="W", help="excitation frequency Omega, rad/s")
     p.add_argument("--w0", type=float, required=True, metavar="A", help="base displacement amplitude w0, m")
-    p.add_argument("--method", default="shooting", choices=("shooting", "integrate"),
-                   help="shooting (default) or plain time integration from rest")
-    p.add_argument("--json", action="store_true", help="print the full result (time history included) as JSON")
+    p.add_argument("--method", default="shooting", choices=("shooting", "transient"),
+                   help="shooting (default): the periodic orbit by Newton on the period map; transient: time "
+                        "integration from rest until settled")
+    add_output_arguments(p, json="print the full result (time history included) as JSON")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    import sys
-
-    from gmm.dynamics import rom_response
-
-    from ..cli import not_a_success
-    from ..results import Provenance
-
     positive("--omega", args.omega)
     positive("--w0", args.w0)
     case, rom, settings = load_rom(args)
     prov = Provenance(case_name=case.name, case_hash=case.hash(), model=rom.name,
                       settings={"terms": args.terms})
-    res = rom_response(rom, args.omega, args.w0, method=args.method, settings=settings, provenance=prov)
+    res = rom_response(rom, args.omega, args.w0, method=args.method, settings=settings,
+                       provenance=prov)
     info = res.info
     why = [] if res.ended == "converged" else [f"the {info['method']} ended {res.ended}"]
     if info["method"] == "shooting" and not info["stable"]:

@@ -1,15 +1,24 @@
 """``gmmval rom-sweep``: frequency sweep of a reduced-order model, up and/or down, with jumps."""
 from __future__ import annotations
 
+import sys
+
+import pandas as pd
+
+from gmm.dynamics import frequency_credibility
+from gmm.sweep import hysteresis
+
 from .. import jsonout
-from ..cli import numbers
+from ..cli import COMMANDS, UserError, add_case_arguments, add_output_arguments, add_progress_argument, show_progress
+from ..paths import check_file, write_file
+from ..results import Provenance
+from ..studies import rom_sweeps
+from ..text import numbers
+from .rom_response import add_rom_arguments, load_rom, positive
 
 
 def register(sub) -> None:
-    from ..cli import add_case_arguments
-    from .rom_response import add_rom_arguments
-
-    p = sub.add_parser("rom-sweep", help="frequency sweep of a ROM (orbit carried over), jumps and hysteresis",
+    p = sub.add_parser("rom-sweep", help=COMMANDS["rom-sweep"],
                        description="Sweep Omega over [LO, HI] at fixed w0 (or, with --omega and --w0-range, w0 at "
                                    "fixed Omega: a force-response curve), up and/or down, carrying the periodic "
                                    "orbit from point to point (shooting; arclength continuation through steep "
@@ -32,17 +41,12 @@ def register(sub) -> None:
                         "exact folds (gmm.hb_continuation); shooting: the RK4 periodic orbit carried from point to "
                         "point (gmm.sweep)")
     out = p.add_mutually_exclusive_group()
-    out.add_argument("--json", action="store_true", help="print the sweeps and the jumps as JSON")
-    out.add_argument("--csv", metavar="FILE", help="write one row per point to FILE (CSV)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_output_arguments(out, json="print the sweeps and the jumps as JSON", csv="write one row per point to FILE (CSV)")
+    add_progress_argument(p)
     p.set_defaults(func=run)
 
 
 def check_range(lo: float, hi: float, points: int, option: str = "--omega-range", unit: str = "rad/s") -> None:
-    from ..cli import UserError
-
-    from .rom_response import positive
-
     positive(option, lo)
     positive(option, hi)
     if not hi > lo:
@@ -56,10 +60,6 @@ def run_sweeps(rom, settings, w0, lo, hi, points, direction, progress, provenanc
     """Up and/or down sweeps of Omega at fixed ``w0`` (or, ``parameter="w0"``, of w0 at the fixed
     Omega passed as ``w0``) and their hysteresis loop, by shooting (:mod:`gmm.sweep`) or harmonic
     balance (:mod:`gmm.hb_continuation`, ``method="hb"``: both directions from one curve)."""
-    from gmm.sweep import hysteresis
-
-    from ..studies import rom_sweeps
-
     dirs = ("up", "down") if direction == "both" else (direction,)
     res = rom_sweeps(rom, parameter, w0, lo, hi, points, dirs, method, settings, progress, provenance)
     hyst = hysteresis(res["up"], res["down"]) if direction == "both" else None
@@ -73,10 +73,6 @@ def run_sweeps(rom, settings, w0, lo, hi, points, direction, progress, provenanc
 
 def _write_csv(path: str, sweeps) -> None:
     """One row per point, written whole or not at all (:func:`validate.paths.write_file`)."""
-    import pandas as pd
-
-    from ..paths import write_file
-
     frames = []
     for d, s in sweeps.items():
         frames.append(pd.DataFrame({"direction": d, s.parameter: s.values, "amplitude": s.amplitude, "mean": s.mean,
@@ -87,15 +83,6 @@ def _write_csv(path: str, sweeps) -> None:
 
 
 def run(args) -> int:
-    import sys
-
-    from gmm.dynamics import frequency_credibility
-
-    from ..cli import UserError
-    from ..paths import check_file
-    from ..results import Provenance
-    from .rom_response import load_rom, positive
-
     case, rom, settings = load_rom(args)
     if args.w0_range is not None or args.omega is not None:
         if args.w0_range is None or args.omega is None or args.w0 is not None or args.omega_range is not None:
@@ -115,7 +102,7 @@ def run(args) -> int:
     prov = Provenance(case_name=case.name, case_hash=case.hash(), model=rom.name,
                       settings={"terms": args.terms, "method": args.method})
     sweeps, hyst = run_sweeps(rom, settings, fixed, lo, hi, args.points, args.direction,
-                              not args.no_progress, prov, parameter, args.method)
+                              show_progress(args), prov, parameter, args.method)
     beyond = frequency_credibility(rom, hi if parameter == "omega" else fixed)     # the sweep's highest Omega
     warnings = sorted({w for s in sweeps.values() for w in s.warnings} | ({beyond} if beyond else set()))
     for w in warnings:

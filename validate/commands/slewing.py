@@ -2,14 +2,17 @@
 from __future__ import annotations
 
 from .. import jsonout
-
-import math
+from ..case import load_case
+from ..cli import (COMMANDS, UserError, add_cache_arguments, add_case_arguments, add_model_argument,
+                   add_output_arguments, add_progress_argument, make_cache, models_of, show_progress)
+from ..results import SLEWING_MODELS as MODELS
+from ..runs import Runs
+from ..slewing import convergence_study, nonlinearity_study, run_slewing, slewing_checks, slewing_metrics
+from ..text import fmt
 
 
 def register(sub) -> None:
-    from ..cli import add_case_arguments
-
-    p = sub.add_parser("slewing", help="slewing beam on a DC motor: ROM (a), ROM (b), FE, ideal vs nonideal",
+    p = sub.add_parser("slewing", help=COMMANDS["slewing"],
                        description="Run the paper's printed ROM (a), the derived ROM (b) and the exudyn FE model "
                                    "of a slewing case with the ideal and the nonideal source at every gear ratio "
                                    "([hub] gear_ratios), cached, and print the measures: ideal vs nonideal, ROM (b) "
@@ -17,8 +20,7 @@ def register(sub) -> None:
     add_case_arguments(p)
     p.add_argument("--profile", default="fast", choices=("fast", "full"),
                    help="run profile: the case's [slewing.fast] (default) or [slewing.full]")
-    p.add_argument("--models", default="rom_a,rom_b,fem", metavar="LIST",
-                   help="comma-separated subset of rom_a, rom_b, fem (default: all)")
+    add_model_argument(p, MODELS, many=True, help="the models to run")
     p.add_argument("--coefficients", action="store_true",
                    help="also print the table of ROM (a) printed vs ROM (b) derived coefficients")
     p.add_argument("--convergence", action="store_true",
@@ -27,46 +29,28 @@ def register(sub) -> None:
     p.add_argument("--nonlinearity", action="store_true",
                    help="also compare ROM (b) with its linear-curvature and linear reductions at every Ng "
                         "and drive (validate.slewing.nonlinearity_study)")
-    p.add_argument("--cache", default=None, metavar="DIR", help="cache directory (default $GMMVAL_CACHE or .gmmval-cache)")
-    p.add_argument("--no-cache", action="store_true", help="compute everything, read and write no cache")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--json", action="store_true", help="print JSON (metrics, checks, coefficients)")
+    add_cache_arguments(p)
+    add_progress_argument(p)
+    add_output_arguments(p, json="print JSON (metrics, checks, coefficients) instead of text")
     p.set_defaults(func=run)
 
 
-def _fmt(v) -> str:
-    return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.3e}"
-
-
 def run(args) -> int:
-    from ..case import load_case
-    from ..cli import UserError, make_cache
-    from ..slewing import run_slewing, slewing_checks, slewing_metrics
-    from ..results import SLEWING_MODELS as MODELS
-    from ..runs import Runs
-
     case = load_case(args.case, args.overrides)
     if case.slewing is None:
         raise UserError(f"{args.case}: not a slewing case (no [hub], [motor], [voltage], [slewing] tables); "
                         "expected e.g. cases/slewing_balthazar_coupled.toml")
-    models = tuple(m.strip() for m in args.models.split(",") if m.strip())
-    bad = [m for m in models if m not in MODELS]
-    if bad or not models:
-        raise UserError(f"--models {args.models!r}: expected a comma-separated subset of {', '.join(MODELS)}")
+    models = models_of(args, MODELS)
     cache = make_cache(args)
     runs = Runs(case, cache)
-    res = run_slewing(case, args.profile, runs=runs, models=models, progress=not args.no_progress)
+    res = run_slewing(case, args.profile, runs=runs, models=models, progress=show_progress(args))
     metrics, checks = slewing_metrics(res), slewing_checks(res)
     study = None
     if args.convergence:
-        from ..slewing import convergence_study
-
-        study = convergence_study(case, args.profile, runs=runs, progress=not args.no_progress)
+        study = convergence_study(case, args.profile, runs=runs, progress=show_progress(args))
     nonlin = None
     if args.nonlinearity:
-        from ..slewing import nonlinearity_study
-
-        nonlin = nonlinearity_study(case, args.profile, runs=runs, progress=not args.no_progress,
+        nonlin = nonlinearity_study(case, args.profile, runs=runs, progress=show_progress(args),
                                     fem="fem" in models)
     if args.json:
         print(jsonout.dumps({"case": case.name, "profile": args.profile, "metrics": metrics, "checks": checks,
@@ -82,21 +66,21 @@ def run(args) -> int:
     for g in res.gear_ratios:
         for m in models:
             t = f"Ng={g:g}"
-            print(f"{g:>5g} {m:>6} {_fmt(metrics.get(f'peak_tip/{m}/ideal/{t}')):>19} "
-                  f"{_fmt(metrics.get(f'peak_tip/{m}/nonideal/{t}')):>13} "
-                  f"{_fmt(metrics.get(f'ideal_vs_nonideal/{m}/{t}/theta_rel')):>10} "
-                  f"{_fmt(metrics.get(f'ideal_vs_nonideal/{m}/{t}/tip_rel')):>10}")
+            print(f"{g:>5g} {m:>6} {fmt(metrics.get(f'peak_tip/{m}/ideal/{t}'), '.3e', '-'):>19} "
+                  f"{fmt(metrics.get(f'peak_tip/{m}/nonideal/{t}'), '.3e', '-'):>13} "
+                  f"{fmt(metrics.get(f'ideal_vs_nonideal/{m}/{t}/theta_rel'), '.3e', '-'):>10} "
+                  f"{fmt(metrics.get(f'ideal_vs_nonideal/{m}/{t}/tip_rel'), '.3e', '-'):>10}")
     if "fem" in models and "rom_b" in models:
         print(f"\nROM (b) vs FE (FE the reference){'':4} {'theta':>10} {'theta_dot':>10} {'tip(t)':>10} {'tip peak':>10}")
         for g in res.gear_ratios:
             for d in ("ideal", "nonideal"):
                 b = f"rom_b_vs_fem/{d}/Ng={g:g}/"
-                print(f"  Ng={g:g} {d:<26} {_fmt(metrics.get(b + 'theta_rel')):>10} {_fmt(metrics.get(b + 'theta_dot_rel')):>10} "
-                      f"{_fmt(metrics.get(b + 'tip_rel')):>10} {_fmt(metrics.get(b + 'tip_peak_rel')):>10}")
+                print(f"  Ng={g:g} {d:<26} {fmt(metrics.get(b + 'theta_rel'), '.3e', '-'):>10} {fmt(metrics.get(b + 'theta_dot_rel'), '.3e', '-'):>10} "
+                      f"{fmt(metrics.get(b + 'tip_rel'), '.3e', '-'):>10} {fmt(metrics.get(b + 'tip_peak_rel'), '.3e', '-'):>10}")
     print("\nchecks (limit):")
     for c in checks:
         flag = "n/a " if c["ok"] is None else ("ok  " if c["ok"] else "FAIL")
-        print(f"  {flag} {c['name']:<48} {_fmt(c['value']):>10} <= {c['limit']:g}   {c['what']}")
+        print(f"  {flag} {c['name']:<48} {fmt(c['value'], '.3e', '-'):>10} <= {c['limit']:g}   {c['what']}")
     if args.coefficients and res.coefficients:
         print(f"\nROM (a) printed vs ROM (b) derived ({sum(r['agree'] for r in res.coefficients)} of "
               f"{len(res.coefficients)} agree within 2 %):")
@@ -124,7 +108,7 @@ def run(args) -> int:
             print(f"  {r['gear_ratio']:>3g} {r['drive']:<9} {r['peak_tip_full']:>13.5e} {r['linear_curvature_peak_rel']:>+15.3e} "
                   f"{r['linear_curvature_tip_rel']:>10.3e} {r['linear_peak_rel']:>+12.3e} {r['linear_tip_rel']:>10.3e}")
         if "full_vs_fem_tip_rel" in nonlin[0]:
-            print(f"  each variant against the FE, tip(t) max|x - x_FE| / max|x_FE| (peak):")
+            print("  each variant against the FE, tip(t) max|x - x_FE| / max|x_FE| (peak):")
             for r in nonlin:
                 print(f"  {r['gear_ratio']:>3g} {r['drive']:<9} " + "  ".join(
                     f"{v}: {r[v + '_vs_fem_tip_rel']:.2e} ({r[v + '_vs_fem_peak_rel']:+.1e})"

@@ -6,12 +6,15 @@ this command.
 """
 from __future__ import annotations
 
+from ..case import load_case
+from ..cli import (COMMANDS, UserError, add_cache_arguments, add_case_arguments, add_executor_arguments,
+                   add_output_arguments, add_progress_argument, make_cache, make_executor, show_progress)
+from ..runs import Runs
+from ..studies import STUDIES, run_and_print
+
 
 def register(sub) -> None:
-    from ..cli import add_case_arguments
-    from ..studies import STUDIES
-
-    p = sub.add_parser("study", help="ROM studies: model agreement, spectra, jumps, mode count (validate.studies)",
+    p = sub.add_parser("study", help=COMMANDS["study"],
                        description="Run the reduced-order-model studies of validate.studies on a case and print their "
                                    "tables: residuals (equations of CNDM, CNDM+shift, INDM against the Lagrangian "
                                    "model on the linear orbit), scaling (steady-amplitude differences vs w0 with "
@@ -22,32 +25,18 @@ def register(sub) -> None:
     add_case_arguments(p)
     p.add_argument("--only", nargs="+", choices=STUDIES, default=None, metavar="STUDY",
                    help=f"studies to run (default: all): {', '.join(STUDIES)}")
-    p.add_argument("--json", metavar="FILE", default=None, help="also write all results to FILE (JSON)")
-    p.add_argument("--cache", metavar="DIR", default=None,
-                   help="cache directory (default $GMMVAL_CACHE or .gmmval-cache/ in the working directory)")
-    p.add_argument("--no-cache", action="store_true", help="compute everything; read and write no cache")
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
-    from ..cli import add_executor_arguments
-
+    add_output_arguments(p, json="print all results as JSON instead of the tables")
+    add_cache_arguments(p)
+    add_progress_argument(p)
     add_executor_arguments(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from ..case import load_case
-    from ..cli import UserError, make_cache
-    from ..paths import check_file
-    from ..runs import Runs
-    from ..studies import STUDIES, run_and_print
-
     case = load_case(args.case, args.overrides)
     if len(case.beams) != 3 or case.excitation is None or case.slewing is not None:
         raise UserError(f"{args.case}: [[beams]], [excitation]: the studies need a T-beam case (three beams, "
                         "base excitation), not this one")
-    if args.json is not None and not args.json.endswith(".json"):
-        raise UserError(f"--json {args.json}: expected a file name ending in .json")
-    check_file(args.json, "--json")
-    from ..cli import make_executor
 
     executor = make_executor(args)
     if executor.distributed and args.no_cache:
@@ -55,5 +44,5 @@ def run(args) -> int:
                         "the studies through the cache)")
     runs = Runs(case, make_cache(args)) if not args.no_cache else None
     with executor:
-        return run_and_print(case, args.only or list(STUDIES), args.json, runs, progress=not args.no_progress,
+        return run_and_print(case, args.only or list(STUDIES), args.json, runs, progress=show_progress(args),
                              executor=executor)

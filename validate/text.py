@@ -1,0 +1,29 @@
+"""Numbers as a person reads them, for every product (reports, pages, command output): significant
+digits, and a word or a dash where a value is missing."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def fmt(v, spec: str = ".4g", missing: str = "–") -> str:
+    """``v`` formatted with ``spec``; ``missing`` for None or NaN, ∞ for an infinite float; a
+    value that is not a number as its ``str``."""
+    if v is None:
+        return missing
+    if isinstance(v, (float, np.floating)):
+        if math.isinf(v):
+            return "∞" if v > 0 else "−∞"
+        return missing if not math.isfinite(v) else format(float(v), spec)
+    return str(v)
+
+
+def numbers(values, spec: str = ".6g", empty: str = "none") -> str:
+    """A number or a list of them as a person reads them: significant digits, comma-separated, and
+    ``empty`` for None or an empty list."""
+    if values is None:
+        return empty
+    if not isinstance(values, (list, tuple)):
+        values = [values]
+    return ", ".join(format(float(v), spec) for v in values) or empty
