@@ -318,12 +318,11 @@ def build_model(case: Case, settings: FemSettings | None = None, *, base_motion:
         if b.start == "hub":
             raise CaseError(f"{case.path}: beams: beam {b.name!r} starts at 'hub'; expected 'base' or "
                             "'<beam>.end' (the FE model of a hub is not supported yet)")
-    along_name = case.excitation.along if case.excitation is not None else case.beams[0].name
-    along = _unit(case.beam(along_name).direction_deg)
+    direction = case.excitation.direction_deg if case.excitation is not None else case.beams[0].direction_deg
+    along = _unit(direction)
     if base_motion == "prescribed" and _axis_index(along) is None:
-        raise CaseError(f"{case.path}: excitation.along: base motion along {along_name!r} at "
-                        f"{case.beam(along_name).direction_deg:g} deg; expected a beam parallel to x or y "
-                        "for fem.base_motion = 'prescribed' (use 'inertial')")
+        raise CaseError(f"{case.path}: excitation: base motion at {direction:g} deg from +x; expected a "
+                        "direction parallel to x or y for fem.base_motion = 'prescribed' (use 'inertial')")
     c = case.damping.c
 
     SC = exu.SystemContainer()

@@ -95,6 +95,12 @@ def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "
             raise NotApplicable(f"model {model}: the paper form (39) is written for the T of chen2022 (one "
                                 "clamped beam carrying two beams at -90 and +90 deg, no point masses) and "
                                 "does not apply to this structure; use --model LAGRANGE or LINEAR")
+        st = modes.structure
+        off = (st.along_deg - st.theta_deg[0] + 180.0) % 360.0 - 180.0
+        if abs(off) > 1e-9:
+            raise NotApplicable(f"model {model}: the paper form (39) is written for base motion along the clamped "
+                                f"beam ({st.theta_deg[0]:g} deg); this case's is at {st.along_deg:g} deg; use "
+                                "--model LAGRANGE or LINEAR")
         if model == "CNDM+shift":
             rom = paper_rom(modes, case, "CNDM", junction_shift=True, c=c)
         else:

@@ -82,7 +82,7 @@ class TreeStructure(Wavenumbers):
         beams = [case.beams[i] for i in order]
         names = tuple(b.name for b in beams)
         m, J = end_masses(beams, case.masses)
-        along = case.excitation.along if case.excitation is not None else beams[0].name
+        along_deg = case.excitation.direction_deg if case.excitation is not None else beams[0].direction_deg
         if case.response is not None:
             response = names.index(case.response.beam)
         else:
@@ -91,7 +91,7 @@ class TreeStructure(Wavenumbers):
                    EI=np.array([b.EI for b in beams]), names=names,
                    parent=tuple(-1 if b.parent is None else names.index(b.parent) for b in beams),
                    theta_deg=np.array([b.direction_deg for b in beams]), m_end=np.array(m), J_end=np.array(J),
-                   along_deg=case.beam(along).direction_deg, response=response, tee=tee)
+                   along_deg=along_deg, response=response, tee=tee)
 
     @classmethod
     def from_tee(cls, s) -> "TreeStructure":

@@ -112,8 +112,7 @@ def build_corotational(case: Case, settings: FemSettings | None = None) -> Corot
             mb.point_mass(ends[case.beams[i].name], m, J)
     mesh = mb.finish()
     mesh.beams = [parts[i] for i in range(len(case.beams))]     # the case's order
-    along_name = case.excitation.along if case.excitation is not None else case.beams[0].name
-    a = math.radians(case.beam(along_name).direction_deg)
+    a = math.radians(case.excitation.direction_deg if case.excitation is not None else case.beams[0].direction_deg)
     along = np.array([math.cos(a), math.sin(a)])
     return CorotationalModel(case=case, settings=settings, mesh=mesh, asm=Assembler(mesh), along=along,
                              base_node=int(base_node), counts=tuple(counts))

@@ -23,7 +23,8 @@ Schema (keys in brackets are optional, defaults in parentheses)::
     [[beams]]     name, length (m), material, section, start ("base" | "<beam>.end"),
                   direction_deg (angle of the beam axis from +x, counter-clockwise)
     [damping]     model = "distributed_viscous" (eq. 13) | "none", c (N s/m^2)
-    [excitation]  kind = "base_displacement", along (beam name), w0 (m, list), omega (rad/s, list),
+    [excitation]  kind = "base_displacement", along (a beam name, an angle in deg from +x or a
+                  vector [x, y]), w0 (m, list), omega (rad/s, list),
                   [[excitation.points]] omega, w0, [label]
     [response]    beam, point = "end", component = "transverse"
     [reference]   source, [frequencies_gmm], [frequencies_fem] (rad/s), [notes],

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Mapping
 
 from .reader import CaseError, CaseWarning, Table
+from .topology import cos_sin_deg
 
 if TYPE_CHECKING:
     from .load import Case
@@ -155,14 +156,22 @@ class SteadyPoint:
 
 @dataclass(frozen=True)
 class Excitation:
-    """Harmonic base motion ws(t) = w0 cos(Omega t) along the axis of beam ``along``."""
+    """Harmonic base motion ws(t) = w0 cos(Omega t) along the in-plane unit vector at
+    ``direction_deg`` from +x: the axis of beam ``along``, or any direction the case gives as an
+    angle or a vector (``along`` is then None)."""
 
     kind: str
-    along: str
+    along: str | None
     w0: tuple[float, ...]
     omega: tuple[float, ...]
     points: tuple[SteadyPoint, ...] = ()
     sweep: tuple[float, float] | None = None
+    direction_deg: float = 0.0
+
+    @property
+    def direction(self) -> tuple[float, float]:
+        """The unit vector of the base motion in the base frame (exact at multiples of 90 deg)."""
+        return cos_sin_deg(self.direction_deg)
 
 
 @dataclass(frozen=True)
@@ -338,9 +347,7 @@ def read_excitation(top: Table, beams) -> Excitation | None:
         return None
     t = top.table("excitation")
     kind = t.str("kind", "base_displacement", choices=("base_displacement",))
-    along = t.str("along", beams[0].name)
-    if along not in [b.name for b in beams]:
-        raise t.error("along", along, "the name of a beam")
+    along, direction = read_direction(t, beams)
     w0 = t.floats("w0", (), positive=True, within=W0_RANGE)
     omega = t.floats("omega", (), positive=True, within=OMEGA_RANGE)
     points = []
@@ -353,7 +360,29 @@ def read_excitation(top: Table, beams) -> Excitation | None:
     if sweep is not None and not sweep[0] < sweep[1]:
         raise t.error("sweep", list(sweep), "[low, high] with low < high (rad/s)")
     t.finish()
-    return Excitation(kind=kind, along=along, w0=w0, omega=omega, points=tuple(points), sweep=sweep)
+    return Excitation(kind=kind, along=along, w0=w0, omega=omega, points=tuple(points), sweep=sweep,
+                      direction_deg=direction)
+
+
+def read_direction(t: Table, beams) -> tuple[str | None, float]:
+    """(beam, direction in deg from +x) of ``along``: a beam's name (its axis; the first beam's by
+    default), an angle in deg from +x, or an in-plane vector [x, y] (normalized; beam None for
+    the last two)."""
+    value = t.raw("along", beams[0].name)
+    if isinstance(value, str):
+        if value not in [b.name for b in beams]:
+            raise t.error("along", value, "the name of a beam, an angle in deg from +x, or a vector [x, y]")
+        return value, next(b.direction_deg for b in beams if b.name == value)
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+        return None, float(value)
+    if (isinstance(value, list) and len(value) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                            and math.isfinite(v) for v in value)
+            and math.hypot(*value) > 0):
+        x, y = (float(v) for v in value)
+        if x == 0 or y == 0:                 # an axis given as a vector is that axis, exactly
+            return None, (90.0 if y > 0 else -90.0) if x == 0 else (0.0 if x > 0 else 180.0)
+        return None, math.degrees(math.atan2(y, x))
+    raise t.error("along", value, "the name of a beam, an angle in deg from +x, or a vector [x, y] that is not zero")
 
 
 def read_reference(top: Table) -> Reference:
