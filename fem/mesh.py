@@ -59,14 +59,28 @@ def resolve_settings(case: Case, overrides: dict | None = None) -> FemSettings:
     """The case's ``[fem]`` settings with keyword ``overrides`` (same key names), validated."""
     if not overrides:
         return case.fem
-    return case.fem.replace(file=f"{case.path} (fem overrides)", nbeams=len(case.beams), **overrides)
+    # element counts per beam of the case file, or per segment (what the run layer passes on)
+    nbeams = (len(case.user_beams or case.beams), len(case.beams))
+    return case.fem.replace(file=f"{case.path} (fem overrides)", nbeams=nbeams, **overrides)
 
 
 def element_counts(case: Case, settings: FemSettings) -> tuple[int, ...]:
-    """Elements of every beam: ``elements_per_beam``, or ceil(l_i / element_length)."""
+    """Elements of every beam: ``elements_per_beam`` (per beam of the case file: a beam split at
+    an interior junction shares its count among its segments by length, at least one each), or
+    ceil(l_i / element_length)."""
     if settings.elements_per_beam:
         n = settings.elements_per_beam
-        return n * len(case.beams) if len(n) == 1 else tuple(n)
+        if len(n) == len(case.beams) and (case.parts or len(n) > 1):
+            return tuple(n)                                   # one count per segment
+        names = case.user_beams or tuple(b.name for b in case.beams)
+        per_user = dict(zip(names, n * len(names) if len(n) == 1 else n))
+        out = []
+        for b in case.beams:
+            user, _ = case.user_beam(b.name)
+            length = sum(case.beam(seg).length for seg, _ in case.parts[user]) if user in case.parts else b.length
+            # the small tolerance keeps a half of 16 elements at 8, not 9
+            out.append(max(1, math.ceil(per_user[user] * b.length / length * (1 - 1e-9))))
+        return tuple(out)
     h = settings.element_length or DEFAULT_ELEMENT_LENGTH[settings.element]
     # the small tolerance keeps 0.3 / (0.3 / 16) at 16, not 17
     return tuple(max(1, math.ceil(b.length / h * (1 - 1e-9))) for b in case.beams)

@@ -226,9 +226,14 @@ def steady_table(points, reference) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def fe_checks_table(points) -> pd.DataFrame:
+def fe_checks_table(points, case=None) -> pd.DataFrame:
     """The FE runs behind each steady point: the main run and its checks (another start, a
-    refined mesh and step), their amplitudes, extrapolated first harmonics and settling."""
+    refined mesh and step), their amplitudes, extrapolated first harmonics and settling; the
+    elements per beam of the case file (``case``: a beam it split counts all its segments')."""
+    def per_beam(r):
+        counts = r.info.get("elements_per_beam") or {}
+        return case.per_user_beam(counts) if case is not None else counts
+
     rows = []
     for p in points:
         if p.fe is None:
@@ -236,8 +241,7 @@ def fe_checks_table(points) -> pd.DataFrame:
         base = fe_h1_limit(p.fe)
         for run, r in [("main", p.fe)] + list(p.fe_checks.items()):
             rows.append({"point": p.label or p.name, "run": run,
-                         "start": _start_model(r), "elements_per_beam": " ".join(
-                             str(v) for v in (r.info.get("elements_per_beam") or {}).values()),
+                         "start": _start_model(r), "elements_per_beam": " ".join(str(v) for v in per_beam(r).values()),
                          "time_step": r.info.get("time_step", np.nan), "amp": r.amplitude,
                          "h1": r.harmonics.get(1, np.nan), "h1_limit": fe_h1_limit(r),
                          "h1_limit_diff_pct": (fe_h1_limit(r) - base) / base * 100.0,
@@ -381,7 +385,7 @@ def compare(results) -> Comparison:
         st = steady_table(results.steady, ref)
         cmp.tables["steady_state"] = st
         cmp.tables["harmonics"] = harmonics_table(results.steady)
-        fc = fe_checks_table(results.steady)
+        fc = fe_checks_table(results.steady, results.case)
         if not fc.empty:
             cmp.tables["fe_runs"] = fc
         _steady_metrics(results, st, fc, cmp)

@@ -149,9 +149,11 @@ def mode_shapes(case, gmm, fe, path=None, n_show: int | None = None):
             p0, e, n = frames[s.beam]
             line = p0[:, None] + np.outer(e, s.x)
             ax.plot(*line, color="0.75", lw=2.5, solid_capstyle="butt")
-            if r == 0:
-                mid = p0 + 0.5 * s.x[-1] * e - 0.12 * span * n
-                ax.text(*mid, s.beam, fontsize=7, color="0.35", ha="center", va="center")
+            user, offset = case.user_beam(s.beam)
+            if r == 0 and user == s.beam:       # a split beam is labelled once, at its middle
+                start = p0 - offset * e
+                mid = start + 0.5 * (offset + s.x[-1]) * e - 0.12 * span * n
+                ax.text(*mid, user, fontsize=7, color="0.35", ha="center", va="center")
             ax.plot(*(line + scale * np.outer(n, s.v[r])), color=STYLE["GMM"]["color"], lw=1.5,
                     label="GMM" if s is gmm.shapes[0] and r == 0 else None)
             if fe is not None and r < fe.n:

@@ -16,7 +16,7 @@ from .settings import FemSettings, GmmSettings, RomSettings, read_fem, read_gmm,
 from .slewing import Hub, Motor, Slewing, Voltage, read_slewing
 from .structure import (Beam, Damping, Excitation, Material, Reference, Response, Section,
                         read_beams, read_damping, read_excitation, read_materials, read_reference,
-                        read_response, read_sections)
+                        read_response, read_sections, split_at_junctions)
 from .topology import PointMass, check_directions, read_masses
 
 #: a case name: it becomes the directory ``<out>/<name>/`` of reports and notebooks, so it is one
@@ -57,12 +57,35 @@ class Case:
     assumptions: Mapping[str, str] = field(default_factory=dict)
     #: point masses at beam ends ([[masses]], :mod:`validate.case.topology`)
     masses: tuple[PointMass, ...] = ()
+    #: the segments of every beam the case file split at an interior junction ("<beam>@<s>"):
+    #: {beam: ((segment, offset of its start, m), ...)}; ``beams`` holds the segments
+    parts: Mapping[str, tuple[tuple[str, float], ...]] = field(default_factory=dict)
+    #: the beams as the case file names them (``beams`` without the splits), in its order
+    user_beams: tuple[str, ...] = ()
 
     def beam(self, name: str) -> Beam:
         for b in self.beams:
             if b.name == name:
                 return b
         raise KeyError(name)
+
+    def user_beam(self, name: str) -> tuple[str, float]:
+        """(the case file's beam, offset along it in m) of the beam or segment ``name``."""
+        for beam, segments in self.parts.items():
+            for seg, offset in segments:
+                if seg == name:
+                    return beam, offset
+        return name, 0.0
+
+    def per_user_beam(self, values: Mapping[str, float]) -> dict[str, float]:
+        """``values`` per beam or segment (e.g. element counts) summed per beam of the case file,
+        in its order: what a report or a command shows."""
+        out: dict[str, float] = {}
+        for name, v in values.items():
+            user = self.user_beam(name)[0]
+            out[user] = out.get(user, 0) + v
+        order = self.user_beams or tuple(out)
+        return {b: out[b] for b in order if b in out}
 
     def beam_index(self, name: str) -> int:
         return [b.name for b in self.beams].index(name)
@@ -94,8 +117,9 @@ def build_case(data: Mapping[str, Any], file: str) -> Case:
 
     materials = read_materials(top)
     sections = read_sections(top)
-    beams = read_beams(top, materials, sections)
-    check_directions(top, beams)
+    user_beams = read_beams(top, materials, sections)
+    check_directions(top, user_beams)
+    beams, parts = split_at_junctions(user_beams)
     masses = read_masses(top, beams)
     damping = read_damping(top)
     excitation = read_excitation(top, beams)
@@ -103,7 +127,7 @@ def build_case(data: Mapping[str, Any], file: str) -> Case:
     reference = read_reference(top)
     gmm = read_gmm(top)
     rom = read_rom(top)
-    fem = read_fem(top, len(beams))
+    fem = read_fem(top, len(user_beams))
     thresholds = read_thresholds(top)
     slewing = read_slewing(top, beams, damping)
 
@@ -112,7 +136,8 @@ def build_case(data: Mapping[str, Any], file: str) -> Case:
     return Case(name=name, path=file, title=title, description=description, source=source,
                 materials=materials, sections=sections, beams=beams, damping=damping,
                 excitation=excitation, response=response, reference=reference, gmm=gmm, fem=fem,
-                thresholds=thresholds, rom=rom, raw=copy.deepcopy(dict(data)), masses=masses, **slewing)
+                thresholds=thresholds, rom=rom, raw=copy.deepcopy(dict(data)), masses=masses, parts=parts,
+                user_beams=tuple(b.name for b in user_beams), **slewing)
 
 
 def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:

@@ -160,7 +160,8 @@ class FemSettings:
     t_max: float = 60.0
     mesh_tolerance: float = 1e-5
 
-    def replace(self, file: str = "<fem overrides>", nbeams: int | None = None, **changes) -> "FemSettings":
+    def replace(self, file: str = "<fem overrides>", nbeams: int | tuple[int, ...] | None = None,
+                **changes) -> "FemSettings":
         """A copy with ``changes`` (the ``[fem]`` key names), validated like the case file.
 
         Raises
@@ -236,9 +237,12 @@ def window_shortfall(fem: FemSettings, omega: float, duration: float, duration_n
     return None
 
 
-def read_fem(top: Table, nbeams: int) -> FemSettings:
+def read_fem(top: Table, nbeams: int | tuple[int, ...]) -> FemSettings:
     """The ``[fem]`` table (see :class:`FemSettings` for keys and defaults); ``nbeams`` 0 skips
-    the length check of a list of element counts."""
+    the length check of a list of element counts, a tuple allows several lengths (the beams of
+    the case file, and the segments of the beams it split at interior junctions)."""
+    allowed = tuple(nbeams) if isinstance(nbeams, tuple) else (nbeams,)
+    nbeams = allowed[0]
     t = top.table("fem", {})
     d = FemSettings()
     element = t.str("element", d.element, choices=ELEMENTS)
@@ -250,7 +254,7 @@ def read_fem(top: Table, nbeams: int) -> FemSettings:
         raw = t.raw("elements_per_beam", [])
         if not isinstance(raw, list) or any(isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= MAX_ELEMENTS_PER_BEAM for v in raw):
             raise t.error("elements_per_beam", raw, f"an integer in 1..{MAX_ELEMENTS_PER_BEAM} or a list of them, one per beam")
-        if raw and nbeams and len(raw) != nbeams:
+        if raw and nbeams and len(raw) not in allowed:
             raise t.error("elements_per_beam", raw, f"a list of {nbeams} integers (one per beam)")
         per_beam = tuple(raw)
     element_length = t.float("element_length", None, positive=True)

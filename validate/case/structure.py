@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Mapping
 
 from .reader import CaseError, CaseWarning, Table
-from .topology import cos_sin_deg
+from .topology import cos_sin_deg, interior_point
 
 if TYPE_CHECKING:
     from .load import Case
@@ -102,7 +102,9 @@ class Section:
 class Beam:
     """One straight beam of the structure, in its undeformed position.
 
-    ``start`` is ``"base"`` (clamped to the moving base) or ``"<beam>.end"``;
+    ``start`` is ``"base"`` (clamped to the moving base), ``"<beam>.end"`` or, in a case file,
+    ``"<beam>@<s>"``: a point of another beam at arc length s (m, or ``"<f>%"`` of its length),
+    which the reader turns into a junction by splitting that beam (:func:`split_at_junctions`);
     ``direction_deg`` is the angle of the beam axis from +x, counter-clockwise.
     """
 
@@ -133,7 +135,57 @@ class Beam:
 
     @property
     def parent(self) -> str | None:
-        return None if self.start in ("base", "hub") else self.start[: -len(".end")]
+        if self.start in ("base", "hub"):
+            return None
+        return self.start.split("@")[0] if "@" in self.start else self.start[: -len(".end")]
+
+
+#: the separator of a split beam's segment names, "post#1": no user's beam name has it
+SEGMENT = "#"
+
+
+def split_at_junctions(beams) -> tuple[tuple[Beam, ...], dict[str, tuple[tuple[str, float], ...]]]:
+    """The beams with every beam that carries another at an interior point split there, and the
+    segments of each split beam: {beam: ((segment, offset of its start along the beam, m), ...)}.
+
+    The segments of beam P, split at s_1 < ... < s_k, are P#1, ..., P#k, P: collinear beams
+    joined end to end (a rigid joint of zero angle: the global modes and the FE see one straight
+    beam with a junction node), the last keeping P's name, so that ``"P.end"``, a point mass at
+    it and ``[response] beam = "P"`` keep their meaning. A beam starting at ``"P@s_j"`` starts at
+    ``"P#j.end"``.
+    """
+    cuts: dict[str, list[float]] = {}
+    for b in beams:
+        point = interior_point(b.start, beams)
+        if point is not None:
+            cuts.setdefault(point[0], []).append(point[1])
+    if not cuts:
+        return tuple(beams), {}
+    rename: dict[tuple[str, float], str] = {}
+    out, parts = [], {}
+    for b in beams:
+        if b.name not in cuts:
+            out.append(b)
+            continue
+        s = sorted(set(cuts[b.name]))
+        edges = [0.0, *s, b.length]
+        names = [f"{b.name}{SEGMENT}{k + 1}" for k in range(len(s))] + [b.name]
+        start = b.start
+        for k, name in enumerate(names):
+            out.append(Beam(name=name, length=edges[k + 1] - edges[k], material=b.material, section=b.section,
+                            start=start, direction_deg=b.direction_deg))
+            start = f"{name}.end"
+        for k, sk in enumerate(s):
+            rename[(b.name, sk)] = names[k]
+        parts[b.name] = tuple(zip(names, edges[:-1]))
+    final = []
+    for b in out:
+        point = interior_point(b.start, beams)
+        if point is not None:
+            b = Beam(name=b.name, length=b.length, material=b.material, section=b.section,
+                     start=f"{rename[point]}.end", direction_deg=b.direction_deg)
+        final.append(b)
+    return tuple(final), parts
 
 
 @dataclass(frozen=True)
@@ -322,9 +374,14 @@ def read_beams(top: Table, materials, sections) -> tuple[Beam, ...]:
         key = f"beams.{i}.start"
         if b.start == "base" or b.start == "hub":
             continue
-        if not b.start.endswith(".end"):
-            raise top.error_at(key, f"found {b.start!r}", "'base' or '<beam>.end'")
-        parent = b.start[: -len(".end")]
+        if "@" in b.start:
+            try:
+                interior_point(b.start, beams)
+            except ValueError as exc:
+                raise top.error_at(key, f"found {b.start!r}", str(exc)) from None
+        elif not b.start.endswith(".end"):
+            raise top.error_at(key, f"found {b.start!r}", "'base', '<beam>.end' or '<beam>@<s>'")
+        parent = b.parent
         if parent not in names:
             raise top.error_at(key, f"found {b.start!r}",
                                "'base' or '<beam>.end' naming an existing beam (" + ", ".join(names) + ")")

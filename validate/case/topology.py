@@ -86,7 +86,16 @@ def check_directions(top, beams: Sequence) -> None:
     names = [b.name for b in beams]
     points: dict[str, list[tuple[float, str, str]]] = {}
     for i, b in enumerate(beams):
-        points.setdefault(b.start, []).append((b.direction_deg, f"beams.{i}.direction_deg", b.name))
+        key = b.start
+        point = interior_point(b.start, beams)
+        if point is not None:            # an interior point: the beam it lies on passes through it
+            key = f"{point[0]}@{point[1]:.12g}"
+            if key not in points:
+                j = names.index(point[0])
+                d = beams[j].direction_deg
+                points[key] = [(d, f"beams.{j}.direction_deg", point[0]),
+                               (d + 180.0, f"beams.{j}.direction_deg", f"{point[0]} (backwards)")]
+        points.setdefault(key, []).append((b.direction_deg, f"beams.{i}.direction_deg", b.name))
     for i, b in enumerate(beams):
         end = f"{b.name}.end"
         if end in points:
@@ -138,3 +147,21 @@ def end_masses(case_beams: Sequence, masses: Sequence[PointMass]) -> tuple[list[
         m[i] += pm.mass
         J[i] += pm.rotary_inertia
     return m, J
+
+
+def interior_point(start: str, beams) -> tuple[str, float] | None:
+    """(parent, arc length s in m) of ``start = "<beam>@<s>"`` (s in m or ``"<f>%"``), None for
+    any other start; ValueError with what is expected when the point is not inside the beam."""
+    if "@" not in start:
+        return None
+    parent, _, where = start.partition("@")
+    b = next((b for b in beams if b.name == parent), None)
+    if b is None:
+        raise ValueError("'<beam>@<s>' naming an existing beam (" + ", ".join(b.name for b in beams) + ")")
+    try:
+        s = float(where[:-1]) / 100.0 * b.length if where.endswith("%") else float(where)
+    except ValueError:
+        raise ValueError(f"'{parent}@<s>' with s an arc length in m or a percentage of its length") from None
+    if not (math.isfinite(s) and 0.0 < s < b.length * (1 - 1e-9)):
+        raise ValueError(f"'{parent}@<s>' with 0 < s < {b.length:g} m, its length (at its end: '{parent}.end')")
+    return parent, s

@@ -87,7 +87,7 @@ def run(args) -> int:
         print(jsonout.dumps(out, indent=2))
         return 0
     info = fe.info
-    mesh = ", ".join(f"{k} {v}" for k, v in info["elements_per_beam"].items())
+    mesh = ", ".join(f"{k} {v}" for k, v in case.per_user_beam(info["elements_per_beam"]).items())
     print(f"{case.name}: {n} natural frequencies of the FE model ({info['element']}: {mesh} elements, "
           f"{info['coordinates']} coordinates) beside the GMM ({out['seconds']:.1f} s)")
     factors = ", ".join(f"{k} = {info[k]:g}" for k in ("axial_stiffness_factor", "shear_stiffness_factor",

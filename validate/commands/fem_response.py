@@ -116,7 +116,7 @@ def run(args) -> int:
     if args.json:
         print(jsonout.dumps(out, reasons=why, indent=2))
         return not_a_success(unsettled)
-    mesh = ", ".join(f"{k} {v}" for k, v in res.info["elements_per_beam"].items())
+    mesh = ", ".join(f"{k} {v}" for k, v in case.per_user_beam(res.info["elements_per_beam"]).items())
     print(f"{case.name}: FE response to ws = {res.w0:g} cos({res.omega:g} t), start {start}")
     print(f"model: {res.info['element']} ({mesh} elements, {res.info['coordinates']} coordinates), "
           f"h = {res.info['time_step']:.3g} s, rho_inf = {res.info['spectral_radius']:g}, "
@@ -170,7 +170,7 @@ def _shoot(args, case, init, rom_orbit) -> int:
                           "amplitude_change": o.amplitude_change, "h": o.h, "wall_time": o.wall_time,
                           "start_amplitude": o.start_amplitude, "rom_orbit": rom_orbit}, indent=1))
         return not_a_success(unstable)
-    mesh = ", ".join(f"{k} {v}" for k, v in o.info["elements_per_beam"].items())
+    mesh = ", ".join(f"{k} {v}" for k, v in case.per_user_beam(o.info["elements_per_beam"]).items())
     print(f"{case.name}: FE periodic orbit by shooting, ws = {o.w0:g} cos({o.omega:g} t), start {args.start}")
     print(f"model: corotational ({mesh} elements, {o.info['coordinates']} coordinates), h = {o.h:.6g} s "
           f"({o.steps_per_period} steps per period), rho_inf = {o.info['spectral_radius']:g}")
@@ -206,7 +206,7 @@ def _harmonic_balance(args) -> int:
     model = case_model(case)
     rows = [orbit(model, args.omega, args.w0, FeHbSettings(harmonics=h)) for h in hs]
     last = rows[-1]
-    mesh = ", ".join(f"{b.name} {b.n_elements}" for b in model.beams)
+    mesh = ", ".join(f"{k} {v}" for k, v in case.per_user_beam({b.name: b.n_elements for b in model.beams}).items())
     if args.json:
         def one(o):
             mu = o.multipliers[np.argsort(-np.abs(o.multipliers))] if len(o.multipliers) else o.multipliers
@@ -215,7 +215,7 @@ def _harmonic_balance(args) -> int:
                     "stable": o.stable, "multipliers": [[float(m.real), float(m.imag)] for m in mu],
                     "max_multiplier": float(np.max(np.abs(mu))) if len(mu) else None,
                     "residual": o.residual, "wall_time": o.wall_time}
-        out = {"case": case.name, "method": "hb", "mesh": {b.name: b.n_elements for b in model.beams},
+        out = {"case": case.name, "method": "hb", "mesh": case.per_user_beam({b.name: b.n_elements for b in model.beams}),
                "coordinates": int(model.mesh.n), **one(last)}
         if len(rows) > 1:
             out["table"] = [one(o) for o in rows]
