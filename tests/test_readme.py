@@ -5,7 +5,7 @@ import shlex
 
 import pytest
 
-from validate.cli import COMMANDS, EXAMPLES, build_parser, main
+from validate.cli import COMMANDS, EXAMPLES, SHARED_OPTIONS, build_parser, main
 
 from .conftest import ROOT
 
@@ -52,6 +52,22 @@ def test_readme_is_short_with_a_row_per_command():
 def test_tutorial_case_file_is_the_shipped_one():
     block = README.split("```toml\n", 1)[1].split("```", 1)[0]
     assert block == (ROOT / "cases" / "ftree.toml").read_text()
+
+
+def test_every_command_has_at_most_ten_options_of_its_own():
+    """Besides the shared options (case, --set, output, cache, progress, cluster, ROM choice:
+    :data:`validate.cli.SHARED_OPTIONS`), each command has at most 10; the shared ones are spelt
+    and meant alike everywhere (one --json switch, one --no-progress, one --model)."""
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    for name, cmd in sub.choices.items():
+        options = {s for a in cmd._actions for s in a.option_strings if s.startswith("--") and s != "--help"}
+        own = options - set(SHARED_OPTIONS)
+        assert len(own) <= 10, (name, sorted(own))
+        for a in cmd._actions:
+            if "--json" in a.option_strings:
+                assert a.nargs == 0, name                  # a switch: JSON on stdout
+            assert not {"--progress", "--rom", "--models", "--fe-sim", "--sweep-sim"} & set(a.option_strings), name
 
 
 def test_every_help_ends_with_examples_that_parse():

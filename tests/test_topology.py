@@ -35,7 +35,7 @@ def test_masses_at_one_end_add_up():
     (TBEAM, ["beams.0.start=beam2.end"], ["beams.0.start", "cycle", "a tree of beams"]),
     (TBEAM, ["beams.2.name=beam2"], ["beams.2.name", "'beam2'", "not used by another beam"]),
     (TBEAM, ["beams.2.start=beam9.end"], ["beams.2.start", "beam9.end", "existing beam"]),
-    (TBEAM, ["beams.2.start=beam1"], ["beams.2.start", "'beam1'", "'base' or '<beam>.end'"]),
+    (TBEAM, ["beams.2.start=beam1"], ["beams.2.start", "'beam1'", "'base', '<beam>.end' or '<beam>@<s>'"]),
     (LFRAME, ['masses.0.at=beam7.end'], ["masses.0.at", "beam7.end", "existing beam (beam1, beam2)"]),
     (LFRAME, ['masses.0.at=base'], ["masses.0.at", "'base'", "'<beam>.end'"]),
     (TBEAM, ["beams.1.length=0"], ["beams.1.length", "0.0", "positive"]),

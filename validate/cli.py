@@ -68,6 +68,13 @@ EXAMPLES = {
 }
 
 
+#: the options the shared helpers below define, with one meaning on every command (the ROM
+#: commands' --modes, --terms, --order are their shared ROM choice,
+#: :func:`validate.commands.rom_response.add_rom_arguments`)
+SHARED_OPTIONS = ("--set", "--json", "--csv", "--out", "--cache", "--no-cache", "--no-progress", "--workers",
+                  "--scheduler", "--model", "--modes", "--terms", "--order")
+
+
 def add_case_arguments(p: argparse.ArgumentParser) -> None:
     """CASE and the repeatable ``--set KEY=VALUE`` every command takes."""
     p.add_argument("case", metavar="CASE", help="case file (TOML), e.g. cases/tbeam_chen2022.toml")
