@@ -142,18 +142,6 @@ def state_at(c: np.ndarray, omega: float, tau: float = 0.0) -> np.ndarray:
     return np.concatenate([q, omega * dq])
 
 
-def from_samples(q: np.ndarray, H: int) -> np.ndarray:
-    """Coefficients (2H+1, n) of q sampled uniformly over one period (end point excluded)."""
-    m_samples = len(q)
-    F = np.fft.rfft(q, axis=0) / m_samples
-    c = np.zeros((2 * H + 1, q.shape[1]))
-    c[0] = F[0].real
-    k = min(H, len(F) - 1)
-    c[1:2 * k + 1:2] = 2 * F[1:k + 1].real
-    c[2:2 * k + 2:2] = -2 * F[1:k + 1].imag
-    return c
-
-
 def linear_coefficients(rom: PolyRom, omega: float, w0: float, H: int) -> np.ndarray:
     """The steady orbit of the linearized ROM M0 q'' + C q' + K q = w0 Omega^2 g cos(Omega t)
     as HB coefficients (the start of a continuation)."""

@@ -225,16 +225,6 @@ def bordered(J, col, row, corner: float = 0.0):
     return A
 
 
-def solve_bordered(J, col, row, corner, rhs) -> np.ndarray | None:
-    """The solution of the bordered system, or None if it is singular or not finite."""
-    try:
-        A = bordered(J, col, row, corner)
-        x = Factor(A).solve(np.asarray(rhs, float)) if sp.issparse(A) else np.linalg.solve(A, rhs)
-    except (np.linalg.LinAlgError, RuntimeError, ValueError):
-        return None
-    return x if np.all(np.isfinite(x)) else None
-
-
 def newton_error(step: float, prev: float) -> float:
     """Error left after a Newton update of size ``step`` that followed one of size ``prev``,
     assuming quadratic convergence (e_k+1 = C e_k^2 with C estimated from the two steps):

@@ -69,18 +69,6 @@ def at_phase(c: np.ndarray, tau: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     return e @ c, de @ c
 
 
-def from_samples(q: np.ndarray, H: int) -> np.ndarray:
-    """Coefficients (2H+1, ...) of q sampled uniformly over one period (end point excluded)."""
-    q = np.asarray(q, float)
-    F = np.fft.rfft(q, axis=0) / len(q)
-    c = np.zeros((2 * H + 1,) + q.shape[1:])
-    c[0] = F[0].real
-    k = min(H, len(F) - 1)
-    c[1:2 * k + 1:2] = 2 * F[1:k + 1].real
-    c[2:2 * k + 2:2] = -2 * F[1:k + 1].imag
-    return c
-
-
 @lru_cache(maxsize=64)
 def fine_basis(H: int, m: int = 512) -> np.ndarray:
     """E of :func:`basis` at m samples: a signal's values over one period for its extrema."""
