@@ -38,3 +38,33 @@ def test_modal_prints_the_ratio_of_the_case_comment(capsys):
     w1, w2 = float(rows[0][1]), float(rows[1][1])
     assert (w1, w2) == (pytest.approx(35.6937, abs=1e-4), pytest.approx(71.4158, abs=1e-4))
     assert w2 / w1 == pytest.approx(2.0008, abs=1e-4)
+
+
+def _first_period_doubling(curve) -> dict:
+    pd = [b for b in curve.bifurcations if b["kind"] == "period_doubling"]
+    assert pd, curve.bifurcations
+    return min(pd, key=lambda b: b["at"])
+
+
+def test_the_orbit_at_omega_2_loses_stability_by_period_doubling():
+    """At Omega = omega_2 the Omega-periodic orbit of the force-response curve (w0 from 1e-11 m
+    up) becomes unstable through a multiplier at -1: the onset of the 2:1 saturation, where mode
+    1 takes energy at Omega / 2. The Lagrangian ROM puts it at w0 = 9.380e-8 m (tip amplitude
+    0.158 mm) with 2, 4 and 8 modes alike: the two interacting modes set it. Detuned to 2.05, the
+    orbit stays stable up to w0 = 1 um, ten times that: the instability is the internal
+    resonance."""
+    from gmm.hb_continuation import response_curve
+    from gmm.models import build_rom
+
+    case = load_case(CASE)
+    w2 = modes_from_case(case, 2).omega[1]
+    at = {n: _first_period_doubling(response_curve(build_rom(case, "LAGRANGE", n_modes=n), "w0", w2,
+                                                   (1e-11, 2e-7))) for n in (2, 4, 8)}
+    assert at[4]["at"] == pytest.approx(9.380e-8, rel=1e-3)
+    assert at[4]["amplitude"] == pytest.approx(1.580e-4, rel=1e-3)
+    assert at[2]["at"] == pytest.approx(at[4]["at"], rel=1e-4)
+    assert at[8]["at"] == pytest.approx(at[4]["at"], rel=1e-4)
+    detuned = load_case(CASE, ["masses.0.mass=0.0242"])
+    curve = response_curve(build_rom(detuned, "LAGRANGE", n_modes=4), "w0", modes_from_case(detuned, 2).omega[1],
+                           (1e-11, 1e-6))
+    assert not curve.bifurcations and curve.stable.all()
