@@ -68,3 +68,28 @@ def test_the_orbit_at_omega_2_loses_stability_by_period_doubling():
     curve = response_curve(build_rom(detuned, "LAGRANGE", n_modes=4), "w0", modes_from_case(detuned, 2).omega[1],
                            (1e-11, 1e-6))
     assert not curve.bifurcations and curve.stable.all()
+
+
+def test_multiple_scales_threshold_is_the_harmonic_balances_in_the_limit():
+    """The period-doubling threshold of the method of multiple scales (gmm.multiple_scales, with
+    the ROM's own tensors and modal damping) against the ROM's harmonic balance. At Omega =
+    omega_2 (internal detuning sigma = 0.028 rad/s) they agree to 3.9e-4 (the MMS is first order
+    in mu / omega_1 and sigma / omega_1, both ~6e-4). At Omega = 2 omega_1 (sigma = 0) the
+    threshold amplitude goes to 0 with the damping, and the difference with it, quadratically:
+    measured -2.2e-4, -6.6e-5, -1.7e-5 for c = 0.02, 0.01, 0.005 (the convergence table)."""
+    from gmm.hb_continuation import response_curve
+    from gmm.models import build_rom
+    from gmm.multiple_scales import subharmonic_threshold
+
+    def both(c, at_two_omega_1):
+        rom = build_rom(load_case(CASE, [f"damping.c={c}"]), "LAGRANGE", n_modes=4)
+        omega = 2 * rom.omega[0] if at_two_omega_1 else rom.omega[1]
+        mms = subharmonic_threshold(rom, omega)
+        hb = _first_period_doubling(response_curve(rom, "w0", omega, (1e-3 * mms.w0, 3 * mms.w0)))
+        return hb["at"] / mms.w0 - 1, mms
+
+    err, mms = both(0.02, False)
+    assert abs(err) < 1e-3 and mms.sigma == pytest.approx(0.0283, abs=1e-4)
+    table = [abs(both(c, True)[0]) for c in (0.02, 0.01, 0.005)]
+    assert table[0] < 5e-4 and table[2] < 5e-5
+    assert table[0] / table[1] > 3 and table[1] / table[2] > 3          # second order in the damping
