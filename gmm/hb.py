@@ -152,6 +152,18 @@ def linear_coefficients(rom: PolyRom, omega: float, w0: float, H: int) -> np.nda
     return c
 
 
+def embed(c: np.ndarray, nu: int) -> np.ndarray:
+    """The coefficients c of an orbit with harmonics of Omega written with harmonics of
+    Omega / nu (harmonic k becomes k nu): the same orbit, a solution of ``HbSystem(rom, nu H,
+    nu)``, where a period-nu orbit branches from it."""
+    H = (len(c) - 1) // 2
+    out = np.zeros((2 * nu * H + 1,) + np.shape(c)[1:])
+    out[0] = c[0]
+    for k in range(1, H + 1):
+        out[2 * nu * k - 1], out[2 * nu * k] = c[2 * k - 1], c[2 * k]
+    return out
+
+
 # --------------------------------------------------------------------------- the system
 
 
@@ -411,15 +423,19 @@ class Evaluation:
 
 
 class HbSystem:
-    """The harmonic balance equations of one ROM with H harmonics."""
+    """The harmonic balance equations of one ROM with H harmonics of Omega / nu: nu = 1 for the
+    orbits of the excitation's period, nu = 2 for period-doubled (subharmonic) orbits, whose
+    base motion is then harmonic nu of the basis. ``omega`` is always the excitation's Omega."""
 
-    def __init__(self, rom: PolyRom, H: int):
-        self.rom, self.H, self.n = rom, int(H), rom.n
+    def __init__(self, rom: PolyRom, H: int, nu: int = 1):
+        self.rom, self.H, self.n, self.nu = rom, int(H), rom.n, int(nu)
+        if not 1 <= self.nu <= self.H:
+            raise ValueError(f"nu {nu}: expected 1 <= nu <= H = {H} (the excitation is harmonic nu)")
         self.Nh = 2 * self.H + 1
         self.tz = rom if hasattr(rom, "time_terms") else tensors(rom)
         self.E, self.E1, self.E2, self.P, self.Dm = basis(self.H, n_samples(self.H, rom.order))
         N = len(self.E)
-        self.cos_tau = np.cos(2 * np.pi * np.arange(N) / N)
+        self.cos_tau = np.cos(self.nu * 2 * np.pi * np.arange(N) / N)
 
     @property
     def size(self) -> int:
@@ -429,14 +445,15 @@ class HbSystem:
         """Residual and (analytic) derivatives of the balance at coefficients c (Nh, n)."""
         c = np.asarray(c, float).reshape(self.Nh, self.n)
         q, qt, qtt = self.E @ c, self.E1 @ c, self.E2 @ c
+        wb = omega / self.nu                                        # the basis' frequency
         wsdd = -w0 * omega**2 * self.cos_tau
-        r, Kt, Ct, Mt = time_terms(self.tz, q, omega * qt, omega**2 * qtt, wsdd, tangents=jacobian)
+        r, Kt, Ct, Mt = time_terms(self.tz, q, wb * qt, wb**2 * qtt, wsdd, tangents=jacobian)
         R = self.P @ r
         if not jacobian:
             return Evaluation(R)
-        J = _assemble(self.P, [(Kt, self.E), (omega * Ct, self.E1), (omega**2 * Mt, self.E2)])
+        J = _assemble(self.P, [(Kt, self.E), (wb * Ct, self.E1), (wb**2 * Mt, self.E2)])
         forcing = self.tz.forcing(q)                                # (N, n): multiplies ws''
-        r_om = (np.einsum("tsr,tr->ts", Ct, qt) + 2 * omega * np.einsum("tsr,tr->ts", Mt, qtt)
+        r_om = ((np.einsum("tsr,tr->ts", Ct, qt) + 2 * wb * np.einsum("tsr,tr->ts", Mt, qtt)) / self.nu
                 - 2 * w0 * omega * self.cos_tau[:, None] * forcing)
         r_w0 = -omega**2 * self.cos_tau[:, None] * forcing
         return Evaluation(R, J, self.P @ r_om, self.P @ r_w0, (Kt, Ct, Mt))
@@ -447,24 +464,25 @@ class HbSystem:
         Kt, Ct, Mt come from the full orbit; the projection stays exact (products have at most
         2H + Hs <= 3H harmonics)."""
         Kt, Ct, Mt = ev.tangents
+        wb = omega / self.nu
         k = 2 * (self.H if Hs is None else min(Hs, self.H)) + 1
         E, E1, E2, P = self.E[:, :k], self.E1[:, :k], self.E2[:, :k], self.P[:k]
-        J = ev.J if k == self.Nh else _assemble(P, [(Kt, E), (omega * Ct, E1), (omega**2 * Mt, E2)])
-        D1 = _assemble(P, [(Ct, E), (2 * omega * Mt, E1)])
+        J = ev.J if k == self.Nh else _assemble(P, [(Kt, E), (wb * Ct, E1), (wb**2 * Mt, E2)])
+        D1 = _assemble(P, [(Ct, E), (2 * wb * Mt, E1)])
         D2 = _assemble(P, [(Mt, E)])
         return J, D1, D2
 
 
-_SYSTEMS: dict[tuple[int, int], tuple[PolyRom, HbSystem]] = {}
+_SYSTEMS: dict[tuple[int, int, int], tuple[PolyRom, HbSystem]] = {}
 
 
-def system(rom: PolyRom, H: int) -> HbSystem:
-    """HbSystem of a ROM and H (cached)."""
-    key = (id(rom), int(H))
+def system(rom: PolyRom, H: int, nu: int = 1) -> HbSystem:
+    """HbSystem of a ROM, H and nu (cached)."""
+    key = (id(rom), int(H), int(nu))
     hit = _SYSTEMS.get(key)
     if hit is not None and hit[0] is rom:
         return hit[1]
-    s = HbSystem(rom, H)
+    s = HbSystem(rom, H, nu)
     if len(_SYSTEMS) > 128:
         _SYSTEMS.clear()
     _SYSTEMS[key] = (rom, s)
@@ -624,13 +642,15 @@ def energy_ratio(rom: PolyRom, c: np.ndarray, omega: float) -> float:
     return float(e[-2:].sum() / max(e.sum(), 1e-300)) if len(e) > 2 else 1.0
 
 
-def newton(rom: PolyRom, c0: np.ndarray, omega: float, w0: float, settings: HbSettings | None = None):
-    """Newton's method on R(c) = 0 at fixed (Omega, w0) from c0 (its H is kept).
+def newton(rom: PolyRom, c0: np.ndarray, omega: float, w0: float, settings: HbSettings | None = None,
+           nu: int = 1):
+    """Newton's method on R(c) = 0 at fixed (Omega, w0) from c0 (its H is kept; harmonics of
+    Omega / ``nu``, see :class:`HbSystem`).
 
     Returns (c, converged, residual norm, iterations)."""
     settings = settings or HbSettings()
     H = (len(c0) - 1) // 2
-    sysm = system(rom, H)
+    sysm = system(rom, H, nu)
     c = np.array(c0, float)
     scale = np.abs(rom.K).max()
     res, prev = np.inf, np.inf
@@ -663,8 +683,9 @@ def newton_error(step: float, prev: float) -> float:
 
 
 def hill(rom: PolyRom, c: np.ndarray, omega: float, w0: float, ev: Evaluation | None = None,
-         Hs: int | None = None):
-    """Floquet exponents (2n,) of the orbit c by Hill's method with eigenvector sorting.
+         Hs: int | None = None, nu: int = 1):
+    """Floquet exponents (2n,) of the orbit c (harmonics of Omega / ``nu``) by Hill's method with
+    eigenvector sorting; the multipliers over the orbit's period are exp(2 pi nu lambda / Omega).
 
     Returns
     -------
@@ -675,7 +696,7 @@ def hill(rom: PolyRom, c: np.ndarray, omega: float, w0: float, ev: Evaluation | 
     """
     H = (len(c) - 1) // 2
     n = rom.n
-    sysm = system(rom, H)
+    sysm = system(rom, H, nu)
     if ev is None or ev.tangents is None:
         ev = sysm.evaluate(c, omega, w0)
     J, D1, D2 = sysm.hill_matrices(ev, omega, Hs)

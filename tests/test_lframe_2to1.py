@@ -93,3 +93,58 @@ def test_multiple_scales_threshold_is_the_harmonic_balances_in_the_limit():
     table = [abs(both(c, True)[0]) for c in (0.02, 0.01, 0.005)]
     assert table[0] < 5e-4 and table[2] < 5e-5
     assert table[0] / table[1] > 3 and table[1] / table[2] > 3          # second order in the damping
+
+
+def _period_two(rom, start, omega, w0, a):
+    """The period-2 orbit by Newton from the embedded period-1 orbit ``start`` plus a mode-1 seed
+    at Omega / 2: amplitudes 8 to 1 times ``a``, 8 phases each (from a seed too small or in the
+    wrong phase Newton falls back onto the period-1 orbit)."""
+    import numpy as np
+
+    from gmm import hb
+
+    for size in (8.0, 4.0, 2.0, 1.0):
+        for phase in np.linspace(0.0, np.pi, 8, endpoint=False):
+            s = start.copy()
+            s[1, 0] += size * a * np.cos(phase)
+            s[2, 0] += size * a * np.sin(phase)
+            c, ok, *_ = hb.newton(rom, s, omega, w0, nu=2)
+            if ok and np.hypot(c[1, 0], c[2, 0]) > 1e-3 * a:
+                return c
+    raise AssertionError("no period-2 orbit from any seed phase")
+
+
+def test_period_doubled_orbit_saturates_mode_2():
+    """Above the threshold, at Omega = omega_2: the period-2 orbit by harmonic balance on
+    harmonics of Omega / 2 (gmm.hb, nu = 2), from the period-1 orbit with a small mode-1 seed.
+    Mode 2 saturates: while w0 goes from 2 to 8 times the threshold, its amplitude stays at the
+    multiple-scales threshold value 5.559e-5 within 0.3 % (measured -0.06, -0.11, -0.21 %: the
+    next order of the expansion grows with the forcing), while mode 1 at Omega / 2 grows; the period-2 orbit is stable and the period-1 orbit, judged on the same
+    basis, is not. The ROM's own time integration from the period-2 state stays on it."""
+    import numpy as np
+
+    from gmm import hb
+    from gmm.dynamics import rom_response
+    from gmm.models import build_rom
+    from gmm.multiple_scales import subharmonic_threshold
+
+    rom = build_rom(load_case(CASE), "LAGRANGE", n_modes=4)
+    omega = rom.omega[1]
+    th = subharmonic_threshold(rom, omega)
+    mode1 = []
+    for f in (2.0, 4.0, 8.0):
+        w0 = f * th.w0
+        c1, ok, *_ = hb.newton(rom, hb.linear_coefficients(rom, omega, w0, 4), omega, w0)
+        assert ok
+        c = _period_two(rom, hb.embed(c1, 2), omega, w0, th.amplitude_j)
+        assert np.hypot(c[3, 1], c[4, 1]) == pytest.approx(th.amplitude_j, rel=3e-3)       # saturated
+        mode1.append(np.hypot(c[1, 0], c[2, 0]))
+        lam, _ = hb.hill(rom, c, omega, w0, nu=2)
+        assert np.max(np.abs(np.exp(lam * 4 * np.pi / omega))) < 1                           # stable
+        lam1, _ = hb.hill(rom, hb.embed(c1, 2), omega, w0, nu=2)
+        assert np.max(np.abs(np.exp(lam1 * 4 * np.pi / omega))) > 1                          # unstable
+    assert mode1[0] > 0.5 * th.amplitude_j and mode1[0] < mode1[1] < mode1[2]
+    x = hb.state_at(c, omega / 2)                          # the last one, at t = 0
+    tr = rom_response(rom, omega, w0, q0=x[:rom.n], qd0=x[rom.n:], method="transient", max_time=200 * 2 * np.pi / omega)
+    tip = tr.channels["tip"]                               # its last 4 periods: two of the period-2 orbit
+    assert 0.5 * (tip.max() - tip.min()) == pytest.approx(hb.tip_amplitude(rom, c)[0], rel=1e-3)
