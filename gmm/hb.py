@@ -591,9 +591,10 @@ def residual_fft(rom: PolyRom, c: np.ndarray, omega: float, w0: float) -> np.nda
 class HbPoint:
     """A periodic orbit by harmonic balance.
 
-    ``c`` (2H+1, n) coefficients; ``energy_ratio`` the energy fraction in the highest harmonic;
-    ``exponents`` the 2n Floquet exponents (Hill), ``multipliers`` exp(lambda T); ``stable``
-    all exponents in the left half plane (margin :attr:`HbSettings.stability_margin`).
+    ``c`` (2H+1, n) coefficients of harmonics of Omega / ``nu`` (nu = 2: a period-doubled
+    orbit); ``energy_ratio`` the energy fraction in the highest harmonic; ``exponents`` the 2n
+    Floquet exponents, ``multipliers`` exp(lambda nu T) over the orbit's period; ``stable`` all
+    exponents in the left half plane (margin :attr:`HbSettings.stability_margin`).
     """
 
     omega: float
@@ -607,6 +608,7 @@ class HbPoint:
     multipliers: np.ndarray | None = None
     stable: bool | None = None
     hill_exponents: np.ndarray | None = None
+    nu: int = 1
 
     @property
     def H(self) -> int:
@@ -615,7 +617,7 @@ class HbPoint:
     @property
     def x0(self) -> np.ndarray:
         """(q, q') at t = 0, the shooting state."""
-        return state_at(self.c, self.omega)
+        return state_at(self.c, self.omega / self.nu)
 
     @property
     def max_multiplier(self) -> float:
@@ -725,9 +727,9 @@ def stability(rom: PolyRom, point: HbPoint, settings: HbSettings | None = None,
     (Hill's exponents kept in ``hill_exponents``, the verdict from the monodromy; the two are
     compared in ``tests/test_hb.py``)."""
     settings = settings or HbSettings()
-    T = 2 * np.pi / point.omega
+    T = 2 * np.pi * point.nu / point.omega                      # the orbit's period
     if settings.stability in ("hill", "both"):
-        lam, _ = hill(rom, point.c, point.omega, point.w0, ev)
+        lam, _ = hill(rom, point.c, point.omega, point.w0, ev, nu=point.nu)
         point.hill_exponents = lam
     if settings.stability in ("floquet", "both"):
         mu = np.linalg.eigvals(monodromy(rom, point, ev))
@@ -842,25 +844,25 @@ def monodromy(rom: PolyRom, point: "HbPoint", ev: Evaluation | None = None, step
     The tangents Kt, Ct, Mt are trigonometric polynomials of degree <= (order - 1) H in tau,
     given exactly by their values at :func:`tangent_samples` times; they are interpolated to the RK4 stage times and
     M(q)^-1 is applied there, so the orbit itself is not integrated (no drift off it)."""
-    H, n = point.H, rom.n
+    H, n, nu = point.H, rom.n, point.nu
     if ev is None or ev.tangents is None:
-        ev = system(rom, H).evaluate(point.c, point.omega, point.w0)
-    steps = steps or steps_per_period(rom, point.omega, RomSettings())
+        ev = system(rom, H, nu).evaluate(point.c, point.omega, point.w0)
+    steps = steps or nu * steps_per_period(rom, point.omega, RomSettings())
     Kt, Ct, Mt = ev.tangents
     N = tangent_samples(H, rom.order)
     if len(Kt) != N:                      # order 5: the AFT grid is too coarse to interpolate them
         E, E1, E2, _, _ = basis(H, N)
-        om = point.omega
+        om, wb = point.omega, point.omega / nu
         tau = 2 * np.pi * np.arange(N) / N
         # a model with its own time_terms (gmm.kinematic) evaluates them; the polynomial ROMs by tensors
         tz = rom if hasattr(rom, "time_terms") else tensors(rom)
-        _, Kt, Ct, Mt = time_terms(tz, E @ point.c, om * (E1 @ point.c), om**2 * (E2 @ point.c),
-                                   -point.w0 * om**2 * np.cos(tau))
+        _, Kt, Ct, Mt = time_terms(tz, E @ point.c, wb * (E1 @ point.c), wb**2 * (E2 @ point.c),
+                                   -point.w0 * om**2 * np.cos(nu * tau))
     G = _stage_interpolation(H, steps, rom.order)
     S = len(G)
     KC = (G @ np.concatenate([Kt, Ct], axis=2).reshape(N, -1)).reshape(S, n, 2 * n)
     Ms = (G @ np.ascontiguousarray(Mt).reshape(N, -1)).reshape(S, n, n)
-    return _rk4_monodromy(_stage_matrices(Ms, KC), 2 * np.pi / point.omega / steps)
+    return _rk4_monodromy(_stage_matrices(Ms, KC), 2 * np.pi * nu / point.omega / steps)
 
 
 def floquet_by_shooting(rom: PolyRom, point: HbPoint, steps: int | None = None) -> np.ndarray:
@@ -872,8 +874,10 @@ def floquet_by_shooting(rom: PolyRom, point: HbPoint, steps: int | None = None) 
 
 
 def solve(rom: PolyRom, omega: float, w0: float, c0: np.ndarray | None = None,
-          settings: HbSettings | None = None, *, with_stability: bool = True) -> HbPoint:
-    """The periodic orbit at (Omega, w0) by harmonic balance from c0 (default the linear orbit).
+          settings: HbSettings | None = None, *, with_stability: bool = True, nu: int = 1) -> HbPoint:
+    """The periodic orbit at (Omega, w0) by harmonic balance from c0 (default the linear orbit;
+    with ``nu`` = 2 c0 is needed: the coefficients of a period-doubled orbit's harmonics of
+    Omega / 2).
 
     With ``settings.harmonics == 0`` the number of harmonics starts at ``h_min`` (or c0's) and
     is raised until :func:`energy_ratio` < ``energy_tol`` (or ``h_max``).
@@ -882,13 +886,13 @@ def solve(rom: PolyRom, omega: float, w0: float, c0: np.ndarray | None = None,
     H = settings.harmonics or max(settings.h_min, (len(c0) - 1) // 2 if c0 is not None else 0)
     c = linear_coefficients(rom, omega, w0, H) if c0 is None else resize(np.asarray(c0, float), H)
     while True:
-        c, ok, res, it = newton(rom, c, omega, w0, settings)
-        er = energy_ratio(rom, c, omega)
+        c, ok, res, it = newton(rom, c, omega, w0, settings, nu=nu)
+        er = energy_ratio(rom, c, omega / nu)
         if settings.harmonics or not ok or er < settings.energy_tol or H >= settings.h_max:
             break
         H = min(H + max(1, H // 4), settings.h_max)
         c = resize(c, H)
-    pt = HbPoint(omega, w0, c, ok, res, it, er)
+    pt = HbPoint(omega, w0, c, ok, res, it, er, nu=nu)
     if with_stability and ok:
         stability(rom, pt, settings)
     return pt

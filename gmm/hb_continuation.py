@@ -50,9 +50,10 @@ class RomProblem:
     :class:`validate.continuation.Problem`); H is read off the length of x."""
 
     def __init__(self, rom: PolyRom, parameter: str, fixed: float, lam_scale: float,
-                 settings: HbSettings | None = None):
+                 settings: HbSettings | None = None, nu: int = 1):
         self.rom, self.parameter, self.fixed, self.lam_scale = rom, parameter, float(fixed), float(lam_scale)
         self.settings = settings or HbSettings()
+        self.nu = int(nu)                          # harmonics of Omega / nu (gmm.hb.HbSystem)
 
     def _H(self, x) -> int:
         return (len(x) // self.rom.n - 1) // 2
@@ -62,7 +63,7 @@ class RomProblem:
 
     def evaluate(self, x, lam, jacobian: bool = True) -> _Evaluation:
         om, w0 = _ow(self.parameter, lam, self.fixed)
-        ev = hb.system(self.rom, self._H(x)).evaluate(self._c(x), om, w0, jacobian=jacobian)
+        ev = hb.system(self.rom, self._H(x), self.nu).evaluate(self._c(x), om, w0, jacobian=jacobian)
         if not jacobian:
             return _Evaluation(ev.R.ravel(), None, None, ev)
         R_lam = ev.R_omega if self.parameter == "omega" else ev.R_w0
@@ -71,13 +72,13 @@ class RomProblem:
     def newton(self, x, lam, max_it: int | None = None, tol: float | None = None):
         om, w0 = _ow(self.parameter, lam, self.fixed)
         s = self.settings if max_it is None else HbSettings(max_newton=max_it, tol=tol)
-        c, ok, res, it = hb.newton(self.rom, self._c(x), om, w0, s)
+        c, ok, res, it = hb.newton(self.rom, self._c(x), om, w0, s, nu=self.nu)
         return c.ravel(), ok, res, it
 
     def make_point(self, x, lam, iterations: int = 0, residual: float = 0.0) -> HbPoint:
         om, w0 = _ow(self.parameter, lam, self.fixed)
         c = self._c(x).copy()
-        return HbPoint(om, w0, c, True, residual, iterations, hb.energy_ratio(self.rom, c, om))
+        return HbPoint(om, w0, c, True, residual, iterations, hb.energy_ratio(self.rom, c, om / self.nu), nu=self.nu)
 
     def vector(self, p: HbPoint) -> np.ndarray:
         return p.c.ravel()
@@ -106,7 +107,7 @@ class RomProblem:
 
 def _energy_fraction(rom, p: HbPoint, H: int) -> float:
     """:func:`gmm.hb.energy_ratio` of the point's orbit truncated to H harmonics."""
-    return hb.energy_ratio(rom, hb.resize(p.c, H), p.omega)
+    return hb.energy_ratio(rom, hb.resize(p.c, H), p.omega / p.nu)
 
 
 def start_by_homotopy(rom: PolyRom, omega: float, w0: float, settings: HbSettings | None = None,
@@ -130,7 +131,7 @@ def start_by_homotopy(rom: PolyRom, omega: float, w0: float, settings: HbSetting
 
 def trace(rom: PolyRom, parameter: str, fixed: float, lam_start: float, lam_end: float, *,
           grid=None, c0=None, settings: HbSettings | None = None, cont: ContinuationSettings | None = None,
-          lam_scale: float | None = None, progress=None, peaks: bool = True) -> Curve:
+          lam_scale: float | None = None, progress=None, peaks: bool = True, nu: int = 1) -> Curve:
     """Trace the HB response curve from lam_start towards lam_end (either order) until lam
     leaves the interval between them, through folds (:func:`validate.continuation.trace`): the
     stability of every point, folds located exactly and inserted into the curve, other stability
@@ -146,14 +147,16 @@ def trace(rom: PolyRom, parameter: str, fixed: float, lam_start: float, lam_end:
         Start coefficients at lam_start (default the linear orbit, H by the energy test).
     progress : object with ``update(k)`` (a tqdm bar), optional
         Told of every grid point reached.
+    nu : int
+        2: a branch of period-doubled orbits (harmonics of Omega / 2), from ``c0`` on it.
     """
     settings = settings or HbSettings()
     lo, hi = min(lam_start, lam_end), max(lam_start, lam_end)
-    problem = RomProblem(rom, parameter, fixed, lam_scale or (hi - lo), settings)
+    problem = RomProblem(rom, parameter, fixed, lam_scale or (hi - lo), settings, nu)
     with hb.single_threaded():
         t0 = time.perf_counter()
         om, w0 = _ow(parameter, lam_start, fixed)
-        p = hb.solve(rom, om, w0, c0, settings)
+        p = hb.solve(rom, om, w0, c0, settings, nu=nu)
         if not p.converged and c0 is None:
             p = start_by_homotopy(rom, om, w0, settings, cont)
         if not p.converged:

@@ -148,3 +148,34 @@ def test_period_doubled_orbit_saturates_mode_2():
     tr = rom_response(rom, omega, w0, q0=x[:rom.n], qd0=x[rom.n:], method="transient", max_time=200 * 2 * np.pi / omega)
     tip = tr.channels["tip"]                               # its last 4 periods: two of the period-2 orbit
     assert 0.5 * (tip.max() - tip.min()) == pytest.approx(hb.tip_amplitude(rom, c)[0], rel=1e-3)
+
+
+def test_force_response_on_the_period_two_branch_shows_saturation():
+    """The period-2 branch continued in w0 at Omega = omega_2 (gmm.hb_continuation.trace with
+    nu = 2): up to ten times the threshold every orbit is stable, mode 2 stays within 0.3 % of
+    its threshold amplitude (the saturation) and mode 1 grows monotonically; continued down, the
+    branch reaches the period-1 branch (mode 1 at Omega / 2 through 0) at the multiple-scales
+    threshold within 0.1 %: it is born at the period-doubling point."""
+    import numpy as np
+
+    from gmm import hb
+    from gmm.hb_continuation import trace
+    from gmm.models import build_rom
+    from gmm.multiple_scales import subharmonic_threshold
+
+    rom = build_rom(load_case(CASE), "LAGRANGE", n_modes=4)
+    omega = rom.omega[1]
+    th = subharmonic_threshold(rom, omega)
+    w0 = 2 * th.w0
+    c1, ok, *_ = hb.newton(rom, hb.linear_coefficients(rom, omega, w0, 4), omega, w0)
+    c = _period_two(rom, hb.embed(c1, 2), omega, w0, th.amplitude_j)
+    up = trace(rom, "w0", omega, w0, 10 * th.w0, c0=c, nu=2, peaks=False)
+    assert up.ended == "left the range" and len(up.points) > 5
+    q1 = np.array([np.hypot(p.c[1, 0], p.c[2, 0]) for p in up.points])
+    q2 = np.array([np.hypot(p.c[3, 1], p.c[4, 1]) for p in up.points])
+    assert all(p.stable for p in up.points)
+    assert np.max(np.abs(q2 / th.amplitude_j - 1)) < 3e-3 and np.all(np.diff(q1) > 0)
+    down = trace(rom, "w0", omega, w0, 0.5 * th.w0, c0=c, nu=2, peaks=False)
+    k = int(np.argmin([np.hypot(p.c[1, 0], p.c[2, 0]) for p in down.points]))
+    assert np.hypot(down.points[k].c[1, 0], down.points[k].c[2, 0]) < 1e-3 * th.amplitude_j
+    assert down.points[k].w0 == pytest.approx(th.w0, rel=1e-3)
