@@ -152,18 +152,6 @@ def linear_coefficients(rom: PolyRom, omega: float, w0: float, H: int) -> np.nda
     return c
 
 
-def embed(c: np.ndarray, nu: int) -> np.ndarray:
-    """The coefficients c of an orbit with harmonics of Omega written with harmonics of
-    Omega / nu (harmonic k becomes k nu): the same orbit, a solution of ``HbSystem(rom, nu H,
-    nu)``, where a period-nu orbit branches from it."""
-    H = (len(c) - 1) // 2
-    out = np.zeros((2 * nu * H + 1,) + np.shape(c)[1:])
-    out[0] = c[0]
-    for k in range(1, H + 1):
-        out[2 * nu * k - 1], out[2 * nu * k] = c[2 * k - 1], c[2 * k]
-    return out
-
-
 # --------------------------------------------------------------------------- the system
 
 

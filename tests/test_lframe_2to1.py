@@ -6,6 +6,7 @@ import pytest
 from fem.modal import fem_modal
 from gmm.linear import participation
 from gmm.modes import modes_from_case
+from validate import fourier
 from validate.case import load_case
 from validate.cli import main
 
@@ -136,12 +137,12 @@ def test_period_doubled_orbit_saturates_mode_2():
         w0 = f * th.w0
         c1, ok, *_ = hb.newton(rom, hb.linear_coefficients(rom, omega, w0, 4), omega, w0)
         assert ok
-        c = _period_two(rom, hb.embed(c1, 2), omega, w0, th.amplitude_j)
+        c = _period_two(rom, fourier.embed(c1, 2), omega, w0, th.amplitude_j)
         assert np.hypot(c[3, 1], c[4, 1]) == pytest.approx(th.amplitude_j, rel=3e-3)       # saturated
         mode1.append(np.hypot(c[1, 0], c[2, 0]))
         lam, _ = hb.hill(rom, c, omega, w0, nu=2)
         assert np.max(np.abs(np.exp(lam * 4 * np.pi / omega))) < 1                           # stable
-        lam1, _ = hb.hill(rom, hb.embed(c1, 2), omega, w0, nu=2)
+        lam1, _ = hb.hill(rom, fourier.embed(c1, 2), omega, w0, nu=2)
         assert np.max(np.abs(np.exp(lam1 * 4 * np.pi / omega))) > 1                          # unstable
     assert mode1[0] > 0.5 * th.amplitude_j and mode1[0] < mode1[1] < mode1[2]
     x = hb.state_at(c, omega / 2)                          # the last one, at t = 0
@@ -168,7 +169,7 @@ def test_force_response_on_the_period_two_branch_shows_saturation():
     th = subharmonic_threshold(rom, omega)
     w0 = 2 * th.w0
     c1, ok, *_ = hb.newton(rom, hb.linear_coefficients(rom, omega, w0, 4), omega, w0)
-    c = _period_two(rom, hb.embed(c1, 2), omega, w0, th.amplitude_j)
+    c = _period_two(rom, fourier.embed(c1, 2), omega, w0, th.amplitude_j)
     up = trace(rom, "w0", omega, w0, 10 * th.w0, c0=c, nu=2, peaks=False)
     assert up.ended == "left the range" and len(up.points) > 5
     q1 = np.array([np.hypot(p.c[1, 0], p.c[2, 0]) for p in up.points])
@@ -179,3 +180,71 @@ def test_force_response_on_the_period_two_branch_shows_saturation():
     k = int(np.argmin([np.hypot(p.c[1, 0], p.c[2, 0]) for p in down.points]))
     assert np.hypot(down.points[k].c[1, 0], down.points[k].c[2, 0]) < 1e-3 * th.amplitude_j
     assert down.points[k].w0 == pytest.approx(th.w0, rel=1e-3)
+
+
+def test_the_fe_confirms_the_threshold_and_the_saturation():
+    """The FE's harmonic balance (corotational, fem.corotational.hb with nu = 2) against the ROM's.
+
+    - Threshold: the FE's Omega-periodic orbit, written on harmonics of Omega / 2 (where the
+      period-doubling exponent is real, not on the edge of Hill's strip), loses stability at
+      w0 = 9.389e-8 m: the multiple-scales value within 0.1 % (measured +0.054 %; the ROM's
+      harmonic balance 9.380e-8).
+    - Saturation: on the FE's period-2 branch, from 2 to 8 times the threshold, the tip's Omega
+      component stays within 0.3 % (mode 2 saturated) and is the ROM's within 0.2 % (measured
+      +0.07 %). Its Omega / 2 component (mode 1) grows 2.5 times and is the ROM's within 0.5 %
+      (measured +0.25 .. +0.06 %)."""
+    import numpy as np
+    from scipy.optimize import brentq
+
+    from fem.corotational.frc import FeHbSettings, case_model, orbit
+    from fem.corotational.hb import FeHbSystem, factor, hill_exponents, newton, tip_coefficients
+    from gmm import hb
+    from gmm.models import build_rom
+    from gmm.multiple_scales import subharmonic_threshold
+
+    case = load_case(CASE)
+    rom = build_rom(case, "LAGRANGE", n_modes=4)
+    omega = rom.omega[1]
+    th = subharmonic_threshold(rom, omega)
+    model = case_model(case)
+    s2 = FeHbSystem(model, 8, nu=2)
+
+    def growth(f):
+        o = orbit(model, omega, f * th.w0, FeHbSettings(harmonics=4))
+        x = s2.unknowns(fourier.embed(o.c, 2))
+        return float(np.max(hill_exponents(s2, omega, factor(s2.evaluate(x, omega, f * th.w0).J)).real))
+
+    assert brentq(growth, 0.8, 1.3, xtol=1e-5) == pytest.approx(1.0, abs=1e-3)
+
+    def rom_tip(c):                              # the tip's Omega / 2 and Omega components
+        tau = 2 * np.pi * np.arange(256) / 256
+        q = np.array([fourier.at_phase(c, t)[0] for t in tau])
+        tip = q @ rom.tip_lin + np.einsum("ti,ij,tj->t", q, rom.tip_quad, q)
+        z = 2 * np.fft.rfft(tip) / len(tau)
+        return abs(z[1]), abs(z[2])
+
+    w0 = 2 * th.w0
+    start = fourier.embed(orbit(model, omega, w0, FeHbSettings(harmonics=4)).c, 2)
+    s1 = FeHbSystem(model, 4)
+    seed = s1.coefficients(s1.linear(omega / 2, 1.0))[1:3]          # mode 1's shape, near omega / 2
+    for phase in np.linspace(0.0, np.pi, 8, endpoint=False):
+        v = np.cos(phase) * seed[0] + np.sin(phase) * seed[1]
+        trial = start.copy()
+        trial[1] += 2.4e-3 / np.max(np.abs(v)) * v
+        x, ok, *_ = newton(s2, s2.unknowns(trial), omega, w0)
+        tc = tip_coefficients(model, s2.coefficients(x))
+        if ok and np.hypot(tc[1], tc[2]) > 1e-7:
+            break
+    else:
+        raise AssertionError("no FE period-2 orbit from any seed phase")
+    rows = []
+    for f in (2.0, 2.8, 4.0, 5.6, 8.0):          # natural continuation in w0 from the previous orbit
+        x, ok, *_ = newton(s2, x, omega, f * th.w0)
+        assert ok
+        tc = tip_coefficients(model, s2.coefficients(x))
+        c1, _, *_ = hb.newton(rom, hb.linear_coefficients(rom, omega, f * th.w0, 4), omega, f * th.w0)
+        rows.append((np.hypot(tc[1], tc[2]), np.hypot(tc[3], tc[4]),
+                     *rom_tip(_period_two(rom, fourier.embed(c1, 2), omega, f * th.w0, th.amplitude_j))))
+    half, full, rom_half, rom_full = np.array(rows).T
+    assert np.ptp(full) / full[0] < 3e-3 and half[-1] > 2.5 * half[0]
+    assert np.max(np.abs(full / rom_full - 1)) < 2e-3 and np.max(np.abs(half / rom_half - 1)) < 5e-3

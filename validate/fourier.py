@@ -81,3 +81,16 @@ def harmonic_amplitudes(c: np.ndarray) -> np.ndarray:
     out = [np.abs(c[0])]
     out += [np.hypot(c[2 * m - 1], c[2 * m]) for m in range(1, (len(c) - 1) // 2 + 1)]
     return np.array(out)
+
+
+def embed(c: np.ndarray, nu: int) -> np.ndarray:
+    """The coefficients c of an orbit with harmonics of Omega written with harmonics of
+    Omega / nu (harmonic k becomes k nu): the same orbit, now a solution of the balance on
+    harmonics of Omega / nu (both models' harmonic balances take nu), where a period-nu orbit
+    branches from it."""
+    H = (len(c) - 1) // 2
+    out = np.zeros((2 * nu * H + 1,) + np.shape(c)[1:])
+    out[0] = c[0]
+    for k in range(1, H + 1):
+        out[2 * nu * k - 1], out[2 * nu * k] = c[2 * k - 1], c[2 * k]
+    return out

@@ -145,16 +145,20 @@ def fill_jacobian(C, S, idx, sgn, M_low, D_low, om2, om, Dm2, Dm, src, pos, data
 
 
 class FeHbSystem:
-    """The balance (2) of one corotational model with H harmonics.
+    """The balance (2) of one corotational model with H harmonics of Omega / ``nu``: nu = 2 for a
+    period-doubled orbit, whose base motion is then harmonic nu (row e_nu of (2), and Omega / nu
+    in place of Omega wherever (2) differentiates in time).
 
     Unknowns x are coordinate-major: x[i (2H+1) + k] = c[k, i], c (2H+1, n) the coefficients of
     the free coordinates (:mod:`validate.fourier`).
     """
 
-    def __init__(self, model: CorotationalModel, H: int, N: int | None = None):
+    def __init__(self, model: CorotationalModel, H: int, N: int | None = None, nu: int = 1):
         if H < 1:
             raise ValueError(f"harmonics H = {H}: expected at least 1")
-        self.model, self.H = model, int(H)
+        if not 1 <= nu <= H:
+            raise ValueError(f"nu {nu}: expected 1 <= nu <= H = {H} (the base motion is harmonic nu)")
+        self.model, self.H, self.nu = model, int(H), int(nu)
         mesh = model.mesh
         self.n, self.Nh = mesh.n, 2 * self.H + 1
         self.N = int(N or n_samples(self.H))
@@ -237,8 +241,9 @@ class FeHbSystem:
         """R (2), and with ``jacobian`` dR/dx (scipy CSC), dR/dOmega and dR/dw0, all coordinate-major."""
         c = self.coefficients(x)
         _, F, Kb = self.samples(c, jacobian)
-        R = omega**2 * (self.Dm2 @ c) @ self.M + omega * (self.Dm @ c) @ self.D + self.P @ F
-        R[1] -= w0 * omega**2 * self.MT
+        wb, f = omega / self.nu, 2 * self.nu - 1         # the basis' frequency; the base motion's row
+        R = wb**2 * (self.Dm2 @ c) @ self.M + wb * (self.Dm @ c) @ self.D + self.P @ F
+        R[f] -= w0 * omega**2 * self.MT
         load = float(abs(w0) * omega**2 * self._MT_max)
         if not jacobian:
             return FeHbEvaluation(self._flat(R), load_scale=load)
@@ -247,14 +252,14 @@ class FeHbSystem:
         C, S = np.ascontiguousarray(Z.real.T), np.ascontiguousarray(-Z.imag.T)
         data = np.empty(self._pos.size)
         idx, sgn = self._recipe
-        fill_jacobian(C, S, idx, sgn, self.M_low, self.D_low, omega**2, omega, self.Dm2, self.Dm, self._src,
+        fill_jacobian(C, S, idx, sgn, self.M_low, self.D_low, wb**2, wb, self.Dm2, self.Dm, self._src,
                       self._pos, data)
         J = sp.csc_matrix((data, self._indices, self._indptr), shape=(self.size, self.size))
         J.border_layout = self._layout
-        R_om = 2 * omega * (self.Dm2 @ c) @ self.M + (self.Dm @ c) @ self.D
-        R_om[1] -= 2 * w0 * omega * self.MT
+        R_om = (2 * wb * (self.Dm2 @ c) @ self.M + (self.Dm @ c) @ self.D) / self.nu
+        R_om[f] -= 2 * w0 * omega * self.MT
         R_w0 = np.zeros_like(R)
-        R_w0[1] = -omega**2 * self.MT
+        R_w0[f] = -omega**2 * self.MT
         return FeHbEvaluation(self._flat(R), J, self._flat(R_om), self._flat(R_w0), load_scale=load)
 
     def _flat(self, R: np.ndarray) -> np.ndarray:
@@ -266,7 +271,7 @@ class FeHbSystem:
         Z = self.K0 - omega**2 * self.M + 1j * omega * self.D
         Q = np.linalg.solve(Z, w0 * omega**2 * self.MT)
         c = np.zeros((self.Nh, self.n))
-        c[1], c[2] = Q.real, -Q.imag
+        c[2 * self.nu - 1], c[2 * self.nu] = Q.real, -Q.imag
         return self.unknowns(c)
 
     # ------------------------------------------------------------------ stability
@@ -277,7 +282,7 @@ class FeHbSystem:
             M, D = sp.csr_matrix(self.M), sp.csr_matrix(self.D)
             self._hill = (sp.kron(D, I).tocsc(), sp.kron(M, sp.csr_matrix(self.Dm)).tocsc(), sp.kron(M, I).tocsc())
         DI, MDm, MI = self._hill
-        return DI + 2 * omega * MDm, MI
+        return DI + 2 * (omega / self.nu) * MDm, MI
 
 
 @dataclass
@@ -311,6 +316,7 @@ def hill_exponents(system: FeHbSystem, omega: float, solver, k: int | None = Non
     n, Nh = system.n, system.Nh
     m = n * Nh
     D1, D2 = system.hill_operators(omega)
+    omega = omega / system.nu              # the basis' frequency: the strip and the period are its
 
     # companion form of the quadratic problem: [0 I; -J -D1] y = lambda [I 0; 0 D2] y; with
     # sigma = 0 its shift-invert operator is y = (u, w) -> (x, u), J x = -(D1 u + D2 w)
