@@ -248,3 +248,36 @@ def test_the_fe_confirms_the_threshold_and_the_saturation():
     half, full, rom_half, rom_full = np.array(rows).T
     assert np.ptp(full) / full[0] < 3e-3 and half[-1] > 2.5 * half[0]
     assert np.max(np.abs(full / rom_full - 1)) < 2e-3 and np.max(np.abs(half / rom_half - 1)) < 5e-3
+
+
+def test_the_period_two_branch_spans_the_band_between_the_period_doublings():
+    """At w0 = twice the threshold, in Omega: the ROM's Omega-periodic curve has two
+    period-doubling points (71.38403 and 71.43435 rad/s), the band where the multiple-scales
+    condition holds (its edges within 1e-4 rad/s, measured 1e-5); the period-2 branch continued in
+    Omega from omega_2 both ways (nu = 2) meets the period-1 branch, mode 1 through 0, at those
+    two points within 1e-4 rad/s."""
+    import numpy as np
+    from scipy.optimize import brentq
+
+    from gmm import hb
+    from gmm.hb_continuation import response_curve, trace
+    from gmm.models import build_rom
+    from gmm.multiple_scales import subharmonic_threshold
+
+    rom = build_rom(load_case(CASE), "LAGRANGE", n_modes=4)
+    w2 = rom.omega[1]
+    th = subharmonic_threshold(rom, w2)
+    w0 = 2 * th.w0
+    pd = sorted(b["at"] for b in response_curve(rom, "omega", w0, (w2 - 0.3, w2 + 0.3)).bifurcations
+                if b["kind"] == "period_doubling")
+    assert len(pd) == 2 and pd[0] < w2 < pd[1]
+    edges = [brentq(lambda om: subharmonic_threshold(rom, om).w0 - w0, a, b)
+             for a, b in ((w2 - 0.3, w2), (w2, w2 + 0.3))]
+    assert np.allclose(pd, edges, atol=1e-4)
+    c1, ok, *_ = hb.newton(rom, hb.linear_coefficients(rom, w2, w0, 4), w2, w0)
+    c = _period_two(rom, fourier.embed(c1, 2), w2, w0, th.amplitude_j)
+    for end, edge in ((w2 - 0.3, pd[0]), (w2 + 0.3, pd[1])):
+        branch = trace(rom, "omega", w0, w2, end, c0=c, nu=2, peaks=False)
+        q1 = [np.hypot(p.c[1, 0], p.c[2, 0]) for p in branch.points]
+        k = int(np.argmin(q1))
+        assert q1[k] < 1e-3 * th.amplitude_j and branch.points[k].omega == pytest.approx(edge, abs=1e-4)
