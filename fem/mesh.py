@@ -60,7 +60,7 @@ def resolve_settings(case: Case, overrides: dict | None = None) -> FemSettings:
     if not overrides:
         return case.fem
     # element counts per beam of the case file, or per segment (what the run layer passes on)
-    nbeams = (len(case.user_beams or case.beams), len(case.beams))
+    nbeams = (len(case.user_beams), len(case.beams))
     return case.fem.replace(file=f"{case.path} (fem overrides)", nbeams=nbeams, **overrides)
 
 
@@ -72,7 +72,7 @@ def element_counts(case: Case, settings: FemSettings) -> tuple[int, ...]:
         n = settings.elements_per_beam
         if len(n) == len(case.beams) and (case.parts or len(n) > 1):
             return tuple(n)                                   # one count per segment
-        names = case.user_beams or tuple(b.name for b in case.beams)
+        names = case.user_beams
         per_user = dict(zip(names, n * len(names) if len(n) == 1 else n))
         out = []
         for b in case.beams:

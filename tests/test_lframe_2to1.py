@@ -96,23 +96,35 @@ def test_multiple_scales_threshold_is_the_harmonic_balances_in_the_limit():
     assert table[0] / table[1] > 3 and table[1] / table[2] > 3          # second order in the damping
 
 
+def _seeded(start, shape, sizes, solve):
+    """The first period-2 orbit ``solve`` finds from the embedded period-1 orbit ``start`` plus a
+    seed ``size`` x ``shape`` at Omega / 2 (rows 1 and 2 of the coefficients), for each size in
+    ``sizes`` and 8 phases: from a seed too small or in the wrong phase Newton falls back onto the
+    period-1 orbit. ``solve(trial)`` returns the orbit or None."""
+    import numpy as np
+
+    for size in sizes:
+        for phase in np.linspace(0.0, np.pi, 8, endpoint=False):
+            trial = start.copy()
+            trial[1] += size * np.cos(phase) * shape
+            trial[2] += size * np.sin(phase) * shape
+            found = solve(trial)
+            if found is not None:
+                return found
+    raise AssertionError("no period-2 orbit from any seed")
+
+
 def _period_two(rom, start, omega, w0, a):
-    """The period-2 orbit by Newton from the embedded period-1 orbit ``start`` plus a mode-1 seed
-    at Omega / 2: amplitudes 8 to 1 times ``a``, 8 phases each (from a seed too small or in the
-    wrong phase Newton falls back onto the period-1 orbit)."""
+    """The ROM's period-2 orbit from ``start`` with a mode-1 seed of 8 to 1 times ``a``."""
     import numpy as np
 
     from gmm import hb
 
-    for size in (8.0, 4.0, 2.0, 1.0):
-        for phase in np.linspace(0.0, np.pi, 8, endpoint=False):
-            s = start.copy()
-            s[1, 0] += size * a * np.cos(phase)
-            s[2, 0] += size * a * np.sin(phase)
-            c, ok, *_ = hb.newton(rom, s, omega, w0, nu=2)
-            if ok and np.hypot(c[1, 0], c[2, 0]) > 1e-3 * a:
-                return c
-    raise AssertionError("no period-2 orbit from any seed phase")
+    def solve(trial):
+        c, ok, *_ = hb.newton(rom, trial, omega, w0, nu=2)
+        return c if ok and np.hypot(c[1, 0], c[2, 0]) > 1e-3 * a else None
+
+    return _seeded(start, np.eye(rom.n)[0], (8 * a, 4 * a, 2 * a, a), solve)
 
 
 def test_period_doubled_orbit_saturates_mode_2():
@@ -217,26 +229,20 @@ def test_the_fe_confirms_the_threshold_and_the_saturation():
     assert brentq(growth, 0.8, 1.3, xtol=1e-5) == pytest.approx(1.0, abs=1e-3)
 
     def rom_tip(c):                              # the tip's Omega / 2 and Omega components
-        tau = 2 * np.pi * np.arange(256) / 256
-        q = np.array([fourier.at_phase(c, t)[0] for t in tau])
-        tip = q @ rom.tip_lin + np.einsum("ti,ij,tj->t", q, rom.tip_quad, q)
-        z = 2 * np.fft.rfft(tip) / len(tau)
+        z = 2 * np.fft.rfft(hb.tip_signal(rom, c)) / 512
         return abs(z[1]), abs(z[2])
 
     w0 = 2 * th.w0
     start = fourier.embed(orbit(model, omega, w0, FeHbSettings(harmonics=4)).c, 2)
     s1 = FeHbSystem(model, 4)
-    seed = s1.coefficients(s1.linear(omega / 2, 1.0))[1:3]          # mode 1's shape, near omega / 2
-    for phase in np.linspace(0.0, np.pi, 8, endpoint=False):
-        v = np.cos(phase) * seed[0] + np.sin(phase) * seed[1]
-        trial = start.copy()
-        trial[1] += 2.4e-3 / np.max(np.abs(v)) * v
+    shape = s1.coefficients(s1.linear(omega / 2, 1.0))[2]          # mode 1's shape: the response near omega / 2
+
+    def solve(trial):
         x, ok, *_ = newton(s2, s2.unknowns(trial), omega, w0)
         tc = tip_coefficients(model, s2.coefficients(x))
-        if ok and np.hypot(tc[1], tc[2]) > 1e-7:
-            break
-    else:
-        raise AssertionError("no FE period-2 orbit from any seed phase")
+        return x if ok and np.hypot(tc[1], tc[2]) > 1e-7 else None
+
+    x = _seeded(start, shape / np.max(np.abs(shape)), (2.4e-3, 1.2e-3, 6e-4), solve)
     rows = []
     for f in (2.0, 2.8, 4.0, 5.6, 8.0):          # natural continuation in w0 from the previous orbit
         x, ok, *_ = newton(s2, x, omega, f * th.w0)

@@ -60,14 +60,18 @@ class Case:
     #: the segments of every beam the case file split at an interior junction ("<beam>@<s>"):
     #: {beam: ((segment, offset of its start, m), ...)}; ``beams`` holds the segments
     parts: Mapping[str, tuple[tuple[str, float], ...]] = field(default_factory=dict)
-    #: the beams as the case file names them (``beams`` without the splits), in its order
-    user_beams: tuple[str, ...] = ()
 
     def beam(self, name: str) -> Beam:
         for b in self.beams:
             if b.name == name:
                 return b
         raise KeyError(name)
+
+    @property
+    def user_beams(self) -> tuple[str, ...]:
+        """The beams as the case file names them, in its order (a split beam's segments stand
+        where it stood)."""
+        return tuple(dict.fromkeys(self.user_beam(b.name)[0] for b in self.beams))
 
     def user_beam(self, name: str) -> tuple[str, float]:
         """(the case file's beam, offset along it in m) of the beam or segment ``name``."""
@@ -84,8 +88,7 @@ class Case:
         for name, v in values.items():
             user = self.user_beam(name)[0]
             out[user] = out.get(user, 0) + v
-        order = self.user_beams or tuple(out)
-        return {b: out[b] for b in order if b in out}
+        return {b: out[b] for b in self.user_beams if b in out}
 
     def beam_index(self, name: str) -> int:
         return [b.name for b in self.beams].index(name)
@@ -137,7 +140,7 @@ def build_case(data: Mapping[str, Any], file: str) -> Case:
                 materials=materials, sections=sections, beams=beams, damping=damping,
                 excitation=excitation, response=response, reference=reference, gmm=gmm, fem=fem,
                 thresholds=thresholds, rom=rom, raw=copy.deepcopy(dict(data)), masses=masses, parts=parts,
-                user_beams=tuple(b.name for b in user_beams), **slewing)
+                **slewing)
 
 
 def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
