@@ -71,4 +71,6 @@ def test_generated_notebook_executes_headless(tmp_path, cache, monkeypatch):
     assert len(images) >= 3            # frequency errors, mode shapes, FRC at least
     tables = [o for o in outputs if o.output_type in ("display_data", "execute_result") and "text/html" in o.data]
     assert len(tables) >= 2            # frequency table and the side-by-side tables
+    # nothing that changes from run to run (the committed notebook stays as it is when regenerated)
+    assert not any("wall_time" in json.dumps(o.get("data", {})) for o in tables)
     assert json.dumps(nb.cells[-1].outputs).count("omega_1") >= 1

@@ -342,8 +342,22 @@ def _max_abs(values: Iterable[float]) -> float | None:
     return float(max(v)) if v else None
 
 
+#: what changes from one run of the same case to the next (how long a run took, when): kept out of
+#: the tables (which the report, its CSV files and the notebook show), so that regenerating a
+#: committed report changes no file unless a number changed; the times stay in the results
+VOLATILE_FIELDS = ("wall_time", "created", "cpu_time")
+
+
 def compare(results) -> Comparison:
-    """Tables and metrics of a :class:`validate.pipeline.CaseResults`."""
+    """Tables and metrics of a :class:`validate.pipeline.CaseResults` (tables without
+    :data:`VOLATILE_FIELDS`)."""
+    cmp = _compare(results)
+    cmp.tables = {name: df.drop(columns=[c for c in VOLATILE_FIELDS if c in df.columns])
+                  for name, df in cmp.tables.items()}
+    return cmp
+
+
+def _compare(results) -> Comparison:
     case = results.case
     cmp = Comparison(case=case, profile=results.profile, missing=list(results.missing))
     if results.slewing is not None or (results.gmm_modal is None and results.fe_modal is None

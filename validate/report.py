@@ -35,7 +35,7 @@ from . import __version__, curves, figures, notebook_exec
 from .cache import Cache
 from .case import METRICS, MODELS, Case
 from .check import Verdict, evaluate
-from .compare import Comparison, compare, rom_curves
+from .compare import VOLATILE_FIELDS, Comparison, compare, rom_curves
 from .findings import AGREEMENT_PCT, fe_uncertainty, findings, formulation_finding, headline, slewing_findings
 from .formulations import LABELS
 from .notebook import build_notebook, write_notebook
@@ -256,7 +256,6 @@ def _write_tables(cmp: Comparison, verdicts: list[Verdict], table_dir: Path) -> 
     for name, df in cmp.tables.items():
         if df.empty:
             continue
-        df = df.drop(columns=[c for c in VOLATILE_FIELDS if c in df.columns])
         csv_columns(df).to_csv(table_dir / f"{name}.csv", index=(name in ("mac", "mac_mass")), float_format="%.8g")
         names.append(f"tables/{name}.csv")
     pd.DataFrame([v.as_dict() for v in verdicts]).to_csv(table_dir / "metrics.csv", index=False,
@@ -431,10 +430,10 @@ def recover(final: Path) -> None:
 
 
 #: what changes from one run of the same report to the next (when it ran, how long, what the
-#: cache held): kept out of summary.json, the tables and the page, so that regenerating a
-#: committed report changes no file unless a number changed; it goes to :data:`RUN_FILE`
+#: cache held): kept out of summary.json (as :data:`validate.compare.VOLATILE_FIELDS` is out of
+#: the tables), so that regenerating a committed report changes no file unless a number changed;
+#: it goes to :data:`RUN_FILE`
 VOLATILE = ("created", "wall_time_s", "cache")
-VOLATILE_FIELDS = ("wall_time", "created", "cpu_time")
 RUN_FILE = "run.json"
 
 
