@@ -5,8 +5,12 @@ A :class:`Problem` supplies the residual, its Jacobian dR/dx (a dense array or a
 matrix) and dR/dlam, and turns solutions into the model's points (with their Floquet stability).
 This module traces the solution curve through folds and reads it:
 
-- a step predicts z + ds tau along the unit tangent tau of z = (x, lam) and corrects by Newton on
-  R = 0, tau . W^2 (z - z_pred) = 0 (metric W: x relative to |x|, lam relative to ``lam_scale``);
+- a step predicts z + ds tau + ds^2/2 z'' from the unit tangent tau of z = (x, lam) and the
+  curvature z'' through the point before, and corrects by Newton on R = 0,
+  tau . W^2 (z - z_pred) = 0 (metric W: x relative to |x|, lam relative to ``lam_scale``). The
+  curvature term matters for the FE: a tangent predictor leaves the axial strains off by O(ds^2),
+  and the axial stiffness (~1e6 x the bending's) turns that into forces that cost the corrector
+  an extra Newton iteration or two at every step;
   the step grows after quick corrections and shrinks after slow ones or when the tangent turns
   by more than ``max_turn``;
 - folds (turning points of lam, where the lam-component of tau changes sign) are located exactly
@@ -58,6 +62,10 @@ class ContinuationSettings:
     resolve_on_resize : where a problem asks for a bigger basis, solve the last point again on it
         before the step is redone (where the basis was too small the last point is off the curve).
     tol : the corrector's tolerance (metric).
+    fold_tol : a fold is located where the lam-component of the unit tangent is below this, or its
+        bracket (a fraction of the chord) is narrower (the lam of the fold is then off by ~fold_tol^2;
+        an FE tangent carries noise of ~3e-7 from its stiff axial terms: below that the bracket
+        narrows by bisection without moving the fold).
     """
 
     ds: float = 0.02
@@ -70,6 +78,7 @@ class ContinuationSettings:
     peak_tol: float = 1e-5
     resolve_on_resize: bool = False
     tol: float = 1e-9
+    fold_tol: float = 1e-11
 
 
 class Problem(Protocol):
@@ -331,11 +340,23 @@ def correct(problem: Problem, z_pred, tau, W, max_it: int, tol: float = 1e-9):
     return None
 
 
-def arclength_step(problem: Problem, z, tau, W, ds: float, cont: ContinuationSettings):
+def curvature(z_prev, z, tau, W):
+    """z'' at z of the curve through z_prev (the point before, a metric distance h back) with unit
+    tangent tau at z: from z_prev = z - h tau + h^2 / 2 z'' + O(h^3); None without a point before
+    of the same size."""
+    if z_prev is None or len(z_prev) != len(z):
+        return None
+    h = float(np.linalg.norm((z - z_prev) * W))
+    return 2.0 * (z_prev - z + h * tau) / h**2 if h > 0 else None
+
+
+def arclength_step(problem: Problem, z, tau, W, ds: float, cont: ContinuationSettings, bend=None):
     """One pseudo-arclength step, halved until the corrector converges and the tangent turns by
-    at most ``max_turn``: ((z, ev, iterations), new tangent) or (None, None)."""
+    at most ``max_turn``: ((z, ev, iterations), new tangent) or (None, None). The predictor is
+    z + ds tau + ds^2 / 2 ``bend`` (the curvature z'', :func:`curvature`; tangent only if None)."""
     while ds >= cont.ds_min:
-        out = correct(problem, z + ds * tau, tau, W, cont.max_corrector, cont.tol)
+        zp = z + ds * tau if bend is None else z + ds * tau + 0.5 * ds * ds * bend
+        out = correct(problem, zp, tau, W, cont.max_corrector, cont.tol)
         if out is not None:
             try:
                 t_new = tangent(out[1], tau, W)
@@ -383,29 +404,58 @@ def _next_grid(grid, lam: float, sign: float):
     return float(ahead.min() if sign > 0 else ahead.max())
 
 
+# --------------------------------------------------------------------------- reading a curve
+
+
+#: the largest |d ln A / d ln lam| where an amplitude at equal parameter is compared: a change of the
+#: model that shifts the curve by d lam moves the amplitude there by that much times d lam / lam
+#: (the time domain's period error ~5e-6 at h = 2.5e-4 s, a truncation's or a mesh's shift of a
+#: resonance); steeper (the bent sides of a peak, a fold's neighbourhood: the T-beam's reach
+#: thousands), the shift is the measure
+MAX_SENSITIVITY = 100.0
+
+
+def log_slope(lam, amplitude) -> np.ndarray:
+    """|d ln A / d ln lam| at the traced points of a curve (central differences between neighbours;
+    inf where lam turns between them)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = np.abs(np.gradient(np.log(np.asarray(amplitude, float)), np.log(np.asarray(lam, float))))
+    return np.where(np.isfinite(g), g, np.inf)
+
+
 # --------------------------------------------------------------------------- folds
 
 
-def locate_fold(problem: Problem, za, zb, *, tol: float = 1e-11, max_it: int = 40):
+def locate_fold(problem: Problem, za, zb, *, tol: float = 1e-11, max_it: int = 40, ends=None):
     """The fold (turning point of lam) between the curve points za and zb, whose tangents' lam
     components have opposite signs: the root of that component along the chord (module
     docstring). Returns (z, ev, converged, evaluations); z is a point of the curve (the last trial)
-    even when not converged."""
+    even when not converged. ``ends`` the lam-components of the tangents at za and zb where known
+    (the points are on the curve: then they are not corrected again).
+
+    Each trial starts from the chord point moved by the offset of the nearest trial so far from its
+    own chord point (the curve's sagitta, which varies smoothly along the chord)."""
     chord = zb - za
     W = weights(problem, za[:-1])
     tau = chord / np.linalg.norm(chord * W)
+    offsets = {0.0: np.zeros_like(za), 1.0: np.zeros_like(za)}
 
     def at(s):
-        out = correct(problem, za + s * chord, tau, W, 12, tol=1e-12)
+        near = min(offsets, key=lambda v: abs(v - s))
+        out = correct(problem, za + s * chord + offsets[near], tau, W, 12, tol=1e-12)
         if out is None:
             return None
         try:
             t = tangent(out[1], tau, W)
         except np.linalg.LinAlgError:
             return None
+        offsets[s] = out[0] - (za + s * chord)
         return out[0], out[1], float(t[-1])
 
-    a, b = at(0.0), at(1.0)
+    if ends is not None and ends[0] * ends[1] < 0:
+        a, b = (za, None, float(ends[0])), (zb, None, float(ends[1]))
+    else:
+        a, b = at(0.0), at(1.0)
     if a is None or b is None or a[2] * b[2] > 0:
         hit = a or b
         return (hit[0], hit[1], False, 2) if hit else (za, None, False, 2)
@@ -586,6 +636,7 @@ def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, 
     problem.assess(p, ev)
     _append(curve, p, tau, grid is not None and np.any(np.abs(grid - lam_start) <= 1e-12 * abs(lam_start)))
     ds = cont.ds
+    z_prev = None
     while len(curve.points) < cont.max_points:
         W = weights(problem, z[:-1])
         tau = tau / np.linalg.norm(tau * W)          # unit length in the metric of this point
@@ -599,7 +650,7 @@ def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, 
             except np.linalg.LinAlgError:
                 natural = False
         if not natural:
-            out, t_new = arclength_step(problem, z, tau, W, ds, cont)
+            out, t_new = arclength_step(problem, z, tau, W, ds, cont, bend=curvature(z_prev, z, tau, W))
             if out is None:
                 curve.ended = "step too small"
                 break
@@ -647,14 +698,15 @@ def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, 
                 except np.linalg.LinAlgError:
                     continue
                 problem.assess(pg, evg)
-                _accept(problem, curve, pg, tg, True)
+                _accept(problem, curve, pg, tg, True, cont.fold_tol)
                 if progress is not None:
                     progress.update(1)
         problem.assess(pn, ev)
-        _accept(problem, curve, pn, t_new, natural)
+        _accept(problem, curve, pn, t_new, natural, cont.fold_tol)
         if progress is not None and (natural or grid is None):
             progress.update(1)
         tau = t_new
+        z_prev = z
         z = z_new
         ds = min((step if natural else ds) * (2.0 if it <= 2 else 1.3 if it <= 3 else 0.6), cont.ds_max)
         if not lo <= z[-1] <= hi:
@@ -674,17 +726,17 @@ def _append(curve: Curve, p, tau, on_grid: bool):
     curve.on_grid.append(bool(on_grid))
 
 
-def _accept(problem: Problem, curve: Curve, pn, t_new, on_grid: bool):
+def _accept(problem: Problem, curve: Curve, pn, t_new, on_grid: bool, fold_tol: float = 1e-11):
     """Append a point, after locating the fold or stability change between it and the last."""
     prev = curve.points[-1]
     if t_new[-1] * curve.tangent_lam[-1] < 0:
-        _add_fold(problem, curve, prev, pn)
+        _add_fold(problem, curve, prev, pn, (curve.tangent_lam[-1], float(t_new[-1])), fold_tol)
     elif bool(prev.stable) != bool(pn.stable) and prev.exponents is not None and pn.exponents is not None:
         _add_bifurcation(problem, curve, prev, pn)
     _append(curve, pn, t_new, on_grid)
 
 
-def _add_fold(problem: Problem, curve: Curve, pa, pb):
+def _add_fold(problem: Problem, curve: Curve, pa, pb, ends=None, tol: float = 1e-11):
     """Locate the fold between pa and pb (:func:`locate_fold`) and insert it into the curve; where
     it does not converge, the last trial point (a point of the curve between them) stands in for
     it, flagged not exact."""
@@ -692,7 +744,8 @@ def _add_fold(problem: Problem, curve: Curve, pa, pb):
     size = max(len(xa), len(xb))
     za = np.concatenate([problem.resize(xa, size), [lam_of(problem.parameter, pa)]])
     zb = np.concatenate([problem.resize(xb, size), [lam_of(problem.parameter, pb)]])
-    z, ev, ok, it = locate_fold(problem, za, zb)
+    same = len(xa) == len(xb)                 # both on the curve of one basis: not corrected again
+    z, ev, ok, it = locate_fold(problem, za, zb, tol=tol, ends=ends if same else None)
     pf = problem.assess(problem.make_point(z[:-1], z[-1], it), ev)
     _append(curve, pf, np.zeros(1), False)
     curve.folds.append({"at": float(z[-1]), "kind": "fold", "index": len(curve.points) - 1,

@@ -20,7 +20,7 @@ import jinja2
 from . import curves as cv
 from . import figures
 from .executor import Failed
-from .fe_hb import describe
+from .fe_hb import audit_text, describe
 from .paths import write_file, write_manifest
 from .report import recover, replace_dir
 from .text import fmt
@@ -95,7 +95,8 @@ def write_page(case, page: Path, fe_curves: dict, roms: dict, force: tuple, numb
         html = env.get_template("fe_frc.html.j2").render(
             case=case, point=point, fe=[(w0, fe_curves[w0]) for w0 in sorted(fe_curves)], rows=numbers["rows"],
             force=force_fe, modes=modes, lam_range=lam_range, mesh=mesh, verify=verify,
-            credible_slope=numbers["credible_slope"], describe=_describe)
+            credible_slope=numbers["credible_slope"], describe=_describe,
+            audit_text=audit_text)
         write_file(tmp / "index.html", lambda f: f.write(html))
         write_manifest(tmp, "fe-frc", case.name)
         replace_dir(tmp, page)

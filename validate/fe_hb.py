@@ -26,6 +26,7 @@ from fem.corotational.modal import solve_modes
 
 from . import executor, fe_periodic
 from .case import Case
+from .continuation import MAX_SENSITIVITY, log_slope
 from .executor import Deterministic, Failed
 from .fe_periodic import FePeriodicOrbit, ShootingError, fe_periodic_orbit
 from .results import ResponseCurve
@@ -133,6 +134,22 @@ def describe(c: ResponseCurve, timing: bool = True) -> str:
     if not c.complete:
         line += "; INCOMPLETE: " + "; ".join(c.messages)
     return line
+
+
+def audit_text(c: ResponseCurve) -> str:
+    """The curve's harmonic audit in words (:func:`fem.corotational.frc.harmonic_audit`), or ""."""
+    au = c.info.get("harmonic_audit") or {}
+    if au.get("at") is None and not (au.get("steep") or {}).get("points"):
+        return ""
+    unit = "rad/s" if c.parameter == "omega" else "m"
+    name = "Ω" if c.parameter == "omega" else "w0"
+    text = (f"every 4th point solved again with {au['extra_harmonics']} harmonics more moves the amplitude by at most "
+            f"{au['max_change']:.1e} (relative) where |d ln A / d ln {name}| ≤ {MAX_SENSITIVITY:g}")
+    steep = au.get("steep") or {}
+    if steep.get("points"):
+        text += (f"; on the {steep['points']} steeper points it amounts to a shift of the curve by at most "
+                 f"{steep['max_shift']:.1e} {unit}")
+    return text
 
 
 # --------------------------------------------------------------------------- harmonics
@@ -246,17 +263,9 @@ def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_F
 STEP_FACTORS = (1, 2, 4)
 
 
-#: the largest |d ln A / d ln lam| of a time-domain check: the scheme's period error (~5e-6 at
-#: h = 2.5e-4 s) moves the amplitude by that much times it, which Richardson in h resolves only
-#: where it is small (on the bent sides of the T-beam's peak it is thousands: h/8 and finer)
-MAX_SENSITIVITY = 100.0
-
-
 def sensitivity(c: ResponseCurve) -> np.ndarray:
-    """|d ln A / d ln lam| along the curve (inf where lam turns)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        g = np.abs(np.gradient(np.log(c.amplitude), np.log(c.values)))
-    return np.where(np.isfinite(g), g, np.inf)
+    """|d ln A / d ln lam| along the curve (:func:`validate.continuation.log_slope`)."""
+    return log_slope(c.values, c.amplitude)
 
 
 #: a fold's neighbourhood in the time domain: the nearest point on each side whose largest

@@ -29,8 +29,9 @@ STABILITY_MARGIN = 1e-9
 #: near 1e-6: the round-off of the stiff axial terms)
 RESIDUAL_TOL = 1e-4
 #: the FE's continuation: where the energy test raises H the last point is solved again on it; the
-#: corrector's tolerance 1e-8 (the amplitude to ~1e-8; one Newton iteration fewer than 1e-9 often)
-CONTINUATION = ContinuationSettings(resolve_on_resize=True, tol=1e-8)
+#: corrector's tolerance 1e-8 (the amplitude to ~1e-8; one Newton iteration fewer than 1e-9 often);
+#: a fold located to a tangent component of 1e-6 (its Omega to ~1e-12, above the tangent's noise)
+CONTINUATION = ContinuationSettings(resolve_on_resize=True, tol=1e-8, fold_tol=1e-6)
 
 
 @dataclass(frozen=True)
@@ -210,7 +211,7 @@ def response_curve(model: CorotationalModel, parameter: str, fixed: float, lam_r
                             f"largest residual force {res:.2e} N there); the points traced up to it are kept")
     pts = curve.points
     amps = [tip_amplitude(model, p.c) for p in pts]
-    audit = harmonic_audit(problem, pts, [a for a, _ in amps]) if settings.audit else None
+    audit = harmonic_audit(problem, pts, [a for a, _ in amps], curve.tangent_lam) if settings.audit else None
     mu = [float(np.max(np.abs(p.multipliers))) if p.multipliers is not None and len(p.multipliers) else np.nan
           for p in pts]
     pk = curve.peak
@@ -250,22 +251,66 @@ def response_curve(model: CorotationalModel, parameter: str, fixed: float, lam_r
 AUDIT_EVERY, AUDIT_EXTRA = 4, 3
 
 
-def harmonic_audit(problem: FeProblem, pts, amplitudes) -> dict:
+def harmonic_audit(problem: FeProblem, pts, amplitudes, tangent_lam=None) -> dict:
     """The truncation's own uncertainty along the curve: every :data:`AUDIT_EVERY`-th point (and the
-    last) solved again by Newton at the same parameter with :data:`AUDIT_EXTRA` harmonics more, the
-    largest relative change of the amplitude, and where."""
+    last) solved again at the same parameter with :data:`AUDIT_EXTRA` harmonics more (one Newton
+    update from the padded orbit, :func:`audit_orbit`).
+
+    Returns {"points", "extra_harmonics", "max_change": the largest relative change of the
+    amplitude where the curve is well posed (|d ln A / d ln lam| up to
+    :data:`validate.continuation.MAX_SENSITIVITY`), "at"; "steep": {"points", "max_shift": the
+    largest change divided by dA/dlam there (the parameter shift it amounts to), "at"}}.
+
+    The slope is the larger of the amplitude's between neighbours and the whole orbit's along the
+    tangent (``tangent_lam``, the curve's: |d ln x / d ln lam| = lam / lam_scale |t_x| / |t_lam|),
+    which stays large beside a fold where neighbours on both branches hide it."""
+    lam = np.array([cn.lam_of(problem.parameter, p) for p in pts])
+    slope = cn.log_slope(lam, amplitudes) if len(pts) > 2 else np.zeros(len(pts))
+    if tangent_lam is not None and len(tangent_lam) == len(pts):
+        t = np.abs(np.asarray(tangent_lam, float))
+        with np.errstate(divide="ignore"):
+            slope = np.maximum(slope, np.abs(lam) / problem.lam_scale * np.sqrt(np.clip(1 - t**2, 0, 1)) / t)
     worst, at, n = 0.0, None, 0
+    steep = {"points": 0, "max_shift": 0.0, "at": None}
     for i in sorted(set(range(0, len(pts), AUDIT_EVERY)) | {len(pts) - 1} if pts else set()):
         p = pts[i]
         system = problem.system(p.H + AUDIT_EXTRA)
-        x, ok, *_ = newton(system, system.unknowns(p.c), p.omega, p.w0)
+        x, ok = audit_orbit(system, p)
         if not ok:
             continue
-        n += 1
         change = abs(tip_amplitude(problem.model, system.coefficients(x))[0] / amplitudes[i] - 1)
+        where = {"omega": p.omega, "w0": p.w0, "H": p.H}
+        if slope[i] > cn.MAX_SENSITIVITY:
+            steep["points"] += 1
+            shift = change * lam[i] / slope[i]
+            if shift >= steep["max_shift"]:
+                steep["max_shift"], steep["at"] = shift, where
+            continue
+        n += 1
         if change >= worst:
-            worst, at = change, {"omega": p.omega, "w0": p.w0, "H": p.H}
-    return {"points": n, "extra_harmonics": AUDIT_EXTRA, "max_change": worst, "at": at}
+            worst, at = change, where
+    return {"points": n, "extra_harmonics": AUDIT_EXTRA, "max_change": worst, "at": at, "steep": steep}
+
+
+#: the largest first Newton update (relative to |x|) taken as the audit's orbit as it is: the error
+#: left is of the update's square (quadratic convergence), well below the changes the audit reports
+AUDIT_ONE_STEP = 1e-4
+
+
+def audit_orbit(system: FeHbSystem, p: FeHbPoint) -> tuple[np.ndarray, bool]:
+    """(x, converged) of the orbit p on ``system`` (more harmonics): the padded coefficients and one
+    Newton update where that update is below :data:`AUDIT_ONE_STEP` of |x|, Newton to convergence
+    otherwise."""
+    x = system.unknowns(p.c)
+    ev = system.evaluate(x, p.omega, p.w0)
+    try:
+        dx = factor(ev.J).solve(-ev.R)
+    except RuntimeError:
+        return x, False
+    if np.all(np.isfinite(dx)) and np.linalg.norm(dx) <= AUDIT_ONE_STEP * np.linalg.norm(x):
+        return x + dx, True
+    x, ok, *_ = newton(system, x, p.omega, p.w0)
+    return x, ok
 
 
 def _state(p: FeHbPoint) -> tuple[np.ndarray, np.ndarray]:

@@ -327,13 +327,12 @@ def hill_exponents(system: FeHbSystem, omega: float, solver, k: int | None = Non
     A = spl.LinearOperator((2 * m, 2 * m), matvec=op, dtype=float)
     k = min(k or 2 * _modes_in_strip(system, omega) + 6, 2 * m - 2)
     kw = {"k": k, "which": "LM", "v0": np.ones(2 * m), "tol": 1e-10, "maxiter": 100 * k}
-    lam = 1.0 / spl.eigs(A, return_eigenvectors=False, **kw)
+    mu, V = spl.eigs(A, **kw)                 # the Ritz vectors cost little beside the iteration
+    lam = 1.0 / mu
     if np.max(lam.real) * 2 * np.pi / omega > -CRITICAL_GROWTH:
         # an exponent near or across the axis: keep only those the truncation resolves (a spurious
         # one of Hill's truncated problem puts ~10 % of its eigenvector in the highest harmonics,
         # a physical one < 1e-6)
-        mu, V = spl.eigs(A, **kw)
-        lam = 1.0 / mu
         w = np.sum(np.abs(V[:m].reshape(n, Nh, -1)) ** 2, axis=0)
         lam = lam[w[-4:].sum(axis=0) <= EDGE_WEIGHT * w.sum(axis=0)]
     lam = lam[np.abs(lam.imag) <= 0.5 * omega * (1 + 1e-9)]

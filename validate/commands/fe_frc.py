@@ -13,8 +13,8 @@ from ..cli import (COMMANDS, UserError, add_cache_arguments, add_case_arguments,
                    add_output_arguments, add_progress_argument, check_range, make_cache, make_executor, not_a_success,
                    show_progress)
 from ..executor import Failed
-from ..fe_hb import (curve_dict, curve_rows, curves, default_range, default_w0s, describe, harmonic_tables, mesh_study,
-                     time_domain)
+from ..fe_hb import (audit_text, curve_dict, curve_rows, curves, default_range, default_w0s, describe, harmonic_tables,
+                     mesh_study, time_domain)
 from ..paths import check_file, output_dir, page_name, write_file
 from ..runs import Runs
 
@@ -133,10 +133,8 @@ def _harmonic_balance(args, case) -> int:
           f"Omega = {lo:g}..{hi:g} rad/s), {wall:.1f} s wall")
     for c in ok:
         print("  " + describe(c))
-        au = c.info.get("harmonic_audit")
-        if au and au["at"] is not None:
-            print(f"    harmonics: every 4th point again with {au['extra_harmonics']} more changes the amplitude by at "
-                  f"most {au['max_change']:.1e} (at Omega = {au['at']['omega']:.6g} rad/s, H = {au['at']['H']})")
+        if audit_text(c):
+            print(f"    harmonics: {audit_text(c)}")
     for c, tabs in zip(ok, tables or []):
         for t in tabs:
             ref = t["rows"][-1]["amplitude"]
