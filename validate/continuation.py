@@ -5,12 +5,12 @@ A :class:`Problem` supplies the residual, its Jacobian dR/dx (a dense array or a
 matrix) and dR/dlam, and turns solutions into the model's points (with their Floquet stability).
 This module traces the solution curve through folds and reads it:
 
-- a step predicts z + ds tau + ds^2/2 z'' from the unit tangent tau of z = (x, lam) and the
-  curvature z'' through the point before, and corrects by Newton on R = 0,
-  tau . W^2 (z - z_pred) = 0 (metric W: x relative to |x|, lam relative to ``lam_scale``). The
-  curvature term matters for the FE: a tangent predictor leaves the axial strains off by O(ds^2),
-  and the axial stiffness (~1e6 x the bending's) turns that into forces that cost the corrector
-  an extra Newton iteration or two at every step;
+- a step predicts z(ds) by the cubic Hermite extrapolation through the last two points and their
+  unit tangents tau (z = (x, lam)) and corrects by Newton on R = 0, tau . W^2 (z - z_pred) = 0
+  (metric W: x relative to |x|, lam relative to ``lam_scale``). The cubic matters near a lightly
+  damped resonance: there Newton's quadratic constant is ~1/damping, so a first update from a
+  predictor error e leaves an error of ~e itself (moved into the phase-quadrature harmonics) and
+  the corrector needs an iteration more for every order the predictor loses;
   the step grows after quick corrections and shrinks after slow ones or when the tangent turns
   by more than ``max_turn``;
 - folds (turning points of lam, where the lam-component of tau changes sign) are located exactly
@@ -135,6 +135,7 @@ class Curve:
     fixed: float
     points: list = field(default_factory=list)
     tangent_lam: list = field(default_factory=list)
+    amplitude_slope: list = field(default_factory=list)
     on_grid: list = field(default_factory=list)
     folds: list = field(default_factory=list)
     bifurcations: list = field(default_factory=list)
@@ -340,22 +341,26 @@ def correct(problem: Problem, z_pred, tau, W, max_it: int, tol: float = 1e-9):
     return None
 
 
-def curvature(z_prev, z, tau, W):
-    """z'' at z of the curve through z_prev (the point before, a metric distance h back) with unit
-    tangent tau at z: from z_prev = z - h tau + h^2 / 2 z'' + O(h^3); None without a point before
-    of the same size."""
-    if z_prev is None or len(z_prev) != len(z):
+def hermite(z_prev, tau_prev, z, tau, W):
+    """(a, b) of the cubic z(s) = z + s tau + s^2 a + s^3 b through the point before (z_prev with
+    its tangent tau_prev, a metric distance h back) and z with its unit tangent tau: the Hermite
+    extrapolation of the curve in its arclength s; None without a point before of the same size."""
+    if z_prev is None or tau_prev is None or len(z_prev) != len(z) or len(tau_prev) != len(z):
         return None
     h = float(np.linalg.norm((z - z_prev) * W))
-    return 2.0 * (z_prev - z + h * tau) / h**2 if h > 0 else None
+    if h <= 0:
+        return None
+    A = (z_prev - z + h * tau) / h**2                        # a - b h
+    B = (tau - tau_prev / np.linalg.norm(tau_prev * W)) / h  # 2 a - 3 b h
+    return 3 * A - B, (2 * A - B) / h
 
 
-def arclength_step(problem: Problem, z, tau, W, ds: float, cont: ContinuationSettings, bend=None):
+def arclength_step(problem: Problem, z, tau, W, ds: float, cont: ContinuationSettings, cubic=None):
     """One pseudo-arclength step, halved until the corrector converges and the tangent turns by
     at most ``max_turn``: ((z, ev, iterations), new tangent) or (None, None). The predictor is
-    z + ds tau + ds^2 / 2 ``bend`` (the curvature z'', :func:`curvature`; tangent only if None)."""
+    z + ds tau + ds^2 a + ds^3 b with ``cubic`` = (a, b) (:func:`hermite`; the tangent's if None)."""
     while ds >= cont.ds_min:
-        zp = z + ds * tau if bend is None else z + ds * tau + 0.5 * ds * ds * bend
+        zp = z + ds * tau if cubic is None else z + ds * tau + ds**2 * cubic[0] + ds**3 * cubic[1]
         out = correct(problem, zp, tau, W, cont.max_corrector, cont.tol)
         if out is not None:
             try:
@@ -634,9 +639,9 @@ def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, 
     tau /= np.linalg.norm(tau * W)
     p = start_point if start_point is not None else problem.make_point(x0, lam_start)
     problem.assess(p, ev)
-    _append(curve, p, tau, grid is not None and np.any(np.abs(grid - lam_start) <= 1e-12 * abs(lam_start)))
+    _append(curve, p, tau, grid is not None and np.any(np.abs(grid - lam_start) <= 1e-12 * abs(lam_start)), problem)
     ds = cont.ds
-    z_prev = None
+    z_prev = tau_prev = None
     while len(curve.points) < cont.max_points:
         W = weights(problem, z[:-1])
         tau = tau / np.linalg.norm(tau * W)          # unit length in the metric of this point
@@ -650,7 +655,7 @@ def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, 
             except np.linalg.LinAlgError:
                 natural = False
         if not natural:
-            out, t_new = arclength_step(problem, z, tau, W, ds, cont, bend=curvature(z_prev, z, tau, W))
+            out, t_new = arclength_step(problem, z, tau, W, ds, cont, cubic=hermite(z_prev, tau_prev, z, tau, W))
             if out is None:
                 curve.ended = "step too small"
                 break
@@ -705,8 +710,8 @@ def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, 
         _accept(problem, curve, pn, t_new, natural, cont.fold_tol)
         if progress is not None and (natural or grid is None):
             progress.update(1)
+        z_prev, tau_prev = z, tau
         tau = t_new
-        z_prev = z
         z = z_new
         ds = min((step if natural else ds) * (2.0 if it <= 2 else 1.3 if it <= 3 else 0.6), cont.ds_max)
         if not lo <= z[-1] <= hi:
@@ -720,10 +725,37 @@ def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, 
     return curve
 
 
-def _append(curve: Curve, p, tau, on_grid: bool):
+def _append(curve: Curve, p, tau, on_grid: bool, problem: Problem | None = None):
     curve.points.append(p)
     curve.tangent_lam.append(float(tau[-1]))
     curve.on_grid.append(bool(on_grid))
+    curve.amplitude_slope.append(np.nan if problem is None or len(tau) < 2 else amplitude_slope(problem, p, tau))
+
+
+#: the step (metric) of the central difference of the amplitude along the tangent
+SLOPE_STEP = 1e-5
+
+
+def amplitude_slope(problem: Problem, p, tau) -> float:
+    """dA/ds: the derivative of ``problem.amplitude`` along the unit tangent tau (metric of the
+    point) at the point p, by a central difference."""
+    x = problem.vector(p)
+    t = tau[:-1] / np.linalg.norm(tau * weights(problem, x))
+    h = SLOPE_STEP
+    return float((problem.amplitude(x + h * t) - problem.amplitude(x - h * t)) / (2 * h))
+
+
+def sensitivity(curve: Curve, amplitudes, lam_scale: float) -> np.ndarray:
+    """|d ln A / d ln lam| at every traced point along its own tangent: lam / (A lam_scale)
+    |dA/ds| / |dlam/ds| (inf at a fold, where dlam/ds = 0; zero at a peak). Unlike differences
+    between neighbours it is exact beside a fold, where the amplitude's slope grows as the
+    inverse square root of the distance."""
+    lam = curve.lam
+    t = np.abs(np.asarray(curve.tangent_lam, float))
+    dA = np.abs(np.asarray(curve.amplitude_slope, float))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = np.abs(lam) / (np.asarray(amplitudes, float) * lam_scale) * dA / t
+    return np.where(np.isnan(g), np.inf, g)
 
 
 def _accept(problem: Problem, curve: Curve, pn, t_new, on_grid: bool, fold_tol: float = 1e-11):
@@ -733,7 +765,7 @@ def _accept(problem: Problem, curve: Curve, pn, t_new, on_grid: bool, fold_tol: 
         _add_fold(problem, curve, prev, pn, (curve.tangent_lam[-1], float(t_new[-1])), fold_tol)
     elif bool(prev.stable) != bool(pn.stable) and prev.exponents is not None and pn.exponents is not None:
         _add_bifurcation(problem, curve, prev, pn)
-    _append(curve, pn, t_new, on_grid)
+    _append(curve, pn, t_new, on_grid, problem)
 
 
 def _add_fold(problem: Problem, curve: Curve, pa, pb, ends=None, tol: float = 1e-11):

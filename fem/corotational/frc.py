@@ -135,8 +135,8 @@ class FeProblem:
 
 def solve_orbit(problem: FeProblem, omega: float, w0: float, cont: ContinuationSettings | None = None):
     """The orbit at (Omega, w0): Newton from the linear orbit, or, where that fails (inside a
-    resonance), the end of a continuation in w0 from w0 / 1000 (the orbit reached first from small
-    amplitudes); its H raised until the energy test passes (as :func:`gmm.hb.solve` does).
+    resonance), the end of a continuation in w0 from the largest of :data:`HOMOTOPY_STARTS` x w0
+    where Newton from the linear orbit converges (the orbit reached first from small amplitudes); its H raised until the energy test passes (as :func:`gmm.hb.solve` does).
     Returns (x, converged)."""
     s = problem.settings
     H = s.harmonics or s.h_min
@@ -157,11 +157,26 @@ def solve_orbit(problem: FeProblem, omega: float, w0: float, cont: ContinuationS
     return x, ok
 
 
+class _Homotopy(FeProblem):
+    """A continuation in w0 towards one orbit: its points need no stability."""
+
+    def assess(self, p: FeHbPoint, ev=None) -> FeHbPoint:
+        return p
+
+
+#: the fractions of w0 tried, in turn, as the homotopy's start (Newton from the linear orbit): the
+#: largest that converges leaves the shortest continuation
+HOMOTOPY_STARTS = (1e-1, 1e-2, 1e-3)
+
+
 def _by_homotopy(problem: FeProblem, omega: float, w0: float, H: int, cont):
     system = problem.system(H)
-    prob = FeProblem(problem.model, "w0", omega, w0, problem.settings)
-    lo = 1e-3 * w0
-    x0, ok, _, _, _ = newton(system, system.linear(omega, lo), omega, lo)
+    prob = _Homotopy(problem.model, "w0", omega, w0, problem.settings)
+    for f in HOMOTOPY_STARTS:
+        lo = f * w0
+        x0, ok, _, _, _ = newton(system, system.linear(omega, lo), omega, lo)
+        if ok:
+            break
     if not ok:
         return x0, False
     curve = cn.trace(prob, x0, lo, w0 * (1 + 1e-9), cont=cont or CONTINUATION, peaks=False)
@@ -211,7 +226,7 @@ def response_curve(model: CorotationalModel, parameter: str, fixed: float, lam_r
                             f"largest residual force {res:.2e} N there); the points traced up to it are kept")
     pts = curve.points
     amps = [tip_amplitude(model, p.c) for p in pts]
-    audit = harmonic_audit(problem, pts, [a for a, _ in amps], curve.tangent_lam) if settings.audit else None
+    audit = harmonic_audit(problem, curve, [a for a, _ in amps]) if settings.audit else None
     mu = [float(np.max(np.abs(p.multipliers))) if p.multipliers is not None and len(p.multipliers) else np.nan
           for p in pts]
     pk = curve.peak
@@ -251,25 +266,19 @@ def response_curve(model: CorotationalModel, parameter: str, fixed: float, lam_r
 AUDIT_EVERY, AUDIT_EXTRA = 4, 3
 
 
-def harmonic_audit(problem: FeProblem, pts, amplitudes, tangent_lam=None) -> dict:
+def harmonic_audit(problem: FeProblem, curve: cn.Curve, amplitudes) -> dict:
     """The truncation's own uncertainty along the curve: every :data:`AUDIT_EVERY`-th point (and the
     last) solved again at the same parameter with :data:`AUDIT_EXTRA` harmonics more (one Newton
     update from the padded orbit, :func:`audit_orbit`).
 
     Returns {"points", "extra_harmonics", "max_change": the largest relative change of the
-    amplitude where the curve is well posed (|d ln A / d ln lam| up to
-    :data:`validate.continuation.MAX_SENSITIVITY`), "at"; "steep": {"points", "max_shift": the
-    largest change divided by dA/dlam there (the parameter shift it amounts to), "at"}}.
-
-    The slope is the larger of the amplitude's between neighbours and the whole orbit's along the
-    tangent (``tangent_lam``, the curve's: |d ln x / d ln lam| = lam / lam_scale |t_x| / |t_lam|),
-    which stays large beside a fold where neighbours on both branches hide it."""
-    lam = np.array([cn.lam_of(problem.parameter, p) for p in pts])
-    slope = cn.log_slope(lam, amplitudes) if len(pts) > 2 else np.zeros(len(pts))
-    if tangent_lam is not None and len(tangent_lam) == len(pts):
-        t = np.abs(np.asarray(tangent_lam, float))
-        with np.errstate(divide="ignore"):
-            slope = np.maximum(slope, np.abs(lam) / problem.lam_scale * np.sqrt(np.clip(1 - t**2, 0, 1)) / t)
+    amplitude where the curve is well posed (|d ln A / d ln lam| along the tangent,
+    :func:`validate.continuation.sensitivity`, up to :data:`validate.continuation.MAX_SENSITIVITY`),
+    "at"; "steep": {"points", "max_shift": the largest change divided by dA/dlam there (the
+    parameter shift it amounts to), "at"}}."""
+    pts = curve.points
+    lam = curve.lam
+    slope = cn.sensitivity(curve, amplitudes, problem.lam_scale)
     worst, at, n = 0.0, None, 0
     steep = {"points": 0, "max_shift": 0.0, "at": None}
     for i in sorted(set(range(0, len(pts), AUDIT_EVERY)) | {len(pts) - 1} if pts else set()):
