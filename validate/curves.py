@@ -144,6 +144,17 @@ def pair_folds(folds, fe_folds):
     return tuple(pairs), tuple(left), tuple(missed)
 
 
+def fold_points(c: ResponseCurve) -> np.ndarray:
+    """Which traced points are the curve's located folds (each inserted into the curve)."""
+    out = np.zeros(len(c.values), bool)
+    for f in c.folds:
+        if len(c.values):
+            i = int(np.argmin(np.abs(c.values - f["at"]) / max(abs(f["at"]), 1e-300)
+                              + np.abs(c.amplitude - f["amplitude"]) / max(abs(f["amplitude"]), 1e-300)))
+            out[i] |= bool(np.isclose(c.values[i], f["at"], rtol=1e-12) and np.isclose(c.amplitude[i], f["amplitude"], rtol=1e-9))
+    return out
+
+
 def errors(a: ResponseCurve, b: ResponseCurve, slope_a=None, slope_b=None):
     """Signed a/b - 1 at each stable orbit of ``a`` against ``b``'s stable orbit of nearest
     amplitude at the same Omega (``b`` linear between its traced points), with the beam slope
@@ -153,10 +164,20 @@ def errors(a: ResponseCurve, b: ResponseCurve, slope_a=None, slope_b=None):
     q, Aq = a.values[idx], a.amplitude[idx]
     va, vb = b.values[:-1], b.values[1:]
     d0, d1 = va[None, :] - q[:, None], vb[None, :] - q[:, None]
-    cross = ((d0 == 0) | (d0 * d1 < 0)) & (b.stable[:-1] & b.stable[1:])[None, :]
+    # a stable branch runs up to its fold: the fold point (marginal, labelled either way) ends it
+    fold = fold_points(b)
+    end = b.stable | fold
+    stable_segment = end[:-1] & end[1:] & (b.stable[:-1] | b.stable[1:])
+    cross = ((d0 == 0) | (d0 * d1 < 0)) & stable_segment[None, :]
+    Aa, Ab = b.amplitude[:-1][None, :], b.amplitude[1:][None, :]
     with np.errstate(divide="ignore", invalid="ignore"):         # segments not crossing: masked below
         f = np.where(d0 == 0, 0.0, d0 / (d0 - d1))
-        amp = (1 - f) * b.amplitude[:-1][None, :] + f * b.amplitude[1:][None, :]
+        amp = (1 - f) * Aa + f * Ab
+        # beside a fold lam - lam_fold goes as (A - A_fold)^2: A as the square root there, not
+        # linear (which misses the branch's steep end by the chord's sagitta)
+        fc = np.clip(f, 0.0, 1.0)
+        amp = np.where(fold[1:][None, :] & ~fold[:-1][None, :], Ab + (Aa - Ab) * np.sqrt(1 - fc), amp)
+        amp = np.where(fold[:-1][None, :] & ~fold[1:][None, :], Aa + (Ab - Aa) * np.sqrt(fc), amp)
     dist = np.where(cross, np.abs(amp - Aq[:, None]), np.inf)
     k = np.argmin(dist, axis=1) if dist.size else np.zeros(len(q), int)
     rows = np.nonzero(np.isfinite(dist[np.arange(len(q)), k]))[0] if dist.size else np.zeros(0, int)
