@@ -5,7 +5,7 @@ A: both branches and the folds between them)."""
 import numpy as np
 import pytest
 
-from validate.curves import compare_curve, headline, pair_folds
+from validate.curves import compare_curve, errors, headline, pair_folds
 from validate.results import Provenance, ResponseCurve
 
 
@@ -103,3 +103,38 @@ def test_headline_names_the_worst_model_at_its_worst_w0():
     h = headline([a0, a1, b0])
     assert h.startswith("Over the FE's response curve the worst model is A") and "the closest is B" in h
     assert "A gets the jumps wrong" in h
+
+
+
+def parabolic_fold(s: np.ndarray, lam_f: float = 1.0, a_f: float = 1.0) -> ResponseCurve:
+    """A curve turning at s = 0: lam = lam_f - s^2 / 4, A = a_f + s / 10; the branch s > 0 stable,
+    the fold point itself (s = 0, marginal) and s < 0 labelled unstable."""
+    lam, amp = lam_f - s**2 / 4, a_f + s / 10
+    i = int(np.argmin(np.abs(s)))
+    return ResponseCurve(parameter="omega", fixed=1.0, values=lam, amplitude=amp, mean=np.zeros_like(s),
+                         stable=s > 0, provenance=Provenance("test", "", "fold"), max_slope=np.full(len(s), 0.1),
+                         folds=({"at": float(lam[i]), "amplitude": float(amp[i]), "kind": "fold", "exact": True},),
+                         peak=None, ended="left the range")
+
+
+
+def test_a_coarse_curve_is_read_up_to_its_fold_as_a_square_root():
+    """The same fold, as the FE a coarse curve (steps of 0.25 in s, the fold point among them) and as
+    the model a dense one: the model's stable orbits between the FE's last regular point and its fold
+    find the FE's branch (the fold point, labelled unstable, ends it), and there, where
+    A - A_fold goes as the square root of lam_fold - lam, the FE read as that square root agrees
+    to round-off, where the chord would be off by 0.6 %; elsewhere the chords of the coarse
+    parabola leave 0.2 %."""
+    fe = parabolic_fold(np.linspace(1.0, -1.0, 9))
+    s = np.concatenate([np.linspace(1.0, 1e-3, 400), [0.0], np.linspace(-1e-3, -1.0, 400)])
+    model = parabolic_fold(s)
+    r = compare_curve("M", model, fe, 0.5)
+    assert r.fold_shifts == ((1.0, 0.0),) and r.compared == 400 + 4       # the stable orbits of both
+    assert 1e-3 < abs(r.max_error) < 2.5e-3
+    om, err, _ = errors(model, fe)
+    last = (s > 0) & (s < 0.25)
+    near = np.isin(om, model.values[last])
+    assert near.sum() == last.sum() and np.abs(err[near]).max() < 1e-12
+    lam_a, a_a = 1 - 0.25**2 / 4, 1.025                                   # the chord to the fold (1, 1)
+    chord = a_a + (1.0 - a_a) * (model.values[last] - lam_a) / (1 - lam_a)
+    assert np.abs(model.amplitude[last] / chord - 1).max() > 5e-3

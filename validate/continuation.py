@@ -64,8 +64,8 @@ class ContinuationSettings:
     tol : the corrector's tolerance (metric).
     fold_tol : a fold is located where the lam-component of the unit tangent is below this, or its
         bracket (a fraction of the chord) is narrower (the lam of the fold is then off by ~fold_tol^2;
-        an FE tangent carries noise of ~3e-7 from its stiff axial terms: below that the bracket
-        narrows by bisection without moving the fold).
+        the T-beam's FE tangent carries noise of ~3e-7 in that component: below it regula falsi
+        only bisects the bracket, without moving the fold).
     """
 
     ds: float = 0.02

@@ -151,7 +151,8 @@ def fold_points(c: ResponseCurve) -> np.ndarray:
         if len(c.values):
             i = int(np.argmin(np.abs(c.values - f["at"]) / max(abs(f["at"]), 1e-300)
                               + np.abs(c.amplitude - f["amplitude"]) / max(abs(f["amplitude"]), 1e-300)))
-            out[i] |= bool(np.isclose(c.values[i], f["at"], rtol=1e-12) and np.isclose(c.amplitude[i], f["amplitude"], rtol=1e-9))
+            out[i] |= bool(np.isclose(c.values[i], f["at"], rtol=1e-12)
+                           and np.isclose(c.amplitude[i], f["amplitude"], rtol=1e-9))
     return out
 
 

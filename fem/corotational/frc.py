@@ -136,8 +136,9 @@ class FeProblem:
 def solve_orbit(problem: FeProblem, omega: float, w0: float, cont: ContinuationSettings | None = None):
     """The orbit at (Omega, w0): Newton from the linear orbit, or, where that fails (inside a
     resonance), the end of a continuation in w0 from the largest of :data:`HOMOTOPY_STARTS` x w0
-    where Newton from the linear orbit converges (the orbit reached first from small amplitudes); its H raised until the energy test passes (as :func:`gmm.hb.solve` does).
-    Returns (x, converged)."""
+    where Newton from the linear orbit converges (the orbit reached first from small amplitudes);
+    its H raised until the energy test passes (as :func:`gmm.hb.solve` does). Returns
+    (x, converged)."""
     s = problem.settings
     H = s.harmonics or s.h_min
     system = problem.system(H)
