@@ -143,7 +143,8 @@ def audit_text(c: ResponseCurve) -> str:
         return ""
     unit = "rad/s" if c.parameter == "omega" else "m"
     name = "Ω" if c.parameter == "omega" else "w0"
-    text = (f"every 4th point solved again with {au['extra_harmonics']} harmonics more moves the amplitude by at most "
+    nth = {1: "", 2: "2nd ", 3: "3rd "}.get(au["every"], f"{au['every']}th ")
+    text = (f"every {nth}point solved again with {au['extra_harmonics']} harmonics more moves the amplitude by at most "
             f"{au['max_change']:.1e} (relative) where |d ln A / d ln {name}| ≤ {MAX_SENSITIVITY:g}")
     steep = au.get("steep") or {}
     if steep.get("points"):

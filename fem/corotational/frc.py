@@ -272,7 +272,7 @@ def harmonic_audit(problem: FeProblem, curve: cn.Curve, amplitudes) -> dict:
     last) solved again at the same parameter with :data:`AUDIT_EXTRA` harmonics more (one Newton
     update from the padded orbit, :func:`audit_orbit`).
 
-    Returns {"points", "extra_harmonics", "max_change": the largest relative change of the
+    Returns {"points", "every", "extra_harmonics", "max_change": the largest relative change of the
     amplitude where the curve is well posed (|d ln A / d ln lam| along the tangent,
     :func:`validate.continuation.sensitivity`, up to :data:`validate.continuation.MAX_SENSITIVITY`),
     "at"; "steep": {"points", "max_shift": the largest change divided by dA/dlam there (the
@@ -299,7 +299,8 @@ def harmonic_audit(problem: FeProblem, curve: cn.Curve, amplitudes) -> dict:
         n += 1
         if change >= worst:
             worst, at = change, where
-    return {"points": n, "extra_harmonics": AUDIT_EXTRA, "max_change": worst, "at": at, "steep": steep}
+    return {"points": n, "every": AUDIT_EVERY, "extra_harmonics": AUDIT_EXTRA, "max_change": worst, "at": at,
+            "steep": steep}
 
 
 #: the largest first Newton update (relative to |x|) taken as the audit's orbit as it is: the error
