@@ -28,7 +28,7 @@ from validate.signals import extrema, harmonics, poincare, steady_state
 from .kinematic import KinematicRom
 from .kinematic import integrate_rk4 as kinematic_rk4
 from .odekernel import CompiledRom, compile_rom, integrate_rk4
-from .rom import PolyRom, linear_steady
+from .rom import PolyRom, drive, linear_steady
 from .state import initial_state
 
 
@@ -92,7 +92,7 @@ def integrate(rom: PolyRom, omega: float, w0: float, y0, t0: float, periods: int
         y_end, Phi = kinematic_rk4(rom, y0, float(t0), h, N, float(w0), float(omega), bool(variational), out)
     else:
         crom = compiled(rom)
-        y_end, Phi = integrate_rk4(np.ascontiguousarray(y0, float), float(t0), h, N, float(w0), float(omega),
+        y_end, Phi = integrate_rk4(np.ascontiguousarray(y0, float), float(t0), h, N, drive(rom, omega, w0)[0], float(omega),
                                    bool(variational), out, *crom.args())
     if not store:
         return None, None, y_end, Phi
@@ -102,7 +102,7 @@ def integrate(rom: PolyRom, omega: float, w0: float, y0, t0: float, periods: int
 def linear_guess(rom: PolyRom, omega: float, w0: float) -> np.ndarray:
     """(q, q') at t = 0 of the steady orbit of the linearized ROM
     M0 q'' + C q' + K q = -ws'' g, ws = w0 cos(Omega t)."""
-    Q = linear_steady(rom.K, rom.M0, rom.C, rom.g, omega, w0)
+    Q = linear_steady(rom.K, rom.M0, rom.C, rom.g, omega, w0, forced=getattr(rom, "drive", "base") == "force")
     return np.concatenate([Q.real, -omega * Q.imag])
 
 

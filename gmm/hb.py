@@ -68,7 +68,7 @@ from validate.signals import extrema
 
 from .dynamics import RomSettings, integrate, steps_per_period
 from .odekernel import higher_symmetric
-from .rom import PolyRom
+from .rom import PolyRom, drive
 
 
 @dataclass(frozen=True)
@@ -146,7 +146,7 @@ def linear_coefficients(rom: PolyRom, omega: float, w0: float, H: int) -> np.nda
     """The steady orbit of the linearized ROM M0 q'' + C q' + K q = w0 Omega^2 g cos(Omega t)
     as HB coefficients (the start of a continuation)."""
     Z = rom.K - omega**2 * rom.M0 + 1j * omega * rom.C
-    Q = np.linalg.solve(Z, w0 * omega**2 * rom.g)
+    Q = np.linalg.solve(Z, -drive(rom, omega, w0)[0] * rom.g)
     c = np.zeros((2 * H + 1, rom.n))
     c[1], c[2] = Q.real, -Q.imag
     return c
@@ -434,7 +434,8 @@ class HbSystem:
         c = np.asarray(c, float).reshape(self.Nh, self.n)
         q, qt, qtt = self.E @ c, self.E1 @ c, self.E2 @ c
         wb = omega / self.nu                                        # the basis' frequency
-        wsdd = -w0 * omega**2 * self.cos_tau
+        a, a_om, a_w0 = drive(self.rom, omega, w0)
+        wsdd = a * self.cos_tau
         r, Kt, Ct, Mt = time_terms(self.tz, q, wb * qt, wb**2 * qtt, wsdd, tangents=jacobian)
         R = self.P @ r
         if not jacobian:
@@ -442,8 +443,8 @@ class HbSystem:
         J = _assemble(self.P, [(Kt, self.E), (wb * Ct, self.E1), (wb**2 * Mt, self.E2)])
         forcing = self.tz.forcing(q)                                # (N, n): multiplies ws''
         r_om = ((np.einsum("tsr,tr->ts", Ct, qt) + 2 * wb * np.einsum("tsr,tr->ts", Mt, qtt)) / self.nu
-                - 2 * w0 * omega * self.cos_tau[:, None] * forcing)
-        r_w0 = -omega**2 * self.cos_tau[:, None] * forcing
+                + a_om * self.cos_tau[:, None] * forcing)
+        r_w0 = a_w0 * self.cos_tau[:, None] * forcing
         return Evaluation(R, J, self.P @ r_om, self.P @ r_w0, (Kt, Ct, Mt))
 
     def hill_matrices(self, ev: Evaluation, omega: float, Hs: int | None = None):
@@ -508,8 +509,8 @@ def residual_convolution(rom: PolyRom, c: np.ndarray, omega: float, w0: float) -
             out = res
         return out
 
-    ws = np.zeros(3, complex)                                    # ws'' = -w0 Omega^2 cos tau
-    ws[0] = ws[2] = -0.5 * w0 * omega**2
+    ws = np.zeros(3, complex)                                    # ws'' = a cos tau
+    ws[0] = ws[2] = 0.5 * drive(rom, omega, w0)[0]
     terms = []                                                   # (spectrum (L, n), index of k = 0)
     terms.append((zdd @ rom.M0.T + zd @ rom.C.T + z @ rom.K.T, H))
     terms.append((ws[:, None] * rom.g, 1))
@@ -563,7 +564,8 @@ def residual_fft(rom: PolyRom, c: np.ndarray, omega: float, w0: float) -> np.nda
         sig.append(np.fft.irfft(full, n=N, axis=0) * N)
     q, qt, qtt = sig
     tau = 2 * np.pi * np.arange(N) / N
-    r, *_ = time_terms(tensors(rom), q, omega * qt, omega**2 * qtt, -w0 * omega**2 * np.cos(tau), tangents=False)
+    r, *_ = time_terms(tensors(rom), q, omega * qt, omega**2 * qtt, drive(rom, omega, w0)[0] * np.cos(tau),
+                       tangents=False)
     F = np.fft.rfft(r, axis=0) / N
     out = np.empty((2 * H + 1, n))
     out[0] = F[0].real
@@ -845,7 +847,7 @@ def monodromy(rom: PolyRom, point: "HbPoint", ev: Evaluation | None = None, step
         # a model with its own time_terms (gmm.kinematic) evaluates them; the polynomial ROMs by tensors
         tz = rom if hasattr(rom, "time_terms") else tensors(rom)
         _, Kt, Ct, Mt = time_terms(tz, E @ point.c, wb * (E1 @ point.c), wb**2 * (E2 @ point.c),
-                                   -point.w0 * om**2 * np.cos(nu * tau))
+                                   drive(rom, om, point.w0)[0] * np.cos(nu * tau))
     G = _stage_interpolation(H, steps, rom.order)
     S = len(G)
     KC = (G @ np.concatenate([Kt, Ct], axis=2).reshape(N, -1)).reshape(S, n, 2 * n)

@@ -76,10 +76,11 @@ from itertools import combinations, permutations
 
 import numpy as np
 
-from .linear import damping_matrix, response_tip, slope_samples
+from .linear import damping_matrix, point_forces, response_tip, slope_samples
 from .modes import GlobalModes
 from .quadrature import cumulative_matrix, gauss_legendre
 from .rom import PolyRom
+from validate.case.topology import cos_sin_deg
 
 # --------------------------------------------------------------------------- generic pieces
 
@@ -253,7 +254,7 @@ def quintic_equations(M3, M4, A3, E6) -> dict:
 
 
 def lagrange_equations(name: str, M0, M1, M2, K, E4, g, A, C, tip_lin, tip_quad, slope, omega,
-                       higher: dict | None = None, **info) -> PolyRom:
+                       higher: dict | None = None, drive: str = "base", **info) -> PolyRom:
     """Lagrange's equations of T = 1/2 q'.M(q).q' + ws' (g + A q).q', V = 1/2 K:qq + 1/4 E4:qqqq
     as a :class:`gmm.rom.PolyRom` (module docstring for the formulas).
 
@@ -267,7 +268,7 @@ def lagrange_equations(name: str, M0, M1, M2, K, E4, g, A, C, tip_lin, tip_quad,
     n = len(g)
     return PolyRom(name=name, M0=M0, C=C, K=K, g=g, A=A, M1=M1, M2=M2, Q2=np.zeros((n, n, n)), Q3=E4,
                    D2=sym_pairs(D2, (1, 2)), H3=sym_pairs(H3, (1, 2)), tip_lin=tip_lin, tip_quad=tip_quad,
-                   slope=slope, omega=omega, info=info, **(higher or {}))
+                   slope=slope, omega=omega, info=info, drive=drive, **(higher or {}))
 
 
 # --------------------------------------------------------------------------- the T-beam
@@ -414,16 +415,49 @@ def tree_fields(modes: GlobalModes, points: int = 24, panels: int = 4, order: in
         fields.append(VelocityField(s.rho[i] * r.w, r.phi, np.broadcast_to(2.0 * Qv[i], (m, n, n)), along=pn[i],
                                     R3=tr3))
         if s.m_end[i]:
-            end = np.array([s.l[i]])
-            tip = modes.phi(i, end)[:, 0]
-            fields.append(VelocityField(np.array([s.m_end[i]]), u[None], (2.0 * Qu[i] - r.S_end)[None], along=pa[i],
-                                        R3=(4.0 * Qu4[i] - 0.5 * r.S4_end)[None] if five else None))
-            fields.append(VelocityField(np.array([s.m_end[i]]), tip[None], (2.0 * Qv[i])[None], along=pn[i],
-                                        R3=(4.0 * Qv4[i])[None] if five else None))
+            fields += end_fields(modes, r, (Qu, Qv, Qu4, Qv4), i, s.m_end[i], (pa[i], pn[i]))
         if s.J_end[i]:
             slope = modes.phi(i, np.array([s.l[i]]), 1)[:, 0]
             fields.append(VelocityField(np.array([s.J_end[i]]), slope[None], np.zeros((1, n, n)), along=0.0))
     return fields, rules
+
+
+def end_fields(modes: GlobalModes, rule: _BeamRule, shifts, i: int, weight: float, along) -> list[VelocityField]:
+    """The axial and transverse velocity components of the end of beam i (a point mass's, or a
+    point force's with weight 1), as rows of :func:`tree_fields`; ``shifts`` = (Qu, Qv, Qu4, Qv4)
+    of :func:`junction_shifts5`, ``along`` the cosines (d . a_i, d . n_i) to a direction d."""
+    Qu, Qv, Qu4, Qv4 = shifts
+    five = Qu4 is not None
+    u = modes.axial[:, i]
+    tip = modes.phi(i, np.array([modes.structure.l[i]]))[:, 0]
+    w = np.array([float(weight)])
+    return [VelocityField(w, u[None], (2.0 * Qu[i] - rule.S_end)[None], along=along[0],
+                          R3=(4.0 * Qu4[i] - 0.5 * rule.S4_end)[None] if five else None),
+            VelocityField(w, tip[None], (2.0 * Qv[i])[None], along=along[1],
+                          R3=(4.0 * Qv4[i])[None] if five else None)]
+
+
+def force_tensors(modes: GlobalModes, forces, points: int = 24, panels: int = 4, order: int = 3):
+    """f, B (, B3 at order 5) of the generalized force of fixed-direction point forces at beam ends,
+    Q(q) = F(t) (f + B q + B3:qqq), for ``forces`` = [(beam index, weight a_k, direction deg)].
+
+    A force F(t) a_k d_k at the end r_k(q) of beam i has the potential -F(t) a_k d_k . r_k(q), so
+    Q_s = F(t) a_k d_k . dr_k/dq_s: the end's velocity components w = (P + R q + R3 qqq) . q' of
+    :func:`end_fields` are the rows of dr_k/dq, and (f, B, B3) is the point's (g, A, A3) of
+    :func:`base_tensors` with rho -> 1 and the cosines taken to d_k instead of the base motion.
+    B is symmetric (the Hessian of d_k . r_k). The parent beams' foreshortening moves the point,
+    so a force along a beam's axis also loads the modes parametrically, as ws'' A does.
+    """
+    s = modes.structure
+    rules = [_beam_rule(modes, i, points, panels, order) for i in range(s.nb)]
+    shifts = junction_shifts5(modes, rules, order)
+    fields = []
+    for i, weight, deg in forces:
+        t = float(s.theta_deg[i])
+        fields += end_fields(modes, rules[i], shifts, i, weight,
+                             (cos_sin_deg(deg - t)[0], cos_sin_deg(deg - t)[1]))
+    f, B = base_tensors(fields)
+    return (f, B, base_tensor3(fields)) if order == 5 else (f, B, None)
 
 
 def damping_tensors(modes: GlobalModes, rules: list[_BeamRule], Qv, Qv4, c: float) -> dict:
@@ -490,16 +524,20 @@ def lagrange_rom(modes: GlobalModes, case=None, *, c: float | None = None, point
     d1, d2 = np.concatenate([r.d1 for r in rules]), np.concatenate([r.d2 for r in rules])
     K, E4 = bending_tensors(EIw, d1, d2)
     _, Qv, _, Qv4 = junction_shifts5(modes, rules, order)
+    A3 = base_tensor3(fields) if order == 5 else None
+    forces = point_forces(modes, case)
+    if forces:                 # the forces drive it instead of the base: g, A, A3 hold -(f, B, B3)
+        g, A, A3 = (None if T is None else -T for T in force_tensors(modes, forces, points, panels, order))
     higher = None
     if order == 5:
-        higher = quintic_equations(*mass_tensors5(fields), base_tensor3(fields), bending_tensor6(EIw, d1, d2))
+        higher = quintic_equations(*mass_tensors5(fields), A3, bending_tensor6(EIw, d1, d2))
         higher["tip_quart"] = Qv4[s.response]
         higher.update(damping_tensors(modes, rules, Qv, Qv4, c))
     name = "LAGRANGE" if order == 3 else "LAGRANGE5"
     return lagrange_equations(name, M0, M1, M2, K, E4, g, A, damping_matrix(modes, c, points, panels),
                               tip_lin=response_tip(modes), tip_quad=Qv[s.response], slope=slope_samples(modes),
                               omega=modes.omega, higher=higher, junction_shift=True, c=c,
-                              quadrature=(points, panels), order=order)
+                              quadrature=(points, panels), order=order, drive="force" if forces else "base")
 
 
 # --------------------------------------------------------------------------- energy

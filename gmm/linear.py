@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from validate.case import Case
+from validate.case.topology import cos_sin_deg
 
 from .modes import GlobalModes, modes_from_case
 from .rom import PolyRom, linear_steady
@@ -52,6 +53,29 @@ def participation(modes: GlobalModes, n: int = 24, panels: int = 4) -> np.ndarra
     return out
 
 
+def point_forces(modes: GlobalModes, case) -> list[tuple[int, float, float]]:
+    """[(beam index, signed weight, direction deg)] of the case's point forces (none for base
+    motion): the weight a_k times cos(phase_k), +-1 for the in-phase and anti-phase forces that
+    one forcing channel F cos(Omega t) carries (:func:`gmm.models.build_rom` rejects others)."""
+    ex = getattr(case, "excitation", None)
+    if ex is None or not ex.is_force:
+        return []
+    names = list(modes.structure.names)
+    return [(names.index(f.beam), f.amplitude * f.phasor.real / abs(f.amplitude), f.direction_deg)
+            for f in ex.forces]
+
+
+def force_participation(modes: GlobalModes, forces) -> np.ndarray:
+    """f_s = sum_k a_k d_k . (u_is a_i + phi_is(l_i) n_i): how a unit force level drives mode s
+    (the linear part of :func:`gmm.lagrange.force_tensors`)."""
+    s = modes.structure
+    out = np.zeros(modes.n)
+    for i, weight, deg in forces:
+        ca, cn = cos_sin_deg(deg - float(s.theta_deg[i]))
+        out += weight * (ca * modes.axial[:, i] + cn * modes.phi(i, np.array([s.l[i]]))[:, 0])
+    return out
+
+
 def response_tip(modes: GlobalModes, beam: int | None = None) -> np.ndarray:
     """phi_rs(l_r): transverse displacement of the response beam's free end per unit q_s
     (``beam`` defaults to the structure's response beam)."""
@@ -65,12 +89,16 @@ def slope_samples(modes: GlobalModes, points: int = 21) -> np.ndarray:
                            for i in range(modes.structure.nb)])
 
 
-def linear_rom(modes: GlobalModes, c: float) -> PolyRom:
-    """The linear model as a :class:`gmm.rom.PolyRom` (response without the junction shift)."""
+def linear_rom(modes: GlobalModes, c: float, case=None) -> PolyRom:
+    """The linear model as a :class:`gmm.rom.PolyRom` (response without the junction shift),
+    driven by the case's base motion or, for a force-driven case, its point forces."""
     n = modes.n
     tip = response_tip(modes)
+    forces = point_forces(modes, case)
+    g = -force_participation(modes, forces) if forces else participation(modes)
     return PolyRom.linear("LINEAR", M0=np.eye(n), C=damping_matrix(modes, c), K=np.diag(modes.omega**2),
-                          g=participation(modes), tip_lin=tip, slope=slope_samples(modes), omega=modes.omega)
+                          g=g, tip_lin=tip, slope=slope_samples(modes), omega=modes.omega,
+                          drive="force" if forces else "base")
 
 
 def frequency_response(modes: GlobalModes, c: float, Omega, w0: float) -> np.ndarray:

@@ -42,6 +42,28 @@ class NotApplicable(ValueError):
     """A model that does not apply to the case's structure (CNDM / INDM beyond the T)."""
 
 
+def check_forces(case: Case, model: str, order) -> None:
+    """NotApplicable where a ROM cannot take the case's point forces: the paper form (39) is
+    written for base motion; the exact kinematics has no point loads (as it has no point masses);
+    and the ROMs' one forcing channel F cos(Omega t) carries in-phase and anti-phase forces only
+    (the FE takes any phases)."""
+    ex = case.excitation
+    if ex is None or not ex.is_force:
+        return
+    if model not in ("LINEAR", "LAGRANGE"):
+        raise NotApplicable(f"model {model}: the paper form (39) is written for base motion; this case is "
+                            "driven by point forces; use --model LAGRANGE or LINEAR")
+    if order == "exact":
+        raise NotApplicable("order 'exact': the exact-kinematics ROM takes no point forces; the polynomial "
+                            "orders 3 and 5 take them")
+    for k, f in enumerate(ex.forces):
+        c = f.phasor.real / abs(f.amplitude)
+        if abs(abs(c) - 1.0) > 1e-12:
+            raise NotApplicable(f"excitation.forces.{k}.phase = {f.phase_deg:g} deg: the ROMs take forces in "
+                                "phase (0 deg) or in anti-phase (180 deg) with the time origin; the FE "
+                                "(gmmval fe-frc, fem-response) takes any phase")
+
+
 def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "both",
               output_shift: bool = True, order: int | None = None) -> PolyRom:
     """The ROM ``model`` (one of :data:`STUDY_MODELS`) of ``case`` with ``n_modes`` global modes
@@ -77,10 +99,11 @@ def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "
     key = (case.hash(), model, n, terms, output_shift, order)
     if key in _CACHE:
         return _CACHE[key]
+    check_forces(case, model, order)
     modes = modes_from_case(case, n)
     c = case.damping.c
     if model == "LINEAR":
-        rom = linear_rom(modes, c)
+        rom = linear_rom(modes, c, case)
     elif model == "LAGRANGE":
         if order == "exact":
             st = modes.structure

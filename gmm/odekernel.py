@@ -324,9 +324,10 @@ def _var_rhs(J, P, n, dP):
 
 
 @numba.njit(cache=True)
-def integrate_rk4(y0, t0, h, nsteps, w0, Om, variational, out, M0, M1, M2, C, K, g, A, Q2, Q3, D2, H3,
+def integrate_rk4(y0, t0, h, nsteps, amp, Om, variational, out, M0, M1, M2, C, K, g, A, Q2, Q3, D2, H3,
                   high):
-    """Fixed-step classical RK4 from (t0, y0) for ``nsteps`` steps of size h.
+    """Fixed-step classical RK4 from (t0, y0) for ``nsteps`` steps of size h, with the forcing's
+    time function ws''(t) = amp cos(Om t) (:func:`gmm.rom.drive`).
 
     Stores the state at every step in ``out`` (nsteps + 1, 2n) (pass an array of shape
     (1, 2n) to store nothing). Returns (y_end, Phi) with Phi the (2n, 2n) derivative of y_end
@@ -346,7 +347,7 @@ def integrate_rk4(y0, t0, h, nsteps, w0, Om, variational, out, M0, M1, M2, C, K,
         out[0, :] = y
     for step in range(nsteps):
         t = t0 + step * h
-        c = -w0 * Om * Om
+        c = amp
         w1 = c * np.cos(Om * t)
         w2 = c * np.cos(Om * (t + 0.5 * h))
         w4 = c * np.cos(Om * (t + h))

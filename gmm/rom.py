@@ -76,6 +76,10 @@ class PolyRom:
     C2: np.ndarray | None = None
     C3: np.ndarray | None = None
     C4: np.ndarray | None = None
+    #: what the time function ws''(t) = a cos(Omega t) of the forcing term ws'' (g + A q) is:
+    #: "base", the base acceleration (a = -w0 Omega^2); "force", the level F of point forces
+    #: (a = F; g, A, A3 hold minus their generalized force, :func:`gmm.lagrange.force_tensors`)
+    drive: str = "base"
 
     #: the fifth-order tensors, in the order the kernels take them
     HIGHER = ("M3", "M4", "A3", "Q5", "H4", "H5", "C1", "C2", "C3", "C4")
@@ -104,11 +108,11 @@ class PolyRom:
                 + _power(self.C4, q, 4))
 
     @classmethod
-    def linear(cls, name, M0, C, K, g, tip_lin, slope, omega, **info) -> "PolyRom":
+    def linear(cls, name, M0, C, K, g, tip_lin, slope, omega, drive: str = "base", **info) -> "PolyRom":
         n = len(g)
         z2, z3, z4 = np.zeros((n, n)), np.zeros((n, n, n)), np.zeros((n, n, n, n))
         return cls(name=name, M0=M0, C=C, K=K, g=g, A=z2, M1=z3, M2=z4, Q2=z3, Q3=z4, D2=z3, H3=z4,
-                   tip_lin=tip_lin, tip_quad=z2, slope=slope, omega=omega, info=info)
+                   tip_lin=tip_lin, tip_quad=z2, slope=slope, omega=omega, info=info, drive=drive)
 
     def restrict(self, terms: str) -> "PolyRom":
         """Keep only quadratic (``"quadratic"``) or cubic (``"cubic"``) nonlinear terms of the
@@ -189,10 +193,21 @@ def _power(T: np.ndarray, v: np.ndarray, k: int) -> np.ndarray:
     return T
 
 
-def linear_steady(K: np.ndarray, M: np.ndarray, C: np.ndarray, g: np.ndarray, Omega, w0: float) -> np.ndarray:
+def drive(rom, omega, w0: float) -> tuple[float, float, float]:
+    """(a, da/dOmega, da/dw0) of the forcing's time function ws''(t) = a cos(Omega t) at
+    excitation level w0 (:attr:`PolyRom.drive`): a = -w0 Omega^2 for base motion, a = w0 (the
+    force level F) for point forces."""
+    if getattr(rom, "drive", "base") == "force":
+        return float(w0), 0.0, 1.0
+    return -w0 * omega**2, -2.0 * w0 * omega, -omega**2
+
+
+def linear_steady(K: np.ndarray, M: np.ndarray, C: np.ndarray, g: np.ndarray, Omega, w0: float,
+                  forced: bool = False) -> np.ndarray:
     """Complex amplitudes Q of the steady orbit q = Re(Q exp(i Omega t)) of the linear part
     M q'' + C q' + K q = -ws''(t) g under ws = w0 cos(Omega t):
-    (K - Omega^2 M + i Omega C) Q = w0 Omega^2 g.
+    (K - Omega^2 M + i Omega C) Q = w0 Omega^2 g; ``forced`` (a ROM driven by point forces,
+    ws'' = w0 cos(Omega t), :func:`drive`): (K - Omega^2 M + i Omega C) Q = -w0 g.
 
     The one implementation of the linear steady orbit (the linear frequency response, the
     shooting's first guess, the FE start on the linear orbit and the studies' residuals).
@@ -201,5 +216,6 @@ def linear_steady(K: np.ndarray, M: np.ndarray, C: np.ndarray, g: np.ndarray, Om
     Om = np.asarray(Omega, dtype=float)
     W = np.atleast_1d(Om)[:, None, None]
     Z = K[None] - W**2 * M[None] + 1j * W * C[None]
-    Q = np.linalg.solve(Z, (w0 * W[..., 0] ** 2 * g[None, :])[..., None])[..., 0]
+    scale = -w0 * np.ones_like(W[..., 0]) if forced else w0 * W[..., 0] ** 2
+    Q = np.linalg.solve(Z, (scale * g[None, :])[..., None])[..., 0]
     return Q[0] if Om.ndim == 0 else Q

@@ -148,7 +148,7 @@ class _PeriodMap:
         self.probes, self.channels = probes(model)
         self._make = lambda capacity: Integrator(model.mesh, model.asm, self.h, settings.spectral_radius, STEP_NEWTON_TOL,
                                                  max(30, settings.newton_max_iterations), capacity, self.probes,
-                                                 motion=self.motion, along=model.along)
+                                                 motion=self.motion, along=model.along, forces=model.forces)
         L = max(b.length for b in model.mesh.beams)
         rot = np.zeros(self.n, dtype=bool)
         rot[model.mesh.dof[:, 2][model.mesh.dof[:, 2] >= 0]] = True

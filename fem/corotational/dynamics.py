@@ -54,16 +54,17 @@ def alpha_parameters(rho_inf: float) -> tuple[float, float, float, float]:
 
 @njit(cache=True)
 def initial_acceleration(q, v, t, Mb, Db, F_unit, w0, Om, ref, prop, edof, a):
-    """a0 = M^-1 (F(t0) - D v0 - f_int(q0)) (consistent start of the scheme)."""
+    """a0 = M^-1 (F(t0) - D v0 - f_int(q0)) (consistent start of the scheme); the load
+    F(t) = w0 (cos(Om t) F_unit[0] + sin(Om t) F_unit[1]) (:class:`Integrator`)."""
     n = q.shape[0]
     f = np.empty(n)
     dv = np.empty(n)
     Kb = np.zeros(Mb.shape)
     assemble_internal(q, ref, prop, edof, f, Kb, 0.0, False)
     band_matvec(Db, v, dv)
-    load = Om * Om * w0 * math.cos(Om * t)         # -ws_ddot
+    lc, ls = w0 * math.cos(Om * t), w0 * math.sin(Om * t)
     for i in range(n):
-        a[i] = load * F_unit[i] - dv[i] - f[i]
+        a[i] = lc * F_unit[0, i] + ls * F_unit[1, i] - dv[i] - f[i]
     L = np.zeros(Mb.shape)
     first = np.empty(n, dtype=np.int64)
     band_ldl(Mb, L, first)
@@ -90,7 +91,7 @@ def _midpoint(q, q1, af, qm):
 
 
 @njit(cache=True)
-def _residual(a, v, a1, v1, am, af, Mb, Db, F_unit, load, f, work, tmp, r):
+def _residual(a, v, a1, v1, am, af, Mb, Db, F_unit, lc, ls, f, work, tmp, r):
     """r = F(t_{n+1-af}) - M a_{n+1-am} - D v_{n+1-af} - f_int(q_{n+1-af}) (f given)."""
     n = a.shape[0]
     for i in range(n):
@@ -98,7 +99,7 @@ def _residual(a, v, a1, v1, am, af, Mb, Db, F_unit, load, f, work, tmp, r):
         tmp[i] = (1.0 - af) * v1[i] + af * v[i]
     band_matvec2(Mb, work, Db, tmp, r)
     for i in range(n):
-        r[i] = load * F_unit[i] - r[i] - f[i]
+        r[i] = lc * F_unit[0, i] + ls * F_unit[1, i] - r[i] - f[i]
 
 
 @njit(cache=True)
@@ -147,7 +148,7 @@ def integrate(q, v, a, a_prev, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop,
     for step in range(nsteps):
         t = t0 + step * h
         tm = t + (1.0 - af) * h
-        load = Om * Om * w0 * math.cos(Om * tm)     # -ws_ddot at t_{n+1-af}
+        lc, ls = w0 * math.cos(Om * tm), w0 * math.sin(Om * tm)     # the load at t_{n+1-af}
         # predictor: the acceleration extrapolated linearly from the last two steps (O(h^4) in
         # q: near a steady state the first Newton increment is then already below tol)
         for i in range(n):
@@ -160,7 +161,7 @@ def integrate(q, v, a, a_prev, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop,
             _midpoint(q, q1, af, qm)
             S[:, :] = S0
             assemble_internal(qm, ref, prop, edof, f, S, ck, True)
-            _residual(a, v, a1, v1, am, af, Mb, Db, F_unit, load, f, work, tmp, r)
+            _residual(a, v, a1, v1, am, af, Mb, Db, F_unit, lc, ls, f, work, tmp, r)
             if not band_ldl(S, L, prof):
                 break
             band_solve(L, r, prof)
@@ -184,7 +185,7 @@ def integrate(q, v, a, a_prev, t0, h, nsteps, Mb, Db, F_unit, w0, Om, ref, prop,
             # back-substitution instead of a second factorization)
             _midpoint(q, q1, af, qm)
             assemble_internal(qm, ref, prop, edof, f, S, 0.0, False)
-            _residual(a, v, a1, v1, am, af, Mb, Db, F_unit, load, f, work, tmp, r)
+            _residual(a, v, a1, v1, am, af, Mb, Db, F_unit, lc, ls, f, work, tmp, r)
             band_solve(L, r, prof)
             nxt = scaled_max(r, scale, 0.0)
             if not math.isfinite(nxt):
@@ -232,18 +233,28 @@ class Integrator:
     probes : ndarray of int
         Free coordinates to record after every step.
     motion : validate.signals.BaseMotion, optional
-        Base motion ws(t) (None: a held base, free vibration).
+        Base motion ws(t) (None: a held base, free vibration); for point forces its w0 is the
+        force level F.
     along : ndarray (2,), optional
         Direction of the base motion.
+    forces : ndarray (n,) of complex, optional
+        The point forces' load per unit level (:attr:`.model.CorotationalModel.forces`): the
+        load is Re(F forces exp(i Omega t)) on a held base instead of -ws'' M T.
     """
 
     def __init__(self, mesh, asm, h: float, rho_inf: float, tol: float, max_iter: int, capacity: int,
-                 probes, *, motion=None, along=None):
+                 probes, *, motion=None, along=None, forces=None):
         self.mesh, self.asm, self.h = mesh, asm, float(h)
-        self.w0 = 0.0 if motion is None else float(motion.w0)
         self.Om = 0.0 if motion is None else float(motion.omega)
-        direction = np.zeros(2) if along is None else np.asarray(along, float)
-        self.F_unit = asm.mass_times(mesh.translation(direction))
+        level = 0.0 if motion is None else float(motion.w0)
+        # the load w0 (cos(Om t) F_unit[0] + sin(Om t) F_unit[1]), w0 here the load's amplitude
+        if forces is not None:
+            self.w0 = level
+            self.F_unit = np.ascontiguousarray(np.stack([forces.real, -forces.imag]))
+        else:
+            self.w0 = level * self.Om**2
+            direction = np.zeros(2) if along is None else np.asarray(along, float)
+            self.F_unit = np.stack([asm.mass_times(mesh.translation(direction)), np.zeros(mesh.n)])
         self.params = np.array(alpha_parameters(rho_inf))
         # Newton scale: translations by the longest beam, rotations by 1 rad
         L = max(b.length for b in mesh.beams)

@@ -5,6 +5,8 @@ The equations of motion in the frame translating with the base (:mod:`.dynamics`
     M q'' + D q' + f_int(q) = -ws''(t) M T = w0 Omega^2 cos(Omega t) M T,            (1)
 
 have a constant mass M and damping D (:mod:`.element`): only the internal force is nonlinear.
+A case driven by point forces has the load Re(F L exp(i Omega t)) in place of the right side of
+(1), its cos and sin parts in rows e_1 and e_2 of (2) (:meth:`.model.CorotationalModel.load`).
 In tau = Omega t every coordinate gets H harmonics, q_i(tau) = sum_k c_ki e_k(tau) with the real
 basis of :mod:`validate.fourier` (e_0 = 1, e_2m-1 = cos m tau, e_2m = sin m tau), and the Galerkin
 projection of (1) onto the same harmonics is
@@ -243,8 +245,10 @@ class FeHbSystem:
         _, F, Kb = self.samples(c, jacobian)
         wb, f = omega / self.nu, 2 * self.nu - 1         # the basis' frequency; the base motion's row
         R = wb**2 * (self.Dm2 @ c) @ self.M + wb * (self.Dm @ c) @ self.D + self.P @ F
-        R[f] -= w0 * omega**2 * self.MT
-        load = float(abs(w0) * omega**2 * self._MT_max)
+        L, L_om, L_w0 = self.model.load(omega, w0)
+        R[f] -= L.real                                   # Re(L exp(i Omega t)): cos and sin rows
+        R[f + 1] += L.imag
+        load = float(np.max(np.abs(L)))
         if not jacobian:
             return FeHbEvaluation(self._flat(R), load_scale=load)
         # the Fourier sums of every sampled tangent entry, then the blocks straight into CSC order
@@ -257,9 +261,10 @@ class FeHbSystem:
         J = sp.csc_matrix((data, self._indices, self._indptr), shape=(self.size, self.size))
         J.border_layout = self._layout
         R_om = (2 * wb * (self.Dm2 @ c) @ self.M + (self.Dm @ c) @ self.D) / self.nu
-        R_om[f] -= 2 * w0 * omega * self.MT
+        R_om[f] -= L_om.real
+        R_om[f + 1] += L_om.imag
         R_w0 = np.zeros_like(R)
-        R_w0[f] = -omega**2 * self.MT
+        R_w0[f], R_w0[f + 1] = -L_w0.real, L_w0.imag
         return FeHbEvaluation(self._flat(R), J, self._flat(R_om), self._flat(R_w0), load_scale=load)
 
     def _flat(self, R: np.ndarray) -> np.ndarray:
@@ -267,9 +272,10 @@ class FeHbSystem:
 
     # ------------------------------------------------------------------ linear limit
     def linear(self, omega: float, w0: float) -> np.ndarray:
-        """x of the linear steady orbit (K0 - Omega^2 M + i Omega D) Q = w0 Omega^2 M T."""
+        """x of the linear steady orbit (K0 - Omega^2 M + i Omega D) Q = L (w0 Omega^2 M T, or the
+        point forces' load)."""
         Z = self.K0 - omega**2 * self.M + 1j * omega * self.D
-        Q = np.linalg.solve(Z, w0 * omega**2 * self.MT)
+        Q = np.linalg.solve(Z, self.model.load(omega, w0)[0])
         c = np.zeros((self.Nh, self.n))
         c[2 * self.nu - 1], c[2 * self.nu] = Q.real, -Q.imag
         return self.unknowns(c)
@@ -288,7 +294,7 @@ class FeHbSystem:
 @dataclass
 class FeHbEvaluation:
     """Residual R and, if asked, dR/dx (sparse), dR/dOmega and dR/dw0 (coordinate-major);
-    ``load_scale`` the base load's largest nodal force, w0 Omega^2 max|M T|."""
+    ``load_scale`` the load's largest nodal force (w0 Omega^2 max|M T| of base motion)."""
 
     R: np.ndarray
     J: sp.csc_matrix | None = None
@@ -458,9 +464,9 @@ def newton(system: FeHbSystem, x0: np.ndarray, omega: float, w0: float, *, tol: 
     Converged when the update is below ``tol`` relative to |x| (a length scale for the
     displacements, 1 rad-equivalent for rotations, as every coordinate's coefficient norm).
 
-    Returns (x, converged, residual (max |R| / max |M T Omega^2 w0| or 1), iterations, lu)."""
+    Returns (x, converged, residual (max |R| / the largest nodal load), iterations, lu)."""
     x = np.array(x0, float)
-    scale = max(np.max(np.abs(system.MT)) * omega**2 * max(abs(w0), 1e-300), 1e-300)
+    scale = max(float(np.max(np.abs(system.model.load(omega, max(abs(w0), 1e-300))[0]))), 1e-300)
     lu = None
     prev = np.inf
     for it in range(1, max_iter + 1):

@@ -34,6 +34,10 @@ class CorotationalModel:
         Unit direction of the base motion (axis of ``[excitation] along``).
     base_node : int
         The clamped start node of the first beam from the base.
+    forces : ndarray (n,) of complex, optional
+        A force-driven case's nodal load per unit force level: the load is
+        Re(F forces exp(i Omega t)), each point force a_k exp(i phase_k) d_k on its node's
+        translations (a fixed direction); None for base motion.
     """
 
     case: Case
@@ -44,6 +48,19 @@ class CorotationalModel:
     base_node: int
     counts: tuple = ()
     messages: list = field(default_factory=list)
+    forces: np.ndarray | None = None
+    _MT: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    def load(self, omega: float, w0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(L, dL/dOmega, dL/dw0), complex (n,), of the load Re(L exp(i Omega t)) at level w0:
+        the base motion's L = w0 Omega^2 M T in the translating frame, or the point forces'
+        L = F forces."""
+        if self.forces is not None:
+            return w0 * self.forces, np.zeros_like(self.forces), self.forces
+        if self._MT is None:
+            self._MT = self.asm.mass_times(self.mesh.translation(self.along)).astype(complex)
+        MT = self._MT
+        return w0 * omega**2 * MT, 2 * w0 * omega * MT, omega**2 * MT
 
     @property
     def beams(self):
@@ -114,5 +131,13 @@ def build_corotational(case: Case, settings: FemSettings | None = None) -> Corot
     mesh.beams = [parts[i] for i in range(len(case.beams))]     # the case's order
     a = math.radians(case.excitation.direction_deg if case.excitation is not None else case.beams[0].direction_deg)
     along = np.array([math.cos(a), math.sin(a)])
+    forces = None
+    if case.excitation is not None and case.excitation.is_force:
+        forces = np.zeros(mesh.n, complex)
+        for f in case.excitation.forces:
+            node = ends[f.beam]
+            for j, d in enumerate(f.direction):
+                if mesh.dof[node, j] >= 0:
+                    forces[mesh.dof[node, j]] += f.phasor * d
     return CorotationalModel(case=case, settings=settings, mesh=mesh, asm=Assembler(mesh), along=along,
-                             base_node=int(base_node), counts=tuple(counts))
+                             base_node=int(base_node), counts=tuple(counts), forces=forces)

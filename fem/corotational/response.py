@@ -80,7 +80,8 @@ def corotational_response(case: Case, settings, omega: float, w0: float, *,
     model = build_corotational(case, settings)
     probe_dofs, chan = probes(model)
     run = Integrator(model.mesh, model.asm, h, settings.spectral_radius, settings.newton_tolerance,
-                     settings.newton_max_iterations, steps, probe_dofs, motion=motion, along=model.along)
+                     settings.newton_max_iterations, steps, probe_dofs, motion=motion, along=model.along,
+                     forces=model.forces)
     if initial_state is not None:
         q0, v0 = coordinates_from_state(model, initial_state)
     else:

@@ -16,7 +16,7 @@ from .settings import FemSettings, GmmSettings, RomSettings, read_fem, read_gmm,
 from .slewing import Hub, Motor, Slewing, Voltage, read_slewing
 from .structure import (Beam, Damping, Excitation, Material, Reference, Response, Section,
                         read_beams, read_damping, read_excitation, read_materials, read_reference,
-                        read_response, read_sections, split_at_junctions)
+                        read_response, read_sections, split_at_junctions, force_points)
 from .topology import PointMass, check_directions, read_masses
 
 #: a case name: it becomes the directory ``<out>/<name>/`` of reports and notebooks, so it is one
@@ -122,10 +122,10 @@ def build_case(data: Mapping[str, Any], file: str) -> Case:
     sections = read_sections(top)
     user_beams = read_beams(top, materials, sections)
     check_directions(top, user_beams)
-    beams, parts = split_at_junctions(user_beams)
+    beams, parts, where = split_at_junctions(user_beams, force_points(data))
     masses = read_masses(top, beams)
     damping = read_damping(top)
-    excitation = read_excitation(top, beams)
+    excitation = read_excitation(top, beams, where)
     response = read_response(top, beams)
     reference = read_reference(top)
     gmm = read_gmm(top)

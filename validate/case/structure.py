@@ -9,9 +9,9 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Mapping
+from typing import TYPE_CHECKING, Any, Mapping
 
-from .reader import CaseError, CaseWarning, Table
+from .reader import REQUIRED, CaseError, CaseWarning, Table
 from .topology import cos_sin_deg, interior_point
 
 if TYPE_CHECKING:
@@ -45,6 +45,10 @@ DAMPING_RANGE = (0.0, 1e6, "N s/m^2")
 OMEGA_RANGE = (1e-3, 1e6, "rad/s")
 #: base displacement amplitude w0 (also --w0)
 W0_RANGE = (1e-9, 1.0, "m")
+#: force level F of a force-driven case (also --w0 there): a micro-newton to a kilonewton
+FORCE_RANGE = (1e-9, 1e3, "N")
+#: the excitation kinds: base motion, or harmonic point forces
+EXCITATION_KINDS = ("base_displacement", "force")
 #: beams of a case at most: the GMM's frequency scan, mode count and null spaces grow as the number
 #: of beams (``/usr/bin/time -v gmmval modal`` of the chain ``python -m tests.tree_support chain
 #: 1000 chain.toml 30``: 100 s and 0.40 GB peak on the 2-core development machine; 300 beams 16 s
@@ -144,9 +148,12 @@ class Beam:
 SEGMENT = "#"
 
 
-def split_at_junctions(beams) -> tuple[tuple[Beam, ...], dict[str, tuple[tuple[str, float], ...]]]:
-    """The beams with every beam that carries another at an interior point split there, and the
-    segments of each split beam: {beam: ((segment, offset of its start along the beam, m), ...)}.
+def split_at_junctions(beams, points=()) -> tuple[tuple[Beam, ...], dict[str, tuple[tuple[str, float], ...]],
+                                                 dict[str, str]]:
+    """The beams with every beam that carries another (or one of ``points``, "<beam>@<s>": a
+    point force) at an interior point split there, the segments of each split beam: {beam:
+    ((segment, offset of its start along the beam, m), ...)}, and the end "<segment>.end" that
+    stands for each of ``points`` (or the ValueError that says why it is not inside its beam).
 
     The segments of beam P, split at s_1 < ... < s_k, are P#1, ..., P#k, P: collinear beams
     joined end to end (a rigid joint of zero angle: the global modes and the FE see one straight
@@ -159,8 +166,16 @@ def split_at_junctions(beams) -> tuple[tuple[Beam, ...], dict[str, tuple[tuple[s
         point = interior_point(b.start, beams)
         if point is not None:
             cuts.setdefault(point[0], []).append(point[1])
+    located, bad = {}, {}
+    for p in points:
+        try:
+            located[p] = interior_point(p, beams)
+        except ValueError as exc:            # read_forces reports it under its key
+            bad[p] = exc
+            continue
+        cuts.setdefault(located[p][0], []).append(located[p][1])
     if not cuts:
-        return tuple(beams), {}
+        return tuple(beams), {}, bad
     rename: dict[tuple[str, float], str] = {}
     out, parts = [], {}
     for b in beams:
@@ -185,7 +200,7 @@ def split_at_junctions(beams) -> tuple[tuple[Beam, ...], dict[str, tuple[tuple[s
             b = Beam(name=b.name, length=b.length, material=b.material, section=b.section,
                      start=f"{rename[point]}.end", direction_deg=b.direction_deg)
         final.append(b)
-    return tuple(final), parts
+    return tuple(final), parts, {**bad, **{p: f"{rename[pt]}.end" for p, pt in located.items()}}
 
 
 @dataclass(frozen=True)
@@ -207,10 +222,37 @@ class SteadyPoint:
 
 
 @dataclass(frozen=True)
+class PointForce:
+    """One harmonic point force F a cos(Omega t + phase) along the fixed in-plane unit vector at
+    ``direction_deg`` from +x, at the end of beam (or segment) ``beam``; F is the case's force
+    level (points, sweeps, ``--w0``), ``amplitude`` a its weight. ``at`` is the case file's text."""
+
+    beam: str
+    amplitude: float
+    direction_deg: float
+    phase_deg: float
+    at: str
+
+    @property
+    def direction(self) -> tuple[float, float]:
+        return cos_sin_deg(self.direction_deg)
+
+    @property
+    def phasor(self) -> complex:
+        """a exp(i phase): the force is Re(F a exp(i phase) exp(i Omega t)) along ``direction``."""
+        c, s = cos_sin_deg(self.phase_deg)
+        return self.amplitude * complex(c, s)
+
+
+@dataclass(frozen=True)
 class Excitation:
     """Harmonic base motion ws(t) = w0 cos(Omega t) along the in-plane unit vector at
-    ``direction_deg`` from +x: the axis of beam ``along``, or any direction the case gives as an
-    angle or a vector (``along`` is then None)."""
+    ``direction_deg`` from +x (the axis of beam ``along``, or any direction the case gives as an
+    angle or a vector; ``along`` is then None); or, for ``kind = "force"``, the point forces
+    ``forces`` (the base held), whose level F takes the place of w0 in ``w0`` and in the points.
+
+    The excitation level -- w0 (m) of base motion, F (N) of forces -- is the one amplitude
+    parameter of every steady point, curve and command (``--w0``)."""
 
     kind: str
     along: str | None
@@ -219,11 +261,21 @@ class Excitation:
     points: tuple[SteadyPoint, ...] = ()
     sweep: tuple[float, float] | None = None
     direction_deg: float = 0.0
+    forces: tuple[PointForce, ...] = ()
 
     @property
     def direction(self) -> tuple[float, float]:
         """The unit vector of the base motion in the base frame (exact at multiples of 90 deg)."""
         return cos_sin_deg(self.direction_deg)
+
+    @property
+    def is_force(self) -> bool:
+        return self.kind == "force"
+
+    @property
+    def level(self) -> tuple[str, str]:
+        """(name, unit) of the excitation level: ("w0", "m") or ("F", "N")."""
+        return ("F", "N") if self.is_force else ("w0", "m")
 
 
 @dataclass(frozen=True)
@@ -398,37 +450,89 @@ def read_beams(top: Table, materials, sections) -> tuple[Beam, ...]:
     return tuple(beams)
 
 
-def read_excitation(top: Table, beams) -> Excitation | None:
+def read_excitation(top: Table, beams, where: Mapping | None = None) -> Excitation | None:
+    """``[excitation]``; ``where`` maps an interior force point "<beam>@<s>" to the end of the
+    segment the beam was split into there (:func:`split_at_junctions`)."""
     if not top.has("excitation"):
         top.raw("excitation", None)
         return None
     t = top.table("excitation")
-    kind = t.str("kind", "base_displacement", choices=("base_displacement",))
+    kind = t.str("kind", "base_displacement", choices=EXCITATION_KINDS)
+    level, rng = ("F", FORCE_RANGE) if kind == "force" else ("w0", W0_RANGE)
+    other = "w0" if kind == "force" else "F"
     along, direction = read_direction(t, beams)
-    w0 = t.floats("w0", (), positive=True, within=W0_RANGE)
+    if t.has(other):
+        raise t.error(other, t.raw(other), f"'{level}' for kind = {kind!r} (the excitation level in {rng[2]})")
+    w0 = t.floats(level, (), positive=True, within=rng)
     omega = t.floats("omega", (), positive=True, within=OMEGA_RANGE)
     points = []
     for p in t.tables("points", []):
+        if p.has(other):
+            raise p.error(other, p.raw(other), f"'{level}' for kind = {kind!r} (the excitation level in {rng[2]})")
         points.append(SteadyPoint(omega=p.float("omega", positive=True, within=OMEGA_RANGE),
-                                  w0=p.float("w0", positive=True, within=W0_RANGE),
+                                  w0=p.float(level, positive=True, within=rng),
                                   label=p.str("label", "")))
         p.finish()
     sweep = t.floats("sweep", None, positive=True, length=2, within=OMEGA_RANGE)
     if sweep is not None and not sweep[0] < sweep[1]:
         raise t.error("sweep", list(sweep), "[low, high] with low < high (rad/s)")
+    forces = read_forces(t, beams, where or {}) if kind == "force" else ()
+    if kind != "force" and t.has("forces"):
+        raise t.error("forces", "[[excitation.forces]]", "kind = \"force\" for point forces (this case moves its base)")
     t.finish()
     return Excitation(kind=kind, along=along, w0=w0, omega=omega, points=tuple(points), sweep=sweep,
-                      direction_deg=direction)
+                      direction_deg=direction, forces=forces)
 
 
-def read_direction(t: Table, beams) -> tuple[str | None, float]:
-    """(beam, direction in deg from +x) of ``along``: a beam's name (its axis; the first beam's by
-    default), an angle in deg from +x, or an in-plane vector [x, y] (normalized; beam None for
-    the last two)."""
-    value = t.raw("along", beams[0].name)
+def force_points(data: Mapping[str, Any]) -> list[str]:
+    """The interior points "<beam>@<s>" of the raw ``[[excitation.forces]]`` (cut there before
+    the case is read; a malformed entry is reported by :func:`read_forces`)."""
+    ex = data.get("excitation")
+    forces = ex.get("forces") if isinstance(ex, Mapping) else None
+    if not isinstance(forces, list):
+        return []
+    return [f["at"] for f in forces if isinstance(f, Mapping) and isinstance(f.get("at"), str) and "@" in f["at"]]
+
+
+def read_forces(t: Table, beams, where: Mapping) -> tuple[PointForce, ...]:
+    """``[[excitation.forces]]``: ``at`` a beam end "<beam>.end" or an interior point
+    "<beam>@<s>" (s in m or "<f>%"), ``direction`` (deg from +x, a vector [x, y] or a beam's
+    name: its axis), ``amplitude`` (the weight a, default 1) and ``phase`` (deg, default 0)."""
+    names = [b.name for b in beams]
+    out = []
+    tables = t.tables("forces", [])
+    if not tables:
+        raise t.error("forces", "none", "at least one [[excitation.forces]] table for kind = \"force\"")
+    for f in tables:
+        at = f.str("at")
+        if "@" in at:
+            end = where.get(at, "")
+            if isinstance(end, ValueError):
+                raise f.error("at", at, str(end))
+        else:
+            end = at
+        beam = end[: -len(".end")] if end.endswith(".end") else None
+        if beam not in names:
+            raise f.error("at", at, "'<beam>.end' or '<beam>@<s>' naming an existing beam ("
+                          + ", ".join(n for n in names if SEGMENT not in n) + ")")
+        _, direction = read_direction(f, beams, key="direction")
+        amplitude = f.float("amplitude", 1.0, within=(-1e6, 1e6, "(the weight of the force level)"))
+        if amplitude == 0:
+            raise f.error("amplitude", amplitude, "a weight other than 0 (the force is amplitude x F)")
+        phase = f.float("phase", 0.0, within=(-360.0, 360.0, "deg"))
+        f.finish()
+        out.append(PointForce(beam=beam, amplitude=amplitude, direction_deg=direction, phase_deg=phase, at=at))
+    return tuple(out)
+
+
+def read_direction(t: Table, beams, key: str = "along") -> tuple[str | None, float]:
+    """(beam, direction in deg from +x) of ``key``: a beam's name (its axis; ``along`` defaults
+    to the first beam's, any other key is required), an angle in deg from +x, or an in-plane
+    vector [x, y] (normalized; beam None for the last two)."""
+    value = t.raw(key, beams[0].name if key == "along" else REQUIRED)
     if isinstance(value, str):
         if value not in [b.name for b in beams]:
-            raise t.error("along", value, "the name of a beam, an angle in deg from +x, or a vector [x, y]")
+            raise t.error(key, value, "the name of a beam, an angle in deg from +x, or a vector [x, y]")
         return value, next(b.direction_deg for b in beams if b.name == value)
     if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
         return None, float(value)
@@ -439,7 +543,7 @@ def read_direction(t: Table, beams) -> tuple[str | None, float]:
         if x == 0 or y == 0:                 # an axis given as a vector is that axis, exactly
             return None, (90.0 if y > 0 else -90.0) if x == 0 else (0.0 if x > 0 else 180.0)
         return None, math.degrees(math.atan2(y, x))
-    raise t.error("along", value, "the name of a beam, an angle in deg from +x, or a vector [x, y] that is not zero")
+    raise t.error(key, value, "the name of a beam, an angle in deg from +x, or a vector [x, y] that is not zero")
 
 
 def read_reference(top: Table) -> Reference:
