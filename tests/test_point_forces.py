@@ -1,0 +1,187 @@
+"""Harmonic point forces (``[excitation] kind = "force"``, ``[[excitation.forces]]``): the case
+reads them (at a beam end or an interior point, which splits the beam there), the ROMs get their
+Galerkin projection, the corotational FE a nodal load in its harmonic balance and its transient;
+the linear limit is the FE's linear frequency response, and at a nonlinear point the Lagrangian
+ROM meets the FE where the linear model does not."""
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from fem.corotational.dynamics import Integrator
+from fem.corotational.frc import case_model, orbit
+from fem.corotational.hb import FeHbSystem, response_dofs, tip_coefficients
+from fem.corotational.modal import solve_modes
+from gmm import hb as rom_hb
+from gmm.models import NotApplicable, build_rom
+from gmm.modes import modes_from_case
+from validate.case import CaseError, load_case
+from validate.signals import BaseMotion
+
+from .conftest import ROOT
+
+LFRAME = ROOT / "cases" / "lframe.toml"
+SHAKER = ROOT / "cases" / "lframe_shaker.toml"
+#: the shipped L-frame on a held base, driven at its tip mass (beam2.end) along x instead of at
+#: its corner along y: this force also loads the modes parametrically (the foreshortening of beam
+#: 1 moves the tip along x)
+AT_TIP = ['excitation.forces=[{at = "beam2.end", direction = 0.0}]']
+
+
+def _forced(extra=()):
+    return load_case(SHAKER, list(AT_TIP) + list(extra))
+
+
+@pytest.fixture(scope="module")
+def tip_case():
+    return _forced()
+
+
+@pytest.fixture(scope="module")
+def omega1(tip_case):
+    return float(solve_modes(case_model(tip_case), 1)[0][0])
+
+
+def _phasor(model, c) -> complex:
+    a = tip_coefficients(model, c)
+    return complex(a[1], -a[2])            # a1 cos + b1 sin = Re((a1 - i b1) e^{i Omega t})
+
+
+def _rom_phasor(rom, c) -> complex:
+    a = np.asarray(c) @ rom.tip_lin
+    return complex(a[1], -a[2])
+
+
+def test_a_force_at_an_interior_point_splits_its_beam_there():
+    case = _forced(['excitation.forces=[{at = "beam1@40%", direction = [0, 1], amplitude = 2.0, phase = 180}]'])
+    names = [(b.name, round(b.length, 12)) for b in case.beams]
+    assert names == [("beam1#1", 0.12), ("beam1", 0.18), ("beam2", 0.3)]
+    (f,) = case.excitation.forces
+    assert (f.beam, f.direction_deg, f.amplitude, f.at) == ("beam1#1", 90.0, 2.0, "beam1@40%")
+    assert f.phasor == pytest.approx(-2.0)
+    assert case.excitation.level == ("F", "N")
+
+
+@pytest.mark.parametrize("setting, key, expected", [
+    ('excitation.forces=[{at = "beam1@0.4"}]', "excitation.forces.0.at", "with 0 < s < 0.3 m"),
+    ('excitation.forces=[{at = "nosuch.end", direction = 0}]', "excitation.forces.0.at", "naming an existing beam"),
+    ('excitation.forces=[{at = "beam2.end"}]', "excitation.forces.0.direction", "missing; expected this key"),
+    ('excitation.forces=[{at = "beam2.end", direction = "up"}]', "excitation.forces.0.direction", "the name of a beam"),
+    ('excitation.forces=[{at = "beam2.end", direction = 0, amplitude = 0}]', "excitation.forces.0.amplitude",
+     "other than 0"),
+    ("excitation.forces=[]", "excitation.forces", "at least one"),
+    ("excitation.points=[{omega = 28.0, w0 = 1e-6}]", "excitation.points.0.w0", "'F' for kind = 'force'"),
+    ('excitation.kind="base_displacement"', "excitation.F", "'w0' for kind = 'base_displacement'"),
+])
+def test_bad_forces_are_one_line_naming_the_key(setting, key, expected):
+    with pytest.raises(CaseError) as err:
+        _forced([setting])
+    text = str(err.value)
+    assert key in text and expected in text and "\n" not in text, text
+
+
+def test_forces_on_a_moving_base_are_refused():
+    with pytest.raises(CaseError, match=r"excitation.forces.*kind = \"force\""):
+        load_case(LFRAME, ['excitation.forces=[{at = "beam2.end", direction = 0}]'])
+
+
+@pytest.mark.parametrize("ratio", [0.9, 0.98, 1.05])
+def test_linear_limit_is_the_fe_linear_frequency_response(tip_case, omega1, ratio):
+    """F = 1 uN: the FE's harmonic balance equals the FE's own linear frequency response
+    (K0 - Omega^2 M + i Omega D)^-1 F L to 1e-6 (its nonlinear part is ~slope^2 ~ 1e-12), and the
+    GMM's LINEAR and LAGRANGE phasors are the FE's within 2e-4 (mesh and the FE's axial
+    stiffness, as for base motion: 1.4e-5 to 6.4e-5 measured)."""
+    model = case_model(tip_case)
+    omega, F = ratio * omega1, 1e-6
+    fe = orbit(model, omega, F)
+    assert fe.converged and fe.stable
+    system = FeHbSystem(model, 3)
+    lin = system.coefficients(system.linear(omega, F))
+    p_fe, p_lin = _phasor(model, fe.c), _phasor(model, lin)
+    assert abs(p_fe / p_lin - 1) < 1e-6
+    for name in ("LINEAR", "LAGRANGE"):
+        rom = build_rom(tip_case, name, n_modes=8)
+        p = rom_hb.solve(rom, omega, F)
+        assert p.converged
+        assert abs(_rom_phasor(rom, p.c) / p_fe - 1) < 2e-4, name
+
+
+def test_lagrangian_rom_meets_the_fe_at_a_nonlinear_point(tip_case, omega1):
+    """F = 0.1 N at 0.98 omega_1 (55 mm at the tip, where LINEAR is 4.4 % off the FE): the cubic
+    Lagrangian ROM (8 modes) within 2e-4 of the FE (measured 1.7e-5), and without its parametric
+    force term B q (the foreshortening of beam 1 moving the point the force acts on) it is
+    further off than that."""
+    omega, F = 0.98 * omega1, 0.1
+    fe = orbit(case_model(tip_case), omega, F)
+    assert fe.converged and fe.stable
+    rom = build_rom(tip_case, "LAGRANGE", n_modes=8)
+    assert np.abs(rom.A).max() > 0
+    errs = {}
+    for name, r in (("LAGRANGE", rom), ("no Bq", replace(rom, A=np.zeros_like(rom.A))),
+                    ("LINEAR", build_rom(tip_case, "LINEAR", n_modes=8))):
+        p = rom_hb.solve(r, omega, F)
+        assert p.converged
+        errs[name] = abs(rom_hb.tip_amplitude(r, p.c)[0] / fe.amplitude - 1)
+    assert errs["LAGRANGE"] < 2e-4 < errs["no Bq"]
+    assert errs["LINEAR"] > 0.02
+
+
+def test_phases_superpose_in_the_fe_and_the_roms_refuse_them(tip_case, omega1):
+    """Two forces, at the tip along x and at the corner along y a quarter period later: in the
+    linear limit the FE's phasor is the sum of each force's alone, the second turned by
+    exp(i pi / 2). The ROMs' one forcing channel takes 0 and 180 deg only, and say so."""
+    omega, F = 0.98 * omega1, 1e-6
+    both = _forced(['excitation.forces=[{at = "beam2.end", direction = 0.0}, '
+                    '{at = "beam1.end", direction = 90.0, amplitude = 0.5, phase = 90.0}]'])
+    corner = _forced(['excitation.forces=[{at = "beam1.end", direction = 90.0, amplitude = 0.5}]'])
+    p = {}
+    for key, case in (("both", both), ("tip", tip_case), ("corner", corner)):
+        model = case_model(case)
+        o = orbit(model, omega, F)
+        assert o.converged
+        p[key] = _phasor(model, o.c)
+    assert abs(p["both"] - (p["tip"] + 1j * p["corner"])) < 1e-6 * abs(p["both"])
+    assert abs(p["corner"]) > 0.05 * abs(p["tip"])
+    with pytest.raises(NotApplicable, match=r"excitation.forces.1.phase = 90 deg.*0 deg.*180 deg") as err:
+        build_rom(both, "LAGRANGE", n_modes=4)
+    assert "\n" not in str(err.value)
+    anti = _forced(['excitation.forces=[{at = "beam2.end", direction = 0.0, phase = 180}]'])
+    r0, r1 = build_rom(tip_case, "LINEAR", n_modes=4), build_rom(anti, "LINEAR", n_modes=4)
+    np.testing.assert_allclose(r1.g, -r0.g)
+
+
+@pytest.mark.parametrize("model", ["CNDM", "INDM"])
+def test_paper_form_says_it_needs_base_motion(tip_case, model):
+    with pytest.raises(NotApplicable, match="written for base motion"):
+        build_rom(tip_case, model, n_modes=2)
+
+
+def test_the_fe_transient_takes_the_forces(tip_case, omega1):
+    """Started on the FE's harmonic-balance orbit (F = 0.05 N, 0.98 omega_1, 27 mm at the tip),
+    the corotational transient (generalized-alpha, h = T / 400) stays on it: over its fourth
+    period the tip amplitude is the orbit's within 1e-4, and it returns to its start state within
+    5e-4 (the step's period error, of order (Omega h)^2 / 12 = 2e-5 per period, and rho_inf = 0.9's
+    numerical damping). With the load's phase reversed it leaves the orbit at once."""
+    model = case_model(tip_case)
+    omega, F = 0.98 * omega1, 0.05
+    fe = orbit(model, omega, F)
+    assert fe.converged and fe.stable
+    H = (len(fe.c) - 1) // 2
+    m = np.arange(1, H + 1)
+    q0 = fe.c[0] + fe.c[1::2].sum(axis=0)
+    v0 = omega * (m[:, None] * fe.c[2::2]).sum(axis=0)
+    dofs, normal = response_dofs(model)
+    steps = 400
+    amplitude = {}
+    for sign in (1.0, -1.0):
+        run = Integrator(model.mesh, model.asm, 2 * math.pi / omega / steps, 0.9, 1e-10, 25, 4 * steps, dofs,
+                         motion=BaseMotion(w0=F, omega=omega), forces=sign * model.forces)
+        run.start(q0, v0, 0.0)
+        assert run.advance(4 * steps) == 4 * steps
+        tip = run.pq[3 * steps:, 0] * normal[0] + run.pq[3 * steps:, 1] * normal[1]
+        amplitude[sign] = 0.5 * (tip.max() - tip.min())
+        if sign > 0:                     # back at its start after four periods (measured 1.2e-4)
+            assert np.max(np.abs(run.q - q0)) < 5e-4 * np.max(np.abs(q0))
+    assert abs(amplitude[1.0] / fe.amplitude - 1) < 1e-4, (amplitude[1.0], fe.amplitude)
+    assert abs(amplitude[-1.0] / fe.amplitude - 1) > 0.1
