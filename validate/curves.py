@@ -18,11 +18,12 @@ Nothing here runs a solver.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .results import ResponseCurve, SweepResult
+from .case import level_text as level
 
 
 def from_sweep(s: SweepResult) -> ResponseCurve | None:
@@ -61,10 +62,13 @@ class CurveComparison:
     fe_ended: str = "left the range"             # how the FE's curve ended
     fe_last: float | None = None                 # its last parameter value
     parameter: str = "omega"                     # "omega" (w0 fixed) or "w0" (Omega fixed)
+    force: bool = False                          # the level is a force F (N), not w0
 
     def _at(self, v: float, digits: int = 3) -> str:
         """A parameter value with its unit (w0 in mm)."""
-        return f"{v:.{digits}f} rad/s" if self.parameter == "omega" else f"{1e3 * v:.{digits}g} mm"
+        if self.parameter == "omega":
+            return f"{v:.{digits}f} rad/s"
+        return f"{v:.{digits}g} N" if self.force else f"{1e3 * v:.{digits}g} mm"
 
     @property
     def peak_error(self) -> float | None:
@@ -110,7 +114,7 @@ class CurveComparison:
             parts.append(s)
         if self.fe_ended != "left the range":
             parts.append(f"the FE's curve ends at {at(self.fe_last)} ({self.fe_ended}): beyond, nothing is judged")
-        fixed = f"w0 = {1e3 * self.w0:g} mm" if self.parameter == "omega" else f"Ω = {self.w0:g} rad/s"
+        fixed = level(self.w0, self.force, mm=True) if self.parameter == "omega" else f"Ω = {self.w0:g} rad/s"
         return f"{self.model} at {fixed}: " + "; ".join(parts) + "."
 
     def as_dict(self) -> dict:
@@ -221,14 +225,16 @@ def compare_curve(model: str, rom: ResponseCurve, fe: ResponseCurve, credible_sl
                            fe_last=float(fe.values[-1]) if len(fe.values) else None, parameter=fe.parameter)
 
 
-def compare_curves(rom_curves: dict, fe_curves: dict, credible_slope: float) -> list[CurveComparison]:
+def compare_curves(rom_curves: dict, fe_curves: dict, credible_slope: float,
+                   force: bool = False) -> list[CurveComparison]:
     """Every model's comparison at every w0 with an FE curve: ``rom_curves`` {(model, w0):
-    ResponseCurve}, ``fe_curves`` {w0: ResponseCurve}; in the order of ``rom_curves``."""
+    ResponseCurve}, ``fe_curves`` {w0: ResponseCurve}; in the order of ``rom_curves``; ``force``:
+    the level is a force F (N), as the sentences say."""
     out = []
     for (model, w0), c in rom_curves.items():
         fe = next((f for w, f in fe_curves.items() if np.isclose(w, w0)), None)
         if fe is not None and c is not None and len(c.values) and len(fe.values):
-            out.append(compare_curve(model, c, fe, credible_slope))
+            out.append(replace(compare_curve(model, c, fe, credible_slope), force=force))
     return out
 
 
@@ -245,7 +251,7 @@ def headline(found: list[CurveComparison]) -> str:
     worst = max(by_model.values(), key=lambda c: abs(c.max_error))
     best = min(by_model.values(), key=lambda c: abs(c.max_error))
     s = (f"Over the FE's response curve the worst model is {worst.model}: off by up to "
-         f"{100 * abs(worst.max_error):.1f} % at {worst.max_error_at:.3f} rad/s (w0 = {1e3 * worst.w0:g} mm)")
+         f"{100 * abs(worst.max_error):.1f} % at {worst.max_error_at:.3f} rad/s ({level(worst.w0, worst.force, mm=True)})")
     jumps = [c for c in rated if c.false_folds or c.missed_folds]
     if jumps:
         names = sorted({c.model for c in jumps})

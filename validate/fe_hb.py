@@ -26,6 +26,7 @@ from fem.corotational.modal import solve_modes
 
 from . import executor, fe_periodic
 from .case import Case
+from .case import level_text as level
 from .continuation import MAX_SENSITIVITY, log_slope
 from .executor import Deterministic, Failed
 from .fe_periodic import FePeriodicOrbit, ShootingError, fe_periodic_orbit
@@ -106,12 +107,12 @@ def curve_rows(c: ResponseCurve) -> list[dict]:
                                              c.harmonics)]
 
 
-def describe(c: ResponseCurve, timing: bool = True) -> str:
+def describe(c: ResponseCurve, timing: bool = True, force: bool = False) -> str:
     """One line: the curve's extent, branches, folds, hysteresis zone and peak (and, with
-    ``timing``, its wall time)."""
-    unit = "rad/s" if c.parameter == "omega" else "m"
-    name = "Omega" if c.parameter == "omega" else "w0"
-    fixed = f"w0 = {c.fixed:g} m" if c.parameter == "omega" else f"Omega = {c.fixed:g} rad/s"
+    ``timing``, its wall time); ``force``: the level is a force F (N)."""
+    unit = "rad/s" if c.parameter == "omega" else ("N" if force else "m")
+    name = "Omega" if c.parameter == "omega" else ("F" if force else "w0")
+    fixed = level(c.fixed, force) if c.parameter == "omega" else f"Omega = {c.fixed:g} rad/s"
     if not len(c.values):
         return f"{fixed}: no curve ({'; '.join(c.messages) or c.ended})"
     parts = [f"{fixed}: {len(c.values)} points over {name} = {c.values.min():.5g}..{c.values.max():.5g} {unit}, "

@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from . import curves
+from .case import level_text
 from .compare import one_period
 from .compare import poincare as stroboscopic
 from .formulations import LABELS, window_difference
@@ -181,7 +182,7 @@ def _models(point, models=None):
     return [(m, r) for m, r in out if models is None or m in models]
 
 
-def time_overlay(point, path=None, models=None):
+def time_overlay(point, path=None, models=None, force: bool = False):
     """Two excitation periods of the response point's displacement (mm) and velocity (m/s) of every
     model on the same excitation phase (t measured from a crest of the base motion), and under
     each overlay the difference model - FE (the curves coincide to the eye where the models agree;
@@ -219,7 +220,7 @@ def time_overlay(point, path=None, models=None):
         if ref is None:
             ax.text(0.5, 0.5, "no FE run at this point", ha="center", va="center", transform=ax.transAxes)
     _legend(fig, len(models))     # outside: no crest hidden
-    fig.suptitle(f"Steady state at Ω = {point.omega:g} rad/s, w0 = {point.w0:g} m", fontsize=10)
+    fig.suptitle(f"Steady state at Ω = {point.omega:g} rad/s, {level_text(point.w0, force)}", fontsize=10)
     return _save(fig, path)
 
 
@@ -256,7 +257,7 @@ def _curve(ax, c, label: str | None, lw: float = 1.2, fold_labels: bool = False,
                         textcoords="offset points", fontsize=7, color=color)
 
 
-def response_curves(rom_curves: dict, fe_curves: dict, path=None, parameter: str = "omega"):
+def response_curves(rom_curves: dict, fe_curves: dict, path=None, parameter: str = "omega", force: bool = False):
     """The FE's response curve (harmonic balance on the corotational model, black) beside every
     ROM's at each fixed value (w0 for ``parameter`` "omega", Omega for "w0"): one panel each,
     stable branches solid, unstable dashed, folds as diamonds (the FE's with their parameter), the
@@ -272,11 +273,11 @@ def response_curves(rom_curves: dict, fe_curves: dict, path=None, parameter: str
                 _curve(ax, c, model if first else None, color=STYLE.get(model, {}).get("color"))
         _curve(ax, fe_curves[w0], "FE (corotational, HB)" if first else None, lw=2.2, fold_labels=True,
                color="black")
-        ax.set_xlabel("Ω (rad/s)" if parameter == "omega" else "w0 (m)")
+        ax.set_xlabel("Ω (rad/s)" if parameter == "omega" else ("F (N)" if force else "w0 (m)"))
         ax.set_ylabel("response amplitude (mm)")
         ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3)
-        ax.set_title(f"w0 = {1e3 * w0:g} mm" if parameter == "omega" else f"Ω = {w0:g} rad/s", fontsize=10)
+        ax.set_title(level_text(w0, force, mm=True) if parameter == "omega" else f"Ω = {w0:g} rad/s", fontsize=10)
     if w0s:
         axes[0].plot([], [], color="0.3", ls=(0, (3, 2)), lw=1.0, label="unstable branch")
         axes[0].plot([], [], "D", color="0.3", mfc="white", ms=4.5, label="fold (jump)")
@@ -290,7 +291,7 @@ def _hb(ss, w0: float):
     return next((s for s in ss if np.isclose(s.fixed, w0) and "curve" in s.info), None)
 
 
-def frc(sweeps, linear, points, w0: float, path=None):
+def frc(sweeps, linear, points, w0: float, path=None, force: bool = False):
     """Frequency response of the response point's amplitude at one w0: every ROM's response curve (by
     harmonic balance: stable branches solid, unstable dashed, folds as diamonds; by shooting: up
     sweeps solid, down dashed), the analytic linear model (dotted), FE steady states (circles:
@@ -334,7 +335,7 @@ def frc(sweeps, linear, points, w0: float, path=None):
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
     _legend(fig, 4)     # below the axes: the peaks stay visible
-    ax.set_title(f"Frequency response, w0 = {w0:g} m", fontsize=10)
+    ax.set_title(f"Frequency response, {level_text(w0, force)}", fontsize=10)
     return _save(fig, path)
 
 
@@ -356,7 +357,7 @@ def error_vs_slope(points, credible_slope: float, path=None):
     return _save(fig, path)
 
 
-def frc_family(sweeps, path=None):
+def frc_family(sweeps, path=None, force: bool = False):
     """Frequency responses of each ROM variant at every swept w0 (cf. the paper's Figs. 8-9):
     one panel per variant, darker for larger w0; harmonic-balance curves with their unstable
     branches dashed and folds as diamonds, shooting sweeps up solid and down dashed."""
@@ -374,12 +375,12 @@ def frc_family(sweeps, path=None):
             c = 1 - shades[w0] * (1 - base)
             hb = _hb(sweeps[model], w0)
             if hb is not None:
-                _branches(ax, hb, f"w0 = {w0:g} m", lw=1.1, color=c)
+                _branches(ax, hb, level_text(w0, force), lw=1.1, color=c)
                 continue
             for s in sweeps[model]:
                 if np.isclose(s.fixed, w0):
                     ax.plot(s.values, 1e3 * s.amplitude, color=c, lw=1.1, ls="-" if s.direction == "up" else "--",
-                            label=f"w0 = {w0:g} m" if s.direction == "up" else None)
+                            label=level_text(w0, force) if s.direction == "up" else None)
         ax.set_title(model, fontsize=9)
         ax.grid(alpha=0.3)
         ax.set_ylabel("response amplitude (mm)", fontsize=8)
@@ -481,7 +482,7 @@ ELEMENT_STYLE = {"ancf": dict(color="black"), "beam2d": dict(color="tab:purple")
                  "corotational": dict(color="tab:red")}
 
 
-def formulation_overlay(fp, own: str, start: str = "", path=None):
+def formulation_overlay(fp, own: str, start: str = "", path=None, force: bool = False):
     """The response point of every FE formulation over the same window from the same ROM orbit
     (:class:`validate.formulations.FormulationPoint`): displacement (mm) and velocity (m/s), and
     under each the difference formulation − the case's own element."""
@@ -513,7 +514,7 @@ def formulation_overlay(fp, own: str, start: str = "", path=None):
             ax.text(0.5, 0.5, f"no {base} run at this point", ha="center", va="center", transform=ax.transAxes)
     _legend(fig, 3)
     frm = f" from the {start} orbit" if start else ""
-    fig.suptitle(f"FE formulations{frm}, Ω = {fp.omega:g} rad/s, w0 = {fp.w0:g} m", fontsize=10)
+    fig.suptitle(f"FE formulations{frm}, Ω = {fp.omega:g} rad/s, {level_text(fp.w0, force)}", fontsize=10)
     return _save(fig, path)
 
 

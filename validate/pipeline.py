@@ -34,7 +34,7 @@ from gmm.slewing_sim import RomSolveError
 
 from . import fe_hb, formulations, slewing
 from .cache import Cache
-from .case import MODELS, Case
+from .case import MODELS, Case, level_text
 from .executor import Executor, ExecutorFailure, Job
 from .fe_hb import default_range
 from .plan import Missing, fe_refined, steady_points
@@ -291,15 +291,17 @@ def _curve_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
     """The FE's response curve at each w0 of the sweeps (a job each, run beside the FE steady
     runs) and the Lagrangian ROM's curves of :data:`ROM_ORDERS`."""
     out = []
+    ex = runner.case.excitation
+    force = ex is not None and ex.is_force
     for w0 in sweep_w0s(runner.case, runner.profile):
         def fe(result, w0=w0):
             res.fe_curves[w0] = result
-        out.append(_run_task(runner, f"FE curve w0={w0:g}", f"FE response curve at w0 = {w0:g} m",
+        out.append(_run_task(runner, f"FE curve w0={w0:g}", f"FE response curve at {level_text(w0, force)}",
                              lambda w0=w0: runner.fe_curve_job(w0), fe, guarded, FE_RUNS))
         for label, order in ROM_ORDERS:
             def rom(result, label=label, w0=w0):
                 res.rom_curves[(label, w0)] = result
-            out.append(_run_task(runner, f"{label} curve w0={w0:g}", f"ROM {label} response curve at w0 = {w0:g} m",
+            out.append(_run_task(runner, f"{label} curve w0={w0:g}", f"ROM {label} response curve at {level_text(w0, force)}",
                                  lambda order=order, w0=w0: runner.rom_curve_job("LAGRANGE", order, w0), rom,
                                  guarded, PREPARE))
     return out

@@ -33,7 +33,7 @@ from tqdm import tqdm
 
 from . import __version__, curves, figures, notebook_exec
 from .cache import Cache
-from .case import METRICS, MODELS, Case
+from .case import METRICS, MODELS, Case, level_text
 from .check import Verdict, evaluate
 from .compare import VOLATILE_FIELDS, Comparison, compare, rom_curves
 from .fe_hb import audit_text
@@ -121,10 +121,16 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
 # --------------------------------------------------------------------------- figures and tables
 
 
+def is_force(case: Case) -> bool:
+    """Is the case driven by point forces (its level F in N) rather than by base motion?"""
+    return case.excitation is not None and case.excitation.is_force
+
+
 def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[dict]:
     """Write every figure the data allow; return [{file, title, caption}]."""
     out = []
     point = results.case.response.label if results.case.response is not None else "the response point"
+    force = is_force(results.case)
 
     def add(name, title, caption, draw):
         bar.set_postfix_str(name, refresh=True)
@@ -144,7 +150,8 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
             f"Amplitude of {point} (half peak-to-peak) by harmonic balance with pseudo-arclength continuation: "
             "the FE (the corotational model, black) and each ROM, every branch traced, stable solid, unstable "
             "dashed, folds as diamonds (the FE's labelled with their Ω). The findings above are read off these "
-            "curves.", lambda p: figures.response_curves(rom_curves(results), results.fe_curves, p))
+            "curves.", lambda p: figures.response_curves(rom_curves(results), results.fe_curves, p,
+                                                                 force=force))
     ft = cmp.tables.get("frequencies")
     if ft is not None:
         add("frequency_errors", "Natural frequencies",
@@ -178,7 +185,7 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
             "Beam-2 tip displacement (mm) and velocity (m/s) over two excitation periods, all models on the same "
             "excitation phase; below each, the difference model − FE. The fine ripple of the FE velocity is a free "
             "oscillation of a higher FE mode left from the start on the ROM orbit (its frequency falls between the "
-            "harmonic orders of Ω), decaying over the run.", lambda p, pt=pt: figures.time_overlay(pt, p))
+            "harmonic orders of Ω), decaying over the run.", lambda p, pt=pt: figures.time_overlay(pt, p, force=force))
         add(f"poincare{sfx}", f"Poincaré section at {pt.name}",
             "Stroboscopic samples once per excitation period.",
             lambda p, pt=pt: figures.poincare(pt, p))
@@ -210,26 +217,28 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
                 f"underneath; below each, the difference formulation − {own}. t0 is the start on the orbit. The fine "
                 "ripple of a difference is the free oscillation of higher FE modes left from the start on the ROM orbit, "
                 "which differ between the formulations.",
-                lambda p, fp=fp, own=form.own: figures.formulation_overlay(fp, own, results.profile.fe_start, p))
+                lambda p, fp=fp, own=form.own: figures.formulation_overlay(fp, own, results.profile.fe_start, p,
+                                                                          force=force))
     if results.linear_frc is not None or results.sweeps:
         w0s = sorted({p.w0 for p in results.steady}) or (list(results.linear_frc["w0"][-1:])
                                                             if results.linear_frc is not None else [])
         for w0 in w0s:
-            add(f"frc_w0_{w0:g}", f"Frequency response, w0 = {w0:g} m",
+            add(f"frc_w0_{w0:g}", f"Frequency response, {level_text(w0, force)}",
                 f"Steady amplitude of {point}: each ROM's response curve by harmonic balance with "
                 "pseudo-arclength continuation (stable branches solid, unstable dashed, folds — where a sweep "
                 "jumps — as diamonds; shooting sweeps, when the profile asks for them, up solid and down dashed), "
                 "the analytic linear modal model (dotted), FE steady states (filled circles: settled; open: "
                 "stopped at the time limit; red crosses: FE run failed, see the table below).",
                 lambda p, w0=w0: figures.frc(results.sweeps, results.linear_frc,
-                                             results.steady, w0, p))
+                                             results.steady, w0, p, force=force))
     if results.sweeps:
         swept = sorted({s.fixed for ss in results.sweeps.values() for s in ss})
         add("frc_family", "Frequency responses of every ROM variant",
-            f"Swept base amplitudes w0 = {', '.join(f'{w:g}' for w in swept)} m (profile "
-            f"{results.profile.name}; the full profile sweeps every w0 of the case, cf. the paper's Figs. 8 "
+            f"Swept excitation levels {'F' if force else 'w0'} = {', '.join(f'{w:g}' for w in swept)} "
+            f"{'N' if force else 'm'} (profile {results.profile.name}; the full profile sweeps every level of the "
+            "case, cf. the paper's Figs. 8 "
             "and 9); harmonic-balance curves with unstable branches dashed and folds as diamonds.",
-            lambda p: figures.frc_family(results.sweeps, p))
+            lambda p: figures.frc_family(results.sweeps, p, force=force))
     return out
 
 
@@ -283,7 +292,10 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
     st = cmp.tables.get("steady_state")
     found = findings_of(cmp)
     over_curve = cmp.extra.get("curves") or []
+    force = is_force(results.case)
     return env.get_template(TEMPLATE).render(
+        level=lambda v, mm=False: level_text(v, force, mm), level_name=" ".join(results.case.excitation.level)
+        if results.case.excitation is not None else "w0 m",
         curve_findings=over_curve, curve_headline=curves.headline(over_curve) if over_curve else "",
         fe_curves=[fe_curve_row(w0, c) for w0, c in sorted(results.fe_curves.items())],
         verification=_records(cmp.tables.get("fe_verification")) or [],

@@ -28,10 +28,3 @@ def numbers(values, spec: str = ".6g", empty: str = "none") -> str:
         values = [values]
     return ", ".join(format(float(v), spec) for v in values) or empty
 
-
-def level(value, force: bool = False, mm: bool = False) -> str:
-    """The excitation level as a person reads it: "w0 = 0.8 mm" (``mm``) or "w0 = 0.0008 m" of
-    base motion, "F = 0.004 N" of point forces (:attr:`validate.case.Excitation.level`)."""
-    if force:
-        return f"F = {float(value):g} N"
-    return f"w0 = {1e3 * float(value):g} mm" if mm else f"w0 = {float(value):g} m"

@@ -278,6 +278,14 @@ class Excitation:
         return ("F", "N") if self.is_force else ("w0", "m")
 
 
+def level_text(value, force: bool = False, mm: bool = False) -> str:
+    """The excitation level as a person reads it: "w0 = 0.8 mm" (``mm``) or "w0 = 0.0008 m" of
+    base motion, "F = 0.004 N" of point forces (:attr:`Excitation.level`)."""
+    if force:
+        return f"F = {float(value):g} N"
+    return f"w0 = {1e3 * float(value):g} mm" if mm else f"w0 = {float(value):g} m"
+
+
 @dataclass(frozen=True)
 class Response:
     beam: str

@@ -8,7 +8,7 @@ import time
 import pandas as pd
 
 from .. import fe_frc_page, jsonout
-from ..case import W0_RANGE, load_case
+from ..case import FORCE_RANGE, W0_RANGE, level_text, load_case
 from ..cli import (COMMANDS, UserError, add_cache_arguments, add_case_arguments, add_executor_arguments,
                    add_output_arguments, add_progress_argument, check_range, make_cache, make_executor, not_a_success,
                    show_progress)
@@ -33,7 +33,8 @@ def register(sub) -> None:
                                    "every curve and against the beam slope.")
     add_case_arguments(p)
     p.add_argument("--w0", default=None, metavar="A1,A2,...",
-                   help="base amplitudes, m (default the case's [excitation] w0)")
+                   help="excitation levels: base amplitudes w0, m, or the force level F, N, of a case driven by "
+                        "point forces (default the case's [excitation] w0 or F)")
     p.add_argument("--omega-range", type=float, nargs=2, default=None, metavar=("LO", "HI"),
                    help="frequency range, rad/s (default the case's [excitation] sweep, or 3 %% either side of the "
                         "first resonance)")
@@ -60,19 +61,20 @@ def register(sub) -> None:
 def run(args) -> int:
     case = load_case(args.case, args.overrides)
     if case.excitation is None or case.slewing is not None:
-        raise UserError(f"{args.case}: fe-frc needs a base-excited tree case ([excitation]); this case has none")
+        raise UserError(f"{args.case}: fe-frc needs an excited tree case ([excitation]); this case has none")
     return _harmonic_balance(args, case)
 
 
-def _parse_w0s(text: str) -> tuple[float, ...]:
+def _parse_w0s(text: str, force: bool = False) -> tuple[float, ...]:
+    what, unit = ("force levels", "N") if force else ("base amplitudes", "m")
     try:
         w0s = tuple(float(x) for x in text.split(",") if x.strip())
     except ValueError:
-        raise UserError(f"--w0 {text}: expected a comma list of base amplitudes in m") from None
+        raise UserError(f"--w0 {text}: expected a comma list of {what} ({unit})") from None
     if not w0s:
-        raise UserError(f"--w0 {text}: expected at least one base amplitude in m")
+        raise UserError(f"--w0 {text}: expected at least one of the {what} ({unit})")
     for w in w0s:
-        check_range("--w0", w, W0_RANGE)
+        check_range("--w0", w, FORCE_RANGE if force else W0_RANGE)
     return w0s
 
 
@@ -82,9 +84,10 @@ def _harmonic_balance(args, case) -> int:
 
     if not 0 <= args.harmonics <= 40:
         raise UserError(f"--harmonics {args.harmonics}: expected an integer in 1..40 (0: by the energy test)")
-    w0s = _parse_w0s(args.w0) if args.w0 else default_w0s(case)
+    force = case.excitation.is_force
+    w0s = _parse_w0s(args.w0, force) if args.w0 else default_w0s(case)
     if not w0s:
-        raise UserError(f"{args.case}: excitation: no base amplitude to trace (give --w0)")
+        raise UserError(f"{args.case}: excitation: no excitation level to trace (give --w0)")
     lo, hi = args.omega_range or default_range(case)
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
         raise UserError(f"--omega-range {lo} {hi}: expected 0 < LO < HI, rad/s")
@@ -113,8 +116,8 @@ def _harmonic_balance(args, case) -> int:
         numbers = fe_frc_page.study(case, fe, roms, *force)
         fe_frc_page.write_page(case, page, fe, roms, force, numbers, modes=args.modes, lam_range=(lo, hi), mesh=mesh,
                                verify=None if verify is None else [(c.fixed, v) for c, v in zip(ok, verify)])
-    failures = [f"the FE curve at w0 = {w:g} m failed: {c.error}" for w, c in zip(w0s, got) if isinstance(c, Failed)]
-    failures += [f"the FE curve at w0 = {c.fixed:g} m is incomplete ({c.ended})" for c in ok if not c.complete]
+    failures = [f"the FE curve at {level_text(w, force)} failed: {c.error}" for w, c in zip(w0s, got) if isinstance(c, Failed)]
+    failures += [f"the FE curve at {level_text(c.fixed, force)} is incomplete ({c.ended})" for c in ok if not c.complete]
     if args.csv:
         write_file(args.csv, lambda fh: pd.DataFrame([r for c in ok for r in curve_rows(c)]).to_csv(
             fh, index=False, float_format="%.10g"))
@@ -132,13 +135,13 @@ def _harmonic_balance(args, case) -> int:
     print(f"{case.name}: FE response curves by harmonic balance with continuation (corotational, "
           f"Omega = {lo:g}..{hi:g} rad/s), {wall:.1f} s wall")
     for c in ok:
-        print("  " + describe(c))
+        print("  " + describe(c, force=force))
         if audit_text(c):
             print(f"    harmonics: {audit_text(c)}")
     for c, tabs in zip(ok, tables or []):
         for t in tabs:
             ref = t["rows"][-1]["amplitude"]
-            print(f"  harmonic convergence at w0 = {c.fixed:g} m, {t['where']} (Omega = {t['omega']:.6f} rad/s; the "
+            print(f"  harmonic convergence at {level_text(c.fixed, force)}, {t['where']} (Omega = {t['omega']:.6f} rad/s; the "
                   f"energy test's H = {t['H']}):")
             print(f"    {'H':>3} {'amplitude (mm)':>15} {'vs the last H':>14} {'energy ratio':>13}")
             for r in t["rows"]:
@@ -151,17 +154,17 @@ def _harmonic_balance(args, case) -> int:
                           f"converge){mark}")
     for m in mesh or []:
         if "error" in m:
-            print(f"  mesh study at w0 = {m['fixed']:g} m: {m['error']}")
+            print(f"  mesh study at {level_text(m['fixed'], force)}: {m['error']}")
             continue
         pk = m["peak"]
-        print(f"  mesh study at w0 = {m['fixed']:g} m (x{', x'.join(str(k) for k in m['factors'][1:])} elements): "
+        print(f"  mesh study at {level_text(m['fixed'], force)} (x{', x'.join(str(k) for k in m['factors'][1:])} elements): "
               f"matched at {m['matched']}/{m['of']} points ({m['in_fold_windows']} between the levels' positions "
               f"of a fold left out), largest change case -> finest {100 * m['max_change']:.3f} %, between the two "
               f"finest {100 * m['max_change_last']:.4f} %"
               + (f"; peak extrapolated {1e3 * pk['amplitude']:.4f} mm at {pk['at']:.6g} rad/s" if pk else "")
               + (f"; folds extrapolated at {', '.join(f'{f:.6g}' for f in m['folds'])} rad/s" if m["folds"] else ""))
     for c, rows in zip(ok, verify or []):
-        print(f"  time domain at w0 = {c.fixed:g} m (shooting at h, h/2, h/4 from the HB orbit, extrapolated in h):")
+        print(f"  time domain at {level_text(c.fixed, force)} (shooting at h, h/2, h/4 from the HB orbit, extrapolated in h):")
         for r in rows:
             if "error" in r:
                 print(f"    Omega {r['omega']:.6f}: {r['error']}")
