@@ -236,7 +236,7 @@ def _harmonic_balance(args) -> int:
         return not_a_success(_failures(o))
     mu = o.multipliers[np.argsort(-np.abs(o.multipliers))]
     print(f"orbit: amplitude {o.amplitude:.9e} m, mean {o.mean:+.6e} m ({'stable' if o.stable else 'UNSTABLE'}), "
-          f"H = {o.H}, residual {o.residual:.1e} of the base load, {o.wall_time:.2f} s wall")
+          f"H = {o.H}, residual {o.residual:.1e} of the load, {o.wall_time:.2f} s wall")
     print("harmonics of the response point (m): " + ", ".join(f"{k} Omega: {a:.3e}" for k, a in enumerate(o.harmonics[:6])))
     print("Floquet multipliers (Hill), largest first: " + ", ".join(
         f"{abs(m):.6f}" + (f" (arg {np.angle(m):+.5f})" if abs(m.imag) > 1e-12 else "") for m in mu[:6]))
@@ -246,8 +246,8 @@ def _harmonic_balance(args) -> int:
 def _failures(o) -> list[str]:
     """Why an HB orbit is not a success: not converged, or unstable."""
     if not o.converged:
-        return [f"the FE harmonic balance did not converge at Omega = {o.omega:g} rad/s, w0 = {o.w0:g} m (H = {o.H}, "
-                f"residual {o.residual:.1e} of the base load)"]
+        return [f"the FE harmonic balance did not converge at Omega = {o.omega:g} rad/s, excitation level {o.w0:g} "
+                f"(H = {o.H}, residual {o.residual:.1e} of the load)"]
     if o.stable is False:
         return [f"the FE periodic orbit is UNSTABLE (largest |multiplier| {max(abs(o.multipliers)):.6f})"]
     return []

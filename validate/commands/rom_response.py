@@ -9,7 +9,7 @@ from gmm.dynamics import rom_response, settings_of
 from gmm.models import NotApplicable, build_rom
 
 from .. import jsonout
-from ..case import OMEGA_RANGE, ROM_MAX_MODES, W0_RANGE, load_case
+from ..case import OMEGA_RANGE, ROM_MAX_MODES, W0_RANGE, level_text, load_case
 from ..cli import (COMMANDS, UserError, add_case_arguments, add_model_argument, add_output_arguments, check_modes,
                    check_range, not_a_success)
 from ..results import Provenance
@@ -109,7 +109,8 @@ def run(args) -> int:
     if args.json:
         print(jsonout.dumps(res.to_dict()))
         return not_a_success(why)
-    print(f"{case.name}: {rom.name} with {rom.n} modes (order {rom.info.get('order', 3)}), Omega = {res.omega:g} rad/s, w0 = {res.w0:g} m "
+    print(f"{case.name}: {rom.name} with {rom.n} modes (order {rom.info.get('order', 3)}), Omega = {res.omega:g} rad/s, "
+          f"{level_text(res.w0, case.excitation is not None and case.excitation.is_force)} "
           f"({info['method']}, {info['steps_per_period']} RK4 steps/period, {res.wall_time:.2f} s)")
     point = f"{case.response.beam} tip" if case.response is not None else "v2(l2, t)"
     print(f"  response ({point}, transverse): amplitude {res.amplitude:.6g} m (half peak-to-peak), mean offset {res.mean:.6g} m "
