@@ -23,7 +23,9 @@ the position along the base motion optionally prescribed as ws(t) (see :mod:`fem
 Beam2D holds x, y and theta. ANCF holds the position and the slope component along the beam's
 normal, n . r' = 0, which fixes the tangent's direction for any deformation but leaves the
 axial strain at the root free (holding the whole slope would force it to zero there: the same
-kind of over-constraint as a slope-vector tie, see below).
+kind of over-constraint as a slope-vector tie, see below). A force-driven case
+(``[excitation] kind = "force"``) holds the base; each point force is a load on the end node of
+its beam (:func:`_add_point_forces`).
 
 The distributed viscous damping (13) of the case, -c v_dot per unit length on the transverse
 velocity v_dot = n . (d_dot - d_base_dot) of each beam relative to the base, is discretized
@@ -81,9 +83,10 @@ class FeModel:
     along : ndarray (2,)
         Unit direction of the base motion (axis of ``[excitation] along``).
     base_motion : str or None
-        "prescribed", "inertial", or None (held base: modal analysis).
+        "prescribed", "inertial", or None (held base: modal analysis, point forces).
     loads : list of int
-        Mass-proportional loads, one per element ("inertial").
+        Mass-proportional loads, one per element ("inertial"), and force vector loads (one per
+        point mass under "inertial", one per point force of a force-driven case).
     sensors : dict
         (node, "disp" | "vel") -> sensor number.
     """
@@ -102,7 +105,9 @@ class FeModel:
     sensors: dict = field(default_factory=dict)
     dampers: list[tuple[int, int, float]] = field(default_factory=list)
     damping_objects: list[int] = field(default_factory=list)
-    #: (load, vector, "ws_ddot"): load vector = vector x ws''(t), set per step ("inertial")
+    #: (load, vector, kind), set per step by :mod:`fem.transient`: "ws_ddot", load vector =
+    #: vector x ws''(t) ("inertial"); "force", load vector = Re(vector x F exp(i Omega t)) with
+    #: the complex vector a exp(i phase) d of a point force
     timed_loads: list[tuple[int, np.ndarray, str]] = field(default_factory=list)
     #: (GenericODE2 object, f_unit): force vector = f_unit x ws_dot(t), set per step (the base's
     #: share of the consistent damping in "prescribed" mode)
@@ -287,7 +292,7 @@ BEAM_BUILDERS = {"ancf": ancf_beam, "beam2d": beam2d_beam}
 
 
 def build_model(case: Case, settings: FemSettings | None = None, *, base_motion: str | None = None,
-                motion=None, sensors: bool = False) -> FeModel:
+                motion=None, sensors: bool = False, point_forces: bool = False) -> FeModel:
     """Build and assemble the exudyn model of a case.
 
     Parameters
@@ -304,14 +309,23 @@ def build_model(case: Case, settings: FemSettings | None = None, *, base_motion:
     sensors : bool
         Add internally stored displacement and velocity sensors at the base node and at the end
         of every beam.
+    point_forces : bool
+        Add the case's ``[[excitation.forces]]`` as loads at the end nodes of their beams, set to
+        F Re(a exp(i phase) exp(i Omega t)) d by :mod:`fem.transient` (the transient of a
+        force-driven case). Needs a held base (``base_motion`` None).
 
     Raises
     ------
     CaseError
         For a structure the builder does not support (a beam from "hub", damping on a beam not
         parallel to x or y, prescribed motion not along x or y).
+    ValueError
+        For ``point_forces`` on a case without point forces or with base motion.
     """
     settings = settings or case.fem
+    if point_forces and (base_motion is not None or case.excitation is None or not case.excitation.is_force):
+        raise ValueError("point_forces needs a force-driven case ([excitation] kind = \"force\") on a held base "
+                         f"(base_motion None, got {base_motion!r})")
     element = settings.element
     counts = element_counts(case, settings)
     for b in case.beams:
@@ -374,6 +388,8 @@ def build_model(case: Case, settings: FemSettings | None = None, *, base_motion:
     _add_point_masses(model, ii)
     if base_motion == "inertial":
         _add_inertial_loads(model)
+    if point_forces:
+        _add_point_forces(model)
     if sensors:
         _add_sensors(model)
     with exudyn_console(model.messages):
@@ -433,6 +449,23 @@ def _add_inertial_loads(model: FeModel) -> None:
             load = int(mbs.AddLoad(ii.LoadForceVector(markerNumber=mk, loadVector=[0.0, 0.0, 0.0])))
             model.loads.append(load)
             model.timed_loads.append((load, m * vec, "ws_ddot"))
+
+
+def _add_point_forces(model: FeModel) -> None:
+    """One force vector load per point force of the case, on the position of its beam's end
+    node, along the force's fixed direction d (the base is held: its frame is the inertial
+    one). The load's complex vector per unit force level, a exp(i phase) d, is kept in
+    ``timed_loads``; :mod:`fem.transient` sets Re(vector x F exp(i Omega t)) once per step, as
+    for the inertial loads (one Python call per step, where a load user function would be
+    called from C++ at every Newton iteration)."""
+    mbs = model.mbs
+    for f in model.case.excitation.forces:
+        node = model.beam(f.beam).nodes[-1]
+        mk = mbs.AddMarker(ii.MarkerNodePosition(nodeNumber=node))
+        load = int(mbs.AddLoad(ii.LoadForceVector(markerNumber=mk, loadVector=[0.0, 0.0, 0.0])))
+        dx, dy = f.direction
+        model.loads.append(load)
+        model.timed_loads.append((load, f.phasor * np.array([dx, dy, 0.0]), "force"))
 
 
 def _add_sensors(model: FeModel) -> None:

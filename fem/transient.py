@@ -1,4 +1,4 @@
-"""Geometrically nonlinear transient of the FE model under harmonic base motion.
+"""Geometrically nonlinear transient of the FE model under harmonic base motion or point forces.
 
 The base moves by ws(t) = w0 cos(Omega t) along the axis of the case's ``[excitation] along``
 beam (section 6 of chen2022). Two equivalent ways (``[fem] base_motion``):
@@ -13,6 +13,11 @@ beam (section 6 of chen2022). Two equivalent ways (``[fem] base_motion``):
 
 The two agree to O(h^2) and far below the step's own error (tests/test_fem_transient.py).
 
+A force-driven case (``[excitation] kind = "force"``) holds the base whatever ``[fem]
+base_motion`` says: no prescribed motion, no inertial load. Each point force is a load
+F Re(a exp(i phase) exp(i Omega t)) d on the end node of its beam, with the level F passed as
+``w0``; it is set once per step like the inertial loads (tests/test_exudyn_forces.py).
+
 Exudyn's implicit generalized-alpha integrator runs at the fixed step ``[fem] time_step`` with
 spectral radius ``[fem] spectral_radius`` (numerical dissipation of the stiff axial modes; at
 omega_1 h ~ 0.01 its damping is negligible against (13)). The step shifts the numerical omega_1
@@ -26,6 +31,7 @@ and the setting to change.
 """
 from __future__ import annotations
 
+import math
 import time
 
 import exudyn as exu
@@ -95,6 +101,19 @@ def _initial_coordinates(model: FeModel, motion: BaseMotion, state: InitialState
     return q, qd
 
 
+def _load_signals(motion: BaseMotion) -> dict:
+    """The time functions a timed load's vector is scaled by, per kind (:attr:`FeModel.timed_loads`):
+    ws''(t) and ws'(t) of the base motion; F exp(i Omega t) of a point force, with the level F
+    in ``motion.w0`` (the load takes the real part)."""
+    F, om = motion.w0, motion.omega
+    return {"ws_ddot": motion.ws_ddot, "ws_dot": motion.ws_dot,
+            "force": lambda t: F * complex(math.cos(om * t), math.sin(om * t))}
+
+
+def _is_force(case: Case) -> bool:
+    return case.excitation is not None and case.excitation.is_force
+
+
 def _all_nodes(model: FeModel) -> list[int]:
     return list(dict.fromkeys(n for bm in model.beams for n in bm.nodes))
 
@@ -129,13 +148,14 @@ def _channels(model: FeModel, motion: BaseMotion) -> tuple[np.ndarray, dict[str,
 
 def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialState | None = None,
                  t_max: float | None = None, progress: bool = False, **overrides) -> ResponseResult:
-    """Transient response of the case's FE model to ws(t) = w0 cos(Omega t).
+    """Transient response of the case's FE model to ws(t) = w0 cos(Omega t), or for a force-driven
+    case to its point forces at the level F = ``w0`` on a held base.
 
     Parameters
     ----------
     case : Case
     omega, w0 : float
-        Excitation frequency (rad/s) and amplitude (m).
+        Excitation frequency (rad/s) and level: base motion amplitude (m) or force level (N).
     initial_state : InitialState, optional
         Start state (beam fields in the base frame) at its ``t0``; default: rest relative to the
         base at t0 = 0.
@@ -172,7 +192,9 @@ def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialS
     T = motion.period
     t0, t_end, steps, h = time_grid(settings, initial_state, t_max)
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    model = build_model(case, settings, base_motion=settings.base_motion, motion=motion, sensors=True)
+    forced = _is_force(case)
+    base_motion = None if forced else settings.base_motion
+    model = build_model(case, settings, base_motion=base_motion, motion=motion, sensors=True, point_forces=forced)
     mbs = model.mbs
     q0, qd0 = _initial_coordinates(model, motion, initial_state, t0)
     mbs.systemData.SetODE2Coordinates(q0.tolist(), configuration=exu.ConfigurationType.Initial)
@@ -189,7 +211,8 @@ def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialS
     bar = None
     if progress:
         bar = tqdm(total=round(t_end - t0, 6), unit="s", desc=f"FE Omega={omega:g} w0={w0:g}", leave=False)
-    timed = [(ld, [float(v) for v in vec], motion.ws_dot if kind == "ws_dot" else motion.ws_ddot)
+    signals = _load_signals(motion)
+    timed = [(ld, np.asarray(vec).tolist(), signals[kind])             # Python floats or complex
              for ld, vec, kind in model.timed_loads]
 
     force = model.timed_force
@@ -197,7 +220,7 @@ def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialS
     def set_loads(t):
         for ld, vec, f in timed:
             a = f(t)
-            mbs.SetLoadParameter(ld, "loadVector", [a * vec[0], a * vec[1], 0.0])
+            mbs.SetLoadParameter(ld, "loadVector", [(a * vec[0]).real, (a * vec[1]).real, 0.0])
         if force is not None:
             mbs.SetObjectParameter(force[0], "forceVector", force[1] * motion.ws_dot(t))
 
@@ -262,9 +285,10 @@ def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialS
         final = settled(t, ch["tip"], motion.omega, K, settings.steady_tol)
         ended = "converged" if final.converged else "max_time"
     sim_time = float(t[-1] - t[0])
+    held = "held (point forces)" if forced else settings.base_motion
     info = {**model.info(), "time_step": h, "spectral_radius": settings.spectral_radius,
-            "base_motion": settings.base_motion, "newton": {"residual": settings.newton_residual,
-                                                            "tolerance": settings.newton_tolerance},
+            "base_motion": held, "newton": {"residual": settings.newton_residual,
+                                            "tolerance": settings.newton_tolerance},
             "t0": t0, "start": "initial_state" if initial_state is not None else "rest",
             "wall_per_sim_second": wall / sim_time if sim_time > 0 else float("nan"),
             # CPU time of this process: on a shared machine wall time also counts other jobs
@@ -275,7 +299,7 @@ def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialS
                                 "elements_per_beam": list(element_counts(case, settings)),
                                 "axial_stiffness_factor": settings.axial_stiffness_factor,
                                 "damping_matrix": settings.damping_matrix, "time_step": h, "spectral_radius": settings.spectral_radius,
-                                "base_motion": settings.base_motion, "newton_residual": settings.newton_residual,
+                                "base_motion": held, "newton_residual": settings.newton_residual,
                                 "newton_tolerance": settings.newton_tolerance, "steady_periods": K,
                                 "steady_tol": settings.steady_tol, "t0": t0, "t_end": float(t[-1]),
                                 "start": info["start"]})
