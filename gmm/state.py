@@ -26,7 +26,7 @@ import numpy as np
 
 from validate.results import BeamState, InitialState
 
-from .linear import damping_matrix, participation
+from .linear import damping_matrix, force_participation, participation, point_forces
 from .modes import GlobalModes
 from .rom import linear_steady
 
@@ -104,12 +104,14 @@ def initial_state(modes: GlobalModes, q, qd, t0: float = 0.0, points: int = 41, 
 
 
 def linear_orbit_state(modes: GlobalModes, c: float, Omega: float, w0: float, t0: float = 0.0,
-                       points: int = 41) -> InitialState:
+                       points: int = 41, case=None) -> InitialState:
     """State at t0 on the steady orbit of the linear modal model (gmm.linear) for
-    ws = w0 cos(Omega t): a start that spares an FE run most of its transient."""
+    ws = w0 cos(Omega t), or for the point forces of a force-driven ``case`` at level w0: a start
+    that spares an FE run most of its transient."""
     mu = damping_matrix(modes, c)
-    G = participation(modes)
-    Q = linear_steady(np.diag(modes.omega**2), np.eye(modes.n), mu, G, Omega, w0)
+    forces = point_forces(modes, case)
+    G = -force_participation(modes, forces) if forces else participation(modes)
+    Q = linear_steady(np.diag(modes.omega**2), np.eye(modes.n), mu, G, Omega, w0, forced=bool(forces))
     e = np.exp(1j * Omega * t0)
     q = (Q * e).real
     qd = (1j * Omega * Q * e).real

@@ -74,7 +74,7 @@ def fe_start_state(case: Case, omega: float, w0: float, start: ResponseResult | 
                   | {"t0": float(start.info.get("t0", 0.0))}}
         return init, origin
 
-    init = linear_orbit_state(modes_from_case(case, n_modes), case.damping.c, omega, w0)
+    init = linear_orbit_state(modes_from_case(case, n_modes), case.damping.c, omega, w0, case=case)
     return init, {"model": "LINEAR", "analytic": True}
 
 
