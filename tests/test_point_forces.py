@@ -15,7 +15,6 @@ from fem.corotational.hb import FeHbSystem, response_dofs, tip_coefficients
 from fem.corotational.modal import solve_modes
 from gmm import hb as rom_hb
 from gmm.models import NotApplicable, build_rom
-from gmm.modes import modes_from_case
 from validate.case import CaseError, load_case
 from validate.signals import BaseMotion
 

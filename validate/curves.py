@@ -257,5 +257,6 @@ def headline(found: list[CurveComparison]) -> str:
         names = sorted({c.model for c in jumps})
         s += "; " + ", ".join(names) + (" gets" if len(names) == 1 else " get") + " the jumps wrong"
     if best is not worst:
-        s += f"; the closest is {best.model}, within {100 * abs(best.max_error):.2f} % at every w0"
+        s += (f"; the closest is {best.model}, within {100 * abs(best.max_error):.2f} % at every "
+              + ("F" if best.force else "w0"))
     return s + "."

@@ -25,7 +25,11 @@ Schema (keys in brackets are optional, defaults in parentheses)::
     [damping]     model = "distributed_viscous" (eq. 13) | "none", c (N s/m^2)
     [excitation]  kind = "base_displacement", along (a beam name, an angle in deg from +x or a
                   vector [x, y]), w0 (m, list), omega (rad/s, list),
-                  [[excitation.points]] omega, w0, [label]
+                  [[excitation.points]] omega, w0, [label];
+                  or kind = "force" on a held base: F (N, list; the level in place of w0),
+                  [[excitation.points]] omega, F, [label], and
+                  [[excitation.forces]] at ("<beam>.end" | "<beam>@<s>"), direction (deg from +x,
+                  [x, y] or a beam), [amplitude] (1, the weight of F), [phase] (0 deg)
     [response]    beam, point = "end", component = "transverse"
     [reference]   source, [frequencies_gmm], [frequencies_fem] (rad/s), [notes],
                   [steady_state] table of named paper figures
@@ -52,7 +56,7 @@ Plausible ranges (inclusive; a value outside is a one-line error naming the rang
 :mod:`.structure` and :mod:`.settings`): every number is finite; E 1e5..1e13 Pa (soft elastomers
 to beyond diamond), density 1..1e5 kg/m^3 (foams to beyond osmium), section b and h 1e-6..10 m,
 beam length 1e-6..100 m, at most 1000 ``[[beams]]``, direction_deg -360..360, damping c 0..1e6 N s/m^2, excitation omega
-(and ``--omega``) 1e-3..1e6 rad/s, w0 (and ``--w0``) 1e-9..1 m, ``[fem]`` time_step 1e-7..0.01 s
+(and ``--omega``) 1e-3..1e6 rad/s, w0 (and ``--w0``) 1e-9..1 m, a force level F 1e-9..1e3 N, ``[fem]`` time_step 1e-7..0.01 s
 and t_max (and ``--t-max``) 1e-3..1e5 s; ``[gmm] modes`` 1..100 (the root finder's verified range:
 cosh(beta l) overflows beyond ~222 modes for the least favourable structure), ``[rom] modes``
 1..8; integer resolutions have ceilings (``[rom] steps_per_period`` <= 65536, settle periods
