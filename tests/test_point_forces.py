@@ -108,9 +108,9 @@ def test_linear_limit_is_the_fe_linear_frequency_response(tip_case, omega1, rati
 
 def test_lagrangian_rom_meets_the_fe_at_a_nonlinear_point(tip_case, omega1):
     """F = 0.1 N at 0.98 omega_1 (55 mm at the tip, where LINEAR is 4.4 % off the FE): the cubic
-    Lagrangian ROM (8 modes) within 2e-4 of the FE (measured 1.7e-5), and without its parametric
+    Lagrangian ROM (8 modes) within 2e-4 of the FE (measured 7.3e-5), and without its parametric
     force term B q (the foreshortening of beam 1 moving the point the force acts on) it is
-    further off than that."""
+    further off than that (9.8e-4)."""
     omega, F = 0.98 * omega1, 0.1
     fe = orbit(case_model(tip_case), omega, F)
     assert fe.converged and fe.stable
