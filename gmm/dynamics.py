@@ -92,7 +92,9 @@ def integrate(rom: PolyRom, omega: float, w0: float, y0, t0: float, periods: int
         y_end, Phi = kinematic_rk4(rom, y0, float(t0), h, N, float(w0), float(omega), bool(variational), out)
     else:
         crom = compiled(rom)
-        y_end, Phi = integrate_rk4(np.ascontiguousarray(y0, float), float(t0), h, N, drive(rom, omega, w0)[0], float(omega),
+        # base motion as (-w0 Omega) Omega, the product the kernel formed itself (the same floats)
+        amp = drive(rom, omega, w0)[0] if rom.drive == "force" else -w0 * omega * omega
+        y_end, Phi = integrate_rk4(np.ascontiguousarray(y0, float), float(t0), h, N, float(amp), float(omega),
                                    bool(variational), out, *crom.args())
     if not store:
         return None, None, y_end, Phi
