@@ -95,7 +95,7 @@ def integrate(rom: PolyRom, omega: float, w0: float, y0, t0: float, periods: int
         # base motion as (-w0 Omega) Omega, the product the kernel formed itself (the same floats)
         amp = drive(rom, omega, w0)[0] if rom.drive == "force" else -w0 * omega * omega
         y_end, Phi = integrate_rk4(np.ascontiguousarray(y0, float), float(t0), h, N, float(amp), float(omega),
-                                   bool(variational), out, *crom.args())
+                                   bool(variational), out, *crom.args(), *crom.channel_args())
     if not store:
         return None, None, y_end, Phi
     return t0 + h * np.arange(N + 1), out, y_end, Phi
@@ -104,7 +104,8 @@ def integrate(rom: PolyRom, omega: float, w0: float, y0, t0: float, periods: int
 def linear_guess(rom: PolyRom, omega: float, w0: float) -> np.ndarray:
     """(q, q') at t = 0 of the steady orbit of the linearized ROM
     M0 q'' + C q' + K q = -ws'' g, ws = w0 cos(Omega t)."""
-    Q = linear_steady(rom.K, rom.M0, rom.C, rom.g, omega, w0, forced=getattr(rom, "drive", "base") == "force")
+    g = rom.phasor_g() if isinstance(rom, PolyRom) else rom.g
+    Q = linear_steady(rom.K, rom.M0, rom.C, g, omega, w0, forced=getattr(rom, "drive", "base") == "force")
     return np.concatenate([Q.real, -omega * Q.imag])
 
 

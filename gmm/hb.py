@@ -67,6 +67,7 @@ from validate import fourier
 from validate.signals import extrema
 
 from .dynamics import RomSettings, integrate, steps_per_period
+from .lagrange import sym_all
 from .odekernel import higher_symmetric
 from .rom import PolyRom, drive
 
@@ -146,7 +147,7 @@ def linear_coefficients(rom: PolyRom, omega: float, w0: float, H: int) -> np.nda
     """The steady orbit of the linearized ROM M0 q'' + C q' + K q = w0 Omega^2 g cos(Omega t)
     as HB coefficients (the start of a continuation)."""
     Z = rom.K - omega**2 * rom.M0 + 1j * omega * rom.C
-    Q = np.linalg.solve(Z, -drive(rom, omega, w0)[0] * rom.g)
+    Q = np.linalg.solve(Z, -drive(rom, omega, w0)[0] * rom.phasor_g())
     c = np.zeros((2 * H + 1, rom.n))
     c[1], c[2] = Q.real, -Q.imag
     return c
@@ -235,6 +236,11 @@ class Tensors:
     #: order 5: (M3, M4, A3, Q5, H4, H5, C1 .. C4) symmetrized in their coordinate slots (and
     #: velocity pair), as :class:`Monomial` contractions or reshaped (n^(k-1), n); empty at order 3
     high: tuple = ()
+    #: the second forcing channel, multiplied by a sin tau (point forces out of phase,
+    #: :attr:`gmm.rom.PolyRom.g2`): g2, A2 and A3_2 as a Monomial contraction; None without one
+    g2: np.ndarray | None = None
+    A2: np.ndarray | None = None
+    A32: object = None
 
     @classmethod
     def of(cls, rom: PolyRom) -> "Tensors":
@@ -253,7 +259,11 @@ class Tensors:
             # times, Q5 four times
             high = (MonomialGroup([H4, C2], 1), MonomialGroup([M3, A3, H5, C3], 2), MonomialGroup([M4, C4], 3),
                     MonomialGroup([Q5], 4), C1)
-        return cls(n=n, M0=rom.M0, C=rom.C, K=rom.K, g=rom.g, A=rom.A,
+        second = {}
+        if rom.g2 is not None:
+            second = dict(g2=rom.g2, A2=rom.A2, A32=None if rom.A32 is None else
+                          MonomialGroup([sym_all(rom.A32, 1)], 2))
+        return cls(**second, n=n, M0=rom.M0, C=rom.C, K=rom.K, g=rom.g, A=rom.A,
                    M1=rom.M1.reshape(n * n, n), M2=M2.reshape(n**3, n), Q2=Q2.reshape(n * n, n),
                    Q3=Q3.reshape(n**3, n), D2=D2.reshape(n * n, n), H3=H3.reshape(n**3, n),
                    H3r=np.ascontiguousarray(H3.transpose(0, 3, 1, 2)).reshape(n**3, n), has=has, high=high)
@@ -263,6 +273,13 @@ class Tensors:
         b = self.g + q @ self.A.T
         if self.high:
             b = b + _last(self.high[1](q)[1], q)
+        return b
+
+    def forcing2(self, q: np.ndarray) -> np.ndarray:
+        """g2 + A2 q (+ A3_2:qqq), what the second channel's a sin tau multiplies (N, n)."""
+        b = self.g2 + q @ self.A2.T
+        if self.A32 is not None:
+            b = b + _last(self.A32(q)[0], q)
         return b
 
 
@@ -286,7 +303,7 @@ def _contract(T2d: np.ndarray, v: np.ndarray, n: int, rank: int) -> np.ndarray:
     return (v @ T2d.T).reshape((len(v),) + (n,) * (rank - 1))
 
 
-def time_terms(tz: Tensors, q, qd, qdd, wsdd, *, tangents: bool = True):
+def time_terms(tz: Tensors, q, qd, qdd, wsdd, *, tangents: bool = True, wsdd2=None):
     """r and its tangents at the samples.
 
     Parameters
@@ -294,7 +311,9 @@ def time_terms(tz: Tensors, q, qd, qdd, wsdd, *, tangents: bool = True):
     q, qd, qdd : ndarray (N, n)
         Displacement, velocity and acceleration of the modal coordinates at the samples.
     wsdd : ndarray (N,)
-        Base acceleration ws''.
+        Base acceleration ws'' (the forcing's time function, :func:`gmm.rom.drive`).
+    wsdd2 : ndarray (N,), optional
+        The second channel's time function (a sin tau), with ``tz.g2``.
 
     Returns
     -------
@@ -348,6 +367,15 @@ def time_terms(tz: Tensors, q, qd, qdd, wsdd, *, tangents: bool = True):
             Kt = Kt + np.einsum("tsrj,tj->tsr", H3v, qd)
     if tz.high:
         r, Kt, Ct, Mq = _quintic_terms(tz, q, qd, qdd, wsdd, r, Kt, Ct, Mq, tangents)
+    if wsdd2 is not None and getattr(tz, "g2", None) is not None:
+        r = r + wsdd2[:, None] * (tz.g2 + q @ tz.A2.T)
+        if tangents:
+            Kt = Kt + wsdd2[:, None, None] * tz.A2
+        if tz.A32 is not None:
+            A32qq = tz.A32(q)[0]                                   # [t, s, a]
+            r = r + _last(wsdd2[:, None, None] * A32qq, q)
+            if tangents:
+                Kt = Kt + 3 * wsdd2[:, None, None] * A32qq
     return r, Kt, Ct, Mq
 
 
@@ -424,7 +452,8 @@ class HbSystem:
         self.E, self.E1, self.E2, self.P, self.Dm = basis(self.H, n_samples(self.H, rom.order))
         N = len(self.E)
         self.cos_tau = np.cos(self.nu * 2 * np.pi * np.arange(N) / N)
-
+        self.sin_tau = np.sin(self.nu * 2 * np.pi * np.arange(N) / N)
+        self.second = getattr(self.tz, "g2", None) is not None      # a sin tau channel
     @property
     def size(self) -> int:
         return self.Nh * self.n
@@ -436,7 +465,8 @@ class HbSystem:
         wb = omega / self.nu                                        # the basis' frequency
         a, a_om, a_w0 = drive(self.rom, omega, w0)
         wsdd = a * self.cos_tau
-        r, Kt, Ct, Mt = time_terms(self.tz, q, wb * qt, wb**2 * qtt, wsdd, tangents=jacobian)
+        wsdd2 = a * self.sin_tau if self.second else None
+        r, Kt, Ct, Mt = time_terms(self.tz, q, wb * qt, wb**2 * qtt, wsdd, tangents=jacobian, wsdd2=wsdd2)
         R = self.P @ r
         if not jacobian:
             return Evaluation(R)
@@ -445,6 +475,10 @@ class HbSystem:
         r_om = ((np.einsum("tsr,tr->ts", Ct, qt) + 2 * wb * np.einsum("tsr,tr->ts", Mt, qtt)) / self.nu
                 + a_om * self.cos_tau[:, None] * forcing)
         r_w0 = a_w0 * self.cos_tau[:, None] * forcing
+        if self.second:
+            forcing2 = self.tz.forcing2(q)
+            r_om = r_om + a_om * self.sin_tau[:, None] * forcing2
+            r_w0 = r_w0 + a_w0 * self.sin_tau[:, None] * forcing2
         return Evaluation(R, J, self.P @ r_om, self.P @ r_w0, (Kt, Ct, Mt))
 
     def hill_matrices(self, ev: Evaluation, omega: float, Hs: int | None = None):
@@ -515,6 +549,12 @@ def residual_convolution(rom: PolyRom, c: np.ndarray, omega: float, w0: float) -
     terms.append((zdd @ rom.M0.T + zd @ rom.C.T + z @ rom.K.T, H))
     terms.append((ws[:, None] * rom.g, 1))
     terms.append((conv(ws[:, None], z @ rom.A.T)[:, 0, :], H + 1))
+    if rom.g2 is not None:                                       # a sin tau on the second channel
+        ws2 = np.array([0.5j, 0.0, -0.5j]) * drive(rom, omega, w0)[0]
+        terms.append((ws2[:, None] * rom.g2, 1))
+        terms.append((conv(ws2[:, None], z @ rom.A2.T)[:, 0, :], H + 1))
+        if rom.A32 is not None:
+            terms.append((np.einsum("sabc,labc->ls", rom.A32, conv(ws2[:, None], z, z, z)[:, 0]), 3 * H + 1))
     qq = conv(z, z)                                              # [l, j, k], centre 2H
     terms.append((np.einsum("sjk,ljk->ls", rom.Q2, qq), 2 * H))
     terms.append((np.einsum("srk,lkr->ls", rom.M1, conv(z, zdd)), 2 * H))
@@ -564,8 +604,9 @@ def residual_fft(rom: PolyRom, c: np.ndarray, omega: float, w0: float) -> np.nda
         sig.append(np.fft.irfft(full, n=N, axis=0) * N)
     q, qt, qtt = sig
     tau = 2 * np.pi * np.arange(N) / N
-    r, *_ = time_terms(tensors(rom), q, omega * qt, omega**2 * qtt, drive(rom, omega, w0)[0] * np.cos(tau),
-                       tangents=False)
+    a = drive(rom, omega, w0)[0]
+    r, *_ = time_terms(tensors(rom), q, omega * qt, omega**2 * qtt, a * np.cos(tau), tangents=False,
+                       wsdd2=a * np.sin(tau))
     F = np.fft.rfft(r, axis=0) / N
     out = np.empty((2 * H + 1, n))
     out[0] = F[0].real
@@ -846,8 +887,9 @@ def monodromy(rom: PolyRom, point: "HbPoint", ev: Evaluation | None = None, step
         tau = 2 * np.pi * np.arange(N) / N
         # a model with its own time_terms (gmm.kinematic) evaluates them; the polynomial ROMs by tensors
         tz = rom if hasattr(rom, "time_terms") else tensors(rom)
+        a = drive(rom, om, point.w0)[0]
         _, Kt, Ct, Mt = time_terms(tz, E @ point.c, wb * (E1 @ point.c), wb**2 * (E2 @ point.c),
-                                   drive(rom, om, point.w0)[0] * np.cos(nu * tau))
+                                   a * np.cos(nu * tau), wsdd2=a * np.sin(nu * tau))
     G = _stage_interpolation(H, steps, rom.order)
     S = len(G)
     KC = (G @ np.concatenate([Kt, Ct], axis=2).reshape(N, -1)).reshape(S, n, 2 * n)

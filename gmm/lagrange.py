@@ -76,7 +76,7 @@ from itertools import combinations, permutations
 
 import numpy as np
 
-from .linear import damping_matrix, point_forces, response_tip, slope_samples
+from .linear import channels, damping_matrix, point_forces, response_tip, slope_samples
 from .modes import GlobalModes
 from .quadrature import cumulative_matrix, gauss_legendre
 from .rom import PolyRom
@@ -254,7 +254,8 @@ def quintic_equations(M3, M4, A3, E6) -> dict:
 
 
 def lagrange_equations(name: str, M0, M1, M2, K, E4, g, A, C, tip_lin, tip_quad, slope, omega,
-                       higher: dict | None = None, drive: str = "base", **info) -> PolyRom:
+                       higher: dict | None = None, drive: str = "base", second: dict | None = None,
+                       **info) -> PolyRom:
     """Lagrange's equations of T = 1/2 q'.M(q).q' + ws' (g + A q).q', V = 1/2 K:qq + 1/4 E4:qqqq
     as a :class:`gmm.rom.PolyRom` (module docstring for the formulas).
 
@@ -268,7 +269,7 @@ def lagrange_equations(name: str, M0, M1, M2, K, E4, g, A, C, tip_lin, tip_quad,
     n = len(g)
     return PolyRom(name=name, M0=M0, C=C, K=K, g=g, A=A, M1=M1, M2=M2, Q2=np.zeros((n, n, n)), Q3=E4,
                    D2=sym_pairs(D2, (1, 2)), H3=sym_pairs(H3, (1, 2)), tip_lin=tip_lin, tip_quad=tip_quad,
-                   slope=slope, omega=omega, info=info, drive=drive, **(higher or {}))
+                   slope=slope, omega=omega, info=info, drive=drive, **(higher or {}), **(second or {}))
 
 
 # --------------------------------------------------------------------------- the T-beam
@@ -526,8 +527,13 @@ def lagrange_rom(modes: GlobalModes, case=None, *, c: float | None = None, point
     _, Qv, _, Qv4 = junction_shifts5(modes, rules, order)
     A3 = base_tensor3(fields) if order == 5 else None
     forces = point_forces(modes, case)
+    second = {}
     if forces:                 # the forces drive it instead of the base: g, A, A3 hold -(f, B, B3)
-        g, A, A3 = (None if T is None else -T for T in force_tensors(modes, forces, points, panels, order))
+        cos, sin = channels(forces)
+        g, A, A3 = (None if T is None else -T for T in force_tensors(modes, cos, points, panels, order))
+        if sin is not None:    # out of phase: the sin(Omega t) channel
+            g2, A2, A32 = (None if T is None else -T for T in force_tensors(modes, sin, points, panels, order))
+            second = dict(g2=g2, A2=A2, A32=A32)
     higher = None
     if order == 5:
         higher = quintic_equations(*mass_tensors5(fields), A3, bending_tensor6(EIw, d1, d2))
@@ -537,7 +543,8 @@ def lagrange_rom(modes: GlobalModes, case=None, *, c: float | None = None, point
     return lagrange_equations(name, M0, M1, M2, K, E4, g, A, damping_matrix(modes, c, points, panels),
                               tip_lin=response_tip(modes), tip_quad=Qv[s.response], slope=slope_samples(modes),
                               omega=modes.omega, higher=higher, junction_shift=True, c=c,
-                              quadrature=(points, panels), order=order, drive="force" if forces else "base")
+                              quadrature=(points, panels), order=order, drive="force" if forces else "base",
+                              second=second)
 
 
 # --------------------------------------------------------------------------- energy

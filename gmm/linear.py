@@ -17,6 +17,8 @@ The response is the transverse displacement of the free end of the structure's r
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from validate.case import Case
@@ -53,16 +55,23 @@ def participation(modes: GlobalModes, n: int = 24, panels: int = 4) -> np.ndarra
     return out
 
 
-def point_forces(modes: GlobalModes, case) -> list[tuple[int, float, float]]:
-    """[(beam index, signed weight, direction deg)] of the case's point forces (none for base
-    motion): the weight a_k times cos(phase_k), +-1 for the in-phase and anti-phase forces that
-    one forcing channel F cos(Omega t) carries (:func:`gmm.models.build_rom` rejects others)."""
+def point_forces(modes: GlobalModes, case) -> list[tuple[int, complex, float]]:
+    """[(beam index, phasor a_k exp(i phase_k), direction deg)] of the case's point forces (none
+    for base motion)."""
     ex = getattr(case, "excitation", None)
     if ex is None or not ex.is_force:
         return []
     names = list(modes.structure.names)
-    return [(names.index(f.beam), f.amplitude * f.phasor.real / abs(f.amplitude), f.direction_deg)
-            for f in ex.forces]
+    return [(names.index(f.beam), f.phasor, f.direction_deg) for f in ex.forces]
+
+
+def channels(forces) -> tuple[list, list | None]:
+    """The forces split onto the two forcing channels F cos(Omega t) and F sin(Omega t):
+    a cos(Omega t + phase) = a cos(phase) cos(Omega t) - a sin(phase) sin(Omega t); the second
+    list is None when every force is in phase or in anti-phase (one channel)."""
+    cos = [(i, w.real, d) for i, w, d in forces]
+    sin = [(i, -w.imag, d) for i, w, d in forces]
+    return cos, (sin if any(w for _, w, _ in sin) else None)
 
 
 def force_participation(modes: GlobalModes, forces) -> np.ndarray:
@@ -95,10 +104,14 @@ def linear_rom(modes: GlobalModes, c: float, case=None) -> PolyRom:
     n = modes.n
     tip = response_tip(modes)
     forces = point_forces(modes, case)
-    g = -force_participation(modes, forces) if forces else participation(modes)
-    return PolyRom.linear("LINEAR", M0=np.eye(n), C=damping_matrix(modes, c), K=np.diag(modes.omega**2),
-                          g=g, tip_lin=tip, slope=slope_samples(modes), omega=modes.omega,
-                          drive="force" if forces else "base")
+    cos, sin = channels(forces)
+    g = -force_participation(modes, cos) if forces else participation(modes)
+    rom = PolyRom.linear("LINEAR", M0=np.eye(n), C=damping_matrix(modes, c), K=np.diag(modes.omega**2),
+                         g=g, tip_lin=tip, slope=slope_samples(modes), omega=modes.omega,
+                         drive="force" if forces else "base")
+    if sin is not None:
+        rom = replace(rom, g2=-force_participation(modes, sin), A2=np.zeros((n, n)))
+    return rom
 
 
 def frequency_response(modes: GlobalModes, c: float, Omega, w0: float) -> np.ndarray:

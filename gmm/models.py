@@ -45,8 +45,7 @@ class NotApplicable(ValueError):
 def check_forces(case: Case, model: str, order) -> None:
     """NotApplicable where a ROM cannot take the case's point forces: the paper form (39) is
     written for base motion; the exact kinematics has no point loads (as it has no point masses);
-    and the ROMs' one forcing channel F cos(Omega t) carries in-phase and anti-phase forces only
-    (the FE takes any phases)."""
+    (the ROMs take forces of any phase: two forcing channels, F cos and F sin)."""
     ex = case.excitation
     if ex is None or not ex.is_force:
         return
@@ -56,12 +55,6 @@ def check_forces(case: Case, model: str, order) -> None:
     if order == "exact":
         raise NotApplicable("order 'exact': the exact-kinematics ROM takes no point forces; the polynomial "
                             "orders 3 and 5 take them")
-    for k, f in enumerate(ex.forces):
-        c = f.phasor.real / abs(f.amplitude)
-        if abs(abs(c) - 1.0) > 1e-12:
-            raise NotApplicable(f"excitation.forces.{k}.phase = {f.phase_deg:g} deg: the ROMs take forces in "
-                                "phase (0 deg) or in anti-phase (180 deg) with the time origin; the FE "
-                                "(gmmval fe-frc, fem-response) takes any phase")
 
 
 def build_rom(case: Case, model: str, n_modes: int | None = None, terms: str = "both",

@@ -32,7 +32,7 @@ order 3, ~n^6 at order 5).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from itertools import permutations
 
 import numba
@@ -60,6 +60,12 @@ class CompiledRom:
     #: the order-5 tensors flattened to (n^(k-1), n), in PolyRom.HIGHER order; None for a cubic
     #: ROM (numba then compiles the kernels without the order-5 branches: no cost at order 3)
     high: tuple | None = None
+    #: the second forcing channel (sin(Omega t)) of point forces out of phase (:attr:`PolyRom.g2`):
+    #: g2, A2 and A3_2 flattened like high's A3, and a scratch copy of high; empty arrays without one
+    g2: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    A2: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    A32: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    high_t: tuple | None = None
 
     @property
     def n(self) -> int:
@@ -68,6 +74,10 @@ class CompiledRom:
     def args(self) -> tuple:
         return (self.M0, self.M1, self.M2, self.C, self.K, self.g, self.A, self.Q2, self.Q3, self.D2, self.H3,
                 self.high)
+
+    def channel_args(self) -> tuple:
+        """The second channel's arguments of :func:`integrate_rk4`."""
+        return self.g2, self.A2, self.A32, self.high_t
 
 
 def _sym_slots(T: np.ndarray, first: int, last: int) -> np.ndarray:
@@ -96,7 +106,12 @@ def compile_rom(rom: PolyRom) -> CompiledRom:
     c = np.ascontiguousarray
     n = rom.n
     high = tuple(c(T.reshape(-1, n), float) for T in higher_symmetric(rom)) if rom.order == 5 else None
-    return CompiledRom(M0=c(rom.M0, float), M1=c(rom.M1, float), M2=c(sym_pairs(rom.M2, (2, 3)), float),
+    second = dict(high_t=high)              # one type for numba: the tuple itself without a channel 2
+    if rom.g2 is not None:
+        second = dict(g2=c(rom.g2, float), A2=c(rom.A2, float),
+                      A32=c(_sym_slots(rom.A32, 1, 4).reshape(-1, n), float) if high is not None else np.zeros((0, 0)),
+                      high_t=tuple(T.copy() for T in high) if high is not None else None)
+    return CompiledRom(**second, M0=c(rom.M0, float), M1=c(rom.M1, float), M2=c(sym_pairs(rom.M2, (2, 3)), float),
                        C=c(rom.C, float), K=c(rom.K, float), g=c(rom.g, float), A=c(rom.A, float),
                        Q2=c(sym_pairs(rom.Q2, (1, 2)), float), Q3=c(sym_all(rom.Q3, 1), float),
                        D2=c(sym_pairs(rom.D2, (1, 2)), float), H3=c(sym_pairs(rom.H3, (1, 2)), float),
@@ -324,10 +339,35 @@ def _var_rhs(J, P, n, dP):
 
 
 @numba.njit(cache=True)
+def _mix(c, s, X, X2, out):
+    """out = c X + s X2 (arrays of one shape, flattened)."""
+    a, b, o = X.ravel(), X2.ravel(), out.ravel()
+    for i in range(o.shape[0]):
+        o[i] = c * a[i] + s * b[i]
+
+
+@numba.njit(cache=True)
+def _channels(t, Om, amp, g, A, g2, A2, A32, high, gt, At, high_t):
+    """(ws'', g, A, high) for _rhs at time t: with a second forcing channel (g2 non-empty) the
+    tensors cos(Om t) (g, A, A3) + sin(Om t) (g2, A2, A3_2) into gt, At, high_t under ws'' = amp;
+    otherwise ws'' = amp cos(Om t) and the tensors themselves (the floats of one channel)."""
+    if g2.shape[0] == 0:
+        return amp * np.cos(Om * t), g, A, high
+    c, s = np.cos(Om * t), np.sin(Om * t)
+    _mix(c, s, g, g2, gt)
+    _mix(c, s, A, A2, At)
+    if high is not None and high_t is not None:
+        _mix(c, s, high[2], A32, high_t[2])
+    return amp, gt, At, high_t
+
+
+@numba.njit(cache=True)
 def integrate_rk4(y0, t0, h, nsteps, amp, Om, variational, out, M0, M1, M2, C, K, g, A, Q2, Q3, D2, H3,
-                  high):
+                  high, g2, A2, A32, high_t):
     """Fixed-step classical RK4 from (t0, y0) for ``nsteps`` steps of size h, with the forcing's
-    time function ws''(t) = amp cos(Om t) (:func:`gmm.rom.drive`).
+    time function ws''(t) = amp cos(Om t) (:func:`gmm.rom.drive`) on (g, A, A3), and a second
+    channel amp sin(Om t) on (g2, A2, A32) unless g2 is empty (:attr:`gmm.rom.PolyRom.g2`;
+    ``high_t`` a scratch copy of ``high``).
 
     Stores the state at every step in ``out`` (nsteps + 1, 2n) (pass an array of shape
     (1, 2n) to store nothing). Returns (y_end, Phi) with Phi the (2n, 2n) derivative of y_end
@@ -342,19 +382,18 @@ def integrate_rk4(y0, t0, h, nsteps, amp, Om, variational, out, M0, M1, M2, C, K
     J1, J2, J3, J4 = np.empty((n, N)), np.empty((n, N)), np.empty((n, N)), np.empty((n, N))
     P1, P2, P3, P4 = np.empty((N, N)), np.empty((N, N)), np.empty((N, N)), np.empty((N, N))
     Pt = np.empty((N, N))
+    gt, At = np.empty(n), np.empty((n, n))
     store = out.shape[0] == nsteps + 1
     if store:
         out[0, :] = y
     for step in range(nsteps):
         t = t0 + step * h
-        c = amp
-        w1 = c * np.cos(Om * t)
-        w2 = c * np.cos(Om * (t + 0.5 * h))
-        w4 = c * np.cos(Om * (t + h))
-        _rhs(y, w1, M0, M1, M2, C, K, g, A, Q2, Q3, D2, H3, high, k1, variational, J1)
+        w1, ga, Aa, ha = _channels(t, Om, amp, g, A, g2, A2, A32, high, gt, At, high_t)
+        _rhs(y, w1, M0, M1, M2, C, K, ga, Aa, Q2, Q3, D2, H3, ha, k1, variational, J1)
         for i in range(N):
             yt[i] = y[i] + 0.5 * h * k1[i]
-        _rhs(yt, w2, M0, M1, M2, C, K, g, A, Q2, Q3, D2, H3, high, k2, variational, J2)
+        w2, ga, Aa, ha = _channels(t + 0.5 * h, Om, amp, g, A, g2, A2, A32, high, gt, At, high_t)
+        _rhs(yt, w2, M0, M1, M2, C, K, ga, Aa, Q2, Q3, D2, H3, ha, k2, variational, J2)
         if variational:
             _var_rhs(J1, P, n, P1)
             for i in range(N):
@@ -363,7 +402,7 @@ def integrate_rk4(y0, t0, h, nsteps, amp, Om, variational, out, M0, M1, M2, C, K
             _var_rhs(J2, Pt, n, P2)
         for i in range(N):
             yt[i] = y[i] + 0.5 * h * k2[i]
-        _rhs(yt, w2, M0, M1, M2, C, K, g, A, Q2, Q3, D2, H3, high, k3, variational, J3)
+        _rhs(yt, w2, M0, M1, M2, C, K, ga, Aa, Q2, Q3, D2, H3, ha, k3, variational, J3)
         if variational:
             for i in range(N):
                 for j in range(N):
@@ -371,7 +410,8 @@ def integrate_rk4(y0, t0, h, nsteps, amp, Om, variational, out, M0, M1, M2, C, K
             _var_rhs(J3, Pt, n, P3)
         for i in range(N):
             yt[i] = y[i] + h * k3[i]
-        _rhs(yt, w4, M0, M1, M2, C, K, g, A, Q2, Q3, D2, H3, high, k4, variational, J4)
+        w4, ga, Aa, ha = _channels(t + h, Om, amp, g, A, g2, A2, A32, high, gt, At, high_t)
+        _rhs(yt, w4, M0, M1, M2, C, K, ga, Aa, Q2, Q3, D2, H3, ha, k4, variational, J4)
         if variational:
             for i in range(N):
                 for j in range(N):

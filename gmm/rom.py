@@ -80,6 +80,11 @@ class PolyRom:
     #: "base", the base acceleration (a = -w0 Omega^2); "force", the level F of point forces
     #: (a = F; g, A, A3 hold minus their generalized force, :func:`gmm.lagrange.force_tensors`)
     drive: str = "base"
+    #: a second forcing channel ws''(t) = a sin(Omega t) on g2 + A2 q (+ A32:qqq at order 5): point
+    #: forces out of phase with the first (a cos(phase) on g, A, A3 and -a sin(phase) here); None
+    g2: np.ndarray | None = None
+    A2: np.ndarray | None = None
+    A32: np.ndarray | None = None
 
     #: the fifth-order tensors, in the order the kernels take them
     HIGHER = ("M3", "M4", "A3", "Q5", "H4", "H5", "C1", "C2", "C3", "C4")
@@ -99,6 +104,11 @@ class PolyRom:
             return tuple(getattr(self, k) for k in self.HIGHER)
         n = self.n
         return tuple(np.zeros((n,) * r) for r in (5, 6, 4, 6, 5, 6, 3, 4, 5, 6))
+
+    def phasor_g(self) -> np.ndarray:
+        """g - i g2: the linear forcing pattern as a phasor, a cos(Omega t) g + a sin(Omega t) g2 =
+        Re(a (g - i g2) exp(i Omega t)); g itself with one channel."""
+        return self.g if self.g2 is None else self.g - 1j * self.g2
 
     def damping(self, q: np.ndarray) -> np.ndarray:
         """C(q), shape (n, n) (C for a cubic model)."""
@@ -127,6 +137,8 @@ class PolyRom:
             return self
         z = np.zeros_like
         quad = dict(M1=z(self.M1), Q2=z(self.Q2), D2=z(self.D2), A=z(self.A))
+        if self.A2 is not None:
+            quad.update(A2=z(self.A2), **({} if self.A32 is None else {"A32": z(self.A32)}))
         cubic = dict(M2=z(self.M2), Q3=z(self.Q3), H3=z(self.H3))
         if self.order == 5:
             quad.update({k: z(getattr(self, k)) for k in self.HIGHER})
@@ -147,14 +159,19 @@ class PolyRom:
             M = M + _power(self.M3, q, 3) + _power(self.M4, q, 4)
         return M
 
-    def forces(self, q: np.ndarray, qd: np.ndarray, ws_ddot: float) -> np.ndarray:
-        """Everything but M(q) q'': C q' + K q + ... + ws''(g + A q), shape (n,)."""
+    def forces(self, q: np.ndarray, qd: np.ndarray, ws_ddot: float, ws2: float = 0.0) -> np.ndarray:
+        """Everything but M(q) q'': C q' + K q + ... + ws''(g + A q) (+ ws2 (g2 + A2 q) of a second
+        channel), shape (n,)."""
         f = (self.damping(q) @ qd + self.K @ q + np.einsum("sjk,j,k->s", self.Q2, q, q)
              + np.einsum("sjkr,j,k,r->s", self.Q3, q, q, q) + np.einsum("sjk,j,k->s", self.D2, qd, qd)
              + np.einsum("sjkr,j,k,r->s", self.H3, qd, qd, q) + ws_ddot * (self.g + self.A @ q))
         if self.order == 5:
             f = (f + _power(self.Q5, q, 5) + ws_ddot * _power(self.A3, q, 3)
                  + _power(_power(self.H4, q, 2), qd, 2) + _power(_power(self.H5, q, 3), qd, 2))
+        if self.g2 is not None and ws2:
+            f = f + ws2 * (self.g2 + self.A2 @ q)
+            if self.A32 is not None:
+                f = f + ws2 * _power(self.A32, q, 3)
         return f
 
     def acceleration(self, q, qd, ws_ddot: float) -> np.ndarray:

@@ -26,7 +26,7 @@ import numpy as np
 
 from validate.results import BeamState, InitialState
 
-from .linear import damping_matrix, force_participation, participation, point_forces
+from .linear import channels, damping_matrix, force_participation, participation, point_forces
 from .modes import GlobalModes
 from .rom import linear_steady
 
@@ -110,7 +110,9 @@ def linear_orbit_state(modes: GlobalModes, c: float, Omega: float, w0: float, t0
     that spares an FE run most of its transient."""
     mu = damping_matrix(modes, c)
     forces = point_forces(modes, case)
-    G = -force_participation(modes, forces) if forces else participation(modes)
+    cos, sin = channels(forces)
+    G = participation(modes) if not forces else -force_participation(modes, cos) + (
+        0 if sin is None else 1j * force_participation(modes, sin))           # g - i g2
     Q = linear_steady(np.diag(modes.omega**2), np.eye(modes.n), mu, G, Omega, w0, forced=bool(forces))
     e = np.exp(1j * Omega * t0)
     q = (Q * e).real

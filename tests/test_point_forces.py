@@ -1,6 +1,7 @@
 """Harmonic point forces (``[excitation] kind = "force"``, ``[[excitation.forces]]``): the case
 reads them (at a beam end or an interior point, which splits the beam there), the ROMs get their
-Galerkin projection, the corotational FE a nodal load in its harmonic balance and its transient;
+Galerkin projection (on two forcing channels, cos and sin, for forces of any phase), the
+corotational FE a nodal load in its harmonic balance and its transient;
 the linear limit is the FE's linear frequency response, and at a nonlinear point the Lagrangian
 ROM meets the FE where the linear model does not."""
 import math
@@ -14,6 +15,7 @@ from fem.corotational.frc import case_model, orbit
 from fem.corotational.hb import FeHbSystem, response_dofs, tip_coefficients
 from fem.corotational.modal import solve_modes
 from gmm import hb as rom_hb
+from gmm.dynamics import rom_response
 from gmm.models import NotApplicable, build_rom
 from validate.case import CaseError, load_case
 from validate.signals import BaseMotion
@@ -26,6 +28,11 @@ SHAKER = ROOT / "cases" / "lframe_shaker.toml"
 #: its corner along y: this force also loads the modes parametrically (the foreshortening of beam
 #: 1 moves the tip along x)
 AT_TIP = ['excitation.forces=[{at = "beam2.end", direction = 0.0}]']
+
+
+#: two forces a quarter period apart: at the tip along x, and at the corner along y
+TWO_PHASES = ['excitation.forces=[{at = "beam2.end", direction = 0.0}, '
+              '{at = "beam1.end", direction = 90.0, amplitude = 0.5, phase = 90.0}]']
 
 
 def _forced(extra=()):
@@ -126,28 +133,62 @@ def test_lagrangian_rom_meets_the_fe_at_a_nonlinear_point(tip_case, omega1):
     assert errs["LINEAR"] > 0.02
 
 
-def test_phases_superpose_in_the_fe_and_the_roms_refuse_them(tip_case, omega1):
+def test_phases_superpose_in_the_fe(tip_case, omega1):
     """Two forces, at the tip along x and at the corner along y a quarter period later: in the
     linear limit the FE's phasor is the sum of each force's alone, the second turned by
-    exp(i pi / 2). The ROMs' one forcing channel takes 0 and 180 deg only, and say so."""
+    exp(i pi / 2); and an anti-phase force is the same force with the opposite sign."""
     omega, F = 0.98 * omega1, 1e-6
-    both = _forced(['excitation.forces=[{at = "beam2.end", direction = 0.0}, '
-                    '{at = "beam1.end", direction = 90.0, amplitude = 0.5, phase = 90.0}]'])
     corner = _forced(['excitation.forces=[{at = "beam1.end", direction = 90.0, amplitude = 0.5}]'])
     p = {}
-    for key, case in (("both", both), ("tip", tip_case), ("corner", corner)):
+    for key, case in (("both", _forced(TWO_PHASES)), ("tip", tip_case), ("corner", corner)):
         model = case_model(case)
         o = orbit(model, omega, F)
         assert o.converged
         p[key] = _phasor(model, o.c)
     assert abs(p["both"] - (p["tip"] + 1j * p["corner"])) < 1e-6 * abs(p["both"])
     assert abs(p["corner"]) > 0.05 * abs(p["tip"])
-    with pytest.raises(NotApplicable, match=r"excitation.forces.1.phase = 90 deg.*0 deg.*180 deg") as err:
-        build_rom(both, "LAGRANGE", n_modes=4)
-    assert "\n" not in str(err.value)
     anti = _forced(['excitation.forces=[{at = "beam2.end", direction = 0.0, phase = 180}]'])
     r0, r1 = build_rom(tip_case, "LINEAR", n_modes=4), build_rom(anti, "LINEAR", n_modes=4)
     np.testing.assert_allclose(r1.g, -r0.g)
+    assert r0.g2 is None and r1.g2 is None
+
+
+@pytest.mark.parametrize("order", [3, 5])
+def test_roms_take_forces_out_of_phase(omega1, order):
+    """The same two forces, 90 deg apart: the Lagrangian ROM (8 modes) carries the second on its
+    sin(Omega t) channel. In the linear limit its phasor is the FE's within 2e-4 (measured
+    6.4e-5, the mesh's as above), and at F = 0.05 N (27 mm at the tip, where LINEAR is 1.2 %
+    off) harmonic balance and shooting both meet the FE within 2e-4 (measured 7.9e-5 at order 3,
+    6.6e-5 at order 5), with a stable orbit."""
+    case = _forced(TWO_PHASES)
+    model = case_model(case)
+    omega = 0.98 * omega1
+    rom = build_rom(case, "LAGRANGE", n_modes=8, order=order)
+    assert rom.g2 is not None and np.abs(rom.A2).max() == 0          # the corner force along y: no B
+    lim = orbit(model, omega, 1e-6)
+    p = rom_hb.solve(rom, omega, 1e-6)
+    assert abs(_rom_phasor(rom, p.c) / _phasor(model, lim.c) - 1) < 2e-4
+    fe = orbit(model, omega, 0.05)
+    assert fe.converged and fe.stable
+    p = rom_hb.solve(rom, omega, 0.05)
+    assert p.converged and p.stable
+    assert abs(rom_hb.tip_amplitude(rom, p.c)[0] / fe.amplitude - 1) < 2e-4
+    shot = rom_response(rom, omega, 0.05, settings=case.rom)
+    assert abs(shot.amplitude / fe.amplitude - 1) < 2e-4
+    lin = rom_hb.solve(build_rom(case, "LINEAR", n_modes=8), omega, 0.05)
+    assert abs(rom_hb.tip_amplitude(build_rom(case, "LINEAR", n_modes=8), lin.c)[0] / fe.amplitude - 1) > 0.005
+
+
+def test_a_phased_rom_orbit_is_the_convolution_of_its_spectra(omega1):
+    """The AFT residual of the two-channel ROM (order 5) equals the exact harmonic convolution
+    of its coefficients (the sin channel's spectrum +-i/2 included), to round-off."""
+    rom = build_rom(_forced(TWO_PHASES), "LAGRANGE", n_modes=3, order=5)
+    omega = 0.98 * omega1
+    p = rom_hb.solve(rom, omega, 0.05)
+    c = p.c + 1e-3 * np.random.default_rng(1).standard_normal(p.c.shape)
+    aft = rom_hb.system(rom, p.H).evaluate(c, omega, 0.05, jacobian=False).R
+    exact = rom_hb.residual_convolution(rom, c, omega, 0.05)
+    assert np.abs(aft - exact).max() < 1e-9 * np.abs(exact).max()
 
 
 @pytest.mark.parametrize("model", ["CNDM", "INDM"])
