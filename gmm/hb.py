@@ -147,7 +147,8 @@ def linear_coefficients(rom: PolyRom, omega: float, w0: float, H: int) -> np.nda
     """The steady orbit of the linearized ROM M0 q'' + C q' + K q = w0 Omega^2 g cos(Omega t)
     as HB coefficients (the start of a continuation)."""
     Z = rom.K - omega**2 * rom.M0 + 1j * omega * rom.C
-    Q = np.linalg.solve(Z, -drive(rom, omega, w0)[0] * rom.phasor_g())
+    g = rom.phasor_g() if isinstance(rom, PolyRom) else rom.g       # the exact-kinematics ROM: one channel
+    Q = np.linalg.solve(Z, -drive(rom, omega, w0)[0] * g)
     c = np.zeros((2 * H + 1, rom.n))
     c[1], c[2] = Q.real, -Q.imag
     return c

@@ -16,7 +16,7 @@ from fem.mesh import element_counts, resolve_settings
 
 from . import __version__
 from .cache import ENV, Cache
-from .case import CaseError, CaseWarning, fe_resolution
+from .case import FORCE_RANGE, W0_RANGE, CaseError, CaseWarning, fe_resolution
 from .errors import UserError
 from .executor import Executor
 
@@ -199,6 +199,13 @@ def check_range(name: str, value: float, bounds: tuple[float, float, str]) -> fl
         kind = "a positive number" if low > 0 else "a value"
         raise UserError(f"{name} {value!r}: expected {kind} in [{low:g}, {high:g}] {unit}".rstrip())
     return value
+
+
+def check_level(case, value: float, name: str = "--w0") -> float:
+    """The excitation level option within the case's range: w0 in m, or a force level F in N for
+    a case driven by point forces."""
+    force = case.excitation is not None and case.excitation.is_force
+    return check_range(name, value, FORCE_RANGE if force else W0_RANGE)
 
 
 def check_modes(name: str, n: int | None, maximum: int, why: str) -> int | None:

@@ -11,9 +11,9 @@ from fem.transient import fem_response
 from gmm.linear import linear_amplitude
 
 from .. import jsonout
-from ..case import MODELS, OMEGA_RANGE, W0_RANGE, CaseError, fe_run_problem, load_case, window_shortfall
+from ..case import MODELS, OMEGA_RANGE, CaseError, fe_run_problem, load_case, window_shortfall
 from ..cli import (COMMANDS, UserError, add_case_arguments, add_model_argument, add_output_arguments,
-                   add_progress_argument, check_range, not_a_success, show_progress, warn_fe_resolution)
+                   add_progress_argument, check_level, check_range, not_a_success, show_progress, warn_fe_resolution)
 from ..fe_periodic import ShootingError, fe_periodic_orbit
 from ..paths import check_file, write_file
 from ..runs import fe_start_state, rom_start
@@ -54,12 +54,12 @@ def register(sub) -> None:
 
 def run(args) -> int:
     check_range("--omega", args.omega, OMEGA_RANGE)
-    check_range("--w0", args.w0, W0_RANGE)
     if args.method == "hb":
         return _harmonic_balance(args)
+    case = load_case(args.case, args.overrides)
+    check_level(case, args.w0)
     if args.t_max is not None:
         check_range("--t-max", args.t_max, (1e-3, 1e5, "s"))
-    case = load_case(args.case, args.overrides)
     duration = case.fem.t_max if args.t_max is None else args.t_max
     problem = fe_run_problem(case.fem, args.omega, duration, omega_name="--omega")
     if problem:
@@ -203,6 +203,7 @@ def _harmonic_balance(args) -> int:
 
     hs = parse_harmonics(args.harmonics)
     case = load_case(args.case, args.overrides)
+    check_level(case, args.w0)
     model = case_model(case)
     rows = [orbit(model, args.omega, args.w0, FeHbSettings(harmonics=h)) for h in hs]
     last = rows[-1]

@@ -10,8 +10,8 @@ from gmm.models import NotApplicable, build_rom
 
 from .. import jsonout
 from ..case import OMEGA_RANGE, ROM_MAX_MODES, W0_RANGE, level_text, load_case
-from ..cli import (COMMANDS, UserError, add_case_arguments, add_model_argument, add_output_arguments, check_modes,
-                   check_range, not_a_success)
+from ..cli import (COMMANDS, UserError, add_case_arguments, add_model_argument, add_output_arguments, check_level,
+                   check_modes, check_range, not_a_success)
 from ..results import Provenance
 
 MODEL_CHOICES = ("CNDM", "INDM", "LAGRANGE", "LINEAR")
@@ -94,8 +94,8 @@ def register(sub) -> None:
 
 def run(args) -> int:
     positive("--omega", args.omega)
-    positive("--w0", args.w0)
     case, rom, settings = load_rom(args)
+    check_level(case, args.w0)
     prov = Provenance(case_name=case.name, case_hash=case.hash(), model=rom.name,
                       settings={"terms": args.terms})
     res = rom_response(rom, args.omega, args.w0, method=args.method, settings=settings,
