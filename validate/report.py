@@ -234,9 +234,9 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
     if results.sweeps:
         swept = sorted({s.fixed for ss in results.sweeps.values() for s in ss})
         add("frc_family", "Frequency responses of every ROM variant",
-            f"Swept excitation levels {'F' if force else 'w0'} = {', '.join(f'{w:g}' for w in swept)} "
-            f"{'N' if force else 'm'} (profile {results.profile.name}; the full profile sweeps every level of the "
-            "case, cf. the paper's Figs. 8 "
+            f"Swept {'force levels F' if force else 'base amplitudes w0'} = {', '.join(f'{w:g}' for w in swept)} "
+            f"{'N' if force else 'm'} (profile {results.profile.name}; the full profile sweeps every "
+            f"{'F' if force else 'w0'} of the case, cf. the paper's Figs. 8 "
             "and 9); harmonic-balance curves with unstable branches dashed and folds as diamonds.",
             lambda p: figures.frc_family(results.sweeps, p, force=force))
     return out
