@@ -323,7 +323,7 @@ def build_model(case: Case, settings: FemSettings | None = None, *, base_motion:
         For ``point_forces`` on a case without point forces or with base motion.
     """
     settings = settings or case.fem
-    if point_forces and (base_motion is not None or case.excitation is None or not case.excitation.is_force):
+    if point_forces and (base_motion is not None or not case.force_driven):
         raise ValueError("point_forces needs a force-driven case ([excitation] kind = \"force\") on a held base "
                          f"(base_motion None, got {base_motion!r})")
     element = settings.element

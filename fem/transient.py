@@ -110,10 +110,6 @@ def _load_signals(motion: BaseMotion) -> dict:
             "force": lambda t: F * complex(math.cos(om * t), math.sin(om * t))}
 
 
-def _is_force(case: Case) -> bool:
-    return case.excitation is not None and case.excitation.is_force
-
-
 def _all_nodes(model: FeModel) -> list[int]:
     return list(dict.fromkeys(n for bm in model.beams for n in bm.nodes))
 
@@ -192,7 +188,7 @@ def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialS
     T = motion.period
     t0, t_end, steps, h = time_grid(settings, initial_state, t_max)
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    forced = _is_force(case)
+    forced = case.force_driven
     base_motion = None if forced else settings.base_motion
     model = build_model(case, settings, base_motion=base_motion, motion=motion, sensors=True, point_forces=forced)
     mbs = model.mbs

@@ -58,11 +58,10 @@ def participation(modes: GlobalModes, n: int = 24, panels: int = 4) -> np.ndarra
 def point_forces(modes: GlobalModes, case) -> list[tuple[int, complex, float]]:
     """[(beam index, phasor a_k exp(i phase_k), direction deg)] of the case's point forces (none
     for base motion)."""
-    ex = getattr(case, "excitation", None)
-    if ex is None or not ex.is_force:
+    if case is None or not case.force_driven:
         return []
     names = list(modes.structure.names)
-    return [(names.index(f.beam), f.phasor, f.direction_deg) for f in ex.forces]
+    return [(names.index(f.beam), f.phasor, f.direction_deg) for f in case.excitation.forces]
 
 
 def channels(forces) -> tuple[list, list | None]:

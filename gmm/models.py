@@ -44,10 +44,9 @@ class NotApplicable(ValueError):
 
 def check_forces(case: Case, model: str, order) -> None:
     """NotApplicable where a ROM cannot take the case's point forces: the paper form (39) is
-    written for base motion; the exact kinematics has no point loads (as it has no point masses);
-    (the ROMs take forces of any phase: two forcing channels, F cos and F sin)."""
-    ex = case.excitation
-    if ex is None or not ex.is_force:
+    written for base motion; the exact kinematics has no point loads (as it has no point masses).
+    LINEAR and LAGRANGE take forces of any phase (two forcing channels, F cos and F sin)."""
+    if not case.force_driven:
         return
     if model not in ("LINEAR", "LAGRANGE"):
         raise NotApplicable(f"model {model}: the paper form (39) is written for base motion; this case is "

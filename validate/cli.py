@@ -204,8 +204,7 @@ def check_range(name: str, value: float, bounds: tuple[float, float, str]) -> fl
 def check_level(case, value: float, name: str = "--w0") -> float:
     """The excitation level option within the case's range: w0 in m, or a force level F in N for
     a case driven by point forces."""
-    force = case.excitation is not None and case.excitation.is_force
-    return check_range(name, value, FORCE_RANGE if force else W0_RANGE)
+    return check_range(name, value, FORCE_RANGE if case.force_driven else W0_RANGE)
 
 
 def check_modes(name: str, n: int | None, maximum: int, why: str) -> int | None:

@@ -443,9 +443,8 @@ def rom_curves(results) -> dict:
 def _compare_curves(results, cmp: Comparison) -> None:
     """Each ROM's curve against the FE's (:mod:`validate.curves`): the table ``curves``, the
     comparisons in ``extra["curves"]``."""
-    ex = results.case.excitation
     found = curves.compare_curves(rom_curves(results), results.fe_curves, results.case.rom.credible_slope,
-                                  force=ex is not None and ex.is_force)
+                                  force=results.case.force_driven)
     cmp.extra["curves"] = found
     if found:
         cmp.tables["curves"] = pd.DataFrame([{k: v for k, v in c.as_dict().items() if k != "sentence"}

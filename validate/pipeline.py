@@ -291,8 +291,7 @@ def _curve_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
     """The FE's response curve at each w0 of the sweeps (a job each, run beside the FE steady
     runs) and the Lagrangian ROM's curves of :data:`ROM_ORDERS`."""
     out = []
-    ex = runner.case.excitation
-    force = ex is not None and ex.is_force
+    force = runner.case.force_driven
     for w0 in sweep_w0s(runner.case, runner.profile):
         def fe(result, w0=w0):
             res.fe_curves[w0] = result

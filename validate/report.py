@@ -121,16 +121,11 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
 # --------------------------------------------------------------------------- figures and tables
 
 
-def is_force(case: Case) -> bool:
-    """Is the case driven by point forces (its level F in N) rather than by base motion?"""
-    return case.excitation is not None and case.excitation.is_force
-
-
 def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[dict]:
     """Write every figure the data allow; return [{file, title, caption}]."""
     out = []
     point = results.case.response.label if results.case.response is not None else "the response point"
-    force = is_force(results.case)
+    force = results.case.force_driven
 
     def add(name, title, caption, draw):
         bar.set_postfix_str(name, refresh=True)
@@ -292,7 +287,7 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
     st = cmp.tables.get("steady_state")
     found = findings_of(cmp)
     over_curve = cmp.extra.get("curves") or []
-    force = is_force(results.case)
+    force = results.case.force_driven
     return env.get_template(TEMPLATE).render(
         level=lambda v, mm=False: level_text(v, force, mm), level_name=" ".join(results.case.excitation.level)
         if results.case.excitation is not None else "w0 m",

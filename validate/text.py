@@ -27,4 +27,3 @@ def numbers(values, spec: str = ".6g", empty: str = "none") -> str:
     if not isinstance(values, (list, tuple)):
         values = [values]
     return ", ".join(format(float(v), spec) for v in values) or empty
-

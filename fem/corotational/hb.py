@@ -171,7 +171,6 @@ class FeHbSystem:
         self.M = band_to_dense(model.asm.Mb)
         self.D = band_to_dense(model.asm.Db)
         self.MT = model.asm.mass_times(mesh.translation(model.along))
-        self._MT_max = float(np.max(np.abs(self.MT)))
         self.K0 = band_to_dense(model.asm.internal(np.zeros(self.n))[1])
         self._pattern(mesh)
 

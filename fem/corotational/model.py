@@ -132,7 +132,7 @@ def build_corotational(case: Case, settings: FemSettings | None = None) -> Corot
     a = math.radians(case.excitation.direction_deg if case.excitation is not None else case.beams[0].direction_deg)
     along = np.array([math.cos(a), math.sin(a)])
     forces = None
-    if case.excitation is not None and case.excitation.is_force:
+    if case.force_driven:
         forces = np.zeros(mesh.n, complex)
         for f in case.excitation.forces:
             node = ends[f.beam]

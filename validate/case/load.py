@@ -61,6 +61,11 @@ class Case:
     #: {beam: ((segment, offset of its start, m), ...)}; ``beams`` holds the segments
     parts: Mapping[str, tuple[tuple[str, float], ...]] = field(default_factory=dict)
 
+    @property
+    def force_driven(self) -> bool:
+        """Driven by point forces on a held base (``[excitation] kind = "force"``), its level F in N."""
+        return self.excitation is not None and self.excitation.is_force
+
     def beam(self, name: str) -> Beam:
         for b in self.beams:
             if b.name == name:

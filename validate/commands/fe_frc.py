@@ -84,7 +84,7 @@ def _harmonic_balance(args, case) -> int:
 
     if not 0 <= args.harmonics <= 40:
         raise UserError(f"--harmonics {args.harmonics}: expected an integer in 1..40 (0: by the energy test)")
-    force = case.excitation.is_force
+    force = case.force_driven
     w0s = _parse_w0s(args.w0, force) if args.w0 else default_w0s(case)
     if not w0s:
         raise UserError(f"{args.case}: excitation: no excitation level to trace (give --w0)")

@@ -110,7 +110,7 @@ def run(args) -> int:
         print(jsonout.dumps(res.to_dict()))
         return not_a_success(why)
     print(f"{case.name}: {rom.name} with {rom.n} modes (order {rom.info.get('order', 3)}), Omega = {res.omega:g} rad/s, "
-          f"{level_text(res.w0, case.excitation is not None and case.excitation.is_force)} "
+          f"{level_text(res.w0, case.force_driven)} "
           f"({info['method']}, {info['steps_per_period']} RK4 steps/period, {res.wall_time:.2f} s)")
     point = f"{case.response.beam} tip" if case.response is not None else "v2(l2, t)"
     print(f"  response ({point}, transverse): amplitude {res.amplitude:.6g} m (half peak-to-peak), mean offset {res.mean:.6g} m "
