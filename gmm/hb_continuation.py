@@ -21,11 +21,12 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from validate import continuation as cn
+from validate import fourier
 from validate.case import RomSettings
 from validate.continuation import ContinuationSettings, Curve
 from validate.continuation import lam_of as _lam
 from validate.continuation import omega_w0 as _ow
-from validate.results import Provenance, ResponseCurve, SweepResult
+from validate.results import PeriodDoubling, Provenance, ResponseCurve, SweepResult
 
 from . import hb
 from .dynamics import scaled_norm, settle_and_shoot
@@ -34,7 +35,7 @@ from .models import build_rom
 from .rom import PolyRom
 
 __all__ = ["ContinuationSettings", "Curve", "RomProblem", "trace", "response_curve", "hb_sweeps", "solutions_at",
-           "start_by_homotopy", "switch_branch", "frequency_response", "force_response"]
+           "start_by_homotopy", "switch_branch", "frequency_response", "force_response", "period_doubling"]
 
 
 @dataclass
@@ -103,6 +104,9 @@ class RomProblem:
 
     def resize(self, x, size: int) -> np.ndarray:
         return hb.resize(self._c(x), (size // self.rom.n - 1) // 2).ravel()
+
+    def subharmonic(self, x) -> np.ndarray:
+        return fourier.subharmonic(self._c(x), self.nu).ravel()
 
 
 def _energy_fraction(rom, p: HbPoint, H: int) -> float:
@@ -390,8 +394,44 @@ def response_curve(rom: PolyRom, parameter: str, fixed: float, lam_range: tuple[
     """The ROM's response curve over ``lam_range`` by continuation (:func:`trace`) as the shared
     :class:`validate.results.ResponseCurve` (the FE's curves are the same type: one comparison)."""
     t0 = time.perf_counter()
+    curve = trace(rom, parameter, fixed, *lam_range, settings=settings, cont=cont)
+    return _curve_result(rom, curve, lam_range, provenance, t0)
+
+
+def period_doubling(rom: PolyRom, parameter: str, fixed: float, lam_range: tuple[float, float], *,
+                    settings: HbSettings | None = None, cont: ContinuationSettings | None = None,
+                    provenance: Provenance | None = None) -> PeriodDoubling:
+    """The ROM's Omega-periodic curve over ``lam_range`` traced on harmonics of Omega / 2, where a
+    period doubling is a real crossing located exactly, and the period-2 branch born at each
+    (:func:`validate.continuation.subharmonic_branches`), as the shared
+    :class:`validate.results.PeriodDoubling`."""
+    settings = settings or HbSettings()
+    t0 = time.perf_counter()
     lo, hi = lam_range
-    curve = trace(rom, parameter, fixed, lo, hi, settings=settings, cont=cont)
+    om, w0 = _ow(parameter, lo, fixed)
+    with hb.single_threaded():
+        p = hb.solve(rom, om, w0, None, settings)
+        if not p.converged:
+            p = start_by_homotopy(rom, om, w0, settings, cont)
+    curve = trace(rom, parameter, fixed, lo, hi, c0=fourier.embed(p.c, 2), settings=settings, cont=cont, nu=2)
+    problem = RomProblem(rom, parameter, fixed, hi - lo, settings, nu=2)
+    with hb.single_threaded():
+        branches = cn.subharmonic_branches(problem, curve, (lo, hi), cont)
+    return PeriodDoubling(_curve_result(rom, curve, lam_range, provenance, t0),
+                          tuple(_curve_result(rom, b, lam_range, provenance, t0) for b in branches))
+
+
+def components(rom: PolyRom, c: np.ndarray, nu: int) -> dict[str, float]:
+    """The response point's amplitudes at Omega / 2 ("half", for nu = 2) and at Omega ("one")
+    of the orbit c (harmonics of Omega / nu), from its values over the orbit's period."""
+    z = 2 * np.abs(np.fft.rfft(hb.tip_signal(rom, c))) / 512
+    return {"one": float(z[nu])} | ({"half": float(z[1])} if nu == 2 else {})
+
+
+def _curve_result(rom: PolyRom, curve: Curve, lam_range, provenance: Provenance | None, t0: float) -> ResponseCurve:
+    """A traced curve as the shared :class:`validate.results.ResponseCurve`."""
+    parameter, fixed = curve.parameter, curve.fixed
+    lo, hi = lam_range
     pts = curve.points
     amps = [hb.tip_amplitude(rom, p.c) for p in pts]
     prov = provenance or Provenance(case_name=str(rom.info.get("case", "")),
@@ -399,6 +439,9 @@ def response_curve(rom: PolyRom, parameter: str, fixed: float, lam_range: tuple[
     prov = Provenance(case_name=prov.case_name, case_hash=prov.case_hash, model=prov.model,
                       settings={**prov.settings, "parameter": parameter, "fixed": float(fixed),
                                 "range": [float(lo), float(hi)], "modes": rom.n, "method": "hb"})
+    nu = pts[0].nu if pts else 1
+    info = {} if nu == 1 else {"nu": nu, "components": {k: [components(rom, p.c, nu)[k] for p in pts]
+                                                        for k in ("half", "one")}}
     pk = curve.peak
     return ResponseCurve(
         parameter=parameter, fixed=float(fixed), values=curve.lam, amplitude=np.array([a for a, _ in amps]),
@@ -411,8 +454,9 @@ def response_curve(rom: PolyRom, parameter: str, fixed: float, lam_range: tuple[
                             "kind": b["kind"].replace("-", "_").replace(" ", "_"), "located": bool(b["located"])}
                            for b in curve.bifurcations),
         peak=None if pk is None else {"at": float(pk["at"]), "amplitude": float(pk["amplitude"]), "exact": bool(pk["exact"])},
-        ended=curve.ended, wall_time=time.perf_counter() - t0,
-        messages=() if curve.ended == "left the range" else (f"{rom.name}: the HB curve ended early ({curve.ended})",))
+        ended=curve.ended, wall_time=time.perf_counter() - t0, info=info,
+        messages=() if curve.ended in ("left the range", cn.BACK_ON_PERIOD_ONE)
+        else (f"{rom.name}: the HB curve ended early ({curve.ended})",))
 
 
 def hb_sweeps(rom: PolyRom, parameter: str, fixed: float, lo: float, hi: float, points: int,

@@ -96,44 +96,35 @@ def test_multiple_scales_threshold_is_the_harmonic_balances_in_the_limit():
     assert table[0] / table[1] > 3 and table[1] / table[2] > 3          # second order in the damping
 
 
-def _seeded(start, shape, sizes, solve):
-    """The first period-2 orbit ``solve`` finds from the embedded period-1 orbit ``start`` plus a
-    seed ``size`` x ``shape`` at Omega / 2 (rows 1 and 2 of the coefficients), for each size in
-    ``sizes`` and 8 phases: from a seed too small or in the wrong phase Newton falls back onto the
-    period-1 orbit. ``solve(trial)`` returns the orbit or None."""
-    import numpy as np
-
-    for size in sizes:
-        for phase in np.linspace(0.0, np.pi, 8, endpoint=False):
-            trial = start.copy()
-            trial[1] += size * np.cos(phase) * shape
-            trial[2] += size * np.sin(phase) * shape
-            found = solve(trial)
-            if found is not None:
-                return found
-    raise AssertionError("no period-2 orbit from any seed")
-
-
-def _period_two(rom, start, omega, w0, a):
-    """The ROM's period-2 orbit from ``start`` with a mode-1 seed of 8 to 1 times ``a``."""
-    import numpy as np
-
+def _rom_branches(rom, parameter, fixed, lo, hi):
+    """The ROM's Omega-periodic curve on the Omega / 2 basis and the period-2 branches switched
+    onto at its period doublings (validate.continuation.subharmonic_branches): curves of HbPoint."""
     from gmm import hb
+    from gmm.hb_continuation import RomProblem, trace
+    from validate import continuation as cn
 
-    def solve(trial):
-        c, ok, *_ = hb.newton(rom, trial, omega, w0, nu=2)
-        return c if ok and np.hypot(c[1, 0], c[2, 0]) > 1e-3 * a else None
+    om, w0 = (lo, fixed) if parameter == "omega" else (fixed, lo)
+    curve = trace(rom, parameter, fixed, lo, hi, c0=fourier.embed(hb.solve(rom, om, w0).c, 2), nu=2)
+    return curve, cn.subharmonic_branches(RomProblem(rom, parameter, fixed, hi - lo, None, nu=2), curve, (lo, hi))
 
-    return _seeded(start, np.eye(rom.n)[0], (8 * a, 4 * a, 2 * a, a), solve)
+
+def _q(p, mode):
+    """Amplitude of a period-2 orbit's modal coordinate at Omega / 2 (mode 0) or Omega (mode 1)."""
+    import numpy as np
+
+    k = 1 if mode == 0 else 3
+    return float(np.hypot(p.c[k, mode], p.c[k + 1, mode]))
 
 
 def test_period_doubled_orbit_saturates_mode_2():
     """Above the threshold, at Omega = omega_2: the period-2 orbit by harmonic balance on
-    harmonics of Omega / 2 (gmm.hb, nu = 2), from the period-1 orbit with a small mode-1 seed.
-    Mode 2 saturates: while w0 goes from 2 to 8 times the threshold, its amplitude stays at the
+    harmonics of Omega / 2 (gmm.hb, nu = 2), reached by branch switching at the period doubling
+    (the null vector of the Jacobian there, validate.continuation.switch_branch). Mode 2
+    saturates: while w0 goes from 2 to 8 times the threshold, its amplitude stays at the
     multiple-scales threshold value 5.559e-5 within 0.3 % (measured -0.06, -0.11, -0.21 %: the
-    next order of the expansion grows with the forcing), while mode 1 at Omega / 2 grows; the period-2 orbit is stable and the period-1 orbit, judged on the same
-    basis, is not. The ROM's own time integration from the period-2 state stays on it."""
+    next order of the expansion grows with the forcing), while mode 1 at Omega / 2 grows; the
+    period-2 orbit is stable and the period-1 orbit, judged on the same basis, is not. The ROM's
+    own time integration from the period-2 state stays on it."""
     import numpy as np
 
     from gmm import hb
@@ -144,16 +135,18 @@ def test_period_doubled_orbit_saturates_mode_2():
     rom = build_rom(load_case(CASE), "LAGRANGE", n_modes=4)
     omega = rom.omega[1]
     th = subharmonic_threshold(rom, omega)
+    _, (branch,) = _rom_branches(rom, "w0", omega, 0.5 * th.w0, 10 * th.w0)
     mode1 = []
     for f in (2.0, 4.0, 8.0):
         w0 = f * th.w0
-        c1, ok, *_ = hb.newton(rom, hb.linear_coefficients(rom, omega, w0, 4), omega, w0)
+        near = min(branch.points, key=lambda p: abs(p.w0 - w0))
+        c, ok, *_ = hb.newton(rom, near.c, omega, w0, nu=2)
         assert ok
-        c = _period_two(rom, fourier.embed(c1, 2), omega, w0, th.amplitude_j)
-        assert np.hypot(c[3, 1], c[4, 1]) == pytest.approx(th.amplitude_j, rel=3e-3)       # saturated
+        assert _q(hb.HbPoint(omega, w0, c, ok, 0, 0), 1) == pytest.approx(th.amplitude_j, rel=3e-3)   # saturated
         mode1.append(np.hypot(c[1, 0], c[2, 0]))
         lam, _ = hb.hill(rom, c, omega, w0, nu=2)
         assert np.max(np.abs(np.exp(lam * 4 * np.pi / omega))) < 1                           # stable
+        c1, ok, *_ = hb.newton(rom, hb.linear_coefficients(rom, omega, w0, 4), omega, w0)
         lam1, _ = hb.hill(rom, fourier.embed(c1, 2), omega, w0, nu=2)
         assert np.max(np.abs(np.exp(lam1 * 4 * np.pi / omega))) > 1                          # unstable
     assert mode1[0] > 0.5 * th.amplitude_j and mode1[0] < mode1[1] < mode1[2]
@@ -164,53 +157,50 @@ def test_period_doubled_orbit_saturates_mode_2():
 
 
 def test_force_response_on_the_period_two_branch_shows_saturation():
-    """The period-2 branch continued in w0 at Omega = omega_2 (gmm.hb_continuation.trace with
-    nu = 2): up to ten times the threshold every orbit is stable, mode 2 stays within 0.3 % of
-    its threshold amplitude (the saturation) and mode 1 grows monotonically; continued down, the
-    branch reaches the period-1 branch (mode 1 at Omega / 2 through 0) at the multiple-scales
-    threshold within 0.1 %: it is born at the period-doubling point."""
+    """The force-response curve at Omega = omega_2 on the Omega / 2 basis: the Omega-periodic
+    orbit loses stability by period doubling at the multiple-scales threshold (within 1e-3) and
+    stays Omega-periodic past it (its Omega / 2 rows zero: the trace does not slip onto the new
+    branch); the period-2 branch switched onto there starts at it, is stable up to ten times the
+    threshold, mode 2 stays within 0.3 % of its threshold amplitude (the saturation) and mode 1
+    grows monotonically from 0."""
     import numpy as np
 
-    from gmm import hb
-    from gmm.hb_continuation import trace
     from gmm.models import build_rom
     from gmm.multiple_scales import subharmonic_threshold
 
     rom = build_rom(load_case(CASE), "LAGRANGE", n_modes=4)
     omega = rom.omega[1]
     th = subharmonic_threshold(rom, omega)
-    w0 = 2 * th.w0
-    c1, ok, *_ = hb.newton(rom, hb.linear_coefficients(rom, omega, w0, 4), omega, w0)
-    c = _period_two(rom, fourier.embed(c1, 2), omega, w0, th.amplitude_j)
-    up = trace(rom, "w0", omega, w0, 10 * th.w0, c0=c, nu=2, peaks=False)
-    assert up.ended == "left the range" and len(up.points) > 5
-    q1 = np.array([np.hypot(p.c[1, 0], p.c[2, 0]) for p in up.points])
-    q2 = np.array([np.hypot(p.c[3, 1], p.c[4, 1]) for p in up.points])
-    assert all(p.stable for p in up.points)
-    assert np.max(np.abs(q2 / th.amplitude_j - 1)) < 3e-3 and np.all(np.diff(q1) > 0)
-    down = trace(rom, "w0", omega, w0, 0.5 * th.w0, c0=c, nu=2, peaks=False)
-    k = int(np.argmin([np.hypot(p.c[1, 0], p.c[2, 0]) for p in down.points]))
-    assert np.hypot(down.points[k].c[1, 0], down.points[k].c[2, 0]) < 1e-3 * th.amplitude_j
-    assert down.points[k].w0 == pytest.approx(th.w0, rel=1e-3)
+    curve, branches = _rom_branches(rom, "w0", omega, 0.5 * th.w0, 10 * th.w0)
+    (pd,) = [b for b in curve.bifurcations if b["kind"] == "period-doubling"]
+    assert pd["at"] == pytest.approx(th.w0, rel=1e-3)
+    assert max(np.linalg.norm(fourier.subharmonic(p.c, 2)) / np.linalg.norm(p.c) for p in curve.points) < 1e-6
+    (up,) = branches
+    assert up.ended == "left the range" and len(up.points) > 5 and up.points[0].w0 == pd["at"]
+    q1 = np.array([_q(p, 0) for p in up.points])
+    q2 = np.array([_q(p, 1) for p in up.points])
+    assert all(p.stable for p in up.points[1:])
+    assert np.max(np.abs(q2 / th.amplitude_j - 1)) < 3e-3 and q1[0] < 1e-3 * th.amplitude_j and np.all(np.diff(q1) > 0)
 
 
 def test_the_fe_confirms_the_threshold_and_the_saturation():
-    """The FE's harmonic balance (corotational, fem.corotational.hb with nu = 2) against the ROM's.
+    """The FE's force-response curve at Omega = omega_2 on the Omega / 2 basis
+    (fem.corotational.frc.period_doubling: corotational harmonic balance, Hill's exponents on that
+    basis, where the period-doubling exponent is real, not on the edge of Hill's strip), against
+    the ROM's (gmm.hb_continuation.period_doubling).
 
-    - Threshold: the FE's Omega-periodic orbit, written on harmonics of Omega / 2 (where the
-      period-doubling exponent is real, not on the edge of Hill's strip), loses stability at
-      w0 = 9.389e-8 m: the multiple-scales value within 0.1 % (measured +0.054 %; the ROM's
-      harmonic balance 9.380e-8).
+    - Threshold: the FE's period doubling is the multiple-scales value within 0.1 % (measured
+      +0.054 %; the ROM's harmonic balance -0.039 %: the multiple scales are first order in
+      mu / omega_1 and sigma / omega_1, both ~6e-4).
     - Saturation: on the FE's period-2 branch, from 2 to 8 times the threshold, the tip's Omega
-      component stays within 0.3 % (mode 2 saturated) and is the ROM's within 0.2 % (measured
-      +0.07 %). Its Omega / 2 component (mode 1) grows 2.5 times and is the ROM's within 0.5 %
-      (measured +0.25 .. +0.06 %)."""
+      component stays within 0.3 % (mode 2 saturated) and is the ROM's at equal w0 within 0.2 %
+      (measured +0.07 %); its Omega / 2 component (mode 1) grows 2.5 times and is the ROM's
+      within 0.5 % (measured +0.25 .. +0.06 %)."""
     import numpy as np
-    from scipy.optimize import brentq
 
-    from fem.corotational.frc import FeHbSettings, case_model, orbit
-    from fem.corotational.hb import FeHbSystem, factor, hill_exponents, newton, tip_coefficients
-    from gmm import hb
+    from fem.corotational.frc import FeHbSettings, case_model
+    from fem.corotational.frc import period_doubling as fe_period_doubling
+    from gmm.hb_continuation import period_doubling
     from gmm.models import build_rom
     from gmm.multiple_scales import subharmonic_threshold
 
@@ -218,72 +208,48 @@ def test_the_fe_confirms_the_threshold_and_the_saturation():
     rom = build_rom(case, "LAGRANGE", n_modes=4)
     omega = rom.omega[1]
     th = subharmonic_threshold(rom, omega)
-    model = case_model(case)
-    s2 = FeHbSystem(model, 8, nu=2)
+    span = (0.5 * th.w0, 8.5 * th.w0)
+    fe = fe_period_doubling(case_model(case), "w0", omega, span, settings=FeHbSettings(harmonics=4, audit=False))
+    ro = period_doubling(rom, "w0", omega, span)
+    (pd,) = fe.bifurcations
+    assert pd["w0"] == pytest.approx(th.w0, rel=1e-3) and ro.bifurcations[0]["w0"] == pytest.approx(th.w0, rel=1e-3)
+    w0 = th.w0 * np.array([2.0, 2.8, 4.0, 5.6, 8.0])
 
-    def growth(f):
-        o = orbit(model, omega, f * th.w0, FeHbSettings(harmonics=4))
-        x = s2.unknowns(fourier.embed(o.c, 2))
-        return float(np.max(hill_exponents(s2, omega, factor(s2.evaluate(x, omega, f * th.w0).J)).real))
+    def at(curve, key):
+        return np.interp(w0, curve.values, curve.info["components"][key])
 
-    assert brentq(growth, 0.8, 1.3, xtol=1e-5) == pytest.approx(1.0, abs=1e-3)
-
-    def rom_tip(c):                              # the tip's Omega / 2 and Omega components
-        z = 2 * np.fft.rfft(hb.tip_signal(rom, c)) / 512
-        return abs(z[1]), abs(z[2])
-
-    w0 = 2 * th.w0
-    start = fourier.embed(orbit(model, omega, w0, FeHbSettings(harmonics=4)).c, 2)
-    s1 = FeHbSystem(model, 4)
-    shape = s1.coefficients(s1.linear(omega / 2, 1.0))[2]          # mode 1's shape: the response near omega / 2
-
-    def solve(trial):
-        x, ok, *_ = newton(s2, s2.unknowns(trial), omega, w0)
-        tc = tip_coefficients(model, s2.coefficients(x))
-        return x if ok and np.hypot(tc[1], tc[2]) > 1e-7 else None
-
-    x = _seeded(start, shape / np.max(np.abs(shape)), (2.4e-3, 1.2e-3, 6e-4), solve)
-    rows = []
-    for f in (2.0, 2.8, 4.0, 5.6, 8.0):          # natural continuation in w0 from the previous orbit
-        x, ok, *_ = newton(s2, x, omega, f * th.w0)
-        assert ok
-        tc = tip_coefficients(model, s2.coefficients(x))
-        c1, _, *_ = hb.newton(rom, hb.linear_coefficients(rom, omega, f * th.w0, 4), omega, f * th.w0)
-        rows.append((np.hypot(tc[1], tc[2]), np.hypot(tc[3], tc[4]),
-                     *rom_tip(_period_two(rom, fourier.embed(c1, 2), omega, f * th.w0, th.amplitude_j))))
-    half, full, rom_half, rom_full = np.array(rows).T
+    (fb,), (rb,) = fe.period_2, ro.period_2
+    assert np.all(np.diff(fb.values) > 0) and np.all(fb.stable[1:])
+    full, half = at(fb, "one"), at(fb, "half")
     assert np.ptp(full) / full[0] < 3e-3 and half[-1] > 2.5 * half[0]
-    assert np.max(np.abs(full / rom_full - 1)) < 2e-3 and np.max(np.abs(half / rom_half - 1)) < 5e-3
+    assert np.max(np.abs(full / at(rb, "one") - 1)) < 2e-3 and np.max(np.abs(half / at(rb, "half") - 1)) < 5e-3
 
 
 def test_the_period_two_branch_spans_the_band_between_the_period_doublings():
     """At w0 = twice the threshold, in Omega: the ROM's Omega-periodic curve has two
     period-doubling points (71.38403 and 71.43435 rad/s), the band where the multiple-scales
-    condition holds (its edges within 1e-4 rad/s, measured 1e-5); the period-2 branch continued in
-    Omega from omega_2 both ways (nu = 2) meets the period-1 branch, mode 1 through 0, at those
-    two points within 1e-4 rad/s."""
+    condition holds (its edges within 1e-4 rad/s, measured 1e-5); the period-2 branch switched
+    onto at the lower one spans the band and comes back to the Omega-periodic curve at the upper
+    one (mode 1 through 0 there), where the continuation ends it (it would go on as its own
+    image shifted by one period), and it is not traced again from there."""
     import numpy as np
     from scipy.optimize import brentq
 
-    from gmm import hb
-    from gmm.hb_continuation import response_curve, trace
     from gmm.models import build_rom
     from gmm.multiple_scales import subharmonic_threshold
+    from validate import continuation as cn
 
     rom = build_rom(load_case(CASE), "LAGRANGE", n_modes=4)
     w2 = rom.omega[1]
     th = subharmonic_threshold(rom, w2)
     w0 = 2 * th.w0
-    pd = sorted(b["at"] for b in response_curve(rom, "omega", w0, (w2 - 0.3, w2 + 0.3)).bifurcations
-                if b["kind"] == "period_doubling")
+    curve, branches = _rom_branches(rom, "omega", w0, w2 - 0.3, w2 + 0.3)
+    pd = sorted(b["at"] for b in curve.bifurcations if b["kind"] == "period-doubling")
     assert len(pd) == 2 and pd[0] < w2 < pd[1]
     edges = [brentq(lambda om: subharmonic_threshold(rom, om).w0 - w0, a, b)
              for a, b in ((w2 - 0.3, w2), (w2, w2 + 0.3))]
     assert np.allclose(pd, edges, atol=1e-4)
-    c1, ok, *_ = hb.newton(rom, hb.linear_coefficients(rom, w2, w0, 4), w2, w0)
-    c = _period_two(rom, fourier.embed(c1, 2), w2, w0, th.amplitude_j)
-    for end, edge in ((w2 - 0.3, pd[0]), (w2 + 0.3, pd[1])):
-        branch = trace(rom, "omega", w0, w2, end, c0=c, nu=2, peaks=False)
-        q1 = [np.hypot(p.c[1, 0], p.c[2, 0]) for p in branch.points]
-        k = int(np.argmin(q1))
-        assert q1[k] < 1e-3 * th.amplitude_j and branch.points[k].omega == pytest.approx(edge, abs=1e-4)
+    (branch,) = branches
+    assert branch.ended == cn.BACK_ON_PERIOD_ONE
+    assert (branch.points[0].omega, branch.points[-1].omega) == (pd[0], pd[1])
+    assert max(_q(p, 0) for p in branch.points) > th.amplitude_j > max(_q(branch.points[k], 0) for k in (0, -1)) * 1e3

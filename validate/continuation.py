@@ -121,6 +121,8 @@ class Problem(Protocol):
         """x brought to ``size`` (the problem's sizes are those :meth:`adapt` returns)."""
 
     # optional: def accepts(self, ev) -> bool -- is the residual of a converged step small enough?
+    # optional: nu (harmonics of Omega / nu) and def subharmonic(self, x) -> ndarray -- the part of
+    # x at harmonics that are not multiples of nu (period doubling, :func:`subharmonic_branches`)
 
 
 @dataclass
@@ -500,7 +502,7 @@ def classify(p_stable, p_unstable) -> str:
     "period-doubling" (Im lambda = Omega/2: a multiplier through -1), "neimark-sacker" (a complex
     pair), or "branch point" (a real exponent, i.e. a multiplier through +1, without a fold)."""
     lam = critical_exponent(p_unstable)
-    half = 0.5 * p_unstable.omega
+    half = 0.5 * p_unstable.omega / getattr(p_unstable, "nu", 1)     # the edge of the basis' strip
     if abs(abs(lam.imag) - half) < 1e-6 * half:
         return "period-doubling"
     if abs(lam.imag) > 1e-8 * p_unstable.omega:
@@ -603,7 +605,7 @@ def _peak_near(problem: Problem, pts, A, i: int, cont: ContinuationSettings) -> 
 
 
 def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, cont: ContinuationSettings | None = None,
-          progress=None, peaks: bool = True, start_point=None) -> Curve:
+          progress=None, peaks: bool = True, start_point=None, stop=None) -> Curve:
     """Trace the curve from the solution x0 at lam_start towards lam_end (either order) until lam
     leaves the interval between them, through folds; the stability of every point, folds located
     exactly and inserted into the curve, other stability changes located and classified, and the
@@ -619,6 +621,9 @@ def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, 
         point by Newton from the chord. Those points are flagged in ``Curve.on_grid``.
     progress : object with ``update(k)`` (a tqdm bar), optional
         Told of every grid point reached (of every point without a grid).
+    stop : callable, optional
+        ``stop(x)`` of every new point: a reason (str) ends the trace before it, with
+        ``Curve.ended`` that reason (a period-2 branch back at the period-1 branch).
     """
     cont = cont or ContinuationSettings()
     t_start = time.perf_counter()
@@ -706,6 +711,10 @@ def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, 
                 _accept(problem, curve, pg, tg, True, cont.fold_tol)
                 if progress is not None:
                     progress.update(1)
+        why = None if stop is None else stop(z_new[:-1])
+        if why:
+            curve.ended = why
+            break
         problem.assess(pn, ev)
         _accept(problem, curve, pn, t_new, natural, cont.fold_tol)
         if progress is not None and (natural or grid is None):
@@ -789,6 +798,8 @@ def _add_bifurcation(problem: Problem, curve: Curve, pa, pb):
     kind = classify(st, un)
     pc = locate_crossing(problem, pa, pb)
     located = pc is not None
+    if located and kind == "branch point" and is_period_doubling(problem, pc):
+        kind = "period-doubling"
     if located:
         _append(curve, pc, np.array([curve.tangent_lam[-1]]), False)
     else:                                    # not located: marked at pb, the first point past it
@@ -798,3 +809,136 @@ def _add_bifurcation(problem: Problem, curve: Curve, pa, pb):
                                "index": len(curve.points) - (1 if located else 0),
                                "amplitude": problem.amplitude(problem.vector(pc)), "located": located,
                                "exponent": [float(crit.real), float(crit.imag)]})
+
+
+# --------------------------------------------------------------------------- period doubling
+
+
+def null_vector(problem: Problem, point, iterations: int = 3) -> np.ndarray:
+    """The direction phi in which J = dR/dx is singular at a branch point (unit norm): inverse
+    iteration, J phi_k+1 = phi_k from a fixed start, which converges to the eigenvector of J's
+    smallest eigenvalue at the rate of its ratio to the next (~1e-6 at a located crossing)."""
+    x = problem.vector(point)
+    F = Factor(problem.evaluate(x, lam_of(problem.parameter, point)).J)
+    phi = np.random.default_rng(0).standard_normal(len(x))
+    for _ in range(iterations):
+        phi = F.solve(phi)
+        phi /= np.linalg.norm(phi)
+    return phi
+
+
+#: on the Omega / nu basis a crossing is a period doubling when its null vector lies in the
+#: subharmonic rows (more than this share of its norm) at an orbit whose own share is below
+#: PERIOD_ONE_SHARE: an Omega-periodic orbit, whose subharmonic rows are round-off grown along
+#: the null vector at the located crossing (measured 5e-6 on the FE), while a period-2 orbit's
+#: are of the order of its Omega rows
+SUBHARMONIC_SHARE, PERIOD_ONE_SHARE = 0.5, 1e-3
+
+
+def subharmonic_share(problem: Problem, x) -> float:
+    """|x's subharmonic part| / |x| (``problem.subharmonic``; 0 for a problem without one)."""
+    part = getattr(problem, "subharmonic", None)
+    if part is None or getattr(problem, "nu", 1) == 1:
+        return 0.0
+    return float(np.linalg.norm(part(x)) / max(np.linalg.norm(x), 1e-300))
+
+
+def is_period_doubling(problem: Problem, point) -> bool:
+    """On the Omega / nu basis (nu > 1) the multiplier -1 of an Omega-periodic orbit is a real
+    exponent through 0 (a pitchfork of the basis' balance, its null vector at Omega / nu): a
+    real crossing at an Omega-periodic orbit whose null vector lies in the subharmonic rows."""
+    if getattr(problem, "nu", 1) == 1 or subharmonic_share(problem, problem.vector(point)) > PERIOD_ONE_SHARE:
+        return False
+    return subharmonic_share(problem, null_vector(problem, point)) > SUBHARMONIC_SHARE
+
+
+def switch_branch(problem: Problem, point, cont: ContinuationSettings | None = None, sizes=(1e-2, 3e-3, 3e-2)):
+    """A point of the branch that crosses the curve at the branch point ``point``, e.g. the
+    period-2 branch born at a period doubling (a pitchfork on the Omega / 2 basis).
+
+    The new branch leaves the branch point along the null vector phi of J (to first order at
+    fixed parameter): predicted at z0 + s phi and corrected by the arclength corrector with phi
+    as its direction, so the point keeps the component s along phi, which the old branch does
+    not have. The first of ``sizes`` (metric steps) that converges is returned (a point with its
+    stability), None if none does."""
+    cont = cont or ContinuationSettings()
+    x0 = problem.vector(point)
+    z0 = np.concatenate([x0, [lam_of(problem.parameter, point)]])
+    W = weights(problem, x0)
+    tau = np.concatenate([null_vector(problem, point), [0.0]])
+    tau /= np.linalg.norm(tau * W)
+    for s in sizes:
+        out = correct(problem, z0 + s * tau, tau, W, cont.max_corrector, cont.tol)
+        if out is not None:
+            z, ev, it = out
+            return problem.assess(problem.make_point(z[:-1], z[-1], it), ev)
+    return None
+
+
+def subharmonic_branches(problem: Problem, curve: Curve, lam_range: tuple[float, float],
+                         cont: ContinuationSettings | None = None) -> list[Curve]:
+    """The period-nu branch born at every period doubling of the Omega-periodic ``curve`` (traced
+    on the Omega / nu basis of ``problem``), traced over ``lam_range``.
+
+    From each period doubling (:func:`switch_branch`) the branch is traced first to the side
+    where the Omega-periodic orbit is unstable (where a supercritical branch lives), then, if it
+    does not go there, to the other. A branch that comes back to the Omega-periodic curve (its
+    subharmonic part through zero: it would go on as its own mirror image, shifted by one
+    period) ends there, and the period doubling it reaches is not switched from again."""
+    lo, hi = lam_range
+    pts = curve.points
+    out: list[Curve] = []
+    for b in curve.bifurcations:
+        if b["kind"] != "period-doubling" or not b.get("located", True):
+            continue
+        if any(br.ended == BACK_ON_PERIOD_ONE and abs(br.lam[-1] - b["at"]) <= 1e-3 * (hi - lo) for br in out):
+            continue
+        start = switch_branch(problem, pts[b["index"]], cont)
+        if start is None:
+            continue
+        x0 = problem.vector(start)
+        sub0 = problem.subharmonic(x0)
+
+        def stop(x, size=len(x0), sub0=sub0):
+            return BACK_ON_PERIOD_ONE if float(np.dot(problem.subharmonic(problem.resize(x, size)), sub0)) <= 0 else None
+
+        i = b["index"]
+        neighbours = [pts[k] for k in (i - 1, i + 1) if 0 <= k < len(pts)]
+        unstable = [lam_of(curve.parameter, p) for p in neighbours if not p.stable]
+        first = hi if not unstable or unstable[0] >= b["at"] else lo
+        branch = None
+        for end in (first, lo if first == hi else hi):
+            branch = trace(problem, x0, lam_of(problem.parameter, start), end, cont=cont, start_point=start, stop=stop)
+            if len(branch.points) > 2:
+                break
+        _close(problem, branch, pts[i], curve, lam_range)
+        out.append(branch)
+    return out
+
+
+def _close(problem: Problem, branch: Curve, born: object, curve: Curve, lam_range) -> None:
+    """The branch drawn from the period doubling it is born at to the one it ends at: those
+    points of the Omega-periodic curve put at its ends (indices of its folds, bifurcations and
+    peaks moved along)."""
+    ends = [p for p in (curve.points[b["index"]] for b in curve.bifurcations if b["kind"] == "period-doubling")
+            if p is not born]
+    _insert(branch, 0, born)
+    if branch.ended == BACK_ON_PERIOD_ONE and ends:
+        last = branch.lam[-1]
+        meet = min(ends, key=lambda p: abs(lam_of(curve.parameter, p) - last))
+        if abs(lam_of(curve.parameter, meet) - last) <= 1e-2 * abs(lam_range[1] - lam_range[0]):
+            _insert(branch, len(branch.points), meet)
+
+
+def _insert(curve: Curve, k: int, p) -> None:
+    curve.points.insert(k, p)
+    curve.tangent_lam.insert(k, 0.0)
+    curve.on_grid.insert(k, False)
+    curve.amplitude_slope.insert(k, np.nan)
+    for event in curve.folds + curve.bifurcations + curve.peaks:
+        if event["index"] >= k:
+            event["index"] += 1
+
+
+#: why a period-2 branch ends where it reaches the Omega-periodic curve again
+BACK_ON_PERIOD_ONE = "back on the period-1 branch"

@@ -94,3 +94,11 @@ def embed(c: np.ndarray, nu: int) -> np.ndarray:
     for k in range(1, H + 1):
         out[2 * nu * k - 1], out[2 * nu * k] = c[2 * k - 1], c[2 * k]
     return out
+
+
+def subharmonic(c: np.ndarray, nu: int) -> np.ndarray:
+    """The rows of c (harmonics of Omega / nu) whose harmonic is not a multiple of nu: the part of
+    the orbit at fractions of Omega, zero on an orbit of period 2 pi / Omega (:func:`embed`)."""
+    c = np.asarray(c, float)
+    k = (np.arange(len(c)) + 1) // 2                    # each row's harmonic: 0, 1, 1, 2, 2, ...
+    return c[k % nu != 0]

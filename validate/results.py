@@ -293,6 +293,39 @@ class ResponseCurve:
 
 
 @dataclass(frozen=True)
+class PeriodDoubling:
+    """The Omega-periodic response curve of one model traced on harmonics of Omega / 2, where its
+    period doublings are real crossings (ROM or FE alike), and the period-2 branch born at each.
+
+    ``period_1`` and each of ``period_2`` are :class:`ResponseCurve`; their ``info["components"]``
+    hold, per point, the response point's amplitude at Omega / 2 (``"half"``, mode 1 near a 2:1
+    resonance) and at Omega (``"one"``), m."""
+
+    period_1: ResponseCurve
+    period_2: tuple[ResponseCurve, ...] = ()
+
+    @property
+    def bifurcations(self) -> list[dict]:
+        """The period doublings of ``period_1``: [{"type": "period_doubling", "omega", "w0",
+        "amplitude"}] (amplitude: the response point's, m)."""
+        c = self.period_1
+        out = []
+        for b in c.bifurcations:
+            if b["kind"] == "period_doubling":
+                om, w0 = (b["at"], c.fixed) if c.parameter == "omega" else (c.fixed, b["at"])
+                out.append({"type": "period_doubling", "omega": float(om), "w0": float(w0),
+                            "amplitude": float(b["amplitude"])})
+        return out
+
+    def to_dict(self) -> dict:
+        return {"period_1": self.period_1.to_dict(), "period_2": [b.to_dict() for b in self.period_2]}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "PeriodDoubling":
+        return cls(ResponseCurve.from_dict(d["period_1"]), tuple(ResponseCurve.from_dict(b) for b in d["period_2"]))
+
+
+@dataclass(frozen=True)
 class BeamState:
     """Deformation state of one beam, sampled along it, in the base frame: transverse
     displacement v (along the left normal) and its velocity v_dot at positions x; optional

@@ -8,14 +8,14 @@ transients and still needs a settling judge at every point.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from validate import continuation as cn
 from validate.continuation import ContinuationSettings, Curve, omega_w0
-from validate.fourier import at_phase, harmonic_amplitudes, resize
-from validate.results import Provenance, ResponseCurve
+from validate.fourier import at_phase, harmonic_amplitudes, resize, subharmonic
+from validate.results import PeriodDoubling, Provenance, ResponseCurve
 
 from ..mesh import resolve_settings
 from .hb import (FeHbPoint, FeHbSystem, energy_ratio, factor, hill_exponents, max_slope, newton, tip_amplitude,
@@ -60,16 +60,20 @@ class FeProblem:
     :class:`validate.continuation.Problem`); H is read off the length of x."""
 
     def __init__(self, model: CorotationalModel, parameter: str, fixed: float, lam_scale: float,
-                 settings: FeHbSettings | None = None):
+                 settings: FeHbSettings | None = None, nu: int = 1):
         self.model, self.parameter, self.fixed, self.lam_scale = model, parameter, float(fixed), float(lam_scale)
         self.settings = settings or FeHbSettings()
+        self.nu = int(nu)                          # harmonics of Omega / nu (.hb.FeHbSystem)
         self._systems: dict[int, FeHbSystem] = {}
 
     def system(self, H: int) -> FeHbSystem:
         s = self._systems.get(H)
         if s is None:
-            s = self._systems[H] = FeHbSystem(self.model, H, self.settings.samples or None)
+            s = self._systems[H] = FeHbSystem(self.model, H, self.settings.samples or None, nu=self.nu)
         return s
+
+    def subharmonic(self, x) -> np.ndarray:
+        return subharmonic(self._system_of(x).coefficients(x), self.nu).ravel()
 
     def _system_of(self, x) -> FeHbSystem:
         return self.system((len(x) // self.model.mesh.n - 1) // 2)
@@ -88,7 +92,7 @@ class FeProblem:
 
     def make_point(self, x, lam, iterations: int = 0, residual: float = 0.0) -> FeHbPoint:
         om, w0 = omega_w0(self.parameter, lam, self.fixed)
-        return FeHbPoint(om, w0, self._system_of(x).coefficients(x).copy(), True, residual, iterations)
+        return FeHbPoint(om, w0, self._system_of(x).coefficients(x).copy(), True, residual, iterations, nu=self.nu)
 
     def vector(self, p: FeHbPoint) -> np.ndarray:
         return self.system(p.H).unknowns(p.c)
@@ -103,7 +107,7 @@ class FeProblem:
             solver = factor(J)
         lam = hill_exponents(system, p.omega, solver)
         p.exponents = lam
-        T = 2 * np.pi / p.omega
+        T = 2 * np.pi * self.nu / p.omega
         p.stable = bool(np.max(lam.real) * T < STABILITY_MARGIN) if len(lam) else True
         return p
 
@@ -121,9 +125,10 @@ class FeProblem:
             return None
         system = self.system(H)
         n = self.model.mesh.n
-        if energy_ratio(system, p.c, p.omega) > s.energy_tol and H < s.h_max:
+        wb = p.omega / self.nu                         # the basis' frequency
+        if energy_ratio(system, p.c, wb) > s.energy_tol and H < s.h_max:
             return n * (2 * min(H + 1, s.h_max) + 1)
-        if H > s.h_min and energy_ratio(system, resize(p.c, H - 1), p.omega) < 1e-3 * s.energy_tol:
+        if H > s.h_min and energy_ratio(system, resize(p.c, H - 1), wb) < 1e-3 * s.energy_tol:
             return n * (2 * (H - 1) + 1)
         return None
 
@@ -216,15 +221,60 @@ def response_curve(model: CorotationalModel, parameter: str, fixed: float, lam_r
     messages = []
     if not ok:
         curve = Curve(parameter, fixed, ended="no orbit at the start")
-        messages.append(f"no FE harmonic-balance orbit at Omega = {om:.6g} rad/s, w0 = {w0:.6g} m: Newton from the "
-                        "linear orbit and the continuation in w0 from w0/1000 failed")
+        messages.append(_no_start(om, w0))
     else:
         curve = cn.trace(problem, x0, lo, hi, cont=cont, progress=progress)
-        if curve.ended != "left the range" and curve.points:
-            p = curve.points[-1]
-            res = float(np.max(np.abs(problem.evaluate(problem.vector(p), cn.lam_of(parameter, p), False).R)))
-            messages.append(f"the FE curve ends at Omega = {p.omega:.6g} rad/s, w0 = {p.w0:.6g} m ({curve.ended}; "
-                            f"largest residual force {res:.2e} N there); the points traced up to it are kept")
+        messages += _ended(problem, curve)
+    return _result(problem, curve, lam_range, settings, t0, messages)
+
+
+def period_doubling(model: CorotationalModel, parameter: str, fixed: float, lam_range: tuple[float, float], *,
+                    settings: FeHbSettings | None = None, cont: ContinuationSettings | None = None) -> PeriodDoubling:
+    """The FE's Omega-periodic curve over ``lam_range`` traced on harmonics of Omega / 2 (H from
+    ``2 h_min``), where a period doubling is a real Hill exponent through 0 located exactly (on
+    harmonics of Omega it would sit on the edge of Hill's strip), and the period-2 branch born at
+    each (:func:`validate.continuation.subharmonic_branches`): the shared
+    :class:`validate.results.PeriodDoubling`."""
+    t0 = time.perf_counter()
+    settings = settings or FeHbSettings()
+    settings = replace(settings, h_min=2 * settings.h_min, harmonics=2 * settings.harmonics)
+    cont = cont or CONTINUATION
+    lo, hi = lam_range
+    problem = FeProblem(model, parameter, fixed, abs(hi - lo), settings, nu=2)
+    om, w0 = omega_w0(parameter, lo, fixed)
+    x0, ok = solve_orbit(problem, om, w0, cont)
+    if not ok:
+        curve = Curve(parameter, fixed, ended="no orbit at the start")
+        return PeriodDoubling(_result(problem, curve, lam_range, settings, t0, [_no_start(om, w0)]))
+    curve = cn.trace(problem, x0, lo, hi, cont=cont)
+    branches = cn.subharmonic_branches(problem, curve, (lo, hi), cont)
+    return PeriodDoubling(_result(problem, curve, lam_range, settings, t0, _ended(problem, curve)),
+                          tuple(_result(problem, b, lam_range, settings, t0, _ended(problem, b)) for b in branches))
+
+
+def _no_start(om: float, w0: float) -> str:
+    return (f"no FE harmonic-balance orbit at Omega = {om:.6g} rad/s, w0 = {w0:.6g} m: Newton from the "
+            "linear orbit and the continuation in w0 from w0/1000 failed")
+
+
+def _ended(problem: FeProblem, curve: Curve) -> list[str]:
+    """Why a traced curve ended before its range did, naming the residual at its last point."""
+    if curve.ended in ("left the range", cn.BACK_ON_PERIOD_ONE) or not curve.points:
+        return []
+    p = curve.points[-1]
+    res = float(np.max(np.abs(problem.evaluate(problem.vector(p), cn.lam_of(curve.parameter, p), False).R)))
+    return [f"the FE curve ends at Omega = {p.omega:.6g} rad/s, w0 = {p.w0:.6g} m ({curve.ended}; "
+            f"largest residual force {res:.2e} N there); the points traced up to it are kept"]
+
+
+def _result(problem: FeProblem, curve: Curve, lam_range, settings: FeHbSettings, t0: float,
+            messages: list[str]) -> ResponseCurve:
+    """A traced FE curve as the shared :class:`validate.results.ResponseCurve`, with the harmonic
+    audit (``settings.audit``), every orbit's start state and multipliers, and the whole orbits at
+    the peak and the folds in ``info``; on the Omega / 2 basis also the response point's
+    amplitude at Omega / 2 and Omega of every orbit (``info["components"]``)."""
+    model, parameter, fixed = problem.model, curve.parameter, curve.fixed
+    lo, hi = lam_range
     pts = curve.points
     amps = [tip_amplitude(model, p.c) for p in pts]
     audit = harmonic_audit(problem, curve, [a for a, _ in amps]) if settings.audit else None
@@ -260,7 +310,16 @@ def response_curve(model: CorotationalModel, parameter: str, fixed: float, lam_r
               "orbits": {"peak": None if pk is None else _orbit(pk["point"]),
                          "folds": [_orbit(pts[f["index"]]) for f in curve.folds],
                          "next_to_folds": [_orbit(pts[f["index"] - 1]) for f in curve.folds]},
-              "harmonic_audit": audit})
+              "harmonic_audit": audit, **_components(model, pts)})
+
+
+def _components(model: CorotationalModel, pts) -> dict:
+    """On the Omega / 2 basis: {"nu": 2, "components": the response point's amplitudes at Omega / 2
+    ("half") and at Omega ("one") per orbit}; nothing on the Omega basis."""
+    if not pts or pts[0].nu == 1:
+        return {}
+    amp = [harmonic_amplitudes(tip_coefficients(model, p.c)) for p in pts]
+    return {"nu": pts[0].nu, "components": {"half": [float(a[1]) for a in amp], "one": [float(a[2]) for a in amp]}}
 
 
 #: the harmonic audit: every AUDIT_EVERY-th point solved again with AUDIT_EXTRA more harmonics
@@ -327,7 +386,7 @@ def audit_orbit(system: FeHbSystem, p: FeHbPoint) -> tuple[np.ndarray, bool]:
 def _state(p: FeHbPoint) -> tuple[np.ndarray, np.ndarray]:
     """(q, dq/dt) of the orbit at t = 0 (tau = 0, ws = w0)."""
     q, dq = at_phase(p.c, 0.0)
-    return q, p.omega * dq
+    return q, p.omega / p.nu * dq
 
 
 def _orbit(p: FeHbPoint) -> dict:

@@ -442,6 +442,8 @@ class FeHbPoint:
     exponents: np.ndarray | None = None
     stable: bool | None = None
     wall_time: float = 0.0
+    #: c holds harmonics of Omega / nu; the multipliers are over the orbit's period nu 2 pi / Omega
+    nu: int = 1
 
     @property
     def H(self) -> int:
@@ -449,7 +451,7 @@ class FeHbPoint:
 
     @property
     def multipliers(self) -> np.ndarray | None:
-        return None if self.exponents is None else np.exp(self.exponents * 2 * np.pi / self.omega)
+        return None if self.exponents is None else np.exp(self.exponents * 2 * np.pi * self.nu / self.omega)
 
 
 #: the largest Newton update relative to |x| (longer ones are shortened to it)
@@ -499,7 +501,7 @@ def solve_point(model: CorotationalModel, omega: float, w0: float, H: int, x0=No
     system = FeHbSystem(model, H, N)
     x0 = system.linear(omega, w0) if x0 is None else x0
     x, ok, res, it, _ = newton(system, x0, omega, w0)
-    pt = FeHbPoint(omega, w0, system.coefficients(x).copy(), ok, res, it)
+    pt = FeHbPoint(omega, w0, system.coefficients(x).copy(), ok, res, it, nu=system.nu)
     if stability and ok:
         lam = hill_exponents(system, omega, factor(system.evaluate(x, omega, w0).J))
         pt.exponents = lam
