@@ -172,32 +172,16 @@ def trace(rom: PolyRom, parameter: str, fixed: float, lam_start: float, lam_end:
 
 
 def switch_branch(rom: PolyRom, curve: Curve, bifurcation: dict, settings: HbSettings | None = None,
-                  offsets=(3e-3, 1e-3, 1e-2)) -> HbPoint | None:
+                  cont: ContinuationSettings | None = None) -> HbPoint | None:
     """An orbit on the other branch through a branch point of the curve (a pitchfork, e.g. the
-    coupled-mode branch of a symmetry-breaking bifurcation), to trace with ``trace(..., c0=...)``.
-
-    The new branch leaves the branch point along the null vector phi of J = dR/dc there; Newton at
-    the parameter ``offsets`` away (relative to the curve's range) to either side is started from
-    c + s |c| phi (s = +-0.1, +-0.3) and the first orbit that converges away from the curve is
-    returned (None if none does)."""
-    settings = settings or HbSettings()
+    coupled-mode branch of a symmetry-breaking bifurcation), to trace with ``trace(..., c0=...)``:
+    :func:`validate.continuation.switch_branch`, along the null vector of J = dR/dc there (None
+    where the corrector does not converge)."""
     p = curve.points[bifurcation["index"]]
-    lam0 = _lam(curve.parameter, p)
-    ev = hb.system(rom, p.H).evaluate(p.c, p.omega, p.w0)
-    phi = np.linalg.svd(ev.J)[2][-1].reshape(p.c.shape)
-    span = np.ptp(curve.lam) or abs(lam0)
-    for dl in [sign * f * span for f in offsets for sign in (1, -1)]:
-        lam = lam0 + dl
-        om, w0 = _ow(curve.parameter, lam, curve.fixed)
-        base = solutions_at(rom, curve, lam, settings)
-        for s in (0.3, -0.3, 0.1, -0.1):
-            c, ok, res, it = hb.newton(rom, p.c + s * np.linalg.norm(p.c) * phi, om, w0, settings)
-            if not ok:
-                continue
-            if all(np.linalg.norm(hb.resize(b.point.c, p.H) - c) > 1e-3 * np.linalg.norm(c) for b in base):
-                q = HbPoint(om, w0, c, ok, res, it, hb.energy_ratio(rom, c, om))
-                return hb.stability(rom, q, settings)
-    return None
+    problem = RomProblem(rom, curve.parameter, curve.fixed, float(np.ptp(curve.lam)) or abs(_lam(curve.parameter, p)),
+                         settings, p.nu)
+    with hb.single_threaded():
+        return cn.switch_branch(problem, p, cont)
 
 
 # --------------------------------------------------------------------------- sweeps from the curve
