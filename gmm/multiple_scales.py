@@ -41,6 +41,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import brentq
 
 from .rom import PolyRom
 
@@ -84,3 +85,14 @@ def subharmonic_threshold(rom: PolyRom, omega: float, i: int = 0, j: int = 1) ->
     need = 2.0 * w_i * np.sqrt(mu**2 + 0.25 * sigma**2)
     w0 = float(need / abs(E)) if abs(E) > 0 and n > max(i, j) else float("inf")
     return SubharmonicThreshold(w0=w0, amplitude_j=float(abs(Q[j]) * w0), sigma=sigma, mu=mu, coupling=complex(E))
+
+
+def band_edges(rom: PolyRom, w0: float, omega_range: tuple[float, float], i: int = 0, j: int = 1) -> list[float]:
+    """The Omega where the threshold of :func:`subharmonic_threshold` equals ``w0`` inside
+    ``omega_range``: the edges of the band of Omega-periodic orbits unstable to mode i at Omega / 2
+    (the period doublings of the frequency-response curve at w0), located by Brent's method
+    between the samples of a grid of 401 values that bracket them."""
+    om = np.linspace(*omega_range, 401)
+    f = np.array([subharmonic_threshold(rom, o, i, j).w0 for o in om]) - w0
+    return [float(brentq(lambda o: subharmonic_threshold(rom, o, i, j).w0 - w0, om[k], om[k + 1]))
+            for k in np.nonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)[0]]

@@ -28,6 +28,7 @@ import numpy as np
 
 from fem import FemSolveError
 from fem.corotational.frc import FeHbSettings, case_model
+from fem.corotational.frc import period_doubling as fe_period_doubling
 from fem.corotational.frc import response_curve as fe_response_curve
 from fem.mesh import resolve_settings
 from fem.modal import fem_modal
@@ -35,18 +36,21 @@ from fem.slewing import run_fem
 from fem.transient import fem_response
 from gmm.dynamics import orbit_state, rom_response
 from gmm.hb_continuation import hb_sweeps
+from gmm.hb_continuation import period_doubling as rom_period_doubling
 from gmm.hb_continuation import response_curve as rom_response_curve
 from gmm.models import build_rom
 from gmm.modes import modal_result, modes_from_case
 from gmm.slewing_modes import CantileverModes
 from gmm.slewing_sim import simulate_rom_a, simulate_rom_b
-from gmm.state import linear_orbit_state
+from gmm.state import initial_state, linear_orbit_state
 from gmm.sweep import frequency_sweep
 
 from .cache import Cache
 from .case import Case
 from .executor import Executor, Job, unwrap
-from .results import InitialState, ModalResult, ResponseCurve, ResponseResult, SlewingResponse, SweepResult
+from .results import (InitialState, ModalResult, PeriodDoubling, ResponseCurve, ResponseResult, SlewingResponse,
+                      SweepResult)
+from .signals import spectrum
 
 
 class Unavailable(Exception):
@@ -155,6 +159,41 @@ class RomSweep:
 
 
 @dataclass(frozen=True)
+class SeededSpectrum:
+    """An FE transient from a seeded rest (:meth:`Runs.fe_seeded_job`) kept as what its reading
+    needs -- the whole record of a lightly damped subharmonic's growth is millions of samples:
+    the response point's spectrum over the last ``window`` periods (up to 3 Omega), the amplitudes
+    of its Omega / 2 and Omega lines in every window of the run (the growth and the settling),
+    and its last four periods."""
+
+    run: FeRun
+    window: int
+
+    def __call__(self) -> "Payload":
+        r = self.run()
+        om, t, y = r.omega, r.t, r.channels["tip"]
+        f, a = spectrum(t, y, om, self.window)
+        top = f <= 3 * om * (1 + 1e-9)
+        per = int(round(self.window * 2 * np.pi / om / (t[1] - t[0])))        # samples per window
+        blocks = (len(y) - 1) // per
+        env_t, half, one = [], [], []
+        for k in range(blocks):
+            tk, yk = t[k * per: (k + 1) * per + 1], y[k * per: (k + 1) * per + 1]
+            fk, ak = spectrum(tk, yk, om, self.window)
+            env_t.append(float(tk[-1]))
+            half.append(float(ak[self.window // 2]))
+            one.append(float(ak[self.window]))
+        tail = t >= t[-1] - 4 * 2 * np.pi / om * (1 + 1e-9)
+        return Payload({"omega": om, "w0": r.w0, "start": self.run.start_model, "time_step": float(t[1] - t[0]),
+                        "sim_time": r.sim_time, "wall_time": r.wall_time, "cpu_time": r.info.get("cpu_time"),
+                        "ended": r.ended, "window": self.window,
+                        "spectrum": {"frequency": f[top].tolist(), "amplitude": a[top].tolist()},
+                        "half": float(a[self.window // 2]), "one": float(a[self.window]),
+                        "envelope": {"t": env_t, "half": half, "one": one},
+                        "tail": {"t": t[tail].tolist(), "tip": y[tail].tolist()}})
+
+
+@dataclass(frozen=True)
 class FeCurveRun:
     """One FE response curve by harmonic balance with continuation (:meth:`Runs.fe_curve`) as
     plain data: any worker can run it."""
@@ -191,6 +230,29 @@ class RomCurve:
     def __call__(self):
         rom = build_rom(self.case, self.model, n_modes=self.n_modes, order=self.order)
         return rom_response_curve(rom, self.parameter, self.fixed, (self.lo, self.hi))
+
+
+@dataclass(frozen=True)
+class PeriodDoublingRun:
+    """One model's Omega-periodic curve on the Omega / 2 basis with the period-2 branches born at
+    its period doublings (:meth:`Runs.period_doubling_job`) as plain data: ``model`` "fe" (the
+    corotational harmonic balance) or a ROM's name with ``n_modes`` and ``order``."""
+
+    case: Case
+    model: str
+    parameter: str
+    fixed: float
+    lo: float
+    hi: float
+    n_modes: int | None = None
+    order: Any = None
+
+    def __call__(self) -> PeriodDoubling:
+        span = (self.lo, self.hi)
+        if self.model == "fe":
+            return fe_period_doubling(case_model(self.case), self.parameter, self.fixed, span)
+        rom = build_rom(self.case, self.model, n_modes=self.n_modes, order=self.order)
+        return rom_period_doubling(rom, self.parameter, self.fixed, span)
 
 
 # --------------------------------------------------------------------------- cached runs
@@ -316,6 +378,37 @@ class Runs:
         return self.job("response", "fe", settings, task, ResponseResult.from_dict,
                         f"FE at Omega={omega:g} from {origin['model']}")
 
+    def fe_seeded_job(self, omega: float, w0: float, seed: Sequence[float], periods: int, *, n_modes: int,
+                      overrides: dict | None = None, window: int = 20) -> Job:
+        """An FE transient of ``periods`` excitation periods at (omega, w0) from rest plus a small
+        modal seed, read as its spectrum (:class:`SeededSpectrum`), as a job, not run.
+
+        ``seed`` holds the generalized coordinates q of the first of ``n_modes`` GMM modes (q' =
+        0, the others 0): [eps] displaces mode 1, the seed of a subharmonic at Omega / 2. Its
+        growth or decay from rest shows in the time domain whether the Omega-periodic orbit is
+        unstable (past a period doubling). A seed small against the response is linear: the exact
+        inextensibility and the junction shift of :func:`gmm.state.initial_state` change the bare
+        mode shapes by O(q^2) only.
+
+        Raises
+        ------
+        ValueError
+            If ``seed`` has more entries than ``n_modes``.
+        """
+        if len(seed) > n_modes:
+            raise ValueError(f"a seed of {len(seed)} modal coordinates for {n_modes} modes")
+        q = np.zeros(n_modes)
+        q[:len(seed)] = np.asarray(seed, float)
+        init = initial_state(modes_from_case(self.case, n_modes), q, np.zeros(n_modes))
+        seeded = "+".join(str(k + 1) for k in np.flatnonzero(q))
+        start = f"rest + mode-{seeded} seed" if seeded else "rest"
+        over = dict(overrides or {})
+        duration = periods * 2 * np.pi / omega
+        settings = {"omega": omega, "w0": w0, "periods": int(periods), "window": int(window),
+                    "start": {"state": "rest", "seed": q.tolist()}, **over}
+        task = SeededSpectrum(FeRun(self.case, omega, w0, init, duration, over, start, self.progress), int(window))
+        return self.job("seeded_spectrum", "fe", settings, task, lambda d: d, f"FE at Omega={omega:g} from {start}")
+
     # -------------------------------------------------------------- FE response curves
 
     def fe_curve(self, parameter: str, fixed: float, lo: float, hi: float, *, overrides: dict | None = None,
@@ -348,6 +441,17 @@ class Runs:
         task = RomCurve(self.case, model, order, float(fixed), float(lo), float(hi), n_modes, parameter)
         return self.job("curve", model, settings, task, ResponseCurve.from_dict,
                         f"{model} order {order} curve {parameter} at {fixed:g}")
+
+    def period_doubling_job(self, model: str, parameter: str, fixed: float, lo: float, hi: float,
+                            n_modes: int | None = None, order=None) -> Job:
+        """``model``'s ("fe" or a ROM) Omega-periodic curve over [lo, hi] of ``parameter`` on
+        harmonics of Omega / 2, its period doublings and the period-2 branch born at each
+        (:class:`PeriodDoublingRun`) as a job, not run."""
+        settings = {"parameter": parameter, "fixed": float(fixed), "range": [float(lo), float(hi)],
+                    "n_modes": n_modes, "order": order}
+        task = PeriodDoublingRun(self.case, model, parameter, float(fixed), float(lo), float(hi), n_modes, order)
+        return self.job("period_doubling", model, settings, task, PeriodDoubling.from_dict,
+                        f"{model} period doubling {parameter} at {fixed:g}")
 
     # -------------------------------------------------------------- studies and slewing runs
 

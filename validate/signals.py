@@ -129,6 +129,35 @@ def harmonics(t, y, omega: float, periods: int = 4, orders=(0, 1, 2, 3)) -> dict
     return out
 
 
+def spectrum(t, y, omega: float, periods: int) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided amplitude spectrum of y over its last ``periods`` excitation periods, on a
+    uniform grid: (frequencies in rad/s, amplitudes in y's units).
+
+    The window is the last N = round(periods T / dt) samples, so its bins are spaced Omega /
+    ``periods``; an even ``periods`` puts Omega / 2 on a bin, where a response of period 2T (a
+    period doubling) shows its subharmonic line. When T is a whole number of steps every line of
+    a 2T-periodic signal falls on its bin without leakage; otherwise the window misses whole
+    periods by up to half a step, a line on bin k lies up to k / (2N) of a bin off it and leaks
+    about that fraction into its neighbours. Amplitude 2 |Y_k| / N (|Y_0| / N for the mean and
+    the Nyquist bin): a cosine of amplitude a reads a.
+
+    Raises
+    ------
+    ValueError
+        If ``periods`` is not an even whole number >= 2, or the record is shorter than the window.
+    """
+    if periods < 2 or periods % 2 or int(periods) != periods:
+        raise ValueError(f"periods = {periods}: expected an even whole number >= 2 (Omega / 2 on a bin)")
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    dt = (t[-1] - t[0]) / max(len(t) - 1, 1)
+    n = int(round(periods * 2 * np.pi / omega / dt)) if dt > 0 else 0
+    if not 0 < n <= len(y):
+        raise ValueError(f"the record of {t[-1] - t[0]:.4g} s is shorter than {periods} periods of Omega = {omega:g}")
+    amp = np.abs(np.fft.rfft(y[-n:])) / n
+    amp[1:(n + 1) // 2] *= 2               # every bin but the mean and (n even) the Nyquist one
+    return 2 * np.pi * np.fft.rfftfreq(n, dt), amp
+
+
 # --------------------------------------------------------------------------- settling of a lightly damped response
 
 
