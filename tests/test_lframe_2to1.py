@@ -1,6 +1,7 @@
 """The L-shaped beam-mass structure tuned to a 2:1 internal resonance (cases/lframe_2to1.toml):
 the GMM's omega_2 / omega_1 is 2 to 0.2 %, the FE model agrees, the detuned variant of its
 comments is 2.05, and its vertical base motion drives mode 2 (the one excited near omega_2)."""
+import numpy as np
 import pytest
 
 from fem.modal import fem_modal
@@ -253,3 +254,61 @@ def test_the_period_two_branch_spans_the_band_between_the_period_doublings():
     assert branch.ended == cn.BACK_ON_PERIOD_ONE
     assert (branch.points[0].omega, branch.points[-1].omega) == (pd[0], pd[1])
     assert max(_q(p, 0) for p in branch.points) > th.amplitude_j > max(_q(branch.points[k], 0) for k in (0, -1)) * 1e3
+
+
+@pytest.mark.parametrize("override, key", [
+    ("excitation.period_doubling.w0_range=[3e-7, 1e-7]", "excitation.period_doubling.w0_range"),
+    ("excitation.period_doubling.omega=-1.0", "excitation.period_doubling.omega"),
+    ("excitation.period_doubling.F=1e-3", "excitation.period_doubling.F"),
+    ("excitation.period_doubling.omega_range=[72.0, 71.0]", "excitation.period_doubling.omega_range"),
+])
+def test_a_bad_period_doubling_study_is_a_one_line_error(override, key):
+    """[excitation.period_doubling]: a reversed range, a negative Omega, a force level in a
+    base-motion case, a reversed Omega range: one line naming the file and the key."""
+    from validate.case import CaseError
+
+    with pytest.raises(CaseError) as err:
+        load_case(CASE, [override])
+    text = str(err.value)
+    assert "\n" not in text and key in text and "lframe_2to1.toml" in text
+
+
+def test_the_study_reads_the_case_and_its_default_range():
+    """The shipped study: the force response at omega_2 over w0_range and the frequency response
+    at w0 = 2e-7 m over omega_range; without omega_range the sweep is the range."""
+    study = load_case(CASE).excitation.period_doubling
+    assert (study.omega, study.level, study.level_range, study.omega_range) == (71.4158, 2e-7, (2e-8, 8e-7), (71.1, 71.7))
+    raw = load_case(CASE).raw
+    from validate.case import build_case
+
+    data = {**raw, "excitation": {**raw["excitation"], "period_doubling": {
+        k: v for k, v in raw["excitation"]["period_doubling"].items() if k != "omega_range"}}}
+    assert build_case(data, str(CASE)).excitation.period_doubling.omega_range == (69.5, 73.5)
+
+
+def test_the_report_reads_the_study(capsys):
+    """The report's tables and findings of the study (validate.subharmonic) from the ROMs' results,
+    the Lagrangian ROM of 8 modes standing in for the FE: the reference's own errors are left
+    out, a ROM with the same modes is 0 from it, LINEAR has no threshold and is named as missing
+    the saturation, and the JSON entries carry type, omega, w0 and amplitude."""
+    from gmm.hb_continuation import period_doubling
+    from gmm.models import build_rom
+    from validate import subharmonic
+
+    case = load_case(CASE)
+    study = case.excitation.period_doubling
+    results = {}
+    for label, model, n in (("FE", "LAGRANGE", 8), ("LAGRANGE 8 modes", "LAGRANGE", 8), ("LINEAR", "LINEAR", 4)):
+        rom = build_rom(case, model, n_modes=n)
+        results[(label, "w0")] = period_doubling(rom, "w0", study.omega, study.level_range)
+        results[(label, "omega")] = period_doubling(rom, "omega", study.level, study.omega_range)
+    th = subharmonic.threshold_table(results).set_index("model")
+    assert th.loc["LAGRANGE 8 modes", "threshold_err_pct"] == pytest.approx(0, abs=1e-9)
+    assert np.isnan(th.loc["FE", "threshold_err_pct"]) and np.isnan(th.loc["LINEAR", "w0_threshold"])
+    sat = subharmonic.saturation_table(results)
+    assert set(sat.model) == {"FE", "LAGRANGE 8 modes"} and list(sat.factor.unique()) == [2.0, 4.0, 8.0]
+    found = subharmonic.findings(results)
+    assert any(f.startswith("LINEAR: no period doubling") for f in found)
+    assert "LINEAR misses it" in subharmonic.headline(results)
+    (entry,) = subharmonic.bifurcations(results)["FE"][:1]
+    assert set(entry) == {"type", "omega", "w0", "amplitude"} and entry["type"] == "period_doubling"

@@ -64,7 +64,8 @@ EXAMPLES = {
     "slewing": ["gmmval slewing cases/slewing_balthazar_coupled.toml --profile fast"],
     "fe-frc": ["gmmval fe-frc cases/tbeam_chen2022.toml --w0 0.0008,0.0012 --omega-range 31.6 32.6 --workers 2 "
                "--out reports",
-               "gmmval fe-frc cases/ftree.toml --json"],
+               "gmmval fe-frc cases/ftree.toml --json",
+               "gmmval fe-frc cases/lframe_2to1.toml --period-doubling --modes 4"],
 }
 
 

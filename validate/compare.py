@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 from scipy.interpolate import CubicSpline
 
-from . import curves, formulations
+from . import curves, formulations, subharmonic
 from .case import METRICS, MODELS
 from .case.metrics import STEADY_PREFIXES
 from .findings import agreement_metrics, fe_health_metrics
@@ -411,6 +411,8 @@ def _compare(results) -> Comparison:
             cmp.tables["fe_verification"] = vt
     if getattr(results, "fe_curves", None):
         _compare_curves(results, cmp)
+    if getattr(results, "period_doubling", None):
+        _compare_period_doubling(results, cmp)
     if getattr(results, "formulations", None) is not None:
         # the FE formulations side by side (validate.formulations: its table, metrics and finding)
 
@@ -449,6 +451,23 @@ def _compare_curves(results, cmp: Comparison) -> None:
     if found:
         cmp.tables["curves"] = pd.DataFrame([{k: v for k, v in c.as_dict().items() if k != "sentence"}
                                              for c in found])
+
+
+def _compare_period_doubling(results, cmp: Comparison) -> None:
+    """The period-doubling study (:mod:`validate.subharmonic`): its tables and, in
+    ``extra["period_doubling"]``, its findings and every model's period doublings."""
+    pdr = results.period_doubling
+    for name, df in (("period_doubling", subharmonic.threshold_table(pdr)),
+                     ("saturation", subharmonic.saturation_table(pdr)),
+                     ("multiple_scales", subharmonic.mms_table(results.mms, pdr)),
+                     ("multiple_scales_convergence", subharmonic.convergence_table(results.mms))):
+        if len(df):
+            cmp.tables[name] = df
+    seeded = getattr(results, "fe_seeded", None)
+    cmp.extra["period_doubling"] = {
+        "headline": subharmonic.headline(pdr), "findings": subharmonic.findings(pdr, seeded),
+        "bifurcations": subharmonic.bifurcations(pdr),
+        "seeded_reference": None if seeded is None else subharmonic.seeded_reference(seeded, pdr)}
 
 
 def verification_table(results) -> pd.DataFrame | None:

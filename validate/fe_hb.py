@@ -30,7 +30,7 @@ from .case import level_text as level
 from .continuation import MAX_SENSITIVITY, log_slope
 from .executor import Deterministic, Failed
 from .fe_periodic import FePeriodicOrbit, ShootingError, fe_periodic_orbit
-from .results import ResponseCurve
+from .results import PeriodDoubling, ResponseCurve
 
 
 def richardson(coarse: float, fine: float, ratio: float, order: float) -> float:
@@ -92,10 +92,27 @@ def curve_dict(c: ResponseCurve) -> dict:
     zone = c.hysteresis
     return {fixed: c.fixed, "points": pts,
             "folds": [{key: f["at"], "amplitude": f["amplitude"], "exact": f["exact"]} for f in c.folds],
-            "bifurcations": [{"type": b["kind"], key: b["at"], "amplitude": b["amplitude"]} for b in c.bifurcations],
+            "bifurcations": [bifurcation_dict(c, b) for b in c.bifurcations],
             "peak": None if c.peak is None else {key: c.peak["at"], "amplitude": c.peak["amplitude"]},
             "hysteresis": None if zone is None else {"from": zone[0], "to": zone[1]},
             "ended": c.ended, "complete": c.complete, "messages": list(c.messages), "wall_time": c.wall_time}
+
+
+def bifurcation_dict(c: ResponseCurve, b: dict) -> dict:
+    """A bifurcation of the curve as the command line's JSON: {"type", "omega", "w0", "amplitude"}."""
+    omega, w0 = (b["at"], c.fixed) if c.parameter == "omega" else (c.fixed, b["at"])
+    return {"type": b["kind"], "omega": float(omega), "w0": float(w0), "amplitude": float(b["amplitude"])}
+
+
+def period_doubling_dict(r: PeriodDoubling) -> dict:
+    """A period-doubling result as the command line's JSON: its period doublings and both curves
+    (:func:`curve_dict`, with the response point's Omega / 2 and Omega components per point)."""
+    def one(c):
+        d = curve_dict(c)
+        for p, half, full in zip(d["points"], c.info["components"]["half"], c.info["components"]["one"]):
+            p["half"], p["one"] = float(half), float(full)
+        return d
+    return {"bifurcations": r.bifurcations, "period_1": one(r.period_1), "period_2": [one(b) for b in r.period_2]}
 
 
 def curve_rows(c: ResponseCurve) -> list[dict]:

@@ -15,6 +15,7 @@ from pathlib import Path
 import matplotlib.colors as mcolors
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 from PIL import Image
 
 from . import curves
@@ -552,4 +553,119 @@ def formulation_frequencies(tab, path=None):
     ax.grid(axis="y", which="both", alpha=0.3)
     _legend(fig, 2)
     ax.set_title("Natural frequencies of the FE formulations against the case's own element", fontsize=10)
+    return _save(fig, path)
+
+
+# --------------------------------------------------------------------------- period doubling
+
+def _fe_first(pd_results: dict):
+    """The study's results with the FE's first: drawn wide and light underneath the ROMs."""
+    return sorted(pd_results.items(), key=lambda kv: kv[0][0] != "FE")
+
+
+#: colours of the period-doubling study's models (the FE wide and light underneath)
+PD_STYLE = {"FE": "0.72", "LAGRANGE 2 modes": "tab:olive", "LAGRANGE 4 modes": "tab:green",
+            "LAGRANGE 8 modes": "tab:cyan", "LAGRANGE order 5": "tab:purple", "LINEAR": "0.55"}
+
+
+def _pd_line(ax, x, y, stable, color, label, lw):
+    """A branch, stable stretches solid and unstable ones dashed, in one colour."""
+    x, y, stable = np.asarray(x, float), np.asarray(y, float), np.asarray(stable, bool)
+    cuts = np.flatnonzero(np.diff(stable.astype(int))) + 1
+    start = 0
+    for stop in list(cuts) + [len(x)]:
+        seg = slice(max(start - 1, 0), stop)
+        ok = bool(stable[start]) if len(stable) else True
+        ax.plot(x[seg], y[seg], color=color, lw=lw if ok else 0.9 * lw, ls="-" if ok else (0, (3, 2)),
+                label=label if ok else None)
+        if ok:
+            label = None
+        start = stop
+
+
+def period_doubling_force(pd_results: dict, path=None):
+    """The force-response curves at the study's Omega on harmonics of Omega / 2: the response
+    point's Omega component (left; the Omega-periodic curve and the period-2 branch, where mode 2
+    saturates) and its Omega / 2 component (right; the period-2 branch, mode 1) against w0, every
+    model, stable solid, unstable dashed, the period doublings as circles."""
+    fig, (a1, a2) = _fig(h=3.8, ncols=2, w=WIDTH * 1.3)
+    for (m, parameter), r in _fe_first(pd_results):
+        if parameter != "w0":
+            continue
+        color, lw = PD_STYLE.get(m, None), 4.0 if m == "FE" else 1.1
+        c = r.period_1
+        if not len(c.values):
+            continue
+        _pd_line(a1, c.values, 1e3 * np.asarray(c.info["components"]["one"]), c.stable, color, m, lw)
+        for b in r.period_2:
+            _pd_line(a1, b.values, 1e3 * np.asarray(b.info["components"]["one"]), b.stable, color, None, lw)
+            _pd_line(a2, b.values, 1e3 * np.asarray(b.info["components"]["half"]), b.stable, color, None, lw)
+        for p in r.bifurcations:
+            one = np.interp(p["w0"], c.values, c.info["components"]["one"])
+            a1.plot(p["w0"], 1e3 * one, "o", color=color, mfc="white", ms=5, mew=1.2, zorder=4)
+            a2.plot(p["w0"], 0.0, "o", color=color, mfc="white", ms=5, mew=1.2, zorder=4)
+    for ax, what in ((a1, "Ω component (mode 2)"), (a2, "Ω/2 component (mode 1)")):
+        ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlabel("w0 (m)")
+        ax.set_ylabel(f"{what} (mm)")
+        ax.set_ylim(bottom=0)
+        ax.grid(alpha=0.3)
+    a1.plot([], [], color="0.3", ls=(0, (3, 2)), lw=1.0, label="unstable")
+    a1.plot([], [], "o", color="0.3", mfc="white", ms=5, label="period doubling")
+    _legend(fig, 4)
+    return _save(fig, path)
+
+
+def period_doubling_frequency(pd_results: dict, path=None):
+    """The frequency-response curves at the study's level on harmonics of Omega / 2: the response
+    amplitude (half peak-to-peak over the orbit's period) of the Omega-periodic curve and of the
+    period-2 branch between its period doublings (circles), every model."""
+    fig, ax = _fig(h=3.8)
+    for (m, parameter), r in _fe_first(pd_results):
+        if parameter != "omega" or not len(r.period_1.values):
+            continue
+        color, lw = PD_STYLE.get(m, None), 4.0 if m == "FE" else 1.1
+        _pd_line(ax, r.period_1.values, 1e3 * r.period_1.amplitude, r.period_1.stable, color, m, lw)
+        for b in r.period_2:
+            _pd_line(ax, b.values, 1e3 * b.amplitude, b.stable, color, None, lw)
+        for p in r.bifurcations:
+            ax.plot(p["omega"], 1e3 * p["amplitude"], "o", color=color, mfc="white", ms=5, mew=1.2, zorder=4)
+    ax.set_xlabel("Ω (rad/s)")
+    ax.set_ylabel("response amplitude (mm)")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.plot([], [], color="0.3", ls=(0, (3, 2)), lw=1.0, label="unstable")
+    ax.plot([], [], "o", color="0.3", mfc="white", ms=5, label="period doubling")
+    _legend(fig, 4)
+    return _save(fig, path)
+
+
+def seeded_spectrum(seeded: dict, reference: dict | None = None, path=None):
+    """The FE transient from a seeded rest above the period doubling: the response point's
+    spectrum over the last window (left, log scale, frequencies in units of Omega: the Omega / 2
+    line) and its Omega / 2 and Omega lines window by window over the run (right), with the FE
+    harmonic balance's period-2 orbit (``reference``) dashed."""
+    fig, (a1, a2) = _fig(h=3.6, ncols=2, w=WIDTH * 1.3)
+    f = np.asarray(seeded["spectrum"]["frequency"]) / seeded["omega"]
+    a = np.maximum(1e3 * np.asarray(seeded["spectrum"]["amplitude"]), 1e-9)
+    a1.vlines(f, 1e-9, a, color="black", lw=1.2)
+    a1.set_yscale("log")
+    a1.set_ylim(bottom=max(1e-7, 0.3 * a.min()))
+    a1.set_xlabel("frequency / Ω")
+    a1.set_ylabel("tip amplitude (mm)")
+    a1.annotate("Ω/2", (0.5, 1e3 * seeded["half"]), xytext=(6, 0), textcoords="offset points", fontsize=8)
+    a1.grid(alpha=0.3)
+    env = seeded["envelope"]
+    for key, color, name in (("half", "tab:red", "Ω/2 line (mode 1)"), ("one", "tab:blue", "Ω line (mode 2)")):
+        a2.plot(env["t"], 1e3 * np.asarray(env[key]), color=color, lw=1.2, label=name)
+        if reference is not None:
+            a2.axhline(1e3 * reference[key], color=color, ls=(0, (3, 2)), lw=0.9)
+    if reference is not None:
+        a2.plot([], [], color="0.3", ls=(0, (3, 2)), lw=0.9, label="FE harmonic balance, period-2 orbit")
+    a2.set_xlabel("t (s)")
+    a2.set_ylabel("line amplitude (mm)")
+    a2.set_ylim(bottom=0)
+    a2.grid(alpha=0.3)
+    _legend(fig, 3)
     return _save(fig, path)

@@ -27,19 +27,22 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from fem import FemSolveError
+from fem.mesh import resolve_settings
 from gmm.linear import frequency_response
-from gmm.models import NotApplicable
+from gmm.hb_continuation import period_doubling as rom_period_doubling
+from gmm.models import NotApplicable, build_rom
 from gmm.modes import modes_from_case
+from gmm.multiple_scales import band_edges, subharmonic_threshold
 from gmm.slewing_sim import RomSolveError
 
 from . import fe_hb, formulations, slewing
 from .cache import Cache
-from .case import MODELS, Case, level_text
+from .case import MODELS, Case, build_case, level_text
 from .executor import Executor, ExecutorFailure, Job
 from .fe_hb import default_range
 from .plan import Missing, fe_refined, steady_points
 from .profiles import Profile
-from .results import ModalResult, ResponseCurve, ResponseResult, SweepResult
+from .results import ModalResult, PeriodDoubling, ResponseCurve, ResponseResult, SweepResult
 from .runs import Runs, Unavailable
 
 #: exceptions that mean "this run did not succeed" (a solver gave up), not "the code is wrong":
@@ -106,6 +109,14 @@ class CaseResults:
     fe_verify: dict[tuple[int, str], ResponseResult] = field(default_factory=dict)
     #: the amplitude of the ROM orbit each verification transient started on, {k: amplitude}
     verify_starts: dict[int, float] = field(default_factory=dict)
+    #: ``[excitation.period_doubling]``: each model's curves on the Omega / 2 basis with their
+    #: period-2 branches, {(label of :data:`PD_MODELS`, parameter): result}, and the multiple-scales
+    #: reference of the case's Lagrangian ROM (:func:`multiple_scales`)
+    period_doubling: dict[tuple[str, str], PeriodDoubling] = field(default_factory=dict)
+    mms: dict | None = None
+    #: the FE transient from a seeded rest above the period doubling (:data:`TRANSIENT_FACTOR`),
+    #: read as its spectrum (:class:`validate.runs.SeededSpectrum`)
+    fe_seeded: dict | None = None
     missing: list[Missing] = field(default_factory=list)
 
     def provenance(self) -> list[dict]:
@@ -270,6 +281,8 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
     if case.excitation is not None and curves:
         out += _curve_tasks(runner, res, guarded)
         out += _verify_tasks(runner, res, guarded)
+        if case.excitation.period_doubling is not None:
+            out += _period_doubling_tasks(runner, res, guarded)
     if case.excitation is not None:
         for w0 in sweep_w0s(case, prof):
             for model in MODELS:
@@ -350,6 +363,86 @@ def _verify_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
             out.append(_run_task(runner, f"FE {element} transient at verification point {k + 1}",
                                  f"time-domain verification of the FE curve, point {k + 1} ({element})", job, store,
                                  guarded, FE_CHECKS))
+    return out
+
+
+#: the models of the period-doubling study: (label, model, modes (None: the profile's), order); the
+#: Lagrangian ROM with 2, 4 and 8 modes shows whether the two interacting modes set it
+PD_MODELS = (("FE", "fe", None, None), ("LAGRANGE 2 modes", "LAGRANGE", 2, 3), ("LAGRANGE 4 modes", "LAGRANGE", 4, 3),
+             ("LAGRANGE 8 modes", "LAGRANGE", 8, 3), ("LAGRANGE order 5", "LAGRANGE", None, 5),
+             ("LINEAR", "LINEAR", None, None), ("CNDM", "CNDM", None, None), ("INDM", "INDM", None, None))
+
+#: the FE transient that confirms the period doubling in the time domain: from rest with a mode-1
+#: seed (q1 = 1e-6, 5.6 um at the tip of cases/lframe_2to1.toml) at this multiple of the FE's
+#: threshold, for this many periods (the Omega / 2 line grows, overshoots and settles through a
+#: beat that decays at the period-2 orbit's slowest exponent: +-0.1 % left after 12500 periods
+#: there, tests/test_subharmonic_transient.py), read over windows of this many periods
+TRANSIENT_FACTOR, TRANSIENT_SEED, TRANSIENT_PERIODS, TRANSIENT_WINDOW = 4.0, 1e-6, 12500, 20
+
+#: the damping factors of the multiple-scales convergence table: the threshold amplitude goes to 0
+#: with the damping, and the harmonic balance must approach the expansion
+MMS_DAMPING = (1.0, 0.5, 0.25, 0.125)
+
+
+def multiple_scales(case: Case, study, n_modes: int) -> dict:
+    """The multiple-scales reference of the period-doubling study (:mod:`gmm.multiple_scales`)
+    with the Lagrangian ROM of ``n_modes``: the threshold at the study's Omega with its saturated
+    mode-2 amplitude, the band edges at its level, and the convergence table (the threshold by the
+    expansion and by the ROM's harmonic balance at Omega = 2 omega_1 as the damping, and with it the
+    threshold amplitude, goes to 0)."""
+    rom = build_rom(case, "LAGRANGE", n_modes=n_modes)
+    th = subharmonic_threshold(rom, study.omega)
+    rows = []
+    for f in MMS_DAMPING:
+        r = build_rom(build_case({**case.raw, "damping": {**case.raw["damping"], "c": f * case.damping.c}}, case.path),
+                      "LAGRANGE", n_modes=n_modes)
+        om = 2 * r.omega[0]
+        m = subharmonic_threshold(r, om)
+        hb = rom_period_doubling(r, "w0", om, (0.5 * m.w0, 1.5 * m.w0)).bifurcations
+        rows.append({"damping_c": f * case.damping.c, "omega": om, "mms_w0": m.w0,
+                     "hb_w0": hb[0]["w0"] if hb else None})
+    return {"modes": n_modes, "omega": study.omega, "w0": th.w0, "amplitude_2": th.amplitude_j, "sigma": th.sigma,
+            "mu": th.mu, "level": study.level, "band": band_edges(rom, study.level, study.omega_range),
+            "convergence": rows}
+
+
+def _period_doubling_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
+    """Every model of :data:`PD_MODELS` on the Omega / 2 basis: the force-response curve at the
+    study's Omega and the frequency-response curve at its level, each with the period-2 branches
+    born at its period doublings (ROMs beside the sweeps, the FE beside the FE runs); and the
+    multiple-scales reference."""
+    study = runner.case.excitation.period_doubling
+    modes = runner.profile.rom_modes
+    out = []
+    for label, model, n, order in PD_MODELS:
+        for parameter, fixed, span in (("w0", study.omega, study.level_range), ("omega", study.level, study.omega_range)):
+            def store(result, label=label, parameter=parameter):
+                res.period_doubling[(label, parameter)] = result
+            out.append(_run_task(runner, f"{label} period doubling in {parameter}",
+                                 f"{label} period-doubling study in {'Omega' if parameter == 'omega' else 'w0'}",
+                                 lambda model=model, n=n, order=order, parameter=parameter, fixed=fixed, span=span:
+                                 runner.runs.period_doubling_job(model, parameter, fixed, *span,
+                                                                 None if model == "fe" else n or modes, order),
+                                 store, guarded, FE_RUNS if model == "fe" else PREPARE))
+
+    def mms():
+        res.mms = multiple_scales(runner.case, study, modes)
+    out.append(Task("multiple scales", guarded("the multiple-scales reference", mms)))
+
+    def transient():
+        fe = res.period_doubling.get(("FE", "w0"))
+        if fe is None or not fe.bifurcations:
+            return None
+        T = 2 * np.pi / study.omega
+        steps = int(np.ceil(T / resolve_settings(runner.case).time_step))     # a divisor of T
+        return runner.runs.fe_seeded_job(study.omega, TRANSIENT_FACTOR * fe.bifurcations[0]["w0"], [TRANSIENT_SEED],
+                                         TRANSIENT_PERIODS, n_modes=modes, window=TRANSIENT_WINDOW,
+                                         overrides={"element": "corotational", "time_step": T / steps})
+
+    def store(result):
+        res.fe_seeded = result
+    out.append(_run_task(runner, "FE transient above the period doubling", "the FE transient above the period "
+                         "doubling", transient, store, guarded, FE_CHECKS))
     return out
 
 

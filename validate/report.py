@@ -107,6 +107,9 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
         "findings": [f.as_dict() for f in findings_of(cmp)],
         "formulations": _records(cmp.tables.get("formulations")),
         "formulation_finding": _clean(formulation_finding(cmp.tables.get("formulations"))),
+        "period_doubling": _clean({**cmp.extra["period_doubling"], **{k: _records(cmp.tables.get(k)) for k in (
+            "period_doubling", "saturation", "multiple_scales", "multiple_scales_convergence")}})
+        if "period_doubling" in cmp.extra else None,
         "provenance": _clean(results.provenance()),
     }
     if cache is not None:
@@ -147,6 +150,28 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
             "dashed, folds as diamonds (the FE's labelled with their Ω). The findings above are read off these "
             "curves.", lambda p: figures.response_curves(rom_curves(results), results.fe_curves, p,
                                                                  force=force))
+    pdr = getattr(results, "period_doubling", None)
+    if pdr:
+        study = results.case.excitation.period_doubling
+        add("period_doubling_force", f"Force response at Ω = {study.omega:g} rad/s on harmonics of Ω/2",
+            f"Amplitudes of {point} at Ω (left: mode 2) and at Ω/2 (right: mode 1) against the base amplitude, every "
+            "model by harmonic balance on harmonics of Ω/2 (where a period doubling is a real Floquet exponent "
+            "through 0, located exactly): the Ω-periodic curve up to and past its period doubling (circles), and "
+            "the period-2 branch switched onto there along the Jacobian's null vector. Stable solid, unstable "
+            "dashed. Past the threshold the Ω component stays put (mode 2 saturates) and the energy goes into "
+            "mode 1 at Ω/2.", lambda p: figures.period_doubling_force(pdr, p))
+        add("period_doubling_frequency", f"Frequency response at {level_text(study.level, force)} on harmonics of Ω/2",
+            f"Amplitude of {point} (half peak-to-peak over the orbit's period) of the Ω-periodic curve and of the "
+            "period-2 branch between its two period doublings (circles), every model; stable solid, unstable "
+            "dashed.", lambda p: figures.period_doubling_frequency(pdr, p))
+    seeded = getattr(results, "fe_seeded", None)
+    if seeded is not None:
+        add("seeded_spectrum", "The period doubling in the time domain: FE transient from a seeded rest",
+            f"The corotational FE at Ω = {seeded['omega']:g} rad/s, w0 = {seeded['w0']:.4g} m, from rest with a small "
+            f"mode-1 seed: the spectrum of {point} over the last {seeded['window']} periods (left; Ω/2 on a bin) and "
+            f"its Ω/2 and Ω lines window by window over the run (right), the FE harmonic balance's period-2 orbit "
+            "dashed. The seed grows, overshoots and settles onto the period-2 orbit.",
+            lambda p: figures.seeded_spectrum(seeded, cmp.extra["period_doubling"]["seeded_reference"], p))
     ft = cmp.tables.get("frequencies")
     if ft is not None:
         add("frequency_errors", "Natural frequencies",
@@ -312,7 +337,12 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
         formulation_figures=[f for f in figs if f["name"].startswith("formulation")],
         formulations=formulation_rows(cmp.tables.get("formulations")),
         formulation_finding=formulation_finding(cmp.tables.get("formulations")),
-        formulation_own=(cmp.extra["formulations"].own if "formulations" in cmp.extra else None))
+        formulation_own=(cmp.extra["formulations"].own if "formulations" in cmp.extra else None),
+        pd_study=results.case.excitation.period_doubling if results.case.excitation is not None else None,
+        pd=cmp.extra.get("period_doubling"), pd_thresholds=_table_records(cmp, "period_doubling"),
+        pd_saturation=_table_records(cmp, "saturation"), pd_mms=_table_records(cmp, "multiple_scales"),
+        pd_convergence=_table_records(cmp, "multiple_scales_convergence"),
+        pd_figures=[f for f in figs if f["name"].startswith(("period_doubling", "seeded"))])
 
 
 def fe_curve_row(w0: float, c) -> dict:

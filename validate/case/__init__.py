@@ -29,7 +29,9 @@ Schema (keys in brackets are optional, defaults in parentheses)::
                   or kind = "force" on a held base: F (N, list; the level in place of w0),
                   [[excitation.points]] omega, F, [label], and
                   [[excitation.forces]] at ("<beam>.end" | "<beam>@<s>"), direction (deg from +x,
-                  [x, y] or a beam), [amplitude] (1, the weight of F), [phase] (0 deg)
+                  [x, y] or a beam), [amplitude] (1, the weight of F), [phase] (0 deg);
+                  [excitation.period_doubling] omega, w0 (or F), w0_range (or F_range),
+                  [omega_range] (the sweep): the period-2 study of a 2:1 internal resonance
     [response]    beam, point = "end", component = "transverse"
     [reference]   source, [frequencies_gmm], [frequencies_fem] (rad/s), [notes],
                   [steady_state] table of named paper figures

@@ -222,6 +222,19 @@ class SteadyPoint:
 
 
 @dataclass(frozen=True)
+class PeriodDoublingStudy:
+    """``[excitation.period_doubling]``: where a report traces the Omega-periodic orbits on
+    harmonics of Omega / 2 with their period doublings and the period-2 branches (a 2:1 internal
+    resonance): the force-response curve at ``omega`` over the levels ``level_range``, and the
+    frequency-response curve at the level ``level`` over ``omega_range`` (default the sweep)."""
+
+    omega: float
+    level: float
+    level_range: tuple[float, float]
+    omega_range: tuple[float, float]
+
+
+@dataclass(frozen=True)
 class PointForce:
     """One harmonic point force F a cos(Omega t + phase) along the fixed in-plane unit vector at
     ``direction_deg`` from +x, at the end of beam (or segment) ``beam``; F is the case's force
@@ -262,6 +275,7 @@ class Excitation:
     sweep: tuple[float, float] | None = None
     direction_deg: float = 0.0
     forces: tuple[PointForce, ...] = ()
+    period_doubling: PeriodDoublingStudy | None = None
 
     @property
     def direction(self) -> tuple[float, float]:
@@ -487,9 +501,28 @@ def read_excitation(top: Table, beams, where: Mapping | None = None) -> Excitati
     forces = read_forces(t, beams, where or {}) if kind == "force" else ()
     if kind != "force" and t.has("forces"):
         raise t.error("forces", "[[excitation.forces]]", "kind = \"force\" for point forces (this case moves its base)")
+    study = read_period_doubling(t, level, rng, sweep) if t.has("period_doubling") else None
     t.finish()
     return Excitation(kind=kind, along=along, w0=w0, omega=omega, points=tuple(points), sweep=sweep,
-                      direction_deg=direction, forces=forces)
+                      direction_deg=direction, forces=forces, period_doubling=study)
+
+
+def read_period_doubling(t: Table, level: str, rng, sweep) -> PeriodDoublingStudy:
+    """``[excitation.period_doubling]``: omega (rad/s), the level (w0 or F) of the frequency
+    response, ``<level>_range`` [low, high] of the force response, [omega_range] (the sweep)."""
+    p = t.table("period_doubling")
+    omega = p.float("omega", positive=True, within=OMEGA_RANGE)
+    value = p.float(level, positive=True, within=rng)
+    key = f"{level}_range"
+    span = p.floats(key, length=2, positive=True, within=rng)
+    if not span[0] < span[1]:
+        raise p.error(key, list(span), f"[low, high] with low < high ({rng[2]})")
+    omega_range = p.floats("omega_range", sweep, length=2, positive=True, within=OMEGA_RANGE)
+    if omega_range is None or not omega_range[0] < omega_range[1]:
+        raise p.error("omega_range", None if omega_range is None else list(omega_range),
+                      "[low, high] with low < high (rad/s), or an [excitation] sweep")
+    p.finish()
+    return PeriodDoublingStudy(omega=omega, level=value, level_range=tuple(span), omega_range=tuple(omega_range))
 
 
 def force_points(data: Mapping[str, Any]) -> list[str]:

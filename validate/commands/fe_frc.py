@@ -7,14 +7,14 @@ import time
 
 import pandas as pd
 
-from .. import fe_frc_page, jsonout
+from .. import fe_frc_page, jsonout, subharmonic
 from ..case import FORCE_RANGE, W0_RANGE, level_text, load_case
 from ..cli import (COMMANDS, UserError, add_cache_arguments, add_case_arguments, add_executor_arguments,
                    add_output_arguments, add_progress_argument, check_range, make_cache, make_executor, not_a_success,
                    show_progress)
 from ..executor import Failed
 from ..fe_hb import (audit_text, curve_dict, curve_rows, curves, default_range, default_w0s, describe, harmonic_tables,
-                     mesh_study, time_domain)
+                     mesh_study, period_doubling_dict, time_domain)
 from ..paths import check_file, output_dir, page_name, write_file
 from ..runs import Runs
 
@@ -48,6 +48,10 @@ def register(sub) -> None:
     p.add_argument("--harmonic-table", action="store_true",
                    help="the amplitude at the peak and next to each fold solved again at H = 1, 3, 5, ... "
                         "(the harmonic-convergence table; the energy test's H marked)")
+    p.add_argument("--period-doubling", action="store_true",
+                   help="the case's [excitation.period_doubling] study instead: FE and Lagrangian ROM (--modes) on "
+                        "harmonics of Omega/2, their period doublings and period-2 branches, in w0 at its Omega and "
+                        "in Omega at its w0 (--w0, --omega-range override those)")
     add_output_arguments(p, json="print JSON instead of text", csv="write every point of every curve to FILE",
                          out="write the page DIR/<case>_fe_frc/")
     p.add_argument("--modes", type=int, default=8, metavar="N",
@@ -62,7 +66,54 @@ def run(args) -> int:
     case = load_case(args.case, args.overrides)
     if case.excitation is None or case.slewing is not None:
         raise UserError(f"{args.case}: fe-frc needs an excited tree case ([excitation]); this case has none")
+    if args.period_doubling:
+        return _period_doubling(args, case)
     return _harmonic_balance(args, case)
+
+
+def _period_doubling(args, case) -> int:
+    """The period-doubling study of the case, FE against the Lagrangian ROM: each model's period
+    doublings and period-2 branches in w0 and in Omega (:mod:`validate.subharmonic`)."""
+    study = case.excitation.period_doubling
+    if study is None:
+        raise UserError(f"{args.case}: excitation.period_doubling: missing; --period-doubling needs the table "
+                        "[excitation.period_doubling] (omega, w0, w0_range: where to trace the period-2 branches)")
+    if not 1 <= args.modes <= 12:
+        raise UserError(f"--modes {args.modes}: expected an integer in 1..12")
+    level = _parse_w0s(args.w0, case.force_driven)[0] if args.w0 else study.level
+    lo, hi = args.omega_range or study.omega_range
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+        raise UserError(f"--omega-range {lo} {hi}: expected 0 < LO < HI, rad/s")
+    runs = Runs(case, make_cache(args), progress=show_progress(args))
+    rom = f"LAGRANGE {args.modes} modes"
+    spec = [(label, model, n, parameter, fixed, span)
+            for label, model, n in (("FE", "fe", None), (rom, "LAGRANGE", args.modes))
+            for parameter, fixed, span in (("w0", study.omega, study.level_range), ("omega", level, (lo, hi)))]
+    t0 = time.perf_counter()
+    with make_executor(args) as executor:
+        got = runs.prefetch([runs.period_doubling_job(model, parameter, fixed, *span, n, 3 if n else None)
+                             for _, model, n, parameter, fixed, span in spec], executor, desc="period doubling")
+    failures = [f"{label} in {parameter}: {r.error}" for (label, _, _, parameter, _, _), r in zip(spec, got)
+                if isinstance(r, Failed)]
+    results = {(label, parameter): r for (label, _, _, parameter, _, _), r in zip(spec, got) if not isinstance(r, Failed)}
+    if args.json:
+        print(jsonout.dumps({"case": case.name, "omega": study.omega, "level": level, "omega_range": [lo, hi],
+                             "models": {f"{label} in {parameter}": period_doubling_dict(r)
+                                        for (label, parameter), r in results.items()},
+                             "wall_time": time.perf_counter() - t0}, indent=1))
+        return not_a_success(failures)
+    print(f"{case.name}: period doubling on harmonics of Omega/2 (FE corotational and {rom}), "
+          f"{time.perf_counter() - t0:.1f} s wall")
+    for (label, parameter), r in results.items():
+        at = ", ".join(f"Omega = {b['omega']:.6g} rad/s, {level_text(b['w0'], case.force_driven)} "
+                       f"({1e3 * b['amplitude']:.4f} mm)" for b in r.bifurcations) or "none"
+        print(f"  {label} in {'Omega' if parameter == 'omega' else 'w0'}: period doublings at {at}; "
+              f"{len(r.period_2)} period-2 branch(es)")
+    for line in subharmonic.findings(results):
+        print("  " + line)
+    for f in failures:
+        print(f"  FAILED: {f}")
+    return not_a_success(failures)
 
 
 def _parse_w0s(text: str, force: bool = False) -> tuple[float, ...]:
