@@ -107,11 +107,11 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
         "findings": [f.as_dict() for f in findings_of(cmp)],
         "formulations": _records(cmp.tables.get("formulations")),
         "formulation_finding": _clean(formulation_finding(cmp.tables.get("formulations"))),
-        "period_doubling": _clean({**cmp.extra["period_doubling"], **{k: _records(cmp.tables.get(k)) for k in (
-            "period_doubling", "saturation", "multiple_scales", "multiple_scales_convergence")}})
-        if "period_doubling" in cmp.extra else None,
         "provenance": _clean(results.provenance()),
     }
+    if "period_doubling" in cmp.extra:
+        out["period_doubling"] = {**cmp.extra["period_doubling"], **{k: _records(cmp.tables.get(k)) for k in (
+            "period_doubling", "saturation", "multiple_scales", "multiple_scales_convergence")}}
     if cache is not None:
         root = Path(cache.root).resolve()
         here = Path.cwd().resolve()
