@@ -43,6 +43,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from validate.case import build_case
+
+from .hb_continuation import period_doubling
+from .models import build_rom
 from .rom import PolyRom
 
 
@@ -96,3 +100,30 @@ def band_edges(rom: PolyRom, w0: float, omega_range: tuple[float, float], i: int
     f = np.array([subharmonic_threshold(rom, o, i, j).w0 for o in om]) - w0
     return [float(brentq(lambda o: subharmonic_threshold(rom, o, i, j).w0 - w0, om[k], om[k + 1]))
             for k in np.nonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)[0]]
+
+
+#: the damping factors of :func:`reference`'s convergence table: the threshold amplitude goes to 0
+#: with the damping, and the harmonic balance must approach the expansion
+DAMPING_FACTORS = (1.0, 0.5, 0.25, 0.125)
+
+
+def reference(case, omega: float, w0: float, omega_range: tuple[float, float], n_modes: int) -> dict:
+    """The multiple-scales reference of a period-doubling study with the case's Lagrangian ROM
+    of ``n_modes``: the threshold at ``omega`` with its saturated mode-2 amplitude, the band edges
+    at ``w0`` over ``omega_range``, and the convergence table -- the threshold by the expansion and
+    by the ROM's harmonic balance (:func:`gmm.hb_continuation.period_doubling`) at Omega = 2
+    omega_1 as the damping, and with it the threshold amplitude, goes to 0
+    (:data:`DAMPING_FACTORS`)."""
+    rom = build_rom(case, "LAGRANGE", n_modes=n_modes)
+    th = subharmonic_threshold(rom, omega)
+    rows = []
+    for f in DAMPING_FACTORS:
+        damped = build_case({**case.raw, "damping": {**case.raw["damping"], "c": f * case.damping.c}}, case.path)
+        r = build_rom(damped, "LAGRANGE", n_modes=n_modes)
+        om = 2 * float(r.omega[0])
+        m = subharmonic_threshold(r, om)
+        hb = period_doubling(r, "w0", om, (0.5 * m.w0, 1.5 * m.w0)).bifurcations
+        rows.append({"damping_c": f * case.damping.c, "omega": om, "mms_w0": m.w0,
+                     "hb_w0": hb[0]["w0"] if hb else None})
+    return {"modes": n_modes, "omega": float(omega), "w0": th.w0, "amplitude_2": th.amplitude_j, "sigma": th.sigma,
+            "mu": th.mu, "level": float(w0), "band": band_edges(rom, w0, omega_range), "convergence": rows}

@@ -29,15 +29,13 @@ from tqdm.auto import tqdm
 from fem import FemSolveError
 from fem.mesh import resolve_settings
 from gmm.linear import frequency_response
-from gmm.hb_continuation import period_doubling as rom_period_doubling
-from gmm.models import NotApplicable, build_rom
+from gmm.models import NotApplicable
 from gmm.modes import modes_from_case
-from gmm.multiple_scales import band_edges, subharmonic_threshold
 from gmm.slewing_sim import RomSolveError
 
 from . import fe_hb, formulations, slewing
 from .cache import Cache
-from .case import MODELS, Case, build_case, level_text
+from .case import MODELS, Case, level_text
 from .executor import Executor, ExecutorFailure, Job
 from .fe_hb import default_range
 from .plan import Missing, fe_refined, steady_points
@@ -111,7 +109,7 @@ class CaseResults:
     verify_starts: dict[int, float] = field(default_factory=dict)
     #: ``[excitation.period_doubling]``: each model's curves on the Omega / 2 basis with their
     #: period-2 branches, {(label of :data:`PD_MODELS`, parameter): result}, and the multiple-scales
-    #: reference of the case's Lagrangian ROM (:func:`multiple_scales`)
+    #: reference of the case's Lagrangian ROM (:func:`gmm.multiple_scales.reference`)
     period_doubling: dict[tuple[str, str], PeriodDoubling] = field(default_factory=dict)
     mms: dict | None = None
     #: the FE transient from a seeded rest above the period doubling (:data:`TRANSIENT_FACTOR`),
@@ -379,33 +377,6 @@ PD_MODELS = (("FE", "fe", None, None), ("LAGRANGE 2 modes", "LAGRANGE", 2, 3), (
 #: there, tests/test_subharmonic_transient.py), read over windows of this many periods
 TRANSIENT_FACTOR, TRANSIENT_SEED, TRANSIENT_PERIODS, TRANSIENT_WINDOW = 4.0, 1e-6, 12500, 20
 
-#: the damping factors of the multiple-scales convergence table: the threshold amplitude goes to 0
-#: with the damping, and the harmonic balance must approach the expansion
-MMS_DAMPING = (1.0, 0.5, 0.25, 0.125)
-
-
-def multiple_scales(case: Case, study, n_modes: int) -> dict:
-    """The multiple-scales reference of the period-doubling study (:mod:`gmm.multiple_scales`)
-    with the Lagrangian ROM of ``n_modes``: the threshold at the study's Omega with its saturated
-    mode-2 amplitude, the band edges at its level, and the convergence table (the threshold by the
-    expansion and by the ROM's harmonic balance at Omega = 2 omega_1 as the damping, and with it the
-    threshold amplitude, goes to 0)."""
-    rom = build_rom(case, "LAGRANGE", n_modes=n_modes)
-    th = subharmonic_threshold(rom, study.omega)
-    rows = []
-    for f in MMS_DAMPING:
-        r = build_rom(build_case({**case.raw, "damping": {**case.raw["damping"], "c": f * case.damping.c}}, case.path),
-                      "LAGRANGE", n_modes=n_modes)
-        om = 2 * r.omega[0]
-        m = subharmonic_threshold(r, om)
-        hb = rom_period_doubling(r, "w0", om, (0.5 * m.w0, 1.5 * m.w0)).bifurcations
-        rows.append({"damping_c": f * case.damping.c, "omega": om, "mms_w0": m.w0,
-                     "hb_w0": hb[0]["w0"] if hb else None})
-    return {"modes": n_modes, "omega": study.omega, "w0": th.w0, "amplitude_2": th.amplitude_j, "sigma": th.sigma,
-            "mu": th.mu, "level": study.level, "band": band_edges(rom, study.level, study.omega_range),
-            "convergence": rows}
-
-
 def _period_doubling_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
     """Every model of :data:`PD_MODELS` on the Omega / 2 basis: the force-response curve at the
     study's Omega and the frequency-response curve at its level, each with the period-2 branches
@@ -426,7 +397,7 @@ def _period_doubling_tasks(runner: Runner, res: CaseResults, guarded) -> list[Ta
                                  store, guarded, FE_RUNS if model == "fe" else PREPARE))
 
     def mms():
-        res.mms = multiple_scales(runner.case, study, modes)
+        res.mms = runner.runs.multiple_scales(study, modes)
     out.append(Task("multiple scales", guarded("the multiple-scales reference", mms)))
 
     def transient():

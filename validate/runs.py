@@ -40,6 +40,7 @@ from gmm.hb_continuation import period_doubling as rom_period_doubling
 from gmm.hb_continuation import response_curve as rom_response_curve
 from gmm.models import build_rom
 from gmm.modes import modal_result, modes_from_case
+from gmm.multiple_scales import reference as mms_reference
 from gmm.slewing_modes import CantileverModes
 from gmm.slewing_sim import simulate_rom_a, simulate_rom_b
 from gmm.state import initial_state, linear_orbit_state
@@ -452,6 +453,15 @@ class Runs:
         task = PeriodDoublingRun(self.case, model, parameter, float(fixed), float(lo), float(hi), n_modes, order)
         return self.job("period_doubling", model, settings, task, PeriodDoubling.from_dict,
                         f"{model} period doubling {parameter} at {fixed:g}")
+
+    def multiple_scales(self, study, n_modes: int) -> dict:
+        """The multiple-scales reference of the case's period-doubling study ``study``
+        (:func:`gmm.multiple_scales.reference` with the Lagrangian ROM of ``n_modes``), cached."""
+        settings = {"omega": study.omega, "level": study.level, "omega_range": list(study.omega_range),
+                    "n_modes": n_modes}
+        return self.cached("multiple_scales", "LAGRANGE", settings,
+                           lambda: Payload(mms_reference(self.case, study.omega, study.level, study.omega_range,
+                                                         n_modes)), lambda d: d)
 
     # -------------------------------------------------------------- studies and slewing runs
 

@@ -123,7 +123,8 @@ def convergence_table(mms: dict | None) -> pd.DataFrame:
     the damping, and with it the threshold amplitude, goes to 0: the expansion's limit."""
     if mms is None:
         return pd.DataFrame()
-    rows = [{**r, "hb_vs_mms": None if r["hb_w0"] is None else r["hb_w0"] / r["mms_w0"] - 1} for r in mms["convergence"]]
+    rows = [{"damping_c": r["damping_c"], "omega": r["omega"], "mms_w0": r["mms_w0"], "hb_w0": r["hb_w0"],
+             "hb_vs_mms": None if r["hb_w0"] is None else r["hb_w0"] / r["mms_w0"] - 1} for r in mms["convergence"]]
     return pd.DataFrame(rows)
 
 
