@@ -312,3 +312,34 @@ def test_the_report_reads_the_study(capsys):
     assert "LINEAR misses it" in subharmonic.headline(results)
     (entry,) = subharmonic.bifurcations(results)["FE"][:1]
     assert set(entry) == {"type", "omega", "w0", "amplitude"} and entry["type"] == "period_doubling"
+
+
+def test_fe_frc_period_doubling_needs_the_study(capsys):
+    """``gmmval fe-frc --period-doubling`` on a case without [excitation.period_doubling]: exit 2
+    with one line naming the file and the table."""
+    assert main(["fe-frc", str(ROOT / "cases" / "lframe.toml"), "--period-doubling"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "lframe.toml" in err and "excitation.period_doubling" in err
+
+
+@pytest.mark.slow
+def test_fe_frc_period_doubling_json_carries_the_bifurcations(capsys, tmp_path):
+    """``gmmval fe-frc cases/lframe_2to1.toml --period-doubling --modes 2 --json``: FE and ROM in w0
+    and in Omega, each with its period doublings as {"type": "period_doubling", "omega", "w0",
+    "amplitude"}, its period-2 branch with the Omega / 2 and Omega components per point; the FE's
+    threshold within 0.2 % of the ROM's."""
+    import json
+
+    assert main(["fe-frc", str(CASE), "--period-doubling", "--modes", "2", "--json", "--no-progress",
+                 "--cache", str(tmp_path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    models = out["models"]
+    assert set(models) == {"FE in w0", "FE in omega", "LAGRANGE 2 modes in w0", "LAGRANGE 2 modes in omega"}
+    for name, m in models.items():
+        assert m["bifurcations"] and all(set(b) == {"type", "omega", "w0", "amplitude"} and
+                                         b["type"] == "period_doubling" for b in m["bifurcations"])
+        assert len(m["bifurcations"]) == (1 if name.endswith("w0") else 2)
+        (branch,) = m["period_2"]
+        assert {"half", "one", "stable"} <= set(branch["points"][0])
+    fe, rom = models["FE in w0"]["bifurcations"][0], models["LAGRANGE 2 modes in w0"]["bifurcations"][0]
+    assert fe["w0"] == pytest.approx(rom["w0"], rel=2e-3)
