@@ -869,9 +869,18 @@ def _stage_interpolation(H: int, steps: int, order: int = 3) -> np.ndarray:
     return out
 
 
+#: the fewest RK4 steps of the monodromy per sample of the tangents over the period (8 x (2 (order -
+#: 1) H + 2): some 16 steps per cycle of their highest harmonic)
+MONODROMY_STEPS_PER_SAMPLE = 8
+
+
 def monodromy(rom: PolyRom, point: "HbPoint", ev: Evaluation | None = None, steps: int | None = None) -> np.ndarray:
     """Monodromy matrix of the variational equations along the HB orbit over one period, by the
-    RK4 of the shooting path (:func:`gmm.dynamics.steps_per_period` steps).
+    RK4 of the shooting path (:func:`gmm.dynamics.steps_per_period` steps, and at least
+    :data:`MONODROMY_STEPS_PER_SAMPLE` per tangent sample: the tangents' highest harmonic,
+    (order - 1) H, sets the RK4 error, which falls as steps^-4; measured on the Y-tree at w0 = 7 mm,
+    order 5, H = 18: the critical multiplier is off by 1.2e-3 at 256 steps, 7e-5 at 512 and 4e-6
+    at 1024).
 
     The tangents Kt, Ct, Mt are trigonometric polynomials of degree <= (order - 1) H in tau,
     given exactly by their values at :func:`tangent_samples` times; they are interpolated to the RK4 stage times and
@@ -879,9 +888,9 @@ def monodromy(rom: PolyRom, point: "HbPoint", ev: Evaluation | None = None, step
     H, n, nu = point.H, rom.n, point.nu
     if ev is None or ev.tangents is None:
         ev = system(rom, H, nu).evaluate(point.c, point.omega, point.w0)
-    steps = steps or nu * steps_per_period(rom, point.omega, RomSettings())
-    Kt, Ct, Mt = ev.tangents
     N = tangent_samples(H, rom.order)
+    steps = steps or max(nu * steps_per_period(rom, point.omega, RomSettings()), MONODROMY_STEPS_PER_SAMPLE * N)
+    Kt, Ct, Mt = ev.tangents
     if len(Kt) != N:                      # order 5: the AFT grid is too coarse to interpolate them
         E, E1, E2, _, _ = basis(H, N)
         om, wb = point.omega, point.omega / nu
