@@ -505,3 +505,29 @@ def test_a_harmonic_dropped_between_two_grid_values_keeps_the_grid_points(tbeam_
     assert max(Hs) > Hs[-1]                               # a harmonic was dropped on the way out
     reached = {round(p.omega, 6) for p, g in zip(curve.points, curve.on_grid) if g}
     assert set(np.round(grid, 6)) <= reached
+
+
+def test_monodromy_is_resolved_at_high_harmonic_content():
+    """The Y-tree at w0 = 7 mm, order 5, where its curve period-doubles (H = 18: the tangents carry
+    harmonics up to 72 Omega): the monodromy's critical multiplier with its default steps (8 per
+    tangent sample) is the 16384-step one within 1e-5 (RK4, steps^-4: measured 3e-6), where the
+    256 steps per period of the shooting path alone left 1.2e-3; and it is near -1 (a period
+    doubling)."""
+    from gmm.models import build_rom
+    from validate.case import load_case
+
+    from .conftest import ROOT
+
+    rom = build_rom(load_case(ROOT / "cases" / "ytree.toml"), "LAGRANGE", n_modes=4, order=5)
+    curve = hc.trace(rom, "omega", 0.007, 23.68, 25.2, peaks=False)
+    (pd,) = [b for b in curve.bifurcations if b["kind"] == "period-doubling"]
+    p = curve.points[pd["index"]]
+    assert p.H >= 16 and pd["at"] == pytest.approx(24.2214, abs=1e-3)
+
+    def critical(steps=None):
+        mu = np.linalg.eigvals(hb.monodromy(rom, p, steps=steps))
+        return mu[np.argmax(np.abs(mu))]
+
+    fine, default, coarse = critical(16384), critical(), critical(256)
+    assert abs(default - fine) < 1e-5 < 1e-4 < abs(coarse - fine)
+    assert abs(fine + 1) < 1e-2
