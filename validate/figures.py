@@ -583,6 +583,12 @@ def _pd_line(ax, x, y, stable, color, label, lw):
         start = stop
 
 
+def _pd_legend(ax) -> None:
+    """The legend entries of the line styles and markers of the period-doubling figures."""
+    ax.plot([], [], color="0.3", ls=(0, (3, 2)), lw=1.0, label="unstable")
+    ax.plot([], [], "o", color="0.3", mfc="white", ms=5, label="period doubling")
+
+
 def period_doubling_force(pd_results: dict, path=None):
     """The force-response curves at the study's Omega on harmonics of Omega / 2: the response
     point's Omega component (left; the Omega-periodic curve and the period-2 branch, where mode 2
@@ -611,8 +617,7 @@ def period_doubling_force(pd_results: dict, path=None):
         ax.set_ylabel(f"{what} (mm)")
         ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3)
-    a1.plot([], [], color="0.3", ls=(0, (3, 2)), lw=1.0, label="unstable")
-    a1.plot([], [], "o", color="0.3", mfc="white", ms=5, label="period doubling")
+    _pd_legend(a1)
     _legend(fig, 4)
     return _save(fig, path)
 
@@ -635,8 +640,7 @@ def period_doubling_frequency(pd_results: dict, path=None):
     ax.set_ylabel("response amplitude (mm)")
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
-    ax.plot([], [], color="0.3", ls=(0, (3, 2)), lw=1.0, label="unstable")
-    ax.plot([], [], "o", color="0.3", mfc="white", ms=5, label="period doubling")
+    _pd_legend(ax)
     _legend(fig, 4)
     return _save(fig, path)
 

@@ -6,7 +6,7 @@ confirms the Omega / 2 line in the time domain.
 Every number is read off the :class:`validate.results.PeriodDoubling` results of the pipeline
 (ROMs and FE alike: curves on harmonics of Omega / 2, period doublings located exactly, period-2
 branches switched onto at them) and its multiple-scales reference
-(:func:`validate.pipeline.multiple_scales`).
+(:func:`gmm.multiple_scales.reference`).
 """
 from __future__ import annotations
 
