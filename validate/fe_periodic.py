@@ -5,7 +5,7 @@ bent peak of the T-beam's 0.8 mm response curve that multiplier is a complex pai
 (a slow beat that a settling fit over the last windows can take for a steady state) or, on the
 steep side, a real one within 1e-3 of 1 (a time constant of hundreds of seconds): a transient
 cannot settle to 1e-4 there in 2400 s. Shooting solves for the
-orbit instead: the state x = (q, v, a, a_prev) of the scheme at t0 that the steps of one excitation
+orbit instead: the state x = (q, v, q_ddot, a) of the scheme at t0 that the steps of one excitation
 period T = 2 pi / Omega return, P(x) = x.
 
 P is the corotational model's own compiled integrator (:class:`fem.corotational.dynamics.Integrator`,
@@ -156,10 +156,11 @@ class _PeriodMap:
         self.scale = np.concatenate([s, omega * s, omega ** 2 * s, omega ** 2 * s])
 
     def state(self, q, v) -> np.ndarray:
-        """x = (q, v, a, a_prev) of a start at t0, the scheme's acceleration the consistent one."""
+        """x = (q, v, q_ddot, a) of a start at t0, the acceleration (and the scheme's acceleration-like
+        variable) the consistent one."""
         r = self._make(0)
         r.start(q, v, self.t0)
-        return np.concatenate([r.q, r.v, r.a, r.a_prev])
+        return np.concatenate([r.q, r.v, r.x, r.a])
 
     def run(self, x: np.ndarray, periods: int = 1):
         """The integrator after ``periods`` periods from x (raises ShootingError on a failed step)."""
@@ -168,14 +169,14 @@ class _PeriodMap:
         r.start(x[:n], x[n:2 * n], self.t0)
         # the scheme's own acceleration carried over: a consistent one at every period start would
         # be a kick per period, which the slow orbit at the peak integrates (0.12 % at 32.05 rad/s)
-        r.a[:], r.a_prev[:] = x[2 * n:3 * n], x[3 * n:]
+        r.x[:], r.a[:], r.x_prev[:] = x[2 * n:3 * n], x[3 * n:], x[2 * n:3 * n]
         if r.advance(periods * self.N) < periods * self.N or not np.all(np.isfinite(r.q)):
             raise ShootingError(f"a step of the period map failed (Omega={self.motion.omega:g}, w0={self.motion.w0:g})")
         return r
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         r = self.run(x)
-        return np.concatenate([r.q, r.v, r.a, r.a_prev])
+        return np.concatenate([r.q, r.v, r.x, r.a])
 
     def amplitude(self, x: np.ndarray, periods: int) -> tuple[float, float]:
         """Steady amplitude and mean of the response channel over ``periods`` periods from x."""
@@ -276,7 +277,7 @@ def fe_periodic_orbit(case, omega: float, w0: float, init, *, overrides: dict | 
     a_start, _ = P.amplitude(x, settings.steady_periods)
     if warmup_periods:
         r = P.run(x, warmup_periods)
-        x = np.concatenate([r.q, r.v, r.a, r.a_prev])
+        x = np.concatenate([r.q, r.v, r.x, r.a])
     M, D = band_to_dense(model.asm.Mb), band_to_dense(model.asm.Db)
     n = P.n
     it, amp_prev, change, amps = 0, None, np.inf, []

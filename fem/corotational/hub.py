@@ -26,9 +26,9 @@ Model
 - Hub: the point inertia J = I_shaft + Ng^2 I_motor (:func:`validate.motor.drive_from_case`) on
   the root rotation.
 - Ideal drive: theta(t) of the motor alone (:class:`validate.motor.MotorAlone`, exact) prescribed
-  on the root rotation as a time-dependent Dirichlet condition: its q, v, a at every step are the
-  motor's, its row and column of the Newton matrix become the identity (an exact elimination, no
-  penalty). The root moment is the reaction, beam on hub, M_root = -(M a + f_int)_theta.
+  on the root rotation as a time-dependent Dirichlet condition (drive
+  :data:`.dynamics.PRESCRIBED`): its q, v, a at every step are the motor's, its row and column of
+  the Newton matrix become the identity (an exact elimination, no penalty). The root moment is the reaction, beam on hub, M_root = -(M a + f_int)_theta.
 - Nonideal drive: as in :mod:`fem.slewing`, an electric-charge coordinate Q with i = Q',
   mass L, damping R and the non-symmetric coupling
 
@@ -54,7 +54,6 @@ the elements' (exact for the discrete model, no quadrature).
 """
 from __future__ import annotations
 
-import math
 import time
 from typing import Callable
 
@@ -68,9 +67,8 @@ from validate.results import Provenance, SlewingResponse
 
 from .. import FemSolveError
 from ..slewing_channels import NEWTON_MAX_ITERATIONS, settings_from_case, slewing_channels
-from .assembly import (assemble_constant, assemble_internal, band_ldl, band_matvec, band_solve, band_to_dense,
-                       strain_energy)
-from .dynamics import alpha_parameters, scaled_max
+from .assembly import assemble_constant, assemble_internal, band_matvec, band_to_dense, strain_energy
+from .dynamics import MOTOR, PRESCRIBED, alpha_parameters, integrate
 from .mesh import Mesh, MeshBuilder
 
 MASS = "linear centreline and rotation, rho l/6 [[2,1],[1,2]] x diag(A, A, I) (rotation invariant)"
@@ -107,182 +105,7 @@ def hub_beam_mesh(case: Case, elements: int) -> tuple[Mesh, int, np.ndarray]:
     return mesh, kth, Mb
 
 
-# --------------------------------------------------------------------------- compiled kernels
-
-
-@njit(cache=True)
-def _residual(q1, v1, x1, m1, Mb, ref, prop, edof, kth, ideal, hub, u, f, r):
-    """Residuals of the equations of motion at t_{n+1}: r (beam, n) and the motor's r_Q
-    (returned); f gets f_int(q_{n+1})."""
-    n = q1.shape[0]
-    Kdummy = np.empty((1, 1))
-    assemble_internal(q1, ref, prop, edof, f, Kdummy, 0.0, False)
-    band_matvec(Mb, x1, r)
-    for i in range(n):
-        r[i] = -r[i] - f[i]
-    if ideal:
-        r[kth] = 0.0
-        return 0.0
-    Cf, NgKt, NgKb, Lm, Rm = hub[1], hub[2], hub[3], hub[4], hub[5]
-    # J theta'' is inside Mb; friction and motor torque on the theta row; m1 = (Q, i, i', a_Q)
-    r[kth] += -Cf * v1[kth] + NgKt * m1[1]
-    return u - Lm * m1[2] - Rm * m1[1] - NgKb * v1[kth]
-
-
-@njit(cache=True)
-def _bordered_solve(Lf, prof, r, rQ, y, kth, ideal, sTQ, sQT, sQQ):
-    """Solve the bordered system [[A, sTQ e_t], [sQT e_t^T, sQQ]] (dq, dQ) = (r, rQ) in place (r
-    becomes dq) with A = L D L^T and y = A^-1 e_t; returns dQ."""
-    band_solve(Lf, r, prof)
-    if ideal:
-        return 0.0
-    dQ = (rQ - sQT * r[kth]) / (sQQ - sQT * sTQ * y[kth])
-    for i in range(r.shape[0]):
-        r[i] -= sTQ * dQ * y[i]
-    return dQ
-
-
-@njit(cache=True)
-def integrate_hub(q, v, x, a, m, h, nsteps, Mb, ref, prop, edof, kth, ideal, hub, presc, u1, params,
-                  scale, scale_q, tol, max_iter, out_q, out_v, out_a, out_m, stats):
-    """Advance the hub-beam state by ``nsteps`` steps of h, in place: q, v, x (the acceleration)
-    and a (the acceleration-like variable of the scheme) of the beam, m = (Q, i, i', a_Q) of the
-    motor.
-
-    Generalized-alpha in the form of Arnold & Bruls (2007, Multibody Syst. Dyn. 18:185-202,
-    eqs. 8-9): the equations of motion hold at t_{n+1},
-
-        M x_{n+1} + D v_{n+1} + f_int(q_{n+1}) = F(t_{n+1}),
-        (1 - am) a_{n+1} + am a_n = (1 - af) x_{n+1} + af x_n,
-        q_{n+1} = q_n + h v_n + h^2 ((1/2 - beta) a_n + beta a_{n+1}),
-        v_{n+1} = v_n + h ((1 - gamma) a_n + gamma a_{n+1}),
-
-    with the (am, af, gamma, beta) of Chung & Hulbert (identical to their scheme on linear
-    systems: second order, the same spectral radius). Not the Chung-Hulbert form
-    f_int(q_{n+1-af}) of :mod:`.dynamics`: the blend (1 - af) q_{n+1} + af q_n of a beam turning
-    by dtheta per step shortens every chord by ~dtheta^2 / 8 (1.1e-4 at 30 rad/s and h = 1 ms,
-    ten times the centrifugal strain), a spurious axial strain this form does not have. Newton
-    on q_{n+1} with the exact Jacobian S = cm M + cd D + K_t(q_{n+1}), cm = (1 - am) / ((1 - af)
-    beta h^2), cd = gamma / (beta h), bordered by the motor's row and column (module docstring).
-
-    Parameters
-    ----------
-    Mb : (n, b + 1) banded mass (beam, plus J on theta for the nonideal drive).
-    kth : free index of the hub rotation theta; ideal : prescribed theta (True) or the motor.
-    hub : (6,) J, Ng^2 Cm, Ng Kt, Ng Kb, L, R.
-    presc : (nsteps + 1, 3) theta, theta', theta'' of the motor alone at the step times (ideal).
-    u1 : (nsteps + 1,) U at the step times.
-    params : alpha_m, alpha_f, gamma, beta; scale : Newton scale per coordinate, scale_q of Q.
-    out_q, out_v, out_a : (nsteps + 1, n) q, v, x after each step (row 0 is the start);
-    out_m : (nsteps + 1, 3) Q, i, i'.
-
-    Returns the steps completed (fewer if Newton failed; the failed step is not applied).
-    """
-    am, af, gamma, beta = params[0], params[1], params[2], params[3]
-    n = q.shape[0]
-    b = Mb.shape[1] - 1
-    ca = 1.0 / (beta * h * h)                        # d a_{n+1} / d q_{n+1}
-    cx = (1.0 - am) / (1.0 - af) * ca                # d x_{n+1} / d q_{n+1}
-    cv = gamma / (beta * h)                          # d v_{n+1} / d q_{n+1}
-    Cf, NgKt, NgKb, Lm, Rm = hub[1], hub[2], hub[3], hub[4], hub[5]
-    sTQ = -NgKt * cv            # d(-r_theta)/dQ through i = Q'
-    sQT = NgKb * cv             # d(-r_Q)/d theta through theta'
-    sQQ = cx * Lm + cv * Rm
-    q1 = np.empty(n)
-    v1 = np.empty(n)
-    x1 = np.empty(n)
-    a1 = np.empty(n)
-    f = np.empty(n)
-    r = np.empty(n)
-    y = np.empty(n)
-    m1 = np.empty(4)
-    S = np.empty((n, b + 1))
-    Lf = np.empty((n, b + 1))
-    prof = np.empty(n, dtype=np.int64)
-    S0 = cx * Mb
-    if not ideal:
-        S0[kth, b] += cv * Cf
-    for step in range(nsteps):
-        # predictor: the acceleration kept, the acceleration-like variable and q, v from it
-        for i in range(n):
-            x1[i] = x[i]
-            a1[i] = ((1.0 - af) * x[i] + af * x[i] - am * a[i]) / (1.0 - am)
-            q1[i] = q[i] + h * v[i] + h * h * ((0.5 - beta) * a[i] + beta * a1[i])
-            v1[i] = v[i] + h * ((1.0 - gamma) * a[i] + gamma * a1[i])
-        m1[2] = m[2]
-        m1[3] = (m[2] - am * m[3]) / (1.0 - am)
-        m1[0] = m[0] + h * m[1] + h * h * ((0.5 - beta) * m[3] + beta * m1[3])
-        m1[1] = m[1] + h * ((1.0 - gamma) * m[3] + gamma * m1[3])
-        if ideal:
-            q1[kth], v1[kth], x1[kth] = presc[step + 1, 0], presc[step + 1, 1], presc[step + 1, 2]
-        u = u1[step + 1]
-        ok = False
-        prev = np.inf
-        for it in range(max_iter):
-            S[:, :] = S0
-            assemble_internal(q1, ref, prop, edof, f, S, 1.0, True)
-            rQ = _residual(q1, v1, x1, m1, Mb, ref, prop, edof, kth, ideal, hub, u, f, r)
-            if ideal:
-                # exact Dirichlet elimination: theta's row and column become the identity
-                for j in range(max(0, kth - b), kth):
-                    S[kth, b + j - kth] = 0.0
-                for i in range(kth + 1, min(n, kth + b + 1)):
-                    S[i, b + kth - i] = 0.0
-                S[kth, b] = 1.0
-            if not band_ldl(S, Lf, prof):
-                break
-            if not ideal:
-                for i in range(n):
-                    y[i] = 0.0
-                y[kth] = 1.0
-                band_solve(Lf, y, prof)
-            dQ = _bordered_solve(Lf, prof, r, rQ, y, kth, ideal, sTQ, sQT, sQQ)
-            stats[1] += 1
-            first = abs(dQ) / scale_q
-            for i in range(n):
-                dq = r[i]
-                q1[i] += dq
-                a1[i] += ca * dq
-                x1[i] += cx * dq
-                v1[i] += cv * dq
-                e = abs(dq) / scale[i]
-                if not e <= first:
-                    first = e
-            m1[0] += dQ
-            m1[3] += ca * dQ
-            m1[2] += cx * dQ
-            m1[1] += cv * dQ
-            if not math.isfinite(first):
-                break
-            if first <= tol:
-                ok = True
-                break
-            # the next increment from this factorization (as fem.corotational.dynamics.integrate)
-            rQ = _residual(q1, v1, x1, m1, Mb, ref, prop, edof, kth, ideal, hub, u, f, r)
-            dQ = _bordered_solve(Lf, prof, r, rQ, y, kth, ideal, sTQ, sQT, sQQ)
-            nxt = scaled_max(r, scale, abs(dQ) / scale_q)
-            if not math.isfinite(nxt):
-                break
-            if nxt <= tol or (nxt <= 1e3 * tol and nxt >= prev):
-                ok = True
-                break
-            prev = nxt
-        if not ok:
-            return step
-        for i in range(n):
-            q[i] = q1[i]
-            v[i] = v1[i]
-            x[i] = x1[i]
-            a[i] = a1[i]
-        for k in range(4):
-            m[k] = m1[k]
-        for i in range(n):
-            out_q[step + 1, i] = q[i]
-            out_v[step + 1, i] = v[i]
-            out_a[step + 1, i] = x[i]
-        out_m[step + 1, 0], out_m[step + 1, 1], out_m[step + 1, 2] = m[0], m[1], m[2]
-        stats[0] += 1
-    return nsteps
+# --------------------------------------------------------------------------- outputs
 
 
 @njit(cache=True)
@@ -362,9 +185,12 @@ def simulate_hub_beam(mesh: Mesh, kth: int, Mbeam: np.ndarray, hub: np.ndarray, 
     out_q[0], out_v[0], out_a[0], out_m[0] = q, v, a, m[:3]
     stats = np.zeros(2, dtype=np.int64)
     t0 = time.perf_counter()
-    done = integrate_hub(q, v, a, a.copy(), m, float(h), int(steps), Mb, mesh.ref, mesh.prop, mesh.edof, int(kth),
-                         bool(ideal), np.asarray(hub, float), presc, u1, params, _scales(mesh, length), 1.0,
-                         float(tol), int(max_iter), out_q, out_v, out_a, out_m, stats)
+    out_t = np.zeros(steps + 1)
+    none = np.zeros((2, n))                 # no load and no beam damping: the drive moves the beam
+    done = integrate(q, v, a, a.copy(), a.copy(), m, 0.0, float(h), int(steps), Mb, np.zeros_like(Mb), none, 0.0, 0.0,
+                     mesh.ref, mesh.prop, mesh.edof, PRESCRIBED if ideal else MOTOR, int(kth), np.asarray(hub, float),
+                     presc, u1, params, _scales(mesh, length), 1.0, float(tol), int(max_iter), np.arange(n),
+                     out_t, out_q, out_v, out_a, out_m, 1, stats)
     wall = time.perf_counter() - t0
     rows = done + 1
     out = np.zeros((rows, 3))
