@@ -10,12 +10,12 @@ kept in the scikit-fem split:
 - :mod:`.assembly`  compiled assembly into banded symmetric storage and the banded Cholesky solve;
 - :mod:`.model`     the mesh and constant matrices of a case's planar tree of beams;
 - :mod:`.static`    Newton under load, displacement or arc-length control (static benchmarks);
-- :mod:`.dynamics`  compiled generalized-alpha (Chung-Hulbert) time integration with Newton;
+- :mod:`.dynamics`  the compiled generalized-alpha time integration with Newton (tree and hub);
 - :mod:`.modal`     modal analysis from the tangent at the reference state;
 - :mod:`.fields`    nodal coordinates <-> beam fields (u, v), initial states;
 - :mod:`.response`  the base-excited transient returning :class:`validate.results.ResponseResult`.
-- :mod:`.hub`       the slewing beam on a DC-motor-driven hub (its own mass, hub, motor and
-                    compiled integrator) returning :class:`validate.results.SlewingResponse`.
+- :mod:`.hub`       the slewing beam on a DC-motor-driven hub (its own mass, hub and motor on
+                    the integrator of :mod:`.dynamics`) returning :class:`validate.results.SlewingResponse`.
 """
 
 import hashlib

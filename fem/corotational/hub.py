@@ -28,23 +28,20 @@ Model
 - Ideal drive: theta(t) of the motor alone (:class:`validate.motor.MotorAlone`, exact) prescribed
   on the root rotation as a time-dependent Dirichlet condition (drive
   :data:`.dynamics.PRESCRIBED`): its q, v, a at every step are the motor's, its row and column of
-  the Newton matrix become the identity (an exact elimination, no penalty). The root moment is the reaction, beam on hub, M_root = -(M a + f_int)_theta.
+  the Newton matrix become the identity (an exact elimination, no penalty). The root moment is
+  the reaction, beam on hub, M_root = -(M a + f_int)_theta.
 - Nonideal drive: as in :mod:`fem.slewing`, an electric-charge coordinate Q with i = Q',
   mass L, damping R and the non-symmetric coupling
 
         L i' + R i + Kb Ng theta' = U(t),   J theta'' + Ng^2 Cm theta' - Ng Kt i = M_root,
 
   M_root = -(M_beam a + f_int)_theta the moment of the beam on the hub. Q is integrated with the
-  same generalized-alpha scheme as the beam (:func:`integrate_hub`: Arnold & Bruls 2007, the
-  equations held at t_{n+1}, so that the rotating beam's chords are not shortened by blending
-  two configurations). The coupling
-  touches only the theta row and column, so the Newton matrix is the banded symmetric beam block
-  A (with cm J + cd Ng^2 Cm on theta) bordered by one row and column; each iteration solves it
-  exactly by the Schur complement: with y = A^-1 e_theta and z = A^-1 r,
-
-        dQ = (r_Q - S_Qt z_t) / (S_QQ - S_Qt S_tQ y_t),   dq = z - S_tQ dQ y
-
-  (one banded L D L^T and two back-substitutions per iteration: the exact Jacobian).
+  same generalized-alpha scheme as the beam, the tree's (:func:`.dynamics.integrate`, drive
+  :data:`.dynamics.MOTOR`: the equations held at t_{n+1}, so that the rotating beam's chords are
+  not shortened by blending two configurations). The coupling touches only the theta row and
+  column, so the Newton matrix is the banded symmetric beam block bordered by one row and column,
+  solved exactly by its Schur complement (one banded L D L^T and two back-substitutions per
+  iteration: the exact Jacobian).
 - Damping: none in the beam, as in :mod:`fem.slewing` (the slewing cases have mu = 0, enforced
   by the case reader); the dissipation is the armature resistance and the motor friction.
 
