@@ -427,11 +427,13 @@ def _curve_result(rom: PolyRom, curve: Curve, lam_range, provenance: Provenance 
     info = {} if nu == 1 else {"nu": nu, "components": {k: [components(rom, p.c, nu)[k] for p in pts]
                                                         for k in ("half", "one")}}
     pk = curve.peak
+    amplitude = np.array([a for a, _ in amps])
     return ResponseCurve(
-        parameter=parameter, fixed=float(fixed), values=curve.lam, amplitude=np.array([a for a, _ in amps]),
+        parameter=parameter, fixed=float(fixed), values=curve.lam, amplitude=amplitude,
         mean=np.array([m for _, m in amps]), stable=curve.stable if pts else np.zeros(0, bool), provenance=prov,
         max_multiplier=np.array([p.max_multiplier for p in pts]),
         max_slope=np.array([hb.max_slope(rom, p.c) for p in pts]), harmonics=np.array([p.H for p in pts], int),
+        sensitivity=cn.sensitivity(curve, amplitude),
         folds=tuple({"at": float(f["at"]), "amplitude": float(f["amplitude"]), "kind": "fold", "exact": bool(f["exact"])}
                     for f in curve.folds),
         bifurcations=tuple({"at": float(b["at"]), "amplitude": float(b["amplitude"]),

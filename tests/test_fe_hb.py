@@ -119,6 +119,46 @@ def test_folds_are_located_exactly_with_a_zero_exponent(coarse, coarse_curve):
     assert c.peak["exact"] and c.peak["amplitude"] >= c.amplitude.max() * (1 - 1e-12)
 
 
+def test_sensitivity_along_the_tangent_is_d_ln_a_d_ln_omega(coarse_curve, tbeam_case):
+    """A curve's sensitivity |d ln A / d ln Omega| along its own tangent
+    (:func:`validate.continuation.sensitivity`) is the derivative of the orbits' amplitude: on the
+    ROM's 1.2 mm curve within 1e-3 of the amplitudes of orbits solved at Omega (1 +- 1e-7) from
+    every 4th point (inf at the folds); on the FE's within the error of the differences between
+    neighbours (second order in the ~0.005 rad/s spacing: 0.5 % in the median, 5 % where the slope
+    bends fastest), five points or more from a fold and from the peak, where those differences
+    hold (nearer they err by up to 50 %, why the tangent is used)."""
+    from gmm import hb
+    from gmm.hb_continuation import trace
+    from gmm.models import build_rom
+    from validate.continuation import log_slope, sensitivity
+
+    rom = build_rom(tbeam_case, "LAGRANGE", 4)
+    curve = trace(rom, "omega", 0.0012, 31.95, 32.25)
+    amp = lambda om, c: hb.tip_amplitude(rom, hb.solve(rom, om, 0.0012, c, with_stability=False).c)[0]  # noqa: E731
+    sens = sensitivity(curve, [hb.tip_amplitude(rom, p.c)[0] for p in curve.points])
+    assert np.sum(np.isinf(sens)) == len(curve.folds) == 2
+    checked = 0
+    for i in range(1, len(curve.points) - 1, 4):
+        p = curve.points[i]
+        if np.isfinite(sens[i]):
+            d = 1e-7                        # beside a fold the difference's own error is (d / distance)^2
+            ref = abs(np.log(amp(p.omega * (1 + d), p.c) / amp(p.omega * (1 - d), p.c))) / np.log((1 + d) / (1 - d))
+            assert sens[i] == pytest.approx(ref, rel=1e-3), (p.omega, sens[i], ref)
+            checked += 1
+    assert checked >= 8
+
+    c = coarse_curve
+    near = lambda at, a: int(np.argmin(np.abs(c.values - at) + np.abs(c.amplitude - a)))     # noqa: E731
+    folds = [near(f["at"], f["amplitude"]) for f in c.folds]
+    assert len(folds) == 2 and np.all(np.isinf(c.sensitivity[folds]))
+    events = folds + [near(c.peak["at"], c.peak["amplitude"])]
+    smooth = np.array([min(abs(i - k) for k in events) >= 5 for i in range(len(c.values))])
+    smooth[[0, -1]] = False                     # one-sided differences at the ends
+    ratio = c.sensitivity[smooth] / log_slope(c.values, c.amplitude)[smooth]
+    assert smooth.sum() > 30 and np.all(np.abs(ratio - 1) < 0.05), ratio
+    assert np.median(np.abs(ratio - 1)) < 0.005
+
+
 def test_verification_takes_both_sides_of_every_fold(coarse_curve):
     """The time-domain points of the 1.2 mm curve: on either side of each fold the nearest point
     whose largest multiplier is 0.9 of the damping's distance from 1 (the median over the stable

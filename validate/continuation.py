@@ -746,24 +746,26 @@ SLOPE_STEP = 1e-5
 
 
 def amplitude_slope(problem: Problem, p, tau) -> float:
-    """dA/ds: the derivative of ``problem.amplitude`` along the unit tangent tau (metric of the
-    point) at the point p, by a central difference."""
+    """dA/ds: the derivative of ``problem.amplitude`` at the point p along the tangent tau as
+    given (a unit tangent in the metric), by a central difference: the same s as tau's own
+    lam-component dlam/ds, so their ratio is dA/dlam (:func:`sensitivity`)."""
     x = problem.vector(p)
-    t = tau[:-1] / np.linalg.norm(tau * weights(problem, x))
     h = SLOPE_STEP
-    return float((problem.amplitude(x + h * t) - problem.amplitude(x - h * t)) / (2 * h))
+    return float((problem.amplitude(x + h * tau[:-1]) - problem.amplitude(x - h * tau[:-1])) / (2 * h))
 
 
-def sensitivity(curve: Curve, amplitudes, lam_scale: float) -> np.ndarray:
-    """|d ln A / d ln lam| at every traced point along its own tangent: lam / (A lam_scale)
-    |dA/ds| / |dlam/ds| (inf at a fold, where dlam/ds = 0; zero at a peak). Unlike differences
-    between neighbours it is exact beside a fold, where the amplitude's slope grows as the
-    inverse square root of the distance."""
+def sensitivity(curve: Curve, amplitudes) -> np.ndarray:
+    """|d ln A / d ln lam| at every traced point along its own tangent: |lam| / A |dA/ds| /
+    |dlam/ds|, with dlam/ds the tangent's lam-component (in lam's own unit, :func:`tangent`) and
+    dA/ds along the same tangent (:func:`amplitude_slope`); inf at a fold, where dlam/ds = 0,
+    and at a point inserted without a tangent; zero at a peak. Unlike differences between
+    neighbours it is exact beside a fold, where the amplitude's slope grows as the inverse square
+    root of the distance."""
     lam = curve.lam
     t = np.abs(np.asarray(curve.tangent_lam, float))
     dA = np.abs(np.asarray(curve.amplitude_slope, float))
     with np.errstate(divide="ignore", invalid="ignore"):
-        g = np.abs(lam) / (np.asarray(amplitudes, float) * lam_scale) * dA / t
+        g = np.abs(lam) / np.asarray(amplitudes, float) * dA / t
     return np.where(np.isnan(g), np.inf, g)
 
 

@@ -283,8 +283,10 @@ STEP_FACTORS = (1, 2, 4)
 
 
 def sensitivity(c: ResponseCurve) -> np.ndarray:
-    """|d ln A / d ln lam| along the curve (:func:`validate.continuation.log_slope`)."""
-    return log_slope(c.values, c.amplitude)
+    """|d ln A / d ln lam| along the curve's own tangent (its ``sensitivity``, exact beside a fold);
+    differences between neighbours (:func:`validate.continuation.log_slope`) for a curve without
+    tangents."""
+    return np.asarray(c.sensitivity, float) if c.sensitivity is not None else log_slope(c.values, c.amplitude)
 
 
 #: a fold's neighbourhood in the time domain: the nearest point on each side whose largest

@@ -219,8 +219,9 @@ class ResponseCurve:
     ``parameter`` "omega" (frequency response at w0 = ``fixed``) or "w0" (force response at
     Omega = ``fixed``); ``values``, ``amplitude`` (half peak-to-peak of the response point, the
     estimator of :func:`validate.signals.extrema`), ``mean``, ``stable``, ``max_multiplier`` (the
-    largest |Floquet multiplier|), ``max_slope`` (largest beam slope, rad) and ``harmonics`` per
-    point in the order traced; ``folds`` and ``bifurcations`` lists of {"at", "amplitude", "kind"};
+    largest |Floquet multiplier|), ``max_slope`` (largest beam slope, rad), ``harmonics`` and
+    ``sensitivity`` (|d ln A / d ln lam| along the curve's own tangent,
+    :func:`validate.continuation.sensitivity`; inf at a fold) per point in the order traced; ``folds`` and ``bifurcations`` lists of {"at", "amplitude", "kind"};
     ``peak`` {"at", "amplitude"} (None without a local maximum inside the range); ``ended`` why
     the trace stopped ("left the range" when it covered it); ``messages`` what went wrong, if
     anything.
@@ -236,6 +237,7 @@ class ResponseCurve:
     max_multiplier: np.ndarray | None = None
     max_slope: np.ndarray | None = None
     harmonics: np.ndarray | None = None
+    sensitivity: np.ndarray | None = None
     folds: tuple = ()
     bifurcations: tuple = ()
     peak: Mapping[str, Any] | None = None
@@ -275,7 +277,8 @@ class ResponseCurve:
         return {"parameter": self.parameter, "fixed": self.fixed, "values": arr(self.values),
                 "amplitude": arr(self.amplitude), "mean": arr(self.mean), "stable": arr(self.stable),
                 "provenance": self.provenance.to_dict(), "max_multiplier": arr(self.max_multiplier),
-                "max_slope": arr(self.max_slope), "harmonics": arr(self.harmonics), "folds": list(self.folds),
+                "max_slope": arr(self.max_slope), "harmonics": arr(self.harmonics),
+                "sensitivity": arr(self.sensitivity), "folds": list(self.folds),
                 "bifurcations": list(self.bifurcations), "peak": None if self.peak is None else dict(self.peak),
                 "ended": self.ended, "wall_time": self.wall_time, "messages": list(self.messages),
                 "info": dict(self.info)}
@@ -287,6 +290,7 @@ class ResponseCurve:
                    amplitude=np.asarray(d["amplitude"], float), mean=np.asarray(d["mean"], float),
                    stable=np.asarray(d["stable"], bool), provenance=Provenance.from_dict(d["provenance"]),
                    max_multiplier=opt("max_multiplier"), max_slope=opt("max_slope"), harmonics=opt("harmonics", int),
+                   sensitivity=opt("sensitivity"),
                    folds=tuple(d.get("folds", ())), bifurcations=tuple(d.get("bifurcations", ())),
                    peak=d.get("peak"), ended=d.get("ended", ""), wall_time=d.get("wall_time", 0.0),
                    messages=tuple(d.get("messages", ())), info=d.get("info", {}))

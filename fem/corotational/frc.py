@@ -293,6 +293,7 @@ def _result(problem: FeProblem, curve: Curve, lam_range, settings: FeHbSettings,
         mean=np.array([m for _, m in amps]), stable=curve.stable if pts else np.zeros(0, bool), provenance=prov,
         max_multiplier=np.array(mu), max_slope=np.array([max_slope(model, p.c) for p in pts]),
         harmonics=np.array([p.H for p in pts], int),
+        sensitivity=cn.sensitivity(curve, [a for a, _ in amps]),
         folds=tuple({"at": float(f["at"]), "amplitude": float(f["amplitude"]), "kind": "fold", "exact": bool(f["exact"])}
                     for f in curve.folds),
         bifurcations=tuple({"at": float(b["at"]), "amplitude": float(b["amplitude"]), "kind": _kind(b["kind"]),
@@ -338,7 +339,7 @@ def harmonic_audit(problem: FeProblem, curve: cn.Curve, amplitudes) -> dict:
     parameter shift it amounts to), "at"}}."""
     pts = curve.points
     lam = curve.lam
-    slope = cn.sensitivity(curve, amplitudes, problem.lam_scale)
+    slope = cn.sensitivity(curve, amplitudes)
     worst, at, n = 0.0, None, 0
     steep = {"points": 0, "max_shift": 0.0, "at": None}
     for i in sorted(set(range(0, len(pts), AUDIT_EVERY)) | {len(pts) - 1} if pts else set()):
