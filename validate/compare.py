@@ -124,14 +124,8 @@ def frequency_table(gmm: ModalResult | None, fe: ModalResult | None, reference) 
     pg, pf = _ref(reference.frequencies_gmm, n), _ref(reference.frequencies_fem, n)
     cols.update(gmm=g, fe=f, re_gmm_fe_pct=re_pct(g, f), paper_gmm=pg, re_gmm_paper_gmm_pct=re_pct(g, pg),
                 paper_fem=pf, re_gmm_paper_fem_pct=re_pct(g, pf), re_fe_paper_fem_pct=re_pct(f, pf))
-    if gmm is not None and fe is not None:
-        m = mac_matrix(gmm, fe)
-        d = np.full(n, np.nan)
-        k = min(n, m.shape[1])
-        d[:k] = np.diag(m)[:k]
-        cols["mac"] = d
-    else:
-        cols["mac"] = np.full(n, np.nan)
+    both = gmm is not None and fe is not None
+    cols["mac"] = _ref(tuple(np.diag(mac_matrix(gmm, fe))), n) if both else np.full(n, np.nan)
     return pd.DataFrame(cols)
 
 
@@ -383,15 +377,12 @@ def _compare(results) -> Comparison:
           "" if fe is not None else missing_fe)
         if ok:
             m = mac_matrix(gm, fe)
-            cmp.extra["mac"] = m
             k = min(m.shape)
             off = m[:k, :k] - np.diag(np.diag(m[:k, :k]))
-            cmp.tables["mac"] = pd.DataFrame(m, index=[f"GMM {i + 1}" for i in range(m.shape[0])],
-                                             columns=[f"FE {j + 1}" for j in range(m.shape[1])])
-            mm = mass_mac(case, gm, fe)
-            cmp.extra["mac_mass"] = mm
-            cmp.tables["mac_mass"] = pd.DataFrame(mm, index=[f"GMM {i + 1}" for i in range(mm.shape[0])],
-                                                  columns=[f"FE {j + 1}" for j in range(mm.shape[1])])
+            for name, a in (("mac", m), ("mac_mass", mass_mac(case, gm, fe))):
+                cmp.extra[name] = a
+                cmp.tables[name] = pd.DataFrame(a, index=[f"GMM {i + 1}" for i in range(a.shape[0])],
+                                                columns=[f"FE {j + 1}" for j in range(a.shape[1])])
         M("mac_min", float(np.min(np.diag(m[:k, :k]))) if ok else None, "" if ok else missing_fe)
         M("mac_offdiag_max", float(np.max(off)) if ok else None, "" if ok else missing_fe)
 

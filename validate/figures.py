@@ -177,6 +177,26 @@ def mode_shapes(case, gmm, fe, path=None, n_show: int | None = None):
     return _save(fig, path)
 
 
+def _overlay_axes():
+    """A figure of two overlay panels (displacement, velocity) over their difference panels."""
+    fig = Figure(figsize=(WIDTH, 5.2), layout="constrained")
+    return fig, fig.subplots(2, 2, sharex=True, height_ratios=(3, 2))
+
+
+def _label_overlay(axes, labels, xlabel: str, missing: str | None = None) -> None:
+    """Label the panels of :func:`_overlay_axes` (``labels`` row by row) and draw the difference
+    panels' zero line; ``missing``: written in the difference panels when there is no reference."""
+    for ax, lab in zip(axes.flat, labels):
+        ax.set_ylabel(lab, fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+    for ax in axes[1]:
+        ax.set_xlabel(xlabel)
+        ax.axhline(0, color="black", lw=0.6)
+        if missing:
+            ax.text(0.5, 0.5, missing, ha="center", va="center", transform=ax.transAxes)
+
+
 def _models(point, models=None):
     """(name, response) of a steady point's ROM variants and FE, optionally only ``models``."""
     out = list(point.rom.items()) + ([("FE", point.fe)] if point.fe is not None else [])
@@ -188,8 +208,8 @@ def time_overlay(point, path=None, models=None, force: bool = False):
     model on the same excitation phase (t measured from a crest of the base motion), and under
     each overlay the difference model - FE (the curves coincide to the eye where the models agree;
     the difference panel shows by how much). An unsettled FE run is labelled so."""
-    fig = Figure(figsize=(WIDTH, 5.2), layout="constrained")
-    (ax1, ax2), (dx1, dx2) = fig.subplots(2, 2, sharex=True, height_ratios=(3, 2))
+    fig, axes = _overlay_axes()
+    (ax1, ax2), (dx1, dx2) = axes
     models = _models(point, models)
     T = 2 * np.pi / point.omega
     ref = next((r for m, r in models if m == "FE"), None)
@@ -209,17 +229,10 @@ def time_overlay(point, path=None, models=None, force: bool = False):
         if ref is not None and name != "FE":
             dx1.plot(t, 1e3 * np.tile(u - fe_u, 2), lw=1.2, **st)
             dx2.plot(t, np.tile(ud - fe_ud, 2), lw=1.2, **st)
-    for ax, lab in ((ax1, "response displacement (mm)"), (ax2, "response velocity (m/s)"),
-                    (dx1, "model − FE (mm)"), (dx2, "model − FE (m/s)")):
-        ax.set_ylabel(lab, fontsize=8)
+    for ax in axes.flat:
         ax.set_xlim(0, 2 * T)
-        ax.grid(alpha=0.3)
-        ax.tick_params(labelsize=7)
-    for ax in (dx1, dx2):
-        ax.set_xlabel("t − kT (s)")
-        ax.axhline(0, color="black", lw=0.6)
-        if ref is None:
-            ax.text(0.5, 0.5, "no FE run at this point", ha="center", va="center", transform=ax.transAxes)
+    _label_overlay(axes, ("response displacement (mm)", "response velocity (m/s)", "model − FE (mm)",
+                          "model − FE (m/s)"), "t − kT (s)", None if ref is not None else "no FE run at this point")
     _legend(fig, len(models))     # outside: no crest hidden
     fig.suptitle(f"Steady state at Ω = {point.omega:g} rad/s, {level_text(point.w0, force)}", fontsize=10)
     return _save(fig, path)
@@ -230,24 +243,29 @@ def _branches(ax, s, label: str | None, lw: float = 1.2, **style) -> None:
     _curve(ax, curves.from_sweep(s), label, lw, **style)
 
 
-def _curve(ax, c, label: str | None, lw: float = 1.2, fold_labels: bool = False, **style) -> None:
-    """Draw a :class:`validate.results.ResponseCurve`: stable stretches solid, unstable ones
-    dashed, each fold a diamond (with its Omega written beside it: ``fold_labels``)."""
-    om, amp = np.asarray(c.values, float), 1e3 * np.asarray(c.amplitude, float)
-    stable = np.asarray(c.stable, bool)
-    color = style.get("color")
+def _branch(ax, x, y, stable, color, label: str | None, lw: float):
+    """A branch, stable stretches solid and unstable ones dashed, in one colour (``color``, else
+    the first stretch's); returns that colour."""
+    x, y, stable = np.asarray(x, float), np.asarray(y, float), np.asarray(stable, bool)
     # split where stability changes; consecutive stretches share their end point so the line is unbroken
     cuts = np.flatnonzero(np.diff(stable.astype(int))) + 1
     start = 0
-    for stop in list(cuts) + [len(om)]:
+    for stop in list(cuts) + [len(x)]:
         seg = slice(max(start - 1, 0), stop)
-        ok = bool(stable[start])
-        line, = ax.plot(om[seg], amp[seg], color=color, lw=lw if ok else 0.9 * lw, ls="-" if ok else (0, (3, 2)),
+        ok = bool(stable[start]) if len(stable) else True
+        line, = ax.plot(x[seg], y[seg], color=color, lw=lw if ok else 0.9 * lw, ls="-" if ok else (0, (3, 2)),
                         label=label if ok else None)
-        color = line.get_color()        # one colour for the whole curve and its folds
+        color = line.get_color()
         if ok:
-            label = None                # one legend entry per curve
+            label = None                # one legend entry per branch
         start = stop
+    return color
+
+
+def _curve(ax, c, label: str | None, lw: float = 1.2, fold_labels: bool = False, **style) -> None:
+    """Draw a :class:`validate.results.ResponseCurve`: stable stretches solid, unstable ones
+    dashed, each fold a diamond (with its Omega written beside it: ``fold_labels``)."""
+    color = _branch(ax, c.values, 1e3 * np.asarray(c.amplitude, float), c.stable, style.get("color"), label, lw)
     folds = c.folds
     if folds:
         ax.plot([f["at"] for f in folds], [1e3 * f["amplitude"] for f in folds], "D", color=color, ms=4.5,
@@ -449,8 +467,8 @@ def slewing_histories(slewing, gear_ratio: float, path=None):
     ratio: ROM (a) orange, ROM (b) blue, FE wide grey underneath; ideal drive solid, nonideal
     dashed. Under each, the difference ROM - FE of the same drive (FE interpolated onto the ROM's
     times): where ROM (b) covers the FE curve, the difference panel shows by how much."""
-    fig = Figure(figsize=(WIDTH, 5.2), layout="constrained")
-    (ax1, ax2), (dx1, dx2) = fig.subplots(2, 2, sharex=True, height_ratios=(3, 2))
+    fig, axes = _overlay_axes()
+    (ax1, ax2), (dx1, dx2) = axes
     runs = [r for r in slewing.responses.values() if np.isclose(r.gear_ratio, gear_ratio)]
     fes = {r.drive: r for r in runs if r.model == "fem"}
     for r in runs:
@@ -464,14 +482,8 @@ def slewing_histories(slewing, gear_ratio: float, path=None):
         if not fe and ref is not None:
             dx1.plot(r.t, r["theta"] - np.interp(r.t, ref.t, ref["theta"]), lw=1.1, **st)
             dx2.plot(r.t, 1e3 * (r["tip"] - np.interp(r.t, ref.t, ref["tip"])), lw=1.1, **st)
-    for ax, lab in ((ax1, "hub angle θ (rad)"), (ax2, "tip deflection v(L) (mm)"),
-                    (dx1, "ROM − FE (rad)"), (dx2, "ROM − FE (mm)")):
-        ax.set_ylabel(lab, fontsize=8)
-        ax.grid(alpha=0.3)
-        ax.tick_params(labelsize=7)
-    for ax in (dx1, dx2):
-        ax.set_xlabel("t (s)")
-        ax.axhline(0, color="black", lw=0.6)
+    _label_overlay(axes, ("hub angle θ (rad)", "tip deflection v(L) (mm)", "ROM − FE (rad)", "ROM − FE (mm)"),
+                   "t (s)")
     _legend(fig, 3)
     fig.suptitle(f"Slewing runs at Ng = {gear_ratio:g}", fontsize=10)
     return _save(fig, path)
@@ -487,8 +499,8 @@ def formulation_overlay(fp, own: str, start: str = "", path=None, force: bool = 
     """The response point of every FE formulation over the same window from the same ROM orbit
     (:class:`validate.formulations.FormulationPoint`): displacement (mm) and velocity (m/s), and
     under each the difference formulation − the case's own element."""
-    fig = Figure(figsize=(WIDTH, 5.2), layout="constrained")
-    (ax1, ax2), (dx1, dx2) = fig.subplots(2, 2, sharex=True, height_ratios=(3, 2))
+    fig, axes = _overlay_axes()
+    (ax1, ax2), (dx1, dx2) = axes
     ref = fp.window.get(own)
     for e, r in fp.window.items():
         st = ELEMENT_STYLE.get(e, {})
@@ -503,16 +515,9 @@ def formulation_overlay(fp, own: str, start: str = "", path=None, force: bool = 
             td, dv = window_difference(r, ref, "tip_vel")
             dx2.plot(td, dv, lw=1.1, **st)
     base = LABELS.get(own, own)
-    for ax, lab in ((ax1, "response displacement (mm)"), (ax2, "response velocity (m/s)"),
-                    (dx1, f"formulation − {base} (mm)"), (dx2, f"formulation − {base} (m/s)")):
-        ax.set_ylabel(lab, fontsize=8)
-        ax.grid(alpha=0.3)
-        ax.tick_params(labelsize=7)
-    for ax in (dx1, dx2):
-        ax.set_xlabel("t − t0 (s)")
-        ax.axhline(0, color="black", lw=0.6)
-        if ref is None:
-            ax.text(0.5, 0.5, f"no {base} run at this point", ha="center", va="center", transform=ax.transAxes)
+    _label_overlay(axes, ("response displacement (mm)", "response velocity (m/s)", f"formulation − {base} (mm)",
+                          f"formulation − {base} (m/s)"), "t − t0 (s)",
+                   None if ref is not None else f"no {base} run at this point")
     _legend(fig, 3)
     frm = f" from the {start} orbit" if start else ""
     fig.suptitle(f"FE formulations{frm}, Ω = {fp.omega:g} rad/s, {level_text(fp.w0, force)}", fontsize=10)
@@ -568,21 +573,6 @@ PD_STYLE = {"FE": "0.72", "LAGRANGE 2 modes": "tab:olive", "LAGRANGE 4 modes": "
             "LAGRANGE 8 modes": "tab:cyan", "LAGRANGE order 5": "tab:purple", "LINEAR": "0.55"}
 
 
-def _pd_line(ax, x, y, stable, color, label, lw):
-    """A branch, stable stretches solid and unstable ones dashed, in one colour."""
-    x, y, stable = np.asarray(x, float), np.asarray(y, float), np.asarray(stable, bool)
-    cuts = np.flatnonzero(np.diff(stable.astype(int))) + 1
-    start = 0
-    for stop in list(cuts) + [len(x)]:
-        seg = slice(max(start - 1, 0), stop)
-        ok = bool(stable[start]) if len(stable) else True
-        ax.plot(x[seg], y[seg], color=color, lw=lw if ok else 0.9 * lw, ls="-" if ok else (0, (3, 2)),
-                label=label if ok else None)
-        if ok:
-            label = None
-        start = stop
-
-
 def _pd_legend(ax) -> None:
     """The legend entries of the line styles and markers of the period-doubling figures."""
     ax.plot([], [], color="0.3", ls=(0, (3, 2)), lw=1.0, label="unstable")
@@ -602,10 +592,10 @@ def period_doubling_force(pd_results: dict, path=None):
         c = r.period_1
         if not len(c.values):
             continue
-        _pd_line(a1, c.values, 1e3 * np.asarray(c.info["components"]["one"]), c.stable, color, m, lw)
+        _branch(a1, c.values, 1e3 * np.asarray(c.info["components"]["one"]), c.stable, color, m, lw)
         for b in r.period_2:
-            _pd_line(a1, b.values, 1e3 * np.asarray(b.info["components"]["one"]), b.stable, color, None, lw)
-            _pd_line(a2, b.values, 1e3 * np.asarray(b.info["components"]["half"]), b.stable, color, None, lw)
+            _branch(a1, b.values, 1e3 * np.asarray(b.info["components"]["one"]), b.stable, color, None, lw)
+            _branch(a2, b.values, 1e3 * np.asarray(b.info["components"]["half"]), b.stable, color, None, lw)
         for p in r.bifurcations:
             one = np.interp(p["w0"], c.values, c.info["components"]["one"])
             a1.plot(p["w0"], 1e3 * one, "o", color=color, mfc="white", ms=5, mew=1.2, zorder=4)
@@ -631,9 +621,9 @@ def period_doubling_frequency(pd_results: dict, path=None):
         if parameter != "omega" or not len(r.period_1.values):
             continue
         color, lw = PD_STYLE.get(m, None), 4.0 if m == "FE" else 1.1
-        _pd_line(ax, r.period_1.values, 1e3 * r.period_1.amplitude, r.period_1.stable, color, m, lw)
+        _branch(ax, r.period_1.values, 1e3 * r.period_1.amplitude, r.period_1.stable, color, m, lw)
         for b in r.period_2:
-            _pd_line(ax, b.values, 1e3 * b.amplitude, b.stable, color, None, lw)
+            _branch(ax, b.values, 1e3 * b.amplitude, b.stable, color, None, lw)
         for p in r.bifurcations:
             ax.plot(p["omega"], 1e3 * p["amplitude"], "o", color=color, mfc="white", ms=5, mew=1.2, zorder=4)
     ax.set_xlabel("Ω (rad/s)")

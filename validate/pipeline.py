@@ -164,9 +164,6 @@ class Runner:
     def rom_response(self, model: str, omega: float, w0: float) -> ResponseResult:
         return self.runs.rom_response(model, omega, w0, self.profile.rom_modes)
 
-    def rom_sweep(self, model: str, direction: str, w0: float) -> SweepResult:
-        return self.runs.resolve(self.rom_sweep_job(model, direction, w0))
-
     @property
     def curve_range(self) -> tuple[float, float]:
         """The Omega range of the response curves: ``[excitation] sweep``, else 3 % either side of

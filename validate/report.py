@@ -17,7 +17,6 @@ from __future__ import annotations
 import ctypes
 import datetime as _dt
 import json
-import math
 import os
 import shutil
 import sys
@@ -39,6 +38,7 @@ from .compare import VOLATILE_FIELDS, Comparison, compare, rom_curves
 from .fe_hb import audit_text
 from .findings import AGREEMENT_PCT, fe_uncertainty, findings, formulation_finding, headline, slewing_findings
 from .formulations import LABELS
+from .jsonout import strict
 from .notebook import build_notebook, write_notebook
 from .paths import output_dir, page_name, write_manifest
 from .pipeline import CaseResults, collect
@@ -52,21 +52,8 @@ TEMPLATE = "report.html.j2"
 
 
 def _clean(obj: Any) -> Any:
-    """JSON-safe copy: NaN/inf -> None, numpy -> Python."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
+    """JSON-safe copy: NaN/inf -> None, numpy -> Python (:func:`validate.jsonout.strict`)."""
+    return strict(obj)[0]
 
 
 def _records(df) -> list[dict]:

@@ -31,7 +31,6 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
 
 import numpy as np
-import pandas as pd
 from tqdm.auto import tqdm
 
 from fem import FemSolveError
@@ -92,9 +91,6 @@ class SlewingResults:
         if r is None:
             raise KeyError(f"no run {_key(model, drive, gear_ratio)}: {self.missing.get(_key(model, drive, gear_ratio), 'not run')}")
         return r.frame()
-
-    def coefficient_frame(self):
-        return pd.DataFrame(self.coefficients)
 
     def to_dict(self) -> dict:
         return {"case_name": self.case_name, "profile": self.profile, "null_check": self.null_check,

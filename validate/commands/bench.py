@@ -131,23 +131,18 @@ def run(args) -> int:
     rom_response(rom, BENCH["lo"], BENCH["w0"], settings=settings)
     hb.monodromy(rom, hb.solve(rom, BENCH["lo"], BENCH["w0"], with_stability=False))
     load = _loadavg()
-    runs = {}
-    for method in ("hb", "shooting"):
-        t0, c0 = time.perf_counter(), time.process_time()
-        sweeps, hyst = run_sweeps(rom, settings, BENCH["w0"], BENCH["lo"], BENCH["hi"], BENCH["points"], "both",
-                                  False, None, method=method)
-        runs[method] = (sweeps, hyst, time.perf_counter() - t0, time.process_time() - c0)
+    runs = {method: _timed_sweeps(rom, settings, method) for method in ("hb", "shooting")}
     sweeps, hyst, wall, cpu = runs["shooting"]
     hb_sweeps_, hb_hyst, hb_wall, hb_cpu = runs["hb"]
     out = {"case": case.name, "model": model, "modes": rom.n, "points": BENCH["points"], "w0": BENCH["w0"],
            "omega_range": [BENCH["lo"], BENCH["hi"]], "directions": ["up", "down"], "wall_time_s": wall,
            "cpu_time_s": cpu, "load_average_1min": load, "hysteresis": hyst,
            "build_time_s": t_build, "target_s": BENCH["target_s"], "within_target": wall < BENCH["target_s"],
-           "jumps": {d: list(s.jumps) for d, s in sweeps.items()}, "note": note,
+           "jumps": _jumps(sweeps), "note": note,
            "steps_per_period": settings.steps_per_period,
            "hb": {"wall_time_s": hb_wall, "cpu_time_s": hb_cpu, "target_s": BENCH["hb_target_s"],
                   "within_target": hb_wall <= BENCH["hb_target_s"], "hysteresis": hb_hyst,
-                  "jumps": {d: list(s.jumps) for d, s in hb_sweeps_.items()},
+                  "jumps": _jumps(hb_sweeps_),
                   "harmonics": hb_sweeps_["up"].info["harmonics"],
                   "folds": [f["at"] for f in hb_sweeps_["up"].info["folds"]]},
            "speedup": wall / hb_wall, "agreement": _agreement(hb_sweeps_, sweeps)}
@@ -159,6 +154,19 @@ def run(args) -> int:
         return 0
     _print(out, hyst, hb_hyst)
     return 0
+
+
+def _timed_sweeps(rom, settings, method: str = "hb"):
+    """The reference sweep up and down (:data:`BENCH`) by ``method``: (sweeps, hysteresis, wall s,
+    CPU s)."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    sweeps, hyst = run_sweeps(rom, settings, BENCH["w0"], BENCH["lo"], BENCH["hi"], BENCH["points"], "both", False,
+                              None, method=method)
+    return sweeps, hyst, time.perf_counter() - t0, time.process_time() - c0
+
+
+def _jumps(sweeps) -> dict:
+    return {d: list(s.jumps) for d, s in sweeps.items()}
 
 
 def _agreement(hb_sweeps, sh_sweeps) -> dict:
@@ -187,13 +195,10 @@ def _large_hb(case, model, settings) -> dict:
     n = BENCH["hb_modes_large"]
     rom = build_rom(case, model, n)
     hb.monodromy(rom, hb.solve(rom, BENCH["lo"], BENCH["w0"], with_stability=False))
-    t0, c0 = time.perf_counter(), time.process_time()
-    sweeps, hyst = run_sweeps(rom, settings, BENCH["w0"], BENCH["lo"], BENCH["hi"], BENCH["points"], "both", False,
-                              None, method="hb")
-    wall = time.perf_counter() - t0
-    return {"modes": n, "wall_time_s": wall, "cpu_time_s": time.process_time() - c0,
+    sweeps, hyst, wall, cpu = _timed_sweeps(rom, settings)
+    return {"modes": n, "wall_time_s": wall, "cpu_time_s": cpu,
             "target_s": BENCH["hb_large_target_s"], "within_target": wall <= BENCH["hb_large_target_s"],
-            "jumps": {d: list(s.jumps) for d, s in sweeps.items()}, "hysteresis": hyst,
+            "jumps": _jumps(sweeps), "hysteresis": hyst,
             "harmonics": sweeps["up"].info["harmonics"]}
 
 
@@ -204,11 +209,8 @@ def _order_hb(case, settings) -> dict:
     for order in (3, 5):
         rom = build_rom(case, "LAGRANGE", BENCH["modes"], order=order)
         hb.monodromy(rom, hb.solve(rom, BENCH["lo"], BENCH["w0"], with_stability=False))
-        t0, c0 = time.perf_counter(), time.process_time()
-        sweeps, _ = run_sweeps(rom, settings, BENCH["w0"], BENCH["lo"], BENCH["hi"], BENCH["points"], "both",
-                               False, None, method="hb")
-        out[str(order)] = {"wall_time_s": time.perf_counter() - t0, "cpu_time_s": time.process_time() - c0,
-                           "jumps": {d: list(s.jumps) for d, s in sweeps.items()},
+        sweeps, _, wall, cpu = _timed_sweeps(rom, settings)
+        out[str(order)] = {"wall_time_s": wall, "cpu_time_s": cpu, "jumps": _jumps(sweeps),
                            "harmonics": sweeps["up"].info["harmonics"]}
     ratio = out["5"]["cpu_time_s"] / out["3"]["cpu_time_s"]
     out.update(ratio=ratio, ratio_max=BENCH["order5_ratio_max"], within_target=ratio <= BENCH["order5_ratio_max"])
@@ -272,6 +274,14 @@ def _print(out, hyst, hb_hyst) -> None:
           f"{res['exact_convolution']:.0f} us")
 
 
+def _sim_seconds(args, default: float) -> float:
+    """``--t-max`` (``default`` without it), a positive simulated time."""
+    sim = default if args.t_max is None else args.t_max
+    if not (sim > 0 and np.isfinite(sim)):
+        raise UserError(f"bench: --t-max {sim}: expected a positive simulated time in s")
+    return sim
+
+
 def _time_formulation(case, element: str, state, sim_s: float) -> dict:
     """Modal analysis and ``sim_s`` simulated seconds of the transient of one formulation."""
     om, w0 = FE_BENCH["omega"], FE_BENCH["w0"]
@@ -301,9 +311,7 @@ def _run_fe(case, args) -> int:
     """Time the FE side: for every formulation of ``--fe-elements`` the modal analysis, then
     ``--t-max`` simulated seconds of the transient from the same ROM orbit; the CPU cost per
     simulated second and its ratios between the formulations."""
-    sim = FE_BENCH["sim_s"] if args.t_max is None else args.t_max
-    if not (sim > 0 and np.isfinite(sim)):
-        raise UserError(f"bench: --t-max {sim}: expected a positive simulated time in s")
+    sim = _sim_seconds(args, FE_BENCH["sim_s"])
     elements = [e.strip() for e in args.fe_elements.split(",") if e.strip()]
     bad = [e for e in elements if e not in (*FE_FORMULATIONS, FE_HB)]
     if bad or not elements:
@@ -416,9 +424,7 @@ def _run_sweep(case, args) -> int:
     executor = make_executor(args)           # bad --workers / --scheduler: said before any run
     if not executor.distributed:
         raise UserError("bench: expected --workers N or --scheduler ADDRESS")
-    sim = SWEEP_BENCH["sim_s"] if args.t_max is None else args.t_max
-    if not (sim > 0 and np.isfinite(sim)):
-        raise UserError(f"bench: --t-max {sim}: expected a positive simulated time in s")
+    sim = _sim_seconds(args, SWEEP_BENCH["sim_s"])
 
     for om in SWEEP_BENCH["omegas"]:
         problem = fe_run_problem(case.fem, om, sim, "--t-max", "Omega", require_window=True)
