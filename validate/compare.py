@@ -366,15 +366,13 @@ def _compare(results) -> Comparison:
     if gm is not None or fe is not None:
         ft = frequency_table(gm, fe, ref)
         cmp.tables["frequencies"] = ft
-        M = (lambda k, v, why="": cmp.metrics.append(Metric(k, v, why)))
-        M("paper_freq_re_pct_max", _max_abs(ft.re_gmm_paper_gmm_pct) if gm is not None else None,
-          "" if gm is not None else missing_gmm)
-        M("paper_fem_freq_re_pct_max", _max_abs(ft.re_gmm_paper_fem_pct) if gm is not None else None,
-          "" if gm is not None else missing_gmm)
+        # a metric without its data is None, with the reason
+        M = (lambda k, v, ok, why: cmp.metrics.append(Metric(k, v if ok else None, "" if ok else why)))
+        M("paper_freq_re_pct_max", _max_abs(ft.re_gmm_paper_gmm_pct), gm is not None, missing_gmm)
+        M("paper_fem_freq_re_pct_max", _max_abs(ft.re_gmm_paper_fem_pct), gm is not None, missing_gmm)
         ok = gm is not None and fe is not None
-        M("freq_re_pct_max", _max_abs(ft.re_gmm_fe_pct) if ok else None, "" if ok else missing_fe)
-        M("fe_paper_fem_freq_re_pct_max", _max_abs(ft.re_fe_paper_fem_pct) if fe is not None else None,
-          "" if fe is not None else missing_fe)
+        M("freq_re_pct_max", _max_abs(ft.re_gmm_fe_pct), ok, missing_fe)
+        M("fe_paper_fem_freq_re_pct_max", _max_abs(ft.re_fe_paper_fem_pct), fe is not None, missing_fe)
         if ok:
             m = mac_matrix(gm, fe)
             k = min(m.shape)
@@ -383,8 +381,8 @@ def _compare(results) -> Comparison:
                 cmp.extra[name] = a
                 cmp.tables[name] = pd.DataFrame(a, index=[f"GMM {i + 1}" for i in range(a.shape[0])],
                                                 columns=[f"FE {j + 1}" for j in range(a.shape[1])])
-        M("mac_min", float(np.min(np.diag(m[:k, :k]))) if ok else None, "" if ok else missing_fe)
-        M("mac_offdiag_max", float(np.max(off)) if ok else None, "" if ok else missing_fe)
+        M("mac_min", float(np.min(np.diag(m[:k, :k]))) if ok else None, ok, missing_fe)
+        M("mac_offdiag_max", float(np.max(off)) if ok else None, ok, missing_fe)
 
     if results.steady:
         st = steady_table(results.steady, ref)

@@ -211,6 +211,12 @@ def _matched(fine: ResponseCurve, value: float, amplitude: float) -> float:
     return min((o["amplitude"] for o in orbits), key=lambda a: abs(a - amplitude))
 
 
+def _extrapolated(levels, ratio: float) -> float:
+    """The Richardson extrapolation of the two finest ``levels`` at the order the first three
+    show, else 2."""
+    return richardson(levels[-2], levels[-1], ratio, observed_order(*levels[:3], ratio) or 2.0)
+
+
 def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_FACTORS, executor=None,
                harmonics: int = 0) -> list[dict]:
     """Per curve: the case's mesh and ``factors`` times its elements, compared along the curve.
@@ -242,19 +248,13 @@ def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_F
             rows.append({"value": float(val), "amplitudes": amps,
                          "changes": [amps[k + 1] / amps[k] - 1 for k in range(len(amps) - 1)],
                          "order": p, "extrapolated": ext})
-        peaks = [c.peak for c in cs]
         peak = None
-        if all(pk is not None for pk in peaks):
-            pa = [pk["amplitude"] for pk in peaks]
-            pw = [pk["at"] for pk in peaks]
-            peak = {"amplitude": richardson(pa[-2], pa[-1], ratio, observed_order(*pa[:3], ratio) or 2.0),
-                    "at": richardson(pw[-2], pw[-1], ratio, observed_order(*pw[:3], ratio) or 2.0)}
+        if all(c.peak is not None for c in cs):
+            peak = {k: _extrapolated([c.peak[k] for c in cs], ratio) for k in ("amplitude", "at")}
         folds = None
         nf = {len(c.folds) for c in cs}
         if len(nf) == 1 and nf != {0}:
-            fa = [sorted(f["at"] for f in c.folds) for c in cs]
-            folds = [richardson(fa[-2][k], fa[-1][k], ratio, observed_order(*[f[k] for f in fa[:3]], ratio) or 2.0)
-                     for k in range(len(fa[0]))]
+            folds = [_extrapolated(levels, ratio) for levels in zip(*[sorted(f["at"] for f in c.folds) for c in cs])]
         # between the levels' positions of one fold the branches differ in number: there the fold's
         # shift is the measure (``levels[*]["folds"]``), not an amplitude at equal parameter
         windows = [(min(fs), max(fs)) for fs in zip(*[sorted(f["at"] for f in c.folds) for c in cs])] \

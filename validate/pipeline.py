@@ -301,16 +301,12 @@ def _curve_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
     out = []
     force = runner.case.force_driven
     for w0 in sweep_w0s(runner.case, runner.profile):
-        def fe(result, w0=w0):
-            res.fe_curves[w0] = result
         out.append(_run_task(runner, f"FE curve w0={w0:g}", f"FE response curve at {level_text(w0, force)}",
-                             lambda w0=w0: runner.fe_curve_job(w0), fe, guarded, FE_RUNS))
+                             lambda w0=w0: runner.fe_curve_job(w0), _into(res.fe_curves, w0), guarded, FE_RUNS))
         for label, order in ROM_ORDERS:
-            def rom(result, label=label, w0=w0):
-                res.rom_curves[(label, w0)] = result
             out.append(_run_task(runner, f"{label} curve w0={w0:g}", f"ROM {label} response curve at {level_text(w0, force)}",
-                                 lambda order=order, w0=w0: runner.rom_curve_job("LAGRANGE", order, w0), rom,
-                                 guarded, PREPARE))
+                                 lambda order=order, w0=w0: runner.rom_curve_job("LAGRANGE", order, w0),
+                                 _into(res.rom_curves, (label, w0)), guarded, PREPARE))
     return out
 
 
@@ -352,12 +348,9 @@ def _verify_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
                 except ValueError as exc:       # the ROM orbit has no inextensible state to start from
                     raise NotApplicable(f"no FE start at Omega = {omega:.6g} rad/s from the {prof.fe_start} orbit "
                                         f"(amplitude {1e3 * start.amplitude:.4g} mm): {exc}") from exc
-
-            def store(result, k=k, element=element):
-                res.fe_verify[(k, element)] = result
             out.append(_run_task(runner, f"FE {element} transient at verification point {k + 1}",
-                                 f"time-domain verification of the FE curve, point {k + 1} ({element})", job, store,
-                                 guarded, FE_CHECKS))
+                                 f"time-domain verification of the FE curve, point {k + 1} ({element})", job,
+                                 _into(res.fe_verify, (k, element)), guarded, FE_CHECKS))
     return out
 
 
@@ -384,14 +377,13 @@ def _period_doubling_tasks(runner: Runner, res: CaseResults, guarded) -> list[Ta
     out = []
     for label, model, n, order in PD_MODELS:
         for parameter, fixed, span in (("w0", study.omega, study.level_range), ("omega", study.level, study.omega_range)):
-            def store(result, label=label, parameter=parameter):
-                res.period_doubling[(label, parameter)] = result
             out.append(_run_task(runner, f"{label} period doubling in {parameter}",
                                  f"{label} period-doubling study in {'Omega' if parameter == 'omega' else 'w0'}",
                                  lambda model=model, n=n, order=order, parameter=parameter, fixed=fixed, span=span:
                                  runner.runs.period_doubling_job(model, parameter, fixed, *span,
                                                                  None if model == "fe" else n or modes, order),
-                                 store, guarded, FE_RUNS if model == "fe" else PREPARE))
+                                 _into(res.period_doubling, (label, parameter)), guarded,
+                                 FE_RUNS if model == "fe" else PREPARE))
 
     def mms():
         res.mms = runner.runs.multiple_scales(study, modes)
@@ -412,6 +404,11 @@ def _period_doubling_tasks(runner: Runner, res: CaseResults, guarded) -> list[Ta
     out.append(_run_task(runner, "FE transient above the period doubling", "the FE transient above the period "
                          "doubling", transient, store, guarded, FE_CHECKS))
     return out
+
+
+def _into(d: dict, key) -> Callable[[Any], None]:
+    """A task's ``store``: the result under ``key`` in ``d``."""
+    return lambda result: d.__setitem__(key, result)
 
 
 def _run_task(runner: Runner, label: str, section: str, make_job: Callable[[], Job | None],
@@ -457,22 +454,17 @@ def _point_tasks(runner: Runner, point: SteadyPoint, guarded) -> list[Task]:
             if point.fe is None or prof.fe_check_start not in point.rom:
                 return None
             return runner.fe_job(point.omega, point.w0, point.rom[prof.fe_check_start])
-
-        def store_second(result):
-            point.fe_checks["second start"] = result
         out.append(_run_task(runner, f"FE from the {prof.fe_check_start} orbit at {point.name}",
-                             f"FE start-independence check at {point.name}", second_start, store_second, guarded,
-                             FE_CHECKS))
+                             f"FE start-independence check at {point.name}", second_start,
+                             _into(point.fe_checks, "second start"), guarded, FE_CHECKS))
     if prof.fe_refine:
         def refined():
             if point.fe is None:
                 return None
             return runner.fe_job(point.omega, point.w0, point.rom.get(prof.fe_start), extra=fe_refined(point.fe, case))
-
-        def store_refined(result):
-            point.fe_checks["refined"] = result
         out.append(_run_task(runner, f"FE refined mesh and step at {point.name}",
-                             f"FE refinement check at {point.name}", refined, store_refined, guarded, FE_CHECKS))
+                             f"FE refinement check at {point.name}", refined, _into(point.fe_checks, "refined"),
+                             guarded, FE_CHECKS))
     return out
 
 
@@ -529,9 +521,7 @@ def _planned(task: Task) -> Job | None:
 
 def merge_missing(missing: list[Missing]) -> list[Missing]:
     """One note per reason (a missing module stops many runs), sections joined."""
-    by_reason: dict[str, list[str]] = {}
+    by_reason: dict[str, dict[str, None]] = {}
     for m in missing:
-        sections = by_reason.setdefault(m.reason, [])
-        if m.section not in sections:
-            sections.append(m.section)
+        by_reason.setdefault(m.reason, {})[m.section] = None       # the sections in order, once each
     return [Missing("; ".join(s), r) for r, s in by_reason.items()]

@@ -7,16 +7,11 @@ periodic orbit so that only a short settling run is simulated, FE steady points 
 case asks for them, and ROM sweeps only at the w0 of the steady points. ``full`` converges
 everything and adds FE points along the frequency response curves.
 
-Both compare the FE formulations side by side (:mod:`validate.formulations`): every one of
-:data:`validate.case.ELEMENTS` gets its modal analysis with a mesh doubling, and at each steady point
-a run over the same short window from the same ROM orbit (the time-history overlay). ``fast`` runs
-Beam2D only so (``fe_formulation_window_only``): at its matched mesh it costs ~500x the
-corotational model per simulated second (``gmmval bench --fe``), so its steady run with the
-refinement check would add minutes per point, while its two-period window adds seconds; the
-window compares it with the other formulations from the same start, where the start transient
-is common to all of them, and the report states how far the window amplitude of the formulations
-that do settle lies from their steady amplitude. ``full`` runs every formulation to its steady
-state with the refinement check.
+Both compare the FE formulations side by side (:mod:`validate.formulations`). ``fast`` runs Beam2D
+over the overlay's short window only (``fe_formulation_window_only``): at its matched mesh it costs
+~500x the corotational model per simulated second (``gmmval bench --fe``), so a steady run with the
+refinement check would add minutes per point. ``full`` runs every formulation to its steady state
+with the refinement check.
 
 Every field of a profile that changes a number is part of the cache key of the results it
 produces (:meth:`Profile.settings`), so switching profiles never reads the other one's results.

@@ -64,8 +64,6 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
             cache: Cache | None = None) -> dict:
     """Everything ``summary.json`` holds (see the module docstring)."""
     case = results.case
-    ft = cmp.tables.get("frequencies")
-    st = cmp.tables.get("steady_state")
     ss_ref = dict(case.reference.steady_state)
     out = {
         "case": case.name, "title": case.title, "case_file": case.path, "case_hash": case.hash(),
@@ -75,9 +73,9 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
         "wall_time_s": wall_time,
         "passed": not any(v.failed for v in verdicts),
         "metrics": [v.as_dict() for v in verdicts],
-        "frequencies": _records(ft),
+        "frequencies": _records(cmp.tables.get("frequencies")),
         "mac_diagonal": _clean(np.diag(cmp.extra["mac"]).tolist()) if "mac" in cmp.extra else None,
-        "steady_state": _records(st),
+        "steady_state": _records(cmp.tables.get("steady_state")),
         "paper_steady_state": {
             "source": case.reference.source, **ss_ref,
             "note": "max relative error GMM vs ANSYS of the beam-2 tip displacement / velocity amplitude "
@@ -295,8 +293,6 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
                              autoescape=jinja2.select_autoescape(["html", "j2"]),
                              undefined=jinja2.StrictUndefined)
     env.filters["fmt"] = fmt
-    ft = cmp.tables.get("frequencies")
-    st = cmp.tables.get("steady_state")
     found = findings_of(cmp)
     over_curve = cmp.extra.get("curves") or []
     force = results.case.force_driven
@@ -313,10 +309,8 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
         check_groups=check_groups(verdicts), fe_unc=fe_uncertainty(cmp.tables),
         figures={f["name"]: f for f in figs}, figure_list=figs, tables=tables,
         frc_figures=[f for f in figs if f["name"].startswith("frc")],
-        freq=None if ft is None else ft.to_dict(orient="records"),
-        steady=None if st is None else st.to_dict(orient="records"),
-        fe_runs=None if "fe_runs" not in cmp.tables else cmp.tables["fe_runs"].to_dict(orient="records"),
-        jumps=None if "jumps" not in cmp.tables else cmp.tables["jumps"].to_dict(orient="records"),
+        freq=_table_records(cmp, "frequencies"), steady=_table_records(cmp, "steady_state"),
+        fe_runs=_table_records(cmp, "fe_runs"), jumps=_table_records(cmp, "jumps"),
         missing=cmp.missing, paper_ss=summ.get("paper_steady_state"), variants=MODELS, fe_frc_page=fe_frc_page,
         slewing_figures=[f for f in figs if f["name"].startswith("slewing")],
         slewing_runs=_table_records(cmp, "slewing_runs"),

@@ -1,7 +1,7 @@
 """Slewing cases: run every model and drive at every gear ratio, and measure them.
 
-:func:`run_slewing` is the pipeline's entry point (``validate.pipeline.SOURCES["slewing"]``): for a
-slewing case and a run profile (``"fast"`` / ``"full"``, the case's ``[slewing.<profile>]``) it runs
+:func:`run_slewing` is the pipeline's entry point: for a slewing case and a run profile (``"fast"`` /
+``"full"``, the case's ``[slewing.<profile>]``) it runs
 
 - ``rom_a``: the paper's printed 2-mode model, eqs. (1)/(2), AS PRINTED (:mod:`gmm.slewing_paper`),
 - ``rom_b``: the project's consistent n-mode hub-beam model (:mod:`gmm.slewing_rom`),

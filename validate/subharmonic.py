@@ -20,17 +20,16 @@ from .results import PeriodDoubling
 SATURATION_LEVELS = (2.0, 4.0, 8.0)
 
 
-def _pd_at(result: PeriodDoubling) -> list[float]:
+def _pd_at(result: PeriodDoubling | None) -> list[float]:
+    """The parameter values of the result's period doublings, in order ([] without a result)."""
+    if result is None:
+        return []
     return sorted(b["w0"] if result.period_1.parameter == "w0" else b["omega"] for b in result.bifurcations)
 
 
 def _labels(pd_results: dict) -> list[str]:
     """The models of the study in their order, FE first."""
-    out = []
-    for label, _ in pd_results:
-        if label not in out:
-            out.append(label)
-    return sorted(out, key=lambda m: m != "FE")
+    return sorted(dict.fromkeys(label for label, _ in pd_results), key=lambda m: m != "FE")
 
 
 def _on_branch(result: PeriodDoubling, w0: float, key: str) -> float | None:
@@ -46,14 +45,11 @@ def threshold_table(pd_results: dict) -> pd.DataFrame:
     """One row per model: the period doubling of its force-response curve (w0 and the response
     amplitude there) and the band of its frequency-response curve (the two period doublings),
     each against the FE's."""
-    fe_w, fe_f = pd_results.get(("FE", "w0")), pd_results.get(("FE", "omega"))
-    ref_w = _pd_at(fe_w) if fe_w is not None else []
-    ref_f = _pd_at(fe_f) if fe_f is not None else []
+    ref_w, ref_f = _pd_at(pd_results.get(("FE", "w0"))), _pd_at(pd_results.get(("FE", "omega")))
     rows = []
     for m in _labels(pd_results):
         rw, rf = pd_results.get((m, "w0")), pd_results.get((m, "omega"))
-        at_w = _pd_at(rw) if rw is not None else []
-        at_f = _pd_at(rf) if rf is not None else []
+        at_w, at_f = _pd_at(rw), _pd_at(rf)
         row = {"model": m, "w0_threshold": at_w[0] if at_w else None,
                "amp_threshold": rw.bifurcations[0]["amplitude"] if at_w else None,
                "threshold_err_pct": 100 * (at_w[0] / ref_w[0] - 1) if at_w and ref_w and m != "FE" else None,
@@ -107,8 +103,7 @@ def mms_table(mms: dict | None, pd_results: dict) -> pd.DataFrame:
                      "fe_vs_mms": None if at_fe is None else at_fe - value if unit == "rad/s" else at_fe / value - 1})
 
     def first(label, parameter, k=0):
-        r = pd_results.get((label, parameter))
-        at = _pd_at(r) if r is not None else []
+        at = _pd_at(pd_results.get((label, parameter)))
         return at[k] if len(at) > k else None
 
     add(f"threshold w0 at Ω = {mms['omega']:g} rad/s", "m", mms["w0"], first(rom, "w0"), first("FE", "w0"))

@@ -10,6 +10,7 @@ from gmm.modes import modal_result
 from .. import jsonout
 from ..case import GMM_MAX_MODES, load_case
 from ..cli import COMMANDS, add_case_arguments, add_output_arguments, check_modes
+from ..compare import re_pct
 
 
 def register(sub) -> None:
@@ -22,11 +23,6 @@ def register(sub) -> None:
                    help="number of modes (default: [gmm] modes of the case)")
     add_output_arguments(p, json="print JSON instead of a table")
     p.set_defaults(func=run)
-
-
-def _re_pct(value: float, ref: float | None) -> float | None:
-    """Re of the paper's section 5: |omega - omega_ref| / omega_ref * 100."""
-    return None if ref is None else abs(value - ref) / ref * 100.0
 
 
 def run(args) -> int:
@@ -42,7 +38,8 @@ def run(args) -> int:
         pf = ref_f[r] if r < len(ref_f) else None
         rows.append({"n": r + 1, "omega": float(om), "f_hz": float(om / (2 * np.pi)),
                      "paper_gmm": pg, "paper_fem": pf,
-                     "re_pct_paper_gmm": _re_pct(om, pg), "re_pct_paper_fem": _re_pct(om, pf)})
+                     "re_pct_paper_gmm": None if pg is None else float(re_pct(om, pg)),
+                     "re_pct_paper_fem": None if pf is None else float(re_pct(om, pf))})
     if args.json:
         print(jsonout.dumps({"case": case.name, "modes": rows, "seconds": elapsed,
                           "reference": case.reference.source or None}, indent=2))

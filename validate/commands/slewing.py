@@ -45,13 +45,9 @@ def run(args) -> int:
     runs = Runs(case, cache)
     res = run_slewing(case, args.profile, runs=runs, models=models, progress=show_progress(args))
     metrics, checks = slewing_metrics(res), slewing_checks(res)
-    study = None
-    if args.convergence:
-        study = convergence_study(case, args.profile, runs=runs, progress=show_progress(args))
-    nonlin = None
-    if args.nonlinearity:
-        nonlin = nonlinearity_study(case, args.profile, runs=runs, progress=show_progress(args),
-                                    fem="fem" in models)
+    study = convergence_study(case, args.profile, runs=runs, progress=show_progress(args)) if args.convergence else None
+    nonlin = (nonlinearity_study(case, args.profile, runs=runs, progress=show_progress(args), fem="fem" in models)
+              if args.nonlinearity else None)
     if args.json:
         print(jsonout.dumps({"case": case.name, "profile": args.profile, "metrics": metrics, "checks": checks,
                           "missing": res.missing, "coefficients": res.coefficients if args.coefficients else None, "convergence": study, "nonlinearity": nonlin,
