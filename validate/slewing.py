@@ -1,7 +1,7 @@
 """Slewing cases: run every model and drive at every gear ratio, and measure them.
 
-:func:`run_slewing` is the pipeline's entry point (``validate.pipeline.SOURCES["slewing"]``): for a
-slewing case and a run profile (``"fast"`` / ``"full"``, the case's ``[slewing.<profile>]``) it runs
+:func:`run_slewing` is the pipeline's entry point: for a slewing case and a run profile (``"fast"`` /
+``"full"``, the case's ``[slewing.<profile>]``) it runs
 
 - ``rom_a``: the paper's printed 2-mode model, eqs. (1)/(2), AS PRINTED (:mod:`gmm.slewing_paper`),
 - ``rom_b``: the project's consistent n-mode hub-beam model (:mod:`gmm.slewing_rom`),
@@ -31,7 +31,6 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
 
 import numpy as np
-import pandas as pd
 from tqdm.auto import tqdm
 
 from fem import FemSolveError
@@ -92,9 +91,6 @@ class SlewingResults:
         if r is None:
             raise KeyError(f"no run {_key(model, drive, gear_ratio)}: {self.missing.get(_key(model, drive, gear_ratio), 'not run')}")
         return r.frame()
-
-    def coefficient_frame(self):
-        return pd.DataFrame(self.coefficients)
 
     def to_dict(self) -> dict:
         return {"case_name": self.case_name, "profile": self.profile, "null_check": self.null_check,
