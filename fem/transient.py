@@ -51,9 +51,10 @@ from .mesh import element_counts, resolve_settings, time_grid
 
 def integrator_settings(spectral_radius: float, newton_residual: str, newton_tolerance: float,
                         newton_max_iterations: int, t0: float, t_end: float, steps: int, *,
-                        sparse: bool = True, modified_newton: bool = True):
+                        sparse: bool = True, modified_newton: bool = True, initial_accelerations: bool = True):
     """exudyn's generalized-alpha settings of every FE transient: a fixed step (the step size is
-    part of the result), sensors stored internally at every step, no solution file."""
+    part of the result), sensors stored internally at every step, no solution file; the start's
+    accelerations computed from the equations of motion (``initial_accelerations``) or zero."""
     sim = exu.SimulationSettings()
     sim.solution.file.write = False
     sim.solution.sensors.writePeriod = 0.5 * (t_end - t0) / steps   # every step
@@ -63,7 +64,7 @@ def integrator_settings(spectral_radius: float, newton_residual: str, newton_tol
     ti.verboseMode = 0
     ti.adaptiveStep = False
     ti.generalizedAlpha.spectralRadius = spectral_radius
-    ti.generalizedAlpha.computeInitialAccelerations = True
+    ti.generalizedAlpha.computeInitialAccelerations = initial_accelerations
     nw = ti.newton
     nw.maxIterations = newton_max_iterations
     nw.useModifiedNewton = modified_newton
@@ -81,9 +82,10 @@ def integrator_settings(spectral_radius: float, newton_residual: str, newton_tol
     return sim
 
 
-def _simulation_settings(settings, t0: float, t_end: float, steps: int):
+def _simulation_settings(settings, t0: float, t_end: float, steps: int, initial_accelerations: bool = True):
     return integrator_settings(settings.spectral_radius, settings.newton_residual, settings.newton_tolerance,
-                               settings.newton_max_iterations, t0, t_end, steps)
+                               settings.newton_max_iterations, t0, t_end, steps,
+                               initial_accelerations=initial_accelerations)
 
 
 def _initial_coordinates(model: FeModel, motion: BaseMotion, state: InitialState | None, t0: float):
@@ -142,6 +144,84 @@ def _channels(model: FeModel, motion: BaseMotion) -> tuple[np.ndarray, dict[str,
     return t, ch
 
 
+#: a failure within this many steps of a start from a given state is retried with zero initial
+#: accelerations (:func:`fem_response`)
+START_STEPS = 20
+
+
+def _solve(case: Case, settings, motion: BaseMotion, initial_state, t0: float, t_end: float, steps: int,
+           check_every: int, base_motion, forced: bool, progress: bool, initial_accelerations: bool):
+    """Build the exudyn model, set the start and run exudyn's generalized-alpha over the time grid,
+    stopping early once the response point has settled. Returns (model, mbs, ok, reason, state):
+    ``state`` the settling check's {"ended", "measure", "bad"}."""
+    model = build_model(case, settings, base_motion=base_motion, motion=motion, sensors=True, point_forces=forced)
+    mbs = model.mbs
+    q0, qd0 = _initial_coordinates(model, motion, initial_state, t0)
+    mbs.systemData.SetODE2Coordinates(q0.tolist(), configuration=exu.ConfigurationType.Initial)
+    mbs.systemData.SetODE2Coordinates_t(qd0.tolist(), configuration=exu.ConfigurationType.Initial)
+    sim = _simulation_settings(settings, t0, t_end, steps, initial_accelerations)
+    K = settings.steady_periods
+    resp = model.beam(case.response.beam if case.response is not None else model.beams[-1].name)
+    tip_node = resp.nodes[-1]
+    s_tip = model.sensors[(tip_node, "disp")]
+    s_base = model.sensors[(model.base_nodes[0], "disp")]
+    state = {"step": 0, "ended": "max_time", "measure": None, "bad": None}
+    bar = None
+    if progress:
+        bar = tqdm(total=round(t_end - t0, 6), unit="s", desc=f"FE Omega={motion.omega:g} w0={motion.w0:g}",
+                   leave=False)
+    signals = _load_signals(motion)
+    timed = [(ld, np.asarray(vec).tolist(), signals[kind])             # Python floats or complex
+             for ld, vec, kind in model.timed_loads]
+
+    force = model.timed_force
+
+    def set_loads(t):
+        for ld, vec, f in timed:
+            a = f(t)
+            mbs.SetLoadParameter(ld, "loadVector", [(a * vec[0]).real, (a * vec[1]).real, 0.0])
+        if force is not None:
+            mbs.SetObjectParameter(force[0], "forceVector", force[1] * motion.ws_dot(t))
+
+    def pre_step(mbs_, t):
+        if timed or force is not None:
+            set_loads(t)                    # t is the end of the step (exudyn's convention)
+        state["step"] += 1
+        if state["step"] % check_every == 0:
+            tip = np.asarray(mbs_.GetSensorStoredData(s_tip))
+            base = np.asarray(mbs_.GetSensorStoredData(s_base))
+            n = min(len(tip), len(base))
+            y = (tip[:n, 1:3] - base[:n, 1:3]) @ resp.normal
+            if not np.all(np.isfinite(y)):
+                state["bad"] = float(tip[n - 1, 0])
+                return False
+            m = settled(tip[:n, 0], y, motion.omega, K, settings.steady_tol)
+            state["measure"] = m
+            if bar is not None:
+                bar.update(round(float(tip[n - 1, 0]) - bar.n - t0, 6))
+            if m.converged:
+                state["ended"] = "converged"
+                return False
+        return True
+
+    # the loads at t0 enter exudyn's initial accelerations: without them the generalized-alpha
+    # start is inconsistent and the scheme drops to first order
+    set_loads(t0)
+    mbs.SetPreStepUserFunction(pre_step)
+    reason = "Newton did not converge"
+    try:
+        with exudyn_console(model.messages):       # exudyn prints to stdout: keep it out of --json output
+            ok = mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+    except exu.ExudynError as exc:   # SolverError (Newton failed), or an error raised in a user function
+        ok = False
+        text = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+        reason = f"Newton did not converge (exudyn: {text})"
+    finally:
+        if bar is not None:
+            bar.close()
+    return model, mbs, ok, reason, state
+
+
 def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialState | None = None,
                  t_max: float | None = None, progress: bool = False, **overrides) -> ResponseResult:
     """Transient response of the case's FE model to ws(t) = w0 cos(Omega t), or for a force-driven
@@ -190,74 +270,24 @@ def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialS
     wall0, cpu0 = time.perf_counter(), time.process_time()
     forced = case.force_driven
     base_motion = None if forced else settings.base_motion
-    model = build_model(case, settings, base_motion=base_motion, motion=motion, sensors=True, point_forces=forced)
-    mbs = model.mbs
-    q0, qd0 = _initial_coordinates(model, motion, initial_state, t0)
-    mbs.systemData.SetODE2Coordinates(q0.tolist(), configuration=exu.ConfigurationType.Initial)
-    mbs.systemData.SetODE2Coordinates_t(qd0.tolist(), configuration=exu.ConfigurationType.Initial)
-    sim = _simulation_settings(settings, t0, t_end, steps)
-
     K = settings.steady_periods
     check_every = max(1, int(round(K * T / h)))
-    resp = model.beam(case.response.beam if case.response is not None else model.beams[-1].name)
-    tip_node = resp.nodes[-1]
-    s_tip = model.sensors[(tip_node, "disp")]
-    s_base = model.sensors[(model.base_nodes[0], "disp")]
-    state = {"step": 0, "ended": "max_time", "measure": None, "bad": None}
-    bar = None
-    if progress:
-        bar = tqdm(total=round(t_end - t0, 6), unit="s", desc=f"FE Omega={omega:g} w0={w0:g}", leave=False)
-    signals = _load_signals(motion)
-    timed = [(ld, np.asarray(vec).tolist(), signals[kind])             # Python floats or complex
-             for ld, vec, kind in model.timed_loads]
-
-    force = model.timed_force
-
-    def set_loads(t):
-        for ld, vec, f in timed:
-            a = f(t)
-            mbs.SetLoadParameter(ld, "loadVector", [(a * vec[0]).real, (a * vec[1]).real, 0.0])
-        if force is not None:
-            mbs.SetObjectParameter(force[0], "forceVector", force[1] * motion.ws_dot(t))
-
-    def pre_step(mbs_, t):
-        if timed or force is not None:
-            set_loads(t)                    # t is the end of the step (exudyn's convention)
-        state["step"] += 1
-        if state["step"] % check_every == 0:
-            tip = np.asarray(mbs_.GetSensorStoredData(s_tip))
-            base = np.asarray(mbs_.GetSensorStoredData(s_base))
-            n = min(len(tip), len(base))
-            y = (tip[:n, 1:3] - base[:n, 1:3]) @ resp.normal
-            if not np.all(np.isfinite(y)):
-                state["bad"] = float(tip[n - 1, 0])
-                return False
-            m = settled(tip[:n, 0], y, motion.omega, K, settings.steady_tol)
-            state["measure"] = m
-            if bar is not None:
-                bar.update(round(float(tip[n - 1, 0]) - bar.n - t0, 6))
-            if m.converged:
-                state["ended"] = "converged"
-                return False
-        return True
-
-    # the loads at t0 enter exudyn's initial accelerations: without them the generalized-alpha
-    # start is inconsistent and the scheme drops to first order
-    set_loads(t0)
-    mbs.SetPreStepUserFunction(pre_step)
-    reason = "Newton did not converge"
-    messages = model.messages
-    try:
-        with exudyn_console(messages):       # exudyn prints to stdout: keep it out of --json output
-            ok = mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha)
-    except exu.ExudynError as exc:   # SolverError (Newton failed), or an error raised in a user function
-        ok = False
-        text = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
-        reason = f"Newton did not converge (exudyn: {text})"
-    finally:
-        if bar is not None:
-            bar.close()
+    model, mbs, ok, reason, state = _solve(case, settings, motion, initial_state, t0, t_end, steps, check_every,
+                                           base_motion, forced, progress, True)
     t_reached = float(mbs.systemData.GetTime(exu.ConfigurationType.Current))
+    zero_start = (not ok and state["ended"] != "converged" and initial_state is not None
+                  and t_reached - t0 < START_STEPS * h)
+    if zero_start:
+        # exudyn's initial accelerations of a state mapped from a reduced model carry the FE's stiff
+        # (axial, slope) modes, which the mapping excites slightly, at their full size; at a
+        # junction slope of a large orbit (the L-frame's at 90 mm) that is ~1e8 1/s^2 and Newton
+        # fails within the first steps. Zero accelerations instead: the slow part missing is a
+        # velocity kick of (1 - gamma) h Omega^2 A (about 1e-3 of the orbit's velocity), which the
+        # run then settles out like any other start error
+        model, mbs, ok, reason, state = _solve(case, settings, motion, initial_state, t0, t_end, steps, check_every,
+                                               base_motion, forced, progress, False)
+    t_reached = float(mbs.systemData.GetTime(exu.ConfigurationType.Current))
+    messages = model.messages
     t, ch = _channels(model, motion)
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     if state["bad"] is not None or not all(np.all(np.isfinite(v)) for v in ch.values()):
@@ -286,6 +316,8 @@ def fem_response(case: Case, omega: float, w0: float, *, initial_state: InitialS
             "base_motion": held, "newton": {"residual": settings.newton_residual,
                                             "tolerance": settings.newton_tolerance},
             "t0": t0, "start": "initial_state" if initial_state is not None else "rest",
+            # zero: exudyn's accelerations of the start made Newton fail in its first steps
+            "initial_accelerations": "zero" if zero_start else "equations of motion",
             "wall_per_sim_second": wall / sim_time if sim_time > 0 else float("nan"),
             # CPU time of this process: on a shared machine wall time also counts other jobs
             "cpu_time": cpu, "cpu_per_sim_second": cpu / sim_time if sim_time > 0 else float("nan"),

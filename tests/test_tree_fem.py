@@ -102,3 +102,25 @@ def test_prescribed_and_inertial_base_motion_agree_with_a_tip_mass(monkeypatch):
     broken = tips()
     broken_diff = np.abs(broken["prescribed"] - broken["inertial"]).max()
     assert diff < 0.01 * scale and broken_diff > 10 * diff
+
+
+def test_exudyn_starts_on_a_large_rom_orbit_of_the_l_frame():
+    """From the LAGRANGE orbit at 90 mm (Omega = 28.5137 rad/s, w0 = 3 mm), exudyn's initial
+    accelerations carry the stiff slope modes at ~1e8 1/s^2 at the junction and Newton fails in the
+    first steps; the run then starts with zero accelerations, says so, and follows the corotational
+    FE from the same orbit: over the first 0.5 s (3 periods) the tip histories differ by < 0.5 % of
+    the amplitude (measured 0.39 %: the two formulations at their meshes, and the start's velocity
+    kick of ~1e-3)."""
+    from fem.transient import fem_response
+    from validate.runs import rom_start
+
+    case = load_case(LFRAME)
+    init, _ = rom_start(case, "LAGRANGE", 28.5137, 0.003)
+    runs = {el: fem_response(case, 28.5137, 0.003, initial_state=init, t_max=init.t0 + 0.5, element=el)
+            for el in ("ancf", "corotational")}
+    assert runs["ancf"].info["initial_accelerations"] == "zero"
+    a, c = runs["ancf"], runs["corotational"]
+    y = np.interp(c.t, a.t, a.channels["tip"])
+    amp = np.max(np.abs(c.channels["tip"]))
+    assert amp > 0.09
+    assert np.max(np.abs(y - c.channels["tip"])) < 5e-3 * amp

@@ -118,6 +118,8 @@ def run(args) -> int:
         return not_a_success(unsettled)
     mesh = ", ".join(f"{k} {v}" for k, v in case.per_user_beam(res.info["elements_per_beam"]).items())
     print(f"{case.name}: FE response to ws = {res.w0:g} cos({res.omega:g} t), start {start}")
+    if res.info.get("initial_accelerations") == "zero":
+        print("start accelerations: zero (exudyn's from the equations of motion made Newton fail in the first steps)")
     print(f"model: {res.info['element']} ({mesh} elements, {res.info['coordinates']} coordinates), "
           f"h = {res.info['time_step']:.3g} s, rho_inf = {res.info['spectral_radius']:g}, "
           f"base motion {res.info['base_motion']}")
