@@ -34,7 +34,7 @@ import numpy as np
 from scipy.linalg import eigh
 
 from fem.corotational.assembly import band_to_dense
-from fem.corotational.dynamics import Integrator
+from fem.corotational.dynamics import Integrator, newton_scale
 from fem.corotational.fields import coordinates_from_state
 from fem.corotational.model import build_corotational
 from fem.corotational.response import probes
@@ -149,10 +149,7 @@ class _PeriodMap:
         self._make = lambda capacity: Integrator(model.mesh, model.asm, self.h, settings.spectral_radius, STEP_NEWTON_TOL,
                                                  max(30, settings.newton_max_iterations), capacity, self.probes,
                                                  motion=self.motion, along=model.along, forces=model.forces)
-        L = max(b.length for b in model.mesh.beams)
-        rot = np.zeros(self.n, dtype=bool)
-        rot[model.mesh.dof[:, 2][model.mesh.dof[:, 2] >= 0]] = True
-        s = np.where(rot, 1.0, L)
+        s = newton_scale(model.mesh, max(b.length for b in model.mesh.beams))
         self.scale = np.concatenate([s, omega * s, omega ** 2 * s, omega ** 2 * s])
 
     def state(self, q, v) -> np.ndarray:

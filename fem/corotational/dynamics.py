@@ -66,6 +66,13 @@ def alpha_parameters(rho_inf: float) -> tuple[float, float, float, float]:
     return am, af, gamma, beta
 
 
+def newton_scale(mesh, length: float) -> np.ndarray:
+    """The Newton scale of every free coordinate: ``length`` for a translation, 1 rad for a rotation."""
+    rot = np.zeros(mesh.n, dtype=bool)
+    rot[mesh.dof[:, 2][mesh.dof[:, 2] >= 0]] = True
+    return np.where(rot, 1.0, float(length))
+
+
 @njit(cache=True)
 def initial_acceleration(q, v, t, Mb, Db, F_unit, w0, Om, ref, prop, edof, a):
     """a0 = M^-1 (F(t0) - D v0 - f_int(q0)) (consistent start of the scheme); the load
@@ -332,11 +339,7 @@ class Integrator:
             direction = np.zeros(2) if along is None else np.asarray(along, float)
             self.F_unit = np.stack([asm.mass_times(mesh.translation(direction)), np.zeros(mesh.n)])
         self.params = np.array(alpha_parameters(rho_inf))
-        # Newton scale: translations by the longest beam, rotations by 1 rad
-        L = max(b.length for b in mesh.beams)
-        rot = np.zeros(mesh.n, dtype=bool)
-        rot[mesh.dof[:, 2][mesh.dof[:, 2] >= 0]] = True
-        self.scale = np.where(rot, 1.0, L)
+        self.scale = newton_scale(mesh, max(b.length for b in mesh.beams))
         self.tol, self.max_iter = float(tol), int(max_iter)
         self.probes = np.asarray(probes, dtype=np.int64)
         self.t = np.zeros(capacity + 1)

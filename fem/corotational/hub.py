@@ -65,7 +65,7 @@ from validate.results import Provenance, SlewingResponse
 from .. import FemSolveError
 from ..slewing_channels import NEWTON_MAX_ITERATIONS, settings_from_case, slewing_channels
 from .assembly import assemble_constant, assemble_internal, band_matvec, band_to_dense, strain_energy
-from .dynamics import MOTOR, PRESCRIBED, alpha_parameters, integrate
+from .dynamics import MOTOR, PRESCRIBED, alpha_parameters, integrate, newton_scale
 from .mesh import Mesh, MeshBuilder
 
 MASS = "linear centreline and rotation, rho l/6 [[2,1],[1,2]] x diag(A, A, I) (rotation invariant)"
@@ -132,13 +132,6 @@ def _hub_constants(dr) -> np.ndarray:
                      mo.resistance])
 
 
-def _scales(mesh: Mesh, length: float) -> np.ndarray:
-    """Newton scale: translations by the beam length, rotations by 1 rad (as :mod:`.dynamics`)."""
-    rot = np.zeros(mesh.n, dtype=bool)
-    rot[mesh.dof[:, 2][mesh.dof[:, 2] >= 0]] = True
-    return np.where(rot, 1.0, length)
-
-
 def simulate_hub_beam(mesh: Mesh, kth: int, Mbeam: np.ndarray, hub: np.ndarray, *, ideal: bool, h: float,
                       steps: int, rho_inf: float, tol: float, presc: np.ndarray | None = None,
                       u1: np.ndarray | None = None, q0=None, v0=None, length: float = 1.0,
@@ -186,7 +179,7 @@ def simulate_hub_beam(mesh: Mesh, kth: int, Mbeam: np.ndarray, hub: np.ndarray, 
     none = np.zeros((2, n))                 # no load and no beam damping: the drive moves the beam
     done = integrate(q, v, a, a.copy(), a.copy(), m, 0.0, float(h), int(steps), Mb, np.zeros_like(Mb), none, 0.0, 0.0,
                      mesh.ref, mesh.prop, mesh.edof, PRESCRIBED if ideal else MOTOR, int(kth), np.asarray(hub, float),
-                     presc, u1, params, _scales(mesh, length), 1.0, float(tol), int(max_iter), np.arange(n),
+                     presc, u1, params, newton_scale(mesh, length), 1.0, float(tol), int(max_iter), np.arange(n),
                      out_t, out_q, out_v, out_a, out_m, 1, stats)
     wall = time.perf_counter() - t0
     rows = done + 1
