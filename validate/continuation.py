@@ -25,8 +25,8 @@ This module traces the solution curve through folds and reads it:
   exponents along the chord between the two points that bracket them;
 - the peak of the response (the largest value of ``Problem.amplitude`` along the curve) as the
   curve's vertex: at each local maximum of the traced points the amplitude is maximized along
-  the curve itself (Brent's method in the arclength, each trial point corrected onto the
-  curve), so the peak is a solution of R = 0, not a grid maximum.
+  the curve itself (the root of dA/ds by regula falsi on the chord, each trial point corrected
+  onto the curve), so the peak is a solution of R = 0, not a grid maximum.
 
 Optionally the curve also passes a grid of parameter values (a sweep's), stepping from one to
 the next at fixed parameter where the branch is gently sloped, and a problem may change the
@@ -42,7 +42,6 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spl
-from scipy.optimize import minimize_scalar
 
 
 @dataclass(frozen=True)
@@ -58,7 +57,7 @@ class ContinuationSettings:
         tangent predictor; farther, the step is redone by arclength (Newton may have converged to
         a coexisting branch near a fold).
     max_points : points per curve.
-    peak_tol : the peak's arclength bracket is closed to this fraction of the neighbours' distance.
+    peak_tol : the peak's trials stop moving by less than this fraction of the neighbours' distance.
     resolve_on_resize : where a problem asks for a bigger basis, solve the last point again on it
         before the step is redone (where the basis was too small the last point is off the curve).
     tol : the corrector's tolerance (metric).
@@ -228,7 +227,9 @@ def bordered(J, col, row, corner: float = 0.0):
         data[at_row] = row
         data[len(at_J) + m:-1] = col
         data[-1] = corner
-        return sp.csc_matrix((data, indices, indptr), shape=(m + 1, m + 1))
+        B = sp.csc_matrix((data, indices, indptr), shape=(m + 1, m + 1))
+        B.has_canonical_format = True          # the layout's rows are sorted: SuperLU need not check
+        return B
     A = np.empty((m + 1, m + 1))
     A[:m, :m] = J
     A[:m, m] = col
@@ -433,50 +434,24 @@ def log_slope(lam, amplitude) -> np.ndarray:
 # --------------------------------------------------------------------------- folds
 
 
-def locate_fold(problem: Problem, za, zb, *, tol: float = 1e-11, max_it: int = 40, ends=None):
-    """The fold (turning point of lam) between the curve points za and zb, whose tangents' lam
-    components have opposite signs: the root of that component along the chord (module
-    docstring). Returns (z, ev, converged, evaluations); z is a point of the curve (the last trial)
-    even when not converged. ``ends`` the lam-components of the tangents at za and zb where known
-    (the points are on the curve: then they are not corrected again).
+def regula_falsi(trial, fa: float, fb: float, converged, max_it: int):
+    """The root in s of a function with values fa at s = 0 and fb at s = 1 of opposite signs, by
+    regula falsi with the Illinois modification (the retained end's value halved when the same
+    end moves twice, which keeps the convergence superlinear).
 
-    Each trial starts from the chord point moved by the offset of the nearest trial so far from its
-    own chord point (the curve's sagitta, which varies smoothly along the chord)."""
-    chord = zb - za
-    W = weights(problem, za[:-1])
-    tau = chord / np.linalg.norm(chord * W)
-    offsets = {0.0: np.zeros_like(za), 1.0: np.zeros_like(za)}
-
-    def at(s):
-        near = min(offsets, key=lambda v: abs(v - s))
-        out = correct(problem, za + s * chord + offsets[near], tau, W, 12, tol=1e-12)
-        if out is None:
-            return None
-        try:
-            t = tangent(out[1], tau, W)
-        except np.linalg.LinAlgError:
-            return None
-        offsets[s] = out[0] - (za + s * chord)
-        return out[0], out[1], float(t[-1])
-
-    if ends is not None and ends[0] * ends[1] < 0:
-        a, b = (za, None, float(ends[0])), (zb, None, float(ends[1]))
-    else:
-        a, b = at(0.0), at(1.0)
-    if a is None or b is None or a[2] * b[2] > 0:
-        hit = a or b
-        return (hit[0], hit[1], False, 2) if hit else (za, None, False, 2)
-    sa, sb, fa, fb, side = 0.0, 1.0, a[2], b[2], 0
-    best = a if abs(fa) < abs(fb) else b
+    ``trial(s)`` returns (f(s), *payload) or None (a failed trial ends the search);
+    ``converged(f, moved, width)`` is told f at the new trial, how far s moved from the previous
+    trial and the bracket's width. Returns (the last successful trial or None, converged, trials)."""
+    sa, sb, side, s_prev, best = 0.0, 1.0, 0, np.inf, None
     for it in range(1, max_it + 1):
         s = (sa * fb - sb * fa) / (fb - fa)
-        hit = at(s)
+        hit = trial(s)
         if hit is None:
-            return best[0], best[1], False, it
-        best = hit
-        f = hit[2]
-        if abs(f) < tol or abs(sb - sa) < tol:
-            return hit[0], hit[1], True, it
+            return best, False, it
+        best, f = hit, hit[0]
+        if converged(f, abs(s - s_prev), abs(sb - sa)):
+            return best, True, it
+        s_prev = s
         if (f > 0) == (fb > 0):
             sb, fb = s, f
             if side == 1:
@@ -487,7 +462,56 @@ def locate_fold(problem: Problem, za, zb, *, tol: float = 1e-11, max_it: int = 4
             if side == -1:
                 fb *= 0.5
             side = -1
-    return best[0], best[1], False, max_it
+    return best, False, max_it
+
+
+def chord_trials(problem: Problem, za, zb, tol: float = 1e-12):
+    """``trial(s)``: the curve point corrected (to ``tol``) from the chord point za + s (zb - za) moved by the
+    offset of the nearest trial so far from its own chord point (the curve's sagitta, which varies
+    smoothly along the chord), with its tangent there: (z, ev, tangent, iterations) or None."""
+    chord = zb - za
+    W = weights(problem, za[:-1])
+    tau = chord / np.linalg.norm(chord * W)
+    offsets = {0.0: np.zeros_like(za), 1.0: np.zeros_like(za)}
+
+    def trial(s):
+        near = min(offsets, key=lambda v: abs(v - s))
+        out = correct(problem, za + s * chord + offsets[near], tau, W, 12, tol=tol)
+        if out is None:
+            return None
+        try:
+            t = tangent(out[1], tau, W)
+        except np.linalg.LinAlgError:
+            return None
+        offsets[s] = out[0] - (za + s * chord)
+        return out[0], out[1], t, out[2]
+
+    return trial
+
+
+def locate_fold(problem: Problem, za, zb, *, tol: float = 1e-11, max_it: int = 40, ends=None):
+    """The fold (turning point of lam) between the curve points za and zb, whose tangents' lam
+    components have opposite signs: the root of that component along the chord (module
+    docstring), the trials by :func:`chord_trials`. Returns (z, ev, converged, evaluations); z is a
+    point of the curve (the last trial) even when not converged. ``ends`` the lam-components of the
+    tangents at za and zb where known (the points are on the curve: then they are not corrected
+    again)."""
+    on_chord = chord_trials(problem, za, zb)
+
+    def at(s):
+        hit = on_chord(s)
+        return None if hit is None else (float(hit[2][-1]), hit[0], hit[1])
+
+    if ends is not None and ends[0] * ends[1] < 0:
+        a, b = (float(ends[0]), za, None), (float(ends[1]), zb, None)
+    else:
+        a, b = at(0.0), at(1.0)
+    if a is None or b is None or a[0] * b[0] > 0:
+        hit = a or b
+        return (hit[1], hit[2], False, 2) if hit else (za, None, False, 2)
+    hit, ok, it = regula_falsi(at, a[0], b[0], lambda f, moved, width: abs(f) < tol or width < tol, max_it)
+    hit = hit or min(a, b, key=lambda h: abs(h[0]))
+    return hit[1], hit[2], ok, it
 
 
 # --------------------------------------------------------------------------- other bifurcations
@@ -519,31 +543,19 @@ def locate_crossing(problem: Problem, pa, pb, it_max: int = 12):
     zb = np.concatenate([problem.resize(xb, size), [lam_of(problem.parameter, pb)]])
     chord = zb - za
     W = weights(problem, za[:-1])
-    fa, fb = float(np.max(np.real(pa.exponents))), float(np.max(np.real(pb.exponents)))
-    sa, sb, side = 0.0, 1.0, 0
-    best = None
-    for _ in range(it_max):
-        s = (sa * fb - sb * fa) / (fb - fa)
-        out = correct(problem, za + s * chord, chord / np.linalg.norm(chord * W), W, 8)
+    tau = chord / np.linalg.norm(chord * W)
+
+    def trial(s):
+        out = correct(problem, za + s * chord, tau, W, 8)
         if out is None:
-            return best
+            return None
         z, ev, it = out
         p = problem.assess(problem.make_point(z[:-1], z[-1], it), ev)
-        f = float(np.max(np.real(p.exponents)))
-        best = p
-        if abs(f) * 2 * np.pi / p.omega < 1e-10:
-            return p
-        if (f > 0) == (fb > 0):
-            sb, fb = s, f
-            if side == 1:
-                fa *= 0.5
-            side = 1
-        else:
-            sa, fa = s, f
-            if side == -1:
-                fb *= 0.5
-            side = -1
-    return best
+        return float(np.max(np.real(p.exponents))), p
+
+    hit, _, _ = regula_falsi(trial, float(np.max(np.real(pa.exponents))), float(np.max(np.real(pb.exponents))),
+                             lambda f, moved, width: abs(f) * 2 * np.pi / pa.omega < 1e-10, it_max)
+    return None if hit is None else hit[1]
 
 
 # --------------------------------------------------------------------------- peaks
@@ -566,39 +578,42 @@ def locate_peaks(problem: Problem, curve: Curve, cont: ContinuationSettings | No
             continue
         if i == 0 or i + 1 == len(pts):          # at an end of the traced range: not a vertex
             continue
-        out.append(_peak_near(problem, pts, A, i, cont))
+        out.append(_peak_near(problem, curve, A, i, cont))
     curve.peaks = out
     return out
 
 
-def _peak_near(problem: Problem, pts, A, i: int, cont: ContinuationSettings) -> dict:
-    x_i = problem.vector(pts[i])
-    size = len(x_i)
-    z = [np.concatenate([problem.resize(problem.vector(pts[k]), size), [lam_of(problem.parameter, pts[k])]])
-         for k in (i - 1, i, i + 1)]
-    W = weights(problem, z[1][:-1])
-    tau = (z[2] - z[0]) / np.linalg.norm((z[2] - z[0]) * W)
-    s_lo = float(np.dot((z[0] - z[1]) * W, tau * W))
-    s_hi = float(np.dot((z[2] - z[1]) * W, tau * W))
-    cache: dict[float, tuple] = {}
-
-    def neg_amplitude(s):
-        out = correct(problem, z[1] + s * tau, tau, W, cont.max_corrector, tol=1e-11)
-        if out is None:
-            cache[s] = None
-            return -A[i] + 1.0                   # a failed trial is never the maximum
-        cache[s] = out
-        return -problem.amplitude(out[0][:-1])
-
-    res = minimize_scalar(neg_amplitude, bounds=(s_lo, s_hi), method="bounded",
-                          options={"xatol": cont.peak_tol * (s_hi - s_lo)})
-    hit = cache.get(float(res.x))
-    if hit is None or -res.fun < A[i]:
+def _peak_near(problem: Problem, curve: Curve, A, i: int, cont: ContinuationSettings) -> dict:
+    """The vertex next to the sampled maximum i: the root of dA/ds (:func:`amplitude_slope`, along
+    each trial's own tangent) by :func:`regula_falsi` over :func:`chord_trials` between i and the
+    neighbour whose stored slope has the other sign. The sampled point i itself ("exact": False)
+    where no neighbour does, or the search fails."""
+    pts = curve.points
+    size = len(problem.vector(pts[i]))
+    g = curve.amplitude_slope
+    ends = (i, i + 1) if g[i] > 0 > g[i + 1] else (i - 1, i) if g[i - 1] > 0 >= g[i] else None
+    if ends is None:
         return {"at": lam_of(problem.parameter, pts[i]), "amplitude": float(A[i]), "point": pts[i], "index": i,
                 "exact": False}
-    zp, ev, it = hit
-    p = problem.assess(problem.make_point(zp[:-1], zp[-1], it), ev)
-    return {"at": float(zp[-1]), "amplitude": float(-res.fun), "point": p, "index": i, "exact": True}
+    za, zb = (np.concatenate([problem.resize(problem.vector(pts[k]), size), [lam_of(problem.parameter, pts[k])]])
+              for k in ends)
+    ga, gb = g[ends[0]], g[ends[1]]
+    on_chord = chord_trials(problem, za, zb, cont.tol)
+
+    def trial(s):
+        hit = on_chord(s)
+        if hit is None:
+            return None
+        p = problem.make_point(hit[0][:-1], hit[0][-1], hit[3])
+        return amplitude_slope(problem, p, hit[2]), p, hit[1]
+
+    hit, ok, _ = regula_falsi(trial, ga, gb, lambda g, moved, width: moved < cont.peak_tol, 30)
+    amp = problem.amplitude(problem.vector(hit[1])) if ok else -np.inf
+    if amp < A[i]:
+        return {"at": lam_of(problem.parameter, pts[i]), "amplitude": float(A[i]), "point": pts[i], "index": i,
+                "exact": False}
+    p = problem.assess(hit[1], hit[2])
+    return {"at": float(lam_of(problem.parameter, p)), "amplitude": float(amp), "point": p, "index": i, "exact": True}
 
 
 # --------------------------------------------------------------------------- tracing
@@ -790,7 +805,14 @@ def _add_fold(problem: Problem, curve: Curve, pa, pb, ends=None, tol: float = 1e
     same = len(xa) == len(xb)                 # both on the curve of one basis: not corrected again
     z, ev, ok, it = locate_fold(problem, za, zb, tol=tol, ends=ends if same else None)
     pf = problem.assess(problem.make_point(z[:-1], z[-1], it), ev)
-    _append(curve, pf, np.zeros(1), False)
+    t = np.zeros(1)
+    if ev is not None:                        # the fold's tangent (for its amplitude slope), lam-component 0
+        try:
+            t = tangent(ev, zb - za, weights(problem, z[:-1]))
+            t[-1] = 0.0
+        except np.linalg.LinAlgError:
+            pass
+    _append(curve, pf, t, False, problem)
     curve.folds.append({"at": float(z[-1]), "kind": "fold", "index": len(curve.points) - 1,
                         "amplitude": problem.amplitude(problem.vector(pf)), "exact": bool(ok), "iterations": it})
 

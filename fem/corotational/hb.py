@@ -178,16 +178,12 @@ class FeHbSystem:
     def _pattern(self, mesh) -> None:
         """The coupled coordinate pairs (i >= j) in band storage and the CSC layout of dR/dc."""
         n, b, Nh = self.n, mesh.band, self.Nh
-        pairs = set()
-        for row in mesh.edof:
-            live = row[row >= 0]
-            for i in live:
-                for j in live:
-                    if i >= j:
-                        pairs.add((int(i), int(j)))
-        for i in range(n):                       # the diagonal: point masses on otherwise free nodes
-            pairs.add((i, i))
-        low = np.array(sorted(pairs), dtype=np.int64)
+        e = np.asarray(mesh.edof, np.int64)
+        i, j = np.repeat(e, e.shape[1], axis=1).ravel(), np.tile(e, (1, e.shape[1])).ravel()
+        keep = (i >= j) & (j >= 0)
+        # with the diagonal: point masses on otherwise free nodes
+        low = np.unique(np.concatenate([np.stack([i[keep], j[keep]], 1), np.repeat(np.arange(n), 2).reshape(n, 2)]),
+                        axis=0)
         self.low = low
         self.band_index = low[:, 0] * (b + 1) + (b - (low[:, 0] - low[:, 1]))   # into Kb (n, b+1) flattened
         self.M_low = self.M[low[:, 0], low[:, 1]]
@@ -258,6 +254,7 @@ class FeHbSystem:
         fill_jacobian(C, S, idx, sgn, self.M_low, self.D_low, wb**2, wb, self.Dm2, self.Dm, self._src,
                       self._pos, data)
         J = sp.csc_matrix((data, self._indices, self._indptr), shape=(self.size, self.size))
+        J.has_canonical_format = True           # rows sorted by the pattern's lexsort
         J.border_layout = self._layout
         R_om = (2 * wb * (self.Dm2 @ c) @ self.M + (self.Dm @ c) @ self.D) / self.nu
         R_om[f] -= L_om.real

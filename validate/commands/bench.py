@@ -390,14 +390,15 @@ def _fe_hb(case) -> dict:
     frc_wall = time.perf_counter() - t0
     per_point = curves[0]["cpu_s"] / max(curves[0]["points"], 1)
     model = case_model(case)
-    cpu = time.process_time()
-    o = orbit(model, b["omega"], b["w0"])
-    solve_cpu = time.process_time() - cpu
     init, _ = rom_start(case, b["start"], b["omega"], b["w0"])
-    cpu = time.thread_time()
-    sh = fe_periodic_orbit(case, b["omega"], b["w0"], init)
-    shoot_cpu = time.thread_time() - cpu
-    tr = fem_response(case, b["omega"], b["w0"], initial_state=init, element="corotational")
+    with threadpool_limits(1):              # every point timed as the curves are: one thread, its CPU
+        cpu = time.process_time()
+        o = orbit(model, b["omega"], b["w0"])
+        solve_cpu = time.process_time() - cpu
+        cpu = time.process_time()
+        sh = fe_periodic_orbit(case, b["omega"], b["w0"], init)
+        shoot_cpu = time.process_time() - cpu
+        tr = fem_response(case, b["omega"], b["w0"], initial_state=init, element="corotational")
     return {"curves": curves, "frc_wall_s": frc_wall, "point_hb_cpu_s": per_point, "point_hb_solve_cpu_s": solve_cpu,
             "point_hb_amplitude": o.amplitude, "point_shooting_cpu_s": shoot_cpu,
             "point_shooting_amplitude": sh.amplitude, "point_transient_cpu_s": tr.info["cpu_time"],
