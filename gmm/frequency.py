@@ -158,7 +158,9 @@ def clamped_clamped_count(lam):
     (roots of cos(lam) cosh(lam) = 1), Wittrick & Williams (1971). Vectorized."""
     lam = np.asarray(lam, dtype=float)
     i = np.floor(lam / np.pi).astype(int)
-    sgn = np.sign(1.0 - np.cosh(lam) * np.cos(lam)).astype(int)
+    # 1 - cosh cos = lam^4 / 6 + O(lam^8) > 0 below the first root (4.73): where that is below
+    # round-off (lam < ~1e-4, a short member) the product rounds to 1 or above it
+    sgn = np.where(lam < 1.0, 1, np.sign(1.0 - np.cosh(lam) * np.cos(lam))).astype(int)
     return i - (1 - (-1) ** i * sgn) // 2
 
 

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from fem.corotational import frc, hb
+from fem.corotational.mesh import prolong
 from fem.corotational.modal import solve_modes
 from validate.case import load_case
 
@@ -93,6 +94,65 @@ def test_linear_limit_is_the_linear_frequency_response(coarse, omega1, ratio):
 def coarse_curve(coarse):
     """The 1.2 mm curve of the coarse mesh through its hysteresis zone."""
     return frc.response_curve(coarse, "omega", 0.0012, (31.95, 32.25))
+
+
+@pytest.fixture(scope="module")
+def refined(coarse):
+    case = coarse.case
+    return frc.case_model(case, {"elements_per_beam": [2 * n for n in coarse.counts]})
+
+
+def test_prolong_carries_modes_and_a_large_rigid_rotation(coarse, refined):
+    """States carried onto twice the elements (fem.corotational.mesh.prolong): a small mode of the
+    coarse mesh is the fine mesh's mode to MAC 1 - 1e-8 (the Hermite interpolation of the coarse
+    elements); a rigid rotation by 0.6 rad is carried exactly (to round-off) on every coarse
+    element off the clamp, where a linear interpolation in the reference frame would leave the
+    interior nodes off by ~0.6^2 / 2 of the element's length."""
+    _, Vc = solve_modes(coarse, 3)[:2]
+    _, Vf = solve_modes(refined, 3)[:2]
+    for k in range(3):
+        a = prolong(coarse.mesh, refined.mesh, 1e-7 * Vc[None, :, k])[0]
+        assert abs(a @ Vf[:, k]) / np.linalg.norm(a) / np.linalg.norm(Vf[:, k]) > 1 - 1e-8
+    alpha = 0.6
+    R = np.array([[np.cos(alpha), -np.sin(alpha)], [np.sin(alpha), np.cos(alpha)]])
+
+    def rigid(mesh):
+        u = np.zeros((len(mesh.xy), 3))
+        u[:, :2] = mesh.xy @ R.T - mesh.xy
+        u[:, 2] = alpha
+        live = mesh.dof >= 0
+        q = np.zeros(mesh.n)
+        q[mesh.dof[live]] = u[live]
+        return q
+
+    q = prolong(coarse.mesh, refined.mesh, rigid(coarse.mesh)[None])[0]
+    clamp = {n for n, _ in coarse.mesh.held}
+    off = [d for b in refined.mesh.beams for node, xy in zip(b.nodes, refined.mesh.xy[list(b.nodes)])
+           for d in refined.mesh.dof[node] if d >= 0 and min(np.linalg.norm(coarse.mesh.xy[list(clamp)] - xy, axis=1))
+           > coarse.mesh.ref[0, 0] * (1 + 1e-9)]
+    assert len(off) > refined.mesh.n // 2
+    assert np.max(np.abs(q[off] - rigid(refined.mesh)[off])) < 1e-12
+
+
+def test_mesh_audit_in_the_linear_limit_is_the_linear_response_on_the_finer_mesh(coarse, refined, omega1):
+    """The mesh audit (every 8th point solved again on 2x the elements from the orbit carried onto
+    them) of a curve at w0 = 1e-6 m is the change of the linear frequency response between the two
+    meshes at the audited points: its largest change where |d ln A / d ln Omega| <= 100 to 1e-7
+    (the nonlinearity left at 1e-6 m is ~1e-8), the steeper points' largest Omega shift to 1 %."""
+    c = frc.response_curve(coarse, "omega", 1e-6, (0.97 * omega1, 1.03 * omega1),
+                           settings=frc.FeHbSettings(audit=False, mesh_audit=2))
+    au = c.info["mesh_audit"]
+    well, shift = [], []
+    for i in sorted(set(range(0, len(c.values), au["every"])) | {len(c.values) - 1}):
+        om = float(c.values[i])
+        a = [hb.tip_amplitude(m, hb.FeHbSystem(m, 3).coefficients(hb.FeHbSystem(m, 3).linear(om, 1e-6)))[0]
+             for m in (coarse, refined)]
+        change = abs(a[1] / a[0] - 1)
+        (well if c.sensitivity[i] <= 100 else shift).append(change if c.sensitivity[i] <= 100
+                                                             else change * om / c.sensitivity[i])
+    assert au["factor"] == 2 and au["points"] == len(well) >= 3 and au["steep"]["points"] == len(shift) >= 3
+    assert au["max_change"] == pytest.approx(max(well), abs=1e-7)
+    assert au["steep"]["max_shift"] == pytest.approx(max(shift), rel=1e-2)
 
 
 def test_folds_are_located_exactly_with_a_zero_exponent(coarse, coarse_curve):

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from gmm.frequency import H_matrix, find_roots, mode_count, null_space
+from gmm.frequency import H_matrix, clamped_clamped_count, find_roots, mode_count, null_space
 from gmm.modes import compute_modes
 from gmm.structure import TeeStructure
 
@@ -168,3 +168,10 @@ def test_equal_branch_lengths(tbeam_case):
     x = np.linspace(0, s.l[1], 11)
     assert np.abs(m.phi(0, np.linspace(0, s.l[0], 11))[r]).max() < 1e-8
     assert np.allclose(m.phi(1, x)[r], -m.phi(2, x)[r], atol=1e-8)
+
+
+def test_clamped_clamped_count_of_a_short_member_is_zero():
+    """Wittrick-Williams' member count J0 below beta l = lam: the roots of cos cosh = 1 are 4.730
+    and 7.853; a short member (lam down to 1e-6, where cosh cos rounds to 1 or above) has none."""
+    lam = np.array([1e-6, 1.3625e-4, 1e-2, 0.5, 4.72, 4.74, 7.85, 7.86])
+    assert clamped_clamped_count(lam).tolist() == [0, 0, 0, 0, 0, 1, 1, 2]

@@ -33,7 +33,9 @@ def tutorial_blocks() -> list[tuple[str, list[str]]]:
 
 
 def masked(line: str) -> str:
-    """A printed line without its wall times and cache counts."""
+    """A printed line without its wall times, cache counts and round-off (residuals and singular
+    values below 1e-12, which differ between CPUs)."""
+    line = re.sub(r"\d+(\.\d+)?e-(1[3-9]|[2-9]\d)\b", "<eps>", line)
     line = re.sub(r"\d+(\.\d+)? m?s\b", "<t>", line)
     line = re.sub(r"\d+/\d+ in \S+", "<t>", line)
     return re.sub(r"cache \d+ read, \d+ computed", "cache <n>", line).rstrip()

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fem.corotational.frc import case_model, harmonic_table
+from fem.corotational.frc import MESH_AUDIT_FACTOR, case_model, harmonic_table
 from fem.corotational.modal import solve_modes
 
 from . import executor, fe_periodic
@@ -95,7 +95,8 @@ def curve_dict(c: ResponseCurve) -> dict:
             "bifurcations": [bifurcation_dict(c, b) for b in c.bifurcations],
             "peak": None if c.peak is None else {key: c.peak["at"], "amplitude": c.peak["amplitude"]},
             "hysteresis": None if zone is None else {"from": zone[0], "to": zone[1]},
-            "ended": c.ended, "complete": c.complete, "messages": list(c.messages), "wall_time": c.wall_time}
+            "ended": c.ended, "complete": c.complete, "messages": list(c.messages), "wall_time": c.wall_time,
+            "harmonic_audit": c.info.get("harmonic_audit"), "mesh_audit": c.info.get("mesh_audit")}
 
 
 def bifurcation_dict(c: ResponseCurve, b: dict) -> dict:
@@ -154,16 +155,20 @@ def describe(c: ResponseCurve, timing: bool = True, force: bool = False) -> str:
     return line
 
 
-def audit_text(c: ResponseCurve) -> str:
-    """The curve's harmonic audit in words (:func:`fem.corotational.frc.harmonic_audit`), or ""."""
-    au = c.info.get("harmonic_audit") or {}
+def audit_text(c: ResponseCurve, kind: str = "harmonic") -> str:
+    """The curve's harmonic or mesh audit (``kind``; :func:`fem.corotational.frc.harmonic_audit`,
+    :func:`fem.corotational.frc.mesh_audit`) in words, or ""."""
+    au = c.info.get(f"{kind}_audit") or {}
     if au.get("at") is None and not (au.get("steep") or {}).get("points"):
         return ""
     unit = "rad/s" if c.parameter == "omega" else "m"
     name = "Ω" if c.parameter == "omega" else "w0"
     nth = {1: "", 2: "2nd ", 3: "3rd "}.get(au["every"], f"{au['every']}th ")
-    text = (f"every {nth}point solved again with {au['extra_harmonics']} harmonics more moves the amplitude by at most "
-            f"{au['max_change']:.1e} (relative) where |d ln A / d ln {name}| ≤ {MAX_SENSITIVITY:g}")
+    how = (f"with {au['extra_harmonics']} harmonics more" if kind == "harmonic" else
+           f"on {au['factor']}× the elements ({', '.join(str(n) for n in au['elements_per_beam'])})")
+    text = f"every {nth}point solved again {how} moves the amplitude by at most "
+    text += (f"{au['max_change']:.1e} (relative) where |d ln A / d ln {name}| ≤ {MAX_SENSITIVITY:g}" if au["points"]
+             else f"(no point with |d ln A / d ln {name}| ≤ {MAX_SENSITIVITY:g})")
     steep = au.get("steep") or {}
     if steep.get("points"):
         text += (f"; on the {steep['points']} steeper points it amounts to a shift of the curve by at most "
@@ -227,7 +232,8 @@ def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_F
     those between the levels' positions of a fold, where the fold's shift is the measure),
     "max_change_last" (between the two finest), "peak", "folds" extrapolated}."""
     levels = [None] + [refined_overrides(runs.case, k) for k in factors]
-    jobs = [runs.fe_curve_job(parameter, v, *lam_range, overrides=o, harmonics=harmonics) for o in levels for v in w0s]
+    jobs = [runs.fe_curve_job(parameter, v, *lam_range, overrides=o, harmonics=harmonics,
+                              mesh_audit=MESH_AUDIT_FACTOR if o is None else 0) for o in levels for v in w0s]
     outcomes = runs.prefetch(jobs, executor, desc="FE curves on refined meshes")
     by = {(i, j): outcomes[i * len(w0s) + j] for i in range(len(levels)) for j in range(len(w0s))}
     ratio = float(factors[0])

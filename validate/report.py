@@ -328,11 +328,13 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
 
 def fe_curve_row(w0: float, c) -> dict:
     """What the report says of one FE curve: its size, harmonics, folds and its truncation's
-    measured uncertainty (the harmonic audit: the amplitude's change with 3 harmonics more)."""
+    measured uncertainty (the harmonic and mesh audits: the amplitude's change with 3 harmonics more,
+    and on twice the elements)."""
     audit = c.info.get("harmonic_audit") or {}
     return {"w0": w0, "points": len(c.values), "unstable": int(np.sum(~c.stable)), "folds": [f["at"] for f in c.folds],
             "h_max": int(np.max(c.harmonics)) if c.harmonics is not None and len(c.harmonics) else None,
-            "audit": audit.get("max_change"), "audit_text": audit_text(c), "wall_time": c.wall_time, "complete": c.complete, "ended": c.ended,
+            "audit": audit.get("max_change"), "audit_text": audit_text(c), "mesh_text": audit_text(c, "mesh"),
+            "wall_time": c.wall_time, "complete": c.complete, "ended": c.ended,
             "peak": c.peak}
 
 

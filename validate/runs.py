@@ -27,7 +27,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from fem import FemSolveError
-from fem.corotational.frc import FeHbSettings, case_model
+from fem.corotational.frc import MESH_AUDIT_FACTOR, FeHbSettings, case_model
 from fem.corotational.frc import period_doubling as fe_period_doubling
 from fem.corotational.frc import response_curve as fe_response_curve
 from fem.mesh import resolve_settings
@@ -207,9 +207,10 @@ class FeCurveRun:
     overrides: dict
     harmonics: int
     energy_tol: float
+    mesh_audit: int
 
     def __call__(self):
-        settings = FeHbSettings(harmonics=self.harmonics, energy_tol=self.energy_tol)
+        settings = FeHbSettings(harmonics=self.harmonics, energy_tol=self.energy_tol, mesh_audit=self.mesh_audit)
         return fe_response_curve(case_model(self.case, self.overrides), self.parameter, self.fixed, (self.lo, self.hi),
                               settings=settings)
 
@@ -413,21 +414,23 @@ class Runs:
     # -------------------------------------------------------------- FE response curves
 
     def fe_curve(self, parameter: str, fixed: float, lo: float, hi: float, *, overrides: dict | None = None,
-                 harmonics: int = 0, energy_tol: float | None = None) -> ResponseCurve:
+                 harmonics: int = 0, energy_tol: float | None = None, mesh_audit: int = MESH_AUDIT_FACTOR) -> ResponseCurve:
         """The FE response curve over [lo, hi] of ``parameter`` ("omega" at w0 = ``fixed``, or "w0" at
         Omega = ``fixed``) by harmonic balance with continuation on the corotational model
-        (:func:`fem.corotational.frc.response_curve`): every branch, its stability, folds and peak."""
+        (:func:`fem.corotational.frc.response_curve`): every branch, its stability, folds and peak,
+        and its harmonic and mesh audits (``mesh_audit`` times the elements; 0: none)."""
         return self.resolve(self.fe_curve_job(parameter, fixed, lo, hi, overrides=overrides, harmonics=harmonics,
-                                              energy_tol=energy_tol))
+                                              energy_tol=energy_tol, mesh_audit=mesh_audit))
 
     def fe_curve_job(self, parameter: str, fixed: float, lo: float, hi: float, *, overrides: dict | None = None,
-                     harmonics: int = 0, energy_tol: float | None = None) -> Job:
+                     harmonics: int = 0, energy_tol: float | None = None, mesh_audit: int = MESH_AUDIT_FACTOR) -> Job:
         """The run of :meth:`fe_curve` as a job, not run (:class:`FeCurveRun`)."""
         tol = FeHbSettings().energy_tol if energy_tol is None else float(energy_tol)
         over = dict(overrides or {})
         settings = {"parameter": parameter, "fixed": float(fixed), "range": [float(lo), float(hi)],
-                    "harmonics": int(harmonics), "energy_tol": tol, **over}
-        task = FeCurveRun(self.case, parameter, float(fixed), float(lo), float(hi), over, int(harmonics), tol)
+                    "harmonics": int(harmonics), "energy_tol": tol, "mesh_audit": int(mesh_audit), **over}
+        task = FeCurveRun(self.case, parameter, float(fixed), float(lo), float(hi), over, int(harmonics), tol,
+                          int(mesh_audit))
         return self.job("curve", "fe-hb", settings, task, ResponseCurve.from_dict,
                         f"FE curve {parameter} at {'w0' if parameter == 'omega' else 'Omega'}={fixed:g}")
 

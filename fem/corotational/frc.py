@@ -18,6 +18,7 @@ from validate.fourier import at_phase, harmonic_amplitudes, resize, subharmonic
 from validate.results import PeriodDoubling, Provenance, ResponseCurve
 
 from ..mesh import resolve_settings
+from .mesh import prolong
 from .hb import (FeHbPoint, FeHbSystem, energy_ratio, factor, hill_exponents, max_slope, newton, tip_amplitude,
                  tip_coefficients)
 from .model import CorotationalModel, build_corotational
@@ -40,7 +41,8 @@ class FeHbSettings:
     the ROMs' energy test (:class:`gmm.hb.HbSettings`): raised where the two highest harmonics
     carry more than ``energy_tol`` of the orbit's energy, lowered where the top one carries less
     than 1e-3 of that. ``samples`` the AFT samples per period (0: :func:`.hb.n_samples`);
-    ``audit`` measures the truncation's uncertainty along the curve (:func:`harmonic_audit`).
+    ``audit`` measures the truncation's uncertainty along the curve (:func:`harmonic_audit`),
+    ``mesh_audit`` (a factor of elements, 0: none) the mesh's (:func:`mesh_audit`).
 
     ``energy_tol`` 1e-10 keeps the harmonic audit of the T-beam's curves below 1e-5 (above its
     resonance the 3rd and 6th harmonics are near modes 2 and 3, and a truncation below them bends
@@ -53,6 +55,7 @@ class FeHbSettings:
     energy_tol: float = 1e-10
     samples: int = 0
     audit: bool = True
+    mesh_audit: int = 0
 
 
 class FeProblem:
@@ -278,6 +281,7 @@ def _result(problem: FeProblem, curve: Curve, lam_range, settings: FeHbSettings,
     pts = curve.points
     amps = [tip_amplitude(model, p.c) for p in pts]
     audit = harmonic_audit(problem, curve, [a for a, _ in amps]) if settings.audit else None
+    meshed = mesh_audit(problem, curve, [a for a, _ in amps], settings.mesh_audit) if settings.mesh_audit else None
     mu = [float(np.max(np.abs(p.multipliers))) if p.multipliers is not None and len(p.multipliers) else np.nan
           for p in pts]
     pk = curve.peak
@@ -311,7 +315,7 @@ def _result(problem: FeProblem, curve: Curve, lam_range, settings: FeHbSettings,
               "orbits": {"peak": None if pk is None else _orbit(pk["point"]),
                          "folds": [_orbit(pts[f["index"]]) for f in curve.folds],
                          "next_to_folds": [_orbit(pts[f["index"] - 1]) for f in curve.folds]},
-              "harmonic_audit": audit, **_components(model, pts)})
+              "harmonic_audit": audit, "mesh_audit": meshed, **_components(model, pts)})
 
 
 def _components(model: CorotationalModel, pts) -> dict:
@@ -325,30 +329,29 @@ def _components(model: CorotationalModel, pts) -> dict:
 
 #: the harmonic audit: every AUDIT_EVERY-th point solved again with AUDIT_EXTRA more harmonics
 AUDIT_EVERY, AUDIT_EXTRA = 4, 3
+#: the mesh audit: every MESH_AUDIT_EVERY-th point solved again on MESH_AUDIT_FACTOR times the
+#: elements (the run layer's curves; the full study of 2x and 4x is validate.fe_hb.mesh_study)
+MESH_AUDIT_EVERY, MESH_AUDIT_FACTOR = 8, 2
 
 
-def harmonic_audit(problem: FeProblem, curve: cn.Curve, amplitudes) -> dict:
-    """The truncation's own uncertainty along the curve: every :data:`AUDIT_EVERY`-th point (and the
-    last) solved again at the same parameter with :data:`AUDIT_EXTRA` harmonics more (one Newton
-    update from the padded orbit, :func:`audit_orbit`).
-
-    Returns {"points", "every", "extra_harmonics", "max_change": the largest relative change of the
-    amplitude where the curve is well posed (|d ln A / d ln lam| along the tangent,
-    :func:`validate.continuation.sensitivity`, up to :data:`validate.continuation.MAX_SENSITIVITY`),
-    "at"; "steep": {"points", "max_shift": the largest change divided by dA/dlam there (the
-    parameter shift it amounts to), "at"}}."""
+def _audit(problem: FeProblem, curve: cn.Curve, amplitudes, every: int, solve) -> dict:
+    """Every ``every``-th point of the curve (and the last) solved again on a refined
+    discretization, ``solve(point)`` -> its amplitude there (None where it fails): {"points",
+    "every", "max_change": the largest relative change of the amplitude where the curve is well
+    posed (|d ln A / d ln lam| along the tangent, :func:`validate.continuation.sensitivity`, up to
+    :data:`validate.continuation.MAX_SENSITIVITY`), "at"; "steep": {"points", "max_shift": the
+    largest change divided by dA/dlam there (the parameter shift it amounts to), "at"}}."""
     pts = curve.points
     lam = curve.lam
     slope = cn.sensitivity(curve, amplitudes)
     worst, at, n = 0.0, None, 0
     steep = {"points": 0, "max_shift": 0.0, "at": None}
-    for i in sorted(set(range(0, len(pts), AUDIT_EVERY)) | {len(pts) - 1} if pts else set()):
+    for i in sorted(set(range(0, len(pts), every)) | {len(pts) - 1} if pts else set()):
         p = pts[i]
-        system = problem.system(p.H + AUDIT_EXTRA)
-        x, ok = audit_orbit(system, p)
-        if not ok:
+        a = solve(p)
+        if a is None:
             continue
-        change = abs(tip_amplitude(problem.model, system.coefficients(x))[0] / amplitudes[i] - 1)
+        change = abs(a / amplitudes[i] - 1)
         where = {"omega": p.omega, "w0": p.w0, "H": p.H}
         if slope[i] > cn.MAX_SENSITIVITY:
             steep["points"] += 1
@@ -359,8 +362,41 @@ def harmonic_audit(problem: FeProblem, curve: cn.Curve, amplitudes) -> dict:
         n += 1
         if change >= worst:
             worst, at = change, where
-    return {"points": n, "every": AUDIT_EVERY, "extra_harmonics": AUDIT_EXTRA, "max_change": worst, "at": at,
-            "steep": steep}
+    return {"points": n, "every": every, "max_change": worst, "at": at, "steep": steep}
+
+
+def harmonic_audit(problem: FeProblem, curve: cn.Curve, amplitudes) -> dict:
+    """The truncation's own uncertainty along the curve (:func:`_audit`): every
+    :data:`AUDIT_EVERY`-th point solved again at the same parameter with :data:`AUDIT_EXTRA`
+    harmonics more (one Newton update from the padded orbit, :func:`audit_orbit`)."""
+
+    def solve(p):
+        system = problem.system(p.H + AUDIT_EXTRA)
+        x, ok = audit_orbit(system, system.unknowns(p.c), p)
+        return tip_amplitude(problem.model, system.coefficients(x))[0] if ok else None
+
+    return {**_audit(problem, curve, amplitudes, AUDIT_EVERY, solve), "extra_harmonics": AUDIT_EXTRA}
+
+
+def mesh_audit(problem: FeProblem, curve: cn.Curve, amplitudes, factor: int) -> dict:
+    """The mesh's uncertainty along the curve (:func:`_audit`): every :data:`MESH_AUDIT_EVERY`-th
+    point solved again at the same parameter and H on ``factor`` times the elements of every beam,
+    by Newton from the orbit carried onto the refined mesh sample by sample (:func:`.mesh.prolong`)."""
+    model = problem.model
+    case = model.case
+    fine = build_corotational(case, model.settings.replace(
+        file=f"{case.path} (fem overrides)", nbeams=(len(case.user_beams), len(case.beams)),
+        elements_per_beam=[factor * n for n in model.counts]))
+    fine_problem = FeProblem(fine, problem.parameter, problem.fixed, problem.lam_scale, problem.settings, problem.nu)
+
+    def solve(p):
+        system = fine_problem.system(p.H)
+        c = system.P @ prolong(model.mesh, fine.mesh, problem.system(p.H).E @ p.c)
+        x, ok = audit_orbit(system, system.unknowns(c), p)
+        return tip_amplitude(fine, system.coefficients(x))[0] if ok else None
+
+    return {**_audit(problem, curve, amplitudes, MESH_AUDIT_EVERY, solve), "factor": int(factor),
+            "elements_per_beam": [factor * n for n in model.counts]}
 
 
 #: the largest first Newton update (relative to |x|) taken as the audit's orbit as it is: the error
@@ -368,11 +404,10 @@ def harmonic_audit(problem: FeProblem, curve: cn.Curve, amplitudes) -> dict:
 AUDIT_ONE_STEP = 1e-4
 
 
-def audit_orbit(system: FeHbSystem, p: FeHbPoint) -> tuple[np.ndarray, bool]:
-    """(x, converged) of the orbit p on ``system`` (more harmonics): the padded coefficients and one
-    Newton update where that update is below :data:`AUDIT_ONE_STEP` of |x|, Newton to convergence
-    otherwise."""
-    x = system.unknowns(p.c)
+def audit_orbit(system: FeHbSystem, x: np.ndarray, p: FeHbPoint) -> tuple[np.ndarray, bool]:
+    """(x, converged) of the orbit p at its parameter on ``system`` (more harmonics, or a finer
+    mesh) from x (p's orbit padded or prolonged onto it): x and one Newton update where that update
+    is below :data:`AUDIT_ONE_STEP` of |x|, Newton to convergence otherwise."""
     ev = system.evaluate(x, p.omega, p.w0)
     try:
         dx = factor(ev.J).solve(-ev.R)

@@ -131,6 +131,44 @@ class Mesh:
         return out
 
 
+def prolong(coarse: Mesh, fine: Mesh, Q: np.ndarray) -> np.ndarray:
+    """States Q (N, coarse.n) of ``coarse`` carried onto ``fine``, a mesh of the same beams with every
+    element subdivided: (N, fine.n). Each fine node is placed on the coarse element it lies on by
+    that element's corotational kinematics -- the deformed chord, the cubic Hermite deflection
+    from it of the ends' rotations relative to the chord, the rotation the chord's plus the
+    deflection's slope -- so a large rotation of the element carries its interior nodes along
+    rigidly (a linear interpolation in the reference frame would stretch the chord by O(theta^2)
+    against the axial stiffness). The ends' states are copied; a start for Newton on ``fine``."""
+    a, b, xi, node = [], [], [], []
+    for bc in coarse.beams:
+        bf = fine.beam(bc.name)
+        e = np.clip(np.searchsorted(bc.s, bf.s, side="right") - 1, 0, len(bc.s) - 2)
+        a.append(np.asarray(bc.nodes)[e])
+        b.append(np.asarray(bc.nodes)[e + 1])
+        xi.append((bf.s - bc.s[e]) / np.diff(bc.s)[e])
+        node.append(np.asarray(bf.nodes))
+    a, b, xi, node = (np.concatenate(v) for v in (a, b, xi, node))
+    U = coarse.full(np.asarray(Q, float).T)                        # (nn, 3, N)
+    Xa, Xb = coarse.xy[a][:, :, None], coarse.xy[b][:, :, None]
+    xa, xb = Xa + U[a, :2], Xb + U[b, :2]
+    d = xb - xa
+    L = np.hypot(d[:, 0], d[:, 1])
+    D0 = Xb - Xa
+    beta = np.arctan2(d[:, 1], d[:, 0]) - np.arctan2(D0[:, 1], D0[:, 0])
+    beta = (beta + np.pi) % (2 * np.pi) - np.pi                    # the chord's rotation
+    pa, pb = U[a, 2] - beta, U[b, 2] - beta                        # the ends' rotations from the chord
+    x = xi[:, None]
+    w = L * ((x - 2 * x**2 + x**3) * pa + (x**3 - x**2) * pb)
+    pos = xa + x[:, None] * d + w[:, None] * np.stack([-d[:, 1], d[:, 0]], 1) / L[:, None]
+    out = np.zeros((len(fine.xy), NCOORD, U.shape[2]))
+    out[node, :2] = pos - (Xa + x[:, None] * D0)
+    out[node, 2] = beta + (1 - 4 * x + 3 * x**2) * pa + (3 * x**2 - 2 * x) * pb
+    live = fine.dof >= 0
+    q = np.zeros((fine.n, U.shape[2]))
+    q[fine.dof[live]] = out[live]
+    return q.T
+
+
 class MeshBuilder:
     """Builds a :class:`Mesh` beam by beam.
 

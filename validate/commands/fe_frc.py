@@ -187,8 +187,9 @@ def _harmonic_balance(args, case) -> int:
           f"Omega = {lo:g}..{hi:g} rad/s), {wall:.1f} s wall")
     for c in ok:
         print("  " + describe(c, force=force))
-        if audit_text(c):
-            print(f"    harmonics: {audit_text(c)}")
+        for kind, label in (("harmonic", "harmonics"), ("mesh", "mesh")):
+            if audit_text(c, kind):
+                print(f"    {label}: {audit_text(c, kind)}")
     for c, tabs in zip(ok, tables or []):
         for t in tabs:
             ref = t["rows"][-1]["amplitude"]
