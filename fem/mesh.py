@@ -55,13 +55,15 @@ class BeamMesh:
         return len(self.elements)
 
 
-def resolve_settings(case: Case, overrides: dict | None = None) -> FemSettings:
-    """The case's ``[fem]`` settings with keyword ``overrides`` (same key names), validated."""
+def resolve_settings(case: Case, overrides: dict | None = None, base: FemSettings | None = None) -> FemSettings:
+    """``base`` (default: the case's ``[fem]`` settings) with keyword ``overrides`` (same key
+    names), validated."""
+    base = case.fem if base is None else base
     if not overrides:
-        return case.fem
+        return base
     # element counts per beam of the case file, or per segment (what the run layer passes on)
     nbeams = (len(case.user_beams), len(case.beams))
-    return case.fem.replace(file=f"{case.path} (fem overrides)", nbeams=nbeams, **overrides)
+    return base.replace(file=f"{case.path} (fem overrides)", nbeams=nbeams, **overrides)
 
 
 def element_counts(case: Case, settings: FemSettings) -> tuple[int, ...]:

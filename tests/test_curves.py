@@ -138,3 +138,25 @@ def test_a_coarse_curve_is_read_up_to_its_fold_as_a_square_root():
     lam_a, a_a = 1 - 0.25**2 / 4, 1.025                                   # the chord to the fold (1, 1)
     chord = a_a + (1.0 - a_a) * (model.values[last] - lam_a) / (1 - lam_a)
     assert np.abs(model.amplitude[last] / chord - 1).max() > 5e-3
+
+
+def test_curve_metrics_take_each_models_worst_level():
+    """The registry's curve metrics (validate.compare.curve_metrics): per model the worst of its
+    levels, in %, and its false plus missed jumps; a model with no curve has no value and says
+    why. LAGRANGE is 1.03 x the FE at one level and exact at the other; CNDM hardens where the
+    FE does not (two false jumps)."""
+    from validate.compare import curve_metrics
+
+    fe0, fe1 = duffing(0.0), duffing(0.0, f=0.03)
+    scaled = ResponseCurve(**{**fe0.__dict__, "amplitude": 1.03 * fe0.amplitude,
+                              "peak": {**fe0.peak, "amplitude": 1.03 * fe0.peak["amplitude"]}})
+    found = [compare_curve("LAGRANGE", scaled, fe0, 0.5), compare_curve("LAGRANGE", fe1, fe1, 0.5),
+             compare_curve("CNDM", duffing(0.02), fe0, 0.5)]
+    m = {x.key: x for x in curve_metrics(found)}
+    assert m["curve_peak_rel_err_pct_max_LAGRANGE"].value == pytest.approx(3.0, rel=1e-9)
+    assert m["curve_amp_rel_err_pct_max_LAGRANGE"].value == pytest.approx(3.0, rel=1e-6)
+    assert m["curve_false_jumps_max_LAGRANGE"].value == 0 and m["curve_false_jumps_max_CNDM"].value == 2
+    assert m["curve_amp_rel_err_pct_max_CNDM"].value > 30
+    assert m["curve_amp_rel_err_pct_max_INDM"].value is None and "no INDM response curve" in m[
+        "curve_amp_rel_err_pct_max_INDM"].reason
+    assert all(x.spec.group.startswith("response curve") for x in m.values())      # registered

@@ -80,8 +80,7 @@ def _section(case, prof, cache, own_fe=None):
 
 #: the section's test profile: the corotational element against the case's ANCF, a one-period
 #: window, 12-period steady runs (the settling window is 10), no refinement
-TEST_PROFILE = ["fe_formulations=['corotational']", "fe_formulation_window=1", "fe_periods=12", "fe_refine=false",
-                "fe_check_start=none"]
+TEST_PROFILE = ["fe_formulations=['corotational']", "fe_formulation_window=1", "fe_periods=12", "fe_refine=false"]
 
 
 @pytest.fixture(scope="module")

@@ -1,5 +1,5 @@
 """The first screen of every shipped case's report, in a headless browser (Debian chromium) at
-1400 x 900: the findings summary lies wholly inside it and names the worst model and point.
+1400 x 900: the findings summary lies wholly inside it and names the worst model and where.
 
 Slow (it writes every case's fast report) and skipped without a chromium on PATH; the layout is
 measured by the browser itself (a script appended to a copy of the page writes the bounding box
@@ -7,7 +7,6 @@ of the findings into the DOM, which ``--dump-dom`` prints)."""
 import re
 import shutil
 import subprocess
-from pathlib import Path
 
 import pytest
 
@@ -48,11 +47,15 @@ def test_findings_fill_the_first_screen(name, tmp_path, tmp_path_factory):
     assert bottom <= HEIGHT, f"the findings end at {bottom:.0f} px, below the first screen"
     shot = _browser([f"--screenshot={path / 'first_screen.png'}", (path / "index.html").as_uri()])
     assert (path / "first_screen.png").stat().st_size > 10_000, shot.stderr
-    found = summ["findings"]
-    worst = max((f for f in found if f["worst_error_pct"] is not None), key=lambda f: abs(f["worst_error_pct"]))
     headline = re.search(r'<p class="headline">(.*?)</p>', html, re.S).group(1)
-    assert worst["model"] in headline
-    where = re.search(r"(Ω = [0-9.]+ rad/s|Ng = [0-9.]+)", worst["sentence"]).group(1)
-    assert where in headline
-    print(f"{name}: findings end at {bottom:.0f} px of {HEIGHT}; worst {worst['model']} "
-          f"{worst['worst_error_pct']:+.3g} % at {where}; screenshot {path / 'first_screen.png'}")
+    if summ["curve_findings"]:      # judged over the FE's response curve: the worst |A / A_FE - 1|
+        worst = max((f for f in summ["curve_findings"] if f["max_error"] is not None),
+                    key=lambda f: abs(f["max_error"]))
+        model, where = worst["model"], f"{worst['max_error_at']:.3f} rad/s"
+    else:                           # the slewing runs: the worst peak tip error
+        worst = max((f for f in summ["findings"] if f["worst_error_pct"] is not None),
+                    key=lambda f: abs(f["worst_error_pct"]))
+        model, where = worst["model"], re.search(r"Ng = [0-9.]+", worst["worst_at"]).group(0)
+    assert model in headline and where in headline, headline
+    print(f"{name}: findings end at {bottom:.0f} px of {HEIGHT}; worst {model} at {where}; "
+          f"screenshot {path / 'first_screen.png'}")

@@ -30,7 +30,6 @@ from scipy.interpolate import CubicSpline
 from . import curves, formulations, subharmonic
 from .case import METRICS, MODELS
 from .case.metrics import STEADY_PREFIXES
-from .findings import agreement_metrics, fe_health_metrics
 from .mass_mac import aligned_shapes, mass_mac
 from .results import ModalResult, ResponseResult, mac
 from .signals import last_periods
@@ -220,28 +219,20 @@ def steady_table(points, reference) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def fe_checks_table(points, case=None) -> pd.DataFrame:
-    """The FE runs behind each steady point: the main run and its checks (another start, a
-    refined mesh and step), their amplitudes, extrapolated first harmonics and settling; the
-    elements per beam of the case file (``case``: a beam it split counts all its segments')."""
+def fe_runs_table(points, case=None) -> pd.DataFrame:
+    """The FE run behind each steady point: its start, mesh, step, amplitude, extrapolated first
+    harmonic and settling; the elements per beam of the case file (``case``: a beam it split
+    counts all its segments')."""
     def per_beam(r):
         counts = r.info.get("elements_per_beam") or {}
         return case.per_user_beam(counts) if case is not None else counts
 
-    rows = []
-    for p in points:
-        if p.fe is None:
-            continue
-        base = fe_h1_limit(p.fe)
-        for run, r in [("main", p.fe)] + list(p.fe_checks.items()):
-            rows.append({"point": p.label or p.name, "run": run,
-                         "start": _start_model(r), "elements_per_beam": " ".join(str(v) for v in per_beam(r).values()),
-                         "time_step": r.info.get("time_step", np.nan), "amp": r.amplitude,
-                         "h1": r.harmonics.get(1, np.nan), "h1_limit": fe_h1_limit(r),
-                         "h1_limit_diff_pct": (fe_h1_limit(r) - base) / base * 100.0,
-                         "remaining": fe_remaining(r), "ended": r.ended, "sim_time": r.sim_time,
-                         "wall_time": r.wall_time})
-    return pd.DataFrame(rows)
+    return pd.DataFrame([{"point": p.label or p.name, "start": _start_model(r),
+                          "elements_per_beam": " ".join(str(v) for v in per_beam(r).values()),
+                          "time_step": r.info.get("time_step", np.nan), "amp": r.amplitude,
+                          "h1": r.harmonics.get(1, np.nan), "h1_limit": fe_h1_limit(r), "remaining": fe_remaining(r),
+                          "ended": r.ended, "sim_time": r.sim_time, "wall_time": r.wall_time}
+                         for p in points if (r := p.fe) is not None])
 
 
 def _start_model(r: ResponseResult) -> str:
@@ -388,7 +379,7 @@ def _compare(results) -> Comparison:
         st = steady_table(results.steady, ref)
         cmp.tables["steady_state"] = st
         cmp.tables["harmonics"] = harmonics_table(results.steady)
-        fc = fe_checks_table(results.steady, results.case)
+        fc = fe_runs_table(results.steady, results.case)
         if not fc.empty:
             cmp.tables["fe_runs"] = fc
         _steady_metrics(results, st, fc, cmp)
@@ -409,9 +400,6 @@ def _compare(results) -> Comparison:
         cmp.tables["formulations"] = ftab
         cmp.extra["formulations"] = results.formulations
         cmp.metrics += formulations.metrics(results.formulations, ftab, Metric)
-    if results.steady:
-        # agreement over every FE point and FE settling over every FE run (validate.findings)
-        cmp.metrics += agreement_metrics(cmp.tables, Metric) + fe_health_metrics(cmp.tables, Metric)
     return cmp
 
 
@@ -440,6 +428,24 @@ def _compare_curves(results, cmp: Comparison) -> None:
     if found:
         cmp.tables["curves"] = pd.DataFrame([{k: v for k, v in c.as_dict().items() if k != "sentence"}
                                              for c in found])
+    cmp.metrics += curve_metrics(found)
+
+
+def curve_metrics(found: list[curves.CurveComparison]) -> list[Metric]:
+    """Per model of :data:`validate.case.MODELS` its worst over the FE curves it was compared with
+    (:data:`validate.case.metrics.CURVE_PREFIXES`): |A / A_FE - 1| at equal Omega and in peak height
+    (%), and its false plus missed jumps."""
+    out = []
+    for model in MODELS:
+        mine = [c for c in found if c.model == model]
+        for key, values in (("curve_amp_rel_err_pct_max", [c.max_error for c in mine]),
+                            ("curve_peak_rel_err_pct_max", [c.peak_error for c in mine]),
+                            ("curve_false_jumps_max", [len(c.false_folds) + len(c.missed_folds) for c in mine])):
+            v = [abs(x) * (1 if "jumps" in key else 100) for x in values if x is not None]
+            why = "" if v else "the curve has no peak in the range" if mine else \
+                f"no {model} response curve compared with the FE's"
+            out.append(Metric(f"{key}_{model}", max(v) if v else None, why))
+    return out
 
 
 def _compare_period_doubling(results, cmp: Comparison) -> None:
@@ -525,20 +531,9 @@ def _steady_metrics(results, st: pd.DataFrame, fc: pd.DataFrame, cmp: Comparison
                 cmp.metrics.append(Metric(key, None, no_fe or "no FE steady state"))
             else:
                 cmp.metrics.append(Metric(key, _max_abs(rows[col])))
-    why = no_fe or "no FE steady state"
-    main = fc[fc.run == "main"] if not fc.empty else fc
-    cmp.metrics.append(Metric(
-        "fe_settling_remaining_pct_max", _max_abs(main.remaining * 100.0) if no_fe is None and not main.empty else None,
-        "" if no_fe is None else why))
-    for run, key in (("second start", "fe_start_spread_pct_max"), ("refined", "fe_refinement_change_pct_max")):
-        rows = fc[fc.run == run] if not fc.empty else fc
-        if no_fe is None and len(rows) == len(points) and len(points):
-            cmp.metrics.append(Metric(key, _max_abs(rows.h1_limit_diff_pct)))
-        else:
-            enabled = (results.profile.fe_check_start if run == "second start" else results.profile.fe_refine)
-            reason = (why if no_fe else _why(results, f"FE {'start-independence' if run == 'second start' else 'refinement'} check",
-                                              "check failed")) if enabled else f"not run by profile {results.profile.name}"
-            cmp.metrics.append(Metric(key, None, reason))
+    ok = no_fe is None and not fc.empty
+    cmp.metrics.append(Metric("fe_settling_remaining_pct_max", _max_abs(fc.remaining * 100.0) if ok else None,
+                              "" if ok else no_fe or "no FE steady state"))
 
 
 def _compare_slewing(results, cmp: Comparison) -> None:

@@ -492,26 +492,26 @@ def chord_trials(problem: Problem, za, zb, tol: float = 1e-12):
 def locate_fold(problem: Problem, za, zb, *, tol: float = 1e-11, max_it: int = 40, ends=None):
     """The fold (turning point of lam) between the curve points za and zb, whose tangents' lam
     components have opposite signs: the root of that component along the chord (module
-    docstring), the trials by :func:`chord_trials`. Returns (z, ev, converged, evaluations); z is a
-    point of the curve (the last trial) even when not converged. ``ends`` the lam-components of the
-    tangents at za and zb where known (the points are on the curve: then they are not corrected
-    again)."""
+    docstring), the trials by :func:`chord_trials`. Returns (z, ev, t, converged, evaluations): z a
+    point of the curve (the last trial) even when not converged, t its tangent (None where only an
+    end was evaluated). ``ends`` the lam-components of the tangents at za and zb where known (the
+    points are on the curve: then they are not corrected again)."""
     on_chord = chord_trials(problem, za, zb)
 
     def at(s):
         hit = on_chord(s)
-        return None if hit is None else (float(hit[2][-1]), hit[0], hit[1])
+        return None if hit is None else (float(hit[2][-1]), hit[0], hit[1], hit[2])
 
     if ends is not None and ends[0] * ends[1] < 0:
-        a, b = (float(ends[0]), za, None), (float(ends[1]), zb, None)
+        a, b = (float(ends[0]), za, None, None), (float(ends[1]), zb, None, None)
     else:
         a, b = at(0.0), at(1.0)
     if a is None or b is None or a[0] * b[0] > 0:
         hit = a or b
-        return (hit[1], hit[2], False, 2) if hit else (za, None, False, 2)
+        return (*hit[1:], False, 2) if hit else (za, None, None, False, 2)
     hit, ok, it = regula_falsi(at, a[0], b[0], lambda f, moved, width: abs(f) < tol or width < tol, max_it)
     hit = hit or min(a, b, key=lambda h: abs(h[0]))
-    return hit[1], hit[2], ok, it
+    return (*hit[1:], ok, it)
 
 
 # --------------------------------------------------------------------------- other bifurcations
@@ -803,15 +803,10 @@ def _add_fold(problem: Problem, curve: Curve, pa, pb, ends=None, tol: float = 1e
     za = np.concatenate([problem.resize(xa, size), [lam_of(problem.parameter, pa)]])
     zb = np.concatenate([problem.resize(xb, size), [lam_of(problem.parameter, pb)]])
     same = len(xa) == len(xb)                 # both on the curve of one basis: not corrected again
-    z, ev, ok, it = locate_fold(problem, za, zb, tol=tol, ends=ends if same else None)
+    z, ev, t, ok, it = locate_fold(problem, za, zb, tol=tol, ends=ends if same else None)
     pf = problem.assess(problem.make_point(z[:-1], z[-1], it), ev)
-    t = np.zeros(1)
-    if ev is not None:                        # the fold's tangent (for its amplitude slope), lam-component 0
-        try:
-            t = tangent(ev, zb - za, weights(problem, z[:-1]))
-            t[-1] = 0.0
-        except np.linalg.LinAlgError:
-            pass
+    # the fold's tangent (for its amplitude slope), its lam-component 0 at the fold
+    t = np.zeros(1) if t is None else np.concatenate([t[:-1], [0.0]])
     _append(curve, pf, t, False, problem)
     curve.folds.append({"at": float(z[-1]), "kind": "fold", "index": len(curve.points) - 1,
                         "amplitude": problem.amplitude(problem.vector(pf)), "exact": bool(ok), "iterations": it})

@@ -224,14 +224,12 @@ def tasks(runner, res, guarded: Callable) -> list[tuple[str, Callable[[], None]]
             def steady(e=e, over=over, fp=fp, point=point, omega=omega, w0=w0):
                 if point is None:
                     return
-                if e == own:                          # the steady point's own FE runs
-                    if point.fe is not None:
-                        fp.steady[e] = point.fe
-                    if "refined" in point.fe_checks:
-                        fp.refined[e] = point.fe_checks["refined"]
-                    return
-                r = runner.fe_response(omega, w0, point.rom.get(prof.fe_start), extra=over)
-                fp.steady[e] = r
+                if e == own:                          # the steady point's own FE run
+                    if point.fe is None:
+                        return
+                    r = fp.steady[e] = point.fe
+                else:
+                    r = fp.steady[e] = runner.fe_response(omega, w0, point.rom.get(prof.fe_start), extra=over)
                 if prof.fe_refine:
                     fp.refined[e] = runner.fe_response(omega, w0, point.rom.get(prof.fe_start),
                                                        extra={**over, **fe_refined(r, case)})

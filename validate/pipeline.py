@@ -2,13 +2,13 @@
 
 Both sides start from the same :class:`validate.case.Case`: the GMM modal analysis and the FE
 modal analysis; for each of the case's steady points (``[[excitation.points]]``) the periodic
-orbit of every ROM variant and an FE steady state started on one ROM's orbit; ROM frequency
-sweeps over ``[excitation] sweep`` with FE steady points on them (profile ``full``).
+orbit of every ROM variant and an FE steady state started on one ROM's orbit; each ROM's and the
+FE's response curve by harmonic balance, and the transients that verify the FE's.
 
 The work is a list of :class:`Task` in dependency order, run in waves: first everything the FE
-runs need (the modal analyses of the GMM, the ROM orbits and sweeps), then the FE modal analysis
-and the FE steady run of every point, then the FE checks (a second start, a refined mesh and
-step), which read those runs. The independent FE runs of a wave go to the executor together
+runs need (the modal analyses of the GMM, the ROM orbits and curves), then the FE modal analysis,
+the FE steady run of every point and the FE curves, then the FE checks (the formulations side by
+side, the curve's time-domain verification), which read those. The independent FE runs of a wave go to the executor together
 (:class:`validate.executor.Executor`: serially by default, or on a dask cluster), then the
 wave's tasks read their results.
 
@@ -38,7 +38,7 @@ from .cache import Cache
 from .case import MODELS, Case, level_text
 from .executor import Executor, ExecutorFailure, Job
 from .fe_hb import default_range
-from .plan import Missing, fe_refined, steady_points
+from .plan import Missing, steady_points
 from .profiles import Profile
 from .results import ModalResult, PeriodDoubling, ResponseCurve, ResponseResult, SweepResult
 from .runs import Runs, Unavailable
@@ -73,8 +73,6 @@ class SteadyPoint:
     label: str
     rom: dict[str, ResponseResult] = field(default_factory=dict)
     fe: ResponseResult | None = None
-    #: FE runs that check ``fe``: "second start" (another ROM's orbit), "refined" (mesh and step)
-    fe_checks: dict[str, ResponseResult] = field(default_factory=dict)
     #: why the FE run failed, if it did (a solver error, reported instead of a number)
     fe_failed: str | None = None
 
@@ -124,7 +122,7 @@ class CaseResults:
             if r is not None:
                 out.append(r.provenance.to_dict())
         for p in self.steady:
-            for r in list(p.rom.values()) + ([p.fe] if p.fe is not None else []) + list(p.fe_checks.values()):
+            for r in list(p.rom.values()) + ([p.fe] if p.fe is not None else []):
                 out.append({**r.provenance.to_dict(), "omega": r.omega, "w0": r.w0})
         for ss in self.sweeps.values():
             out.extend(s.provenance.to_dict() for s in ss)
@@ -431,9 +429,8 @@ def _run_task(runner: Runner, label: str, section: str, make_job: Callable[[], J
 
 
 def _point_tasks(runner: Runner, point: SteadyPoint, guarded) -> list[Task]:
-    """ROM orbits of every variant at a steady point, the FE run started on one of them, and the
-    FE checks of the profile."""
-    prof, case = runner.profile, runner.case
+    """ROM orbits of every variant at a steady point and the FE run started on one of them."""
+    prof = runner.profile
     out = []
     order = [prof.fe_start] + [m for m in MODELS if m != prof.fe_start]
     for model in order:
@@ -449,22 +446,6 @@ def _point_tasks(runner: Runner, point: SteadyPoint, guarded) -> list[Task]:
     out.append(_run_task(runner, f"FE steady state at {point.name}", f"FE steady state at {point.name}",
                          lambda: runner.fe_job(point.omega, point.w0, point.rom.get(prof.fe_start)), fe, guarded,
                          FE_RUNS, failed))
-    if prof.fe_check_start:
-        def second_start():
-            if point.fe is None or prof.fe_check_start not in point.rom:
-                return None
-            return runner.fe_job(point.omega, point.w0, point.rom[prof.fe_check_start])
-        out.append(_run_task(runner, f"FE from the {prof.fe_check_start} orbit at {point.name}",
-                             f"FE start-independence check at {point.name}", second_start,
-                             _into(point.fe_checks, "second start"), guarded, FE_CHECKS))
-    if prof.fe_refine:
-        def refined():
-            if point.fe is None:
-                return None
-            return runner.fe_job(point.omega, point.w0, point.rom.get(prof.fe_start), extra=fe_refined(point.fe, case))
-        out.append(_run_task(runner, f"FE refined mesh and step at {point.name}",
-                             f"FE refinement check at {point.name}", refined, _into(point.fe_checks, "refined"),
-                             guarded, FE_CHECKS))
     return out
 
 

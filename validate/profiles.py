@@ -1,8 +1,8 @@
 """Run profiles: how much computation a report or check spends on a case.
 
 ``fast`` is what CI runs on a clean clone (well under 10 minutes on 2 cores): an FE mesh and step
-that are coarse but converged for the compared quantities (each steady point is run again with
-twice the elements and half the step, which measures that), FE steady states started on a ROM's
+that are coarse but converged for the compared quantities (the FE curve's audit on twice the
+elements measures that), FE steady states started on a ROM's
 periodic orbit so that only a short settling run is simulated, FE steady points only where the
 case asks for them, and ROM sweeps only at the w0 of the steady points. ``full`` converges
 everything and adds FE points along the frequency response curves.
@@ -55,12 +55,9 @@ class Profile:
         Base amplitudes the ROM frequency sweeps run at: "points", the w0 of the case's steady
         points only (one frequency response per FE comparison); "all", also every
         ``[excitation] w0`` of the case (the family of the paper's Figs. 8 and 9).
-    fe_check_start : str or None
-        ROM variant whose orbit starts a second FE run at each steady point: the FE steady state
-        must not depend on where it started (compared on the extrapolated first harmonic).
     fe_refine : bool
-        Run each steady point again with twice the elements and half the step (the FE's own
-        discretization error of the compared amplitudes).
+        Run each formulation's steady point and window again with twice the elements and half the
+        step: its own discretization error in the formulations' comparison.
     fe_formulations : tuple of str
         FE formulations (``[fem] element`` values) compared side by side with the case's own
         element (:mod:`validate.formulations`); empty: no such comparison.
@@ -89,7 +86,6 @@ class Profile:
     sweep_points: int = 41
     sweep_method: str = "hb"
     sweep_w0: str = "points"
-    fe_check_start: str | None = "INDM"
     fe_refine: bool = False
     fe_formulations: tuple[str, ...] = ELEMENTS
     fe_formulation_window: int = 2
@@ -114,7 +110,7 @@ PROFILES = {
         name="fast",
         description="CI profile: converged-for-purpose FE mesh, FE runs started on the ROM orbit, "
                     "FE steady points at the case's points and frequencies, ROM sweeps at the points' w0, "
-                    "the FE mesh and step refinement check at the steady points, the FE formulations side by side "
+                    "the FE formulations side by side with their mesh and step refinement "
                     "(Beam2D over the overlay's two-period window only), the FE curve verified by transients at 5 points "
                     "(ANCF at the peak only)",
         fe_periods=40, sweep_points=41, sweep_w0="points", fe_refine=True,
@@ -138,12 +134,9 @@ def _check_tweak(item: str, key: str, value: Any) -> Any:
                 "fe_formulation_window": 1000, "fe_verify_points": 50, "fe_verify_ancf": 50}[key]
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
             raise UserError(f"--profile-set {item!r}: {key} must be an integer >= {low} and <= {high}")
-    elif key in ("fe_start", "fe_check_start"):
-        if key == "fe_check_start" and value in ("", "none"):
-            return None
+    elif key == "fe_start":
         if value not in MODELS:
-            raise UserError(f"--profile-set {item!r}: {key} must be one of {', '.join(MODELS)}"
-                            + (" or none" if key == "fe_check_start" else ""))
+            raise UserError(f"--profile-set {item!r}: {key} must be one of {', '.join(MODELS)}")
     elif key == "sweep_method":
         if value not in ("hb", "shooting"):
             raise UserError(f"--profile-set {item!r}: sweep_method must be 'hb' or 'shooting'")

@@ -36,7 +36,7 @@ from .case import METRICS, MODELS, Case, level_text
 from .check import Verdict, evaluate
 from .compare import VOLATILE_FIELDS, Comparison, compare, rom_curves
 from .fe_hb import audit_text
-from .findings import AGREEMENT_PCT, fe_uncertainty, findings, formulation_finding, headline, slewing_findings
+from .findings import formulation_finding, headline, slewing_findings
 from .formulations import LABELS
 from .jsonout import strict
 from .notebook import build_notebook, write_notebook
@@ -304,9 +304,8 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
         verification=_records(cmp.tables.get("fe_verification")) or [],
         point=results.case.response.label if results.case.response is not None else "the response point",
         case=results.case, profile=results.profile, summary=summ, verdicts=verdicts,
-        findings=found, headline=headline(found) if found else "",
-        agreement_pct=found[0].band if found else AGREEMENT_PCT, measure=found[0].measure if found else "",
-        check_groups=check_groups(verdicts), fe_unc=fe_uncertainty(cmp.tables),
+        findings=found, headline=headline(found) if found else "", agreement_pct=found[0].band if found else None,
+        check_groups=check_groups(verdicts), fe_unc=fe_settling(cmp),
         figures={f["name"]: f for f in figs}, figure_list=figs, tables=tables,
         frc_figures=[f for f in figs if f["name"].startswith("frc")],
         freq=_table_records(cmp, "frequencies"), steady=_table_records(cmp, "steady_state"),
@@ -338,11 +337,23 @@ def fe_curve_row(w0: float, c) -> dict:
             "peak": c.peak}
 
 
-def findings_of(cmp: Comparison, results: CaseResults | None = None):
-    """The findings of :mod:`validate.findings`: from the comparison's tables (T-beam cases) or
-    from the slewing runs."""
+def findings_of(cmp: Comparison) -> list:
+    """The slewing findings (:mod:`validate.findings`); the other cases' are read off their curves."""
     slewing = cmp.extra.get("slewing_results")
-    return slewing_findings(slewing) if slewing is not None else findings(cmp.tables)
+    return [] if slewing is None else slewing_findings(slewing)
+
+
+def fe_settling(cmp: Comparison) -> dict[str, dict]:
+    """Per steady point whether its FE run settled, and a line that says so with the settling
+    fit's predicted remaining distance."""
+    st = cmp.tables.get("steady_state")
+    out = {}
+    for r in ([] if st is None or "model" not in st else st[st.model == "FE"].itertuples()):
+        rem = 100.0 * float(getattr(r, "remaining", np.nan))
+        settled = r.ended == "converged"
+        out[str(r.point)] = {"settled": settled, "text": "FE: " + ("settled" if settled else f"NOT settled ({r.ended})")
+                             + (f", remaining {rem:.2g} %" if np.isfinite(rem) else ", no settling estimate")}
+    return out
 
 
 def formulation_rows(tab) -> dict | None:

@@ -384,9 +384,8 @@ def mesh_audit(problem: FeProblem, curve: cn.Curve, amplitudes, factor: int) -> 
     by Newton from the orbit carried onto the refined mesh sample by sample (:func:`.mesh.prolong`)."""
     model = problem.model
     case = model.case
-    fine = build_corotational(case, model.settings.replace(
-        file=f"{case.path} (fem overrides)", nbeams=(len(case.user_beams), len(case.beams)),
-        elements_per_beam=[factor * n for n in model.counts]))
+    fine = build_corotational(case, resolve_settings(case, {"elements_per_beam": [factor * n for n in model.counts]},
+                                                     base=model.settings))
     fine_problem = FeProblem(fine, problem.parameter, problem.fixed, problem.lam_scale, problem.settings, problem.nu)
 
     def solve(p):

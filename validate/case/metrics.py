@@ -64,8 +64,15 @@ STEADY_PREFIXES = {
                                  "extrapolated steady limit",
     "steady_mean_err_pct_max": "max |mean - mean_FE| / A_FE, response point mean offset",
     "orbit_err_pct_max": "max over the period of |u - u_FE| / A_FE at equal excitation phase (phase-aware)",
-    "fe_points_amp_rel_err_pct_max": "agreement with FE: max |A - A_FE| / A_FE over every settled FE point of "
-                                     "the report (steady points and FRC points; validate.findings)",
+}
+
+#: the per-model metrics over the response curve against the FE's (:mod:`validate.curves`, at every
+#: level with an FE curve): key = <prefix>_<MODEL>
+CURVE_PREFIXES = {
+    "curve_amp_rel_err_pct_max": "max |A / A_FE - 1| at equal Omega over the FE's response curve (every stable "
+                                 "orbit against the other curve's nearest stable one)",
+    "curve_peak_rel_err_pct_max": "|A_peak / A_peak,FE - 1|, the response curve's peak height against the FE's",
+    "curve_false_jumps_max": "folds of the response curve without an FE fold near them, and FE folds it misses",
 }
 
 #: the FE formulations ``[fem] element`` selects (:func:`validate.case.settings.read_fem`), in
@@ -100,19 +107,13 @@ METRICS: dict[str, Metric] = {
         "mac_offdiag_max": "max off-diagonal MAC of GMM vs FE mode shapes",
     }, high=1.0),
     **_metrics("FE health", {
-        "fe_settling_remaining_pct_max": "FE settling: predicted distance of the last window from the steady "
-                                         "state (extrapolated)",
-        "fe_start_spread_pct_max": "FE start independence: |H1* from another ROM's orbit - H1*| / H1*",
-        "fe_refinement_change_pct_max": "FE discretization: |H1* with 2x elements, h/2 - H1*| / H1*",
-        "fe_settling_remaining_all_pct_max": "FE settling of every FE run (main, second start, refined, FRC "
-                                             "points): largest predicted remaining distance (inf: no estimate)",
+        "fe_settling_remaining_pct_max": "FE settling of the steady points' runs: predicted distance of the last "
+                                         "window from the steady state (extrapolated)",
     }, unit="%"),
-    **_metrics("FE health", {
-        "fe_unsettled_runs_max": "FE runs (main, second start, refined, FRC points) stopped at their time limit "
-                                 "without passing the settling test",
-    }),
     **{f"{k}_{m}": Metric(f"{k}_{m}", f"{d} ({m})", f"steady states {m}", unit="%")
        for m in MODELS for k, d in STEADY_PREFIXES.items()},
+    **{f"{k}_{m}": Metric(f"{k}_{m}", f"{d} ({m})", f"response curve {m}", unit="" if "jumps" in k else "%")
+       for m in MODELS for k, d in CURVE_PREFIXES.items()},
     **{f"{k}_{e}": Metric(f"{k}_{e}", f"{d} ({e})", "FE formulations", unit="%")
        for e in ELEMENTS for k, d in FORMULATION_PREFIXES.items()},
     **_metrics("slewing", {

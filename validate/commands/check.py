@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from ..case import load_case
+from ..case.metrics import CURVE_PREFIXES
 from ..check import evaluate, format_table
 from ..cli import COMMANDS, add_case_arguments, add_executor_arguments, make_cache, make_executor, show_progress
 from ..compare import compare
@@ -28,7 +29,9 @@ def run(args) -> int:
     profile = get_profile(args.profile, args.profile_tweaks)
     cache = make_cache(args)
     with make_executor(args) as executor:
-        results = collect(case, profile, cache, progress=show_progress(args), executor=executor, curves=False)
+        # the response curves (the FE's takes minutes cold) only when a limit is on them
+        curves = any(k.startswith(tuple(CURVE_PREFIXES)) for k in case.thresholds.values)
+        results = collect(case, profile, cache, progress=show_progress(args), executor=executor, curves=curves)
     verdicts = evaluate(compare(results).metrics, case.thresholds.values)
     print(f"{case.name} [{profile.label}]")
     print(format_table(verdicts))
