@@ -22,16 +22,11 @@ def test_slewing_finding_names_its_worst_run():
 
 
 def _no_junction_shift(orig):
-    """``gmm.lagrange.tbeam_fields`` without the junction shift (22): the horizontal velocity of
-    beams 2 and 3 loses its -S1(l1) q term (the rigid shift u1(l1) of the junction)."""
-    from gmm.lagrange import VelocityField
-
-    def fields(modes, points=24, panels=4):
-        f, rules = orig(modes, points, panels)
-        for i in (3, 5):
-            f[i] = VelocityField(f[i].weight, f[i].P, np.zeros_like(f[i].R), horizontal=True)
-        return f, rules
-    return fields
+    """``gmm.lagrange.junction_shifts5`` without the junction shift (22): every beam starts where
+    it would if its parent did not move its junction (Qu = Qv = 0, at every order)."""
+    def shifts(modes, rules, order=5):
+        return tuple(None if Q is None else [np.zeros_like(a) for a in Q] for Q in orig(modes, rules, order))
+    return shifts
 
 
 @pytest.mark.slow
@@ -39,7 +34,8 @@ def test_broken_rom_fails_its_curve_limits(tmp_path_factory, monkeypatch):
     """The fast report's runs (shared session cache), then LAGRANGE rebuilt without the junction
     shift and its response curve traced again (a fresh cache: the broken model must not be read
     back as the intact one): over the FE's curve the intact LAGRANGE meets the case's curve limits
-    and the broken one exceeds them, and the page's findings name it with its larger error."""
+    and the broken one exceeds them (it bends into a hysteresis zone the FE does not have), and
+    the page's findings name it with its larger error."""
     import gmm.lagrange
     import gmm.models
     from validate.cache import Cache
@@ -60,7 +56,7 @@ def test_broken_rom_fails_its_curve_limits(tmp_path_factory, monkeypatch):
     assert intact[key].status == "pass", intact[key]
     w0 = max(res.fe_curves)
 
-    monkeypatch.setattr(gmm.lagrange, "tbeam_fields", _no_junction_shift(gmm.lagrange.tbeam_fields))
+    monkeypatch.setattr(gmm.lagrange, "junction_shifts5", _no_junction_shift(gmm.lagrange.junction_shifts5))
     monkeypatch.setattr(gmm.models, "_CACHE", {})
     runner = Runner(case, prof, Cache(tmp_path_factory.mktemp("broken-cache")))
     res.rom_curves[("LAGRANGE", w0)] = runner.runs.resolve(runner.rom_curve_job("LAGRANGE", None, w0))
@@ -70,6 +66,7 @@ def test_broken_rom_fails_its_curve_limits(tmp_path_factory, monkeypatch):
     print(f"LAGRANGE over the FE curve at w0 = {w0:g} m: intact {intact[key].value:.3f} %, without the junction "
           f"shift {broken[key].value:.3f} % (limit {broken[key].threshold:g} %)")
     assert broken[key].failed and broken[key].value > 2 * intact[key].value
+    assert broken["curve_false_jumps_max_LAGRANGE"].failed and found.false_folds      # it jumps where the FE does not
     path, summ = write_report(case, prof, tmp_path_factory.mktemp("broken"), progress=False, results=res,
                               cache=Cache(shared_cache(tmp_path_factory)))
     box = (path / "index.html").read_text().split('id="findings"')[1].split("</section>")[0]

@@ -96,7 +96,8 @@ def test_tutorial_command_prints_what_the_readme_shows(command, printed, capsys,
 @pytest.mark.parametrize("command, printed", [b for b in tutorial_blocks() if b[0].split()[1] not in FAST],
                          ids=lambda v: v.split()[1] if isinstance(v, str) else "")
 def test_slow_tutorial_command_prints_what_the_readme_shows(command, printed, capsys, monkeypatch, tmp_path):
-    """fe-frc and report from an empty cache, the report written to a temporary folder."""
+    """fe-frc and report from an empty cache, the report written to a temporary folder (whose
+    page says that the case has no regression limits)."""
     monkeypatch.chdir(ROOT)
     monkeypatch.setenv("GMMVAL_CACHE", str(tmp_path / "cache"))
     argv = shlex.split(command)[1:] + (["--out", str(tmp_path)] if argv_is_report(command) else [])
@@ -105,6 +106,9 @@ def test_slow_tutorial_command_prints_what_the_readme_shows(command, printed, ca
     assert status == 0
     shown = [masked(x).replace("reports/", f"{tmp_path}/") for x in printed]
     assert out == shown
+    if argv_is_report(command):         # the tutorial's case has no limits: the page says so, no green badge
+        html = next(tmp_path.glob("*/index.html")).read_text()
+        assert "the case file has no <code>[thresholds]</code>" in html and 'badge pass' not in html
 
 
 def argv_is_report(command: str) -> bool:
