@@ -202,7 +202,7 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
             "window falls a fraction of a step short of whole periods) the 13 mm first harmonic leaks into every "
             "order and shows as 4Ω and 5Ω content 100-1000× the ROMs'; that is sampling, not physics and not the "
             "integrator. Resampled onto a whole-period grid (validate.compare.whole_period_harmonics, used here) "
-            "the FE's 4Ω and 5Ω are of the ROMs' order and shrink further with the refined mesh and step.",
+            "the FE's 4Ω and 5Ω are of the ROMs' order.",
             lambda p: figures.spectra(ht, p))
     form, ftab = cmp.extra.get("formulations"), cmp.tables.get("formulations")
     if form is not None and ftab is not None and len(ftab):
