@@ -40,7 +40,7 @@ FE_BENCH = {"omega": 32.34, "w0": 0.0008, "sim_s": 2.0, "start": "LAGRANGE"}
 #: the FE formulations timed by ``bench --fe``, each at its matched accuracy at the FE_BENCH
 #: point: the mesh and step whose steady amplitude there is within 0.1 % of the formulation's
 #: own solution with twice the elements and half the step. ANCF: the default 16 elements per
-#: 0.3 m and h = 2.5e-4 s (0.05 %, reports/tbeam_chen2022/summary.json, fe_runs "refined");
+#: 0.3 m and h = 2.5e-4 s (7.4e-4 %, reports/tbeam_chen2022/summary.json, formulations);
 #: corotational: 8 elements per 0.3 m at h = 2.5e-4 s (0.034 % from 16 elements at h/2; 8 -> 32
 #: elements alone moves it by 0.002 %; its default 16 elements are what the larger amplitudes at
 #: Omega = 32.0 rad/s need, tests/test_corotational.py); Beam2D: its default 320 linear
