@@ -516,7 +516,7 @@ def _why(results, fragment: str, default: str) -> str:
 
 
 def _steady_metrics(results, st: pd.DataFrame, fc: pd.DataFrame, cmp: Comparison) -> None:
-    """Per-variant errors at the case's steady points, and the FE model's own uncertainty there."""
+    """Per-variant errors at the case's steady points, and how far the FE runs there are from settled."""
     points = results.steady
     no_fe = next((_why(results, f"FE steady state at {p.name}", "no FE steady state") for p in points
                   if p.fe is None), None)
