@@ -61,16 +61,42 @@ def test_tightened_threshold_fails(capsys, cache, shipped):
 
 
 @pytest.mark.parametrize("key", ["freq_re_pct_max", "mac_min", "steady_amp_rel_err_pct_max_LAGRANGE",
-                                 "steady_amp_rel_err_pct_max_CNDM", "steady_amp_rel_err_pct_max_INDM"])
+                                 "steady_amp_rel_err_pct_max_CNDM", "steady_amp_rel_err_pct_max_INDM",
+                                 "curve_amp_rel_err_pct_max_LAGRANGE", "curve_peak_rel_err_pct_max_CNDM"])
 def test_every_shipped_kind_of_limit_can_fail(capsys, cache, shipped, key):
     """Each kind of shipped limit (frequencies vs FE, MAC, steady amplitude of each ROM variant
-    vs FE) is shipped, and tightening it past its value fails the check."""
+    vs FE, each ROM over the FE's response curve) is shipped, and tightening it past its value
+    fails the check."""
     case = load_case(TBEAM)
     assert key in case.thresholds.values, f"{key} must be shipped in the case"
     v = _value(shipped[1], key)
     tight = v * 0.5 if limit_kind(key) == "max" else min(1.0, v + 0.5 * (1 - v)) + 1e-12
     rc, cap = check(capsys, cache, "--set", f"thresholds.{key}={tight}")
     assert rc == 1 and key in cap.out.splitlines()[-1]
+
+
+def test_curves_are_traced_only_for_a_limit_on_them(capsys, cache, monkeypatch):
+    """The response curves (the FE's costs minutes cold) are part of the check only when a limit
+    names a curve metric: the shipped T-beam's limits do; a copy of the case without those
+    limits is checked without the curves."""
+    import validate.commands.check as cmd
+
+    asked = []
+    real = cmd.collect
+    monkeypatch.setattr(cmd, "collect", lambda *a, **kw: asked.append(kw["curves"]) or real(*a, **kw))
+    check(capsys, cache)
+    monkeypatch.setattr(cmd, "load_case", lambda path, overrides: _without_curve_limits(load_case(path, overrides)))
+    check(capsys, cache)
+    assert asked == [True, False]
+
+
+def _without_curve_limits(case):
+    from dataclasses import replace
+
+    from validate.case.metrics import CURVE_PREFIXES, Thresholds
+
+    kept = {k: v for k, v in case.thresholds.values.items() if not k.startswith(tuple(CURVE_PREFIXES))}
+    return replace(case, thresholds=Thresholds(values=kept))
 
 
 def test_limit_that_cannot_be_checked_fails(capsys, cache, monkeypatch):

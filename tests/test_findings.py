@@ -16,6 +16,7 @@ def test_slewing_finding_names_its_worst_run():
     h = headline([ok, bad])
     assert h.startswith("ROM (b) agrees with FE within 1.2 %") and "ROM (a) as printed is off by up to 40 %" in h
     assert Finding("X").status == "unknown" and headline([Finding("X")]).startswith("No model")
+    assert headline([ok]) == "ROM (b) agrees with FE within 1.2 % in every FE run (worst: ROM (b), -1.2 % at Ng = 3, nonideal drive)."
 
 
 # --------------------------------------------------------------------------- a broken ROM

@@ -54,7 +54,10 @@ def test_html_references_only_files_beside_it(report):
     assert any(r.startswith("figures/") for r in refs)
     for r in refs:
         assert not r.startswith(("http:", "https:", "/")), r      # opens without a server or network
-        assert (path / r).is_file(), r
+        if r.startswith("#"):                                       # a link within the page: its target is there
+            assert f'id="{r[1:]}"' in html, r
+        else:
+            assert (path / r).is_file(), r
     for png in (path / "figures").glob("*.png"):
         assert f'src="figures/{png.name}"' in html, png.name      # every figure is shown
 

@@ -59,8 +59,6 @@ class CurveComparison:
     max_error_credible: float | None             # the same where the FE's slope <= credible_slope
     credible_slope: float
     compared: int                                # orbits compared
-    fe_ended: str = "left the range"             # how the FE's curve ended
-    fe_last: float | None = None                 # its last parameter value
     parameter: str = "omega"                     # "omega" (w0 fixed) or "w0" (Omega fixed)
     force: bool = False                          # the level is a force F (N), not w0
 
@@ -112,8 +110,6 @@ class CurveComparison:
                 s += (f", {100 * abs(self.max_error_credible):.2f} % where the FE's slopes stay below "
                       f"{self.credible_slope:g} rad")
             parts.append(s)
-        if self.fe_ended != "left the range":
-            parts.append(f"the FE's curve ends at {at(self.fe_last)} ({self.fe_ended}): beyond, nothing is judged")
         fixed = level(self.w0, self.force, mm=True) if self.parameter == "omega" else f"Ω = {self.w0:g} rad/s"
         return f"{self.model} at {fixed}: " + "; ".join(parts) + "."
 
@@ -221,8 +217,7 @@ def compare_curve(model: str, rom: ResponseCurve, fe: ResponseCurve, credible_sl
                            max_error=None if worst is None else float(err[worst]),
                            max_error_at=None if worst is None else float(om[worst]),
                            max_error_credible=None if worst_c is None else float(err[worst_c]),
-                           credible_slope=float(credible_slope), compared=int(len(err)), fe_ended=fe.ended,
-                           fe_last=float(fe.values[-1]) if len(fe.values) else None, parameter=fe.parameter)
+                           credible_slope=float(credible_slope), compared=int(len(err)), parameter=fe.parameter)
 
 
 def compare_curves(rom_curves: dict, fe_curves: dict, credible_slope: float,

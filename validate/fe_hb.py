@@ -176,6 +176,36 @@ def audit_text(c: ResponseCurve, kind: str = "harmonic") -> str:
     return text
 
 
+def uncertainty_text(c: ResponseCurve) -> str:
+    """Both audits of a curve in one short clause (the report's findings): the largest relative
+    change of the amplitude with more harmonics and on more elements where the curve is not steep,
+    and the shift in the parameter it amounts to on the steep points; and where the curve ended
+    early, that nothing beyond is judged."""
+    unit = "rad/s" if c.parameter == "omega" else "m"
+    changes, shifts = [], []
+    for kind in ("harmonic", "mesh"):
+        au = c.info.get(f"{kind}_audit") or {}
+        if not au:
+            continue
+        how = f"+{au['extra_harmonics']} harmonics" if kind == "harmonic" else f"{au['factor']}× elements"
+        if au.get("points"):
+            changes.append(f"{au['max_change']:.1e} ({how})")
+        if (au.get("steep") or {}).get("points"):
+            shifts.append(f"{au['steep']['max_shift']:.1e} {unit} ({how})")
+    h = f", H ≤ {int(np.max(c.harmonics))}" if c.harmonics is not None and len(c.harmonics) else ""
+    text = f"{len(c.values)} points{h}"
+    if changes:
+        text += "; A changes by ≤ " + ", ".join(changes)
+    if shifts:
+        text += "; the steep points shift by ≤ " + ", ".join(shifts)
+    if not changes and not shifts:
+        text += "; no audit"
+    if not c.complete:
+        at = f"{c.values[-1]:.3f} rad/s" if c.parameter == "omega" else f"{1e3 * c.values[-1]:.3g} mm"
+        text += f"; the curve ends at {at} ({c.ended}): beyond, no model is judged"
+    return text
+
+
 # --------------------------------------------------------------------------- harmonics
 
 

@@ -79,7 +79,8 @@ def headline(found: list[Finding]) -> str:
     if agree:
         wa = max(agree, key=lambda f: abs(f.worst.error_pct))
         parts.append(f"{', '.join(f.model for f in agree)} agree{'s' if len(agree) == 1 else ''} with FE within "
-                     f"{abs(wa.worst.error_pct):.2g} % in every FE run")
+                     f"{abs(wa.worst.error_pct):.2g} % in every FE run"
+                     + ("" if off else f" (worst: {wa.model}, {wa.worst.error_pct:+.2g} % at {wa.worst.where})"))
     if off:
         w = off[0].worst
         parts.append(f"{', '.join(f.model for f in off)} {'is' if len(off) == 1 else 'are'} off by up to "

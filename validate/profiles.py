@@ -2,10 +2,10 @@
 
 ``fast`` is what CI runs on a clean clone (well under 10 minutes on 2 cores): an FE mesh and step
 that are coarse but converged for the compared quantities (the FE curve's audit on twice the
-elements measures that), FE steady states started on a ROM's
-periodic orbit so that only a short settling run is simulated, FE steady points only where the
-case asks for them, and ROM sweeps only at the w0 of the steady points. ``full`` converges
-everything and adds FE points along the frequency response curves.
+elements measures that), FE steady states started on a ROM's periodic orbit so that only a short
+settling run is simulated, FE steady points only where the case asks for them, and ROM sweeps
+and response curves only at the w0 of the steady points. ``full`` converges
+everything and traces the response curves at every w0 of the case.
 
 Both compare the FE formulations side by side (:mod:`validate.formulations`). ``fast`` runs Beam2D
 over the overlay's short window only (``fe_formulation_window_only``): at its matched mesh it costs
@@ -108,18 +108,15 @@ class Profile:
 PROFILES = {
     "fast": Profile(
         name="fast",
-        description="CI profile: converged-for-purpose FE mesh, FE runs started on the ROM orbit, "
-                    "FE steady points at the case's points and frequencies, ROM sweeps at the points' w0, "
-                    "the FE formulations side by side with their mesh and step refinement "
-                    "(Beam2D over the overlay's two-period window only), the FE curve verified by transients at 5 points "
-                    "(ANCF at the peak only)",
+        description="CI profile: FE steady runs from the ROM orbit at the case's points, the response curves at "
+                    "their w0, the FE formulations side by side (Beam2D over a two-period window only), the FE "
+                    "curve verified by transients at 5 points (ANCF at the peak)",
         fe_periods=40, sweep_points=41, sweep_w0="points", fe_refine=True,
         fe_formulation_window=2, fe_formulation_window_only=("beam2d",), fe_verify_ancf=1),
     "full": Profile(
         name="full",
-        description="converged everything: longer FE settling runs, FE steady points along the "
-                    "frequency response curves, ROM sweeps at every w0 of the case, every FE formulation run to "
-                    "its steady state with the refinement check",
+        description="converged everything: longer FE settling runs, ROM sweeps and response curves at every w0 "
+                    "of the case, every FE formulation run to its steady state with its refinement",
         fe_periods=120, sweep_points=81, sweep_w0="all", fe_refine=True,
         fe_formulation_window=4, fe_formulation_window_only=()),
 }
