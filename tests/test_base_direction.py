@@ -4,7 +4,6 @@ linear limit superposes the two axis responses, and the Lagrangian ROM meets the
 nonlinear point whatever the direction."""
 import math
 
-import numpy as np
 import pytest
 
 from fem.corotational.frc import case_model, orbit

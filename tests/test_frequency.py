@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from gmm.frequency import H_matrix, clamped_clamped_count, find_roots, mode_count, null_space
+from gmm.frequency import H_matrix, clamped_clamped_count, find_roots, mode_count
 from gmm.modes import compute_modes
 from gmm.structure import TeeStructure
 

@@ -6,7 +6,7 @@ import pytest
 
 from gmm.linear import damping_matrix, participation
 from gmm.paperform import lagrange_difference, paper_coefficients, paper_rom, paper_terms
-from gmm.residuals import linear_orbit, residual, residual_comparison
+from gmm.residuals import residual, residual_comparison
 
 N = 4
 

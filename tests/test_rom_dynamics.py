@@ -2,7 +2,6 @@
 step convergence, harmonics symmetry, credibility warnings, the FE start state."""
 from __future__ import annotations
 
-from dataclasses import replace
 
 import numpy as np
 import pytest

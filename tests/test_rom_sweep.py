@@ -13,7 +13,6 @@ W, ZETA, GAMMA, G = 32.0, 0.004, 2.0e5, 0.1
 
 def duffing(gamma=GAMMA) -> PolyRom:
     """x'' + 2 zeta W x' + W^2 x + gamma x^3 = w0 Omega^2 G cos(Omega t) as a one-mode PolyRom."""
-    z = np.zeros
     rom = PolyRom.linear("DUFFING", M0=np.eye(1), C=np.array([[2 * ZETA * W]]), K=np.array([[W**2]]),
                          g=np.array([G]), tip_lin=np.array([1.0]), slope=np.array([[1.0]]), omega=np.array([W]))
     from dataclasses import replace

@@ -7,7 +7,6 @@ import json
 import numpy as np
 import pytest
 
-from gmm.dynamics import rom_response
 from gmm.models import build_rom
 from validate.studies import (amplitude_scaling, fit_exponent, frequency_response, spectrum_study,
                               steady_amplitude_by_modes, sweep_jumps)

@@ -9,7 +9,7 @@ import pytest
 from scipy.optimize import brentq
 
 from gmm.frequency import find_roots as tee_roots
-from gmm.modes import compute_modes, modes_from_case
+from gmm.modes import modes_from_case
 from gmm.structure import TeeStructure
 from gmm.tree import TreeStructure
 from gmm.treefreq import find_roots, mode_count
