@@ -442,8 +442,8 @@ def curve_metrics(found: list[curves.CurveComparison]) -> list[Metric]:
                             ("curve_peak_rel_err_pct_max", [c.peak_error for c in mine]),
                             ("curve_false_jumps_max", [len(c.false_folds) + len(c.missed_folds) for c in mine])):
             v = [abs(x) * (1 if "jumps" in key else 100) for x in values if x is not None]
-            why = "" if v else "the curve has no peak in the range" if mine else \
-                f"no {model} response curve compared with the FE's"
+            why = ("" if v else f"no {model} response curve compared with the FE's" if not mine else
+                   "no peak inside the range" if "peak" in key else "no orbit compared")
             out.append(Metric(f"{key}_{model}", max(v) if v else None, why))
     return out
 

@@ -28,7 +28,7 @@ class RunError:
     """One model's error against FE in one FE run."""
 
     where: str
-    error_pct: float          # signed, %
+    error_pct: float          # signed peak-tip error, %
 
 
 @dataclass(frozen=True)
@@ -38,7 +38,6 @@ class Finding:
     model: str
     errors: tuple[RunError, ...] = field(default_factory=tuple)
     band: float = SLEWING_BAND_PCT       # agreement band, %
-    measure: str = "peak tip error"      # what error_pct is
 
     @property
     def worst(self) -> RunError | None:

@@ -417,6 +417,7 @@ def finding(tab: pd.DataFrame) -> dict | None:
         "the case's own element"
     names = ", ".join(LABELS.get(e, e) for e in dict.fromkeys(others.element))
     unexplained = bad[bad.explained == ""]
+    brief = None             # the findings box's short form where every difference is explained
     if bad.empty:
         s = (f"The FE formulations agree: {names} against {own} within their uncertainties at each of "
              f"{len(judged)} quantities with both uncertainties measured (largest difference "
@@ -427,15 +428,15 @@ def finding(tab: pd.DataFrame) -> dict | None:
              f"worst {LABELS.get(b.element, b.element)} {b.quantity} {b.diff_pct:+.3g} % against {own} "
              f"(uncertainties {b.uncertainty_pct:.2g} % and "
              f"{float(tab[(tab.quantity == b.quantity) & tab.own].uncertainty_pct.iloc[0]):.2g} %)")
-        brief = f"{len(bad)} of {len(judged)} quantities differ beyond the uncertainties"
         if unexplained.empty:
             eb = bad.eb_limit_diff_pct.to_numpy(float)
             s += (f"; every one is a Beam2D frequency, and is the physics of that beam (shear deformation and "
                   f"rotary inertia, which the Euler-Bernoulli ANCF and corotational beams leave out): in its "
                   f"Euler-Bernoulli limit Beam2D is within {np.max(np.abs(eb)):.2g} % of {own}, inside the "
                   f"uncertainties.")
-            brief += (f", every one a Beam2D frequency: its shear deformation and rotary inertia (in its "
-                      f"Euler-Bernoulli limit within {np.max(np.abs(eb)):.2g} % of {own}).")
+            brief = (f"{len(bad)} of {len(judged)} quantities differ beyond the uncertainties, every one a Beam2D "
+                     f"frequency: its shear deformation and rotary inertia (in its Euler-Bernoulli limit within "
+                     f"{np.max(np.abs(eb)):.2g} % of {own}).")
         else:
             u = unexplained.iloc[int(np.argmax(np.abs(unexplained.diff_pct.to_numpy(float))))]
             s += (f"; {len(unexplained)} of them not explained by a modelling difference (worst "
@@ -443,7 +444,5 @@ def finding(tab: pd.DataFrame) -> dict | None:
     unjudged = len(others) - len(judged)
     if unjudged:
         s += f" {unjudged} difference{'s' if unjudged != 1 else ''} without a measured uncertainty not judged."
-    if bad.empty or not unexplained.empty:
-        brief = s
-    return {"agree": bool(bad.empty), "explained": bool(unexplained.empty), "sentence": s, "brief": brief,
+    return {"agree": bool(bad.empty), "explained": bool(unexplained.empty), "sentence": s, "brief": brief or s,
             "beyond": bad.to_dict(orient="records")}

@@ -35,7 +35,7 @@ from .cache import Cache
 from .case import METRICS, MODELS, Case, level_text
 from .check import Verdict, evaluate
 from .compare import VOLATILE_FIELDS, Comparison, compare, rom_curves
-from .fe_hb import audit_text, uncertainty_text
+from .fe_hb import uncertainty_text
 from .findings import formulation_finding, headline, slewing_findings
 from .formulations import LABELS
 from .jsonout import strict
@@ -332,7 +332,7 @@ def fe_curve_row(w0: float, c) -> dict:
     audit = c.info.get("harmonic_audit") or {}
     return {"w0": w0, "points": len(c.values), "unstable": int(np.sum(~c.stable)), "folds": [f["at"] for f in c.folds],
             "h_max": int(np.max(c.harmonics)) if c.harmonics is not None and len(c.harmonics) else None,
-            "audit": audit.get("max_change"), "audit_text": audit_text(c), "mesh_text": audit_text(c, "mesh"), "uncertainty": uncertainty_text(c),
+            "audit": audit.get("max_change"), "uncertainty": uncertainty_text(c),
             "wall_time": c.wall_time, "complete": c.complete, "ended": c.ended,
             "peak": c.peak}
 
