@@ -511,3 +511,19 @@ def force_response(case, model: str, omega: float, w0_range: tuple[float, float]
     res, _ = hb_sweeps(rom, "w0", omega, lo, hi, points, (direction,), settings=settings,
                        credible_slope=getattr(getattr(case, "rom", None), "credible_slope", None))
     return res[direction]
+
+
+def sweep_peak(s) -> tuple[float, float]:
+    """(Omega, amplitude) of the largest amplitude of a sweep: on the stable branches of its traced
+    harmonic-balance curve when it has one (the continuation's step control resolves the peak),
+    else on the sweep grid; (nan, nan) without a point."""
+    curve = s.info.get("curve")
+    if curve is not None and len(curve["values"]):
+        amp = np.where(np.asarray(curve["stable"], bool), np.asarray(curve["amplitude"], float), np.nan)
+        om = np.asarray(curve["values"], float)
+    else:
+        amp, om = np.asarray(s.amplitude, float), np.asarray(s.values, float)
+    if not np.isfinite(amp).any():
+        return float("nan"), float("nan")
+    k = int(np.nanargmax(amp))
+    return float(om[k]), float(amp[k])

@@ -1,4 +1,4 @@
-"""The FE's periodic orbit by shooting (validate/fe_periodic.py): the linear frequency response and
+"""The FE's periodic orbit by shooting (fem/corotational/shooting.py): the linear frequency response and
 the damped linear multipliers in the small-amplitude limit, and the orbit a long transient of the
 same steps stays on at the T-beam's peak. A coarse mesh (4, 4, 3 elements) keeps each solve to
 seconds: the properties tested do not depend on the mesh."""
@@ -33,7 +33,7 @@ def test_small_amplitude_orbit_is_the_linear_frequency_response_and_its_multipli
     from fem.corotational.assembly import band_to_dense
     from fem.corotational.modal import reference_matrices
     from fem.corotational.response import probes
-    from validate.fe_periodic import fe_periodic_orbit
+    from fem.corotational.shooting import fe_periodic_orbit
 
     omega, w0 = 31.0, 1e-7
     o = fe_periodic_orbit(tbeam_case, omega, w0, _linear_start(tbeam_case, omega, w0), overrides=COARSE)
@@ -63,10 +63,10 @@ def test_small_amplitude_orbit_is_the_linear_frequency_response_and_its_multipli
 def test_a_long_transient_of_the_same_steps_stays_on_the_orbit_at_the_peak(tbeam_case, tol):
     """From the orbit at the T-beam's peak (32.05 rad/s, w0 = 0.8 mm, slopes ~0.4 rad), 200 periods
     of the transient at the case's Newton tolerance keep the amplitude within 3e-5 (the orbit's noise
-    floor, validate.fe_periodic.AMP_TOL, plus the steps' noise at 1e-9), while a start on the ROM
+    floor, fem.corotational.shooting.AMP_TOL, plus the steps' noise at 1e-9), while a start on the ROM
     orbit (4 % above) is still 0.1 % off after 200 periods: the slowest multiplier is a complex pair
     of modulus ~0.995."""
-    import validate.fe_periodic as fp
+    import fem.corotational.shooting as fp
     from validate.runs import rom_start
     from validate.signals import steady_state
 
@@ -102,7 +102,7 @@ def test_an_orbit_continued_from_its_neighbour_is_the_orbit_solved_from_the_rom(
     with the slowest |mu| at 0.995 a residual of 2e-5 of the scale leaves ~4e-5 in the amplitude
     (measured on this mesh continuing from 32.00 to 32.02 rad/s, 53 % higher: 11 iterations, 4.4e-5
     from the direct solve; 9e-6 at 32.005); a state of another mesh is a ValueError."""
-    import validate.fe_periodic as fp
+    import fem.corotational.shooting as fp
     from validate.runs import rom_start
 
     w0 = 0.0008
@@ -126,7 +126,7 @@ def _with_tol(integrator, tol):
 
 
 def test_a_shooting_result_round_trips_through_its_dict(tbeam_case):
-    from validate.fe_periodic import FePeriodicOrbit, fe_periodic_orbit
+    from fem.corotational.shooting import FePeriodicOrbit, fe_periodic_orbit
 
     o = fe_periodic_orbit(tbeam_case, 31.0, 1e-6, _linear_start(tbeam_case, 31.0, 1e-6), overrides=COARSE)
     b = FePeriodicOrbit.from_dict(o.to_dict())

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gmm.models import build_rom
-from validate.studies import (amplitude_scaling, fit_exponent, frequency_response, spectrum_study,
+from gmm.studies import (amplitude_scaling, fit_exponent, frequency_response, spectrum_study,
                               steady_amplitude_by_modes, sweep_jumps)
 
 W0 = 0.0008          # the paper's base amplitude (Figs. 5, 9a, 10-12), m
@@ -239,7 +239,7 @@ def test_study_command_rejects_a_slewing_case(capsys):
 def test_mode_count_sweeps_and_convergence(tbeam_case):
     """Figs. 4, 5 (n = 1..6, w0 = 0.0008): the linear resonance stays at 32.06 rad/s for every n;
     from n = 3 on the character of each nonlinear model's response curve no longer changes."""
-    from validate.studies import mode_count_study
+    from gmm.studies import mode_count_study
 
     r = mode_count_study(tbeam_case, progress=False)
     om = [r["LINEAR"][n]["peak_omega"] for n in range(1, 7)]

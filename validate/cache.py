@@ -79,9 +79,8 @@ def plain(obj: Any):
     """``json.loads(_canonical(obj))`` without the text: keys sorted, tuples made lists, numpy
     values and other objects through :func:`_json_default`.
 
-    The JSON round trip of the time series of one FE run was a third of its cost (a 60 s
-    corotational run: 4.2 s of solve, 1.7 s of JSON); here a list of plain numbers is copied
-    whole, and only what JSON would change goes through it (``tests/test_cache.py`` checks the
+    A list of plain numbers (an FE run's time series) is copied whole, without the cost of a JSON
+    round trip; only what JSON would change goes through it (``tests/test_cache.py`` checks the
     two agree, types and key order included).
     """
     t = type(obj)
@@ -198,8 +197,8 @@ class Cache:
         """Raise :class:`validate.errors.UserError` (one line naming the path and ``source``, e.g.
         "--cache" or "$GMMVAL_CACHE") if this cache cannot serve a run, before anything is computed:
         the root a file, under a file, not makeable or (``write``) not writable; a kind folder
-        (:data:`KIND_PATTERN`) that is a file, or an entry that is a folder. A run that only reads (``write=False``) needs the root
-        to be a folder or absent. Nothing is deleted: the cache holds results a user may want."""
+        (:data:`KIND_PATTERN`) that is a file, or an entry that is a folder. A read-only run (``write=False``)
+        needs the root to be a folder or absent. Nothing is deleted: the cache holds results a user may want."""
         if not self.enabled:
             return
         where = f"{source} {self.root}"
@@ -305,9 +304,7 @@ class Cache:
             return None
         try:
             payload = self.read(key)
-            if payload is None:
-                return None
-            return decode(payload)
+            return None if payload is None else decode(payload)
         except CorruptEntry as exc:
             self._discard(key, str(exc))
         except (KeyError, TypeError, ValueError, AttributeError) as exc:

@@ -7,7 +7,7 @@ limit, one ending in ``_min`` a lower limit. A thresholded metric that could not
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Iterable, Mapping
 
 from .compare import Metric
@@ -34,9 +34,7 @@ class Verdict:
         return self.status in (FAIL, MISSING)
 
     def as_dict(self) -> dict:
-        return {"key": self.key, "value": self.value, "threshold": self.threshold, "limit": self.limit,
-                "status": self.status, "unit": self.unit, "description": self.description,
-                "reason": self.reason}
+        return asdict(self)
 
 
 def limit_kind(key: str) -> str:
@@ -57,12 +55,8 @@ def evaluate(metrics: Iterable[Metric], thresholds: Mapping[str, float]) -> list
             out.append(Verdict(m.key, m.value, None, None, UNCHECKED, m.unit, m.description, m.reason))
             continue
         kind = limit_kind(m.key)
-        if m.value is None:
-            status = MISSING
-        elif kind == "max":
-            status = PASS if m.value <= thr else FAIL
-        else:
-            status = PASS if m.value >= thr else FAIL
+        ok = m.value is not None and (m.value <= thr if kind == "max" else m.value >= thr)
+        status = MISSING if m.value is None else PASS if ok else FAIL
         out.append(Verdict(m.key, m.value, thr, kind, status, m.unit, m.description, m.reason))
     for k, thr in thresholds.items():
         if k not in seen:
@@ -71,12 +65,11 @@ def evaluate(metrics: Iterable[Metric], thresholds: Mapping[str, float]) -> list
     return out
 
 
-def format_table(verdicts: list[Verdict], only_thresholded: bool = False) -> str:
+def format_table(verdicts: list[Verdict]) -> str:
     """Fixed-width table: metric, value, limit, status (and why a value is missing)."""
-    rows = [v for v in verdicts if v.threshold is not None or not only_thresholded]
-    w = max([len(v.key) for v in rows] + [6])
+    w = max([len(v.key) for v in verdicts] + [6])
     lines = [f"{'metric':<{w}} {'value':>12} {'limit':>14}  status"]
-    for v in rows:
+    for v in verdicts:
         # "%" sticks to its number; a word unit ("ratio") takes a space
         unit = v.unit if v.unit in ("", "%") else f" {v.unit}"
         val = "-" if v.value is None else fmt(v.value, ".5g", "-") + unit     # inf: ∞, NaN: -

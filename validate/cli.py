@@ -69,9 +69,8 @@ EXAMPLES = {
 }
 
 
-#: the options the shared helpers below define, with one meaning on every command (the ROM
-#: commands' --modes, --terms, --order are their shared ROM choice,
-#: :func:`validate.commands.rom_response.add_rom_arguments`)
+#: the options the shared helpers below define, with one meaning on every command (the ROM commands'
+#: --modes, --terms, --order: :func:`validate.commands.rom_response.add_rom_arguments`)
 SHARED_OPTIONS = ("--set", "--json", "--csv", "--out", "--cache", "--no-cache", "--no-progress", "--workers",
                   "--scheduler", "--model", "--modes", "--terms", "--order")
 
@@ -111,8 +110,8 @@ def add_progress_argument(p: argparse.ArgumentParser) -> None:
 
 
 def show_progress(args) -> bool:
-    """Progress bars (tqdm) on stderr: on a terminal, unless ``--no-progress``; never in a log,
-    a pipe or a test's captured output, where they would be noise."""
+    """Progress bars (tqdm) on stderr: on a terminal unless ``--no-progress``; never in a log, a pipe or
+    a test's captured output."""
     return not getattr(args, "no_progress", False) and sys.stderr.isatty()
 
 
@@ -158,28 +157,24 @@ def make_executor(args):
 
 
 def make_cache(args, write: bool = True):
-    """The cache of ``--cache`` / ``--no-cache`` ($GMMVAL_CACHE, else .gmmval-cache/), checked
-    before anything is computed (:meth:`validate.cache.Cache.check`; ``write=False`` for a
-    command that only reads it)."""
+    """The cache of ``--cache`` / ``--no-cache`` ($GMMVAL_CACHE, else .gmmval-cache/), checked before anything
+    is computed (:meth:`validate.cache.Cache.check`; ``write=False`` for a command that only reads it)."""
     cache = Cache(getattr(args, "cache", None), enabled=not getattr(args, "no_cache", False))
     source = "--cache" if getattr(args, "cache", None) else f"${ENV}" if os.environ.get(ENV) else "the cache directory"
     cache.check(source, write=write)
     return cache
 
 
-def warn_fe_resolution(case, omega: float, overrides: dict | None = None, omega_name: str = "Omega") -> None:
-    """A ``gmmval: warning:`` line (:class:`validate.case.CaseWarning`) for each way the FE mesh and
-    step the run builds (``[fem]`` with ``overrides``) resolve the excitation at ``omega`` poorly
-    (:func:`validate.case.fe_resolution`); ``omega`` the highest of the run (both measures only
-    worsen with it)."""
-    settings = resolve_settings(case, overrides)
-    for text in fe_resolution(case, omega, element_counts(case, settings), settings.time_step, omega_name):
+def warn_fe_resolution(case, omega: float) -> None:
+    """A ``gmmval: warning:`` line for each way the case's FE mesh and step resolve the excitation at
+    ``--omega``, the run's highest, poorly (:func:`validate.case.fe_resolution`)."""
+    settings = resolve_settings(case)
+    for text in fe_resolution(case, omega, element_counts(case, settings), settings.time_step, "--omega"):
         warnings.warn(CaseWarning(f"{case.path}: {text}"))
 
 
-#: the exit status of a run that computed a result which is not a success (an orbit that did not
-#: converge or is unstable, an FE run that did not settle, a threshold not met): its output is
-#: printed all the same; 2 stays a user error, 0 a success
+#: the exit status of a result that is not a success (an orbit not converged or unstable, an FE run
+#: not settled, a threshold not met), printed all the same; 2 stays a user error, 0 a success
 NOT_A_SUCCESS = 1
 
 
@@ -202,10 +197,9 @@ def check_range(name: str, value: float, bounds: tuple[float, float, str]) -> fl
     return value
 
 
-def check_level(case, value: float, name: str = "--w0") -> float:
-    """The excitation level option within the case's range: w0 in m, or a force level F in N for
-    a case driven by point forces."""
-    return check_range(name, value, FORCE_RANGE if case.force_driven else W0_RANGE)
+def check_level(case, value: float) -> float:
+    """``--w0`` within the case's range: w0 in m, or a force level F in N for a case driven by point forces."""
+    return check_range("--w0", value, FORCE_RANGE if case.force_driven else W0_RANGE)
 
 
 def check_modes(name: str, n: int | None, maximum: int, why: str) -> int | None:
@@ -228,8 +222,7 @@ def solver_failure(exc: BaseException, case_file: str | None) -> str | None:
     if kind == "FemSolveError":
         return f"{where}{_one_line(exc)}"
     if isinstance(exc, OSError) and exc.filename is not None:
-        # the file system refused a read or write the checks before the run could not foresee
-        # (the disk full, a folder removed or made read-only while the run went on)
+        # a refusal the checks before the run could not foresee (the disk full, a folder removed)
         return f"{exc.filename}: {exc.strerror or _one_line(exc)}; expected a path this run can read and write"
     return None
 
@@ -259,11 +252,8 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The ``gmmval`` parser with every subcommand's options, or with ``only`` that one's (the others
     listed by name and help line): a command then imports its own modules only, not those of
     the others (matplotlib, exudyn, dask)."""
-    parser = _Parser(
-        prog="gmmval",
-        description="Cross-validate global-mode reduced-order models of beam structures against "
-                    "geometrically nonlinear finite elements, from one TOML case file.")
-
+    parser = _Parser(prog="gmmval", description="Cross-validate global-mode reduced-order models of beam structures "
+                     "against geometrically nonlinear finite elements, from one TOML case file.")
     parser.add_argument("--version", action="version", version=f"gmmval {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
@@ -278,14 +268,8 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
-def _command_of(argv: list[str]) -> str:
-    """The subcommand ``argv`` names (its first word that is one), else "" (``gmmval --help``,
-    a misspelt command: the top-level parser answers, with no command module loaded)."""
-    return next((a for a in argv if a in COMMANDS), "")
-
-
-#: what argparse takes for a number, not an option: its own pattern only knows -1 and -.5, so
-#: ``--w0 -1e-4`` was "expected one argument" instead of reaching the range check
+#: what argparse takes for a number, not an option (its own pattern only knows -1 and -.5), so that
+#: ``--w0 -1e-4`` reaches the range check
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
 
 
@@ -294,15 +278,13 @@ def _one_line(text: str) -> str:
     return " ".join(part.strip() for part in str(text).splitlines() if part.strip())
 
 
-#: the exit status of a command whose reader closed the pipe (``gmmval modal CASE | head -1``): that of
-#: a Unix tool ended by SIGPIPE, 128 + 13
+#: the exit status when the reader closed the pipe (``gmmval modal CASE | head -1``): SIGPIPE's, 128 + 13
 SIGPIPE_STATUS = 141
 
 
 def _closed_pipe() -> int:
-    """The reader of stdout has gone: no message, no traceback, and no second BrokenPipeError when
-    the interpreter flushes stdout at exit (stdout is pointed at /dev/null); the status of a Unix
-    tool ended by SIGPIPE."""
+    """The reader of stdout has gone: no message, no traceback, and no second BrokenPipeError when the
+    interpreter flushes stdout at exit (stdout is pointed at /dev/null)."""
     try:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     except (OSError, ValueError, AttributeError):        # stdout is not a file (captured in-process)
@@ -319,7 +301,8 @@ def main(argv: list[str] | None = None) -> int:
     never reach the user on a run that succeeds or fails cleanly.
     """
     argv = sys.argv[1:] if argv is None else list(argv)
-    parser = build_parser(only=_command_of(argv))
+    # only the command argv names is loaded; none for `gmmval --help` or a misspelt command
+    parser = build_parser(only=next((a for a in argv if a in COMMANDS), ""))
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:                  # --help, --version, or argparse's one-line error

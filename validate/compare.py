@@ -27,6 +27,8 @@ import numpy as np
 import pandas as pd
 from scipy.interpolate import CubicSpline
 
+from gmm.hb_continuation import sweep_peak
+
 from . import curves, formulations, subharmonic
 from .case import METRICS, MODELS
 from .case.metrics import STEADY_PREFIXES
@@ -64,14 +66,6 @@ class Metric:
     def description(self) -> str:
         return self.spec.description
 
-    @property
-    def section(self) -> str:
-        return self.spec.group
-
-    def as_dict(self) -> dict:
-        return {"key": self.key, "value": self.value, "unit": self.unit, "description": self.description,
-                "section": self.section, "reason": self.reason}
-
 
 @dataclass
 class Comparison:
@@ -108,8 +102,7 @@ def _ref(values: tuple, n: int) -> np.ndarray:
 
 def mac_matrix(a: ModalResult, b: ModalResult) -> np.ndarray:
     """MAC_ij between mode i of ``a`` and mode j of ``b`` (all beams' transverse samples)."""
-    va, vb = aligned_shapes(a, b)
-    return mac(va, vb)
+    return mac(*aligned_shapes(a, b))
 
 
 def frequency_table(gmm: ModalResult | None, fe: ModalResult | None, reference) -> pd.DataFrame:
@@ -219,25 +212,18 @@ def steady_table(points, reference) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def fe_runs_table(points, case=None) -> pd.DataFrame:
+def fe_runs_table(points, case) -> pd.DataFrame:
     """The FE run behind each steady point: its start, mesh, step, amplitude, extrapolated first
     harmonic and settling; the elements per beam of the case file (``case``: a beam it split
     counts all its segments')."""
-    def per_beam(r):
-        counts = r.info.get("elements_per_beam") or {}
-        return case.per_user_beam(counts) if case is not None else counts
-
-    return pd.DataFrame([{"point": p.label or p.name, "start": _start_model(r),
-                          "elements_per_beam": " ".join(str(v) for v in per_beam(r).values()),
+    return pd.DataFrame([{"point": p.label or p.name,
+                          "start": str(r.info.get("start_model", "")) or str(r.provenance.settings.get("start", "")),
+                          "elements_per_beam": " ".join(
+                              str(v) for v in case.per_user_beam(r.info.get("elements_per_beam") or {}).values()),
                           "time_step": r.info.get("time_step", np.nan), "amp": r.amplitude,
                           "h1": r.harmonics.get(1, np.nan), "h1_limit": fe_h1_limit(r), "remaining": fe_remaining(r),
                           "ended": r.ended, "sim_time": r.sim_time, "wall_time": r.wall_time}
                          for p in points if (r := p.fe) is not None])
-
-
-def _start_model(r: ResponseResult) -> str:
-    """Which ROM orbit an FE run started on (from the pipeline's cache settings in provenance)."""
-    return str(r.info.get("start_model", "")) or str(r.provenance.settings.get("start", ""))
 
 
 def whole_period_harmonics(t, y, omega: float, periods: int, orders=ORDERS, per_period: int = 256) -> dict[int, float]:
@@ -257,10 +243,8 @@ def whole_period_harmonics(t, y, omega: float, periods: int, orders=ORDERS, per_
     keep = t >= t0 - 4 * (t[1] - t[0] if len(t) > 1 else T)       # the window and a margin for the spline
     tg = t0 + np.arange(per_period * periods) * (T / per_period)
     yg = CubicSpline(t[keep], y[keep])(np.clip(tg, t[keep][0], t[-1]))
-    out = {}
-    for k in orders:
-        out[k] = float(abs(yg.mean())) if k == 0 else float(2 * abs(np.mean(yg * np.exp(-1j * k * omega * tg))))
-    return out
+    return {k: float(abs(yg.mean())) if k == 0 else float(2 * abs(np.mean(yg * np.exp(-1j * k * omega * tg))))
+            for k in orders}
 
 
 def harmonics_table(points) -> pd.DataFrame:
@@ -285,22 +269,6 @@ def poincare(r: ResponseResult) -> tuple[np.ndarray, np.ndarray]:
 
 
 # --------------------------------------------------------------------------- sweeps
-
-
-def sweep_peak(s) -> tuple[float, float]:
-    """(Omega, amplitude) of the largest amplitude of a sweep: on the stable branches of its traced
-    harmonic-balance curve when it has one (the continuation's step control resolves the peak),
-    else on the sweep grid; (nan, nan) without a point."""
-    curve = s.info.get("curve")
-    if curve is not None and len(curve["values"]):
-        amp = np.where(np.asarray(curve["stable"], bool), np.asarray(curve["amplitude"], float), np.nan)
-        om = np.asarray(curve["values"], float)
-    else:
-        amp, om = np.asarray(s.amplitude, float), np.asarray(s.values, float)
-    if not np.isfinite(amp).any():
-        return float("nan"), float("nan")
-    k = int(np.nanargmax(amp))
-    return float(om[k]), float(amp[k])
 
 
 def jumps_table(sweeps: dict) -> pd.DataFrame:
@@ -394,8 +362,6 @@ def _compare(results) -> Comparison:
     if getattr(results, "period_doubling", None):
         _compare_period_doubling(results, cmp)
     if getattr(results, "formulations", None) is not None:
-        # the FE formulations side by side (validate.formulations: its table, metrics and finding)
-
         ftab = formulations.table(results.formulations)
         cmp.tables["formulations"] = ftab
         cmp.extra["formulations"] = results.formulations
@@ -542,8 +508,7 @@ def _compare_slewing(results, cmp: Comparison) -> None:
     the per-run table and the ROM (a) / ROM (b) coefficient table."""
     why = "; ".join(sorted({m.reason for m in results.missing})) or "its runs are missing"
     if results.slewing is None:
-        for key in AGGREGATES:
-            cmp.metrics.append(Metric(key, None, why))
+        cmp.metrics += [Metric(key, None, why) for key in AGGREGATES]
         return
     cmp.extra["slewing_results"] = results.slewing      # the findings compare every model's runs
     values = slewing_metrics(results.slewing)

@@ -8,25 +8,20 @@ This module traces the solution curve through folds and reads it:
 - a step predicts z(ds) by the cubic Hermite extrapolation through the last two points and their
   unit tangents tau (z = (x, lam)) and corrects by Newton on R = 0, tau . W^2 (z - z_pred) = 0
   (metric W: x relative to |x|, lam relative to ``lam_scale``). The cubic matters near a lightly
-  damped resonance: there Newton's quadratic constant is ~1/damping, so a first update from a
-  predictor error e leaves an error of ~e itself (moved into the phase-quadrature harmonics) and
-  the corrector needs an iteration more for every order the predictor loses;
-  the step grows after quick corrections and shrinks after slow ones or when the tangent turns
-  by more than ``max_turn``;
-- folds (turning points of lam, where the lam-component of tau changes sign) are located exactly
-  as the root of that component along the curve: regula falsi (Illinois) on the chord between
-  the two points that bracket the fold, each trial point corrected onto the curve and its tangent
-  computed there. It needs R and J only: the minimally extended system of the bordered-matrix
-  methods (Govaerts, SIAM 2000) needs the second derivative of R along the null vector, which a
-  finite difference of an FE Jacobian (axial stiffness ~1e8 N/m beside bending ~1e2) cannot
-  resolve;
-- other stability changes (a Floquet exponent crossing the imaginary axis without a fold:
-  Neimark-Sacker, period doubling, branch point) by regula falsi on the largest real part of the
-  exponents along the chord between the two points that bracket them;
-- the peak of the response (the largest value of ``Problem.amplitude`` along the curve) as the
-  curve's vertex: at each local maximum of the traced points the amplitude is maximized along
-  the curve itself (the root of dA/ds by regula falsi on the chord, each trial point corrected
-  onto the curve), so the peak is a solution of R = 0, not a grid maximum.
+  damped resonance: there Newton's quadratic constant is ~1/damping, so the corrector needs an
+  iteration more for every order the predictor loses. The step grows after quick corrections and
+  shrinks after slow ones or when the tangent turns by more than ``max_turn``;
+- folds (where the lam-component of tau changes sign) are located as the root of that component
+  along the curve: regula falsi (Illinois) on the chord between the two points that bracket the
+  fold, each trial corrected onto the curve. It needs R and J only: the minimally extended system
+  of the bordered-matrix methods (Govaerts, SIAM 2000) needs the second derivative of R along the
+  null vector, which a finite difference of an FE Jacobian (axial stiffness ~1e8 N/m beside
+  bending ~1e2) cannot resolve;
+- other stability changes (Neimark-Sacker, period doubling, branch point) by regula falsi on the
+  largest real part of the Floquet exponents along the chord that brackets them;
+- the peak (the largest ``Problem.amplitude``) as the curve's vertex: the root of dA/ds by regula
+  falsi on the chord next to each local maximum of the traced points, so the peak is a solution
+  of R = 0, not a grid maximum.
 
 Optionally the curve also passes a grid of parameter values (a sweep's), stepping from one to
 the next at fixed parameter where the branch is gently sloped, and a problem may change the
@@ -62,9 +57,8 @@ class ContinuationSettings:
         before the step is redone (where the basis was too small the last point is off the curve).
     tol : the corrector's tolerance (metric).
     fold_tol : a fold is located where the lam-component of the unit tangent is below this, or its
-        bracket (a fraction of the chord) is narrower (the lam of the fold is then off by ~fold_tol^2;
-        the T-beam's FE tangent carries noise of ~3e-7 in that component: below it regula falsi
-        only bisects the bracket, without moving the fold).
+        bracket (a fraction of the chord) is narrower: its lam is then off by ~fold_tol^2 (below the
+        ~3e-7 noise of the T-beam's FE tangent regula falsi only bisects the bracket).
     """
 
     ds: float = 0.02
@@ -119,9 +113,8 @@ class Problem(Protocol):
     def resize(self, x, size: int) -> np.ndarray:
         """x brought to ``size`` (the problem's sizes are those :meth:`adapt` returns)."""
 
-    # optional: def accepts(self, ev) -> bool -- is the residual of a converged step small enough?
-    # optional: nu (harmonics of Omega / nu) and def subharmonic(self, x) -> ndarray -- the part of
-    # x at harmonics that are not multiples of nu (period doubling, :func:`subharmonic_branches`)
+    # optional: accepts(ev) -> bool, is the residual of a converged step small enough; nu and
+    # subharmonic(x), x's part at harmonics of Omega / nu that are not multiples of nu
 
 
 @dataclass
@@ -240,9 +233,8 @@ def bordered(J, col, row, corner: float = 0.0):
 
 def newton_error(step: float, prev: float) -> float:
     """Error left after a Newton update of size ``step`` that followed one of size ``prev``,
-    assuming quadratic convergence (e_k+1 = C e_k^2 with C estimated from the two steps):
-    step^3 / prev^2. Stopping on it saves the last, confirming iteration; only where the
-    contraction is quadratic already (step << prev) does it fall below the step itself."""
+    assuming quadratic convergence (e_k+1 = C e_k^2, C from the two steps): step^3 / prev^2.
+    Stopping on it saves the last, confirming iteration."""
     if not np.isfinite(prev) or prev <= 0 or step >= 0.5 * prev:
         return np.inf
     return step**3 / prev**2
@@ -264,9 +256,7 @@ class BorderedInverse:
 
     def __init__(self, F: Factor, m: int):
         self.F, self.m = F, m
-        e = np.zeros(m + 1)
-        e[m] = 1.0
-        self._xy2 = F.solve(e)
+        self._xy2 = F.solve(np.concatenate([np.zeros(m), [1.0]]))
 
     def solve(self, r) -> np.ndarray:
         xy1 = self.F.solve(np.append(np.asarray(r, float), 0.0))
@@ -389,8 +379,7 @@ def natural_step(problem: Problem, z, tau, W, v: float, cont: ContinuationSettin
     x, ok, _, it = problem.newton(zp[:-1], v, max_it=cont.max_corrector, tol=1e-10)
     if not ok or np.linalg.norm((x - zp[:-1]) * W[:-1]) > cont.natural_error:
         return None
-    z_new = np.concatenate([x, [v]])
-    return z_new, problem.evaluate(x, v), it
+    return np.concatenate([x, [v]]), problem.evaluate(x, v), it
 
 
 def _grid_between(grid, a: float, b: float) -> np.ndarray:
@@ -407,19 +396,16 @@ def _next_grid(grid, lam: float, sign: float):
         return None
     tol = 1e-12 * max(abs(lam), 1.0)
     ahead = grid[grid > lam + tol] if sign > 0 else grid[grid < lam - tol]
-    if len(ahead) == 0:
-        return None
-    return float(ahead.min() if sign > 0 else ahead.max())
+    return float(ahead.min() if sign > 0 else ahead.max()) if len(ahead) else None
 
 
 # --------------------------------------------------------------------------- reading a curve
 
 
-#: the largest |d ln A / d ln lam| where an amplitude at equal parameter is compared: a change of the
-#: model that shifts the curve by d lam moves the amplitude there by that much times d lam / lam
-#: (the time domain's period error ~5e-6 at h = 2.5e-4 s, a truncation's or a mesh's shift of a
-#: resonance); steeper (the bent sides of a peak, a fold's neighbourhood: the T-beam's reach
-#: thousands), the shift is the measure
+#: the largest |d ln A / d ln lam| where an amplitude at equal parameter is compared: a model change
+#: that shifts the curve by d lam (a period error, a truncation's or a mesh's shift of a resonance)
+#: moves the amplitude there by that much times d lam / lam; steeper (the bent sides of a peak, near
+#: a fold), the shift is the measure
 MAX_SENSITIVITY = 100.0
 
 
@@ -517,12 +503,18 @@ def locate_fold(problem: Problem, za, zb, *, tol: float = 1e-11, max_it: int = 4
 # --------------------------------------------------------------------------- other bifurcations
 
 
+def _on_one_basis(problem: Problem, pa, pb) -> list[np.ndarray]:
+    """z = (x, lam) of the points pa and pb, x brought to the larger of their sizes."""
+    size = max(len(problem.vector(pa)), len(problem.vector(pb)))
+    return [np.concatenate([problem.resize(problem.vector(p), size), [lam_of(problem.parameter, p)]]) for p in (pa, pb)]
+
+
 def critical_exponent(p) -> complex:
     return complex(p.exponents[int(np.argmax(np.real(p.exponents)))])
 
 
-def classify(p_stable, p_unstable) -> str:
-    """Kind of the stability change between two points, from the exponent that crossed:
+def classify(p_unstable) -> str:
+    """Kind of the stability change next to the point ``p_unstable``, from the exponent that crossed:
     "period-doubling" (Im lambda = Omega/2: a multiplier through -1), "neimark-sacker" (a complex
     pair), or "branch point" (a real exponent, i.e. a multiplier through +1, without a fold)."""
     lam = critical_exponent(p_unstable)
@@ -537,10 +529,7 @@ def classify(p_stable, p_unstable) -> str:
 def locate_crossing(problem: Problem, pa, pb, it_max: int = 12):
     """Where max Re(lambda) crosses 0 between curve points pa and pb (regula falsi along the chord,
     each trial point corrected onto the curve). Returns the point there, or None."""
-    xa, xb = problem.vector(pa), problem.vector(pb)
-    size = max(len(xa), len(xb))
-    za = np.concatenate([problem.resize(xa, size), [lam_of(problem.parameter, pa)]])
-    zb = np.concatenate([problem.resize(xb, size), [lam_of(problem.parameter, pb)]])
+    za, zb = _on_one_basis(problem, pa, pb)
     chord = zb - za
     W = weights(problem, za[:-1])
     tau = chord / np.linalg.norm(chord * W)
@@ -566,19 +555,11 @@ def locate_peaks(problem: Problem, curve: Curve, cont: ContinuationSettings | No
     (module docstring); fills ``curve.peaks`` (the located points are not inserted into
     ``curve.points``: {"at", "amplitude", "point", "index" of the nearest curve point, "exact"})."""
     cont = cont or ContinuationSettings()
-    pts = curve.points
-    if not pts:
-        return []
-    A = np.array([problem.amplitude(problem.vector(p)) for p in pts])
+    A = np.array([problem.amplitude(problem.vector(p)) for p in curve.points])
     out = []
-    for i in range(len(pts)):
-        left = A[i - 1] if i > 0 else -np.inf
-        right = A[i + 1] if i + 1 < len(pts) else -np.inf
-        if not (A[i] > left and A[i] >= right):
-            continue
-        if i == 0 or i + 1 == len(pts):          # at an end of the traced range: not a vertex
-            continue
-        out.append(_peak_near(problem, curve, A, i, cont))
+    for i in range(1, len(A) - 1):               # a maximum at an end of the traced range is not a vertex
+        if A[i] > A[i - 1] and A[i] >= A[i + 1]:
+            out.append(_peak_near(problem, curve, A, i, cont))
     curve.peaks = out
     return out
 
@@ -592,12 +573,12 @@ def _peak_near(problem: Problem, curve: Curve, A, i: int, cont: ContinuationSett
     size = len(problem.vector(pts[i]))
     g = curve.amplitude_slope
     ends = (i, i + 1) if g[i] > 0 > g[i + 1] else (i - 1, i) if g[i - 1] > 0 >= g[i] else None
+    sampled = {"at": lam_of(problem.parameter, pts[i]), "amplitude": float(A[i]), "point": pts[i], "index": i,
+               "exact": False}
     if ends is None:
-        return {"at": lam_of(problem.parameter, pts[i]), "amplitude": float(A[i]), "point": pts[i], "index": i,
-                "exact": False}
+        return sampled
     za, zb = (np.concatenate([problem.resize(problem.vector(pts[k]), size), [lam_of(problem.parameter, pts[k])]])
               for k in ends)
-    ga, gb = g[ends[0]], g[ends[1]]
     on_chord = chord_trials(problem, za, zb, cont.tol)
 
     def trial(s):
@@ -607,11 +588,10 @@ def _peak_near(problem: Problem, curve: Curve, A, i: int, cont: ContinuationSett
         p = problem.make_point(hit[0][:-1], hit[0][-1], hit[3])
         return amplitude_slope(problem, p, hit[2]), p, hit[1]
 
-    hit, ok, _ = regula_falsi(trial, ga, gb, lambda g, moved, width: moved < cont.peak_tol, 30)
+    hit, ok, _ = regula_falsi(trial, g[ends[0]], g[ends[1]], lambda f, moved, width: moved < cont.peak_tol, 30)
     amp = problem.amplitude(problem.vector(hit[1])) if ok else -np.inf
     if amp < A[i]:
-        return {"at": lam_of(problem.parameter, pts[i]), "amplitude": float(A[i]), "point": pts[i], "index": i,
-                "exact": False}
+        return sampled
     p = problem.assess(hit[1], hit[2])
     return {"at": float(lam_of(problem.parameter, p)), "amplitude": float(amp), "point": p, "index": i, "exact": True}
 
@@ -798,11 +778,8 @@ def _add_fold(problem: Problem, curve: Curve, pa, pb, ends=None, tol: float = 1e
     """Locate the fold between pa and pb (:func:`locate_fold`) and insert it into the curve; where
     it does not converge, the last trial point (a point of the curve between them) stands in for
     it, flagged not exact."""
-    xa, xb = problem.vector(pa), problem.vector(pb)
-    size = max(len(xa), len(xb))
-    za = np.concatenate([problem.resize(xa, size), [lam_of(problem.parameter, pa)]])
-    zb = np.concatenate([problem.resize(xb, size), [lam_of(problem.parameter, pb)]])
-    same = len(xa) == len(xb)                 # both on the curve of one basis: not corrected again
+    za, zb = _on_one_basis(problem, pa, pb)
+    same = len(problem.vector(pa)) == len(problem.vector(pb))    # both on one basis' curve: not corrected again
     z, ev, t, ok, it = locate_fold(problem, za, zb, tol=tol, ends=ends if same else None)
     pf = problem.assess(problem.make_point(z[:-1], z[-1], it), ev)
     # the fold's tangent (for its amplitude slope), its lam-component 0 at the fold
@@ -813,8 +790,8 @@ def _add_fold(problem: Problem, curve: Curve, pa, pb, ends=None, tol: float = 1e
 
 
 def _add_bifurcation(problem: Problem, curve: Curve, pa, pb):
-    st, un = (pa, pb) if pa.stable else (pb, pa)
-    kind = classify(st, un)
+    un = pb if pa.stable else pa
+    kind = classify(un)
     pc = locate_crossing(problem, pa, pb)
     located = pc is not None
     if located and kind == "branch point" and is_period_doubling(problem, pc):

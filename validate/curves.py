@@ -95,12 +95,9 @@ class CurveComparison:
         if self.fold_shifts:
             parts.append("folds " + ", ".join(f"{at(f + d)} ({d:+.3g})" for f, d in self.fold_shifts)
                          + " against the FE's")
-        if self.false_folds:
-            parts.append("false jump" + ("s" if len(self.false_folds) > 1 else "") + " at "
-                         + ", ".join(at(f) for f in self.false_folds))
-        if self.missed_folds:
-            parts.append("misses the FE's jump" + ("s" if len(self.missed_folds) > 1 else "") + " at "
-                         + ", ".join(at(f) for f in self.missed_folds))
+        for what, folds in (("false jump", self.false_folds), ("misses the FE's jump", self.missed_folds)):
+            if folds:
+                parts.append(what + ("s" if len(folds) > 1 else "") + " at " + ", ".join(at(f) for f in folds))
         if not self.folds and not self.fe_folds:
             parts.append("no jump, as the FE")
         if self.max_error is not None:

@@ -45,6 +45,8 @@ from .errors import UserError
 ENV_SCHEDULER = "GMMVAL_SCHEDULER"
 #: seconds to wait for an existing scheduler before giving up with a one-line error
 CONNECT_TIMEOUT = 10
+#: the end of every one-line error about a scheduler address
+EXPECTED_SCHEDULER = "expected the address of a running dask scheduler (`dask scheduler` prints it)"
 #: the LocalCluster's scheduler settings: a task whose worker died is rerun once before it is
 #: lost (a worker killed from outside or out of memory gets a second chance; a crash that
 #: repeats does not take down a third process)
@@ -85,14 +87,11 @@ def probe_scheduler(address: str, timeout: float | None = None) -> None:
             first = s.recv(8)
     except socket.timeout:
         raise UserError(f"--scheduler {address}: accepts connections but sent no dask handshake within {timeout:g} s "
-                        "(another kind of server?); expected the address of a running dask scheduler "
-                        "(`dask scheduler` prints it)") from None
+                        f"(another kind of server?); {EXPECTED_SCHEDULER}") from None
     except OSError as exc:
-        raise UserError(f"--scheduler {address}: cannot connect ({describe(exc)}); expected the address of a "
-                        "running dask scheduler (`dask scheduler` prints it)") from None
+        raise UserError(f"--scheduler {address}: cannot connect ({describe(exc)}); {EXPECTED_SCHEDULER}") from None
     if not first:
-        raise UserError(f"--scheduler {address}: closed the connection without a dask handshake; expected the "
-                        "address of a running dask scheduler (`dask scheduler` prints it)")
+        raise UserError(f"--scheduler {address}: closed the connection without a dask handshake; {EXPECTED_SCHEDULER}")
 
 
 @dataclass(frozen=True)
@@ -290,8 +289,8 @@ class Executor:
             try:
                 self._client = Client(self.scheduler, timeout=CONNECT_TIMEOUT)
             except (OSError, TimeoutError, ValueError) as exc:
-                raise UserError(f"--scheduler {self.scheduler}: cannot connect ({describe(exc)}); expected the "
-                                "address of a running dask scheduler (`dask scheduler` prints it)") from None
+                raise UserError(f"--scheduler {self.scheduler}: cannot connect ({describe(exc)}); "
+                                f"{EXPECTED_SCHEDULER}") from None
         services = self._client.scheduler_info().get("services", {})
         self.dashboard = self._client.dashboard_link if "dashboard" in services else None
         where = self.describe() + (f" (scheduler {self._client.scheduler.address})" if self.workers else "")
@@ -360,11 +359,9 @@ class Executor:
     def _serial(self, jobs: Sequence[Job], packed: bool) -> Iterator[tuple[int, Any]]:
         for k, job in enumerate(jobs):
             try:
-                done = execute(job.task, job.key.version, packed)
+                yield k, execute(job.task, job.key.version, packed)
             except Exception as exc:        # noqa: BLE001 -- one failed run must not lose the others
                 yield k, Failed(job.label, describe(exc), exc)
-                continue
-            yield k, done
 
     def _dask(self, jobs: Sequence[Job], packed: bool) -> Iterator[tuple[int, Any]]:
         """Futures on the cluster, at most one per worker thread at a time: the scheduler would
@@ -405,8 +402,6 @@ class Executor:
                 if fut.status == "finished":
                     try:
                         yield k, fut.result()
-                    except GeneratorExit:
-                        raise
                     except Exception as exc:   # noqa: BLE001 -- e.g. a result that does not unpickle
                         yield k, Failed(jobs[k].label, describe(exc), exc)
                 else:

@@ -15,15 +15,12 @@ import shutil
 import tempfile
 from pathlib import Path
 
-import jinja2
-
 from . import curves as cv
 from . import figures
 from .executor import Failed
 from .fe_hb import audit_text, describe
 from .paths import write_file, write_manifest
-from .report import recover, replace_dir
-from .text import fmt
+from .report import recover, render, replace_dir
 
 #: the Lagrangian ROM's truncation orders of the study: (label, order)
 ORDERS = (("order 3", 3), ("order 5", 5), ("exact", "exact"))
@@ -89,14 +86,11 @@ def write_page(case, page: Path, fe_curves: dict, roms: dict, force: tuple, numb
             figures.response_curves({(f"LAGRANGE {k}", force_fe.fixed): c for k, c in force_roms.items()},
                                     {force_fe.fixed: force_fe}, figs / "force_response.png", parameter="w0")
         figures.error_vs_slope(numbers["points"], numbers["credible_slope"], figs / "error_vs_slope.png")
-        env = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"),
-                                 autoescape=jinja2.select_autoescape(["html", "j2"]), undefined=jinja2.StrictUndefined)
-        env.filters["fmt"] = fmt
-        html = env.get_template("fe_frc.html.j2").render(
-            case=case, point=point, fe=[(w0, fe_curves[w0]) for w0 in sorted(fe_curves)], rows=numbers["rows"],
-            force=force_fe, modes=modes, lam_range=lam_range, mesh=mesh, verify=verify,
-            credible_slope=numbers["credible_slope"], describe=_describe,
-            audit_text=audit_text)
+        # no timings: a committed page holds nothing that changes run to run
+        html = render("fe_frc.html.j2", case=case, point=point, rows=numbers["rows"], force=force_fe, modes=modes,
+                      fe=[(w0, fe_curves[w0]) for w0 in sorted(fe_curves)], lam_range=lam_range, mesh=mesh,
+                      verify=verify, credible_slope=numbers["credible_slope"], audit_text=audit_text,
+                      describe=lambda c: describe(c, timing=False))
         write_file(tmp / "index.html", lambda f: f.write(html))
         write_manifest(tmp, "fe-frc", case.name)
         replace_dir(tmp, page)
@@ -104,10 +98,6 @@ def write_page(case, page: Path, fe_curves: dict, roms: dict, force: tuple, numb
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return page
-
-
-def _describe(c) -> str:
-    return describe(c, timing=False)            # a committed page holds nothing that changes run to run
 
 
 def max_abs(rows, order: str, key: str = "max_error"):

@@ -1,13 +1,13 @@
 """The FE response curves of a case by harmonic balance with continuation, and their checks.
 
-The curves themselves are the run layer's (:meth:`validate.runs.Runs.fe_curve`, traced by
+The curves themselves are the run layer's (:meth:`validate.runs.Runs.fe_curve_job`, traced by
 :func:`fem.corotational.frc.response_curve`); this module says which curves a case asks for, runs
 them together (the executor), and checks them:
 
 - :func:`mesh_study`: the same curves on 2x and 4x the elements, compared at equal Omega along the
   whole curve (each point against the orbit of the finer curve nearest in amplitude) and
   Richardson-extrapolated in the element length, with the peak and the folds of every level;
-- :func:`time_domain`: at chosen points, the FE periodic orbit by shooting (:mod:`validate.fe_periodic`:
+- :func:`time_domain`: at chosen points, the FE periodic orbit by shooting (:mod:`fem.corotational.shooting`:
   the generalized-alpha steps of the transient runs) at the time steps h, h/2 and h/4, each started
   on the HB orbit's state, extrapolated to h -> 0 and set against the HB amplitude (exact in time),
   with the Floquet multipliers of both.
@@ -16,20 +16,19 @@ from __future__ import annotations
 
 import hashlib
 import math
-from dataclasses import dataclass
-from pathlib import Path
+from functools import partial
 
 import numpy as np
 
 from fem.corotational.frc import MESH_AUDIT_FACTOR, case_model, harmonic_table
 from fem.corotational.modal import solve_modes
+from fem.corotational.shooting import FePeriodicOrbit, ShootingError, fe_periodic_orbit
 
-from . import executor, fe_periodic
+from . import executor
 from .case import Case
 from .case import level_text as level
 from .continuation import MAX_SENSITIVITY, log_slope
 from .executor import Deterministic, Failed
-from .fe_periodic import FePeriodicOrbit, ShootingError, fe_periodic_orbit
 from .results import PeriodDoubling, ResponseCurve
 
 
@@ -83,8 +82,7 @@ def curves(runs, w0s, lam_range: tuple[float, float], *, parameter: str = "omega
 
 def curve_dict(c: ResponseCurve) -> dict:
     """The curve as the command line's JSON: points, folds, bifurcations, peak, hysteresis."""
-    key = "omega" if c.parameter == "omega" else "w0"
-    fixed = "w0" if c.parameter == "omega" else "omega"
+    key, fixed = ("omega", "w0") if c.parameter == "omega" else ("w0", "omega")
     pts = [{key: float(v), "amplitude": float(a), "mean": float(m), "stable": bool(s),
             "max_multiplier": None if not np.isfinite(mu) else float(mu), "max_slope": float(sl), "harmonics": int(h)}
            for v, a, m, s, mu, sl, h in zip(c.values, c.amplitude, c.mean, c.stable, c.max_multiplier, c.max_slope,
@@ -265,11 +263,10 @@ def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_F
     jobs = [runs.fe_curve_job(parameter, v, *lam_range, overrides=o, harmonics=harmonics,
                               mesh_audit=MESH_AUDIT_FACTOR if o is None else 0) for o in levels for v in w0s]
     outcomes = runs.prefetch(jobs, executor, desc="FE curves on refined meshes")
-    by = {(i, j): outcomes[i * len(w0s) + j] for i in range(len(levels)) for j in range(len(w0s))}
     ratio = float(factors[0])
     out = []
     for j, v in enumerate(w0s):
-        cs = [by[(i, j)] for i in range(len(levels))]
+        cs = outcomes[j::len(w0s)]         # the curve of v on every level, the case's mesh first
         if not all(isinstance(c, ResponseCurve) for c in cs):
             out.append({"fixed": v, "error": "a refined curve failed"})
             continue
@@ -289,12 +286,12 @@ def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_F
             peak = {k: _extrapolated([c.peak[k] for c in cs], ratio) for k in ("amplitude", "at")}
         folds = None
         nf = {len(c.folds) for c in cs}
+        fold_levels = list(zip(*[sorted(f["at"] for f in c.folds) for c in cs]))     # per fold, its level positions
         if len(nf) == 1 and nf != {0}:
-            folds = [_extrapolated(levels, ratio) for levels in zip(*[sorted(f["at"] for f in c.folds) for c in cs])]
+            folds = [_extrapolated(at, ratio) for at in fold_levels]
         # between the levels' positions of one fold the branches differ in number: there the fold's
         # shift is the measure (``levels[*]["folds"]``), not an amplitude at equal parameter
-        windows = [(min(fs), max(fs)) for fs in zip(*[sorted(f["at"] for f in c.folds) for c in cs])] \
-            if len(nf) == 1 else []
+        windows = [(min(fs), max(fs)) for fs in fold_levels] if len(nf) == 1 else []
         pad = 1e-6 * max(abs(lam_range[1] - lam_range[0]), 1e-300)
         for r in rows:
             r["fold_window"] = any(lo - pad <= r["value"] <= hi + pad for lo, hi in windows)
@@ -388,8 +385,7 @@ def verification_points(c: ResponseCurve, count: int = 5) -> list[int]:
             if len(inside):
                 # the two stable branches by amplitude (the upper one has the more points: not the median)
                 cut = 0.5 * (a[inside].min() + a[inside].max())
-                hi_amp, lo_amp = inside[a[inside] > cut], inside[a[inside] <= cut]
-                for branch in (hi_amp, lo_amp):
+                for branch in (inside[a[inside] > cut], inside[a[inside] <= cut]):
                     if len(branch):
                         add(branch[np.argmin(np.abs(v[branch] - mid))])
         for i in cand[np.argsort(-sensitivity(c)[cand])]:
@@ -407,39 +403,26 @@ def attracting_points(c: ResponseCurve, count: int = 5) -> list[int]:
     return list(dict.fromkeys(out))[:count]
 
 
-@dataclass(frozen=True)
-class HbShooting:
-    """The FE orbit by shooting from an HB orbit's state (plain data: any worker can run it)."""
-
-    case: Case
-    omega: float
-    w0: float
-    state: tuple
-    overrides: dict
-
-    def __call__(self):
-        try:
-            # from the HB state the fast transients are small: a short warm-up
-            return fe_periodic_orbit(self.case, self.omega, self.w0, None, overrides=self.overrides,
-                                     warmup_periods=20, state=self.state)
-        except ShootingError as exc:
-            raise Deterministic(executor.describe(exc)) from exc
+def _hb_shooting(case: Case, omega: float, w0: float, state: tuple, overrides: dict) -> FePeriodicOrbit:
+    """The FE orbit by shooting from an HB orbit's state, uncached: a job's task, as a ``partial``."""
+    try:
+        # from the HB state the fast transients are small: a short warm-up
+        return fe_periodic_orbit(case, omega, w0, None, overrides=overrides, warmup_periods=20, state=state)
+    except ShootingError as exc:
+        raise Deterministic(executor.describe(exc)) from exc
 
 
 def shooting_job(runs, c: ResponseCurve, index: int, factor: int, overrides: dict | None = None):
     """The FE orbit by shooting at the curve's point ``index`` with the time step h / ``factor``,
-    started on that point's HB state; cached under the source of :mod:`validate.fe_periodic` (a
-    Newton that fails is cached as that failure)."""
+    started on that point's HB state (a Newton that fails is cached as that failure)."""
     om, w0 = (float(c.values[index]), c.fixed) if c.parameter == "omega" else (c.fixed, float(c.values[index]))
     x = np.asarray(c.info["states"][index], float)
     n = len(x) // 2
     over = {**(overrides or {}), "time_step": runs.case.fem.time_step / factor}
-    code = hashlib.sha256(Path(fe_periodic.__file__).read_bytes()).hexdigest()[:12]
     key = {"omega": om, "w0": w0, "start": {"hb_amplitude": float(c.amplitude[index]),
-                                            "state": hashlib.sha256(x.tobytes()).hexdigest()[:16]}, **over,
-           "code": code}
-    return runs.job("fe_orbit", "fem-corotational", key, HbShooting(runs.case, om, w0, (x[:n], x[n:]), over),
-                    fe_periodic.FePeriodicOrbit.from_dict, f"FE shooting at {c.parameter}={c.values[index]:g}, h/{factor}")
+                                            "state": hashlib.sha256(x.tobytes()).hexdigest()[:16]}, **over}
+    return runs.job("fe_orbit", "fem-corotational", key, partial(_hb_shooting, runs.case, om, w0, (x[:n], x[n:]), over),
+                    FePeriodicOrbit.from_dict, f"FE shooting at {c.parameter}={c.values[index]:g}, h/{factor}")
 
 
 def time_domain(runs, c: ResponseCurve, indices=None, *, factors=STEP_FACTORS, executor=None) -> list[dict]:

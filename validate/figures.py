@@ -23,6 +23,7 @@ from .case import level_text
 from .compare import one_period
 from .compare import poincare as stroboscopic
 from .formulations import LABELS, window_difference
+from .mass_mac import beam_frames
 
 #: resolution of every PNG (a 7 x 3.6 in figure is 1050 x 540 px: sharp on a 1400 px screen and
 #: in print; 256-colour palette PNGs of ~30-70 kB)
@@ -47,7 +48,6 @@ def _save(fig: Figure, path):
     return the figure itself."""
     if path is None:
         return fig
-
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     buf = io.BytesIO()
@@ -72,6 +72,20 @@ def _legend(fig: Figure, ncol: int, **kw) -> None:
 def _fig(h: float = 3.6, ncols: int = 1, w: float = WIDTH, **kw):
     fig = Figure(figsize=(w, h), layout="constrained")
     return fig, fig.subplots(1, ncols, **kw)
+
+
+def _amplitude_axes(ax, xlabel: str, ylabel: str = "response amplitude (mm)") -> None:
+    """Label the axes of an amplitude plot, the amplitude from 0, on a light grid."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+
+
+def _key(ax, unstable: str, marker: str, ms: float, label: str) -> None:
+    """Legend entries without data: the dashes of an unstable branch and the marker of ``label``."""
+    ax.plot([], [], color="0.3", ls=(0, (3, 2)), lw=1.0, label=unstable)
+    ax.plot([], [], marker, color="0.3", mfc="white", ms=ms, label=label)
 
 
 def frequency_errors(ft, path=None):
@@ -114,27 +128,15 @@ def mac_matrix(m: np.ndarray, path=None):
     return _save(fig, path)
 
 
-def _beam_frames(case):
-    """Start point, axis and left normal of every beam in the undeformed structure."""
-    frames, ends = {}, {}
-    for b in case.beams:
-        a = np.radians(b.direction_deg)
-        e, n = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
-        p0 = np.zeros(2) if b.parent is None else ends[b.parent]
-        frames[b.name] = (p0, e, n)
-        ends[b.name] = p0 + b.length * e
-    return frames
-
-
-def mode_shapes(case, gmm, fe, path=None, n_show: int | None = None):
-    """Every computed mode (or the first ``n_show``) drawn on the structure's geometry: undeformed
+def mode_shapes(case, gmm, fe, path=None):
+    """Every computed mode drawn on the structure's geometry: undeformed
     beams grey and labelled with their names, GMM lines, FE markers (FE sign matched to GMM); the
     axes are the structure's coordinates in m, one grid of equal panels sharing both axes. The
     deflection is scaled to a quarter of the longest beam (shapes are mass-normalized, their size
     is arbitrary)."""
-    frames = _beam_frames(case)
+    frames = beam_frames(case)
     span = max(b.length for b in case.beams)
-    n_show = gmm.n if n_show is None else min(n_show, gmm.n)
+    n_show = gmm.n
     ncol = min(4, n_show)
     nrow = int(np.ceil(n_show / ncol))
     fig = Figure(figsize=(WIDTH, 2.1 * nrow + 0.6), layout="constrained")
@@ -213,10 +215,6 @@ def time_overlay(point, path=None, models=None, force: bool = False):
     models = _models(point, models)
     T = 2 * np.pi / point.omega
     ref = next((r for m, r in models if m == "FE"), None)
-    fe_u = fe_ud = None
-    if ref is not None:
-        _, fe_u = one_period(ref, "tip")
-        _, fe_ud = one_period(ref, "tip_vel")
     for name, r in models:
         th, u = one_period(r, "tip")
         _, ud = one_period(r, "tip_vel")
@@ -227,8 +225,8 @@ def time_overlay(point, path=None, models=None, force: bool = False):
         ax1.plot(t, 1e3 * np.tile(u, 2), label=label, lw=lw, **st)
         ax2.plot(t, np.tile(ud, 2), lw=lw, **st)
         if ref is not None and name != "FE":
-            dx1.plot(t, 1e3 * np.tile(u - fe_u, 2), lw=1.2, **st)
-            dx2.plot(t, np.tile(ud - fe_ud, 2), lw=1.2, **st)
+            dx1.plot(t, 1e3 * np.tile(u - one_period(ref, "tip")[1], 2), lw=1.2, **st)
+            dx2.plot(t, np.tile(ud - one_period(ref, "tip_vel")[1], 2), lw=1.2, **st)
     for ax in axes.flat:
         ax.set_xlim(0, 2 * T)
     _label_overlay(axes, ("response displacement (mm)", "response velocity (m/s)", "model − FE (mm)",
@@ -236,11 +234,6 @@ def time_overlay(point, path=None, models=None, force: bool = False):
     _legend(fig, len(models))     # outside: no crest hidden
     fig.suptitle(f"Steady state at Ω = {point.omega:g} rad/s, {level_text(point.w0, force)}", fontsize=10)
     return _save(fig, path)
-
-
-def _branches(ax, s, label: str | None, lw: float = 1.2, **style) -> None:
-    """Draw the traced harmonic-balance curve of a sweep (``info["curve"]``, :func:`_curve`)."""
-    _curve(ax, curves.from_sweep(s), label, lw, **style)
 
 
 def _branch(ax, x, y, stable, color, label: str | None, lw: float):
@@ -292,14 +285,10 @@ def response_curves(rom_curves: dict, fe_curves: dict, path=None, parameter: str
                 _curve(ax, c, model if first else None, color=STYLE.get(model, {}).get("color"))
         _curve(ax, fe_curves[w0], "FE (corotational, HB)" if first else None, lw=2.2, fold_labels=True,
                color="black")
-        ax.set_xlabel("Ω (rad/s)" if parameter == "omega" else ("F (N)" if force else "w0 (m)"))
-        ax.set_ylabel("response amplitude (mm)")
-        ax.set_ylim(bottom=0)
-        ax.grid(alpha=0.3)
+        _amplitude_axes(ax, "Ω (rad/s)" if parameter == "omega" else ("F (N)" if force else "w0 (m)"))
         ax.set_title(level_text(w0, force, mm=True) if parameter == "omega" else f"Ω = {w0:g} rad/s", fontsize=10)
     if w0s:
-        axes[0].plot([], [], color="0.3", ls=(0, (3, 2)), lw=1.0, label="unstable branch")
-        axes[0].plot([], [], "D", color="0.3", mfc="white", ms=4.5, label="fold (jump)")
+        _key(axes[0], "unstable branch", "D", 4.5, "fold (jump)")
     _legend(fig, 4)
     return _save(fig, path)
 
@@ -326,7 +315,7 @@ def frc(sweeps, linear, points, w0: float, path=None, force: bool = False):
         hb = _hb(ss, w0)
         if hb is not None:
             any_hb = True
-            _branches(ax, hb, f"{model} (HB)", color=st.get("color"))
+            _curve(ax, curves.from_sweep(hb), f"{model} (HB)", color=st.get("color"))
             continue
         for s in ss:
             if not np.isclose(s.fixed, w0):
@@ -334,25 +323,20 @@ def frc(sweeps, linear, points, w0: float, path=None, force: bool = False):
             st["ls"] = "-" if s.direction == "up" else "--"
             ax.plot(s.values, 1e3 * s.amplitude, lw=1.2, label=f"{model} {s.direction}", **st)
     if any_hb:
-        ax.plot([], [], color="0.3", ls=(0, (3, 2)), lw=1.0, label="unstable branch")
-        ax.plot([], [], "D", color="0.3", mfc="white", ms=4.5, label="fold (jump)")
+        _key(ax, "unstable branch", "D", 4.5, "fold (jump)")
     pts = [p for p in points if np.isclose(p.w0, w0)]
     done = [p.fe for p in pts if p.fe is not None and p.fe.ended == "converged"]
     open_ = [p.fe for p in pts if p.fe is not None and p.fe.ended != "converged"]
     failed = [p for p in pts if p.fe is None and p.fe_failed]
-    if done:
-        ax.plot([r.omega for r in done], [1e3 * r.amplitude for r in done], "o", color="black", ms=6,
-                label="FE steady state", zorder=5)
-    if open_:
-        ax.plot([r.omega for r in open_], [1e3 * r.amplitude for r in open_], "o", color="black", ms=6,
-                mfc="none", mew=1.5, label="FE (not settled)", zorder=5)
+    for runs, kw in ((done, dict(label="FE steady state")),
+                     (open_, dict(mfc="none", mew=1.5, label="FE (not settled)"))):
+        if runs:
+            ax.plot([r.omega for r in runs], [1e3 * r.amplitude for r in runs], "o", color="black", ms=6,
+                    zorder=5, **kw)
     if failed:
         ax.plot([p.omega for p in failed], [0.0] * len(failed), "x", color="tab:red", ms=8, mew=2,
                 label="FE run failed", zorder=6, clip_on=False)
-    ax.set_xlabel("Ω (rad/s)")
-    ax.set_ylabel("response amplitude (mm)")
-    ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
+    _amplitude_axes(ax, "Ω (rad/s)")
     _legend(fig, 4)     # below the axes: the peaks stay visible
     ax.set_title(f"Frequency response, {level_text(w0, force)}", fontsize=10)
     return _save(fig, path)
@@ -394,7 +378,7 @@ def frc_family(sweeps, path=None, force: bool = False):
             c = 1 - shades[w0] * (1 - base)
             hb = _hb(sweeps[model], w0)
             if hb is not None:
-                _branches(ax, hb, level_text(w0, force), lw=1.1, color=c)
+                _curve(ax, curves.from_sweep(hb), level_text(w0, force), lw=1.1, color=c)
                 continue
             for s in sweeps[model]:
                 if np.isclose(s.fixed, w0):
@@ -421,11 +405,10 @@ def spectra(ht, path=None):
         return _save(fig, path)
     cols = [c for c in ht.columns if c.startswith("h")]
     orders = np.array([int(c[1:]) for c in cols])
-    models = list(ht.model)
-    w = 0.8 / max(len(models), 1)
+    w = 0.8 / max(len(ht), 1)
     for i, (_, row) in enumerate(ht.iterrows()):
         y = np.maximum(row[cols].to_numpy(float) * 1e3, 1e-9)
-        ax.bar(orders + (i - (len(models) - 1) / 2) * w, y, w, label=row.model,
+        ax.bar(orders + (i - (len(ht) - 1) / 2) * w, y, w, label=row.model,
                color=STYLE.get(row.model, {}).get("color"))
     ax.set_yscale("log")
     ax.set_ylim(bottom=max(1e-7, ax.get_ylim()[0]))
@@ -563,20 +546,17 @@ def formulation_frequencies(tab, path=None):
 
 # --------------------------------------------------------------------------- period doubling
 
-def _fe_first(pd_results: dict):
-    """The study's results with the FE's first: drawn wide and light underneath the ROMs."""
-    return sorted(pd_results.items(), key=lambda kv: kv[0][0] != "FE")
+def _pd_models(pd_results: dict, parameter: str):
+    """(model, result, colour, line width) of the study's curves in ``parameter`` with a traced
+    Omega-periodic curve, the FE's first: drawn wide and light underneath the ROMs."""
+    for (m, p), r in sorted(pd_results.items(), key=lambda kv: kv[0][0] != "FE"):
+        if p == parameter and len(r.period_1.values):
+            yield m, r, PD_STYLE.get(m, None), 4.0 if m == "FE" else 1.1
 
 
 #: colours of the period-doubling study's models (the FE wide and light underneath)
 PD_STYLE = {"FE": "0.72", "LAGRANGE 2 modes": "tab:olive", "LAGRANGE 4 modes": "tab:green",
             "LAGRANGE 8 modes": "tab:cyan", "LAGRANGE order 5": "tab:purple", "LINEAR": "0.55"}
-
-
-def _pd_legend(ax) -> None:
-    """The legend entries of the line styles and markers of the period-doubling figures."""
-    ax.plot([], [], color="0.3", ls=(0, (3, 2)), lw=1.0, label="unstable")
-    ax.plot([], [], "o", color="0.3", mfc="white", ms=5, label="period doubling")
 
 
 def period_doubling_force(pd_results: dict, path=None):
@@ -585,13 +565,8 @@ def period_doubling_force(pd_results: dict, path=None):
     saturates) and its Omega / 2 component (right; the period-2 branch, mode 1) against w0, every
     model, stable solid, unstable dashed, the period doublings as circles."""
     fig, (a1, a2) = _fig(h=3.8, ncols=2, w=WIDTH * 1.3)
-    for (m, parameter), r in _fe_first(pd_results):
-        if parameter != "w0":
-            continue
-        color, lw = PD_STYLE.get(m, None), 4.0 if m == "FE" else 1.1
+    for m, r, color, lw in _pd_models(pd_results, "w0"):
         c = r.period_1
-        if not len(c.values):
-            continue
         _branch(a1, c.values, 1e3 * np.asarray(c.info["components"]["one"]), c.stable, color, m, lw)
         for b in r.period_2:
             _branch(a1, b.values, 1e3 * np.asarray(b.info["components"]["one"]), b.stable, color, None, lw)
@@ -603,11 +578,8 @@ def period_doubling_force(pd_results: dict, path=None):
     for ax, what in ((a1, "Ω component (mode 2)"), (a2, "Ω/2 component (mode 1)")):
         ax.set_xscale("log")
         ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.set_xlabel("w0 (m)")
-        ax.set_ylabel(f"{what} (mm)")
-        ax.set_ylim(bottom=0)
-        ax.grid(alpha=0.3)
-    _pd_legend(a1)
+        _amplitude_axes(ax, "w0 (m)", f"{what} (mm)")
+    _key(a1, "unstable", "o", 5, "period doubling")
     _legend(fig, 4)
     return _save(fig, path)
 
@@ -617,20 +589,14 @@ def period_doubling_frequency(pd_results: dict, path=None):
     amplitude (half peak-to-peak over the orbit's period) of the Omega-periodic curve and of the
     period-2 branch between its period doublings (circles), every model."""
     fig, ax = _fig(h=3.8)
-    for (m, parameter), r in _fe_first(pd_results):
-        if parameter != "omega" or not len(r.period_1.values):
-            continue
-        color, lw = PD_STYLE.get(m, None), 4.0 if m == "FE" else 1.1
+    for m, r, color, lw in _pd_models(pd_results, "omega"):
         _branch(ax, r.period_1.values, 1e3 * r.period_1.amplitude, r.period_1.stable, color, m, lw)
         for b in r.period_2:
             _branch(ax, b.values, 1e3 * b.amplitude, b.stable, color, None, lw)
         for p in r.bifurcations:
             ax.plot(p["omega"], 1e3 * p["amplitude"], "o", color=color, mfc="white", ms=5, mew=1.2, zorder=4)
-    ax.set_xlabel("Ω (rad/s)")
-    ax.set_ylabel("response amplitude (mm)")
-    ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    _pd_legend(ax)
+    _amplitude_axes(ax, "Ω (rad/s)")
+    _key(ax, "unstable", "o", 5, "period doubling")
     _legend(fig, 4)
     return _save(fig, path)
 
@@ -657,9 +623,6 @@ def seeded_spectrum(seeded: dict, reference: dict | None = None, path=None):
             a2.axhline(1e3 * reference[key], color=color, ls=(0, (3, 2)), lw=0.9)
     if reference is not None:
         a2.plot([], [], color="0.3", ls=(0, (3, 2)), lw=0.9, label="FE harmonic balance, period-2 orbit")
-    a2.set_xlabel("t (s)")
-    a2.set_ylabel("line amplitude (mm)")
-    a2.set_ylim(bottom=0)
-    a2.grid(alpha=0.3)
+    _amplitude_axes(a2, "t (s)", "line amplitude (mm)")
     _legend(fig, 3)
     return _save(fig, path)

@@ -187,12 +187,18 @@ def tasks(runner, res, guarded: Callable) -> list[tuple[str, Callable[[], None]]
                     "rotary_inertia_factor": s.rotary_inertia_factor / EB_LIMIT})
         out.append((f"{LABELS[e]} modal, mesh doubling", _guarded(f"FE formulation {LABELS[e]} modal analysis",
                                                                   modal, note(e))))
+
+    def in_window(fp, point, overrides):
+        """The run of the same-start window at ``fp``, from the ROM orbit of the steady ``point``."""
+        start = point.rom.get(prof.fe_start) if point is not None else None
+        return runner.runs.fe_response(fp.omega, fp.w0, start, prof.fe_formulation_window * (2 * np.pi / fp.omega),
+                                       n_modes=prof.rom_modes, overrides=overrides)
+
     by_point = {(p.omega, p.w0): p for p in res.steady}
     for omega, w0, label in steady_points(case):
         fp = FormulationPoint(omega, w0, label)
         form.points.append(fp)
         point = by_point.get((omega, w0))
-        T = 2 * np.pi / omega
         for e in elements:
             over = formulation_overrides(case, e, prof.fe_response)
             base = {**prof.fe_response, **over}
@@ -201,38 +207,28 @@ def tasks(runner, res, guarded: Callable) -> list[tuple[str, Callable[[], None]]
                 fp.failed.setdefault(e, msg)
                 form.notes.setdefault(e, []).append(msg)
 
-            def window(e=e, base=base, fp=fp, point=point, T=T, omega=omega, w0=w0):
-                start = point.rom.get(prof.fe_start) if point is not None else None
-                fp.window[e] = runner.runs.fe_response(omega, w0, start, prof.fe_formulation_window * T,
-                                                       n_modes=prof.rom_modes, overrides=base)
+            def window(e=e, base=base, fp=fp, point=point):
+                fp.window[e] = in_window(fp, point, base)
             out.append((f"{LABELS[e]} window at {fp.name}",
                         _guarded(f"FE formulation {LABELS[e]} window at {fp.name}", window, fail)))
             if e not in form.window_only and prof.fe_refine:
-                def window_fine(e=e, base=base, fp=fp, point=point, T=T, omega=omega, w0=w0):
-                    if e not in fp.window:
-                        return
-                    start = point.rom.get(prof.fe_start) if point is not None else None
-                    fp.window_refined[e] = runner.runs.fe_response(
-                        omega, w0, start, prof.fe_formulation_window * T, n_modes=prof.rom_modes,
-                        overrides={**base, **fe_refined(fp.window[e], case)})
+                def window_fine(e=e, base=base, fp=fp, point=point):
+                    if e in fp.window:
+                        fp.window_refined[e] = in_window(fp, point, {**base, **fe_refined(fp.window[e], case)})
                 out.append((f"{LABELS[e]} window refined at {fp.name}",
                             _guarded(f"FE formulation {LABELS[e]} window refinement at {fp.name}", window_fine,
                                     note(e))))
             if e in form.window_only:
                 continue
 
-            def steady(e=e, over=over, fp=fp, point=point, omega=omega, w0=w0):
-                if point is None:
+            def steady(e=e, over=over, fp=fp, point=point):
+                if point is None or (e == own and point.fe is None):
                     return
-                if e == own:                          # the steady point's own FE run
-                    if point.fe is None:
-                        return
-                    r = fp.steady[e] = point.fe
-                else:
-                    r = fp.steady[e] = runner.fe_response(omega, w0, point.rom.get(prof.fe_start), extra=over)
+                start = point.rom.get(prof.fe_start)
+                # the own element's steady run is the steady point's own FE run
+                r = fp.steady[e] = point.fe if e == own else runner.fe_response(fp.omega, fp.w0, start, extra=over)
                 if prof.fe_refine:
-                    fp.refined[e] = runner.fe_response(omega, w0, point.rom.get(prof.fe_start),
-                                                       extra={**over, **fe_refined(r, case)})
+                    fp.refined[e] = runner.fe_response(fp.omega, fp.w0, start, extra={**over, **fe_refined(r, case)})
             out.append((f"{LABELS[e]} steady state at {fp.name}",
                         _guarded(f"FE formulation {LABELS[e]} steady state at {fp.name}", steady, fail)))
     return out
@@ -286,8 +282,7 @@ def table(form: Formulations | None) -> pd.DataFrame:
             eb: dict | None = None, wall: dict | None = None):
         ref, u_ref = values.get(own), unc.get(own, np.nan)
         for e in form.elements:
-            v = values.get(e)
-            u = unc.get(e, np.nan)
+            v, u = values.get(e), unc.get(e, np.nan)
             d = _rel_pct(v, ref) if v is not None and ref is not None else np.nan
             beyond, d_eb, explained = None, np.nan, ""
             if e != own and np.isfinite(d) and np.isfinite(u) and np.isfinite(u_ref):

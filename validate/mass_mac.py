@@ -20,21 +20,22 @@ import numpy as np
 from .results import ModalResult
 
 
-def _frames(case):
-    """Axis e and left normal n of every beam (radians from +x, counter-clockwise)."""
-    out = {}
+def beam_frames(case) -> dict:
+    """Start point p0, axis e and left normal n of every beam in the undeformed structure (the
+    beams' directions in degrees from +x, counter-clockwise; parents come before children)."""
+    frames, ends = {}, {}
     for b in case.beams:
         a = np.radians(b.direction_deg)
-        out[b.name] = (np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)]))
-    return out
+        e, n = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
+        p0 = np.zeros(2) if b.parent is None else ends[b.parent]
+        frames[b.name] = (p0, e, n)
+        ends[b.name] = p0 + b.length * e
+    return frames
 
 
 def _trapezoid_weights(x: np.ndarray) -> np.ndarray:
-    w = np.zeros_like(x, dtype=float)
-    dx = np.diff(x)
-    w[:-1] += dx / 2
-    w[1:] += dx / 2
-    return w
+    half = np.diff(x) / 2
+    return np.r_[half, 0.0] + np.r_[0.0, half]
 
 
 def energy_coordinates(case, modal: ModalResult, beams=None) -> tuple[np.ndarray, np.ndarray]:
@@ -44,7 +45,7 @@ def energy_coordinates(case, modal: ModalResult, beams=None) -> tuple[np.ndarray
     names = [b.name for b in case.beams] if beams is None else list(beams)
     by_name = {b.name: b for b in case.beams}
     shapes = {s.beam: s for s in modal.shapes}
-    frames = _frames(case)
+    frames = beam_frames(case)
     cols, weights = [], []
     for name in names:
         s = shapes[name]
@@ -52,12 +53,10 @@ def energy_coordinates(case, modal: ModalResult, beams=None) -> tuple[np.ndarray
         weights.append(by_name[name].rhoA * _trapezoid_weights(s.x))
     for name in names:
         b = by_name[name]
-        parent = b.parent
-        if parent is None:
+        if b.parent is None:
             continue
-        e_c = frames[name][0]
-        n_p = frames[parent][1]
-        tip = shapes[parent].v[:, -1]                       # v_p(l_p) of every mode
+        e_c, n_p = frames[name][1], frames[b.parent][2]
+        tip = shapes[b.parent].v[:, -1]                       # v_p(l_p) of every mode
         cols.append((tip * float(np.dot(n_p, e_c)))[:, None])
         weights.append(np.array([b.rhoA * b.length]))
     return np.concatenate(cols, axis=1), np.concatenate(weights)

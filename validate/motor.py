@@ -23,7 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import expm
-from scipy.linalg import expm as _expm
 
 from .case import Case, CaseError, Motor, Voltage
 
@@ -91,10 +90,6 @@ class VoltageProfile:
         inside = (k >= 0) & (k < len(self.slopes))
         return np.where(inside, self.slopes[np.clip(k, 0, len(self.slopes) - 1)], 0.0)
 
-    def segments(self) -> np.ndarray:
-        """Start times of the pieces on which U is linear, from -inf (U = 0 before the first)."""
-        return np.r_[-np.inf, self.times]
-
 
 @dataclass(frozen=True)
 class MotorState:
@@ -123,13 +118,10 @@ class MotorAlone:
         A5[:3, 3] = drive.input_vector()
         A5[3, 4] = 1.0
         self._A5 = A5
-        starts = [t for t in voltage.times if t > 0.0]
-        self._t0 = np.r_[0.0, starts]
-        z = np.array([0.0, 0.0, 0.0, float(voltage(0.0)), float(voltage.rate(0.0))])
-        states = [z]
+        self._t0 = np.r_[0.0, [t for t in voltage.times if t > 0.0]]
+        states = [np.array([0.0, 0.0, 0.0, float(voltage(0.0)), float(voltage.rate(0.0))])]
         for k in range(1, len(self._t0)):
-            dt = self._t0[k] - self._t0[k - 1]
-            z = expm(A5 * dt) @ states[-1]
+            z = expm(A5 * (self._t0[k] - self._t0[k - 1])) @ states[-1]
             # U' jumps at a breakpoint; U itself is continuous
             z = np.r_[z[:3], float(voltage(self._t0[k])), float(voltage.rate(self._t0[k]))]
             states.append(z)
@@ -144,13 +136,14 @@ class MotorAlone:
         E = expm(self._A5[None, :, :] * dt[:, None, None])
         return np.einsum("mij,mj->mi", E, self._z0[k])
 
+    def _state(self, t, z) -> MotorState:
+        d = self.drive
+        return MotorState(t=t, theta=z[:, 0], theta_dot=z[:, 1], theta_ddot=d.torque(z[:, 2], z[:, 1]) / d.J,
+                          current=z[:, 2], voltage=np.asarray(self.voltage(t), float))
+
     def __call__(self, t) -> MotorState:
         t = np.atleast_1d(np.asarray(t, float))
-        z = self._z(t)
-        d = self.drive
-        th_dd = (d.torque(z[:, 2], z[:, 1])) / d.J
-        return MotorState(t=t, theta=z[:, 0], theta_dot=z[:, 1], theta_ddot=th_dd, current=z[:, 2],
-                          voltage=np.asarray(self.voltage(t), float))
+        return self._state(t, self._z(t))
 
     def on_grid(self, h: float, n: int) -> MotorState:
         """The solution at t_k = k h, k = 0..n-1, by the exact one-step map z_{k+1} = expm(A5 h) z_k
@@ -159,16 +152,14 @@ class MotorAlone:
         instead of one per time (a batched expm of thousands of times takes seconds)."""
         t = np.arange(int(n)) * float(h)
         piece = np.searchsorted(self._t0, t, side="right") - 1
-        E = _expm(self._A5 * float(h))
+        E = expm(self._A5 * float(h))
         z = np.empty((len(t), 5))
         for k in range(len(t)):
             if k and piece[k] == piece[k - 1]:
                 z[k] = E @ z[k - 1]
             else:
                 z[k] = self._z(t[k])[0]
-        d = self.drive
-        return MotorState(t=t, theta=z[:, 0], theta_dot=z[:, 1], theta_ddot=d.torque(z[:, 2], z[:, 1]) / d.J,
-                          current=z[:, 2], voltage=np.asarray(self.voltage(t), float))
+        return self._state(t, z)
 
     def theta(self, t: float) -> float:
         """theta at one time (for prescribed-motion user functions)."""
@@ -176,11 +167,6 @@ class MotorAlone:
 
     def theta_dot(self, t: float) -> float:
         return float(self._z(t)[0, 1])
-
-    def kinematics(self, t: float) -> tuple[float, float, float]:
-        """(theta, theta', theta'') at one time."""
-        z = self._z(t)[0]
-        return float(z[0]), float(z[1]), float(self.drive.torque(z[2], z[1]) / self.drive.J)
 
 
 def motor_alone(case: Case, gear_ratio: float) -> MotorAlone:

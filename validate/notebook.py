@@ -28,16 +28,9 @@ from .profiles import get_profile
 def load_comparison(case_file: str | Path, overrides: Iterable[str] = (), profile: str = "fast",
                     cache_dir: str | Path | None = None, compute: bool = False, root: str | Path = ".",
                     profile_set: Iterable[str] = ()):
-    """(case, results, comparison) of a case file, from the cache.
-
-    Parameters
-    ----------
-    case_file, cache_dir : path
-        Relative paths are taken relative to ``root``.
-    compute : bool
-        Compute what is not cached (FE runs take minutes); by default such parts are reported
-        as missing.
-    """
+    """(case, results, comparison) of a case file, from the cache (``case_file`` and ``cache_dir``
+    relative to ``root``); with ``compute``, what is not cached is computed (FE runs take minutes),
+    else reported as missing."""
     root = Path(root)
     case = load_case(root / case_file, list(overrides))
     cache = Cache(root / cache_dir if cache_dir is not None else None)
@@ -185,10 +178,10 @@ def other_case(case: Case, case_rel: str, overrides: list[str]) -> tuple[str, li
 
 
 def build_notebook(case: Case, profile, *, notebook_dir: str | Path, cache: Cache,
-                   overrides: Iterable[str] = (), root: str | Path | None = None) -> nbformat.NotebookNode:
-    """The comparison notebook of ``case`` that will live in ``notebook_dir``."""
-    root = Path(root or Path.cwd())
-    nb_dir = Path(notebook_dir)
+                   overrides: Iterable[str] = ()) -> nbformat.NotebookNode:
+    """The comparison notebook of ``case`` that will live in ``notebook_dir`` (paths relative to the
+    working directory)."""
+    root = Path.cwd()
     case_path = Path(case.path)
     case_rel = _rel(case_path if case_path.is_absolute() else Path.cwd() / case_path, root)
     cache_rel = _rel(cache.root, root)
@@ -203,7 +196,7 @@ def build_notebook(case: Case, profile, *, notebook_dir: str | Path, cache: Cach
             "It loads the results `gmmval report` cached and draws the comparisons of the report; "
             "the last two cells put two ROM variants, and two cases, side by side. Set `COMPUTE = True` "
             "to compute whatever the cache lacks."),
-        v4.new_code_cell(PARAMS.format(root=_rel(root, nb_dir), case=case_rel, overrides=list(overrides),
+        v4.new_code_cell(PARAMS.format(root=_rel(root, Path(notebook_dir)), case=case_rel, overrides=list(overrides),
                                        profile=profile.name, tweaks=list(profile.tweaks), cache=cache_rel)),
         v4.new_code_cell(LOAD),
         v4.new_markdown_cell("## Natural frequencies, MAC and mode shapes"),

@@ -1,11 +1,9 @@
 """Execute the comparison notebook when the report is written, so a viewer of the committed
 ``compare.ipynb`` sees its tables and figures, not only its code.
 
-The kernel is the current interpreter's (ipykernel's native spec, no kernelspec needed) and
-imports this tree's packages (``PYTHONPATH`` points at it), not an installed copy; it runs in
-the notebook's directory, so the notebook's relative ``ROOT`` and ``CACHE_DIR`` resolve as they
-will for a reader. Every cell loads cached results only (``COMPUTE = False``), so executing takes
-seconds.
+The kernel is the current interpreter's (ipykernel's native spec) and imports this tree's packages,
+not an installed copy; it runs in the notebook's directory, so the notebook's relative ``ROOT`` and
+``CACHE_DIR`` resolve as they will for a reader. Every cell loads cached results only: seconds.
 """
 from __future__ import annotations
 
@@ -21,14 +19,8 @@ CELL_TIMEOUT = 300
 
 
 def execute(nb: nbformat.NotebookNode, cwd: str | Path) -> str:
-    """Run every cell of ``nb`` in place (outputs kept, also those of a failing cell).
-
-    Returns
-    -------
-    str
-        ``""`` when every cell ran, else one line saying which cell failed and why (the notebook
-        keeps the error output, so a reader sees it too).
-    """
+    """Run every cell of ``nb`` in place (outputs kept, also those of a failing cell): ``""`` when every
+    cell ran, else one line saying which cell failed and why (the notebook keeps the error output)."""
     # the Jupyter stack (~0.5 s) is loaded only when a notebook is executed
     from jupyter_client.kernelspec import NATIVE_KERNEL_NAME
     from nbclient import NotebookClient

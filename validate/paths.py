@@ -1,21 +1,15 @@
 """Where a command may write, checked before anything is computed: the one place an output path
 is made.
 
-- An output folder is ``<out>/<case name>/`` (:func:`case_dir`) and nowhere else. The case name
-  becomes a path component of every report and notebook; the case reader restricts it to
-  ``[A-Za-z0-9_-]+`` (:data:`validate.case.load.NAME_PATTERN`) and :func:`case_dir` checks it
-  again where the path is made, so a :class:`Case` built any other way (tests,
-  ``dataclasses.replace``) can never make a command write outside ``out`` or swap out ``out``
-  itself.
-- A folder already there is replaced only if gmmval wrote it: every output folder carries
-  :data:`MANIFEST` (:func:`write_manifest`), and :func:`output_dir` refuses a folder without it
-  (a user's thesis folder that bears the case's name), or of another kind (a report never
-  replaces an ``fe-frc`` page), before anything is computed.
-- ``--out`` itself (:func:`check_out`) and every output file (``--csv``, ``--json FILE``:
-  :func:`check_file`) are tried on the file system -- made or probed with a temporary entry of
-  the name the writer will use -- so a file in the way, a read-only or unmakeable folder, a
-  missing folder or a name too long for the file system is one line, exit 2, not a traceback
-  after minutes of computing. Files are written whole or not at all (:func:`write_file`).
+- An output folder is ``<out>/<case name>/`` (:func:`case_dir`) and nowhere else: the name is checked
+  again where the path is made, so a :class:`Case` built any other way than by the case reader
+  (tests, ``dataclasses.replace``) can never make a command write outside ``out``.
+- A folder already there is replaced only if gmmval wrote it, as the same kind of output: every
+  output folder carries :data:`MANIFEST` (:func:`write_manifest`, checked by :func:`output_dir`).
+- ``--out`` (:func:`check_out`) and every output file (:func:`check_file`) are probed on the file
+  system with a temporary entry of the name the writer will use, so a file in the way, a read-only
+  folder or a name too long is one line, exit 2, not a traceback after minutes of computing. Files
+  are written whole or not at all (:func:`write_file`).
 """
 from __future__ import annotations
 
@@ -32,27 +26,19 @@ from .errors import UserError
 
 #: the file in every output folder that says gmmval wrote it (and which command)
 MANIFEST = "gmmval-output.json"
-#: the output folders' kinds: the command that writes each
-KINDS = ("report", "notebook", "fe-frc")
-#: which folders each kind may replace or write into: a notebook lives in the report's folder
+#: the output folders' kinds (the command that writes each) and which folders each may replace or
+#: write into: a notebook lives in the report's folder
 REPLACES = {"report": ("report", "notebook"), "notebook": ("report", "notebook"), "fe-frc": ("fe-frc",)}
 
 
 def case_dir(out: str | Path, name: str) -> Path:
-    """``<out>/<name>``, after checking that ``name`` is one plain path component.
-
-    Raises
-    ------
-    CaseError
-        If ``name`` is empty, contains a separator or ``..``, is absolute, or has any character
-        outside ``[A-Za-z0-9_-]``.
-    """
+    """``<out>/<name>``, after checking that ``name`` is one plain path component of
+    ``[A-Za-z0-9_-]`` (else :class:`CaseError`)."""
     if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name):
         raise CaseError(f"case.name: found {name!r}; expected a plain name of letters, digits, '_' or '-' "
                         "(it names the output directory <out>/<name>/)")
     out = Path(out)
     final = out / name
-    # belt and braces: the resolved directory is a direct child of the resolved output directory
     if final.resolve().parent != out.resolve():
         raise CaseError(f"case.name: {name!r} leaves the output directory {str(out)!r}; expected a plain name")
     return final
@@ -64,13 +50,8 @@ def page_name(case_name: str) -> str:
 
 
 def check_out(out: str | Path, option: str = "--out") -> Path:
-    """The output directory ``out``, made if missing and probed with a temporary folder.
-
-    Raises
-    ------
-    UserError
-        ``out`` is empty, a file, under a file, cannot be made or cannot be written.
-    """
+    """The output directory ``out``, made if missing and probed with a temporary folder; else
+    :class:`UserError` (empty, a file, under a file, not makeable or not writable)."""
     if str(out).strip() == "":
         raise UserError(f"{option} '': expected a directory name (e.g. {option} reports; {option} . for the "
                         "working directory)")
@@ -89,16 +70,10 @@ def check_out(out: str | Path, option: str = "--out") -> Path:
 
 
 def output_dir(out: str | Path, name: str, kind: str, option: str = "--out") -> Path:
-    """``<out>/<name>/`` for an output folder of ``kind`` (one of :data:`KINDS`), checked before
-    anything is computed: ``out`` usable (:func:`check_out`), ``name`` one plain component
-    (:func:`case_dir`), the temporary folder beside it makeable (its name fits the file system),
-    and a folder already there one that ``kind`` may replace (:func:`foreign`).
-
-    Raises
-    ------
-    UserError
-        With the folder's path and why it is left alone; nothing is touched.
-    """
+    """``<out>/<name>/`` for an output folder of ``kind``, checked before anything is computed:
+    ``out`` usable (:func:`check_out`), ``name`` one plain component (:func:`case_dir`), the
+    temporary folder beside it makeable, and a folder already there one that ``kind`` may replace
+    (:func:`foreign`); else :class:`UserError`, and nothing is touched."""
     final = case_dir(out, name)
     base = check_out(out, option)
     try:
@@ -144,17 +119,16 @@ def read_manifest(folder: Path) -> dict | None:
 def write_manifest(folder: Path, kind: str, name: str) -> Path:
     """Mark ``folder`` as gmmval's output of ``kind`` for case ``name`` (no date or version: a
     regenerated committed report stays byte for byte the same)."""
-    if kind not in KINDS:
-        raise ValueError(f"kind {kind!r}: expected one of {KINDS}")
+    if kind not in REPLACES:
+        raise ValueError(f"kind {kind!r}: expected one of {tuple(REPLACES)}")
     text = json.dumps({"written_by": "gmmval", "kind": kind, "case": name}, indent=1) + "\n"
     return write_file(Path(folder) / MANIFEST, lambda f: f.write(text))
 
 
 def check_file(path: str | Path | None, option: str) -> Path | None:
-    """An output file ``path`` of ``option`` (``--csv``, ``--json``), checked before computing:
-    not empty, not a folder, in an existing folder where the writer's temporary file
-    (:func:`write_file`) can be made -- the probe fails for a read-only folder or a name too
-    long for the file system. None stays None (the option was not given)."""
+    """An output file ``path`` of ``option`` (``--csv``), checked before computing: not empty, not a
+    folder, in an existing folder where the writer's temporary file (:func:`write_file`) can be made
+    (not read-only, the name not too long). None stays None (the option was not given)."""
     if path is None:
         return None
     if str(path).strip() == "":
@@ -178,7 +152,7 @@ def check_file(path: str | Path | None, option: str) -> Path | None:
     return target
 
 
-def write_file(path: str | Path, write: Callable, mode: int = 0o644, newline: str | None = None) -> Path:
+def write_file(path: str | Path, write: Callable, newline: str | None = None) -> Path:
     """Write a text file whole or not at all: ``write(handle)`` fills a temporary file beside
     ``path`` (``.<name>.<random>.tmp``, the name :func:`check_file` probed), which is then renamed
     into place; on any error or interrupt the temporary file is removed."""
@@ -187,7 +161,7 @@ def write_file(path: str | Path, write: Callable, mode: int = 0o644, newline: st
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline=newline) as fh:
             write(fh)
-        os.chmod(tmp, mode)
+        os.chmod(tmp, 0o644)
         os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

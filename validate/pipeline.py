@@ -21,6 +21,7 @@ report says so instead of showing a number. Any other error is a real failure an
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property, lru_cache
 from typing import Any, Callable
 
 import numpy as np
@@ -117,17 +118,13 @@ class CaseResults:
 
     def provenance(self) -> list[dict]:
         """Provenance of every result, for the report."""
-        out = []
-        for r in (self.gmm_modal, self.fe_modal):
-            if r is not None:
-                out.append(r.provenance.to_dict())
+        out = [r.provenance.to_dict() for r in (self.gmm_modal, self.fe_modal) if r is not None]
         for p in self.steady:
             for r in list(p.rom.values()) + ([p.fe] if p.fe is not None else []):
                 out.append({**r.provenance.to_dict(), "omega": r.omega, "w0": r.w0})
         for ss in self.sweeps.values():
             out.extend(s.provenance.to_dict() for s in ss)
-        for r in self.fe_verify.values():
-            out.append({**r.provenance.to_dict(), "omega": r.omega, "w0": r.w0})
+        out.extend({**r.provenance.to_dict(), "omega": r.omega, "w0": r.w0} for r in self.fe_verify.values())
         if self.slewing is not None:
             out.extend({**r.provenance.to_dict(), "run": label} for label, r in self.slewing.responses.items())
         if self.formulations is not None:
@@ -146,10 +143,6 @@ class Runner:
         self.case, self.profile = case, profile
         self.runs = Runs(case, cache, compute=compute, progress=progress)
 
-    @property
-    def progress(self) -> bool:
-        return self.runs.progress
-
     def gmm_modal(self) -> ModalResult:
         return self.runs.gmm_modal(self.case.gmm.modes, self.profile.shape_points)
 
@@ -162,13 +155,11 @@ class Runner:
     def rom_response(self, model: str, omega: float, w0: float) -> ResponseResult:
         return self.runs.rom_response(model, omega, w0, self.profile.rom_modes)
 
-    @property
+    @cached_property
     def curve_range(self) -> tuple[float, float]:
         """The Omega range of the response curves: ``[excitation] sweep``, else 3 % either side of
         the first natural frequency (:func:`validate.fe_hb.default_range`)."""
-        if not hasattr(self, "_range"):
-            self._range = default_range(self.case)
-        return self._range
+        return default_range(self.case)
 
     def fe_curve_job(self, w0: float) -> Job:
         return self.runs.fe_curve_job("omega", w0, *self.curve_range)
@@ -243,7 +234,7 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
 
     if case.slewing is not None:
         def slew():
-            res.slewing = slewing.run_slewing(case, prof.name, runs=runner.runs, progress=runner.progress)
+            res.slewing = slewing.run_slewing(case, prof.name, runs=runner.runs, progress=runner.runs.progress)
             for label, reason in res.slewing.missing.items():
                 res.missing.append(Missing(f"slewing run {label}", reason))
         out.append(Task("slewing runs", guarded("slewing", slew)))
@@ -252,11 +243,9 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
     def gmm():
         res.gmm_modal = runner.gmm_modal()
 
-    def fem(result):
-        res.fe_modal = result
-
     out += [Task("GMM modal", guarded("GMM modal analysis", gmm)),
-            _run_task(runner, "FE modal", "FE modal analysis", runner.fe_modal_job, fem, guarded, FE_RUNS)]
+            _run_task(runner, "FE modal", "FE modal analysis", runner.fe_modal_job, _onto(res, "fe_modal"), guarded,
+                      FE_RUNS)]
 
     def lin():
         res.linear_frc = linear_frc(case, prof)
@@ -397,10 +386,8 @@ def _period_doubling_tasks(runner: Runner, res: CaseResults, guarded) -> list[Ta
                                          TRANSIENT_PERIODS, n_modes=modes, window=TRANSIENT_WINDOW,
                                          overrides={"element": "corotational", "time_step": T / steps})
 
-    def store(result):
-        res.fe_seeded = result
     out.append(_run_task(runner, "FE transient above the period doubling", "the FE transient above the period "
-                         "doubling", transient, store, guarded, FE_CHECKS))
+                         "doubling", transient, _onto(res, "fe_seeded"), guarded, FE_CHECKS))
     return out
 
 
@@ -409,17 +396,17 @@ def _into(d: dict, key) -> Callable[[Any], None]:
     return lambda result: d.__setitem__(key, result)
 
 
+def _onto(obj, name: str) -> Callable[[Any], None]:
+    """A task's ``store`` (or ``on_fail``): the result (or the reason) as ``obj.name``."""
+    return lambda result: setattr(obj, name, result)
+
+
 def _run_task(runner: Runner, label: str, section: str, make_job: Callable[[], Job | None],
               store: Callable[[Any], None], guarded, wave: int, on_fail=None) -> Task:
     """A task whose work is one independent run: ``make_job()`` is its job (None: nothing to
     run), built once; the task stores the job's result (computed ahead by the executor, or
     now) with ``store``."""
-    made: list = []
-
-    def plan():
-        if not made:
-            made.append(make_job())
-        return made[0]
+    plan = lru_cache(maxsize=None)(make_job)
 
     def run():
         job = plan()
@@ -432,20 +419,14 @@ def _point_tasks(runner: Runner, point: SteadyPoint, guarded) -> list[Task]:
     """ROM orbits of every variant at a steady point and the FE run started on one of them."""
     prof = runner.profile
     out = []
-    order = [prof.fe_start] + [m for m in MODELS if m != prof.fe_start]
-    for model in order:
+    for model in [prof.fe_start] + [m for m in MODELS if m != prof.fe_start]:
         def rom(model=model):
             point.rom[model] = runner.rom_response(model, point.omega, point.w0)
         out.append(Task(f"{model} orbit at {point.name}", guarded(f"ROM {model} steady state at {point.name}", rom)))
 
-    def fe(result):
-        point.fe = result
-
-    def failed(msg):
-        point.fe_failed = msg
     out.append(_run_task(runner, f"FE steady state at {point.name}", f"FE steady state at {point.name}",
-                         lambda: runner.fe_job(point.omega, point.w0, point.rom.get(prof.fe_start)), fe, guarded,
-                         FE_RUNS, failed))
+                         lambda: runner.fe_job(point.omega, point.w0, point.rom.get(prof.fe_start)),
+                         _onto(point, "fe"), guarded, FE_RUNS, _onto(point, "fe_failed")))
     return out
 
 

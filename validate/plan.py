@@ -27,9 +27,7 @@ def steady_points(case: Case) -> list[tuple[float, float, str]]:
 
 def fe_refined(fe: ResponseResult, case: Case) -> dict[str, Any]:
     """[fem] overrides of the refinement check: twice the elements per beam, half the step."""
-    per_beam = fe.info.get("elements_per_beam", {})
-    counts = [2 * int(per_beam[b.name]) for b in case.beams] if per_beam else None
     out: dict[str, Any] = {"time_step": 0.5 * float(fe.info["time_step"])}
-    if counts:
-        out["elements_per_beam"] = counts
+    if per_beam := fe.info.get("elements_per_beam"):
+        out["elements_per_beam"] = [2 * int(per_beam[b.name]) for b in case.beams]
     return out

@@ -3,22 +3,20 @@
 ``fast`` is what CI runs on a clean clone (well under 10 minutes on 2 cores): an FE mesh and step
 that are coarse but converged for the compared quantities (the FE curve's audit on twice the
 elements measures that), FE steady states started on a ROM's periodic orbit so that only a short
-settling run is simulated, FE steady points only where the case asks for them, and ROM sweeps
-and response curves only at the w0 of the steady points. ``full`` converges
-everything and traces the response curves at every w0 of the case.
+settling run is simulated, FE steady points only where the case asks for them, and ROM sweeps and
+response curves only at the w0 of the steady points. ``full`` converges everything and traces the
+response curves at every w0 of the case.
 
 Both compare the FE formulations side by side (:mod:`validate.formulations`). ``fast`` runs Beam2D
 over the overlay's short window only (``fe_formulation_window_only``): at its matched mesh it costs
 ~500x the corotational model per simulated second (``gmmval bench --fe``), so a steady run with the
 refinement check would add minutes per point. ``full`` runs every formulation to its steady state
-with the refinement check.
-
-Every field of a profile that changes a number is part of the cache key of the results it
-produces (:meth:`Profile.settings`), so switching profiles never reads the other one's results.
+with the refinement check. Every field that changes a number is part of the cache key of the results
+it produces, so switching profiles never reads the other one's results.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any, Iterable, Mapping
 
 from .case import ELEMENTS, MODELS, parse_value
@@ -48,9 +46,8 @@ class Profile:
         Frequencies per ROM frequency sweep (each direction).
     sweep_method : {"hb", "shooting"}
         How the ROM frequency sweeps are computed: harmonic balance with pseudo-arclength
-        continuation ("hb", :mod:`gmm.hb_continuation`: the step control follows the curve, so
-        peaks and folds are resolved and the unstable branches and exact fold frequencies are
-        drawn) or shooting along the grid ("shooting", :mod:`gmm.sweep`, the cross-check).
+        continuation ("hb", :mod:`gmm.hb_continuation`: peaks, folds and unstable branches resolved)
+        or shooting along the grid ("shooting", :mod:`gmm.sweep`, the cross-check).
     sweep_w0 : {"points", "all"}
         Base amplitudes the ROM frequency sweeps run at: "points", the w0 of the case's steady
         points only (one frequency response per FE comparison); "all", also every
@@ -99,11 +96,6 @@ class Profile:
         """The name, with the ``--profile-set`` tweaks if any."""
         return self.name + (f" ({', '.join(self.tweaks)})" if self.tweaks else "")
 
-    def settings(self, *fields_: str) -> dict:
-        """The named fields as a plain dict (for cache keys and provenance)."""
-        d = asdict(self)
-        return {k: d[k] for k in fields_}
-
 
 PROFILES = {
     "fast": Profile(
@@ -123,23 +115,20 @@ PROFILES = {
 
 
 def _check_tweak(item: str, key: str, value: Any) -> Any:
-    if key in ("rom_modes", "shape_points", "sweep_points", "fe_periods", "fe_formulation_window",
-               "fe_verify_points", "fe_verify_ancf"):
+    # the integer fields' ceilings: beyond them a report runs for hours (ROM modes: the ROMs' own 1..8)
+    high = {"rom_modes": 8, "shape_points": 10001, "sweep_points": 10000, "fe_periods": 10000,
+            "fe_formulation_window": 1000, "fe_verify_points": 50, "fe_verify_ancf": 50}.get(key)
+    if high is not None:
         low = 2 if key == "sweep_points" else 0 if key.startswith("fe_verify") else 1
-        # ceilings: beyond them a report runs for hours (ROM modes: the ROMs' own 1..8)
-        high = {"rom_modes": 8, "shape_points": 10001, "sweep_points": 10000, "fe_periods": 10000,
-                "fe_formulation_window": 1000, "fe_verify_points": 50, "fe_verify_ancf": 50}[key]
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
             raise UserError(f"--profile-set {item!r}: {key} must be an integer >= {low} and <= {high}")
     elif key == "fe_start":
         if value not in MODELS:
             raise UserError(f"--profile-set {item!r}: {key} must be one of {', '.join(MODELS)}")
-    elif key == "sweep_method":
-        if value not in ("hb", "shooting"):
-            raise UserError(f"--profile-set {item!r}: sweep_method must be 'hb' or 'shooting'")
-    elif key == "sweep_w0":
-        if value not in ("points", "all"):
-            raise UserError(f"--profile-set {item!r}: sweep_w0 must be 'points' or 'all'")
+    elif key in ("sweep_method", "sweep_w0"):
+        choices = ("hb", "shooting") if key == "sweep_method" else ("points", "all")
+        if value not in choices:
+            raise UserError(f"--profile-set {item!r}: {key} must be {choices[0]!r} or {choices[1]!r}")
     elif key in ("fe_formulations", "fe_formulation_window_only"):
         if isinstance(value, str):
             value = [value]
@@ -166,8 +155,7 @@ def get_profile(name: str, tweaks: Iterable[str] = ()) -> Profile:
     try:
         prof = PROFILES[name]
     except KeyError:
-        raise UserError(f"--profile {name!r}: unknown profile; expected one of "
-                        + ", ".join(PROFILES)) from None
+        raise UserError(f"--profile {name!r}: unknown profile; expected one of {', '.join(PROFILES)}") from None
     tweaks = list(tweaks)
     if not tweaks:
         return prof

@@ -45,9 +45,6 @@ from .pipeline import CaseResults, collect
 from .profiles import Profile
 from .text import fmt
 
-TEMPLATE = "report.html.j2"
-
-
 # --------------------------------------------------------------------------- summary
 
 
@@ -288,16 +285,21 @@ def fe_frc_page(reports: Path, case) -> str | None:
     return f"../{page.name}/index.html" if (page / "index.html").is_file() else None
 
 
-def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, fe_frc_page: str | None = None) -> str:
+def render(template: str, **context) -> str:
+    """One page of ``validate/templates`` (HTML-escaped, an undefined name an error, numbers by the
+    ``fmt`` filter, :func:`validate.text.fmt`)."""
     env = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"),
-                             autoescape=jinja2.select_autoescape(["html", "j2"]),
-                             undefined=jinja2.StrictUndefined)
+                             autoescape=jinja2.select_autoescape(["html", "j2"]), undefined=jinja2.StrictUndefined)
     env.filters["fmt"] = fmt
+    return env.get_template(template).render(**context)
+
+
+def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, fe_frc_page: str | None = None) -> str:
     found = findings_of(cmp)
     over_curve = cmp.extra.get("curves") or []
     force = results.case.force_driven
-    return env.get_template(TEMPLATE).render(
-        level=lambda v, mm=False: level_text(v, force, mm), level_name=" ".join(results.case.excitation.level)
+    return render(
+        "report.html.j2", level=lambda v, mm=False: level_text(v, force, mm), level_name=" ".join(results.case.excitation.level)
         if results.case.excitation is not None else "w0 m",
         curve_findings=over_curve, curve_headline=curves.headline(over_curve) if over_curve else "",
         fe_curves=[fe_curve_row(w0, c) for w0, c in sorted(results.fe_curves.items())],
@@ -361,7 +363,6 @@ def formulation_rows(tab) -> dict | None:
     unit, scale, cells: {element: row}}]}`` (:func:`validate.formulations.table`)."""
     if tab is None or tab.empty:
         return None
-
     elements = list(dict.fromkeys(tab.element))
     rows = []
     for q, g in tab.groupby("quantity", sort=False):
@@ -530,7 +531,6 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
                     print(f"warning: {case.name}: {why}", file=sys.stderr)
             write_notebook(nb, tmp / "compare.ipynb")
             bar.update()
-            # the FE frequency-response page of `gmmval fe-frc`, when one was written beside this report
             link = fe_frc_page(final.parent, case)
             (tmp / "index.html").write_text(_html(results, cmp, verdicts, figs, tables, kept, link))
             write_manifest(tmp, "report", case.name)

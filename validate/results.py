@@ -19,10 +19,6 @@ import pandas as pd
 from . import __version__
 
 
-def package_version() -> str:
-    return __version__
-
-
 @dataclass(frozen=True)
 class Provenance:
     """What produced a result."""
@@ -31,7 +27,7 @@ class Provenance:
     case_hash: str
     model: str
     settings: Mapping[str, Any] = field(default_factory=dict)
-    version: str = field(default_factory=package_version)
+    version: str = __version__
     created: str = field(default_factory=lambda: _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"))
 
     def to_dict(self) -> dict:
@@ -64,10 +60,6 @@ class ModalResult:
     @property
     def n(self) -> int:
         return len(self.omega)
-
-    @property
-    def frequency_hz(self) -> np.ndarray:
-        return self.omega / (2 * np.pi)
 
     def shape_vector(self, beams: tuple[str, ...] | None = None) -> np.ndarray:
         """All beams' samples concatenated, shape (n_modes, total points)."""
@@ -220,11 +212,11 @@ class ResponseCurve:
     Omega = ``fixed``); ``values``, ``amplitude`` (half peak-to-peak of the response point, the
     estimator of :func:`validate.signals.extrema`), ``mean``, ``stable``, ``max_multiplier`` (the
     largest |Floquet multiplier|), ``max_slope`` (largest beam slope, rad), ``harmonics`` and
-    ``sensitivity`` (|d ln A / d ln lam| along the curve's own tangent,
-    :func:`validate.continuation.sensitivity`; inf at a fold) per point in the order traced; ``folds`` and ``bifurcations`` lists of {"at", "amplitude", "kind"};
-    ``peak`` {"at", "amplitude"} (None without a local maximum inside the range); ``ended`` why
-    the trace stopped ("left the range" when it covered it); ``messages`` what went wrong, if
-    anything.
+    ``sensitivity`` (|d ln A / d ln lam| along the curve's own tangent, inf at a fold:
+    :func:`validate.continuation.sensitivity`) per point in the order traced; ``folds`` and
+    ``bifurcations`` lists of {"at", "amplitude", "kind"}; ``peak`` {"at", "amplitude"} (None
+    without a local maximum inside the range); ``ended`` why the trace stopped ("left the range"
+    when it covered it); ``messages`` what went wrong, if anything.
     """
 
     parameter: str
@@ -354,14 +346,12 @@ class InitialState:
 
 # --------------------------------------------------------------------------- slewing runs
 
-#: Result type of a slewing run.
-#: 
 #: A :class:`SlewingResponse` is one model (``"rom_a"``, ``"rom_b"``, ``"fem"``) driven one way
 #: (``"ideal"``: theta(t) of the motor alone prescribed; ``"nonideal"``: the beam's root moment acts
 #: back on the motor) at one gear ratio, sampled on a uniform time grid.
-#: 
+#:
 #: Channels (SI units; :data:`SLEWING_CHANNELS` always present, energies where the model has them):
-#: 
+#:
 #:     theta, theta_dot, theta_ddot  hub angle (rad) and its rates
 #:     current, voltage              armature current (A) and terminal voltage (V)
 #:     tip                           transverse tip deflection v(L) in the hub frame (m)
@@ -382,7 +372,7 @@ DRIVES = ("ideal", "nonideal")
 
 @dataclass(frozen=True)
 class SlewingResponse:
-    """One slewing run (see the module docstring)."""
+    """One slewing run (see :data:`SLEWING_CHANNELS`)."""
 
     model: str
     drive: str

@@ -10,8 +10,7 @@ fem/, the shared layer and this module), so editing a report, a figure, the comp
 command keeps every cached result.
 
 The FE start from a ROM orbit exists once (:func:`fe_start_state`), and so does the FE steady
-run from it with its retry policy (:func:`fe_from_orbit`); the report pipeline, ``gmmval
-fem-response --start rom`` and ``gmmval bench --fe`` call them.
+run from it with its retry policy (:func:`fe_from_orbit`).
 
 A run can also be asked for as a :class:`validate.executor.Job` without running it (e.g.
 :meth:`Runs.fe_job`: its key and a picklable task, :class:`FeRun`), so that independent runs
@@ -73,11 +72,10 @@ def fe_start_state(case: Case, omega: float, w0: float, start: ResponseResult | 
     if start is not None:
         init = orbit_state(modes_from_case(case, len(start.info["q0"])), start)
         # the orbit's own state identifies the start (two branches of one ROM at one Omega differ)
-        origin = {"model": start.provenance.model, "case_hash": start.provenance.case_hash,
-                  "settings": dict(start.provenance.settings), "state": "inextensible",
-                  "orbit": {k: np.asarray(start.info[k], float).tolist() for k in ("q0", "qd0")}
-                  | {"t0": float(start.info.get("t0", 0.0))}}
-        return init, origin
+        return init, {"model": start.provenance.model, "case_hash": start.provenance.case_hash,
+                      "settings": dict(start.provenance.settings), "state": "inextensible",
+                      "orbit": {k: np.asarray(start.info[k], float).tolist() for k in ("q0", "qd0")}
+                      | {"t0": float(start.info.get("t0", 0.0))}}
 
     init = linear_orbit_state(modes_from_case(case, n_modes), case.damping.c, omega, w0, case=case)
     return init, {"model": "LINEAR", "analytic": True}
@@ -133,30 +131,15 @@ class FeRun:
         return replace(r, info={**r.info, "start_model": self.start_model})
 
 
-@dataclass(frozen=True)
-class RomSweep:
-    """One ROM frequency sweep (:meth:`Runs.rom_sweep`) as plain data: any worker can run it."""
-
-    case: Case
-    model: str
-    w0: float
-    lo: float
-    hi: float
-    points: int
-    direction: str
-    n_modes: int
-    terms: str
-    method: str
-    progress: bool = False
-
-    def __call__(self) -> SweepResult:
-        rom = build_rom(self.case, self.model, n_modes=self.n_modes, terms=self.terms)
-        if self.method == "hb":
-            res, _ = hb_sweeps(rom, "omega", self.w0, self.lo, self.hi, self.points, (self.direction,),
-                               credible_slope=self.case.rom.credible_slope, progress=self.progress)
-            return res[self.direction]
-
-        return frequency_sweep(rom, self.w0, self.lo, self.hi, self.points, self.direction, progress=self.progress)
+def _rom_sweep(case: Case, model: str, w0: float, lo: float, hi: float, points: int, direction: str, n_modes: int,
+               terms: str, method: str, progress: bool = False) -> SweepResult:
+    """One ROM frequency sweep (:meth:`Runs.rom_sweep`), uncached: a job's task, as a ``partial``."""
+    rom = build_rom(case, model, n_modes=n_modes, terms=terms)
+    if method == "hb":
+        res, _ = hb_sweeps(rom, "omega", w0, lo, hi, points, (direction,), credible_slope=case.rom.credible_slope,
+                           progress=progress)
+        return res[direction]
+    return frequency_sweep(rom, w0, lo, hi, points, direction, progress=progress)
 
 
 @dataclass(frozen=True)
@@ -176,11 +159,10 @@ class SeededSpectrum:
         f, a = spectrum(t, y, om, self.window)
         top = f <= 3 * om * (1 + 1e-9)
         per = int(round(self.window * 2 * np.pi / om / (t[1] - t[0])))        # samples per window
-        blocks = (len(y) - 1) // per
         env_t, half, one = [], [], []
-        for k in range(blocks):
+        for k in range((len(y) - 1) // per):
             tk, yk = t[k * per: (k + 1) * per + 1], y[k * per: (k + 1) * per + 1]
-            fk, ak = spectrum(tk, yk, om, self.window)
+            _, ak = spectrum(tk, yk, om, self.window)
             env_t.append(float(tk[-1]))
             half.append(float(ak[self.window // 2]))
             one.append(float(ak[self.window]))
@@ -194,67 +176,27 @@ class SeededSpectrum:
                         "tail": {"t": t[tail].tolist(), "tip": y[tail].tolist()}})
 
 
-@dataclass(frozen=True)
-class FeCurveRun:
-    """One FE response curve by harmonic balance with continuation (:meth:`Runs.fe_curve`) as
-    plain data: any worker can run it."""
-
-    case: Case
-    parameter: str
-    fixed: float
-    lo: float
-    hi: float
-    overrides: dict
-    harmonics: int
-    energy_tol: float
-    mesh_audit: int
-
-    def __call__(self):
-        settings = FeHbSettings(harmonics=self.harmonics, energy_tol=self.energy_tol, mesh_audit=self.mesh_audit)
-        return fe_response_curve(case_model(self.case, self.overrides), self.parameter, self.fixed, (self.lo, self.hi),
-                              settings=settings)
+def _fe_curve(case: Case, parameter: str, fixed: float, lo: float, hi: float, overrides: dict, harmonics: int,
+              energy_tol: float, mesh_audit: int) -> ResponseCurve:
+    """One FE response curve (:meth:`Runs.fe_curve_job`), uncached: a job's task, as a ``partial``."""
+    settings = FeHbSettings(harmonics=harmonics, energy_tol=energy_tol, mesh_audit=mesh_audit)
+    return fe_response_curve(case_model(case, overrides), parameter, fixed, (lo, hi), settings=settings)
 
 
-@dataclass(frozen=True)
-class RomCurve:
-    """One ROM response curve by harmonic balance with continuation (:meth:`Runs.rom_curve`) as
-    plain data: any worker can run it."""
-
-    case: Case
-    model: str
-    order: Any
-    fixed: float
-    lo: float
-    hi: float
-    n_modes: int
-    parameter: str = "omega"
-
-    def __call__(self):
-        rom = build_rom(self.case, self.model, n_modes=self.n_modes, order=self.order)
-        return rom_response_curve(rom, self.parameter, self.fixed, (self.lo, self.hi))
+def _rom_curve(case: Case, model: str, order: Any, fixed: float, lo: float, hi: float, n_modes: int,
+               parameter: str) -> ResponseCurve:
+    """One ROM response curve (:meth:`Runs.rom_curve_job`), uncached: a job's task, as a ``partial``."""
+    rom = build_rom(case, model, n_modes=n_modes, order=order)
+    return rom_response_curve(rom, parameter, fixed, (lo, hi))
 
 
-@dataclass(frozen=True)
-class PeriodDoublingRun:
-    """One model's Omega-periodic curve on the Omega / 2 basis with the period-2 branches born at
-    its period doublings (:meth:`Runs.period_doubling_job`) as plain data: ``model`` "fe" (the
-    corotational harmonic balance) or a ROM's name with ``n_modes`` and ``order``."""
-
-    case: Case
-    model: str
-    parameter: str
-    fixed: float
-    lo: float
-    hi: float
-    n_modes: int | None = None
-    order: Any = None
-
-    def __call__(self) -> PeriodDoubling:
-        span = (self.lo, self.hi)
-        if self.model == "fe":
-            return fe_period_doubling(case_model(self.case), self.parameter, self.fixed, span)
-        rom = build_rom(self.case, self.model, n_modes=self.n_modes, order=self.order)
-        return rom_period_doubling(rom, self.parameter, self.fixed, span)
+def _period_doubling(case: Case, model: str, parameter: str, fixed: float, lo: float, hi: float,
+                     n_modes: int | None, order: Any) -> PeriodDoubling:
+    """One model's period-doubling study (:meth:`Runs.period_doubling_job`), uncached: ``model`` "fe"
+    (the corotational harmonic balance) or a ROM's name with ``n_modes`` and ``order``."""
+    if model == "fe":
+        return fe_period_doubling(case_model(case), parameter, fixed, (lo, hi))
+    return rom_period_doubling(build_rom(case, model, n_modes=n_modes, order=order), parameter, fixed, (lo, hi))
 
 
 # --------------------------------------------------------------------------- cached runs
@@ -332,13 +274,11 @@ class Runs:
 
     # -------------------------------------------------------------- reduced models
 
-    def rom(self, model: str, n_modes: int, terms: str = "both"):
-        return build_rom(self.case, model, n_modes=n_modes, terms=terms)
-
     def rom_response(self, model: str, omega: float, w0: float, n_modes: int, terms: str = "both") -> ResponseResult:
         settings = {"n_modes": n_modes, "terms": terms, "omega": omega, "w0": w0}
         return self.cached("response", model, settings,
-                           lambda: rom_response(self.rom(model, n_modes, terms), omega, w0), ResponseResult.from_dict)
+                           lambda: rom_response(build_rom(self.case, model, n_modes=n_modes, terms=terms), omega, w0),
+                           ResponseResult.from_dict)
 
     def rom_sweep(self, model: str, w0: float, lo: float, hi: float, points: int, direction: str,
                   n_modes: int, terms: str = "both", method: str = "hb") -> SweepResult:
@@ -350,14 +290,15 @@ class Runs:
 
     def rom_sweep_job(self, model: str, w0: float, lo: float, hi: float, points: int, direction: str,
                       n_modes: int, terms: str = "both", method: str = "hb") -> Job:
-        """The run of :meth:`rom_sweep` as a job, not run (:class:`RomSweep`)."""
+        """The run of :meth:`rom_sweep` as a job, not run."""
         if method not in ("hb", "shooting"):
             raise ValueError(f"method {method!r}; expected 'hb' or 'shooting'")
         settings = {"n_modes": n_modes, "terms": terms, "w0": w0, "sweep": [lo, hi], "points": points,
                     "direction": direction}
         if method == "hb":
             settings["method"] = "hb"      # shooting keeps its old key: its cached sweeps stay valid
-        task = RomSweep(self.case, model, w0, lo, hi, points, direction, n_modes, terms, method, self.progress)
+        task = partial(_rom_sweep, self.case, model, w0, lo, hi, points, direction, n_modes, terms, method,
+                       self.progress)
         return self.job("sweep", model, settings, task, SweepResult.from_dict,
                         f"{model} sweep {direction} w0={w0:g}")
 
@@ -413,24 +354,18 @@ class Runs:
 
     # -------------------------------------------------------------- FE response curves
 
-    def fe_curve(self, parameter: str, fixed: float, lo: float, hi: float, *, overrides: dict | None = None,
-                 harmonics: int = 0, energy_tol: float | None = None, mesh_audit: int = MESH_AUDIT_FACTOR) -> ResponseCurve:
-        """The FE response curve over [lo, hi] of ``parameter`` ("omega" at w0 = ``fixed``, or "w0" at
-        Omega = ``fixed``) by harmonic balance with continuation on the corotational model
-        (:func:`fem.corotational.frc.response_curve`): every branch, its stability, folds and peak,
-        and its harmonic and mesh audits (``mesh_audit`` times the elements; 0: none)."""
-        return self.resolve(self.fe_curve_job(parameter, fixed, lo, hi, overrides=overrides, harmonics=harmonics,
-                                              energy_tol=energy_tol, mesh_audit=mesh_audit))
-
     def fe_curve_job(self, parameter: str, fixed: float, lo: float, hi: float, *, overrides: dict | None = None,
                      harmonics: int = 0, energy_tol: float | None = None, mesh_audit: int = MESH_AUDIT_FACTOR) -> Job:
-        """The run of :meth:`fe_curve` as a job, not run (:class:`FeCurveRun`)."""
+        """The FE response curve over [lo, hi] of ``parameter`` ("omega" at w0 = ``fixed``, or "w0" at
+        Omega = ``fixed``) by harmonic balance with continuation on the corotational model
+        (:func:`fem.corotational.frc.response_curve`) as a job, not run: every branch, its stability,
+        folds and peak, and its harmonic and mesh audits (``mesh_audit`` times the elements; 0: none)."""
         tol = FeHbSettings().energy_tol if energy_tol is None else float(energy_tol)
         over = dict(overrides or {})
         settings = {"parameter": parameter, "fixed": float(fixed), "range": [float(lo), float(hi)],
                     "harmonics": int(harmonics), "energy_tol": tol, "mesh_audit": int(mesh_audit), **over}
-        task = FeCurveRun(self.case, parameter, float(fixed), float(lo), float(hi), over, int(harmonics), tol,
-                          int(mesh_audit))
+        task = partial(_fe_curve, self.case, parameter, float(fixed), float(lo), float(hi), over, int(harmonics), tol,
+                       int(mesh_audit))
         return self.job("curve", "fe-hb", settings, task, ResponseCurve.from_dict,
                         f"FE curve {parameter} at {'w0' if parameter == 'omega' else 'Omega'}={fixed:g}")
 
@@ -439,21 +374,22 @@ class Runs:
         """A ROM's response curve over [lo, hi] of ``parameter`` ("omega" at w0 = ``fixed``, or "w0"
         at Omega = ``fixed``) by harmonic balance with continuation
         (:func:`gmm.hb_continuation.response_curve`, ``order`` 3, 5 or "exact" for LAGRANGE) as a
-        job, not run (:class:`RomCurve`)."""
+        job, not run."""
         settings = {"parameter": parameter, "fixed": float(fixed), "range": [float(lo), float(hi)],
                     "n_modes": n_modes, "order": order}
-        task = RomCurve(self.case, model, order, float(fixed), float(lo), float(hi), n_modes, parameter)
+        task = partial(_rom_curve, self.case, model, order, float(fixed), float(lo), float(hi), n_modes, parameter)
         return self.job("curve", model, settings, task, ResponseCurve.from_dict,
                         f"{model} order {order} curve {parameter} at {fixed:g}")
 
     def period_doubling_job(self, model: str, parameter: str, fixed: float, lo: float, hi: float,
                             n_modes: int | None = None, order=None) -> Job:
         """``model``'s ("fe" or a ROM) Omega-periodic curve over [lo, hi] of ``parameter`` on
-        harmonics of Omega / 2, its period doublings and the period-2 branch born at each
-        (:class:`PeriodDoublingRun`) as a job, not run."""
+        harmonics of Omega / 2, its period doublings and the period-2 branch born at each, as a job,
+        not run."""
         settings = {"parameter": parameter, "fixed": float(fixed), "range": [float(lo), float(hi)],
                     "n_modes": n_modes, "order": order}
-        task = PeriodDoublingRun(self.case, model, parameter, float(fixed), float(lo), float(hi), n_modes, order)
+        task = partial(_period_doubling, self.case, model, parameter, float(fixed), float(lo), float(hi), n_modes,
+                       order)
         return self.job("period_doubling", model, settings, task, PeriodDoubling.from_dict,
                         f"{model} period doubling {parameter} at {fixed:g}")
 
@@ -468,11 +404,9 @@ class Runs:
 
     # -------------------------------------------------------------- studies and slewing runs
 
-    def study(self, name: str, params: dict, compute: Callable[[], dict], code: str) -> dict:
-        """A ROM study (:mod:`validate.studies`): ``params`` are every argument it runs with,
-        ``code`` a digest of the study's own source (it composes gmm's numerics)."""
-        return self.cached("study", name, {"params": params, "code": code}, lambda: Payload(compute()),
-                           lambda d: d)
+    def study(self, name: str, params: dict, compute: Callable[[], dict]) -> dict:
+        """A ROM study (:mod:`gmm.studies`): ``params`` are every argument it runs with."""
+        return self.cached("study", name, {"params": params}, lambda: Payload(compute()), lambda d: d)
 
     def slewing(self, model: str, drive: str, gear_ratio: float, profile: str, **overrides) -> SlewingResponse:
         """One slewing run (``overrides``: ``modes``, ``variant`` of ROM (b); ``elements``,

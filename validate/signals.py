@@ -161,13 +161,13 @@ def spectrum(t, y, omega: float, periods: int) -> tuple[np.ndarray, np.ndarray]:
 # --------------------------------------------------------------------------- settling of a lightly damped response
 
 
-def period_coefficients(t, y, omega: float, order: int = 1, periods: int | None = None) -> np.ndarray:
-    """Complex Fourier coefficient of order ``order`` of y over each whole excitation period,
-    counted back from the end of the record (oldest first), on a uniform grid.
+def period_coefficients(t, y, omega: float, periods: int | None = None) -> np.ndarray:
+    """First-harmonic complex Fourier coefficient of y over each of the last ``periods`` (None: all)
+    whole excitation periods, counted back from the end of the record (oldest first), on a uniform grid.
 
-    c_n = (2 / N) sum_k y_k exp(-i order Omega t_k) over the N samples of period n (order 0: the
-    mean). For a response y = steady + sum of free damped oscillations, c_n = c* + d lambda^n +
-    ... with lambda the per-period multiplier of the slowest free motion.
+    c_n = (2 / N) sum_k y_k exp(-i Omega t_k) over the N samples of period n. For a response
+    y = steady + sum of free damped oscillations, c_n = c* + d lambda^n + ... with lambda the
+    per-period multiplier of the slowest free motion.
     """
     t, y = np.asarray(t, float), np.asarray(y, float)
     T = 2 * np.pi / omega
@@ -180,9 +180,7 @@ def period_coefficients(t, y, omega: float, order: int = 1, periods: int | None 
     end = len(t) - 1
     # samples of period j: [end - (n - j) per, end - (n - j - 1) per), uniform grid assumed
     idx = end - (n - np.arange(n))[:, None] * per + np.arange(per)[None, :]
-    w = np.exp(-1j * order * omega * t[idx])
-    scale = 1.0 if order == 0 else 2.0
-    return scale * np.mean(y[idx] * w, axis=1)
+    return 2.0 * np.mean(y[idx] * np.exp(-1j * omega * t[idx]), axis=1)
 
 
 @dataclass(frozen=True)
@@ -266,7 +264,7 @@ def settled(t, y, omega: float, periods: int = 10, tol: float = 1e-3, fit_period
     t, y = np.asarray(t, float), np.asarray(y, float)
     ss = steady_state(t, y, omega, periods)
     n_fit = fit_periods or max(8, 6 * periods)
-    c = period_coefficients(t, y, omega, 1, n_fit)
+    c = period_coefficients(t, y, omega, n_fit)
     nan = float("nan")
     if len(c) < 4:
         return Settling(False, ss.change, float("inf"), nan, nan, nan, nan, len(c), float("inf"), periods, tol)

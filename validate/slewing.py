@@ -109,14 +109,11 @@ class SlewingResults:
 # --------------------------------------------------------------------------- running
 
 
-def _require_slewing(case: Case) -> None:
+def _runs(case: Case, runs: Runs | None) -> Runs:
+    """The run layer of a slewing case (``runs``, default ``Runs(case)``); a CaseError for another case."""
     if case.slewing is None:
         raise CaseError(f"{case.path}: slewing: missing; expected a slewing case ([hub], [motor], [voltage], "
                         "[slewing] tables), e.g. cases/slewing_balthazar_null.toml")
-
-
-def _runs(case: Case, runs: Runs | None) -> Runs:
-    _require_slewing(case)
     return runs if runs is not None else Runs(case)
 
 
@@ -257,13 +254,10 @@ def slewing_metrics(results: SlewingResults) -> dict[str, float]:
                     out[f"residual_vibration_ratio/{m}/{tag}"] = float(
                         np.abs(rn["tip"][ia][late]).max() / np.abs(ri["tip"][ib][late]).max())
         for d in DRIVES:
-            fe, rb, ra = (results.get(m, d, g) for m in ("fem", "rom_b", "rom_a"))
-            if fe is not None and rb is not None:
-                for k, v in compare_runs(rb, fe).items():
-                    out[f"rom_b_vs_fem/{d}/{tag}/{k}"] = v
-            if ra is not None and rb is not None:
-                for k, v in compare_runs(ra, rb).items():
-                    out[f"rom_a_vs_rom_b/{d}/{tag}/{k}"] = v
+            for m, ref in (("rom_b", "fem"), ("rom_a", "rom_b")):
+                a, b = results.get(m, d, g), results.get(ref, d, g)
+                if a is not None and b is not None:
+                    out.update({f"{m}_vs_{ref}/{d}/{tag}/{k}": v for k, v in compare_runs(a, b).items()})
     out.update(_aggregates(results, out))
     return out
 
@@ -278,24 +272,18 @@ def _aggregates(results: SlewingResults, mt: Mapping[str, float]) -> dict[str, f
     gs = results.gear_ratios
     if not gs:
         return out
-
-    def worst(keys):
-        vals = [abs(mt[k]) for k in keys if k in mt and np.isfinite(mt[k])]
-        return max(vals) if vals else None
-
     tags = [f"Ng={g:g}" for g in gs]
-    if results.null_check:
-        v = worst(f"ideal_vs_nonideal/{m}/{t}/{c}_rel" for m in ("rom_b", "fem") for t in tags for c in ("theta", "tip"))
-        if v is not None:
-            out["slewing_null_rel_pct_max"] = 100 * v
-    for name, key in (("slewing_rom_fe_tip_peak_rel_pct_max", "tip_peak_rel"), ("slewing_rom_fe_theta_rel_pct_max", "theta_rel")):
-        v = worst([f"rom_b_vs_fem/nonideal/{tags[0]}/{key}"])
-        if v is not None:
-            out[name] = 100 * v
-    v = worst(f"{e}/{m}/{d}/{t}" for e in ("energy_closure", "beam_energy_closure") for m in ("rom_b", "fem")
-              for d in DRIVES for t in tags)
-    if v is not None:
-        out["slewing_energy_closure_pct_max"] = 100 * v
+    # each worst-case aggregate: the largest |measure| of its keys, in %
+    worst_of = {"slewing_null_rel_pct_max": [f"ideal_vs_nonideal/{m}/{t}/{c}_rel" for m in ("rom_b", "fem")
+                                             for t in tags for c in ("theta", "tip")] if results.null_check else [],
+                "slewing_rom_fe_tip_peak_rel_pct_max": [f"rom_b_vs_fem/nonideal/{tags[0]}/tip_peak_rel"],
+                "slewing_rom_fe_theta_rel_pct_max": [f"rom_b_vs_fem/nonideal/{tags[0]}/theta_rel"],
+                "slewing_energy_closure_pct_max": [f"{e}/{m}/{d}/{t}" for e in ("energy_closure", "beam_energy_closure")
+                                                   for m in ("rom_b", "fem") for d in DRIVES for t in tags]}
+    for name, keys in worst_of.items():
+        vals = [abs(mt[k]) for k in keys if k in mt and np.isfinite(mt[k])]
+        if vals:
+            out[name] = 100 * max(vals)
     if len(gs) > 1:
         for m in ("fem", "rom_b"):
             a, b = (mt.get(f"ideal_vs_nonideal/{m}/{t}/tip_rel") for t in (tags[0], tags[-1]))
@@ -390,10 +378,9 @@ def nonlinearity_study(case: Case, profile: str = "fast", runs: Runs | None = No
     rows = []
     work = [(float(g), d) for g in case.hub.gear_ratios for d in DRIVES]
     for g, d in tqdm(work, desc=f"{case.name} nonlinearity", unit="Ng/drive", disable=not progress):
-        out = {}
-        for v in ("full", "linear_curvature", "linear"):
-            # the full variant is the run of run_slewing: one cache entry
-            out[v] = runs.slewing("rom_b", d, g, profile, **({} if v == "full" else {"variant": v}))
+        # the full variant is the run of run_slewing: one cache entry
+        out = {v: runs.slewing("rom_b", d, g, profile, **({} if v == "full" else {"variant": v}))
+               for v in ("full", "linear_curvature", "linear")}
         row = {"gear_ratio": g, "drive": d, **{f"peak_tip_{v}": float(np.abs(r["tip"]).max()) for v, r in out.items()}}
         for v in ("linear_curvature", "linear"):
             row[f"{v}_peak_rel"] = peak_difference(out[v]["tip"], out["full"]["tip"])

@@ -148,11 +148,9 @@ def findings(pd_results: dict, seeded: dict | None = None) -> list[str]:
             parts.append(f"band edges {r['band_low_diff']:+.2e} and {r['band_high_diff']:+.2e} rad/s from the FE's")
         s = sat[sat.model == m] if len(sat) else sat
         if len(s):
-            worst_one = s.one_err_pct.abs().max()
-            worst_half = s.half_err_pct.abs().max()
             parts.append(f"on the period-2 branch (w0 = {', '.join(f'{f:g}' for f in s.factor)} × the FE's threshold) "
-                         f"the saturated Ω component within {worst_one:.3f} % and the Ω/2 component within "
-                         f"{worst_half:.3f} % of the FE's")
+                         f"the saturated Ω component within {s.one_err_pct.abs().max():.3f} % and the Ω/2 component "
+                         f"within {s.half_err_pct.abs().max():.3f} % of the FE's")
         out.append(f"{m}: " + "; ".join(parts) + ".")
     if seeded is not None:
         out.append(seeded_sentence(seeded, pd_results))

@@ -68,9 +68,8 @@ def differences(a: dict, b: dict, rtol: float = 1e-9) -> tuple[list[str], int]:
             if math.isnan(fx) and math.isnan(fy):
                 continue
             scale = max(abs(fx), abs(fy))
-            if not (abs(fx - fy) <= rtol * scale or (scale == 0.0)):
-                rel = abs(fx - fy) / scale if scale else float("inf")
-                out.append(f"{path}: {fx!r} -> {fy!r} (relative {rel:.2e})")
+            if scale != 0.0 and not abs(fx - fy) <= rtol * scale:
+                out.append(f"{path}: {fx!r} -> {fy!r} (relative {abs(fx - fy) / scale:.2e})")
         elif x != y and not (isinstance(x, str) and isinstance(y, str)):
             out.append(f"{path}: {x!r} -> {y!r}")
     return out, compared

@@ -19,11 +19,11 @@ def fmt(v, spec: str = ".4g", missing: str = "–") -> str:
     return str(v)
 
 
-def numbers(values, spec: str = ".6g", empty: str = "none") -> str:
+def numbers(values, spec: str = ".6g") -> str:
     """A number or a list of them as a person reads them: significant digits, comma-separated, and
-    ``empty`` for None or an empty list."""
+    "none" for None or an empty list."""
     if values is None:
-        return empty
+        return "none"
     if not isinstance(values, (list, tuple)):
         values = [values]
-    return ", ".join(format(float(v), spec) for v in values) or empty
+    return ", ".join(format(float(v), spec) for v in values) or "none"

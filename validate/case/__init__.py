@@ -85,15 +85,14 @@ from .reader import CaseError, CaseWarning, Table, apply_overrides, content_hash
 from .settings import (GMM_MAX_MODES, MIN_STEPS_PER_PERIOD, ROM_MAX_MODES, ROM_ORDERS, FemSettings, GmmSettings, RomSettings,
                        fe_resolution, fe_run_problem, window_shortfall)
 from .slewing import Hub, Motor, PaperReading, Slewing, SlewingRun, Voltage
-from .structure import (FORCE_RANGE, OMEGA_RANGE, W0_RANGE, level_text, Beam, Damping, Excitation, Material, Reference, Response, Section, SteadyPoint,
-                        TeeRoles, tee_roles)
+from .structure import (FORCE_RANGE, OMEGA_RANGE, W0_RANGE, level_text, Beam, Damping, Excitation, Material, Reference,
+                        Response, Section, SteadyPoint, TeeRoles, tee_roles)
 
 __all__ = [
-    "ELEMENTS",
-    "Beam", "Case", "CaseError", "CaseWarning", "Damping", "Excitation", "FemSettings", "GmmSettings", "Hub", "METRICS",
-    "MODELS", "Material", "Metric", "Motor", "PaperReading", "Reference", "Response", "RomSettings", "FORCE_RANGE",
-    "level_text",
-    "Section", "Slewing", "SlewingRun", "SteadyPoint", "THRESHOLD_KEYS", "Table", "TeeRoles", "Thresholds",
-    "Voltage", "apply_overrides", "build_case", "content_hash", "describe", "load_case", "parse_value",
-    "tee_roles", "GMM_MAX_MODES", "ROM_MAX_MODES", "ROM_ORDERS", "MIN_STEPS_PER_PERIOD", "OMEGA_RANGE", "W0_RANGE", "fe_resolution", "fe_run_problem", "window_shortfall",
+    "ELEMENTS", "Beam", "Case", "CaseError", "CaseWarning", "Damping", "Excitation", "FemSettings", "GmmSettings",
+    "Hub", "METRICS", "MODELS", "Material", "Metric", "Motor", "PaperReading", "Reference", "Response",
+    "RomSettings", "FORCE_RANGE", "level_text", "Section", "Slewing", "SlewingRun", "SteadyPoint", "THRESHOLD_KEYS",
+    "Table", "TeeRoles", "Thresholds", "Voltage", "apply_overrides", "build_case", "content_hash", "describe",
+    "load_case", "parse_value", "tee_roles", "GMM_MAX_MODES", "ROM_MAX_MODES", "ROM_ORDERS", "MIN_STEPS_PER_PERIOD",
+    "OMEGA_RANGE", "W0_RANGE", "fe_resolution", "fe_run_problem", "window_shortfall",
 ]

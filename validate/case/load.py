@@ -98,9 +98,6 @@ class Case:
     def beam_index(self, name: str) -> int:
         return [b.name for b in self.beams].index(name)
 
-    def children(self, name: str) -> tuple[Beam, ...]:
-        return tuple(b for b in self.beams if b.parent == name)
-
     def hash(self) -> str:
         """SHA-256 of the validated case content (after overrides), independent of
         key order and of the file path: the cache key of every result."""
@@ -172,17 +169,16 @@ def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
         source = text.decode("utf-8-sig")       # a byte-order mark (Windows editors) is not an error
     except UnicodeDecodeError:
         raise CaseError(f"{file}: not UTF-8 text; expected a TOML file") from None
+    minimal = ("a TOML case file with at least [case] name, [materials], [sections] and [[beams]] "
+               "(see cases/tbeam_chen2022.toml)")
     if not source.strip():
-        raise CaseError(f"{file}: the file is empty; expected a TOML case file with at least [case] name, "
-                        "[materials], [sections] and [[beams]] (see cases/tbeam_chen2022.toml)")
+        raise CaseError(f"{file}: the file is empty; expected {minimal}")
     try:
         data = tomllib.loads(source)
     except tomllib.TOMLDecodeError as exc:
         raise CaseError(f"{file}: TOML syntax error ({exc}); expected valid TOML") from None
     if not data:
-        raise CaseError(f"{file}: the file has no keys (only comments or blank lines); expected a TOML case "
-                        "file with at least [case] name, [materials], [sections] and [[beams]] "
-                        "(see cases/tbeam_chen2022.toml)")
+        raise CaseError(f"{file}: the file has no keys (only comments or blank lines); expected {minimal}")
     overrides = list(overrides)
     data = apply_overrides(data, overrides, file)
     try:

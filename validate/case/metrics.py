@@ -44,11 +44,6 @@ class Metric:
     low: float = 0.0
     high: float = float("inf")
 
-    @property
-    def sense(self) -> str:
-        """"max" (the metric must not exceed its limit) or "min" (must not fall below it)."""
-        return "min" if self.key.endswith("_min") else "max"
-
 
 def _metrics(group: str, entries: dict[str, str], **bounds) -> dict[str, Metric]:
     return {k: Metric(k, d, group, **bounds) for k, d in entries.items()}

@@ -139,15 +139,12 @@ class Table:
                      for i, v in enumerate(value))
 
     def table(self, name: str, default: Any = REQUIRED) -> "Table":
-        value = self.raw(name, default)
-        if value is default and default is not REQUIRED:
-            value = {}
-        return Table(value, self.key(name), self.file)
+        """The sub-table ``name``; ``default`` (a mapping, e.g. ``{}``) where it is not given."""
+        return Table(self.raw(name, default), self.key(name), self.file)
 
     def tables(self, name: str, default: Any = REQUIRED) -> list["Table"]:
+        """The array of tables ``name``; ``default`` (a list, e.g. ``[]``) where it is not given."""
         value = self.raw(name, default)
-        if value is default and default is not REQUIRED:
-            value = []
         if not isinstance(value, list):
             raise self.error(name, value, "an array of tables ([[...]])")
         return [Table(v, f"{self.key(name)}.{i}", self.file) for i, v in enumerate(value)]
@@ -231,7 +228,6 @@ def apply_overrides(data: dict, overrides: Iterable[str], file: str) -> dict:
         else:
             raise CaseError(f"{file}: {key}: parent is {describe(node)} (from --set); expected a table")
     return data
-
 
 
 def content_hash(obj: Any) -> str:

@@ -14,8 +14,7 @@ from .reader import Table
 #: most global modes the GMM root finder is asked for. The scan brackets every root between
 #: Wittrick-Williams counts, whose clamped-clamped term evaluates cosh(beta l): that overflows at
 #: beta l ~ 710, i.e. beyond ~ 700 / pi ~ 222 modes for the least favourable structure (one beam
-#: carrying the whole length); 100 keeps a margin and takes ~2 s (`gmmval modal CASE --modes 100`);
-#: tests/test_bad_input.py resolves mode 100 of that least favourable structure.
+#: carrying the whole length); 100 keeps a margin and takes ~2 s.
 GMM_MAX_MODES = 100
 #: most global modes of a ROM: its cubic tensors grow as n^4 and the shooting Newton iterates on
 #: 2n states with a 2n x 2n monodromy matrix; 8 is the paper's largest model
@@ -283,8 +282,6 @@ def read_fem(top: Table, nbeams: int | tuple[int, ...]) -> FemSettings:
                        steady_periods=periods, steady_tol=steady_tol, t_max=t_max,
                        mesh_tolerance=mesh_tol, damping_matrix=damping_matrix, **factors)
 
-
-#: Threshold keys ``gmmval check`` knows; any other key in [thresholds] is an error
 
 def read_rom(top: Table) -> RomSettings:
     t = top.table("rom", {})

@@ -125,7 +125,6 @@ class Slewing:
         return self.full if profile == "full" else self.fast
 
 
-
 _SLEWING_TABLES = ("hub", "motor", "voltage", "slewing")
 
 

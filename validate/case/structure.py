@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, Mapping
 
 from .reader import REQUIRED, CaseError, CaseWarning, Table
-from .topology import cos_sin_deg, interior_point
+from .topology import angle_diff, cos_sin_deg, interior_point
 
 if TYPE_CHECKING:
     from .load import Case
@@ -28,14 +28,12 @@ E_RANGE = (1e5, 1e13, "Pa")
 DENSITY_RANGE = (1.0, 1e5, "kg/m^3")
 #: section dimensions b, h
 SECTION_RANGE = (1e-6, 10.0, "m")
-#: beam length: micro-machined cantilevers (microns) to long booms (the limit tests of a vanishing
-#: beam, e.g. the L-frame's cantilever limit, go down to 3e-6 m)
+#: beam length: micro-machined cantilevers to long booms (the L-frame's cantilever limit tests go
+#: down to 3e-6 m)
 LENGTH_RANGE = (1e-6, 100.0, "m")
-#: the bar wave speed sqrt(E / density) of solid materials, m/s: soft elastomers (E ~ 1e6 Pa, 1100
-#: kg/m^3: 30 m/s) to diamond (1.2e12 Pa, 3500 kg/m^3: 18500 m/s). Each of E and density has its
-#: own wide range above; outside this one their pair is a unit slip, e.g. E = 200e3 (MPa meant:
-#: 5 m/s with steel's density, omega_1 of the T-beam 0.03 rad/s) or density = 7.85 (g/cm^3 meant:
-#: 160000 m/s)
+#: the bar wave speed sqrt(E / density) of solid materials, m/s: soft elastomers (30 m/s) to
+#: diamond (18500 m/s); outside it the pair E, density is a unit slip, e.g. E = 200e3 (MPa meant:
+#: 5 m/s with steel's density) or density = 7.85 (g/cm^3 meant: 160000 m/s)
 WAVE_SPEED_RANGE = (10.0, 2.0e4, "m/s")
 #: the usual wave speed of structural metals, the target of a suggested unit correction
 TYPICAL_WAVE_SPEED = 4000.0
@@ -49,10 +47,8 @@ W0_RANGE = (1e-9, 1.0, "m")
 FORCE_RANGE = (1e-9, 1e3, "N")
 #: the excitation kinds: base motion, or harmonic point forces
 EXCITATION_KINDS = ("base_displacement", "force")
-#: beams of a case at most: the GMM's frequency scan, mode count and null spaces grow as the number
-#: of beams (``/usr/bin/time -v gmmval modal`` of the chain ``python -m tests.tree_support chain
-#: 1000 chain.toml 30``: 100 s and 0.40 GB peak on the 2-core development machine; 300 beams 16 s
-#: and 0.27 GB)
+#: beams of a case at most: the GMM's frequency scan, mode count and null spaces grow with the
+#: number of beams (``gmmval modal`` of a 1000-beam chain: 100 s and 0.40 GB on 2 cores)
 MAX_BEAMS = 1000
 #: below this length-to-height ratio Euler-Bernoulli theory (no shear, no rotary inertia) loses
 #: its footing: the shear correction of the first bending frequency is of order (h / l)^2 x 10,
@@ -96,11 +92,6 @@ class Section:
         """Second moment of area about the out-of-plane axis, b h^3 / 12."""
         return self.b * self.h**3 / 12.0
 
-    @property
-    def shear_factor(self) -> float:
-        """Timoshenko shear correction factor of a rectangle (5/6)."""
-        return 5.0 / 6.0
-
 
 @dataclass(frozen=True)
 class Beam:
@@ -134,8 +125,8 @@ class Beam:
 
     @property
     def GA(self) -> float:
-        """Shear stiffness kappa G A with the section's correction factor."""
-        return self.section.shear_factor * self.material.G * self.section.A
+        """Shear stiffness kappa G A with the rectangle's Timoshenko factor kappa = 5/6."""
+        return 5.0 / 6.0 * self.material.G * self.section.A
 
     @property
     def parent(self) -> str | None:
@@ -187,8 +178,7 @@ def split_at_junctions(beams, points=()) -> tuple[tuple[Beam, ...], dict[str, tu
         names = [f"{b.name}{SEGMENT}{k + 1}" for k in range(len(s))] + [b.name]
         start = b.start
         for k, name in enumerate(names):
-            out.append(Beam(name=name, length=edges[k + 1] - edges[k], material=b.material, section=b.section,
-                            start=start, direction_deg=b.direction_deg))
+            out.append(replace(b, name=name, length=edges[k + 1] - edges[k], start=start))
             start = f"{name}.end"
         for k, sk in enumerate(s):
             rename[(b.name, sk)] = names[k]
@@ -196,10 +186,7 @@ def split_at_junctions(beams, points=()) -> tuple[tuple[Beam, ...], dict[str, tu
     final = []
     for b in out:
         point = interior_point(b.start, beams)
-        if point is not None:
-            b = Beam(name=b.name, length=b.length, material=b.material, section=b.section,
-                     start=f"{rename[point]}.end", direction_deg=b.direction_deg)
-        final.append(b)
+        final.append(b if point is None else replace(b, start=f"{rename[point]}.end"))
     return tuple(final), parts, {**bad, **{p: f"{rename[pt]}.end" for p, pt in located.items()}}
 
 
@@ -342,12 +329,6 @@ class TeeRoles:
         return (self.trunk, self.down, self.up)
 
 
-def _angle_diff(a: float, b: float) -> float:
-    """a - b wrapped into (-180, 180]."""
-    d = (a - b) % 360.0
-    return d - 360.0 if d > 180.0 else d
-
-
 def tee_roles(case: Case) -> TeeRoles:
     """Identify the T topology, or raise :class:`CaseError` ("not supported yet")."""
     where = f"{case.path}: beams"
@@ -362,7 +343,7 @@ def tee_roles(case: Case) -> TeeRoles:
     kids = [i for i, b in enumerate(case.beams) if b.parent == case.beams[trunk].name]
     if len(kids) != 2:
         raise unsupported
-    rel = {i: _angle_diff(case.beams[i].direction_deg, case.beams[trunk].direction_deg) for i in kids}
+    rel = {i: angle_diff(case.beams[i].direction_deg, case.beams[trunk].direction_deg) for i in kids}
     down = [i for i in kids if abs(rel[i] + 90.0) < 1e-9]
     up = [i for i in kids if abs(rel[i] - 90.0) < 1e-9]
     if len(down) != 1 or len(up) != 1:
@@ -599,22 +580,22 @@ def read_reference(top: Table) -> Reference:
     return ref
 
 
-def read_materials(top: Table) -> dict[str, Material]:
-    t = top.table("materials")
-    materials = {k: read_material(t.table(k), k) for k in list(t.data)}
+def _read_named(top: Table, key: str, what: str, read) -> dict:
+    """The ``[<key>.<name>]`` tables, each by ``read(table, name)``; at least one."""
+    t = top.table(key)
+    out = {k: read(t.table(k), k) for k in list(t.data)}
     t.finish()
-    if not materials:
-        raise top.error_at("materials", "no material tables", "at least one [materials.<name>] table")
-    return materials
+    if not out:
+        raise top.error_at(key, f"no {what} tables", f"at least one [{key}.<name>] table")
+    return out
+
+
+def read_materials(top: Table) -> dict[str, Material]:
+    return _read_named(top, "materials", "material", read_material)
 
 
 def read_sections(top: Table) -> dict[str, Section]:
-    t = top.table("sections")
-    sections = {k: read_section(t.table(k), k) for k in list(t.data)}
-    t.finish()
-    if not sections:
-        raise top.error_at("sections", "no section tables", "at least one [sections.<name>] table")
-    return sections
+    return _read_named(top, "sections", "section", read_section)
 
 
 def read_damping(top: Table) -> Damping:

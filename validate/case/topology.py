@@ -74,15 +74,9 @@ def tree_order(beams: Sequence) -> list[int]:
 
 
 def check_directions(top, beams: Sequence) -> None:
-    """Reject two beams leaving one point in the same direction (they would lie on top of
-    each other). At a junction the parent leaves the point backwards, at direction + 180 deg.
-
-    Parameters
-    ----------
-    top : validate.case._Table
-        The case's top-level table (for the error message).
-    beams : sequence of validate.case.Beam
-    """
+    """Reject two of ``beams`` leaving one point in the same direction (they would lie on top of
+    each other), the error raised by ``top``, the case's top-level table. At a junction the parent
+    leaves the point backwards, at direction + 180 deg."""
     names = [b.name for b in beams]
     points: dict[str, list[tuple[float, str, str]]] = {}
     for i, b in enumerate(beams):
@@ -111,14 +105,8 @@ def check_directions(top, beams: Sequence) -> None:
 
 
 def read_masses(top, beams: Sequence) -> tuple[PointMass, ...]:
-    """The ``[[masses]]`` entries (see the module docstring).
-
-    Parameters
-    ----------
-    top : validate.case._Table
-        The case's top-level table; the ``masses`` key is marked as read.
-    beams : sequence of validate.case.Beam
-    """
+    """The ``[[masses]]`` entries of the top-level table ``top`` at the ends of ``beams`` (see the
+    module docstring)."""
     names = [b.name for b in beams]
     out = []
     for t in top.tables("masses", []):

@@ -1,8 +1,6 @@
-"""``gmmval bench``: wall time of the reference ROM sweep by harmonic balance and by shooting,
-side by side, with their agreement; the HB sweep with 8 modes; the cost of one HB residual by
-the three equivalent transforms; with ``--fe`` the cost of the FE formulations; with
-``--workers N`` (or ``--scheduler``) the wall time of a fixed FE sweep serially and on the
-cluster, and their ratio."""
+"""``gmmval bench``: wall time of the reference ROM sweep by harmonic balance and by shooting, with
+their agreement, and of one HB residual; with ``--fe`` the cost of the FE formulations; with
+``--workers N`` (or ``--scheduler``) the wall time of a fixed FE sweep serially and on the cluster."""
 from __future__ import annotations
 
 import os
@@ -26,7 +24,7 @@ from ..cache import Cache
 from ..case import fe_run_problem, load_case
 from ..cli import COMMANDS, UserError, add_executor_arguments, add_model_argument, add_output_arguments, make_executor
 from ..executor import Executor, Failed
-from ..fe_periodic import fe_periodic_orbit
+from fem.corotational.shooting import fe_periodic_orbit
 from ..runs import Runs, rom_start
 from ..text import numbers
 from .rom_sweep import run_sweeps
@@ -37,27 +35,23 @@ BENCH = {"modes": 4, "lo": 31.5, "hi": 33.5, "points": 100, "w0": 0.0008, "targe
          "hb_target_s": 1.0, "hb_modes_large": 8, "hb_large_target_s": 3.0, "order5_ratio_max": 3.0}
 #: the FE benchmark: one nonlinear steady point of the paper (Fig. 6) for a fixed simulated time
 FE_BENCH = {"omega": 32.34, "w0": 0.0008, "sim_s": 2.0, "start": "LAGRANGE"}
-#: the FE formulations timed by ``bench --fe``, each at its matched accuracy at the FE_BENCH
-#: point: the mesh and step whose steady amplitude there is within 0.1 % of the formulation's
-#: own solution with twice the elements and half the step. ANCF: the default 16 elements per
-#: 0.3 m and h = 2.5e-4 s (7.4e-4 %, reports/tbeam_chen2022/summary.json, formulations);
-#: corotational: 8 elements per 0.3 m at h = 2.5e-4 s (0.034 % from 16 elements at h/2; 8 -> 32
-#: elements alone moves it by 0.002 %; its default 16 elements are what the larger amplitudes at
-#: Omega = 32.0 rad/s need, tests/test_corotational.py); Beam2D: its default 320 linear
-#: elements per 0.3 m (2nd order in the mesh, see fem.build).
+#: the FE formulations timed by ``bench --fe``, each at its matched accuracy at the FE_BENCH point (the
+#: mesh and step whose steady amplitude is within 0.1 % of its own with twice the elements and half the
+#: step): ANCF its default 16 elements per 0.3 m at h = 2.5e-4 s (7.4e-4 %); corotational 8 elements per
+#: 0.3 m at h = 2.5e-4 s (0.034 %; its default 16 are for the larger amplitudes at Omega = 32.0 rad/s);
+#: Beam2D its default 320 linear elements per 0.3 m
 FE_FORMULATIONS = {"ancf": {}, "beam2d": {}, "corotational": {"element_length": 0.3 / 8}}
-#: the FE harmonic balance of ``bench --fe``: the T-beam's FE response curves at two amplitudes over
-#: one range (through every fold of the 1.2 mm curve), traced side by side on two processes, and one
-#: point at the 0.8 mm peak by HB, by shooting and by the transient, each from the LAGRANGE orbit
-#: (HB from scratch); targets: both curves within 60 s wall, a point >= 100 x cheaper than shooting
+#: the FE harmonic balance of ``bench --fe``: the T-beam's FE response curves at two amplitudes (through
+#: every fold of the 1.2 mm curve) on two processes, and one point at the 0.8 mm peak by HB (from scratch),
+#: by shooting and by the transient (from the LAGRANGE orbit); targets: the curves within 60 s wall, the
+#: point >= 100 x cheaper than shooting
 FE_HB_BENCH = {"w0s": (0.0008, 0.0012), "range": (31.6, 32.6), "omega": 32.05, "w0": 0.0008, "start": "LAGRANGE",
                "frc_target_s": 60.0, "point_ratio_target": 100.0}
 #: the name of the FE harmonic-balance block in ``--fe-elements``
 FE_HB = "hb"
-#: the FE sweep of ``bench --workers N``: the corotational model at its matched-accuracy mesh
-#: (FE_FORMULATIONS) from the LAGRANGE orbit at six Omegas through the first resonance, every
-#: run exactly ``sim_s`` simulated seconds (steady_tol below round-off: no run stops early, so
-#: the sweep is the same work however it is split); the target is the issue's >= 1.8 on 2 workers
+#: the FE sweep of ``bench --workers N``: the corotational model at its matched-accuracy mesh from the
+#: LAGRANGE orbit at six Omegas through the first resonance, every run exactly ``sim_s`` simulated seconds
+#: (steady_tol below round-off: the same work however it is split); the target: a ratio >= 1.8 on 2 workers
 SWEEP_BENCH = {"w0": 0.0008, "omegas": (31.9, 32.0, 32.1, 32.2, 32.3, 32.4), "start": "LAGRANGE", "sim_s": 20.0,
                "fem": {"element": "corotational", "element_length": 0.3 / 8, "steady_tol": 1e-12},
                "target_ratio": 1.8}
@@ -93,7 +87,6 @@ def register(sub) -> None:
                         f"{', '.join(FE_FORMULATIONS)}, each at its matched-accuracy mesh, and {FE_HB}: the "
                         "corotational model's harmonic balance, its response curves and one point against "
                         "shooting and the transient)")
-
     add_executor_arguments(p)
     add_output_arguments(p, json="print the timings as JSON instead of text")
     p.set_defaults(func=run, overrides=[])
@@ -107,13 +100,9 @@ def _loadavg():
         return None
 
 
-def _default_case() -> str:
-    here = Path(__file__).resolve().parents[2] / "cases" / "tbeam_chen2022.toml"
-    return str(here)
-
-
 def run(args) -> int:
-    case = load_case(args.case or _default_case(), args.overrides)
+    case = load_case(args.case or str(Path(__file__).resolve().parents[2] / "cases" / "tbeam_chen2022.toml"),
+                     args.overrides)
     if args.workers is not None or args.scheduler:
         if args.fe:
             raise UserError("bench: --fe and --workers/--scheduler: expected one of them (the FE cost per "
@@ -121,13 +110,12 @@ def run(args) -> int:
         return _run_sweep(case, args)
     if args.fe:
         return _run_fe(case, args)
-    model, note = args.model, ""
+    model = args.model
     t0 = time.perf_counter()
     rom = build_rom(case, model, BENCH["modes"])
     t_build = time.perf_counter() - t0
     settings = settings_of(case)
     # warm-up (JIT compilation or cache load) outside the timed sweeps
-
     rom_response(rom, BENCH["lo"], BENCH["w0"], settings=settings)
     hb.monodromy(rom, hb.solve(rom, BENCH["lo"], BENCH["w0"], with_stability=False))
     load = _loadavg()
@@ -138,17 +126,14 @@ def run(args) -> int:
            "omega_range": [BENCH["lo"], BENCH["hi"]], "directions": ["up", "down"], "wall_time_s": wall,
            "cpu_time_s": cpu, "load_average_1min": load, "hysteresis": hyst,
            "build_time_s": t_build, "target_s": BENCH["target_s"], "within_target": wall < BENCH["target_s"],
-           "jumps": _jumps(sweeps), "note": note,
-           "steps_per_period": settings.steps_per_period,
+           "jumps": _jumps(sweeps), "note": "", "steps_per_period": settings.steps_per_period,
            "hb": {"wall_time_s": hb_wall, "cpu_time_s": hb_cpu, "target_s": BENCH["hb_target_s"],
-                  "within_target": hb_wall <= BENCH["hb_target_s"], "hysteresis": hb_hyst,
-                  "jumps": _jumps(hb_sweeps_),
+                  "within_target": hb_wall <= BENCH["hb_target_s"], "hysteresis": hb_hyst, "jumps": _jumps(hb_sweeps_),
                   "harmonics": hb_sweeps_["up"].info["harmonics"],
                   "folds": [f["at"] for f in hb_sweeps_["up"].info["folds"]]},
-           "speedup": wall / hb_wall, "agreement": _agreement(hb_sweeps_, sweeps)}
-    out["hb_large"] = _large_hb(case, model, settings)
-    out["hb_order"] = _order_hb(case, settings)
-    out["residual_us"] = _residual_timing(rom, hb_sweeps_["up"].info["harmonics"])
+           "speedup": wall / hb_wall, "agreement": _agreement(hb_sweeps_, sweeps),
+           "hb_large": _large_hb(case, model, settings), "hb_order": _order_hb(case, settings),
+           "residual_us": _residual_timing(rom, hb_sweeps_["up"].info["harmonics"])}
     if args.json:
         print(jsonout.dumps(out))
         return 0
@@ -198,8 +183,7 @@ def _large_hb(case, model, settings) -> dict:
     sweeps, hyst, wall, cpu = _timed_sweeps(rom, settings)
     return {"modes": n, "wall_time_s": wall, "cpu_time_s": cpu,
             "target_s": BENCH["hb_large_target_s"], "within_target": wall <= BENCH["hb_large_target_s"],
-            "jumps": _jumps(sweeps), "hysteresis": hyst,
-            "harmonics": sweeps["up"].info["harmonics"]}
+            "jumps": _jumps(sweeps), "hysteresis": hyst, "harmonics": sweeps["up"].info["harmonics"]}
 
 
 def _order_hb(case, settings) -> dict:
@@ -239,8 +223,6 @@ def _residual_timing(rom, H: int, repeat: int = 200) -> dict:
 
 def _print(out, hyst, hb_hyst) -> None:
     h, ag, big, res = out["hb"], out["agreement"], out["hb_large"], out["residual_us"]
-    if out["note"]:
-        print(f"note: {out['note']}")
     print(f"bench: {out['model']} {out['modes']} modes, {out['points']}-point sweep up and down over "
           f"{out['omega_range'][0]}..{out['omega_range'][1]} rad/s at w0 = {out['w0']} m; ROM build "
           f"{out['build_time_s']:.2f} s; load average {out['load_average_1min']} at the start")
@@ -252,9 +234,8 @@ def _print(out, hyst, hb_hyst) -> None:
     t_sh = f"< {out['target_s']:g} " + ("met" if out["within_target"] else "NOT met")
     print(f"  {'target (s)':28}{t_hb:>18}{t_sh:>14}")
     for d in ("up", "down"):
-        a = ", ".join(f"{x:.6f}" for x in h["jumps"][d]) or "none"
-        b = ", ".join(f"{x:.6f}" for x in out["jumps"][d]) or "none"
-        print(f"  {d + '-sweep jumps (rad/s)':28}{a:>18}{b:>14}")
+        print(f"  {d + '-sweep jumps (rad/s)':28}{numbers(h['jumps'][d], '.6f'):>18}"
+              f"{numbers(out['jumps'][d], '.6f'):>14}")
     for name, hy in (("harmonic balance", hb_hyst), ("shooting", hyst)):
         width = "-" if hy["width"] is None else f"{hy['width']:.5f} rad/s"
         print(f"  hysteresis by {name} ({hy['character']}): width {width}")
@@ -286,9 +267,8 @@ def _time_formulation(case, element: str, state, sim_s: float) -> dict:
     """Modal analysis and ``sim_s`` simulated seconds of the transient of one formulation."""
     om, w0 = FE_BENCH["omega"], FE_BENCH["w0"]
     kw = {"element": element, **FE_FORMULATIONS.get(element, {})}
-    # CPU time of the solving thread: every formulation here solves on one thread (process and
-    # thread clocks agree for exudyn), while BLAS worker threads left spinning by an earlier
-    # LAPACK call (the ROM's shooting, a modal analysis) would count in the process's clock
+    # CPU time of the solving thread (every formulation solves on one): BLAS threads left spinning by an
+    # earlier LAPACK call (the ROM's shooting, a modal analysis) would count in the process's clock
     t0, c0, p0 = time.perf_counter(), time.thread_time(), time.process_time()
     # steady_periods beyond the run: the steady-state check cannot stop it early
     fe = fem_response(case, om, w0, initial_state=state, t_max=state.t0 + sim_s,
@@ -302,8 +282,8 @@ def _time_formulation(case, element: str, state, sim_s: float) -> dict:
             "modal_coordinates": modal.info.get("coordinates"), "omega_1": float(modal.omega[0]),
             "transient_sim_s": sim, "transient_wall_s": wall, "transient_cpu_s": cpu,
             "wall_per_sim_s": wall / sim, "cpu_per_sim_s": cpu / sim, "process_cpu_per_sim_s": pcpu / sim,
-            "time_step": fe.info.get("time_step"),
-            "elements_per_beam": fe.info.get("elements_per_beam"), "coordinates": fe.info.get("coordinates"),
+            "time_step": fe.info.get("time_step"), "elements_per_beam": fe.info.get("elements_per_beam"),
+            "coordinates": fe.info.get("coordinates"),
             "tip_first_harmonic": float(fe.info["steady"]["harmonic1"]) if fe.info.get("steady") else None}
 
 
@@ -325,7 +305,7 @@ def _run_fe(case, args) -> int:
         _time_formulation(case, "corotational", state, 0.01)
     load = _loadavg()
     runs = {e: _time_formulation(case, e, state, sim) for e in elements}
-    # the case's own element first (the historical top-level keys describe it)
+    # the top-level keys describe the case's own element (else the first timed)
     main = case.fem.element if case.fem.element in runs else (elements[0] if elements else None)
     ratios = {f"{a}/{b}": runs[a]["cpu_per_sim_s"] / runs[b]["cpu_per_sim_s"]
               for a in runs for b in runs if a != b and b == "corotational"}
@@ -369,7 +349,6 @@ def _run_fe(case, args) -> int:
 
 def _hb_curve(args):
     """One FE curve, timed in this process (CPU of this process, one BLAS thread)."""
-
     path, w0, lo, hi = args
     t, cpu = time.perf_counter(), time.process_time()
     with threadpool_limits(1):              # as the executor's workers run it (two share the cores)
@@ -381,7 +360,6 @@ def _hb_curve(args):
 
 def _fe_hb(case) -> dict:
     """The FE harmonic-balance block of ``bench --fe`` (:data:`FE_HB_BENCH`)."""
-
     b = FE_HB_BENCH
     _hb_curve((str(case.path), b["w0s"][0], b["range"][0], b["range"][0] + 0.01))     # compile outside the timing
     t0 = time.perf_counter()
@@ -421,12 +399,10 @@ def _run_sweep(case, args) -> int:
     ``--workers`` / ``--scheduler`` (started and warmed outside the timing), through the one
     executor layer with the cache off; the wall times, their ratio and whether the results agree
     bit for bit."""
-
     executor = make_executor(args)           # bad --workers / --scheduler: said before any run
     if not executor.distributed:
         raise UserError("bench: expected --workers N or --scheduler ADDRESS")
     sim = _sim_seconds(args, SWEEP_BENCH["sim_s"])
-
     for om in SWEEP_BENCH["omegas"]:
         problem = fe_run_problem(case.fem, om, sim, "--t-max", "Omega", require_window=True)
         if problem:

@@ -132,7 +132,6 @@ def _parse_w0s(text: str, force: bool = False) -> tuple[float, ...]:
 def _harmonic_balance(args, case) -> int:
     """The FE curves by continuation, printed, as JSON or CSV; with --mesh and --verify their
     checks; with --out their page."""
-
     if not 0 <= args.harmonics <= 40:
         raise UserError(f"--harmonics {args.harmonics}: expected an integer in 1..40 (0: by the energy test)")
     force = case.force_driven
@@ -142,13 +141,11 @@ def _harmonic_balance(args, case) -> int:
     lo, hi = args.omega_range or default_range(case)
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
         raise UserError(f"--omega-range {lo} {hi}: expected 0 < LO < HI, rad/s")
-    if args.csv is not None:
-        check_file(args.csv, "--csv")
+    check_file(args.csv, "--csv")
     if not 1 <= args.modes <= 12:
         raise UserError(f"--modes {args.modes}: expected an integer in 1..12")
     page = output_dir(args.out, page_name(case.name), "fe-frc") if args.out is not None else None
-    cache = make_cache(args)
-    runs = Runs(case, cache, progress=show_progress(args))
+    runs = Runs(case, make_cache(args), progress=show_progress(args))
     t0 = time.perf_counter()
     with make_executor(args) as executor:
         got = curves(runs, w0s, (lo, hi), harmonics=args.harmonics, executor=executor)
@@ -158,14 +155,14 @@ def _harmonic_balance(args, case) -> int:
         if page is not None:
             roms = fe_frc_page.rom_curves(runs, w0s, (lo, hi), args.modes, executor)
             first = ok[0] if ok else None
-            force = (fe_frc_page.force_response(runs, first.peak["at"], max(w0s), args.modes, executor)
-                     if first is not None and first.peak is not None else (None, {}))
+            peak_frc = (fe_frc_page.force_response(runs, first.peak["at"], max(w0s), args.modes, executor)
+                        if first is not None and first.peak is not None else (None, {}))
     tables = [harmonic_tables(case, c) for c in ok] if args.harmonic_table else None
     wall = time.perf_counter() - t0
     if page is not None:
         fe = {c.fixed: c for c in ok}
-        numbers = fe_frc_page.study(case, fe, roms, *force)
-        fe_frc_page.write_page(case, page, fe, roms, force, numbers, modes=args.modes, lam_range=(lo, hi), mesh=mesh,
+        numbers = fe_frc_page.study(case, fe, roms, *peak_frc)
+        fe_frc_page.write_page(case, page, fe, roms, peak_frc, numbers, modes=args.modes, lam_range=(lo, hi), mesh=mesh,
                                verify=None if verify is None else [(c.fixed, v) for c, v in zip(ok, verify)])
     failures = [f"the FE curve at {level_text(w, force)} failed: {c.error}" for w, c in zip(w0s, got) if isinstance(c, Failed)]
     failures += [f"the FE curve at {level_text(c.fixed, force)} is incomplete ({c.ended})" for c in ok if not c.complete]
@@ -174,14 +171,10 @@ def _harmonic_balance(args, case) -> int:
             fh, index=False, float_format="%.10g"))
     if args.json:
         out = {"case": case.name, "method": "hb", "omega_range": [lo, hi],
-               "curves": {f"{c.fixed:g}": curve_dict(c) for c in ok}, "wall_time": wall}
-        if mesh is not None:
-            out["mesh"] = mesh
-        if verify is not None:
-            out["verify"] = {f"{c.fixed:g}": v for c, v in zip(ok, verify)}
-        if tables is not None:
-            out["harmonic_tables"] = {f"{c.fixed:g}": t for c, t in zip(ok, tables)}
-        print(jsonout.dumps(out, indent=1))
+               "curves": {f"{c.fixed:g}": curve_dict(c) for c in ok}, "wall_time": wall, "mesh": mesh,
+               "verify": None if verify is None else {f"{c.fixed:g}": v for c, v in zip(ok, verify)},
+               "harmonic_tables": None if tables is None else {f"{c.fixed:g}": t for c, t in zip(ok, tables)}}
+        print(jsonout.dumps({k: v for k, v in out.items() if v is not None}, indent=1))      # only the checks run
         return not_a_success(failures)
     print(f"{case.name}: FE response curves by harmonic balance with continuation (corotational, "
           f"Omega = {lo:g}..{hi:g} rad/s), {wall:.1f} s wall")

@@ -12,7 +12,7 @@ from gmm.modes import modal_result, modes_from_case
 from .. import jsonout
 from ..case import GMM_MAX_MODES, load_case
 from ..cli import COMMANDS, add_case_arguments, add_output_arguments, check_modes
-from ..compare import re_pct as _re
+from ..compare import re_pct
 from ..results import mac
 
 
@@ -37,12 +37,6 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def re_pct(value, ref):
-    """Re of the paper's section 5 with the GMM as reference, signed:
-    (omega_fem - omega_gmm) / omega_gmm x 100."""
-    return _re(value, ref, signed=True)
-
-
 def _damping_table(case, n: int, gm, names) -> dict:
     """FE vs GMM modal damping (13): diagonal, and the largest difference of the whole matrix
     relative to its largest entry (FE mode signs aligned with the GMM's)."""
@@ -60,14 +54,13 @@ def _damping_table(case, n: int, gm, names) -> dict:
 def run(args) -> int:
     case = load_case(args.case, args.overrides)
     n = args.modes if args.modes is not None else case.gmm.modes
-
     check_modes("--modes", n, GMM_MAX_MODES, "the GMM root finder's verified range, see [gmm] modes")
     t0 = time.perf_counter()
     fe = fem_modal(case, n_modes=n)
     gm = modal_result(case, n)
     names = tuple(b.name for b in case.beams)
     M = mac(fe.shape_vector(names), gm.shape_vector(names))
-    re = re_pct(fe.omega, gm.omega)
+    re = re_pct(fe.omega, gm.omega, signed=True)          # the GMM the reference
     rows = [{"n": r + 1, "omega_fem": float(fe.omega[r]), "omega_gmm": float(gm.omega[r]), "re_pct": float(re[r]),
              "mac": float(M[r, r]), "mac_best_other": float(np.max(np.delete(M[r], r))) if n > 1 else 0.0}
             for r in range(n)]
@@ -78,7 +71,7 @@ def run(args) -> int:
     if args.budget:
         b = frequency_budget(case, n_modes=n)
         b["omega_gmm"] = gm.omega
-        b["re_limit_pct"] = re_pct(b["omega_limit"].to_numpy(), gm.omega)
+        b["re_limit_pct"] = re_pct(b["omega_limit"].to_numpy(), gm.omega, signed=True)
         out["budget"] = b.reset_index().to_dict(orient="records")
     if args.damping:
         out["damping"] = _damping_table(case, n, gm, names)

@@ -14,7 +14,7 @@ from .. import jsonout
 from ..case import MODELS, OMEGA_RANGE, CaseError, fe_run_problem, load_case, window_shortfall
 from ..cli import (COMMANDS, UserError, add_case_arguments, add_model_argument, add_output_arguments,
                    add_progress_argument, check_level, check_range, not_a_success, show_progress, warn_fe_resolution)
-from ..fe_periodic import ShootingError, fe_periodic_orbit
+from fem.corotational.shooting import ShootingError, fe_periodic_orbit
 from ..paths import check_file, write_file
 from ..runs import fe_start_state, rom_start
 
@@ -42,7 +42,7 @@ def register(sub) -> None:
     add_progress_argument(p)
     p.add_argument("--method", choices=("transient", "shooting", "hb"), default="transient",
                    help="transient: time integration until settled (default); shooting: the periodic orbit by "
-                        "Newton-Picard shooting from the --start state (validate.fe_periodic; the corotational "
+                        "Newton-Picard shooting from the --start state (fem.corotational.shooting; the corotational "
                         "model, --start linear or rom); hb: the periodic orbit by harmonic balance (the corotational "
                         "model, fem/corotational/hb.py: exact in time, H by the energy test) with its Floquet "
                         "multipliers by Hill's method")
@@ -65,10 +65,9 @@ def run(args) -> int:
     if problem:
         raise UserError(problem)
     short = window_shortfall(case.fem, args.omega, duration, "fem.t_max" if args.t_max is None else "--t-max")
-    warn_fe_resolution(case, args.omega, omega_name="--omega")
+    warn_fe_resolution(case, args.omega)
     check_file(args.csv, "--csv")
-    init, linear_amp, rom_orbit = None, None, None
-
+    init, rom_orbit = None, None
     try:
         linear_amp = float(linear_amplitude(case, args.omega, args.w0)[0])
     except CaseError:        # a topology the GMM does not support: the FE run does not need it
@@ -130,8 +129,7 @@ def run(args) -> int:
         print(f"NOT SETTLED: {short}")
     span = (f"the whole run, {res.sim_time * res.omega / (2 * np.pi):.2g} of the {res.periods} periods of the "
             "steady window" if short else f"the last {res.periods} periods")
-    print(f"tip (over {span}): amplitude {res.amplitude:.6e} m, mean {res.mean:+.6e} m, "
-          f"window change {change}")
+    print(f"tip (over {span}): amplitude {res.amplitude:.6e} m, mean {res.mean:+.6e} m, window change {change}")
     print("harmonics of tip (m): " + ", ".join(f"{k} Omega: {v:.3e}" for k, v in res.harmonics.items()))
     if not finite["harmonic1"]:
         print(f"settling: {why['harmonic1']} (tol {st['tol']:g})")
@@ -152,7 +150,6 @@ def run(args) -> int:
 
 def _shoot(args, case, init, rom_orbit) -> int:
     """``--method shooting``: the FE orbit by shooting from the start state, printed."""
-
     if case.fem.element != "corotational":
         raise UserError(f"--method shooting: the shooting solver runs the corotational model; fem.element is "
                         f"{case.fem.element!r} (add --set fem.element=corotational)")
@@ -202,7 +199,6 @@ def parse_harmonics(text: str) -> list[int]:
 
 def _harmonic_balance(args) -> int:
     """``--method hb``: the FE orbit by harmonic balance, or with a list of H the table of them."""
-
     hs = parse_harmonics(args.harmonics)
     case = load_case(args.case, args.overrides)
     check_level(case, args.w0)

@@ -42,7 +42,7 @@ def run(args) -> int:
                      "re_pct_paper_fem": None if pf is None else float(re_pct(om, pf))})
     if args.json:
         print(jsonout.dumps({"case": case.name, "modes": rows, "seconds": elapsed,
-                          "reference": case.reference.source or None}, indent=2))
+                             "reference": case.reference.source or None}, indent=2))
         return 0
     print(f"{case.name}: {res.n} natural frequencies by the global mode method ({elapsed * 1e3:.0f} ms)")
     paper = bool(ref_g or ref_f)          # the paper's columns only where the case gives them
@@ -56,10 +56,8 @@ def run(args) -> int:
         print(f"{row['n']:>3} {row['omega']:>15.6f} {row['f_hz']:>12.5f}"
               + (f" {fmt(row['paper_gmm'], '11.2f')} {fmt(row['re_pct_paper_gmm'], '8.4f')} "
                  f"{fmt(row['paper_fem'], '11.2f')} {fmt(row['re_pct_paper_fem'], '8.4f')}" if paper else ""))
-    sig = max(res.info["sigma_min"])
-    gap = min(res.info["sigma_next"])
-    print(f"roots confirmed: Wittrick-Williams count matches; smallest singular value of H <= {sig:.1e} "
-          f"(next >= {gap:.2g})")
+    print(f"roots confirmed: Wittrick-Williams count matches; smallest singular value of H <= "
+          f"{max(res.info['sigma_min']):.1e} (next >= {min(res.info['sigma_next']):.2g})")
     if case.reference.source:
         print(f"reference: {case.reference.source}")
     if paper:

@@ -10,7 +10,7 @@ from ..report import write_report
 
 
 def add_run_arguments(p) -> None:
-    """--profile, --cache, --no-cache, --no-progress (shared by report, check and notebook)."""
+    """--profile, --profile-set, --cache, --no-cache, --no-progress (shared by report and check)."""
     p.add_argument("--profile", default="fast", choices=list(PROFILES),
                    help="how much to compute: fast (CI, < 10 min on a clean clone) or full "
                         "(converged everything); default fast")

@@ -35,6 +35,7 @@ def add_rom_arguments(p) -> None:
 
 
 def _order(text: str):
+    """``--order``: 3, 5 or "exact"."""
     if text == "exact":
         return text
     if text in ("3", "5"):
@@ -44,7 +45,6 @@ def _order(text: str):
 
 def load_rom(args):
     """(case, rom, settings) from the parsed ROM arguments; user errors as UserError."""
-
     overrides = list(args.overrides or [])
     if getattr(args, "order", None) is not None and args.model != "LAGRANGE":
         raise UserError(f"--order {args.order} with --model {args.model}: only LAGRANGE has a truncation order to "
@@ -96,10 +96,8 @@ def run(args) -> int:
     positive("--omega", args.omega)
     case, rom, settings = load_rom(args)
     check_level(case, args.w0)
-    prov = Provenance(case_name=case.name, case_hash=case.hash(), model=rom.name,
-                      settings={"terms": args.terms})
-    res = rom_response(rom, args.omega, args.w0, method=args.method, settings=settings,
-                       provenance=prov)
+    prov = Provenance(case_name=case.name, case_hash=case.hash(), model=rom.name, settings={"terms": args.terms})
+    res = rom_response(rom, args.omega, args.w0, method=args.method, settings=settings, provenance=prov)
     info = res.info
     why = [] if res.ended == "converged" else [f"the {info['method']} ended {res.ended}"]
     if info["method"] == "shooting" and not info["stable"]:

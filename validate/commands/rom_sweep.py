@@ -6,13 +6,13 @@ import sys
 import pandas as pd
 
 from gmm.dynamics import frequency_credibility
+from gmm.studies import rom_sweeps
 from gmm.sweep import hysteresis
 
 from .. import jsonout
 from ..cli import COMMANDS, UserError, add_case_arguments, add_output_arguments, add_progress_argument, show_progress
 from ..paths import check_file, write_file
 from ..results import Provenance
-from ..studies import rom_sweeps
 from ..text import numbers
 from .rom_response import add_rom_arguments, load_rom, positive
 
@@ -73,12 +73,10 @@ def run_sweeps(rom, settings, w0, lo, hi, points, direction, progress, provenanc
 
 def _write_csv(path: str, sweeps) -> None:
     """One row per point, written whole or not at all (:func:`validate.paths.write_file`)."""
-    frames = []
-    for d, s in sweeps.items():
-        frames.append(pd.DataFrame({"direction": d, s.parameter: s.values, "amplitude": s.amplitude, "mean": s.mean,
-                                    "stable": s.info["stable"], "max_slope": s.info["max_slope"],
-                                    "max_floquet_modulus": s.info["max_floquet_modulus"], "how": s.info["how"]}))
-    df = pd.concat(frames, ignore_index=True)
+    df = pd.concat([pd.DataFrame({"direction": d, s.parameter: s.values, "amplitude": s.amplitude, "mean": s.mean,
+                                  "stable": s.info["stable"], "max_slope": s.info["max_slope"],
+                                  "max_floquet_modulus": s.info["max_floquet_modulus"], "how": s.info["how"]})
+                    for d, s in sweeps.items()], ignore_index=True)
     write_file(path, lambda fh: df.to_csv(fh, index=False), newline="")
 
 
@@ -110,11 +108,10 @@ def run(args) -> int:
     if args.json:
         credible = all(all(s.info["credible"]) for s in sweeps.values()) and not beyond
         print(jsonout.dumps({"case": case.name, "model": rom.name, "modes": rom.n, "terms": args.terms,
-                             "method": args.method,
-                          "parameter": parameter, "w0": args.w0, "omega": args.omega,
-                          "jumps": {d: list(s.jumps) for d, s in sweeps.items()}, "hysteresis": hyst,
-                          "credible": credible, "credible_slope": settings.credible_slope, "warnings": warnings,
-                          "sweeps": {d: s.to_dict() for d, s in sweeps.items()}}))
+                             "method": args.method, "parameter": parameter, "w0": args.w0, "omega": args.omega,
+                             "jumps": {d: list(s.jumps) for d, s in sweeps.items()}, "hysteresis": hyst,
+                             "credible": credible, "credible_slope": settings.credible_slope, "warnings": warnings,
+                             "sweeps": {d: s.to_dict() for d, s in sweeps.items()}}))
         return 0
     if args.csv:
         _write_csv(args.csv, sweeps)

@@ -50,8 +50,8 @@ def run(args) -> int:
               if args.nonlinearity else None)
     if args.json:
         print(jsonout.dumps({"case": case.name, "profile": args.profile, "metrics": metrics, "checks": checks,
-                          "missing": res.missing, "coefficients": res.coefficients if args.coefficients else None, "convergence": study, "nonlinearity": nonlin,
-                          "cache": cache.stats.as_dict()}, indent=2))
+                             "missing": res.missing, "coefficients": res.coefficients if args.coefficients else None,
+                             "convergence": study, "nonlinearity": nonlin, "cache": cache.stats.as_dict()}, indent=2))
         return 0 if all(c["ok"] is not False for c in checks) else 1
     print(f"{case.name} [{args.profile}]: {len(res.responses)} runs "
           f"({cache.stats.hits} from cache, {cache.stats.computed} computed)")

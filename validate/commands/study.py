@@ -1,9 +1,5 @@
-"""``gmmval study``: the ROM studies of :mod:`validate.studies`, printed as tables, cached on disk.
-
-The numbers quoted for the paper-form ROMs (model agreement at small amplitude and its scaling with
-w0, spectra, jumps, the mode-count study, force-response curves, convergence in n) are printed by
-this command.
-"""
+"""``gmmval study``: the ROM studies of :mod:`validate.studies` (the numbers quoted for the paper-form
+ROMs), printed as tables, cached on disk."""
 from __future__ import annotations
 
 from ..case import load_case
@@ -37,7 +33,6 @@ def run(args) -> int:
     if len(case.beams) != 3 or case.excitation is None or case.slewing is not None:
         raise UserError(f"{args.case}: [[beams]], [excitation]: the studies need a T-beam case (three beams, "
                         "base excitation), not this one")
-
     executor = make_executor(args)
     if executor.distributed and args.no_cache:
         raise UserError("--no-cache with --workers/--scheduler: expected one of them (the workers' results reach "

@@ -20,10 +20,6 @@ over hundreds of steps). The slow multipliers are the eigenvalues of that reduce
 stability and the settling rate of any transient nearby come with the orbit. The amplitude is the
 transient runs' estimator (:func:`validate.signals.steady_state` over ``[fem] steady_periods``
 periods integrated from the orbit), so the two compare like for like.
-
-It lives beside the run layer rather than in :mod:`fem`: it composes fem's integrator and adds no
-model; :data:`validate.cache.MODEL_SOURCES` covers fem, and a new file there would key every cached
-FE result anew.
 """
 from __future__ import annotations
 
