@@ -1,4 +1,4 @@
-"""The ROM studies (validate.studies): small-amplitude agreement of CNDM, CNDM+shift, INDM and
+"""The ROM studies (gmm.studies): small-amplitude agreement of CNDM, CNDM+shift, INDM and
 the Lagrangian model with the scaling of their differences in w0, and the paper's section 6 findings
 reproduced or refuted (spectra, jumps, mode count). The numbers are printed by ``gmmval study``;
 gmm/paper_form.md quotes them."""

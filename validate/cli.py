@@ -33,7 +33,7 @@ COMMANDS = {
     'rom-sweep': 'frequency sweep of a ROM (orbit carried over), jumps and hysteresis',
     'bench': 'wall time of the reference ROM sweep (4-mode CNDM, 100 points up and down) by harmonic balance '
              'and by shooting',
-    'study': 'ROM studies: model agreement, spectra, jumps, mode count (validate.studies)',
+    'study': 'ROM studies: model agreement, spectra, jumps, mode count (gmm.studies)',
     'slewing': 'slewing beam on a DC motor: ROM (a), ROM (b), FE, ideal vs nonideal',
     'fe-frc': 'the FE response curves by harmonic balance with continuation (every branch, folds, stability, '
               'peak); --out writes their page with the ROM-order study',

@@ -1,4 +1,4 @@
-"""``gmmval study``: the ROM studies of :mod:`validate.studies` (the numbers quoted for the paper-form
+"""``gmmval study``: the ROM studies of :mod:`gmm.studies` (the numbers quoted for the paper-form
 ROMs), printed as tables, cached on disk."""
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from ..studies import STUDIES, run_and_print
 
 def register(sub) -> None:
     p = sub.add_parser("study", help=COMMANDS["study"],
-                       description="Run the reduced-order-model studies of validate.studies on a case and print their "
+                       description="Run the reduced-order-model studies of gmm.studies on a case and print their "
                                    "tables: residuals (equations of CNDM, CNDM+shift, INDM against the Lagrangian "
                                    "model on the linear orbit), scaling (steady-amplitude differences vs w0 with "
                                    "fitted exponents), spectra (Figs. 10-12), fixed (amplitudes at fixed points), "
