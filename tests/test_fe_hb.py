@@ -356,7 +356,7 @@ def test_bench_fe_hb_times_the_curves_and_one_point_three_ways(capsys):
 def test_fe_frc_page_judges_every_order_over_the_curves(tmp_path, monkeypatch, capsys):
     """``fe-frc --out DIR``: the page DIR/<case>_fe_frc/ with the FE curve beside the Lagrangian ROM
     of order 3, 5 and exact and the force-response curve at the FE's peak, a findings line per
-    order and curve, its figures, and a summary line per order."""
+    order and curve, its figures, a summary line per order, and the levels printed as base motion."""
     from validate.cli import main
 
     monkeypatch.setenv("GMMVAL_CACHE", str(tmp_path / "cache"))
@@ -375,3 +375,5 @@ def test_fe_frc_page_judges_every_order_over_the_curves(tmp_path, monkeypatch, c
     assert "force response: exact at Ω = " in box and " mm)" in box
     lines = [ln for ln in out.splitlines() if ln.strip().startswith("LAGRANGE ")]
     assert len(lines) == 3 and "page written to" in out
+    # the printed levels are the case's own (base motion), not a point force's
+    assert "w0 = 0.0004 m" in out and "F = " not in out
