@@ -377,3 +377,40 @@ def test_fe_frc_page_judges_every_order_over_the_curves(tmp_path, monkeypatch, c
     assert len(lines) == 3 and "page written to" in out
     # the printed levels are the case's own (base motion), not a point force's
     assert "w0 = 0.0004 m" in out and "F = " not in out
+
+
+#: the HB orbit against a report's settled FE transient: the transient's own estimate of how far
+#: its last window still is from its steady state (the settling fit's ``remaining``), twice, plus
+#: this for its time-step error and its element (the scheme's period error (omega h)^2 / 12 is
+#: amplified ~50 times by the resonance at 0.98 omega_1: ~1.5e-4 at the Y-tree's linear point; the
+#: case's [fem] element against the corotational one of the HB: <= 7e-5 in the reports'
+#: formulations tables)
+STEP_AND_ELEMENT = 5e-4
+
+
+def test_hb_orbit_at_every_steady_point_is_the_reports_settled_transient():
+    """At every steady point of every shipped report the corotational HB orbit (continuation in w0
+    from the linear orbit, :func:`fem.corotational.frc.orbit`) is stable and has the amplitude the
+    report's FE transient settled to, within that transient's remaining settling distance: the
+    steady points' FE by harmonic balance in seconds. Prints the table (``-s``)."""
+    import glob
+    import pathlib
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    seen = 0
+    for path in sorted(glob.glob(str(root / "cases" / "*.toml"))):
+        case = load_case(path)
+        summary = root / "reports" / case.name / "summary.json"
+        if case.slewing is not None or case.excitation is None or not summary.exists():
+            continue
+        model = frc.case_model(case)
+        for r in json.loads(summary.read_text())["steady_state"]:
+            if r["model"] != "FE":
+                continue
+            o = frc.orbit(model, r["omega"], r["w0"])
+            rel = o.amplitude / r["amp"] - 1
+            print(f"{case.name:14s} Omega {r['omega']:8.4f} w0 {r['w0']:.3g}: transient {1e3 * r['amp']:.6f} mm "
+                  f"({r['ended']}, remaining {r['remaining']:.1e}), HB {1e3 * o.amplitude:.6f} mm, {rel:+.2e}")
+            assert o.stable and abs(rel) <= 2 * r["remaining"] + STEP_AND_ELEMENT, (case.name, r["omega"], rel)
+            seen += 1
+    assert seen >= 9
