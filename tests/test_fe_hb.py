@@ -18,7 +18,7 @@ from fem.corotational.mesh import prolong
 from fem.corotational.modal import solve_modes
 from validate.case import load_case
 
-from .conftest import TBEAM
+from .conftest import ROOT, TBEAM
 
 COARSE = ["fem.elements_per_beam=[4,4,3]"]
 
@@ -393,14 +393,10 @@ def test_hb_orbit_at_every_steady_point_is_the_reports_settled_transient():
     from the linear orbit, :func:`fem.corotational.frc.orbit`) is stable and has the amplitude the
     report's FE transient settled to, within that transient's remaining settling distance: the
     steady points' FE by harmonic balance in seconds. Prints the table (``-s``)."""
-    import glob
-    import pathlib
-
-    root = pathlib.Path(__file__).resolve().parents[1]
     seen = 0
-    for path in sorted(glob.glob(str(root / "cases" / "*.toml"))):
+    for path in sorted((ROOT / "cases").glob("*.toml")):
         case = load_case(path)
-        summary = root / "reports" / case.name / "summary.json"
+        summary = ROOT / "reports" / case.name / "summary.json"
         if case.slewing is not None or case.excitation is None or not summary.exists():
             continue
         model = frc.case_model(case)
