@@ -155,6 +155,28 @@ def test_mesh_audit_in_the_linear_limit_is_the_linear_response_on_the_finer_mesh
     assert au["steep"]["max_shift"] == pytest.approx(max(shift), rel=1e-2)
 
 
+def test_audit_point_whose_refined_solve_fails_is_said_not_counted(coarse, omega1, monkeypatch):
+    """A refined solve that fails (every other one, :func:`fem.corotational.frc.audit_orbit`
+    patched) leaves its point out of the audit's change and lists it under "failed"; the curve's
+    uncertainty clause says how many points went unaudited, instead of reporting their change as none."""
+    from validate.fe_hb import audit_text, uncertainty_text
+
+    real, calls = frc.audit_orbit, []
+
+    def every_other(system, x, p):
+        calls.append(p.omega)
+        x, ok = real(system, x, p)
+        return x, ok and len(calls) % 2 == 1
+    monkeypatch.setattr(frc, "audit_orbit", every_other)
+    c = frc.response_curve(coarse, "omega", 1e-4, (0.99 * omega1, 1.01 * omega1))
+    au = c.info["harmonic_audit"]
+    assert len(calls) >= 4 and len(au["failed"]) == len(calls) // 2
+    assert au["points"] + au["steep"]["points"] == len(calls) - len(calls) // 2
+    assert [f["omega"] for f in au["failed"]] == calls[1::2]
+    assert f"not audited (the refined solve failed): {len(calls) // 2} (+" in uncertainty_text(c)
+    assert f"NOT audited at {len(calls) // 2} points" in audit_text(c)
+
+
 def test_folds_are_located_exactly_with_a_zero_exponent(coarse, coarse_curve):
     """The 1.2 mm curve turns twice: both folds located exactly (the root of the tangent's Omega
     component), a Floquet exponent there within 1e-6 / T of zero, the branch between them
@@ -379,34 +401,36 @@ def test_fe_frc_page_judges_every_order_over_the_curves(tmp_path, monkeypatch, c
     assert "w0 = 0.0004 m" in out and "F = " not in out
 
 
-#: the HB orbit against a report's settled FE transient: the transient's own estimate of how far
-#: its last window still is from its steady state (the settling fit's ``remaining``), twice, plus
-#: this for its time-step error and its element (the scheme's period error (omega h)^2 / 12 is
-#: amplified ~50 times by the resonance at 0.98 omega_1: ~1.5e-4 at the Y-tree's linear point; the
-#: case's [fem] element against the corotational one of the HB: <= 7e-5 in the reports'
-#: formulations tables)
-STEP_AND_ELEMENT = 5e-4
+#: the case's [fem] element against the corotational one of the HB at the same mesh: <= 7e-5 in the
+#: reports' formulations tables, with a margin
+ELEMENT = 2e-4
 
 
-def test_hb_orbit_at_every_steady_point_is_the_reports_settled_transient():
-    """At every steady point of every shipped report the corotational HB orbit (continuation in w0
-    from the linear orbit, :func:`fem.corotational.frc.orbit`) is stable and has the amplitude the
-    report's FE transient settled to, within that transient's remaining settling distance: the
-    steady points' FE by harmonic balance in seconds. Prints the table (``-s``)."""
+def test_every_reports_steady_fe_is_a_stable_hb_orbit_its_transients_confirm():
+    """At every steady point of every shipped report the FE steady state is the corotational HB
+    orbit (:func:`fem.corotational.frc.orbit_response`): stable, equal to a fresh solve, and
+    confirmed in the time domain by the case's own element in the formulations table -- its
+    transient from the ROM orbit lies within twice its own uncertainty (refinement plus the
+    settling fit's remaining distance) plus :data:`ELEMENT` of the orbit. Prints the table (``-s``)."""
     seen = 0
     for path in sorted((ROOT / "cases").glob("*.toml")):
         case = load_case(path)
         summary = ROOT / "reports" / case.name / "summary.json"
         if case.slewing is not None or case.excitation is None or not summary.exists():
             continue
-        model = frc.case_model(case)
-        for r in json.loads(summary.read_text())["steady_state"]:
+        s = json.loads(summary.read_text())
+        own = {r["point"]: r for r in s["formulations"] if r["kind"] == "steady amplitude" and r["own"]}
+        for r in s["steady_state"]:
             if r["model"] != "FE":
                 continue
-            o = frc.orbit(model, r["omega"], r["w0"])
-            rel = o.amplitude / r["amp"] - 1
-            print(f"{case.name:14s} Omega {r['omega']:8.4f} w0 {r['w0']:.3g}: transient {1e3 * r['amp']:.6f} mm "
-                  f"({r['ended']}, remaining {r['remaining']:.1e}), HB {1e3 * o.amplitude:.6f} mm, {rel:+.2e}")
-            assert o.stable and abs(rel) <= 2 * r["remaining"] + STEP_AND_ELEMENT, (case.name, r["omega"], rel)
+            fresh = frc.orbit_response(case, r["omega"], r["w0"])
+            t = own[r["point"]]
+            rel, u = r["amp"] / t["value"] - 1, t["uncertainty_pct"] / 100
+            print(f"{case.name:14s} Omega {r['omega']:8.4f} w0 {r['w0']:.3g}: HB {1e3 * r['amp']:.6f} mm "
+                  f"(H {r['H']:.0f}, |mu| {r['max_multiplier']:.5f}), {t['element']} transient "
+                  f"{1e3 * t['value']:.6f} mm ({t['note']}, u {u:.1e}): {rel:+.2e}")
+            assert r["ended"] == "converged" and fresh.ended == "converged"
+            assert fresh.amplitude == pytest.approx(r["amp"], rel=1e-9)
+            assert abs(rel) <= 2 * u + ELEMENT, (case.name, r["omega"], rel, u)
             seen += 1
     assert seen >= 9

@@ -59,9 +59,9 @@ def test_corotational_point_rotary_inertia_enters():
     assert np.max(np.abs(shift["corotational"] - shift["ancf"])) < 1e-6
 
 
-def _section(case, prof, cache, own_fe=None):
+def _section(case, prof, cache):
     """The formulation runs of a report at the case's first steady point, without the ROM
-    sweeps: the own element's modal analysis and steady run as the pipeline makes them, then
+    sweeps: the own element's modal analysis and the start orbit as the pipeline makes them, then
     validate.formulations.tasks (solver errors propagate)."""
     from validate import formulations
 
@@ -71,7 +71,6 @@ def _section(case, prof, cache, own_fe=None):
     om, w0, label = steady_points(case)[0]
     pt = SteadyPoint(om, w0, label)
     pt.rom[prof.fe_start] = runner.rom_response(prof.fe_start, om, w0)
-    pt.fe = own_fe or runner.fe_response(om, w0, pt.rom[prof.fe_start])
     res.steady.append(pt)
     for _, thunk in formulations.tasks(runner, res, lambda section, fn, on_fail=None: fn):
         thunk()
@@ -106,7 +105,7 @@ def test_window_only_formulation_says_what_it_lacks(section, section_cache):
     case, prof, base = section
     only = get_profile("fast", TEST_PROFILE + ["fe_formulation_window_only=['corotational']"])
     cache = Cache(section_cache)
-    res = _section(case, only, cache, own_fe=base.steady[0].fe)
+    res = _section(case, only, cache)
     assert cache.stats.computed == 0 and cache.stats.hits > 0
     tab = F.table(res.formulations)
     m = {x.key: x for x in F.metrics(res.formulations, tab, Metric)}
@@ -164,7 +163,7 @@ def test_perturbed_formulation_shows_up_in_the_metrics(section, tmp_path, monkey
     def stiffer(self, *a, EI, **kw):
         return add(self, *a, EI=1.01 * EI, **kw)
     monkeypatch.setattr(cmesh.MeshBuilder, "add_beam", stiffer)
-    res = _section(case, prof, tmp_path / "cache", own_fe=base.steady[0].fe)
+    res = _section(case, prof, tmp_path / "cache")
     cmp = compare(res)
     m = {x.key: x.value for x in cmp.metrics}
     assert m["fe_formulation_freq_rel_err_pct_max_corotational"] == pytest.approx((math.sqrt(1.01) - 1) * 100, abs=0.005)

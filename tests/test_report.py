@@ -177,7 +177,7 @@ def test_missing_piece_is_said_not_faked(tmp_path, cache, monkeypatch):
 
     from .report_support import failing_runs
 
-    for method in ("fe_modal_job", "fe_job"):
+    for method in ("fe_modal_job", "fe_job", "fe_orbit_job"):
         failing_runs(monkeypatch, method, FemSolveError("the FE solver gave up (test)"))
     path, s = write_report(load_case(TBEAM), get_profile("fast", CHEAP), tmp_path, Cache(cache), progress=False)
     assert all(r["fe"] is None and r["mac"] is None for r in s["frequencies"])

@@ -145,14 +145,6 @@ def first_harmonic_phase(theta: np.ndarray, y: np.ndarray) -> float:
     return float(np.angle(np.mean(y * np.exp(-1j * theta))))
 
 
-def fe_h1_limit(fe: ResponseResult) -> float:
-    """The FE steady first-harmonic amplitude of the beam-2 tip: the limit c* the FE run's
-    settling fit extrapolates to (``info["steady"]["harmonic1_limit"]``, independent of where the
-    run started), else the first harmonic of its last window."""
-    lim = (fe.info.get("steady") or {}).get("harmonic1_limit")
-    return float(lim) if lim is not None and np.isfinite(lim) else float(fe.harmonics.get(1, np.nan))
-
-
 def fe_remaining(fe: ResponseResult) -> float:
     """Predicted relative distance of the FE run's last window from its steady state."""
     v = (fe.info.get("steady") or {}).get("remaining")
@@ -160,15 +152,15 @@ def fe_remaining(fe: ResponseResult) -> float:
 
 
 def steady_errors(rom: ResponseResult, fe: ResponseResult) -> dict[str, float]:
-    """The paper's amplitude errors, the first-harmonic error against the FE steady limit and
-    the phase-aware orbit error of one ROM orbit vs FE (percent; phase in degrees)."""
+    """The paper's amplitude errors, the first-harmonic error and the phase-aware orbit error of
+    one ROM orbit vs the FE's (percent; phase in degrees)."""
     a, a_fe = rom.amplitude, fe.amplitude
     va, va_fe = velocity_amplitude(rom), velocity_amplitude(fe)
     th, u = one_period(rom)
     _, u_fe = one_period(fe)
     dphi = first_harmonic_phase(th, u) - first_harmonic_phase(th, u_fe)
     dphi = (dphi + np.pi) % (2 * np.pi) - np.pi
-    h1_fe = fe_h1_limit(fe)
+    h1_fe = fe.harmonics.get(1, np.nan)
     return {"amp_rel_err_pct": (a - a_fe) / a_fe * 100.0,
             "vel_rel_err_pct": (va - va_fe) / va_fe * 100.0,
             "h1_rel_err_pct": (rom.harmonics.get(1, np.nan) - h1_fe) / h1_fe * 100.0,
@@ -187,7 +179,8 @@ def _paper_steady(reference, omega: float, w0: float) -> dict[str, float]:
 def steady_table(points, reference) -> pd.DataFrame:
     """One row per (point, model): amplitude, velocity amplitude, first harmonic and mean of the
     beam-2 tip, the FE values, the errors of :func:`steady_errors`, and the paper's figures
-    where the case gives them for that point. The FE row carries its settling estimate."""
+    where the case gives them for that point. The FE row carries the orbit's harmonics H and its
+    largest Floquet multiplier."""
     rows = []
     for p in points:
         paper = _paper_steady(reference, p.omega, p.w0)
@@ -198,8 +191,8 @@ def steady_table(points, reference) -> pd.DataFrame:
                    "mean": r.mean, "ended": r.ended, "max_slope": r.info.get("max_slope", np.nan),
                    "warnings": "; ".join(r.warnings)}
             if name == "FE":
-                row.update(h1_limit=fe_h1_limit(r), remaining=fe_remaining(r), sim_time=r.sim_time,
-                           wall_time=r.wall_time, start=r.provenance.settings.get("start", ""))
+                row.update(H=r.info.get("H"), max_multiplier=r.info.get("max_multiplier", np.nan),
+                           wall_time=r.wall_time)
             elif p.fe is not None:
                 row.update(fe_amp=p.fe.amplitude, fe_vel_amp=velocity_amplitude(p.fe), fe_mean=p.fe.mean,
                            **steady_errors(r, p.fe))
@@ -210,20 +203,6 @@ def steady_table(points, reference) -> pd.DataFrame:
             rows.append({"point": p.label or p.name, "omega": p.omega, "w0": p.w0, "model": "FE",
                          "ended": "failed", "warnings": p.fe_failed})
     return pd.DataFrame(rows)
-
-
-def fe_runs_table(points, case) -> pd.DataFrame:
-    """The FE run behind each steady point: its start, mesh, step, amplitude, extrapolated first
-    harmonic and settling; the elements per beam of the case file (``case``: a beam it split
-    counts all its segments')."""
-    return pd.DataFrame([{"point": p.label or p.name,
-                          "start": str(r.info.get("start_model", "")) or str(r.provenance.settings.get("start", "")),
-                          "elements_per_beam": " ".join(
-                              str(v) for v in case.per_user_beam(r.info.get("elements_per_beam") or {}).values()),
-                          "time_step": r.info.get("time_step", np.nan), "amp": r.amplitude,
-                          "h1": r.harmonics.get(1, np.nan), "h1_limit": fe_h1_limit(r), "remaining": fe_remaining(r),
-                          "ended": r.ended, "sim_time": r.sim_time, "wall_time": r.wall_time}
-                         for p in points if (r := p.fe) is not None])
 
 
 def whole_period_harmonics(t, y, omega: float, periods: int, orders=ORDERS, per_period: int = 256) -> dict[int, float]:
@@ -347,10 +326,7 @@ def _compare(results) -> Comparison:
         st = steady_table(results.steady, ref)
         cmp.tables["steady_state"] = st
         cmp.tables["harmonics"] = harmonics_table(results.steady)
-        fc = fe_runs_table(results.steady, results.case)
-        if not fc.empty:
-            cmp.tables["fe_runs"] = fc
-        _steady_metrics(results, st, fc, cmp)
+        _steady_metrics(results, st, cmp)
     if results.sweeps:
         cmp.tables["jumps"] = jumps_table(results.sweeps)
     if getattr(results, "fe_verify", None):
@@ -481,8 +457,8 @@ def _why(results, fragment: str, default: str) -> str:
     return next((m.reason for m in results.missing if fragment in m.section), default)
 
 
-def _steady_metrics(results, st: pd.DataFrame, fc: pd.DataFrame, cmp: Comparison) -> None:
-    """Per-variant errors at the case's steady points, and how far the FE runs there are from settled."""
+def _steady_metrics(results, st: pd.DataFrame, cmp: Comparison) -> None:
+    """Per-variant errors at the case's steady points."""
     points = results.steady
     no_fe = next((_why(results, f"FE steady state at {p.name}", "no FE steady state") for p in points
                   if p.fe is None), None)
@@ -497,9 +473,6 @@ def _steady_metrics(results, st: pd.DataFrame, fc: pd.DataFrame, cmp: Comparison
                 cmp.metrics.append(Metric(key, None, no_fe or "no FE steady state"))
             else:
                 cmp.metrics.append(Metric(key, _max_abs(rows[col])))
-    ok = no_fe is None and not fc.empty
-    cmp.metrics.append(Metric("fe_settling_remaining_pct_max", _max_abs(fc.remaining * 100.0) if ok else None,
-                              "" if ok else no_fe or "no FE steady state"))
 
 
 def _compare_slewing(results, cmp: Comparison) -> None:

@@ -157,7 +157,7 @@ def audit_text(c: ResponseCurve, kind: str = "harmonic") -> str:
     """The curve's harmonic or mesh audit (``kind``; :func:`fem.corotational.frc.harmonic_audit`,
     :func:`fem.corotational.frc.mesh_audit`) in words, or ""."""
     au = c.info.get(f"{kind}_audit") or {}
-    if au.get("at") is None and not (au.get("steep") or {}).get("points"):
+    if au.get("at") is None and not (au.get("steep") or {}).get("points") and not au.get("failed"):
         return ""
     unit = "rad/s" if c.parameter == "omega" else "m"
     name = "Ω" if c.parameter == "omega" else "w0"
@@ -171,7 +171,18 @@ def audit_text(c: ResponseCurve, kind: str = "harmonic") -> str:
     if steep.get("points"):
         text += (f"; on the {steep['points']} steeper points it amounts to a shift of the curve by at most "
                  f"{steep['max_shift']:.1e} {unit}")
-    return text
+    return text + _unaudited(au, unit)
+
+
+def _unaudited(au: dict, unit: str) -> str:
+    """The audit's points whose refined solve failed (not audited: their change is unknown), or ""."""
+    failed = au.get("failed") or []
+    if not failed:
+        return ""
+    key = "omega" if unit == "rad/s" else "w0"
+    at = ", ".join(f"{f[key]:.4f}" for f in failed[:3]) + (", ..." if len(failed) > 3 else "")
+    return (f"; NOT audited at {len(failed)} point{'s' if len(failed) > 1 else ''} where the refined solve "
+            f"failed ({at} {unit})")
 
 
 def uncertainty_text(c: ResponseCurve) -> str:
@@ -180,7 +191,7 @@ def uncertainty_text(c: ResponseCurve) -> str:
     and the shift in the parameter it amounts to on the steep points; and where the curve ended
     early, that nothing beyond is judged."""
     unit = "rad/s" if c.parameter == "omega" else "m"
-    changes, shifts = [], []
+    changes, shifts, unaudited = [], [], []
     for kind in ("harmonic", "mesh"):
         au = c.info.get(f"{kind}_audit") or {}
         if not au:
@@ -190,13 +201,17 @@ def uncertainty_text(c: ResponseCurve) -> str:
             changes.append(f"{au['max_change']:.1e} ({how})")
         if (au.get("steep") or {}).get("points"):
             shifts.append(f"{au['steep']['max_shift']:.1e} {unit} ({how})")
+        if au.get("failed"):
+            unaudited.append(f"{len(au['failed'])} ({how})")
     h = f", H ≤ {int(np.max(c.harmonics))}" if c.harmonics is not None and len(c.harmonics) else ""
     text = f"{len(c.values)} points{h}"
     if changes:
         text += "; A changes by ≤ " + ", ".join(changes)
     if shifts:
         text += "; the steep points shift by ≤ " + ", ".join(shifts)
-    if not changes and not shifts:
+    if unaudited:
+        text += "; points not audited (the refined solve failed): " + ", ".join(unaudited)
+    if not changes and not shifts and not unaudited:
         text += "; no audit"
     if not c.complete:
         at = f"{c.values[-1]:.3f} rad/s" if c.parameter == "omega" else f"{1e3 * c.values[-1]:.3g} mm"

@@ -209,7 +209,7 @@ def time_overlay(point, path=None, models=None, force: bool = False):
     """Two excitation periods of the response point's displacement (mm) and velocity (m/s) of every
     model on the same excitation phase (t measured from a crest of the base motion), and under
     each overlay the difference model - FE (the curves coincide to the eye where the models agree;
-    the difference panel shows by how much). An unsettled FE run is labelled so."""
+    the difference panel shows by how much). An unstable FE orbit is labelled so."""
     fig, axes = _overlay_axes()
     (ax1, ax2), (dx1, dx2) = axes
     models = _models(point, models)
@@ -221,7 +221,7 @@ def time_overlay(point, path=None, models=None, force: bool = False):
         t = np.concatenate([th, th + 2 * np.pi]) / point.omega
         st = STYLE.get(name, {})
         lw = 1.8 if name == "FE" else 1.2
-        label = name if name != "FE" or r.ended == "converged" else f"FE (NOT settled: {r.ended})"
+        label = name if name != "FE" or r.ended == "converged" else f"FE ({r.ended})"
         ax1.plot(t, 1e3 * np.tile(u, 2), label=label, lw=lw, **st)
         ax2.plot(t, np.tile(ud, 2), lw=lw, **st)
         if ref is not None and name != "FE":
@@ -302,9 +302,8 @@ def _hb(ss, w0: float):
 def frc(sweeps, linear, points, w0: float, path=None, force: bool = False):
     """Frequency response of the response point's amplitude at one w0: every ROM's response curve (by
     harmonic balance: stable branches solid, unstable dashed, folds as diamonds; by shooting: up
-    sweeps solid, down dashed), the analytic linear model (dotted), FE steady states (circles:
-    filled when the run settled, open when it stopped at its time limit) and FE runs that failed
-    (red crosses on the axis)."""
+    sweeps solid, down dashed), the analytic linear model (dotted), the FE orbits at the steady
+    points (circles: filled stable, open unstable) and FE orbits not found (red crosses on the axis)."""
     fig, ax = _fig(h=4.4)
     if linear is not None:
         k = int(np.argmin(np.abs(linear["w0"] - w0)))
@@ -328,14 +327,14 @@ def frc(sweeps, linear, points, w0: float, path=None, force: bool = False):
     done = [p.fe for p in pts if p.fe is not None and p.fe.ended == "converged"]
     open_ = [p.fe for p in pts if p.fe is not None and p.fe.ended != "converged"]
     failed = [p for p in pts if p.fe is None and p.fe_failed]
-    for runs, kw in ((done, dict(label="FE steady state")),
-                     (open_, dict(mfc="none", mew=1.5, label="FE (not settled)"))):
+    for runs, kw in ((done, dict(label="FE orbit (HB)")),
+                     (open_, dict(mfc="none", mew=1.5, label="FE orbit, unstable"))):
         if runs:
             ax.plot([r.omega for r in runs], [1e3 * r.amplitude for r in runs], "o", color="black", ms=6,
                     zorder=5, **kw)
     if failed:
         ax.plot([p.omega for p in failed], [0.0] * len(failed), "x", color="tab:red", ms=8, mew=2,
-                label="FE run failed", zorder=6, clip_on=False)
+                label="FE orbit not found", zorder=6, clip_on=False)
     _amplitude_axes(ax, "Ω (rad/s)")
     _legend(fig, 4)     # below the axes: the peaks stay visible
     ax.set_title(f"Frequency response, {level_text(w0, force)}", fontsize=10)
@@ -421,18 +420,15 @@ def spectra(ht, path=None):
 
 
 def poincare(point, path=None, models=None):
-    """Stroboscopic (Poincaré) samples once per period: a periodic orbit is a single point,
-    a settling FE run a short trail ending on it."""
+    """Stroboscopic (Poincaré) samples once per period: a periodic orbit is a single point."""
     fig, ax = _fig(h=3.6)
     models = _models(point, models)
     for name, r in models:
         x, y = stroboscopic(r)
-        st = STYLE.get(name, {})
         if name == "FE":
-            ax.plot(1e3 * x, y, ".-", color="black", lw=0.6, ms=3, label="FE (trail over the run)")
-            ax.plot(1e3 * x[-1:], y[-1:], "s", color="black", ms=7, mfc="none")
+            ax.plot(1e3 * x[-1:], y[-1:], "s", color="black", ms=7, mfc="none", label="FE orbit (HB)")
         else:
-            ax.plot(1e3 * x, y, "o", color=st.get("color"), ms=6, label=name)
+            ax.plot(1e3 * x, y, "o", color=STYLE.get(name, {}).get("color"), ms=6, label=name)
     ax.set_xlabel("response displacement (mm)")
     ax.set_ylabel("response velocity (m/s)")
     ax.grid(alpha=0.3)

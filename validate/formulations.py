@@ -10,8 +10,8 @@ own), and compared with the case's own ``[fem] element`` ("own"):
   omega_h is the Richardson estimate of its discretization error,
   |omega_h - omega_0| / omega_0 with omega_0 = omega_h2 + (omega_h2 - omega_h) / (2^p - 1) and p the
   formulation's order (:data:`fem.modal.ORDER`);
-- at each of the case's steady points the steady amplitude A of the response point, started on
-  the same ROM orbit as the own element's FE run (:func:`validate.runs.fe_start_state`), with its
+- at each of the case's steady points the steady amplitude A of the response point, every
+  formulation's transient started on the same ROM orbit (:func:`validate.runs.fe_start_state`), with its
   uncertainty: the change with twice the elements and half the step
   (:func:`validate.plan.fe_refined`) plus the settling fit's predicted remaining distance;
 - over the same window from the same orbit (``fe_formulation_window`` periods) the time
@@ -222,11 +222,10 @@ def tasks(runner, res, guarded: Callable) -> list[tuple[str, Callable[[], None]]
                 continue
 
             def steady(e=e, over=over, fp=fp, point=point):
-                if point is None or (e == own and point.fe is None):
+                if point is None:
                     return
                 start = point.rom.get(prof.fe_start)
-                # the own element's steady run is the steady point's own FE run
-                r = fp.steady[e] = point.fe if e == own else runner.fe_response(fp.omega, fp.w0, start, extra=over)
+                r = fp.steady[e] = runner.fe_response(fp.omega, fp.w0, start, extra=over)
                 if prof.fe_refine:
                     fp.refined[e] = runner.fe_response(fp.omega, fp.w0, start, extra={**over, **fe_refined(r, case)})
             out.append((f"{LABELS[e]} steady state at {fp.name}",

@@ -2,12 +2,12 @@
 
 Both sides start from the same :class:`validate.case.Case`: the GMM modal analysis and the FE
 modal analysis; for each of the case's steady points (``[[excitation.points]]``) the periodic
-orbit of every ROM variant and an FE steady state started on one ROM's orbit; each ROM's and the
-FE's response curve by harmonic balance, and the transients that verify the FE's.
+orbit of every ROM variant and the FE's by harmonic balance; each ROM's and the FE's response
+curve by harmonic balance, and the transients that verify the FE's.
 
 The work is a list of :class:`Task` in dependency order, run in waves: first everything the FE
 runs need (the modal analyses of the GMM, the ROM orbits and curves), then the FE modal analysis,
-the FE steady run of every point and the FE curves, then the FE checks (the formulations side by
+the FE orbit of every point and the FE curves, then the FE checks (the formulations side by
 side, the curve's time-domain verification), which read those. The independent FE runs of a wave go to the executor together
 (:class:`validate.executor.Executor`: serially by default, or on a dask cluster), then the
 wave's tasks read their results.
@@ -317,7 +317,7 @@ def verify_points(res: CaseResults, count: int) -> list[tuple[float, float, int]
 
 def _verify_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
     """At each point of :func:`verify_points` the corotational transient from the ROM orbit of the
-    profile's ``fe_start`` (the FE steady runs' start), and the ANCF one at the first
+    profile's ``fe_start`` (the FE formulations' start), and the ANCF one at the first
     ``fe_verify_ancf``: which stable orbit of the curve attracts it, and at which amplitude."""
     prof = runner.profile
     out = []
@@ -416,7 +416,8 @@ def _run_task(runner: Runner, label: str, section: str, make_job: Callable[[], J
 
 
 def _point_tasks(runner: Runner, point: SteadyPoint, guarded) -> list[Task]:
-    """ROM orbits of every variant at a steady point and the FE run started on one of them."""
+    """ROM orbits of every variant at a steady point and the FE orbit there (harmonic balance on the
+    corotational model: the FE's steady state exact in time, no settling to wait for)."""
     prof = runner.profile
     out = []
     for model in [prof.fe_start] + [m for m in MODELS if m != prof.fe_start]:
@@ -425,8 +426,8 @@ def _point_tasks(runner: Runner, point: SteadyPoint, guarded) -> list[Task]:
         out.append(Task(f"{model} orbit at {point.name}", guarded(f"ROM {model} steady state at {point.name}", rom)))
 
     out.append(_run_task(runner, f"FE steady state at {point.name}", f"FE steady state at {point.name}",
-                         lambda: runner.fe_job(point.omega, point.w0, point.rom.get(prof.fe_start)),
-                         _onto(point, "fe"), guarded, FE_RUNS, _onto(point, "fe_failed")))
+                         lambda: runner.runs.fe_orbit_job(point.omega, point.w0), _onto(point, "fe"), guarded,
+                         FE_RUNS, _onto(point, "fe_failed")))
     return out
 
 

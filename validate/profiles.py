@@ -2,9 +2,9 @@
 
 ``fast`` is what CI runs on a clean clone (well under 10 minutes on 2 cores): an FE mesh and step
 that are coarse but converged for the compared quantities (the FE curve's audit on twice the
-elements measures that), FE steady states started on a ROM's periodic orbit so that only a short
-settling run is simulated, FE steady points only where the case asks for them, and ROM sweeps and
-response curves only at the w0 of the steady points. ``full`` converges everything and traces the
+elements measures that), the FE formulations' transients started on a ROM's periodic orbit so that
+only a short settling run is simulated, steady points only where the case asks for them, and ROM
+sweeps and response curves only at the w0 of the steady points. ``full`` converges everything and traces the
 response curves at every w0 of the case.
 
 Both compare the FE formulations side by side (:mod:`validate.formulations`). ``fast`` runs Beam2D
@@ -100,14 +100,14 @@ class Profile:
 PROFILES = {
     "fast": Profile(
         name="fast",
-        description="CI profile: FE steady runs from the ROM orbit at the case's points, the response curves at "
-                    "their w0, the FE formulations side by side (Beam2D over a two-period window only), the FE "
+        description="CI profile: the case's points, the response curves at their w0, the FE formulations' "
+                    "transients from the ROM orbit side by side (Beam2D over a two-period window only), the FE "
                     "curve verified by transients at 5 points (ANCF at the peak)",
         fe_periods=40, sweep_points=41, sweep_w0="points", fe_refine=True,
         fe_formulation_window=2, fe_formulation_window_only=("beam2d",), fe_verify_ancf=1),
     "full": Profile(
         name="full",
-        description="converged everything: longer FE settling runs, ROM sweeps and response curves at every w0 "
+        description="converged everything: longer FE transients, ROM sweeps and response curves at every w0 "
                     "of the case, every FE formulation run to its steady state with its refinement",
         fe_periods=120, sweep_points=81, sweep_w0="all", fe_refine=True,
         fe_formulation_window=4, fe_formulation_window_only=()),

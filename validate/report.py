@@ -79,7 +79,6 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
                     "(chen2022 Fig. 6); this project's same measure is amp_rel_err_pct / "
                     "vel_rel_err_pct of each ROM variant in steady_state"} if ss_ref else None,
         "harmonics": _records(cmp.tables.get("harmonics")),
-        "fe_runs": _records(cmp.tables.get("fe_runs")),
         "jumps": _records(cmp.tables.get("jumps")),
         "missing": [{"section": m.section, "reason": m.reason} for m in cmp.missing],
         "curve_findings": [c.as_dict() for c in cmp.extra.get("curves") or []],
@@ -229,8 +228,8 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
                 f"Steady amplitude of {point}: each ROM's response curve by harmonic balance with "
                 "pseudo-arclength continuation (stable branches solid, unstable dashed, folds — where a sweep "
                 "jumps — as diamonds; shooting sweeps, when the profile asks for them, up solid and down dashed), "
-                "the analytic linear modal model (dotted), FE steady states (filled circles: settled; open: "
-                "stopped at the time limit; red crosses: FE run failed, see the table below).",
+                "the analytic linear modal model (dotted), the FE orbits at the steady points by harmonic balance "
+                "(filled circles: stable; open: unstable; red crosses: no orbit found, see Not computed).",
                 lambda p, w0=w0: figures.frc(results.sweeps, results.linear_frc,
                                              results.steady, w0, p, force=force))
     if results.sweeps:
@@ -248,12 +247,12 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
 #: (SI throughout, percentages as ``_pct``): the pages state theirs in every header
 CSV_UNITS = {
     **{c: "rad_per_s" for c in ("omega", "gmm", "fe", "paper_gmm", "paper_fem", "omega_at_max", "jumps", "folds")},
-    **{c: "m" for c in ("w0", "amp", "h1", "mean", "fe_amp", "fe_mean", "h1_limit", "max_amp", "peak_tip", "branches",
+    **{c: "m" for c in ("w0", "amp", "h1", "mean", "fe_amp", "fe_mean", "max_amp", "peak_tip", "branches",
                         "h0", "h1", "h2", "h3", "h4", "h5")},
     **{c: "m_per_s" for c in ("vel_amp", "fe_vel_amp")},
-    **{c: "s" for c in ("time_step", "sim_time", "wall_time", "t_end")},
+    **{c: "s" for c in ("wall_time", "t_end")},
     **{c: "rad" for c in ("max_slope", "theta_end")},
-    "phase_diff_deg": "", "remaining": "frac",
+    "phase_diff_deg": "",
 }
 
 
@@ -307,11 +306,11 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
         point=results.case.response.label if results.case.response is not None else "the response point",
         case=results.case, profile=results.profile, summary=summ, verdicts=verdicts,
         findings=found, headline=headline(found) if found else "", agreement_pct=found[0].band if found else None,
-        check_groups=check_groups(verdicts), fe_unc=fe_settling(cmp),
+        check_groups=check_groups(verdicts), fe_orbits=fe_orbits(cmp),
         figures={f["name"]: f for f in figs}, figure_list=figs, tables=tables,
         frc_figures=[f for f in figs if f["name"].startswith("frc")],
         freq=_table_records(cmp, "frequencies"), steady=_table_records(cmp, "steady_state"),
-        fe_runs=_table_records(cmp, "fe_runs"), jumps=_table_records(cmp, "jumps"),
+        jumps=_table_records(cmp, "jumps"),
         missing=cmp.missing, paper_ss=summ.get("paper_steady_state"), variants=MODELS, fe_frc_page=fe_frc_page,
         slewing_figures=[f for f in figs if f["name"].startswith("slewing")],
         slewing_runs=_table_records(cmp, "slewing_runs"),
@@ -345,16 +344,17 @@ def findings_of(cmp: Comparison) -> list:
     return [] if slewing is None else slewing_findings(slewing)
 
 
-def fe_settling(cmp: Comparison) -> dict[str, dict]:
-    """Per steady point whether its FE run settled, and a line that says so with the settling
-    fit's predicted remaining distance."""
+def fe_orbits(cmp: Comparison) -> dict[str, dict]:
+    """Per steady point whether its FE orbit is stable, and a line that says so with its harmonics
+    and largest Floquet multiplier."""
     st = cmp.tables.get("steady_state")
     out = {}
     for r in ([] if st is None or "model" not in st else st[st.model == "FE"].itertuples()):
-        rem = 100.0 * float(getattr(r, "remaining", np.nan))
-        settled = r.ended == "converged"
-        out[str(r.point)] = {"settled": settled, "text": "FE: " + ("settled" if settled else f"NOT settled ({r.ended})")
-                             + (f", remaining {rem:.2g} %" if np.isfinite(rem) else ", no settling estimate")}
+        if r.ended == "failed":
+            continue
+        stable = r.ended == "converged"
+        out[str(r.point)] = {"stable": stable, "text": f"FE: {'stable' if stable else 'UNSTABLE'} orbit by harmonic "
+                             f"balance (H = {int(r.H)}, largest |μ| = {float(r.max_multiplier):.6f})"}
     return out
 
 

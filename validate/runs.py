@@ -2,12 +2,12 @@
 
 Each method of :class:`Runs` computes one result of its case, or reads it from the cache
 (:class:`validate.cache.Cache`): the GMM and FE modal analyses, a ROM periodic orbit, a ROM
-frequency sweep, an FE steady run started from a ROM orbit, a ROM study of the paper's section 6
-and a slewing run. The key of an entry is the case's model hash, the kind of result, the model
-and every setting the method passes to the solver; the cache adds the package version and a
-digest of the source that determines the numbers (:func:`validate.cache.code_version`: gmm/,
-fem/, the shared layer and this module), so editing a report, a figure, the comparison or a
-command keeps every cached result.
+frequency sweep, an FE orbit by harmonic balance, an FE steady run started from a ROM orbit, a
+ROM study of the paper's section 6 and a slewing run. The key of an entry is the case's model
+hash, the kind of result, the model and every setting the method passes to the solver; the cache
+adds the package version and a digest of the source that determines the numbers
+(:func:`validate.cache.code_version`: gmm/, fem/, the shared layer and this module), so editing a
+report, a figure, the comparison or a command keeps every cached result.
 
 The FE start from a ROM orbit exists once (:func:`fe_start_state`), and so does the FE steady
 run from it with its retry policy (:func:`fe_from_orbit`).
@@ -26,7 +26,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from fem import FemSolveError
-from fem.corotational.frc import MESH_AUDIT_FACTOR, FeHbSettings, case_model
+from fem.corotational.frc import MESH_AUDIT_FACTOR, FeHbSettings, case_model, orbit_response
 from fem.corotational.frc import period_doubling as fe_period_doubling
 from fem.corotational.frc import response_curve as fe_response_curve
 from fem.mesh import resolve_settings
@@ -351,6 +351,15 @@ class Runs:
                     "start": {"state": "rest", "seed": q.tolist()}, **over}
         task = SeededSpectrum(FeRun(self.case, omega, w0, init, duration, over, start, self.progress), int(window))
         return self.job("seeded_spectrum", "fe", settings, task, lambda d: d, f"FE at Omega={omega:g} from {start}")
+
+    def fe_orbit_job(self, omega: float, w0: float, overrides: dict | None = None) -> Job:
+        """The FE steady state at (omega, w0) by harmonic balance on the corotational model
+        (:func:`fem.corotational.frc.orbit_response`: exact in time, with its stability) as a job,
+        not run."""
+        over = dict(overrides or {})
+        task = partial(orbit_response, self.case, float(omega), float(w0), over)
+        return self.job("orbit", "fe-hb", {"omega": float(omega), "w0": float(w0), **over}, task,
+                        ResponseResult.from_dict, f"FE orbit at Omega={omega:g}")
 
     # -------------------------------------------------------------- FE response curves
 

@@ -14,8 +14,10 @@ import numpy as np
 
 from validate import continuation as cn
 from validate.continuation import ContinuationSettings, Curve, omega_w0
-from validate.fourier import at_phase, harmonic_amplitudes, resize, subharmonic
-from validate.results import PeriodDoubling, Provenance, ResponseCurve
+from validate.fourier import at_phase, basis, harmonic_amplitudes, resize, subharmonic
+from validate.results import PeriodDoubling, Provenance, ResponseCurve, ResponseResult
+
+from .. import FemSolveError
 
 from ..mesh import resolve_settings
 from .mesh import prolong
@@ -340,19 +342,22 @@ def _audit(problem: FeProblem, curve: cn.Curve, amplitudes, every: int, solve) -
     "every", "max_change": the largest relative change of the amplitude where the curve is well
     posed (|d ln A / d ln lam| along the tangent, :func:`validate.continuation.sensitivity`, up to
     :data:`validate.continuation.MAX_SENSITIVITY`), "at"; "steep": {"points", "max_shift": the
-    largest change divided by dA/dlam there (the parameter shift it amounts to), "at"}}."""
+    largest change divided by dA/dlam there (the parameter shift it amounts to), "at"}; "failed":
+    the points whose refined solve did not converge, [{"omega", "w0", "H"}] -- unaudited, never
+    counted as unchanged}."""
     pts = curve.points
     lam = curve.lam
     slope = cn.sensitivity(curve, amplitudes)
-    worst, at, n = 0.0, None, 0
+    worst, at, n, failed = 0.0, None, 0, []
     steep = {"points": 0, "max_shift": 0.0, "at": None}
     for i in sorted(set(range(0, len(pts), every)) | {len(pts) - 1} if pts else set()):
         p = pts[i]
         a = solve(p)
+        where = {"omega": p.omega, "w0": p.w0, "H": p.H}
         if a is None:
+            failed.append(where)
             continue
         change = abs(a / amplitudes[i] - 1)
-        where = {"omega": p.omega, "w0": p.w0, "H": p.H}
         if slope[i] > cn.MAX_SENSITIVITY:
             steep["points"] += 1
             shift = change * lam[i] / slope[i]
@@ -362,7 +367,7 @@ def _audit(problem: FeProblem, curve: cn.Curve, amplitudes, every: int, solve) -
         n += 1
         if change >= worst:
             worst, at = change, where
-    return {"points": n, "every": every, "max_change": worst, "at": at, "steep": steep}
+    return {"points": n, "every": every, "max_change": worst, "at": at, "steep": steep, "failed": failed}
 
 
 def harmonic_audit(problem: FeProblem, curve: cn.Curve, amplitudes) -> dict:
@@ -480,6 +485,53 @@ def orbit(model: CorotationalModel, omega: float, w0: float, settings: FeHbSetti
                    harmonics=harmonic_amplitudes(tip_coefficients(model, c)), stable=p.stable if ok else None,
                    multipliers=p.multipliers if ok else np.zeros(0, complex), residual=res, H=system.H,
                    wall_time=time.perf_counter() - t0, c=c)
+
+
+#: the response of :func:`orbit_response`: whole periods of the orbit, samples per period
+ORBIT_PERIODS, ORBIT_SAMPLES = 2, 256
+
+
+def orbit_response(case, omega: float, w0: float, overrides: dict | None = None) -> ResponseResult:
+    """The FE steady state at (Omega, w0) as the shared :class:`validate.results.ResponseResult`:
+    the corotational orbit by harmonic balance (:func:`orbit`), exact in time, with its Floquet
+    multipliers; the response point ("tip", "tip_vel") over :data:`ORBIT_PERIODS` periods.
+
+    ``ended`` is "converged" for a stable orbit, "unstable" for one that no transient settles
+    on (the attracting response is on another branch there).
+
+    Raises
+    ------
+    fem.FemSolveError
+        If Newton finds no orbit (its residual named).
+    """
+    model = case_model(case, overrides)
+    o = orbit(model, omega, w0)
+    if not o.converged:
+        raise FemSolveError(f"no FE orbit by harmonic balance at Omega = {omega:g} rad/s, w0 = {w0:g}: "
+                            f"Newton stopped at residual {o.residual:.2e} of the load")
+    T = 2 * np.pi / omega
+    E, E1 = basis(o.H, ORBIT_SAMPLES)[:2]
+    y = tip_coefficients(model, o.c)
+    t = np.arange(ORBIT_PERIODS * ORBIT_SAMPLES + 1) * (T / ORBIT_SAMPLES)
+    tip = np.append(np.tile(E @ y, ORBIT_PERIODS), E[0] @ y)
+    vel = np.append(np.tile(E1 @ y, ORBIT_PERIODS), E1[0] @ y) * omega
+    mu = float(np.max(np.abs(o.multipliers))) if len(o.multipliers) else float("nan")
+    warnings = () if o.stable else (f"the FE orbit is unstable (largest |mu| = {mu:.6g}): no transient settles "
+                                    "on it",)
+    prov = Provenance(case_name=case.name, case_hash=case.hash(), model="fem-corotational-hb",
+                      settings={"omega": float(omega), "w0": float(w0), "element": "corotational",
+                                "elements_per_beam": list(model.counts),
+                                "axial_stiffness_factor": model.settings.axial_stiffness_factor,
+                                "harmonics": int(o.H), "start": "linear orbit (harmonic balance)"})
+    h = harmonic_amplitudes(y)
+    return ResponseResult(
+        omega=float(omega), w0=float(w0), t=t, channels={"tip": tip, "tip_vel": vel}, amplitude=o.amplitude,
+        mean=o.mean, change=0.0, periods=ORBIT_PERIODS, ended="converged" if o.stable else "unstable",
+        provenance=prov, harmonics={k: float(h[k]) if k < len(h) else 0.0 for k in range(4)},
+        wall_time=o.wall_time, sim_time=0.0, warnings=warnings,
+        info={"method": "hb", "H": int(o.H), "stable": bool(o.stable), "max_multiplier": mu,
+              "residual": o.residual, "max_slope": max_slope(model, o.c),
+              "elements_per_beam": model.info()["elements_per_beam"]})
 
 
 def harmonic_table(model: CorotationalModel, orbit_dict: dict, harmonics) -> list[dict]:

@@ -101,10 +101,6 @@ METRICS: dict[str, Metric] = {
         "mac_min": "min diagonal MAC of GMM vs FE mode shapes",
         "mac_offdiag_max": "max off-diagonal MAC of GMM vs FE mode shapes",
     }, high=1.0),
-    **_metrics("FE health", {
-        "fe_settling_remaining_pct_max": "FE settling of the steady points' runs: predicted distance of the last "
-                                         "window from the steady state (extrapolated)",
-    }, unit="%"),
     **{f"{k}_{m}": Metric(f"{k}_{m}", f"{d} ({m})", f"steady states {m}", unit="%")
        for m in MODELS for k, d in STEADY_PREFIXES.items()},
     **{f"{k}_{m}": Metric(f"{k}_{m}", f"{d} ({m})", f"response curve {m}", unit="" if "jumps" in k else "%")
