@@ -117,7 +117,10 @@ def test_steady_state_rows_for_every_rom_variant(report):
         # that); 0.02 % allows for the orbit error's 256-point phase grid over one period
         assert abs(r["amp_rel_err_pct"]) <= r["orbit_err_pct"] + 0.02
         assert metrics[f"steady_amp_rel_err_pct_max_{model}"]["value"] == pytest.approx(abs(r["amp_rel_err_pct"]))
-    assert fe["ended"] == "converged"
+    # the FE's steady state is its orbit by harmonic balance, stable, with no settling to judge
+    assert fe["ended"] == "converged" and fe["H"] >= 3 and fe["max_multiplier"] < 1
+    assert "fe_settling_remaining_pct_max" not in metrics and "remaining" not in fe
+    assert "FE: stable orbit by harmonic balance (H = " in (report[0] / "index.html").read_text()
 
 
 def test_fe_formulations_section(report):
