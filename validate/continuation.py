@@ -177,7 +177,9 @@ class Factor:
 
     def __init__(self, A):
         self.sparse = sp.issparse(A)
-        self._lu = spl.splu(sp.csc_matrix(A), **SPARSE_LU) if self.sparse else sla.lu_factor(A, check_finite=False)
+        if self.sparse and A.format != "csc":
+            A = sp.csc_matrix(A)            # a CSC matrix goes as it is: a copy would lose its canonical flag
+        self._lu = spl.splu(A, **SPARSE_LU) if self.sparse else sla.lu_factor(A, check_finite=False)
 
     def solve(self, b, trans: bool = False) -> np.ndarray:
         if self.sparse:
@@ -252,11 +254,12 @@ def weights(problem: Problem, x) -> np.ndarray:
 class BorderedInverse:
     """Solves J x = r with the factors of a bordered matrix B = [[J, b], [c^T, d]]: with
     B [x1; y1] = [r; 0] and B [x2; y2] = [0; 1], J (x1 - (y1 / y2) x2) = r (y2 = 0 only where J
-    is singular). The tangent's factorization at a point thus serves the point's stability."""
+    is singular). The tangent's factorization at a point thus serves the point's stability;
+    ``xy2``, B^-1 [0; 1], where already solved for (the tangent's own solution)."""
 
-    def __init__(self, F: Factor, m: int):
+    def __init__(self, F: Factor, m: int, xy2: np.ndarray | None = None):
         self.F, self.m = F, m
-        self._xy2 = F.solve(np.concatenate([np.zeros(m), [1.0]]))
+        self._xy2 = F.solve(np.concatenate([np.zeros(m), [1.0]])) if xy2 is None else xy2
 
     def solve(self, r) -> np.ndarray:
         xy1 = self.F.solve(np.append(np.asarray(r, float), 0.0))
@@ -277,7 +280,7 @@ def tangent(ev, tau_prev, W) -> np.ndarray:
         t = None
     if t is None or not np.all(np.isfinite(t)):
         raise np.linalg.LinAlgError("singular bordered Jacobian")
-    ev.solve_J = BorderedInverse(F, m)
+    ev.solve_J = BorderedInverse(F, m, t)
     return t / np.linalg.norm(t * W)
 
 

@@ -76,10 +76,14 @@ def n_samples(H: int) -> int:
 @njit(cache=True)
 def sample_forces(Q, ref, prop, edof, F, Kb, tangent):
     """f_int and (if ``tangent``) its banded tangent at every sample: Q (N, n) -> F (N, n),
-    Kb (N, n, b + 1) (lower band, :mod:`.assembly` storage; overwritten)."""
+    Kb (N, n, b + 1) (lower band, :mod:`.assembly` storage; overwritten). Without the tangent Kb
+    may have one sample (it is not touched)."""
     for t in range(Q.shape[0]):
-        Kb[t, :, :] = 0.0
-        assemble_internal(Q[t], ref, prop, edof, F[t], Kb[t], 1.0, tangent)
+        if tangent:
+            Kb[t, :, :] = 0.0
+            assemble_internal(Q[t], ref, prop, edof, F[t], Kb[t], 1.0, True)
+        else:
+            assemble_internal(Q[t], ref, prop, edof, F[t], Kb[0], 0.0, False)
 
 
 def block_recipe(H: int):
@@ -131,19 +135,31 @@ def block_recipe(H: int):
 
 
 @njit(cache=True)
-def fill_jacobian(C, S, idx, sgn, M_low, D_low, om2, om, Dm2, Dm, src, pos, data):
-    """dR/dx in CSC storage: for every block q of the full pattern (its lower pair src[q]) and every
-    harmonic pair (k, l), the entry of P diag(K_t) E from the Fourier sums C, S (pairs, 2H + 1) by the
-    recipe of :func:`block_recipe`, plus Omega^2 M Dm^2 + Omega D Dm, written to data[pos[q, k, l]]."""
+def fill_jacobian(C, S, idx, sgn, M_low, D_low, om2, om, Dm2, Dm, start, data):
+    """dR/dx in CSC storage: for every coupled pair p (i >= j) and every harmonic pair (k, l), the
+    entry of P diag(K_t) E from the Fourier sums C, S (pairs, 2H + 1) by the recipe of
+    :func:`block_recipe`, plus Omega^2 M Dm^2 + Omega D Dm. The block (j, i) has the same entries
+    (K_t, M, D symmetric), so each is computed once and written to both: to data[start[p, l] + k]
+    and data[start[npairs + p, l] + k] (that row of ``start`` negative on the diagonal). Column l of a
+    block is one run of its CSC column, written in order; the recipe and Dm, Dm2 come transposed
+    ([l, k]) to be read in that order too."""
     Nh = idx.shape[1]
-    for q in range(src.shape[0]):
-        p = src[q]
+    npairs = C.shape[0]
+    buf = np.empty(Nh)
+    for p in range(npairs):
         mq, dq = om2 * M_low[p], om * D_low[p]
-        for k in range(Nh):
-            for l in range(Nh):
-                v = (sgn[0, k, l] * C[p, idx[0, k, l]] + sgn[1, k, l] * C[p, idx[1, k, l]]
-                     + sgn[2, k, l] * S[p, idx[2, k, l]] + sgn[3, k, l] * S[p, idx[3, k, l]])
-                data[pos[q, k, l]] = v + mq * Dm2[k, l] + dq * Dm[k, l]
+        for l in range(Nh):
+            for k in range(Nh):
+                v = (sgn[0, l, k] * C[p, idx[0, l, k]] + sgn[1, l, k] * C[p, idx[1, l, k]]
+                     + sgn[2, l, k] * S[p, idx[2, l, k]] + sgn[3, l, k] * S[p, idx[3, l, k]])
+                buf[k] = v + mq * Dm2[l, k] + dq * Dm[l, k]
+            at = start[p, l]
+            for k in range(Nh):
+                data[at + k] = buf[k]
+            at = start[npairs + p, l]
+            if at >= 0:
+                for k in range(Nh):
+                    data[at + k] = buf[k]
 
 
 class FeHbSystem:
@@ -193,19 +209,36 @@ class FeHbSystem:
         bi = np.concatenate([low[:, 0], low[off, 1]])
         bj = np.concatenate([low[:, 1], low[off, 0]])
         src = np.concatenate([np.arange(len(low)), np.nonzero(off)[0]])
-        k, l = np.meshgrid(np.arange(Nh), np.arange(Nh), indexing="ij")
-        rows = (bi[:, None, None] * Nh + k[None]).ravel()
-        cols = (bj[:, None, None] * Nh + l[None]).ravel()
-        order = np.lexsort((rows, cols))                    # CSC: by column, then row
-        self._src = src
-        self._pos = np.empty(order.size, dtype=np.int64)     # each (block, k, l)'s place in CSC data
-        self._pos[order] = np.arange(order.size)
-        self._pos = self._pos.reshape(len(src), Nh, Nh)
-        self._indices = rows[order].astype(np.int32)
-        counts = np.bincount(cols, minlength=n * Nh)
-        self._indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+        # the coordinate pattern (bi, bj) in CSC order, each entry a dense (Nh, Nh) block: a
+        # coordinate column j of c_j blocks makes Nh columns of c_j Nh rows, the block of rank r
+        # among them filling rows r Nh .. r Nh + Nh - 1 of each
+        order = np.lexsort((bi, bj))
+        bi, bj, src = bi[order], bj[order], src[order]
+        counts = np.bincount(bj, minlength=n)
+        first = np.concatenate([[0], np.cumsum(counts)])              # each coordinate column's first block
+        rank = np.arange(len(bj)) - first[bj]
+        col_start = Nh * Nh * first[bj][:, None] + np.arange(Nh)[None, :] * (counts[bj] * Nh)[:, None]
+        # by coupled pair: row p the block of the pair p, row len(low) + p its mirror's (-1: none)
+        start = np.full((2 * len(low), Nh), -1, dtype=np.int64)
+        start[np.where(order < len(low), src, len(low) + src)] = col_start + (rank * Nh)[:, None]
+        self._start = start
+        self._indices = self._column_rows(bi, first, counts, Nh)
+        self._indptr = np.concatenate([[0], np.cumsum(np.repeat(counts * Nh, Nh))]).astype(np.int32)
         self._layout = border_layout(self._indices, self._indptr)
-        self._recipe = block_recipe(self.H)
+        idx, sgn = block_recipe(self.H)
+        # transposed to (.., l, k), the order fill_jacobian reads them in
+        self._recipe = (np.ascontiguousarray(idx.transpose(0, 2, 1)), np.ascontiguousarray(sgn.transpose(0, 2, 1)))
+        self._DmT, self._Dm2T = np.ascontiguousarray(self.Dm.T), np.ascontiguousarray(self.Dm2.T)
+
+    @staticmethod
+    def _column_rows(bi, first, counts, Nh) -> np.ndarray:
+        """CSC row indices: every column (j, l) lists the rows bi Nh + k of coordinate column j's
+        blocks in order (the same for its Nh columns)."""
+        out = []
+        for j in range(len(counts)):
+            r = (bi[first[j]:first[j + 1]][:, None] * Nh + np.arange(Nh)[None, :]).ravel()
+            out.append(np.tile(r, Nh))
+        return np.concatenate(out).astype(np.int32)
 
     @property
     def size(self) -> int:
@@ -227,11 +260,7 @@ class FeHbSystem:
         Q = np.ascontiguousarray(self.E @ c)
         F = np.empty_like(Q)
         Kb = np.empty((self.N, self.n, mesh.band + 1)) if tangent else np.empty((1, self.n, mesh.band + 1))
-        if tangent:
-            sample_forces(Q, mesh.ref, mesh.prop, mesh.edof, F, Kb, True)
-        else:
-            for t in range(self.N):
-                assemble_internal(Q[t], mesh.ref, mesh.prop, mesh.edof, F[t], Kb[0], 0.0, False)
+        sample_forces(Q, mesh.ref, mesh.prop, mesh.edof, F, Kb, tangent)
         return Q, F, Kb
 
     def evaluate(self, x: np.ndarray, omega: float, w0: float, *, jacobian: bool = True) -> "FeHbEvaluation":
@@ -249,10 +278,9 @@ class FeHbSystem:
         # the Fourier sums of every sampled tangent entry, then the blocks straight into CSC order
         Z = np.fft.rfft(Kb.reshape(self.N, -1)[:, self.band_index], axis=0) / self.N
         C, S = np.ascontiguousarray(Z.real.T), np.ascontiguousarray(-Z.imag.T)
-        data = np.empty(self._pos.size)
+        data = np.empty(len(self._indices))
         idx, sgn = self._recipe
-        fill_jacobian(C, S, idx, sgn, self.M_low, self.D_low, wb**2, wb, self.Dm2, self.Dm, self._src,
-                      self._pos, data)
+        fill_jacobian(C, S, idx, sgn, self.M_low, self.D_low, wb**2, wb, self._Dm2T, self._DmT, self._start, data)
         J = sp.csc_matrix((data, self._indices, self._indptr), shape=(self.size, self.size))
         J.has_canonical_format = True           # rows sorted by the pattern's lexsort
         J.border_layout = self._layout
