@@ -178,7 +178,7 @@ def _paper_steady(reference, omega: float, w0: float) -> dict[str, float]:
 
 def steady_table(points, reference) -> pd.DataFrame:
     """One row per (point, model): amplitude, velocity amplitude, first harmonic and mean of the
-    beam-2 tip, the FE values, the errors of :func:`steady_errors`, and the paper's figures
+    response point, the FE values, the errors of :func:`steady_errors`, and the paper's figures
     where the case gives them for that point. The FE row carries the orbit's harmonics H and its
     largest Floquet multiplier."""
     rows = []
@@ -227,7 +227,7 @@ def whole_period_harmonics(t, y, omega: float, periods: int, orders=ORDERS, per_
 
 
 def harmonics_table(points) -> pd.DataFrame:
-    """Amplitudes of 0..5 x Omega in the beam-2 tip displacement, per point and model, over whole
+    """Amplitudes of 0..5 x Omega in the response point's displacement, per point and model, over whole
     periods of the steady window (:func:`whole_period_harmonics`)."""
     rows = []
     for p in points:

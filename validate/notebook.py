@@ -113,7 +113,7 @@ if st is not None and len(st):
             display(figures.time_overlay(point))
             display(figures.poincare(point))
 else:
-    missing("steady states (ROM orbits and FE runs)", tbeam=True)
+    missing("steady states (ROM and FE orbits)", tbeam=True)
 if ht is not None and len(ht):
     display(ht)
     display(figures.spectra(ht))
@@ -201,7 +201,7 @@ def build_notebook(case: Case, profile, *, notebook_dir: str | Path, cache: Cach
         v4.new_code_cell(LOAD),
         v4.new_markdown_cell("## Natural frequencies, MAC and mode shapes"),
         v4.new_code_cell(FREQ),
-        v4.new_markdown_cell("## Steady state of the beam-2 tip: overlays, Poincaré sections, spectra"),
+        v4.new_markdown_cell("## Steady state of the response point: overlays, Poincaré sections, spectra"),
         v4.new_code_cell(STEADY),
         v4.new_markdown_cell("## Frequency response curves"),
         v4.new_code_cell(FRC),

@@ -73,8 +73,9 @@ class SteadyPoint:
     w0: float
     label: str
     rom: dict[str, ResponseResult] = field(default_factory=dict)
+    #: the FE orbit by harmonic balance (:func:`fem.corotational.frc.orbit_response`)
     fe: ResponseResult | None = None
-    #: why the FE run failed, if it did (a solver error, reported instead of a number)
+    #: why the FE orbit was not found, if so (a solver error, reported instead of a number)
     fe_failed: str | None = None
 
     @property
@@ -187,7 +188,7 @@ class Runner:
 
 
 def linear_frc(case: Case, profile: Profile, points: int = 801) -> dict[str, np.ndarray] | None:
-    """Amplitude of the beam-2 tip of the linear modal model (``gmm.linear``) over the sweep range,
+    """Amplitude of the response point of the linear modal model (``gmm.linear``) over the sweep range,
     for every w0 of the case: the analytic reference curve under the ROM FRCs."""
     if case.excitation is None or case.excitation.sweep is None:
         return None

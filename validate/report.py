@@ -183,22 +183,17 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
             continue
         sfx = f"_{i + 1}" if len(results.steady) > 1 else ""
         add(f"time_overlay{sfx}", f"Time histories at {pt.name}",
-            "Beam-2 tip displacement (mm) and velocity (m/s) over two excitation periods, all models on the same "
-            "excitation phase; below each, the difference model − FE. The fine ripple of the FE velocity is a free "
-            "oscillation of a higher FE mode left from the start on the ROM orbit (its frequency falls between the "
-            "harmonic orders of Ω), decaying over the run.", lambda p, pt=pt: figures.time_overlay(pt, p, force=force))
+            f"Displacement (mm) and velocity (m/s) of {point} over two excitation periods, every model's periodic "
+            "orbit (the FE's by harmonic balance) on the same excitation phase; below each, the difference model − FE.",
+            lambda p, pt=pt: figures.time_overlay(pt, p, force=force))
         add(f"poincare{sfx}", f"Poincaré section at {pt.name}",
             "Stroboscopic samples once per excitation period.",
             lambda p, pt=pt: figures.poincare(pt, p))
     ht = cmp.tables.get("harmonics")
     if ht is not None and len(ht):
         add("spectra", "Spectra", f"Harmonic amplitudes (mm) of the displacement of {point} over exactly whole "
-            "excitation periods of the steady window (cf. the paper's Figs. 10-12). The FE's higher harmonics were "
-            "investigated: projected on its raw output samples (a step that does not divide the period, so the "
-            "window falls a fraction of a step short of whole periods) the 13 mm first harmonic leaks into every "
-            "order and shows as 4Ω and 5Ω content 100-1000× the ROMs'; that is sampling, not physics and not the "
-            "integrator. Resampled onto a whole-period grid (validate.compare.whole_period_harmonics, used here) "
-            "the FE's 4Ω and 5Ω are of the ROMs' order.",
+            "excitation periods of the steady window (cf. the paper's Figs. 10-12; validate.compare."
+            "whole_period_harmonics); the FE's are its harmonic-balance coefficients.",
             lambda p: figures.spectra(ht, p))
     form, ftab = cmp.extra.get("formulations"), cmp.tables.get("formulations")
     if form is not None and ftab is not None and len(ftab):
