@@ -9,14 +9,21 @@ its Floquet multipliers, the folds of the 1.2 mm curve located exactly with a ze
 there, and the command line. The T-beam's own mesh is in the slow tests.
 """
 import json
+from dataclasses import replace
+from types import SimpleNamespace
 
 import numpy as np
+import pandas as pd
 import pytest
 
+from fem import FemSolveError
 from fem.corotational import frc, hb
 from fem.corotational.mesh import prolong
 from fem.corotational.modal import solve_modes
 from validate.case import load_case
+from validate.compare import velocity_amplitude, whole_period_harmonics
+from validate.fe_hb import audit_text, uncertainty_text
+from validate.report import fe_orbits
 
 from .conftest import ROOT, TBEAM
 
@@ -96,6 +103,47 @@ def coarse_curve(coarse):
     return frc.response_curve(coarse, "omega", 0.0012, (31.95, 32.25))
 
 
+def test_steady_orbit_response_is_the_linear_response_in_time(coarse, omega1):
+    """The steady point's FE (:func:`fem.corotational.frc.orbit_response`) at w0 = 1e-6 m, 1.01
+    omega_1: its "tip" and "tip_vel" over two whole periods are Re(Q e^(i Omega t)) and its time
+    derivative of the linear response Q (phase included: the report's orbit and phase errors
+    compare it with the ROMs at equal excitation phase) to 2e-5 and 4e-5 of their amplitudes (the 2
+    Omega content the quadratic geometric terms leave at this amplitude is 9e-6 of it, twice that in
+    the velocity); amplitude and first harmonic |Q| to 1e-6; a stable orbit with its harmonics and
+    multiplier recorded."""
+    om = 1.01 * omega1
+    r = frc.orbit_response(load_case(TBEAM, COARSE), om, 1e-6)
+    system = hb.FeHbSystem(coarse, 1)
+    Q = np.linalg.solve(system.K0 - om**2 * system.M + 1j * om * system.D, 1e-6 * om**2 * system.MT)
+    dofs, nrm = hb.response_dofs(coarse)
+    q = Q[dofs] @ nrm
+    assert r.t[0] == 0 and r.t[-1] == pytest.approx(r.periods * 2 * np.pi / om, rel=1e-12) and r.periods == 2
+    assert np.max(np.abs(r.channels["tip"] - np.real(q * np.exp(1j * om * r.t)))) < 2e-5 * abs(q)
+    assert np.max(np.abs(r.channels["tip_vel"] - np.real(1j * om * q * np.exp(1j * om * r.t)))) < 4e-5 * om * abs(q)
+    assert r.amplitude == pytest.approx(abs(q), rel=1e-6) and r.harmonics[1] == pytest.approx(abs(q), rel=1e-6)
+    assert whole_period_harmonics(r.t, r.channels["tip"], om, r.periods)[1] == pytest.approx(abs(q), rel=1e-6)
+    assert velocity_amplitude(r) == pytest.approx(om * abs(q), rel=1e-4)
+    assert r.ended == "converged" and r.info["stable"] and 0 < r.info["max_multiplier"] < 1 and r.info["H"] >= 3
+
+
+def test_unstable_or_missing_steady_orbit_is_said(monkeypatch):
+    """An FE orbit that Hill's method finds unstable ends "unstable" with a warning, and the
+    report's steady table says UNSTABLE beside it; an orbit Newton does not find raises the solver
+    error that names Omega, w0 and the residual (the report's "not computed")."""
+    case = load_case(TBEAM, COARSE)
+    real = frc.orbit
+    monkeypatch.setattr(frc, "orbit", lambda *a, **k: replace(real(*a, **k), stable=False))
+    r = frc.orbit_response(case, 31.0, 1e-4)
+    assert r.ended == "unstable" and not r.info["stable"] and "unstable" in r.warnings[0]
+    table = pd.DataFrame([{"point": "p", "model": "FE", "ended": r.ended, "H": r.info["H"],
+                           "max_multiplier": r.info["max_multiplier"]}])
+    said = fe_orbits(SimpleNamespace(tables={"steady_state": table}))["p"]
+    assert not said["stable"] and said["text"].startswith("FE: UNSTABLE orbit by harmonic balance")
+    monkeypatch.setattr(frc, "orbit", lambda *a, **k: replace(real(*a, **k), converged=False, residual=0.5))
+    with pytest.raises(FemSolveError, match=r"Omega = 31 rad/s, w0 = 0.0001: .*residual 5.00e-01"):
+        frc.orbit_response(case, 31.0, 1e-4)
+
+
 @pytest.fixture(scope="module")
 def refined(coarse):
     case = coarse.case
@@ -159,8 +207,6 @@ def test_audit_point_whose_refined_solve_fails_is_said_not_counted(coarse, omega
     """A refined solve that fails (every other one, :func:`fem.corotational.frc.audit_orbit`
     patched) leaves its point out of the audit's change and lists it under "failed"; the curve's
     uncertainty clause says how many points went unaudited, instead of reporting their change as none."""
-    from validate.fe_hb import audit_text, uncertainty_text
-
     real, calls = frc.audit_orbit, []
 
     def every_other(system, x, p):
