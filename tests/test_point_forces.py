@@ -18,6 +18,8 @@ from gmm import hb as rom_hb
 from gmm.dynamics import rom_response
 from gmm.models import NotApplicable, build_rom
 from validate.case import CaseError, load_case
+from validate.pipeline import linear_frc
+from validate.profiles import get_profile
 from validate.signals import BaseMotion
 
 from .conftest import ROOT
@@ -225,3 +227,13 @@ def test_the_fe_transient_takes_the_forces(tip_case, omega1):
             assert np.max(np.abs(run.q - q0)) < 5e-4 * np.max(np.abs(q0))
     assert abs(amplitude[1.0] / fe.amplitude - 1) < 1e-4, (amplitude[1.0], fe.amplitude)
     assert abs(amplitude[-1.0] / fe.amplitude - 1) > 0.1
+
+
+def test_force_driven_report_draws_no_base_motion_linear_curve():
+    """``gmm.linear.frequency_response`` is the response to base motion: a force-driven case gets no
+    analytic linear curve under its FRC (it read the force level F as a base amplitude; the LINEAR
+    ROM's curve by harmonic balance carries the point forces), a base-driven one keeps it."""
+    fast = get_profile("fast")
+    assert linear_frc(load_case(SHAKER), fast) is None
+    base = linear_frc(load_case(LFRAME, ["excitation.sweep=[28.0, 30.0]"]), fast)
+    assert base is not None and np.all(base["amplitude"] > 0)

@@ -303,22 +303,32 @@ def frc(sweeps, linear, points, w0: float, path=None, force: bool = False):
     """Frequency response of the response point's amplitude at one w0: every ROM's response curve (by
     harmonic balance: stable branches solid, unstable dashed, folds as diamonds; by shooting: up
     sweeps solid, down dashed), the analytic linear model (dotted), the FE orbits at the steady
-    points (circles: filled stable, open unstable) and FE orbits not found (red crosses on the axis)."""
+    points (circles: filled stable, open unstable) and FE orbits not found (red crosses on the axis).
+    Where the linear model's peak is beyond :data:`LINEAR_OFF_SCALE` times every other's, the axis
+    ends above the others and a note gives the linear peak."""
     fig, ax = _fig(h=4.4)
+    linear_peak, nonlinear_peak = 0.0, 0.0
     if linear is not None:
         k = int(np.argmin(np.abs(linear["w0"] - w0)))
         ax.plot(linear["omega"], 1e3 * linear["amplitude"][k], label="LINEAR (analytic)", **STYLE["LINEAR"])
+        linear_peak = float(np.max(1e3 * linear["amplitude"][k]))
     any_hb = False
     for model, ss in sweeps.items():
         st = dict(STYLE.get(model, {}))
         hb = _hb(ss, w0)
-        if hb is not None:
+        c = curves.from_sweep(hb) if hb is not None else None
+        mine = [c] if c is not None else [s for s in ss if np.isclose(s.fixed, w0)]
+        peak = max((float(np.max(1e3 * np.asarray(s.amplitude, float))) for s in mine if len(s.amplitude)),
+                   default=0.0)
+        if model == "LINEAR":
+            linear_peak = max(linear_peak, peak)
+        else:
+            nonlinear_peak = max(nonlinear_peak, peak)
+        if c is not None:
             any_hb = True
-            _curve(ax, curves.from_sweep(hb), f"{model} (HB)", color=st.get("color"))
+            _curve(ax, c, f"{model} (HB)", color=st.get("color"))
             continue
-        for s in ss:
-            if not np.isclose(s.fixed, w0):
-                continue
+        for s in mine:
             st["ls"] = "-" if s.direction == "up" else "--"
             ax.plot(s.values, 1e3 * s.amplitude, lw=1.2, label=f"{model} {s.direction}", **st)
     if any_hb:
@@ -336,9 +346,19 @@ def frc(sweeps, linear, points, w0: float, path=None, force: bool = False):
         ax.plot([p.omega for p in failed], [0.0] * len(failed), "x", color="tab:red", ms=8, mew=2,
                 label="FE orbit not found", zorder=6, clip_on=False)
     _amplitude_axes(ax, "Ω (rad/s)")
+    nonlinear_peak = max([nonlinear_peak] + [1e3 * p.fe.amplitude for p in pts if p.fe is not None])
+    if nonlinear_peak > 0 and linear_peak > LINEAR_OFF_SCALE * nonlinear_peak:
+        # the linear model's resonance would flatten every nonlinear curve to the axis
+        ax.set_ylim(0, 1.3 * nonlinear_peak)
+        ax.text(0.01, 0.97, f"LINEAR off scale: its peak is {linear_peak:.4g} mm", transform=ax.transAxes,
+                va="top", fontsize=8, color="0.35")
     _legend(fig, 4)     # below the axes: the peaks stay visible
     ax.set_title(f"Frequency response, {level_text(w0, force)}", fontsize=10)
     return _save(fig, path)
+
+
+#: the linear model's peak beyond this multiple of the nonlinear models' and the FE's goes off scale
+LINEAR_OFF_SCALE = 2.0
 
 
 def error_vs_slope(points, credible_slope: float, path=None):

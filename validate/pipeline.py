@@ -189,8 +189,10 @@ class Runner:
 
 def linear_frc(case: Case, profile: Profile, points: int = 801) -> dict[str, np.ndarray] | None:
     """Amplitude of the response point of the linear modal model (``gmm.linear``) over the sweep range,
-    for every w0 of the case: the analytic reference curve under the ROM FRCs."""
-    if case.excitation is None or case.excitation.sweep is None:
+    for every w0 of the case: the analytic reference curve under the ROM FRCs. None for a case
+    driven by point forces: ``gmm.linear.frequency_response`` is the base-motion response (the
+    LINEAR ROM's curve by harmonic balance carries its point forces)."""
+    if case.excitation is None or case.excitation.sweep is None or case.force_driven:
         return None
 
     modes = modes_from_case(case, profile.rom_modes)
