@@ -223,8 +223,10 @@ def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[
                 f"Steady amplitude of {point}: each ROM's response curve by harmonic balance with "
                 "pseudo-arclength continuation (stable branches solid, unstable dashed, folds — where a sweep "
                 "jumps — as diamonds; shooting sweeps, when the profile asks for them, up solid and down dashed), "
-                "the analytic linear modal model (dotted), the FE orbits at the steady points by harmonic balance "
-                "(filled circles: stable; open: unstable; red crosses: no orbit found, see Not computed).",
+                + ("the analytic linear modal model (dotted), " if results.linear_frc is not None else "")
+                + "the FE orbits at the steady points by harmonic balance (filled circles: stable; open: unstable; "
+                "red crosses: no orbit found, see Not computed); a linear peak far above the others is off scale, "
+                "its height noted.",
                 lambda p, w0=w0: figures.frc(results.sweeps, results.linear_frc,
                                              results.steady, w0, p, force=force))
     if results.sweeps:
