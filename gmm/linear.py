@@ -77,7 +77,7 @@ def force_participation(modes: GlobalModes, forces) -> np.ndarray:
     """f_s = sum_k a_k d_k . (u_is a_i + phi_is(l_i) n_i): how a unit force level drives mode s
     (the linear part of :func:`gmm.lagrange.force_tensors`)."""
     s = modes.structure
-    out = np.zeros(modes.n)
+    out = np.zeros(modes.n, dtype=np.result_type(float, *(w for _, w, _ in forces)))
     for i, weight, deg in forces:
         ca, cn = cos_sin_deg(deg - float(s.theta_deg[i]))
         out += weight * (ca * modes.axial[:, i] + cn * modes.phi(i, np.array([s.l[i]]))[:, 0])
@@ -113,21 +113,25 @@ def linear_rom(modes: GlobalModes, c: float, case=None) -> PolyRom:
     return rom
 
 
-def frequency_response(modes: GlobalModes, c: float, Omega, w0: float) -> np.ndarray:
+def frequency_response(modes: GlobalModes, c: float, Omega, w0: float, case=None) -> np.ndarray:
     """Complex amplitude V of the response point (the T's v2(l2, t)) = Re(V exp(i Omega t)) for
-    ws = w0 cos(Omega t).
+    ws = w0 cos(Omega t), or, for a force-driven ``case``, under its point forces at level F = w0
+    (each F Re(a_k exp(i Omega t)), :func:`point_forces`).
 
-    Solves (K - Omega^2 I + i Omega mu) Q = w0 Omega^2 Gamma for each Omega (vectorized).
+    Solves (K - Omega^2 I + i Omega mu) Q = w0 Omega^2 Gamma, or = F f with f the
+    :func:`force_participation` of the forces' complex phasors (both channels of
+    :func:`linear_rom` at once), for each Omega (vectorized).
     """
     Omega = np.atleast_1d(np.asarray(Omega, dtype=float))
-    mu = damping_matrix(modes, c)
-    G = participation(modes)
-    K = np.diag(modes.omega**2)
-    Q = linear_steady(K, np.eye(modes.n), mu, G, Omega, w0)
+    forces = point_forces(modes, case)
+    g = -force_participation(modes, forces) if forces else participation(modes)
+    Q = linear_steady(np.diag(modes.omega**2), np.eye(modes.n), damping_matrix(modes, c), g, Omega, w0,
+                      forced=bool(forces))
     return Q @ response_tip(modes)
 
 
 def linear_amplitude(case: Case, Omega, w0: float, n_modes: int | None = None) -> np.ndarray:
-    """|V|: steady amplitude of the response point of the linear model with the case's damping."""
+    """|V|: steady amplitude of the response point of the linear model with the case's damping and
+    excitation (base motion, or its point forces at level F = w0)."""
     modes = modes_from_case(case, n_modes)
-    return np.abs(frequency_response(modes, case.damping.c, Omega, w0))
+    return np.abs(frequency_response(modes, case.damping.c, Omega, w0, case))

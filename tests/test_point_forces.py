@@ -16,7 +16,9 @@ from fem.corotational.hb import FeHbSystem, response_dofs, tip_coefficients
 from fem.corotational.modal import solve_modes
 from gmm import hb as rom_hb
 from gmm.dynamics import rom_response
+from gmm.linear import frequency_response
 from gmm.models import NotApplicable, build_rom
+from gmm.modes import modes_from_case
 from validate.case import CaseError, load_case
 from validate.pipeline import linear_frc
 from validate.profiles import get_profile
@@ -229,11 +231,24 @@ def test_the_fe_transient_takes_the_forces(tip_case, omega1):
     assert abs(amplitude[-1.0] / fe.amplitude - 1) > 0.1
 
 
-def test_force_driven_report_draws_no_base_motion_linear_curve():
-    """``gmm.linear.frequency_response`` is the response to base motion: a force-driven case gets no
-    analytic linear curve under its FRC (it read the force level F as a base amplitude; the LINEAR
-    ROM's curve by harmonic balance carries the point forces), a base-driven one keeps it."""
-    fast = get_profile("fast")
-    assert linear_frc(load_case(SHAKER), fast) is None
-    base = linear_frc(load_case(LFRAME, ["excitation.sweep=[28.0, 30.0]"]), fast)
-    assert base is not None and np.all(base["amplitude"] > 0)
+@pytest.mark.parametrize("extra", [(), TWO_PHASES], ids=["in phase", "two phases"])
+def test_analytic_linear_response_takes_the_point_forces(omega1, extra):
+    """``gmm.linear.frequency_response`` of a force-driven case is the response to its point
+    forces at level F (both channels at once, by their complex phasors): the LINEAR ROM's orbit by
+    harmonic balance on its cos and sin channels, to 1e-9 (both solve the same linear modal
+    system), and the FE's linear phasor within 2e-4 (the mesh's, as above). The report draws it
+    under the FRC, as for base motion (it read F as a base amplitude before: 10 m at the
+    shaker's peak)."""
+    case = _forced(extra)
+    omega = np.array([0.95, 0.98, 1.0, 1.03]) * omega1
+    V = frequency_response(modes_from_case(case, 8), case.damping.c, omega, 0.05, case)
+    rom = build_rom(case, "LINEAR", n_modes=8)
+    hb_phasor = [_rom_phasor(rom, rom_hb.solve(rom, om, 0.05).c) for om in omega]
+    assert np.max(np.abs(V / hb_phasor - 1)) < 1e-9
+    fe = _phasor(case_model(case), orbit(case_model(case), omega[1], 1e-6).c) * 0.05 / 1e-6
+    assert abs(V[1] / fe - 1) < 2e-4, (V[1], fe)
+    frc = linear_frc(load_case(SHAKER), get_profile("fast"))
+    shaker = load_case(SHAKER)
+    peak = np.max(np.abs(frequency_response(modes_from_case(shaker, 8), shaker.damping.c, frc["omega"],
+                                            max(frc["w0"]), shaker)))
+    assert 0.1 < peak < 0.15 and np.isclose(np.max(frc["amplitude"]), peak)

@@ -189,17 +189,16 @@ class Runner:
 
 def linear_frc(case: Case, profile: Profile, points: int = 801) -> dict[str, np.ndarray] | None:
     """Amplitude of the response point of the linear modal model (``gmm.linear``) over the sweep range,
-    for every w0 of the case: the analytic reference curve under the ROM FRCs. None for a case
-    driven by point forces: ``gmm.linear.frequency_response`` is the base-motion response (the
-    LINEAR ROM's curve by harmonic balance carries its point forces)."""
-    if case.excitation is None or case.excitation.sweep is None or case.force_driven:
+    for every level (w0, or F of point forces) of the case: the analytic reference curve under the
+    ROM FRCs."""
+    if case.excitation is None or case.excitation.sweep is None:
         return None
 
     modes = modes_from_case(case, profile.rom_modes)
     omega = np.linspace(*case.excitation.sweep, points)
     w0s = sorted(set(case.excitation.w0) | {w for _, w, _ in steady_points(case)})
     return {"omega": omega, "w0": np.array(w0s),
-            "amplitude": np.array([np.abs(frequency_response(modes, case.damping.c, omega, w)) for w in w0s])}
+            "amplitude": np.array([np.abs(frequency_response(modes, case.damping.c, omega, w, case)) for w in w0s])}
 
 
 # --------------------------------------------------------------------------- collecting

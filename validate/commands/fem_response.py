@@ -69,8 +69,7 @@ def run(args) -> int:
     check_file(args.csv, "--csv")
     init, rom_orbit = None, None
     try:
-        # gmm.linear's response is to base motion: none to print beside a force-driven run
-        linear_amp = None if case.force_driven else float(linear_amplitude(case, args.omega, args.w0)[0])
+        linear_amp = float(linear_amplitude(case, args.omega, args.w0)[0])
     except CaseError:        # a topology the GMM does not support: the FE run does not need it
         linear_amp = None
     if args.start == "linear":
