@@ -26,11 +26,6 @@ BASES = ("paper", "exp", "krylov")
 KRYLOV_BELOW = 1.0
 
 
-def choose_basis(beta_l: float) -> str:
-    """The well-conditioned basis for a beam with this beta*l."""
-    return "krylov" if beta_l < KRYLOV_BELOW else "exp"
-
-
 def _trig(beta, x, k):
     """d^k/dx^k of cos(beta x) and sin(beta x)."""
     arg = beta * x + 0.5 * np.pi * k

@@ -66,7 +66,7 @@ import numpy as np
 from validate import fourier
 from validate.signals import extrema
 
-from .dynamics import RomSettings, integrate, steps_per_period
+from .dynamics import RomSettings, steps_per_period
 from .lagrange import sym_all
 from .odekernel import higher_symmetric
 from .rom import PolyRom, drive
@@ -905,14 +905,6 @@ def monodromy(rom: PolyRom, point: "HbPoint", ev: Evaluation | None = None, step
     KC = (G @ np.concatenate([Kt, Ct], axis=2).reshape(N, -1)).reshape(S, n, 2 * n)
     Ms = (G @ np.ascontiguousarray(Mt).reshape(N, -1)).reshape(S, n, n)
     return _rk4_monodromy(_stage_matrices(Ms, KC), 2 * np.pi * nu / point.omega / steps)
-
-
-def floquet_by_shooting(rom: PolyRom, point: HbPoint, steps: int | None = None) -> np.ndarray:
-    """Floquet multipliers from one period of the variational equations (:mod:`gmm.dynamics`,
-    RK4) started on the HB orbit: the independent check of Hill's method."""
-    steps = steps or steps_per_period(rom, point.omega, RomSettings())
-    _, _, _, Phi = integrate(rom, point.omega, point.w0, point.x0, 0.0, 1, steps, store=False, variational=True)
-    return np.linalg.eigvals(Phi)
 
 
 def solve(rom: PolyRom, omega: float, w0: float, c0: np.ndarray | None = None,

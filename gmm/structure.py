@@ -29,10 +29,6 @@ class Wavenumbers:
     def omega_of_beta1(self, beta1):
         return np.asarray(beta1) ** 2 * np.sqrt(self.EI[0] / self.rho[0])
 
-    def beta1_of_omega(self, omega):
-        return np.sqrt(np.asarray(omega) / np.sqrt(self.EI[0] / self.rho[0]))
-
-
 @dataclass(frozen=True)
 class TeeStructure(Wavenumbers):
     """Lengths, mass per length and bending stiffness of the three beams, paper order.

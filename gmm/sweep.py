@@ -247,13 +247,6 @@ def force_sweep(rom: PolyRom, omega: float, lo: float, hi: float, points: int, d
     return sweep(rom, "w0", values if direction == "up" else values[::-1], omega, direction=direction, **kw)
 
 
-def sweep_both(rom: PolyRom, parameter: str, fixed: float, lo: float, hi: float, points: int,
-               **kw) -> tuple[SweepResult, SweepResult]:
-    """The up and the down sweep (each started from the linear orbit at its first value)."""
-    f = frequency_sweep if parameter == "omega" else force_sweep
-    return f(rom, fixed, lo, hi, points, "up", **kw), f(rom, fixed, lo, hi, points, "down", **kw)
-
-
 def hysteresis(up: SweepResult, down: SweepResult) -> dict:
     """Jump locations of an up and a down sweep and the width of the hysteresis zone between,
     whichever way the response curve bends.

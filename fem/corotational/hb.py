@@ -47,7 +47,6 @@ without a parametric resonance omega_k ~ m Omega / 2 that the truncation would r
 """
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -519,17 +518,3 @@ def newton(system: FeHbSystem, x0: np.ndarray, omega: float, w0: float, *, tol: 
     return x, False, float(np.max(np.abs(R))) / scale, max_iter, lu
 
 
-def solve_point(model: CorotationalModel, omega: float, w0: float, H: int, x0=None, *, stability: bool = True,
-                N: int | None = None) -> FeHbPoint:
-    """One orbit by Newton from x0 (default the linear orbit), with its Hill exponents."""
-    t0 = time.perf_counter()
-    system = FeHbSystem(model, H, N)
-    x0 = system.linear(omega, w0) if x0 is None else x0
-    x, ok, res, it, _ = newton(system, x0, omega, w0)
-    pt = FeHbPoint(omega, w0, system.coefficients(x).copy(), ok, res, it, nu=system.nu)
-    if stability and ok:
-        lam = hill_exponents(system, omega, factor(system.evaluate(x, omega, w0).J))
-        pt.exponents = lam
-        pt.stable = bool(np.max(lam.real) < 0) if len(lam) else None
-    pt.wall_time = time.perf_counter() - t0
-    return pt

@@ -53,61 +53,6 @@ def load_control(mesh, P: np.ndarray, lambdas, *, tol: float = 1e-12, max_iter: 
     return np.array(out)
 
 
-def displacement_control(mesh, P: np.ndarray, dof: int, targets, *, tol: float = 1e-11, max_iter: int = 30,
-                         max_halvings: int = 12):
-    """Equilibria with the free coordinate ``dof`` prescribed to each value of ``targets``
-    and the load factor lambda unknown. A step whose Newton iteration fails is cut in halves
-    (up to ``max_halvings`` times) from the last equilibrium.
-
-    Returns
-    -------
-    (q, lam) : ndarray (m, n), ndarray (m,)
-    """
-    asm = Assembler(mesh)
-    n = mesh.n
-    q, lam = np.zeros(n), 0.0
-    qs, lams = [], []
-    scale = max(np.abs(P).max(), 1e-300)
-
-    def solve(q, lam, d):
-        q = q.copy()
-        q[dof] = d
-        for _ in range(max_iter):
-            f, Kb = asm.internal(q)
-            r = lam * P - f
-            if np.max(np.abs(r)) <= tol * scale * max(abs(lam), 1.0):
-                return q, lam
-            A = np.zeros((n + 1, n + 1))
-            A[:n, :n] = band_to_dense(Kb)
-            A[:n, n] = -P
-            A[n, dof] = 1.0
-            sol = np.linalg.solve(A, np.r_[r, 0.0])
-            q += sol[:n]
-            lam += sol[n]
-            if not np.all(np.isfinite(q)):
-                break
-        return None
-
-    done = 0.0
-    for d in targets:
-        step, halvings, start = d - done, 0, done
-        while start != d:
-            nxt = d if abs(d - start) <= abs(step) else start + step
-            out = solve(q, lam, nxt)
-            if out is None:
-                halvings += 1
-                if halvings > max_halvings:
-                    raise StaticSolveError(f"displacement control: Newton did not converge at q[{dof}] = {nxt:g}")
-                step *= 0.5
-                continue
-            q, lam = out
-            start = nxt
-        done = d
-        qs.append(q.copy())
-        lams.append(lam)
-    return np.array(qs), np.array(lams)
-
-
 def arc_length(mesh, P: np.ndarray, ds: float, steps: int, *, lam_scale: float = 1.0, tol: float = 1e-11,
                max_iter: int = 30, max_halvings: int = 10, stop_past_limit: bool = False):
     """Equilibrium path (q, lambda) by arc length with a normal-plane constraint (Riks 1979):
