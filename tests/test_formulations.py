@@ -62,7 +62,7 @@ def test_corotational_point_rotary_inertia_enters():
 def _section(case, prof, cache):
     """The formulation runs of a report at the case's first steady point, without the ROM
     sweeps: the own element's modal analysis and the start orbit as the pipeline makes them, then
-    validate.formulations.tasks (solver errors propagate)."""
+    validate.formulations.tasks wave by wave (solver errors propagate)."""
     from validate import formulations
 
     runner = Runner(case, prof, cache if isinstance(cache, Cache) else Cache(cache))
@@ -72,8 +72,8 @@ def _section(case, prof, cache):
     pt = SteadyPoint(om, w0, label)
     pt.rom[prof.fe_start] = runner.rom_response(prof.fe_start, om, w0)
     res.steady.append(pt)
-    for _, thunk in formulations.tasks(runner, res, lambda section, fn, on_fail=None: fn):
-        thunk()
+    for task in sorted(formulations.tasks(runner, res, lambda section, fn, on_fail=None: fn), key=lambda t: t.wave):
+        task.run()
     return res
 
 

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any, Callable, Mapping
 
 import numpy as np
@@ -39,7 +40,7 @@ from fem.modal import ORDER, richardson
 
 from .case import ELEMENTS, Case, CaseError
 from .case.metrics import FORMULATION_PREFIXES
-from .plan import Missing, fe_refined, steady_points
+from .plan import FE_CHECKS, FE_RUNS, Missing, Task, fe_refined, run_task, steady_points
 from .results import ModalResult, ResponseResult
 from .signals import steady_state
 
@@ -137,9 +138,11 @@ def _doubled(case: Case, over: dict, base: Mapping[str, Any]) -> dict:
 # --------------------------------------------------------------------------- the runs
 
 
-def tasks(runner, res, guarded: Callable) -> list[tuple[str, Callable[[], None]]]:
-    """The runs of the side-by-side comparison as (label, thunk), after the steady points' own
-    FE runs (:func:`validate.pipeline.tasks`); they store into ``res.formulations``.
+def tasks(runner, res, guarded: Callable) -> list[Task]:
+    """The runs of the side-by-side comparison as :class:`validate.plan.Task`; they store into
+    ``res.formulations``. Every transient is a planned job: those from a steady point's ROM orbit
+    run in the wave of the FE runs, their refinements (which read them) in the wave after; the
+    modal analyses read the report's own (``res.fe_modal``, a task before them in that wave).
 
     ``guarded(section, fn, on_fail)`` records a :class:`validate.plan.Missing` for a solver
     error or a result the run layer may not compute.
@@ -154,7 +157,7 @@ def tasks(runner, res, guarded: Callable) -> list[tuple[str, Callable[[], None]]
                         window_only=tuple(e for e in prof.fe_formulation_window_only if e != own))
     res.formulations = form
     n, pts = case.gmm.modes, prof.shape_points
-    out: list[tuple[str, Callable[[], None]]] = []
+    out: list[Task] = []
 
     def note(element):
         return lambda msg: form.notes.setdefault(element, []).append(msg)
@@ -171,6 +174,9 @@ def tasks(runner, res, guarded: Callable) -> list[tuple[str, Callable[[], None]]
                 on_fail(msg)
         return guarded(section, run, on_fail)
 
+    def planned(label, section, make_job, store, wave, on_fail):
+        return run_task(runner.runs, label, f"FE formulation {section}", make_job, store, _guarded, wave, on_fail)
+
     for e in elements:
         over = formulation_overrides(case, e, prof.fe_modal)
 
@@ -185,14 +191,14 @@ def tasks(runner, res, guarded: Callable) -> list[tuple[str, Callable[[], None]]
                 form.modal_eb[e] = runner.runs.fe_modal(n, pts, {
                     **prof.fe_modal, **over, "shear_stiffness_factor": s.shear_stiffness_factor * EB_LIMIT,
                     "rotary_inertia_factor": s.rotary_inertia_factor / EB_LIMIT})
-        out.append((f"{LABELS[e]} modal, mesh doubling", _guarded(f"FE formulation {LABELS[e]} modal analysis",
-                                                                  modal, note(e))))
+        out.append(Task(f"{LABELS[e]} modal, mesh doubling", _guarded(f"FE formulation {LABELS[e]} modal analysis",
+                                                                      modal, note(e)), FE_RUNS))
 
-    def in_window(fp, point, overrides):
+    def window_job(fp, point, overrides):
         """The run of the same-start window at ``fp``, from the ROM orbit of the steady ``point``."""
         start = point.rom.get(prof.fe_start) if point is not None else None
-        return runner.runs.fe_response(fp.omega, fp.w0, start, prof.fe_formulation_window * (2 * np.pi / fp.omega),
-                                       n_modes=prof.rom_modes, overrides=overrides)
+        return runner.runs.fe_job(fp.omega, fp.w0, start, prof.fe_formulation_window * (2 * np.pi / fp.omega),
+                                  n_modes=prof.rom_modes, overrides=overrides)
 
     by_point = {(p.omega, p.w0): p for p in res.steady}
     for omega, w0, label in steady_points(case):
@@ -207,29 +213,29 @@ def tasks(runner, res, guarded: Callable) -> list[tuple[str, Callable[[], None]]
                 fp.failed.setdefault(e, msg)
                 form.notes.setdefault(e, []).append(msg)
 
-            def window(e=e, base=base, fp=fp, point=point):
-                fp.window[e] = in_window(fp, point, base)
-            out.append((f"{LABELS[e]} window at {fp.name}",
-                        _guarded(f"FE formulation {LABELS[e]} window at {fp.name}", window, fail)))
+            name = f"{LABELS[e]} window at {fp.name}"
+            out.append(planned(name, name, partial(window_job, fp, point, base), partial(fp.window.__setitem__, e),
+                               FE_RUNS, fail))
             if e not in form.window_only and prof.fe_refine:
                 def window_fine(e=e, base=base, fp=fp, point=point):
                     if e in fp.window:
-                        fp.window_refined[e] = in_window(fp, point, {**base, **fe_refined(fp.window[e], case)})
-                out.append((f"{LABELS[e]} window refined at {fp.name}",
-                            _guarded(f"FE formulation {LABELS[e]} window refinement at {fp.name}", window_fine,
-                                    note(e))))
-            if e in form.window_only:
+                        return window_job(fp, point, {**base, **fe_refined(fp.window[e], case)})
+                out.append(planned(f"{name}, refined", f"{LABELS[e]} window refinement at {fp.name}", window_fine,
+                                   partial(fp.window_refined.__setitem__, e), FE_CHECKS, note(e)))
+            if e in form.window_only or point is None:
                 continue
 
-            def steady(e=e, over=over, fp=fp, point=point):
-                if point is None:
-                    return
-                start = point.rom.get(prof.fe_start)
-                r = fp.steady[e] = runner.fe_response(fp.omega, fp.w0, start, extra=over)
-                if prof.fe_refine:
-                    fp.refined[e] = runner.fe_response(fp.omega, fp.w0, start, extra={**over, **fe_refined(r, case)})
-            out.append((f"{LABELS[e]} steady state at {fp.name}",
-                        _guarded(f"FE formulation {LABELS[e]} steady state at {fp.name}", steady, fail)))
+            def steady(over=over, point=point):
+                return runner.fe_job(point.omega, point.w0, point.rom.get(prof.fe_start), extra=over)
+            name = f"{LABELS[e]} steady state at {fp.name}"
+            out.append(planned(name, name, steady, partial(fp.steady.__setitem__, e), FE_RUNS, fail))
+            if prof.fe_refine:
+                def steady_fine(e=e, over=over, fp=fp, point=point):
+                    if e in fp.steady:
+                        return runner.fe_job(point.omega, point.w0, point.rom.get(prof.fe_start),
+                                             extra={**over, **fe_refined(fp.steady[e], case)})
+                out.append(planned(f"{name}, refined", name, steady_fine, partial(fp.refined.__setitem__, e),
+                                   FE_CHECKS, fail))
     return out
 
 

@@ -7,8 +7,9 @@ curve by harmonic balance, and the transients that verify the FE's.
 
 The work is a list of :class:`Task` in dependency order, run in waves: first everything the FE
 runs need (the modal analyses of the GMM, the ROM orbits and curves), then the FE modal analysis,
-the FE orbit of every point and the FE curves, then the FE checks (the formulations side by
-side, the curve's time-domain verification), which read those. The independent FE runs of a wave go to the executor together
+the FE orbit of every point, the FE curves and the formulations' transients from the ROM orbits,
+then the FE checks (those transients refined, the curve's time-domain verification), which read
+those. The independent FE runs of a wave go to the executor together
 (:class:`validate.executor.Executor`: serially by default, or on a dask cluster), then the
 wave's tasks read their results.
 
@@ -21,7 +22,7 @@ report says so instead of showing a number. Any other error is a real failure an
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property, lru_cache
+from functools import cached_property
 from typing import Any, Callable
 
 import numpy as np
@@ -39,7 +40,7 @@ from .cache import Cache
 from .case import MODELS, Case, level_text
 from .executor import Executor, ExecutorFailure, Job
 from .fe_hb import default_range
-from .plan import Missing, steady_points
+from .plan import FE_CHECKS, FE_RUNS, PREPARE, Missing, Task, run_task, steady_points
 from .profiles import Profile
 from .results import ModalResult, PeriodDoubling, ResponseCurve, ResponseResult, SweepResult
 from .runs import Runs, Unavailable
@@ -47,23 +48,6 @@ from .runs import Runs, Unavailable
 #: exceptions that mean "this run did not succeed" (a solver gave up), not "the code is wrong":
 #: they are reported as a failed run; anything else propagates
 SOLVER_ERRORS = (FemSolveError, RomSolveError, ExecutorFailure)
-
-#: the waves of a case's work: what the FE runs need, the FE runs, the FE checks that read them
-PREPARE, FE_RUNS, FE_CHECKS = 0, 1, 2
-
-
-@dataclass
-class Task:
-    """One piece of a case's work: ``run()`` stores its result in the :class:`CaseResults` or
-    records a :class:`Missing`. A task with an independent run of its own has ``plan``, which
-    returns that run as a :class:`validate.executor.Job` (None when its inputs are missing;
-    built once); the executor computes the jobs of a wave together before the wave's tasks run."""
-
-    label: str
-    run: Callable[[], None]
-    wave: int = PREPARE
-    plan: Callable[[], Job | None] | None = None
-
 
 @dataclass
 class SteadyPoint:
@@ -246,7 +230,7 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
         res.gmm_modal = runner.gmm_modal()
 
     out += [Task("GMM modal", guarded("GMM modal analysis", gmm)),
-            _run_task(runner, "FE modal", "FE modal analysis", runner.fe_modal_job, _onto(res, "fe_modal"), guarded,
+            run_task(runner.runs, "FE modal", "FE modal analysis", runner.fe_modal_job, _onto(res, "fe_modal"), guarded,
                       FE_RUNS)]
 
     def lin():
@@ -259,8 +243,7 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
         res.steady.append(point)
         out += _point_tasks(runner, point, guarded)
 
-    # they read the steady points' FE runs: the wave after those (their own runs serially, there)
-    out += [Task(label, fn, FE_CHECKS) for label, fn in formulations.tasks(runner, res, guarded)]
+    out += formulations.tasks(runner, res, guarded)
 
     if case.excitation is not None and curves:
         out += _curve_tasks(runner, res, guarded)
@@ -274,7 +257,7 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
                     # a job of its own: the sweeps of a report run side by side on a cluster
                     def store(result, model=model):
                         res.sweeps.setdefault(model, []).append(result)
-                    out.append(_run_task(runner, f"{model} sweep {direction} w0={w0:g}", f"ROM {model} frequency sweep",
+                    out.append(run_task(runner.runs, f"{model} sweep {direction} w0={w0:g}", f"ROM {model} frequency sweep",
                                          lambda model=model, direction=direction, w0=w0:
                                          runner.rom_sweep_job(model, direction, w0), store, guarded, PREPARE))
     return out
@@ -290,10 +273,10 @@ def _curve_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
     out = []
     force = runner.case.force_driven
     for w0 in sweep_w0s(runner.case, runner.profile):
-        out.append(_run_task(runner, f"FE curve w0={w0:g}", f"FE response curve at {level_text(w0, force)}",
+        out.append(run_task(runner.runs, f"FE curve w0={w0:g}", f"FE response curve at {level_text(w0, force)}",
                              lambda w0=w0: runner.fe_curve_job(w0), _into(res.fe_curves, w0), guarded, FE_RUNS))
         for label, order in ROM_ORDERS:
-            out.append(_run_task(runner, f"{label} curve w0={w0:g}", f"ROM {label} response curve at {level_text(w0, force)}",
+            out.append(run_task(runner.runs, f"{label} curve w0={w0:g}", f"ROM {label} response curve at {level_text(w0, force)}",
                                  lambda order=order, w0=w0: runner.rom_curve_job("LAGRANGE", order, w0),
                                  _into(res.rom_curves, (label, w0)), guarded, PREPARE))
     return out
@@ -337,7 +320,7 @@ def _verify_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
                 except ValueError as exc:       # the ROM orbit has no inextensible state to start from
                     raise NotApplicable(f"no FE start at Omega = {omega:.6g} rad/s from the {prof.fe_start} orbit "
                                         f"(amplitude {1e3 * start.amplitude:.4g} mm): {exc}") from exc
-            out.append(_run_task(runner, f"FE {element} transient at verification point {k + 1}",
+            out.append(run_task(runner.runs, f"FE {element} transient at verification point {k + 1}",
                                  f"time-domain verification of the FE curve, point {k + 1} ({element})", job,
                                  _into(res.fe_verify, (k, element)), guarded, FE_CHECKS))
     return out
@@ -366,7 +349,7 @@ def _period_doubling_tasks(runner: Runner, res: CaseResults, guarded) -> list[Ta
     out = []
     for label, model, n, order in PD_MODELS:
         for parameter, fixed, span in (("w0", study.omega, study.level_range), ("omega", study.level, study.omega_range)):
-            out.append(_run_task(runner, f"{label} period doubling in {parameter}",
+            out.append(run_task(runner.runs, f"{label} period doubling in {parameter}",
                                  f"{label} period-doubling study in {'Omega' if parameter == 'omega' else 'w0'}",
                                  lambda model=model, n=n, order=order, parameter=parameter, fixed=fixed, span=span:
                                  runner.runs.period_doubling_job(model, parameter, fixed, *span,
@@ -388,7 +371,7 @@ def _period_doubling_tasks(runner: Runner, res: CaseResults, guarded) -> list[Ta
                                          TRANSIENT_PERIODS, n_modes=modes, window=TRANSIENT_WINDOW,
                                          overrides={"element": "corotational", "time_step": T / steps})
 
-    out.append(_run_task(runner, "FE transient above the period doubling", "the FE transient above the period "
+    out.append(run_task(runner.runs, "FE transient above the period doubling", "the FE transient above the period "
                          "doubling", transient, _onto(res, "fe_seeded"), guarded, FE_CHECKS))
     return out
 
@@ -403,20 +386,6 @@ def _onto(obj, name: str) -> Callable[[Any], None]:
     return lambda result: setattr(obj, name, result)
 
 
-def _run_task(runner: Runner, label: str, section: str, make_job: Callable[[], Job | None],
-              store: Callable[[Any], None], guarded, wave: int, on_fail=None) -> Task:
-    """A task whose work is one independent run: ``make_job()`` is its job (None: nothing to
-    run), built once; the task stores the job's result (computed ahead by the executor, or
-    now) with ``store``."""
-    plan = lru_cache(maxsize=None)(make_job)
-
-    def run():
-        job = plan()
-        if job is not None:
-            store(runner.runs.resolve(job))
-    return Task(label, guarded(section, run, on_fail), wave, plan)
-
-
 def _point_tasks(runner: Runner, point: SteadyPoint, guarded) -> list[Task]:
     """ROM orbits of every variant at a steady point and the FE orbit there (harmonic balance on the
     corotational model: the FE's steady state exact in time, no settling to wait for)."""
@@ -427,7 +396,7 @@ def _point_tasks(runner: Runner, point: SteadyPoint, guarded) -> list[Task]:
             point.rom[model] = runner.rom_response(model, point.omega, point.w0)
         out.append(Task(f"{model} orbit at {point.name}", guarded(f"ROM {model} steady state at {point.name}", rom)))
 
-    out.append(_run_task(runner, f"FE steady state at {point.name}", f"FE steady state at {point.name}",
+    out.append(run_task(runner.runs, f"FE steady state at {point.name}", f"FE steady state at {point.name}",
                          lambda: runner.runs.fe_orbit_job(point.omega, point.w0), _onto(point, "fe"), guarded,
                          FE_RUNS, _onto(point, "fe_failed")))
     return out

@@ -1,13 +1,46 @@
 """What a report's runs are planned from, shared by the pipeline (:mod:`validate.pipeline`) and
 the FE-formulations section (:mod:`validate.formulations`): the case's steady points, the
-settings that refine an FE run, and the record of a piece a solver could not compute."""
+settings that refine an FE run, the record of a piece a solver could not compute, and the tasks
+of a case's work in their waves."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from functools import lru_cache
+from typing import Any, Callable
 
 from .case import Case
+from .executor import Job
 from .results import ResponseResult
+
+#: the waves of a case's work: what the FE runs need, the FE runs, the FE checks that read them
+PREPARE, FE_RUNS, FE_CHECKS = 0, 1, 2
+
+
+@dataclass
+class Task:
+    """One piece of a case's work: ``run()`` stores its result in the case's results or records
+    a :class:`Missing`. A task with an independent run of its own has ``plan``, which returns
+    that run as a :class:`validate.executor.Job` (None when its inputs are missing; built once);
+    the executor computes the jobs of a wave together before the wave's tasks run."""
+
+    label: str
+    run: Callable[[], None]
+    wave: int = PREPARE
+    plan: Callable[[], Job | None] | None = None
+
+
+def run_task(runs, label: str, section: str, make_job: Callable[[], Job | None], store: Callable[[Any], None],
+             guarded, wave: int, on_fail=None) -> Task:
+    """A task whose work is one independent run: ``make_job()`` is its job (None: nothing to
+    run), built once; the task stores the job's result (computed ahead by the executor, or
+    now, by ``runs``, a :class:`validate.runs.Runs`) with ``store``."""
+    plan = lru_cache(maxsize=None)(make_job)
+
+    def run():
+        job = plan()
+        if job is not None:
+            store(runs.resolve(job))
+    return Task(label, guarded(section, run, on_fail), wave, plan)
 
 
 @dataclass(frozen=True)
