@@ -317,7 +317,14 @@ def _result(problem: FeProblem, curve: Curve, lam_range, settings: FeHbSettings,
               "orbits": {"peak": None if pk is None else _orbit(pk["point"]),
                          "folds": [_orbit(pts[f["index"]]) for f in curve.folds],
                          "next_to_folds": [_orbit(pts[f["index"] - 1]) for f in curve.folds]},
-              "harmonic_audit": audit, "mesh_audit": meshed, **_components(model, pts)})
+              "harmonic_audit": audit, "mesh_audit": meshed, **_components(model, pts),
+              # where the energy test asked for more harmonics than a step converged on
+              "harmonics_held": [{"at": h["at"], "H": _harmonics(model, h["size"]), "asked": _harmonics(model, h["asked"])}
+                                 for h in curve.basis_held]})
+
+
+def _harmonics(model: CorotationalModel, size: int) -> int:
+    return (size // model.mesh.n - 1) // 2
 
 
 def _components(model: CorotationalModel, pts) -> dict:
