@@ -67,7 +67,7 @@ def _section(case, prof, cache):
 
     runner = Runner(case, prof, cache if isinstance(cache, Cache) else Cache(cache))
     res = CaseResults(case=case, profile=prof)
-    res.fe_modal = runner.fe_modal()
+    res.fe_modal = runner.runs.resolve(runner.fe_modal_job())
     om, w0, label = steady_points(case)[0]
     pt = SteadyPoint(om, w0, label)
     pt.rom[prof.fe_start] = runner.rom_response(prof.fe_start, om, w0)

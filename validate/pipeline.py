@@ -133,9 +133,6 @@ class CaseResults:
         return out
 
 
-# --------------------------------------------------------------------------- the study of a case
-
-
 class Runner:
     """The runs of a case under a profile: :class:`validate.runs.Runs` with the profile's
     modes, points, durations and FE overrides."""
@@ -146,9 +143,6 @@ class Runner:
 
     def gmm_modal(self) -> ModalResult:
         return self.runs.gmm_modal(self.case.gmm.modes, self.profile.shape_points)
-
-    def fe_modal(self) -> ModalResult:
-        return self.runs.fe_modal(self.case.gmm.modes, self.profile.shape_points, dict(self.profile.fe_modal))
 
     def fe_modal_job(self) -> Job:
         return self.runs.fe_modal_job(self.case.gmm.modes, self.profile.shape_points, dict(self.profile.fe_modal))
@@ -169,8 +163,7 @@ class Runner:
         return self.runs.rom_curve_job(model, w0, *self.curve_range, self.profile.rom_modes, order)
 
     def rom_sweep_job(self, model: str, direction: str, w0: float) -> Job:
-        lo, hi = self.curve_range
-        return self.runs.rom_sweep_job(model, w0, lo, hi, self.profile.sweep_points, direction,
+        return self.runs.rom_sweep_job(model, w0, *self.curve_range, self.profile.sweep_points, direction,
                                        self.profile.rom_modes, method=self.profile.sweep_method)
 
     def fe_response(self, omega: float, w0: float, start: ResponseResult | None,
@@ -200,9 +193,6 @@ def linear_frc(case: Case, profile: Profile, points: int = 801) -> dict[str, np.
     w0s = sorted(set(case.excitation.w0) | {w for _, w, _ in steady_points(case)})
     return {"omega": omega, "w0": np.array(w0s),
             "amplitude": np.array([np.abs(frequency_response(modes, case.damping.c, omega, w)) for w in w0s])}
-
-
-# --------------------------------------------------------------------------- collecting
 
 
 def sweep_w0s(case: Case, profile: Profile) -> list[float]:

@@ -23,7 +23,7 @@ from .. import jsonout
 from ..cache import Cache
 from ..case import fe_run_problem, load_case
 from ..cli import COMMANDS, UserError, add_executor_arguments, add_model_argument, add_output_arguments, make_executor
-from ..executor import Executor, Failed
+from ..executor import Executor, Failed, available_cores
 from fem.corotational.shooting import fe_periodic_orbit
 from ..runs import Runs, rom_start
 from ..text import numbers
@@ -384,9 +384,6 @@ def _fe_hb(case) -> dict:
             "ratio_shooting": shoot_cpu / per_point, "ratio_transient": tr.info["cpu_time"] / per_point}
 
 
-# --------------------------------------------------------------------------- the FE sweep on a cluster
-
-
 def _warm(case, state) -> None:
     """A few steps of the sweep's FE model: imports and the compiled corotational kernels loaded
     (numba's cache) in the process that runs it, before the timing."""
@@ -446,7 +443,7 @@ def _run_sweep(case, args) -> int:
            "fem": SWEEP_BENCH["fem"], "serial_wall_s": t_serial, "parallel_wall_s": t_par, "ratio": ratio,
            "cluster_start_and_warm_s": t_start, "run_wall_s_serial": [r.wall_time for r in ref],
            "run_wall_s_parallel": [r.wall_time for r in par], "identical_results": same,
-           "target_ratio": target, "target_applies": threads == 2, "cpu_count": _cpus(),
+           "target_ratio": target, "target_applies": threads == 2, "cpu_count": available_cores(),
            "load_average_1min": load}
     # a run on a worker that takes longer than the same run did serially shared its core with
     # other work: the ratio then measures the machine, not the executor
@@ -456,7 +453,7 @@ def _run_sweep(case, args) -> int:
         return 0
     print(f"bench --workers: {case.name}, {len(jobs)} FE runs ({SWEEP_BENCH['fem']['element']}, "
           f"{sim:g} simulated s each, Omega = {', '.join(f'{o:g}' for o in SWEEP_BENCH['omegas'])} rad/s, "
-          f"w0 = {w0} m, from the {SWEEP_BENCH['start']} orbit), cache off; {_cpus()} CPUs")
+          f"w0 = {w0} m, from the {SWEEP_BENCH['start']} orbit), cache off; {available_cores()} CPUs")
     print(f"  serial (this process)          {t_serial:8.2f} s wall  (runs {_span(out['run_wall_s_serial'])})")
     print(f"  {where + ':':<30} {t_par:8.2f} s wall  (runs {_span(out['run_wall_s_parallel'])}; start and "
           f"warm-up {t_start:.1f} s, not timed)")
@@ -469,10 +466,6 @@ def _run_sweep(case, args) -> int:
           + (" (> 1.1: the workers shared their cores with other work, which the ratio then measures)"
              if out["run_slowdown_on_workers"] > 1.1 else ""))
     return 0
-
-
-def _cpus():
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
 
 
 def _span(walls) -> str:

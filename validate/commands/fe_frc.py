@@ -78,12 +78,8 @@ def _period_doubling(args, case) -> int:
     if study is None:
         raise UserError(f"{args.case}: excitation.period_doubling: missing; --period-doubling needs the table "
                         "[excitation.period_doubling] (omega, w0, w0_range: where to trace the period-2 branches)")
-    if not 1 <= args.modes <= 12:
-        raise UserError(f"--modes {args.modes}: expected an integer in 1..12")
     level = _parse_w0s(args.w0, case.force_driven)[0] if args.w0 else study.level
-    lo, hi = args.omega_range or study.omega_range
-    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
-        raise UserError(f"--omega-range {lo} {hi}: expected 0 < LO < HI, rad/s")
+    lo, hi = _omega_range(args, study.omega_range)
     runs = Runs(case, make_cache(args), progress=show_progress(args))
     rom = f"LAGRANGE {args.modes} modes"
     spec = [(label, model, n, parameter, fixed, span)
@@ -116,6 +112,16 @@ def _period_doubling(args, case) -> int:
     return not_a_success(failures)
 
 
+def _omega_range(args, default) -> tuple[float, float]:
+    """``--omega-range`` (``default`` without it), 0 < LO < HI; and ``--modes`` in 1..12."""
+    lo, hi = args.omega_range or default
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+        raise UserError(f"--omega-range {lo} {hi}: expected 0 < LO < HI, rad/s")
+    if not 1 <= args.modes <= 12:
+        raise UserError(f"--modes {args.modes}: expected an integer in 1..12")
+    return lo, hi
+
+
 def _parse_w0s(text: str, force: bool = False) -> tuple[float, ...]:
     what, unit = ("force levels", "N") if force else ("base amplitudes", "m")
     try:
@@ -138,12 +144,8 @@ def _harmonic_balance(args, case) -> int:
     w0s = _parse_w0s(args.w0, force) if args.w0 else default_w0s(case)
     if not w0s:
         raise UserError(f"{args.case}: excitation: no excitation level to trace (give --w0)")
-    lo, hi = args.omega_range or default_range(case)
-    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
-        raise UserError(f"--omega-range {lo} {hi}: expected 0 < LO < HI, rad/s")
+    lo, hi = _omega_range(args, default_range(case))
     check_file(args.csv, "--csv")
-    if not 1 <= args.modes <= 12:
-        raise UserError(f"--modes {args.modes}: expected an integer in 1..12")
     page = output_dir(args.out, page_name(case.name), "fe-frc") if args.out is not None else None
     runs = Runs(case, make_cache(args), progress=show_progress(args))
     t0 = time.perf_counter()
