@@ -246,8 +246,6 @@ class Cache:
     def path(self, key: CacheKey) -> Path:
         return self.root / key.kind / f"{key.digest}.entry"
 
-    # ------------------------------------------------------------------ raw entries
-
     def read(self, key: CacheKey) -> dict | None:
         """The stored ``to_dict`` payload, ``None`` if absent; raises :class:`CorruptEntry`."""
         p = self.path(key)
@@ -295,8 +293,6 @@ class Cache:
             Path(tmp).unlink(missing_ok=True)
             raise
         return p
-
-    # ------------------------------------------------------------------ results
 
     def get(self, key: CacheKey, decode: Callable[[dict], T]) -> T | None:
         """The cached result, or ``None`` if absent or corrupt (a corrupt entry is deleted)."""

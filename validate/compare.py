@@ -97,9 +97,6 @@ def _ref(values: tuple, n: int) -> np.ndarray:
     return out
 
 
-# --------------------------------------------------------------------------- modal
-
-
 def mac_matrix(a: ModalResult, b: ModalResult) -> np.ndarray:
     """MAC_ij between mode i of ``a`` and mode j of ``b`` (all beams' transverse samples)."""
     return mac(*aligned_shapes(a, b))
@@ -119,9 +116,6 @@ def frequency_table(gmm: ModalResult | None, fe: ModalResult | None, reference) 
     both = gmm is not None and fe is not None
     cols["mac"] = _ref(tuple(np.diag(mac_matrix(gmm, fe))), n) if both else np.full(n, np.nan)
     return pd.DataFrame(cols)
-
-
-# --------------------------------------------------------------------------- steady states
 
 
 def velocity_amplitude(r: ResponseResult) -> float:
@@ -247,9 +241,6 @@ def poincare(r: ResponseResult) -> tuple[np.ndarray, np.ndarray]:
     return pts[:, 0], pts[:, 1]
 
 
-# --------------------------------------------------------------------------- sweeps
-
-
 def jumps_table(sweeps: dict) -> pd.DataFrame:
     """Jump frequencies of every ROM sweep (rad/s), the folds of its traced harmonic-balance curve
     (exact, by a bordered solve), and its peak (:func:`sweep_peak`)."""
@@ -264,9 +255,6 @@ def jumps_table(sweeps: dict) -> pd.DataFrame:
                          "folds": " ".join(f"{f['at']:.4f}" for f in folds) or "-",
                          "max_amp": amp, "omega_at_max": om})
     return pd.DataFrame(rows)
-
-
-# --------------------------------------------------------------------------- all of a case
 
 
 def _max_abs(values: Iterable[float]) -> float | None:
@@ -510,9 +498,6 @@ def _compare_slewing(results, cmp: Comparison) -> None:
             for label, r in results.slewing.responses.items()]
     if runs:
         cmp.tables["slewing_runs"] = pd.DataFrame(runs)
-
-
-# --------------------------------------------------------------------------- side by side
 
 
 def side_by_side_variants(cmp: Comparison, a: str, b: str) -> pd.DataFrame:

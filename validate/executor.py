@@ -309,8 +309,6 @@ class Executor:
         else:
             fn()
 
-    # ------------------------------------------------------------------ running jobs
-
     def run(self, cache: Cache, jobs: Sequence[Job], desc: str = "runs") -> list:
         """Every job's outcome, in order: its decoded result, or a :class:`Failed`.
 

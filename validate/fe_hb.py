@@ -47,9 +47,6 @@ def observed_order(a1: float, a2: float, a3: float, ratio: float = 2.0) -> float
     return math.log(abs(d1 / d2)) / math.log(ratio)
 
 
-# --------------------------------------------------------------------------- which curves
-
-
 def default_range(case: Case) -> tuple[float, float]:
     """The case's Omega range: ``[excitation] sweep``, else 3 % either side of the first
     natural frequency of its corotational model."""
@@ -75,9 +72,6 @@ def curves(runs, w0s, lam_range: tuple[float, float], *, parameter: str = "omega
     :class:`validate.executor.Failed` in its place."""
     jobs = [runs.fe_curve_job(parameter, v, *lam_range, overrides=overrides, harmonics=harmonics) for v in w0s]
     return runs.prefetch(jobs, executor, desc="FE curves by harmonic balance")
-
-
-# --------------------------------------------------------------------------- outputs
 
 
 def curve_dict(c: ResponseCurve) -> dict:
@@ -219,9 +213,6 @@ def uncertainty_text(c: ResponseCurve) -> str:
     return text
 
 
-# --------------------------------------------------------------------------- harmonics
-
-
 def harmonic_tables(case: Case, c: ResponseCurve, harmonics=None) -> list[dict]:
     """The harmonic-convergence tables of a curve: at its peak and next to each fold (the point
     traced just before it), the orbit solved again at H = 1, 3, 5, ... up to four beyond the
@@ -237,9 +228,6 @@ def harmonic_tables(case: Case, c: ResponseCurve, harmonics=None) -> list[dict]:
         out.append({"where": label, "omega": o["omega"], "w0": o["w0"], "H": H,
                     "rows": harmonic_table(model, o, hs)})
     return out
-
-
-# --------------------------------------------------------------------------- the mesh along the curve
 
 
 MESH_FACTORS = (2, 4)
@@ -322,9 +310,6 @@ def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_F
                     "max_change": max(ch) if ch else None, "max_change_last": max(last) if last else None,
                     "peak": peak, "folds": folds})
     return out
-
-
-# --------------------------------------------------------------------------- the time domain
 
 
 STEP_FACTORS = (1, 2, 4)

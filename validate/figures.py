@@ -560,8 +560,6 @@ def formulation_frequencies(tab, path=None):
     return _save(fig, path)
 
 
-# --------------------------------------------------------------------------- period doubling
-
 def _pd_models(pd_results: dict, parameter: str):
     """(model, result, colour, line width) of the study's curves in ``parameter`` with a traced
     Omega-periodic curve, the FE's first: drawn wide and light underneath the ROMs."""

@@ -106,9 +106,6 @@ class Formulations:
         return out
 
 
-# --------------------------------------------------------------------------- overrides
-
-
 def formulation_overrides(case: Case, element: str, base: Mapping[str, Any] | None = None) -> dict:
     """``[fem]`` overrides that run ``element`` at the mesh matched to the case's own.
 
@@ -132,9 +129,6 @@ def _doubled(case: Case, over: dict, base: Mapping[str, Any]) -> dict:
     """``over`` with twice the elements of every beam (the modal mesh doubling)."""
     counts = element_counts(case, resolve_settings(case, {**base, **over}))
     return {**over, "elements_per_beam": [2 * n for n in counts]}
-
-
-# --------------------------------------------------------------------------- the runs
 
 
 def tasks(runner, res, guarded: Callable) -> list[tuple[str, Callable[[], None]]]:
@@ -231,9 +225,6 @@ def tasks(runner, res, guarded: Callable) -> list[tuple[str, Callable[[], None]]
             out.append((f"{LABELS[e]} steady state at {fp.name}",
                         _guarded(f"FE formulation {LABELS[e]} steady state at {fp.name}", steady, fail)))
     return out
-
-
-# --------------------------------------------------------------------------- comparison
 
 
 def window_amplitude(r: ResponseResult) -> float:

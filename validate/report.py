@@ -45,8 +45,6 @@ from .pipeline import CaseResults, collect
 from .profiles import Profile
 from .text import fmt
 
-# --------------------------------------------------------------------------- summary
-
 
 def _clean(obj: Any) -> Any:
     """JSON-safe copy: NaN/inf -> None, numpy -> Python (:func:`validate.jsonout.strict`)."""
@@ -100,9 +98,6 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
         out["cache"] = {"dir": str(root.relative_to(here)) if root.is_relative_to(here) else str(root),
                         **cache.stats.as_dict()}
     return _clean(out)
-
-
-# --------------------------------------------------------------------------- figures and tables
 
 
 def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[dict]:
@@ -272,9 +267,6 @@ def _write_tables(cmp: Comparison, verdicts: list[Verdict], table_dir: Path) -> 
     return names
 
 
-# --------------------------------------------------------------------------- HTML
-
-
 def fe_frc_page(reports: Path, case) -> str | None:
     """The relative link to the page of ``gmmval fe-frc --out`` beside a report, if one was written."""
     page = Path(reports) / page_name(case.name)
@@ -386,9 +378,6 @@ def _table_records(cmp: Comparison, name: str):
     return None if df is None or df.empty else df.to_dict(orient="records")
 
 
-# --------------------------------------------------------------------------- atomic replacement
-
-
 _RENAME_EXCHANGE = 2
 _AT_FDCWD = -100
 
@@ -454,9 +443,6 @@ def recover(final: Path) -> None:
             continue
         if not _alive(pid):
             shutil.rmtree(p, ignore_errors=True)
-
-
-# --------------------------------------------------------------------------- the report
 
 
 #: what changes from one run of the same report to the next (when it ran, how long, what the

@@ -106,9 +106,6 @@ class SlewingResults:
                    t_off=float(d.get("t_off", float("nan"))))
 
 
-# --------------------------------------------------------------------------- running
-
-
 def _runs(case: Case, runs: Runs | None) -> Runs:
     """The run layer of a slewing case (``runs``, default ``Runs(case)``); a CaseError for another case."""
     if case.slewing is None:
@@ -147,9 +144,6 @@ def run_slewing(case: Case, profile: str = "fast", runs: Runs | None = None, mod
     if "rom_a" in models or "rom_b" in models:
         res.coefficients = coefficient_table(case)
     return res
-
-
-# --------------------------------------------------------------------------- measures
 
 
 def relative_difference(a: np.ndarray, ref: np.ndarray) -> float:
@@ -324,9 +318,6 @@ def slewing_checks(results: SlewingResults) -> list[dict]:
         for k in ("tip_peak_rel", "theta_rel"):
             add(f"rom_b_vs_fem/nonideal/{tag}/{k}", ROM_FE_LIMIT, f"ROM (b) vs FE, nonideal, {k}")
     return rows
-
-
-# --------------------------------------------------------------------------- convergence
 
 
 def convergence_study(case: Case, profile: str = "fast", gear_ratio: float | None = None, drive: str = "nonideal",
