@@ -1,23 +1,18 @@
 """Results on disk, keyed by what produced them.
 
-A cache entry is one computed result (a :class:`validate.results.ModalResult`,
-``ResponseResult``, ``SweepResult``, ... anything with ``to_dict``/``from_dict``) stored under
-the SHA-256 of its key: the model hash of the case (:func:`model_hash`: the case content after
-overrides, without the tables no model reads -- ``[thresholds]`` and ``[reference]``), the kind
-of result, the model, the solver settings and the package version with a digest of the
-source that determines the numbers (:func:`code_version`, :data:`MODEL_SOURCES`). Change any of them and the
-entry is simply not found; a second report of an unchanged case recomputes nothing, and
-tightening a threshold (``gmmval check --set thresholds.KEY=...``) recomputes nothing either.
+A cache entry is one computed result (anything with ``to_dict``/``from_dict``) stored under the
+SHA-256 of its key: the model hash of the case (:func:`model_hash`, without the tables no model
+reads), the kind of result, the model, the solver settings and the package version with a digest
+of the source that determines the numbers (:func:`code_version`). Change any of them and the entry
+is not found; an unchanged case, or a changed threshold, recomputes nothing.
 
 File format (``<root>/<kind>/<digest>.entry``)::
     {"format": 1, "key": {...}, "sha256": "<hex of the body>", "bytes": n}\\n
     <body: gzip-compressed JSON of result.to_dict()>
 
-An entry is written to a temporary file in the same directory and renamed into place, so a
-reader sees a whole entry or none. An entry that is truncated, altered, or whose header does not
-match its key or its body is *corrupt*: it is reported, deleted and recomputed, never decoded.
-A body that passes the checksum but fails ``from_dict`` (written by an incompatible version of a
-result type) is treated the same way.
+An entry is written to a temporary file and renamed into place, so a reader sees a whole entry
+or none. One that is truncated, altered, does not match its key or fails ``from_dict`` is
+*corrupt*: reported, deleted and recomputed, never decoded.
 """
 from __future__ import annotations
 

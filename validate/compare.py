@@ -1,22 +1,15 @@
 """Comparisons of the models of one case: tables and metrics from computed results.
 
-Nothing here runs a solver: every function takes results (:mod:`validate.results`) and returns
-numbers. :func:`compare` turns a :class:`validate.pipeline.CaseResults` into a
-:class:`Comparison`: pandas tables for the report and a flat list of :class:`Metric` whose keys
-are the threshold keys of the case file (:data:`validate.case.METRICS`).
+Nothing here runs a solver: :func:`compare` turns a :class:`validate.pipeline.CaseResults` into a
+:class:`Comparison`, pandas tables for the report and a flat list of :class:`Metric` keyed as the
+case file's thresholds (:data:`validate.case.METRICS`). Definitions (sections of chen2022):
 
-Definitions (section numbers of chen2022):
-
-- Re % (section 5): |omega - omega_ref| / omega_ref x 100.
-- MAC (modal assurance criterion) of the sampled transverse shapes of all beams.
-- Amplitude error (the paper's Fig. 6 measure): (A - A_FE) / A_FE x 100 with A the steady
-  amplitude (half peak-to-peak) of the beam-2 tip displacement, or of its velocity.
-- Mean error: (m - m_FE) / A_FE x 100 with m the mean offset (the quadratic terms shift it).
-- Orbit error (phase-aware): both steady responses are sampled over their last excitation period
-  on the same excitation phase theta = Omega t mod 2 pi (the base motion is w0 cos(Omega t) in
-  both), and max_theta |u(theta) - u_FE(theta)| / A_FE x 100 is reported: it is zero only if
-  amplitude, mean, wave form and phase all agree. The first-harmonic phase difference is
-  reported beside it.
+- Re % (section 5): |omega - omega_ref| / omega_ref x 100; MAC of the sampled transverse shapes.
+- Amplitude error (Fig. 6): (A - A_FE) / A_FE x 100, A the steady amplitude (half peak-to-peak) of
+  the response point's displacement or velocity; mean error (m - m_FE) / A_FE x 100.
+- Orbit error: max_theta |u(theta) - u_FE(theta)| / A_FE x 100 over the last period on the same
+  excitation phase theta = Omega t mod 2 pi, zero only if amplitude, mean, wave form and phase
+  all agree; the first-harmonic phase difference beside it.
 """
 from __future__ import annotations
 
@@ -200,16 +193,11 @@ def steady_table(points, reference) -> pd.DataFrame:
 
 
 def whole_period_harmonics(t, y, omega: float, periods: int, orders=ORDERS, per_period: int = 256) -> dict[int, float]:
-    """Amplitudes of k Omega over exactly the last ``periods`` excitation periods.
-
-    The record is resampled (cubic spline) onto a uniform grid of ``per_period`` points per
-    period that spans exactly ``periods`` periods, then projected with the rectangle rule (exact
-    for trigonometric polynomials on such a grid). Projecting the raw samples instead
-    (:func:`validate.signals.harmonics`) covers a window a fraction of a step short of whole
-    periods whenever the output step does not divide the period (the FE runs: 9.9994 periods), and
-    the first harmonic then leaks into every order at ~1e-4 of its size, which is the size of the
-    physical 4 Omega and 5 Omega content itself.
-    """
+    """Amplitudes of k Omega over exactly the last ``periods`` excitation periods: the record
+    resampled (cubic spline) onto ``per_period`` uniform points per period and projected by the
+    rectangle rule, exact for trigonometric polynomials. (The raw samples cover a window a fraction
+    of a step short of whole periods where the step does not divide the period, and the first
+    harmonic then leaks into every order at the size of the physical 4 and 5 Omega content.)"""
     t, y = np.asarray(t, float), np.asarray(y, float)
     T = 2 * np.pi / omega
     t0 = t[-1] - periods * T
@@ -396,13 +384,11 @@ def _compare_period_doubling(results, cmp: Comparison) -> None:
 
 
 def verification_table(results) -> pd.DataFrame | None:
-    """The time-domain verification of the FE curve: at each of the results' ``verify_points`` the
-    HB curve's stable orbits at that Omega and, per FE formulation, the transient's amplitude from
-    the ROM orbit, the stable orbit it settled nearest to (its branch), their difference, whether
-    the transient settled, and the difference the HB orbit's largest Floquet multiplier predicts
-    for it: the start's distance from the stable orbit nearest it times |mu| per period (where a
-    transient cannot settle within the run, that it approaches the orbit at that rate is the
-    check)."""
+    """The time-domain verification of the FE curve: at each ``verify_points`` the HB curve's
+    stable orbits and, per FE formulation, the transient's amplitude from the ROM orbit, the stable
+    orbit (branch) it settled nearest, their difference, whether it settled, and the difference
+    the largest Floquet multiplier predicts (the start's distance from that orbit times |mu| per
+    period: the check where a transient cannot settle within the run)."""
     rows = []
     for k, (w0, omega, i) in enumerate(results.verify_points or []):
         c = results.fe_curves[w0]

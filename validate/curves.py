@@ -1,20 +1,16 @@
 """Response curves compared over their whole length: each ROM's against the FE's.
 
 A ROM fails where the response is large and bent -- at the peak and at the folds -- so one
-steady point says little. Here each model's harmonic-balance curve (every branch, with its
-stability and exact folds, :class:`validate.results.ResponseCurve`) is read against the FE's at
-the same w0:
+steady point says little. Each model's harmonic-balance curve (:class:`validate.results.ResponseCurve`)
+is read against the FE's at the same w0, without running a solver:
 
-- the peak (the curve's vertex, located on the curve) in height and frequency;
-- the folds: each ROM fold paired with the FE's nearest; a ROM fold where the FE has none is a
-  false jump, an FE fold the ROM lacks a missed one;
-- |A / A_FE - 1| at equal Omega over the curve: every stable orbit of either curve against the
-  other's stable orbit of nearest amplitude at that Omega (so a false branch, or a missed one, is
-  counted against the single branch the other model has there), overall and where the FE's
-  largest beam slope stays below the case's credible slope; between a fold and its paired fold
-  of the other curve (where one has jumped and the other not yet) the fold shift is the measure.
-
-Nothing here runs a solver.
+- the peak (located on the curve) in height and frequency;
+- the folds: each FE fold paired with the ROM's nearest; a ROM fold left over is a false jump, an
+  FE fold left over a missed one;
+- |A / A_FE - 1| at equal Omega: every stable orbit of either curve against the other's stable
+  orbit of nearest amplitude there (a false or missed branch counts against the other's single
+  one), overall and where the FE's largest beam slope stays below the credible slope; between
+  paired folds (one curve has jumped, the other not yet) the fold shift is the measure.
 """
 from __future__ import annotations
 
@@ -32,8 +28,7 @@ def from_sweep(s: SweepResult) -> ResponseCurve | None:
     c = s.info.get("curve")
     if not c:
         return None
-    peaks = s.info.get("peaks") or []
-    peak = max(peaks, key=lambda p: p["amplitude"]) if peaks else None
+    peak = max(s.info.get("peaks") or [], key=lambda p: p["amplitude"], default=None)
     return ResponseCurve(parameter=s.parameter, fixed=float(s.fixed), values=np.asarray(c["values"], float),
                          amplitude=np.asarray(c["amplitude"], float), mean=np.asarray(c["mean"], float),
                          stable=np.asarray(c["stable"], bool), provenance=s.provenance,
@@ -70,15 +65,11 @@ class CurveComparison:
 
     @property
     def peak_error(self) -> float | None:
-        if self.peak is None or self.fe_peak is None:
-            return None
-        return self.peak[1] / self.fe_peak[1] - 1.0
+        return None if self.peak is None or self.fe_peak is None else self.peak[1] / self.fe_peak[1] - 1.0
 
     @property
     def peak_shift(self) -> float | None:
-        if self.peak is None or self.fe_peak is None:
-            return None
-        return self.peak[0] - self.fe_peak[0]
+        return None if self.peak is None or self.fe_peak is None else self.peak[0] - self.fe_peak[0]
 
     @property
     def sentence(self) -> str:
@@ -121,10 +112,8 @@ class CurveComparison:
 
 
 def _peak(c: ResponseCurve) -> tuple[float, float] | None:
-    """The curve's located peak if it lies inside the traced range, not at its ends."""
-    if c.peak is None:
-        return None
-    return float(c.peak["at"]), float(c.peak["amplitude"])
+    """(parameter, amplitude) of the curve's located peak (inside the traced range), or None."""
+    return None if c.peak is None else (float(c.peak["at"]), float(c.peak["amplitude"]))
 
 
 def pair_folds(folds, fe_folds):

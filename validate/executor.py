@@ -1,28 +1,16 @@
 """The executor: independent cached runs, one after another or on a dask.distributed cluster.
 
 A :class:`Job` is one run of the run layer (:mod:`validate.runs`) as plain data: its cache key,
-a picklable task (a module-level callable holding the case and every setting, e.g.
-:class:`validate.runs.FeRun`) and the decoder of its result. :meth:`Executor.run` takes a list
-of independent jobs and
+a picklable task and the decoder of its result. :meth:`Executor.run` reads every cached job on
+the client, computes the others by :func:`execute` (in this process, or as futures on a
+``LocalCluster`` of single-threaded workers, ``--workers N``, or an existing scheduler,
+``--scheduler``/``$GMMVAL_SCHEDULER``) and writes each payload into the cache on the client as it
+arrives (:meth:`validate.cache.Cache.put`): a worker needs only the same code, never the cache.
 
-1. reads, on the client, every job whose entry is in the cache;
-2. computes the others by :func:`execute` -- in this process (serial, the default), or as
-   futures on a ``dask.distributed`` cluster: a ``LocalCluster`` of N single-threaded worker
-   processes (``--workers N``) or an existing scheduler (``--scheduler tcp://HOST:PORT``, or
-   ``$GMMVAL_SCHEDULER``);
-3. writes each computed payload into the cache as it arrives, on the client
-   (:meth:`validate.cache.Cache.put`, the call a serial run makes too): a worker needs neither
-   the client's disk nor its cache, only the same code (:func:`execute` refuses a task whose
-   key names other code). The worker also compresses the entry's body, so the client's share
-   of a run is a file write.
-
-Serial and distributed runs share steps 1 and 3 and the function of step 2 (one BLAS / OpenMP
-thread in both), so they give the same numbers (``tests/test_executor.py``). A task that
-raises, or whose worker process dies, becomes a :class:`Failed` outcome with its error while
-the other jobs complete (one that raises :class:`Deterministic` is cached as that failure);
-Ctrl-C cancels the outstanding futures and leaves in the cache exactly the runs that had
-completed (an entry is written whole or not at all,
-:meth:`validate.cache.Cache.write`).
+Serial and distributed runs share every step, so they give the same numbers
+(``tests/test_executor.py``). A task that raises, or whose worker dies, becomes a :class:`Failed`
+outcome while the other jobs complete (a :class:`Deterministic` failure is cached as such);
+Ctrl-C cancels the outstanding futures and leaves in the cache exactly the completed runs.
 """
 from __future__ import annotations
 
@@ -171,18 +159,13 @@ def describe(exc: BaseException) -> str:
 
 
 def execute(task: Callable[[], Any], version: str, packed: bool = False) -> tuple[Any, bytes | None]:
-    """Run one task as every worker does: its result and, with ``packed``, the cache entry's body
-    (:func:`validate.cache.pack`, the expensive part of a cache write, made where the run was made
-    rather than on the client). The result travels as itself: its numpy arrays pickle as buffers,
-    where its payload (lists of floats) cost the worker and the client a CPU second per 20 MB;
-    the client encodes it (:func:`validate.cache.encode`, cheap) and decodes that, as it would a
-    cached entry.
+    """Run one task as every worker does, with one BLAS / OpenMP thread: its result (which pickles
+    its numpy arrays as buffers, cheaper than its payload) and, with ``packed``, the cache entry's
+    body (:func:`validate.cache.pack`, made where the run was made rather than on the client).
 
     ``version`` is the :func:`validate.cache.code_version` of the client that made the key: a
     worker with other model code raises :class:`CodeMismatch` instead of computing a result that
-    would be stored under a key that does not describe it. BLAS and OpenMP pools are limited to
-    one thread, here and on the workers alike (N processes share N cores; the solvers themselves
-    are single-threaded).
+    would be stored under a key that does not describe it.
     """
     here = code_version()
     if here != version:

@@ -1,16 +1,11 @@
 """The FE response curves of a case by harmonic balance with continuation, and their checks.
 
-The curves themselves are the run layer's (:meth:`validate.runs.Runs.fe_curve_job`, traced by
-:func:`fem.corotational.frc.response_curve`); this module says which curves a case asks for, runs
-them together (the executor), and checks them:
-
-- :func:`mesh_study`: the same curves on 2x and 4x the elements, compared at equal Omega along the
-  whole curve (each point against the orbit of the finer curve nearest in amplitude) and
-  Richardson-extrapolated in the element length, with the peak and the folds of every level;
-- :func:`time_domain`: at chosen points, the FE periodic orbit by shooting (:mod:`fem.corotational.shooting`:
-  the generalized-alpha steps of the transient runs) at the time steps h, h/2 and h/4, each started
-  on the HB orbit's state, extrapolated to h -> 0 and set against the HB amplitude (exact in time),
-  with the Floquet multipliers of both.
+The curves are the run layer's (:meth:`validate.runs.Runs.fe_curve_job`); this module says which
+curves a case asks for, runs them together on the executor, and checks them: :func:`mesh_study`
+(the same curves on 2x and 4x the elements, compared at equal Omega along the curve and
+Richardson-extrapolated, with the peak and folds of every level) and :func:`time_domain` (at chosen
+points the FE orbit by shooting, :mod:`fem.corotational.shooting`, at the steps h, h/2 and h/4
+from the HB orbit's state, extrapolated to h -> 0 against the HB amplitude, exact in time).
 """
 from __future__ import annotations
 
@@ -457,13 +452,9 @@ def time_domain(runs, c: ResponseCurve, indices=None, *, factors=STEP_FACTORS, e
 
 
 def _multiplier_difference(hb_mu, shooting_mu) -> float | None:
-    """|max |mu_HB| - max |mu_shooting||: the largest modulus, which decides stability.
-
-    Not multiplier by multiplier: the T-beam's damping (viscous, proportional to the mass) gives
-    every mode nearly the same modulus, exp(-c T / (2 rho A)), so the largest ones are a set of
-    modes in either order; their phases omega_k T mod 2 pi are the time step's period error of
-    each mode in the shooting, and for modes above (H + 1/2) Omega the truncated Hill problem's
-    (:func:`fem.corotational.hb.hill_exponents`), neither a statement about stability."""
+    """|max |mu_HB| - max |mu_shooting||: the largest modulus, which decides stability. Not
+    multiplier by multiplier: mass-proportional damping gives every mode nearly the same modulus,
+    and their phases carry the time step's and the truncated Hill problem's period errors."""
     if not hb_mu or not shooting_mu:
         return None
     return abs(_largest(hb_mu) - _largest(shooting_mu))

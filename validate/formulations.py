@@ -1,29 +1,22 @@
 """The FE formulations side by side: ANCF, Beam2D and corotational against the case's own element.
 
-Where the three independent FE formulations of :mod:`fem` agree, the FE number
-is trusted; where they do not, the report says so. Every formulation E of the profile's
-``fe_formulations`` is run through the one cached run layer (:class:`validate.runs.Runs`) with the
-``[fem]`` overrides of :func:`formulation_overrides` (its element at the mesh matched to the case's
-own), and compared with the case's own ``[fem] element`` ("own"):
+Where the independent FE formulations of :mod:`fem` agree, the FE number is trusted; where they
+do not, the report says so. Every formulation of the profile's ``fe_formulations`` runs through
+the cached run layer at the mesh matched to the case's own (:func:`formulation_overrides`) and is
+compared with the case's own ``[fem] element``:
 
-- natural frequencies on its mesh and on the mesh with twice the elements; the uncertainty of
-  omega_h is the Richardson estimate of its discretization error,
-  |omega_h - omega_0| / omega_0 with omega_0 = omega_h2 + (omega_h2 - omega_h) / (2^p - 1) and p the
-  formulation's order (:data:`fem.modal.ORDER`);
-- at each of the case's steady points the steady amplitude A of the response point, every
-  formulation's transient started on the same ROM orbit (:func:`validate.runs.fe_start_state`), with its
-  uncertainty: the change with twice the elements and half the step
-  (:func:`validate.plan.fe_refined`) plus the settling fit's predicted remaining distance;
-- over the same window from the same orbit (``fe_formulation_window`` periods) the time
-  histories of every formulation (the overlay and its difference panel) and the amplitude of the
-  window's last period, with the same refinement where the profile runs it. The start transient is
-  the same for every formulation that models the same structure, so the window compares them
-  without waiting for them to settle; an expensive formulation (Beam2D in ``fast``,
-  ``fe_formulation_window_only``) gets only this and its frequencies.
+- natural frequencies, with the Richardson estimate of the discretization error from a mesh
+  doubling at the formulation's order (:data:`fem.modal.ORDER`) as their uncertainty;
+- at each steady point the steady amplitude of the response point from the same ROM orbit, its
+  uncertainty the change with twice the elements and half the step (:func:`validate.plan.fe_refined`)
+  plus the settling fit's predicted remaining distance;
+- over the same window from the same orbit (``fe_formulation_window`` periods) the time histories
+  and the last period's amplitude: the start transient is common to every formulation, so the
+  window compares them without waiting for them to settle (all that the expensive
+  ``fe_formulation_window_only`` ones get besides their frequencies).
 
-A difference is *beyond the uncertainty* when |diff| exceeds the sum of both formulations'
-uncertainties. The run part (:func:`tasks`) belongs to the application layer; the comparison part
-(:func:`table`, :func:`metrics`, :func:`finding`) runs no solver.
+A difference is *beyond the uncertainty* when |diff| exceeds the sum of both uncertainties.
+:func:`tasks` runs (the application layer); :func:`table`, :func:`metrics`, :func:`finding` run no solver.
 """
 from __future__ import annotations
 
@@ -107,16 +100,11 @@ class Formulations:
 
 
 def formulation_overrides(case: Case, element: str, base: Mapping[str, Any] | None = None) -> dict:
-    """``[fem]`` overrides that run ``element`` at the mesh matched to the case's own.
-
-    The own element (``[fem] element`` after the profile's ``base`` overrides) needs none. Any
-    other gets, beam by beam, the own element count scaled by the ratio of the two formulations'
-    default element lengths (:data:`fem.mesh.DEFAULT_ELEMENT_LENGTH`: the meshes at which each
-    is converged for the T-beam), rounded up: the cubic ANCF and corotational elements share a
-    mesh, the linear Beam2D takes 20 times the elements. A case that refines its own mesh (the
-    L-frame's 24 ANCF elements per 0.3 m) refines every formulation alike. Every other ``[fem]``
-    setting (step, spectral radius, Newton, damping discretization) is the case's.
-    """
+    """``[fem]`` overrides that run ``element`` at the mesh matched to the case's own (none for the
+    own element, ``[fem] element`` after the profile's ``base``): beam by beam the own element
+    count scaled by the ratio of the default element lengths (:data:`fem.mesh.DEFAULT_ELEMENT_LENGTH`),
+    rounded up, so a case that refines its own mesh refines every formulation alike; every other
+    ``[fem]`` setting is the case's."""
     own = resolve_settings(case, dict(base or {}))
     if element == own.element:
         return {}

@@ -1,15 +1,13 @@
 """Where a command may write, checked before anything is computed: the one place an output path
 is made.
 
-- An output folder is ``<out>/<case name>/`` (:func:`case_dir`) and nowhere else: the name is checked
-  again where the path is made, so a :class:`Case` built any other way than by the case reader
-  (tests, ``dataclasses.replace``) can never make a command write outside ``out``.
-- A folder already there is replaced only if gmmval wrote it, as the same kind of output: every
-  output folder carries :data:`MANIFEST` (:func:`write_manifest`, checked by :func:`output_dir`).
-- ``--out`` (:func:`check_out`) and every output file (:func:`check_file`) are probed on the file
-  system with a temporary entry of the name the writer will use, so a file in the way, a read-only
-  folder or a name too long is one line, exit 2, not a traceback after minutes of computing. Files
-  are written whole or not at all (:func:`write_file`).
+- An output folder is ``<out>/<case name>/`` (:func:`case_dir`, the name checked where the path is
+  made, however the :class:`Case` was built) and nowhere else.
+- A folder already there is replaced only if gmmval wrote it as the same kind of output (its
+  :data:`MANIFEST`, :func:`write_manifest`, checked by :func:`output_dir`).
+- ``--out`` (:func:`check_out`) and every output file (:func:`check_file`) are probed with a
+  temporary entry of the writer's name: a file in the way, a read-only folder or a name too long is
+  one line, exit 2, before minutes of computing. Files are written whole or not at all (:func:`write_file`).
 """
 from __future__ import annotations
 

@@ -1,22 +1,15 @@
 """Run every model a report needs on one case, through the run layer (:mod:`validate.runs`).
 
-Both sides start from the same :class:`validate.case.Case`: the GMM modal analysis and the FE
-modal analysis; for each of the case's steady points (``[[excitation.points]]``) the periodic
+The GMM and FE modal analyses; at each steady point (``[[excitation.points]]``) the periodic
 orbit of every ROM variant and the FE's by harmonic balance; each ROM's and the FE's response
-curve by harmonic balance, and the transients that verify the FE's.
+curve, and the transients that verify the FE's. The work is a list of :class:`Task` run in
+waves: what the FE runs need (GMM modes, ROM orbits and curves), the FE runs, then the FE checks
+that read them (the formulations side by side, the curve's verification); the independent runs
+of a wave go to the executor together (:class:`validate.executor.Executor`).
 
-The work is a list of :class:`Task` in dependency order, run in waves: first everything the FE
-runs need (the modal analyses of the GMM, the ROM orbits and curves), then the FE modal analysis,
-the FE orbit of every point and the FE curves, then the FE checks (the formulations side by
-side, the curve's time-domain verification), which read those. The independent FE runs of a wave go to the executor together
-(:class:`validate.executor.Executor`: serially by default, or on a dask cluster), then the
-wave's tasks read their results.
-
-A solver that gives up (:class:`fem.FemSolveError`, a slewing ROM's
-:class:`gmm.slewing_sim.RomSolveError`), a run whose worker was lost
-(:class:`validate.executor.ExecutorFailure`) or a result that the run layer may not compute
-(:class:`validate.runs.Unavailable`) makes its part :class:`Missing` with the reason; the
-report says so instead of showing a number. Any other error is a real failure and propagates.
+A solver that gives up (:data:`SOLVER_ERRORS`) or a result the run layer may not compute
+(:class:`validate.runs.Unavailable`) makes its part :class:`Missing` with the reason, which the
+report shows instead of a number; any other error propagates.
 """
 from __future__ import annotations
 
@@ -431,15 +424,12 @@ def collect(case: Case, profile: Profile, cache: Cache | None = None, *, compute
     Parameters
     ----------
     compute : bool
-        With ``False`` only cached results are used (what a notebook does to load a report's
-        results quickly); anything not cached is :class:`Missing`.
-    progress : bool
-        Show a tqdm progress bar on stderr.
+        With ``False`` only cached results are used (a notebook); anything else is :class:`Missing`.
     executor : validate.executor.Executor, optional
         Where the independent runs of each wave are computed (default: serially here).
     curves : bool
-        The response curves of the FE and the higher-order ROMs (what the findings read; a
-        regression check without a limit on them goes without).
+        The response curves of the FE and the higher-order ROMs (a check without a limit on them
+        goes without).
     """
     cache = cache or Cache()
     runner = Runner(case, profile, cache, compute=compute, progress=progress)

@@ -1,18 +1,12 @@
 """Run profiles: how much computation a report or check spends on a case.
 
-``fast`` is what CI runs on a clean clone (well under 10 minutes on 2 cores): an FE mesh and step
-that are coarse but converged for the compared quantities (the FE curve's audit on twice the
-elements measures that), the FE formulations' transients started on a ROM's periodic orbit so that
-only a short settling run is simulated, steady points only where the case asks for them, and ROM
-sweeps and response curves only at the w0 of the steady points. ``full`` converges everything and traces the
-response curves at every w0 of the case.
-
-Both compare the FE formulations side by side (:mod:`validate.formulations`). ``fast`` runs Beam2D
-over the overlay's short window only (``fe_formulation_window_only``): at its matched mesh it costs
-~500x the corotational model per simulated second (``gmmval bench --fe``), so a steady run with the
-refinement check would add minutes per point. ``full`` runs every formulation to its steady state
-with the refinement check. Every field that changes a number is part of the cache key of the results
-it produces, so switching profiles never reads the other one's results.
+``fast`` is what CI runs on a clean clone (well under 10 minutes on 2 cores): a coarse but
+converged FE mesh and step (the FE curve's mesh audit measures that), FE transients started on a
+ROM orbit, ROM sweeps and response curves only at the w0 of the steady points, and Beam2D (~500x
+the corotational model's cost per simulated second, ``gmmval bench --fe``) over the overlay's
+short window only. ``full`` converges everything, traces the curves at every w0 of the case and
+runs every FE formulation to its steady state. Every field that changes a number is in the cache
+key of what it produces, so switching profiles never reads the other one's results.
 """
 from __future__ import annotations
 
@@ -40,18 +34,16 @@ class Profile:
     fe_periods : int
         Excitation periods an FE steady-state run simulates after starting on the ROM orbit.
     fe_start : str
-        ROM variant whose periodic orbit starts the FE runs (the energy-consistent Lagrangian
-        model carries the junction shift, so its state maps onto the FE nodes without a jump).
+        ROM variant whose periodic orbit starts the FE runs (the Lagrangian model's state maps onto
+        the FE nodes without a jump).
     sweep_points : int
         Frequencies per ROM frequency sweep (each direction).
     sweep_method : {"hb", "shooting"}
-        How the ROM frequency sweeps are computed: harmonic balance with pseudo-arclength
-        continuation ("hb", :mod:`gmm.hb_continuation`: peaks, folds and unstable branches resolved)
-        or shooting along the grid ("shooting", :mod:`gmm.sweep`, the cross-check).
+        The ROM frequency sweeps by harmonic balance with continuation (:mod:`gmm.hb_continuation`)
+        or by shooting along the grid (:mod:`gmm.sweep`, the cross-check).
     sweep_w0 : {"points", "all"}
-        Base amplitudes the ROM frequency sweeps run at: "points", the w0 of the case's steady
-        points only (one frequency response per FE comparison); "all", also every
-        ``[excitation] w0`` of the case (the family of the paper's Figs. 8 and 9).
+        The ROM sweeps at the w0 of the case's steady points only, or also at every
+        ``[excitation] w0`` (the family of the paper's Figs. 8 and 9).
     fe_refine : bool
         Run each formulation's steady point and window again with twice the elements and half the
         step: its own discretization error in the formulations' comparison.
@@ -62,8 +54,7 @@ class Profile:
         Excitation periods of the run of every formulation from the same ROM orbit at each steady
         point (the time-history overlay and the window amplitude).
     fe_formulation_window_only : tuple of str
-        Formulations that get only their frequencies and the window run (no steady run, no
-        refinement runs): the expensive ones in a quick profile.
+        Formulations that get only their frequencies and the window run (the expensive ones).
     fe_verify_points : int
         Points of the FE response curve where transients from the ROM orbit verify which stable
         orbit attracts, and at which amplitude (:func:`validate.pipeline.verify_points`); 0: none.

@@ -472,11 +472,9 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
                  progress: bool = True, results: CaseResults | None = None,
                  overrides: tuple[str, ...] = (), execute_notebook: bool = False,
                  executor=None) -> tuple[Path, dict]:
-    """Compute (through the cache), compare and write ``<out>/<case.name>/``; with
-    ``execute_notebook`` (what ``gmmval report`` does unless ``--no-execute``) the notebook's cells
-    run on the cached results (:mod:`validate.notebook_exec`), so the written notebook shows them.
-    ``executor`` (:class:`validate.executor.Executor`) computes the independent FE runs
-    (default: serially here).
+    """Compute (through the cache, the independent runs on ``executor``), compare and write
+    ``<out>/<case.name>/``; with ``execute_notebook`` the notebook's cells run on the cached results
+    (:mod:`validate.notebook_exec`), so the written notebook shows them.
 
     Returns
     -------

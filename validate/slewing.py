@@ -1,29 +1,14 @@
 """Slewing cases: run every model and drive at every gear ratio, and measure them.
 
-:func:`run_slewing` is the pipeline's entry point: for a slewing case and a run profile (``"fast"`` /
-``"full"``, the case's ``[slewing.<profile>]``) it runs
-
-- ``rom_a``: the paper's printed 2-mode model, eqs. (1)/(2), AS PRINTED (:mod:`gmm.slewing_paper`),
-- ``rom_b``: the project's consistent n-mode hub-beam model (:mod:`gmm.slewing_rom`),
-- ``fem``:   the exudyn model, rigid hub + geometrically exact beam + armature (:mod:`fem.slewing`),
-
-each with the ideal and the nonideal source at every Ng of ``[hub] gear_ratios``, each run cached on
-disk (:class:`validate.cache.Cache`, keyed by the case hash, model, drive, Ng and profile). The
-result, :class:`SlewingResults`, holds plain :class:`validate.results.SlewingResponse`
-objects (``.frame()`` gives a pandas DataFrame of one run) and the ROM (a) / ROM (b) coefficient
-table.
-
-:func:`slewing_metrics` reduces the results to a flat ``{name: float}`` dict, and
-:func:`slewing_checks` to the slewing validation's pass/fail criteria with their limits:
-
-- ideal vs nonideal: max_t |x_ideal - x_nonideal| / max_t |x_ideal| for x = theta, tip (per model, Ng);
-  the null case must stay below 1e-4;
-- ROM (b) vs FE: peak |tip| and theta(t), theta'(t) (same measure, FE the reference) per drive, Ng;
-- energy balance: max_t |residual| / max_t (energy supplied) of the whole system and of the beam alone;
-- residual vibration after the manoeuvre, nonideal over ideal (the paper's "interaction damps the beam");
-- :data:`AGGREGATES`: five worst-case reductions that ``gmmval check`` thresholds (``[thresholds]``).
-
-:func:`convergence_study` runs ROM (b) over the number of modes and the FE over mesh and step.
+:func:`run_slewing` runs, for a slewing case and a run profile (``[slewing.<profile>]``), the
+paper's printed 2-mode model AS PRINTED (``rom_a``, :mod:`gmm.slewing_paper`), the project's
+consistent n-mode hub-beam model (``rom_b``, :mod:`gmm.slewing_rom`) and the exudyn model
+(``fem``, :mod:`fem.slewing`), each with the ideal and the nonideal source at every Ng of
+``[hub] gear_ratios``, every run cached (:class:`validate.runs.Runs`). :func:`slewing_metrics`
+reduces the runs to a flat ``{name: float}`` dict (ideal vs nonideal, ROM (b) vs FE, energy
+balance, residual vibration, the :data:`AGGREGATES` that ``gmmval check`` thresholds),
+:func:`slewing_checks` to the acceptance criteria with their limits. :func:`convergence_study`
+runs ROM (b) over the number of modes and the FE over mesh and step.
 """
 from __future__ import annotations
 
@@ -60,17 +45,15 @@ class SlewingResults:
 
     Attributes
     ----------
-    case_name, profile : str
     null_check : bool
         The case's ``[slewing] null_check`` (ideal and nonideal must coincide).
-    gear_ratios : tuple of float
-    responses : dict "model/drive/Ng=g" -> SlewingResponse
+    responses, missing : dict
+        By "model/drive/Ng=g": each run, or the reason it is absent (a failed run, a skipped model).
     coefficients : list of dict
         ROM (a) printed vs ROM (b) derived coefficients (:func:`gmm.slewing_paper.coefficient_table`).
-    missing : dict "model/drive/Ng=g" -> reason a run is absent (a failed run, a skipped model)
     t_off : float
-        End of the voltage profile (s): U = 0 and the beam vibrates freely (ideal) or coupled to
-        the shorted motor (nonideal) after it.
+        End of the voltage profile (s): after it U = 0 and the beam vibrates freely (ideal) or
+        coupled to the shorted motor (nonideal).
     """
 
     case_name: str
@@ -116,15 +99,9 @@ def _runs(case: Case, runs: Runs | None) -> Runs:
 
 def run_slewing(case: Case, profile: str = "fast", runs: Runs | None = None, models: Iterable[str] = MODELS,
                 gear_ratios: Iterable[float] | None = None, progress: bool = False) -> SlewingResults:
-    """Every model x drive x gear ratio of a slewing case (see the module docstring).
-
-    Parameters
-    ----------
-    case : a slewing case; profile : "fast" or "full" (``[slewing.<profile>]``);
-    runs : the run layer of the case (default ``Runs(case)``: the default cache);
-    models : subset of ("rom_a", "rom_b", "fem"); gear_ratios : default ``[hub] gear_ratios``;
-    progress : show a tqdm bar on stderr.
-    """
+    """Every model x drive x gear ratio of a slewing case under ``profile`` ("fast" or "full"),
+    through ``runs`` (default ``Runs(case)``), for a subset of the models and of the gear ratios
+    (default ``[hub] gear_ratios``)."""
     runs = _runs(case, runs)
     models = tuple(models)
     for m in models:
@@ -203,9 +180,7 @@ def measure_in_report_units(measure: str, value: float) -> tuple[float, str]:
     """A per-run measure of :func:`slewing_metrics` as the report shows it: relative differences
     and energy residuals (fractions here) in %, as every relative measure of the reports, the
     others in their own unit."""
-    if measure in MEASURE_UNITS:
-        return value, MEASURE_UNITS[measure]
-    return 100.0 * value, "%"
+    return (value, MEASURE_UNITS[measure]) if measure in MEASURE_UNITS else (100.0 * value, "%")
 
 
 def slewing_metrics(results: SlewingResults) -> dict[str, float]:

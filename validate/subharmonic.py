@@ -22,9 +22,8 @@ SATURATION_LEVELS = (2.0, 4.0, 8.0)
 
 def _pd_at(result: PeriodDoubling | None) -> list[float]:
     """The parameter values of the result's period doublings, in order ([] without a result)."""
-    if result is None:
-        return []
-    return sorted(b["w0"] if result.period_1.parameter == "w0" else b["omega"] for b in result.bifurcations)
+    return [] if result is None else sorted(b["w0"] if result.period_1.parameter == "w0" else b["omega"]
+                                            for b in result.bifurcations)
 
 
 def _labels(pd_results: dict) -> list[str]:
@@ -83,7 +82,7 @@ def saturation_table(pd_results: dict) -> pd.DataFrame:
             if one is None:                       # no period-2 branch there (LINEAR has none)
                 continue
             rows.append({"factor": f, "w0": w0, "model": m, "one": one, "half": half,
-                         "one_err_pct": None if one is None or m == "FE" else 100 * (one / ref["one"] - 1),
+                         "one_err_pct": None if m == "FE" else 100 * (one / ref["one"] - 1),
                          "half_err_pct": None if half is None or m == "FE" else 100 * (half / ref["half"] - 1)})
     return pd.DataFrame(rows)
 
@@ -116,11 +115,9 @@ def mms_table(mms: dict | None, pd_results: dict) -> pd.DataFrame:
 def convergence_table(mms: dict | None) -> pd.DataFrame:
     """The threshold by multiple scales and by the ROM's harmonic balance at Omega = 2 omega_1 as
     the damping, and with it the threshold amplitude, goes to 0: the expansion's limit."""
-    if mms is None:
-        return pd.DataFrame()
-    rows = [{"damping_c": r["damping_c"], "omega": r["omega"], "mms_w0": r["mms_w0"], "hb_w0": r["hb_w0"],
-             "hb_vs_mms": None if r["hb_w0"] is None else r["hb_w0"] / r["mms_w0"] - 1} for r in mms["convergence"]]
-    return pd.DataFrame(rows)
+    return pd.DataFrame([] if mms is None else [
+        {"damping_c": r["damping_c"], "omega": r["omega"], "mms_w0": r["mms_w0"], "hb_w0": r["hb_w0"],
+         "hb_vs_mms": None if r["hb_w0"] is None else r["hb_w0"] / r["mms_w0"] - 1} for r in mms["convergence"]])
 
 
 def findings(pd_results: dict, seeded: dict | None = None) -> list[str]:
