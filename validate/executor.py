@@ -53,14 +53,13 @@ def available_cores() -> int:
         return os.cpu_count() or 1
 
 
-def probe_scheduler(address: str, timeout: float | None = None) -> None:
+def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
     """Raise :class:`validate.errors.UserError` unless ``address`` (``tcp://HOST:PORT`` or
     ``HOST:PORT``) answers a TCP connection with the dask handshake within ``timeout`` seconds
-    (default :data:`CONNECT_TIMEOUT`). A dask scheduler sends its handshake as soon as a connection
+    (:data:`CONNECT_TIMEOUT`). A dask scheduler sends its handshake as soon as a connection
     is accepted; a server of another protocol (an HTTP server) accepts and waits, and
     ``distributed.Client`` then waits with it past its own timeout. Other schemes (tls://, ucx://)
     are left to the client."""
-    timeout = CONNECT_TIMEOUT if timeout is None else timeout
     scheme, _, rest = address.rpartition("://")
     if scheme not in ("", "tcp"):
         return

@@ -47,7 +47,6 @@ def default_range(case: Case) -> tuple[float, float]:
     natural frequency of its corotational model."""
     if case.excitation is not None and case.excitation.sweep is not None:
         return tuple(case.excitation.sweep)
-
     om1 = float(solve_modes(case_model(case), 1)[0][0])
     return 0.97 * om1, 1.03 * om1
 
@@ -55,27 +54,21 @@ def default_range(case: Case) -> tuple[float, float]:
 def default_w0s(case: Case) -> tuple[float, ...]:
     """The case's base amplitudes: ``[excitation] w0``, else those of its ``[[excitation.points]]``."""
     exc = case.excitation
-    if exc is None:
-        return ()
-    return tuple(exc.w0) or tuple(sorted({p.w0 for p in exc.points}))
+    return () if exc is None else tuple(exc.w0) or tuple(sorted({p.w0 for p in exc.points}))
 
 
-def curves(runs, w0s, lam_range: tuple[float, float], *, parameter: str = "omega", harmonics: int = 0,
-           overrides: dict | None = None, executor=None) -> list:
-    """The FE curve at each fixed value (w0 for ``parameter`` "omega", Omega for "w0") over
-    ``lam_range``, computed together on ``executor``; a curve that failed is a
-    :class:`validate.executor.Failed` in its place."""
-    jobs = [runs.fe_curve_job(parameter, v, *lam_range, overrides=overrides, harmonics=harmonics) for v in w0s]
+def curves(runs, w0s, lam_range: tuple[float, float], *, harmonics: int = 0, executor=None) -> list:
+    """The FE curve in Omega over ``lam_range`` at each w0 of ``w0s``, computed together on
+    ``executor``; a curve that failed is a :class:`validate.executor.Failed` in its place."""
+    jobs = [runs.fe_curve_job("omega", v, *lam_range, harmonics=harmonics) for v in w0s]
     return runs.prefetch(jobs, executor, desc="FE curves by harmonic balance")
 
 
 def curve_dict(c: ResponseCurve) -> dict:
     """The curve as the command line's JSON: points, folds, bifurcations, peak, hysteresis."""
     key, fixed = ("omega", "w0") if c.parameter == "omega" else ("w0", "omega")
-    pts = [{key: float(v), "amplitude": float(a), "mean": float(m), "stable": bool(s),
-            "max_multiplier": None if not np.isfinite(mu) else float(mu), "max_slope": float(sl), "harmonics": int(h)}
-           for v, a, m, s, mu, sl, h in zip(c.values, c.amplitude, c.mean, c.stable, c.max_multiplier, c.max_slope,
-                                            c.harmonics)]
+    pts = [{**{k: v for k, v in r.items() if k != fixed},
+            "max_multiplier": r["max_multiplier"] if np.isfinite(r["max_multiplier"]) else None} for r in curve_rows(c)]
     zone = c.hysteresis
     return {fixed: c.fixed, "points": pts,
             "folds": [{key: f["at"], "amplitude": f["amplitude"], "exact": f["exact"]} for f in c.folds],
@@ -208,10 +201,10 @@ def uncertainty_text(c: ResponseCurve) -> str:
     return text
 
 
-def harmonic_tables(case: Case, c: ResponseCurve, harmonics=None) -> list[dict]:
+def harmonic_tables(case: Case, c: ResponseCurve) -> list[dict]:
     """The harmonic-convergence tables of a curve: at its peak and next to each fold (the point
     traced just before it), the orbit solved again at H = 1, 3, 5, ... up to four beyond the
-    energy test's (``harmonics`` to choose others)."""
+    energy test's."""
     model = case_model(case, {"elements_per_beam": list(c.provenance.settings["elements_per_beam"])})
     orbits = c.info.get("orbits") or {}
     where = ([("the peak", orbits["peak"])] if orbits.get("peak") else []) + [
@@ -219,7 +212,7 @@ def harmonic_tables(case: Case, c: ResponseCurve, harmonics=None) -> list[dict]:
     out = []
     for label, o in where:
         H = (len(o["c"]) - 1) // 2
-        hs = sorted(set(harmonics or range(1, H + 5, 2)) | {H, H + 4})
+        hs = sorted(set(range(1, H + 5, 2)) | {H, H + 4})
         out.append({"where": label, "omega": o["omega"], "w0": o["w0"], "H": H,
                     "rows": harmonic_table(model, o, hs)})
     return out
@@ -228,10 +221,9 @@ def harmonic_tables(case: Case, c: ResponseCurve, harmonics=None) -> list[dict]:
 MESH_FACTORS = (2, 4)
 
 
-def refined_overrides(case: Case, factor: int, overrides: dict | None = None) -> dict:
+def refined_overrides(case: Case, factor: int) -> dict:
     """``[fem]`` overrides with ``factor`` times the corotational elements of every beam."""
-    counts = case_model(case, overrides).counts
-    return {**(overrides or {}), "elements_per_beam": [factor * int(n) for n in counts]}
+    return {"elements_per_beam": [factor * int(n) for n in case_model(case).counts]}
 
 
 def _matched(fine: ResponseCurve, value: float, amplitude: float) -> float:
@@ -407,13 +399,13 @@ def _hb_shooting(case: Case, omega: float, w0: float, state: tuple, overrides: d
         raise Deterministic(executor.describe(exc)) from exc
 
 
-def shooting_job(runs, c: ResponseCurve, index: int, factor: int, overrides: dict | None = None):
+def shooting_job(runs, c: ResponseCurve, index: int, factor: int):
     """The FE orbit by shooting at the curve's point ``index`` with the time step h / ``factor``,
     started on that point's HB state (a Newton that fails is cached as that failure)."""
     om, w0 = (float(c.values[index]), c.fixed) if c.parameter == "omega" else (c.fixed, float(c.values[index]))
     x = np.asarray(c.info["states"][index], float)
     n = len(x) // 2
-    over = {**(overrides or {}), "time_step": runs.case.fem.time_step / factor}
+    over = {"time_step": runs.case.fem.time_step / factor}
     key = {"omega": om, "w0": w0, "start": {"hb_amplitude": float(c.amplitude[index]),
                                             "state": hashlib.sha256(x.tobytes()).hexdigest()[:16]}, **over}
     return runs.job("fe_orbit", "fem-corotational", key, partial(_hb_shooting, runs.case, om, w0, (x[:n], x[n:]), over),

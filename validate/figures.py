@@ -69,9 +69,10 @@ def _legend(fig: Figure, ncol: int, **kw) -> None:
         fig.legend(handles, labels, fontsize=8, ncol=max(1, min(ncol, len(handles))), loc="outside lower center", **kw)
 
 
-def _fig(h: float = 3.6, ncols: int = 1, w: float = WIDTH, **kw):
+def _fig(h: float = 3.6, ncols: int = 1, w: float = WIDTH, nrows: int = 1, **kw):
+    """A figure ``w`` x ``h`` inches and its ``nrows`` x ``ncols`` axes (``fig.subplots``)."""
     fig = Figure(figsize=(w, h), layout="constrained")
-    return fig, fig.subplots(1, ncols, **kw)
+    return fig, fig.subplots(nrows, ncols, **kw)
 
 
 def _amplitude_axes(ax, xlabel: str, ylabel: str = "response amplitude (mm)") -> None:
@@ -179,15 +180,9 @@ def mode_shapes(case, gmm, fe, path=None):
     return _save(fig, path)
 
 
-def _overlay_axes():
-    """A figure of two overlay panels (displacement, velocity) over their difference panels."""
-    fig = Figure(figsize=(WIDTH, 5.2), layout="constrained")
-    return fig, fig.subplots(2, 2, sharex=True, height_ratios=(3, 2))
-
-
 def _label_overlay(axes, labels, xlabel: str, missing: str | None = None) -> None:
-    """Label the panels of :func:`_overlay_axes` (``labels`` row by row) and draw the difference
-    panels' zero line; ``missing``: written in the difference panels when there is no reference."""
+    """Label the overlay panels (two overlays over their difference panels; ``labels`` row by row)
+    and draw the difference panels' zero line; ``missing``: written in them without a reference."""
     for ax, lab in zip(axes.flat, labels):
         ax.set_ylabel(lab, fontsize=8)
         ax.grid(alpha=0.3)
@@ -210,7 +205,7 @@ def time_overlay(point, path=None, models=None, force: bool = False):
     model on the same excitation phase (t measured from a crest of the base motion), and under
     each overlay the difference model - FE (the curves coincide to the eye where the models agree;
     the difference panel shows by how much). An unstable FE orbit is labelled so."""
-    fig, axes = _overlay_axes()
+    fig, axes = _fig(5.2, 2, nrows=2, sharex=True, height_ratios=(3, 2))
     (ax1, ax2), (dx1, dx2) = axes
     models = _models(point, models)
     T = 2 * np.pi / point.omega
@@ -466,7 +461,7 @@ def slewing_histories(slewing, gear_ratio: float, path=None):
     ratio: ROM (a) orange, ROM (b) blue, FE wide grey underneath; ideal drive solid, nonideal
     dashed. Under each, the difference ROM - FE of the same drive (FE interpolated onto the ROM's
     times): where ROM (b) covers the FE curve, the difference panel shows by how much."""
-    fig, axes = _overlay_axes()
+    fig, axes = _fig(5.2, 2, nrows=2, sharex=True, height_ratios=(3, 2))
     (ax1, ax2), (dx1, dx2) = axes
     runs = [r for r in slewing.responses.values() if np.isclose(r.gear_ratio, gear_ratio)]
     fes = {r.drive: r for r in runs if r.model == "fem"}
@@ -498,7 +493,7 @@ def formulation_overlay(fp, own: str, start: str = "", path=None, force: bool = 
     """The response point of every FE formulation over the same window from the same ROM orbit
     (:class:`validate.formulations.FormulationPoint`): displacement (mm) and velocity (m/s), and
     under each the difference formulation − the case's own element."""
-    fig, axes = _overlay_axes()
+    fig, axes = _fig(5.2, 2, nrows=2, sharex=True, height_ratios=(3, 2))
     (ax1, ax2), (dx1, dx2) = axes
     ref = fp.window.get(own)
     for e, r in fp.window.items():

@@ -199,19 +199,13 @@ def build_notebook(case: Case, profile, *, notebook_dir: str | Path, cache: Cach
         v4.new_code_cell(PARAMS.format(root=_rel(root, Path(notebook_dir)), case=case_rel, overrides=list(overrides),
                                        profile=profile.name, tweaks=list(profile.tweaks), cache=cache_rel)),
         v4.new_code_cell(LOAD),
-        v4.new_markdown_cell("## Natural frequencies, MAC and mode shapes"),
-        v4.new_code_cell(FREQ),
-        v4.new_markdown_cell("## Steady state of the response point: overlays, Poincaré sections, spectra"),
-        v4.new_code_cell(STEADY),
-        v4.new_markdown_cell("## Frequency response curves"),
-        v4.new_code_cell(FRC),
-        v4.new_markdown_cell("## Slewing runs (slewing cases)"),
-        v4.new_code_cell(SLEWING),
-        v4.new_markdown_cell("## Two ROM variants side by side"),
-        v4.new_code_cell(VARIANTS),
-        v4.new_markdown_cell("## Two cases side by side"),
-        v4.new_code_cell(CASES.format(other_case=oc, other_overrides=oo)),
     ]
+    for title, code in (("Natural frequencies, MAC and mode shapes", FREQ),
+                        ("Steady state of the response point: overlays, Poincaré sections, spectra", STEADY),
+                        ("Frequency response curves", FRC), ("Slewing runs (slewing cases)", SLEWING),
+                        ("Two ROM variants side by side", VARIANTS),
+                        ("Two cases side by side", CASES.format(other_case=oc, other_overrides=oo))):
+        nb.cells += [v4.new_markdown_cell(f"## {title}"), v4.new_code_cell(code)]
     for i, c in enumerate(nb.cells):
         c["id"] = f"cell-{i}"          # stable ids: regenerating an unchanged notebook changes nothing
     return nb

@@ -180,7 +180,6 @@ def linear_frc(case: Case, profile: Profile, points: int = 801) -> dict[str, np.
     LINEAR ROM's curve by harmonic balance carries its point forces)."""
     if case.excitation is None or case.excitation.sweep is None or case.force_driven:
         return None
-
     modes = modes_from_case(case, profile.rom_modes)
     omega = np.linspace(*case.excitation.sweep, points)
     w0s = sorted(set(case.excitation.w0) | {w for _, w, _ in steady_points(case)})
@@ -201,7 +200,6 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
     :data:`FE_RUNS`, :data:`FE_CHECKS`); each task stores its result in ``res`` or records a
     :class:`Missing`."""
     case, prof = runner.case, runner.profile
-    out: list[Task] = []
 
     def guarded(section: str, fn: Callable[[], None], on_fail: Callable[[str], None] | None = None):
         def run():
@@ -223,15 +221,14 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
             res.slewing = slewing.run_slewing(case, prof.name, runs=runner.runs, progress=runner.runs.progress)
             for label, reason in res.slewing.missing.items():
                 res.missing.append(Missing(f"slewing run {label}", reason))
-        out.append(Task("slewing runs", guarded("slewing", slew)))
-        return out
+        return [Task("slewing runs", guarded("slewing", slew))]
 
     def gmm():
         res.gmm_modal = runner.gmm_modal()
 
-    out += [Task("GMM modal", guarded("GMM modal analysis", gmm)),
-            _run_task(runner, "FE modal", "FE modal analysis", runner.fe_modal_job, _onto(res, "fe_modal"), guarded,
-                      FE_RUNS)]
+    out = [Task("GMM modal", guarded("GMM modal analysis", gmm)),
+           _run_task(runner, "FE modal", "FE modal analysis", runner.fe_modal_job, _onto(res, "fe_modal"), guarded,
+                     FE_RUNS)]
 
     def lin():
         res.linear_frc = linear_frc(case, prof)

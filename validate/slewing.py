@@ -161,11 +161,11 @@ def _common(a: SlewingResponse, b: SlewingResponse) -> tuple[np.ndarray, np.ndar
 COMPARED = ("theta", "theta_dot", "current", "tip", "root_moment", "q1", "q2")
 
 
-def compare_runs(a: SlewingResponse, ref: SlewingResponse, channels=COMPARED) -> dict[str, float]:
-    """relative_difference of each channel both runs have, and the signed peak difference of the
-    tip, a vs ref."""
+def compare_runs(a: SlewingResponse, ref: SlewingResponse) -> dict[str, float]:
+    """relative_difference of each channel of :data:`COMPARED` both runs have, and the signed
+    peak difference of the tip, a vs ref."""
     ia, ib = _common(a, ref)
-    out = {f"{c}_rel": relative_difference(a[c][ia], ref[c][ib]) for c in channels
+    out = {f"{c}_rel": relative_difference(a[c][ia], ref[c][ib]) for c in COMPARED
            if c in a.channels and c in ref.channels}
     out["tip_peak_rel"] = peak_difference(a["tip"][ia], ref["tip"][ib])
     return out
@@ -295,12 +295,14 @@ def slewing_checks(results: SlewingResults) -> list[dict]:
     return rows
 
 
-def convergence_study(case: Case, profile: str = "fast", gear_ratio: float | None = None, drive: str = "nonideal",
-                      rom_modes: Iterable[int] = (1, 2, 3, 4, 5),
-                      fem_meshes: Iterable[tuple[int, float]] = ((8, 1e-3), (16, 1e-3), (32, 1e-3), (32, 5e-4),
-                                                                 (64, 5e-4)),
-                      runs: Runs | None = None, progress: bool = False) -> list[dict]:
-    """ROM (b) in the number of modes and the FE in mesh and step, at one gear ratio and drive.
+#: the convergence study's runs: ROM (b) with these numbers of modes, the FE at these (elements, step)
+CONVERGENCE_MODES = (1, 2, 3, 4, 5)
+CONVERGENCE_MESHES = ((8, 1e-3), (16, 1e-3), (32, 1e-3), (32, 5e-4), (64, 5e-4))
+
+
+def convergence_study(case: Case, profile: str = "fast", runs: Runs | None = None, progress: bool = False) -> list[dict]:
+    """ROM (b) in the number of modes and the FE in mesh and step (:data:`CONVERGENCE_MODES`,
+    :data:`CONVERGENCE_MESHES`), at the first gear ratio with the nonideal drive.
 
     Each row: model, modes / elements, step, and the compared quantities (peak |tip|, peak |q1|,
     peak |q2|, theta at the end, peak theta', peak |root moment|), plus each quantity's relative
@@ -308,12 +310,12 @@ def convergence_study(case: Case, profile: str = "fast", gear_ratio: float | Non
     :func:`run_slewing`'s.
     """
     runs = _runs(case, runs)
-    g = float(gear_ratio if gear_ratio is not None else case.hub.gear_ratios[0])
-    work = [("rom_b", {"modes": int(n)}) for n in rom_modes] + \
-           [("fem", {"elements": int(ne), "step": float(h)}) for ne, h in fem_meshes]
+    g = float(case.hub.gear_ratios[0])
+    work = [("rom_b", {"modes": int(n)}) for n in CONVERGENCE_MODES] + \
+           [("fem", {"elements": int(ne), "step": float(h)}) for ne, h in CONVERGENCE_MESHES]
     rows = []
     for model, ov in tqdm(work, desc=f"{case.name} convergence", unit="run", disable=not progress):
-        r = runs.slewing(model, drive, g, profile, **ov)
+        r = runs.slewing(model, "nonideal", g, profile, **ov)
         rows.append({"model": model, **ov, "peak_tip": float(np.abs(r["tip"]).max()),
                      "peak_q1": float(np.abs(r["q1"]).max()),
                      "peak_q2": float(np.abs(r["q2"]).max()) if "q2" in r.channels else float("nan"),
