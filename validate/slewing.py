@@ -300,7 +300,8 @@ CONVERGENCE_MODES = (1, 2, 3, 4, 5)
 CONVERGENCE_MESHES = ((8, 1e-3), (16, 1e-3), (32, 1e-3), (32, 5e-4), (64, 5e-4))
 
 
-def convergence_study(case: Case, profile: str = "fast", runs: Runs | None = None, progress: bool = False) -> list[dict]:
+def convergence_study(case: Case, profile: str = "fast", runs: Runs | None = None,
+                      progress: bool = False) -> list[dict]:
     """ROM (b) in the number of modes and the FE in mesh and step (:data:`CONVERGENCE_MODES`,
     :data:`CONVERGENCE_MESHES`), at the first gear ratio with the nonideal drive.
 
