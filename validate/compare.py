@@ -132,12 +132,6 @@ def first_harmonic_phase(theta: np.ndarray, y: np.ndarray) -> float:
     return float(np.angle(np.mean(y * np.exp(-1j * theta))))
 
 
-def fe_remaining(fe: ResponseResult) -> float:
-    """Predicted relative distance of the FE run's last window from its steady state."""
-    v = (fe.info.get("steady") or {}).get("remaining")
-    return float(v) if v is not None else float("nan")
-
-
 def steady_errors(rom: ResponseResult, fe: ResponseResult) -> dict[str, float]:
     """The paper's amplitude errors, the first-harmonic error and the phase-aware orbit error of
     one ROM orbit vs the FE's (percent; phase in degrees)."""
@@ -411,7 +405,7 @@ def verification_table(results) -> pd.DataFrame | None:
                       "lower" if near == stable[0] else "middle")
             row.update({f"{element}_amp": r.amplitude, f"{element}_diff_pct": 100.0 * (r.amplitude / near - 1.0),
                         f"{element}_branch": branch, f"{element}_settled": r.ended == "converged",
-                        f"{element}_remaining_pct": 100.0 * fe_remaining(r)})
+                        f"{element}_remaining_pct": 100.0 * formulations.fe_remaining(r)})
         rows.append(row)
     return pd.DataFrame(rows) if rows else None
 

@@ -1,5 +1,5 @@
 """The slewing findings of a report: per slewing ROM its worst peak-tip difference from FE over
-every drive and gear ratio, and a one-line verdict; and whether the FE formulations agree.
+every drive and gear ratio, and a one-line verdict.
 
 The T-beam-like cases' findings are read off the response curves (:mod:`validate.curves`). The
 regression limits of ``[thresholds]`` (:mod:`validate.check`) say whether the numbers moved; the
@@ -10,9 +10,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import pandas as pd
-
-from .formulations import finding
 from .slewing import DRIVES, compare_runs
 
 #: slewing agreement band (%): the project's ROM (b) vs FE acceptance criterion
@@ -105,9 +102,3 @@ def slewing_findings(slewing) -> list[Finding]:
         if errs:
             out.append(Finding(name, tuple(errs)))
     return out
-
-
-def formulation_finding(tab: pd.DataFrame | None) -> dict | None:
-    """Do the FE formulations agree within their own uncertainties (:func:`validate.formulations.finding`,
-    from the comparison's ``formulations`` table)? ``None`` without that table."""
-    return None if tab is None else finding(tab)

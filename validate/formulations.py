@@ -231,6 +231,12 @@ def window_difference(r: ResponseResult, ref: ResponseResult, channel: str = "ti
     return t[keep] - t[0], y
 
 
+def fe_remaining(fe: ResponseResult) -> float:
+    """Predicted relative distance of the FE run's last window from its steady state (nan without)."""
+    v = (fe.info.get("steady") or {}).get("remaining")
+    return float(v) if v is not None else float("nan")
+
+
 def _rel_pct(a: float, b: float) -> float:
     return (a - b) / b * 100.0 if b else float("nan")
 
@@ -297,8 +303,7 @@ def table(form: Formulations | None) -> pd.DataFrame:
                                                 else "no steady run")
                 continue
             vals[e] = r.amplitude
-            rem = (r.info.get("steady") or {}).get("remaining")
-            rem = float(rem) * 100.0 if rem is not None else np.nan
+            rem = 100.0 * fe_remaining(r)
             fine = fp.refined.get(e)
             if fine is not None:
                 ch = abs(_rel_pct(fine.amplitude, r.amplitude))

@@ -134,9 +134,6 @@ class Runner:
         self.case, self.profile = case, profile
         self.runs = Runs(case, cache, compute=compute, progress=progress)
 
-    def gmm_modal(self) -> ModalResult:
-        return self.runs.gmm_modal(self.case.gmm.modes, self.profile.shape_points)
-
     def fe_modal_job(self) -> Job:
         return self.runs.fe_modal_job(self.case.gmm.modes, self.profile.shape_points, dict(self.profile.fe_modal))
 
@@ -149,15 +146,8 @@ class Runner:
         the first natural frequency (:func:`validate.fe_hb.default_range`)."""
         return default_range(self.case)
 
-    def fe_curve_job(self, w0: float) -> Job:
-        return self.runs.fe_curve_job("omega", w0, *self.curve_range)
-
     def rom_curve_job(self, model: str, order, w0: float) -> Job:
         return self.runs.rom_curve_job(model, w0, *self.curve_range, self.profile.rom_modes, order)
-
-    def rom_sweep_job(self, model: str, direction: str, w0: float) -> Job:
-        return self.runs.rom_sweep_job(model, w0, *self.curve_range, self.profile.sweep_points, direction,
-                                       self.profile.rom_modes, method=self.profile.sweep_method)
 
     def fe_response(self, omega: float, w0: float, start: ResponseResult | None,
                     extra: dict[str, Any] | None = None) -> ResponseResult:
@@ -224,7 +214,7 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
         return [Task("slewing runs", guarded("slewing", slew))]
 
     def gmm():
-        res.gmm_modal = runner.gmm_modal()
+        res.gmm_modal = runner.runs.gmm_modal(case.gmm.modes, prof.shape_points)
 
     out = [Task("GMM modal", guarded("GMM modal analysis", gmm)),
            _run_task(runner, "FE modal", "FE modal analysis", runner.fe_modal_job, _onto(res, "fe_modal"), guarded,
@@ -256,8 +246,9 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
                     def store(result, model=model):
                         res.sweeps.setdefault(model, []).append(result)
                     out.append(_run_task(runner, f"{model} sweep {direction} w0={w0:g}", f"ROM {model} frequency sweep",
-                                         lambda model=model, direction=direction, w0=w0:
-                                         runner.rom_sweep_job(model, direction, w0), store, guarded, PREPARE))
+                                         lambda model=model, direction=direction, w0=w0: runner.runs.rom_sweep_job(
+                                             model, w0, *runner.curve_range, prof.sweep_points, direction,
+                                             prof.rom_modes, method=prof.sweep_method), store, guarded, PREPARE))
     return out
 
 
@@ -272,7 +263,8 @@ def _curve_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
     force = runner.case.force_driven
     for w0 in sweep_w0s(runner.case, runner.profile):
         out.append(_run_task(runner, f"FE curve w0={w0:g}", f"FE response curve at {level_text(w0, force)}",
-                             lambda w0=w0: runner.fe_curve_job(w0), _into(res.fe_curves, w0), guarded, FE_RUNS))
+                             lambda w0=w0: runner.runs.fe_curve_job("omega", w0, *runner.curve_range),
+                             _into(res.fe_curves, w0), guarded, FE_RUNS))
         for label, order in ROM_ORDERS:
             out.append(_run_task(runner, f"{label} curve w0={w0:g}", f"ROM {label} response curve at {level_text(w0, force)}",
                                  lambda order=order, w0=w0: runner.rom_curve_job("LAGRANGE", order, w0),

@@ -36,8 +36,8 @@ from .case import METRICS, MODELS, Case, level_text
 from .check import Verdict, evaluate
 from .compare import VOLATILE_FIELDS, Comparison, compare, rom_curves
 from .fe_hb import uncertainty_text
-from .findings import formulation_finding, headline, slewing_findings
-from .formulations import LABELS
+from .findings import headline, slewing_findings
+from .formulations import LABELS, finding
 from .jsonout import strict
 from .notebook import build_notebook, write_notebook
 from .paths import output_dir, page_name, write_manifest
@@ -85,7 +85,7 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
         "fe_verification": _records(cmp.tables.get("fe_verification")),
         "findings": [f.as_dict() for f in findings_of(cmp)],
         "formulations": _records(cmp.tables.get("formulations")),
-        "formulation_finding": _clean(formulation_finding(cmp.tables.get("formulations"))),
+        "formulation_finding": _clean(finding(cmp.tables.get("formulations"))),
         "provenance": _clean(results.provenance()),
     }
     if "period_doubling" in cmp.extra:
@@ -306,7 +306,7 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
         slewing_coefficients=_table_records(cmp, "slewing_coefficients"),
         formulation_figures=[f for f in figs if f["name"].startswith("formulation")],
         formulations=formulation_rows(cmp.tables.get("formulations")),
-        formulation_finding=formulation_finding(cmp.tables.get("formulations")),
+        formulation_finding=finding(cmp.tables.get("formulations")),
         formulation_own=(cmp.extra["formulations"].own if "formulations" in cmp.extra else None),
         pd_study=results.case.excitation.period_doubling if results.case.excitation is not None else None,
         pd=cmp.extra.get("period_doubling"), pd_thresholds=_table_records(cmp, "period_doubling"),
