@@ -53,9 +53,7 @@ def _json_default(obj: Any):
     """numpy scalars/arrays and tuples in keys and settings, written as plain JSON."""
     if hasattr(obj, "tolist"):
         return obj.tolist()
-    if isinstance(obj, (set, frozenset)):
-        return sorted(obj)
-    return str(obj)
+    return sorted(obj) if isinstance(obj, (set, frozenset)) else str(obj)
 
 
 def encode(result) -> dict:
@@ -82,9 +80,7 @@ def plain(obj: Any):
     if t in _SELF:
         return obj
     if t is list or t is tuple:
-        if _SELF.issuperset(map(type, obj)):
-            return list(obj)
-        return [plain(v) for v in obj]
+        return list(obj) if _SELF.issuperset(map(type, obj)) else [plain(v) for v in obj]
     if t is dict and all(type(k) is str for k in obj):
         return {k: plain(obj[k]) for k in sorted(obj)}
     return json.loads(_canonical(obj))

@@ -447,9 +447,7 @@ def _multiplier_difference(hb_mu, shooting_mu) -> float | None:
     """|max |mu_HB| - max |mu_shooting||: the largest modulus, which decides stability. Not
     multiplier by multiplier: mass-proportional damping gives every mode nearly the same modulus,
     and their phases carry the time step's and the truncated Hill problem's period errors."""
-    if not hb_mu or not shooting_mu:
-        return None
-    return abs(_largest(hb_mu) - _largest(shooting_mu))
+    return abs(_largest(hb_mu) - _largest(shooting_mu)) if hb_mu and shooting_mu else None
 
 
 def _largest(mu) -> float | None:

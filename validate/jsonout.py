@@ -38,9 +38,7 @@ def strict(obj: Any, reasons: Mapping[str, str] | None = None) -> tuple[Any, dic
             last = path.rsplit(".", 1)[-1]
             nulls[path] = reasons.get(path) or reasons.get(last) or f"not a finite number ({v!r})"
             return None
-        if v is None or isinstance(v, str):
-            return v
-        return str(v)
+        return v if v is None or isinstance(v, str) else str(v)
 
     return walk(obj, ""), nulls
 

@@ -42,9 +42,8 @@ def _rel(path: Path, start: Path) -> str:
     """``path`` relative to ``start`` when one lies inside the other (the notebook in
     reports/<case>/ under the run directory, the cache under it), else absolute."""
     path, start = path.resolve(), start.resolve()
-    if path.is_relative_to(start) or start.is_relative_to(path):
-        return os.path.relpath(path, start)
-    return str(path)
+    inside = path.is_relative_to(start) or start.is_relative_to(path)
+    return os.path.relpath(path, start) if inside else str(path)
 
 
 PARAMS = """\
@@ -172,9 +171,7 @@ def other_case(case: Case, case_rel: str, overrides: list[str]) -> tuple[str, li
         return case_rel, list(overrides) + ["beams.1.length=0.35"]
     here = Path(case.path)
     others = sorted(p for p in here.parent.glob("slewing_*.toml") if p.resolve() != here.resolve())
-    if others:
-        return str(Path(case_rel).parent / others[0].name), []
-    return case_rel, list(overrides)
+    return (str(Path(case_rel).parent / others[0].name), []) if others else (case_rel, list(overrides))
 
 
 def build_notebook(case: Case, profile, *, notebook_dir: str | Path, cache: Cache,

@@ -20,9 +20,7 @@ class Missing:
 
 def steady_points(case: Case) -> list[tuple[float, float, str]]:
     """The case's (Omega, w0, label) steady points: ``[[excitation.points]]``."""
-    if case.excitation is None:
-        return []
-    return [(p.omega, p.w0, p.label) for p in case.excitation.points]
+    return [] if case.excitation is None else [(p.omega, p.w0, p.label) for p in case.excitation.points]
 
 
 def fe_refined(fe: ResponseResult, case: Case) -> dict[str, Any]:

@@ -459,9 +459,7 @@ def split_volatile(summ: dict) -> tuple[dict, dict]:
     def strip(v):
         if isinstance(v, dict):
             return {k: strip(x) for k, x in v.items() if k not in VOLATILE_FIELDS}
-        if isinstance(v, list):
-            return [strip(x) for x in v]
-        return v
+        return [strip(x) for x in v] if isinstance(v, list) else v
 
     run = {k: summ[k] for k in VOLATILE if k in summ}
     run["provenance"] = summ.get("provenance")

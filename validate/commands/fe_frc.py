@@ -66,9 +66,7 @@ def run(args) -> int:
     case = load_case(args.case, args.overrides)
     if case.excitation is None or case.slewing is not None:
         raise UserError(f"{args.case}: fe-frc needs an excited tree case ([excitation]); this case has none")
-    if args.period_doubling:
-        return _period_doubling(args, case)
-    return _harmonic_balance(args, case)
+    return _period_doubling(args, case) if args.period_doubling else _harmonic_balance(args, case)
 
 
 def _period_doubling(args, case) -> int:
