@@ -69,13 +69,9 @@ _SELF = frozenset({float, int, str, bool, type(None)})
 
 
 def plain(obj: Any):
-    """``json.loads(_canonical(obj))`` without the text: keys sorted, tuples made lists, numpy
-    values and other objects through :func:`_json_default`.
-
-    A list of plain numbers (an FE run's time series) is copied whole, without the cost of a JSON
-    round trip; only what JSON would change goes through it (``tests/test_cache.py`` checks the
-    two agree, types and key order included).
-    """
+    """``json.loads(_canonical(obj))`` without the text (``tests/test_cache.py`` checks the two
+    agree): keys sorted, tuples made lists, other objects through :func:`_json_default`; a list of
+    plain numbers (an FE run's time series) copied whole, without the cost of a JSON round trip."""
     t = type(obj)
     if t in _SELF:
         return obj
@@ -107,11 +103,8 @@ MODEL_SOURCES = ("gmm", "fem") + SHARED_LAYER + ("validate/runs.py",)
 
 
 def code_version() -> str:
-    """The package version plus a digest of :data:`MODEL_SOURCES`.
-
-    An editable install keeps its version number while the models change under it; keying on
-    the source as well means a changed model is recomputed, never served from a stale entry.
-    """
+    """The package version plus a digest of :data:`MODEL_SOURCES`: an editable install keeps its
+    version while the models change under it, and a changed model is recomputed, never served stale."""
     return f"{validate.__version__}+src.{source_digest(Path(__file__).resolve().parents[1])}"
 
 

@@ -293,13 +293,9 @@ def _closed_pipe() -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run one command. Exit 0 on success, 2 with one ``gmmval: error:`` line on bad input.
-
-    Warnings: the project's own (:class:`validate.case.CaseWarning`, e.g. a beam that is not
-    slender) are printed as one ``gmmval: warning:`` line each after a successful run (a failed
-    run prints its error line only); foreign warnings (numpy overflow, library deprecations)
-    never reach the user on a run that succeeds or fails cleanly.
-    """
+    """Run one command. Exit 0 on success, 2 with one ``gmmval: error:`` line on bad input. The
+    project's own warnings (:class:`validate.case.CaseWarning`) are printed as one ``gmmval:
+    warning:`` line each after a successful run; foreign ones (numpy overflow, deprecations) never."""
     argv = sys.argv[1:] if argv is None else list(argv)
     # only the command argv names is loaded; none for `gmmval --help` or a misspelt command
     parser = build_parser(only=next((a for a in argv if a in COMMANDS), ""))

@@ -117,10 +117,8 @@ def velocity_amplitude(r: ResponseResult) -> float:
 
 
 def one_period(r: ResponseResult, channel: str = "tip", n: int = 256) -> tuple[np.ndarray, np.ndarray]:
-    """The last whole excitation period of a channel on a uniform phase grid theta in [0, 2 pi).
-
-    theta = Omega t mod 2 pi, so two responses to the same base motion line up in phase.
-    """
+    """The last whole excitation period of a channel on a uniform phase grid theta = Omega t mod
+    2 pi in [0, 2 pi), so two responses to the same base motion line up in phase."""
     tw, yw = last_periods(r.t, np.asarray(r.channels[channel]), r.omega, 1)
     theta = np.mod(r.omega * tw, 2 * np.pi)
     grid = np.linspace(0.0, 2 * np.pi, n, endpoint=False)

@@ -83,12 +83,9 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
 
 @dataclass(frozen=True)
 class Job:
-    """One independent run: where its result lives in the cache, how to compute it, how to read it.
-
-    ``task`` is called without arguments, anywhere (it must pickle: a module-level callable or a
-    dataclass of plain data) and returns a result with ``to_dict()``; ``decode`` turns the
-    stored payload back into the result.
-    """
+    """One independent run: its cache ``key``; ``task``, called without arguments anywhere (it
+    pickles: a module-level callable or a dataclass of plain data), returns a result with
+    ``to_dict()``; ``decode`` turns the stored payload back into the result."""
 
     key: CacheKey
     task: Callable[[], Any]
@@ -109,11 +106,9 @@ class CodeMismatch(ExecutorFailure):
 
 
 class Deterministic(RuntimeError):
-    """A task's failure that is its outcome: the same code on the same input fails alike (a
-    shooting Newton that does not converge from its start), so :meth:`Executor.run` files it in
-    the cache as a :class:`Failed` and does not run it again. Its message is the one-line error
-    (:func:`describe` of the original exception). Only :meth:`Executor.run` reads such an entry
-    back, so a task that raises it runs through the executor."""
+    """A task's failure that is its outcome (the same code on the same input fails alike: a shooting
+    Newton that does not converge from its start): :meth:`Executor.run`, the only reader of such an
+    entry, caches it as a :class:`Failed` with its one-line message and does not run it again."""
 
 
 #: the payload key of a cached :class:`Deterministic` failure
@@ -292,12 +287,8 @@ class Executor:
             fn()
 
     def run(self, cache: Cache, jobs: Sequence[Job], desc: str = "runs") -> list:
-        """Every job's outcome, in order: its decoded result, or a :class:`Failed`.
-
-        Cached jobs are read here; the others are computed (in this process or on the cluster)
-        and their payloads written into ``cache`` by this process as they arrive. Jobs with the
-        same key are computed once.
-        """
+        """Every job's outcome, in order: its decoded result, or a :class:`Failed`. Cached jobs are
+        read here, the others computed (once per key) and written into ``cache`` here as they arrive."""
         out: list = [None] * len(jobs)
         todo: dict[str, list[int]] = {}
         for i, job in enumerate(jobs):
@@ -344,10 +335,8 @@ class Executor:
                 yield k, Failed(job.label, describe(exc), exc)
 
     def _dask(self, jobs: Sequence[Job], packed: bool) -> Iterator[tuple[int, Any]]:
-        """Futures on the cluster, at most one per worker thread at a time: the scheduler would
-        otherwise hand a worker several runs at once, and a worker that dies takes every run it
-        holds down with it (each counts as a failure of its own), and a worker stuck on a long run
-        holds runs that another worker could have started."""
+        """Futures on the cluster, at most one per worker thread at a time: a worker handed several
+        runs takes them all down when it dies, and holds runs another worker could have started."""
         from distributed import as_completed        # loaded with the cluster (see client)
 
         client = self.client()

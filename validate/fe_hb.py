@@ -242,13 +242,11 @@ def _extrapolated(levels, ratio: float) -> float:
 
 def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_FACTORS, executor=None,
                harmonics: int = 0) -> list[dict]:
-    """Per curve: the case's mesh and ``factors`` times its elements, compared along the curve.
-
-    Returns per fixed value {"fixed", "levels": [{"factor", "peak", "folds"}], "points": [{value,
-    amplitude per level, change between successive levels, observed order, extrapolated}],
-    "max_change" (the largest |A_finest / A_case - 1| over the points matched on every level, but
-    those between the levels' positions of a fold, where the fold's shift is the measure),
-    "max_change_last" (between the two finest), "peak", "folds" extrapolated}."""
+    """Per curve: the case's mesh and ``factors`` times its elements, compared along the curve:
+    {"fixed", "levels": [{"factor", "peak", "folds", ...}], "points": [{value, amplitudes, changes,
+    order, extrapolated}], "max_change" (the largest |A_finest / A_case - 1| over the points matched
+    on every level outside the folds' shifts), "max_change_last" (between the two finest), and the
+    extrapolated "peak" and "folds"}."""
     levels = [None] + [refined_overrides(runs.case, k) for k in factors]
     jobs = [runs.fe_curve_job(parameter, v, *lam_range, overrides=o, harmonics=harmonics,
                               mesh_audit=MESH_AUDIT_FACTOR if o is None else 0) for o in levels for v in w0s]

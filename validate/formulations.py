@@ -120,12 +120,9 @@ def _doubled(case: Case, over: dict, base: Mapping[str, Any]) -> dict:
 
 
 def tasks(runner, res, guarded: Callable) -> list[tuple[str, Callable[[], None]]]:
-    """The runs of the side-by-side comparison as (label, thunk), after the steady points' own
-    FE runs (:func:`validate.pipeline.tasks`); they store into ``res.formulations``.
-
-    ``guarded(section, fn, on_fail)`` records a :class:`validate.plan.Missing` for a solver
-    error or a result the run layer may not compute.
-    """
+    """The runs of the side-by-side comparison as (label, thunk) storing into ``res.formulations``,
+    after the steady points' own FE runs; ``guarded(section, fn, on_fail)`` records a
+    :class:`validate.plan.Missing` for a solver error or a result the run layer may not compute."""
     case, prof = runner.case, runner.profile
     if not prof.fe_formulations:
         return []
@@ -249,12 +246,9 @@ def _richardson_pct(a: np.ndarray, b: np.ndarray, element: str) -> np.ndarray:
 
 def table(form: Formulations | None) -> pd.DataFrame:
     """Formulation x quantity, long form: one row per (quantity, element) with its value, its
-    uncertainty (%), what that uncertainty is, the difference from the own element (%), and
-    whether that difference is beyond both uncertainties.
-
-    Quantities: ``omega_<k>`` (rad/s), ``A steady at <point>`` and ``A window at <point>`` (m);
-    ``wall_time`` (s) is the wall time of the run behind an amplitude (what each formulation costs).
-    """
+    uncertainty (%) and what it is, the difference from the own element (%), whether that is beyond
+    both uncertainties, and the wall time of the run behind an amplitude. Quantities: ``omega_<k>``
+    (rad/s), ``A steady at <point>`` and ``A window at <point>`` (m)."""
     cols = ["quantity", "kind", "point", "mode", "element", "own", "unit", "value", "uncertainty_pct",
             "uncertainty", "diff_pct", "beyond", "eb_limit_diff_pct", "explained", "note", "wall_time"]
     if form is None:

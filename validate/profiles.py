@@ -136,13 +136,9 @@ def _check_tweak(item: str, key: str, value: Any) -> Any:
 
 
 def get_profile(name: str, tweaks: Iterable[str] = ()) -> Profile:
-    """The profile ``name`` with ``--profile-set KEY=VALUE`` tweaks applied.
-
-    KEY is a field of :class:`Profile` (``sweep_points=9``) or, for the FE keyword overrides,
-    ``fe_modal.<kw>`` / ``fe_response.<kw>``; VALUE is a TOML value. A tweaked profile keeps its
-    name and lists the tweaks (:attr:`Profile.label`); every tweak lands in the cache keys of
-    what it changes.
-    """
+    """The profile ``name`` with ``--profile-set KEY=VALUE`` tweaks applied: KEY a field of
+    :class:`Profile` or ``fe_modal.<kw>`` / ``fe_response.<kw>``, VALUE a TOML value. A tweaked
+    profile keeps its name and lists the tweaks (:attr:`Profile.label`)."""
     try:
         prof = PROFILES[name]
     except KeyError:

@@ -303,13 +303,9 @@ CONVERGENCE_MESHES = ((8, 1e-3), (16, 1e-3), (32, 1e-3), (32, 5e-4), (64, 5e-4))
 def convergence_study(case: Case, profile: str = "fast", runs: Runs | None = None,
                       progress: bool = False) -> list[dict]:
     """ROM (b) in the number of modes and the FE in mesh and step (:data:`CONVERGENCE_MODES`,
-    :data:`CONVERGENCE_MESHES`), at the first gear ratio with the nonideal drive.
-
-    Each row: model, modes / elements, step, and the compared quantities (peak |tip|, peak |q1|,
-    peak |q2|, theta at the end, peak theta', peak |root moment|), plus each quantity's relative
-    change against the finest run of the same model (``*_vs_finest``). Runs are cached like
-    :func:`run_slewing`'s.
-    """
+    :data:`CONVERGENCE_MESHES`), at the first gear ratio with the nonideal drive, cached: per run
+    the peaks of tip, q1, q2, theta' and the root moment and theta at the end, each also relative
+    to the finest run of the same model (``*_vs_finest``)."""
     runs = _runs(case, runs)
     g = float(case.hub.gear_ratios[0])
     work = [("rom_b", {"modes": int(n)}) for n in CONVERGENCE_MODES] + \
@@ -336,13 +332,9 @@ def convergence_study(case: Case, profile: str = "fast", runs: Runs | None = Non
 def nonlinearity_study(case: Case, profile: str = "fast", runs: Runs | None = None, progress: bool = False,
                        fem: bool = True) -> list[dict]:
     """What the nonlinear terms contribute: ROM (b) full vs linear curvature (W = 0) vs linear
-    (degree-2 Lagrangian, centrifugal stiffening kept), every Ng and drive.
-
-    Each row: gear_ratio, drive, peak |tip| of each variant (m), the relative differences of the
-    reduced variants from the full model (peak and max_t |tip - tip_full| / max_t |tip_full|)
-    and, with ``fem``, of every variant from the FE (``<variant>_vs_fem_peak_rel``, ``..._tip_rel``):
-    which ROM the geometrically exact model supports.
-    """
+    (degree-2 Lagrangian, centrifugal stiffening kept), every Ng and drive: per row the peak |tip|
+    of each variant, the reduced variants' peak and tip(t) differences from the full model and,
+    with ``fem``, every variant's from the FE (which ROM the geometrically exact model supports)."""
     runs = _runs(case, runs)
     rows = []
     work = [(float(g), d) for g in case.hub.gear_ratios for d in DRIVES]
