@@ -250,8 +250,7 @@ class _HelpFormatter(argparse.HelpFormatter):
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The ``gmmval`` parser with every subcommand's options, or with ``only`` that one's (the others
-    listed by name and help line): a command then imports its own modules only, not those of
-    the others (matplotlib, exudyn, dask)."""
+    by name and help line only): a command then imports its own modules, not the others'."""
     parser = _Parser(prog="gmmval", description="Cross-validate global-mode reduced-order models of beam structures "
                      "against geometrically nonlinear finite elements, from one TOML case file.")
     parser.add_argument("--version", action="version", version=f"gmmval {__version__}")

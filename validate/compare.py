@@ -314,9 +314,8 @@ def _compare(results) -> Comparison:
 
 
 def rom_curves(results) -> dict:
-    """Every ROM's response curve at each w0 of an FE curve, {(label, w0): ResponseCurve}: the
-    traced curves of the paper's models' harmonic-balance sweeps, then the Lagrangian ROM's
-    higher orders (``results.rom_curves``)."""
+    """Every ROM's response curve, {(label, w0): ResponseCurve}: the paper's models' traced
+    harmonic-balance sweeps, then the Lagrangian ROM's higher orders (``results.rom_curves``)."""
     out = {}
     for model in MODELS:
         for s in results.sweeps.get(model, []):
@@ -342,9 +341,8 @@ def _compare_curves(results, cmp: Comparison) -> None:
 
 
 def curve_metrics(found: list[curves.CurveComparison]) -> list[Metric]:
-    """Per model of :data:`validate.case.MODELS` its worst over the FE curves it was compared with
-    (:data:`validate.case.metrics.CURVE_PREFIXES`): |A / A_FE - 1| at equal Omega and in peak height
-    (%), and its false plus missed jumps."""
+    """Per model its worst over the FE curves (:data:`validate.case.metrics.CURVE_PREFIXES`):
+    |A / A_FE - 1| at equal Omega and in peak height (%), and its false plus missed jumps."""
     out = []
     for model in MODELS:
         mine = [c for c in found if c.model == model]

@@ -202,9 +202,8 @@ def uncertainty_text(c: ResponseCurve) -> str:
 
 
 def harmonic_tables(case: Case, c: ResponseCurve) -> list[dict]:
-    """The harmonic-convergence tables of a curve: at its peak and next to each fold (the point
-    traced just before it), the orbit solved again at H = 1, 3, 5, ... up to four beyond the
-    energy test's."""
+    """The harmonic-convergence tables of a curve: at its peak and next to each fold, the orbit
+    solved again at H = 1, 3, 5, ... up to four beyond the energy test's."""
     model = case_model(case, {"elements_per_beam": list(c.provenance.settings["elements_per_beam"])})
     orbits = c.info.get("orbits") or {}
     where = ([("the peak", orbits["peak"])] if orbits.get("peak") else []) + [
@@ -301,9 +300,8 @@ STEP_FACTORS = (1, 2, 4)
 
 
 def sensitivity(c: ResponseCurve) -> np.ndarray:
-    """|d ln A / d ln lam| along the curve's own tangent (its ``sensitivity``, exact beside a fold);
-    differences between neighbours (:func:`validate.continuation.log_slope`) for a curve without
-    tangents."""
+    """|d ln A / d ln lam| along the curve's own tangent (exact beside a fold), else by differences
+    between neighbours (:func:`validate.continuation.log_slope`)."""
     return np.asarray(c.sensitivity, float) if c.sensitivity is not None else log_slope(c.values, c.amplitude)
 
 

@@ -219,9 +219,8 @@ def window_amplitude(r: ResponseResult) -> float:
 
 
 def window_difference(r: ResponseResult, ref: ResponseResult, channel: str = "tip") -> tuple[np.ndarray, np.ndarray]:
-    """(t - t0, r - ref) of a channel over the common time of two runs from the same start (``r``
-    interpolated onto ``ref``'s samples; both runs use the same step, so this is exact but for the
-    step's rounding to the run's length)."""
+    """(t - t0, r - ref) of a channel over the common time of two runs from the same start, ``r``
+    interpolated onto ``ref``'s samples (exact but for rounding: both runs use the same step)."""
     t = ref.t
     keep = t <= r.t[-1] + 1e-12
     y = np.interp(t[keep], r.t, np.asarray(r.channels[channel])) - np.asarray(ref.channels[channel])[keep]
@@ -376,9 +375,8 @@ def metrics(form: Formulations | None, tab: pd.DataFrame, metric_cls, why_missin
 
 
 def finding(tab: pd.DataFrame) -> dict | None:
-    """Do the FE formulations agree within their uncertainties? ``{"agree": bool, "sentence": str,
-    "beyond": [rows]}`` over every quantity whose both uncertainties are known; ``None`` without
-    a comparison."""
+    """Do the FE formulations agree within their uncertainties (where both are known)? ``{"agree",
+    "explained", "sentence", "brief", "beyond": [rows]}``; ``None`` without a comparison."""
     if tab is None or tab.empty or not (tab.diff_pct.notna()).any():
         return None
     others = tab[tab.diff_pct.notna()]

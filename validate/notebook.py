@@ -28,9 +28,8 @@ from .profiles import get_profile
 def load_comparison(case_file: str | Path, overrides: Iterable[str] = (), profile: str = "fast",
                     cache_dir: str | Path | None = None, compute: bool = False, root: str | Path = ".",
                     profile_set: Iterable[str] = ()):
-    """(case, results, comparison) of a case file, from the cache (``case_file`` and ``cache_dir``
-    relative to ``root``); with ``compute``, what is not cached is computed (FE runs take minutes),
-    else reported as missing."""
+    """(case, results, comparison) of a case file from the cache (paths relative to ``root``); what
+    is not cached is computed with ``compute`` (FE runs take minutes), else reported as missing."""
     root = Path(root)
     case = load_case(root / case_file, list(overrides))
     cache = Cache(root / cache_dir if cache_dir is not None else None)

@@ -186,9 +186,8 @@ def sweep_w0s(case: Case, profile: Profile) -> list[float]:
 
 
 def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
-    """The work of a case as :class:`Task` in dependency order (and in waves: :data:`PREPARE`,
-    :data:`FE_RUNS`, :data:`FE_CHECKS`); each task stores its result in ``res`` or records a
-    :class:`Missing`."""
+    """The work of a case as :class:`Task` in dependency order and waves (:data:`PREPARE`,
+    :data:`FE_RUNS`, :data:`FE_CHECKS`), each storing its result in ``res`` or a :class:`Missing`."""
     case, prof = runner.case, runner.profile
 
     def guarded(section: str, fn: Callable[[], None], on_fail: Callable[[str], None] | None = None):
@@ -378,9 +377,8 @@ def _onto(obj, name: str) -> Callable[[Any], None]:
 
 def _run_task(runner: Runner, label: str, section: str, make_job: Callable[[], Job | None],
               store: Callable[[Any], None], guarded, wave: int, on_fail=None) -> Task:
-    """A task whose work is one independent run: ``make_job()`` is its job (None: nothing to
-    run), built once; the task stores the job's result (computed ahead by the executor, or
-    now) with ``store``."""
+    """A task whose work is one independent run, ``make_job()`` (built once; None: nothing to run),
+    whose result (computed ahead by the executor, or now) it hands to ``store``."""
     plan = lru_cache(maxsize=None)(make_job)
 
     def run():

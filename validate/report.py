@@ -317,8 +317,7 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
 
 def fe_curve_row(w0: float, c) -> dict:
     """What the report says of one FE curve: its size, harmonics, folds and its truncation's
-    measured uncertainty (the harmonic and mesh audits: the amplitude's change with 3 harmonics more,
-    and on twice the elements)."""
+    measured uncertainty (the harmonic and mesh audits)."""
     audit = c.info.get("harmonic_audit") or {}
     return {"w0": w0, "points": len(c.values), "unstable": int(np.sum(~c.stable)), "folds": [f["at"] for f in c.folds],
             "h_max": int(np.max(c.harmonics)) if c.harmonics is not None and len(c.harmonics) else None,

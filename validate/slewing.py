@@ -99,9 +99,8 @@ def _runs(case: Case, runs: Runs | None) -> Runs:
 
 def run_slewing(case: Case, profile: str = "fast", runs: Runs | None = None, models: Iterable[str] = MODELS,
                 gear_ratios: Iterable[float] | None = None, progress: bool = False) -> SlewingResults:
-    """Every model x drive x gear ratio of a slewing case under ``profile`` ("fast" or "full"),
-    through ``runs`` (default ``Runs(case)``), for a subset of the models and of the gear ratios
-    (default ``[hub] gear_ratios``)."""
+    """Every model x drive x gear ratio (default ``[hub] gear_ratios``) of a slewing case under
+    ``profile`` ("fast" or "full"), through ``runs`` (default ``Runs(case)``)."""
     runs = _runs(case, runs)
     models = tuple(models)
     for m in models:
@@ -177,9 +176,8 @@ MEASURE_UNITS = {"residual_vibration_ratio": "ratio", "residual_frequency": "rad
 
 
 def measure_in_report_units(measure: str, value: float) -> tuple[float, str]:
-    """A per-run measure of :func:`slewing_metrics` as the report shows it: relative differences
-    and energy residuals (fractions here) in %, as every relative measure of the reports, the
-    others in their own unit."""
+    """A per-run measure of :func:`slewing_metrics` as the report shows it: relative ones (fractions
+    here) in %, the others (:data:`MEASURE_UNITS`) in their own unit."""
     return (value, MEASURE_UNITS[measure]) if measure in MEASURE_UNITS else (100.0 * value, "%")
 
 

@@ -118,9 +118,8 @@ def print_study(name: str, r: dict, out=print) -> None:
 
 
 def run_and_print(case, names, as_json: bool = False, runs=None, progress: bool = True, executor=None) -> int:
-    """Run the studies ``names`` and print their tables (``as_json``: all results as one JSON
-    document instead); with a distributed ``executor`` they are computed together on it first
-    (each study is independent of the others), then read back in order."""
+    """Run the studies ``names`` and print their tables (``as_json``: one JSON document); with a
+    distributed ``executor`` the independent studies are computed together first, then read in order."""
     if runs is not None and executor is not None and executor.distributed:
         runs.prefetch([study_job(runs, n) for n in names], executor, desc="studies")
     res = {}

@@ -41,9 +41,8 @@ def _on_branch(result: PeriodDoubling, w0: float, key: str) -> float | None:
 
 
 def threshold_table(pd_results: dict) -> pd.DataFrame:
-    """One row per model: the period doubling of its force-response curve (w0 and the response
-    amplitude there) and the band of its frequency-response curve (the two period doublings),
-    each against the FE's."""
+    """One row per model: the period doubling of its force-response curve (w0, amplitude) and the
+    band of its frequency-response curve (its two period doublings), each against the FE's."""
     ref_w, ref_f = _pd_at(pd_results.get(("FE", "w0"))), _pd_at(pd_results.get(("FE", "omega")))
     rows = []
     for m in _labels(pd_results):
@@ -88,9 +87,8 @@ def saturation_table(pd_results: dict) -> pd.DataFrame:
 
 
 def mms_table(mms: dict | None, pd_results: dict) -> pd.DataFrame:
-    """The multiple-scales reference against the harmonic balance of the same ROM (the case's
-    Lagrangian ROM of ``mms["modes"]``) and against the FE: the threshold at the study's Omega and
-    the band edges at its level."""
+    """The multiple-scales reference (threshold at the study's Omega, band edges at its level)
+    against the harmonic balance of the same Lagrangian ROM (``mms["modes"]``) and of the FE."""
     if mms is None:
         return pd.DataFrame()
     rom = f"LAGRANGE {mms['modes']} modes"

@@ -288,9 +288,8 @@ def _time_formulation(case, element: str, state, sim_s: float) -> dict:
 
 
 def _run_fe(case, args) -> int:
-    """Time the FE side: for every formulation of ``--fe-elements`` the modal analysis, then
-    ``--t-max`` simulated seconds of the transient from the same ROM orbit; the CPU cost per
-    simulated second and its ratios between the formulations."""
+    """Time the FE side: per formulation of ``--fe-elements`` the modal analysis and ``--t-max``
+    simulated seconds of the transient from the same ROM orbit, and their CPU cost ratios."""
     sim = _sim_seconds(args, FE_BENCH["sim_s"])
     elements = [e.strip() for e in args.fe_elements.split(",") if e.strip()]
     bad = [e for e in elements if e not in (*FE_FORMULATIONS, FE_HB)]
