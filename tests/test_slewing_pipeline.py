@@ -56,7 +56,7 @@ def test_bad_values_are_one_line_errors_naming_the_key(override, key):
 def test_run_slewing_caches_and_measures(tmp_path):
     from validate.cache import Cache
     from validate.runs import Runs
-    from validate.slewing import SlewingResults, run_slewing, slewing_checks, slewing_metrics
+    from validate.slewing import run_slewing, slewing_checks, slewing_metrics
 
     case = load_case(COUPLED, ["slewing.fast.t_end=0.6"])
     cache = Cache(tmp_path / "cache")
@@ -72,8 +72,6 @@ def test_run_slewing_caches_and_measures(tmp_path):
     rows = slewing_checks(res)
     assert all(r["ok"] for r in rows if r["value"] is not None)
     assert any(r["value"] is None for r in rows)                 # FE not run: reported, not faked
-    back = SlewingResults.from_dict(res.to_dict())
-    assert back.frame("rom_b", "ideal", 1.0).shape == res.frame("rom_b", "ideal", 1.0).shape
     assert len(res.coefficients) == 52
     # ROM (a) is flagged as the printed model, with its reading of the print
     ra = res.get("rom_a", "nonideal", 1.0)

@@ -13,7 +13,7 @@ runs ROM (b) over the number of modes and the FE over mesh and step.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Mapping
+from typing import Iterable, Mapping
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -67,26 +67,6 @@ class SlewingResults:
 
     def get(self, model: str, drive: str, gear_ratio: float) -> SlewingResponse | None:
         return self.responses.get(_key(model, drive, gear_ratio))
-
-    def frame(self, model: str, drive: str, gear_ratio: float):
-        """One run's time history as a pandas DataFrame (column ``t`` and one per channel)."""
-        r = self.get(model, drive, gear_ratio)
-        if r is None:
-            raise KeyError(f"no run {_key(model, drive, gear_ratio)}: {self.missing.get(_key(model, drive, gear_ratio), 'not run')}")
-        return r.frame()
-
-    def to_dict(self) -> dict:
-        return {"case_name": self.case_name, "profile": self.profile, "null_check": self.null_check,
-                "gear_ratios": list(self.gear_ratios), "responses": {k: r.to_dict() for k, r in self.responses.items()},
-                "coefficients": self.coefficients, "missing": dict(self.missing), "t_off": self.t_off}
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "SlewingResults":
-        return cls(case_name=d["case_name"], profile=d["profile"], null_check=bool(d["null_check"]),
-                   gear_ratios=tuple(float(g) for g in d["gear_ratios"]),
-                   responses={k: SlewingResponse.from_dict(v) for k, v in d["responses"].items()},
-                   coefficients=list(d.get("coefficients", [])), missing=dict(d.get("missing", {})),
-                   t_off=float(d.get("t_off", float("nan"))))
 
 
 def _runs(case: Case, runs: Runs | None) -> Runs:
