@@ -7,11 +7,9 @@ tree of beams are orthogonal only in the mass inner product of the whole structu
 
 where the second sum is the rigid motion of each child beam along its own axis e_c, carried by
 the end displacement d = v_p(l_p) n_p of its parent (mass m_c = rho_c A_c l_c; chen2022's
-junction term (rho2 l2 + rho3 l3) v1(l1) of the T-beam). The transverse samples alone leave that
-term out, so two orthogonal global modes with a large junction motion (the T-beam's first two)
-can have a plain MAC far from 0 although they are distinct modes. With the mass on both sides the
-off-diagonal terms measure a real mix-up. Euler-Bernoulli kinematics (no rotary inertia), linear
-(the axial shortening is second order); the integral is the trapezoid rule on the sample points.
+junction term of the T-beam). Without it two orthogonal modes with a large junction motion (the
+T-beam's first two) can have a plain MAC far from 0; with it the off-diagonal terms measure a
+real mix-up. Euler-Bernoulli, linear kinematics; the trapezoid rule on the sample points.
 """
 from __future__ import annotations
 

@@ -1,12 +1,9 @@
 """The case-comparison notebook: ``reports/<case>/compare.ipynb``.
 
-The notebook is generated with nbformat and holds no results: it loads them from the cache
-that ``gmmval report`` filled (:func:`load_comparison`, cached results only unless ``COMPUTE``
-is set; the GMM modal analysis, under a second, is computed when absent) and draws the same
-comparisons as the report, plus two cells that put two ROM variants, or two cases, side by side.
-
-Paths in the notebook are relative to the directory ``gmmval`` was run in (``ROOT``, itself
-relative to the notebook), so the committed notebook works from a fresh clone.
+It holds no results: it loads them from the cache ``gmmval report`` filled (:func:`load_comparison`,
+cached results only unless ``COMPUTE``) and draws the report's comparisons, plus two cells that put
+two ROM variants, or two cases, side by side. Its paths are relative to the directory ``gmmval``
+was run in (``ROOT``, itself relative to the notebook), so the committed notebook works from a clone.
 """
 from __future__ import annotations
 

@@ -1,14 +1,10 @@
 """Compare the numbers of two report summaries (``summary.json``): what a refactoring must keep.
 
-``python3 -m validate.summary_diff A B [--rtol 1e-9]`` walks both JSON documents in parallel and
-prints every number that differs by more than ``rtol`` relative (with an absolute floor of
-``rtol`` times the largest magnitude of the same key across both files), every key that one side
-has and the other does not, and a one-line verdict; exit 0 when all compared numbers agree. ``A``
-and ``B`` may be two ``summary.json`` files or two report folders (every ``*/summary.json`` under
-each, matched by case).
-
-Wall and CPU times, dates, cache statistics, the package and source version and the provenance's
-settings are not results and are skipped (:data:`SKIP`).
+``python3 -m validate.summary_diff A B [--rtol 1e-9]`` walks two ``summary.json`` files (or every
+``*/summary.json`` of two report folders, matched by case) in parallel and prints every number
+that differs by more than ``rtol`` relative, every key only one side has, and a one-line verdict;
+exit 0 when all agree. What is not a result (times, dates, versions, provenance) is skipped
+(:data:`SKIP`).
 """
 from __future__ import annotations
 
