@@ -178,11 +178,10 @@ class Cache:
         self.stats = CacheStats()
 
     def check(self, source: str = "the cache directory", write: bool = True) -> None:
-        """Raise :class:`validate.errors.UserError` (one line naming the path and ``source``, e.g.
-        "--cache" or "$GMMVAL_CACHE") if this cache cannot serve a run, before anything is computed:
-        the root a file, under a file, not makeable or (``write``) not writable; a kind folder
-        (:data:`KIND_PATTERN`) that is a file, or an entry that is a folder. A read-only run (``write=False``)
-        needs the root to be a folder or absent. Nothing is deleted: the cache holds results a user may want."""
+        """Raise :class:`validate.errors.UserError` (one line naming the path and ``source``) if this
+        cache cannot serve a run, before anything is computed: the root a file, under a file, not
+        makeable or (``write``) not writable; a kind folder that is a file, an entry that is a folder.
+        Nothing is deleted: the cache holds results a user may want."""
         if not self.enabled:
             return
         where = f"{source} {self.root}"

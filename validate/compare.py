@@ -38,10 +38,8 @@ ORDERS = (0, 1, 2, 3, 4, 5)
 
 @dataclass(frozen=True)
 class Metric:
-    """One number of the comparison, a metric of the registry (:data:`validate.case.METRICS`,
-    which gives its description, unit and group). ``value`` is ``None`` when its data are
-    missing (``reason`` says why). A metric whose ``key`` ends in ``_max`` passes at or below its
-    threshold, one ending in ``_min`` at or above it."""
+    """One number of the comparison, a metric of the registry (:data:`validate.case.METRICS`: its
+    description, unit and group); ``value`` is ``None`` when its data are missing (``reason``)."""
 
     key: str
     value: float | None
@@ -157,9 +155,8 @@ def _paper_steady(reference, omega: float, w0: float) -> dict[str, float]:
 
 def steady_table(points, reference) -> pd.DataFrame:
     """One row per (point, model): amplitude, velocity amplitude, first harmonic and mean of the
-    response point, the FE values, the errors of :func:`steady_errors`, and the paper's figures
-    where the case gives them for that point. The FE row carries the orbit's harmonics H and its
-    largest Floquet multiplier."""
+    response point, the FE values and the errors of :func:`steady_errors` with the paper's figures;
+    the FE row carries the orbit's harmonics H and its largest Floquet multiplier."""
     rows = []
     for p in points:
         paper = _paper_steady(reference, p.omega, p.w0)

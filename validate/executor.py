@@ -54,12 +54,10 @@ def available_cores() -> int:
 
 
 def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
-    """Raise :class:`validate.errors.UserError` unless ``address`` (``tcp://HOST:PORT`` or
-    ``HOST:PORT``) answers a TCP connection with the dask handshake within ``timeout`` seconds
-    (:data:`CONNECT_TIMEOUT`). A dask scheduler sends its handshake as soon as a connection
-    is accepted; a server of another protocol (an HTTP server) accepts and waits, and
-    ``distributed.Client`` then waits with it past its own timeout. Other schemes (tls://, ucx://)
-    are left to the client."""
+    """Raise :class:`validate.errors.UserError` unless ``address`` (``[tcp://]HOST:PORT``; other
+    schemes are left to the client) answers a TCP connection with the dask handshake within
+    ``timeout`` seconds: a server of another protocol accepts and waits, and ``distributed.Client``
+    with it past its own timeout."""
     scheme, _, rest = address.rpartition("://")
     if scheme not in ("", "tcp"):
         return

@@ -168,10 +168,9 @@ def _unaudited(au: dict, unit: str) -> str:
 
 
 def uncertainty_text(c: ResponseCurve) -> str:
-    """Both audits of a curve in one short clause (the report's findings): the largest relative
-    change of the amplitude with more harmonics and on more elements where the curve is not steep,
-    and the shift in the parameter it amounts to on the steep points; and where the curve ended
-    early, that nothing beyond is judged."""
+    """Both audits of a curve in one short clause (the report's findings): the amplitude's largest
+    change with more harmonics and on more elements, the shift it amounts to on the steep points,
+    and where the curve ended early, that nothing beyond is judged."""
     unit = "rad/s" if c.parameter == "omega" else "m"
     changes, shifts, unaudited = [], [], []
     for kind in ("harmonic", "mesh"):
@@ -322,10 +321,9 @@ def multiplier_gaps(c: ResponseCurve) -> tuple[np.ndarray, float]:
 
 
 def fold_sides(c: ResponseCurve) -> list[int]:
-    """Indices of the points on either side of each fold, nearest to it along the curve, whose
-    largest multiplier is at least :data:`FOLD_SIDE_GAP` of the damping's distance from 1: one on
-    the stable branch, one on the unstable (where the multipliers, not the amplitude, are what the
-    time domain checks: the amplitude's sensitivity to Omega is unbounded at the fold)."""
+    """Indices of the points nearest each fold on either side (stable and unstable branch) whose
+    largest multiplier is at least :data:`FOLD_SIDE_GAP` of the damping's distance from 1: there the
+    time domain checks the multipliers, the amplitude's sensitivity being unbounded at the fold."""
     gap, ref = multiplier_gaps(c)
     out: list[int] = []
     for f in c.folds:
@@ -339,11 +337,10 @@ def fold_sides(c: ResponseCurve) -> list[int]:
 
 
 def verification_points(c: ResponseCurve, count: int = 5) -> list[int]:
-    """Indices of the points of the curve to check in the time domain: the first point (far from
-    the resonance); the stable one nearest the peak; both sides of every fold (:func:`fold_sides`,
-    stable and unstable); inside a hysteresis zone the point nearest its middle on each stable
-    branch; then the most sensitive stable ones left (a steep side), while the check of the
-    amplitude is well posed there (:data:`MAX_SENSITIVITY`). ``count`` points besides the folds'."""
+    """Indices of ``count`` points of the curve to check in the time domain, and both sides of every
+    fold (:func:`fold_sides`): the first point, the stable one nearest the peak, in a hysteresis
+    zone the middle of each stable branch, then the most sensitive stable ones where the amplitude
+    check is well posed (:data:`MAX_SENSITIVITY`)."""
     v, a, st = c.values, c.amplitude, c.stable
     gap, ref = multiplier_gaps(c)
     ok = st & (sensitivity(c) <= MAX_SENSITIVITY) & (gap >= SHOOTING_GAP * ref)

@@ -130,11 +130,9 @@ def mac_matrix(m: np.ndarray, path=None):
 
 
 def mode_shapes(case, gmm, fe, path=None):
-    """Every computed mode drawn on the structure's geometry: undeformed
-    beams grey and labelled with their names, GMM lines, FE markers (FE sign matched to GMM); the
-    axes are the structure's coordinates in m, one grid of equal panels sharing both axes. The
-    deflection is scaled to a quarter of the longest beam (shapes are mass-normalized, their size
-    is arbitrary)."""
+    """Every computed mode on the structure's geometry (x, y in m, one grid of panels sharing both
+    axes): beams grey and named, GMM lines, FE markers (sign matched to the GMM), the deflection
+    scaled to a quarter of the longest beam (a mass-normalized shape's size is arbitrary)."""
     frames = beam_frames(case)
     span = max(b.length for b in case.beams)
     n_show = gmm.n
@@ -202,9 +200,8 @@ def _models(point, models=None):
 
 def time_overlay(point, path=None, models=None, force: bool = False):
     """Two excitation periods of the response point's displacement (mm) and velocity (m/s) of every
-    model on the same excitation phase (t measured from a crest of the base motion), and under
-    each overlay the difference model - FE (the curves coincide to the eye where the models agree;
-    the difference panel shows by how much). An unstable FE orbit is labelled so."""
+    model on the same excitation phase (t from a crest of the base motion), under each overlay the
+    difference model - FE (where the curves coincide to the eye); an unstable FE orbit labelled so."""
     fig, axes = _fig(5.2, 2, nrows=2, sharex=True, height_ratios=(3, 2))
     (ax1, ax2), (dx1, dx2) = axes
     models = _models(point, models)
@@ -265,10 +262,8 @@ def _curve(ax, c, label: str | None, lw: float = 1.2, fold_labels: bool = False,
 
 
 def response_curves(rom_curves: dict, fe_curves: dict, path=None, parameter: str = "omega", force: bool = False):
-    """The FE's response curve (harmonic balance on the corotational model, black) beside every
-    ROM's at each fixed value (w0 for ``parameter`` "omega", Omega for "w0"): one panel each,
-    stable branches solid, unstable dashed, folds as diamonds (the FE's with their parameter), the
-    legend below the axes."""
+    """The FE's response curve (black) beside every ROM's at each fixed value (w0 for ``parameter``
+    "omega", Omega for "w0"), a panel each: stable solid, unstable dashed, folds as diamonds."""
     w0s = sorted(fe_curves)
     n = max(len(w0s), 1)
     fig = Figure(figsize=(WIDTH * (1 if n == 1 else 1.45), 4.6), layout="constrained")
@@ -295,12 +290,10 @@ def _hb(ss, w0: float):
 
 
 def frc(sweeps, linear, points, w0: float, path=None, force: bool = False):
-    """Frequency response of the response point's amplitude at one w0: every ROM's response curve (by
-    harmonic balance: stable branches solid, unstable dashed, folds as diamonds; by shooting: up
-    sweeps solid, down dashed), the analytic linear model (dotted), the FE orbits at the steady
-    points (circles: filled stable, open unstable) and FE orbits not found (red crosses on the axis).
-    Where the linear model's peak is beyond :data:`LINEAR_OFF_SCALE` times every other's, the axis
-    ends above the others and a note gives the linear peak."""
+    """Frequency response of the response point at one w0: every ROM's curve (by harmonic balance:
+    unstable dashed, folds as diamonds; by shooting: up solid, down dashed), the analytic linear
+    model (dotted), the FE orbits at the steady points (circles, open unstable; red crosses: not
+    found). A linear peak beyond :data:`LINEAR_OFF_SCALE` times every other's is off scale, noted."""
     fig, ax = _fig(h=4.4)
     linear_peak, nonlinear_peak = 0.0, 0.0
     if linear is not None:
@@ -458,9 +451,8 @@ DRIVE_LS = {"ideal": "-", "nonideal": "--"}
 
 def slewing_histories(slewing, gear_ratio: float, path=None):
     """Hub angle theta(t) and tip deflection v(L, t) of every slewing model and drive at one gear
-    ratio: ROM (a) orange, ROM (b) blue, FE wide grey underneath; ideal drive solid, nonideal
-    dashed. Under each, the difference ROM - FE of the same drive (FE interpolated onto the ROM's
-    times): where ROM (b) covers the FE curve, the difference panel shows by how much."""
+    ratio (FE wide and light underneath; ideal drive solid, nonideal dashed), under each the
+    difference ROM - FE of the same drive (FE interpolated onto the ROM's times)."""
     fig, axes = _fig(5.2, 2, nrows=2, sharex=True, height_ratios=(3, 2))
     (ax1, ax2), (dx1, dx2) = axes
     runs = [r for r in slewing.responses.values() if np.isclose(r.gear_ratio, gear_ratio)]
@@ -569,10 +561,9 @@ PD_STYLE = {"FE": "0.72", "LAGRANGE 2 modes": "tab:olive", "LAGRANGE 4 modes": "
 
 
 def period_doubling_force(pd_results: dict, path=None):
-    """The force-response curves at the study's Omega on harmonics of Omega / 2: the response
-    point's Omega component (left; the Omega-periodic curve and the period-2 branch, where mode 2
-    saturates) and its Omega / 2 component (right; the period-2 branch, mode 1) against w0, every
-    model, stable solid, unstable dashed, the period doublings as circles."""
+    """The force-response curves at the study's Omega on harmonics of Omega / 2, every model: the
+    response point's Omega component (left: mode 2, saturating on the period-2 branch) and its
+    Omega / 2 component (right: mode 1) against w0, unstable dashed, period doublings as circles."""
     fig, (a1, a2) = _fig(h=3.8, ncols=2, w=WIDTH * 1.3)
     for m, r, color, lw in _pd_models(pd_results, "w0"):
         c = r.period_1
@@ -611,10 +602,9 @@ def period_doubling_frequency(pd_results: dict, path=None):
 
 
 def seeded_spectrum(seeded: dict, reference: dict | None = None, path=None):
-    """The FE transient from a seeded rest above the period doubling: the response point's
-    spectrum over the last window (left, log scale, frequencies in units of Omega: the Omega / 2
-    line) and its Omega / 2 and Omega lines window by window over the run (right), with the FE
-    harmonic balance's period-2 orbit (``reference``) dashed."""
+    """The FE transient from a seeded rest above the period doubling: the response point's spectrum
+    over the last window (left, frequencies / Omega) and its Omega / 2 and Omega lines window by
+    window (right), the FE harmonic balance's period-2 orbit (``reference``) dashed."""
     fig, (a1, a2) = _fig(h=3.6, ncols=2, w=WIDTH * 1.3)
     f = np.asarray(seeded["spectrum"]["frequency"]) / seeded["omega"]
     a = np.maximum(1e3 * np.asarray(seeded["spectrum"]["amplitude"]), 1e-9)

@@ -68,10 +68,9 @@ def check_out(out: str | Path, option: str = "--out") -> Path:
 
 
 def output_dir(out: str | Path, name: str, kind: str, option: str = "--out") -> Path:
-    """``<out>/<name>/`` for an output folder of ``kind``, checked before anything is computed:
-    ``out`` usable (:func:`check_out`), ``name`` one plain component (:func:`case_dir`), the
-    temporary folder beside it makeable, and a folder already there one that ``kind`` may replace
-    (:func:`foreign`); else :class:`UserError`, and nothing is touched."""
+    """``<out>/<name>/`` for an output folder of ``kind``, checked before anything is computed
+    (:func:`check_out`, :func:`case_dir`, the temporary folder beside it, :func:`foreign`); else
+    :class:`UserError`, and nothing is touched."""
     final = case_dir(out, name)
     base = check_out(out, option)
     try:
@@ -124,9 +123,8 @@ def write_manifest(folder: Path, kind: str, name: str) -> Path:
 
 
 def check_file(path: str | Path | None, option: str) -> Path | None:
-    """An output file ``path`` of ``option`` (``--csv``), checked before computing: not empty, not a
-    folder, in an existing folder where the writer's temporary file (:func:`write_file`) can be made
-    (not read-only, the name not too long). None stays None (the option was not given)."""
+    """An output file ``path`` of ``option`` (``--csv``; None: not given), checked before computing:
+    a name, not a folder, in an existing folder where :func:`write_file`'s temporary file can be made."""
     if path is None:
         return None
     if str(path).strip() == "":

@@ -48,9 +48,8 @@ PREPARE, FE_RUNS, FE_CHECKS = 0, 1, 2
 @dataclass
 class Task:
     """One piece of a case's work: ``run()`` stores its result in the :class:`CaseResults` or
-    records a :class:`Missing`. A task with an independent run of its own has ``plan``, which
-    returns that run as a :class:`validate.executor.Job` (None when its inputs are missing;
-    built once); the executor computes the jobs of a wave together before the wave's tasks run."""
+    records a :class:`Missing`; ``plan`` returns its independent run as a job (built once; None
+    when its inputs are missing), which the executor computes with the wave's others first."""
 
     label: str
     run: Callable[[], None]
@@ -164,10 +163,9 @@ class Runner:
 
 
 def linear_frc(case: Case, profile: Profile, points: int = 801) -> dict[str, np.ndarray] | None:
-    """Amplitude of the response point of the linear modal model (``gmm.linear``) over the sweep range,
-    for every w0 of the case: the analytic reference curve under the ROM FRCs. None for a case
-    driven by point forces: ``gmm.linear.frequency_response`` is the base-motion response (the
-    LINEAR ROM's curve by harmonic balance carries its point forces)."""
+    """Amplitude of the response point of the linear modal model (``gmm.linear``) over the sweep range
+    at every w0 of the case, the analytic curve under the ROM FRCs; None for a case driven by point
+    forces (``gmm.linear.frequency_response`` is the base-motion response)."""
     if case.excitation is None or case.excitation.sweep is None or case.force_driven:
         return None
     modes = modes_from_case(case, profile.rom_modes)
@@ -329,10 +327,9 @@ PD_MODELS = (("FE", "fe", None, None), ("LAGRANGE 2 modes", "LAGRANGE", 2, 3), (
 TRANSIENT_FACTOR, TRANSIENT_SEED, TRANSIENT_PERIODS, TRANSIENT_WINDOW = 4.0, 1e-6, 12500, 20
 
 def _period_doubling_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
-    """Every model of :data:`PD_MODELS` on the Omega / 2 basis: the force-response curve at the
-    study's Omega and the frequency-response curve at its level, each with the period-2 branches
-    born at its period doublings (ROMs beside the sweeps, the FE beside the FE runs); and the
-    multiple-scales reference."""
+    """Every model of :data:`PD_MODELS` on the Omega / 2 basis, the force-response curve at the
+    study's Omega and the frequency-response curve at its level with their period-2 branches; the
+    multiple-scales reference; the FE transient above the period doubling."""
     study = runner.case.excitation.period_doubling
     modes = runner.profile.rom_modes
     out = []

@@ -45,19 +45,17 @@ class Profile:
         The ROM sweeps at the w0 of the case's steady points only, or also at every
         ``[excitation] w0`` (the family of the paper's Figs. 8 and 9).
     fe_refine : bool
-        Run each formulation's steady point and window again with twice the elements and half the
-        step: its own discretization error in the formulations' comparison.
+        Run each formulation again with twice the elements and half the step (its own error).
     fe_formulations : tuple of str
         FE formulations (``[fem] element`` values) compared side by side with the case's own
         element (:mod:`validate.formulations`); empty: no such comparison.
     fe_formulation_window : int
-        Excitation periods of the run of every formulation from the same ROM orbit at each steady
-        point (the time-history overlay and the window amplitude).
+        Excitation periods of every formulation's run from the same ROM orbit (the overlay).
     fe_formulation_window_only : tuple of str
         Formulations that get only their frequencies and the window run (the expensive ones).
     fe_verify_points : int
-        Points of the FE response curve where transients from the ROM orbit verify which stable
-        orbit attracts, and at which amplitude (:func:`validate.pipeline.verify_points`); 0: none.
+        Points of the FE curve where transients from the ROM orbit verify which stable orbit
+        attracts (:func:`validate.pipeline.verify_points`); 0: none.
     fe_verify_ancf : int
         Of those, the first ones (the peak first) where exudyn's ANCF transient runs beside the
         corotational one (~20x its cost per simulated second at the peak, ``gmmval bench --fe``).

@@ -162,17 +162,12 @@ def measure_in_report_units(measure: str, value: float) -> tuple[float, str]:
 
 
 def slewing_metrics(results: SlewingResults) -> dict[str, float]:
-    """The flat ``{name: value}`` measures of a case's slewing runs (see the module docstring).
-
-    Names: ``ideal_vs_nonideal/<model>/Ng=g/<theta|tip>_rel``, ``rom_b_vs_fem/<drive>/Ng=g/
-    <theta|theta_dot|tip>_rel`` and ``.../tip_peak_rel``, ``rom_a_vs_rom_b/<drive>/Ng=g/...``,
-    ``energy_closure/<model>/<drive>/Ng=g`` and ``beam_energy_closure/...``,
+    """The flat ``{name: value}`` measures of a case's slewing runs: ``ideal_vs_nonideal/<model>/
+    Ng=g/<theta|tip>_rel``, ``rom_b_vs_fem/...`` and ``rom_a_vs_rom_b/<drive>/Ng=g/<channel>_rel``
+    with ``.../tip_peak_rel``, ``[beam_]energy_closure/<model>/<drive>/Ng=g``,
     ``residual_vibration_ratio/<model>/Ng=g`` (max |tip| nonideal / ideal from 0.25 s after the
-    voltage ends: < 1 when the interaction damps the beam), ``residual_frequency/<model>/<drive>/
-    Ng=g`` (rad/s, zero crossings of the tip over the same window), ``peak_tip/<model>/
-    <drive>/Ng=g`` (m), ``theta_end/<model>/<drive>/Ng=g`` (rad). Relative measures are fractions
-    here; the aggregates (:data:`AGGREGATES`, the ``[thresholds]`` keys) are in % like the T-beam's.
-    """
+    voltage ends), ``residual_frequency``, ``peak_tip`` (m) and ``theta_end`` (rad) per run; relative
+    measures as fractions, the :data:`AGGREGATES` (the ``[thresholds]`` keys) in %."""
     out: dict[str, float] = {}
     for g in results.gear_ratios:
         tag = f"Ng={g:g}"
