@@ -34,9 +34,8 @@ from .case import content_hash
 from .errors import UserError
 
 FORMAT = 1
-#: the name of a kind of result, its folder under the root (modal, response, sweep, orbits, study,
-#: ...): a plain lower-case name, so that other files a user keeps beside the kinds (r.json) are
-#: told apart from a kind folder replaced by a file
+#: the name of a kind of result, its folder under the root: a plain lower-case name, told apart
+#: from other files a user keeps beside the kinds (r.json)
 KIND_PATTERN = re.compile(r"[a-z][a-z0-9_]*")
 #: environment variable naming the cache directory (overridden by an explicit ``root``)
 ENV = "GMMVAL_CACHE"
@@ -96,9 +95,8 @@ NON_MODEL_TABLES = ("thresholds", "reference")
 #: the shared layer: what gmm and fem may import of validate (``tests/test_architecture.py``)
 SHARED_LAYER = ("validate/case", "validate/errors.py", "validate/results.py", "validate/signals.py", "validate/motor.py",
                 "validate/fourier.py", "validate/continuation.py")
-#: the source that determines the numbers of a cached result: the model packages, the shared layer
-#: and the run layer (which start, which retry). Reports, figures, the comparison and the commands
-#: are not in it, so editing them keeps every cached result.
+#: the source that determines the numbers of a cached result (the model packages, the shared and the
+#: run layer): editing reports, figures, the comparison or the commands keeps every cached result
 MODEL_SOURCES = ("gmm", "fem") + SHARED_LAYER + ("validate/runs.py",)
 
 

@@ -239,9 +239,8 @@ def _max_abs(values: Iterable[float]) -> float | None:
     return float(max(v)) if v else None
 
 
-#: what changes from one run of the same case to the next (how long a run took, when): kept out of
-#: the tables (which the report, its CSV files and the notebook show), so that regenerating a
-#: committed report changes no file unless a number changed; the times stay in the results
+#: what changes from one run of the same case to the next (how long, when): kept out of the tables,
+#: so that a regenerated committed report changes no file unless a number changed
 VOLATILE_FIELDS = ("wall_time", "created", "cpu_time")
 
 

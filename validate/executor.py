@@ -35,9 +35,8 @@ ENV_SCHEDULER = "GMMVAL_SCHEDULER"
 CONNECT_TIMEOUT = 10
 #: the end of every one-line error about a scheduler address
 EXPECTED_SCHEDULER = "expected the address of a running dask scheduler (`dask scheduler` prints it)"
-#: the LocalCluster's scheduler settings: a task whose worker died is rerun once before it is
-#: lost (a worker killed from outside or out of memory gets a second chance; a crash that
-#: repeats does not take down a third process)
+#: the LocalCluster's scheduler settings: a task whose worker died is rerun once before it is lost
+#: (a worker killed from outside gets a second chance; a crash that repeats takes down no third)
 SCHEDULER_CONFIG = {"distributed.scheduler.allowed-failures": 1, "distributed.worker.profile.enabled": False}
 #: the environment of LocalCluster workers: one thread for BLAS, OpenMP and numba in every
 #: process (N processes on N cores; :func:`execute` also limits the BLAS pools of a remote worker)
@@ -252,9 +251,8 @@ class Executor:
         if self.workers is not None:
             with dask.config.set(SCHEDULER_CONFIG):
                 # ":0": a free port for the dashboard (another user's cluster may hold 8787)
-                # silence_logs: dask's own log lines (a cancelled run on Ctrl-C, a worker busy in
-                # compiled code losing its heartbeat as the cluster closes) are not the user's
-                # business; what matters reaches them as a failed row or a "not computed" note
+                # silence_logs: dask's own log lines (a run cancelled on Ctrl-C, a lost heartbeat) are
+                # not the user's business; what matters reaches them as a failed row or a note
                 self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                              dashboard_address=":0", env=dict(WORKER_ENV),
                                              silence_logs=logging.CRITICAL)

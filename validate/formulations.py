@@ -40,9 +40,8 @@ from .signals import steady_state
 LABELS = {"ancf": "ANCF", "beam2d": "Beam2D", "corotational": "corotational"}
 #: the Euler-Bernoulli formulations (no shear deformation, no rotary inertia of the section)
 EULER_BERNOULLI = ("ancf", "corotational")
-#: factors on kappa G A and rho I that take the Simo-Reissner Beam2D to its Euler-Bernoulli limit
-#: (as :func:`fem.modal.frequency_budget`: 1/100 of each effect is left, ~1e-5 relative at mode 8
-#: of the T-beam, the round-off level of the stiffened eigenproblem)
+#: factors on kappa G A and rho I that take the Simo-Reissner Beam2D to its Euler-Bernoulli limit (as
+#: :func:`fem.modal.frequency_budget`: 1/100 of each effect left, the stiffened eigenproblem's round-off)
 EB_LIMIT = 100.0
 #: round-off of the stiffened Beam2D eigenproblem, % (1e-5 relative: :func:`fem.modal.frequency_budget`)
 EB_ROUNDOFF_PCT = 1e-3

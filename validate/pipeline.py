@@ -99,9 +99,8 @@ class CaseResults:
     fe_verify: dict[tuple[int, str], ResponseResult] = field(default_factory=dict)
     #: the amplitude of the ROM orbit each verification transient started on, {k: amplitude}
     verify_starts: dict[int, float] = field(default_factory=dict)
-    #: ``[excitation.period_doubling]``: each model's curves on the Omega / 2 basis with their
-    #: period-2 branches, {(label of :data:`PD_MODELS`, parameter): result}, and the multiple-scales
-    #: reference of the case's Lagrangian ROM (:func:`gmm.multiple_scales.reference`)
+    #: ``[excitation.period_doubling]``: each model's curves on the Omega / 2 basis, {(label of
+    #: :data:`PD_MODELS`, parameter): result}, and the multiple-scales reference (:func:`gmm.multiple_scales.reference`)
     period_doubling: dict[tuple[str, str], PeriodDoubling] = field(default_factory=dict)
     mms: dict | None = None
     #: the FE transient from a seeded rest above the period doubling (:data:`TRANSIENT_FACTOR`),

@@ -444,10 +444,8 @@ def recover(final: Path) -> None:
             shutil.rmtree(p, ignore_errors=True)
 
 
-#: what changes from one run of the same report to the next (when it ran, how long, what the
-#: cache held): kept out of summary.json (as :data:`validate.compare.VOLATILE_FIELDS` is out of
-#: the tables), so that regenerating a committed report changes no file unless a number changed;
-#: it goes to :data:`RUN_FILE`
+#: what changes from one run of the same report to the next (when, how long, what the cache held):
+#: kept out of summary.json (as :data:`validate.compare.VOLATILE_FIELDS` out of the tables), in :data:`RUN_FILE`
 VOLATILE = ("created", "wall_time_s", "cache")
 RUN_FILE = "run.json"
 
