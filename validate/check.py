@@ -1,9 +1,8 @@
 """Regression thresholds: every metric of a case against the limits of its ``[thresholds]``.
 
-A threshold key names a metric of :mod:`validate.compare`; a key ending in ``_max`` is an upper
-limit, one ending in ``_min`` a lower limit. A thresholded metric that could not be computed
-(its data source is missing) does not pass: a limit that cannot be checked is reported as
-``missing`` and fails the check, so CI never goes green on a comparison it did not make.
+A threshold key names a metric of :mod:`validate.compare`; one ending in ``_max`` is an upper
+limit, ``_min`` a lower one. A limit whose metric could not be computed is reported as ``missing``
+and fails the check, so CI never goes green on a comparison it did not make.
 """
 from __future__ import annotations
 

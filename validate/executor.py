@@ -180,8 +180,8 @@ class Executor:
     progress : bool
         A tqdm bar of runs done / total with an ETA, on stderr.
 
-    With neither, runs are computed one after another in this process. Use as a context
-    manager (``with Executor(workers=2) as ex: ...``) so a started cluster is shut down.
+    With neither, runs are computed one after another here. A context manager, so a started
+    cluster is shut down.
     """
 
     def __init__(self, workers: int | None = None, scheduler: str | None = None, *, progress: bool = True):

@@ -1,9 +1,8 @@
 """The slewing findings of a report: per slewing ROM its worst peak-tip difference from FE over
 every drive and gear ratio, and a one-line verdict.
 
-The T-beam-like cases' findings are read off the response curves (:mod:`validate.curves`). The
-regression limits of ``[thresholds]`` (:mod:`validate.check`) say whether the numbers moved; the
-findings say where each model agrees and where not. Nothing here runs a solver.
+(The other cases' findings are read off the response curves, :mod:`validate.curves`.) The limits
+of ``[thresholds]`` say whether the numbers moved; the findings say where each model agrees.
 """
 from __future__ import annotations
 

@@ -16,7 +16,7 @@ compared with the case's own ``[fem] element``:
   ``fe_formulation_window_only`` ones get besides their frequencies).
 
 A difference is *beyond the uncertainty* when |diff| exceeds the sum of both uncertainties.
-:func:`tasks` runs (the application layer); :func:`table`, :func:`metrics`, :func:`finding` run no solver.
+:func:`table`, :func:`metrics` and :func:`finding` run no solver.
 """
 from __future__ import annotations
 

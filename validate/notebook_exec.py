@@ -1,9 +1,8 @@
 """Execute the comparison notebook when the report is written, so a viewer of the committed
 ``compare.ipynb`` sees its tables and figures, not only its code.
 
-The kernel is the current interpreter's (ipykernel's native spec) and imports this tree's packages,
-not an installed copy; it runs in the notebook's directory, so the notebook's relative ``ROOT`` and
-``CACHE_DIR`` resolve as they will for a reader. Every cell loads cached results only: seconds.
+The kernel is the current interpreter's and imports this tree's packages; it runs in the
+notebook's directory, so its relative paths resolve as for a reader. The cells read the cache: seconds.
 """
 from __future__ import annotations
 

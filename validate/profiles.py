@@ -27,10 +27,8 @@ class Profile:
         Global modes in every ROM (the paper: at least 4, section 6).
     shape_points : int
         Sample points per beam for mode shapes (MAC).
-    fe_modal : mapping
-        Keyword overrides for ``fem.modal.fem_modal`` (empty: the case's ``[fem]``).
-    fe_response : mapping
-        Keyword overrides for ``fem.transient.fem_response`` (mesh, step, ...).
+    fe_modal, fe_response : mapping
+        Keyword overrides for ``fem.modal.fem_modal`` and ``fem.transient.fem_response`` (empty: ``[fem]``).
     fe_periods : int
         Excitation periods an FE steady-state run simulates after starting on the ROM orbit.
     fe_start : str
@@ -47,8 +45,7 @@ class Profile:
     fe_refine : bool
         Run each formulation again with twice the elements and half the step (its own error).
     fe_formulations : tuple of str
-        FE formulations (``[fem] element`` values) compared side by side with the case's own
-        element (:mod:`validate.formulations`); empty: no such comparison.
+        FE formulations compared side by side with the case's own (:mod:`validate.formulations`).
     fe_formulation_window : int
         Excitation periods of every formulation's run from the same ROM orbit (the overlay).
     fe_formulation_window_only : tuple of str
@@ -57,8 +54,7 @@ class Profile:
         Points of the FE curve where transients from the ROM orbit verify which stable orbit
         attracts (:func:`validate.pipeline.verify_points`); 0: none.
     fe_verify_ancf : int
-        Of those, the first ones (the peak first) where exudyn's ANCF transient runs beside the
-        corotational one (~20x its cost per simulated second at the peak, ``gmmval bench --fe``).
+        Of those, the first ones where exudyn's ANCF transient runs too (~20x the corotational cost).
     """
 
     name: str

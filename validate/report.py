@@ -8,9 +8,8 @@ Layout of a report directory::
                         this project's, what is missing and why, provenance of every result
     compare.ipynb       the comparison notebook (:mod:`validate.notebook`)
 
-The whole directory is written under a temporary name beside its final place and then swapped
-in with one atomic rename (``renameat2(RENAME_EXCHANGE)`` on Linux), so a report run that is
-interrupted at any point leaves the previous report exactly as it was.
+The directory is written under a temporary name beside its final place and swapped in with one
+atomic rename (``renameat2(RENAME_EXCHANGE)``): an interrupted run leaves the previous report as it was.
 """
 from __future__ import annotations
 
