@@ -24,7 +24,7 @@ import os
 import re
 import stat
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping, TypeVar
 
@@ -149,7 +149,6 @@ class CacheStats:
     hits: int = 0
     computed: int = 0
     corrupt: int = 0
-    corrupt_paths: list = field(default_factory=list)
 
     def as_dict(self) -> dict:
         return {"hits": self.hits, "computed": self.computed, "corrupt": self.corrupt}
@@ -282,10 +281,9 @@ class Cache:
         try:
             payload = self.read(key)
             return None if payload is None else decode(payload)
-        except CorruptEntry as exc:
-            self._discard(key, str(exc))
-        except (KeyError, TypeError, ValueError, AttributeError) as exc:
-            self._discard(key, f"{self.path(key)}: payload does not decode as a result ({exc!r})")
+        except (CorruptEntry, KeyError, TypeError, ValueError, AttributeError):     # corrupt, or not a result
+            self.stats.corrupt += 1
+            self.path(key).unlink(missing_ok=True)
         return None
 
     def get_or_compute(self, key: CacheKey, compute: Callable[[], T], decode: Callable[[dict], T]) -> T:
@@ -305,8 +303,3 @@ class Cache:
         if self.enabled:
             self.write(key, payload, body)
         return decode(payload)
-
-    def _discard(self, key: CacheKey, reason: str) -> None:
-        self.stats.corrupt += 1
-        self.stats.corrupt_paths.append(reason)
-        self.path(key).unlink(missing_ok=True)

@@ -496,13 +496,11 @@ def side_by_side_cases(ca: Comparison, cb: Comparison, labels: tuple[str, str] =
     la, lb = labels
     rows = []
     fa, fb = ca.tables.get("frequencies"), cb.tables.get("frequencies")
-    if fa is not None or fb is not None:
-        n = max(len(fa) if fa is not None else 0, len(fb) if fb is not None else 0)
-        for i in range(n):
-            for col, what in (("gmm", "GMM"), ("fe", "FE")):
-                va = float(fa[col].iloc[i]) if fa is not None and i < len(fa) else None
-                vb = float(fb[col].iloc[i]) if fb is not None and i < len(fb) else None
-                rows.append({"quantity": f"omega_{i + 1} {what} (rad/s)", la: va, lb: vb})
+    for i in range(max(len(fa) if fa is not None else 0, len(fb) if fb is not None else 0)):
+        for col, what in (("gmm", "GMM"), ("fe", "FE")):
+            va = float(fa[col].iloc[i]) if fa is not None and i < len(fa) else None
+            vb = float(fb[col].iloc[i]) if fb is not None and i < len(fb) else None
+            rows.append({"quantity": f"omega_{i + 1} {what} (rad/s)", la: va, lb: vb})
     keys = [m.key for m in ca.metrics] + [m.key for m in cb.metrics if ca.metric(m.key) is None]
     for k in keys:
         ma, mb = ca.metric(k), cb.metric(k)

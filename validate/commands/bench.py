@@ -272,7 +272,7 @@ def _time_formulation(case, element: str, state, sim_s: float) -> dict:
     t0, c0, p0 = time.perf_counter(), time.thread_time(), time.process_time()
     # steady_periods beyond the run: the steady-state check cannot stop it early
     fe = fem_response(case, om, w0, initial_state=state, t_max=state.t0 + sim_s,
-                      steady_periods=int(sim_s * om / (2 * 3.141592653589793)) + 2, **kw)
+                      steady_periods=int(sim_s * om / (2 * np.pi)) + 2, **kw)
     wall, cpu, pcpu = time.perf_counter() - t0, time.thread_time() - c0, time.process_time() - p0
     t0, c0 = time.perf_counter(), time.process_time()
     modal = fem_modal(case, **kw)
