@@ -36,11 +36,10 @@ def _trapezoid_weights(x: np.ndarray) -> np.ndarray:
     return np.r_[half, 0.0] + np.r_[0.0, half]
 
 
-def energy_coordinates(case, modal: ModalResult, beams=None) -> tuple[np.ndarray, np.ndarray]:
+def energy_coordinates(case, modal: ModalResult) -> tuple[np.ndarray, np.ndarray]:
     """Coordinates and weights of the mass inner product: (Y, w) with Y (n_modes, m) and the
-    diagonal weights w (m,) such that <a, b>_M = sum_k w_k Y_ak Y_bk. ``beams`` orders the
-    beams (default: the case's)."""
-    names = [b.name for b in case.beams] if beams is None else list(beams)
+    diagonal weights w (m,) such that <a, b>_M = sum_k w_k Y_ak Y_bk, the case's beams in order."""
+    names = [b.name for b in case.beams]
     by_name = {b.name: b for b in case.beams}
     shapes = {s.beam: s for s in modal.shapes}
     frames = beam_frames(case)
