@@ -385,8 +385,6 @@ def _failure(job: Job, fut) -> Failed:
 
     exc = fut.exception() if fut.status == "error" else None
     if isinstance(exc, KilledWorker) or exc is None:
-        why = ("its worker process died while running it (killed, out of memory or a crash in compiled code)"
-               if exc is not None else f"the task was {fut.status}")
-        lost = WorkerLost(f"{job.label}: {why}")
-        return Failed(job.label, describe(lost), lost)
+        why = "its worker process died while running it (killed, out of memory or a crash in compiled code)"
+        exc = WorkerLost(f"{job.label}: " + (why if exc is not None else f"the task was {fut.status}"))
     return Failed(job.label, describe(exc), exc)
