@@ -268,7 +268,6 @@ def _compare(results) -> Comparison:
     if gm is not None or fe is not None:
         ft = frequency_table(gm, fe, ref)
         cmp.tables["frequencies"] = ft
-        # a metric without its data is None, with the reason
         M = (lambda k, v, ok, why: cmp.metrics.append(Metric(k, v if ok else None, "" if ok else why)))
         M("paper_freq_re_pct_max", _max_abs(ft.re_gmm_paper_gmm_pct), gm is not None, missing_gmm)
         M("paper_fem_freq_re_pct_max", _max_abs(ft.re_gmm_paper_fem_pct), gm is not None, missing_gmm)

@@ -224,7 +224,6 @@ def headline(found: list[CurveComparison]) -> str:
     rated = [c for c in found if c.max_error is not None]
     if not rated:
         return "No ROM curve could be compared with the FE's."
-    # each model by its worst w0
     by_model: dict[str, CurveComparison] = {}
     for c in rated:
         if c.model not in by_model or abs(c.max_error) > abs(by_model[c.model].max_error):

@@ -215,7 +215,6 @@ def _aggregates(results: SlewingResults, mt: Mapping[str, float]) -> dict[str, f
     if not gs:
         return out
     tags = [f"Ng={g:g}" for g in gs]
-    # each worst-case aggregate: the largest |measure| of its keys, in %
     worst_of = {"slewing_null_rel_pct_max": [f"ideal_vs_nonideal/{m}/{t}/{c}_rel" for m in ("rom_b", "fem")
                                              for t in tags for c in ("theta", "tip")] if results.null_check else [],
                 "slewing_rom_fe_tip_peak_rel_pct_max": [f"rom_b_vs_fem/nonideal/{tags[0]}/tip_peak_rel"],
