@@ -123,12 +123,9 @@ def describe(c: ResponseCurve, timing: bool = True, force: bool = False) -> str:
         parts.append("no fold: a single branch")
     if zone is not None:
         parts.append(f"hysteresis zone {zone[0]:.6g}..{zone[1]:.6g} {unit}")
-    for b in c.bifurcations:
-        parts.append(f"{b['kind'].replace('_', ' ')} at {b['at']:.6g} {unit}")
-    if c.peak is not None:
-        parts.append(f"peak {1e3 * c.peak['amplitude']:.4f} mm at {c.peak['at']:.6g} {unit}")
-    else:
-        parts.append("no peak inside the range")
+    parts += [f"{b['kind'].replace('_', ' ')} at {b['at']:.6g} {unit}" for b in c.bifurcations]
+    parts.append("no peak inside the range" if c.peak is None else
+                 f"peak {1e3 * c.peak['amplitude']:.4f} mm at {c.peak['at']:.6g} {unit}")
     line = "; ".join(parts) + (f" ({c.wall_time:.1f} s)" if timing else "")
     if not c.complete:
         line += "; INCOMPLETE: " + "; ".join(c.messages)
