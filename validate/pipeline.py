@@ -111,11 +111,9 @@ class CaseResults:
     def provenance(self) -> list[dict]:
         """Provenance of every result, for the report."""
         out = [r.provenance.to_dict() for r in (self.gmm_modal, self.fe_modal) if r is not None]
-        for p in self.steady:
-            for r in list(p.rom.values()) + ([p.fe] if p.fe is not None else []):
-                out.append({**r.provenance.to_dict(), "omega": r.omega, "w0": r.w0})
-        for ss in self.sweeps.values():
-            out.extend(s.provenance.to_dict() for s in ss)
+        out += [{**r.provenance.to_dict(), "omega": r.omega, "w0": r.w0} for p in self.steady
+                for r in list(p.rom.values()) + ([p.fe] if p.fe is not None else [])]
+        out += [s.provenance.to_dict() for ss in self.sweeps.values() for s in ss]
         out.extend({**r.provenance.to_dict(), "omega": r.omega, "w0": r.w0} for r in self.fe_verify.values())
         if self.slewing is not None:
             out.extend({**r.provenance.to_dict(), "run": label} for label, r in self.slewing.responses.items())
