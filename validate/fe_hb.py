@@ -235,15 +235,14 @@ def _extrapolated(levels, ratio: float) -> float:
     return richardson(levels[-2], levels[-1], ratio, observed_order(*levels[:3], ratio) or 2.0)
 
 
-def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_FACTORS, executor=None,
-               harmonics: int = 0) -> list[dict]:
-    """Per curve: the case's mesh and ``factors`` times its elements, compared along the curve:
+def mesh_study(runs, w0s, lam_range, *, factors=MESH_FACTORS, executor=None, harmonics: int = 0) -> list[dict]:
+    """Per curve in Omega: the case's mesh and ``factors`` times its elements, compared along the curve:
     {"fixed", "levels": [{"factor", "peak", "folds", ...}], "points": [{value, amplitudes, changes,
     order, extrapolated}], "max_change" (the largest |A_finest / A_case - 1| over the points matched
     on every level outside the folds' shifts), "max_change_last" (between the two finest), and the
     extrapolated "peak" and "folds"}."""
     levels = [None] + [refined_overrides(runs.case, k) for k in factors]
-    jobs = [runs.fe_curve_job(parameter, v, *lam_range, overrides=o, harmonics=harmonics,
+    jobs = [runs.fe_curve_job("omega", v, *lam_range, overrides=o, harmonics=harmonics,
                               mesh_audit=MESH_AUDIT_FACTOR if o is None else 0) for o in levels for v in w0s]
     outcomes = runs.prefetch(jobs, executor, desc="FE curves on refined meshes")
     ratio = float(factors[0])
@@ -281,7 +280,7 @@ def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_F
         judged = [r for r in rows if not r["fold_window"]]
         ch = [abs(r["amplitudes"][-1] / r["amplitudes"][0] - 1) for r in judged]
         last = [abs(r["changes"][-1]) for r in judged]
-        out.append({"fixed": v, "parameter": parameter, "factors": [1, *factors],
+        out.append({"fixed": v, "parameter": "omega", "factors": [1, *factors],
                     "levels": [{"factor": k, "elements": c.provenance.settings.get("elements_per_beam"),
                                 "peak": c.peak, "folds": [f["at"] for f in c.folds], "points": len(c.values),
                                 "complete": c.complete} for k, c in zip([1, *factors], cs)],

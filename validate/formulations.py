@@ -333,7 +333,7 @@ def table(form: Formulations | None) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=cols)
 
 
-def metrics(form: Formulations | None, tab: pd.DataFrame, metric_cls, why_missing: str = "") -> list:
+def metrics(form: Formulations | None, tab: pd.DataFrame, metric_cls) -> list:
     """The registry's ``fe_formulation_*_<ELEMENT>`` metrics (:data:`validate.case.metrics.FORMULATION_PREFIXES`)
     of every formulation other than the case's own, as ``metric_cls(key, value, reason)``."""
     out = []
@@ -359,14 +359,14 @@ def metrics(form: Formulations | None, tab: pd.DataFrame, metric_cls, why_missin
                     vals.append(float(np.max(np.abs(d))) / window_amplitude(ref) * 100.0)
                 ok = bool(vals)
                 out.append(metric_cls(key, max(vals) if ok else None,
-                                      "" if ok else (notes or why_missing or "no window runs")))
+                                      "" if ok else (notes or "no window runs")))
                 continue
             rows = tab[(tab.kind == kinds[prefix]) & (tab.element == e)]
             d = rows.diff_pct.to_numpy(float)
             if len(d) and np.all(np.isfinite(d)):
                 out.append(metric_cls(key, float(np.max(np.abs(d)))))
             else:
-                reason = notes or why_missing or "no result"
+                reason = notes or "no result"
                 if prefix == "fe_formulation_amp_rel_err_pct_max" and e in form.window_only:
                     reason = "window only in this profile (fe_formulation_window_only); the full profile runs it"
                 out.append(metric_cls(key, None, reason))
