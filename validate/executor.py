@@ -52,11 +52,12 @@ def available_cores() -> int:
         return os.cpu_count() or 1
 
 
-def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
+def probe_scheduler(address: str) -> None:
     """Raise :class:`validate.errors.UserError` unless ``address`` (``[tcp://]HOST:PORT``; other
     schemes are left to the client) answers a TCP connection with the dask handshake within
-    ``timeout`` seconds: a server of another protocol accepts and waits, and ``distributed.Client``
-    with it past its own timeout."""
+    :data:`CONNECT_TIMEOUT` seconds (read at the call): a server of another protocol accepts and
+    waits, and ``distributed.Client`` with it past its own timeout."""
+    timeout = CONNECT_TIMEOUT
     scheme, _, rest = address.rpartition("://")
     if scheme not in ("", "tcp"):
         return
