@@ -1,23 +1,18 @@
 """Results on disk, keyed by what produced them.
 
-A cache entry is one computed result (a :class:`validate.results.ModalResult`,
-``ResponseResult``, ``SweepResult``, ... anything with ``to_dict``/``from_dict``) stored under
-the SHA-256 of its key: the model hash of the case (:func:`model_hash`: the case content after
-overrides, without the tables no model reads -- ``[thresholds]`` and ``[reference]``), the kind
-of result, the model, the solver settings and the package version with a digest of the
-source that determines the numbers (:func:`code_version`, :data:`MODEL_SOURCES`). Change any of them and the
-entry is simply not found; a second report of an unchanged case recomputes nothing, and
-tightening a threshold (``gmmval check --set thresholds.KEY=...``) recomputes nothing either.
+A cache entry is one computed result (anything with ``to_dict``/``from_dict``) stored under the
+SHA-256 of its key: the model hash of the case (:func:`model_hash`, without the tables no model
+reads), the kind of result, the model, the solver settings and the package version with a digest
+of the source that determines the numbers (:func:`code_version`). Change any of them and the entry
+is not found; an unchanged case, or a changed threshold, recomputes nothing.
 
 File format (``<root>/<kind>/<digest>.entry``)::
     {"format": 1, "key": {...}, "sha256": "<hex of the body>", "bytes": n}\\n
     <body: gzip-compressed JSON of result.to_dict()>
 
-An entry is written to a temporary file in the same directory and renamed into place, so a
-reader sees a whole entry or none. An entry that is truncated, altered, or whose header does not
-match its key or its body is *corrupt*: it is reported, deleted and recomputed, never decoded.
-A body that passes the checksum but fails ``from_dict`` (written by an incompatible version of a
-result type) is treated the same way.
+An entry is written to a temporary file and renamed into place, so a reader sees a whole entry
+or none. One that is truncated, altered, does not match its key or fails ``from_dict`` is
+*corrupt*: reported, deleted and recomputed, never decoded.
 """
 from __future__ import annotations
 
@@ -29,7 +24,7 @@ import os
 import re
 import stat
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping, TypeVar
 
@@ -39,9 +34,8 @@ from .case import content_hash
 from .errors import UserError
 
 FORMAT = 1
-#: the name of a kind of result, its folder under the root (modal, response, sweep, orbits, study,
-#: ...): a plain lower-case name, so that other files a user keeps beside the kinds (r.json) are
-#: told apart from a kind folder replaced by a file
+#: the name of a kind of result, its folder under the root: a plain lower-case name, told apart
+#: from other files a user keeps beside the kinds (r.json)
 KIND_PATTERN = re.compile(r"[a-z][a-z0-9_]*")
 #: environment variable naming the cache directory (overridden by an explicit ``root``)
 ENV = "GMMVAL_CACHE"
@@ -58,9 +52,7 @@ def _json_default(obj: Any):
     """numpy scalars/arrays and tuples in keys and settings, written as plain JSON."""
     if hasattr(obj, "tolist"):
         return obj.tolist()
-    if isinstance(obj, (set, frozenset)):
-        return sorted(obj)
-    return str(obj)
+    return sorted(obj) if isinstance(obj, (set, frozenset)) else str(obj)
 
 
 def encode(result) -> dict:
@@ -76,20 +68,14 @@ _SELF = frozenset({float, int, str, bool, type(None)})
 
 
 def plain(obj: Any):
-    """``json.loads(_canonical(obj))`` without the text: keys sorted, tuples made lists, numpy
-    values and other objects through :func:`_json_default`.
-
-    A list of plain numbers (an FE run's time series) is copied whole, without the cost of a JSON
-    round trip; only what JSON would change goes through it (``tests/test_cache.py`` checks the
-    two agree, types and key order included).
-    """
+    """``json.loads(_canonical(obj))`` without the text (``tests/test_cache.py`` checks the two
+    agree): keys sorted, tuples made lists, other objects through :func:`_json_default`; a list of
+    plain numbers (an FE run's time series) copied whole, without the cost of a JSON round trip."""
     t = type(obj)
     if t in _SELF:
         return obj
     if t is list or t is tuple:
-        if _SELF.issuperset(map(type, obj)):
-            return list(obj)
-        return [plain(v) for v in obj]
+        return list(obj) if _SELF.issuperset(map(type, obj)) else [plain(v) for v in obj]
     if t is dict and all(type(k) is str for k in obj):
         return {k: plain(obj[k]) for k in sorted(obj)}
     return json.loads(_canonical(obj))
@@ -109,18 +95,14 @@ NON_MODEL_TABLES = ("thresholds", "reference")
 #: the shared layer: what gmm and fem may import of validate (``tests/test_architecture.py``)
 SHARED_LAYER = ("validate/case", "validate/errors.py", "validate/results.py", "validate/signals.py", "validate/motor.py",
                 "validate/fourier.py", "validate/continuation.py")
-#: the source that determines the numbers of a cached result: the model packages, the shared layer
-#: and the run layer (which start, which retry). Reports, figures, the comparison and the commands
-#: are not in it, so editing them keeps every cached result.
+#: the source that determines the numbers of a cached result (the model packages, the shared and the
+#: run layer): editing reports, figures, the comparison or the commands keeps every cached result
 MODEL_SOURCES = ("gmm", "fem") + SHARED_LAYER + ("validate/runs.py",)
 
 
 def code_version() -> str:
-    """The package version plus a digest of :data:`MODEL_SOURCES`.
-
-    An editable install keeps its version number while the models change under it; keying on
-    the source as well means a changed model is recomputed, never served from a stale entry.
-    """
+    """The package version plus a digest of :data:`MODEL_SOURCES`: an editable install keeps its
+    version while the models change under it, and a changed model is recomputed, never served stale."""
     return f"{validate.__version__}+src.{source_digest(Path(__file__).resolve().parents[1])}"
 
 
@@ -167,7 +149,6 @@ class CacheStats:
     hits: int = 0
     computed: int = 0
     corrupt: int = 0
-    corrupt_paths: list = field(default_factory=list)
 
     def as_dict(self) -> dict:
         return {"hits": self.hits, "computed": self.computed, "corrupt": self.corrupt}
@@ -194,11 +175,10 @@ class Cache:
         self.stats = CacheStats()
 
     def check(self, source: str = "the cache directory", write: bool = True) -> None:
-        """Raise :class:`validate.errors.UserError` (one line naming the path and ``source``, e.g.
-        "--cache" or "$GMMVAL_CACHE") if this cache cannot serve a run, before anything is computed:
-        the root a file, under a file, not makeable or (``write``) not writable; a kind folder
-        (:data:`KIND_PATTERN`) that is a file, or an entry that is a folder. A read-only run (``write=False``)
-        needs the root to be a folder or absent. Nothing is deleted: the cache holds results a user may want."""
+        """Raise :class:`validate.errors.UserError` (one line naming the path and ``source``) if this
+        cache cannot serve a run, before anything is computed: the root a file, under a file, not
+        makeable or (``write``) not writable; a kind folder that is a file, an entry that is a folder.
+        Nothing is deleted: the cache holds results a user may want."""
         if not self.enabled:
             return
         where = f"{source} {self.root}"
@@ -245,8 +225,6 @@ class Cache:
 
     def path(self, key: CacheKey) -> Path:
         return self.root / key.kind / f"{key.digest}.entry"
-
-    # ------------------------------------------------------------------ raw entries
 
     def read(self, key: CacheKey) -> dict | None:
         """The stored ``to_dict`` payload, ``None`` if absent; raises :class:`CorruptEntry`."""
@@ -296,8 +274,6 @@ class Cache:
             raise
         return p
 
-    # ------------------------------------------------------------------ results
-
     def get(self, key: CacheKey, decode: Callable[[dict], T]) -> T | None:
         """The cached result, or ``None`` if absent or corrupt (a corrupt entry is deleted)."""
         if not self.enabled:
@@ -305,10 +281,9 @@ class Cache:
         try:
             payload = self.read(key)
             return None if payload is None else decode(payload)
-        except CorruptEntry as exc:
-            self._discard(key, str(exc))
-        except (KeyError, TypeError, ValueError, AttributeError) as exc:
-            self._discard(key, f"{self.path(key)}: payload does not decode as a result ({exc!r})")
+        except (CorruptEntry, KeyError, TypeError, ValueError, AttributeError):     # corrupt, or not a result
+            self.stats.corrupt += 1
+            self.path(key).unlink(missing_ok=True)
         return None
 
     def get_or_compute(self, key: CacheKey, compute: Callable[[], T], decode: Callable[[dict], T]) -> T:
@@ -328,8 +303,3 @@ class Cache:
         if self.enabled:
             self.write(key, payload, body)
         return decode(payload)
-
-    def _discard(self, key: CacheKey, reason: str) -> None:
-        self.stats.corrupt += 1
-        self.stats.corrupt_paths.append(reason)
-        self.path(key).unlink(missing_ok=True)

@@ -250,8 +250,7 @@ class _HelpFormatter(argparse.HelpFormatter):
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The ``gmmval`` parser with every subcommand's options, or with ``only`` that one's (the others
-    listed by name and help line): a command then imports its own modules only, not those of
-    the others (matplotlib, exudyn, dask)."""
+    by name and help line only): a command then imports its own modules, not the others'."""
     parser = _Parser(prog="gmmval", description="Cross-validate global-mode reduced-order models of beam structures "
                      "against geometrically nonlinear finite elements, from one TOML case file.")
     parser.add_argument("--version", action="version", version=f"gmmval {__version__}")
@@ -293,13 +292,9 @@ def _closed_pipe() -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run one command. Exit 0 on success, 2 with one ``gmmval: error:`` line on bad input.
-
-    Warnings: the project's own (:class:`validate.case.CaseWarning`, e.g. a beam that is not
-    slender) are printed as one ``gmmval: warning:`` line each after a successful run (a failed
-    run prints its error line only); foreign warnings (numpy overflow, library deprecations)
-    never reach the user on a run that succeeds or fails cleanly.
-    """
+    """Run one command. Exit 0 on success, 2 with one ``gmmval: error:`` line on bad input. The
+    project's own warnings (:class:`validate.case.CaseWarning`) are printed as one ``gmmval:
+    warning:`` line each after a successful run; foreign ones (numpy overflow, deprecations) never."""
     argv = sys.argv[1:] if argv is None else list(argv)
     # only the command argv names is loaded; none for `gmmval --help` or a misspelt command
     parser = build_parser(only=next((a for a in argv if a in COMMANDS), ""))

@@ -1,22 +1,15 @@
 """Comparisons of the models of one case: tables and metrics from computed results.
 
-Nothing here runs a solver: every function takes results (:mod:`validate.results`) and returns
-numbers. :func:`compare` turns a :class:`validate.pipeline.CaseResults` into a
-:class:`Comparison`: pandas tables for the report and a flat list of :class:`Metric` whose keys
-are the threshold keys of the case file (:data:`validate.case.METRICS`).
+Nothing here runs a solver: :func:`compare` turns a :class:`validate.pipeline.CaseResults` into a
+:class:`Comparison`, pandas tables for the report and a flat list of :class:`Metric` keyed as the
+case file's thresholds (:data:`validate.case.METRICS`). Definitions (sections of chen2022):
 
-Definitions (section numbers of chen2022):
-
-- Re % (section 5): |omega - omega_ref| / omega_ref x 100.
-- MAC (modal assurance criterion) of the sampled transverse shapes of all beams.
-- Amplitude error (the paper's Fig. 6 measure): (A - A_FE) / A_FE x 100 with A the steady
-  amplitude (half peak-to-peak) of the beam-2 tip displacement, or of its velocity.
-- Mean error: (m - m_FE) / A_FE x 100 with m the mean offset (the quadratic terms shift it).
-- Orbit error (phase-aware): both steady responses are sampled over their last excitation period
-  on the same excitation phase theta = Omega t mod 2 pi (the base motion is w0 cos(Omega t) in
-  both), and max_theta |u(theta) - u_FE(theta)| / A_FE x 100 is reported: it is zero only if
-  amplitude, mean, wave form and phase all agree. The first-harmonic phase difference is
-  reported beside it.
+- Re % (section 5): |omega - omega_ref| / omega_ref x 100; MAC of the sampled transverse shapes.
+- Amplitude error (Fig. 6): (A - A_FE) / A_FE x 100, A the steady amplitude (half peak-to-peak) of
+  the response point's displacement or velocity; mean error (m - m_FE) / A_FE x 100.
+- Orbit error: max_theta |u(theta) - u_FE(theta)| / A_FE x 100 over the last period on the same
+  excitation phase theta = Omega t mod 2 pi, zero only if amplitude, mean, wave form and phase
+  all agree; the first-harmonic phase difference beside it.
 """
 from __future__ import annotations
 
@@ -45,10 +38,8 @@ ORDERS = (0, 1, 2, 3, 4, 5)
 
 @dataclass(frozen=True)
 class Metric:
-    """One number of the comparison, a metric of the registry (:data:`validate.case.METRICS`,
-    which gives its description, unit and group). ``value`` is ``None`` when its data are
-    missing (``reason`` says why). A metric whose ``key`` ends in ``_max`` passes at or below its
-    threshold, one ending in ``_min`` at or above it."""
+    """One number of the comparison, a metric of the registry (:data:`validate.case.METRICS`: its
+    description, unit and group); ``value`` is ``None`` when its data are missing (``reason``)."""
 
     key: str
     value: float | None
@@ -97,9 +88,6 @@ def _ref(values: tuple, n: int) -> np.ndarray:
     return out
 
 
-# --------------------------------------------------------------------------- modal
-
-
 def mac_matrix(a: ModalResult, b: ModalResult) -> np.ndarray:
     """MAC_ij between mode i of ``a`` and mode j of ``b`` (all beams' transverse samples)."""
     return mac(*aligned_shapes(a, b))
@@ -121,19 +109,14 @@ def frequency_table(gmm: ModalResult | None, fe: ModalResult | None, reference) 
     return pd.DataFrame(cols)
 
 
-# --------------------------------------------------------------------------- steady states
-
-
 def velocity_amplitude(r: ResponseResult) -> float:
     """Steady amplitude of "tip_vel" over the same window as the displacement amplitude."""
     return steady_state(r.t, r.channels["tip_vel"], r.omega, r.periods).amplitude
 
 
 def one_period(r: ResponseResult, channel: str = "tip", n: int = 256) -> tuple[np.ndarray, np.ndarray]:
-    """The last whole excitation period of a channel on a uniform phase grid theta in [0, 2 pi).
-
-    theta = Omega t mod 2 pi, so two responses to the same base motion line up in phase.
-    """
+    """The last whole excitation period of a channel on a uniform phase grid theta = Omega t mod
+    2 pi in [0, 2 pi), so two responses to the same base motion line up in phase."""
     tw, yw = last_periods(r.t, np.asarray(r.channels[channel]), r.omega, 1)
     theta = np.mod(r.omega * tw, 2 * np.pi)
     grid = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
@@ -143,12 +126,6 @@ def one_period(r: ResponseResult, channel: str = "tip", n: int = 256) -> tuple[n
 def first_harmonic_phase(theta: np.ndarray, y: np.ndarray) -> float:
     """Phase (rad) of the first harmonic of y(theta) relative to cos(theta) (the base motion)."""
     return float(np.angle(np.mean(y * np.exp(-1j * theta))))
-
-
-def fe_remaining(fe: ResponseResult) -> float:
-    """Predicted relative distance of the FE run's last window from its steady state."""
-    v = (fe.info.get("steady") or {}).get("remaining")
-    return float(v) if v is not None else float("nan")
 
 
 def steady_errors(rom: ResponseResult, fe: ResponseResult) -> dict[str, float]:
@@ -178,9 +155,8 @@ def _paper_steady(reference, omega: float, w0: float) -> dict[str, float]:
 
 def steady_table(points, reference) -> pd.DataFrame:
     """One row per (point, model): amplitude, velocity amplitude, first harmonic and mean of the
-    response point, the FE values, the errors of :func:`steady_errors`, and the paper's figures
-    where the case gives them for that point. The FE row carries the orbit's harmonics H and its
-    largest Floquet multiplier."""
+    response point, the FE values and the errors of :func:`steady_errors` with the paper's figures;
+    the FE row carries the orbit's harmonics H and its largest Floquet multiplier."""
     rows = []
     for p in points:
         paper = _paper_steady(reference, p.omega, p.w0)
@@ -206,16 +182,11 @@ def steady_table(points, reference) -> pd.DataFrame:
 
 
 def whole_period_harmonics(t, y, omega: float, periods: int, orders=ORDERS, per_period: int = 256) -> dict[int, float]:
-    """Amplitudes of k Omega over exactly the last ``periods`` excitation periods.
-
-    The record is resampled (cubic spline) onto a uniform grid of ``per_period`` points per
-    period that spans exactly ``periods`` periods, then projected with the rectangle rule (exact
-    for trigonometric polynomials on such a grid). Projecting the raw samples instead
-    (:func:`validate.signals.harmonics`) covers a window a fraction of a step short of whole
-    periods whenever the output step does not divide the period (the FE runs: 9.9994 periods), and
-    the first harmonic then leaks into every order at ~1e-4 of its size, which is the size of the
-    physical 4 Omega and 5 Omega content itself.
-    """
+    """Amplitudes of k Omega over exactly the last ``periods`` excitation periods: the record
+    resampled (cubic spline) onto ``per_period`` uniform points per period and projected by the
+    rectangle rule, exact for trigonometric polynomials. (The raw samples cover a window a fraction
+    of a step short of whole periods where the step does not divide the period, and the first
+    harmonic then leaks into every order at the size of the physical 4 and 5 Omega content.)"""
     t, y = np.asarray(t, float), np.asarray(y, float)
     T = 2 * np.pi / omega
     t0 = t[-1] - periods * T
@@ -247,9 +218,6 @@ def poincare(r: ResponseResult) -> tuple[np.ndarray, np.ndarray]:
     return pts[:, 0], pts[:, 1]
 
 
-# --------------------------------------------------------------------------- sweeps
-
-
 def jumps_table(sweeps: dict) -> pd.DataFrame:
     """Jump frequencies of every ROM sweep (rad/s), the folds of its traced harmonic-balance curve
     (exact, by a bordered solve), and its peak (:func:`sweep_peak`)."""
@@ -266,17 +234,13 @@ def jumps_table(sweeps: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-# --------------------------------------------------------------------------- all of a case
-
-
 def _max_abs(values: Iterable[float]) -> float | None:
     v = [abs(x) for x in values if x is not None and np.isfinite(x)]
     return float(max(v)) if v else None
 
 
-#: what changes from one run of the same case to the next (how long a run took, when): kept out of
-#: the tables (which the report, its CSV files and the notebook show), so that regenerating a
-#: committed report changes no file unless a number changed; the times stay in the results
+#: what changes from one run of the same case to the next (how long, when): kept out of the tables,
+#: so that a regenerated committed report changes no file unless a number changed
 VOLATILE_FIELDS = ("wall_time", "created", "cpu_time")
 
 
@@ -304,7 +268,6 @@ def _compare(results) -> Comparison:
     if gm is not None or fe is not None:
         ft = frequency_table(gm, fe, ref)
         cmp.tables["frequencies"] = ft
-        # a metric without its data is None, with the reason
         M = (lambda k, v, ok, why: cmp.metrics.append(Metric(k, v if ok else None, "" if ok else why)))
         M("paper_freq_re_pct_max", _max_abs(ft.re_gmm_paper_gmm_pct), gm is not None, missing_gmm)
         M("paper_fem_freq_re_pct_max", _max_abs(ft.re_gmm_paper_fem_pct), gm is not None, missing_gmm)
@@ -346,9 +309,8 @@ def _compare(results) -> Comparison:
 
 
 def rom_curves(results) -> dict:
-    """Every ROM's response curve at each w0 of an FE curve, {(label, w0): ResponseCurve}: the
-    traced curves of the paper's models' harmonic-balance sweeps, then the Lagrangian ROM's
-    higher orders (``results.rom_curves``)."""
+    """Every ROM's response curve, {(label, w0): ResponseCurve}: the paper's models' traced
+    harmonic-balance sweeps, then the Lagrangian ROM's higher orders (``results.rom_curves``)."""
     out = {}
     for model in MODELS:
         for s in results.sweeps.get(model, []):
@@ -374,9 +336,8 @@ def _compare_curves(results, cmp: Comparison) -> None:
 
 
 def curve_metrics(found: list[curves.CurveComparison]) -> list[Metric]:
-    """Per model of :data:`validate.case.MODELS` its worst over the FE curves it was compared with
-    (:data:`validate.case.metrics.CURVE_PREFIXES`): |A / A_FE - 1| at equal Omega and in peak height
-    (%), and its false plus missed jumps."""
+    """Per model its worst over the FE curves (:data:`validate.case.metrics.CURVE_PREFIXES`):
+    |A / A_FE - 1| at equal Omega and in peak height (%), and its false plus missed jumps."""
     out = []
     for model in MODELS:
         mine = [c for c in found if c.model == model]
@@ -408,13 +369,11 @@ def _compare_period_doubling(results, cmp: Comparison) -> None:
 
 
 def verification_table(results) -> pd.DataFrame | None:
-    """The time-domain verification of the FE curve: at each of the results' ``verify_points`` the
-    HB curve's stable orbits at that Omega and, per FE formulation, the transient's amplitude from
-    the ROM orbit, the stable orbit it settled nearest to (its branch), their difference, whether
-    the transient settled, and the difference the HB orbit's largest Floquet multiplier predicts
-    for it: the start's distance from the stable orbit nearest it times |mu| per period (where a
-    transient cannot settle within the run, that it approaches the orbit at that rate is the
-    check)."""
+    """The time-domain verification of the FE curve: at each ``verify_points`` the HB curve's
+    stable orbits and, per FE formulation, the transient's amplitude from the ROM orbit, the stable
+    orbit (branch) it settled nearest, their difference, whether it settled, and the difference
+    the largest Floquet multiplier predicts (the start's distance from that orbit times |mu| per
+    period: the check where a transient cannot settle within the run)."""
     rows = []
     for k, (w0, omega, i) in enumerate(results.verify_points or []):
         c = results.fe_curves[w0]
@@ -437,7 +396,7 @@ def verification_table(results) -> pd.DataFrame | None:
                       "lower" if near == stable[0] else "middle")
             row.update({f"{element}_amp": r.amplitude, f"{element}_diff_pct": 100.0 * (r.amplitude / near - 1.0),
                         f"{element}_branch": branch, f"{element}_settled": r.ended == "converged",
-                        f"{element}_remaining_pct": 100.0 * fe_remaining(r)})
+                        f"{element}_remaining_pct": 100.0 * formulations.fe_remaining(r)})
         rows.append(row)
     return pd.DataFrame(rows) if rows else None
 
@@ -512,9 +471,6 @@ def _compare_slewing(results, cmp: Comparison) -> None:
         cmp.tables["slewing_runs"] = pd.DataFrame(runs)
 
 
-# --------------------------------------------------------------------------- side by side
-
-
 def side_by_side_variants(cmp: Comparison, a: str, b: str) -> pd.DataFrame:
     """The per-variant metrics of two ROM variants of one comparison, one row per measure."""
     rows = []
@@ -539,13 +495,11 @@ def side_by_side_cases(ca: Comparison, cb: Comparison, labels: tuple[str, str] =
     la, lb = labels
     rows = []
     fa, fb = ca.tables.get("frequencies"), cb.tables.get("frequencies")
-    if fa is not None or fb is not None:
-        n = max(len(fa) if fa is not None else 0, len(fb) if fb is not None else 0)
-        for i in range(n):
-            for col, what in (("gmm", "GMM"), ("fe", "FE")):
-                va = float(fa[col].iloc[i]) if fa is not None and i < len(fa) else None
-                vb = float(fb[col].iloc[i]) if fb is not None and i < len(fb) else None
-                rows.append({"quantity": f"omega_{i + 1} {what} (rad/s)", la: va, lb: vb})
+    for i in range(max(len(fa) if fa is not None else 0, len(fb) if fb is not None else 0)):
+        for col, what in (("gmm", "GMM"), ("fe", "FE")):
+            va = float(fa[col].iloc[i]) if fa is not None and i < len(fa) else None
+            vb = float(fb[col].iloc[i]) if fb is not None and i < len(fb) else None
+            rows.append({"quantity": f"omega_{i + 1} {what} (rad/s)", la: va, lb: vb})
     keys = [m.key for m in ca.metrics] + [m.key for m in cb.metrics if ca.metric(m.key) is None]
     for k in keys:
         ma, mb = ca.metric(k), cb.metric(k)

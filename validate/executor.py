@@ -1,28 +1,16 @@
 """The executor: independent cached runs, one after another or on a dask.distributed cluster.
 
 A :class:`Job` is one run of the run layer (:mod:`validate.runs`) as plain data: its cache key,
-a picklable task (a module-level callable holding the case and every setting, e.g.
-:class:`validate.runs.FeRun`) and the decoder of its result. :meth:`Executor.run` takes a list
-of independent jobs and
+a picklable task and the decoder of its result. :meth:`Executor.run` reads every cached job on
+the client, computes the others by :func:`execute` (in this process, or as futures on a
+``LocalCluster`` of single-threaded workers, ``--workers N``, or an existing scheduler,
+``--scheduler``/``$GMMVAL_SCHEDULER``) and writes each payload into the cache on the client as it
+arrives (:meth:`validate.cache.Cache.put`): a worker needs only the same code, never the cache.
 
-1. reads, on the client, every job whose entry is in the cache;
-2. computes the others by :func:`execute` -- in this process (serial, the default), or as
-   futures on a ``dask.distributed`` cluster: a ``LocalCluster`` of N single-threaded worker
-   processes (``--workers N``) or an existing scheduler (``--scheduler tcp://HOST:PORT``, or
-   ``$GMMVAL_SCHEDULER``);
-3. writes each computed payload into the cache as it arrives, on the client
-   (:meth:`validate.cache.Cache.put`, the call a serial run makes too): a worker needs neither
-   the client's disk nor its cache, only the same code (:func:`execute` refuses a task whose
-   key names other code). The worker also compresses the entry's body, so the client's share
-   of a run is a file write.
-
-Serial and distributed runs share steps 1 and 3 and the function of step 2 (one BLAS / OpenMP
-thread in both), so they give the same numbers (``tests/test_executor.py``). A task that
-raises, or whose worker process dies, becomes a :class:`Failed` outcome with its error while
-the other jobs complete (one that raises :class:`Deterministic` is cached as that failure);
-Ctrl-C cancels the outstanding futures and leaves in the cache exactly the runs that had
-completed (an entry is written whole or not at all,
-:meth:`validate.cache.Cache.write`).
+Serial and distributed runs share every step, so they give the same numbers
+(``tests/test_executor.py``). A task that raises, or whose worker dies, becomes a :class:`Failed`
+outcome while the other jobs complete (a :class:`Deterministic` failure is cached as such);
+Ctrl-C cancels the outstanding futures and leaves in the cache exactly the completed runs.
 """
 from __future__ import annotations
 
@@ -47,9 +35,8 @@ ENV_SCHEDULER = "GMMVAL_SCHEDULER"
 CONNECT_TIMEOUT = 10
 #: the end of every one-line error about a scheduler address
 EXPECTED_SCHEDULER = "expected the address of a running dask scheduler (`dask scheduler` prints it)"
-#: the LocalCluster's scheduler settings: a task whose worker died is rerun once before it is
-#: lost (a worker killed from outside or out of memory gets a second chance; a crash that
-#: repeats does not take down a third process)
+#: the LocalCluster's scheduler settings: a task whose worker died is rerun once before it is lost
+#: (a worker killed from outside gets a second chance; a crash that repeats takes down no third)
 SCHEDULER_CONFIG = {"distributed.scheduler.allowed-failures": 1, "distributed.worker.profile.enabled": False}
 #: the environment of LocalCluster workers: one thread for BLAS, OpenMP and numba in every
 #: process (N processes on N cores; :func:`execute` also limits the BLAS pools of a remote worker)
@@ -65,14 +52,12 @@ def available_cores() -> int:
         return os.cpu_count() or 1
 
 
-def probe_scheduler(address: str, timeout: float | None = None) -> None:
-    """Raise :class:`validate.errors.UserError` unless ``address`` (``tcp://HOST:PORT`` or
-    ``HOST:PORT``) answers a TCP connection with the dask handshake within ``timeout`` seconds
-    (default :data:`CONNECT_TIMEOUT`). A dask scheduler sends its handshake as soon as a connection
-    is accepted; a server of another protocol (an HTTP server) accepts and waits, and
-    ``distributed.Client`` then waits with it past its own timeout. Other schemes (tls://, ucx://)
-    are left to the client."""
-    timeout = CONNECT_TIMEOUT if timeout is None else timeout
+def probe_scheduler(address: str) -> None:
+    """Raise :class:`validate.errors.UserError` unless ``address`` (``[tcp://]HOST:PORT``; other
+    schemes are left to the client) answers a TCP connection with the dask handshake within
+    :data:`CONNECT_TIMEOUT` seconds (read at the call): a server of another protocol accepts and
+    waits, and ``distributed.Client`` with it past its own timeout."""
+    timeout = CONNECT_TIMEOUT
     scheme, _, rest = address.rpartition("://")
     if scheme not in ("", "tcp"):
         return
@@ -96,12 +81,9 @@ def probe_scheduler(address: str, timeout: float | None = None) -> None:
 
 @dataclass(frozen=True)
 class Job:
-    """One independent run: where its result lives in the cache, how to compute it, how to read it.
-
-    ``task`` is called without arguments, anywhere (it must pickle: a module-level callable or a
-    dataclass of plain data) and returns a result with ``to_dict()``; ``decode`` turns the
-    stored payload back into the result.
-    """
+    """One independent run: its cache ``key``; ``task``, called without arguments anywhere (it
+    pickles: a module-level callable or a dataclass of plain data), returns a result with
+    ``to_dict()``; ``decode`` turns the stored payload back into the result."""
 
     key: CacheKey
     task: Callable[[], Any]
@@ -122,11 +104,9 @@ class CodeMismatch(ExecutorFailure):
 
 
 class Deterministic(RuntimeError):
-    """A task's failure that is its outcome: the same code on the same input fails alike (a
-    shooting Newton that does not converge from its start), so :meth:`Executor.run` files it in
-    the cache as a :class:`Failed` and does not run it again. Its message is the one-line error
-    (:func:`describe` of the original exception). Only :meth:`Executor.run` reads such an entry
-    back, so a task that raises it runs through the executor."""
+    """A task's failure that is its outcome (the same code on the same input fails alike: a shooting
+    Newton that does not converge from its start): :meth:`Executor.run`, the only reader of such an
+    entry, caches it as a :class:`Failed` with its one-line message and does not run it again."""
 
 
 #: the payload key of a cached :class:`Deterministic` failure
@@ -171,18 +151,13 @@ def describe(exc: BaseException) -> str:
 
 
 def execute(task: Callable[[], Any], version: str, packed: bool = False) -> tuple[Any, bytes | None]:
-    """Run one task as every worker does: its result and, with ``packed``, the cache entry's body
-    (:func:`validate.cache.pack`, the expensive part of a cache write, made where the run was made
-    rather than on the client). The result travels as itself: its numpy arrays pickle as buffers,
-    where its payload (lists of floats) cost the worker and the client a CPU second per 20 MB;
-    the client encodes it (:func:`validate.cache.encode`, cheap) and decodes that, as it would a
-    cached entry.
+    """Run one task as every worker does, with one BLAS / OpenMP thread: its result (which pickles
+    its numpy arrays as buffers, cheaper than its payload) and, with ``packed``, the cache entry's
+    body (:func:`validate.cache.pack`, made where the run was made rather than on the client).
 
     ``version`` is the :func:`validate.cache.code_version` of the client that made the key: a
     worker with other model code raises :class:`CodeMismatch` instead of computing a result that
-    would be stored under a key that does not describe it. BLAS and OpenMP pools are limited to
-    one thread, here and on the workers alike (N processes share N cores; the solvers themselves
-    are single-threaded).
+    would be stored under a key that does not describe it.
     """
     here = code_version()
     if here != version:
@@ -206,8 +181,8 @@ class Executor:
     progress : bool
         A tqdm bar of runs done / total with an ETA, on stderr.
 
-    With neither, runs are computed one after another in this process. Use as a context
-    manager (``with Executor(workers=2) as ex: ...``) so a started cluster is shut down.
+    With neither, runs are computed one after another here. A context manager, so a started
+    cluster is shut down.
     """
 
     def __init__(self, workers: int | None = None, scheduler: str | None = None, *, progress: bool = True):
@@ -277,9 +252,8 @@ class Executor:
         if self.workers is not None:
             with dask.config.set(SCHEDULER_CONFIG):
                 # ":0": a free port for the dashboard (another user's cluster may hold 8787)
-                # silence_logs: dask's own log lines (a cancelled run on Ctrl-C, a worker busy in
-                # compiled code losing its heartbeat as the cluster closes) are not the user's
-                # business; what matters reaches them as a failed row or a "not computed" note
+                # silence_logs: dask's own log lines (a run cancelled on Ctrl-C, a lost heartbeat) are
+                # not the user's business; what matters reaches them as a failed row or a note
                 self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                              dashboard_address=":0", env=dict(WORKER_ENV),
                                              silence_logs=logging.CRITICAL)
@@ -309,15 +283,9 @@ class Executor:
         else:
             fn()
 
-    # ------------------------------------------------------------------ running jobs
-
     def run(self, cache: Cache, jobs: Sequence[Job], desc: str = "runs") -> list:
-        """Every job's outcome, in order: its decoded result, or a :class:`Failed`.
-
-        Cached jobs are read here; the others are computed (in this process or on the cluster)
-        and their payloads written into ``cache`` by this process as they arrive. Jobs with the
-        same key are computed once.
-        """
+        """Every job's outcome, in order: its decoded result, or a :class:`Failed`. Cached jobs are
+        read here, the others computed (once per key) and written into ``cache`` here as they arrive."""
         out: list = [None] * len(jobs)
         todo: dict[str, list[int]] = {}
         for i, job in enumerate(jobs):
@@ -364,10 +332,8 @@ class Executor:
                 yield k, Failed(job.label, describe(exc), exc)
 
     def _dask(self, jobs: Sequence[Job], packed: bool) -> Iterator[tuple[int, Any]]:
-        """Futures on the cluster, at most one per worker thread at a time: the scheduler would
-        otherwise hand a worker several runs at once, and a worker that dies takes every run it
-        holds down with it (each counts as a failure of its own), and a worker stuck on a long run
-        holds runs that another worker could have started."""
+        """Futures on the cluster, at most one per worker thread at a time: a worker handed several
+        runs takes them all down when it dies, and holds runs another worker could have started."""
         from distributed import as_completed        # loaded with the cluster (see client)
 
         client = self.client()
@@ -420,8 +386,6 @@ def _failure(job: Job, fut) -> Failed:
 
     exc = fut.exception() if fut.status == "error" else None
     if isinstance(exc, KilledWorker) or exc is None:
-        why = ("its worker process died while running it (killed, out of memory or a crash in compiled code)"
-               if exc is not None else f"the task was {fut.status}")
-        lost = WorkerLost(f"{job.label}: {why}")
-        return Failed(job.label, describe(lost), lost)
+        why = "its worker process died while running it (killed, out of memory or a crash in compiled code)"
+        exc = WorkerLost(f"{job.label}: " + (why if exc is not None else f"the task was {fut.status}"))
     return Failed(job.label, describe(exc), exc)

@@ -1,16 +1,11 @@
 """The FE response curves of a case by harmonic balance with continuation, and their checks.
 
-The curves themselves are the run layer's (:meth:`validate.runs.Runs.fe_curve_job`, traced by
-:func:`fem.corotational.frc.response_curve`); this module says which curves a case asks for, runs
-them together (the executor), and checks them:
-
-- :func:`mesh_study`: the same curves on 2x and 4x the elements, compared at equal Omega along the
-  whole curve (each point against the orbit of the finer curve nearest in amplitude) and
-  Richardson-extrapolated in the element length, with the peak and the folds of every level;
-- :func:`time_domain`: at chosen points, the FE periodic orbit by shooting (:mod:`fem.corotational.shooting`:
-  the generalized-alpha steps of the transient runs) at the time steps h, h/2 and h/4, each started
-  on the HB orbit's state, extrapolated to h -> 0 and set against the HB amplitude (exact in time),
-  with the Floquet multipliers of both.
+The curves are the run layer's (:meth:`validate.runs.Runs.fe_curve_job`); this module says which
+curves a case asks for, runs them together on the executor, and checks them: :func:`mesh_study`
+(the same curves on 2x and 4x the elements, compared at equal Omega along the curve and
+Richardson-extrapolated, with the peak and folds of every level) and :func:`time_domain` (at chosen
+points the FE orbit by shooting, :mod:`fem.corotational.shooting`, at the steps h, h/2 and h/4
+from the HB orbit's state, extrapolated to h -> 0 against the HB amplitude, exact in time).
 """
 from __future__ import annotations
 
@@ -47,15 +42,11 @@ def observed_order(a1: float, a2: float, a3: float, ratio: float = 2.0) -> float
     return math.log(abs(d1 / d2)) / math.log(ratio)
 
 
-# --------------------------------------------------------------------------- which curves
-
-
 def default_range(case: Case) -> tuple[float, float]:
     """The case's Omega range: ``[excitation] sweep``, else 3 % either side of the first
     natural frequency of its corotational model."""
     if case.excitation is not None and case.excitation.sweep is not None:
         return tuple(case.excitation.sweep)
-
     om1 = float(solve_modes(case_model(case), 1)[0][0])
     return 0.97 * om1, 1.03 * om1
 
@@ -63,30 +54,21 @@ def default_range(case: Case) -> tuple[float, float]:
 def default_w0s(case: Case) -> tuple[float, ...]:
     """The case's base amplitudes: ``[excitation] w0``, else those of its ``[[excitation.points]]``."""
     exc = case.excitation
-    if exc is None:
-        return ()
-    return tuple(exc.w0) or tuple(sorted({p.w0 for p in exc.points}))
+    return () if exc is None else tuple(exc.w0) or tuple(sorted({p.w0 for p in exc.points}))
 
 
-def curves(runs, w0s, lam_range: tuple[float, float], *, parameter: str = "omega", harmonics: int = 0,
-           overrides: dict | None = None, executor=None) -> list:
-    """The FE curve at each fixed value (w0 for ``parameter`` "omega", Omega for "w0") over
-    ``lam_range``, computed together on ``executor``; a curve that failed is a
-    :class:`validate.executor.Failed` in its place."""
-    jobs = [runs.fe_curve_job(parameter, v, *lam_range, overrides=overrides, harmonics=harmonics) for v in w0s]
+def curves(runs, w0s, lam_range: tuple[float, float], *, harmonics: int = 0, executor=None) -> list:
+    """The FE curve in Omega over ``lam_range`` at each w0 of ``w0s``, computed together on
+    ``executor``; a curve that failed is a :class:`validate.executor.Failed` in its place."""
+    jobs = [runs.fe_curve_job("omega", v, *lam_range, harmonics=harmonics) for v in w0s]
     return runs.prefetch(jobs, executor, desc="FE curves by harmonic balance")
-
-
-# --------------------------------------------------------------------------- outputs
 
 
 def curve_dict(c: ResponseCurve) -> dict:
     """The curve as the command line's JSON: points, folds, bifurcations, peak, hysteresis."""
     key, fixed = ("omega", "w0") if c.parameter == "omega" else ("w0", "omega")
-    pts = [{key: float(v), "amplitude": float(a), "mean": float(m), "stable": bool(s),
-            "max_multiplier": None if not np.isfinite(mu) else float(mu), "max_slope": float(sl), "harmonics": int(h)}
-           for v, a, m, s, mu, sl, h in zip(c.values, c.amplitude, c.mean, c.stable, c.max_multiplier, c.max_slope,
-                                            c.harmonics)]
+    pts = [{**{k: v for k, v in r.items() if k != fixed},
+            "max_multiplier": r["max_multiplier"] if np.isfinite(r["max_multiplier"]) else None} for r in curve_rows(c)]
     zone = c.hysteresis
     return {fixed: c.fixed, "points": pts,
             "folds": [{key: f["at"], "amplitude": f["amplitude"], "exact": f["exact"]} for f in c.folds],
@@ -141,12 +123,9 @@ def describe(c: ResponseCurve, timing: bool = True, force: bool = False) -> str:
         parts.append("no fold: a single branch")
     if zone is not None:
         parts.append(f"hysteresis zone {zone[0]:.6g}..{zone[1]:.6g} {unit}")
-    for b in c.bifurcations:
-        parts.append(f"{b['kind'].replace('_', ' ')} at {b['at']:.6g} {unit}")
-    if c.peak is not None:
-        parts.append(f"peak {1e3 * c.peak['amplitude']:.4f} mm at {c.peak['at']:.6g} {unit}")
-    else:
-        parts.append("no peak inside the range")
+    parts += [f"{b['kind'].replace('_', ' ')} at {b['at']:.6g} {unit}" for b in c.bifurcations]
+    parts.append("no peak inside the range" if c.peak is None else
+                 f"peak {1e3 * c.peak['amplitude']:.4f} mm at {c.peak['at']:.6g} {unit}")
     line = "; ".join(parts) + (f" ({c.wall_time:.1f} s)" if timing else "")
     if not c.complete:
         line += "; INCOMPLETE: " + "; ".join(c.messages)
@@ -186,10 +165,9 @@ def _unaudited(au: dict, unit: str) -> str:
 
 
 def uncertainty_text(c: ResponseCurve) -> str:
-    """Both audits of a curve in one short clause (the report's findings): the largest relative
-    change of the amplitude with more harmonics and on more elements where the curve is not steep,
-    and the shift in the parameter it amounts to on the steep points; and where the curve ended
-    early, that nothing beyond is judged."""
+    """Both audits of a curve in one short clause (the report's findings): the amplitude's largest
+    change with more harmonics and on more elements, the shift it amounts to on the steep points,
+    and where the curve ended early, that nothing beyond is judged."""
     unit = "rad/s" if c.parameter == "omega" else "m"
     changes, shifts, unaudited = [], [], []
     for kind in ("harmonic", "mesh"):
@@ -224,13 +202,9 @@ def uncertainty_text(c: ResponseCurve) -> str:
     return text
 
 
-# --------------------------------------------------------------------------- harmonics
-
-
-def harmonic_tables(case: Case, c: ResponseCurve, harmonics=None) -> list[dict]:
-    """The harmonic-convergence tables of a curve: at its peak and next to each fold (the point
-    traced just before it), the orbit solved again at H = 1, 3, 5, ... up to four beyond the
-    energy test's (``harmonics`` to choose others)."""
+def harmonic_tables(case: Case, c: ResponseCurve) -> list[dict]:
+    """The harmonic-convergence tables of a curve: at its peak and next to each fold, the orbit
+    solved again at H = 1, 3, 5, ... up to four beyond the energy test's."""
     model = case_model(case, {"elements_per_beam": list(c.provenance.settings["elements_per_beam"])})
     orbits = c.info.get("orbits") or {}
     where = ([("the peak", orbits["peak"])] if orbits.get("peak") else []) + [
@@ -238,22 +212,18 @@ def harmonic_tables(case: Case, c: ResponseCurve, harmonics=None) -> list[dict]:
     out = []
     for label, o in where:
         H = (len(o["c"]) - 1) // 2
-        hs = sorted(set(harmonics or range(1, H + 5, 2)) | {H, H + 4})
+        hs = sorted(set(range(1, H + 5, 2)) | {H, H + 4})
         out.append({"where": label, "omega": o["omega"], "w0": o["w0"], "H": H,
                     "rows": harmonic_table(model, o, hs)})
     return out
 
 
-# --------------------------------------------------------------------------- the mesh along the curve
-
-
 MESH_FACTORS = (2, 4)
 
 
-def refined_overrides(case: Case, factor: int, overrides: dict | None = None) -> dict:
+def refined_overrides(case: Case, factor: int) -> dict:
     """``[fem]`` overrides with ``factor`` times the corotational elements of every beam."""
-    counts = case_model(case, overrides).counts
-    return {**(overrides or {}), "elements_per_beam": [factor * int(n) for n in counts]}
+    return {"elements_per_beam": [factor * int(n) for n in case_model(case).counts]}
 
 
 def _matched(fine: ResponseCurve, value: float, amplitude: float) -> float:
@@ -270,17 +240,14 @@ def _extrapolated(levels, ratio: float) -> float:
     return richardson(levels[-2], levels[-1], ratio, observed_order(*levels[:3], ratio) or 2.0)
 
 
-def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_FACTORS, executor=None,
-               harmonics: int = 0) -> list[dict]:
-    """Per curve: the case's mesh and ``factors`` times its elements, compared along the curve.
-
-    Returns per fixed value {"fixed", "levels": [{"factor", "peak", "folds"}], "points": [{value,
-    amplitude per level, change between successive levels, observed order, extrapolated}],
-    "max_change" (the largest |A_finest / A_case - 1| over the points matched on every level, but
-    those between the levels' positions of a fold, where the fold's shift is the measure),
-    "max_change_last" (between the two finest), "peak", "folds" extrapolated}."""
+def mesh_study(runs, w0s, lam_range, *, factors=MESH_FACTORS, executor=None, harmonics: int = 0) -> list[dict]:
+    """Per curve in Omega: the case's mesh and ``factors`` times its elements, compared along the curve:
+    {"fixed", "levels": [{"factor", "peak", "folds", ...}], "points": [{value, amplitudes, changes,
+    order, extrapolated}], "max_change" (the largest |A_finest / A_case - 1| over the points matched
+    on every level outside the folds' shifts), "max_change_last" (between the two finest), and the
+    extrapolated "peak" and "folds"}."""
     levels = [None] + [refined_overrides(runs.case, k) for k in factors]
-    jobs = [runs.fe_curve_job(parameter, v, *lam_range, overrides=o, harmonics=harmonics,
+    jobs = [runs.fe_curve_job("omega", v, *lam_range, overrides=o, harmonics=harmonics,
                               mesh_audit=MESH_AUDIT_FACTOR if o is None else 0) for o in levels for v in w0s]
     outcomes = runs.prefetch(jobs, executor, desc="FE curves on refined meshes")
     ratio = float(factors[0])
@@ -318,7 +285,7 @@ def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_F
         judged = [r for r in rows if not r["fold_window"]]
         ch = [abs(r["amplitudes"][-1] / r["amplitudes"][0] - 1) for r in judged]
         last = [abs(r["changes"][-1]) for r in judged]
-        out.append({"fixed": v, "parameter": parameter, "factors": [1, *factors],
+        out.append({"fixed": v, "parameter": "omega", "factors": [1, *factors],
                     "levels": [{"factor": k, "elements": c.provenance.settings.get("elements_per_beam"),
                                 "peak": c.peak, "folds": [f["at"] for f in c.folds], "points": len(c.values),
                                 "complete": c.complete} for k, c in zip([1, *factors], cs)],
@@ -329,16 +296,12 @@ def mesh_study(runs, w0s, lam_range, *, parameter: str = "omega", factors=MESH_F
     return out
 
 
-# --------------------------------------------------------------------------- the time domain
-
-
 STEP_FACTORS = (1, 2, 4)
 
 
 def sensitivity(c: ResponseCurve) -> np.ndarray:
-    """|d ln A / d ln lam| along the curve's own tangent (its ``sensitivity``, exact beside a fold);
-    differences between neighbours (:func:`validate.continuation.log_slope`) for a curve without
-    tangents."""
+    """|d ln A / d ln lam| along the curve's own tangent (exact beside a fold), else by differences
+    between neighbours (:func:`validate.continuation.log_slope`)."""
     return np.asarray(c.sensitivity, float) if c.sensitivity is not None else log_slope(c.values, c.amplitude)
 
 
@@ -359,10 +322,9 @@ def multiplier_gaps(c: ResponseCurve) -> tuple[np.ndarray, float]:
 
 
 def fold_sides(c: ResponseCurve) -> list[int]:
-    """Indices of the points on either side of each fold, nearest to it along the curve, whose
-    largest multiplier is at least :data:`FOLD_SIDE_GAP` of the damping's distance from 1: one on
-    the stable branch, one on the unstable (where the multipliers, not the amplitude, are what the
-    time domain checks: the amplitude's sensitivity to Omega is unbounded at the fold)."""
+    """Indices of the points nearest each fold on either side (stable and unstable branch) whose
+    largest multiplier is at least :data:`FOLD_SIDE_GAP` of the damping's distance from 1: there the
+    time domain checks the multipliers, the amplitude's sensitivity being unbounded at the fold."""
     gap, ref = multiplier_gaps(c)
     out: list[int] = []
     for f in c.folds:
@@ -376,11 +338,10 @@ def fold_sides(c: ResponseCurve) -> list[int]:
 
 
 def verification_points(c: ResponseCurve, count: int = 5) -> list[int]:
-    """Indices of the points of the curve to check in the time domain: the first point (far from
-    the resonance); the stable one nearest the peak; both sides of every fold (:func:`fold_sides`,
-    stable and unstable); inside a hysteresis zone the point nearest its middle on each stable
-    branch; then the most sensitive stable ones left (a steep side), while the check of the
-    amplitude is well posed there (:data:`MAX_SENSITIVITY`). ``count`` points besides the folds'."""
+    """Indices of ``count`` points of the curve to check in the time domain, and both sides of every
+    fold (:func:`fold_sides`): the first point, the stable one nearest the peak, in a hysteresis
+    zone the middle of each stable branch, then the most sensitive stable ones where the amplitude
+    check is well posed (:data:`MAX_SENSITIVITY`)."""
     v, a, st = c.values, c.amplitude, c.stable
     gap, ref = multiplier_gaps(c)
     ok = st & (sensitivity(c) <= MAX_SENSITIVITY) & (gap >= SHOOTING_GAP * ref)
@@ -432,13 +393,13 @@ def _hb_shooting(case: Case, omega: float, w0: float, state: tuple, overrides: d
         raise Deterministic(executor.describe(exc)) from exc
 
 
-def shooting_job(runs, c: ResponseCurve, index: int, factor: int, overrides: dict | None = None):
+def shooting_job(runs, c: ResponseCurve, index: int, factor: int):
     """The FE orbit by shooting at the curve's point ``index`` with the time step h / ``factor``,
     started on that point's HB state (a Newton that fails is cached as that failure)."""
     om, w0 = (float(c.values[index]), c.fixed) if c.parameter == "omega" else (c.fixed, float(c.values[index]))
     x = np.asarray(c.info["states"][index], float)
     n = len(x) // 2
-    over = {**(overrides or {}), "time_step": runs.case.fem.time_step / factor}
+    over = {"time_step": runs.case.fem.time_step / factor}
     key = {"omega": om, "w0": w0, "start": {"hb_amplitude": float(c.amplitude[index]),
                                             "state": hashlib.sha256(x.tobytes()).hexdigest()[:16]}, **over}
     return runs.job("fe_orbit", "fem-corotational", key, partial(_hb_shooting, runs.case, om, w0, (x[:n], x[n:]), over),
@@ -477,16 +438,10 @@ def time_domain(runs, c: ResponseCurve, indices=None, *, factors=STEP_FACTORS, e
 
 
 def _multiplier_difference(hb_mu, shooting_mu) -> float | None:
-    """|max |mu_HB| - max |mu_shooting||: the largest modulus, which decides stability.
-
-    Not multiplier by multiplier: the T-beam's damping (viscous, proportional to the mass) gives
-    every mode nearly the same modulus, exp(-c T / (2 rho A)), so the largest ones are a set of
-    modes in either order; their phases omega_k T mod 2 pi are the time step's period error of
-    each mode in the shooting, and for modes above (H + 1/2) Omega the truncated Hill problem's
-    (:func:`fem.corotational.hb.hill_exponents`), neither a statement about stability."""
-    if not hb_mu or not shooting_mu:
-        return None
-    return abs(_largest(hb_mu) - _largest(shooting_mu))
+    """|max |mu_HB| - max |mu_shooting||: the largest modulus, which decides stability. Not
+    multiplier by multiplier: mass-proportional damping gives every mode nearly the same modulus,
+    and their phases carry the time step's and the truncated Hill problem's period errors."""
+    return abs(_largest(hb_mu) - _largest(shooting_mu)) if hb_mu and shooting_mu else None
 
 
 def _largest(mu) -> float | None:

@@ -1,29 +1,22 @@
 """The FE formulations side by side: ANCF, Beam2D and corotational against the case's own element.
 
-Where the three independent FE formulations of :mod:`fem` agree, the FE number
-is trusted; where they do not, the report says so. Every formulation E of the profile's
-``fe_formulations`` is run through the one cached run layer (:class:`validate.runs.Runs`) with the
-``[fem]`` overrides of :func:`formulation_overrides` (its element at the mesh matched to the case's
-own), and compared with the case's own ``[fem] element`` ("own"):
+Where the independent FE formulations of :mod:`fem` agree, the FE number is trusted; where they
+do not, the report says so. Every formulation of the profile's ``fe_formulations`` runs through
+the cached run layer at the mesh matched to the case's own (:func:`formulation_overrides`) and is
+compared with the case's own ``[fem] element``:
 
-- natural frequencies on its mesh and on the mesh with twice the elements; the uncertainty of
-  omega_h is the Richardson estimate of its discretization error,
-  |omega_h - omega_0| / omega_0 with omega_0 = omega_h2 + (omega_h2 - omega_h) / (2^p - 1) and p the
-  formulation's order (:data:`fem.modal.ORDER`);
-- at each of the case's steady points the steady amplitude A of the response point, every
-  formulation's transient started on the same ROM orbit (:func:`validate.runs.fe_start_state`), with its
-  uncertainty: the change with twice the elements and half the step
-  (:func:`validate.plan.fe_refined`) plus the settling fit's predicted remaining distance;
-- over the same window from the same orbit (``fe_formulation_window`` periods) the time
-  histories of every formulation (the overlay and its difference panel) and the amplitude of the
-  window's last period, with the same refinement where the profile runs it. The start transient is
-  the same for every formulation that models the same structure, so the window compares them
-  without waiting for them to settle; an expensive formulation (Beam2D in ``fast``,
-  ``fe_formulation_window_only``) gets only this and its frequencies.
+- natural frequencies, with the Richardson estimate of the discretization error from a mesh
+  doubling at the formulation's order (:data:`fem.modal.ORDER`) as their uncertainty;
+- at each steady point the steady amplitude of the response point from the same ROM orbit, its
+  uncertainty the change with twice the elements and half the step (:func:`validate.plan.fe_refined`)
+  plus the settling fit's predicted remaining distance;
+- over the same window from the same orbit (``fe_formulation_window`` periods) the time histories
+  and the last period's amplitude: the start transient is common to every formulation, so the
+  window compares them without waiting for them to settle (all that the expensive
+  ``fe_formulation_window_only`` ones get besides their frequencies).
 
-A difference is *beyond the uncertainty* when |diff| exceeds the sum of both formulations'
-uncertainties. The run part (:func:`tasks`) belongs to the application layer; the comparison part
-(:func:`table`, :func:`metrics`, :func:`finding`) runs no solver.
+A difference is *beyond the uncertainty* when |diff| exceeds the sum of both uncertainties.
+:func:`table`, :func:`metrics` and :func:`finding` run no solver.
 """
 from __future__ import annotations
 
@@ -48,9 +41,8 @@ from .signals import steady_state
 LABELS = {"ancf": "ANCF", "beam2d": "Beam2D", "corotational": "corotational"}
 #: the Euler-Bernoulli formulations (no shear deformation, no rotary inertia of the section)
 EULER_BERNOULLI = ("ancf", "corotational")
-#: factors on kappa G A and rho I that take the Simo-Reissner Beam2D to its Euler-Bernoulli limit
-#: (as :func:`fem.modal.frequency_budget`: 1/100 of each effect is left, ~1e-5 relative at mode 8
-#: of the T-beam, the round-off level of the stiffened eigenproblem)
+#: factors on kappa G A and rho I that take the Simo-Reissner Beam2D to its Euler-Bernoulli limit (as
+#: :func:`fem.modal.frequency_budget`: 1/100 of each effect left, the stiffened eigenproblem's round-off)
 EB_LIMIT = 100.0
 #: round-off of the stiffened Beam2D eigenproblem, % (1e-5 relative: :func:`fem.modal.frequency_budget`)
 EB_ROUNDOFF_PCT = 1e-3
@@ -107,20 +99,12 @@ class Formulations:
         return out
 
 
-# --------------------------------------------------------------------------- overrides
-
-
 def formulation_overrides(case: Case, element: str, base: Mapping[str, Any] | None = None) -> dict:
-    """``[fem]`` overrides that run ``element`` at the mesh matched to the case's own.
-
-    The own element (``[fem] element`` after the profile's ``base`` overrides) needs none. Any
-    other gets, beam by beam, the own element count scaled by the ratio of the two formulations'
-    default element lengths (:data:`fem.mesh.DEFAULT_ELEMENT_LENGTH`: the meshes at which each
-    is converged for the T-beam), rounded up: the cubic ANCF and corotational elements share a
-    mesh, the linear Beam2D takes 20 times the elements. A case that refines its own mesh (the
-    L-frame's 24 ANCF elements per 0.3 m) refines every formulation alike. Every other ``[fem]``
-    setting (step, spectral radius, Newton, damping discretization) is the case's.
-    """
+    """``[fem]`` overrides that run ``element`` at the mesh matched to the case's own (none for the
+    own element, ``[fem] element`` after the profile's ``base``): beam by beam the own element
+    count scaled by the ratio of the default element lengths (:data:`fem.mesh.DEFAULT_ELEMENT_LENGTH`),
+    rounded up, so a case that refines its own mesh refines every formulation alike; every other
+    ``[fem]`` setting is the case's."""
     own = resolve_settings(case, dict(base or {}))
     if element == own.element:
         return {}
@@ -133,9 +117,6 @@ def _doubled(case: Case, over: dict, base: Mapping[str, Any]) -> dict:
     """``over`` with twice the elements of every beam (the modal mesh doubling)."""
     counts = element_counts(case, resolve_settings(case, {**base, **over}))
     return {**over, "elements_per_beam": [2 * n for n in counts]}
-
-
-# --------------------------------------------------------------------------- the runs
 
 
 def tasks(runner, res, guarded: Callable) -> list[Task]:
@@ -239,9 +220,6 @@ def tasks(runner, res, guarded: Callable) -> list[Task]:
     return out
 
 
-# --------------------------------------------------------------------------- comparison
-
-
 def window_amplitude(r: ResponseResult) -> float:
     """Amplitude (half peak-to-peak, :func:`validate.signals.steady_state`) of the response point
     over the last excitation period of a run."""
@@ -249,13 +227,18 @@ def window_amplitude(r: ResponseResult) -> float:
 
 
 def window_difference(r: ResponseResult, ref: ResponseResult, channel: str = "tip") -> tuple[np.ndarray, np.ndarray]:
-    """(t - t0, r - ref) of a channel over the common time of two runs from the same start (``r``
-    interpolated onto ``ref``'s samples; both runs use the same step, so this is exact but for the
-    step's rounding to the run's length)."""
+    """(t - t0, r - ref) of a channel over the common time of two runs from the same start, ``r``
+    interpolated onto ``ref``'s samples (exact but for rounding: both runs use the same step)."""
     t = ref.t
     keep = t <= r.t[-1] + 1e-12
     y = np.interp(t[keep], r.t, np.asarray(r.channels[channel])) - np.asarray(ref.channels[channel])[keep]
     return t[keep] - t[0], y
+
+
+def fe_remaining(fe: ResponseResult) -> float:
+    """Predicted relative distance of the FE run's last window from its steady state (nan without)."""
+    v = (fe.info.get("steady") or {}).get("remaining")
+    return float(v) if v is not None else float("nan")
 
 
 def _rel_pct(a: float, b: float) -> float:
@@ -270,12 +253,9 @@ def _richardson_pct(a: np.ndarray, b: np.ndarray, element: str) -> np.ndarray:
 
 def table(form: Formulations | None) -> pd.DataFrame:
     """Formulation x quantity, long form: one row per (quantity, element) with its value, its
-    uncertainty (%), what that uncertainty is, the difference from the own element (%), and
-    whether that difference is beyond both uncertainties.
-
-    Quantities: ``omega_<k>`` (rad/s), ``A steady at <point>`` and ``A window at <point>`` (m);
-    ``wall_time`` (s) is the wall time of the run behind an amplitude (what each formulation costs).
-    """
+    uncertainty (%) and what it is, the difference from the own element (%), whether that is beyond
+    both uncertainties, and the wall time of the run behind an amplitude. Quantities: ``omega_<k>``
+    (rad/s), ``A steady at <point>`` and ``A window at <point>`` (m)."""
     cols = ["quantity", "kind", "point", "mode", "element", "own", "unit", "value", "uncertainty_pct",
             "uncertainty", "diff_pct", "beyond", "eb_limit_diff_pct", "explained", "note", "wall_time"]
     if form is None:
@@ -324,8 +304,7 @@ def table(form: Formulations | None) -> pd.DataFrame:
                                                 else "no steady run")
                 continue
             vals[e] = r.amplitude
-            rem = (r.info.get("steady") or {}).get("remaining")
-            rem = float(rem) * 100.0 if rem is not None else np.nan
+            rem = 100.0 * fe_remaining(r)
             fine = fp.refined.get(e)
             if fine is not None:
                 ch = abs(_rel_pct(fine.amplitude, r.amplitude))
@@ -363,7 +342,7 @@ def table(form: Formulations | None) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=cols)
 
 
-def metrics(form: Formulations | None, tab: pd.DataFrame, metric_cls, why_missing: str = "") -> list:
+def metrics(form: Formulations | None, tab: pd.DataFrame, metric_cls) -> list:
     """The registry's ``fe_formulation_*_<ELEMENT>`` metrics (:data:`validate.case.metrics.FORMULATION_PREFIXES`)
     of every formulation other than the case's own, as ``metric_cls(key, value, reason)``."""
     out = []
@@ -389,14 +368,14 @@ def metrics(form: Formulations | None, tab: pd.DataFrame, metric_cls, why_missin
                     vals.append(float(np.max(np.abs(d))) / window_amplitude(ref) * 100.0)
                 ok = bool(vals)
                 out.append(metric_cls(key, max(vals) if ok else None,
-                                      "" if ok else (notes or why_missing or "no window runs")))
+                                      "" if ok else (notes or "no window runs")))
                 continue
             rows = tab[(tab.kind == kinds[prefix]) & (tab.element == e)]
             d = rows.diff_pct.to_numpy(float)
             if len(d) and np.all(np.isfinite(d)):
                 out.append(metric_cls(key, float(np.max(np.abs(d)))))
             else:
-                reason = notes or why_missing or "no result"
+                reason = notes or "no result"
                 if prefix == "fe_formulation_amp_rel_err_pct_max" and e in form.window_only:
                     reason = "window only in this profile (fe_formulation_window_only); the full profile runs it"
                 out.append(metric_cls(key, None, reason))
@@ -404,9 +383,8 @@ def metrics(form: Formulations | None, tab: pd.DataFrame, metric_cls, why_missin
 
 
 def finding(tab: pd.DataFrame) -> dict | None:
-    """Do the FE formulations agree within their uncertainties? ``{"agree": bool, "sentence": str,
-    "beyond": [rows]}`` over every quantity whose both uncertainties are known; ``None`` without
-    a comparison."""
+    """Do the FE formulations agree within their uncertainties (where both are known)? ``{"agree",
+    "explained", "sentence", "brief", "beyond": [rows]}``; ``None`` without a comparison."""
     if tab is None or tab.empty or not (tab.diff_pct.notna()).any():
         return None
     others = tab[tab.diff_pct.notna()]

@@ -7,11 +7,9 @@ tree of beams are orthogonal only in the mass inner product of the whole structu
 
 where the second sum is the rigid motion of each child beam along its own axis e_c, carried by
 the end displacement d = v_p(l_p) n_p of its parent (mass m_c = rho_c A_c l_c; chen2022's
-junction term (rho2 l2 + rho3 l3) v1(l1) of the T-beam). The transverse samples alone leave that
-term out, so two orthogonal global modes with a large junction motion (the T-beam's first two)
-can have a plain MAC far from 0 although they are distinct modes. With the mass on both sides the
-off-diagonal terms measure a real mix-up. Euler-Bernoulli kinematics (no rotary inertia), linear
-(the axial shortening is second order); the integral is the trapezoid rule on the sample points.
+junction term of the T-beam). Without it two orthogonal modes with a large junction motion (the
+T-beam's first two) can have a plain MAC far from 0; with it the off-diagonal terms measure a
+real mix-up. Euler-Bernoulli, linear kinematics; the trapezoid rule on the sample points.
 """
 from __future__ import annotations
 
@@ -38,11 +36,10 @@ def _trapezoid_weights(x: np.ndarray) -> np.ndarray:
     return np.r_[half, 0.0] + np.r_[0.0, half]
 
 
-def energy_coordinates(case, modal: ModalResult, beams=None) -> tuple[np.ndarray, np.ndarray]:
+def energy_coordinates(case, modal: ModalResult) -> tuple[np.ndarray, np.ndarray]:
     """Coordinates and weights of the mass inner product: (Y, w) with Y (n_modes, m) and the
-    diagonal weights w (m,) such that <a, b>_M = sum_k w_k Y_ak Y_bk. ``beams`` orders the
-    beams (default: the case's)."""
-    names = [b.name for b in case.beams] if beams is None else list(beams)
+    diagonal weights w (m,) such that <a, b>_M = sum_k w_k Y_ak Y_bk, the case's beams in order."""
+    names = [b.name for b in case.beams]
     by_name = {b.name: b for b in case.beams}
     shapes = {s.beam: s for s in modal.shapes}
     frames = beam_frames(case)

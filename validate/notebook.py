@@ -1,12 +1,9 @@
 """The case-comparison notebook: ``reports/<case>/compare.ipynb``.
 
-The notebook is generated with nbformat and holds no results: it loads them from the cache
-that ``gmmval report`` filled (:func:`load_comparison`, cached results only unless ``COMPUTE``
-is set; the GMM modal analysis, under a second, is computed when absent) and draws the same
-comparisons as the report, plus two cells that put two ROM variants, or two cases, side by side.
-
-Paths in the notebook are relative to the directory ``gmmval`` was run in (``ROOT``, itself
-relative to the notebook), so the committed notebook works from a fresh clone.
+It holds no results: it loads them from the cache ``gmmval report`` filled (:func:`load_comparison`,
+cached results only unless ``COMPUTE``) and draws the report's comparisons, plus two cells that put
+two ROM variants, or two cases, side by side. Its paths are relative to the directory ``gmmval``
+was run in (``ROOT``, itself relative to the notebook), so the committed notebook works from a clone.
 """
 from __future__ import annotations
 
@@ -28,9 +25,8 @@ from .profiles import get_profile
 def load_comparison(case_file: str | Path, overrides: Iterable[str] = (), profile: str = "fast",
                     cache_dir: str | Path | None = None, compute: bool = False, root: str | Path = ".",
                     profile_set: Iterable[str] = ()):
-    """(case, results, comparison) of a case file, from the cache (``case_file`` and ``cache_dir``
-    relative to ``root``); with ``compute``, what is not cached is computed (FE runs take minutes),
-    else reported as missing."""
+    """(case, results, comparison) of a case file from the cache (paths relative to ``root``); what
+    is not cached is computed with ``compute`` (FE runs take minutes), else reported as missing."""
     root = Path(root)
     case = load_case(root / case_file, list(overrides))
     cache = Cache(root / cache_dir if cache_dir is not None else None)
@@ -42,9 +38,8 @@ def _rel(path: Path, start: Path) -> str:
     """``path`` relative to ``start`` when one lies inside the other (the notebook in
     reports/<case>/ under the run directory, the cache under it), else absolute."""
     path, start = path.resolve(), start.resolve()
-    if path.is_relative_to(start) or start.is_relative_to(path):
-        return os.path.relpath(path, start)
-    return str(path)
+    inside = path.is_relative_to(start) or start.is_relative_to(path)
+    return os.path.relpath(path, start) if inside else str(path)
 
 
 PARAMS = """\
@@ -172,9 +167,7 @@ def other_case(case: Case, case_rel: str, overrides: list[str]) -> tuple[str, li
         return case_rel, list(overrides) + ["beams.1.length=0.35"]
     here = Path(case.path)
     others = sorted(p for p in here.parent.glob("slewing_*.toml") if p.resolve() != here.resolve())
-    if others:
-        return str(Path(case_rel).parent / others[0].name), []
-    return case_rel, list(overrides)
+    return (str(Path(case_rel).parent / others[0].name), []) if others else (case_rel, list(overrides))
 
 
 def build_notebook(case: Case, profile, *, notebook_dir: str | Path, cache: Cache,
@@ -199,19 +192,13 @@ def build_notebook(case: Case, profile, *, notebook_dir: str | Path, cache: Cach
         v4.new_code_cell(PARAMS.format(root=_rel(root, Path(notebook_dir)), case=case_rel, overrides=list(overrides),
                                        profile=profile.name, tweaks=list(profile.tweaks), cache=cache_rel)),
         v4.new_code_cell(LOAD),
-        v4.new_markdown_cell("## Natural frequencies, MAC and mode shapes"),
-        v4.new_code_cell(FREQ),
-        v4.new_markdown_cell("## Steady state of the response point: overlays, Poincaré sections, spectra"),
-        v4.new_code_cell(STEADY),
-        v4.new_markdown_cell("## Frequency response curves"),
-        v4.new_code_cell(FRC),
-        v4.new_markdown_cell("## Slewing runs (slewing cases)"),
-        v4.new_code_cell(SLEWING),
-        v4.new_markdown_cell("## Two ROM variants side by side"),
-        v4.new_code_cell(VARIANTS),
-        v4.new_markdown_cell("## Two cases side by side"),
-        v4.new_code_cell(CASES.format(other_case=oc, other_overrides=oo)),
     ]
+    for title, code in (("Natural frequencies, MAC and mode shapes", FREQ),
+                        ("Steady state of the response point: overlays, Poincaré sections, spectra", STEADY),
+                        ("Frequency response curves", FRC), ("Slewing runs (slewing cases)", SLEWING),
+                        ("Two ROM variants side by side", VARIANTS),
+                        ("Two cases side by side", CASES.format(other_case=oc, other_overrides=oo))):
+        nb.cells += [v4.new_markdown_cell(f"## {title}"), v4.new_code_cell(code)]
     for i, c in enumerate(nb.cells):
         c["id"] = f"cell-{i}"          # stable ids: regenerating an unchanged notebook changes nothing
     return nb

@@ -1,15 +1,13 @@
 """Where a command may write, checked before anything is computed: the one place an output path
 is made.
 
-- An output folder is ``<out>/<case name>/`` (:func:`case_dir`) and nowhere else: the name is checked
-  again where the path is made, so a :class:`Case` built any other way than by the case reader
-  (tests, ``dataclasses.replace``) can never make a command write outside ``out``.
-- A folder already there is replaced only if gmmval wrote it, as the same kind of output: every
-  output folder carries :data:`MANIFEST` (:func:`write_manifest`, checked by :func:`output_dir`).
-- ``--out`` (:func:`check_out`) and every output file (:func:`check_file`) are probed on the file
-  system with a temporary entry of the name the writer will use, so a file in the way, a read-only
-  folder or a name too long is one line, exit 2, not a traceback after minutes of computing. Files
-  are written whole or not at all (:func:`write_file`).
+- An output folder is ``<out>/<case name>/`` (:func:`case_dir`, the name checked where the path is
+  made, however the :class:`Case` was built) and nowhere else.
+- A folder already there is replaced only if gmmval wrote it as the same kind of output (its
+  :data:`MANIFEST`, :func:`write_manifest`, checked by :func:`output_dir`).
+- ``--out`` (:func:`check_out`) and every output file (:func:`check_file`) are probed with a
+  temporary entry of the writer's name: a file in the way, a read-only folder or a name too long is
+  one line, exit 2, before minutes of computing. Files are written whole or not at all (:func:`write_file`).
 """
 from __future__ import annotations
 
@@ -70,10 +68,9 @@ def check_out(out: str | Path, option: str = "--out") -> Path:
 
 
 def output_dir(out: str | Path, name: str, kind: str, option: str = "--out") -> Path:
-    """``<out>/<name>/`` for an output folder of ``kind``, checked before anything is computed:
-    ``out`` usable (:func:`check_out`), ``name`` one plain component (:func:`case_dir`), the
-    temporary folder beside it makeable, and a folder already there one that ``kind`` may replace
-    (:func:`foreign`); else :class:`UserError`, and nothing is touched."""
+    """``<out>/<name>/`` for an output folder of ``kind``, checked before anything is computed
+    (:func:`check_out`, :func:`case_dir`, the temporary folder beside it, :func:`foreign`); else
+    :class:`UserError`, and nothing is touched."""
     final = case_dir(out, name)
     base = check_out(out, option)
     try:
@@ -126,9 +123,8 @@ def write_manifest(folder: Path, kind: str, name: str) -> Path:
 
 
 def check_file(path: str | Path | None, option: str) -> Path | None:
-    """An output file ``path`` of ``option`` (``--csv``), checked before computing: not empty, not a
-    folder, in an existing folder where the writer's temporary file (:func:`write_file`) can be made
-    (not read-only, the name not too long). None stays None (the option was not given)."""
+    """An output file ``path`` of ``option`` (``--csv``; None: not given), checked before computing:
+    a name, not a folder, in an existing folder where :func:`write_file`'s temporary file can be made."""
     if path is None:
         return None
     if str(path).strip() == "":

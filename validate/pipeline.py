@@ -1,23 +1,16 @@
 """Run every model a report needs on one case, through the run layer (:mod:`validate.runs`).
 
-Both sides start from the same :class:`validate.case.Case`: the GMM modal analysis and the FE
-modal analysis; for each of the case's steady points (``[[excitation.points]]``) the periodic
+The GMM and FE modal analyses; at each steady point (``[[excitation.points]]``) the periodic
 orbit of every ROM variant and the FE's by harmonic balance; each ROM's and the FE's response
-curve by harmonic balance, and the transients that verify the FE's.
+curve, and the transients that verify the FE's. The work is a list of :class:`Task` run in
+waves: what the FE runs need (GMM modes, ROM orbits and curves), the FE runs (the formulations'
+transients included), then the FE checks that read them (those transients refined, the curve's
+verification); the independent runs of a wave go to the executor together
+(:class:`validate.executor.Executor`).
 
-The work is a list of :class:`Task` in dependency order, run in waves: first everything the FE
-runs need (the modal analyses of the GMM, the ROM orbits and curves), then the FE modal analysis,
-the FE orbit of every point, the FE curves and the formulations' transients from the ROM orbits,
-then the FE checks (those transients refined, the curve's time-domain verification), which read
-those. The independent FE runs of a wave go to the executor together
-(:class:`validate.executor.Executor`: serially by default, or on a dask cluster), then the
-wave's tasks read their results.
-
-A solver that gives up (:class:`fem.FemSolveError`, a slewing ROM's
-:class:`gmm.slewing_sim.RomSolveError`), a run whose worker was lost
-(:class:`validate.executor.ExecutorFailure`) or a result that the run layer may not compute
-(:class:`validate.runs.Unavailable`) makes its part :class:`Missing` with the reason; the
-report says so instead of showing a number. Any other error is a real failure and propagates.
+A solver that gives up (:data:`SOLVER_ERRORS`) or a result the run layer may not compute
+(:class:`validate.runs.Unavailable`) makes its part :class:`Missing` with the reason, which the
+report shows instead of a number; any other error propagates.
 """
 from __future__ import annotations
 
@@ -91,9 +84,8 @@ class CaseResults:
     fe_verify: dict[tuple[int, str], ResponseResult] = field(default_factory=dict)
     #: the amplitude of the ROM orbit each verification transient started on, {k: amplitude}
     verify_starts: dict[int, float] = field(default_factory=dict)
-    #: ``[excitation.period_doubling]``: each model's curves on the Omega / 2 basis with their
-    #: period-2 branches, {(label of :data:`PD_MODELS`, parameter): result}, and the multiple-scales
-    #: reference of the case's Lagrangian ROM (:func:`gmm.multiple_scales.reference`)
+    #: ``[excitation.period_doubling]``: each model's curves on the Omega / 2 basis, {(label of
+    #: :data:`PD_MODELS`, parameter): result}, and the multiple-scales reference (:func:`gmm.multiple_scales.reference`)
     period_doubling: dict[tuple[str, str], PeriodDoubling] = field(default_factory=dict)
     mms: dict | None = None
     #: the FE transient from a seeded rest above the period doubling (:data:`TRANSIENT_FACTOR`),
@@ -104,20 +96,15 @@ class CaseResults:
     def provenance(self) -> list[dict]:
         """Provenance of every result, for the report."""
         out = [r.provenance.to_dict() for r in (self.gmm_modal, self.fe_modal) if r is not None]
-        for p in self.steady:
-            for r in list(p.rom.values()) + ([p.fe] if p.fe is not None else []):
-                out.append({**r.provenance.to_dict(), "omega": r.omega, "w0": r.w0})
-        for ss in self.sweeps.values():
-            out.extend(s.provenance.to_dict() for s in ss)
+        out += [{**r.provenance.to_dict(), "omega": r.omega, "w0": r.w0} for p in self.steady
+                for r in list(p.rom.values()) + ([p.fe] if p.fe is not None else [])]
+        out += [s.provenance.to_dict() for ss in self.sweeps.values() for s in ss]
         out.extend({**r.provenance.to_dict(), "omega": r.omega, "w0": r.w0} for r in self.fe_verify.values())
         if self.slewing is not None:
             out.extend({**r.provenance.to_dict(), "run": label} for label, r in self.slewing.responses.items())
         if self.formulations is not None:
             out.extend(self.formulations.provenance())
         return out
-
-
-# --------------------------------------------------------------------------- the study of a case
 
 
 class Runner:
@@ -127,12 +114,6 @@ class Runner:
     def __init__(self, case: Case, profile: Profile, cache: Cache, compute: bool = True, progress: bool = False):
         self.case, self.profile = case, profile
         self.runs = Runs(case, cache, compute=compute, progress=progress)
-
-    def gmm_modal(self) -> ModalResult:
-        return self.runs.gmm_modal(self.case.gmm.modes, self.profile.shape_points)
-
-    def fe_modal(self) -> ModalResult:
-        return self.runs.fe_modal(self.case.gmm.modes, self.profile.shape_points, dict(self.profile.fe_modal))
 
     def fe_modal_job(self) -> Job:
         return self.runs.fe_modal_job(self.case.gmm.modes, self.profile.shape_points, dict(self.profile.fe_modal))
@@ -146,16 +127,8 @@ class Runner:
         the first natural frequency (:func:`validate.fe_hb.default_range`)."""
         return default_range(self.case)
 
-    def fe_curve_job(self, w0: float) -> Job:
-        return self.runs.fe_curve_job("omega", w0, *self.curve_range)
-
     def rom_curve_job(self, model: str, order, w0: float) -> Job:
         return self.runs.rom_curve_job(model, w0, *self.curve_range, self.profile.rom_modes, order)
-
-    def rom_sweep_job(self, model: str, direction: str, w0: float) -> Job:
-        lo, hi = self.curve_range
-        return self.runs.rom_sweep_job(model, w0, lo, hi, self.profile.sweep_points, direction,
-                                       self.profile.rom_modes, method=self.profile.sweep_method)
 
     def fe_response(self, omega: float, w0: float, start: ResponseResult | None,
                     extra: dict[str, Any] | None = None) -> ResponseResult:
@@ -172,20 +145,15 @@ class Runner:
 
 
 def linear_frc(case: Case, profile: Profile, points: int = 801) -> dict[str, np.ndarray] | None:
-    """Amplitude of the response point of the linear modal model (``gmm.linear``) over the sweep range,
-    for every level (w0, or F of point forces) of the case: the analytic reference curve under the
-    ROM FRCs."""
+    """Amplitude of the response point of the linear modal model (``gmm.linear``) over the sweep range
+    at every level (w0, or F of point forces) of the case: the analytic curve under the ROM FRCs."""
     if case.excitation is None or case.excitation.sweep is None:
         return None
-
     modes = modes_from_case(case, profile.rom_modes)
     omega = np.linspace(*case.excitation.sweep, points)
     w0s = sorted(set(case.excitation.w0) | {w for _, w, _ in steady_points(case)})
     return {"omega": omega, "w0": np.array(w0s),
             "amplitude": np.array([np.abs(frequency_response(modes, case.damping.c, omega, w, case)) for w in w0s])}
-
-
-# --------------------------------------------------------------------------- collecting
 
 
 def sweep_w0s(case: Case, profile: Profile) -> list[float]:
@@ -197,11 +165,9 @@ def sweep_w0s(case: Case, profile: Profile) -> list[float]:
 
 
 def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
-    """The work of a case as :class:`Task` in dependency order (and in waves: :data:`PREPARE`,
-    :data:`FE_RUNS`, :data:`FE_CHECKS`); each task stores its result in ``res`` or records a
-    :class:`Missing`."""
+    """The work of a case as :class:`Task` in dependency order and waves (:data:`PREPARE`,
+    :data:`FE_RUNS`, :data:`FE_CHECKS`), each storing its result in ``res`` or a :class:`Missing`."""
     case, prof = runner.case, runner.profile
-    out: list[Task] = []
 
     def guarded(section: str, fn: Callable[[], None], on_fail: Callable[[str], None] | None = None):
         def run():
@@ -223,15 +189,14 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
             res.slewing = slewing.run_slewing(case, prof.name, runs=runner.runs, progress=runner.runs.progress)
             for label, reason in res.slewing.missing.items():
                 res.missing.append(Missing(f"slewing run {label}", reason))
-        out.append(Task("slewing runs", guarded("slewing", slew)))
-        return out
+        return [Task("slewing runs", guarded("slewing", slew))]
 
     def gmm():
-        res.gmm_modal = runner.gmm_modal()
+        res.gmm_modal = runner.runs.gmm_modal(case.gmm.modes, prof.shape_points)
 
-    out += [Task("GMM modal", guarded("GMM modal analysis", gmm)),
-            run_task(runner.runs, "FE modal", "FE modal analysis", runner.fe_modal_job, _onto(res, "fe_modal"), guarded,
-                      FE_RUNS)]
+    out = [Task("GMM modal", guarded("GMM modal analysis", gmm)),
+           run_task(runner.runs, "FE modal", "FE modal analysis", runner.fe_modal_job, _onto(res, "fe_modal"), guarded,
+                     FE_RUNS)]
 
     def lin():
         res.linear_frc = linear_frc(case, prof)
@@ -258,8 +223,9 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
                     def store(result, model=model):
                         res.sweeps.setdefault(model, []).append(result)
                     out.append(run_task(runner.runs, f"{model} sweep {direction} w0={w0:g}", f"ROM {model} frequency sweep",
-                                         lambda model=model, direction=direction, w0=w0:
-                                         runner.rom_sweep_job(model, direction, w0), store, guarded, PREPARE))
+                                         lambda model=model, direction=direction, w0=w0: runner.runs.rom_sweep_job(
+                                             model, w0, *runner.curve_range, prof.sweep_points, direction,
+                                             prof.rom_modes, method=prof.sweep_method), store, guarded, PREPARE))
     return out
 
 
@@ -274,7 +240,8 @@ def _curve_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
     force = runner.case.force_driven
     for w0 in sweep_w0s(runner.case, runner.profile):
         out.append(run_task(runner.runs, f"FE curve w0={w0:g}", f"FE response curve at {level_text(w0, force)}",
-                             lambda w0=w0: runner.fe_curve_job(w0), _into(res.fe_curves, w0), guarded, FE_RUNS))
+                             lambda w0=w0: runner.runs.fe_curve_job("omega", w0, *runner.curve_range),
+                             _into(res.fe_curves, w0), guarded, FE_RUNS))
         for label, order in ROM_ORDERS:
             out.append(run_task(runner.runs, f"{label} curve w0={w0:g}", f"ROM {label} response curve at {level_text(w0, force)}",
                                  lambda order=order, w0=w0: runner.rom_curve_job("LAGRANGE", order, w0),
@@ -340,10 +307,9 @@ PD_MODELS = (("FE", "fe", None, None), ("LAGRANGE 2 modes", "LAGRANGE", 2, 3), (
 TRANSIENT_FACTOR, TRANSIENT_SEED, TRANSIENT_PERIODS, TRANSIENT_WINDOW = 4.0, 1e-6, 12500, 20
 
 def _period_doubling_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
-    """Every model of :data:`PD_MODELS` on the Omega / 2 basis: the force-response curve at the
-    study's Omega and the frequency-response curve at its level, each with the period-2 branches
-    born at its period doublings (ROMs beside the sweeps, the FE beside the FE runs); and the
-    multiple-scales reference."""
+    """Every model of :data:`PD_MODELS` on the Omega / 2 basis, the force-response curve at the
+    study's Omega and the frequency-response curve at its level with their period-2 branches; the
+    multiple-scales reference; the FE transient above the period doubling."""
     study = runner.case.excitation.period_doubling
     modes = runner.profile.rom_modes
     out = []
@@ -409,15 +375,12 @@ def collect(case: Case, profile: Profile, cache: Cache | None = None, *, compute
     Parameters
     ----------
     compute : bool
-        With ``False`` only cached results are used (what a notebook does to load a report's
-        results quickly); anything not cached is :class:`Missing`.
-    progress : bool
-        Show a tqdm progress bar on stderr.
+        With ``False`` only cached results are used (a notebook); anything else is :class:`Missing`.
     executor : validate.executor.Executor, optional
         Where the independent runs of each wave are computed (default: serially here).
     curves : bool
-        The response curves of the FE and the higher-order ROMs (what the findings read; a
-        regression check without a limit on them goes without).
+        The response curves of the FE and the higher-order ROMs (a check without a limit on them
+        goes without).
     """
     cache = cache or Cache()
     runner = Runner(case, profile, cache, compute=compute, progress=progress)

@@ -1,18 +1,12 @@
 """Run profiles: how much computation a report or check spends on a case.
 
-``fast`` is what CI runs on a clean clone (well under 10 minutes on 2 cores): an FE mesh and step
-that are coarse but converged for the compared quantities (the FE curve's audit on twice the
-elements measures that), the FE formulations' transients started on a ROM's periodic orbit so that
-only a short settling run is simulated, steady points only where the case asks for them, and ROM
-sweeps and response curves only at the w0 of the steady points. ``full`` converges everything and traces the
-response curves at every w0 of the case.
-
-Both compare the FE formulations side by side (:mod:`validate.formulations`). ``fast`` runs Beam2D
-over the overlay's short window only (``fe_formulation_window_only``): at its matched mesh it costs
-~500x the corotational model per simulated second (``gmmval bench --fe``), so a steady run with the
-refinement check would add minutes per point. ``full`` runs every formulation to its steady state
-with the refinement check. Every field that changes a number is part of the cache key of the results
-it produces, so switching profiles never reads the other one's results.
+``fast`` is what CI runs on a clean clone (well under 10 minutes on 2 cores): a coarse but
+converged FE mesh and step (the FE curve's mesh audit measures that), FE transients started on a
+ROM orbit, ROM sweeps and response curves only at the w0 of the steady points, and Beam2D (~500x
+the corotational model's cost per simulated second, ``gmmval bench --fe``) over the overlay's
+short window only. ``full`` converges everything, traces the curves at every w0 of the case and
+runs every FE formulation to its steady state. Every field that changes a number is in the cache
+key of what it produces, so switching profiles never reads the other one's results.
 """
 from __future__ import annotations
 
@@ -33,43 +27,34 @@ class Profile:
         Global modes in every ROM (the paper: at least 4, section 6).
     shape_points : int
         Sample points per beam for mode shapes (MAC).
-    fe_modal : mapping
-        Keyword overrides for ``fem.modal.fem_modal`` (empty: the case's ``[fem]``).
-    fe_response : mapping
-        Keyword overrides for ``fem.transient.fem_response`` (mesh, step, ...).
+    fe_modal, fe_response : mapping
+        Keyword overrides for ``fem.modal.fem_modal`` and ``fem.transient.fem_response`` (empty: ``[fem]``).
     fe_periods : int
         Excitation periods an FE steady-state run simulates after starting on the ROM orbit.
     fe_start : str
-        ROM variant whose periodic orbit starts the FE runs (the energy-consistent Lagrangian
-        model carries the junction shift, so its state maps onto the FE nodes without a jump).
+        ROM variant whose periodic orbit starts the FE runs (the Lagrangian model's state maps onto
+        the FE nodes without a jump).
     sweep_points : int
         Frequencies per ROM frequency sweep (each direction).
     sweep_method : {"hb", "shooting"}
-        How the ROM frequency sweeps are computed: harmonic balance with pseudo-arclength
-        continuation ("hb", :mod:`gmm.hb_continuation`: peaks, folds and unstable branches resolved)
-        or shooting along the grid ("shooting", :mod:`gmm.sweep`, the cross-check).
+        The ROM frequency sweeps by harmonic balance with continuation (:mod:`gmm.hb_continuation`)
+        or by shooting along the grid (:mod:`gmm.sweep`, the cross-check).
     sweep_w0 : {"points", "all"}
-        Base amplitudes the ROM frequency sweeps run at: "points", the w0 of the case's steady
-        points only (one frequency response per FE comparison); "all", also every
-        ``[excitation] w0`` of the case (the family of the paper's Figs. 8 and 9).
+        The ROM sweeps at the w0 of the case's steady points only, or also at every
+        ``[excitation] w0`` (the family of the paper's Figs. 8 and 9).
     fe_refine : bool
-        Run each formulation's steady point and window again with twice the elements and half the
-        step: its own discretization error in the formulations' comparison.
+        Run each formulation again with twice the elements and half the step (its own error).
     fe_formulations : tuple of str
-        FE formulations (``[fem] element`` values) compared side by side with the case's own
-        element (:mod:`validate.formulations`); empty: no such comparison.
+        FE formulations compared side by side with the case's own (:mod:`validate.formulations`).
     fe_formulation_window : int
-        Excitation periods of the run of every formulation from the same ROM orbit at each steady
-        point (the time-history overlay and the window amplitude).
+        Excitation periods of every formulation's run from the same ROM orbit (the overlay).
     fe_formulation_window_only : tuple of str
-        Formulations that get only their frequencies and the window run (no steady run, no
-        refinement runs): the expensive ones in a quick profile.
+        Formulations that get only their frequencies and the window run (the expensive ones).
     fe_verify_points : int
-        Points of the FE response curve where transients from the ROM orbit verify which stable
-        orbit attracts, and at which amplitude (:func:`validate.pipeline.verify_points`); 0: none.
+        Points of the FE curve where transients from the ROM orbit verify which stable orbit
+        attracts (:func:`validate.pipeline.verify_points`); 0: none.
     fe_verify_ancf : int
-        Of those, the first ones (the peak first) where exudyn's ANCF transient runs beside the
-        corotational one (~20x its cost per simulated second at the peak, ``gmmval bench --fe``).
+        Of those, the first ones where exudyn's ANCF transient runs too (~20x the corotational cost).
     """
 
     name: str
@@ -145,13 +130,9 @@ def _check_tweak(item: str, key: str, value: Any) -> Any:
 
 
 def get_profile(name: str, tweaks: Iterable[str] = ()) -> Profile:
-    """The profile ``name`` with ``--profile-set KEY=VALUE`` tweaks applied.
-
-    KEY is a field of :class:`Profile` (``sweep_points=9``) or, for the FE keyword overrides,
-    ``fe_modal.<kw>`` / ``fe_response.<kw>``; VALUE is a TOML value. A tweaked profile keeps its
-    name and lists the tweaks (:attr:`Profile.label`); every tweak lands in the cache keys of
-    what it changes.
-    """
+    """The profile ``name`` with ``--profile-set KEY=VALUE`` tweaks applied: KEY a field of
+    :class:`Profile` or ``fe_modal.<kw>`` / ``fe_response.<kw>``, VALUE a TOML value. A tweaked
+    profile keeps its name and lists the tweaks (:attr:`Profile.label`)."""
     try:
         prof = PROFILES[name]
     except KeyError:

@@ -8,9 +8,8 @@ Layout of a report directory::
                         this project's, what is missing and why, provenance of every result
     compare.ipynb       the comparison notebook (:mod:`validate.notebook`)
 
-The whole directory is written under a temporary name beside its final place and then swapped
-in with one atomic rename (``renameat2(RENAME_EXCHANGE)`` on Linux), so a report run that is
-interrupted at any point leaves the previous report exactly as it was.
+The directory is written under a temporary name beside its final place and swapped in with one
+atomic rename (``renameat2(RENAME_EXCHANGE)``): an interrupted run leaves the previous report as it was.
 """
 from __future__ import annotations
 
@@ -36,16 +35,14 @@ from .case import METRICS, MODELS, Case, level_text
 from .check import Verdict, evaluate
 from .compare import VOLATILE_FIELDS, Comparison, compare, rom_curves
 from .fe_hb import uncertainty_text
-from .findings import formulation_finding, headline, slewing_findings
-from .formulations import LABELS
+from .findings import headline, slewing_findings
+from .formulations import LABELS, finding
 from .jsonout import strict
 from .notebook import build_notebook, write_notebook
 from .paths import output_dir, page_name, write_manifest
 from .pipeline import CaseResults, collect
 from .profiles import Profile
 from .text import fmt
-
-# --------------------------------------------------------------------------- summary
 
 
 def _clean(obj: Any) -> Any:
@@ -87,7 +84,7 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
         "fe_verification": _records(cmp.tables.get("fe_verification")),
         "findings": [f.as_dict() for f in findings_of(cmp)],
         "formulations": _records(cmp.tables.get("formulations")),
-        "formulation_finding": _clean(formulation_finding(cmp.tables.get("formulations"))),
+        "formulation_finding": _clean(finding(cmp.tables.get("formulations"))),
         "provenance": _clean(results.provenance()),
     }
     if "period_doubling" in cmp.extra:
@@ -100,9 +97,6 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
         out["cache"] = {"dir": str(root.relative_to(here)) if root.is_relative_to(here) else str(root),
                         **cache.stats.as_dict()}
     return _clean(out)
-
-
-# --------------------------------------------------------------------------- figures and tables
 
 
 def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[dict]:
@@ -272,9 +266,6 @@ def _write_tables(cmp: Comparison, verdicts: list[Verdict], table_dir: Path) -> 
     return names
 
 
-# --------------------------------------------------------------------------- HTML
-
-
 def fe_frc_page(reports: Path, case) -> str | None:
     """The relative link to the page of ``gmmval fe-frc --out`` beside a report, if one was written."""
     page = Path(reports) / page_name(case.name)
@@ -314,7 +305,7 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
         slewing_coefficients=_table_records(cmp, "slewing_coefficients"),
         formulation_figures=[f for f in figs if f["name"].startswith("formulation")],
         formulations=formulation_rows(cmp.tables.get("formulations")),
-        formulation_finding=formulation_finding(cmp.tables.get("formulations")),
+        formulation_finding=finding(cmp.tables.get("formulations")),
         formulation_own=(cmp.extra["formulations"].own if "formulations" in cmp.extra else None),
         pd_study=results.case.excitation.period_doubling if results.case.excitation is not None else None,
         pd=cmp.extra.get("period_doubling"), pd_thresholds=_table_records(cmp, "period_doubling"),
@@ -325,8 +316,7 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
 
 def fe_curve_row(w0: float, c) -> dict:
     """What the report says of one FE curve: its size, harmonics, folds and its truncation's
-    measured uncertainty (the harmonic and mesh audits: the amplitude's change with 3 harmonics more,
-    and on twice the elements)."""
+    measured uncertainty (the harmonic and mesh audits)."""
     audit = c.info.get("harmonic_audit") or {}
     return {"w0": w0, "points": len(c.values), "unstable": int(np.sum(~c.stable)), "folds": [f["at"] for f in c.folds],
             "h_max": int(np.max(c.harmonics)) if c.harmonics is not None and len(c.harmonics) else None,
@@ -384,9 +374,6 @@ def check_groups(verdicts) -> list[dict]:
 def _table_records(cmp: Comparison, name: str):
     df = cmp.tables.get(name)
     return None if df is None or df.empty else df.to_dict(orient="records")
-
-
-# --------------------------------------------------------------------------- atomic replacement
 
 
 _RENAME_EXCHANGE = 2
@@ -456,13 +443,8 @@ def recover(final: Path) -> None:
             shutil.rmtree(p, ignore_errors=True)
 
 
-# --------------------------------------------------------------------------- the report
-
-
-#: what changes from one run of the same report to the next (when it ran, how long, what the
-#: cache held): kept out of summary.json (as :data:`validate.compare.VOLATILE_FIELDS` is out of
-#: the tables), so that regenerating a committed report changes no file unless a number changed;
-#: it goes to :data:`RUN_FILE`
+#: what changes from one run of the same report to the next (when, how long, what the cache held):
+#: kept out of summary.json (as :data:`validate.compare.VOLATILE_FIELDS` out of the tables), in :data:`RUN_FILE`
 VOLATILE = ("created", "wall_time_s", "cache")
 RUN_FILE = "run.json"
 
@@ -473,9 +455,7 @@ def split_volatile(summ: dict) -> tuple[dict, dict]:
     def strip(v):
         if isinstance(v, dict):
             return {k: strip(x) for k, x in v.items() if k not in VOLATILE_FIELDS}
-        if isinstance(v, list):
-            return [strip(x) for x in v]
-        return v
+        return [strip(x) for x in v] if isinstance(v, list) else v
 
     run = {k: summ[k] for k in VOLATILE if k in summ}
     run["provenance"] = summ.get("provenance")
@@ -486,11 +466,9 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
                  progress: bool = True, results: CaseResults | None = None,
                  overrides: tuple[str, ...] = (), execute_notebook: bool = False,
                  executor=None) -> tuple[Path, dict]:
-    """Compute (through the cache), compare and write ``<out>/<case.name>/``; with
-    ``execute_notebook`` (what ``gmmval report`` does unless ``--no-execute``) the notebook's cells
-    run on the cached results (:mod:`validate.notebook_exec`), so the written notebook shows them.
-    ``executor`` (:class:`validate.executor.Executor`) computes the independent FE runs
-    (default: serially here).
+    """Compute (through the cache, the independent runs on ``executor``), compare and write
+    ``<out>/<case.name>/``; with ``execute_notebook`` the notebook's cells run on the cached results
+    (:mod:`validate.notebook_exec`), so the written notebook shows them.
 
     Returns
     -------

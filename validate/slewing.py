@@ -1,34 +1,19 @@
 """Slewing cases: run every model and drive at every gear ratio, and measure them.
 
-:func:`run_slewing` is the pipeline's entry point: for a slewing case and a run profile (``"fast"`` /
-``"full"``, the case's ``[slewing.<profile>]``) it runs
-
-- ``rom_a``: the paper's printed 2-mode model, eqs. (1)/(2), AS PRINTED (:mod:`gmm.slewing_paper`),
-- ``rom_b``: the project's consistent n-mode hub-beam model (:mod:`gmm.slewing_rom`),
-- ``fem``:   the exudyn model, rigid hub + geometrically exact beam + armature (:mod:`fem.slewing`),
-
-each with the ideal and the nonideal source at every Ng of ``[hub] gear_ratios``, each run cached on
-disk (:class:`validate.cache.Cache`, keyed by the case hash, model, drive, Ng and profile). The
-result, :class:`SlewingResults`, holds plain :class:`validate.results.SlewingResponse`
-objects (``.frame()`` gives a pandas DataFrame of one run) and the ROM (a) / ROM (b) coefficient
-table.
-
-:func:`slewing_metrics` reduces the results to a flat ``{name: float}`` dict, and
-:func:`slewing_checks` to the slewing validation's pass/fail criteria with their limits:
-
-- ideal vs nonideal: max_t |x_ideal - x_nonideal| / max_t |x_ideal| for x = theta, tip (per model, Ng);
-  the null case must stay below 1e-4;
-- ROM (b) vs FE: peak |tip| and theta(t), theta'(t) (same measure, FE the reference) per drive, Ng;
-- energy balance: max_t |residual| / max_t (energy supplied) of the whole system and of the beam alone;
-- residual vibration after the manoeuvre, nonideal over ideal (the paper's "interaction damps the beam");
-- :data:`AGGREGATES`: five worst-case reductions that ``gmmval check`` thresholds (``[thresholds]``).
-
-:func:`convergence_study` runs ROM (b) over the number of modes and the FE over mesh and step.
+:func:`run_slewing` runs, for a slewing case and a run profile (``[slewing.<profile>]``), the
+paper's printed 2-mode model AS PRINTED (``rom_a``, :mod:`gmm.slewing_paper`), the project's
+consistent n-mode hub-beam model (``rom_b``, :mod:`gmm.slewing_rom`) and the exudyn model
+(``fem``, :mod:`fem.slewing`), each with the ideal and the nonideal source at every Ng of
+``[hub] gear_ratios``, every run cached (:class:`validate.runs.Runs`). :func:`slewing_metrics`
+reduces the runs to a flat ``{name: float}`` dict (ideal vs nonideal, ROM (b) vs FE, energy
+balance, residual vibration, the :data:`AGGREGATES` that ``gmmval check`` thresholds),
+:func:`slewing_checks` to the acceptance criteria with their limits. :func:`convergence_study`
+runs ROM (b) over the number of modes and the FE over mesh and step.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Mapping
+from typing import Iterable, Mapping
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -60,17 +45,15 @@ class SlewingResults:
 
     Attributes
     ----------
-    case_name, profile : str
     null_check : bool
         The case's ``[slewing] null_check`` (ideal and nonideal must coincide).
-    gear_ratios : tuple of float
-    responses : dict "model/drive/Ng=g" -> SlewingResponse
+    responses, missing : dict
+        By "model/drive/Ng=g": each run, or the reason it is absent (a failed run, a skipped model).
     coefficients : list of dict
         ROM (a) printed vs ROM (b) derived coefficients (:func:`gmm.slewing_paper.coefficient_table`).
-    missing : dict "model/drive/Ng=g" -> reason a run is absent (a failed run, a skipped model)
     t_off : float
-        End of the voltage profile (s): U = 0 and the beam vibrates freely (ideal) or coupled to
-        the shorted motor (nonideal) after it.
+        End of the voltage profile (s): after it U = 0 and the beam vibrates freely (ideal) or
+        coupled to the shorted motor (nonideal).
     """
 
     case_name: str
@@ -85,29 +68,6 @@ class SlewingResults:
     def get(self, model: str, drive: str, gear_ratio: float) -> SlewingResponse | None:
         return self.responses.get(_key(model, drive, gear_ratio))
 
-    def frame(self, model: str, drive: str, gear_ratio: float):
-        """One run's time history as a pandas DataFrame (column ``t`` and one per channel)."""
-        r = self.get(model, drive, gear_ratio)
-        if r is None:
-            raise KeyError(f"no run {_key(model, drive, gear_ratio)}: {self.missing.get(_key(model, drive, gear_ratio), 'not run')}")
-        return r.frame()
-
-    def to_dict(self) -> dict:
-        return {"case_name": self.case_name, "profile": self.profile, "null_check": self.null_check,
-                "gear_ratios": list(self.gear_ratios), "responses": {k: r.to_dict() for k, r in self.responses.items()},
-                "coefficients": self.coefficients, "missing": dict(self.missing), "t_off": self.t_off}
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "SlewingResults":
-        return cls(case_name=d["case_name"], profile=d["profile"], null_check=bool(d["null_check"]),
-                   gear_ratios=tuple(float(g) for g in d["gear_ratios"]),
-                   responses={k: SlewingResponse.from_dict(v) for k, v in d["responses"].items()},
-                   coefficients=list(d.get("coefficients", [])), missing=dict(d.get("missing", {})),
-                   t_off=float(d.get("t_off", float("nan"))))
-
-
-# --------------------------------------------------------------------------- running
-
 
 def _runs(case: Case, runs: Runs | None) -> Runs:
     """The run layer of a slewing case (``runs``, default ``Runs(case)``); a CaseError for another case."""
@@ -119,15 +79,8 @@ def _runs(case: Case, runs: Runs | None) -> Runs:
 
 def run_slewing(case: Case, profile: str = "fast", runs: Runs | None = None, models: Iterable[str] = MODELS,
                 gear_ratios: Iterable[float] | None = None, progress: bool = False) -> SlewingResults:
-    """Every model x drive x gear ratio of a slewing case (see the module docstring).
-
-    Parameters
-    ----------
-    case : a slewing case; profile : "fast" or "full" (``[slewing.<profile>]``);
-    runs : the run layer of the case (default ``Runs(case)``: the default cache);
-    models : subset of ("rom_a", "rom_b", "fem"); gear_ratios : default ``[hub] gear_ratios``;
-    progress : show a tqdm bar on stderr.
-    """
+    """Every model x drive x gear ratio (default ``[hub] gear_ratios``) of a slewing case under
+    ``profile`` ("fast" or "full"), through ``runs`` (default ``Runs(case)``)."""
     runs = _runs(case, runs)
     models = tuple(models)
     for m in models:
@@ -147,9 +100,6 @@ def run_slewing(case: Case, profile: str = "fast", runs: Runs | None = None, mod
     if "rom_a" in models or "rom_b" in models:
         res.coefficients = coefficient_table(case)
     return res
-
-
-# --------------------------------------------------------------------------- measures
 
 
 def relative_difference(a: np.ndarray, ref: np.ndarray) -> float:
@@ -190,11 +140,11 @@ def _common(a: SlewingResponse, b: SlewingResponse) -> tuple[np.ndarray, np.ndar
 COMPARED = ("theta", "theta_dot", "current", "tip", "root_moment", "q1", "q2")
 
 
-def compare_runs(a: SlewingResponse, ref: SlewingResponse, channels=COMPARED) -> dict[str, float]:
-    """relative_difference of each channel both runs have, and the signed peak difference of the
-    tip, a vs ref."""
+def compare_runs(a: SlewingResponse, ref: SlewingResponse) -> dict[str, float]:
+    """relative_difference of each channel of :data:`COMPARED` both runs have, and the signed
+    peak difference of the tip, a vs ref."""
     ia, ib = _common(a, ref)
-    out = {f"{c}_rel": relative_difference(a[c][ia], ref[c][ib]) for c in channels
+    out = {f"{c}_rel": relative_difference(a[c][ia], ref[c][ib]) for c in COMPARED
            if c in a.channels and c in ref.channels}
     out["tip_peak_rel"] = peak_difference(a["tip"][ia], ref["tip"][ib])
     return out
@@ -206,26 +156,18 @@ MEASURE_UNITS = {"residual_vibration_ratio": "ratio", "residual_frequency": "rad
 
 
 def measure_in_report_units(measure: str, value: float) -> tuple[float, str]:
-    """A per-run measure of :func:`slewing_metrics` as the report shows it: relative differences
-    and energy residuals (fractions here) in %, as every relative measure of the reports, the
-    others in their own unit."""
-    if measure in MEASURE_UNITS:
-        return value, MEASURE_UNITS[measure]
-    return 100.0 * value, "%"
+    """A per-run measure of :func:`slewing_metrics` as the report shows it: relative ones (fractions
+    here) in %, the others (:data:`MEASURE_UNITS`) in their own unit."""
+    return (value, MEASURE_UNITS[measure]) if measure in MEASURE_UNITS else (100.0 * value, "%")
 
 
 def slewing_metrics(results: SlewingResults) -> dict[str, float]:
-    """The flat ``{name: value}`` measures of a case's slewing runs (see the module docstring).
-
-    Names: ``ideal_vs_nonideal/<model>/Ng=g/<theta|tip>_rel``, ``rom_b_vs_fem/<drive>/Ng=g/
-    <theta|theta_dot|tip>_rel`` and ``.../tip_peak_rel``, ``rom_a_vs_rom_b/<drive>/Ng=g/...``,
-    ``energy_closure/<model>/<drive>/Ng=g`` and ``beam_energy_closure/...``,
+    """The flat ``{name: value}`` measures of a case's slewing runs: ``ideal_vs_nonideal/<model>/
+    Ng=g/<theta|tip>_rel``, ``rom_b_vs_fem/...`` and ``rom_a_vs_rom_b/<drive>/Ng=g/<channel>_rel``
+    with ``.../tip_peak_rel``, ``[beam_]energy_closure/<model>/<drive>/Ng=g``,
     ``residual_vibration_ratio/<model>/Ng=g`` (max |tip| nonideal / ideal from 0.25 s after the
-    voltage ends: < 1 when the interaction damps the beam), ``residual_frequency/<model>/<drive>/
-    Ng=g`` (rad/s, zero crossings of the tip over the same window), ``peak_tip/<model>/
-    <drive>/Ng=g`` (m), ``theta_end/<model>/<drive>/Ng=g`` (rad). Relative measures are fractions
-    here; the aggregates (:data:`AGGREGATES`, the ``[thresholds]`` keys) are in % like the T-beam's.
-    """
+    voltage ends), ``residual_frequency``, ``peak_tip`` (m) and ``theta_end`` (rad) per run; relative
+    measures as fractions, the :data:`AGGREGATES` (the ``[thresholds]`` keys) in %."""
     out: dict[str, float] = {}
     for g in results.gear_ratios:
         tag = f"Ng={g:g}"
@@ -273,7 +215,6 @@ def _aggregates(results: SlewingResults, mt: Mapping[str, float]) -> dict[str, f
     if not gs:
         return out
     tags = [f"Ng={g:g}" for g in gs]
-    # each worst-case aggregate: the largest |measure| of its keys, in %
     worst_of = {"slewing_null_rel_pct_max": [f"ideal_vs_nonideal/{m}/{t}/{c}_rel" for m in ("rom_b", "fem")
                                              for t in tags for c in ("theta", "tip")] if results.null_check else [],
                 "slewing_rom_fe_tip_peak_rel_pct_max": [f"rom_b_vs_fem/nonideal/{tags[0]}/tip_peak_rel"],
@@ -326,28 +267,24 @@ def slewing_checks(results: SlewingResults) -> list[dict]:
     return rows
 
 
-# --------------------------------------------------------------------------- convergence
+#: the convergence study's runs: ROM (b) with these numbers of modes, the FE at these (elements, step)
+CONVERGENCE_MODES = (1, 2, 3, 4, 5)
+CONVERGENCE_MESHES = ((8, 1e-3), (16, 1e-3), (32, 1e-3), (32, 5e-4), (64, 5e-4))
 
 
-def convergence_study(case: Case, profile: str = "fast", gear_ratio: float | None = None, drive: str = "nonideal",
-                      rom_modes: Iterable[int] = (1, 2, 3, 4, 5),
-                      fem_meshes: Iterable[tuple[int, float]] = ((8, 1e-3), (16, 1e-3), (32, 1e-3), (32, 5e-4),
-                                                                 (64, 5e-4)),
-                      runs: Runs | None = None, progress: bool = False) -> list[dict]:
-    """ROM (b) in the number of modes and the FE in mesh and step, at one gear ratio and drive.
-
-    Each row: model, modes / elements, step, and the compared quantities (peak |tip|, peak |q1|,
-    peak |q2|, theta at the end, peak theta', peak |root moment|), plus each quantity's relative
-    change against the finest run of the same model (``*_vs_finest``). Runs are cached like
-    :func:`run_slewing`'s.
-    """
+def convergence_study(case: Case, profile: str = "fast", runs: Runs | None = None,
+                      progress: bool = False) -> list[dict]:
+    """ROM (b) in the number of modes and the FE in mesh and step (:data:`CONVERGENCE_MODES`,
+    :data:`CONVERGENCE_MESHES`), at the first gear ratio with the nonideal drive, cached: per run
+    the peaks of tip, q1, q2, theta' and the root moment and theta at the end, each also relative
+    to the finest run of the same model (``*_vs_finest``)."""
     runs = _runs(case, runs)
-    g = float(gear_ratio if gear_ratio is not None else case.hub.gear_ratios[0])
-    work = [("rom_b", {"modes": int(n)}) for n in rom_modes] + \
-           [("fem", {"elements": int(ne), "step": float(h)}) for ne, h in fem_meshes]
+    g = float(case.hub.gear_ratios[0])
+    work = [("rom_b", {"modes": int(n)}) for n in CONVERGENCE_MODES] + \
+           [("fem", {"elements": int(ne), "step": float(h)}) for ne, h in CONVERGENCE_MESHES]
     rows = []
     for model, ov in tqdm(work, desc=f"{case.name} convergence", unit="run", disable=not progress):
-        r = runs.slewing(model, drive, g, profile, **ov)
+        r = runs.slewing(model, "nonideal", g, profile, **ov)
         rows.append({"model": model, **ov, "peak_tip": float(np.abs(r["tip"]).max()),
                      "peak_q1": float(np.abs(r["q1"]).max()),
                      "peak_q2": float(np.abs(r["q2"]).max()) if "q2" in r.channels else float("nan"),
@@ -367,13 +304,9 @@ def convergence_study(case: Case, profile: str = "fast", gear_ratio: float | Non
 def nonlinearity_study(case: Case, profile: str = "fast", runs: Runs | None = None, progress: bool = False,
                        fem: bool = True) -> list[dict]:
     """What the nonlinear terms contribute: ROM (b) full vs linear curvature (W = 0) vs linear
-    (degree-2 Lagrangian, centrifugal stiffening kept), every Ng and drive.
-
-    Each row: gear_ratio, drive, peak |tip| of each variant (m), the relative differences of the
-    reduced variants from the full model (peak and max_t |tip - tip_full| / max_t |tip_full|)
-    and, with ``fem``, of every variant from the FE (``<variant>_vs_fem_peak_rel``, ``..._tip_rel``):
-    which ROM the geometrically exact model supports.
-    """
+    (degree-2 Lagrangian, centrifugal stiffening kept), every Ng and drive: per row the peak |tip|
+    of each variant, the reduced variants' peak and tip(t) differences from the full model and,
+    with ``fem``, every variant's from the FE (which ROM the geometrically exact model supports)."""
     runs = _runs(case, runs)
     rows = []
     work = [(float(g), d) for g in case.hub.gear_ratios for d in DRIVES]

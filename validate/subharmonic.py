@@ -1,12 +1,8 @@
 """The period-doubling study of a report (``[excitation.period_doubling]``: a 2:1 internal
 resonance) as tables and findings: each model's threshold, band and saturated levels against the
-FE's, the multiple-scales reference against the harmonic balance, and the FE transient that
-confirms the Omega / 2 line in the time domain.
-
-Every number is read off the :class:`validate.results.PeriodDoubling` results of the pipeline
-(ROMs and FE alike: curves on harmonics of Omega / 2, period doublings located exactly, period-2
-branches switched onto at them) and its multiple-scales reference
-(:func:`gmm.multiple_scales.reference`).
+FE's, the multiple-scales reference (:func:`gmm.multiple_scales.reference`) against the harmonic
+balance, and the FE transient that confirms the Omega / 2 line in the time domain; every number
+read off the pipeline's :class:`validate.results.PeriodDoubling` results.
 """
 from __future__ import annotations
 
@@ -22,9 +18,8 @@ SATURATION_LEVELS = (2.0, 4.0, 8.0)
 
 def _pd_at(result: PeriodDoubling | None) -> list[float]:
     """The parameter values of the result's period doublings, in order ([] without a result)."""
-    if result is None:
-        return []
-    return sorted(b["w0"] if result.period_1.parameter == "w0" else b["omega"] for b in result.bifurcations)
+    return [] if result is None else sorted(b["w0"] if result.period_1.parameter == "w0" else b["omega"]
+                                            for b in result.bifurcations)
 
 
 def _labels(pd_results: dict) -> list[str]:
@@ -42,9 +37,8 @@ def _on_branch(result: PeriodDoubling, w0: float, key: str) -> float | None:
 
 
 def threshold_table(pd_results: dict) -> pd.DataFrame:
-    """One row per model: the period doubling of its force-response curve (w0 and the response
-    amplitude there) and the band of its frequency-response curve (the two period doublings),
-    each against the FE's."""
+    """One row per model: the period doubling of its force-response curve (w0, amplitude) and the
+    band of its frequency-response curve (its two period doublings), each against the FE's."""
     ref_w, ref_f = _pd_at(pd_results.get(("FE", "w0"))), _pd_at(pd_results.get(("FE", "omega")))
     rows = []
     for m in _labels(pd_results):
@@ -83,15 +77,14 @@ def saturation_table(pd_results: dict) -> pd.DataFrame:
             if one is None:                       # no period-2 branch there (LINEAR has none)
                 continue
             rows.append({"factor": f, "w0": w0, "model": m, "one": one, "half": half,
-                         "one_err_pct": None if one is None or m == "FE" else 100 * (one / ref["one"] - 1),
+                         "one_err_pct": None if m == "FE" else 100 * (one / ref["one"] - 1),
                          "half_err_pct": None if half is None or m == "FE" else 100 * (half / ref["half"] - 1)})
     return pd.DataFrame(rows)
 
 
 def mms_table(mms: dict | None, pd_results: dict) -> pd.DataFrame:
-    """The multiple-scales reference against the harmonic balance of the same ROM (the case's
-    Lagrangian ROM of ``mms["modes"]``) and against the FE: the threshold at the study's Omega and
-    the band edges at its level."""
+    """The multiple-scales reference (threshold at the study's Omega, band edges at its level)
+    against the harmonic balance of the same Lagrangian ROM (``mms["modes"]``) and of the FE."""
     if mms is None:
         return pd.DataFrame()
     rom = f"LAGRANGE {mms['modes']} modes"
@@ -116,11 +109,9 @@ def mms_table(mms: dict | None, pd_results: dict) -> pd.DataFrame:
 def convergence_table(mms: dict | None) -> pd.DataFrame:
     """The threshold by multiple scales and by the ROM's harmonic balance at Omega = 2 omega_1 as
     the damping, and with it the threshold amplitude, goes to 0: the expansion's limit."""
-    if mms is None:
-        return pd.DataFrame()
-    rows = [{"damping_c": r["damping_c"], "omega": r["omega"], "mms_w0": r["mms_w0"], "hb_w0": r["hb_w0"],
-             "hb_vs_mms": None if r["hb_w0"] is None else r["hb_w0"] / r["mms_w0"] - 1} for r in mms["convergence"]]
-    return pd.DataFrame(rows)
+    return pd.DataFrame([] if mms is None else [
+        {"damping_c": r["damping_c"], "omega": r["omega"], "mms_w0": r["mms_w0"], "hb_w0": r["hb_w0"],
+         "hb_vs_mms": None if r["hb_w0"] is None else r["hb_w0"] / r["mms_w0"] - 1} for r in mms["convergence"]])
 
 
 def findings(pd_results: dict, seeded: dict | None = None) -> list[str]:
