@@ -368,7 +368,9 @@ def test_mode_bound_resolves_on_the_least_favourable_structure():
 @pytest.fixture
 def no_computing(monkeypatch):
     """Any computation of a report, check, fe-frc page or ROM sweep fails the test: the path
-    checks come before it."""
+    checks come before it. The command modules are imported first and patched too: one imported
+    first under the patch would keep the patched function after it (the commands import lazily)."""
+    import validate.commands.check
     import validate.commands.fe_frc
     import validate.commands.rom_sweep
     import validate.pipeline
@@ -377,8 +379,8 @@ def no_computing(monkeypatch):
     def computed(*a, **k):
         raise AssertionError("computed before the output paths were checked")
 
-    for mod, name in ((validate.report, "collect"), (validate.pipeline, "collect"), (validate.commands.fe_frc, "curves"),
-                      (validate.commands.rom_sweep, "run_sweeps")):
+    for mod, name in ((validate.report, "collect"), (validate.pipeline, "collect"), (validate.commands.check, "collect"),
+                      (validate.commands.fe_frc, "curves"), (validate.commands.rom_sweep, "run_sweeps")):
         monkeypatch.setattr(mod, name, computed)
 
 
