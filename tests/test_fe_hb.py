@@ -223,22 +223,6 @@ def test_audit_point_whose_refined_solve_fails_is_said_not_counted(coarse, omega
     assert f"NOT audited at {len(calls) // 2} points" in audit_text(c)
 
 
-def test_curve_ends_where_its_slopes_pass_the_limit(coarse, coarse_curve):
-    """A response curve ends at the first orbit whose beam slopes pass ``FeHbSettings.max_slope``
-    (beyond the ROMs' regime, no model is judged there), the points up to it kept and named:
-    the 1.2 mm curve (slopes to 0.55 rad on the coarse mesh) with the limit at 0.3 rad ends on its
-    rising side, every kept point below the limit, its uncertainty clause saying that nothing
-    beyond is judged; at the default 1 rad it covers its range."""
-    assert coarse_curve.complete and np.max(coarse_curve.max_slope) < frc.FeHbSettings().max_slope
-    assert np.max(coarse_curve.max_slope) > 0.3
-    c = frc.response_curve(coarse, "omega", 0.0012, (31.95, 32.25), settings=frc.FeHbSettings(max_slope=0.3))
-    assert c.ended == "beam slopes above 0.3 rad" and not c.complete
-    assert 0.25 < np.max(c.max_slope) <= 0.3 and len(c.values) < len(coarse_curve.values)
-    assert np.all(np.diff(c.values) > 0) and not c.folds            # ended before the zone
-    assert "(beam slopes above 0.3 rad): beyond, no model is judged" in uncertainty_text(c)
-    assert any("ends at Omega" in m and "beam slopes above 0.3 rad" in m for m in c.messages)
-
-
 def test_folds_are_located_exactly_with_a_zero_exponent(coarse, coarse_curve):
     """The 1.2 mm curve turns twice: both folds located exactly (the root of the tangent's Omega
     component), a Floquet exponent there within 1e-6 / T of zero, the branch between them

@@ -531,32 +531,3 @@ def test_monodromy_is_resolved_at_high_harmonic_content():
     fine, default, coarse = critical(16384), critical(), critical(256)
     assert abs(default - fine) < 1e-5 < 1e-4 < abs(coarse - fine)
     assert abs(fine + 1) < 1e-2
-
-
-def test_a_raise_of_h_no_step_converges_on_is_held_off(tbeam_case, monkeypatch):
-    """Where the energy test asks for more harmonics but no step from the last orbit converges on
-    them (the Y-tree's FE at w0 = 7 mm near 24.27 rad/s, asked for H = 20 next to its 11:1
-    superharmonic resonance), the continuation goes on on the basis it had and records where
-    (``Curve.basis_held``), trying the bigger one again ``RESIZE_RETRY`` points on: the curve is
-    not ended there. Here every step on the T-beam ROM's top basis (H = 12 at 1.2 mm) is made to
-    fail: the curve still covers the range with its two folds, on H <= 10, and its peak moves by
-    less than 1e-4 (the truncation's change)."""
-    from gmm.models import build_rom
-    rom = build_rom(tbeam_case, "LAGRANGE", n_modes=2)
-    full = hc.trace(rom, "omega", 0.0012, 31.6, 32.6)
-    top = max(p.H for p in full.points)
-    assert top > hb.HbSettings().h_min and not full.basis_held
-    evaluate = hc.RomProblem.evaluate
-
-    def no_step_on_top(self, x, lam, jacobian=True):
-        ev = evaluate(self, x, lam, jacobian)
-        if self._H(x) >= top:
-            ev.R = np.full_like(ev.R, np.nan)
-        return ev
-
-    monkeypatch.setattr(hc.RomProblem, "evaluate", no_step_on_top)
-    held = hc.trace(rom, "omega", 0.0012, 31.6, 32.6)
-    assert held.ended == "left the range" and len(held.folds) == len(full.folds) == 2
-    assert held.basis_held and all(h["asked"] > h["size"] for h in held.basis_held)
-    assert max(p.H for p in held.points) < top
-    assert abs(held.peak["amplitude"] / full.peak["amplitude"] - 1) < 1e-4

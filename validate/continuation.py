@@ -136,9 +136,6 @@ class Curve:
     peaks: list = field(default_factory=list)
     ended: str = ""
     wall_time: float = 0.0
-    #: where a bigger basis asked for by :meth:`Problem.adapt` was held off (no step from the last
-    #: orbit converged on it): {"at", "size" (the size kept), "asked" (the one held off)}
-    basis_held: list = field(default_factory=list)
 
     @property
     def lam(self) -> np.ndarray:
@@ -605,10 +602,6 @@ def _peak_near(problem: Problem, curve: Curve, A, i: int, cont: ContinuationSett
 # --------------------------------------------------------------------------- tracing
 
 
-#: points traced on the present basis after a bigger one was held off before it is tried again
-RESIZE_RETRY = 8
-
-
 def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, cont: ContinuationSettings | None = None,
           progress=None, peaks: bool = True, start_point=None, stop=None) -> Curve:
     """Trace the curve from the solution x0 at lam_start towards lam_end (either order) until lam
@@ -652,8 +645,6 @@ def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, 
     _append(curve, p, tau, grid is not None and np.any(np.abs(grid - lam_start) <= 1e-12 * abs(lam_start)), problem)
     ds = cont.ds
     z_prev = tau_prev = None
-    held: dict[int, int] = {}        # size -> the number of points when a raise to it was held off
-    smaller = None                   # (z, tau) on the basis before a raise, until a step on the new one converges
     while len(curve.points) < cont.max_points:
         W = weights(problem, z[:-1])
         tau = tau / np.linalg.norm(tau * W)          # unit length in the metric of this point
@@ -668,27 +659,16 @@ def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, 
                 natural = False
         if not natural:
             out, t_new = arclength_step(problem, z, tau, W, ds, cont, cubic=hermite(z_prev, tau_prev, z, tau, W))
-            if out is None and smaller is not None:
-                # no step on the bigger basis from the last orbit (a near-resonant harmonic of its
-                # own): the curve goes on on the basis before, the bigger one tried again later
-                held[len(z) - 1] = len(curve.points)
-                curve.basis_held.append({"at": float(z[-1]), "size": int(len(smaller[0]) - 1), "asked": int(len(z) - 1)})
-                z, tau = smaller
-                smaller = z_prev = tau_prev = None
-                continue
             if out is None:
                 curve.ended = "step too small"
                 break
-        smaller = None
         z_new, ev, it = out
         step = float(np.linalg.norm((z_new - z) * W))
         pn = problem.make_point(z_new[:-1], z_new[-1], it)
         size = problem.adapt(pn)
-        if size is not None and size > len(z) - 1 and len(curve.points) - held.get(size, -RESIZE_RETRY) >= RESIZE_RETRY:
+        if size is not None and size > len(z) - 1:
             # a bigger basis needed here: redo the step from the last point, solved on it (where
             # the basis was too small the last point is off the better curve already)
-            if smaller is None:
-                smaller = (z, tau)
             x_last = problem.resize(problem.vector(curve.points[-1]), size)
             tau = np.concatenate([problem.resize(tau[:-1], size), [tau[-1]]])
             if cont.resolve_on_resize:

@@ -191,11 +191,6 @@ def uncertainty_text(c: ResponseCurve) -> str:
         text += "; points not audited (the refined solve failed): " + ", ".join(unaudited)
     if not changes and not shifts and not unaudited:
         text += "; no audit"
-    held = c.info.get("harmonics_held") or []
-    if held:
-        where = ", ".join(f"{h['at']:.4f} rad/s" if c.parameter == "omega" else f"{1e3 * h['at']:.3g} mm" for h in held)
-        text += (f"; H held at {held[0]['H']} where the energy test asked for {held[0]['asked']} and no step "
-                 f"converged on it (at {where}): there the truncation's error is above the energy test's")
     if not c.complete:
         at = f"{c.values[-1]:.3f} rad/s" if c.parameter == "omega" else f"{1e3 * c.values[-1]:.3g} mm"
         text += f"; the curve ends at {at} ({c.ended}): beyond, no model is judged"

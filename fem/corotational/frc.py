@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
-from functools import partial
 
 import numpy as np
 
@@ -50,12 +49,6 @@ class FeHbSettings:
     ``energy_tol`` 1e-10 keeps the harmonic audit of the T-beam's curves below 1e-5 (above its
     resonance the 3rd and 6th harmonics are near modes 2 and 3, and a truncation below them bends
     the curve into a spurious fold before the top harmonics hold the ROMs' 1e-7; tests/test_fe_hb.py).
-
-    ``max_slope`` (rad) ends a response curve where its orbits' largest beam slope passes it:
-    twice the slope up to which the cubic ROMs are credible (``[rom] credible_slope``, 0.5 rad),
-    beyond which no model is judged. There the orbits need H near ``h_max`` and their branch folds
-    in cascades at superharmonic resonances of higher modes, each a run of minutes (the Y-tree at
-    w0 = 7 mm passes 1 rad near 24.26 rad/s, 105 mm at its tip; shipped curves stay below 0.8 rad).
     """
 
     harmonics: int = 0
@@ -65,7 +58,6 @@ class FeHbSettings:
     samples: int = 0
     audit: bool = True
     mesh_audit: int = 0
-    max_slope: float = 1.0
 
 
 class FeProblem:
@@ -236,16 +228,9 @@ def response_curve(model: CorotationalModel, parameter: str, fixed: float, lam_r
         curve = Curve(parameter, fixed, ended="no orbit at the start")
         messages.append(_no_start(om, w0))
     else:
-        curve = cn.trace(problem, x0, lo, hi, cont=cont, progress=progress, stop=partial(_too_steep, problem))
+        curve = cn.trace(problem, x0, lo, hi, cont=cont, progress=progress)
         messages += _ended(problem, curve)
     return _result(problem, curve, lam_range, settings, t0, messages)
-
-
-def _too_steep(problem: FeProblem, x) -> str | None:
-    """Why the curve stops at the orbit x: its beam slopes above ``settings.max_slope``, else None."""
-    limit = problem.settings.max_slope
-    c = problem._system_of(x).coefficients(x)
-    return f"beam slopes above {limit:g} rad" if max_slope(problem.model, c) > limit else None
 
 
 def period_doubling(model: CorotationalModel, parameter: str, fixed: float, lam_range: tuple[float, float], *,
@@ -332,14 +317,7 @@ def _result(problem: FeProblem, curve: Curve, lam_range, settings: FeHbSettings,
               "orbits": {"peak": None if pk is None else _orbit(pk["point"]),
                          "folds": [_orbit(pts[f["index"]]) for f in curve.folds],
                          "next_to_folds": [_orbit(pts[f["index"] - 1]) for f in curve.folds]},
-              "harmonic_audit": audit, "mesh_audit": meshed, **_components(model, pts),
-              # where the energy test asked for more harmonics than a step converged on
-              "harmonics_held": [{"at": h["at"], "H": _harmonics(model, h["size"]), "asked": _harmonics(model, h["asked"])}
-                                 for h in curve.basis_held]})
-
-
-def _harmonics(model: CorotationalModel, size: int) -> int:
-    return (size // model.mesh.n - 1) // 2
+              "harmonic_audit": audit, "mesh_audit": meshed, **_components(model, pts)})
 
 
 def _components(model: CorotationalModel, pts) -> dict:
