@@ -77,6 +77,13 @@ def test_source_digest_follows_the_code(tmp_path):
     f.write_text("K = 1\n")
     source_digest.cache_clear()
     assert source_digest(tmp_path, ("gmm",)) == before
+    # a docstring, a comment or the layout is not the code: the results stay
+    f.write_text('"""The stiffness."""\n\nK = (\n    1)  # N/m\n')
+    source_digest.cache_clear()
+    assert source_digest(tmp_path, ("gmm",)) == before
+    f.write_text('"""The stiffness."""\nK = 1\nL = "a string statement, not a docstring"\n')
+    source_digest.cache_clear()
+    assert source_digest(tmp_path, ("gmm",)) != before
 
 
 def test_key_ignores_tables_no_model_reads(tbeam_case, tmp_path):

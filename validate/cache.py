@@ -16,6 +16,7 @@ or none. One that is truncated, altered, does not match its key or fails ``from_
 """
 from __future__ import annotations
 
+import ast
 import functools
 import gzip
 import hashlib
@@ -108,15 +109,28 @@ def code_version() -> str:
 
 @functools.lru_cache(maxsize=8)
 def source_digest(root: Path, sources: tuple[str, ...] = MODEL_SOURCES) -> str:
-    """12 hex digits of the SHA-256 of the ``*.py`` files (paths and contents) of ``sources``
-    (folders, searched recursively, or files) under ``root``."""
+    """12 hex digits of the SHA-256 of the ``*.py`` files of ``sources`` (folders, searched
+    recursively, or files) under ``root``: their paths and their code (:func:`code_of`), so a
+    changed docstring, comment or layout keeps every cached result and a changed statement does not."""
     h = hashlib.sha256()
     for src in sources:
         p = Path(root) / src
         for f in sorted(p.rglob("*.py")) if p.is_dir() else [p]:
             h.update(str(f.relative_to(root)).encode())
-            h.update(f.read_bytes())
+            h.update(code_of(f.read_bytes()))
     return h.hexdigest()[:12]
+
+
+def code_of(source: bytes) -> bytes:
+    """The syntax tree of a module without its docstrings (``ast.dump``: no comments, no positions)."""
+    tree = ast.parse(source)
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and body
+                and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree).encode()
 
 
 def model_hash(case) -> str:
