@@ -134,3 +134,22 @@ def test_cli_topology_error_is_one_line():
 def test_cli_missing_file():
     r = _cli("modal", "no/such/case.toml")
     assert r.returncode == 2 and "cannot read" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_case_reference_lists_every_table_of_the_shipped_cases():
+    """cases/README.md, the schema reference, names every table and key group a shipped case uses."""
+    import tomllib
+
+    root = Path(__file__).resolve().parents[1] / "cases"
+    doc = (root / "README.md").read_text()
+    for path in sorted(root.glob("*.toml")):
+        data = tomllib.loads(path.read_text())
+        for table, value in data.items():
+            name = f"[[{table}]]" if isinstance(value, list) else f"[{table}]"
+            if table in ("materials", "sections"):
+                name = f"[{table}.<name>]"
+            assert name in doc, f"{path.name}: {name} not in cases/README.md"
+            sub = value[0] if isinstance(value, list) else value
+            for key in sub if table in ("excitation", "slewing") else ():
+                if isinstance(sub[key], dict) or isinstance(sub[key], list) and isinstance(sub[key][0], dict):
+                    assert f"{table}.{key}" in doc, f"{path.name}: {table}.{key} not in cases/README.md"

@@ -11,7 +11,7 @@ from .reader import REQUIRED, Table
 from .structure import Beam, Damping
 
 
-# plausible ranges of the drive (see the schema in validate/case/__init__.py): laboratory motors to
+# plausible ranges of the drive (see cases/README.md): laboratory motors to
 # industrial drives; a value outside is a typo or a unit slip
 VOLTAGE_RANGE = (-1e4, 1e4, "V")
 TIME_RANGE = (0.0, 1e4, "s")
