@@ -297,7 +297,8 @@ def _run_probe(tree: Path, cache: Path) -> dict:
 
 def test_cache_key_covers_model_source_only(tmp_path):
     """In a copy of the packages: an entry written once is hit again after an edit of the report,
-    the figures, the comparison and a command, and recomputed after an edit of a model module."""
+    the figures, the comparison and a command, or a comment in a model module, and recomputed
+    after an edit of a model module's code."""
     tree = tmp_path / "tree"
     for pkg in PACKAGES:
         shutil.copytree(ROOT / pkg, tree / pkg, ignore=shutil.ignore_patterns("__pycache__"))
@@ -309,7 +310,10 @@ def test_cache_key_covers_model_source_only(tmp_path):
             f.write("\n# an edit that changes no number\n")
     assert _run_probe(tree, cache) == {"hits": 1, "computed": 0, "corrupt": 0}
     with open(tree / "gmm" / "modes.py", "a") as f:
-        f.write("\n# an edit of a model module\n")
+        f.write("\n# a comment in a model module: not its code\n")
+    assert _run_probe(tree, cache) == {"hits": 1, "computed": 0, "corrupt": 0}
+    with open(tree / "gmm" / "modes.py", "a") as f:
+        f.write("\nMODEL_EDIT = 1\n")
     assert _run_probe(tree, cache) == {"hits": 0, "computed": 1, "corrupt": 0}
 
 
