@@ -1,31 +1,29 @@
 """Pseudo-arclength continuation of periodic orbits R(x; lam) = 0, shared by the ROM's
 (:mod:`gmm.hb_continuation`) and the FE's (:mod:`fem.corotational.frc`) harmonic balance.
 
-A :class:`Problem` supplies the residual, its Jacobian dR/dx (a dense array or a scipy sparse
-matrix) and dR/dlam, and turns solutions into the model's points (with their Floquet stability).
-This module traces the solution curve through folds and reads it:
+A :class:`Problem` supplies R, its Jacobian dR/dx (dense or scipy sparse) and dR/dlam, and turns
+solutions into the model's points (with their Floquet stability). This module traces the curve
+through folds and reads it:
 
-- a step predicts z(ds) by the cubic Hermite extrapolation through the last two points and their
-  unit tangents tau (z = (x, lam)) and corrects by Newton on R = 0, tau . W^2 (z - z_pred) = 0
-  (metric W: x relative to |x|, lam relative to ``lam_scale``). The cubic matters near a lightly
-  damped resonance: there Newton's quadratic constant is ~1/damping, so the corrector needs an
-  iteration more for every order the predictor loses. The step grows after quick corrections and
-  shrinks after slow ones or when the tangent turns by more than ``max_turn``;
-- folds (where the lam-component of tau changes sign) are located as the root of that component
-  along the curve: regula falsi (Illinois) on the chord between the two points that bracket the
-  fold, each trial corrected onto the curve. It needs R and J only: the minimally extended system
-  of the bordered-matrix methods (Govaerts, SIAM 2000) needs the second derivative of R along the
-  null vector, which a finite difference of an FE Jacobian (axial stiffness ~1e8 N/m beside
-  bending ~1e2) cannot resolve;
-- other stability changes (Neimark-Sacker, period doubling, branch point) by regula falsi on the
-  largest real part of the Floquet exponents along the chord that brackets them;
-- the peak (the largest ``Problem.amplitude``) as the curve's vertex: the root of dA/ds by regula
-  falsi on the chord next to each local maximum of the traced points, so the peak is a solution
-  of R = 0, not a grid maximum.
+- a step predicts z = (x, lam) by the cubic Hermite extrapolation through the last two points and
+  their unit tangents tau, and corrects by Newton on R = 0, tau . W^2 (z - z_pred) = 0 (metric W:
+  x relative to |x|, lam relative to ``lam_scale``). The cubic matters near a lightly damped
+  resonance: there Newton's quadratic constant is ~1/damping, so every order the predictor loses
+  costs the corrector an iteration. The step grows after quick corrections and shrinks after slow
+  ones or when the tangent turns by more than ``max_turn``;
+- folds (where tau's lam-component changes sign) are the root of that component by regula falsi
+  (Illinois) on the chord between the two bracketing points, each trial corrected onto the curve.
+  It needs R and J only: the minimally extended system of the bordered-matrix methods (Govaerts,
+  SIAM 2000) needs R's second derivative along the null vector, which a finite difference of an
+  FE Jacobian (axial stiffness ~1e8 N/m beside bending ~1e2) cannot resolve;
+- other stability changes (Neimark-Sacker, period doubling, branch point): regula falsi on the
+  largest real part of the Floquet exponents along the bracketing chord;
+- the peak (the largest ``Problem.amplitude``): the root of dA/ds by regula falsi on the chord
+  next to each local maximum of the traced points, a solution of R = 0, not a grid maximum.
 
-Optionally the curve also passes a grid of parameter values (a sweep's), stepping from one to
-the next at fixed parameter where the branch is gently sloped, and a problem may change the
-size of its unknowns along the way (the ROM's number of harmonics, :meth:`Problem.adapt`).
+Optionally the curve passes a grid of parameter values (a sweep's), stepping between them at fixed
+parameter where the branch is gently sloped, and a problem may resize its unknowns on the way (the
+ROM's number of harmonics, :meth:`Problem.adapt`).
 """
 from __future__ import annotations
 
@@ -41,24 +39,22 @@ import scipy.sparse.linalg as spl
 
 @dataclass(frozen=True)
 class ContinuationSettings:
-    """Step control of the pseudo-arclength continuation (metric units: x relative to |x|, the
-    parameter relative to the problem's ``lam_scale``).
+    """Step control of the pseudo-arclength continuation (metric: x relative to |x|, the parameter
+    relative to the problem's ``lam_scale``).
 
     ds, ds_min, ds_max : first, smallest and largest step.
-    max_turn : largest angle (rad) between consecutive tangents; a larger turn halves the step
-        (keeps the polyline fine at folds so every crossing of a sweep value is seen).
-    max_corrector : Newton iterations per corrector.
-    natural_error : largest distance (metric) of a fixed-parameter Newton step's result from its
-        tangent predictor; farther, the step is redone by arclength (Newton may have converged to
-        a coexisting branch near a fold).
+    max_turn : largest angle (rad) between consecutive tangents; a larger turn halves the step (a
+        fine polyline at folds, so that every crossing of a sweep value is seen).
+    max_corrector : Newton iterations per corrector; tol : the corrector's tolerance (metric).
+    natural_error : largest distance (metric) of a fixed-parameter Newton result from its tangent
+        predictor; farther (a coexisting branch near a fold?), the step is redone by arclength.
     max_points : points per curve.
     peak_tol : the peak's trials stop moving by less than this fraction of the neighbours' distance.
     resolve_on_resize : where a problem asks for a bigger basis, solve the last point again on it
-        before the step is redone (where the basis was too small the last point is off the curve).
-    tol : the corrector's tolerance (metric).
+        before redoing the step (on too small a basis the last point is off the curve).
     fold_tol : a fold is located where the lam-component of the unit tangent is below this, or its
-        bracket (a fraction of the chord) is narrower: its lam is then off by ~fold_tol^2 (below the
-        ~3e-7 noise of the T-beam's FE tangent regula falsi only bisects the bracket).
+        bracket (a fraction of the chord) is narrower (below an FE tangent's noise regula falsi only
+        bisects): its lam is then off by ~fold_tol^2.
     """
 
     ds: float = 0.02
@@ -77,12 +73,9 @@ class ContinuationSettings:
 class Problem(Protocol):
     """What the continuation needs of a model's balance equations.
 
-    Attributes
-    ----------
-    parameter : "omega" or "w0"; fixed : the other one; lam_scale : the parameter's metric unit.
-
-    Points are the model's own objects; they must have ``omega``, ``w0``, ``stable`` and
-    ``exponents`` (Floquet exponents, complex; None before :meth:`assess`).
+    ``parameter`` is "omega" or "w0", ``fixed`` the other one, ``lam_scale`` the parameter's metric
+    unit. Points are the model's own objects, with ``omega``, ``w0``, ``stable`` and ``exponents``
+    (Floquet exponents, complex; None before :meth:`assess`).
     """
 
     parameter: str
@@ -166,7 +159,6 @@ def omega_w0(parameter: str, lam: float, fixed: float) -> tuple[float, float]:
 
 # --------------------------------------------------------------------------- linear algebra
 
-
 #: sparse Jacobians come numbered so that they are banded (the FE's coordinate-major order): they
 #: are factored in their own order, with threshold pivoting inside the band
 SPARSE_LU = {"permc_spec": "NATURAL", "diag_pivot_thresh": 0.1}
@@ -244,7 +236,6 @@ def newton_error(step: float, prev: float) -> float:
 
 # --------------------------------------------------------------------------- steps
 
-
 def weights(problem: Problem, x) -> np.ndarray:
     """The metric: x relative to |x|, lam relative to the problem's scale."""
     wx = 1.0 / max(float(np.linalg.norm(x)), 1e-300)
@@ -267,10 +258,9 @@ class BorderedInverse:
 
 
 def tangent(ev, tau_prev, W) -> np.ndarray:
-    """Unit tangent (metric W) of the curve at the evaluated point, oriented along tau_prev (with
-    the corrector's last factorization where it kept one, ``ev.factor``: the same bordered
-    matrix). The factorization is kept on ``ev.solve_J`` (:class:`BorderedInverse`) for the
-    point's stability."""
+    """Unit tangent (metric W) at the evaluated point, oriented along tau_prev, with the corrector's
+    factorization of the same bordered matrix where it kept one (``ev.factor``); the factorization
+    is kept on ``ev.solve_J`` (:class:`BorderedInverse`) for the point's stability."""
     m = len(ev.R)
     try:
         F = getattr(ev, "factor", None) or Factor(bordered(ev.J, ev.R_lam, tau_prev[:m] * W[:m] ** 2,
@@ -294,10 +284,9 @@ def correct(problem: Problem, z_pred, tau, W, max_it: int, tol: float = 1e-9):
     """Newton on R = 0 with the arclength condition through z_pred; (z, ev, iterations) or None.
 
     Converged when the update (metric W) is below ``tol``; then one more update with the bordered
-    matrix at that point -- the tangent system of :func:`tangent`, whose factorization is kept on
-    the returned evaluation as ``ev.factor`` -- and the problem must accept the residual there
-    (:meth:`Problem.accepts`, if it has one: a step small in the metric can leave a large force in
-    a stiff direction)."""
+    matrix at that point (the tangent system of :func:`tangent`, its factorization kept as
+    ``ev.factor``), and the problem must accept the residual there (:meth:`Problem.accepts`, if it
+    has one: a step small in the metric can leave a large force in a stiff direction)."""
     z = z_pred.copy()
     m = z.size - 1
     tw = tau * W * W
@@ -404,11 +393,9 @@ def _next_grid(grid, lam: float, sign: float):
 
 # --------------------------------------------------------------------------- reading a curve
 
-
-#: the largest |d ln A / d ln lam| where an amplitude at equal parameter is compared: a model change
-#: that shifts the curve by d lam (a period error, a truncation's or a mesh's shift of a resonance)
-#: moves the amplitude there by that much times d lam / lam; steeper (the bent sides of a peak, near
-#: a fold), the shift is the measure
+#: the largest |d ln A / d ln lam| where amplitudes at equal parameter are compared: a shift d lam of
+#: the curve (a period error, a truncation's or a mesh's shift of a resonance) moves them by that
+#: times d lam / lam; steeper (the bent sides of a peak, near a fold), the shift is the measure
 MAX_SENSITIVITY = 100.0
 
 
@@ -422,15 +409,14 @@ def log_slope(lam, amplitude) -> np.ndarray:
 
 # --------------------------------------------------------------------------- folds
 
-
 def regula_falsi(trial, fa: float, fb: float, converged, max_it: int):
     """The root in s of a function with values fa at s = 0 and fb at s = 1 of opposite signs, by
-    regula falsi with the Illinois modification (the retained end's value halved when the same
-    end moves twice, which keeps the convergence superlinear).
+    regula falsi with the Illinois modification (halving the retained end's value when the same
+    end moves twice keeps the convergence superlinear).
 
-    ``trial(s)`` returns (f(s), *payload) or None (a failed trial ends the search);
-    ``converged(f, moved, width)`` is told f at the new trial, how far s moved from the previous
-    trial and the bracket's width. Returns (the last successful trial or None, converged, trials)."""
+    ``trial(s)`` returns (f(s), *payload) or None (which ends the search); ``converged(f, moved,
+    width)`` gets f at the new trial, how far s moved from the last one and the bracket's width.
+    Returns (the last successful trial or None, converged, trials)."""
     sa, sb, side, s_prev, best = 0.0, 1.0, 0, np.inf, None
     for it in range(1, max_it + 1):
         s = (sa * fb - sb * fa) / (fb - fa)
@@ -479,12 +465,11 @@ def chord_trials(problem: Problem, za, zb, tol: float = 1e-12):
 
 
 def locate_fold(problem: Problem, za, zb, *, tol: float = 1e-11, max_it: int = 40, ends=None):
-    """The fold (turning point of lam) between the curve points za and zb, whose tangents' lam
-    components have opposite signs: the root of that component along the chord (module
-    docstring), the trials by :func:`chord_trials`. Returns (z, ev, t, converged, evaluations): z a
-    point of the curve (the last trial) even when not converged, t its tangent (None where only an
-    end was evaluated). ``ends`` the lam-components of the tangents at za and zb where known (the
-    points are on the curve: then they are not corrected again)."""
+    """The fold (turning point of lam) between the curve points za and zb, whose tangents'
+    lam-components differ in sign: the root of that component along the chord (module docstring;
+    trials by :func:`chord_trials`). Returns (z, ev, t, converged, evaluations): z the last trial,
+    a curve point even when not converged, t its tangent (None where only an end was evaluated).
+    ``ends``: the tangents' lam-components at za, zb where known (then not corrected again)."""
     on_chord = chord_trials(problem, za, zb)
 
     def at(s):
@@ -504,7 +489,6 @@ def locate_fold(problem: Problem, za, zb, *, tol: float = 1e-11, max_it: int = 4
 
 
 # --------------------------------------------------------------------------- other bifurcations
-
 
 def _on_one_basis(problem: Problem, pa, pb) -> list[np.ndarray]:
     """z = (x, lam) of the points pa and pb, x brought to the larger of their sizes."""
@@ -551,7 +535,6 @@ def locate_crossing(problem: Problem, pa, pb, it_max: int = 12):
 
 
 # --------------------------------------------------------------------------- peaks
-
 
 def locate_peaks(problem: Problem, curve: Curve, cont: ContinuationSettings | None = None) -> list[dict]:
     """The local maxima of the amplitude along the traced curve, each located on the curve itself
@@ -601,22 +584,20 @@ def _peak_near(problem: Problem, curve: Curve, A, i: int, cont: ContinuationSett
 
 # --------------------------------------------------------------------------- tracing
 
-
 def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, cont: ContinuationSettings | None = None,
           progress=None, peaks: bool = True, start_point=None, stop=None) -> Curve:
-    """Trace the curve from the solution x0 at lam_start towards lam_end (either order) until lam
-    leaves the interval between them, through folds; the stability of every point, folds located
-    exactly and inserted into the curve, other stability changes located and classified, and the
-    peaks located on the curve (``peaks``).
+    """Trace the curve from the solution x0 at lam_start towards lam_end (either order) through
+    folds until lam leaves the interval between them: every point's stability, folds located and
+    inserted, other stability changes located and classified, and (``peaks``) the peaks.
 
     Parameters
     ----------
-    x0 : the solution at lam_start (converged; its point ``start_point`` if at hand).
+    x0 : the converged solution at lam_start (its point ``start_point`` if at hand).
     grid : array_like, optional
-        Parameter values (a sweep's) where the curve gets a point every time it passes them: the
-        curve steps from one to the next at fixed parameter while the branch is gently sloped,
-        by pseudo-arclength elsewhere, and a grid value passed by an arclength step gets its
-        point by Newton from the chord. Those points are flagged in ``Curve.on_grid``.
+        Parameter values (a sweep's) that get a point every time the curve passes them: it steps
+        between them at fixed parameter while the branch is gently sloped, by pseudo-arclength
+        elsewhere (a grid value passed by an arclength step gets its point by Newton from the
+        chord). Those points are flagged in ``Curve.on_grid``.
     progress : object with ``update(k)`` (a tqdm bar), optional
         Told of every grid point reached (of every point without a grid).
     stop : callable, optional
@@ -754,11 +735,10 @@ def amplitude_slope(problem: Problem, p, tau) -> float:
 
 def sensitivity(curve: Curve, amplitudes) -> np.ndarray:
     """|d ln A / d ln lam| at every traced point along its own tangent: |lam| / A |dA/ds| /
-    |dlam/ds|, with dlam/ds the tangent's lam-component (in lam's own unit, :func:`tangent`) and
-    dA/ds along the same tangent (:func:`amplitude_slope`); inf at a fold, where dlam/ds = 0,
-    and at a point inserted without a tangent; zero at a peak. Unlike differences between
-    neighbours it is exact beside a fold, where the amplitude's slope grows as the inverse square
-    root of the distance."""
+    |dlam/ds|, with dlam/ds the tangent's lam-component (:func:`tangent`) and dA/ds along the same
+    tangent (:func:`amplitude_slope`); inf at a fold and at a point inserted without a tangent, zero
+    at a peak. Unlike neighbour differences it is exact beside a fold, where the amplitude's slope
+    grows as the inverse square root of the distance."""
     lam = curve.lam
     t = np.abs(np.asarray(curve.tangent_lam, float))
     dA = np.abs(np.asarray(curve.amplitude_slope, float))
@@ -778,9 +758,8 @@ def _accept(problem: Problem, curve: Curve, pn, t_new, on_grid: bool, fold_tol: 
 
 
 def _add_fold(problem: Problem, curve: Curve, pa, pb, ends=None, tol: float = 1e-11):
-    """Locate the fold between pa and pb (:func:`locate_fold`) and insert it into the curve; where
-    it does not converge, the last trial point (a point of the curve between them) stands in for
-    it, flagged not exact."""
+    """Locate the fold between pa and pb (:func:`locate_fold`) and insert it; where that does not
+    converge, the last trial (a curve point between them) stands in, flagged not exact."""
     za, zb = _on_one_basis(problem, pa, pb)
     same = len(problem.vector(pa)) == len(problem.vector(pb))    # both on one basis' curve: not corrected again
     z, ev, t, ok, it = locate_fold(problem, za, zb, tol=tol, ends=ends if same else None)
@@ -812,11 +791,9 @@ def _add_bifurcation(problem: Problem, curve: Curve, pa, pb):
 
 # --------------------------------------------------------------------------- period doubling
 
-
 def null_vector(problem: Problem, point, iterations: int = 3) -> np.ndarray:
-    """The direction phi in which J = dR/dx is singular at a branch point (unit norm): inverse
-    iteration, J phi_k+1 = phi_k from a fixed start, which converges to the eigenvector of J's
-    smallest eigenvalue at the rate of its ratio to the next (~1e-6 at a located crossing)."""
+    """The unit direction phi in which J = dR/dx is singular at a branch point: inverse iteration
+    J phi_k+1 = phi_k from a fixed start (quick: J's smallest eigenvalue is ~0 at a crossing)."""
     x = problem.vector(point)
     F = Factor(problem.evaluate(x, lam_of(problem.parameter, point)).J)
     phi = np.random.default_rng(0).standard_normal(len(x))
@@ -828,9 +805,8 @@ def null_vector(problem: Problem, point, iterations: int = 3) -> np.ndarray:
 
 #: on the Omega / nu basis a crossing is a period doubling when its null vector lies in the
 #: subharmonic rows (more than this share of its norm) at an orbit whose own share is below
-#: PERIOD_ONE_SHARE: an Omega-periodic orbit, whose subharmonic rows are round-off grown along
-#: the null vector at the located crossing (measured 5e-6 on the FE), while a period-2 orbit's
-#: are of the order of its Omega rows
+#: PERIOD_ONE_SHARE: an Omega-periodic orbit's subharmonic rows are round-off grown along the null
+#: vector at the located crossing, a period-2 orbit's are of the order of its Omega rows
 SUBHARMONIC_SHARE, PERIOD_ONE_SHARE = 0.5, 1e-3
 
 
@@ -852,14 +828,13 @@ def is_period_doubling(problem: Problem, point) -> bool:
 
 
 def switch_branch(problem: Problem, point, cont: ContinuationSettings | None = None, sizes=(1e-2, 3e-3, 3e-2)):
-    """A point of the branch that crosses the curve at the branch point ``point``, e.g. the
-    period-2 branch born at a period doubling (a pitchfork on the Omega / 2 basis).
+    """A point (with its stability) of the branch that crosses the curve at the branch point
+    ``point``, e.g. the period-2 branch born at a period doubling (a pitchfork on the Omega / 2
+    basis); None if none of ``sizes`` (metric steps) converges.
 
-    The new branch leaves the branch point along the null vector phi of J (to first order at
-    fixed parameter): predicted at z0 + s phi and corrected by the arclength corrector with phi
-    as its direction, so the point keeps the component s along phi, which the old branch does
-    not have. The first of ``sizes`` (metric steps) that converges is returned (a point with its
-    stability), None if none does."""
+    The new branch leaves along the null vector phi of J (to first order at fixed parameter):
+    predicted at z0 + s phi and corrected by the arclength corrector with direction phi, so the
+    point keeps the component s along phi, which the old branch lacks."""
     cont = cont or ContinuationSettings()
     x0 = problem.vector(point)
     z0 = np.concatenate([x0, [lam_of(problem.parameter, point)]])
@@ -879,11 +854,11 @@ def subharmonic_branches(problem: Problem, curve: Curve, lam_range: tuple[float,
     """The period-nu branch born at every period doubling of the Omega-periodic ``curve`` (traced
     on the Omega / nu basis of ``problem``), traced over ``lam_range``.
 
-    From each period doubling (:func:`switch_branch`) the branch is traced first to the side
-    where the Omega-periodic orbit is unstable (where a supercritical branch lives), then, if it
-    does not go there, to the other. A branch that comes back to the Omega-periodic curve (its
-    subharmonic part through zero: it would go on as its own mirror image, shifted by one
-    period) ends there, and the period doubling it reaches is not switched from again."""
+    From each period doubling (:func:`switch_branch`) the branch goes first to the side where the
+    Omega-periodic orbit is unstable (where a supercritical branch lives), else to the other. One
+    that comes back to the Omega-periodic curve (its subharmonic part through zero: it would go on
+    as its own mirror image, shifted by a period) ends there; the period doubling it reaches is not
+    switched from again."""
     lo, hi = lam_range
     pts = curve.points
     out: list[Curve] = []
