@@ -1,21 +1,18 @@
 """The run layer: every cached computation of a case, through one cache scheme.
 
-Each method of :class:`Runs` computes one result of its case, or reads it from the cache
-(:class:`validate.cache.Cache`): the GMM and FE modal analyses, a ROM periodic orbit, a ROM
-frequency sweep, an FE orbit by harmonic balance, an FE steady run started from a ROM orbit, a
-ROM study of the paper's section 6 and a slewing run. The key of an entry is the case's model
-hash, the kind of result, the model and every setting the method passes to the solver; the cache
-adds the package version and a digest of the source that determines the numbers
-(:func:`validate.cache.code_version`: gmm/, fem/, the shared layer and this module), so editing a
-report, a figure, the comparison or a command keeps every cached result.
+Each method of :class:`Runs` computes one result of its case (GMM and FE modal analyses, ROM
+orbits, sweeps and curves, FE orbits, curves and steady runs from a ROM orbit, the ROM studies of
+the paper's section 6, slewing runs) or reads it from the :class:`validate.cache.Cache`. An entry's
+key is the case's model hash, the kind of result, the model and every setting the method passes to
+the solver; the cache adds the package version and a digest of the code that determines the
+numbers (:func:`validate.cache.code_version`), so editing a report, a figure, the comparison or a
+command keeps every cached result.
 
-The FE start from a ROM orbit exists once (:func:`fe_start_state`), and so does the FE steady
-run from it with its retry policy (:func:`fe_from_orbit`).
-
-A run can also be asked for as a :class:`validate.executor.Job` without running it (e.g.
-:meth:`Runs.fe_job`: its key and a picklable task, :class:`FeRun`), so that independent runs
-are computed together by :class:`validate.executor.Executor` -- serially or on a dask cluster,
-the results written into this cache by this process either way (:meth:`Runs.prefetch`).
+The FE start from a ROM orbit exists once (:func:`fe_start_state`), and so does the FE steady run
+from it with its retry policy (:func:`fe_from_orbit`). A run can also be asked for as a
+:class:`validate.executor.Job`, not run (its key and a picklable task, e.g. :meth:`Runs.fe_job`),
+so that :meth:`Runs.prefetch` computes independent runs together, serially or on a dask cluster,
+the results written into this cache by this process either way.
 """
 from __future__ import annotations
 
@@ -59,16 +56,13 @@ class Unavailable(Exception):
 
 # --------------------------------------------------------------------------- the one FE start
 
-
 def fe_start_state(case: Case, omega: float, w0: float, start: ResponseResult | None = None,
                    n_modes: int | None = None) -> tuple[InitialState, dict]:
-    """The state an FE steady run starts from, and where it came from.
-
-    ``start`` is a ROM periodic orbit (its ``info`` holds q, q' at t0): its exactly inextensible
-    beam fields (:func:`gmm.dynamics.orbit_state`; the second-order foreshortening would be an
-    axial shock at the FE's first steps). Without one, the steady orbit of the linear modal
-    model with ``n_modes`` modes (:func:`gmm.state.linear_orbit_state`).
-    """
+    """The state an FE steady run starts from, and where it came from: the exactly inextensible
+    beam fields of the ROM periodic orbit ``start`` (its ``info`` holds q, q' at t0;
+    :func:`gmm.dynamics.orbit_state`: the second-order foreshortening would be an axial shock at
+    the FE's first steps), or without one the steady orbit of the linear modal model with
+    ``n_modes`` modes (:func:`gmm.state.linear_orbit_state`)."""
     if start is not None:
         init = orbit_state(modes_from_case(case, len(start.info["q0"])), start)
         # the orbit's own state identifies the start (two branches of one ROM at one Omega differ)
@@ -93,11 +87,10 @@ def fe_from_orbit(case: Case, omega: float, w0: float, init: InitialState, durat
                   overrides: dict | None = None, progress: bool = False) -> ResponseResult:
     """An FE steady run of ``duration`` simulated seconds from ``init`` (uncached).
 
-    A start on a large ROM orbit (~100 mm, slopes ~0.4 rad) can need more Newton iterations in
-    its first steps than ``[fem] newton_max_iterations``; a run that fails is repeated once with
-    the larger limit (the converged steps are the same: same tolerance) and says so in
-    ``info["newton_max_iterations_retry"]``. A second failure raises
-    :class:`fem.FemSolveError`.
+    A start on a large ROM orbit can need more Newton iterations in its first steps than ``[fem]
+    newton_max_iterations``: a failed run is repeated once with a larger limit (the same tolerance,
+    the same converged steps), said in ``info["newton_max_iterations_retry"]``; a second failure
+    raises :class:`fem.FemSolveError`.
     """
     over = dict(overrides or {})
     t_max = init.t0 + duration
@@ -145,10 +138,9 @@ def _rom_sweep(case: Case, model: str, w0: float, lo: float, hi: float, points: 
 @dataclass(frozen=True)
 class SeededSpectrum:
     """An FE transient from a seeded rest (:meth:`Runs.fe_seeded_job`) kept as what its reading
-    needs -- the whole record of a lightly damped subharmonic's growth is millions of samples:
-    the response point's spectrum over the last ``window`` periods (up to 3 Omega), the amplitudes
-    of its Omega / 2 and Omega lines in every window of the run (the growth and the settling),
-    and its last four periods."""
+    needs, not its record (a lightly damped subharmonic grows over millions of samples): the
+    response point's spectrum up to 3 Omega over the last ``window`` periods, its Omega / 2 and
+    Omega lines in every window of the run, and its last four periods."""
 
     run: FeRun
     window: int
@@ -201,20 +193,13 @@ def _period_doubling(case: Case, model: str, parameter: str, fixed: float, lo: f
 
 # --------------------------------------------------------------------------- cached runs
 
-
 class Runs:
     """The cached computations of one case.
 
-    Parameters
-    ----------
-    case : Case
-    cache : Cache, optional
-        Default ``Cache()`` (``$GMMVAL_CACHE`` or ``.gmmval-cache/``).
-    compute : bool
-        With ``False`` only results that take under a second are computed when absent; every
-        other miss raises :class:`Unavailable` (a notebook loading a report's results).
-    progress : bool
-        Long runs show their own progress bars.
+    ``cache`` defaults to ``Cache()`` (``$GMMVAL_CACHE`` or ``.gmmval-cache/``). With ``compute``
+    False only results that take under a second are computed when absent; every other miss raises
+    :class:`Unavailable` (a notebook loading a report's results). With ``progress`` long runs show
+    their own progress bars.
     """
 
     def __init__(self, case: Case, cache: Cache | None = None, *, compute: bool = True, progress: bool = False):
@@ -326,17 +311,11 @@ class Runs:
         """An FE transient of ``periods`` excitation periods at (omega, w0) from rest plus a small
         modal seed, read as its spectrum (:class:`SeededSpectrum`), as a job, not run.
 
-        ``seed`` holds the generalized coordinates q of the first of ``n_modes`` GMM modes (q' =
-        0, the others 0): [eps] displaces mode 1, the seed of a subharmonic at Omega / 2. Its
-        growth or decay from rest shows in the time domain whether the Omega-periodic orbit is
-        unstable (past a period doubling). A seed small against the response is linear: the exact
-        inextensibility and the junction shift of :func:`gmm.state.initial_state` change the bare
-        mode shapes by O(q^2) only.
-
-        Raises
-        ------
-        ValueError
-            If ``seed`` has more entries than ``n_modes``.
+        ``seed`` holds q of the first of ``n_modes`` GMM modes (q' = 0, the others 0; more entries
+        raise ``ValueError``): [eps] displaces mode 1, the seed of a subharmonic at Omega / 2, whose
+        growth or decay shows in the time domain whether the Omega-periodic orbit is unstable (past
+        a period doubling). A seed small against the response is linear: the exact inextensibility
+        and junction shift of :func:`gmm.state.initial_state` change the mode shapes by O(q^2) only.
         """
         if len(seed) > n_modes:
             raise ValueError(f"a seed of {len(seed)} modal coordinates for {n_modes} modes")
@@ -380,10 +359,9 @@ class Runs:
 
     def rom_curve_job(self, model: str, fixed: float, lo: float, hi: float, n_modes: int, order=None,
                       parameter: str = "omega") -> Job:
-        """A ROM's response curve over [lo, hi] of ``parameter`` ("omega" at w0 = ``fixed``, or "w0"
-        at Omega = ``fixed``) by harmonic balance with continuation
-        (:func:`gmm.hb_continuation.response_curve`, ``order`` 3, 5 or "exact" for LAGRANGE) as a
-        job, not run."""
+        """A ROM's response curve over [lo, hi] of ``parameter`` (as in :meth:`fe_curve_job`) by
+        harmonic balance with continuation (:func:`gmm.hb_continuation.response_curve`; ``order``
+        3, 5 or "exact" for LAGRANGE) as a job, not run."""
         settings = {"parameter": parameter, "fixed": float(fixed), "range": [float(lo), float(hi)],
                     "n_modes": n_modes, "order": order}
         task = partial(_rom_curve, self.case, model, order, float(fixed), float(lo), float(hi), n_modes, parameter)
