@@ -11,10 +11,9 @@ from dataclasses import asdict, dataclass
 from .metrics import ELEMENTS
 from .reader import Table
 
-#: most global modes the GMM root finder is asked for. The scan brackets every root between
-#: Wittrick-Williams counts, whose clamped-clamped term evaluates cosh(beta l): that overflows at
-#: beta l ~ 710, i.e. beyond ~ 700 / pi ~ 222 modes for the least favourable structure (one beam
-#: carrying the whole length); 100 keeps a margin and takes ~2 s.
+#: most global modes the GMM root finder is asked for: its Wittrick-Williams counts evaluate
+#: cosh(beta l), which overflows at beta l ~ 710, beyond ~ 700 / pi ~ 222 modes for the least
+#: favourable structure (one beam carrying the whole length); 100 keeps a margin
 GMM_MAX_MODES = 100
 #: most global modes of a ROM: its cubic tensors grow as n^4 and the shooting Newton iterates on
 #: 2n states with a 2n x 2n monodromy matrix; 8 is the paper's largest model
@@ -37,12 +36,9 @@ MAX_ELEMENTS_PER_BEAM = 10000
 
 @dataclass(frozen=True)
 class GmmSettings:
-    """Settings of the global mode method.
-
-    ``scan_points_per_root``: grid points per expected root spacing in the bracketing
-    scan of |H(omega)|; ``quadrature_points``: Gauss points per panel; ``panels``:
-    panels per beam for the modal integrals.
-    """
+    """Settings of the global mode method: ``scan_points_per_root`` grid points per expected root
+    spacing in the bracketing scan of |H(omega)|, ``quadrature_points`` Gauss points per panel,
+    ``panels`` panels per beam for the modal integrals."""
 
     modes: int = 8
     scan_points_per_root: int = 64
@@ -59,29 +55,22 @@ class RomSettings:
     """Settings of the reduced-order-model dynamics (the ``[rom]`` table, read by
     :mod:`gmm.dynamics` and :mod:`gmm.sweep`; defaults in parentheses).
 
-    ``modes`` (4)
-        Global modes of a ROM when a command is not told (the paper: "at least 4").
-    ``steps_per_period`` (256)
-        Fixed RK4 steps per excitation period (raised automatically to keep h omega_max <= 0.5).
-    ``shooting_tol`` (1e-10)
-        Newton on the period map stops at |P(x) - x| <= tol |x| (norm of (q, q'/Omega)).
-    ``max_newton`` (20)
-        Newton iterations per periodic orbit.
-    ``settle_periods`` (200), ``max_settle_periods`` (4000)
-        Time integration per attempt, and in all, when no stable orbit is found from the start
-        or a sweep jumps to another attractor.
-    ``output_periods`` (4)
-        Whole excitation periods in a returned time history.
-    ``credible_slope`` (0.5 rad)
-        A response whose beam slopes exceed it is flagged as outside the range where the cubic
-        truncation of the ROM is credible.
-    ``order`` (3)
-        Truncation order of the Lagrangian ROM (LAGRANGE) in the amplitude: 3, the cubic forces
-        of the energies expanded to fourth order, or 5, the exact inextensible kinematics
-        expanded one order further (quintic forces, :mod:`gmm.lagrange`), or "exact": the exact
-        inextensible kinematics without truncation (:mod:`gmm.kinematic`, energies by quadrature
-        at every evaluation: the reference, slower). The paper's CNDM and INDM are cubic by
-        construction and LINEAR is linear, whatever the order.
+    - ``modes`` (4): global modes of a ROM when a command is not told (the paper: "at least 4").
+    - ``steps_per_period`` (256): fixed RK4 steps per excitation period (raised automatically to
+      keep h omega_max <= 0.5).
+    - ``shooting_tol`` (1e-10): Newton on the period map stops at |P(x) - x| <= tol |x| (norm of
+      (q, q'/Omega)); ``max_newton`` (20): its iterations per periodic orbit.
+    - ``settle_periods`` (200), ``max_settle_periods`` (4000): time integration per attempt, and in
+      all, when no stable orbit is found from the start or a sweep jumps to another attractor.
+    - ``output_periods`` (4): whole excitation periods in a returned time history.
+    - ``credible_slope`` (0.5 rad): a response whose beam slopes exceed it is flagged as outside
+      the range where the ROM's cubic truncation is credible.
+    - ``order`` (3): truncation order of the Lagrangian ROM (LAGRANGE) in the amplitude: 3, the
+      cubic forces of the energies expanded to fourth order; 5, the exact inextensible kinematics
+      expanded one order further (quintic forces, :mod:`gmm.lagrange`); or "exact", without
+      truncation (:mod:`gmm.kinematic`, energies by quadrature at every evaluation: the reference,
+      slower). The paper's CNDM and INDM are cubic by construction, LINEAR linear, whatever the
+      order.
     """
 
     modes: int = 4
@@ -101,44 +90,39 @@ class FemSettings:
 
     Model (:mod:`fem.build`):
 
-    ``element`` ("ancf")
-        "ancf": ``ObjectANCFCable2D`` (Euler-Bernoulli, extensible, geometrically exact, C1 cubic
-        elements; converges at 4th order in the element size); "beam2d":
-        ``ObjectBeamGeometricallyExact2D`` (Simo-Reissner: shear deformable with rotary inertia,
-        shear stiffness kappa G A with kappa = 5/6 for the rectangle and G from nu; 2nd order);
-        "corotational": planar corotational Euler-Bernoulli beam (:mod:`fem.corotational`, its own
-        compiled solver; 4th order in the frequencies).
-    ``elements_per_beam`` (derived from ``element_length``)
-        One count for every beam, or a list with one count per ``[[beams]]`` entry.
-    ``element_length`` (0.3/16 m for "ancf" and "corotational", 0.3/320 m for "beam2d")
-        Target element length when ``elements_per_beam`` is not given: n_i = ceil(l_i / length).
-    ``axial_stiffness_factor`` (1)
-        EA is multiplied by it; 100 approaches the GMM's inextensible beams (7).
-    ``shear_stiffness_factor``, ``rotary_inertia_factor`` (1, 1; "beam2d" only)
-        kappa G A and rho I are multiplied by them; 100 and 0.01 approach Euler-Bernoulli.
-    ``damping_matrix`` ("consistent")
-        Discretization of the damping (13): "consistent" (the element's interpolation,
-        converges with the element) or "lumped" (nodal dampers, trapezoid rule, 2nd order).
+    - ``element`` ("ancf"): "ancf", ``ObjectANCFCable2D`` (Euler-Bernoulli, extensible,
+      geometrically exact, C1 cubic elements; 4th order in the element size); "beam2d",
+      ``ObjectBeamGeometricallyExact2D`` (Simo-Reissner: shear deformable with rotary inertia,
+      shear stiffness kappa G A with kappa = 5/6 for the rectangle and G from nu; 2nd order);
+      "corotational", the planar corotational Euler-Bernoulli beam of :mod:`fem.corotational` (its
+      own compiled solver; 4th order in the frequencies).
+    - ``elements_per_beam`` (from ``element_length``): one count for every beam, or a list with one
+      per ``[[beams]]`` entry.
+    - ``element_length`` (0.3/16 m for "ancf" and "corotational", 0.3/320 m for "beam2d"): target
+      element length without ``elements_per_beam``: n_i = ceil(l_i / length).
+    - ``axial_stiffness_factor`` (1): multiplies EA; 100 approaches the GMM's inextensible beams (7).
+    - ``shear_stiffness_factor``, ``rotary_inertia_factor`` (1, 1; "beam2d" only): multiply
+      kappa G A and rho I; 100 and 0.01 approach Euler-Bernoulli.
+    - ``damping_matrix`` ("consistent"): discretization of the damping (13), "consistent" (the
+      element's interpolation, converges with it) or "lumped" (nodal dampers, trapezoid rule, 2nd
+      order).
 
     Transient (:mod:`fem.transient`):
 
-    ``base_motion`` ("prescribed")
-        "prescribed": the clamped end moves by ws(t) = w0 cos(Omega t) in the inertial frame;
-        "inertial": the base is fixed and every element carries the load -rho A ws''(t).
-    ``time_step`` (2.5e-4 s), ``spectral_radius`` (0.9)
-        Fixed step and rho_infinity of exudyn's generalized-alpha integrator.
-    ``newton_residual`` ("increment"), ``newton_tolerance`` (1e-9), ``newton_max_iterations`` (12)
-        Newton convergence test on the increment of the coordinates (exudyn residualMode 1) or on
-        the residual (0), with this relative tolerance (the absolute one is 1e-3 of it).
-    ``steady_periods`` (10), ``steady_tol`` (1e-3), ``t_max`` (60 s)
-        The steady state is measured over the last ``steady_periods`` excitation periods; the
-        run stops when it has converged to ``steady_tol`` or at ``t_max`` of simulated time.
+    - ``base_motion`` ("prescribed"): "prescribed", the clamped end moves by ws(t) = w0 cos(Omega
+      t) in the inertial frame; "inertial", the base is fixed and every element carries the load
+      -rho A ws''(t).
+    - ``time_step`` (2.5e-4 s), ``spectral_radius`` (0.9): fixed step and rho_infinity of exudyn's
+      generalized-alpha integrator.
+    - ``newton_residual`` ("increment"), ``newton_tolerance`` (1e-9), ``newton_max_iterations``
+      (12): Newton's test on the increment of the coordinates (exudyn residualMode 1) or on the
+      residual (0), with this relative tolerance (the absolute one is 1e-3 of it).
+    - ``steady_periods`` (10), ``steady_tol`` (1e-3), ``t_max`` (60 s): the steady state is
+      measured over the last ``steady_periods`` excitation periods; the run stops when it has
+      converged to ``steady_tol`` or at ``t_max`` of simulated time.
 
-    Modal (:mod:`fem.modal`):
-
-    ``mesh_tolerance`` (1e-5)
-        Mesh-convergence table: element counts are doubled until no omega changes by more
-        than this relative amount.
+    Modal (:mod:`fem.modal`): ``mesh_tolerance`` (1e-5), the mesh-convergence table doubles the
+    element counts until no omega changes by more than this relative amount.
     """
 
     element: str = "ancf"
@@ -161,13 +145,9 @@ class FemSettings:
 
     def replace(self, file: str = "<fem overrides>", nbeams: int | tuple[int, ...] | None = None,
                 **changes) -> "FemSettings":
-        """A copy with ``changes`` (the ``[fem]`` key names), validated like the case file.
-
-        Raises
-        ------
-        CaseError
-            On an unknown key or an invalid value (one line, naming ``file`` and the key).
-        """
+        """A copy with ``changes`` (the ``[fem]`` key names), validated like the case file: an
+        unknown key or an invalid value raises :class:`CaseError` (one line, naming ``file`` and
+        the key)."""
         raw = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
         if not raw["elements_per_beam"]:
             del raw["elements_per_beam"]
@@ -181,13 +161,11 @@ class FemSettings:
 
 def fe_run_problem(fem: FemSettings, omega: float, duration: float, duration_name: str = "fem.t_max",
                    omega_name: str = "Omega", require_window: bool = False) -> str | None:
-    """Why an FE transient at ``omega`` (rad/s) over ``duration`` (s) is refused, or None.
-
-    The rule: an excitation period of at least :data:`MIN_STEPS_PER_PERIOD` time steps (fewer do
-    not resolve the excitation; far fewer make exudyn's Newton fail with a message of its own).
-    With ``require_window`` also a run at least as long as its steady window (``steady_periods``
-    periods); without it a shorter run is allowed (a look at the transient) and reported as not
-    settled (:func:`window_shortfall`)."""
+    """Why an FE transient at ``omega`` (rad/s) over ``duration`` (s) is refused, or None: an
+    excitation period shorter than :data:`MIN_STEPS_PER_PERIOD` time steps (far fewer make exudyn's
+    Newton fail with a message of its own) or, with ``require_window``, a run shorter than its
+    steady window of ``steady_periods`` periods (without it a shorter run, a look at the transient,
+    is allowed and reported as not settled: :func:`window_shortfall`)."""
     T = 2.0 * math.pi / omega
     h = fem.time_step
     if T < MIN_STEPS_PER_PERIOD * h:
