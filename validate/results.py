@@ -1,4 +1,4 @@
-"""Result types shared by the GMM and FE sides (a leaf module: numpy only).
+"""Result types shared by the GMM and FE sides (a leaf module: numpy and pandas only).
 
 Every result carries its :class:`Provenance` (case hash, model, settings, package version),
 so a report can say what produced each number and the cache can key on it.
@@ -40,8 +40,7 @@ class Provenance:
 
 @dataclass(frozen=True)
 class BeamShape:
-    """Mode shapes of one beam: v (n_modes, m) at positions x (m,), in the beam's
-    transverse direction (left normal)."""
+    """Mode shapes v (n_modes, m) of one beam at positions x (m,), along its left normal."""
 
     beam: str
     x: np.ndarray
@@ -80,13 +79,8 @@ class ModalResult:
 
 
 def mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Modal assurance criterion matrix MAC_ij = |a_i . b_j|^2 / ((a_i . a_i)(b_j . b_j)).
-
-    Parameters
-    ----------
-    a, b : ndarray (na, m), (nb, m)
-        Mode shapes sampled at the same m points.
-    """
+    """Modal assurance criterion matrix MAC_ij = |a_i . b_j|^2 / ((a_i . a_i)(b_j . b_j)) of the
+    mode shapes a (na, m) and b (nb, m), sampled at the same m points."""
     a, b = np.atleast_2d(a), np.atleast_2d(b)
     num = (a @ b.T) ** 2
     return num / np.outer(np.einsum("ij,ij->i", a, a), np.einsum("ij,ij->i", b, b))
@@ -113,14 +107,11 @@ class ResponseResult:
         Time, s.
     channels : mapping of str to ndarray (m,)
         At least :data:`RESPONSE_CHANNELS`; a model may add its own ("q1", "junction_v", ...).
-    amplitude, mean : float
-        Half peak-to-peak and mean offset of "tip" over the last ``periods`` excitation periods.
-    change : float
-        Relative change of the amplitude between the last two windows of ``periods``
-        (the period-to-period convergence measure).
-    periods : int
+    amplitude, mean, change : float
+        Half peak-to-peak and mean offset of "tip" over the last ``periods`` excitation periods,
+        and the relative change of the amplitude between the last two such windows.
     ended : str
-        How the run ended: "converged" (change below the tolerance) or "max_time".
+        "converged" (change below the tolerance) or "max_time".
     harmonics : mapping of int to float
         Amplitudes of "tip" at 0, 1, 2, 3 x Omega over the steady window.
     wall_time, sim_time : float
@@ -170,13 +161,10 @@ class ResponseResult:
 
 @dataclass(frozen=True)
 class SweepResult:
-    """Steady states along a sweep of Omega (frequency response) or of w0 (force response),
-    the state carried from one point to the next.
-
-    ``parameter`` is "omega" or "w0"; ``values`` the swept values in the order run;
-    ``direction`` "up" or "down"; ``amplitude``/``mean`` of "tip" at each point; ``jumps`` the
-    parameter values where the amplitude jumps (between two consecutive points).
-    """
+    """Steady states along a sweep of Omega (frequency response) or of w0 (force response), the
+    state carried from one point to the next: ``parameter`` "omega" or "w0", ``values`` the swept
+    values in the order run, ``direction`` "up" or "down", ``amplitude``/``mean`` of "tip" at each
+    point, ``jumps`` the parameter values where the amplitude jumps between consecutive points."""
 
     parameter: str
     direction: str
@@ -209,14 +197,14 @@ class ResponseCurve:
     with its stability, its folds and bifurcations, and its peak located on the curve.
 
     ``parameter`` "omega" (frequency response at w0 = ``fixed``) or "w0" (force response at
-    Omega = ``fixed``); ``values``, ``amplitude`` (half peak-to-peak of the response point, the
-    estimator of :func:`validate.signals.extrema`), ``mean``, ``stable``, ``max_multiplier`` (the
-    largest |Floquet multiplier|), ``max_slope`` (largest beam slope, rad), ``harmonics`` and
-    ``sensitivity`` (|d ln A / d ln lam| along the curve's own tangent, inf at a fold:
-    :func:`validate.continuation.sensitivity`) per point in the order traced; ``folds`` and
-    ``bifurcations`` lists of {"at", "amplitude", "kind"}; ``peak`` {"at", "amplitude"} (None
-    without a local maximum inside the range); ``ended`` why the trace stopped ("left the range"
-    when it covered it); ``messages`` what went wrong, if anything.
+    Omega = ``fixed``); per point in the order traced ``values``, ``amplitude`` (half peak-to-peak
+    of the response point, :func:`validate.signals.extrema`), ``mean``, ``stable``,
+    ``max_multiplier`` (the largest |Floquet multiplier|), ``max_slope`` (largest beam slope, rad),
+    ``harmonics`` and ``sensitivity`` (|d ln A / d ln lam|, inf at a fold:
+    :func:`validate.continuation.sensitivity`); ``folds`` and ``bifurcations`` lists of {"at",
+    "amplitude", "kind"}; ``peak`` {"at", "amplitude"} (None without a local maximum inside the
+    range); ``ended`` why the trace stopped ("left the range" when it covered it); ``messages``
+    what went wrong, if anything.
     """
 
     parameter: str
@@ -323,10 +311,9 @@ class PeriodDoubling:
 
 @dataclass(frozen=True)
 class BeamState:
-    """Deformation state of one beam, sampled along it, in the base frame: transverse
-    displacement v (along the left normal) and its velocity v_dot at positions x; optional
-    axial displacement u and velocity u_dot (for inextensible models,
-    u(x) = u(0) - 1/2 int_0^x v'^2). Used to start an FE run from a ROM's periodic orbit."""
+    """Deformation state of one beam in the base frame at positions x: transverse displacement v
+    (along the left normal), its velocity v_dot, optionally axial displacement u and velocity u_dot
+    (inextensible: u(x) = u(0) - 1/2 int_0^x v'^2). An FE run from a ROM's orbit starts from it."""
 
     beam: str
     x: np.ndarray
@@ -348,9 +335,8 @@ class InitialState:
 
 #: A :class:`SlewingResponse` is one model (``"rom_a"``, ``"rom_b"``, ``"fem"``) driven one way
 #: (``"ideal"``: theta(t) of the motor alone prescribed; ``"nonideal"``: the beam's root moment acts
-#: back on the motor) at one gear ratio, sampled on a uniform time grid.
-#:
-#: Channels (SI units; :data:`SLEWING_CHANNELS` always present, energies where the model has them):
+#: back on the motor) at one gear ratio, sampled on a uniform time grid. Its channels (SI units;
+#: :data:`SLEWING_CHANNELS` always present, energies where the model has them):
 #:
 #:     theta, theta_dot, theta_ddot  hub angle (rad) and its rates
 #:     current, voltage              armature current (A) and terminal voltage (V)
@@ -400,11 +386,8 @@ class SlewingResponse:
         return all(k in self.channels for k in ENERGY_CHANNELS)
 
     def energy_residual(self) -> np.ndarray:
-        """E_in - (E_R + E_friction + E_magnetic + E_hub + E_beam,kin + E_strain) over time (J).
-
-        For the ideal drive the balance of the beam alone is used instead:
-        e_drive - (E_beam,kin + E_strain).
-        """
+        """E_in - (E_R + E_friction + E_magnetic + E_hub + E_beam,kin + E_strain) over time (J); for
+        the ideal drive the beam's own balance, e_drive - (E_beam,kin + E_strain)."""
         c = self.channels
         if self.drive == "ideal":
             return c["e_drive"] - (c["e_beam_kinetic"] + c["e_strain"])
@@ -421,11 +404,10 @@ class SlewingResponse:
         return float(np.max(np.abs(self.energy_residual())) / scale) if scale > 0 else float("nan")
 
     def beam_energy_closure(self) -> float:
-        """The beam's own balance, work of the hub on it = its kinetic + strain energy:
-        max |e_drive - e_beam_kinetic - e_strain| / max (e_beam_kinetic + e_strain).
-
-        In the null case the beam holds ~1e-5 of the input energy, so the whole-system closure
-        says nothing about the beam; this one does (for either drive)."""
+        """The beam's own balance (either drive), the hub's work on it = its kinetic + strain energy:
+        max |e_drive - e_beam_kinetic - e_strain| / max (e_beam_kinetic + e_strain). In the null
+        case the beam holds a tiny share of the input energy: the whole-system closure says nothing
+        about the beam, this one does."""
         if not self.has_energy():
             return float("nan")
         c = self.channels
