@@ -1,6 +1,5 @@
-"""Signals both sides need: the base motion and steady-state measures of a periodic response.
-
-A leaf module (numpy only) so that gmm and fem compute them the same way.
+"""Signals both sides need: the base motion and steady-state measures of a periodic response (a
+leaf module, numpy only, so that gmm and fem compute them the same way).
 """
 from __future__ import annotations
 
@@ -32,12 +31,9 @@ class BaseMotion:
 
 @dataclass(frozen=True)
 class SteadyState:
-    """Steady-state measures over the last ``periods`` whole excitation periods.
-
-    amplitude : half of peak-to-peak; mean : offset; change : relative change of the
-    amplitude between the last two windows of ``periods`` (a period-to-period convergence
-    measure; ``nan`` if the record is too short).
-    """
+    """Steady-state measures over the last ``periods`` whole excitation periods: ``amplitude`` half
+    of peak-to-peak, ``mean`` the offset, ``change`` the relative change of the amplitude between
+    the last two windows of ``periods`` (``nan`` if the record is too short)."""
 
     amplitude: float
     mean: float
@@ -56,13 +52,13 @@ def last_periods(t: np.ndarray, y: np.ndarray, omega: float, periods: int, offse
 
 def extrema(y, periodic: bool = False) -> tuple[float, float]:
     """(min, max) of a smooth signal given by uniform samples, each refined by the parabola
-    through the extreme sample and its two neighbours.
+    through the extreme sample and its two neighbours: the project's one amplitude estimator (ROM
+    orbits and FE records alike).
 
     The samples alone miss a peak by up to ~(pi / N)^2 / 2 of the amplitude (N samples per
-    period: 1.3e-4 at N = 196); the parabola leaves ~(2 pi / N)^4 / 96. ``periodic``: the samples
-    are one whole period without its end point (an extremum at the ends uses the wrapped
-    neighbour); otherwise an extremum at an end of the record is taken as sampled. The one
-    amplitude estimator of the project: ROM orbits and FE records alike.
+    period), the parabola by ~(2 pi / N)^4 / 96. ``periodic``: the samples are one whole period
+    without its end point (an extremum at the ends uses the wrapped neighbour); otherwise an
+    extremum at an end of the record is taken as sampled.
     """
     y = np.asarray(y, float)
     return -_peak(-y, periodic), _peak(y, periodic)
@@ -109,11 +105,9 @@ def poincare(t, channels, omega: float) -> np.ndarray:
 
 
 def harmonics(t, y, omega: float, periods: int = 4, orders=(0, 1, 2, 3)) -> dict[int, float]:
-    """Amplitudes of the harmonics k*Omega of y over the last whole periods.
-
-    Projection onto cos/sin of k Omega t by the trapezoidal rule on a uniform grid (exact for
-    trigonometric polynomials sampled uniformly over whole periods). Order 0 is the mean.
-    """
+    """Amplitudes of the harmonics k Omega of y over the last whole periods (order 0: the mean), by
+    projection onto cos/sin of k Omega t on a uniform grid (exact for trigonometric polynomials
+    sampled uniformly over whole periods)."""
     t, y = np.asarray(t, float), np.asarray(y, float)
     tw, w = last_periods(t, y, omega, periods)
     # drop the duplicated end point so the rectangle rule over whole periods is exact
@@ -130,21 +124,15 @@ def harmonics(t, y, omega: float, periods: int = 4, orders=(0, 1, 2, 3)) -> dict
 
 
 def spectrum(t, y, omega: float, periods: int) -> tuple[np.ndarray, np.ndarray]:
-    """One-sided amplitude spectrum of y over its last ``periods`` excitation periods, on a
-    uniform grid: (frequencies in rad/s, amplitudes in y's units).
+    """One-sided amplitude spectrum of y over its last ``periods`` excitation periods on a uniform
+    grid: (frequencies in rad/s, amplitudes in y's units: a cosine of amplitude a reads a).
 
     The window is the last N = round(periods T / dt) samples, so its bins are spaced Omega /
-    ``periods``; an even ``periods`` puts Omega / 2 on a bin, where a response of period 2T (a
-    period doubling) shows its subharmonic line. When T is a whole number of steps every line of
-    a 2T-periodic signal falls on its bin without leakage; otherwise the window misses whole
-    periods by up to half a step, a line on bin k lies up to k / (2N) of a bin off it and leaks
-    about that fraction into its neighbours. Amplitude 2 |Y_k| / N (|Y_0| / N for the mean and
-    the Nyquist bin): a cosine of amplitude a reads a.
-
-    Raises
-    ------
-    ValueError
-        If ``periods`` is not an even whole number >= 2, or the record is shorter than the window.
+    ``periods``; ``periods`` must be an even whole number (``ValueError`` otherwise, or for a record
+    shorter than the window), which puts Omega / 2 on a bin, where a response of period 2T (a period
+    doubling) shows its subharmonic line. When T is a whole number of steps every line of a
+    2T-periodic signal falls on its bin; otherwise the window misses whole periods by up to half a
+    step, a line on bin k lies up to k / (2N) of a bin off it and leaks about that fraction.
     """
     if periods < 2 or periods % 2 or int(periods) != periods:
         raise ValueError(f"periods = {periods}: expected an even whole number >= 2 (Omega / 2 on a bin)")
@@ -160,15 +148,11 @@ def spectrum(t, y, omega: float, periods: int) -> tuple[np.ndarray, np.ndarray]:
 
 # --------------------------------------------------------------------------- settling of a lightly damped response
 
-
 def period_coefficients(t, y, omega: float, periods: int | None = None) -> np.ndarray:
-    """First-harmonic complex Fourier coefficient of y over each of the last ``periods`` (None: all)
-    whole excitation periods, counted back from the end of the record (oldest first), on a uniform grid.
-
-    c_n = (2 / N) sum_k y_k exp(-i Omega t_k) over the N samples of period n. For a response
-    y = steady + sum of free damped oscillations, c_n = c* + d lambda^n + ... with lambda the
-    per-period multiplier of the slowest free motion.
-    """
+    """First-harmonic complex Fourier coefficients c_n = (2 / N) sum_k y_k exp(-i Omega t_k) of y
+    over each of its last ``periods`` (None: all) whole excitation periods of N samples (a uniform
+    grid; oldest first). For y = steady + free damped oscillations, c_n = c* + d lambda^n + ...
+    with lambda the per-period multiplier of the slowest free motion."""
     t, y = np.asarray(t, float), np.asarray(y, float)
     T = 2 * np.pi / omega
     dt = (t[-1] - t[0]) / max(len(t) - 1, 1)
@@ -185,25 +169,14 @@ def period_coefficients(t, y, omega: float, periods: int | None = None) -> np.nd
 
 @dataclass(frozen=True)
 class Settling:
-    """How far a response is from its periodic steady state.
-
-    Attributes
-    ----------
-    converged : bool
-        ``change`` and ``remaining`` are both below the tolerance (and the fit is trustworthy).
-    change : float
-        Relative change of the amplitude between the last two windows of ``periods`` periods.
-    remaining : float
-        Predicted distance of the first-harmonic coefficient from its limit, relative to the
-        limit: |c_last - c*| / |c*| (``inf`` if it cannot be predicted).
-    harmonic1 : float
-        |c1| over the last period; ``harmonic1_limit`` |c*|, the extrapolated steady value.
-    multiplier : float
-        |lambda|, the fitted per-period decay of the slowest free motion; ``beat`` arg(lambda) / T,
-        its frequency relative to Omega (rad/s).
-    fit_periods : int
-        Periods used by the fit; ``fit_residual`` rms misfit relative to the rms increment.
-    """
+    """How far a response is from its periodic steady state: ``converged`` when ``change`` (of the
+    amplitude between the last two windows of ``periods`` periods) and ``remaining`` (the predicted
+    distance |c_last - c*| / |c*| of the first-harmonic coefficient from its limit, ``inf`` if it
+    cannot be predicted) are both below ``tol`` and the fit is trustworthy; ``harmonic1`` |c1| over
+    the last period, ``harmonic1_limit`` |c*|, its extrapolated steady value; ``multiplier``
+    |lambda|, the fitted per-period decay of the slowest free motion, ``beat`` arg(lambda) / T, its
+    frequency relative to Omega (rad/s); ``fit_periods`` the periods fitted, ``fit_residual`` the
+    fit's rms misfit relative to the rms increment."""
 
     converged: bool
     change: float
@@ -222,12 +195,10 @@ class Settling:
 
 
 def extrapolate_coefficients(c: np.ndarray) -> tuple[complex, complex, float]:
-    """Fit c_{n+1} = lambda c_n + beta by least squares; return (c*, lambda, relative misfit).
-
-    c* = beta / (1 - lambda) is the fixed point the sequence spirals into (exact for one free
-    damped motion on top of a periodic steady state). The misfit is the rms residual over the
-    rms increment |c_{n+1} - c_n|: well below 1 when one free motion explains the settling.
-    """
+    """Fit c_{n+1} = lambda c_n + beta by least squares: (c*, lambda, relative misfit), c* = beta /
+    (1 - lambda) the fixed point the sequence spirals into (exact for one free damped motion on a
+    periodic steady state), the misfit the rms residual over the rms increment |c_{n+1} - c_n|:
+    well below 1 when one free motion explains the settling."""
     c = np.asarray(c, complex)
     if len(c) < 4:
         return complex(np.nan), complex(np.nan), float("inf")
@@ -246,20 +217,14 @@ def extrapolate_coefficients(c: np.ndarray) -> tuple[complex, complex, float]:
 def settled(t, y, omega: float, periods: int = 10, tol: float = 1e-3, fit_periods: int | None = None) -> Settling:
     """Has y settled onto its periodic steady state to the relative tolerance ``tol``?
 
-    A lightly damped response beats at |Omega - omega_1| while its envelope decays over ~1 /
-    (zeta omega_1) (tens of seconds for chen2022), so a small change between two windows alone
-    can be a turning point of the beating. The per-period first-harmonic coefficients c_n are
-    therefore also fitted by c_{n+1} - c* = lambda (c_n - c*) (:func:`extrapolate_coefficients`)
-    and the predicted remaining distance |c_last - c*| / |c*| must be below ``tol`` too. When
-    the increments themselves are below ``tol`` * (1 - |lambda|) the sequence has stopped moving
-    and the fit is not needed.
-
-    Parameters
-    ----------
-    periods : int
-        Window of the amplitude change (as :func:`steady_state`).
-    fit_periods : int, optional
-        Periods fitted (default: all whole periods, at most 6 * ``periods`` and at least 8).
+    A lightly damped response beats at |Omega - omega_1| while its envelope decays over ~1 / (zeta
+    omega_1), so a small change between two windows of ``periods`` periods (:func:`steady_state`)
+    can be a turning point of the beating. The first-harmonic coefficients c_n of the last
+    ``fit_periods`` periods (default 6 ``periods``, at least 8; at most all) are therefore also
+    fitted by c_{n+1} - c* = lambda (c_n - c*) (:func:`extrapolate_coefficients`), and the predicted
+    remaining distance |c_last - c*| / |c*| must be below ``tol`` too. Where the increments
+    themselves are below ``tol`` * (1 - |lambda|) the sequence has stopped moving and the fit is not
+    needed.
     """
     t, y = np.asarray(t, float), np.asarray(y, float)
     ss = steady_state(t, y, omega, periods)
