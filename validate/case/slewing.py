@@ -19,12 +19,10 @@ INERTIA_RANGE = (1e-9, 1e6, "kg m^2")
 
 @dataclass(frozen=True)
 class Hub:
-    """``[hub]`` of a slewing case: the rigid slewing axis the beam is clamped to.
-
-    ``inertia`` is the paper's I_shaft (kg m^2, about the axis, without the motor rotor);
-    ``radius`` the distance from the axis to the clamped root (m); ``gear_ratios`` the values of
-    Ng to run (the rotor turns Ng theta).
-    """
+    """``[hub]`` of a slewing case, the rigid slewing axis the beam is clamped to: ``inertia`` the
+    paper's I_shaft (kg m^2, about the axis, without the motor rotor), ``radius`` the distance from
+    the axis to the clamped root (m), ``gear_ratios`` the values of Ng to run (the rotor turns Ng
+    theta)."""
 
     inertia: float
     radius: float = 0.0
@@ -33,12 +31,9 @@ class Hub:
 
 @dataclass(frozen=True)
 class Motor:
-    """``[motor]``: armature-controlled DC motor (Table 1 of balthazar2004), SI units.
-
-    resistance R_a (ohm), inductance L_m (H), torque_constant K_t (N m/A), back_emf_constant
-    K_b (V s/rad), rotor_inertia I_motor (kg m^2), viscous_friction C_m (N m s/rad, on the
-    motor shaft: Ng^2 C_m on the hub).
-    """
+    """``[motor]``: armature-controlled DC motor (Table 1 of balthazar2004): resistance R_a (ohm),
+    inductance L_m (H), torque_constant K_t (N m/A), back_emf_constant K_b (V s/rad), rotor_inertia
+    I_motor (kg m^2), viscous_friction C_m (N m s/rad, on the motor shaft: Ng^2 C_m on the hub)."""
 
     resistance: float
     inductance: float
@@ -51,11 +46,9 @@ class Motor:
 @dataclass(frozen=True)
 class Voltage:
     """``[voltage]``: the prescribed terminal voltage U(t), piecewise linear through
-    (``times``, ``values``) and 0 V outside them (the paper's Fig. 2 is missing).
-
-    ``kind = "trapezoid"`` builds the breakpoints from ``u_max``, ``delay``, ``ramp_up``,
-    ``hold``, ``ramp_down``; ``kind = "piecewise_linear"`` takes ``times`` and ``values``.
-    """
+    (``times``, ``values``) and 0 V outside them (the paper's Fig. 2 is missing): built from
+    ``u_max``, ``delay``, ``ramp_up``, ``hold``, ``ramp_down`` with ``kind = "trapezoid"``, given
+    as ``times`` and ``values`` with ``kind = "piecewise_linear"``."""
 
     kind: str
     times: tuple[float, ...]
@@ -73,12 +66,10 @@ class Voltage:
 
 @dataclass(frozen=True)
 class SlewingRun:
-    """One run profile of ``[slewing.full]`` / ``[slewing.fast]``.
-
-    t_end : simulated time (s); output_step : sampling of every channel (s); rom_modes : n of
-    the derived ROM (b); fem_elements : Beam2D elements along the beam; fem_step : fixed step
-    of exudyn's generalized-alpha integrator (s).
-    """
+    """One run profile of ``[slewing.full]`` / ``[slewing.fast]``: ``t_end`` simulated time (s),
+    ``output_step`` sampling of every channel (s), ``rom_modes`` n of the derived ROM (b),
+    ``fem_elements`` Beam2D elements along the beam, ``fem_step`` fixed step of exudyn's
+    generalized-alpha integrator (s)."""
 
     t_end: float
     output_step: float = 1e-3
@@ -89,14 +80,12 @@ class SlewingRun:
 
 @dataclass(frozen=True)
 class PaperReading:
-    """``[slewing.paper]``: how ROM (a) reads what balthazar2004 leaves open or misprints.
-
-    epsilon : bookkeeping parameter of the cubic terms (1: they count fully); beta1_time_scale :
-    the 1.8780 of the printed T; f2 : "analogy" (f1 with c -> d, the only reading available);
-    x8 : "theta_dot" (the x8 of f1 is the hub rate x6); moment_modes : which phi_k''(0) build
-    G and H ((1, 2); the print has (1, 1)); voltage_gain : coefficient of U in the x7 equation,
-    "T/Kb" (dimensionally consistent with g1, g2, g4) or "c1" (as printed, 0.570157).
-    """
+    """``[slewing.paper]``: how ROM (a) reads what balthazar2004 leaves open or misprints:
+    ``epsilon`` bookkeeping parameter of the cubic terms (1: they count fully), ``beta1_time_scale``
+    the 1.8780 of the printed T, ``f2`` "analogy" (f1 with c -> d, the only reading available),
+    ``x8`` "theta_dot" (the x8 of f1 is the hub rate x6), ``moment_modes`` which phi_k''(0) build
+    G and H ((1, 2); the print has (1, 1)), ``voltage_gain`` the coefficient of U in the x7
+    equation, "T/Kb" (dimensionally consistent with g1, g2, g4) or "c1" (as printed, 0.570157)."""
 
     epsilon: float = 1.0
     beta1_time_scale: float = 1.8780

@@ -1,8 +1,6 @@
-"""The structure of a case: materials, sections, beams and their topology, damping,
-excitation, the response point and the paper's reference numbers.
-
-Beams form a planar tree; a beam's ``start`` is ``"base"`` (clamped to the moving base) or
-``"<beam>.end"``. The T topology of chen2022 is recognised by :func:`tee_roles`.
+"""The structure of a case: materials, sections, beams (a planar tree: :class:`Beam`), damping,
+excitation, the response point and the paper's reference numbers; :func:`tee_roles` recognises
+the T topology of chen2022.
 """
 from __future__ import annotations
 
@@ -47,8 +45,7 @@ W0_RANGE = (1e-9, 1.0, "m")
 FORCE_RANGE = (1e-9, 1e3, "N")
 #: the excitation kinds: base motion, or harmonic point forces
 EXCITATION_KINDS = ("base_displacement", "force")
-#: beams of a case at most: the GMM's frequency scan, mode count and null spaces grow with the
-#: number of beams (``gmmval modal`` of a 1000-beam chain: 100 s and 0.40 GB on 2 cores)
+#: beams of a case at most: the GMM's frequency scan, mode count and null spaces grow with them
 MAX_BEAMS = 1000
 #: below this length-to-height ratio Euler-Bernoulli theory (no shear, no rotary inertia) loses
 #: its footing: the shear correction of the first bending frequency is of order (h / l)^2 x 10,
@@ -57,7 +54,6 @@ SLENDERNESS_MIN = 10.0
 
 
 # --------------------------------------------------------------------------- dataclasses
-
 
 @dataclass(frozen=True)
 class Material:
@@ -95,13 +91,11 @@ class Section:
 
 @dataclass(frozen=True)
 class Beam:
-    """One straight beam of the structure, in its undeformed position.
-
-    ``start`` is ``"base"`` (clamped to the moving base), ``"<beam>.end"`` or, in a case file,
-    ``"<beam>@<s>"``: a point of another beam at arc length s (m, or ``"<f>%"`` of its length),
-    which the reader turns into a junction by splitting that beam (:func:`split_at_junctions`);
-    ``direction_deg`` is the angle of the beam axis from +x, counter-clockwise.
-    """
+    """One straight beam of the structure, undeformed, its axis at ``direction_deg`` from +x
+    (counter-clockwise). ``start`` is ``"base"`` (clamped to the moving base), ``"<beam>.end"`` or,
+    in a case file, ``"<beam>@<s>"``: a point of another beam at arc length s (m, or ``"<f>%"`` of
+    its length), which the reader turns into a junction by splitting that beam
+    (:func:`split_at_junctions`)."""
 
     name: str
     length: float
@@ -192,10 +186,9 @@ def split_at_junctions(beams, points=()) -> tuple[tuple[Beam, ...], dict[str, tu
 
 @dataclass(frozen=True)
 class Damping:
-    """Damping model. ``distributed_viscous`` is the paper's (13): a force -c v_dot per
-    unit length on the transverse velocity of every beam relative to the base; ``none``: no
-    damping. ``c`` is the coefficient every model uses: it is 0 for ``none`` (the reader
-    rejects a non-zero c there, so there is one rule for every case kind)."""
+    """Damping model: ``distributed_viscous``, the paper's (13), a force -c v_dot per unit length on
+    every beam's transverse velocity relative to the base, or ``none``, c = 0 (the reader rejects a
+    non-zero c there: every model uses ``c``, one rule for every case kind)."""
 
     model: str
     c: float
@@ -249,10 +242,8 @@ class Excitation:
     """Harmonic base motion ws(t) = w0 cos(Omega t) along the in-plane unit vector at
     ``direction_deg`` from +x (the axis of beam ``along``, or any direction the case gives as an
     angle or a vector; ``along`` is then None); or, for ``kind = "force"``, the point forces
-    ``forces`` (the base held), whose level F takes the place of w0 in ``w0`` and in the points.
-
-    The excitation level -- w0 (m) of base motion, F (N) of forces -- is the one amplitude
-    parameter of every steady point, curve and command (``--w0``)."""
+    ``forces`` (the base held), whose level F takes w0's place in ``w0`` and in the points: the
+    level, w0 (m) or F (N), is the one amplitude parameter of every point, curve and ``--w0``."""
 
     kind: str
     along: str | None
@@ -311,7 +302,6 @@ class Reference:
 
 
 # --------------------------------------------------------------------------- topology
-
 
 @dataclass(frozen=True)
 class TeeRoles:
