@@ -84,10 +84,9 @@ def harmonic_amplitudes(c: np.ndarray) -> np.ndarray:
 
 
 def embed(c: np.ndarray, nu: int) -> np.ndarray:
-    """The coefficients c of an orbit with harmonics of Omega written with harmonics of
-    Omega / nu (harmonic k becomes k nu): the same orbit, now a solution of the balance on
-    harmonics of Omega / nu (both models' harmonic balances take nu), where a period-nu orbit
-    branches from it."""
+    """The coefficients c of an orbit on harmonics of Omega rewritten on harmonics of Omega / nu
+    (harmonic k becomes k nu): the same orbit, a solution of either model's balance on that basis,
+    where a period-nu orbit branches from it."""
     H = (len(c) - 1) // 2
     out = np.zeros((2 * nu * H + 1,) + np.shape(c)[1:])
     out[0] = c[0]

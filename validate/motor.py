@@ -13,9 +13,8 @@ Power: U i = R i^2 + d/dt(L i^2 / 2) + Kb Ng theta' i and, with Kt = Kb (SI unit
 Ng Kt i theta' = d/dt(J theta'^2 / 2) + Ng^2 Cm theta'^2 - M_root theta', so the energy balance
 is  int U i = int R i^2 + int Ng^2 Cm theta'^2 + L i^2 / 2 + J theta'^2 / 2 + E_beam.
 
-The motor alone is linear with a piecewise-linear input, so :class:`MotorAlone` evaluates it
-exactly (matrix exponential of the system augmented with U and dU/dt, segment by segment): the
-ideal runs of every model see the same theta(t) to round-off.
+The motor alone is linear with a piecewise-linear input: :class:`MotorAlone` evaluates it exactly,
+so the ideal runs of every model see the same theta(t) to round-off.
 """
 from __future__ import annotations
 
@@ -104,12 +103,9 @@ class MotorState:
 
 
 class MotorAlone:
-    """Exact solution of the motor alone (the ideal source), starting at rest at t = 0.
-
-    On each piece where U is linear, z = (theta, theta', i, U, U') obeys z' = A5 z with constant
-    A5, so z(t) = expm(A5 (t - t_k)) z(t_k). Values at the breakpoints are computed once; any t
-    is then one 5x5 exponential away (vectorized over t).
-    """
+    """Exact solution of the motor alone (the ideal source), starting at rest at t = 0: on each
+    piece where U is linear, z = (theta, theta', i, U, U') obeys z' = A5 z with constant A5, so
+    z(t) = expm(A5 (t - t_k)) z(t_k), z at the breakpoints computed once (vectorized over t)."""
 
     def __init__(self, drive: Drive, voltage: VoltageProfile):
         self.drive, self.voltage = drive, voltage
@@ -147,9 +143,8 @@ class MotorAlone:
 
     def on_grid(self, h: float, n: int) -> MotorState:
         """The solution at t_k = k h, k = 0..n-1, by the exact one-step map z_{k+1} = expm(A5 h) z_k
-        inside each piece where U is linear, restarted from the piece's start state at a
-        breakpoint: the values of ``self(t)`` (to round-off) for one 5 x 5 exponential per piece
-        instead of one per time (a batched expm of thousands of times takes seconds)."""
+        inside each piece where U is linear (restarted at a breakpoint): ``self(t)`` to round-off
+        for one 5 x 5 exponential per piece instead of one per time."""
         t = np.arange(int(n)) * float(h)
         piece = np.searchsorted(self._t0, t, side="right") - 1
         E = expm(self._A5 * float(h))

@@ -1,8 +1,7 @@
-"""Reading TOML tables key by key, with one-line errors; ``--set`` overrides.
+"""Reading TOML tables key by key, with one-line errors (:class:`CaseError`); ``--set`` overrides.
 
-Every problem raises :class:`CaseError`, whose one-line message names the file, the key path,
-the value found and what was expected. :class:`Table` remembers which keys were read, so a
-misspelled key is an error, never silently ignored.
+:class:`Table` remembers which keys were read, so a misspelled key is an error, never silently
+ignored.
 """
 from __future__ import annotations
 
@@ -15,10 +14,8 @@ from typing import Any, Iterable, Mapping
 
 
 class CaseError(ValueError):
-    """A case file (or an override of it) is not valid.
-
-    The message is one line: ``<file>: <key path>: <what was found>; expected <what>``.
-    """
+    """A case file (or an override of it) is not valid; the message is one line:
+    ``<file>: <key path>: <what was found>; expected <what>``."""
 
 
 class CaseWarning(UserWarning):
@@ -27,7 +24,6 @@ class CaseWarning(UserWarning):
 
 
 # --------------------------------------------------------------------------- helpers
-
 
 #: a default meaning "this key must be given"
 REQUIRED = object()
@@ -46,11 +42,8 @@ def describe(value: Any) -> str:
 
 
 class Table:
-    """Read keys of one TOML table, remembering which were used.
-
-    ``finish()`` raises on every key that no reader asked for, so misspelled keys
-    never pass silently.
-    """
+    """Read keys of one TOML table, remembering which were used: ``finish()`` raises on the first
+    key that no reader asked for."""
 
     def __init__(self, data: Any, path: str, file: str):
         self.file = file
@@ -178,7 +171,6 @@ class Table:
 
 # --------------------------------------------------------------------------- overrides
 
-
 def parse_value(text: str) -> Any:
     """A TOML value (number, bool, string, array); bare words are strings."""
     try:
@@ -188,12 +180,9 @@ def parse_value(text: str) -> Any:
 
 
 def apply_overrides(data: dict, overrides: Iterable[str], file: str) -> dict:
-    """Apply ``KEY=VALUE`` overrides to a raw case dict (a deep copy is returned).
-
-    KEY is a dotted path; integers index arrays of tables counting from 0
-    (``beams.1.length=0.35``). A new key may be created in an existing table;
-    whether it is valid is decided by the schema afterwards.
-    """
+    """A deep copy of a raw case dict with ``KEY=VALUE`` overrides applied: KEY a dotted path,
+    integers indexing arrays of tables from 0 (``beams.1.length=0.35``). A new key may be created
+    in an existing table; the schema decides afterwards whether it is valid."""
     data = copy.deepcopy(data)
     for item in overrides:
         if "=" not in item:

@@ -1,8 +1,8 @@
 """The planar tree of a case: point masses at beam ends and the checks that make it a tree.
 
-Read by :func:`validate.case.build_case` (and shared by gmm and fem, which never import each
-other): ``[[masses]]`` entries, the geometric checks of ``[[beams]]`` that go beyond one key
-(two beams leaving one point in the same direction), and the parent-first order of the beams.
+Read by :func:`validate.case.build_case` (and shared by gmm and fem): ``[[masses]]`` entries, the
+geometric checks of ``[[beams]]`` that go beyond one key (two beams leaving one point in the same
+direction), and the parent-first order of the beams.
 
 Schema::
 
@@ -12,11 +12,8 @@ Schema::
     rotary_inertia = 0.0       # kg m^2 about the out-of-plane axis, >= 0 (default 0)
 
 Several entries at one end add up. Names of beams, cycles, dangling ``start`` and zero lengths
-are checked by the beam reader itself; the errors raised here are one line, like every
-:class:`validate.case.CaseError`: ``<file>: <key path>: <found>; expected <what>``.
-
-This module imports nothing from the rest of :mod:`validate.case` (which imports it): the table
-reader and the beams are passed in.
+are checked by the beam reader itself. This module imports nothing from the rest of
+:mod:`validate.case` (which imports it): the table reader and the beams are passed in.
 """
 from __future__ import annotations
 
@@ -126,8 +123,7 @@ def read_masses(top, beams: Sequence) -> tuple[PointMass, ...]:
 
 
 def end_masses(case_beams: Sequence, masses: Sequence[PointMass]) -> tuple[list[float], list[float]]:
-    """Total point mass and rotary inertia at the end of every beam, in the order of
-    ``case_beams``."""
+    """Total point mass and rotary inertia at every beam's end, in the order of ``case_beams``."""
     names = [b.name for b in case_beams]
     m, J = [0.0] * len(names), [0.0] * len(names)
     for pm in masses:
