@@ -97,28 +97,15 @@ RESPONSE_CHANNELS = ("tip", "tip_vel")
 
 @dataclass(frozen=True)
 class ResponseResult:
-    """A time response of one model at one base excitation ws = w0 cos(Omega t).
-
-    Attributes
-    ----------
-    omega, w0 : float
-        Excitation frequency (rad/s) and amplitude (m).
-    t : ndarray (m,)
-        Time, s.
-    channels : mapping of str to ndarray (m,)
-        At least :data:`RESPONSE_CHANNELS`; a model may add its own ("q1", "junction_v", ...).
-    amplitude, mean, change : float
-        Half peak-to-peak and mean offset of "tip" over the last ``periods`` excitation periods,
-        and the relative change of the amplitude between the last two such windows.
-    ended : str
-        "converged" (change below the tolerance) or "max_time".
-    harmonics : mapping of int to float
-        Amplitudes of "tip" at 0, 1, 2, 3 x Omega over the steady window.
-    wall_time, sim_time : float
-        Seconds of computation and of simulated time.
-    warnings : tuple of str
-        E.g. a ROM whose slopes leave the range where its truncation is credible.
-    """
+    """A time response of one model at one base excitation ws = w0 cos(Omega t) (``omega`` in
+    rad/s, ``w0`` in m): time ``t`` (s) and ``channels`` over it, at least
+    :data:`RESPONSE_CHANNELS` (a model may add its own: "q1", "junction_v", ...); ``amplitude`` and
+    ``mean``, half peak-to-peak and mean offset of "tip" over the last ``periods`` excitation
+    periods, ``change`` the relative change of the amplitude between the last two such windows;
+    ``ended`` "converged" (change below the tolerance) or "max_time"; ``harmonics`` the amplitudes
+    of "tip" at 0, 1, 2, 3 x Omega over the steady window; ``wall_time``, ``sim_time`` seconds of
+    computation and of simulated time; ``warnings``, e.g. a ROM whose slopes leave the range where
+    its truncation is credible."""
 
     omega: float
     w0: float

@@ -2,8 +2,7 @@
 
 ``gmmval check`` compares a metric with the case's ``[thresholds]`` limit of the same key; the
 comparison (:mod:`validate.compare`) and the slewing measures (:mod:`validate.slewing`) produce
-metrics under exactly these keys, and :data:`MODELS` is the one list of the T-beam's reduced
-model names every part of the project uses.
+metrics under exactly these keys; :data:`MODELS` names the T-beam's reduced models.
 """
 from __future__ import annotations
 

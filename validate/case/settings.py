@@ -1,8 +1,4 @@
-"""Solver settings of a case, one definition each: ``[gmm]``, ``[rom]`` and ``[fem]``.
-
-:class:`RomSettings` is also what :mod:`gmm.dynamics` integrates with (``case.rom``);
-:class:`FemSettings` what :mod:`fem` builds and integrates with.
-"""
+"""Solver settings of a case, one definition each: ``[gmm]``, ``[rom]`` and ``[fem]``."""
 from __future__ import annotations
 
 import math

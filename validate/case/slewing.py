@@ -11,8 +11,7 @@ from .reader import REQUIRED, Table
 from .structure import Beam, Damping
 
 
-# plausible ranges of the drive (see cases/README.md): laboratory motors to
-# industrial drives; a value outside is a typo or a unit slip
+# plausible ranges of the drive (cases/README.md), laboratory motors to industrial drives
 VOLTAGE_RANGE = (-1e4, 1e4, "V")
 TIME_RANGE = (0.0, 1e4, "s")
 INERTIA_RANGE = (1e-9, 1e6, "kg m^2")

@@ -26,8 +26,7 @@ E_RANGE = (1e5, 1e13, "Pa")
 DENSITY_RANGE = (1.0, 1e5, "kg/m^3")
 #: section dimensions b, h
 SECTION_RANGE = (1e-6, 10.0, "m")
-#: beam length: micro-machined cantilevers to long booms (the L-frame's cantilever limit tests go
-#: down to 3e-6 m)
+#: beam length: micro-machined cantilevers (3e-6 m in the L-frame's limit tests) to long booms
 LENGTH_RANGE = (1e-6, 100.0, "m")
 #: the bar wave speed sqrt(E / density) of solid materials, m/s: soft elastomers (30 m/s) to
 #: diamond (18500 m/s); outside it the pair E, density is a unit slip, e.g. E = 200e3 (MPa meant:
@@ -48,8 +47,7 @@ EXCITATION_KINDS = ("base_displacement", "force")
 #: beams of a case at most: the GMM's frequency scan, mode count and null spaces grow with them
 MAX_BEAMS = 1000
 #: below this length-to-height ratio Euler-Bernoulli theory (no shear, no rotary inertia) loses
-#: its footing: the shear correction of the first bending frequency is of order (h / l)^2 x 10,
-#: i.e. ~10 % at l / h = 10
+#: its footing: the first bending frequency's shear correction is ~10 (h / l)^2, 10 % at l / h = 10
 SLENDERNESS_MIN = 10.0
 
 
