@@ -39,16 +39,14 @@ import scipy.sparse.linalg as spl
 
 @dataclass(frozen=True)
 class ContinuationSettings:
-    """Step control of the pseudo-arclength continuation (metric: x relative to |x|, the parameter
-    relative to the problem's ``lam_scale``).
+    """Step control of the continuation (distances in the metric of :func:`weights`).
 
-    ds, ds_min, ds_max : first, smallest and largest step.
+    ds, ds_min, ds_max : first, smallest and largest step; max_points : points per curve.
     max_turn : largest angle (rad) between consecutive tangents; a larger turn halves the step (a
         fine polyline at folds, so that every crossing of a sweep value is seen).
     max_corrector : Newton iterations per corrector; tol : the corrector's tolerance (metric).
     natural_error : largest distance (metric) of a fixed-parameter Newton result from its tangent
         predictor; farther (a coexisting branch near a fold?), the step is redone by arclength.
-    max_points : points per curve.
     peak_tol : the peak's trials stop moving by less than this fraction of the neighbours' distance.
     resolve_on_resize : where a problem asks for a bigger basis, solve the last point again on it
         before redoing the step (on too small a basis the last point is off the curve).
@@ -601,8 +599,8 @@ def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, 
     progress : object with ``update(k)`` (a tqdm bar), optional
         Told of every grid point reached (of every point without a grid).
     stop : callable, optional
-        ``stop(x)`` of every new point: a reason (str) ends the trace before it, with
-        ``Curve.ended`` that reason (a period-2 branch back at the period-1 branch).
+        ``stop(x)`` of every new point: a reason (str) ends the trace before it, as ``Curve.ended``
+        (a period-2 branch back at the period-1 branch).
     """
     cont = cont or ContinuationSettings()
     t_start = time.perf_counter()

@@ -266,10 +266,9 @@ class ResponseCurve:
 @dataclass(frozen=True)
 class PeriodDoubling:
     """The Omega-periodic response curve of one model traced on harmonics of Omega / 2, where its
-    period doublings are real crossings (ROM or FE alike), and the period-2 branch born at each.
-
-    ``period_1`` and each of ``period_2`` are :class:`ResponseCurve`; their ``info["components"]``
-    hold, per point, the response point's amplitude at Omega / 2 (``"half"``, mode 1 near a 2:1
+    period doublings are real crossings (ROM or FE alike), and the period-2 branch born at each:
+    ``period_1`` and each of ``period_2`` are :class:`ResponseCurve`, their ``info["components"]``
+    per point the response point's amplitude at Omega / 2 (``"half"``, mode 1 near a 2:1
     resonance) and at Omega (``"one"``), m."""
 
     period_1: ResponseCurve

@@ -99,8 +99,8 @@ class Case:
         return [b.name for b in self.beams].index(name)
 
     def hash(self) -> str:
-        """SHA-256 of the validated case content (after overrides), independent of
-        key order and of the file path: the cache key of every result."""
+        """SHA-256 of the validated case content (after overrides), independent of key order and
+        of the file path: every result's provenance (the cache keys on the model hash instead)."""
         return content_hash(self.raw)
 
 

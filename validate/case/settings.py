@@ -65,8 +65,7 @@ class RomSettings:
       cubic forces of the energies expanded to fourth order; 5, the exact inextensible kinematics
       expanded one order further (quintic forces, :mod:`gmm.lagrange`); or "exact", without
       truncation (:mod:`gmm.kinematic`, energies by quadrature at every evaluation: the reference,
-      slower). The paper's CNDM and INDM are cubic by construction, LINEAR linear, whatever the
-      order.
+      slower). CNDM and INDM are cubic by construction, LINEAR linear, whatever the order.
     """
 
     modes: int = 4
