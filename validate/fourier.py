@@ -20,17 +20,10 @@ import numpy as np
 
 @lru_cache(maxsize=64)
 def basis(H: int, N: int):
-    """Real Fourier basis for H harmonics at N samples tau_j = 2 pi j / N.
-
-    Returns
-    -------
-    E, E1, E2 : ndarray (N, 2H+1)
-        q(tau_j) = E c, dq/dtau = E1 c, d^2q/dtau^2 = E2 c.
-    P : ndarray (2H+1, N)
-        Fourier coefficients of samples (P E = I): the Galerkin projection.
-    Dm : ndarray (2H+1, 2H+1)
-        d/dtau on coefficient vectors: the coefficients of dq/dtau are Dm c (E1 = E Dm).
-    """
+    """Real Fourier basis for H harmonics at N samples tau_j = 2 pi j / N: (E, E1, E2, P, Dm), each
+    read-only; q(tau_j) = E c, dq/dtau = E1 c, d^2q/dtau^2 = E2 c (each (N, 2H+1)); P (2H+1, N) the
+    Fourier coefficients of samples (P E = I: the Galerkin projection); Dm (2H+1, 2H+1) d/dtau on
+    coefficient vectors (the coefficients of dq/dtau are Dm c, E1 = E Dm)."""
     tau = 2 * np.pi * np.arange(N) / N
     m = np.arange(1, H + 1)
     E = np.empty((N, 2 * H + 1))

@@ -98,15 +98,13 @@ class FemSettings:
     - ``axial_stiffness_factor`` (1): multiplies EA; 100 approaches the GMM's inextensible beams (7).
     - ``shear_stiffness_factor``, ``rotary_inertia_factor`` (1, 1; "beam2d" only): multiply
       kappa G A and rho I; 100 and 0.01 approach Euler-Bernoulli.
-    - ``damping_matrix`` ("consistent"): discretization of the damping (13), "consistent" (the
-      element's interpolation, converges with it) or "lumped" (nodal dampers, trapezoid rule, 2nd
-      order).
+    - ``damping_matrix`` ("consistent"): the damping (13) by the element's interpolation
+      ("consistent", converges with it) or by nodal dampers ("lumped", trapezoid rule, 2nd order).
 
     Transient (:mod:`fem.transient`):
 
-    - ``base_motion`` ("prescribed"): "prescribed", the clamped end moves by ws(t) = w0 cos(Omega
-      t) in the inertial frame; "inertial", the base is fixed and every element carries the load
-      -rho A ws''(t).
+    - ``base_motion`` ("prescribed"): the clamped end moves by ws(t) = w0 cos(Omega t) in the
+      inertial frame, or ("inertial") the base is fixed and every element carries -rho A ws''(t).
     - ``time_step`` (2.5e-4 s), ``spectral_radius`` (0.9): fixed step and rho_infinity of exudyn's
       generalized-alpha integrator.
     - ``newton_residual`` ("increment"), ``newton_tolerance`` (1e-9), ``newton_max_iterations``
