@@ -46,7 +46,7 @@ class ContinuationSettings:
         fine polyline at folds, so that every crossing of a sweep value is seen).
     max_corrector : Newton iterations per corrector; tol : the corrector's tolerance (metric).
     natural_error : largest distance (metric) of a fixed-parameter Newton result from its tangent
-        predictor; farther (a coexisting branch near a fold?), the step is redone by arclength.
+        predictor; farther, Newton may be on a coexisting branch near a fold: redone by arclength.
     peak_tol : the peak's trials stop moving by less than this fraction of the neighbours' distance.
     resolve_on_resize : where a problem asks for a bigger basis, solve the last point again on it
         before redoing the step (on too small a basis the last point is off the curve).
