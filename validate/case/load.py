@@ -99,8 +99,8 @@ class Case:
         return [b.name for b in self.beams].index(name)
 
     def hash(self) -> str:
-        """SHA-256 of the validated case content (after overrides), independent of
-        key order and of the file path: the cache key of every result."""
+        """SHA-256 of the validated case content (after overrides), independent of key order and
+        of the file path: every result's provenance (the cache keys on the model hash instead)."""
         return content_hash(self.raw)
 
 
@@ -146,20 +146,9 @@ def build_case(data: Mapping[str, Any], file: str) -> Case:
 
 
 def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
-    """Read, override and validate a case file.
-
-    Parameters
-    ----------
-    path : str or Path
-        The TOML case file.
-    overrides : iterable of str
-        ``KEY=VALUE`` strings as given to ``--set``.
-
-    Raises
-    ------
-    CaseError
-        On an unreadable file, a TOML syntax error, or any invalid value.
-    """
+    """Read the TOML case file ``path``, apply ``overrides`` (``KEY=VALUE`` strings as given to
+    ``--set``) and validate it; an unreadable file, a TOML syntax error or any invalid value raises
+    :class:`CaseError`."""
     file = str(path)
     try:
         text = Path(path).read_bytes()

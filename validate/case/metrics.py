@@ -2,8 +2,7 @@
 
 ``gmmval check`` compares a metric with the case's ``[thresholds]`` limit of the same key; the
 comparison (:mod:`validate.compare`) and the slewing measures (:mod:`validate.slewing`) produce
-metrics under exactly these keys, and :data:`MODELS` is the one list of the T-beam's reduced
-model names every part of the project uses.
+metrics under exactly these keys; :data:`MODELS` names the T-beam's reduced models.
 """
 from __future__ import annotations
 
@@ -30,12 +29,10 @@ MODELS = ("LINEAR", "LAGRANGE", "CNDM", "INDM")
 
 @dataclass(frozen=True)
 class Metric:
-    """One comparison metric a ``[thresholds]`` limit may name.
-
-    ``key`` ends in ``_max`` (an upper limit) or ``_min`` (a lower limit); ``group`` is what it
-    checks (the report groups its checks table by it); ``low`` / ``high`` bound a meaningful limit
-    (a MAC lies in [0, 1], a percentage is >= 0).
-    """
+    """One comparison metric a ``[thresholds]`` limit may name: ``key`` ends in ``_max`` (an upper
+    limit) or ``_min`` (a lower limit), ``group`` is what it checks (the report groups its checks
+    table by it), ``low`` / ``high`` bound a meaningful limit (a MAC lies in [0, 1], a percentage is
+    >= 0)."""
 
     key: str
     description: str
