@@ -99,138 +99,91 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
     return _clean(out)
 
 
+#: the figures' titles and captions, plain text (escaped where the page puts them)
+_CAPTIONS = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"), undefined=jinja2.StrictUndefined)
+_CAPTIONS.filters["spec"] = format
+
+
+def _caption(kind: str, **context) -> tuple[str, str]:
+    """The title and caption of a figure of ``kind`` (a macro of ``templates/captions.j2``)."""
+    text = str(getattr(_CAPTIONS.get_template("captions.j2").module, kind)(context))
+    title, caption = text.strip().split("\n\n", 1)
+    return " ".join(title.split()), " ".join(caption.split())
+
+
 def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[dict]:
-    """Write every figure the data allow; return [{file, title, caption}]."""
+    """Write every figure the data allow; return [{file, title, caption, name}]."""
     out = []
     point = results.case.response.label if results.case.response is not None else "the response point"
     force = results.case.force_driven
 
-    def add(name, title, caption, draw):
+    def add(name, draw, kind=None, **context):
         bar.set_postfix_str(name, refresh=True)
         draw(fig_dir / f"{name}.png")
+        title, caption = _caption(kind or name, point=point, force=force, level=lambda v: level_text(v, force),
+                                  **context)
         out.append({"file": f"figures/{name}.png", "title": title, "caption": caption, "name": name})
 
     if results.slewing is not None:
         for g in results.slewing.gear_ratios:
             if any(np.isclose(r.gear_ratio, g) for r in results.slewing.responses.values()):
-                add(f"slewing_Ng_{g:g}", f"Slewing runs at Ng = {g:g}",
-                    "Hub angle and tip deflection in the hub frame of every model (ROM (a) as printed, "
-                    "ROM (b), FE wide and light underneath) with the ideal (solid) and the nonideal (dashed) "
-                    "source; below each, the difference ROM − FE of the same source.",
-                    lambda p, g=g: figures.slewing_histories(results.slewing, g, p))
+                add(f"slewing_Ng_{g:g}", lambda p, g=g: figures.slewing_histories(results.slewing, g, p), "slewing",
+                    g=g)
     if results.fe_curves:
-        add("response_curves", f"Response curves of {point}: FE against every ROM",
-            f"Amplitude of {point} (half peak-to-peak) by harmonic balance with pseudo-arclength continuation: "
-            "the FE (the corotational model, black) and each ROM, every branch traced, stable solid, unstable "
-            "dashed, folds as diamonds (the FE's labelled with their Ω). The findings above are read off these "
-            "curves.", lambda p: figures.response_curves(rom_curves(results), results.fe_curves, p,
-                                                                 force=force))
+        add("response_curves", lambda p: figures.response_curves(rom_curves(results), results.fe_curves, p,
+                                                                  force=force))
     pdr = getattr(results, "period_doubling", None)
     if pdr:
         study = results.case.excitation.period_doubling
-        add("period_doubling_force", f"Force response at Ω = {study.omega:g} rad/s on harmonics of Ω/2",
-            f"Amplitudes of {point} at Ω (left: mode 2) and at Ω/2 (right: mode 1) against the base amplitude, every "
-            "model by harmonic balance on harmonics of Ω/2 (where a period doubling is a real Floquet exponent "
-            "through 0, located exactly): the Ω-periodic curve up to and past its period doubling (circles), and "
-            "the period-2 branch switched onto there along the Jacobian's null vector. Stable solid, unstable "
-            "dashed. Past the threshold the Ω component stays put (mode 2 saturates) and the energy goes into "
-            "mode 1 at Ω/2.", lambda p: figures.period_doubling_force(pdr, p))
-        add("period_doubling_frequency", f"Frequency response at {level_text(study.level, force)} on harmonics of Ω/2",
-            f"Amplitude of {point} (half peak-to-peak over the orbit's period) of the Ω-periodic curve and of the "
-            "period-2 branch between its two period doublings (circles), every model; stable solid, unstable "
-            "dashed.", lambda p: figures.period_doubling_frequency(pdr, p))
+        add("period_doubling_force", lambda p: figures.period_doubling_force(pdr, p), study=study)
+        add("period_doubling_frequency", lambda p: figures.period_doubling_frequency(pdr, p), study=study)
     seeded = getattr(results, "fe_seeded", None)
     if seeded is not None:
-        add("seeded_spectrum", "The period doubling in the time domain: FE transient from a seeded rest",
-            f"The corotational FE at Ω = {seeded['omega']:g} rad/s, w0 = {seeded['w0']:.4g} m, from rest with a small "
-            f"mode-1 seed: the spectrum of {point} over the last {seeded['window']} periods (left; Ω/2 on a bin) and "
-            f"its Ω/2 and Ω lines window by window over the run (right), the FE harmonic balance's period-2 orbit "
-            "dashed. The seed grows, overshoots and settles onto the period-2 orbit.",
-            lambda p: figures.seeded_spectrum(seeded, cmp.extra["period_doubling"]["seeded_reference"], p))
+        reference = cmp.extra["period_doubling"]["seeded_reference"]
+        add("seeded_spectrum", lambda p: figures.seeded_spectrum(seeded, reference, p), seeded=seeded)
     ft = cmp.tables.get("frequencies")
     if ft is not None:
-        add("frequency_errors", "Natural frequencies",
-            "Re % per mode of the GMM against this project's FE model and against both columns of the "
-            "paper's Table 1 (log scale).", lambda p: figures.frequency_errors(ft, p))
+        add("frequency_errors", lambda p: figures.frequency_errors(ft, p))
     if "mac" in cmp.extra:
-        add("mac", "MAC of GMM vs FE mode shapes",
-            "Modal assurance criterion of the transverse shapes of all three beams (41 points per beam).",
-            lambda p: figures.mac_matrix(cmp.extra["mac"], p))
+        add("mac", lambda p: figures.mac_matrix(cmp.extra["mac"], p))
     if "mac_mass" in cmp.extra:
         mm, m = cmp.extra["mac_mass"], cmp.extra["mac"]
         k = min(m.shape)
         off = lambda a: float(np.max(a[:k, :k] - np.diag(np.diag(a[:k, :k]))))   # noqa: E731
-        add("mac_mass", "Mass-weighted MAC of GMM vs FE mode shapes",
-            f"The same shapes in the structure's kinetic-energy inner product (validate.mass_mac: the beams' "
-            f"rho A on the transverse samples plus the rigid axial motion of beams 2 and 3 with the junction, "
-            f"mass rho2 l2 + rho3 l3). Largest off-diagonal term {off(mm):.2g} here against {off(m):.3g} in the "
-            f"plain MAC above: the plain MAC's off-diagonal terms come from leaving the junction motion out of "
-            f"the inner product (the first two modes both move the junction), not from a mode mix-up.",
-            lambda p: figures.mac_matrix(mm, p))
+        add("mac_mass", lambda p: figures.mac_matrix(mm, p), off_mass=off(mm), off_plain=off(m))
     if results.gmm_modal is not None:
-        add("mode_shapes", "Mode shapes",
-            "Every computed global mode on the structure's geometry (x, y in m; beams grey and named; GMM lines, "
-            "FE markers where available; the deflection is drawn at a quarter of the longest beam).",
-            lambda p: figures.mode_shapes(results.case, results.gmm_modal, results.fe_modal, p))
+        add("mode_shapes", lambda p: figures.mode_shapes(results.case, results.gmm_modal, results.fe_modal, p))
     for i, pt in enumerate(results.steady):
         if not pt.rom and pt.fe is None:
             continue
         sfx = f"_{i + 1}" if len(results.steady) > 1 else ""
-        add(f"time_overlay{sfx}", f"Time histories at {pt.name}",
-            f"Displacement (mm) and velocity (m/s) of {point} over two excitation periods, every model's periodic "
-            "orbit (the FE's by harmonic balance) on the same excitation phase; below each, the difference model − FE.",
-            lambda p, pt=pt: figures.time_overlay(pt, p, force=force))
-        add(f"poincare{sfx}", f"Poincaré section at {pt.name}",
-            "Stroboscopic samples once per excitation period.",
-            lambda p, pt=pt: figures.poincare(pt, p))
+        add(f"time_overlay{sfx}", lambda p, pt=pt: figures.time_overlay(pt, p, force=force), "time_overlay", pt=pt)
+        add(f"poincare{sfx}", lambda p, pt=pt: figures.poincare(pt, p), "poincare", pt=pt)
     ht = cmp.tables.get("harmonics")
     if ht is not None and len(ht):
-        add("spectra", "Spectra", f"Harmonic amplitudes (mm) of the displacement of {point} over exactly whole "
-            "excitation periods of the steady window (cf. the paper's Figs. 10-12; validate.compare."
-            "whole_period_harmonics); the FE's are its harmonic-balance coefficients.",
-            lambda p: figures.spectra(ht, p))
+        add("spectra", lambda p: figures.spectra(ht, p))
     form, ftab = cmp.extra.get("formulations"), cmp.tables.get("formulations")
     if form is not None and ftab is not None and len(ftab):
         own = LABELS.get(form.own, form.own)
-        add("formulation_frequencies", "Natural frequencies of the FE formulations",
-            f"Relative difference of every other FE formulation from the case's own element ({own}) per mode (bars), "
-            "against the sum of both formulations' mesh uncertainties (the Richardson estimate from a mesh doubling, "
-            "black ticks); white diamonds: Beam2D with κGA × 100 and ρI / 100, its Euler–Bernoulli limit.",
-            lambda p: figures.formulation_frequencies(ftab, p))
+        add("formulation_frequencies", lambda p: figures.formulation_frequencies(ftab, p), own=own)
         for i, fp in enumerate(form.points):
             if not fp.window:
                 continue
             sfx = f"_{i + 1}" if len(form.points) > 1 else ""
-            add(f"formulation_overlay{sfx}", f"FE formulations over the same window at {fp.name}",
-                f"The response point of every FE formulation over the first {form.window_periods} excitation periods "
-                f"from the same ROM orbit ({results.profile.fe_start}), the case's own element ({own}) wide and light "
-                f"underneath; below each, the difference formulation − {own}. t0 is the start on the orbit. The fine "
-                "ripple of a difference is the free oscillation of higher FE modes left from the start on the ROM orbit, "
-                "which differ between the formulations.",
-                lambda p, fp=fp, own=form.own: figures.formulation_overlay(fp, own, results.profile.fe_start, p,
-                                                                          force=force))
+            add(f"formulation_overlay{sfx}", lambda p, fp=fp, own=form.own: figures.formulation_overlay(
+                fp, own, results.profile.fe_start, p, force=force), "formulation_overlay", fp=fp, own=own,
+                window_periods=form.window_periods, start=results.profile.fe_start)
     if results.linear_frc is not None or results.sweeps:
         w0s = sorted({p.w0 for p in results.steady}) or (list(results.linear_frc["w0"][-1:])
                                                             if results.linear_frc is not None else [])
         for w0 in w0s:
-            add(f"frc_w0_{w0:g}", f"Frequency response, {level_text(w0, force)}",
-                f"Steady amplitude of {point}: each ROM's response curve by harmonic balance with "
-                "pseudo-arclength continuation (stable branches solid, unstable dashed, folds — where a sweep "
-                "jumps — as diamonds; shooting sweeps, when the profile asks for them, up solid and down dashed), "
-                + ("the analytic linear modal model (dotted), " if results.linear_frc is not None else "")
-                + "the FE orbits at the steady points by harmonic balance (filled circles: stable; open: unstable; "
-                "red crosses: no orbit found, see Not computed); a linear peak far above the others is off scale, "
-                "its height noted.",
-                lambda p, w0=w0: figures.frc(results.sweeps, results.linear_frc,
-                                             results.steady, w0, p, force=force))
+            add(f"frc_w0_{w0:g}", lambda p, w0=w0: figures.frc(results.sweeps, results.linear_frc, results.steady, w0,
+                                                                p, force=force), "frc", w0=w0,
+                linear=results.linear_frc is not None)
     if results.sweeps:
         swept = sorted({s.fixed for ss in results.sweeps.values() for s in ss})
-        add("frc_family", "Frequency responses of every ROM variant",
-            f"Swept {'force levels F' if force else 'base amplitudes w0'} = {', '.join(f'{w:g}' for w in swept)} "
-            f"{'N' if force else 'm'} (profile {results.profile.name}; the full profile sweeps every "
-            f"{'F' if force else 'w0'} of the case, cf. the paper's Figs. 8 "
-            "and 9); harmonic-balance curves with unstable branches dashed and folds as diamonds.",
-            lambda p: figures.frc_family(results.sweeps, p, force=force))
+        add("frc_family", lambda p: figures.frc_family(results.sweeps, p, force=force), swept=swept,
+            profile=results.profile.name)
     return out
 
 
