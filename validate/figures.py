@@ -83,6 +83,13 @@ def _amplitude_axes(ax, xlabel: str, ylabel: str = "response amplitude (mm)") ->
     ax.grid(alpha=0.3)
 
 
+def _empty(fig: Figure, ax, text: str, path):
+    """A labelled empty figure where there is nothing to draw (an empty cache), not an error."""
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes)
+    ax.set_axis_off()
+    return _save(fig, path)
+
+
 def _key(ax, unstable: str, marker: str, ms: float, label: str) -> None:
     """Legend entries without data: the dashes of an unstable branch and the marker of ``label``."""
     ax.plot([], [], color="0.3", ls=(0, (3, 2)), lw=1.0, label=unstable)
@@ -138,8 +145,8 @@ def mode_shapes(case, gmm, fe, path=None):
     n_show = gmm.n
     ncol = min(4, n_show)
     nrow = int(np.ceil(n_show / ncol))
-    fig = Figure(figsize=(WIDTH, 2.1 * nrow + 0.6), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(nrow, ncol, sharex=True, sharey=True, squeeze=False)).ravel()
+    fig, axes = _fig(2.1 * nrow + 0.6, ncol, nrows=nrow, sharex=True, sharey=True, squeeze=False)
+    axes = axes.ravel()
     for r, ax in enumerate(axes[:n_show]):
         peak = max(np.abs(s.v[r]).max() for s in gmm.shapes)
         scale = 0.25 * span / peak
@@ -178,9 +185,21 @@ def mode_shapes(case, gmm, fe, path=None):
     return _save(fig, path)
 
 
-def _label_overlay(axes, labels, xlabel: str, missing: str | None = None) -> None:
-    """Label the overlay panels (two overlays over their difference panels; ``labels`` row by row)
-    and draw the difference panels' zero line; ``missing``: written in them without a reference."""
+def _overlay(rows, labels, xlabel: str, title: str, ncol: int, missing: str | None = None, xlim=None, path=None):
+    """Two channels of several runs (above) over their differences from a reference (below).
+
+    ``rows``: (label, kw, t, (y1, y2), diff kw, diffs), diffs ((t, d1), (t, d2)) or None;
+    ``labels``: the four panels' y labels, row by row; ``missing``: written in the difference
+    panels without a reference.
+    """
+    fig, axes = _fig(5.2, 2, nrows=2, sharex=True, height_ratios=(3, 2))
+    for label, kw, t, ys, dkw, diffs in rows:
+        axes[0, 0].plot(t, ys[0], label=label, **kw)
+        axes[0, 1].plot(t, ys[1], **kw)
+        for ax, (td, d) in zip(axes[1], diffs or ()):
+            ax.plot(td, d, **dkw)
+    for ax in axes.flat if xlim is not None else ():
+        ax.set_xlim(*xlim)
     for ax, lab in zip(axes.flat, labels):
         ax.set_ylabel(lab, fontsize=8)
         ax.grid(alpha=0.3)
@@ -190,6 +209,9 @@ def _label_overlay(axes, labels, xlabel: str, missing: str | None = None) -> Non
         ax.axhline(0, color="black", lw=0.6)
         if missing:
             ax.text(0.5, 0.5, missing, ha="center", va="center", transform=ax.transAxes)
+    _legend(fig, ncol)     # outside: no crest hidden
+    fig.suptitle(title, fontsize=10)
+    return _save(fig, path)
 
 
 def _models(point, models=None):
@@ -200,32 +222,23 @@ def _models(point, models=None):
 
 def time_overlay(point, path=None, models=None, force: bool = False):
     """Two excitation periods of the response point's displacement (mm) and velocity (m/s) of every
-    model on the same excitation phase (t from a crest of the base motion), under each overlay the
-    difference model - FE (where the curves coincide to the eye); an unstable FE orbit labelled so."""
-    fig, axes = _fig(5.2, 2, nrows=2, sharex=True, height_ratios=(3, 2))
-    (ax1, ax2), (dx1, dx2) = axes
+    model on the same excitation phase, under each the difference model - FE."""
     models = _models(point, models)
-    T = 2 * np.pi / point.omega
     ref = next((r for m, r in models if m == "FE"), None)
+    rows = []
     for name, r in models:
-        th, u = one_period(r, "tip")
-        _, ud = one_period(r, "tip_vel")
+        (th, u), (_, ud) = one_period(r, "tip"), one_period(r, "tip_vel")
         t = np.concatenate([th, th + 2 * np.pi]) / point.omega
         st = STYLE.get(name, {})
-        lw = 1.8 if name == "FE" else 1.2
         label = name if name != "FE" or r.ended == "converged" else f"FE ({r.ended})"
-        ax1.plot(t, 1e3 * np.tile(u, 2), label=label, lw=lw, **st)
-        ax2.plot(t, np.tile(ud, 2), lw=lw, **st)
-        if ref is not None and name != "FE":
-            dx1.plot(t, 1e3 * np.tile(u - one_period(ref, "tip")[1], 2), lw=1.2, **st)
-            dx2.plot(t, np.tile(ud - one_period(ref, "tip_vel")[1], 2), lw=1.2, **st)
-    for ax in axes.flat:
-        ax.set_xlim(0, 2 * T)
-    _label_overlay(axes, ("response displacement (mm)", "response velocity (m/s)", "model − FE (mm)",
-                          "model − FE (m/s)"), "t − kT (s)", None if ref is not None else "no FE run at this point")
-    _legend(fig, len(models))     # outside: no crest hidden
-    fig.suptitle(f"Steady state at Ω = {point.omega:g} rad/s, {level_text(point.w0, force)}", fontsize=10)
-    return _save(fig, path)
+        diffs = None if ref is None or name == "FE" else (
+            (t, 1e3 * np.tile(u - one_period(ref, "tip")[1], 2)), (t, np.tile(ud - one_period(ref, "tip_vel")[1], 2)))
+        rows.append((label, dict(lw=1.8 if name == "FE" else 1.2, **st), t, (1e3 * np.tile(u, 2), np.tile(ud, 2)),
+                     dict(lw=1.2, **st), diffs))
+    return _overlay(rows, ("response displacement (mm)", "response velocity (m/s)", "model − FE (mm)",
+                           "model − FE (m/s)"), "t − kT (s)",
+                    f"Steady state at Ω = {point.omega:g} rad/s, {level_text(point.w0, force)}", len(models),
+                    None if ref is not None else "no FE run at this point", (0, 2 * (2 * np.pi / point.omega)), path)
 
 
 def _branch(ax, x, y, stable, color, label: str | None, lw: float):
@@ -266,8 +279,8 @@ def response_curves(rom_curves: dict, fe_curves: dict, path=None, parameter: str
     "omega", Omega for "w0"), a panel each: stable solid, unstable dashed, folds as diamonds."""
     w0s = sorted(fe_curves)
     n = max(len(w0s), 1)
-    fig = Figure(figsize=(WIDTH * (1 if n == 1 else 1.45), 4.6), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(1, n))
+    fig, axes = _fig(4.6, n, WIDTH * (1 if n == 1 else 1.45), squeeze=False)
+    axes = axes[0]
     for ax, w0 in zip(axes, w0s):
         first = ax is axes[0]
         for (model, w), c in rom_curves.items():
@@ -374,8 +387,8 @@ def frc_family(sweeps, path=None, force: bool = False):
     models = [m for m in STYLE if m in sweeps]
     ncol = 2
     nrow = int(np.ceil(len(models) / ncol))
-    fig = Figure(figsize=(WIDTH, 2.5 * nrow + 0.3), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(nrow, ncol, sharex=True, squeeze=False)).ravel()
+    fig, axes = _fig(2.5 * nrow + 0.3, ncol, nrows=nrow, sharex=True, squeeze=False)
+    axes = axes.ravel()
     w0s = sorted({s.fixed for ss in sweeps.values() for s in ss})
     shades = {w: 0.35 + 0.65 * (i + 1) / len(w0s) for i, w in enumerate(w0s)}
 
@@ -406,10 +419,7 @@ def spectra(ht, path=None):
     """Harmonic amplitudes of the response point (0..5 x Ω) per model, log scale (cf. Figs. 10-12)."""
     fig, ax = _fig(h=3.4)
     if ht is None or len(ht) == 0 or "model" not in ht.columns:
-        # nothing computed yet (an empty cache): an empty, labelled figure instead of an error
-        ax.text(0.5, 0.5, "no harmonics computed", ha="center", va="center", transform=ax.transAxes)
-        ax.set_axis_off()
-        return _save(fig, path)
+        return _empty(fig, ax, "no harmonics computed", path)
     cols = [c for c in ht.columns if c.startswith("h")]
     orders = np.array([int(c[1:]) for c in cols])
     w = 0.8 / max(len(ht), 1)
@@ -453,26 +463,24 @@ def slewing_histories(slewing, gear_ratio: float, path=None):
     """Hub angle theta(t) and tip deflection v(L, t) of every slewing model and drive at one gear
     ratio (FE wide and light underneath; ideal drive solid, nonideal dashed), under each the
     difference ROM - FE of the same drive (FE interpolated onto the ROM's times)."""
-    fig, axes = _fig(5.2, 2, nrows=2, sharex=True, height_ratios=(3, 2))
-    (ax1, ax2), (dx1, dx2) = axes
     runs = [r for r in slewing.responses.values() if np.isclose(r.gear_ratio, gear_ratio)]
     fes = {r.drive: r for r in runs if r.model == "fem"}
+    rows = []
     for r in runs:
         st = dict(SLEWING_STYLE.get(r.model, {}), ls=DRIVE_LS.get(r.drive, "-"))
+        fe, ref = r.model == "fem", fes.get(r.drive)
+        diffs = None if fe or ref is None else ((r.t, r["theta"] - np.interp(r.t, ref.t, ref["theta"])),
+                                                (r.t, 1e3 * (r["tip"] - np.interp(r.t, ref.t, ref["tip"]))))
         # FE underneath, wide and light, so ROM curves that coincide with it stay visible
-        fe = r.model == "fem"
-        kw = dict(lw=3.0 if fe else 1.1, alpha=0.35 if fe else 1.0, zorder=1 if fe else 2, **st)
-        ax1.plot(r.t, r["theta"], label=f"{r.model} {r.drive}", **kw)
-        ax2.plot(r.t, 1e3 * r["tip"], **kw)
-        ref = fes.get(r.drive)
-        if not fe and ref is not None:
-            dx1.plot(r.t, r["theta"] - np.interp(r.t, ref.t, ref["theta"]), lw=1.1, **st)
-            dx2.plot(r.t, 1e3 * (r["tip"] - np.interp(r.t, ref.t, ref["tip"])), lw=1.1, **st)
-    _label_overlay(axes, ("hub angle θ (rad)", "tip deflection v(L) (mm)", "ROM − FE (rad)", "ROM − FE (mm)"),
-                   "t (s)")
-    _legend(fig, 3)
-    fig.suptitle(f"Slewing runs at Ng = {gear_ratio:g}", fontsize=10)
-    return _save(fig, path)
+        rows.append((f"{r.model} {r.drive}", _underneath(fe, 1.1, st), r.t, (r["theta"], 1e3 * r["tip"]),
+                     dict(lw=1.1, **st), diffs))
+    return _overlay(rows, ("hub angle θ (rad)", "tip deflection v(L) (mm)", "ROM − FE (rad)", "ROM − FE (mm)"),
+                    "t (s)", f"Slewing runs at Ng = {gear_ratio:g}", 3, path=path)
+
+
+def _underneath(wide: bool, lw: float, style: dict) -> dict:
+    """Line keywords of a reference drawn wide and light underneath (``wide``), else on top."""
+    return dict(lw=3.0 if wide else lw, alpha=0.35 if wide else 1.0, zorder=1 if wide else 2, **style)
 
 
 #: one colour per FE formulation (validate.formulations); the case's own element is drawn wide
@@ -485,29 +493,23 @@ def formulation_overlay(fp, own: str, start: str = "", path=None, force: bool = 
     """The response point of every FE formulation over the same window from the same ROM orbit
     (:class:`validate.formulations.FormulationPoint`): displacement (mm) and velocity (m/s), and
     under each the difference formulation − the case's own element."""
-    fig, axes = _fig(5.2, 2, nrows=2, sharex=True, height_ratios=(3, 2))
-    (ax1, ax2), (dx1, dx2) = axes
     ref = fp.window.get(own)
+    rows = []
     for e, r in fp.window.items():
-        st = ELEMENT_STYLE.get(e, {})
-        mine = e == own
-        kw = dict(lw=3.0 if mine else 1.2, alpha=0.35 if mine else 1.0, zorder=1 if mine else 2, **st)
-        t = r.t - r.t[0]
-        ax1.plot(t, 1e3 * np.asarray(r.channels["tip"]), label=LABELS.get(e, e) + (" (the case's)" if mine else ""), **kw)
-        ax2.plot(t, np.asarray(r.channels["tip_vel"]), **kw)
+        st, mine = ELEMENT_STYLE.get(e, {}), e == own
+        diffs = None
         if ref is not None and not mine:
-            td, d = window_difference(r, ref, "tip")
-            dx1.plot(td, 1e3 * d, lw=1.1, **st)
-            td, dv = window_difference(r, ref, "tip_vel")
-            dx2.plot(td, dv, lw=1.1, **st)
+            (td, d), (tv, dv) = (window_difference(r, ref, ch) for ch in ("tip", "tip_vel"))
+            diffs = ((td, 1e3 * d), (tv, dv))
+        ys = (1e3 * np.asarray(r.channels["tip"]), np.asarray(r.channels["tip_vel"]))
+        rows.append((LABELS.get(e, e) + (" (the case's)" if mine else ""), _underneath(mine, 1.2, st), r.t - r.t[0],
+                     ys, dict(lw=1.1, **st), diffs))
     base = LABELS.get(own, own)
-    _label_overlay(axes, ("response displacement (mm)", "response velocity (m/s)", f"formulation − {base} (mm)",
-                          f"formulation − {base} (m/s)"), "t − t0 (s)",
-                   None if ref is not None else f"no {base} run at this point")
-    _legend(fig, 3)
     frm = f" from the {start} orbit" if start else ""
-    fig.suptitle(f"FE formulations{frm}, Ω = {fp.omega:g} rad/s, {level_text(fp.w0, force)}", fontsize=10)
-    return _save(fig, path)
+    return _overlay(rows, ("response displacement (mm)", "response velocity (m/s)", f"formulation − {base} (mm)",
+                           f"formulation − {base} (m/s)"), "t − t0 (s)",
+                    f"FE formulations{frm}, Ω = {fp.omega:g} rad/s, {level_text(fp.w0, force)}", 3,
+                    None if ref is not None else f"no {base} run at this point", path=path)
 
 
 def formulation_frequencies(tab, path=None):
@@ -517,9 +519,7 @@ def formulation_frequencies(tab, path=None):
     fig, ax = _fig(h=3.4)
     f = tab[(tab.kind == "frequency")] if tab is not None and len(tab) else None
     if f is None or f.empty or not f.diff_pct.notna().any():
-        ax.text(0.5, 0.5, "no frequencies of a second formulation", ha="center", va="center", transform=ax.transAxes)
-        ax.set_axis_off()
-        return _save(fig, path)
+        return _empty(fig, ax, "no frequencies of a second formulation", path)
     own = f[f.own]
     others = [e for e in dict.fromkeys(f.element) if not f[f.element == e].own.any()]
     w = 0.8 / max(len(others), 1)
