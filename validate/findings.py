@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from .slewing import DRIVES, compare_runs
 
@@ -19,12 +20,11 @@ SLEWING_BAND_PCT = 3.0
 SLEWING_MODELS = {"rom_a": "ROM (a) as printed", "rom_b": "ROM (b)"}
 
 
-@dataclass(frozen=True)
-class RunError:
-    """One model's error against FE in one FE run."""
+class RunError(NamedTuple):
+    """One model's error against FE in one FE run: where, and the signed peak-tip error (%)."""
 
     where: str
-    error_pct: float          # signed peak-tip error, %
+    error_pct: float
 
 
 @dataclass(frozen=True)

@@ -40,16 +40,7 @@ def _walk(a: Any, b: Any, path: str) -> Iterator[tuple[str, Any, Any]]:
         yield path, a, b
 
 
-class _Missing:
-    def __repr__(self) -> str:
-        return "<absent>"
-
-
-_MISSING = _Missing()
-
-
-def _number(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool)
+_MISSING = object()      # the side of a pair that lacks the key
 
 
 def differences(a: dict, b: dict, rtol: float = 1e-9) -> tuple[list[str], int]:
@@ -58,7 +49,7 @@ def differences(a: dict, b: dict, rtol: float = 1e-9) -> tuple[list[str], int]:
     for path, x, y in _walk(a, b, ""):
         if x is _MISSING or y is _MISSING:
             out.append(f"{path}: only in {'B' if x is _MISSING else 'A'}")
-        elif _number(x) and _number(y):
+        elif all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (x, y)):
             compared += 1
             fx, fy = float(x), float(y)
             if math.isnan(fx) and math.isnan(fy):
