@@ -31,7 +31,7 @@ from tqdm import tqdm
 
 from . import __version__, curves, figures, notebook_exec
 from .cache import Cache
-from .case import METRICS, MODELS, Case, level_text
+from .case import METRICS, Case, level_text
 from .check import Verdict, evaluate
 from .compare import VOLATILE_FIELDS, Comparison, compare, rom_curves
 from .fe_hb import uncertainty_text
@@ -231,6 +231,7 @@ def render(template: str, **context) -> str:
     env = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"),
                              autoescape=jinja2.select_autoescape(["html", "j2"]), undefined=jinja2.StrictUndefined)
     env.filters["fmt"] = fmt
+    env.tests["startswith"] = str.startswith
     return env.get_template(template).render(**context)
 
 
@@ -249,22 +250,13 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
         findings=found, headline=headline(found) if found else "", agreement_pct=found[0].band if found else None,
         check_groups=check_groups(verdicts), fe_orbits=fe_orbits(cmp),
         figures={f["name"]: f for f in figs}, figure_list=figs, tables=tables,
-        frc_figures=[f for f in figs if f["name"].startswith("frc")],
-        freq=_table_records(cmp, "frequencies"), steady=_table_records(cmp, "steady_state"),
-        jumps=_table_records(cmp, "jumps"),
-        missing=cmp.missing, paper_ss=summ.get("paper_steady_state"), variants=MODELS, fe_frc_page=fe_frc_page,
-        slewing_figures=[f for f in figs if f["name"].startswith("slewing")],
-        slewing_runs=_table_records(cmp, "slewing_runs"),
-        slewing_coefficients=_table_records(cmp, "slewing_coefficients"),
-        formulation_figures=[f for f in figs if f["name"].startswith("formulation")],
+        records={name: df.to_dict(orient="records") for name, df in cmp.tables.items() if not df.empty},
+        missing=cmp.missing, paper_ss=summ.get("paper_steady_state"), fe_frc_page=fe_frc_page,
         formulations=formulation_rows(cmp.tables.get("formulations")),
         formulation_finding=finding(cmp.tables.get("formulations")),
         formulation_own=(cmp.extra["formulations"].own if "formulations" in cmp.extra else None),
         pd_study=results.case.excitation.period_doubling if results.case.excitation is not None else None,
-        pd=cmp.extra.get("period_doubling"), pd_thresholds=_table_records(cmp, "period_doubling"),
-        pd_saturation=_table_records(cmp, "saturation"), pd_mms=_table_records(cmp, "multiple_scales"),
-        pd_convergence=_table_records(cmp, "multiple_scales_convergence"),
-        pd_figures=[f for f in figs if f["name"].startswith(("period_doubling", "seeded"))])
+        pd=cmp.extra.get("period_doubling"))
 
 
 def fe_curve_row(w0: float, c) -> dict:
@@ -322,11 +314,6 @@ def check_groups(verdicts) -> list[dict]:
         d = groups.setdefault(g, {"group": g, "checked": [], "unchecked": []})
         d["unchecked" if v.status == "unchecked" else "checked"].append(v)
     return sorted(groups.values(), key=lambda d: order.index(d["group"]) if d["group"] in order else len(order))
-
-
-def _table_records(cmp: Comparison, name: str):
-    df = cmp.tables.get(name)
-    return None if df is None or df.empty else df.to_dict(orient="records")
 
 
 _RENAME_EXCHANGE = 2
