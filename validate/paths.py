@@ -47,12 +47,11 @@ def page_name(case_name: str) -> str:
     return f"{case_name}_fe_frc"
 
 
-def check_out(out: str | Path, option: str = "--out") -> Path:
+def check_out(out: str | Path) -> Path:
     """The output directory ``out``, made if missing and probed with a temporary folder; else
     :class:`UserError` (empty, a file, under a file, not makeable or not writable)."""
     if str(out).strip() == "":
-        raise UserError(f"{option} '': expected a directory name (e.g. {option} reports; {option} . for the "
-                        "working directory)")
+        raise UserError("--out '': expected a directory name (e.g. --out reports; --out . for the working directory)")
     path = Path(out)
     try:
         path.mkdir(parents=True, exist_ok=True)
@@ -60,19 +59,19 @@ def check_out(out: str | Path, option: str = "--out") -> Path:
     except (FileExistsError, NotADirectoryError):
         above = _file_above(path)
         where = "is a file" if above == str(path) else f"is under a file ({above})"
-        raise UserError(f"{option} {out}: {where}; expected a directory") from None
+        raise UserError(f"--out {out}: {where}; expected a directory") from None
     except OSError as exc:
-        raise UserError(f"{option} {out}: cannot be made or written ({exc.strerror}); expected a writable "
+        raise UserError(f"--out {out}: cannot be made or written ({exc.strerror}); expected a writable "
                         "directory") from None
     return path
 
 
-def output_dir(out: str | Path, name: str, kind: str, option: str = "--out") -> Path:
+def output_dir(out: str | Path, name: str, kind: str) -> Path:
     """``<out>/<name>/`` for an output folder of ``kind``, checked before anything is computed
     (:func:`check_out`, :func:`case_dir`, the temporary folder beside it, :func:`foreign`); else
     :class:`UserError`, and nothing is touched."""
     final = case_dir(out, name)
-    base = check_out(out, option)
+    base = check_out(out)
     try:
         os.rmdir(tempfile.mkdtemp(prefix=f".{name}.tmp-{os.getpid()}-", dir=base))
     except OSError as exc:
@@ -81,7 +80,7 @@ def output_dir(out: str | Path, name: str, kind: str, option: str = "--out") -> 
     why = foreign(final, kind)
     if why:
         raise UserError(f"{final}: {why}; refusing to replace it (expected no such folder, or one written by "
-                        f"gmmval {kind}: move it, or choose another {option})")
+                        f"gmmval {kind}: move it, or choose another --out)")
     return final
 
 
