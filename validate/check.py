@@ -50,13 +50,10 @@ def evaluate(metrics: Iterable[Metric], thresholds: Mapping[str, float]) -> list
     for m in metrics:
         seen.add(m.key)
         thr = thresholds.get(m.key)
-        if thr is None:
-            out.append(Verdict(m.key, m.value, None, None, UNCHECKED, m.unit, m.description, m.reason))
-            continue
-        kind = limit_kind(m.key)
-        ok = m.value is not None and (m.value <= thr if kind == "max" else m.value >= thr)
-        status = MISSING if m.value is None else PASS if ok else FAIL
-        out.append(Verdict(m.key, m.value, thr, kind, status, m.unit, m.description, m.reason))
+        kind = None if thr is None else limit_kind(m.key)
+        ok = m.value is not None and kind is not None and (m.value <= thr if kind == "max" else m.value >= thr)
+        status = UNCHECKED if thr is None else MISSING if m.value is None else PASS if ok else FAIL
+        out.append(Verdict(m.key, m.value, thr, kind, status, m.spec.unit, m.spec.description, m.reason))
     for k, thr in thresholds.items():
         if k not in seen:
             out.append(Verdict(k, None, thr, limit_kind(k), MISSING,

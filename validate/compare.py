@@ -49,14 +49,6 @@ class Metric:
     def spec(self):
         return METRICS[self.key]
 
-    @property
-    def unit(self) -> str:
-        return self.spec.unit
-
-    @property
-    def description(self) -> str:
-        return self.spec.description
-
 
 @dataclass
 class Comparison:
