@@ -237,23 +237,17 @@ def render(template: str, **context) -> str:
 
 def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, fe_frc_page: str | None = None) -> str:
     found = findings_of(cmp)
-    over_curve = cmp.extra.get("curves") or []
     force = results.case.force_driven
     return render(
         "report.html.j2", level=lambda v, mm=False: level_text(v, force, mm), level_name=" ".join(results.case.excitation.level)
         if results.case.excitation is not None else "w0 m",
-        curve_findings=over_curve, curve_headline=curves.headline(over_curve) if over_curve else "",
-        fe_curves=[fe_curve_row(w0, c) for w0, c in sorted(results.fe_curves.items())],
-        verification=_records(cmp.tables.get("fe_verification")) or [],
         point=results.case.response.label if results.case.response is not None else "the response point",
         case=results.case, profile=results.profile, summary=summ, verdicts=verdicts,
         findings=found, headline=headline(found) if found else "", agreement_pct=found[0].band if found else None,
         check_groups=check_groups(verdicts), fe_orbits=fe_orbits(cmp),
         figures={f["name"]: f for f in figs}, figure_list=figs, tables=tables,
         records={name: df.to_dict(orient="records") for name, df in cmp.tables.items() if not df.empty},
-        missing=cmp.missing, paper_ss=summ.get("paper_steady_state"), fe_frc_page=fe_frc_page,
-        formulations=formulation_rows(cmp.tables.get("formulations")),
-        formulation_finding=finding(cmp.tables.get("formulations")),
+        missing=cmp.missing, fe_frc_page=fe_frc_page, formulations=formulation_rows(cmp.tables.get("formulations")),
         formulation_own=(cmp.extra["formulations"].own if "formulations" in cmp.extra else None),
         pd_study=results.case.excitation.period_doubling if results.case.excitation is not None else None,
         pd=cmp.extra.get("period_doubling"))
