@@ -54,8 +54,6 @@ class Metric:
 class Comparison:
     """Tables and metrics of one case."""
 
-    case: Any
-    profile: Any
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     metrics: list[Metric] = field(default_factory=list)
     missing: list[Any] = field(default_factory=list)
@@ -63,6 +61,11 @@ class Comparison:
 
     def metric(self, key: str) -> Metric | None:
         return next((m for m in self.metrics if m.key == key), None)
+
+    def value(self, key: str) -> float | None:
+        """The value of metric ``key``, None when it is missing or was not computed."""
+        m = self.metric(key)
+        return None if m is None else m.value
 
 
 def re_pct(value, ref, signed: bool = False):
@@ -247,7 +250,7 @@ def compare(results) -> Comparison:
 
 def _compare(results) -> Comparison:
     case = results.case
-    cmp = Comparison(case=case, profile=results.profile, missing=list(results.missing))
+    cmp = Comparison(missing=list(results.missing))
     if results.slewing is not None or (results.gmm_modal is None and results.fe_modal is None
                                        and any(m.section == "slewing" for m in results.missing)):
         _compare_slewing(results, cmp)
@@ -465,19 +468,15 @@ def _compare_slewing(results, cmp: Comparison) -> None:
 
 def side_by_side_variants(cmp: Comparison, a: str, b: str) -> pd.DataFrame:
     """The per-variant metrics of two ROM variants of one comparison, one row per measure."""
-    rows = []
-    for prefix, desc in STEADY_PREFIXES.items():
-        ma, mb = cmp.metric(f"{prefix}_{a}"), cmp.metric(f"{prefix}_{b}")
-        rows.append({"metric": prefix, "unit": METRICS[f"{prefix}_{a}"].unit, a: None if ma is None else ma.value,
-                     b: None if mb is None else mb.value, "what": desc})
+    rows = [{"metric": prefix, "unit": METRICS[f"{prefix}_{a}"].unit, a: cmp.value(f"{prefix}_{a}"),
+             b: cmp.value(f"{prefix}_{b}"), "what": desc} for prefix, desc in STEADY_PREFIXES.items()]
     st = cmp.tables.get("steady_state")
     if st is not None and not st.empty:
         for col in ("amp", "vel_amp", "mean", "phase_diff_deg"):
             for p in st.point.unique():
-                va = st[(st.model == a) & (st.point == p)][col] if col in st else []
-                vb = st[(st.model == b) & (st.point == p)][col] if col in st else []
-                rows.append({"metric": f"{col} at {p}", "unit": "", a: float(va.iloc[0]) if len(va) else None,
-                             b: float(vb.iloc[0]) if len(vb) else None, "what": col})
+                cells = {m: st[(st.model == m) & (st.point == p)][col] if col in st else [] for m in (a, b)}
+                rows.append({"metric": f"{col} at {p}", "unit": "",
+                             **{m: float(v.iloc[0]) if len(v) else None for m, v in cells.items()}, "what": col})
     return pd.DataFrame(rows)
 
 
@@ -485,17 +484,13 @@ def side_by_side_cases(ca: Comparison, cb: Comparison, labels: tuple[str, str] =
     """Every metric of two comparisons (two cases, or one case under two profiles or overrides),
     and the natural frequencies of both, one row each."""
     la, lb = labels
-    rows = []
-    fa, fb = ca.tables.get("frequencies"), cb.tables.get("frequencies")
-    for i in range(max(len(fa) if fa is not None else 0, len(fb) if fb is not None else 0)):
-        for col, what in (("gmm", "GMM"), ("fe", "FE")):
-            va = float(fa[col].iloc[i]) if fa is not None and i < len(fa) else None
-            vb = float(fb[col].iloc[i]) if fb is not None and i < len(fb) else None
-            rows.append({"quantity": f"omega_{i + 1} {what} (rad/s)", la: va, lb: vb})
+    freq = [ca.tables.get("frequencies"), cb.tables.get("frequencies")]
+    rows = [{"quantity": f"omega_{i + 1} {what} (rad/s)",
+             **{lab: float(f[col].iloc[i]) if f is not None and i < len(f) else None for lab, f in zip(labels, freq)}}
+            for i in range(max((len(f) for f in freq if f is not None), default=0))
+            for col, what in (("gmm", "GMM"), ("fe", "FE"))]
     keys = [m.key for m in ca.metrics] + [m.key for m in cb.metrics if ca.metric(m.key) is None]
-    for k in keys:
-        ma, mb = ca.metric(k), cb.metric(k)
-        rows.append({"quantity": k, la: None if ma is None else ma.value, lb: None if mb is None else mb.value})
+    rows += [{"quantity": k, la: ca.value(k), lb: cb.value(k)} for k in keys]
     df = pd.DataFrame(rows)
     df["difference"] = pd.to_numeric(df[lb], errors="coerce") - pd.to_numeric(df[la], errors="coerce")
     return df
