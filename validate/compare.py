@@ -28,7 +28,6 @@ from .case.metrics import STEADY_PREFIXES
 from .mass_mac import aligned_shapes, mass_mac
 from .results import ModalResult, ResponseResult, mac
 from .signals import last_periods
-from .signals import poincare as _poincare
 from .signals import steady_state
 from .slewing import AGGREGATES, measure_in_report_units, slewing_metrics
 
@@ -207,12 +206,6 @@ def _whole_periods(r: ResponseResult) -> int:
     return int(np.floor((r.t[-1] - r.t[0]) * r.omega / (2 * np.pi) + 1e-9))
 
 
-def poincare(r: ResponseResult) -> tuple[np.ndarray, np.ndarray]:
-    """Stroboscopic samples (tip, tip_vel) once per excitation period (:func:`validate.signals.poincare`)."""
-    pts = _poincare(r.t, [r.channels["tip"], r.channels["tip_vel"]], r.omega)
-    return pts[:, 0], pts[:, 1]
-
-
 def jumps_table(sweeps: dict) -> pd.DataFrame:
     """Jump frequencies of every ROM sweep (rad/s), the folds of its traced harmonic-balance curve
     (exact, by a bordered solve), and its peak (:func:`sweep_peak`)."""
@@ -229,7 +222,8 @@ def jumps_table(sweeps: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _max_abs(values: Iterable[float]) -> float | None:
+def max_abs(values: Iterable[float]) -> float | None:
+    """The largest |value| of the finite ones (None without one)."""
     v = [abs(x) for x in values if x is not None and np.isfinite(x)]
     return float(max(v)) if v else None
 
@@ -264,11 +258,11 @@ def _compare(results) -> Comparison:
         ft = frequency_table(gm, fe, ref)
         cmp.tables["frequencies"] = ft
         M = (lambda k, v, ok, why: cmp.metrics.append(Metric(k, v if ok else None, "" if ok else why)))
-        M("paper_freq_re_pct_max", _max_abs(ft.re_gmm_paper_gmm_pct), gm is not None, missing_gmm)
-        M("paper_fem_freq_re_pct_max", _max_abs(ft.re_gmm_paper_fem_pct), gm is not None, missing_gmm)
+        M("paper_freq_re_pct_max", max_abs(ft.re_gmm_paper_gmm_pct), gm is not None, missing_gmm)
+        M("paper_fem_freq_re_pct_max", max_abs(ft.re_gmm_paper_fem_pct), gm is not None, missing_gmm)
         ok = gm is not None and fe is not None
-        M("freq_re_pct_max", _max_abs(ft.re_gmm_fe_pct), ok, missing_fe)
-        M("fe_paper_fem_freq_re_pct_max", _max_abs(ft.re_fe_paper_fem_pct), fe is not None, missing_fe)
+        M("freq_re_pct_max", max_abs(ft.re_gmm_fe_pct), ok, missing_fe)
+        M("fe_paper_fem_freq_re_pct_max", max_abs(ft.re_fe_paper_fem_pct), fe is not None, missing_fe)
         if ok:
             m = mac_matrix(gm, fe)
             k = min(m.shape)
@@ -426,7 +420,7 @@ def _steady_metrics(results, st: pd.DataFrame, cmp: Comparison) -> None:
             elif no_fe is not None or col not in rows:
                 cmp.metrics.append(Metric(key, None, no_fe or "no FE steady state"))
             else:
-                cmp.metrics.append(Metric(key, _max_abs(rows[col])))
+                cmp.metrics.append(Metric(key, max_abs(rows[col])))
 
 
 def _compare_slewing(results, cmp: Comparison) -> None:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from . import curves as cv
 from . import figures
+from .compare import max_abs
 from .executor import Failed
 from .fe_hb import audit_text, describe
 from .paths import write_file, write_manifest
@@ -98,20 +99,14 @@ def write_page(case, page: Path, fe_curves: dict, roms: dict, force: tuple, numb
     return page
 
 
-def max_abs(rows, order: str, key: str = "max_error"):
-    """The largest |value| of ``key`` over one order's rows (None without)."""
-    v = [abs(r[key]) for r in rows if r["order"] == order and r[key] is not None]
-    return max(v) if v else None
-
-
 def summary_lines(numbers: dict) -> list[str]:
     """A line per order: its largest error over every curve, overall and up to the credible slope."""
     out = []
     for label, _ in ORDERS:
-        e, ec = max_abs(numbers["rows"], label), max_abs(numbers["rows"], label, "max_error_credible")
+        mine = [r for r in numbers["rows"] if r["order"] == label]
+        e, ec, pk = (max_abs(r[k] for r in mine) for k in ("max_error", "max_error_credible", "peak_error"))
         if e is None:
             continue
-        pk = max_abs(numbers["rows"], label, "peak_error")
         out.append(f"LAGRANGE {label}: |A/A_FE - 1| up to {100 * e:.3f} % over every curve"
                    + (f" ({100 * ec:.3f} % up to slopes of {numbers['credible_slope']:g} rad)" if ec is not None else "")
                    + (f"; at the peaks up to {100 * pk:.3f} %" if pk is not None else ""))

@@ -21,9 +21,9 @@ from PIL import Image
 from . import curves
 from .case import level_text
 from .compare import one_period
-from .compare import poincare as stroboscopic
 from .formulations import LABELS, window_difference
 from .mass_mac import beam_frames
+from .signals import poincare as stroboscopic
 
 #: resolution of every PNG (a 7 x 3.6 in figure is 1050 x 540 px: sharp on a 1400 px screen and
 #: in print; 256-colour palette PNGs of ~30-70 kB)
@@ -442,7 +442,7 @@ def poincare(point, path=None, models=None):
     fig, ax = _fig(h=3.6)
     models = _models(point, models)
     for name, r in models:
-        x, y = stroboscopic(r)
+        x, y = stroboscopic(r.t, [r.channels["tip"], r.channels["tip_vel"]], r.omega).T
         if name == "FE":
             ax.plot(1e3 * x[-1:], y[-1:], "s", color="black", ms=7, mfc="none", label="FE orbit (HB)")
         else:

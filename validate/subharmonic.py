@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from .jsonout import strict
 from .results import PeriodDoubling
 
 #: the levels on the period-2 branch where the saturation is compared, as multiples of the FE's
@@ -119,7 +120,7 @@ def findings(pd_results: dict, seeded: dict | None = None) -> list[str]:
     missed period doubling; and one of the FE transient."""
     th, sat = threshold_table(pd_results), saturation_table(pd_results)
     out = []
-    for r in _records(th):
+    for r in strict(th.to_dict(orient="records"))[0]:
         m = r["model"]
         if m == "FE":
             if r["w0_threshold"] is None:
@@ -151,7 +152,7 @@ def findings(pd_results: dict, seeded: dict | None = None) -> list[str]:
 def headline(pd_results: dict) -> str:
     """The study in one sentence: the FE's threshold, the worst ROM error in the threshold and in
     the saturated levels, and the models that miss the period doubling."""
-    th = _records(threshold_table(pd_results))
+    th = strict(threshold_table(pd_results).to_dict(orient="records"))[0]
     fe = next((r for r in th if r["model"] == "FE"), None)
     if fe is None or fe["w0_threshold"] is None:
         return "the FE has no period doubling inside the study's range."
@@ -169,12 +170,6 @@ def headline(pd_results: dict) -> str:
     if missed:
         text += f"; {', '.join(missed)} {'misses' if len(missed) == 1 else 'miss'} it"
     return text + "."
-
-
-def _records(df: pd.DataFrame) -> list[dict]:
-    """The rows of a table as dicts, a missing value None (not NaN)."""
-    return [{k: (None if isinstance(v, float) and np.isnan(v) else v) for k, v in r.items()}
-            for r in df.to_dict(orient="records")]
 
 
 def seeded_reference(seeded: dict, pd_results: dict) -> dict | None:
