@@ -22,7 +22,6 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
 
 import jinja2
 import numpy as np
@@ -45,30 +44,25 @@ from .profiles import Profile
 from .text import fmt
 
 
-def _clean(obj: Any) -> Any:
-    """JSON-safe copy: NaN/inf -> None, numpy -> Python (:func:`validate.jsonout.strict`)."""
-    return strict(obj)[0]
-
-
 def _records(df) -> list[dict]:
-    return [] if df is None else _clean(df.to_dict(orient="records"))
+    return [] if df is None else df.to_dict(orient="records")
 
 
 def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall_time: float,
             cache: Cache | None = None) -> dict:
-    """Everything ``summary.json`` holds (see the module docstring)."""
+    """Everything ``summary.json`` holds (see the module docstring), JSON-safe."""
     case = results.case
     ss_ref = dict(case.reference.steady_state)
     out = {
         "case": case.name, "title": case.title, "case_file": case.path, "case_hash": case.hash(),
-        "profile": results.profile.name, "profile_tweaks": list(results.profile.tweaks), "profile_settings": _clean(results.profile.__dict__),
+        "profile": results.profile.name, "profile_tweaks": list(results.profile.tweaks), "profile_settings": results.profile.__dict__,
         "version": __version__,
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "wall_time_s": wall_time,
         "passed": not any(v.failed for v in verdicts),
         "metrics": [v.as_dict() for v in verdicts],
         "frequencies": _records(cmp.tables.get("frequencies")),
-        "mac_diagonal": _clean(np.diag(cmp.extra["mac"]).tolist()) if "mac" in cmp.extra else None,
+        "mac_diagonal": np.diag(cmp.extra["mac"]) if "mac" in cmp.extra else None,
         "steady_state": _records(cmp.tables.get("steady_state")),
         "paper_steady_state": {
             "source": case.reference.source, **ss_ref,
@@ -84,8 +78,8 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
         "fe_verification": _records(cmp.tables.get("fe_verification")),
         "findings": [f.as_dict() for f in findings_of(cmp)],
         "formulations": _records(cmp.tables.get("formulations")),
-        "formulation_finding": _clean(finding(cmp.tables.get("formulations"))),
-        "provenance": _clean(results.provenance()),
+        "formulation_finding": finding(cmp.tables.get("formulations")),
+        "provenance": results.provenance(),
     }
     if "period_doubling" in cmp.extra:
         out["period_doubling"] = {**cmp.extra["period_doubling"], **{k: _records(cmp.tables.get(k)) for k in (
@@ -96,7 +90,7 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
         # relative when under the run directory: committed reports name no machine's paths
         out["cache"] = {"dir": str(root.relative_to(here)) if root.is_relative_to(here) else str(root),
                         **cache.stats.as_dict()}
-    return _clean(out)
+    return strict(out)[0]      # JSON-safe: NaN and inf None, numpy as Python
 
 
 #: the figures' titles and captions, plain text (escaped where the page puts them)
