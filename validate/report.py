@@ -55,7 +55,8 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
     ss_ref = dict(case.reference.steady_state)
     out = {
         "case": case.name, "title": case.title, "case_file": case.path, "case_hash": case.hash(),
-        "profile": results.profile.name, "profile_tweaks": list(results.profile.tweaks), "profile_settings": results.profile.__dict__,
+        "profile": results.profile.name, "profile_tweaks": list(results.profile.tweaks),
+        "profile_settings": results.profile.__dict__,
         "version": __version__,
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "wall_time_s": wall_time,
@@ -213,12 +214,6 @@ def _write_tables(cmp: Comparison, verdicts: list[Verdict], table_dir: Path) -> 
     return names
 
 
-def fe_frc_page(reports: Path, case) -> str | None:
-    """The relative link to the page of ``gmmval fe-frc --out`` beside a report, if one was written."""
-    page = Path(reports) / page_name(case.name)
-    return f"../{page.name}/index.html" if (page / "index.html").is_file() else None
-
-
 def render(template: str, **context) -> str:
     """One page of ``validate/templates`` (HTML-escaped, an undefined name an error, numbers by the
     ``fmt`` filter, :func:`validate.text.fmt`)."""
@@ -233,8 +228,8 @@ def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, f
     found = findings_of(cmp)
     force = results.case.force_driven
     return render(
-        "report.html.j2", level=lambda v, mm=False: level_text(v, force, mm), level_name=" ".join(results.case.excitation.level)
-        if results.case.excitation is not None else "w0 m",
+        "report.html.j2", level=lambda v, mm=False: level_text(v, force, mm),
+        level_name=" ".join(results.case.excitation.level) if results.case.excitation is not None else "w0 m",
         point=results.case.response.label if results.case.response is not None else "the response point",
         case=results.case, profile=results.profile, summary=summ, verdicts=verdicts,
         findings=found, headline=headline(found) if found else "", agreement_pct=found[0].band if found else None,
@@ -414,10 +409,9 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
     wall = time.perf_counter() - t0
     tmp = Path(tempfile.mkdtemp(prefix=f".{case.name}.tmp-{os.getpid()}-", dir=final.parent))
     try:
-        steps = ["figures", "tables", "summary", "notebook", "html"]
-        with tqdm(total=len(steps), desc=f"{case.name}: writing report", disable=not progress,
+        with tqdm(total=5, desc=f"{case.name}: writing report", disable=not progress,
                   leave=False) as bar:
-            figs = _figures(results, cmp, tmp / "figures", bar)
+            figs = _figures(results, cmp, tmp / "figures", bar)     # steps: figures, tables, summary, notebook, html
             bar.update()
             tables = _write_tables(cmp, verdicts, tmp / "tables")
             bar.update()
@@ -434,7 +428,8 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
                     print(f"warning: {case.name}: {why}", file=sys.stderr)
             write_notebook(nb, tmp / "compare.ipynb")
             bar.update()
-            link = fe_frc_page(final.parent, case)
+            page = final.parent / page_name(case.name) / "index.html"      # a gmmval fe-frc page beside it
+            link = f"../{page.parent.name}/index.html" if page.is_file() else None
             (tmp / "index.html").write_text(_html(results, cmp, verdicts, figs, tables, kept, link))
             write_manifest(tmp, "report", case.name)
             bar.update()
