@@ -12,7 +12,6 @@ import re
 from pathlib import Path
 from typing import Iterable
 
-import jinja2
 import nbformat
 from nbformat import v4
 
@@ -20,6 +19,7 @@ from .cache import Cache
 from .case import Case, load_case
 from .compare import compare
 from .paths import write_file
+from .text import TEMPLATES
 from .pipeline import collect
 from .profiles import get_profile
 
@@ -44,12 +44,6 @@ def _rel(path: Path, start: Path) -> str:
     return os.path.relpath(path, start) if inside else str(path)
 
 
-#: the notebook's cells, a template (``templates/compare.ipynb.j2``): not HTML, so not escaped
-_TEMPLATES = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"), undefined=jinja2.StrictUndefined,
-                                keep_trailing_newline=True)
-_TEMPLATES.filters["repr"] = repr
-
-
 def other_case(case: Case, case_rel: str, overrides: list[str]) -> tuple[str, list[str]]:
     """What the two-cases cell compares with by default: a T-beam with a longer beam 2 (its GMM
     modal analysis is computed in a second; the rest shows as not cached), or for a slewing
@@ -69,7 +63,7 @@ def build_notebook(case: Case, profile, *, notebook_dir: str | Path, cache: Cach
     case_path = Path(case.path)
     case_rel = _rel(case_path if case_path.is_absolute() else Path.cwd() / case_path, root)
     oc, oo = other_case(case, case_rel, list(overrides))
-    text = _TEMPLATES.get_template("compare.ipynb.j2").render(
+    text = TEMPLATES.get_template("compare.ipynb.j2").render(
         case=case, profile=profile, root=_rel(root, Path(notebook_dir)), case_rel=case_rel, overrides=list(overrides),
         cache_rel=_rel(cache.root, root), other_case=oc, other_overrides=oo)
     parts = re.split(r"^# %%( \[markdown\])?\n", text, flags=re.M)[1:]

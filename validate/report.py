@@ -23,7 +23,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import jinja2
 import numpy as np
 import pandas as pd
 from tqdm import tqdm
@@ -41,7 +40,7 @@ from .notebook import build_notebook, write_notebook
 from .paths import output_dir, page_name, write_manifest
 from .pipeline import CaseResults, collect
 from .profiles import Profile
-from .text import fmt
+from .text import TEMPLATES
 
 
 def _records(df) -> list[dict]:
@@ -94,14 +93,9 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
     return strict(out)[0]      # JSON-safe: NaN and inf None, numpy as Python
 
 
-#: the figures' titles and captions, plain text (escaped where the page puts them)
-_CAPTIONS = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"), undefined=jinja2.StrictUndefined)
-_CAPTIONS.filters["spec"] = format
-
-
 def _caption(kind: str, **context) -> tuple[str, str]:
     """The title and caption of a figure of ``kind`` (a macro of ``templates/captions.j2``)."""
-    text = str(getattr(_CAPTIONS.get_template("captions.j2").module, kind)(context))
+    text = str(getattr(TEMPLATES.get_template("captions.j2").module, kind)(context))
     title, caption = text.strip().split("\n\n", 1)
     return " ".join(title.split()), " ".join(caption.split())
 
@@ -215,13 +209,8 @@ def _write_tables(cmp: Comparison, verdicts: list[Verdict], table_dir: Path) -> 
 
 
 def render(template: str, **context) -> str:
-    """One page of ``validate/templates`` (HTML-escaped, an undefined name an error, numbers by the
-    ``fmt`` filter, :func:`validate.text.fmt`)."""
-    env = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"),
-                             autoescape=jinja2.select_autoescape(["html", "j2"]), undefined=jinja2.StrictUndefined)
-    env.filters["fmt"] = fmt
-    env.tests["startswith"] = str.startswith
-    return env.get_template(template).render(**context)
+    """One page of ``validate/templates`` (:data:`validate.text.TEMPLATES`)."""
+    return TEMPLATES.get_template(template).render(**context)
 
 
 def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, fe_frc_page: str | None = None) -> str:

@@ -1,9 +1,10 @@
 """Numbers as a person reads them, for every product (reports, pages, command output): significant
-digits, and a word or a dash where a value is missing."""
+digits, and a word or a dash where a value is missing; and the products' templates."""
 from __future__ import annotations
 
 import math
 
+import jinja2
 import numpy as np
 
 
@@ -27,3 +28,11 @@ def numbers(values, spec: str = ".6g") -> str:
     if not isinstance(values, (list, tuple)):
         values = [values]
     return ", ".join(format(float(v), spec) for v in values) or "none"
+
+
+#: the templates of ``validate/templates``: an undefined name an error; the HTML pages (``*.html.j2``) escaped,
+#: the rest (the figure captions, the notebook's cells) plain text; numbers by the ``fmt`` filter (:func:`fmt`)
+TEMPLATES = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"),
+                               autoescape=jinja2.select_autoescape(["html.j2"]), undefined=jinja2.StrictUndefined)
+TEMPLATES.filters.update(fmt=fmt, spec=format, repr=repr)
+TEMPLATES.tests["startswith"] = str.startswith
