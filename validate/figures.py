@@ -296,10 +296,20 @@ def response_curves(rom_curves: dict, fe_curves: dict, path=None, parameter: str
     return _save(fig, path)
 
 
-def _hb(ss, w0: float):
-    """The first harmonic-balance sweep among ``ss`` at ``w0`` (its traced curve covers both
-    directions), or None."""
-    return next((s for s in ss if np.isclose(s.fixed, w0) and "curve" in s.info), None)
+def _sweeps(ax, ss, w0: float, color, lw: float, label) -> tuple[list, bool]:
+    """Draw one model's sweeps at ``w0``: its traced harmonic-balance curve if it has one (which covers both
+    directions), else its shooting sweeps, up solid and down dashed; ``label(direction)`` labels each (None: the
+    curve). Returns what it drew and whether that is the curve."""
+    hb = next((s for s in ss if np.isclose(s.fixed, w0) and "curve" in s.info), None)
+    c = curves.from_sweep(hb) if hb is not None else None
+    if c is not None:
+        _curve(ax, c, label(None), lw, color=color)
+        return [c], True
+    mine = [s for s in ss if np.isclose(s.fixed, w0)]
+    for s in mine:
+        ax.plot(s.values, 1e3 * s.amplitude, color=color, lw=lw, ls="-" if s.direction == "up" else "--",
+                label=label(s.direction))
+    return mine, False
 
 
 def frc(sweeps, linear, points, w0: float, path=None, force: bool = False):
@@ -315,23 +325,15 @@ def frc(sweeps, linear, points, w0: float, path=None, force: bool = False):
         linear_peak = float(np.max(1e3 * linear["amplitude"][k]))
     any_hb = False
     for model, ss in sweeps.items():
-        st = dict(STYLE.get(model, {}))
-        hb = _hb(ss, w0)
-        c = curves.from_sweep(hb) if hb is not None else None
-        mine = [c] if c is not None else [s for s in ss if np.isclose(s.fixed, w0)]
+        mine, hb = _sweeps(ax, ss, w0, STYLE.get(model, {}).get("color"), 1.2,
+                           lambda d, m=model: f"{m} (HB)" if d is None else f"{m} {d}")
+        any_hb |= hb
         peak = max((float(np.max(1e3 * np.asarray(s.amplitude, float))) for s in mine if len(s.amplitude)),
                    default=0.0)
         if model == "LINEAR":
             linear_peak = max(linear_peak, peak)
         else:
             nonlinear_peak = max(nonlinear_peak, peak)
-        if c is not None:
-            any_hb = True
-            _curve(ax, c, f"{model} (HB)", color=st.get("color"))
-            continue
-        for s in mine:
-            st["ls"] = "-" if s.direction == "up" else "--"
-            ax.plot(s.values, 1e3 * s.amplitude, lw=1.2, label=f"{model} {s.direction}", **st)
     if any_hb:
         _key(ax, "unstable branch", "D", 4.5, "fold (jump)")
     pts = [p for p in points if np.isclose(p.w0, w0)]
@@ -395,15 +397,8 @@ def frc_family(sweeps, path=None, force: bool = False):
     for ax, model in zip(axes, models):
         base = np.array(mcolors.to_rgb(STYLE[model]["color"]))
         for w0 in sorted({s.fixed for s in sweeps[model]}):
-            c = 1 - shades[w0] * (1 - base)
-            hb = _hb(sweeps[model], w0)
-            if hb is not None:
-                _curve(ax, curves.from_sweep(hb), level_text(w0, force), lw=1.1, color=c)
-                continue
-            for s in sweeps[model]:
-                if np.isclose(s.fixed, w0):
-                    ax.plot(s.values, 1e3 * s.amplitude, color=c, lw=1.1, ls="-" if s.direction == "up" else "--",
-                            label=level_text(w0, force) if s.direction == "up" else None)
+            _sweeps(ax, sweeps[model], w0, 1 - shades[w0] * (1 - base), 1.1,
+                    lambda d, lab=level_text(w0, force): lab if d in (None, "up") else None)
         ax.set_title(model, fontsize=9)
         ax.grid(alpha=0.3)
         ax.set_ylabel("response amplitude (mm)", fontsize=8)
