@@ -197,13 +197,10 @@ def harmonics_table(points) -> pd.DataFrame:
     rows = []
     for p in points:
         for name, r in [(m, p.rom[m]) for m in MODELS if m in p.rom] + ([("FE", p.fe)] if p.fe else []):
-            h = whole_period_harmonics(r.t, r.channels["tip"], r.omega, max(1, min(r.periods, _whole_periods(r))))
+            whole = int(np.floor((r.t[-1] - r.t[0]) * r.omega / (2 * np.pi) + 1e-9))      # periods recorded
+            h = whole_period_harmonics(r.t, r.channels["tip"], r.omega, max(1, min(r.periods, whole)))
             rows.append({"point": p.label or p.name, "model": name, **{f"h{k}": h[k] for k in ORDERS}})
     return pd.DataFrame(rows)
-
-
-def _whole_periods(r: ResponseResult) -> int:
-    return int(np.floor((r.t[-1] - r.t[0]) * r.omega / (2 * np.pi) + 1e-9))
 
 
 def jumps_table(sweeps: dict) -> pd.DataFrame:
