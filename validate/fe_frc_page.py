@@ -107,7 +107,8 @@ def summary_lines(numbers: dict) -> list[str]:
         e, ec, pk = (max_abs(r[k] for r in mine) for k in ("max_error", "max_error_credible", "peak_error"))
         if e is None:
             continue
+        slope = numbers["credible_slope"]
         out.append(f"LAGRANGE {label}: |A/A_FE - 1| up to {100 * e:.3f} % over every curve"
-                   + (f" ({100 * ec:.3f} % up to slopes of {numbers['credible_slope']:g} rad)" if ec is not None else "")
+                   + (f" ({100 * ec:.3f} % up to slopes of {slope:g} rad)" if ec is not None else "")
                    + (f"; at the peaks up to {100 * pk:.3f} %" if pk is not None else ""))
     return out
