@@ -28,7 +28,6 @@ from .case.metrics import STEADY_PREFIXES
 from .mass_mac import aligned_shapes, mass_mac
 from .results import ModalResult, ResponseResult, mac
 from .signals import last_periods
-from .signals import poincare as _poincare
 from .signals import steady_state
 from .slewing import AGGREGATES, measure_in_report_units, slewing_metrics
 
@@ -49,21 +48,11 @@ class Metric:
     def spec(self):
         return METRICS[self.key]
 
-    @property
-    def unit(self) -> str:
-        return self.spec.unit
-
-    @property
-    def description(self) -> str:
-        return self.spec.description
-
 
 @dataclass
 class Comparison:
     """Tables and metrics of one case."""
 
-    case: Any
-    profile: Any
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     metrics: list[Metric] = field(default_factory=list)
     missing: list[Any] = field(default_factory=list)
@@ -71,6 +60,11 @@ class Comparison:
 
     def metric(self, key: str) -> Metric | None:
         return next((m for m in self.metrics if m.key == key), None)
+
+    def value(self, key: str) -> float | None:
+        """The value of metric ``key``, None when it is missing or was not computed."""
+        m = self.metric(key)
+        return None if m is None else m.value
 
 
 def re_pct(value, ref, signed: bool = False):
@@ -203,19 +197,10 @@ def harmonics_table(points) -> pd.DataFrame:
     rows = []
     for p in points:
         for name, r in [(m, p.rom[m]) for m in MODELS if m in p.rom] + ([("FE", p.fe)] if p.fe else []):
-            h = whole_period_harmonics(r.t, r.channels["tip"], r.omega, max(1, min(r.periods, _whole_periods(r))))
+            whole = int(np.floor((r.t[-1] - r.t[0]) * r.omega / (2 * np.pi) + 1e-9))      # periods recorded
+            h = whole_period_harmonics(r.t, r.channels["tip"], r.omega, max(1, min(r.periods, whole)))
             rows.append({"point": p.label or p.name, "model": name, **{f"h{k}": h[k] for k in ORDERS}})
     return pd.DataFrame(rows)
-
-
-def _whole_periods(r: ResponseResult) -> int:
-    return int(np.floor((r.t[-1] - r.t[0]) * r.omega / (2 * np.pi) + 1e-9))
-
-
-def poincare(r: ResponseResult) -> tuple[np.ndarray, np.ndarray]:
-    """Stroboscopic samples (tip, tip_vel) once per excitation period (:func:`validate.signals.poincare`)."""
-    pts = _poincare(r.t, [r.channels["tip"], r.channels["tip_vel"]], r.omega)
-    return pts[:, 0], pts[:, 1]
 
 
 def jumps_table(sweeps: dict) -> pd.DataFrame:
@@ -234,7 +219,8 @@ def jumps_table(sweeps: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _max_abs(values: Iterable[float]) -> float | None:
+def max_abs(values: Iterable[float]) -> float | None:
+    """The largest |value| of the finite ones (None without one)."""
     v = [abs(x) for x in values if x is not None and np.isfinite(x)]
     return float(max(v)) if v else None
 
@@ -255,7 +241,7 @@ def compare(results) -> Comparison:
 
 def _compare(results) -> Comparison:
     case = results.case
-    cmp = Comparison(case=case, profile=results.profile, missing=list(results.missing))
+    cmp = Comparison(missing=list(results.missing))
     if results.slewing is not None or (results.gmm_modal is None and results.fe_modal is None
                                        and any(m.section == "slewing" for m in results.missing)):
         _compare_slewing(results, cmp)
@@ -269,11 +255,11 @@ def _compare(results) -> Comparison:
         ft = frequency_table(gm, fe, ref)
         cmp.tables["frequencies"] = ft
         M = (lambda k, v, ok, why: cmp.metrics.append(Metric(k, v if ok else None, "" if ok else why)))
-        M("paper_freq_re_pct_max", _max_abs(ft.re_gmm_paper_gmm_pct), gm is not None, missing_gmm)
-        M("paper_fem_freq_re_pct_max", _max_abs(ft.re_gmm_paper_fem_pct), gm is not None, missing_gmm)
+        M("paper_freq_re_pct_max", max_abs(ft.re_gmm_paper_gmm_pct), gm is not None, missing_gmm)
+        M("paper_fem_freq_re_pct_max", max_abs(ft.re_gmm_paper_fem_pct), gm is not None, missing_gmm)
         ok = gm is not None and fe is not None
-        M("freq_re_pct_max", _max_abs(ft.re_gmm_fe_pct), ok, missing_fe)
-        M("fe_paper_fem_freq_re_pct_max", _max_abs(ft.re_fe_paper_fem_pct), fe is not None, missing_fe)
+        M("freq_re_pct_max", max_abs(ft.re_gmm_fe_pct), ok, missing_fe)
+        M("fe_paper_fem_freq_re_pct_max", max_abs(ft.re_fe_paper_fem_pct), fe is not None, missing_fe)
         if ok:
             m = mac_matrix(gm, fe)
             k = min(m.shape)
@@ -431,7 +417,7 @@ def _steady_metrics(results, st: pd.DataFrame, cmp: Comparison) -> None:
             elif no_fe is not None or col not in rows:
                 cmp.metrics.append(Metric(key, None, no_fe or "no FE steady state"))
             else:
-                cmp.metrics.append(Metric(key, _max_abs(rows[col])))
+                cmp.metrics.append(Metric(key, max_abs(rows[col])))
 
 
 def _compare_slewing(results, cmp: Comparison) -> None:
@@ -473,19 +459,15 @@ def _compare_slewing(results, cmp: Comparison) -> None:
 
 def side_by_side_variants(cmp: Comparison, a: str, b: str) -> pd.DataFrame:
     """The per-variant metrics of two ROM variants of one comparison, one row per measure."""
-    rows = []
-    for prefix, desc in STEADY_PREFIXES.items():
-        ma, mb = cmp.metric(f"{prefix}_{a}"), cmp.metric(f"{prefix}_{b}")
-        rows.append({"metric": prefix, "unit": METRICS[f"{prefix}_{a}"].unit, a: None if ma is None else ma.value,
-                     b: None if mb is None else mb.value, "what": desc})
+    rows = [{"metric": prefix, "unit": METRICS[f"{prefix}_{a}"].unit, a: cmp.value(f"{prefix}_{a}"),
+             b: cmp.value(f"{prefix}_{b}"), "what": desc} for prefix, desc in STEADY_PREFIXES.items()]
     st = cmp.tables.get("steady_state")
     if st is not None and not st.empty:
         for col in ("amp", "vel_amp", "mean", "phase_diff_deg"):
             for p in st.point.unique():
-                va = st[(st.model == a) & (st.point == p)][col] if col in st else []
-                vb = st[(st.model == b) & (st.point == p)][col] if col in st else []
-                rows.append({"metric": f"{col} at {p}", "unit": "", a: float(va.iloc[0]) if len(va) else None,
-                             b: float(vb.iloc[0]) if len(vb) else None, "what": col})
+                cells = {m: st[(st.model == m) & (st.point == p)][col] if col in st else [] for m in (a, b)}
+                rows.append({"metric": f"{col} at {p}", "unit": "",
+                             **{m: float(v.iloc[0]) if len(v) else None for m, v in cells.items()}, "what": col})
     return pd.DataFrame(rows)
 
 
@@ -493,17 +475,13 @@ def side_by_side_cases(ca: Comparison, cb: Comparison, labels: tuple[str, str] =
     """Every metric of two comparisons (two cases, or one case under two profiles or overrides),
     and the natural frequencies of both, one row each."""
     la, lb = labels
-    rows = []
-    fa, fb = ca.tables.get("frequencies"), cb.tables.get("frequencies")
-    for i in range(max(len(fa) if fa is not None else 0, len(fb) if fb is not None else 0)):
-        for col, what in (("gmm", "GMM"), ("fe", "FE")):
-            va = float(fa[col].iloc[i]) if fa is not None and i < len(fa) else None
-            vb = float(fb[col].iloc[i]) if fb is not None and i < len(fb) else None
-            rows.append({"quantity": f"omega_{i + 1} {what} (rad/s)", la: va, lb: vb})
+    freq = [ca.tables.get("frequencies"), cb.tables.get("frequencies")]
+    rows = [{"quantity": f"omega_{i + 1} {what} (rad/s)",
+             **{lab: float(f[col].iloc[i]) if f is not None and i < len(f) else None for lab, f in zip(labels, freq)}}
+            for i in range(max((len(f) for f in freq if f is not None), default=0))
+            for col, what in (("gmm", "GMM"), ("fe", "FE"))]
     keys = [m.key for m in ca.metrics] + [m.key for m in cb.metrics if ca.metric(m.key) is None]
-    for k in keys:
-        ma, mb = ca.metric(k), cb.metric(k)
-        rows.append({"quantity": k, la: None if ma is None else ma.value, lb: None if mb is None else mb.value})
+    rows += [{"quantity": k, la: ca.value(k), lb: cb.value(k)} for k in keys]
     df = pd.DataFrame(rows)
     df["difference"] = pd.to_numeric(df[lb], errors="coerce") - pd.to_numeric(df[la], errors="coerce")
     return df

@@ -22,16 +22,14 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
 
-import jinja2
 import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
 from . import __version__, curves, figures, notebook_exec
 from .cache import Cache
-from .case import METRICS, MODELS, Case, level_text
+from .case import METRICS, Case, level_text
 from .check import Verdict, evaluate
 from .compare import VOLATILE_FIELDS, Comparison, compare, rom_curves
 from .fe_hb import uncertainty_text
@@ -42,33 +40,29 @@ from .notebook import build_notebook, write_notebook
 from .paths import output_dir, page_name, write_manifest
 from .pipeline import CaseResults, collect
 from .profiles import Profile
-from .text import fmt
-
-
-def _clean(obj: Any) -> Any:
-    """JSON-safe copy: NaN/inf -> None, numpy -> Python (:func:`validate.jsonout.strict`)."""
-    return strict(obj)[0]
+from .text import TEMPLATES
 
 
 def _records(df) -> list[dict]:
-    return [] if df is None else _clean(df.to_dict(orient="records"))
+    return [] if df is None else df.to_dict(orient="records")
 
 
 def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall_time: float,
             cache: Cache | None = None) -> dict:
-    """Everything ``summary.json`` holds (see the module docstring)."""
+    """Everything ``summary.json`` holds (see the module docstring), JSON-safe."""
     case = results.case
     ss_ref = dict(case.reference.steady_state)
     out = {
         "case": case.name, "title": case.title, "case_file": case.path, "case_hash": case.hash(),
-        "profile": results.profile.name, "profile_tweaks": list(results.profile.tweaks), "profile_settings": _clean(results.profile.__dict__),
+        "profile": results.profile.name, "profile_tweaks": list(results.profile.tweaks),
+        "profile_settings": results.profile.__dict__,
         "version": __version__,
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "wall_time_s": wall_time,
         "passed": not any(v.failed for v in verdicts),
         "metrics": [v.as_dict() for v in verdicts],
         "frequencies": _records(cmp.tables.get("frequencies")),
-        "mac_diagonal": _clean(np.diag(cmp.extra["mac"]).tolist()) if "mac" in cmp.extra else None,
+        "mac_diagonal": np.diag(cmp.extra["mac"]) if "mac" in cmp.extra else None,
         "steady_state": _records(cmp.tables.get("steady_state")),
         "paper_steady_state": {
             "source": case.reference.source, **ss_ref,
@@ -84,8 +78,8 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
         "fe_verification": _records(cmp.tables.get("fe_verification")),
         "findings": [f.as_dict() for f in findings_of(cmp)],
         "formulations": _records(cmp.tables.get("formulations")),
-        "formulation_finding": _clean(finding(cmp.tables.get("formulations"))),
-        "provenance": _clean(results.provenance()),
+        "formulation_finding": finding(cmp.tables.get("formulations")),
+        "provenance": results.provenance(),
     }
     if "period_doubling" in cmp.extra:
         out["period_doubling"] = {**cmp.extra["period_doubling"], **{k: _records(cmp.tables.get(k)) for k in (
@@ -96,141 +90,89 @@ def summary(results: CaseResults, cmp: Comparison, verdicts: list[Verdict], wall
         # relative when under the run directory: committed reports name no machine's paths
         out["cache"] = {"dir": str(root.relative_to(here)) if root.is_relative_to(here) else str(root),
                         **cache.stats.as_dict()}
-    return _clean(out)
+    return strict(out)[0]      # JSON-safe: NaN and inf None, numpy as Python
+
+
+def _caption(kind: str, **context) -> tuple[str, str]:
+    """The title and caption of a figure of ``kind`` (a macro of ``templates/captions.j2``)."""
+    text = str(getattr(TEMPLATES.get_template("captions.j2").module, kind)(context))
+    title, caption = text.strip().split("\n\n", 1)
+    return " ".join(title.split()), " ".join(caption.split())
 
 
 def _figures(results: CaseResults, cmp: Comparison, fig_dir: Path, bar) -> list[dict]:
-    """Write every figure the data allow; return [{file, title, caption}]."""
+    """Write every figure the data allow; return [{file, title, caption, name}]."""
     out = []
     point = results.case.response.label if results.case.response is not None else "the response point"
     force = results.case.force_driven
 
-    def add(name, title, caption, draw):
+    def add(name, draw, kind=None, **context):
         bar.set_postfix_str(name, refresh=True)
         draw(fig_dir / f"{name}.png")
+        title, caption = _caption(kind or name, point=point, force=force, level=lambda v: level_text(v, force),
+                                  **context)
         out.append({"file": f"figures/{name}.png", "title": title, "caption": caption, "name": name})
 
     if results.slewing is not None:
         for g in results.slewing.gear_ratios:
             if any(np.isclose(r.gear_ratio, g) for r in results.slewing.responses.values()):
-                add(f"slewing_Ng_{g:g}", f"Slewing runs at Ng = {g:g}",
-                    "Hub angle and tip deflection in the hub frame of every model (ROM (a) as printed, "
-                    "ROM (b), FE wide and light underneath) with the ideal (solid) and the nonideal (dashed) "
-                    "source; below each, the difference ROM − FE of the same source.",
-                    lambda p, g=g: figures.slewing_histories(results.slewing, g, p))
+                add(f"slewing_Ng_{g:g}", lambda p, g=g: figures.slewing_histories(results.slewing, g, p), "slewing",
+                    g=g)
     if results.fe_curves:
-        add("response_curves", f"Response curves of {point}: FE against every ROM",
-            f"Amplitude of {point} (half peak-to-peak) by harmonic balance with pseudo-arclength continuation: "
-            "the FE (the corotational model, black) and each ROM, every branch traced, stable solid, unstable "
-            "dashed, folds as diamonds (the FE's labelled with their Ω). The findings above are read off these "
-            "curves.", lambda p: figures.response_curves(rom_curves(results), results.fe_curves, p,
-                                                                 force=force))
+        add("response_curves", lambda p: figures.response_curves(rom_curves(results), results.fe_curves, p,
+                                                                  force=force))
     pdr = getattr(results, "period_doubling", None)
     if pdr:
         study = results.case.excitation.period_doubling
-        add("period_doubling_force", f"Force response at Ω = {study.omega:g} rad/s on harmonics of Ω/2",
-            f"Amplitudes of {point} at Ω (left: mode 2) and at Ω/2 (right: mode 1) against the base amplitude, every "
-            "model by harmonic balance on harmonics of Ω/2 (where a period doubling is a real Floquet exponent "
-            "through 0, located exactly): the Ω-periodic curve up to and past its period doubling (circles), and "
-            "the period-2 branch switched onto there along the Jacobian's null vector. Stable solid, unstable "
-            "dashed. Past the threshold the Ω component stays put (mode 2 saturates) and the energy goes into "
-            "mode 1 at Ω/2.", lambda p: figures.period_doubling_force(pdr, p))
-        add("period_doubling_frequency", f"Frequency response at {level_text(study.level, force)} on harmonics of Ω/2",
-            f"Amplitude of {point} (half peak-to-peak over the orbit's period) of the Ω-periodic curve and of the "
-            "period-2 branch between its two period doublings (circles), every model; stable solid, unstable "
-            "dashed.", lambda p: figures.period_doubling_frequency(pdr, p))
+        add("period_doubling_force", lambda p: figures.period_doubling_force(pdr, p), study=study)
+        add("period_doubling_frequency", lambda p: figures.period_doubling_frequency(pdr, p), study=study)
     seeded = getattr(results, "fe_seeded", None)
     if seeded is not None:
-        add("seeded_spectrum", "The period doubling in the time domain: FE transient from a seeded rest",
-            f"The corotational FE at Ω = {seeded['omega']:g} rad/s, w0 = {seeded['w0']:.4g} m, from rest with a small "
-            f"mode-1 seed: the spectrum of {point} over the last {seeded['window']} periods (left; Ω/2 on a bin) and "
-            f"its Ω/2 and Ω lines window by window over the run (right), the FE harmonic balance's period-2 orbit "
-            "dashed. The seed grows, overshoots and settles onto the period-2 orbit.",
-            lambda p: figures.seeded_spectrum(seeded, cmp.extra["period_doubling"]["seeded_reference"], p))
+        reference = cmp.extra["period_doubling"]["seeded_reference"]
+        add("seeded_spectrum", lambda p: figures.seeded_spectrum(seeded, reference, p), seeded=seeded)
     ft = cmp.tables.get("frequencies")
     if ft is not None:
-        add("frequency_errors", "Natural frequencies",
-            "Re % per mode of the GMM against this project's FE model and against both columns of the "
-            "paper's Table 1 (log scale).", lambda p: figures.frequency_errors(ft, p))
+        add("frequency_errors", lambda p: figures.frequency_errors(ft, p))
     if "mac" in cmp.extra:
-        add("mac", "MAC of GMM vs FE mode shapes",
-            "Modal assurance criterion of the transverse shapes of all three beams (41 points per beam).",
-            lambda p: figures.mac_matrix(cmp.extra["mac"], p))
+        add("mac", lambda p: figures.mac_matrix(cmp.extra["mac"], p))
     if "mac_mass" in cmp.extra:
         mm, m = cmp.extra["mac_mass"], cmp.extra["mac"]
         k = min(m.shape)
         off = lambda a: float(np.max(a[:k, :k] - np.diag(np.diag(a[:k, :k]))))   # noqa: E731
-        add("mac_mass", "Mass-weighted MAC of GMM vs FE mode shapes",
-            f"The same shapes in the structure's kinetic-energy inner product (validate.mass_mac: the beams' "
-            f"rho A on the transverse samples plus the rigid axial motion of beams 2 and 3 with the junction, "
-            f"mass rho2 l2 + rho3 l3). Largest off-diagonal term {off(mm):.2g} here against {off(m):.3g} in the "
-            f"plain MAC above: the plain MAC's off-diagonal terms come from leaving the junction motion out of "
-            f"the inner product (the first two modes both move the junction), not from a mode mix-up.",
-            lambda p: figures.mac_matrix(mm, p))
+        add("mac_mass", lambda p: figures.mac_matrix(mm, p), off_mass=off(mm), off_plain=off(m))
     if results.gmm_modal is not None:
-        add("mode_shapes", "Mode shapes",
-            "Every computed global mode on the structure's geometry (x, y in m; beams grey and named; GMM lines, "
-            "FE markers where available; the deflection is drawn at a quarter of the longest beam).",
-            lambda p: figures.mode_shapes(results.case, results.gmm_modal, results.fe_modal, p))
+        add("mode_shapes", lambda p: figures.mode_shapes(results.case, results.gmm_modal, results.fe_modal, p))
     for i, pt in enumerate(results.steady):
         if not pt.rom and pt.fe is None:
             continue
         sfx = f"_{i + 1}" if len(results.steady) > 1 else ""
-        add(f"time_overlay{sfx}", f"Time histories at {pt.name}",
-            f"Displacement (mm) and velocity (m/s) of {point} over two excitation periods, every model's periodic "
-            "orbit (the FE's by harmonic balance) on the same excitation phase; below each, the difference model − FE.",
-            lambda p, pt=pt: figures.time_overlay(pt, p, force=force))
-        add(f"poincare{sfx}", f"Poincaré section at {pt.name}",
-            "Stroboscopic samples once per excitation period.",
-            lambda p, pt=pt: figures.poincare(pt, p))
+        add(f"time_overlay{sfx}", lambda p, pt=pt: figures.time_overlay(pt, p, force=force), "time_overlay", pt=pt)
+        add(f"poincare{sfx}", lambda p, pt=pt: figures.poincare(pt, p), "poincare", pt=pt)
     ht = cmp.tables.get("harmonics")
     if ht is not None and len(ht):
-        add("spectra", "Spectra", f"Harmonic amplitudes (mm) of the displacement of {point} over exactly whole "
-            "excitation periods of the steady window (cf. the paper's Figs. 10-12; validate.compare."
-            "whole_period_harmonics); the FE's are its harmonic-balance coefficients.",
-            lambda p: figures.spectra(ht, p))
+        add("spectra", lambda p: figures.spectra(ht, p))
     form, ftab = cmp.extra.get("formulations"), cmp.tables.get("formulations")
     if form is not None and ftab is not None and len(ftab):
         own = LABELS.get(form.own, form.own)
-        add("formulation_frequencies", "Natural frequencies of the FE formulations",
-            f"Relative difference of every other FE formulation from the case's own element ({own}) per mode (bars), "
-            "against the sum of both formulations' mesh uncertainties (the Richardson estimate from a mesh doubling, "
-            "black ticks); white diamonds: Beam2D with κGA × 100 and ρI / 100, its Euler–Bernoulli limit.",
-            lambda p: figures.formulation_frequencies(ftab, p))
+        add("formulation_frequencies", lambda p: figures.formulation_frequencies(ftab, p), own=own)
         for i, fp in enumerate(form.points):
             if not fp.window:
                 continue
             sfx = f"_{i + 1}" if len(form.points) > 1 else ""
-            add(f"formulation_overlay{sfx}", f"FE formulations over the same window at {fp.name}",
-                f"The response point of every FE formulation over the first {form.window_periods} excitation periods "
-                f"from the same ROM orbit ({results.profile.fe_start}), the case's own element ({own}) wide and light "
-                f"underneath; below each, the difference formulation − {own}. t0 is the start on the orbit. The fine "
-                "ripple of a difference is the free oscillation of higher FE modes left from the start on the ROM orbit, "
-                "which differ between the formulations.",
-                lambda p, fp=fp, own=form.own: figures.formulation_overlay(fp, own, results.profile.fe_start, p,
-                                                                          force=force))
+            add(f"formulation_overlay{sfx}", lambda p, fp=fp, own=form.own: figures.formulation_overlay(
+                fp, own, results.profile.fe_start, p, force=force), "formulation_overlay", fp=fp, own=own,
+                window_periods=form.window_periods, start=results.profile.fe_start)
     if results.linear_frc is not None or results.sweeps:
         w0s = sorted({p.w0 for p in results.steady}) or (list(results.linear_frc["w0"][-1:])
                                                             if results.linear_frc is not None else [])
         for w0 in w0s:
-            add(f"frc_w0_{w0:g}", f"Frequency response, {level_text(w0, force)}",
-                f"Steady amplitude of {point}: each ROM's response curve by harmonic balance with "
-                "pseudo-arclength continuation (stable branches solid, unstable dashed, folds — where a sweep "
-                "jumps — as diamonds; shooting sweeps, when the profile asks for them, up solid and down dashed), "
-                + ("the analytic linear modal model (dotted), " if results.linear_frc is not None else "")
-                + "the FE orbits at the steady points by harmonic balance (filled circles: stable; open: unstable; "
-                "red crosses: no orbit found, see Not computed); a linear peak far above the others is off scale, "
-                "its height noted.",
-                lambda p, w0=w0: figures.frc(results.sweeps, results.linear_frc,
-                                             results.steady, w0, p, force=force))
+            add(f"frc_w0_{w0:g}", lambda p, w0=w0: figures.frc(results.sweeps, results.linear_frc, results.steady, w0,
+                                                                p, force=force), "frc", w0=w0,
+                linear=results.linear_frc is not None)
     if results.sweeps:
         swept = sorted({s.fixed for ss in results.sweeps.values() for s in ss})
-        add("frc_family", "Frequency responses of every ROM variant",
-            f"Swept {'force levels F' if force else 'base amplitudes w0'} = {', '.join(f'{w:g}' for w in swept)} "
-            f"{'N' if force else 'm'} (profile {results.profile.name}; the full profile sweeps every "
-            f"{'F' if force else 'w0'} of the case, cf. the paper's Figs. 8 "
-            "and 9); harmonic-balance curves with unstable branches dashed and folds as diamonds.",
-            lambda p: figures.frc_family(results.sweeps, p, force=force))
+        add("frc_family", lambda p: figures.frc_family(results.sweeps, p, force=force), swept=swept,
+            profile=results.profile.name)
     return out
 
 
@@ -266,52 +208,27 @@ def _write_tables(cmp: Comparison, verdicts: list[Verdict], table_dir: Path) -> 
     return names
 
 
-def fe_frc_page(reports: Path, case) -> str | None:
-    """The relative link to the page of ``gmmval fe-frc --out`` beside a report, if one was written."""
-    page = Path(reports) / page_name(case.name)
-    return f"../{page.name}/index.html" if (page / "index.html").is_file() else None
-
-
 def render(template: str, **context) -> str:
-    """One page of ``validate/templates`` (HTML-escaped, an undefined name an error, numbers by the
-    ``fmt`` filter, :func:`validate.text.fmt`)."""
-    env = jinja2.Environment(loader=jinja2.PackageLoader("validate", "templates"),
-                             autoescape=jinja2.select_autoescape(["html", "j2"]), undefined=jinja2.StrictUndefined)
-    env.filters["fmt"] = fmt
-    return env.get_template(template).render(**context)
+    """One page of ``validate/templates`` (:data:`validate.text.TEMPLATES`)."""
+    return TEMPLATES.get_template(template).render(**context)
 
 
 def _html(results: CaseResults, cmp: Comparison, verdicts, figs, tables, summ, fe_frc_page: str | None = None) -> str:
     found = findings_of(cmp)
-    over_curve = cmp.extra.get("curves") or []
     force = results.case.force_driven
     return render(
-        "report.html.j2", level=lambda v, mm=False: level_text(v, force, mm), level_name=" ".join(results.case.excitation.level)
-        if results.case.excitation is not None else "w0 m",
-        curve_findings=over_curve, curve_headline=curves.headline(over_curve) if over_curve else "",
-        fe_curves=[fe_curve_row(w0, c) for w0, c in sorted(results.fe_curves.items())],
-        verification=_records(cmp.tables.get("fe_verification")) or [],
+        "report.html.j2", level=lambda v, mm=False: level_text(v, force, mm),
+        level_name=" ".join(results.case.excitation.level) if results.case.excitation is not None else "w0 m",
         point=results.case.response.label if results.case.response is not None else "the response point",
         case=results.case, profile=results.profile, summary=summ, verdicts=verdicts,
         findings=found, headline=headline(found) if found else "", agreement_pct=found[0].band if found else None,
         check_groups=check_groups(verdicts), fe_orbits=fe_orbits(cmp),
         figures={f["name"]: f for f in figs}, figure_list=figs, tables=tables,
-        frc_figures=[f for f in figs if f["name"].startswith("frc")],
-        freq=_table_records(cmp, "frequencies"), steady=_table_records(cmp, "steady_state"),
-        jumps=_table_records(cmp, "jumps"),
-        missing=cmp.missing, paper_ss=summ.get("paper_steady_state"), variants=MODELS, fe_frc_page=fe_frc_page,
-        slewing_figures=[f for f in figs if f["name"].startswith("slewing")],
-        slewing_runs=_table_records(cmp, "slewing_runs"),
-        slewing_coefficients=_table_records(cmp, "slewing_coefficients"),
-        formulation_figures=[f for f in figs if f["name"].startswith("formulation")],
-        formulations=formulation_rows(cmp.tables.get("formulations")),
-        formulation_finding=finding(cmp.tables.get("formulations")),
+        records={name: df.to_dict(orient="records") for name, df in cmp.tables.items() if not df.empty},
+        missing=cmp.missing, fe_frc_page=fe_frc_page, formulations=formulation_rows(cmp.tables.get("formulations")),
         formulation_own=(cmp.extra["formulations"].own if "formulations" in cmp.extra else None),
         pd_study=results.case.excitation.period_doubling if results.case.excitation is not None else None,
-        pd=cmp.extra.get("period_doubling"), pd_thresholds=_table_records(cmp, "period_doubling"),
-        pd_saturation=_table_records(cmp, "saturation"), pd_mms=_table_records(cmp, "multiple_scales"),
-        pd_convergence=_table_records(cmp, "multiple_scales_convergence"),
-        pd_figures=[f for f in figs if f["name"].startswith(("period_doubling", "seeded"))])
+        pd=cmp.extra.get("period_doubling"))
 
 
 def fe_curve_row(w0: float, c) -> dict:
@@ -371,11 +288,6 @@ def check_groups(verdicts) -> list[dict]:
     return sorted(groups.values(), key=lambda d: order.index(d["group"]) if d["group"] in order else len(order))
 
 
-def _table_records(cmp: Comparison, name: str):
-    df = cmp.tables.get(name)
-    return None if df is None or df.empty else df.to_dict(orient="records")
-
-
 _RENAME_EXCHANGE = 2
 _AT_FDCWD = -100
 
@@ -383,13 +295,11 @@ _AT_FDCWD = -100
 def _exchange(a: Path, b: Path) -> bool:
     """Atomically swap two existing paths (Linux renameat2); False where unsupported."""
     try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        fn = libc.renameat2
+        fn = ctypes.CDLL(None, use_errno=True).renameat2
     except (OSError, AttributeError):
         return False
     fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
-    rc = fn(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE)
-    if rc == 0:
+    if fn(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
         return True
     err = ctypes.get_errno()
     if err in (22, 38, 95):        # EINVAL, ENOSYS, EOPNOTSUPP: this file system cannot
@@ -486,10 +396,9 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
     wall = time.perf_counter() - t0
     tmp = Path(tempfile.mkdtemp(prefix=f".{case.name}.tmp-{os.getpid()}-", dir=final.parent))
     try:
-        steps = ["figures", "tables", "summary", "notebook", "html"]
-        with tqdm(total=len(steps), desc=f"{case.name}: writing report", disable=not progress,
+        with tqdm(total=5, desc=f"{case.name}: writing report", disable=not progress,
                   leave=False) as bar:
-            figs = _figures(results, cmp, tmp / "figures", bar)
+            figs = _figures(results, cmp, tmp / "figures", bar)     # steps: figures, tables, summary, notebook, html
             bar.update()
             tables = _write_tables(cmp, verdicts, tmp / "tables")
             bar.update()
@@ -506,7 +415,8 @@ def write_report(case: Case, profile: Profile, out: str | Path = "reports", cach
                     print(f"warning: {case.name}: {why}", file=sys.stderr)
             write_notebook(nb, tmp / "compare.ipynb")
             bar.update()
-            link = fe_frc_page(final.parent, case)
+            page = final.parent / page_name(case.name) / "index.html"      # a gmmval fe-frc page beside it
+            link = f"../{page.parent.name}/index.html" if page.is_file() else None
             (tmp / "index.html").write_text(_html(results, cmp, verdicts, figs, tables, kept, link))
             write_manifest(tmp, "report", case.name)
             bar.update()
