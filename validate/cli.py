@@ -1,7 +1,7 @@
 """The ``gmmval`` command line.
 
-Each subcommand lives in :mod:`validate.commands` as a module with ``register(subparsers)``;
-this module only assembles them and turns user errors into one-line messages (exit 2).
+Each subcommand lives in :mod:`validate.commands` as a module (:func:`build_parser`); this module
+only assembles them and turns user errors into one-line messages (exit 2).
 """
 from __future__ import annotations
 
@@ -96,17 +96,26 @@ def add_output_arguments(p: argparse.ArgumentParser, *, json: str | None = None,
         p.add_argument("--out", metavar="DIR", default=out_default, help=out)
 
 
-def add_cache_arguments(p: argparse.ArgumentParser, *, no_cache: bool = True) -> None:
-    """``--cache DIR`` and (unless the command only reads the cache) ``--no-cache``."""
-    p.add_argument("--cache", metavar="DIR", default=None,
-                   help=f"cache directory (default ${ENV} or .gmmval-cache/ in the working directory)")
-    if no_cache:
+def add_run_options(p: argparse.ArgumentParser, *, cache: bool = True, no_cache: bool = True,
+                    progress: bool = True, executor: bool = True) -> None:
+    """Where a command's runs are kept and computed: ``--cache DIR`` and (unless the command only
+    reads the cache) ``--no-cache``; ``--no-progress`` (read by :func:`show_progress`); ``--workers N``
+    / ``--scheduler ADDRESS`` (:class:`validate.executor.Executor`)."""
+    if cache:
+        p.add_argument("--cache", metavar="DIR", default=None,
+                       help=f"cache directory (default ${ENV} or .gmmval-cache/ in the working directory)")
+    if cache and no_cache:
         p.add_argument("--no-cache", action="store_true", help="compute everything; read and write no cache")
-
-
-def add_progress_argument(p: argparse.ArgumentParser) -> None:
-    """``--no-progress``: no progress bars (read by :func:`show_progress`)."""
-    p.add_argument("--no-progress", action="store_true", help="no progress bars (shown on a terminal otherwise)")
+    if progress:
+        p.add_argument("--no-progress", action="store_true", help="no progress bars (shown on a terminal otherwise)")
+    if executor:
+        g = p.add_mutually_exclusive_group()
+        g.add_argument("--workers", type=int, metavar="N",
+                       help="compute the independent runs (FE runs, ROM sweeps, studies) on a dask LocalCluster of N "
+                            "worker processes (one thread each); results go into the cache as serial runs do")
+        g.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                       help="submit the independent runs to a running dask scheduler (default $GMMVAL_SCHEDULER; "
+                            "start one with `dask scheduler` and workers with `dask worker tcp://HOST:PORT`)")
 
 
 def show_progress(args) -> bool:
@@ -137,18 +146,6 @@ def models_of(args, choices) -> tuple[str, ...]:
     if bad or not picked:
         raise UserError(f"--model {args.model!r}: expected a comma-separated subset of {', '.join(choices)}")
     return tuple(canon[m.upper()] for m in picked)
-
-
-def add_executor_arguments(p: argparse.ArgumentParser) -> None:
-    """``--workers N`` / ``--scheduler ADDRESS``: where the independent runs are computed
-    (:class:`validate.executor.Executor`)."""
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--workers", type=int, metavar="N",
-                   help="compute the independent runs (FE runs, ROM sweeps, studies) on a dask LocalCluster of N worker processes (one thread "
-                        "each); results go into the cache as serial runs do")
-    g.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                   help="submit the independent runs to a running dask scheduler (default $GMMVAL_SCHEDULER; "
-                        "start one with `dask scheduler` and workers with `dask worker tcp://HOST:PORT`)")
 
 
 def make_executor(args):
@@ -250,7 +247,10 @@ class _HelpFormatter(argparse.HelpFormatter):
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The ``gmmval`` parser with every subcommand's options, or with ``only`` that one's (the others
-    by name and help line only): a command then imports its own modules, not the others'."""
+    by name and help line only): a command then imports its own modules, not the others'.
+
+    A command is a module of validate/commands with ``DESCRIPTION``, ``register(parser)`` (its own
+    options, after CASE and ``--set`` unless its ``CASE`` is False) and ``run(args)``."""
     parser = _Parser(prog="gmmval", description="Cross-validate global-mode reduced-order models of beam structures "
                      "against geometrically nonlinear finite elements, from one TOML case file.")
     parser.add_argument("--version", action="version", version=f"gmmval {__version__}")
@@ -260,10 +260,13 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         if only is not None and name != only:
             sub.add_parser(name, help=COMMANDS[name])
             continue
-        importlib.import_module(f".commands.{name.replace('-', '_')}", __package__).register(sub)
-        cmd = sub.choices[name]
-        cmd.formatter_class = _HelpFormatter
-        cmd.epilog = "examples:\n" + "\n".join(f"  {e}" for e in EXAMPLES[name])
+        command = importlib.import_module(f".commands.{name.replace('-', '_')}", __package__)
+        p = sub.add_parser(name, help=COMMANDS[name], description=command.DESCRIPTION, formatter_class=_HelpFormatter,
+                           epilog="examples:\n" + "\n".join(f"  {e}" for e in EXAMPLES[name]))
+        if getattr(command, "CASE", True):
+            add_case_arguments(p)
+        command.register(p)
+        p.set_defaults(func=command.run)
     return parser
 
 

@@ -22,7 +22,7 @@ from gmm.models import build_rom
 from .. import jsonout
 from ..cache import Cache
 from ..case import fe_run_problem, load_case
-from ..cli import COMMANDS, UserError, add_executor_arguments, add_model_argument, add_output_arguments, make_executor
+from ..cli import UserError, add_model_argument, add_output_arguments, add_run_options, make_executor
 from ..executor import Executor, Failed, available_cores
 from fem.corotational.shooting import fe_periodic_orbit
 from ..runs import Runs, rom_start
@@ -57,22 +57,22 @@ SWEEP_BENCH = {"w0": 0.0008, "omegas": (31.9, 32.0, 32.1, 32.2, 32.3, 32.4), "st
                "target_ratio": 1.8}
 
 
-def register(sub) -> None:
-    p = sub.add_parser("bench", help=COMMANDS["bench"],
-                       description="Time a 4-mode up-and-down frequency sweep of 100 points over 31.5..33.5 rad/s "
-                                   "at w0 = 0.0008 m on the shipped chen2022 case by harmonic balance (target: 1 s) "
-                                   "and by shooting (target: under 60 s) side by side, with their ratio and "
-                                   "agreement (amplitudes, jumps, stability verdicts at every point); the same sweep "
-                                   "by harmonic balance with 8 modes (target: 3 s); the time of one HB residual by "
-                                   "DFT matrices, numpy FFTs and exact convolution (CNDM unless --model). With --fe, "
-                                   "time the FE side instead (--fe-elements): the modal analysis at the "
-                                   "matched-accuracy mesh and FE_SIM_S simulated seconds of the nonlinear transient "
-                                   "at Omega = 32.34 rad/s, w0 = 0.0008 m started on the LAGRANGE orbit, for each "
-                                   "of the ANCF, Beam2D and corotational formulations (wall and CPU seconds per "
-                                   "simulated second and the CPU ratios to the corotational model), and the "
-                                   "corotational model's harmonic balance: the T-beam's FE response curves at "
-                                   "0.8 and 1.2 mm on two processes (target 60 s wall) and one point at the peak "
-                                   "by HB, shooting and the transient (target: HB 100 x cheaper than shooting).")
+#: bench declares its own, optional CASE
+CASE = False
+DESCRIPTION = ("Time a 4-mode up-and-down frequency sweep of 100 points over 31.5..33.5 rad/s at w0 = 0.0008 m on the "
+               "shipped chen2022 case by harmonic balance (target: 1 s) and by shooting (target: under 60 s) side by "
+               "side, with their ratio and agreement (amplitudes, jumps, stability verdicts at every point); the same "
+               "sweep by harmonic balance with 8 modes (target: 3 s); the time of one HB residual by DFT matrices, "
+               "numpy FFTs and exact convolution (CNDM unless --model). With --fe, time the FE side instead "
+               "(--fe-elements): the modal analysis at the matched-accuracy mesh and FE_SIM_S simulated seconds of "
+               "the nonlinear transient at Omega = 32.34 rad/s, w0 = 0.0008 m started on the LAGRANGE orbit, for each "
+               "of the ANCF, Beam2D and corotational formulations (wall and CPU seconds per simulated second and the "
+               "CPU ratios to the corotational model), and the corotational model's harmonic balance: the T-beam's FE "
+               "response curves at 0.8 and 1.2 mm on two processes (target 60 s wall) and one point at the peak by "
+               "HB, shooting and the transient (target: HB 100 x cheaper than shooting).")
+
+
+def register(p) -> None:
     p.add_argument("case", metavar="CASE", nargs="?", default=None,
                    help="case file (default: the shipped cases/tbeam_chen2022.toml)")
     add_model_argument(p, ("CNDM", "INDM", "LAGRANGE", "LINEAR"), default="CNDM",
@@ -87,9 +87,9 @@ def register(sub) -> None:
                         f"{', '.join(FE_FORMULATIONS)}, each at its matched-accuracy mesh, and {FE_HB}: the "
                         "corotational model's harmonic balance, its response curves and one point against "
                         "shooting and the transient)")
-    add_executor_arguments(p)
+    add_run_options(p, cache=False, progress=False)
     add_output_arguments(p, json="print the timings as JSON instead of text")
-    p.set_defaults(func=run, overrides=[])
+    p.set_defaults(overrides=[])
 
 
 def _loadavg():

@@ -4,24 +4,21 @@ from __future__ import annotations
 from ..case import load_case
 from ..case.metrics import CURVE_PREFIXES
 from ..check import evaluate, format_table
-from ..cli import COMMANDS, add_case_arguments, add_executor_arguments, make_cache, make_executor, show_progress
+from ..cli import make_cache, make_executor, show_progress
 from ..compare import compare
 from ..pipeline import collect
 from ..profiles import get_profile
 from .report import add_run_arguments
 
 
-def register(sub) -> None:
-    p = sub.add_parser("check", help=COMMANDS["check"],
-                       description="Compute (through the cache) and compare the models of the case, print "
-                                   "every metric against its limit from the case file's [thresholds], and "
-                                   "exit 1 if any limit is exceeded or cannot be checked (its data source is "
-                                   "missing), 0 if all are met, 2 on a bad case file or option. Tighten or "
-                                   "loosen a limit for one run with --set thresholds.KEY=VALUE.")
-    add_case_arguments(p)
+DESCRIPTION = ("Compute (through the cache) and compare the models of the case, print every metric against its limit "
+               "from the case file's [thresholds], and exit 1 if any limit is exceeded or cannot be checked (its data "
+               "source is missing), 0 if all are met, 2 on a bad case file or option. Tighten or loosen a limit for "
+               "one run with --set thresholds.KEY=VALUE.")
+
+
+def register(p) -> None:
     add_run_arguments(p)
-    add_executor_arguments(p)
-    p.set_defaults(func=run)
 
 
 def run(args) -> int:

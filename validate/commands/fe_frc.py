@@ -9,9 +9,8 @@ import pandas as pd
 
 from .. import fe_frc_page, jsonout, subharmonic
 from ..case import FORCE_RANGE, W0_RANGE, level_text, load_case
-from ..cli import (COMMANDS, UserError, add_cache_arguments, add_case_arguments, add_executor_arguments,
-                   add_output_arguments, add_progress_argument, check_range, make_cache, make_executor, not_a_success,
-                   show_progress)
+from ..cli import (UserError, add_output_arguments, add_run_options, check_range, make_cache, make_executor,
+                   not_a_success, show_progress)
 from ..executor import Failed
 from ..fe_hb import (audit_text, curve_dict, curve_rows, curves, default_range, default_w0s, describe, harmonic_tables,
                      mesh_study, period_doubling_dict, time_domain)
@@ -19,19 +18,17 @@ from ..paths import check_file, output_dir, page_name, write_file
 from ..runs import Runs
 
 
-def register(sub) -> None:
-    p = sub.add_parser("fe-frc", help=COMMANDS["fe-frc"],
-                       description="The FE response curve at each --w0 over --omega-range (default the case's "
-                                   "[excitation] w0 and sweep, or 3 % either side of the first resonance) by harmonic "
-                                   "balance of the corotational model traced by continuation: every branch with its "
-                                   "Floquet stability, the folds located exactly, the hysteresis zone and the peak "
-                                   "located on the curve. --mesh repeats the curves on 2x and 4x the elements and "
-                                   "extrapolates along the curve; --verify solves the FE orbit by shooting at h, h/2, "
-                                   "h/4 at a few points of each curve and extrapolates in h. --out DIR writes the page "
-                                   "DIR/<case>_fe_frc/: the curves beside the Lagrangian ROM of order 3, 5 and exact "
-                                   "(--modes), the force-response curve at the FE's peak, each order's error over "
-                                   "every curve and against the beam slope.")
-    add_case_arguments(p)
+DESCRIPTION = ("The FE response curve at each --w0 over --omega-range (default the case's [excitation] w0 and sweep, "
+               "or 3 % either side of the first resonance) by harmonic balance of the corotational model traced by "
+               "continuation: every branch with its Floquet stability, the folds located exactly, the hysteresis zone "
+               "and the peak located on the curve. --mesh repeats the curves on 2x and 4x the elements and "
+               "extrapolates along the curve; --verify solves the FE orbit by shooting at h, h/2, h/4 at a few points "
+               "of each curve and extrapolates in h. --out DIR writes the page DIR/<case>_fe_frc/: the curves beside "
+               "the Lagrangian ROM of order 3, 5 and exact (--modes), the force-response curve at the FE's peak, each "
+               "order's error over every curve and against the beam slope.")
+
+
+def register(p) -> None:
     p.add_argument("--w0", default=None, metavar="A1,A2,...",
                    help="excitation levels: base amplitudes w0, m, or the force level F, N, of a case driven by "
                         "point forces (default the case's [excitation] w0 or F)")
@@ -56,10 +53,7 @@ def register(sub) -> None:
                          out="write the page DIR/<case>_fe_frc/")
     p.add_argument("--modes", type=int, default=8, metavar="N",
                    help="with --out: global modes of the Lagrangian ROMs of the page (default 8)")
-    add_cache_arguments(p, no_cache=False)
-    add_progress_argument(p)
-    add_executor_arguments(p)
-    p.set_defaults(func=run)
+    add_run_options(p, no_cache=False)
 
 
 def run(args) -> int:

@@ -11,17 +11,17 @@ from gmm.modes import modal_result, modes_from_case
 
 from .. import jsonout
 from ..case import GMM_MAX_MODES, load_case
-from ..cli import COMMANDS, add_case_arguments, add_output_arguments, check_modes
+from ..cli import add_output_arguments, check_modes
 from ..compare import re_pct
 from ..results import mac
 
 
-def register(sub) -> None:
-    p = sub.add_parser("fem-modal", help=COMMANDS["fem-modal"],
-                       description="Linearized modal analysis of the case's exudyn FE model (mesh and options "
-                                   "from [fem] and --set): per mode omega_fem, omega_gmm, Re % FE vs GMM and the "
-                                   "MAC of the mode shapes (transverse displacement along every beam).")
-    add_case_arguments(p)
+DESCRIPTION = ("Linearized modal analysis of the case's exudyn FE model (mesh and options from [fem] and --set): per "
+               "mode omega_fem, omega_gmm, Re % FE vs GMM and the MAC of the mode shapes (transverse displacement "
+               "along every beam).")
+
+
+def register(p) -> None:
     p.add_argument("--modes", type=int, default=None, metavar="N",
                    help="number of modes (default: [gmm] modes of the case)")
     p.add_argument("--convergence", action="store_true",
@@ -34,7 +34,6 @@ def register(sub) -> None:
                    help="also compare the FE modal damping Phi^T D Phi with the GMM's mu_sj = c sum int "
                         "phi_is phi_ij (13) ([fem] damping_matrix: consistent or lumped)")
     add_output_arguments(p, json="print JSON instead of tables")
-    p.set_defaults(func=run)
 
 
 def _damping_table(case, n: int, gm, names) -> dict:

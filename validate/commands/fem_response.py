@@ -12,21 +12,20 @@ from gmm.linear import linear_amplitude
 
 from .. import jsonout
 from ..case import MODELS, OMEGA_RANGE, CaseError, fe_run_problem, load_case, window_shortfall
-from ..cli import (COMMANDS, UserError, add_case_arguments, add_model_argument, add_output_arguments,
-                   add_progress_argument, check_level, check_range, not_a_success, show_progress, warn_fe_resolution)
+from ..cli import (UserError, add_model_argument, add_output_arguments, add_run_options, check_level, check_range,
+                   not_a_success, show_progress, warn_fe_resolution)
 from fem.corotational.shooting import ShootingError, fe_periodic_orbit
 from ..paths import check_file, write_file
 from ..runs import fe_start_state, rom_start
 
 
-def register(sub) -> None:
-    p = sub.add_parser("fem-response", help=COMMANDS["fem-response"],
-                       description="Run the case's exudyn FE model (geometrically nonlinear, the paper's damping "
-                                   "(13)) under ws(t) = w0 cos(Omega t) until the response of the case's point has "
-                                   "settled to [fem] steady_tol or [fem] t_max is reached, and print the steady-state "
-                                   "metrics over the last [fem] steady_periods periods, how the run ended, wall time "
-                                   "and simulated time.")
-    add_case_arguments(p)
+DESCRIPTION = ("Run the case's exudyn FE model (geometrically nonlinear, the paper's damping (13)) under ws(t) = w0 "
+               "cos(Omega t) until the response of the case's point has settled to [fem] steady_tol or [fem] t_max is "
+               "reached, and print the steady-state metrics over the last [fem] steady_periods periods, how the run "
+               "ended, wall time and simulated time.")
+
+
+def register(p) -> None:
     p.add_argument("--omega", type=float, required=True, metavar="W", help="excitation frequency Omega, rad/s")
     p.add_argument("--w0", type=float, required=True, metavar="A", help="base displacement amplitude w0, m")
     p.add_argument("--start", choices=("rest", "linear", "rom"), default="rest",
@@ -39,7 +38,7 @@ def register(sub) -> None:
                    help="simulated time (s) after the start (default: [fem] t_max)")
     add_output_arguments(p, json="print JSON (metrics, no time history) instead of text",
                          csv="write the time history (t and every channel) to FILE")
-    add_progress_argument(p)
+    add_run_options(p, cache=False, executor=False)
     p.add_argument("--method", choices=("transient", "shooting", "hb"), default="transient",
                    help="transient: time integration until settled (default); shooting: the periodic orbit by "
                         "Newton-Picard shooting from the --start state (fem.corotational.shooting; the corotational "
@@ -49,7 +48,6 @@ def register(sub) -> None:
     p.add_argument("--harmonics", default="0", metavar="H[,H2,...]",
                    help="--method hb: the number of harmonics (default 0: chosen by the energy test); a list prints "
                         "the orbit at each H, the harmonic-convergence table")
-    p.set_defaults(func=run)
 
 
 def run(args) -> int:

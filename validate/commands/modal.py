@@ -9,20 +9,18 @@ from gmm.modes import modal_result
 
 from .. import jsonout
 from ..case import GMM_MAX_MODES, load_case
-from ..cli import COMMANDS, add_case_arguments, add_output_arguments, check_modes
+from ..cli import add_output_arguments, check_modes
 from ..compare import re_pct
 
 
-def register(sub) -> None:
-    p = sub.add_parser("modal", help=COMMANDS["modal"],
-                       description="Solve |H(omega)| = 0 for the first N natural frequencies of the case's "
-                                   "structure (global mode method) and print them with the reference "
-                                   "values of the case file and the relative error Re % against each.")
-    add_case_arguments(p)
+DESCRIPTION = ("Solve |H(omega)| = 0 for the first N natural frequencies of the case's structure (global mode method) "
+               "and print them with the reference values of the case file and the relative error Re % against each.")
+
+
+def register(p) -> None:
     p.add_argument("--modes", type=int, default=None, metavar="N",
                    help="number of modes (default: [gmm] modes of the case)")
     add_output_arguments(p, json="print JSON instead of a table")
-    p.set_defaults(func=run)
 
 
 def run(args) -> int:

@@ -2,25 +2,23 @@
 from __future__ import annotations
 
 from ..case import load_case
-from ..cli import COMMANDS, add_cache_arguments, add_case_arguments, add_output_arguments, make_cache
+from ..cli import add_output_arguments, add_run_options, make_cache
 from ..notebook import build_notebook, write_notebook
 from ..paths import output_dir, write_manifest
 from ..profiles import get_profile
 
 
-def register(sub) -> None:
-    p = sub.add_parser("notebook", help=COMMANDS["notebook"],
-                       description="Write OUT/<case>/compare.ipynb (nbformat): it loads the cached results of "
-                                   "the case (run gmmval report first, or set COMPUTE = True in it), draws "
-                                   "the comparisons, and has cells that compare two ROM variants or two "
-                                   "cases side by side. Nothing is computed by this command.")
-    add_case_arguments(p)
+DESCRIPTION = ("Write OUT/<case>/compare.ipynb (nbformat): it loads the cached results of the case (run gmmval report "
+               "first, or set COMPUTE = True in it), draws the comparisons, and has cells that compare two ROM "
+               "variants or two cases side by side. Nothing is computed by this command.")
+
+
+def register(p) -> None:
     add_output_arguments(p, out="directory that receives <case>/ (default reports)", out_default="reports")
     p.add_argument("--profile", default="fast", help="profile whose cached results the notebook loads (default fast)")
     p.add_argument("--profile-set", dest="profile_tweaks", action="append", default=[], metavar="KEY=VALUE",
                    help="the --profile-set tweaks of the report run whose results to load (repeatable)")
-    add_cache_arguments(p, no_cache=False)
-    p.set_defaults(func=run)
+    add_run_options(p, no_cache=False, progress=False, executor=False)
 
 
 def run(args) -> int:

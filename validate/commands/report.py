@@ -2,40 +2,34 @@
 from __future__ import annotations
 
 from ..case import load_case
-from ..cli import (COMMANDS, add_cache_arguments, add_case_arguments, add_executor_arguments, add_output_arguments,
-                   add_progress_argument, make_cache, make_executor, show_progress)
+from ..cli import add_output_arguments, add_run_options, make_cache, make_executor, show_progress
 from ..paths import output_dir
 from ..profiles import PROFILES, get_profile
 from ..report import write_report
 
 
 def add_run_arguments(p) -> None:
-    """--profile, --profile-set, --cache, --no-cache, --no-progress (shared by report and check)."""
+    """--profile, --profile-set and the run options (shared by report and check)."""
     p.add_argument("--profile", default="fast", choices=list(PROFILES),
                    help="how much to compute: fast (CI, < 10 min on a clean clone) or full "
                         "(converged everything); default fast")
     p.add_argument("--profile-set", dest="profile_tweaks", action="append", default=[], metavar="KEY=VALUE",
                    help="change one setting of the profile for this run, e.g. sweep_points=9 or "
                         "fe_response.elements_per_beam=16 (repeatable; recorded in the report)")
-    add_cache_arguments(p)
-    add_progress_argument(p)
+    add_run_options(p)
 
 
-def register(sub) -> None:
-    p = sub.add_parser("report", help=COMMANDS["report"],
-                       description="Run the GMM, the ROM variants and the FE model on the case (through the "
-                                   "cache), compare them and write OUT/<case>/: index.html (static), "
-                                   "figures/*.png, tables/*.csv, summary.json (every metric with its threshold "
-                                   "and pass/fail) and compare.ipynb. The directory is written under a "
-                                   "temporary name and swapped in at the end: an interrupted run leaves the "
-                                   "previous report intact.")
-    add_case_arguments(p)
+DESCRIPTION = ("Run the GMM, the ROM variants and the FE model on the case (through the cache), compare them and "
+               "write OUT/<case>/: index.html (static), figures/*.png, tables/*.csv, summary.json (every metric with "
+               "its threshold and pass/fail) and compare.ipynb. The directory is written under a temporary name and "
+               "swapped in at the end: an interrupted run leaves the previous report intact.")
+
+
+def register(p) -> None:
     p.add_argument("--no-execute", action="store_true",
                    help="write the notebook without executing it (by default its cells run on the cached results)")
     add_output_arguments(p, out="directory that receives <case>/ (default reports)", out_default="reports")
     add_run_arguments(p)
-    add_executor_arguments(p)
-    p.set_defaults(func=run)
 
 
 def run(args) -> int:

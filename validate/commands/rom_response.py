@@ -10,8 +10,8 @@ from gmm.models import NotApplicable, build_rom
 
 from .. import jsonout
 from ..case import OMEGA_RANGE, ROM_MAX_MODES, W0_RANGE, level_text, load_case
-from ..cli import (COMMANDS, UserError, add_case_arguments, add_model_argument, add_output_arguments, check_level,
-                   check_modes, check_range, not_a_success)
+from ..cli import (UserError, add_model_argument, add_output_arguments, check_level, check_modes, check_range,
+                   not_a_success)
 from ..results import Provenance
 
 MODEL_CHOICES = ("CNDM", "INDM", "LAGRANGE", "LINEAR")
@@ -74,14 +74,13 @@ def positive(name: str, value: float) -> float:
     return value
 
 
-def register(sub) -> None:
-    p = sub.add_parser("rom-response", help=COMMANDS["rom-response"],
-                       description="Periodic orbit of a reduced-order model under the base motion "
-                                   "ws = w0 cos(Omega t) by shooting (Newton on the period map), with its "
-                                   "Floquet multipliers; prints the amplitude (half peak-to-peak) and mean of "
-                                   "the response point v2(l2, t), its harmonics at 0..3 x Omega, the largest "
-                                   "slope and any credibility warning.")
-    add_case_arguments(p)
+DESCRIPTION = ("Periodic orbit of a reduced-order model under the base motion ws = w0 cos(Omega t) by shooting "
+               "(Newton on the period map), with its Floquet multipliers; prints the amplitude (half peak-to-peak) "
+               "and mean of the response point v2(l2, t), its harmonics at 0..3 x Omega, the largest slope and any "
+               "credibility warning.")
+
+
+def register(p) -> None:
     add_rom_arguments(p)
     p.add_argument("--omega", type=float, required=True, metavar="W", help="excitation frequency Omega, rad/s")
     p.add_argument("--w0", type=float, required=True, metavar="A", help="base displacement amplitude w0, m")
@@ -89,7 +88,6 @@ def register(sub) -> None:
                    help="shooting (default): the periodic orbit by Newton on the period map; transient: time "
                         "integration from rest until settled")
     add_output_arguments(p, json="print the full result (time history included) as JSON")
-    p.set_defaults(func=run)
 
 
 def run(args) -> int:

@@ -10,22 +10,21 @@ from gmm.studies import rom_sweeps
 from gmm.sweep import hysteresis
 
 from .. import jsonout
-from ..cli import COMMANDS, UserError, add_case_arguments, add_output_arguments, add_progress_argument, show_progress
+from ..cli import UserError, add_output_arguments, add_run_options, show_progress
 from ..paths import check_file, write_file
 from ..results import Provenance
 from ..text import numbers
 from .rom_response import add_rom_arguments, load_rom, positive
 
 
-def register(sub) -> None:
-    p = sub.add_parser("rom-sweep", help=COMMANDS["rom-sweep"],
-                       description="Sweep Omega over [LO, HI] at fixed w0 (or, with --omega and --w0-range, w0 at "
-                                   "fixed Omega: a force-response curve), up and/or down, carrying the periodic "
-                                   "orbit from point to point (shooting; arclength continuation through steep "
-                                   "stretches; time integration to the other attractor where the branch ends). "
-                                   "Prints the amplitude and mean of v2(l2, t) per point and the jump "
-                                   "frequencies (the fold where the followed branch ends) and hysteresis width.")
-    add_case_arguments(p)
+DESCRIPTION = ("Sweep Omega over [LO, HI] at fixed w0 (or, with --omega and --w0-range, w0 at fixed Omega: a "
+               "force-response curve), up and/or down, carrying the periodic orbit from point to point (shooting; "
+               "arclength continuation through steep stretches; time integration to the other attractor where the "
+               "branch ends). Prints the amplitude and mean of v2(l2, t) per point and the jump frequencies (the fold "
+               "where the followed branch ends) and hysteresis width.")
+
+
+def register(p) -> None:
     add_rom_arguments(p)
     p.add_argument("--w0", type=float, metavar="A", help="base displacement amplitude w0, m (frequency sweep)")
     p.add_argument("--omega-range", type=float, nargs=2, metavar=("LO", "HI"),
@@ -42,8 +41,7 @@ def register(sub) -> None:
                         "point (gmm.sweep)")
     out = p.add_mutually_exclusive_group()
     add_output_arguments(out, json="print the sweeps and the jumps as JSON", csv="write one row per point to FILE (CSV)")
-    add_progress_argument(p)
-    p.set_defaults(func=run)
+    add_run_options(p, cache=False, executor=False)
 
 
 def check_range(lo: float, hi: float, points: int, option: str = "--omega-range", unit: str = "rad/s") -> None:

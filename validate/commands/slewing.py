@@ -3,21 +3,21 @@ from __future__ import annotations
 
 from .. import jsonout
 from ..case import load_case
-from ..cli import (COMMANDS, UserError, add_cache_arguments, add_case_arguments, add_model_argument,
-                   add_output_arguments, add_progress_argument, make_cache, models_of, show_progress)
+from ..cli import (UserError, add_model_argument, add_output_arguments, add_run_options, make_cache, models_of,
+                   show_progress)
 from ..results import SLEWING_MODELS as MODELS
 from ..runs import Runs
 from ..slewing import convergence_study, nonlinearity_study, run_slewing, slewing_checks, slewing_metrics
 from ..text import fmt
 
 
-def register(sub) -> None:
-    p = sub.add_parser("slewing", help=COMMANDS["slewing"],
-                       description="Run the paper's printed ROM (a), the derived ROM (b) and the exudyn FE model "
-                                   "of a slewing case with the ideal and the nonideal source at every gear ratio "
-                                   "([hub] gear_ratios), cached, and print the measures: ideal vs nonideal, ROM (b) "
-                                   "vs FE, energy balance, and the acceptance checks with their limits.")
-    add_case_arguments(p)
+DESCRIPTION = ("Run the paper's printed ROM (a), the derived ROM (b) and the exudyn FE model of a slewing case with "
+               "the ideal and the nonideal source at every gear ratio ([hub] gear_ratios), cached, and print the "
+               "measures: ideal vs nonideal, ROM (b) vs FE, energy balance, and the acceptance checks with their "
+               "limits.")
+
+
+def register(p) -> None:
     p.add_argument("--profile", default="fast", choices=("fast", "full"),
                    help="run profile: the case's [slewing.fast] (default) or [slewing.full]")
     add_model_argument(p, MODELS, many=True, help="the models to run")
@@ -29,10 +29,8 @@ def register(sub) -> None:
     p.add_argument("--nonlinearity", action="store_true",
                    help="also compare ROM (b) with its linear-curvature and linear reductions at every Ng "
                         "and drive (validate.slewing.nonlinearity_study)")
-    add_cache_arguments(p)
-    add_progress_argument(p)
+    add_run_options(p, executor=False)
     add_output_arguments(p, json="print JSON (metrics, checks, coefficients) instead of text")
-    p.set_defaults(func=run)
 
 
 def run(args) -> int:

@@ -3,29 +3,23 @@ ROMs), printed as tables, cached on disk."""
 from __future__ import annotations
 
 from ..case import load_case
-from ..cli import (COMMANDS, UserError, add_cache_arguments, add_case_arguments, add_executor_arguments,
-                   add_output_arguments, add_progress_argument, make_cache, make_executor, show_progress)
+from ..cli import UserError, add_output_arguments, add_run_options, make_cache, make_executor, show_progress
 from ..runs import Runs
 from ..studies import STUDIES, run_and_print
 
 
-def register(sub) -> None:
-    p = sub.add_parser("study", help=COMMANDS["study"],
-                       description="Run the reduced-order-model studies of gmm.studies on a case and print their "
-                                   "tables: residuals (equations of CNDM, CNDM+shift, INDM against the Lagrangian "
-                                   "model on the linear orbit), scaling (steady-amplitude differences vs w0 with "
-                                   "fitted exponents), spectra (Figs. 10-12), fixed (amplitudes at fixed points), "
-                                   "jumps (Figs. 8-9), modes (Figs. 4-5 and the 3 -> 4 mode question), forces "
-                                   "(Fig. 7), convergence (n = 4, 6, 8). Results are cached per case, study and "
-                                   "model source version.")
-    add_case_arguments(p)
+DESCRIPTION = ("Run the reduced-order-model studies of gmm.studies on a case and print their tables: residuals "
+               "(equations of CNDM, CNDM+shift, INDM against the Lagrangian model on the linear orbit), scaling "
+               "(steady-amplitude differences vs w0 with fitted exponents), spectra (Figs. 10-12), fixed (amplitudes "
+               "at fixed points), jumps (Figs. 8-9), modes (Figs. 4-5 and the 3 -> 4 mode question), forces (Fig. 7), "
+               "convergence (n = 4, 6, 8). Results are cached per case, study and model source version.")
+
+
+def register(p) -> None:
     p.add_argument("--only", nargs="+", choices=STUDIES, default=None, metavar="STUDY",
                    help=f"studies to run (default: all): {', '.join(STUDIES)}")
     add_output_arguments(p, json="print all results as JSON instead of the tables")
-    add_cache_arguments(p)
-    add_progress_argument(p)
-    add_executor_arguments(p)
-    p.set_defaults(func=run)
+    add_run_options(p)
 
 
 def run(args) -> int:
