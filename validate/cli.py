@@ -14,7 +14,7 @@ import warnings
 
 from fem.mesh import element_counts, resolve_settings
 
-from . import __version__
+from . import __version__, jsonout
 from .cache import ENV, Cache
 from .case import FORCE_RANGE, W0_RANGE, CaseError, CaseWarning, fe_resolution
 from .errors import UserError
@@ -182,6 +182,13 @@ def not_a_success(why: list[str]) -> int:
         return 0
     print(f"gmmval: not a success: {'; '.join(why)} (exit {NOT_A_SUCCESS})", file=sys.stderr)
     return NOT_A_SUCCESS
+
+
+def print_json(obj, why: list[str] = (), **kw) -> int:
+    """``obj`` on stdout as strict JSON (:func:`validate.jsonout.dumps`, ``kw`` its options); the exit
+    status of :func:`not_a_success` for ``why``."""
+    print(jsonout.dumps(obj, **kw))
+    return not_a_success(list(why))
 
 
 def check_range(name: str, value: float, bounds: tuple[float, float, str]) -> float:

@@ -19,10 +19,9 @@ from gmm import hb
 from gmm.dynamics import rom_response, settings_of
 from gmm.models import build_rom
 
-from .. import jsonout
 from ..cache import Cache
 from ..case import fe_run_problem, load_case
-from ..cli import UserError, add_model_argument, add_output_arguments, add_run_options, make_executor
+from ..cli import UserError, add_model_argument, add_output_arguments, add_run_options, make_executor, print_json
 from ..executor import Executor, Failed, available_cores
 from fem.corotational.shooting import fe_periodic_orbit
 from ..runs import Runs, rom_start
@@ -135,8 +134,7 @@ def run(args) -> int:
            "hb_large": _large_hb(case, model, settings), "hb_order": _order_hb(case, settings),
            "residual_us": _residual_timing(rom, hb_sweeps_["up"].info["harmonics"])}
     if args.json:
-        print(jsonout.dumps(out))
-        return 0
+        return print_json(out)
     _print(out, hyst, hb_hyst)
     return 0
 
@@ -315,8 +313,7 @@ def _run_fe(case, args) -> int:
            "element": main, "formulations": runs, "cpu_ratios": ratios, "load_average_1min": load,
            "fe_hb": _fe_hb(case) if with_hb else None}
     if args.json:
-        print(jsonout.dumps(out))
-        return 0
+        return print_json(out)
     print(f"bench --fe: {case.name}; load average {load} at the start")
     if runs:
         print(f"  transient at Omega = {om} rad/s, w0 = {w0} m from the {FE_BENCH['start']} orbit, "
@@ -448,8 +445,7 @@ def _run_sweep(case, args) -> int:
     # other work: the ratio then measures the machine, not the executor
     out["run_slowdown_on_workers"] = float(np.mean(out["run_wall_s_parallel"]) / np.mean(out["run_wall_s_serial"]))
     if args.json:
-        print(jsonout.dumps(out))
-        return 0
+        return print_json(out)
     print(f"bench --workers: {case.name}, {len(jobs)} FE runs ({SWEEP_BENCH['fem']['element']}, "
           f"{sim:g} simulated s each, Omega = {', '.join(f'{o:g}' for o in SWEEP_BENCH['omegas'])} rad/s, "
           f"w0 = {w0} m, from the {SWEEP_BENCH['start']} orbit), cache off; {available_cores()} CPUs")

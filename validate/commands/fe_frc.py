@@ -7,10 +7,10 @@ import time
 
 import pandas as pd
 
-from .. import fe_frc_page, jsonout, subharmonic
+from .. import fe_frc_page, subharmonic
 from ..case import FORCE_RANGE, W0_RANGE, level_text, load_case
 from ..cli import (UserError, add_output_arguments, add_run_options, check_range, make_cache, make_executor,
-                   not_a_success, show_progress)
+                   not_a_success, print_json, show_progress)
 from ..executor import Failed
 from ..fe_hb import (audit_text, curve_dict, curve_rows, curves, default_range, default_w0s, describe, harmonic_tables,
                      mesh_study, period_doubling_dict, time_domain)
@@ -85,11 +85,10 @@ def _period_doubling(args, case) -> int:
                 if isinstance(r, Failed)]
     results = {(label, parameter): r for (label, _, _, parameter, _, _), r in zip(spec, got) if not isinstance(r, Failed)}
     if args.json:
-        print(jsonout.dumps({"case": case.name, "omega": study.omega, "level": level, "omega_range": [lo, hi],
-                             "models": {f"{label} in {parameter}": period_doubling_dict(r)
-                                        for (label, parameter), r in results.items()},
-                             "wall_time": time.perf_counter() - t0}, indent=1))
-        return not_a_success(failures)
+        return print_json({"case": case.name, "omega": study.omega, "level": level, "omega_range": [lo, hi],
+                           "models": {f"{label} in {parameter}": period_doubling_dict(r)
+                                      for (label, parameter), r in results.items()},
+                           "wall_time": time.perf_counter() - t0}, failures, indent=1)
     print(f"{case.name}: period doubling on harmonics of Omega/2 (FE corotational and {rom}), "
           f"{time.perf_counter() - t0:.1f} s wall")
     for (label, parameter), r in results.items():
@@ -168,8 +167,7 @@ def _harmonic_balance(args, case) -> int:
                "curves": {f"{c.fixed:g}": curve_dict(c) for c in ok}, "wall_time": wall, "mesh": mesh,
                "verify": None if verify is None else {f"{c.fixed:g}": v for c, v in zip(ok, verify)},
                "harmonic_tables": None if tables is None else {f"{c.fixed:g}": t for c, t in zip(ok, tables)}}
-        print(jsonout.dumps({k: v for k, v in out.items() if v is not None}, indent=1))      # only the checks run
-        return not_a_success(failures)
+        return print_json({k: v for k, v in out.items() if v is not None}, failures, indent=1)   # only the checks run
     print(f"{case.name}: FE response curves by harmonic balance with continuation (corotational, "
           f"Omega = {lo:g}..{hi:g} rad/s), {wall:.1f} s wall")
     for c in ok:

@@ -9,9 +9,8 @@ from fem.modal import fem_modal, frequency_budget, mesh_convergence, modal_dampi
 from gmm.linear import damping_matrix
 from gmm.modes import modal_result, modes_from_case
 
-from .. import jsonout
 from ..case import GMM_MAX_MODES, load_case
-from ..cli import add_output_arguments, check_modes
+from ..cli import add_output_arguments, check_modes, print_json
 from ..compare import re_pct
 from ..results import mac
 
@@ -76,8 +75,7 @@ def run(args) -> int:
         out["damping"] = _damping_table(case, n, gm, names)
     out["seconds"] = time.perf_counter() - t0
     if args.json:
-        print(jsonout.dumps(out, indent=2))
-        return 0
+        return print_json(out, indent=2)
     info = fe.info
     mesh = ", ".join(f"{k} {v}" for k, v in case.per_user_beam(info["elements_per_beam"]).items())
     print(f"{case.name}: {n} natural frequencies of the FE model ({info['element']}: {mesh} elements, "

@@ -1,8 +1,6 @@
 """``gmmval fem-response``: geometrically nonlinear FE response to harmonic base motion."""
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
 from fem import FemSolveError
@@ -10,10 +8,9 @@ from fem.corotational.frc import FeHbSettings, case_model, orbit
 from fem.transient import fem_response
 from gmm.linear import linear_amplitude
 
-from .. import jsonout
 from ..case import MODELS, OMEGA_RANGE, CaseError, fe_run_problem, load_case, window_shortfall
 from ..cli import (UserError, add_model_argument, add_output_arguments, add_run_options, check_level, check_range,
-                   not_a_success, show_progress, warn_fe_resolution)
+                   not_a_success, print_json, show_progress, warn_fe_resolution)
 from fem.corotational.shooting import ShootingError, fe_periodic_orbit
 from ..paths import check_file, write_file
 from ..runs import fe_start_state, rom_start
@@ -111,8 +108,7 @@ def run(args) -> int:
         f"the FE run ended {res.ended} after {res.sim_time:.3g} s simulated, not settled to fem.steady_tol "
         f"{st['tol']:g}" + (f" ({short})" if short else "")]
     if args.json:
-        print(jsonout.dumps(out, reasons=why, indent=2))
-        return not_a_success(unsettled)
+        return print_json(out, unsettled, reasons=why, indent=2)
     mesh = ", ".join(f"{k} {v}" for k, v in case.per_user_beam(res.info["elements_per_beam"]).items())
     print(f"{case.name}: FE response to ws = {res.w0:g} cos({res.omega:g} t), start {start}")
     if res.info.get("initial_accelerations") == "zero":
@@ -161,12 +157,11 @@ def _shoot(args, case, init, rom_orbit) -> int:
     mu = o.multipliers[:6]
     unstable = [] if o.stable else [f"the FE periodic orbit is UNSTABLE (largest |multiplier| {max(abs(o.multipliers)):.6f})"]
     if args.json:
-        print(json.dumps({"case": case.name, "omega": o.omega, "w0": o.w0, "amplitude": o.amplitude, "mean": o.mean,
-                          "stable": o.stable, "slowest": o.slowest, "multipliers": [[m.real, m.imag] for m in mu],
-                          "iterations": o.iterations, "slow_modes": o.slow_modes, "residual": o.residual,
-                          "amplitude_change": o.amplitude_change, "h": o.h, "wall_time": o.wall_time,
-                          "start_amplitude": o.start_amplitude, "rom_orbit": rom_orbit}, indent=1))
-        return not_a_success(unstable)
+        return print_json({"case": case.name, "omega": o.omega, "w0": o.w0, "amplitude": o.amplitude, "mean": o.mean,
+                           "stable": o.stable, "slowest": o.slowest, "multipliers": [[m.real, m.imag] for m in mu],
+                           "iterations": o.iterations, "slow_modes": o.slow_modes, "residual": o.residual,
+                           "amplitude_change": o.amplitude_change, "h": o.h, "wall_time": o.wall_time,
+                           "start_amplitude": o.start_amplitude, "rom_orbit": rom_orbit}, unstable, indent=1)
     mesh = ", ".join(f"{k} {v}" for k, v in case.per_user_beam(o.info["elements_per_beam"]).items())
     print(f"{case.name}: FE periodic orbit by shooting, ws = {o.w0:g} cos({o.omega:g} t), start {args.start}")
     print(f"model: corotational ({mesh} elements, {o.info['coordinates']} coordinates), h = {o.h:.6g} s "
@@ -216,8 +211,7 @@ def _harmonic_balance(args) -> int:
                "coordinates": int(model.mesh.n), **one(last)}
         if len(rows) > 1:
             out["table"] = [one(o) for o in rows]
-        print(jsonout.dumps(out, indent=1))
-        return not_a_success(_failures(last))
+        return print_json(out, _failures(last), indent=1)
     print(f"{case.name}: FE periodic orbit by harmonic balance, ws = {args.w0:g} cos({args.omega:g} t)")
     print(f"model: corotational ({mesh} elements, {model.mesh.n} coordinates)")
     if len(rows) > 1:

@@ -7,9 +7,8 @@ import numpy as np
 
 from gmm.modes import modal_result
 
-from .. import jsonout
 from ..case import GMM_MAX_MODES, load_case
-from ..cli import add_output_arguments, check_modes
+from ..cli import add_output_arguments, check_modes, print_json
 from ..compare import re_pct
 
 
@@ -39,9 +38,8 @@ def run(args) -> int:
                      "re_pct_paper_gmm": None if pg is None else float(re_pct(om, pg)),
                      "re_pct_paper_fem": None if pf is None else float(re_pct(om, pf))})
     if args.json:
-        print(jsonout.dumps({"case": case.name, "modes": rows, "seconds": elapsed,
-                             "reference": case.reference.source or None}, indent=2))
-        return 0
+        return print_json({"case": case.name, "modes": rows, "seconds": elapsed,
+                           "reference": case.reference.source or None}, indent=2)
     print(f"{case.name}: {res.n} natural frequencies by the global mode method ({elapsed * 1e3:.0f} ms)")
     paper = bool(ref_g or ref_f)          # the paper's columns only where the case gives them
     print(f"{'n':>3} {'omega (rad/s)':>15} {'f (Hz)':>12}"

@@ -8,10 +8,9 @@ import sys
 from gmm.dynamics import rom_response, settings_of
 from gmm.models import NotApplicable, build_rom
 
-from .. import jsonout
 from ..case import OMEGA_RANGE, ROM_MAX_MODES, W0_RANGE, level_text, load_case
 from ..cli import (UserError, add_model_argument, add_output_arguments, check_level, check_modes, check_range,
-                   not_a_success)
+                   not_a_success, print_json)
 from ..results import Provenance
 
 MODEL_CHOICES = ("CNDM", "INDM", "LAGRANGE", "LINEAR")
@@ -103,8 +102,7 @@ def run(args) -> int:
     for w in res.warnings:
         print(f"gmmval: warning: {w}", file=sys.stderr)
     if args.json:
-        print(jsonout.dumps(res.to_dict()))
-        return not_a_success(why)
+        return print_json(res.to_dict(), why)
     print(f"{case.name}: {rom.name} with {rom.n} modes (order {rom.info.get('order', 3)}), Omega = {res.omega:g} rad/s, "
           f"{level_text(res.w0, case.force_driven)} "
           f"({info['method']}, {info['steps_per_period']} RK4 steps/period, {res.wall_time:.2f} s)")

@@ -9,8 +9,7 @@ from gmm.dynamics import frequency_credibility
 from gmm.studies import rom_sweeps
 from gmm.sweep import hysteresis
 
-from .. import jsonout
-from ..cli import UserError, add_output_arguments, add_run_options, show_progress
+from ..cli import UserError, add_output_arguments, add_run_options, print_json, show_progress
 from ..paths import check_file, write_file
 from ..results import Provenance
 from ..text import numbers
@@ -105,12 +104,11 @@ def run(args) -> int:
         print(f"gmmval: warning: {w}", file=sys.stderr)
     if args.json:
         credible = all(all(s.info["credible"]) for s in sweeps.values()) and not beyond
-        print(jsonout.dumps({"case": case.name, "model": rom.name, "modes": rom.n, "terms": args.terms,
-                             "method": args.method, "parameter": parameter, "w0": args.w0, "omega": args.omega,
-                             "jumps": {d: list(s.jumps) for d, s in sweeps.items()}, "hysteresis": hyst,
-                             "credible": credible, "credible_slope": settings.credible_slope, "warnings": warnings,
-                             "sweeps": {d: s.to_dict() for d, s in sweeps.items()}}))
-        return 0
+        return print_json({"case": case.name, "model": rom.name, "modes": rom.n, "terms": args.terms,
+                           "method": args.method, "parameter": parameter, "w0": args.w0, "omega": args.omega,
+                           "jumps": {d: list(s.jumps) for d, s in sweeps.items()}, "hysteresis": hyst,
+                           "credible": credible, "credible_slope": settings.credible_slope, "warnings": warnings,
+                           "sweeps": {d: s.to_dict() for d, s in sweeps.items()}})
     if args.csv:
         _write_csv(args.csv, sweeps)
         print(f"wrote {args.csv}")

@@ -1,10 +1,9 @@
 """``gmmval slewing``: the slewing beam on a DC-motor-driven hub, ideal vs nonideal."""
 from __future__ import annotations
 
-from .. import jsonout
 from ..case import load_case
 from ..cli import (UserError, add_model_argument, add_output_arguments, add_run_options, make_cache, models_of,
-                   show_progress)
+                   print_json, show_progress)
 from ..results import SLEWING_MODELS as MODELS
 from ..runs import Runs
 from ..slewing import convergence_study, nonlinearity_study, run_slewing, slewing_checks, slewing_metrics
@@ -46,11 +45,12 @@ def run(args) -> int:
     study = convergence_study(case, args.profile, runs=runs, progress=show_progress(args)) if args.convergence else None
     nonlin = (nonlinearity_study(case, args.profile, runs=runs, progress=show_progress(args), fem="fem" in models)
               if args.nonlinearity else None)
+    status = 0 if all(c["ok"] is not False for c in checks) else 1
     if args.json:
-        print(jsonout.dumps({"case": case.name, "profile": args.profile, "metrics": metrics, "checks": checks,
-                             "missing": res.missing, "coefficients": res.coefficients if args.coefficients else None,
-                             "convergence": study, "nonlinearity": nonlin, "cache": cache.stats.as_dict()}, indent=2))
-        return 0 if all(c["ok"] is not False for c in checks) else 1
+        return print_json({"case": case.name, "profile": args.profile, "metrics": metrics, "checks": checks,
+                           "missing": res.missing, "coefficients": res.coefficients if args.coefficients else None,
+                           "convergence": study, "nonlinearity": nonlin, "cache": cache.stats.as_dict()},
+                          indent=2) or status
     print(f"{case.name} [{args.profile}]: {len(res.responses)} runs "
           f"({cache.stats.hits} from cache, {cache.stats.computed} computed)")
     for k, why in res.missing.items():
@@ -107,4 +107,4 @@ def run(args) -> int:
                 print(f"  {r['gear_ratio']:>3g} {r['drive']:<9} " + "  ".join(
                     f"{v}: {r[v + '_vs_fem_tip_rel']:.2e} ({r[v + '_vs_fem_peak_rel']:+.1e})"
                     for v in ("full", "linear_curvature", "linear")))
-    return 0 if all(c["ok"] is not False for c in checks) else 1
+    return status
