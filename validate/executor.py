@@ -1,16 +1,12 @@
 """The executor: independent cached runs, one after another or on a dask.distributed cluster.
 
-A :class:`Job` is one run of the run layer (:mod:`validate.runs`) as plain data: its cache key,
-a picklable task and the decoder of its result. :meth:`Executor.run` reads every cached job on
-the client, computes the others by :func:`execute` (in this process, or as futures on a
-``LocalCluster`` of single-threaded workers, ``--workers N``, or an existing scheduler,
-``--scheduler``/``$GMMVAL_SCHEDULER``) and writes each payload into the cache on the client as it
-arrives (:meth:`validate.cache.Cache.put`): a worker needs only the same code, never the cache.
-
-Serial and distributed runs share every step, so they give the same numbers
-(``tests/test_executor.py``). A task that raises, or whose worker dies, becomes a :class:`Failed`
-outcome while the other jobs complete (a :class:`Deterministic` failure is cached as such);
-Ctrl-C cancels the outstanding futures and leaves in the cache exactly the completed runs.
+A :class:`Job` is one run of :mod:`validate.runs` as plain data (cache key, picklable task,
+decoder). :meth:`Executor.run` reads the cached jobs, computes the others by :func:`execute` (here,
+or on a ``LocalCluster`` of single-threaded workers, or an existing scheduler) and writes each
+payload into the cache on the client as it arrives: a worker needs the same code, never the cache.
+Serial and distributed runs share every step, so they give the same numbers. A task that raises,
+or whose worker dies, becomes a :class:`Failed` outcome while the others complete; Ctrl-C cancels
+the outstanding futures and leaves in the cache exactly the completed runs.
 """
 from __future__ import annotations
 
@@ -54,9 +50,8 @@ def available_cores() -> int:
 
 def probe_scheduler(address: str) -> None:
     """Raise :class:`validate.errors.UserError` unless ``address`` (``[tcp://]HOST:PORT``; other
-    schemes are left to the client) answers a TCP connection with the dask handshake within
-    :data:`CONNECT_TIMEOUT` seconds (read at the call): a server of another protocol accepts and
-    waits, and ``distributed.Client`` with it past its own timeout."""
+    schemes are left to the client) sends the dask handshake within :data:`CONNECT_TIMEOUT` s: a
+    server of another protocol accepts and waits, and ``distributed.Client`` with it."""
     timeout = CONNECT_TIMEOUT
     scheme, _, rest = address.rpartition("://")
     if scheme not in ("", "tcp"):
@@ -81,9 +76,8 @@ def probe_scheduler(address: str) -> None:
 
 @dataclass(frozen=True)
 class Job:
-    """One independent run: its cache ``key``; ``task``, called without arguments anywhere (it
-    pickles: a module-level callable or a dataclass of plain data), returns a result with
-    ``to_dict()``; ``decode`` turns the stored payload back into the result."""
+    """One independent run: its cache ``key``; ``task``, a picklable callable without arguments
+    returning a result with ``to_dict()``; ``decode``, the stored payload back into the result."""
 
     key: CacheKey
     task: Callable[[], Any]
@@ -105,8 +99,7 @@ class CodeMismatch(ExecutorFailure):
 
 class Deterministic(RuntimeError):
     """A task's failure that is its outcome (the same code on the same input fails alike: a shooting
-    Newton that does not converge from its start): :meth:`Executor.run`, the only reader of such an
-    entry, caches it as a :class:`Failed` with its one-line message and does not run it again."""
+    Newton that does not converge): :meth:`Executor.run` caches it as a :class:`Failed`."""
 
 
 #: the payload key of a cached :class:`Deterministic` failure
@@ -151,13 +144,11 @@ def describe(exc: BaseException) -> str:
 
 
 def execute(task: Callable[[], Any], version: str, packed: bool = False) -> tuple[Any, bytes | None]:
-    """Run one task as every worker does, with one BLAS / OpenMP thread: its result (which pickles
-    its numpy arrays as buffers, cheaper than its payload) and, with ``packed``, the cache entry's
-    body (:func:`validate.cache.pack`, made where the run was made rather than on the client).
+    """Run one task as every worker does, with one BLAS / OpenMP thread: its result and, with
+    ``packed``, the cache entry's body (:func:`validate.cache.pack`, made on the worker).
 
-    ``version`` is the :func:`validate.cache.code_version` of the client that made the key: a
-    worker with other model code raises :class:`CodeMismatch` instead of computing a result that
-    would be stored under a key that does not describe it.
+    ``version`` is the client's :func:`validate.cache.code_version`: a worker with other model
+    code raises :class:`CodeMismatch` rather than compute a result its key does not describe.
     """
     here = code_version()
     if here != version:

@@ -1,11 +1,9 @@
 """The FE response curves of a case by harmonic balance with continuation, and their checks.
 
 The curves are the run layer's (:meth:`validate.runs.Runs.fe_curve_job`); this module says which
-curves a case asks for, runs them together on the executor, and checks them: :func:`mesh_study`
-(the same curves on 2x and 4x the elements, compared at equal Omega along the curve and
-Richardson-extrapolated, with the peak and folds of every level) and :func:`time_domain` (at chosen
-points the FE orbit by shooting, :mod:`fem.corotational.shooting`, at the steps h, h/2 and h/4
-from the HB orbit's state, extrapolated to h -> 0 against the HB amplitude, exact in time).
+curves a case asks for, runs them together and checks them: :func:`mesh_study` (the curves on 2x
+and 4x the elements, Richardson-extrapolated along the curve) and :func:`time_domain` (the FE
+orbit by shooting at h, h/2 and h/4 from the HB orbit's state, extrapolated to h -> 0).
 """
 from __future__ import annotations
 
@@ -28,8 +26,7 @@ from .results import PeriodDoubling, ResponseCurve
 
 
 def richardson(coarse: float, fine: float, ratio: float, order: float) -> float:
-    """The Richardson extrapolation of two levels of a discretization (meshes, time steps) whose
-    lengths differ by ``ratio``, the error O(length^order)."""
+    """The Richardson extrapolation of two levels whose lengths differ by ``ratio``, error O(length^order)."""
     return fine + (fine - coarse) / (ratio ** order - 1)
 
 
@@ -58,8 +55,8 @@ def default_w0s(case: Case) -> tuple[float, ...]:
 
 
 def curves(runs, w0s, lam_range: tuple[float, float], *, harmonics: int = 0, executor=None) -> list:
-    """The FE curve in Omega over ``lam_range`` at each w0 of ``w0s``, computed together on
-    ``executor``; a curve that failed is a :class:`validate.executor.Failed` in its place."""
+    """The FE curve in Omega over ``lam_range`` at each w0 of ``w0s``, computed together (a failed
+    one a :class:`validate.executor.Failed`)."""
     jobs = [runs.fe_curve_job("omega", v, *lam_range, harmonics=harmonics) for v in w0s]
     return runs.prefetch(jobs, executor, desc="FE curves by harmonic balance")
 
@@ -80,7 +77,7 @@ def curve_dict(c: ResponseCurve) -> dict:
 
 
 def bifurcation_dict(c: ResponseCurve, b: dict) -> dict:
-    """A bifurcation of the curve as the command line's JSON: {"type", "omega", "w0", "amplitude"}."""
+    """A bifurcation of the curve as the command line's JSON."""
     omega, w0 = (b["at"], c.fixed) if c.parameter == "omega" else (c.fixed, b["at"])
     return {"type": b["kind"], "omega": float(omega), "w0": float(w0), "amplitude": float(b["amplitude"])}
 
@@ -106,8 +103,8 @@ def curve_rows(c: ResponseCurve) -> list[dict]:
 
 
 def describe(c: ResponseCurve, timing: bool = True, force: bool = False) -> str:
-    """One line: the curve's extent, branches, folds, hysteresis zone and peak (and, with
-    ``timing``, its wall time); ``force``: the level is a force F (N)."""
+    """One line: the curve's extent, folds, hysteresis zone, peak (and, with ``timing``, its wall
+    time); ``force``: the level is a force F (N)."""
     unit = "rad/s" if c.parameter == "omega" else ("N" if force else "m")
     name = "Omega" if c.parameter == "omega" else ("F" if force else "w0")
     fixed = level(c.fixed, force) if c.parameter == "omega" else f"Omega = {c.fixed:g} rad/s"
@@ -133,8 +130,7 @@ def describe(c: ResponseCurve, timing: bool = True, force: bool = False) -> str:
 
 
 def audit_text(c: ResponseCurve, kind: str = "harmonic") -> str:
-    """The curve's harmonic or mesh audit (``kind``; :func:`fem.corotational.frc.harmonic_audit`,
-    :func:`fem.corotational.frc.mesh_audit`) in words, or ""."""
+    """The curve's harmonic or mesh audit (``kind``, :mod:`fem.corotational.frc`) in words, or ""."""
     au = c.info.get(f"{kind}_audit") or {}
     if au.get("at") is None and not (au.get("steep") or {}).get("points") and not au.get("failed"):
         return ""
@@ -165,9 +161,8 @@ def _unaudited(au: dict, unit: str) -> str:
 
 
 def uncertainty_text(c: ResponseCurve) -> str:
-    """Both audits of a curve in one short clause (the report's findings): the amplitude's largest
-    change with more harmonics and on more elements, the shift it amounts to on the steep points,
-    and where the curve ended early, that nothing beyond is judged."""
+    """Both audits of a curve in one short clause (the report's findings), and where the curve
+    ended early, that nothing beyond is judged."""
     unit = "rad/s" if c.parameter == "omega" else "m"
     changes, shifts, unaudited = [], [], []
     for kind in ("harmonic", "mesh"):
@@ -198,8 +193,8 @@ def uncertainty_text(c: ResponseCurve) -> str:
 
 
 def harmonic_tables(case: Case, c: ResponseCurve) -> list[dict]:
-    """The harmonic-convergence tables of a curve: at its peak and next to each fold, the orbit
-    solved again at H = 1, 3, 5, ... up to four beyond the energy test's."""
+    """At the curve's peak and next to each fold, the orbit solved again at H = 1, 3, 5, ... up to
+    four beyond the energy test's (the harmonic-convergence tables)."""
     model = case_model(case, {"elements_per_beam": list(c.provenance.settings["elements_per_beam"])})
     orbits = c.info.get("orbits") or {}
     where = ([("the peak", orbits["peak"])] if orbits.get("peak") else []) + [
@@ -230,17 +225,14 @@ def _matched(fine: ResponseCurve, value: float, amplitude: float) -> float:
 
 
 def _extrapolated(levels, ratio: float) -> float:
-    """The Richardson extrapolation of the two finest ``levels`` at the order the first three
-    show, else 2."""
+    """The Richardson extrapolation of the two finest ``levels`` at the order the first three show, else 2."""
     return richardson(levels[-2], levels[-1], ratio, observed_order(*levels[:3], ratio) or 2.0)
 
 
 def mesh_study(runs, w0s, lam_range, *, factors=MESH_FACTORS, executor=None, harmonics: int = 0) -> list[dict]:
-    """Per curve in Omega: the case's mesh and ``factors`` times its elements, compared along the curve:
-    {"fixed", "levels": [{"factor", "peak", "folds", ...}], "points": [{value, amplitudes, changes,
-    order, extrapolated}], "max_change" (the largest |A_finest / A_case - 1| over the points matched
-    on every level outside the folds' shifts), "max_change_last" (between the two finest), and the
-    extrapolated "peak" and "folds"}."""
+    """Per curve in Omega: the case's mesh and ``factors`` times its elements, compared along the
+    curve point by point; "max_change" is the largest |A_finest / A_case - 1| over the points
+    matched on every level outside the folds' shifts, "max_change_last" between the two finest."""
     levels = [None] + [refined_overrides(runs.case, k) for k in factors]
     jobs = [runs.fe_curve_job("omega", v, *lam_range, overrides=o, harmonics=harmonics,
                               mesh_audit=MESH_AUDIT_FACTOR if o is None else 0) for o in levels for v in w0s]
@@ -295,8 +287,7 @@ STEP_FACTORS = (1, 2, 4)
 
 
 def sensitivity(c: ResponseCurve) -> np.ndarray:
-    """|d ln A / d ln lam| along the curve's own tangent (exact beside a fold), else by differences
-    between neighbours (:func:`validate.continuation.log_slope`)."""
+    """|d ln A / d ln lam| along the curve's own tangent (exact beside a fold), else by differences."""
     return np.asarray(c.sensitivity, float) if c.sensitivity is not None else log_slope(c.values, c.amplitude)
 
 
@@ -317,9 +308,9 @@ def multiplier_gaps(c: ResponseCurve) -> tuple[np.ndarray, float]:
 
 
 def fold_sides(c: ResponseCurve) -> list[int]:
-    """Indices of the points nearest each fold on either side (stable and unstable branch) whose
-    largest multiplier is at least :data:`FOLD_SIDE_GAP` of the damping's distance from 1: there the
-    time domain checks the multipliers, the amplitude's sensitivity being unbounded at the fold."""
+    """Indices of the points nearest each fold on either side whose largest multiplier is at least
+    :data:`FOLD_SIDE_GAP` of the damping's distance from 1: there the time domain checks the
+    multipliers, the amplitude's sensitivity being unbounded at the fold."""
     gap, ref = multiplier_gaps(c)
     out: list[int] = []
     for f in c.folds:
@@ -333,10 +324,9 @@ def fold_sides(c: ResponseCurve) -> list[int]:
 
 
 def verification_points(c: ResponseCurve, count: int = 5) -> list[int]:
-    """Indices of ``count`` points of the curve to check in the time domain, and both sides of every
-    fold (:func:`fold_sides`): the first point, the stable one nearest the peak, in a hysteresis
-    zone the middle of each stable branch, then the most sensitive stable ones where the amplitude
-    check is well posed (:data:`MAX_SENSITIVITY`)."""
+    """Indices of ``count`` points to check in the time domain (the first, the stable one nearest
+    the peak, the middle of each stable branch of a hysteresis zone, then the most sensitive where
+    the amplitude check is well posed) and both sides of every fold (:func:`fold_sides`)."""
     v, a, st = c.values, c.amplitude, c.stable
     gap, ref = multiplier_gaps(c)
     ok = st & (sensitivity(c) <= MAX_SENSITIVITY) & (gap >= SHOOTING_GAP * ref)
@@ -370,9 +360,8 @@ def verification_points(c: ResponseCurve, count: int = 5) -> list[int]:
 
 
 def attracting_points(c: ResponseCurve, count: int = 5) -> list[int]:
-    """Indices of ``count`` stable points of the curve where a transient checks which orbit
-    attracts: those of :func:`verification_points` a transient can settle on (the peak, the first,
-    the stable side of each fold, a hysteresis zone's branches, a steep side), in that order."""
+    """Indices of ``count`` stable points where a transient checks which orbit attracts: those of
+    :func:`verification_points` a transient can settle on, the peak first."""
     picks = verification_points(c, count)
     head, sides = picks[:2][::-1], [i for i in fold_sides(c) if c.stable[i]]
     out = head + [i for i in sides if i not in head] + [i for i in picks[2:] if c.stable[i]]
@@ -389,8 +378,8 @@ def _hb_shooting(case: Case, omega: float, w0: float, state: tuple, overrides: d
 
 
 def shooting_job(runs, c: ResponseCurve, index: int, factor: int):
-    """The FE orbit by shooting at the curve's point ``index`` with the time step h / ``factor``,
-    started on that point's HB state (a Newton that fails is cached as that failure)."""
+    """The FE orbit by shooting at the curve's point ``index`` with the step h / ``factor`` from
+    its HB state (a Newton that fails is cached as that failure)."""
     om, w0 = (float(c.values[index]), c.fixed) if c.parameter == "omega" else (c.fixed, float(c.values[index]))
     x = np.asarray(c.info["states"][index], float)
     n = len(x) // 2
@@ -403,8 +392,8 @@ def shooting_job(runs, c: ResponseCurve, index: int, factor: int):
 
 def time_domain(runs, c: ResponseCurve, indices=None, *, factors=STEP_FACTORS, executor=None) -> list[dict]:
     """At the curve's points ``indices`` (default :func:`verification_points`): the shooting orbit at
-    each step factor, their Richardson extrapolation to h -> 0 (at the observed order where the three
-    levels show one, else 2), and its difference from the HB amplitude; the multipliers of both."""
+    each step factor, their extrapolation to h -> 0 and its difference from the HB amplitude; the
+    multipliers of both."""
     indices = verification_points(c) if indices is None else list(indices)
     sens = sensitivity(c)
     jobs = [shooting_job(runs, c, i, k) for i in indices for k in factors]

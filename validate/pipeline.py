@@ -1,12 +1,9 @@
 """Run every model a report needs on one case, through the run layer (:mod:`validate.runs`).
 
-The GMM and FE modal analyses; at each steady point (``[[excitation.points]]``) the periodic
-orbit of every ROM variant and the FE's by harmonic balance; each ROM's and the FE's response
-curve, and the transients that verify the FE's. The work is a list of :class:`Task` run in
-waves: what the FE runs need (GMM modes, ROM orbits and curves), the FE runs (the formulations'
-transients included), then the FE checks that read them (those transients refined, the curve's
-verification); the independent runs of a wave go to the executor together
-(:class:`validate.executor.Executor`).
+The GMM and FE modal analyses; at each steady point every ROM's orbit and the FE's by harmonic
+balance; each ROM's and the FE's response curve, and the transients that verify the FE's. The work
+is a list of :class:`Task` run in waves (what the FE runs need, the FE runs, the FE checks that
+read them); the independent runs of a wave go to the executor together.
 
 A solver that gives up (:data:`SOLVER_ERRORS`) or a result the run layer may not compute
 (:class:`validate.runs.Unavailable`) makes its part :class:`Missing` with the reason, which the
@@ -16,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from itertools import product
 from typing import Any, Callable
 
 import numpy as np
@@ -130,23 +128,18 @@ class Runner:
     def rom_curve_job(self, model: str, order, w0: float) -> Job:
         return self.runs.rom_curve_job(model, w0, *self.curve_range, self.profile.rom_modes, order)
 
-    def fe_response(self, omega: float, w0: float, start: ResponseResult | None,
-                    extra: dict[str, Any] | None = None) -> ResponseResult:
-        """FE steady state at (omega, w0) over the profile's periods, started on the orbit of
-        ``start`` (a ROM response) or, without one, on the linear orbit."""
-        return self.runs.resolve(self.fe_job(omega, w0, start, extra))
-
     def fe_job(self, omega: float, w0: float, start: ResponseResult | None,
                extra: dict[str, Any] | None = None) -> Job:
-        """The run of :meth:`fe_response` as a job, not run."""
+        """The FE steady state at (omega, w0) over the profile's periods as a job, started on the
+        orbit of ``start`` (a ROM response) or, without one, on the linear orbit."""
         duration = self.profile.fe_periods * 2 * np.pi / omega
         return self.runs.fe_job(omega, w0, start, duration, n_modes=self.profile.rom_modes,
                                 overrides={**self.profile.fe_response, **(extra or {})})
 
 
 def linear_frc(case: Case, profile: Profile, points: int = 801) -> dict[str, np.ndarray] | None:
-    """Amplitude of the response point of the linear modal model (``gmm.linear``) over the sweep range
-    at every level (w0, or F of point forces) of the case: the analytic curve under the ROM FRCs."""
+    """The linear modal model's amplitude over the sweep range at every level of the case (w0, or F
+    of point forces): the analytic curve under the ROM FRCs."""
     if case.excitation is None or case.excitation.sweep is None:
         return None
     modes = modes_from_case(case, profile.rom_modes)
@@ -215,17 +208,15 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
         out += _verify_tasks(runner, res, guarded)
         if case.excitation.period_doubling is not None:
             out += _period_doubling_tasks(runner, res, guarded)
-    if case.excitation is not None:
-        for w0 in sweep_w0s(case, prof):
-            for model in MODELS:
-                for direction in ("up", "down"):
-                    # a job of its own: the sweeps of a report run side by side on a cluster
-                    def store(result, model=model):
-                        res.sweeps.setdefault(model, []).append(result)
-                    out.append(run_task(runner.runs, f"{model} sweep {direction} w0={w0:g}", f"ROM {model} frequency sweep",
-                                         lambda model=model, direction=direction, w0=w0: runner.runs.rom_sweep_job(
-                                             model, w0, *runner.curve_range, prof.sweep_points, direction,
-                                             prof.rom_modes, method=prof.sweep_method), store, guarded, PREPARE))
+    # each sweep a job of its own: the sweeps of a report run side by side on a cluster
+    w0s = sweep_w0s(case, prof) if case.excitation is not None else []
+    for w0, model, direction in product(w0s, MODELS, ("up", "down")):
+        def store(result, model=model):
+            res.sweeps.setdefault(model, []).append(result)
+        out.append(run_task(runner.runs, f"{model} sweep {direction} w0={w0:g}", f"ROM {model} frequency sweep",
+                            lambda model=model, direction=direction, w0=w0: runner.runs.rom_sweep_job(
+                                model, w0, *runner.curve_range, prof.sweep_points, direction, prof.rom_modes,
+                                method=prof.sweep_method), store, guarded, PREPARE))
     return out
 
 
@@ -256,7 +247,7 @@ VERIFY_ELEMENTS = ("corotational", "ancf")
 
 def verify_points(res: CaseResults, count: int) -> list[tuple[float, float, int]]:
     """The points of the time-domain verification (:func:`validate.fe_hb.attracting_points`) on the
-    FE curve of the largest w0 (the most nonlinear): [(w0, Omega, index)], chosen once."""
+    FE curve of the largest w0: [(w0, Omega, index)], chosen once."""
     if res.verify_points is None:
         res.verify_points = []
         if res.fe_curves:
@@ -268,9 +259,8 @@ def verify_points(res: CaseResults, count: int) -> list[tuple[float, float, int]
 
 
 def _verify_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
-    """At each point of :func:`verify_points` the corotational transient from the ROM orbit of the
-    profile's ``fe_start`` (the FE formulations' start), and the ANCF one at the first
-    ``fe_verify_ancf``: which stable orbit of the curve attracts it, and at which amplitude."""
+    """At each point of :func:`verify_points` the corotational transient from the ``fe_start`` ROM
+    orbit, and the ANCF one at the first ``fe_verify_ancf``: which stable orbit attracts it."""
     prof = runner.profile
     out = []
     for k in range(prof.fe_verify_points):
@@ -307,9 +297,8 @@ PD_MODELS = (("FE", "fe", None, None), ("LAGRANGE 2 modes", "LAGRANGE", 2, 3), (
 TRANSIENT_FACTOR, TRANSIENT_SEED, TRANSIENT_PERIODS, TRANSIENT_WINDOW = 4.0, 1e-6, 12500, 20
 
 def _period_doubling_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
-    """Every model of :data:`PD_MODELS` on the Omega / 2 basis, the force-response curve at the
-    study's Omega and the frequency-response curve at its level with their period-2 branches; the
-    multiple-scales reference; the FE transient above the period doubling."""
+    """Every model of :data:`PD_MODELS` on the Omega / 2 basis in w0 and in Omega, with their
+    period-2 branches; the multiple-scales reference; the FE transient above the period doubling."""
     study = runner.case.excitation.period_doubling
     modes = runner.profile.rom_modes
     out = []
@@ -353,8 +342,8 @@ def _onto(obj, name: str) -> Callable[[Any], None]:
 
 
 def _point_tasks(runner: Runner, point: SteadyPoint, guarded) -> list[Task]:
-    """ROM orbits of every variant at a steady point and the FE orbit there (harmonic balance on the
-    corotational model: the FE's steady state exact in time, no settling to wait for)."""
+    """Every ROM's orbit at a steady point and the FE's there (by harmonic balance: exact in time,
+    no settling to wait for)."""
     prof = runner.profile
     out = []
     for model in [prof.fe_start] + [m for m in MODELS if m != prof.fe_start]:
@@ -406,8 +395,8 @@ def collect(case: Case, profile: Profile, cache: Cache | None = None, *, compute
 
 
 def _planned(task: Task) -> Job | None:
-    """The job of a task, None without one -- or when building it fails: the task's own run
-    then meets that error where it is reported (a missing ROM orbit, a solver error)."""
+    """The job of a task, None without one or when building it fails (its own run then meets that
+    error where it is reported)."""
     if task.plan is None:
         return None
     try:
