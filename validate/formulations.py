@@ -1,15 +1,12 @@
 """The FE formulations side by side: ANCF, Beam2D and corotational against the case's own element.
 
-Where the independent FE formulations of :mod:`fem` agree, the FE number is trusted; where they
-do not, the report says so. Every formulation of the profile's ``fe_formulations`` runs through
-the cached run layer at the mesh matched to the case's own (:func:`formulation_overrides`) and is
-compared with the case's own ``[fem] element``:
+Where the independent FE formulations agree, the FE number is trusted; where they do not, the
+report says so. Every formulation of the profile's ``fe_formulations`` runs at the mesh matched to
+the case's own (:func:`formulation_overrides`) and is compared with the case's own element:
 
-- natural frequencies, with the Richardson estimate of the discretization error from a mesh
-  doubling at the formulation's order (:data:`fem.modal.ORDER`) as their uncertainty;
-- at each steady point the steady amplitude of the response point from the same ROM orbit, its
-  uncertainty the change with twice the elements and half the step (:func:`validate.plan.fe_refined`)
-  plus the settling fit's predicted remaining distance;
+- natural frequencies, their uncertainty the Richardson estimate from a mesh doubling;
+- at each steady point the steady amplitude from the same ROM orbit, its uncertainty the change
+  with twice the elements and half the step plus the settling fit's predicted remaining distance;
 - over the same window from the same orbit (``fe_formulation_window`` periods) the time histories
   and the last period's amplitude: the start transient is common to every formulation, so the
   window compares them without waiting for them to settle (all that the expensive
@@ -33,7 +30,7 @@ from fem.modal import ORDER, richardson
 
 from .case import ELEMENTS, Case, CaseError
 from .case.metrics import FORMULATION_PREFIXES
-from .plan import FE_CHECKS, FE_RUNS, Missing, Task, fe_refined, run_task, steady_points
+from .plan import FE_CHECKS, FE_RUNS, Missing, Point, Task, fe_refined, run_task, steady_points
 from .results import ModalResult, ResponseResult
 from .signals import steady_state
 
@@ -49,23 +46,16 @@ EB_ROUNDOFF_PCT = 1e-3
 
 
 @dataclass
-class FormulationPoint:
+class FormulationPoint(Point):
     """The runs of every formulation at one steady point: ``steady`` and ``refined`` (the steady
     run and its refinement), ``window`` and ``window_refined`` (the same-start window), each by
     element; ``failed`` holds why a run of an element did not succeed."""
 
-    omega: float
-    w0: float
-    label: str
     steady: dict[str, ResponseResult] = field(default_factory=dict)
     refined: dict[str, ResponseResult] = field(default_factory=dict)
     window: dict[str, ResponseResult] = field(default_factory=dict)
     window_refined: dict[str, ResponseResult] = field(default_factory=dict)
     failed: dict[str, str] = field(default_factory=dict)
-
-    @property
-    def name(self) -> str:
-        return f"Omega={self.omega:g}, w0={self.w0:g}"
 
 
 @dataclass
@@ -101,10 +91,8 @@ class Formulations:
 
 def formulation_overrides(case: Case, element: str, base: Mapping[str, Any] | None = None) -> dict:
     """``[fem]`` overrides that run ``element`` at the mesh matched to the case's own (none for the
-    own element, ``[fem] element`` after the profile's ``base``): beam by beam the own element
-    count scaled by the ratio of the default element lengths (:data:`fem.mesh.DEFAULT_ELEMENT_LENGTH`),
-    rounded up, so a case that refines its own mesh refines every formulation alike; every other
-    ``[fem]`` setting is the case's."""
+    own element, after the profile's ``base``): beam by beam the own count scaled by the ratio of
+    the default element lengths, rounded up, so refining the own mesh refines every formulation."""
     own = resolve_settings(case, dict(base or {}))
     if element == own.element:
         return {}
@@ -120,13 +108,10 @@ def _doubled(case: Case, over: dict, base: Mapping[str, Any]) -> dict:
 
 
 def tasks(runner, res, guarded: Callable) -> list[Task]:
-    """The runs of the side-by-side comparison as :class:`validate.plan.Task`; they store into
-    ``res.formulations``. Every transient is a planned job: those from a steady point's ROM orbit
-    run in the wave of the FE runs, their refinements (which read them) in the wave after; the
-    modal analyses read the report's own (``res.fe_modal``, a task before them in that wave).
-
-    ``guarded(section, fn, on_fail)`` records a :class:`validate.plan.Missing` for a solver
-    error or a result the run layer may not compute.
+    """The runs of the side-by-side comparison as :class:`validate.plan.Task`, storing into
+    ``res.formulations``: the transients from a steady point's ROM orbit in the wave of the FE runs,
+    their refinements in the wave after; the modal analyses read the report's own ``res.fe_modal``.
+    ``guarded(section, fn, on_fail)`` records a :class:`validate.plan.Missing` for a solver error.
     """
     case, prof = runner.case, runner.profile
     if not prof.fe_formulations:
@@ -144,8 +129,7 @@ def tasks(runner, res, guarded: Callable) -> list[Task]:
         return lambda msg: form.notes.setdefault(element, []).append(msg)
 
     def _guarded(section, fn, on_fail):
-        """``guarded``, and a formulation that does not model this case (a CaseError from its
-        builder) is a missing part of the comparison, not a failed report."""
+        """``guarded``, and a formulation that does not model this case (a CaseError) is missing."""
         def run():
             try:
                 fn()
@@ -221,14 +205,13 @@ def tasks(runner, res, guarded: Callable) -> list[Task]:
 
 
 def window_amplitude(r: ResponseResult) -> float:
-    """Amplitude (half peak-to-peak, :func:`validate.signals.steady_state`) of the response point
-    over the last excitation period of a run."""
+    """The response point's amplitude (half peak-to-peak) over the last excitation period of a run."""
     return steady_state(r.t, r.channels["tip"], r.omega, 1).amplitude
 
 
 def window_difference(r: ResponseResult, ref: ResponseResult, channel: str = "tip") -> tuple[np.ndarray, np.ndarray]:
     """(t - t0, r - ref) of a channel over the common time of two runs from the same start, ``r``
-    interpolated onto ``ref``'s samples (exact but for rounding: both runs use the same step)."""
+    interpolated onto ``ref``'s samples (both use the same step)."""
     t = ref.t
     keep = t <= r.t[-1] + 1e-12
     y = np.interp(t[keep], r.t, np.asarray(r.channels[channel])) - np.asarray(ref.channels[channel])[keep]
@@ -252,10 +235,10 @@ def _richardson_pct(a: np.ndarray, b: np.ndarray, element: str) -> np.ndarray:
 
 
 def table(form: Formulations | None) -> pd.DataFrame:
-    """Formulation x quantity, long form: one row per (quantity, element) with its value, its
-    uncertainty (%) and what it is, the difference from the own element (%), whether that is beyond
-    both uncertainties, and the wall time of the run behind an amplitude. Quantities: ``omega_<k>``
-    (rad/s), ``A steady at <point>`` and ``A window at <point>`` (m)."""
+    """Formulation x quantity, long form: per (quantity, element) its value, uncertainty (%) and what
+    it is, the difference from the own element (%), whether that is beyond both uncertainties, and
+    the wall time behind an amplitude. Quantities: ``omega_<k>``, ``A steady at <point>``,
+    ``A window at <point>``."""
     cols = ["quantity", "kind", "point", "mode", "element", "own", "unit", "value", "uncertainty_pct",
             "uncertainty", "diff_pct", "beyond", "eb_limit_diff_pct", "explained", "note", "wall_time"]
     if form is None:

@@ -31,7 +31,7 @@ from .cache import Cache
 from .case import MODELS, Case, level_text
 from .executor import Executor, ExecutorFailure, Job
 from .fe_hb import default_range
-from .plan import FE_CHECKS, FE_RUNS, PREPARE, Missing, Task, run_task, steady_points
+from .plan import FE_CHECKS, FE_RUNS, PREPARE, Missing, Point, Task, run_task, steady_points
 from .profiles import Profile
 from .results import ModalResult, PeriodDoubling, ResponseCurve, ResponseResult, SweepResult
 from .runs import Runs, Unavailable
@@ -40,22 +40,16 @@ from .runs import Runs, Unavailable
 #: they are reported as a failed run; anything else propagates
 SOLVER_ERRORS = (FemSolveError, RomSolveError, ExecutorFailure)
 
+
 @dataclass
-class SteadyPoint:
+class SteadyPoint(Point):
     """All models' steady states at one (Omega, w0)."""
 
-    omega: float
-    w0: float
-    label: str
     rom: dict[str, ResponseResult] = field(default_factory=dict)
     #: the FE orbit by harmonic balance (:func:`fem.corotational.frc.orbit_response`)
     fe: ResponseResult | None = None
     #: why the FE orbit was not found, if so (a solver error, reported instead of a number)
     fe_failed: str | None = None
-
-    @property
-    def name(self) -> str:
-        return f"Omega={self.omega:g}, w0={self.w0:g}"
 
 
 @dataclass

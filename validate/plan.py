@@ -43,6 +43,19 @@ def run_task(runs, label: str, section: str, make_job: Callable[[], Job | None],
     return Task(label, guarded(section, run, on_fail), wave, plan)
 
 
+@dataclass
+class Point:
+    """A steady point of the case, (Omega, w0) and its label; the results there are a subclass's."""
+
+    omega: float
+    w0: float
+    label: str
+
+    @property
+    def name(self) -> str:
+        return f"Omega={self.omega:g}, w0={self.w0:g}"
+
+
 @dataclass(frozen=True)
 class Missing:
     """A part of the comparison that could not be computed, and why."""
