@@ -1,18 +1,16 @@
 """Results on disk, keyed by what produced them.
 
 A cache entry is one computed result (anything with ``to_dict``/``from_dict``) stored under the
-SHA-256 of its key: the model hash of the case (:func:`model_hash`, without the tables no model
-reads), the kind of result, the model, the solver settings and the package version with a digest
-of the source that determines the numbers (:func:`code_version`). Change any of them and the entry
-is not found; an unchanged case, or a changed threshold, recomputes nothing.
+SHA-256 of its key: the case's :func:`model_hash`, the kind of result, the model, the solver
+settings and the :func:`code_version`. Change any of them and the entry is not found; an unchanged
+case, or a changed threshold, recomputes nothing.
 
 File format (``<root>/<kind>/<digest>.entry``)::
     {"format": 1, "key": {...}, "sha256": "<hex of the body>", "bytes": n}\\n
     <body: gzip-compressed JSON of result.to_dict()>
 
-An entry is written to a temporary file and renamed into place, so a reader sees a whole entry
-or none. One that is truncated, altered, does not match its key or fails ``from_dict`` is
-*corrupt*: reported, deleted and recomputed, never decoded.
+An entry is written to a temporary file and renamed into place; one that is truncated, altered,
+does not match its key or fails ``from_dict`` is *corrupt*: reported, deleted and recomputed.
 """
 from __future__ import annotations
 
@@ -56,9 +54,9 @@ def _json_default(obj: Any):
 
 
 def encode(result) -> dict:
-    """The payload of a result as the cache stores it: ``result.to_dict()`` as canonical JSON
-    reads back (:func:`plain`). A computed result is handed back decoded from this, so a fresh and
-    a cached run are identical (and a result computed on another machine arrives as plain data)."""
+    """The payload of a result as the cache stores it: ``result.to_dict()`` as canonical JSON reads
+    back (:func:`plain`). A computed result is handed back decoded from this: a fresh and a cached
+    run are identical."""
     return plain(result.to_dict())
 
 
@@ -68,9 +66,8 @@ _SELF = frozenset({float, int, str, bool, type(None)})
 
 
 def plain(obj: Any):
-    """``json.loads(_canonical(obj))`` without the text (``tests/test_cache.py`` checks the two
-    agree): keys sorted, tuples made lists, other objects through :func:`_json_default`; a list of
-    plain numbers (an FE run's time series) copied whole, without the cost of a JSON round trip."""
+    """``json.loads(_canonical(obj))`` without the text: keys sorted, tuples made lists, other
+    objects through :func:`_json_default`; a list of plain numbers copied whole."""
     t = type(obj)
     if t in _SELF:
         return obj
@@ -82,8 +79,8 @@ def plain(obj: Any):
 
 
 def pack(payload: Mapping[str, Any]) -> bytes:
-    """The stored body of a payload: gzip of its canonical JSON (for an FE run of 20 simulated
-    seconds ~1 s of CPU, which a worker of :mod:`validate.executor` spends instead of the client)."""
+    """The stored body of a payload: gzip of its canonical JSON (~1 s of CPU for an FE run of 20
+    simulated seconds, which a worker spends instead of the client)."""
     return gzip.compress(_canonical(payload).encode(), compresslevel=6, mtime=0)
 
 
@@ -176,9 +173,8 @@ class Cache:
 
     def check(self, source: str = "the cache directory", write: bool = True) -> None:
         """Raise :class:`validate.errors.UserError` (one line naming the path and ``source``) if this
-        cache cannot serve a run, before anything is computed: the root a file, under a file, not
-        makeable or (``write``) not writable; a kind folder that is a file, an entry that is a folder.
-        Nothing is deleted: the cache holds results a user may want."""
+        cache cannot serve a run (the root a file, under a file, not makeable or, with ``write``,
+        not writable; a kind folder a file, an entry a folder), before anything is computed."""
         if not self.enabled:
             return
         where = f"{source} {self.root}"
@@ -216,8 +212,7 @@ class Cache:
                                     "expected a file (remove the folder)")
 
     def key(self, case, kind: str, model: str, settings: Mapping[str, Any] | None = None) -> CacheKey:
-        """The key of a result of ``kind`` (e.g. "modal", "response"; :data:`KIND_PATTERN`) by
-        ``model`` on ``case``."""
+        """The key of a result of ``kind`` (:data:`KIND_PATTERN`) by ``model`` on ``case``."""
         if not KIND_PATTERN.fullmatch(kind):
             raise ValueError(f"kind {kind!r}: expected a plain lower-case name ({KIND_PATTERN.pattern})")
         return CacheKey(case_hash=model_hash(case), kind=kind, model=model, settings=dict(settings or {}),
@@ -296,9 +291,8 @@ class Cache:
 
     def put(self, key: CacheKey, payload: Mapping[str, Any], decode: Callable[[dict], T],
             body: bytes | None = None) -> T:
-        """Store a computed payload (:func:`encode`; ``body``: its :func:`pack`, if made) under
-        ``key`` and return it decoded: the one way a computed result enters the cache, whether
-        it was computed here or on a worker of :mod:`validate.executor`."""
+        """Store a computed payload (``body``: its :func:`pack`, if made) under ``key`` and return
+        it decoded: the one way a computed result enters the cache, here or from a worker."""
         self.stats.computed += 1
         if self.enabled:
             self.write(key, payload, body)

@@ -172,8 +172,7 @@ class Executor:
     progress : bool
         A tqdm bar of runs done / total with an ETA, on stderr.
 
-    With neither, runs are computed one after another here. A context manager, so a started
-    cluster is shut down.
+    With neither, runs are computed one after another here. A context manager (closes a cluster).
     """
 
     def __init__(self, workers: int | None = None, scheduler: str | None = None, *, progress: bool = True):

@@ -362,8 +362,7 @@ def collect(case: Case, profile: Profile, cache: Cache | None = None, *, compute
     executor : validate.executor.Executor, optional
         Where the independent runs of each wave are computed (default: serially here).
     curves : bool
-        The response curves of the FE and the higher-order ROMs (a check without a limit on them
-        goes without).
+        The response curves of the FE and the higher-order ROMs (a check without limits on them skips them).
     """
     cache = cache or Cache()
     runner = Runner(case, profile, cache, compute=compute, progress=progress)

@@ -1,7 +1,6 @@
-"""What a report's runs are planned from, shared by the pipeline (:mod:`validate.pipeline`) and
-the FE-formulations section (:mod:`validate.formulations`): the case's steady points, the
-settings that refine an FE run, the record of a piece a solver could not compute, and the tasks
-of a case's work in their waves."""
+"""What a report's runs are planned from, shared by :mod:`validate.pipeline` and
+:mod:`validate.formulations`: the steady points, the refinement of an FE run, the record of a piece
+not computed, and the tasks of a case's work in their waves."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -18,10 +17,9 @@ PREPARE, FE_RUNS, FE_CHECKS = 0, 1, 2
 
 @dataclass
 class Task:
-    """One piece of a case's work: ``run()`` stores its result in the case's results or records
-    a :class:`Missing`. A task with an independent run of its own has ``plan``, which returns
-    that run as a :class:`validate.executor.Job` (None when its inputs are missing; built once);
-    the executor computes the jobs of a wave together before the wave's tasks run."""
+    """One piece of a case's work: ``run()`` stores its result or records a :class:`Missing`. A
+    task with an independent run of its own has ``plan``, which returns that run as a
+    :class:`validate.executor.Job` (None without its inputs), computed with its wave's others."""
 
     label: str
     run: Callable[[], None]
@@ -31,9 +29,8 @@ class Task:
 
 def run_task(runs, label: str, section: str, make_job: Callable[[], Job | None], store: Callable[[Any], None],
              guarded, wave: int, on_fail=None) -> Task:
-    """A task whose work is one independent run: ``make_job()`` is its job (None: nothing to
-    run), built once; the task stores the job's result (computed ahead by the executor, or
-    now, by ``runs``, a :class:`validate.runs.Runs`) with ``store``."""
+    """A task whose work is one independent run, ``make_job()`` (None: nothing to run), built once;
+    the task stores its result (computed ahead by the executor, or now by ``runs``) with ``store``."""
     plan = lru_cache(maxsize=None)(make_job)
 
     def run():

@@ -1,12 +1,10 @@
 """Run profiles: how much computation a report or check spends on a case.
 
 ``fast`` is what CI runs on a clean clone (well under 10 minutes on 2 cores): a coarse but
-converged FE mesh and step (the FE curve's mesh audit measures that), FE transients started on a
-ROM orbit, ROM sweeps and response curves only at the w0 of the steady points, and Beam2D (~500x
-the corotational model's cost per simulated second, ``gmmval bench --fe``) over the overlay's
-short window only. ``full`` converges everything, traces the curves at every w0 of the case and
-runs every FE formulation to its steady state. Every field that changes a number is in the cache
-key of what it produces, so switching profiles never reads the other one's results.
+converged FE mesh and step, FE transients started on a ROM orbit, ROM sweeps and response curves
+only at the w0 of the steady points, and Beam2D (~500x the corotational model's cost) over the
+overlay's short window only. ``full`` converges everything. Every field that changes a number is
+in the cache key of what it produces, so switching profiles never reads the other's results.
 """
 from __future__ import annotations
 
@@ -130,9 +128,8 @@ def _check_tweak(item: str, key: str, value: Any) -> Any:
 
 
 def get_profile(name: str, tweaks: Iterable[str] = ()) -> Profile:
-    """The profile ``name`` with ``--profile-set KEY=VALUE`` tweaks applied: KEY a field of
-    :class:`Profile` or ``fe_modal.<kw>`` / ``fe_response.<kw>``, VALUE a TOML value. A tweaked
-    profile keeps its name and lists the tweaks (:attr:`Profile.label`)."""
+    """The profile ``name`` with ``--profile-set KEY=VALUE`` tweaks (KEY a field of :class:`Profile`
+    or ``fe_modal.<kw>`` / ``fe_response.<kw>``, VALUE a TOML value), listed in its label."""
     try:
         prof = PROFILES[name]
     except KeyError:

@@ -1,14 +1,11 @@
 """Slewing cases: run every model and drive at every gear ratio, and measure them.
 
-:func:`run_slewing` runs, for a slewing case and a run profile (``[slewing.<profile>]``), the
-paper's printed 2-mode model AS PRINTED (``rom_a``, :mod:`gmm.slewing_paper`), the project's
-consistent n-mode hub-beam model (``rom_b``, :mod:`gmm.slewing_rom`) and the exudyn model
-(``fem``, :mod:`fem.slewing`), each with the ideal and the nonideal source at every Ng of
-``[hub] gear_ratios``, every run cached (:class:`validate.runs.Runs`). :func:`slewing_metrics`
-reduces the runs to a flat ``{name: float}`` dict (ideal vs nonideal, ROM (b) vs FE, energy
-balance, residual vibration, the :data:`AGGREGATES` that ``gmmval check`` thresholds),
-:func:`slewing_checks` to the acceptance criteria with their limits. :func:`convergence_study`
-runs ROM (b) over the number of modes and the FE over mesh and step.
+:func:`run_slewing` runs the paper's 2-mode model AS PRINTED (``rom_a``, :mod:`gmm.slewing_paper`),
+the consistent n-mode hub-beam model (``rom_b``, :mod:`gmm.slewing_rom`) and the exudyn model
+(``fem``, :mod:`fem.slewing`), each with the ideal and the nonideal source at every Ng of ``[hub]
+gear_ratios``, cached. :func:`slewing_metrics` reduces the runs to flat measures,
+:func:`slewing_checks` to the acceptance criteria; :func:`convergence_study` and
+:func:`nonlinearity_study` vary ROM (b) and the FE.
 """
 from __future__ import annotations
 
@@ -48,12 +45,12 @@ class SlewingResults:
     null_check : bool
         The case's ``[slewing] null_check`` (ideal and nonideal must coincide).
     responses, missing : dict
-        By "model/drive/Ng=g": each run, or the reason it is absent (a failed run, a skipped model).
+        By "model/drive/Ng=g": each run, or the reason it is absent.
     coefficients : list of dict
-        ROM (a) printed vs ROM (b) derived coefficients (:func:`gmm.slewing_paper.coefficient_table`).
+        ROM (a) printed vs ROM (b) derived coefficients.
     t_off : float
-        End of the voltage profile (s): after it U = 0 and the beam vibrates freely (ideal) or
-        coupled to the shorted motor (nonideal).
+        End of the voltage profile (s): after it the beam vibrates freely (ideal) or coupled to
+        the shorted motor (nonideal).
     """
 
     case_name: str
@@ -80,7 +77,7 @@ def _runs(case: Case, runs: Runs | None) -> Runs:
 def run_slewing(case: Case, profile: str = "fast", runs: Runs | None = None, models: Iterable[str] = MODELS,
                 gear_ratios: Iterable[float] | None = None, progress: bool = False) -> SlewingResults:
     """Every model x drive x gear ratio (default ``[hub] gear_ratios``) of a slewing case under
-    ``profile`` ("fast" or "full"), through ``runs`` (default ``Runs(case)``)."""
+    ``profile``, through ``runs`` (default ``Runs(case)``)."""
     runs = _runs(case, runs)
     models = tuple(models)
     for m in models:
@@ -110,8 +107,8 @@ def relative_difference(a: np.ndarray, ref: np.ndarray) -> float:
 
 
 def zero_crossing_frequency(t: np.ndarray, x: np.ndarray) -> float:
-    """Mean angular frequency (rad/s) of an oscillation from its upward zero crossings (about its
-    mean, linear interpolation between samples); nan with fewer than three crossings."""
+    """Mean angular frequency (rad/s) of an oscillation from its upward zero crossings about its
+    mean; nan with fewer than three crossings."""
     t, x = np.asarray(t, float), np.asarray(x, float) - np.mean(x)
     k = np.nonzero((x[:-1] < 0) & (x[1:] >= 0))[0]
     if len(k) < 3:
@@ -141,8 +138,8 @@ COMPARED = ("theta", "theta_dot", "current", "tip", "root_moment", "q1", "q2")
 
 
 def compare_runs(a: SlewingResponse, ref: SlewingResponse) -> dict[str, float]:
-    """relative_difference of each channel of :data:`COMPARED` both runs have, and the signed
-    peak difference of the tip, a vs ref."""
+    """relative_difference of each channel of :data:`COMPARED` both runs have, and the tip's signed
+    peak difference, a vs ref."""
     ia, ib = _common(a, ref)
     out = {f"{c}_rel": relative_difference(a[c][ia], ref[c][ib]) for c in COMPARED
            if c in a.channels and c in ref.channels}
@@ -156,18 +153,15 @@ MEASURE_UNITS = {"residual_vibration_ratio": "ratio", "residual_frequency": "rad
 
 
 def measure_in_report_units(measure: str, value: float) -> tuple[float, str]:
-    """A per-run measure of :func:`slewing_metrics` as the report shows it: relative ones (fractions
-    here) in %, the others (:data:`MEASURE_UNITS`) in their own unit."""
+    """A per-run measure as the report shows it: relative ones in %, the others in their own unit."""
     return (value, MEASURE_UNITS[measure]) if measure in MEASURE_UNITS else (100.0 * value, "%")
 
 
 def slewing_metrics(results: SlewingResults) -> dict[str, float]:
-    """The flat ``{name: value}`` measures of a case's slewing runs: ``ideal_vs_nonideal/<model>/
-    Ng=g/<theta|tip>_rel``, ``rom_b_vs_fem/...`` and ``rom_a_vs_rom_b/<drive>/Ng=g/<channel>_rel``
-    with ``.../tip_peak_rel``, ``[beam_]energy_closure/<model>/<drive>/Ng=g``,
-    ``residual_vibration_ratio/<model>/Ng=g`` (max |tip| nonideal / ideal from 0.25 s after the
-    voltage ends), ``residual_frequency``, ``peak_tip`` (m) and ``theta_end`` (rad) per run; relative
-    measures as fractions, the :data:`AGGREGATES` (the ``[thresholds]`` keys) in %."""
+    """The flat ``{name: value}`` measures of a case's slewing runs: ideal vs nonideal, ROM (b) vs FE,
+    ROM (a) vs ROM (b), energy closures, the residual vibration (from 0.25 s after the voltage
+    ends), peak tip and final theta per run; relative measures as fractions, the
+    :data:`AGGREGATES` (the ``[thresholds]`` keys) in %."""
     out: dict[str, float] = {}
     for g in results.gear_ratios:
         tag = f"Ng={g:g}"
@@ -235,12 +229,9 @@ def _aggregates(results: SlewingResults, mt: Mapping[str, float]) -> dict[str, f
 
 
 def slewing_checks(results: SlewingResults) -> list[dict]:
-    """The acceptance criteria as rows {name, value, limit, ok, what}; value None when not measured.
-
-    - null case: every ideal_vs_nonideal theta/tip measure of rom_b and fem <= 1e-4;
-    - coupled case: ROM (b) vs FE, nonideal, Ng = first gear ratio: |tip peak| and theta(t) <= 3 %;
-    - every model with energies (rom_b, fem), every run: energy_closure and beam_energy_closure <= 1 %.
-    """
+    """The acceptance criteria as rows {name, value, limit, ok, what} (value None when not
+    measured): the null case's ideal vs nonideal, the coupled case's ROM (b) vs FE at the first
+    gear ratio, every energy closure."""
     mt = slewing_metrics(results)
     rows: list[dict] = []
 
@@ -274,10 +265,9 @@ CONVERGENCE_MESHES = ((8, 1e-3), (16, 1e-3), (32, 1e-3), (32, 5e-4), (64, 5e-4))
 
 def convergence_study(case: Case, profile: str = "fast", runs: Runs | None = None,
                       progress: bool = False) -> list[dict]:
-    """ROM (b) in the number of modes and the FE in mesh and step (:data:`CONVERGENCE_MODES`,
-    :data:`CONVERGENCE_MESHES`), at the first gear ratio with the nonideal drive, cached: per run
-    the peaks of tip, q1, q2, theta' and the root moment and theta at the end, each also relative
-    to the finest run of the same model (``*_vs_finest``)."""
+    """ROM (b) in the number of modes and the FE in mesh and step at the first gear ratio,
+    nonideal: per run the peaks of tip, q1, q2, theta', the root moment and the final theta, each
+    also relative to the finest run of the same model (``*_vs_finest``)."""
     runs = _runs(case, runs)
     g = float(case.hub.gear_ratios[0])
     work = [("rom_b", {"modes": int(n)}) for n in CONVERGENCE_MODES] + \
@@ -304,9 +294,8 @@ def convergence_study(case: Case, profile: str = "fast", runs: Runs | None = Non
 def nonlinearity_study(case: Case, profile: str = "fast", runs: Runs | None = None, progress: bool = False,
                        fem: bool = True) -> list[dict]:
     """What the nonlinear terms contribute: ROM (b) full vs linear curvature (W = 0) vs linear
-    (degree-2 Lagrangian, centrifugal stiffening kept), every Ng and drive: per row the peak |tip|
-    of each variant, the reduced variants' peak and tip(t) differences from the full model and,
-    with ``fem``, every variant's from the FE (which ROM the geometrically exact model supports)."""
+    (centrifugal stiffening kept), every Ng and drive: the peak |tip| of each variant, the reduced
+    ones' differences from the full model and, with ``fem``, every variant's from the FE."""
     runs = _runs(case, runs)
     rows = []
     work = [(float(g), d) for g in case.hub.gear_ratios for d in DRIVES]
