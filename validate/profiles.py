@@ -17,60 +17,38 @@ from .errors import UserError
 
 @dataclass(frozen=True)
 class Profile:
-    """Settings of one profile.
-
-    Attributes
-    ----------
-    rom_modes : int
-        Global modes in every ROM (the paper: at least 4, section 6).
-    shape_points : int
-        Sample points per beam for mode shapes (MAC).
-    fe_modal, fe_response : mapping
-        Keyword overrides for ``fem.modal.fem_modal`` and ``fem.transient.fem_response`` (empty: ``[fem]``).
-    fe_periods : int
-        Excitation periods an FE steady-state run simulates after starting on the ROM orbit.
-    fe_start : str
-        ROM variant whose periodic orbit starts the FE runs (the Lagrangian model's state maps onto
-        the FE nodes without a jump).
-    sweep_points : int
-        Frequencies per ROM frequency sweep (each direction).
-    sweep_method : {"hb", "shooting"}
-        The ROM frequency sweeps by harmonic balance with continuation (:mod:`gmm.hb_continuation`)
-        or by shooting along the grid (:mod:`gmm.sweep`, the cross-check).
-    sweep_w0 : {"points", "all"}
-        The ROM sweeps at the w0 of the case's steady points only, or also at every
-        ``[excitation] w0`` (the family of the paper's Figs. 8 and 9).
-    fe_refine : bool
-        Run each formulation again with twice the elements and half the step (its own error).
-    fe_formulations : tuple of str
-        FE formulations compared side by side with the case's own (:mod:`validate.formulations`).
-    fe_formulation_window : int
-        Excitation periods of every formulation's run from the same ROM orbit (the overlay).
-    fe_formulation_window_only : tuple of str
-        Formulations that get only their frequencies and the window run (the expensive ones).
-    fe_verify_points : int
-        Points of the FE curve where transients from the ROM orbit verify which stable orbit
-        attracts (:func:`validate.pipeline.verify_points`); 0: none.
-    fe_verify_ancf : int
-        Of those, the first ones where exudyn's ANCF transient runs too (~20x the corotational cost).
-    """
+    """Settings of one profile (every field that changes a number is in its results' cache keys)."""
 
     name: str
     description: str
+    #: global modes in every ROM (the paper: at least 4, section 6)
     rom_modes: int = 4
+    #: sample points per beam for mode shapes (MAC)
     shape_points: int = 41
+    #: keyword overrides for ``fem.modal.fem_modal`` and ``fem.transient.fem_response`` (empty: ``[fem]``)
     fe_modal: Mapping[str, Any] = field(default_factory=dict)
     fe_response: Mapping[str, Any] = field(default_factory=dict)
+    #: excitation periods an FE steady-state run simulates after starting on the ROM orbit
     fe_periods: int = 40
+    #: the ROM whose orbit starts the FE runs (the Lagrangian model's state maps onto the FE nodes without a jump)
     fe_start: str = "LAGRANGE"
+    #: frequencies per ROM frequency sweep (each direction)
     sweep_points: int = 41
+    #: the ROM sweeps by harmonic balance with continuation ("hb") or by shooting along the grid (the cross-check)
     sweep_method: str = "hb"
+    #: the ROM sweeps at the w0 of the steady points only ("points") or at every ``[excitation] w0`` ("all")
     sweep_w0: str = "points"
+    #: run each formulation again with twice the elements and half the step (its own error)
     fe_refine: bool = False
+    #: the FE formulations compared side by side with the case's own (:mod:`validate.formulations`)
     fe_formulations: tuple[str, ...] = ELEMENTS
+    #: excitation periods of every formulation's run from the same ROM orbit (the overlay)
     fe_formulation_window: int = 2
+    #: formulations that get only their frequencies and the window run (the expensive ones)
     fe_formulation_window_only: tuple[str, ...] = ()
+    #: points of the FE curve where transients from the ROM orbit verify which stable orbit attracts (0: none)
     fe_verify_points: int = 5
+    #: of those, the first where exudyn's ANCF transient runs too (~20x the corotational cost)
     fe_verify_ancf: int = 5
     tweaks: tuple[str, ...] = ()
 

@@ -38,28 +38,19 @@ def _key(model: str, drive: str, gear_ratio: float) -> str:
 
 @dataclass
 class SlewingResults:
-    """All runs of one slewing case under one profile.
-
-    Attributes
-    ----------
-    null_check : bool
-        The case's ``[slewing] null_check`` (ideal and nonideal must coincide).
-    responses, missing : dict
-        By "model/drive/Ng=g": each run, or the reason it is absent.
-    coefficients : list of dict
-        ROM (a) printed vs ROM (b) derived coefficients.
-    t_off : float
-        End of the voltage profile (s): after it the beam vibrates freely (ideal) or coupled to
-        the shorted motor (nonideal).
-    """
+    """All runs of one slewing case under one profile."""
 
     case_name: str
     profile: str
+    #: the case's ``[slewing] null_check`` (ideal and nonideal must coincide)
     null_check: bool
     gear_ratios: tuple[float, ...]
+    #: by "model/drive/Ng=g": each run, or (``missing``) the reason it is absent
     responses: dict[str, SlewingResponse] = field(default_factory=dict)
+    #: ROM (a) printed vs ROM (b) derived coefficients
     coefficients: list[dict] = field(default_factory=list)
     missing: dict[str, str] = field(default_factory=dict)
+    #: end of the voltage profile (s): after it the beam vibrates freely (ideal) or coupled to the shorted motor
     t_off: float = float("nan")
 
     def get(self, model: str, drive: str, gear_ratio: float) -> SlewingResponse | None:
