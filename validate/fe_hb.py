@@ -224,15 +224,18 @@ def _matched(fine: ResponseCurve, value: float, amplitude: float) -> float:
     return min((o["amplitude"] for o in orbits), key=lambda a: abs(a - amplitude))
 
 
-def _extrapolated(levels, ratio: float) -> float:
-    """The Richardson extrapolation of the two finest ``levels`` at the order the first three show, else 2."""
-    return richardson(levels[-2], levels[-1], ratio, observed_order(*levels[:3], ratio) or 2.0)
+def extrapolate(levels, ratio: float) -> tuple[float | None, float]:
+    """(the order three ``levels`` show, else None; the Richardson extrapolation of the two finest at
+    that order, else at 2)."""
+    p = observed_order(*levels, ratio)
+    return p, richardson(levels[-2], levels[-1], ratio, 2.0 if p is None else p)
 
 
-def mesh_study(runs, w0s, lam_range, *, factors=MESH_FACTORS, executor=None, harmonics: int = 0) -> list[dict]:
-    """Per curve in Omega: the case's mesh and ``factors`` times its elements, compared along the
+def mesh_study(runs, w0s, lam_range, *, executor=None, harmonics: int = 0) -> list[dict]:
+    """Per curve in Omega: the case's mesh and :data:`MESH_FACTORS` times its elements, compared along the
     curve point by point; "max_change" is the largest |A_finest / A_case - 1| over the points
     matched on every level outside the folds' shifts, "max_change_last" between the two finest."""
+    factors = MESH_FACTORS
     levels = [None] + [refined_overrides(runs.case, k) for k in factors]
     jobs = [runs.fe_curve_job("omega", v, *lam_range, overrides=o, harmonics=harmonics,
                               mesh_audit=MESH_AUDIT_FACTOR if o is None else 0) for o in levels for v in w0s]
@@ -250,22 +253,18 @@ def mesh_study(runs, w0s, lam_range, *, factors=MESH_FACTORS, executor=None, har
             amps = [float(a)] + [_matched(c, val, a) for c in cs[1:]]
             if not np.all(np.isfinite(amps)):
                 continue
-            p = observed_order(*amps[:3], ratio) if len(amps) >= 3 else None
-            ext = richardson(amps[-2], amps[-1], ratio, p if p is not None else 2.0)
+            p, ext = extrapolate(amps, ratio)
             rows.append({"value": float(val), "amplitudes": amps,
                          "changes": [amps[k + 1] / amps[k] - 1 for k in range(len(amps) - 1)],
                          "order": p, "extrapolated": ext})
-        peak = None
-        if all(c.peak is not None for c in cs):
-            peak = {k: _extrapolated([c.peak[k] for c in cs], ratio) for k in ("amplitude", "at")}
-        folds = None
-        nf = {len(c.folds) for c in cs}
+        peak = ({k: extrapolate([c.peak[k] for c in cs], ratio)[1] for k in ("amplitude", "at")}
+                if all(c.peak is not None for c in cs) else None)
+        same = len({len(c.folds) for c in cs}) == 1
         fold_levels = list(zip(*[sorted(f["at"] for f in c.folds) for c in cs]))     # per fold, its level positions
-        if len(nf) == 1 and nf != {0}:
-            folds = [_extrapolated(at, ratio) for at in fold_levels]
+        folds = [extrapolate(at, ratio)[1] for at in fold_levels] if same and fold_levels else None
         # between the levels' positions of one fold the branches differ in number: there the fold's
         # shift is the measure (``levels[*]["folds"]``), not an amplitude at equal parameter
-        windows = [(min(fs), max(fs)) for fs in fold_levels] if len(nf) == 1 else []
+        windows = [(min(fs), max(fs)) for fs in fold_levels] if same else []
         pad = 1e-6 * max(abs(lam_range[1] - lam_range[0]), 1e-300)
         for r in rows:
             r["fold_window"] = any(lo - pad <= r["value"] <= hi + pad for lo, hi in windows)
@@ -390,12 +389,12 @@ def shooting_job(runs, c: ResponseCurve, index: int, factor: int):
                     FePeriodicOrbit.from_dict, f"FE shooting at {c.parameter}={c.values[index]:g}, h/{factor}")
 
 
-def time_domain(runs, c: ResponseCurve, indices=None, *, factors=STEP_FACTORS, executor=None) -> list[dict]:
+def time_domain(runs, c: ResponseCurve, indices=None, *, executor=None) -> list[dict]:
     """At the curve's points ``indices`` (default :func:`verification_points`): the shooting orbit at
     each step factor, their extrapolation to h -> 0 and its difference from the HB amplitude; the
     multipliers of both."""
     indices = verification_points(c) if indices is None else list(indices)
-    sens = sensitivity(c)
+    sens, factors = sensitivity(c), STEP_FACTORS
     jobs = [shooting_job(runs, c, i, k) for i in indices for k in factors]
     outs = runs.prefetch(jobs, executor, desc="FE orbits by shooting at h, h/2, h/4")
     rows = []
@@ -409,8 +408,7 @@ def time_domain(runs, c: ResponseCurve, indices=None, *, factors=STEP_FACTORS, e
             rows.append(row)
             continue
         amps = [g.amplitude for g in got]
-        p = observed_order(*amps, float(factors[1] / factors[0])) if len(amps) == 3 else None
-        ext = richardson(amps[-2], amps[-1], float(factors[-1] / factors[-2]), p if p is not None else 2.0)
+        p, ext = extrapolate(amps, float(factors[1] / factors[0]))
         mu = [[float(m.real), float(m.imag)] for m in got[-1].multipliers[:6]]
         row.update({"h": [g.h for g in got], "amplitude_shooting": amps, "order": p, "extrapolated": ext,
                     "difference": float(c.amplitude[i] / ext - 1), "stable_shooting": got[-1].stable,
