@@ -75,34 +75,36 @@ PROFILES = {
 }
 
 
+#: the integer fields' bounds: beyond them a report runs for hours (ROM modes: the ROMs' own 1..8)
+INTEGER_BOUNDS = {"rom_modes": (1, 8), "shape_points": (1, 10001), "sweep_points": (2, 10000), "fe_periods": (1, 10000),
+                  "fe_formulation_window": (1, 1000), "fe_verify_points": (0, 50), "fe_verify_ancf": (0, 50)}
+#: the fields that take one of a few words, and the two lists of formulations
+WORDS = {"fe_start": MODELS, "sweep_method": ("hb", "shooting"), "sweep_w0": ("points", "all")}
+FORMULATION_LISTS = ("fe_formulations", "fe_formulation_window_only")
+
+
 def _check_tweak(item: str, key: str, value: Any) -> Any:
-    # the integer fields' ceilings: beyond them a report runs for hours (ROM modes: the ROMs' own 1..8)
-    high = {"rom_modes": 8, "shape_points": 10001, "sweep_points": 10000, "fe_periods": 10000,
-            "fe_formulation_window": 1000, "fe_verify_points": 50, "fe_verify_ancf": 50}.get(key)
-    if high is not None:
-        low = 2 if key == "sweep_points" else 0 if key.startswith("fe_verify") else 1
-        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-            raise UserError(f"--profile-set {item!r}: {key} must be an integer >= {low} and <= {high}")
-    elif key == "fe_start":
-        if value not in MODELS:
-            raise UserError(f"--profile-set {item!r}: {key} must be one of {', '.join(MODELS)}")
-    elif key in ("sweep_method", "sweep_w0"):
-        choices = ("hb", "shooting") if key == "sweep_method" else ("points", "all")
-        if value not in choices:
-            raise UserError(f"--profile-set {item!r}: {key} must be {choices[0]!r} or {choices[1]!r}")
-    elif key in ("fe_formulations", "fe_formulation_window_only"):
-        if isinstance(value, str):
-            value = [value]
-        if not isinstance(value, list) or any(v not in ELEMENTS for v in value):
-            raise UserError(f"--profile-set {item!r}: {key} must be a list of {', '.join(ELEMENTS)}, "
-                            f"e.g. {key}=['corotational']")
-        return tuple(dict.fromkeys(value))
+    """A ``--profile-set`` value of ``key``, checked (a list of formulations as a tuple, once each)."""
+    if key in FORMULATION_LISTS:
+        value = [value] if isinstance(value, str) else value
+        ok = isinstance(value, list) and all(v in ELEMENTS for v in value)
+        expected = f"a list of {', '.join(ELEMENTS)}, e.g. {key}=['corotational']"
+    elif key in INTEGER_BOUNDS:
+        low, high = INTEGER_BOUNDS[key]
+        ok = not isinstance(value, bool) and isinstance(value, int) and low <= value <= high
+        expected = f"an integer >= {low} and <= {high}"
+    elif key in WORDS:
+        ok = value in WORDS[key]
+        expected = f"one of {', '.join(MODELS)}" if key == "fe_start" else " or ".join(map(repr, WORDS[key]))
     elif key == "fe_refine":
-        if not isinstance(value, bool):
-            raise UserError(f"--profile-set {item!r}: {key} must be true or false")
+        ok, expected = isinstance(value, bool), "true or false"
     elif key in ("fe_modal", "fe_response"):
         raise UserError(f"--profile-set {item!r}: set one keyword at a time, e.g. {key}.time_step=2e-4")
-    return value
+    else:
+        return value
+    if not ok:
+        raise UserError(f"--profile-set {item!r}: {key} must be {expected}")
+    return tuple(dict.fromkeys(value)) if key in FORMULATION_LISTS else value
 
 
 def get_profile(name: str, tweaks: Iterable[str] = ()) -> Profile:
