@@ -25,20 +25,6 @@ from .executor import Deterministic, Failed
 from .results import PeriodDoubling, ResponseCurve
 
 
-def richardson(coarse: float, fine: float, ratio: float, order: float) -> float:
-    """The Richardson extrapolation of two levels whose lengths differ by ``ratio``, error O(length^order)."""
-    return fine + (fine - coarse) / (ratio ** order - 1)
-
-
-def observed_order(a1: float, a2: float, a3: float, ratio: float = 2.0) -> float | None:
-    """The order p of three levels a1, a2, a3 (lengths shrinking by ``ratio``): (a2 - a1) /
-    (a3 - a2) = ratio^p; None where the changes do not shrink monotonically."""
-    d1, d2 = a2 - a1, a3 - a2
-    if d1 == 0 or d2 == 0 or d1 * d2 < 0 or abs(d2) >= abs(d1):
-        return None
-    return math.log(abs(d1 / d2)) / math.log(ratio)
-
-
 def default_range(case: Case) -> tuple[float, float]:
     """The case's Omega range: ``[excitation] sweep``, else 3 % either side of the first
     natural frequency of its corotational model."""
@@ -208,6 +194,7 @@ def harmonic_tables(case: Case, c: ResponseCurve) -> list[dict]:
     return out
 
 
+#: the mesh study's levels: twice and four times the elements of the case's mesh
 MESH_FACTORS = (2, 4)
 
 
@@ -224,11 +211,13 @@ def _matched(fine: ResponseCurve, value: float, amplitude: float) -> float:
     return min((o["amplitude"] for o in orbits), key=lambda a: abs(a - amplitude))
 
 
-def extrapolate(levels, ratio: float) -> tuple[float | None, float]:
-    """(the order three ``levels`` show, else None; the Richardson extrapolation of the two finest at
-    that order, else at 2)."""
-    p = observed_order(*levels, ratio)
-    return p, richardson(levels[-2], levels[-1], ratio, 2.0 if p is None else p)
+def extrapolate(levels) -> tuple[float | None, float]:
+    """Three levels of a discretization, each twice as fine as the last (meshes, time steps): the
+    order p their changes show (None where they do not shrink monotonically) and the Richardson
+    extrapolation of the two finest at p (else at 2)."""
+    d1, d2 = levels[1] - levels[0], levels[2] - levels[1]
+    p = None if d1 == 0 or d2 == 0 or d1 * d2 < 0 or abs(d2) >= abs(d1) else math.log(abs(d1 / d2)) / math.log(2.0)
+    return p, levels[2] + (levels[2] - levels[1]) / (2.0 ** (2.0 if p is None else p) - 1)
 
 
 def mesh_study(runs, w0s, lam_range, *, executor=None, harmonics: int = 0) -> list[dict]:
@@ -240,7 +229,6 @@ def mesh_study(runs, w0s, lam_range, *, executor=None, harmonics: int = 0) -> li
     jobs = [runs.fe_curve_job("omega", v, *lam_range, overrides=o, harmonics=harmonics,
                               mesh_audit=MESH_AUDIT_FACTOR if o is None else 0) for o in levels for v in w0s]
     outcomes = runs.prefetch(jobs, executor, desc="FE curves on refined meshes")
-    ratio = float(factors[0])
     out = []
     for j, v in enumerate(w0s):
         cs = outcomes[j::len(w0s)]         # the curve of v on every level, the case's mesh first
@@ -253,15 +241,15 @@ def mesh_study(runs, w0s, lam_range, *, executor=None, harmonics: int = 0) -> li
             amps = [float(a)] + [_matched(c, val, a) for c in cs[1:]]
             if not np.all(np.isfinite(amps)):
                 continue
-            p, ext = extrapolate(amps, ratio)
+            p, ext = extrapolate(amps)
             rows.append({"value": float(val), "amplitudes": amps,
                          "changes": [amps[k + 1] / amps[k] - 1 for k in range(len(amps) - 1)],
                          "order": p, "extrapolated": ext})
-        peak = ({k: extrapolate([c.peak[k] for c in cs], ratio)[1] for k in ("amplitude", "at")}
+        peak = ({k: extrapolate([c.peak[k] for c in cs])[1] for k in ("amplitude", "at")}
                 if all(c.peak is not None for c in cs) else None)
         same = len({len(c.folds) for c in cs}) == 1
         fold_levels = list(zip(*[sorted(f["at"] for f in c.folds) for c in cs]))     # per fold, its level positions
-        folds = [extrapolate(at, ratio)[1] for at in fold_levels] if same and fold_levels else None
+        folds = [extrapolate(at)[1] for at in fold_levels] if same and fold_levels else None
         # between the levels' positions of one fold the branches differ in number: there the fold's
         # shift is the measure (``levels[*]["folds"]``), not an amplitude at equal parameter
         windows = [(min(fs), max(fs)) for fs in fold_levels] if same else []
@@ -282,6 +270,7 @@ def mesh_study(runs, w0s, lam_range, *, executor=None, harmonics: int = 0) -> li
     return out
 
 
+#: the time domain's levels: the case's step, its half and its quarter
 STEP_FACTORS = (1, 2, 4)
 
 
@@ -408,7 +397,7 @@ def time_domain(runs, c: ResponseCurve, indices=None, *, executor=None) -> list[
             rows.append(row)
             continue
         amps = [g.amplitude for g in got]
-        p, ext = extrapolate(amps, float(factors[1] / factors[0]))
+        p, ext = extrapolate(amps)
         mu = [[float(m.real), float(m.imag)] for m in got[-1].multipliers[:6]]
         row.update({"h": [g.h for g in got], "amplitude_shooting": amps, "order": p, "extrapolated": ext,
                     "difference": float(c.amplitude[i] / ext - 1), "stable_shooting": got[-1].stable,
