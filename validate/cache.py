@@ -117,8 +117,7 @@ def source_digest(root: Path, sources: tuple[str, ...] = MODEL_SOURCES) -> str:
 
 
 def model_hash(case) -> str:
-    """SHA-256 of what the models see of a case: :attr:`validate.case.Case.raw` without
-    :data:`NON_MODEL_TABLES`."""
+    """SHA-256 of what the models see of a case: :attr:`validate.case.Case.raw` without :data:`NON_MODEL_TABLES`."""
     return content_hash({k: v for k, v in case.raw.items() if k not in NON_MODEL_TABLES})
 
 

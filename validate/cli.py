@@ -176,8 +176,7 @@ NOT_A_SUCCESS = 1
 
 
 def not_a_success(why: list[str]) -> int:
-    """``0`` if ``why`` is empty, else one ``gmmval: not a success:`` line on stderr and
-    :data:`NOT_A_SUCCESS`."""
+    """``0`` if ``why`` is empty, else one ``gmmval: not a success:`` line on stderr and :data:`NOT_A_SUCCESS`."""
     if not why:
         return 0
     print(f"gmmval: not a success: {'; '.join(why)} (exit {NOT_A_SUCCESS})", file=sys.stderr)

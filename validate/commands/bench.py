@@ -140,8 +140,7 @@ def run(args) -> int:
 
 
 def _timed_sweeps(rom, settings, method: str = "hb"):
-    """The reference sweep up and down (:data:`BENCH`) by ``method``: (sweeps, hysteresis, wall s,
-    CPU s)."""
+    """The reference sweep up and down (:data:`BENCH`) by ``method``: (sweeps, hysteresis, wall s, CPU s)."""
     t0, c0 = time.perf_counter(), time.process_time()
     sweeps, hyst = run_sweeps(rom, settings, BENCH["w0"], BENCH["lo"], BENCH["hi"], BENCH["points"], "both", False,
                               None, method=method)
