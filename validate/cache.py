@@ -249,8 +249,7 @@ class Cache:
             raise CorruptEntry(f"{p}: body does not decode ({exc})") from None
 
     def write(self, key: CacheKey, payload: Mapping[str, Any], body: bytes | None = None) -> Path:
-        """Store a payload atomically (temporary file in the same directory, then rename);
-        ``body`` is its :func:`pack` if already made (by a worker)."""
+        """Store a payload atomically (``body``: its :func:`pack` if already made, by a worker)."""
         p = self.path(key)
         p.parent.mkdir(parents=True, exist_ok=True)
         body = pack(payload) if body is None else body

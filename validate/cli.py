@@ -85,9 +85,8 @@ def add_case_arguments(p: argparse.ArgumentParser) -> None:
 
 def add_output_arguments(p: argparse.ArgumentParser, *, json: str | None = None, csv: str | None = None,
                          out: str | None = None, out_default: str | None = None) -> None:
-    """The output options, each with its one meaning: ``--json`` prints JSON on stdout instead of
-    text, ``--csv FILE`` writes a table to FILE, ``--out DIR`` writes pages under DIR. Each
-    argument is the help text of one (None: the command has no such output)."""
+    """``--json`` (JSON on stdout instead of text), ``--csv FILE`` (a table), ``--out DIR`` (pages under
+    DIR), each argument the help text of one (None: the command has no such output)."""
     if json is not None:
         p.add_argument("--json", action="store_true", help=json)
     if csv is not None:
@@ -154,8 +153,8 @@ def make_executor(args):
 
 
 def make_cache(args, write: bool = True):
-    """The cache of ``--cache`` / ``--no-cache`` ($GMMVAL_CACHE, else .gmmval-cache/), checked before anything
-    is computed (:meth:`validate.cache.Cache.check`; ``write=False`` for a command that only reads it)."""
+    """The cache of ``--cache`` / ``--no-cache``, checked before anything is computed (``write=False``:
+    the command only reads it)."""
     cache = Cache(getattr(args, "cache", None), enabled=not getattr(args, "no_cache", False))
     source = "--cache" if getattr(args, "cache", None) else f"${ENV}" if os.environ.get(ENV) else "the cache directory"
     cache.check(source, write=write)
@@ -163,8 +162,7 @@ def make_cache(args, write: bool = True):
 
 
 def warn_fe_resolution(case, omega: float) -> None:
-    """A ``gmmval: warning:`` line for each way the case's FE mesh and step resolve the excitation at
-    ``--omega``, the run's highest, poorly (:func:`validate.case.fe_resolution`)."""
+    """A ``gmmval: warning:`` for each way the case's FE mesh and step resolve ``--omega`` poorly."""
     settings = resolve_settings(case)
     for text in fe_resolution(case, omega, element_counts(case, settings), settings.time_step, "--omega"):
         warnings.warn(CaseWarning(f"{case.path}: {text}"))
@@ -184,15 +182,13 @@ def not_a_success(why: list[str]) -> int:
 
 
 def print_json(obj, why: list[str] = (), **kw) -> int:
-    """``obj`` on stdout as strict JSON (:func:`validate.jsonout.dumps`, ``kw`` its options); the exit
-    status of :func:`not_a_success` for ``why``."""
+    """``obj`` on stdout as strict JSON (:func:`validate.jsonout.dumps`); the exit status of ``why``."""
     print(jsonout.dumps(obj, **kw))
     return not_a_success(list(why))
 
 
 def check_range(name: str, value: float, bounds: tuple[float, float, str]) -> float:
-    """A command-line number within ``bounds = (low, high, unit)`` (the case schema's plausible
-    ranges), else :class:`UserError` naming the option."""
+    """A command-line number within ``bounds = (low, high, unit)``, else :class:`UserError` naming the option."""
     low, high, unit = bounds
     if not low <= value <= high:          # also False for nan
         kind = "a positive number" if low > 0 else "a value"

@@ -266,8 +266,7 @@ class Executor:
         return self._client
 
     def warm(self, fn: Callable[[], Any]) -> None:
-        """Run ``fn`` once on every worker (imports, compiled-code caches) outside a timed region;
-        in this process when serial."""
+        """Run ``fn`` once on every worker (or here, when serial) outside a timed region."""
         if self.distributed:
             self.client().run(fn)
         else:

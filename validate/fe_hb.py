@@ -26,8 +26,7 @@ from .results import PeriodDoubling, ResponseCurve
 
 
 def default_range(case: Case) -> tuple[float, float]:
-    """The case's Omega range: ``[excitation] sweep``, else 3 % either side of the first
-    natural frequency of its corotational model."""
+    """The case's Omega range: ``[excitation] sweep``, else 3 % either side of its first resonance."""
     if case.excitation is not None and case.excitation.sweep is not None:
         return tuple(case.excitation.sweep)
     om1 = float(solve_modes(case_model(case), 1)[0][0])
@@ -41,8 +40,7 @@ def default_w0s(case: Case) -> tuple[float, ...]:
 
 
 def curves(runs, w0s, lam_range: tuple[float, float], *, harmonics: int = 0, executor=None) -> list:
-    """The FE curve in Omega over ``lam_range`` at each w0 of ``w0s``, computed together (a failed
-    one a :class:`validate.executor.Failed`)."""
+    """The FE curve in Omega over ``lam_range`` at each w0 of ``w0s`` (a failed one a ``Failed``)."""
     jobs = [runs.fe_curve_job("omega", v, *lam_range, harmonics=harmonics) for v in w0s]
     return runs.prefetch(jobs, executor, desc="FE curves by harmonic balance")
 

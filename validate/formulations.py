@@ -210,8 +210,7 @@ def window_amplitude(r: ResponseResult) -> float:
 
 
 def window_difference(r: ResponseResult, ref: ResponseResult, channel: str = "tip") -> tuple[np.ndarray, np.ndarray]:
-    """(t - t0, r - ref) of a channel over the common time of two runs from the same start, ``r``
-    interpolated onto ``ref``'s samples (both use the same step)."""
+    """(t - t0, r - ref) of a channel over the common time of two runs from the same start."""
     t = ref.t
     keep = t <= r.t[-1] + 1e-12
     y = np.interp(t[keep], r.t, np.asarray(r.channels[channel])) - np.asarray(ref.channels[channel])[keep]
@@ -326,8 +325,7 @@ def table(form: Formulations | None) -> pd.DataFrame:
 
 
 def metrics(form: Formulations | None, tab: pd.DataFrame, metric_cls) -> list:
-    """The registry's ``fe_formulation_*_<ELEMENT>`` metrics (:data:`validate.case.metrics.FORMULATION_PREFIXES`)
-    of every formulation other than the case's own, as ``metric_cls(key, value, reason)``."""
+    """The ``fe_formulation_*_<ELEMENT>`` metrics of every formulation but the own, as ``metric_cls``."""
     out = []
     if form is None:
         return out

@@ -100,8 +100,7 @@ class CaseResults:
 
 
 class Runner:
-    """The runs of a case under a profile: :class:`validate.runs.Runs` with the profile's
-    modes, points, durations and FE overrides."""
+    """The runs of a case under a profile: :class:`validate.runs.Runs` with the profile's settings."""
 
     def __init__(self, case: Case, profile: Profile, cache: Cache, compute: bool = True, progress: bool = False):
         self.case, self.profile = case, profile
@@ -115,8 +114,7 @@ class Runner:
 
     @cached_property
     def curve_range(self) -> tuple[float, float]:
-        """The Omega range of the response curves: ``[excitation] sweep``, else 3 % either side of
-        the first natural frequency (:func:`validate.fe_hb.default_range`)."""
+        """The Omega range of the response curves (:func:`validate.fe_hb.default_range`)."""
         return default_range(self.case)
 
     def rom_curve_job(self, model: str, order, w0: float) -> Job:
@@ -132,8 +130,7 @@ class Runner:
 
 
 def linear_frc(case: Case, profile: Profile, points: int = 801) -> dict[str, np.ndarray] | None:
-    """The linear modal model's amplitude over the sweep range at every level of the case (w0, or F
-    of point forces): the analytic curve under the ROM FRCs."""
+    """The linear modal model's amplitude over the sweep range at every level (w0 or F) of the case."""
     if case.excitation is None or case.excitation.sweep is None:
         return None
     modes = modes_from_case(case, profile.rom_modes)
@@ -152,8 +149,7 @@ def sweep_w0s(case: Case, profile: Profile) -> list[float]:
 
 
 def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
-    """The work of a case as :class:`Task` in dependency order and waves (:data:`PREPARE`,
-    :data:`FE_RUNS`, :data:`FE_CHECKS`), each storing its result in ``res`` or a :class:`Missing`."""
+    """The work of a case as :class:`Task` in dependency order and waves, storing into ``res``."""
     case, prof = runner.case, runner.profile
 
     def guarded(section: str, fn: Callable[[], None], on_fail: Callable[[str], None] | None = None):
@@ -219,8 +215,7 @@ ROM_ORDERS = (("LAGRANGE order 5", 5), ("LAGRANGE exact", "exact"))
 
 
 def _curve_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
-    """The FE's response curve at each w0 of the sweeps (a job each, run beside the FE steady
-    runs) and the Lagrangian ROM's curves of :data:`ROM_ORDERS`."""
+    """The FE's response curve at each w0 of the sweeps and the Lagrangian ROM's of :data:`ROM_ORDERS`."""
     out = []
     force = runner.case.force_driven
     for w0 in sweep_w0s(runner.case, runner.profile):
@@ -336,8 +331,7 @@ def _onto(obj, name: str) -> Callable[[Any], None]:
 
 
 def _point_tasks(runner: Runner, point: SteadyPoint, guarded) -> list[Task]:
-    """Every ROM's orbit at a steady point and the FE's there (by harmonic balance: exact in time,
-    no settling to wait for)."""
+    """Every ROM's orbit at a steady point and the FE's there (by harmonic balance)."""
     prof = runner.profile
     out = []
     for model in [prof.fe_start] + [m for m in MODELS if m != prof.fe_start]:

@@ -67,8 +67,7 @@ def _runs(case: Case, runs: Runs | None) -> Runs:
 
 def run_slewing(case: Case, profile: str = "fast", runs: Runs | None = None, models: Iterable[str] = MODELS,
                 gear_ratios: Iterable[float] | None = None, progress: bool = False) -> SlewingResults:
-    """Every model x drive x gear ratio (default ``[hub] gear_ratios``) of a slewing case under
-    ``profile``, through ``runs`` (default ``Runs(case)``)."""
+    """Every model x drive x gear ratio (default ``[hub] gear_ratios``) of a slewing case, cached."""
     runs = _runs(case, runs)
     models = tuple(models)
     for m in models:
@@ -129,8 +128,7 @@ COMPARED = ("theta", "theta_dot", "current", "tip", "root_moment", "q1", "q2")
 
 
 def compare_runs(a: SlewingResponse, ref: SlewingResponse) -> dict[str, float]:
-    """relative_difference of each channel of :data:`COMPARED` both runs have, and the tip's signed
-    peak difference, a vs ref."""
+    """The relative difference of each channel of :data:`COMPARED` and the tip's peak difference, a vs ref."""
     ia, ib = _common(a, ref)
     out = {f"{c}_rel": relative_difference(a[c][ia], ref[c][ib]) for c in COMPARED
            if c in a.channels and c in ref.channels}

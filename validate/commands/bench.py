@@ -380,8 +380,7 @@ def _fe_hb(case) -> dict:
 
 
 def _warm(case, state) -> None:
-    """A few steps of the sweep's FE model: imports and the compiled corotational kernels loaded
-    (numba's cache) in the process that runs it, before the timing."""
+    """A few steps of the sweep's FE model: imports and compiled kernels loaded before the timing."""
     fem_response(case, SWEEP_BENCH["omegas"][0], SWEEP_BENCH["w0"], initial_state=state, t_max=state.t0 + 0.01,
                  **{k: v for k, v in SWEEP_BENCH["fem"].items() if k != "steady_tol"})
 

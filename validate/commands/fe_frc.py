@@ -64,8 +64,7 @@ def run(args) -> int:
 
 
 def _period_doubling(args, case) -> int:
-    """The period-doubling study of the case, FE against the Lagrangian ROM: each model's period
-    doublings and period-2 branches in w0 and in Omega (:mod:`validate.subharmonic`)."""
+    """The period-doubling study of the case, FE against the Lagrangian ROM, in w0 and in Omega."""
     study = case.excitation.period_doubling
     if study is None:
         raise UserError(f"{args.case}: excitation.period_doubling: missing; --period-doubling needs the table "
@@ -127,8 +126,7 @@ def _parse_w0s(text: str, force: bool = False) -> tuple[float, ...]:
 
 
 def _harmonic_balance(args, case) -> int:
-    """The FE curves by continuation, printed, as JSON or CSV; with --mesh and --verify their
-    checks; with --out their page."""
+    """The FE curves by continuation, their checks (--mesh, --verify) and their page (--out)."""
     if not 0 <= args.harmonics <= 40:
         raise UserError(f"--harmonics {args.harmonics}: expected an integer in 1..40 (0: by the energy test)")
     force = case.force_driven
