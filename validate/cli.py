@@ -18,7 +18,7 @@ from . import __version__, jsonout
 from .cache import ENV, Cache
 from .case import FORCE_RANGE, W0_RANGE, CaseError, CaseWarning, fe_resolution
 from .errors import UserError
-from .executor import Executor
+from .executor import Executor, one_line
 
 #: the subcommands, in the order ``--help`` lists them, with the line it shows for each (each
 #: is a module of validate/commands, imported only when it runs or its --help is asked for)
@@ -215,14 +215,14 @@ def solver_failure(exc: BaseException, case_file: str | None) -> str | None:
     kind = type(exc).__name__
     where = f"{case_file}: " if case_file else ""
     if kind in ("RootFindingError", "LinAlgError"):
-        return (f"{where}the GMM natural frequencies could not be resolved ({kind}: {_one_line(exc)}); "
+        return (f"{where}the GMM natural frequencies could not be resolved ({kind}: {one_line(exc)}); "
                 "expected a structure the root finder resolves: check [materials] E and density, [sections] "
                 "b and h and [[beams]] length, or change [gmm] modes / scan_points_per_root")
     if kind == "FemSolveError":
-        return f"{where}{_one_line(exc)}"
+        return f"{where}{one_line(exc)}"
     if isinstance(exc, OSError) and exc.filename is not None:
         # a refusal the checks before the run could not foresee (the disk full, a folder removed)
-        return f"{exc.filename}: {exc.strerror or _one_line(exc)}; expected a path this run can read and write"
+        return f"{exc.filename}: {exc.strerror or one_line(exc)}; expected a path this run can read and write"
     return None
 
 
@@ -277,11 +277,6 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
 
 
-def _one_line(text: str) -> str:
-    """A message on one line (a solver's multi-line text joined), for ``gmmval: error:``."""
-    return " ".join(part.strip() for part in str(text).splitlines() if part.strip())
-
-
 #: the exit status when the reader closed the pipe (``gmmval modal CASE | head -1``): SIGPIPE's, 128 + 13
 SIGPIPE_STATUS = 141
 
@@ -313,7 +308,7 @@ def main(argv: list[str] | None = None) -> int:
             code = int(args.func(args) or 0)
             sys.stdout.flush()                         # a closed pipe shows here, not at exit
         except (CaseError, UserError) as exc:
-            print(f"gmmval: error: {_one_line(exc)}", file=sys.stderr)
+            print(f"gmmval: error: {one_line(exc)}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:
             print("gmmval: interrupted", file=sys.stderr)
@@ -328,7 +323,7 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     shown = []
     for w in caught:
-        text = _one_line(w.message)
+        text = one_line(w.message)
         if issubclass(w.category, CaseWarning) and text not in shown:
             shown.append(text)
             print(f"gmmval: warning: {text}", file=sys.stderr)

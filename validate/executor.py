@@ -135,9 +135,14 @@ def unwrap(outcome):
     return outcome
 
 
+def one_line(text) -> str:
+    """A message on one line (a solver's multi-line text joined)."""
+    return " ".join(part.strip() for part in str(text).splitlines() if part.strip())
+
+
 def describe(exc: BaseException) -> str:
     """``Type: message`` on one line."""
-    text = " ".join(part.strip() for part in str(exc).splitlines() if part.strip())
+    text = one_line(exc)
     if isinstance(exc, Deterministic):
         return text
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
