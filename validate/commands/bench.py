@@ -28,8 +28,7 @@ from ..runs import Runs, rom_start
 from ..text import numbers
 from .rom_sweep import run_sweeps
 
-#: the reference sweep: a 4-mode CNDM up-and-down sweep of 100 points over 31.5..33.5 rad/s;
-#: wall-time targets for shooting, for harmonic balance and for harmonic balance with 8 modes
+#: the reference sweep (up and down) and its wall-time targets: by shooting, by HB, by HB with 8 modes
 BENCH = {"modes": 4, "lo": 31.5, "hi": 33.5, "points": 100, "w0": 0.0008, "target_s": 60.0,
          "hb_target_s": 1.0, "hb_modes_large": 8, "hb_large_target_s": 3.0, "order5_ratio_max": 3.0}
 #: the FE benchmark: one nonlinear steady point of the paper (Fig. 6) for a fixed simulated time
@@ -40,17 +39,14 @@ FE_BENCH = {"omega": 32.34, "w0": 0.0008, "sim_s": 2.0, "start": "LAGRANGE"}
 #: 0.3 m at h = 2.5e-4 s (0.034 %; its default 16 are for the larger amplitudes at Omega = 32.0 rad/s);
 #: Beam2D its default 320 linear elements per 0.3 m
 FE_FORMULATIONS = {"ancf": {}, "beam2d": {}, "corotational": {"element_length": 0.3 / 8}}
-#: the FE harmonic balance of ``bench --fe``: the T-beam's FE response curves at two amplitudes (through
-#: every fold of the 1.2 mm curve) on two processes, and one point at the 0.8 mm peak by HB (from scratch),
-#: by shooting and by the transient (from the LAGRANGE orbit); targets: the curves within 60 s wall, the
-#: point >= 100 x cheaper than shooting
+#: the FE harmonic balance of ``bench --fe``: the T-beam's FE curves at two amplitudes (through every fold
+#: of the 1.2 mm curve) on two processes, and one point at the 0.8 mm peak by HB, shooting and the transient
 FE_HB_BENCH = {"w0s": (0.0008, 0.0012), "range": (31.6, 32.6), "omega": 32.05, "w0": 0.0008, "start": "LAGRANGE",
                "frc_target_s": 60.0, "point_ratio_target": 100.0}
 #: the name of the FE harmonic-balance block in ``--fe-elements``
 FE_HB = "hb"
-#: the FE sweep of ``bench --workers N``: the corotational model at its matched-accuracy mesh from the
-#: LAGRANGE orbit at six Omegas through the first resonance, every run exactly ``sim_s`` simulated seconds
-#: (steady_tol below round-off: the same work however it is split); the target: a ratio >= 1.8 on 2 workers
+#: the FE sweep of ``bench --workers N``: the corotational model at its matched-accuracy mesh, every run
+#: exactly ``sim_s`` simulated seconds (steady_tol below round-off: the same work however it is split)
 SWEEP_BENCH = {"w0": 0.0008, "omegas": (31.9, 32.0, 32.1, 32.2, 32.3, 32.4), "start": "LAGRANGE", "sim_s": 20.0,
                "fem": {"element": "corotational", "element_length": 0.3 / 8, "steady_tol": 1e-12},
                "target_ratio": 1.8}
