@@ -339,17 +339,11 @@ def metrics(form: Formulations | None, tab: pd.DataFrame, metric_cls) -> list:
         for prefix in FORMULATION_PREFIXES:
             key = f"{prefix}_{e}"
             if prefix == "fe_formulation_window_diff_pct_max":
-                vals = []
-                for fp in form.points:
-                    r, ref = fp.window.get(e), fp.window.get(form.own)
-                    if r is None or ref is None:
-                        vals = None
-                        break
-                    _, d = window_difference(r, ref)
-                    vals.append(float(np.max(np.abs(d))) / window_amplitude(ref) * 100.0)
-                ok = bool(vals)
-                out.append(metric_cls(key, max(vals) if ok else None,
-                                      "" if ok else (notes or "no window runs")))
+                runs = [(fp.window.get(e), fp.window.get(form.own)) for fp in form.points]
+                ok = bool(runs) and all(r is not None and ref is not None for r, ref in runs)
+                worst = max(float(np.max(np.abs(window_difference(r, ref)[1]))) / window_amplitude(ref) * 100.0
+                            for r, ref in runs) if ok else None
+                out.append(metric_cls(key, worst, "" if ok else (notes or "no window runs")))
                 continue
             rows = tab[(tab.kind == kinds[prefix]) & (tab.element == e)]
             d = rows.diff_pct.to_numpy(float)

@@ -238,12 +238,10 @@ def verify_points(res: CaseResults, count: int) -> list[tuple[float, float, int]
     """The points of the time-domain verification (:func:`validate.fe_hb.attracting_points`) on the
     FE curve of the largest w0: [(w0, Omega, index)], chosen once."""
     if res.verify_points is None:
-        res.verify_points = []
-        if res.fe_curves:
-            w0 = max(res.fe_curves)
-            c = res.fe_curves[w0]
-            if c.parameter == "omega" and len(c.values):
-                res.verify_points = [(w0, float(c.values[i]), i) for i in fe_hb.attracting_points(c, count)]
+        w0 = max(res.fe_curves, default=None)
+        c = res.fe_curves.get(w0)
+        on_curve = c is not None and c.parameter == "omega" and len(c.values)
+        res.verify_points = [(w0, float(c.values[i]), i) for i in fe_hb.attracting_points(c, count)] if on_curve else []
     return res.verify_points
 
 
