@@ -73,16 +73,16 @@ def _period_doubling(args, case) -> int:
     lo, hi = _omega_range(args, study.omega_range)
     runs = Runs(case, make_cache(args), progress=show_progress(args))
     rom = f"LAGRANGE {args.modes} modes"
-    spec = [(label, model, n, parameter, fixed, span)
+    spec = {(label, parameter): (model, n, fixed, span)
             for label, model, n in (("FE", "fe", None), (rom, "LAGRANGE", args.modes))
-            for parameter, fixed, span in (("w0", study.omega, study.level_range), ("omega", level, (lo, hi)))]
+            for parameter, fixed, span in (("w0", study.omega, study.level_range), ("omega", level, (lo, hi)))}
     t0 = time.perf_counter()
     with make_executor(args) as executor:
-        got = runs.prefetch([runs.period_doubling_job(model, parameter, fixed, *span, n, 3 if n else None)
-                             for _, model, n, parameter, fixed, span in spec], executor, desc="period doubling")
-    failures = [f"{label} in {parameter}: {r.error}" for (label, _, _, parameter, _, _), r in zip(spec, got)
-                if isinstance(r, Failed)]
-    results = {(label, parameter): r for (label, _, _, parameter, _, _), r in zip(spec, got) if not isinstance(r, Failed)}
+        got = dict(zip(spec, runs.prefetch([runs.period_doubling_job(model, parameter, fixed, *span, n, 3 if n else None)
+                                            for (_, parameter), (model, n, fixed, span) in spec.items()],
+                                           executor, desc="period doubling")))
+    failures = [f"{label} in {parameter}: {r.error}" for (label, parameter), r in got.items() if isinstance(r, Failed)]
+    results = {k: r for k, r in got.items() if not isinstance(r, Failed)}
     if args.json:
         return print_json({"case": case.name, "omega": study.omega, "level": level, "omega_range": [lo, hi],
                            "models": {f"{label} in {parameter}": period_doubling_dict(r)

@@ -43,13 +43,16 @@ def register(p) -> None:
     add_run_options(p, cache=False, executor=False)
 
 
-def check_range(lo: float, hi: float, points: int, option: str = "--omega-range", unit: str = "rad/s") -> None:
+def check_range(lo: float, hi: float, points: int, option: str = "--omega-range",
+                unit: str = "rad/s") -> tuple[float, float]:
+    """(LO, HI) of a sweep's range option, 0 < LO < HI, with 2..10000 ``--points``; else :class:`UserError`."""
     positive(option, lo)
     positive(option, hi)
     if not hi > lo:
         raise UserError(f"{option} {lo:g} {hi:g}: expected 0 < LO < HI ({unit})")
     if not 2 <= points <= 10000:
         raise UserError(f"--points {points}: expected at least 2 points (and at most 10000)")
+    return lo, hi
 
 
 def run_sweeps(rom, settings, w0, lo, hi, points, direction, progress, provenance, parameter="omega",
@@ -84,15 +87,13 @@ def run(args) -> int:
             raise UserError("a force-response curve takes --omega W and --w0-range LO HI (and neither --w0 nor "
                             "--omega-range)")
         parameter, fixed, unit = "w0", positive("--omega", args.omega), "m"
-        lo, hi = args.w0_range
-        check_range(lo, hi, args.points, "--w0-range", "m")
+        lo, hi = check_range(*args.w0_range, args.points, "--w0-range", "m")
     else:
         if args.w0 is None or args.omega_range is None:
             raise UserError("a frequency sweep takes --w0 A and --omega-range LO HI (a force-response curve: "
                             "--omega W and --w0-range LO HI)")
         parameter, fixed, unit = "omega", positive("--w0", args.w0), "rad/s"
-        lo, hi = args.omega_range
-        check_range(lo, hi, args.points)
+        lo, hi = check_range(*args.omega_range, args.points)
     check_file(args.csv, "--csv")
     prov = Provenance(case_name=case.name, case_hash=case.hash(), model=rom.name,
                       settings={"terms": args.terms, "method": args.method})
