@@ -78,9 +78,9 @@ def _period_doubling(args, case) -> int:
             for parameter, fixed, span in (("w0", study.omega, study.level_range), ("omega", level, (lo, hi)))}
     t0 = time.perf_counter()
     with make_executor(args) as executor:
-        got = dict(zip(spec, runs.prefetch([runs.period_doubling_job(model, parameter, fixed, *span, n, 3 if n else None)
-                                            for (_, parameter), (model, n, fixed, span) in spec.items()],
-                                           executor, desc="period doubling")))
+        jobs = [runs.period_doubling_job(model, parameter, fixed, *span, n, 3 if n else None)
+                for (_, parameter), (model, n, fixed, span) in spec.items()]
+        got = dict(zip(spec, runs.prefetch(jobs, executor, desc="period doubling")))
     failures = [f"{label} in {parameter}: {r.error}" for (label, parameter), r in got.items() if isinstance(r, Failed)]
     results = {k: r for k, r in got.items() if not isinstance(r, Failed)}
     if args.json:
