@@ -59,7 +59,7 @@ DESCRIPTION = ("Time a 4-mode up-and-down frequency sweep of 100 points over 31.
                "side, with their ratio and agreement (amplitudes, jumps, stability verdicts at every point); the same "
                "sweep by harmonic balance with 8 modes (target: 3 s); the time of one HB residual by DFT matrices, "
                "numpy FFTs and exact convolution (CNDM unless --model). With --fe, time the FE side instead "
-               "(--fe-elements): the modal analysis at the matched-accuracy mesh and FE_SIM_S simulated seconds of "
+               "(--fe-elements): the modal analysis at the matched-accuracy mesh and --t-max simulated seconds of "
                "the nonlinear transient at Omega = 32.34 rad/s, w0 = 0.0008 m started on the LAGRANGE orbit, for each "
                "of the ANCF, Beam2D and corotational formulations (wall and CPU seconds per simulated second and the "
                "CPU ratios to the corotational model), and the corotational model's harmonic balance: the T-beam's FE "
