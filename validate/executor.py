@@ -336,22 +336,18 @@ class Executor:
         waiting = iter(range(len(jobs)))
         done = as_completed()
 
-        def submit() -> bool:
-            k = next(waiting, None)
-            if k is None:
-                return False
-            job = jobs[k]
-            fut = client.submit(execute, job.task, job.key.version, packed, pure=False,
-                                key=f"{job.key.kind}-{job.key.model}-{job.key.digest[:12]}-{uuid.uuid4().hex[:8]}")
-            index[fut.key] = k
-            live.add(fut)
-            done.add(fut)
-            return True
-
         def fill() -> None:
             # re-read the cluster's size each time: workers may join or leave during a sweep
-            while len(live) < max(1, sum(client.nthreads().values())) and submit():
-                pass
+            while len(live) < max(1, sum(client.nthreads().values())):
+                k = next(waiting, None)
+                if k is None:
+                    return
+                job = jobs[k]
+                fut = client.submit(execute, job.task, job.key.version, packed, pure=False,
+                                    key=f"{job.key.kind}-{job.key.model}-{job.key.digest[:12]}-{uuid.uuid4().hex[:8]}")
+                index[fut.key] = k
+                live.add(fut)
+                done.add(fut)
 
         try:
             fill()
