@@ -263,10 +263,9 @@ class Executor:
         services = self._client.scheduler_info().get("services", {})
         self.dashboard = self._client.dashboard_link if "dashboard" in services else None
         where = self.describe() + (f" (scheduler {self._client.scheduler.address})" if self.workers else "")
-        note = ""
-        if self.dashboard and self.workers is not None and importlib.util.find_spec("bokeh") is None:
-            # the scheduler runs here: without bokeh its /status page is only a notice
-            note = " (the plots need bokeh, not installed here; the task and worker tables are under /info)"
+        # the scheduler runs here: without bokeh its /status page is only a notice
+        note = (" (the plots need bokeh, not installed here; the task and worker tables are under /info)"
+                if self.dashboard and self.workers is not None and importlib.util.find_spec("bokeh") is None else "")
         print(f"gmmval: runs on {where}; dask dashboard " + (self.dashboard or "not served") + note, file=sys.stderr)
         return self._client
 
