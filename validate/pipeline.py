@@ -288,14 +288,14 @@ def _period_doubling_tasks(runner: Runner, res: CaseResults, guarded) -> list[Ta
     period-2 branches; the multiple-scales reference; the FE transient above the period doubling."""
     study = runner.case.excitation.period_doubling
     modes = runner.profile.rom_modes
+    spans = (("w0", study.omega, study.level_range), ("omega", study.level, study.omega_range))
     out = [run_task(runner.runs, f"{label} period doubling in {parameter}",
                     f"{label} period-doubling study in {'Omega' if parameter == 'omega' else 'w0'}",
                     lambda model=model, n=n, order=order, parameter=parameter, fixed=fixed, span=span:
                     runner.runs.period_doubling_job(model, parameter, fixed, *span,
                                                     None if model == "fe" else n or modes, order),
                     _into(res.period_doubling, (label, parameter)), guarded, FE_RUNS if model == "fe" else PREPARE)
-           for label, model, n, order in PD_MODELS
-           for parameter, fixed, span in (("w0", study.omega, study.level_range), ("omega", study.level, study.omega_range))]
+           for label, model, n, order in PD_MODELS for parameter, fixed, span in spans]
 
     def mms():
         res.mms = runner.runs.multiple_scales(study, modes)
