@@ -183,13 +183,9 @@ def harmonic_tables(case: Case, c: ResponseCurve) -> list[dict]:
     orbits = c.info.get("orbits") or {}
     where = ([("the peak", orbits["peak"])] if orbits.get("peak") else []) + [
         (f"next to the fold at {f['at']:.6g}", o) for f, o in zip(c.folds, orbits.get("next_to_folds", []))]
-    out = []
-    for label, o in where:
-        H = (len(o["c"]) - 1) // 2
-        hs = sorted(set(range(1, H + 5, 2)) | {H, H + 4})
-        out.append({"where": label, "omega": o["omega"], "w0": o["w0"], "H": H,
-                    "rows": harmonic_table(model, o, hs)})
-    return out
+    where = [(label, o, (len(o["c"]) - 1) // 2) for label, o in where]          # and the energy test's H
+    return [{"where": label, "omega": o["omega"], "w0": o["w0"], "H": H,
+             "rows": harmonic_table(model, o, sorted(set(range(1, H + 5, 2)) | {H, H + 4}))} for label, o, H in where]
 
 
 #: the mesh study's levels: twice and four times the elements of the case's mesh
