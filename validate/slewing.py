@@ -269,10 +269,8 @@ def convergence_study(case: Case, profile: str = "fast", runs: Runs | None = Non
                      "peak_q2": float(np.abs(r["q2"]).max()) if "q2" in r.channels else float("nan"),
                      "theta_end": float(r["theta"][-1]), "peak_theta_dot": float(np.abs(r["theta_dot"]).max()),
                      "peak_root_moment": float(np.abs(r["root_moment"]).max()), "wall_time": float(r.wall_time)})
-    for model in ("rom_b", "fem"):
+    for model in ("rom_b", "fem"):               # both in the study (CONVERGENCE_MODES, CONVERGENCE_MESHES)
         mine = [r for r in rows if r["model"] == model]
-        if not mine:
-            continue
         ref = mine[-1]
         for r in mine:
             for q in ("peak_tip", "peak_q1", "peak_q2", "theta_end", "peak_theta_dot", "peak_root_moment"):
