@@ -29,14 +29,11 @@ def run(args) -> int:
     res = modal_result(case, args.modes)
     elapsed = time.perf_counter() - t0
     ref_g, ref_f = case.reference.frequencies_gmm, case.reference.frequencies_fem
-    rows = []
-    for r, om in enumerate(res.omega):
-        pg = ref_g[r] if r < len(ref_g) else None
-        pf = ref_f[r] if r < len(ref_f) else None
-        rows.append({"n": r + 1, "omega": float(om), "f_hz": float(om / (2 * np.pi)),
-                     "paper_gmm": pg, "paper_fem": pf,
-                     "re_pct_paper_gmm": None if pg is None else float(re_pct(om, pg)),
-                     "re_pct_paper_fem": None if pf is None else float(re_pct(om, pf))})
+    refs = [(ref_g[r] if r < len(ref_g) else None, ref_f[r] if r < len(ref_f) else None) for r in range(len(res.omega))]
+    rows = [{"n": r + 1, "omega": float(om), "f_hz": float(om / (2 * np.pi)), "paper_gmm": pg, "paper_fem": pf,
+             "re_pct_paper_gmm": None if pg is None else float(re_pct(om, pg)),
+             "re_pct_paper_fem": None if pf is None else float(re_pct(om, pf))}
+            for r, (om, (pg, pf)) in enumerate(zip(res.omega, refs))]
     if args.json:
         return print_json({"case": case.name, "modes": rows, "seconds": elapsed,
                            "reference": case.reference.source or None}, indent=2)
