@@ -216,17 +216,13 @@ ROM_ORDERS = (("LAGRANGE order 5", 5), ("LAGRANGE exact", "exact"))
 
 def _curve_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
     """The FE's response curve at each w0 of the sweeps and the Lagrangian ROM's of :data:`ROM_ORDERS`."""
-    out = []
-    force = runner.case.force_driven
-    for w0 in sweep_w0s(runner.case, runner.profile):
-        out.append(run_task(runner.runs, f"FE curve w0={w0:g}", f"FE response curve at {level_text(w0, force)}",
-                             lambda w0=w0: runner.runs.fe_curve_job("omega", w0, *runner.curve_range),
-                             _into(res.fe_curves, w0), guarded, FE_RUNS))
-        for label, order in ROM_ORDERS:
-            out.append(run_task(runner.runs, f"{label} curve w0={w0:g}", f"ROM {label} response curve at {level_text(w0, force)}",
-                                 lambda order=order, w0=w0: runner.rom_curve_job("LAGRANGE", order, w0),
-                                 _into(res.rom_curves, (label, w0)), guarded, PREPARE))
-    return out
+    force, w0s = runner.case.force_driven, sweep_w0s(runner.case, runner.profile)
+    return [run_task(runner.runs, f"FE curve w0={w0:g}", f"FE response curve at {level_text(w0, force)}",
+                     lambda w0=w0: runner.runs.fe_curve_job("omega", w0, *runner.curve_range),
+                     _into(res.fe_curves, w0), guarded, FE_RUNS) for w0 in w0s] + [
+        run_task(runner.runs, f"{label} curve w0={w0:g}", f"ROM {label} response curve at {level_text(w0, force)}",
+                 lambda order=order, w0=w0: runner.rom_curve_job("LAGRANGE", order, w0),
+                 _into(res.rom_curves, (label, w0)), guarded, PREPARE) for w0 in w0s for label, order in ROM_ORDERS]
 
 
 #: the transients that verify the FE curve: the project's corotational element (the curve's own
