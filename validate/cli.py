@@ -1,7 +1,7 @@
 """The ``gmmval`` command line.
 
-Each subcommand lives in :mod:`validate.commands` as a module with ``register(subparsers)``;
-this module only assembles them and turns user errors into one-line messages (exit 2).
+Each subcommand lives in :mod:`validate.commands` as a module (:func:`build_parser`); this module
+only assembles them and turns user errors into one-line messages (exit 2).
 """
 from __future__ import annotations
 
@@ -14,11 +14,11 @@ import warnings
 
 from fem.mesh import element_counts, resolve_settings
 
-from . import __version__
+from . import __version__, jsonout
 from .cache import ENV, Cache
 from .case import FORCE_RANGE, W0_RANGE, CaseError, CaseWarning, fe_resolution
 from .errors import UserError
-from .executor import Executor
+from .executor import Executor, one_line
 
 #: the subcommands, in the order ``--help`` lists them, with the line it shows for each (each
 #: is a module of validate/commands, imported only when it runs or its --help is asked for)
@@ -85,9 +85,8 @@ def add_case_arguments(p: argparse.ArgumentParser) -> None:
 
 def add_output_arguments(p: argparse.ArgumentParser, *, json: str | None = None, csv: str | None = None,
                          out: str | None = None, out_default: str | None = None) -> None:
-    """The output options, each with its one meaning: ``--json`` prints JSON on stdout instead of
-    text, ``--csv FILE`` writes a table to FILE, ``--out DIR`` writes pages under DIR. Each
-    argument is the help text of one (None: the command has no such output)."""
+    """``--json`` (JSON on stdout instead of text), ``--csv FILE`` (a table), ``--out DIR`` (pages under
+    DIR), each argument the help text of one (None: the command has no such output)."""
     if json is not None:
         p.add_argument("--json", action="store_true", help=json)
     if csv is not None:
@@ -96,17 +95,26 @@ def add_output_arguments(p: argparse.ArgumentParser, *, json: str | None = None,
         p.add_argument("--out", metavar="DIR", default=out_default, help=out)
 
 
-def add_cache_arguments(p: argparse.ArgumentParser, *, no_cache: bool = True) -> None:
-    """``--cache DIR`` and (unless the command only reads the cache) ``--no-cache``."""
-    p.add_argument("--cache", metavar="DIR", default=None,
-                   help=f"cache directory (default ${ENV} or .gmmval-cache/ in the working directory)")
-    if no_cache:
+def add_run_options(p: argparse.ArgumentParser, *, cache: bool = True, no_cache: bool = True,
+                    progress: bool = True, executor: bool = True) -> None:
+    """Where a command's runs are kept and computed: ``--cache DIR`` and (unless the command only
+    reads the cache) ``--no-cache``; ``--no-progress`` (read by :func:`show_progress`); ``--workers N``
+    / ``--scheduler ADDRESS`` (:class:`validate.executor.Executor`)."""
+    if cache:
+        p.add_argument("--cache", metavar="DIR", default=None,
+                       help=f"cache directory (default ${ENV} or .gmmval-cache/ in the working directory)")
+    if cache and no_cache:
         p.add_argument("--no-cache", action="store_true", help="compute everything; read and write no cache")
-
-
-def add_progress_argument(p: argparse.ArgumentParser) -> None:
-    """``--no-progress``: no progress bars (read by :func:`show_progress`)."""
-    p.add_argument("--no-progress", action="store_true", help="no progress bars (shown on a terminal otherwise)")
+    if progress:
+        p.add_argument("--no-progress", action="store_true", help="no progress bars (shown on a terminal otherwise)")
+    if executor:
+        g = p.add_mutually_exclusive_group()
+        g.add_argument("--workers", type=int, metavar="N",
+                       help="compute the independent runs (FE runs, ROM sweeps, studies) on a dask LocalCluster of N "
+                            "worker processes (one thread each); results go into the cache as serial runs do")
+        g.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                       help="submit the independent runs to a running dask scheduler (default $GMMVAL_SCHEDULER; "
+                            "start one with `dask scheduler` and workers with `dask worker tcp://HOST:PORT`)")
 
 
 def show_progress(args) -> bool:
@@ -139,26 +147,14 @@ def models_of(args, choices) -> tuple[str, ...]:
     return tuple(canon[m.upper()] for m in picked)
 
 
-def add_executor_arguments(p: argparse.ArgumentParser) -> None:
-    """``--workers N`` / ``--scheduler ADDRESS``: where the independent runs are computed
-    (:class:`validate.executor.Executor`)."""
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--workers", type=int, metavar="N",
-                   help="compute the independent runs (FE runs, ROM sweeps, studies) on a dask LocalCluster of N worker processes (one thread "
-                        "each); results go into the cache as serial runs do")
-    g.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                   help="submit the independent runs to a running dask scheduler (default $GMMVAL_SCHEDULER; "
-                        "start one with `dask scheduler` and workers with `dask worker tcp://HOST:PORT`)")
-
-
 def make_executor(args):
     """The executor of ``--workers`` / ``--scheduler`` (serial without either, or ``$GMMVAL_SCHEDULER``)."""
     return Executor.from_options(args.workers, args.scheduler, progress=show_progress(args))
 
 
 def make_cache(args, write: bool = True):
-    """The cache of ``--cache`` / ``--no-cache`` ($GMMVAL_CACHE, else .gmmval-cache/), checked before anything
-    is computed (:meth:`validate.cache.Cache.check`; ``write=False`` for a command that only reads it)."""
+    """The cache of ``--cache`` / ``--no-cache``, checked before anything is computed (``write=False``:
+    the command only reads it)."""
     cache = Cache(getattr(args, "cache", None), enabled=not getattr(args, "no_cache", False))
     source = "--cache" if getattr(args, "cache", None) else f"${ENV}" if os.environ.get(ENV) else "the cache directory"
     cache.check(source, write=write)
@@ -166,8 +162,7 @@ def make_cache(args, write: bool = True):
 
 
 def warn_fe_resolution(case, omega: float) -> None:
-    """A ``gmmval: warning:`` line for each way the case's FE mesh and step resolve the excitation at
-    ``--omega``, the run's highest, poorly (:func:`validate.case.fe_resolution`)."""
+    """A ``gmmval: warning:`` for each way the case's FE mesh and step resolve ``--omega`` poorly."""
     settings = resolve_settings(case)
     for text in fe_resolution(case, omega, element_counts(case, settings), settings.time_step, "--omega"):
         warnings.warn(CaseWarning(f"{case.path}: {text}"))
@@ -179,17 +174,21 @@ NOT_A_SUCCESS = 1
 
 
 def not_a_success(why: list[str]) -> int:
-    """``0`` if ``why`` is empty, else one ``gmmval: not a success:`` line on stderr and
-    :data:`NOT_A_SUCCESS`."""
+    """``0`` if ``why`` is empty, else one ``gmmval: not a success:`` line on stderr and :data:`NOT_A_SUCCESS`."""
     if not why:
         return 0
     print(f"gmmval: not a success: {'; '.join(why)} (exit {NOT_A_SUCCESS})", file=sys.stderr)
     return NOT_A_SUCCESS
 
 
+def print_json(obj, why: list[str] = (), **kw) -> int:
+    """``obj`` on stdout as strict JSON (:func:`validate.jsonout.dumps`); the exit status of ``why``."""
+    print(jsonout.dumps(obj, **kw))
+    return not_a_success(list(why))
+
+
 def check_range(name: str, value: float, bounds: tuple[float, float, str]) -> float:
-    """A command-line number within ``bounds = (low, high, unit)`` (the case schema's plausible
-    ranges), else :class:`UserError` naming the option."""
+    """A command-line number within ``bounds = (low, high, unit)``, else :class:`UserError` naming the option."""
     low, high, unit = bounds
     if not low <= value <= high:          # also False for nan
         kind = "a positive number" if low > 0 else "a value"
@@ -216,14 +215,14 @@ def solver_failure(exc: BaseException, case_file: str | None) -> str | None:
     kind = type(exc).__name__
     where = f"{case_file}: " if case_file else ""
     if kind in ("RootFindingError", "LinAlgError"):
-        return (f"{where}the GMM natural frequencies could not be resolved ({kind}: {_one_line(exc)}); "
+        return (f"{where}the GMM natural frequencies could not be resolved ({kind}: {one_line(exc)}); "
                 "expected a structure the root finder resolves: check [materials] E and density, [sections] "
                 "b and h and [[beams]] length, or change [gmm] modes / scan_points_per_root")
     if kind == "FemSolveError":
-        return f"{where}{_one_line(exc)}"
+        return f"{where}{one_line(exc)}"
     if isinstance(exc, OSError) and exc.filename is not None:
         # a refusal the checks before the run could not foresee (the disk full, a folder removed)
-        return f"{exc.filename}: {exc.strerror or _one_line(exc)}; expected a path this run can read and write"
+        return f"{exc.filename}: {exc.strerror or one_line(exc)}; expected a path this run can read and write"
     return None
 
 
@@ -250,7 +249,10 @@ class _HelpFormatter(argparse.HelpFormatter):
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The ``gmmval`` parser with every subcommand's options, or with ``only`` that one's (the others
-    by name and help line only): a command then imports its own modules, not the others'."""
+    by name and help line only): a command then imports its own modules, not the others'.
+
+    A command is a module of validate/commands with ``DESCRIPTION``, ``register(parser)`` (its own
+    options, after CASE and ``--set`` unless its ``CASE`` is False) and ``run(args)``."""
     parser = _Parser(prog="gmmval", description="Cross-validate global-mode reduced-order models of beam structures "
                      "against geometrically nonlinear finite elements, from one TOML case file.")
     parser.add_argument("--version", action="version", version=f"gmmval {__version__}")
@@ -260,21 +262,19 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         if only is not None and name != only:
             sub.add_parser(name, help=COMMANDS[name])
             continue
-        importlib.import_module(f".commands.{name.replace('-', '_')}", __package__).register(sub)
-        cmd = sub.choices[name]
-        cmd.formatter_class = _HelpFormatter
-        cmd.epilog = "examples:\n" + "\n".join(f"  {e}" for e in EXAMPLES[name])
+        command = importlib.import_module(f".commands.{name.replace('-', '_')}", __package__)
+        p = sub.add_parser(name, help=COMMANDS[name], description=command.DESCRIPTION, formatter_class=_HelpFormatter,
+                           epilog="examples:\n" + "\n".join(f"  {e}" for e in EXAMPLES[name]))
+        if getattr(command, "CASE", True):
+            add_case_arguments(p)
+        command.register(p)
+        p.set_defaults(func=command.run)
     return parser
 
 
 #: what argparse takes for a number, not an option (its own pattern only knows -1 and -.5), so that
 #: ``--w0 -1e-4`` reaches the range check
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
-
-
-def _one_line(text: str) -> str:
-    """A message on one line (a solver's multi-line text joined), for ``gmmval: error:``."""
-    return " ".join(part.strip() for part in str(text).splitlines() if part.strip())
 
 
 #: the exit status when the reader closed the pipe (``gmmval modal CASE | head -1``): SIGPIPE's, 128 + 13
@@ -308,7 +308,7 @@ def main(argv: list[str] | None = None) -> int:
             code = int(args.func(args) or 0)
             sys.stdout.flush()                         # a closed pipe shows here, not at exit
         except (CaseError, UserError) as exc:
-            print(f"gmmval: error: {_one_line(exc)}", file=sys.stderr)
+            print(f"gmmval: error: {one_line(exc)}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:
             print("gmmval: interrupted", file=sys.stderr)
@@ -323,7 +323,7 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     shown = []
     for w in caught:
-        text = _one_line(w.message)
+        text = one_line(w.message)
         if issubclass(w.category, CaseWarning) and text not in shown:
             shown.append(text)
             print(f"gmmval: warning: {text}", file=sys.stderr)

@@ -1,12 +1,9 @@
 """Run every model a report needs on one case, through the run layer (:mod:`validate.runs`).
 
-The GMM and FE modal analyses; at each steady point (``[[excitation.points]]``) the periodic
-orbit of every ROM variant and the FE's by harmonic balance; each ROM's and the FE's response
-curve, and the transients that verify the FE's. The work is a list of :class:`Task` run in
-waves: what the FE runs need (GMM modes, ROM orbits and curves), the FE runs (the formulations'
-transients included), then the FE checks that read them (those transients refined, the curve's
-verification); the independent runs of a wave go to the executor together
-(:class:`validate.executor.Executor`).
+The GMM and FE modal analyses; at each steady point every ROM's orbit and the FE's by harmonic
+balance; each ROM's and the FE's response curve, and the transients that verify the FE's. The work
+is a list of :class:`Task` run in waves (what the FE runs need, the FE runs, the FE checks that
+read them); the independent runs of a wave go to the executor together.
 
 A solver that gives up (:data:`SOLVER_ERRORS`) or a result the run layer may not compute
 (:class:`validate.runs.Unavailable`) makes its part :class:`Missing` with the reason, which the
@@ -16,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from itertools import product
 from typing import Any, Callable
 
 import numpy as np
@@ -33,7 +31,7 @@ from .cache import Cache
 from .case import MODELS, Case, level_text
 from .executor import Executor, ExecutorFailure, Job
 from .fe_hb import default_range
-from .plan import FE_CHECKS, FE_RUNS, PREPARE, Missing, Task, run_task, steady_points
+from .plan import FE_CHECKS, FE_RUNS, PREPARE, Missing, Point, Task, run_task, steady_points
 from .profiles import Profile
 from .results import ModalResult, PeriodDoubling, ResponseCurve, ResponseResult, SweepResult
 from .runs import Runs, Unavailable
@@ -42,22 +40,16 @@ from .runs import Runs, Unavailable
 #: they are reported as a failed run; anything else propagates
 SOLVER_ERRORS = (FemSolveError, RomSolveError, ExecutorFailure)
 
+
 @dataclass
-class SteadyPoint:
+class SteadyPoint(Point):
     """All models' steady states at one (Omega, w0)."""
 
-    omega: float
-    w0: float
-    label: str
     rom: dict[str, ResponseResult] = field(default_factory=dict)
     #: the FE orbit by harmonic balance (:func:`fem.corotational.frc.orbit_response`)
     fe: ResponseResult | None = None
     #: why the FE orbit was not found, if so (a solver error, reported instead of a number)
     fe_failed: str | None = None
-
-    @property
-    def name(self) -> str:
-        return f"Omega={self.omega:g}, w0={self.w0:g}"
 
 
 @dataclass
@@ -108,8 +100,7 @@ class CaseResults:
 
 
 class Runner:
-    """The runs of a case under a profile: :class:`validate.runs.Runs` with the profile's
-    modes, points, durations and FE overrides."""
+    """The runs of a case under a profile: :class:`validate.runs.Runs` with the profile's settings."""
 
     def __init__(self, case: Case, profile: Profile, cache: Cache, compute: bool = True, progress: bool = False):
         self.case, self.profile = case, profile
@@ -123,30 +114,23 @@ class Runner:
 
     @cached_property
     def curve_range(self) -> tuple[float, float]:
-        """The Omega range of the response curves: ``[excitation] sweep``, else 3 % either side of
-        the first natural frequency (:func:`validate.fe_hb.default_range`)."""
+        """The Omega range of the response curves (:func:`validate.fe_hb.default_range`)."""
         return default_range(self.case)
 
     def rom_curve_job(self, model: str, order, w0: float) -> Job:
         return self.runs.rom_curve_job(model, w0, *self.curve_range, self.profile.rom_modes, order)
 
-    def fe_response(self, omega: float, w0: float, start: ResponseResult | None,
-                    extra: dict[str, Any] | None = None) -> ResponseResult:
-        """FE steady state at (omega, w0) over the profile's periods, started on the orbit of
-        ``start`` (a ROM response) or, without one, on the linear orbit."""
-        return self.runs.resolve(self.fe_job(omega, w0, start, extra))
-
     def fe_job(self, omega: float, w0: float, start: ResponseResult | None,
                extra: dict[str, Any] | None = None) -> Job:
-        """The run of :meth:`fe_response` as a job, not run."""
+        """The FE steady state at (omega, w0) over the profile's periods as a job, started on the
+        orbit of ``start`` (a ROM response) or, without one, on the linear orbit."""
         duration = self.profile.fe_periods * 2 * np.pi / omega
         return self.runs.fe_job(omega, w0, start, duration, n_modes=self.profile.rom_modes,
                                 overrides={**self.profile.fe_response, **(extra or {})})
 
 
 def linear_frc(case: Case, profile: Profile, points: int = 801) -> dict[str, np.ndarray] | None:
-    """Amplitude of the response point of the linear modal model (``gmm.linear``) over the sweep range
-    at every level (w0, or F of point forces) of the case: the analytic curve under the ROM FRCs."""
+    """The linear modal model's amplitude over the sweep range at every level (w0 or F) of the case."""
     if case.excitation is None or case.excitation.sweep is None:
         return None
     modes = modes_from_case(case, profile.rom_modes)
@@ -165,8 +149,7 @@ def sweep_w0s(case: Case, profile: Profile) -> list[float]:
 
 
 def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
-    """The work of a case as :class:`Task` in dependency order and waves (:data:`PREPARE`,
-    :data:`FE_RUNS`, :data:`FE_CHECKS`), each storing its result in ``res`` or a :class:`Missing`."""
+    """The work of a case as :class:`Task` in dependency order and waves, storing into ``res``."""
     case, prof = runner.case, runner.profile
 
     def guarded(section: str, fn: Callable[[], None], on_fail: Callable[[str], None] | None = None):
@@ -215,17 +198,15 @@ def tasks(runner: Runner, res: CaseResults, curves: bool = True) -> list[Task]:
         out += _verify_tasks(runner, res, guarded)
         if case.excitation.period_doubling is not None:
             out += _period_doubling_tasks(runner, res, guarded)
-    if case.excitation is not None:
-        for w0 in sweep_w0s(case, prof):
-            for model in MODELS:
-                for direction in ("up", "down"):
-                    # a job of its own: the sweeps of a report run side by side on a cluster
-                    def store(result, model=model):
-                        res.sweeps.setdefault(model, []).append(result)
-                    out.append(run_task(runner.runs, f"{model} sweep {direction} w0={w0:g}", f"ROM {model} frequency sweep",
-                                         lambda model=model, direction=direction, w0=w0: runner.runs.rom_sweep_job(
-                                             model, w0, *runner.curve_range, prof.sweep_points, direction,
-                                             prof.rom_modes, method=prof.sweep_method), store, guarded, PREPARE))
+    # each sweep a job of its own: the sweeps of a report run side by side on a cluster
+    w0s = sweep_w0s(case, prof) if case.excitation is not None else []
+    for w0, model, direction in product(w0s, MODELS, ("up", "down")):
+        def store(result, model=model):
+            res.sweeps.setdefault(model, []).append(result)
+        out.append(run_task(runner.runs, f"{model} sweep {direction} w0={w0:g}", f"ROM {model} frequency sweep",
+                            lambda model=model, direction=direction, w0=w0: runner.runs.rom_sweep_job(
+                                model, w0, *runner.curve_range, prof.sweep_points, direction, prof.rom_modes,
+                                method=prof.sweep_method), store, guarded, PREPARE))
     return out
 
 
@@ -234,19 +215,14 @@ ROM_ORDERS = (("LAGRANGE order 5", 5), ("LAGRANGE exact", "exact"))
 
 
 def _curve_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
-    """The FE's response curve at each w0 of the sweeps (a job each, run beside the FE steady
-    runs) and the Lagrangian ROM's curves of :data:`ROM_ORDERS`."""
-    out = []
-    force = runner.case.force_driven
-    for w0 in sweep_w0s(runner.case, runner.profile):
-        out.append(run_task(runner.runs, f"FE curve w0={w0:g}", f"FE response curve at {level_text(w0, force)}",
-                             lambda w0=w0: runner.runs.fe_curve_job("omega", w0, *runner.curve_range),
-                             _into(res.fe_curves, w0), guarded, FE_RUNS))
-        for label, order in ROM_ORDERS:
-            out.append(run_task(runner.runs, f"{label} curve w0={w0:g}", f"ROM {label} response curve at {level_text(w0, force)}",
-                                 lambda order=order, w0=w0: runner.rom_curve_job("LAGRANGE", order, w0),
-                                 _into(res.rom_curves, (label, w0)), guarded, PREPARE))
-    return out
+    """The FE's response curve at each w0 of the sweeps and the Lagrangian ROM's of :data:`ROM_ORDERS`."""
+    force, w0s = runner.case.force_driven, sweep_w0s(runner.case, runner.profile)
+    return [run_task(runner.runs, f"FE curve w0={w0:g}", f"FE response curve at {level_text(w0, force)}",
+                     lambda w0=w0: runner.runs.fe_curve_job("omega", w0, *runner.curve_range),
+                     _into(res.fe_curves, w0), guarded, FE_RUNS) for w0 in w0s] + [
+        run_task(runner.runs, f"{label} curve w0={w0:g}", f"ROM {label} response curve at {level_text(w0, force)}",
+                 lambda order=order, w0=w0: runner.rom_curve_job("LAGRANGE", order, w0),
+                 _into(res.rom_curves, (label, w0)), guarded, PREPARE) for w0 in w0s for label, order in ROM_ORDERS]
 
 
 #: the transients that verify the FE curve: the project's corotational element (the curve's own
@@ -256,21 +232,18 @@ VERIFY_ELEMENTS = ("corotational", "ancf")
 
 def verify_points(res: CaseResults, count: int) -> list[tuple[float, float, int]]:
     """The points of the time-domain verification (:func:`validate.fe_hb.attracting_points`) on the
-    FE curve of the largest w0 (the most nonlinear): [(w0, Omega, index)], chosen once."""
+    FE curve of the largest w0: [(w0, Omega, index)], chosen once."""
     if res.verify_points is None:
-        res.verify_points = []
-        if res.fe_curves:
-            w0 = max(res.fe_curves)
-            c = res.fe_curves[w0]
-            if c.parameter == "omega" and len(c.values):
-                res.verify_points = [(w0, float(c.values[i]), i) for i in fe_hb.attracting_points(c, count)]
+        w0 = max(res.fe_curves, default=None)
+        c = res.fe_curves.get(w0)
+        on_curve = c is not None and c.parameter == "omega" and len(c.values)
+        res.verify_points = [(w0, float(c.values[i]), i) for i in fe_hb.attracting_points(c, count)] if on_curve else []
     return res.verify_points
 
 
 def _verify_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
-    """At each point of :func:`verify_points` the corotational transient from the ROM orbit of the
-    profile's ``fe_start`` (the FE formulations' start), and the ANCF one at the first
-    ``fe_verify_ancf``: which stable orbit of the curve attracts it, and at which amplitude."""
+    """At each point of :func:`verify_points` the corotational transient from the ``fe_start`` ROM
+    orbit, and the ANCF one at the first ``fe_verify_ancf``: which stable orbit attracts it."""
     prof = runner.profile
     out = []
     for k in range(prof.fe_verify_points):
@@ -307,21 +280,18 @@ PD_MODELS = (("FE", "fe", None, None), ("LAGRANGE 2 modes", "LAGRANGE", 2, 3), (
 TRANSIENT_FACTOR, TRANSIENT_SEED, TRANSIENT_PERIODS, TRANSIENT_WINDOW = 4.0, 1e-6, 12500, 20
 
 def _period_doubling_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
-    """Every model of :data:`PD_MODELS` on the Omega / 2 basis, the force-response curve at the
-    study's Omega and the frequency-response curve at its level with their period-2 branches; the
-    multiple-scales reference; the FE transient above the period doubling."""
+    """Every model of :data:`PD_MODELS` on the Omega / 2 basis in w0 and in Omega, with their
+    period-2 branches; the multiple-scales reference; the FE transient above the period doubling."""
     study = runner.case.excitation.period_doubling
     modes = runner.profile.rom_modes
-    out = []
-    for label, model, n, order in PD_MODELS:
-        for parameter, fixed, span in (("w0", study.omega, study.level_range), ("omega", study.level, study.omega_range)):
-            out.append(run_task(runner.runs, f"{label} period doubling in {parameter}",
-                                 f"{label} period-doubling study in {'Omega' if parameter == 'omega' else 'w0'}",
-                                 lambda model=model, n=n, order=order, parameter=parameter, fixed=fixed, span=span:
-                                 runner.runs.period_doubling_job(model, parameter, fixed, *span,
-                                                                 None if model == "fe" else n or modes, order),
-                                 _into(res.period_doubling, (label, parameter)), guarded,
-                                 FE_RUNS if model == "fe" else PREPARE))
+    spans = (("w0", study.omega, study.level_range), ("omega", study.level, study.omega_range))
+    out = [run_task(runner.runs, f"{label} period doubling in {parameter}",
+                    f"{label} period-doubling study in {'Omega' if parameter == 'omega' else 'w0'}",
+                    lambda model=model, n=n, order=order, parameter=parameter, fixed=fixed, span=span:
+                    runner.runs.period_doubling_job(model, parameter, fixed, *span,
+                                                    None if model == "fe" else n or modes, order),
+                    _into(res.period_doubling, (label, parameter)), guarded, FE_RUNS if model == "fe" else PREPARE)
+           for label, model, n, order in PD_MODELS for parameter, fixed, span in spans]
 
     def mms():
         res.mms = runner.runs.multiple_scales(study, modes)
@@ -353,8 +323,7 @@ def _onto(obj, name: str) -> Callable[[Any], None]:
 
 
 def _point_tasks(runner: Runner, point: SteadyPoint, guarded) -> list[Task]:
-    """ROM orbits of every variant at a steady point and the FE orbit there (harmonic balance on the
-    corotational model: the FE's steady state exact in time, no settling to wait for)."""
+    """Every ROM's orbit at a steady point and the FE's there (by harmonic balance)."""
     prof = runner.profile
     out = []
     for model in [prof.fe_start] + [m for m in MODELS if m != prof.fe_start]:
@@ -379,8 +348,7 @@ def collect(case: Case, profile: Profile, cache: Cache | None = None, *, compute
     executor : validate.executor.Executor, optional
         Where the independent runs of each wave are computed (default: serially here).
     curves : bool
-        The response curves of the FE and the higher-order ROMs (a check without a limit on them
-        goes without).
+        The response curves of the FE and the higher-order ROMs (a check without limits on them skips them).
     """
     cache = cache or Cache()
     runner = Runner(case, profile, cache, compute=compute, progress=progress)
@@ -406,8 +374,8 @@ def collect(case: Case, profile: Profile, cache: Cache | None = None, *, compute
 
 
 def _planned(task: Task) -> Job | None:
-    """The job of a task, None without one -- or when building it fails: the task's own run
-    then meets that error where it is reported (a missing ROM orbit, a solver error)."""
+    """The job of a task, None without one or when building it fails (its own run then meets that
+    error where it is reported)."""
     if task.plan is None:
         return None
     try:

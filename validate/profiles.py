@@ -1,12 +1,10 @@
 """Run profiles: how much computation a report or check spends on a case.
 
 ``fast`` is what CI runs on a clean clone (well under 10 minutes on 2 cores): a coarse but
-converged FE mesh and step (the FE curve's mesh audit measures that), FE transients started on a
-ROM orbit, ROM sweeps and response curves only at the w0 of the steady points, and Beam2D (~500x
-the corotational model's cost per simulated second, ``gmmval bench --fe``) over the overlay's
-short window only. ``full`` converges everything, traces the curves at every w0 of the case and
-runs every FE formulation to its steady state. Every field that changes a number is in the cache
-key of what it produces, so switching profiles never reads the other one's results.
+converged FE mesh and step, FE transients started on a ROM orbit, ROM sweeps and response curves
+only at the w0 of the steady points, and Beam2D (~500x the corotational model's cost) over the
+overlay's short window only. ``full`` converges everything. Every field that changes a number is
+in the cache key of what it produces, so switching profiles never reads the other's results.
 """
 from __future__ import annotations
 
@@ -19,60 +17,38 @@ from .errors import UserError
 
 @dataclass(frozen=True)
 class Profile:
-    """Settings of one profile.
-
-    Attributes
-    ----------
-    rom_modes : int
-        Global modes in every ROM (the paper: at least 4, section 6).
-    shape_points : int
-        Sample points per beam for mode shapes (MAC).
-    fe_modal, fe_response : mapping
-        Keyword overrides for ``fem.modal.fem_modal`` and ``fem.transient.fem_response`` (empty: ``[fem]``).
-    fe_periods : int
-        Excitation periods an FE steady-state run simulates after starting on the ROM orbit.
-    fe_start : str
-        ROM variant whose periodic orbit starts the FE runs (the Lagrangian model's state maps onto
-        the FE nodes without a jump).
-    sweep_points : int
-        Frequencies per ROM frequency sweep (each direction).
-    sweep_method : {"hb", "shooting"}
-        The ROM frequency sweeps by harmonic balance with continuation (:mod:`gmm.hb_continuation`)
-        or by shooting along the grid (:mod:`gmm.sweep`, the cross-check).
-    sweep_w0 : {"points", "all"}
-        The ROM sweeps at the w0 of the case's steady points only, or also at every
-        ``[excitation] w0`` (the family of the paper's Figs. 8 and 9).
-    fe_refine : bool
-        Run each formulation again with twice the elements and half the step (its own error).
-    fe_formulations : tuple of str
-        FE formulations compared side by side with the case's own (:mod:`validate.formulations`).
-    fe_formulation_window : int
-        Excitation periods of every formulation's run from the same ROM orbit (the overlay).
-    fe_formulation_window_only : tuple of str
-        Formulations that get only their frequencies and the window run (the expensive ones).
-    fe_verify_points : int
-        Points of the FE curve where transients from the ROM orbit verify which stable orbit
-        attracts (:func:`validate.pipeline.verify_points`); 0: none.
-    fe_verify_ancf : int
-        Of those, the first ones where exudyn's ANCF transient runs too (~20x the corotational cost).
-    """
+    """Settings of one profile (every field that changes a number is in its results' cache keys)."""
 
     name: str
     description: str
+    #: global modes in every ROM (the paper: at least 4, section 6)
     rom_modes: int = 4
+    #: sample points per beam for mode shapes (MAC)
     shape_points: int = 41
+    #: keyword overrides for ``fem.modal.fem_modal`` and ``fem.transient.fem_response`` (empty: ``[fem]``)
     fe_modal: Mapping[str, Any] = field(default_factory=dict)
     fe_response: Mapping[str, Any] = field(default_factory=dict)
+    #: excitation periods an FE steady-state run simulates after starting on the ROM orbit
     fe_periods: int = 40
+    #: the ROM whose orbit starts the FE runs (the Lagrangian model's state maps onto the FE nodes without a jump)
     fe_start: str = "LAGRANGE"
+    #: frequencies per ROM frequency sweep (each direction)
     sweep_points: int = 41
+    #: the ROM sweeps by harmonic balance with continuation ("hb") or by shooting along the grid (the cross-check)
     sweep_method: str = "hb"
+    #: the ROM sweeps at the w0 of the steady points only ("points") or at every ``[excitation] w0`` ("all")
     sweep_w0: str = "points"
+    #: run each formulation again with twice the elements and half the step (its own error)
     fe_refine: bool = False
+    #: the FE formulations compared side by side with the case's own (:mod:`validate.formulations`)
     fe_formulations: tuple[str, ...] = ELEMENTS
+    #: excitation periods of every formulation's run from the same ROM orbit (the overlay)
     fe_formulation_window: int = 2
+    #: formulations that get only their frequencies and the window run (the expensive ones)
     fe_formulation_window_only: tuple[str, ...] = ()
+    #: points of the FE curve where transients from the ROM orbit verify which stable orbit attracts (0: none)
     fe_verify_points: int = 5
+    #: of those, the first where exudyn's ANCF transient runs too (~20x the corotational cost)
     fe_verify_ancf: int = 5
     tweaks: tuple[str, ...] = ()
 
@@ -99,40 +75,41 @@ PROFILES = {
 }
 
 
+#: the integer fields' bounds: beyond them a report runs for hours (ROM modes: the ROMs' own 1..8)
+INTEGER_BOUNDS = {"rom_modes": (1, 8), "shape_points": (1, 10001), "sweep_points": (2, 10000), "fe_periods": (1, 10000),
+                  "fe_formulation_window": (1, 1000), "fe_verify_points": (0, 50), "fe_verify_ancf": (0, 50)}
+#: the fields that take one of a few words, and the two lists of formulations
+WORDS = {"fe_start": MODELS, "sweep_method": ("hb", "shooting"), "sweep_w0": ("points", "all")}
+FORMULATION_LISTS = ("fe_formulations", "fe_formulation_window_only")
+
+
 def _check_tweak(item: str, key: str, value: Any) -> Any:
-    # the integer fields' ceilings: beyond them a report runs for hours (ROM modes: the ROMs' own 1..8)
-    high = {"rom_modes": 8, "shape_points": 10001, "sweep_points": 10000, "fe_periods": 10000,
-            "fe_formulation_window": 1000, "fe_verify_points": 50, "fe_verify_ancf": 50}.get(key)
-    if high is not None:
-        low = 2 if key == "sweep_points" else 0 if key.startswith("fe_verify") else 1
-        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-            raise UserError(f"--profile-set {item!r}: {key} must be an integer >= {low} and <= {high}")
-    elif key == "fe_start":
-        if value not in MODELS:
-            raise UserError(f"--profile-set {item!r}: {key} must be one of {', '.join(MODELS)}")
-    elif key in ("sweep_method", "sweep_w0"):
-        choices = ("hb", "shooting") if key == "sweep_method" else ("points", "all")
-        if value not in choices:
-            raise UserError(f"--profile-set {item!r}: {key} must be {choices[0]!r} or {choices[1]!r}")
-    elif key in ("fe_formulations", "fe_formulation_window_only"):
-        if isinstance(value, str):
-            value = [value]
-        if not isinstance(value, list) or any(v not in ELEMENTS for v in value):
-            raise UserError(f"--profile-set {item!r}: {key} must be a list of {', '.join(ELEMENTS)}, "
-                            f"e.g. {key}=['corotational']")
-        return tuple(dict.fromkeys(value))
+    """A ``--profile-set`` value of ``key``, checked (a list of formulations as a tuple, once each)."""
+    if key in FORMULATION_LISTS:
+        value = [value] if isinstance(value, str) else value
+        ok = isinstance(value, list) and all(v in ELEMENTS for v in value)
+        expected = f"a list of {', '.join(ELEMENTS)}, e.g. {key}=['corotational']"
+    elif key in INTEGER_BOUNDS:
+        low, high = INTEGER_BOUNDS[key]
+        ok = not isinstance(value, bool) and isinstance(value, int) and low <= value <= high
+        expected = f"an integer >= {low} and <= {high}"
+    elif key in WORDS:
+        ok = value in WORDS[key]
+        expected = f"one of {', '.join(MODELS)}" if key == "fe_start" else " or ".join(map(repr, WORDS[key]))
     elif key == "fe_refine":
-        if not isinstance(value, bool):
-            raise UserError(f"--profile-set {item!r}: {key} must be true or false")
+        ok, expected = isinstance(value, bool), "true or false"
     elif key in ("fe_modal", "fe_response"):
         raise UserError(f"--profile-set {item!r}: set one keyword at a time, e.g. {key}.time_step=2e-4")
-    return value
+    else:
+        return value
+    if not ok:
+        raise UserError(f"--profile-set {item!r}: {key} must be {expected}")
+    return tuple(dict.fromkeys(value)) if key in FORMULATION_LISTS else value
 
 
 def get_profile(name: str, tweaks: Iterable[str] = ()) -> Profile:
-    """The profile ``name`` with ``--profile-set KEY=VALUE`` tweaks applied: KEY a field of
-    :class:`Profile` or ``fe_modal.<kw>`` / ``fe_response.<kw>``, VALUE a TOML value. A tweaked
-    profile keeps its name and lists the tweaks (:attr:`Profile.label`)."""
+    """The profile ``name`` with ``--profile-set KEY=VALUE`` tweaks (KEY a field of :class:`Profile`
+    or ``fe_modal.<kw>`` / ``fe_response.<kw>``, VALUE a TOML value), listed in its label."""
     try:
         prof = PROFILES[name]
     except KeyError:

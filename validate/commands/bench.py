@@ -19,18 +19,16 @@ from gmm import hb
 from gmm.dynamics import rom_response, settings_of
 from gmm.models import build_rom
 
-from .. import jsonout
 from ..cache import Cache
 from ..case import fe_run_problem, load_case
-from ..cli import COMMANDS, UserError, add_executor_arguments, add_model_argument, add_output_arguments, make_executor
+from ..cli import UserError, add_model_argument, add_output_arguments, add_run_options, make_executor, print_json
 from ..executor import Executor, Failed, available_cores
 from fem.corotational.shooting import fe_periodic_orbit
 from ..runs import Runs, rom_start
 from ..text import numbers
 from .rom_sweep import run_sweeps
 
-#: the reference sweep: a 4-mode CNDM up-and-down sweep of 100 points over 31.5..33.5 rad/s;
-#: wall-time targets for shooting, for harmonic balance and for harmonic balance with 8 modes
+#: the reference sweep (up and down) and its wall-time targets: by shooting, by HB, by HB with 8 modes
 BENCH = {"modes": 4, "lo": 31.5, "hi": 33.5, "points": 100, "w0": 0.0008, "target_s": 60.0,
          "hb_target_s": 1.0, "hb_modes_large": 8, "hb_large_target_s": 3.0, "order5_ratio_max": 3.0}
 #: the FE benchmark: one nonlinear steady point of the paper (Fig. 6) for a fixed simulated time
@@ -41,38 +39,35 @@ FE_BENCH = {"omega": 32.34, "w0": 0.0008, "sim_s": 2.0, "start": "LAGRANGE"}
 #: 0.3 m at h = 2.5e-4 s (0.034 %; its default 16 are for the larger amplitudes at Omega = 32.0 rad/s);
 #: Beam2D its default 320 linear elements per 0.3 m
 FE_FORMULATIONS = {"ancf": {}, "beam2d": {}, "corotational": {"element_length": 0.3 / 8}}
-#: the FE harmonic balance of ``bench --fe``: the T-beam's FE response curves at two amplitudes (through
-#: every fold of the 1.2 mm curve) on two processes, and one point at the 0.8 mm peak by HB (from scratch),
-#: by shooting and by the transient (from the LAGRANGE orbit); targets: the curves within 60 s wall, the
-#: point >= 100 x cheaper than shooting
+#: the FE harmonic balance of ``bench --fe``: the T-beam's FE curves at two amplitudes (through every fold
+#: of the 1.2 mm curve) on two processes, and one point at the 0.8 mm peak by HB, shooting and the transient
 FE_HB_BENCH = {"w0s": (0.0008, 0.0012), "range": (31.6, 32.6), "omega": 32.05, "w0": 0.0008, "start": "LAGRANGE",
                "frc_target_s": 60.0, "point_ratio_target": 100.0}
 #: the name of the FE harmonic-balance block in ``--fe-elements``
 FE_HB = "hb"
-#: the FE sweep of ``bench --workers N``: the corotational model at its matched-accuracy mesh from the
-#: LAGRANGE orbit at six Omegas through the first resonance, every run exactly ``sim_s`` simulated seconds
-#: (steady_tol below round-off: the same work however it is split); the target: a ratio >= 1.8 on 2 workers
+#: the FE sweep of ``bench --workers N``: the corotational model at its matched-accuracy mesh, every run
+#: exactly ``sim_s`` simulated seconds (steady_tol below round-off: the same work however it is split)
 SWEEP_BENCH = {"w0": 0.0008, "omegas": (31.9, 32.0, 32.1, 32.2, 32.3, 32.4), "start": "LAGRANGE", "sim_s": 20.0,
                "fem": {"element": "corotational", "element_length": 0.3 / 8, "steady_tol": 1e-12},
                "target_ratio": 1.8}
 
 
-def register(sub) -> None:
-    p = sub.add_parser("bench", help=COMMANDS["bench"],
-                       description="Time a 4-mode up-and-down frequency sweep of 100 points over 31.5..33.5 rad/s "
-                                   "at w0 = 0.0008 m on the shipped chen2022 case by harmonic balance (target: 1 s) "
-                                   "and by shooting (target: under 60 s) side by side, with their ratio and "
-                                   "agreement (amplitudes, jumps, stability verdicts at every point); the same sweep "
-                                   "by harmonic balance with 8 modes (target: 3 s); the time of one HB residual by "
-                                   "DFT matrices, numpy FFTs and exact convolution (CNDM unless --model). With --fe, "
-                                   "time the FE side instead (--fe-elements): the modal analysis at the "
-                                   "matched-accuracy mesh and FE_SIM_S simulated seconds of the nonlinear transient "
-                                   "at Omega = 32.34 rad/s, w0 = 0.0008 m started on the LAGRANGE orbit, for each "
-                                   "of the ANCF, Beam2D and corotational formulations (wall and CPU seconds per "
-                                   "simulated second and the CPU ratios to the corotational model), and the "
-                                   "corotational model's harmonic balance: the T-beam's FE response curves at "
-                                   "0.8 and 1.2 mm on two processes (target 60 s wall) and one point at the peak "
-                                   "by HB, shooting and the transient (target: HB 100 x cheaper than shooting).")
+#: bench declares its own, optional CASE
+CASE = False
+DESCRIPTION = ("Time a 4-mode up-and-down frequency sweep of 100 points over 31.5..33.5 rad/s at w0 = 0.0008 m on the "
+               "shipped chen2022 case by harmonic balance (target: 1 s) and by shooting (target: under 60 s) side by "
+               "side, with their ratio and agreement (amplitudes, jumps, stability verdicts at every point); the same "
+               "sweep by harmonic balance with 8 modes (target: 3 s); the time of one HB residual by DFT matrices, "
+               "numpy FFTs and exact convolution (CNDM unless --model). With --fe, time the FE side instead "
+               "(--fe-elements): the modal analysis at the matched-accuracy mesh and --t-max simulated seconds of "
+               "the nonlinear transient at Omega = 32.34 rad/s, w0 = 0.0008 m started on the LAGRANGE orbit, for each "
+               "of the ANCF, Beam2D and corotational formulations (wall and CPU seconds per simulated second and the "
+               "CPU ratios to the corotational model), and the corotational model's harmonic balance: the T-beam's FE "
+               "response curves at 0.8 and 1.2 mm on two processes (target 60 s wall) and one point at the peak by "
+               "HB, shooting and the transient (target: HB 100 x cheaper than shooting).")
+
+
+def register(p) -> None:
     p.add_argument("case", metavar="CASE", nargs="?", default=None,
                    help="case file (default: the shipped cases/tbeam_chen2022.toml)")
     add_model_argument(p, ("CNDM", "INDM", "LAGRANGE", "LINEAR"), default="CNDM",
@@ -87,9 +82,9 @@ def register(sub) -> None:
                         f"{', '.join(FE_FORMULATIONS)}, each at its matched-accuracy mesh, and {FE_HB}: the "
                         "corotational model's harmonic balance, its response curves and one point against "
                         "shooting and the transient)")
-    add_executor_arguments(p)
+    add_run_options(p, cache=False, progress=False)
     add_output_arguments(p, json="print the timings as JSON instead of text")
-    p.set_defaults(func=run, overrides=[])
+    p.set_defaults(overrides=[])
 
 
 def _loadavg():
@@ -135,15 +130,13 @@ def run(args) -> int:
            "hb_large": _large_hb(case, model, settings), "hb_order": _order_hb(case, settings),
            "residual_us": _residual_timing(rom, hb_sweeps_["up"].info["harmonics"])}
     if args.json:
-        print(jsonout.dumps(out))
-        return 0
+        return print_json(out)
     _print(out, hyst, hb_hyst)
     return 0
 
 
 def _timed_sweeps(rom, settings, method: str = "hb"):
-    """The reference sweep up and down (:data:`BENCH`) by ``method``: (sweeps, hysteresis, wall s,
-    CPU s)."""
+    """The reference sweep up and down (:data:`BENCH`) by ``method``: (sweeps, hysteresis, wall s, CPU s)."""
     t0, c0 = time.perf_counter(), time.process_time()
     sweeps, hyst = run_sweeps(rom, settings, BENCH["w0"], BENCH["lo"], BENCH["hi"], BENCH["points"], "both", False,
                               None, method=method)
@@ -315,8 +308,7 @@ def _run_fe(case, args) -> int:
            "element": main, "formulations": runs, "cpu_ratios": ratios, "load_average_1min": load,
            "fe_hb": _fe_hb(case) if with_hb else None}
     if args.json:
-        print(jsonout.dumps(out))
-        return 0
+        return print_json(out)
     print(f"bench --fe: {case.name}; load average {load} at the start")
     if runs:
         print(f"  transient at Omega = {om} rad/s, w0 = {w0} m from the {FE_BENCH['start']} orbit, "
@@ -384,8 +376,7 @@ def _fe_hb(case) -> dict:
 
 
 def _warm(case, state) -> None:
-    """A few steps of the sweep's FE model: imports and the compiled corotational kernels loaded
-    (numba's cache) in the process that runs it, before the timing."""
+    """A few steps of the sweep's FE model: imports and compiled kernels loaded before the timing."""
     fem_response(case, SWEEP_BENCH["omegas"][0], SWEEP_BENCH["w0"], initial_state=state, t_max=state.t0 + 0.01,
                  **{k: v for k, v in SWEEP_BENCH["fem"].items() if k != "steady_tol"})
 
@@ -448,8 +439,7 @@ def _run_sweep(case, args) -> int:
     # other work: the ratio then measures the machine, not the executor
     out["run_slowdown_on_workers"] = float(np.mean(out["run_wall_s_parallel"]) / np.mean(out["run_wall_s_serial"]))
     if args.json:
-        print(jsonout.dumps(out))
-        return 0
+        return print_json(out)
     print(f"bench --workers: {case.name}, {len(jobs)} FE runs ({SWEEP_BENCH['fem']['element']}, "
           f"{sim:g} simulated s each, Omega = {', '.join(f'{o:g}' for o in SWEEP_BENCH['omegas'])} rad/s, "
           f"w0 = {w0} m, from the {SWEEP_BENCH['start']} orbit), cache off; {available_cores()} CPUs")

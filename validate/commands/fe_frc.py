@@ -7,11 +7,10 @@ import time
 
 import pandas as pd
 
-from .. import fe_frc_page, jsonout, subharmonic
+from .. import fe_frc_page, subharmonic
 from ..case import FORCE_RANGE, W0_RANGE, level_text, load_case
-from ..cli import (COMMANDS, UserError, add_cache_arguments, add_case_arguments, add_executor_arguments,
-                   add_output_arguments, add_progress_argument, check_range, make_cache, make_executor, not_a_success,
-                   show_progress)
+from ..cli import (UserError, add_output_arguments, add_run_options, check_range, make_cache, make_executor,
+                   not_a_success, print_json, show_progress)
 from ..executor import Failed
 from ..fe_hb import (audit_text, curve_dict, curve_rows, curves, default_range, default_w0s, describe, harmonic_tables,
                      mesh_study, period_doubling_dict, time_domain)
@@ -19,19 +18,17 @@ from ..paths import check_file, output_dir, page_name, write_file
 from ..runs import Runs
 
 
-def register(sub) -> None:
-    p = sub.add_parser("fe-frc", help=COMMANDS["fe-frc"],
-                       description="The FE response curve at each --w0 over --omega-range (default the case's "
-                                   "[excitation] w0 and sweep, or 3 % either side of the first resonance) by harmonic "
-                                   "balance of the corotational model traced by continuation: every branch with its "
-                                   "Floquet stability, the folds located exactly, the hysteresis zone and the peak "
-                                   "located on the curve. --mesh repeats the curves on 2x and 4x the elements and "
-                                   "extrapolates along the curve; --verify solves the FE orbit by shooting at h, h/2, "
-                                   "h/4 at a few points of each curve and extrapolates in h. --out DIR writes the page "
-                                   "DIR/<case>_fe_frc/: the curves beside the Lagrangian ROM of order 3, 5 and exact "
-                                   "(--modes), the force-response curve at the FE's peak, each order's error over "
-                                   "every curve and against the beam slope.")
-    add_case_arguments(p)
+DESCRIPTION = ("The FE response curve at each --w0 over --omega-range (default the case's [excitation] w0 and sweep, "
+               "or 3 % either side of the first resonance) by harmonic balance of the corotational model traced by "
+               "continuation: every branch with its Floquet stability, the folds located exactly, the hysteresis zone "
+               "and the peak located on the curve. --mesh repeats the curves on 2x and 4x the elements and "
+               "extrapolates along the curve; --verify solves the FE orbit by shooting at h, h/2, h/4 at a few points "
+               "of each curve and extrapolates in h. --out DIR writes the page DIR/<case>_fe_frc/: the curves beside "
+               "the Lagrangian ROM of order 3, 5 and exact (--modes), the force-response curve at the FE's peak, each "
+               "order's error over every curve and against the beam slope.")
+
+
+def register(p) -> None:
     p.add_argument("--w0", default=None, metavar="A1,A2,...",
                    help="excitation levels: base amplitudes w0, m, or the force level F, N, of a case driven by "
                         "point forces (default the case's [excitation] w0 or F)")
@@ -56,10 +53,7 @@ def register(sub) -> None:
                          out="write the page DIR/<case>_fe_frc/")
     p.add_argument("--modes", type=int, default=8, metavar="N",
                    help="with --out: global modes of the Lagrangian ROMs of the page (default 8)")
-    add_cache_arguments(p, no_cache=False)
-    add_progress_argument(p)
-    add_executor_arguments(p)
-    p.set_defaults(func=run)
+    add_run_options(p, no_cache=False)
 
 
 def run(args) -> int:
@@ -70,8 +64,7 @@ def run(args) -> int:
 
 
 def _period_doubling(args, case) -> int:
-    """The period-doubling study of the case, FE against the Lagrangian ROM: each model's period
-    doublings and period-2 branches in w0 and in Omega (:mod:`validate.subharmonic`)."""
+    """The period-doubling study of the case, FE against the Lagrangian ROM, in w0 and in Omega."""
     study = case.excitation.period_doubling
     if study is None:
         raise UserError(f"{args.case}: excitation.period_doubling: missing; --period-doubling needs the table "
@@ -80,22 +73,21 @@ def _period_doubling(args, case) -> int:
     lo, hi = _omega_range(args, study.omega_range)
     runs = Runs(case, make_cache(args), progress=show_progress(args))
     rom = f"LAGRANGE {args.modes} modes"
-    spec = [(label, model, n, parameter, fixed, span)
+    spec = {(label, parameter): (model, n, fixed, span)
             for label, model, n in (("FE", "fe", None), (rom, "LAGRANGE", args.modes))
-            for parameter, fixed, span in (("w0", study.omega, study.level_range), ("omega", level, (lo, hi)))]
+            for parameter, fixed, span in (("w0", study.omega, study.level_range), ("omega", level, (lo, hi)))}
     t0 = time.perf_counter()
     with make_executor(args) as executor:
-        got = runs.prefetch([runs.period_doubling_job(model, parameter, fixed, *span, n, 3 if n else None)
-                             for _, model, n, parameter, fixed, span in spec], executor, desc="period doubling")
-    failures = [f"{label} in {parameter}: {r.error}" for (label, _, _, parameter, _, _), r in zip(spec, got)
-                if isinstance(r, Failed)]
-    results = {(label, parameter): r for (label, _, _, parameter, _, _), r in zip(spec, got) if not isinstance(r, Failed)}
+        jobs = [runs.period_doubling_job(model, parameter, fixed, *span, n, 3 if n else None)
+                for (_, parameter), (model, n, fixed, span) in spec.items()]
+        got = dict(zip(spec, runs.prefetch(jobs, executor, desc="period doubling")))
+    failures = [f"{label} in {parameter}: {r.error}" for (label, parameter), r in got.items() if isinstance(r, Failed)]
+    results = {k: r for k, r in got.items() if not isinstance(r, Failed)}
     if args.json:
-        print(jsonout.dumps({"case": case.name, "omega": study.omega, "level": level, "omega_range": [lo, hi],
-                             "models": {f"{label} in {parameter}": period_doubling_dict(r)
-                                        for (label, parameter), r in results.items()},
-                             "wall_time": time.perf_counter() - t0}, indent=1))
-        return not_a_success(failures)
+        return print_json({"case": case.name, "omega": study.omega, "level": level, "omega_range": [lo, hi],
+                           "models": {f"{label} in {parameter}": period_doubling_dict(r)
+                                      for (label, parameter), r in results.items()},
+                           "wall_time": time.perf_counter() - t0}, failures, indent=1)
     print(f"{case.name}: period doubling on harmonics of Omega/2 (FE corotational and {rom}), "
           f"{time.perf_counter() - t0:.1f} s wall")
     for (label, parameter), r in results.items():
@@ -134,8 +126,7 @@ def _parse_w0s(text: str, force: bool = False) -> tuple[float, ...]:
 
 
 def _harmonic_balance(args, case) -> int:
-    """The FE curves by continuation, printed, as JSON or CSV; with --mesh and --verify their
-    checks; with --out their page."""
+    """The FE curves by continuation, their checks (--mesh, --verify) and their page (--out)."""
     if not 0 <= args.harmonics <= 40:
         raise UserError(f"--harmonics {args.harmonics}: expected an integer in 1..40 (0: by the energy test)")
     force = case.force_driven
@@ -174,8 +165,7 @@ def _harmonic_balance(args, case) -> int:
                "curves": {f"{c.fixed:g}": curve_dict(c) for c in ok}, "wall_time": wall, "mesh": mesh,
                "verify": None if verify is None else {f"{c.fixed:g}": v for c, v in zip(ok, verify)},
                "harmonic_tables": None if tables is None else {f"{c.fixed:g}": t for c, t in zip(ok, tables)}}
-        print(jsonout.dumps({k: v for k, v in out.items() if v is not None}, indent=1))      # only the checks run
-        return not_a_success(failures)
+        return print_json({k: v for k, v in out.items() if v is not None}, failures, indent=1)   # only the checks run
     print(f"{case.name}: FE response curves by harmonic balance with continuation (corotational, "
           f"Omega = {lo:g}..{hi:g} rad/s), {wall:.1f} s wall")
     for c in ok:

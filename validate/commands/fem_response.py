@@ -1,8 +1,6 @@
 """``gmmval fem-response``: geometrically nonlinear FE response to harmonic base motion."""
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
 from fem import FemSolveError
@@ -10,23 +8,21 @@ from fem.corotational.frc import FeHbSettings, case_model, orbit
 from fem.transient import fem_response
 from gmm.linear import linear_amplitude
 
-from .. import jsonout
 from ..case import MODELS, OMEGA_RANGE, CaseError, fe_run_problem, load_case, window_shortfall
-from ..cli import (COMMANDS, UserError, add_case_arguments, add_model_argument, add_output_arguments,
-                   add_progress_argument, check_level, check_range, not_a_success, show_progress, warn_fe_resolution)
+from ..cli import (UserError, add_model_argument, add_output_arguments, add_run_options, check_level, check_range,
+                   not_a_success, print_json, show_progress, warn_fe_resolution)
 from fem.corotational.shooting import ShootingError, fe_periodic_orbit
 from ..paths import check_file, write_file
 from ..runs import fe_start_state, rom_start
 
 
-def register(sub) -> None:
-    p = sub.add_parser("fem-response", help=COMMANDS["fem-response"],
-                       description="Run the case's exudyn FE model (geometrically nonlinear, the paper's damping "
-                                   "(13)) under ws(t) = w0 cos(Omega t) until the response of the case's point has "
-                                   "settled to [fem] steady_tol or [fem] t_max is reached, and print the steady-state "
-                                   "metrics over the last [fem] steady_periods periods, how the run ended, wall time "
-                                   "and simulated time.")
-    add_case_arguments(p)
+DESCRIPTION = ("Run the case's exudyn FE model (geometrically nonlinear, the paper's damping (13)) under ws(t) = w0 "
+               "cos(Omega t) until the response of the case's point has settled to [fem] steady_tol or [fem] t_max is "
+               "reached, and print the steady-state metrics over the last [fem] steady_periods periods, how the run "
+               "ended, wall time and simulated time.")
+
+
+def register(p) -> None:
     p.add_argument("--omega", type=float, required=True, metavar="W", help="excitation frequency Omega, rad/s")
     p.add_argument("--w0", type=float, required=True, metavar="A", help="base displacement amplitude w0, m")
     p.add_argument("--start", choices=("rest", "linear", "rom"), default="rest",
@@ -39,7 +35,7 @@ def register(sub) -> None:
                    help="simulated time (s) after the start (default: [fem] t_max)")
     add_output_arguments(p, json="print JSON (metrics, no time history) instead of text",
                          csv="write the time history (t and every channel) to FILE")
-    add_progress_argument(p)
+    add_run_options(p, cache=False, executor=False)
     p.add_argument("--method", choices=("transient", "shooting", "hb"), default="transient",
                    help="transient: time integration until settled (default); shooting: the periodic orbit by "
                         "Newton-Picard shooting from the --start state (fem.corotational.shooting; the corotational "
@@ -49,7 +45,6 @@ def register(sub) -> None:
     p.add_argument("--harmonics", default="0", metavar="H[,H2,...]",
                    help="--method hb: the number of harmonics (default 0: chosen by the energy test); a list prints "
                         "the orbit at each H, the harmonic-convergence table")
-    p.set_defaults(func=run)
 
 
 def run(args) -> int:
@@ -113,8 +108,7 @@ def run(args) -> int:
         f"the FE run ended {res.ended} after {res.sim_time:.3g} s simulated, not settled to fem.steady_tol "
         f"{st['tol']:g}" + (f" ({short})" if short else "")]
     if args.json:
-        print(jsonout.dumps(out, reasons=why, indent=2))
-        return not_a_success(unsettled)
+        return print_json(out, unsettled, reasons=why, indent=2)
     mesh = ", ".join(f"{k} {v}" for k, v in case.per_user_beam(res.info["elements_per_beam"]).items())
     print(f"{case.name}: FE response to ws = {res.w0:g} cos({res.omega:g} t), start {start}")
     if res.info.get("initial_accelerations") == "zero":
@@ -163,12 +157,11 @@ def _shoot(args, case, init, rom_orbit) -> int:
     mu = o.multipliers[:6]
     unstable = [] if o.stable else [f"the FE periodic orbit is UNSTABLE (largest |multiplier| {max(abs(o.multipliers)):.6f})"]
     if args.json:
-        print(json.dumps({"case": case.name, "omega": o.omega, "w0": o.w0, "amplitude": o.amplitude, "mean": o.mean,
-                          "stable": o.stable, "slowest": o.slowest, "multipliers": [[m.real, m.imag] for m in mu],
-                          "iterations": o.iterations, "slow_modes": o.slow_modes, "residual": o.residual,
-                          "amplitude_change": o.amplitude_change, "h": o.h, "wall_time": o.wall_time,
-                          "start_amplitude": o.start_amplitude, "rom_orbit": rom_orbit}, indent=1))
-        return not_a_success(unstable)
+        return print_json({"case": case.name, "omega": o.omega, "w0": o.w0, "amplitude": o.amplitude, "mean": o.mean,
+                           "stable": o.stable, "slowest": o.slowest, "multipliers": [[m.real, m.imag] for m in mu],
+                           "iterations": o.iterations, "slow_modes": o.slow_modes, "residual": o.residual,
+                           "amplitude_change": o.amplitude_change, "h": o.h, "wall_time": o.wall_time,
+                           "start_amplitude": o.start_amplitude, "rom_orbit": rom_orbit}, unstable, indent=1)
     mesh = ", ".join(f"{k} {v}" for k, v in case.per_user_beam(o.info["elements_per_beam"]).items())
     print(f"{case.name}: FE periodic orbit by shooting, ws = {o.w0:g} cos({o.omega:g} t), start {args.start}")
     print(f"model: corotational ({mesh} elements, {o.info['coordinates']} coordinates), h = {o.h:.6g} s "
@@ -218,8 +211,7 @@ def _harmonic_balance(args) -> int:
                "coordinates": int(model.mesh.n), **one(last)}
         if len(rows) > 1:
             out["table"] = [one(o) for o in rows]
-        print(jsonout.dumps(out, indent=1))
-        return not_a_success(_failures(last))
+        return print_json(out, _failures(last), indent=1)
     print(f"{case.name}: FE periodic orbit by harmonic balance, ws = {args.w0:g} cos({args.omega:g} t)")
     print(f"model: corotational ({mesh} elements, {model.mesh.n} coordinates)")
     if len(rows) > 1:

@@ -7,22 +7,19 @@ import numpy as np
 
 from gmm.modes import modal_result
 
-from .. import jsonout
 from ..case import GMM_MAX_MODES, load_case
-from ..cli import COMMANDS, add_case_arguments, add_output_arguments, check_modes
+from ..cli import add_output_arguments, check_modes, print_json
 from ..compare import re_pct
 
 
-def register(sub) -> None:
-    p = sub.add_parser("modal", help=COMMANDS["modal"],
-                       description="Solve |H(omega)| = 0 for the first N natural frequencies of the case's "
-                                   "structure (global mode method) and print them with the reference "
-                                   "values of the case file and the relative error Re % against each.")
-    add_case_arguments(p)
+DESCRIPTION = ("Solve |H(omega)| = 0 for the first N natural frequencies of the case's structure (global mode method) "
+               "and print them with the reference values of the case file and the relative error Re % against each.")
+
+
+def register(p) -> None:
     p.add_argument("--modes", type=int, default=None, metavar="N",
                    help="number of modes (default: [gmm] modes of the case)")
     add_output_arguments(p, json="print JSON instead of a table")
-    p.set_defaults(func=run)
 
 
 def run(args) -> int:
@@ -32,18 +29,14 @@ def run(args) -> int:
     res = modal_result(case, args.modes)
     elapsed = time.perf_counter() - t0
     ref_g, ref_f = case.reference.frequencies_gmm, case.reference.frequencies_fem
-    rows = []
-    for r, om in enumerate(res.omega):
-        pg = ref_g[r] if r < len(ref_g) else None
-        pf = ref_f[r] if r < len(ref_f) else None
-        rows.append({"n": r + 1, "omega": float(om), "f_hz": float(om / (2 * np.pi)),
-                     "paper_gmm": pg, "paper_fem": pf,
-                     "re_pct_paper_gmm": None if pg is None else float(re_pct(om, pg)),
-                     "re_pct_paper_fem": None if pf is None else float(re_pct(om, pf))})
+    refs = [(ref_g[r] if r < len(ref_g) else None, ref_f[r] if r < len(ref_f) else None) for r in range(len(res.omega))]
+    rows = [{"n": r + 1, "omega": float(om), "f_hz": float(om / (2 * np.pi)), "paper_gmm": pg, "paper_fem": pf,
+             "re_pct_paper_gmm": None if pg is None else float(re_pct(om, pg)),
+             "re_pct_paper_fem": None if pf is None else float(re_pct(om, pf))}
+            for r, (om, (pg, pf)) in enumerate(zip(res.omega, refs))]
     if args.json:
-        print(jsonout.dumps({"case": case.name, "modes": rows, "seconds": elapsed,
-                             "reference": case.reference.source or None}, indent=2))
-        return 0
+        return print_json({"case": case.name, "modes": rows, "seconds": elapsed,
+                           "reference": case.reference.source or None}, indent=2)
     print(f"{case.name}: {res.n} natural frequencies by the global mode method ({elapsed * 1e3:.0f} ms)")
     paper = bool(ref_g or ref_f)          # the paper's columns only where the case gives them
     print(f"{'n':>3} {'omega (rad/s)':>15} {'f (Hz)':>12}"

@@ -9,23 +9,21 @@ from gmm.dynamics import frequency_credibility
 from gmm.studies import rom_sweeps
 from gmm.sweep import hysteresis
 
-from .. import jsonout
-from ..cli import COMMANDS, UserError, add_case_arguments, add_output_arguments, add_progress_argument, show_progress
+from ..cli import UserError, add_output_arguments, add_run_options, print_json, show_progress
 from ..paths import check_file, write_file
 from ..results import Provenance
 from ..text import numbers
 from .rom_response import add_rom_arguments, load_rom, positive
 
 
-def register(sub) -> None:
-    p = sub.add_parser("rom-sweep", help=COMMANDS["rom-sweep"],
-                       description="Sweep Omega over [LO, HI] at fixed w0 (or, with --omega and --w0-range, w0 at "
-                                   "fixed Omega: a force-response curve), up and/or down, carrying the periodic "
-                                   "orbit from point to point (shooting; arclength continuation through steep "
-                                   "stretches; time integration to the other attractor where the branch ends). "
-                                   "Prints the amplitude and mean of v2(l2, t) per point and the jump "
-                                   "frequencies (the fold where the followed branch ends) and hysteresis width.")
-    add_case_arguments(p)
+DESCRIPTION = ("Sweep Omega over [LO, HI] at fixed w0 (or, with --omega and --w0-range, w0 at fixed Omega: a "
+               "force-response curve), up and/or down, carrying the periodic orbit from point to point (shooting; "
+               "arclength continuation through steep stretches; time integration to the other attractor where the "
+               "branch ends). Prints the amplitude and mean of v2(l2, t) per point and the jump frequencies (the fold "
+               "where the followed branch ends) and hysteresis width.")
+
+
+def register(p) -> None:
     add_rom_arguments(p)
     p.add_argument("--w0", type=float, metavar="A", help="base displacement amplitude w0, m (frequency sweep)")
     p.add_argument("--omega-range", type=float, nargs=2, metavar=("LO", "HI"),
@@ -42,17 +40,19 @@ def register(sub) -> None:
                         "point (gmm.sweep)")
     out = p.add_mutually_exclusive_group()
     add_output_arguments(out, json="print the sweeps and the jumps as JSON", csv="write one row per point to FILE (CSV)")
-    add_progress_argument(p)
-    p.set_defaults(func=run)
+    add_run_options(p, cache=False, executor=False)
 
 
-def check_range(lo: float, hi: float, points: int, option: str = "--omega-range", unit: str = "rad/s") -> None:
+def check_range(lo: float, hi: float, points: int, option: str = "--omega-range",
+                unit: str = "rad/s") -> tuple[float, float]:
+    """(LO, HI) of a sweep's range option, 0 < LO < HI, with 2..10000 ``--points``; else :class:`UserError`."""
     positive(option, lo)
     positive(option, hi)
     if not hi > lo:
         raise UserError(f"{option} {lo:g} {hi:g}: expected 0 < LO < HI ({unit})")
     if not 2 <= points <= 10000:
         raise UserError(f"--points {points}: expected at least 2 points (and at most 10000)")
+    return lo, hi
 
 
 def run_sweeps(rom, settings, w0, lo, hi, points, direction, progress, provenance, parameter="omega",
@@ -87,15 +87,13 @@ def run(args) -> int:
             raise UserError("a force-response curve takes --omega W and --w0-range LO HI (and neither --w0 nor "
                             "--omega-range)")
         parameter, fixed, unit = "w0", positive("--omega", args.omega), "m"
-        lo, hi = args.w0_range
-        check_range(lo, hi, args.points, "--w0-range", "m")
+        lo, hi = check_range(*args.w0_range, args.points, "--w0-range", "m")
     else:
         if args.w0 is None or args.omega_range is None:
             raise UserError("a frequency sweep takes --w0 A and --omega-range LO HI (a force-response curve: "
                             "--omega W and --w0-range LO HI)")
         parameter, fixed, unit = "omega", positive("--w0", args.w0), "rad/s"
-        lo, hi = args.omega_range
-        check_range(lo, hi, args.points)
+        lo, hi = check_range(*args.omega_range, args.points)
     check_file(args.csv, "--csv")
     prov = Provenance(case_name=case.name, case_hash=case.hash(), model=rom.name,
                       settings={"terms": args.terms, "method": args.method})
@@ -107,12 +105,11 @@ def run(args) -> int:
         print(f"gmmval: warning: {w}", file=sys.stderr)
     if args.json:
         credible = all(all(s.info["credible"]) for s in sweeps.values()) and not beyond
-        print(jsonout.dumps({"case": case.name, "model": rom.name, "modes": rom.n, "terms": args.terms,
-                             "method": args.method, "parameter": parameter, "w0": args.w0, "omega": args.omega,
-                             "jumps": {d: list(s.jumps) for d, s in sweeps.items()}, "hysteresis": hyst,
-                             "credible": credible, "credible_slope": settings.credible_slope, "warnings": warnings,
-                             "sweeps": {d: s.to_dict() for d, s in sweeps.items()}}))
-        return 0
+        return print_json({"case": case.name, "model": rom.name, "modes": rom.n, "terms": args.terms,
+                           "method": args.method, "parameter": parameter, "w0": args.w0, "omega": args.omega,
+                           "jumps": {d: list(s.jumps) for d, s in sweeps.items()}, "hysteresis": hyst,
+                           "credible": credible, "credible_slope": settings.credible_slope, "warnings": warnings,
+                           "sweeps": {d: s.to_dict() for d, s in sweeps.items()}})
     if args.csv:
         _write_csv(args.csv, sweeps)
         print(f"wrote {args.csv}")

@@ -1,23 +1,22 @@
 """``gmmval slewing``: the slewing beam on a DC-motor-driven hub, ideal vs nonideal."""
 from __future__ import annotations
 
-from .. import jsonout
 from ..case import load_case
-from ..cli import (COMMANDS, UserError, add_cache_arguments, add_case_arguments, add_model_argument,
-                   add_output_arguments, add_progress_argument, make_cache, models_of, show_progress)
+from ..cli import (UserError, add_model_argument, add_output_arguments, add_run_options, make_cache, models_of,
+                   print_json, show_progress)
 from ..results import SLEWING_MODELS as MODELS
 from ..runs import Runs
 from ..slewing import convergence_study, nonlinearity_study, run_slewing, slewing_checks, slewing_metrics
 from ..text import fmt
 
 
-def register(sub) -> None:
-    p = sub.add_parser("slewing", help=COMMANDS["slewing"],
-                       description="Run the paper's printed ROM (a), the derived ROM (b) and the exudyn FE model "
-                                   "of a slewing case with the ideal and the nonideal source at every gear ratio "
-                                   "([hub] gear_ratios), cached, and print the measures: ideal vs nonideal, ROM (b) "
-                                   "vs FE, energy balance, and the acceptance checks with their limits.")
-    add_case_arguments(p)
+DESCRIPTION = ("Run the paper's printed ROM (a), the derived ROM (b) and the exudyn FE model of a slewing case with "
+               "the ideal and the nonideal source at every gear ratio ([hub] gear_ratios), cached, and print the "
+               "measures: ideal vs nonideal, ROM (b) vs FE, energy balance, and the acceptance checks with their "
+               "limits.")
+
+
+def register(p) -> None:
     p.add_argument("--profile", default="fast", choices=("fast", "full"),
                    help="run profile: the case's [slewing.fast] (default) or [slewing.full]")
     add_model_argument(p, MODELS, many=True, help="the models to run")
@@ -29,10 +28,8 @@ def register(sub) -> None:
     p.add_argument("--nonlinearity", action="store_true",
                    help="also compare ROM (b) with its linear-curvature and linear reductions at every Ng "
                         "and drive (validate.slewing.nonlinearity_study)")
-    add_cache_arguments(p)
-    add_progress_argument(p)
+    add_run_options(p, executor=False)
     add_output_arguments(p, json="print JSON (metrics, checks, coefficients) instead of text")
-    p.set_defaults(func=run)
 
 
 def run(args) -> int:
@@ -48,11 +45,12 @@ def run(args) -> int:
     study = convergence_study(case, args.profile, runs=runs, progress=show_progress(args)) if args.convergence else None
     nonlin = (nonlinearity_study(case, args.profile, runs=runs, progress=show_progress(args), fem="fem" in models)
               if args.nonlinearity else None)
+    status = 0 if all(c["ok"] is not False for c in checks) else 1
     if args.json:
-        print(jsonout.dumps({"case": case.name, "profile": args.profile, "metrics": metrics, "checks": checks,
-                             "missing": res.missing, "coefficients": res.coefficients if args.coefficients else None,
-                             "convergence": study, "nonlinearity": nonlin, "cache": cache.stats.as_dict()}, indent=2))
-        return 0 if all(c["ok"] is not False for c in checks) else 1
+        return print_json({"case": case.name, "profile": args.profile, "metrics": metrics, "checks": checks,
+                           "missing": res.missing, "coefficients": res.coefficients if args.coefficients else None,
+                           "convergence": study, "nonlinearity": nonlin, "cache": cache.stats.as_dict()},
+                          indent=2) or status
     print(f"{case.name} [{args.profile}]: {len(res.responses)} runs "
           f"({cache.stats.hits} from cache, {cache.stats.computed} computed)")
     for k, why in res.missing.items():
@@ -109,4 +107,4 @@ def run(args) -> int:
                 print(f"  {r['gear_ratio']:>3g} {r['drive']:<9} " + "  ".join(
                     f"{v}: {r[v + '_vs_fem_tip_rel']:.2e} ({r[v + '_vs_fem_peak_rel']:+.1e})"
                     for v in ("full", "linear_curvature", "linear")))
-    return 0 if all(c["ok"] is not False for c in checks) else 1
+    return status
