@@ -83,7 +83,29 @@ def test_source_digest_follows_the_code(tmp_path):
     assert source_digest(tmp_path, ("gmm",)) == before
     f.write_text('"""The stiffness."""\nK = 1\nL = "a string statement, not a docstring"\n')
     source_digest.cache_clear()
-    assert source_digest(tmp_path, ("gmm",)) != before
+    edited = source_digest(tmp_path, ("gmm",))
+    assert edited != before
+
+
+def test_source_digest_of_an_unchanged_tree_is_not_parsed_again(tmp_path, monkeypatch):
+    """The next process reads the digest of unchanged files off the memo; an edit parses again."""
+    import validate.cache as vc
+
+    monkeypatch.setattr(vc, "DIGEST_MEMO", tmp_path / "memo" / "source_digest.txt")
+    (tmp_path / "gmm").mkdir()
+    f = tmp_path / "gmm" / "rom.py"
+    f.write_text("K = 1\n")
+    vc.source_digest.cache_clear()
+    first = vc.source_digest(tmp_path, ("gmm",))
+    monkeypatch.setattr(vc, "code_of", lambda source: pytest.fail("parsed an unchanged tree"))
+    vc.source_digest.cache_clear()
+    assert vc.source_digest(tmp_path, ("gmm",)) == first
+    monkeypatch.undo()
+    monkeypatch.setattr(vc, "DIGEST_MEMO", tmp_path / "memo" / "source_digest.txt")
+    f.write_text("K = 2\n")
+    vc.source_digest.cache_clear()
+    assert vc.source_digest(tmp_path, ("gmm",)) != first
+    vc.source_digest.cache_clear()
 
 
 def test_key_ignores_tables_no_model_reads(tbeam_case, tmp_path):

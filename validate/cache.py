@@ -104,18 +104,41 @@ def code_version() -> str:
     return f"{validate.__version__}+src.{source_digest(Path(__file__).resolve().parents[1])}"
 
 
+#: the last digest computed, beside the hash of the bytes it was computed from: an unchanged tree
+#: is not parsed again by the next process (content-addressed: it cannot go stale)
+DIGEST_MEMO = Path(__file__).resolve().parent / "__pycache__" / "source_digest.txt"
+
+
 @functools.lru_cache(maxsize=8)
 def source_digest(root: Path, sources: tuple[str, ...] = MODEL_SOURCES) -> str:
     """12 hex digits of the SHA-256 of the ``*.py`` files of ``sources`` (folders, searched
     recursively, or files) under ``root``: their paths and their code (:func:`code_of`), so a
     changed docstring, comment or layout keeps every cached result and a changed statement does not."""
+    paths = [Path(root) / src for src in sources]
+    files = [f for p in paths for f in (sorted(p.rglob("*.py")) if p.is_dir() else [p])]
+    texts = [(str(f.relative_to(root)).encode(), f.read_bytes()) for f in files]
+    raw = hashlib.sha256(str(Path(root).resolve()).encode())
+    for name, text in texts:
+        raw.update(hashlib.sha256(name).digest() + hashlib.sha256(text).digest())
+    try:
+        memo_raw, memo_digest = DIGEST_MEMO.read_text().split()
+        if memo_raw == raw.hexdigest():
+            return memo_digest
+    except (OSError, ValueError):
+        pass
     h = hashlib.sha256()
-    for src in sources:
-        p = Path(root) / src
-        for f in sorted(p.rglob("*.py")) if p.is_dir() else [p]:
-            h.update(str(f.relative_to(root)).encode())
-            h.update(code_of(f.read_bytes()))
-    return h.hexdigest()[:12]
+    for name, text in texts:
+        h.update(name)
+        h.update(code_of(text))
+    digest = h.hexdigest()[:12]
+    try:
+        DIGEST_MEMO.parent.mkdir(exist_ok=True)
+        with tempfile.NamedTemporaryFile("w", dir=DIGEST_MEMO.parent, delete=False) as f:
+            f.write(f"{raw.hexdigest()} {digest}\n")
+        os.replace(f.name, DIGEST_MEMO)
+    except OSError:
+        pass                        # a read-only install parses every time
+    return digest
 
 
 def code_of(source: bytes) -> bytes:
