@@ -133,12 +133,25 @@ def source_digest(root: Path, sources: tuple[str, ...] = MODEL_SOURCES) -> str:
     digest = h.hexdigest()[:12]
     try:
         DIGEST_MEMO.parent.mkdir(exist_ok=True)
-        with tempfile.NamedTemporaryFile("w", dir=DIGEST_MEMO.parent, delete=False) as f:
-            f.write(f"{raw.hexdigest()} {digest}\n")
-        os.replace(f.name, DIGEST_MEMO)
+        replace_atomically(DIGEST_MEMO, f"{raw.hexdigest()} {digest}\n".encode())
     except OSError:
         pass                        # a read-only install parses every time
     return digest
+
+
+def replace_atomically(path: Path, data: bytes) -> None:
+    """Write ``data`` to a temporary file beside ``path``, then rename it into place: a reader sees
+    the old file or the whole new one; on any error or interrupt the temporary file is removed."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def code_of(source: bytes) -> bytes:
@@ -292,16 +305,7 @@ class Cache:
         body = pack(payload) if body is None else body
         head = {"format": FORMAT, "key": key.as_dict(), "sha256": hashlib.sha256(body).hexdigest(),
                 "bytes": len(body)}
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.stem}.", suffix=".tmp", dir=p.parent)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                f.write(json.dumps(head, sort_keys=True).encode() + b"\n" + body)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, p)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        replace_atomically(p, json.dumps(head, sort_keys=True).encode() + b"\n" + body)
         return p
 
     def get(self, key: CacheKey, decode: Callable[[dict], T]) -> T | None:

@@ -19,9 +19,9 @@ from .cache import Cache
 from .case import Case, load_case
 from .compare import compare
 from .paths import write_file
-from .text import TEMPLATES
 from .pipeline import collect
 from .profiles import get_profile
+from .text import TEMPLATES
 
 
 def load_comparison(case_file: str | Path, overrides: Iterable[str] = (), profile: str = "fast",
