@@ -163,18 +163,24 @@ SPARSE_LU = {"permc_spec": "NATURAL", "diag_pivot_thresh": 0.1}
 
 
 class Factor:
-    """LU factors of a dense or sparse square matrix: ``solve(b)``, ``solve(b, trans=True)``."""
+    """LU factors of a dense or sparse square matrix, ``solve(b)``; a sparse matrix with a
+    ``block_plan`` (the FE balance's node tree), or its bordered matrix (:func:`bordered`), is
+    factored by that plan."""
 
     def __init__(self, A):
-        self.sparse = sp.issparse(A)
-        if self.sparse and A.format != "csc":
-            A = sp.csc_matrix(A)            # a CSC matrix goes as it is: a copy would lose its canonical flag
-        self._lu = spl.splu(A, **SPARSE_LU) if self.sparse else sla.lu_factor(A, check_finite=False)
+        plan, self._dense = getattr(A, "block_plan", None), None
+        if isinstance(A, Bordered):
+            self._lu = plan.factor(A.J, A.col, A.row, A.corner)
+        elif plan is not None:
+            self._lu = plan.factor(A)
+        elif sp.issparse(A):
+            self._lu = spl.splu(A if A.format == "csc" else sp.csc_matrix(A), **SPARSE_LU)
+        else:
+            self._dense = sla.lu_factor(A, check_finite=False)
 
-    def solve(self, b, trans: bool = False) -> np.ndarray:
-        if self.sparse:
-            return self._lu.solve(np.asarray(b, float), trans="T" if trans else "N")
-        return sla.lu_solve(self._lu, b, trans=1 if trans else 0, check_finite=False)
+    def solve(self, b) -> np.ndarray:
+        b = np.asarray(b, float)
+        return self._lu.solve(b) if self._dense is None else sla.lu_solve(self._dense, b, check_finite=False)
 
 
 def border_layout(indices: np.ndarray, indptr: np.ndarray):
@@ -196,10 +202,23 @@ def border_layout(indices: np.ndarray, indptr: np.ndarray):
     return np.nonzero(keep)[0], row_at, indices_b, indptr_b
 
 
+@dataclass
+class Bordered:
+    """[[J, col], [row^T, corner]] left for J's ``block_plan`` to factor."""
+
+    J: Any
+    col: np.ndarray
+    row: np.ndarray
+    corner: float
+    block_plan: Any
+
+
 def bordered(J, col, row, corner: float = 0.0):
     """[[J, col], [row^T, corner]] (dense, or sparse CSC as J: row as each column's last entry,
-    col as a dense last column)."""
+    col as a dense last column; a :class:`Bordered` for a J with a ``block_plan``)."""
     m = J.shape[0]
+    if getattr(J, "block_plan", None) is not None:
+        return Bordered(J, col, row, corner, J.block_plan)
     if sp.issparse(J):
         layout = getattr(J, "border_layout", None)
         if layout is None:

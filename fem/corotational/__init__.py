@@ -12,6 +12,8 @@ kept in the scikit-fem split:
 - :mod:`.static`    Newton under load, displacement or arc-length control (static benchmarks);
 - :mod:`.dynamics`  the compiled generalized-alpha time integration with Newton (tree and hub);
 - :mod:`.modal`     modal analysis from the tangent at the reference state;
+- :mod:`.hb`        harmonic balance of the model, with Hill's stability (:mod:`.blocklu`: its
+                    Jacobian's block LU along the node tree);
 - :mod:`.fields`    nodal coordinates <-> beam fields (u, v), initial states;
 - :mod:`.response`  the base-excited transient returning :class:`validate.results.ResponseResult`.
 - :mod:`.hub`       the slewing beam on a DC-motor-driven hub (its own mass, hub and motor on

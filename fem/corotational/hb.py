@@ -20,8 +20,8 @@ projector. f_int and its tangent K_t are evaluated at the N samples by the compi
     dR/dc: the block (i, j) of coordinates is  Omega^2 M_ij Dm^2 + Omega D_ij Dm + P diag(K_t,ij(tau)) E,
 
 a (2H+1)-square block wherever K_t, M or D couple i and j (one element). Ordered coordinate-major
-(unknown i (2H+1) + k), it is a sparse band of (2H+1) x the stiffness band, factored by SuperLU
-(its column order keeps the fill inside that band); no dense factorization of the whole system.
+(unknown i (2H+1) + k), it is a tree of dense node blocks, factored block by block along the
+mesh's node tree (:mod:`.blocklu`); no dense factorization of the whole system.
 dR/dOmega = 2 Omega (Dm^2 c) M + (Dm c) D - 2 w0 Omega e_1 (M T)^T, dR/dw0 = -Omega^2 e_1 (M T)^T.
 
 Aliasing. The corotational f_int is analytic but not polynomial; in the stretch and the rotations
@@ -54,11 +54,13 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spl
 from numba import njit
 
-from validate.continuation import border_layout
+from validate.continuation import Factor, border_layout
 from validate.fourier import basis, fine_basis, resize
 from validate.signals import extrema
 
 from .assembly import assemble_internal, band_to_dense
+from .blocklu import block_plan
+from .mesh import NCOORD
 from .modal import solve_modes
 from .model import CorotationalModel
 
@@ -224,6 +226,7 @@ class FeHbSystem:
         self._indices = self._column_rows(bi, first, counts, Nh)
         self._indptr = np.concatenate([[0], np.cumsum(np.repeat(counts * Nh, Nh))]).astype(np.int32)
         self._layout = border_layout(self._indices, self._indptr)
+        self._blocks = block_plan(self._indices, self._indptr, NCOORD * Nh)
         idx, sgn = block_recipe(self.H)
         # transposed to (.., l, k), the order fill_jacobian reads them in
         self._recipe = (np.ascontiguousarray(idx.transpose(0, 2, 1)), np.ascontiguousarray(sgn.transpose(0, 2, 1)))
@@ -282,7 +285,7 @@ class FeHbSystem:
         fill_jacobian(C, S, idx, sgn, self.M_low, self.D_low, wb**2, wb, self._Dm2T, self._DmT, self._start, data)
         J = sp.csc_matrix((data, self._indices, self._indptr), shape=(self.size, self.size))
         J.has_canonical_format = True           # rows sorted by the pattern's lexsort
-        J.border_layout = self._layout
+        J.border_layout, J.block_plan = self._layout, self._blocks
         R_om = (2 * wb * (self.Dm2 @ c) @ self.M + (self.Dm @ c) @ self.D) / self.nu
         R_om[f] -= L_om.real
         R_om[f + 1] += L_om.imag
@@ -376,9 +379,9 @@ EDGE_WEIGHT = 1e-2
 
 
 def factor(J):
-    """SuperLU of dR/dx: the coordinate-major order is already banded (no column permutation),
-    threshold pivoting (0.1) inside the band."""
-    return spl.splu(J, permc_spec="NATURAL", diag_pivot_thresh=0.1)
+    """The factors of dR/dx (:class:`validate.continuation.Factor`: by node blocks along the
+    mesh's tree, :mod:`.blocklu`)."""
+    return Factor(J)
 
 
 def _modes_in_strip(system: FeHbSystem, omega: float) -> int:
@@ -499,7 +502,7 @@ def newton(system: FeHbSystem, x0: np.ndarray, omega: float, w0: float, *, tol: 
         try:
             lu = factor(ev.J)
             dx = lu.solve(-ev.R)
-        except RuntimeError:
+        except (RuntimeError, np.linalg.LinAlgError):
             return x, False, float(np.max(np.abs(ev.R))) / scale, it, None
         if not np.all(np.isfinite(dx)):
             return x, False, float("inf"), it, None
