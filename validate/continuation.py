@@ -163,15 +163,12 @@ SPARSE_LU = {"permc_spec": "NATURAL", "diag_pivot_thresh": 0.1}
 
 
 class Factor:
-    """LU factors of a dense or sparse square matrix, ``solve(b)``; a sparse matrix with a
-    ``block_plan`` (the FE balance's node tree), or its bordered matrix (:func:`bordered`), is
-    factored by that plan."""
+    """LU factors of a dense or sparse square matrix, ``solve(b)``; a matrix with a ``block_plan``
+    (the FE balance's node tree, and its :func:`bordered` matrix) is factored by that plan."""
 
     def __init__(self, A):
         plan, self._dense = getattr(A, "block_plan", None), None
-        if isinstance(A, Bordered):
-            self._lu = plan.factor(A.J, A.col, A.row, A.corner)
-        elif plan is not None:
+        if plan is not None:
             self._lu = plan.factor(A)
         elif sp.issparse(A):
             self._lu = spl.splu(A if A.format == "csc" else sp.csc_matrix(A), **SPARSE_LU)
@@ -202,23 +199,12 @@ def border_layout(indices: np.ndarray, indptr: np.ndarray):
     return np.nonzero(keep)[0], row_at, indices_b, indptr_b
 
 
-@dataclass
-class Bordered:
-    """[[J, col], [row^T, corner]] left for J's ``block_plan`` to factor."""
-
-    J: Any
-    col: np.ndarray
-    row: np.ndarray
-    corner: float
-    block_plan: Any
-
-
 def bordered(J, col, row, corner: float = 0.0):
     """[[J, col], [row^T, corner]] (dense, or sparse CSC as J: row as each column's last entry,
-    col as a dense last column; a :class:`Bordered` for a J with a ``block_plan``)."""
+    col as a dense last column; its ``block_plan``'s bordered matrix for a J with one)."""
     m = J.shape[0]
     if getattr(J, "block_plan", None) is not None:
-        return Bordered(J, col, row, corner, J.block_plan)
+        return J.block_plan.bordered(J, col, row, corner)
     if sp.issparse(J):
         layout = getattr(J, "border_layout", None)
         if layout is None:

@@ -21,6 +21,8 @@ singular Jacobian does.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
 from scipy.linalg.lapack import dgetrf as getrf, dgetrs as getrs
@@ -43,13 +45,27 @@ class BlockPlan:
         self.order, self.parent = order, parent
         self.slot_self, self.slot_parent, self.slot_child = slot_self, slot_parent, slot_child
 
-    def factor(self, J, col=None, row=None, corner: float = 1.0) -> "BlockLU":
-        """The factors of J, or of [[J, col], [row^T, corner]] with a border (without one, the
-        border is the identity's last row: the same kernel factors J alone)."""
-        m = self.m
-        col = np.zeros(m) if col is None else np.ascontiguousarray(col, float)
-        row = np.zeros(m) if row is None else np.ascontiguousarray(row, float)
-        return BlockLU(self, _factor(J.data, self, col, row, float(corner)))
+    def bordered(self, J, col, row, corner: float) -> "Bordered":
+        """[[J, col], [row^T, corner]], to be factored by :meth:`factor`."""
+        return Bordered(J, np.ascontiguousarray(col, float), np.ascontiguousarray(row, float), float(corner), self)
+
+    def factor(self, A) -> "BlockLU":
+        """The factors of J or of its :meth:`bordered` matrix (J alone is bordered by the identity's
+        last row and column: one kernel for both)."""
+        if isinstance(A, Bordered):
+            return BlockLU(self, _factor(A.J.data, self, A.col, A.row, A.corner))
+        return BlockLU(self, _factor(A.data, self, np.zeros(self.m), np.zeros(self.m), 1.0))
+
+
+@dataclass
+class Bordered:
+    """[[J, col], [row^T, corner]] with J's plan (``block_plan``, as J carries it)."""
+
+    J: object
+    col: np.ndarray
+    row: np.ndarray
+    corner: float
+    block_plan: BlockPlan
 
 
 class BlockLU:

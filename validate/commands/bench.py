@@ -10,9 +10,12 @@ from functools import partial
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spl
 from threadpoolctl import threadpool_limits
 
 from fem.corotational.frc import case_model, orbit, response_curve
+from fem.corotational.hb import FeHbSystem
 from fem.modal import fem_modal
 from fem.transient import fem_response
 from gmm import hb
@@ -22,6 +25,7 @@ from gmm.models import build_rom
 from ..cache import Cache
 from ..case import fe_run_problem, load_case
 from ..cli import UserError, add_model_argument, add_output_arguments, add_run_options, make_executor, print_json
+from ..continuation import SPARSE_LU, Factor
 from ..executor import Executor, Failed, available_cores
 from fem.corotational.shooting import fe_periodic_orbit
 from ..runs import Runs, rom_start
@@ -335,6 +339,9 @@ def _run_fe(case, args) -> int:
           f"{h['point_shooting_cpu_s']:.1f} s, transient {h['point_transient_cpu_s']:.1f} s (both from the "
           f"{b['start']} orbit; the transient {h['transient_ended']}); shooting / HB {h['ratio_shooting']:.0f} x "
           f"(target {b['point_ratio_target']:g} x), transient / HB {h['ratio_transient']:.0f} x")
+    print(f"  dR/dx at that point ({h['H']} harmonics) factored by node blocks in {1e3 * h['factor_block_cpu_s']:.1f} "
+          f"CPU ms, by SuperLU in {1e3 * h['factor_superlu_cpu_s']:.1f} ms: SuperLU / block "
+          f"{h['factor_superlu_cpu_s'] / h['factor_block_cpu_s']:.1f} x")
     return 0
 
 
@@ -364,6 +371,10 @@ def _fe_hb(case) -> dict:
         cpu = time.process_time()
         o = orbit(model, b["omega"], b["w0"])
         solve_cpu = time.process_time() - cpu
+        system = FeHbSystem(model, o.H)
+        J = system.evaluate(system.unknowns(o.c), b["omega"], b["w0"]).J
+        factor_cpu = {name: min(_cpu(f) for _ in range(5)) for name, f in
+                      (("block", lambda: Factor(J)), ("superlu", lambda: spl.splu(sp.csc_matrix(J), **SPARSE_LU)))}
         cpu = time.process_time()
         sh = fe_periodic_orbit(case, b["omega"], b["w0"], init)
         shoot_cpu = time.process_time() - cpu
@@ -372,7 +383,15 @@ def _fe_hb(case) -> dict:
             "point_hb_amplitude": o.amplitude, "point_shooting_cpu_s": shoot_cpu,
             "point_shooting_amplitude": sh.amplitude, "point_transient_cpu_s": tr.info["cpu_time"],
             "point_transient_amplitude": tr.amplitude, "transient_ended": tr.ended,
+            "factor_block_cpu_s": factor_cpu["block"], "factor_superlu_cpu_s": factor_cpu["superlu"], "H": o.H,
             "ratio_shooting": shoot_cpu / per_point, "ratio_transient": tr.info["cpu_time"] / per_point}
+
+
+def _cpu(f) -> float:
+    """CPU seconds of one call of f."""
+    cpu = time.process_time()
+    f()
+    return time.process_time() - cpu
 
 
 def _warm(case, state) -> None:
