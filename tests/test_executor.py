@@ -319,6 +319,25 @@ def test_killed_worker_is_a_failed_row_rest_completes(case, cluster, tmp_path, m
     two_workers.client().wait_for_workers(2, timeout=60)
 
 
+def test_a_cluster_with_no_worker_left_fails_the_waiting_runs(case, cluster, tmp_path, monkeypatch):
+    """Every worker gone (the cluster scaled to none): after NO_WORKER_S each run still waiting is
+    a failed outcome naming why, and nothing is cached; the client does not wait for ever."""
+    import validate.executor
+
+    monkeypatch.setattr(validate.executor, "WATCH_S", 0.2)
+    monkeypatch.setattr(validate.executor, "NO_WORKER_S", 1.0)
+    cache = Cache(tmp_path)
+    try:
+        t0 = time.time()
+        out = _workers(cluster, 0).run(cache, [_job(case, cache, Square(x)) for x in (2.0, 3.0, 4.0)])
+        assert time.time() - t0 < 30
+        assert all(isinstance(o, Failed) and isinstance(o.exception, WorkerLost) for o in out)
+        assert all("no dask worker left for 1 s" in o.error for o in out)
+        assert cache.stats.computed == 0 and not list(cache.root.rglob("*.entry"))
+    finally:
+        _workers(cluster, 2)
+
+
 # --------------------------------------------------------------------------- command line
 
 

@@ -34,6 +34,10 @@ EXPECTED_SCHEDULER = "expected the address of a running dask scheduler (`dask sc
 #: the LocalCluster's scheduler settings: a task whose worker died is rerun once before it is lost
 #: (a worker killed from outside gets a second chance; a crash that repeats takes down no third)
 SCHEDULER_CONFIG = {"distributed.scheduler.allowed-failures": 1, "distributed.worker.profile.enabled": False}
+#: a cluster with no worker for NO_WORKER_S seconds (checked every WATCH_S) fails the runs still
+#: waiting (a LocalCluster's nanny restarts a dead worker within seconds; an adaptive cluster
+#: scales up within a minute), rather than leaving the client waiting for ever
+WATCH_S, NO_WORKER_S = 5.0, 120.0
 #: the environment of LocalCluster workers: one thread for BLAS, OpenMP and numba in every
 #: process (N processes on N cores; :func:`execute` also limits the BLAS pools of a remote worker)
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
@@ -327,13 +331,12 @@ class Executor:
     def _dask(self, jobs: Sequence[Job], packed: bool) -> Iterator[tuple[int, Any]]:
         """Futures on the cluster, at most one per worker thread at a time: a worker handed several
         runs takes them all down when it dies, and holds runs another worker could have started."""
-        from distributed import as_completed        # loaded with the cluster (see client)
+        from distributed import wait        # loaded with the cluster (see client)
 
         client = self.client()
         index: dict[str, int] = {}
         live: set = set()
         waiting = iter(range(len(jobs)))
-        done = as_completed()
 
         def fill() -> None:
             # re-read the cluster's size each time: workers may join or leave during a sweep
@@ -346,22 +349,32 @@ class Executor:
                                     key=f"{job.key.kind}-{job.key.model}-{job.key.digest[:12]}-{uuid.uuid4().hex[:8]}")
                 index[fut.key] = k
                 live.add(fut)
-                done.add(fut)
 
         try:
             fill()
-            for fut in done:
-                live.discard(fut)
-                fill()
-                k = index.pop(fut.key)
-                if fut.status == "finished":
+            alone = 0.0                    # seconds the cluster has had no worker
+            while live:
+                try:
+                    finished = wait(list(live), timeout=WATCH_S, return_when="FIRST_COMPLETED").done
+                except TimeoutError:
+                    alone = 0.0 if client.nthreads() else alone + WATCH_S
+                    if alone < NO_WORKER_S:
+                        continue
+                    client.cancel(list(live))
+                    lost = WorkerLost(f"no dask worker left for {alone:g} s: the run was never computed")
+                    for k in [index.pop(f.key) for f in live] + list(waiting):
+                        yield k, Failed(jobs[k].label, describe(lost), lost)
+                    return
+                for fut in finished:
+                    live.discard(fut)
+                    fill()
+                    k = index.pop(fut.key)
                     try:
-                        yield k, fut.result()
+                        outcome = fut.result() if fut.status == "finished" else _failure(jobs[k], fut)
                     except Exception as exc:   # noqa: BLE001 -- e.g. a result that does not unpickle
-                        yield k, Failed(jobs[k].label, describe(exc), exc)
-                else:
-                    yield k, _failure(jobs[k], fut)
-                fut.release()
+                        outcome = Failed(jobs[k].label, describe(exc), exc)
+                    fut.release()              # off the scheduler before the consumer may stop
+                    yield k, outcome
         except BaseException:
             # Ctrl-C, or the consumer stopped: the outstanding runs are cancelled on the cluster
             # (the ones not yet submitted never will be); the completed ones are in the cache
