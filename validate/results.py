@@ -9,8 +9,11 @@ the paper's convention: v1 up, v2 along +x, v3 along -x, so that all slopes agre
 """
 from __future__ import annotations
 
+import collections.abc
 import datetime as _dt
-from dataclasses import asdict, dataclass, field
+import types
+import typing
+from dataclasses import dataclass, field, fields
 from typing import Any, Mapping
 
 import numpy as np
@@ -19,8 +22,48 @@ import pandas as pd
 from . import __version__
 
 
+class Record:
+    """A result dataclass as a plain dict and back (what the cache stores and ``--json`` prints),
+    driven by the field annotations: the dict has one key per field, in field order; an array is
+    a nested list, read back as a float array (or of the dtype ``field(metadata={"as": ...})``
+    names, which also converts a scalar); a nested record is its dict; a tuple is a list; a
+    mapping with int keys has string keys; any other value is kept as it is."""
+
+    def to_dict(self) -> dict:
+        hints = typing.get_type_hints(type(self))
+        return {f.name: _convert(hints[f.name], getattr(self, f.name), False) for f in fields(self)}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]):
+        """The record of a :meth:`to_dict` dict; a field missing from it takes its default."""
+        hints = typing.get_type_hints(cls)
+        return cls(**{f.name: _convert(hints[f.name], d[f.name], True, f.metadata.get("as"))
+                      for f in fields(cls) if f.name in d})
+
+
+def _convert(hint, value, reading: bool, as_: type | None = None):
+    """``value`` of the annotation ``hint`` as :meth:`Record.to_dict` writes it or, ``reading``,
+    as :meth:`Record.from_dict` reads it back (``X | None`` is read as X)."""
+    cls, args = typing.get_origin(hint) or hint, typing.get_args(hint)
+    if cls in (typing.Union, types.UnionType):
+        return _convert(next(a for a in args if a is not type(None)), value, reading, as_)
+    if value is None:
+        return None
+    if cls is np.ndarray:
+        return np.asarray(value, as_ or float) if reading else np.asarray(value).tolist()
+    if isinstance(cls, type) and issubclass(cls, Record):
+        return cls.from_dict(value) if reading else value.to_dict()
+    if cls is tuple:
+        items = [_convert(args[0] if args else Any, v, reading) for v in value]
+        return tuple(items) if reading else items
+    if cls is collections.abc.Mapping:
+        key = (int if reading else str) if args[0] is int else (lambda k: k)
+        return {key(k): _convert(args[1], v, reading) for k, v in value.items()}
+    return as_(value) if reading and as_ is not None else value
+
+
 @dataclass(frozen=True)
-class Provenance:
+class Provenance(Record):
     """What produced a result."""
 
     case_name: str
@@ -30,16 +73,9 @@ class Provenance:
     version: str = __version__
     created: str = field(default_factory=lambda: _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"))
 
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "Provenance":
-        return cls(**d)
-
 
 @dataclass(frozen=True)
-class BeamShape:
+class BeamShape(Record):
     """Mode shapes v (n_modes, m) of one beam at positions x (m,), along its left normal."""
 
     beam: str
@@ -48,7 +84,7 @@ class BeamShape:
 
 
 @dataclass(frozen=True)
-class ModalResult:
+class ModalResult(Record):
     """Natural frequencies (rad/s) and sampled mode shapes of one model of a case."""
 
     omega: np.ndarray
@@ -64,18 +100,6 @@ class ModalResult:
         """All beams' samples concatenated, shape (n_modes, total points)."""
         shapes = self.shapes if beams is None else [s for b in beams for s in self.shapes if s.beam == b]
         return np.concatenate([s.v for s in shapes], axis=1)
-
-    def to_dict(self) -> dict:
-        return {"omega": self.omega.tolist(),
-                "shapes": [{"beam": s.beam, "x": s.x.tolist(), "v": s.v.tolist()} for s in self.shapes],
-                "provenance": self.provenance.to_dict(), "info": dict(self.info)}
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "ModalResult":
-        return cls(omega=np.asarray(d["omega"], dtype=float),
-                   shapes=tuple(BeamShape(s["beam"], np.asarray(s["x"], float), np.asarray(s["v"], float))
-                                for s in d["shapes"]),
-                   provenance=Provenance.from_dict(d["provenance"]), info=d.get("info", {}))
 
 
 def mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -96,7 +120,7 @@ RESPONSE_CHANNELS = ("tip", "tip_vel")
 
 
 @dataclass(frozen=True)
-class ResponseResult:
+class ResponseResult(Record):
     """A time response of one model at one base excitation ws = w0 cos(Omega t) (``omega`` in
     rad/s, ``w0`` in m): time ``t`` (s) and ``channels`` over it, at least
     :data:`RESPONSE_CHANNELS` (a model may add its own: "q1", "junction_v", ...); ``amplitude`` and
@@ -105,21 +129,22 @@ class ResponseResult:
     ``ended`` "converged" (change below the tolerance) or "max_time"; ``harmonics`` the amplitudes
     of "tip" at 0, 1, 2, 3 x Omega over the steady window; ``wall_time``, ``sim_time`` seconds of
     computation and of simulated time; ``warnings``, e.g. a ROM whose slopes leave the range where
-    its truncation is credible."""
+    its truncation is credible. The scalars come first (``wall_time`` and ``sim_time``
+    keyword-only), the arrays after them: the order of :meth:`to_dict`."""
 
     omega: float
     w0: float
-    t: np.ndarray
-    channels: Mapping[str, np.ndarray]
     amplitude: float
     mean: float
     change: float
     periods: int
     ended: str
+    wall_time: float = field(default=float("nan"), kw_only=True)
+    sim_time: float = field(default=float("nan"), kw_only=True)
+    t: np.ndarray
+    channels: Mapping[str, np.ndarray]
     provenance: Provenance
     harmonics: Mapping[int, float] = field(default_factory=dict)
-    wall_time: float = float("nan")
-    sim_time: float = float("nan")
     warnings: tuple[str, ...] = ()
     info: Mapping[str, Any] = field(default_factory=dict)
 
@@ -127,27 +152,9 @@ class ResponseResult:
         """The time history as a pandas DataFrame with column "t" and one per channel."""
         return pd.DataFrame({"t": self.t, **{k: np.asarray(v) for k, v in self.channels.items()}})
 
-    def to_dict(self) -> dict:
-        d = {k: getattr(self, k) for k in ("omega", "w0", "amplitude", "mean", "change", "periods", "ended",
-                                           "wall_time", "sim_time")}
-        d.update(t=self.t.tolist(), channels={k: np.asarray(v).tolist() for k, v in self.channels.items()},
-                 provenance=self.provenance.to_dict(), harmonics={str(k): v for k, v in self.harmonics.items()},
-                 warnings=list(self.warnings), info=dict(self.info))
-        return d
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "ResponseResult":
-        return cls(omega=d["omega"], w0=d["w0"], t=np.asarray(d["t"], float),
-                   channels={k: np.asarray(v, float) for k, v in d["channels"].items()},
-                   amplitude=d["amplitude"], mean=d["mean"], change=d["change"], periods=d["periods"],
-                   ended=d["ended"], provenance=Provenance.from_dict(d["provenance"]),
-                   harmonics={int(k): v for k, v in d.get("harmonics", {}).items()},
-                   wall_time=d.get("wall_time", float("nan")), sim_time=d.get("sim_time", float("nan")),
-                   warnings=tuple(d.get("warnings", ())), info=d.get("info", {}))
-
 
 @dataclass(frozen=True)
-class SweepResult:
+class SweepResult(Record):
     """Steady states along a sweep of Omega (frequency response) or of w0 (force response), the
     state carried from one point to the next: ``parameter`` "omega" or "w0", ``values`` the swept
     values in the order run, ``direction`` "up" or "down", ``amplitude``/``mean`` of "tip" at each
@@ -164,22 +171,9 @@ class SweepResult:
     warnings: tuple[str, ...] = ()
     info: Mapping[str, Any] = field(default_factory=dict)
 
-    def to_dict(self) -> dict:
-        return {"parameter": self.parameter, "direction": self.direction, "values": self.values.tolist(),
-                "amplitude": self.amplitude.tolist(), "mean": self.mean.tolist(), "fixed": self.fixed,
-                "provenance": self.provenance.to_dict(), "jumps": list(self.jumps),
-                "warnings": list(self.warnings), "info": dict(self.info)}
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "SweepResult":
-        return cls(parameter=d["parameter"], direction=d["direction"], values=np.asarray(d["values"], float),
-                   amplitude=np.asarray(d["amplitude"], float), mean=np.asarray(d["mean"], float),
-                   fixed=d["fixed"], provenance=Provenance.from_dict(d["provenance"]),
-                   jumps=tuple(d.get("jumps", ())), warnings=tuple(d.get("warnings", ())), info=d.get("info", {}))
-
 
 @dataclass(frozen=True)
-class ResponseCurve:
+class ResponseCurve(Record):
     """A response curve of periodic orbits traced by continuation (ROM or FE alike): every branch
     with its stability, its folds and bifurcations, and its peak located on the curve.
 
@@ -199,11 +193,11 @@ class ResponseCurve:
     values: np.ndarray
     amplitude: np.ndarray
     mean: np.ndarray
-    stable: np.ndarray
+    stable: np.ndarray = field(metadata={"as": bool})
     provenance: Provenance
     max_multiplier: np.ndarray | None = None
     max_slope: np.ndarray | None = None
-    harmonics: np.ndarray | None = None
+    harmonics: np.ndarray | None = field(default=None, metadata={"as": int})
     sensitivity: np.ndarray | None = None
     folds: tuple = ()
     bifurcations: tuple = ()
@@ -239,32 +233,9 @@ class ResponseCurve:
                         "index": float(len(v) - 1)})
         return sorted(out, key=lambda d: d["amplitude"])
 
-    def to_dict(self) -> dict:
-        arr = lambda a: None if a is None else np.asarray(a).tolist()     # noqa: E731
-        return {"parameter": self.parameter, "fixed": self.fixed, "values": arr(self.values),
-                "amplitude": arr(self.amplitude), "mean": arr(self.mean), "stable": arr(self.stable),
-                "provenance": self.provenance.to_dict(), "max_multiplier": arr(self.max_multiplier),
-                "max_slope": arr(self.max_slope), "harmonics": arr(self.harmonics),
-                "sensitivity": arr(self.sensitivity), "folds": list(self.folds),
-                "bifurcations": list(self.bifurcations), "peak": None if self.peak is None else dict(self.peak),
-                "ended": self.ended, "wall_time": self.wall_time, "messages": list(self.messages),
-                "info": dict(self.info)}
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "ResponseCurve":
-        opt = lambda k, dt=float: None if d.get(k) is None else np.asarray(d[k], dt)     # noqa: E731
-        return cls(parameter=d["parameter"], fixed=d["fixed"], values=np.asarray(d["values"], float),
-                   amplitude=np.asarray(d["amplitude"], float), mean=np.asarray(d["mean"], float),
-                   stable=np.asarray(d["stable"], bool), provenance=Provenance.from_dict(d["provenance"]),
-                   max_multiplier=opt("max_multiplier"), max_slope=opt("max_slope"), harmonics=opt("harmonics", int),
-                   sensitivity=opt("sensitivity"),
-                   folds=tuple(d.get("folds", ())), bifurcations=tuple(d.get("bifurcations", ())),
-                   peak=d.get("peak"), ended=d.get("ended", ""), wall_time=d.get("wall_time", 0.0),
-                   messages=tuple(d.get("messages", ())), info=d.get("info", {}))
-
 
 @dataclass(frozen=True)
-class PeriodDoubling:
+class PeriodDoubling(Record):
     """The Omega-periodic response curve of one model traced on harmonics of Omega / 2, where its
     period doublings are real crossings (ROM or FE alike), and the period-2 branch born at each:
     ``period_1`` and each of ``period_2`` are :class:`ResponseCurve`, their ``info["components"]``
@@ -286,13 +257,6 @@ class PeriodDoubling:
                 out.append({"type": "period_doubling", "omega": float(om), "w0": float(w0),
                             "amplitude": float(b["amplitude"])})
         return out
-
-    def to_dict(self) -> dict:
-        return {"period_1": self.period_1.to_dict(), "period_2": [b.to_dict() for b in self.period_2]}
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "PeriodDoubling":
-        return cls(ResponseCurve.from_dict(d["period_1"]), tuple(ResponseCurve.from_dict(b) for b in d["period_2"]))
 
 
 @dataclass(frozen=True)
@@ -343,12 +307,12 @@ DRIVES = ("ideal", "nonideal")
 
 
 @dataclass(frozen=True)
-class SlewingResponse:
+class SlewingResponse(Record):
     """One slewing run (see :data:`SLEWING_CHANNELS`)."""
 
     model: str
     drive: str
-    gear_ratio: float
+    gear_ratio: float = field(metadata={"as": float})
     t: np.ndarray
     channels: Mapping[str, np.ndarray]
     provenance: Provenance
@@ -404,16 +368,3 @@ class SlewingResponse:
     def frame(self):
         """The time history as a pandas DataFrame (column "t" and one per channel)."""
         return pd.DataFrame({"t": self.t, **{k: np.asarray(v) for k, v in self.channels.items()}})
-
-    def to_dict(self) -> dict:
-        return {"model": self.model, "drive": self.drive, "gear_ratio": self.gear_ratio, "t": self.t.tolist(),
-                "channels": {k: np.asarray(v).tolist() for k, v in self.channels.items()},
-                "provenance": self.provenance.to_dict(), "wall_time": self.wall_time,
-                "warnings": list(self.warnings), "info": dict(self.info)}
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "SlewingResponse":
-        return cls(model=d["model"], drive=d["drive"], gear_ratio=float(d["gear_ratio"]),
-                   t=np.asarray(d["t"], float), channels={k: np.asarray(v, float) for k, v in d["channels"].items()},
-                   provenance=Provenance.from_dict(d["provenance"]), wall_time=d.get("wall_time", float("nan")),
-                   warnings=tuple(d.get("warnings", ())), info=d.get("info", {}))
