@@ -10,7 +10,10 @@ import hashlib
 import json
 import math
 import tomllib
-from typing import Any, Iterable, Mapping
+import types
+import typing
+from dataclasses import MISSING, field, fields
+from typing import Any, Callable, Iterable, Mapping
 
 
 class CaseError(ValueError):
@@ -167,6 +170,41 @@ class Table:
             raise self.error_at(self.key(k), f"unknown key (value {describe(self.data[k])})",
                                 "one of " + ", ".join(sorted(self.used)) if self.used else
                                 "no keys in this table")
+
+
+def key(default: Any = REQUIRED, check: Callable[[Any], str | None] | None = None, **checks) -> Any:
+    """A dataclass field that :func:`read_keys` reads from the case-file key of its name, by the
+    :class:`Table` reader of its annotation (float, int, str, bool, tuple[float, ...]; any other
+    raw) with ``checks`` (``positive``, ``within``, ``minimum``, ``choices``, ...); ``default``
+    where the key is not given (:data:`REQUIRED`: it must be); ``check(value)``, what a read value
+    was expected to be where it breaks a rule of the case's own, else None."""
+    meta = {"checks": checks, "check": check}
+    return field(metadata=meta) if default is REQUIRED else field(default=default, metadata=meta)
+
+
+#: the Table reader of each annotation of a :func:`key` field (``X | None`` read as X)
+READERS = {float: Table.float, int: Table.int, str: Table.str, bool: Table.bool, tuple[float, ...]: Table.floats}
+
+
+def read_keys(t: Table, cls: type, base: Any = None, finish: bool = True, **given):
+    """``cls`` from the table ``t``: its :func:`key` fields read in field order (the defaults those
+    of ``base`` where given), its other fields ``given``; ``finish``: then reject any other key."""
+    hints = typing.get_type_hints(cls)
+    values = dict(given)
+    for f in fields(cls):
+        if "checks" not in f.metadata:
+            continue
+        hint = hints[f.name]
+        if isinstance(hint, types.UnionType) and type(None) in hint.__args__:
+            hint = next(a for a in hint.__args__ if a is not type(None))
+        default = getattr(base, f.name) if base is not None else REQUIRED if f.default is MISSING else f.default
+        value = values[f.name] = READERS.get(hint, Table.raw)(t, f.name, default, **f.metadata["checks"])
+        problem = f.metadata["check"] and f.metadata["check"](value)
+        if problem:
+            raise t.error(f.name, value, problem)
+    if finish:
+        t.finish()
+    return cls(**values)
 
 
 # --------------------------------------------------------------------------- overrides

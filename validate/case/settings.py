@@ -5,7 +5,7 @@ import math
 from dataclasses import asdict, dataclass
 
 from .metrics import ELEMENTS
-from .reader import Table
+from .reader import Table, key, read_keys
 
 #: most global modes the GMM root finder is asked for: its Wittrick-Williams counts evaluate
 #: cosh(beta l), which overflows at beta l ~ 710, beyond ~ 700 / pi ~ 222 modes for the least
@@ -36,10 +36,11 @@ class GmmSettings:
     spacing in the bracketing scan of |H(omega)|, ``quadrature_points`` Gauss points per panel,
     ``panels`` panels per beam for the modal integrals."""
 
-    modes: int = 8
-    scan_points_per_root: int = 64
-    quadrature_points: int = 24
-    panels: int = 4
+    modes: int = key(8, minimum=1, maximum=GMM_MAX_MODES,
+                     why="the root finder's verified range; cosh(beta l) overflows beyond ~222 modes")
+    scan_points_per_root: int = key(64, minimum=4, maximum=4096)
+    quadrature_points: int = key(24, minimum=4, maximum=128)
+    panels: int = key(4, minimum=1, maximum=256)
 
 
 #: truncation orders of the Lagrangian ROM ([rom] order)
@@ -68,15 +69,18 @@ class RomSettings:
       slower). CNDM and INDM are cubic by construction, LINEAR linear, whatever the order.
     """
 
-    modes: int = 4
-    steps_per_period: int = 256
-    shooting_tol: float = 1e-10
-    max_newton: int = 20
-    settle_periods: int = 200
-    max_settle_periods: int = 4000
-    output_periods: int = 4
-    credible_slope: float = 0.5
-    order: int | str = 3
+    modes: int = key(4, minimum=1, maximum=ROM_MAX_MODES,
+                     why="the ROMs' cubic tensors grow as n^4; 8 is the paper's largest")
+    steps_per_period: int = key(256, minimum=16, maximum=65536)
+    shooting_tol: float = key(1e-10, positive=True, below=1.0)
+    max_newton: int = key(20, minimum=1, maximum=1000)
+    settle_periods: int = key(200, minimum=1, maximum=100000)
+    max_settle_periods: int = key(4000, minimum=1, maximum=100000)
+    output_periods: int = key(4, minimum=1, maximum=1000)
+    credible_slope: float = key(0.5, positive=True)
+    order: int | str = key(3, check=lambda v: None if v in ROM_ORDERS and not isinstance(v, bool) else
+                           "3, 5 or \"exact\" (the truncation order of the Lagrangian ROM, or its exact inextensible "
+                           "kinematics)")
 
 
 @dataclass(frozen=True)
@@ -120,21 +124,24 @@ class FemSettings:
 
     element: str = "ancf"
     elements_per_beam: tuple[int, ...] = ()
-    element_length: float | None = None
-    axial_stiffness_factor: float = 1.0
-    shear_stiffness_factor: float = 1.0
-    rotary_inertia_factor: float = 1.0
-    damping_matrix: str = "consistent"
-    base_motion: str = "prescribed"
-    time_step: float = 2.5e-4
-    spectral_radius: float = 0.9
-    newton_residual: str = "increment"
-    newton_tolerance: float = 1e-9
-    newton_max_iterations: int = 12
-    steady_periods: int = 10
-    steady_tol: float = 1e-3
-    t_max: float = 60.0
-    mesh_tolerance: float = 1e-5
+    element_length: float | None = key(None, positive=True)
+    axial_stiffness_factor: float = key(1.0, positive=True)
+    shear_stiffness_factor: float = key(1.0, positive=True)
+    rotary_inertia_factor: float = key(1.0, positive=True)
+    damping_matrix: str = key("consistent", choices=("consistent", "lumped"))
+    base_motion: str = key("prescribed", choices=("prescribed", "inertial"))
+    time_step: float = key(2.5e-4, positive=True, within=(1e-7, 1.0, "s"),
+                           check=lambda h: "a step <= 0.01 s (the first period is ~0.2 s)" if h > 0.01 else None)
+    # exudyn's generalized-alpha needs rho_inf < 1 with position-level (index 3) constraints
+    spectral_radius: float = key(0.9, nonnegative=True, check=lambda r: None if r < 1.0 else
+                                 "a number in [0, 1) (1 is not allowed with the clamp constraints)")
+    newton_residual: str = key("increment", choices=("increment", "residual"))
+    newton_tolerance: float = key(1e-9, positive=True, below=0.1)
+    newton_max_iterations: int = key(12, minimum=2, maximum=1000)
+    steady_periods: int = key(10, minimum=1, maximum=10000)
+    steady_tol: float = key(1e-3, positive=True, below=1.0)
+    t_max: float = key(60.0, positive=True, within=(1e-3, 1e5, "s"))
+    mesh_tolerance: float = key(1e-5, positive=True, below=0.1)
 
     def replace(self, file: str = "<fem overrides>", nbeams: int | tuple[int, ...] | None = None,
                 **changes) -> "FemSettings":
@@ -214,8 +221,7 @@ def read_fem(top: Table, nbeams: int | tuple[int, ...]) -> FemSettings:
     allowed = tuple(nbeams) if isinstance(nbeams, tuple) else (nbeams,)
     nbeams = allowed[0]
     t = top.table("fem", {})
-    d = FemSettings()
-    element = t.str("element", d.element, choices=ELEMENTS)
+    element = t.str("element", FemSettings.element, choices=ELEMENTS)
     if t.has("elements_per_beam") and isinstance(t.data["elements_per_beam"], int) \
             and not isinstance(t.data["elements_per_beam"], bool):
         n = t.int("elements_per_beam", minimum=1, maximum=MAX_ELEMENTS_PER_BEAM)
@@ -227,60 +233,12 @@ def read_fem(top: Table, nbeams: int | tuple[int, ...]) -> FemSettings:
         if raw and nbeams and len(raw) not in allowed:
             raise t.error("elements_per_beam", raw, f"a list of {nbeams} integers (one per beam)")
         per_beam = tuple(raw)
-    element_length = t.float("element_length", None, positive=True)
-    factors = {k: t.float(k, 1.0, positive=True)
-               for k in ("axial_stiffness_factor", "shear_stiffness_factor", "rotary_inertia_factor")}
-    damping_matrix = t.str("damping_matrix", d.damping_matrix, choices=("consistent", "lumped"))
-    base_motion = t.str("base_motion", d.base_motion, choices=("prescribed", "inertial"))
-    time_step = t.float("time_step", d.time_step, positive=True, within=(1e-7, 1.0, "s"))
-    if time_step > 0.01:
-        raise t.error("time_step", time_step, "a step <= 0.01 s (the first period is ~0.2 s)")
-    rho_inf = t.float("spectral_radius", d.spectral_radius, nonnegative=True)
-    if rho_inf >= 1.0:
-        # exudyn's generalized-alpha needs rho_inf < 1 with position-level (index 3) constraints
-        raise t.error("spectral_radius", rho_inf, "a number in [0, 1) (1 is not allowed with the clamp constraints)")
-    residual = t.str("newton_residual", d.newton_residual, choices=("increment", "residual"))
-    tol = t.float("newton_tolerance", d.newton_tolerance, positive=True, below=0.1)
-    iters = t.int("newton_max_iterations", d.newton_max_iterations, minimum=2, maximum=1000)
-    periods = t.int("steady_periods", d.steady_periods, minimum=1, maximum=10000)
-    steady_tol = t.float("steady_tol", d.steady_tol, positive=True, below=1.0)
-    t_max = t.float("t_max", d.t_max, positive=True, within=(1e-3, 1e5, "s"))
-    mesh_tol = t.float("mesh_tolerance", d.mesh_tolerance, positive=True, below=0.1)
-    t.finish()
-    return FemSettings(element=element, elements_per_beam=per_beam, element_length=element_length,
-                       base_motion=base_motion, time_step=time_step, spectral_radius=rho_inf,
-                       newton_residual=residual, newton_tolerance=tol, newton_max_iterations=iters,
-                       steady_periods=periods, steady_tol=steady_tol, t_max=t_max,
-                       mesh_tolerance=mesh_tol, damping_matrix=damping_matrix, **factors)
+    return read_keys(t, FemSettings, element=element, elements_per_beam=per_beam)
 
 
 def read_rom(top: Table) -> RomSettings:
-    t = top.table("rom", {})
-    d = RomSettings()
-    rom = RomSettings(modes=t.int("modes", d.modes, minimum=1, maximum=ROM_MAX_MODES,
-                                  why="the ROMs' cubic tensors grow as n^4; 8 is the paper's largest"),
-                      steps_per_period=t.int("steps_per_period", d.steps_per_period, minimum=16, maximum=65536),
-                      shooting_tol=t.float("shooting_tol", d.shooting_tol, positive=True, below=1.0),
-                      max_newton=t.int("max_newton", d.max_newton, minimum=1, maximum=1000),
-                      settle_periods=t.int("settle_periods", d.settle_periods, minimum=1, maximum=100000),
-                      max_settle_periods=t.int("max_settle_periods", d.max_settle_periods, minimum=1, maximum=100000),
-                      output_periods=t.int("output_periods", d.output_periods, minimum=1, maximum=1000),
-                      credible_slope=t.float("credible_slope", d.credible_slope, positive=True),
-                      order=t.raw("order", d.order))
-    if isinstance(rom.order, bool) or rom.order not in ROM_ORDERS:
-        raise t.error("order", rom.order, "3, 5 or \"exact\" (the truncation order of the Lagrangian ROM, or its "
-                      "exact inextensible kinematics)")
-    t.finish()
-    return rom
+    return read_keys(top.table("rom", {}), RomSettings)
 
 
 def read_gmm(top: Table) -> GmmSettings:
-    g = top.table("gmm", {})
-    d = GmmSettings()
-    gmm = GmmSettings(modes=g.int("modes", d.modes, minimum=1, maximum=GMM_MAX_MODES,
-                                  why="the root finder's verified range; cosh(beta l) overflows beyond ~222 modes"),
-                      scan_points_per_root=g.int("scan_points_per_root", d.scan_points_per_root, minimum=4, maximum=4096),
-                      quadrature_points=g.int("quadrature_points", d.quadrature_points, minimum=4, maximum=128),
-                      panels=g.int("panels", d.panels, minimum=1, maximum=256))
-    g.finish()
-    return gmm
+    return read_keys(top.table("gmm", {}), GmmSettings)
