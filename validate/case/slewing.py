@@ -4,10 +4,10 @@
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
-from .reader import REQUIRED, Table
+from .reader import Table, key, read_keys
 from .structure import Beam, Damping
 
 
@@ -34,12 +34,12 @@ class Motor:
     inductance L_m (H), torque_constant K_t (N m/A), back_emf_constant K_b (V s/rad), rotor_inertia
     I_motor (kg m^2), viscous_friction C_m (N m s/rad, on the motor shaft: Ng^2 C_m on the hub)."""
 
-    resistance: float
-    inductance: float
-    torque_constant: float
-    back_emf_constant: float
-    rotor_inertia: float
-    viscous_friction: float
+    resistance: float = key(positive=True, within=(1e-6, 1e6, "ohm"))
+    inductance: float = key(positive=True, within=(1e-9, 10.0, "H"))
+    torque_constant: float = key(positive=True, within=(1e-6, 1e3, "N m/A"))
+    back_emf_constant: float = key(positive=True, within=(1e-6, 1e3, "V s/rad"))
+    rotor_inertia: float = key(nonnegative=True, within=(0.0, 1e6, "kg m^2"))
+    viscous_friction: float = key(0.0, nonnegative=True, within=(0.0, 1e6, "N m s/rad"))
 
 
 @dataclass(frozen=True)
@@ -70,11 +70,11 @@ class SlewingRun:
     ``fem_elements`` Beam2D elements along the beam, ``fem_step`` fixed step of exudyn's
     generalized-alpha integrator (s)."""
 
-    t_end: float
-    output_step: float = 1e-3
-    rom_modes: int = 3
-    fem_elements: int = 16
-    fem_step: float = 2.5e-4
+    t_end: float = key(positive=True, within=(1e-3, 1e4, "s"))
+    output_step: float = key(1e-3, positive=True, within=(1e-7, 1e3, "s"))
+    rom_modes: int = key(3, minimum=1, check=lambda n: "an integer from 1 to 8" if n > 8 else None)
+    fem_elements: int = key(16, minimum=2, maximum=10000)
+    fem_step: float = key(2.5e-4, positive=True, within=(1e-7, 1.0, "s"))
 
 
 @dataclass(frozen=True)
@@ -86,12 +86,14 @@ class PaperReading:
     G and H ((1, 2); the print has (1, 1)), ``voltage_gain`` the coefficient of U in the x7
     equation, "T/Kb" (dimensionally consistent with g1, g2, g4) or "c1" (as printed, 0.570157)."""
 
-    epsilon: float = 1.0
-    beta1_time_scale: float = 1.8780
-    f2: str = "analogy"
-    x8: str = "theta_dot"
-    moment_modes: tuple[int, int] = (1, 2)
-    voltage_gain: str = "T/Kb"
+    epsilon: float = key(1.0, nonnegative=True)
+    beta1_time_scale: float = key(1.8780, positive=True)
+    f2: str = key("analogy", choices=("analogy",))
+    x8: str = key("theta_dot", choices=("theta_dot",))
+    moment_modes: tuple[int, int] = key((1, 2), check=lambda mm: None if isinstance(mm, (list, tuple)) and len(mm) == 2
+                                        and all(v in (1, 2) and not isinstance(v, bool) for v in mm) else
+                                        "two mode numbers (1 or 2) for G and H, e.g. [1, 2] (the print has [1, 1])")
+    voltage_gain: str = key("T/Kb", choices=("T/Kb", "c1"))
 
 
 @dataclass(frozen=True)
@@ -102,10 +104,11 @@ class Slewing:
     full: SlewingRun
     fast: SlewingRun
     paper: PaperReading
-    rom_rtol: float = 1e-10
-    fem_spectral_radius: float = 0.9
-    fem_newton_tolerance: float = 1e-12
-    null_check: bool = False
+    rom_rtol: float = key(1e-10, positive=True, below=1e-3)
+    fem_spectral_radius: float = key(0.9, nonnegative=True,
+                                     check=lambda r: "a number in [0, 1]" if r > 1.0 else None)
+    fem_newton_tolerance: float = key(1e-12, positive=True, below=1e-3)
+    null_check: bool = key(False)
 
     def run(self, profile: str) -> SlewingRun:
         if profile not in ("full", "fast"):
@@ -125,21 +128,15 @@ def _read_assumptions(top: Table) -> dict[str, str]:
 
 
 def _read_run(t: Table, base: SlewingRun | None) -> SlewingRun:
-    d = base or SlewingRun(t_end=float("nan"))
-    t_end = t.float("t_end", d.t_end if base else REQUIRED, positive=True, within=(1e-3, 1e4, "s"))
-    out = t.float("output_step", d.output_step, positive=True, within=(1e-7, 1e3, "s"))
-    modes = t.int("rom_modes", d.rom_modes, minimum=1)
-    if modes > 8:
-        raise t.error("rom_modes", modes, "an integer from 1 to 8")
-    nel = t.int("fem_elements", d.fem_elements, minimum=2, maximum=10000)
-    step = t.float("fem_step", d.fem_step, positive=True, within=(1e-7, 1.0, "s"))
-    if out > t_end:
-        raise t.error("output_step", out, f"a step <= t_end = {t_end:g} s")
+    run = read_keys(t, SlewingRun, base, finish=False)
+    out, step = run.output_step, run.fem_step
+    if out > run.t_end:
+        raise t.error("output_step", out, f"a step <= t_end = {run.t_end:g} s")
     ratio = out / step
     if step > out or abs(ratio - round(ratio)) > 1e-9 * ratio:
         raise t.error("fem_step", step, f"a step that divides output_step = {out:g} s")
     t.finish()
-    return SlewingRun(t_end=t_end, output_step=out, rom_modes=modes, fem_elements=nel, fem_step=step)
+    return run
 
 
 def _read_voltage(t: Table) -> Voltage:
@@ -168,18 +165,8 @@ def _read_voltage(t: Table) -> Voltage:
 
 
 def _read_paper_reading(t: Table) -> PaperReading:
-    d = PaperReading()
-    eps = t.float("epsilon", d.epsilon, nonnegative=True)
-    b1 = t.float("beta1_time_scale", d.beta1_time_scale, positive=True)
-    f2 = t.str("f2", d.f2, choices=("analogy",))
-    x8 = t.str("x8", d.x8, choices=("theta_dot",))
-    mm = t.raw("moment_modes", list(d.moment_modes))
-    if not (isinstance(mm, (list, tuple)) and len(mm) == 2 and all(v in (1, 2) and not isinstance(v, bool) for v in mm)):
-        raise t.error("moment_modes", mm, "two mode numbers (1 or 2) for G and H, e.g. [1, 2] (the print has [1, 1])")
-    gain = t.str("voltage_gain", d.voltage_gain, choices=("T/Kb", "c1"))
-    t.finish()
-    return PaperReading(epsilon=eps, beta1_time_scale=b1, f2=f2, x8=x8, moment_modes=(int(mm[0]), int(mm[1])),
-                        voltage_gain=gain)
+    paper = read_keys(t, PaperReading)
+    return replace(paper, moment_modes=tuple(int(v) for v in paper.moment_modes))
 
 
 def read_slewing(top: Table, beams: tuple[Beam, ...], damping: Damping) -> dict[str, Any]:
@@ -212,15 +199,7 @@ def read_slewing(top: Table, beams: tuple[Beam, ...], damping: Damping) -> dict[
               gear_ratios=ratios)
     h.finish()
 
-    m = top.table("motor")
-    motor = Motor(resistance=m.float("resistance", positive=True, within=(1e-6, 1e6, "ohm")),
-                  inductance=m.float("inductance", positive=True, within=(1e-9, 10.0, "H")),
-                  torque_constant=m.float("torque_constant", positive=True, within=(1e-6, 1e3, "N m/A")),
-                  back_emf_constant=m.float("back_emf_constant", positive=True, within=(1e-6, 1e3, "V s/rad")),
-                  rotor_inertia=m.float("rotor_inertia", nonnegative=True, within=(0.0, 1e6, "kg m^2")),
-                  viscous_friction=m.float("viscous_friction", 0.0, nonnegative=True, within=(0.0, 1e6, "N m s/rad")))
-    m.finish()
-
+    motor = read_keys(top.table("motor"), Motor)
     voltage = _read_voltage(top.table("voltage"))
 
     s = top.table("slewing")
@@ -230,14 +209,5 @@ def read_slewing(top: Table, beams: tuple[Beam, ...], damping: Damping) -> dict[
     full = _read_run(s.table("full"), None)
     fast = _read_run(s.table("fast", {}), full)
     paper = _read_paper_reading(s.table("paper", {}))
-    d = Slewing(beam=beam, full=full, fast=fast, paper=paper)
-    rtol = s.float("rom_rtol", d.rom_rtol, positive=True, below=1e-3)
-    rho = s.float("fem_spectral_radius", d.fem_spectral_radius, nonnegative=True)
-    if rho > 1.0:
-        raise s.error("fem_spectral_radius", rho, "a number in [0, 1]")
-    newton = s.float("fem_newton_tolerance", d.fem_newton_tolerance, positive=True, below=1e-3)
-    null = s.bool("null_check", False)
-    s.finish()
-    slewing = Slewing(beam=beam, full=full, fast=fast, paper=paper, rom_rtol=rtol, fem_spectral_radius=rho,
-                      fem_newton_tolerance=newton, null_check=null)
+    slewing = read_keys(s, Slewing, beam=beam, full=full, fast=fast, paper=paper)
     return {"hub": hub, "motor": motor, "voltage": voltage, "slewing": slewing, "assumptions": assumptions}
