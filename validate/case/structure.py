@@ -9,7 +9,7 @@ import warnings
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, Mapping
 
-from .reader import REQUIRED, CaseError, CaseWarning, Table
+from .reader import REQUIRED, CaseError, CaseWarning, Table, key, read_keys
 from .topology import angle_diff, cos_sin_deg, interior_point
 
 if TYPE_CHECKING:
@@ -58,9 +58,9 @@ class Material:
     """Isotropic elastic material. ``E`` in Pa, ``density`` in kg/m^3."""
 
     name: str
-    E: float
-    density: float
-    nu: float = 0.3
+    E: float = key(positive=True, within=E_RANGE)
+    density: float = key(positive=True, within=DENSITY_RANGE)
+    nu: float = key(0.3, nonnegative=True, below=0.5)
 
     @property
     def G(self) -> float:
@@ -188,8 +188,8 @@ class Damping:
     every beam's transverse velocity relative to the base, or ``none``, c = 0 (the reader rejects a
     non-zero c there: every model uses ``c``, one rule for every case kind)."""
 
-    model: str
-    c: float
+    model: str = key("distributed_viscous", choices=("distributed_viscous", "none"))
+    c: float = key(0.0, nonnegative=True, within=DAMPING_RANGE)
 
 
 @dataclass(frozen=True)
@@ -278,9 +278,9 @@ def level_text(value, force: bool = False, mm: bool = False) -> str:
 
 @dataclass(frozen=True)
 class Response:
-    beam: str
-    point: str = "end"
-    component: str = "transverse"
+    beam: str = key()
+    point: str = key("end", choices=("end",))
+    component: str = key("transverse", choices=("transverse",))
 
     @property
     def label(self) -> str:
@@ -292,10 +292,10 @@ class Response:
 class Reference:
     """Numbers the paper reports, kept with their source so every comparison can cite it."""
 
-    source: str = ""
-    frequencies_gmm: tuple[float, ...] = ()
-    frequencies_fem: tuple[float, ...] = ()
-    notes: str = ""
+    source: str = key("")
+    frequencies_gmm: tuple[float, ...] = key((), positive=True)
+    frequencies_fem: tuple[float, ...] = key((), positive=True)
+    notes: str = key("")
     steady_state: Mapping[str, float] = field(default_factory=dict)
 
 
@@ -340,10 +340,7 @@ def tee_roles(case: Case) -> TeeRoles:
 
 
 def read_material(t: Table, name: str) -> Material:
-    m = Material(name=name, E=t.float("E", positive=True, within=E_RANGE),
-                 density=t.float("density", positive=True, within=DENSITY_RANGE),
-                 nu=t.float("nu", 0.3, nonnegative=True, below=0.5))
-    t.finish()
+    m = read_keys(t, Material, name=name)
     slip = unit_slip(m)
     if slip:
         warnings.warn(CaseWarning(f"{t.file}: {t.key('E')}, {t.key('density')}: {slip}"), stacklevel=3)
@@ -561,11 +558,7 @@ def read_reference(top: Table) -> Reference:
     ss_t = t.table("steady_state", {})
     steady = {k: ss_t.float(k) for k in list(ss_t.data)}
     ss_t.finish()
-    ref = Reference(source=t.str("source", ""), frequencies_gmm=t.floats("frequencies_gmm", (), positive=True),
-                    frequencies_fem=t.floats("frequencies_fem", (), positive=True), notes=t.str("notes", ""),
-                    steady_state=steady)
-    t.finish()
-    return ref
+    return read_keys(t, Reference, steady_state=steady)
 
 
 def _read_named(top: Table, key: str, what: str, read) -> dict:
@@ -588,11 +581,9 @@ def read_sections(top: Table) -> dict[str, Section]:
 
 def read_damping(top: Table) -> Damping:
     d = top.table("damping", {})
-    model = d.str("model", "distributed_viscous", choices=("distributed_viscous", "none"))
-    c = d.float("c", 0.0, nonnegative=True, within=DAMPING_RANGE)
-    if model == "none" and c != 0.0:
-        raise d.error("c", c, "0 (or no c) with model = 'none', or model = 'distributed_viscous' for c > 0")
-    damping = Damping(model=model, c=c)
+    damping = read_keys(d, Damping, finish=False)
+    if damping.model == "none" and damping.c != 0.0:
+        raise d.error("c", damping.c, "0 (or no c) with model = 'none', or model = 'distributed_viscous' for c > 0")
     d.finish()
     return damping
 
@@ -602,8 +593,7 @@ def read_response(top: Table, beams) -> Response | None:
         top.raw("response", None)
         return None
     r = top.table("response")
-    response = Response(beam=r.str("beam"), point=r.str("point", "end", choices=("end",)),
-                        component=r.str("component", "transverse", choices=("transverse",)))
+    response = read_keys(r, Response, finish=False)
     if response.beam not in [b.name for b in beams]:
         raise r.error("beam", response.beam, "the name of a beam (" + ", ".join(b.name for b in beams) + ")")
     r.finish()
