@@ -23,8 +23,8 @@ class Hub:
     the axis to the clamped root (m), ``gear_ratios`` the values of Ng to run (the rotor turns Ng
     theta)."""
 
-    inertia: float
-    radius: float = 0.0
+    inertia: float = key(positive=True, within=INERTIA_RANGE)
+    radius: float = key(0.0, nonnegative=True, within=(0.0, 100.0, "m"))
     gear_ratios: tuple[float, ...] = (1.0,)
 
 
@@ -194,10 +194,7 @@ def read_slewing(top: Table, beams: tuple[Beam, ...], damping: Damping) -> dict[
     ratios = h.floats("gear_ratios", (1.0,), positive=True, within=(1e-3, 1e4, ""))
     if not ratios:
         raise h.error("gear_ratios", [], "at least one gear ratio")
-    hub = Hub(inertia=h.float("inertia", positive=True, within=INERTIA_RANGE),
-              radius=h.float("radius", 0.0, nonnegative=True, within=(0.0, 100.0, "m")),
-              gear_ratios=ratios)
-    h.finish()
+    hub = read_keys(h, Hub, gear_ratios=ratios)
 
     motor = read_keys(top.table("motor"), Motor)
     voltage = _read_voltage(top.table("voltage"))

@@ -74,8 +74,8 @@ class Section:
 
     name: str
     shape: str
-    b: float
-    h: float
+    b: float = key(positive=True, within=SECTION_RANGE)
+    h: float = key(positive=True, within=SECTION_RANGE)
 
     @property
     def A(self) -> float:
@@ -366,11 +366,7 @@ def unit_slip(m: Material) -> str | None:
 
 
 def read_section(t: Table, name: str) -> Section:
-    s = Section(name=name, shape=t.str("shape", "rectangle", choices=("rectangle",)),
-                b=t.float("b", positive=True, within=SECTION_RANGE),
-                h=t.float("h", positive=True, within=SECTION_RANGE))
-    t.finish()
-    return s
+    return read_keys(t, Section, name=name, shape=t.str("shape", "rectangle", choices=("rectangle",)))
 
 
 def read_beams(top: Table, materials, sections) -> tuple[Beam, ...]:
