@@ -12,14 +12,16 @@ Schema::
     rotary_inertia = 0.0       # kg m^2 about the out-of-plane axis, >= 0 (default 0)
 
 Several entries at one end add up. Names of beams, cycles, dangling ``start`` and zero lengths
-are checked by the beam reader itself. This module imports nothing from the rest of
-:mod:`validate.case` (which imports it): the table reader and the beams are passed in.
+are checked by the beam reader itself. Of the rest of :mod:`validate.case` (which imports it) this
+module imports only the table reader (:mod:`.reader`); the beams are passed in.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 from typing import Sequence
+
+from .reader import key, read_keys
 
 #: two directions closer than this (deg) at one point count as the same direction
 SAME_DIRECTION_DEG = 1e-6
@@ -31,8 +33,8 @@ class PointMass:
     out-of-plane axis (kg m^2)."""
 
     beam: str
-    mass: float
-    rotary_inertia: float = 0.0
+    mass: float = key(check=lambda m: "a mass >= 0 (kg)" if m < 0 else None)
+    rotary_inertia: float = key(0.0, check=lambda j: "a rotary inertia >= 0 (kg m^2)" if j < 0 else None)
 
     @property
     def at(self) -> str:
@@ -111,14 +113,7 @@ def read_masses(top, beams: Sequence) -> tuple[PointMass, ...]:
         beam = at[: -len(".end")] if at.endswith(".end") else None
         if beam not in names:
             raise t.error("at", at, "'<beam>.end' naming an existing beam (" + ", ".join(names) + ")")
-        mass = t.float("mass")
-        if mass < 0:
-            raise t.error("mass", mass, "a mass >= 0 (kg)")
-        inertia = t.float("rotary_inertia", 0.0)
-        if inertia < 0:
-            raise t.error("rotary_inertia", inertia, "a rotary inertia >= 0 (kg m^2)")
-        t.finish()
-        out.append(PointMass(beam=beam, mass=mass, rotary_inertia=inertia))
+        out.append(read_keys(t, PointMass, beam=beam))
     return tuple(out)
 
 
