@@ -1,29 +1,28 @@
 """Pseudo-arclength continuation of periodic orbits R(x; lam) = 0, shared by the ROM's
 (:mod:`gmm.hb_continuation`) and the FE's (:mod:`fem.corotational.frc`) harmonic balance.
 
-A :class:`Problem` supplies R, its Jacobian dR/dx (dense or scipy sparse) and dR/dlam, and turns
-solutions into the model's points (with their Floquet stability). This module traces the curve
-through folds and reads it:
+A :class:`Problem` supplies R, dR/dx (dense or scipy sparse) and dR/dlam, and turns solutions into
+the model's points (with their Floquet stability). This module traces the curve through folds:
 
 - a step predicts z = (x, lam) by the cubic Hermite extrapolation through the last two points and
   their unit tangents tau, and corrects by Newton on R = 0, tau . W^2 (z - z_pred) = 0 (metric W:
   x relative to |x|, lam relative to ``lam_scale``). The cubic matters near a lightly damped
-  resonance: there Newton's quadratic constant is ~1/damping, so every order the predictor loses
-  costs the corrector an iteration. The step grows after quick corrections and shrinks after slow
-  ones or when the tangent turns by more than ``max_turn``;
-- folds (where tau's lam-component changes sign) are the root of that component by regula falsi
-  (Illinois) on the chord between the two bracketing points, each trial corrected onto the curve.
-  It needs R and J only: the minimally extended system of the bordered-matrix methods (Govaerts,
-  SIAM 2000) needs R's second derivative along the null vector, which a finite difference of an
-  FE Jacobian (axial stiffness ~1e8 N/m beside bending ~1e2) cannot resolve;
+  resonance, where Newton's quadratic constant is ~1/damping: each order the predictor loses costs
+  an iteration. The step grows after quick corrections and shrinks after slow ones or when the
+  tangent turns by more than ``max_turn``;
+- folds (sign changes of tau's lam-component) are that component's root by regula falsi (Illinois)
+  on the chord between the bracketing points, each trial corrected onto the curve. This needs R and
+  J only; the minimally extended system (Govaerts, SIAM 2000) needs R's second derivative along the
+  null vector, which a finite difference of an FE Jacobian (axial stiffness ~1e8 N/m beside bending
+  ~1e2) cannot resolve;
 - other stability changes (Neimark-Sacker, period doubling, branch point): regula falsi on the
   largest real part of the Floquet exponents along the bracketing chord;
-- the peak (the largest ``Problem.amplitude``): the root of dA/ds by regula falsi on the chord
-  next to each local maximum of the traced points, a solution of R = 0, not a grid maximum.
+- the peak (the largest ``Problem.amplitude``): the root of dA/ds on the chord next to each local
+  maximum of the traced points, a solution of R = 0, not a grid maximum.
 
-Optionally the curve passes a grid of parameter values (a sweep's), stepping between them at fixed
-parameter where the branch is gently sloped, and a problem may resize its unknowns on the way (the
-ROM's number of harmonics, :meth:`Problem.adapt`).
+A curve may pass a grid of parameter values (a sweep's), stepping between them at fixed parameter
+where the branch is gently sloped, and a problem may resize its unknowns on the way
+(:meth:`Problem.adapt`: the ROM's number of harmonics).
 """
 from __future__ import annotations
 
@@ -43,16 +42,15 @@ class ContinuationSettings:
 
     ds, ds_min, ds_max : first, smallest and largest step; max_points : points per curve.
     max_turn : largest angle (rad) between consecutive tangents; a larger turn halves the step (a
-        fine polyline at folds, so that every crossing of a sweep value is seen).
-    max_corrector : Newton iterations per corrector; tol : the corrector's tolerance (metric).
-    natural_error : largest distance (metric) of a fixed-parameter Newton result from its tangent
-        predictor; farther, Newton may be on a coexisting branch near a fold: redone by arclength.
+        fine polyline at folds: every crossing of a sweep value is seen).
+    max_corrector, tol : Newton iterations per corrector and its tolerance (metric).
+    natural_error : largest distance of a fixed-parameter Newton result from its tangent predictor
+        (farther, it may be on a coexisting branch near a fold: redone by arclength).
     peak_tol : the peak's trials stop moving by less than this fraction of the neighbours' distance.
-    resolve_on_resize : where a problem asks for a bigger basis, solve the last point again on it
-        before redoing the step (on too small a basis the last point is off the curve).
-    fold_tol : a fold is located where the lam-component of the unit tangent is below this, or its
-        bracket (a fraction of the chord) is narrower (below an FE tangent's noise regula falsi only
-        bisects): its lam is then off by ~fold_tol^2.
+    resolve_on_resize : solve the last point again on a bigger basis before redoing the step.
+    fold_tol : a fold is located where the tangent's lam-component, or its bracket (a fraction of
+        the chord; below an FE tangent's noise regula falsi only bisects), is below this: its lam
+        is then off by ~fold_tol^2.
     """
 
     ds: float = 0.02
@@ -155,8 +153,6 @@ def omega_w0(parameter: str, lam: float, fixed: float) -> tuple[float, float]:
     return (lam, fixed) if parameter == "omega" else (fixed, lam)
 
 
-# --------------------------------------------------------------------------- linear algebra
-
 #: sparse Jacobians come numbered so that they are banded (the FE's coordinate-major order): they
 #: are factored in their own order, with threshold pivoting inside the band
 SPARSE_LU = {"permc_spec": "NATURAL", "diag_pivot_thresh": 0.1}
@@ -237,8 +233,6 @@ def newton_error(step: float, prev: float) -> float:
     return step**3 / prev**2
 
 
-# --------------------------------------------------------------------------- steps
-
 def weights(problem: Problem, x) -> np.ndarray:
     """The metric: x relative to |x|, lam relative to the problem's scale."""
     wx = 1.0 / max(float(np.linalg.norm(x)), 1e-300)
@@ -246,10 +240,9 @@ def weights(problem: Problem, x) -> np.ndarray:
 
 
 class BorderedInverse:
-    """Solves J x = r with the factors of a bordered matrix B = [[J, b], [c^T, d]]: with
-    B [x1; y1] = [r; 0] and B [x2; y2] = [0; 1], J (x1 - (y1 / y2) x2) = r (y2 = 0 only where J
-    is singular). The tangent's factorization at a point thus serves the point's stability;
-    ``xy2``, B^-1 [0; 1], where already solved for (the tangent's own solution)."""
+    """Solves J x = r with the factors of B = [[J, b], [c^T, d]]: with B [x1; y1] = [r; 0] and
+    B [x2; y2] = [0; 1], J (x1 - (y1 / y2) x2) = r (y2 = 0 only where J is singular), so the
+    tangent's factorization serves the point's stability; ``xy2`` = B^-1 [0; 1] if already known."""
 
     def __init__(self, F: Factor, m: int, xy2: np.ndarray | None = None):
         self.F, self.m = F, m
@@ -394,8 +387,6 @@ def _next_grid(grid, lam: float, sign: float):
     return float(ahead.min() if sign > 0 else ahead.max()) if len(ahead) else None
 
 
-# --------------------------------------------------------------------------- reading a curve
-
 #: the largest |d ln A / d ln lam| where amplitudes at equal parameter are compared: a shift d lam of
 #: the curve (a period error, a truncation's or a mesh's shift of a resonance) moves them by that
 #: times d lam / lam; steeper (the bent sides of a peak, near a fold), the shift is the measure
@@ -409,8 +400,6 @@ def log_slope(lam, amplitude) -> np.ndarray:
         g = np.abs(np.gradient(np.log(np.asarray(amplitude, float)), np.log(np.asarray(lam, float))))
     return np.where(np.isfinite(g), g, np.inf)
 
-
-# --------------------------------------------------------------------------- folds
 
 def regula_falsi(trial, fa: float, fb: float, converged, max_it: int):
     """The root in s of a function with values fa at s = 0 and fb at s = 1 of opposite signs, by
@@ -491,8 +480,6 @@ def locate_fold(problem: Problem, za, zb, *, tol: float = 1e-11, max_it: int = 4
     return (*hit[1:], ok, it)
 
 
-# --------------------------------------------------------------------------- other bifurcations
-
 def _on_one_basis(problem: Problem, pa, pb) -> list[np.ndarray]:
     """z = (x, lam) of the points pa and pb, x brought to the larger of their sizes."""
     size = max(len(problem.vector(pa)), len(problem.vector(pb)))
@@ -536,8 +523,6 @@ def locate_crossing(problem: Problem, pa, pb, it_max: int = 12):
                              lambda f, moved, width: abs(f) * 2 * np.pi / pa.omega < 1e-10, it_max)
     return None if hit is None else hit[1]
 
-
-# --------------------------------------------------------------------------- peaks
 
 def locate_peaks(problem: Problem, curve: Curve, cont: ContinuationSettings | None = None) -> list[dict]:
     """The local maxima of the amplitude along the traced curve, each located on the curve itself
@@ -584,8 +569,6 @@ def _peak_near(problem: Problem, curve: Curve, A, i: int, cont: ContinuationSett
     p = problem.assess(hit[1], hit[2])
     return {"at": float(lam_of(problem.parameter, p)), "amplitude": float(amp), "point": p, "index": i, "exact": True}
 
-
-# --------------------------------------------------------------------------- tracing
 
 def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, cont: ContinuationSettings | None = None,
           progress=None, peaks: bool = True, start_point=None, stop=None) -> Curve:
@@ -791,8 +774,6 @@ def _add_bifurcation(problem: Problem, curve: Curve, pa, pb):
                                "amplitude": problem.amplitude(problem.vector(pc)), "located": located,
                                "exponent": [float(crit.real), float(crit.imag)]})
 
-
-# --------------------------------------------------------------------------- period doubling
 
 def null_vector(problem: Problem, point, iterations: int = 3) -> np.ndarray:
     """The unit direction phi in which J = dR/dx is singular at a branch point: inverse iteration

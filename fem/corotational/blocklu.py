@@ -7,9 +7,10 @@ Eliminating its nodes leaves first, each node p into the one neighbour q still l
 
     D_q <- D_q - A_qp D_p^-1 A_pq,
 
-creates no fill outside the pattern: the factors take the Jacobian's own blocks, and every
-elimination is dense BLAS-3 work on b x b blocks in compiled code. SuperLU factors the same
-matrix column by column inside its band, at several times the cost (``gmmval bench --fe``).
+creates no fill outside the pattern: the factors take the Jacobian's own blocks, every
+elimination is one LAPACK LU and BLAS-3 products of b x b blocks, and a solve is one compiled sweep
+up and down the tree. SuperLU factors the same matrix column by column inside its band, at about
+three times the cost (``gmmval bench --fe`` prints both).
 
 The continuation's bordered matrix [[J, c], [r^T, d]] is eliminated with the nodes: c and r are
 carried into each parent, and the border joins the root's block. So the last dense factorization

@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import os
 import time
+import timeit
 from concurrent.futures import ProcessPoolExecutor
 from functools import partial
 from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spl
 from threadpoolctl import threadpool_limits
 
 from fem.corotational.frc import case_model, orbit, response_curve
@@ -25,7 +25,7 @@ from gmm.models import build_rom
 from ..cache import Cache
 from ..case import fe_run_problem, load_case
 from ..cli import UserError, add_model_argument, add_output_arguments, add_run_options, make_executor, print_json
-from ..continuation import SPARSE_LU, Factor
+from ..continuation import Factor
 from ..executor import Executor, Failed, available_cores
 from fem.corotational.shooting import fe_periodic_orbit
 from ..runs import Runs, rom_start
@@ -373,8 +373,8 @@ def _fe_hb(case) -> dict:
         solve_cpu = time.process_time() - cpu
         system = FeHbSystem(model, o.H)
         J = system.evaluate(system.unknowns(o.c), b["omega"], b["w0"]).J
-        factor_cpu = {name: min(_cpu(f) for _ in range(5)) for name, f in
-                      (("block", lambda: Factor(J)), ("superlu", lambda: spl.splu(sp.csc_matrix(J), **SPARSE_LU)))}
+        factor_cpu = {name: min(timeit.repeat(f, timer=time.process_time, number=1, repeat=5)) for name, f in
+                      (("block", lambda: Factor(J)), ("superlu", lambda: Factor(sp.csc_matrix(J))))}  # a copy: no plan
         cpu = time.process_time()
         sh = fe_periodic_orbit(case, b["omega"], b["w0"], init)
         shoot_cpu = time.process_time() - cpu
@@ -385,13 +385,6 @@ def _fe_hb(case) -> dict:
             "point_transient_amplitude": tr.amplitude, "transient_ended": tr.ended,
             "factor_block_cpu_s": factor_cpu["block"], "factor_superlu_cpu_s": factor_cpu["superlu"], "H": o.H,
             "ratio_shooting": shoot_cpu / per_point, "ratio_transient": tr.info["cpu_time"] / per_point}
-
-
-def _cpu(f) -> float:
-    """CPU seconds of one call of f."""
-    cpu = time.process_time()
-    f()
-    return time.process_time() - cpu
 
 
 def _warm(case, state) -> None:
