@@ -3,7 +3,9 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spl
+from threadpoolctl import threadpool_info, threadpool_limits
 
+import fem.corotational.blocklu as blocklu
 from fem.corotational.blocklu import block_plan
 from fem.corotational.frc import case_model
 from fem.corotational.hb import FeHbSystem
@@ -88,3 +90,17 @@ def test_the_fe_balance_jacobian_is_solved_as_by_superlu():
         plain = bordered(ev.J.copy(), ev.R_omega, A.row, 0.0) if len(r) > m else sp.csc_matrix(ev.J)
         x_lu = spl.splu(plain, permc_spec="NATURAL").solve(r)
         assert np.linalg.norm(x_block - x_lu) <= 1e-8 * np.linalg.norm(x_lu)
+
+
+def test_the_block_products_run_on_one_blas_thread(monkeypatch):
+    """b x b blocks: a second BLAS thread costs more than it saves, so factor and solve hold the
+    pools to one thread whatever the caller's setting."""
+    seen = []
+    for name in ("_factor", "_solve"):
+        kernel = getattr(blocklu, name)
+        monkeypatch.setattr(blocklu, name, lambda *a, _k=kernel: seen.append(
+            max(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas")) or _k(*a))
+    J = csc(tree_matrix(T_EDGES, 8))
+    with threadpool_limits(2):
+        Factor(J).solve(np.ones(J.shape[0]))
+    assert seen == [1, 1]

@@ -23,10 +23,12 @@ singular Jacobian does.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 from numba import njit
 from scipy.linalg.lapack import dgetrf as getrf, dgetrs as getrs
+from threadpoolctl import ThreadpoolController
 
 
 class BlockPlan:
@@ -53,9 +55,10 @@ class BlockPlan:
     def factor(self, A) -> "BlockLU":
         """The factors of J or of its :meth:`bordered` matrix (J alone is bordered by the identity's
         last row and column: one kernel for both)."""
-        if isinstance(A, Bordered):
-            return BlockLU(self, _factor(A.J.data, self, A.col, A.row, A.corner))
-        return BlockLU(self, _factor(A.data, self, np.zeros(self.m), np.zeros(self.m), 1.0))
+        with one_blas_thread():
+            if isinstance(A, Bordered):
+                return BlockLU(self, _factor(A.J.data, self, A.col, A.row, A.corner))
+            return BlockLU(self, _factor(A.data, self, np.zeros(self.m), np.zeros(self.m), 1.0))
 
 
 @dataclass
@@ -79,8 +82,20 @@ class BlockLU:
         r = np.asarray(r, float)
         m = self.plan.m
         y = np.append(r, 0.0) if len(r) == m else np.array(r)
-        x = _solve(*self.factors, self.plan.order, self.plan.parent, self.plan.b, y)
+        with one_blas_thread():
+            x = _solve(*self.factors, self.plan.order, self.plan.parent, self.plan.b, y)
         return x[:len(r)]
+
+
+@cache
+def _blas() -> ThreadpoolController:
+    return ThreadpoolController()
+
+
+def one_blas_thread():
+    """The BLAS pools held to one thread: the products are of b x b blocks, where OpenBLAS's
+    threads cost far more than they save (most on a loaded machine)."""
+    return _blas().limit(limits=1, user_api="blas")
 
 
 def block_plan(indices: np.ndarray, indptr: np.ndarray, size: int) -> BlockPlan | None:
