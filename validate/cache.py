@@ -1,9 +1,8 @@
 """Results on disk, keyed by what produced them.
 
-A cache entry is one computed result (anything with ``to_dict``/``from_dict``) stored under the
-SHA-256 of its key: the case's :func:`model_hash`, the kind of result, the model, the solver
-settings and the :func:`code_version`. Change any of them and the entry is not found; an unchanged
-case, or a changed threshold, recomputes nothing.
+A cache entry is one computed result (anything with ``to_dict``/``from_dict``) stored under the SHA-256 of its key: the
+case's :func:`model_hash`, the kind of result, the model, the solver settings and the :func:`code_version`. Change any
+of them and the entry is not found; an unchanged case, or a changed threshold, recomputes nothing.
 
 File format (``<root>/<kind>/<digest>.entry``)::
     {"format": 1, "key": {...}, "sha256": "<hex of the body>", "bytes": n}\\n
@@ -55,9 +54,8 @@ def _json_default(obj: Any):
 
 
 def encode(result) -> dict:
-    """The payload of a result as the cache stores it: ``result.to_dict()`` as canonical JSON reads
-    back (:func:`plain`). A computed result is handed back decoded from this: a fresh and a cached
-    run are identical."""
+    """The payload of a result as the cache stores it: ``result.to_dict()`` as canonical JSON reads back
+    (:func:`plain`). A computed result is handed back decoded from this: a fresh and a cached run are identical."""
     return plain(result.to_dict())
 
 

@@ -209,9 +209,8 @@ def check_modes(name: str, n: int | None, maximum: int, why: str) -> int | None:
 
 
 def solver_failure(exc: BaseException, case_file: str | None) -> str | None:
-    """One line for a numerical solver's own failure that reached the command (the GMM root
-    finder, a linear-algebra routine, the FE Newton), naming the settings to change; None for
-    anything else (a bug, whose traceback is kept)."""
+    """One line for a numerical solver's own failure that reached the command (the GMM root finder, a linear-algebra
+    routine, the FE Newton), naming the settings to change; None for anything else (a bug, whose traceback is kept)."""
     kind = type(exc).__name__
     where = f"{case_file}: " if case_file else ""
     if kind in ("RootFindingError", "LinAlgError"):

@@ -355,11 +355,10 @@ def _compare_period_doubling(results, cmp: Comparison) -> None:
 
 
 def verification_table(results) -> pd.DataFrame | None:
-    """The time-domain verification of the FE curve: at each ``verify_points`` the HB curve's
-    stable orbits and, per FE formulation, the transient's amplitude from the ROM orbit, the stable
-    orbit (branch) it settled nearest, their difference, whether it settled, and the difference
-    the largest Floquet multiplier predicts (the start's distance from that orbit times |mu| per
-    period: the check where a transient cannot settle within the run)."""
+    """The time-domain verification of the FE curve: at each ``verify_points`` the HB curve's stable orbits and, per FE
+    formulation, the transient's amplitude from the ROM orbit, the stable orbit (branch) it settled nearest, their
+    difference, whether it settled, and the difference the largest Floquet multiplier predicts (the start's distance
+    from that orbit times |mu| per period: the check where a transient cannot settle within the run)."""
     rows = []
     for k, (w0, omega, i) in enumerate(results.verify_points or []):
         c = results.fe_curves[w0]

@@ -143,10 +143,9 @@ def fold_points(c: ResponseCurve) -> np.ndarray:
 
 
 def errors(a: ResponseCurve, b: ResponseCurve, slope_a=None, slope_b=None):
-    """Signed a/b - 1 at each stable orbit of ``a`` against ``b``'s stable orbit of nearest
-    amplitude at the same Omega (``b`` linear between its traced points), with the beam slope
-    there (``slope_b`` interpolated at the match, else ``slope_a`` of the orbit; nan without):
-    (omega, error, slope) arrays."""
+    """Signed a/b - 1 at each stable orbit of ``a`` against ``b``'s stable orbit of nearest amplitude at the same Omega
+    (``b`` linear between its traced points), with the beam slope there (``slope_b`` interpolated at the match, else
+    ``slope_a`` of the orbit; nan without): (omega, error, slope) arrays."""
     idx = np.nonzero(a.stable)[0]
     q, Aq = a.values[idx], a.amplitude[idx]
     va, vb = b.values[:-1], b.values[1:]
@@ -208,9 +207,8 @@ def compare_curve(model: str, rom: ResponseCurve, fe: ResponseCurve, credible_sl
 
 def compare_curves(rom_curves: dict, fe_curves: dict, credible_slope: float,
                    force: bool = False) -> list[CurveComparison]:
-    """Every model's comparison at every w0 with an FE curve: ``rom_curves`` {(model, w0):
-    ResponseCurve}, ``fe_curves`` {w0: ResponseCurve}; in the order of ``rom_curves``; ``force``:
-    the level is a force F (N), as the sentences say."""
+    """Every model's comparison at every w0 with an FE curve: ``rom_curves`` {(model, w0): ResponseCurve}, ``fe_curves``
+    {w0: ResponseCurve}; in the order of ``rom_curves``; ``force``: the level is a force F (N), as the sentences say."""
     out = []
     for (model, w0), c in rom_curves.items():
         fe = next((f for w, f in fe_curves.items() if np.isclose(w, w0)), None)

@@ -1,12 +1,11 @@
 """The executor: independent cached runs, one after another or on a dask.distributed cluster.
 
-A :class:`Job` is one run of :mod:`validate.runs` as plain data (cache key, picklable task,
-decoder). :meth:`Executor.run` reads the cached jobs, computes the others by :func:`execute` (here,
-or on a ``LocalCluster`` of single-threaded workers, or an existing scheduler) and writes each
-payload into the cache on the client as it arrives: a worker needs the same code, never the cache.
-Serial and distributed runs share every step, so they give the same numbers. A task that raises,
-or whose worker dies, becomes a :class:`Failed` outcome while the others complete; Ctrl-C cancels
-the outstanding futures and leaves in the cache exactly the completed runs.
+A :class:`Job` is one run of :mod:`validate.runs` as plain data (cache key, picklable task, decoder).
+:meth:`Executor.run` reads the cached jobs, computes the others by :func:`execute` (here, or on a ``LocalCluster`` of
+single-threaded workers, or an existing scheduler) and writes each payload into the cache on the client as it arrives: a
+worker needs the same code, never the cache. Serial and distributed runs share every step, so they give the same
+numbers. A task that raises, or whose worker dies, becomes a :class:`Failed` outcome while the others complete; Ctrl-C
+cancels the outstanding futures and leaves in the cache exactly the completed runs.
 """
 from __future__ import annotations
 

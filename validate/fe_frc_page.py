@@ -1,11 +1,10 @@
 """The fe-frc page: the FE's response curves by harmonic balance with continuation and the
 Lagrangian ROM's truncation order judged against them.
 
-For each w0 the FE curve (:func:`validate.fe_hb.curves`) beside the Lagrangian ROM of order 3, 5
-and exact kinematics; the force-response curve at the FE's peak frequency of the first w0; each
-ROM against the FE over every curve (:mod:`validate.curves`) and its errors against the FE's beam
-slope; with ``--mesh`` and ``--verify`` the mesh study and the time-domain check. Everything goes
-through the run layer's cache, so a page rebuilt from it costs seconds.
+For each w0 the FE curve (:func:`validate.fe_hb.curves`) beside the Lagrangian ROM of order 3, 5 and exact kinematics;
+the force-response curve at the FE's peak frequency of the first w0; each ROM against the FE over every curve
+(:mod:`validate.curves`) and its errors against the FE's beam slope; with ``--mesh`` and ``--verify`` the mesh study and
+the time-domain check. Everything goes through the run layer's cache, so a page rebuilt from it costs seconds.
 """
 from __future__ import annotations
 

@@ -373,9 +373,8 @@ def shooting_job(runs, c: ResponseCurve, index: int, factor: int):
 
 
 def time_domain(runs, c: ResponseCurve, indices=None, *, executor=None) -> list[dict]:
-    """At the curve's points ``indices`` (default :func:`verification_points`): the shooting orbit at
-    each step factor, their extrapolation to h -> 0 and its difference from the HB amplitude; the
-    multipliers of both."""
+    """At the curve's points ``indices`` (default :func:`verification_points`): the shooting orbit at each step factor,
+    their extrapolation to h -> 0 and its difference from the HB amplitude; the multipliers of both."""
     indices = verification_points(c) if indices is None else list(indices)
     sens, factors = sensitivity(c), STEP_FACTORS
     jobs = [shooting_job(runs, c, i, k) for i in indices for k in factors]

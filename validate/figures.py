@@ -1,10 +1,9 @@
 """Report figures (matplotlib, small PNG files).
 
-Each function draws one figure from comparison data and writes it to ``path`` as PNG (or, with
-``path=None``, returns the :class:`matplotlib.figure.Figure` for a notebook to display); none
-computes a result. Figures are built with the object-oriented API (``Figure``, no pyplot), so
-they render with the Agg canvas whatever backend is selected, hold no global state, and work the
-same in a report run and in a notebook. Colours and line styles are fixed per model so every
+Each function draws one figure from comparison data and writes it to ``path`` as PNG (or, with ``path=None``, returns
+the :class:`matplotlib.figure.Figure` for a notebook to display); none computes a result. Figures are built with the
+object-oriented API (``Figure``, no pyplot), so they render with the Agg canvas whatever backend is selected, hold no
+global state, and work the same in a report run and in a notebook. Colours and line styles are fixed per model so every
 figure reads the same way.
 """
 from __future__ import annotations
@@ -188,9 +187,8 @@ def mode_shapes(case, gmm, fe, path=None):
 def _overlay(rows, labels, xlabel: str, title: str, ncol: int, missing: str | None = None, xlim=None, path=None):
     """Two channels of several runs (above) over their differences from a reference (below).
 
-    ``rows``: (label, kw, t, (y1, y2), diff kw, diffs), diffs ((t, d1), (t, d2)) or None;
-    ``labels``: the four panels' y labels, row by row; ``missing``: written in the difference
-    panels without a reference.
+    ``rows``: (label, kw, t, (y1, y2), diff kw, diffs), diffs ((t, d1), (t, d2)) or None; ``labels``: the four panels' y
+    labels, row by row; ``missing``: written in the difference panels without a reference.
     """
     fig, axes = _fig(5.2, 2, nrows=2, sharex=True, height_ratios=(3, 2))
     for label, kw, t, ys, dkw, diffs in rows:

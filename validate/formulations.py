@@ -234,10 +234,9 @@ def _richardson_pct(a: np.ndarray, b: np.ndarray, element: str) -> np.ndarray:
 
 
 def table(form: Formulations | None) -> pd.DataFrame:
-    """Formulation x quantity, long form: per (quantity, element) its value, uncertainty (%) and what
-    it is, the difference from the own element (%), whether that is beyond both uncertainties, and
-    the wall time behind an amplitude. Quantities: ``omega_<k>``, ``A steady at <point>``,
-    ``A window at <point>``."""
+    """Formulation x quantity, long form: per (quantity, element) its value, uncertainty (%) and what it is, the
+    difference from the own element (%), whether that is beyond both uncertainties, and the wall time behind an
+    amplitude. Quantities: ``omega_<k>``, ``A steady at <point>``, ``A window at <point>``."""
     cols = ["quantity", "kind", "point", "mode", "element", "own", "unit", "value", "uncertainty_pct",
             "uncertainty", "diff_pct", "beyond", "eb_limit_diff_pct", "explained", "note", "wall_time"]
     if form is None:

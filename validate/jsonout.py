@@ -14,9 +14,8 @@ import numpy as np
 
 
 def strict(obj: Any, reasons: Mapping[str, str] | None = None) -> tuple[Any, dict[str, str]]:
-    """(``obj`` with numpy scalars and arrays as plain Python and non-finite floats as None,
-    ``{dotted path: reason}`` for every value replaced by None); ``reasons`` maps a path (or a last
-    key) to the command's own reason."""
+    """(``obj`` with numpy scalars and arrays as plain Python and non-finite floats as None, ``{dotted path: reason}``
+    for every value replaced by None); ``reasons`` maps a path (or a last key) to the command's own reason."""
     reasons = dict(reasons or {})
     nulls: dict[str, str] = {}
 

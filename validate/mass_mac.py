@@ -5,11 +5,10 @@ tree of beams are orthogonal only in the mass inner product of the whole structu
 
     <a, b>_M = sum_beams int rho_i A_i v_a v_b dx + sum_children m_c (d_a . e_c)(d_b . e_c),
 
-where the second sum is the rigid motion of each child beam along its own axis e_c, carried by
-the end displacement d = v_p(l_p) n_p of its parent (mass m_c = rho_c A_c l_c; chen2022's
-junction term of the T-beam). Without it two orthogonal modes with a large junction motion (the
-T-beam's first two) can have a plain MAC far from 0; with it the off-diagonal terms measure a
-real mix-up. Euler-Bernoulli, linear kinematics; the trapezoid rule on the sample points.
+where the second sum is the rigid motion of each child beam along its own axis e_c, carried by the end displacement
+d = v_p(l_p) n_p of its parent (mass m_c = rho_c A_c l_c; chen2022's junction term of the T-beam). Without it two
+orthogonal modes with a large junction motion (the T-beam's first two) can have a plain MAC far from 0; with it the
+off-diagonal terms measure a real mix-up. Euler-Bernoulli, linear kinematics; the trapezoid rule on the sample points.
 """
 from __future__ import annotations
 

@@ -1,5 +1,4 @@
-"""Where a command may write, checked before anything is computed: the one place an output path
-is made.
+"""Where a command may write, checked before anything is computed: the one place an output path is made.
 
 - An output folder is ``<out>/<case name>/`` (:func:`case_dir`, the name checked where the path is
   made, however the :class:`Case` was built) and nowhere else.

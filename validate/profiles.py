@@ -1,10 +1,9 @@
 """Run profiles: how much computation a report or check spends on a case.
 
-``fast`` is what CI runs on a clean clone (well under 10 minutes on 2 cores): a coarse but
-converged FE mesh and step, FE transients started on a ROM orbit, ROM sweeps and response curves
-only at the w0 of the steady points, and Beam2D (~500x the corotational model's cost) over the
-overlay's short window only. ``full`` converges everything. Every field that changes a number is
-in the cache key of what it produces, so switching profiles never reads the other's results.
+``fast`` is what CI runs on a clean clone (well under 10 minutes on 2 cores): a coarse but converged FE mesh and step,
+FE transients started on a ROM orbit, ROM sweeps and response curves only at the w0 of the steady points, and Beam2D
+(~500x the corotational model's cost) over the overlay's short window only. ``full`` converges everything. Every field
+that changes a number is in the cache key of what it produces, so switching profiles never reads the other's results.
 """
 from __future__ import annotations
 

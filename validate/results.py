@@ -23,11 +23,10 @@ from . import __version__
 
 
 class Record:
-    """A result dataclass as a plain dict and back (what the cache stores and ``--json`` prints),
-    driven by the field annotations: the dict has one key per field, in field order; an array is
-    a nested list, read back as a float array (or of the dtype ``field(metadata={"as": ...})``
-    names, which also converts a scalar); a nested record is its dict; a tuple is a list; a
-    mapping with int keys has string keys; any other value is kept as it is."""
+    """A result dataclass as a plain dict and back (what the cache stores and ``--json`` prints), driven by the field
+    annotations: the dict has one key per field, in field order; an array is a nested list, read back as a float array
+    (or of the dtype ``field(metadata={"as": ...})`` names, which also converts a scalar); a nested record is its dict;
+    a tuple is a list; a mapping with int keys has string keys; any other value is kept as it is."""
 
     def to_dict(self) -> dict:
         hints = typing.get_type_hints(type(self))
@@ -236,11 +235,10 @@ class ResponseCurve(Record):
 
 @dataclass(frozen=True)
 class PeriodDoubling(Record):
-    """The Omega-periodic response curve of one model traced on harmonics of Omega / 2, where its
-    period doublings are real crossings (ROM or FE alike), and the period-2 branch born at each:
-    ``period_1`` and each of ``period_2`` are :class:`ResponseCurve`, their ``info["components"]``
-    per point the response point's amplitude at Omega / 2 (``"half"``, mode 1 near a 2:1
-    resonance) and at Omega (``"one"``), m."""
+    """The Omega-periodic response curve of one model traced on harmonics of Omega / 2, where its period doublings are
+    real crossings (ROM or FE alike), and the period-2 branch born at each: ``period_1`` and each of ``period_2`` are
+    :class:`ResponseCurve`, their ``info["components"]`` per point the response point's amplitude at Omega / 2
+    (``"half"``, mode 1 near a 2:1 resonance) and at Omega (``"one"``), m."""
 
     period_1: ResponseCurve
     period_2: tuple[ResponseCurve, ...] = ()
@@ -354,10 +352,9 @@ class SlewingResponse(Record):
         return float(np.max(np.abs(self.energy_residual())) / scale) if scale > 0 else float("nan")
 
     def beam_energy_closure(self) -> float:
-        """The beam's own balance (either drive), the hub's work on it = its kinetic + strain energy:
-        max |e_drive - e_beam_kinetic - e_strain| / max (e_beam_kinetic + e_strain). In the null
-        case the beam holds a tiny share of the input energy: the whole-system closure says nothing
-        about the beam, this one does."""
+        """The beam's own balance (either drive), the hub's work on it = its kinetic + strain energy: max
+        |e_drive - e_beam_kinetic - e_strain| / max (e_beam_kinetic + e_strain). In the null case the beam holds a tiny
+        share of the input energy: the whole-system closure says nothing about the beam, this one does."""
         if not self.has_energy():
             return float("nan")
         c = self.channels

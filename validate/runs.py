@@ -86,9 +86,8 @@ def fe_from_orbit(case: Case, omega: float, w0: float, init: InitialState, durat
     """An FE steady run of ``duration`` simulated seconds from ``init`` (uncached).
 
     A start on a large ROM orbit can need more Newton iterations in its first steps than ``[fem]
-    newton_max_iterations``: a failed run is repeated once with a larger limit (the same tolerance,
-    the same converged steps), said in ``info["newton_max_iterations_retry"]``; a second failure
-    raises :class:`fem.FemSolveError`.
+    newton_max_iterations``: a failed run is repeated once with a larger limit (the same tolerance, the same converged
+    steps), said in ``info["newton_max_iterations_retry"]``; a second failure raises :class:`fem.FemSolveError`.
     """
     over = dict(overrides or {})
     t_max = init.t0 + duration
@@ -135,10 +134,9 @@ def _rom_sweep(case: Case, model: str, w0: float, lo: float, hi: float, points: 
 
 @dataclass(frozen=True)
 class SeededSpectrum:
-    """An FE transient from a seeded rest (:meth:`Runs.fe_seeded_job`) kept as what its reading
-    needs, not its record (a lightly damped subharmonic grows over millions of samples): the
-    response point's spectrum up to 3 Omega over the last ``window`` periods, its Omega / 2 and
-    Omega lines in every window of the run, and its last four periods."""
+    """An FE transient from a seeded rest (:meth:`Runs.fe_seeded_job`) kept as what its reading needs, not its record (a
+    lightly damped subharmonic grows over millions of samples): the response point's spectrum up to 3 Omega over the
+    last ``window`` periods, its Omega / 2 and Omega lines in every window of the run, and its last four periods."""
 
     run: FeRun
     window: int
@@ -331,8 +329,7 @@ class Runs:
 
     def fe_orbit_job(self, omega: float, w0: float, overrides: dict | None = None) -> Job:
         """The FE steady state at (omega, w0) by harmonic balance on the corotational model
-        (:func:`fem.corotational.frc.orbit_response`: exact in time, with its stability) as a job,
-        not run."""
+        (:func:`fem.corotational.frc.orbit_response`: exact in time, with its stability) as a job, not run."""
         over = dict(overrides or {})
         task = partial(orbit_response, self.case, float(omega), float(w0), over)
         return self.job("orbit", "fe-hb", {"omega": float(omega), "w0": float(w0), **over}, task,
@@ -368,9 +365,8 @@ class Runs:
 
     def period_doubling_job(self, model: str, parameter: str, fixed: float, lo: float, hi: float,
                             n_modes: int | None = None, order=None) -> Job:
-        """``model``'s ("fe" or a ROM) Omega-periodic curve over [lo, hi] of ``parameter`` on
-        harmonics of Omega / 2, its period doublings and the period-2 branch born at each, as a job,
-        not run."""
+        """``model``'s ("fe" or a ROM) Omega-periodic curve over [lo, hi] of ``parameter`` on harmonics of Omega / 2,
+        its period doublings and the period-2 branch born at each, as a job, not run."""
         settings = {"parameter": parameter, "fixed": float(fixed), "range": [float(lo), float(hi)],
                     "n_modes": n_modes, "order": order}
         task = partial(_period_doubling, self.case, model, parameter, float(fixed), float(lo), float(hi), n_modes,
@@ -394,8 +390,7 @@ class Runs:
         return self.cached("study", name, {"params": params}, lambda: Payload(compute()), lambda d: d)
 
     def slewing(self, model: str, drive: str, gear_ratio: float, profile: str, **overrides) -> SlewingResponse:
-        """One slewing run (``overrides``: ``modes``, ``variant`` of ROM (b); ``elements``,
-        ``step`` of the FE)."""
+        """One slewing run (``overrides``: ``modes``, ``variant`` of ROM (b); ``elements``, ``step`` of the FE)."""
         run = self.case.slewing.run(profile)
         settings = {"profile": profile, "run": run.__dict__, "drive": drive, "gear_ratio": gear_ratio, **overrides}
         return self.cached("slewing", model, settings,

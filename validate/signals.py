@@ -51,14 +51,12 @@ def last_periods(t: np.ndarray, y: np.ndarray, omega: float, periods: int, offse
 
 
 def extrema(y, periodic: bool = False) -> tuple[float, float]:
-    """(min, max) of a smooth signal given by uniform samples, each refined by the parabola
-    through the extreme sample and its two neighbours: the project's one amplitude estimator (ROM
-    orbits and FE records alike).
+    """(min, max) of a smooth signal given by uniform samples, each refined by the parabola through the extreme sample
+    and its two neighbours: the project's one amplitude estimator (ROM orbits and FE records alike).
 
-    The samples alone miss a peak by up to ~(pi / N)^2 / 2 of the amplitude (N samples per
-    period), the parabola by ~(2 pi / N)^4 / 96. ``periodic``: the samples are one whole period
-    without its end point (an extremum at the ends uses the wrapped neighbour); otherwise an
-    extremum at an end of the record is taken as sampled.
+    The samples alone miss a peak by up to ~(pi / N)^2 / 2 of the amplitude (N samples per period), the parabola by ~(2
+    pi / N)^4 / 96. ``periodic``: the samples are one whole period without its end point (an extremum at the ends uses
+    the wrapped neighbour); otherwise an extremum at an end of the record is taken as sampled.
     """
     y = np.asarray(y, float)
     return -_peak(-y, periodic), _peak(y, periodic)
@@ -127,12 +125,11 @@ def spectrum(t, y, omega: float, periods: int) -> tuple[np.ndarray, np.ndarray]:
     """One-sided amplitude spectrum of y over its last ``periods`` excitation periods on a uniform
     grid: (frequencies in rad/s, amplitudes in y's units: a cosine of amplitude a reads a).
 
-    The window is the last N = round(periods T / dt) samples, so its bins are spaced Omega /
-    ``periods``; ``periods`` must be an even whole number (``ValueError`` otherwise, or for a record
-    shorter than the window), which puts Omega / 2 on a bin, where a response of period 2T (a period
-    doubling) shows its subharmonic line. When T is a whole number of steps every line of a
-    2T-periodic signal falls on its bin; otherwise the window misses whole periods by up to half a
-    step, a line on bin k lies up to k / (2N) of a bin off it and leaks about that fraction.
+    The window is the last N = round(periods T / dt) samples, so its bins are spaced Omega / ``periods``; ``periods``
+    must be an even whole number (``ValueError`` otherwise, or for a record shorter than the window), which puts
+    Omega / 2 on a bin, where a response of period 2T (a period doubling) shows its subharmonic line. When T is a whole
+    number of steps every line of a 2T-periodic signal falls on its bin; otherwise the window misses whole periods by up
+    to half a step, a line on bin k lies up to k / (2N) of a bin off it and leaks about that fraction.
     """
     if periods < 2 or periods % 2 or int(periods) != periods:
         raise ValueError(f"periods = {periods}: expected an even whole number >= 2 (Omega / 2 on a bin)")
@@ -195,10 +192,9 @@ class Settling:
 
 
 def extrapolate_coefficients(c: np.ndarray) -> tuple[complex, complex, float]:
-    """Fit c_{n+1} = lambda c_n + beta by least squares: (c*, lambda, relative misfit), c* = beta /
-    (1 - lambda) the fixed point the sequence spirals into (exact for one free damped motion on a
-    periodic steady state), the misfit the rms residual over the rms increment |c_{n+1} - c_n|:
-    well below 1 when one free motion explains the settling."""
+    """Fit c_{n+1} = lambda c_n + beta by least squares: (c*, lambda, relative misfit), c* = beta / (1 - lambda) the
+    fixed point the sequence spirals into (exact for one free damped motion on a periodic steady state), the misfit the
+    rms residual over the rms increment |c_{n+1} - c_n|: well below 1 when one free motion explains the settling."""
     c = np.asarray(c, complex)
     if len(c) < 4:
         return complex(np.nan), complex(np.nan), float("inf")
@@ -217,14 +213,12 @@ def extrapolate_coefficients(c: np.ndarray) -> tuple[complex, complex, float]:
 def settled(t, y, omega: float, periods: int = 10, tol: float = 1e-3, fit_periods: int | None = None) -> Settling:
     """Has y settled onto its periodic steady state to the relative tolerance ``tol``?
 
-    A lightly damped response beats at |Omega - omega_1| while its envelope decays over ~1 / (zeta
-    omega_1), so a small change between two windows of ``periods`` periods (:func:`steady_state`)
-    can be a turning point of the beating. The first-harmonic coefficients c_n of the last
-    ``fit_periods`` periods (default 6 ``periods``, at least 8; at most all) are therefore also
-    fitted by c_{n+1} - c* = lambda (c_n - c*) (:func:`extrapolate_coefficients`), and the predicted
-    remaining distance |c_last - c*| / |c*| must be below ``tol`` too. Where the increments
-    themselves are below ``tol`` * (1 - |lambda|) the sequence has stopped moving and the fit is not
-    needed.
+    A lightly damped response beats at |Omega - omega_1| while its envelope decays over ~1 / (zeta omega_1), so a small
+    change between two windows of ``periods`` periods (:func:`steady_state`) can be a turning point of the beating. The
+    first-harmonic coefficients c_n of the last ``fit_periods`` periods (default 6 ``periods``, at least 8; at most all)
+    are therefore also fitted by c_{n+1} - c* = lambda (c_n - c*) (:func:`extrapolate_coefficients`), and the predicted
+    remaining distance |c_last - c*| / |c*| must be below ``tol`` too. Where the increments themselves are below
+    ``tol`` * (1 - |lambda|) the sequence has stopped moving and the fit is not needed.
     """
     t, y = np.asarray(t, float), np.asarray(y, float)
     ss = steady_state(t, y, omega, periods)

@@ -218,9 +218,8 @@ def _aggregates(results: SlewingResults, mt: Mapping[str, float]) -> dict[str, f
 
 
 def slewing_checks(results: SlewingResults) -> list[dict]:
-    """The acceptance criteria as rows {name, value, limit, ok, what} (value None when not
-    measured): the null case's ideal vs nonideal, the coupled case's ROM (b) vs FE at the first
-    gear ratio, every energy closure."""
+    """The acceptance criteria as rows {name, value, limit, ok, what} (value None when not measured): the null case's
+    ideal vs nonideal, the coupled case's ROM (b) vs FE at the first gear ratio, every energy closure."""
     mt = slewing_metrics(results)
     rows: list[dict] = []
 

@@ -1,8 +1,7 @@
-"""The period-doubling study of a report (``[excitation.period_doubling]``: a 2:1 internal
-resonance) as tables and findings: each model's threshold, band and saturated levels against the
-FE's, the multiple-scales reference (:func:`gmm.multiple_scales.reference`) against the harmonic
-balance, and the FE transient that confirms the Omega / 2 line in the time domain; every number
-read off the pipeline's :class:`validate.results.PeriodDoubling` results.
+"""The period-doubling study of a report (``[excitation.period_doubling]``: a 2:1 internal resonance) as tables and
+findings: each model's threshold, band and saturated levels against the FE's, the multiple-scales reference
+(:func:`gmm.multiple_scales.reference`) against the harmonic balance, and the FE transient that confirms the Omega / 2
+line in the time domain; every number read off the pipeline's :class:`validate.results.PeriodDoubling` results.
 """
 from __future__ import annotations
 

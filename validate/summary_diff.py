@@ -1,10 +1,9 @@
 """Compare the numbers of two report summaries (``summary.json``): what a refactoring must keep.
 
-``python3 -m validate.summary_diff A B [--rtol 1e-9]`` walks two ``summary.json`` files (or every
-``*/summary.json`` of two report folders, matched by case) in parallel and prints every number
-that differs by more than ``rtol`` relative, every key only one side has, and a one-line verdict;
-exit 0 when all agree. What is not a result (times, dates, versions, provenance) is skipped
-(:data:`SKIP`).
+``python3 -m validate.summary_diff A B [--rtol 1e-9]`` walks two ``summary.json`` files (or every ``*/summary.json`` of
+two report folders, matched by case) in parallel and prints every number that differs by more than ``rtol`` relative,
+every key only one side has, and a one-line verdict; exit 0 when all agree. What is not a result (times, dates,
+versions, provenance) is skipped (:data:`SKIP`).
 """
 from __future__ import annotations
 

@@ -29,8 +29,7 @@ NAME_MAX = 100
 
 @dataclass(frozen=True)
 class Case:
-    """A validated case. Lengths in m, forces in N, times in s, angles in rad unless
-    a name says otherwise."""
+    """A validated case. Lengths in m, forces in N, times in s, angles in rad unless a name says otherwise."""
 
     name: str
     path: str
@@ -74,8 +73,7 @@ class Case:
 
     @property
     def user_beams(self) -> tuple[str, ...]:
-        """The beams as the case file names them, in its order (a split beam's segments stand
-        where it stood)."""
+        """The beams as the case file names them, in its order (a split beam's segments stand where it stood)."""
         return tuple(dict.fromkeys(self.user_beam(b.name)[0] for b in self.beams))
 
     def user_beam(self, name: str) -> tuple[str, float]:

@@ -29,10 +29,9 @@ MODELS = ("LINEAR", "LAGRANGE", "CNDM", "INDM")
 
 @dataclass(frozen=True)
 class Metric:
-    """One comparison metric a ``[thresholds]`` limit may name: ``key`` ends in ``_max`` (an upper
-    limit) or ``_min`` (a lower limit), ``group`` is what it checks (the report groups its checks
-    table by it), ``low`` / ``high`` bound a meaningful limit (a MAC lies in [0, 1], a percentage is
-    >= 0)."""
+    """One comparison metric a ``[thresholds]`` limit may name: ``key`` ends in ``_max`` (an upper limit) or ``_min`` (a
+    lower limit), ``group`` is what it checks (the report groups its checks table by it), ``low`` / ``high`` bound a
+    meaningful limit (a MAC lies in [0, 1], a percentage is >= 0)."""
 
     key: str
     description: str

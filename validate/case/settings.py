@@ -145,9 +145,8 @@ class FemSettings:
 
     def replace(self, file: str = "<fem overrides>", nbeams: int | tuple[int, ...] | None = None,
                 **changes) -> "FemSettings":
-        """A copy with ``changes`` (the ``[fem]`` key names), validated like the case file: an
-        unknown key or an invalid value raises :class:`CaseError` (one line, naming ``file`` and
-        the key)."""
+        """A copy with ``changes`` (the ``[fem]`` key names), validated like the case file: an unknown key or an invalid
+        value raises :class:`CaseError` (one line, naming ``file`` and the key)."""
         raw = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
         if not raw["elements_per_beam"]:
             del raw["elements_per_beam"]
@@ -161,11 +160,10 @@ class FemSettings:
 
 def fe_run_problem(fem: FemSettings, omega: float, duration: float, duration_name: str = "fem.t_max",
                    omega_name: str = "Omega", require_window: bool = False) -> str | None:
-    """Why an FE transient at ``omega`` (rad/s) over ``duration`` (s) is refused, or None: an
-    excitation period shorter than :data:`MIN_STEPS_PER_PERIOD` time steps (far fewer make exudyn's
-    Newton fail with a message of its own) or, with ``require_window``, a run shorter than its
-    steady window of ``steady_periods`` periods (without it a shorter run, a look at the transient,
-    is allowed and reported as not settled: :func:`window_shortfall`)."""
+    """Why an FE transient at ``omega`` (rad/s) over ``duration`` (s) is refused, or None: an excitation period shorter
+    than :data:`MIN_STEPS_PER_PERIOD` time steps (far fewer make exudyn's Newton fail with a message of its own) or,
+    with ``require_window``, a run shorter than its steady window of ``steady_periods`` periods (without it a shorter
+    run, a look at the transient, is allowed and reported as not settled: :func:`window_shortfall`)."""
     T = 2.0 * math.pi / omega
     h = fem.time_step
     if T < MIN_STEPS_PER_PERIOD * h:

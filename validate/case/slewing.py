@@ -18,10 +18,9 @@ INERTIA_RANGE = (1e-9, 1e6, "kg m^2")
 
 @dataclass(frozen=True)
 class Hub:
-    """``[hub]`` of a slewing case, the rigid slewing axis the beam is clamped to: ``inertia`` the
-    paper's I_shaft (kg m^2, about the axis, without the motor rotor), ``radius`` the distance from
-    the axis to the clamped root (m), ``gear_ratios`` the values of Ng to run (the rotor turns Ng
-    theta)."""
+    """``[hub]`` of a slewing case, the rigid slewing axis the beam is clamped to: ``inertia`` the paper's I_shaft
+    (kg m^2, about the axis, without the motor rotor), ``radius`` the distance from the axis to the clamped root (m),
+    ``gear_ratios`` the values of Ng to run (the rotor turns Ng theta)."""
 
     inertia: float = key(positive=True, within=INERTIA_RANGE)
     radius: float = key(0.0, nonnegative=True, within=(0.0, 100.0, "m"))
@@ -44,10 +43,9 @@ class Motor:
 
 @dataclass(frozen=True)
 class Voltage:
-    """``[voltage]``: the prescribed terminal voltage U(t), piecewise linear through
-    (``times``, ``values``) and 0 V outside them (the paper's Fig. 2 is missing): built from
-    ``u_max``, ``delay``, ``ramp_up``, ``hold``, ``ramp_down`` with ``kind = "trapezoid"``, given
-    as ``times`` and ``values`` with ``kind = "piecewise_linear"``."""
+    """``[voltage]``: the prescribed terminal voltage U(t), piecewise linear through (``times``, ``values``) and 0 V
+    outside them (the paper's Fig. 2 is missing): built from ``u_max``, ``delay``, ``ramp_up``, ``hold``, ``ramp_down``
+    with ``kind = "trapezoid"``, given as ``times`` and ``values`` with ``kind = "piecewise_linear"``."""
 
     kind: str
     times: tuple[float, ...]
@@ -65,10 +63,9 @@ class Voltage:
 
 @dataclass(frozen=True)
 class SlewingRun:
-    """One run profile of ``[slewing.full]`` / ``[slewing.fast]``: ``t_end`` simulated time (s),
-    ``output_step`` sampling of every channel (s), ``rom_modes`` n of the derived ROM (b),
-    ``fem_elements`` Beam2D elements along the beam, ``fem_step`` fixed step of exudyn's
-    generalized-alpha integrator (s)."""
+    """One run profile of ``[slewing.full]`` / ``[slewing.fast]``: ``t_end`` simulated time (s), ``output_step``
+    sampling of every channel (s), ``rom_modes`` n of the derived ROM (b), ``fem_elements`` Beam2D elements along the
+    beam, ``fem_step`` fixed step of exudyn's generalized-alpha integrator (s)."""
 
     t_end: float = key(positive=True, within=(1e-3, 1e4, "s"))
     output_step: float = key(1e-3, positive=True, within=(1e-7, 1e3, "s"))
@@ -79,12 +76,11 @@ class SlewingRun:
 
 @dataclass(frozen=True)
 class PaperReading:
-    """``[slewing.paper]``: how ROM (a) reads what balthazar2004 leaves open or misprints:
-    ``epsilon`` bookkeeping parameter of the cubic terms (1: they count fully), ``beta1_time_scale``
-    the 1.8780 of the printed T, ``f2`` "analogy" (f1 with c -> d, the only reading available),
-    ``x8`` "theta_dot" (the x8 of f1 is the hub rate x6), ``moment_modes`` which phi_k''(0) build
-    G and H ((1, 2); the print has (1, 1)), ``voltage_gain`` the coefficient of U in the x7
-    equation, "T/Kb" (dimensionally consistent with g1, g2, g4) or "c1" (as printed, 0.570157)."""
+    """``[slewing.paper]``: how ROM (a) reads what balthazar2004 leaves open or misprints: ``epsilon`` bookkeeping
+    parameter of the cubic terms (1: they count fully), ``beta1_time_scale`` the 1.8780 of the printed T, ``f2``
+    "analogy" (f1 with c -> d, the only reading available), ``x8`` "theta_dot" (the x8 of f1 is the hub rate x6),
+    ``moment_modes`` which phi_k''(0) build G and H ((1, 2); the print has (1, 1)), ``voltage_gain`` the coefficient of
+    U in the x7 equation, "T/Kb" (dimensionally consistent with g1, g2, g4) or "c1" (as printed, 0.570157)."""
 
     epsilon: float = key(1.0, nonnegative=True)
     beta1_time_scale: float = key(1.8780, positive=True)

@@ -1,6 +1,5 @@
-"""The structure of a case: materials, sections, beams (a planar tree: :class:`Beam`), damping,
-excitation, the response point and the paper's reference numbers; :func:`tee_roles` recognises
-the T topology of chen2022.
+"""The structure of a case: materials, sections, beams (a planar tree: :class:`Beam`), damping, excitation, the response
+point and the paper's reference numbers; :func:`tee_roles` recognises the T topology of chen2022.
 """
 from __future__ import annotations
 
@@ -89,11 +88,10 @@ class Section:
 
 @dataclass(frozen=True)
 class Beam:
-    """One straight beam of the structure, undeformed, its axis at ``direction_deg`` from +x
-    (counter-clockwise). ``start`` is ``"base"`` (clamped to the moving base), ``"<beam>.end"`` or,
-    in a case file, ``"<beam>@<s>"``: a point of another beam at arc length s (m, or ``"<f>%"`` of
-    its length), which the reader turns into a junction by splitting that beam
-    (:func:`split_at_junctions`)."""
+    """One straight beam of the structure, undeformed, its axis at ``direction_deg`` from +x (counter-clockwise).
+    ``start`` is ``"base"`` (clamped to the moving base), ``"<beam>.end"`` or, in a case file, ``"<beam>@<s>"``: a point
+    of another beam at arc length s (m, or ``"<f>%"`` of its length), which the reader turns into a junction by
+    splitting that beam (:func:`split_at_junctions`)."""
 
     name: str
     length: float
@@ -138,11 +136,10 @@ def split_at_junctions(beams, points=()) -> tuple[tuple[Beam, ...], dict[str, tu
     ((segment, offset of its start along the beam, m), ...)}, and the end "<segment>.end" that
     stands for each of ``points`` (or the ValueError that says why it is not inside its beam).
 
-    The segments of beam P, split at s_1 < ... < s_k, are P#1, ..., P#k, P: collinear beams
-    joined end to end (a rigid joint of zero angle: the global modes and the FE see one straight
-    beam with a junction node), the last keeping P's name, so that ``"P.end"``, a point mass at
-    it and ``[response] beam = "P"`` keep their meaning. A beam starting at ``"P@s_j"`` starts at
-    ``"P#j.end"``.
+    The segments of beam P, split at s_1 < ... < s_k, are P#1, ..., P#k, P: collinear beams joined end to end (a rigid
+    joint of zero angle: the global modes and the FE see one straight beam with a junction node), the last keeping P's
+    name, so that ``"P.end"``, a point mass at it and ``[response] beam = "P"`` keep their meaning. A beam starting at
+    ``"P@s_j"`` starts at ``"P#j.end"``.
     """
     cuts: dict[str, list[float]] = {}
     for b in beams:
@@ -237,11 +234,10 @@ class PointForce:
 
 @dataclass(frozen=True)
 class Excitation:
-    """Harmonic base motion ws(t) = w0 cos(Omega t) along the in-plane unit vector at
-    ``direction_deg`` from +x (the axis of beam ``along``, or any direction the case gives as an
-    angle or a vector; ``along`` is then None); or, for ``kind = "force"``, the point forces
-    ``forces`` (the base held), whose level F takes w0's place in ``w0`` and in the points: the
-    level, w0 (m) or F (N), is the one amplitude parameter of every point, curve and ``--w0``."""
+    """Harmonic base motion ws(t) = w0 cos(Omega t) along the in-plane unit vector at ``direction_deg`` from +x (the
+    axis of beam ``along``, or any direction the case gives as an angle or a vector; ``along`` is then None); or, for
+    ``kind = "force"``, the point forces ``forces`` (the base held), whose level F takes w0's place in ``w0`` and in the
+    points: the level, w0 (m) or F (N), is the one amplitude parameter of every point, curve and ``--w0``."""
 
     kind: str
     along: str | None

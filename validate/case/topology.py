@@ -29,8 +29,7 @@ SAME_DIRECTION_DEG = 1e-6
 
 @dataclass(frozen=True)
 class PointMass:
-    """A rigid point mass at the end of beam ``beam`` (kg) with rotary inertia about the
-    out-of-plane axis (kg m^2)."""
+    """A rigid point mass at the end of beam ``beam`` (kg) with rotary inertia about the out-of-plane axis (kg m^2)."""
 
     beam: str
     mass: float = key(check=lambda m: "a mass >= 0 (kg)" if m < 0 else None)
@@ -104,8 +103,7 @@ def check_directions(top, beams: Sequence) -> None:
 
 
 def read_masses(top, beams: Sequence) -> tuple[PointMass, ...]:
-    """The ``[[masses]]`` entries of the top-level table ``top`` at the ends of ``beams`` (see the
-    module docstring)."""
+    """The ``[[masses]]`` entries of the top-level table ``top`` at the ends of ``beams`` (see the module docstring)."""
     names = [b.name for b in beams]
     out = []
     for t in top.tables("masses", []):

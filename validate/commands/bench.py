@@ -402,9 +402,8 @@ def _warm(case, state) -> None:
 
 def _run_sweep(case, args) -> int:
     """The SWEEP_BENCH FE runs computed serially in this process, then on the executor of
-    ``--workers`` / ``--scheduler`` (started and warmed outside the timing), through the one
-    executor layer with the cache off; the wall times, their ratio and whether the results agree
-    bit for bit."""
+    ``--workers`` / ``--scheduler`` (started and warmed outside the timing), through the one executor layer with the
+    cache off; the wall times, their ratio and whether the results agree bit for bit."""
     executor = make_executor(args)           # bad --workers / --scheduler: said before any run
     if not executor.distributed:
         raise UserError("bench: expected --workers N or --scheduler ADDRESS")
