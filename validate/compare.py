@@ -231,8 +231,7 @@ VOLATILE_FIELDS = ("wall_time", "created", "cpu_time")
 
 
 def compare(results) -> Comparison:
-    """Tables and metrics of a :class:`validate.pipeline.CaseResults` (tables without
-    :data:`VOLATILE_FIELDS`)."""
+    """Tables and metrics of a :class:`validate.pipeline.CaseResults` (tables without :data:`VOLATILE_FIELDS`)."""
     cmp = _compare(results)
     cmp.tables = {name: df.drop(columns=[c for c in VOLATILE_FIELDS if c in df.columns])
                   for name, df in cmp.tables.items()}

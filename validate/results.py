@@ -120,16 +120,14 @@ RESPONSE_CHANNELS = ("tip", "tip_vel")
 
 @dataclass(frozen=True)
 class ResponseResult(Record):
-    """A time response of one model at one base excitation ws = w0 cos(Omega t) (``omega`` in
-    rad/s, ``w0`` in m): time ``t`` (s) and ``channels`` over it, at least
-    :data:`RESPONSE_CHANNELS` (a model may add its own: "q1", "junction_v", ...); ``amplitude`` and
-    ``mean``, half peak-to-peak and mean offset of "tip" over the last ``periods`` excitation
-    periods, ``change`` the relative change of the amplitude between the last two such windows;
-    ``ended`` "converged" (change below the tolerance) or "max_time"; ``harmonics`` the amplitudes
-    of "tip" at 0, 1, 2, 3 x Omega over the steady window; ``wall_time``, ``sim_time`` seconds of
-    computation and of simulated time; ``warnings``, e.g. a ROM whose slopes leave the range where
-    its truncation is credible. The scalars come first (``wall_time`` and ``sim_time``
-    keyword-only), the arrays after them: the order of :meth:`to_dict`."""
+    """A time response of one model at one base excitation ws = w0 cos(Omega t) (``omega`` in rad/s, ``w0`` in m): time
+    ``t`` (s) and ``channels`` over it, at least :data:`RESPONSE_CHANNELS` (a model may add its own: "q1", "junction_v",
+    ...); ``amplitude`` and ``mean``, half peak-to-peak and mean offset of "tip" over the last ``periods`` excitation
+    periods, ``change`` the relative change of the amplitude between the last two such windows; ``ended`` "converged"
+    (change below the tolerance) or "max_time"; ``harmonics`` the amplitudes of "tip" at 0, 1, 2, 3 x Omega over the
+    steady window; ``wall_time``, ``sim_time`` seconds of computation and of simulated time; ``warnings``, e.g. a ROM
+    whose slopes leave the range where its truncation is credible. The scalars come first (``wall_time`` and
+    ``sim_time`` keyword-only), the arrays after them: the order of :meth:`to_dict`."""
 
     omega: float
     w0: float
@@ -176,15 +174,13 @@ class ResponseCurve(Record):
     """A response curve of periodic orbits traced by continuation (ROM or FE alike): every branch
     with its stability, its folds and bifurcations, and its peak located on the curve.
 
-    ``parameter`` "omega" (frequency response at w0 = ``fixed``) or "w0" (force response at
-    Omega = ``fixed``); per point in the order traced ``values``, ``amplitude`` (half peak-to-peak
-    of the response point, :func:`validate.signals.extrema`), ``mean``, ``stable``,
-    ``max_multiplier`` (the largest |Floquet multiplier|), ``max_slope`` (largest beam slope, rad),
-    ``harmonics`` and ``sensitivity`` (|d ln A / d ln lam|, inf at a fold:
-    :func:`validate.continuation.sensitivity`); ``folds`` and ``bifurcations`` lists of {"at",
-    "amplitude", "kind"}; ``peak`` {"at", "amplitude"} (None without a local maximum inside the
-    range); ``ended`` why the trace stopped ("left the range" when it covered it); ``messages``
-    what went wrong, if anything.
+    ``parameter`` "omega" (frequency response at w0 = ``fixed``) or "w0" (force response at Omega = ``fixed``); per
+    point in the order traced ``values``, ``amplitude`` (half peak-to-peak of the response point,
+    :func:`validate.signals.extrema`), ``mean``, ``stable``, ``max_multiplier`` (the largest |Floquet multiplier|),
+    ``max_slope`` (largest beam slope, rad), ``harmonics`` and ``sensitivity`` (|d ln A / d ln lam|, inf at a fold:
+    :func:`validate.continuation.sensitivity`); ``folds`` and ``bifurcations`` lists of {"at", "amplitude", "kind"};
+    ``peak`` {"at", "amplitude"} (None without a local maximum inside the range); ``ended`` why the trace stopped ("left
+    the range" when it covered it); ``messages`` what went wrong, if anything.
     """
 
     parameter: str

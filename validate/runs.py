@@ -6,11 +6,10 @@ model and every setting the method passes to the solver; the cache adds the pack
 digest of the code that determines the numbers (:func:`validate.cache.code_version`), so editing a
 report, a figure, the comparison or a command keeps every cached result.
 
-The FE start from a ROM orbit exists once (:func:`fe_start_state`), and so does the FE steady run
-from it with its retry policy (:func:`fe_from_orbit`). A run can also be asked for as a
-:class:`validate.executor.Job`, not run (its key and a picklable task, e.g. :meth:`Runs.fe_job`),
-so that :meth:`Runs.prefetch` computes independent runs together, serially or on a dask cluster,
-the results written into this cache by this process either way.
+The FE start from a ROM orbit exists once (:func:`fe_start_state`), and so does the FE steady run from it with its retry
+policy (:func:`fe_from_orbit`). A run can also be asked for as a :class:`validate.executor.Job`, not run (its key and a
+picklable task, e.g. :meth:`Runs.fe_job`), so that :meth:`Runs.prefetch` computes independent runs together, serially or
+on a dask cluster, the results written into this cache by this process either way.
 """
 from __future__ import annotations
 
@@ -56,11 +55,10 @@ class Unavailable(Exception):
 
 def fe_start_state(case: Case, omega: float, w0: float, start: ResponseResult | None = None,
                    n_modes: int | None = None) -> tuple[InitialState, dict]:
-    """The state an FE steady run starts from, and where it came from: the exactly inextensible
-    beam fields of the ROM periodic orbit ``start`` (its ``info`` holds q, q' at t0;
-    :func:`gmm.dynamics.orbit_state`: the second-order foreshortening would be an axial shock at
-    the FE's first steps), or without one the steady orbit of the linear modal model with
-    ``n_modes`` modes (:func:`gmm.state.linear_orbit_state`)."""
+    """The state an FE steady run starts from, and where it came from: the exactly inextensible beam fields of the ROM
+    periodic orbit ``start`` (its ``info`` holds q, q' at t0; :func:`gmm.dynamics.orbit_state`: the second-order
+    foreshortening would be an axial shock at the FE's first steps), or without one the steady orbit of the linear modal
+    model with ``n_modes`` modes (:func:`gmm.state.linear_orbit_state`)."""
     if start is not None:
         init = orbit_state(modes_from_case(case, len(start.info["q0"])), start)
         # the orbit's own state identifies the start (two branches of one ROM at one Omega differ)
@@ -192,10 +190,9 @@ def _period_doubling(case: Case, model: str, parameter: str, fixed: float, lo: f
 class Runs:
     """The cached computations of one case.
 
-    ``cache`` defaults to ``Cache()`` (``$GMMVAL_CACHE`` or ``.gmmval-cache/``). With ``compute``
-    False only results that take under a second are computed when absent; every other miss raises
-    :class:`Unavailable` (a notebook loading a report's results). With ``progress`` long runs show
-    their own progress bars.
+    ``cache`` defaults to ``Cache()`` (``$GMMVAL_CACHE`` or ``.gmmval-cache/``). With ``compute`` False only results
+    that take under a second are computed when absent; every other miss raises :class:`Unavailable` (a notebook loading
+    a report's results). With ``progress`` long runs show their own progress bars.
     """
 
     def __init__(self, case: Case, cache: Cache | None = None, *, compute: bool = True, progress: bool = False):

@@ -1,10 +1,9 @@
 """Slewing cases: run every model and drive at every gear ratio, and measure them.
 
-:func:`run_slewing` runs the paper's 2-mode model AS PRINTED (``rom_a``, :mod:`gmm.slewing_paper`),
-the consistent n-mode hub-beam model (``rom_b``, :mod:`gmm.slewing_rom`) and the exudyn model
-(``fem``, :mod:`fem.slewing`), each with the ideal and the nonideal source at every Ng of ``[hub]
-gear_ratios``, cached. :func:`slewing_metrics` reduces the runs to flat measures,
-:func:`slewing_checks` to the acceptance criteria; :func:`convergence_study` and
+:func:`run_slewing` runs the paper's 2-mode model AS PRINTED (``rom_a``, :mod:`gmm.slewing_paper`), the consistent
+n-mode hub-beam model (``rom_b``, :mod:`gmm.slewing_rom`) and the exudyn model (``fem``, :mod:`fem.slewing`), each with
+the ideal and the nonideal source at every Ng of ``[hub] gear_ratios``, cached. :func:`slewing_metrics` reduces the runs
+to flat measures, :func:`slewing_checks` to the acceptance criteria; :func:`convergence_study` and
 :func:`nonlinearity_study` vary ROM (b) and the FE.
 """
 from __future__ import annotations
@@ -147,10 +146,9 @@ def measure_in_report_units(measure: str, value: float) -> tuple[float, str]:
 
 
 def slewing_metrics(results: SlewingResults) -> dict[str, float]:
-    """The flat ``{name: value}`` measures of a case's slewing runs: ideal vs nonideal, ROM (b) vs FE,
-    ROM (a) vs ROM (b), energy closures, the residual vibration (from 0.25 s after the voltage
-    ends), peak tip and final theta per run; relative measures as fractions, the
-    :data:`AGGREGATES` (the ``[thresholds]`` keys) in %."""
+    """The flat ``{name: value}`` measures of a case's slewing runs: ideal vs nonideal, ROM (b) vs FE, ROM (a) vs ROM
+    (b), energy closures, the residual vibration (from 0.25 s after the voltage ends), peak tip and final theta per run;
+    relative measures as fractions, the :data:`AGGREGATES` (the ``[thresholds]`` keys) in %."""
     out: dict[str, float] = {}
     for g in results.gear_ratios:
         tag = f"Ng={g:g}"

@@ -1,14 +1,12 @@
 """Case files: one TOML description of a structure for every model (the shared layer).
 
-A case file is read with :mod:`tomllib`, optionally modified by ``--set KEY=VALUE`` overrides,
-validated, and returned as a frozen :class:`Case` in SI units. Every problem raises
-:class:`CaseError` whose one-line message names the file, the key path, the value found and
-what was expected.
+A case file is read with :mod:`tomllib`, optionally modified by ``--set KEY=VALUE`` overrides, validated, and returned
+as a frozen :class:`Case` in SI units. Every problem raises :class:`CaseError` whose one-line message names the file,
+the key path, the value found and what was expected.
 
-This package is part of the shared layer (with :mod:`validate.results`, :mod:`validate.signals`
-and :mod:`validate.motor`): it imports neither :mod:`gmm` nor :mod:`fem` nor the rest of
-:mod:`validate`, so both sides build their models from the same :class:`Case`
-(``tests/test_architecture.py`` enforces it).
+This package is part of the shared layer (with :mod:`validate.results`, :mod:`validate.signals` and
+:mod:`validate.motor`): it imports neither :mod:`gmm` nor :mod:`fem` nor the rest of :mod:`validate`, so both sides
+build their models from the same :class:`Case` (``tests/test_architecture.py`` enforces it).
 
 Modules: :mod:`.reader` (TOML tables, errors, overrides), :mod:`.structure` (materials,
 sections, beams, topology, damping, excitation, response, reference), :mod:`.settings`

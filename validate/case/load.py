@@ -144,9 +144,8 @@ def build_case(data: Mapping[str, Any], file: str) -> Case:
 
 
 def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
-    """Read the TOML case file ``path``, apply ``overrides`` (``KEY=VALUE`` strings as given to
-    ``--set``) and validate it; an unreadable file, a TOML syntax error or any invalid value raises
-    :class:`CaseError`."""
+    """Read the TOML case file ``path``, apply ``overrides`` (``KEY=VALUE`` strings as given to ``--set``) and validate
+    it; an unreadable file, a TOML syntax error or any invalid value raises :class:`CaseError`."""
     file = str(path)
     try:
         text = Path(path).read_bytes()

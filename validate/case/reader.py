@@ -1,7 +1,6 @@
 """Reading TOML tables key by key, with one-line errors (:class:`CaseError`); ``--set`` overrides.
 
-:class:`Table` remembers which keys were read, so a misspelled key is an error, never silently
-ignored.
+:class:`Table` remembers which keys were read, so a misspelled key is an error, never silently ignored.
 """
 from __future__ import annotations
 
@@ -173,11 +172,10 @@ class Table:
 
 
 def key(default: Any = REQUIRED, check: Callable[[Any], str | None] | None = None, **checks) -> Any:
-    """A dataclass field that :func:`read_keys` reads from the case-file key of its name, by the
-    :class:`Table` reader of its annotation (float, int, str, bool, tuple[float, ...]; any other
-    raw) with ``checks`` (``positive``, ``within``, ``minimum``, ``choices``, ...); ``default``
-    where the key is not given (:data:`REQUIRED`: it must be); ``check(value)``, what a read value
-    was expected to be where it breaks a rule of the case's own, else None."""
+    """A dataclass field that :func:`read_keys` reads from the case-file key of its name, by the :class:`Table` reader
+    of its annotation (float, int, str, bool, tuple[float, ...]; any other raw) with ``checks`` (``positive``,
+    ``within``, ``minimum``, ``choices``, ...); ``default`` where the key is not given (:data:`REQUIRED`: it must be);
+    ``check(value)``, what a read value was expected to be where it breaks a rule of the case's own, else None."""
     meta = {"checks": checks, "check": check}
     return field(metadata=meta) if default is REQUIRED else field(default=default, metadata=meta)
 
