@@ -5,12 +5,11 @@ report says so. Every formulation of the profile's ``fe_formulations`` runs at t
 the case's own (:func:`formulation_overrides`) and is compared with the case's own element:
 
 - natural frequencies, their uncertainty the Richardson estimate from a mesh doubling;
-- at each steady point the steady amplitude from the same ROM orbit, its uncertainty the change
-  with twice the elements and half the step plus the settling fit's predicted remaining distance;
-- over the same window from the same orbit (``fe_formulation_window`` periods) the time histories
-  and the last period's amplitude: the start transient is common to every formulation, so the
-  window compares them without waiting for them to settle (all that the expensive
-  ``fe_formulation_window_only`` ones get besides their frequencies).
+- at each steady point the steady amplitude from the same ROM orbit, its uncertainty the change with twice the elements
+  and half the step plus the settling fit's predicted remaining distance;
+- over the same window from the same orbit (``fe_formulation_window`` periods) the time histories and the last period's
+  amplitude: the start transient is common to every formulation, so the window compares them without waiting for them to
+  settle (all that the expensive ``fe_formulation_window_only`` ones get besides their frequencies).
 
 A difference is *beyond the uncertainty* when |diff| exceeds the sum of both uncertainties.
 :func:`table`, :func:`metrics` and :func:`finding` run no solver.

@@ -89,21 +89,20 @@ class FemSettings:
 
     Model (:mod:`fem.build`):
 
-    - ``element`` ("ancf"): "ancf", ``ObjectANCFCable2D`` (Euler-Bernoulli, extensible,
-      geometrically exact, C1 cubic elements; 4th order in the element size); "beam2d",
-      ``ObjectBeamGeometricallyExact2D`` (Simo-Reissner: shear deformable with rotary inertia,
-      shear stiffness kappa G A with kappa = 5/6 for the rectangle and G from nu; 2nd order);
-      "corotational", the planar corotational Euler-Bernoulli beam of :mod:`fem.corotational` (its
-      own compiled solver; 4th order in the frequencies).
-    - ``elements_per_beam`` (from ``element_length``): one count for every beam, or a list with one
-      per ``[[beams]]`` entry.
-    - ``element_length`` (0.3/16 m for "ancf" and "corotational", 0.3/320 m for "beam2d"): target
-      element length without ``elements_per_beam``: n_i = ceil(l_i / length).
+    - ``element`` ("ancf"): "ancf", ``ObjectANCFCable2D`` (Euler-Bernoulli, extensible, geometrically exact, C1 cubic
+      elements; 4th order in the element size); "beam2d", ``ObjectBeamGeometricallyExact2D`` (Simo-Reissner: shear
+      deformable with rotary inertia, shear stiffness kappa G A with kappa = 5/6 for the rectangle and G from nu; 2nd
+      order); "corotational", the planar corotational Euler-Bernoulli beam of :mod:`fem.corotational` (its own compiled
+      solver; 4th order in the frequencies).
+    - ``elements_per_beam`` (from ``element_length``): one count for every beam, or a list with one per ``[[beams]]``
+      entry.
+    - ``element_length`` (0.3/16 m for "ancf" and "corotational", 0.3/320 m for "beam2d"): target element length without
+      ``elements_per_beam``: n_i = ceil(l_i / length).
     - ``axial_stiffness_factor`` (1): multiplies EA; 100 approaches the GMM's inextensible beams (7).
-    - ``shear_stiffness_factor``, ``rotary_inertia_factor`` (1, 1; "beam2d" only): multiply
-      kappa G A and rho I; 100 and 0.01 approach Euler-Bernoulli.
-    - ``damping_matrix`` ("consistent"): the damping (13) by the element's interpolation
-      ("consistent", converges with it) or by nodal dampers ("lumped", trapezoid rule, 2nd order).
+    - ``shear_stiffness_factor``, ``rotary_inertia_factor`` (1, 1; "beam2d" only): multiply kappa G A and rho I; 100 and
+      0.01 approach Euler-Bernoulli.
+    - ``damping_matrix`` ("consistent"): the damping (13) by the element's interpolation ("consistent", converges with
+      it) or by nodal dampers ("lumped", trapezoid rule, 2nd order).
 
     Transient (:mod:`fem.transient`):
 
