@@ -12,8 +12,7 @@ from pathlib import Path
 
 import nbformat
 
-#: seconds a cell may take (they read the cache; the other-case cell computes a GMM modal
-#: analysis, under a second)
+#: seconds a cell may take (they read the cache; the other-case cell computes a GMM modal analysis, under a second)
 CELL_TIMEOUT = 300
 
 

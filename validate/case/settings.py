@@ -21,12 +21,10 @@ MIN_STEPS_PER_PERIOD = 20
 #: rule, (2 pi / N)^2 / 12, is 0.033 % at N = 100 (near a resonance the amplitude moves by that
 #: times its sensitivity d ln A / d ln Omega, often ~100)
 WARN_STEPS_PER_PERIOD = 100
-#: fewest FE elements per bending wavelength 2 pi / beta(Omega) without a warning: the dispersion
-#: error of cubic beam elements, (k h)^4 / 1440 with k h = 2 pi / N, is 0.08 % at N = 6 (the
-#: linear elements of beam2d need more)
+#: fewest FE elements per bending wavelength 2 pi / beta(Omega) without a warning: the dispersion error of cubic beam
+#: elements, (k h)^4 / 1440 with k h = 2 pi / N, is 0.08 % at N = 6 (the linear elements of beam2d need more)
 WARN_ELEMENTS_PER_WAVELENGTH = 6
-#: most FE elements per beam (beyond, a transient run takes hours and the modal mesh-doubling
-#: table runs out of memory)
+#: most FE elements per beam (beyond, a transient run takes hours and the modal mesh-doubling table runs out of memory)
 MAX_ELEMENTS_PER_BEAM = 10000
 
 
