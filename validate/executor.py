@@ -33,9 +33,9 @@ EXPECTED_SCHEDULER = "expected the address of a running dask scheduler (`dask sc
 #: the LocalCluster's scheduler settings: a task whose worker died is rerun once before it is lost
 #: (a worker killed from outside gets a second chance; a crash that repeats takes down no third)
 SCHEDULER_CONFIG = {"distributed.scheduler.allowed-failures": 1, "distributed.worker.profile.enabled": False}
-#: a cluster with no worker for NO_WORKER_S seconds (checked every WATCH_S) fails the runs still
-#: waiting (a LocalCluster's nanny restarts a dead worker within seconds; an adaptive cluster
-#: scales up within a minute), rather than leaving the client waiting for ever
+#: a cluster with no worker for NO_WORKER_S seconds (checked every WATCH_S) fails the runs still waiting instead of
+#: waiting for ever (a LocalCluster's nanny restarts a dead worker within seconds; an adaptive cluster scales up in a
+#: minute)
 WATCH_S, NO_WORKER_S = 5.0, 120.0
 #: the environment of LocalCluster workers: one thread for BLAS, OpenMP and numba in every
 #: process (N processes on N cores; :func:`execute` also limits the BLAS pools of a remote worker)
@@ -173,8 +173,7 @@ class Executor:
     Parameters
     ----------
     workers : int, optional
-        Start a ``dask.distributed.LocalCluster`` of this many worker processes (one thread
-        each) on first use, closed by :meth:`close`.
+        Start a ``dask.distributed.LocalCluster`` of this many single-threaded workers on first use (:meth:`close`).
     scheduler : str, optional
         Address of a running dask scheduler (``tcp://HOST:PORT``) to submit to instead.
     progress : bool

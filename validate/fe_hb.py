@@ -273,10 +273,9 @@ def sensitivity(c: ResponseCurve) -> np.ndarray:
     return np.asarray(c.sensitivity, float) if c.sensitivity is not None else log_slope(c.values, c.amplitude)
 
 
-#: a fold's neighbourhood in the time domain: the nearest point on each side whose largest
-#: multiplier is this fraction of the damping's distance from 1 (the curve's median over its
-#: stable points) from 1; closer, the shooting's Newton meets J - I nearly singular (at the
-#: T-beam's 1.2 mm peak, 0.6 of it and 4.5e-4 rad/s from the fold, it does not converge)
+#: a fold's neighbourhood in the time domain: the nearest point on each side whose largest multiplier is this fraction
+#: of the damping's distance from 1 (the curve's median over its stable points) from 1; closer, the shooting's Newton
+#: meets J - I nearly singular (at 0.6 of it, by the T-beam's 1.2 mm peak, it does not converge)
 FOLD_SIDE_GAP = 0.9
 #: the other checked points: at least this fraction
 SHOOTING_GAP = 0.75

@@ -36,8 +36,7 @@ from .profiles import Profile
 from .results import ModalResult, PeriodDoubling, ResponseCurve, ResponseResult, SweepResult
 from .runs import Runs, Unavailable
 
-#: exceptions that mean "this run did not succeed" (a solver gave up), not "the code is wrong":
-#: they are reported as a failed run; anything else propagates
+#: exceptions of a solver that gave up (reported as a failed run), not of wrong code (which propagates)
 SOLVER_ERRORS = (FemSolveError, RomSolveError, ExecutorFailure)
 
 
@@ -272,10 +271,9 @@ PD_MODELS = (("FE", "fe", None, None), ("LAGRANGE 2 modes", "LAGRANGE", 2, 3), (
              ("LAGRANGE 8 modes", "LAGRANGE", 8, 3), ("LAGRANGE order 5", "LAGRANGE", None, 5),
              ("LINEAR", "LINEAR", None, None), ("CNDM", "CNDM", None, None), ("INDM", "INDM", None, None))
 
-#: the FE transient that confirms the period doubling in the time domain: from rest with a mode-1 seed (q1 = 1e-6, 5.6
-#: um at the tip of cases/lframe_2to1.toml) at this multiple of the FE's threshold, for this many periods (the Omega / 2
-#: line grows, overshoots and settles through a beat that decays at the period-2 orbit's slowest exponent: +-0.1 % left
-#: after 12500 periods there, tests/test_subharmonic_transient.py), read over windows of this many periods
+#: the FE transient that confirms the period doubling in the time domain: from rest with a mode-1 seed (q1 = 1e-6) at
+#: this multiple of the FE's threshold, for this many periods (the Omega / 2 line settles through a beat that decays at
+#: the period-2 orbit's slowest exponent: tests/test_subharmonic_transient.py), read over windows of this many periods
 TRANSIENT_FACTOR, TRANSIENT_SEED, TRANSIENT_PERIODS, TRANSIENT_WINDOW = 4.0, 1e-6, 12500, 20
 
 def _period_doubling_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:

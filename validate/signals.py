@@ -31,9 +31,8 @@ class BaseMotion:
 
 @dataclass(frozen=True)
 class SteadyState:
-    """Steady-state measures over the last ``periods`` whole excitation periods: ``amplitude`` half
-    of peak-to-peak, ``mean`` the offset, ``change`` the relative change of the amplitude between
-    the last two windows of ``periods`` (``nan`` if the record is too short)."""
+    """Over the last ``periods`` whole excitation periods: ``amplitude`` half of peak-to-peak, ``mean`` the offset,
+    ``change`` the amplitude's relative change between the last two such windows (``nan`` for too short a record)."""
 
     amplitude: float
     mean: float
@@ -103,9 +102,8 @@ def poincare(t, channels, omega: float) -> np.ndarray:
 
 
 def harmonics(t, y, omega: float, periods: int = 4, orders=(0, 1, 2, 3)) -> dict[int, float]:
-    """Amplitudes of the harmonics k Omega of y over the last whole periods (order 0: the mean), by
-    projection onto cos/sin of k Omega t on a uniform grid (exact for trigonometric polynomials
-    sampled uniformly over whole periods)."""
+    """Amplitudes of the harmonics k Omega of y over the last whole periods (order 0: the mean), by projection onto
+    cos/sin of k Omega t on a uniform grid (exact for a trigonometric polynomial so sampled)."""
     t, y = np.asarray(t, float), np.asarray(y, float)
     tw, w = last_periods(t, y, omega, periods)
     # drop the duplicated end point so the rectangle rule over whole periods is exact
@@ -166,14 +164,13 @@ def period_coefficients(t, y, omega: float, periods: int | None = None) -> np.nd
 
 @dataclass(frozen=True)
 class Settling:
-    """How far a response is from its periodic steady state: ``converged`` when ``change`` (of the
-    amplitude between the last two windows of ``periods`` periods) and ``remaining`` (the predicted
-    distance |c_last - c*| / |c*| of the first-harmonic coefficient from its limit, ``inf`` if it
-    cannot be predicted) are both below ``tol`` and the fit is trustworthy; ``harmonic1`` |c1| over
-    the last period, ``harmonic1_limit`` |c*|, its extrapolated steady value; ``multiplier``
-    |lambda|, the fitted per-period decay of the slowest free motion, ``beat`` arg(lambda) / T, its
-    frequency relative to Omega (rad/s); ``fit_periods`` the periods fitted, ``fit_residual`` the
-    fit's rms misfit relative to the rms increment."""
+    """How far a response is from its periodic steady state: ``converged`` when ``change`` (of the amplitude between the
+    last two windows of ``periods`` periods) and ``remaining`` (the predicted distance |c_last - c*| / |c*| of the
+    first-harmonic coefficient from its limit, ``inf`` if it cannot be predicted) are both below ``tol`` and the fit is
+    trustworthy; ``harmonic1`` |c1| over the last period, ``harmonic1_limit`` |c*|, its extrapolated steady value;
+    ``multiplier`` |lambda|, the fitted per-period decay of the slowest free motion, ``beat`` arg(lambda) / T, its
+    frequency relative to Omega (rad/s); ``fit_periods`` the periods fitted, ``fit_residual`` the fit's rms misfit
+    relative to the rms increment."""
 
     converged: bool
     change: float

@@ -8,10 +8,8 @@ This package is part of the shared layer (with :mod:`validate.results`, :mod:`va
 :mod:`validate.motor`): it imports neither :mod:`gmm` nor :mod:`fem` nor the rest of :mod:`validate`, so both sides
 build their models from the same :class:`Case` (``tests/test_architecture.py`` enforces it).
 
-Modules: :mod:`.reader` (TOML tables, errors, overrides), :mod:`.structure` (materials,
-sections, beams, topology, damping, excitation, response, reference), :mod:`.settings`
-(``[gmm]``, ``[rom]``, ``[fem]``), :mod:`.slewing` (the slewing-beam tables), :mod:`.metrics`
-(the metric registry and ``[thresholds]``), :mod:`.load` (:class:`Case`, :func:`load_case`).
+Modules (each says what it reads): :mod:`.reader` (tables, errors, overrides), :mod:`.structure`, :mod:`.settings`
+(``[gmm]``, ``[rom]``, ``[fem]``), :mod:`.slewing`, :mod:`.metrics` (``[thresholds]``), :mod:`.load` (:class:`Case`).
 
 The schema, its units and plausible ranges: ``cases/README.md``. Every table any part of the
 project reads is declared here, so that an unknown key anywhere is an error; a new section gets a

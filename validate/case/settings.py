@@ -47,24 +47,20 @@ ROM_ORDERS = (3, 5, "exact")
 
 @dataclass(frozen=True)
 class RomSettings:
-    """Settings of the reduced-order-model dynamics (the ``[rom]`` table, read by
-    :mod:`gmm.dynamics` and :mod:`gmm.sweep`; defaults in parentheses).
+    """ROM settings (the ``[rom]`` table, read by :mod:`gmm.dynamics` and :mod:`gmm.sweep`; defaults in parentheses).
 
     - ``modes`` (4): global modes of a ROM when a command is not told (the paper: "at least 4").
-    - ``steps_per_period`` (256): fixed RK4 steps per excitation period (raised automatically to
-      keep h omega_max <= 0.5).
+    - ``steps_per_period`` (256): fixed RK4 steps per excitation period (raised to keep h omega_max <= 0.5).
     - ``shooting_tol`` (1e-10): Newton on the period map stops at |P(x) - x| <= tol |x| (norm of
       (q, q'/Omega)); ``max_newton`` (20): its iterations per periodic orbit.
     - ``settle_periods`` (200), ``max_settle_periods`` (4000): time integration per attempt, and in
       all, when no stable orbit is found from the start or a sweep jumps to another attractor.
     - ``output_periods`` (4): whole excitation periods in a returned time history.
-    - ``credible_slope`` (0.5 rad): a response whose beam slopes exceed it is flagged as outside
-      the range where the ROM's cubic truncation is credible.
-    - ``order`` (3): truncation order of the Lagrangian ROM (LAGRANGE) in the amplitude: 3, the
-      cubic forces of the energies expanded to fourth order; 5, the exact inextensible kinematics
-      expanded one order further (quintic forces, :mod:`gmm.lagrange`); or "exact", without
-      truncation (:mod:`gmm.kinematic`, energies by quadrature at every evaluation: the reference,
-      slower). CNDM and INDM are cubic by construction, LINEAR linear, whatever the order.
+    - ``credible_slope`` (0.5 rad): beam slopes above it flag a response as beyond the ROM's credible cubic truncation.
+    - ``order`` (3): truncation order of the Lagrangian ROM (LAGRANGE) in the amplitude: 3, the cubic forces of the
+      energies expanded to fourth order; 5, the exact inextensible kinematics one order further (quintic forces,
+      :mod:`gmm.lagrange`); or "exact", untruncated (:mod:`gmm.kinematic`, energies by quadrature at every evaluation:
+      the slower reference). CNDM and INDM are cubic by construction, LINEAR linear, whatever the order.
     """
 
     modes: int = key(4, minimum=1, maximum=ROM_MAX_MODES,
@@ -92,8 +88,7 @@ class FemSettings:
       deformable with rotary inertia, shear stiffness kappa G A with kappa = 5/6 for the rectangle and G from nu; 2nd
       order); "corotational", the planar corotational Euler-Bernoulli beam of :mod:`fem.corotational` (its own compiled
       solver; 4th order in the frequencies).
-    - ``elements_per_beam`` (from ``element_length``): one count for every beam, or a list with one per ``[[beams]]``
-      entry.
+    - ``elements_per_beam`` (from ``element_length``): one count for every beam, or one per ``[[beams]]`` entry.
     - ``element_length`` (0.3/16 m for "ancf" and "corotational", 0.3/320 m for "beam2d"): target element length without
       ``elements_per_beam``: n_i = ceil(l_i / length).
     - ``axial_stiffness_factor`` (1): multiplies EA; 100 approaches the GMM's inextensible beams (7).
@@ -108,15 +103,14 @@ class FemSettings:
       inertial frame, or ("inertial") the base is fixed and every element carries -rho A ws''(t).
     - ``time_step`` (2.5e-4 s), ``spectral_radius`` (0.9): fixed step and rho_infinity of exudyn's
       generalized-alpha integrator.
-    - ``newton_residual`` ("increment"), ``newton_tolerance`` (1e-9), ``newton_max_iterations``
-      (12): Newton's test on the increment of the coordinates (exudyn residualMode 1) or on the
-      residual (0), with this relative tolerance (the absolute one is 1e-3 of it).
-    - ``steady_periods`` (10), ``steady_tol`` (1e-3), ``t_max`` (60 s): the steady state is
-      measured over the last ``steady_periods`` excitation periods; the run stops when it has
-      converged to ``steady_tol`` or at ``t_max`` of simulated time.
+    - ``newton_residual`` ("increment"), ``newton_tolerance`` (1e-9), ``newton_max_iterations`` (12): Newton's test on
+      the coordinates' increment (exudyn residualMode 1) or on the residual (0), at this relative tolerance (the
+      absolute one is 1e-3 of it).
+    - ``steady_periods`` (10), ``steady_tol`` (1e-3), ``t_max`` (60 s): the steady state is measured over the last
+      ``steady_periods`` excitation periods; the run stops once converged to ``steady_tol`` or at ``t_max`` simulated.
 
-    Modal (:mod:`fem.modal`): ``mesh_tolerance`` (1e-5), the mesh-convergence table doubles the
-    element counts until no omega changes by more than this relative amount.
+    Modal (:mod:`fem.modal`): ``mesh_tolerance`` (1e-5), the mesh-convergence table doubles the element counts until no
+    omega changes by more than this relative amount.
     """
 
     element: str = "ancf"

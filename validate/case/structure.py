@@ -299,9 +299,8 @@ class Reference:
 
 @dataclass(frozen=True)
 class TeeRoles:
-    """The T topology of chen2022: ``trunk`` (beam 1, clamped to the base), ``down``
-    (beam 2, at trunk direction - 90 deg) and ``up`` (beam 3, at + 90 deg), both
-    leaving the far end of the trunk. Indices into ``case.beams``."""
+    """The T topology of chen2022 as indices into ``case.beams``: ``trunk`` (beam 1, clamped to the base), ``down``
+    (beam 2, at trunk direction - 90 deg) and ``up`` (beam 3, at + 90 deg), both leaving the trunk's far end."""
 
     trunk: int
     down: int

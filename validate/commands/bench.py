@@ -37,10 +37,9 @@ BENCH = {"modes": 4, "lo": 31.5, "hi": 33.5, "points": 100, "w0": 0.0008, "targe
          "hb_target_s": 1.0, "hb_modes_large": 8, "hb_large_target_s": 3.0, "order5_ratio_max": 3.0}
 #: the FE benchmark: one nonlinear steady point of the paper (Fig. 6) for a fixed simulated time
 FE_BENCH = {"omega": 32.34, "w0": 0.0008, "sim_s": 2.0, "start": "LAGRANGE"}
-#: the FE formulations timed by ``bench --fe``, each at its matched accuracy at the FE_BENCH point (the mesh and step
-#: whose steady amplitude is within 0.1 % of its own with twice the elements and half the step): ANCF its default 16
-#: elements per 0.3 m at h = 2.5e-4 s (7.4e-4 %); corotational 8 elements per 0.3 m at h = 2.5e-4 s (0.034 %; its
-#: default 16 are for the larger amplitudes at Omega = 32.0 rad/s); Beam2D its default 320 linear elements per 0.3 m
+#: the FE formulations timed by ``bench --fe``, each at its matched accuracy at the FE_BENCH point (steady amplitude
+#: within 0.1 % of its own with twice the elements and half the step): ANCF and Beam2D at their defaults (16 cubic, 320
+#: linear elements per 0.3 m), corotational at 8 per 0.3 m (its default 16 serve the larger amplitudes at Omega = 32.0)
 FE_FORMULATIONS = {"ancf": {}, "beam2d": {}, "corotational": {"element_length": 0.3 / 8}}
 #: the FE harmonic balance of ``bench --fe``: the T-beam's FE curves at two amplitudes (through every fold
 #: of the 1.2 mm curve) on two processes, and one point at the 0.8 mm peak by HB, shooting and the transient
