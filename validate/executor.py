@@ -33,9 +33,8 @@ EXPECTED_SCHEDULER = "expected the address of a running dask scheduler (`dask sc
 #: the LocalCluster's scheduler settings: a task whose worker died is rerun once before it is lost
 #: (a worker killed from outside gets a second chance; a crash that repeats takes down no third)
 SCHEDULER_CONFIG = {"distributed.scheduler.allowed-failures": 1, "distributed.worker.profile.enabled": False}
-#: a cluster with no worker for NO_WORKER_S seconds (checked every WATCH_S) fails the runs still waiting instead of
-#: waiting for ever (a LocalCluster's nanny restarts a dead worker within seconds; an adaptive cluster scales up in a
-#: minute)
+#: no worker for NO_WORKER_S seconds (checked every WATCH_S) fails the runs still waiting instead of waiting for ever
+#: (a LocalCluster's nanny restarts a dead worker within seconds; an adaptive cluster scales up within a minute)
 WATCH_S, NO_WORKER_S = 5.0, 120.0
 #: the environment of LocalCluster workers: one thread for BLAS, OpenMP and numba in every
 #: process (N processes on N cores; :func:`execute` also limits the BLAS pools of a remote worker)

@@ -230,8 +230,8 @@ VERIFY_ELEMENTS = ("corotational", "ancf")
 
 
 def verify_points(res: CaseResults, count: int) -> list[tuple[float, float, int]]:
-    """The points of the time-domain verification (:func:`validate.fe_hb.attracting_points`) on the
-    FE curve of the largest w0: [(w0, Omega, index)], chosen once."""
+    """The time-domain verification's points (:func:`validate.fe_hb.attracting_points`) on the FE curve of the largest
+    w0, [(w0, Omega, index)], chosen once."""
     if res.verify_points is None:
         w0 = max(res.fe_curves, default=None)
         c = res.fe_curves.get(w0)
@@ -241,8 +241,8 @@ def verify_points(res: CaseResults, count: int) -> list[tuple[float, float, int]
 
 
 def _verify_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
-    """At each point of :func:`verify_points` the corotational transient from the ``fe_start`` ROM
-    orbit, and the ANCF one at the first ``fe_verify_ancf``: which stable orbit attracts it."""
+    """At each of :func:`verify_points` the corotational transient from the ``fe_start`` ROM orbit (and the ANCF one
+    at the first ``fe_verify_ancf``): which stable orbit attracts it."""
     prof = runner.profile
     out = []
     for k in range(prof.fe_verify_points):

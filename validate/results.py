@@ -126,8 +126,7 @@ class ResponseResult(Record):
     periods, ``change`` the relative change of the amplitude between the last two such windows; ``ended`` "converged"
     (change below the tolerance) or "max_time"; ``harmonics`` the amplitudes of "tip" at 0, 1, 2, 3 x Omega over the
     steady window; ``wall_time``, ``sim_time`` seconds of computation and of simulated time; ``warnings``, e.g. a ROM
-    whose slopes leave the range where its truncation is credible. The scalars come first (``wall_time`` and
-    ``sim_time`` keyword-only), the arrays after them: the order of :meth:`to_dict`."""
+    whose slopes leave the range where its truncation is credible."""
 
     omega: float
     w0: float

@@ -304,11 +304,10 @@ class Runs:
         """An FE transient of ``periods`` excitation periods at (omega, w0) from rest plus a small
         modal seed, read as its spectrum (:class:`SeededSpectrum`), as a job, not run.
 
-        ``seed`` holds q of the first of ``n_modes`` GMM modes (q' = 0, the others 0; more entries
-        raise ``ValueError``): [eps] displaces mode 1, the seed of a subharmonic at Omega / 2, whose
-        growth or decay shows in the time domain whether the Omega-periodic orbit is unstable (past
-        a period doubling). A seed small against the response is linear: the exact inextensibility
-        and junction shift of :func:`gmm.state.initial_state` change the mode shapes by O(q^2) only.
+        ``seed`` holds q of the first of ``n_modes`` GMM modes (q' = 0, the others 0; more entries raise
+        ``ValueError``): [eps] displaces mode 1, the seed of a subharmonic at Omega / 2, whose growth or decay shows in
+        the time domain whether the Omega-periodic orbit is unstable (past a period doubling). A small seed is linear:
+        the exact inextensibility and junction shift of :func:`gmm.state.initial_state` are O(q^2).
         """
         if len(seed) > n_modes:
             raise ValueError(f"a seed of {len(seed)} modal coordinates for {n_modes} modes")

@@ -91,9 +91,8 @@ def steady_state(t, y, omega: float, periods: int = 4) -> SteadyState:
 
 
 def poincare(t, channels, omega: float) -> np.ndarray:
-    """Stroboscopic samples of each of ``channels`` (arrays over ``t``) once per excitation period,
-    at the phase of the last sample (oldest first), shape (periods + 1, len(channels)): a periodic
-    orbit of period T collapses to one point, drift shows an unsettled run."""
+    """Stroboscopic samples of ``channels`` (arrays over ``t``) once per period at the last sample's phase, oldest
+    first, shape (periods + 1, len(channels)): a T-periodic orbit is one point, drift an unsettled run."""
     t = np.asarray(t, float)
     T = 2 * np.pi / omega
     k = int(np.floor((t[-1] - t[0]) / T + 1e-9))

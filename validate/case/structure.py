@@ -181,9 +181,8 @@ def split_at_junctions(beams, points=()) -> tuple[tuple[Beam, ...], dict[str, tu
 
 @dataclass(frozen=True)
 class Damping:
-    """Damping model: ``distributed_viscous``, the paper's (13), a force -c v_dot per unit length on
-    every beam's transverse velocity relative to the base, or ``none``, c = 0 (the reader rejects a
-    non-zero c there: every model uses ``c``, one rule for every case kind)."""
+    """Damping model: ``distributed_viscous``, the paper's (13), a force -c v_dot per unit length on every beam's
+    transverse velocity relative to the base, or ``none``, c = 0 (a non-zero c is rejected: every model uses c)."""
 
     model: str = key("distributed_viscous", choices=("distributed_viscous", "none"))
     c: float = key(0.0, nonnegative=True, within=DAMPING_RANGE)
@@ -524,9 +523,8 @@ def read_forces(t: Table, beams, where: Mapping) -> tuple[PointForce, ...]:
 
 
 def read_direction(t: Table, beams, key: str = "along") -> tuple[str | None, float]:
-    """(beam, direction in deg from +x) of ``key``: a beam's name (its axis; ``along`` defaults
-    to the first beam's, any other key is required), an angle in deg from +x, or an in-plane
-    vector [x, y] (normalized; beam None for the last two)."""
+    """(beam, direction in deg from +x) of ``key``: a beam's name (its axis; ``along`` defaults to the first beam's, any
+    other key is required), an angle in deg from +x, or an in-plane vector [x, y] (normalized; beam None for both)."""
     value = t.raw(key, beams[0].name if key == "along" else REQUIRED)
     if isinstance(value, str):
         if value not in [b.name for b in beams]:
