@@ -231,8 +231,7 @@ VOLATILE_FIELDS = ("wall_time", "created", "cpu_time")
 
 
 def compare(results) -> Comparison:
-    """Tables and metrics of a :class:`validate.pipeline.CaseResults` (tables without
-    :data:`VOLATILE_FIELDS`)."""
+    """Tables and metrics of a :class:`validate.pipeline.CaseResults` (tables without :data:`VOLATILE_FIELDS`)."""
     cmp = _compare(results)
     cmp.tables = {name: df.drop(columns=[c for c in VOLATILE_FIELDS if c in df.columns])
                   for name, df in cmp.tables.items()}
@@ -355,11 +354,10 @@ def _compare_period_doubling(results, cmp: Comparison) -> None:
 
 
 def verification_table(results) -> pd.DataFrame | None:
-    """The time-domain verification of the FE curve: at each ``verify_points`` the HB curve's
-    stable orbits and, per FE formulation, the transient's amplitude from the ROM orbit, the stable
-    orbit (branch) it settled nearest, their difference, whether it settled, and the difference
-    the largest Floquet multiplier predicts (the start's distance from that orbit times |mu| per
-    period: the check where a transient cannot settle within the run)."""
+    """The time-domain verification of the FE curve: at each ``verify_points`` the HB curve's stable orbits and, per FE
+    formulation, the transient's amplitude from the ROM orbit, the stable orbit (branch) it settled nearest, their
+    difference, whether it settled, and the difference the largest Floquet multiplier predicts (the start's distance
+    from that orbit times |mu| per period: the check where a transient cannot settle within the run)."""
     rows = []
     for k, (w0, omega, i) in enumerate(results.verify_points or []):
         c = results.fe_curves[w0]

@@ -1,12 +1,11 @@
 """The executor: independent cached runs, one after another or on a dask.distributed cluster.
 
-A :class:`Job` is one run of :mod:`validate.runs` as plain data (cache key, picklable task,
-decoder). :meth:`Executor.run` reads the cached jobs, computes the others by :func:`execute` (here,
-or on a ``LocalCluster`` of single-threaded workers, or an existing scheduler) and writes each
-payload into the cache on the client as it arrives: a worker needs the same code, never the cache.
-Serial and distributed runs share every step, so they give the same numbers. A task that raises,
-or whose worker dies, becomes a :class:`Failed` outcome while the others complete; Ctrl-C cancels
-the outstanding futures and leaves in the cache exactly the completed runs.
+A :class:`Job` is one run of :mod:`validate.runs` as plain data (cache key, picklable task, decoder).
+:meth:`Executor.run` reads the cached jobs, computes the others by :func:`execute` (here, or on a ``LocalCluster`` of
+single-threaded workers, or an existing scheduler) and writes each payload into the cache on the client as it arrives: a
+worker needs the same code, never the cache. Serial and distributed runs share every step, so they give the same
+numbers. A task that raises, or whose worker dies, becomes a :class:`Failed` outcome while the others complete; Ctrl-C
+cancels the outstanding futures and leaves in the cache exactly the completed runs.
 """
 from __future__ import annotations
 
@@ -34,9 +33,8 @@ EXPECTED_SCHEDULER = "expected the address of a running dask scheduler (`dask sc
 #: the LocalCluster's scheduler settings: a task whose worker died is rerun once before it is lost
 #: (a worker killed from outside gets a second chance; a crash that repeats takes down no third)
 SCHEDULER_CONFIG = {"distributed.scheduler.allowed-failures": 1, "distributed.worker.profile.enabled": False}
-#: a cluster with no worker for NO_WORKER_S seconds (checked every WATCH_S) fails the runs still
-#: waiting (a LocalCluster's nanny restarts a dead worker within seconds; an adaptive cluster
-#: scales up within a minute), rather than leaving the client waiting for ever
+#: no worker for NO_WORKER_S seconds (checked every WATCH_S) fails the runs still waiting instead of waiting for ever
+#: (a LocalCluster's nanny restarts a dead worker within seconds; an adaptive cluster scales up within a minute)
 WATCH_S, NO_WORKER_S = 5.0, 120.0
 #: the environment of LocalCluster workers: one thread for BLAS, OpenMP and numba in every
 #: process (N processes on N cores; :func:`execute` also limits the BLAS pools of a remote worker)
@@ -174,8 +172,7 @@ class Executor:
     Parameters
     ----------
     workers : int, optional
-        Start a ``dask.distributed.LocalCluster`` of this many worker processes (one thread
-        each) on first use, closed by :meth:`close`.
+        Start a ``dask.distributed.LocalCluster`` of this many single-threaded workers on first use (:meth:`close`).
     scheduler : str, optional
         Address of a running dask scheduler (``tcp://HOST:PORT``) to submit to instead.
     progress : bool

@@ -5,12 +5,11 @@ report says so. Every formulation of the profile's ``fe_formulations`` runs at t
 the case's own (:func:`formulation_overrides`) and is compared with the case's own element:
 
 - natural frequencies, their uncertainty the Richardson estimate from a mesh doubling;
-- at each steady point the steady amplitude from the same ROM orbit, its uncertainty the change
-  with twice the elements and half the step plus the settling fit's predicted remaining distance;
-- over the same window from the same orbit (``fe_formulation_window`` periods) the time histories
-  and the last period's amplitude: the start transient is common to every formulation, so the
-  window compares them without waiting for them to settle (all that the expensive
-  ``fe_formulation_window_only`` ones get besides their frequencies).
+- at each steady point the steady amplitude from the same ROM orbit, its uncertainty the change with twice the elements
+  and half the step plus the settling fit's predicted remaining distance;
+- over the same window from the same orbit (``fe_formulation_window`` periods) the time histories and the last period's
+  amplitude: the start transient is common to every formulation, so the window compares them without waiting for them to
+  settle (all that the expensive ``fe_formulation_window_only`` ones get besides their frequencies).
 
 A difference is *beyond the uncertainty* when |diff| exceeds the sum of both uncertainties.
 :func:`table`, :func:`metrics` and :func:`finding` run no solver.
@@ -234,10 +233,9 @@ def _richardson_pct(a: np.ndarray, b: np.ndarray, element: str) -> np.ndarray:
 
 
 def table(form: Formulations | None) -> pd.DataFrame:
-    """Formulation x quantity, long form: per (quantity, element) its value, uncertainty (%) and what
-    it is, the difference from the own element (%), whether that is beyond both uncertainties, and
-    the wall time behind an amplitude. Quantities: ``omega_<k>``, ``A steady at <point>``,
-    ``A window at <point>``."""
+    """Formulation x quantity, long form: per (quantity, element) its value, uncertainty (%) and what it is, the
+    difference from the own element (%), whether that is beyond both uncertainties, and the wall time behind an
+    amplitude. Quantities: ``omega_<k>``, ``A steady at <point>``, ``A window at <point>``."""
     cols = ["quantity", "kind", "point", "mode", "element", "own", "unit", "value", "uncertainty_pct",
             "uncertainty", "diff_pct", "beyond", "eb_limit_diff_pct", "explained", "note", "wall_time"]
     if form is None:

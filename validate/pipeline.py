@@ -36,8 +36,7 @@ from .profiles import Profile
 from .results import ModalResult, PeriodDoubling, ResponseCurve, ResponseResult, SweepResult
 from .runs import Runs, Unavailable
 
-#: exceptions that mean "this run did not succeed" (a solver gave up), not "the code is wrong":
-#: they are reported as a failed run; anything else propagates
+#: exceptions of a solver that gave up (reported as a failed run), not of wrong code (which propagates)
 SOLVER_ERRORS = (FemSolveError, RomSolveError, ExecutorFailure)
 
 
@@ -231,8 +230,8 @@ VERIFY_ELEMENTS = ("corotational", "ancf")
 
 
 def verify_points(res: CaseResults, count: int) -> list[tuple[float, float, int]]:
-    """The points of the time-domain verification (:func:`validate.fe_hb.attracting_points`) on the
-    FE curve of the largest w0: [(w0, Omega, index)], chosen once."""
+    """The time-domain verification's points (:func:`validate.fe_hb.attracting_points`) on the FE curve of the largest
+    w0, [(w0, Omega, index)], chosen once."""
     if res.verify_points is None:
         w0 = max(res.fe_curves, default=None)
         c = res.fe_curves.get(w0)
@@ -242,8 +241,8 @@ def verify_points(res: CaseResults, count: int) -> list[tuple[float, float, int]
 
 
 def _verify_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:
-    """At each point of :func:`verify_points` the corotational transient from the ``fe_start`` ROM
-    orbit, and the ANCF one at the first ``fe_verify_ancf``: which stable orbit attracts it."""
+    """At each of :func:`verify_points` the corotational transient from the ``fe_start`` ROM orbit (and the ANCF one
+    at the first ``fe_verify_ancf``): which stable orbit attracts it."""
     prof = runner.profile
     out = []
     for k in range(prof.fe_verify_points):
@@ -272,11 +271,9 @@ PD_MODELS = (("FE", "fe", None, None), ("LAGRANGE 2 modes", "LAGRANGE", 2, 3), (
              ("LAGRANGE 8 modes", "LAGRANGE", 8, 3), ("LAGRANGE order 5", "LAGRANGE", None, 5),
              ("LINEAR", "LINEAR", None, None), ("CNDM", "CNDM", None, None), ("INDM", "INDM", None, None))
 
-#: the FE transient that confirms the period doubling in the time domain: from rest with a mode-1
-#: seed (q1 = 1e-6, 5.6 um at the tip of cases/lframe_2to1.toml) at this multiple of the FE's
-#: threshold, for this many periods (the Omega / 2 line grows, overshoots and settles through a
-#: beat that decays at the period-2 orbit's slowest exponent: +-0.1 % left after 12500 periods
-#: there, tests/test_subharmonic_transient.py), read over windows of this many periods
+#: the FE transient that confirms the period doubling in the time domain: from rest with a mode-1 seed (q1 = 1e-6) at
+#: this multiple of the FE's threshold, for this many periods (the Omega / 2 line settles through a beat that decays at
+#: the period-2 orbit's slowest exponent: tests/test_subharmonic_transient.py), read over windows of this many periods
 TRANSIENT_FACTOR, TRANSIENT_SEED, TRANSIENT_PERIODS, TRANSIENT_WINDOW = 4.0, 1e-6, 12500, 20
 
 def _period_doubling_tasks(runner: Runner, res: CaseResults, guarded) -> list[Task]:

@@ -23,11 +23,10 @@ from . import __version__
 
 
 class Record:
-    """A result dataclass as a plain dict and back (what the cache stores and ``--json`` prints),
-    driven by the field annotations: the dict has one key per field, in field order; an array is
-    a nested list, read back as a float array (or of the dtype ``field(metadata={"as": ...})``
-    names, which also converts a scalar); a nested record is its dict; a tuple is a list; a
-    mapping with int keys has string keys; any other value is kept as it is."""
+    """A result dataclass as a plain dict and back (what the cache stores and ``--json`` prints), driven by the field
+    annotations: the dict has one key per field, in field order; an array is a nested list, read back as a float array
+    (or of the dtype ``field(metadata={"as": ...})`` names, which also converts a scalar); a nested record is its dict;
+    a tuple is a list; a mapping with int keys has string keys; any other value is kept as it is."""
 
     def to_dict(self) -> dict:
         hints = typing.get_type_hints(type(self))
@@ -121,16 +120,13 @@ RESPONSE_CHANNELS = ("tip", "tip_vel")
 
 @dataclass(frozen=True)
 class ResponseResult(Record):
-    """A time response of one model at one base excitation ws = w0 cos(Omega t) (``omega`` in
-    rad/s, ``w0`` in m): time ``t`` (s) and ``channels`` over it, at least
-    :data:`RESPONSE_CHANNELS` (a model may add its own: "q1", "junction_v", ...); ``amplitude`` and
-    ``mean``, half peak-to-peak and mean offset of "tip" over the last ``periods`` excitation
-    periods, ``change`` the relative change of the amplitude between the last two such windows;
-    ``ended`` "converged" (change below the tolerance) or "max_time"; ``harmonics`` the amplitudes
-    of "tip" at 0, 1, 2, 3 x Omega over the steady window; ``wall_time``, ``sim_time`` seconds of
-    computation and of simulated time; ``warnings``, e.g. a ROM whose slopes leave the range where
-    its truncation is credible. The scalars come first (``wall_time`` and ``sim_time``
-    keyword-only), the arrays after them: the order of :meth:`to_dict`."""
+    """A time response of one model at one base excitation ws = w0 cos(Omega t) (``omega`` in rad/s, ``w0`` in m): time
+    ``t`` (s) and ``channels`` over it, at least :data:`RESPONSE_CHANNELS` (a model may add its own: "q1", "junction_v",
+    ...); ``amplitude`` and ``mean``, half peak-to-peak and mean offset of "tip" over the last ``periods`` excitation
+    periods, ``change`` the relative change of the amplitude between the last two such windows; ``ended`` "converged"
+    (change below the tolerance) or "max_time"; ``harmonics`` the amplitudes of "tip" at 0, 1, 2, 3 x Omega over the
+    steady window; ``wall_time``, ``sim_time`` seconds of computation and of simulated time; ``warnings``, e.g. a ROM
+    whose slopes leave the range where its truncation is credible."""
 
     omega: float
     w0: float
@@ -177,15 +173,13 @@ class ResponseCurve(Record):
     """A response curve of periodic orbits traced by continuation (ROM or FE alike): every branch
     with its stability, its folds and bifurcations, and its peak located on the curve.
 
-    ``parameter`` "omega" (frequency response at w0 = ``fixed``) or "w0" (force response at
-    Omega = ``fixed``); per point in the order traced ``values``, ``amplitude`` (half peak-to-peak
-    of the response point, :func:`validate.signals.extrema`), ``mean``, ``stable``,
-    ``max_multiplier`` (the largest |Floquet multiplier|), ``max_slope`` (largest beam slope, rad),
-    ``harmonics`` and ``sensitivity`` (|d ln A / d ln lam|, inf at a fold:
-    :func:`validate.continuation.sensitivity`); ``folds`` and ``bifurcations`` lists of {"at",
-    "amplitude", "kind"}; ``peak`` {"at", "amplitude"} (None without a local maximum inside the
-    range); ``ended`` why the trace stopped ("left the range" when it covered it); ``messages``
-    what went wrong, if anything.
+    ``parameter`` "omega" (frequency response at w0 = ``fixed``) or "w0" (force response at Omega = ``fixed``); per
+    point in the order traced ``values``, ``amplitude`` (half peak-to-peak of the response point,
+    :func:`validate.signals.extrema`), ``mean``, ``stable``, ``max_multiplier`` (the largest |Floquet multiplier|),
+    ``max_slope`` (largest beam slope, rad), ``harmonics`` and ``sensitivity`` (|d ln A / d ln lam|, inf at a fold:
+    :func:`validate.continuation.sensitivity`); ``folds`` and ``bifurcations`` lists of {"at", "amplitude", "kind"};
+    ``peak`` {"at", "amplitude"} (None without a local maximum inside the range); ``ended`` why the trace stopped ("left
+    the range" when it covered it); ``messages`` what went wrong, if anything.
     """
 
     parameter: str
@@ -236,11 +230,10 @@ class ResponseCurve(Record):
 
 @dataclass(frozen=True)
 class PeriodDoubling(Record):
-    """The Omega-periodic response curve of one model traced on harmonics of Omega / 2, where its
-    period doublings are real crossings (ROM or FE alike), and the period-2 branch born at each:
-    ``period_1`` and each of ``period_2`` are :class:`ResponseCurve`, their ``info["components"]``
-    per point the response point's amplitude at Omega / 2 (``"half"``, mode 1 near a 2:1
-    resonance) and at Omega (``"one"``), m."""
+    """The Omega-periodic response curve of one model traced on harmonics of Omega / 2, where its period doublings are
+    real crossings (ROM or FE alike), and the period-2 branch born at each: ``period_1`` and each of ``period_2`` are
+    :class:`ResponseCurve`, their ``info["components"]`` per point the response point's amplitude at Omega / 2
+    (``"half"``, mode 1 near a 2:1 resonance) and at Omega (``"one"``), m."""
 
     period_1: ResponseCurve
     period_2: tuple[ResponseCurve, ...] = ()
@@ -354,10 +347,9 @@ class SlewingResponse(Record):
         return float(np.max(np.abs(self.energy_residual())) / scale) if scale > 0 else float("nan")
 
     def beam_energy_closure(self) -> float:
-        """The beam's own balance (either drive), the hub's work on it = its kinetic + strain energy:
-        max |e_drive - e_beam_kinetic - e_strain| / max (e_beam_kinetic + e_strain). In the null
-        case the beam holds a tiny share of the input energy: the whole-system closure says nothing
-        about the beam, this one does."""
+        """The beam's own balance (either drive), the hub's work on it = its kinetic + strain energy: max
+        |e_drive - e_beam_kinetic - e_strain| / max (e_beam_kinetic + e_strain). In the null case the beam holds a tiny
+        share of the input energy: the whole-system closure says nothing about the beam, this one does."""
         if not self.has_energy():
             return float("nan")
         c = self.channels

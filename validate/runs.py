@@ -6,11 +6,10 @@ model and every setting the method passes to the solver; the cache adds the pack
 digest of the code that determines the numbers (:func:`validate.cache.code_version`), so editing a
 report, a figure, the comparison or a command keeps every cached result.
 
-The FE start from a ROM orbit exists once (:func:`fe_start_state`), and so does the FE steady run
-from it with its retry policy (:func:`fe_from_orbit`). A run can also be asked for as a
-:class:`validate.executor.Job`, not run (its key and a picklable task, e.g. :meth:`Runs.fe_job`),
-so that :meth:`Runs.prefetch` computes independent runs together, serially or on a dask cluster,
-the results written into this cache by this process either way.
+The FE start from a ROM orbit exists once (:func:`fe_start_state`), and so does the FE steady run from it with its retry
+policy (:func:`fe_from_orbit`). A run can also be asked for as a :class:`validate.executor.Job`, not run (its key and a
+picklable task, e.g. :meth:`Runs.fe_job`), so that :meth:`Runs.prefetch` computes independent runs together, serially or
+on a dask cluster, the results written into this cache by this process either way.
 """
 from __future__ import annotations
 
@@ -56,11 +55,10 @@ class Unavailable(Exception):
 
 def fe_start_state(case: Case, omega: float, w0: float, start: ResponseResult | None = None,
                    n_modes: int | None = None) -> tuple[InitialState, dict]:
-    """The state an FE steady run starts from, and where it came from: the exactly inextensible
-    beam fields of the ROM periodic orbit ``start`` (its ``info`` holds q, q' at t0;
-    :func:`gmm.dynamics.orbit_state`: the second-order foreshortening would be an axial shock at
-    the FE's first steps), or without one the steady orbit of the linear modal model with
-    ``n_modes`` modes (:func:`gmm.state.linear_orbit_state`)."""
+    """The state an FE steady run starts from, and where it came from: the exactly inextensible beam fields of the ROM
+    periodic orbit ``start`` (its ``info`` holds q, q' at t0; :func:`gmm.dynamics.orbit_state`: the second-order
+    foreshortening would be an axial shock at the FE's first steps), or without one the steady orbit of the linear modal
+    model with ``n_modes`` modes (:func:`gmm.state.linear_orbit_state`)."""
     if start is not None:
         init = orbit_state(modes_from_case(case, len(start.info["q0"])), start)
         # the orbit's own state identifies the start (two branches of one ROM at one Omega differ)
@@ -86,9 +84,8 @@ def fe_from_orbit(case: Case, omega: float, w0: float, init: InitialState, durat
     """An FE steady run of ``duration`` simulated seconds from ``init`` (uncached).
 
     A start on a large ROM orbit can need more Newton iterations in its first steps than ``[fem]
-    newton_max_iterations``: a failed run is repeated once with a larger limit (the same tolerance,
-    the same converged steps), said in ``info["newton_max_iterations_retry"]``; a second failure
-    raises :class:`fem.FemSolveError`.
+    newton_max_iterations``: a failed run is repeated once with a larger limit (the same tolerance, the same converged
+    steps), said in ``info["newton_max_iterations_retry"]``; a second failure raises :class:`fem.FemSolveError`.
     """
     over = dict(overrides or {})
     t_max = init.t0 + duration
@@ -135,10 +132,9 @@ def _rom_sweep(case: Case, model: str, w0: float, lo: float, hi: float, points: 
 
 @dataclass(frozen=True)
 class SeededSpectrum:
-    """An FE transient from a seeded rest (:meth:`Runs.fe_seeded_job`) kept as what its reading
-    needs, not its record (a lightly damped subharmonic grows over millions of samples): the
-    response point's spectrum up to 3 Omega over the last ``window`` periods, its Omega / 2 and
-    Omega lines in every window of the run, and its last four periods."""
+    """An FE transient from a seeded rest (:meth:`Runs.fe_seeded_job`) kept as what its reading needs, not its record (a
+    lightly damped subharmonic grows over millions of samples): the response point's spectrum up to 3 Omega over the
+    last ``window`` periods, its Omega / 2 and Omega lines in every window of the run, and its last four periods."""
 
     run: FeRun
     window: int
@@ -194,10 +190,9 @@ def _period_doubling(case: Case, model: str, parameter: str, fixed: float, lo: f
 class Runs:
     """The cached computations of one case.
 
-    ``cache`` defaults to ``Cache()`` (``$GMMVAL_CACHE`` or ``.gmmval-cache/``). With ``compute``
-    False only results that take under a second are computed when absent; every other miss raises
-    :class:`Unavailable` (a notebook loading a report's results). With ``progress`` long runs show
-    their own progress bars.
+    ``cache`` defaults to ``Cache()`` (``$GMMVAL_CACHE`` or ``.gmmval-cache/``). With ``compute`` False only results
+    that take under a second are computed when absent; every other miss raises :class:`Unavailable` (a notebook loading
+    a report's results). With ``progress`` long runs show their own progress bars.
     """
 
     def __init__(self, case: Case, cache: Cache | None = None, *, compute: bool = True, progress: bool = False):
@@ -309,11 +304,10 @@ class Runs:
         """An FE transient of ``periods`` excitation periods at (omega, w0) from rest plus a small
         modal seed, read as its spectrum (:class:`SeededSpectrum`), as a job, not run.
 
-        ``seed`` holds q of the first of ``n_modes`` GMM modes (q' = 0, the others 0; more entries
-        raise ``ValueError``): [eps] displaces mode 1, the seed of a subharmonic at Omega / 2, whose
-        growth or decay shows in the time domain whether the Omega-periodic orbit is unstable (past
-        a period doubling). A seed small against the response is linear: the exact inextensibility
-        and junction shift of :func:`gmm.state.initial_state` change the mode shapes by O(q^2) only.
+        ``seed`` holds q of the first of ``n_modes`` GMM modes (q' = 0, the others 0; more entries raise
+        ``ValueError``): [eps] displaces mode 1, the seed of a subharmonic at Omega / 2, whose growth or decay shows in
+        the time domain whether the Omega-periodic orbit is unstable (past a period doubling). A small seed is linear:
+        the exact inextensibility and junction shift of :func:`gmm.state.initial_state` are O(q^2).
         """
         if len(seed) > n_modes:
             raise ValueError(f"a seed of {len(seed)} modal coordinates for {n_modes} modes")
@@ -331,8 +325,7 @@ class Runs:
 
     def fe_orbit_job(self, omega: float, w0: float, overrides: dict | None = None) -> Job:
         """The FE steady state at (omega, w0) by harmonic balance on the corotational model
-        (:func:`fem.corotational.frc.orbit_response`: exact in time, with its stability) as a job,
-        not run."""
+        (:func:`fem.corotational.frc.orbit_response`: exact in time, with its stability) as a job, not run."""
         over = dict(overrides or {})
         task = partial(orbit_response, self.case, float(omega), float(w0), over)
         return self.job("orbit", "fe-hb", {"omega": float(omega), "w0": float(w0), **over}, task,
@@ -368,9 +361,8 @@ class Runs:
 
     def period_doubling_job(self, model: str, parameter: str, fixed: float, lo: float, hi: float,
                             n_modes: int | None = None, order=None) -> Job:
-        """``model``'s ("fe" or a ROM) Omega-periodic curve over [lo, hi] of ``parameter`` on
-        harmonics of Omega / 2, its period doublings and the period-2 branch born at each, as a job,
-        not run."""
+        """``model``'s ("fe" or a ROM) Omega-periodic curve over [lo, hi] of ``parameter`` on harmonics of Omega / 2,
+        its period doublings and the period-2 branch born at each, as a job, not run."""
         settings = {"parameter": parameter, "fixed": float(fixed), "range": [float(lo), float(hi)],
                     "n_modes": n_modes, "order": order}
         task = partial(_period_doubling, self.case, model, parameter, float(fixed), float(lo), float(hi), n_modes,
@@ -394,8 +386,7 @@ class Runs:
         return self.cached("study", name, {"params": params}, lambda: Payload(compute()), lambda d: d)
 
     def slewing(self, model: str, drive: str, gear_ratio: float, profile: str, **overrides) -> SlewingResponse:
-        """One slewing run (``overrides``: ``modes``, ``variant`` of ROM (b); ``elements``,
-        ``step`` of the FE)."""
+        """One slewing run (``overrides``: ``modes``, ``variant`` of ROM (b); ``elements``, ``step`` of the FE)."""
         run = self.case.slewing.run(profile)
         settings = {"profile": profile, "run": run.__dict__, "drive": drive, "gear_ratio": gear_ratio, **overrides}
         return self.cached("slewing", model, settings,

@@ -29,8 +29,7 @@ NAME_MAX = 100
 
 @dataclass(frozen=True)
 class Case:
-    """A validated case. Lengths in m, forces in N, times in s, angles in rad unless
-    a name says otherwise."""
+    """A validated case. Lengths in m, forces in N, times in s, angles in rad unless a name says otherwise."""
 
     name: str
     path: str
@@ -74,8 +73,7 @@ class Case:
 
     @property
     def user_beams(self) -> tuple[str, ...]:
-        """The beams as the case file names them, in its order (a split beam's segments stand
-        where it stood)."""
+        """The beams as the case file names them, in its order (a split beam's segments stand where it stood)."""
         return tuple(dict.fromkeys(self.user_beam(b.name)[0] for b in self.beams))
 
     def user_beam(self, name: str) -> tuple[str, float]:
@@ -146,9 +144,8 @@ def build_case(data: Mapping[str, Any], file: str) -> Case:
 
 
 def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
-    """Read the TOML case file ``path``, apply ``overrides`` (``KEY=VALUE`` strings as given to
-    ``--set``) and validate it; an unreadable file, a TOML syntax error or any invalid value raises
-    :class:`CaseError`."""
+    """Read the TOML case file ``path``, apply ``overrides`` (``KEY=VALUE`` strings as given to ``--set``) and validate
+    it; an unreadable file, a TOML syntax error or any invalid value raises :class:`CaseError`."""
     file = str(path)
     try:
         text = Path(path).read_bytes()
