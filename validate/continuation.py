@@ -11,10 +11,9 @@ the model's points (with their Floquet stability). This module traces the curve 
   an iteration. The step grows after quick corrections and shrinks after slow ones or when the
   tangent turns by more than ``max_turn``;
 - folds (sign changes of tau's lam-component) are that component's root by regula falsi (Illinois)
-  on the chord between the bracketing points, each trial corrected onto the curve. This needs R and
-  J only; the minimally extended system (Govaerts, SIAM 2000) needs R's second derivative along the
-  null vector, which a finite difference of an FE Jacobian (axial stiffness ~1e8 N/m beside bending
-  ~1e2) cannot resolve;
+  on the chord between the bracketing points, each trial corrected onto the curve: R and J only, as
+  the minimally extended system (Govaerts, SIAM 2000) needs R's second derivative along the null
+  vector, which finite differences of an FE Jacobian (axial stiffness ~1e8 N/m) cannot resolve;
 - other stability changes (Neimark-Sacker, period doubling, branch point): regula falsi on the
   largest real part of the Floquet exponents along the bracketing chord;
 - the peak (the largest ``Problem.amplitude``): the root of dA/ds on the chord next to each local
@@ -457,11 +456,10 @@ def chord_trials(problem: Problem, za, zb, tol: float = 1e-12):
 
 
 def locate_fold(problem: Problem, za, zb, *, tol: float = 1e-11, max_it: int = 40, ends=None):
-    """The fold (turning point of lam) between the curve points za and zb, whose tangents'
-    lam-components differ in sign: the root of that component along the chord (module docstring;
-    trials by :func:`chord_trials`). Returns (z, ev, t, converged, evaluations): z the last trial,
-    a curve point even when not converged, t its tangent (None where only an end was evaluated).
-    ``ends``: the tangents' lam-components at za, zb where known (then not corrected again)."""
+    """The fold (turning point of lam) between curve points za and zb whose tangents' lam-components
+    differ in sign: that component's root along the chord (trials by :func:`chord_trials`). Returns
+    (z, ev, t, converged, evaluations): z the last trial, a curve point even when not converged, t its
+    tangent (None if only an end was evaluated); ``ends``: known lam-components at za, zb (not corrected again)."""
     on_chord = chord_trials(problem, za, zb)
 
     def at(s):
@@ -584,11 +582,10 @@ def trace(problem: Problem, x0, lam_start: float, lam_end: float, *, grid=None, 
         between them at fixed parameter while the branch is gently sloped, by pseudo-arclength
         elsewhere (a grid value passed by an arclength step gets its point by Newton from the
         chord). Those points are flagged in ``Curve.on_grid``.
-    progress : object with ``update(k)`` (a tqdm bar), optional
-        Told of every grid point reached (of every point without a grid).
-    stop : callable, optional
-        ``stop(x)`` of every new point: a reason (str) ends the trace before it, as ``Curve.ended``
-        (a period-2 branch back at the period-1 branch).
+    progress : a tqdm bar (``update(k)``), optional: told of every grid point reached (every point
+        without a grid).
+    stop : callable, optional: ``stop(x)`` of every new point; a reason (str) ends the trace before
+        it, as ``Curve.ended`` (a period-2 branch back at the period-1 branch).
     """
     cont = cont or ContinuationSettings()
     t_start = time.perf_counter()

@@ -1,8 +1,7 @@
 """Response curves compared over their whole length: each ROM's against the FE's.
 
-A ROM fails where the response is large and bent -- at the peak and at the folds -- so one
-steady point says little. Each model's harmonic-balance curve (:class:`validate.results.ResponseCurve`)
-is read against the FE's at the same w0, without running a solver:
+A ROM fails where the response is large and bent (the peak, the folds), so each model's harmonic-balance curve
+(:class:`validate.results.ResponseCurve`) is read against the FE's at the same w0, without running a solver:
 
 - the peak (located on the curve) in height and frequency;
 - the folds: each FE fold paired with the ROM's nearest; a ROM fold left over is a false jump, an

@@ -57,8 +57,7 @@ def other_case(case: Case, case_rel: str, overrides: list[str]) -> tuple[str, li
 
 def build_notebook(case: Case, profile, *, notebook_dir: str | Path, cache: Cache,
                    overrides: Iterable[str] = ()) -> nbformat.NotebookNode:
-    """The comparison notebook of ``case`` that will live in ``notebook_dir`` (paths relative to the
-    working directory)."""
+    """The comparison notebook of ``case`` to live in ``notebook_dir`` (relative to the working directory)."""
     root = Path.cwd()
     case_path = Path(case.path)
     case_rel = _rel(case_path if case_path.is_absolute() else Path.cwd() / case_path, root)

@@ -1,13 +1,12 @@
 """Run every model a report needs on one case, through the run layer (:mod:`validate.runs`).
 
-The GMM and FE modal analyses; at each steady point every ROM's orbit and the FE's by harmonic
-balance; each ROM's and the FE's response curve, and the transients that verify the FE's. The work
-is a list of :class:`Task` run in waves (what the FE runs need, the FE runs, the FE checks that
-read them); the independent runs of a wave go to the executor together.
+The GMM and FE modal analyses; at each steady point every ROM's orbit and the FE's by harmonic balance; each ROM's
+and the FE's response curve, and the transients that verify the FE's. The work is a list of :class:`Task` run in waves
+(what the FE runs need, the FE runs, the FE checks that read them); a wave's independent runs are computed together.
 
 A solver that gives up (:data:`SOLVER_ERRORS`) or a result the run layer may not compute
-(:class:`validate.runs.Unavailable`) makes its part :class:`Missing` with the reason, which the
-report shows instead of a number; any other error propagates.
+(:class:`validate.runs.Unavailable`) makes its part :class:`Missing` with the reason, which the report shows instead of
+a number; any other error propagates.
 """
 from __future__ import annotations
 

@@ -1,9 +1,8 @@
 """The run layer: every cached computation of a case, through one cache scheme.
 
-Each method of :class:`Runs` computes one result of its case or reads it from the
-:class:`validate.cache.Cache`. An entry's key is the case's model hash, the kind of result, the
-model and every setting the method passes to the solver; the cache adds the package version and a
-digest of the code that determines the numbers (:func:`validate.cache.code_version`), so editing a
+Each method of :class:`Runs` computes one result of its case or reads it from the :class:`validate.cache.Cache`. An
+entry's key is the case's model hash, the kind of result, the model and every setting the method passes to the solver;
+the cache adds the package version and a digest of the model code (:func:`validate.cache.code_version`), so editing a
 report, a figure, the comparison or a command keeps every cached result.
 
 The FE start from a ROM orbit exists once (:func:`fe_start_state`), and so does the FE steady run from it with its retry

@@ -11,9 +11,7 @@ build their models from the same :class:`Case` (``tests/test_architecture.py`` e
 Modules (each says what it reads): :mod:`.reader` (tables, errors, overrides), :mod:`.structure`, :mod:`.settings`
 (``[gmm]``, ``[rom]``, ``[fem]``), :mod:`.slewing`, :mod:`.metrics` (``[thresholds]``), :mod:`.load` (:class:`Case`).
 
-The schema, its units and plausible ranges: ``cases/README.md``. Every table any part of the
-project reads is declared here, so that an unknown key anywhere is an error; a new section gets a
-frozen dataclass and a reader in the module of its concern.
+The schema, its units and plausible ranges, and where a new table is declared: ``cases/README.md``.
 """
 from .load import Case, build_case, load_case
 from .metrics import ELEMENTS, METRICS, MODELS, THRESHOLD_KEYS, Metric, Thresholds

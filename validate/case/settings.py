@@ -51,10 +51,10 @@ class RomSettings:
 
     - ``modes`` (4): global modes of a ROM when a command is not told (the paper: "at least 4").
     - ``steps_per_period`` (256): fixed RK4 steps per excitation period (raised to keep h omega_max <= 0.5).
-    - ``shooting_tol`` (1e-10): Newton on the period map stops at |P(x) - x| <= tol |x| (norm of
-      (q, q'/Omega)); ``max_newton`` (20): its iterations per periodic orbit.
-    - ``settle_periods`` (200), ``max_settle_periods`` (4000): time integration per attempt, and in
-      all, when no stable orbit is found from the start or a sweep jumps to another attractor.
+    - ``shooting_tol`` (1e-10), ``max_newton`` (20): Newton on the period map stops at |P(x) - x| <= tol |x|
+      (norm of (q, q'/Omega)), or after that many iterations per orbit.
+    - ``settle_periods`` (200), ``max_settle_periods`` (4000): time integration per attempt, and in all, when no
+      stable orbit is found from the start or a sweep jumps to another attractor.
     - ``output_periods`` (4): whole excitation periods in a returned time history.
     - ``credible_slope`` (0.5 rad): beam slopes above it flag a response as beyond the ROM's credible cubic truncation.
     - ``order`` (3): truncation order of the Lagrangian ROM (LAGRANGE) in the amplitude: 3, the cubic forces of the
@@ -101,16 +101,15 @@ class FemSettings:
 
     - ``base_motion`` ("prescribed"): the clamped end moves by ws(t) = w0 cos(Omega t) in the
       inertial frame, or ("inertial") the base is fixed and every element carries -rho A ws''(t).
-    - ``time_step`` (2.5e-4 s), ``spectral_radius`` (0.9): fixed step and rho_infinity of exudyn's
-      generalized-alpha integrator.
+    - ``time_step`` (2.5e-4 s), ``spectral_radius`` (0.9): fixed step and rho_infinity of exudyn's generalized-alpha.
     - ``newton_residual`` ("increment"), ``newton_tolerance`` (1e-9), ``newton_max_iterations`` (12): Newton's test on
       the coordinates' increment (exudyn residualMode 1) or on the residual (0), at this relative tolerance (the
       absolute one is 1e-3 of it).
     - ``steady_periods`` (10), ``steady_tol`` (1e-3), ``t_max`` (60 s): the steady state is measured over the last
       ``steady_periods`` excitation periods; the run stops once converged to ``steady_tol`` or at ``t_max`` simulated.
 
-    Modal (:mod:`fem.modal`): ``mesh_tolerance`` (1e-5), the mesh-convergence table doubles the element counts until no
-    omega changes by more than this relative amount.
+    Modal (:mod:`fem.modal`): ``mesh_tolerance`` (1e-5), the relative change of every omega at which the
+    mesh-convergence table stops doubling the element counts.
     """
 
     element: str = "ancf"
