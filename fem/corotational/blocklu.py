@@ -32,13 +32,11 @@ from threadpoolctl import ThreadpoolController
 
 
 class BlockPlan:
-    """The node blocks of a CSC pattern and their leaves-first elimination order.
-
-    Parameters
-    ----------
-    indices, indptr : the CSC pattern (rows sorted in every column).
-    size : int, the scalars of one node block (its coordinates times 2H + 1).
-    """
+    """The node blocks of a CSC pattern and their leaves-first elimination order (made by
+    :func:`block_plan`): ``b`` scalars per node block, ``start`` and ``stride`` where each node's
+    column panel starts in the CSC data and how many blocks it holds, ``order`` and ``parent`` of
+    the elimination, and ``slot_*`` the place of a node's own, its parent's and its child's block
+    in the panels."""
 
     def __init__(self, indices: np.ndarray, indptr: np.ndarray, size: int, order, parent, slot_self,
                  slot_parent, slot_child):
