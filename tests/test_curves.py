@@ -160,3 +160,22 @@ def test_curve_metrics_take_each_models_worst_level():
     assert m["curve_amp_rel_err_pct_max_INDM"].value is None and "no INDM response curve" in m[
         "curve_amp_rel_err_pct_max_INDM"].reason
     assert all(x.spec.group.startswith("response curve") for x in m.values())      # registered
+
+
+def test_beyond_where_an_fe_curve_stopped_no_model_is_judged():
+    """A softening FE curve that stopped early, just past its first fold on its way up to the upper branch, against
+    the same curve traced whole: the model's orbits above the FE's last amplitude, and its fold beyond the FE's
+    reach, are not judged (the FE's branches there are unknown); where both were traced they agree. Judged as if the
+    FE had covered its range, the model's upper branch would be compared with the FE's lower one."""
+    whole = duffing(-0.3)
+    first = min(int(np.argmin(np.abs(whole.values - f["at"]) + np.abs(whole.amplitude - f["amplitude"])))
+                for f in whole.folds)
+    j = first + 20
+    fe = ResponseCurve(**{**whole.__dict__, "values": whole.values[:j], "amplitude": whole.amplitude[:j],
+                          "mean": whole.mean[:j], "stable": whole.stable[:j], "max_slope": whole.max_slope[:j],
+                          "folds": (whole.folds[0],), "peak": None, "ended": "step too small"})
+    r = compare_curve("M", whole, fe, 0.5)
+    assert r.compared > 100 and abs(r.max_error) < 1e-9
+    assert len(r.fold_shifts) == 1 and not r.false_folds and not r.missed_folds
+    r_all = compare_curve("M", whole, ResponseCurve(**{**fe.__dict__, "ended": "left the range"}), 0.5)
+    assert abs(r_all.max_error) > 1.0 and len(r_all.false_folds) == 1

@@ -152,8 +152,7 @@ def omega_w0(parameter: str, lam: float, fixed: float) -> tuple[float, float]:
     return (lam, fixed) if parameter == "omega" else (fixed, lam)
 
 
-#: sparse Jacobians come numbered so that they are banded (the FE's coordinate-major order): they
-#: are factored in their own order, with threshold pivoting inside the band
+#: a sparse Jacobian without a block plan is numbered banded: factored in its order, pivoting in the band
 SPARSE_LU = {"permc_spec": "NATURAL", "diag_pivot_thresh": 0.1}
 
 
@@ -717,11 +716,10 @@ def amplitude_slope(problem: Problem, p, tau) -> float:
 
 
 def sensitivity(curve: Curve, amplitudes) -> np.ndarray:
-    """|d ln A / d ln lam| at every traced point along its own tangent: |lam| / A |dA/ds| /
-    |dlam/ds|, with dlam/ds the tangent's lam-component (:func:`tangent`) and dA/ds along the same
-    tangent (:func:`amplitude_slope`); inf at a fold and at a point inserted without a tangent, zero
-    at a peak. Unlike neighbour differences it is exact beside a fold, where the amplitude's slope
-    grows as the inverse square root of the distance."""
+    """|d ln A / d ln lam| = |lam| / A |dA/ds| / |dlam/ds| at every traced point along its own tangent
+    (dlam/ds its lam-component, dA/ds by :func:`amplitude_slope`): inf at a fold and at a point
+    inserted without a tangent, zero at a peak, exact beside a fold (where the slope grows as the
+    inverse square root of the distance, which neighbour differences miss)."""
     lam = curve.lam
     t = np.abs(np.asarray(curve.tangent_lam, float))
     dA = np.abs(np.asarray(curve.amplitude_slope, float))
@@ -809,13 +807,11 @@ def is_period_doubling(problem: Problem, point) -> bool:
 
 
 def switch_branch(problem: Problem, point, cont: ContinuationSettings | None = None, sizes=(1e-2, 3e-3, 3e-2)):
-    """A point (with its stability) of the branch that crosses the curve at the branch point
-    ``point``, e.g. the period-2 branch born at a period doubling (a pitchfork on the Omega / 2
-    basis); None if none of ``sizes`` (metric steps) converges.
-
-    The new branch leaves along the null vector phi of J (to first order at fixed parameter):
-    predicted at z0 + s phi and corrected by the arclength corrector with direction phi, so the
-    point keeps the component s along phi, which the old branch lacks."""
+    """A point (with its stability) of the branch crossing the curve at the branch point ``point``
+    (the period-2 branch born at a period doubling: a pitchfork on the Omega / 2 basis); None if no
+    step of ``sizes`` (metric) converges. The new branch leaves along J's null vector phi: predicted
+    at z0 + s phi and corrected with direction phi, the point keeps the component s along phi, which
+    the old branch lacks."""
     cont = cont or ContinuationSettings()
     x0 = problem.vector(point)
     z0 = np.concatenate([x0, [lam_of(problem.parameter, point)]])

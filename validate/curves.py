@@ -144,8 +144,8 @@ def fold_points(c: ResponseCurve) -> np.ndarray:
 def errors(a: ResponseCurve, b: ResponseCurve, slope_a=None, slope_b=None):
     """Signed a/b - 1 at each stable orbit of ``a`` against ``b``'s stable orbit of nearest amplitude at the same Omega
     (``b`` linear between its traced points), with the beam slope there (``slope_b`` interpolated at the match, else
-    ``slope_a`` of the orbit; nan without): (omega, error, slope) arrays."""
-    idx = np.nonzero(a.stable)[0]
+    ``slope_a`` of the orbit; nan without): (omega, error, slope) arrays; no orbit above ``b``'s :func:`reach`."""
+    idx = np.nonzero(a.stable & (a.amplitude <= reach(b)[0]))[0]
     q, Aq = a.values[idx], a.amplitude[idx]
     va, vb = b.values[:-1], b.values[1:]
     d0, d1 = va[None, :] - q[:, None], vb[None, :] - q[:, None]
@@ -177,6 +177,14 @@ def errors(a: ResponseCurve, b: ResponseCurve, slope_a=None, slope_b=None):
     return q[rows], err, slope
 
 
+def reach(c: ResponseCurve) -> tuple[float, float, float]:
+    """(top amplitude, lowest and highest parameter) judged against ``c``: unbounded, or where its trace stopped early
+    (climbing into large amplitudes) its last amplitude and traced range, beyond which its branches are unknown."""
+    if c.ended and not c.complete and len(c.amplitude):
+        return float(c.amplitude[-1]), float(np.min(c.values)), float(np.max(c.values))
+    return np.inf, -np.inf, np.inf
+
+
 def compare_curve(model: str, rom: ResponseCurve, fe: ResponseCurve, credible_slope: float) -> CurveComparison:
     """The comparison of ``rom``'s curve with ``fe``'s (module docstring)."""
     om1, e1, s1 = errors(rom, fe, slope_b=fe.max_slope)
@@ -184,7 +192,8 @@ def compare_curve(model: str, rom: ResponseCurve, fe: ResponseCurve, credible_sl
     om2, e2, s2 = errors(fe, rom, slope_a=fe.max_slope)
     e2 = 1.0 / (1.0 + e2) - 1.0
     om, err, slope = np.concatenate([om1, om2]), np.concatenate([e1, e2]), np.concatenate([s1, s2])
-    folds = tuple(float(f["at"]) for f in rom.folds)
+    top, lo, hi = reach(fe)
+    folds = tuple(float(f["at"]) for f in rom.folds if f.get("amplitude", 0.0) <= top and lo <= f["at"] <= hi)
     fe_folds = tuple(float(f["at"]) for f in fe.folds)
     pairs, false, missed = pair_folds(folds, fe_folds)
     # between a fold and its shifted partner one curve has jumped and the other not: that

@@ -33,8 +33,7 @@ EXPECTED_SCHEDULER = "expected the address of a running dask scheduler (`dask sc
 #: the LocalCluster's scheduler settings: a task whose worker died is rerun once before it is lost
 #: (a worker killed from outside gets a second chance; a crash that repeats takes down no third)
 SCHEDULER_CONFIG = {"distributed.scheduler.allowed-failures": 1, "distributed.worker.profile.enabled": False}
-#: no worker for NO_WORKER_S seconds (checked every WATCH_S) fails the runs still waiting instead of waiting for ever
-#: (a LocalCluster's nanny restarts a dead worker within seconds; an adaptive cluster scales up within a minute)
+#: no worker for NO_WORKER_S s (checked every WATCH_S) fails the runs still waiting (a nanny restarts one in seconds)
 WATCH_S, NO_WORKER_S = 5.0, 120.0
 #: the environment of LocalCluster workers: one thread for BLAS, OpenMP and numba in every
 #: process (N processes on N cores; :func:`execute` also limits the BLAS pools of a remote worker)
@@ -155,8 +154,7 @@ def execute(task: Callable[[], Any], version: str, packed: bool = False) -> tupl
     ``packed``, the cache entry's body (:func:`validate.cache.pack`, made on the worker).
 
     ``version`` is the client's :func:`validate.cache.code_version`: a worker with other model
-    code raises :class:`CodeMismatch` rather than compute a result its key does not describe.
-    """
+    code raises :class:`CodeMismatch` rather than compute a result its key does not describe."""
     here = code_version()
     if here != version:
         raise CodeMismatch(f"this worker runs gmmval {here}, the client {version}: install the client's code on "

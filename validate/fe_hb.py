@@ -172,7 +172,7 @@ def uncertainty_text(c: ResponseCurve) -> str:
         text += "; no audit"
     if not c.complete:
         at = f"{c.values[-1]:.3f} rad/s" if c.parameter == "omega" else f"{1e3 * c.values[-1]:.3g} mm"
-        text += f"; the curve ends at {at} ({c.ended}): beyond, no model is judged"
+        text += f"; the curve ends at {at} ({c.ended}): no model judged past it or above {1e3 * c.amplitude[-1]:.1f} mm"
     return text
 
 

@@ -190,8 +190,8 @@ class Runs:
     """The cached computations of one case.
 
     ``cache`` defaults to ``Cache()`` (``$GMMVAL_CACHE`` or ``.gmmval-cache/``). With ``compute`` False only results
-    that take under a second are computed when absent; every other miss raises :class:`Unavailable` (a notebook loading
-    a report's results). With ``progress`` long runs show their own progress bars.
+    that take under a second are computed when absent, any other miss raises :class:`Unavailable` (a notebook loading a
+    report's results); with ``progress`` long runs show progress bars.
     """
 
     def __init__(self, case: Case, cache: Cache | None = None, *, compute: bool = True, progress: bool = False):

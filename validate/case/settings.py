@@ -57,10 +57,9 @@ class RomSettings:
       stable orbit is found from the start or a sweep jumps to another attractor.
     - ``output_periods`` (4): whole excitation periods in a returned time history.
     - ``credible_slope`` (0.5 rad): beam slopes above it flag a response as beyond the ROM's credible cubic truncation.
-    - ``order`` (3): truncation order of the Lagrangian ROM (LAGRANGE) in the amplitude: 3, the cubic forces of the
-      energies expanded to fourth order; 5, the exact inextensible kinematics one order further (quintic forces,
-      :mod:`gmm.lagrange`); or "exact", untruncated (:mod:`gmm.kinematic`, energies by quadrature at every evaluation:
-      the slower reference). CNDM and INDM are cubic by construction, LINEAR linear, whatever the order.
+    - ``order`` (3): the truncation order of LAGRANGE in the amplitude: 3, the cubic forces of the energies expanded to
+      fourth order; 5, the inextensible kinematics one order further (quintic forces, :mod:`gmm.lagrange`); "exact",
+      untruncated (:mod:`gmm.kinematic`, energies by quadrature: slow). CNDM, INDM cubic, LINEAR linear.
     """
 
     modes: int = key(4, minimum=1, maximum=ROM_MAX_MODES,

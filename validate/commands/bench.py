@@ -337,9 +337,8 @@ def _run_fe(case, args) -> int:
           f"{h['point_shooting_cpu_s']:.1f} s, transient {h['point_transient_cpu_s']:.1f} s (both from the "
           f"{b['start']} orbit; the transient {h['transient_ended']}); shooting / HB {h['ratio_shooting']:.0f} x "
           f"(target {b['point_ratio_target']:g} x), transient / HB {h['ratio_transient']:.0f} x")
-    print(f"  dR/dx at that point ({h['H']} harmonics) factored by node blocks in {1e3 * h['factor_block_cpu_s']:.1f} "
-          f"CPU ms, by SuperLU in {1e3 * h['factor_superlu_cpu_s']:.1f} ms: SuperLU / block "
-          f"{h['factor_superlu_cpu_s'] / h['factor_block_cpu_s']:.1f} x")
+    print(f"  dR/dx there (H = {h['H']}) factored by node blocks in {1e3 * h['factor_block_cpu_s']:.1f} CPU ms, by "
+          f"SuperLU in {1e3 * h['factor_superlu_cpu_s']:.1f} ms: {h['factor_superlu_cpu_s'] / h['factor_block_cpu_s']:.1f} x")
     return 0
 
 
