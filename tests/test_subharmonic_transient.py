@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 
 from fem.corotational.frc import FeHbSettings, case_model, orbit, period_doubling
-from fem.corotational.hb import FeHbSystem, factor, hill_exponents, tip_coefficients
+from fem.corotational.hb import FeHbSystem, hill_exponents, tip_coefficients
 from gmm.models import build_rom
 from gmm.multiple_scales import subharmonic_threshold
 from validate import fourier
 from validate.cache import Cache
+from validate.continuation import Factor
 from validate.case import load_case
 from validate.runs import Runs
 from validate.signals import spectrum
@@ -67,7 +68,7 @@ def _period_one(lframe, w0):
     exponent against a perturbation at Omega / 2 (1/s)."""
     _, omega, _, model, s2 = lframe
     c = fourier.embed(orbit(model, omega, w0, FeHbSettings(harmonics=4)).c, 2)
-    lam = hill_exponents(s2, omega, factor(s2.evaluate(s2.unknowns(c), omega, w0).J))
+    lam = hill_exponents(s2, omega, Factor(s2.evaluate(s2.unknowns(c), omega, w0).J))
     tc = tip_coefficients(model, c)
     return float(np.hypot(tc[3], tc[4])), float(np.max(lam.real))
 

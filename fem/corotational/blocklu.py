@@ -38,8 +38,7 @@ class BlockPlan:
     the elimination, and ``slot_*`` the place of a node's own, its parent's and its child's block
     in the panels."""
 
-    def __init__(self, indices: np.ndarray, indptr: np.ndarray, size: int, order, parent, slot_self,
-                 slot_parent, slot_child):
+    def __init__(self, indptr: np.ndarray, size: int, order, parent, slot_self, slot_parent, slot_child):
         self.b, self.m = size, len(indptr) - 1
         self.start = np.asarray(indptr[::size][:-1], np.int64)
         self.stride = np.diff(indptr[::size]) // (size * size)    # blocks in a node's column panel
@@ -129,7 +128,7 @@ def block_plan(indices: np.ndarray, indptr: np.ndarray, size: int) -> BlockPlan 
     slot_self = np.array([slot[p][p] for p in range(nodes)], np.int64)
     slot_parent = np.array([slot[p].get(int(parent[p]), -1) for p in range(nodes)], np.int64)
     slot_child = np.array([slot[int(parent[p])][p] if parent[p] >= 0 else -1 for p in range(nodes)], np.int64)
-    return BlockPlan(indices, indptr, size, order, parent, slot_self, slot_parent, slot_child)
+    return BlockPlan(indptr, size, order, parent, slot_self, slot_parent, slot_child)
 
 
 def _leaves_first(adjacent: list[set]):

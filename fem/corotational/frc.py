@@ -21,7 +21,7 @@ from .. import FemSolveError
 
 from ..mesh import resolve_settings
 from .mesh import prolong
-from .hb import (FeHbPoint, FeHbSystem, energy_ratio, factor, hill_exponents, max_slope, newton, tip_amplitude,
+from .hb import (FeHbPoint, FeHbSystem, energy_ratio, hill_exponents, max_slope, newton, tip_amplitude,
                  tip_coefficients)
 from .model import CorotationalModel, build_corotational
 
@@ -109,7 +109,7 @@ class FeProblem:
             solver = cn.BorderedInverse(ev.factor, len(ev.R))
         if solver is None:
             J = ev.J if ev is not None and ev.J is not None else system.evaluate(self.vector(p), p.omega, p.w0).J
-            solver = factor(J)
+            solver = cn.Factor(J)
         lam = hill_exponents(system, p.omega, solver)
         p.exponents = lam
         T = 2 * np.pi * self.nu / p.omega
@@ -414,7 +414,7 @@ def audit_orbit(system: FeHbSystem, x: np.ndarray, p: FeHbPoint) -> tuple[np.nda
     is below :data:`AUDIT_ONE_STEP` of |x|, Newton to convergence otherwise."""
     ev = system.evaluate(x, p.omega, p.w0)
     try:
-        dx = factor(ev.J).solve(-ev.R)
+        dx = cn.Factor(ev.J).solve(-ev.R)
     except RuntimeError:
         return x, False
     if np.all(np.isfinite(dx)) and np.linalg.norm(dx) <= AUDIT_ONE_STEP * np.linalg.norm(x):

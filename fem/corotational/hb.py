@@ -335,7 +335,7 @@ def hill_exponents(system: FeHbSystem, omega: float, solver, k: int | None = Non
 
     Parameters
     ----------
-    solver : an object whose ``solve(r)`` solves dR/dx x = r at the orbit (:func:`factor` of it);
+    solver : an object whose ``solve(r)`` solves dR/dx x = r at the orbit (a :class:`validate.continuation.Factor` of it);
     k : eigenvalues nearest zero to compute (default: the strip's, two per linear mode below
         (H + 1/2) Omega, and 6 more).
 
@@ -376,12 +376,6 @@ CRITICAL_GROWTH = 1e-3
 #: the largest share of an exponent's eigenvector in the two highest harmonics (cos and sin) for
 #: it to count as resolved by the truncation
 EDGE_WEIGHT = 1e-2
-
-
-def factor(J):
-    """The factors of dR/dx (:class:`validate.continuation.Factor`: by node blocks along the
-    mesh's tree, :mod:`.blocklu`)."""
-    return Factor(J)
 
 
 def _modes_in_strip(system: FeHbSystem, omega: float) -> int:
@@ -500,7 +494,7 @@ def newton(system: FeHbSystem, x0: np.ndarray, omega: float, w0: float, *, tol: 
     for it in range(1, max_iter + 1):
         ev = system.evaluate(x, omega, w0)
         try:
-            lu = factor(ev.J)
+            lu = Factor(ev.J)
             dx = lu.solve(-ev.R)
         except (RuntimeError, np.linalg.LinAlgError):
             return x, False, float(np.max(np.abs(ev.R))) / scale, it, None
