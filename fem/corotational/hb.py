@@ -335,7 +335,8 @@ def hill_exponents(system: FeHbSystem, omega: float, solver, k: int | None = Non
 
     Parameters
     ----------
-    solver : an object whose ``solve(r)`` solves dR/dx x = r at the orbit (a :class:`validate.continuation.Factor` of it);
+    solver : an object whose ``solve(r)`` solves dR/dx x = r at the orbit (its
+        :class:`validate.continuation.Factor`);
     k : eigenvalues nearest zero to compute (default: the strip's, two per linear mode below
         (H + 1/2) Omega, and 6 more).
 
